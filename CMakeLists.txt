@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.20)
+project(apfsim VERSION 0.1.0 DESCRIPTION "Distributed formation motion planning in potential fields"
+        LANGUAGES C)
+
+set(CMAKE_C_STANDARD 17)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(APFSIM_WERROR "Treat compiler warnings as errors" OFF)
+option(APFSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(APFSIM_BUILD_TESTS "Build the tests" ON)
+
+find_package(MPI REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
+# SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
+find_package(SUNDIALS 6.4 CONFIG COMPONENTS arkode nvecparallel sunlinsolspgmr)
+
+add_library(apfsim_warnings INTERFACE)
+target_compile_options(apfsim_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${APFSIM_WERROR}>:-Werror>)
+if(APFSIM_SANITIZE)
+  target_compile_options(apfsim_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(apfsim_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_library(apfsim_core STATIC
+  src/cli.c
+  src/config.c
+  src/diagnostics.c
+  src/dynamics.c
+  src/exchange.c
+  src/formation.c
+  src/integrator_rk4.c
+  src/output.c
+  src/params.c
+  src/potential.c
+  src/settings.c
+  src/sim.c
+  src/timers.c)
+target_include_directories(apfsim_core PUBLIC include)
+target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m PRIVATE apfsim_warnings)
+
+add_executable(apfsim src/main.c)
+target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)
+
+# Prints phi at points read from stdin: lets the plotting tests compare their potential.
+add_executable(apfsim_phi tools/apfsim_phi.c)
+target_link_libraries(apfsim_phi PRIVATE apfsim_core apfsim_warnings)
+
+install(TARGETS apfsim RUNTIME DESTINATION bin)
+
+if(APFSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,28 @@
+/* The command line: apfsim [options] CONFIG (see cli_print_usage). */
+#ifndef APFSIM_CLI_H
+#define APFSIM_CLI_H
+
+#include <stdbool.h>
+#include <stdio.h>
+
+typedef struct cli_options {
+    const char *config_path;
+    const char *output_dir;      /* -o DIR, or NULL */
+    const char **overrides;      /* --set KEY=VALUE, in order; owned array */
+    int n_overrides;
+    bool check;                  /* --check: validate and echo, run nothing */
+    bool quiet;                  /* -q: no progress, no summary */
+} cli_options;
+
+typedef enum {
+    CLI_RUN,        /* options parsed: go on */
+    CLI_DONE,       /* --help or --version printed: exit 0 */
+    CLI_USAGE_ERROR /* message printed: exit 2 */
+} cli_status;
+
+/* Parses argv. Only when speak is true (rank 0) does it print help, version or errors. */
+cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak);
+void cli_destroy(cli_options *options);
+void cli_print_usage(FILE *stream);
+
+#endif

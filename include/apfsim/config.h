@@ -1,0 +1,26 @@
+/* The configuration: a libconfig file plus --set overrides, validated against the
+ * settings table into apf_params. Every problem is reported (file, line, key, what was
+ * expected) before anything runs. */
+#ifndef APFSIM_CONFIG_H
+#define APFSIM_CONFIG_H
+
+#include "apfsim/diagnostics.h"
+#include "apfsim/params.h"
+
+#include <stdio.h>
+
+/* Reads path, applies the overrides ("key=value", in order) and checks everything.
+ * Returns 0 with params filled, or -1 with every problem added to diag (params is then
+ * still safe to destroy). */
+int config_load(const char *path, const char *const *overrides, int n_overrides,
+                apf_params *params, diagnostics *diag);
+
+/* Writes params in libconfig syntax: every key of the schema, defaults filled in, numbers
+ * in the shortest form that reads back to the same double. Reading it back gives the
+ * same run. */
+void config_write_resolved(FILE *stream, const apf_params *params);
+
+/* Prints the schema (keys, types, defaults, meanings) for --help. */
+void config_print_schema(FILE *stream);
+
+#endif

@@ -1,0 +1,29 @@
+/* apfsim: prolog (MPI, command line, configuration), the run, epilog. */
+#include "apfsim/cli.h"
+#include "apfsim/exchange.h"
+#include "apfsim/sim.h"
+
+#include <stdio.h>
+
+int main(int argc, char **argv)
+{
+    if (exchange_start(&argc, &argv) != 0) {
+        fprintf(stderr, "apfsim: error: MPI failed to start\n");
+        return 1;
+    }
+    cli_options options;
+    cli_status parsed = cli_parse(argc, argv, &options, exchange_rank() == 0);
+    int status = parsed == CLI_USAGE_ERROR ? 2 : 0;
+
+    if (parsed == CLI_RUN) {
+        sim run;
+        status = sim_init(&run, &options);
+        if (status == 0) status = sim_run(&run);
+        if (status < 0) status = 0; /* --check */
+        sim_destroy(&run);
+    }
+
+    cli_destroy(&options);
+    exchange_stop();
+    return status;
+}
