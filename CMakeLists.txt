@@ -18,7 +18,7 @@ find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
-find_package(SUNDIALS 6.4 CONFIG COMPONENTS arkode nvecparallel sunlinsolspgmr)
+find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
 
 add_library(apfsim_warnings INTERFACE)
 target_compile_options(apfsim_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -36,6 +36,7 @@ add_library(apfsim_core STATIC
   src/dynamics.c
   src/exchange.c
   src/formation.c
+  src/integrator_arkode.c
   src/integrator_rk4.c
   src/output.c
   src/params.c
@@ -45,7 +46,8 @@ add_library(apfsim_core STATIC
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m PRIVATE apfsim_warnings)
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m
+                      PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr apfsim_warnings)
 
 add_executable(apfsim src/main.c)
 target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)

@@ -79,6 +79,7 @@ int sim_init(sim *s, const cli_options *options)
             snprintf(s->params.output_dir, sizeof s->params.output_dir, "%s", options->output_dir);
         }
     }
+    if (status == 0 && s->params.integrator == INTEGRATOR_ARKODE) status = arkode_check_params(&s->params, &diag);
     if (status == 0 && s->size > s->params.n_robots) {
         diagnostics_add(&diag, "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
                         "mpirun -np %d or fewer)", s->size, s->params.n_robots, s->params.n_robots);
@@ -95,6 +96,11 @@ int sim_init(sim *s, const cli_options *options)
     status = build_parts(s);
     if (status != 0) diagnostics_add(&diag, "out of memory building the run");
     if (agree(s, status == 0, &diag)) goto fail;
+    if (s->params.integrator == INTEGRATOR_ARKODE) {
+        /* the collectives in its right-hand side begin here: every rank creates it */
+        s->ark = arkode_create(&s->params, &s->dyn, s->y_local, STATE_PER_ROBOT * exchange_count(s->ex), &diag);
+        if (agree(s, s->ark != NULL, &diag)) goto fail;
+    }
 
     status = output_open(&s->out, &s->params, exchange_first(s->ex), exchange_count(s->ex), &diag);
     if (status == 0 && s->rank == 0) status = output_write_config(&s->params, &diag);
@@ -111,6 +117,7 @@ fail:
 void sim_destroy(sim *s)
 {
     if (s->built >= 7) output_close(&s->out);
+    if (s->ark) arkode_destroy(s->ark);
     if (s->built >= 6) free(s->y_local);
     if (s->built >= 5) rk4_destroy(&s->rk);
     if (s->built >= 4) dynamics_destroy(&s->dyn);
@@ -273,6 +280,14 @@ static void print_summary(sim *s)
     else
         printf("  clearance        no obstacles and no workspace boundary\n");
     printf("  exchanges        %ld state gathers per rank\n", exchange_calls(s->ex));
+    if (s->ark) {
+        arkode_stats st;
+        arkode_get_stats(s->ark, &st);
+        printf("  arkode           %ld steps, %ld explicit + %ld implicit RHS evaluations, %ld error-test "
+               "failures, %ld nonlinear and %ld linear iterations\n",
+               st.steps, st.rhs_explicit, st.rhs_implicit, st.error_test_failures, st.nonlinear_iterations,
+               st.linear_iterations);
+    }
     printf("  time per rank    min / avg / max:");
     for (int i = 0; i < TIMER_COUNT; ++i)
         printf("%s %s %.3f / %.3f / %.3f s", i ? "," : "", timer_names[i] + strspn(timer_names[i], " "), t_min[i],
@@ -290,6 +305,9 @@ int sim_run(sim *s)
 {
     const apf_params *p = &s->params;
     const double h = params_step(p);
+    /* adaptive ARKode chooses its own steps: apfsim looks at the state at output times */
+    const bool adaptive = p->integrator == INTEGRATOR_ARKODE && p->arkode_adaptive;
+    const long stride = adaptive ? p->output_every : 1;
     progress pr = {.enabled = s->rank == 0 && !s->quiet, .live = isatty(STDERR_FILENO) != 0,
                    .started = timers_now(), .next_step = 0};
     s->metrics.min_clearance = HUGE_VAL;
@@ -297,7 +315,7 @@ int sim_run(sim *s)
 
     timers_start(&s->time, TIMER_TOTAL);
     dynamics_gather(&s->dyn, s->y_local);
-    for (long n = 0;; ++n) {
+    for (long n = 0;;) {
         timers_start(&s->time, TIMER_CHECK);
         int region = -1;
         int robot = find_failure(s, &region);
@@ -317,11 +335,26 @@ int sim_run(sim *s)
         }
         if (n == p->steps) break;
 
+        long next = n + stride < p->steps ? n + stride : p->steps;
         timers_start(&s->time, TIMER_STEP);
-        rk4_step(&s->rk, &s->dyn, p->coupling, h, s->y_local);
+        if (s->ark) {
+            diagnostics diag;
+            diagnostics_init(&diag);
+            bool ok = arkode_advance(s->ark, params_time(p, next), &diag) == 0;
+            int failed = agree(s, ok, &diag);
+            diagnostics_destroy(&diag);
+            if (failed) {
+                timers_stop(&s->time, TIMER_STEP);
+                status = 1;
+                break;
+            }
+        } else {
+            rk4_step(&s->rk, &s->dyn, p->coupling, h, s->y_local);
+        }
         dynamics_gather(&s->dyn, s->y_local);
         timers_stop(&s->time, TIMER_STEP);
-        progress_update(&pr, s, n + 1);
+        n = next;
+        progress_update(&pr, s, n);
     }
     timers_stop(&s->time, TIMER_TOTAL);
     if (pr.enabled && pr.live && timers_now() - pr.started >= 1.0) fputc('\n', stderr);

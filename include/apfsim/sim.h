@@ -8,6 +8,7 @@
 #include "apfsim/dynamics.h"
 #include "apfsim/exchange.h"
 #include "apfsim/formation.h"
+#include "apfsim/integrator_arkode.h"
 #include "apfsim/integrator_rk4.h"
 #include "apfsim/output.h"
 #include "apfsim/params.h"
@@ -29,7 +30,8 @@ typedef struct sim {
     formation form;
     exchange *ex;
     dynamics dyn;
-    rk4 rk;
+    rk4 rk;                      /* simulation.integrator = "rk4" */
+    arkode_integrator *ark;      /* simulation.integrator = "arkode" */
     output out;
     timers time;
     double *y_local;             /* this rank's robots, STATE_PER_ROBOT each; owned */
