@@ -23,6 +23,7 @@ typedef struct edge_names {
 /* What one parse has seen so far. */
 typedef struct parse_context {
     const char *source;        /* the file name, or "--set" */
+    bool no_lines;             /* --set values: their scratch line numbers mean nothing */
     diagnostics *diag;
     apf_params *params;
     bool seen[64];             /* per RUN-scope spec: given by the file or --set */
@@ -48,7 +49,7 @@ static void report(parse_context *ctx, int line, const char *key, const char *fo
     va_start(args, format);
     vsnprintf(message, sizeof message, format, args);
     va_end(args);
-    if (line > 0)
+    if (line > 0 && !ctx->no_lines)
         diagnostics_add(ctx->diag, "%s:%d: %s: %s", ctx->source, line, key, message);
     else
         diagnostics_add(ctx->diag, "%s: %s: %s", ctx->source, key, message);
@@ -472,6 +473,7 @@ static void apply_override(parse_context *ctx, const char *override)
     }
     const char *source = ctx->source;
     ctx->source = "--set";
+    ctx->no_lines = true;
     if (!value)
         report(ctx, 0, key, "cannot read the value \"%s\"", text);
     else if (assign_value(ctx, spec, value, ctx->params, key)) {
@@ -490,6 +492,7 @@ static void apply_override(parse_context *ctx, const char *override)
         }
     }
     ctx->source = source;
+    ctx->no_lines = false;
     config_destroy(&scratch);
 }
 

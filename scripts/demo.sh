@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The main job: bootstrap, build (release), run case 2 of the 2005 project on 3 MPI
+# ranks, print where the files are, and draw the case-2 figures.
+# Usage: scripts/demo.sh [CONFIG]   (default: configs/case2_navigation.cfg)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+scripts/bootstrap.sh
+config=${1:-configs/case2_navigation.cfg}
+
+cmake --preset release >/dev/null
+cmake --build --preset release -j "$(nproc 2>/dev/null || echo 2)" >/dev/null
+
+# Open MPI refuses root and more ranks than cores unless told; harmless otherwise.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_mpi_yield_when_idle=1
+outdir=$(build/release/apfsim --check "$config" | sed -n 's/^  output_dir = "\(.*\)";$/\1/p')
+mpiexec -n 3 build/release/apfsim "$config"
+
+echo
+echo "Data: $outdir/Robot<name>.dat (columns t x vx y vy), resolved configuration: $outdir/run.cfg"
+if [ -x scripts/plot_trajectories.py ] || [ -f scripts/plot_trajectories.py ]; then
+  py=.venv/bin/python
+  export MPLBACKEND=Agg
+  "$py" scripts/plot_trajectories.py "$outdir" -o "$outdir/trajectories.png"
+  "$py" scripts/plot_formation.py "$outdir" -o "$outdir/formation.png"
+  "$py" scripts/plot_potential.py "$outdir" -o "$outdir/potential.png"
+  echo "Figures: $outdir/trajectories.png, $outdir/formation.png, $outdir/potential.png"
+fi

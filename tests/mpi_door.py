@@ -1,0 +1,21 @@
+#!/usr/bin/env python3
+"""MPI behind one door: only exchange.c calls MPI functions, and only it and the ARKode
+adapter (which holds the communicator NVECTOR_PARALLEL needs) include <mpi.h>."""
+import pathlib
+import re
+import sys
+
+src = pathlib.Path(sys.argv[1])
+calls = re.compile(r"\bMPI_[A-Z][A-Za-z_]*\s*\(")
+failures = 0
+for path in sorted(list(src.glob("*.c")) + list(src.glob("*/*.c"))):
+    text = path.read_text()
+    if path.name != "exchange.c" and path.name != "integrator_arkode.c" and "<mpi.h>" in text:
+        print(f"FAIL: {path} includes <mpi.h>")
+        failures += 1
+    found = calls.findall(text)
+    if path.name != "exchange.c" and found:
+        print(f"FAIL: {path} calls {sorted(set(found))}")
+        failures += 1
+print(f"mpi_door: {0 if failures else 1} passed, {failures} failed")
+sys.exit(1 if failures else 0)

@@ -1,0 +1,125 @@
+/* Unit tests of the hand-written RK4 through the real right-hand side (run on 1 rank):
+ * order 4 on a damped oscillator with a known solution, and the seed's step coupling
+ * converging to the stage coupling as h -> 0. */
+#define _POSIX_C_SOURCE 200809L
+#include "apfsim/dynamics.h"
+#include "apfsim/exchange.h"
+#include "apfsim/integrator_rk4.h"
+
+#include "check.h"
+#include "test_util.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Integrates params with the given coupling and step count; final local state in y. */
+static void integrate(const apf_params *params, int coupling, long steps, double *y)
+{
+    potential pot;
+    formation form;
+    dynamics dyn;
+    rk4 rk;
+    potential_init(&pot, params);
+    formation_init(&form, params);
+    exchange *ex = exchange_create(params->n_robots, STATE_PER_ROBOT);
+    dynamics_init(&dyn, params, &pot, &form, ex);
+    rk4_init(&rk, STATE_PER_ROBOT * params->n_robots);
+    for (int i = 0; i < params->n_robots; ++i) {
+        y[4 * i] = params->robots[i].position[0];
+        y[4 * i + 1] = params->robots[i].position[1];
+        y[4 * i + 2] = params->robots[i].velocity[0];
+        y[4 * i + 3] = params->robots[i].velocity[1];
+    }
+    double h = (params->t_end - params->t_start) / (double)steps;
+    dynamics_gather(&dyn, y);
+    for (long n = 0; n < steps; ++n) {
+        rk4_step(&rk, &dyn, coupling, h, y);
+        dynamics_gather(&dyn, y);
+    }
+    rk4_destroy(&rk);
+    dynamics_destroy(&dyn);
+    exchange_destroy(ex);
+    formation_destroy(&form);
+    potential_destroy(&pot);
+}
+
+/* m x'' + c x' + k x = 0 with x(0) = x0, x'(0) = v0 (underdamped). */
+static void oscillator(double m, double c, double k, double x0, double v0, double t, double *x, double *v)
+{
+    double alpha = c / (2 * m), omega = sqrt(k / m - alpha * alpha);
+    double a = x0, b = (v0 + alpha * x0) / omega;
+    double e = exp(-alpha * t), cs = cos(omega * t), sn = sin(omega * t);
+    *x = e * (a * cs + b * sn);
+    *v = -alpha * *x + e * omega * (-a * sn + b * cs);
+}
+
+static void test_order(void)
+{
+    apf_params params;
+    load_config_text("simulation: { t_end = 5.0; steps = 50; };\n"
+                     "potential: { type = \"quadratic\"; target = [0.0, 0.0]; };\n"
+                     "control: { law = \"gradient\"; gain = 4.0; damping = 0.4; };\n"
+                     "robots = ( { name = \"A\"; position = [1.0, -0.5]; velocity = [0.0, 0.3]; mass = 2.0; } );\n",
+                     &params);
+    double x, vx, yy, vy;
+    oscillator(2.0, 0.4, 4.0, 1.0, 0.0, 5.0, &x, &vx);
+    oscillator(2.0, 0.4, 4.0, -0.5, 0.3, 5.0, &yy, &vy);
+    double previous = 0;
+    printf("RK4 on m x'' + c x' + k x = 0 to t = 5:\n");
+    for (long steps = 50; steps <= 800; steps *= 2) {
+        double y[4];
+        integrate(&params, COUPLING_STAGE, steps, y);
+        double error = fmax(fmax(fabs(y[0] - x), fabs(y[1] - yy)), fmax(fabs(y[2] - vx), fabs(y[3] - vy)));
+        if (previous > 0) {
+            double ratio = previous / error;
+            printf("  h = %-8g error %.3e  ratio %.2f\n", 5.0 / steps, error, ratio);
+            check(ratio > 14 && ratio < 18, "RK4 error ratio per halving ~16 (h = %g: %.2f)", 5.0 / steps, ratio);
+        } else {
+            printf("  h = %-8g error %.3e\n", 5.0 / steps, error);
+        }
+        previous = error;
+    }
+    params_destroy(&params);
+}
+
+static void test_step_converges_to_stage(void)
+{
+    apf_params params;
+    load_config_text("simulation: { t_end = 1.0; steps = 100; };\n"
+                     "potential: { type = \"quadratic\"; target = [0.0, 0.0]; };\n"
+                     "control: { law = \"gradient\"; gain = 1.0; damping = 3.0; };\n"
+                     "formation: { stiffness = 100.0; rest_length = 1.0; };\n"
+                     "robots = ( { name = \"A\"; position = [5.0, 5.0]; velocity = [0.5, 0.0]; },\n"
+                     "           { name = \"B\"; position = [6.1, 5.0]; },\n"
+                     "           { name = \"C\"; position = [5.5, 5.9]; } );\n",
+                     &params);
+    double previous = 0;
+    printf("step coupling vs stage coupling, max state difference at t = 1:\n");
+    for (long steps = 250; steps <= 4000; steps *= 2) {
+        double stage[12], step[12];
+        integrate(&params, COUPLING_STAGE, steps, stage);
+        integrate(&params, COUPLING_STEP, steps, step);
+        double difference = 0;
+        for (int i = 0; i < 12; ++i) difference = fmax(difference, fabs(stage[i] - step[i]));
+        if (previous > 0) {
+            printf("  h = %-8g difference %.3e  ratio %.2f\n", 1.0 / steps, difference, previous / difference);
+            check(previous / difference > 1.8, "the step scheme converges to the stage scheme (first order: "
+                  "ratio %.2f at h = %g)", previous / difference, 1.0 / steps);
+        } else {
+            printf("  h = %-8g difference %.3e\n", 1.0 / steps, difference);
+        }
+        previous = difference;
+    }
+    check(previous < 1e-2, "step and stage agree to 1e-2 at h = 2.5e-4 (%.3g)", previous);
+    params_destroy(&params);
+}
+
+int main(int argc, char **argv)
+{
+    if (exchange_start(&argc, &argv) != 0) return 2;
+    test_order();
+    test_step_converges_to_stage();
+    int status = check_report("test_rk4");
+    exchange_stop();
+    return status;
+}
