@@ -178,25 +178,39 @@ void potential_gradient(const potential *pot, const double q[2], double grad[2])
         analytic_gradient(pot, q, grad, true);
 }
 
-/* ln phi for comparisons: phi is positive, so ln phi orders probes as phi does. */
-static double log_phi(const potential *pot, const double q[2])
+/* A score that orders points as -phi does (larger score, smaller phi), for the probe.
+ * Navigation: phi^kappa = 1 / (1 + beta / gamma^kappa), so the score is
+ * ln beta - kappa ln gamma; beta's product is kept as mantissa and exponent (frexp), which
+ * costs two logarithms per point instead of one per obstacle. -inf outside free space,
+ * +inf at the target. */
+static double descent_score(const potential *pot, const double q[2])
 {
-    if (pot->type == POTENTIAL_QUADRATIC) {
-        double dx = q[0] - pot->target[0], dy = q[1] - pot->target[1];
-        return log(0.5 * (dx * dx + dy * dy));
+    double gx = q[0] - pot->target[0], gy = q[1] - pot->target[1];
+    double gamma = gx * gx + gy * gy;
+    if (pot->type == POTENTIAL_QUADRATIC) return -gamma;
+    double mantissa = 1;
+    int exponent = 0;
+    for (int k = 0; k < pot->n_discs; ++k) {
+        double dx, dy;
+        double beta = disc_beta(pot, k, q, &dx, &dy);
+        if (!(beta > 0)) return -HUGE_VAL;
+        int e;
+        mantissa = frexp(mantissa * beta, &e);
+        exponent += e;
     }
-    return navigation_log_phi(pot, q);
+    if (gamma == 0) return HUGE_VAL;
+    return log(mantissa) + exponent * 0.69314718055994530942 - pot->kappa * log(gamma);
 }
 
 static int probe_descent(const potential *pot, const double q[2], double direction[2])
 {
-    double best = log_phi(pot, q);
+    double best = descent_score(pot, q);
     int best_m = -1;
     for (int m = 0; m < pot->probe_directions; ++m) {
         double p[2] = {q[0] + pot->probe_radius * pot->probe_unit[2 * m],
                        q[1] + pot->probe_radius * pot->probe_unit[2 * m + 1]};
-        double value = log_phi(pot, p);
-        if (value < best) {
+        double value = descent_score(pot, p);
+        if (value > best) {
             best = value;
             best_m = m;
         }
