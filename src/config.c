@@ -868,9 +868,12 @@ void config_print_schema(FILE *stream)
             fputs(scope_title[scope], stream);
         }
         settings_describe(spec, expected, sizeof expected);
-        const char *need = spec->need == SETTING_REQUIRED ? "required"
+        bool nested = spec->scope == SCOPE_RUN && strchr(spec->key, '.') != strrchr(spec->key, '.');
+        const char *need = spec->need == SETTING_REQUIRED ? (nested ? "required in its group" : "required")
                            : spec->default_value         ? spec->default_value
-                                                         : "optional";
-        fprintf(stream, "  %-28s %-12s %s (%s)\n", spec->key, need, spec->meaning, expected);
+                                                         : "see meaning";
+        bool self_described = spec->type == SETTING_EDGES || spec->type == SETTING_GROUP_LIST;
+        fprintf(stream, "  %-28s %-12s %s%s%s%s\n", spec->key, need, spec->meaning, self_described ? "" : " (",
+                self_described ? "" : expected, self_described ? "" : ")");
     }
 }
