@@ -1,0 +1,222 @@
+#!/usr/bin/env python3
+"""Formation quality versus time: each edge's length error |r_ij| - d_ij, each robot's
+distance to the target, and the smallest clearance to the obstacles and to the workspace
+boundary.
+
+Log scales are used where the values span decades (--log auto, the default): the edge
+error is then drawn as its magnitude. Large formations are summarized (max, RMS and
+min over edges; min, mean and max over robots) instead of one line each, and a huge
+formation's edge statistics use fewer output times.
+
+    plot_formation.py OUTDIR [-o FILE.png|.pdf|.svg] [--log auto|on|off]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import apfsim_io as aio  # noqa: E402
+from plot_trajectories import subsample_rows, run_title  # noqa: E402
+
+MAX_LINES = 12       # more edges / robots than this are summarized
+# Line styles as well as colours, so that coinciding lines (a symmetric formation's
+# edges) stay distinguishable, also in greyscale.
+LINESTYLES = ("-", (0, (5, 2)), (0, (1, 1.5)), (0, (5, 1.5, 1, 1.5)))
+EDGE_BUDGET = 30_000_000   # edge evaluations for a summarized formation (times x edges)
+
+
+def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
+                     budget: int = 4_000_000) -> dict:
+    """max |e|, RMS e and min e over edges at each time, for q (T, N, 2),
+    computed a block of times at a time so that huge formations fit in memory."""
+    T, E = len(q), len(edges)
+    out = {k: np.empty(T) for k in ("max", "rms", "min")}
+    block = max(1, budget // max(E, 1))
+    for a in range(0, T, block):
+        e = aio.edge_lengths(q[a:a + block], edges) - rest
+        ae = np.abs(e)
+        out["max"][a:a + block] = np.nanmax(ae, axis=1)
+        out["rms"][a:a + block] = np.sqrt(np.nanmean(e * e, axis=1))
+        out["min"][a:a + block] = np.nanmin(e, axis=1)
+    return out
+
+
+def formation_series(run: aio.Run, max_points: int | None = None) -> dict:
+    """What the figure plots, by name: rows (T,) and t (T,) the output rows used;
+    edge_error (T, E) for up to MAX_LINES edges (else None, and edge_stats holds the
+    max/rms/min over edges, on at most EDGE_BUDGET / E output times); distance (T, N);
+    clearance_obstacles (T,) and clearance_workspace (T,), each None without obstacles /
+    a workspace."""
+    p = run.params
+    E = p.n_edges
+    if E > MAX_LINES:
+        cap = max(100, EDGE_BUDGET // E)
+        max_points = cap if not max_points or max_points <= 0 else min(max_points, cap)
+    rows = subsample_rows(len(run.t), max_points)
+    q = run.q[rows]
+    err = aio.edge_lengths(q, p.edges) - p.rest_lengths if E <= MAX_LINES else None
+    stats = edge_error_stats(q, p.edges, p.rest_lengths) if E > MAX_LINES else None
+    d = q - p.target
+    dist = np.hypot(d[..., 0], d[..., 1])
+    obs, ws = aio.clearance(p, q)
+    return dict(rows=rows, t=run.t[rows], edge_error=err, edge_stats=stats, distance=dist,
+                clearance_obstacles=obs.min(axis=(1, 2)) if obs.shape[-1] else None,
+                clearance_workspace=ws.min(axis=1) if ws is not None else None)
+
+
+def wants_log(values: np.ndarray, mode: str, decades: float = 2.0) -> bool:
+    """Log scale when asked, or (auto) when the positive values span > `decades`."""
+    if mode == "off":
+        return False
+    v = np.abs(values[np.isfinite(values)])
+    v = v[v > 0]
+    if mode == "on":
+        return v.size > 0
+    if v.size < 2:
+        return False
+    return bool(np.log10(v.max() / v.min()) > decades)
+
+
+def _palette(n):
+    return aio.robot_colors(n)
+
+
+def plot(run: aio.Run, log: str = "auto", max_points: int | None = 5000,
+         figsize=(9.0, 9.5), title: str | None = None):
+    """Make the figure; returns (fig, series) with series = formation_series(...)."""
+    import matplotlib.pyplot as plt
+
+    p = run.params
+    s = formation_series(run, max_points)
+    t = s["t"]
+    has_clearance = s["clearance_obstacles"] is not None or s["clearance_workspace"] is not None
+    n_panels = 3 if has_clearance else 2
+    fig, axes = plt.subplots(n_panels, 1, figsize=(figsize[0], figsize[1] * n_panels / 3),
+                             sharex=True, layout="constrained")
+
+    # Edge length errors.
+    ax = axes[0]
+    err, st = s["edge_error"], s["edge_stats"]
+    E = p.n_edges
+    logscale = E > 0 and wants_log(err if err is not None else
+                                   np.concatenate([st["max"], st["rms"]]), log, 2.0)
+    names = p.names
+    if E == 0:
+        ax.text(0.5, 0.5, "no formation edges", ha="center", va="center",
+                transform=ax.transAxes)
+    elif err is not None:
+        cols = _palette(E)
+        for k, (i, j) in enumerate(p.edges):
+            y = np.abs(err[:, k]) if logscale else err[:, k]
+            ax.plot(t, y, color=cols[k], lw=1.3, ls=LINESTYLES[k % len(LINESTYLES)],
+                    label=f"edge {names[i]}-{names[j]}", gid=f"edge_error:{k}")
+    else:
+        ax.plot(t, st["max"], color=aio.OKABE_ITO[1], lw=1.4,
+                label=f"max over {E} edges", gid="edge_error:max")
+        ax.plot(t, st["rms"], color=aio.OKABE_ITO[0], lw=1.4,
+                label="RMS", gid="edge_error:rms")
+        if not logscale:
+            ax.plot(t, st["min"], color=aio.OKABE_ITO[3], lw=1.0, ls="--",
+                    label="min (signed)", gid="edge_error:min")
+    if logscale:
+        ax.set_yscale("log")
+        ax.set_ylabel("|edge length error|\n| |r_ij| - d_ij |")
+    else:
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.set_ylabel("edge length error\n|r_ij| - d_ij")
+    ax.set_title("formation error")
+    if E:
+        ax.legend(fontsize=8, loc="best", ncol=2 if E > 6 else 1)
+    ax.grid(True, which="both", alpha=0.3)
+
+    # Distance to the target.
+    ax = axes[1]
+    dist = s["distance"]
+    N = dist.shape[1]
+    dlog = wants_log(dist, log, decades=1.5)
+    if N <= MAX_LINES:
+        cols = aio.robot_colors(N)
+        for i in range(N):
+            ax.plot(t, dist[:, i], color=cols[i], lw=1.3, ls=LINESTYLES[i % len(LINESTYLES)],
+                    label=f"robot {names[i]}", gid=f"distance:{i}")
+    else:
+        ax.plot(t, np.nanmax(dist, axis=1), color=aio.OKABE_ITO[1], lw=1.4,
+                label=f"max over {N} robots", gid="distance:max")
+        ax.plot(t, np.nanmean(dist, axis=1), color=aio.OKABE_ITO[0], lw=1.4,
+                label="mean", gid="distance:mean")
+        ax.plot(t, np.nanmin(dist, axis=1), color=aio.OKABE_ITO[2], lw=1.4,
+                label="min", gid="distance:min")
+    if dlog:
+        ax.set_yscale("log")
+    ax.set_ylabel("distance to target\n|q_i - q_T|")
+    ax.set_title("approach to the target")
+    ax.legend(fontsize=8, loc="best", ncol=2 if N > 6 else 1)
+    ax.grid(True, which="both", alpha=0.3)
+
+    # Smallest clearance.
+    if has_clearance:
+        ax = axes[2]
+        co, cw = s["clearance_obstacles"], s["clearance_workspace"]
+        both = np.concatenate([c for c in (co, cw) if c is not None])
+        clog = log != "off" and np.all(both[np.isfinite(both)] > 0) and \
+            wants_log(both, log, decades=1.5)
+        if co is not None:
+            ax.plot(t, co, color=aio.OKABE_ITO[0], lw=1.4,
+                    label=f"to obstacles (min over robots, {len(p.obstacles)} obstacle"
+                          f"{'s' if len(p.obstacles) != 1 else ''})",
+                    gid="clearance:obstacles")
+        if cw is not None:
+            ax.plot(t, cw, color=aio.OKABE_ITO[1], lw=1.4, ls="--",
+                    label="to workspace boundary (min over robots)",
+                    gid="clearance:workspace")
+        if clog:
+            ax.set_yscale("log")
+        else:
+            ax.axhline(0.0, color="black", lw=0.8)
+        ax.set_ylabel("smallest clearance")
+        ax.set_title("clearance (distance to the nearest boundary)")
+        ax.legend(fontsize=8, loc="best")
+        ax.grid(True, which="both", alpha=0.3)
+
+    axes[-1].set_xlabel("t")
+    fig.suptitle(title or run_title(run, "formation"))
+    return fig, s
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        description="Plot each edge's length error, each robot's distance to the target "
+                    "and the smallest obstacle clearance versus time, from an apfsim output "
+                    "directory.")
+    ap.add_argument("outdir", help="apfsim output directory (Robot*.dat and run.cfg)")
+    ap.add_argument("-o", "--output", metavar="FILE",
+                    help="image to write; format from the extension: .png, .pdf or .svg "
+                         "(default: OUTDIR/formation.png)")
+    ap.add_argument("--log", choices=("auto", "on", "off"), default="auto",
+                    help="log y scales: where values span decades (auto, default), "
+                         "always, or never")
+    ap.add_argument("--max-points", type=int, default=5000, metavar="N",
+                    help="plot at most N output times, evenly subsampled; 0 plots every row "
+                         "(default: 5000)")
+    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
+    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
+    return ap
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    out = aio.check_output(args.output or Path(args.outdir) / "formation.png")
+    run = aio.read_run(args.outdir)
+    aio.setup_matplotlib()
+    fig, _ = plot(run, log=args.log, max_points=args.max_points, title=args.title)
+    fig.savefig(out, dpi=args.dpi)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    sys.exit(aio.run_cli(main))

@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""The potential phi as a 3-D surface and a contour plot side by side (the paper's Fig. 3).
+
+The potential is evaluated from the run's own parameters (its run.cfg) or from a config
+file, over the workspace (navigation function) or the robots' bounding box grown a little
+(quadratic potential; the whole trajectories when an output directory is given). Values
+outside free space (inside obstacles, outside the workspace) are masked.
+
+    plot_potential.py OUTDIR-or-CONFIG [-o FILE.png|.pdf|.svg]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import apfsim_io as aio  # noqa: E402
+
+
+def compute_grid(params: aio.Params, run: aio.Run | None = None, n: int = 200,
+                 extent=None):
+    """(extent, X, Y, PHI): phi on an n x n grid, NaN outside free space."""
+    if extent is None:
+        extent = aio.plot_extent(params, run.q if run is not None else None)
+    X, Y, Z = aio.potential_grid(params, extent, n, outside=np.nan)
+    return extent, X, Y, Z
+
+
+def free_space_triangulation(params: aio.Params, extent, n: int):
+    """(triangulation, z) of free space for the 3-D surface: the grid points in free
+    space plus points on every boundary circle (where the navigation function is 1),
+    triangles outside free space masked, so that the surface ends cleanly at the
+    obstacles and the workspace boundary instead of in a jagged staircase."""
+    from matplotlib.tri import Triangulation
+
+    xs = np.linspace(extent[0], extent[1], n)
+    ys = np.linspace(extent[2], extent[3], n)
+    X, Y = np.meshgrid(xs, ys)
+    pts = [np.column_stack([X.ravel(), Y.ravel()])]
+    step = min(xs[1] - xs[0], ys[1] - ys[0])
+    discs = ([params.workspace] if params.workspace is not None else []) + params.obstacles
+    for d in discs:
+        k = max(16, int(2 * np.pi * d.radius / step))
+        a = np.linspace(0.0, 2 * np.pi, k, endpoint=False)
+        pts.append(d.center + d.radius * np.column_stack([np.cos(a), np.sin(a)]))
+    pts = np.concatenate(pts)
+    free = aio.free_space(params, pts[:, 0], pts[:, 1])
+    boundary = np.zeros(len(pts), dtype=bool)
+    boundary[n * n:] = True
+    # A boundary point counts when no *other* disc takes it out of free space.
+    tol = 1e-9 * max(abs(extent[1] - extent[0]), 1.0)
+    obs_c, ws_c = aio.clearance(params, pts)
+    margins = [obs_c[:, k] for k in range(obs_c.shape[1])]
+    if ws_c is not None:
+        margins.append(ws_c)
+    on_edge_ok = np.all(np.stack(margins) > -tol, axis=0) if margins else boundary
+    keep = free | (boundary & on_edge_ok)
+    pts = pts[keep]
+    z = aio.phi(params, pts[:, 0], pts[:, 1])     # apfsim's own values
+    if params.potential == "navigation":
+        z[boundary[keep]] = 1.0                     # its value on every boundary
+    tri = Triangulation(pts[:, 0], pts[:, 1])
+    cx = pts[tri.triangles, 0].mean(axis=1)
+    cy = pts[tri.triangles, 1].mean(axis=1)
+    tri.set_mask(~aio.free_space(params, cx, cy))
+    return tri, z
+
+
+def plot(params: aio.Params, run: aio.Run | None = None, grid: int = 200,
+         surface_grid: int = 100, levels: int = 25, figsize=(13.0, 5.8),
+         title: str | None = None, cmap: str = "viridis"):
+    """Make the figure; returns (fig, info) with info['X'], ['Y'], ['Z'] of the contours."""
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
+    from matplotlib.ticker import MaxNLocator
+
+    extent, X, Y, Z = compute_grid(params, run, grid)
+    _, Xs, Ys, Zs = compute_grid(params, run, surface_grid, extent)
+    finite = Z[np.isfinite(Z)]
+    if finite.size == 0:
+        raise aio.ApfsimError("the potential has no finite value over the plotted area "
+                              "(no free space there)")
+    zmin, zmax = float(finite.min()), float(finite.max())
+    if params.potential == "navigation":
+        zmin, zmax = 0.0, 1.0
+    if zmax <= zmin:
+        zmax = zmin + 1.0
+
+    fig = plt.figure(figsize=figsize, layout="constrained")
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+
+    has_discs = params.workspace is not None or bool(params.obstacles)
+    if has_discs:
+        tri, tz = free_space_triangulation(params, extent, surface_grid)
+        surf = ax3.plot_trisurf(tri, tz, cmap=cmap, vmin=zmin, vmax=zmax, linewidth=0,
+                                antialiased=False)
+    else:
+        surf = ax3.plot_surface(Xs, Ys, Zs, cmap=cmap, vmin=zmin, vmax=zmax, rstride=1,
+                                cstride=1, linewidth=0, antialiased=False)
+    surf.set_gid("surface")
+    ax3.set_xlim(extent[0], extent[1])
+    ax3.set_ylim(extent[2], extent[3])
+    ax3.set_zlim(zmin, zmax)
+    wx, wy = extent[1] - extent[0], extent[3] - extent[2]
+    ax3.set_box_aspect((wx, wy, 0.6 * max(wx, wy)))
+    ax3.set_xlabel("x")
+    ax3.set_ylabel("y")
+    ax3.set_zlabel("phi")
+    ax3.view_init(elev=30, azim=-125)
+    ax3.set_title("surface")
+
+    lv = MaxNLocator(levels).tick_values(zmin, zmax)
+    cf = ax2.contourf(X, Y, Z, levels=lv, cmap=cmap)
+    ax2.contour(X, Y, Z, levels=lv, colors="black", linewidths=0.3, alpha=0.5)
+    for ob in params.obstacles:
+        ax2.add_patch(Circle(tuple(ob.center), ob.radius, facecolor="0.55",
+                             edgecolor="black", hatch="//", linewidth=1.0))
+    if params.workspace is not None:
+        ax2.add_patch(Circle(tuple(params.workspace.center), params.workspace.radius,
+                             fill=False, edgecolor="black", linewidth=1.8))
+    ax2.plot([params.target[0]], [params.target[1]], ls="none", marker="*", ms=15,
+             mfc="#F0E442", mec="black", label="target")
+    ax2.plot(params.positions[:, 0], params.positions[:, 1], ls="none", marker="o",
+             ms=5 if params.n_robots <= 50 else 2, mfc="white", mec="black",
+             label="robots' start")
+    ax2.legend(loc="upper right", fontsize=9, framealpha=0.9)
+    ax2.set_xlim(extent[0], extent[1])
+    ax2.set_ylim(extent[2], extent[3])
+    ax2.set_aspect("equal")
+    ax2.set_xlabel("x")
+    ax2.set_ylabel("y")
+    ax2.set_title("contours" + (" (white: outside free space)" if has_discs else ""))
+    cb = fig.colorbar(cf, ax=ax2, shrink=0.85)
+    cb.set_label("phi")
+
+    if title is None:
+        what = (f"navigation function, kappa = {params.kappa:g}, "
+                f"{len(params.obstacles)} obstacle{'s' if len(params.obstacles) != 1 else ''}"
+                if params.potential == "navigation" else "quadratic potential")
+        title = f"{params.case}: potential phi ({what})"
+    fig.suptitle(title)
+    return fig, dict(extent=extent, X=X, Y=Y, Z=Z)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        description="Plot the potential phi of a run (its run.cfg) or of a config file as "
+                    "a 3-D surface and a contour plot side by side.")
+    ap.add_argument("source", metavar="OUTDIR-or-CONFIG",
+                    help="apfsim output directory, or an apfsim config file")
+    ap.add_argument("-o", "--output", metavar="FILE",
+                    help="image to write; format from the extension: .png, .pdf or .svg "
+                         "(default: OUTDIR/potential.png, or CONFIGNAME_potential.png in "
+                         "the current directory)")
+    ap.add_argument("--grid", type=int, default=300, metavar="N",
+                    help="contour grid points per axis (default: 300)")
+    ap.add_argument("--surface-grid", type=int, default=100, metavar="N",
+                    help="surface grid points per axis (default: 100)")
+    ap.add_argument("--levels", type=int, default=25, help="contour levels (default: 25)")
+    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
+    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
+    return ap
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    src = Path(args.source)
+    default = (src / "potential.png") if src.is_dir() else Path(src.stem + "_potential.png")
+    out = aio.check_output(args.output or default)
+    if args.grid < 2 or args.surface_grid < 2:
+        raise aio.ApfsimError("--grid and --surface-grid must be >= 2")
+    params, run = aio.load_params_or_run(src)
+    aio.setup_matplotlib()
+    fig, _ = plot(params, run, grid=args.grid, surface_grid=args.surface_grid,
+                  levels=args.levels, title=args.title)
+    fig.savefig(out, dpi=args.dpi)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    sys.exit(aio.run_cli(main))
