@@ -22,7 +22,8 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     dyn->states = calloc(STATE_PER_ROBOT * (size_t)dyn->n_global, sizeof *dyn->states);
     dyn->force = calloc(2 * local, sizeof *dyn->force);
     dyn->held = calloc(2 * local, sizeof *dyn->held);
-    if (!dyn->mass || !dyn->states || !dyn->force || !dyn->held) {
+    dyn->direction = calloc(STATE_PER_ROBOT * (size_t)dyn->n_global, sizeof *dyn->direction);
+    if (!dyn->mass || !dyn->states || !dyn->force || !dyn->held || !dyn->direction) {
         dynamics_destroy(dyn);
         return -1;
     }
@@ -36,6 +37,7 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->states);
     free(dyn->force);
     free(dyn->held);
+    free(dyn->direction);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -78,6 +80,58 @@ void dynamics_rhs(dynamics *dyn, const double *y_local, double *ydot_local)
     dynamics_gather(dyn, y_local);
     dynamics_derivative(dyn, ydot_local);
 }
+
+/* ------------------------------------------------------------------------------------ */
+/* The IMEX split (ARKode imex): the terms of dynamics_derivative in two parts           */
+/* ------------------------------------------------------------------------------------ */
+
+void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_local, double *ydot_local)
+{
+    for (int l = 0; l < dyn->count; ++l) {
+        const double *s = y_local + STATE_PER_ROBOT * (size_t)l;
+        double *d = ydot_local + STATE_PER_ROBOT * (size_t)l;
+        double u[2];
+        control_input(dyn, s, u);
+        d[0] = 0;
+        d[1] = 0;
+        d[2] = (u[0] - dyn->damping * s[2]) / dyn->mass[l];
+        d[3] = (u[1] - dyn->damping * s[3]) / dyn->mass[l];
+    }
+}
+
+void dynamics_rhs_stiff(dynamics *dyn, const double *y_local, double *ydot_local)
+{
+    dynamics_gather(dyn, y_local);
+    formation_forces(dyn->form, dyn->states, dyn->first, dyn->count, dyn->force);
+    for (int l = 0; l < dyn->count; ++l) {
+        const double *s = y_local + STATE_PER_ROBOT * (size_t)l;
+        double *d = ydot_local + STATE_PER_ROBOT * (size_t)l;
+        d[0] = s[2];
+        d[1] = s[3];
+        d[2] = -dyn->force[2 * l] / dyn->mass[l];
+        d[3] = -dyn->force[2 * l + 1] / dyn->mass[l];
+    }
+}
+
+void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const double *w_local,
+                                   double *jw_local)
+{
+    dynamics_gather(dyn, y_local);
+    exchange_gather(dyn->ex, w_local, dyn->direction);
+    formation_forces_derivative(dyn->form, dyn->states, dyn->direction, dyn->first, dyn->count, dyn->force);
+    for (int l = 0; l < dyn->count; ++l) {
+        const double *w = w_local + STATE_PER_ROBOT * (size_t)l;
+        double *d = jw_local + STATE_PER_ROBOT * (size_t)l;
+        d[0] = w[2];
+        d[1] = w[3];
+        d[2] = -dyn->force[2 * l] / dyn->mass[l];
+        d[3] = -dyn->force[2 * l + 1] / dyn->mass[l];
+    }
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* Step coupling                                                                         */
+/* ------------------------------------------------------------------------------------ */
 
 void dynamics_hold(dynamics *dyn)
 {

@@ -86,6 +86,33 @@ void formation_forces(const formation *form, const double *states, int first, in
     }
 }
 
+/* d(magnitude r) = (k_s dC + k_d dCd) r + magnitude dr, with dC = 2 r . dr and
+ * dCd = 2 (dr . s + r . ds), s = v_i - v_j. */
+void formation_forces_derivative(const formation *form, const double *states, const double *dstates,
+                                 int first, int count, double *dforce)
+{
+    const double ks = form->stiffness, kd = form->damping;
+    for (int local = 0; local < count; ++local) {
+        int i = first + local;
+        const double *si = states + 4 * (size_t)i, *dsi = dstates + 4 * (size_t)i;
+        double fx = 0, fy = 0;
+        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
+            int j = form->incident_other[slot];
+            const double *sj = states + 4 * (size_t)j, *dsj = dstates + 4 * (size_t)j;
+            double d = form->rest_length[form->incident_edge[slot]];
+            double rx = si[0] - sj[0], ry = si[1] - sj[1], sx = si[2] - sj[2], sy = si[3] - sj[3];
+            double drx = dsi[0] - dsj[0], dry = dsi[1] - dsj[1], dsx = dsi[2] - dsj[2], dsy = dsi[3] - dsj[3];
+            double magnitude = ks * (rx * rx + ry * ry - d * d) + kd * 2 * (rx * sx + ry * sy);
+            double dmagnitude =
+                ks * 2 * (rx * drx + ry * dry) + kd * 2 * (drx * sx + dry * sy + rx * dsx + ry * dsy);
+            fx += dmagnitude * rx + magnitude * drx;
+            fy += dmagnitude * ry + magnitude * dry;
+        }
+        dforce[2 * local] = fx;
+        dforce[2 * local + 1] = fy;
+    }
+}
+
 double formation_edge_error(const formation *form, const double *states, int e)
 {
     const double *si = states + 4 * (size_t)form->edges[e][0];

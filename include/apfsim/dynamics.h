@@ -27,6 +27,7 @@ typedef struct dynamics {
     double *states;      /* 4 n_global: every robot's state after the last gather; owned */
     double *force;       /* 2 count: scratch for the formation forces; owned */
     double *held;        /* 2 count: u_i - f_i at the last sample (step coupling); owned */
+    double *direction;   /* 4 n_global: a gathered Jacobian-vector direction (IMEX); owned */
     long evaluations;    /* right-hand side evaluations (of the local block) */
 } dynamics;
 
@@ -40,6 +41,20 @@ void dynamics_gather(dynamics *dyn, const double *y_local);
 void dynamics_derivative(dynamics *dyn, double *ydot_local);
 /* Gather, then derivative: the stage-coupled right-hand side. */
 void dynamics_rhs(dynamics *dyn, const double *y_local, double *ydot_local);
+
+/* The IMEX split (ARKode, arkode.imex = true): dynamics_rhs = nonstiff + stiff, term by
+ * term. The stiff part is the formation's mechanics: the springs f_i AND the kinematics
+ * dq_i/dt = v_i, because the stiff oscillation runs through both (with dq/dt = v explicit,
+ * the implicit stage solve would be explicit in q and the step limit would stay).
+ * Neither counts in dyn->evaluations (ARKode counts its own calls). */
+/* Non-stiff: dq_i/dt = 0, m_i dv_i/dt = u_i - c v_i. Local robots only: no communication. */
+void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_local, double *ydot_local);
+/* Stiff: dq_i/dt = v_i, m_i dv_i/dt = -f_i. Gathers first (one collective call: all ranks). */
+void dynamics_rhs_stiff(dynamics *dyn, const double *y_local, double *ydot_local);
+/* The stiff part's Jacobian at y_local times w_local, exact: gathers both (two collective
+ * calls: all ranks). For ARKode's Newton-Krylov solve. */
+void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const double *w_local,
+                                   double *jw_local);
 
 /* Step coupling: samples u_i - f_i from dyn->states and holds them ... */
 void dynamics_hold(dynamics *dyn);

@@ -28,6 +28,12 @@ void formation_destroy(formation *form);
  * summed in edge order, so the result does not depend on which robots are local. */
 void formation_forces(const formation *form, const double *states, int first, int count, double *force);
 
+/* The derivative of formation_forces along a change dstates of every robot's state (same
+ * layout): dforce = (d f / d states) dstates for the local robots, exact (f is a
+ * polynomial in the states). For Jacobian-vector products (ARKode IMEX). */
+void formation_forces_derivative(const formation *form, const double *states, const double *dstates,
+                                 int first, int count, double *dforce);
+
 /* |r_ij| - d_ij of edge e. */
 double formation_edge_error(const formation *form, const double *states, int e);
 
