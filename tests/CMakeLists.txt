@@ -17,6 +17,7 @@ else()
   set(APFSIM_VENV_PYTHON ${Python3_EXECUTABLE})
 endif()
 set(APFSIM_TEST_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
+set(APFSIM_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}) # the functions below also serve tests/*/
 
 # apfsim_mpi_test(NAME RANKS ARGS...): runs apfsim on RANKS ranks.
 function(apfsim_mpi_test name ranks)
@@ -38,7 +39,7 @@ function(apfsim_failure_test name ranks expect)
     list(APPEND extra --status ${F_STATUS})
   endif()
   add_test(NAME ${name}
-           COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/expect_failure.py --expect ${expect} ${extra}
+           COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/expect_failure.py --expect ${expect} ${extra}
                    -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
                    ${F_ARGS}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

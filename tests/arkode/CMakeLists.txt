@@ -1,15 +1,6 @@
 # Tests of the SUNDIALS ARKode integrator (issue 3; docs/integrators.md), all labelled
 # "arkode". Included from tests/CMakeLists.txt, whose APFSIM_MPI_ENV, APFSIM_MPIRUN,
-# APFSIM_TEST_OUT, APFSIM_VENV_PYTHON and tests/expect_failure.py it uses.
-if(NOT DEFINED APFSIM_MPI_ENV)
-  set(APFSIM_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
-endif()
-if(NOT DEFINED APFSIM_MPIRUN)
-  set(APFSIM_MPIRUN ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})
-endif()
-if(NOT DEFINED APFSIM_TEST_OUT)
-  set(APFSIM_TEST_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
-endif()
+# APFSIM_TEST_OUT, APFSIM_VENV_PYTHON, apfsim_mpi_test and apfsim_failure_test it uses.
 set(arkode_out ${APFSIM_TEST_OUT}/arkode)
 set(references ${PROJECT_SOURCE_DIR}/tests/reference)
 
@@ -25,12 +16,11 @@ function(arkode_test name ranks)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120 LABELS arkode)
 endfunction()
 
-# arkode_apfsim(NAME RANKS ARGS...): apfsim on RANKS ranks, from the repository root.
+# arkode_apfsim(NAME RANKS ARGS...): apfsim on RANKS ranks (tests/CMakeLists.txt's
+# apfsim_mpi_test), labelled arkode.
 function(arkode_apfsim name ranks)
-  add_test(NAME ${name}
-           COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${ARGN}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120 LABELS arkode)
+  apfsim_mpi_test(${name} ${ranks} ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS arkode)
 endfunction()
 
 # ---------------------------------------------------------------------------------------
@@ -121,40 +111,33 @@ set_tests_properties(arkode_stiff_imex_run PROPERTIES PASS_REGULAR_EXPRESSION
 # ---------------------------------------------------------------------------------------
 # Refused: each with its message, on 2 ranks (both must stop)
 # ---------------------------------------------------------------------------------------
-# arkode_failure_test(NAME RANKS EXPECT_REGEX ARGS...): apfsim must exit with status 1
-# and a message matching EXPECT_REGEX (tests/expect_failure.py checks both).
+# arkode_failure_test(NAME RANKS EXPECT_REGEX STATUS N ARGS ...): apfsim must exit with
+# status N and a message matching EXPECT_REGEX (apfsim_failure_test), labelled arkode.
 function(arkode_failure_test name ranks expect)
-  cmake_parse_arguments(PARSE_ARGV 3 F "" "STATUS" "ARGS")
-  add_test(NAME ${name}
-           COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/expect_failure.py --expect ${expect}
-                   --status ${F_STATUS} -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim>
-                   ${MPIEXEC_POSTFLAGS} ${F_ARGS}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120 LABELS arkode)
+  apfsim_failure_test(${name} ${ranks} "${expect}" ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS arkode)
 endfunction()
 
-if(DEFINED APFSIM_VENV_PYTHON AND EXISTS ${PROJECT_SOURCE_DIR}/tests/expect_failure.py)
-  set(case2 configs/case2_navigation.cfg)
-  arkode_failure_test(arkode_bad_step_coupling 2 "simulation\\.coupling: \"step\" is the hand-written RK4's" STATUS 1
-                      ARGS ${case2} --set simulation.integrator=arkode --set simulation.coupling=step)
-  arkode_failure_test(arkode_bad_adaptive_rk4 2 "arkode\\.adaptive: \"rk4\" has no embedded error estimate" STATUS 1
-                      ARGS ${case2} --set simulation.integrator=arkode --set arkode.adaptive=true)
-  arkode_failure_test(arkode_bad_adaptive_no_embedding 2
-                      "arkode\\.adaptive: \"ARKODE_KNOTH_WOLKE_3_3\" has no embedded error estimate" STATUS 1
-                      ARGS ${case2} --set simulation.integrator=arkode --set arkode.adaptive=true
-                           --set arkode.method=ARKODE_KNOTH_WOLKE_3_3)
-  arkode_failure_test(arkode_bad_rtol_zero 2 "arkode\\.rtol: expected a number > 0, got 0" STATUS 1
-                      ARGS ${case2} --set simulation.integrator=arkode --set arkode.rtol=0)
-  arkode_failure_test(arkode_bad_rtol_negative 2 "arkode\\.rtol: expected a number > 0, got -1e-08" STATUS 1
-                      ARGS ${case2} --set simulation.integrator=arkode --set arkode.rtol=-1e-8)
-  arkode_failure_test(arkode_bad_unknown_method 2
-                      "arkode\\.method: unknown method \"DORMAND_PRINCE\": expected one of \"rk4\", .*\"ARKODE_DORMAND_PRINCE_7_4_5\""
-                      STATUS 1 ARGS ${case2} --set simulation.integrator=arkode --set arkode.method=DORMAND_PRINCE)
-  arkode_failure_test(arkode_bad_imex_method 2
-                      "arkode\\.method: \"rk4\" is not the explicit half of an ARK IMEX pair.*\"ARKODE_ARK436L2SA_ERK_6_3_4\""
-                      STATUS 1 ARGS ${case2} --set simulation.integrator=arkode --set arkode.imex=true)
-  # the stiff case with explicit RK4 at IMEX's step: a clear error, not garbage
-  arkode_failure_test(arkode_stiff_rk4_unstable 3 "non-finite state|left the workspace|hit obstacle" STATUS 1
-                      ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4
-                           -o ${arkode_out}/stiff_rk4)
-endif()
+set(case2 configs/case2_navigation.cfg)
+arkode_failure_test(arkode_bad_step_coupling 2 "simulation\\.coupling: \"step\" is the hand-written RK4's" STATUS 1
+                    ARGS ${case2} --set simulation.integrator=arkode --set simulation.coupling=step)
+arkode_failure_test(arkode_bad_adaptive_rk4 2 "arkode\\.adaptive: \"rk4\" has no embedded error estimate" STATUS 1
+                    ARGS ${case2} --set simulation.integrator=arkode --set arkode.adaptive=true)
+arkode_failure_test(arkode_bad_adaptive_no_embedding 2
+                    "arkode\\.adaptive: \"ARKODE_KNOTH_WOLKE_3_3\" has no embedded error estimate" STATUS 1
+                    ARGS ${case2} --set simulation.integrator=arkode --set arkode.adaptive=true
+                         --set arkode.method=ARKODE_KNOTH_WOLKE_3_3)
+arkode_failure_test(arkode_bad_rtol_zero 2 "arkode\\.rtol: expected a number > 0, got 0" STATUS 1
+                    ARGS ${case2} --set simulation.integrator=arkode --set arkode.rtol=0)
+arkode_failure_test(arkode_bad_rtol_negative 2 "arkode\\.rtol: expected a number > 0, got -1e-08" STATUS 1
+                    ARGS ${case2} --set simulation.integrator=arkode --set arkode.rtol=-1e-8)
+arkode_failure_test(arkode_bad_unknown_method 2
+                    "arkode\\.method: unknown method \"DORMAND_PRINCE\": expected one of \"rk4\", .*\"ARKODE_DORMAND_PRINCE_7_4_5\""
+                    STATUS 1 ARGS ${case2} --set simulation.integrator=arkode --set arkode.method=DORMAND_PRINCE)
+arkode_failure_test(arkode_bad_imex_method 2
+                    "arkode\\.method: \"rk4\" is not the explicit half of an ARK IMEX pair.*\"ARKODE_ARK436L2SA_ERK_6_3_4\""
+                    STATUS 1 ARGS ${case2} --set simulation.integrator=arkode --set arkode.imex=true)
+# the stiff case with explicit RK4 at IMEX's step: a clear error, not garbage
+arkode_failure_test(arkode_stiff_rk4_unstable 3 "non-finite state|left the workspace|hit obstacle" STATUS 1
+                    ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4
+                         -o ${arkode_out}/stiff_rk4)
