@@ -435,6 +435,41 @@ static void check_required(parse_context *ctx)
 /* --set overrides                                                                       */
 /* ------------------------------------------------------------------------------------ */
 
+/* A key of one list item, "robots[1].mass" or libconfig's "robots.[1].mass" (likewise
+ * potential.obstacles): its spec and the item. Returns 1 found, 0 not such a key, -1 an
+ * index out of range (reported). */
+static int find_list_item(parse_context *ctx, const char *key, const setting_spec **spec, void **base)
+{
+    static const struct {
+        const char *list;
+        setting_scope scope;
+    } lists[] = {{"robots", SCOPE_ROBOT}, {"potential.obstacles", SCOPE_OBSTACLE}};
+    for (size_t i = 0; i < sizeof lists / sizeof lists[0]; ++i) {
+        size_t length = strlen(lists[i].list);
+        if (strncmp(key, lists[i].list, length) != 0) continue;
+        const char *p = key + length;
+        if (*p == '.') ++p;
+        if (*p != '[') continue;
+        char *end;
+        long index = strtol(p + 1, &end, 10);
+        if (end == p + 1 || *end != ']' || end[1] != '.') continue;
+        const setting_spec *item_spec = settings_find(end + 2, lists[i].scope);
+        if (!item_spec) continue;
+        apf_params *params = ctx->params;
+        bool robots = lists[i].scope == SCOPE_ROBOT;
+        long count = robots ? params->n_robots : params->n_obstacles;
+        if (index < 0 || index >= count) {
+            diagnostics_add(ctx->diag, "--set %s: no item [%ld] in %s (it has %ld, numbered from 0)", key, index,
+                            lists[i].list, count);
+            return -1;
+        }
+        *spec = item_spec;
+        *base = robots ? (void *)&params->robots[index] : (void *)&params->obstacles[index];
+        return 1;
+    }
+    return 0;
+}
+
 static void apply_override(parse_context *ctx, const char *override)
 {
     const char *equals = strchr(override, '=');
@@ -446,6 +481,11 @@ static void apply_override(parse_context *ctx, const char *override)
     snprintf(key, sizeof key, "%.*s", (int)(equals - override), override);
     const char *text = equals + 1;
     const setting_spec *spec = settings_find(key, SCOPE_RUN);
+    void *base = ctx->params;
+    if (!spec) {
+        int found = find_list_item(ctx, key, &spec, &base);
+        if (found < 0) return; /* reported */
+    }
     if (!spec || spec->type == SETTING_GROUP_LIST) {
         diagnostics_add(ctx->diag, "--set %s: unknown setting (scalar settings only; see --help)", key);
         return;
@@ -476,7 +516,7 @@ static void apply_override(parse_context *ctx, const char *override)
     ctx->no_lines = true;
     if (!value)
         report(ctx, 0, key, "cannot read the value \"%s\"", text);
-    else if (assign_value(ctx, spec, value, ctx->params, key)) {
+    else if (assign_value(ctx, spec, value, base, key) && spec->scope == SCOPE_RUN) {
         ctx->seen[spec_index(spec)] = true;
         ctx->seen_line[spec_index(spec)] = 0;
         /* steps and dt are two ways of saying one thing: the later one wins */

@@ -142,6 +142,8 @@ apfsim_failure_test(bad_set_unknown_key 2 "--set simulation\\.stpes: unknown set
                     ARGS --set simulation.stpes=10 configs/case2_navigation.cfg)
 apfsim_failure_test(bad_set_value 2 "--set: simulation\\.steps: expected a whole number >= 1, got -3" STATUS 1
                     ARGS --set simulation.steps=-3 configs/case2_navigation.cfg)
+apfsim_failure_test(bad_set_item_range 1 "--set robots\\[3\\]\\.mass: no item \\[3\\] in robots" STATUS 1
+                    ARGS --set robots[3].mass=2 configs/case2_navigation.cfg)
 apfsim_failure_test(bad_set_no_equals 1 "--set simulation\\.steps: expected KEY=VALUE" STATUS 1
                     ARGS --set simulation.steps configs/case2_navigation.cfg)
 apfsim_failure_test(cli_no_config 2 "expected a CONFIG file" STATUS 2 ARGS -q)
@@ -169,6 +171,11 @@ set_tests_properties(cli_help PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}"
 add_test(NAME cli_version COMMAND $<TARGET_FILE:apfsim> --version)
 set_tests_properties(cli_version PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}"
                      PASS_REGULAR_EXPRESSION "^apfsim ${PROJECT_VERSION}")
+add_test(NAME cli_set_list_items COMMAND $<TARGET_FILE:apfsim> --check configs/case2_navigation.cfg
+         --set robots[1].mass=2.5 --set potential.obstacles.[0].radius=1.25 --set simulation.steps=32000
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_set_list_items PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" PASS_REGULAR_EXPRESSION
+  "steps = 32000;.*radius = 1\\.25;.*name = \"B\"; position = \\[-2\\.0, -3\\.0\\]; velocity = \\[0\\.0, 0\\.0\\]; mass = 2\\.5;")
 add_test(NAME cli_check_roundtrip
          COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_roundtrip.py $<TARGET_FILE:apfsim>
                  ${PROJECT_SOURCE_DIR}/configs ${CMAKE_CURRENT_BINARY_DIR}/roundtrip
