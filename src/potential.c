@@ -139,7 +139,7 @@ static void analytic_gradient(const potential *pot, const double q[2], double gr
         double sign = (pot->has_workspace && k == 0) ? -2.0 : 2.0;
         sx += sign * dx / beta;
         sy += sign * dy / beta;
-        log_beta += log(beta);
+        if (magnitude) log_beta += log(beta); /* the direction needs no logarithms */
     }
     double gamma = gx * gx + gy * gy;
     double c = gamma / pot->kappa;
