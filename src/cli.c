@@ -24,7 +24,8 @@ void cli_print_usage(FILE *stream)
           "  -o, --output DIR     write the results to DIR (overrides simulation.output_dir)\n"
           "  -s, --set KEY=VALUE  override one setting of CONFIG, e.g. --set simulation.steps=32000\n"
           "                       (repeatable; strings may be given bare: --set control.law=gradient;\n"
-          "                       list items by index: --set robots[1].mass=2, potential.obstacles[0].radius=1)\n"
+          "                       list items by index: --set robots[1].mass=2, "
+          "potential.obstacles[0].radius=1)\n"
           "  -c, --check          validate CONFIG, print the resolved settings, run nothing\n"
           "  -q, --quiet          no progress and no summary (errors are still printed)\n"
           "  -h, --help           this text\n"
@@ -43,20 +44,30 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
     memset(options, 0, sizeof *options);
     options->overrides = calloc((size_t)argc + 1, sizeof *options->overrides);
     if (!options->overrides) return CLI_USAGE_ERROR;
-    static const struct option long_options[] = {
-        {"output", required_argument, NULL, 'o'}, {"set", required_argument, NULL, 's'},
-        {"check", no_argument, NULL, 'c'},        {"quiet", no_argument, NULL, 'q'},
-        {"help", no_argument, NULL, 'h'},         {"version", no_argument, NULL, 'V'},
-        {NULL, 0, NULL, 0}};
+    static const struct option long_options[] = {{"output", required_argument, NULL, 'o'},
+                                                 {"set", required_argument, NULL, 's'},
+                                                 {"check", no_argument, NULL, 'c'},
+                                                 {"quiet", no_argument, NULL, 'q'},
+                                                 {"help", no_argument, NULL, 'h'},
+                                                 {"version", no_argument, NULL, 'V'},
+                                                 {NULL, 0, NULL, 0}};
     opterr = 0;
     optind = 1;
     int option;
     while ((option = getopt_long(argc, argv, ":o:s:cqhV", long_options, NULL)) != -1) {
         switch (option) {
-        case 'o': options->output_dir = optarg; break;
-        case 's': options->overrides[options->n_overrides++] = optarg; break;
-        case 'c': options->check = true; break;
-        case 'q': options->quiet = true; break;
+        case 'o':
+            options->output_dir = optarg;
+            break;
+        case 's':
+            options->overrides[options->n_overrides++] = optarg;
+            break;
+        case 'c':
+            options->check = true;
+            break;
+        case 'q':
+            options->quiet = true;
+            break;
         case 'h':
             if (speak) cli_print_usage(stdout);
             return CLI_DONE;
@@ -64,7 +75,8 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
             if (speak) printf("apfsim %s\n", APFSIM_VERSION);
             return CLI_DONE;
         case ':':
-            if (speak) fprintf(stderr, "apfsim: option %s needs a value (see apfsim --help)\n", argv[optind - 1]);
+            if (speak)
+                fprintf(stderr, "apfsim: option %s needs a value (see apfsim --help)\n", argv[optind - 1]);
             return CLI_USAGE_ERROR;
         default:
             if (speak) fprintf(stderr, "apfsim: unknown option %s (see apfsim --help)\n", argv[optind - 1]);

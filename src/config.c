@@ -22,15 +22,15 @@ typedef struct edge_names {
 
 /* What one parse has seen so far. */
 typedef struct parse_context {
-    const char *source;        /* the file name, or "--set" */
-    bool no_lines;             /* --set values: their scratch line numbers mean nothing */
+    const char *source; /* the file name, or "--set" */
+    bool no_lines;      /* --set values: their scratch line numbers mean nothing */
     diagnostics *diag;
     apf_params *params;
-    bool seen[64];             /* per RUN-scope spec: given by the file or --set */
+    bool seen[64]; /* per RUN-scope spec: given by the file or --set */
     int seen_line[64];
     char present_groups[MAX_PRESENT_GROUPS][KEY_MAX];
     int n_present_groups;
-    edge_names *edges;         /* formation.edges as names, resolved after robots */
+    edge_names *edges; /* formation.edges as names, resolved after robots */
     int n_edges;
     int edges_line;
 } parse_context;
@@ -68,13 +68,27 @@ static void describe_value(const config_setting_t *setting, char *buffer, size_t
     case CONFIG_TYPE_INT64:
         snprintf(buffer, size, "%lld", config_setting_get_int64(setting));
         break;
-    case CONFIG_TYPE_FLOAT: snprintf(buffer, size, "%.17g", config_setting_get_float(setting)); break;
-    case CONFIG_TYPE_STRING: snprintf(buffer, size, "\"%s\"", config_setting_get_string(setting)); break;
-    case CONFIG_TYPE_BOOL: snprintf(buffer, size, "%s", config_setting_get_bool(setting) ? "true" : "false"); break;
-    case CONFIG_TYPE_ARRAY: snprintf(buffer, size, "an array of %d", config_setting_length(setting)); break;
-    case CONFIG_TYPE_LIST: snprintf(buffer, size, "a list of %d", config_setting_length(setting)); break;
-    case CONFIG_TYPE_GROUP: snprintf(buffer, size, "a group"); break;
-    default: snprintf(buffer, size, "nothing"); break;
+    case CONFIG_TYPE_FLOAT:
+        snprintf(buffer, size, "%.17g", config_setting_get_float(setting));
+        break;
+    case CONFIG_TYPE_STRING:
+        snprintf(buffer, size, "\"%s\"", config_setting_get_string(setting));
+        break;
+    case CONFIG_TYPE_BOOL:
+        snprintf(buffer, size, "%s", config_setting_get_bool(setting) ? "true" : "false");
+        break;
+    case CONFIG_TYPE_ARRAY:
+        snprintf(buffer, size, "an array of %d", config_setting_length(setting));
+        break;
+    case CONFIG_TYPE_LIST:
+        snprintf(buffer, size, "a list of %d", config_setting_length(setting));
+        break;
+    case CONFIG_TYPE_GROUP:
+        snprintf(buffer, size, "a group");
+        break;
+    default:
+        snprintf(buffer, size, "nothing");
+        break;
     }
 }
 
@@ -99,9 +113,8 @@ static bool is_number(const config_setting_t *setting)
 
 static double number_of(const config_setting_t *setting)
 {
-    return config_setting_type(setting) == CONFIG_TYPE_FLOAT
-               ? config_setting_get_float(setting)
-               : (double)config_setting_get_int64(setting);
+    return config_setting_type(setting) == CONFIG_TYPE_FLOAT ? config_setting_get_float(setting)
+                                                             : (double)config_setting_get_int64(setting);
 }
 
 static bool in_bounds(const setting_spec *spec, double value)
@@ -118,8 +131,7 @@ static bool name_is_safe(const char *name)
 }
 
 static void parse_group(parse_context *ctx, const config_setting_t *group, const char *spec_prefix,
-                        const char *display_prefix, setting_scope scope, void *base,
-                        bool *item_seen);
+                        const char *display_prefix, setting_scope scope, void *base, bool *item_seen);
 static void apply_defaults(parse_context *ctx, setting_scope scope, void *base);
 
 static void assign_edges(parse_context *ctx, const config_setting_t *setting, const char *key,
@@ -282,8 +294,12 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
         params->rest_length = number_of(setting);
         return true;
     }
-    case SETTING_EDGES: assign_edges(ctx, setting, key, spec); return true;
-    case SETTING_GROUP_LIST: assign_group_list(ctx, setting, key, spec); return true;
+    case SETTING_EDGES:
+        assign_edges(ctx, setting, key, spec);
+        return true;
+    case SETTING_GROUP_LIST:
+        assign_group_list(ctx, setting, key, spec);
+        return true;
     }
     report_expected(ctx, setting, key, spec);
     return false;
@@ -359,8 +375,7 @@ static void known_keys(const char *prefix, setting_scope scope, char *buffer, si
 }
 
 static void parse_group(parse_context *ctx, const config_setting_t *group, const char *spec_prefix,
-                        const char *display_prefix, setting_scope scope, void *base,
-                        bool *item_seen)
+                        const char *display_prefix, setting_scope scope, void *base, bool *item_seen)
 {
     int n = config_setting_length(group);
     for (int i = 0; i < n; ++i) {
@@ -459,8 +474,8 @@ static int find_list_item(parse_context *ctx, const char *key, const setting_spe
         bool robots = lists[i].scope == SCOPE_ROBOT;
         long count = robots ? params->n_robots : params->n_obstacles;
         if (index < 0 || index >= count) {
-            diagnostics_add(ctx->diag, "--set %s: no item [%ld] in %s (it has %ld, numbered from 0)", key, index,
-                            lists[i].list, count);
+            diagnostics_add(ctx->diag, "--set %s: no item [%ld] in %s (it has %ld, numbered from 0)", key,
+                            index, lists[i].list, count);
             return -1;
         }
         *spec = item_spec;
@@ -520,9 +535,10 @@ static void apply_override(parse_context *ctx, const char *override)
         ctx->seen[spec_index(spec)] = true;
         ctx->seen_line[spec_index(spec)] = 0;
         /* steps and dt are two ways of saying one thing: the later one wins */
-        const setting_spec *twin = strcmp(key, "simulation.steps") == 0 ? settings_find("simulation.dt", SCOPE_RUN)
-                                   : strcmp(key, "simulation.dt") == 0  ? settings_find("simulation.steps", SCOPE_RUN)
-                                                                         : NULL;
+        const setting_spec *twin =
+            strcmp(key, "simulation.steps") == 0 ? settings_find("simulation.dt", SCOPE_RUN)
+            : strcmp(key, "simulation.dt") == 0  ? settings_find("simulation.steps", SCOPE_RUN)
+                                                 : NULL;
         if (twin) ctx->seen[spec_index(twin)] = false;
         const char *dot = strrchr(key, '.');
         if (dot && dot != strchr(key, '.')) {
@@ -597,7 +613,8 @@ static void check_robots(parse_context *ctx)
                    robot->name);
         for (int j = 0; j < i; ++j)
             if (strcmp(p->robots[j].name, robot->name) == 0)
-                report(ctx, robot->line, key, "duplicate robot name \"%s\" (also robots[%d])", robot->name, j);
+                report(ctx, robot->line, key, "duplicate robot name \"%s\" (also robots[%d])", robot->name,
+                       j);
     }
 }
 
@@ -676,15 +693,17 @@ static void check_free_space(parse_context *ctx)
         describe_region(p, region, where, sizeof where);
         char key[KEY_MAX];
         snprintf(key, sizeof key, "robots[%d].position", i);
-        report(ctx, p->robots[i].line, key, "robot \"%s\" starts at (%g, %g), %s: expected a position in free space",
-               p->robots[i].name, p->robots[i].position[0], p->robots[i].position[1], where);
+        report(ctx, p->robots[i].line, key,
+               "robot \"%s\" starts at (%g, %g), %s: expected a position in free space", p->robots[i].name,
+               p->robots[i].position[0], p->robots[i].position[1], where);
     }
     if (p->potential_type == POTENTIAL_NAVIGATION) {
         int region = potential_locate_params(p, p->target);
         if (region >= 0) {
             describe_region(p, region, where, sizeof where);
             report(ctx, seen_line(ctx, "potential.target"), "potential.target",
-                   "the target (%g, %g) is %s: expected a point in free space", p->target[0], p->target[1], where);
+                   "the target (%g, %g) is %s: expected a point in free space", p->target[0], p->target[1],
+                   where);
         }
     }
 }
@@ -732,7 +751,8 @@ int config_load(const char *path, const char *const *overrides, int n_overrides,
         return -1;
     }
     parse_group(&ctx, config_root_setting(&file), NULL, NULL, SCOPE_RUN, params, NULL);
-    for (int i = 0; i < n_overrides; ++i) apply_override(&ctx, overrides[i]);
+    for (int i = 0; i < n_overrides; ++i)
+        apply_override(&ctx, overrides[i]);
 
     check_required(&ctx);
     check_time(&ctx);
@@ -797,8 +817,12 @@ static void write_value(FILE *stream, const setting_spec *spec, const void *base
         format_double(*(const double *)field, number, sizeof number);
         fputs(number, stream);
         break;
-    case SETTING_INT: fprintf(stream, "%ld", *(const long *)field); break;
-    case SETTING_BOOL: fputs(*(const bool *)field ? "true" : "false", stream); break;
+    case SETTING_INT:
+        fprintf(stream, "%ld", *(const long *)field);
+        break;
+    case SETTING_BOOL:
+        fputs(*(const bool *)field ? "true" : "false", stream);
+        break;
     case SETTING_STRING: {
         fputc('"', stream);
         for (const char *p = field; *p; ++p) {
@@ -809,7 +833,8 @@ static void write_value(FILE *stream, const setting_spec *spec, const void *base
         break;
     }
     case SETTING_CHOICE:
-        fprintf(stream, "\"%s\"", settings_choice_name(spec->choices, *(const int *)field, name, sizeof name));
+        fprintf(stream, "\"%s\"",
+                settings_choice_name(spec->choices, *(const int *)field, name, sizeof name));
         break;
     case SETTING_VEC2:
         format_double(((const double *)field)[0], number, sizeof number);
@@ -863,7 +888,8 @@ static int common_depth(const char *a, const char *b, int max_depth)
 static int depth_of(const char *key)
 {
     int depth = 0;
-    for (const char *p = key; *p; ++p) depth += *p == '.';
+    for (const char *p = key; *p; ++p)
+        depth += *p == '.';
     return depth;
 }
 
@@ -879,7 +905,8 @@ void config_write_resolved(FILE *stream, const apf_params *params)
         if (strncmp(spec->key, "potential.workspace.", 20) == 0 && !params->has_workspace) continue;
         int depth = depth_of(spec->key);
         int keep = common_depth(open, spec->key, open_depth < depth ? open_depth : depth);
-        for (int d = open_depth; d > keep; --d) fprintf(stream, "%*s};\n", 2 * (d - 1), "");
+        for (int d = open_depth; d > keep; --d)
+            fprintf(stream, "%*s};\n", 2 * (d - 1), "");
         const char *p = spec->key;
         for (int d = 0; d < depth; ++d) {
             size_t length = strcspn(p, ".");
@@ -892,7 +919,8 @@ void config_write_resolved(FILE *stream, const apf_params *params)
         open = spec->key;
         open_depth = depth;
     }
-    for (int d = open_depth; d > 0; --d) fprintf(stream, "%*s};\n", 2 * (d - 1), "");
+    for (int d = open_depth; d > 0; --d)
+        fprintf(stream, "%*s};\n", 2 * (d - 1), "");
 }
 
 void config_print_schema(FILE *stream)
@@ -910,10 +938,10 @@ void config_print_schema(FILE *stream)
         settings_describe(spec, expected, sizeof expected);
         bool nested = spec->scope == SCOPE_RUN && strchr(spec->key, '.') != strrchr(spec->key, '.');
         const char *need = spec->need == SETTING_REQUIRED ? (nested ? "required in its group" : "required")
-                           : spec->default_value         ? spec->default_value
-                                                         : "see meaning";
+                           : spec->default_value          ? spec->default_value
+                                                          : "see meaning";
         bool self_described = spec->type == SETTING_EDGES || spec->type == SETTING_GROUP_LIST;
-        fprintf(stream, "  %-28s %-12s %s%s%s%s\n", spec->key, need, spec->meaning, self_described ? "" : " (",
-                self_described ? "" : expected, self_described ? "" : ")");
+        fprintf(stream, "  %-28s %-12s %s%s%s%s\n", spec->key, need, spec->meaning,
+                self_described ? "" : " (", self_described ? "" : expected, self_described ? "" : ")");
     }
 }

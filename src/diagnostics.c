@@ -9,7 +9,8 @@ void diagnostics_init(diagnostics *diag) { memset(diag, 0, sizeof *diag); }
 
 void diagnostics_destroy(diagnostics *diag)
 {
-    for (int i = 0; i < diag->count; ++i) free(diag->messages[i]);
+    for (int i = 0; i < diag->count; ++i)
+        free(diag->messages[i]);
     free(diag->messages);
     memset(diag, 0, sizeof *diag);
 }
@@ -39,5 +40,6 @@ void diagnostics_add(diagnostics *diag, const char *format, ...)
 
 void diagnostics_print(const diagnostics *diag, FILE *stream)
 {
-    for (int i = 0; i < diag->count; ++i) fprintf(stream, "apfsim: error: %s\n", diag->messages[i]);
+    for (int i = 0; i < diag->count; ++i)
+        fprintf(stream, "apfsim: error: %s\n", diag->messages[i]);
 }

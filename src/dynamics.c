@@ -27,7 +27,8 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
         dynamics_destroy(dyn);
         return -1;
     }
-    for (int l = 0; l < dyn->count; ++l) dyn->mass[l] = params->robots[dyn->first + l].mass;
+    for (int l = 0; l < dyn->count; ++l)
+        dyn->mass[l] = params->robots[dyn->first + l].mass;
     return 0;
 }
 

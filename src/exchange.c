@@ -7,16 +7,13 @@
 struct exchange {
     int n_global;
     int values_per_robot;
-    int first, count;       /* this rank's robots */
-    bool equal_blocks;      /* every rank holds the same number: MPI_Allgather */
-    int *counts, *displs;   /* per rank, in doubles, for MPI_Allgatherv */
+    int first, count;     /* this rank's robots */
+    bool equal_blocks;    /* every rank holds the same number: MPI_Allgather */
+    int *counts, *displs; /* per rank, in doubles, for MPI_Allgatherv */
     long calls;
 };
 
-int exchange_start(int *argc, char ***argv)
-{
-    return MPI_Init(argc, argv) == MPI_SUCCESS ? 0 : -1;
-}
+int exchange_start(int *argc, char ***argv) { return MPI_Init(argc, argv) == MPI_SUCCESS ? 0 : -1; }
 
 void exchange_stop(void) { MPI_Finalize(); }
 

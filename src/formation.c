@@ -36,7 +36,8 @@ int formation_init(formation *form, const apf_params *params)
         form->incident_start[i + 1]++;
         form->incident_start[j + 1]++;
     }
-    for (int i = 0; i < n; ++i) form->incident_start[i + 1] += form->incident_start[i];
+    for (int i = 0; i < n; ++i)
+        form->incident_start[i + 1] += form->incident_start[i];
     int *fill = calloc((size_t)n + 1, sizeof *fill);
     if (!fill) {
         formation_destroy(form);

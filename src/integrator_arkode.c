@@ -43,7 +43,10 @@
 /* Method names                                                                          */
 /* ------------------------------------------------------------------------------------ */
 
-#define ERK_TABLE(id) {#id, id}
+#define ERK_TABLE(id)                                                                                        \
+    {                                                                                                        \
+#id, id                                                                                              \
+    }
 static const struct {
     const char *name;
     ARKODE_ERKTableID id;
@@ -105,8 +108,8 @@ static void list_methods(bool imex, char *buffer, size_t size)
     if (!imex) used = (size_t)snprintf(buffer, size, "\"rk4\"");
     for (int i = 0; i < N_ERK_TABLES && used < size; ++i) {
         if (imex && ark_pair_of(erk_tables[i].id) < 0) continue;
-        used += (size_t)snprintf(buffer + used, size - used, "%s\"%s\"", used ? ", " : "",
-                                 erk_tables[i].name);
+        used +=
+            (size_t)snprintf(buffer + used, size - used, "%s\"%s\"", used ? ", " : "", erk_tables[i].name);
     }
 }
 
@@ -140,7 +143,8 @@ static void describe_table(ARKodeButcherTable B, arkode_method *info)
     info->embedding_order = B->d ? B->p : 0;
     bool last_is_end = B->c[s - 1] == 1.0;
     bool fsal = last_is_end && B->b[s - 1] == 0.0;
-    for (int j = 0; j < s && fsal; ++j) fsal = B->A[s - 1][j] == B->b[j];
+    for (int j = 0; j < s && fsal; ++j)
+        fsal = B->A[s - 1][j] == B->b[j];
     info->fsal = fsal;
     info->erk_workaround = last_is_end && !fsal;
 }
@@ -185,7 +189,8 @@ int arkode_check_params(const apf_params *p, diagnostics *diag)
                         p->arkode_method);
         status = -1;
     }
-    for (int i = 0; i < found.count; ++i) diagnostics_add(diag, "%s: %s", p->config_path, found.messages[i]);
+    for (int i = 0; i < found.count; ++i)
+        diagnostics_add(diag, "%s: %s", p->config_path, found.messages[i]);
     diagnostics_destroy(&found);
     return status;
 }
@@ -195,21 +200,21 @@ int arkode_check_params(const apf_params *p, diagnostics *diag)
 /* ------------------------------------------------------------------------------------ */
 
 struct arkode_integrator {
-    dynamics *dyn;               /* the right-hand side; not owned */
-    MPI_Comm comm;               /* of the vector; SUNContext_Create keeps a pointer to it */
-    SUNContext ctx;              /* owned */
-    N_Vector y;                  /* wraps y_local; owned (not its data) */
-    SUNLinearSolver ls;          /* SPGMR (IMEX); owned */
-    void *mem;                   /* ERKStep or ARKStep memory; owned */
-    bool imex;                   /* ARKStep (else ERKStep) */
-    bool adaptive;               /* error-controlled steps (else the fixed step h) */
-    double h;                    /* the simulation's fixed step */
-    long max_steps;              /* arkode.max_steps, for messages */
-    bool speak;                  /* rank 0: prints ARKode's warnings */
-    double t;                    /* time of y_local */
-    arkode_stats stats;          /* after the last advance */
-    char error[512];             /* ARKode's last error message */
-    int warnings;                /* printed so far */
+    dynamics *dyn;      /* the right-hand side; not owned */
+    MPI_Comm comm;      /* of the vector; SUNContext_Create keeps a pointer to it */
+    SUNContext ctx;     /* owned */
+    N_Vector y;         /* wraps y_local; owned (not its data) */
+    SUNLinearSolver ls; /* SPGMR (IMEX); owned */
+    void *mem;          /* ERKStep or ARKStep memory; owned */
+    bool imex;          /* ARKStep (else ERKStep) */
+    bool adaptive;      /* error-controlled steps (else the fixed step h) */
+    double h;           /* the simulation's fixed step */
+    long max_steps;     /* arkode.max_steps, for messages */
+    bool speak;         /* rank 0: prints ARKode's warnings */
+    double t;           /* time of y_local */
+    arkode_stats stats; /* after the last advance */
+    char error[512];    /* ARKode's last error message */
+    int warnings;       /* printed so far */
 };
 
 enum {
@@ -247,10 +252,10 @@ static int fail(arkode_integrator *ark, diagnostics *diag, const char *call, int
     return -1;
 }
 
-#define CHECK(call)                                                                                      \
-    do {                                                                                                 \
-        int flag_ = (call);                                                                              \
-        if (flag_ < 0) return fail(ark, diag, #call, flag_);                                             \
+#define CHECK(call)                                                                                          \
+    do {                                                                                                     \
+        int flag_ = (call);                                                                                  \
+        if (flag_ < 0) return fail(ark, diag, #call, flag_);                                                 \
     } while (0)
 
 /* The right-hand sides: never an error return, so that every rank's ARKode takes the same

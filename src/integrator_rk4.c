@@ -66,5 +66,6 @@ void rk4_step(rk4 *rk, dynamics *dyn, int coupling, double h, double *y_local)
     }
     evaluate_stage(rk, dyn, coupling); /* k4 */
     const double sixth = h / 6;
-    for (int i = 0; i < n; ++i) y_local[i] += sixth * (rk->sum[i] + rk->slope[i]);
+    for (int i = 0; i < n; ++i)
+        y_local[i] += sixth * (rk->sum[i] + rk->slope[i]);
 }

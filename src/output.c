@@ -43,7 +43,8 @@ int output_open(output *out, const apf_params *params, int first, int count, dia
     out->count = count;
     out->last_flush = timers_now();
     if (make_directories(params->output_dir) != 0) {
-        diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir, strerror(errno));
+        diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir,
+                        strerror(errno));
         return -1;
     }
     out->files = calloc(count > 0 ? (size_t)count : 1, sizeof *out->files);
@@ -80,7 +81,8 @@ void output_rows(output *out, double t, const double *y_local)
     /* a cheap clock read per row; a failing run then keeps at most a second's rows unflushed */
     double now = timers_now();
     if (now - out->last_flush >= FLUSH_INTERVAL) {
-        for (int l = 0; l < out->count; ++l) fflush(out->files[l]);
+        for (int l = 0; l < out->count; ++l)
+            fflush(out->files[l]);
         out->last_flush = now;
     }
 }
@@ -97,7 +99,8 @@ int output_close(output *out)
         }
     }
     if (out->buffers)
-        for (int l = 0; l < out->count; ++l) free(out->buffers[l]);
+        for (int l = 0; l < out->count; ++l)
+            free(out->buffers[l]);
     free(out->files);
     free(out->buffers);
     out->files = NULL;

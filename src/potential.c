@@ -30,7 +30,8 @@ int potential_init(potential *pot, const apf_params *params)
     }
     int k = 0;
     if (params->has_workspace) pot->discs[k++] = params->workspace;
-    for (int i = 0; i < params->n_obstacles; ++i) pot->discs[k++] = params->obstacles[i];
+    for (int i = 0; i < params->n_obstacles; ++i)
+        pot->discs[k++] = params->obstacles[i];
     const double two_pi = 6.283185307179586476925286766559;
     for (int m = 0; m < pot->probe_directions; ++m) {
         double angle = two_pi * m / pot->probe_directions;

@@ -69,20 +69,24 @@ int sim_init(sim *s, const cli_options *options)
 
     diagnostics diag;
     diagnostics_init(&diag);
-    int status = config_load(options->config_path, options->overrides, options->n_overrides, &s->params, &diag);
+    int status =
+        config_load(options->config_path, options->overrides, options->n_overrides, &s->params, &diag);
     if (status == 0 && options->output_dir) {
         if (strlen(options->output_dir) >= sizeof s->params.output_dir || !options->output_dir[0]) {
-            diagnostics_add(&diag, "-o %s: expected a directory name of 1 to %zu characters", options->output_dir,
-                            sizeof s->params.output_dir - 1);
+            diagnostics_add(&diag, "-o %s: expected a directory name of 1 to %zu characters",
+                            options->output_dir, sizeof s->params.output_dir - 1);
             status = -1;
         } else {
             snprintf(s->params.output_dir, sizeof s->params.output_dir, "%s", options->output_dir);
         }
     }
-    if (status == 0 && s->params.integrator == INTEGRATOR_ARKODE) status = arkode_check_params(&s->params, &diag);
+    if (status == 0 && s->params.integrator == INTEGRATOR_ARKODE)
+        status = arkode_check_params(&s->params, &diag);
     if (status == 0 && s->size > s->params.n_robots) {
-        diagnostics_add(&diag, "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
-                        "mpirun -np %d or fewer)", s->size, s->params.n_robots, s->params.n_robots);
+        diagnostics_add(&diag,
+                        "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
+                        "mpirun -np %d or fewer)",
+                        s->size, s->params.n_robots, s->params.n_robots);
         status = -1;
     }
     if (agree(s, status == 0, &diag)) goto fail;
@@ -98,7 +102,8 @@ int sim_init(sim *s, const cli_options *options)
     if (agree(s, status == 0, &diag)) goto fail;
     if (s->params.integrator == INTEGRATOR_ARKODE) {
         /* the collectives in its right-hand side begin here: every rank creates it */
-        s->ark = arkode_create(&s->params, &s->dyn, s->y_local, STATE_PER_ROBOT * exchange_count(s->ex), &diag);
+        s->ark =
+            arkode_create(&s->params, &s->dyn, s->y_local, STATE_PER_ROBOT * exchange_count(s->ex), &diag);
         if (agree(s, s->ark != NULL, &diag)) goto fail;
     }
 
@@ -165,19 +170,22 @@ static void report_failure(const sim *s, int robot, int region, long step)
                 "apfsim: error: robot %s: non-finite state (x = %g, y = %g, vx = %g, vy = %g) at t = %.10g "
                 "(step %ld of %ld): the integration is unstable at h = %g%s\n",
                 name, y[0], y[1], y[2], y[3], t, step, p->steps, params_step(p),
-                p->coupling == COUPLING_STEP ? " (the step coupling needs h < 2 c / omega_max^2; see README)" : "");
+                p->coupling == COUPLING_STEP ? " (the step coupling needs h < 2 c / omega_max^2; see README)"
+                                             : "");
     else if (region == 0)
-        fprintf(stderr,
-                "apfsim: error: robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
-                "of %ld), position (%.10g, %.10g)\n",
-                name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps, y[0],
-                y[1]);
+        fprintf(
+            stderr,
+            "apfsim: error: robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
+            "of %ld), position (%.10g, %.10g)\n",
+            name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
+            y[0], y[1]);
     else
-        fprintf(stderr,
-                "apfsim: error: robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
-                "%ld), position (%.10g, %.10g)\n",
-                name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
-                p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
+        fprintf(
+            stderr,
+            "apfsim: error: robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
+            "%ld), position (%.10g, %.10g)\n",
+            name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
+            p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
     fflush(stderr);
 }
 
@@ -226,8 +234,9 @@ static void progress_update(progress *pr, const sim *s, long step)
     if (elapsed < 1.0) return; /* short runs stay silent */
     double fraction = (double)step / (double)total;
     double left = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
-    fprintf(stderr, "%sapfsim: %3.0f%%  t = %-10.6g  %.1f s elapsed, about %.1f s left%s", pr->live ? "\r" : "",
-            100 * fraction, params_time(&s->params, step), elapsed, left, pr->live ? "   " : "\n");
+    fprintf(stderr, "%sapfsim: %3.0f%%  t = %-10.6g  %.1f s elapsed, about %.1f s left%s",
+            pr->live ? "\r" : "", 100 * fraction, params_time(&s->params, step), elapsed, left,
+            pr->live ? "   " : "\n");
     fflush(stderr);
 }
 
@@ -253,19 +262,21 @@ static void print_summary(sim *s)
     cx /= p->n_robots;
     cy /= p->n_robots;
     char name[32];
-    const char *integrator = settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
+    const char *integrator =
+        settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
     double wall = t_max[TIMER_TOTAL];
     printf("apfsim %s: %d robot%s on %d rank%s, %s, %s coupling, h = %g\n", p->config_path, p->n_robots,
            p->n_robots == 1 ? "" : "s", s->size, s->size == 1 ? "" : "s", integrator,
            p->coupling == COUPLING_STAGE ? "stage" : "step", params_step(p));
-    printf("  steps            %ld to t = %.10g in %.3f s (%.0f steps/s, %.3g us per robot-step)\n", s->steps_done,
-           params_time(p, s->steps_done), wall, wall > 0 ? s->steps_done / wall : 0,
+    printf("  steps            %ld to t = %.10g in %.3f s (%.0f steps/s, %.3g us per robot-step)\n",
+           s->steps_done, params_time(p, s->steps_done), wall, wall > 0 ? s->steps_done / wall : 0,
            s->steps_done > 0 ? 1e6 * wall * s->size / ((double)s->steps_done * p->n_robots) : 0);
     printf("  final centroid   (%.10g, %.10g), distance to target %.6g\n", cx, cy,
            hypot(cx - p->target[0], cy - p->target[1]));
     if (p->n_edges > 0) {
         const int *edge = s->form.edges[m.max_edge_error_at[0]];
-        printf("  formation error  max | |r_ij| - d_ij | = %.6g (edge %s-%s at t = %.6g; %.3g%% of its rest length)\n",
+        printf("  formation error  max | |r_ij| - d_ij | = %.6g (edge %s-%s at t = %.6g; %.3g%% of its rest "
+               "length)\n",
                m.max_edge_error, p->robots[edge[0]].name, p->robots[edge[1]].name,
                params_time(p, m.max_edge_error_at[1]),
                s->form.rest_length[m.max_edge_error_at[0]] > 0
@@ -290,10 +301,10 @@ static void print_summary(sim *s)
     }
     printf("  time per rank    min / avg / max:");
     for (int i = 0; i < TIMER_COUNT; ++i)
-        printf("%s %s %.3f / %.3f / %.3f s", i ? "," : "", timer_names[i] + strspn(timer_names[i], " "), t_min[i],
-               t_avg[i], t_max[i]);
-    printf("\n  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg\n", p->output_dir, s->out.rows,
-           p->output_dir);
+        printf("%s %s %.3f / %.3f / %.3f s", i ? "," : "", timer_names[i] + strspn(timer_names[i], " "),
+               t_min[i], t_avg[i], t_max[i]);
+    printf("\n  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg\n", p->output_dir,
+           s->out.rows, p->output_dir);
     fflush(stdout);
 }
 
@@ -308,8 +319,10 @@ int sim_run(sim *s)
     /* adaptive ARKode chooses its own steps: apfsim looks at the state at output times */
     const bool adaptive = p->integrator == INTEGRATOR_ARKODE && p->arkode_adaptive;
     const long stride = adaptive ? p->output_every : 1;
-    progress pr = {.enabled = s->rank == 0 && !s->quiet, .live = isatty(STDERR_FILENO) != 0,
-                   .started = timers_now(), .next_step = 0};
+    progress pr = {.enabled = s->rank == 0 && !s->quiet,
+                   .live = isatty(STDERR_FILENO) != 0,
+                   .started = timers_now(),
+                   .next_step = 0};
     s->metrics.min_clearance = HUGE_VAL;
     int status = 0;
 
@@ -361,7 +374,8 @@ int sim_run(sim *s)
 
     bool written = output_close(&s->out) == 0;
     if (!exchange_all_ok(written)) {
-        if (!written) fprintf(stderr, "apfsim: error: writing the output files in %s failed\n", p->output_dir);
+        if (!written)
+            fprintf(stderr, "apfsim: error: writing the output files in %s failed\n", p->output_dir);
         status = 1;
     }
     print_summary(s);

@@ -31,7 +31,8 @@ int main(int argc, char **argv)
     }
     double q[2];
     int fields;
-    while ((fields = scanf("%lf %lf", &q[0], &q[1])) == 2) printf("%.17g %.17g %.17g\n", q[0], q[1], potential_phi(&pot, q));
+    while ((fields = scanf("%lf %lf", &q[0], &q[1])) == 2)
+        printf("%.17g %.17g %.17g\n", q[0], q[1], potential_phi(&pot, q));
     if (fields != EOF) {
         fprintf(stderr, "apfsim_phi: expected lines of two numbers \"x y\"\n");
         status = 1;

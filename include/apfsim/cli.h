@@ -7,11 +7,11 @@
 
 typedef struct cli_options {
     const char *config_path;
-    const char *output_dir;      /* -o DIR, or NULL */
-    const char **overrides;      /* --set KEY=VALUE, in order; owned array */
+    const char *output_dir; /* -o DIR, or NULL */
+    const char **overrides; /* --set KEY=VALUE, in order; owned array */
     int n_overrides;
-    bool check;                  /* --check: validate and echo, run nothing */
-    bool quiet;                  /* -q: no progress, no summary */
+    bool check; /* --check: validate and echo, run nothing */
+    bool quiet; /* -q: no progress, no summary */
 } cli_options;
 
 typedef enum {

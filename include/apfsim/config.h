@@ -12,8 +12,8 @@
 /* Reads path, applies the overrides ("key=value", in order) and checks everything.
  * Returns 0 with params filled, or -1 with every problem added to diag (params is then
  * still safe to destroy). */
-int config_load(const char *path, const char *const *overrides, int n_overrides,
-                apf_params *params, diagnostics *diag);
+int config_load(const char *path, const char *const *overrides, int n_overrides, apf_params *params,
+                diagnostics *diag);
 
 /* Writes params in libconfig syntax: every key of the schema, defaults filled in, numbers
  * in the shortest form that reads back to the same double. Reading it back gives the

@@ -13,8 +13,7 @@ typedef struct diagnostics {
 
 void diagnostics_init(diagnostics *diag);
 void diagnostics_destroy(diagnostics *diag);
-void diagnostics_add(diagnostics *diag, const char *format, ...)
-    __attribute__((format(printf, 2, 3)));
+void diagnostics_add(diagnostics *diag, const char *format, ...) __attribute__((format(printf, 2, 3)));
 /* Prints every message on its own line, each prefixed with "apfsim: error: ". */
 void diagnostics_print(const diagnostics *diag, FILE *stream);
 

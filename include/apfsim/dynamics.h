@@ -18,17 +18,17 @@ typedef struct dynamics {
     const potential *pot;
     const formation *form;
     exchange *ex;
-    int n_global;        /* robots in the run */
-    int first, count;    /* this rank's robots */
-    int law;             /* law_kind */
-    double gain;         /* k_f */
-    double damping;      /* c */
-    double *mass;        /* per local robot; owned */
-    double *states;      /* 4 n_global: every robot's state after the last gather; owned */
-    double *force;       /* 2 count: scratch for the formation forces; owned */
-    double *held;        /* 2 count: u_i - f_i at the last sample (step coupling); owned */
-    double *direction;   /* 4 n_global: a gathered Jacobian-vector direction (IMEX); owned */
-    long evaluations;    /* right-hand side evaluations (of the local block) */
+    int n_global;      /* robots in the run */
+    int first, count;  /* this rank's robots */
+    int law;           /* law_kind */
+    double gain;       /* k_f */
+    double damping;    /* c */
+    double *mass;      /* per local robot; owned */
+    double *states;    /* 4 n_global: every robot's state after the last gather; owned */
+    double *force;     /* 2 count: scratch for the formation forces; owned */
+    double *held;      /* 2 count: u_i - f_i at the last sample (step coupling); owned */
+    double *direction; /* 4 n_global: a gathered Jacobian-vector direction (IMEX); owned */
+    long evaluations;  /* right-hand side evaluations (of the local block) */
 } dynamics;
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const formation *form,

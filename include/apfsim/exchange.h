@@ -22,11 +22,11 @@ typedef struct exchange exchange;
 
 exchange *exchange_create(int n_global, int values_per_robot);
 void exchange_destroy(exchange *ex);
-int exchange_first(const exchange *ex);     /* first robot of this rank */
-int exchange_count(const exchange *ex);     /* robots of this rank */
+int exchange_first(const exchange *ex); /* first robot of this rank */
+int exchange_count(const exchange *ex); /* robots of this rank */
 /* Gathers every rank's local block into global (all robots, in robot order). */
 void exchange_gather(exchange *ex, const double *local, double *global);
-long exchange_calls(const exchange *ex);    /* gathers so far */
+long exchange_calls(const exchange *ex); /* gathers so far */
 
 /* True on every rank if ok is true on every rank. */
 bool exchange_all_ok(bool ok);

@@ -9,15 +9,15 @@
 typedef struct formation {
     int n_robots;
     int n_edges;
-    int (*edges)[2];          /* robot index pairs, in the config's order; owned */
-    double *rest_length;      /* d_ij per edge; owned */
-    double stiffness;         /* k_s */
-    double damping;           /* k_d */
+    int (*edges)[2];     /* robot index pairs, in the config's order; owned */
+    double *rest_length; /* d_ij per edge; owned */
+    double stiffness;    /* k_s */
+    double damping;      /* k_d */
     /* incidence, for summing each robot's edges in one fixed (edge) order:
      * robot i's neighbours are incident_other[incident_start[i] .. incident_start[i+1]) */
-    int *incident_start;      /* n_robots + 1; owned */
-    int *incident_edge;       /* 2 n_edges; owned */
-    int *incident_other;      /* 2 n_edges; owned */
+    int *incident_start; /* n_robots + 1; owned */
+    int *incident_edge;  /* 2 n_edges; owned */
+    int *incident_other; /* 2 n_edges; owned */
 } formation;
 
 int formation_init(formation *form, const apf_params *params);

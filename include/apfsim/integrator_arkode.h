@@ -21,10 +21,10 @@
 typedef struct arkode_integrator arkode_integrator;
 
 typedef struct arkode_stats {
-    long steps;                 /* internal steps taken */
-    long rhs_explicit;          /* explicit right-hand side evaluations */
-    long rhs_implicit;          /* implicit ones (IMEX); the exact Jacobian-vector
-                                   products, one per linear iteration, are not counted */
+    long steps;        /* internal steps taken */
+    long rhs_explicit; /* explicit right-hand side evaluations */
+    long rhs_implicit; /* implicit ones (IMEX); the exact Jacobian-vector
+                          products, one per linear iteration, are not counted */
     long error_test_failures;
     long nonlinear_iterations;
     long linear_iterations;
@@ -32,14 +32,14 @@ typedef struct arkode_stats {
 
 /* What a method name stands for (arkode_method_info). */
 typedef struct arkode_method {
-    int stages;                 /* s of the explicit table */
-    int order;                  /* q */
-    int embedding_order;        /* p of the embedded error estimate, 0 if none */
-    bool fsal;                  /* first same as last: s - 1 evaluations per step */
-    bool erk_workaround;        /* c[s-1] = 1 without being FSAL: SUNDIALS 6.4.1's ERKStep
-                                   would reuse the last stage as the next first one, so the
-                                   adapter forces a fresh first stage (s evaluations) */
-    bool imex;                  /* an ARK pair: ARKStep with the implicit partner */
+    int stages;          /* s of the explicit table */
+    int order;           /* q */
+    int embedding_order; /* p of the embedded error estimate, 0 if none */
+    bool fsal;           /* first same as last: s - 1 evaluations per step */
+    bool erk_workaround; /* c[s-1] = 1 without being FSAL: SUNDIALS 6.4.1's ERKStep
+                            would reuse the last stage as the next first one, so the
+                            adapter forces a fresh first stage (s evaluations) */
+    bool imex;           /* an ARK pair: ARKStep with the implicit partner */
 } arkode_method;
 
 /* The valid method names: "rk4", then SUNDIALS' ERK tables (index 0 .. count - 1). */

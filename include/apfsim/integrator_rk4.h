@@ -7,10 +7,10 @@
 #include "apfsim/dynamics.h"
 
 typedef struct rk4 {
-    int n;           /* doubles in the local state */
-    double *slope;   /* k of the current stage; owned */
-    double *sum;     /* k1 + 2 k2 + 2 k3 + k4 so far; owned */
-    double *stage;   /* the stage state; owned */
+    int n;         /* doubles in the local state */
+    double *slope; /* k of the current stage; owned */
+    double *sum;   /* k1 + 2 k2 + 2 k3 + k4 so far; owned */
+    double *stage; /* the stage state; owned */
 } rk4;
 
 int rk4_init(rk4 *rk, int n_values);

@@ -9,11 +9,11 @@
 #include <stdio.h>
 
 typedef struct output {
-    int first, count;      /* the robots written by this rank */
-    FILE **files;          /* count; owned */
-    char **buffers;        /* count stdio buffers; owned */
-    double last_flush;     /* wall time of the last flush */
-    long rows;             /* rows written per robot */
+    int first, count;  /* the robots written by this rank */
+    FILE **files;      /* count; owned */
+    char **buffers;    /* count stdio buffers; owned */
+    double last_flush; /* wall time of the last flush */
+    long rows;         /* rows written per robot */
 } output;
 
 /* Creates the output directory (and its parents) and opens the local robots' files with

@@ -33,43 +33,43 @@ typedef struct apf_params {
 
     /* simulation */
     double t_start, t_end;
-    long steps;                     /* fixed steps over [t_start, t_end] */
-    double dt;                      /* as given; the step used is (t_end - t_start) / steps */
-    int integrator;                 /* integrator_kind */
-    int coupling;                   /* coupling_kind */
+    long steps;     /* fixed steps over [t_start, t_end] */
+    double dt;      /* as given; the step used is (t_end - t_start) / steps */
+    int integrator; /* integrator_kind */
+    int coupling;   /* coupling_kind */
     char output_dir[APF_PATH_MAX];
-    long output_every;              /* write a row every this many steps (and at t_end) */
+    long output_every; /* write a row every this many steps (and at t_end) */
 
     /* potential */
-    int potential_type;             /* potential_kind */
+    int potential_type; /* potential_kind */
     double target[2];
-    double kappa;                   /* navigation function exponent, > 0 */
+    double kappa; /* navigation function exponent, > 0 */
     bool has_workspace;
     apf_disc workspace;
     int n_obstacles;
-    apf_disc *obstacles;            /* n_obstacles, owned */
-    int gradient;                   /* gradient_kind */
-    double central_step;            /* central differences: step in x and y */
-    double probe_radius;            /* probe: radius delta */
-    long probe_directions;          /* probe: number of directions D */
+    apf_disc *obstacles;   /* n_obstacles, owned */
+    int gradient;          /* gradient_kind */
+    double central_step;   /* central differences: step in x and y */
+    double probe_radius;   /* probe: radius delta */
+    long probe_directions; /* probe: number of directions D */
 
     /* control */
-    int law;                        /* law_kind */
-    double gain;                    /* k_f */
-    double damping;                 /* c: viscous friction of each robot */
+    int law;        /* law_kind */
+    double gain;    /* k_f */
+    double damping; /* c: viscous friction of each robot */
 
     /* formation */
-    double stiffness;               /* k_s */
-    double formation_damping;       /* k_d */
-    bool edges_complete;            /* "complete": every pair i < j */
+    double stiffness;         /* k_s */
+    double formation_damping; /* k_d */
+    bool edges_complete;      /* "complete": every pair i < j */
     int n_edges;
-    int (*edges)[2];                /* n_edges robot index pairs, owned */
-    bool rest_initial;              /* rest lengths = initial edge lengths */
-    double rest_length;             /* otherwise, one rest length for every edge */
+    int (*edges)[2];    /* n_edges robot index pairs, owned */
+    bool rest_initial;  /* rest lengths = initial edge lengths */
+    double rest_length; /* otherwise, one rest length for every edge */
 
     /* robots */
     int n_robots;
-    apf_robot *robots;              /* n_robots, owned */
+    apf_robot *robots; /* n_robots, owned */
 
     /* arkode (simulation.integrator = "arkode") */
     char arkode_method[APF_NAME_MAX];

@@ -7,19 +7,19 @@
 #include "apfsim/params.h"
 
 typedef struct potential {
-    int type;                 /* potential_kind */
+    int type; /* potential_kind */
     double target[2];
     double kappa;
     /* discs[0] is the workspace when has_workspace, then the obstacles: the factors
      * beta_k of the navigation function, in this order */
     bool has_workspace;
     int n_discs;
-    apf_disc *discs;          /* owned */
-    int gradient;             /* gradient_kind */
+    apf_disc *discs; /* owned */
+    int gradient;    /* gradient_kind */
     double central_step;
     double probe_radius;
     int probe_directions;
-    double *probe_unit;       /* probe_directions unit vectors (cos, sin); owned */
+    double *probe_unit; /* probe_directions unit vectors (cos, sin); owned */
 } potential;
 
 int potential_init(potential *pot, const apf_params *params);

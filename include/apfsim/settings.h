@@ -29,7 +29,7 @@ typedef enum {
 } setting_need;
 
 typedef struct setting_spec {
-    const char *key;           /* path from the root, or from the list item */
+    const char *key; /* path from the root, or from the list item */
     setting_type type;
     setting_scope scope;
     setting_need need;

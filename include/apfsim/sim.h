@@ -16,10 +16,10 @@
 #include "apfsim/timers.h"
 
 typedef struct sim_metrics {
-    double max_edge_error;       /* max over the run of | |r_ij| - d_ij | */
-    long max_edge_error_at[2];   /* edge, step */
-    double min_clearance;        /* min over the run of the distance to any boundary */
-    long min_clearance_at[2];    /* robot, step */
+    double max_edge_error;     /* max over the run of | |r_ij| - d_ij | */
+    long max_edge_error_at[2]; /* edge, step */
+    double min_clearance;      /* min over the run of the distance to any boundary */
+    long min_clearance_at[2];  /* robot, step */
 } sim_metrics;
 
 typedef struct sim {
@@ -30,14 +30,14 @@ typedef struct sim {
     formation form;
     exchange *ex;
     dynamics dyn;
-    rk4 rk;                      /* simulation.integrator = "rk4" */
-    arkode_integrator *ark;      /* simulation.integrator = "arkode" */
+    rk4 rk;                 /* simulation.integrator = "rk4" */
+    arkode_integrator *ark; /* simulation.integrator = "arkode" */
     output out;
     timers time;
-    double *y_local;             /* this rank's robots, STATE_PER_ROBOT each; owned */
+    double *y_local; /* this rank's robots, STATE_PER_ROBOT each; owned */
     long steps_done;
-    sim_metrics metrics;         /* this rank's part until sim_run combines them */
-    int built;                   /* how many parts sim_init built, for sim_destroy */
+    sim_metrics metrics; /* this rank's part until sim_run combines them */
+    int built;           /* how many parts sim_init built, for sim_destroy */
 } sim;
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem

@@ -4,10 +4,10 @@
 #define APFSIM_TIMERS_H
 
 typedef enum {
-    TIMER_TOTAL,     /* the whole time loop */
-    TIMER_STEP,      /*   integrator steps (forces and exchanges inside) */
-    TIMER_CHECK,     /*   free-space checks and formation metrics */
-    TIMER_OUTPUT,    /*   writing rows */
+    TIMER_TOTAL,  /* the whole time loop */
+    TIMER_STEP,   /*   integrator steps (forces and exchanges inside) */
+    TIMER_CHECK,  /*   free-space checks and formation metrics */
+    TIMER_OUTPUT, /*   writing rows */
     TIMER_COUNT
 } timer_id;
 

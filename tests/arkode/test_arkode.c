@@ -52,9 +52,9 @@ typedef struct run {
     dynamics dyn;
     rk4 rk;
     arkode_integrator *ark;
-    double *y;       /* local state */
-    int n_local;     /* doubles in y */
-    long n;          /* step reached */
+    double *y;   /* local state */
+    int n_local; /* doubles in y */
+    long n;      /* step reached */
     int built;
 } run;
 
@@ -81,8 +81,10 @@ static int run_open(run *r, const char *config, const char *const *overrides, in
     diagnostics diag;
     diagnostics_init(&diag);
     int status = config_load(config, overrides, n_overrides, &r->params, &diag);
-    if (status == 0 && r->params.integrator == INTEGRATOR_ARKODE) status = arkode_check_params(&r->params, &diag);
-    if (status == 0 && potential_init(&r->pot, &r->params) == 0 && formation_init(&r->form, &r->params) == 0) {
+    if (status == 0 && r->params.integrator == INTEGRATOR_ARKODE)
+        status = arkode_check_params(&r->params, &diag);
+    if (status == 0 && potential_init(&r->pot, &r->params) == 0 &&
+        formation_init(&r->form, &r->params) == 0) {
         r->built = 1;
         r->ex = exchange_create(r->params.n_robots, STATE_PER_ROBOT);
         if (r->ex) r->built = 2;
@@ -216,7 +218,8 @@ static void test_names_and_checks(void)
     diagnostics_init(&diag);
     check(arkode_method_info("DORMAND_PRINCE", false, &info, &diag) == -1, "an unknown method is refused");
     check(mentions(&diag, "unknown method \"DORMAND_PRINCE\"") && mentions(&diag, "\"rk4\"") &&
-              mentions(&diag, "\"ARKODE_DORMAND_PRINCE_7_4_5\"") && mentions(&diag, "\"ARKODE_VERNER_8_5_6\""),
+              mentions(&diag, "\"ARKODE_DORMAND_PRINCE_7_4_5\"") &&
+              mentions(&diag, "\"ARKODE_VERNER_8_5_6\""),
           "the message lists the valid names");
     diagnostics_destroy(&diag);
 
@@ -249,10 +252,10 @@ static void test_names_and_checks(void)
         check(info.stages == expected[i].stages && info.order == expected[i].order &&
                   info.embedding_order == expected[i].embedding && info.fsal == expected[i].fsal &&
                   info.erk_workaround == expected[i].workaround,
-              "%s: %d stages, order %d(%d), fsal %d, workaround %d (got %d, %d(%d), %d, %d)", expected[i].name,
-              expected[i].stages, expected[i].order, expected[i].embedding, expected[i].fsal,
-              expected[i].workaround, info.stages, info.order, info.embedding_order, info.fsal,
-              info.erk_workaround);
+              "%s: %d stages, order %d(%d), fsal %d, workaround %d (got %d, %d(%d), %d, %d)",
+              expected[i].name, expected[i].stages, expected[i].order, expected[i].embedding,
+              expected[i].fsal, expected[i].workaround, info.stages, info.order, info.embedding_order,
+              info.fsal, info.erk_workaround);
         diagnostics_destroy(&diag);
     }
 
@@ -294,7 +297,8 @@ static const char *const four_robots =
     "             obstacles = ( { center = [0.3, 0.2]; radius = 0.2; } ); };\n"
     "control: { law = \"%s\"; gain = 5.0; damping = 3.0; };\n"
     "formation: { stiffness = 1000.0; damping = 7.0; rest_length = \"initial\"; };\n"
-    "robots = ( { name = \"A\"; position = [-2.0, -4.0]; }, { name = \"B\"; position = [-2.0, -3.0]; mass = 2.0; },\n"
+    "robots = ( { name = \"A\"; position = [-2.0, -4.0]; }, { name = \"B\"; position = [-2.0, -3.0]; mass = "
+    "2.0; },\n"
     "           { name = \"C\"; position = [-2.9, -3.5]; }, { name = \"D\"; position = [-1.0, -3.5]; } );\n";
 
 static void test_split_and_jacobian(void)
@@ -322,8 +326,10 @@ static void test_split_and_jacobian(void)
             dynamics_rhs_nonstiff(&dyn, y, nonstiff);
             dynamics_rhs_stiff(&dyn, y, stiff);
             double scale = 0;
-            for (int i = 0; i < N; ++i) scale = fmax(scale, fabs(full[i]));
-            for (int i = 0; i < N; ++i) worst_split = fmax(worst_split, fabs(nonstiff[i] + stiff[i] - full[i]) / scale);
+            for (int i = 0; i < N; ++i)
+                scale = fmax(scale, fabs(full[i]));
+            for (int i = 0; i < N; ++i)
+                worst_split = fmax(worst_split, fabs(nonstiff[i] + stiff[i] - full[i]) / scale);
 
             /* the Jacobian-vector product against central differences of the stiff part */
             dynamics_stiff_jacobian_times(&dyn, y, w, jw);
@@ -335,9 +341,11 @@ static void test_split_and_jacobian(void)
             dynamics_rhs_stiff(&dyn, yp, plus);
             dynamics_rhs_stiff(&dyn, ym, minus);
             double jscale = 0;
-            for (int i = 0; i < N; ++i) jscale = fmax(jscale, fabs(jw[i]));
             for (int i = 0; i < N; ++i)
-                worst_jacobian = fmax(worst_jacobian, fabs((plus[i] - minus[i]) / (2 * eps) - jw[i]) / jscale);
+                jscale = fmax(jscale, fabs(jw[i]));
+            for (int i = 0; i < N; ++i)
+                worst_jacobian =
+                    fmax(worst_jacobian, fabs((plus[i] - minus[i]) / (2 * eps) - jw[i]) / jscale);
 
             /* formation_forces_derivative on its own, for robots 1 .. 2 */
             double f_plus[4], f_minus[4], df[4];
@@ -345,14 +353,17 @@ static void test_split_and_jacobian(void)
             formation_forces(&form, yp, 1, 2, f_plus);
             formation_forces(&form, ym, 1, 2, f_minus);
             double fscale = 0;
-            for (int i = 0; i < 4; ++i) fscale = fmax(fscale, fabs(df[i]));
+            for (int i = 0; i < 4; ++i)
+                fscale = fmax(fscale, fabs(df[i]));
             for (int i = 0; i < 4; ++i)
                 worst_force = fmax(worst_force, fabs((f_plus[i] - f_minus[i]) / (2 * eps) - df[i]) / fscale);
         }
-        check(worst_split < 1e-13, "%s law: nonstiff + stiff = the right-hand side (relative %.1e)", laws[law],
-              worst_split);
-        check(worst_jacobian < 1e-7, "%s law: the stiff Jacobian-vector product matches central differences "
-              "(relative %.1e)", laws[law], worst_jacobian);
+        check(worst_split < 1e-13, "%s law: nonstiff + stiff = the right-hand side (relative %.1e)",
+              laws[law], worst_split);
+        check(worst_jacobian < 1e-7,
+              "%s law: the stiff Jacobian-vector product matches central differences "
+              "(relative %.1e)",
+              laws[law], worst_jacobian);
         check(worst_force < 1e-7, "formation_forces_derivative matches central differences (relative %.1e)",
               worst_force);
         dynamics_destroy(&dyn);
@@ -399,8 +410,8 @@ static void test_every_table(void)
     long first;
     smooth_run("rk4", 20000, "rk4", exact, &per_step, &first);
     printf("every ERK table, fixed steps on a smooth 3-robot problem (t = 0..1):\n");
-    printf("  %-32s %6s %5s %10s %10s %10s %8s %8s\n", "method", "stages", "order", "h", "error(h)", "error(h/2)",
-           "observed", "RHS/step");
+    printf("  %-32s %6s %5s %10s %10s %10s %8s %8s\n", "method", "stages", "order", "h", "error(h)",
+           "error(h/2)", "observed", "RHS/step");
     for (int i = 0; i < arkode_method_count(); ++i) {
         const char *name = arkode_method_name(i);
         arkode_method info;
@@ -415,12 +426,13 @@ static void test_every_table(void)
         for (int k = 0; k < 2; ++k) {
             ran = ran && smooth_run(name, base << k, "arkode", y, &per_step, &first) == 0;
             error[k] = 0;
-            for (int j = 0; j < 12; ++j) error[k] = fmax(error[k], fabs(y[j] - exact[j]));
+            for (int j = 0; j < 12; ++j)
+                error[k] = fmax(error[k], fabs(y[j] - exact[j]));
         }
         double observed = log2(error[0] / error[1]);
         int expected_per_step = info.stages - (info.fsal ? 1 : 0);
-        printf("  %-32s %6d %5d %10g %10.3e %10.3e %8.2f %8.2f\n", name, info.stages, info.order, 1.0 / (double)base,
-               error[0], error[1], observed, per_step);
+        printf("  %-32s %6d %5d %10g %10.3e %10.3e %8.2f %8.2f\n", name, info.stages, info.order,
+               1.0 / (double)base, error[0], error[1], observed, per_step);
         check(ran, "%s runs", name);
         check(per_step == expected_per_step, "%s: %d right-hand side evaluations per step (got %.2f)", name,
               expected_per_step, per_step);
@@ -457,7 +469,8 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
     extra[n++] = "arkode.method=rk4";
     extra[n++] = "arkode.adaptive=false";
     extra[n++] = "arkode.imex=false";
-    for (int i = 0; i < n_overrides && n < 64; ++i) extra[n++] = overrides[i];
+    for (int i = 0; i < n_overrides && n < 64; ++i)
+        extra[n++] = overrides[i];
     run a, b;
     if (run_open(&a, config, extra, n) != 0) return 2;
     extra[0] = "simulation.integrator=rk4";
@@ -491,8 +504,8 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
     arkode_get_stats(a.ark, &st);
     bool speak = exchange_rank() == 0;
     if (speak) {
-        printf("twin %s: %d robots on %d ranks, %ld steps of h = %g\n", config, a.params.n_robots, exchange_size(),
-               steps, params_step(&a.params));
+        printf("twin %s: %d robots on %d ranks, %ld steps of h = %g\n", config, a.params.n_robots,
+               exchange_size(), steps, params_step(&a.params));
         printf("  max |position ARKode rk4 - hand-written RK4| = %.3e (at t = %.6g), limit 1e-12\n", worst,
                (double)at[0] * 1e-9);
         printf("  right-hand side evaluations: first step %ld, then %ld..%ld per step; ARKode counts %ld for "
@@ -523,14 +536,14 @@ typedef struct run_spec {
     const char *sets[MAX_SETS];
     int n_sets;
     /* results */
-    bool failed;          /* ARKode error, or unstable */
+    bool failed; /* ARKode error, or unstable */
     char failure[256];
     long steps, rhs, rhs_implicit;
-    double error;         /* max position error against the reference */
-    double seconds;       /* median wall time */
-    char step_text[64];   /* "h = 0.01" or "rtol 1e-10" */
+    double error;       /* max position error against the reference */
+    double seconds;     /* median wall time */
+    char step_text[64]; /* "h = 0.01" or "rtol 1e-10" */
     char integrator[96];
-    double *samples;      /* (K + 1) x n_robots x 2 positions */
+    double *samples; /* (K + 1) x n_robots x 2 positions */
 } run_spec;
 
 static int compare_doubles(const void *a, const void *b)
@@ -576,7 +589,8 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
     for (long k = 0; k <= samples && !spec->failed; ++k) {
         if (k > 0 && run_advance(&r, k * stride) != 0) {
             spec->failed = true;
-            snprintf(spec->failure, sizeof spec->failure, "ARKode failed before t = %g", params_time(p, k * stride));
+            snprintf(spec->failure, sizeof spec->failure, "ARKode failed before t = %g",
+                     params_time(p, k * stride));
             break;
         }
         for (int i = 0; i < n; ++i) {
@@ -585,7 +599,8 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
             if (!isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2]) || !isfinite(s[3]) || region >= 0) {
                 spec->failed = true;
                 snprintf(spec->failure, sizeof spec->failure, "unstable: robot %s %s at t = %.4g",
-                         p->robots[i].name, region >= 0 ? "left free space" : "non-finite", params_time(p, r.n));
+                         p->robots[i].name, region >= 0 ? "left free space" : "non-finite",
+                         params_time(p, r.n));
                 break;
             }
             if (keep) {
@@ -605,7 +620,8 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
                      p->arkode_imex ? " IMEX" : "");
         }
         if (run_adaptive(&r))
-            snprintf(spec->step_text, sizeof spec->step_text, "rtol %g, atol %g", p->arkode_rtol, p->arkode_atol);
+            snprintf(spec->step_text, sizeof spec->step_text, "rtol %g, atol %g", p->arkode_rtol,
+                     p->arkode_atol);
         else
             snprintf(spec->step_text, sizeof spec->step_text, "h = %g", params_step(p));
     }
@@ -766,7 +782,8 @@ static int mode_compare(int argc, char **argv)
         if (reference_run)
             printf("reference: %s, %s (%ld steps)\n", reference_run->integrator, reference_run->step_text,
                    reference_run->steps);
-        printf("| run | integrator | step or tolerance | steps | RHS evaluations | max position error | wall time "
+        printf("| run | integrator | step or tolerance | steps | RHS evaluations | max position error | wall "
+               "time "
                "(median of %d) |\n|---|---|---|---|---|---|---|\n",
                repeat);
         for (int s = 0; s < n_specs; ++s) {
@@ -780,8 +797,8 @@ static int mode_compare(int argc, char **argv)
                 snprintf(error, sizeof error, "%s", spec->failure);
             else
                 snprintf(error, sizeof error, "%.2e", spec->error);
-            printf("| %s | %s | %s | %ld | %s | %s | %.3f s |\n", spec->label, spec->integrator, spec->step_text,
-                   spec->steps, spec->failed ? "-" : rhs, error, spec->seconds);
+            printf("| %s | %s | %s | %ld | %s | %s | %.3f s |\n", spec->label, spec->integrator,
+                   spec->step_text, spec->steps, spec->failed ? "-" : rhs, error, spec->seconds);
         }
     }
     for (int k = 0; k < n_better; ++k) {
@@ -791,14 +808,14 @@ static int mode_compare(int argc, char **argv)
         check(b->rhs + b->rhs_implicit <= a->rhs + a->rhs_implicit + 1,
               "%s makes no more right-hand side evaluations than %s (%ld vs %ld)", b->label, a->label,
               b->rhs + b->rhs_implicit, a->rhs + a->rhs_implicit);
-        check(b->error < a->error, "%s has a smaller error than %s (%.3e vs %.3e)", b->label, a->label, b->error,
-              a->error);
+        check(b->error < a->error, "%s has a smaller error than %s (%.3e vs %.3e)", b->label, a->label,
+              b->error, a->error);
     }
     if (max_label) {
         run_spec *a = find_spec(specs, n_specs, max_label);
         if (check(a != NULL, "--max-error %s: the run exists", max_label))
-            check(!a->failed && a->error <= max_error, "%s: max position error %.3e <= %.1e", a->label, a->error,
-                  max_error);
+            check(!a->failed && a->error <= max_error, "%s: max position error %.3e <= %.1e", a->label,
+                  a->error, max_error);
     }
     if (unstable_label) {
         run_spec *a = find_spec(specs, n_specs, unstable_label);
@@ -806,7 +823,8 @@ static int mode_compare(int argc, char **argv)
             check(a->failed && strstr(a->failure, "unstable"), "%s goes unstable (%s)", a->label,
                   a->failed ? a->failure : "it ran");
     }
-    for (int s = 0; s <= MAX_RUNS; ++s) free(specs[s].samples);
+    for (int s = 0; s <= MAX_RUNS; ++s)
+        free(specs[s].samples);
     if (!reference_run) free(ref);
     params_destroy(&base);
     return check_report("test_arkode compare");
@@ -825,7 +843,8 @@ int main(int argc, char **argv)
     else if (argc >= 3 && strcmp(argv[1], "compare") == 0)
         status = mode_compare(argc - 2, argv + 2);
     else if (exchange_rank() == 0)
-        printf("usage: test_arkode unit | twin CONFIG [KEY=VALUE ...] | compare CONFIG ... (see the source)\n");
+        printf(
+            "usage: test_arkode unit | twin CONFIG [KEY=VALUE ...] | compare CONFIG ... (see the source)\n");
     exchange_stop();
     return status;
 }

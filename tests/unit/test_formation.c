@@ -26,18 +26,19 @@ int main(void)
 {
     /* 9 robots, an irregular graph given by names, k_d > 0 and "initial" rest lengths */
     apf_params params;
-    load_config_text("simulation: { t_end = 1.0; steps = 10; };\n"
-                     "potential: { type = \"quadratic\"; };\n"
-                     "formation: { stiffness = 250.0; damping = 7.5; rest_length = \"initial\";\n"
-                     "  edges = ( [\"r0\",\"r1\"], [\"r1\",\"r2\"], [\"r2\",\"r0\"], [\"r3\",\"r1\"], [\"r4\",\"r5\"],\n"
-                     "            [\"r5\",\"r6\"], [\"r6\",\"r7\"], [\"r7\",\"r8\"], [\"r8\",\"r0\"], [\"r4\",\"r2\"],\n"
-                     "            [\"r3\",\"r7\"] ); };\n"
-                     "robots = ( { name = \"r0\"; position = [0.0, 0.0]; }, { name = \"r1\"; position = [1.0, 0.0]; },\n"
-                     "  { name = \"r2\"; position = [0.5, 0.8]; }, { name = \"r3\"; position = [2.0, 1.0]; },\n"
-                     "  { name = \"r4\"; position = [-1.0, 1.0]; }, { name = \"r5\"; position = [-2.0, 0.0]; },\n"
-                     "  { name = \"r6\"; position = [-1.5, -1.5]; }, { name = \"r7\"; position = [0.0, -2.0]; },\n"
-                     "  { name = \"r8\"; position = [1.5, -1.0]; } );\n",
-                     &params);
+    load_config_text(
+        "simulation: { t_end = 1.0; steps = 10; };\n"
+        "potential: { type = \"quadratic\"; };\n"
+        "formation: { stiffness = 250.0; damping = 7.5; rest_length = \"initial\";\n"
+        "  edges = ( [\"r0\",\"r1\"], [\"r1\",\"r2\"], [\"r2\",\"r0\"], [\"r3\",\"r1\"], [\"r4\",\"r5\"],\n"
+        "            [\"r5\",\"r6\"], [\"r6\",\"r7\"], [\"r7\",\"r8\"], [\"r8\",\"r0\"], [\"r4\",\"r2\"],\n"
+        "            [\"r3\",\"r7\"] ); };\n"
+        "robots = ( { name = \"r0\"; position = [0.0, 0.0]; }, { name = \"r1\"; position = [1.0, 0.0]; },\n"
+        "  { name = \"r2\"; position = [0.5, 0.8]; }, { name = \"r3\"; position = [2.0, 1.0]; },\n"
+        "  { name = \"r4\"; position = [-1.0, 1.0]; }, { name = \"r5\"; position = [-2.0, 0.0]; },\n"
+        "  { name = \"r6\"; position = [-1.5, -1.5]; }, { name = \"r7\"; position = [0.0, -2.0]; },\n"
+        "  { name = \"r8\"; position = [1.5, -1.0]; } );\n",
+        &params);
     formation form;
     check(formation_init(&form, &params) == 0, "formation_init");
     check(form.n_edges == 11, "11 edges from the list");
@@ -69,11 +70,12 @@ int main(void)
 
     /* one edge: f_i = -f_j exactly, and the penalty formula */
     apf_params pair;
-    load_config_text("simulation: { t_end = 1.0; steps = 10; };\n"
-                     "potential: { type = \"quadratic\"; };\n"
-                     "formation: { stiffness = 3.0; damping = 0.5; rest_length = 2.0; };\n"
-                     "robots = ( { name = \"A\"; position = [0.0, 0.0]; }, { name = \"B\"; position = [1.0, 0.0]; } );\n",
-                     &pair);
+    load_config_text(
+        "simulation: { t_end = 1.0; steps = 10; };\n"
+        "potential: { type = \"quadratic\"; };\n"
+        "formation: { stiffness = 3.0; damping = 0.5; rest_length = 2.0; };\n"
+        "robots = ( { name = \"A\"; position = [0.0, 0.0]; }, { name = \"B\"; position = [1.0, 0.0]; } );\n",
+        &pair);
     formation two;
     formation_init(&two, &pair);
     int opposite = 1;
@@ -88,8 +90,8 @@ int main(void)
     double c = 2.0 * 2.0 + 1.5 * 1.5 - 4.0, cdot = 2 * (2.0 * 0.5 + 1.5 * -1.25);
     double magnitude = 3.0 * c + 0.5 * cdot;
     check(fabs(force[0] - magnitude * 2.0) < 1e-14 && fabs(force[1] - magnitude * 1.5) < 1e-14,
-          "penalty (k_s C + k_d Cdot) r: got (%g, %g), expected (%g, %g)", force[0], force[1], magnitude * 2.0,
-          magnitude * 1.5);
+          "penalty (k_s C + k_d Cdot) r: got (%g, %g), expected (%g, %g)", force[0], force[1],
+          magnitude * 2.0, magnitude * 1.5);
     check(fabs(formation_edge_error(&two, s2, 0) - (2.5 - 2.0)) < 1e-15, "edge error |r| - d");
 
     formation_destroy(&two);

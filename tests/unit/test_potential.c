@@ -60,7 +60,8 @@ static void test_navigation_properties(const potential *pot)
         if (phi < low) low = phi;
         if (phi > high) high = phi;
     }
-    check(low > 0 && high < 1, "phi in (0, 1) at free points away from the target (min %g, max %g)", low, high);
+    check(low > 0 && high < 1, "phi in (0, 1) at free points away from the target (min %g, max %g)", low,
+          high);
     check(potential_phi(pot, pot->target) == 0, "phi = 0 at the target");
     double near_target[2] = {pot->target[0] + 1e-4, pot->target[1]};
     check(potential_phi(pot, near_target) > 0, "phi > 0 next to the target");
@@ -79,8 +80,8 @@ static void test_navigation_properties(const potential *pot)
                 if (eps == 1e-9 && potential_phi(pot, q) < worst) worst = potential_phi(pot, q);
             }
         }
-        check(worst > 1 - 1e-3, "phi -> 1 at the boundary of disc %d (smallest phi at distance 1e-9: %.9f)", k,
-              worst);
+        check(worst > 1 - 1e-3, "phi -> 1 at the boundary of disc %d (smallest phi at distance 1e-9: %.9f)",
+              k, worst);
     }
     double outside[2] = {pot->discs[1].center[0], pot->discs[1].center[1]};
     check(potential_phi(pot, outside) == 1, "phi = 1 inside an obstacle");
@@ -100,8 +101,9 @@ static void test_many_obstacles(void)
                         "  workspace = { center = [0.0, 0.0]; radius = 2000.0; };\n  obstacles = (");
     for (int k = 0; k < 50; ++k) {
         double angle = 2 * TEST_PI * k / 50;
-        used += snprintf(text + used, sizeof text - (size_t)used, "%s{ center = [%.6f, %.6f]; radius = 20.0; }",
-                         k ? ", " : " ", 800 * cos(angle), 800 * sin(angle));
+        used +=
+            snprintf(text + used, sizeof text - (size_t)used, "%s{ center = [%.6f, %.6f]; radius = 20.0; }",
+                     k ? ", " : " ", 800 * cos(angle), 800 * sin(angle));
     }
     snprintf(text + used, sizeof text - (size_t)used,
              " ); };\nrobots = ( { name = \"A\"; position = [100.0, 0.0]; } );\n");

@@ -56,11 +56,12 @@ static void oscillator(double m, double c, double k, double x0, double v0, doubl
 static void test_order(void)
 {
     apf_params params;
-    load_config_text("simulation: { t_end = 5.0; steps = 50; };\n"
-                     "potential: { type = \"quadratic\"; target = [0.0, 0.0]; };\n"
-                     "control: { law = \"gradient\"; gain = 4.0; damping = 0.4; };\n"
-                     "robots = ( { name = \"A\"; position = [1.0, -0.5]; velocity = [0.0, 0.3]; mass = 2.0; } );\n",
-                     &params);
+    load_config_text(
+        "simulation: { t_end = 5.0; steps = 50; };\n"
+        "potential: { type = \"quadratic\"; target = [0.0, 0.0]; };\n"
+        "control: { law = \"gradient\"; gain = 4.0; damping = 0.4; };\n"
+        "robots = ( { name = \"A\"; position = [1.0, -0.5]; velocity = [0.0, 0.3]; mass = 2.0; } );\n",
+        &params);
     double x, vx, yy, vy;
     oscillator(2.0, 0.4, 4.0, 1.0, 0.0, 5.0, &x, &vx);
     oscillator(2.0, 0.4, 4.0, -0.5, 0.3, 5.0, &yy, &vy);
@@ -73,7 +74,8 @@ static void test_order(void)
         if (previous > 0) {
             double ratio = previous / error;
             printf("  h = %-8g error %.3e  ratio %.2f\n", 5.0 / steps, error, ratio);
-            check(ratio > 14 && ratio < 18, "RK4 error ratio per halving ~16 (h = %g: %.2f)", 5.0 / steps, ratio);
+            check(ratio > 14 && ratio < 18, "RK4 error ratio per halving ~16 (h = %g: %.2f)", 5.0 / steps,
+                  ratio);
         } else {
             printf("  h = %-8g error %.3e\n", 5.0 / steps, error);
         }
@@ -100,11 +102,15 @@ static void test_step_converges_to_stage(void)
         integrate(&params, COUPLING_STAGE, steps, stage);
         integrate(&params, COUPLING_STEP, steps, step);
         double difference = 0;
-        for (int i = 0; i < 12; ++i) difference = fmax(difference, fabs(stage[i] - step[i]));
+        for (int i = 0; i < 12; ++i)
+            difference = fmax(difference, fabs(stage[i] - step[i]));
         if (previous > 0) {
-            printf("  h = %-8g difference %.3e  ratio %.2f\n", 1.0 / steps, difference, previous / difference);
-            check(previous / difference > 1.8, "the step scheme converges to the stage scheme (first order: "
-                  "ratio %.2f at h = %g)", previous / difference, 1.0 / steps);
+            printf("  h = %-8g difference %.3e  ratio %.2f\n", 1.0 / steps, difference,
+                   previous / difference);
+            check(previous / difference > 1.8,
+                  "the step scheme converges to the stage scheme (first order: "
+                  "ratio %.2f at h = %g)",
+                  previous / difference, 1.0 / steps);
         } else {
             printf("  h = %-8g difference %.3e\n", 1.0 / steps, difference);
         }
