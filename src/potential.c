@@ -80,6 +80,19 @@ int potential_locate(const potential *pot, const double q[2], double *clearance)
     return region;
 }
 
+void potential_clearances(const potential *pot, const double q[2], double *to_obstacles, double *to_workspace)
+{
+    *to_obstacles = *to_workspace = HUGE_VAL;
+    for (int k = 0; k < pot->n_discs; ++k) {
+        double dx = q[0] - pot->discs[k].center[0], dy = q[1] - pot->discs[k].center[1];
+        double distance = sqrt(dx * dx + dy * dy);
+        if (pot->has_workspace && k == 0)
+            *to_workspace = pot->discs[k].radius - distance;
+        else if (distance - pot->discs[k].radius < *to_obstacles)
+            *to_obstacles = distance - pot->discs[k].radius;
+    }
+}
+
 int potential_locate_params(const apf_params *params, const double q[2])
 {
     apf_params geometry = *params;

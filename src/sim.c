@@ -205,12 +205,18 @@ static void add_metrics(sim *s, long step)
         }
     }
     for (int i = first; i < last; ++i) {
-        double clearance;
-        potential_locate(&s->pot, s->dyn.states + STATE_PER_ROBOT * (size_t)i, &clearance);
-        if (clearance < m->min_clearance) {
-            m->min_clearance = clearance;
-            m->min_clearance_at[0] = i;
-            m->min_clearance_at[1] = step;
+        double to_obstacles, to_workspace;
+        potential_clearances(&s->pot, s->dyn.states + STATE_PER_ROBOT * (size_t)i, &to_obstacles,
+                             &to_workspace);
+        if (to_obstacles < m->min_obstacle_clearance) {
+            m->min_obstacle_clearance = to_obstacles;
+            m->min_obstacle_clearance_at[0] = i;
+            m->min_obstacle_clearance_at[1] = step;
+        }
+        if (to_workspace < m->min_workspace_clearance) {
+            m->min_workspace_clearance = to_workspace;
+            m->min_workspace_clearance_at[0] = i;
+            m->min_workspace_clearance_at[1] = step;
         }
     }
 }
@@ -245,7 +251,8 @@ static void print_summary(sim *s)
     const apf_params *p = &s->params;
     sim_metrics m = s->metrics;
     exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
-    exchange_min_with(&m.min_clearance, m.min_clearance_at, 2);
+    exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
+    exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
     double t_min[TIMER_COUNT], t_max[TIMER_COUNT], t_avg[TIMER_COUNT];
     for (int i = 0; i < TIMER_COUNT; ++i) {
         t_min[i] = exchange_min(s->time.elapsed[i]);
@@ -285,11 +292,18 @@ static void print_summary(sim *s)
     } else {
         printf("  formation error  no edges\n");
     }
-    if (isfinite(m.min_clearance))
-        printf("  clearance        min %.6g (robot %s at t = %.6g)\n", m.min_clearance,
-               p->robots[m.min_clearance_at[0]].name, params_time(p, m.min_clearance_at[1]));
+    if (isfinite(m.min_obstacle_clearance))
+        printf("  clearance        obstacles min %.6g (robot %s at t = %.6g)", m.min_obstacle_clearance,
+               p->robots[m.min_obstacle_clearance_at[0]].name,
+               params_time(p, m.min_obstacle_clearance_at[1]));
     else
-        printf("  clearance        no obstacles and no workspace boundary\n");
+        printf("  clearance        no obstacles");
+    if (isfinite(m.min_workspace_clearance))
+        printf(", workspace boundary min %.6g (robot %s at t = %.6g)\n", m.min_workspace_clearance,
+               p->robots[m.min_workspace_clearance_at[0]].name,
+               params_time(p, m.min_workspace_clearance_at[1]));
+    else
+        printf(", no workspace boundary\n");
     printf("  exchanges        %ld state gathers per rank\n", exchange_calls(s->ex));
     if (s->ark) {
         arkode_stats st;
@@ -323,7 +337,8 @@ int sim_run(sim *s)
                    .live = isatty(STDERR_FILENO) != 0,
                    .started = timers_now(),
                    .next_step = 0};
-    s->metrics.min_clearance = HUGE_VAL;
+    s->metrics.min_obstacle_clearance = HUGE_VAL;
+    s->metrics.min_workspace_clearance = HUGE_VAL;
     int status = 0;
 
     timers_start(&s->time, TIMER_TOTAL);

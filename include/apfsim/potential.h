@@ -43,6 +43,11 @@ int potential_descent(const potential *pot, const double q[2], double direction[
  * world has no boundary. Either output pointer may be NULL. */
 int potential_locate(const potential *pot, const double q[2], double *clearance);
 
+/* The distances from q to the nearest obstacle boundary and to the workspace boundary
+ * (negative inside an obstacle, outside the workspace); HUGE_VAL where there is none. */
+void potential_clearances(const potential *pot, const double q[2], double *to_obstacles,
+                          double *to_workspace);
+
 /* The same check straight from the parameters (for validating a config). */
 int potential_locate_params(const apf_params *params, const double q[2]);
 

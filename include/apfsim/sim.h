@@ -16,10 +16,12 @@
 #include "apfsim/timers.h"
 
 typedef struct sim_metrics {
-    double max_edge_error;     /* max over the run of | |r_ij| - d_ij | */
-    long max_edge_error_at[2]; /* edge, step */
-    double min_clearance;      /* min over the run of the distance to any boundary */
-    long min_clearance_at[2];  /* robot, step */
+    double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
+    long max_edge_error_at[2];     /* edge, step */
+    double min_obstacle_clearance; /* min over the run of the distance to an obstacle */
+    long min_obstacle_clearance_at[2];
+    double min_workspace_clearance; /* min over the run of the distance to the workspace boundary */
+    long min_workspace_clearance_at[2];
 } sim_metrics;
 
 typedef struct sim {
