@@ -79,12 +79,7 @@ def animate(run: aio.Run, fps: float = 20.0, speed: float = 1.0, max_frames: int
     fig.legend(handles=pt.legend_handles(p.names, colors, pt.scene_extras(
         p, "formation" if mode != "none" else None)),
         loc="outside right upper", fontsize=8, framealpha=0.9)
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title(title or pt.run_title(run, "animation"))
+    pt.frame_scene(ax, extent, title or pt.run_title(run, "animation"))
     width = max(len(f"{run.t[-1]:.3f}"), 5)
 
     def update(k):

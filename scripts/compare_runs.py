@@ -104,12 +104,7 @@ def plot(a: aio.Run, b: aio.Run, max_points: int | None = 2000, grid: int = 200,
     pt.draw_markers(ax, pa, a.q[0], a.q[-1], ca)
     ax.scatter(b.q[-1, :, 0], b.q[-1, :, 1], s=30 if b.params.n_robots <= 50 else 4,
                marker="s", c=cb, edgecolors="black", linewidths=0.5, zorder=6, gid="end_b")
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title("paths")
+    pt.frame_scene(ax, extent, "paths")
     handles = pt.legend_handles(pa.names, ca, [
         Line2D([], [], color="black", lw=1.5, label=f"A  {_label(a)}"),
         Line2D([], [], color="black", lw=1.5, ls=(0, (4, 2)), label=f"B  {_label(b)}"),

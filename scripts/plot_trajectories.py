@@ -185,6 +185,16 @@ def draw_markers(ax, params: aio.Params, start: np.ndarray, end: np.ndarray, col
                edgecolors="black", linewidths=1.0, zorder=7, gid="target")
 
 
+def frame_scene(ax, extent, title: str):
+    """The plane's frame shared by every scene plot: limits, equal axes, labels, title."""
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(title)
+
+
 def legend_handles(names, colors, extra=()):
     """Proxy artists: one line per robot (the first few for large runs), then extras."""
     from matplotlib.lines import Line2D
@@ -262,12 +272,7 @@ def plot(run: aio.Run, every: float | None = None, max_points: int | None = 2000
         label = ("formation outline" if mode == "hull" else "formation") + f", Δt = {every:g}"
     fig.legend(handles=legend_handles(p.names, colors, scene_extras(p, label)),
                loc="outside right upper", fontsize=9, framealpha=0.9)
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title(title or run_title(run, "trajectories"))
+    frame_scene(ax, extent, title or run_title(run, "trajectories"))
     info = dict(rows=rows, paths=paths, snapshot_rows=snaps, polygon=mode, every=every,
                 extent=extent)
     return fig, info
