@@ -100,18 +100,25 @@ void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_local, double *ydot_lo
     }
 }
 
+/* The stiff part's shape, shared by the part itself and its (linear in w) Jacobian
+ * product: d(q)/dt = the velocities of x, d(v)/dt = -dyn->force / m. */
+static void stiff_assemble(const dynamics *dyn, const double *x_local, double *out_local)
+{
+    for (int l = 0; l < dyn->count; ++l) {
+        const double *x = x_local + STATE_PER_ROBOT * (size_t)l;
+        double *d = out_local + STATE_PER_ROBOT * (size_t)l;
+        d[0] = x[2];
+        d[1] = x[3];
+        d[2] = -dyn->force[2 * l] / dyn->mass[l];
+        d[3] = -dyn->force[2 * l + 1] / dyn->mass[l];
+    }
+}
+
 void dynamics_rhs_stiff(dynamics *dyn, const double *y_local, double *ydot_local)
 {
     dynamics_gather(dyn, y_local);
     formation_forces(dyn->form, dyn->states, dyn->first, dyn->count, dyn->force);
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *s = y_local + STATE_PER_ROBOT * (size_t)l;
-        double *d = ydot_local + STATE_PER_ROBOT * (size_t)l;
-        d[0] = s[2];
-        d[1] = s[3];
-        d[2] = -dyn->force[2 * l] / dyn->mass[l];
-        d[3] = -dyn->force[2 * l + 1] / dyn->mass[l];
-    }
+    stiff_assemble(dyn, y_local, ydot_local);
 }
 
 void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const double *w_local,
@@ -120,14 +127,7 @@ void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const d
     dynamics_gather(dyn, y_local);
     exchange_gather(dyn->ex, w_local, dyn->direction);
     formation_forces_derivative(dyn->form, dyn->states, dyn->direction, dyn->first, dyn->count, dyn->force);
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *w = w_local + STATE_PER_ROBOT * (size_t)l;
-        double *d = jw_local + STATE_PER_ROBOT * (size_t)l;
-        d[0] = w[2];
-        d[1] = w[3];
-        d[2] = -dyn->force[2 * l] / dyn->mass[l];
-        d[3] = -dyn->force[2 * l + 1] / dyn->mass[l];
-    }
+    stiff_assemble(dyn, w_local, jw_local);
 }
 
 /* ------------------------------------------------------------------------------------ */
