@@ -61,23 +61,13 @@ static double disc_beta(const potential *pot, int k, const double q[2], double *
 /* Config numbering of disc k: 0 the workspace, 1.. the obstacles. */
 static int disc_number(const potential *pot, int k) { return pot->has_workspace ? k : k + 1; }
 
-int potential_locate(const potential *pot, const double q[2], double *clearance)
+int potential_locate(const potential *pot, const double q[2])
 {
-    int region = -1;
-    double nearest = HUGE_VAL;
     for (int k = 0; k < pot->n_discs; ++k) {
         double dx, dy;
-        double beta = disc_beta(pot, k, q, &dx, &dy);
-        if (!(beta > 0) && region < 0) region = disc_number(pot, k);
-        if (clearance) {
-            double distance = sqrt(dx * dx + dy * dy);
-            double gap = (pot->has_workspace && k == 0) ? pot->discs[k].radius - distance
-                                                        : distance - pot->discs[k].radius;
-            if (gap < nearest) nearest = gap;
-        }
+        if (!(disc_beta(pot, k, q, &dx, &dy) > 0)) return disc_number(pot, k);
     }
-    if (clearance) *clearance = nearest;
-    return region;
+    return -1;
 }
 
 void potential_clearances(const potential *pot, const double q[2], double *to_obstacles, double *to_workspace)
@@ -99,7 +89,7 @@ int potential_locate_params(const apf_params *params, const double q[2])
     geometry.probe_directions = 0; /* no probe table needed */
     potential pot;
     if (potential_init(&pot, &geometry) != 0) return -1;
-    int region = potential_locate(&pot, q, NULL);
+    int region = potential_locate(&pot, q);
     potential_destroy(&pot);
     return region;
 }
@@ -176,7 +166,7 @@ static void central_gradient(const potential *pot, const double q[2], double gra
     double h = pot->central_step;
     double xp[2] = {q[0] + h, q[1]}, xm[2] = {q[0] - h, q[1]};
     double yp[2] = {q[0], q[1] + h}, ym[2] = {q[0], q[1] - h};
-    if (potential_locate(pot, q, NULL) >= 0) {
+    if (potential_locate(pot, q) >= 0) {
         grad[0] = grad[1] = 0;
         return;
     }

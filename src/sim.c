@@ -149,7 +149,7 @@ static int find_failure(const sim *s, int *region)
             *region = REGION_NOT_FINITE;
             return i;
         }
-        int where = potential_locate(&s->pot, y, NULL);
+        int where = potential_locate(&s->pot, y);
         if (where >= 0) {
             *region = where;
             return i;

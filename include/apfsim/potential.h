@@ -37,11 +37,9 @@ void potential_gradient(const potential *pot, const double q[2], double grad[2])
  * direction descends). */
 int potential_descent(const potential *pot, const double q[2], double direction[2]);
 
-/* Where q is: -1 in free space; otherwise the disc q violates (beta_k <= 0), numbered
- * as in the config: 0 the workspace boundary, k >= 1 obstacle k. Also a clearance:
- * the smallest distance to any boundary (negative inside an obstacle); HUGE_VAL if the
- * world has no boundary. Either output pointer may be NULL. */
-int potential_locate(const potential *pot, const double q[2], double *clearance);
+/* Where q is: -1 in free space; otherwise the first disc q violates (beta_k <= 0),
+ * numbered as in the config: 0 the workspace boundary, k >= 1 obstacle k. */
+int potential_locate(const potential *pot, const double q[2]);
 
 /* The distances from q to the nearest obstacle boundary and to the workspace boundary
  * (negative inside an obstacle, outside the workspace); HUGE_VAL where there is none. */

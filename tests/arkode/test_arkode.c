@@ -595,7 +595,7 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
         }
         for (int i = 0; i < n; ++i) {
             const double *s = r.dyn.states + 4 * (size_t)i;
-            int region = potential_locate(&r.pot, s, NULL);
+            int region = potential_locate(&r.pot, s);
             if (!isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2]) || !isfinite(s[3]) || region >= 0) {
                 spec->failed = true;
                 snprintf(spec->failure, sizeof spec->failure, "unstable: robot %s %s at t = %.4g",

@@ -20,11 +20,12 @@ static const char *world_text =
 /* A random point of free space of pot (at least margin from every boundary). */
 static void random_free_point(const potential *pot, double margin, double q[2])
 {
-    double clearance;
+    double to_obstacles, to_workspace;
     do {
         q[0] = test_uniform(-8, 9);
         q[1] = test_uniform(-8.5, 8.5);
-    } while (potential_locate(pot, q, &clearance) >= 0 || clearance < margin);
+        potential_clearances(pot, q, &to_obstacles, &to_workspace);
+    } while (potential_locate(pot, q) >= 0 || to_obstacles < margin || to_workspace < margin);
 }
 
 static void test_gradient_matches_central_differences(const potential *pot, const char *world)
@@ -76,7 +77,7 @@ static void test_navigation_properties(const potential *pot)
             for (double eps = 1e-3; eps >= 1e-9; eps /= 1e3) {
                 double r = workspace ? disc->radius - eps : disc->radius + eps;
                 double q[2] = {disc->center[0] + r * cos(angle), disc->center[1] + r * sin(angle)};
-                if (potential_locate(pot, q, NULL) >= 0) continue; /* that point is inside another disc */
+                if (potential_locate(pot, q) >= 0) continue; /* that point is inside another disc */
                 if (eps == 1e-9 && potential_phi(pot, q) < worst) worst = potential_phi(pot, q);
             }
         }
@@ -117,7 +118,7 @@ static void test_many_obstacles(void)
         do {
             q[0] = test_uniform(-1900, 1900);
             q[1] = test_uniform(-1900, 1900);
-        } while (potential_locate(&pot, q, NULL) >= 0 || hypot(q[0], q[1]) > 1990);
+        } while (potential_locate(&pot, q) >= 0 || hypot(q[0], q[1]) > 1990);
         double phi = potential_phi(&pot, q);
         potential_gradient(&pot, q, grad);
         potential_descent(&pot, q, direction);
