@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks to build, test and plot apfsim:
-# Debian packages (compiler, CMake, Ninja, Open MPI, SUNDIALS, libconfig) and the
+# Debian packages (compilers, CMake, Ninja, Open MPI, SUNDIALS, libconfig, parallel HDF5,
+# Qhull, LAPACK; clang for the fuzzer, LAMMPS for the side-by-side benchmark) and the
 # Python packages of scripts/requirements.txt into the project-local venv .venv/.
 # Idempotent and quiet when everything is already there.
 set -euo pipefail
@@ -8,6 +9,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 
 apt_packages=(build-essential cmake ninja-build pkg-config
               libopenmpi-dev openmpi-bin libsundials-dev libconfig-dev
+              libhdf5-openmpi-dev hdf5-tools libqhull-dev liblapack-dev liblapacke-dev
+              clang-14 libclang-rt-14-dev lammps
               python3 python3-venv)
 
 missing=()
