@@ -30,6 +30,16 @@ const setting_spec settings_table[] = {
      RUN(output_dir), APF_PATH_MAX, "directory of the Robot<name>.dat files (-o overrides)"},
     {"simulation.output_every", SETTING_INT, SCOPE_RUN, SETTING_OPTIONAL, "1", 1, false, NULL,
      RUN(output_every), 0, "write a row every this many steps (t_start and t_end always)"},
+    {"simulation.output_format", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"text\"", ANY, false,
+     "text|none", RUN(output_format), 0,
+     "text: Robot<name>.dat per robot; none: only run.cfg and the summary (benchmarks)"},
+    {"simulation.exchange", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"auto\"", ANY, false,
+     "auto|allgather|neighbor", RUN(exchange), 0,
+     "allgather: every rank gets every state; neighbor: ghosts of the robots its edges reach; auto: the "
+     "cheaper"},
+    {"simulation.stability", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"warn\"", ANY, false,
+     "warn|refuse|ignore", RUN(stability), 0,
+     "a step above the estimated stability limit: warn before the first step, refuse to run, or ignore"},
 
     {"potential.type", SETTING_CHOICE, SCOPE_RUN, SETTING_REQUIRED, NULL, ANY, false, "quadratic|navigation",
      RUN(potential_type), 0, "quadratic: |q - target|^2 / 2; navigation: Koditschek-Rimon function"},

@@ -13,6 +13,9 @@ typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;
 typedef enum { POTENTIAL_QUADRATIC, POTENTIAL_NAVIGATION } potential_kind;
 typedef enum { GRADIENT_ANALYTIC, GRADIENT_CENTRAL, GRADIENT_PROBE } gradient_kind;
 typedef enum { LAW_GRADIENT, LAW_NORMALIZED } law_kind;
+typedef enum { OUTPUT_TEXT, OUTPUT_NONE } output_format_kind;
+typedef enum { EXCHANGE_AUTO, EXCHANGE_ALLGATHER, EXCHANGE_NEIGHBOR } exchange_kind;
+typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_kind;
 
 /* A disc: an obstacle, or the workspace. */
 typedef struct apf_disc {
@@ -39,6 +42,9 @@ typedef struct apf_params {
     int coupling;   /* coupling_kind */
     char output_dir[APF_PATH_MAX];
     long output_every; /* write a row every this many steps (and at t_end) */
+    int output_format; /* output_format_kind */
+    int exchange;      /* exchange_kind: how ranks share robot states */
+    int stability;     /* stability_kind: what a step above the stability limit does */
 
     /* potential */
     int potential_type; /* potential_kind */
