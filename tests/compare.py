@@ -69,6 +69,11 @@ def read_dat(path):
     return rows
 
 
+def nan_max(worst, value):
+    """the larger of worst and value, a NaN winning (max() would keep worst when value is NaN)"""
+    return value if math.isnan(value) or value > worst else worst
+
+
 def robot_name(fname):
     m = re.fullmatch(r"Robot(.+)\.dat", fname)
     return m.group(1) if m else None
@@ -91,8 +96,8 @@ def compare_robot(run_rows, ref_rows, run_path):
         # columns: t x vx y vy
         dq = max(abs(run[1] - ref[1]), abs(run[3] - ref[3]))
         dv = max(abs(run[2] - ref[2]), abs(run[4] - ref[4]))
-        eq = max(eq, dq)
-        ev = max(ev, dv)
+        eq = nan_max(eq, dq)
+        ev = nan_max(ev, dv)
     return eq, ev
 
 
@@ -131,8 +136,9 @@ def main(argv=None):
     except DataError as e:
         return fail(str(e))
 
-    eq_all = max(r[2] for r in results)
-    ev_all = max(r[3] for r in results)
+    eq_all = ev_all = 0.0
+    for r in results:
+        eq_all, ev_all = nan_max(eq_all, r[2]), nan_max(ev_all, r[3])
     for name, n, eq, ev in results:
         print(f"robot {name}: {n} reference times, max |position error| {eq:.3e}, "
               f"max |velocity error| {ev:.3e}")

@@ -327,9 +327,9 @@ static void test_split_and_jacobian(void)
             dynamics_rhs_stiff(&dyn, y, stiff);
             double scale = 0;
             for (int i = 0; i < N; ++i)
-                scale = fmax(scale, fabs(full[i]));
+                scale = check_max(scale, fabs(full[i]));
             for (int i = 0; i < N; ++i)
-                worst_split = fmax(worst_split, fabs(nonstiff[i] + stiff[i] - full[i]) / scale);
+                worst_split = check_max(worst_split, fabs(nonstiff[i] + stiff[i] - full[i]) / scale);
 
             /* the Jacobian-vector product against central differences of the stiff part */
             dynamics_stiff_jacobian_times(&dyn, y, w, jw);
@@ -342,10 +342,10 @@ static void test_split_and_jacobian(void)
             dynamics_rhs_stiff(&dyn, ym, minus);
             double jscale = 0;
             for (int i = 0; i < N; ++i)
-                jscale = fmax(jscale, fabs(jw[i]));
+                jscale = check_max(jscale, fabs(jw[i]));
             for (int i = 0; i < N; ++i)
                 worst_jacobian =
-                    fmax(worst_jacobian, fabs((plus[i] - minus[i]) / (2 * eps) - jw[i]) / jscale);
+                    check_max(worst_jacobian, fabs((plus[i] - minus[i]) / (2 * eps) - jw[i]) / jscale);
 
             /* formation_forces_derivative on its own, for robots 1 .. 2 */
             double f_plus[4], f_minus[4], df[4];
@@ -354,9 +354,10 @@ static void test_split_and_jacobian(void)
             formation_forces(&form, ym, 1, 2, f_minus);
             double fscale = 0;
             for (int i = 0; i < 4; ++i)
-                fscale = fmax(fscale, fabs(df[i]));
+                fscale = check_max(fscale, fabs(df[i]));
             for (int i = 0; i < 4; ++i)
-                worst_force = fmax(worst_force, fabs((f_plus[i] - f_minus[i]) / (2 * eps) - df[i]) / fscale);
+                worst_force =
+                    check_max(worst_force, fabs((f_plus[i] - f_minus[i]) / (2 * eps) - df[i]) / fscale);
         }
         check(worst_split < 1e-13, "%s law: nonstiff + stiff = the right-hand side (relative %.1e)",
               laws[law], worst_split);
@@ -427,7 +428,7 @@ static void test_every_table(void)
             ran = ran && smooth_run(name, base << k, "arkode", y, &per_step, &first) == 0;
             error[k] = 0;
             for (int j = 0; j < 12; ++j)
-                error[k] = fmax(error[k], fabs(y[j] - exact[j]));
+                error[k] = check_max(error[k], fabs(y[j] - exact[j]));
         }
         double observed = log2(error[0] / error[1]);
         int expected_per_step = info.stages - (info.fsal ? 1 : 0);
@@ -772,7 +773,7 @@ static int mode_compare(int argc, char **argv)
                 for (int i = 0; i < base.n_robots; ++i) {
                     const double *a = spec->samples + ((size_t)k * base.n_robots + i) * 2;
                     const double *b = ref + ((size_t)k * base.n_robots + i) * 2;
-                    spec->error = fmax(spec->error, hypot(a[0] - b[0], a[1] - b[1]));
+                    spec->error = check_max(spec->error, hypot(a[0] - b[0], a[1] - b[1]));
                 }
     }
 

@@ -54,9 +54,9 @@ int main(void)
         for (int i = 0; i < N_ROBOTS; ++i) {
             sx += force[2 * i];
             sy += force[2 * i + 1];
-            scale = fmax(scale, fabs(force[2 * i]) + fabs(force[2 * i + 1]));
+            scale = check_max(scale, fabs(force[2 * i]) + fabs(force[2 * i + 1]));
         }
-        worst_sum = fmax(worst_sum, hypot(sx, sy));
+        worst_sum = check_max(worst_sum, hypot(sx, sy));
         /* any block of robots, as a rank would own it, gets bitwise the same forces */
         for (int first = 0; first < N_ROBOTS; first += 2) {
             int count = first + 3 <= N_ROBOTS ? 3 : N_ROBOTS - first;

@@ -43,9 +43,9 @@ static void test_gradient_matches_central_differences(const potential *pot, cons
             qm[d] -= h;
             fd[d] = (potential_phi(pot, qp) - potential_phi(pot, qm)) / (2 * h);
         }
-        double scale = fmax(hypot(grad[0], grad[1]), 1e-3);
+        double scale = check_max(hypot(grad[0], grad[1]), 1e-3);
         double error = hypot(grad[0] - fd[0], grad[1] - fd[1]) / scale;
-        if (error > worst) worst = error;
+        worst = check_max(worst, error);
     }
     printf("%s: analytic vs central differences at 2000 points: worst relative error %.3g\n", world, worst);
     check(worst < 1e-5, "%s: analytic gradient matches central differences (worst %.3g)", world, worst);
@@ -58,8 +58,8 @@ static void test_navigation_properties(const potential *pot)
         double q[2];
         random_free_point(pot, 0, q);
         double phi = potential_phi(pot, q);
-        if (phi < low) low = phi;
-        if (phi > high) high = phi;
+        low = check_min(low, phi);
+        high = check_max(high, phi);
     }
     check(low > 0 && high < 1, "phi in (0, 1) at free points away from the target (min %g, max %g)", low,
           high);
@@ -78,7 +78,7 @@ static void test_navigation_properties(const potential *pot)
                 double r = workspace ? disc->radius - eps : disc->radius + eps;
                 double q[2] = {disc->center[0] + r * cos(angle), disc->center[1] + r * sin(angle)};
                 if (potential_locate(pot, q) >= 0) continue; /* that point is inside another disc */
-                if (eps == 1e-9 && potential_phi(pot, q) < worst) worst = potential_phi(pot, q);
+                if (eps == 1e-9) worst = check_min(worst, potential_phi(pot, q));
             }
         }
         check(worst > 1 - 1e-3, "phi -> 1 at the boundary of disc %d (smallest phi at distance 1e-9: %.9f)",
@@ -144,19 +144,26 @@ static void test_probe(void)
     params.probe_radius = 1e-4;
     potential pot;
     potential_init(&pot, &params);
+    enum { POINTS = 500 };
     double worst = 0;
-    for (int trial = 0; trial < 500; ++trial) {
+    int found = 0;
+    for (int trial = 0; trial < POINTS; ++trial) {
         double q[2], grad[2], direction[2];
         random_free_point(&pot, 0.05, q);
         potential_gradient(&pot, q, grad); /* gradient = analytic for GRADIENT_PROBE */
         if (!potential_descent(&pot, q, direction)) continue;
+        ++found;
         double cosine = -(direction[0] * grad[0] + direction[1] * grad[1]) / hypot(grad[0], grad[1]);
-        double angle = acos(fmin(1, cosine));
-        if (angle > worst) worst = angle;
+        double angle = acos(cosine > 1 ? 1 : cosine); /* a NaN cosine stays NaN (fmin would drop it) */
+        worst = check_max(worst, angle);
     }
+    /* 0.05 or more from every boundary and (almost surely) far from the critical points, phi
+     * decreases along some probed direction at every point: a probe that finds none fails */
+    check(found == POINTS, "probe finds a descending direction at every point (%d of %d)", found, POINTS);
     /* with a small radius the best of 360 directions is within half a degree of -grad */
-    check(worst <= 0.5 * TEST_PI / 180 + 1e-3, "probe picks the direction nearest -grad (worst %.3f degrees)",
-          worst * 180 / TEST_PI);
+    check(found > 0 && worst <= 0.5 * TEST_PI / 180 + 1e-3,
+          "probe picks the direction nearest -grad (worst %.3f degrees over %d points)",
+          worst * 180 / TEST_PI, found);
     double direction[2];
     check(potential_descent(&pot, pot.target, direction) == 0 && direction[0] == 0 && direction[1] == 0,
           "probe at the target: no descending direction");
@@ -182,6 +189,10 @@ static void test_quadratic(void)
 
 int main(void)
 {
+    /* the harness: a NaN in a series of errors survives to its tolerance check and fails it */
+    double nan_worst = check_max(check_max(0.0, NAN), 1e-9);
+    check(isnan(nan_worst) && isnan(check_min(check_min(1.0, NAN), 0.5)) && !(nan_worst <= 1e-5),
+          "check_max / check_min keep a NaN");
     apf_params params;
     load_config_text(world_text, &params);
     potential pot;

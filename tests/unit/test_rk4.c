@@ -1,5 +1,5 @@
 /* Unit tests of the hand-written RK4 through the real right-hand side (run on 1 rank):
- * order 4 on a damped oscillator with a known solution, and the seed's step coupling
+ * order 4 on a damped oscillator with a known solution, and the 2005 scheme's step coupling
  * converging to the stage coupling as h -> 0. */
 #define _POSIX_C_SOURCE 200809L
 #include "apfsim/dynamics.h"
@@ -70,8 +70,9 @@ static void test_order(void)
     for (long steps = 50; steps <= 800; steps *= 2) {
         double y[4];
         integrate(&params, COUPLING_STAGE, steps, y);
-        double error = fmax(fmax(fabs(y[0] - x), fabs(y[1] - yy)), fmax(fabs(y[2] - vx), fabs(y[3] - vy)));
-        if (previous > 0) {
+        double error = check_max(check_max(fabs(y[0] - x), fabs(y[1] - yy)),
+                                 check_max(fabs(y[2] - vx), fabs(y[3] - vy)));
+        if (steps > 50) { /* a NaN error fails the ratio check (previous > 0 would skip it) */
             double ratio = previous / error;
             printf("  h = %-8g error %.3e  ratio %.2f\n", 5.0 / steps, error, ratio);
             check(ratio > 14 && ratio < 18, "RK4 error ratio per halving ~16 (h = %g: %.2f)", 5.0 / steps,
@@ -103,8 +104,8 @@ static void test_step_converges_to_stage(void)
         integrate(&params, COUPLING_STEP, steps, step);
         double difference = 0;
         for (int i = 0; i < 12; ++i)
-            difference = fmax(difference, fabs(stage[i] - step[i]));
-        if (previous > 0) {
+            difference = check_max(difference, fabs(stage[i] - step[i]));
+        if (steps > 250) {
             printf("  h = %-8g difference %.3e  ratio %.2f\n", 1.0 / steps, difference,
                    previous / difference);
             check(previous / difference > 1.8,
