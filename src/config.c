@@ -33,6 +33,7 @@ typedef struct parse_context {
     edge_names *edges; /* formation.edges as names, resolved after robots */
     int n_edges;
     int edges_line;
+    bool edges_from_set; /* formation.edges came from --set: its messages name "--set" */
 } parse_context;
 
 /* ------------------------------------------------------------------------------------ */
@@ -139,6 +140,7 @@ static void assign_edges(parse_context *ctx, const config_setting_t *setting, co
 {
     apf_params *params = ctx->params;
     ctx->edges_line = line_of(setting);
+    ctx->edges_from_set = ctx->no_lines;
     if (config_setting_type(setting) == CONFIG_TYPE_STRING) {
         if (strcmp(config_setting_get_string(setting), "complete") != 0) {
             report_expected(ctx, setting, key, spec);
@@ -273,6 +275,8 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
         return true;
     }
     case SETTING_VEC2: {
+        /* NaN until it parses: the free-space checks skip a point already reported */
+        ((double *)field)[0] = ((double *)field)[1] = NAN;
         if (!config_setting_is_aggregate(setting) || config_setting_length(setting) != 2) break;
         const config_setting_t *x = config_setting_get_elem(setting, 0);
         const config_setting_t *y = config_setting_get_elem(setting, 1);
@@ -644,6 +648,11 @@ static void check_edges(parse_context *ctx)
         return;
     }
     p->n_edges = 0;
+    const char *source = ctx->source;
+    if (ctx->edges_from_set) {
+        ctx->source = "--set";
+        ctx->no_lines = true;
+    }
     for (int e = 0; e < ctx->n_edges; ++e) {
         const edge_names *names = &ctx->edges[e];
         int a = robot_index(p, names->a), b = robot_index(p, names->b);
@@ -670,6 +679,8 @@ static void check_edges(parse_context *ctx)
         p->edges[p->n_edges][1] = b;
         ++p->n_edges;
     }
+    ctx->source = source;
+    ctx->no_lines = false;
 }
 
 static void describe_region(const apf_params *p, int region, char *buffer, size_t size)
@@ -688,6 +699,7 @@ static void check_free_space(parse_context *ctx)
     apf_params *p = ctx->params;
     char where[256];
     for (int i = 0; i < p->n_robots; ++i) {
+        if (!isfinite(p->robots[i].position[0])) continue; /* rejected: reported already */
         int region = potential_locate_params(p, p->robots[i].position);
         if (region < 0) continue;
         describe_region(p, region, where, sizeof where);
@@ -697,14 +709,15 @@ static void check_free_space(parse_context *ctx)
                "robot \"%s\" starts at (%g, %g), %s: expected a position in free space", p->robots[i].name,
                p->robots[i].position[0], p->robots[i].position[1], where);
     }
-    if (p->potential_type == POTENTIAL_NAVIGATION) {
-        int region = potential_locate_params(p, p->target);
-        if (region >= 0) {
-            describe_region(p, region, where, sizeof where);
-            report(ctx, seen_line(ctx, "potential.target"), "potential.target",
-                   "the target (%g, %g) is %s: expected a point in free space", p->target[0], p->target[1],
-                   where);
-        }
+    /* the workspace bounds every potential's robots (a run stops when one leaves it), so a
+     * target outside it is an error whatever the potential; inside an obstacle only for
+     * the navigation function (the quadratic well knows nothing of obstacles) */
+    int region = isfinite(p->target[0]) ? potential_locate_params(p, p->target) : -1;
+    if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
+        describe_region(p, region, where, sizeof where);
+        report(ctx, seen_line(ctx, "potential.target"), "potential.target",
+               "the target (%g, %g) is %s: expected a point in free space", p->target[0], p->target[1],
+               where);
     }
 }
 
