@@ -5,8 +5,15 @@ set(APFSIM_MPI_ENV
     OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
     OMPI_MCA_mpi_yield_when_idle=1)
 if(APFSIM_SANITIZE)
-  # Open MPI's own allocations are not ours to police; everything else is checked
-  list(APPEND APFSIM_MPI_ENV ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1)
+  # The sanitizers exit with statuses of their own (86 AddressSanitizer and LeakSanitizer,
+  # 87 UBSan), never apfsim's 1 or 2, so a test expecting a failure of apfsim's cannot pass
+  # on a sanitizer report. LeakSanitizer is on; tests/lsan.supp suppresses Open MPI's own
+  # allocations only (complete stacks are needed for that: fast_unwind_on_malloc=0). The
+  # same values are in CMakePresets.json's asan test preset.
+  list(APPEND APFSIM_MPI_ENV
+       ASAN_OPTIONS=exitcode=86:detect_leaks=1:abort_on_error=0:fast_unwind_on_malloc=0
+       LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0
+       UBSAN_OPTIONS=halt_on_error=1:exitcode=87:print_stacktrace=1)
 endif()
 set(APFSIM_MPIRUN ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})
 
@@ -19,31 +26,112 @@ endif()
 set(APFSIM_TEST_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
 set(APFSIM_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}) # the functions below also serve tests/*/
 
-# apfsim_mpi_test(NAME RANKS ARGS...): runs apfsim on RANKS ranks.
-function(apfsim_mpi_test name ranks)
-  add_test(NAME ${name}
-           COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${ARGN}
+# apfsim_checked_test(NAME [STATUS N] [EXPECT REGEX...] [EXPECT_STDOUT REGEX...] [REJECT REGEX...]
+#                     [FILES PATH[:MIN_ROWS]...] [CLEAN DIR...] [MKDIR DIR...] [RANKS_DIR DIR RANKS N
+#                     ONE_RANK_PRINTS REGEX] [TIMEOUT S] COMMAND ...): COMMAND through tests/run_check.py,
+# which checks the exact exit status (default 0), the regexes and the files. The directory of
+# every "-o DIR" in COMMAND is emptied before the run. Regexes cannot hold ";" (CMake's list
+# separator): write \x3b.
+function(apfsim_checked_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 C "" "STATUS;RANKS_DIR;RANKS;RANK_STATUS;ONE_RANK_PRINTS;TIMEOUT"
+                        "EXPECT;EXPECT_STDOUT;REJECT;FILES;CLEAN;MKDIR;COMMAND")
+  if(NOT C_COMMAND)
+    message(FATAL_ERROR "apfsim_checked_test(${name}): no COMMAND")
+  endif()
+  if(NOT DEFINED C_STATUS)
+    set(C_STATUS 0)
+  endif()
+  if(NOT C_TIMEOUT)
+    set(C_TIMEOUT 300)
+  endif()
+  math(EXPR inner_timeout "${C_TIMEOUT} - 20")
+  set(check --status ${C_STATUS} --timeout ${inner_timeout})
+  foreach(option EXPECT EXPECT_STDOUT REJECT FILES CLEAN MKDIR)
+    string(TOLOWER ${option} flag)
+    string(REPLACE "_" "-" flag ${flag})
+    string(REPLACE "files" "file" flag ${flag})
+    foreach(value IN LISTS C_${option})
+      list(APPEND check --${flag} ${value})
+    endforeach()
+  endforeach()
+  set(next_is_output FALSE)
+  foreach(arg IN LISTS C_COMMAND)
+    if(next_is_output)
+      list(APPEND check --clean ${arg})
+      set(next_is_output FALSE)
+    elseif(arg STREQUAL "-o" OR arg STREQUAL "--output")
+      set(next_is_output TRUE)
+    endif()
+  endforeach()
+  if(C_RANKS_DIR)
+    list(APPEND check --ranks-dir ${C_RANKS_DIR} --ranks ${C_RANKS} --rank-status ${C_RANK_STATUS}
+         --one-rank-prints ${C_ONE_RANK_PRINTS})
+  endif()
+  add_test(NAME ${name} COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/run_check.py ${check} -- ${C_COMMAND}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300)
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT ${C_TIMEOUT})
 endfunction()
 
-# apfsim_failure_test(NAME RANKS EXPECT_REGEX [KEPT FILE MIN_ROWS] -- ARGS...): apfsim must fail
-# with a message matching EXPECT_REGEX (and keep FILE with at least MIN_ROWS rows).
+# apfsim_run_test(NAME RANKS [STATUS N] [EXPECT REGEX...] [REJECT ...] [FILES ...] ARGS ...): apfsim on
+# RANKS ranks, checked by apfsim_checked_test (status 0 unless STATUS is given).
+function(apfsim_run_test name ranks)
+  cmake_parse_arguments(PARSE_ARGV 2 R "" "STATUS" "EXPECT;EXPECT_STDOUT;REJECT;FILES;ARGS")
+  set(options)
+  foreach(option EXPECT EXPECT_STDOUT REJECT FILES)
+    if(R_${option})
+      list(APPEND options ${option} ${R_${option}})
+    endif()
+  endforeach()
+  if(DEFINED R_STATUS)
+    list(APPEND options STATUS ${R_STATUS})
+  endif()
+  apfsim_checked_test(${name} ${options} COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS}
+                      $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${R_ARGS})
+endfunction()
+
+# apfsim_mpi_test(NAME RANKS ARGS...): runs apfsim on RANKS ranks; it must exit with status 0
+# and print no error (its output directory, -o DIR, is emptied first).
+function(apfsim_mpi_test name ranks)
+  apfsim_checked_test(${name} COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim>
+                      ${MPIEXEC_POSTFLAGS} ${ARGN})
+endfunction()
+
+# apfsim_failure_test(NAME RANKS EXPECT_REGEX [STATUS N] [KEPT FILE MIN_ROWS N] ARGS ...): apfsim must
+# exit with status N (default 1) and a message matching EXPECT_REGEX (and keep FILE with at
+# least MIN_ROWS valid rows).
 function(apfsim_failure_test name ranks expect)
   cmake_parse_arguments(PARSE_ARGV 3 F "" "KEPT;MIN_ROWS;STATUS" "ARGS")
-  set(extra)
+  if(NOT DEFINED F_STATUS)
+    set(F_STATUS 1)
+  endif()
+  set(files)
   if(F_KEPT)
-    list(APPEND extra --kept ${F_KEPT} --min-rows ${F_MIN_ROWS})
+    set(files FILES ${F_KEPT}:${F_MIN_ROWS})
   endif()
-  if(F_STATUS)
-    list(APPEND extra --status ${F_STATUS})
+  apfsim_checked_test(${name} STATUS ${F_STATUS} EXPECT ${expect} ${files}
+                      COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim>
+                              ${MPIEXEC_POSTFLAGS} ${F_ARGS})
+endfunction()
+
+# apfsim_rank_test(NAME RANKS EXPECT_REGEX [MKDIR DIR...] ARGS ...): apfsim on RANKS ranks, each
+# through tests/rank_record.sh: every rank must exit with status 1 by itself (no hang: the
+# runner's timeout, then ctest's), and exactly one rank's stderr matches EXPECT_REGEX.
+# mpirun is told not to kill the other ranks when the first exits non-zero
+# (orte_abort_on_non_zero_status=0), so each rank's own exit is what gets recorded; mpirun
+# then exits 0 itself, so its status is not checked, every rank's is.
+function(apfsim_rank_test name ranks expect)
+  cmake_parse_arguments(PARSE_ARGV 3 K "" "" "MKDIR;ARGS")
+  set(mkdir)
+  if(K_MKDIR)
+    set(mkdir MKDIR ${K_MKDIR})
   endif()
-  add_test(NAME ${name}
-           COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/expect_failure.py --expect ${expect} ${extra}
-                   -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
-                   ${F_ARGS}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300)
+  set(records ${APFSIM_TEST_OUT}/${name}_records)
+  apfsim_checked_test(${name} STATUS any ${mkdir} TIMEOUT 120
+                      RANKS_DIR ${records} RANKS ${ranks} RANK_STATUS 1 ONE_RANK_PRINTS ${expect}
+                      COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh
+                              ${records} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${K_ARGS})
+  set_tests_properties(${name} PROPERTIES LABELS ranks
+                       ENVIRONMENT "${APFSIM_MPI_ENV};OMPI_MCA_orte_abort_on_non_zero_status=0")
 endfunction()
 
 # ---------------------------------------------------------------------------------------
@@ -53,14 +141,23 @@ foreach(unit test_potential test_formation test_rk4)
   add_executable(${unit} unit/${unit}.c)
   target_link_libraries(${unit} PRIVATE apfsim_core apfsim_warnings)
 endforeach()
-add_test(NAME unit_potential COMMAND test_potential)
-add_test(NAME unit_formation COMMAND test_formation)
-add_test(NAME unit_rk4 COMMAND ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_rk4>)
-set_tests_properties(unit_potential unit_formation unit_rk4 PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300)
+# each must exit 0 and report "N passed, 0 failed" with N >= 1 (a suite that ran nothing fails)
+apfsim_checked_test(unit_potential EXPECT "test_potential: [1-9][0-9]* passed, 0 failed" COMMAND $<TARGET_FILE:test_potential>)
+apfsim_checked_test(unit_formation EXPECT "test_formation: [1-9][0-9]* passed, 0 failed" COMMAND $<TARGET_FILE:test_formation>)
+apfsim_checked_test(unit_rk4 EXPECT "test_rk4: [1-9][0-9]* passed, 0 failed"
+                    COMMAND ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_rk4>)
+set_tests_properties(unit_potential unit_formation unit_rk4 PROPERTIES LABELS quick)
+
+# the runner itself fails what it must fail (a wrong status, a sanitizer's, an error text,
+# a missing, short or NaN file, an old file, a hang, the per-rank checks; NaN in the comparisons)
+apfsim_checked_test(run_check_selftest EXPECT "run_check_selftest: [1-9][0-9]* passed, 0 failed"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_check_selftest.py
+                            ${APFSIM_TEST_OUT}/run_check_selftest)
+set_tests_properties(run_check_selftest PROPERTIES LABELS quick)
 
 # MPI is called from one module only (the ARKode adapter may hold a communicator).
-add_test(NAME mpi_behind_one_door
-         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_door.py ${PROJECT_SOURCE_DIR}/src)
+apfsim_checked_test(mpi_behind_one_door EXPECT "mpi_door: [1-9][0-9]* files checked, 0 failed"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_door.py ${PROJECT_SOURCE_DIR}/src)
 
 # ---------------------------------------------------------------------------------------
 # Regression against the independent DOP853 references (tests/reference/README.md
@@ -112,44 +209,101 @@ function(apfsim_decomposition_test name config)
     set_tests_properties(decomposition_${name}_np${np}_run PROPERTIES FIXTURES_SETUP decomposition_${name})
     list(APPEND dirs ${run})
   endforeach()
-  add_test(NAME decomposition_${name} COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/same_files.py ${dirs})
+  apfsim_checked_test(decomposition_${name} EXPECT "same_files: [1-9][0-9]* passed, 0 failed"
+                      COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/same_files.py ${dirs})
   set_tests_properties(decomposition_${name} PROPERTIES FIXTURES_REQUIRED decomposition_${name})
 endfunction()
 apfsim_decomposition_test(case2 configs/case2_navigation.cfg 1 2 3)
-apfsim_decomposition_test(case2_seed configs/seed/case2_seed.cfg 1 2 3)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/configs/five_robots.cfg)
-  apfsim_decomposition_test(five_robots tests/configs/five_robots.cfg 1 2 3 4)
-endif()
+apfsim_decomposition_test(case2_2005 configs/2005/case2_2005.cfg 1 2 3)
+apfsim_decomposition_test(five_robots tests/configs/five_robots.cfg 1 2 3 4)
 
 # ---------------------------------------------------------------------------------------
 # Bad input: each tests/bad/*.cfg names the message it must produce on its first line
-# ("# expect: REGEX"); every one runs on 2 ranks, so both must exit non-zero, no hang.
+# ("# expect: REGEX"; an optional second line "# reject: REGEX" names what must not be
+# printed); every one runs on 2 ranks and must exit with status 1, no hang.
 # ---------------------------------------------------------------------------------------
 file(GLOB bad_configs ${CMAKE_CURRENT_SOURCE_DIR}/bad/*.cfg)
+if(NOT bad_configs)
+  message(FATAL_ERROR "no tests/bad/*.cfg")
+endif()
 foreach(bad IN LISTS bad_configs)
   get_filename_component(name ${bad} NAME_WE)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${bad})
-  file(STRINGS ${bad} expect_line LIMIT_COUNT 1 REGEX "^# expect: ")
-  string(REGEX REPLACE "^# expect: " "" expect "${expect_line}")
-  apfsim_failure_test(bad_${name} 2 "${expect}" STATUS 1 ARGS ${bad})
+  file(STRINGS ${bad} head LIMIT_COUNT 2)
+  list(GET head 0 expect_line)
+  if(NOT expect_line MATCHES "^# expect: (.+)$")
+    message(FATAL_ERROR "${bad}: the first line must be \"# expect: REGEX\", got \"${expect_line}\"")
+  endif()
+  set(expect "${CMAKE_MATCH_1}")
+  set(reject)
+  list(LENGTH head n_head)
+  if(n_head GREATER 1)
+    list(GET head 1 reject_line)
+    if(reject_line MATCHES "^# reject: (.+)$")
+      set(reject REJECT "${CMAKE_MATCH_1}")
+    endif()
+  endif()
+  apfsim_checked_test(bad_${name} STATUS 1 EXPECT "${expect}" ${reject}
+                      COMMAND ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${bad})
 endforeach()
 
+set(case2 configs/case2_navigation.cfg)
 apfsim_failure_test(bad_more_ranks_than_robots 3 "3 MPI ranks for 2 robots" STATUS 1
                     ARGS tests/runs/collision.cfg)
 apfsim_failure_test(bad_missing_file 2 "nonexistent\\.cfg: cannot read the configuration file" STATUS 1
                     ARGS tests/nonexistent.cfg)
 apfsim_failure_test(bad_set_unknown_key 2 "--set simulation\\.stpes: unknown setting" STATUS 1
-                    ARGS --set simulation.stpes=10 configs/case2_navigation.cfg)
+                    ARGS --set simulation.stpes=10 ${case2})
 apfsim_failure_test(bad_set_value 2 "--set: simulation\\.steps: expected a whole number >= 1, got -3" STATUS 1
-                    ARGS --set simulation.steps=-3 configs/case2_navigation.cfg)
+                    ARGS --set simulation.steps=-3 ${case2})
 apfsim_failure_test(bad_set_item_range 1 "--set robots\\[3\\]\\.mass: no item \\[3\\] in robots" STATUS 1
-                    ARGS --set robots[3].mass=2 configs/case2_navigation.cfg)
+                    ARGS --set robots[3].mass=2 ${case2})
 apfsim_failure_test(bad_set_no_equals 1 "--set simulation\\.steps: expected KEY=VALUE" STATUS 1
-                    ARGS --set simulation.steps configs/case2_navigation.cfg)
+                    ARGS --set simulation.steps ${case2})
+# --set of each kind of value: a wrong type, a vector, an edge list, "initial"
+apfsim_failure_test(bad_set_wrong_type 2 "--set: control\\.gain: expected a number >= 0, got \"big\"" STATUS 1
+                    ARGS --set control.gain="big" ${case2})
+apfsim_failure_test(bad_set_wrong_type_int 2 "--set: simulation\\.steps: expected a whole number >= 1, got 1\\.5"
+                    STATUS 1 ARGS --set simulation.steps=1.5 ${case2})
+apfsim_failure_test(bad_set_vector_length 2
+                    "--set: potential\\.target: expected a pair of numbers \\[x, y\\], got an array of 3" STATUS 1
+                    ARGS --set potential.target=[1,2,3] ${case2})
+apfsim_failure_test(bad_set_vector_scalar 2 "--set: potential\\.target: expected a pair of numbers \\[x, y\\], got 1"
+                    STATUS 1 ARGS --set potential.target=1 ${case2})
+apfsim_failure_test(bad_set_vector_not_numbers 2 "--set: potential\\.target: expected a pair of numbers \\[x, y\\]"
+                    STATUS 1 ARGS --set potential.target=["a",2] ${case2})
+apfsim_failure_test(bad_set_position_length 2
+                    "--set: robots\\[0\\]\\.position: expected a pair of numbers \\[x, y\\], got an array of 1" STATUS 1
+                    ARGS --set robots[0].position=[1.0] ${case2})
+apfsim_failure_test(bad_set_edge_list_pair 2
+                    "--set: formation\\.edges: edge 1: expected a pair of robot names \\[\"A\", \"B\"\\], got an array of 1"
+                    STATUS 1 ARGS --set "formation.edges=([\"A\"])" ${case2})
+apfsim_failure_test(bad_set_edge_unknown_robot 2 "--set: formation\\.edges: edge 2: unknown robot name \"D\"" STATUS 1
+                    ARGS --set "formation.edges=([\"A\",\"B\"],[\"A\",\"D\"])" ${case2})
+apfsim_failure_test(bad_set_rest_length_word 2
+                    "--set: formation\\.rest_length: expected a number > 0 or \"initial\", got \"start\"" STATUS 1
+                    ARGS --set formation.rest_length="start" ${case2})
+apfsim_failure_test(bad_set_rest_length_zero 2
+                    "--set: formation\\.rest_length: expected a number > 0 or \"initial\", got 0" STATUS 1
+                    ARGS --set formation.rest_length=0 ${case2})
+apfsim_failure_test(bad_set_name_too_long 2 "--set: robots\\[0\\]\\.name: too long \\(at most 63 characters\\)"
+                    STATUS 1 ARGS --set robots[0].name="RRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRR"
+                    ${case2})
+apfsim_failure_test(bad_set_target_outside 2
+                    "potential\\.target: the target \\(9, 0\\) is outside the workspace \\(center \\(0, 0\\), radius 5\\.2\\)"
+                    STATUS 1 ARGS --set potential.target=[9.0,0.0] ${case2})
+# and the values that must work, read back from the resolved configuration
+apfsim_checked_test(cli_set_vector EXPECT_STDOUT "  target = \\[1\\.0, 2\\.0\\]\\x3b"
+                    COMMAND $<TARGET_FILE:apfsim> --check ${case2} --set potential.target=[1,2])
+apfsim_checked_test(cli_set_edge_list_and_initial
+                    EXPECT_STDOUT "  edges = \\( \\[\"A\", \"B\"\\], \\[\"B\", \"C\"\\] \\)\\x3b"
+                    EXPECT_STDOUT "  rest_length = \"initial\"\\x3b"
+                    COMMAND $<TARGET_FILE:apfsim> --check ${case2} --set "formation.edges=([\"A\",\"B\"],[\"B\",\"C\"])"
+                            --set formation.rest_length="initial")
 apfsim_failure_test(cli_no_config 2 "expected a CONFIG file" STATUS 2 ARGS -q)
 apfsim_failure_test(cli_two_configs 1 "expected exactly one CONFIG file" STATUS 2
-                    ARGS configs/case1_quadratic.cfg configs/case2_navigation.cfg)
-apfsim_failure_test(cli_unknown_option 2 "unknown option --fast" STATUS 2 ARGS --fast configs/case2_navigation.cfg)
+                    ARGS configs/case1_quadratic.cfg ${case2})
+apfsim_failure_test(cli_unknown_option 2 "unknown option --fast" STATUS 2 ARGS --fast ${case2})
 
 # A run that fails: the collision is named (robot, obstacle, time) on every rank and the
 # rows written before it are kept.
@@ -160,35 +314,62 @@ apfsim_failure_test(run_collision 2 "robot B hit obstacle 1 \\(center \\(0, 0\\)
 # with a clear error, not write garbage.
 apfsim_failure_test(run_case2_paper_unstable 3 "non-finite state|left the workspace|hit obstacle" STATUS 1
                     KEPT ${APFSIM_TEST_OUT}/case2_paper/RobotA.dat MIN_ROWS 50
-                    ARGS -q configs/seed/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
+                    ARGS -q configs/2005/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
+
+# ---------------------------------------------------------------------------------------
+# Per rank (tests/rank_record.sh records each rank's status and stderr): every rank exits
+# with status 1 by itself, no hang, and exactly one rank prints the error
+# ---------------------------------------------------------------------------------------
+# a bad configuration (every rank reads it)
+apfsim_rank_test(ranks_bad_config 3 "control\\.gain: expected a number >= 0, got -1"
+                 ARGS --set control.gain=-1 ${case2} -o ${APFSIM_TEST_OUT}/ranks_bad_config_run)
+# a failure of rank 1 alone: robot B's file (rank 1 of 3) cannot be opened, a directory
+# of that name is in the way
+apfsim_rank_test(ranks_output_rank1 3 "RobotB\\.dat: cannot open for writing: Is a directory"
+                 MKDIR ${APFSIM_TEST_OUT}/ranks_output_rank1_run/RobotB.dat
+                 ARGS -q ${case2} --set simulation.t_end=0.1 --set simulation.steps=200
+                      -o ${APFSIM_TEST_OUT}/ranks_output_rank1_run)
+# the same for rank 2 (robot C)
+apfsim_rank_test(ranks_output_rank2 3 "RobotC\\.dat: cannot open for writing: Is a directory"
+                 MKDIR ${APFSIM_TEST_OUT}/ranks_output_rank2_run/RobotC.dat
+                 ARGS -q ${case2} --set simulation.t_end=0.1 --set simulation.steps=200
+                      -o ${APFSIM_TEST_OUT}/ranks_output_rank2_run)
+# a collision of the last rank's robot (C, rank 2 of 3), before any other robot fails
+apfsim_rank_test(ranks_collision_last_rank 3 "robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\)"
+                 ARGS -q tests/runs/collision_last_rank.cfg -o ${APFSIM_TEST_OUT}/ranks_collision_last_rank_run)
 
 # ---------------------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------------------
-add_test(NAME cli_help COMMAND $<TARGET_FILE:apfsim> --help)
-set_tests_properties(cli_help PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}"
-                     PASS_REGULAR_EXPRESSION "Usage: apfsim.*simulation\\.steps.*robots")
-add_test(NAME cli_version COMMAND $<TARGET_FILE:apfsim> --version)
-set_tests_properties(cli_version PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}"
-                     PASS_REGULAR_EXPRESSION "^apfsim ${PROJECT_VERSION}")
-add_test(NAME cli_set_list_items COMMAND $<TARGET_FILE:apfsim> --check configs/case2_navigation.cfg
-         --set robots[1].mass=2.5 --set potential.obstacles.[0].radius=1.25 --set simulation.steps=32000
-         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_set_list_items PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" PASS_REGULAR_EXPRESSION
-  "steps = 32000;.*radius = 1\\.25;.*name = \"B\"; position = \\[-2\\.0, -3\\.0\\]; velocity = \\[0\\.0, 0\\.0\\]; mass = 2\\.5;")
-add_test(NAME cli_check_roundtrip
-         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_roundtrip.py $<TARGET_FILE:apfsim>
-                 ${PROJECT_SOURCE_DIR}/configs ${CMAKE_CURRENT_BINARY_DIR}/roundtrip
-         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_check_roundtrip PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300)
+apfsim_checked_test(cli_help EXPECT_STDOUT "^Usage: apfsim" EXPECT_STDOUT "simulation\\.steps" EXPECT_STDOUT "robots"
+                    REJECT "seed" COMMAND $<TARGET_FILE:apfsim> --help)
+apfsim_checked_test(cli_version EXPECT_STDOUT "^apfsim ${PROJECT_VERSION}$" COMMAND $<TARGET_FILE:apfsim> --version)
+apfsim_checked_test(cli_set_list_items
+  EXPECT_STDOUT "steps = 32000\\x3b"
+  EXPECT_STDOUT "radius = 1\\.25\\x3b"
+  EXPECT_STDOUT "name = \"B\"\\x3b position = \\[-2\\.0, -3\\.0\\]\\x3b velocity = \\[0\\.0, 0\\.0\\]\\x3b mass = 2\\.5\\x3b"
+  COMMAND $<TARGET_FILE:apfsim> --check ${case2} --set robots[1].mass=2.5 --set potential.obstacles.[0].radius=1.25
+          --set simulation.steps=32000)
+apfsim_checked_test(cli_check_roundtrip EXPECT "check_roundtrip: [1-9][0-9]* passed, 0 failed"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_roundtrip.py $<TARGET_FILE:apfsim>
+                            ${PROJECT_SOURCE_DIR}/configs ${CMAKE_CURRENT_BINARY_DIR}/roundtrip)
 
-# the full case-2 run of the README: no collision, formation kept, summary printed
-apfsim_mpi_test(case2_full_run 3 configs/case2_navigation.cfg -o ${APFSIM_TEST_OUT}/case2_full)
-set_tests_properties(case2_full_run PROPERTIES
-  PASS_REGULAR_EXPRESSION "distance to target [0-9.e-]+.*formation error  max \\| \\|r_ij\\| - d_ij \\| = [0-9.e-]+ .*; 0\\.[0-9]+% of its rest length")
+# the full case-2 run of the README: status 0, no collision or other error, the summary's
+# figures (16000 steps to t = 8; formation error 0.00077 (README; 0.00076..0.00078 here),
+# under 0.1% of the rest length;
+# positive clearances) and 16001 valid rows per robot
+set(case2_full ${APFSIM_TEST_OUT}/case2_full)
+apfsim_run_test(case2_full_run 3
+  EXPECT "steps            16000 to t = 8 "
+  EXPECT "distance to target [0-9.e-]+"
+  EXPECT "formation error  max \\| \\|r_ij\\| - d_ij \\| = 0\\.0007[67][0-9]* .*\\x3b 0\\.0[0-9]+% of its rest length"
+  EXPECT "clearance        obstacles min [0-9][0-9.]* .*, workspace boundary min [0-9][0-9.]* "
+  EXPECT "Robot<name>\\.dat \\(16001 rows each\\)"
+  REJECT "hit obstacle|left the workspace|non-finite"
+  FILES ${case2_full}/RobotA.dat:16001 ${case2_full}/RobotB.dat:16001 ${case2_full}/RobotC.dat:16001
+        ${case2_full}/run.cfg:10
+  ARGS ${case2} -o ${case2_full})
 
 foreach(dir plots arkode)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

@@ -1,14 +1,17 @@
 #!/usr/bin/env python3
 """apfsim --check on every config prints the resolved configuration; reading that back
-must resolve to the very same text (run.cfg reruns the run), and libconf must read it."""
+must resolve to the very same text (run.cfg reruns the run), and libconf must read it.
+No configuration found is a failure."""
 import pathlib
+import shutil
 import subprocess
 import sys
 
 import libconf
 
 apfsim, configs, work = sys.argv[1], pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3])
-work.mkdir(parents=True, exist_ok=True)
+shutil.rmtree(work, ignore_errors=True)  # no resolved file of an earlier run is read back
+work.mkdir(parents=True)
 failures = passed = 0
 for config in sorted(configs.rglob("*.cfg")):
     first = subprocess.run([apfsim, "--check", str(config)], capture_output=True, text=True)
@@ -32,5 +35,8 @@ for config in sorted(configs.rglob("*.cfg")):
         continue
     print(f"ok: {config} (steps = {parsed['simulation']['steps']}, {len(parsed['robots'])} robots)")
     passed += 1
+if passed + failures == 0:
+    print(f"FAIL: no *.cfg under {configs}")
+    failures = 1
 print(f"check_roundtrip: {passed} passed, {failures} failed")
 sys.exit(1 if failures else 0)

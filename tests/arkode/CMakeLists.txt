@@ -1,25 +1,41 @@
 # Tests of the SUNDIALS ARKode integrator (issue 3; docs/integrators.md), all labelled
 # "arkode". Included from tests/CMakeLists.txt, whose APFSIM_MPI_ENV, APFSIM_MPIRUN,
-# APFSIM_TEST_OUT, APFSIM_VENV_PYTHON, apfsim_mpi_test and apfsim_failure_test it uses.
+# APFSIM_TEST_OUT, APFSIM_VENV_PYTHON, apfsim_checked_test, apfsim_run_test and
+# apfsim_failure_test (all through tests/run_check.py) it uses.
 set(arkode_out ${APFSIM_TEST_OUT}/arkode)
 set(references ${PROJECT_SOURCE_DIR}/tests/reference)
+set(compare ${PROJECT_SOURCE_DIR}/tests/compare.py)
+# a missing input is a configure error, not a dropped test
+foreach(input ${compare} ${references}/case2/RobotA.dat ${references}/five_robots/RobotA.dat
+        ${PROJECT_SOURCE_DIR}/tests/configs/five_robots.cfg ${PROJECT_SOURCE_DIR}/configs/case2_arkode.cfg
+        ${PROJECT_SOURCE_DIR}/configs/stiff_imex.cfg)
+  if(NOT EXISTS ${input})
+    message(FATAL_ERROR "tests/arkode: missing test input ${input}")
+  endif()
+endforeach()
 
 add_executable(test_arkode test_arkode.c)
 target_include_directories(test_arkode PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../unit)
 target_link_libraries(test_arkode PRIVATE apfsim_core apfsim_warnings)
 
-# arkode_test(NAME RANKS ARGS...): test_arkode on RANKS ranks, from the repository root.
-function(arkode_test name ranks)
-  add_test(NAME ${name}
-           COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_arkode> ${MPIEXEC_POSTFLAGS} ${ARGN}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120 LABELS arkode)
+# arkode_test(NAME RANKS MODE ARGS...): test_arkode MODE on RANKS ranks, from the repository
+# root; it must exit 0 and report "N passed, 0 failed" with N >= 1 (tests/run_check.py).
+function(arkode_test name ranks mode)
+  apfsim_checked_test(${name} TIMEOUT 120 EXPECT "test_arkode ${mode}: [1-9][0-9]* passed, 0 failed"
+                      COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_arkode>
+                              ${MPIEXEC_POSTFLAGS} ${mode} ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS arkode)
 endfunction()
 
 # arkode_apfsim(NAME RANKS ARGS...): apfsim on RANKS ranks (tests/CMakeLists.txt's
-# apfsim_mpi_test), labelled arkode.
+# apfsim_run_test: status 0, no error, -o DIR emptied first; its options EXPECT, FILES...
+# may precede ARGS), labelled arkode.
 function(arkode_apfsim name ranks)
-  apfsim_mpi_test(${name} ${ranks} ${ARGN})
+  if("ARGS" IN_LIST ARGN)
+    apfsim_run_test(${name} ${ranks} ${ARGN})
+  else()
+    apfsim_run_test(${name} ${ranks} ARGS ${ARGN})
+  endif()
   set_tests_properties(${name} PROPERTIES LABELS arkode)
 endfunction()
 
@@ -35,64 +51,54 @@ arkode_test(arkode_unit 1 unit)
 # 3 with a user table whose c[s-1] = 1, and is then wrong by ~1e-6)
 # ---------------------------------------------------------------------------------------
 arkode_test(arkode_twin_case2 3 twin configs/case2_navigation.cfg)
-if(EXISTS ${PROJECT_SOURCE_DIR}/tests/configs/five_robots.cfg)
-  arkode_test(arkode_twin_five_robots 3 twin tests/configs/five_robots.cfg)
-endif()
+arkode_test(arkode_twin_five_robots 3 twin tests/configs/five_robots.cfg)
 # the same through apfsim and its output files (every row, t = 0..8 of case 2), compared
 # by tests/compare.py (max |dx|, |dy| over rows matched by time)
-set(compare ${PROJECT_SOURCE_DIR}/tests/compare.py)
-if(DEFINED APFSIM_VENV_PYTHON AND EXISTS ${compare})
-  arkode_apfsim(arkode_case2_rk4_files_run 3 -q configs/case2_navigation.cfg --set simulation.integrator=arkode
-                -o ${arkode_out}/case2_rk4_arkode)
-  arkode_apfsim(arkode_case2_rk4_files_reference 3 -q configs/case2_navigation.cfg -o ${arkode_out}/case2_rk4_hand)
-  set_tests_properties(arkode_case2_rk4_files_run arkode_case2_rk4_files_reference PROPERTIES
-                       FIXTURES_SETUP arkode_case2_rk4_files)
-  add_test(NAME arkode_case2_rk4_files
-           COMMAND ${APFSIM_VENV_PYTHON} ${compare} ${arkode_out}/case2_rk4_arkode ${arkode_out}/case2_rk4_hand
-                   --tol 1e-12)
-  set_tests_properties(arkode_case2_rk4_files PROPERTIES FIXTURES_REQUIRED arkode_case2_rk4_files LABELS arkode)
-endif()
+# arkode_compare(NAME RUN_DIR REF_DIR TOL FIXTURE): tests/compare.py RUN_DIR REF_DIR --tol TOL,
+# which must print its PASS (through tests/run_check.py), after the runs of FIXTURE.
+function(arkode_compare name run ref tol fixture)
+  apfsim_checked_test(${name} EXPECT "compare\\.py: PASS"
+                      COMMAND ${APFSIM_VENV_PYTHON} ${compare} ${run} ${ref} --tol ${tol})
+  set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED ${fixture} LABELS arkode)
+endfunction()
+
+arkode_apfsim(arkode_case2_rk4_files_run 3 -q configs/case2_navigation.cfg --set simulation.integrator=arkode
+              -o ${arkode_out}/case2_rk4_arkode)
+arkode_apfsim(arkode_case2_rk4_files_reference 3 -q configs/case2_navigation.cfg -o ${arkode_out}/case2_rk4_hand)
+set_tests_properties(arkode_case2_rk4_files_run arkode_case2_rk4_files_reference PROPERTIES
+                     FIXTURES_SETUP arkode_case2_rk4_files)
+arkode_compare(arkode_case2_rk4_files ${arkode_out}/case2_rk4_arkode ${arkode_out}/case2_rk4_hand 1e-12
+               arkode_case2_rk4_files)
 
 # ---------------------------------------------------------------------------------------
 # Against the DOP853 references (tests/reference/<case>, every 0.01 s)
 # ---------------------------------------------------------------------------------------
-if(EXISTS ${references}/case2/RobotA.dat)
-  # configs/case2_arkode.cfg: adaptive Dormand-Prince 5(4), rtol = atol = 1e-10, rows every
-  # 0.01 s. Measured error 3.3e-11; the tolerance 1e-9 = 10 rtol (docs/integrators.md)
-  if(DEFINED APFSIM_VENV_PYTHON AND EXISTS ${compare})
-    arkode_apfsim(arkode_case2_adaptive_run 3 -q configs/case2_arkode.cfg -o ${arkode_out}/case2_adaptive)
-    set_tests_properties(arkode_case2_adaptive_run PROPERTIES FIXTURES_SETUP arkode_case2_adaptive)
-    add_test(NAME arkode_case2_adaptive
-             COMMAND ${APFSIM_VENV_PYTHON} ${compare} ${arkode_out}/case2_adaptive ${references}/case2 --tol 1e-9)
-    set_tests_properties(arkode_case2_adaptive PROPERTIES FIXTURES_REQUIRED arkode_case2_adaptive LABELS arkode)
-    # adaptive steps rest on global norms, whose summation order depends on the number of
-    # ranks: 1 rank and 3 ranks agree to rounding (5.6e-12 measured), not byte for byte
-    arkode_apfsim(arkode_case2_adaptive_np1_run 1 -q configs/case2_arkode.cfg -o ${arkode_out}/case2_adaptive_np1)
-    set_tests_properties(arkode_case2_adaptive_np1_run PROPERTIES FIXTURES_SETUP arkode_case2_adaptive)
-    add_test(NAME arkode_case2_adaptive_decomposition
-             COMMAND ${APFSIM_VENV_PYTHON} ${compare} ${arkode_out}/case2_adaptive ${arkode_out}/case2_adaptive_np1
-                     --tol 1e-10)
-    set_tests_properties(arkode_case2_adaptive_decomposition PROPERTIES FIXTURES_REQUIRED arkode_case2_adaptive
-                         LABELS arkode)
-  endif()
+# configs/case2_arkode.cfg: adaptive Dormand-Prince 5(4), rtol = atol = 1e-10, rows every
+# 0.01 s. Measured error 3.3e-11; the tolerance 1e-9 = 10 rtol (docs/integrators.md)
+arkode_apfsim(arkode_case2_adaptive_run 3 -q configs/case2_arkode.cfg -o ${arkode_out}/case2_adaptive)
+set_tests_properties(arkode_case2_adaptive_run PROPERTIES FIXTURES_SETUP arkode_case2_adaptive)
+arkode_compare(arkode_case2_adaptive ${arkode_out}/case2_adaptive ${references}/case2 1e-9 arkode_case2_adaptive)
+# adaptive steps rest on global norms, whose summation order depends on the number of
+# ranks: 1 rank and 3 ranks agree to rounding (5.6e-12 measured), not byte for byte
+arkode_apfsim(arkode_case2_adaptive_np1_run 1 -q configs/case2_arkode.cfg -o ${arkode_out}/case2_adaptive_np1)
+set_tests_properties(arkode_case2_adaptive_np1_run PROPERTIES FIXTURES_SETUP arkode_case2_adaptive)
+arkode_compare(arkode_case2_adaptive_decomposition ${arkode_out}/case2_adaptive ${arkode_out}/case2_adaptive_np1
+               1e-10 arkode_case2_adaptive)
 
-  # a higher-order table at twice the step beats RK4 at equal right-hand side evaluations
-  # (Verner 6(5), 8 stages per step, against RK4's 4)
-  arkode_test(arkode_case2_higher_order 3 compare configs/case2_navigation.cfg --reference ${references}/case2
-              --run rk4_h0.005 simulation.steps=1600
-              --run verner_h0.01 simulation.integrator=arkode arkode.method=ARKODE_VERNER_8_5_6
-                    simulation.steps=800
-              --run rk4_h0.0025 simulation.steps=3200
-              --run verner_h0.005 simulation.integrator=arkode arkode.method=ARKODE_VERNER_8_5_6
-                    simulation.steps=1600
-              --better rk4_h0.005 verner_h0.01 --better rk4_h0.0025 verner_h0.005)
-endif()
-if(EXISTS ${references}/five_robots/RobotA.dat AND EXISTS ${PROJECT_SOURCE_DIR}/tests/configs/five_robots.cfg)
-  arkode_test(arkode_five_robots_adaptive 3 compare tests/configs/five_robots.cfg --reference ${references}/five_robots
-              --run dopri_adaptive simulation.integrator=arkode arkode.method=ARKODE_DORMAND_PRINCE_7_4_5
-                    arkode.adaptive=true arkode.rtol=1e-10 arkode.atol=1e-10
-              --max-error dopri_adaptive 1e-9)
-endif()
+# a higher-order table at twice the step beats RK4 at equal right-hand side evaluations
+# (Verner 6(5), 8 stages per step, against RK4's 4)
+arkode_test(arkode_case2_higher_order 3 compare configs/case2_navigation.cfg --reference ${references}/case2
+            --run rk4_h0.005 simulation.steps=1600
+            --run verner_h0.01 simulation.integrator=arkode arkode.method=ARKODE_VERNER_8_5_6
+                  simulation.steps=800
+            --run rk4_h0.0025 simulation.steps=3200
+            --run verner_h0.005 simulation.integrator=arkode arkode.method=ARKODE_VERNER_8_5_6
+                  simulation.steps=1600
+            --better rk4_h0.005 verner_h0.01 --better rk4_h0.0025 verner_h0.005)
+arkode_test(arkode_five_robots_adaptive 3 compare tests/configs/five_robots.cfg --reference ${references}/five_robots
+            --run dopri_adaptive simulation.integrator=arkode arkode.method=ARKODE_DORMAND_PRINCE_7_4_5
+                  arkode.adaptive=true arkode.rtol=1e-10 arkode.atol=1e-10
+            --max-error dopri_adaptive 1e-9)
 
 # ---------------------------------------------------------------------------------------
 # The stiff formation (k_s = 1e5, configs/stiff_imex.cfg): IMEX at h = 0.01 against
@@ -104,9 +110,12 @@ arkode_test(arkode_stiff_imex 3 compare configs/stiff_imex.cfg
             --run imex_h0.01
             --run rk4_h0.01 simulation.integrator=rk4
             --max-error imex_h0.01 2e-5 --unstable rk4_h0.01)
-arkode_apfsim(arkode_stiff_imex_run 3 configs/stiff_imex.cfg -o ${arkode_out}/stiff_imex)
-set_tests_properties(arkode_stiff_imex_run PROPERTIES PASS_REGULAR_EXPRESSION
-  "steps            800 to t = 8 .*arkode           800 steps, [0-9]+ explicit \\+ [1-9][0-9]* implicit RHS")
+# the IMEX run itself: status 0, 800 steps to t = 8, implicit evaluations made
+arkode_apfsim(arkode_stiff_imex_run 3
+              EXPECT "steps            800 to t = 8 "
+              EXPECT "arkode           800 steps, [0-9]+ explicit \\+ [1-9][0-9]* implicit RHS"
+              FILES ${arkode_out}/stiff_imex/RobotA.dat:801
+              ARGS configs/stiff_imex.cfg -o ${arkode_out}/stiff_imex)
 
 # ---------------------------------------------------------------------------------------
 # Refused: each with its message, on 2 ranks (both must stop)

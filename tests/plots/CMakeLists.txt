@@ -18,10 +18,10 @@ if(NOT DEFINED APFSIM_PLOT_RUN_DIR)
                        FIXTURES_SETUP plot_runs)
 endif()
 
-add_test(NAME plots_pytest
-         COMMAND ${APFSIM_VENV_PYTHON} -m pytest -q -p no:cacheprovider
-                 --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp ${CMAKE_CURRENT_SOURCE_DIR}
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# through tests/run_check.py: status 0, at least one test passed, none failed or skipped
+apfsim_checked_test(plots_pytest TIMEOUT 900 EXPECT "[1-9][0-9]* passed" REJECT "[0-9]+ (failed|skipped|errors?)\\b"
+                    COMMAND ${APFSIM_VENV_PYTHON} -m pytest -q -p no:cacheprovider
+                            --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(plots_pytest PROPERTIES
   FIXTURES_REQUIRED plot_runs
   ENVIRONMENT "${APFSIM_MPI_ENV};APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"

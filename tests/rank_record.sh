@@ -1,0 +1,13 @@
+#!/bin/sh
+# rank_record.sh DIR PROGRAM [ARG ...]: run under mpirun in place of PROGRAM; runs PROGRAM
+# and records this rank's stdout, stderr and exit status in DIR/rank<R>.stdout, .stderr
+# and .status, R = OMPI_COMM_WORLD_RANK (Open MPI) or PMI_RANK (MPICH). tests/run_check.py
+# --ranks-dir DIR then checks every rank's status and which ranks printed the error.
+# A rank killed from outside (another rank's MPI_Abort, a signal) records no status.
+dir=$1
+shift
+rank=${OMPI_COMM_WORLD_RANK:-${PMI_RANK:?rank_record.sh: not started by mpirun (no OMPI_COMM_WORLD_RANK or PMI_RANK)}}
+"$@" >"$dir/rank$rank.stdout" 2>"$dir/rank$rank.stderr"
+status=$?
+echo "$status" >"$dir/rank$rank.status"
+exit "$status"
