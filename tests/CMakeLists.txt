@@ -23,6 +23,14 @@ else()
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
   set(APFSIM_VENV_PYTHON ${Python3_EXECUTABLE})
 endif()
+# a missing test input is a configure error, not a test dropped or failing later
+foreach(input configs/case1_quadratic.cfg configs/case2_navigation.cfg configs/2005/case2_2005.cfg
+        configs/2005/case2_paper.cfg tests/configs/five_robots.cfg tests/runs/collision.cfg
+        tests/runs/collision_last_rank.cfg tests/lsan.supp)
+  if(NOT EXISTS ${PROJECT_SOURCE_DIR}/${input})
+    message(FATAL_ERROR "missing test input ${input}")
+  endif()
+endforeach()
 set(APFSIM_TEST_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
 set(APFSIM_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}) # the functions below also serve tests/*/
 
@@ -96,42 +104,44 @@ function(apfsim_mpi_test name ranks)
                       ${MPIEXEC_POSTFLAGS} ${ARGN})
 endfunction()
 
-# apfsim_failure_test(NAME RANKS EXPECT_REGEX [STATUS N] [KEPT FILE MIN_ROWS N] ARGS ...): apfsim must
-# exit with status N (default 1) and a message matching EXPECT_REGEX (and keep FILE with at
-# least MIN_ROWS valid rows).
-function(apfsim_failure_test name ranks expect)
-  cmake_parse_arguments(PARSE_ARGV 3 F "" "KEPT;MIN_ROWS;STATUS" "ARGS")
-  if(NOT DEFINED F_STATUS)
-    set(F_STATUS 1)
-  endif()
-  set(files)
-  if(F_KEPT)
-    set(files FILES ${F_KEPT}:${F_MIN_ROWS})
-  endif()
-  apfsim_checked_test(${name} STATUS ${F_STATUS} EXPECT ${expect} ${files}
-                      COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim>
-                              ${MPIEXEC_POSTFLAGS} ${F_ARGS})
-endfunction()
-
-# apfsim_rank_test(NAME RANKS EXPECT_REGEX [MKDIR DIR...] ARGS ...): apfsim on RANKS ranks, each
-# through tests/rank_record.sh: every rank must exit with status 1 by itself (no hang: the
-# runner's timeout, then ctest's), and exactly one rank's stderr matches EXPECT_REGEX.
+# apfsim_rank_test(NAME RANKS EXPECT_REGEX [STATUS N] [REJECT REGEX...] [KEPT FILE MIN_ROWS N]
+#                  [MKDIR DIR...] [TIMEOUT S] ARGS ...): apfsim on RANKS ranks, each through
+# tests/rank_record.sh: every rank must exit with status N (default 1) by itself (no hang: the
+# runner's timeout, then ctest's), exactly one rank's stderr matches EXPECT_REGEX and no other
+# prints an error, nothing matches a REJECT regex, and FILE keeps at least MIN_ROWS valid rows.
 # mpirun is told not to kill the other ranks when the first exits non-zero
 # (orte_abort_on_non_zero_status=0), so each rank's own exit is what gets recorded; mpirun
 # then exits 0 itself, so its status is not checked, every rank's is.
 function(apfsim_rank_test name ranks expect)
-  cmake_parse_arguments(PARSE_ARGV 3 K "" "" "MKDIR;ARGS")
-  set(mkdir)
-  if(K_MKDIR)
-    set(mkdir MKDIR ${K_MKDIR})
+  cmake_parse_arguments(PARSE_ARGV 3 K "" "STATUS;KEPT;MIN_ROWS;TIMEOUT" "REJECT;MKDIR;ARGS")
+  if(NOT DEFINED K_STATUS)
+    set(K_STATUS 1)
+  endif()
+  if(NOT K_TIMEOUT)
+    set(K_TIMEOUT 300)
+  endif()
+  set(options)
+  foreach(option REJECT MKDIR)
+    if(K_${option})
+      list(APPEND options ${option} ${K_${option}})
+    endif()
+  endforeach()
+  if(K_KEPT)
+    list(APPEND options FILES ${K_KEPT}:${K_MIN_ROWS})
   endif()
   set(records ${APFSIM_TEST_OUT}/${name}_records)
-  apfsim_checked_test(${name} STATUS any ${mkdir} TIMEOUT 120
-                      RANKS_DIR ${records} RANKS ${ranks} RANK_STATUS 1 ONE_RANK_PRINTS ${expect}
+  apfsim_checked_test(${name} STATUS any ${options} TIMEOUT ${K_TIMEOUT}
+                      RANKS_DIR ${records} RANKS ${ranks} RANK_STATUS ${K_STATUS} ONE_RANK_PRINTS ${expect}
                       COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh
                               ${records} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${K_ARGS})
-  set_tests_properties(${name} PROPERTIES LABELS ranks
-                       ENVIRONMENT "${APFSIM_MPI_ENV};OMPI_MCA_orte_abort_on_non_zero_status=0")
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV};OMPI_MCA_orte_abort_on_non_zero_status=0")
+endfunction()
+
+# apfsim_failure_test(NAME RANKS EXPECT_REGEX [STATUS N] [KEPT FILE MIN_ROWS N] ARGS ...): apfsim must
+# fail with status N (default 1) on every rank, exactly one rank printing a message matching
+# EXPECT_REGEX (and keep FILE with at least MIN_ROWS valid rows): apfsim_rank_test.
+function(apfsim_failure_test name ranks expect)
+  apfsim_rank_test(${name} ${ranks} ${expect} ${ARGN})
 endfunction()
 
 # ---------------------------------------------------------------------------------------
@@ -220,7 +230,8 @@ apfsim_decomposition_test(five_robots tests/configs/five_robots.cfg 1 2 3 4)
 # ---------------------------------------------------------------------------------------
 # Bad input: each tests/bad/*.cfg names the message it must produce on its first line
 # ("# expect: REGEX"; an optional second line "# reject: REGEX" names what must not be
-# printed); every one runs on 2 ranks and must exit with status 1, no hang.
+# printed); every one runs on 2 ranks: each rank must exit with status 1 by itself, no hang,
+# and exactly one prints the message (apfsim_rank_test).
 # ---------------------------------------------------------------------------------------
 file(GLOB bad_configs ${CMAKE_CURRENT_SOURCE_DIR}/bad/*.cfg)
 if(NOT bad_configs)
@@ -243,8 +254,7 @@ foreach(bad IN LISTS bad_configs)
       set(reject REJECT "${CMAKE_MATCH_1}")
     endif()
   endif()
-  apfsim_checked_test(bad_${name} STATUS 1 EXPECT "${expect}" ${reject}
-                      COMMAND ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${bad})
+  apfsim_rank_test(bad_${name} 2 "${expect}" ${reject} ARGS ${bad})
 endforeach()
 
 set(case2 configs/case2_navigation.cfg)
@@ -311,15 +321,19 @@ apfsim_failure_test(run_collision 2 "robot B hit obstacle 1 \\(center \\(0, 0\\)
                     KEPT ${APFSIM_TEST_OUT}/collision/RobotB.dat MIN_ROWS 10
                     ARGS tests/runs/collision.cfg -o ${APFSIM_TEST_OUT}/collision)
 # The 2005 paper's stated step: the held-force scheme is unstable there and must stop
-# with a clear error, not write garbage.
-apfsim_failure_test(run_case2_paper_unstable 3 "non-finite state|left the workspace|hit obstacle" STATUS 1
-                    KEPT ${APFSIM_TEST_OUT}/case2_paper/RobotA.dat MIN_ROWS 50
+# with a clear error, not write garbage: README's "stops case2_paper.cfg at t = 0.62 with
+# robot B left the workspace", keeping the 124 rows t = 0 .. 0.615 before it.
+apfsim_failure_test(run_case2_paper_unstable 3
+                    "robot B left the workspace \\(center \\(0, 0\\), radius 5\\.2\\) at t = 0\\.62 \\(step 124 of 2000\\)"
+                    STATUS 1 KEPT ${APFSIM_TEST_OUT}/case2_paper/RobotA.dat MIN_ROWS 124
                     ARGS -q configs/2005/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
 
 # ---------------------------------------------------------------------------------------
 # Per rank (tests/rank_record.sh records each rank's status and stderr): every rank exits
 # with status 1 by itself, no hang, and exactly one rank prints the error
 # ---------------------------------------------------------------------------------------
+# (apfsim_failure_test, and so every test of a failure above, checks the same; these four
+# are the cases of issue 7, labelled "ranks")
 # a bad configuration (every rank reads it)
 apfsim_rank_test(ranks_bad_config 3 "control\\.gain: expected a number >= 0, got -1"
                  ARGS --set control.gain=-1 ${case2} -o ${APFSIM_TEST_OUT}/ranks_bad_config_run)
@@ -336,7 +350,10 @@ apfsim_rank_test(ranks_output_rank2 3 "RobotC\\.dat: cannot open for writing: Is
                       -o ${APFSIM_TEST_OUT}/ranks_output_rank2_run)
 # a collision of the last rank's robot (C, rank 2 of 3), before any other robot fails
 apfsim_rank_test(ranks_collision_last_rank 3 "robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\)"
+                 KEPT ${APFSIM_TEST_OUT}/ranks_collision_last_rank_run/RobotC.dat MIN_ROWS 70
                  ARGS -q tests/runs/collision_last_rank.cfg -o ${APFSIM_TEST_OUT}/ranks_collision_last_rank_run)
+set_tests_properties(ranks_bad_config ranks_output_rank1 ranks_output_rank2 ranks_collision_last_rank PROPERTIES
+                     LABELS ranks)
 
 # ---------------------------------------------------------------------------------------
 # Command line

@@ -17,7 +17,8 @@ Checks, all of which must hold (each failure is one "FAIL:" line; exit status 1)
   - with --ranks-dir DIR --ranks N (the command runs tests/rank_record.sh, which records
     each rank's status and stderr in DIR): all N ranks recorded a status, each exactly
     --rank-status, and exactly one rank's stderr matches --one-rank-prints REGEX while the
-    others print no "error".
+    others print no "error"; the ranks' stderr is part of the output the regexes and the
+    sanitizer check see.
 Before the run, every --clean DIR is removed and created empty (a run that writes
 nothing cannot pass on an earlier run's files), then every --mkdir DIR is created.
 A command still running after --timeout seconds is killed with its process group: a hang
@@ -82,7 +83,8 @@ def check_file(spec, failures):
 
 
 def check_ranks(args, failures):
-    statuses, printing = {}, []
+    """checks the records of tests/rank_record.sh; returns every rank's stderr, joined"""
+    statuses, printing, texts = {}, [], []
     for rank in range(args.ranks):
         base = os.path.join(args.ranks_dir, f"rank{rank}")
         try:
@@ -90,6 +92,7 @@ def check_ranks(args, failures):
                 statuses[rank] = int(handle.read().strip())
             with open(base + ".stderr", errors="replace") as handle:
                 stderr = handle.read()
+            texts.append(stderr)
         except (OSError, ValueError) as error:
             failures.append(f"rank {rank}: no recorded exit status ({error}): it did not exit by itself")
             continue
@@ -110,6 +113,7 @@ def check_ranks(args, failures):
                         f"exactly one")
     elif printing:
         print(f"run_check: rank {printing[0]} alone printed the error")
+    return "".join(texts)
 
 
 def main():
@@ -167,6 +171,9 @@ def main():
     sys.stdout.write(stdout)
     sys.stdout.write(stderr)
     output = stdout + stderr
+    if args.ranks_dir:
+        # the ranks' own stderr counts as output: --expect, --reject, sanitizer reports
+        output += check_ranks(args, failures)
 
     status = process.returncode
     if not failures and args.status is not None and status != args.status:
@@ -191,8 +198,6 @@ def main():
             failures.append(f"output matches {pattern!r}: {found.group(0)!r}")
     for spec in args.file:
         check_file(spec, failures)
-    if args.ranks_dir:
-        check_ranks(args, failures)
 
     for failure in failures:
         print("run_check: FAIL:", failure)
