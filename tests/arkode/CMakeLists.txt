@@ -44,6 +44,7 @@ endfunction()
 # Jacobian, and for every SUNDIALS ERK table the evaluations per step and the order
 # ---------------------------------------------------------------------------------------
 arkode_test(arkode_unit 1 unit)
+set_tests_properties(arkode_unit PROPERTIES LABELS "arkode;quick")
 
 # ---------------------------------------------------------------------------------------
 # ARKode "rk4" at the fixed step = the hand-written RK4, step by step, to 1e-12 in
