@@ -160,7 +160,7 @@ apfsim_failure_test(run_collision 2 "robot B hit obstacle 1 \\(center \\(0, 0\\)
 # with a clear error, not write garbage.
 apfsim_failure_test(run_case2_paper_unstable 3 "non-finite state|left the workspace|hit obstacle" STATUS 1
                     KEPT ${APFSIM_TEST_OUT}/case2_paper/RobotA.dat MIN_ROWS 50
-                    ARGS -q configs/seed/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
+                    ARGS -q configs/2005/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
 
 # ---------------------------------------------------------------------------------------
 # Command line
