@@ -39,8 +39,8 @@ than the output for the minimum clearance, the maximum formation (edge) error
 (where u = -k_f grad/|grad| is not smooth).
 
 Usage:
-    generate.py CONFIG OUTDIR [--dt-out 0.01]
-    generate.py --all            # regenerate every committed case under tests/reference/
+    generate.py CONFIG OUTDIR [--dt-out 0.01 | --every K]
+    generate.py --all [--case NAME ...]   # regenerate the committed cases under tests/reference/
 """
 
 import argparse
@@ -62,13 +62,30 @@ ATOL = 1e-12
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 
-# The committed cases: name -> config path relative to the repository root.
+# The committed cases. For each: the name (tests/reference/<name>/), the config (relative
+# to the repository root), the MPI rank counts its regression test runs apfsim on, and
+# `every`: None = reference rows every --dt-out (0.01) s and apfsim writes every step;
+# k = apfsim's rows exactly (every k steps of the config's h, t_start and t_end always)
+# and the regression run uses output_every = k. rk4_error.py writes all of it into
+# tolerances.txt, which tests/reference/CMakeLists.txt reads.
 CASES = [
-    ("case1", "configs/case1_quadratic.cfg"),
-    ("case2", "configs/case2_navigation.cfg"),
-    ("case2_gradient", "tests/configs/case2_gradient.cfg"),
-    ("five_robots", "tests/configs/five_robots.cfg"),
+    # name             config                                ranks    every
+    ("case1",          "configs/case1_quadratic.cfg",        "3",     None),
+    ("case2",          "configs/case2_navigation.cfg",       "3",     None),
+    ("case2_gradient", "tests/configs/case2_gradient.cfg",   "3",     None),
+    ("five_robots",    "tests/configs/five_robots.cfg",      "5",     None),
+    ("four_damped",    "tests/configs/four_damped.cfg",      "4,3",   None),
+    ("shifted_start",  "tests/configs/shifted_start.cfg",    "3,2",   None),
+    ("output_every",   "tests/configs/output_every.cfg",     "3",     7),
 ]
+
+
+def case_entry(name):
+    for c in CASES:
+        if c[0] == name:
+            return c
+    raise ConfigError(f"no committed case {name!r}")
+
 
 DEFAULTS = {
     "t_start": 0.0,
@@ -309,19 +326,38 @@ class Case:
         return np.array(out)
 
 
-def output_times(case, dt_out, sub=1):
-    n_out = int(round((case.t_end - case.t_start) / dt_out))
-    if abs(n_out * dt_out - (case.t_end - case.t_start)) > 1e-9 * max(1.0, abs(case.t_end)):
-        raise ConfigError(f"--dt-out {dt_out} does not divide [{case.t_start}, {case.t_end}]")
-    k = np.arange(n_out * sub + 1)
-    t = case.t_start + (k / sub) * dt_out  # k/sub exact at the output points
-    t[-1] = case.t_end
-    return t
+def output_times(case, dt_out, sub=1, every=None):
+    """the output times, each interval between two divided into `sub` (the diagnostics'
+    grid; every sub-th point is an output time). every = None: t_start + n dt_out up to
+    t_end; every = k: apfsim's rows with output_every = k, i.e. t_start + n k h and t_end
+    (h = (t_end - t_start) / steps)"""
+    T = case.t_end - case.t_start
+    if every is None:
+        n_out = int(round(T / dt_out))
+        if abs(n_out * dt_out - T) > 1e-9 * max(1.0, abs(case.t_end)):
+            raise ConfigError(f"--dt-out {dt_out} does not divide [{case.t_start}, {case.t_end}]")
+        k = np.arange(n_out * sub + 1)
+        t = case.t_start + (k / sub) * dt_out  # k/sub exact at the output points
+        t[-1] = case.t_end
+        return t
+    if case.steps is None:
+        raise ConfigError("every = k needs simulation.steps or dt")
+    idx = list(range(0, case.steps + 1, every))
+    if idx[-1] != case.steps:
+        idx.append(case.steps)                 # the t_end row apfsim always writes
+    h = T / case.steps
+    out = [case.t_start + n * h for n in idx]
+    out[-1] = case.t_end
+    fine = []
+    for a, b in zip(out[:-1], out[1:]):
+        fine += [a + (b - a) * j / sub for j in range(sub)]
+    fine.append(out[-1])
+    return np.array(fine)
 
 
-def solve(case, dt_out=0.01, sub=10, rtol=RTOL, atol=ATOL):
+def solve(case, dt_out=0.01, sub=10, rtol=RTOL, atol=ATOL, every=None):
     """Integrate; return (t_fine, Y_fine (n_t, 4n), every `sub`-th row is an output row)."""
-    t_fine = output_times(case, dt_out, sub)
+    t_fine = output_times(case, dt_out, sub, every)
 
     def leave(t, yv):
         return case.min_beta(yv)
@@ -440,11 +476,11 @@ def config_label(path):
     return path
 
 
-def run(config, outdir, dt_out, name=None):
+def run(config, outdir, dt_out, name=None, every=None):
     case = Case(config)
     w0 = time.time()
     sub = 10
-    t, Y, nfev = solve(case, dt_out, sub)
+    t, Y, nfev = solve(case, dt_out, sub, every=every)
     wall = time.time() - w0
     d = diagnostics(case, t, Y)
     write_output(case, outdir, t[::sub], Y[::sub], config_label(config))
@@ -459,17 +495,23 @@ def main(argv=None):
     ap.add_argument("--dt-out", type=float, default=0.01, help="output interval (default 0.01)")
     ap.add_argument("--all", action="store_true",
                     help="regenerate every committed case into tests/reference/<case>/")
+    ap.add_argument("--case", dest="cases", action="append", default=[],
+                    help="with --all: only this case (repeatable)")
+    ap.add_argument("--every", type=int, default=None,
+                    help="rows every EVERY steps of the config's h plus t_end, instead of --dt-out")
     a = ap.parse_args(argv)
     try:
         if a.all:
             if a.config or a.outdir:
                 ap.error("--all takes no CONFIG/OUTDIR")
-            for name, cfg in CASES:
-                run(os.path.join(REPO, cfg), os.path.join(HERE, name), a.dt_out, name)
+            for name, cfg, _ranks, every in CASES:
+                if a.cases and name not in a.cases:
+                    continue
+                run(os.path.join(REPO, cfg), os.path.join(HERE, name), a.dt_out, name, every)
         else:
             if not (a.config and a.outdir):
                 ap.error("CONFIG and OUTDIR are required (or --all)")
-            run(a.config, a.outdir, a.dt_out)
+            run(a.config, a.outdir, a.dt_out, every=a.every)
     except (ConfigError, RuntimeError, OSError, KeyError, libconf.ConfigParseError) as e:
         print(f"generate.py: error: {e}", file=sys.stderr)
         return 1

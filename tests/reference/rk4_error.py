@@ -19,7 +19,7 @@ and recommends tol = max(10 x RK4 position error at h, 1e-9), rounded up to 1, 2
 times a power of ten (and likewise a velocity tolerance).
 
 Usage: rk4_error.py [--write] [CASE ...]
-  --write   rewrite tests/reference/tolerances.txt (lines "case steps tol vtol")
+  --write   rewrite tests/reference/tolerances.txt (lines "case steps tol vtol ranks output_every config")
 """
 
 import argparse
@@ -36,6 +36,14 @@ import generate as gen  # noqa: E402
 
 FLOOR = 1e-9
 FACTOR = 10.0
+HEADER = """\
+# Written by tests/reference/rk4_error.py --write (cases from generate.py's CASES); read by
+# tests/reference/CMakeLists.txt, where a line that does not parse is a configure error.
+# case steps tol vtol ranks output_every config
+#   tol, vtol: max |position|, |velocity| error (README.md, "Tolerances"); ranks: the MPI
+#   rank counts of the regression runs (comma-separated); output_every: the run's setting
+#   (1 = every step, the reference being every 0.01 s; k = the reference has the run's rows)
+"""
 
 
 def read_ref(case_name, case):
@@ -49,10 +57,11 @@ def read_ref(case_name, case):
     return t, S
 
 
-def rk4(f, t0, y0, h, steps, every):
-    """classic RK4; returns the states at steps 0, every, 2*every, ..., steps"""
+def rk4(f, t0, y0, h, steps, out_idx):
+    """classic RK4; returns the states at the step indices out_idx (increasing, from 0)"""
     y = y0.copy()
-    out = [y.copy()]
+    want = set(int(n) for n in out_idx)
+    out = [y.copy()] if 0 in want else []
     for n in range(steps):
         t = t0 + n * h
         k1 = f(t, y)
@@ -62,18 +71,19 @@ def rk4(f, t0, y0, h, steps, every):
         y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(y)):
             raise RuntimeError(f"RK4 state not finite at step {n + 1}")
-        if (n + 1) % every == 0:
+        if n + 1 in want:
             out.append(y.copy())
     return np.array(out)
 
 
-def rk4_step_coupled(case, h, steps, every):
-    """the seed's 'step' coupling (docs/model.md): u_i and f_i from the samples at t_n held
-    over the step, only -c v_i uses the stage values; to show that the tolerances tell the
-    two schemes apart"""
+def rk4_step_coupled(case, h, steps, out_idx):
+    """the 2005 scheme's 'step' coupling (docs/model.md): u_i and f_i from the samples at
+    t_n held over the step, only -c v_i uses the stage values; to show that the tolerances
+    tell the two schemes apart"""
     n = case.n
     y = case.y0()
-    out = [y.copy()]
+    want = set(int(k) for k in out_idx)
+    out = [y.copy()] if 0 in want else []
     for k in range(steps):
         s = y.reshape(n, 4)
         ux, uy = case.control(s[:, 0], s[:, 1])
@@ -96,9 +106,17 @@ def rk4_step_coupled(case, h, steps, every):
         y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(y)):
             return None
-        if (k + 1) % every == 0:
+        if k + 1 in want:
             out.append(y.copy())
     return np.array(out)
+
+
+def step_indices(t_ref, t0, h):
+    """the RK4 step index of every reference time at step h (each must be a step time)"""
+    idx = np.rint((t_ref - t0) / h).astype(int)
+    if np.max(np.abs(t0 + idx * h - t_ref)) > 1e-9:
+        raise RuntimeError(f"a reference time is not a multiple of h = {h:g} after t_start")
+    return idx
 
 
 def logspace_rhs(case):
@@ -153,42 +171,43 @@ def errors(S_run, S_ref):
     return float(dq), float(dv)
 
 
-def analyse(case_name, cfg, dt_out=0.01):
+def analyse(case_name, cfg, every_case=None, dt_out=0.01):
     case = gen.Case(os.path.join(gen.REPO, cfg))
     if case.steps is None:
         raise RuntimeError(f"{cfg}: no simulation.steps/dt")
     t_ref, S_ref = read_ref(case_name, case)
+    expect_t = gen.output_times(case, dt_out, 1, every_case)
+    if len(expect_t) != len(t_ref) or np.max(np.abs(expect_t - t_ref)) > 1e-9:
+        raise RuntimeError(f"{case_name}: the committed reference times are not the case's output times")
     steps = case.steps
     T = case.t_end - case.t_start
-    res = {"case": case_name, "steps": steps, "h": T / steps}
+    h0 = T / steps
+    res = {"case": case_name, "steps": steps, "h": h0}
     out = []
     for lev in range(3):  # h, h/2, h/4
         st = steps * 2 ** lev
         h = T / st
-        every = int(round(dt_out / h))
-        assert abs(every * h - dt_out) < 1e-12, "output interval must be a multiple of h"
         w = time.time()
-        Y = rk4(case.rhs, case.t_start, case.y0(), h, st, every)
+        Y = rk4(case.rhs, case.t_start, case.y0(), h, st, step_indices(t_ref, case.t_start, h))
         S = Y.reshape(len(Y), case.n, 4)
         assert len(S) == len(t_ref)
         out.append(errors(S, S_ref) + (time.time() - w,))
     res["rk4"] = out
     # reference error estimate: DOP853 at 1e-13
-    tf, Yf, _ = gen.solve(case, dt_out, 1, rtol=1e-13, atol=1e-13)
+    tf, Yf, _ = gen.solve(case, dt_out, 1, rtol=1e-13, atol=1e-13, every=every_case)
     res["ref_err"] = errors(Yf.reshape(len(tf), case.n, 4), S_ref)
+    idx0 = step_indices(t_ref, case.t_start, h0)
     # rounding sensitivity: log-space RHS at the same h, vs the SymPy RHS RK4 at h
     alt = logspace_rhs(case)
     if alt is not None:
-        every = int(round(dt_out / (T / steps)))
-        Ya = rk4(alt, case.t_start, case.y0(), T / steps, steps, every)
-        Yh = rk4(case.rhs, case.t_start, case.y0(), T / steps, steps, every)
+        Ya = rk4(alt, case.t_start, case.y0(), h0, steps, idx0)
+        Yh = rk4(case.rhs, case.t_start, case.y0(), h0, steps, idx0)
         res["rounding"] = errors(Ya.reshape(len(Ya), case.n, 4), Yh.reshape(len(Yh), case.n, 4))
     else:
         res["rounding"] = None
-    # the seed's step coupling at the same h, as a scheme the test must reject
-    every = int(round(dt_out / (T / steps)))
+    # the 2005 scheme's step coupling at the same h, as a scheme the test must reject
     with np.errstate(all="ignore"):
-        Ys = rk4_step_coupled(case, T / steps, steps, every)
+        Ys = rk4_step_coupled(case, h0, steps, idx0)
     res["step_coupling"] = None if Ys is None else errors(Ys.reshape(len(Ys), case.n, 4), S_ref)
     eh, vh = out[0][0], out[0][1]
     res["tol"] = nice_ceil(max(FACTOR * eh, FLOOR))
@@ -203,8 +222,9 @@ def main():
     a = ap.parse_args()
     cases = [c for c in gen.CASES if not a.cases or c[0] in a.cases]
     results = []
-    for name, cfg in cases:
-        r = analyse(name, cfg)
+    for name, cfg, ranks, every in cases:
+        r = analyse(name, cfg, every)
+        r["ranks"], r["every"], r["config"] = ranks, every or 1, cfg
         results.append(r)
         (e1, v1, w1), (e2, v2, w2), (e3, v3, w3) = r["rk4"]
         print(f"{name}: steps {r['steps']}, h = {r['h']:g}")
@@ -215,15 +235,17 @@ def main():
         if r["rounding"] is not None:
             print(f"  RK4 h, log-space vs SymPy gradient: max |dq| {r['rounding'][0]:.2e}  max |dv| {r['rounding'][1]:.2e}")
         sc = r["step_coupling"]
-        print("  step coupling (seed's scheme) at h: " +
+        print("  step coupling (the 2005 scheme) at h: " +
               ("non-finite" if sc is None else f"max |dq| {sc[0]:.2e}  max |dv| {sc[1]:.2e}"))
         print(f"  recommended: tol {r['tol']:g}  vtol {r['vtol']:g}", flush=True)
     if a.write:
         if a.cases:
             sys.exit("--write needs all cases")
         with open(os.path.join(HERE, "tolerances.txt"), "w") as fh:
+            fh.write(HEADER)
             for r in results:
-                fh.write(f"{r['case']} {r['steps']} {r['tol']:g} {r['vtol']:g}\n")
+                fh.write(f"{r['case']} {r['steps']} {r['tol']:g} {r['vtol']:g} {r['ranks']} {r['every']} "
+                         f"{r['config']}\n")
         print("wrote tests/reference/tolerances.txt")
 
 
