@@ -63,44 +63,6 @@ add_test(NAME mpi_behind_one_door
          COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_door.py ${PROJECT_SOURCE_DIR}/src)
 
 # ---------------------------------------------------------------------------------------
-# Regression against the independent DOP853 references (tests/reference/README.md
-# explains each tolerance from RK4's measured error at the step used here)
-# ---------------------------------------------------------------------------------------
-set(reference_dir ${CMAKE_CURRENT_SOURCE_DIR}/reference)
-if(EXISTS ${reference_dir}/tolerances.txt)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${reference_dir}/tolerances.txt)
-  file(STRINGS ${reference_dir}/tolerances.txt tolerance_lines REGEX "^[a-z0-9_]+ ")
-  foreach(line IN LISTS tolerance_lines)
-    string(REGEX REPLACE " +" ";" fields "${line}")
-    list(GET fields 0 case)
-    list(GET fields 1 steps)
-    list(GET fields 2 tol)
-    list(GET fields 3 vtol)
-    if(case STREQUAL "case1")
-      set(config configs/case1_quadratic.cfg)
-    elseif(case STREQUAL "case2")
-      set(config configs/case2_navigation.cfg)
-    else()
-      set(config tests/configs/${case}.cfg)
-    endif()
-    set(ranks 3)
-    if(case STREQUAL "five_robots")
-      set(ranks 5)
-    endif()
-    foreach(np IN LISTS ranks)
-      set(run ${APFSIM_TEST_OUT}/regression_${case}_np${np})
-      apfsim_mpi_test(regression_${case}_np${np}_run ${np} -q ${config} --set simulation.steps=${steps}
-                      --set simulation.output_every=1 -o ${run})
-      set_tests_properties(regression_${case}_np${np}_run PROPERTIES FIXTURES_SETUP regression_${case}_np${np})
-      add_test(NAME regression_${case}_np${np}
-               COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare.py ${run} ${reference_dir}/${case}
-                       --tol ${tol} --vtol ${vtol})
-      set_tests_properties(regression_${case}_np${np} PROPERTIES FIXTURES_REQUIRED regression_${case}_np${np})
-    endforeach()
-  endforeach()
-endif()
-
-# ---------------------------------------------------------------------------------------
 # Decomposition: the same run on 1, 2 and 3 ranks writes byte-identical files
 # ---------------------------------------------------------------------------------------
 function(apfsim_decomposition_test name config)
@@ -187,7 +149,7 @@ apfsim_mpi_test(case2_full_run 3 configs/case2_navigation.cfg -o ${APFSIM_TEST_O
 set_tests_properties(case2_full_run PROPERTIES
   PASS_REGULAR_EXPRESSION "distance to target [0-9.e-]+.*formation error  max \\| \\|r_ij\\| - d_ij \\| = [0-9.e-]+ .*; 0\\.[0-9]+% of its rest length")
 
-foreach(dir plots arkode)
+foreach(dir plots arkode reference)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
