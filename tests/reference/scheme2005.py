@@ -123,6 +123,11 @@ class Model:
         self.D = int(probe.get("directions", 360))
         ang = np.array([2.0 * math.pi * mm / self.D for mm in range(self.D)])
         self.e = np.stack([np.cos(ang), np.sin(ang)], axis=1)       # (D, 2)
+        self.offsets = np.concatenate([np.zeros((1, 2)), self.delta * self.e])
+        self.incidence = np.zeros((self.n, len(self.edges)))
+        for k, (i, j) in enumerate(self.edges):
+            self.incidence[i, k] = 1.0
+            self.incidence[j, k] = -1.0
 
     # ---- potential ---------------------------------------------------------------------
     def betas(self, X, Y):
@@ -143,9 +148,9 @@ class Model:
 
     def probe_values(self, Q):
         """(phi(q + delta e_m) - phi(q)) / delta for Q of shape (..., 2): shape (..., D)"""
-        P = Q[..., None, :] + self.delta * self.e
-        p0 = self.phi(Q[..., 0], Q[..., 1])[..., None]
-        return (self.phi(P[..., 0], P[..., 1]) - p0) / self.delta
+        P = Q[..., None, :] + self.offsets                   # (..., D + 1, 2), q itself first
+        ph = self.phi(P[..., 0], P[..., 1])
+        return (ph[..., 1:] - ph[..., :1]) / self.delta
 
     def control(self, Q):
         """u (..., 2), the chosen direction index (-1 = none) and the probe values"""
@@ -159,15 +164,11 @@ class Model:
     # ---- formation ---------------------------------------------------------------------
     def formation(self, Q, V):
         """f (..., n, 2) for Q, V (..., n, 2)"""
-        f = np.zeros_like(Q)
-        for k, (i, j) in enumerate(self.edges):
-            r = Q[..., i, :] - Q[..., j, :]
-            C = np.sum(r * r, axis=-1) - self.d[k] ** 2
-            Cd = 2.0 * np.sum(r * (V[..., i, :] - V[..., j, :]), axis=-1)
-            F = (self.ks * C + self.kd * Cd)[..., None] * r
-            f[..., i, :] += F
-            f[..., j, :] -= F
-        return f
+        r = Q[..., self.I, :] - Q[..., self.J, :]            # (..., edges, 2)
+        C = np.sum(r * r, axis=-1) - self.d ** 2
+        Cd = 2.0 * np.sum(r * (V[..., self.I, :] - V[..., self.J, :]), axis=-1)
+        F = (self.ks * C + self.kd * Cd)[..., None] * r
+        return np.einsum("ie,...ed->...id", self.incidence, F)   # +F on i, -F on j
 
     # ---- one step of the 2005 scheme -----------------------------------------------------
     def held_step(self, Q, V, u, f):
