@@ -29,7 +29,7 @@ free     this program's own trajectory from the configuration, compared with the
 
 Usage:
   scheme2005.py CONFIG [--run RUN_DIR] [--log LOG] [--tol T] [--vtol T] [--replay-tol T]
-                [--expect-edge-error E] [--expect-stop ROBOT,DISC,T] [--expect-nan-after T]
+                [--expect-edge-error E] [--expect-stop ROBOT,DISC,T] [--expect-nan-after T0,T1]
                 [--expect-edge-error-reaches E,T0,T1] [--expect-rows N] [--replay-all] [--measure]
 Exit status 0 when every requested check passes, 1 otherwise, 2 for bad usage.
 """
@@ -461,8 +461,10 @@ def main(argv=None):
         if a.run:
             t, Q, V = read_run(a.run, model)
             print(f"run {a.run}: {len(t)} rows, t = {t[0]:.6g}..{t[-1]:.6g}")
-            if a.expect_rows is not None:
-                check(len(t) == a.expect_rows, f"run: {len(t)} rows per file (expected {a.expect_rows})")
+            rows = a.expect_rows if a.expect_rows is not None else model.steps + 1
+            check(len(t) == rows, f"run: {len(t)} rows per file (expected {rows})")
+            n_finite = len(fr["q"]) - (fr["nan_step"] is not None)
+            check(n_finite >= len(t), f"free run: finite over the run's {len(t)} rows ({n_finite} finite states)")
             m = min(len(t), len(fr["q"]))
             # steps whose state at t_n or t_{n+1} is not bit for bit the free run's are
             # recomputed from the run's state; the others are the free run's own steps
