@@ -1,6 +1,8 @@
-# Tests of the plotting scripts (scripts/*.py, issue 4): pytest on this folder, with its
-# inputs in the environment (see conftest.py): two short case-2 runs made by the fixture
-# plot_runs (stage and step coupling) and apfsim_phi, which prints apfsim's own phi.
+# Tests of the plotting package scripts/apfsim_plot (issues 4 and 9): pytest on this
+# folder, with its inputs in the environment (see conftest.py): two short case-2 runs made
+# by the fixture plot_runs (stage and step coupling), apfsim_phi, which prints apfsim's own
+# phi, and apfsim itself (apfsim_plot resolves config files with apfsim --check). The
+# package is imported from this source tree: scripts/ is on PYTHONPATH.
 #
 # Expected from the parent: APFSIM_VENV_PYTHON, and APFSIM_PLOT_RUN_DIR /
 # APFSIM_PLOT_RUN_DIR_B with the fixture plot_runs that writes them. When the parent does
@@ -24,6 +26,6 @@ add_test(NAME plots_pytest
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(plots_pytest PROPERTIES
   FIXTURES_REQUIRED plot_runs
-  ENVIRONMENT "${APFSIM_MPI_ENV};APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"
+  ENVIRONMENT "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"
   TIMEOUT 900
   LABELS plots)

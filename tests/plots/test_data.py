@@ -1,7 +1,8 @@
-"""The data the scripts plot equals the data in the run's files.
+"""The data the commands plot equals the data in the run's files, for either format.
 
-The files are read here independently of apfsim_io (numpy.loadtxt, libconf), and the
+The text files are read here independently of apfsim_plot (read_dat, libconf), and the
 figures' own artists are inspected: the LineCollections, scatters and lines they draw.
+Each test runs on the text run and on the same numbers in an HDF5 file (h5_dir).
 """
 
 from __future__ import annotations
@@ -14,11 +15,8 @@ import pytest
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import animate  # noqa: E402
-import apfsim_io as aio  # noqa: E402
-import compare_runs  # noqa: E402
-import plot_formation  # noqa: E402
-import plot_trajectories  # noqa: E402
+from apfsim_plot import animate, compare, formation, trajectories  # noqa: E402
+from apfsim_plot.reader import open_run  # noqa: E402
 from conftest import read_dat, robot_names, write_run_dir  # noqa: E402
 
 
@@ -28,9 +26,12 @@ def files(run_dir):
     return {n: read_dat(run_dir / f"Robot{n}.dat") for n in robot_names(run_dir)}
 
 
-@pytest.fixture(scope="module")
-def run(run_dir):
-    return aio.read_run(run_dir)
+@pytest.fixture(scope="module", params=["text", "hdf5"])
+def run(request, run_dir, h5_dir):
+    r = open_run(run_dir if request.param == "text" else h5_dir)
+    assert r.format == request.param
+    yield r
+    r.close()
 
 
 def artist(fig, gid):
@@ -70,7 +71,7 @@ def test_params_from_run_cfg(run, run_dir):
 
 @pytest.mark.parametrize("max_points", [0, 500])
 def test_trajectory_paths_equal_files(run, files, max_points):
-    fig, info = plot_trajectories.plot(run, max_points=max_points, grid=60)
+    fig, info = trajectories.plot(run, max_points=max_points, grid=60)
     try:
         segs = artist(fig, "paths").get_segments()
         rows = info["rows"]
@@ -95,7 +96,7 @@ def test_trajectory_paths_equal_files(run, files, max_points):
 
 def test_formation_polygons_equal_files(run, files):
     every = float(run.t[-1] - run.t[0]) / 4
-    fig, info = plot_trajectories.plot(run, every=every, polygon="edges", grid=60)
+    fig, info = trajectories.plot(run, every=every, polygon="edges", grid=60)
     try:
         segs = np.asarray(artist(fig, "formation").get_segments())
         q = np.stack([d[:, [1, 3]] for d in files.values()], axis=1)
@@ -115,7 +116,7 @@ def test_formation_polygons_equal_files(run, files):
 def test_formation_series_equal_files(run, run_dir, files):
     with open(run_dir / "run.cfg") as fh:
         cfg = libconf.load(fh)
-    fig, s = plot_formation.plot(run, max_points=0)
+    fig, s = formation.plot(run, max_points=0)
     try:
         q = np.stack([d[:, [1, 3]] for d in files.values()], axis=1)
         t = next(iter(files.values()))[:, 0]
@@ -170,7 +171,7 @@ def test_animation_frames_equal_files(run, files):
 
 
 def test_compare_same_run_is_zero(run, run_dir, files):
-    fig, info = compare_runs.plot(run, aio.read_run(run_dir), max_points=0, grid=40)
+    fig, info = compare.plot(run, open_run(run_dir), max_points=0, grid=40)
     try:
         assert info["interpolated"] is None
         assert np.all(info["diff"] == 0)
@@ -183,14 +184,14 @@ def test_compare_same_run_is_zero(run, run_dir, files):
 
 
 def test_compare_interpolates_on_common_times(run, run_dir_b, tmp_path):
-    b = aio.read_run(run_dir_b)
+    b = open_run(run_dir_b)
     # A thinned copy of run B (every third row, last kept), so that the two runs have
     # different output times and one of them is interpolated onto the other's.
     keep = np.unique(np.append(np.arange(0, len(b.t), 3), len(b.t) - 1))
     cfg = (run_dir_b / "run.cfg").read_text()
-    thin = aio.read_run(write_run_dir(tmp_path / "thin", cfg, b.names, b.t[keep],
+    thin = open_run(write_run_dir(tmp_path / "thin", cfg, b.names, b.t[keep],
                                       b.q[keep], b.v[keep]))
-    diff = compare_runs.position_difference(run, thin)
+    diff = compare.position_difference(run, thin)
     lo, hi = max(run.t[0], thin.t[0]), min(run.t[-1], thin.t[-1])
     ta = run.t[(run.t >= lo) & (run.t <= hi)]
     tb = thin.t[(thin.t >= lo) & (thin.t <= hi)]

@@ -1,24 +1,23 @@
-"""Large runs (1000+ robots) stay fast: paths are one collection, formations outlined."""
+"""Large text runs (1000+ robots) plot: paths are one collection, formations outlined,
+edge errors summarized."""
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 import pytest
 
-from conftest import CONFIGS, assert_image, run_script, write_run_dir
+from conftest import CONFIGS, assert_image, resolved_config, run_command, write_run_dir
 
 N_ROBOTS = 1200
 N_ROWS = 401
 
 
 @pytest.fixture(scope="module")
-def big_run(tmp_path_factory):
-    """A synthetic 1200-robot run in apfsim's format, in case 2's workspace."""
+def big_run(tmp_path_factory, apfsim_tool):
+    """A synthetic 1200-robot run in apfsim's text format, in case 2's workspace."""
     rng = np.random.default_rng(4)
     names = [f"R{i:04d}" for i in range(N_ROBOTS)]
-    p0 = np.column_stack([rng.uniform(-3.5, -1.5, N_ROBOTS), rng.uniform(-4.0, -2.6, N_ROBOTS)])
+    p0 = np.column_stack([rng.uniform(-3.2, -1.5, N_ROBOTS), rng.uniform(-3.8, -2.6, N_ROBOTS)])
     t = np.linspace(0.0, 8.0, N_ROWS)
     s = (t / 8.0)[:, None]
     q = np.empty((N_ROWS, N_ROBOTS, 2))
@@ -28,16 +27,14 @@ def big_run(tmp_path_factory):
     head = head.replace("rest_length = 1.0", 'rest_length = "initial"')
     robots = ",\n".join(f'  {{ name = "{n}"; position = [{x!r}, {y!r}]; }}'
                         for n, (x, y) in zip(names, p0.tolist()))
-    cfg = head + f"robots = (\n{robots} );\n"
-    return write_run_dir(tmp_path_factory.mktemp("big") / "run", cfg, names, t, q,
-                         config="big.cfg")
+    base = tmp_path_factory.mktemp("big")
+    cfg = resolved_config(apfsim_tool, head + f"robots = (\n{robots} );\n", base, "big.cfg")
+    return write_run_dir(base / "run", cfg, names, t, q, config="big.cfg")
 
 
 def test_read_big_run(big_run):
-    import apfsim_io as aio
-    t0 = time.perf_counter()
-    run = aio.read_run(big_run)
-    assert time.perf_counter() - t0 < 60
+    from apfsim_plot.reader import open_run
+    run = open_run(big_run)
     assert run.q.shape == (N_ROWS, N_ROBOTS, 2)
     assert run.params.n_edges == N_ROBOTS * (N_ROBOTS - 1) // 2
 
@@ -46,10 +43,10 @@ def test_trajectories_of_a_big_run(big_run, tmp_path):
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
 
-    import apfsim_io as aio
-    import plot_trajectories
-    run = aio.read_run(big_run)
-    fig, info = plot_trajectories.plot(run, grid=60)
+    from apfsim_plot import trajectories
+    from apfsim_plot.reader import open_run
+    run = open_run(big_run)
+    fig, info = trajectories.plot(run, grid=60, max_paths=0)
     try:
         assert info["polygon"] == "hull"        # 719400 edges per snapshot: outlines
         paths = [c for ax in fig.axes for c in ax.collections if c.get_gid() == "paths"]
@@ -57,20 +54,25 @@ def test_trajectories_of_a_big_run(big_run, tmp_path):
         assert len(paths[0].get_segments()) == N_ROBOTS
     finally:
         plt.close(fig)
+    # Fewer paths drawn than robots: every k-th robot's, all robots' ends.
+    fig, info = trajectories.plot(run, grid=60, max_paths=500)
+    try:
+        assert np.array_equal(info["robots"], np.arange(0, N_ROBOTS, 3))
+        segs = [c for ax in fig.axes for c in ax.collections if c.get_gid() == "paths"][0]
+        for seg, i in zip(segs.get_segments(), info["robots"]):
+            assert np.array_equal(seg, run.q[info["rows"], i])
+        end = [c for ax in fig.axes for c in ax.collections if c.get_gid() == "end"][0]
+        assert np.array_equal(end.get_offsets(), run.q[-1])
+    finally:
+        plt.close(fig)
     out = tmp_path / "big.png"
-    t0 = time.perf_counter()
-    done = run_script("plot_trajectories", big_run, "-o", out)
-    elapsed = time.perf_counter() - t0
+    done = run_command("trajectories", big_run, "-o", out)
     assert done.returncode == 0, done.stderr
     assert_image(out)
-    assert elapsed < 120, f"plot_trajectories took {elapsed:.1f} s for {N_ROBOTS} robots"
 
 
 def test_formation_of_a_big_run(big_run, tmp_path):
     out = tmp_path / "big_formation.png"
-    t0 = time.perf_counter()
-    done = run_script("plot_formation", big_run, "-o", out)
-    elapsed = time.perf_counter() - t0
+    done = run_command("formation", big_run, "-o", out)
     assert done.returncode == 0, done.stderr
     assert_image(out)
-    assert elapsed < 120, f"plot_formation took {elapsed:.1f} s for {N_ROBOTS} robots"

@@ -1,64 +1,90 @@
-"""Each script runs on a real run directory and writes a non-empty, non-uniform image."""
+"""Each command runs on a real run, text or HDF5, and writes a non-empty, non-uniform
+image; `--help` works on the package and on each command."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from conftest import CONFIGS, assert_image, run_script
-
-SCRIPTS = ["plot_trajectories", "plot_potential", "plot_formation", "animate", "compare_runs"]
+from conftest import COMMANDS, CONFIGS, assert_image, run_command
 
 
-@pytest.mark.parametrize("script", SCRIPTS)
-def test_help(script):
-    done = run_script(script, "--help")
+def test_package_help():
+    done = subprocess.run([sys.executable, "-m", "apfsim_plot", "--help"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    for command in COMMANDS:
+        assert command in done.stdout
+
+
+def test_no_command():
+    done = subprocess.run([sys.executable, "-m", "apfsim_plot"], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2 and "COMMAND" in done.stderr
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help(command):
+    done = run_command(command, "--help")
     assert done.returncode == 0, done.stderr
     assert "usage:" in done.stdout and "-o" in done.stdout
+    if command != "potential":
+        assert "trajectory.h5" in done.stdout       # every command takes either format
 
 
-def test_plot_trajectories(run_dir, tmp_path):
+@pytest.fixture(params=["text", "hdf5", "h5file"])
+def src(request, run_dir, h5_dir):
+    """The same run as a text directory, an HDF5 directory, and the .h5 file itself."""
+    return {"text": run_dir, "hdf5": h5_dir, "h5file": h5_dir / "trajectory.h5"}[
+        request.param]
+
+
+def test_trajectories(src, tmp_path):
     out = tmp_path / "trajectories.png"
-    done = run_script("plot_trajectories", run_dir, "-o", out, "--every", "0.25")
+    done = run_command("trajectories", src, "-o", out, "--every", "0.25")
     assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
     assert_image(out)
 
 
 @pytest.mark.parametrize("ext, magic", [(".pdf", b"%PDF"), (".svg", b"<svg")])
 def test_format_from_extension(run_dir, tmp_path, ext, magic):
     out = tmp_path / f"trajectories{ext}"
-    done = run_script("plot_trajectories", run_dir, "-o", out)
+    done = run_command("trajectories", run_dir, "-o", out)
     assert done.returncode == 0, done.stderr
     head = out.read_bytes()[:4096]
     assert magic in head, f"{out} does not look like {ext}"
 
 
-def test_plot_potential_from_run(run_dir, tmp_path):
+def test_potential_from_run(src, tmp_path):
     out = tmp_path / "potential.png"
-    done = run_script("plot_potential", run_dir, "-o", out)
+    done = run_command("potential", src, "-o", out)
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
 
 @pytest.mark.parametrize("config", ["case1_quadratic.cfg", "case2_navigation.cfg"])
-def test_plot_potential_from_config(config, tmp_path):
+def test_potential_from_config(config, apfsim_tool, tmp_path):
     out = tmp_path / "potential.png"
-    done = run_script("plot_potential", CONFIGS / config, "-o", out, "--grid", "120")
+    done = run_command("potential", CONFIGS / config, "-o", out, "--grid", "120")
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
 
-def test_plot_formation(run_dir, tmp_path):
+def test_formation(src, tmp_path):
     out = tmp_path / "formation.png"
-    done = run_script("plot_formation", run_dir, "-o", out)
+    done = run_command("formation", src, "-o", out)
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
 
-def test_animate_gif(run_dir, tmp_path):
+def test_animate_gif(src, tmp_path):
     from PIL import Image
     out = tmp_path / "run.gif"
-    done = run_script("animate", run_dir, "-o", out, "--fps", "10", "--speed", "0.5")
+    done = run_command("animate", src, "-o", out, "--fps", "10", "--speed", "0.5")
     assert done.returncode == 0, done.stderr
     assert_image(out)
     with Image.open(out) as im:
@@ -74,14 +100,20 @@ def test_animate_mp4_without_ffmpeg(run_dir, tmp_path):
     from matplotlib import animation
     if animation.writers.is_available("ffmpeg"):
         pytest.skip("ffmpeg is installed: the mp4 path is not an error here")
-    done = run_script("animate", run_dir, "-o", tmp_path / "run.mp4")
+    done = run_command("animate", run_dir, "-o", tmp_path / "run.mp4")
     assert done.returncode == 1
     assert "ffmpeg" in done.stderr and len(done.stderr.strip().splitlines()) == 1
 
 
-def test_compare_runs(run_dir, run_dir_b, tmp_path):
+def test_compare(src, run_dir_b, tmp_path):
     out = tmp_path / "compare.png"
-    done = run_script("compare_runs", run_dir, run_dir_b, "-o", out)
+    done = run_command("compare", src, run_dir_b, "-o", out)
     assert done.returncode == 0, done.stderr
     assert "max |q_A - q_B|" in done.stdout
     assert_image(out)
+
+
+def test_compare_text_with_hdf5_is_zero(run_dir, h5_dir, tmp_path):
+    done = run_command("compare", run_dir, h5_dir, "-o", tmp_path / "same.png")
+    assert done.returncode == 0, done.stderr
+    assert "max |q_A - q_B| = 0 " in done.stdout

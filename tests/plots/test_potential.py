@@ -1,4 +1,4 @@
-"""The potential the scripts compute equals apfsim's own phi (printed by apfsim_phi)."""
+"""The potential apfsim_plot computes equals apfsim's own phi (printed by apfsim_phi)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ import subprocess
 import numpy as np
 import pytest
 
-import apfsim_io as aio
-import plot_potential
+from apfsim_plot import model, potential
+from apfsim_plot.params import Params, load_params
+from apfsim_plot.reader import open_run
 from conftest import CONFIGS
 
 # The numpy code follows the same formulas in the same order as apfsim's C code, so the
@@ -27,10 +28,10 @@ def apfsim_phi(tool, config, x, y) -> np.ndarray:
     return out[:, 2]
 
 
-def sample_points(params: aio.Params, extent, n=45):
+def sample_points(params: Params, extent, n=45):
     """The contour grid of plot_potential (n x n) plus special points: the target, the
     centres and boundary points of every disc, points just inside/outside them."""
-    _, X, Y, Z = plot_potential.compute_grid(params, None, n, extent)
+    _, X, Y, Z = potential.compute_grid(params, None, n, extent)
     xs, ys = [X.ravel()], [Y.ravel()]
     xs.append([params.target[0]])
     ys.append([params.target[1]])
@@ -46,9 +47,9 @@ def sample_points(params: aio.Params, extent, n=45):
 def check_against_apfsim(tool, config, params, extent):
     x, y = sample_points(params, extent)
     want = apfsim_phi(tool, config, x, y)
-    ours = aio.phi(params, x, y)                       # apfsim's semantics
-    masked = aio.phi(params, x, y, outside=np.nan)     # what the plots draw
-    free = aio.free_space(params, x, y)
+    ours = model.phi(params, x, y)                       # apfsim's semantics
+    masked = model.phi(params, x, y, outside=np.nan)     # what the plots draw
+    free = model.free_space(params, x, y)
     assert free.any() and np.isfinite(want).all()
     np.testing.assert_allclose(ours, want, rtol=RTOL, atol=1e-300)
     # The plots mask exactly the points outside free space, and draw apfsim's phi
@@ -58,22 +59,22 @@ def check_against_apfsim(tool, config, params, extent):
     if params.potential == "navigation":
         assert np.all(want[~free] == 1.0)
     # And the grid plot_potential itself computes, point by point.
-    _, X, Y, Z = plot_potential.compute_grid(params, None, 45, extent)
+    _, X, Y, Z = potential.compute_grid(params, None, 45, extent)
     g = np.isfinite(Z.ravel())
     np.testing.assert_allclose(Z.ravel()[g], want[: Z.size][g], rtol=RTOL, atol=1e-300)
     return x, y, want, free
 
 
 def test_phi_of_the_run(phi_tool, run_dir):
-    params = aio.read_run(run_dir).params
-    extent = aio.plot_extent(params)
+    params = open_run(run_dir).params
+    extent = model.plot_extent(params)
     check_against_apfsim(phi_tool, run_dir / "run.cfg", params, extent)
 
 
 @pytest.mark.parametrize("config", ["case1_quadratic.cfg", "case2_navigation.cfg"])
-def test_phi_of_the_configs(phi_tool, config):
-    params = aio.load_params(CONFIGS / config)
-    extent = aio.plot_extent(params)
+def test_phi_of_the_configs(phi_tool, apfsim_tool, config):
+    params = load_params(CONFIGS / config)
+    extent = model.plot_extent(params)
     check_against_apfsim(phi_tool, CONFIGS / config, params, extent)
 
 
@@ -92,34 +93,34 @@ robots = ( {{ name = "A"; position = [0.0, 1500.0]; }},
 
 
 @pytest.mark.parametrize("kappa", [1.6, 100.0])
-def test_phi_with_50_obstacles(phi_tool, tmp_path, kappa):
+def test_phi_with_50_obstacles(phi_tool, apfsim_tool, tmp_path, kappa):
     obstacles = ", ".join(
         f'{{ center = [{-1200.0 + 250.0 * (k % 10):.1f}, {-600.0 + 300.0 * (k // 10):.1f}]; '
         f'radius = {20.0 + k:.1f}; }}' for k in range(50))
     config = tmp_path / "many.cfg"
     config.write_text(MANY_OBSTACLES.format(kappa=kappa, obstacles=obstacles))
-    params = aio.load_params(config)
+    params = load_params(config)
     assert len(params.obstacles) == 50
     # The naive product of the betas overflows at most points: the test is meaningful.
-    x, y = sample_points(params, aio.plot_extent(params))
+    x, y = sample_points(params, model.plot_extent(params))
     with np.errstate(over="ignore", invalid="ignore"):
-        naive = np.prod([np.abs(b) for b in aio._betas(params, x, y)], axis=0)
+        naive = np.prod([np.abs(b) for b in model.betas(params, x, y)], axis=0)
     assert np.isinf(naive).mean() > 0.3
     _, _, want, free = check_against_apfsim(phi_tool, config, params,
-                                            aio.plot_extent(params))
+                                            model.plot_extent(params))
     inside = want[free]
     assert np.all((inside >= 0) & (inside <= 1 + 1e-12))
     # No underflow to 0 away from the target (the naive formula gives 0 where the
     # product overflows); with a large kappa phi spreads over [0, 1].
     away = free & ((x - params.target[0]) ** 2 + (y - params.target[1]) ** 2 > 0)
-    assert np.all(want[away] > 0) and np.all(aio.phi(params, x, y)[away] > 0)
+    assert np.all(want[away] > 0) and np.all(model.phi(params, x, y)[away] > 0)
     if kappa >= 10:
         assert np.ptp(inside) > 0.1, "phi is flat: underflow or overflow"
 
 
 MINIMAL = """\
-# Only what has no default: the defaults (target (0, 0), kappa, workspace center) must
-# resolve to the same potential in apfsim and in apfsim_io.
+# Only what has no default: apfsim --check resolves the defaults (target (0, 0), kappa,
+# workspace center), which apfsim_plot reads; the potential must be apfsim's.
 simulation: { t_end = 1.0; steps = 10; };
 potential: { type = "navigation"; workspace = { radius = 6.0; };
              obstacles = ( { center = [2.0, 1.0]; radius = 0.5; } ); };
@@ -127,8 +128,8 @@ robots = ( { name = "A"; position = [-3.0, 0.0]; }, { name = "B"; position = [-3
 """
 
 
-def test_phi_with_defaults(phi_tool, tmp_path):
+def test_phi_with_defaults(phi_tool, apfsim_tool, tmp_path):
     config = tmp_path / "minimal.cfg"
     config.write_text(MINIMAL)
-    params = aio.load_params(config)
-    check_against_apfsim(phi_tool, config, params, aio.plot_extent(params))
+    params = load_params(config)
+    check_against_apfsim(phi_tool, config, params, model.plot_extent(params))

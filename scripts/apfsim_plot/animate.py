@@ -1,25 +1,25 @@
-#!/usr/bin/env python3
 """Animation of a run: the formation moving over the potential's contours, with a time
 label. GIF through Pillow; MP4 where ffmpeg is installed.
 
 --speed is simulated time per second of animation, --fps the frame rate: frame k shows
 the output row at (or just before) t_0 + k * speed / fps, and the last frame the last row.
+Each frame reads one output row; the trails (paths so far) of at most --max-paths robots
+are read once, on the frames' rows and --trail-points rows spread over the run.
 
-    animate.py OUTDIR -o run.gif [--fps 20] [--speed 1]
+    python -m apfsim_plot animate RUN -o run.gif [--fps 20] [--speed 1]
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import apfsim_io as aio  # noqa: E402
-import plot_trajectories as pt  # noqa: E402
+from . import model, scene
+from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib
+from .reader import Run, open_run
 
+SUMMARY = "an animation (GIF, or MP4 with ffmpeg) of the formation moving"
 VIDEO_FORMATS = (".gif", ".mp4")
 
 
@@ -39,9 +39,10 @@ def frame_rows(t: np.ndarray, fps: float, speed: float, max_frames: int) -> np.n
     return rows
 
 
-def animate(run: aio.Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 600,
-            trail_points: int = 400, grid: int = 160, polygon: str = "auto",
-            figsize=(8.5, 6.0), title: str | None = None):
+def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 600,
+            trail_points: int = 400, max_paths: int | None = scene.MAX_PATHS,
+            grid: int = 160, polygon: str = "auto", figsize=(8.5, 6.0),
+            title: str | None = None):
     """Build the figure. Returns (fig, info): info['rows'] are the frames' output rows,
     info['update'](k) sets frame k and returns the artists that move."""
     import matplotlib.pyplot as plt
@@ -49,45 +50,51 @@ def animate(run: aio.Run, fps: float = 20.0, speed: float = 1.0, max_frames: int
 
     p = run.params
     rows = frame_rows(run.t, fps, speed, max_frames)
-    mode = pt.polygon_mode(polygon, p.n_edges, 1)
-    extent = aio.plot_extent(p, run.q)
-    colors = aio.robot_colors(p.n_robots)
+    mode = scene.polygon_mode(polygon, p.n_edges, 1)
+    extent = model.plot_extent(p, scene.run_points(run))
+    colors = robot_colors(p.n_robots)
+    trail_robots = scene.path_robots(p.n_robots, max_paths)
+    trail_rows = np.union1d(scene.subsample_rows(run.n_rows, trail_points), rows)
+    trail_q = run.positions(trail_rows, trail_robots)
+    q0 = run.position(0)
 
     fig, ax = plt.subplots(figsize=figsize, layout="constrained")
-    pt.draw_potential(ax, p, extent, grid, 20)
-    pt.draw_obstacles(ax, p)
+    scene.draw_potential(ax, p, extent, grid, 20)
+    scene.draw_obstacles(ax, p)
     ax.scatter([p.target[0]], [p.target[1]], s=200, marker="*", c="#F0E442",
                edgecolors="black", linewidths=1.0, zorder=7)
-    ax.scatter(run.q[0, :, 0], run.q[0, :, 1], s=20 if p.n_robots <= 50 else 3,
-               facecolors="white", edgecolors="black", linewidths=0.6, zorder=5)
-    style = pt.path_style(p.n_robots)
-    trails = LineCollection([], colors=colors, linewidths=style["linewidth"],
-                            alpha=style["alpha"], zorder=4)
+    ax.scatter(q0[:, 0], q0[:, 1], s=scene.marker_size(p.n_robots, 20.0),
+               facecolors="white", edgecolors="black",
+               linewidths=0.6 if p.n_robots <= 1000 else 0.0, zorder=5)
+    style = scene.path_style(len(trail_robots))
+    trails = LineCollection([], colors=[colors[i] for i in trail_robots],
+                            linewidths=style["linewidth"], alpha=style["alpha"], zorder=4)
     trails.set_gid("trails")
     ax.add_collection(trails)
     formation = LineCollection([], colors="black", linewidths=1.0, zorder=5)
     formation.set_gid("formation")
     ax.add_collection(formation)
-    size = 40 if p.n_robots <= 50 else max(3.0, 40 * 50 / p.n_robots)
-    dots = ax.scatter(run.q[0, :, 0], run.q[0, :, 1], s=size, c=colors, edgecolors="black",
-                      linewidths=0.6, zorder=6)
+    dots = ax.scatter(q0[:, 0], q0[:, 1], s=scene.marker_size(p.n_robots, 40.0), c=colors,
+                      edgecolors="black", linewidths=0.6 if p.n_robots <= 1000 else 0.0,
+                      zorder=6)
     dots.set_gid("robots")
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, ha="left", va="top",
                     fontsize=12, family="monospace", zorder=8,
                     bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
     label.set_gid("time")
-    fig.legend(handles=pt.legend_handles(p.names, colors, pt.scene_extras(
+    fig.legend(handles=scene.legend_handles(p.names, colors, scene.scene_extras(
         p, "formation" if mode != "none" else None)),
         loc="outside right upper", fontsize=8, framealpha=0.9)
-    pt.frame_scene(ax, extent, title or pt.run_title(run, "animation"))
+    scene.frame_scene(ax, extent, title or scene.run_title(run, "animation"))
     width = max(len(f"{run.t[-1]:.3f}"), 5)
 
     def update(k):
         r = int(rows[k])
-        q = run.q[r]
-        idx = pt.subsample_rows(r + 1, trail_points)
-        trails.set_segments([run.q[idx, i, :] for i in range(p.n_robots)])
-        formation.set_segments(pt.formation_segments(q, p.edges, mode))
+        q = run.position(r)
+        upto = int(np.searchsorted(trail_rows, r, side="right"))
+        pick = scene.subsample_rows(upto, trail_points)
+        trails.set_segments([trail_q[pick, m, :] for m in range(len(trail_robots))])
+        formation.set_segments(scene.formation_segments(q, p.edges, mode))
         dots.set_offsets(q)
         label.set_text(f"t = {run.t[r]:{width}.3f}")
         return trails, formation, dots, label
@@ -100,7 +107,7 @@ def animate(run: aio.Run, fps: float = 20.0, speed: float = 1.0, max_frames: int
     fig.canvas.draw()
     fig.set_layout_engine("none")
     return fig, dict(rows=rows, update=update, polygon=mode, extent=extent,
-                     artists=(trails, formation, dots, label))
+                     trail_robots=trail_robots, artists=(trails, formation, dots, label))
 
 
 def render_frames(fig, info):
@@ -146,15 +153,13 @@ def save_mp4(fig, info, path, fps: float, dpi: int):
     return len(info["rows"])
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        description="Animate an apfsim run: the formation moving over the potential's "
-                    "contours, with a time label. Writes a GIF (Pillow) or, where ffmpeg "
-                    "is installed, an MP4.")
-    ap.add_argument("outdir", help="apfsim output directory (Robot*.dat and run.cfg)")
+def add_arguments(ap):
+    ap.add_argument("run", metavar="RUN",
+                    help="apfsim run: an output directory (Robot*.dat and run.cfg, or "
+                         "trajectory.h5) or a trajectory.h5 file")
     ap.add_argument("-o", "--output", metavar="FILE",
                     help="animation to write: .gif, or .mp4 when ffmpeg is installed "
-                         "(default: OUTDIR/run.gif)")
+                         "(default: run.gif in the run's directory)")
     ap.add_argument("--fps", type=float, default=20.0, help="frames per second (default: 20)")
     ap.add_argument("--speed", type=float, default=1.0,
                     help="simulated time per second of animation (default: 1)")
@@ -162,39 +167,37 @@ def build_parser() -> argparse.ArgumentParser:
                     help="at most N frames, thinned evenly beyond (default: 600)")
     ap.add_argument("--trail-points", type=int, default=400, metavar="N",
                     help="points per robot in the path drawn so far (default: 400)")
+    ap.add_argument("--max-paths", type=int, default=scene.MAX_PATHS, metavar="N",
+                    help="draw the trails of at most N robots (every k-th robot beyond); "
+                         f"0 draws all (default: {scene.MAX_PATHS})")
     ap.add_argument("--polygon", choices=("auto", "edges", "hull", "none"), default="auto",
                     help="formation drawn as its edges, its outline, or not (default: auto)")
     ap.add_argument("--grid", type=int, default=160, metavar="N",
                     help="potential grid points per axis (default: 160)")
     ap.add_argument("--dpi", type=int, default=80, help="resolution (default: 80)")
     ap.add_argument("--title", default=None, help="title (default: names the case)")
-    return ap
 
 
-def main(argv=None):
-    args = build_parser().parse_args(argv)
-    out = aio.check_output(args.output or Path(args.outdir) / "run.gif", VIDEO_FORMATS)
+def run(args):
+    out = check_output(args.output, VIDEO_FORMATS) if args.output else None
     if not args.fps > 0 or not args.speed > 0:
-        raise aio.ApfsimError("--fps and --speed must be > 0")
+        raise ApfsimError("--fps and --speed must be > 0")
     if args.max_frames < 1 or args.grid < 2:
-        raise aio.ApfsimError("--max-frames must be >= 1 and --grid >= 2")
-    aio.setup_matplotlib()
-    mp4 = out.suffix.lower() == ".mp4"
-    if mp4:
+        raise ApfsimError("--max-frames must be >= 1 and --grid >= 2")
+    setup_matplotlib()
+    if out is not None and out.suffix.lower() == ".mp4":
         from matplotlib import animation
         if not animation.writers.is_available("ffmpeg"):
-            raise aio.ApfsimError(f"{out}: writing .mp4 needs ffmpeg, which is not "
-                                  f"installed; write a .gif instead")
-    run = aio.read_run(args.outdir)
+            raise ApfsimError(f"{out}: writing .mp4 needs ffmpeg, which is not "
+                              f"installed; write a .gif instead")
     import matplotlib
-    with matplotlib.rc_context({"figure.dpi": args.dpi}):
-        fig, info = animate(run, fps=args.fps, speed=args.speed,
-                            max_frames=args.max_frames, trail_points=args.trail_points,
-                            grid=args.grid, polygon=args.polygon, title=args.title)
-        n = save_mp4(fig, info, out, args.fps, args.dpi) if mp4 else \
-            save_gif(fig, info, out, args.fps)
+    with open_run(args.run) as r:
+        out = out or check_output(Path(r.path) / "run.gif", VIDEO_FORMATS)
+        with matplotlib.rc_context({"figure.dpi": args.dpi}):
+            fig, info = animate(r, fps=args.fps, speed=args.speed,
+                                max_frames=args.max_frames, trail_points=args.trail_points,
+                                max_paths=args.max_paths, grid=args.grid,
+                                polygon=args.polygon, title=args.title)
+            n = save_mp4(fig, info, out, args.fps, args.dpi) if out.suffix.lower() == ".mp4" \
+                else save_gif(fig, info, out, args.fps)
     print(f"wrote {out} ({n} frames)")
-
-
-if __name__ == "__main__":
-    sys.exit(aio.run_cli(main))

@@ -1,34 +1,23 @@
-#!/usr/bin/env python3
-"""Robot paths and the formation over the potential (the 2005 paper's Figures 6 and 8).
-
-Draws each robot's path, the formation as its edges (or its outline for large
-formations) every --every time units, over filled contours of phi, with the obstacles,
-the workspace boundary, the start positions and the target. All paths are one
-LineCollection and are subsampled to --max-points rows per robot, so runs of 1000+
-robots stay fast. The scene-drawing functions here are shared by animate.py and
-compare_runs.py.
-
-    plot_trajectories.py OUTDIR [-o FILE.png|.pdf|.svg] [--every DT]
-"""
+"""The plane scene shared by the trajectories, animate and compare commands: which rows
+and robots are drawn (matplotlib-free, so tests can check what is drawn), and the
+drawing of the potential, the obstacles, the paths, the markers and the legend."""
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import apfsim_io as aio  # noqa: E402
+from . import model
+from .params import Params
 
 MAX_LEGEND_ROBOTS = 10
-MAX_EDGE_SEGMENTS = 60000      # above this, --polygon auto draws formation outlines
+MAX_EDGE_SEGMENTS = 60000      # above this, polygon "auto" draws formation outlines
+MAX_PATHS = 1000               # robots whose paths are drawn (every k-th beyond)
 
 
 # ---------------------------------------------------------------------------------------
-# Data selection (matplotlib-free, so tests can check what is drawn)
+# Selection
 # ---------------------------------------------------------------------------------------
 
 def subsample_rows(n_rows: int, max_points: int | None) -> np.ndarray:
@@ -36,6 +25,14 @@ def subsample_rows(n_rows: int, max_points: int | None) -> np.ndarray:
     if not max_points or max_points <= 0 or n_rows <= max_points:
         return np.arange(n_rows)
     return np.unique(np.linspace(0, n_rows - 1, max(int(max_points), 2)).round().astype(int))
+
+
+def path_robots(n_robots: int, max_paths: int | None) -> np.ndarray:
+    """Indices of the robots whose paths are drawn: all, or every k-th (the first kept)
+    so that at most max_paths are."""
+    if not max_paths or max_paths <= 0 or n_robots <= max_paths:
+        return np.arange(n_robots)
+    return np.arange(0, n_robots, int(math.ceil(n_robots / max_paths)))
 
 
 def nice_step(span: float, parts: int = 8) -> float:
@@ -61,9 +58,29 @@ def snapshot_rows(t: np.ndarray, every: float | None) -> np.ndarray:
     return np.unique(np.append(rows, len(t) - 1))
 
 
+def _cross(o, a, b):
+    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) \
+        - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Vertices of the convex hull of points (K, 2), counter-clockwise (monotone chain)."""
+    """Vertices of the convex hull of points (K, 2), counter-clockwise (monotone chain).
+    Points strictly inside the polygon of the extreme points in 8 directions cannot be
+    vertices and are discarded first (vectorized), so large formations stay fast."""
     pts = points[np.all(np.isfinite(points), axis=1)]
+    if len(pts) > 64:
+        keys = (pts[:, 0], pts[:, 0] + pts[:, 1], pts[:, 1], pts[:, 1] - pts[:, 0],
+                -pts[:, 0], -pts[:, 0] - pts[:, 1], -pts[:, 1], pts[:, 0] - pts[:, 1])
+        poly = pts[[int(np.argmax(k)) for k in keys]]      # counter-clockwise order
+        poly = poly[np.r_[True, np.any(poly[1:] != poly[:-1], axis=1)]]
+        if len(poly) > 1 and np.all(poly[-1] == poly[0]):
+            poly = poly[:-1]
+        if len(poly) >= 3:
+            nxt = np.roll(poly, -1, axis=0)
+            inside = np.ones(len(pts), dtype=bool)
+            for a, b in zip(poly, nxt):
+                inside &= _cross(a, b, pts) > 0
+            pts = pts[~inside]
     pts = np.unique(pts, axis=0)
     if len(pts) <= 2:
         return pts
@@ -103,14 +120,25 @@ def polygon_mode(requested: str, n_edges: int, n_snapshots: int) -> str:
     return "edges" if n_edges * max(n_snapshots, 1) <= MAX_EDGE_SEGMENTS else "hull"
 
 
-def trajectory_arrays(run: aio.Run, max_points: int | None = None):
-    """(rows, paths): the row indices drawn and the positions drawn, (len(rows), N, 2)."""
-    rows = subsample_rows(len(run.t), max_points)
-    return rows, run.q[rows]
+def run_points(run, max_points: int = 400) -> np.ndarray:
+    """Positions that bound a run's trajectories: the drawn robots' paths at a few
+    hundred rows, and every robot at the first and the last row."""
+    rows = subsample_rows(run.n_rows, max_points)
+    robots = path_robots(run.n_robots, MAX_PATHS)
+    ends = run.positions([0, run.n_rows - 1])
+    return np.concatenate([run.positions(rows, robots).reshape(-1, 2), ends.reshape(-1, 2)])
+
+
+def run_title(run, what: str) -> str:
+    p = run.params
+    title = f"{p.case}: {what} ({p.potential} potential, {p.n_robots} robots)"
+    if run.stopped_early:
+        title += f"\nrun stopped at t = {run.t[-1]:.6g} of {p.t_end:.6g}"
+    return title
 
 
 # ---------------------------------------------------------------------------------------
-# Scene drawing (shared by animate.py and compare_runs.py)
+# Drawing
 # ---------------------------------------------------------------------------------------
 
 def background_cmap():
@@ -122,10 +150,10 @@ def background_cmap():
         "apfsim_bg", [base(v) for v in np.linspace(0.02, 0.55, 64)])
 
 
-def draw_potential(ax, params: aio.Params, extent, grid: int = 250, levels: int = 20,
+def draw_potential(ax, params: Params, extent, grid: int = 250, levels: int = 20,
                    colorbar: str | None = "bottom"):
     """Filled contours of phi over extent, masked outside free space."""
-    X, Y, Z = aio.potential_grid(params, extent, grid, outside=np.nan)
+    X, Y, Z = model.potential_grid(params, extent, grid, outside=np.nan)
     finite = Z[np.isfinite(Z)]
     if finite.size == 0:
         return None
@@ -144,7 +172,7 @@ def draw_potential(ax, params: aio.Params, extent, grid: int = 250, levels: int 
     return cf
 
 
-def draw_obstacles(ax, params: aio.Params):
+def draw_obstacles(ax, params: Params):
     """Obstacles as hatched discs, the workspace boundary as a thick circle."""
     from matplotlib.patches import Circle
     for ob in params.obstacles:
@@ -157,7 +185,7 @@ def draw_obstacles(ax, params: aio.Params):
 
 def draw_paths(ax, paths: np.ndarray, colors, linewidth=1.4, linestyle="solid",
                alpha=1.0, gid="paths"):
-    """All robots' paths (T, N, 2) as one LineCollection."""
+    """Robots' paths (T, M, 2) as one LineCollection."""
     from matplotlib.collections import LineCollection
     segs = [paths[:, i, :] for i in range(paths.shape[1])]
     lc = LineCollection(segs, colors=colors, linewidths=linewidth, linestyles=linestyle,
@@ -174,13 +202,16 @@ def path_style(n: int) -> dict:
     return dict(linewidth=max(0.3, 1.6 * math.sqrt(20.0 / n)), alpha=0.7)
 
 
-def draw_markers(ax, params: aio.Params, start: np.ndarray, end: np.ndarray, colors):
-    n = len(start)
-    size = 36 if n <= 50 else max(4.0, 36 * 50 / n)
+def marker_size(n: int, base: float = 36.0) -> float:
+    return base if n <= 50 else max(0.5, base * 50 / n)
+
+
+def draw_markers(ax, params: Params, start: np.ndarray, end: np.ndarray, colors):
+    size = marker_size(len(start))
     ax.scatter(start[:, 0], start[:, 1], s=size, facecolors="white", edgecolors="black",
-               linewidths=0.9, zorder=6, gid="start")
-    ax.scatter(end[:, 0], end[:, 1], s=size, c=colors, edgecolors="black", linewidths=0.5,
-               zorder=6, gid="end")
+               linewidths=0.9 if len(start) <= 1000 else 0.1, zorder=6, gid="start")
+    ax.scatter(end[:, 0], end[:, 1], s=size, c=colors, edgecolors="black",
+               linewidths=0.5 if len(end) <= 1000 else 0.0, zorder=6, gid="end")
     ax.scatter([params.target[0]], [params.target[1]], s=220, marker="*", c="#F0E442",
                edgecolors="black", linewidths=1.0, zorder=7, gid="target")
 
@@ -210,7 +241,7 @@ def legend_handles(names, colors, extra=()):
     return handles
 
 
-def scene_extras(params: aio.Params, formation_label: str | None):
+def scene_extras(params: Params, formation_label: str | None):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     extra = [Line2D([], [], ls="none", marker="o", mfc="white", mec="black", label="start"),
@@ -223,100 +254,3 @@ def scene_extras(params: aio.Params, formation_label: str | None):
     if params.workspace is not None:
         extra.append(Line2D([], [], color="black", lw=1.8, label="workspace boundary"))
     return extra
-
-
-def run_title(run: aio.Run, what: str) -> str:
-    p = run.params
-    title = f"{p.case}: {what} ({p.potential} potential, {p.n_robots} robots)"
-    if run.stopped_early:
-        title += f"\nrun stopped at t = {run.t[-1]:.6g} of {p.t_end:.6g}"
-    return title
-
-
-# ---------------------------------------------------------------------------------------
-# The figure
-# ---------------------------------------------------------------------------------------
-
-def plot(run: aio.Run, every: float | None = None, max_points: int | None = 2000,
-         polygon: str = "auto", grid: int = 250, levels: int = 20, figsize=(9.0, 7.5),
-         title: str | None = None):
-    """Make the figure. Returns (fig, info); info has what was drawn: 'rows', 'paths',
-    'snapshot_rows', 'polygon', 'every', 'extent'."""
-    import matplotlib.pyplot as plt
-
-    p = run.params
-    span = float(run.t[-1] - run.t[0])
-    if every is None:
-        every = nice_step(span)
-    rows, paths = trajectory_arrays(run, max_points)
-    snaps = snapshot_rows(run.t, every)
-    mode = polygon_mode(polygon, p.n_edges, len(snaps))
-    extent = aio.plot_extent(p, run.q[rows])
-    colors = aio.robot_colors(p.n_robots)
-
-    fig, ax = plt.subplots(figsize=figsize, layout="constrained")
-    draw_potential(ax, p, extent, grid, levels)
-    draw_obstacles(ax, p)
-    from matplotlib.collections import LineCollection
-    seg = [formation_segments(run.q[k], p.edges, mode) for k in snaps]
-    seg = np.concatenate(seg) if seg else np.zeros((0, 2, 2))
-    if len(seg):
-        fc = LineCollection(seg, colors="black", linewidths=0.8, alpha=0.75, zorder=3)
-        fc.set_gid("formation")
-        ax.add_collection(fc)
-    draw_paths(ax, paths, colors, **path_style(p.n_robots))
-    draw_markers(ax, p, run.q[0], run.q[-1], colors)
-
-    label = None
-    if mode != "none" and len(seg):
-        label = ("formation outline" if mode == "hull" else "formation") + f", Δt = {every:g}"
-    fig.legend(handles=legend_handles(p.names, colors, scene_extras(p, label)),
-               loc="outside right upper", fontsize=9, framealpha=0.9)
-    frame_scene(ax, extent, title or run_title(run, "trajectories"))
-    info = dict(rows=rows, paths=paths, snapshot_rows=snaps, polygon=mode, every=every,
-                extent=extent)
-    return fig, info
-
-
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        description="Plot robot paths and the formation over the potential's contours "
-                    "from an apfsim output directory.")
-    ap.add_argument("outdir", help="apfsim output directory (Robot*.dat and run.cfg)")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: OUTDIR/trajectories.png)")
-    ap.add_argument("--every", type=float, default=None, metavar="DT",
-                    help="draw the formation every DT time units (default: about 8 times "
-                         "over the run)")
-    ap.add_argument("--max-points", type=int, default=2000, metavar="N",
-                    help="draw at most N rows of each path, evenly subsampled, first and "
-                         "last kept; 0 draws every row (default: 2000)")
-    ap.add_argument("--polygon", choices=("auto", "edges", "hull", "none"), default="auto",
-                    help="draw the formation as its edges, its outline (convex hull) or "
-                         "not at all; auto: edges unless there are too many (default)")
-    ap.add_argument("--grid", type=int, default=250, metavar="N",
-                    help="potential grid points per axis (default: 250)")
-    ap.add_argument("--levels", type=int, default=20, help="contour levels (default: 20)")
-    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
-    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
-    return ap
-
-
-def main(argv=None):
-    args = build_parser().parse_args(argv)
-    out = aio.check_output(args.output or Path(args.outdir) / "trajectories.png")
-    if args.every is not None and not args.every > 0:
-        raise aio.ApfsimError(f"--every must be > 0, got {args.every:g}")
-    if args.grid < 2:
-        raise aio.ApfsimError(f"--grid must be >= 2, got {args.grid}")
-    run = aio.read_run(args.outdir)
-    aio.setup_matplotlib()
-    fig, _ = plot(run, every=args.every, max_points=args.max_points, polygon=args.polygon,
-                  grid=args.grid, levels=args.levels, title=args.title)
-    fig.savefig(out, dpi=args.dpi)
-    print(f"wrote {out}")
-
-
-if __name__ == "__main__":
-    sys.exit(aio.run_cli(main))

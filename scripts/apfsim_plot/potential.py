@@ -1,36 +1,37 @@
-#!/usr/bin/env python3
 """The potential phi as a 3-D surface and a contour plot side by side (the paper's Fig. 3).
 
-The potential is evaluated from the run's own parameters (its run.cfg) or from a config
-file, over the workspace (navigation function) or the robots' bounding box grown a little
-(quadratic potential; the whole trajectories when an output directory is given). Values
-outside free space (inside obstacles, outside the workspace) are masked.
+The potential is evaluated from a run's own parameters (its resolved configuration) or
+from a config file (resolved by `apfsim --check`), over the workspace (navigation
+function) or the robots' bounding box grown a little (quadratic potential; the
+trajectories too when a run is given). Values outside free space (inside obstacles,
+outside the workspace) are masked.
 
-    plot_potential.py OUTDIR-or-CONFIG [-o FILE.png|.pdf|.svg]
+    python -m apfsim_plot potential RUN-or-CONFIG [-o FILE.png|.pdf|.svg]
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import apfsim_io as aio  # noqa: E402
+from . import model, scene
+from .cli import ApfsimError, check_output, setup_matplotlib
+from .params import Params
+from .reader import HDF5_NAME, HDF5_SUFFIXES, Run, load_params_or_run
+
+SUMMARY = "the potential phi as a 3-D surface and contours"
 
 
-def compute_grid(params: aio.Params, run: aio.Run | None = None, n: int = 200,
-                 extent=None):
+def compute_grid(params: Params, run: Run | None = None, n: int = 200, extent=None):
     """(extent, X, Y, PHI): phi on an n x n grid, NaN outside free space."""
     if extent is None:
-        extent = aio.plot_extent(params, run.q if run is not None else None)
-    X, Y, Z = aio.potential_grid(params, extent, n, outside=np.nan)
+        extent = model.plot_extent(params, scene.run_points(run) if run is not None else None)
+    X, Y, Z = model.potential_grid(params, extent, n, outside=np.nan)
     return extent, X, Y, Z
 
 
-def free_space_triangulation(params: aio.Params, extent, n: int):
+def free_space_triangulation(params: Params, extent, n: int):
     """(triangulation, z) of free space for the 3-D surface: the grid points in free
     space plus points on every boundary circle (where the navigation function is 1),
     triangles outside free space masked, so that the surface ends cleanly at the
@@ -48,29 +49,29 @@ def free_space_triangulation(params: aio.Params, extent, n: int):
         a = np.linspace(0.0, 2 * np.pi, k, endpoint=False)
         pts.append(d.center + d.radius * np.column_stack([np.cos(a), np.sin(a)]))
     pts = np.concatenate(pts)
-    free = aio.free_space(params, pts[:, 0], pts[:, 1])
+    free = model.free_space(params, pts[:, 0], pts[:, 1])
     boundary = np.zeros(len(pts), dtype=bool)
     boundary[n * n:] = True
     # A boundary point counts when no *other* disc takes it out of free space.
     tol = 1e-9 * max(abs(extent[1] - extent[0]), 1.0)
-    obs_c, ws_c = aio.clearance(params, pts)
+    obs_c, ws_c = model.clearance(params, pts)
     margins = [obs_c[:, k] for k in range(obs_c.shape[1])]
     if ws_c is not None:
         margins.append(ws_c)
     on_edge_ok = np.all(np.stack(margins) > -tol, axis=0) if margins else boundary
     keep = free | (boundary & on_edge_ok)
     pts = pts[keep]
-    z = aio.phi(params, pts[:, 0], pts[:, 1])     # apfsim's own values
+    z = model.phi(params, pts[:, 0], pts[:, 1])     # apfsim's own values
     if params.potential == "navigation":
         z[boundary[keep]] = 1.0                     # its value on every boundary
     tri = Triangulation(pts[:, 0], pts[:, 1])
     cx = pts[tri.triangles, 0].mean(axis=1)
     cy = pts[tri.triangles, 1].mean(axis=1)
-    tri.set_mask(~aio.free_space(params, cx, cy))
+    tri.set_mask(~model.free_space(params, cx, cy))
     return tri, z
 
 
-def plot(params: aio.Params, run: aio.Run | None = None, grid: int = 200,
+def plot(params: Params, run: Run | None = None, grid: int = 200,
          surface_grid: int = 100, levels: int = 25, figsize=(13.0, 5.8),
          title: str | None = None, cmap: str = "viridis"):
     """Make the figure; returns (fig, info) with info['X'], ['Y'], ['Z'] of the contours."""
@@ -82,8 +83,8 @@ def plot(params: aio.Params, run: aio.Run | None = None, grid: int = 200,
     _, Xs, Ys, Zs = compute_grid(params, run, surface_grid, extent)
     finite = Z[np.isfinite(Z)]
     if finite.size == 0:
-        raise aio.ApfsimError("the potential has no finite value over the plotted area "
-                              "(no free space there)")
+        raise ApfsimError("the potential has no finite value over the plotted area "
+                          "(no free space there)")
     zmin, zmax = float(finite.min()), float(finite.max())
     if params.potential == "navigation":
         zmin, zmax = 0.0, 1.0
@@ -126,8 +127,8 @@ def plot(params: aio.Params, run: aio.Run | None = None, grid: int = 200,
     ax2.plot([params.target[0]], [params.target[1]], ls="none", marker="*", ms=15,
              mfc="#F0E442", mec="black", label="target")
     ax2.plot(params.positions[:, 0], params.positions[:, 1], ls="none", marker="o",
-             ms=5 if params.n_robots <= 50 else 2, mfc="white", mec="black",
-             label="robots' start")
+             ms=5 if params.n_robots <= 50 else (2 if params.n_robots <= 5000 else 0.5),
+             mfc="white", mec="black", label="robots' start")
     ax2.legend(loc="upper right", fontsize=9, framealpha=0.9)
     ax2.set_xlim(extent[0], extent[1])
     ax2.set_ylim(extent[2], extent[3])
@@ -147,40 +148,44 @@ def plot(params: aio.Params, run: aio.Run | None = None, grid: int = 200,
     return fig, dict(extent=extent, X=X, Y=Y, Z=Z)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        description="Plot the potential phi of a run (its run.cfg) or of a config file as "
-                    "a 3-D surface and a contour plot side by side.")
-    ap.add_argument("source", metavar="OUTDIR-or-CONFIG",
-                    help="apfsim output directory, or an apfsim config file")
+def add_arguments(ap):
+    ap.add_argument("source", metavar="RUN-or-CONFIG",
+                    help="apfsim run (output directory or trajectory.h5), or an apfsim "
+                         "config file (resolved by apfsim --check)")
     ap.add_argument("-o", "--output", metavar="FILE",
                     help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: OUTDIR/potential.png, or CONFIGNAME_potential.png in "
-                         "the current directory)")
+                         "(default: potential.png in the run's directory, or "
+                         "CONFIGNAME_potential.png in the current directory)")
     ap.add_argument("--grid", type=int, default=300, metavar="N",
                     help="contour grid points per axis (default: 300)")
     ap.add_argument("--surface-grid", type=int, default=100, metavar="N",
                     help="surface grid points per axis (default: 100)")
     ap.add_argument("--levels", type=int, default=25, help="contour levels (default: 25)")
+    ap.add_argument("--apfsim", metavar="PROGRAM", default=None,
+                    help="the apfsim program that resolves a config file (default: "
+                         "$APFSIM, apfsim on PATH, or build/release/apfsim)")
     ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
     ap.add_argument("--title", default=None, help="figure title (default: names the case)")
-    return ap
 
 
-def main(argv=None):
-    args = build_parser().parse_args(argv)
+def run(args):
     src = Path(args.source)
-    default = (src / "potential.png") if src.is_dir() else Path(src.stem + "_potential.png")
-    out = aio.check_output(args.output or default)
+    if src.is_dir():
+        default = src / "potential.png"
+    elif src.suffix.lower() in HDF5_SUFFIXES or src.name == HDF5_NAME:
+        default = src.parent / "potential.png"
+    else:
+        default = Path(src.stem + "_potential.png")
+    out = check_output(args.output or default)
     if args.grid < 2 or args.surface_grid < 2:
-        raise aio.ApfsimError("--grid and --surface-grid must be >= 2")
-    params, run = aio.load_params_or_run(src)
-    aio.setup_matplotlib()
-    fig, _ = plot(params, run, grid=args.grid, surface_grid=args.surface_grid,
-                  levels=args.levels, title=args.title)
-    fig.savefig(out, dpi=args.dpi)
+        raise ApfsimError("--grid and --surface-grid must be >= 2")
+    params, r = load_params_or_run(src, apfsim=args.apfsim)
+    try:
+        setup_matplotlib()
+        fig, _ = plot(params, r, grid=args.grid, surface_grid=args.surface_grid,
+                      levels=args.levels, title=args.title)
+        fig.savefig(out, dpi=args.dpi)
+    finally:
+        if r is not None:
+            r.close()
     print(f"wrote {out}")
-
-
-if __name__ == "__main__":
-    sys.exit(aio.run_cli(main))

@@ -1,33 +1,33 @@
-#!/usr/bin/env python3
 """Formation quality versus time: each edge's length error |r_ij| - d_ij, each robot's
 distance to the target, and the smallest clearance to the obstacles and to the workspace
 boundary.
 
 Log scales are used where the values span decades (--log auto, the default): the edge
 error is then drawn as its magnitude. Large formations are summarized (max, RMS and
-min over edges; min, mean and max over robots) instead of one line each, and a huge
-formation's edge statistics use fewer output times.
+min over edges; min, mean and max over robots) instead of one line each, computed a
+block of output rows at a time, on fewer output times for huge formations.
 
-    plot_formation.py OUTDIR [-o FILE.png|.pdf|.svg] [--log auto|on|off]
+    python -m apfsim_plot formation RUN [-o FILE.png|.pdf|.svg] [--log auto|on|off]
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import apfsim_io as aio  # noqa: E402
-from plot_trajectories import subsample_rows, run_title  # noqa: E402
+from . import model, scene
+from .cli import OKABE_ITO, check_output, robot_colors, setup_matplotlib
+from .reader import Run, open_run
+
+SUMMARY = "edge length errors, distances to the target and clearances versus time"
 
 MAX_LINES = 12       # more edges / robots than this are summarized
 # Line styles as well as colours, so that coinciding lines (a symmetric formation's
 # edges) stay distinguishable, also in greyscale.
 LINESTYLES = ("-", (0, (5, 2)), (0, (1, 1.5)), (0, (5, 1.5, 1, 1.5)))
 EDGE_BUDGET = 30_000_000   # edge evaluations for a summarized formation (times x edges)
+ROW_BUDGET = 50_000_000    # robot states read for a summarized formation (times x robots)
 
 
 def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
@@ -38,7 +38,7 @@ def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
     out = {k: np.empty(T) for k in ("max", "rms", "min")}
     block = max(1, budget // max(E, 1))
     for a in range(0, T, block):
-        e = aio.edge_lengths(q[a:a + block], edges) - rest
+        e = model.edge_lengths(q[a:a + block], edges) - rest
         ae = np.abs(e)
         out["max"][a:a + block] = np.nanmax(ae, axis=1)
         out["rms"][a:a + block] = np.sqrt(np.nanmean(e * e, axis=1))
@@ -46,27 +46,53 @@ def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
     return out
 
 
-def formation_series(run: aio.Run, max_points: int | None = None) -> dict:
+def formation_series(run: Run, max_points: int | None = None) -> dict:
     """What the figure plots, by name: rows (T,) and t (T,) the output rows used;
-    edge_error (T, E) for up to MAX_LINES edges (else None, and edge_stats holds the
-    max/rms/min over edges, on at most EDGE_BUDGET / E output times); distance (T, N);
-    clearance_obstacles (T,) and clearance_workspace (T,), each None without obstacles /
-    a workspace."""
+    edge_error (T, E) for up to MAX_LINES edges, else None and edge_stats the max / rms /
+    min over edges; distance (T, N) for up to MAX_LINES robots, else None and
+    distance_stats the max / mean / min over robots; clearance_obstacles (T,) and
+    clearance_workspace (T,), each None without obstacles / a workspace. Huge runs use
+    at most EDGE_BUDGET / E and ROW_BUDGET / N output times."""
     p = run.params
-    E = p.n_edges
+    E, N = p.n_edges, p.n_robots
+    cap = None
     if E > MAX_LINES:
         cap = max(100, EDGE_BUDGET // E)
+    if N > MAX_LINES:
+        cap = min(cap or ROW_BUDGET, max(100, ROW_BUDGET // N))
+    if cap is not None:
         max_points = cap if not max_points or max_points <= 0 else min(max_points, cap)
-    rows = subsample_rows(len(run.t), max_points)
-    q = run.q[rows]
-    err = aio.edge_lengths(q, p.edges) - p.rest_lengths if E <= MAX_LINES else None
-    stats = edge_error_stats(q, p.edges, p.rest_lengths) if E > MAX_LINES else None
-    d = q - p.target
-    dist = np.hypot(d[..., 0], d[..., 1])
-    obs, ws = aio.clearance(p, q)
-    return dict(rows=rows, t=run.t[rows], edge_error=err, edge_stats=stats, distance=dist,
-                clearance_obstacles=obs.min(axis=(1, 2)) if obs.shape[-1] else None,
-                clearance_workspace=ws.min(axis=1) if ws is not None else None)
+    rows = scene.subsample_rows(run.n_rows, max_points)
+    T = len(rows)
+    err = np.empty((T, E)) if E <= MAX_LINES else None
+    est = {k: np.empty(T) for k in ("max", "rms", "min")} if E > MAX_LINES else None
+    dist = np.empty((T, N)) if N <= MAX_LINES else None
+    dst = {k: np.empty(T) for k in ("max", "mean", "min")} if N > MAX_LINES else None
+    co = np.empty(T) if p.obstacles else None
+    cw = np.empty(T) if p.workspace is not None else None
+    for a, q in run.iter_rows(rows):
+        b = a + len(q)
+        if err is not None:
+            err[a:b] = model.edge_lengths(q, p.edges) - p.rest_lengths
+        else:
+            st = edge_error_stats(q, p.edges, p.rest_lengths)
+            for k in est:
+                est[k][a:b] = st[k]
+        d = q - p.target
+        dd = np.hypot(d[..., 0], d[..., 1])
+        if dist is not None:
+            dist[a:b] = dd
+        else:
+            dst["max"][a:b] = np.nanmax(dd, axis=1)
+            dst["mean"][a:b] = np.nanmean(dd, axis=1)
+            dst["min"][a:b] = np.nanmin(dd, axis=1)
+        obs, ws = model.clearance(p, q)
+        if co is not None:
+            co[a:b] = obs.min(axis=(1, 2))
+        if cw is not None:
+            cw[a:b] = ws.min(axis=1)
+    return dict(rows=rows, t=run.t[rows], edge_error=err, edge_stats=est, distance=dist,
+                distance_stats=dst, clearance_obstacles=co, clearance_workspace=cw)
 
 
 def wants_log(values: np.ndarray, mode: str, decades: float = 2.0) -> bool:
@@ -82,11 +108,7 @@ def wants_log(values: np.ndarray, mode: str, decades: float = 2.0) -> bool:
     return bool(np.log10(v.max() / v.min()) > decades)
 
 
-def _palette(n):
-    return aio.robot_colors(n)
-
-
-def plot(run: aio.Run, log: str = "auto", max_points: int | None = 5000,
+def plot(run: Run, log: str = "auto", max_points: int | None = 5000,
          figsize=(9.0, 9.5), title: str | None = None):
     """Make the figure; returns (fig, series) with series = formation_series(...)."""
     import matplotlib.pyplot as plt
@@ -110,18 +132,17 @@ def plot(run: aio.Run, log: str = "auto", max_points: int | None = 5000,
         ax.text(0.5, 0.5, "no formation edges", ha="center", va="center",
                 transform=ax.transAxes)
     elif err is not None:
-        cols = _palette(E)
+        cols = robot_colors(E)
         for k, (i, j) in enumerate(p.edges):
             y = np.abs(err[:, k]) if logscale else err[:, k]
             ax.plot(t, y, color=cols[k], lw=1.3, ls=LINESTYLES[k % len(LINESTYLES)],
                     label=f"edge {names[i]}-{names[j]}", gid=f"edge_error:{k}")
     else:
-        ax.plot(t, st["max"], color=aio.OKABE_ITO[1], lw=1.4,
+        ax.plot(t, st["max"], color=OKABE_ITO[1], lw=1.4,
                 label=f"max over {E} edges", gid="edge_error:max")
-        ax.plot(t, st["rms"], color=aio.OKABE_ITO[0], lw=1.4,
-                label="RMS", gid="edge_error:rms")
+        ax.plot(t, st["rms"], color=OKABE_ITO[0], lw=1.4, label="RMS", gid="edge_error:rms")
         if not logscale:
-            ax.plot(t, st["min"], color=aio.OKABE_ITO[3], lw=1.0, ls="--",
+            ax.plot(t, st["min"], color=OKABE_ITO[3], lw=1.0, ls="--",
                     label="min (signed)", gid="edge_error:min")
     if logscale:
         ax.set_yscale("log")
@@ -136,21 +157,20 @@ def plot(run: aio.Run, log: str = "auto", max_points: int | None = 5000,
 
     # Distance to the target.
     ax = axes[1]
-    dist = s["distance"]
-    N = dist.shape[1]
-    dlog = wants_log(dist, log, decades=1.5)
-    if N <= MAX_LINES:
-        cols = aio.robot_colors(N)
+    dist, dst = s["distance"], s["distance_stats"]
+    N = p.n_robots
+    dlog = wants_log(dist if dist is not None else np.concatenate(list(dst.values())),
+                     log, decades=1.5)
+    if dist is not None:
+        cols = robot_colors(N)
         for i in range(N):
             ax.plot(t, dist[:, i], color=cols[i], lw=1.3, ls=LINESTYLES[i % len(LINESTYLES)],
                     label=f"robot {names[i]}", gid=f"distance:{i}")
     else:
-        ax.plot(t, np.nanmax(dist, axis=1), color=aio.OKABE_ITO[1], lw=1.4,
+        ax.plot(t, dst["max"], color=OKABE_ITO[1], lw=1.4,
                 label=f"max over {N} robots", gid="distance:max")
-        ax.plot(t, np.nanmean(dist, axis=1), color=aio.OKABE_ITO[0], lw=1.4,
-                label="mean", gid="distance:mean")
-        ax.plot(t, np.nanmin(dist, axis=1), color=aio.OKABE_ITO[2], lw=1.4,
-                label="min", gid="distance:min")
+        ax.plot(t, dst["mean"], color=OKABE_ITO[0], lw=1.4, label="mean", gid="distance:mean")
+        ax.plot(t, dst["min"], color=OKABE_ITO[2], lw=1.4, label="min", gid="distance:min")
     if dlog:
         ax.set_yscale("log")
     ax.set_ylabel("distance to target\n|q_i - q_T|")
@@ -166,12 +186,12 @@ def plot(run: aio.Run, log: str = "auto", max_points: int | None = 5000,
         clog = log != "off" and np.all(both[np.isfinite(both)] > 0) and \
             wants_log(both, log, decades=1.5)
         if co is not None:
-            ax.plot(t, co, color=aio.OKABE_ITO[0], lw=1.4,
+            ax.plot(t, co, color=OKABE_ITO[0], lw=1.4,
                     label=f"to obstacles (min over robots, {len(p.obstacles)} obstacle"
                           f"{'s' if len(p.obstacles) != 1 else ''})",
                     gid="clearance:obstacles")
         if cw is not None:
-            ax.plot(t, cw, color=aio.OKABE_ITO[1], lw=1.4, ls="--",
+            ax.plot(t, cw, color=OKABE_ITO[1], lw=1.4, ls="--",
                     label="to workspace boundary (min over robots)",
                     gid="clearance:workspace")
         if clog:
@@ -184,19 +204,17 @@ def plot(run: aio.Run, log: str = "auto", max_points: int | None = 5000,
         ax.grid(True, which="both", alpha=0.3)
 
     axes[-1].set_xlabel("t")
-    fig.suptitle(title or run_title(run, "formation"))
+    fig.suptitle(title or scene.run_title(run, "formation"))
     return fig, s
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        description="Plot each edge's length error, each robot's distance to the target "
-                    "and the smallest obstacle clearance versus time, from an apfsim output "
-                    "directory.")
-    ap.add_argument("outdir", help="apfsim output directory (Robot*.dat and run.cfg)")
+def add_arguments(ap):
+    ap.add_argument("run", metavar="RUN",
+                    help="apfsim run: an output directory (Robot*.dat and run.cfg, or "
+                         "trajectory.h5) or a trajectory.h5 file")
     ap.add_argument("-o", "--output", metavar="FILE",
                     help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: OUTDIR/formation.png)")
+                         "(default: formation.png in the run's directory)")
     ap.add_argument("--log", choices=("auto", "on", "off"), default="auto",
                     help="log y scales: where values span decades (auto, default), "
                          "always, or never")
@@ -205,18 +223,13 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default: 5000)")
     ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
     ap.add_argument("--title", default=None, help="figure title (default: names the case)")
-    return ap
 
 
-def main(argv=None):
-    args = build_parser().parse_args(argv)
-    out = aio.check_output(args.output or Path(args.outdir) / "formation.png")
-    run = aio.read_run(args.outdir)
-    aio.setup_matplotlib()
-    fig, _ = plot(run, log=args.log, max_points=args.max_points, title=args.title)
-    fig.savefig(out, dpi=args.dpi)
+def run(args):
+    out = check_output(args.output) if args.output else None
+    with open_run(args.run) as r:
+        out = out or check_output(Path(r.path) / "formation.png")
+        setup_matplotlib()
+        fig, _ = plot(r, log=args.log, max_points=args.max_points, title=args.title)
+        fig.savefig(out, dpi=args.dpi)
     print(f"wrote {out}")
-
-
-if __name__ == "__main__":
-    sys.exit(aio.run_cli(main))

@@ -1,0 +1,39 @@
+"""python -m apfsim_plot COMMAND [options]: one subcommand per figure (--help on each)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import animate, compare, formation, potential, trajectories
+from .cli import run_cli
+
+COMMANDS = {"trajectories": trajectories, "formation": formation, "potential": potential,
+            "animate": animate, "compare": compare}
+PROG = "apfsim_plot"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog=PROG,
+        description="Figures of apfsim runs. A run is an output directory (text: "
+                    "Robot<name>.dat and run.cfg; HDF5: trajectory.h5) or a trajectory.h5 "
+                    "file; every command reads either format.",
+        epilog=f"'{PROG} COMMAND --help' for a command's options.")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, mod in COMMANDS.items():
+        doc = (mod.__doc__ or "").strip().split("\n\n")[0]
+        p = sub.add_parser(name, help=mod.SUMMARY, description=" ".join(doc.split()),
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        mod.add_arguments(p)
+        p.set_defaults(func=mod.run)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return run_cli(lambda: args.func(args), f"{PROG} {args.command}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

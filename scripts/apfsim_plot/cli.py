@@ -1,0 +1,89 @@
+"""What every command of apfsim_plot shares: one error type printed as one line, one
+warning type printed as one line, output-format checks, the headless backend, colours."""
+
+from __future__ import annotations
+
+import os
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+IMAGE_FORMATS = (".png", ".pdf", ".svg")
+
+# Colour-blind-safe qualitative palette (Okabe & Ito 2008); more robots than colours
+# fall back to samples of the perceptually uniform, colour-blind-safe 'viridis' map.
+OKABE_ITO = ("#0072B2", "#D55E00", "#009E73", "#CC79A7",
+             "#E69F00", "#56B4E9", "#000000", "#F0E442")
+
+
+class ApfsimError(Exception):
+    """Anything wrong with the inputs; the commands print the message as one line, exit 1."""
+
+
+class ApfsimWarning(UserWarning):
+    """Something the user should know that does not stop the plot (an interrupted run)."""
+
+
+def one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def warn(message: str):
+    warnings.warn(ApfsimWarning(one_line(message)), stacklevel=2)
+
+
+def robot_colors(n: int) -> list:
+    """n colour-blind-safe colours, one per robot."""
+    if n <= len(OKABE_ITO):
+        return list(OKABE_ITO[:n])
+    import matplotlib
+    cmap = matplotlib.colormaps["viridis"]
+    return [cmap(v) for v in np.linspace(0.0, 0.95, n)]
+
+
+def check_output(path, allowed=IMAGE_FORMATS) -> Path:
+    """The output file's path, after checking its extension picks a known format."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in allowed:
+        raise ApfsimError(f"{path}: unknown output format {ext or '(no extension)'!r}; "
+                          f"use one of {', '.join(allowed)}")
+    if path.parent and not path.parent.exists():
+        raise ApfsimError(f"{path}: directory {path.parent} does not exist")
+    return path
+
+
+def setup_matplotlib():
+    """Headless backend unless the user chose one."""
+    if not os.environ.get("MPLBACKEND"):
+        import matplotlib
+        matplotlib.use("Agg")
+
+
+def run_cli(func, prog: str) -> int:
+    """Run func(); an ApfsimError is one line on stderr and exit status 1, an
+    ApfsimWarning one line on stderr (the command goes on)."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ApfsimWarning):
+            print(f"{prog}: warning: {one_line(message)}", file=sys.stderr)
+        else:
+            original(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        original = warnings.showwarning
+        warnings.simplefilter("always", ApfsimWarning)
+        warnings.showwarning = show
+        try:
+            func()
+        except ApfsimError as exc:
+            print(f"{prog}: error: {one_line(exc)}", file=sys.stderr)
+            return 1
+        except BrokenPipeError:      # pragma: no cover
+            return 1
+        except OSError as exc:       # e.g. the output file cannot be written
+            where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+            print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+            return 1
+    return 0

@@ -1,0 +1,133 @@
+"""Robot paths and the formation over the potential (the 2005 paper's Figures 6 and 8).
+
+Draws each robot's path, the formation as its edges (or its outline for large
+formations) every --every time units, over filled contours of phi, with the obstacles,
+the workspace boundary, the start positions and the target. All paths are one
+LineCollection, subsampled to --max-points rows; beyond --max-paths robots, every k-th
+robot's path is drawn (every robot's start and end still are), so that runs of 10^5
+robots read only what is drawn.
+
+    python -m apfsim_plot trajectories RUN [-o FILE.png|.pdf|.svg] [--every DT]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import model, scene
+from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib
+from .reader import Run, open_run
+
+SUMMARY = "robot paths and the formation over the potential's contours"
+
+
+def trajectory_arrays(run: Run, max_points: int | None = None,
+                      max_paths: int | None = scene.MAX_PATHS):
+    """(rows, robots, paths): the row and robot indices drawn and the positions drawn,
+    (len(rows), len(robots), 2)."""
+    rows = scene.subsample_rows(run.n_rows, max_points)
+    robots = scene.path_robots(run.n_robots, max_paths)
+    return rows, robots, run.positions(rows, robots)
+
+
+def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
+         max_paths: int | None = scene.MAX_PATHS, polygon: str = "auto", grid: int = 250,
+         levels: int = 20, figsize=(9.0, 7.5), title: str | None = None):
+    """Make the figure. Returns (fig, info); info has what was drawn: 'rows', 'robots',
+    'paths', 'snapshot_rows', 'polygon', 'every', 'extent'."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    p = run.params
+    span = float(run.t[-1] - run.t[0])
+    if every is None:
+        every = scene.nice_step(span)
+    rows, robots, paths = trajectory_arrays(run, max_points, max_paths)
+    snaps = scene.snapshot_rows(run.t, every)
+    mode = scene.polygon_mode(polygon, p.n_edges, len(snaps))
+    colors = robot_colors(p.n_robots)
+
+    fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+    seg, start, end = [], None, None
+    snap_q = []
+    for a, q in run.iter_rows(snaps):
+        for k in range(len(q)):
+            r = snaps[a + k]
+            seg.append(scene.formation_segments(q[k], p.edges, mode))
+            if r == 0:
+                start = q[k]
+            if r == run.n_rows - 1:
+                end = q[k]
+            snap_q.append(np.array([np.nanmin(q[k], axis=0), np.nanmax(q[k], axis=0)]))
+    if start is None:
+        start = run.position(0)
+    extent = model.plot_extent(p, np.concatenate([paths.reshape(-1, 2), start, end]
+                                                 + snap_q))
+    scene.draw_potential(ax, p, extent, grid, levels)
+    scene.draw_obstacles(ax, p)
+    seg = np.concatenate(seg) if seg else np.zeros((0, 2, 2))
+    if len(seg):
+        fc = LineCollection(seg, colors="black", linewidths=0.8, alpha=0.75, zorder=3)
+        fc.set_gid("formation")
+        ax.add_collection(fc)
+    scene.draw_paths(ax, paths, [colors[i] for i in robots], **scene.path_style(len(robots)))
+    scene.draw_markers(ax, p, start, end, colors)
+
+    label = None
+    if mode != "none" and len(seg):
+        label = ("formation outline" if mode == "hull" else "formation") + f", Δt = {every:g}"
+    fig.legend(handles=scene.legend_handles(p.names, colors, scene.scene_extras(p, label)),
+               loc="outside right upper", fontsize=9, framealpha=0.9)
+    if title is None:
+        title = scene.run_title(run, "trajectories")
+        if len(robots) < p.n_robots:
+            title += (f"\npaths of {len(robots)} of the {p.n_robots} robots "
+                      f"(every {robots[1] - robots[0]}-th)")
+    scene.frame_scene(ax, extent, title)
+    info = dict(rows=rows, robots=robots, paths=paths, snapshot_rows=snaps, polygon=mode,
+                every=every, extent=extent)
+    return fig, info
+
+
+def add_arguments(ap):
+    ap.add_argument("run", metavar="RUN",
+                    help="apfsim run: an output directory (Robot*.dat and run.cfg, or "
+                         "trajectory.h5) or a trajectory.h5 file")
+    ap.add_argument("-o", "--output", metavar="FILE",
+                    help="image to write; format from the extension: .png, .pdf or .svg "
+                         "(default: trajectories.png in the run's directory)")
+    ap.add_argument("--every", type=float, default=None, metavar="DT",
+                    help="draw the formation every DT time units (default: about 8 times "
+                         "over the run)")
+    ap.add_argument("--max-points", type=int, default=2000, metavar="N",
+                    help="draw at most N rows of each path, evenly subsampled, first and "
+                         "last kept; 0 draws every row (default: 2000)")
+    ap.add_argument("--max-paths", type=int, default=scene.MAX_PATHS, metavar="N",
+                    help="draw the paths of at most N robots (every k-th robot beyond); "
+                         f"0 draws all (default: {scene.MAX_PATHS})")
+    ap.add_argument("--polygon", choices=("auto", "edges", "hull", "none"), default="auto",
+                    help="draw the formation as its edges, its outline (convex hull) or "
+                         "not at all; auto: edges unless there are too many (default)")
+    ap.add_argument("--grid", type=int, default=250, metavar="N",
+                    help="potential grid points per axis (default: 250)")
+    ap.add_argument("--levels", type=int, default=20, help="contour levels (default: 20)")
+    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
+    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
+
+
+def run(args):
+    if args.every is not None and not args.every > 0:
+        raise ApfsimError(f"--every must be > 0, got {args.every:g}")
+    if args.grid < 2:
+        raise ApfsimError(f"--grid must be >= 2, got {args.grid}")
+    out = check_output(args.output) if args.output else None
+    with open_run(args.run) as r:
+        out = out or check_output(Path(r.path) / "trajectories.png")
+        setup_matplotlib()
+        fig, _ = plot(r, every=args.every, max_points=args.max_points,
+                      max_paths=args.max_paths, polygon=args.polygon, grid=args.grid,
+                      levels=args.levels, title=args.title)
+        fig.savefig(out, dpi=args.dpi)
+    print(f"wrote {out}")
