@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks to build, test and plot apfsim:
 # Debian packages (compilers, CMake, Ninja, Open MPI, SUNDIALS, libconfig, parallel HDF5,
-# Qhull, LAPACK; clang for the fuzzer, LAMMPS for the side-by-side benchmark) and the
-# Python packages of scripts/requirements.txt into the project-local venv .venv/.
+# Qhull, LAPACK; clang for the fuzzer, LAMMPS for the side-by-side benchmark), and into
+# the project-local venv .venv/ the Python packages of scripts/requirements.txt (runtime:
+# plotting) and scripts/requirements-test.txt (tests, references), and the plotting
+# package itself (scripts/apfsim_plot, editable: `.venv/bin/python -m apfsim_plot ...`).
+# scripts/requirements-dev.txt (developer tools) is not installed here.
 # Idempotent and quiet when everything is already there.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -27,14 +30,19 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 venv="$root/.venv"
-req="$root/scripts/requirements.txt"
+reqs=("$root/scripts/requirements.txt" "$root/scripts/requirements-test.txt")
+project="$root/scripts/pyproject.toml"
 stamp="$venv/.requirements.stamp"
 if [ ! -x "$venv/bin/python" ]; then
   echo "bootstrap: creating Python venv in $venv"
   python3 -m venv "$venv"
 fi
-if [ ! -f "$stamp" ] || ! cmp -s "$req" "$stamp"; then
-  echo "bootstrap: installing Python packages from scripts/requirements.txt"
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$req"
-  cp "$req" "$stamp"
+# The stamp is the requirement files and the package's pyproject.toml as installed: any
+# change to one of them installs again.
+if [ ! -f "$stamp" ] || ! cat "${reqs[@]}" "$project" | cmp -s - "$stamp"; then
+  echo "bootstrap: installing Python packages from scripts/requirements.txt and" \
+       "scripts/requirements-test.txt, and scripts/apfsim_plot"
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "${reqs[0]}" -r "${reqs[1]}"
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e "$root/scripts"
+  cat "${reqs[@]}" "$project" > "$stamp"
 fi

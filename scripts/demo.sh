@@ -19,11 +19,10 @@ mpiexec -n 3 build/release/apfsim "$config"
 
 echo
 echo "Data: $outdir/Robot<name>.dat (columns t x vx y vy), resolved configuration: $outdir/run.cfg"
-if [ -x scripts/plot_trajectories.py ] || [ -f scripts/plot_trajectories.py ]; then
-  py=.venv/bin/python
-  export MPLBACKEND=Agg
-  "$py" scripts/plot_trajectories.py "$outdir" -o "$outdir/trajectories.png"
-  "$py" scripts/plot_formation.py "$outdir" -o "$outdir/formation.png"
-  "$py" scripts/plot_potential.py "$outdir" -o "$outdir/potential.png"
-  echo "Figures: $outdir/trajectories.png, $outdir/formation.png, $outdir/potential.png"
-fi
+py=.venv/bin/python
+export PYTHONPATH="$root/scripts${PYTHONPATH:+:$PYTHONPATH}"   # this tree's apfsim_plot
+export MPLBACKEND=Agg
+"$py" -m apfsim_plot trajectories "$outdir" -o "$outdir/trajectories.png"
+"$py" -m apfsim_plot formation "$outdir" -o "$outdir/formation.png"
+"$py" -m apfsim_plot potential "$outdir" -o "$outdir/potential.png"
+echo "Figures: $outdir/trajectories.png, $outdir/formation.png, $outdir/potential.png"

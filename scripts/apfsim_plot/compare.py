@@ -46,7 +46,8 @@ def position_difference(a: Run, b: Run, max_rows: int | None = None) -> dict:
     t (T,), names (M robots both runs have), diff (T, M) = |q_A - q_B| for up to
     MAX_LINES robots (else None), max (T,) and argmax (T,, an index into names) and
     mean (T,) over the robots, interpolated ('A', 'B' or None)."""
-    names = [n for n in a.names if n in set(b.names)]
+    in_b = set(b.names)
+    names = [n for n in a.names if n in in_b]
     if not names:
         raise ApfsimError(f"{a.source} and {b.source} have no robot name in common")
     index_a = {n: i for i, n in enumerate(a.names)}

@@ -31,7 +31,7 @@ ROW_BUDGET = 50_000_000    # robot states read for a summarized formation (times
 
 
 def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
-                     budget: int = 4_000_000) -> dict:
+                     budget: int = 250_000) -> dict:
     """max |e|, RMS e and min e over edges at each time, for q (T, N, 2),
     computed a block of times at a time so that huge formations fit in memory."""
     T, E = len(q), len(edges)

@@ -285,22 +285,29 @@ class _HDF5States:
             lo, hi = (int(robots[0]), int(robots[-1]) + 1) if len(robots) else (0, 0)
             rsel, pick = slice(lo, hi), robots - lo
             width = hi - lo
-        out = np.empty((out_rows, _count(robots, N), 4))
-        if out.size == 0:
-            return out
+        n_robots = _count(robots, N)
+        if out_rows == 0 or n_robots == 0:
+            return np.empty((out_rows, n_robots, 4))
         block = max(1, BLOCK_ELEMENTS // max(4 * width, 1))
         row_list = np.arange(*rows.indices(self.shape[0])) if isinstance(rows, slice) \
             else rows
-        for a in range(0, out_rows, block):
-            chunk = row_list[a:a + block]
+
+        def part(chunk):
             if len(chunk) > 1 and np.all(np.diff(chunk) == chunk[1] - chunk[0]):
                 rs = slice(int(chunk[0]), int(chunk[-1]) + 1, int(chunk[1] - chunk[0]))
             elif len(chunk) == 1:
                 rs = slice(int(chunk[0]), int(chunk[0]) + 1)
             else:
                 rs = chunk.tolist()
-            part = ds[rs, rsel, :]
-            out[a:a + len(chunk)] = part if pick is None else part[:, pick]
+            got = ds[rs, rsel, :]
+            return got if pick is None else got[:, pick]
+
+        if out_rows <= block:                 # one read, no copy
+            return part(row_list)
+        out = np.empty((out_rows, n_robots, 4))
+        for a in range(0, out_rows, block):
+            chunk = row_list[a:a + block]
+            out[a:a + len(chunk)] = part(chunk)
         return out
 
     def close(self):
