@@ -43,6 +43,10 @@ if [ ! -f "$stamp" ] || ! cat "${reqs[@]}" "$project" | cmp -s - "$stamp"; then
   echo "bootstrap: installing Python packages from scripts/requirements.txt and" \
        "scripts/requirements-test.txt, and scripts/apfsim_plot"
   "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "${reqs[0]}" -r "${reqs[1]}"
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e "$root/scripts"
+  # Editable: the venv imports apfsim_plot from this tree. The venv's own setuptools
+  # builds it when it has one recent enough (no download); else pip fetches one.
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps \
+      --no-build-isolation -e "$root/scripts" 2>/dev/null ||
+    "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e "$root/scripts"
   cat "${reqs[@]}" "$project" > "$stamp"
 fi
