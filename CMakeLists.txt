@@ -17,6 +17,8 @@ option(APFSIM_BUILD_TESTS "Build the tests" ON)
 find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
+# LAPACKE (Debian liblapacke-dev): the stability advisor's spectra and the rigidity SVD
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
 
@@ -30,10 +32,12 @@ if(APFSIM_SANITIZE)
 endif()
 
 add_library(apfsim_core STATIC
+  src/budget.c
   src/cli.c
   src/config.c
   src/diagnostics.c
   src/dynamics.c
+  src/energy.c
   src/exchange.c
   src/formation.c
   src/integrator_arkode.c
@@ -41,13 +45,16 @@ add_library(apfsim_core STATIC
   src/output.c
   src/params.c
   src/potential.c
+  src/rigidity.c
   src/settings.c
   src/sim.c
+  src/stability.c
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m
-                      PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr apfsim_warnings)
+                      PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
+                              apfsim_warnings)
 
 add_executable(apfsim src/main.c)
 target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)

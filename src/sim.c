@@ -11,7 +11,9 @@
 
 #include "apfsim/config.h"
 #include "apfsim/diagnostics.h"
+#include "apfsim/rigidity.h"  /* numerics hook */
 #include "apfsim/settings.h"
+#include "apfsim/stability.h" /* numerics hook */
 
 #include <math.h>
 #include <stdio.h>
@@ -60,6 +62,82 @@ static int build_parts(sim *s)
     return 0;
 }
 
+/* ------------------------------------------------------------------------------------ */
+/* numerics hook: stability advisor, rigidity, energy budget (stability.h, rigidity.h,   */
+/* budget.h). Pure analyses of the parameters at t_start; the budget sums this rank's    */
+/* robots and edges (indices into the state array dyn.states) and reduces on rows.       */
+/* ------------------------------------------------------------------------------------ */
+
+/* --check: the advisor's and the rigidity's lines, as comments after the configuration. */
+static void numerics_print_check(const sim *s)
+{
+    const apf_params *p = &s->params;
+    stability_report report;
+    if (stability_analyze(p, &report) == 0)
+        stability_print(stdout, "# ", p, &report);
+    else
+        printf("# stability: the analysis failed (out of memory or LAPACK)\n");
+    rigidity_report rigidity;
+    if (rigidity_analyze_params(p, &rigidity) == 0) {
+        rigidity_print(stdout, "# ", p, &rigidity);
+        rigidity_destroy(&rigidity);
+    } else {
+        printf("# rigidity: the analysis failed (out of memory or LAPACK)\n");
+    }
+}
+
+/* Before the first step: a step above the stability limit warns, or refuses (every rank
+ * computes the same verdict from the same parameters). Returns 1 to refuse. */
+static int numerics_advise(const sim *s, diagnostics *diag)
+{
+    const apf_params *p = &s->params;
+    if (p->stability == STABILITY_IGNORE) return 0;
+    stability_report report;
+    if (stability_analyze(p, &report) != 0) {
+        if (s->rank == 0) fprintf(stderr, "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
+        return 0;
+    }
+    char message[1024];
+    int verdict = stability_verdict(p, &report, message, sizeof message);
+    if (verdict == 2) {
+        diagnostics_add(diag, "%s", message);
+        return 1;
+    }
+    if (verdict == 1 && s->rank == 0 && !s->quiet) fprintf(stderr, "apfsim: warning: %s\n", message);
+    return 0;
+}
+
+/* The budget over this rank's robots and the edges whose first robot it owns. */
+static int numerics_budget_open(sim *s, diagnostics *diag)
+{
+    const apf_params *p = &s->params;
+    int first = exchange_first(s->ex), count = exchange_count(s->ex), n_edges = 0;
+    int *robots = calloc(count > 0 ? (size_t)count : 1, sizeof *robots);
+    int(*edges)[2] = calloc(p->n_edges > 0 ? (size_t)p->n_edges : 1, sizeof *edges);
+    double *rest = calloc(p->n_edges > 0 ? (size_t)p->n_edges : 1, sizeof *rest);
+    int status = -1;
+    if (robots && edges && rest) {
+        for (int l = 0; l < count; ++l)
+            robots[l] = first + l;
+        for (int e = 0; e < p->n_edges; ++e)
+            if (s->form.edges[e][0] >= first && s->form.edges[e][0] < first + count) {
+                edges[n_edges][0] = s->form.edges[e][0];
+                edges[n_edges][1] = s->form.edges[e][1];
+                rest[n_edges++] = s->form.rest_length[e];
+            }
+        bool adaptive = p->integrator == INTEGRATOR_ARKODE && p->arkode_adaptive;
+        double h = params_step(p) * (adaptive ? (double)p->output_every : 1.0);
+        status = budget_init(&s->bud, p, &s->pot, robots, s->dyn.mass, count, (const int(*)[2])edges, rest,
+                             n_edges, h, s->rank == 0, diag);
+    } else {
+        diagnostics_add(diag, "out of memory for the energy budget");
+    }
+    free(robots);
+    free(edges);
+    free(rest);
+    return status;
+}
+
 int sim_init(sim *s, const cli_options *options)
 {
     memset(s, 0, sizeof *s);
@@ -93,9 +171,11 @@ int sim_init(sim *s, const cli_options *options)
 
     if (options->check) {
         if (s->rank == 0) config_write_resolved(stdout, &s->params);
+        if (s->rank == 0) numerics_print_check(s); /* numerics hook */
         diagnostics_destroy(&diag);
         return -1;
     }
+    if (agree(s, numerics_advise(s, &diag) == 0, &diag)) goto fail; /* numerics hook */
 
     status = build_parts(s);
     if (status != 0) diagnostics_add(&diag, "out of memory building the run");
@@ -110,6 +190,7 @@ int sim_init(sim *s, const cli_options *options)
     status = output_open(&s->out, &s->params, exchange_first(s->ex), exchange_count(s->ex), &diag);
     if (status == 0 && s->rank == 0) status = output_write_config(&s->params, &diag);
     s->built = 7;
+    if (status == 0) status = numerics_budget_open(s, &diag); /* numerics hook */
     if (agree(s, status == 0, &diag)) goto fail;
 
     diagnostics_destroy(&diag);
@@ -122,6 +203,7 @@ fail:
 void sim_destroy(sim *s)
 {
     if (s->built >= 7) output_close(&s->out);
+    if (s->built >= 7) budget_close(&s->bud); /* numerics hook */
     if (s->ark) arkode_destroy(s->ark);
     if (s->built >= 6) free(s->y_local);
     if (s->built >= 5) rk4_destroy(&s->rk);
@@ -304,6 +386,7 @@ static void print_summary(sim *s)
                params_time(p, m.min_workspace_clearance_at[1]));
     else
         printf(", no workspace boundary\n");
+    budget_summary(&s->bud, stdout); /* numerics hook */
     printf("  exchanges        %ld state gathers per rank\n", exchange_calls(s->ex));
     if (s->ark) {
         arkode_stats st;
@@ -317,8 +400,8 @@ static void print_summary(sim *s)
     for (int i = 0; i < TIMER_COUNT; ++i)
         printf("%s %s %.3f / %.3f / %.3f s", i ? "," : "", timer_names[i] + strspn(timer_names[i], " "),
                t_min[i], t_avg[i], t_max[i]);
-    printf("\n  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg\n", p->output_dir,
-           s->out.rows, p->output_dir);
+    printf("\n  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg, %s/diagnostics.dat\n",
+           p->output_dir, s->out.rows, p->output_dir, p->output_dir); /* numerics hook: diagnostics.dat */
     fflush(stdout);
 }
 
@@ -355,6 +438,8 @@ int sim_run(sim *s)
             break;
         }
         s->steps_done = n;
+        /* numerics hook: every sample, reduced and written on output rows (all ranks alike) */
+        budget_sample(&s->bud, s->dyn.states, params_time(p, n), n % p->output_every == 0 || n == p->steps);
 
         if (n % p->output_every == 0 || n == p->steps) {
             timers_start(&s->time, TIMER_OUTPUT);
@@ -388,6 +473,7 @@ int sim_run(sim *s)
     if (pr.enabled && pr.live && timers_now() - pr.started >= 1.0) fputc('\n', stderr);
 
     bool written = output_close(&s->out) == 0;
+    written = budget_close(&s->bud) == 0 && written; /* numerics hook */
     if (!exchange_all_ok(written)) {
         if (!written)
             fprintf(stderr, "apfsim: error: writing the output files in %s failed\n", p->output_dir);

@@ -36,6 +36,9 @@ int exchange_first_failure(bool ok);
 double exchange_max(double value);
 double exchange_min(double value);
 double exchange_sum(double value);
+/* numerics hook: elementwise over ranks, in place, n values (one collective each) */
+void exchange_sum_many(double *values, int n);
+void exchange_max_many(double *values, int n);
 /* The smallest (largest) value over ranks, with the n ints of payload that the rank
  * holding it attached (which robot, which step): every rank gets both. */
 void exchange_min_with(double *value, long *payload, int n);

@@ -4,6 +4,7 @@
 #ifndef APFSIM_SIM_H
 #define APFSIM_SIM_H
 
+#include "apfsim/budget.h" /* numerics hook */
 #include "apfsim/cli.h"
 #include "apfsim/dynamics.h"
 #include "apfsim/exchange.h"
@@ -39,6 +40,7 @@ typedef struct sim {
     double *y_local; /* this rank's robots, STATE_PER_ROBOT each; owned */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
+    budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
     int built;           /* how many parts sim_init built, for sim_destroy */
 } sim;
 

@@ -1,0 +1,70 @@
+/* The run's energy budget and diagnostics time series (docs/output.md,
+ * "diagnostics.dat"; docs/model.md, "Energy budget").
+ *
+ * Every sampled step each rank sums the energy terms of its own robots and edges
+ * (energy.h) and integrates its net outflow, dissipation - input power, with a
+ * fourth-order quadrature on the sampling grid (Simpson, 3/8, then the 3-step
+ * Adams-Moulton weights), which is linear, so the ranks' integrals add up. On output rows
+ * the terms are reduced over ranks (exchange_sum_many / max_many: two collectives, every rank
+ * calls budget_sample with row = true at the same steps) and rank 0 writes a row of
+ * DIR/diagnostics.dat. The budget residual
+ *     R(t) = E(t) - E(t_start) + integral (dissipation - input) dt
+ * is zero for the exact solution; its largest relative size |R| / (|E(t_start)| +
+ * integral (dissipation + |input|) dt) over the rows from the fourth sample on is what
+ * the summary reports. */
+#ifndef APFSIM_BUDGET_H
+#define APFSIM_BUDGET_H
+
+#include "apfsim/diagnostics.h"
+#include "apfsim/energy.h"
+#include "apfsim/params.h"
+
+#include <stdbool.h>
+#include <stdio.h>
+
+/* A running integral of samples f_0, f_1, ... at spacing h, fourth order from the
+ * fourth sample on: Simpson (n = 2), Simpson's 3/8 (n = 3), then
+ * I_n = I_(n-1) + h/24 (9 f_n + 19 f_(n-1) - 5 f_(n-2) + f_(n-3)). */
+typedef struct quadrature {
+    double first[4]; /* f_0 .. f_3 */
+    double last[4];  /* f_n, f_(n-1), f_(n-2), f_(n-3) */
+    long n;          /* index of the last sample; -1 before the first */
+    double value;    /* I_n */
+} quadrature;
+
+typedef struct budget {
+    energy_model model;
+    int n_global; /* robots in the run, for the centroid */
+    double target[2];
+    int n_robots;    /* this rank's robots: indices into the state array, and masses */
+    int *robots;     /* owned */
+    double *mass;    /* owned */
+    int n_edges;     /* this rank's edges: index pairs into the state array, rest lengths */
+    int (*edges)[2]; /* owned */
+    double *rest;    /* owned */
+    double h;        /* sampling interval */
+    bool writer;     /* rank 0: writes DIR/diagnostics.dat */
+    FILE *file;
+    /* local running integrals: dissipation, input power, and dissipation + |input| */
+    quadrature dissipated, input, gross;
+    /* reduced at rows */
+    long rows;
+    double e_start, e_last, dissipated_last, input_last, t_last;
+    double max_violation, max_violation_t;
+} budget;
+
+/* robots: indices into the state array of this rank's robots, mass their masses; edges,
+ * rest: this rank's edges (each edge on exactly one rank). h: the sampling interval.
+ * Rank 0 (writer) opens DIR/diagnostics.dat. Returns 0, or -1 with the problem in diag. */
+int budget_init(budget *b, const apf_params *params, const potential *pot, const int *robots,
+                const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
+                double h, bool writer, diagnostics *diag);
+/* One sample at time t from the state array (every step; row = true on output rows, on
+ * every rank alike: then it reduces over ranks and rank 0 writes the row). */
+void budget_sample(budget *b, const double *states, double t, bool row);
+/* The summary lines (rank 0). */
+void budget_summary(const budget *b, FILE *stream);
+/* Closes the file. Returns 0, or -1 if a write failed. */
+int budget_close(budget *b);
+
+#endif

@@ -1,0 +1,188 @@
+/* The energy budget and the diagnostics time series (see budget.h). Reductions go
+ * through the exchange module, the only door to MPI. */
+#include "apfsim/budget.h"
+
+#include "apfsim/exchange.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef APFSIM_VERSION
+#define APFSIM_VERSION "unknown"
+#endif
+
+static void quadrature_reset(quadrature *q)
+{
+    memset(q, 0, sizeof *q);
+    q->n = -1;
+}
+
+static void quadrature_add(quadrature *q, double h, double f)
+{
+    long n = ++q->n;
+    if (n < 4) q->first[n] = f;
+    memmove(q->last + 1, q->last, 3 * sizeof *q->last);
+    q->last[0] = f;
+    const double *a = q->first, *l = q->last;
+    if (n == 0)
+        q->value = 0;
+    else if (n == 1)
+        q->value = h / 2 * (a[0] + a[1]); /* provisional: second order at this sample only */
+    else if (n == 2)
+        q->value = h / 3 * (a[0] + 4 * a[1] + a[2]);
+    else if (n == 3)
+        q->value = 3 * h / 8 * (a[0] + 3 * a[1] + 3 * a[2] + a[3]);
+    else
+        q->value += h / 24 * (9 * l[0] + 19 * l[1] - 5 * l[2] + l[3]);
+}
+
+int budget_init(budget *b, const apf_params *p, const potential *pot, const int *robots, const double *mass,
+                int n_robots, const int (*edges)[2], const double *rest, int n_edges, double h, bool writer,
+                diagnostics *diag)
+{
+    memset(b, 0, sizeof *b);
+    b->model = (energy_model){.pot = pot,
+                              .law = p->law,
+                              .gain = p->gain,
+                              .damping = p->damping,
+                              .stiffness = p->stiffness,
+                              .formation_damping = p->formation_damping};
+    b->n_global = p->n_robots;
+    b->target[0] = p->target[0];
+    b->target[1] = p->target[1];
+    b->n_robots = n_robots;
+    b->n_edges = n_edges;
+    b->h = h;
+    b->writer = writer;
+    b->robots = malloc((n_robots > 0 ? (size_t)n_robots : 1) * sizeof *b->robots);
+    b->mass = malloc((n_robots > 0 ? (size_t)n_robots : 1) * sizeof *b->mass);
+    b->edges = malloc((n_edges > 0 ? (size_t)n_edges : 1) * sizeof *b->edges);
+    b->rest = malloc((n_edges > 0 ? (size_t)n_edges : 1) * sizeof *b->rest);
+    if (!b->robots || !b->mass || !b->edges || !b->rest) {
+        diagnostics_add(diag, "out of memory for the energy budget");
+        return -1;
+    }
+    if (n_robots > 0) {
+        memcpy(b->robots, robots, (size_t)n_robots * sizeof *robots);
+        memcpy(b->mass, mass, (size_t)n_robots * sizeof *mass);
+    }
+    if (n_edges > 0) {
+        memcpy(b->edges, edges, (size_t)n_edges * sizeof *edges);
+        memcpy(b->rest, rest, (size_t)n_edges * sizeof *rest);
+    }
+    quadrature_reset(&b->dissipated);
+    quadrature_reset(&b->input);
+    quadrature_reset(&b->gross);
+    if (!writer) return 0;
+    char path[APF_PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/diagnostics.dat", p->output_dir);
+    b->file = fopen(path, "w");
+    if (!b->file) {
+        diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
+        return -1;
+    }
+    fprintf(b->file,
+            "# apfsim %s\n# config: %s\n# energy: %s\n"
+            "# columns: t E dissipation dissipated max_edge_error min_obstacle_clearance "
+            "min_workspace_clearance centroid_distance input_power input_work budget_residual\n",
+            APFSIM_VERSION, p->config_path,
+            p->law == LAW_NORMALIZED
+                ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
+                : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
+    return 0;
+}
+
+void budget_sample(budget *b, const double *states, double t, bool row)
+{
+    energy_terms terms = {0};
+    energy_add_robots(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
+    energy_add_edges(&terms, &b->model, states, (const int(*)[2])b->edges, b->rest, b->n_edges);
+    double dissipation = energy_dissipation(&terms);
+    quadrature_add(&b->dissipated, b->h, dissipation);
+    quadrature_add(&b->input, b->h, terms.input);
+    quadrature_add(&b->gross, b->h, dissipation + fabs(terms.input));
+    if (!row) return;
+
+    /* this rank's part of the row, then the reductions (collective) */
+    double edge_error = 0, to_obstacles = HUGE_VAL, to_workspace = HUGE_VAL, cx = 0, cy = 0;
+    for (int e = 0; e < b->n_edges; ++e) {
+        const double *si = states + 4 * (size_t)b->edges[e][0], *sj = states + 4 * (size_t)b->edges[e][1];
+        edge_error = fmax(edge_error, fabs(hypot(si[0] - sj[0], si[1] - sj[1]) - b->rest[e]));
+    }
+    for (int l = 0; l < b->n_robots; ++l) {
+        const double *s = states + 4 * (size_t)b->robots[l];
+        double o, w;
+        potential_clearances(b->model.pot, s, &o, &w);
+        to_obstacles = fmin(to_obstacles, o);
+        to_workspace = fmin(to_workspace, w);
+        cx += s[0];
+        cy += s[1];
+    }
+    double sums[8] = {energy_total(&terms), dissipation, terms.input, b->dissipated.value, b->input.value,
+                      b->gross.value, cx, cy};
+    double maxima[3] = {edge_error, -to_obstacles, -to_workspace}; /* min as -max(-x) */
+    exchange_sum_many(sums, 8);
+    exchange_max_many(maxima, 3);
+    double energy = sums[0], input = sums[2], dissipated = sums[3], input_work = sums[4], gross = sums[5];
+    dissipation = sums[1];
+    cx = sums[6] / b->n_global;
+    cy = sums[7] / b->n_global;
+    edge_error = maxima[0];
+    to_obstacles = -maxima[1];
+    to_workspace = -maxima[2];
+
+    if (b->rows == 0) b->e_start = energy;
+    double residual = energy - b->e_start + dissipated - input_work;
+    double scale = fabs(b->e_start) + gross;
+    double relative = scale > 0 ? fabs(residual) / scale : 0;
+    if (b->dissipated.n >= 3 && !(relative <= b->max_violation)) { /* NaN counts as a violation */
+        b->max_violation = relative;
+        b->max_violation_t = t;
+    }
+    b->rows++;
+    b->e_last = energy;
+    b->dissipated_last = dissipated;
+    b->input_last = input_work;
+    b->t_last = t;
+    if (b->file)
+        fprintf(b->file, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t, energy,
+                dissipation, dissipated, edge_error, to_obstacles, to_workspace,
+                hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
+}
+
+void budget_summary(const budget *b, FILE *stream)
+{
+    if (b->rows == 0) return;
+    if (b->model.law == LAW_NORMALIZED)
+        fprintf(stream,
+                "  power balance    E = kinetic + springs: E(t_start) = %.10g, E(t = %.6g) = %.10g, input work "
+                "%.10g, dissipated %.10g; E - E(t_start) - work + dissipated: max relative %.3g (t = %.6g)\n",
+                b->e_start, b->t_last, b->e_last, b->input_last, b->dissipated_last, b->max_violation,
+                b->max_violation_t);
+    else
+        fprintf(stream,
+                "  energy budget    E(t_start) = %.10g, E(t = %.6g) = %.10g, dissipated %.10g; E + dissipated "
+                "- E(t_start): max relative %.3g (t = %.6g)\n",
+                b->e_start, b->t_last, b->e_last, b->dissipated_last, b->max_violation, b->max_violation_t);
+}
+
+int budget_close(budget *b)
+{
+    int status = 0;
+    if (b->file) {
+        int failed = ferror(b->file);
+        if (fclose(b->file) != 0 || failed) status = -1;
+        b->file = NULL;
+    }
+    free(b->robots);
+    free(b->mass);
+    free(b->edges);
+    free(b->rest);
+    b->robots = NULL;
+    b->mass = NULL;
+    b->edges = NULL;
+    b->rest = NULL;
+    return status;
+}
