@@ -103,7 +103,16 @@ static int numerics_advise(const sim *s, diagnostics *diag)
         diagnostics_add(diag, "%s", message);
         return 1;
     }
-    if (verdict == 1 && s->rank == 0 && !s->quiet) fprintf(stderr, "apfsim: warning: %s\n", message);
+    if (verdict == 1 && s->rank == 0) fprintf(stderr, "apfsim: warning: %s\n", message);
+    rigidity_report rigidity; /* a warning only: rank 0 alone looks */
+    if (s->rank == 0 && p->n_edges > 0 && rigidity_analyze_params(p, &rigidity) == 0) {
+        if (!rigidity.rigid)
+            fprintf(stderr,
+                    "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
+                    "%d): it cannot hold its shape; apfsim --check names its rigid parts\n",
+                    rigidity.rank, rigidity.expected);
+        rigidity_destroy(&rigidity);
+    }
     return 0;
 }
 

@@ -523,7 +523,9 @@ done:
     return status;
 }
 
-int stability_analyze(const apf_params *p, stability_report *r)
+int stability_analyze(const apf_params *p, stability_report *r) { return stability_analyze_path(p, r, -1); }
+
+int stability_analyze_path(const apf_params *p, stability_report *r, int path)
 {
     memset(r, 0, sizeof *r);
     linear_model m;
@@ -541,7 +543,7 @@ int stability_analyze(const apf_params *p, stability_report *r)
     const int n = p->n_robots, N = 4 * n;
     double gmax = gamma_max(&m);
 
-    if (n <= STABILITY_EXACT_MAX) {
+    if (path > 0 || (path < 0 && n <= STABILITY_EXACT_MAX)) {
         r->exact = true;
         J = malloc((size_t)N * N * sizeof *J);
         work = malloc((size_t)N * N * sizeof *work);
@@ -677,8 +679,8 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
         fprintf(stream, "%sstability: this run (h = %g, %s): no step limit applies\n", prefix, h,
                 r->limit_of ? r->limit_of : "-");
     else
-        fprintf(stream, "%sstability: this run: h = %g %s the limit %s (%s)\n", prefix, h,
-                h <= r->h_limit ? "is within" : "EXCEEDS", format_step(r->h_limit, a, sizeof a), r->limit_of);
+        fprintf(stream, "%sstability: this run: h = %g %s the limit %.6g (%s)\n", prefix, h,
+                h <= r->h_limit ? "is within" : "EXCEEDS", r->h_limit, r->limit_of);
 }
 
 int stability_verdict(const apf_params *p, const stability_report *r, char *message, size_t size)

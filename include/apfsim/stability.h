@@ -42,6 +42,8 @@ typedef struct stability_report {
 /* Analyses the run in params at t_start (positions, velocities, edges, masses, the
  * potential and control). Returns 0, or -1 if out of memory or LAPACK failed. */
 int stability_analyze(const apf_params *params, stability_report *report);
+/* The same with the path forced (tests): exact < 0 automatic, 0 Lanczos, 1 exact. */
+int stability_analyze_path(const apf_params *params, stability_report *report, int exact);
 
 /* The lines --check prints ("largest stable step: 0.021 (rk4, stage); ..."), each line
  * starting with prefix. */
