@@ -104,8 +104,9 @@ static int numerics_advise(const sim *s, diagnostics *diag)
         return 1;
     }
     if (verdict == 1 && s->rank == 0) fprintf(stderr, "apfsim: warning: %s\n", message);
-    rigidity_report rigidity; /* a warning only: rank 0 alone looks */
-    if (s->rank == 0 && p->n_edges > 0 && rigidity_analyze_params(p, &rigidity) == 0) {
+    rigidity_report rigidity; /* a warning only: rank 0 alone looks, up to 20000 robots (the
+                                 pebble game is O(N E) at worst; --check looks at any size) */
+    if (s->rank == 0 && p->n_edges > 0 && p->n_robots <= 20000 && rigidity_analyze_params(p, &rigidity) == 0) {
         if (!rigidity.rigid)
             fprintf(stderr,
                     "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "

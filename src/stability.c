@@ -570,7 +570,10 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
         x = malloc(2 * (size_t)n * sizeof *x);
         if (!x) goto done;
         double theta = 0;
-        if (lanczos_top(&m, 120, &theta, x, &r->lanczos_steps) != 0) goto done;
+        /* 120 steps, fewer when their basis would pass 8e6 doubles (64 MB): 30 at least */
+        double budget_steps = 8e6 / (2.0 * n);
+        int steps = budget_steps >= 120 ? 120 : budget_steps <= 30 ? 30 : (int)budget_steps;
+        if (lanczos_top(&m, steps, &theta, x, &r->lanczos_steps) != 0) goto done;
         double d_stage = 0, d_held = 0;
         for (int i = 0; i < n; ++i)
             d_stage += m.gamma[i] * (x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]);

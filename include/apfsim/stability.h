@@ -9,8 +9,8 @@
  *   - an explicit ARKode table: its stability polynomial from the Butcher table;
  *   - IMEX: not limited by the springs (only the explicit friction's -c/m is).
  * Exact (LAPACK dgeev on the 4N x 4N Jacobian) for N <= STABILITY_EXACT_MAX robots;
- * above, Lanczos on the mass-normalized stiffness with a matrix-free product, linear in
- * the edges, and the fastest mode's damping by Rayleigh quotients.
+ * above, Lanczos (120 steps, 30 to 120 when N is huge) on the mass-normalized stiffness
+ * with a matrix-free product, linear in the edges, and the fastest mode's damping by Rayleigh quotients.
  * Pure: plain arrays and apf_params, no MPI, no files. Units: 1/time, time. */
 #ifndef APFSIM_STABILITY_H
 #define APFSIM_STABILITY_H

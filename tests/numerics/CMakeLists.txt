@@ -24,11 +24,11 @@ numerics_labels(numerics_unit)
 # Predicted against measured stability limits (measure_limit.py: bisection on the step,
 # blow-up criterion in its header), within 10 %
 # ---------------------------------------------------------------------------------------
-# numerics_limit(NAME CONFIG KICK [--set KEY=VALUE ...])
-function(numerics_limit name config kick)
+# numerics_limit(NAME CONFIG [--kick KEY=VALUE | --kick-all V] [--set KEY=VALUE ...])
+function(numerics_limit name config)
   add_test(NAME numerics_limit_${name}
            COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/measure_limit.py --apfsim $<TARGET_FILE:apfsim>
-                   --config ${config} --kick ${kick} --work ${numerics_out}/limit_${name} ${ARGN}
+                   --config ${config} --work ${numerics_out}/limit_${name} ${ARGN}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   numerics_labels(numerics_limit_${name})
 endfunction()
@@ -36,8 +36,8 @@ endfunction()
 # the held-force scheme grows slowly just above its limit (about (h omega^2/2 - c)/2 per
 # second), so its runs are longer and kicked harder, to see the growth through what the
 # control input causes
-set(kick "robots[0].velocity=[0.0,0.3]")
-set(hard_kick "robots[0].velocity=[0.0,1.0]")
+set(kick --kick "robots[0].velocity=[0.0,0.3]")
+set(hard_kick --kick "robots[0].velocity=[0.0,1.0]")
 numerics_limit(case2_rk4 configs/case2_navigation.cfg ${kick})
 numerics_limit(case2_step configs/case2_navigation.cfg ${hard_kick} --set simulation.coupling=step
                --set simulation.t_end=16)
@@ -53,7 +53,8 @@ numerics_limit(five_robots_rk4 tests/configs/five_robots.cfg ${kick})
 numerics_limit(grid6_rk4 ${grid6} ${hard_kick})
 numerics_limit(grid6_step ${grid6} ${hard_kick} --set simulation.coupling=step)
 numerics_limit(grid6_undamped_rk4 ${grid6} ${hard_kick} --set formation.damping=0)
-numerics_limit(grid6_undamped_step ${grid6} ${hard_kick} --set formation.damping=0 --set simulation.coupling=step
+# (its fastest mode lives away from robot 0: every robot is kicked)
+numerics_limit(grid6_undamped_step ${grid6} --kick-all 0.3 --set formation.damping=0 --set simulation.coupling=step
                --set simulation.t_end=8)
 numerics_limit(grid20_rk4 ${grid20} ${hard_kick})
 numerics_limit(grid20_step ${grid20} ${hard_kick} --set simulation.coupling=step)
@@ -88,8 +89,11 @@ endfunction()
 numerics_check(case2
   "largest stable step: 0\\.0212 \\(rk4, stage\\); 0\\.000333 \\(step coupling.*this run: h = 0\\.0005 is within.*infinitesimally rigid \\(rank 3 = 2N - 3"
   configs/case2_navigation.cfg)
+# the 2005 scheme (configs/2005/case2_2005.cfg): step coupling and the probe
+set(scheme_2005 --set simulation.coupling=step --set potential.gradient=probe)
 numerics_check(case2_2005
-  "this run: h = 0\\.0005 EXCEEDS the limit 0\\.000333[0-9]* \\(step coupling\\)" configs/seed/case2_seed.cfg)
+  "this run: h = 0\\.0005 EXCEEDS the limit 0\\.000333[0-9]* \\(step coupling\\)" configs/case2_navigation.cfg
+  ${scheme_2005})
 numerics_check(stiff_imex "imex \\(ARKODE_ARK436L2SA_ERK_6_3_4\\): not limited by the springs" configs/stiff_imex.cfg)
 numerics_check(square "NOT rigid: rank 4 < 2N - 3 = 5 .*rigid parts .*: \\{A B\\} \\{B C\\} \\{C D\\} \\{A D\\}"
   tests/numerics/configs/square.cfg)
@@ -105,9 +109,9 @@ apfsim_failure_test(numerics_refuse 2
   "the step h = 0\\.01 exceeds the largest stable step 0\\.00366 of rk4, stage .*simulation\\.steps >= 2188.*formation\\.stiffness <= .*arkode\\.imex = true"
   STATUS 1 ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4 --set simulation.stability=refuse
                 -o ${numerics_out}/refused)
-apfsim_mpi_test(numerics_warn 2 -q configs/seed/case2_seed.cfg --set simulation.t_end=0.05 --set simulation.steps=100
-                -o ${numerics_out}/warn)
-apfsim_mpi_test(numerics_ignore 1 -q configs/seed/case2_seed.cfg --set simulation.t_end=0.05
+apfsim_mpi_test(numerics_warn 2 -q configs/case2_navigation.cfg ${scheme_2005} --set simulation.t_end=0.05
+                --set simulation.steps=100 -o ${numerics_out}/warn)
+apfsim_mpi_test(numerics_ignore 1 -q configs/case2_navigation.cfg ${scheme_2005} --set simulation.t_end=0.05
                 --set simulation.steps=100 --set simulation.stability=ignore -o ${numerics_out}/ignore)
 apfsim_mpi_test(numerics_warn_rigidity 1 -q tests/numerics/configs/square.cfg -o ${numerics_out}/square)
 set_tests_properties(numerics_warn PROPERTIES PASS_REGULAR_EXPRESSION

@@ -10,7 +10,7 @@ Blow-up criterion (a run at step h is "unstable" when any of these holds):
   3. the formation's fastest mode grew: the largest edge error over the last 10 % of the
      rows exceeds its largest value over the rows from 20 % to 30 % of the run. With
      friction c > 0 every mode of a stable run decays, so the run is given a small kick
-     (--kick: an initial velocity of one robot) that excites the fast modes well above what
+     (--kick: an initial velocity of one robot; --kick-all: of every robot) that excites the fast modes well above what
      the control input causes, but stays in the linear regime (an unstable mode saturated
      by the springs' nonlinearity would no longer grow: criterion 2 catches it).
 Each run uses simulation.stability = "ignore" (the advisor must not refuse it), rows every
@@ -35,9 +35,19 @@ def run(args, steps, out):
                "--set", "simulation.output_every=1"]
     for item in args.set:
         command += ["--set", item]
-    if args.kick:
-        command += ["--set", args.kick]
+    for item in kicks(args):
+        command += ["--set", item]
     return subprocess.run(command, capture_output=True, text=True)
+
+
+def kicks(args):
+    """--kick, or with --kick-all V every robot's initial velocity of magnitude V at the
+    golden angle times its index (excites every mode, also one localized away from robot 0)."""
+    items = [args.kick] if args.kick else []
+    if args.kick_all:
+        items += [f"robots[{i}].velocity=[{args.kick_all * math.cos(2.399963 * i):.6f},"
+                  f"{args.kick_all * math.sin(2.399963 * i):.6f}]" for i in range(args.n_robots)]
+    return items
 
 
 def unstable(args, steps, work):
@@ -62,7 +72,7 @@ def unstable(args, steps, work):
 
 def predicted(args):
     command = [args.apfsim, "--check", args.config]
-    for item in args.set + ([args.kick] if args.kick else []):
+    for item in args.set + kicks(args):
         command += ["--set", item]
     result = subprocess.run(command, capture_output=True, text=True)
     match = re.search(r"# stability: this run: h = \S+ (?:is within|EXCEEDS) the limit (\S+) \(([^)]*)\)",
@@ -86,6 +96,7 @@ def main():
     parser.add_argument("--config", required=True)
     parser.add_argument("--set", action="append", default=[], help="KEY=VALUE for every run (repeatable)")
     parser.add_argument("--kick", help="ROBOT velocity override, e.g. robots[0].velocity=[0.0,2.0]")
+    parser.add_argument("--kick-all", type=float, help="V: every robot gets an initial velocity of magnitude V")
     parser.add_argument("--tolerance", type=float, default=0.10)
     parser.add_argument("--max-error", type=float, default=0.05, help="edge error that counts as a blow-up")
     parser.add_argument("--work", help="directory for the runs (default: a temporary one)")
@@ -93,6 +104,10 @@ def main():
     if args.kick and "=" not in args.kick:
         parser.error("--kick expects KEY=VALUE")
 
+    args.n_robots = 0
+    if args.kick_all:
+        check = subprocess.run([args.apfsim, "--check", args.config], capture_output=True, text=True).stdout
+        args.n_robots = len(re.findall(r"\bname = ", check))
     prediction, scheme = predicted(args)
     span = span_of(args)
     with tempfile.TemporaryDirectory() as temporary:

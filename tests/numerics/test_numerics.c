@@ -96,7 +96,9 @@ static void test_step_coupling(void)
         if (dh == 0)
             check(close_rel(h, 2 * ds / w2, 0.02), "mode %zu: h = %g near 2c/omega^2 = %g", k, h, 2 * ds / w2);
     }
-    check(stability_step_mode_limit(18000, 0, 0) == 0, "no friction: unstable at every step");
+    /* no friction: |mu|^2 = 1 + h^2 omega^2 / 2 + ... > 1 for every h > 0 (the bisection's
+     * tolerance 1e-12 on the radius leaves a vanishing h) */
+    check(stability_step_mode_limit(18000, 0, 0) < 1e-6, "no friction: unstable at every step");
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -215,7 +217,7 @@ static void test_rigidity(void)
     rigidity_destroy(&r);
 
     /* bowtie: two triangles sharing robot 2: one hinge */
-    const double bowtie[] = {0, 0, 0, 1, 1, 0.5, 2, 0, 2, 1};
+    const double bowtie[] = {0, 0, 0, 1, 1, 0.5, 2.1, -0.2, 1.9, 1.3}; /* no three on a line */
     const int bow_edges[][2] = {{0, 1}, {1, 2}, {2, 0}, {2, 3}, {3, 4}, {4, 2}};
     check(rigidity_analyze(5, bowtie, 6, bow_edges, &r) == 0 && !r.rigid && r.rank == 6, "bowtie flexes");
     check(r.n_parts == 2 && part_size(&r, 0) == 3 && part_size(&r, 1) == 3, "bowtie: two rigid triangles");
