@@ -19,8 +19,17 @@ static void quadrature_reset(quadrature *q)
     q->n = -1;
 }
 
-static void quadrature_add(quadrature *q, double h, double f)
+/* f at the next sample, spaced h from the last; a different spacing (only the last
+ * interval of an adaptive ARKode run can be shorter) is taken by the trapezoid rule. */
+static void quadrature_add(quadrature *q, double h, double spacing, double f)
 {
+    if (q->n >= 0 && fabs(spacing - h) > 1e-9 * h) {
+        q->value += spacing / 2 * (q->last[0] + f);
+        q->n = 3; /* a fresh start of the fourth-order formula is not possible: keep adding */
+        memmove(q->last + 1, q->last, 3 * sizeof *q->last);
+        q->last[0] = f;
+        return;
+    }
     long n = ++q->n;
     if (n < 4) q->first[n] = f;
     memmove(q->last + 1, q->last, 3 * sizeof *q->last);
@@ -100,9 +109,11 @@ void budget_sample(budget *b, const double *states, double t, bool row)
     energy_add_robots(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
     energy_add_edges(&terms, &b->model, states, (const int(*)[2])b->edges, b->rest, b->n_edges);
     double dissipation = energy_dissipation(&terms);
-    quadrature_add(&b->dissipated, b->h, dissipation);
-    quadrature_add(&b->input, b->h, terms.input);
-    quadrature_add(&b->gross, b->h, dissipation + fabs(terms.input));
+    double spacing = b->dissipated.n >= 0 ? t - b->t_sample : b->h;
+    b->t_sample = t;
+    quadrature_add(&b->dissipated, b->h, spacing, dissipation);
+    quadrature_add(&b->input, b->h, spacing, terms.input);
+    quadrature_add(&b->gross, b->h, spacing, dissipation + fabs(terms.input));
     if (!row) return;
 
     /* this rank's part of the row, then the reductions (collective) */

@@ -43,6 +43,7 @@ typedef struct budget {
     int (*edges)[2]; /* owned */
     double *rest;    /* owned */
     double h;        /* sampling interval */
+    double t_sample; /* time of the last sample */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
     FILE *file;
     /* local running integrals: dissipation, input power, and dissipation + |input| */
