@@ -475,7 +475,7 @@ static bool step_stable(const linear_model *m, const double *J, double h, double
     double radius = HUGE_VAL;
     step_amplification(m, J, h, amp);
     if (spectral_radius(4 * m->n, amp, wr, wi, &radius) != 0) *failed = true;
-    return radius <= exp(h * g) * (1 + 1e-9);
+    return radius <= exp(h * g) * (1 + 1e-12);
 }
 
 /* The exact step-coupling limit: from guess, up by 1.5 or down by 2 to bracket the
@@ -613,6 +613,9 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
         double guess = fmin(r->h_step_simple, r->h_rk4);
         if (exact_step_limit(&m, J, r->growth, guess, &r->h_step) != 0) goto done;
     }
+    /* a "limit" below 1e-4 / |lambda| only reflects the bisection's tolerance: the mode grows
+     * at every step (no friction against held springs) */
+    if (r->h_step * r->rho < 1e-4) r->h_step = 0;
     if (arkode && p->arkode_imex && method_degree > 0 && gmax > 0)
         r->h_imex = stability_ray_limit(method_coef, method_degree, -gmax, 0);
 
@@ -691,6 +694,14 @@ int stability_verdict(const apf_params *p, const stability_report *r, char *mess
     double h = params_step(p);
     if (p->stability == STABILITY_IGNORE || !(h > r->h_limit)) return 0;
     const bool refuse = p->stability == STABILITY_REFUSE;
+    if (!(r->h_limit > 0)) {
+        snprintf(message, size,
+                 "simulation: no step is stable with %s here (the held spring forces feed the fastest mode, "
+                 "|lambda| = %.4g /s, faster than friction removes it): set simulation.coupling = \"stage\" "
+                 "(stable up to h = %.3g) or a larger control.damping%s",
+                 r->limit_of, r->rho, r->h_rk4, refuse ? " (simulation.stability = \"refuse\")" : "");
+        return refuse ? 2 : 1;
+    }
     double span = p->t_end - p->t_start;
     long steps = (long)ceil(span / r->h_limit);
     const char *fix;

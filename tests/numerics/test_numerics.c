@@ -143,6 +143,11 @@ static void test_advisor(const char *grid_path)
     stability_analyze(&p, &r);
     check(stability_verdict(&p, &r, message, sizeof message) == 1 && strstr(message, "coupling = \"stage\""),
           "the 2005 scheme at h = 5e-4 warns and names the coupling: %s", message);
+    p.damping = 0;
+    stability_analyze(&p, &r);
+    check(r.h_step == 0 && stability_verdict(&p, &r, message, sizeof message) == 1 &&
+              strstr(message, "no step is stable"),
+          "the 2005 scheme without friction: no stable step (%g): %s", r.h_step, message);
     params_destroy(&p);
 
     /* exact against Lanczos on a grid with unequal masses and k_d > 0 */
