@@ -696,10 +696,11 @@ int stability_verdict(const apf_params *p, const stability_report *r, char *mess
     const bool refuse = p->stability == STABILITY_REFUSE;
     if (!(r->h_limit > 0)) {
         snprintf(message, size,
-                 "simulation: no step is stable with %s here (the held spring forces feed the fastest mode, "
-                 "|lambda| = %.4g /s, faster than friction removes it): set simulation.coupling = \"stage\" "
-                 "(stable up to h = %.3g) or a larger control.damping%s",
-                 r->limit_of, r->rho, r->h_rk4, refuse ? " (simulation.stability = \"refuse\")" : "");
+                 "%s: simulation.coupling: no step is stable with %s here (the held spring forces feed the "
+                 "fastest mode, |lambda| = %.4g /s, faster than friction removes it): set simulation.coupling = "
+                 "\"stage\" (stable up to h = %.3g) or a larger control.damping%s",
+                 p->config_path, r->limit_of, r->rho, r->h_rk4,
+                 refuse ? " (simulation.stability = \"refuse\")" : "");
         return refuse ? 2 : 1;
     }
     double span = p->t_end - p->t_start;
@@ -729,9 +730,9 @@ int stability_verdict(const apf_params *p, const stability_report *r, char *mess
         fix = what;
     }
     snprintf(message, size,
-             "simulation: the step h = %g exceeds the largest stable step %.3g of %s estimated at t_start "
-             "(fastest mode |lambda| = %.4g /s): %s%s",
-             h, r->h_limit, r->limit_of, r->rho, fix,
+             "%s: simulation.steps: the step h = %g exceeds the largest stable step %.3g of %s estimated at "
+             "t_start (fastest mode |lambda| = %.4g /s): %s%s",
+             p->config_path, h, r->h_limit, r->limit_of, r->rho, fix,
              refuse ? " (simulation.stability = \"refuse\")"
                     : " (simulation.stability = \"refuse\" stops such runs, \"ignore\" silences this)");
     return refuse ? 2 : 1;

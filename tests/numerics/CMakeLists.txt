@@ -115,7 +115,7 @@ apfsim_mpi_test(numerics_ignore 1 -q configs/case2_navigation.cfg ${scheme_2005}
                 --set simulation.steps=100 --set simulation.stability=ignore -o ${numerics_out}/ignore)
 apfsim_mpi_test(numerics_warn_rigidity 1 -q tests/numerics/configs/square.cfg -o ${numerics_out}/square)
 set_tests_properties(numerics_warn PROPERTIES PASS_REGULAR_EXPRESSION
-  "warning: simulation: the step h = 0\\.0005 exceeds the largest stable step 0\\.000333 of step coupling.*coupling = \"stage\"")
+  "warning: configs/case2_navigation\\.cfg: simulation\\.steps: the step h = 0\\.0005 exceeds the largest stable step 0\\.000333 of step coupling.*coupling = \"stage\"")
 set_tests_properties(numerics_ignore PROPERTIES FAIL_REGULAR_EXPRESSION "warning")
 set_tests_properties(numerics_warn_rigidity PROPERTIES PASS_REGULAR_EXPRESSION "warning: the formation graph is not rigid")
 set_tests_properties(numerics_warn numerics_ignore numerics_warn_rigidity numerics_refuse PROPERTIES LABELS numerics)
