@@ -113,8 +113,14 @@ double exchange_min(double value) { return reduce(value, MPI_MIN); }
 double exchange_sum(double value) { return reduce(value, MPI_SUM); }
 
 /* numerics hook: one collective for a row's sums and one for its maxima (budget.c) */
-void exchange_sum_many(double *values, int n) { MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD); }
-void exchange_max_many(double *values, int n) { MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD); }
+void exchange_sum_many(double *values, int n)
+{
+    MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+}
+void exchange_max_many(double *values, int n)
+{
+    MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+}
 
 static void reduce_with(double *value, long *payload, int n, MPI_Op op)
 {

@@ -448,8 +448,11 @@ int sim_run(sim *s)
             break;
         }
         s->steps_done = n;
-        /* numerics hook: every sample, reduced and written on output rows (all ranks alike) */
+        /* numerics hook: every sample, reduced and written on output rows (all ranks alike);
+         * its time counts as checks */
+        timers_start(&s->time, TIMER_CHECK);
         budget_sample(&s->bud, s->dyn.states, params_time(p, n), n % p->output_every == 0 || n == p->steps);
+        timers_stop(&s->time, TIMER_CHECK);
 
         if (n % p->output_every == 0 || n == p->steps) {
             timers_start(&s->time, TIMER_OUTPUT);

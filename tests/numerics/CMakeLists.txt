@@ -25,7 +25,12 @@ numerics_labels(numerics_unit)
 # blow-up criterion in its header), within 10 %
 # ---------------------------------------------------------------------------------------
 # numerics_limit(NAME CONFIG [--kick KEY=VALUE | --kick-all V] [--set KEY=VALUE ...])
+# Numerical results, not memory safety: with the sanitizers (ten times slower, and these
+# make hundreds of runs) they are left out; the --check and run tests below stay.
 function(numerics_limit name config)
+  if(APFSIM_SANITIZE)
+    return()
+  endif()
   add_test(NAME numerics_limit_${name}
            COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/measure_limit.py --apfsim $<TARGET_FILE:apfsim>
                    --config ${config} --work ${numerics_out}/limit_${name} ${ARGN}
@@ -65,6 +70,9 @@ numerics_limit(grid20_step ${grid20} ${hard_kick} --set simulation.coupling=step
 # power balance (case 2)
 # ---------------------------------------------------------------------------------------
 function(numerics_budget name config steps)
+  if(APFSIM_SANITIZE)
+    return()
+  endif()
   add_test(NAME numerics_budget_${name}
            COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/budget_order.py --apfsim $<TARGET_FILE:apfsim>
                    --config ${config} --steps ${steps} ${ARGN}
