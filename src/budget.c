@@ -106,7 +106,10 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
 void budget_sample(budget *b, const double *states, double t, bool row)
 {
     energy_terms terms = {0};
-    energy_add_robots(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
+    if (row)
+        energy_add_robots(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
+    else /* between rows the quadrature needs the powers only */
+        energy_add_robot_powers(&terms, &b->model, states, b->robots, b->n_robots);
     energy_add_edges(&terms, &b->model, states, (const int(*)[2])b->edges, b->rest, b->n_edges);
     double dissipation = energy_dissipation(&terms);
     double spacing = b->dissipated.n >= 0 ? t - b->t_sample : b->h;

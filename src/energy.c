@@ -22,6 +22,20 @@ void energy_add_robots(energy_terms *t, const energy_model *m, const double *sta
     }
 }
 
+void energy_add_robot_powers(energy_terms *t, const energy_model *m, const double *states, const int *robots,
+                             int count)
+{
+    for (int l = 0; l < count; ++l) {
+        const double *s = states + 4 * (size_t)(robots ? robots[l] : l);
+        t->friction += m->damping * (s[2] * s[2] + s[3] * s[3]);
+        if (m->law == LAW_NORMALIZED) {
+            double direction[2];
+            potential_descent(m->pot, s, direction);
+            t->input += m->gain * (direction[0] * s[2] + direction[1] * s[3]);
+        }
+    }
+}
+
 void energy_add_edges(energy_terms *t, const energy_model *m, const double *states, const int (*edges)[2],
                       const double *rest, int count)
 {

@@ -81,6 +81,9 @@ function(numerics_budget name config steps)
 endfunction()
 numerics_budget(case1 configs/case1_quadratic.cfg 400 --set simulation.t_end=2.0)
 numerics_budget(five_robots tests/configs/five_robots.cfg 1000 --set simulation.t_end=2.0)
+# rows every 10 steps: the samples between rows (powers only) feed the same quadrature
+numerics_budget(five_robots_rows tests/configs/five_robots.cfg 1000 --set simulation.t_end=2.0
+                --set simulation.output_every=10)
 numerics_budget(grid6 ${grid6} 200 --set simulation.t_end=1.0)
 numerics_budget(case2_power_balance configs/case2_navigation.cfg 1000 --set simulation.t_end=2.0
                 --tolerance 1e-5)

@@ -338,6 +338,10 @@ static void test_energy(void)
     energy_add_robots(&part1, &model, states, mass, first, 1);
     energy_add_robots(&part2, &model, states, mass + 1, rest, 2);
     check(fabs(part1.kinetic + part2.kinetic - t.kinetic) < 1e-14, "robot sums split over index lists");
+    energy_terms powers = {0};
+    energy_add_robot_powers(&powers, &model, states, NULL, 3);
+    check(powers.friction == t.friction && powers.input == t.input && powers.kinetic == 0 && powers.potential == 0,
+          "the powers alone are the same powers");
     formation_destroy(&form);
     potential_destroy(&pot);
     params_destroy(&p);
