@@ -3,6 +3,7 @@
 #include "apfsim/budget.h"
 
 #include "apfsim/exchange.h"
+#include "apfsim/timers.h"
 
 #include <errno.h>
 #include <math.h>
@@ -88,6 +89,7 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
     char path[APF_PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/diagnostics.dat", p->output_dir);
     b->file = fopen(path, "w");
+    b->last_flush = timers_now();
     if (!b->file) {
         diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
         return -1;
@@ -160,10 +162,16 @@ void budget_sample(budget *b, const double *states, double t, bool row)
     b->dissipated_last = dissipated;
     b->input_last = input_work;
     b->t_last = t;
-    if (b->file)
+    if (b->file) {
         fprintf(b->file, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t, energy,
                 dissipation, dissipated, edge_error, to_obstacles, to_workspace,
                 hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
+        double now = timers_now(); /* like the robot files: a failed run keeps its rows */
+        if (now - b->last_flush >= 1.0) {
+            fflush(b->file);
+            b->last_flush = now;
+        }
+    }
 }
 
 void budget_summary(const budget *b, FILE *stream)

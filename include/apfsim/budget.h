@@ -46,6 +46,7 @@ typedef struct budget {
     double t_sample; /* time of the last sample */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
     FILE *file;
+    double last_flush; /* wall time of the last flush */
     /* local running integrals: dissipation, input power, and dissipation + |input| */
     quadrature dissipated, input, gross;
     /* reduced at rows */
