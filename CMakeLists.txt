@@ -36,10 +36,12 @@ add_library(apfsim_core STATIC
   src/dynamics.c
   src/exchange.c
   src/formation.c
+  src/integrator.c
   src/integrator_arkode.c
   src/integrator_rk4.c
   src/output.c
   src/params.c
+  src/partition.c
   src/potential.c
   src/settings.c
   src/sim.c

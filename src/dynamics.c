@@ -4,31 +4,37 @@
 #include <stdlib.h>
 #include <string.h>
 
-int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const formation *form,
+int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
                   exchange *ex)
 {
     memset(dyn, 0, sizeof *dyn);
     dyn->pot = pot;
-    dyn->form = form;
+    dyn->pt = pt;
+    dyn->part = &pt->part;
     dyn->ex = ex;
-    dyn->n_global = params->n_robots;
-    dyn->first = exchange_first(ex);
-    dyn->count = exchange_count(ex);
+    dyn->n_owned = pt->n_owned;
+    dyn->n_local = pt->n_local;
+    dyn->offset = pt->offset;
     dyn->law = params->law;
     dyn->gain = params->gain;
     dyn->damping = params->damping;
-    size_t local = dyn->count > 0 ? (size_t)dyn->count : 1;
-    dyn->mass = calloc(local, sizeof *dyn->mass);
-    dyn->states = calloc(STATE_PER_ROBOT * (size_t)dyn->n_global, sizeof *dyn->states);
+    dyn->quadratic_gradient = pot->type == POTENTIAL_QUADRATIC && params->law == LAW_GRADIENT &&
+                              pot->gradient == GRADIENT_ANALYTIC;
+    dyn->target[0] = pot->target[0];
+    dyn->target[1] = pot->target[1];
+    size_t owned = dyn->n_owned > 0 ? (size_t)dyn->n_owned : 1;
+    size_t local = dyn->n_local > 0 ? (size_t)dyn->n_local : 1;
+    dyn->mass = calloc(owned, sizeof *dyn->mass);
+    dyn->states = calloc(STATE_PER_ROBOT * local, sizeof *dyn->states);
     dyn->force = calloc(2 * local, sizeof *dyn->force);
-    dyn->held = calloc(2 * local, sizeof *dyn->held);
-    dyn->direction = calloc(STATE_PER_ROBOT * (size_t)dyn->n_global, sizeof *dyn->direction);
+    dyn->held = calloc(2 * owned, sizeof *dyn->held);
+    dyn->direction = calloc(STATE_PER_ROBOT * local, sizeof *dyn->direction);
     if (!dyn->mass || !dyn->states || !dyn->force || !dyn->held || !dyn->direction) {
         dynamics_destroy(dyn);
         return -1;
     }
-    for (int l = 0; l < dyn->count; ++l)
-        dyn->mass[l] = params->robots[dyn->first + l].mass;
+    for (int l = 0; l < dyn->n_owned; ++l)
+        dyn->mass[l] = params->robots[pt->global[dyn->offset + l]].mass;
     return 0;
 }
 
@@ -42,7 +48,7 @@ void dynamics_destroy(dynamics *dyn)
     memset(dyn, 0, sizeof *dyn);
 }
 
-void dynamics_gather(dynamics *dyn, const double *y_local) { exchange_gather(dyn->ex, y_local, dyn->states); }
+void dynamics_share(dynamics *dyn, const double *y_owned) { exchange_share(dyn->ex, y_owned, dyn->states); }
 
 /* u_i of a robot at q. */
 static void control_input(const dynamics *dyn, const double q[2], double u[2])
@@ -60,37 +66,62 @@ static void control_input(const dynamics *dyn, const double q[2], double u[2])
     }
 }
 
-void dynamics_derivative(dynamics *dyn, double *ydot_local)
+/* The formation forces of the local robots into dyn->force. */
+static void local_forces(dynamics *dyn)
 {
-    formation_forces(dyn->form, dyn->states, dyn->first, dyn->count, dyn->force);
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *s = dyn->states + STATE_PER_ROBOT * (size_t)(dyn->first + l);
-        double *d = ydot_local + STATE_PER_ROBOT * (size_t)l;
-        double u[2];
-        control_input(dyn, s, u);
-        d[0] = s[2];
-        d[1] = s[3];
-        d[2] = (u[0] - dyn->damping * s[2] - dyn->force[2 * l]) / dyn->mass[l];
-        d[3] = (u[1] - dyn->damping * s[3] - dyn->force[2 * l + 1]) / dyn->mass[l];
+    formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
+}
+
+void dynamics_derivative(dynamics *dyn, double *restrict ydot_owned)
+{
+    local_forces(dyn);
+    const double *restrict states = dynamics_owned(dyn);
+    const double *restrict force = dyn->force + 2 * (size_t)dyn->offset;
+    const double *restrict mass = dyn->mass;
+    const double c = dyn->damping;
+    const int n = dyn->n_owned;
+    if (dyn->quadratic_gradient) {
+        /* u = -k_f grad phi = -k_f (q - target), as potential_gradient computes it */
+        const double gain = dyn->gain, tx = dyn->target[0], ty = dyn->target[1];
+        for (int l = 0; l < n; ++l) {
+            const double *s = states + STATE_PER_ROBOT * (size_t)l;
+            double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
+            double ux = -gain * (s[0] - tx), uy = -gain * (s[1] - ty);
+            d[0] = s[2];
+            d[1] = s[3];
+            d[2] = (ux - c * s[2] - force[2 * l]) / mass[l];
+            d[3] = (uy - c * s[3] - force[2 * l + 1]) / mass[l];
+        }
+    } else {
+        for (int l = 0; l < n; ++l) {
+            const double *s = states + STATE_PER_ROBOT * (size_t)l;
+            double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
+            double u[2];
+            control_input(dyn, s, u);
+            d[0] = s[2];
+            d[1] = s[3];
+            d[2] = (u[0] - c * s[2] - force[2 * l]) / mass[l];
+            d[3] = (u[1] - c * s[3] - force[2 * l + 1]) / mass[l];
+        }
     }
     dyn->evaluations++;
 }
 
-void dynamics_rhs(dynamics *dyn, const double *y_local, double *ydot_local)
+void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
-    dynamics_gather(dyn, y_local);
-    dynamics_derivative(dyn, ydot_local);
+    dynamics_share(dyn, y_owned);
+    dynamics_derivative(dyn, ydot_owned);
 }
 
 /* ------------------------------------------------------------------------------------ */
 /* The IMEX split (ARKode imex): the terms of dynamics_derivative in two parts           */
 /* ------------------------------------------------------------------------------------ */
 
-void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_local, double *ydot_local)
+void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *s = y_local + STATE_PER_ROBOT * (size_t)l;
-        double *d = ydot_local + STATE_PER_ROBOT * (size_t)l;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
+        double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
         double u[2];
         control_input(dyn, s, u);
         d[0] = 0;
@@ -102,32 +133,33 @@ void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_local, double *ydot_lo
 
 /* The stiff part's shape, shared by the part itself and its (linear in w) Jacobian
  * product: d(q)/dt = the velocities of x, d(v)/dt = -dyn->force / m. */
-static void stiff_assemble(const dynamics *dyn, const double *x_local, double *out_local)
+static void stiff_assemble(const dynamics *dyn, const double *x_owned, double *out_owned)
 {
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *x = x_local + STATE_PER_ROBOT * (size_t)l;
-        double *d = out_local + STATE_PER_ROBOT * (size_t)l;
+    const double *force = dyn->force + 2 * (size_t)dyn->offset;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *x = x_owned + STATE_PER_ROBOT * (size_t)l;
+        double *d = out_owned + STATE_PER_ROBOT * (size_t)l;
         d[0] = x[2];
         d[1] = x[3];
-        d[2] = -dyn->force[2 * l] / dyn->mass[l];
-        d[3] = -dyn->force[2 * l + 1] / dyn->mass[l];
+        d[2] = -force[2 * l] / dyn->mass[l];
+        d[3] = -force[2 * l + 1] / dyn->mass[l];
     }
 }
 
-void dynamics_rhs_stiff(dynamics *dyn, const double *y_local, double *ydot_local)
+void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
-    dynamics_gather(dyn, y_local);
-    formation_forces(dyn->form, dyn->states, dyn->first, dyn->count, dyn->force);
-    stiff_assemble(dyn, y_local, ydot_local);
+    dynamics_share(dyn, y_owned);
+    local_forces(dyn);
+    stiff_assemble(dyn, y_owned, ydot_owned);
 }
 
-void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const double *w_local,
-                                   double *jw_local)
+void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
+                                   double *jw_owned)
 {
-    dynamics_gather(dyn, y_local);
-    exchange_gather(dyn->ex, w_local, dyn->direction);
-    formation_forces_derivative(dyn->form, dyn->states, dyn->direction, dyn->first, dyn->count, dyn->force);
-    stiff_assemble(dyn, w_local, jw_local);
+    dynamics_share(dyn, y_owned);
+    exchange_share(dyn->ex, w_owned, dyn->direction);
+    formation_part_forces_derivative(dyn->part, dyn->states, dyn->direction, dyn->n_local, dyn->force);
+    stiff_assemble(dyn, w_owned, jw_owned);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -136,21 +168,23 @@ void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const d
 
 void dynamics_hold(dynamics *dyn)
 {
-    formation_forces(dyn->form, dyn->states, dyn->first, dyn->count, dyn->force);
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *s = dyn->states + STATE_PER_ROBOT * (size_t)(dyn->first + l);
+    local_forces(dyn);
+    const double *states = dynamics_owned(dyn);
+    const double *force = dyn->force + 2 * (size_t)dyn->offset;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = states + STATE_PER_ROBOT * (size_t)l;
         double u[2];
         control_input(dyn, s, u);
-        dyn->held[2 * l] = u[0] - dyn->force[2 * l];
-        dyn->held[2 * l + 1] = u[1] - dyn->force[2 * l + 1];
+        dyn->held[2 * l] = u[0] - force[2 * l];
+        dyn->held[2 * l + 1] = u[1] - force[2 * l + 1];
     }
 }
 
-void dynamics_held_derivative(dynamics *dyn, const double *y_local, double *ydot_local)
+void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
-    for (int l = 0; l < dyn->count; ++l) {
-        const double *s = y_local + STATE_PER_ROBOT * (size_t)l;
-        double *d = ydot_local + STATE_PER_ROBOT * (size_t)l;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
+        double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
         d[0] = s[2];
         d[1] = s[3];
         d[2] = (dyn->held[2 * l] - dyn->damping * s[2]) / dyn->mass[l];

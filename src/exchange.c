@@ -3,14 +3,22 @@
 
 #include <mpi.h>
 #include <stdlib.h>
+#include <string.h>
 
 struct exchange {
-    int n_global;
-    int values_per_robot;
-    int first, count;     /* this rank's robots */
+    const partition *pt;
+    int values; /* doubles per robot */
+    exchange_counters counters;
+    /* replicated */
     bool equal_blocks;    /* every rank holds the same number: MPI_Allgather */
     int *counts, *displs; /* per rank, in doubles, for MPI_Allgatherv */
-    long calls;
+    long block_bytes;     /* this rank's block, sent to size - 1 ranks */
+    /* ghosted */
+    MPI_Comm graph;       /* the ghost plan's neighbours (MPI_COMM_NULL on 1 rank) */
+    int *send_counts, *send_displs, *recv_counts, *recv_displs; /* per neighbour, doubles */
+    double *send_buffer;  /* the packed robots */
+    long send_bytes;      /* per exchange */
+    long n_send;          /* robots packed per exchange */
 };
 
 int exchange_start(int *argc, char ***argv) { return MPI_Init(argc, argv) == MPI_SUCCESS ? 0 : -1; }
@@ -33,58 +41,123 @@ int exchange_size(void)
 
 void exchange_abort(int code) { MPI_Abort(MPI_COMM_WORLD, code); }
 
-void exchange_block(int n_global, int size, int rank, int *first, int *count)
-{
-    int base = n_global / size, extra = n_global % size;
-    *count = base + (rank < extra ? 1 : 0);
-    *first = rank * base + (rank < extra ? rank : extra);
-}
+static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
 
-exchange *exchange_create(int n_global, int values_per_robot)
+exchange *exchange_create(const partition *pt, int values_per_robot)
 {
-    int size = exchange_size(), rank = exchange_rank();
     exchange *ex = calloc(1, sizeof *ex);
     if (!ex) return NULL;
-    ex->counts = calloc((size_t)size, sizeof *ex->counts);
-    ex->displs = calloc((size_t)size, sizeof *ex->displs);
-    if (!ex->counts || !ex->displs) {
+    ex->pt = pt;
+    ex->values = values_per_robot;
+    ex->graph = MPI_COMM_NULL;
+    int size = pt->size;
+    bool ok = true;
+    if (pt->replicated) {
+        ex->counts = alloc((size_t)size, sizeof *ex->counts);
+        ex->displs = alloc((size_t)size, sizeof *ex->displs);
+        ok = ex->counts && ex->displs;
+        for (int r = 0; ok && r < size; ++r) {
+            int first, count;
+            partition_block(pt->n_global, size, r, &first, &count);
+            ex->counts[r] = count * values_per_robot;
+            ex->displs[r] = first * values_per_robot;
+        }
+        ex->equal_blocks = pt->n_global % size == 0;
+        ex->block_bytes = (long)pt->n_owned * values_per_robot * (long)sizeof(double) * (size - 1);
+    } else {
+        int k = pt->n_neighbors;
+        ex->send_counts = alloc((size_t)k, sizeof(int));
+        ex->send_displs = alloc((size_t)k, sizeof(int));
+        ex->recv_counts = alloc((size_t)k, sizeof(int));
+        ex->recv_displs = alloc((size_t)k, sizeof(int));
+        long n_send = 0, n_recv = 0;
+        for (int b = 0; b < k; ++b) {
+            n_send += pt->send_count[b];
+            n_recv += pt->recv_count[b];
+        }
+        ex->send_buffer = alloc((size_t)n_send * (size_t)values_per_robot, sizeof(double));
+        ok = ex->send_counts && ex->send_displs && ex->recv_counts && ex->recv_displs && ex->send_buffer;
+        long sent = 0, received = 0;
+        for (int b = 0; ok && b < k; ++b) {
+            ex->send_counts[b] = pt->send_count[b] * values_per_robot;
+            ex->send_displs[b] = (int)sent;
+            ex->recv_counts[b] = pt->recv_count[b] * values_per_robot;
+            ex->recv_displs[b] = (int)received;
+            sent += ex->send_counts[b];
+            received += ex->recv_counts[b];
+        }
+        ex->send_bytes = sent * (long)sizeof(double);
+        ex->n_send = n_send;
+        (void)n_recv;
+    }
+    /* the graph communicator is collective: every rank takes part even if it failed */
+    if (!pt->replicated && size > 1) {
+        int k = ok ? pt->n_neighbors : 0;
+        /* unit weights rather than MPI_UNWEIGHTED, a sentinel pointer compilers flag */
+        int *weights = alloc((size_t)k, sizeof *weights), none = 0;
+        for (int b = 0; weights && b < k; ++b)
+            weights[b] = 1;
+        if (!weights) k = 0, ok = false;
+        const int *ranks = k > 0 ? pt->neighbors : &none;
+        int rc = MPI_Dist_graph_create_adjacent(MPI_COMM_WORLD, k, ranks, weights ? weights : &none, k, ranks,
+                                                weights ? weights : &none, MPI_INFO_NULL, 0, &ex->graph);
+        free(weights);
+        if (rc != MPI_SUCCESS) ok = false;
+    }
+    if (!ok) {
         exchange_destroy(ex);
         return NULL;
     }
-    ex->n_global = n_global;
-    ex->values_per_robot = values_per_robot;
-    for (int r = 0; r < size; ++r) {
-        int first, count;
-        exchange_block(n_global, size, r, &first, &count);
-        ex->counts[r] = count * values_per_robot;
-        ex->displs[r] = first * values_per_robot;
-    }
-    exchange_block(n_global, size, rank, &ex->first, &ex->count);
-    ex->equal_blocks = n_global % size == 0;
     return ex;
 }
 
 void exchange_destroy(exchange *ex)
 {
     if (!ex) return;
+    if (ex->graph != MPI_COMM_NULL) MPI_Comm_free(&ex->graph);
     free(ex->counts);
     free(ex->displs);
+    free(ex->send_counts);
+    free(ex->send_displs);
+    free(ex->recv_counts);
+    free(ex->recv_displs);
+    free(ex->send_buffer);
     free(ex);
 }
 
-int exchange_first(const exchange *ex) { return ex->first; }
-int exchange_count(const exchange *ex) { return ex->count; }
-long exchange_calls(const exchange *ex) { return ex->calls; }
-
-void exchange_gather(exchange *ex, const double *local, double *global)
+void exchange_share(exchange *ex, const double *owned, double *local)
 {
-    int n = ex->count * ex->values_per_robot;
-    if (ex->equal_blocks)
-        MPI_Allgather(local, n, MPI_DOUBLE, global, n, MPI_DOUBLE, MPI_COMM_WORLD);
-    else
-        MPI_Allgatherv(local, n, MPI_DOUBLE, global, ex->counts, ex->displs, MPI_DOUBLE, MPI_COMM_WORLD);
-    ex->calls++;
+    double started = MPI_Wtime();
+    const partition *pt = ex->pt;
+    const int v = ex->values;
+    double *mine = local + (size_t)pt->offset * (size_t)v;
+    int n = pt->n_owned * v;
+    if (pt->replicated) {
+        const void *send = owned == mine ? MPI_IN_PLACE : (const void *)owned;
+        if (ex->equal_blocks)
+            MPI_Allgather(send, n, MPI_DOUBLE, local, n, MPI_DOUBLE, MPI_COMM_WORLD);
+        else
+            MPI_Allgatherv(send, n, MPI_DOUBLE, local, ex->counts, ex->displs, MPI_DOUBLE, MPI_COMM_WORLD);
+        ex->counters.bytes_sent += ex->block_bytes;
+    } else {
+        if (owned != mine) memcpy(mine, owned, (size_t)n * sizeof *mine);
+        if (ex->graph != MPI_COMM_NULL) {
+            const int *send_local = pt->send_local;
+            double *buffer = ex->send_buffer;
+            const long n_send = ex->n_send;
+            for (long k = 0; k < n_send; ++k)
+                memcpy(buffer + k * v, mine + (size_t)send_local[k] * (size_t)v, (size_t)v * sizeof *buffer);
+            MPI_Neighbor_alltoallv(buffer, ex->send_counts, ex->send_displs, MPI_DOUBLE,
+                                   local + (size_t)pt->n_owned * (size_t)v, ex->recv_counts, ex->recv_displs,
+                                   MPI_DOUBLE, ex->graph);
+            ex->counters.bytes_sent += ex->send_bytes;
+        }
+    }
+    ex->counters.calls++;
+    ex->counters.seconds += MPI_Wtime() - started;
 }
+
+void exchange_get_counters(const exchange *ex, exchange_counters *counters) { *counters = ex->counters; }
 
 bool exchange_all_ok(bool ok)
 {
@@ -111,6 +184,16 @@ static double reduce(double value, MPI_Op op)
 double exchange_max(double value) { return reduce(value, MPI_MAX); }
 double exchange_min(double value) { return reduce(value, MPI_MIN); }
 double exchange_sum(double value) { return reduce(value, MPI_SUM); }
+
+static long reduce_long(long value, MPI_Op op)
+{
+    long result = value;
+    MPI_Allreduce(&value, &result, 1, MPI_LONG, op, MPI_COMM_WORLD);
+    return result;
+}
+
+long exchange_min_long(long value) { return reduce_long(value, MPI_MIN); }
+long exchange_sum_long(long value) { return reduce_long(value, MPI_SUM); }
 
 static void reduce_with(double *value, long *payload, int n, MPI_Op op)
 {

@@ -18,8 +18,10 @@ int formation_init(formation *form, const apf_params *params)
     form->incident_start = calloc((size_t)n + 1, sizeof *form->incident_start);
     form->incident_edge = calloc(2 * (size_t)m + 1, sizeof *form->incident_edge);
     form->incident_other = calloc(2 * (size_t)m + 1, sizeof *form->incident_other);
+    int *fill = calloc((size_t)n + 1, sizeof *fill);
     if (!form->edges || !form->rest_length || !form->incident_start || !form->incident_edge ||
-        !form->incident_other) {
+        !form->incident_other || !fill) {
+        free(fill);
         formation_destroy(form);
         return -1;
     }
@@ -38,12 +40,7 @@ int formation_init(formation *form, const apf_params *params)
     }
     for (int i = 0; i < n; ++i)
         form->incident_start[i + 1] += form->incident_start[i];
-    int *fill = calloc((size_t)n + 1, sizeof *fill);
-    if (!fill) {
-        formation_destroy(form);
-        return -1;
-    }
-    /* edges in increasing order per robot: the summation order */
+    /* edges in increasing order per robot */
     for (int e = 0; e < m; ++e)
         for (int end = 0; end < 2; ++end) {
             int i = form->edges[e][end];
@@ -65,58 +62,82 @@ void formation_destroy(formation *form)
     memset(form, 0, sizeof *form);
 }
 
-void formation_forces(const formation *form, const double *states, int first, int count, double *force)
+void formation_part_destroy(formation_part *part)
 {
-    const double ks = form->stiffness, kd = form->damping;
-    for (int local = 0; local < count; ++local) {
-        int i = first + local;
-        const double *si = states + 4 * (size_t)i;
-        double fx = 0, fy = 0;
-        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
-            const double *sj = states + 4 * (size_t)form->incident_other[slot];
-            double d = form->rest_length[form->incident_edge[slot]];
+    free(part->edge);
+    free(part->global);
+    free(part->counted);
+    memset(part, 0, sizeof *part);
+}
+
+/* Edge (i, j) with r = q_i - q_j: the force on i is m r, on j exactly -(m r) (m is even in
+ * r and in the velocity difference, and a - b = -(b - a) in IEEE arithmetic), so adding m r
+ * to i and subtracting it from j gives each end the same terms as summing its own
+ * incident edges in edge order. */
+void formation_part_forces(const formation_part *part, const double *restrict states, int n_local,
+                           double *restrict force)
+{
+    const double ks = part->stiffness, kd = part->damping;
+    const formation_edge *edge = part->edge;
+    const int n = part->n_edges;
+    memset(force, 0, 2 * (size_t)n_local * sizeof *force);
+    if (kd == 0) { /* the common case: no velocity terms to load */
+        for (int k = 0; k < n; ++k) {
+            const double *si = states + 4 * (size_t)edge[k].i, *sj = states + 4 * (size_t)edge[k].j;
+            double d = edge[k].rest;
             double rx = si[0] - sj[0], ry = si[1] - sj[1];
-            double c = rx * rx + ry * ry - d * d;
-            double cdot = 2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3]));
-            double magnitude = ks * c + kd * cdot;
-            fx += magnitude * rx;
-            fy += magnitude * ry;
+            double magnitude = ks * (rx * rx + ry * ry - d * d);
+            double *fi = force + 2 * (size_t)edge[k].i, *fj = force + 2 * (size_t)edge[k].j;
+            fi[0] += magnitude * rx;
+            fi[1] += magnitude * ry;
+            fj[0] -= magnitude * rx;
+            fj[1] -= magnitude * ry;
         }
-        force[2 * local] = fx;
-        force[2 * local + 1] = fy;
+        return;
+    }
+    for (int k = 0; k < n; ++k) {
+        const double *si = states + 4 * (size_t)edge[k].i, *sj = states + 4 * (size_t)edge[k].j;
+        double d = edge[k].rest;
+        double rx = si[0] - sj[0], ry = si[1] - sj[1];
+        double c = rx * rx + ry * ry - d * d;
+        double cdot = 2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3]));
+        double magnitude = ks * c + kd * cdot;
+        double *fi = force + 2 * (size_t)edge[k].i, *fj = force + 2 * (size_t)edge[k].j;
+        fi[0] += magnitude * rx;
+        fi[1] += magnitude * ry;
+        fj[0] -= magnitude * rx;
+        fj[1] -= magnitude * ry;
     }
 }
 
 /* d(magnitude r) = (k_s dC + k_d dCd) r + magnitude dr, with dC = 2 r . dr and
- * dCd = 2 (dr . s + r . ds), s = v_i - v_j. */
-void formation_forces_derivative(const formation *form, const double *states, const double *dstates,
-                                 int first, int count, double *dforce)
+ * dCd = 2 (dr . s + r . ds), s = v_i - v_j; odd in (r, dr, s, ds) like the force. */
+void formation_part_forces_derivative(const formation_part *part, const double *states,
+                                      const double *dstates, int n_local, double *dforce)
 {
-    const double ks = form->stiffness, kd = form->damping;
-    for (int local = 0; local < count; ++local) {
-        int i = first + local;
-        const double *si = states + 4 * (size_t)i, *dsi = dstates + 4 * (size_t)i;
-        double fx = 0, fy = 0;
-        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
-            int j = form->incident_other[slot];
-            const double *sj = states + 4 * (size_t)j, *dsj = dstates + 4 * (size_t)j;
-            double d = form->rest_length[form->incident_edge[slot]];
-            double rx = si[0] - sj[0], ry = si[1] - sj[1], sx = si[2] - sj[2], sy = si[3] - sj[3];
-            double drx = dsi[0] - dsj[0], dry = dsi[1] - dsj[1], dsx = dsi[2] - dsj[2], dsy = dsi[3] - dsj[3];
-            double magnitude = ks * (rx * rx + ry * ry - d * d) + kd * 2 * (rx * sx + ry * sy);
-            double dmagnitude =
-                ks * 2 * (rx * drx + ry * dry) + kd * 2 * (drx * sx + dry * sy + rx * dsx + ry * dsy);
-            fx += dmagnitude * rx + magnitude * drx;
-            fy += dmagnitude * ry + magnitude * dry;
-        }
-        dforce[2 * local] = fx;
-        dforce[2 * local + 1] = fy;
+    const double ks = part->stiffness, kd = part->damping;
+    memset(dforce, 0, 2 * (size_t)n_local * sizeof *dforce);
+    for (int k = 0; k < part->n_edges; ++k) {
+        int i = part->edge[k].i, j = part->edge[k].j;
+        const double *si = states + 4 * (size_t)i, *sj = states + 4 * (size_t)j;
+        const double *dsi = dstates + 4 * (size_t)i, *dsj = dstates + 4 * (size_t)j;
+        double d = part->edge[k].rest;
+        double rx = si[0] - sj[0], ry = si[1] - sj[1], sx = si[2] - sj[2], sy = si[3] - sj[3];
+        double drx = dsi[0] - dsj[0], dry = dsi[1] - dsj[1], dsx = dsi[2] - dsj[2], dsy = dsi[3] - dsj[3];
+        double magnitude = ks * (rx * rx + ry * ry - d * d) + kd * 2 * (rx * sx + ry * sy);
+        double dmagnitude =
+            ks * 2 * (rx * drx + ry * dry) + kd * 2 * (drx * sx + dry * sy + rx * dsx + ry * dsy);
+        double fx = dmagnitude * rx + magnitude * drx, fy = dmagnitude * ry + magnitude * dry;
+        dforce[2 * (size_t)i] += fx;
+        dforce[2 * (size_t)i + 1] += fy;
+        dforce[2 * (size_t)j] -= fx;
+        dforce[2 * (size_t)j + 1] -= fy;
     }
 }
 
-double formation_edge_error(const formation *form, const double *states, int e)
+double formation_part_edge_error(const formation_part *part, const double *states, int k)
 {
-    const double *si = states + 4 * (size_t)form->edges[e][0];
-    const double *sj = states + 4 * (size_t)form->edges[e][1];
-    return hypot(si[0] - sj[0], si[1] - sj[1]) - form->rest_length[e];
+    const double *si = states + 4 * (size_t)part->edge[k].i;
+    const double *sj = states + 4 * (size_t)part->edge[k].j;
+    return hypot(si[0] - sj[0], si[1] - sj[1]) - part->edge[k].rest;
 }

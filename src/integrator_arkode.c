@@ -1,7 +1,7 @@
 /* The SUNDIALS ARKode adapter (see integrator_arkode.h and docs/integrators.md): the only
  * file that includes SUNDIALS headers. It holds MPI_COMM_WORLD for NVECTOR_PARALLEL and
  * SUNContext_Create but makes no MPI calls of its own; the collectives happen inside the
- * right-hand sides (dynamics_rhs gathers) and inside NVECTOR_PARALLEL's norms, which is
+ * right-hand sides (dynamics_rhs shares states) and inside NVECTOR_PARALLEL's norms, which is
  * why every rank makes the same sequence of ARKode calls and every decision ARKode takes
  * (step sizes, error tests, Newton convergence) rests on global reductions.
  *
@@ -199,7 +199,8 @@ int arkode_check_params(const apf_params *p, diagnostics *diag)
 /* The integrator                                                                        */
 /* ------------------------------------------------------------------------------------ */
 
-struct arkode_integrator {
+typedef struct arkode_integrator {
+    integrator base;    /* the interface's head (integrator.h) */
     dynamics *dyn;      /* the right-hand side; not owned */
     MPI_Comm comm;      /* of the vector; SUNContext_Create keeps a pointer to it */
     SUNContext ctx;     /* owned */
@@ -212,10 +213,10 @@ struct arkode_integrator {
     long max_steps;     /* arkode.max_steps, for messages */
     bool speak;         /* rank 0: prints ARKode's warnings */
     double t;           /* time of y_local */
-    arkode_stats stats; /* after the last advance */
-    char error[512];    /* ARKode's last error message */
-    int warnings;       /* printed so far */
-};
+    integrator_stats stats; /* after the last advance */
+    char error[512];        /* ARKode's last error message */
+    int warnings;           /* printed so far */
+} arkode_integrator;
 
 enum {
     MAX_WARNINGS = 10,                 /* ARKode warnings printed at most */
@@ -384,14 +385,23 @@ static int setup_ark(arkode_integrator *ark, const apf_params *p, ARKodeButcherT
     return 0;
 }
 
-arkode_integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_local, int n_local,
-                                 diagnostics *diag)
+static int arkode_advance(integrator *it, long to_step, diagnostics *diag);
+static void arkode_get_stats(const integrator *it, integrator_stats *stats);
+static void arkode_describe(const integrator *it, char *buffer, size_t size);
+static void arkode_destroy(integrator *it);
+static const integrator_ops arkode_ops = {"arkode", arkode_advance, arkode_get_stats, arkode_describe,
+                                          arkode_destroy};
+
+integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, diagnostics *diag)
 {
     arkode_integrator *ark = calloc(1, sizeof *ark);
+    /* the first share is collective: every rank makes it */
+    dynamics_share(dyn, y_owned);
     if (!ark) {
         diagnostics_add(diag, "ARKode: out of memory");
         return NULL;
     }
+    ark->base = (integrator){&arkode_ops, p, dyn, y_owned, 0, p->arkode_adaptive ? p->output_every : 1};
     ark->dyn = dyn;
     ark->comm = MPI_COMM_WORLD;
     ark->imex = p->arkode_imex;
@@ -411,7 +421,8 @@ arkode_integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_l
         goto done;
     }
     sunindextype n_global = (sunindextype)STATE_PER_ROBOT * p->n_robots;
-    ark->y = N_VMake_Parallel(ark->comm, n_local, n_global, y_local, ark->ctx);
+    ark->y = N_VMake_Parallel(ark->comm, (sunindextype)STATE_PER_ROBOT * dyn->n_owned, n_global, y_owned,
+                              ark->ctx);
     if (!ark->y) {
         diagnostics_add(diag, "ARKode: N_VMake_Parallel failed (out of memory?)");
         goto done;
@@ -426,16 +437,16 @@ arkode_integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_l
 done:
     if (B) ARKodeButcherTable_Free(B);
     if (status != 0) {
-        arkode_destroy(ark);
+        arkode_destroy(&ark->base);
         return NULL;
     }
-    return ark;
+    return &ark->base;
 }
 
 /* Reads ARKode's counters into ark->stats. */
 static int update_stats(arkode_integrator *ark, diagnostics *diag)
 {
-    arkode_stats *st = &ark->stats;
+    integrator_stats *st = &ark->stats;
     if (!ark->imex) {
         CHECK(ERKStepGetNumSteps(ark->mem, &st->steps));
         CHECK(ERKStepGetNumRhsEvals(ark->mem, &st->rhs_explicit));
@@ -453,7 +464,8 @@ static int update_stats(arkode_integrator *ark, diagnostics *diag)
     return 0;
 }
 
-int arkode_advance(arkode_integrator *ark, double t_next, diagnostics *diag)
+/* One evolve to the stop time t_next. Returns 0, or -1 with diag. */
+static int evolve(arkode_integrator *ark, double t_next, diagnostics *diag)
 {
     if (!(t_next > ark->t)) {
         diagnostics_add(diag, "ARKode: asked to advance from t = %.17g to t = %.17g", ark->t, t_next);
@@ -490,10 +502,51 @@ int arkode_advance(arkode_integrator *ark, double t_next, diagnostics *diag)
     return update_stats(ark, diag);
 }
 
-void arkode_get_stats(const arkode_integrator *ark, arkode_stats *stats) { *stats = ark->stats; }
-
-void arkode_destroy(arkode_integrator *ark)
+static int arkode_advance(integrator *it, long to_step, diagnostics *diag)
 {
+    arkode_integrator *ark = (arkode_integrator *)it;
+    diagnostics found;
+    diagnostics_init(&found);
+    bool ok = true;
+    /* fixed steps: one stop time per step, as the hand-written RK4 steps */
+    long stride = ark->adaptive ? to_step - it->step : 1;
+    while (ok && it->step < to_step) {
+        long next = it->step + stride < to_step ? it->step + stride : to_step;
+        ok = evolve(ark, params_time(it->params, next), &found) == 0;
+        if (ok) it->step = next;
+    }
+    /* the rank that failed first reports; every rank stops */
+    int failing = exchange_first_failure(ok);
+    if (failing >= 0) {
+        if (failing == exchange_rank())
+            for (int i = 0; i < found.count; ++i)
+                diagnostics_add(diag, "%s", found.messages[i]);
+        diagnostics_destroy(&found);
+        return -1;
+    }
+    diagnostics_destroy(&found);
+    dynamics_share(ark->dyn, it->y);
+    return 0;
+}
+
+static void arkode_get_stats(const integrator *it, integrator_stats *stats)
+{
+    *stats = ((const arkode_integrator *)it)->stats;
+}
+
+static void arkode_describe(const integrator *it, char *buffer, size_t size)
+{
+    const integrator_stats *st = &((const arkode_integrator *)it)->stats;
+    snprintf(buffer, size,
+             "%ld steps, %ld explicit + %ld implicit RHS evaluations, %ld error-test failures, %ld nonlinear "
+             "and %ld linear iterations",
+             st->steps, st->rhs_explicit, st->rhs_implicit, st->error_test_failures, st->nonlinear_iterations,
+             st->linear_iterations);
+}
+
+static void arkode_destroy(integrator *it)
+{
+    arkode_integrator *ark = (arkode_integrator *)it;
     if (!ark) return;
     if (ark->mem) {
         if (ark->imex)

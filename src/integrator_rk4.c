@@ -1,71 +1,129 @@
 /* Classic fixed-step RK4 (see integrator_rk4.h):
  *   k1 = F(y), k2 = F(y + h/2 k1), k3 = F(y + h/2 k2), k4 = F(y + h k3),
- *   y <- y + h/6 (k1 + 2 k2 + 2 k3 + k4). */
+ *   y <- y + h/6 (k1 + 2 k2 + 2 k3 + k4).
+ * Per step, stage coupling: k1 from the states shared at the end of the last step, each
+ * later stage's state built straight in the dynamics' owned states and shared from there
+ * (3 exchanges), then y shared (1): 4 exchanges per step. Step coupling: only the last. */
 #include "apfsim/integrator_rk4.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-int rk4_init(rk4 *rk, int n_values)
+typedef struct rk4 {
+    integrator base;
+    int n;         /* doubles in the owned state */
+    int coupling;  /* coupling_kind */
+    double h;      /* the fixed step */
+    double *slope; /* k of the current stage; owned */
+    double *sum;   /* k1 + 2 k2 + 2 k3 + k4 so far; owned */
+    double *stage; /* the stage state (step coupling); owned */
+} rk4;
+
+/* F at the stage state (stage coupling: built in the owned states) into slope. */
+static void stage_slope(rk4 *rk, const double *stage)
 {
-    memset(rk, 0, sizeof *rk);
-    size_t n = n_values > 0 ? (size_t)n_values : 1;
-    rk->n = n_values;
-    rk->slope = calloc(n, sizeof *rk->slope);
-    rk->sum = calloc(n, sizeof *rk->sum);
-    rk->stage = calloc(n, sizeof *rk->stage);
-    if (!rk->slope || !rk->sum || !rk->stage) {
-        rk4_destroy(rk);
-        return -1;
+    dynamics *dyn = rk->base.dyn;
+    if (rk->coupling == COUPLING_STAGE) {
+        dynamics_share(dyn, stage);
+        dynamics_derivative(dyn, rk->slope);
+    } else {
+        dynamics_held_derivative(dyn, stage, rk->slope);
     }
+}
+
+static void rk4_step(rk4 *rk)
+{
+    dynamics *dyn = rk->base.dyn;
+    double *restrict y = rk->base.y;
+    double *restrict slope = rk->slope, *restrict sum = rk->sum;
+    /* stage coupling builds stage states where the exchange reads them */
+    double *restrict stage = rk->coupling == COUPLING_STAGE ? dynamics_owned(dyn) : rk->stage;
+    const int n = rk->n;
+    const double h = rk->h, half = 0.5 * h;
+
+    /* k1 from the shared start-of-step states */
+    if (rk->coupling == COUPLING_STAGE) {
+        dynamics_derivative(dyn, slope);
+    } else {
+        dynamics_hold(dyn);
+        dynamics_held_derivative(dyn, y, slope);
+    }
+    for (int i = 0; i < n; ++i) {
+        sum[i] = slope[i];
+        stage[i] = y[i] + half * slope[i];
+    }
+    stage_slope(rk, stage); /* k2 */
+    for (int i = 0; i < n; ++i) {
+        sum[i] += 2 * slope[i];
+        stage[i] = y[i] + half * slope[i];
+    }
+    stage_slope(rk, stage); /* k3 */
+    for (int i = 0; i < n; ++i) {
+        sum[i] += 2 * slope[i];
+        stage[i] = y[i] + h * slope[i];
+    }
+    stage_slope(rk, stage); /* k4 */
+    const double sixth = h / 6;
+    for (int i = 0; i < n; ++i)
+        y[i] += sixth * (sum[i] + slope[i]);
+    dynamics_share(dyn, y);
+}
+
+static int rk4_advance(integrator *it, long to_step, diagnostics *diag)
+{
+    (void)diag; /* fixed steps cannot fail; the time loop checks the states */
+    rk4 *rk = (rk4 *)it;
+    for (; it->step < to_step; ++it->step)
+        rk4_step(rk);
     return 0;
 }
 
-void rk4_destroy(rk4 *rk)
+static void rk4_get_stats(const integrator *it, integrator_stats *stats)
 {
+    memset(stats, 0, sizeof *stats);
+    stats->steps = it->step;
+    stats->rhs_explicit = it->dyn->evaluations;
+}
+
+static void rk4_describe(const integrator *it, char *buffer, size_t size)
+{
+    const rk4 *rk = (const rk4 *)it;
+    snprintf(buffer, size, "%ld steps, %ld RHS evaluations (%s coupling)", it->step, it->dyn->evaluations,
+             rk->coupling == COUPLING_STAGE ? "stage" : "step");
+}
+
+static void rk4_destroy(integrator *it)
+{
+    rk4 *rk = (rk4 *)it;
     free(rk->slope);
     free(rk->sum);
     free(rk->stage);
-    memset(rk, 0, sizeof *rk);
+    free(rk);
 }
 
-/* F at rk->stage into rk->slope, by the chosen coupling. */
-static void evaluate_stage(rk4 *rk, dynamics *dyn, int coupling)
-{
-    if (coupling == COUPLING_STAGE)
-        dynamics_rhs(dyn, rk->stage, rk->slope);
-    else
-        dynamics_held_derivative(dyn, rk->stage, rk->slope);
-}
+static const integrator_ops rk4_ops = {"rk4", rk4_advance, rk4_get_stats, rk4_describe, rk4_destroy};
 
-void rk4_step(rk4 *rk, dynamics *dyn, int coupling, double h, double *y_local)
+integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag)
 {
-    const int n = rk->n;
-    const double half = 0.5 * h;
-
-    /* k1 from the gathered start-of-step states */
-    if (coupling == COUPLING_STAGE) {
-        dynamics_derivative(dyn, rk->slope);
-    } else {
-        dynamics_hold(dyn);
-        dynamics_held_derivative(dyn, y_local, rk->slope);
+    rk4 *rk = calloc(1, sizeof *rk);
+    int n = STATE_PER_ROBOT * dyn->n_owned;
+    size_t size = n > 0 ? (size_t)n : 1;
+    if (rk) {
+        rk->slope = calloc(size, sizeof *rk->slope);
+        rk->sum = calloc(size, sizeof *rk->sum);
+        rk->stage = calloc(size, sizeof *rk->stage);
     }
-    for (int i = 0; i < n; ++i) {
-        rk->sum[i] = rk->slope[i];
-        rk->stage[i] = y_local[i] + half * rk->slope[i];
+    /* the first share is collective: every rank makes it, even one out of memory */
+    dynamics_share(dyn, y);
+    if (!rk || !rk->slope || !rk->sum || !rk->stage) {
+        if (rk) rk4_destroy(&rk->base);
+        diagnostics_add(diag, "out of memory creating the RK4 integrator");
+        return NULL;
     }
-    evaluate_stage(rk, dyn, coupling); /* k2 */
-    for (int i = 0; i < n; ++i) {
-        rk->sum[i] += 2 * rk->slope[i];
-        rk->stage[i] = y_local[i] + half * rk->slope[i];
-    }
-    evaluate_stage(rk, dyn, coupling); /* k3 */
-    for (int i = 0; i < n; ++i) {
-        rk->sum[i] += 2 * rk->slope[i];
-        rk->stage[i] = y_local[i] + h * rk->slope[i];
-    }
-    evaluate_stage(rk, dyn, coupling); /* k4 */
-    const double sixth = h / 6;
-    for (int i = 0; i < n; ++i)
-        y_local[i] += sixth * (rk->sum[i] + rk->slope[i]);
+    rk->base = (integrator){&rk4_ops, params, dyn, y, 0, 1};
+    rk->n = n;
+    rk->coupling = params->coupling;
+    rk->h = params_step(params);
+    return &rk->base;
 }

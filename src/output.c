@@ -7,15 +7,22 @@
 #include "apfsim/timers.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #ifndef APFSIM_VERSION
 #define APFSIM_VERSION "unknown"
 #endif
 
-enum { OUTPUT_BUFFER = 1 << 16 };
+enum {
+    OUTPUT_KEEP_BYTES = 16 << 20, /* raw rows kept between flushes, at most */
+    OUTPUT_TEXT_BYTES = 1 << 16,  /* the formatting buffer */
+    OUTPUT_ROW_MAX = 5 * 25 + 1,  /* five %.17g numbers (24 characters at most) */
+};
 static const double FLUSH_INTERVAL = 1.0; /* seconds of wall time */
 
 /* mkdir -p; ranks may race to create the same directory, so EEXIST is success. */
@@ -36,10 +43,50 @@ static int make_directories(const char *path)
     return stat(path, &info) == 0 && S_ISDIR(info.st_mode) ? 0 : -1;
 }
 
-int output_open(output *out, const apf_params *params, int first, int count, diagnostics *diag)
+static void robot_path(const output *out, int l, char *path, size_t size)
+{
+    snprintf(path, size, "%s/Robot%s.dat", out->params->output_dir, out->params->robots[out->robots[l]].name);
+}
+
+/* Writes all of text to the file descriptor; 0 or -1 (errno set). */
+static int write_all(int fd, const char *text, size_t length)
+{
+    while (length > 0) {
+        ssize_t done = write(fd, text, length);
+        if (done < 0) {
+            if (errno == EINTR) continue;
+            return -1;
+        }
+        text += done;
+        length -= (size_t)done;
+    }
+    return 0;
+}
+
+static void fail(output *out, const char *path, const char *what)
+{
+    if (!out->failed)
+        snprintf(out->error, sizeof out->error, "%s: %s: %s", path, what, strerror(errno));
+    out->failed = true;
+}
+
+/* Writes text to path: created (truncate) or appended. */
+static void write_file(output *out, const char *path, bool create, const char *text, size_t length)
+{
+    int fd = open(path, O_WRONLY | (create ? O_CREAT | O_TRUNC : O_APPEND), 0666);
+    if (fd < 0) {
+        fail(out, path, "cannot open for writing");
+        return;
+    }
+    if (write_all(fd, text, length) != 0) fail(out, path, "write failed");
+    if (close(fd) != 0) fail(out, path, "write failed");
+}
+
+int output_open(output *out, const apf_params *params, const int *global_of, int count, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
-    out->first = first;
+    out->params = params;
+    out->enabled = params->output_format == OUTPUT_TEXT;
     out->count = count;
     out->last_flush = timers_now();
     if (make_directories(params->output_dir) != 0) {
@@ -47,64 +94,90 @@ int output_open(output *out, const apf_params *params, int first, int count, dia
                         strerror(errno));
         return -1;
     }
-    out->files = calloc(count > 0 ? (size_t)count : 1, sizeof *out->files);
-    out->buffers = calloc(count > 0 ? (size_t)count : 1, sizeof *out->buffers);
-    if (!out->files || !out->buffers) {
+    if (!out->enabled) return 0;
+    long expected = params->steps / params->output_every + 2;
+    long capacity = OUTPUT_KEEP_BYTES / (STATE_PER_ROBOT * (long)sizeof(double) * (count > 0 ? count : 1));
+    if (capacity < 1) capacity = 1;
+    if (capacity > expected) capacity = expected;
+    out->capacity = (int)capacity;
+    out->robots = calloc(count > 0 ? (size_t)count : 1, sizeof *out->robots);
+    out->times = calloc((size_t)capacity, sizeof *out->times);
+    out->rows = calloc((size_t)capacity * (size_t)(count > 0 ? count : 1) * STATE_PER_ROBOT, sizeof *out->rows);
+    out->text = malloc(OUTPUT_TEXT_BYTES);
+    if (!out->robots || !out->times || !out->rows || !out->text) {
         diagnostics_add(diag, "out of memory opening the output files");
         return -1;
     }
     for (int l = 0; l < count; ++l) {
-        const apf_robot *robot = &params->robots[first + l];
+        out->robots[l] = global_of[l];
+        const apf_robot *robot = &params->robots[global_of[l]];
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
-        snprintf(path, sizeof path, "%s/Robot%s.dat", params->output_dir, robot->name);
-        out->files[l] = fopen(path, "w");
-        if (!out->files[l]) {
-            diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
+        robot_path(out, l, path, sizeof path);
+        int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
+                              "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n# columns: t x vx y vy\n",
+                              APFSIM_VERSION, params->config_path, robot->name, global_of[l], params->n_robots);
+        if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
+        write_file(out, path, true, out->text, (size_t)length);
+        if (out->failed) {
+            diagnostics_add(diag, "%s", out->error);
             return -1;
         }
-        out->buffers[l] = malloc(OUTPUT_BUFFER);
-        if (out->buffers[l]) setvbuf(out->files[l], out->buffers[l], _IOFBF, OUTPUT_BUFFER);
-        fprintf(out->files[l],
-                "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n# columns: t x vx y vy\n",
-                APFSIM_VERSION, params->config_path, robot->name, first + l, params->n_robots);
     }
     return 0;
 }
 
-void output_rows(output *out, double t, const double *y_local)
+int output_flush(output *out)
 {
-    for (int l = 0; l < out->count; ++l) {
-        const double *s = y_local + STATE_PER_ROBOT * (size_t)l;
-        fprintf(out->files[l], "%.17g %.17g %.17g %.17g %.17g\n", t, s[0], s[2], s[1], s[3]);
+    if (!out->enabled || !out->text) return out->failed ? -1 : 0;
+    for (int l = 0; l < out->count && out->kept > 0; ++l) {
+        char path[APF_PATH_MAX + APF_NAME_MAX + 16];
+        robot_path(out, l, path, sizeof path);
+        int fd = open(path, O_WRONLY | O_APPEND);
+        if (fd < 0) {
+            fail(out, path, "cannot open for writing");
+            continue;
+        }
+        size_t used = 0;
+        for (int k = 0; k < out->kept; ++k) {
+            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
+            used += (size_t)snprintf(out->text + used, OUTPUT_TEXT_BYTES - used, "%.17g %.17g %.17g %.17g %.17g\n",
+                                     out->times[k], s[0], s[2], s[1], s[3]);
+            if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
+                if (write_all(fd, out->text, used) != 0) fail(out, path, "write failed");
+                used = 0;
+            }
+        }
+        if (close(fd) != 0) fail(out, path, "write failed");
     }
-    out->rows++;
-    /* a cheap clock read per row; a failing run then keeps at most a second's rows unflushed */
-    double now = timers_now();
-    if (now - out->last_flush >= FLUSH_INTERVAL) {
-        for (int l = 0; l < out->count; ++l)
-            fflush(out->files[l]);
-        out->last_flush = now;
-    }
+    out->kept = 0;
+    out->last_flush = timers_now();
+    return out->failed ? -1 : 0;
+}
+
+void output_rows(output *out, double t, const double *y)
+{
+    out->rows_written++;
+    if (!out->enabled) return;
+    out->times[out->kept] = t;
+    memcpy(out->rows + (size_t)out->kept * (size_t)out->count * STATE_PER_ROBOT, y,
+           (size_t)out->count * STATE_PER_ROBOT * sizeof *y);
+    out->kept++;
+    /* a cheap clock read per row; a failing run then loses at most a second's rows */
+    if (out->kept == out->capacity || timers_now() - out->last_flush >= FLUSH_INTERVAL) output_flush(out);
 }
 
 int output_close(output *out)
 {
-    int status = 0;
-    if (out->files) {
-        for (int l = 0; l < out->count; ++l) {
-            if (!out->files[l]) continue;
-            int failed = ferror(out->files[l]);
-            if (fclose(out->files[l]) != 0 || failed) status = -1;
-            out->files[l] = NULL;
-        }
-    }
-    if (out->buffers)
-        for (int l = 0; l < out->count; ++l)
-            free(out->buffers[l]);
-    free(out->files);
-    free(out->buffers);
-    out->files = NULL;
-    out->buffers = NULL;
+    int status = output_flush(out);
+    free(out->robots);
+    free(out->times);
+    free(out->rows);
+    free(out->text);
+    out->robots = NULL;
+    out->times = NULL;
+    out->rows = NULL;
+    out->text = NULL;
+    out->kept = 0;
     return status;
 }
 

@@ -1,16 +1,24 @@
 /* The run (see sim.h).
  *
- * Time loop, per step n = 0 .. steps (t_n = t_start + n h):
- *   - every rank holds every robot's state at t_n (gathered at the end of the last step);
- *   - every rank checks every robot (finite, in free space): all ranks find the same
- *     failure at the same step, so they stop together without another message;
- *   - each rank adds its robots and edges to the run's metrics and writes its rows;
- *   - one RK4 step (k1 from the gathered states; stage coupling gathers 3 more times),
- *     then the gather of t_{n+1}. */
+ * Setup: the configuration, the potential, the formation, the partition of the robots
+ * over the ranks (simulation.exchange: blocks with every state everywhere, or Hilbert
+ * chunks with ghosts), the exchange built from it, the dynamics, the integrator (which
+ * shares the initial states), the output.
+ *
+ * Time loop, per look n = 0, k, 2k, .. steps (k = 1, or output_every when the integrator
+ * picks its own steps; t_n = t_start + n h):
+ *   - each rank checks its robots at t_n (finite, in free space); with Allgather every
+ *     rank holds every state and checks all robots (no communication), otherwise its own
+ *     and the ranks agree on the lowest failing robot (one reduction): its owner reports,
+ *     all stop at the same step;
+ *   - each rank adds its robots and edges to the run's metrics and keeps its rows;
+ *   - the integrator advances to t_{n+k} (it shares the states it needs, and those at
+ *     t_{n+k} at the end). */
 #include "apfsim/sim.h"
 
 #include "apfsim/config.h"
 #include "apfsim/diagnostics.h"
+#include "apfsim/integrator_arkode.h"
 #include "apfsim/settings.h"
 
 #include <math.h>
@@ -31,33 +39,96 @@ static int agree(const sim *s, bool ok, const diagnostics *diag)
     return 1;
 }
 
-static int build_parts(sim *s)
+int sim_auto_exchange(int n_robots, int size, long ghosts_total)
+{
+    if (n_robots < SIM_AUTO_MIN_ROBOTS) return EXCHANGE_ALLGATHER;
+    return 2 * ghosts_total <= (long)(size - 1) * n_robots ? EXCHANGE_NEIGHBOR : EXCHANGE_ALLGATHER;
+}
+
+/* The partition of simulation.exchange (auto decided here: the same on every rank). */
+static int build_partition(sim *s, int *chosen)
 {
     const apf_params *p = &s->params;
-    if (potential_init(&s->pot, p) != 0) return -1;
-    s->built = 1;
-    if (formation_init(&s->form, p) != 0) return -1;
-    s->built = 2;
-    s->ex = exchange_create(p->n_robots, STATE_PER_ROBOT);
-    if (!s->ex) return -1;
+    int kind = p->exchange;
+    bool built = false;
+    if (kind != EXCHANGE_ALLGATHER) {
+        built = partition_build(&s->pt, p, &s->form, s->size, s->rank, false) == 0;
+        /* collective: every rank takes part, a rank out of memory with no ghosts */
+        s->ghosts_total = exchange_sum_long(built ? partition_ghosts(&s->pt) : 0);
+        if (!exchange_all_ok(built)) return -1;
+        if (kind == EXCHANGE_AUTO) kind = sim_auto_exchange(p->n_robots, s->size, s->ghosts_total);
+    }
+    if (kind == EXCHANGE_ALLGATHER) {
+        if (built) partition_destroy(&s->pt);
+        if (partition_build(&s->pt, p, &s->form, s->size, s->rank, true) != 0) return -1;
+        s->ghosts_total = (long)(s->size - 1) * p->n_robots;
+    }
+    *chosen = kind;
+    return 0;
+}
+
+int sim_build(sim *s)
+{
+    s->rank = exchange_rank();
+    s->size = exchange_size();
+    apf_params *p = &s->params;
+    diagnostics diag;
+    diagnostics_init(&diag);
+    int status = 0;
+    if (s->size > p->n_robots) {
+        diagnostics_add(&diag,
+                        "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
+                        "mpirun -np %d or fewer)",
+                        s->size, p->n_robots, p->n_robots);
+        status = -1;
+    }
+    if (agree(s, status == 0, &diag)) goto fail;
+
+    status = potential_init(&s->pot, p);
+    if (status == 0) s->built = 1;
+    if (status == 0) status = formation_init(&s->form, p);
+    if (status == 0) s->built = 2;
+    if (!exchange_all_ok(status == 0)) goto out_of_memory;
+    int chosen = EXCHANGE_ALLGATHER;
+    if (build_partition(s, &chosen) != 0) goto out_of_memory;
+    s->exchange_kind = chosen;
     s->built = 3;
-    if (dynamics_init(&s->dyn, p, &s->pot, &s->form, s->ex) != 0) return -1;
+    s->ex = exchange_create(&s->pt, STATE_PER_ROBOT);
+    if (!exchange_all_ok(s->ex != NULL)) goto out_of_memory;
     s->built = 4;
-    int n_local = STATE_PER_ROBOT * exchange_count(s->ex);
-    if (rk4_init(&s->rk, n_local) != 0) return -1;
-    s->built = 5;
-    s->y_local = calloc(n_local > 0 ? (size_t)n_local : 1, sizeof *s->y_local);
-    if (!s->y_local) return -1;
+    status = dynamics_init(&s->dyn, p, &s->pot, &s->pt, s->ex);
+    if (status == 0) s->built = 5;
+    if (status == 0) {
+        size_t n = STATE_PER_ROBOT * (size_t)s->pt.n_owned;
+        s->y = calloc(n > 0 ? n : 1, sizeof *s->y);
+        if (!s->y) status = -1;
+    }
+    if (!exchange_all_ok(status == 0)) goto out_of_memory;
     s->built = 6;
-    for (int l = 0; l < exchange_count(s->ex); ++l) {
-        const apf_robot *robot = &p->robots[exchange_first(s->ex) + l];
-        double *y = s->y_local + STATE_PER_ROBOT * (size_t)l;
+    for (int l = 0; l < s->pt.n_owned; ++l) {
+        const apf_robot *robot = &p->robots[s->pt.global[s->pt.offset + l]];
+        double *y = s->y + STATE_PER_ROBOT * (size_t)l;
         y[0] = robot->position[0];
         y[1] = robot->position[1];
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
+    /* the exchanges begin here: every rank creates it */
+    s->integ = integrator_create(p, &s->dyn, s->y, &diag);
+    if (agree(s, s->integ != NULL, &diag)) goto fail;
+
+    status = output_open(&s->out, p, s->pt.global + s->pt.offset, s->pt.n_owned, &diag);
+    s->built = 7;
+    if (status == 0 && s->rank == 0) status = output_write_config(p, &diag);
+    if (agree(s, status == 0, &diag)) goto fail;
+    diagnostics_destroy(&diag);
     return 0;
+out_of_memory:
+    diagnostics_add(&diag, "out of memory building the run");
+    agree(s, false, &diag);
+fail:
+    diagnostics_destroy(&diag);
+    return 1;
 }
 
 int sim_init(sim *s, const cli_options *options)
@@ -89,44 +160,24 @@ int sim_init(sim *s, const cli_options *options)
                         s->size, s->params.n_robots, s->params.n_robots);
         status = -1;
     }
-    if (agree(s, status == 0, &diag)) goto fail;
-
+    int failed = agree(s, status == 0, &diag);
+    diagnostics_destroy(&diag);
+    if (failed) return 1;
     if (options->check) {
         if (s->rank == 0) config_write_resolved(stdout, &s->params);
-        diagnostics_destroy(&diag);
         return -1;
     }
-
-    status = build_parts(s);
-    if (status != 0) diagnostics_add(&diag, "out of memory building the run");
-    if (agree(s, status == 0, &diag)) goto fail;
-    if (s->params.integrator == INTEGRATOR_ARKODE) {
-        /* the collectives in its right-hand side begin here: every rank creates it */
-        s->ark =
-            arkode_create(&s->params, &s->dyn, s->y_local, STATE_PER_ROBOT * exchange_count(s->ex), &diag);
-        if (agree(s, s->ark != NULL, &diag)) goto fail;
-    }
-
-    status = output_open(&s->out, &s->params, exchange_first(s->ex), exchange_count(s->ex), &diag);
-    if (status == 0 && s->rank == 0) status = output_write_config(&s->params, &diag);
-    s->built = 7;
-    if (agree(s, status == 0, &diag)) goto fail;
-
-    diagnostics_destroy(&diag);
-    return 0;
-fail:
-    diagnostics_destroy(&diag);
-    return 1;
+    return sim_build(s);
 }
 
 void sim_destroy(sim *s)
 {
     if (s->built >= 7) output_close(&s->out);
-    if (s->ark) arkode_destroy(s->ark);
-    if (s->built >= 6) free(s->y_local);
-    if (s->built >= 5) rk4_destroy(&s->rk);
-    if (s->built >= 4) dynamics_destroy(&s->dyn);
-    if (s->built >= 3) exchange_destroy(s->ex);
+    integrator_destroy(s->integ);
+    if (s->built >= 6) free(s->y);
+    if (s->built >= 5) dynamics_destroy(&s->dyn);
+    if (s->built >= 4) exchange_destroy(s->ex);
+    if (s->built >= 3) partition_destroy(&s->pt);
     if (s->built >= 2) formation_destroy(&s->form);
     if (s->built >= 1) potential_destroy(&s->pot);
     params_destroy(&s->params);
@@ -139,30 +190,50 @@ void sim_destroy(sim *s)
 
 enum { REGION_NOT_FINITE = -2 };
 
-/* The first robot whose gathered state is not finite or not in free space, or -1. */
-static int find_failure(const sim *s, int *region)
+/* The local index of the owned robot with global index robot (owned robots are in
+ * increasing global order), or -1. */
+static int owned_local(const sim *s, long robot)
 {
-    const double *states = s->dyn.states;
-    for (int i = 0; i < s->params.n_robots; ++i) {
-        const double *y = states + STATE_PER_ROBOT * (size_t)i;
-        if (!isfinite(y[0]) || !isfinite(y[1]) || !isfinite(y[2]) || !isfinite(y[3])) {
-            *region = REGION_NOT_FINITE;
-            return i;
-        }
-        int where = potential_locate(&s->pot, y);
-        if (where >= 0) {
-            *region = where;
-            return i;
-        }
+    const int *global = s->pt.global + s->pt.offset;
+    int low = 0, high = s->pt.n_owned - 1;
+    while (low <= high) {
+        int mid = low + (high - low) / 2;
+        if (global[mid] == robot) return s->pt.offset + mid;
+        if (global[mid] < robot) low = mid + 1;
+        else high = mid - 1;
     }
     return -1;
 }
 
-static void report_failure(const sim *s, int robot, int region, long step)
+/* The lowest robot (global index) whose state is not finite or not in free space, or
+ * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
+ * else agreed over the ranks' own robots. */
+static long find_failure(const sim *s)
 {
-    if (s->rank != 0) return;
+    const double *states = s->dyn.states;
+    int from = s->pt.replicated ? 0 : s->pt.offset;
+    int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
+    long found = s->params.n_robots;
+    const bool discs = s->pot.n_discs > 0;
+    for (int l = from; l < to; ++l) {
+        const double *y = states + STATE_PER_ROBOT * (size_t)l;
+        if (!isfinite(y[0]) || !isfinite(y[1]) || !isfinite(y[2]) || !isfinite(y[3]) ||
+            (discs && potential_locate(&s->pot, y) >= 0)) {
+            found = s->pt.global[l];
+            break;
+        }
+    }
+    return s->pt.replicated ? found : exchange_min_long(found);
+}
+
+/* The failure's message, by the owner of the robot. */
+static void report_failure(const sim *s, long robot, long step)
+{
+    if (s->pt.owner[robot] != s->rank) return;
     const apf_params *p = &s->params;
-    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)robot;
+    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)owned_local(s, robot);
+    bool finite = isfinite(y[0]) && isfinite(y[1]) && isfinite(y[2]) && isfinite(y[3]);
+    int region = finite ? potential_locate(&s->pot, y) : REGION_NOT_FINITE;
     double t = params_time(p, step);
     const char *name = p->robots[robot].name;
     if (region == REGION_NOT_FINITE)
@@ -189,33 +260,42 @@ static void report_failure(const sim *s, int robot, int region, long step)
     fflush(stderr);
 }
 
+/* The rank's edges (those whose first end it owns) and robots. An edge's error can exceed
+ * the maximum m so far only if |r|^2 > (d + m)^2 or |r|^2 < (d - m)^2: tested first with
+ * a margin far above rounding, so the exact error (a square root) is computed only for
+ * the few edges that may set a new maximum. */
 static void add_metrics(sim *s, long step)
 {
-    const formation *form = &s->form;
-    int first = exchange_first(s->ex), last = first + exchange_count(s->ex);
+    const formation_part *part = &s->pt.part;
+    const double *states = s->dyn.states;
     sim_metrics *m = &s->metrics;
-    for (int e = 0; e < form->n_edges; ++e) {
-        int owner = form->edges[e][0];
-        if (owner < first || owner >= last) continue;
-        double error = fabs(formation_edge_error(form, s->dyn.states, e));
-        if (error > m->max_edge_error) {
+    const double loose = 1 - 1e-9, tight = 1 + 1e-9;
+    for (int k = 0; k < part->n_edges; ++k) {
+        if (!part->counted[k]) continue;
+        const double *si = states + STATE_PER_ROBOT * (size_t)part->edge[k].i;
+        const double *sj = states + STATE_PER_ROBOT * (size_t)part->edge[k].j;
+        double rx = si[0] - sj[0], ry = si[1] - sj[1], d = part->edge[k].rest, worst = m->max_edge_error;
+        double r2 = rx * rx + ry * ry, above = (d + worst) * (d + worst), below = (d - worst) * (d - worst);
+        if (!(r2 > above * loose) && !(d > worst && r2 < below * tight)) continue;
+        double error = fabs(formation_part_edge_error(part, states, k));
+        if (error > worst) {
             m->max_edge_error = error;
-            m->max_edge_error_at[0] = e;
+            m->max_edge_error_at[0] = part->global[k];
             m->max_edge_error_at[1] = step;
         }
     }
-    for (int i = first; i < last; ++i) {
+    if (s->pot.n_discs == 0) return;
+    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         double to_obstacles, to_workspace;
-        potential_clearances(&s->pot, s->dyn.states + STATE_PER_ROBOT * (size_t)i, &to_obstacles,
-                             &to_workspace);
+        potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
         if (to_obstacles < m->min_obstacle_clearance) {
             m->min_obstacle_clearance = to_obstacles;
-            m->min_obstacle_clearance_at[0] = i;
+            m->min_obstacle_clearance_at[0] = s->pt.global[l];
             m->min_obstacle_clearance_at[1] = step;
         }
         if (to_workspace < m->min_workspace_clearance) {
             m->min_workspace_clearance = to_workspace;
-            m->min_workspace_clearance_at[0] = i;
+            m->min_workspace_clearance_at[0] = s->pt.global[l];
             m->min_workspace_clearance_at[1] = step;
         }
     }
@@ -246,56 +326,70 @@ static void progress_update(progress *pr, const sim *s, long step)
     fflush(stderr);
 }
 
-static void print_summary(sim *s)
+/* min / avg / max over ranks of a value. */
+static void spread(const sim *s, double value, double out[3])
+{
+    out[0] = exchange_min(value);
+    out[1] = exchange_sum(value) / s->size;
+    out[2] = exchange_max(value);
+}
+
+static void print_summary(sim *s, const exchange_counters *loop)
 {
     const apf_params *p = &s->params;
     sim_metrics m = s->metrics;
     exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
     exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
     exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
-    double t_min[TIMER_COUNT], t_max[TIMER_COUNT], t_avg[TIMER_COUNT];
-    for (int i = 0; i < TIMER_COUNT; ++i) {
-        t_min[i] = exchange_min(s->time.elapsed[i]);
-        t_max[i] = exchange_max(s->time.elapsed[i]);
-        t_avg[i] = exchange_sum(s->time.elapsed[i]) / s->size;
+    double t[TIMER_COUNT][3];
+    for (int i = 0; i < TIMER_COUNT; ++i)
+        spread(s, s->time.elapsed[i], t[i]);
+    long calls_max[TIMER_COUNT];
+    for (int i = 0; i < TIMER_COUNT; ++i)
+        calls_max[i] = (long)exchange_max((double)s->time.calls[i]);
+    double steps = s->steps_done > 0 ? (double)s->steps_done : 1;
+    double bytes[3], ghosts[3];
+    spread(s, (double)loop->bytes_sent / steps, bytes);
+    spread(s, (double)partition_ghosts(&s->pt), ghosts);
+    double cx = 0, cy = 0;
+    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
+        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
+        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
     }
+    cx = exchange_sum(cx) / p->n_robots;
+    cy = exchange_sum(cy) / p->n_robots;
+    integrator_stats st;
+    integrator_get_stats(s->integ, &st);
+    long evaluations = (long)exchange_max((double)st.rhs_explicit);
     if (s->rank != 0 || s->quiet) return;
 
-    double cx = 0, cy = 0;
-    for (int i = 0; i < p->n_robots; ++i) {
-        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)i];
-        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)i + 1];
-    }
-    cx /= p->n_robots;
-    cy /= p->n_robots;
     char name[32];
     const char *integrator =
         settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
-    double wall = t_max[TIMER_TOTAL];
+    double wall = t[TIMER_TOTAL][2];
     printf("apfsim %s: %d robot%s on %d rank%s, %s, %s coupling, h = %g\n", p->config_path, p->n_robots,
            p->n_robots == 1 ? "" : "s", s->size, s->size == 1 ? "" : "s", integrator,
            p->coupling == COUPLING_STAGE ? "stage" : "step", params_step(p));
-    printf("  steps            %ld to t = %.10g in %.3f s (%.0f steps/s, %.3g us per robot-step)\n",
+    printf("  steps            %ld to t = %.10g in %.3f s (%.0f steps/s, %.3g us per robot-step, %.4g M "
+           "robot-stages/s)\n",
            s->steps_done, params_time(p, s->steps_done), wall, wall > 0 ? s->steps_done / wall : 0,
-           s->steps_done > 0 ? 1e6 * wall * s->size / ((double)s->steps_done * p->n_robots) : 0);
+           s->steps_done > 0 ? 1e6 * wall * s->size / ((double)s->steps_done * p->n_robots) : 0,
+           wall > 0 ? 1e-6 * (double)evaluations * p->n_robots / wall : 0);
     printf("  final centroid   (%.10g, %.10g), distance to target %.6g\n", cx, cy,
            hypot(cx - p->target[0], cy - p->target[1]));
     if (p->n_edges > 0) {
         const int *edge = s->form.edges[m.max_edge_error_at[0]];
+        double rest = s->form.rest_length[m.max_edge_error_at[0]];
         printf("  formation error  max | |r_ij| - d_ij | = %.6g (edge %s-%s at t = %.6g; %.3g%% of its rest "
                "length)\n",
                m.max_edge_error, p->robots[edge[0]].name, p->robots[edge[1]].name,
-               params_time(p, m.max_edge_error_at[1]),
-               s->form.rest_length[m.max_edge_error_at[0]] > 0
-                   ? 100 * m.max_edge_error / s->form.rest_length[m.max_edge_error_at[0]]
-                   : 0.0);
+               params_time(p, m.max_edge_error_at[1]), rest > 0 ? 100 * m.max_edge_error / rest : 0.0);
     } else {
         printf("  formation error  no edges\n");
     }
     if (isfinite(m.min_obstacle_clearance))
         printf("  clearance        obstacles min %.6g (robot %s at t = %.6g)", m.min_obstacle_clearance,
-               p->robots[m.min_obstacle_clearance_at[0]].name,
-               params_time(p, m.min_obstacle_clearance_at[1]));
+               p->robots[m.min_obstacle_clearance_at[0]].name, params_time(p, m.min_obstacle_clearance_at[1]));
     else
         printf("  clearance        no obstacles");
     if (isfinite(m.min_workspace_clearance))
@@ -304,21 +398,24 @@ static void print_summary(sim *s)
                params_time(p, m.min_workspace_clearance_at[1]));
     else
         printf(", no workspace boundary\n");
-    printf("  exchanges        %ld state gathers per rank\n", exchange_calls(s->ex));
-    if (s->ark) {
-        arkode_stats st;
-        arkode_get_stats(s->ark, &st);
-        printf("  arkode           %ld steps, %ld explicit + %ld implicit RHS evaluations, %ld error-test "
-               "failures, %ld nonlinear and %ld linear iterations\n",
-               st.steps, st.rhs_explicit, st.rhs_implicit, st.error_test_failures, st.nonlinear_iterations,
-               st.linear_iterations);
-    }
-    printf("  time per rank    min / avg / max:");
+    if (s->pt.replicated)
+        printf("  exchange         allgather: every rank holds all %d robots\n", p->n_robots);
+    else
+        printf("  exchange         neighbor: ghosts per rank min / avg / max %.0f / %.1f / %.0f (%ld in all)\n",
+               ghosts[0], ghosts[1], ghosts[2], s->ghosts_total);
+    printf("  bytes sent       per rank per step min / avg / max %.0f / %.1f / %.0f\n", bytes[0], bytes[1],
+           bytes[2]);
+    char line[512];
+    integrator_describe(s->integ, line, sizeof line);
+    printf("  %-16s %s\n", integrator_name(s->integ), line);
+    printf("  timers           %12s %10s %10s %10s   (seconds per rank)\n", "calls", "min", "avg", "max");
     for (int i = 0; i < TIMER_COUNT; ++i)
-        printf("%s %s %.3f / %.3f / %.3f s", i ? "," : "", timer_names[i] + strspn(timer_names[i], " "),
-               t_min[i], t_avg[i], t_max[i]);
-    printf("\n  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg\n", p->output_dir,
-           s->out.rows, p->output_dir);
+        printf("    %-14s %12ld %10.4f %10.4f %10.4f\n", timer_names[i], calls_max[i], t[i][0], t[i][1], t[i][2]);
+    if (p->output_format == OUTPUT_TEXT)
+        printf("  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg\n", p->output_dir,
+               s->out.rows_written, p->output_dir);
+    else
+        printf("  output           none (simulation.output_format), %s/run.cfg\n", p->output_dir);
     fflush(stdout);
 }
 
@@ -329,10 +426,7 @@ static void print_summary(sim *s)
 int sim_run(sim *s)
 {
     const apf_params *p = &s->params;
-    const double h = params_step(p);
-    /* adaptive ARKode chooses its own steps: apfsim looks at the state at output times */
-    const bool adaptive = p->integrator == INTEGRATOR_ARKODE && p->arkode_adaptive;
-    const long stride = adaptive ? p->output_every : 1;
+    const long interval = s->integ->interval;
     progress pr = {.enabled = s->rank == 0 && !s->quiet,
                    .live = isatty(STDERR_FILENO) != 0,
                    .started = timers_now(),
@@ -340,17 +434,20 @@ int sim_run(sim *s)
     s->metrics.min_obstacle_clearance = HUGE_VAL;
     s->metrics.min_workspace_clearance = HUGE_VAL;
     int status = 0;
+    exchange_counters before, after;
+    exchange_get_counters(s->ex, &before);
+    integrator_stats initial;
+    integrator_get_stats(s->integ, &initial);
+    long evaluations_before = initial.rhs_explicit + initial.rhs_implicit;
 
     timers_start(&s->time, TIMER_TOTAL);
-    dynamics_gather(&s->dyn, s->y_local);
     for (long n = 0;;) {
         timers_start(&s->time, TIMER_CHECK);
-        int region = -1;
-        int robot = find_failure(s, &region);
-        if (robot < 0) add_metrics(s, n);
+        long robot = find_failure(s);
+        if (robot == p->n_robots) add_metrics(s, n);
         timers_stop(&s->time, TIMER_CHECK);
-        if (robot >= 0) {
-            report_failure(s, robot, region, n);
+        if (robot < p->n_robots) {
+            report_failure(s, robot, n);
             status = 1;
             break;
         }
@@ -358,41 +455,52 @@ int sim_run(sim *s)
 
         if (n % p->output_every == 0 || n == p->steps) {
             timers_start(&s->time, TIMER_OUTPUT);
-            output_rows(&s->out, params_time(p, n), s->y_local);
+            output_rows(&s->out, params_time(p, n), s->y);
             timers_stop(&s->time, TIMER_OUTPUT);
         }
         if (n == p->steps) break;
 
-        long next = n + stride < p->steps ? n + stride : p->steps;
-        timers_start(&s->time, TIMER_STEP);
-        if (s->ark) {
-            diagnostics diag;
-            diagnostics_init(&diag);
-            bool ok = arkode_advance(s->ark, params_time(p, next), &diag) == 0;
-            int failed = agree(s, ok, &diag);
-            diagnostics_destroy(&diag);
-            if (failed) {
-                timers_stop(&s->time, TIMER_STEP);
-                status = 1;
-                break;
-            }
-        } else {
-            rk4_step(&s->rk, &s->dyn, p->coupling, h, s->y_local);
+        long next = n + interval < p->steps ? n + interval : p->steps;
+        diagnostics diag;
+        diagnostics_init(&diag);
+        timers_start(&s->time, TIMER_COMPUTE);
+        int advanced = integrator_advance(s->integ, next, &diag);
+        timers_stop(&s->time, TIMER_COMPUTE);
+        if (diag.count > 0) {
+            diagnostics_print(&diag, stderr);
+            fflush(stderr);
         }
-        dynamics_gather(&s->dyn, s->y_local);
-        timers_stop(&s->time, TIMER_STEP);
+        diagnostics_destroy(&diag);
+        if (advanced != 0) {
+            status = 1;
+            break;
+        }
         n = next;
         progress_update(&pr, s, n);
     }
     timers_stop(&s->time, TIMER_TOTAL);
     if (pr.enabled && pr.live && timers_now() - pr.started >= 1.0) fputc('\n', stderr);
 
+    timers_start(&s->time, TIMER_OUTPUT);
     bool written = output_close(&s->out) == 0;
+    timers_stop(&s->time, TIMER_OUTPUT);
+    s->time.calls[TIMER_OUTPUT]--; /* calls count rows, not the close */
     if (!exchange_all_ok(written)) {
         if (!written)
-            fprintf(stderr, "apfsim: error: writing the output files in %s failed\n", p->output_dir);
+            fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", p->output_dir,
+                    s->out.error);
         status = 1;
     }
-    print_summary(s);
+    /* the exchanges inside the steps are theirs; compute is the rest */
+    exchange_get_counters(s->ex, &after);
+    exchange_counters loop = {after.calls - before.calls, after.seconds - before.seconds,
+                              after.bytes_sent - before.bytes_sent};
+    s->time.elapsed[TIMER_EXCHANGE] = loop.seconds;
+    s->time.calls[TIMER_EXCHANGE] = loop.calls;
+    s->time.elapsed[TIMER_COMPUTE] -= loop.seconds;
+    integrator_stats st;
+    integrator_get_stats(s->integ, &st);
+    s->time.calls[TIMER_COMPUTE] = st.rhs_explicit + st.rhs_implicit - evaluations_before;
+    print_summary(s, &loop);
     return status;
 }

@@ -5,7 +5,7 @@
 #include <string.h>
 #include <time.h>
 
-const char *const timer_names[TIMER_COUNT] = {"total", "  steps", "  checks", "  output"};
+const char *const timer_names[TIMER_COUNT] = {"total", "  compute", "  exchange", "  checks", "  output"};
 
 double timers_now(void)
 {
@@ -16,4 +16,8 @@ double timers_now(void)
 
 void timers_reset(timers *t) { memset(t, 0, sizeof *t); }
 void timers_start(timers *t, timer_id id) { t->start[id] = timers_now(); }
-void timers_stop(timers *t, timer_id id) { t->elapsed[id] += timers_now() - t->start[id]; }
+void timers_stop(timers *t, timer_id id)
+{
+    t->elapsed[id] += timers_now() - t->start[id];
+    t->calls[id]++;
+}

@@ -1,64 +1,79 @@
 /* The one right-hand side of the robots' equations of motion (see docs/model.md):
  *     dq_i/dt = v_i,   m_i dv_i/dt = u_i - c v_i - f_i
- * for this rank's robots, from every robot's state. RK4 and ARKode both call it.
+ * for this rank's robots, from its local states (owned robots and ghosts, partition.h).
+ * RK4 and ARKode both call it.
  *
- * State layout, everywhere in apfsim: 4 doubles per robot, (x, y, vx, vy), robots in
- * config order; a rank's local state is its contiguous block of robots. */
+ * State layout, everywhere in apfsim: 4 doubles per robot, (x, y, vx, vy). An integrator's
+ * vector holds the rank's owned robots (n_owned, in local order); dyn->states holds every
+ * local robot (n_local), the owned ones at robots [offset, offset + n_owned). */
 #ifndef APFSIM_DYNAMICS_H
 #define APFSIM_DYNAMICS_H
 
 #include "apfsim/exchange.h"
 #include "apfsim/formation.h"
 #include "apfsim/params.h"
+#include "apfsim/partition.h"
 #include "apfsim/potential.h"
+
+#include <stdbool.h>
+#include <stddef.h>
 
 enum { STATE_PER_ROBOT = 4 };
 
 typedef struct dynamics {
     const potential *pot;
-    const formation *form;
+    const partition *pt;
+    const formation_part *part; /* the rank's edges */
     exchange *ex;
-    int n_global;      /* robots in the run */
-    int first, count;  /* this rank's robots */
-    int law;           /* law_kind */
-    double gain;       /* k_f */
-    double damping;    /* c */
-    double *mass;      /* per local robot; owned */
-    double *states;    /* 4 n_global: every robot's state after the last gather; owned */
-    double *force;     /* 2 count: scratch for the formation forces; owned */
-    double *held;      /* 2 count: u_i - f_i at the last sample (step coupling); owned */
-    double *direction; /* 4 n_global: a gathered Jacobian-vector direction (IMEX); owned */
-    long evaluations;  /* right-hand side evaluations (of the local block) */
+    int n_owned, n_local, offset; /* as in the partition */
+    int law;                      /* law_kind */
+    double gain;                  /* k_f */
+    double damping;               /* c */
+    bool quadratic_gradient;      /* quadratic well, gradient law, analytic gradient: u inline */
+    double target[2];             /* of the quadratic well */
+    double *mass;      /* per owned robot; owned */
+    double *states;    /* 4 n_local: the local states after the last share; owned */
+    double *force;     /* 2 n_local: scratch for the formation forces; owned */
+    double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling); owned */
+    double *direction; /* 4 n_local: a shared Jacobian-vector direction (IMEX); owned */
+    long evaluations;  /* right-hand side evaluations (of the owned robots) */
 } dynamics;
 
-int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const formation *form,
+int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
                   exchange *ex);
 void dynamics_destroy(dynamics *dyn);
 
-/* Gathers every rank's y_local into dyn->states (one collective call: all ranks). */
-void dynamics_gather(dynamics *dyn, const double *y_local);
-/* ydot of the local robots from dyn->states (no communication). */
-void dynamics_derivative(dynamics *dyn, double *ydot_local);
-/* Gather, then derivative: the stage-coupled right-hand side. */
-void dynamics_rhs(dynamics *dyn, const double *y_local, double *ydot_local);
+/* The owned robots' part of dyn->states (an integrator may build its stage state there:
+ * sharing it then needs no copy). */
+static inline double *dynamics_owned(dynamics *dyn)
+{
+    return dyn->states + STATE_PER_ROBOT * (size_t)dyn->offset;
+}
+
+/* dyn->states from the owned states y_owned (one collective call: all ranks). */
+void dynamics_share(dynamics *dyn, const double *y_owned);
+/* ydot of the owned robots from dyn->states (no communication). */
+void dynamics_derivative(dynamics *dyn, double *ydot_owned);
+/* Share, then derivative: the stage-coupled right-hand side. */
+void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
 
 /* The IMEX split (ARKode, arkode.imex = true): dynamics_rhs = nonstiff + stiff, term by
  * term. The stiff part is the formation's mechanics: the springs f_i AND the kinematics
  * dq_i/dt = v_i, because the stiff oscillation runs through both (with dq/dt = v explicit,
  * the implicit stage solve would be explicit in q and the step limit would stay).
  * Neither counts in dyn->evaluations (ARKode counts its own calls). */
-/* Non-stiff: dq_i/dt = 0, m_i dv_i/dt = u_i - c v_i. Local robots only: no communication. */
-void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_local, double *ydot_local);
-/* Stiff: dq_i/dt = v_i, m_i dv_i/dt = -f_i. Gathers first (one collective call: all ranks). */
-void dynamics_rhs_stiff(dynamics *dyn, const double *y_local, double *ydot_local);
-/* The stiff part's Jacobian at y_local times w_local, exact: gathers both (two collective
- * calls: all ranks). For ARKode's Newton-Krylov solve. */
-void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_local, const double *w_local,
-                                   double *jw_local);
+/* Non-stiff: dq_i/dt = 0, m_i dv_i/dt = u_i - c v_i. Owned robots only: no communication. */
+void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
+/* Stiff: dq_i/dt = v_i, m_i dv_i/dt = -f_i. Shares first (one collective call: all ranks). */
+void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
+/* The stiff part's Jacobian at y_owned times w_owned, exact: shares both (two collective
+ * calls: all ranks; the direction's ghosts too). For ARKode's Newton-Krylov solve. */
+void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
+                                   double *jw_owned);
 
 /* Step coupling: samples u_i - f_i from dyn->states and holds them ... */
 void dynamics_hold(dynamics *dyn);
 /* ... and the held right-hand side: only -c v_i uses the stage velocity. */
-void dynamics_held_derivative(dynamics *dyn, const double *y_local, double *ydot_local);
+void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned);
 
 #endif

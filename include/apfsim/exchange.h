@@ -1,8 +1,17 @@
-/* The only door to MPI: start and stop, the decomposition of robots over ranks, the
- * per-step gather of robot states, agreement between ranks, reductions and the clock.
- * Nothing else in apfsim includes <mpi.h>. */
+/* The only door to MPI: start and stop, the sharing of robot states between ranks (every
+ * stage), agreement between ranks, reductions and the clock. Nothing else in apfsim
+ * includes <mpi.h> (the ARKode adapter holds the communicator NVECTOR_PARALLEL needs).
+ *
+ * The sharing follows a partition (partition.h), built once:
+ *   replicated: MPI_Allgather(v) of every rank's block: every rank gets every state;
+ *   ghosted: an MPI distributed graph communicator (MPI_Dist_graph_create_adjacent) over
+ *     the ghost plan's neighbours, and MPI_Neighbor_alltoallv of the ghosts only: the hot
+ *     loop packs the robots each neighbour needs, exchanges, and receives straight into
+ *     the local array's ghost part (no unpacking). */
 #ifndef APFSIM_EXCHANGE_H
 #define APFSIM_EXCHANGE_H
+
+#include "apfsim/partition.h"
 
 #include <stdbool.h>
 
@@ -14,19 +23,26 @@ int exchange_size(void);
 /* Abort every rank (for failures that leave no clean way out). */
 void exchange_abort(int code);
 
-/* Contiguous blocks: the first n_global mod size ranks hold one robot more. Pure. */
-void exchange_block(int n_global, int size, int rank, int *first, int *count);
-
-/* The per-step all-gather of robot states (values_per_robot doubles each). */
 typedef struct exchange exchange;
 
-exchange *exchange_create(int n_global, int values_per_robot);
+/* Built from the partition (kept by pointer: it must outlive the exchange), for
+ * values_per_robot doubles per robot. Every rank calls it (the graph communicator is a
+ * collective). Returns NULL when out of memory, on that rank. */
+exchange *exchange_create(const partition *pt, int values_per_robot);
 void exchange_destroy(exchange *ex);
-int exchange_first(const exchange *ex); /* first robot of this rank */
-int exchange_count(const exchange *ex); /* robots of this rank */
-/* Gathers every rank's local block into global (all robots, in robot order). */
-void exchange_gather(exchange *ex, const double *local, double *global);
-long exchange_calls(const exchange *ex); /* gathers so far */
+
+/* Fills local (n_local robots) from owned (n_owned robots): the owned part, then the
+ * ghosts (every other robot, if replicated). owned may already be local's owned part
+ * (local + offset robots), which saves a copy. One collective call: all ranks. */
+void exchange_share(exchange *ex, const double *owned, double *local);
+
+typedef struct exchange_counters {
+    long calls;        /* exchange_share calls */
+    double seconds;    /* wall time in them */
+    long bytes_sent;   /* payload this rank sent: its block to every other rank
+                          (replicated), or its robots to each neighbour that needs them */
+} exchange_counters;
+void exchange_get_counters(const exchange *ex, exchange_counters *counters);
 
 /* True on every rank if ok is true on every rank. */
 bool exchange_all_ok(bool ok);
@@ -36,6 +52,8 @@ int exchange_first_failure(bool ok);
 double exchange_max(double value);
 double exchange_min(double value);
 double exchange_sum(double value);
+long exchange_min_long(long value);
+long exchange_sum_long(long value);
 /* The smallest (largest) value over ranks, with the n ints of payload that the rank
  * holding it attached (which robot, which step): every rank gets both. */
 void exchange_min_with(double *value, long *payload, int n);

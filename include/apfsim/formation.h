@@ -1,6 +1,11 @@
 /* The formation: undirected edges with rest lengths, and the penalty spring-damper forces
  * f_i = sum over edges (i,j) of (k_s C_ij + k_d Cd_ij) r_ij (see docs/model.md).
- * Pure: works on plain state arrays laid out per robot as (x, y, vx, vy). */
+ * Pure: works on plain state arrays laid out per robot as (x, y, vx, vy).
+ *
+ * Two views: the whole formation (global robot indices, built once from the parameters,
+ * with each robot's incident edges for the partition), and a rank's part of it (the edges
+ * with an end the rank owns, in global edge order, ends in the rank's local indices: built
+ * by partition.c), on which the force loops run. */
 #ifndef APFSIM_FORMATION_H
 #define APFSIM_FORMATION_H
 
@@ -13,8 +18,8 @@ typedef struct formation {
     double *rest_length; /* d_ij per edge; owned */
     double stiffness;    /* k_s */
     double damping;      /* k_d */
-    /* incidence, for summing each robot's edges in one fixed (edge) order:
-     * robot i's neighbours are incident_other[incident_start[i] .. incident_start[i+1]) */
+    /* incidence: robot i's edges are incident_edge[incident_start[i] .. incident_start[i+1]),
+     * in increasing edge order, their other ends in incident_other */
     int *incident_start; /* n_robots + 1; owned */
     int *incident_edge;  /* 2 n_edges; owned */
     int *incident_other; /* 2 n_edges; owned */
@@ -23,18 +28,37 @@ typedef struct formation {
 int formation_init(formation *form, const apf_params *params);
 void formation_destroy(formation *form);
 
-/* Penalty forces f of robots first .. first + count - 1 from all robots' states
- * (4 doubles per robot), written to force (2 per local robot). Each robot's edges are
- * summed in edge order, so the result does not depend on which robots are local. */
-void formation_forces(const formation *form, const double *states, int first, int count, double *force);
+/* One edge of a part: its ends as local robot indices, and its rest length. */
+typedef struct formation_edge {
+    int i, j;    /* local indices of edges[e][0] and edges[e][1] */
+    double rest; /* d_ij */
+} formation_edge;
 
-/* The derivative of formation_forces along a change dstates of every robot's state (same
- * layout): dforce = (d f / d states) dstates for the local robots, exact (f is a
- * polynomial in the states). For Jacobian-vector products (ARKode IMEX). */
-void formation_forces_derivative(const formation *form, const double *states, const double *dstates,
-                                 int first, int count, double *dforce);
+typedef struct formation_part {
+    int n_edges;
+    formation_edge *edge;   /* n_edges, in increasing global edge order; owned */
+    int *global;            /* n_edges: global index of each edge; owned */
+    unsigned char *counted; /* n_edges: 1 where the rank owns the edge's first end (each edge
+                               is counted by exactly one rank in the metrics); owned */
+    double stiffness, damping;
+} formation_part;
 
-/* |r_ij| - d_ij of edge e. */
-double formation_edge_error(const formation *form, const double *states, int e);
+void formation_part_destroy(formation_part *part);
+
+/* The penalty forces of every local robot that an edge of the part touches, from the local
+ * states (4 doubles per local robot), into force (2 per local robot, n_local robots; zeroed
+ * first). Each edge is evaluated once and added to both ends in global edge order, so each
+ * owned robot's force is the same sum, in the same order, whichever robots are local:
+ * bitwise the same for any partition. Forces of ghost robots are partial: ignore them. */
+void formation_part_forces(const formation_part *part, const double *states, int n_local, double *force);
+
+/* The derivative of formation_part_forces along a change dstates of the local states (same
+ * layout): dforce = (d f / d states) dstates, exact (f is a polynomial in the states). For
+ * Jacobian-vector products (ARKode IMEX). */
+void formation_part_forces_derivative(const formation_part *part, const double *states,
+                                      const double *dstates, int n_local, double *dforce);
+
+/* |r_ij| - d_ij of the part's edge k. */
+double formation_part_edge_error(const formation_part *part, const double *states, int k);
 
 #endif

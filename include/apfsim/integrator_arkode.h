@@ -1,6 +1,7 @@
 /* The SUNDIALS ARKode integrator (simulation.integrator = "arkode"): one ERKStep or
  * ARKStep (IMEX) integrator for the whole run over an NVECTOR_PARALLEL vector that wraps
- * the rank's own robot states; its right-hand side is dynamics_rhs, the one RK4 uses.
+ * the rank's owned robot states; its right-hand side is dynamics_rhs, the one RK4 uses
+ * (which shares the ghosts, or every state, before the forces).
  * This is the only module that includes SUNDIALS headers (docs/integrators.md).
  *
  * Methods (arkode.method):
@@ -14,21 +15,10 @@
 
 #include "apfsim/diagnostics.h"
 #include "apfsim/dynamics.h"
+#include "apfsim/integrator.h"
 #include "apfsim/params.h"
 
 #include <stdbool.h>
-
-typedef struct arkode_integrator arkode_integrator;
-
-typedef struct arkode_stats {
-    long steps;        /* internal steps taken */
-    long rhs_explicit; /* explicit right-hand side evaluations */
-    long rhs_implicit; /* implicit ones (IMEX); the exact Jacobian-vector
-                          products, one per linear iteration, are not counted */
-    long error_test_failures;
-    long nonlinear_iterations;
-    long linear_iterations;
-} arkode_stats;
 
 /* What a method name stands for (arkode_method_info). */
 typedef struct arkode_method {
@@ -54,15 +44,8 @@ int arkode_method_info(const char *method, bool imex, arkode_method *info, diagn
  * every problem goes to diag. Returns 0 or -1. Needs no MPI. */
 int arkode_check_params(const apf_params *params, diagnostics *diag);
 
-/* Creates the integrator at t_start for y_local (n_local doubles, wrapped, not copied).
- * Every rank calls it. Returns NULL with the problem in diag. */
-arkode_integrator *arkode_create(const apf_params *params, dynamics *dyn, double *y_local, int n_local,
-                                 diagnostics *diag);
-/* Advances y_local to exactly t_next. Every rank calls it with the same t_next, so the
- * collectives inside the right-hand side match. Returns 0, or -1 with diag. */
-int arkode_advance(arkode_integrator *ark, double t_next, diagnostics *diag);
-/* The statistics so far (updated by every arkode_advance). */
-void arkode_get_stats(const arkode_integrator *ark, arkode_stats *stats);
-void arkode_destroy(arkode_integrator *ark);
+/* The integrator of simulation.integrator = "arkode" (see integrator_create): created at
+ * t_start over y (n_owned robots, wrapped, not copied). Every rank calls it. */
+integrator *arkode_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag);
 
 #endif

@@ -1,27 +1,44 @@
 /* Per-robot data files Robot<name>.dat and the resolved configuration run.cfg
- * (format: docs/output.md). Each rank writes its own robots' files. */
+ * (format: docs/output.md). Each rank writes its own robots' files.
+ *
+ * No file stays open: the rows of the owned robots are kept as raw states (32 bytes per
+ * robot and row) and written at each flush, robot by robot, each file opened for
+ * appending, written and closed; a flush happens once a second of wall time, when the
+ * kept rows reach OUTPUT_KEEP_BYTES, and at the end. Files only ever get whole rows.
+ * simulation.output_format = "none" writes no data files (run.cfg still). */
 #ifndef APFSIM_OUTPUT_H
 #define APFSIM_OUTPUT_H
 
 #include "apfsim/diagnostics.h"
 #include "apfsim/params.h"
 
-#include <stdio.h>
+#include <stdbool.h>
 
 typedef struct output {
-    int first, count;  /* the robots written by this rank */
-    FILE **files;      /* count; owned */
-    char **buffers;    /* count stdio buffers; owned */
-    double last_flush; /* wall time of the last flush */
-    long rows;         /* rows written per robot */
+    bool enabled;       /* output_format "text" */
+    int count;          /* the robots written by this rank */
+    const apf_params *params; /* names, the directory; not owned (outlives the output) */
+    int *robots;        /* count: global index of each robot written; owned */
+    int capacity;       /* rows kept at most between flushes */
+    int kept;           /* rows kept now */
+    double *times;      /* capacity: t of each kept row; owned */
+    double *rows;       /* capacity x count x 4: the owned states of each kept row; owned */
+    char *text;         /* the formatting buffer; owned */
+    double last_flush;  /* wall time of the last flush */
+    long rows_written;  /* rows per robot so far (kept ones included) */
+    bool failed;        /* a write failed */
+    char error[APF_PATH_MAX + 256]; /* the first failure */
 } output;
 
-/* Creates the output directory (and its parents) and opens the local robots' files with
- * their headers. Returns 0, or -1 with the problem in diag. */
-int output_open(output *out, const apf_params *params, int first, int count, diagnostics *diag);
-/* One row (t x vx y vy) per local robot from the local state; flushes once a second. */
-void output_rows(output *out, double t, const double *y_local);
-/* Flushes and closes; safe to call twice. Returns 0, or -1 if a write failed. */
+/* Creates the output directory (and its parents) and, for text output, writes the headers
+ * of the owned robots' files (global_of: global index of each owned robot). Returns 0,
+ * or -1 with the problem in diag. */
+int output_open(output *out, const apf_params *params, const int *global_of, int count, diagnostics *diag);
+/* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
+void output_rows(output *out, double t, const double *y);
+/* Writes what is kept. Returns 0, or -1 if a write failed (now or before). */
+int output_flush(output *out);
+/* Flushes and frees; safe to call twice. Returns 0, or -1 if a write failed. */
 int output_close(output *out);
 
 /* Writes <output_dir>/run.cfg. Returns 0, or -1 with the problem in diag. */

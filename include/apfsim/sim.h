@@ -1,5 +1,5 @@
-/* The root object of a run: owns the parameters, potential, formation, exchange,
- * dynamics, integrator, output and timers; builds them in dependency order and
+/* The root object of a run: owns the parameters, potential, formation, partition,
+ * exchange, dynamics, integrator, output and timers; builds them in dependency order and
  * destroys them in reverse. */
 #ifndef APFSIM_SIM_H
 #define APFSIM_SIM_H
@@ -8,10 +8,10 @@
 #include "apfsim/dynamics.h"
 #include "apfsim/exchange.h"
 #include "apfsim/formation.h"
-#include "apfsim/integrator_arkode.h"
-#include "apfsim/integrator_rk4.h"
+#include "apfsim/integrator.h"
 #include "apfsim/output.h"
 #include "apfsim/params.h"
+#include "apfsim/partition.h"
 #include "apfsim/potential.h"
 #include "apfsim/timers.h"
 
@@ -30,24 +30,36 @@ typedef struct sim {
     apf_params params;
     potential pot;
     formation form;
+    partition pt;
     exchange *ex;
     dynamics dyn;
-    rk4 rk;                 /* simulation.integrator = "rk4" */
-    arkode_integrator *ark; /* simulation.integrator = "arkode" */
+    integrator *integ;
     output out;
     timers time;
-    double *y_local; /* this rank's robots, STATE_PER_ROBOT each; owned */
+    double *y;         /* the owned robots' states, STATE_PER_ROBOT each; owned */
+    int exchange_kind; /* exchange_kind that runs (auto resolved) */
+    long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
-    int built;           /* how many parts sim_init built, for sim_destroy */
+    int built;           /* how many parts sim_build built, for sim_destroy */
 } sim;
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
 int sim_init(sim *s, const cli_options *options);
+/* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
+ * params and quiet; sim_init's second half, for programs that make their own
+ * parameters). Returns 0, or 1 for a problem reported on every rank. */
+int sim_build(sim *s);
 /* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
  * rank (collision, non-finite state, write error). */
 int sim_run(sim *s);
 void sim_destroy(sim *s);
+
+/* The exchange the run uses after simulation.exchange = "auto": "neighbor" when
+ * n_robots >= SIM_AUTO_MIN_ROBOTS and the ghosts summed over ranks are at most half of
+ * what Allgather delivers, (size - 1) n_robots; else "allgather". Pure. */
+enum { SIM_AUTO_MIN_ROBOTS = 64 };
+int sim_auto_exchange(int n_robots, int size, long ghosts_total);
 
 #endif

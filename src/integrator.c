@@ -1,0 +1,27 @@
+/* The integrator interface (see integrator.h): creation by kind, then dispatch. */
+#include "apfsim/integrator.h"
+
+#include "apfsim/integrator_arkode.h"
+#include "apfsim/integrator_rk4.h"
+
+integrator *integrator_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag)
+{
+    if (params->integrator == INTEGRATOR_ARKODE) return arkode_create(params, dyn, y, diag);
+    return rk4_create(params, dyn, y, diag);
+}
+
+int integrator_advance(integrator *it, long to_step, diagnostics *diag)
+{
+    return it->ops->advance(it, to_step, diag);
+}
+
+void integrator_get_stats(const integrator *it, integrator_stats *stats) { it->ops->get_stats(it, stats); }
+
+void integrator_describe(const integrator *it, char *buffer, size_t size) { it->ops->describe(it, buffer, size); }
+
+const char *integrator_name(const integrator *it) { return it->ops->name; }
+
+void integrator_destroy(integrator *it)
+{
+    if (it) it->ops->destroy(it);
+}
