@@ -30,10 +30,11 @@
 #include "apfsim/exchange.h"
 #include "apfsim/formation.h"
 #include "apfsim/integrator_arkode.h"
-#include "apfsim/integrator_rk4.h"
+#include "apfsim/integrator.h"
 #include "apfsim/potential.h"
 
 #include "check.h"
+#include "test_model.h"
 #include "test_util.h"
 
 #include <math.h>
@@ -46,29 +47,14 @@
 
 typedef struct run {
     apf_params params;
-    potential pot;
-    formation form;
-    exchange *ex;
-    dynamics dyn;
-    rk4 rk;
-    arkode_integrator *ark;
-    double *y;   /* local state */
-    int n_local; /* doubles in y */
-    long n;      /* step reached */
-    int built;
+    test_model m; /* replicated: m.dyn.states holds every robot, in index order */
+    long n;       /* step reached */
+    bool open;
 } run;
 
 static void run_close(run *r)
 {
-    if (r->ark) arkode_destroy(r->ark);
-    if (r->built >= 5) free(r->y);
-    if (r->built >= 4) rk4_destroy(&r->rk);
-    if (r->built >= 3) dynamics_destroy(&r->dyn);
-    if (r->built >= 2) exchange_destroy(r->ex);
-    if (r->built >= 1) {
-        formation_destroy(&r->form);
-        potential_destroy(&r->pot);
-    }
+    test_model_close(&r->m);
     params_destroy(&r->params);
     memset(r, 0, sizeof *r);
 }
@@ -83,37 +69,8 @@ static int run_open(run *r, const char *config, const char *const *overrides, in
     int status = config_load(config, overrides, n_overrides, &r->params, &diag);
     if (status == 0 && r->params.integrator == INTEGRATOR_ARKODE)
         status = arkode_check_params(&r->params, &diag);
-    if (status == 0 && potential_init(&r->pot, &r->params) == 0 &&
-        formation_init(&r->form, &r->params) == 0) {
-        r->built = 1;
-        r->ex = exchange_create(r->params.n_robots, STATE_PER_ROBOT);
-        if (r->ex) r->built = 2;
-        if (r->ex && dynamics_init(&r->dyn, &r->params, &r->pot, &r->form, r->ex) == 0) r->built = 3;
-        r->n_local = STATE_PER_ROBOT * exchange_count(r->ex);
-        if (r->built == 3 && rk4_init(&r->rk, r->n_local) == 0) r->built = 4;
-        if (r->built == 4) r->y = calloc((size_t)r->n_local + 1, sizeof *r->y);
-        if (r->y) r->built = 5;
-        if (r->built != 5) {
-            diagnostics_add(&diag, "out of memory");
-            status = -1;
-        }
-    } else if (status == 0) {
-        diagnostics_add(&diag, "cannot build the potential or the formation");
-        status = -1;
-    }
-    if (status == 0) {
-        for (int l = 0; l < exchange_count(r->ex); ++l) {
-            const apf_robot *robot = &r->params.robots[exchange_first(r->ex) + l];
-            r->y[4 * l] = robot->position[0];
-            r->y[4 * l + 1] = robot->position[1];
-            r->y[4 * l + 2] = robot->velocity[0];
-            r->y[4 * l + 3] = robot->velocity[1];
-        }
-        if (r->params.integrator == INTEGRATOR_ARKODE) {
-            r->ark = arkode_create(&r->params, &r->dyn, r->y, r->n_local, &diag);
-            if (!r->ark) status = -1;
-        }
-    }
+    /* every rank builds (the exchanges are collective) unless the config is refused */
+    if (exchange_all_ok(status == 0)) status = test_model_open(&r->m, &r->params, true, true, &diag);
     if (!exchange_all_ok(status == 0)) {
         if (exchange_rank() == 0) diagnostics_print(&diag, stdout);
         diagnostics_destroy(&diag);
@@ -121,40 +78,25 @@ static int run_open(run *r, const char *config, const char *const *overrides, in
         return -1;
     }
     diagnostics_destroy(&diag);
-    dynamics_gather(&r->dyn, r->y);
+    r->open = true;
     return 0;
 }
 
-static bool run_adaptive(const run *r) { return r->ark && r->params.arkode_adaptive; }
+static bool run_adaptive(const run *r) { return r->params.integrator == INTEGRATOR_ARKODE && r->params.arkode_adaptive; }
 
-/* Advances to step n_to (one ARKode advance when adaptive, else step by step, as sim.c
- * does) and gathers every robot's state. Returns 0, or -1 (on every rank) if ARKode
- * failed. */
+/* Advances to step n_to (in the integrator's intervals, as sim.c does; the states are
+ * then shared). Returns 0, or -1 (on every rank) if ARKode failed. */
 static int run_advance(run *r, long n_to)
 {
-    const apf_params *p = &r->params;
     bool ok = true;
-    if (run_adaptive(r)) {
+    while (ok && r->n < n_to) {
+        long next = r->n + r->m.integ->interval < n_to ? r->n + r->m.integ->interval : n_to;
         diagnostics diag;
         diagnostics_init(&diag);
-        ok = arkode_advance(r->ark, params_time(p, n_to), &diag) == 0;
+        ok = integrator_advance(r->m.integ, next, &diag) == 0;
         if (!ok) diagnostics_print(&diag, stdout);
         diagnostics_destroy(&diag);
-        r->n = n_to;
-        dynamics_gather(&r->dyn, r->y);
-    }
-    while (ok && r->n < n_to) {
-        if (r->ark) {
-            diagnostics diag;
-            diagnostics_init(&diag);
-            ok = arkode_advance(r->ark, params_time(p, r->n + 1), &diag) == 0;
-            if (!ok) diagnostics_print(&diag, stdout);
-            diagnostics_destroy(&diag);
-        } else {
-            rk4_step(&r->rk, &r->dyn, p->coupling, params_step(p), r->y);
-        }
-        ++r->n;
-        dynamics_gather(&r->dyn, r->y);
+        r->n = next;
     }
     return exchange_all_ok(ok) ? 0 : -1;
 }
@@ -162,19 +104,16 @@ static int run_advance(run *r, long n_to)
 /* Right-hand side evaluations so far (explicit; implicit in *implicit). */
 static long run_evaluations(const run *r, long *implicit)
 {
-    *implicit = 0;
-    if (!r->ark) return r->dyn.evaluations;
-    arkode_stats st;
-    arkode_get_stats(r->ark, &st);
+    integrator_stats st;
+    integrator_get_stats(r->m.integ, &st);
     *implicit = st.rhs_implicit;
     return st.rhs_explicit;
 }
 
 static long run_steps(const run *r)
 {
-    if (!r->ark) return r->n;
-    arkode_stats st;
-    arkode_get_stats(r->ark, &st);
+    integrator_stats st;
+    integrator_get_stats(r->m.integ, &st);
     return st.steps;
 }
 
@@ -309,22 +248,21 @@ static void test_split_and_jacobian(void)
         snprintf(text, sizeof text, four_robots, laws[law]);
         apf_params params;
         load_config_text(text, &params);
-        potential pot;
-        formation form;
-        dynamics dyn;
-        potential_init(&pot, &params);
-        formation_init(&form, &params);
-        exchange *ex = exchange_create(params.n_robots, STATE_PER_ROBOT);
-        dynamics_init(&dyn, &params, &pot, &form, ex);
+        test_model m;
+        diagnostics diag;
+        diagnostics_init(&diag);
+        test_model_open(&m, &params, true, false, &diag);
+        diagnostics_destroy(&diag);
+        dynamics *dyn_ = &m.dyn;
         enum { N = 16 };
         double y[N], full[N], nonstiff[N], stiff[N], w[N], jw[N], plus[N], minus[N], yp[N], ym[N];
         double worst_split = 0, worst_jacobian = 0, worst_force = 0;
         for (int trial = 0; trial < 20; ++trial) {
             random_states(4, y);
             random_states(4, w);
-            dynamics_rhs(&dyn, y, full);
-            dynamics_rhs_nonstiff(&dyn, y, nonstiff);
-            dynamics_rhs_stiff(&dyn, y, stiff);
+            dynamics_rhs(dyn_, y, full);
+            dynamics_rhs_nonstiff(dyn_, y, nonstiff);
+            dynamics_rhs_stiff(dyn_, y, stiff);
             double scale = 0;
             for (int i = 0; i < N; ++i)
                 scale = fmax(scale, fabs(full[i]));
@@ -332,14 +270,14 @@ static void test_split_and_jacobian(void)
                 worst_split = fmax(worst_split, fabs(nonstiff[i] + stiff[i] - full[i]) / scale);
 
             /* the Jacobian-vector product against central differences of the stiff part */
-            dynamics_stiff_jacobian_times(&dyn, y, w, jw);
+            dynamics_stiff_jacobian_times(dyn_, y, w, jw);
             const double eps = 1e-6;
             for (int i = 0; i < N; ++i) {
                 yp[i] = y[i] + eps * w[i];
                 ym[i] = y[i] - eps * w[i];
             }
-            dynamics_rhs_stiff(&dyn, yp, plus);
-            dynamics_rhs_stiff(&dyn, ym, minus);
+            dynamics_rhs_stiff(dyn_, yp, plus);
+            dynamics_rhs_stiff(dyn_, ym, minus);
             double jscale = 0;
             for (int i = 0; i < N; ++i)
                 jscale = fmax(jscale, fabs(jw[i]));
@@ -347,15 +285,15 @@ static void test_split_and_jacobian(void)
                 worst_jacobian =
                     fmax(worst_jacobian, fabs((plus[i] - minus[i]) / (2 * eps) - jw[i]) / jscale);
 
-            /* formation_forces_derivative on its own, for robots 1 .. 2 */
-            double f_plus[4], f_minus[4], df[4];
-            formation_forces_derivative(&form, y, w, 1, 2, df);
-            formation_forces(&form, yp, 1, 2, f_plus);
-            formation_forces(&form, ym, 1, 2, f_minus);
+            /* formation_part_forces_derivative on its own (1 rank: local = global) */
+            double f_plus[8], f_minus[8], df[8];
+            formation_part_forces_derivative(&m.pt.part, y, w, 4, df);
+            formation_part_forces(&m.pt.part, yp, 4, f_plus);
+            formation_part_forces(&m.pt.part, ym, 4, f_minus);
             double fscale = 0;
-            for (int i = 0; i < 4; ++i)
+            for (int i = 0; i < 8; ++i)
                 fscale = fmax(fscale, fabs(df[i]));
-            for (int i = 0; i < 4; ++i)
+            for (int i = 0; i < 8; ++i)
                 worst_force = fmax(worst_force, fabs((f_plus[i] - f_minus[i]) / (2 * eps) - df[i]) / fscale);
         }
         check(worst_split < 1e-13, "%s law: nonstiff + stiff = the right-hand side (relative %.1e)",
@@ -366,10 +304,7 @@ static void test_split_and_jacobian(void)
               laws[law], worst_jacobian);
         check(worst_force < 1e-7, "formation_forces_derivative matches central differences (relative %.1e)",
               worst_force);
-        dynamics_destroy(&dyn);
-        exchange_destroy(ex);
-        formation_destroy(&form);
-        potential_destroy(&pot);
+        test_model_close(&m);
         params_destroy(&params);
     }
 }
@@ -395,11 +330,11 @@ static int smooth_run(const char *method, long steps, const char *integrator, do
     remove(path);
     if (status != 0) return -1;
     status = run_advance(&r, 1);
-    long after_first = r.dyn.evaluations;
+    long after_first = r.m.dyn.evaluations;
     if (status == 0) status = run_advance(&r, steps);
     *first = after_first;
-    *per_step = steps > 1 ? (double)(r.dyn.evaluations - after_first) / (double)(steps - 1) : 0;
-    memcpy(y_end, r.y, (size_t)r.n_local * sizeof *y_end);
+    *per_step = steps > 1 ? (double)(r.m.dyn.evaluations - after_first) / (double)(steps - 1) : 0;
+    memcpy(y_end, r.m.y, (size_t)r.m.n_values * sizeof *y_end);
     run_close(&r);
     return status;
 }
@@ -481,17 +416,17 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
     long per_step_min = 1000000, per_step_max = 0, first = 0;
     bool ok = true;
     for (long step = 1; step <= steps && ok; ++step) {
-        long before = a.dyn.evaluations;
+        long before = a.m.dyn.evaluations;
         ok = run_advance(&a, step) == 0 && run_advance(&b, step) == 0;
-        long made = a.dyn.evaluations - before;
+        long made = a.m.dyn.evaluations - before;
         if (step == 1) {
             first = made;
         } else {
             if (made < per_step_min) per_step_min = made;
             if (made > per_step_max) per_step_max = made;
         }
-        for (int l = 0; l < exchange_count(a.ex); ++l) {
-            double d = hypot(a.y[4 * l] - b.y[4 * l], a.y[4 * l + 1] - b.y[4 * l + 1]);
+        for (int l = 0; l < a.m.pt.n_owned; ++l) {
+            double d = hypot(a.m.y[4 * l] - b.m.y[4 * l], a.m.y[4 * l + 1] - b.m.y[4 * l + 1]);
             if (!(d <= worst)) {
                 worst = d;
                 worst_t = params_time(&a.params, step);
@@ -500,8 +435,8 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
     }
     long at[1] = {(long)(worst_t * 1e9)};
     exchange_max_with(&worst, at, 1);
-    arkode_stats st;
-    arkode_get_stats(a.ark, &st);
+    integrator_stats st;
+    integrator_get_stats(a.m.integ, &st);
     bool speak = exchange_rank() == 0;
     if (speak) {
         printf("twin %s: %d robots on %d ranks, %ld steps of h = %g\n", config, a.params.n_robots,
@@ -518,8 +453,8 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
           per_step_min, per_step_max);
     check(first == 5, "the first step makes one extra evaluation (%ld)", first);
     check(st.steps == steps, "ARKode took exactly the %ld fixed steps (%ld)", steps, st.steps);
-    check(st.rhs_explicit == a.dyn.evaluations && st.rhs_explicit == 4 * steps + 1,
-          "ARKode's count %ld = the right-hand side's %ld = 4 steps + 1", st.rhs_explicit, a.dyn.evaluations);
+    check(st.rhs_explicit == a.m.dyn.evaluations && st.rhs_explicit == 4 * steps + 1,
+          "ARKode's count %ld = the right-hand side's %ld = 4 steps + 1", st.rhs_explicit, a.m.dyn.evaluations);
     run_close(&a);
     run_close(&b);
     return check_report("test_arkode twin");
@@ -594,8 +529,8 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
             break;
         }
         for (int i = 0; i < n; ++i) {
-            const double *s = r.dyn.states + 4 * (size_t)i;
-            int region = potential_locate(&r.pot, s);
+            const double *s = r.m.dyn.states + 4 * (size_t)i;
+            int region = potential_locate(&r.m.pot, s);
             if (!isfinite(s[0]) || !isfinite(s[1]) || !isfinite(s[2]) || !isfinite(s[3]) || region >= 0) {
                 spec->failed = true;
                 snprintf(spec->failure, sizeof spec->failure, "unstable: robot %s %s at t = %.4g",
@@ -613,7 +548,7 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
     if (keep) {
         spec->steps = run_steps(&r);
         spec->rhs = run_evaluations(&r, &spec->rhs_implicit);
-        if (!r.ark) {
+        if (r.params.integrator != INTEGRATOR_ARKODE) {
             snprintf(spec->integrator, sizeof spec->integrator, "hand-written RK4");
         } else {
             snprintf(spec->integrator, sizeof spec->integrator, "ARKode %s%s", p->arkode_method,

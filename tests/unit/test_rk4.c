@@ -4,43 +4,33 @@
 #define _POSIX_C_SOURCE 200809L
 #include "apfsim/dynamics.h"
 #include "apfsim/exchange.h"
-#include "apfsim/integrator_rk4.h"
+#include "apfsim/integrator.h"
 
 #include "check.h"
+#include "test_model.h"
 #include "test_util.h"
 
 #include <math.h>
 #include <string.h>
 
-/* Integrates params with the given coupling and step count; final local state in y. */
+/* Integrates params with the given coupling and step count; final owned state in y
+ * (1 rank: every robot, in index order). */
 static void integrate(const apf_params *params, int coupling, long steps, double *y)
 {
-    potential pot;
-    formation form;
-    dynamics dyn;
-    rk4 rk;
-    potential_init(&pot, params);
-    formation_init(&form, params);
-    exchange *ex = exchange_create(params->n_robots, STATE_PER_ROBOT);
-    dynamics_init(&dyn, params, &pot, &form, ex);
-    rk4_init(&rk, STATE_PER_ROBOT * params->n_robots);
-    for (int i = 0; i < params->n_robots; ++i) {
-        y[4 * i] = params->robots[i].position[0];
-        y[4 * i + 1] = params->robots[i].position[1];
-        y[4 * i + 2] = params->robots[i].velocity[0];
-        y[4 * i + 3] = params->robots[i].velocity[1];
+    apf_params p = *params;
+    p.coupling = coupling;
+    p.steps = steps;
+    test_model m;
+    diagnostics diag;
+    diagnostics_init(&diag);
+    if (test_model_open(&m, &p, false, true, &diag) != 0) {
+        diagnostics_print(&diag, stderr);
+        exit(2);
     }
-    double h = (params->t_end - params->t_start) / (double)steps;
-    dynamics_gather(&dyn, y);
-    for (long n = 0; n < steps; ++n) {
-        rk4_step(&rk, &dyn, coupling, h, y);
-        dynamics_gather(&dyn, y);
-    }
-    rk4_destroy(&rk);
-    dynamics_destroy(&dyn);
-    exchange_destroy(ex);
-    formation_destroy(&form);
-    potential_destroy(&pot);
+    diagnostics_destroy(&diag);
+    integrator_advance(m.integ, steps, NULL);
+    memcpy(y, m.y, (size_t)m.n_values * sizeof *y);
+    test_model_close(&m);
 }
 
 /* m x'' + c x' + k x = 0 with x(0) = x0, x'(0) = v0 (underdamped). */
