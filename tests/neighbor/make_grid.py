@@ -7,12 +7,14 @@ config layer grows generators (issue 8):
       closer than R (default 1.5: the 4 axis and 4 diagonal neighbours), in sorted (i, j)
       order; quadratic potential, gradient law, rest lengths "initial".
   make_grid.py swarm COUNT OUT.cfg [--seed S] [--steps N] [--t-end T]
-      COUNT robots uniform in a disc of radius sqrt(COUNT) around (-6, -6), at least 0.8
-      apart (numpy's PCG64 with the seed), edges to every robot closer than 1.6, a
-      navigation potential with three obstacles between the swarm and the target.
+      COUNT robots uniform in a disc of radius R = 0.6 sqrt(COUNT) around (-(R + 3), -(R + 3)),
+      at least 0.8 apart (numpy's PCG64 with the seed, rejection), edges to every robot
+      closer than 1.6, a navigation potential with three obstacles between the swarm and
+      the target.
 
 Pairs are found through a cell list (scipy's cKDTree), never over all pairs."""
 import argparse
+import os
 import sys
 
 import numpy as np
@@ -56,8 +58,8 @@ def main():
         formation = 'stiffness = 50.0; damping = 0.5;'
     else:
         rng = np.random.Generator(np.random.PCG64(a.seed))
-        radius = float(np.sqrt(a.count))
-        center = np.array([-6.0, -6.0])
+        radius = 0.6 * float(np.sqrt(a.count))
+        center = np.array([-(radius + 3.0), -(radius + 3.0)])
         points = []
         tree_points = np.empty((0, 2))
         attempts = 0
@@ -74,15 +76,16 @@ def main():
             tree_points = np.vstack([tree_points, p])
         points = np.array(points)
         pairs = pairs_within(points, 1.6)
-        ws = 4 * radius + 20
+        ws = 3.0 * (radius + 3.0) + 10.0
         potential = (
             'potential: { type = "navigation"; target = [6.0, 6.0]; kappa = 4.0;\n'
             f'  workspace = {{ center = [0.0, 0.0]; radius = {ws!r}; }};\n'
             '  obstacles = ( { center = [0.0, 0.0]; radius = 1.0; }, { center = [3.0, -2.0]; radius = 0.7; },\n'
             '                { center = [-2.5, 3.0]; radius = 0.9; } ); };\n')
         control = 'control: { law = "normalized"; gain = 4.0; damping = 3.0; };\n'
-        formation = 'stiffness = 20.0; damping = 0.5;'
+        formation = "stiffness = 60.0; damping = 0.5;"
 
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as out:
         out.write(f"# written by tests/neighbor/make_grid.py {' '.join(sys.argv[1:])}\n")
         out.write(f'simulation: {{ t_end = {a.t_end!r}; steps = {a.steps}; }};\n')
