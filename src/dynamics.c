@@ -66,45 +66,83 @@ static void control_input(const dynamics *dyn, const double q[2], double u[2])
     }
 }
 
+void dynamics_track_edges(dynamics *dyn, double *max_error, int *at)
+{
+    dyn->track_max = max_error;
+    dyn->track_at = at;
+}
+
 /* The formation forces of the local robots into dyn->force. */
 static void local_forces(dynamics *dyn)
 {
+    if (dyn->track_max) {
+        formation_part_forces_tracked(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max,
+                                      dyn->track_at);
+        dyn->track_max = NULL;
+        dyn->track_at = NULL;
+        return;
+    }
     formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
 }
 
-void dynamics_derivative(dynamics *dyn, double *restrict ydot_owned)
+/* ydot of owned robot l (state s, formation force f) into d. */
+static inline void robot_derivative(const dynamics *dyn, int l, const double *s, const double *f, double d[4])
 {
-    local_forces(dyn);
-    const double *restrict states = dynamics_owned(dyn);
-    const double *restrict force = dyn->force + 2 * (size_t)dyn->offset;
-    const double *restrict mass = dyn->mass;
-    const double c = dyn->damping;
-    const int n = dyn->n_owned;
+    double ux, uy;
     if (dyn->quadratic_gradient) {
         /* u = -k_f grad phi = -k_f (q - target), as potential_gradient computes it */
-        const double gain = dyn->gain, tx = dyn->target[0], ty = dyn->target[1];
-        for (int l = 0; l < n; ++l) {
-            const double *s = states + STATE_PER_ROBOT * (size_t)l;
-            double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
-            double ux = -gain * (s[0] - tx), uy = -gain * (s[1] - ty);
-            d[0] = s[2];
-            d[1] = s[3];
-            d[2] = (ux - c * s[2] - force[2 * l]) / mass[l];
-            d[3] = (uy - c * s[3] - force[2 * l + 1]) / mass[l];
-        }
+        ux = -dyn->gain * (s[0] - dyn->target[0]);
+        uy = -dyn->gain * (s[1] - dyn->target[1]);
     } else {
-        for (int l = 0; l < n; ++l) {
-            const double *s = states + STATE_PER_ROBOT * (size_t)l;
-            double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
-            double u[2];
-            control_input(dyn, s, u);
-            d[0] = s[2];
-            d[1] = s[3];
-            d[2] = (u[0] - c * s[2] - force[2 * l]) / mass[l];
-            d[3] = (u[1] - c * s[3] - force[2 * l + 1]) / mass[l];
+        double u[2];
+        control_input(dyn, s, u);
+        ux = u[0];
+        uy = u[1];
+    }
+    d[0] = s[2];
+    d[1] = s[3];
+    d[2] = (ux - dyn->damping * s[2] - f[0]) / dyn->mass[l];
+    d[3] = (uy - dyn->damping * s[3] - f[1]) / dyn->mass[l];
+}
+
+/* The derivative pass, with what is done with each robot's ydot (stage: see
+ * dynamics_derivative_rk4; 0: stored in out). One pass over the owned robots. */
+static inline void derivative_pass(dynamics *dyn, int stage, double h, double *restrict y, double *restrict sum,
+                                   double *restrict out)
+{
+    local_forces(dyn);
+    const double *states = dynamics_owned(dyn);
+    const double *force = dyn->force + 2 * (size_t)dyn->offset;
+    const double half = 0.5 * h, sixth = h / 6;
+    const int n = dyn->n_owned;
+    for (int l = 0; l < n; ++l) {
+        const size_t at = STATE_PER_ROBOT * (size_t)l;
+        double d[4];
+        robot_derivative(dyn, l, states + at, force + 2 * (size_t)l, d);
+        for (int c = 0; c < 4; ++c) {
+            const size_t i = at + (size_t)c;
+            switch (stage) {
+            case 0: out[i] = d[c]; break;
+            case 1: sum[i] = d[c], out[i] = y[i] + half * d[c]; break;
+            case 2: sum[i] += 2 * d[c], out[i] = y[i] + half * d[c]; break;
+            case 3: sum[i] += 2 * d[c], out[i] = y[i] + h * d[c]; break;
+            default: y[i] += sixth * (sum[i] + d[c]); break;
+            }
         }
     }
     dyn->evaluations++;
+}
+
+void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_pass(dyn, 0, 0, NULL, NULL, ydot_owned); }
+
+void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next)
+{
+    switch (stage) { /* one specialized pass per stage */
+    case 1: derivative_pass(dyn, 1, h, y, sum, next); break;
+    case 2: derivative_pass(dyn, 2, h, y, sum, next); break;
+    case 3: derivative_pass(dyn, 3, h, y, sum, next); break;
+    default: derivative_pass(dyn, 4, h, y, sum, next); break;
+    }
 }
 
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned)

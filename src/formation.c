@@ -2,6 +2,7 @@
 #include "apfsim/formation.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -74,39 +75,68 @@ void formation_part_destroy(formation_part *part)
  * r and in the velocity difference, and a - b = -(b - a) in IEEE arithmetic), so adding m r
  * to i and subtracting it from j gives each end the same terms as summing its own
  * incident edges in edge order. */
-void formation_part_forces(const formation_part *part, const double *restrict states, int n_local,
-                           double *restrict force)
+
+/* An edge's error | |r| - d | can exceed the maximum w so far only if |r|^2 > (d + w)^2 or
+ * |r|^2 < (d - w)^2: tested first with a margin far above rounding, so the exact error (a
+ * square root) is computed only for the few edges that may raise the maximum. */
+static inline void track(double r2, double d, int k, double *max_error, int *at)
+{
+    const double w = *max_error, loose = 1 - 1e-9, tight = 1 + 1e-9;
+    if (!(r2 > (d + w) * (d + w) * loose) && !(d > w && r2 < (d - w) * (d - w) * tight)) return;
+    double error = fabs(sqrt(r2) - d);
+    if (error > w) {
+        *max_error = error;
+        *at = k;
+    }
+}
+
+/* The force loop, with the metric when tracking (a constant after inlining). */
+static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
+                               double *restrict force, bool tracking, double *max_error, int *at)
 {
     const double ks = part->stiffness, kd = part->damping;
     const formation_edge *edge = part->edge;
     const int n = part->n_edges;
     memset(force, 0, 2 * (size_t)n_local * sizeof *force);
-    if (kd == 0) { /* the common case: no velocity terms to load */
-        for (int k = 0; k < n; ++k) {
-            const double *si = states + 4 * (size_t)edge[k].i, *sj = states + 4 * (size_t)edge[k].j;
-            double d = edge[k].rest;
-            double rx = si[0] - sj[0], ry = si[1] - sj[1];
-            double magnitude = ks * (rx * rx + ry * ry - d * d);
-            double *fi = force + 2 * (size_t)edge[k].i, *fj = force + 2 * (size_t)edge[k].j;
-            fi[0] += magnitude * rx;
-            fi[1] += magnitude * ry;
-            fj[0] -= magnitude * rx;
-            fj[1] -= magnitude * ry;
-        }
-        return;
-    }
     for (int k = 0; k < n; ++k) {
         const double *si = states + 4 * (size_t)edge[k].i, *sj = states + 4 * (size_t)edge[k].j;
         double d = edge[k].rest;
         double rx = si[0] - sj[0], ry = si[1] - sj[1];
-        double c = rx * rx + ry * ry - d * d;
-        double cdot = 2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3]));
-        double magnitude = ks * c + kd * cdot;
+        double r2 = rx * rx + ry * ry;
+        double magnitude;
+        if (kd == 0) /* the common case: no velocity terms to load */
+            magnitude = ks * (r2 - d * d);
+        else
+            magnitude = ks * (r2 - d * d) + kd * (2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3])));
         double *fi = force + 2 * (size_t)edge[k].i, *fj = force + 2 * (size_t)edge[k].j;
         fi[0] += magnitude * rx;
         fi[1] += magnitude * ry;
         fj[0] -= magnitude * rx;
         fj[1] -= magnitude * ry;
+        if (tracking && part->counted[k]) track(r2, d, k, max_error, at);
+    }
+}
+
+void formation_part_forces(const formation_part *part, const double *states, int n_local, double *force)
+{
+    forces_pass(part, states, n_local, force, false, NULL, NULL);
+}
+
+void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local, double *force,
+                                   double *max_error, int *at)
+{
+    *at = -1;
+    forces_pass(part, states, n_local, force, true, max_error, at);
+}
+
+void formation_part_track_errors(const formation_part *part, const double *states, double *max_error, int *at)
+{
+    *at = -1;
+    for (int k = 0; k < part->n_edges; ++k) {
+        if (!part->counted[k]) continue;
+        const double *si = states + 4 * (size_t)part->edge[k].i, *sj = states + 4 * (size_t)part->edge[k].j;
+        double rx = si[0] - sj[0], ry = si[1] - sj[1];
+        track(rx * rx + ry * ry, part->edge[k].rest, k, max_error, at);
     }
 }
 
@@ -139,5 +169,6 @@ double formation_part_edge_error(const formation_part *part, const double *state
 {
     const double *si = states + 4 * (size_t)part->edge[k].i;
     const double *sj = states + 4 * (size_t)part->edge[k].j;
-    return hypot(si[0] - sj[0], si[1] - sj[1]) - part->edge[k].rest;
+    double rx = si[0] - sj[0], ry = si[1] - sj[1];
+    return sqrt(rx * rx + ry * ry) - part->edge[k].rest; /* a summary metric: sqrt, not the slower hypot */
 }

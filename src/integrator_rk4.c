@@ -20,35 +20,34 @@ typedef struct rk4 {
     double *stage; /* the stage state (step coupling); owned */
 } rk4;
 
-/* F at the stage state (stage coupling: built in the owned states) into slope. */
-static void stage_slope(rk4 *rk, const double *stage)
+/* F at the stage state (step coupling) into slope. */
+static void stage_slope(rk4 *rk, const double *stage) { dynamics_held_derivative(rk->base.dyn, stage, rk->slope); }
+
+/* Stage coupling: each stage's state is built where the exchange reads it (the owned part
+ * of the dynamics' states), and each derivative is combined as it is computed. */
+static void rk4_step_stage(rk4 *rk)
 {
     dynamics *dyn = rk->base.dyn;
-    if (rk->coupling == COUPLING_STAGE) {
-        dynamics_share(dyn, stage);
-        dynamics_derivative(dyn, rk->slope);
-    } else {
-        dynamics_held_derivative(dyn, stage, rk->slope);
+    double *y = rk->base.y, *next = dynamics_owned(dyn);
+    dynamics_derivative_rk4(dyn, 1, rk->h, y, rk->sum, next); /* k1 from the shared states */
+    for (int stage = 2; stage <= 4; ++stage) {
+        dynamics_share(dyn, next);
+        dynamics_derivative_rk4(dyn, stage, rk->h, y, rk->sum, next);
     }
+    dynamics_share(dyn, y);
 }
 
-static void rk4_step(rk4 *rk)
+/* Step coupling: u_i - f_i held from the start of the step. */
+static void rk4_step_held(rk4 *rk)
 {
     dynamics *dyn = rk->base.dyn;
     double *restrict y = rk->base.y;
-    double *restrict slope = rk->slope, *restrict sum = rk->sum;
-    /* stage coupling builds stage states where the exchange reads them */
-    double *restrict stage = rk->coupling == COUPLING_STAGE ? dynamics_owned(dyn) : rk->stage;
+    double *restrict slope = rk->slope, *restrict sum = rk->sum, *restrict stage = rk->stage;
     const int n = rk->n;
     const double h = rk->h, half = 0.5 * h;
 
-    /* k1 from the shared start-of-step states */
-    if (rk->coupling == COUPLING_STAGE) {
-        dynamics_derivative(dyn, slope);
-    } else {
-        dynamics_hold(dyn);
-        dynamics_held_derivative(dyn, y, slope);
-    }
+    dynamics_hold(dyn);
+    dynamics_held_derivative(dyn, y, slope); /* k1 */
     for (int i = 0; i < n; ++i) {
         sum[i] = slope[i];
         stage[i] = y[i] + half * slope[i];
@@ -68,6 +67,14 @@ static void rk4_step(rk4 *rk)
     for (int i = 0; i < n; ++i)
         y[i] += sixth * (sum[i] + slope[i]);
     dynamics_share(dyn, y);
+}
+
+static void rk4_step(rk4 *rk)
+{
+    if (rk->coupling == COUPLING_STAGE)
+        rk4_step_stage(rk);
+    else
+        rk4_step_held(rk);
 }
 
 static int rk4_advance(integrator *it, long to_step, diagnostics *diag)
@@ -121,7 +128,7 @@ integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagn
         diagnostics_add(diag, "out of memory creating the RK4 integrator");
         return NULL;
     }
-    rk->base = (integrator){&rk4_ops, params, dyn, y, 0, 1};
+    rk->base = (integrator){&rk4_ops, params, dyn, y, 0, 1, true};
     rk->n = n;
     rk->coupling = params->coupling;
     rk->h = params_step(params);

@@ -260,29 +260,29 @@ static void report_failure(const sim *s, long robot, long step)
     fflush(stderr);
 }
 
-/* The rank's edges (those whose first end it owns) and robots. An edge's error can exceed
- * the maximum m so far only if |r|^2 > (d + m)^2 or |r|^2 < (d - m)^2: tested first with
- * a margin far above rounding, so the exact error (a square root) is computed only for
- * the few edges that may set a new maximum. */
-static void add_metrics(sim *s, long step)
+/* The edge metric after an evaluation that tracked it at step (k: the part index where the
+ * maximum rose, or -1). */
+static void edge_metric_at(sim *s, int k, long step)
 {
-    const formation_part *part = &s->pt.part;
-    const double *states = s->dyn.states;
+    if (k < 0) return;
+    s->metrics.max_edge_error_at[0] = s->pt.part.global[k];
+    s->metrics.max_edge_error_at[1] = step;
+}
+
+/* The rank's edges (those whose first end it owns) and robots at step. The edges are left
+ * to the next force evaluation when the integrator's advance begins with one from these
+ * states (the same numbers, one pass fewer); *pending then says so. */
+static void add_metrics(sim *s, long step, bool *pending)
+{
     sim_metrics *m = &s->metrics;
-    const double loose = 1 - 1e-9, tight = 1 + 1e-9;
-    for (int k = 0; k < part->n_edges; ++k) {
-        if (!part->counted[k]) continue;
-        const double *si = states + STATE_PER_ROBOT * (size_t)part->edge[k].i;
-        const double *sj = states + STATE_PER_ROBOT * (size_t)part->edge[k].j;
-        double rx = si[0] - sj[0], ry = si[1] - sj[1], d = part->edge[k].rest, worst = m->max_edge_error;
-        double r2 = rx * rx + ry * ry, above = (d + worst) * (d + worst), below = (d - worst) * (d - worst);
-        if (!(r2 > above * loose) && !(d > worst && r2 < below * tight)) continue;
-        double error = fabs(formation_part_edge_error(part, states, k));
-        if (error > worst) {
-            m->max_edge_error = error;
-            m->max_edge_error_at[0] = part->global[k];
-            m->max_edge_error_at[1] = step;
-        }
+    const double *states = s->dyn.states;
+    *pending = step < s->params.steps && s->integ->forces_from_shared;
+    if (*pending) {
+        dynamics_track_edges(&s->dyn, &m->max_edge_error, &s->track_at);
+    } else {
+        int k;
+        formation_part_track_errors(&s->pt.part, states, &m->max_edge_error, &k);
+        edge_metric_at(s, k, step);
     }
     if (s->pot.n_discs == 0) return;
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
@@ -444,7 +444,8 @@ int sim_run(sim *s)
     for (long n = 0;;) {
         timers_start(&s->time, TIMER_CHECK);
         long robot = find_failure(s);
-        if (robot == p->n_robots) add_metrics(s, n);
+        bool pending = false;
+        if (robot == p->n_robots) add_metrics(s, n, &pending);
         timers_stop(&s->time, TIMER_CHECK);
         if (robot < p->n_robots) {
             report_failure(s, robot, n);
@@ -466,6 +467,7 @@ int sim_run(sim *s)
         timers_start(&s->time, TIMER_COMPUTE);
         int advanced = integrator_advance(s->integ, next, &diag);
         timers_stop(&s->time, TIMER_COMPUTE);
+        if (pending) edge_metric_at(s, s->track_at, n);
         if (diag.count > 0) {
             diagnostics_print(&diag, stderr);
             fflush(stderr);

@@ -37,6 +37,8 @@ typedef struct dynamics {
     double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling); owned */
     double *direction; /* 4 n_local: a shared Jacobian-vector direction (IMEX); owned */
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
+    double *track_max; /* set: the next force evaluation also tracks the edge metric */
+    int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
 } dynamics;
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -50,10 +52,22 @@ static inline double *dynamics_owned(dynamics *dyn)
     return dyn->states + STATE_PER_ROBOT * (size_t)dyn->offset;
 }
 
+/* Asks the next formation force evaluation to raise *max_error to the largest edge error
+ * of the rank's counted edges at the states it uses, *at = the part index where it rose
+ * (-1 if not). The time loop asks when the integrator's next advance begins with forces
+ * from dyn->states as they are (integrator.h: forces_from_shared), saving a pass. */
+void dynamics_track_edges(dynamics *dyn, double *max_error, int *at);
+
 /* dyn->states from the owned states y_owned (one collective call: all ranks). */
 void dynamics_share(dynamics *dyn, const double *y_owned);
 /* ydot of the owned robots from dyn->states (no communication). */
 void dynamics_derivative(dynamics *dyn, double *ydot_owned);
+/* The derivative k_s of the owned robots from dyn->states, used at once by classic RK4
+ * (one pass, no stored slope; the same arithmetic as storing k_s and combining after):
+ *   stage 1: sum = k1,       next = y + h/2 k1;    stage 2: sum += 2 k2, next = y + h/2 k2;
+ *   stage 3: sum += 2 k3,    next = y + h k3;      stage 4: y += h/6 (sum + k4).
+ * next may be the owned part of dyn->states (each robot is written after it is read). */
+void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next);
 /* Share, then derivative: the stage-coupled right-hand side. */
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
 

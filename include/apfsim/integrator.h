@@ -14,6 +14,7 @@
 #include "apfsim/dynamics.h"
 #include "apfsim/params.h"
 
+#include <stdbool.h>
 #include <stddef.h>
 
 typedef struct integrator_stats {
@@ -47,6 +48,8 @@ struct integrator {
     long step;     /* the step reached: t = params_time(params, step) */
     long interval; /* steps between the time loop's looks at the state: 1, or
                       simulation.output_every when the integrator chooses its own steps */
+    bool forces_from_shared; /* an advance begins with formation forces from dyn->states
+                                as they are (the states at the step reached): RK4 */
 };
 
 /* Creates the integrator chosen by params at t_start for y (wrapped, not copied) and

@@ -41,6 +41,7 @@ typedef struct sim {
     long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
+    int track_at;        /* where the edge metric rose in a tracked force evaluation */
     int built;           /* how many parts sim_build built, for sim_destroy */
 } sim;
 
