@@ -90,7 +90,10 @@ static inline void track(double r2, double d, int k, double *max_error, int *at)
     }
 }
 
-/* The force loop, with the metric when tracking (a constant after inlining). */
+/* The force loop, with the metric when tracking (a constant after inlining). Edges are
+ * taken in runs with the same first end i (a grid's or a sorted list's edges of a robot
+ * come together): i's force is kept in registers over the run, which is the same sequence
+ * of additions as through memory (no edge of the run has i as its other end). */
 static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
                                double *restrict force, bool tracking, double *max_error, int *at)
 {
@@ -98,22 +101,30 @@ static inline void forces_pass(const formation_part *part, const double *restric
     const formation_edge *edge = part->edge;
     const int n = part->n_edges;
     memset(force, 0, 2 * (size_t)n_local * sizeof *force);
-    for (int k = 0; k < n; ++k) {
-        const double *si = states + 4 * (size_t)edge[k].i, *sj = states + 4 * (size_t)edge[k].j;
-        double d = edge[k].rest;
-        double rx = si[0] - sj[0], ry = si[1] - sj[1];
-        double r2 = rx * rx + ry * ry;
-        double magnitude;
-        if (kd == 0) /* the common case: no velocity terms to load */
-            magnitude = ks * (r2 - d * d);
-        else
-            magnitude = ks * (r2 - d * d) + kd * (2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3])));
-        double *fi = force + 2 * (size_t)edge[k].i, *fj = force + 2 * (size_t)edge[k].j;
-        fi[0] += magnitude * rx;
-        fi[1] += magnitude * ry;
-        fj[0] -= magnitude * rx;
-        fj[1] -= magnitude * ry;
-        if (tracking && part->counted[k]) track(r2, d, k, max_error, at);
+    for (int k = 0; k < n;) {
+        const int i = edge[k].i;
+        const double *si = states + 4 * (size_t)i;
+        const double xi = si[0], yi = si[1], vxi = si[2], vyi = si[3];
+        double fx = force[2 * (size_t)i], fy = force[2 * (size_t)i + 1];
+        for (; k < n && edge[k].i == i; ++k) {
+            const double *sj = states + 4 * (size_t)edge[k].j;
+            double d = edge[k].rest;
+            double rx = xi - sj[0], ry = yi - sj[1];
+            double r2 = rx * rx + ry * ry;
+            double magnitude;
+            if (kd == 0) /* the common case: no velocity terms to load */
+                magnitude = ks * (r2 - d * d);
+            else
+                magnitude = ks * (r2 - d * d) + kd * (2 * (rx * (vxi - sj[2]) + ry * (vyi - sj[3])));
+            double *fj = force + 2 * (size_t)edge[k].j;
+            fx += magnitude * rx;
+            fy += magnitude * ry;
+            fj[0] -= magnitude * rx;
+            fj[1] -= magnitude * ry;
+            if (tracking && part->counted[k]) track(r2, d, k, max_error, at);
+        }
+        force[2 * (size_t)i] = fx;
+        force[2 * (size_t)i + 1] = fy;
     }
 }
 
