@@ -4,6 +4,11 @@
 #include "apfsim/integrator_arkode.h"
 #include "apfsim/integrator_rk4.h"
 
+int integrator_check_params(const apf_params *params, diagnostics *diag)
+{
+    return params->integrator == INTEGRATOR_ARKODE ? arkode_check_params(params, diag) : 0;
+}
+
 integrator *integrator_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag)
 {
     if (params->integrator == INTEGRATOR_ARKODE) return arkode_create(params, dyn, y, diag);

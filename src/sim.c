@@ -18,7 +18,6 @@
 
 #include "apfsim/config.h"
 #include "apfsim/diagnostics.h"
-#include "apfsim/integrator_arkode.h"
 #include "apfsim/settings.h"
 
 #include <math.h>
@@ -151,8 +150,7 @@ int sim_init(sim *s, const cli_options *options)
             snprintf(s->params.output_dir, sizeof s->params.output_dir, "%s", options->output_dir);
         }
     }
-    if (status == 0 && s->params.integrator == INTEGRATOR_ARKODE)
-        status = arkode_check_params(&s->params, &diag);
+    if (status == 0) status = integrator_check_params(&s->params, &diag);
     if (status == 0 && s->size > s->params.n_robots) {
         diagnostics_add(&diag,
                         "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
