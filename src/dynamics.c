@@ -85,63 +85,75 @@ static void local_forces(dynamics *dyn)
     formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
 }
 
-/* ydot of owned robot l (state s, formation force f) into d. */
-static inline void robot_derivative(const dynamics *dyn, int l, const double *s, const double *f, double d[4])
+/* What a stage does with one component k of ydot at index i (see dynamics_derivative_rk4). */
+static inline void combine(int stage, double half, double h, double sixth, size_t i, double k, double *restrict y,
+                           double *restrict sum, double *restrict out)
 {
-    double ux, uy;
-    if (dyn->quadratic_gradient) {
-        /* u = -k_f grad phi = -k_f (q - target), as potential_gradient computes it */
-        ux = -dyn->gain * (s[0] - dyn->target[0]);
-        uy = -dyn->gain * (s[1] - dyn->target[1]);
-    } else {
-        double u[2];
-        control_input(dyn, s, u);
-        ux = u[0];
-        uy = u[1];
+    switch (stage) {
+    case 0: out[i] = k; break;
+    case 1: sum[i] = k, out[i] = y[i] + half * k; break;
+    case 2: sum[i] += 2 * k, out[i] = y[i] + half * k; break;
+    case 3: sum[i] += 2 * k, out[i] = y[i] + h * k; break;
+    default: y[i] += sixth * (sum[i] + k); break;
     }
-    d[0] = s[2];
-    d[1] = s[3];
-    d[2] = (ux - dyn->damping * s[2] - f[0]) / dyn->mass[l];
-    d[3] = (uy - dyn->damping * s[3] - f[1]) / dyn->mass[l];
 }
 
 /* The derivative pass, with what is done with each robot's ydot (stage: see
- * dynamics_derivative_rk4; 0: stored in out). One pass over the owned robots. */
-static inline void derivative_pass(dynamics *dyn, int stage, double h, double *restrict y, double *restrict sum,
-                                   double *restrict out)
+ * dynamics_derivative_rk4; 0: stored in out). One pass over the owned robots; quadratic
+ * (a constant after inlining) computes u = -k_f grad phi = -k_f (q - target) inline, as
+ * potential_gradient does. The parameters are read into locals once: the stores to out
+ * could otherwise alias them. */
+static inline void derivative_pass(dynamics *dyn, int stage, bool quadratic, double h, double *restrict y,
+                                   double *restrict sum, double *restrict out)
 {
     local_forces(dyn);
     const double *states = dynamics_owned(dyn);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
+    const double *mass = dyn->mass;
     const double half = 0.5 * h, sixth = h / 6;
+    const double gain = dyn->gain, c = dyn->damping, tx = dyn->target[0], ty = dyn->target[1];
     const int n = dyn->n_owned;
     for (int l = 0; l < n; ++l) {
         const size_t at = STATE_PER_ROBOT * (size_t)l;
-        double d[4];
-        robot_derivative(dyn, l, states + at, force + 2 * (size_t)l, d);
-        for (int c = 0; c < 4; ++c) {
-            const size_t i = at + (size_t)c;
-            switch (stage) {
-            case 0: out[i] = d[c]; break;
-            case 1: sum[i] = d[c], out[i] = y[i] + half * d[c]; break;
-            case 2: sum[i] += 2 * d[c], out[i] = y[i] + half * d[c]; break;
-            case 3: sum[i] += 2 * d[c], out[i] = y[i] + h * d[c]; break;
-            default: y[i] += sixth * (sum[i] + d[c]); break;
-            }
+        const double *st = states + at;
+        double ux, uy;
+        if (quadratic) {
+            ux = -gain * (st[0] - tx);
+            uy = -gain * (st[1] - ty);
+        } else {
+            double u[2];
+            control_input(dyn, st, u);
+            ux = u[0];
+            uy = u[1];
         }
+        double d0 = st[2], d1 = st[3];
+        double d2 = (ux - c * st[2] - force[2 * (size_t)l]) / mass[l];
+        double d3 = (uy - c * st[3] - force[2 * (size_t)l + 1]) / mass[l];
+        combine(stage, half, h, sixth, at, d0, y, sum, out);
+        combine(stage, half, h, sixth, at + 1, d1, y, sum, out);
+        combine(stage, half, h, sixth, at + 2, d2, y, sum, out);
+        combine(stage, half, h, sixth, at + 3, d3, y, sum, out);
     }
     dyn->evaluations++;
 }
 
-void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_pass(dyn, 0, 0, NULL, NULL, ydot_owned); }
+void dynamics_derivative(dynamics *dyn, double *ydot_owned)
+{
+    if (dyn->quadratic_gradient)
+        derivative_pass(dyn, 0, true, 0, NULL, NULL, ydot_owned);
+    else
+        derivative_pass(dyn, 0, false, 0, NULL, NULL, ydot_owned);
+}
 
 void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next)
 {
-    switch (stage) { /* one specialized pass per stage */
-    case 1: derivative_pass(dyn, 1, h, y, sum, next); break;
-    case 2: derivative_pass(dyn, 2, h, y, sum, next); break;
-    case 3: derivative_pass(dyn, 3, h, y, sum, next); break;
-    default: derivative_pass(dyn, 4, h, y, sum, next); break;
+    /* one specialized pass per stage and control */
+    const bool q = dyn->quadratic_gradient;
+    switch (stage) {
+    case 1: q ? derivative_pass(dyn, 1, true, h, y, sum, next) : derivative_pass(dyn, 1, false, h, y, sum, next); break;
+    case 2: q ? derivative_pass(dyn, 2, true, h, y, sum, next) : derivative_pass(dyn, 2, false, h, y, sum, next); break;
+    case 3: q ? derivative_pass(dyn, 3, true, h, y, sum, next) : derivative_pass(dyn, 3, false, h, y, sum, next); break;
+    default: q ? derivative_pass(dyn, 4, true, h, y, sum, next) : derivative_pass(dyn, 4, false, h, y, sum, next); break;
     }
 }
 
