@@ -144,3 +144,7 @@ foreach(exchange neighbor allgather)
   set_tests_properties(neighbor_bench_grid_${exchange} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300
                        LABELS neighbor PASS_REGULAR_EXPRESSION "10000 robots on 2 ranks.*exchange         ${exchange}")
 endforeach()
+# the ghost plans of every rank for several rank counts, without running (bench_grid --plan)
+add_test(NAME neighbor_bench_grid_plan COMMAND $<TARGET_FILE:bench_grid> 30 40 --plan 2,3,4)
+set_tests_properties(neighbor_bench_grid_plan PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300 LABELS neighbor
+                     PASS_REGULAR_EXPRESSION "\\| 2 \\| 600 \\| 30 / 30\\.0 / 30 \\| 1 \\| 3840 / 3840 \\| 76800 \\|")

@@ -8,10 +8,17 @@
  * Robot k = row * COLS + col at (col, row), named r<k>; edges to the 4 axis and 4
  * diagonal neighbours in sorted (i, j) order, rest lengths = initial lengths; the base
  * configuration is a quadratic well with the gradient law, output "none", t_end = 1;
- * KEY=VALUE are --set overrides applied to it (e.g. simulation.exchange="allgather"). */
+ * KEY=VALUE are --set overrides applied to it (e.g. simulation.exchange="allgather").
+ *
+ *   bench_grid ROWS COLS --plan P1,P2,...
+ *
+ * runs nothing: for each rank count P it builds every rank's ghost plan (partition.c, no
+ * MPI) and prints ghosts, neighbour ranks and bytes sent per rank per RK4 step (4
+ * exchanges of 32 bytes per robot sent), min / avg / max over ranks, beside Allgather's. */
 #define _POSIX_C_SOURCE 200809L
 #include "apfsim/config.h"
 #include "apfsim/exchange.h"
+#include "apfsim/partition.h"
 #include "apfsim/sim.h"
 
 #include <stdio.h>
@@ -27,6 +34,44 @@ static const char *const base =
     "             edges = ( [\"a\", \"b\"] ); };\n"
     "robots = ( { name = \"a\"; position = [0.0, 0.0]; }, { name = \"b\"; position = [1.0, 0.0]; } );\n";
 
+/* The ghost plans of every rank for each P of the comma-separated list. */
+static int print_plans(const apf_params *p, const char *list)
+{
+    formation form;
+    if (formation_init(&form, p) != 0) return 2;
+    printf("| P | robots per rank | ghosts per rank min / avg / max | neighbour ranks max | bytes sent per rank "
+           "per step, neighbor: avg / max | allgather |\n|---|---|---|---|---|---|\n");
+    for (const char *at = list; *at;) {
+        char *end;
+        long size = strtol(at, &end, 10);
+        if (end == at || size < 1 || size > p->n_robots) return 2;
+        long ghost_min = p->n_robots, ghost_max = 0, ghost_sum = 0, sent_max = 0, sent_sum = 0, nb_max = 0;
+        for (int r = 0; r < size; ++r) {
+            partition pt;
+            if (partition_build(&pt, p, &form, (int)size, r, false) != 0) return 2;
+            long ghosts = partition_ghosts(&pt), sent = 0;
+            for (int b = 0; b < pt.n_neighbors; ++b)
+                sent += pt.send_count[b];
+            sent *= 4 * 4 * (long)sizeof(double); /* 4 exchanges of 4 doubles per step */
+            ghost_min = ghosts < ghost_min ? ghosts : ghost_min;
+            ghost_max = ghosts > ghost_max ? ghosts : ghost_max;
+            ghost_sum += ghosts;
+            sent_max = sent > sent_max ? sent : sent_max;
+            sent_sum += sent;
+            nb_max = pt.n_neighbors > nb_max ? pt.n_neighbors : nb_max;
+            partition_destroy(&pt);
+        }
+        double per_rank = (double)p->n_robots / (double)size;
+        printf("| %ld | %.0f | %ld / %.1f / %ld | %ld | %.0f / %ld | %.0f |\n", size, per_rank, ghost_min,
+               (double)ghost_sum / (double)size, ghost_max, nb_max, (double)sent_sum / (double)size, sent_max,
+               per_rank * (double)(size - 1) * 4 * 4 * sizeof(double));
+        fflush(stdout);
+        at = *end == ',' ? end + 1 : end;
+    }
+    formation_destroy(&form);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (exchange_start(&argc, &argv) != 0) return 2;
@@ -36,6 +81,7 @@ int main(int argc, char **argv)
         goto done;
     }
     long rows = strtol(argv[1], NULL, 10), cols = strtol(argv[2], NULL, 10), steps = strtol(argv[3], NULL, 10);
+    if (strcmp(argv[3], "--plan") == 0) steps = 1;
     if (rows < 1 || cols < 2 || steps < 1 || rows * cols > 100000000) {
         if (exchange_rank() == 0) fprintf(stderr, "bench_grid: bad ROWS COLS STEPS\n");
         goto done;
@@ -52,7 +98,14 @@ int main(int argc, char **argv)
     int n_overrides = 0;
     overrides[n_overrides++] = steps_set;
     bool quiet = false;
-    for (int i = 4; i < argc && n_overrides < 64; ++i) {
+    const char *plan = NULL;
+    for (int i = 3; i < argc && n_overrides < 64; ++i) {
+        if (i == 3 && strcmp(argv[i], "--plan") == 0 && i + 1 < argc) {
+            plan = argv[++i];
+            steps = 1;
+            continue;
+        }
+        if (i == 3) continue; /* STEPS */
         if (strcmp(argv[i], "-q") == 0)
             quiet = true;
         else
@@ -107,6 +160,11 @@ int main(int argc, char **argv)
     p->target[0] = (double)cols;
     p->target[1] = (double)rows;
     snprintf(p->config_path, sizeof p->config_path, "bench_grid %ld x %ld", rows, cols);
+    if (plan) {
+        status = print_plans(&s.params, plan);
+        params_destroy(&s.params);
+        goto done;
+    }
     status = sim_build(&s);
     double setup = exchange_max(exchange_wtime() - started);
     if (exchange_rank() == 0) printf("bench_grid: %d robots, %d edges, setup %.3f s\n", n, m, setup);
