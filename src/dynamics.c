@@ -86,8 +86,8 @@ static void local_forces(dynamics *dyn)
 }
 
 /* What a stage does with one component k of ydot at index i (see dynamics_derivative_rk4). */
-static inline void combine(int stage, double half, double h, double sixth, size_t i, double k, double *restrict y,
-                           double *restrict sum, double *restrict out)
+static inline void combine(int stage, double half, double h, double sixth, size_t i, double k,
+                           double *restrict y, double *restrict sum, double *restrict out)
 {
     switch (stage) {
     case 0: out[i] = k; break;
@@ -148,12 +148,20 @@ void dynamics_derivative(dynamics *dyn, double *ydot_owned)
 void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next)
 {
     /* one specialized pass per stage and control */
-    const bool q = dyn->quadratic_gradient;
+    if (dyn->quadratic_gradient) {
+        switch (stage) {
+        case 1: derivative_pass(dyn, 1, true, h, y, sum, next); break;
+        case 2: derivative_pass(dyn, 2, true, h, y, sum, next); break;
+        case 3: derivative_pass(dyn, 3, true, h, y, sum, next); break;
+        default: derivative_pass(dyn, 4, true, h, y, sum, next); break;
+        }
+        return;
+    }
     switch (stage) {
-    case 1: q ? derivative_pass(dyn, 1, true, h, y, sum, next) : derivative_pass(dyn, 1, false, h, y, sum, next); break;
-    case 2: q ? derivative_pass(dyn, 2, true, h, y, sum, next) : derivative_pass(dyn, 2, false, h, y, sum, next); break;
-    case 3: q ? derivative_pass(dyn, 3, true, h, y, sum, next) : derivative_pass(dyn, 3, false, h, y, sum, next); break;
-    default: q ? derivative_pass(dyn, 4, true, h, y, sum, next) : derivative_pass(dyn, 4, false, h, y, sum, next); break;
+    case 1: derivative_pass(dyn, 1, false, h, y, sum, next); break;
+    case 2: derivative_pass(dyn, 2, false, h, y, sum, next); break;
+    case 3: derivative_pass(dyn, 3, false, h, y, sum, next); break;
+    default: derivative_pass(dyn, 4, false, h, y, sum, next); break;
     }
 }
 

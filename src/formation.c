@@ -133,14 +133,15 @@ void formation_part_forces(const formation_part *part, const double *states, int
     forces_pass(part, states, n_local, force, false, NULL, NULL);
 }
 
-void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local, double *force,
-                                   double *max_error, int *at)
+void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local,
+                                   double *force, double *max_error, int *at)
 {
     *at = -1;
     forces_pass(part, states, n_local, force, true, max_error, at);
 }
 
-void formation_part_track_errors(const formation_part *part, const double *states, double *max_error, int *at)
+void formation_part_track_errors(const formation_part *part, const double *states, double *max_error,
+                                 int *at)
 {
     *at = -1;
     for (int k = 0; k < part->n_edges; ++k) {

@@ -22,7 +22,10 @@ int integrator_advance(integrator *it, long to_step, diagnostics *diag)
 
 void integrator_get_stats(const integrator *it, integrator_stats *stats) { it->ops->get_stats(it, stats); }
 
-void integrator_describe(const integrator *it, char *buffer, size_t size) { it->ops->describe(it, buffer, size); }
+void integrator_describe(const integrator *it, char *buffer, size_t size)
+{
+    it->ops->describe(it, buffer, size);
+}
 
 const char *integrator_name(const integrator *it) { return it->ops->name; }
 

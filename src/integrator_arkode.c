@@ -401,7 +401,8 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
         diagnostics_add(diag, "ARKode: out of memory");
         return NULL;
     }
-    ark->base = (integrator){&arkode_ops, p, dyn, y_owned, 0, p->arkode_adaptive ? p->output_every : 1, false};
+    long interval = p->arkode_adaptive ? p->output_every : 1;
+    ark->base = (integrator){&arkode_ops, p, dyn, y_owned, 0, interval, false};
     ark->dyn = dyn;
     ark->comm = MPI_COMM_WORLD;
     ark->imex = p->arkode_imex;

@@ -21,7 +21,10 @@ typedef struct rk4 {
 } rk4;
 
 /* F at the stage state (step coupling) into slope. */
-static void stage_slope(rk4 *rk, const double *stage) { dynamics_held_derivative(rk->base.dyn, stage, rk->slope); }
+static void stage_slope(rk4 *rk, const double *stage)
+{
+    dynamics_held_derivative(rk->base.dyn, stage, rk->slope);
+}
 
 /* Stage coupling: each stage's state is built where the exchange reads it (the owned part
  * of the dynamics' states), and each derivative is combined as it is computed. */

@@ -102,7 +102,8 @@ int output_open(output *out, const apf_params *params, const int *global_of, int
     out->capacity = (int)capacity;
     out->robots = calloc(count > 0 ? (size_t)count : 1, sizeof *out->robots);
     out->times = calloc((size_t)capacity, sizeof *out->times);
-    out->rows = calloc((size_t)capacity * (size_t)(count > 0 ? count : 1) * STATE_PER_ROBOT, sizeof *out->rows);
+    size_t values = (size_t)capacity * (size_t)(count > 0 ? count : 1) * STATE_PER_ROBOT;
+    out->rows = calloc(values, sizeof *out->rows);
     out->text = malloc(OUTPUT_TEXT_BYTES);
     if (!out->robots || !out->times || !out->rows || !out->text) {
         diagnostics_add(diag, "out of memory opening the output files");
@@ -114,8 +115,10 @@ int output_open(output *out, const apf_params *params, const int *global_of, int
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
         robot_path(out, l, path, sizeof path);
         int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
-                              "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n# columns: t x vx y vy\n",
-                              APFSIM_VERSION, params->config_path, robot->name, global_of[l], params->n_robots);
+                              "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n"
+                              "# columns: t x vx y vy\n",
+                              APFSIM_VERSION, params->config_path, robot->name, global_of[l],
+                              params->n_robots);
         if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
         write_file(out, path, true, out->text, (size_t)length);
         if (out->failed) {
@@ -140,8 +143,9 @@ int output_flush(output *out)
         size_t used = 0;
         for (int k = 0; k < out->kept; ++k) {
             const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
-            used += (size_t)snprintf(out->text + used, OUTPUT_TEXT_BYTES - used, "%.17g %.17g %.17g %.17g %.17g\n",
-                                     out->times[k], s[0], s[2], s[1], s[3]);
+            used += (size_t)snprintf(out->text + used, OUTPUT_TEXT_BYTES - used,
+                                     "%.17g %.17g %.17g %.17g %.17g\n", out->times[k], s[0], s[2], s[1],
+                                     s[3]);
             if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
                 if (write_all(fd, out->text, used) != 0) fail(out, path, "write failed");
                 used = 0;

@@ -387,7 +387,8 @@ static void print_summary(sim *s, const exchange_counters *loop)
     }
     if (isfinite(m.min_obstacle_clearance))
         printf("  clearance        obstacles min %.6g (robot %s at t = %.6g)", m.min_obstacle_clearance,
-               p->robots[m.min_obstacle_clearance_at[0]].name, params_time(p, m.min_obstacle_clearance_at[1]));
+               p->robots[m.min_obstacle_clearance_at[0]].name,
+               params_time(p, m.min_obstacle_clearance_at[1]));
     else
         printf("  clearance        no obstacles");
     if (isfinite(m.min_workspace_clearance))
@@ -399,7 +400,8 @@ static void print_summary(sim *s, const exchange_counters *loop)
     if (s->pt.replicated)
         printf("  exchange         allgather: every rank holds all %d robots\n", p->n_robots);
     else
-        printf("  exchange         neighbor: ghosts per rank min / avg / max %.0f / %.1f / %.0f (%ld in all)\n",
+        printf("  exchange         neighbor: ghosts per rank min / avg / max %.0f / %.1f / %.0f "
+               "(%ld in all)\n",
                ghosts[0], ghosts[1], ghosts[2], s->ghosts_total);
     printf("  bytes sent       per rank per step min / avg / max %.0f / %.1f / %.0f\n", bytes[0], bytes[1],
            bytes[2]);
@@ -408,7 +410,8 @@ static void print_summary(sim *s, const exchange_counters *loop)
     printf("  %-16s %s\n", integrator_name(s->integ), line);
     printf("  timers           %12s %10s %10s %10s   (seconds per rank)\n", "calls", "min", "avg", "max");
     for (int i = 0; i < TIMER_COUNT; ++i)
-        printf("    %-14s %12ld %10.4f %10.4f %10.4f\n", timer_names[i], calls_max[i], t[i][0], t[i][1], t[i][2]);
+        printf("    %-14s %12ld %10.4f %10.4f %10.4f\n", timer_names[i], calls_max[i], t[i][0], t[i][1],
+               t[i][2]);
     if (p->output_format == OUTPUT_TEXT)
         printf("  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg\n", p->output_dir,
                s->out.rows_written, p->output_dir);

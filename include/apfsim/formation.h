@@ -55,11 +55,12 @@ void formation_part_forces(const formation_part *part, const double *states, int
 /* formation_part_forces that also raises *max_error to the largest | |r_ij| - d_ij | over
  * the part's counted edges at these states, *at = the part index where it last rose (-1
  * if it did not): the run's formation metric, taken in the same pass. */
-void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local, double *force,
-                                   double *max_error, int *at);
+void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local,
+                                   double *force, double *max_error, int *at);
 
 /* The same metric alone (no forces). */
-void formation_part_track_errors(const formation_part *part, const double *states, double *max_error, int *at);
+void formation_part_track_errors(const formation_part *part, const double *states, double *max_error,
+                                 int *at);
 
 /* The derivative of formation_part_forces along a change dstates of the local states (same
  * layout): dforce = (d f / d states) dstates, exact (f is a polynomial in the states). For

@@ -82,7 +82,10 @@ static int run_open(run *r, const char *config, const char *const *overrides, in
     return 0;
 }
 
-static bool run_adaptive(const run *r) { return r->params.integrator == INTEGRATOR_ARKODE && r->params.arkode_adaptive; }
+static bool run_adaptive(const run *r)
+{
+    return r->params.integrator == INTEGRATOR_ARKODE && r->params.arkode_adaptive;
+}
 
 /* Advances to step n_to (in the integrator's intervals, as sim.c does; the states are
  * then shared). Returns 0, or -1 (on every rank) if ARKode failed. */
@@ -454,7 +457,8 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
     check(first == 5, "the first step makes one extra evaluation (%ld)", first);
     check(st.steps == steps, "ARKode took exactly the %ld fixed steps (%ld)", steps, st.steps);
     check(st.rhs_explicit == a.m.dyn.evaluations && st.rhs_explicit == 4 * steps + 1,
-          "ARKode's count %ld = the right-hand side's %ld = 4 steps + 1", st.rhs_explicit, a.m.dyn.evaluations);
+          "ARKode's count %ld = the right-hand side's %ld = 4 steps + 1", st.rhs_explicit,
+          a.m.dyn.evaluations);
     run_close(&a);
     run_close(&b);
     return check_report("test_arkode twin");

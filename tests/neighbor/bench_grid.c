@@ -39,8 +39,8 @@ static int print_plans(const apf_params *p, const char *list)
 {
     formation form;
     if (formation_init(&form, p) != 0) return 2;
-    printf("| P | robots per rank | ghosts per rank min / avg / max | neighbour ranks max | bytes sent per rank "
-           "per step, neighbor: avg / max | allgather |\n|---|---|---|---|---|---|\n");
+    printf("| P | robots per rank | ghosts per rank min / avg / max | neighbour ranks max | bytes sent per "
+           "rank per step, neighbor: avg / max | allgather |\n|---|---|---|---|---|---|\n");
     for (const char *at = list; *at;) {
         char *end;
         long size = strtol(at, &end, 10);
@@ -80,7 +80,8 @@ int main(int argc, char **argv)
         if (exchange_rank() == 0) fprintf(stderr, "usage: bench_grid ROWS COLS STEPS [KEY=VALUE ...]\n");
         goto done;
     }
-    long rows = strtol(argv[1], NULL, 10), cols = strtol(argv[2], NULL, 10), steps = strtol(argv[3], NULL, 10);
+    long rows = strtol(argv[1], NULL, 10), cols = strtol(argv[2], NULL, 10);
+    long steps = strtol(argv[3], NULL, 10);
     if (strcmp(argv[3], "--plan") == 0) steps = 1;
     if (rows < 1 || cols < 2 || steps < 1 || rows * cols > 100000000) {
         if (exchange_rank() == 0) fprintf(stderr, "bench_grid: bad ROWS COLS STEPS\n");
@@ -179,7 +180,8 @@ int main(int argc, char **argv)
     if (exchange_rank() == 0 && status == 0)
         printf("bench_grid: run %.3f s wall, %.3f s processor time (max over ranks): %.4g M robot-stages per "
                "wall second, %.4g M per processor second and rank\n",
-               wall, cpu_max, 4e-6 * (double)steps * n / wall, 4e-6 * (double)steps * n / cpu_max / exchange_size());
+               wall, cpu_max, 4e-6 * (double)steps * n / wall,
+               4e-6 * (double)steps * n / cpu_max / exchange_size());
     sim_destroy(&s);
 done:
     exchange_stop();

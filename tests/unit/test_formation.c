@@ -164,7 +164,8 @@ int main(void)
         int counts_ok = 1;
         for (int r = 0; r < size; ++r)
             if (pts[r].n_owned < N_ROBOTS / size || pts[r].n_owned > N_ROBOTS / size + 1) counts_ok = 0;
-        check(owned_total == N_ROBOTS && counts_ok, "%d ranks: every robot owned once, equal counts +-1", size);
+        check(owned_total == N_ROBOTS && counts_ok, "%d ranks: every robot owned once, equal counts +-1",
+              size);
         for (int r = 0; r < size; ++r)
             partition_destroy(&pts[r]);
     }

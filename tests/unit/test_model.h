@@ -42,8 +42,8 @@ static inline void test_model_close(test_model *m)
 /* Builds the model of params on every rank (replicated: Allgather, else ghosts), the
  * owned states at t_start, and with_integrator the integrator params chooses (which
  * shares the states; else they are shared here). Returns 0, or -1 (diag). */
-static inline int test_model_open(test_model *m, const apf_params *params, bool replicated, bool with_integrator,
-                                  diagnostics *diag)
+static inline int test_model_open(test_model *m, const apf_params *params, bool replicated,
+                                  bool with_integrator, diagnostics *diag)
 {
     memset(m, 0, sizeof *m);
     bool ok = potential_init(&m->pot, params) == 0 && formation_init(&m->form, params) == 0;
