@@ -8,6 +8,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "apfsim/energy.h"
 #include "apfsim/formation.h"
+#include "apfsim/partition.h"
 #include "apfsim/potential.h"
 #include "apfsim/rigidity.h"
 #include "apfsim/stability.h"
@@ -309,7 +310,10 @@ static void test_energy(void)
 
     /* dE/dt along m a = u - c v - f (formation.c's forces, potential.c's gradient) is -D */
     double f[6], ydot[12];
-    formation_forces(&form, states, 0, 3, f);
+    partition whole; /* one rank holding every robot: local index = robot index */
+    check(partition_build(&whole, &p, &form, 1, 0, true) == 0, "partition");
+    formation_part_forces(&whole.part, states, 3, f);
+    partition_destroy(&whole);
     for (int i = 0; i < 3; ++i) {
         double g[2];
         potential_gradient(&pot, states + 4 * i, g);
