@@ -17,6 +17,7 @@ option(APFSIM_BUILD_TESTS "Build the tests" ON)
 find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
+pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
 
@@ -31,13 +32,18 @@ endif()
 
 add_library(apfsim_core STATIC
   src/cli.c
-  src/config.c
+  src/cells.c
+  src/config_check.c
+  src/config_read.c
+  src/config_write.c
   src/diagnostics.c
   src/dynamics.c
   src/exchange.c
   src/formation.c
+  src/graph.c
   src/integrator_arkode.c
   src/integrator_rk4.c
+  src/layout.c
   src/output.c
   src/params.c
   src/potential.c
@@ -46,7 +52,7 @@ add_library(apfsim_core STATIC
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr apfsim_warnings)
 
 add_executable(apfsim src/main.c)

@@ -8,6 +8,7 @@ void params_destroy(apf_params *params)
 {
     free(params->obstacles);
     free(params->edges);
+    free(params->edge_names);
     free(params->robots);
     memset(params, 0, sizeof *params);
 }

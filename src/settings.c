@@ -1,5 +1,6 @@
 /* The settings table (see settings.h). The order of the table is the order of --help and
- * of the resolved configuration; keys of one group stay together. */
+ * of the resolved configuration; keys of one group stay together, and the keys of a list
+ * item or of a generator group follow the SCOPE_RUN keys. */
 #include "apfsim/settings.h"
 
 #include "apfsim/params.h"
@@ -10,104 +11,173 @@
 #define RUN(field) offsetof(apf_params, field)
 #define ROBOT(field) offsetof(apf_robot, field)
 #define DISC(field) offsetof(apf_disc, field)
-#define ANY -1.0e308
+#define LAYOUT(field) offsetof(apf_layout, field)
+#define GRAPH(field) offsetof(apf_graph, field)
 
 const setting_spec settings_table[] = {
-    {"simulation.t_start", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "0.0", ANY, false, NULL, RUN(t_start),
-     0, "start time"},
-    {"simulation.t_end", SETTING_FLOAT, SCOPE_RUN, SETTING_REQUIRED, NULL, ANY, false, NULL, RUN(t_end), 0,
-     "end time, > t_start"},
-    {"simulation.steps", SETTING_INT, SCOPE_RUN, SETTING_NO_DEFAULT, NULL, 1, false, NULL, RUN(steps), 0,
-     "number of fixed steps over [t_start, t_end] (give steps or dt)"},
-    {"simulation.dt", SETTING_FLOAT, SCOPE_RUN, SETTING_NO_DEFAULT, NULL, 0, true, NULL, RUN(dt), 0,
-     "fixed step; must divide t_end - t_start (give steps or dt)"},
-    {"simulation.integrator", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"rk4\"", ANY, false,
-     "rk4|arkode", RUN(integrator), 0, "hand-written classic RK4, or SUNDIALS ARKode"},
-    {"simulation.coupling", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"stage\"", ANY, false,
-     "stage|step", RUN(coupling), 0,
-     "stage: robots exchange states at every RK stage; step: the seed's forces held over a step"},
-    {"simulation.output_dir", SETTING_STRING, SCOPE_RUN, SETTING_OPTIONAL, "\"out\"", ANY, false, NULL,
-     RUN(output_dir), APF_PATH_MAX, "directory of the Robot<name>.dat files (-o overrides)"},
-    {"simulation.output_every", SETTING_INT, SCOPE_RUN, SETTING_OPTIONAL, "1", 1, false, NULL,
-     RUN(output_every), 0, "write a row every this many steps (t_start and t_end always)"},
-    {"simulation.output_format", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"text\"", ANY, false,
-     "text|none", RUN(output_format), 0,
-     "text: Robot<name>.dat per robot; none: only run.cfg and the summary (benchmarks)"},
-    {"simulation.exchange", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"auto\"", ANY, false,
-     "auto|allgather|neighbor", RUN(exchange), 0,
-     "allgather: every rank gets every state; neighbor: ghosts of the robots its edges reach; auto: the "
+    {.key = "simulation.t_start", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
+     .min = SETTING_NO_MIN, .offset = RUN(t_start), .meaning = "start time"},
+    {.key = "simulation.t_end", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = RUN(t_end), .meaning = "end time, > t_start"},
+    {.key = "simulation.steps", .type = SETTING_INT, .scope = SCOPE_RUN, .need = SETTING_NO_DEFAULT, .min = 1,
+     .offset = RUN(steps), .exclusive_with = "simulation.dt", .meaning = "number of fixed steps over [t_start, t_end] (give steps or dt)"},
+    {.key = "simulation.dt", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_NO_DEFAULT, .min = 0,
+     .min_exclusive = true, .offset = RUN(dt), .exclusive_with = "simulation.steps",
+     .meaning = "fixed step; must divide t_end - t_start (give steps or dt)"},
+    {.key = "simulation.integrator", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"rk4\"",
+     .min = SETTING_NO_MIN, .choices = "rk4|arkode", .offset = RUN(integrator),
+     .meaning = "hand-written classic RK4, or SUNDIALS ARKode"},
+    {.key = "simulation.coupling", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"stage\"",
+     .min = SETTING_NO_MIN, .choices = "stage|step", .offset = RUN(coupling),
+     .meaning = "stage: robots exchange states at every RK stage; step: the seed's forces held over a step"},
+    {.key = "simulation.output_dir", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"out\"",
+     .min = SETTING_NO_MIN, .offset = RUN(output_dir), .size = APF_PATH_MAX,
+     .meaning = "directory of the Robot<name>.dat files (-o overrides)"},
+    {.key = "simulation.output_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "1", .min = 1,
+     .offset = RUN(output_every), .meaning = "write a row every this many steps (t_start and t_end always)"},
+    {.key = "simulation.output_format", .type = SETTING_CHOICE, .scope = SCOPE_RUN,
+     .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none", .offset = RUN(output_format),
+     .meaning = "text: Robot<name>.dat per robot; none: only run.cfg and the summary (benchmarks)"},
+    {.key = "simulation.exchange", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"auto\"",
+     .min = SETTING_NO_MIN, .choices = "auto|allgather|neighbor", .offset = RUN(exchange),
+     .meaning = "allgather: every rank gets every state; neighbor: ghosts of the robots its edges reach; auto: the "
      "cheaper"},
-    {"simulation.stability", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"warn\"", ANY, false,
-     "warn|refuse|ignore", RUN(stability), 0,
-     "a step above the estimated stability limit: warn before the first step, refuse to run, or ignore"},
+    {.key = "simulation.stability", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"warn\"",
+     .min = SETTING_NO_MIN, .choices = "warn|refuse|ignore", .offset = RUN(stability),
+     .meaning = "a step above the estimated stability limit: warn before the first step, refuse to run, or ignore"},
+    {.key = "potential.type", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .choices = "quadratic|navigation", .offset = RUN(potential_type),
+     .meaning = "quadratic: |q - target|^2 / 2; navigation: Koditschek-Rimon function"},
+    {.key = "potential.target", .type = SETTING_VEC2, .scope = SCOPE_RUN, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = RUN(target), .meaning = "target position q_T"},
+    {.key = "potential.kappa", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "2.0", .min = 0,
+     .min_exclusive = true, .offset = RUN(kappa), .meaning = "navigation function exponent"},
+    {.key = "potential.workspace.center", .type = SETTING_VEC2, .scope = SCOPE_RUN,
+     .default_value = "[0.0, 0.0]", .min = SETTING_NO_MIN, .offset = RUN(workspace.center), .optional_group = true, .presence_offset = RUN(has_workspace),
+     .meaning = "workspace disc center (navigation)"},
+    {.key = "potential.workspace.radius", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = 0, .min_exclusive = true, .offset = RUN(workspace.radius), .optional_group = true, .presence_offset = RUN(has_workspace),
+     .meaning = "workspace disc radius; no workspace group: unbounded"},
+    {.key = "potential.obstacles", .type = SETTING_LIST, .scope = SCOPE_RUN, .default_value = "()",
+     .min = SETTING_NO_MIN, .offset = RUN(obstacles), .item_scope = SCOPE_OBSTACLE,
+     .item_size = sizeof(apf_disc), .count_offset = RUN(n_obstacles),
+     .meaning = "obstacle discs ( { center = [x, y]; radius = r; }, ... )"},
+    {.key = "potential.gradient", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"analytic\"",
+     .min = SETTING_NO_MIN, .choices = "analytic|central|probe", .offset = RUN(gradient),
+     .meaning = "how grad phi is found: exact, central differences, or the seed's direction probe"},
+    {.key = "potential.central.step", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0e-6",
+     .min = 0, .min_exclusive = true, .offset = RUN(central_step), .meaning = "central differences: step"},
+    {.key = "potential.probe.radius", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.1",
+     .min = 0, .min_exclusive = true, .offset = RUN(probe_radius),
+     .meaning = "probe: radius delta of the probe circle"},
+    {.key = "potential.probe.directions", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "360",
+     .min = 1, .offset = RUN(probe_directions),
+     .meaning = "probe: number of directions D, at angles 2 pi m / D"},
+    {.key = "control.law", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"gradient\"",
+     .min = SETTING_NO_MIN, .choices = "gradient|normalized", .offset = RUN(law),
+     .meaning = "u = -gain grad phi, or u = -gain grad phi / |grad phi| (the seed's)"},
+    {.key = "control.gain", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0", .min = 0,
+     .offset = RUN(gain), .meaning = "k_f"},
+    {.key = "control.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
+     .offset = RUN(damping), .meaning = "c: viscous friction -c v on each robot"},
+    {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
+     .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},
+    {.key = "formation.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
+     .offset = RUN(formation_damping), .meaning = "k_d of the penalty 2 (r . dv) r"},
+    {.key = "formation.edges", .type = SETTING_EDGES, .scope = SCOPE_RUN, .default_value = "\"complete\"",
+     .min = SETTING_NO_MIN, .offset = RUN(edges), .word = "complete", .group_scope = SCOPE_GRAPH,
+     .group_offset = RUN(graph),
+     .meaning = "\"complete\", a list of robot name pairs ( [\"A\", \"B\"], ... ), or a generator "
+                "{ type = \"radius\" | \"nearest\" | \"delaunay\"; ... }"},
+    {.key = "formation.rest_length", .type = SETTING_LENGTH, .scope = SCOPE_RUN, .default_value = "\"initial\"",
+     .min = 0, .min_exclusive = true, .offset = RUN(rest_length), .word = "initial",
+     .flag_offset = RUN(rest_initial), .meaning = "d of every edge, or \"initial\": each edge's initial length"},
 
-    {"potential.type", SETTING_CHOICE, SCOPE_RUN, SETTING_REQUIRED, NULL, ANY, false, "quadratic|navigation",
-     RUN(potential_type), 0, "quadratic: |q - target|^2 / 2; navigation: Koditschek-Rimon function"},
-    {"potential.target", SETTING_VEC2, SCOPE_RUN, SETTING_OPTIONAL, "[0.0, 0.0]", ANY, false, NULL,
-     RUN(target), 0, "target position q_T"},
-    {"potential.kappa", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "2.0", 0, true, NULL, RUN(kappa), 0,
-     "navigation function exponent"},
-    {"potential.workspace.center", SETTING_VEC2, SCOPE_RUN, SETTING_OPTIONAL, "[0.0, 0.0]", ANY, false, NULL,
-     RUN(workspace.center), 0, "workspace disc center (navigation)"},
-    {"potential.workspace.radius", SETTING_FLOAT, SCOPE_RUN, SETTING_REQUIRED, NULL, 0, true, NULL,
-     RUN(workspace.radius), 0, "workspace disc radius; no workspace group: unbounded"},
-    {"potential.obstacles", SETTING_GROUP_LIST, SCOPE_RUN, SETTING_OPTIONAL, "()", ANY, false, NULL,
-     RUN(obstacles), 0, "obstacle discs ( { center = [x, y]; radius = r; }, ... )"},
-    {"potential.gradient", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"analytic\"", ANY, false,
-     "analytic|central|probe", RUN(gradient), 0,
-     "how grad phi is found: exact, central differences, or the seed's direction probe"},
-    {"potential.central.step", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "1.0e-6", 0, true, NULL,
-     RUN(central_step), 0, "central differences: step"},
-    {"potential.probe.radius", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "0.1", 0, true, NULL,
-     RUN(probe_radius), 0, "probe: radius delta of the probe circle"},
-    {"potential.probe.directions", SETTING_INT, SCOPE_RUN, SETTING_OPTIONAL, "360", 1, false, NULL,
-     RUN(probe_directions), 0, "probe: number of directions D, at angles 2 pi m / D"},
+    {.key = "robots", .type = SETTING_LIST, .scope = SCOPE_RUN, .need = SETTING_REQUIRED, .min = SETTING_NO_MIN,
+     .offset = RUN(robots), .item_scope = SCOPE_ROBOT, .item_size = sizeof(apf_robot),
+     .count_offset = RUN(n_robots), .item_has_line = true, .item_line_offset = ROBOT(line),
+     .group_scope = SCOPE_LAYOUT, .group_offset = RUN(layout),
+     .meaning = "the robots: a list ( { name; position; velocity; mass; }, ... ), at least one, or a generator "
+                "{ layout = \"grid\" | \"polygon\" | \"random\" | \"file\"; ... }"},
 
-    {"control.law", SETTING_CHOICE, SCOPE_RUN, SETTING_OPTIONAL, "\"gradient\"", ANY, false,
-     "gradient|normalized", RUN(law), 0,
-     "u = -gain grad phi, or u = -gain grad phi / |grad phi| (the seed's)"},
-    {"control.gain", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "1.0", 0, false, NULL, RUN(gain), 0, "k_f"},
-    {"control.damping", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "0.0", 0, false, NULL, RUN(damping), 0,
-     "c: viscous friction -c v on each robot"},
-
-    {"formation.stiffness", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "0.0", 0, false, NULL, RUN(stiffness),
-     0, "k_s of the penalty (|r|^2 - d^2) r"},
-    {"formation.damping", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "0.0", 0, false, NULL,
-     RUN(formation_damping), 0, "k_d of the penalty 2 (r . dv) r"},
-    {"formation.edges", SETTING_EDGES, SCOPE_RUN, SETTING_OPTIONAL, "\"complete\"", ANY, false, NULL,
-     RUN(edges), 0, "\"complete\" or a list of robot name pairs ( [\"A\", \"B\"], ... )"},
-    {"formation.rest_length", SETTING_LENGTH, SCOPE_RUN, SETTING_OPTIONAL, "\"initial\"", 0, true, NULL,
-     RUN(rest_length), 0, "d of every edge, or \"initial\": each edge's initial length"},
-
-    {"robots", SETTING_GROUP_LIST, SCOPE_RUN, SETTING_REQUIRED, NULL, ANY, false, NULL, RUN(robots), 0,
-     "the robots ( { name; position; velocity; mass; }, ... ), at least one"},
-
-    {"arkode.method", SETTING_STRING, SCOPE_RUN, SETTING_OPTIONAL, "\"rk4\"", ANY, false, NULL,
-     RUN(arkode_method), APF_NAME_MAX,
-     "\"rk4\" or a SUNDIALS ERK table name, e.g. \"ARKODE_DORMAND_PRINCE_7_4_5\""},
-    {"arkode.adaptive", SETTING_BOOL, SCOPE_RUN, SETTING_OPTIONAL, "false", ANY, false, NULL,
-     RUN(arkode_adaptive), 0, "error-controlled steps (needs a table with an embedding)"},
-    {"arkode.rtol", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "1.0e-8", 0, true, NULL, RUN(arkode_rtol), 0,
-     "relative tolerance (adaptive)"},
-    {"arkode.atol", SETTING_FLOAT, SCOPE_RUN, SETTING_OPTIONAL, "1.0e-10", 0, true, NULL, RUN(arkode_atol), 0,
-     "absolute tolerance (adaptive)"},
-    {"arkode.max_steps", SETTING_INT, SCOPE_RUN, SETTING_OPTIONAL, "100000", 1, false, NULL,
-     RUN(arkode_max_steps), 0, "most internal steps per output interval"},
-    {"arkode.imex", SETTING_BOOL, SCOPE_RUN, SETTING_OPTIONAL, "false", ANY, false, NULL, RUN(arkode_imex), 0,
-     "ARKStep IMEX: formation forces implicit, the rest explicit"},
-
-    {"name", SETTING_STRING, SCOPE_ROBOT, SETTING_REQUIRED, NULL, ANY, false, NULL, ROBOT(name), APF_NAME_MAX,
-     "unique name (letters, digits, _ - .); output file Robot<name>.dat"},
-    {"position", SETTING_VEC2, SCOPE_ROBOT, SETTING_REQUIRED, NULL, ANY, false, NULL, ROBOT(position), 0,
-     "position at t_start"},
-    {"velocity", SETTING_VEC2, SCOPE_ROBOT, SETTING_OPTIONAL, "[0.0, 0.0]", ANY, false, NULL, ROBOT(velocity),
-     0, "velocity at t_start"},
-    {"mass", SETTING_FLOAT, SCOPE_ROBOT, SETTING_OPTIONAL, "1.0", 0, true, NULL, ROBOT(mass), 0, "mass"},
-
-    {"center", SETTING_VEC2, SCOPE_OBSTACLE, SETTING_REQUIRED, NULL, ANY, false, NULL, DISC(center), 0,
-     "obstacle center"},
-    {"radius", SETTING_FLOAT, SCOPE_OBSTACLE, SETTING_REQUIRED, NULL, 0, true, NULL, DISC(radius), 0,
-     "obstacle radius"},
+    {.key = "arkode.method", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"rk4\"",
+     .min = SETTING_NO_MIN, .offset = RUN(arkode_method), .size = APF_NAME_MAX,
+     .meaning = "\"rk4\" or a SUNDIALS ERK table name, e.g. \"ARKODE_DORMAND_PRINCE_7_4_5\""},
+    {.key = "arkode.adaptive", .type = SETTING_BOOL, .scope = SCOPE_RUN, .default_value = "false",
+     .min = SETTING_NO_MIN, .offset = RUN(arkode_adaptive),
+     .meaning = "error-controlled steps (needs a table with an embedding)"},
+    {.key = "arkode.rtol", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0e-8", .min = 0,
+     .min_exclusive = true, .offset = RUN(arkode_rtol), .meaning = "relative tolerance (adaptive)"},
+    {.key = "arkode.atol", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0e-10", .min = 0,
+     .min_exclusive = true, .offset = RUN(arkode_atol), .meaning = "absolute tolerance (adaptive)"},
+    {.key = "arkode.max_steps", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "100000", .min = 1,
+     .offset = RUN(arkode_max_steps), .meaning = "most internal steps per output interval"},
+    {.key = "arkode.imex", .type = SETTING_BOOL, .scope = SCOPE_RUN, .default_value = "false",
+     .min = SETTING_NO_MIN, .offset = RUN(arkode_imex),
+     .meaning = "ARKStep IMEX: formation forces implicit, the rest explicit"},
+    {.key = "name", .type = SETTING_STRING, .scope = SCOPE_ROBOT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = ROBOT(name), .size = APF_NAME_MAX,
+     .meaning = "unique name (letters, digits, _ - .); output file Robot<name>.dat"},
+    {.key = "position", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = ROBOT(position), .meaning = "position at t_start"},
+    {.key = "velocity", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = ROBOT(velocity), .meaning = "velocity at t_start"},
+    {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "1.0", .min = 0,
+     .min_exclusive = true, .offset = ROBOT(mass), .meaning = "mass"},
+    {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = DISC(center), .meaning = "obstacle center"},
+    {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = DISC(radius), .meaning = "obstacle radius"},
+    {.key = "layout", .type = SETTING_CHOICE, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .choices = "grid|polygon|random|file", .offset = LAYOUT(kind), .selector = true,
+     .meaning = "how the robots are made"},
+    {.key = "rows", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(rows), .applies = "grid",
+     .meaning = "grid: number of rows; robot k = row * cols + col, named r<k>"},
+    {.key = "cols", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(cols), .applies = "grid", .meaning = "grid: number of columns"},
+    {.key = "spacing", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(spacing), .applies = "grid",
+     .meaning = "grid: robot (row, col) at origin + (col, row) * spacing"},
+    {.key = "origin", .type = SETTING_VEC2, .scope = SCOPE_LAYOUT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(origin), .applies = "grid",
+     .meaning = "grid: position of robot r0"},
+    {.key = "count", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(count), .applies = "polygon|random",
+     .meaning = "polygon, random: number of robots, named r0, r1, ..."},
+    {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(radius), .applies = "polygon|random",
+     .meaning = "polygon: circumradius; random: radius of the disc"},
+    {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_LAYOUT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(center), .applies = "polygon|random",
+     .meaning = "polygon, random: center of the circle or disc"},
+    {.key = "angle", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(angle), .applies = "polygon",
+     .meaning = "polygon: vertex k at angle + 2 pi k / count (radians)"},
+    {.key = "min_separation", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0", .min = 0,
+     .offset = LAYOUT(min_separation), .applies = "random",
+     .meaning = "random: candidates closer than this to a placed robot are rejected"},
+    {.key = "seed", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .default_value = "1", .min = 0,
+     .offset = LAYOUT(seed), .applies = "random",
+     .meaning = "random: seed of the xoshiro256** generator (same robots on every machine)"},
+    {.key = "path", .type = SETTING_STRING, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = LAYOUT(path), .size = APF_PATH_MAX, .applies = "file",
+     .meaning = "file: CSV with a header name,x,y[,vx,vy,mass], relative to the config file"},
+    {.key = "velocity", .type = SETTING_VEC2, .scope = SCOPE_LAYOUT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(velocity),
+     .meaning = "initial velocity of every robot (file: unless a vx, vy column)"},
+    {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "1.0", .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(mass),
+     .meaning = "mass of every robot (file: unless a mass column)"},
+    {.key = "type", .type = SETTING_CHOICE, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .choices = "radius|nearest|delaunay", .offset = GRAPH(kind), .selector = true,
+     .meaning = "how the edges are made from the initial positions, in sorted (i, j) order"},
+    {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = GRAPH(radius), .applies = "radius",
+     .meaning = "radius: an edge between every two robots closer than this"},
+    {.key = "k", .type = SETTING_INT, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = GRAPH(k), .applies = "nearest",
+     .meaning = "nearest: edges to each robot's k nearest (ties: lower index), made symmetric"},
 };
 
 const size_t settings_count = sizeof settings_table / sizeof settings_table[0];
@@ -118,6 +188,35 @@ const setting_spec *settings_find(const char *key, setting_scope scope)
         if (settings_table[i].scope == scope && strcmp(settings_table[i].key, key) == 0)
             return &settings_table[i];
     return NULL;
+}
+
+size_t settings_index(const setting_spec *spec) { return (size_t)(spec - settings_table); }
+
+const setting_spec *settings_owner(setting_scope scope)
+{
+    if (scope == SCOPE_RUN) return NULL;
+    for (size_t i = 0; i < settings_count; ++i) {
+        const setting_spec *spec = &settings_table[i];
+        if (spec->scope == SCOPE_RUN && (spec->item_scope == scope || spec->group_scope == scope)) return spec;
+    }
+    return NULL;
+}
+
+const setting_spec *settings_selector(setting_scope scope)
+{
+    for (size_t i = 0; i < settings_count; ++i)
+        if (settings_table[i].scope == scope && settings_table[i].selector) return &settings_table[i];
+    return NULL;
+}
+
+bool settings_applies(const setting_spec *spec, int kind)
+{
+    if (!spec->applies) return true;
+    const setting_spec *selector = settings_selector(spec->scope);
+    char name[64];
+    if (!selector) return true;
+    return settings_choice_index(spec->applies, settings_choice_name(selector->choices, kind, name, sizeof name)) >=
+           0;
 }
 
 bool settings_is_group(const char *key, setting_scope scope)
@@ -168,8 +267,11 @@ const char *settings_choice_name_of(const char *key, int index, char *buffer, si
 
 void settings_describe(const setting_spec *spec, char *buffer, size_t size)
 {
-    char bound[64] = "";
-    if (spec->min > ANY) snprintf(bound, sizeof bound, " %s %g", spec->min_exclusive ? ">" : ">=", spec->min);
+    char bound[96] = "";
+    if (spec->min > SETTING_NO_MIN && spec->max > 0)
+        snprintf(bound, sizeof bound, " %s %g and <= %g", spec->min_exclusive ? ">" : ">=", spec->min, spec->max);
+    else if (spec->min > SETTING_NO_MIN)
+        snprintf(bound, sizeof bound, " %s %g", spec->min_exclusive ? ">" : ">=", spec->min);
     switch (spec->type) {
     case SETTING_FLOAT:
         snprintf(buffer, size, "a number%s", bound);
@@ -198,13 +300,18 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
         snprintf(buffer, size, "a pair of numbers [x, y]");
         break;
     case SETTING_LENGTH:
-        snprintf(buffer, size, "a number > 0 or \"initial\"");
+        snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);
         break;
     case SETTING_EDGES:
-        snprintf(buffer, size, "\"complete\" or a list of robot name pairs ( [\"A\", \"B\"], ... )");
+        snprintf(buffer, size, "\"%s\", a list of robot name pairs ( [\"A\", \"B\"], ... ) or a group { ... }",
+                 spec->word);
         break;
-    case SETTING_GROUP_LIST:
-        snprintf(buffer, size, "a list of groups ( { ... }, ... )");
+    case SETTING_LIST:
+        snprintf(buffer, size, "a list of groups ( { ... }, ... )%s",
+                 spec->group_scope != SCOPE_RUN ? " or a group { ... }" : "");
+        break;
+    case SETTING_TYPE_COUNT:
+        buffer[0] = '\0';
         break;
     }
 }

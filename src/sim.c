@@ -92,7 +92,10 @@ int sim_init(sim *s, const cli_options *options)
     if (agree(s, status == 0, &diag)) goto fail;
 
     if (options->check) {
-        if (s->rank == 0) config_write_resolved(stdout, &s->params);
+        if (s->rank == 0) {
+            config_write_resolved(stdout, &s->params);
+            config_print_notes(stdout, &s->params);
+        }
         diagnostics_destroy(&diag);
         return -1;
     }
@@ -109,6 +112,8 @@ int sim_init(sim *s, const cli_options *options)
 
     status = output_open(&s->out, &s->params, exchange_first(s->ex), exchange_count(s->ex), &diag);
     if (status == 0 && s->rank == 0) status = output_write_config(&s->params, &diag);
+    if (status == 0 && s->rank == 0 && s->params.output_format == OUTPUT_TEXT)
+        status = config_write_robots_edges(&s->params, &diag);
     s->built = 7;
     if (agree(s, status == 0, &diag)) goto fail;
 

@@ -8,6 +8,11 @@
 
 enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 
+/* Sizes apfsim refuses beyond (counts stay in int, their products in 64 bits). */
+#define APF_ROBOTS_MAX 100000000L          /* 10^8 robots */
+#define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
+#define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
+
 typedef enum { INTEGRATOR_RK4, INTEGRATOR_ARKODE } integrator_kind;
 typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;
 typedef enum { POTENTIAL_QUADRATIC, POTENTIAL_NAVIGATION } potential_kind;
@@ -16,6 +21,48 @@ typedef enum { LAW_GRADIENT, LAW_NORMALIZED } law_kind;
 typedef enum { OUTPUT_TEXT, OUTPUT_NONE } output_format_kind;
 typedef enum { EXCHANGE_AUTO, EXCHANGE_ALLGATHER, EXCHANGE_NEIGHBOR } exchange_kind;
 typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_kind;
+typedef enum { LAYOUT_GRID, LAYOUT_POLYGON, LAYOUT_RANDOM, LAYOUT_FILE } layout_kind;
+typedef enum { GRAPH_RADIUS, GRAPH_NEAREST, GRAPH_DELAUNAY } graph_kind;
+typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
+
+/* The head of a group a setting may take instead of a list (robots = { layout = ...; },
+ * formation.edges = { type = ...; }): whether it was given, and where. */
+typedef struct apf_group_head {
+    bool given; /* the setting was given as this group */
+    int line;   /* its line in the config file */
+} apf_group_head;
+
+/* robots = { layout = ...; }: the generator of the robots (layout.c). */
+typedef struct apf_layout {
+    apf_group_head head;
+    int kind;                /* layout_kind */
+    long rows, cols;         /* grid */
+    double spacing;          /* grid: distance of neighbouring rows and columns */
+    double origin[2];        /* grid: robot r0 */
+    long count;              /* polygon, random: number of robots */
+    double radius;           /* polygon: circumradius; random: disc radius */
+    double center[2];        /* polygon, random */
+    double angle;            /* polygon: angle of vertex 0, radians */
+    double min_separation;   /* random: least distance between two robots */
+    long seed;               /* random: seed of the generator (xoshiro256**) */
+    char path[APF_PATH_MAX]; /* file: CSV, relative to the config file */
+    double velocity[2];      /* every robot's initial velocity (file: unless a column) */
+    double mass;             /* every robot's mass (file: unless a column) */
+} apf_layout;
+
+/* formation.edges = { type = ...; }: the generator of the edges (graph.c). */
+typedef struct apf_graph {
+    apf_group_head head;
+    int kind;      /* graph_kind */
+    double radius; /* radius: pairs closer than this at t_start */
+    long k;        /* nearest: each robot's k nearest */
+} apf_graph;
+
+/* formation.edges given as name pairs, resolved to indices once the robots are known. */
+typedef struct apf_edge_names {
+    char a[APF_NAME_MAX], b[APF_NAME_MAX];
+    int line;
+} apf_edge_names;
 
 /* A disc: an obstacle, or the workspace. */
 typedef struct apf_disc {
@@ -67,15 +114,23 @@ typedef struct apf_params {
     /* formation */
     double stiffness;         /* k_s */
     double formation_damping; /* k_d */
-    bool edges_complete;      /* "complete": every pair i < j */
+    int edges_kind;           /* edges_kind: "complete", a list of names, or a generator */
+    bool edges_complete;      /* edges_kind == EDGES_COMPLETE: every pair i < j */
+    apf_graph graph;          /* edges_kind == EDGES_GENERATED */
+    int n_edge_names;
+    apf_edge_names *edge_names; /* EDGES_LIST as read; owned, freed once resolved */
+    int edges_line;             /* line of formation.edges, for messages */
     int n_edges;
-    int (*edges)[2];    /* n_edges robot index pairs, owned */
+    int (*edges)[2];    /* n_edges robot index pairs, owned; generated and complete graphs
+                           in sorted (i, j), i < j, order, lists in the order given */
     bool rest_initial;  /* rest lengths = initial edge lengths */
     double rest_length; /* otherwise, one rest length for every edge */
 
     /* robots */
+    apf_layout layout; /* robots given as a generator group (layout.head.given) */
+    int robots_line;   /* line of robots, for messages */
     int n_robots;
-    apf_robot *robots; /* n_robots, owned */
+    apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order */
 
     /* arkode (simulation.integrator = "arkode") */
     char arkode_method[APF_NAME_MAX];

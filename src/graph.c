@@ -1,0 +1,449 @@
+/* Generated formation graphs (see graph.h).
+ *
+ * Delaunay and degenerate points: Qhull ("d Qbb Qc Qz Q12", no 'Qt', no joggle 'QJ', so
+ * nothing random) merges the triangles of co-circular points into one convex facet (a
+ * grid's unit squares, a polygon's whole circle). apfsim triangulates each such facet
+ * itself, as a fan from its lowest-index robot: on a grid, square (row, col) gets the
+ * diagonal from robot row * cols + col (lower left) to (row + 1) * cols + col + 1 (upper
+ * right). The result depends on the positions and the robot order only. Collinear point
+ * sets (a 1-row grid) have no triangles: their Delaunay graph is the path through the
+ * points in order along the line. Robots at (nearly) the same position are refused. */
+#define _POSIX_C_SOURCE 200809L
+#include "apfsim/graph.h"
+
+#include "cells.h"
+#include "config_internal.h"
+
+#include <libqhull_r/qhull_ra.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------------------------ */
+/* Edge lists                                                                            */
+/* ------------------------------------------------------------------------------------ */
+
+static int edges_add(graph_edges *out, int i, int j)
+{
+    if (out->count == out->capacity) {
+        size_t capacity = out->capacity ? 2 * out->capacity : 1024;
+        void *grown = realloc(out->pairs, capacity * sizeof *out->pairs);
+        if (!grown) return -1;
+        out->pairs = grown;
+        out->capacity = capacity;
+    }
+    out->pairs[out->count][0] = i < j ? i : j;
+    out->pairs[out->count][1] = i < j ? j : i;
+    ++out->count;
+    return 0;
+}
+
+static int compare_pairs(const void *a, const void *b)
+{
+    const int *x = a, *y = b;
+    if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+    return (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* Sorts and removes repeats. */
+static void edges_finish(graph_edges *out)
+{
+    if (out->count == 0) return;
+    qsort(out->pairs, out->count, sizeof *out->pairs, compare_pairs);
+    size_t kept = 1;
+    for (size_t e = 1; e < out->count; ++e)
+        if (out->pairs[e][0] != out->pairs[kept - 1][0] || out->pairs[e][1] != out->pairs[kept - 1][1]) {
+            out->pairs[kept][0] = out->pairs[e][0];
+            out->pairs[kept][1] = out->pairs[e][1];
+            ++kept;
+        }
+    out->count = kept;
+}
+
+static int compare_ints(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
+static void bounding_box(const double *xy, int n, double box[4])
+{
+    box[0] = box[2] = xy[0];
+    box[1] = box[3] = xy[1];
+    for (int i = 1; i < n; ++i) {
+        box[0] = fmin(box[0], xy[2 * i]);
+        box[1] = fmin(box[1], xy[2 * i + 1]);
+        box[2] = fmax(box[2], xy[2 * i]);
+        box[3] = fmax(box[3], xy[2 * i + 1]);
+    }
+}
+
+static int fill_cells(cells *c, const double *xy, int n, double size)
+{
+    double box[4];
+    bounding_box(xy, n, box);
+    if (cells_init(c, n, box[0], box[1], size) != 0) return -1;
+    for (int i = 0; i < n; ++i)
+        cells_insert(c, i, xy + 2 * i);
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* radius: every pair with |q_i - q_j|^2 < r^2, from cells of side r                     */
+/* ------------------------------------------------------------------------------------ */
+
+int graph_radius(const double *xy, int n, double radius, graph_edges *out, char *error, size_t size)
+{
+    cells c = {0};
+    int *near = NULL;
+    size_t near_capacity = 0;
+    int status = -1;
+    if (fill_cells(&c, xy, n, radius) != 0) goto memory;
+    const double r2 = radius * radius;
+    for (int i = 0; i < n; ++i) {
+        size_t found = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                int cx = c.cx[i] + dx, cy = c.cy[i] + dy;
+                for (int j = cells_first(&c, cx, cy); j >= 0; j = cells_next(&c, j)) {
+                    if (j <= i || !cells_in(&c, j, cx, cy)) continue;
+                    double ex = xy[2 * i] - xy[2 * j], ey = xy[2 * i + 1] - xy[2 * j + 1];
+                    if (ex * ex + ey * ey >= r2) continue;
+                    if (found == near_capacity) {
+                        size_t capacity = near_capacity ? 2 * near_capacity : 64;
+                        int *grown = realloc(near, capacity * sizeof *near);
+                        if (!grown) goto memory;
+                        near = grown;
+                        near_capacity = capacity;
+                    }
+                    near[found++] = j;
+                }
+            }
+        qsort(near, found, sizeof *near, compare_ints);
+        if (out->count + found > (size_t)APF_EDGES_MAX) {
+            snprintf(error, size, "radius %g gives more than %ld edges (robot %d already has %zu): expected a "
+                                  "smaller radius",
+                     radius, APF_EDGES_MAX, i, found);
+            goto done;
+        }
+        for (size_t f = 0; f < found; ++f)
+            if (edges_add(out, i, near[f]) != 0) goto memory;
+    }
+    status = 0;
+    goto done;
+memory:
+    snprintf(error, size, "out of memory");
+done:
+    free(near);
+    cells_destroy(&c);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* nearest: each robot's k nearest by (|q_i - q_j|^2, j), searched ring by ring of cells */
+/* ------------------------------------------------------------------------------------ */
+
+typedef struct candidate {
+    double d2;
+    int j;
+} candidate;
+
+static bool closer(double d2, int j, const candidate *c) { return d2 < c->d2 || (d2 == c->d2 && j < c->j); }
+
+int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size)
+{
+    double box[4];
+    bounding_box(xy, n, box);
+    double width = box[2] - box[0], height = box[3] - box[1], extent = fmax(width, height);
+    /* about k + 1 robots per cell for points spread over the box (or along a line) */
+    double side = fmax(sqrt(width * height * (k + 1) / n), extent * (k + 1) / n);
+    if (!(side > 0)) side = 1;
+    int rings = (int)fmin(ceil(extent / side) + 2, 1073741824.0);
+    cells c = {0};
+    candidate *best = malloc((size_t)k * sizeof *best);
+    if (!best || fill_cells(&c, xy, n, side) != 0) {
+        free(best);
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    int status = 0;
+    for (int i = 0; i < n && status == 0; ++i) {
+        int found = 0;
+        for (int ring = 0; ring <= rings; ++ring) {
+            /* the cells at Chebyshev distance ring from robot i's cell */
+            for (int dy = -ring; dy <= ring; ++dy)
+                for (int dx = -ring; dx <= ring; dx += (dy == -ring || dy == ring || ring == 0) ? 1 : 2 * ring) {
+                    int cx = c.cx[i] + dx, cy = c.cy[i] + dy;
+                    for (int j = cells_first(&c, cx, cy); j >= 0; j = cells_next(&c, j)) {
+                        if (j == i || !cells_in(&c, j, cx, cy)) continue;
+                        double ex = xy[2 * i] - xy[2 * j], ey = xy[2 * i + 1] - xy[2 * j + 1];
+                        double d2 = ex * ex + ey * ey;
+                        if (found == k && !closer(d2, j, &best[k - 1])) continue;
+                        int slot = found < k ? found++ : k - 1;
+                        while (slot > 0 && closer(d2, j, &best[slot - 1])) {
+                            best[slot] = best[slot - 1];
+                            --slot;
+                        }
+                        best[slot] = (candidate){d2, j};
+                    }
+                }
+            /* robots not seen yet lie in rings > ring: at least ring * side away */
+            double reach = ring * side;
+            if (found == k && best[k - 1].d2 < reach * reach) break;
+        }
+        for (int f = 0; f < found; ++f)
+            if (edges_add(out, i, best[f].j) != 0) {
+                snprintf(error, size, "out of memory");
+                status = -1;
+                break;
+            }
+    }
+    free(best);
+    cells_destroy(&c);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* delaunay                                                                              */
+/* ------------------------------------------------------------------------------------ */
+
+typedef struct angle_of {
+    double angle;
+    int point;
+} angle_of;
+
+static int compare_angles(const void *a, const void *b)
+{
+    const angle_of *x = a, *y = b;
+    if (x->angle != y->angle) return x->angle < y->angle ? -1 : 1;
+    return (x->point > y->point) - (x->point < y->point);
+}
+
+/* The path through collinear points, in order along their line. */
+static int collinear_path(const double *xy, int n, const double direction[2], graph_edges *out)
+{
+    angle_of *order = malloc((size_t)n * sizeof *order);
+    if (!order) return -1;
+    for (int i = 0; i < n; ++i)
+        order[i] = (angle_of){(xy[2 * i] - xy[0]) * direction[0] + (xy[2 * i + 1] - xy[1]) * direction[1], i};
+    qsort(order, (size_t)n, sizeof *order, compare_angles);
+    int status = 0;
+    for (int i = 1; i < n && status == 0; ++i)
+        status = edges_add(out, order[i - 1].point, order[i].point);
+    free(order);
+    return status;
+}
+
+/* A direction along which all points lie (within rounding), or false if they span the plane. */
+static bool all_collinear(const double *xy, int n, double direction[2])
+{
+    double box[4];
+    bounding_box(xy, n, box);
+    double extent = fmax(box[2] - box[0], box[3] - box[1]);
+    int far = 0;
+    double far_d2 = 0;
+    for (int i = 1; i < n; ++i) {
+        double ex = xy[2 * i] - xy[0], ey = xy[2 * i + 1] - xy[1];
+        if (ex * ex + ey * ey > far_d2) {
+            far_d2 = ex * ex + ey * ey;
+            far = i;
+        }
+    }
+    if (far == 0) {
+        direction[0] = 1;
+        direction[1] = 0;
+        return true;
+    }
+    double length = sqrt(far_d2);
+    direction[0] = (xy[2 * far] - xy[0]) / length;
+    direction[1] = (xy[2 * far + 1] - xy[1]) / length;
+    for (int i = 1; i < n; ++i) {
+        double ex = xy[2 * i] - xy[0], ey = xy[2 * i + 1] - xy[1];
+        if (fabs(ex * direction[1] - ey * direction[0]) > 1e-12 * extent) return false;
+    }
+    return true;
+}
+
+/* Robots at the same position (within 1e-12 of the extent), found by sorting. */
+static int find_coincident(const double *xy, int n, int *a, int *b)
+{
+    angle_of *order = malloc((size_t)n * sizeof *order);
+    if (!order) return -1;
+    for (int i = 0; i < n; ++i)
+        order[i] = (angle_of){xy[2 * i], i};
+    qsort(order, (size_t)n, sizeof *order, compare_angles);
+    double box[4];
+    bounding_box(xy, n, box);
+    double tolerance = 1e-12 * fmax(fmax(box[2] - box[0], box[3] - box[1]), 1e-300);
+    int found = 0;
+    /* same x within tolerance, then same y: a window scan over the x order */
+    for (int s = 0; s < n && !found; ++s)
+        for (int t = s + 1; t < n && order[t].angle - order[s].angle <= tolerance; ++t) {
+            int i = order[s].point, j = order[t].point;
+            if (fabs(xy[2 * i + 1] - xy[2 * j + 1]) <= tolerance) {
+                *a = i < j ? i : j;
+                *b = i < j ? j : i;
+                found = 1;
+                break;
+            }
+        }
+    free(order);
+    return found;
+}
+
+int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_t size)
+{
+    int a, b;
+    int coincident = n >= 2 ? find_coincident(xy, n, &a, &b) : 0;
+    if (coincident < 0) {
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    if (coincident) {
+        snprintf(error, size, "robots %d and %d start at the same position (%g, %g): a Delaunay graph needs "
+                              "distinct positions",
+                 a, b, xy[2 * a], xy[2 * a + 1]);
+        return -1;
+    }
+    double direction[2] = {1, 0};
+    if (n < 3 || all_collinear(xy, n, direction)) {
+        if (n < 2) return 0;
+        if (collinear_path(xy, n, direction, out) != 0) {
+            snprintf(error, size, "out of memory");
+            return -1;
+        }
+        edges_finish(out);
+        return 0;
+    }
+
+    coordT *points = malloc(2 * (size_t)n * sizeof *points);
+    angle_of *fan = NULL;
+    size_t fan_capacity = 0;
+    if (!points) {
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    for (size_t i = 0; i < 2 * (size_t)n; ++i)
+        points[i] = xy[i];
+    char *messages = NULL;
+    size_t messages_length = 0;
+    FILE *errors = open_memstream(&messages, &messages_length);
+    qhT qh_qh;
+    qhT *qh = &qh_qh;
+    qh_zero(qh, errors);
+    char options[] = "qhull d Qbb Qc Qz Q12";
+    int status = 0;
+    int exitcode = qh_new_qhull(qh, 2, n, points, False, options, NULL, errors);
+    if (exitcode != 0) {
+        if (errors) fflush(errors);
+        snprintf(error, size, "Qhull failed (code %d): %.300s", exitcode, messages ? messages : "");
+        status = -1;
+    } else {
+        facetT *facet;
+        vertexT *vertex, **vertexp;
+        FORALLfacets
+        {
+            if (facet->upperdelaunay || status != 0) continue;
+            size_t m = 0;
+            double cx = 0, cy = 0;
+            FOREACHvertex_(facet->vertices)
+            {
+                int id = qh_pointid(qh, vertex->point);
+                if (id < 0 || id >= n) continue;
+                if (m == fan_capacity) {
+                    size_t capacity = fan_capacity ? 2 * fan_capacity : 16;
+                    angle_of *grown = realloc(fan, capacity * sizeof *fan);
+                    if (!grown) {
+                        status = -1;
+                        break;
+                    }
+                    fan = grown;
+                    fan_capacity = capacity;
+                }
+                fan[m++].point = id;
+                cx += xy[2 * id];
+                cy += xy[2 * id + 1];
+            }
+            if (status != 0 || m < 2) continue;
+            cx /= (double)m;
+            cy /= (double)m;
+            for (size_t v = 0; v < m; ++v)
+                fan[v].angle = atan2(xy[2 * fan[v].point + 1] - cy, xy[2 * fan[v].point] - cx);
+            qsort(fan, m, sizeof *fan, compare_angles);
+            size_t low = 0;
+            for (size_t v = 1; v < m; ++v)
+                if (fan[v].point < fan[low].point) low = v;
+            /* the boundary of the facet, and a fan from its lowest-index robot */
+            for (size_t v = 0; v < m && status == 0; ++v)
+                status = edges_add(out, fan[v].point, fan[(v + 1) % m].point);
+            for (size_t v = 2; v + 1 < m && status == 0; ++v)
+                status = edges_add(out, fan[low].point, fan[(low + v) % m].point);
+        }
+        if (status != 0) snprintf(error, size, "out of memory");
+    }
+    int curlong, totlong;
+    qh_freeqhull(qh, !qh_ALL);
+    qh_memfreeshort(qh, &curlong, &totlong);
+    if (errors) fclose(errors);
+    free(messages);
+    free(points);
+    free(fan);
+    if (status == 0) edges_finish(out);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* From the parameters                                                                   */
+/* ------------------------------------------------------------------------------------ */
+
+int graph_generate(apf_params *params, const char *source, diagnostics *diag)
+{
+    const apf_graph *graph = &params->graph;
+    int n = params->n_robots;
+    char error[512] = "";
+    if (graph->kind == GRAPH_NEAREST && graph->k >= n) {
+        config_report(diag, source, graph->head.line, "formation.edges.k",
+                      "expected k < the number of robots (%d), got %ld", n, graph->k);
+        return -1;
+    }
+    double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof *xy);
+    graph_edges out = {0};
+    int status = -1;
+    if (xy) {
+        for (int i = 0; i < n; ++i) {
+            xy[2 * i] = params->robots[i].position[0];
+            xy[2 * i + 1] = params->robots[i].position[1];
+        }
+        switch (graph->kind) {
+        case GRAPH_RADIUS:
+            status = graph_radius(xy, n, graph->radius, &out, error, sizeof error);
+            break;
+        case GRAPH_NEAREST:
+            if ((long long)graph->k * n > APF_EDGES_MAX)
+                snprintf(error, sizeof error, "k = %ld on %d robots is more than %ld edges", graph->k, n,
+                         APF_EDGES_MAX);
+            else
+                status = graph_nearest(xy, n, (int)graph->k, &out, error, sizeof error);
+            break;
+        default:
+            status = graph_delaunay(xy, n, &out, error, sizeof error);
+            break;
+        }
+    } else {
+        snprintf(error, sizeof error, "out of memory (%d robots)", n);
+    }
+    free(xy);
+    if (status == 0) {
+        edges_finish(&out);
+        free(params->edges);
+        params->edges = out.pairs;
+        params->n_edges = (int)out.count;
+        if (!params->edges) params->edges = calloc(1, sizeof *params->edges);
+        return 0;
+    }
+    free(out.pairs);
+    const char *kind = graph->kind == GRAPH_RADIUS ? "radius" : graph->kind == GRAPH_NEAREST ? "nearest" : "delaunay";
+    config_report(diag, source, graph->head.line, "formation.edges", "type \"%s\": %s", kind, error);
+    return -1;
+}
