@@ -84,6 +84,7 @@ static void check_required(check_context *ctx)
             report(ctx, head.line, display, "missing required key (%s: %s)", spec->meaning, expected);
             continue;
         }
+        if (selector && kind < 0) continue; /* the kind was rejected: reported */
         snprintf(display, sizeof display, "%s.%s", owner->key, spec->key);
         if (selector) settings_choice_name(selector->choices, kind, kind_name, sizeof kind_name);
         bool applies = settings_applies(spec, kind);
@@ -203,9 +204,14 @@ static void check_robots(check_context *ctx, name_table *names)
         report(ctx, 0, "robots", "out of memory (%d robots)", p->n_robots);
         return;
     }
-    if (p->layout.head.given) { /* names r<k>, or checked by the file reader */
-        for (int i = 0; i < p->n_robots; ++i)
-            names_add(names, i);
+    if (p->layout.head.given) { /* names r<k>, or made safe by the file reader */
+        int duplicates = 0;
+        for (int i = 0; i < p->n_robots; ++i) {
+            int earlier = names_add(names, i);
+            if (earlier >= 0 && ++duplicates <= 20)
+                report(ctx, p->layout.head.line, "robots.path", "%s:%d: duplicate robot name \"%s\" (also line %d)",
+                       p->layout.path, p->robots[i].line, p->robots[i].name, p->robots[earlier].line);
+        }
         return;
     }
     for (int i = 0; i < p->n_robots; ++i) {
@@ -407,13 +413,15 @@ int config_check(apf_params *params, const config_given *given, const char *sour
             memcpy((char *)params + settings_table[i].presence_offset, &present, sizeof present);
         }
     check_required(&ctx);
-    bool keys_ok = diag->count == errors_before; /* the generators need their keys */
+    /* the generators need sound keys */
+    bool keys_ok = diag->count == errors_before && (given->read_errors == 0 || !params->layout.head.given);
     check_time(&ctx);
     if (keys_ok) {
         name_table names = {0};
         int before_robots = diag->count;
         check_robots(&ctx, &names);
-        if (diag->count == before_robots) check_edges(&ctx, &names);
+        bool graph_ok = given->read_errors == 0 || params->edges_kind != EDGES_GENERATED;
+        if (diag->count == before_robots && graph_ok) check_edges(&ctx, &names);
         free(names.slot);
         if (diag->count == before_robots) check_free_space(&ctx);
     }

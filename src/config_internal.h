@@ -21,6 +21,7 @@ typedef struct config_given {
     bool *given;
     int *line;
     bool *group_given;
+    int read_errors; /* problems found while reading: generators do not run on them */
 } config_given;
 
 /* "source:line: key: message" (or "source: key: message" when line <= 0). */

@@ -274,6 +274,11 @@ static void read_generator_group(parse_context *ctx, const setting_spec *spec, c
     apf_params *params = ctx->params;
     char *group = (char *)params + spec->group_offset;
     apply_defaults(ctx, spec->group_scope, group);
+    const setting_spec *selector = settings_selector(spec->group_scope);
+    if (selector) { /* no kind until one is read: -1 */
+        int none = -1;
+        memcpy(group + selector->offset, &none, sizeof none);
+    }
     apf_group_head head = {.given = true, .line = line_of(setting)};
     memcpy(group, &head, sizeof head);
     for (size_t i = 0; i < settings_count; ++i)
@@ -690,6 +695,7 @@ static int load_parsed(config_t *file, const char *source, const char *const *ov
             snprintf(group, sizeof group, "%.*s", (int)(dot - spec->key), spec->key);
             ctx.given.group_given[i] = group_present(&ctx, group) || strchr(spec->key, '.') == dot;
         }
+        ctx.given.read_errors = diag->count - errors_before;
         config_check(params, &ctx.given, source, diag);
     }
     free(ctx.given.given);

@@ -303,7 +303,7 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
         snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);
         break;
     case SETTING_EDGES:
-        snprintf(buffer, size, "\"%s\", a list of robot name pairs ( [\"A\", \"B\"], ... ) or a group { ... }",
+        snprintf(buffer, size, "\"%s\" or a list of robot name pairs ( [\"A\", \"B\"], ... ) or a generator { type = ...; }",
                  spec->word);
         break;
     case SETTING_LIST:
