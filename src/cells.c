@@ -54,7 +54,8 @@ void cells_coords(const cells *c, const double *q, int *cx, int *cy)
 
 static size_t bucket(const cells *c, int cx, int cy)
 {
-    uint64_t h = (uint64_t)(uint32_t)cx * 0x9e3779b97f4a7c15ULL ^ (uint64_t)(uint32_t)cy * 0xc2b2ae3d27d4eb4fULL;
+    uint64_t h = (uint64_t)(uint32_t)cx * 0x9e3779b97f4a7c15ULL;
+    h ^= (uint64_t)(uint32_t)cy * 0xc2b2ae3d27d4eb4fULL;
     h ^= h >> 29;
     return (size_t)(h & c->mask);
 }

@@ -100,8 +100,8 @@ static void check_required(check_context *ctx)
                 if (settings_table[k].scope == spec->scope && settings_applies(&settings_table[k], kind))
                     used += (size_t)snprintf(keys + used, sizeof keys - used, "%s%s", used ? ", " : "",
                                              settings_table[k].key);
-            report(ctx, ctx->given->line[i], display, "not a key of %s = \"%s\" (its keys: %s)", selector->key,
-                   kind_name, keys);
+            report(ctx, ctx->given->line[i], display, "not a key of %s = \"%s\" (its keys: %s)",
+                   selector->key, kind_name, keys);
         }
     }
 }
@@ -209,8 +209,9 @@ static void check_robots(check_context *ctx, name_table *names)
         for (int i = 0; i < p->n_robots; ++i) {
             int earlier = names_add(names, i);
             if (earlier >= 0 && ++duplicates <= 20)
-                report(ctx, p->layout.head.line, "robots.path", "%s:%d: duplicate robot name \"%s\" (also line %d)",
-                       p->layout.path, p->robots[i].line, p->robots[i].name, p->robots[earlier].line);
+                report(ctx, p->layout.head.line, "robots.path",
+                       "%s:%d: duplicate robot name \"%s\" (also line %d)", p->layout.path, p->robots[i].line,
+                       p->robots[i].name, p->robots[earlier].line);
         }
         return;
     }
@@ -224,7 +225,8 @@ static void check_robots(check_context *ctx, name_table *names)
                    robot->name);
         int earlier = names_add(names, i);
         if (earlier >= 0)
-            report(ctx, robot->line, key, "duplicate robot name \"%s\" (also robots[%d])", robot->name, earlier);
+            report(ctx, robot->line, key, "duplicate robot name \"%s\" (also robots[%d])", robot->name,
+                   earlier);
     }
 }
 
@@ -374,8 +376,9 @@ static void check_free_space(check_context *ctx)
         describe_region(p, region, where, sizeof where);
         char key[CONFIG_KEY_MAX];
         snprintf(key, sizeof key, "robots[%d].position", i);
-        report(ctx, p->robots[i].line, key, "robot \"%s\" starts at (%g, %g), %s: expected a position in free space",
-               p->robots[i].name, p->robots[i].position[0], p->robots[i].position[1], where);
+        report(ctx, p->robots[i].line, key,
+               "robot \"%s\" starts at (%g, %g), %s: expected a position in free space", p->robots[i].name,
+               p->robots[i].position[0], p->robots[i].position[1], where);
     }
     if (outside > FREE_SPACE_REPORTS)
         report(ctx, 0, "robots", "%d robots start outside free space (the first %d are listed)", outside,
@@ -449,8 +452,8 @@ void config_print_notes(FILE *stream, const apf_params *params)
     for (int i = 0; i < n; ++i)
         isolated += !linked[i];
     if (isolated > 0) {
-        fprintf(stream, "# note: %d of %d robots have no formation edge (allowed; they move alone):", isolated,
-                n);
+        fprintf(stream, "# note: %d of %d robots have no formation edge (allowed; they move alone):",
+                isolated, n);
         int named = 0;
         for (int i = 0; i < n && named < ISOLATED_NAMED; ++i)
             if (!linked[i]) fprintf(stream, "%s %s", named++ ? "," : "", params->robots[i].name);

@@ -268,8 +268,8 @@ static void set_pointer_at(void *base, size_t offset, void *pointer)
 static int *count_at(void *base, size_t offset) { return (int *)(void *)((char *)base + offset); }
 
 /* One group given for a key that takes a group alternative: defaults, then its keys. */
-static void read_generator_group(parse_context *ctx, const setting_spec *spec, const config_setting_t *setting,
-                                 const char *key)
+static void read_generator_group(parse_context *ctx, const setting_spec *spec,
+                                 const config_setting_t *setting, const char *key)
 {
     apf_params *params = ctx->params;
     char *group = (char *)params + spec->group_offset;

@@ -317,7 +317,8 @@ static int write_table(const char *path, const apf_params *params, bool edges, d
     } else {
         fputs("# name_i name_j rest_length (edge order)\n", file);
         for (int k = 0; k < params->n_edges; ++k) {
-            const apf_robot *ri = &params->robots[params->edges[k][0]], *rj = &params->robots[params->edges[k][1]];
+            const apf_robot *ri = &params->robots[params->edges[k][0]];
+            const apf_robot *rj = &params->robots[params->edges[k][1]];
             double rest = params->rest_initial ? hypot(ri->position[0] - rj->position[0],
                                                        ri->position[1] - rj->position[1])
                                                : params->rest_length;

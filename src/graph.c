@@ -126,8 +126,8 @@ int graph_radius(const double *xy, int n, double radius, graph_edges *out, char 
             }
         qsort(near, found, sizeof *near, compare_ints);
         if (out->count + found > (size_t)APF_EDGES_MAX) {
-            snprintf(error, size, "radius %g gives more than %ld edges (robot %d already has %zu): expected a "
-                                  "smaller radius",
+            snprintf(error, size,
+                     "radius %g gives more than %ld edges (robot %d already has %zu): expected a smaller radius",
                      radius, APF_EDGES_MAX, i, found);
             goto done;
         }
@@ -176,8 +176,9 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
         int found = 0;
         for (int ring = 0; ring <= rings; ++ring) {
             /* the cells at Chebyshev distance ring from robot i's cell */
-            for (int dy = -ring; dy <= ring; ++dy)
-                for (int dx = -ring; dx <= ring; dx += (dy == -ring || dy == ring || ring == 0) ? 1 : 2 * ring) {
+            for (int dy = -ring; dy <= ring; ++dy) {
+                int step = (dy == -ring || dy == ring || ring == 0) ? 1 : 2 * ring; /* the ring only */
+                for (int dx = -ring; dx <= ring; dx += step) {
                     int cx = c.cx[i] + dx, cy = c.cy[i] + dy;
                     for (int j = cells_first(&c, cx, cy); j >= 0; j = cells_next(&c, j)) {
                         if (j == i || !cells_in(&c, j, cx, cy)) continue;
@@ -192,6 +193,7 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
                         best[slot] = (candidate){d2, j};
                     }
                 }
+            }
             /* robots not seen yet lie in rings > ring: at least ring * side away */
             double reach = ring * side;
             if (found == k && best[k - 1].d2 < reach * reach) break;
@@ -330,7 +332,8 @@ static int morton_order(const double *xy, int n, int *order)
     double extent = fmax(box[2] - box[0], box[3] - box[1]);
     double scale = extent > 0 ? 2097151.0 / extent : 0;
     for (int i = 0; i < n; ++i) {
-        uint64_t cx = (uint64_t)((xy[2 * i] - box[0]) * scale), cy = (uint64_t)((xy[2 * i + 1] - box[1]) * scale);
+        uint64_t cx = (uint64_t)((xy[2 * i] - box[0]) * scale);
+        uint64_t cy = (uint64_t)((xy[2 * i + 1] - box[1]) * scale);
         keys[i] = (morton_key){spread_bits(cx) | spread_bits(cy) << 1, i};
     }
     qsort(keys, (size_t)n, sizeof *keys, compare_morton);
@@ -500,7 +503,9 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
         return 0;
     }
     free(out.pairs);
-    const char *kind = graph->kind == GRAPH_RADIUS ? "radius" : graph->kind == GRAPH_NEAREST ? "nearest" : "delaunay";
+    const char *kind = graph->kind == GRAPH_RADIUS    ? "radius"
+                       : graph->kind == GRAPH_NEAREST ? "nearest"
+                                                      : "delaunay";
     config_report(diag, source, graph->head.line, "formation.edges", "type \"%s\": %s", kind, error);
     return -1;
 }

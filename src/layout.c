@@ -121,7 +121,8 @@ static int make_random(apf_params *p, const char *source, diagnostics *diag)
     if (allocate(p, g->count, source, diag) != 0) return -1;
     double d = g->min_separation, d2 = d * d;
     cells grid = {0};
-    if (d > 0 && cells_init(&grid, (int)g->count, g->center[0] - g->radius, g->center[1] - g->radius, d) != 0) {
+    double corner[2] = {g->center[0] - g->radius, g->center[1] - g->radius};
+    if (d > 0 && cells_init(&grid, (int)g->count, corner[0], corner[1], d) != 0) {
         config_report(diag, source, g->head.line, "robots", "out of memory (%ld robots)", g->count);
         return -1;
     }
@@ -281,7 +282,8 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
     }
     if (column_of[COLUMN_NAME] < 0 || column_of[COLUMN_X] < 0 || column_of[COLUMN_Y] < 0 ||
         (column_of[COLUMN_VX] < 0) != (column_of[COLUMN_VY] < 0)) {
-        diagnostics_add(diag, "%s:1: expected a header with the columns name, x and y (and vx with vy)", path);
+        diagnostics_add(diag, "%s:1: expected a header with the columns name, x and y (and vx with vy)",
+                        path);
         free(text);
         return -1;
     }
@@ -321,7 +323,8 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
             int c = columns[fields++];
             if (c == COLUMN_NAME) {
                 if (strlen(field) >= APF_NAME_MAX || !config_name_is_safe(field)) {
-                    diagnostics_add(diag, "%s:%ld: name: expected 1 to %d letters, digits, '_', '-' or '.', got \"%s\"",
+                    diagnostics_add(diag,
+                                    "%s:%ld: name: expected 1 to %d letters, digits, '_', '-' or '.', got \"%s\"",
                                     path, number, APF_NAME_MAX - 1, field);
                     bad = true;
                     continue;
@@ -357,8 +360,9 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
             }
         }
         if (!bad && fields != n_columns) {
-            diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %d", path,
-                            number, n_columns, fields > n_columns ? fields : fields);
+            bool many = fields > n_columns;
+            diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %s%d", path,
+                            number, n_columns, many ? "more than " : "", many ? n_columns : fields);
             bad = true;
         }
         if (bad && ++errors >= FILE_REPORTS) {

@@ -20,7 +20,8 @@ const setting_spec settings_table[] = {
     {.key = "simulation.t_end", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .offset = RUN(t_end), .meaning = "end time, > t_start"},
     {.key = "simulation.steps", .type = SETTING_INT, .scope = SCOPE_RUN, .need = SETTING_NO_DEFAULT, .min = 1,
-     .offset = RUN(steps), .exclusive_with = "simulation.dt", .meaning = "number of fixed steps over [t_start, t_end] (give steps or dt)"},
+     .offset = RUN(steps), .exclusive_with = "simulation.dt",
+     .meaning = "number of fixed steps over [t_start, t_end] (give steps or dt)"},
     {.key = "simulation.dt", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_NO_DEFAULT, .min = 0,
      .min_exclusive = true, .offset = RUN(dt), .exclusive_with = "simulation.steps",
      .meaning = "fixed step; must divide t_end - t_start (give steps or dt)"},
@@ -33,7 +34,8 @@ const setting_spec settings_table[] = {
     {.key = "simulation.output_dir", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"out\"",
      .min = SETTING_NO_MIN, .offset = RUN(output_dir), .size = APF_PATH_MAX,
      .meaning = "directory of the Robot<name>.dat files (-o overrides)"},
-    {.key = "simulation.output_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "1", .min = 1,
+    {.key = "simulation.output_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "1",
+     .min = 1,
      .offset = RUN(output_every), .meaning = "write a row every this many steps (t_start and t_end always)"},
     {.key = "simulation.output_format", .type = SETTING_CHOICE, .scope = SCOPE_RUN,
      .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none", .offset = RUN(output_format),
@@ -53,10 +55,12 @@ const setting_spec settings_table[] = {
     {.key = "potential.kappa", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "2.0", .min = 0,
      .min_exclusive = true, .offset = RUN(kappa), .meaning = "navigation function exponent"},
     {.key = "potential.workspace.center", .type = SETTING_VEC2, .scope = SCOPE_RUN,
-     .default_value = "[0.0, 0.0]", .min = SETTING_NO_MIN, .offset = RUN(workspace.center), .optional_group = true, .presence_offset = RUN(has_workspace),
+     .default_value = "[0.0, 0.0]", .min = SETTING_NO_MIN, .offset = RUN(workspace.center),
+     .optional_group = true, .presence_offset = RUN(has_workspace),
      .meaning = "workspace disc center (navigation)"},
     {.key = "potential.workspace.radius", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
-     .min = 0, .min_exclusive = true, .offset = RUN(workspace.radius), .optional_group = true, .presence_offset = RUN(has_workspace),
+     .min = 0, .min_exclusive = true, .offset = RUN(workspace.radius), .optional_group = true,
+     .presence_offset = RUN(has_workspace),
      .meaning = "workspace disc radius; no workspace group: unbounded"},
     {.key = "potential.obstacles", .type = SETTING_LIST, .scope = SCOPE_RUN, .default_value = "()",
      .min = SETTING_NO_MIN, .offset = RUN(obstacles), .item_scope = SCOPE_OBSTACLE,
@@ -80,7 +84,8 @@ const setting_spec settings_table[] = {
      .offset = RUN(gain), .meaning = "k_f"},
     {.key = "control.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
      .offset = RUN(damping), .meaning = "c: viscous friction -c v on each robot"},
-    {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
+    {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
+     .min = 0,
      .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},
     {.key = "formation.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
      .offset = RUN(formation_damping), .meaning = "k_d of the penalty 2 (r . dv) r"},
@@ -89,11 +94,14 @@ const setting_spec settings_table[] = {
      .group_offset = RUN(graph),
      .meaning = "\"complete\", a list of robot name pairs ( [\"A\", \"B\"], ... ), or a generator "
                 "{ type = \"radius\" | \"nearest\" | \"delaunay\"; ... }"},
-    {.key = "formation.rest_length", .type = SETTING_LENGTH, .scope = SCOPE_RUN, .default_value = "\"initial\"",
+    {.key = "formation.rest_length", .type = SETTING_LENGTH, .scope = SCOPE_RUN,
+     .default_value = "\"initial\"",
      .min = 0, .min_exclusive = true, .offset = RUN(rest_length), .word = "initial",
-     .flag_offset = RUN(rest_initial), .meaning = "d of every edge, or \"initial\": each edge's initial length"},
+     .flag_offset = RUN(rest_initial),
+     .meaning = "d of every edge, or \"initial\": each edge's initial length"},
 
-    {.key = "robots", .type = SETTING_LIST, .scope = SCOPE_RUN, .need = SETTING_REQUIRED, .min = SETTING_NO_MIN,
+    {.key = "robots", .type = SETTING_LIST, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN,
      .offset = RUN(robots), .item_scope = SCOPE_ROBOT, .item_size = sizeof(apf_robot),
      .count_offset = RUN(n_robots), .item_has_line = true, .item_line_offset = ROBOT(line),
      .group_scope = SCOPE_LAYOUT, .group_offset = RUN(layout),
@@ -197,7 +205,8 @@ const setting_spec *settings_owner(setting_scope scope)
     if (scope == SCOPE_RUN) return NULL;
     for (size_t i = 0; i < settings_count; ++i) {
         const setting_spec *spec = &settings_table[i];
-        if (spec->scope == SCOPE_RUN && (spec->item_scope == scope || spec->group_scope == scope)) return spec;
+        if (spec->scope == SCOPE_RUN && (spec->item_scope == scope || spec->group_scope == scope))
+            return spec;
     }
     return NULL;
 }
@@ -215,8 +224,8 @@ bool settings_applies(const setting_spec *spec, int kind)
     const setting_spec *selector = settings_selector(spec->scope);
     char name[64];
     if (!selector) return true;
-    return settings_choice_index(spec->applies, settings_choice_name(selector->choices, kind, name, sizeof name)) >=
-           0;
+    const char *kind_name = settings_choice_name(selector->choices, kind, name, sizeof name);
+    return settings_choice_index(spec->applies, kind_name) >= 0;
 }
 
 bool settings_is_group(const char *key, setting_scope scope)
@@ -269,7 +278,8 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
 {
     char bound[96] = "";
     if (spec->min > SETTING_NO_MIN && spec->max > 0)
-        snprintf(bound, sizeof bound, " %s %g and <= %g", spec->min_exclusive ? ">" : ">=", spec->min, spec->max);
+        snprintf(bound, sizeof bound, " %s %g and <= %g", spec->min_exclusive ? ">" : ">=", spec->min,
+                 spec->max);
     else if (spec->min > SETTING_NO_MIN)
         snprintf(bound, sizeof bound, " %s %g", spec->min_exclusive ? ">" : ">=", spec->min);
     switch (spec->type) {
@@ -303,7 +313,8 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
         snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);
         break;
     case SETTING_EDGES:
-        snprintf(buffer, size, "\"%s\" or a list of robot name pairs ( [\"A\", \"B\"], ... ) or a generator { type = ...; }",
+        snprintf(buffer, size,
+                 "\"%s\" or a list of robot name pairs ( [\"A\", \"B\"], ... ) or a generator { type = ...; }",
                  spec->word);
         break;
     case SETTING_LIST:

@@ -58,3 +58,9 @@ set_tests_properties(generators_check_1e5 PROPERTIES ENVIRONMENT "${APFSIM_MPI_E
 # --set of a generator key where robots are a list
 apfsim_failure_test(generators_bad_set_not_group 1 "--set robots\\.rows: robots is not a generator group" STATUS 1
                     ARGS --set robots.rows=3 configs/case2_navigation.cfg)
+
+# config_load_text (a configuration from memory), --set of generator keys, the generator
+add_executable(test_config_text test_config_text.c)
+target_link_libraries(test_config_text PRIVATE apfsim_core apfsim_warnings)
+add_test(NAME generators_config_text COMMAND ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_config_text>)
+set_tests_properties(generators_config_text PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120)
