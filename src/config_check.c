@@ -374,9 +374,16 @@ static void check_free_space(check_context *ctx)
         if (region < 0) continue;
         if (++outside > FREE_SPACE_REPORTS) continue;
         describe_region(p, region, where, sizeof where);
-        char key[CONFIG_KEY_MAX];
-        snprintf(key, sizeof key, "robots[%d].position", i);
-        report(ctx, p->robots[i].line, key,
+        char key[APF_PATH_MAX + 64];
+        int line = p->robots[i].line;
+        if (!p->layout.head.given)
+            snprintf(key, sizeof key, "robots[%d].position", i);
+        else if (p->layout.kind == LAYOUT_FILE)
+            snprintf(key, sizeof key, "robots (%s line %d)", p->layout.path, line);
+        else
+            snprintf(key, sizeof key, "robots (generated robot %d)", i);
+        if (p->layout.head.given) line = p->layout.head.line;
+        report(ctx, line, key,
                "robot \"%s\" starts at (%g, %g), %s: expected a position in free space", p->robots[i].name,
                p->robots[i].position[0], p->robots[i].position[1], where);
     }

@@ -1,5 +1,5 @@
 /* Generated robots (see layout.h). */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "apfsim/layout.h"
 
 #include "cells.h"
@@ -361,8 +361,8 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
         }
         if (!bad && fields != n_columns) {
             bool many = fields > n_columns;
-            diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %s%d", path,
-                            number, n_columns, many ? "more than " : "", many ? n_columns : fields);
+            diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %s%d",
+                            path, number, n_columns, many ? "more than " : "", many ? n_columns : fields);
             bad = true;
         }
         if (bad && ++errors >= FILE_REPORTS) {
@@ -372,6 +372,11 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
         ++n;
     }
     free(text);
+    /* run.cfg lives elsewhere: it names the file by its absolute path, so a rerun finds it */
+    char *absolute = realpath(path, NULL);
+    if (absolute && strlen(absolute) < sizeof p->layout.path)
+        memcpy(p->layout.path, absolute, strlen(absolute) + 1);
+    free(absolute);
     if (errors == 0 && n == 0) {
         diagnostics_add(diag, "%s: expected at least one robot after the header", path);
         ++errors;

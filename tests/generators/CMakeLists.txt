@@ -27,17 +27,20 @@ add_test(NAME generators_random_seed
                  ${APFSIM_TEST_OUT}/generators_random_seed_b/robots.dat)
 set_tests_properties(generators_random_seed PROPERTIES FIXTURES_REQUIRED generators_random_seed)
 
-# run.cfg keeps the generator groups: rerunning it regenerates the same robots and edges.
-set(rerun ${APFSIM_TEST_OUT}/generators_rerun)
-apfsim_mpi_test(generators_rerun_first 1 -q tests/generators/cases/random_delaunay.cfg -o ${rerun}_1)
-apfsim_mpi_test(generators_rerun_second 1 -q ${rerun}_1/run.cfg -o ${rerun}_2)
-set_tests_properties(generators_rerun_first PROPERTIES FIXTURES_SETUP generators_rerun_1)
-set_tests_properties(generators_rerun_second PROPERTIES FIXTURES_REQUIRED generators_rerun_1
-                     FIXTURES_SETUP generators_rerun_2)
-foreach(file robots edges)
-  add_test(NAME generators_rerun_${file}
-           COMMAND ${CMAKE_COMMAND} -E compare_files ${rerun}_1/${file}.dat ${rerun}_2/${file}.dat)
-  set_tests_properties(generators_rerun_${file} PROPERTIES FIXTURES_REQUIRED generators_rerun_2)
+# run.cfg keeps the generator groups (a file layout by its absolute path): rerunning it
+# regenerates the same robots and edges.
+foreach(case random_delaunay file_nearest)
+  set(rerun ${APFSIM_TEST_OUT}/generators_rerun_${case})
+  apfsim_mpi_test(generators_rerun_${case}_first 1 -q tests/generators/cases/${case}.cfg -o ${rerun}_1)
+  apfsim_mpi_test(generators_rerun_${case}_second 1 -q ${rerun}_1/run.cfg -o ${rerun}_2)
+  set_tests_properties(generators_rerun_${case}_first PROPERTIES FIXTURES_SETUP generators_rerun_${case}_1)
+  set_tests_properties(generators_rerun_${case}_second PROPERTIES FIXTURES_REQUIRED generators_rerun_${case}_1
+                       FIXTURES_SETUP generators_rerun_${case}_2)
+  foreach(file robots edges)
+    add_test(NAME generators_rerun_${case}_${file}
+             COMMAND ${CMAKE_COMMAND} -E compare_files ${rerun}_1/${file}.dat ${rerun}_2/${file}.dat)
+    set_tests_properties(generators_rerun_${case}_${file} PROPERTIES FIXTURES_REQUIRED generators_rerun_${case}_2)
+  endforeach()
 endforeach()
 
 # --check says which robots have no edge (allowed), and prints the generator group, not
