@@ -279,8 +279,7 @@ void config_print_schema(FILE *stream)
         }
         settings_describe(spec, expected, sizeof expected);
         bool nested = spec->scope == SCOPE_RUN && strchr(spec->key, '.') != strrchr(spec->key, '.');
-        const char *need = spec->need == SETTING_REQUIRED ? (nested || spec->applies ? "required in its group"
-                                                                                   : "required")
+        const char *need = spec->need == SETTING_REQUIRED ? (nested ? "required in its group" : "required")
                            : spec->default_value          ? spec->default_value
                                                           : "see meaning";
         bool self_described = spec->type == SETTING_EDGES || spec->type == SETTING_LIST;

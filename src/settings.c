@@ -13,6 +13,7 @@
 #define DISC(field) offsetof(apf_disc, field)
 #define LAYOUT(field) offsetof(apf_layout, field)
 #define GRAPH(field) offsetof(apf_graph, field)
+#define ANY SETTING_NO_MIN /* for entries written positionally */
 
 const setting_spec settings_table[] = {
     {.key = "simulation.t_start", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",

@@ -40,6 +40,9 @@ typedef enum {
 } setting_need;
 
 typedef struct setting_spec {
+    /* the first eleven fields keep the order of the original table, so that positional
+     * entries { key, type, scope, need, default, min, exclusive, choices, offset, size,
+     * meaning } still read right; the fields after them are for the aggregate types */
     const char *key;           /* path from the root, or from the list item / group */
     setting_type type;
     setting_scope scope;
@@ -47,10 +50,11 @@ typedef struct setting_spec {
     const char *default_value; /* in config syntax; applied before reading, shown by --help */
     double min;                /* numbers: lower bound (SETTING_NO_MIN: none) */
     bool min_exclusive;        /* value must be > min rather than >= min */
-    double max;                /* numbers: upper bound, inclusive (0: none) */
     const char *choices;       /* SETTING_CHOICE: "a|b|c" */
     size_t offset;             /* of the value in the scope's struct */
     size_t size;               /* SETTING_STRING: capacity of the char array */
+    const char *meaning;
+    double max;                /* numbers: upper bound, inclusive (0: none) */
     /* generator scopes: the key selecting the kind (a SETTING_CHOICE), and the kinds
      * ("grid|random", names of the selector's choices) a key belongs to; NULL: all */
     bool selector;
@@ -74,7 +78,6 @@ typedef struct setting_spec {
     /* another SCOPE_RUN key saying the same thing another way: given both, --set's later
      * one wins (simulation.steps and simulation.dt) */
     const char *exclusive_with;
-    const char *meaning;
 } setting_spec;
 
 #define SETTING_NO_MIN (-1.0e308)
