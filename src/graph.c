@@ -124,7 +124,7 @@ int graph_radius(const double *xy, int n, double radius, graph_edges *out, char 
                     near[found++] = j;
                 }
             }
-        qsort(near, found, sizeof *near, compare_ints);
+        if (found > 1) qsort(near, found, sizeof *near, compare_ints);
         if (out->count + found > (size_t)APF_EDGES_MAX) {
             snprintf(error, size,
                      "radius %g gives more than %ld edges (robot %d already has %zu): expected a smaller radius",
