@@ -3,7 +3,10 @@
  * ties to the lower index, made symmetric; a cell list searched ring by ring) and
  * delaunay (Qhull's reentrant libqhull_r; co-circular cells triangulated by a rule of
  * apfsim's own, see graph.c). Edges come out sorted, (i, j) with i < j. Every search is
- * O(N log N) or better for points spread over their bounding box. */
+ * O(N log N) or better for points spread over their bounding box (grids, discs, files of
+ * such): the cells are sized from the box (radius: the radius; nearest: about k + 1 robots
+ * a cell), so a swarm of dense clusters far apart puts many robots in a cell and is
+ * slower (a k-d tree would not be; not needed for the layouts apfsim makes). */
 #ifndef APFSIM_GRAPH_H
 #define APFSIM_GRAPH_H
 
