@@ -65,12 +65,6 @@ static void edges_finish(graph_edges *out)
     out->count = kept;
 }
 
-static int compare_ints(const void *a, const void *b)
-{
-    int x = *(const int *)a, y = *(const int *)b;
-    return (x > y) - (x < y);
-}
-
 static void bounding_box(const double *xy, int n, double box[4])
 {
     box[0] = box[2] = xy[0];
@@ -83,13 +77,105 @@ static void bounding_box(const double *xy, int n, double box[4])
     }
 }
 
-static int fill_cells(cells *c, const double *xy, int n, double size)
+/* A cell list packed by cell: the robots of each cell lie next to each other in sx, sy,
+ * sid (so a search reads memory in order, whatever the robots' order), and the cells are
+ * found through an open-addressing hash of their coordinates (memory O(N) however far
+ * apart the robots are). */
+typedef struct cell_grid {
+    cells coords;          /* origin and cell size; cx, cy of every robot */
+    size_t mask;           /* hash slots - 1 */
+    int *slot_cx, *slot_cy; /* per slot: its cell */
+    int *slot_start;       /* per slot: first robot in sx, sy, sid; -1: empty slot */
+    int *slot_count;
+    double *sx, *sy;       /* positions, grouped by cell */
+    int *sid;              /* robot indices, grouped by cell */
+} cell_grid;
+
+static void grid_destroy(cell_grid *g)
 {
+    cells_destroy(&g->coords);
+    free(g->slot_cx);
+    free(g->slot_cy);
+    free(g->slot_start);
+    free(g->slot_count);
+    free(g->sx);
+    free(g->sy);
+    free(g->sid);
+    memset(g, 0, sizeof *g);
+}
+
+static size_t grid_slot(const cell_grid *g, int cx, int cy)
+{
+    uint64_t h = (uint64_t)(uint32_t)cx * 0x9e3779b97f4a7c15ULL;
+    h ^= (uint64_t)(uint32_t)cy * 0xc2b2ae3d27d4eb4fULL;
+    h ^= h >> 29;
+    size_t s = (size_t)(h & g->mask);
+    while (g->slot_start[s] >= 0 && (g->slot_cx[s] != cx || g->slot_cy[s] != cy))
+        s = (s + 1) & g->mask;
+    return s;
+}
+
+/* The robots of cell (cx, cy): sid[*begin .. *end). */
+static void grid_cell(const cell_grid *g, int cx, int cy, int *begin, int *end)
+{
+    size_t s = grid_slot(g, cx, cy);
+    *begin = g->slot_start[s] < 0 ? 0 : g->slot_start[s];
+    *end = g->slot_start[s] < 0 ? 0 : g->slot_start[s] + g->slot_count[s];
+}
+
+static int grid_build(cell_grid *g, const double *xy, int n, double size)
+{
+    memset(g, 0, sizeof *g);
     double box[4];
     bounding_box(xy, n, box);
-    if (cells_init(c, n, box[0], box[1], size) != 0) return -1;
-    for (int i = 0; i < n; ++i)
-        cells_insert(c, i, xy + 2 * i);
+    size_t slots = 16;
+    while (slots < 2 * (size_t)n)
+        slots *= 2;
+    g->mask = slots - 1;
+    g->slot_cx = malloc(slots * sizeof *g->slot_cx);
+    g->slot_cy = malloc(slots * sizeof *g->slot_cy);
+    g->slot_start = malloc(slots * sizeof *g->slot_start);
+    g->slot_count = calloc(slots, sizeof *g->slot_count);
+    g->sx = malloc((size_t)n * sizeof *g->sx);
+    g->sy = malloc((size_t)n * sizeof *g->sy);
+    g->sid = malloc((size_t)n * sizeof *g->sid);
+    /* only the coordinates of the cell list: no buckets */
+    g->coords = (cells){.x0 = box[0], .y0 = box[1], .inverse = 1.0 / size};
+    g->coords.cx = malloc((size_t)n * sizeof *g->coords.cx);
+    g->coords.cy = malloc((size_t)n * sizeof *g->coords.cy);
+    bool ok = g->slot_cx && g->slot_cy && g->slot_start && g->slot_count && g->sx && g->sy && g->sid &&
+              g->coords.cx && g->coords.cy;
+    if (!ok) {
+        grid_destroy(g);
+        return -1;
+    }
+    for (size_t s = 0; s < slots; ++s)
+        g->slot_start[s] = -1;
+    int *cx = g->coords.cx, *cy = g->coords.cy;
+    for (int i = 0; i < n; ++i) {
+        cells_coords(&g->coords, xy + 2 * i, &cx[i], &cy[i]);
+        size_t s = grid_slot(g, cx[i], cy[i]);
+        if (g->slot_start[s] < 0) {
+            g->slot_start[s] = 0;
+            g->slot_cx[s] = cx[i];
+            g->slot_cy[s] = cy[i];
+        }
+        g->slot_count[s]++;
+    }
+    int start = 0;
+    for (size_t s = 0; s < slots; ++s)
+        if (g->slot_start[s] >= 0) {
+            g->slot_start[s] = start;
+            start += g->slot_count[s];
+            g->slot_count[s] = 0; /* refilled below */
+        }
+    for (int i = 0; i < n; ++i) {
+        size_t s = grid_slot(g, cx[i], cy[i]);
+        int place = g->slot_start[s] + g->slot_count[s]++;
+        g->sx[place] = xy[2 * i];
+        g->sy[place] = xy[2 * i + 1];
+        g->sid[place] = i;
+    }
     return 0;
 }
 
@@ -97,23 +183,30 @@ static int fill_cells(cells *c, const double *xy, int n, double size)
 /* radius: every pair with |q_i - q_j|^2 < r^2, from cells of side r                     */
 /* ------------------------------------------------------------------------------------ */
 
+static int compare_ints(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
 int graph_radius(const double *xy, int n, double radius, graph_edges *out, char *error, size_t size)
 {
-    cells c = {0};
+    cell_grid g;
     int *near = NULL;
     size_t near_capacity = 0;
     int status = -1;
-    if (fill_cells(&c, xy, n, radius) != 0) goto memory;
+    if (grid_build(&g, xy, n, radius) != 0) goto memory;
     const double r2 = radius * radius;
+    /* robots in index order, each one's neighbours sorted: the pairs come out sorted */
     for (int i = 0; i < n; ++i) {
         size_t found = 0;
         for (int dy = -1; dy <= 1; ++dy)
             for (int dx = -1; dx <= 1; ++dx) {
-                int cx = c.cx[i] + dx, cy = c.cy[i] + dy;
-                for (int j = cells_first(&c, cx, cy); j >= 0; j = cells_next(&c, j)) {
-                    if (j <= i || !cells_in(&c, j, cx, cy)) continue;
-                    double ex = xy[2 * i] - xy[2 * j], ey = xy[2 * i + 1] - xy[2 * j + 1];
-                    if (ex * ex + ey * ey >= r2) continue;
+                int begin, end;
+                grid_cell(&g, g.coords.cx[i] + dx, g.coords.cy[i] + dy, &begin, &end);
+                for (int q = begin; q < end; ++q) {
+                    double ex = xy[2 * i] - g.sx[q], ey = xy[2 * i + 1] - g.sy[q];
+                    if (g.sid[q] <= i || ex * ex + ey * ey >= r2) continue;
                     if (found == near_capacity) {
                         size_t capacity = near_capacity ? 2 * near_capacity : 64;
                         int *grown = realloc(near, capacity * sizeof *near);
@@ -121,14 +214,13 @@ int graph_radius(const double *xy, int n, double radius, graph_edges *out, char 
                         near = grown;
                         near_capacity = capacity;
                     }
-                    near[found++] = j;
+                    near[found++] = g.sid[q];
                 }
             }
         if (found > 1) qsort(near, found, sizeof *near, compare_ints);
         if (out->count + found > (size_t)APF_EDGES_MAX) {
-            snprintf(error, size,
-                     "radius %g gives more than %ld edges (robot %d already has %zu): expected a smaller radius",
-                     radius, APF_EDGES_MAX, i, found);
+            snprintf(error, size, "radius %g gives more than %ld edges: expected a smaller radius", radius,
+                     APF_EDGES_MAX);
             goto done;
         }
         for (size_t f = 0; f < found; ++f)
@@ -140,7 +232,7 @@ memory:
     snprintf(error, size, "out of memory");
 done:
     free(near);
-    cells_destroy(&c);
+    grid_destroy(&g);
     return status;
 }
 
@@ -164,25 +256,29 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
     double side = fmax(sqrt(width * height * (k + 1) / n), extent * (k + 1) / n);
     if (!(side > 0)) side = 1;
     int rings = (int)fmin(ceil(extent / side) + 2, 1073741824.0);
-    cells c = {0};
+    cell_grid g;
     candidate *best = malloc((size_t)k * sizeof *best);
-    if (!best || fill_cells(&c, xy, n, side) != 0) {
+    if (!best || grid_build(&g, xy, n, side) != 0) {
         free(best);
         snprintf(error, size, "out of memory");
         return -1;
     }
     int status = 0;
-    for (int i = 0; i < n && status == 0; ++i) {
+    for (int p = 0; p < n && status == 0; ++p) {
+        int i = g.sid[p];
+        double x = g.sx[p], y = g.sy[p];
         int found = 0;
         for (int ring = 0; ring <= rings; ++ring) {
             /* the cells at Chebyshev distance ring from robot i's cell */
             for (int dy = -ring; dy <= ring; ++dy) {
                 int step = (dy == -ring || dy == ring || ring == 0) ? 1 : 2 * ring; /* the ring only */
                 for (int dx = -ring; dx <= ring; dx += step) {
-                    int cx = c.cx[i] + dx, cy = c.cy[i] + dy;
-                    for (int j = cells_first(&c, cx, cy); j >= 0; j = cells_next(&c, j)) {
-                        if (j == i || !cells_in(&c, j, cx, cy)) continue;
-                        double ex = xy[2 * i] - xy[2 * j], ey = xy[2 * i + 1] - xy[2 * j + 1];
+                    int begin, end;
+                    grid_cell(&g, g.coords.cx[i] + dx, g.coords.cy[i] + dy, &begin, &end);
+                    for (int q = begin; q < end; ++q) {
+                        int j = g.sid[q];
+                        if (j == i) continue;
+                        double ex = x - g.sx[q], ey = y - g.sy[q];
                         double d2 = ex * ex + ey * ey;
                         if (found == k && !closer(d2, j, &best[k - 1])) continue;
                         int slot = found < k ? found++ : k - 1;
@@ -206,7 +302,7 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
             }
     }
     free(best);
-    cells_destroy(&c);
+    grid_destroy(&g);
     return status;
 }
 
