@@ -19,6 +19,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 # LAPACKE (Debian liblapacke-dev): the stability advisor's spectra and the rigidity SVD
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
+pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
 
@@ -34,15 +35,20 @@ endif()
 add_library(apfsim_core STATIC
   src/budget.c
   src/cli.c
-  src/config.c
+  src/cells.c
+  src/config_check.c
+  src/config_read.c
+  src/config_write.c
   src/diagnostics.c
   src/dynamics.c
   src/energy.c
   src/exchange.c
   src/formation.c
+  src/graph.c
   src/integrator.c
   src/integrator_arkode.c
   src/integrator_rk4.c
+  src/layout.c
   src/output.c
   src/params.c
   src/partition.c
@@ -54,7 +60,7 @@ add_library(apfsim_core STATIC
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               apfsim_warnings)
 

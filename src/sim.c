@@ -210,6 +210,8 @@ int sim_build(sim *s)
     status = output_open(&s->out, p, s->pt.global + s->pt.offset, s->pt.n_owned, &diag);
     s->built = 7;
     if (status == 0 && s->rank == 0) status = output_write_config(p, &diag);
+    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT)
+        status = config_write_robots_edges(p, &diag);
     s->budget_open = status == 0 && p->output_format != OUTPUT_NONE;
     if (s->budget_open) status = numerics_budget_open(s, &diag); /* numerics hook */
     if (agree(s, status == 0, &diag)) goto fail;
@@ -258,6 +260,7 @@ int sim_init(sim *s, const cli_options *options)
         if (s->rank == 0) {
             config_write_resolved(stdout, &s->params);
             numerics_print_check(s); /* numerics hook */
+            config_print_notes(stdout, &s->params);
         }
         return -1;
     }
