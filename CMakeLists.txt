@@ -13,10 +13,25 @@ endif()
 option(APFSIM_WERROR "Treat compiler warnings as errors" OFF)
 option(APFSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(APFSIM_BUILD_TESTS "Build the tests" ON)
+option(APFSIM_FUZZ "Build only the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
+if(APFSIM_FUZZ)
+  # The configuration code alone, with coverage, ASan and UBSan: no SUNDIALS (its package
+  # wants an OpenMP this clang lacks) and nothing that runs. tests/fuzz/ holds the targets.
+  add_library(apfsim_fuzz_core STATIC src/config.c src/diagnostics.c src/params.c src/potential.c
+              src/settings.c)
+  target_include_directories(apfsim_fuzz_core PUBLIC include)
+  target_compile_options(apfsim_fuzz_core PUBLIC -Wall -Wextra -Wpedantic $<$<BOOL:${APFSIM_WERROR}>:-Werror>
+                         -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                         -fno-omit-frame-pointer)
+  target_link_libraries(apfsim_fuzz_core PUBLIC PkgConfig::LIBCONFIG m)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
 

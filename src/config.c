@@ -724,8 +724,10 @@ static void check_combinations(parse_context *ctx)
 /* Loading                                                                               */
 /* ------------------------------------------------------------------------------------ */
 
-int config_load(const char *path, const char *const *overrides, int n_overrides, apf_params *params,
-                diagnostics *diag)
+/* The body of config_load and config_load_text: reads text when it is not NULL (path then
+ * only names it), else the file at path. */
+static int load(const char *path, const char *text, const char *const *overrides, int n_overrides,
+                apf_params *params, diagnostics *diag)
 {
     memset(params, 0, sizeof *params);
     snprintf(params->config_path, sizeof params->config_path, "%s", path);
@@ -741,7 +743,10 @@ int config_load(const char *path, const char *const *overrides, int n_overrides,
 
     config_t file;
     config_init(&file);
-    if (config_read_file(&file, path) != CONFIG_TRUE) {
+    /* text from memory includes nothing: libconfig opens include_dir/NAME, and /dev/null/NAME is
+     * never a file (libconfig 1.5 cannot switch @include off) */
+    if (text) config_set_include_dir(&file, "/dev/null");
+    if ((text ? config_read_string(&file, text) : config_read_file(&file, path)) != CONFIG_TRUE) {
         if (config_error_type(&file) == CONFIG_ERR_FILE_IO)
             diagnostics_add(diag, "%s: cannot read the configuration file", path);
         else
@@ -764,6 +769,18 @@ int config_load(const char *path, const char *const *overrides, int n_overrides,
     free(ctx.edges);
     config_destroy(&file);
     return diag->count > errors_before ? -1 : 0;
+}
+
+int config_load(const char *path, const char *const *overrides, int n_overrides, apf_params *params,
+                diagnostics *diag)
+{
+    return load(path, NULL, overrides, n_overrides, params, diag);
+}
+
+int config_load_text(const char *text, const char *source_name, const char *const *overrides, int n_overrides,
+                     apf_params *params, diagnostics *diag)
+{
+    return load(source_name, text, overrides, n_overrides, params, diag);
 }
 
 /* ------------------------------------------------------------------------------------ */
