@@ -79,9 +79,25 @@ static void reference_gradient(const apf_params *p, const double q[2], double gr
     double kappa = p->kappa, s = pow(gamma, kappa) + beta;
     for (int d = 0; d < 2; ++d) {
         double grad_gamma = 2 * (d == 0 ? gx : gy);
-        grad[d] = pow(s, -1 / kappa) * grad_gamma -
-                  gamma / kappa * pow(s, -1 / kappa - 1) * (kappa * pow(gamma, kappa - 1) * grad_gamma + grad_beta[d]);
+        double grad_s = kappa * pow(gamma, kappa - 1) * grad_gamma + grad_beta[d];
+        grad[d] = pow(s, -1 / kappa) * grad_gamma - gamma / kappa * pow(s, -1 / kappa - 1) * grad_s;
     }
+}
+
+/* phi at q (the gradient's source: the central differences use it) */
+static double reference_phi(const apf_params *p, const double q[2])
+{
+    double gx = q[0] - p->target[0], gy = q[1] - p->target[1];
+    double gamma = gx * gx + gy * gy;
+    if (p->potential_type == POTENTIAL_QUADRATIC) return 0.5 * gamma;
+    double wx = q[0] - p->workspace.center[0], wy = q[1] - p->workspace.center[1];
+    double beta = p->workspace.radius * p->workspace.radius - wx * wx - wy * wy;
+    for (int k = 0; k < p->n_obstacles; ++k) {
+        const apf_disc *disc = &p->obstacles[k];
+        double dx = q[0] - disc->center[0], dy = q[1] - disc->center[1];
+        beta *= dx * dx + dy * dy - disc->radius * disc->radius;
+    }
+    return gamma / pow(pow(gamma, p->kappa) + beta, 1 / p->kappa);
 }
 
 /* u_i at q */
@@ -208,8 +224,8 @@ static void test_rhs(apf_params *p, const char *what, double tolerance)
         double e = worst_error(ydot, expected, NV, max_abs(expected, NV));
         if (!(e <= worst)) worst = e;
     }
-    check(worst <= tolerance, "%s: dynamics_rhs = the term-by-term reference (worst relative error %.3g)", what,
-          worst);
+    check(worst <= tolerance, "%s: dynamics_rhs = the term-by-term reference (worst relative error %.3g)",
+          what, worst);
     check(m.dyn.evaluations == 20, "%s: 20 evaluations counted (%ld)", what, m.dyn.evaluations);
     model_destroy(&m);
 }
@@ -335,8 +351,10 @@ static void test_rk4_weights(void)
                      "potential: { type = \"quadratic\"; target = [0.75, -1.25]; };\n"
                      "control: { law = \"gradient\"; gain = 3.0; damping = 0.8; };\n"
                      "formation: { stiffness = 0.0; };\n"
-                     "robots = ( { name = \"A\"; position = [1.0, 2.0]; velocity = [-0.5, 0.25]; mass = 1.5; },\n"
-                     "           { name = \"B\"; position = [-2.0, 0.5]; velocity = [0.75, 1.0]; mass = 0.4; } );\n",
+                     "robots = ( { name = \"A\"; position = [1.0, 2.0]; velocity = [-0.5, 0.25];\n"
+                     "             mass = 1.5; },\n"
+                     "           { name = \"B\"; position = [-2.0, 0.5]; velocity = [0.75, 1.0];\n"
+                     "             mass = 0.4; } );\n",
                      &p);
     model m;
     model_init(&m, &p);
@@ -344,6 +362,7 @@ static void test_rk4_weights(void)
     rk4_init(&rk, 4 * p.n_robots);
     double y[8], expected[8];
     initial_state(&p, y);
+    check(potential_phi(&m.pot, y) == reference_phi(&p, y), "quadratic phi = |q - q_T|^2 / 2");
     memcpy(expected, y, sizeof y);
     const double h = 0.3; /* large: the h^3 and h^4 terms are well above rounding */
     long before = m.dyn.evaluations;
@@ -357,8 +376,8 @@ static void test_rk4_weights(void)
             taylor_step(a, cm, a * p.target[axis], h, &expected[4 * i + axis], &expected[4 * i + 2 + axis]);
     }
     double error = worst_error(y, expected, 8, max_abs(expected, 8));
-    check(error <= 1e-14, "RK4 step = the degree-4 Taylor polynomial of a linear system (relative error %.3g)",
-          error);
+    check(error <= 1e-14,
+          "RK4 step = the degree-4 Taylor polynomial of a linear system (relative error %.3g)", error);
     rk4_destroy(&rk);
     model_destroy(&m);
     params_destroy(&p);
@@ -389,13 +408,80 @@ static void test_step_coupling(apf_params *p)
         reference_control(p, expected + 4 * i, u);
         for (int axis = 0; axis < 2; ++axis) {
             double held = u[axis] - f[2 * i + axis];
-            taylor_step(0, p->damping / mass, held / mass, h, &expected[4 * i + axis], &expected[4 * i + 2 + axis]);
+            taylor_step(0, p->damping / mass, held / mass, h, &expected[4 * i + axis],
+                        &expected[4 * i + 2 + axis]);
         }
     }
     double error = worst_error(y, expected, NV, max_abs(expected, NV));
     check(error <= 1e-13, "step coupling: forces held over the step, RK4 exact (relative error %.3g)", error);
     rk4_destroy(&rk);
     model_destroy(&m);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* Geometry: where a robot is, its clearances, the edge errors                           */
+/* ------------------------------------------------------------------------------------ */
+
+/* potential_locate names the disc a point violates as the config does (0 the workspace,
+ * k >= 1 obstacle k; with no workspace the obstacles keep their numbers), clearances are
+ * the distances to the nearest obstacle boundary and to the workspace boundary. */
+static void test_geometry(apf_params *p)
+{
+    for (int pass = 0; pass < 2; ++pass) {
+        p->has_workspace = pass == 0;
+        potential pot;
+        potential_init(&pot, p);
+        for (int k = 0; k < p->n_obstacles; ++k) {
+            const apf_disc *disc = &p->obstacles[k];
+            double inside[2] = {disc->center[0] + 0.5 * disc->radius, disc->center[1]};
+            check(potential_locate(&pot, inside) == k + 1, "locate: inside obstacle %d (%s workspace): %d",
+                  k + 1, pass ? "without" : "with", potential_locate(&pot, inside));
+            check(potential_locate_params(p, inside) == k + 1, "locate_params: inside obstacle %d", k + 1);
+        }
+        double far[2] = {p->workspace.center[0] + 1.01 * p->workspace.radius, p->workspace.center[1]};
+        check(potential_locate(&pot, far) == (pass == 0 ? 0 : -1), "locate: beyond the workspace radius");
+        if (pass == 0) {
+            double worst = 0;
+            for (int trial = 0; trial < 50; ++trial) {
+                double point[2] = {test_uniform(-1.5, 1.5), test_uniform(-1, 1.5)};
+                double expected = reference_phi(p, point);
+                double e = fabs(potential_phi(&pot, point) - expected) / expected;
+                if (!(e <= worst)) worst = isnan(e) ? HUGE_VAL : e;
+            }
+            check(worst <= 1e-13, "navigation phi = gamma / (gamma^kappa + beta)^(1/kappa) (worst %.3g)",
+                  worst);
+        }
+        double q[2] = {-1.0, 0.5}, to_obstacles, to_workspace;
+        check(potential_locate(&pot, q) == -1, "locate: a free point");
+        potential_clearances(&pot, q, &to_obstacles, &to_workspace);
+        double nearest = HUGE_VAL;
+        for (int k = 0; k < p->n_obstacles; ++k) {
+            const apf_disc *disc = &p->obstacles[k];
+            nearest = fmin(nearest, hypot(q[0] - disc->center[0], q[1] - disc->center[1]) - disc->radius);
+        }
+        double workspace = pass == 0 ? p->workspace.radius - hypot(q[0] - p->workspace.center[0],
+                                                                    q[1] - p->workspace.center[1])
+                                     : HUGE_VAL;
+        check(fabs(to_obstacles - nearest) <= 1e-14 && (pass ? to_workspace == HUGE_VAL
+                                                             : fabs(to_workspace - workspace) <= 1e-14),
+              "clearances: %.17g %.17g, expected %.17g %.17g", to_obstacles, to_workspace, nearest,
+              workspace);
+        potential_destroy(&pot);
+    }
+    p->has_workspace = true;
+
+    formation form;
+    formation_init(&form, p);
+    double y[NV];
+    initial_state(p, y);
+    y[0] += 0.25;
+    y[5] -= 0.5;
+    for (int e = 0; e < p->n_edges; ++e) {
+        int i = p->edges[e][0], j = p->edges[e][1];
+        double expected = hypot(y[4 * i] - y[4 * j], y[4 * i + 1] - y[4 * j + 1]) - rest_of(p, e);
+        check(fabs(formation_edge_error(&form, y, e) - expected) <= 1e-14, "edge %d error |r| - d", e);
+    }
+    formation_destroy(&form);
 }
 
 int main(int argc, char **argv)
@@ -409,6 +495,7 @@ int main(int argc, char **argv)
     apf_params p;
     load_config_text(world, &p);
     test_terms_matter(&p);
+    test_geometry(&p);
     test_rhs(&p, "navigation, gradient law", 1e-12);
     p.law = LAW_NORMALIZED;
     test_rhs(&p, "navigation, normalized law", 1e-12);
