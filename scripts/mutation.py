@@ -172,7 +172,8 @@ def main():
                         "usable meanwhile)")
     parser.add_argument("--sample", type=int, default=0, help="mutants per file (0: all)")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--timeout", type=int, default=120, help="seconds per mutant's tests")
+    parser.add_argument("--timeout", type=int, default=0,
+                        help="seconds per mutant's tests (default: 3 times the unmutated run + 30 s)")
     parser.add_argument("--json", help="write the results to this file")
     args = parser.parse_args()
 
@@ -187,10 +188,14 @@ def main():
             sys.exit(f"mutation.py: no tests selected by {' '.join(selection)} (try --regex)")
     n_tests = sum(count_tests(build_dir, selection) for selection in selections)
     start = time.time()
-    passed, why = run_tests(build_dir, selections, args.timeout)
+    passed, why = run_tests(build_dir, selections, args.timeout or 3600)
     if not passed:
         sys.exit(f"mutation.py: the unmutated tests fail ({why}): fix that first")
-    print(f"{n_tests} tests ({described}) pass unmutated in {time.time() - start:.1f} s", flush=True)
+    unmutated = time.time() - start
+    if not args.timeout:
+        args.timeout = int(3 * unmutated + 30)
+    print(f"{n_tests} tests ({described}) pass unmutated in {unmutated:.1f} s; time limit per mutant "
+          f"{args.timeout} s", flush=True)
 
     rng = random.Random(args.seed)
     results = {}
@@ -256,6 +261,8 @@ def main():
                            and not line.startswith("+++")]
                 print(f"  {relative} {tested:4d} {'SURVIVED' if passed else 'killed  '} "
                       f"{changed[0][:90] if changed else ''}", flush=True)
+                if passed:  # at once, so that a run stopped early still shows them
+                    print("    " + "\n    ".join(diff.splitlines()), flush=True)
             results[relative] = record
     # leave the build matching the restored sources
     run(["cmake", "--build", build_dir])
