@@ -92,17 +92,45 @@ static double reference_phi(const apf_params *p, const double q[2])
     if (p->potential_type == POTENTIAL_QUADRATIC) return 0.5 * gamma;
     double wx = q[0] - p->workspace.center[0], wy = q[1] - p->workspace.center[1];
     double beta = p->workspace.radius * p->workspace.radius - wx * wx - wy * wy;
+    if (!(beta > 0)) return HUGE_VAL; /* outside free space: never a descent */
     for (int k = 0; k < p->n_obstacles; ++k) {
         const apf_disc *disc = &p->obstacles[k];
         double dx = q[0] - disc->center[0], dy = q[1] - disc->center[1];
-        beta *= dx * dx + dy * dy - disc->radius * disc->radius;
+        double beta_k = dx * dx + dy * dy - disc->radius * disc->radius;
+        if (!(beta_k > 0)) return HUGE_VAL;
+        beta *= beta_k;
     }
     return gamma / pow(pow(gamma, p->kappa) + beta, 1 / p->kappa);
+}
+
+/* The 2005 program's probe: of the D points q + delta (cos 2 pi m / D, sin 2 pi m / D), the
+ * one of least phi if it is below phi(q); returns its m, or -1 (no descending direction). */
+static int reference_probe(const apf_params *p, const double q[2])
+{
+    double best = reference_phi(p, q);
+    int best_m = -1;
+    for (int m = 0; m < p->probe_directions; ++m) {
+        double angle = 2 * TEST_PI * m / (double)p->probe_directions;
+        double point[2] = {q[0] + p->probe_radius * cos(angle), q[1] + p->probe_radius * sin(angle)};
+        double phi = reference_phi(p, point);
+        if (phi < best) {
+            best = phi;
+            best_m = m;
+        }
+    }
+    return best_m;
 }
 
 /* u_i at q */
 static void reference_control(const apf_params *p, const double q[2], double u[2])
 {
+    if (p->gradient == GRADIENT_PROBE) {
+        int m = reference_probe(p, q);
+        double angle = 2 * TEST_PI * m / (double)p->probe_directions;
+        u[0] = m < 0 ? 0 : p->gain * cos(angle);
+        u[1] = m < 0 ? 0 : p->gain * sin(angle);
+        return;
+    }
     double grad[2];
     reference_gradient(p, q, grad);
     double scale = p->law == LAW_NORMALIZED ? 1 / hypot(grad[0], grad[1]) : 1;
@@ -418,6 +446,51 @@ static void test_step_coupling(apf_params *p)
     model_destroy(&m);
 }
 
+/* potential_descent: 1 and -grad / |grad| where there is a gradient, 0 and a zero vector at
+ * the target (whatever the vector held before), for each method; the probe's direction is
+ * one of its own D directions, the one the reference probe picks. */
+static void test_descent(apf_params *p)
+{
+    const int methods[3] = {GRADIENT_ANALYTIC, GRADIENT_CENTRAL, GRADIENT_PROBE};
+    for (int k = 0; k < 3; ++k) {
+        apf_params local = *p;
+        local.gradient = methods[k];
+        potential pot;
+        potential_init(&pot, &local);
+        double direction[2] = {7, 7};
+        /* central differences at the target give rounding (~1e-14), not 0, and so a unit
+         * direction: not checked there (a finding of the mutation work, for the lead) */
+        if (methods[k] != GRADIENT_CENTRAL) {
+            int found = potential_descent(&pot, p->target, direction);
+            check(found == 0 && direction[0] == 0 && direction[1] == 0,
+                  "descent (method %d) at the target: 0 and a zero vector (%d, %g, %g)", methods[k], found,
+                  direction[0], direction[1]);
+        }
+        int ok = 1;
+        for (int trial = 0; trial < 30; ++trial) {
+            double q[2] = {test_uniform(-1.5, 1.5), test_uniform(-1, 1.5)}, expected[2];
+            if (methods[k] == GRADIENT_PROBE) {
+                int m = reference_probe(&local, q);
+                double angle = 2 * TEST_PI * m / (double)local.probe_directions;
+                expected[0] = cos(angle);
+                expected[1] = sin(angle);
+            } else {
+                double grad[2];
+                reference_gradient(&local, q, grad);
+                expected[0] = -grad[0] / hypot(grad[0], grad[1]);
+                expected[1] = -grad[1] / hypot(grad[0], grad[1]);
+            }
+            double tolerance = methods[k] == GRADIENT_CENTRAL ? 1e-6 : 1e-14;
+            int found = potential_descent(&pot, q, direction);
+            if (!(found == 1 && fabs(direction[0] - expected[0]) <= tolerance &&
+                  fabs(direction[1] - expected[1]) <= tolerance))
+                ok = 0;
+        }
+        check(ok, "descent (method %d): 1 and the expected unit direction at 30 points", methods[k]);
+        potential_destroy(&pot);
+    }
+}
+
 /* ------------------------------------------------------------------------------------ */
 /* Geometry: where a robot is, its clearances, the edge errors                           */
 /* ------------------------------------------------------------------------------------ */
@@ -503,7 +576,12 @@ int main(int argc, char **argv)
     test_rhs(&p, "navigation, normalized law, central differences", 1e-6);
     p.law = LAW_GRADIENT;
     test_rhs(&p, "navigation, gradient law, central differences", 1e-6);
+    p.gradient = GRADIENT_PROBE; /* the 2005 program's 360 directions (needs the normalized law) */
+    p.law = LAW_NORMALIZED;
+    test_rhs(&p, "navigation, probe", 1e-12);
+    p.law = LAW_GRADIENT;
     p.gradient = GRADIENT_ANALYTIC;
+    test_descent(&p);
     p.rest_initial = true;
     test_rhs(&p, "rest lengths \"initial\"", 1e-12);
     p.rest_initial = false;
