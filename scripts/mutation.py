@@ -174,6 +174,9 @@ def main():
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--timeout", type=int, default=0,
                         help="seconds per mutant's tests (default: 3 times the unmutated run + 30 s)")
+    parser.add_argument("--mutant", action="append", default=[],
+                        help="test only this mutant (a name as printed, e.g. formation.mutant.146.c); "
+                        "repeated for several: to retest survivors after adding tests")
     parser.add_argument("--json", help="write the results to this file")
     args = parser.parse_args()
 
@@ -229,6 +232,8 @@ def main():
             baseline = object_code(entry, original, compile_dir)
             record = {"generated": len(mutants), "stillborn": 0, "same_code": 0, "killed": [], "survived": []}
             tested = 0
+            if args.mutant:
+                mutants = [mutant for mutant in mutants if os.path.basename(mutant) in args.mutant]
             for mutant in mutants:
                 if args.sample and tested >= args.sample:
                     break
