@@ -748,11 +748,25 @@ int config_load_text(const char *text, const char *source_name, const char *cons
     start_params(params, source_name, &defaults);
     config_t file;
     config_init(&file);
+    /* text from memory reads no file: libconfig opens include_dir/NAME for @include, and
+     * /dev/null/NAME never opens; a robots file layout is refused below */
+    config_set_include_dir(&file, "/dev/null");
     int status = -1;
-    if (config_read_string(&file, text) != CONFIG_TRUE)
+    bool reads_file = false;
+    const char *layout = NULL;
+    for (int i = 0; i < n_overrides; ++i)
+        if (strncmp(overrides[i], "robots.layout", 13) == 0) reads_file = true;
+    if (config_read_string(&file, text) != CONFIG_TRUE) {
         report_syntax(&file, source_name, diag);
-    else
+    } else if ((config_lookup_string(&file, "robots.layout", &layout) == CONFIG_TRUE &&
+                strcmp(layout, "file") == 0) ||
+               reads_file) {
+        diagnostics_add(diag, "%s: robots.layout: a configuration given as text reads no file: expected a layout "
+                              "other than \"file\" (and no --set of robots.layout)",
+                        source_name);
+    } else {
         status = load_parsed(&file, source_name, overrides, n_overrides, params, diag);
+    }
     config_destroy(&file);
     return status;
 }
