@@ -19,6 +19,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
+# Parallel HDF5 (Debian: libhdf5-openmpi-dev) for simulation.output_format = "hdf5"
+set(HDF5_PREFER_PARALLEL ON)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "apfsim needs a parallel (MPI) HDF5; on Debian: apt-get install libhdf5-openmpi-dev")
+endif()
 
 add_library(apfsim_warnings INTERFACE)
 target_compile_options(apfsim_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -39,6 +45,7 @@ add_library(apfsim_core STATIC
   src/integrator_arkode.c
   src/integrator_rk4.c
   src/output.c
+  src/output_hdf5.c
   src/params.c
   src/potential.c
   src/settings.c
@@ -46,7 +53,7 @@ add_library(apfsim_core STATIC
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG m
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG HDF5::HDF5 m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr apfsim_warnings)
 
 add_executable(apfsim src/main.c)

@@ -1,6 +1,7 @@
 /* The MPI module (see exchange.h): every MPI call of apfsim is in this file. */
 #include "apfsim/exchange.h"
 
+#include <hdf5.h>
 #include <mpi.h>
 #include <stdlib.h>
 
@@ -127,3 +128,14 @@ void exchange_min_with(double *value, long *payload, int n) { reduce_with(value,
 void exchange_max_with(double *value, long *payload, int n) { reduce_with(value, payload, n, MPI_MAXLOC); }
 
 double exchange_wtime(void) { return MPI_Wtime(); }
+
+int64_t exchange_parallel_file_access(void)
+{
+    hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+    if (access < 0) return -1;
+    if (H5Pset_fapl_mpio(access, MPI_COMM_WORLD, MPI_INFO_NULL) < 0) {
+        H5Pclose(access);
+        return -1;
+    }
+    return access;
+}

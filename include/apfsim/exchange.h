@@ -5,6 +5,7 @@
 #define APFSIM_EXCHANGE_H
 
 #include <stdbool.h>
+#include <stdint.h>
 
 /* MPI_Init / MPI_Finalize. exchange_start returns 0, or -1 if MPI failed to start. */
 int exchange_start(int *argc, char ***argv);
@@ -40,6 +41,10 @@ double exchange_sum(double value);
  * holding it attached (which robot, which step): every rank gets both. */
 void exchange_min_with(double *value, long *payload, int n);
 void exchange_max_with(double *value, long *payload, int n);
+
+/* An HDF5 file-access property list (hid_t) set for MPI-IO on all ranks, for parallel
+ * HDF5 (output_hdf5.c); the caller closes it. -1 on failure. */
+int64_t exchange_parallel_file_access(void);
 
 /* Wall clock in seconds. */
 double exchange_wtime(void);

@@ -1,0 +1,61 @@
+"""Checks a trajectory.h5 written by hdf5_writer (closed-form rows) with h5py, and its
+trajectory.xdmf with meshio's XDMF time-series reader (a real client).
+Usage: check_hdf5.py OUTPUT_DIR ROWS CONFIG_ROBOT_NAMES..."""
+import sys
+from pathlib import Path
+
+import h5py
+import meshio
+import numpy as np
+
+
+def main():
+    out, rows, names = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+    n = len(names)
+    k = np.arange(rows)[:, None]
+    i = np.arange(n)[None, :]
+    t = 0.5 * np.arange(rows)
+    expected = np.stack([i + 0.5 * k, 1000.0 + i + 0 * k, -i + 2 * 0.5 * k, k + 0.0 * i], axis=-1)
+    problems = []
+    with h5py.File(out / "trajectory.h5", "r") as f:
+        if f["time"].shape != (rows,) or not np.array_equal(f["time"][:], t):
+            problems.append(f"/time: expected {rows} rows 0, 0.5, ..., got {f['time'][:10]}")
+        if f["state"].shape != (rows, n, 4) or not np.array_equal(f["state"][:], expected):
+            problems.append(f"/state: shape {f['state'].shape}, expected ({rows}, {n}, 4) with the closed form")
+        got_names = [s.decode() for s in f["robots/name"][:]]
+        if got_names != names:
+            problems.append(f"/robots/name: {got_names} != {names}")
+        if list(f["state"].attrs["columns"].astype(str)) != ["x", "vx", "y", "vy"]:
+            problems.append(f"/state columns attribute: {f['state'].attrs['columns']}")
+        configuration = f.attrs["configuration"]
+        configuration = configuration.decode() if isinstance(configuration, bytes) else configuration
+        if "robots" not in configuration:
+            problems.append("the configuration attribute does not hold the resolved run.cfg")
+        for key in ("robots/mass", "formation/edges", "formation/rest_length", "potential/obstacles"):
+            if key not in f:
+                problems.append(f"missing /{key}")
+        if "target" not in f["potential"].attrs:
+            problems.append("missing /potential target attribute")
+    with meshio.xdmf.TimeSeriesReader(out / "trajectory.xdmf") as reader:
+        points, _ = reader.read_points_cells()
+        if not np.array_equal(points[:, :2], expected[0][:, [0, 2]]):
+            problems.append("meshio: the mesh's points are not row 0's positions")
+        if reader.num_steps != rows:
+            problems.append(f"meshio: {reader.num_steps} steps, expected {rows}")
+        for step in range(reader.num_steps):
+            time, point_data, _ = reader.read_data(step)
+            want_v = np.column_stack([expected[step][:, 1], expected[step][:, 3], np.zeros(n)])
+            want_q = np.column_stack([expected[step][:, 0], expected[step][:, 2], np.zeros(n)])
+            if time != t[step] or not np.array_equal(point_data["velocity"], want_v) or not np.array_equal(
+                point_data["position"], want_q
+            ):
+                problems.append(f"meshio: step {step} differs from /time and /state")
+                break
+    for p in problems:
+        print("check_hdf5:", p)
+    print(f"check_hdf5: {rows} rows of {n} robots, {'FAILED' if problems else 'ok'}")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
