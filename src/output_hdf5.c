@@ -7,7 +7,7 @@
  *   /formation/edges (E, 2) int64; /formation/rest_length (E)
  *   /potential                     attributes type, target, kappa; /potential/obstacles (M, 3)
  *                                  center x, center y, radius; attribute workspace (3) if any
- *   attributes of /: apfsim_version, configuration (run.cfg), state_columns
+ *   attributes of /: apfsim_version, config (run.cfg's text), config_file, columns "x vx y vy"
  *   /xdmf/position/<k>, /xdmf/velocity/<k> (N, 3): virtual datasets onto /state row k
  *                                  (x, y, 0) and (vx, vy, 0), written at close for the XDMF
  *                                  view; /xdmf/vertices (N, 1) int64 0 .. N-1 */
@@ -237,8 +237,9 @@ static int create_file(const output_hdf5 *out, const apf_params *p, const output
     int status = configuration ? 0 : -1;
     if (configuration) {
         status |= write_string_attribute(file, "apfsim_version", APFSIM_VERSION) |
-                   write_string_attribute(file, "configuration", configuration) |
-                   write_string_attribute(file, "state_columns", "x vx y vy");
+                   write_string_attribute(file, "config", configuration) |
+                   write_string_attribute(file, "config_file", p->config_path) |
+                   write_string_attribute(file, "columns", "x vx y vy");
         free(configuration);
     }
     status |= write_robots(file, p) | write_formation(file, form) | write_potential(file, p) |
@@ -362,31 +363,18 @@ void output_hdf5_row(output_hdf5 *out, double t, const double *y)
     if (out->kept == out->capacity) output_hdf5_flush(out);
 }
 
-/* Extends /time and /state by the kept rows and writes them (collective). */
+/* Extends /state by the kept rows and writes them, then /time (collective): /time then
+ * counts only rows whose states are written. */
 static int write_kept(output_hdf5 *out)
 {
     hsize_t first = out->rows_on_disk, rows = (hsize_t)out->kept;
     hsize_t time_extent = first + rows, state_extent[3] = {first + rows, (hsize_t)out->n_global, 4};
-    if (H5Dset_extent(out->time_set, &time_extent) < 0 || H5Dset_extent(out->state_set, state_extent) < 0)
-        return -1;
     int status = 0;
 
-    hid_t file_space = H5Dget_space(out->time_set);
-    hid_t memory = H5Screate_simple(1, &rows, NULL);
-    if (out->is_root) {
-        H5Sselect_hyperslab(file_space, H5S_SELECT_SET, &first, NULL, &rows, NULL);
-    } else {
-        H5Sselect_none(file_space);
-        H5Sselect_none(memory);
-    }
-    if (H5Dwrite(out->time_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->times) < 0)
-        status = -1;
-    H5Sclose(memory);
-    H5Sclose(file_space);
-
-    file_space = H5Dget_space(out->state_set);
+    if (H5Dset_extent(out->state_set, state_extent) < 0) return -1;
+    hid_t file_space = H5Dget_space(out->state_set);
     hsize_t memory_dims[3] = {rows, (hsize_t)(out->count > 0 ? out->count : 1), 4};
-    memory = H5Screate_simple(3, memory_dims, NULL);
+    hid_t memory = H5Screate_simple(3, memory_dims, NULL);
     H5Sselect_none(file_space);
     for (int r = 0; r < out->n_runs; ++r) {
         hsize_t start[3] = {first, out->runs[r][0], 0}, block[3] = {rows, out->runs[r][1], 4};
@@ -394,6 +382,20 @@ static int write_kept(output_hdf5 *out)
     }
     if (out->count == 0) H5Sselect_none(memory);
     if (H5Dwrite(out->state_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->rows) < 0)
+        status = -1;
+    H5Sclose(memory);
+    H5Sclose(file_space);
+
+    if (H5Dset_extent(out->time_set, &time_extent) < 0) return -1;
+    file_space = H5Dget_space(out->time_set);
+    memory = H5Screate_simple(1, &rows, NULL);
+    if (out->is_root) {
+        H5Sselect_hyperslab(file_space, H5S_SELECT_SET, &first, NULL, &rows, NULL);
+    } else {
+        H5Sselect_none(file_space);
+        H5Sselect_none(memory);
+    }
+    if (H5Dwrite(out->time_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->times) < 0)
         status = -1;
     H5Sclose(memory);
     H5Sclose(file_space);

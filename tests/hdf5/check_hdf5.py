@@ -25,9 +25,10 @@ def main():
         got_names = [s.decode() for s in f["robots/name"][:]]
         if got_names != names:
             problems.append(f"/robots/name: {got_names} != {names}")
-        if list(f["state"].attrs["columns"].astype(str)) != ["x", "vx", "y", "vy"]:
-            problems.append(f"/state columns attribute: {f['state'].attrs['columns']}")
-        configuration = f.attrs["configuration"]
+        columns = f.attrs["columns"]
+        if (columns.decode() if isinstance(columns, bytes) else columns) != "x vx y vy":
+            problems.append(f"/columns attribute: {columns}")
+        configuration = f.attrs["config"]
         configuration = configuration.decode() if isinstance(configuration, bytes) else configuration
         if "robots" not in configuration:
             problems.append("the configuration attribute does not hold the resolved run.cfg")
