@@ -37,6 +37,12 @@ if(APFSIM_FUZZ)
 endif()
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
+# Parallel HDF5 (Debian: libhdf5-openmpi-dev) for simulation.output_format = "hdf5"
+set(HDF5_PREFER_PARALLEL ON)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "apfsim needs a parallel (MPI) HDF5; on Debian: apt-get install libhdf5-openmpi-dev")
+endif()
 
 add_library(apfsim_warnings INTERFACE)
 target_compile_options(apfsim_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -65,6 +71,7 @@ add_library(apfsim_core STATIC
   src/integrator_rk4.c
   src/layout.c
   src/output.c
+  src/output_hdf5.c
   src/params.c
   src/partition.c
   src/potential.c
@@ -75,7 +82,7 @@ add_library(apfsim_core STATIC
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL m
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               apfsim_warnings)
 

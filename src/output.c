@@ -82,7 +82,8 @@ static void write_file(output *out, const char *path, bool create, const char *t
     if (close(fd) != 0) fail(out, path, "write failed");
 }
 
-int output_open(output *out, const apf_params *params, const int *global_of, int count, diagnostics *diag)
+int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
+                diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
     out->params = params;
@@ -93,6 +94,12 @@ int output_open(output *out, const apf_params *params, const int *global_of, int
         diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir,
                         strerror(errno));
         return -1;
+    }
+    if (params->output_format == OUTPUT_HDF5) {
+        /* collective: every rank opens it (the caller agrees on failure) */
+        output_hdf5_formation graph = {form->n_edges, (const int(*)[2])form->edges, form->rest_length};
+        out->hdf5 = output_hdf5_open(params, &graph, global_of, count, diag);
+        return out->hdf5 ? 0 : -1;
     }
     if (!out->enabled) return 0;
     long expected = params->steps / params->output_every + 2;
@@ -161,6 +168,7 @@ int output_flush(output *out)
 void output_rows(output *out, double t, const double *y)
 {
     out->rows_written++;
+    if (out->hdf5) output_hdf5_row(out->hdf5, t, y); /* collective: every rank, every row */
     if (!out->enabled) return;
     out->times[out->kept] = t;
     memcpy(out->rows + (size_t)out->kept * (size_t)out->count * STATE_PER_ROBOT, y,
@@ -173,6 +181,15 @@ void output_rows(output *out, double t, const double *y)
 int output_close(output *out)
 {
     int status = output_flush(out);
+    if (out->hdf5) {
+        if (output_hdf5_close(out->hdf5) != 0 && !out->failed) {
+            out->failed = true;
+            snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
+        }
+        output_hdf5_destroy(out->hdf5);
+        out->hdf5 = NULL;
+        if (out->failed) status = -1;
+    }
     free(out->robots);
     free(out->times);
     free(out->rows);

@@ -39,8 +39,10 @@ const setting_spec settings_table[] = {
      .min = 1,
      .offset = RUN(output_every), .meaning = "write a row every this many steps (t_start and t_end always)"},
     {.key = "simulation.output_format", .type = SETTING_CHOICE, .scope = SCOPE_RUN,
-     .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none", .offset = RUN(output_format),
-     .meaning = "text: Robot<name>.dat per robot; none: only run.cfg and the summary (benchmarks)"},
+     .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none|hdf5",
+     .offset = RUN(output_format),
+     .meaning = "text: Robot<name>.dat per robot; hdf5: DIR/trajectory.h5 (parallel HDF5) and its XDMF; none: "
+                "only run.cfg and the summary (benchmarks)"},
     {.key = "simulation.exchange", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"auto\"",
      .min = SETTING_NO_MIN, .choices = "auto|allgather|neighbor", .offset = RUN(exchange),
      .meaning = "allgather: every rank gets every state; neighbor: ghosts of the robots its edges reach; auto: the "

@@ -207,7 +207,7 @@ int sim_build(sim *s)
     s->integ = integrator_create(p, &s->dyn, s->y, &diag);
     if (agree(s, s->integ != NULL, &diag)) goto fail;
 
-    status = output_open(&s->out, p, s->pt.global + s->pt.offset, s->pt.n_owned, &diag);
+    status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned, &diag);
     s->built = 7;
     if (status == 0 && s->rank == 0) status = output_write_config(p, &diag);
     if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT)
@@ -520,6 +520,10 @@ static void print_summary(sim *s, const exchange_counters *loop)
     if (p->output_format == OUTPUT_TEXT)
         printf("  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg, %s/diagnostics.dat\n",
                p->output_dir, s->out.rows_written, p->output_dir, p->output_dir);
+    else if (p->output_format == OUTPUT_HDF5)
+        printf("  output           %s/trajectory.h5 (%ld rows), %s/trajectory.xdmf, %s/run.cfg, "
+               "%s/diagnostics.dat\n",
+               p->output_dir, s->out.rows_written, p->output_dir, p->output_dir, p->output_dir);
     else
         printf("  output           none (simulation.output_format), %s/run.cfg\n", p->output_dir);
     fflush(stdout);
@@ -601,10 +605,14 @@ int sim_run(sim *s)
     }
     timers_stop(&s->time, TIMER_OUTPUT);
     s->time.calls[TIMER_OUTPUT]--; /* calls count rows, not the close */
-    if (!exchange_all_ok(written)) {
-        if (!written)
+    /* one message, from the lowest rank that failed; every rank exits 1 */
+    int failing = exchange_first_failure(written);
+    if (failing >= 0) {
+        if (s->rank == failing) {
             fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", p->output_dir,
                     s->out.error);
+            fflush(stderr);
+        }
         status = 1;
     }
     /* the exchanges inside the steps are theirs; compute is the rest */

@@ -320,8 +320,9 @@ set_tests_properties(ranks_bad_config ranks_output_rank1 ranks_output_rank2 rank
 # ---------------------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------------------
+# ("seed" alone is the random layout's key: the 2005 program is never called "the seed")
 apfsim_checked_test(cli_help EXPECT_STDOUT "^Usage: apfsim" EXPECT_STDOUT "simulation\\.steps" EXPECT_STDOUT "robots"
-                    REJECT "seed" COMMAND $<TARGET_FILE:apfsim> --help)
+                    REJECT "the seed|seed's" COMMAND $<TARGET_FILE:apfsim> --help)
 apfsim_checked_test(cli_version EXPECT_STDOUT "^apfsim ${PROJECT_VERSION}$" COMMAND $<TARGET_FILE:apfsim> --version)
 apfsim_checked_test(cli_set_list_items
   EXPECT_STDOUT "steps = 32000\\x3b"
@@ -349,6 +350,6 @@ apfsim_run_test(case2_full_run 3
         ${case2_full}/run.cfg:10
   ARGS ${case2} -o ${case2_full})
 
-foreach(dir plots arkode reference numerics neighbor generators terms)
+foreach(dir plots arkode reference numerics neighbor generators terms hdf5)
   add_subdirectory(${dir})
 endforeach()

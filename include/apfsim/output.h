@@ -10,12 +10,15 @@
 #define APFSIM_OUTPUT_H
 
 #include "apfsim/diagnostics.h"
+#include "apfsim/formation.h"
+#include "apfsim/output_hdf5.h"
 #include "apfsim/params.h"
 
 #include <stdbool.h>
 
 typedef struct output {
     bool enabled;       /* output_format "text" */
+    output_hdf5 *hdf5;  /* output_format "hdf5": the shared file (collective calls); owned */
     int count;          /* the robots written by this rank */
     const apf_params *params; /* names, the directory; not owned (outlives the output) */
     int *robots;        /* count: global index of each robot written; owned */
@@ -33,7 +36,8 @@ typedef struct output {
 /* Creates the output directory (and its parents) and, for text output, writes the headers
  * of the owned robots' files (global_of: global index of each owned robot). Returns 0,
  * or -1 with the problem in diag. */
-int output_open(output *out, const apf_params *params, const int *global_of, int count, diagnostics *diag);
+int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
+                diagnostics *diag);
 /* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
 void output_rows(output *out, double t, const double *y);
 /* Writes what is kept. Returns 0, or -1 if a write failed (now or before). */

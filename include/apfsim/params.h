@@ -18,7 +18,7 @@ typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;
 typedef enum { POTENTIAL_QUADRATIC, POTENTIAL_NAVIGATION } potential_kind;
 typedef enum { GRADIENT_ANALYTIC, GRADIENT_CENTRAL, GRADIENT_PROBE } gradient_kind;
 typedef enum { LAW_GRADIENT, LAW_NORMALIZED } law_kind;
-typedef enum { OUTPUT_TEXT, OUTPUT_NONE } output_format_kind;
+typedef enum { OUTPUT_TEXT, OUTPUT_NONE, OUTPUT_HDF5 } output_format_kind;
 typedef enum { EXCHANGE_AUTO, EXCHANGE_ALLGATHER, EXCHANGE_NEIGHBOR } exchange_kind;
 typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_kind;
 typedef enum { LAYOUT_GRID, LAYOUT_POLYGON, LAYOUT_RANDOM, LAYOUT_FILE } layout_kind;
