@@ -1,0 +1,287 @@
+#!/usr/bin/env python3
+"""The LAMMPS peer of apfsim's grid spring-network benchmark.
+
+Writes a LAMMPS data file and input script for an R x C grid of atoms (spacing s, atom
+k = row * cols + col at (col * s, row * s), LAMMPS id k + 1, the order of apfsim's
+robots = { layout = "grid"; } where robot k is named r<k>) joined by harmonic bonds, and
+runs it with `lmp` on 1..P MPI processes, reporting the loop time as atom-steps/s.
+
+Networks (--edges):
+  radius    every pair closer than --radius (default 1.5: on a spacing-1 grid the 4 axis
+            and 4 diagonal neighbours, 4 bonds per atom), as apfsim's
+            formation.edges = { type = "radius"; radius = 1.5; }
+  delaunay  right, up and one diagonal per cell (3 bonds per atom): a Delaunay
+            triangulation of the grid. The diagonal is --diagonal ne ((r,c)-(r+1,c+1)) or
+            nw ((r,c+1)-(r+1,c)); or --edges-file DIR/edges.dat (apfsim's output,
+            "name_i name_j rest_length" rows, names r<k>) takes apfsim's own edges, whatever
+            diagonal its triangulation chose in each cell.
+
+The model (2-D, units lj, mass 1): bond_style harmonic E = K (r - r0)^2 with r0 the
+initial length and K = stiffness * r0^2 (so 2K matches the linear stiffness 2 k_s d^2 of
+apfsim's penalty force k_s (|r|^2 - d^2) r), fix nve (velocity Verlet, one force
+evaluation per step), fix viscous (-c v), fix spring/self (-k_f (x - x0), a quadratic well
+around each atom's start), fix enforce2d; all atoms start with the same velocity so the
+network moves and LAMMPS reneighbours as it would in a real run. No pair style: the
+network has only bonds, so LAMMPS builds no pair neighbour list; ghosts come from
+comm_modify cutoff (the longest bond plus the skin). Thermo output only at the start and
+the end of the run.
+
+Timings: the "Loop time of T on P procs for S steps with N atoms" line of LAMMPS's log,
+so setup (read_data, special lists, the first neighbour build) is not in the rate; the
+setup time is the process wall time minus the loop time.
+"""
+import argparse
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+MPI_ENV = {
+    "OMPI_ALLOW_RUN_AS_ROOT": "1",
+    "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+    "OMPI_MCA_rmaps_base_oversubscribe": "1",
+}
+
+# The model parameters shared with apfsim's benchmark configuration (bench_scale.py).
+MODEL = {
+    "dt": 0.01,          # time step (apfsim: simulation.dt)
+    "stiffness": 10.0,   # k_s of apfsim's penalty; LAMMPS bond K = k_s * r0^2
+    "damping": 0.1,      # c: apfsim control.damping, LAMMPS fix viscous gamma
+    "gain": 1.0e-3,      # k_f: apfsim control.gain (quadratic well), LAMMPS fix spring/self K
+    "velocity": (0.5, 0.25),  # every atom's initial velocity
+}
+
+LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+
+
+# ------------------------------------------------------------------------------------ #
+# The network                                                                            #
+# ------------------------------------------------------------------------------------ #
+
+def grid_positions(rows, cols, spacing, origin=(0.0, 0.0)):
+    """Positions of robot/atom k = row * cols + col, shape (rows * cols, 2)."""
+    col, row = np.meshgrid(np.arange(cols), np.arange(rows))
+    return np.column_stack([origin[0] + col.ravel() * spacing, origin[1] + row.ravel() * spacing])
+
+
+def _offset_pairs(rows, cols, dr, dc):
+    """Index pairs (k, k') with k' at (row + dr, col + dc), both inside the grid."""
+    r0, r1 = max(0, -dr), rows - max(0, dr)
+    c0, c1 = max(0, -dc), cols - max(0, dc)
+    if r1 <= r0 or c1 <= c0:
+        return np.empty((0, 2), dtype=np.int64)
+    col, row = np.meshgrid(np.arange(c0, c1), np.arange(r0, r1))
+    a = (row * cols + col).ravel()
+    b = ((row + dr) * cols + col + dc).ravel()
+    return np.column_stack([np.minimum(a, b), np.maximum(a, b)])
+
+
+def grid_edges(rows, cols, spacing=1.0, edges="radius", radius=1.5, diagonal="ne"):
+    """Sorted (i, j), i < j, edge array of a grid network (see the module comment)."""
+    if edges == "radius":
+        reach = int(math.floor(radius / spacing))
+        offsets = [(dr, dc) for dr in range(0, reach + 1) for dc in range(-reach, reach + 1)
+                   if (dr > 0 or dc > 0) and spacing * math.hypot(dr, dc) < radius]
+    elif edges == "delaunay":
+        offsets = [(0, 1), (1, 0), (1, 1) if diagonal == "ne" else (1, -1)]
+    else:
+        raise ValueError(f"unknown network {edges!r}")
+    pairs = np.concatenate([_offset_pairs(rows, cols, dr, dc) for dr, dc in offsets])
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order]
+
+
+def read_edges_dat(path):
+    """apfsim's DIR/edges.dat: '#' comments, rows 'name_i name_j rest_length', names r<k>."""
+    i, j = [], []
+    with open(path) as f:
+        for lineno, line in enumerate(f, 1):
+            if not line.strip() or line.startswith("#"):
+                continue
+            fields = line.split()
+            if len(fields) < 2 or not (fields[0].startswith("r") and fields[1].startswith("r")):
+                sys.exit(f"{path}:{lineno}: expected 'r<i> r<j> rest_length', got {line.strip()!r}")
+            i.append(int(fields[0][1:]))
+            j.append(int(fields[1][1:]))
+    pairs = np.column_stack([np.minimum(i, j), np.maximum(i, j)]).astype(np.int64)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def diagonal_of(pairs, cols):
+    """Which diagonals an edge set of a grid has: a dict {'ne': count, 'nw': count}."""
+    d = pairs[:, 1] - pairs[:, 0]
+    return {"ne": int(np.count_nonzero(d == cols + 1)), "nw": int(np.count_nonzero(d == cols - 1))}
+
+
+# ------------------------------------------------------------------------------------ #
+# LAMMPS files                                                                           #
+# ------------------------------------------------------------------------------------ #
+
+def _write_rows(f, fmt, table, chunk=200000):
+    """Writes integer/float rows fast: one %-format per chunk instead of one per row."""
+    for start in range(0, len(table), chunk):
+        part = table[start:start + chunk]
+        f.write((fmt * len(part)) % tuple(part.ravel().tolist()))
+
+
+def write_data(path, positions, pairs, margin):
+    """A LAMMPS data file (atom_style bond): one bond type per distinct rest length."""
+    n = len(positions)
+    length = np.hypot(*(positions[pairs[:, 1]] - positions[pairs[:, 0]]).T)
+    _, types = np.unique(np.round(length, 9), return_inverse=True)
+    types = types.ravel()
+    rest = np.array([length[types == t].mean() for t in range(types.max() + 1)])
+    lo = positions.min(axis=0) - margin
+    hi = positions.max(axis=0) + margin
+    with open(path, "w") as f:
+        f.write("apfsim benchmark grid spring network (scripts/bench_lammps.py)\n\n")
+        f.write(f"{n} atoms\n{len(pairs)} bonds\n1 atom types\n{len(rest)} bond types\n\n")
+        f.write(f"{lo[0]:.6f} {hi[0]:.6f} xlo xhi\n{lo[1]:.6f} {hi[1]:.6f} ylo yhi\n-0.5 0.5 zlo zhi\n\n")
+        f.write("Masses\n\n1 1.0\n\nAtoms # bond\n\n")
+        ids = np.arange(1, n + 1)
+        atoms = np.column_stack([ids, np.ones(n, dtype=np.int64), np.ones(n, dtype=np.int64)])
+        # id mol type x y z, positions exactly as apfsim's grid generator places them
+        for start in range(0, n, 200000):
+            a = atoms[start:start + 200000]
+            p = positions[start:start + 200000]
+            f.write("".join(f"{r[0]} {r[1]} {r[2]} {x!r} {y!r} 0.0\n"
+                            for r, x, y in zip(a.tolist(), p[:, 0].tolist(), p[:, 1].tolist())))
+        f.write("\nBonds\n\n")
+        bonds = np.column_stack([np.arange(1, len(pairs) + 1), types + 1, pairs[:, 0] + 1, pairs[:, 1] + 1])
+        _write_rows(f, "%d %d %d %d\n", bonds)
+    return rest
+
+
+def write_input(path, data, rest, steps, model=MODEL, skin=0.3):
+    """The LAMMPS input script; every setting is explained in docs/performance.md."""
+    # LAMMPS's own estimate for bonded systems without a pair style (1.5 r0 + skin)
+    cutoff = 1.5 * float(rest.max()) + skin + 1e-3
+    lines = [
+        "# apfsim benchmark peer (scripts/bench_lammps.py); settings: docs/performance.md",
+        "units           lj",
+        "dimension       2",
+        "boundary        f f p",
+        "atom_style      bond",
+        "atom_modify     map array sort 0 0.0",
+        "special_bonds   lj/coul 1.0 1.0 1.0",
+        f"read_data       {data}",
+        "bond_style      harmonic",
+    ]
+    for t, r0 in enumerate(rest, 1):
+        lines.append(f"bond_coeff      {t} {float(model['stiffness'] * r0 * r0)!r} {float(r0)!r}")
+    lines += [
+        f"neighbor        {skin} bin",
+        "neigh_modify    delay 0 every 1 check yes",
+        f"comm_modify     cutoff {cutoff:.3f}",
+        f"velocity        all set {model['velocity'][0]} {model['velocity'][1]} 0.0",
+        "fix             integrate all nve",
+        f"fix             friction all viscous {model['damping']}",
+        f"fix             well all spring/self {model['gain']}",
+        "fix             plane all enforce2d",
+        f"timestep        {model['dt']}",
+        "thermo          0",
+        "thermo_style    custom step pe ke",
+        f"run             {steps}",
+    ]
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def prepare(workdir, rows, cols, spacing=1.0, edges="radius", radius=1.5, diagonal="ne",
+            edges_file=None, steps=100, model=MODEL):
+    """Writes data + input into workdir (data reused when already there); returns the
+    input path, the number of bonds and the seconds spent writing the data file."""
+    os.makedirs(workdir, exist_ok=True)
+    tag = f"{rows}x{cols}_s{spacing:g}_{edges}" + (f"_r{radius:g}" if edges == "radius" else
+                                                     ("_file" if edges_file else f"_{diagonal}"))
+    data = os.path.join(workdir, f"grid_{tag}.data")
+    started = time.perf_counter()
+    if edges_file:
+        pairs = read_edges_dat(edges_file)
+    else:
+        pairs = grid_edges(rows, cols, spacing, edges, radius, diagonal)
+    positions = grid_positions(rows, cols, spacing)
+    if not os.path.exists(data) or edges_file:
+        margin = 5.0 * spacing + 2.0 * max(abs(v) for v in model["velocity"]) / max(model["damping"], 0.1)
+        rest = write_data(data + ".tmp", positions, pairs, margin)
+        os.replace(data + ".tmp", data)
+    else:
+        length = np.hypot(*(positions[pairs[:, 1]] - positions[pairs[:, 0]]).T)
+        _, types = np.unique(np.round(length, 9), return_inverse=True)
+        types = types.ravel()
+        rest = np.array([length[types == t].mean() for t in range(types.max() + 1)])
+    written = time.perf_counter() - started
+    script = os.path.join(workdir, f"in_{tag}_{steps}.lmp")
+    write_input(script, os.path.basename(data), rest, steps, model)
+    return script, len(pairs), written
+
+
+def run(script, ranks, lmp="lmp", mpiexec="mpiexec", rss=False):
+    """Runs LAMMPS once; returns a dict: loop s, steps, atoms, procs, wall s, setup s
+    (wall - loop), rss_kb (peak resident memory of the largest rank, with rss=True)."""
+    wrap = ["/usr/bin/time", "-f", "bench-maxrss-kb %M"] if rss and os.path.exists("/usr/bin/time") else []
+    command = [mpiexec, "-n", str(ranks)] + wrap + [lmp, "-in", os.path.basename(script), "-log", "none", "-nocite"]
+    started = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, cwd=os.path.dirname(script) or ".",
+                          env={**os.environ, **MPI_ENV})
+    wall = time.perf_counter() - started
+    match = LOOP_RE.search(done.stdout)
+    if done.returncode != 0 or not match:
+        sys.exit(f"bench_lammps: {' '.join(command)} failed (exit {done.returncode}):\n"
+                 f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
+    loop, procs, steps, atoms = float(match.group(1)), int(match.group(2)), int(match.group(3)), int(match.group(4))
+    rss_kb = [int(v) for v in re.findall(r"bench-maxrss-kb (\d+)", done.stderr)]
+    return {"loop_s": loop, "procs": procs, "steps": steps, "atoms": atoms, "wall_s": wall,
+            "setup_s": wall - loop, "atom_steps_per_s": atoms * steps / loop if loop > 0 else float("nan"),
+            "rss_kb": max(rss_kb) if rss_kb else None, "command": " ".join(command)}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--rows", type=int, default=100)
+    parser.add_argument("--cols", type=int, default=None, help="default: --rows")
+    parser.add_argument("--spacing", type=float, default=1.0)
+    parser.add_argument("--edges", choices=["radius", "delaunay"], default="radius")
+    parser.add_argument("--radius", type=float, default=1.5)
+    parser.add_argument("--diagonal", choices=["ne", "nw"], default="ne")
+    parser.add_argument("--edges-file", help="apfsim's DIR/edges.dat (overrides --edges)")
+    parser.add_argument("--steps", type=int, default=0, help="default: 1e8 atom-steps / N, at least 20")
+    parser.add_argument("--np", default="1,2", help="comma-separated process counts")
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--workdir", default=None, help="where data and input go (default: a temp dir)")
+    parser.add_argument("--lmp", default="lmp")
+    parser.add_argument("--write-only", action="store_true", help="write the files, run nothing")
+    args = parser.parse_args()
+    cols = args.cols or args.rows
+    n = args.rows * cols
+    steps = args.steps or max(20, int(1e8 // n))
+    workdir = args.workdir or tempfile.mkdtemp(prefix="bench_lammps_")
+    script, n_bonds, written = prepare(workdir, args.rows, cols, args.spacing, args.edges, args.radius,
+                                       args.diagonal, args.edges_file, steps)
+    print(f"{args.rows} x {cols} grid, {n} atoms, {n_bonds} bonds ({n_bonds / n:.3f} per atom), "
+          f"{steps} steps; files in {workdir} (data written in {written:.2f} s)")
+    if args.write_only:
+        print(script)
+        return
+    procs = [int(p) for p in args.np.split(",")]
+    results = {p: [] for p in procs}
+    for _ in range(args.repeat):
+        for p in procs:
+            results[p].append(run(script, p, args.lmp))
+    print(f"{'procs':>5} {'median Matom-steps/s':>21} {'min':>8} {'max':>8} {'setup s':>8}  loop s")
+    for p in procs:
+        rates = [r["atom_steps_per_s"] / 1e6 for r in results[p]]
+        print(f"{p:5d} {statistics.median(rates):21.2f} {min(rates):8.2f} {max(rates):8.2f} "
+              f"{statistics.median(r['setup_s'] for r in results[p]):8.2f}  "
+              + " ".join(f"{r['loop_s']:.3f}" for r in results[p]))
+    print(f"command: {results[procs[-1]][0]['command']} (in {workdir})")
+
+
+if __name__ == "__main__":
+    main()
