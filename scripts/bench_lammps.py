@@ -237,9 +237,10 @@ def run(script, ranks, lmp="lmp", mpiexec="mpiexec", rss=False):
                  f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
     loop, procs, steps, atoms = float(match.group(1)), int(match.group(2)), int(match.group(3)), int(match.group(4))
     rss_kb = [int(v) for v in re.findall(r"bench-maxrss-kb (\d+)", done.stderr)]
+    cpu = re.search(r"([0-9.]+)% CPU use", done.stdout)  # below 100: the machine was busy
     return {"loop_s": loop, "procs": procs, "steps": steps, "atoms": atoms, "wall_s": wall,
             "setup_s": wall - loop, "atom_steps_per_s": atoms * steps / loop if loop > 0 else float("nan"),
-            "rss_kb": max(rss_kb) if rss_kb else None, "command": " ".join(command)}
+            "rss_kb": max(rss_kb) if rss_kb else None, "cpu_percent": float(cpu.group(1)) if cpu else None, "command": " ".join(command)}
 
 
 def main():
@@ -274,11 +275,12 @@ def main():
     for _ in range(args.repeat):
         for p in procs:
             results[p].append(run(script, p, args.lmp))
-    print(f"{'procs':>5} {'median Matom-steps/s':>21} {'min':>8} {'max':>8} {'setup s':>8}  loop s")
+    print(f"{'procs':>5} {'median Matom-steps/s':>21} {'min':>8} {'max':>8} {'setup s':>8} {'CPU %':>6}  loop s")
     for p in procs:
         rates = [r["atom_steps_per_s"] / 1e6 for r in results[p]]
         print(f"{p:5d} {statistics.median(rates):21.2f} {min(rates):8.2f} {max(rates):8.2f} "
-              f"{statistics.median(r['setup_s'] for r in results[p]):8.2f}  "
+              f"{statistics.median(r['setup_s'] for r in results[p]):8.2f} "
+              f"{statistics.median(r['cpu_percent'] or 0 for r in results[p]):6.1f}  "
               + " ".join(f"{r['loop_s']:.3f}" for r in results[p]))
     print(f"command: {results[procs[-1]][0]['command']} (in {workdir})")
 

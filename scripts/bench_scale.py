@@ -400,12 +400,16 @@ def main():
     parser.add_argument("--markdown", default=os.path.join(here, "docs/performance.md"),
                         help="rewrite its bench_scale:table section ('' for none)")
     parser.add_argument("--json", default=os.path.join(here, "docs/performance.json"))
+    parser.add_argument("--scaling", nargs="?", const="2,4,8,16,32,64", default=None, metavar="P_LIST",
+                        help="then run scripts/bench_scaling.py (ghost census on P_LIST ranks, default "
+                             "2,...,64, and the 10^8-robot projection from this run's rate)")
+    parser.add_argument("--scaling-grid", default="1000x1000")
     parser.add_argument("--no-rss", action="store_true", help="do not wrap runs in /usr/bin/time")
     args = parser.parse_args()
 
     apfsim = os.path.abspath(args.apfsim)
     ranks = [int(r) for r in args.ranks.split(",")]
-    exchanges = args.exchanges.split(",")
+    exchanges = [e for e in args.exchanges.split(",") if e]  # "": LAMMPS only
     grids = [grid_of(g) for g in args.grids.split(",") if g]
     record = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "machine": machine(),
               "apfsim": apfsim, "apfsim_version": version_of([apfsim, "--version"]),
@@ -486,6 +490,11 @@ def main():
             json.dump(record, f, indent=1)
     if args.markdown:
         replace_section(args.markdown, "table", text)
+    if args.scaling:
+        command = [sys.executable, os.path.join(here, "scripts/bench_scaling.py"), "--apfsim", apfsim,
+                   "--grid", args.scaling_grid, "--ranks-list", args.scaling, "--performance", args.json]
+        print(" ".join(command), flush=True)
+        sys.exit(subprocess.run(command).returncode)
 
 
 if __name__ == "__main__":
