@@ -65,10 +65,13 @@ apfsim CONFIG: N robots on P ranks, INTEGRATOR, ... coupling, h = H          (re
   setup            X s ...
       any line that starts with "setup" (or holds "setup time"): the first number
       followed by "s" (wall seconds of parse, generate, graph, partition, allocate).
-  time per rank    min / avg / max: NAME [C calls] a / b / c s, NAME ...
-      every "NAME [C calls] a / b / c s" group on the line(s) starting with "time per rank"
-      or "timer" (today: total, steps, checks, output; the neighbor work adds compute,
-      exchange), recorded as {NAME: {calls, min, avg, max}}.
+  timers           calls   min   avg   max   (...)
+    NAME           C       a     b     c
+      a table: a line starting with "timers" that holds "calls", then indented rows
+      "NAME C a b c" (calls, min / avg / max seconds over ranks) until the first other line;
+  or (today's form) time per rank    min / avg / max: NAME a / b / c s, NAME ...
+      every "NAME [C calls] a / b / c s" group on a line starting with "time per rank";
+      either way recorded as {NAME: {calls, min, avg, max}}.
 """
 # --------------------------------------------------------------------------------------
 
@@ -76,6 +79,7 @@ NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 TRIPLET = re.compile(rf"({NUM})\s*/\s*({NUM})\s*/\s*({NUM})")
 HEAD_RE = re.compile(r"apfsim\s+(.*?):\s+(\d+)\s+robots?\s+on\s+(\d+)\s+ranks?")
 STEPS_RE = re.compile(rf"steps\s+(\d+)\s+to\s+t\s*=\s*({NUM})\s+in\s+({NUM})\s*s")
+TIMER_ROW_RE = re.compile(rf"^\s+([A-Za-z_][\w-]*)\s+(\d+)\s+({NUM})\s+({NUM})\s+({NUM})\s*$")
 TIMER_RE = re.compile(rf"([A-Za-z_][\w-]*)\s*(?:\(?\s*(\d+)\s+calls?\)?,?)?\s*({NUM})\s*/\s*({NUM})\s*/\s*({NUM})\s*s")
 
 
@@ -118,6 +122,7 @@ def parse_summary(text):
     out = {"robots": int(head.group(2)), "ranks": int(head.group(3)), "steps": int(steps.group(1)),
            "t_end": float(steps.group(2)), "loop_s": float(steps.group(3)), "ghosts": None,
            "bytes_per_step": None, "neighbors": None, "exchange": None, "setup_s": None, "timers": {}}
+    in_table = False
     for line in text.splitlines():
         line = re.sub(r"(?<=\d),(?=\d{3}\b)", "", line)  # 128,128 -> 128128
         low = line.lower()
@@ -135,7 +140,13 @@ def parse_summary(text):
             m = re.search(rf"({NUM})\s*s\b", line)
             if m:
                 out["setup_s"] = float(m.group(1))
-        if low.strip().startswith(("time per rank", "timer")):
+        row = TIMER_ROW_RE.match(line)
+        if in_table and row:
+            out["timers"][row.group(1)] = {"calls": int(row.group(2)), "min": float(row.group(3)),
+                                           "avg": float(row.group(4)), "max": float(row.group(5))}
+            continue
+        in_table = low.strip().startswith("timers") and "calls" in low
+        if low.strip().startswith(("time per rank", "timer")) and not in_table:
             body = line.split(":", 1)[1] if ":" in line else line
             for m in TIMER_RE.finditer(body):
                 out["timers"][m.group(1)] = {"calls": int(m.group(2)) if m.group(2) else None,
