@@ -327,7 +327,8 @@ def markdown(record, rows):
             g = a.get("ghosts")
             trip = (lambda t: "n/a" if not t else " / ".join(f"{v:,.0f}" for v in t))
             rss = a.get("rss_kb")
-            out.append(f"| {r['edges']} {r['grid']} | {r['robots']:,} | {r['ranks']} | {e} | "
+            shown = e if a.get("reported_exchange") in (None, e) else f"{e} (summary: {a['reported_exchange']})"
+            out.append(f"| {r['edges']} {r['grid']} | {r['robots']:,} | {r['ranks']} | {shown} | "
                        f"{fmt(a.get('step_s'), 1e-3, 3)} | {trip(b)} | {trip(g)} | {fmt(a.get('setup_s'))} | "
                        f"{fnum(rss['median'] if rss else None, 0, 1024)} |")
         lrss = r.get("lammps_rss_kb")
@@ -415,9 +416,20 @@ def main():
                         help="then run scripts/bench_scaling.py (ghost census on P_LIST ranks, default "
                              "2,...,64, and the 10^8-robot projection from this run's rate)")
     parser.add_argument("--scaling-grid", default="1000x1000")
+    parser.add_argument("--section", default="table", help="the bench_scale:SECTION of --markdown to rewrite")
+    parser.add_argument("--from-json", metavar="PATH",
+                        help="run nothing: render the tables of a JSON record written before")
     parser.add_argument("--no-rss", action="store_true", help="do not wrap runs in /usr/bin/time")
     args = parser.parse_args()
 
+    if args.from_json:
+        with open(args.from_json) as f:
+            record = json.load(f)
+        text = markdown(record, summarize(record))
+        print(text)
+        if args.markdown:
+            replace_section(args.markdown, args.section, text)
+        return
     apfsim = os.path.abspath(args.apfsim)
     ranks = [int(r) for r in args.ranks.split(",")]
     exchanges = [e for e in args.exchanges.split(",") if e]  # "": LAMMPS only
@@ -473,7 +485,7 @@ def main():
                         case["apfsim"].setdefault(f"{ex}/{p}", []).append(r)
                         print(f"  {rows}x{cols} apfsim {ex} np {p}: "
                               f"{4 * n * r['steps'] / r['loop_s'] / 1e6:.2f} M robot-stages/s", flush=True)
-                    if round_ == 0 and p == max(ranks) and ex in (None, exchanges[0]) and not record["cases"]:
+                    if round_ == 0 and p == max(ranks) and ex in (None, *exchanges[:1]) and not record["cases"]:
                         record["commands"].append(r["command"])
             record["cases"].append(case)
         if args.baseline_apfsim:
@@ -500,7 +512,7 @@ def main():
         with open(args.json, "w") as f:
             json.dump(record, f, indent=1)
     if args.markdown:
-        replace_section(args.markdown, "table", text)
+        replace_section(args.markdown, args.section, text)
     if args.scaling:
         command = [sys.executable, os.path.join(here, "scripts/bench_scaling.py"), "--apfsim", apfsim,
                    "--grid", args.scaling_grid, "--ranks-list", args.scaling, "--performance", args.json]

@@ -187,7 +187,7 @@ apfsim_mpi_test(case2_full_run 3 configs/case2_navigation.cfg -o ${APFSIM_TEST_O
 set_tests_properties(case2_full_run PROPERTIES
   PASS_REGULAR_EXPRESSION "distance to target [0-9.e-]+.*formation error  max \\| \\|r_ij\\| - d_ij \\| = [0-9.e-]+ .*; 0\\.[0-9]+% of its rest length")
 
-foreach(dir plots arkode)
+foreach(dir plots arkode bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
