@@ -222,11 +222,11 @@ def prepare(workdir, rows, cols, spacing=1.0, edges="radius", radius=1.5, diagon
     return script, len(pairs), written
 
 
-def run(script, ranks, lmp="lmp", mpiexec="mpiexec", rss=False):
+def run(script, ranks, lmp="lmp", mpiexec="mpiexec", rss=False, mpi_args=()):
     """Runs LAMMPS once; returns a dict: loop s, steps, atoms, procs, wall s, setup s
     (wall - loop), rss_kb (peak resident memory of the largest rank, with rss=True)."""
     wrap = ["/usr/bin/time", "-f", "bench-maxrss-kb %M"] if rss and os.path.exists("/usr/bin/time") else []
-    command = [mpiexec, "-n", str(ranks)] + wrap + [lmp, "-in", os.path.basename(script), "-log", "none", "-nocite"]
+    command = [mpiexec, *mpi_args, "-n", str(ranks)] + wrap + [lmp, "-in", os.path.basename(script), "-log", "none", "-nocite"]
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, cwd=os.path.dirname(script) or ".",
                           env={**os.environ, **MPI_ENV})
@@ -257,6 +257,8 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--workdir", default=None, help="where data and input go (default: a temp dir)")
     parser.add_argument("--lmp", default="lmp")
+    parser.add_argument("--mpi-args", default="--bind-to none",
+                        help="mpiexec options (default %(default)r: a shared machine; '' for Open MPI's binding)")
     parser.add_argument("--write-only", action="store_true", help="write the files, run nothing")
     args = parser.parse_args()
     cols = args.cols or args.rows
@@ -274,7 +276,7 @@ def main():
     results = {p: [] for p in procs}
     for _ in range(args.repeat):
         for p in procs:
-            results[p].append(run(script, p, args.lmp))
+            results[p].append(run(script, p, args.lmp, mpi_args=args.mpi_args.split()))
     print(f"{'procs':>5} {'median Matom-steps/s':>21} {'min':>8} {'max':>8} {'setup s':>8} {'CPU %':>6}  loop s")
     for p in procs:
         rates = [r["atom_steps_per_s"] / 1e6 for r in results[p]]

@@ -183,11 +183,14 @@ robots = {{ layout = "grid"; rows = {rows}; cols = {cols}; spacing = 1.0; origin
 """
 
 
+MPI_ARGS = ["--bind-to", "none"]  # main() sets it from --mpi-args
+
+
 def run_apfsim(apfsim, ranks, config, outdir, settings, rss=True, env=None):
     """One apfsim run; returns parse_summary's dict plus wall_s, setup_s, rss_kb, command."""
     extra = [x for key, value in settings.items() for x in ("--set", f"{key}={value}")]
     wrap = [TIME, "-f", "bench-maxrss-kb %M"] if rss and os.path.exists(TIME) else []
-    command = ["mpiexec", "-n", str(ranks)] + wrap + [apfsim, config, "-o", outdir] + extra
+    command = ["mpiexec", *MPI_ARGS, "-n", str(ranks)] + wrap + [apfsim, config, "-o", outdir] + extra
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, env={**os.environ, **MPI_ENV, **(env or {})})
     wall = time.perf_counter() - started
@@ -419,6 +422,10 @@ def main():
     parser.add_argument("--section", default="table", help="the bench_scale:SECTION of --markdown to rewrite")
     parser.add_argument("--from-json", metavar="PATH",
                         help="run nothing: render the tables of a JSON record written before")
+    parser.add_argument("--mpi-args", default="--bind-to none",
+                        help="mpiexec options for every run of both programs (default %(default)r: on a "
+                             "machine shared with other work a rank bound to a busy core stalls its partner; "
+                             "'' keeps Open MPI's binding, for a quiet machine)")
     parser.add_argument("--no-rss", action="store_true", help="do not wrap runs in /usr/bin/time")
     args = parser.parse_args()
 
@@ -430,6 +437,8 @@ def main():
         if args.markdown:
             replace_section(args.markdown, args.section, text)
         return
+    global MPI_ARGS
+    MPI_ARGS = args.mpi_args.split()
     apfsim = os.path.abspath(args.apfsim)
     ranks = [int(r) for r in args.ranks.split(",")]
     exchanges = [e for e in args.exchanges.split(",") if e]  # "": LAMMPS only
@@ -437,7 +446,7 @@ def main():
     record = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "machine": machine(),
               "apfsim": apfsim, "apfsim_version": version_of([apfsim, "--version"]),
               "lammps_version": version_of([args.lmp, "-h"]).strip(), "ranks": ranks, "exchanges": exchanges,
-              "repeat": args.repeat, "work": args.work, "model": bench_lammps.MODEL,
+              "repeat": args.repeat, "work": args.work, "mpi_args": args.mpi_args, "model": bench_lammps.MODEL,
               "summary_expected": SUMMARY_EXPECTED, "cases": [], "commands": []}
     work = tempfile.mkdtemp(prefix="bench_scale_")
     diagonal = "ne"
@@ -472,7 +481,7 @@ def main():
                 k = round_ % len(jobs)
                 for kind, p, ex in jobs[k:] + jobs[:k]:
                     if kind == "lammps":
-                        r = bench_lammps.run(script, p, args.lmp, rss=not args.no_rss)
+                        r = bench_lammps.run(script, p, args.lmp, rss=not args.no_rss, mpi_args=MPI_ARGS)
                         case["lammps"].setdefault(str(p), []).append(r)
                         print(f"  {rows}x{cols} LAMMPS np {p}: {r['atom_steps_per_s'] / 1e6:.2f} M atom-steps/s",
                               flush=True)
