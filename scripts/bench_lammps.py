@@ -257,8 +257,7 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--workdir", default=None, help="where data and input go (default: a temp dir)")
     parser.add_argument("--lmp", default="lmp")
-    parser.add_argument("--mpi-args", default="--bind-to none",
-                        help="mpiexec options (default %(default)r: a shared machine; '' for Open MPI's binding)")
+    parser.add_argument("--mpi-args", default="", help="extra mpiexec options, e.g. '--bind-to none'")
     parser.add_argument("--write-only", action="store_true", help="write the files, run nothing")
     args = parser.parse_args()
     cols = args.cols or args.rows

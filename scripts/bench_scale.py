@@ -183,7 +183,7 @@ robots = {{ layout = "grid"; rows = {rows}; cols = {cols}; spacing = 1.0; origin
 """
 
 
-MPI_ARGS = ["--bind-to", "none"]  # main() sets it from --mpi-args
+MPI_ARGS = []  # extra mpiexec options; main() sets them from --mpi-args
 
 
 def run_apfsim(apfsim, ranks, config, outdir, settings, rss=True, env=None):
@@ -422,10 +422,10 @@ def main():
     parser.add_argument("--section", default="table", help="the bench_scale:SECTION of --markdown to rewrite")
     parser.add_argument("--from-json", metavar="PATH",
                         help="run nothing: render the tables of a JSON record written before")
-    parser.add_argument("--mpi-args", default="--bind-to none",
-                        help="mpiexec options for every run of both programs (default %(default)r: on a "
-                             "machine shared with other work a rank bound to a busy core stalls its partner; "
-                             "'' keeps Open MPI's binding, for a quiet machine)")
+    parser.add_argument("--mpi-args", default="",
+                        help="extra mpiexec options for every run of both programs (default none: Open MPI's "
+                             "own binding, one rank per core; e.g. '--bind-to none' on a machine busy with "
+                             "other work)")
     parser.add_argument("--no-rss", action="store_true", help="do not wrap runs in /usr/bin/time")
     args = parser.parse_args()
 
