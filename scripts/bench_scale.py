@@ -421,7 +421,7 @@ def main():
     parser.add_argument("--scaling-grid", default="1000x1000")
     parser.add_argument("--section", default="table", help="the bench_scale:SECTION of --markdown to rewrite")
     parser.add_argument("--from-json", metavar="PATH",
-                        help="run nothing: render the tables of a JSON record written before")
+                        help="run nothing: render the tables of JSON records written before (comma-separated)")
     parser.add_argument("--mpi-args", default="",
                         help="extra mpiexec options for every run of both programs (default none: Open MPI's "
                              "own binding, one rank per core; e.g. '--bind-to none' on a machine busy with "
@@ -430,9 +430,12 @@ def main():
     args = parser.parse_args()
 
     if args.from_json:
-        with open(args.from_json) as f:
-            record = json.load(f)
-        text = markdown(record, summarize(record))
+        texts = []
+        for path in args.from_json.split(","):
+            with open(path) as f:
+                record = json.load(f)
+            texts.append(markdown(record, summarize(record)))
+        text = "\n".join(texts)
         print(text)
         if args.markdown:
             replace_section(args.markdown, args.section, text)
