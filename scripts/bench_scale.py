@@ -289,8 +289,9 @@ def summarize(record):
 def markdown(record, rows):
     ex = record["exchanges"]
     out = [f"Run of {record['date']} on {record['machine']['cpu']} ({record['machine']['cores']} cores, "
-           f"load average at start {record['machine']['loadavg']}); apfsim {record['apfsim']} "
-           f"({record['apfsim_version']}), {record['lammps_version']}; {record['repeat']} interleaved rounds, "
+           f"load average at start {record['machine']['loadavg']}); "
+           + (f"apfsim {record['apfsim']} ({record['apfsim_version']}), " if ex else "LAMMPS only, ")
+           + f"{record['lammps_version']}; {record['repeat']} interleaved rounds, "
            "median [min-max]. apfsim: M robot-stages/s (4 per RK4 step); LAMMPS: M atom-steps/s; "
            "ratio = apfsim / LAMMPS at the same N and ranks.", ""]
     head = "| network | N | ranks | LAMMPS M atom-steps/s |"
