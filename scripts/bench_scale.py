@@ -420,6 +420,8 @@ def main():
                         help="then run scripts/bench_scaling.py (ghost census on P_LIST ranks, default "
                              "2,...,64, and the 10^8-robot projection from this run's rate)")
     parser.add_argument("--scaling-grid", default="1000x1000")
+    parser.add_argument("--scaling-markdown", default=os.path.join(here, "docs/scaling.md"))
+    parser.add_argument("--scaling-json", default=os.path.join(here, "docs/scaling.json"))
     parser.add_argument("--section", default="table", help="the bench_scale:SECTION of --markdown to rewrite")
     parser.add_argument("--from-json", metavar="PATH",
                         help="run nothing: render the tables of JSON records written before (comma-separated)")
@@ -528,7 +530,8 @@ def main():
         replace_section(args.markdown, args.section, text)
     if args.scaling:
         command = [sys.executable, os.path.join(here, "scripts/bench_scaling.py"), "--apfsim", apfsim,
-                   "--grid", args.scaling_grid, "--ranks-list", args.scaling, "--performance", args.json]
+                   "--grid", args.scaling_grid, "--ranks-list", args.scaling, "--performance", args.json,
+                   "--markdown", args.scaling_markdown, "--json", args.scaling_json]
         print(" ".join(command), flush=True)
         sys.exit(subprocess.run(command).returncode)
 
