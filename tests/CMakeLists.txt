@@ -36,12 +36,13 @@ set(APFSIM_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}) # the functions below also ser
 
 # apfsim_checked_test(NAME [STATUS N] [EXPECT REGEX...] [EXPECT_STDOUT REGEX...] [REJECT REGEX...]
 #                     [FILES PATH[:MIN_ROWS]...] [CLEAN DIR...] [MKDIR DIR...] [RANKS_DIR DIR RANKS N
-#                     ONE_RANK_PRINTS REGEX] [TIMEOUT S] COMMAND ...): COMMAND through tests/run_check.py,
-# which checks the exact exit status (default 0), the regexes and the files. The directory of
-# every "-o DIR" in COMMAND is emptied before the run. Regexes cannot hold ";" (CMake's list
+#                     ONE_RANK_PRINTS REGEX] [LOG FILE] [TIMEOUT S] COMMAND ...): COMMAND through
+# tests/run_check.py, which checks the exact exit status (default 0), the regexes and the
+# files. The directory of every "-o DIR" in COMMAND is emptied before the run. LOG FILE keeps
+# the output (for a later test that reads it). Regexes cannot hold ";" (CMake's list
 # separator): write \x3b.
 function(apfsim_checked_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 C "" "STATUS;RANKS_DIR;RANKS;RANK_STATUS;ONE_RANK_PRINTS;TIMEOUT"
+  cmake_parse_arguments(PARSE_ARGV 1 C "" "STATUS;RANKS_DIR;RANKS;RANK_STATUS;ONE_RANK_PRINTS;LOG;TIMEOUT"
                         "EXPECT;EXPECT_STDOUT;REJECT;FILES;CLEAN;MKDIR;COMMAND")
   if(NOT C_COMMAND)
     message(FATAL_ERROR "apfsim_checked_test(${name}): no COMMAND")
@@ -71,6 +72,9 @@ function(apfsim_checked_test name)
       set(next_is_output TRUE)
     endif()
   endforeach()
+  if(C_LOG)
+    list(APPEND check --log ${C_LOG})
+  endif()
   if(C_RANKS_DIR)
     list(APPEND check --ranks-dir ${C_RANKS_DIR} --ranks ${C_RANKS} --rank-status ${C_RANK_STATUS}
          --one-rank-prints ${C_ONE_RANK_PRINTS})
@@ -80,19 +84,22 @@ function(apfsim_checked_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT ${C_TIMEOUT})
 endfunction()
 
-# apfsim_run_test(NAME RANKS [STATUS N] [EXPECT REGEX...] [REJECT ...] [FILES ...] ARGS ...): apfsim on
-# RANKS ranks, checked by apfsim_checked_test (status 0 unless STATUS is given).
+# apfsim_run_test(NAME RANKS [STATUS N] [EXPECT REGEX...] [REJECT ...] [FILES ...] [LOG FILE]
+#                 [TIMEOUT S] ARGS ...): apfsim on RANKS ranks, checked by apfsim_checked_test
+# (status 0 unless STATUS is given).
 function(apfsim_run_test name ranks)
-  cmake_parse_arguments(PARSE_ARGV 2 R "" "STATUS" "EXPECT;EXPECT_STDOUT;REJECT;FILES;ARGS")
+  cmake_parse_arguments(PARSE_ARGV 2 R "" "STATUS;LOG;TIMEOUT" "EXPECT;EXPECT_STDOUT;REJECT;FILES;ARGS")
   set(options)
   foreach(option EXPECT EXPECT_STDOUT REJECT FILES)
     if(R_${option})
       list(APPEND options ${option} ${R_${option}})
     endif()
   endforeach()
-  if(DEFINED R_STATUS)
-    list(APPEND options STATUS ${R_STATUS})
-  endif()
+  foreach(option STATUS LOG TIMEOUT)
+    if(DEFINED R_${option})
+      list(APPEND options ${option} ${R_${option}})
+    endif()
+  endforeach()
   apfsim_checked_test(${name} ${options} COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS}
                       $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${R_ARGS})
 endfunction()

@@ -19,6 +19,9 @@ Checks, all of which must hold (each failure is one "FAIL:" line; exit status 1)
     --rank-status, and exactly one rank's stderr matches --one-rank-prints REGEX while the
     others print no "error"; the ranks' stderr is part of the output the regexes and the
     sanitizer check see.
+With --log FILE, the output the checks see (stdout, then stderr, then the ranks' stderr)
+is written to FILE after the run, whatever the verdict, for later checks of it (a summary
+line another test reads).
 Before the run, every --clean DIR is removed and created empty (a run that writes
 nothing cannot pass on an earlier run's files), then every --mkdir DIR is created.
 A command still running after --timeout seconds is killed with its process group: a hang
@@ -134,6 +137,7 @@ def main():
     parser.add_argument("--ranks", type=int, help="how many ranks must have recorded")
     parser.add_argument("--rank-status", type=int, help="the exact exit status of every rank")
     parser.add_argument("--one-rank-prints", help="regex exactly one rank's stderr matches")
+    parser.add_argument("--log", metavar="FILE", help="write the output (stdout, stderr, the ranks' stderr) here")
     parser.add_argument("--timeout", type=float, default=280)
     parser.add_argument("command", nargs=argparse.REMAINDER)
     args = parser.parse_args()
@@ -174,6 +178,13 @@ def main():
     if args.ranks_dir:
         # the ranks' own stderr counts as output: --expect, --reject, sanitizer reports
         output += check_ranks(args, failures)
+    if args.log:
+        try:
+            os.makedirs(os.path.dirname(os.path.abspath(args.log)), exist_ok=True)
+            with open(args.log, "w") as handle:
+                handle.write(output)
+        except OSError as error:
+            failures.append(f"cannot write the log {args.log}: {error}")
 
     status = process.returncode
     if not failures and args.status is not None and status != args.status:

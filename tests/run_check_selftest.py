@@ -2,8 +2,9 @@
 """Self-test of tests/run_check.py: the runner must fail every run that does not do what
 the test claims (wrong status, a sanitizer's status or report, an error text in a run
 expected to succeed, a missing, short or NaN file, an old file left from an earlier run, a
-hang, two ranks printing the error or a rank that recorded nothing) and pass the runs that
-do. Each case runs the runner on a small shell command.
+hang, two ranks printing the error or a rank that recorded nothing, a log it cannot write)
+and pass the runs that do; --log keeps the output the checks saw, also of a failed run.
+Each case runs the runner on a small shell command.
 
     run_check_selftest.py WORK_DIR
 """
@@ -66,6 +67,9 @@ def main():
         ("a missing file", 1, ["--file", f"{work}/RobotE.dat:1"] + sh("true")),
         ("an old file in a cleaned directory", 1, ["--clean", str(old), "--file", f"{old}/RobotA.dat:1"] + sh("true")),
         ("a hang", 1, ["--timeout", "2"] + sh("sleep 60")),
+        ("a run kept in its --log", 0, ["--log", f"{work}/logs/good.log"] + sh("echo out; echo err >&2")),
+        ("a failed run kept in its --log", 1, ["--log", f"{work}/logs/failed.log"] + sh("echo out; exit 3")),
+        ("a --log that cannot be written (a directory)", 1, ["--log", str(work)] + sh("echo out")),
         ("every rank fails, one prints", 0, rank_options + record((1, "apfsim: error: bad config\\n"), (1, ""))),
         ("two ranks print the error", 1, rank_options + record((1, "apfsim: error: bad config\\n"),
                                                                 (1, "apfsim: error: bad config\\n"))),
@@ -109,7 +113,15 @@ def main():
         if not ok:
             print("    " + "\n    ".join((done.stdout + done.stderr).splitlines()[-8:]))
             failures += 1
-    print(f"run_check_selftest: {len(cases) - failures} passed, {failures} failed")
+    # what the --log cases wrote: the command's stdout, then its stderr, nothing of the runner's
+    logs = [("good.log", "out\nerr\n"), ("failed.log", "out\n")]
+    for name, expected in logs:
+        path = work / "logs" / name
+        text = path.read_text() if path.is_file() else None
+        ok = text == expected
+        print(f"{'ok' if ok else 'FAIL'}: [{path.name} holds the command's output] {text!r}")
+        failures += 0 if ok else 1
+    print(f"run_check_selftest: {len(cases) + len(logs) - failures} passed, {failures} failed")
     return 1 if failures else 0
 
 
