@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import animate, compare, formation, potential, trajectories
+from . import animate, compare, energy, formation, potential, trajectories
 from .cli import run_cli
 
 COMMANDS = {"trajectories": trajectories, "formation": formation, "potential": potential,
-            "animate": animate, "compare": compare}
+            "animate": animate, "compare": compare, "energy": energy}
 PROG = "apfsim_plot"
 
 

@@ -9,6 +9,10 @@
   and the resolved configuration as the root attribute `config`. /state is read lazily,
   a selection of rows and robots at a time, so that a run far larger than memory plots.
 
+- diagnostics: DIR/diagnostics.dat (the energy budget, one row per output row; columns
+  by name, the documented ones first) with the control law from DIR/run.cfg:
+  read_diagnostics().
+
 open_run() returns a Run whose states are read through Run.states() / positions() /
 velocities() / iter_rows(); Run.q and Run.v read everything (small runs, tests).
 """
@@ -29,6 +33,10 @@ from .params import (Params, Robots, case_name, load_params, make_params, parse_
 DATA_COLUMNS = ("t", "x", "vx", "y", "vy")
 STATE_COLUMNS = ("x", "vx", "y", "vy")
 HDF5_NAME = "trajectory.h5"
+DIAGNOSTICS_NAME = "diagnostics.dat"
+DIAGNOSTICS_COLUMNS = ("t", "E", "dissipation", "dissipated", "max_edge_error",
+                       "min_obstacle_clearance", "min_workspace_clearance", "centroid_distance",
+                       "input_power", "input_work", "budget_residual")
 HDF5_SUFFIXES = (".h5", ".hdf5")
 BLOCK_ELEMENTS = 2_000_000      # doubles of /state read at once (16 MB)
 
@@ -79,11 +87,13 @@ def _parse_rows(body: list[str], fname: str, n_header: int, ncol: int) -> np.nda
     return np.array(body_text.split(), dtype=float).reshape(-1, ncol)
 
 
-def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
-    """Read one Robot<name>.dat file, checking its header and the shape of its rows.
-    A last line without its end of line (a run stopped while writing it) is dropped
-    (RobotFile.cut is its line number), with a warning when warn_cut; every other line
-    must be a complete row."""
+def _read_data_file(path, columns: tuple, extra: bool = False):
+    """The parts of one of apfsim's data files (a Robot<name>.dat file, diagnostics.dat):
+    a first line "# apfsim VERSION", "# key: value" header lines, one of them "columns:"
+    naming exactly `columns` (with extra, `columns` then any more), then rows of numbers.
+    Returns (version, header dict, column names, data (rows, columns), cut, complete
+    rows): cut is the line number of a last line without its end of line (a run stopped
+    while writing it), dropped, else None. Times (column 0) must increase."""
     path = Path(path)
     fname = path.name
     try:
@@ -114,10 +124,41 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
         key, sep, value = line[1:].strip().partition(":")
         if sep:
             header[key.strip()] = value.strip()
-    columns = tuple(header.get("columns", "").split())
-    if columns != DATA_COLUMNS:
-        raise ApfsimError(f"{fname}: columns are {' '.join(columns) or '(none)'!r}, "
-                          f"expected {' '.join(DATA_COLUMNS)!r} (a file of another format)")
+    names = tuple(header.get("columns", "").split())
+    if (names[:len(columns)] if extra else names) != tuple(columns):
+        raise ApfsimError(f"{fname}: columns are {' '.join(names) or '(none)'!r}, "
+                          f"expected {' '.join(columns)!r} (a file of another format)")
+
+    body = lines[n_header:]
+    cut = None
+    if body and body[-1] == "":
+        body = body[:-1]
+    elif body:
+        body.pop()
+        cut = n_header + len(body) + 1
+    if not body:
+        raise ApfsimError(f"{fname}: no {'complete ' if cut else ''}data rows after the header")
+    data = _parse_rows(body, fname, n_header, len(names))
+    t = data[:, 0]
+    if len(t) > 1 and not np.all(np.diff(t) > 0):
+        k = int(np.argmax(~(np.diff(t) > 0))) + 1
+        raise ApfsimError(f"{fname}: time does not increase at line {n_header + k + 1}")
+    return version, header, names, data, cut, len(body)
+
+
+def _cut_warning(fname: str, cut: int, rows: int):
+    warn(f"{fname}: line {cut} is incomplete (no end of line: the run stopped "
+         f"while writing it): dropped it, kept the {rows} complete rows")
+
+
+def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
+    """Read one Robot<name>.dat file, checking its header and the shape of its rows.
+    A last line without its end of line (a run stopped while writing it) is dropped
+    (RobotFile.cut is its line number), with a warning when warn_cut; every other line
+    must be a complete row."""
+    path = Path(path)
+    fname = path.name
+    version, header, _, data, cut, rows = _read_data_file(path, DATA_COLUMNS)
     name = fname[len("Robot"):-len(".dat")]
     index = count = None
     if "robot" in header:
@@ -128,25 +169,54 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
             raise ApfsimError(f"{fname}: header names robot {rm.group('name')!r}, "
                               f"the file name says {name!r}")
         index, count = int(rm.group("index")), int(rm.group("count"))
-
-    body = lines[n_header:]
-    cut = None
-    if body and body[-1] == "":
-        body = body[:-1]
-    elif body:
-        body.pop()
-        cut = n_header + len(body) + 1
-        if warn_cut:
-            warn(f"{fname}: line {cut} is incomplete (no end of line: the run stopped "
-                 f"while writing it): dropped it, kept the {len(body)} complete rows")
-    if not body:
-        raise ApfsimError(f"{fname}: no {'complete ' if cut else ''}data rows after the header")
-    data = _parse_rows(body, fname, n_header, len(DATA_COLUMNS))
-    t = data[:, 0]
-    if len(t) > 1 and not np.all(np.diff(t) > 0):
-        k = int(np.argmax(~(np.diff(t) > 0))) + 1
-        raise ApfsimError(f"{fname}: time does not increase at line {n_header + k + 1}")
+    if cut and warn_cut:
+        _cut_warning(fname, cut, rows)
     return RobotFile(path, name, index, count, version, header.get("config"), data, cut)
+
+
+class Diagnostics:
+    """DIR/diagnostics.dat (docs/output.md): the energy budget and the run's health, one
+    row per output row. Diagnostics.columns maps each column's name to its values; law
+    is the control law of run.cfg beside it ("normalized" or "gradient")."""
+
+    def __init__(self, path, version, config, columns, law, cut):
+        self.path, self.version, self.config = path, version, config
+        self.columns, self.law, self.cut = columns, law, cut
+
+    def __getitem__(self, name) -> np.ndarray:
+        return self.columns[name]
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.columns["t"])
+
+
+def read_diagnostics(path) -> Diagnostics:
+    """An output directory's diagnostics.dat (or that file), with the control law from
+    the run.cfg beside it. A last line cut by an interrupted run is dropped, with a
+    warning, as in the robot files."""
+    path = Path(path)
+    if not path.exists():
+        raise ApfsimError(f"{path}: no such file or directory")
+    file = path / DIAGNOSTICS_NAME if path.is_dir() else path
+    if not file.is_file():
+        raise ApfsimError(f"{path}: no {DIAGNOSTICS_NAME} (apfsim writes it into every "
+                          f"output directory)")
+    version, header, names, data, cut, rows = _read_data_file(file, DIAGNOSTICS_COLUMNS,
+                                                              extra=True)
+    if cut:
+        _cut_warning(file.name, cut, rows)
+    cfg_path = file.parent / "run.cfg"
+    if not cfg_path.is_file():
+        raise ApfsimError(f"{file.parent}: no run.cfg beside {file.name} (its control.law "
+                          f"says what the budget holds)")
+    cfg = read_config(cfg_path)
+    law = cfg.get("control", {}).get("law") if isinstance(cfg.get("control"), dict) else None
+    if law not in ("normalized", "gradient"):
+        raise ApfsimError(f"{cfg_path}: control.law: expected \"normalized\" or \"gradient\", "
+                          f"got {law!r}")
+    return Diagnostics(file, version, header.get("config"),
+                       {name: data[:, k] for k, name in enumerate(names)}, law, cut)
 
 
 def _table_rows(path: Path, ncol: int, what: str):
