@@ -1,12 +1,14 @@
 """Large text runs (1000+ robots) plot: paths are one collection, formations outlined,
-edge errors summarized."""
+edge errors summarized (over the rows and the edges the budget allows, checked against
+the files read independently). Nothing here is timed: ctest's TIMEOUT is the guard."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from conftest import CONFIGS, assert_image, resolved_config, run_command, write_run_dir
+from conftest import (CONFIGS, assert_image, read_cfg, read_dat, resolved_config, run_command,
+                      write_run_dir)
 
 N_ROBOTS = 1200
 N_ROWS = 401
@@ -76,3 +78,34 @@ def test_formation_of_a_big_run(big_run, tmp_path):
     done = run_command("formation", big_run, "-o", out)
     assert done.returncode == 0, done.stderr
     assert_image(out)
+
+
+def test_formation_series_of_a_big_run(big_run):
+    """719400 edges: the edge errors are summarized (max, RMS, min over edges) over at
+    most EDGE_BUDGET / E output times, the first and the last kept; the last row's
+    figures against pdist of the files' positions and run.cfg's start ("initial" rest
+    lengths)."""
+    from scipy.spatial.distance import pdist
+
+    from apfsim_plot import formation
+    from apfsim_plot.reader import open_run
+    n_edges = N_ROBOTS * (N_ROBOTS - 1) // 2
+    cap = max(100, formation.EDGE_BUDGET // n_edges)
+    with open_run(big_run) as run:
+        s = formation.formation_series(run)
+    assert s["edge_error"] is None and s["distance"] is None
+    rows = s["rows"]
+    assert rows[0] == 0 and rows[-1] == N_ROWS - 1 and len(rows) == min(cap, N_ROWS)
+    assert np.all(np.diff(rows) > 0)
+    cfg = read_cfg(big_run / "run.cfg")
+    names = [r["name"] for r in cfg["robots"]]
+    start = np.array([r["position"] for r in cfg["robots"]], dtype=float)
+    last = np.array([read_dat(big_run / f"Robot{name}.dat")[-1, [1, 3]] for name in names])
+    e = pdist(last) - pdist(start)
+    assert len(e) == n_edges
+    assert s["t"][-1] == read_dat(big_run / f"Robot{names[0]}.dat")[-1, 0]
+    stats = s["edge_stats"]
+    for got, want in ((stats["max"][-1], np.abs(e).max()),
+                      (stats["rms"][-1], np.sqrt(np.mean(e * e))), (stats["min"][-1], e.min())):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    assert np.all(np.isfinite(stats["max"]))
