@@ -1,14 +1,15 @@
 # Tests of the stability advisor, the energy budget and the rigidity check (issue 10;
 # docs/model.md), all labelled "numerics". Included from tests/CMakeLists.txt, whose
-# APFSIM_MPI_ENV, APFSIM_VENV_PYTHON, APFSIM_TEST_OUT, apfsim_mpi_test and
-# apfsim_failure_test it uses.
+# APFSIM_MPI_ENV, APFSIM_VENV_PYTHON, APFSIM_TEST_OUT and runners (apfsim_checked_test,
+# apfsim_run_test, apfsim_failure_test: each test checks its exact exit status and what it
+# claims) it uses. Regexes cannot hold ";": \x3b.
 set(numerics_out ${APFSIM_TEST_OUT}/numerics)
 set(numerics_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(grid6 tests/numerics/configs/grid6.cfg)
 set(grid20 tests/numerics/configs/grid20.cfg)
 
 function(numerics_labels)
-  set_tests_properties(${ARGN} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" LABELS numerics TIMEOUT 900)
+  set_tests_properties(${ARGN} PROPERTIES LABELS numerics)
 endfunction()
 
 # ---------------------------------------------------------------------------------------
@@ -17,7 +18,8 @@ endfunction()
 # ---------------------------------------------------------------------------------------
 add_executable(test_numerics test_numerics.c)
 target_link_libraries(test_numerics PRIVATE apfsim_core apfsim_warnings)
-add_test(NAME numerics_unit COMMAND test_numerics ${grid6} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+apfsim_checked_test(numerics_unit EXPECT "^test_numerics: [1-9][0-9]* passed, 0 failed$"
+                    COMMAND $<TARGET_FILE:test_numerics> ${grid6})
 numerics_labels(numerics_unit)
 
 # ---------------------------------------------------------------------------------------
@@ -31,10 +33,12 @@ function(numerics_limit name config)
   if(APFSIM_SANITIZE)
     return()
   endif()
-  add_test(NAME numerics_limit_${name}
-           COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/measure_limit.py --apfsim $<TARGET_FILE:apfsim>
-                   --config ${config} --work ${numerics_out}/limit_${name} ${ARGN}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # its verdict line: "ok: CONFIG ... predicted P measured M (...); difference D % (tolerance 10 %)"
+  apfsim_checked_test(numerics_limit_${name} TIMEOUT 900 CLEAN ${numerics_out}/limit_${name}
+    EXPECT "^ok: [^ ]+ .*: predicted [0-9.e+-]+ measured [0-9.e+-]+ \\(stable at h = [0-9.e+-]+, unstable at h = [0-9.e+-]+\\)\\x3b difference [0-9.]+ % \\(tolerance 10 %\\)$"
+    REJECT "^FAIL"
+    COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/measure_limit.py --apfsim $<TARGET_FILE:apfsim>
+            --config ${config} --work ${numerics_out}/limit_${name} ${ARGN})
   numerics_labels(numerics_limit_${name})
 endfunction()
 # Kicks: an initial velocity of robot 0 that excites the fast modes in the linear regime;
@@ -73,10 +77,14 @@ function(numerics_budget name config steps)
   if(APFSIM_SANITIZE)
     return()
   endif()
-  add_test(NAME numerics_budget_${name}
-           COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/budget_order.py --apfsim $<TARGET_FILE:apfsim>
-                   --config ${config} --steps ${steps} ${ARGN}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # its verdict line: "ok: CONFIG ...: max |R| = A at STEPS steps, B at 2 STEPS steps: order P
+  # (need >= 3.5); relative Q (need <= TOL)"
+  math(EXPR fine "2 * ${steps}")
+  apfsim_checked_test(numerics_budget_${name} TIMEOUT 900
+    EXPECT "^ok: [^ ]+ .*: max \\|R\\| = [0-9.e+-]+ at ${steps} steps, [0-9.e+-]+ at ${fine} steps: order [0-9.]+ \\(need >= [0-9.]+\\)\\x3b relative [0-9.e+-]+ \\(need <= [0-9.e+-]+\\)$"
+    REJECT "^FAIL"
+    COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/budget_order.py --apfsim $<TARGET_FILE:apfsim>
+            --config ${config} --steps ${steps} ${ARGN})
   numerics_labels(numerics_budget_${name})
 endfunction()
 numerics_budget(case1 configs/case1_quadratic.cfg 400 --set simulation.t_end=2.0)
@@ -89,64 +97,93 @@ numerics_budget(case2_power_balance configs/case2_navigation.cfg 1000 --set simu
                 --tolerance 1e-5)
 
 # ---------------------------------------------------------------------------------------
-# --check prints the advisor and the rigidity
+# --check prints the advisor and the rigidity (stdout, one "# ..." line each, every line
+# checked: the table of limits, this run's verdict, the rigidity)
 # ---------------------------------------------------------------------------------------
-function(numerics_check name regex)
-  add_test(NAME numerics_check_${name} COMMAND $<TARGET_FILE:apfsim> --check ${ARGN}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# numerics_check(NAME ARGS ... EXPECT REGEX ...)
+function(numerics_check name)
+  cmake_parse_arguments(PARSE_ARGV 1 N "" "" "ARGS;EXPECT")
+  set(expect)
+  foreach(regex IN LISTS N_EXPECT)
+    list(APPEND expect EXPECT_STDOUT "${regex}")
+  endforeach()
+  apfsim_checked_test(numerics_check_${name} ${expect} COMMAND $<TARGET_FILE:apfsim> --check ${N_ARGS})
   numerics_labels(numerics_check_${name})
-  set_tests_properties(numerics_check_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}")
 endfunction()
-numerics_check(case2
-  "largest stable step: 0\\.0212 \\(rk4, stage\\); 0\\.000333 \\(step coupling.*this run: h = 0\\.0005 is within.*infinitesimally rigid \\(rank 3 = 2N - 3"
-  configs/case2_navigation.cfg)
+numerics_check(case2 ARGS configs/case2_navigation.cfg EXPECT
+  "^# largest stable step: 0\\.0212 \\(rk4, stage\\)\\x3b 0\\.000333 \\(step coupling\\x3b 2c/omega_max\\^2 = 0\\.000333\\)$"
+  "^# stability: this run: h = 0\\.0005 is within the limit 0\\.0212[0-9]* \\(rk4, stage\\)$"
+  "^# rigidity: the formation graph is infinitesimally rigid \\(rank 3 = 2N - 3, 3 edges\\x3b SVD of the rigidity matrix")
 # the 2005 scheme (configs/2005/case2_2005.cfg): step coupling and the probe
 set(scheme_2005 --set simulation.coupling=step --set potential.gradient=probe)
-numerics_check(case2_2005
-  "this run: h = 0\\.0005 EXCEEDS the limit 0\\.000333[0-9]* \\(step coupling\\)" configs/case2_navigation.cfg
-  ${scheme_2005})
-numerics_check(stiff_imex "imex \\(ARKODE_ARK436L2SA_ERK_6_3_4\\): not limited by the springs" configs/stiff_imex.cfg)
-numerics_check(square "NOT rigid: rank 4 < 2N - 3 = 5 .*rigid parts .*: \\{A B\\} \\{B C\\} \\{C D\\} \\{A D\\}"
-  tests/numerics/configs/square.cfg)
-numerics_check(chain "NOT rigid: rank 4 < 2N - 3 = 7 \\(3 internal degrees of freedom" tests/numerics/configs/chain.cfg)
-numerics_check(grid6 "infinitesimally rigid \\(rank 69 = 2N - 3, 110 edges" ${grid6})
-numerics_check(grid20 "Lanczos.*generically rigid \\(rank 797 = 2N - 3, 1482 edges; generic rank by the \\(2,3\\) pebble game"
-  ${grid20})
+numerics_check(case2_2005 ARGS configs/case2_navigation.cfg ${scheme_2005} EXPECT
+  "^# stability: this run: h = 0\\.0005 EXCEEDS the limit 0\\.000333[0-9]* \\(step coupling\\)$")
+numerics_check(stiff_imex ARGS configs/stiff_imex.cfg EXPECT
+  "^# largest stable step: 0\\.00366 \\(rk4, stage\\)\\x3b .*\\x3b imex \\(ARKODE_ARK436L2SA_ERK_6_3_4\\): not limited by the springs, explicit part h <= [0-9.]+$"
+  "^# stability: this run: h = 0\\.01 is within the limit [0-9.]+ \\(imex, explicit part\\)$")
+numerics_check(square ARGS tests/numerics/configs/square.cfg EXPECT
+  "^# rigidity: the formation graph is NOT rigid: rank 4 < 2N - 3 = 5 \\(1 internal degree of freedom\\x3b"
+  "^# rigidity: its rigid parts \\(they move relative to each other\\): \\{A B\\} \\{B C\\} \\{C D\\} \\{A D\\}$")
+numerics_check(chain ARGS tests/numerics/configs/chain.cfg EXPECT
+  "^# rigidity: the formation graph is NOT rigid: rank 4 < 2N - 3 = 7 \\(3 internal degrees of freedom\\x3b")
+numerics_check(grid6 ARGS ${grid6} EXPECT
+  "^# rigidity: the formation graph is infinitesimally rigid \\(rank 69 = 2N - 3, 110 edges\\x3b SVD")
+numerics_check(grid20 ARGS ${grid20} EXPECT
+  "^# stability: linearization at t_start, fastest mode by Lanczos "
+  "^# rigidity: the formation graph is generically rigid \\(rank 797 = 2N - 3, 1482 edges\\x3b generic rank by the \\(2,3\\) pebble game\\)$")
 
 # ---------------------------------------------------------------------------------------
 # Before the first step: warn (default), refuse, ignore
 # ---------------------------------------------------------------------------------------
+# refuse: status 1 on every rank, the message printed by one rank
 apfsim_failure_test(numerics_refuse 2
   "the step h = 0\\.01 exceeds the largest stable step 0\\.00366 of rk4, stage .*simulation\\.steps >= 2188.*formation\\.stiffness <= .*arkode\\.imex = true"
   STATUS 1 ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4 --set simulation.stability=refuse
                 -o ${numerics_out}/refused)
-apfsim_mpi_test(numerics_warn 2 -q configs/case2_navigation.cfg ${scheme_2005} --set simulation.t_end=0.05
-                --set simulation.steps=100 -o ${numerics_out}/warn)
-apfsim_mpi_test(numerics_ignore 1 -q configs/case2_navigation.cfg ${scheme_2005} --set simulation.t_end=0.05
-                --set simulation.steps=100 --set simulation.stability=ignore -o ${numerics_out}/ignore)
-apfsim_mpi_test(numerics_warn_rigidity 1 -q tests/numerics/configs/square.cfg -o ${numerics_out}/square)
-set_tests_properties(numerics_warn PROPERTIES PASS_REGULAR_EXPRESSION
-  "warning: configs/case2_navigation\\.cfg: simulation\\.steps: the step h = 0\\.0005 exceeds the largest stable step 0\\.000333 of step coupling.*coupling = \"stage\"")
-set_tests_properties(numerics_ignore PROPERTIES FAIL_REGULAR_EXPRESSION "warning")
-set_tests_properties(numerics_warn_rigidity PROPERTIES PASS_REGULAR_EXPRESSION "warning: the formation graph is not rigid")
-set_tests_properties(numerics_warn numerics_ignore numerics_warn_rigidity numerics_refuse PROPERTIES LABELS numerics)
+# warn: status 0, the warning printed once, and the run goes on to write every row
+apfsim_run_test(numerics_warn 2
+  EXPECT "^apfsim: warning: configs/case2_navigation\\.cfg: simulation\\.steps: the step h = 0\\.0005 exceeds the largest stable step 0\\.000333 of step coupling .*set simulation\\.coupling = \"stage\""
+  REJECT "(?s)warning:.*warning:"
+  FILES ${numerics_out}/warn/RobotA.dat:101 ${numerics_out}/warn/RobotB.dat:101
+  ARGS -q configs/case2_navigation.cfg ${scheme_2005} --set simulation.t_end=0.05 --set simulation.steps=100
+       -o ${numerics_out}/warn)
+# ignore: the same run, no warning
+apfsim_run_test(numerics_ignore 1 REJECT "warning"
+  FILES ${numerics_out}/ignore/RobotA.dat:101
+  ARGS -q configs/case2_navigation.cfg ${scheme_2005} --set simulation.t_end=0.05 --set simulation.steps=100
+       --set simulation.stability=ignore -o ${numerics_out}/ignore)
+# a formation that is not rigid: warned about, the run goes on
+apfsim_run_test(numerics_warn_rigidity 1
+  EXPECT "^apfsim: warning: the formation graph is not rigid \\(rank 4 of its rigidity matrix < 2N - 3 = 5\\)"
+  FILES ${numerics_out}/square/RobotA.dat:2
+  ARGS -q tests/numerics/configs/square.cfg -o ${numerics_out}/square)
+numerics_labels(numerics_warn numerics_ignore numerics_warn_rigidity numerics_refuse)
 
 # ---------------------------------------------------------------------------------------
 # diagnostics.dat: the same rows on 1 and 3 ranks (to rounding: its sums are grouped by
-# rank), the summary lines, and plot_energy.py draws it
+# rank), the summary lines, and `python -m apfsim_plot energy` draws it
 # ---------------------------------------------------------------------------------------
+# 16000 steps to t = 1, rows every step: 16001 rows (and 4 header lines in diagnostics.dat)
 foreach(np 1 3)
-  apfsim_mpi_test(numerics_diagnostics_np${np} ${np} configs/case2_navigation.cfg --set simulation.t_end=1.0
-                  -o ${numerics_out}/diagnostics_np${np})
-  set_tests_properties(numerics_diagnostics_np${np} PROPERTIES FIXTURES_SETUP numerics_diagnostics LABELS numerics
-    PASS_REGULAR_EXPRESSION "power balance    E = kinetic \\+ springs: E\\(t_start\\) = .* max relative [0-9.e-]+ .*diagnostics\\.dat")
+  set(run ${numerics_out}/diagnostics_np${np})
+  apfsim_run_test(numerics_diagnostics_np${np} ${np}
+    EXPECT "^  power balance    E = kinetic \\+ springs: E\\(t_start\\) = .* max relative [0-9.e-]+ \\(t = [0-9.e-]+\\)$"
+    EXPECT "^  output           .*/diagnostics\\.dat$"
+    FILES ${run}/RobotA.dat:16001 ${run}/diagnostics.dat:16005
+    ARGS configs/case2_navigation.cfg --set simulation.t_end=1.0 -o ${run})
+  set_tests_properties(numerics_diagnostics_np${np} PROPERTIES FIXTURES_SETUP numerics_diagnostics LABELS numerics)
 endforeach()
-add_test(NAME numerics_diagnostics_decomposition
-         COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/same_diagnostics.py ${numerics_out}/diagnostics_np1
-                 ${numerics_out}/diagnostics_np3)
-add_test(NAME numerics_plot_energy
-         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plot_energy.py ${numerics_out}/diagnostics_np3
-                 -o ${numerics_out}/energy.png)
+apfsim_checked_test(numerics_diagnostics_decomposition
+  EXPECT "^same_diagnostics: 16001 rows, largest relative difference [0-9.e+-]+, 0 problems$"
+  COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/same_diagnostics.py ${numerics_out}/diagnostics_np1
+          ${numerics_out}/diagnostics_np3)
+# the figure of the 3-rank run: every row read, the budget's figures printed (the image
+# into a directory emptied first; --output=FILE, as "-o DIR" would be emptied itself)
+apfsim_checked_test(numerics_plot_energy CLEAN ${numerics_out}/energy
+  EXPECT_STDOUT "^wrote ${numerics_out}/energy/energy\\.png: 16001 rows, t = 0 \\.\\. 1, normalized law\\x3b max \\|budget residual\\| [0-9.e+-]+$"
+  COMMAND ${APFSIM_VENV_PYTHON} -m apfsim_plot energy ${numerics_out}/diagnostics_np3
+          --output=${numerics_out}/energy/energy.png)
 set_tests_properties(numerics_diagnostics_decomposition numerics_plot_energy PROPERTIES
-                     FIXTURES_REQUIRED numerics_diagnostics LABELS numerics
-                     ENVIRONMENT "MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
+                     FIXTURES_REQUIRED numerics_diagnostics LABELS numerics)
+set_tests_properties(numerics_plot_energy PROPERTIES ENVIRONMENT
+  "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
