@@ -289,13 +289,9 @@ apfsim_failure_test(cli_unknown_option 2 "unknown option --fast" STATUS 2 ARGS -
 apfsim_failure_test(run_collision 2 "robot B hit obstacle 1 \\(center \\(0, 0\\), radius 1\\) at t = [0-9.]+" STATUS 1
                     KEPT ${APFSIM_TEST_OUT}/collision/RobotB.dat MIN_ROWS 10
                     ARGS tests/runs/collision.cfg -o ${APFSIM_TEST_OUT}/collision)
-# The 2005 paper's stated step: the held-force scheme is unstable there and must stop
-# with a clear error, not write garbage: README's "stops case2_paper.cfg at t = 0.62 with
-# robot B left the workspace", keeping the 124 rows t = 0 .. 0.615 before it.
-apfsim_failure_test(run_case2_paper_unstable 3
-                    "robot B left the workspace \\(center \\(0, 0\\), radius 5\\.2\\) at t = 0\\.62 \\(step 124 of 2000\\)"
-                    STATUS 1 KEPT ${APFSIM_TEST_OUT}/case2_paper/RobotA.dat MIN_ROWS 124
-                    ARGS -q configs/2005/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
+# (The 2005 paper's stated step, configs/2005/case2_paper.cfg, must stop with robot B
+# outside the workspace at t = 0.62, status 1 on every rank, keeping 124 rows:
+# scheme2005_case2_paper_run in tests/reference.)
 
 # ---------------------------------------------------------------------------------------
 # Per rank (tests/rank_record.sh records each rank's status and stderr): every rank exits
