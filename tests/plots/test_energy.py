@@ -49,7 +49,8 @@ def test_lines_are_the_columns(run_dir):
                               ref["E"] + ref["dissipated"] - ref["input_work"])
         positive = np.abs(ref["budget_residual"]) > 0
         assert np.array_equal(lines["residual"].get_xdata(), ref["t"][positive])
-        assert np.array_equal(lines["residual"].get_ydata(), np.abs(ref["budget_residual"][positive]))
+        assert np.array_equal(lines["residual"].get_ydata(),
+                              np.abs(ref["budget_residual"][positive]))
     finally:
         plt.close(fig)
 
