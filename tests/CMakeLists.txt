@@ -36,12 +36,13 @@ set(APFSIM_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}) # the functions below also ser
 
 # apfsim_checked_test(NAME [STATUS N] [EXPECT REGEX...] [EXPECT_STDOUT REGEX...] [REJECT REGEX...]
 #                     [FILES PATH[:MIN_ROWS]...] [CLEAN DIR...] [MKDIR DIR...] [RANKS_DIR DIR RANKS N
-#                     ONE_RANK_PRINTS REGEX] [TIMEOUT S] COMMAND ...): COMMAND through tests/run_check.py,
-# which checks the exact exit status (default 0), the regexes and the files. The directory of
-# every "-o DIR" in COMMAND is emptied before the run. Regexes cannot hold ";" (CMake's list
+#                     ONE_RANK_PRINTS REGEX] [LOG FILE] [TIMEOUT S] COMMAND ...): COMMAND through
+# tests/run_check.py, which checks the exact exit status (default 0), the regexes and the
+# files. The directory of every "-o DIR" in COMMAND is emptied before the run. LOG FILE keeps
+# the output (for a later test that reads it). Regexes cannot hold ";" (CMake's list
 # separator): write \x3b.
 function(apfsim_checked_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 C "" "STATUS;RANKS_DIR;RANKS;RANK_STATUS;ONE_RANK_PRINTS;TIMEOUT"
+  cmake_parse_arguments(PARSE_ARGV 1 C "" "STATUS;RANKS_DIR;RANKS;RANK_STATUS;ONE_RANK_PRINTS;LOG;TIMEOUT"
                         "EXPECT;EXPECT_STDOUT;REJECT;FILES;CLEAN;MKDIR;COMMAND")
   if(NOT C_COMMAND)
     message(FATAL_ERROR "apfsim_checked_test(${name}): no COMMAND")
@@ -71,6 +72,9 @@ function(apfsim_checked_test name)
       set(next_is_output TRUE)
     endif()
   endforeach()
+  if(C_LOG)
+    list(APPEND check --log ${C_LOG})
+  endif()
   if(C_RANKS_DIR)
     list(APPEND check --ranks-dir ${C_RANKS_DIR} --ranks ${C_RANKS} --rank-status ${C_RANK_STATUS}
          --one-rank-prints ${C_ONE_RANK_PRINTS})
@@ -80,19 +84,22 @@ function(apfsim_checked_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT ${C_TIMEOUT})
 endfunction()
 
-# apfsim_run_test(NAME RANKS [STATUS N] [EXPECT REGEX...] [REJECT ...] [FILES ...] ARGS ...): apfsim on
-# RANKS ranks, checked by apfsim_checked_test (status 0 unless STATUS is given).
+# apfsim_run_test(NAME RANKS [STATUS N] [EXPECT REGEX...] [REJECT ...] [FILES ...] [LOG FILE]
+#                 [TIMEOUT S] ARGS ...): apfsim on RANKS ranks, checked by apfsim_checked_test
+# (status 0 unless STATUS is given).
 function(apfsim_run_test name ranks)
-  cmake_parse_arguments(PARSE_ARGV 2 R "" "STATUS" "EXPECT;EXPECT_STDOUT;REJECT;FILES;ARGS")
+  cmake_parse_arguments(PARSE_ARGV 2 R "" "STATUS;LOG;TIMEOUT" "EXPECT;EXPECT_STDOUT;REJECT;FILES;ARGS")
   set(options)
   foreach(option EXPECT EXPECT_STDOUT REJECT FILES)
     if(R_${option})
       list(APPEND options ${option} ${R_${option}})
     endif()
   endforeach()
-  if(DEFINED R_STATUS)
-    list(APPEND options STATUS ${R_STATUS})
-  endif()
+  foreach(option STATUS LOG TIMEOUT)
+    if(DEFINED R_${option})
+      list(APPEND options ${option} ${R_${option}})
+    endif()
+  endforeach()
   apfsim_checked_test(${name} ${options} COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS}
                       $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${R_ARGS})
 endfunction()
@@ -282,13 +289,9 @@ apfsim_failure_test(cli_unknown_option 2 "unknown option --fast" STATUS 2 ARGS -
 apfsim_failure_test(run_collision 2 "robot B hit obstacle 1 \\(center \\(0, 0\\), radius 1\\) at t = [0-9.]+" STATUS 1
                     KEPT ${APFSIM_TEST_OUT}/collision/RobotB.dat MIN_ROWS 10
                     ARGS tests/runs/collision.cfg -o ${APFSIM_TEST_OUT}/collision)
-# The 2005 paper's stated step: the held-force scheme is unstable there and must stop
-# with a clear error, not write garbage: README's "stops case2_paper.cfg at t = 0.62 with
-# robot B left the workspace", keeping the 124 rows t = 0 .. 0.615 before it.
-apfsim_failure_test(run_case2_paper_unstable 3
-                    "robot B left the workspace \\(center \\(0, 0\\), radius 5\\.2\\) at t = 0\\.62 \\(step 124 of 2000\\)"
-                    STATUS 1 KEPT ${APFSIM_TEST_OUT}/case2_paper/RobotA.dat MIN_ROWS 124
-                    ARGS -q configs/2005/case2_paper.cfg -o ${APFSIM_TEST_OUT}/case2_paper)
+# (The 2005 paper's stated step, configs/2005/case2_paper.cfg, must stop with robot B
+# outside the workspace at t = 0.62, status 1 on every rank, keeping 124 rows:
+# scheme2005_case2_paper_run in tests/reference.)
 
 # ---------------------------------------------------------------------------------------
 # Per rank (tests/rank_record.sh records each rank's status and stderr): every rank exits
