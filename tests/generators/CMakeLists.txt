@@ -45,18 +45,16 @@ endforeach()
 
 # --check says which robots have no edge (allowed), and prints the generator group, not
 # the robots.
-add_test(NAME generators_check_isolated
-         COMMAND $<TARGET_FILE:apfsim> --check ${CMAKE_CURRENT_SOURCE_DIR}/isolated.cfg)
-set_tests_properties(generators_check_isolated PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}"
-  PASS_REGULAR_EXPRESSION "robots = \\{ layout = \"file\";.*# note: 2 of 10 robots have no formation edge \\(allowed; they move alone\\): r4, r9")
+apfsim_checked_test(generators_check_isolated
+  EXPECT_STDOUT "robots = \\{ layout = \"file\"\\x3b"
+  EXPECT_STDOUT "# note: 2 of 10 robots have no formation edge \\(allowed\\x3b they move alone\\): r4, r9"
+  COMMAND $<TARGET_FILE:apfsim> --check ${CMAKE_CURRENT_SOURCE_DIR}/isolated.cfg)
 
 # Linear setup: --check of 10^5 robots with radius edges (a TIMEOUT, no wall-time assertion;
 # the quadratic setup this replaced took minutes at this size).
-add_test(NAME generators_check_1e5
-         COMMAND $<TARGET_FILE:apfsim> --check ${PROJECT_SOURCE_DIR}/configs/swarm_grid_1000.cfg
-                 --set robots.rows=316 --set robots.cols=317)
-set_tests_properties(generators_check_1e5 PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "rows = 316; cols = 317;")
+apfsim_checked_test(generators_check_1e5 EXPECT_STDOUT "rows = 316\\x3b cols = 317\\x3b" TIMEOUT 120
+  COMMAND $<TARGET_FILE:apfsim> --check ${PROJECT_SOURCE_DIR}/configs/swarm_grid_1000.cfg
+          --set robots.rows=316 --set robots.cols=317)
 
 # --set of a generator key where robots are a list
 apfsim_failure_test(generators_bad_set_not_group 1 "--set robots\\.rows: robots is not a generator group" STATUS 1

@@ -97,13 +97,12 @@ set_tests_properties(neighbor_imex_agree PROPERTIES FIXTURES_REQUIRED neighbor_i
 # output_format "none": run.cfg and the summary, no data files
 set(none_dir ${nb_out}/output_none)
 add_test(NAME neighbor_output_none_run
-         COMMAND sh -c "rm -rf \"$0\" && shift && exec \"$@\"" ${none_dir} sh
+         COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/run_check.py --expect "output           none \\(simulation\\.output_format\\)" -- sh -c "rm -rf \"$0\" && shift && exec \"$@\"" ${none_dir} sh
                  ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${nb_cfg}/grid.cfg
                  --set simulation.output_format="none" -o ${none_dir}
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(neighbor_output_none_run PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300
-                     FIXTURES_REQUIRED neighbor_configs FIXTURES_SETUP neighbor_output_none LABELS neighbor
-                     PASS_REGULAR_EXPRESSION "output           none \\(simulation\\.output_format\\)")
+                     FIXTURES_REQUIRED neighbor_configs FIXTURES_SETUP neighbor_output_none LABELS neighbor)
 add_test(NAME neighbor_output_none COMMAND ${APFSIM_VENV_PYTHON} ${check_outputs} none ${none_dir})
 set_tests_properties(neighbor_output_none PROPERTIES FIXTURES_REQUIRED neighbor_output_none LABELS neighbor)
 
@@ -138,13 +137,15 @@ set_tests_properties(neighbor_unstable PROPERTIES FIXTURES_REQUIRED neighbor_con
 # the benchmark driver runs (a few steps of a 100 x 100 grid, both exchanges)
 foreach(exchange neighbor allgather)
   add_test(NAME neighbor_bench_grid_${exchange}
-           COMMAND ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:bench_grid> ${MPIEXEC_POSTFLAGS} 100 100 3
+           COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/run_check.py --expect "10000 robots on 2 ranks" --expect "exchange         ${exchange}"
+                   -- ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:bench_grid> ${MPIEXEC_POSTFLAGS} 100 100 3
                    simulation.exchange="${exchange}" simulation.output_dir="${nb_out}/bench_${exchange}"
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(neighbor_bench_grid_${exchange} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300
-                       LABELS neighbor PASS_REGULAR_EXPRESSION "10000 robots on 2 ranks.*exchange         ${exchange}")
+                       LABELS neighbor)
 endforeach()
 # the ghost plans of every rank for several rank counts, without running (bench_grid --plan)
-add_test(NAME neighbor_bench_grid_plan COMMAND $<TARGET_FILE:bench_grid> 30 40 --plan 2,3,4)
-set_tests_properties(neighbor_bench_grid_plan PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300 LABELS neighbor
-                     PASS_REGULAR_EXPRESSION "\\| 2 \\| 600 \\| 30 / 30\\.0 / 30 \\| 1 \\| 3840 / 3840 \\| 76800 \\|")
+add_test(NAME neighbor_bench_grid_plan
+         COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/run_check.py --expect "\\| 2 \\| 600 \\| 30 / 30\\.0 / 30 \\| 1 \\| 3840 / 3840 \\| 76800 \\|"
+                 -- $<TARGET_FILE:bench_grid> 30 40 --plan 2,3,4)
+set_tests_properties(neighbor_bench_grid_plan PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300 LABELS neighbor)
