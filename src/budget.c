@@ -3,7 +3,6 @@
 #include "apfsim/budget.h"
 
 #include "apfsim/exchange.h"
-#include "apfsim/timers.h"
 
 #include <errno.h>
 #include <math.h>
@@ -89,7 +88,6 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
     char path[APF_PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/diagnostics.dat", p->output_dir);
     b->file = fopen(path, "w");
-    b->last_flush = timers_now();
     if (!b->file) {
         diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
         return -1;
@@ -104,6 +102,8 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
                 : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
     return 0;
 }
+
+static void budget_flush(budget *b);
 
 void budget_sample(budget *b, const double *states, double t, bool row)
 {
@@ -136,42 +136,50 @@ void budget_sample(budget *b, const double *states, double t, bool row)
         cx += s[0];
         cy += s[1];
     }
-    double sums[8] = {energy_total(&terms), dissipation, terms.input, b->dissipated.value, b->input.value,
-                      b->gross.value, cx, cy};
-    double maxima[3] = {edge_error, -to_obstacles, -to_workspace}; /* min as -max(-x) */
-    exchange_sum_many(sums, 8);
-    exchange_max_many(maxima, 3);
-    double energy = sums[0], input = sums[2], dissipated = sums[3], input_work = sums[4], gross = sums[5];
-    dissipation = sums[1];
-    cx = sums[6] / b->n_global;
-    cy = sums[7] / b->n_global;
-    edge_error = maxima[0];
-    to_obstacles = -maxima[1];
-    to_workspace = -maxima[2];
+    double *sums = b->kept_sums[b->kept], *maxima = b->kept_maxima[b->kept];
+    double row_sums[BUDGET_SUMS] = {energy_total(&terms), dissipation, terms.input, b->dissipated.value,
+                                    b->input.value, b->gross.value, cx, cy};
+    double row_maxima[BUDGET_MAXIMA] = {edge_error, -to_obstacles, -to_workspace}; /* min as -max(-x) */
+    memcpy(sums, row_sums, sizeof row_sums);
+    memcpy(maxima, row_maxima, sizeof row_maxima);
+    b->kept_fourth_order[b->kept] = b->dissipated.n >= 3;
+    b->kept_t[b->kept++] = t;
+    if (b->kept == BUDGET_BLOCK) budget_flush(b);
+}
 
-    if (b->rows == 0) b->e_start = energy;
-    double residual = energy - b->e_start + dissipated - input_work;
-    double scale = fabs(b->e_start) + gross;
-    double relative = scale > 0 ? fabs(residual) / scale : 0;
-    if (b->dissipated.n >= 3 && !(relative <= b->max_violation)) { /* NaN counts as a violation */
-        b->max_violation = relative;
-        b->max_violation_t = t;
-    }
-    b->rows++;
-    b->e_last = energy;
-    b->dissipated_last = dissipated;
-    b->input_last = input_work;
-    b->t_last = t;
-    if (b->file) {
-        fprintf(b->file, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t, energy,
-                dissipation, dissipated, edge_error, to_obstacles, to_workspace,
-                hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
-        double now = timers_now(); /* like the robot files: a failed run keeps its rows */
-        if (now - b->last_flush >= 1.0) {
-            fflush(b->file);
-            b->last_flush = now;
+/* The kept rows, reduced over ranks (two collectives), into the metrics and the file. */
+static void budget_flush(budget *b)
+{
+    if (b->kept == 0) return;
+    exchange_sum_many(&b->kept_sums[0][0], b->kept * BUDGET_SUMS);
+    exchange_max_many(&b->kept_maxima[0][0], b->kept * BUDGET_MAXIMA);
+    for (int k = 0; k < b->kept; ++k) {
+        const double *sums = b->kept_sums[k], *maxima = b->kept_maxima[k];
+        double t = b->kept_t[k];
+        double energy = sums[0], dissipation = sums[1], input = sums[2], dissipated = sums[3];
+        double input_work = sums[4], gross = sums[5];
+        double cx = sums[6] / b->n_global, cy = sums[7] / b->n_global;
+        double edge_error = maxima[0], to_obstacles = -maxima[1], to_workspace = -maxima[2];
+        if (b->rows == 0) b->e_start = energy;
+        double residual = energy - b->e_start + dissipated - input_work;
+        double scale = fabs(b->e_start) + gross;
+        double relative = scale > 0 ? fabs(residual) / scale : 0;
+        if (b->kept_fourth_order[k] && !(relative <= b->max_violation)) { /* NaN counts as a violation */
+            b->max_violation = relative;
+            b->max_violation_t = t;
         }
+        b->rows++;
+        b->e_last = energy;
+        b->dissipated_last = dissipated;
+        b->input_last = input_work;
+        b->t_last = t;
+        if (b->file)
+            fprintf(b->file, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t, energy,
+                    dissipation, dissipated, edge_error, to_obstacles, to_workspace,
+                    hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
     }
+    b->kept = 0;
+    if (b->file) fflush(b->file); /* a failed run keeps every reduced row */
 }
 
 void budget_summary(const budget *b, FILE *stream)
@@ -192,6 +200,7 @@ void budget_summary(const budget *b, FILE *stream)
 
 int budget_close(budget *b)
 {
+    budget_flush(b);
     int status = 0;
     if (b->file) {
         int failed = ferror(b->file);

@@ -5,9 +5,10 @@
  * (energy.h) and integrates its net outflow, dissipation - input power, with a
  * fourth-order quadrature on the sampling grid (Simpson, 3/8, then the 3-step
  * Adams-Moulton weights), which is linear, so the ranks' integrals add up. On output rows
- * the terms are reduced over ranks (exchange_sum_many / max_many: two collectives, every rank
- * calls budget_sample with row = true at the same steps) and rank 0 writes a row of
- * DIR/diagnostics.dat. The budget residual
+ * each rank keeps its part of the row; every BUDGET_BLOCK rows (and at budget_close) the
+ * kept rows are reduced over ranks in one go (exchange_sum_many / max_many: two
+ * collectives per block, not per row; every rank calls budget_sample with row = true at
+ * the same steps, and budget_close) and rank 0 writes them to DIR/diagnostics.dat. The budget residual
  *     R(t) = E(t) - E(t_start) + integral (dissipation - input) dt
  * is zero for the exact solution; its largest relative size |R| / (|E(t_start)| +
  * integral (dissipation + |input|) dt) over the rows from the fourth sample on is what
@@ -32,8 +33,16 @@ typedef struct quadrature {
     double value;    /* I_n */
 } quadrature;
 
+enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 8, BUDGET_MAXIMA = 3 };
+
 typedef struct budget {
     energy_model model;
+    /* rows kept until the next reduction: time, this rank's sums and maxima per row */
+    int kept;
+    double kept_t[BUDGET_BLOCK];
+    bool kept_fourth_order[BUDGET_BLOCK]; /* the quadrature had its fourth sample */
+    double kept_sums[BUDGET_BLOCK][BUDGET_SUMS];
+    double kept_maxima[BUDGET_BLOCK][BUDGET_MAXIMA];
     int n_global; /* robots in the run, for the centroid */
     double target[2];
     int n_robots;    /* this rank's robots: indices into the state array, and masses */
@@ -46,7 +55,6 @@ typedef struct budget {
     double t_sample; /* time of the last sample */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
     FILE *file;
-    double last_flush; /* wall time of the last flush */
     /* local running integrals: dissipation, input power, and dissipation + |input| */
     quadrature dissipated, input, gross;
     /* reduced at rows */
@@ -66,7 +74,8 @@ int budget_init(budget *b, const apf_params *params, const potential *pot, const
 void budget_sample(budget *b, const double *states, double t, bool row);
 /* The summary lines (rank 0). */
 void budget_summary(const budget *b, FILE *stream);
-/* Closes the file. Returns 0, or -1 if a write failed. */
+/* Reduces and writes the kept rows (collective: every rank), closes the file. Safe to call
+ * twice. Returns 0, or -1 if a write failed. */
 int budget_close(budget *b);
 
 #endif
