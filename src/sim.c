@@ -74,6 +74,8 @@ static int build_partition(sim *s, int *chosen)
 /* owned robots and counted edges (local indices into dyn.states) and reduces on rows.   */
 /* ------------------------------------------------------------------------------------ */
 
+enum { NUMERICS_RIGIDITY_MAX = 20000 }; /* robots, for the pebble game */
+
 /* --check: the advisor's and the rigidity's lines, as comments after the configuration. */
 static void numerics_print_check(const sim *s)
 {
@@ -84,7 +86,10 @@ static void numerics_print_check(const sim *s)
     else
         printf("# stability: the analysis failed (out of memory or LAPACK)\n");
     rigidity_report rigidity;
-    if (rigidity_analyze_params(p, &rigidity) == 0) {
+    if (p->n_robots > NUMERICS_RIGIDITY_MAX) {
+        printf("# rigidity: not checked above %d robots (the pebble game is O(N E) at worst)\n",
+               NUMERICS_RIGIDITY_MAX);
+    } else if (rigidity_analyze_params(p, &rigidity) == 0) {
         rigidity_print(stdout, "# ", p, &rigidity);
         rigidity_destroy(&rigidity);
     } else {
@@ -97,7 +102,9 @@ static void numerics_print_check(const sim *s)
 static int numerics_advise(const sim *s, diagnostics *diag)
 {
     const apf_params *p = &s->params;
-    if (p->stability == STABILITY_IGNORE) return 0;
+    /* rank 0 alone analyses (at 10^6 robots the Lanczos basis is hundreds of MB); a refusal
+     * reaches the other ranks through the caller's agreement */
+    if (p->stability == STABILITY_IGNORE || s->rank != 0) return 0;
     stability_report report;
     if (stability_analyze(p, &report) != 0) {
         if (s->rank == 0) fprintf(stderr, "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
@@ -112,7 +119,7 @@ static int numerics_advise(const sim *s, diagnostics *diag)
     if (verdict == 1 && s->rank == 0) fprintf(stderr, "apfsim: warning: %s\n", message);
     rigidity_report rigidity; /* a warning only: rank 0 alone looks, up to 20000 robots (the
                                  pebble game is O(N E) at worst; --check looks at any size) */
-    if (s->rank == 0 && p->n_edges > 0 && p->n_robots <= 20000 && rigidity_analyze_params(p, &rigidity) == 0) {
+    if (p->n_edges > 0 && p->n_robots <= NUMERICS_RIGIDITY_MAX && rigidity_analyze_params(p, &rigidity) == 0) {
         if (!rigidity.rigid)
             fprintf(stderr,
                     "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
