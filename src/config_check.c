@@ -275,6 +275,10 @@ static void check_complete(check_context *ctx)
         }
 }
 
+/* Where an edge of the list was given: "--set" (line -1) or the file at its line. */
+#define report_pair(ctx, pair, ...)                                                                        \
+    config_report((ctx)->diag, (pair)->line < 0 ? "--set" : (ctx)->source, (pair)->line, __VA_ARGS__)
+
 static void check_edge_list(check_context *ctx, const name_table *names)
 {
     apf_params *p = ctx->params;
@@ -291,12 +295,12 @@ static void check_edge_list(check_context *ctx, const name_table *names)
         const apf_edge_names *pair = &p->edge_names[e];
         int a = names_find(names, pair->a), b = names_find(names, pair->b);
         if (a < 0 || b < 0) {
-            report(ctx, pair->line, "formation.edges", "edge %d: unknown robot name \"%s\"", e + 1,
+            report_pair(ctx, pair, "formation.edges", "edge %d: unknown robot name \"%s\"", e + 1,
                    a < 0 ? pair->a : pair->b);
             continue;
         }
         if (a == b) {
-            report(ctx, pair->line, "formation.edges", "edge %d: an edge from robot \"%s\" to itself", e + 1,
+            report_pair(ctx, pair, "formation.edges", "edge %d: an edge from robot \"%s\" to itself", e + 1,
                    pair->a);
             continue;
         }
@@ -309,7 +313,7 @@ static void check_edge_list(check_context *ctx, const name_table *names)
     for (int k = 0; k < valid; ++k) {
         const apf_edge_names *pair = &p->edge_names[keys[k].order];
         if (k > 0 && keys[k].lo == keys[k - 1].lo && keys[k].hi == keys[k - 1].hi) {
-            report(ctx, pair->line, "formation.edges", "edge %d: duplicate edge \"%s\"-\"%s\" (also edge %d)",
+            report_pair(ctx, pair, "formation.edges", "edge %d: duplicate edge \"%s\"-\"%s\" (also edge %d)",
                    keys[k].order + 1, pair->a, pair->b, keys[k - 1].order + 1);
             continue;
         }

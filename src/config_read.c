@@ -413,7 +413,7 @@ static bool read_edges(parse_context *ctx, const setting_spec *spec, const confi
         }
         snprintf(edges[count].a, sizeof edges[count].a, "%s", a);
         snprintf(edges[count].b, sizeof edges[count].b, "%s", b);
-        edges[count].line = line_of(pair);
+        edges[count].line = ctx->no_lines ? -1 : line_of(pair); /* -1: given by --set */
         ++count;
     }
     free(params->edge_names);
