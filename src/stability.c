@@ -409,8 +409,12 @@ static int lanczos_top(const linear_model *m, int max_steps, double *theta, doub
         for (int r = 0; r < n2; ++r)
             a += w[r] * qk[r];
         alpha[k] = a;
-        for (int pass = 0; pass < 2; ++pass) /* full reorthogonalization, twice */
-            for (int l = 0; l <= k; ++l) {
+        /* full reorthogonalization, twice; above 10^6 unknowns (where it would cost seconds)
+         * against the last two vectors only: the largest Ritz value still converges from
+         * below to the top eigenvalue (lost orthogonality only adds copies of it) */
+        int from = n2 > 1000000 ? (k > 1 ? k - 1 : 0) : 0;
+        for (int pass = 0; pass < 2; ++pass)
+            for (int l = from; l <= k; ++l) {
                 const double *ql = Q + (size_t)l * n2;
                 double dot = 0;
                 for (int r = 0; r < n2; ++r)
