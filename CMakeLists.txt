@@ -27,6 +27,10 @@ if(APFSIM_FUZZ)
   add_library(apfsim_fuzz_core STATIC src/cells.c src/config_check.c src/config_read.c src/config_write.c
               src/diagnostics.c src/graph.c src/layout.c src/params.c src/potential.c src/settings.c)
   target_include_directories(apfsim_fuzz_core PUBLIC include)
+  # generated swarms of at most 2000 robots: a 10^6-robot grid (configs/swarm_grid_1000.cfg, a
+  # seed) takes over libFuzzer's 10 s per input under coverage and ASan; the loader's
+  # limit checks still run, at this bound
+  target_compile_definitions(apfsim_fuzz_core PUBLIC APF_ROBOTS_MAX=2000L)
   target_compile_options(apfsim_fuzz_core PUBLIC -Wall -Wextra -Wpedantic $<$<BOOL:${APFSIM_WERROR}>:-Werror>
                          -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
                          -fno-omit-frame-pointer)

@@ -9,7 +9,9 @@
 enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 
 /* Sizes apfsim refuses beyond (counts stay in int, their products in 64 bits). */
-#define APF_ROBOTS_MAX 100000000L          /* 10^8 robots */
+#ifndef APF_ROBOTS_MAX /* the fuzz build lowers it: a generated swarm there must stay quick */
+#define APF_ROBOTS_MAX 100000000L /* 10^8 robots */
+#endif
 #define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
 #define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
 
