@@ -153,25 +153,36 @@ def main():
     else:
         args.status = int(args.status)
 
-    for directory in args.clean + ([args.ranks_dir] if args.ranks_dir else []):
-        shutil.rmtree(directory, ignore_errors=True)
-        if os.path.exists(directory):
-            print(f"run_check: FAIL: cannot remove {directory}")
-            return 1
-        os.makedirs(directory)
-    for directory in args.mkdir:
-        os.makedirs(directory, exist_ok=True)
+    # LeakSanitizer's own tracer sometimes crashes at exit while MPI's threads run ("Tracer
+    # caught signal 11 ... LeakSanitizer has encountered a fatal error": no leak check was
+    # made). Such a run, and only such a run, is made once more; a leak report never is.
+    for attempt in (1, 2):
+        for directory in args.clean + ([args.ranks_dir] if args.ranks_dir else []):
+            shutil.rmtree(directory, ignore_errors=True)
+            if os.path.exists(directory):
+                print(f"run_check: FAIL: cannot remove {directory}")
+                return 1
+            os.makedirs(directory)
+        for directory in args.mkdir:
+            os.makedirs(directory, exist_ok=True)
 
-    print("run_check: running " + " ".join(command), flush=True)
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               errors="replace", start_new_session=True)
-    failures = []
-    try:
-        stdout, stderr = process.communicate(timeout=args.timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
-        stdout, stderr = process.communicate()
-        failures.append(f"the command hung: no exit within {args.timeout:g} s (killed)")
+        print("run_check: running " + " ".join(command), flush=True)
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   errors="replace", start_new_session=True)
+        failures = []
+        try:
+            stdout, stderr = process.communicate(timeout=args.timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            stdout, stderr = process.communicate()
+            failures.append(f"the command hung: no exit within {args.timeout:g} s (killed)")
+        tracer_crash = ("LeakSanitizer has encountered a fatal error" in stdout + stderr
+                        and "detected memory leaks" not in stdout + stderr)
+        if attempt == 1 and tracer_crash and not failures:
+            sys.stdout.write(stdout + stderr)
+            print("run_check: LeakSanitizer's tracer crashed (no leak check made): running once more", flush=True)
+            continue
+        break
     sys.stdout.write(stdout)
     sys.stdout.write(stderr)
     output = stdout + stderr
