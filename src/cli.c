@@ -28,11 +28,19 @@ void cli_print_usage(FILE *stream)
           "potential.obstacles[0].radius=1)\n"
           "  -c, --check          validate CONFIG, print the resolved settings, run nothing\n"
           "  -q, --quiet          no progress and no summary (errors are still printed)\n"
+          "      --overwrite      replace an earlier run in the output directory (refused without it)\n"
+          "      --restart CHECKPOINT\n"
+          "                       continue the run saved in CHECKPOINT (DIR/checkpoint.bin) with the\n"
+          "                       same CONFIG, on any number of ranks; its data files are continued\n"
           "  -h, --help           this text\n"
           "  -V, --version        the version\n"
           "\n"
-          "Output: DIR/Robot<name>.dat per robot (rows t x vx y vy) and DIR/run.cfg.\n"
-          "Exit status: 0 success, 1 invalid configuration or failed run, 2 bad command line.\n"
+          "Output (docs/output.md): DIR/Robot<name>.dat per robot (rows t x vx y vy), or\n"
+          "DIR/trajectory.h5 + DIR/trajectory.xdmf (simulation.output_format = \"hdf5\"); DIR/run.cfg,\n"
+          "DIR/diagnostics.dat, DIR/summary.json; DIR/checkpoint.bin every simulation.checkpoint_every\n"
+          "steps and at a clean stop.\n"
+          "Exit status: 0 success, 1 invalid configuration or failed run, 2 bad command line,\n"
+          "128 + N stopped cleanly by signal N (SIGINT, SIGTERM; a second signal stops at once).\n"
           "\n"
           "Settings (key, default, meaning):\n",
           stream);
@@ -50,6 +58,8 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
                                                  {"quiet", no_argument, NULL, 'q'},
                                                  {"help", no_argument, NULL, 'h'},
                                                  {"version", no_argument, NULL, 'V'},
+                                                 {"overwrite", no_argument, NULL, 'W'},
+                                                 {"restart", required_argument, NULL, 'R'},
                                                  {NULL, 0, NULL, 0}};
     opterr = 0;
     optind = 1;
@@ -67,6 +77,12 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
             break;
         case 'q':
             options->quiet = true;
+            break;
+        case 'W':
+            options->overwrite = true;
+            break;
+        case 'R':
+            options->restart_path = optarg;
             break;
         case 'h':
             if (speak) cli_print_usage(stdout);

@@ -38,6 +38,10 @@ const setting_spec settings_table[] = {
     {.key = "simulation.output_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "1",
      .min = 1,
      .offset = RUN(output_every), .meaning = "write a row every this many steps (t_start and t_end always)"},
+    {.key = "simulation.checkpoint_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "0",
+     .min = 0, .offset = RUN(checkpoint_every),
+     .meaning = "write DIR/checkpoint.bin every this many steps (0: only at a clean stop); apfsim --restart "
+                "continues from it"},
     {.key = "simulation.output_format", .type = SETTING_CHOICE, .scope = SCOPE_RUN,
      .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none|hdf5",
      .offset = RUN(output_format),

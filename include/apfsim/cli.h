@@ -12,6 +12,8 @@ typedef struct cli_options {
     int n_overrides;
     bool check; /* --check: validate and echo, run nothing */
     bool quiet; /* -q: no progress, no summary */
+    bool overwrite;           /* --overwrite: replace an earlier run in the output directory */
+    const char *restart_path; /* --restart CHECKPOINT: continue from it, or NULL */
 } cli_options;
 
 typedef enum {

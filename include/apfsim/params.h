@@ -91,6 +91,7 @@ typedef struct apf_params {
     int coupling;   /* coupling_kind */
     char output_dir[APF_PATH_MAX];
     long output_every; /* write a row every this many steps (and at t_end) */
+    long checkpoint_every; /* write DIR/checkpoint.bin every this many steps (0: at clean stops only) */
     int output_format; /* output_format_kind */
     int exchange;      /* exchange_kind: how ranks share robot states */
     int stability;     /* stability_kind: what a step above the stability limit does */
