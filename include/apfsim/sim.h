@@ -45,6 +45,9 @@ typedef struct sim {
     budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
     bool budget_open;    /* bud is in use (not with output_format "none") */
     int track_at;        /* where the edge metric rose in a tracked force evaluation */
+    /* how the run ended, the same on every rank once sim_run returns: */
+    int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
+    char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
     int built;           /* how many parts sim_build built, for sim_destroy */
 } sim;
 
