@@ -44,6 +44,7 @@ find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlins
 # Parallel HDF5 (Debian: libhdf5-openmpi-dev) for simulation.output_format = "hdf5"
 set(HDF5_PREFER_PARALLEL ON)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(ZLIB REQUIRED) # crc32 of checkpoints
 if(NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "apfsim needs a parallel (MPI) HDF5; on Debian: apt-get install libhdf5-openmpi-dev")
 endif()
@@ -59,6 +60,7 @@ endif()
 
 add_library(apfsim_core STATIC
   src/budget.c
+  src/checkpoint.c
   src/cli.c
   src/cells.c
   src/config_check.c
@@ -83,12 +85,13 @@ add_library(apfsim_core STATIC
   src/settings.c
   src/sim.c
   src/stability.c
+  src/stop.c
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
-                              apfsim_warnings)
+                              ZLIB::ZLIB apfsim_warnings)
 
 add_executable(apfsim src/main.c)
 target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)

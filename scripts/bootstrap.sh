@@ -12,7 +12,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 
 apt_packages=(build-essential cmake ninja-build pkg-config
               libopenmpi-dev openmpi-bin libsundials-dev libconfig-dev
-              libhdf5-openmpi-dev hdf5-tools libqhull-dev liblapack-dev liblapacke-dev
+              libhdf5-openmpi-dev hdf5-tools zlib1g-dev libqhull-dev liblapack-dev liblapacke-dev
               clang-14 libclang-rt-14-dev lammps
               python3 python3-venv)
 

@@ -3,6 +3,7 @@
 #include "apfsim/budget.h"
 
 #include "apfsim/exchange.h"
+#include "apfsim/output.h"
 
 #include <errno.h>
 #include <math.h>
@@ -49,7 +50,7 @@ static void quadrature_add(quadrature *q, double h, double spacing, double f)
 
 int budget_init(budget *b, const apf_params *p, const potential *pot, const int *robots, const double *mass,
                 int n_robots, const int (*edges)[2], const double *rest, int n_edges, double h, bool writer,
-                diagnostics *diag)
+                long resume_rows, diagnostics *diag)
 {
     memset(b, 0, sizeof *b);
     b->model = (energy_model){.pot = pot,
@@ -87,6 +88,19 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
     if (!writer) return 0;
     char path[APF_PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/diagnostics.dat", p->output_dir);
+    if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
+        char error[APF_PATH_MAX + 256];
+        if (output_keep_rows(path, resume_rows, error, sizeof error) != 0) {
+            diagnostics_add(diag, "%s", error);
+            return -1;
+        }
+        b->file = fopen(path, "a");
+        if (!b->file) {
+            diagnostics_add(diag, "%s: cannot open for appending: %s", path, strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
     b->file = fopen(path, "w");
     if (!b->file) {
         diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
@@ -102,8 +116,6 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
                 : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
     return 0;
 }
-
-static void budget_flush(budget *b);
 
 void budget_sample(budget *b, const double *states, double t, bool row)
 {
@@ -148,7 +160,7 @@ void budget_sample(budget *b, const double *states, double t, bool row)
 }
 
 /* The kept rows, reduced over ranks (two collectives), into the metrics and the file. */
-static void budget_flush(budget *b)
+void budget_flush(budget *b)
 {
     if (b->kept == 0) return;
     exchange_sum_many(&b->kept_sums[0][0], b->kept * BUDGET_SUMS);
@@ -180,6 +192,50 @@ static void budget_flush(budget *b)
     }
     b->kept = 0;
     if (b->file) fflush(b->file); /* a failed run keeps every reduced row */
+}
+
+static double *save_quadrature(const quadrature *q, double *to)
+{
+    memcpy(to, q->first, sizeof q->first);
+    memcpy(to + 4, q->last, sizeof q->last);
+    to[8] = (double)q->n;
+    to[9] = q->value;
+    return to + 10;
+}
+
+static const double *restore_quadrature(quadrature *q, const double *from)
+{
+    memcpy(q->first, from, sizeof q->first);
+    memcpy(q->last, from + 4, sizeof q->last);
+    q->n = (long)from[8];
+    q->value = from[9];
+    return from + 10;
+}
+
+void budget_save(const budget *b, double state[BUDGET_STATE])
+{
+    double *to = save_quadrature(&b->dissipated, state);
+    to = save_quadrature(&b->input, to);
+    to = save_quadrature(&b->gross, to);
+    const double reduced[] = {b->t_sample,      (double)b->rows, b->e_start, b->e_last,       b->dissipated_last,
+                              b->input_last,    b->t_last,       b->max_violation, b->max_violation_t};
+    memcpy(to, reduced, sizeof reduced);
+}
+
+void budget_restore(budget *b, const double state[BUDGET_STATE])
+{
+    const double *from = restore_quadrature(&b->dissipated, state);
+    from = restore_quadrature(&b->input, from);
+    from = restore_quadrature(&b->gross, from);
+    b->t_sample = from[0];
+    b->rows = (long)from[1];
+    b->e_start = from[2];
+    b->e_last = from[3];
+    b->dissipated_last = from[4];
+    b->input_last = from[5];
+    b->t_last = from[6];
+    b->max_violation = from[7];
+    b->max_violation_t = from[8];
 }
 
 void budget_summary(const budget *b, FILE *stream)

@@ -196,10 +196,26 @@ static long reduce_long(long value, MPI_Op op)
 long exchange_min_long(long value) { return reduce_long(value, MPI_MIN); }
 long exchange_sum_long(long value) { return reduce_long(value, MPI_SUM); }
 
-/* numerics hook: one collective for a row's sums and one for its maxima (budget.c) */
+/* numerics hook: one collective for a block of rows' sums and one for their maxima
+ * (budget.c). The sums are added on rank 0 in rank order: MPI_Allreduce may pick its
+ * summation order by message size, and a block cut short by a checkpoint would then round
+ * differently from the same rows in a longer block. */
 void exchange_sum_many(double *values, int n)
 {
-    MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    int size = exchange_size(), rank = exchange_rank();
+    if (size == 1) return;
+    double *all = rank == 0 ? malloc((size_t)size * (size_t)n * sizeof *all) : NULL;
+    if (rank == 0 && !all) exchange_abort(1); /* a few pages */
+    MPI_Gather(values, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    if (rank == 0)
+        for (int i = 0; i < n; ++i) {
+            double sum = all[i];
+            for (int r = 1; r < size; ++r)
+                sum += all[(size_t)r * (size_t)n + (size_t)i];
+            values[i] = sum;
+        }
+    free(all);
+    MPI_Bcast(values, n, MPI_DOUBLE, 0, MPI_COMM_WORLD);
 }
 void exchange_max_many(double *values, int n)
 {
@@ -231,4 +247,30 @@ int64_t exchange_parallel_file_access(void)
         return -1;
     }
     return access;
+}
+
+void exchange_agree_stop(int *signal_number, bool *failed)
+{
+    int mine[2] = {*signal_number, *failed ? 1 : 0}, all[2];
+    MPI_Allreduce(mine, all, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    *signal_number = all[0];
+    *failed = all[1] != 0;
+}
+
+void exchange_gather_to_root(const double *mine, int count, double *all)
+{
+    int size = exchange_size(), rank = exchange_rank();
+    int *counts = NULL, *displs = NULL;
+    if (rank == 0) {
+        counts = calloc((size_t)size, sizeof *counts);
+        displs = calloc((size_t)size, sizeof *displs);
+        if (!counts || !displs) exchange_abort(1); /* a few ints per rank */
+    }
+    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (rank == 0)
+        for (int r = 1; r < size; ++r)
+            displs[r] = displs[r - 1] + counts[r - 1];
+    MPI_Gatherv(mine, count, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    free(counts);
+    free(displs);
 }

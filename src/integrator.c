@@ -20,6 +20,8 @@ int integrator_advance(integrator *it, long to_step, diagnostics *diag)
     return it->ops->advance(it, to_step, diag);
 }
 
+int integrator_restart(integrator *it, long step, diagnostics *diag) { return it->ops->restart(it, step, diag); }
+
 void integrator_get_stats(const integrator *it, integrator_stats *stats) { it->ops->get_stats(it, stats); }
 
 void integrator_describe(const integrator *it, char *buffer, size_t size)

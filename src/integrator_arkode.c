@@ -389,8 +389,9 @@ static int arkode_advance(integrator *it, long to_step, diagnostics *diag);
 static void arkode_get_stats(const integrator *it, integrator_stats *stats);
 static void arkode_describe(const integrator *it, char *buffer, size_t size);
 static void arkode_destroy(integrator *it);
+static int arkode_restart(integrator *it, long step, diagnostics *diag);
 static const integrator_ops arkode_ops = {"arkode", arkode_advance, arkode_get_stats, arkode_describe,
-                                          arkode_destroy};
+                                          arkode_destroy, arkode_restart};
 
 integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, diagnostics *diag)
 {
@@ -527,6 +528,22 @@ static int arkode_advance(integrator *it, long to_step, diagnostics *diag)
     }
     diagnostics_destroy(&found);
     dynamics_share(ark->dyn, it->y);
+    return 0;
+}
+
+/* ReInit keeps every option set (tables, fixed step, solvers) and starts the history
+ * afresh: with a fixed explicit step the steps are then the same as without the stop. */
+static int arkode_restart(integrator *it, long step, diagnostics *diag)
+{
+    arkode_integrator *ark = (arkode_integrator *)it;
+    double t = params_time(it->params, step);
+    int flag = ark->imex ? ARKStepReInit(ark->mem, rhs_nonstiff, rhs_stiff, t, ark->y)
+                         : ERKStepReInit(ark->mem, rhs_full, t, ark->y);
+    bool ok = flag == ARK_SUCCESS;
+    if (!ok) fail(ark, diag, ark->imex ? "ARKStepReInit" : "ERKStepReInit", flag);
+    if (!exchange_all_ok(ok)) return -1;
+    ark->t = t;
+    it->step = step;
     return 0;
 }
 

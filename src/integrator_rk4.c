@@ -112,7 +112,15 @@ static void rk4_destroy(integrator *it)
     free(rk);
 }
 
-static const integrator_ops rk4_ops = {"rk4", rk4_advance, rk4_get_stats, rk4_describe, rk4_destroy};
+/* RK4 carries nothing from step to step but the shared states. */
+static int rk4_restart(integrator *it, long step, diagnostics *diag)
+{
+    (void)diag;
+    it->step = step;
+    return 0;
+}
+
+static const integrator_ops rk4_ops = {"rk4", rk4_advance, rk4_get_stats, rk4_describe, rk4_destroy, rk4_restart};
 
 integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag)
 {

@@ -82,8 +82,45 @@ static void write_file(output *out, const char *path, bool create, const char *t
     if (close(fd) != 0) fail(out, path, "write failed");
 }
 
+int output_keep_rows(const char *path, long rows, char *error, size_t size)
+{
+    int fd = open(path, O_RDWR);
+    if (fd < 0) {
+        snprintf(error, size, "%s: cannot open it to continue: %s", path, strerror(errno));
+        return -1;
+    }
+    /* the comment lines at the top, then rows: keep through the rows-th row's newline */
+    char block[1 << 16];
+    long found = 0;
+    off_t offset = 0, keep = -1;
+    bool line_start = true, comment = false;
+    ssize_t got;
+    while (keep < 0 && (got = read(fd, block, sizeof block)) > 0) {
+        for (ssize_t i = 0; i < got && keep < 0; ++i) {
+            if (line_start) comment = block[i] == '#';
+            line_start = block[i] == '\n';
+            if (line_start && !comment && ++found == rows) keep = offset + i + 1;
+            if (line_start && comment && rows == 0) keep = offset + i + 1;
+        }
+        offset += got;
+    }
+    int status = 0;
+    if (rows == 0 && keep < 0) keep = offset; /* header only */
+    if (keep < 0) {
+        snprintf(error, size,
+                 "%s holds %ld complete rows; the checkpoint needs %ld (is this the directory its run wrote?)", path,
+                 found, rows);
+        status = -1;
+    } else if (ftruncate(fd, keep) != 0) {
+        snprintf(error, size, "%s: cannot cut it back to the checkpoint's %ld rows: %s", path, rows, strerror(errno));
+        status = -1;
+    }
+    close(fd);
+    return status;
+}
+
 int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
-                diagnostics *diag)
+                long resume_rows, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
     out->params = params;
@@ -98,10 +135,12 @@ int output_open(output *out, const apf_params *params, const formation *form, co
     if (params->output_format == OUTPUT_HDF5) {
         /* collective: every rank opens it (the caller agrees on failure) */
         output_hdf5_formation graph = {form->n_edges, (const int(*)[2])form->edges, form->rest_length};
-        out->hdf5 = output_hdf5_open(params, &graph, global_of, count, diag);
+        out->hdf5 = output_hdf5_open(params, &graph, global_of, count, resume_rows, diag);
+        out->rows_written = resume_rows > 0 ? resume_rows : 0;
         return out->hdf5 ? 0 : -1;
     }
     if (!out->enabled) return 0;
+    out->rows_written = resume_rows > 0 ? resume_rows : 0;
     long expected = params->steps / params->output_every + 2;
     long capacity = OUTPUT_KEEP_BYTES / (STATE_PER_ROBOT * (long)sizeof(double) * (count > 0 ? count : 1));
     if (capacity < 1) capacity = 1;
@@ -121,6 +160,13 @@ int output_open(output *out, const apf_params *params, const formation *form, co
         const apf_robot *robot = &params->robots[global_of[l]];
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
         robot_path(out, l, path, sizeof path);
+        if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
+            if (output_keep_rows(path, resume_rows, out->error, sizeof out->error) != 0) {
+                diagnostics_add(diag, "%s", out->error);
+                return -1;
+            }
+            continue;
+        }
         int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
                               "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n"
                               "# columns: t x vx y vy\n",
@@ -138,6 +184,10 @@ int output_open(output *out, const apf_params *params, const formation *form, co
 
 int output_flush(output *out)
 {
+    if (out->hdf5 && output_hdf5_flush(out->hdf5) != 0 && !out->failed) {
+        out->failed = true;
+        snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
+    }
     if (!out->enabled || !out->text) return out->failed ? -1 : 0;
     for (int l = 0; l < out->count && out->kept > 0; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
@@ -177,6 +227,8 @@ void output_rows(output *out, double t, const double *y)
     /* a cheap clock read per row; a failing run then loses at most a second's rows */
     if (out->kept == out->capacity || timers_now() - out->last_flush >= FLUSH_INTERVAL) output_flush(out);
 }
+
+bool output_failed(const output *out) { return out->failed || (out->hdf5 && output_hdf5_failed(out->hdf5)); }
 
 int output_close(output *out)
 {

@@ -289,8 +289,40 @@ static int plan_runs(output_hdf5 *out, const int *global_of)
     return 0;
 }
 
+/* A restart: the file of the run being continued, its XDMF view (rewritten at close)
+ * removed; rank 0, on a serial handle. */
+static int prepare_resume(const output_hdf5 *out, hsize_t rows, diagnostics *diag)
+{
+    hid_t file = H5Fopen(out->path, H5F_ACC_RDWR, H5P_DEFAULT);
+    if (file < 0) {
+        diagnostics_add(diag, "%s: cannot open it to continue%s%s", out->path, errno ? ": " : "",
+                        errno ? strerror(errno) : "");
+        return -1;
+    }
+    int status = 0;
+    hid_t set = H5Dopen2(file, "time", H5P_DEFAULT);
+    hid_t space = set >= 0 ? H5Dget_space(set) : H5I_INVALID_HID;
+    hsize_t on_disk = 0;
+    if (space < 0 || H5Sget_simple_extent_dims(space, &on_disk, NULL) != 1) {
+        diagnostics_add(diag, "%s: no /time dataset to continue", out->path);
+        status = -1;
+    } else if (on_disk < rows) {
+        diagnostics_add(diag, "%s holds %llu rows; the checkpoint needs %llu (is this the directory its run wrote?)",
+                        out->path, (unsigned long long)on_disk, (unsigned long long)rows);
+        status = -1;
+    }
+    if (space >= 0) H5Sclose(space);
+    if (set >= 0) H5Dclose(set);
+    if (status == 0 && H5Lexists(file, "xdmf", H5P_DEFAULT) > 0 && H5Ldelete(file, "xdmf", H5P_DEFAULT) < 0) {
+        diagnostics_add(diag, "%s: cannot remove the old /xdmf views", out->path);
+        status = -1;
+    }
+    if (H5Fclose(file) < 0) status = -1;
+    return status;
+}
+
 output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_formation *formation,
-                              const int *global_of, int count, diagnostics *diag)
+                              const int *global_of, int count, long resume_rows, diagnostics *diag)
 {
     /* apfsim reports the failure; HDF5 prints its error stack only when asked (debugging) */
     if (!getenv("APFSIM_HDF5_ERRORS")) H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
@@ -319,8 +351,11 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     int created = 0;
     if (out->is_root && ok) {
         errno = 0;
-        created = create_file(out, params, formation);
-        if (created != 0)
+        if (resume_rows >= 0)
+            created = prepare_resume(out, (hsize_t)resume_rows, diag) == 0 ? 0 : 1;
+        else
+            created = create_file(out, params, formation);
+        if (created < 0)
             diagnostics_add(diag, "%s: cannot create the HDF5 file%s%s", out->path, errno ? ": " : "",
                             errno ? strerror(errno) : "");
     }
@@ -340,6 +375,12 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     H5Pset_dxpl_mpio(out->transfer, H5FD_MPIO_COLLECTIVE);
     ok = out->file >= 0 && out->time_set >= 0 && out->state_set >= 0;
     if (!ok) diagnostics_add(diag, "%s: cannot open the HDF5 file for parallel writing", out->path);
+    if (ok && resume_rows >= 0) { /* collective: cut back to the checkpoint's rows */
+        hsize_t time_extent = (hsize_t)resume_rows, state_extent[3] = {time_extent, (hsize_t)out->n_global, 4};
+        ok = H5Dset_extent(out->state_set, state_extent) >= 0 && H5Dset_extent(out->time_set, &time_extent) >= 0;
+        if (!ok) diagnostics_add(diag, "%s: cannot cut it back to the checkpoint's %ld rows", out->path, resume_rows);
+        out->rows_on_disk = time_extent;
+    }
     if (!exchange_all_ok(ok)) {
         output_hdf5_close(out);
         output_hdf5_destroy(out);
@@ -550,4 +591,5 @@ void output_hdf5_destroy(output_hdf5 *out)
 }
 
 const char *output_hdf5_error(const output_hdf5 *out) { return out->error; }
+bool output_hdf5_failed(const output_hdf5 *out) { return out->failed; }
 long output_hdf5_rows(const output_hdf5 *out) { return (long)(out->rows_on_disk + (hsize_t)out->kept); }

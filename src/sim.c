@@ -21,6 +21,7 @@
 #include "apfsim/rigidity.h"
 #include "apfsim/settings.h"
 #include "apfsim/stability.h"
+#include "apfsim/stop.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -130,6 +131,36 @@ static int numerics_advise(const sim *s, diagnostics *diag)
     return 0;
 }
 
+/* A restart: each rank takes back its own budget state when the ranks are as many as
+ * when the checkpoint was written (then diagnostics.dat continues byte for byte); else
+ * the integrals summed over the old ranks go to rank 0 and the others start from zero
+ * (the same to rounding, as between runs on different rank counts). */
+static int numerics_budget_resume(sim *s, diagnostics *diag)
+{
+    const checkpoint *ck = &s->resume;
+    if (ck->blob_doubles != BUDGET_STATE) {
+        diagnostics_add(diag, "the checkpoint holds no energy-budget state (%ld values, expected %d)",
+                        ck->blob_doubles, BUDGET_STATE);
+        return -1;
+    }
+    if (ck->n_ranks == s->size) {
+        budget_restore(&s->bud, ck->blobs + (size_t)s->rank * BUDGET_STATE);
+        return 0;
+    }
+    double merged[BUDGET_STATE];
+    memcpy(merged, ck->blobs, sizeof merged);
+    for (long r = 1; r < ck->n_ranks; ++r)
+        for (int q = 0; q < 3; ++q) /* three quadratures of 10: first[4], last[4], n, value */
+            for (int k = 0; k < 10; ++k)
+                if (k != 8) merged[10 * q + k] += ck->blobs[(size_t)r * BUDGET_STATE + 10 * q + (size_t)k];
+    if (s->rank != 0)
+        for (int q = 0; q < 3; ++q)
+            for (int k = 0; k < 10; ++k)
+                if (k != 8) merged[10 * q + k] = 0;
+    budget_restore(&s->bud, merged);
+    return 0;
+}
+
 /* The budget over this rank's robots and the edges whose first robot it owns. */
 /* The energy budget over this rank's owned robots and the edges it counts (each edge on
  * exactly one rank), in local indices of the shared state array. Not for output "none":
@@ -154,7 +185,8 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
             }
         double h = params_step(p) * (double)s->integ->interval;
         status = budget_init(&s->bud, p, &s->pot, robots, s->dyn.mass, count, (const int(*)[2])edges, rest,
-                             n_edges, h, s->rank == 0, diag);
+                             n_edges, h, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
+        if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
     } else {
         diagnostics_add(diag, "out of memory for the energy budget");
     }
@@ -203,21 +235,42 @@ int sim_build(sim *s)
     if (!exchange_all_ok(status == 0)) goto out_of_memory;
     s->built = 6;
     for (int l = 0; l < s->pt.n_owned; ++l) {
-        const apf_robot *robot = &p->robots[s->pt.global[s->pt.offset + l]];
+        int g = s->pt.global[s->pt.offset + l];
+        const apf_robot *robot = &p->robots[g];
         double *y = s->y + STATE_PER_ROBOT * (size_t)l;
+        if (s->restarting) {
+            memcpy(y, s->resume.states + STATE_PER_ROBOT * (size_t)g, STATE_PER_ROBOT * sizeof *y);
+            continue;
+        }
         y[0] = robot->position[0];
         y[1] = robot->position[1];
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
+    s->metrics.min_obstacle_clearance = HUGE_VAL;
+    s->metrics.min_workspace_clearance = HUGE_VAL;
+    if (s->restarting && s->rank == 0) { /* the run's metrics so far; the other ranks add theirs */
+        s->metrics.max_edge_error = s->resume.metrics[0];
+        s->metrics.min_obstacle_clearance = s->resume.metrics[1];
+        s->metrics.min_workspace_clearance = s->resume.metrics[2];
+        memcpy(s->metrics.max_edge_error_at, s->resume.metrics_at[0], sizeof s->metrics.max_edge_error_at);
+        memcpy(s->metrics.min_obstacle_clearance_at, s->resume.metrics_at[1],
+               sizeof s->metrics.min_obstacle_clearance_at);
+        memcpy(s->metrics.min_workspace_clearance_at, s->resume.metrics_at[2],
+               sizeof s->metrics.min_workspace_clearance_at);
+    }
+    s->start_step = s->restarting ? s->resume.step : 0;
     /* the exchanges begin here: every rank creates it */
     s->integ = integrator_create(p, &s->dyn, s->y, &diag);
     if (agree(s, s->integ != NULL, &diag)) goto fail;
+    if (s->restarting && agree(s, integrator_restart(s->integ, s->start_step, &diag) == 0, &diag)) goto fail;
 
-    status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned, &diag);
+    status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
+                         s->restarting ? s->resume.rows : -1, &diag);
     s->built = 7;
-    if (status == 0 && s->rank == 0) status = output_write_config(p, &diag);
-    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT)
+    /* a restart continues a directory that holds these already */
+    if (status == 0 && s->rank == 0 && !s->restarting) status = output_write_config(p, &diag);
+    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
         status = config_write_robots_edges(p, &diag);
     s->budget_open = status == 0 && p->output_format != OUTPUT_NONE;
     if (s->budget_open) status = numerics_budget_open(s, &diag); /* numerics hook */
@@ -238,6 +291,7 @@ int sim_init(sim *s, const cli_options *options)
     s->rank = exchange_rank();
     s->size = exchange_size();
     s->quiet = options->quiet;
+    stop_install();
 
     diagnostics diag;
     diagnostics_init(&diag);
@@ -253,6 +307,10 @@ int sim_init(sim *s, const cli_options *options)
         }
     }
     if (status == 0) status = integrator_check_params(&s->params, &diag);
+    if (status == 0 && options->restart_path) {
+        status = checkpoint_read(options->restart_path, &s->params, &s->resume, &diag);
+        s->restarting = status == 0;
+    }
     if (status == 0 && s->size > s->params.n_robots) {
         diagnostics_add(&diag,
                         "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
@@ -290,6 +348,7 @@ void sim_destroy(sim *s)
     if (s->built >= 2) formation_destroy(&s->form);
     if (s->built >= 1) potential_destroy(&s->pot);
     params_destroy(&s->params);
+    checkpoint_destroy(&s->resume);
     memset(s, 0, sizeof *s);
 }
 
@@ -540,17 +599,126 @@ static void print_summary(sim *s, const exchange_counters *loop)
 /* The time loop                                                                         */
 /* ------------------------------------------------------------------------------------ */
 
+/* ------------------------------------------------------------------------------------ */
+/* Checkpoints and clean stops                                                           */
+/* ------------------------------------------------------------------------------------ */
+
+/* Looks between stop agreements: each costs one small reduction, so the small runs (fast
+ * steps) agree every few ms of work and the large ones every step. */
+static long stop_interval(int n_robots)
+{
+    long looks = 65536 / (n_robots > 0 ? n_robots : 1);
+    return looks < 1 ? 1 : looks > 64 ? 64 : looks;
+}
+
+/* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
+ * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
+ * reported by one rank. */
+static int write_checkpoint(sim *s, long n)
+{
+    const apf_params *p = &s->params;
+    diagnostics diag;
+    diagnostics_init(&diag);
+    bool flushed = output_flush(&s->out) == 0;
+    if (s->budget_open) budget_flush(&s->bud); /* numerics hook */
+    if (!exchange_all_ok(flushed)) {
+        diagnostics_add(&diag, "writing the output files in %s failed: %s", p->output_dir, s->out.error);
+        int failed = agree(s, false, &diag);
+        diagnostics_destroy(&diag);
+        return failed;
+    }
+    checkpoint ck = {.step = n, .t = params_time(p, n), .n_robots = p->n_robots, .rows = s->out.rows_written,
+                     .budget_rows = s->budget_open ? s->bud.rows : 0, .n_ranks = s->size,
+                     .blob_doubles = s->budget_open ? BUDGET_STATE : 0};
+    sim_metrics m = s->metrics;
+    exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
+    exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
+    exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    ck.metrics[0] = m.max_edge_error;
+    ck.metrics[1] = m.min_obstacle_clearance;
+    ck.metrics[2] = m.min_workspace_clearance;
+    memcpy(ck.metrics_at[0], m.max_edge_error_at, sizeof ck.metrics_at[0]);
+    memcpy(ck.metrics_at[1], m.min_obstacle_clearance_at, sizeof ck.metrics_at[1]);
+    memcpy(ck.metrics_at[2], m.min_workspace_clearance_at, sizeof ck.metrics_at[2]);
+    integrator_stats st;
+    integrator_get_stats(s->integ, &st);
+    long stats[CHECKPOINT_STATS] = {st.steps, st.rhs_explicit, st.rhs_implicit, st.error_test_failures,
+                                    st.nonlinear_iterations, st.linear_iterations};
+    memcpy(ck.stats, stats, sizeof stats);
+
+    /* (global index, state) of the owned robots, and each rank's budget state, to rank 0 */
+    int owned = s->pt.n_owned, per = STATE_PER_ROBOT + 1;
+    double *mine = malloc((size_t)(owned > 0 ? owned : 1) * (size_t)per * sizeof *mine);
+    double blob[BUDGET_STATE] = {0};
+    bool root = s->rank == 0;
+    double *all = root ? malloc((size_t)p->n_robots * (size_t)per * sizeof *all) : NULL;
+    double *blobs = root ? malloc((size_t)s->size * BUDGET_STATE * sizeof *blobs) : NULL;
+    ck.states = root ? malloc((size_t)p->n_robots * STATE_PER_ROBOT * sizeof *ck.states) : NULL;
+    bool ok = exchange_all_ok(mine && (!root || (all && blobs && ck.states)));
+    if (ok) {
+        for (int l = 0; l < owned; ++l) {
+            mine[(size_t)l * (size_t)per] = s->pt.global[s->pt.offset + l];
+            memcpy(mine + (size_t)l * (size_t)per + 1, s->y + STATE_PER_ROBOT * (size_t)l,
+                   STATE_PER_ROBOT * sizeof *mine);
+        }
+        if (s->budget_open) budget_save(&s->bud, blob);
+        exchange_gather_to_root(mine, owned * per, all);
+        exchange_gather_to_root(blob, BUDGET_STATE, blobs);
+    } else {
+        diagnostics_add(&diag, "out of memory writing the checkpoint");
+    }
+    int status = ok ? 0 : -1;
+    if (ok && root) {
+        for (long k = 0; k < p->n_robots; ++k) {
+            const double *record = all + (size_t)k * (size_t)per;
+            memcpy(ck.states + STATE_PER_ROBOT * (size_t)record[0], record + 1, STATE_PER_ROBOT * sizeof *record);
+        }
+        ck.blobs = blobs;
+        status = checkpoint_write(p, &ck, &diag);
+    }
+    free(mine);
+    free(all);
+    free(blobs);
+    free(ck.states);
+    int failed = agree(s, status == 0, &diag);
+    diagnostics_destroy(&diag);
+    return failed;
+}
+
+/* The agreed stop: the step, the files, the checkpoint and the message. */
+static int stop_cleanly(sim *s, long n, int signal_number)
+{
+    const apf_params *p = &s->params;
+    int failed = write_checkpoint(s, n);
+    char where[APF_PATH_MAX + 32];
+    checkpoint_path(p, where, sizeof where);
+    snprintf(s->stop_reason, sizeof s->stop_reason, "interrupted at t = %.10g (step %ld of %ld) by %s", params_time(p, n),
+             n, p->steps, stop_signal_name(signal_number));
+    if (s->rank == 0) {
+        if (failed)
+            fprintf(stderr, "apfsim: %s; no checkpoint was written\n", s->stop_reason);
+        else
+            fprintf(stderr, "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s %s\n", s->stop_reason,
+                    where, where, p->config_path);
+        fflush(stderr);
+    }
+    return failed ? 1 : 128 + signal_number;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The time loop                                                                         */
+/* ------------------------------------------------------------------------------------ */
+
 int sim_run(sim *s)
 {
     const apf_params *p = &s->params;
-    const long interval = s->integ->interval;
+    const long interval = s->integ->interval, agree_every = stop_interval(p->n_robots);
     progress pr = {.enabled = s->rank == 0 && !s->quiet,
                    .live = isatty(STDERR_FILENO) != 0,
                    .started = timers_now(),
-                   .next_step = 0};
-    s->metrics.min_obstacle_clearance = HUGE_VAL;
-    s->metrics.min_workspace_clearance = HUGE_VAL;
+                   .next_step = s->start_step};
     int status = 0;
+    snprintf(s->stop_reason, sizeof s->stop_reason, "completed");
     exchange_counters before, after;
     exchange_get_counters(s->ex, &before);
     integrator_stats initial;
@@ -558,7 +726,9 @@ int sim_run(sim *s)
     long evaluations_before = initial.rhs_explicit + initial.rhs_implicit;
 
     timers_start(&s->time, TIMER_TOTAL);
-    for (long n = 0;;) {
+    /* a restart's first look was made before its checkpoint: only its metrics again */
+    bool looked = s->restarting;
+    for (long n = s->start_step, looks = 1;; ++looks) {
         timers_start(&s->time, TIMER_CHECK);
         long robot = find_failure(s);
         bool pending = false;
@@ -570,18 +740,40 @@ int sim_run(sim *s)
             break;
         }
         s->steps_done = n;
-        if (s->budget_open) { /* numerics hook: every look, reduced and written on rows; counted as checks */
+        if (s->budget_open && !looked) { /* numerics hook: every look, reduced and written on rows; counted as checks */
             timers_start(&s->time, TIMER_CHECK);
             budget_sample(&s->bud, s->dyn.states, params_time(p, n), n % p->output_every == 0 || n == p->steps);
             timers_stop(&s->time, TIMER_CHECK);
         }
 
-        if (n % p->output_every == 0 || n == p->steps) {
+        if ((n % p->output_every == 0 || n == p->steps) && !looked) {
             timers_start(&s->time, TIMER_OUTPUT);
             output_rows(&s->out, params_time(p, n), s->y);
             timers_stop(&s->time, TIMER_OUTPUT);
         }
+        looked = false;
         if (n == p->steps) break;
+
+        /* every rank stops at the same step: on a signal (cleanly, with a checkpoint) or
+         * after a write failure (the message comes at the end) */
+        if (looks % agree_every == 0) {
+            int signal_number = stop_requested();
+            bool write_failed = output_failed(&s->out);
+            exchange_agree_stop(&signal_number, &write_failed);
+            if (write_failed) {
+                status = 1;
+                break;
+            }
+            if (signal_number) {
+                status = stop_cleanly(s, n, signal_number);
+                break;
+            }
+        }
+        if (p->checkpoint_every > 0 && n % p->checkpoint_every == 0 && n != s->start_step &&
+            write_checkpoint(s, n) != 0) {
+            status = 1;
+            break;
+        }
 
         long next = n + interval < p->steps ? n + interval : p->steps;
         diagnostics diag;
@@ -622,6 +814,8 @@ int sim_run(sim *s)
         }
         status = 1;
     }
+    if (status == 1 && strcmp(s->stop_reason, "completed") == 0) snprintf(s->stop_reason, sizeof s->stop_reason, "failed");
+    s->exit_status = status;
     /* the exchanges inside the steps are theirs; compute is the rest */
     exchange_get_counters(s->ex, &after);
     exchange_counters loop = {after.calls - before.calls, after.seconds - before.seconds,

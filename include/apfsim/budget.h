@@ -34,6 +34,8 @@ typedef struct quadrature {
 } quadrature;
 
 enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 8, BUDGET_MAXIMA = 3 };
+/* doubles of budget_save's state: three quadratures of 10, then 9 reduced figures */
+enum { BUDGET_STATE = 39 };
 
 typedef struct budget {
     energy_model model;
@@ -65,10 +67,17 @@ typedef struct budget {
 
 /* robots: indices into the state array of this rank's robots, mass their masses; edges,
  * rest: this rank's edges (each edge on exactly one rank). h: the sampling interval.
- * Rank 0 (writer) opens DIR/diagnostics.dat. Returns 0, or -1 with the problem in diag. */
+ * Rank 0 (writer) opens DIR/diagnostics.dat (resume_rows >= 0, a restart: continues it
+ * after that many rows). Returns 0, or -1 with the problem in diag. */
 int budget_init(budget *b, const apf_params *params, const potential *pot, const int *robots,
                 const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
-                double h, bool writer, diagnostics *diag);
+                double h, bool writer, long resume_rows, diagnostics *diag);
+/* The rank's running state, for a checkpoint (no rows may be kept: budget_flush first),
+ * and back on a restart on the same number of ranks. */
+void budget_save(const budget *b, double state[BUDGET_STATE]);
+void budget_restore(budget *b, const double state[BUDGET_STATE]);
+/* Reduces the kept rows and writes them (collective: every rank). */
+void budget_flush(budget *b);
 /* One sample at time t from the state array (every step; row = true on output rows, on
  * every rank alike: then it reduces over ranks and rank 0 writes the row). */
 void budget_sample(budget *b, const double *states, double t, bool row);

@@ -70,4 +70,11 @@ int64_t exchange_parallel_file_access(void);
 /* Wall clock in seconds. */
 double exchange_wtime(void);
 
+/* The stop agreement of the time loop: the largest signal number and whether any rank
+ * failed to write, on every rank (one collective). */
+void exchange_agree_stop(int *signal_number, bool *failed);
+/* Rank 0 receives every rank's count doubles, in rank order, into all (sized by the
+ * caller: the sum of the counts; NULL elsewhere). Collective. */
+void exchange_gather_to_root(const double *mine, int count, double *all);
+
 #endif

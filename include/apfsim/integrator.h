@@ -37,6 +37,8 @@ typedef struct integrator_ops {
     /* one line: steps, evaluations, ... */
     void (*describe)(const integrator *it, char *buffer, size_t size);
     void (*destroy)(integrator *it);
+    /* continue from step (a restart): y holds the state there, already shared */
+    int (*restart)(integrator *it, long step, diagnostics *diag);
 } integrator_ops;
 
 /* The common head of every integrator (its first member). */
@@ -62,6 +64,11 @@ integrator *integrator_create(const apf_params *params, dynamics *dyn, double *y
 /* Advances y to t = params_time(to_step), to_step > the step reached. Returns 0, or -1 on
  * every rank with the problem in diag of the lowest failing rank (empty on the others). */
 int integrator_advance(integrator *it, long to_step, diagnostics *diag);
+/* A restart: the integrator, created with y set to the checkpoint's state at step,
+ * continues from there as if it had reached it (fixed steps: exactly the same steps;
+ * ARKode's adaptive step and IMEX predictor history start afresh). Collective. Returns 0,
+ * or -1 with diag. */
+int integrator_restart(integrator *it, long step, diagnostics *diag);
 void integrator_get_stats(const integrator *it, integrator_stats *stats);
 void integrator_describe(const integrator *it, char *buffer, size_t size);
 const char *integrator_name(const integrator *it);

@@ -34,10 +34,16 @@ typedef struct output {
 } output;
 
 /* Creates the output directory (and its parents) and, for text output, writes the headers
- * of the owned robots' files (global_of: global index of each owned robot). Returns 0,
- * or -1 with the problem in diag. */
+ * of the owned robots' files (global_of: global index of each owned robot). With
+ * resume_rows >= 0 (a restart) the files are continued instead: cut back to their header
+ * and first resume_rows rows. Returns 0, or -1 with the problem in diag. */
 int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
-                diagnostics *diag);
+                long resume_rows, diagnostics *diag);
+/* Cuts the text file path back to its leading comment lines and first rows rows.
+ * Returns 0, or -1 with the message in error (fewer rows there, or an OS error). */
+int output_keep_rows(const char *path, long rows, char *error, size_t size);
+/* A write failed (now or before). */
+bool output_failed(const output *out);
 /* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
 void output_rows(output *out, double t, const double *y);
 /* Writes what is kept. Returns 0, or -1 if a write failed (now or before). */

@@ -28,7 +28,7 @@ typedef struct output_hdf5_formation {
  * count robots, in the order of the states given to output_hdf5_row). Returns the
  * writer, or NULL with the problem in diag (on the rank that saw it; the caller agrees). */
 output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_formation *formation,
-                              const int *global_of, int count, diagnostics *diag);
+                              const int *global_of, int count, long resume_rows, diagnostics *diag);
 /* Collective (every rank at the same rows). One row of the owned states y (4 doubles per
  * robot, x y vx vy) at time t; written when the kept block is full. */
 void output_hdf5_row(output_hdf5 *out, double t, const double *y);
@@ -41,6 +41,7 @@ int output_hdf5_close(output_hdf5 *out);
 void output_hdf5_destroy(output_hdf5 *out);
 /* The first failure, or "" (for the caller's one message). */
 const char *output_hdf5_error(const output_hdf5 *out);
+bool output_hdf5_failed(const output_hdf5 *out);
 long output_hdf5_rows(const output_hdf5 *out);
 
 #endif

@@ -5,6 +5,7 @@
 #define APFSIM_SIM_H
 
 #include "apfsim/budget.h" /* numerics hook */
+#include "apfsim/checkpoint.h"
 #include "apfsim/cli.h"
 #include "apfsim/dynamics.h"
 #include "apfsim/exchange.h"
@@ -45,6 +46,9 @@ typedef struct sim {
     budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
     bool budget_open;    /* bud is in use (not with output_format "none") */
     int track_at;        /* where the edge metric rose in a tracked force evaluation */
+    bool restarting;        /* --restart: continues from resume */
+    checkpoint resume;      /* the checkpoint read (restarting); owned */
+    long start_step;        /* the step the time loop begins at (resume.step, or 0) */
     /* how the run ended, the same on every rank once sim_run returns: */
     int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
     char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */

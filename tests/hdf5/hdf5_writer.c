@@ -37,7 +37,7 @@ int main(int argc, char **argv)
     for (int e = 0; e < params.n_edges; ++e)
         rest[e] = 1.0 + e;
     output_hdf5_formation form = {params.n_edges, (const int(*)[2])params.edges, rest};
-    output_hdf5 *out = output_hdf5_open(&params, &form, global_of, count, &diag);
+    output_hdf5 *out = output_hdf5_open(&params, &form, global_of, count, -1, &diag);
     if (out) {
         for (long k = 0; k < rows; ++k) {
             double t = 0.5 * (double)k;

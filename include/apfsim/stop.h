@@ -1,0 +1,17 @@
+/* Clean stops on SIGINT and SIGTERM (docs/output.md, "Clean stops").
+ *
+ * The handler only records the signal; the time loop asks stop_requested() at its
+ * agreement points and all ranks stop at the same step. A second signal (more than
+ * STOP_DUPLICATE_SECONDS after the first: a terminal's Ctrl-C can reach a rank twice, from
+ * the terminal and from mpirun) ends the process at once with status 128 + signal. */
+#ifndef APFSIM_STOP_H
+#define APFSIM_STOP_H
+
+/* Installs the handlers for SIGINT and SIGTERM. */
+void stop_install(void);
+/* The first signal received, or 0. */
+int stop_requested(void);
+/* "SIGINT", "SIGTERM", or "signal N" (static storage). */
+const char *stop_signal_name(int signal_number);
+
+#endif
