@@ -2,6 +2,7 @@
 #include "apfsim/cli.h"
 #include "apfsim/exchange.h"
 #include "apfsim/sim.h"
+#include "apfsim/stop.h"
 
 #include <stdio.h>
 
@@ -24,6 +25,10 @@ int main(int argc, char **argv)
     }
 
     cli_destroy(&options);
+    if (status > 128) { /* a clean stop on a signal: its files are closed, its status set */
+        fflush(NULL);
+        stop_exit_deadline(0.3, status);
+    }
     exchange_stop();
     return status;
 }

@@ -44,6 +44,7 @@ struct output_hdf5 {
     double *rows;       /* capacity x count x 4, columns x vx y vy, robots in global order */
     hsize_t rows_on_disk;
     bool failed, closed;
+    bool skip_views; /* a clean stop: no time for the views (the restart writes them) */
     char error[APF_PATH_MAX + 512];
 };
 
@@ -573,7 +574,7 @@ int output_hdf5_close(output_hdf5 *out)
     if (opened && H5Fclose(out->file) < 0) fail(out, out->path, "closing the file failed", errno);
     out->file = out->time_set = out->state_set = out->transfer = H5I_INVALID_HID;
     out->closed = true;
-    if (opened && out->is_root && !out->failed) {
+    if (opened && out->is_root && !out->failed && !out->skip_views) {
         errno = 0;
         if (write_xdmf(out) != 0) fail(out, out->xdmf_path, "writing the XDMF view failed", errno);
     }
@@ -592,4 +593,5 @@ void output_hdf5_destroy(output_hdf5 *out)
 
 const char *output_hdf5_error(const output_hdf5 *out) { return out->error; }
 bool output_hdf5_failed(const output_hdf5 *out) { return out->failed; }
+void output_hdf5_skip_views(output_hdf5 *out) { out->skip_views = true; }
 long output_hdf5_rows(const output_hdf5 *out) { return (long)(out->rows_on_disk + (hsize_t)out->kept); }

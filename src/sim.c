@@ -690,6 +690,7 @@ static int stop_cleanly(sim *s, long n, int signal_number)
 {
     const apf_params *p = &s->params;
     int failed = write_checkpoint(s, n);
+    if (s->out.hdf5) output_hdf5_skip_views(s->out.hdf5);
     char where[APF_PATH_MAX + 32];
     checkpoint_path(p, where, sizeof where);
     snprintf(s->stop_reason, sizeof s->stop_reason, "interrupted at t = %.10g (step %ld of %ld) by %s", params_time(p, n),

@@ -4,6 +4,7 @@
 #include "apfsim/stop.h"
 
 #include <signal.h>
+#include <sys/time.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -55,4 +56,24 @@ const char *stop_signal_name(int signal_number)
     if (signal_number == SIGTERM) return "SIGTERM";
     snprintf(other, sizeof other, "signal %d", signal_number);
     return other;
+}
+
+static volatile sig_atomic_t deadline_status = 0;
+
+static void on_deadline(int signal_number)
+{
+    (void)signal_number;
+    _exit(deadline_status);
+}
+
+void stop_exit_deadline(double seconds, int status)
+{
+    deadline_status = status;
+    struct sigaction action;
+    memset(&action, 0, sizeof action);
+    action.sa_handler = on_deadline;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGALRM, &action, NULL);
+    struct itimerval timer = {{0, 0}, {(time_t)seconds, (suseconds_t)(1e6 * (seconds - (double)(time_t)seconds))}};
+    setitimer(ITIMER_REAL, &timer, NULL);
 }

@@ -6,6 +6,9 @@
 # A rank killed from outside (another rank's MPI_Abort, a signal) records no status.
 dir=$1
 shift
+# the wrapper outlives the rank's clean stop on SIGINT / SIGTERM (mpirun signals the whole
+# process group), so that it can record the status; the program sets its own handlers
+trap '' INT TERM
 rank=${OMPI_COMM_WORLD_RANK:-${PMI_RANK:?rank_record.sh: not started by mpirun (no OMPI_COMM_WORLD_RANK or PMI_RANK)}}
 "$@" >"$dir/rank$rank.stdout" 2>"$dir/rank$rank.stderr"
 status=$?

@@ -42,6 +42,10 @@ void output_hdf5_destroy(output_hdf5 *out);
 /* The first failure, or "" (for the caller's one message). */
 const char *output_hdf5_error(const output_hdf5 *out);
 bool output_hdf5_failed(const output_hdf5 *out);
+/* The close writes no /xdmf views and no XDMF file (a clean stop on a signal, which has a
+ * second before mpirun's SIGKILL; a 2000-row view takes about that): the restart writes
+ * them for every row. */
+void output_hdf5_skip_views(output_hdf5 *out);
 long output_hdf5_rows(const output_hdf5 *out);
 
 #endif

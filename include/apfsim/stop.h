@@ -11,6 +11,10 @@
 void stop_install(void);
 /* The first signal received, or 0. */
 int stop_requested(void);
+/* After a clean stop: if the process has not ended within seconds (MPI_Finalize waits
+ * for mpirun, which is tearing the job down after a Ctrl-C and will SIGKILL the ranks a
+ * second after its SIGTERM), it ends with status. */
+void stop_exit_deadline(double seconds, int status);
 /* "SIGINT", "SIGTERM", or "signal N" (static storage). */
 const char *stop_signal_name(int signal_number);
 

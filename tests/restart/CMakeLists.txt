@@ -1,0 +1,31 @@
+# Clean stops, checkpoints and restarts (issue 9), each scenario of restart_check.py run
+# from outside: signals to a rank and to mpirun, SIGKILL of a rank, restarts on another
+# rank count compared byte for byte with the uninterrupted run, bad checkpoints refused.
+set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
+set(launch --apfsim $<TARGET_FILE:apfsim> --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh
+           --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")
+set(long --set simulation.steps=80000 --set simulation.output_every=10)
+
+function(restart_test name expect)
+  apfsim_checked_test(${name} EXPECT ${expect} TIMEOUT 600
+                      COMMAND ${check} ${ARGN} ${launch} --out ${APFSIM_TEST_OUT}/${name})
+  set_tests_properties(${name} PROPERTIES LABELS restart)
+endfunction()
+
+restart_test(restart_sigint_rank_stage_text "restart_check signal: ok: SIGINT to rank on 3 ranks"
+             signal --ranks 3 --restart-ranks 2 --signal INT --to rank ${long})
+restart_test(restart_sigterm_rank_step_text "restart_check signal: ok: SIGTERM to rank on 2 ranks"
+             signal --ranks 2 --restart-ranks 3 --signal TERM --to rank ${long} --set simulation.coupling=step)
+restart_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpirun on 3 ranks"
+             signal --ranks 3 --restart-ranks 3 --signal INT --to mpirun ${long})
+restart_test(restart_sigint_mpirun_hdf5 "restart_check signal: ok: SIGINT to mpirun on 2 ranks"
+             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --set simulation.steps=160000
+             --set simulation.output_every=80 --set simulation.output_format=hdf5)
+restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTERM to rank on 3 ranks"
+             signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --set simulation.integrator=arkode
+             --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5 --set simulation.steps=40000
+             --set simulation.output_every=10)
+restart_test(restart_sigkill_rank "restart_check kill: ok: SIGKILL of one rank of 3"
+             kill --ranks 3 --restart-ranks 2 ${long} --set simulation.checkpoint_every=2000)
+restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
+             refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)

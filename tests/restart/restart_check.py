@@ -1,0 +1,387 @@
+#!/usr/bin/env python3
+"""Clean stops, checkpoints and restarts, checked from outside (issue 9).
+
+    restart_check.py SCENARIO --apfsim BIN --mpirun MPIRUN... --out DIR [--config CFG]
+                     [--ranks P] [--restart-ranks Q] [--signal INT|TERM] [--to mpirun|rank]
+                     [--set KEY=VALUE ...]
+
+Scenarios (each prints "restart_check SCENARIO: ok ..." and exits 0, or prints FAIL lines
+and exits 1):
+  signal   the run on P ranks, uninterrupted, into DIR/full; the same run into DIR/part,
+           sent --signal (to mpirun, or to one rank) once it has written rows: every rank
+           that reports a status reports 128 + signal, the message names the step, every
+           data file ends with a complete row and holds exactly the rows up to that step,
+           DIR/part/checkpoint.bin exists; then apfsim --restart on Q ranks: status 0 and
+           the data files equal DIR/full's (text: byte for byte; diagnostics.dat byte for
+           byte when Q == P, else to 1e-9 relative; HDF5: every dataset and attribute equal,
+           compared with h5py);
+  kill     the same with SIGKILL to one rank and simulation.checkpoint_every set: the job
+           ends within 10 s with a non-zero status, every text file is a prefix of
+           DIR/full's (its last row possibly cut), the restart from the last checkpoint
+           gives DIR/full's files;
+  refuse   a checkpoint of a short run, then --restart with: another configuration, the
+           file cut short, one byte flipped, a file that is no checkpoint, a missing file:
+           each refused with status 1 on every rank and its message, the run's files
+           untouched.
+"""
+import argparse
+import filecmp
+import glob
+import math
+import os
+import shlex
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+FAILURES = []
+
+
+def fail(message):
+    FAILURES.append(message)
+    print("FAIL:", message, flush=True)
+
+
+def data_files(directory):
+    names = sorted(os.path.basename(p) for p in glob.glob(os.path.join(directory, "Robot*.dat")))
+    for extra in ("diagnostics.dat", "trajectory.h5"):
+        if os.path.exists(os.path.join(directory, extra)):
+            names.append(extra)
+    return names
+
+
+def rows_of(path):
+    """the data rows of a text file; FAIL if the file does not end with a complete row"""
+    with open(path, "rb") as handle:
+        data = handle.read()
+    if data and not data.endswith(b"\n"):
+        fail(f"{path}: the last row is not complete")
+    rows = [line for line in data.split(b"\n") if line and not line.startswith(b"#")]
+    for line in rows:
+        values = [float(v) for v in line.split()]
+        if not values or not all(math.isfinite(v) for v in values):
+            fail(f"{path}: a row that does not parse: {line[:80]!r}")
+            break
+    return rows
+
+
+def hdf5_tree(path):
+    import h5py
+    import numpy
+
+    items = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            for key, value in obj.attrs.items():
+                items[f"{name}@{key}"] = numpy.asarray(value).tobytes()
+            if isinstance(obj, h5py.Dataset):
+                items[name] = numpy.asarray(obj[()]).tobytes()
+        visit("/", f)
+        f.visititems(visit)
+    return items
+
+
+def compare_numbers(a, b, relative):
+    """text files of numbers equal to a relative tolerance (rows, comments skipped)"""
+    ra, rb = rows_of(a), rows_of(b)
+    if len(ra) != len(rb):
+        return f"{len(ra)} rows against {len(rb)}"
+    for k, (la, lb) in enumerate(zip(ra, rb)):
+        for x, y in zip(la.split(), lb.split()):
+            x, y = float(x), float(y)
+            if abs(x - y) > relative * max(1.0, abs(x), abs(y)):
+                return f"row {k}: {x!r} against {y!r}"
+    return None
+
+
+def compare_runs(full, part, same_ranks):
+    names = data_files(full)
+    if not names:
+        fail(f"{full}: no data files")
+    for name in names:
+        a, b = os.path.join(full, name), os.path.join(part, name)
+        if not os.path.exists(b):
+            fail(f"{b}: missing after the restart")
+            continue
+        if name == "trajectory.h5":
+            ta, tb = hdf5_tree(a), hdf5_tree(b)
+            for key in sorted(set(ta) | set(tb)):
+                if key.endswith("@config") or key.startswith("xdmf"):
+                    continue  # run.cfg's text names the output directory; views are rebuilt
+                if ta.get(key) != tb.get(key):
+                    fail(f"trajectory.h5: {key} differs between the uninterrupted and the restarted run")
+            xa, xb = os.path.join(full, "trajectory.xdmf"), os.path.join(part, "trajectory.xdmf")
+            if not filecmp.cmp(xa, xb, shallow=False):
+                fail("trajectory.xdmf differs between the uninterrupted and the restarted run")
+        elif name == "diagnostics.dat" and not same_ranks:
+            problem = compare_numbers(a, b, 1e-9)
+            if problem:
+                fail(f"diagnostics.dat (another rank count) differs beyond 1e-9: {problem}")
+        elif not filecmp.cmp(a, b, shallow=False):
+            fail(f"{name} differs between the uninterrupted and the restarted run")
+    return names
+
+
+def mpirun(args, ranks, command, records=None):
+    launch = shlex.split(args.mpirun) + [str(ranks)]
+    if records:
+        os.makedirs(records, exist_ok=True)
+        launch += [args.rank_record, records]
+    return launch + [args.apfsim] + command
+
+
+def rank_statuses(records):
+    statuses = {}
+    for path in glob.glob(os.path.join(records, "rank*.status")):
+        with open(path) as handle:
+            statuses[os.path.basename(path)] = int(handle.read().strip())
+    return statuses
+
+
+def wait_for_rows(directory, hdf5, minimum_bytes, process, limit=60):
+    # HDF5 rows are kept in blocks: diagnostics.dat (written every 512 rows) shows the progress
+    target = os.path.join(directory, "diagnostics.dat" if hdf5 else "RobotA.dat")
+    started = time.monotonic()
+    while time.monotonic() - started < limit:
+        if process.poll() is not None:
+            return False
+        if os.path.exists(target) and os.path.getsize(target) > minimum_bytes:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def apfsim_pids(parent):
+    """the apfsim processes below mpirun (pid parent), in pid order"""
+    parents, names = {}, {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as handle:
+                stat = handle.read()
+        except OSError:
+            continue
+        # pid (comm) state ppid ...: comm may hold spaces, so split after its ")"
+        names[int(entry)] = stat[stat.index("(") + 1:stat.rindex(")")]
+        parents[int(entry)] = int(stat[stat.rindex(")") + 2:].split()[1])
+    def below(pid):
+        while pid in parents and pid != parent:
+            pid = parents[pid]
+        return pid == parent
+    return sorted(pid for pid, name in names.items() if name == "apfsim" and below(pid))
+
+
+def base_command(args, directory):
+    command = ["-q", args.config, "-o", directory]
+    for setting in args.set or []:
+        command += ["--set", setting]
+    return command
+
+
+def run(command, timeout=600):
+    return subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                          timeout=timeout)
+
+
+def interrupted_run(args, full, part, how):
+    hdf5 = any("hdf5" in s for s in args.set or [])
+    records = os.path.join(args.out, "records")
+    shutil.rmtree(records, ignore_errors=True)
+    process = subprocess.Popen(mpirun(args, args.ranks, base_command(args, part), records),
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               start_new_session=True)
+    full_size = os.path.getsize(os.path.join(full, "diagnostics.dat" if hdf5 else "RobotA.dat"))
+    if not wait_for_rows(part, hdf5, full_size // 10, process):
+        output = process.communicate()[0]
+        fail(f"the run ended (or wrote nothing) before it could be interrupted:\n{output}")
+        return None
+    time.sleep(0.3)
+    ranks = apfsim_pids(process.pid)
+    sent = time.monotonic()
+    if how == "kill":
+        os.kill(ranks[len(ranks) // 2], signal.SIGKILL)
+    elif args.to == "mpirun":
+        os.kill(process.pid, getattr(signal, "SIG" + args.signal))
+    else:
+        os.kill(ranks[-1], getattr(signal, "SIG" + args.signal))
+    try:
+        output = process.communicate(timeout=60)[0]
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        output = process.communicate()[0]
+        fail("the job did not end within 60 s of the signal")
+    took = time.monotonic() - sent
+    for path in sorted(glob.glob(os.path.join(records, "rank*.stderr"))):
+        with open(path) as handle:
+            output += handle.read()
+    return process.returncode, output, took, rank_statuses(records)
+
+
+def scenario_signal(args):
+    full, part = os.path.join(args.out, "full"), os.path.join(args.out, "part")
+    for d in (full, part):
+        shutil.rmtree(d, ignore_errors=True)
+    done = run(mpirun(args, args.ranks, base_command(args, full)))
+    if done.returncode != 0:
+        fail(f"the uninterrupted run failed ({done.returncode}):\n{done.stdout}")
+        return
+    result = interrupted_run(args, full, part, "signal")
+    if result is None:
+        return
+    status, output, took, statuses = result
+    # mpirun passes a signal sent to it on to the ranks as SIGTERM
+    number = signal.SIGTERM if args.to == "mpirun" else getattr(signal, "SIG" + args.signal)
+    expected = 128 + number
+    if status == 0:
+        fail(f"the interrupted job exited 0:\n{output}")
+    if not statuses:
+        fail("no rank recorded its status")
+    for rank, value in statuses.items():
+        if value != expected:
+            fail(f"{rank}: status {value}, expected 128 + {signal.Signals(number).name} = {expected}")
+    name = signal.Signals(number).name
+    import re
+    match = re.search(r"interrupted at t = (\S+) \(step (\d+) of (\d+)\) by " + name, output)
+    if not match:
+        fail(f"no 'interrupted at t = ... (step N of M) by {name}' message:\n{output}")
+        return
+    step = int(match.group(2))
+    checkpoint = os.path.join(part, "checkpoint.bin")
+    if not os.path.exists(checkpoint):
+        fail("no checkpoint.bin after the clean stop")
+        return
+    every = next((int(s.split("=")[1]) for s in args.set or [] if s.startswith("simulation.output_every=")), 1)
+    if not any("hdf5" in s for s in args.set or []):
+        for name in data_files(part):
+            rows = rows_of(os.path.join(part, name))
+            if len(rows) != step // every + 1:
+                fail(f"{name}: {len(rows)} rows after a stop at step {step}, expected {step // every + 1}")
+    restarted = run(mpirun(args, args.restart_ranks,
+                           base_command(args, part) + ["--restart", checkpoint]))
+    if restarted.returncode != 0:
+        fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
+        return
+    names = compare_runs(full, part, args.ranks == args.restart_ranks)
+    if not FAILURES:
+        print(f"restart_check signal: ok: SIG{args.signal} to {args.to} on {args.ranks} ranks stopped every rank "
+              f"at step {step} (status {expected}, {took:.2f} s after the signal); restarted on "
+              f"{args.restart_ranks} ranks: {', '.join(names)} identical to the uninterrupted run")
+
+
+def scenario_kill(args):
+    full, part = os.path.join(args.out, "full"), os.path.join(args.out, "part")
+    for d in (full, part):
+        shutil.rmtree(d, ignore_errors=True)
+    done = run(mpirun(args, args.ranks, base_command(args, full)))
+    if done.returncode != 0:
+        fail(f"the uninterrupted run failed ({done.returncode}):\n{done.stdout}")
+        return
+    result = interrupted_run(args, full, part, "kill")
+    if result is None:
+        return
+    status, output, took, _ = result
+    if status == 0:
+        fail("the job exited 0 after SIGKILL of a rank")
+    if took > 10:
+        fail(f"the job took {took:.1f} s to end after SIGKILL of a rank (limit 10 s)")
+    cut = 0
+    for name in data_files(part):
+        if not name.endswith(".dat"):
+            continue
+        with open(os.path.join(part, name), "rb") as a, open(os.path.join(full, name), "rb") as b:
+            mine, theirs = a.read(), b.read()
+        if not theirs.startswith(mine):
+            fail(f"{name}: not a prefix of the uninterrupted run's file")
+        if mine and not mine.endswith(b"\n"):
+            cut += 1
+    checkpoint = os.path.join(part, "checkpoint.bin")
+    if not os.path.exists(checkpoint):
+        fail("no checkpoint.bin before the kill (is simulation.checkpoint_every set?)")
+        return
+    restarted = run(mpirun(args, args.restart_ranks, base_command(args, part) + ["--restart", checkpoint]))
+    if restarted.returncode != 0:
+        fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
+        return
+    names = compare_runs(full, part, args.ranks == args.restart_ranks)
+    if not FAILURES:
+        print(f"restart_check kill: ok: SIGKILL of one rank of {args.ranks}: the job ended in {took:.2f} s with "
+              f"status {status}; text files valid prefixes ({cut} with a cut last row); restarted on "
+              f"{args.restart_ranks} ranks from the last checkpoint: {', '.join(names)} identical")
+
+
+def scenario_refuse(args):
+    part = os.path.join(args.out, "part")
+    shutil.rmtree(part, ignore_errors=True)
+    command = base_command(args, part)
+    done = run(mpirun(args, args.ranks, command))
+    checkpoint = os.path.join(part, "checkpoint.bin")
+    if done.returncode != 0 or not os.path.exists(checkpoint):
+        fail(f"the run that writes a checkpoint failed or wrote none ({done.returncode}):\n{done.stdout}")
+        return
+    before = {name: open(os.path.join(part, name), "rb").read() for name in data_files(part)}
+    with open(checkpoint, "rb") as handle:
+        good = handle.read()
+    cases = []
+    cut = os.path.join(args.out, "cut.bin")
+    with open(cut, "wb") as handle:
+        handle.write(good[: len(good) // 2])
+    cases.append(("truncated", cut, [], r"truncated or damaged checkpoint"))
+    flipped = os.path.join(args.out, "flipped.bin")
+    damaged = bytearray(good)
+    damaged[len(damaged) // 2] ^= 0x10
+    with open(flipped, "wb") as handle:
+        handle.write(bytes(damaged))
+    cases.append(("corrupted", flipped, [], r"corrupted checkpoint: CRC-32"))
+    other = os.path.join(args.out, "other.bin")
+    with open(other, "wb") as handle:
+        handle.write(b"# not a checkpoint\n" * 10)
+    cases.append(("not a checkpoint", other, [], r"not an apfsim checkpoint"))
+    cases.append(("missing", os.path.join(args.out, "missing.bin"), [], r"cannot open the checkpoint"))
+    cases.append(("another configuration", checkpoint, ["--set", "control.gain=2.5"],
+                  r"written by another configuration \(first difference: .*gain"))
+    import re
+    for label, path, extra, pattern in cases:
+        records = os.path.join(args.out, "records_" + label.replace(" ", "_"))
+        shutil.rmtree(records, ignore_errors=True)
+        result = run(mpirun(args, args.ranks, command + extra + ["--restart", path], records))
+        statuses = rank_statuses(records)
+        if len(statuses) != args.ranks or any(v != 1 for v in statuses.values()):
+            fail(f"{label}: rank statuses {statuses}, expected 1 on each of {args.ranks} ranks")
+        printed = [r for r in glob.glob(os.path.join(records, "rank*.stderr"))
+                   if re.search(pattern, open(r).read())]
+        if len(printed) != 1:
+            fail(f"{label}: {len(printed)} ranks printed /{pattern}/ (expected one):\n{result.stdout}")
+    after = {name: open(os.path.join(part, name), "rb").read() for name in data_files(part)}
+    if before != after:
+        fail("a refused restart changed the run's files")
+    if not FAILURES:
+        print(f"restart_check refuse: ok: {len(cases)} bad restarts refused with status 1 on every rank, "
+              f"one message each, files untouched")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scenario", choices=["signal", "kill", "refuse"])
+    parser.add_argument("--apfsim", required=True)
+    parser.add_argument("--rank-record", required=True)
+    parser.add_argument("--mpirun", required=True, help="the launcher and its -np flag, as one string")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--config", default="configs/case2_navigation.cfg")
+    parser.add_argument("--ranks", type=int, default=3)
+    parser.add_argument("--restart-ranks", type=int, default=None)
+    parser.add_argument("--signal", default="INT", choices=["INT", "TERM"])
+    parser.add_argument("--to", default="rank", choices=["rank", "mpirun"])
+    parser.add_argument("--set", action="append")
+    args = parser.parse_args()
+    if args.restart_ranks is None:
+        args.restart_ranks = args.ranks
+    os.makedirs(args.out, exist_ok=True)
+    {"signal": scenario_signal, "kill": scenario_kill, "refuse": scenario_refuse}[args.scenario](args)
+    return 1 if FAILURES else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
