@@ -83,6 +83,7 @@ add_library(apfsim_core STATIC
   src/settings.c
   src/sim.c
   src/stability.c
+  src/summary.c
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")

@@ -220,6 +220,25 @@ static void reduce_with(double *value, long *payload, int n, MPI_Op op)
 void exchange_min_with(double *value, long *payload, int n) { reduce_with(value, payload, n, MPI_MINLOC); }
 void exchange_max_with(double *value, long *payload, int n) { reduce_with(value, payload, n, MPI_MAXLOC); }
 
+/* the summary's per-rank figures and the reason a run stopped (sim.c, summary.c) */
+void exchange_gather_doubles(const double *mine, int n, double *all)
+{
+    MPI_Gather(mine, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+}
+
+void exchange_gather_longs(const long *mine, int n, long *all)
+{
+    MPI_Gather(mine, n, MPI_LONG, all, n, MPI_LONG, 0, MPI_COMM_WORLD);
+}
+
+void exchange_share_text(int from_rank, char *text, size_t size)
+{
+    if (size == 0) return;
+    /* sent whole (size bytes): the receivers' lengths need no agreement first */
+    MPI_Bcast(text, (int)size, MPI_CHAR, from_rank, MPI_COMM_WORLD);
+    text[size - 1] = '\0';
+}
+
 double exchange_wtime(void) { return MPI_Wtime(); }
 
 int64_t exchange_parallel_file_access(void)

@@ -21,12 +21,18 @@
 #include "apfsim/rigidity.h"
 #include "apfsim/settings.h"
 #include "apfsim/stability.h"
+#include "apfsim/summary.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#ifndef APFSIM_VERSION
+#define APFSIM_VERSION "unknown"
+#endif
 
 /* The first rank that failed prints its problems; every rank learns that one failed. */
 static int agree(const sim *s, bool ok, const diagnostics *diag)
@@ -335,8 +341,19 @@ static long find_failure(const sim *s)
     return s->pt.replicated ? found : exchange_min_long(found);
 }
 
-/* The failure's message, by the owner of the robot. */
-static void report_failure(const sim *s, long robot, long step)
+/* s->stop_reason, cut at its size if it must be (the stderr line stays whole). */
+static void set_reason(sim *s, const char *format, ...) __attribute__((format(printf, 2, 3)));
+static void set_reason(sim *s, const char *format, ...)
+{
+    va_list args;
+    va_start(args, format);
+    vsnprintf(s->stop_reason, sizeof s->stop_reason, format, args);
+    va_end(args);
+}
+
+/* The failure's message, by the owner of the robot; it is also the run's stop_reason there
+ * (the summary's "reason"). */
+static void report_failure(sim *s, long robot, long step)
 {
     if (s->pt.owner[robot] != s->rank) return;
     const apf_params *p = &s->params;
@@ -345,27 +362,28 @@ static void report_failure(const sim *s, long robot, long step)
     int region = finite ? potential_locate(&s->pot, y) : REGION_NOT_FINITE;
     double t = params_time(p, step);
     const char *name = p->robots[robot].name;
+    char *message = s->stop_reason;
+    size_t size = sizeof s->stop_reason;
     if (region == REGION_NOT_FINITE)
-        fprintf(stderr,
-                "apfsim: error: robot %s: non-finite state (x = %g, y = %g, vx = %g, vy = %g) at t = %.10g "
-                "(step %ld of %ld): the integration is unstable at h = %g%s\n",
-                name, y[0], y[1], y[2], y[3], t, step, p->steps, params_step(p),
-                p->coupling == COUPLING_STEP ? " (the step coupling needs h < 2 c / omega_max^2; see README)"
-                                             : "");
+        snprintf(message, size,
+                 "robot %s: non-finite state (x = %g, y = %g, vx = %g, vy = %g) at t = %.10g "
+                 "(step %ld of %ld): the integration is unstable at h = %g%s",
+                 name, y[0], y[1], y[2], y[3], t, step, p->steps, params_step(p),
+                 p->coupling == COUPLING_STEP ? " (the step coupling needs h < 2 c / omega_max^2; see README)"
+                                              : "");
     else if (region == 0)
-        fprintf(
-            stderr,
-            "apfsim: error: robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
-            "of %ld), position (%.10g, %.10g)\n",
-            name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
-            y[0], y[1]);
+        snprintf(message, size,
+                 "robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
+                 "of %ld), position (%.10g, %.10g)",
+                 name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
+                 y[0], y[1]);
     else
-        fprintf(
-            stderr,
-            "apfsim: error: robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
-            "%ld), position (%.10g, %.10g)\n",
-            name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
-            p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
+        snprintf(message, size,
+                 "robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
+                 "%ld), position (%.10g, %.10g)",
+                 name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
+                 p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
+    fprintf(stderr, "apfsim: error: %s\n", message);
     fflush(stderr);
 }
 
@@ -443,97 +461,110 @@ static void spread(const sim *s, double value, double out[3])
     out[2] = exchange_max(value);
 }
 
-static void print_summary(sim *s, const exchange_counters *loop)
+/* rank 0 receives each rank's value into all (ranks values there; NULL elsewhere) */
+static void gather(double value, double *all) { exchange_gather_doubles(&value, 1, all); }
+
+/* Every figure of the summary (summary.h), reduced and gathered over the ranks (each
+ * rank calls it: collectives); rank 0 prints the text (not with -q) and writes
+ * DIR/summary.json (always). Returns 0, or 1 on every rank if summary.json could not be
+ * written. */
+static int print_summary(sim *s, const exchange_counters *loop)
 {
     const apf_params *p = &s->params;
     sim_metrics m = s->metrics;
     exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
     exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
     exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
-    double t[TIMER_COUNT][3];
-    for (int i = 0; i < TIMER_COUNT; ++i)
-        spread(s, s->time.elapsed[i], t[i]);
-    long calls_max[TIMER_COUNT];
-    for (int i = 0; i < TIMER_COUNT; ++i)
-        calls_max[i] = (long)exchange_max((double)s->time.calls[i]);
+    summary sm = {.version = APFSIM_VERSION, .config_path = p->config_path, .robots = p->n_robots,
+                  .ranks = s->size, .h = params_step(p), .exit_status = s->exit_status,
+                  .reason = s->stop_reason, .steps_done = s->steps_done, .steps_planned = p->steps,
+                  .t_start = p->t_start, .t_reached = params_time(p, s->steps_done), .t_end = p->t_end,
+                  .budget = s->budget_open ? &s->bud : NULL, .replicated = s->pt.replicated,
+                  .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
+                  .output_format = p->output_format, .output_dir = p->output_dir,
+                  .rows_written = s->out.rows_written};
+
+    /* per rank on rank 0 (allocated there; a rank 0 out of memory leaves them null) */
+    enum { PER_RANK = TIMER_COUNT + 2 }; /* the timers' seconds, bytes per step, ghosts */
+    double *per_rank = s->rank == 0 ? malloc((size_t)PER_RANK * (size_t)s->size * sizeof *per_rank) : NULL;
+    long *calls = s->rank == 0 ? malloc((size_t)TIMER_COUNT * (size_t)s->size * sizeof *calls) : NULL;
+    bool gathered = exchange_all_ok(s->rank != 0 || (per_rank && calls));
+    double *column[PER_RANK] = {0};
+    for (int k = 0; gathered && s->rank == 0 && k < PER_RANK; ++k)
+        column[k] = per_rank + (size_t)k * (size_t)s->size;
+
     double steps = s->steps_done > 0 ? (double)s->steps_done : 1;
-    double bytes[3], ghosts[3];
-    spread(s, (double)loop->bytes_sent / steps, bytes);
-    spread(s, (double)partition_ghosts(&s->pt), ghosts);
+    double spread3[3];
+    for (int i = 0; i < TIMER_COUNT; ++i) {
+        spread(s, s->time.elapsed[i], spread3);
+        sm.timer[i] = (summary_spread){spread3[0], spread3[1], spread3[2], column[i]};
+        sm.timer_calls[i] = (long)exchange_max((double)s->time.calls[i]);
+        if (gathered) {
+            gather(s->time.elapsed[i], column[i]);
+            exchange_gather_longs(&s->time.calls[i], 1, s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL);
+            sm.timer_calls_per_rank[i] = s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL;
+        }
+    }
+    double bytes = (double)loop->bytes_sent / steps, ghosts = (double)partition_ghosts(&s->pt);
+    spread(s, bytes, spread3);
+    sm.bytes_per_step = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT]};
+    spread(s, ghosts, spread3);
+    sm.ghosts = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT + 1]};
+    if (gathered) {
+        gather(bytes, column[TIMER_COUNT]);
+        gather(ghosts, column[TIMER_COUNT + 1]);
+    }
+
     double cx = 0, cy = 0;
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
         cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
     }
-    cx = exchange_sum(cx) / p->n_robots;
-    cy = exchange_sum(cy) / p->n_robots;
-    integrator_stats st;
-    integrator_get_stats(s->integ, &st);
-    long evaluations = (long)exchange_max((double)st.rhs_explicit);
-    if (s->rank != 0 || s->quiet) return;
+    sm.centroid[0] = exchange_sum(cx) / p->n_robots;
+    sm.centroid[1] = exchange_sum(cy) / p->n_robots;
+    sm.target[0] = p->target[0];
+    sm.target[1] = p->target[1];
+    sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
+    integrator_get_stats(s->integ, &sm.stats);
+    sm.rhs_evaluations = (long)exchange_max((double)sm.stats.rhs_explicit);
 
-    char name[32];
-    const char *integrator =
-        settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
-    double wall = t[TIMER_TOTAL][2];
-    printf("apfsim %s: %d robot%s on %d rank%s, %s, %s coupling, h = %g\n", p->config_path, p->n_robots,
-           p->n_robots == 1 ? "" : "s", s->size, s->size == 1 ? "" : "s", integrator,
-           p->coupling == COUPLING_STAGE ? "stage" : "step", params_step(p));
-    printf("  steps            %ld to t = %.10g in %.3f s (%.0f steps/s, %.3g us per robot-step, %.4g M "
-           "robot-stages/s)\n",
-           s->steps_done, params_time(p, s->steps_done), wall, wall > 0 ? s->steps_done / wall : 0,
-           s->steps_done > 0 ? 1e6 * wall * s->size / ((double)s->steps_done * p->n_robots) : 0,
-           wall > 0 ? 1e-6 * (double)evaluations * p->n_robots / wall : 0);
-    printf("  final centroid   (%.10g, %.10g), distance to target %.6g\n", cx, cy,
-           hypot(cx - p->target[0], cy - p->target[1]));
-    if (p->n_edges > 0) {
-        const int *edge = s->form.edges[m.max_edge_error_at[0]];
-        double rest = s->form.rest_length[m.max_edge_error_at[0]];
-        printf("  formation error  max | |r_ij| - d_ij | = %.6g (edge %s-%s at t = %.6g; %.3g%% of its rest "
-               "length)\n",
-               m.max_edge_error, p->robots[edge[0]].name, p->robots[edge[1]].name,
-               params_time(p, m.max_edge_error_at[1]), rest > 0 ? 100 * m.max_edge_error / rest : 0.0);
-    } else {
-        printf("  formation error  no edges\n");
+    int status = 0;
+    if (s->rank == 0) {
+        char name[32];
+        sm.integrator = settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
+        sm.coupling = p->coupling == COUPLING_STAGE ? "stage" : "step";
+        double wall = sm.wall = sm.timer[TIMER_TOTAL].max;
+        sm.steps_per_second = wall > 0 ? s->steps_done / wall : 0;
+        sm.us_per_robot_step =
+            s->steps_done > 0 ? 1e6 * wall * s->size / ((double)s->steps_done * p->n_robots) : 0;
+        sm.robot_stages_per_second = wall > 0 ? (double)sm.rhs_evaluations * p->n_robots / wall : 0;
+        if (p->n_edges > 0) {
+            long k = m.max_edge_error_at[0];
+            sm.edge_error = (summary_extreme){true, m.max_edge_error, k, NULL, m.max_edge_error_at[1],
+                                              params_time(p, m.max_edge_error_at[1])};
+            for (int end = 0; end < 2; ++end) {
+                sm.edge_robots[end] = s->form.edges[k][end];
+                sm.edge_names[end] = p->robots[s->form.edges[k][end]].name;
+            }
+            sm.rest_length = s->form.rest_length[k];
+        }
+        /* not finite: no obstacles (no workspace), or no step checked */
+        const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
+        const long *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
+        summary_extreme *extreme[2] = {&sm.obstacle_clearance, &sm.workspace_clearance};
+        for (int c = 0; c < 2; ++c)
+            if (isfinite(clearance[c]))
+                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0], p->robots[at[c][0]].name, at[c][1],
+                                                params_time(p, at[c][1])};
+        integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
+        if (!s->quiet) summary_print_text(&sm, stdout);
+        status = summary_write_json(&sm) == 0 ? 0 : 1;
     }
-    if (isfinite(m.min_obstacle_clearance))
-        printf("  clearance        obstacles min %.6g (robot %s at t = %.6g)", m.min_obstacle_clearance,
-               p->robots[m.min_obstacle_clearance_at[0]].name,
-               params_time(p, m.min_obstacle_clearance_at[1]));
-    else
-        printf("  clearance        no obstacles");
-    if (isfinite(m.min_workspace_clearance))
-        printf(", workspace boundary min %.6g (robot %s at t = %.6g)\n", m.min_workspace_clearance,
-               p->robots[m.min_workspace_clearance_at[0]].name,
-               params_time(p, m.min_workspace_clearance_at[1]));
-    else
-        printf(", no workspace boundary\n");
-    if (s->budget_open) budget_summary(&s->bud, stdout); /* numerics hook */
-    if (s->pt.replicated)
-        printf("  exchange         allgather: every rank holds all %d robots\n", p->n_robots);
-    else
-        printf("  exchange         neighbor: ghosts per rank min / avg / max %.0f / %.1f / %.0f "
-               "(%ld in all)\n",
-               ghosts[0], ghosts[1], ghosts[2], s->ghosts_total);
-    printf("  bytes sent       per rank per step min / avg / max %.0f / %.1f / %.0f\n", bytes[0], bytes[1],
-           bytes[2]);
-    char line[512];
-    integrator_describe(s->integ, line, sizeof line);
-    printf("  %-16s %s\n", integrator_name(s->integ), line);
-    printf("  timers           %12s %10s %10s %10s   (seconds per rank)\n", "calls", "min", "avg", "max");
-    for (int i = 0; i < TIMER_COUNT; ++i)
-        printf("    %-14s %12ld %10.4f %10.4f %10.4f\n", timer_names[i], calls_max[i], t[i][0], t[i][1],
-               t[i][2]);
-    if (p->output_format == OUTPUT_TEXT)
-        printf("  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg, %s/diagnostics.dat\n",
-               p->output_dir, s->out.rows_written, p->output_dir, p->output_dir);
-    else if (p->output_format == OUTPUT_HDF5)
-        printf("  output           %s/trajectory.h5 (%ld rows), %s/trajectory.xdmf, %s/run.cfg, "
-               "%s/diagnostics.dat\n",
-               p->output_dir, s->out.rows_written, p->output_dir, p->output_dir, p->output_dir);
-    else
-        printf("  output           none (simulation.output_format), %s/run.cfg\n", p->output_dir);
-    fflush(stdout);
+    free(per_rank);
+    free(calls);
+    /* every rank waits for rank 0's file: a rank that exited early (status 1) would let
+       mpirun kill rank 0 in the middle of writing it */
+    return exchange_all_ok(status == 0) ? 0 : 1;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -555,6 +586,7 @@ int sim_run(sim *s)
     exchange_get_counters(s->ex, &before);
     integrator_stats initial;
     integrator_get_stats(s->integ, &initial);
+    int reason_from = 0; /* the rank that holds the failure's message (stop_reason) */
     long evaluations_before = initial.rhs_explicit + initial.rhs_implicit;
 
     timers_start(&s->time, TIMER_TOTAL);
@@ -566,6 +598,7 @@ int sim_run(sim *s)
         timers_stop(&s->time, TIMER_CHECK);
         if (robot < p->n_robots) {
             report_failure(s, robot, n);
+            reason_from = s->pt.owner[robot];
             status = 1;
             break;
         }
@@ -594,8 +627,13 @@ int sim_run(sim *s)
             diagnostics_print(&diag, stderr);
             fflush(stderr);
         }
+        for (int k = 0; advanced != 0 && k < diag.count; ++k) /* the messages, one a line */
+            snprintf(s->stop_reason + strlen(s->stop_reason), sizeof s->stop_reason - strlen(s->stop_reason),
+                     "%s%s", k ? "\n" : "", diag.messages[k]);
         diagnostics_destroy(&diag);
         if (advanced != 0) {
+            reason_from = exchange_first_failure(s->stop_reason[0] == '\0'); /* the lowest failing rank */
+            if (reason_from < 0) reason_from = 0;
             status = 1;
             break;
         }
@@ -620,6 +658,11 @@ int sim_run(sim *s)
                     s->out.error);
             fflush(stderr);
         }
+        if (status == 0) { /* the first failure is the run's reason */
+            if (s->rank == failing)
+                set_reason(s, "writing the output files in %s failed: %s", p->output_dir, s->out.error);
+            reason_from = failing;
+        }
         status = 1;
     }
     /* the exchanges inside the steps are theirs; compute is the rest */
@@ -632,6 +675,12 @@ int sim_run(sim *s)
     integrator_stats st;
     integrator_get_stats(s->integ, &st);
     s->time.calls[TIMER_COMPUTE] = st.rhs_explicit + st.rhs_implicit - evaluations_before;
-    print_summary(s, &loop);
+    /* issue 9: how the run ended, the same on every rank, for the summary (the clean stops
+       on signals will set these in the loop; until then a failure sets them here) */
+    if (s->exit_status == 0 && status != 0) {
+        s->exit_status = status;
+        exchange_share_text(reason_from, s->stop_reason, sizeof s->stop_reason);
+    }
+    if (print_summary(s, &loop) != 0) status = 1;
     return status;
 }

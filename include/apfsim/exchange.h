@@ -14,6 +14,7 @@
 #include "apfsim/partition.h"
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 /* MPI_Init / MPI_Finalize. exchange_start returns 0, or -1 if MPI failed to start. */
@@ -62,6 +63,14 @@ void exchange_max_many(double *values, int n);
  * holding it attached (which robot, which step): every rank gets both. */
 void exchange_min_with(double *value, long *payload, int n);
 void exchange_max_with(double *value, long *payload, int n);
+
+/* Rank 0 receives every rank's n values, in rank order, into all (size x n values;
+ * ignored elsewhere, may be NULL there). One collective: every rank calls it. */
+void exchange_gather_doubles(const double *mine, int n, double *all);
+void exchange_gather_longs(const long *mine, int n, long *all);
+/* Every rank gets from_rank's text (size bytes, the same size on every rank; the result
+ * is NUL-terminated). One collective (MPI_Bcast). */
+void exchange_share_text(int from_rank, char *text, size_t size);
 
 /* An HDF5 file-access property list (hid_t) set for MPI-IO on all ranks, for parallel
  * HDF5 (output_hdf5.c); the caller closes it. -1 on failure. */
