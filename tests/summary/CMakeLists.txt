@@ -1,0 +1,86 @@
+# DIR/summary.json (issue 9; docs/output.md, "summary.json"), all labelled "summary".
+# Included from tests/CMakeLists.txt, whose APFSIM_VENV_PYTHON, APFSIM_TEST_OUT and runners
+# (apfsim_run_test, apfsim_failure_test, apfsim_checked_test: each checks its exact exit
+# status) it uses. Each run is a fixture; check_summary.py then reads its summary.json with
+# json.load and checks it against the run's own files. Regexes cannot hold ";": \x3b.
+set(summary_out ${APFSIM_TEST_OUT}/summary)
+set(summary_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_summary.py)
+set(summary_case2 configs/case2_navigation.cfg)
+set(summary_short --set simulation.t_end=1.0 --set simulation.steps=2000) # output_every stays 1
+set(summary_passed "check_summary: [1-9][0-9]* passed, 0 failed")
+set(summary_tests)
+
+# summary_checked(NAME FIXTURE CHECK_ARGS...): check_summary.py after the fixture's run
+function(summary_checked name fixture)
+  apfsim_checked_test(${name} EXPECT "${summary_passed}" COMMAND ${summary_check} ${ARGN})
+  set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED "${fixture}")
+endfunction()
+
+# Case 2 on 1, 2 and 3 ranks (2 ranks with -q: the file is written, no text is): each
+# summary against its Robot files and the config; then the three agree but for timings.
+set(summary_dirs)
+foreach(np 1 2 3)
+  set(dir ${summary_out}/case2_np${np})
+  set(log ${summary_out}/case2_np${np}.log)
+  if(np EQUAL 2)
+    apfsim_run_test(summary_case2_np${np}_run ${np} REJECT "final centroid|timers  " LOG ${log}
+                    FILES ${dir}/summary.json ARGS -q ${summary_case2} ${summary_short} -o ${dir})
+    set(quiet --quiet-log ${log})
+  else()
+    apfsim_run_test(summary_case2_np${np}_run ${np} EXPECT_STDOUT "steps            2000 to t = 1 "
+                    FILES ${dir}/summary.json ARGS ${summary_case2} ${summary_short} -o ${dir})
+    set(quiet)
+  endif()
+  set_tests_properties(summary_case2_np${np}_run PROPERTIES FIXTURES_SETUP summary_case2_np${np})
+  summary_checked(summary_case2_np${np} summary_case2_np${np} run ${dir} --config ${summary_case2} --ranks ${np}
+                  --steps 2000 --status completed --exit-status 0 ${quiet})
+  list(APPEND summary_dirs ${dir})
+  list(APPEND summary_tests summary_case2_np${np}_run summary_case2_np${np})
+endforeach()
+summary_checked(summary_case2_same "summary_case2_np1;summary_case2_np2;summary_case2_np3" same ${summary_dirs})
+list(APPEND summary_tests summary_case2_same)
+
+# A failed run writes it too: the 2005 paper's step leaves the workspace at t = 0.62 (status
+# 1 on every rank: the runner checks each rank's own status, and check_summary.py that it is
+# the summary's exit_status); a collision of the last rank's robot (its message reaches rank
+# 0, which writes the file), with -q.
+set(paper ${summary_out}/paper)
+apfsim_failure_test(summary_paper_run 2 "robot B left the workspace \\(center \\(0, 0\\), radius 5\\.2\\) at t = 0\\.62 "
+                    KEPT ${paper}/RobotB.dat MIN_ROWS 124 ARGS configs/2005/case2_paper.cfg -o ${paper})
+set_tests_properties(summary_paper_run PROPERTIES FIXTURES_SETUP summary_paper)
+summary_checked(summary_paper summary_paper run ${paper} --config configs/2005/case2_paper.cfg --ranks 2 --steps 2000
+                --status failed --exit-status 1 --records ${APFSIM_TEST_OUT}/summary_paper_run_records
+                --reason "^robot B left the workspace \\(center \\(0, 0\\), radius 5\\.2\\) at t = 0\\.62 \\(step 124 of 2000\\)")
+set(last_rank ${summary_out}/collision_last_rank)
+apfsim_failure_test(summary_collision_last_rank_run 3 "robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\)"
+                    REJECT "final centroid" ARGS -q tests/runs/collision_last_rank.cfg -o ${last_rank})
+set_tests_properties(summary_collision_last_rank_run PROPERTIES FIXTURES_SETUP summary_collision_last_rank)
+summary_checked(summary_collision_last_rank summary_collision_last_rank run ${last_rank}
+                --config tests/runs/collision_last_rank.cfg --ranks 3 --steps 400 --status failed --exit-status 1
+                --records ${APFSIM_TEST_OUT}/summary_collision_last_rank_run_records
+                --reason "^robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\) at t = 0\\.7 \\(step 70 of 400\\)")
+list(APPEND summary_tests summary_paper_run summary_paper summary_collision_last_rank_run summary_collision_last_rank)
+
+# Writing it fails (a directory named summary.json is in the way): one message naming the
+# file, status 1 on every rank, and no summary.json.tmp left behind.
+set(in_the_way ${summary_out}/write_failure)
+apfsim_failure_test(summary_write_failure_run 2
+                    "summary\\.json: cannot rename summary\\.json\\.tmp to it: Is a directory"
+                    MKDIR ${in_the_way}/summary.json
+                    ARGS -q ${summary_case2} --set simulation.t_end=0.1 --set simulation.steps=200 -o ${in_the_way})
+set_tests_properties(summary_write_failure_run PROPERTIES FIXTURES_SETUP summary_write_failure)
+summary_checked(summary_write_failure summary_write_failure none ${in_the_way})
+list(APPEND summary_tests summary_write_failure_run summary_write_failure)
+
+# Every output format writes it, naming its files and rows ("none" has no budget).
+foreach(format none hdf5)
+  set(dir ${summary_out}/format_${format})
+  apfsim_run_test(summary_format_${format}_run 2 FILES ${dir}/summary.json
+                  ARGS -q ${summary_case2} --set simulation.t_end=0.1 --set simulation.steps=200
+                       --set simulation.output_format="${format}" -o ${dir})
+  set_tests_properties(summary_format_${format}_run PROPERTIES FIXTURES_SETUP summary_format_${format})
+  summary_checked(summary_format_${format} summary_format_${format} output ${dir} ${format} 201)
+  list(APPEND summary_tests summary_format_${format}_run summary_format_${format})
+endforeach()
+
+set_tests_properties(${summary_tests} PROPERTIES LABELS summary)
