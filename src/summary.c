@@ -170,10 +170,12 @@ static void string(json *j, const char *text)
     put(j, "\"");
 }
 
-/* Numbers read back exactly (%.17g); JSON has no NaN or infinity: null. */
+/* Numbers read back exactly (%.17g; -0 as -0.0, which readers keep as a double, not the
+ * integer 0); JSON has no NaN or infinity: null. */
 static void number(json *j, double value)
 {
-    if (isfinite(value)) put(j, "%.17g", value);
+    if (value == 0 && signbit(value)) put(j, "-0.0");
+    else if (isfinite(value)) put(j, "%.17g", value);
     else put(j, "null");
 }
 
@@ -478,7 +480,7 @@ int summary_write_json(const summary *sm)
         int saved = errno;
         if (close(fd) != 0 && !failed) failed = "cannot write (close)", saved = errno;
         errno = saved;
-        if (!failed && rename(temporary, path) != 0) failed = "cannot rename it to summary.json";
+        if (!failed && rename(temporary, path) != 0) failed = "cannot rename summary.json.tmp to it", file = path;
         if (failed) {
             saved = errno;
             unlink(temporary); /* no part of a summary is left behind */

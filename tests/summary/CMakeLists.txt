@@ -83,4 +83,14 @@ foreach(format none hdf5)
   list(APPEND summary_tests summary_format_${format}_run summary_format_${format})
 endforeach()
 
+# The JSON writer alone (no MPI): strings that need escaping, bytes that are not UTF-8,
+# NaN and infinities.
+add_executable(summary_writer summary_writer.c)
+target_link_libraries(summary_writer PRIVATE apfsim_core apfsim_warnings)
+apfsim_checked_test(summary_strings_run CLEAN ${summary_out}/strings COMMAND $<TARGET_FILE:summary_writer>
+                    ${summary_out}/strings)
+set_tests_properties(summary_strings_run PROPERTIES FIXTURES_SETUP summary_strings)
+summary_checked(summary_strings summary_strings strings ${summary_out}/strings)
+list(APPEND summary_tests summary_strings_run summary_strings)
+
 set_tests_properties(${summary_tests} PROPERTIES LABELS summary)

@@ -21,10 +21,16 @@
     check_summary.py none DIR
         there is no summary.json file (a directory of that name is in the way) and no
         summary.json.tmp.
+    check_summary.py strings DIR
+        the file tests/summary/summary_writer.c wrote: strings escaped (quotes, backslashes,
+        newlines, control characters; UTF-8 kept, other bytes as U+FFFD), NaN and
+        infinities as null.
     check_summary.py output DIR FORMAT ROWS
         summary.json parses, completed, and names the output format FORMAT ("text", "hdf5",
         "none"), its files and ROWS rows written (none: null), and the energy budget (null
         with "none", which opens none).
+Every summary.json is read as strict JSON: UTF-8, and NaN or Infinity (which json.load
+would take) is a failure.
 Prints one line per check and "check_summary: P passed, F failed"; exit status 1 on a failure.
 """
 import argparse
@@ -56,10 +62,36 @@ def relative(a, b, tol):
     return a is not None and b is not None and abs(a - b) <= tol * max(abs(a), abs(b))
 
 
+def no_constant(name):
+    raise ValueError(f"{name} in summary.json: JSON has no such number (apfsim writes null)")
+
+
 def load(directory):
+    """summary.json as strict JSON: UTF-8, and no NaN or Infinity (which json.load takes)"""
     path = os.path.join(directory, "summary.json")
-    with open(path, encoding="utf-8") as handle:
-        return json.load(handle)
+    with open(path, encoding="utf-8", errors="strict") as handle:
+        return json.load(handle, parse_constant=no_constant)
+
+
+def check_strings(args):
+    """the file of tests/summary/summary_writer.c: escaped strings and null numbers"""
+    summary = load(args.dir)
+    check("summary.json parses (strict UTF-8, no NaN)", True)
+    check("a path with quotes, a backslash and a tab", summary["config"] == 'dir with "quotes"/back\\slash/tab\there.cfg',
+          repr(summary["config"]))
+    reason = ('line one\nline "two"\r\x01\x1f\x7f caf\u00e9 \u20ac \U0001f642 bad \ufffd\ufffd overlong '
+              '\ufffd\ufffd surrogate \ufffd\ufffd\ufffd end')
+    check("the reason: newlines, quotes, control characters, UTF-8 kept, other bytes U+FFFD",
+          summary["reason"] == reason, f"{summary['reason']!r} vs {reason!r}")
+    check("status failed, exit_status 1", summary["status"] == "failed" and summary["exit_status"] == 1)
+    check("NaN and infinities are null", summary["h"] is None and summary["wall_seconds"] is None
+          and summary["steps_per_second"] is None and summary["timers"]["total"]["per_rank"] == [1.5, None])
+    check("-0 and 0.1 read back", summary["centroid"] == [0.1, -0.0] and math.copysign(1, summary["centroid"][1]) < 0)
+    check("a NaN formation error is null", summary["formation_error"] is None)
+    check("a robot name with a quote", summary["obstacle_clearance"]["robot"] == 'r"1')
+    check("no budget, output none", summary["energy_budget"] is None and summary["output"]["rows_written"] is None
+          and summary["output"]["format"] == "none")
+    check("no summary.json.tmp left", not os.path.exists(os.path.join(args.dir, "summary.json.tmp")))
 
 
 def read_rows(path):
@@ -269,6 +301,8 @@ def main():
     same.add_argument("dirs", nargs="+")
     none = commands.add_parser("none")
     none.add_argument("dir")
+    strings = commands.add_parser("strings")
+    strings.add_argument("dir")
     output = commands.add_parser("output")
     output.add_argument("dir")
     output.add_argument("format", choices=("text", "hdf5", "none"))
@@ -283,6 +317,8 @@ def main():
             for other in args.dirs[1:]:
                 print(f"{args.dirs[0]} against {other}:")
                 compare(first, load(other), "", 1e-12)
+        elif args.command == "strings":
+            check_strings(args)
         elif args.command == "output":
             check_output(args)
         else:
