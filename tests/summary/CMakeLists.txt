@@ -59,7 +59,17 @@ summary_checked(summary_collision_last_rank summary_collision_last_rank run ${la
                 --config tests/runs/collision_last_rank.cfg --ranks 3 --steps 400 --status failed --exit-status 1
                 --records ${APFSIM_TEST_OUT}/summary_collision_last_rank_run_records
                 --reason "^robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\) at t = 0\\.7 \\(step 70 of 400\\)")
-list(APPEND summary_tests summary_paper_run summary_paper summary_collision_last_rank_run summary_collision_last_rank)
+# an integrator's failure (ARKode out of steps): its messages, one a line, are the reason
+set(arkode_fails ${summary_out}/arkode_max_steps)
+apfsim_failure_test(summary_arkode_max_steps_run 2 "more than arkode\\.max_steps = 1 steps"
+                    ARGS -q configs/case2_arkode.cfg --set arkode.max_steps=1 -o ${arkode_fails})
+set_tests_properties(summary_arkode_max_steps_run PROPERTIES FIXTURES_SETUP summary_arkode_max_steps)
+summary_checked(summary_arkode_max_steps summary_arkode_max_steps run ${arkode_fails} --config configs/case2_arkode.cfg
+                --ranks 2 --steps 16000 --status failed --exit-status 1
+                --records ${APFSIM_TEST_OUT}/summary_arkode_max_steps_run_records
+                --reason "^ARKode: the integration from t = 0 to t = 0\\.01 failed\\nARKode: .*ARK_TOO_MUCH_WORK.*\\nARKode: more than arkode\\.max_steps = 1 steps in one output interval$")
+list(APPEND summary_tests summary_paper_run summary_paper summary_collision_last_rank_run summary_collision_last_rank
+     summary_arkode_max_steps_run summary_arkode_max_steps)
 
 # Writing it fails (a directory named summary.json is in the way): one message naming the
 # file, status 1 on every rank, and no summary.json.tmp left behind.
