@@ -501,8 +501,9 @@ static int print_summary(sim *s, const exchange_counters *loop)
         sm.timer_calls[i] = (long)exchange_max((double)s->time.calls[i]);
         if (gathered) {
             gather(s->time.elapsed[i], column[i]);
-            exchange_gather_longs(&s->time.calls[i], 1, s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL);
-            sm.timer_calls_per_rank[i] = s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL;
+            long *mine = s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL;
+            exchange_gather_longs(&s->time.calls[i], 1, mine);
+            sm.timer_calls_per_rank[i] = mine;
         }
     }
     double bytes = (double)loop->bytes_sent / steps, ghosts = (double)partition_ghosts(&s->pt);
@@ -554,8 +555,8 @@ static int print_summary(sim *s, const exchange_counters *loop)
         summary_extreme *extreme[2] = {&sm.obstacle_clearance, &sm.workspace_clearance};
         for (int c = 0; c < 2; ++c)
             if (isfinite(clearance[c]))
-                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0], p->robots[at[c][0]].name, at[c][1],
-                                                params_time(p, at[c][1])};
+                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0], p->robots[at[c][0]].name,
+                                                at[c][1], params_time(p, at[c][1])};
         integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
         if (!s->quiet) summary_print_text(&sm, stdout);
         status = summary_write_json(&sm) == 0 ? 0 : 1;

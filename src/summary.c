@@ -27,8 +27,8 @@ void summary_print_text(const summary *sm, FILE *out)
             "robot-stages/s)\n",
             sm->steps_done, sm->t_reached, sm->wall, sm->steps_per_second, sm->us_per_robot_step,
             1e-6 * sm->robot_stages_per_second);
-    fprintf(out, "  final centroid   (%.10g, %.10g), distance to target %.6g\n", sm->centroid[0], sm->centroid[1],
-            sm->centroid_distance);
+    fprintf(out, "  final centroid   (%.10g, %.10g), distance to target %.6g\n", sm->centroid[0],
+            sm->centroid[1], sm->centroid_distance);
     const summary_extreme *e = &sm->edge_error;
     if (e->present)
         fprintf(out,
@@ -55,17 +55,19 @@ void summary_print_text(const summary *sm, FILE *out)
                 "  exchange         neighbor: ghosts per rank min / avg / max %.0f / %.1f / %.0f "
                 "(%ld in all)\n",
                 sm->ghosts.min, sm->ghosts.avg, sm->ghosts.max, sm->ghosts_total);
-    fprintf(out, "  bytes sent       per rank per step min / avg / max %.0f / %.1f / %.0f\n", sm->bytes_per_step.min,
-            sm->bytes_per_step.avg, sm->bytes_per_step.max);
+    fprintf(out, "  bytes sent       per rank per step min / avg / max %.0f / %.1f / %.0f\n",
+            sm->bytes_per_step.min, sm->bytes_per_step.avg, sm->bytes_per_step.max);
     fprintf(out, "  %-16s %s\n", sm->integrator_name, sm->integrator_line);
-    fprintf(out, "  timers           %12s %10s %10s %10s   (seconds per rank)\n", "calls", "min", "avg", "max");
+    fprintf(out, "  timers           %12s %10s %10s %10s   (seconds per rank)\n", "calls", "min", "avg",
+            "max");
     for (int i = 0; i < TIMER_COUNT; ++i)
-        fprintf(out, "    %-14s %12ld %10.4f %10.4f %10.4f\n", timer_names[i], sm->timer_calls[i], sm->timer[i].min,
-                sm->timer[i].avg, sm->timer[i].max);
+        fprintf(out, "    %-14s %12ld %10.4f %10.4f %10.4f\n", timer_names[i], sm->timer_calls[i],
+                sm->timer[i].min, sm->timer[i].avg, sm->timer[i].max);
     const char *dir = sm->output_dir;
     if (sm->output_format == OUTPUT_TEXT)
-        fprintf(out, "  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg, %s/diagnostics.dat\n", dir,
-                sm->rows_written, dir, dir);
+        fprintf(out,
+                "  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg, %s/diagnostics.dat\n",
+                dir, sm->rows_written, dir, dir);
     else if (sm->output_format == OUTPUT_HDF5)
         fprintf(out,
                 "  output           %s/trajectory.h5 (%ld rows), %s/trajectory.xdmf, %s/run.cfg, "
@@ -407,7 +409,8 @@ static void summary_json(json *j, const summary *sm)
 
     key(j, "output");
     begin(j);
-    static const char *const formats[] = {[OUTPUT_TEXT] = "text", [OUTPUT_NONE] = "none", [OUTPUT_HDF5] = "hdf5"};
+    static const char *const formats[] = {
+        [OUTPUT_TEXT] = "text", [OUTPUT_NONE] = "none", [OUTPUT_HDF5] = "hdf5"};
     key_string(j, "format", formats[sm->output_format]);
     key_string(j, "directory", sm->output_dir);
     const char *files[8];
@@ -480,7 +483,8 @@ int summary_write_json(const summary *sm)
         int saved = errno;
         if (close(fd) != 0 && !failed) failed = "cannot write (close)", saved = errno;
         errno = saved;
-        if (!failed && rename(temporary, path) != 0) failed = "cannot rename summary.json.tmp to it", file = path;
+        if (!failed && rename(temporary, path) != 0)
+            failed = "cannot rename summary.json.tmp to it", file = path;
         if (failed) {
             saved = errno;
             unlink(temporary); /* no part of a summary is left behind */
