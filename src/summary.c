@@ -474,26 +474,21 @@ int summary_write_json(const summary *sm)
         return -1;
     }
     const char *failed = NULL, *file = temporary;
+    int error = 0; /* errno of the first failure */
     int fd = open(temporary, O_WRONLY | O_CREAT | O_TRUNC, 0666);
     if (fd < 0) {
-        failed = "cannot open for writing";
+        failed = "cannot open for writing", error = errno;
     } else {
-        if (write_all(fd, j.text, j.length) != 0) failed = "cannot write";
-        else if (fsync(fd) != 0) failed = "cannot write to disk (fsync)";
-        int saved = errno;
-        if (close(fd) != 0 && !failed) failed = "cannot write (close)", saved = errno;
-        errno = saved;
+        if (write_all(fd, j.text, j.length) != 0) failed = "cannot write", error = errno;
+        else if (fsync(fd) != 0) failed = "cannot write to disk (fsync)", error = errno;
+        if (close(fd) != 0 && !failed) failed = "cannot write (close)", error = errno;
         if (!failed && rename(temporary, path) != 0)
-            failed = "cannot rename summary.json.tmp to it", file = path;
-        if (failed) {
-            saved = errno;
-            unlink(temporary); /* no part of a summary is left behind */
-            errno = saved;
-        }
+            failed = "cannot rename summary.json.tmp to it", file = path, error = errno;
+        if (failed) unlink(temporary); /* no part of a summary is left behind */
     }
     free(j.text);
     if (failed) {
-        fprintf(stderr, "apfsim: error: %s: %s: %s\n", file, failed, strerror(errno));
+        fprintf(stderr, "apfsim: error: %s: %s: %s\n", file, failed, strerror(error));
         fflush(stderr);
         return -1;
     }

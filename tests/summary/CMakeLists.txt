@@ -80,7 +80,20 @@ apfsim_failure_test(summary_write_failure_run 2
                     ARGS -q ${summary_case2} --set simulation.t_end=0.1 --set simulation.steps=200 -o ${in_the_way})
 set_tests_properties(summary_write_failure_run PROPERTIES FIXTURES_SETUP summary_write_failure)
 summary_checked(summary_write_failure summary_write_failure none ${in_the_way})
-list(APPEND summary_tests summary_write_failure_run summary_write_failure)
+# The disk is full: summary.json.tmp is a link to /dev/full (every write fails with ENOSPC),
+# made in a directory the run is pointed at by its setting (run_check.py empties a -o DIR).
+set(disk_full ${summary_out}/disk_full)
+apfsim_checked_test(summary_disk_full_setup COMMAND sh -c
+                    "rm -rf '${disk_full}' && mkdir -p '${disk_full}' && ln -s /dev/full '${disk_full}/summary.json.tmp'")
+set_tests_properties(summary_disk_full_setup PROPERTIES FIXTURES_SETUP summary_disk_full_dir)
+apfsim_failure_test(summary_disk_full_run 2 "summary\\.json\\.tmp: cannot write: No space left on device"
+                    ARGS -q ${summary_case2} --set simulation.t_end=0.1 --set simulation.steps=200
+                         --set simulation.output_dir="${disk_full}")
+set_tests_properties(summary_disk_full_run PROPERTIES FIXTURES_REQUIRED summary_disk_full_dir
+                     FIXTURES_SETUP summary_disk_full)
+summary_checked(summary_disk_full summary_disk_full none ${disk_full})
+list(APPEND summary_tests summary_write_failure_run summary_write_failure summary_disk_full_setup
+     summary_disk_full_run summary_disk_full)
 
 # Every output format writes it, naming its files and rows ("none" has no budget).
 foreach(format none hdf5)

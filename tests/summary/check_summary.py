@@ -19,8 +19,7 @@
         relative (they are reduced over ranks), its largest residual to 1e-6 absolute and
         not where it peaks (rounding-sized, so rounding decides).
     check_summary.py none DIR
-        there is no summary.json file (a directory of that name is in the way) and no
-        summary.json.tmp.
+        there is no summary.json file (the run could not write it) and no summary.json.tmp.
     check_summary.py strings DIR
         the file tests/summary/summary_writer.c wrote: strings escaped (quotes, backslashes,
         newlines, control characters; UTF-8 kept, other bytes as U+FFFD), NaN and
@@ -324,7 +323,7 @@ def main():
         else:
             path = os.path.join(args.dir, "summary.json")
             check(f"{path} is not a file", not os.path.isfile(path))
-            check(f"no {path}.tmp", not os.path.exists(path + ".tmp"))
+            check(f"no {path}.tmp (nor a link of that name)", not os.path.lexists(path + ".tmp"))
     except (OSError, ValueError, KeyError, TypeError) as error:
         check("reading the run", False, f"{type(error).__name__}: {error}")
     print(f"check_summary: {RESULTS['passed']} passed, {RESULTS['failed']} failed")
