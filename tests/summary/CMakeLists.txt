@@ -39,6 +39,15 @@ foreach(np 1 2 3)
 endforeach()
 summary_checked(summary_case2_same "summary_case2_np1;summary_case2_np2;summary_case2_np3" same ${summary_dirs})
 list(APPEND summary_tests summary_case2_same)
+# the neighbor exchange: ghosts and bytes per rank (their sum is ghosts_total)
+set(neighbor ${summary_out}/case2_neighbor)
+apfsim_run_test(summary_case2_neighbor_run 2 FILES ${neighbor}/summary.json
+                ARGS -q ${summary_case2} --set simulation.t_end=0.1 --set simulation.steps=200
+                     --set simulation.exchange="neighbor" -o ${neighbor})
+set_tests_properties(summary_case2_neighbor_run PROPERTIES FIXTURES_SETUP summary_case2_neighbor)
+summary_checked(summary_case2_neighbor summary_case2_neighbor run ${neighbor} --config ${summary_case2} --ranks 2
+                --steps 200 --status completed --exit-status 0 --exchange neighbor)
+list(APPEND summary_tests summary_case2_neighbor_run summary_case2_neighbor)
 
 # A failed run writes it too: the 2005 paper's step leaves the workspace at t = 0.62 (status
 # 1 on every rank: the runner checks each rank's own status, and check_summary.py that it is

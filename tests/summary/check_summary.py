@@ -2,8 +2,9 @@
 """Checks DIR/summary.json (docs/output.md, "summary.json") against what the run wrote.
 
     check_summary.py run DIR --config CFG --ranks N --steps S --status WORD --exit-status K
-                     [--reason REGEX] [--records RECORDS] [--quiet-log LOG]
+                     [--exchange KIND] [--reason REGEX] [--records RECORDS] [--quiet-log LOG]
         summary.json parses (json.load); status, exit_status and reason are the ones claimed;
+        exchange.kind is KIND (--exchange, default allgather) and its per-rank figures add up;
         with --records (tests/rank_record.sh's directory) every rank's own exit status is
         the summary's exit_status; steps_planned is S (and steps_done too when completed);
         every per-rank array has N values; the largest formation error with its edge, robots
@@ -160,6 +161,16 @@ def check_run(args):
               close(timer["min"], min(values), 1e-12) and close(timer["max"], max(values), 1e-12)
               and close(timer["avg"], sum(values) / len(values), 1e-9))
     check("wall_seconds is the total timer's max", summary["wall_seconds"] == summary["timers"]["total"]["max"])
+    exchange = summary["exchange"]
+    check(f"exchange.kind is {args.exchange!r}", exchange["kind"] == args.exchange, repr(exchange["kind"]))
+    for name in ("ghosts", "bytes_sent_per_step"):
+        spread = exchange[name]
+        values = spread["per_rank"]
+        check(f"exchange.{name}: min / avg / max of per_rank",
+              close(spread["min"], min(values), 1e-12) and close(spread["max"], max(values), 1e-12)
+              and close(spread["avg"], sum(values) / len(values), 1e-12), str(spread))
+    check("exchange.ghosts_total is the sum of ghosts.per_rank",
+          exchange["ghosts_total"] == sum(exchange["ghosts"]["per_rank"]))
 
     names, pairs, rest_spec, obstacles, workspace = config_geometry(args.config)
     rows = [read_rows(os.path.join(args.dir, f"Robot{name}.dat")) for name in names]
@@ -293,6 +304,7 @@ def main():
     run.add_argument("--steps", type=int, required=True)
     run.add_argument("--status", required=True, choices=("completed", "failed", "interrupted"))
     run.add_argument("--exit-status", type=int, required=True)
+    run.add_argument("--exchange", default="allgather", choices=("allgather", "neighbor"))
     run.add_argument("--reason")
     run.add_argument("--records")
     run.add_argument("--quiet-log")
