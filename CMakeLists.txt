@@ -86,6 +86,7 @@ add_library(apfsim_core STATIC
   src/sim.c
   src/stability.c
   src/stop.c
+  src/summary.c
   src/timers.c)
 target_include_directories(apfsim_core PUBLIC include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
