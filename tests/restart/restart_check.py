@@ -253,6 +253,18 @@ def scenario_signal(args):
     if not os.path.exists(checkpoint):
         fail("no checkpoint.bin after the clean stop")
         return
+    import json
+    try:
+        with open(os.path.join(part, "summary.json")) as handle:
+            summary = json.load(handle)
+        if (summary.get("status") != "interrupted" or summary.get("exit_status") != expected
+                or not str(summary.get("reason", "")).startswith(f"interrupted at t = {match.group(1)} (step {step} ")
+                or summary.get("steps_done") != step):
+            fail(f"summary.json of the stopped run: status {summary.get('status')!r}, exit_status "
+                 f"{summary.get('exit_status')!r}, reason {summary.get('reason')!r}, steps_done "
+                 f"{summary.get('steps_done')!r}")
+    except (OSError, ValueError) as problem:
+        fail(f"summary.json of the stopped run: {problem}")
     every = next((int(s.split("=")[1]) for s in args.set or [] if s.startswith("simulation.output_every=")), 1)
     if not any("hdf5" in s for s in args.set or []):
         for name in data_files(part):
