@@ -534,9 +534,12 @@ static int print_summary(sim *s, const exchange_counters *loop)
     exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
     exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
     exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    char checkpoint_file[APF_PATH_MAX + 32];
+    checkpoint_path(p, checkpoint_file, sizeof checkpoint_file);
     summary sm = {.version = APFSIM_VERSION, .config_path = p->config_path, .robots = p->n_robots,
                   .ranks = s->size, .h = params_step(p), .exit_status = s->exit_status,
-                  .reason = s->stop_reason, .steps_done = s->steps_done, .steps_planned = p->steps,
+                  .reason = s->stop_reason, .start_step = s->start_step,
+                  .checkpoint = s->checkpointed ? checkpoint_file : NULL, .steps_done = s->steps_done, .steps_planned = p->steps,
                   .t_start = p->t_start, .t_reached = params_time(p, s->steps_done), .t_end = p->t_end,
                   .budget = s->budget_open ? &s->bud : NULL, .replicated = s->pt.replicated,
                   .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
@@ -717,6 +720,7 @@ static int write_checkpoint(sim *s, long n, int *reason_from)
         set_reason(s, "%s", diag.count > 0 ? diag.messages[0] : "writing the checkpoint failed");
     }
     if (failing >= 0) *reason_from = failing;
+    else s->checkpointed = true;
     diagnostics_destroy(&diag);
     return failing >= 0;
 }

@@ -303,6 +303,9 @@ static void summary_json(json *j, const summary *sm)
     key_long(j, "exit_status", sm->exit_status);
     key_string(j, "reason", sm->reason && sm->reason[0] ? sm->reason : status_word(sm->exit_status));
 
+    key_long(j, "start_step", sm->start_step);
+    if (sm->checkpoint) key_string(j, "checkpoint", sm->checkpoint);
+    else key_null(j, "checkpoint");
     key_long(j, "steps_done", sm->steps_done);
     key_long(j, "steps_planned", sm->steps_planned);
     key_number(j, "t_start", sm->t_start);

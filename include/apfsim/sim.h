@@ -49,6 +49,7 @@ typedef struct sim {
     bool restarting;        /* --restart: continues from resume */
     checkpoint resume;      /* the checkpoint read (restarting); owned */
     long start_step;        /* the step the time loop begins at (resume.step, or 0) */
+    bool checkpointed;      /* this run wrote DIR/checkpoint.bin */
     /* how the run ended, the same on every rank once sim_run returns: */
     int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
     char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */

@@ -37,6 +37,8 @@ typedef struct summary {
     /* how it ended */
     int exit_status;    /* apfsim's exit status: 0, 1 (failure), 128 + signal */
     const char *reason; /* "completed" or the message; "" until sim_run sets one */
+    long start_step;        /* 0, or the checkpoint's step a restart began at */
+    const char *checkpoint; /* the last checkpoint this run wrote, or NULL */
     /* progress and speed */
     long steps_done, steps_planned;
     double t_start, t_reached, t_end;

@@ -259,10 +259,11 @@ def scenario_signal(args):
             summary = json.load(handle)
         if (summary.get("status") != "interrupted" or summary.get("exit_status") != expected
                 or not str(summary.get("reason", "")).startswith(f"interrupted at t = {match.group(1)} (step {step} ")
-                or summary.get("steps_done") != step):
+                or summary.get("steps_done") != step
+                or summary.get("checkpoint") != os.path.join(part, "checkpoint.bin")):
             fail(f"summary.json of the stopped run: status {summary.get('status')!r}, exit_status "
                  f"{summary.get('exit_status')!r}, reason {summary.get('reason')!r}, steps_done "
-                 f"{summary.get('steps_done')!r}")
+                 f"{summary.get('steps_done')!r}, checkpoint {summary.get('checkpoint')!r}")
     except (OSError, ValueError) as problem:
         fail(f"summary.json of the stopped run: {problem}")
     every = next((int(s.split("=")[1]) for s in args.set or [] if s.startswith("simulation.output_every=")), 1)
@@ -276,6 +277,10 @@ def scenario_signal(args):
     if restarted.returncode != 0:
         fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
         return
+    with open(os.path.join(part, "summary.json")) as handle:
+        summary = json.load(handle)
+    if summary.get("status") != "completed" or summary.get("start_step") != step:
+        fail(f"summary.json of the restart: status {summary.get('status')!r}, start_step {summary.get('start_step')!r}")
     names = compare_runs(full, part, args.ranks == args.restart_ranks)
     if not FAILURES:
         print(f"restart_check signal: ok: SIG{args.signal} to {args.to} on {args.ranks} ranks stopped every rank "
