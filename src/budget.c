@@ -1,17 +1,44 @@
 /* The energy budget and the diagnostics time series (see budget.h). Reductions go
  * through the exchange module, the only door to MPI. */
+#define _POSIX_C_SOURCE 200809L
 #include "apfsim/budget.h"
 
 #include "apfsim/exchange.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #ifndef APFSIM_VERSION
 #define APFSIM_VERSION "unknown"
 #endif
+
+enum { BUDGET_ROW_MAX = 11 * 25 + 1 }; /* eleven %.17g numbers (24 characters at most) */
+
+/* Writes all of text to fd; 0 or -1 (errno set). */
+static int write_all(int fd, const char *text, size_t length)
+{
+    while (length > 0) {
+        ssize_t done = write(fd, text, length);
+        if (done < 0) {
+            if (errno == EINTR) continue;
+            return -1;
+        }
+        text += done;
+        length -= (size_t)done;
+    }
+    return 0;
+}
+
+/* The first write failure: kept for the run's one message; nothing more is written. */
+static void budget_fail(budget *b, const char *what)
+{
+    if (!b->failed) snprintf(b->error, sizeof b->error, "%s: %s: %s", b->path, what, strerror(errno));
+    b->failed = true;
+}
 
 static void quadrature_reset(quadrature *q)
 {
@@ -52,6 +79,7 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
                 diagnostics *diag)
 {
     memset(b, 0, sizeof *b);
+    b->fd = -1;
     b->model = (energy_model){.pot = pot,
                               .law = p->law,
                               .gain = p->gain,
@@ -85,21 +113,37 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
     quadrature_reset(&b->input);
     quadrature_reset(&b->gross);
     if (!writer) return 0;
-    char path[APF_PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/diagnostics.dat", p->output_dir);
-    b->file = fopen(path, "w");
-    if (!b->file) {
-        diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
+    snprintf(b->path, sizeof b->path, "%s/diagnostics.dat", p->output_dir);
+    b->text = malloc((size_t)BUDGET_BLOCK * BUDGET_ROW_MAX);
+    if (!b->text) {
+        diagnostics_add(diag, "out of memory for the energy budget");
         return -1;
     }
-    fprintf(b->file,
-            "# apfsim %s\n# config: %s\n# energy: %s\n"
-            "# columns: t E dissipation dissipated max_edge_error min_obstacle_clearance "
-            "min_workspace_clearance centroid_distance input_power input_work budget_residual\n",
-            APFSIM_VERSION, p->config_path,
-            p->law == LAW_NORMALIZED
-                ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
-                : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
+    /* written with write(2) from a buffer of whole rows, not stdio, so that a failed write
+     * can be cut back to the rows before it */
+    b->fd = open(b->path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    if (b->fd < 0) {
+        diagnostics_add(diag, "%s: cannot open for writing: %s", b->path, strerror(errno));
+        return -1;
+    }
+    int length = snprintf(
+        b->text, (size_t)BUDGET_BLOCK * BUDGET_ROW_MAX,
+        "# apfsim %s\n# config: %s\n# energy: %s\n"
+        "# columns: t E dissipation dissipated max_edge_error min_obstacle_clearance "
+        "min_workspace_clearance centroid_distance input_power input_work budget_residual\n",
+        APFSIM_VERSION, p->config_path,
+        p->law == LAW_NORMALIZED
+            ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
+            : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
+    if (length < 0 || (size_t)length >= (size_t)BUDGET_BLOCK * BUDGET_ROW_MAX ||
+        write_all(b->fd, b->text, (size_t)length) != 0) {
+        /* no file without its header: an empty diagnostics.dat is no run's result */
+        diagnostics_add(diag, "%s: write failed: %s", b->path, strerror(errno));
+        close(b->fd);
+        b->fd = -1;
+        unlink(b->path);
+        return -1;
+    }
     return 0;
 }
 
@@ -151,6 +195,7 @@ void budget_sample(budget *b, const double *states, double t, bool row)
 static void budget_flush(budget *b)
 {
     if (b->kept == 0) return;
+    size_t used = 0;
     exchange_sum_many(&b->kept_sums[0][0], b->kept * BUDGET_SUMS);
     exchange_max_many(&b->kept_maxima[0][0], b->kept * BUDGET_MAXIMA);
     for (int k = 0; k < b->kept; ++k) {
@@ -173,13 +218,24 @@ static void budget_flush(budget *b)
         b->dissipated_last = dissipated;
         b->input_last = input_work;
         b->t_last = t;
-        if (b->file)
-            fprintf(b->file, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t, energy,
-                    dissipation, dissipated, edge_error, to_obstacles, to_workspace,
-                    hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
+        if (b->fd >= 0 && !b->failed)
+            used += (size_t)snprintf(b->text + used, (size_t)BUDGET_ROW_MAX * BUDGET_BLOCK - used,
+                                     "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t,
+                                     energy, dissipation, dissipated, edge_error, to_obstacles, to_workspace,
+                                     hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
     }
     b->kept = 0;
-    if (b->file) fflush(b->file); /* a failed run keeps every reduced row */
+    /* written at once: a failed run keeps every reduced row, and a failed write is cut
+     * back to the rows before it */
+    if (b->fd >= 0 && !b->failed && used > 0) {
+        off_t before = lseek(b->fd, 0, SEEK_END);
+        if (write_all(b->fd, b->text, used) != 0) {
+            int error = errno;
+            if (before >= 0) (void)!ftruncate(b->fd, before);
+            errno = error;
+            budget_fail(b, "write failed");
+        }
+    }
 }
 
 void budget_summary(const budget *b, FILE *stream)
@@ -201,12 +257,12 @@ void budget_summary(const budget *b, FILE *stream)
 int budget_close(budget *b)
 {
     budget_flush(b);
-    int status = 0;
-    if (b->file) {
-        int failed = ferror(b->file);
-        if (fclose(b->file) != 0 || failed) status = -1;
-        b->file = NULL;
+    if (b->fd >= 0) {
+        if (close(b->fd) != 0) budget_fail(b, "write failed");
+        b->fd = -1;
     }
+    free(b->text);
+    b->text = NULL;
     free(b->robots);
     free(b->mass);
     free(b->edges);
@@ -215,5 +271,9 @@ int budget_close(budget *b)
     b->mass = NULL;
     b->edges = NULL;
     b->rest = NULL;
-    return status;
+    return b->failed ? -1 : 0;
 }
+
+bool budget_failed(const budget *b) { return b->failed; }
+
+const char *budget_error(const budget *b) { return b->error; }

@@ -294,11 +294,20 @@ void config_print_schema(FILE *stream)
 /* robots.dat and edges.dat                                                              */
 /* ------------------------------------------------------------------------------------ */
 
+/* Through PATH.tmp and a rename: the table is whole or absent, never cut. */
 static int write_table(const char *path, const apf_params *params, bool edges, diagnostics *diag)
 {
-    FILE *file = fopen(path, "w");
+    size_t length = strlen(path) + 8;
+    char *temporary = malloc(length);
+    if (!temporary) {
+        diagnostics_add(diag, "out of memory");
+        return -1;
+    }
+    snprintf(temporary, length, "%s.tmp", path);
+    FILE *file = fopen(temporary, "w");
     if (!file) {
-        diagnostics_add(diag, "%s: cannot write: %s", path, strerror(errno));
+        diagnostics_add(diag, "%s: cannot write: %s", temporary, strerror(errno));
+        free(temporary);
         return -1;
     }
     char a[64], b[64], c[64], d[64], e[64];
@@ -325,9 +334,21 @@ static int write_table(const char *path, const apf_params *params, bool edges, d
             fprintf(file, "%s %s %s\n", ri->name, rj->name, a);
         }
     }
-    int status = ferror(file) ? -1 : 0;
-    if (fclose(file) != 0) status = -1;
-    if (status != 0) diagnostics_add(diag, "%s: writing failed", path);
+    errno = 0;
+    int status = fflush(file) == 0 && !ferror(file) ? 0 : -1;
+    int error = errno;
+    if (fclose(file) != 0 && status == 0) {
+        status = -1;
+        error = errno;
+    }
+    if (status != 0)
+        diagnostics_add(diag, "%s: write failed: %s", path, error ? strerror(error) : "an I/O error");
+    else if (rename(temporary, path) != 0) {
+        diagnostics_add(diag, "%s: cannot rename to %s: %s", temporary, path, strerror(errno));
+        status = -1;
+    }
+    if (status != 0) remove(temporary);
+    free(temporary);
     return status;
 }
 

@@ -6,6 +6,7 @@
 #include "apfsim/dynamics.h"
 #include "apfsim/timers.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
@@ -70,16 +71,92 @@ static void fail(output *out, const char *path, const char *what)
     out->failed = true;
 }
 
-/* Writes text to path: created (truncate) or appended. */
-static void write_file(output *out, const char *path, bool create, const char *text, size_t length)
+/* Creates path holding text (a robot file's header). A file that did not get all of it
+ * is removed: an empty or cut header must not pass for a run's file. */
+static void write_new_file(output *out, const char *path, const char *text, size_t length)
 {
-    int fd = open(path, O_WRONLY | (create ? O_CREAT | O_TRUNC : O_APPEND), 0666);
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
     if (fd < 0) {
         fail(out, path, "cannot open for writing");
         return;
     }
-    if (write_all(fd, text, length) != 0) fail(out, path, "write failed");
-    if (close(fd) != 0) fail(out, path, "write failed");
+    bool ok = write_all(fd, text, length) == 0;
+    if (!ok) fail(out, path, "write failed");
+    if (close(fd) != 0 && ok) {
+        ok = false;
+        fail(out, path, "write failed");
+    }
+    if (!ok) unlink(path);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* An earlier run in the output directory (docs/output.md, "Overwrite rule")             */
+/* ------------------------------------------------------------------------------------ */
+
+/* The files of a run in its directory: what --overwrite removes. The first three mark
+ * an earlier run (the others come only with one of them). */
+static bool run_marker(const char *name)
+{
+    size_t length = strlen(name);
+    return strcmp(name, "run.cfg") == 0 || strcmp(name, "trajectory.h5") == 0 ||
+           (length > 9 && strncmp(name, "Robot", 5) == 0 && strcmp(name + length - 4, ".dat") == 0);
+}
+
+static bool run_file(const char *name)
+{
+    static const char *const names[] = {"trajectory.xdmf", "diagnostics.dat", "robots.dat",  "edges.dat",
+                                        "summary.json",    "checkpoint.bin",  "run.cfg.tmp", "robots.dat.tmp",
+                                        "edges.dat.tmp"};
+    for (size_t k = 0; k < sizeof names / sizeof *names; ++k)
+        if (strcmp(name, names[k]) == 0) return true;
+    return run_marker(name) || strncmp(name, "checkpoint.bin.", 15) == 0;
+}
+
+int output_prepare_directory(const apf_params *params, bool refuse_existing, bool remove_existing,
+                             diagnostics *diag)
+{
+    const char *dir = params->output_dir;
+    if (!refuse_existing && !remove_existing) return 0;
+    DIR *listing = opendir(dir);
+    if (!listing) return 0; /* absent (output_open creates it), or output_open reports why not */
+    long robot_files = 0;
+    bool config = false, hdf5 = false;
+    int status = 0;
+    char path[APF_PATH_MAX + 300];
+    for (struct dirent *entry; (entry = readdir(listing));) {
+        const char *name = entry->d_name;
+        if (!run_file(name)) continue;
+        snprintf(path, sizeof path, "%s/%s", dir, name);
+        struct stat info;
+        /* only files: a directory of such a name is nobody's result (and not removed) */
+        if (lstat(path, &info) != 0 || S_ISDIR(info.st_mode)) continue;
+        if (remove_existing) {
+            if (unlink(path) != 0 && errno != ENOENT) {
+                diagnostics_add(diag, "%s: cannot remove the earlier run's file (--overwrite): %s", path,
+                                strerror(errno));
+                status = -1;
+            }
+            continue;
+        }
+        if (!run_marker(name)) continue;
+        if (strcmp(name, "run.cfg") == 0) config = true;
+        else if (strcmp(name, "trajectory.h5") == 0) hdf5 = true;
+        else robot_files++;
+    }
+    closedir(listing);
+    if (remove_existing || (!config && !hdf5 && robot_files == 0)) return status;
+    char found[128] = "";
+    size_t used = 0;
+    if (config) used += (size_t)snprintf(found + used, sizeof found - used, "run.cfg");
+    if (robot_files > 0)
+        used += (size_t)snprintf(found + used, sizeof found - used, "%s%ld Robot*.dat", used ? ", " : "",
+                                 robot_files);
+    if (hdf5) snprintf(found + used, sizeof found - used, "%strajectory.h5", used ? ", " : "");
+    size_t length = strlen(dir);
+    diagnostics_add(diag,
+                    "%s%s holds an earlier run (%s); pass --overwrite to replace it, or choose another -o DIR",
+                    dir, length > 0 && dir[length - 1] == '/' ? "" : "/", found);
+    return -1;
 }
 
 int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
@@ -127,7 +204,7 @@ int output_open(output *out, const apf_params *params, const formation *form, co
                               APFSIM_VERSION, params->config_path, robot->name, global_of[l],
                               params->n_robots);
         if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
-        write_file(out, path, true, out->text, (size_t)length);
+        write_new_file(out, path, out->text, (size_t)length);
         if (out->failed) {
             diagnostics_add(diag, "%s", out->error);
             return -1;
@@ -136,25 +213,38 @@ int output_open(output *out, const apf_params *params, const formation *form, co
     return 0;
 }
 
+/* Appends text (whole rows) to the open file fd of path; a failed write is cut back to
+ * the file's length before it, so the file keeps whole rows only. */
+static void append_rows(output *out, int fd, const char *path, const char *text, size_t length)
+{
+    off_t before = lseek(fd, 0, SEEK_END);
+    if (write_all(fd, text, length) == 0) return;
+    int error = errno;
+    if (before >= 0) (void)!ftruncate(fd, before);
+    errno = error;
+    fail(out, path, "write failed");
+}
+
 int output_flush(output *out)
 {
     if (!out->enabled || !out->text) return out->failed ? -1 : 0;
-    for (int l = 0; l < out->count && out->kept > 0; ++l) {
+    /* after a failure nothing more is written: the files keep the rows they had */
+    for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
         robot_path(out, l, path, sizeof path);
         int fd = open(path, O_WRONLY | O_APPEND);
         if (fd < 0) {
             fail(out, path, "cannot open for writing");
-            continue;
+            break;
         }
         size_t used = 0;
-        for (int k = 0; k < out->kept; ++k) {
+        for (int k = 0; k < out->kept && !out->failed; ++k) {
             const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
             used += (size_t)snprintf(out->text + used, OUTPUT_TEXT_BYTES - used,
                                      "%.17g %.17g %.17g %.17g %.17g\n", out->times[k], s[0], s[2], s[1],
                                      s[3]);
             if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
-                if (write_all(fd, out->text, used) != 0) fail(out, path, "write failed");
+                append_rows(out, fd, path, out->text, used);
                 used = 0;
             }
         }
@@ -163,6 +253,11 @@ int output_flush(output *out)
     out->kept = 0;
     out->last_flush = timers_now();
     return out->failed ? -1 : 0;
+}
+
+bool output_failed(const output *out)
+{
+    return out->failed || (out->hdf5 && output_hdf5_failed(out->hdf5));
 }
 
 void output_rows(output *out, double t, const double *y)
@@ -204,16 +299,31 @@ int output_close(output *out)
 
 int output_write_config(const apf_params *params, diagnostics *diag)
 {
-    char path[APF_PATH_MAX + 16];
+    /* through a temporary and a rename: run.cfg is whole or absent, never cut */
+    char path[APF_PATH_MAX + 16], temporary[APF_PATH_MAX + 16];
     snprintf(path, sizeof path, "%s/run.cfg", params->output_dir);
-    FILE *file = fopen(path, "w");
+    snprintf(temporary, sizeof temporary, "%s/run.cfg.tmp", params->output_dir);
+    FILE *file = fopen(temporary, "w");
     if (!file) {
-        diagnostics_add(diag, "%s: cannot open for writing: %s", path, strerror(errno));
+        diagnostics_add(diag, "%s: cannot open for writing: %s", temporary, strerror(errno));
         return -1;
     }
     config_write_resolved(file, params);
-    if (fclose(file) != 0) {
-        diagnostics_add(diag, "%s: write failed", path);
+    errno = 0;
+    bool ok = fflush(file) == 0 && !ferror(file);
+    int error = errno;
+    if (fclose(file) != 0 && ok) {
+        ok = false;
+        error = errno;
+    }
+    if (ok && rename(temporary, path) != 0) {
+        diagnostics_add(diag, "%s: cannot rename to %s: %s", temporary, path, strerror(errno));
+        unlink(temporary);
+        return -1;
+    }
+    if (!ok) {
+        diagnostics_add(diag, "%s: write failed: %s", path, error ? strerror(error) : "an I/O error");
+        unlink(temporary);
         return -1;
     }
     return 0;

@@ -11,24 +11,34 @@
  *   /xdmf/position/<k>, /xdmf/velocity/<k> (N, 3): virtual datasets onto /state row k
  *                                  (x, y, 0) and (vx, vy, 0), written at close for the XDMF
  *                                  view; /xdmf/vertices (N, 1) int64 0 .. N-1 */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* fallocate(2) */
 #include "apfsim/output_hdf5.h"
 
 #include "apfsim/config.h"
 #include "apfsim/exchange.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <hdf5.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #ifndef APFSIM_VERSION
 #define APFSIM_VERSION "unknown"
 #endif
 
-enum { KEEP_BYTES = 4 << 20, CHUNK_BYTES = 1 << 20, CHUNK_ROBOTS = 1024 };
+enum {
+    KEEP_BYTES = 4 << 20,
+    CHUNK_BYTES = 1 << 20,
+    CHUNK_ROBOTS = 1024,
+    TIME_CHUNK = 4096,
+    METADATA_SLACK = 256 << 10, /* what a block's metadata (B-trees, heaps) may add, at most */
+};
 
 struct output_hdf5 {
     char path[APF_PATH_MAX + 32];      /* DIR/trajectory.h5 */
@@ -43,18 +53,51 @@ struct output_hdf5 {
     double *times;      /* capacity */
     double *rows;       /* capacity x count x 4, columns x vx y vy, robots in global order */
     hsize_t rows_on_disk;
-    bool failed, closed;
+    bool failed;  /* this rank's own failure, in error: it reports it (output_hdf5_close: -1) */
+    bool stopped; /* some rank failed a collective write: nothing more is written, by any rank */
+    bool closed;
     char error[APF_PATH_MAX + 512];
 };
 
-/* Keeps the first failure: "PATH: what happened[: strerror]". */
+/* The innermost message of HDF5's error stack (the system's or MPI's words, when HDF5
+ * got any), for the failure's line; "" when the stack is empty. */
+typedef struct stack_cause {
+    char text[256];
+} stack_cause;
+
+static herr_t innermost_cause(unsigned n, const H5E_error2_t *entry, void *data)
+{
+    stack_cause *cause = data;
+    if (n == 0 && entry->desc) {
+        /* the sec2 driver's text holds "error message = '...'": keep just that */
+        const char *said = strstr(entry->desc, "error message = '");
+        if (said) {
+            said += strlen("error message = '");
+            snprintf(cause->text, sizeof cause->text, "%.*s", (int)strcspn(said, "'"), said);
+        } else {
+            snprintf(cause->text, sizeof cause->text, "%s", entry->desc);
+        }
+    }
+    return 0;
+}
+
+/* Keeps the first failure: "PATH: what happened[: strerror][ (HDF5: innermost cause)]".
+ * error_number: errno right after the failing call (0: none); the HDF5 error stack is
+ * read and cleared. */
 static void fail(output_hdf5 *out, const char *path, const char *what, int error_number)
 {
+    stack_cause cause = {{0}};
+    H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_cause, &cause);
+    H5Eclear2(H5E_DEFAULT);
     if (out->failed) return;
     out->failed = true;
     int used = snprintf(out->error, sizeof out->error, "%.4096s: %.200s", path, what);
     if (error_number && used > 0 && (size_t)used < sizeof out->error)
-        snprintf(out->error + used, sizeof out->error - (size_t)used, ": %.200s", strerror(error_number));
+        used += snprintf(out->error + used, sizeof out->error - (size_t)used, ": %.200s", strerror(error_number));
+    /* the stack's words when they add to errno's (MPI-IO's, or HDF5's alone) */
+    if (cause.text[0] && (!error_number || !strstr(cause.text, strerror(error_number))) && used > 0 &&
+        (size_t)used < sizeof out->error)
+        snprintf(out->error + used, sizeof out->error - (size_t)used, " (HDF5: %.250s)", cause.text);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -193,7 +236,7 @@ static int create_series(hid_t file, int n_global)
     if (chunk_rows < 1) chunk_rows = 1;
     int status = 0;
 
-    hsize_t time_dims = 0, time_max = H5S_UNLIMITED, time_chunk = 4096;
+    hsize_t time_dims = 0, time_max = H5S_UNLIMITED, time_chunk = TIME_CHUNK;
     hid_t space = H5Screate_simple(1, &time_dims, &time_max);
     hid_t create = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(create, 1, &time_chunk);
@@ -319,10 +362,14 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     int created = 0;
     if (out->is_root && ok) {
         errno = 0;
+        H5Eclear2(H5E_DEFAULT);
         created = create_file(out, params, formation);
-        if (created != 0)
-            diagnostics_add(diag, "%s: cannot create the HDF5 file%s%s", out->path, errno ? ": " : "",
-                            errno ? strerror(errno) : "");
+        if (created != 0) {
+            int error = errno;
+            fail(out, out->path, "cannot create the HDF5 file", error);
+            diagnostics_add(diag, "%s", out->error);
+            remove(out->path); /* a file without its metadata is no run's result */
+        }
     }
     if (!exchange_all_ok(ok && created == 0)) {
         output_hdf5_destroy(out);
@@ -363,15 +410,39 @@ void output_hdf5_row(output_hdf5 *out, double t, const double *y)
     if (out->kept == out->capacity) output_hdf5_flush(out);
 }
 
-/* Extends /state by the kept rows and writes them, then /time (collective): /time then
- * counts only rows whose states are written. */
+/* One collective step of a block's write: every rank learns whether any failed (so that
+ * all stop after the same step and none waits in a collective the others left); the
+ * lowest rank that failed itself keeps the message. Returns 0, or -1 on every rank. */
+static int agree_step(output_hdf5 *out, herr_t status, int error_number)
+{
+    int first = exchange_first_failure(status >= 0);
+    if (first < 0) return 0;
+    out->stopped = true;
+    if (exchange_rank() == first) {
+        char what[128];
+        snprintf(what, sizeof what, "writing rows %llu to %llu failed", (unsigned long long)out->rows_on_disk,
+                 (unsigned long long)(out->rows_on_disk + (hsize_t)out->kept - 1));
+        fail(out, out->path, what, error_number);
+    } else {
+        H5Eclear2(H5E_DEFAULT);
+    }
+    return -1;
+}
+
+/* errno right after an HDF5 call, before later calls overwrite it. */
+#define STEP(call) (errno = 0, status = (call), error = errno, agree_step(out, status, error))
+
+/* Extends /state by the kept rows and writes them, then /time, then flushes (collective,
+ * each step agreed): /time then counts only rows whose states are written. */
 static int write_kept(output_hdf5 *out)
 {
     hsize_t first = out->rows_on_disk, rows = (hsize_t)out->kept;
     hsize_t time_extent = first + rows, state_extent[3] = {first + rows, (hsize_t)out->n_global, 4};
-    int status = 0;
+    herr_t status;
+    int error;
 
-    if (H5Dset_extent(out->state_set, state_extent) < 0) return -1;
+    H5Eclear2(H5E_DEFAULT);
+    if (STEP(H5Dset_extent(out->state_set, state_extent)) != 0) return -1;
     hid_t file_space = H5Dget_space(out->state_set);
     hsize_t memory_dims[3] = {rows, (hsize_t)(out->count > 0 ? out->count : 1), 4};
     hid_t memory = H5Screate_simple(3, memory_dims, NULL);
@@ -381,12 +452,12 @@ static int write_kept(output_hdf5 *out)
         H5Sselect_hyperslab(file_space, H5S_SELECT_OR, start, NULL, block, NULL);
     }
     if (out->count == 0) H5Sselect_none(memory);
-    if (H5Dwrite(out->state_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->rows) < 0)
-        status = -1;
+    int written = STEP(H5Dwrite(out->state_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->rows));
     H5Sclose(memory);
     H5Sclose(file_space);
+    if (written != 0) return -1;
 
-    if (H5Dset_extent(out->time_set, &time_extent) < 0) return -1;
+    if (STEP(H5Dset_extent(out->time_set, &time_extent)) != 0) return -1;
     file_space = H5Dget_space(out->time_set);
     memory = H5Screate_simple(1, &rows, NULL);
     if (out->is_root) {
@@ -395,32 +466,67 @@ static int write_kept(output_hdf5 *out)
         H5Sselect_none(file_space);
         H5Sselect_none(memory);
     }
-    if (H5Dwrite(out->time_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->times) < 0)
-        status = -1;
+    written = STEP(H5Dwrite(out->time_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->times));
     H5Sclose(memory);
     H5Sclose(file_space);
-    return status;
+    if (written != 0) return -1;
+    return STEP(H5Fflush(out->file, H5F_SCOPE_GLOBAL));
+}
+#undef STEP
+
+/* Rank 0, before a block: will the file take it? HDF5 1.10's parallel writes are not
+ * failure-safe (a write that fails on some ranks inside H5Fflush leaves the others
+ * waiting in its collectives), so a full disk or the file size limit is found here, on
+ * a bound of what the block adds (whole chunks of /state and /time, and metadata): the
+ * limit (RLIMIT_FSIZE) is compared, and the space reserved (fallocate, keeping the
+ * size; skipped where the file system cannot). Returns 0, or -1 with errno set. */
+static int check_room(const output_hdf5 *out)
+{
+    struct stat info;
+    if (stat(out->path, &info) != 0) return -1;
+    hsize_t robots = (hsize_t)out->n_global, chunk_robots = robots < CHUNK_ROBOTS ? robots : CHUNK_ROBOTS;
+    hsize_t chunk_rows = CHUNK_BYTES / (chunk_robots * 4 * sizeof(double));
+    if (chunk_rows < 1) chunk_rows = 1;
+    hsize_t rows = (hsize_t)out->kept + chunk_rows; /* the rows, and a partly filled chunk */
+    double growth = (double)rows * (double)robots * 4 * sizeof(double) +
+                    (double)((hsize_t)out->kept + TIME_CHUNK) * sizeof(double) + METADATA_SLACK;
+    struct rlimit limit;
+    if (getrlimit(RLIMIT_FSIZE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+        (double)info.st_size + growth > (double)limit.rlim_cur) {
+        errno = EFBIG;
+        return -1;
+    }
+#ifdef __linux__
+    int fd = open(out->path, O_WRONLY);
+    if (fd < 0) return -1;
+    int reserved = fallocate(fd, FALLOC_FL_KEEP_SIZE, info.st_size, (off_t)growth);
+    int error = errno;
+    close(fd);
+    if (reserved != 0 && error != EOPNOTSUPP && error != ENOSYS) {
+        errno = error;
+        return -1;
+    }
+#endif
+    return 0;
 }
 
 int output_hdf5_flush(output_hdf5 *out)
 {
-    if (out->kept > 0 && !out->failed) {
+    if (out->kept > 0 && !out->failed && !out->stopped) {
         errno = 0;
-        int status = write_kept(out);
-        if (H5Fflush(out->file, H5F_SCOPE_GLOBAL) < 0) status = -1; /* collective: every rank calls it */
-        /* agree, so that every rank stops appending after the same block */
-        if (!exchange_all_ok(status == 0)) {
-            char what[128];
-            snprintf(what, sizeof what, "writing rows %llu to %llu failed", (unsigned long long)out->rows_on_disk,
-                     (unsigned long long)(out->rows_on_disk + (hsize_t)out->kept - 1));
-            fail(out, out->path, what, errno);
-        } else {
-            out->rows_on_disk += (hsize_t)out->kept;
+        int room = out->is_root ? check_room(out) : 0;
+        if (agree_step(out, room, room == 0 ? 0 : errno) != 0) {
+            out->kept = 0;
+            return -1;
         }
     }
+    if (out->kept > 0 && !out->failed && !out->stopped && write_kept(out) == 0)
+        out->rows_on_disk += (hsize_t)out->kept;
     out->kept = 0;
-    return out->failed ? -1 : 0;
+    return out->failed || out->stopped ? -1 : 0;
 }
+
+bool output_hdf5_failed(const output_hdf5 *out) { return out->failed || out->stopped; }
 
 /* ------------------------------------------------------------------------------------ */
 /* The XDMF view                                                                         */
@@ -529,12 +635,19 @@ int output_hdf5_close(output_hdf5 *out)
     if (out->time_set >= 0) H5Dclose(out->time_set);
     if (out->state_set >= 0) H5Dclose(out->state_set);
     bool opened = out->file >= 0;
-    if (opened && H5Fclose(out->file) < 0) fail(out, out->path, "closing the file failed", errno);
+    errno = 0;
+    /* after a failed block the close may fail too: the block's failure is what is reported */
+    if (opened && H5Fclose(out->file) < 0 && !out->stopped) fail(out, out->path, "closing the file failed", errno);
     out->file = out->time_set = out->state_set = out->transfer = H5I_INVALID_HID;
     out->closed = true;
-    if (opened && out->is_root && !out->failed) {
+    /* no view of a file a write failed on (the disk is full, or the file is cut) */
+    if (opened && out->is_root && !out->failed && !out->stopped) {
         errno = 0;
-        if (write_xdmf(out) != 0) fail(out, out->xdmf_path, "writing the XDMF view failed", errno);
+        H5Eclear2(H5E_DEFAULT);
+        if (write_xdmf(out) != 0) {
+            fail(out, out->xdmf_path, "writing the XDMF view failed", errno);
+            remove(out->xdmf_path); /* a cut XDMF file is no view */
+        }
     }
     return out->failed ? -1 : 0;
 }

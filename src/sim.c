@@ -214,6 +214,12 @@ int sim_build(sim *s)
     s->integ = integrator_create(p, &s->dyn, s->y, &diag);
     if (agree(s, s->integ != NULL, &diag)) goto fail;
 
+    /* no lost results: an earlier run in the directory is refused, or replaced with
+     * --overwrite, before any rank writes; a restart continues the run that is there */
+    status = s->rank != 0 ? 0
+                          : output_prepare_directory(p, !s->overwrite && !s->restarting,
+                                                     s->overwrite && !s->restarting, &diag);
+    if (agree(s, status == 0, &diag)) goto fail;
     status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned, &diag);
     s->built = 7;
     if (status == 0 && s->rank == 0) status = output_write_config(p, &diag);
@@ -238,6 +244,8 @@ int sim_init(sim *s, const cli_options *options)
     s->rank = exchange_rank();
     s->size = exchange_size();
     s->quiet = options->quiet;
+    s->overwrite = options->overwrite;
+    s->restarting = options->restart_path != NULL;
 
     diagnostics diag;
     diagnostics_init(&diag);
@@ -617,7 +625,7 @@ int sim_run(sim *s)
     if (failing >= 0) {
         if (s->rank == failing) {
             fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", p->output_dir,
-                    s->out.error);
+                    s->out.failed || !s->budget_open ? s->out.error : budget_error(&s->bud));
             fflush(stderr);
         }
         status = 1;

@@ -54,7 +54,11 @@ typedef struct budget {
     double h;        /* sampling interval */
     double t_sample; /* time of the last sample */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
-    FILE *file;
+    int fd;          /* DIR/diagnostics.dat, or -1 */
+    char *text;      /* the formatting buffer of a block of rows; owned */
+    char path[APF_PATH_MAX + 32];
+    bool failed;     /* a write failed: nothing more is written (the rows before stay whole) */
+    char error[APF_PATH_MAX + 256]; /* the first failure: "PATH: write failed: strerror" */
     /* local running integrals: dissipation, input power, and dissipation + |input| */
     quadrature dissipated, input, gross;
     /* reduced at rows */
@@ -75,7 +79,11 @@ void budget_sample(budget *b, const double *states, double t, bool row);
 /* The summary lines (rank 0). */
 void budget_summary(const budget *b, FILE *stream);
 /* Reduces and writes the kept rows (collective: every rank), closes the file. Safe to call
- * twice. Returns 0, or -1 if a write failed. */
+ * twice. Returns 0, or -1 if a write failed (budget_error says which and why). */
 int budget_close(budget *b);
+/* A write of diagnostics.dat failed (rank 0; now or before). */
+bool budget_failed(const budget *b);
+/* The first failure's text, or "". */
+const char *budget_error(const budget *b);
 
 #endif

@@ -35,6 +35,9 @@ void output_hdf5_row(output_hdf5 *out, double t, const double *y);
 /* Collective. Writes the kept rows and flushes the file. Returns 0, or -1 if a write
  * failed (now or before; the message is in output_hdf5_error). */
 int output_hdf5_flush(output_hdf5 *out);
+/* Whether a write failed on some rank (every rank then stops writing; the lowest rank
+ * that failed itself holds the message and returns -1 from output_hdf5_close). */
+bool output_hdf5_failed(const output_hdf5 *out);
 /* Collective. Flushes, closes and (rank 0) writes the XDMF view. Returns 0 or -1 (the
  * message in output_hdf5_error). Safe to call twice. */
 int output_hdf5_close(output_hdf5 *out);

@@ -28,6 +28,8 @@ typedef struct sim_metrics {
 typedef struct sim {
     int rank, size;
     bool quiet;
+    bool overwrite;  /* --overwrite: an earlier run in the output directory is replaced */
+    bool restarting; /* --restart: the directory holds the run being continued (kept as is) */
     apf_params params;
     potential pot;
     formation form;
@@ -55,7 +57,7 @@ typedef struct sim {
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
 int sim_init(sim *s, const cli_options *options);
 /* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
- * params and quiet; sim_init's second half, for programs that make their own
+ * params, quiet, overwrite and restarting; sim_init's second half, for programs that make their own
  * parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
 /* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
