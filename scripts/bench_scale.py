@@ -190,7 +190,7 @@ def run_apfsim(apfsim, ranks, config, outdir, settings, rss=True, env=None):
     """One apfsim run; returns parse_summary's dict plus wall_s, setup_s, rss_kb, command."""
     extra = [x for key, value in settings.items() for x in ("--set", f"{key}={value}")]
     wrap = [TIME, "-f", "bench-maxrss-kb %M"] if rss and os.path.exists(TIME) else []
-    command = ["mpiexec", *MPI_ARGS, "-n", str(ranks)] + wrap + [apfsim, config, "-o", outdir] + extra
+    command = ["mpiexec", *MPI_ARGS, "-n", str(ranks)] + wrap + [apfsim, config, "--overwrite", "-o", outdir] + extra
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, env={**os.environ, **MPI_ENV, **(env or {})})
     wall = time.perf_counter() - started

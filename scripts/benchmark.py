@@ -20,7 +20,8 @@ ENV = {
 
 
 def run_once(apfsim, ranks, config, extra, outdir):
-    command = ["mpiexec", "-n", str(ranks), apfsim, config, "-o", outdir] + extra
+    # the repeats rerun into one directory: --overwrite replaces the run before
+    command = ["mpiexec", "-n", str(ranks), apfsim, config, "--overwrite", "-o", outdir] + extra
     done = subprocess.run(command, capture_output=True, text=True, env={**os.environ, **ENV})
     if done.returncode != 0:
         sys.exit(f"benchmark: {' '.join(command)} failed:\n{done.stderr}")

@@ -15,7 +15,8 @@ cmake --build --preset release -j "$(nproc 2>/dev/null || echo 2)" >/dev/null
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_mpi_yield_when_idle=1
 outdir=$(build/release/apfsim --check "$config" | sed -n 's/^  output_dir = "\(.*\)";$/\1/p')
-mpiexec -n 3 build/release/apfsim "$config"
+# --overwrite: the demo replaces its own earlier run (apfsim refuses to otherwise)
+mpiexec -n 3 build/release/apfsim --overwrite "$config"
 
 echo
 echo "Data: $outdir/Robot<name>.dat (columns t x vx y vy), resolved configuration: $outdir/run.cfg"

@@ -110,7 +110,7 @@ set_tests_properties(neighbor_output_none PROPERTIES FIXTURES_REQUIRED neighbor_
 # complete, and the same as a 2-rank run's
 set(ulimit_dir ${nb_out}/ulimit)
 add_test(NAME neighbor_ulimit_run
-         COMMAND sh -c "ulimit -n 64 && exec \"$0\" \"$@\"" $<TARGET_FILE:apfsim> -q ${nb_cfg}/grid200.cfg -o ${ulimit_dir}
+         COMMAND sh -c "ulimit -n 64 && exec \"$0\" \"$@\"" $<TARGET_FILE:apfsim> -q ${nb_cfg}/grid200.cfg --overwrite -o ${ulimit_dir}
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(neighbor_ulimit_run PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300
                      FIXTURES_REQUIRED neighbor_configs FIXTURES_SETUP neighbor_ulimit LABELS neighbor)

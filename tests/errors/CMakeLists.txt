@@ -1,0 +1,124 @@
+# Write errors and the overwrite rule (issue 9, "No lost results"; docs/output.md).
+#
+# Each write-error test runs apfsim through tests/errors/check_errors.py (under
+# tests/run_check.py), every rank through tests/rank_record.sh, and checks: status 1 on
+# every rank by itself (no hang), exactly one "apfsim: error:" line naming the file and
+# the OS error, only complete rows in every data file left, no zero-length file. The
+# errors come from: the file size limit (ulimit -f with SIGXFSZ ignored, per rank: on
+# mpirun itself it breaks Open MPI's shared memory), an LD_PRELOAD shim (shim.c: a disk
+# that fills up, a directory that vanishes) and a 64 KiB tmpfs (root and mount rights
+# needed; skipped otherwise). Ranks talk over TCP here (btl self,tcp): Open MPI's shared
+# memory segments are files, which the file size limit would cut too.
+# Expected from the parent: the apfsim_* functions, APFSIM_TEST_OUT, APFSIM_VENV_PYTHON.
+
+add_library(apfsim_shim SHARED shim.c)
+target_link_libraries(apfsim_shim PRIVATE apfsim_warnings ${CMAKE_DL_LIBS})
+# the sanitizers' runtime wants to come first; the shim is preloaded before it
+set(shim_env LD_PRELOAD=$<TARGET_FILE:apfsim_shim>)
+if(APFSIM_SANITIZE)
+  list(APPEND shim_env
+       ASAN_OPTIONS=exitcode=86:detect_leaks=1:abort_on_error=0:fast_unwind_on_malloc=0:verify_asan_link_order=0)
+endif()
+
+set(errors_out ${APFSIM_TEST_OUT}/errors)
+set(case2 configs/case2_navigation.cfg)
+set(short --set simulation.t_end=1.0 --set simulation.steps=2000)
+set(errors_env "${APFSIM_MPI_ENV};OMPI_MCA_orte_abort_on_non_zero_status=0;OMPI_MCA_btl=self,tcp")
+
+# errors_test(NAME RANKS PATH REGEX REASON TEXT [MIN_ROWS FILE:N...] [WRAP ARG...] ARGS ...)
+# WRAP: what runs each rank's rank_record.sh (a shell with a limit, env with the shim).
+function(errors_test name ranks)
+  cmake_parse_arguments(PARSE_ARGV 2 E "" "PATH;REASON" "MIN_ROWS;WRAP;ARGS")
+  set(dir ${errors_out}/${name})
+  set(records ${errors_out}/${name}_records)
+  set(min)
+  foreach(spec IN LISTS E_MIN_ROWS)
+    list(APPEND min --min-rows ${spec})
+  endforeach()
+  apfsim_checked_test(${name} EXPECT "check_errors: ok" TIMEOUT 120
+    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${dir} --records ${records}
+            --ranks ${ranks} --path "${dir}/${E_PATH}" --reason "${E_REASON}" ${min} --timeout 90
+            -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${E_WRAP} ${APFSIM_TESTS_DIR}/rank_record.sh ${records}
+               $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${E_ARGS} -o ${dir})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${errors_env}" LABELS errors)
+endfunction()
+
+# ---------------------------------------------------------------------------------------
+# The file size limit: 16 KiB (bash counts 1024-byte blocks), or 200 KiB for rows kept
+# ---------------------------------------------------------------------------------------
+set(limit16 bash -c "trap '' XFSZ\; ulimit -f 16\; exec \"$@\"" sh)
+set(limit200 bash -c "trap '' XFSZ\; ulimit -f 200\; exec \"$@\"" sh)
+foreach(np 1 3)
+  # text: the robot files' first block does not fit: cut back to the header
+  errors_test(errors_ulimit_text_np${np} ${np} PATH "RobotA\\.dat: write failed" REASON "File too large"
+              WRAP ${limit16} ARGS ${case2} ${short})
+  # hdf5: the first block is refused before HDF5 writes it (no rank waits in a collective)
+  errors_test(errors_ulimit_hdf5_np${np} ${np} PATH "trajectory\\.h5: writing rows 0 to 2000 failed"
+              REASON "File too large" WRAP ${limit16}
+              ARGS ${case2} ${short} --set simulation.output_format=\"hdf5\")
+endforeach()
+# three 64 KiB blocks fit, the fourth is cut back: the rows before stay, whole
+errors_test(errors_ulimit_rows_kept_np3 3 PATH "RobotA\\.dat: write failed" REASON "File too large"
+            MIN_ROWS RobotA.dat:1000 RobotB.dat:1000 RobotC.dat:1000 diagnostics.dat:500
+            WRAP ${limit200} ARGS ${case2} --set simulation.t_end=2.0 --set simulation.steps=4000)
+
+# ---------------------------------------------------------------------------------------
+# The shim: a disk that fills (on rank 1 alone, or on all), a directory that vanishes
+# ---------------------------------------------------------------------------------------
+errors_test(errors_enospc_rank1_np3 3 PATH "RobotB\\.dat: write failed" REASON "No space left on device"
+            MIN_ROWS RobotB.dat:500 RobotA.dat:2001 RobotC.dat:2001
+            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_rank1_np3 APFSIM_SHIM_RANK=1
+                 APFSIM_SHIM_ENOSPC_AFTER=100000
+            ARGS ${case2} ${short})
+errors_test(errors_enospc_text_np1 1 PATH "RobotA\\.dat: write failed" REASON "No space left on device"
+            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_text_np1 APFSIM_SHIM_ENOSPC_AFTER=100000
+            ARGS ${case2} ${short})
+errors_test(errors_enospc_hdf5_np3 3 PATH "trajectory\\.h5: writing rows 0 to 2000 failed"
+            REASON "No space left on device"
+            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_hdf5_np3 APFSIM_SHIM_ENOSPC_AFTER=100000
+            ARGS ${case2} ${short} --set simulation.output_format=\"hdf5\")
+# rank 0 opens RobotA.dat and diagnostics.dat at the start; its next open (RobotA.dat at
+# the end) finds the directory gone
+errors_test(errors_vanish_np1 1 PATH "RobotA\\.dat: cannot open for writing" REASON "No such file or directory"
+            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_np1 APFSIM_SHIM_VANISH_AFTER=4
+            ARGS ${case2} ${short})
+# rank 2 alone: its RobotC.dat header is written, the directory is gone for its rows
+errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writing" REASON "No such file or directory"
+            MIN_ROWS RobotA.dat:2001 RobotB.dat:2001
+            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_rank2_np3 APFSIM_SHIM_RANK=2
+                 APFSIM_SHIM_VANISH_AFTER=1
+            ARGS ${case2} ${short})
+
+# ---------------------------------------------------------------------------------------
+# A real full disk: a 64 KiB tmpfs (skipped, status 77, where it cannot be mounted; not
+# through run_check.py, which would count 77 as a failure)
+# ---------------------------------------------------------------------------------------
+set(tmpfs_dir ${errors_out}/errors_tmpfs_np2)
+add_test(NAME errors_tmpfs_np2
+         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${tmpfs_dir}
+                 --records ${tmpfs_dir}_records --ranks 2 --tmpfs 64k --path "${tmpfs_dir}/RobotA\\.dat: write failed"
+                 --reason "No space left on device" --timeout 90
+                 -- ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh ${tmpfs_dir}_records
+                    $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${case2} ${short} -o ${tmpfs_dir}
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(errors_tmpfs_np2 PROPERTIES ENVIRONMENT "${errors_env}" SKIP_RETURN_CODE 77 TIMEOUT 120
+                     PASS_REGULAR_EXPRESSION "check_errors: ok" LABELS errors)
+
+# ---------------------------------------------------------------------------------------
+# The overwrite rule
+# ---------------------------------------------------------------------------------------
+apfsim_checked_test(errors_overwrite EXPECT "overwrite: [1-9][0-9]* checks, 0 failed" TIMEOUT 200
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/overwrite.py $<TARGET_FILE:apfsim>
+                            ${APFSIM_MPIRUN} -- ${errors_out}/overwrite)
+# refused on every rank, by one message (the directory named by the setting, not -o, so
+# that the runner does not empty it)
+set(refuse_dir ${errors_out}/overwrite_refused_run)
+apfsim_mpi_test(errors_overwrite_refused_setup 1 -q ${case2} --set simulation.t_end=0.05 --set simulation.steps=100
+                -o ${refuse_dir})
+set_tests_properties(errors_overwrite_refused_setup PROPERTIES FIXTURES_SETUP errors_refused)
+apfsim_rank_test(errors_overwrite_refused 3
+                 "holds an earlier run \\(run\\.cfg, 3 Robot\\*\\.dat\\)\\x3b pass --overwrite to replace it, or choose another -o DIR"
+                 ARGS -q ${case2} --set simulation.t_end=0.05 --set simulation.steps=100
+                      --set simulation.output_dir=\"${refuse_dir}\")
+set_tests_properties(errors_overwrite_refused PROPERTIES FIXTURES_REQUIRED errors_refused LABELS errors)
+set_tests_properties(errors_overwrite errors_overwrite_refused_setup PROPERTIES LABELS errors)
