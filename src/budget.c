@@ -222,7 +222,8 @@ static void budget_flush(budget *b)
             used += (size_t)snprintf(b->text + used, (size_t)BUDGET_ROW_MAX * BUDGET_BLOCK - used,
                                      "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t,
                                      energy, dissipation, dissipated, edge_error, to_obstacles, to_workspace,
-                                     hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual);
+                                     hypot(cx - b->target[0], cy - b->target[1]), input, input_work,
+                                     residual);
     }
     b->kept = 0;
     /* written at once: a failed run keeps every reduced row, and a failed write is cut

@@ -154,7 +154,8 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
     if (hdf5) snprintf(found + used, sizeof found - used, "%strajectory.h5", used ? ", " : "");
     size_t length = strlen(dir);
     diagnostics_add(diag,
-                    "%s%s holds an earlier run (%s); pass --overwrite to replace it, or choose another -o DIR",
+                    "%s%s holds an earlier run (%s); pass --overwrite to replace it, or choose another "
+                    "-o DIR",
                     dir, length > 0 && dir[length - 1] == '/' ? "" : "/", found);
     return -1;
 }

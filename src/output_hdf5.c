@@ -93,7 +93,8 @@ static void fail(output_hdf5 *out, const char *path, const char *what, int error
     out->failed = true;
     int used = snprintf(out->error, sizeof out->error, "%.4096s: %.200s", path, what);
     if (error_number && used > 0 && (size_t)used < sizeof out->error)
-        used += snprintf(out->error + used, sizeof out->error - (size_t)used, ": %.200s", strerror(error_number));
+        used += snprintf(out->error + used, sizeof out->error - (size_t)used, ": %.200s",
+                         strerror(error_number));
     /* the stack's words when they add to errno's (MPI-IO's, or HDF5's alone) */
     if (cause.text[0] && (!error_number || !strstr(cause.text, strerror(error_number))) && used > 0 &&
         (size_t)used < sizeof out->error)
@@ -452,7 +453,8 @@ static int write_kept(output_hdf5 *out)
         H5Sselect_hyperslab(file_space, H5S_SELECT_OR, start, NULL, block, NULL);
     }
     if (out->count == 0) H5Sselect_none(memory);
-    int written = STEP(H5Dwrite(out->state_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->rows));
+    int written =
+        STEP(H5Dwrite(out->state_set, H5T_NATIVE_DOUBLE, memory, file_space, out->transfer, out->rows));
     H5Sclose(memory);
     H5Sclose(file_space);
     if (written != 0) return -1;

@@ -61,7 +61,8 @@ bool output_failed(const output *out);
 /* Flushes and frees; safe to call twice. Returns 0, or -1 if a write failed. */
 int output_close(output *out);
 
-/* Writes <output_dir>/run.cfg (through run.cfg.tmp and a rename). Returns 0, or -1 with the problem in diag. */
+/* Writes <output_dir>/run.cfg (through run.cfg.tmp and a rename). Returns 0, or -1 with the
+ * problem in diag. */
 int output_write_config(const apf_params *params, diagnostics *diag);
 
 #endif

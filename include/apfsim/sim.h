@@ -57,8 +57,8 @@ typedef struct sim {
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
 int sim_init(sim *s, const cli_options *options);
 /* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
- * params, quiet, overwrite and restarting; sim_init's second half, for programs that make their own
- * parameters). Returns 0, or 1 for a problem reported on every rank. */
+ * params, quiet, overwrite and restarting; sim_init's second half, for programs that make
+ * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
 /* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
  * rank (collision, non-finite state, write error). */
