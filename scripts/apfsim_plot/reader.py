@@ -51,10 +51,11 @@ _ROBOT_LINE = re.compile(r"^(?P<name>.*) \(index (?P<index>\d+) of (?P<count>\d+
 class RobotFile:
     """One Robot<name>.dat file: its header and its rows (rows, 5): t x vx y vy."""
 
-    def __init__(self, path, name, index, count, version, config, data, cut):
+    def __init__(self, path, name, index, count, version, config, data, cut, cut_at=None):
         self.path, self.name, self.index, self.count = path, name, index, count
         self.version, self.config, self.data = version, config, data
         self.cut = cut                   # line number of a dropped partial line, or None
+        self.cut_at = cut_at             # the file's length in bytes when cut, or None
 
 
 def _parse_rows(body: list[str], fname: str, n_header: int, ncol: int) -> np.ndarray:
@@ -146,9 +147,9 @@ def _read_data_file(path, columns: tuple, extra: bool = False):
     return version, header, names, data, cut, len(body)
 
 
-def _cut_warning(fname: str, cut: int, rows: int):
-    warn(f"{fname}: line {cut} is incomplete (no end of line: the run stopped "
-         f"while writing it): dropped it, kept the {rows} complete rows")
+def _cut_warning(fname: str, cut: int, rows: int, cut_at: int):
+    warn(f"{fname}: line {cut} is incomplete (cut at byte {cut_at}, no end of line: the run "
+         f"stopped while writing it): dropped it, kept the {rows} complete rows")
 
 
 def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
@@ -159,6 +160,7 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
     path = Path(path)
     fname = path.name
     version, header, _, data, cut, rows = _read_data_file(path, DATA_COLUMNS)
+    cut_at = path.stat().st_size if cut else None
     name = fname[len("Robot"):-len(".dat")]
     index = count = None
     if "robot" in header:
@@ -170,8 +172,8 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
                               f"the file name says {name!r}")
         index, count = int(rm.group("index")), int(rm.group("count"))
     if cut and warn_cut:
-        _cut_warning(fname, cut, rows)
-    return RobotFile(path, name, index, count, version, header.get("config"), data, cut)
+        _cut_warning(fname, cut, rows, cut_at)
+    return RobotFile(path, name, index, count, version, header.get("config"), data, cut, cut_at)
 
 
 class Diagnostics:
@@ -205,7 +207,7 @@ def read_diagnostics(path) -> Diagnostics:
     version, header, names, data, cut, rows = _read_data_file(file, DIAGNOSTICS_COLUMNS,
                                                               extra=True)
     if cut:
-        _cut_warning(file.name, cut, rows)
+        _cut_warning(file.name, cut, rows, file.stat().st_size)
     cfg_path = file.parent / "run.cfg"
     if not cfg_path.is_file():
         raise ApfsimError(f"{file.parent}: no run.cfg beside {file.name} (its control.law "
@@ -546,7 +548,7 @@ def read_text_run(outdir) -> Run:
     cut = [r for r in rfs if r.cut is not None]
     notes = []
     if cut:
-        shown = ", ".join(f"Robot{r.name}.dat line {r.cut}" for r in cut[:3])
+        shown = ", ".join(f"Robot{r.name}.dat line {r.cut} (cut at byte {r.cut_at})" for r in cut[:3])
         more = f" and {len(cut) - 3} more" if len(cut) > 3 else ""
         notes.append(f"{len(cut)} of {n} data files end in an incomplete line (the run "
                      f"stopped while writing it), dropped: {shown}{more}")

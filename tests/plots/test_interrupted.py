@@ -84,6 +84,24 @@ def test_only_the_partial_row(run_dir, tmp_path):
         open_run(run)
 
 
+def test_first_robot_cut_mid_row_plots(run_dir, tmp_path):
+    """What SIGKILL leaves: RobotA.dat (the first robot's) ends inside a row. The run
+    plots (exit 0), with one warning naming the file, the line and the byte of the cut,
+    and the figure holds the rows every robot has."""
+    run = copy_run(run_dir, tmp_path / "cut_a")
+    name = robot_names(run)[0]
+    path = run / f"Robot{name}.dat"
+    cut_inside_last_row(path, 11)
+    size = path.stat().st_size
+    out = tmp_path / "a.png"
+    done = run_command("trajectories", run, "-o", out)
+    assert done.returncode == 0, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "warning: " in lines[0], lines
+    assert f"Robot{name}.dat line" in lines[0] and f"(cut at byte {size})" in lines[0], lines[0]
+    assert_image(out)
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_every_command_plots_a_cut_run(command, cut_run, tmp_path):
     run, name = cut_run
