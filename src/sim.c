@@ -271,6 +271,12 @@ int sim_build(sim *s)
     if (agree(s, s->integ != NULL, &diag)) goto fail;
     if (s->restarting && agree(s, integrator_restart(s->integ, s->start_step, &diag) == 0, &diag)) goto fail;
 
+    /* no lost results: an earlier run in the directory is refused, or replaced with
+     * --overwrite, before any rank writes; a restart continues the run that is there */
+    status = s->rank != 0 ? 0
+                          : output_prepare_directory(p, !s->overwrite && !s->restarting,
+                                                     s->overwrite && !s->restarting, &diag);
+    if (agree(s, status == 0, &diag)) goto fail;
     status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
                          s->restarting ? s->resume.rows : -1, &diag);
     s->built = 7;
@@ -298,6 +304,7 @@ int sim_init(sim *s, const cli_options *options)
     s->size = exchange_size();
     s->quiet = options->quiet;
     stop_install();
+    s->overwrite = options->overwrite;
 
     diagnostics diag;
     diagnostics_init(&diag);
@@ -802,7 +809,7 @@ int sim_run(sim *s)
          * after a write failure (the message comes at the end) */
         if (looks % agree_every == 0) {
             int signal_number = stop_requested();
-            bool write_failed = output_failed(&s->out);
+            bool write_failed = output_failed(&s->out) || (s->budget_open && budget_failed(&s->bud));
             exchange_agree_stop(&signal_number, &write_failed);
             if (write_failed) {
                 status = 1;
@@ -858,12 +865,13 @@ int sim_run(sim *s)
     if (failing >= 0) {
         if (s->rank == failing) {
             fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", p->output_dir,
-                    s->out.error);
+                    s->out.failed || !s->budget_open ? s->out.error : budget_error(&s->bud));
             fflush(stderr);
         }
         if (status == 0) { /* the first failure is the run's reason */
             if (s->rank == failing)
-                set_reason(s, "writing the output files in %s failed: %s", p->output_dir, s->out.error);
+                set_reason(s, "writing the output files in %s failed: %s", p->output_dir,
+                           s->out.failed || !s->budget_open ? s->out.error : budget_error(&s->bud));
             reason_from = failing;
         }
         status = 1;

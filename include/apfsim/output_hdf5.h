@@ -35,13 +35,15 @@ void output_hdf5_row(output_hdf5 *out, double t, const double *y);
 /* Collective. Writes the kept rows and flushes the file. Returns 0, or -1 if a write
  * failed (now or before; the message is in output_hdf5_error). */
 int output_hdf5_flush(output_hdf5 *out);
+/* Whether a write failed on some rank (every rank then stops writing; the lowest rank
+ * that failed itself holds the message and returns -1 from output_hdf5_close). */
+bool output_hdf5_failed(const output_hdf5 *out);
 /* Collective. Flushes, closes and (rank 0) writes the XDMF view. Returns 0 or -1 (the
  * message in output_hdf5_error). Safe to call twice. */
 int output_hdf5_close(output_hdf5 *out);
 void output_hdf5_destroy(output_hdf5 *out);
 /* The first failure, or "" (for the caller's one message). */
 const char *output_hdf5_error(const output_hdf5 *out);
-bool output_hdf5_failed(const output_hdf5 *out);
 /* The close writes no /xdmf views and no XDMF file (a clean stop on a signal, which has a
  * second before mpirun's SIGKILL; a 2000-row view takes about that): the restart writes
  * them for every row. */

@@ -29,6 +29,8 @@ typedef struct sim_metrics {
 typedef struct sim {
     int rank, size;
     bool quiet;
+    bool overwrite;  /* --overwrite: an earlier run in the output directory is replaced */
+    bool restarting; /* --restart: the directory holds the run being continued (kept as is) */
     apf_params params;
     potential pot;
     formation form;
@@ -46,7 +48,6 @@ typedef struct sim {
     budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
     bool budget_open;    /* bud is in use (not with output_format "none") */
     int track_at;        /* where the edge metric rose in a tracked force evaluation */
-    bool restarting;        /* --restart: continues from resume */
     checkpoint resume;      /* the checkpoint read (restarting); owned */
     long start_step;        /* the step the time loop begins at (resume.step, or 0) */
     bool checkpointed;      /* this run wrote DIR/checkpoint.bin */
@@ -60,8 +61,8 @@ typedef struct sim {
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
 int sim_init(sim *s, const cli_options *options);
 /* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
- * params and quiet; sim_init's second half, for programs that make their own
- * parameters). Returns 0, or 1 for a problem reported on every rank. */
+ * params, quiet, overwrite and restarting; sim_init's second half, for programs that make
+ * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
 /* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
  * rank (collision, non-finite state, write error). */
