@@ -466,6 +466,10 @@ static int write_all(int fd, const char *text, size_t length)
     return 0;
 }
 
+/* A run that failed or stopped has reported that already: its summary's own failure (the
+ * same full disk, most likely) is then a note, so that the run's message stays the one. */
+static const char *severity(const summary *sm) { return sm->exit_status == 0 ? "error" : "note"; }
+
 int summary_write_json(const summary *sm)
 {
     char path[APF_PATH_MAX + 32], temporary[APF_PATH_MAX + 32];
@@ -474,7 +478,7 @@ int summary_write_json(const summary *sm)
     json j = {0};
     summary_json(&j, sm);
     if (j.failed) {
-        fprintf(stderr, "apfsim: error: %s: out of memory writing the summary\n", path);
+        fprintf(stderr, "apfsim: %s: %s: out of memory writing the summary\n", severity(sm), path);
         free(j.text);
         return -1;
     }
@@ -493,7 +497,7 @@ int summary_write_json(const summary *sm)
     }
     free(j.text);
     if (failed) {
-        fprintf(stderr, "apfsim: error: %s: %s: %s\n", file, failed, strerror(error));
+        fprintf(stderr, "apfsim: %s: %s: %s: %s\n", severity(sm), file, failed, strerror(error));
         fflush(stderr);
         return -1;
     }

@@ -53,12 +53,13 @@ foreach(np 1 3)
   errors_test(errors_ulimit_text_np${np} ${np} PATH "RobotA\\.dat: write failed" REASON "File too large"
               WRAP ${limit16} ARGS ${case2} ${short})
   # hdf5: the first block is refused before HDF5 writes it (no rank waits in a collective)
-  errors_test(errors_ulimit_hdf5_np${np} ${np} PATH "trajectory\\.h5: writing rows 0 to 2000 failed"
+  errors_test(errors_ulimit_hdf5_np${np} ${np} PATH "trajectory\\.h5: writing rows 0 to [0-9]+ failed"
               REASON "File too large" WRAP ${limit16}
               ARGS ${case2} ${short} --set simulation.output_format=\"hdf5\")
 endforeach()
-# three 64 KiB blocks fit, the fourth is cut back: the rows before stay, whole
-errors_test(errors_ulimit_rows_kept_np3 3 PATH "RobotA\\.dat: write failed" REASON "File too large"
+# a 200 KiB limit: diagnostics.dat's second 512-row block (about 220 KB in all) fails first
+# and is cut back; every rank stops at the next agreement, the rows before stay, whole
+errors_test(errors_ulimit_rows_kept_np3 3 PATH "diagnostics\\.dat: write failed" REASON "File too large"
             MIN_ROWS RobotA.dat:1000 RobotB.dat:1000 RobotC.dat:1000 diagnostics.dat:500
             WRAP ${limit200} ARGS ${case2} --set simulation.t_end=2.0 --set simulation.steps=4000)
 
@@ -66,14 +67,14 @@ errors_test(errors_ulimit_rows_kept_np3 3 PATH "RobotA\\.dat: write failed" REAS
 # The shim: a disk that fills (on rank 1 alone, or on all), a directory that vanishes
 # ---------------------------------------------------------------------------------------
 errors_test(errors_enospc_rank1_np3 3 PATH "RobotB\\.dat: write failed" REASON "No space left on device"
-            MIN_ROWS RobotB.dat:500 RobotA.dat:2001 RobotC.dat:2001
+            MIN_ROWS RobotB.dat:500 RobotA.dat:500 RobotC.dat:500 # all stop after B's failure
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_rank1_np3 APFSIM_SHIM_RANK=1
                  APFSIM_SHIM_ENOSPC_AFTER=100000
             ARGS ${case2} ${short})
 errors_test(errors_enospc_text_np1 1 PATH "RobotA\\.dat: write failed" REASON "No space left on device"
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_text_np1 APFSIM_SHIM_ENOSPC_AFTER=100000
             ARGS ${case2} ${short})
-errors_test(errors_enospc_hdf5_np3 3 PATH "trajectory\\.h5: writing rows 0 to 2000 failed"
+errors_test(errors_enospc_hdf5_np3 3 PATH "trajectory\\.h5: writing rows 0 to [0-9]+ failed"
             REASON "No space left on device"
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_hdf5_np3 APFSIM_SHIM_ENOSPC_AFTER=100000
             ARGS ${case2} ${short} --set simulation.output_format=\"hdf5\")
@@ -82,9 +83,11 @@ errors_test(errors_enospc_hdf5_np3 3 PATH "trajectory\\.h5: writing rows 0 to 20
 errors_test(errors_vanish_np1 1 PATH "RobotA\\.dat: cannot open for writing" REASON "No such file or directory"
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_np1 APFSIM_SHIM_VANISH_AFTER=4
             ARGS ${case2} ${short})
-# rank 2 alone: its RobotC.dat header is written, the directory is gone for its rows
+# rank 2 alone: its RobotC.dat header is written, the directory is gone for its rows; the
+# others keep their rows up to the step where every rank stopped (its first flush, after
+# a second of wall time or more: 500 to 800 rows measured)
 errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writing" REASON "No such file or directory"
-            MIN_ROWS RobotA.dat:2001 RobotB.dat:2001
+            MIN_ROWS RobotA.dat:100 RobotB.dat:100
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_rank2_np3 APFSIM_SHIM_RANK=2
                  APFSIM_SHIM_VANISH_AFTER=1
             ARGS ${case2} ${short})

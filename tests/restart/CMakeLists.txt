@@ -4,7 +4,7 @@
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
 set(launch --apfsim $<TARGET_FILE:apfsim> --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh
            --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")
-set(long --set simulation.steps=80000 --set simulation.output_every=10)
+set(long --set simulation.steps=240000 --set simulation.output_every=20)
 
 function(restart_test name expect)
   apfsim_checked_test(${name} EXPECT ${expect} TIMEOUT 600
@@ -16,20 +16,21 @@ restart_test(restart_sigint_rank_stage_text "restart_check signal: ok: SIGINT to
              signal --ranks 3 --restart-ranks 2 --signal INT --to rank ${long})
 if(NOT APFSIM_SANITIZE) # under the sanitizers (3-5x slower) the other four cover the code paths
 restart_test(restart_sigterm_rank_step_text "restart_check signal: ok: SIGTERM to rank on 2 ranks"
-             signal --ranks 2 --restart-ranks 3 --signal TERM --to rank ${long} --set simulation.coupling=step)
+             signal --ranks 2 --restart-ranks 3 --signal TERM --to rank --set simulation.coupling=step
+             --set simulation.steps=1000000 --set simulation.output_every=50) # one exchange a step: fast
 restart_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpirun on 3 ranks"
              signal --ranks 3 --restart-ranks 3 --signal INT --to mpirun ${long})
 endif()
 restart_test(restart_sigint_mpirun_hdf5 "restart_check signal: ok: SIGINT to mpirun on 2 ranks"
-             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --set simulation.steps=160000
-             --set simulation.output_every=80 --set simulation.output_format=hdf5)
+             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --set simulation.steps=600000
+             --set simulation.output_every=300 --set simulation.output_format=hdf5)
 if(NOT APFSIM_SANITIZE)
 restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTERM to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --set simulation.integrator=arkode
-             --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5 --set simulation.steps=40000
-             --set simulation.output_every=10)
+             --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5 --set simulation.steps=100000
+             --set simulation.output_every=20)
 endif()
 restart_test(restart_sigkill_rank "restart_check kill: ok: SIGKILL of one rank of 3"
-             kill --ranks 3 --restart-ranks 2 ${long} --set simulation.checkpoint_every=2000)
+             kill --ranks 3 --restart-ranks 2 ${long} --set simulation.checkpoint_every=6000)
 restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)

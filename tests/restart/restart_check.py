@@ -194,12 +194,15 @@ def interrupted_run(args, full, part, how):
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                start_new_session=True)
     full_size = os.path.getsize(os.path.join(full, "diagnostics.dat" if hdf5 else "RobotA.dat"))
-    if not wait_for_rows(part, hdf5, full_size // 10, process):
+    if not wait_for_rows(part, hdf5, full_size // 20, process):
         output = process.communicate()[0]
         fail(f"the run ended (or wrote nothing) before it could be interrupted:\n{output}")
         return None
-    time.sleep(0.3)
     ranks = apfsim_pids(process.pid)
+    if not ranks:
+        process.communicate()
+        fail("the run ended before it could be interrupted (make it longer)")
+        return None
     sent = time.monotonic()
     if how == "kill":
         os.kill(ranks[len(ranks) // 2], signal.SIGKILL)
