@@ -43,6 +43,7 @@ enum {
 struct output_hdf5 {
     char path[APF_PATH_MAX + 32];      /* DIR/trajectory.h5 */
     char xdmf_path[APF_PATH_MAX + 32]; /* DIR/trajectory.xdmf */
+    char old_path[APF_PATH_MAX + 32];  /* DIR/trajectory.h5.old: a restart's earlier file */
     int n_global, count;
     bool is_root;
     hid_t file, time_set, state_set, transfer;
@@ -106,11 +107,30 @@ static void fail(output_hdf5 *out, const char *path, const char *what, int error
 /* Metadata, written by rank 0 on a serial handle                                        */
 /* ------------------------------------------------------------------------------------ */
 
+/* Object creation without modification times, so that the same run writes the same bytes
+ * (HDF5 stamps each object header with the time by default). */
+static hid_t untimed(hid_t class_id)
+{
+    hid_t list = H5Pcreate(class_id);
+    H5Pset_obj_track_times(list, 0);
+    return list;
+}
+
+static hid_t create_group(hid_t where, const char *name)
+{
+    hid_t create = untimed(H5P_GROUP_CREATE);
+    hid_t group = H5Gcreate2(where, name, H5P_DEFAULT, create, H5P_DEFAULT);
+    H5Pclose(create);
+    return group;
+}
+
 static int write_dataset(hid_t where, const char *name, hid_t type, int rank, const hsize_t *dims,
                          const void *data)
 {
     hid_t space = H5Screate_simple(rank, dims, NULL);
-    hid_t set = H5Dcreate2(where, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t create = untimed(H5P_DATASET_CREATE);
+    hid_t set = H5Dcreate2(where, name, type, space, H5P_DEFAULT, create, H5P_DEFAULT);
+    H5Pclose(create);
     herr_t status = set < 0 ? -1 : H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
     if (set >= 0) H5Dclose(set);
     H5Sclose(space);
@@ -161,7 +181,7 @@ static int write_robots(hid_t file, const apf_params *p)
     char *names = calloc((size_t)p->n_robots, width);
     double *mass = malloc((size_t)p->n_robots * sizeof *mass);
     int status = -1;
-    hid_t group = H5Gcreate2(file, "robots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t group = create_group(file, "robots");
     if (names && mass && group >= 0) {
         for (int i = 0; i < p->n_robots; ++i) {
             memcpy(names + (size_t)i * width, p->robots[i].name, strlen(p->robots[i].name));
@@ -184,7 +204,7 @@ static int write_robots(hid_t file, const apf_params *p)
 static int write_formation(hid_t file, const output_hdf5_formation *form)
 {
     int64_t *edges = malloc((size_t)(form->n_edges > 0 ? form->n_edges : 1) * 2 * sizeof *edges);
-    hid_t group = H5Gcreate2(file, "formation", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t group = create_group(file, "formation");
     int status = -1;
     if (edges && group >= 0) {
         for (int e = 0; e < form->n_edges; ++e) {
@@ -202,7 +222,7 @@ static int write_formation(hid_t file, const output_hdf5_formation *form)
 
 static int write_potential(hid_t file, const apf_params *p)
 {
-    hid_t group = H5Gcreate2(file, "potential", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t group = create_group(file, "potential");
     if (group < 0) return -1;
     int m = p->n_obstacles;
     double *discs = malloc((size_t)(m > 0 ? m : 1) * 3 * sizeof *discs);
@@ -240,7 +260,7 @@ static int create_series(hid_t file, int n_global)
 
     hsize_t time_dims = 0, time_max = H5S_UNLIMITED, time_chunk = TIME_CHUNK;
     hid_t space = H5Screate_simple(1, &time_dims, &time_max);
-    hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+    hid_t create = untimed(H5P_DATASET_CREATE);
     H5Pset_chunk(create, 1, &time_chunk);
     H5Pset_alloc_time(create, H5D_ALLOC_TIME_EARLY);
     hid_t set = H5Dcreate2(file, "time", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
@@ -252,7 +272,7 @@ static int create_series(hid_t file, int n_global)
     hsize_t dims[3] = {0, robots, 4}, max[3] = {H5S_UNLIMITED, robots, 4};
     hsize_t chunk[3] = {chunk_rows, chunk_robots, 4};
     space = H5Screate_simple(3, dims, max);
-    create = H5Pcreate(H5P_DATASET_CREATE);
+    create = untimed(H5P_DATASET_CREATE);
     H5Pset_chunk(create, 3, chunk);
     /* parallel writes need their chunks allocated by the (collective) extension */
     H5Pset_alloc_time(create, H5D_ALLOC_TIME_EARLY);
@@ -334,11 +354,12 @@ static int plan_runs(output_hdf5 *out, const int *global_of)
     return 0;
 }
 
-/* A restart: the file of the run being continued, its XDMF view (rewritten at close)
- * removed; rank 0, on a serial handle. */
+/* A restart, rank 0: the file of the run being continued must hold the checkpoint's rows;
+ * it is moved aside (DIR/trajectory.h5.old) for replay_rows, and the new file is created
+ * as a fresh run's. */
 static int prepare_resume(const output_hdf5 *out, hsize_t rows, diagnostics *diag)
 {
-    hid_t file = H5Fopen(out->path, H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t file = H5Fopen(out->path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file < 0) {
         diagnostics_add(diag, "%s: cannot open it to continue%s%s", out->path, errno ? ": " : "",
                         errno ? strerror(errno) : "");
@@ -358,12 +379,69 @@ static int prepare_resume(const output_hdf5 *out, hsize_t rows, diagnostics *dia
     }
     if (space >= 0) H5Sclose(space);
     if (set >= 0) H5Dclose(set);
-    if (status == 0 && H5Lexists(file, "xdmf", H5P_DEFAULT) > 0 && H5Ldelete(file, "xdmf", H5P_DEFAULT) < 0) {
-        diagnostics_add(diag, "%s: cannot remove the old /xdmf views", out->path);
+    if (H5Fclose(file) < 0) status = -1;
+    if (status == 0 && rename(out->path, out->old_path) != 0) {
+        diagnostics_add(diag, "%s: cannot move it aside to %s: %s", out->path, out->old_path, strerror(errno));
         status = -1;
     }
-    if (H5Fclose(file) < 0) status = -1;
     return status;
+}
+
+/* A restart, collective: the old file's first rows written again through the new file's
+ * own path, in the blocks of the run that was never stopped (a block at every `capacity`
+ * rows and at every periodic checkpoint), so that the file comes out byte for byte the
+ * same; each rank reads its own robots' columns. */
+static int replay_rows(output_hdf5 *out, const apf_params *p, hsize_t rows, diagnostics *diag)
+{
+    hid_t old = H5Fopen(out->old_path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t time_set = old >= 0 ? H5Dopen2(old, "time", H5P_DEFAULT) : H5I_INVALID_HID;
+    hid_t state_set = old >= 0 ? H5Dopen2(old, "state", H5P_DEFAULT) : H5I_INVALID_HID;
+    bool ok = time_set >= 0 && state_set >= 0;
+    long every = p->checkpoint_every, next_checkpoint = every;
+    for (hsize_t k = 0; k < rows && exchange_all_ok(ok);) {
+        /* the rows up to the next block's end: full, or the periodic checkpoint's step */
+        hsize_t m = (hsize_t)(out->capacity - out->kept);
+        while (every > 0 && next_checkpoint < p->steps &&
+               (hsize_t)(next_checkpoint / p->output_every + 1) <= k)
+            next_checkpoint += every;
+        if (every > 0 && next_checkpoint < p->steps) {
+            hsize_t boundary = (hsize_t)(next_checkpoint / p->output_every + 1);
+            if (boundary - k < m) m = boundary - k;
+        }
+        if (rows - k < m) m = rows - k;
+        hid_t file_space = H5Dget_space(time_set);
+        hid_t memory = H5Screate_simple(1, &m, NULL);
+        H5Sselect_hyperslab(file_space, H5S_SELECT_SET, &k, NULL, &m, NULL);
+        ok = H5Dread(time_set, H5T_NATIVE_DOUBLE, memory, file_space, H5P_DEFAULT, out->times + out->kept) >= 0;
+        H5Sclose(memory);
+        H5Sclose(file_space);
+        file_space = H5Dget_space(state_set);
+        hsize_t memory_dims[3] = {m, (hsize_t)(out->count > 0 ? out->count : 1), 4};
+        memory = H5Screate_simple(3, memory_dims, NULL);
+        H5Sselect_none(file_space);
+        for (int r = 0; r < out->n_runs; ++r) {
+            hsize_t start[3] = {k, out->runs[r][0], 0}, block[3] = {m, out->runs[r][1], 4};
+            H5Sselect_hyperslab(file_space, H5S_SELECT_OR, start, NULL, block, NULL);
+        }
+        if (out->count == 0) H5Sselect_none(memory);
+        double *to = out->rows + (size_t)out->kept * (size_t)out->count * 4;
+        if (ok && out->count > 0)
+            ok = H5Dread(state_set, H5T_NATIVE_DOUBLE, memory, file_space, H5P_DEFAULT, to) >= 0;
+        H5Sclose(memory);
+        H5Sclose(file_space);
+        out->kept += (int)m; /* a failed read ends the loop on every rank at its next test */
+        k += m;
+        bool at_checkpoint = every > 0 && next_checkpoint < p->steps &&
+                             k == (hsize_t)(next_checkpoint / p->output_every + 1);
+        if (out->kept == out->capacity || at_checkpoint) output_hdf5_flush(out); /* collective */
+    }
+    if (state_set >= 0) H5Dclose(state_set);
+    if (time_set >= 0) H5Dclose(time_set);
+    if (old >= 0) H5Fclose(old);
+    ok = exchange_all_ok(ok) && !out->failed && !out->stopped;
+    if (!ok) diagnostics_add(diag, "%s: cannot read the rows of the run being continued", out->old_path);
+    else if (out->is_root) remove(out->old_path);
+    return ok ? 0 : -1;
 }
 
 output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_formation *formation,
@@ -379,6 +457,7 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     out->file = out->time_set = out->state_set = out->transfer = H5I_INVALID_HID;
     snprintf(out->path, sizeof out->path, "%s/trajectory.h5", params->output_dir);
     snprintf(out->xdmf_path, sizeof out->xdmf_path, "%s/trajectory.xdmf", params->output_dir);
+    snprintf(out->old_path, sizeof out->old_path, "%s/trajectory.h5.old", params->output_dir);
     out->n_global = params->n_robots;
     out->count = count;
     out->is_root = exchange_rank() == 0;
@@ -397,9 +476,10 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     if (out->is_root && ok) {
         errno = 0;
         H5Eclear2(H5E_DEFAULT);
-        created = resume_rows >= 0 ? prepare_resume(out, (hsize_t)resume_rows, diag)
-                                   : create_file(out, params, formation);
-        if (created != 0 && resume_rows < 0) {
+        created = resume_rows >= 0 ? prepare_resume(out, (hsize_t)resume_rows, diag) : 0;
+        bool moved = created == 0;
+        if (created == 0) created = create_file(out, params, formation);
+        if (created != 0 && moved) {
             int error = errno;
             fail(out, out->path, "cannot create the HDF5 file", error);
             diagnostics_add(diag, "%s", out->error);
@@ -422,13 +502,12 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     H5Pset_dxpl_mpio(out->transfer, H5FD_MPIO_COLLECTIVE);
     ok = out->file >= 0 && out->time_set >= 0 && out->state_set >= 0;
     if (!ok) diagnostics_add(diag, "%s: cannot open the HDF5 file for parallel writing", out->path);
-    if (ok && resume_rows >= 0) { /* collective: cut back to the checkpoint's rows */
-        hsize_t time_extent = (hsize_t)resume_rows, state_extent[3] = {time_extent, (hsize_t)out->n_global, 4};
-        ok = H5Dset_extent(out->state_set, state_extent) >= 0 && H5Dset_extent(out->time_set, &time_extent) >= 0;
-        if (!ok) diagnostics_add(diag, "%s: cannot cut it back to the checkpoint's %ld rows", out->path, resume_rows);
-        out->rows_on_disk = time_extent;
-    }
     if (!exchange_all_ok(ok)) {
+        output_hdf5_close(out);
+        output_hdf5_destroy(out);
+        return NULL;
+    }
+    if (resume_rows >= 0 && replay_rows(out, params, (hsize_t)resume_rows, diag) != 0) {
         output_hdf5_close(out);
         output_hdf5_destroy(out);
         return NULL;
@@ -585,7 +664,7 @@ static int create_view(hid_t group, const char *name, hsize_t k, hsize_t n, int 
     H5Sselect_hyperslab(source, H5S_SELECT_SET, start, stride, count, NULL);
     hsize_t vstart[2] = {0, 0}, vcount[2] = {n, 2};
     H5Sselect_hyperslab(space, H5S_SELECT_SET, vstart, NULL, vcount, NULL);
-    hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+    hid_t create = untimed(H5P_DATASET_CREATE);
     double zero = 0;
     H5Pset_fill_value(create, H5T_NATIVE_DOUBLE, &zero);
     int status = H5Pset_virtual(create, space, ".", "/state", source) < 0 ? -1 : 0;
@@ -640,9 +719,9 @@ static int write_xdmf(output_hdf5 *out)
     double *times = malloc((size_t)(rows > 0 ? rows : 1) * sizeof *times);
     int64_t *vertices = malloc((size_t)n * sizeof *vertices);
     int status = times && vertices ? 0 : -1;
-    hid_t group = H5Gcreate2(file, "xdmf", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    hid_t position = H5Gcreate2(group, "position", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    hid_t velocity = H5Gcreate2(group, "velocity", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t group = create_group(file, "xdmf");
+    hid_t position = create_group(group, "position");
+    hid_t velocity = create_group(group, "velocity");
     if (group < 0 || position < 0 || velocity < 0) status = -1;
     if (status == 0) {
         for (hsize_t i = 0; i < n; ++i)

@@ -1,6 +1,7 @@
 # Clean stops, checkpoints and restarts (issue 9), each scenario of restart_check.py run
 # from outside: signals to a rank and to mpirun, SIGKILL of a rank, restarts on another
-# rank count compared byte for byte with the uninterrupted run, bad checkpoints refused.
+# rank count compared byte for byte with the uninterrupted run (text, diagnostics.dat,
+# trajectory.h5 and its XDMF, run.cfg), bad checkpoints refused.
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
 set(launch --apfsim $<TARGET_FILE:apfsim> --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh
            --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")
@@ -32,5 +33,14 @@ restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTER
 endif()
 restart_test(restart_sigkill_rank "restart_check kill: ok: SIGKILL of one rank of 3"
              kill --ranks 3 --restart-ranks 2 ${long} --set simulation.checkpoint_every=6000)
+restart_test(restart_sigkill_rank_hdf5 "restart_check kill: ok: SIGKILL of one rank of 3"
+             kill --ranks 3 --restart-ranks 2 --set simulation.steps=600000 --set simulation.output_every=300
+             --set simulation.output_format=hdf5 --set simulation.checkpoint_every=30000)
+if(NOT APFSIM_SANITIZE)
+restart_test(restart_sigterm_rank_hdf5_checkpoints "restart_check signal: ok: SIGTERM to rank on 3 ranks"
+             signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --set simulation.steps=600000
+             --set simulation.output_every=100 --set simulation.output_format=hdf5
+             --set simulation.checkpoint_every=20000)
+endif()
 restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)

@@ -97,30 +97,32 @@ def compare_numbers(a, b, relative):
 
 
 def compare_runs(full, part, same_ranks):
+    """every data file byte for byte (diagnostics.dat on another rank count to 1e-9)"""
     names = data_files(full)
     if not names:
         fail(f"{full}: no data files")
+    for extra in ("run.cfg", "robots.dat", "edges.dat", "trajectory.xdmf"):
+        if os.path.exists(os.path.join(full, extra)):
+            names.append(extra)
     for name in names:
         a, b = os.path.join(full, name), os.path.join(part, name)
         if not os.path.exists(b):
             fail(f"{b}: missing after the restart")
             continue
-        if name == "trajectory.h5":
-            ta, tb = hdf5_tree(a), hdf5_tree(b)
-            for key in sorted(set(ta) | set(tb)):
-                if key.endswith("@config") or key.startswith("xdmf"):
-                    continue  # run.cfg's text names the output directory; views are rebuilt
-                if ta.get(key) != tb.get(key):
-                    fail(f"trajectory.h5: {key} differs between the uninterrupted and the restarted run")
-            xa, xb = os.path.join(full, "trajectory.xdmf"), os.path.join(part, "trajectory.xdmf")
-            if not filecmp.cmp(xa, xb, shallow=False):
-                fail("trajectory.xdmf differs between the uninterrupted and the restarted run")
-        elif name == "diagnostics.dat" and not same_ranks:
+        if name == "diagnostics.dat" and not same_ranks:
             problem = compare_numbers(a, b, 1e-9)
             if problem:
                 fail(f"diagnostics.dat (another rank count) differs beyond 1e-9: {problem}")
         elif not filecmp.cmp(a, b, shallow=False):
-            fail(f"{name} differs between the uninterrupted and the restarted run")
+            if name == "trajectory.h5":
+                ta, tb = hdf5_tree(a), hdf5_tree(b)
+                differing = [key for key in sorted(set(ta) | set(tb)) if ta.get(key) != tb.get(key)]
+                fail(f"trajectory.h5 differs in bytes from the uninterrupted run's (objects differing: "
+                     f"{differing[:5] or 'none'})")
+            else:
+                fail(f"{name} differs between the uninterrupted and the restarted run")
+    if os.path.exists(os.path.join(part, "trajectory.h5.old")):
+        fail("trajectory.h5.old left after the restart")
     return names
 
 
@@ -181,9 +183,20 @@ def base_command(args, directory):
     return command
 
 
-def run(command, timeout=600):
+def run(command, timeout=600, env=None):
     return subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                          timeout=timeout)
+                          timeout=timeout, env=env)
+
+
+def uninterrupted(args, full, part):
+    """the run never stopped, made in part (its output directory is in run.cfg and the HDF5
+    file) and moved to full"""
+    done = run(mpirun(args, args.ranks, base_command(args, part)))
+    if done.returncode != 0:
+        fail(f"the uninterrupted run failed ({done.returncode}):\n{done.stdout}")
+        return False
+    os.rename(part, full)
+    return True
 
 
 def interrupted_run(args, full, part, how):
@@ -227,9 +240,7 @@ def scenario_signal(args):
     full, part = os.path.join(args.out, "full"), os.path.join(args.out, "part")
     for d in (full, part):
         shutil.rmtree(d, ignore_errors=True)
-    done = run(mpirun(args, args.ranks, base_command(args, full)))
-    if done.returncode != 0:
-        fail(f"the uninterrupted run failed ({done.returncode}):\n{done.stdout}")
+    if not uninterrupted(args, full, part):
         return
     result = interrupted_run(args, full, part, "signal")
     if result is None:
@@ -295,9 +306,7 @@ def scenario_kill(args):
     full, part = os.path.join(args.out, "full"), os.path.join(args.out, "part")
     for d in (full, part):
         shutil.rmtree(d, ignore_errors=True)
-    done = run(mpirun(args, args.ranks, base_command(args, full)))
-    if done.returncode != 0:
-        fail(f"the uninterrupted run failed ({done.returncode}):\n{done.stdout}")
+    if not uninterrupted(args, full, part):
         return
     result = interrupted_run(args, full, part, "kill")
     if result is None:
@@ -366,7 +375,10 @@ def scenario_refuse(args):
     for label, path, extra, pattern in cases:
         records = os.path.join(args.out, "records_" + label.replace(" ", "_"))
         shutil.rmtree(records, ignore_errors=True)
-        result = run(mpirun(args, args.ranks, command + extra + ["--restart", path], records))
+        # every rank must record its own status: mpirun must not kill the others when the
+        # first exits 1
+        result = run(mpirun(args, args.ranks, command + extra + ["--restart", path], records),
+                     env=dict(os.environ, OMPI_MCA_orte_abort_on_non_zero_status="0"))
         statuses = rank_statuses(records)
         if len(statuses) != args.ranks or any(v != 1 for v in statuses.values()):
             fail(f"{label}: rank statuses {statuses}, expected 1 on each of {args.ranks} ranks")
