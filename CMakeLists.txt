@@ -84,6 +84,7 @@ add_library(apfsim_core STATIC
   src/rigidity.c
   src/settings.c
   src/sim.c
+  src/sim_stop.c
   src/stability.c
   src/stop.c
   src/summary.c
