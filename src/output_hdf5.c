@@ -58,6 +58,8 @@ struct output_hdf5 {
     bool stopped; /* some rank failed a collective write: nothing more is written, by any rank */
     bool closed;
     bool skip_views; /* a clean stop: no time for the views (the restart writes them) */
+    int (*interrupted)(void); /* a signal came: the views stop (NULL: never asked) */
+    bool views_interrupted;
     char error[APF_PATH_MAX + 512];
 };
 
@@ -734,6 +736,12 @@ static int write_xdmf(output_hdf5 *out)
         if (set >= 0) H5Dclose(set);
         char name[32];
         for (hsize_t k = 0; k < rows && status == 0; ++k) {
+            /* a signal now (mpirun SIGKILLs a second later) must not find the file open
+             * in the middle of its metadata: the views stop, the file closes whole */
+            if (k % 64 == 0 && out->interrupted && out->interrupted()) {
+                out->views_interrupted = true;
+                break;
+            }
             snprintf(name, sizeof name, "%llu", (unsigned long long)k);
             status |= create_view(position, name, k, n, 0) | create_view(velocity, name, k, n, 1);
         }
@@ -742,7 +750,7 @@ static int write_xdmf(output_hdf5 *out)
     if (position >= 0) H5Gclose(position);
     if (group >= 0) H5Gclose(group);
     if (H5Fclose(file) < 0) status = -1;
-    if (status == 0) status = write_xdmf_file(out, times);
+    if (status == 0 && !out->views_interrupted) status = write_xdmf_file(out, times);
     free(times);
     free(vertices);
     return status;
@@ -769,6 +777,11 @@ int output_hdf5_close(output_hdf5 *out)
             fail(out, out->xdmf_path, "writing the XDMF view failed", errno);
             remove(out->xdmf_path); /* a cut XDMF file is no view */
         }
+        if (out->views_interrupted)
+            fprintf(stderr,
+                    "apfsim: note: a signal came while the XDMF view was written: %s is complete and closed, "
+                    "%s was not written\n",
+                    out->path, out->xdmf_path);
     }
     return out->failed ? -1 : 0;
 }
@@ -785,4 +798,6 @@ void output_hdf5_destroy(output_hdf5 *out)
 
 const char *output_hdf5_error(const output_hdf5 *out) { return out->error; }
 void output_hdf5_skip_views(output_hdf5 *out) { out->skip_views = true; }
+void output_hdf5_on_interrupt(output_hdf5 *out, int (*interrupted)(void)) { out->interrupted = interrupted; }
+bool output_hdf5_views_interrupted(const output_hdf5 *out) { return out->views_interrupted; }
 long output_hdf5_rows(const output_hdf5 *out) { return (long)(out->rows_on_disk + (hsize_t)out->kept); }

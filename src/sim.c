@@ -280,6 +280,7 @@ int sim_build(sim *s)
     if (agree(s, status == 0, &diag)) goto fail;
     status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
                          s->restarting ? s->resume.rows : -1, &diag);
+    if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
     /* a restart continues a directory that holds these already */
     if (status == 0 && s->rank == 0 && !s->restarting) status = output_write_config(p, &diag);

@@ -48,6 +48,11 @@ const char *output_hdf5_error(const output_hdf5 *out);
  * second before mpirun's SIGKILL; a 2000-row view takes about that): the restart writes
  * them for every row. */
 void output_hdf5_skip_views(output_hdf5 *out);
+/* The close's view writing asks interrupted() every 64 rows and stops when it is non-zero
+ * (a signal after the time loop's last agreement): trajectory.h5 is then closed whole,
+ * with a partial /xdmf group and no XDMF file (output_hdf5_views_interrupted). */
+void output_hdf5_on_interrupt(output_hdf5 *out, int (*interrupted)(void));
+bool output_hdf5_views_interrupted(const output_hdf5 *out);
 long output_hdf5_rows(const output_hdf5 *out);
 
 #endif
