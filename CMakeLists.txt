@@ -70,6 +70,7 @@ add_library(apfsim_core STATIC
   src/dynamics.c
   src/energy.c
   src/exchange.c
+  src/file_write.c
   src/formation.c
   src/graph.c
   src/integrator.c

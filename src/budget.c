@@ -4,6 +4,7 @@
 #include "apfsim/budget.h"
 
 #include "apfsim/exchange.h"
+#include "apfsim/file_write.h"
 #include "apfsim/output.h"
 
 #include <errno.h>
@@ -18,21 +19,6 @@
 #endif
 
 enum { BUDGET_ROW_MAX = 11 * 25 + 1 }; /* eleven %.17g numbers (24 characters at most) */
-
-/* Writes all of text to fd; 0 or -1 (errno set). */
-static int write_all(int fd, const char *text, size_t length)
-{
-    while (length > 0) {
-        ssize_t done = write(fd, text, length);
-        if (done < 0) {
-            if (errno == EINTR) continue;
-            return -1;
-        }
-        text += done;
-        length -= (size_t)done;
-    }
-    return 0;
-}
 
 /* The first write failure: kept for the run's one message; nothing more is written. */
 static void budget_fail(budget *b, const char *what)
@@ -150,7 +136,7 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
             ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
             : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
     if (length < 0 || (size_t)length >= (size_t)BUDGET_BLOCK * BUDGET_ROW_MAX ||
-        write_all(b->fd, b->text, (size_t)length) != 0) {
+        file_write_all(b->fd, b->text, (size_t)length) != 0) {
         /* no file without its header: an empty diagnostics.dat is no run's result */
         diagnostics_add(diag, "%s: write failed: %s", b->path, strerror(errno));
         close(b->fd);
@@ -242,7 +228,7 @@ void budget_flush(budget *b)
      * back to the rows before it */
     if (b->fd >= 0 && !b->failed && used > 0) {
         off_t before = lseek(b->fd, 0, SEEK_END);
-        if (write_all(b->fd, b->text, used) != 0) {
+        if (file_write_all(b->fd, b->text, used) != 0) {
             int error = errno;
             if (before >= 0) (void)!ftruncate(b->fd, before);
             errno = error;

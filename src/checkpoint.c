@@ -13,6 +13,7 @@
 #include "apfsim/checkpoint.h"
 
 #include "apfsim/config.h"
+#include "apfsim/file_write.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -111,25 +112,10 @@ static void put_long(buffer *b, long value)
     put(b, &v, sizeof v);
 }
 
-static int write_all(int fd, const unsigned char *data, size_t length)
-{
-    while (length > 0) {
-        ssize_t done = write(fd, data, length);
-        if (done < 0) {
-            if (errno == EINTR) continue;
-            return -1;
-        }
-        data += done;
-        length -= (size_t)done;
-    }
-    return 0;
-}
-
 int checkpoint_write(const apf_params *params, const checkpoint *ck, diagnostics *diag)
 {
-    char path[APF_PATH_MAX + 32], temporary[APF_PATH_MAX + 48];
+    char path[APF_PATH_MAX + 32];
     checkpoint_path(params, path, sizeof path);
-    snprintf(temporary, sizeof temporary, "%s.tmp", path);
     size_t text_length = 0;
     char *text = canonical_configuration(params, &text_length);
     buffer b = {0};
@@ -172,26 +158,13 @@ int checkpoint_write(const apf_params *params, const checkpoint *ck, diagnostics
     }
     put(&b, &crc, sizeof crc);
 
-    int fd = open(temporary, O_WRONLY | O_CREAT | O_TRUNC, 0666);
-    const char *what = "cannot open for writing";
-    int status = fd < 0 ? -1 : 0;
-    if (status == 0 && (b.failed || write_all(fd, b.data, b.used) != 0)) status = -1, what = "write failed";
-    if (status == 0 && fsync(fd) != 0) status = -1, what = "fsync failed";
-    int saved = errno;
-    if (fd >= 0 && close(fd) != 0 && status == 0) status = -1, what = "write failed", saved = errno;
-    if (status == 0 && rename(temporary, path) != 0) status = -1, what = "rename failed", saved = errno;
+    char error[2 * APF_PATH_MAX + 128];
+    int status = b.failed ? -1 : file_replace(path, b.data, b.used, error, sizeof error);
+    if (b.failed) snprintf(error, sizeof error, "%s: out of memory writing the checkpoint", path);
     free(b.data);
     if (status != 0) {
-        diagnostics_add(diag, "%s: %s: %s", fd < 0 || strcmp(what, "rename failed") != 0 ? temporary : path, what,
-                        strerror(saved));
-        unlink(temporary); /* no partial checkpoint pretends to be one */
+        diagnostics_add(diag, "%s", error);
         return -1;
-    }
-    /* the rename itself is durable once the directory is */
-    int dir = open(params->output_dir, O_RDONLY);
-    if (dir >= 0) {
-        fsync(dir);
-        close(dir);
     }
     return 0;
 }

@@ -3,6 +3,7 @@
  * (robots.dat, edges.dat). Generator groups are written as groups, so that a rerun of
  * run.cfg regenerates the same robots and edges and --check stays short at any N. */
 #include "apfsim/config.h"
+#include "apfsim/file_write.h"
 
 #include "config_internal.h"
 
@@ -334,20 +335,9 @@ static int write_table(const char *path, const apf_params *params, bool edges, d
             fprintf(file, "%s %s %s\n", ri->name, rj->name, a);
         }
     }
-    errno = 0;
-    int status = fflush(file) == 0 && !ferror(file) ? 0 : -1;
-    int error = errno;
-    if (fclose(file) != 0 && status == 0) {
-        status = -1;
-        error = errno;
-    }
-    if (status != 0)
-        diagnostics_add(diag, "%s: write failed: %s", path, error ? strerror(error) : "an I/O error");
-    else if (rename(temporary, path) != 0) {
-        diagnostics_add(diag, "%s: cannot rename to %s: %s", temporary, path, strerror(errno));
-        status = -1;
-    }
-    if (status != 0) remove(temporary);
+    char error[2 * APF_PATH_MAX + 128];
+    int status = file_commit(file, temporary, path, error, sizeof error);
+    if (status != 0) diagnostics_add(diag, "%s", error);
     free(temporary);
     return status;
 }

@@ -4,6 +4,7 @@
 
 #include "apfsim/config.h"
 #include "apfsim/dynamics.h"
+#include "apfsim/file_write.h"
 #include "apfsim/timers.h"
 
 #include <dirent.h>
@@ -49,21 +50,6 @@ static void robot_path(const output *out, int l, char *path, size_t size)
     snprintf(path, size, "%s/Robot%s.dat", out->params->output_dir, out->params->robots[out->robots[l]].name);
 }
 
-/* Writes all of text to the file descriptor; 0 or -1 (errno set). */
-static int write_all(int fd, const char *text, size_t length)
-{
-    while (length > 0) {
-        ssize_t done = write(fd, text, length);
-        if (done < 0) {
-            if (errno == EINTR) continue;
-            return -1;
-        }
-        text += done;
-        length -= (size_t)done;
-    }
-    return 0;
-}
-
 static void fail(output *out, const char *path, const char *what)
 {
     if (!out->failed)
@@ -80,7 +66,7 @@ static void write_new_file(output *out, const char *path, const char *text, size
         fail(out, path, "cannot open for writing");
         return;
     }
-    bool ok = write_all(fd, text, length) == 0;
+    bool ok = file_write_all(fd, text, length) == 0;
     if (!ok) fail(out, path, "write failed");
     if (close(fd) != 0 && ok) {
         ok = false;
@@ -265,7 +251,7 @@ int output_open(output *out, const apf_params *params, const formation *form, co
 static void append_rows(output *out, int fd, const char *path, const char *text, size_t length)
 {
     off_t before = lseek(fd, 0, SEEK_END);
-    if (write_all(fd, text, length) == 0) return;
+    if (file_write_all(fd, text, length) == 0) return;
     int error = errno;
     if (before >= 0) (void)!ftruncate(fd, before);
     errno = error;
@@ -361,21 +347,9 @@ int output_write_config(const apf_params *params, diagnostics *diag)
         return -1;
     }
     config_write_resolved(file, params);
-    errno = 0;
-    bool ok = fflush(file) == 0 && !ferror(file);
-    int error = errno;
-    if (fclose(file) != 0 && ok) {
-        ok = false;
-        error = errno;
-    }
-    if (ok && rename(temporary, path) != 0) {
-        diagnostics_add(diag, "%s: cannot rename to %s: %s", temporary, path, strerror(errno));
-        unlink(temporary);
-        return -1;
-    }
-    if (!ok) {
-        diagnostics_add(diag, "%s: write failed: %s", path, error ? strerror(error) : "an I/O error");
-        unlink(temporary);
+    char error[2 * APF_PATH_MAX + 128];
+    if (file_commit(file, temporary, path, error, sizeof error) != 0) {
+        diagnostics_add(diag, "%s", error);
         return -1;
     }
     return 0;

@@ -3,15 +3,13 @@
 #define _POSIX_C_SOURCE 200809L
 #include "apfsim/summary.h"
 
+#include "apfsim/file_write.h"
 #include "apfsim/params.h"
 
-#include <errno.h>
-#include <fcntl.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 /* ------------------------------------------------------------------------------------ */
 /* Text                                                                                  */
@@ -452,29 +450,14 @@ static void summary_json(json *j, const summary *sm)
 /* (a reader sees the old file or the new one, never a part)                             */
 /* ------------------------------------------------------------------------------------ */
 
-static int write_all(int fd, const char *text, size_t length)
-{
-    while (length > 0) {
-        ssize_t n = write(fd, text, length);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            return -1;
-        }
-        text += n;
-        length -= (size_t)n;
-    }
-    return 0;
-}
-
 /* A run that failed or stopped has reported that already: its summary's own failure (the
  * same full disk, most likely) is then a note, so that the run's message stays the one. */
 static const char *severity(const summary *sm) { return sm->exit_status == 0 ? "error" : "note"; }
 
 int summary_write_json(const summary *sm)
 {
-    char path[APF_PATH_MAX + 32], temporary[APF_PATH_MAX + 32];
+    char path[APF_PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/summary.json", sm->output_dir);
-    snprintf(temporary, sizeof temporary, "%s/summary.json.tmp", sm->output_dir);
     json j = {0};
     summary_json(&j, sm);
     if (j.failed) {
@@ -482,31 +465,13 @@ int summary_write_json(const summary *sm)
         free(j.text);
         return -1;
     }
-    const char *failed = NULL, *file = temporary;
-    int error = 0; /* errno of the first failure */
-    int fd = open(temporary, O_WRONLY | O_CREAT | O_TRUNC, 0666);
-    if (fd < 0) {
-        failed = "cannot open for writing", error = errno;
-    } else {
-        if (write_all(fd, j.text, j.length) != 0) failed = "cannot write", error = errno;
-        else if (fsync(fd) != 0) failed = "cannot write to disk (fsync)", error = errno;
-        if (close(fd) != 0 && !failed) failed = "cannot write (close)", error = errno;
-        if (!failed && rename(temporary, path) != 0)
-            failed = "cannot rename summary.json.tmp to it", file = path, error = errno;
-        if (failed) unlink(temporary); /* no part of a summary is left behind */
-    }
+    char error[2 * APF_PATH_MAX + 128];
+    int status = file_replace(path, j.text, j.length, error, sizeof error);
     free(j.text);
-    if (failed) {
-        fprintf(stderr, "apfsim: %s: %s: %s: %s\n", severity(sm), file, failed, strerror(error));
+    if (status != 0) {
+        fprintf(stderr, "apfsim: %s: %s\n", severity(sm), error);
         fflush(stderr);
         return -1;
-    }
-    /* the rename itself reaches the disk with the directory (best effort: some file
-       systems refuse fsync on a directory, and the summary is written either way) */
-    int dir = open(sm->output_dir, O_RDONLY);
-    if (dir >= 0) {
-        (void)fsync(dir);
-        close(dir);
     }
     return 0;
 }
