@@ -237,13 +237,15 @@ void budget_flush(budget *b)
     }
 }
 
+enum { QUADRATURE_STATE = 10 }; /* first[4], last[4], n, value */
+
 static double *save_quadrature(const quadrature *q, double *to)
 {
     memcpy(to, q->first, sizeof q->first);
     memcpy(to + 4, q->last, sizeof q->last);
     to[8] = (double)q->n;
     to[9] = q->value;
-    return to + 10;
+    return to + QUADRATURE_STATE;
 }
 
 static const double *restore_quadrature(quadrature *q, const double *from)
@@ -252,7 +254,7 @@ static const double *restore_quadrature(quadrature *q, const double *from)
     memcpy(q->last, from + 4, sizeof q->last);
     q->n = (long)from[8];
     q->value = from[9];
-    return from + 10;
+    return from + QUADRATURE_STATE;
 }
 
 void budget_save(const budget *b, double state[BUDGET_STATE])
@@ -279,6 +281,29 @@ void budget_restore(budget *b, const double state[BUDGET_STATE])
     b->t_last = from[6];
     b->max_violation = from[7];
     b->max_violation_t = from[8];
+}
+
+void budget_restore_merged(budget *b, const double *states, long n_ranks, bool holder)
+{
+    budget_restore(b, states);
+    quadrature *mine[3] = {&b->dissipated, &b->input, &b->gross};
+    for (int k = 0; k < 3; ++k) {
+        quadrature *sum = mine[k];
+        for (long r = 1; r < n_ranks; ++r) {
+            quadrature other;
+            restore_quadrature(&other, states + (size_t)r * BUDGET_STATE + (size_t)k * QUADRATURE_STATE);
+            for (int i = 0; i < 4; ++i) {
+                sum->first[i] += other.first[i];
+                sum->last[i] += other.last[i];
+            }
+            sum->value += other.value;
+        }
+        if (!holder) { /* its own samples from here on; the sample count stays */
+            memset(sum->first, 0, sizeof sum->first);
+            memset(sum->last, 0, sizeof sum->last);
+            sum->value = 0;
+        }
+    }
 }
 
 void budget_summary(const budget *b, FILE *stream)

@@ -247,6 +247,24 @@ void exchange_gather_longs(const long *mine, int n, long *all)
     MPI_Gather(mine, n, MPI_LONG, all, n, MPI_LONG, 0, MPI_COMM_WORLD);
 }
 
+void exchange_gather_varying(const double *mine, int count, double *all)
+{
+    int size = exchange_size(), rank = exchange_rank();
+    int *counts = NULL, *displs = NULL;
+    if (rank == 0) {
+        counts = calloc((size_t)size, sizeof *counts);
+        displs = calloc((size_t)size, sizeof *displs);
+        if (!counts || !displs) exchange_abort(1); /* a few ints per rank */
+    }
+    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (rank == 0)
+        for (int r = 1; r < size; ++r)
+            displs[r] = displs[r - 1] + counts[r - 1];
+    MPI_Gatherv(mine, count, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    free(counts);
+    free(displs);
+}
+
 void exchange_share_text(int from_rank, char *text, size_t size)
 {
     if (size == 0) return;
@@ -274,22 +292,4 @@ void exchange_agree_stop(int *signal_number, bool *failed)
     MPI_Allreduce(mine, all, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
     *signal_number = all[0];
     *failed = all[1] != 0;
-}
-
-void exchange_gather_to_root(const double *mine, int count, double *all)
-{
-    int size = exchange_size(), rank = exchange_rank();
-    int *counts = NULL, *displs = NULL;
-    if (rank == 0) {
-        counts = calloc((size_t)size, sizeof *counts);
-        displs = calloc((size_t)size, sizeof *displs);
-        if (!counts || !displs) exchange_abort(1); /* a few ints per rank */
-    }
-    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    if (rank == 0)
-        for (int r = 1; r < size; ++r)
-            displs[r] = displs[r - 1] + counts[r - 1];
-    MPI_Gatherv(mine, count, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-    free(counts);
-    free(displs);
 }

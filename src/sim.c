@@ -150,25 +150,13 @@ static int numerics_budget_resume(sim *s, diagnostics *diag)
                         ck->blob_doubles, BUDGET_STATE);
         return -1;
     }
-    if (ck->n_ranks == s->size) {
+    if (ck->n_ranks == s->size)
         budget_restore(&s->bud, ck->blobs + (size_t)s->rank * BUDGET_STATE);
-        return 0;
-    }
-    double merged[BUDGET_STATE];
-    memcpy(merged, ck->blobs, sizeof merged);
-    for (long r = 1; r < ck->n_ranks; ++r)
-        for (int q = 0; q < 3; ++q) /* three quadratures of 10: first[4], last[4], n, value */
-            for (int k = 0; k < 10; ++k)
-                if (k != 8) merged[10 * q + k] += ck->blobs[(size_t)r * BUDGET_STATE + 10 * q + (size_t)k];
-    if (s->rank != 0)
-        for (int q = 0; q < 3; ++q)
-            for (int k = 0; k < 10; ++k)
-                if (k != 8) merged[10 * q + k] = 0;
-    budget_restore(&s->bud, merged);
+    else
+        budget_restore_merged(&s->bud, ck->blobs, ck->n_ranks, s->rank == 0);
     return 0;
 }
 
-/* The budget over this rank's robots and the edges whose first robot it owns. */
 /* The energy budget over this rank's owned robots and the edges it counts (each edge on
  * exactly one rank), in local indices of the shared state array. Not for output "none":
  * a benchmark run samples nothing it does not report. */

@@ -65,8 +65,8 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
                    STATE_PER_ROBOT * sizeof *mine);
         }
         if (s->budget_open) budget_save(&s->bud, blob);
-        exchange_gather_to_root(mine, owned * per, all);
-        exchange_gather_to_root(blob, BUDGET_STATE, blobs);
+        exchange_gather_varying(mine, owned * per, all);
+        exchange_gather_doubles(blob, BUDGET_STATE, blobs);
     } else {
         diagnostics_add(&diag, "out of memory writing the checkpoint");
     }

@@ -211,6 +211,17 @@ static void key_number(json *j, const char *name, double value)
     number(j, value);
 }
 
+/* "name": [x, y] */
+static void key_point(json *j, const char *name, const double point[2])
+{
+    key(j, name);
+    put(j, "[");
+    number(j, point[0]);
+    put(j, ", ");
+    number(j, point[1]);
+    put(j, "]");
+}
+
 static void key_long(json *j, const char *name, long value)
 {
     key(j, name);
@@ -338,18 +349,8 @@ static void summary_json(json *j, const summary *sm)
     }
     end(j);
 
-    key(j, "centroid");
-    put(j, "[");
-    number(j, sm->centroid[0]);
-    put(j, ", ");
-    number(j, sm->centroid[1]);
-    put(j, "]");
-    key(j, "target");
-    put(j, "[");
-    number(j, sm->target[0]);
-    put(j, ", ");
-    number(j, sm->target[1]);
-    put(j, "]");
+    key_point(j, "centroid", sm->centroid);
+    key_point(j, "target", sm->target);
     key_number(j, "centroid_distance", sm->centroid_distance);
 
     const summary_extreme *e = &sm->edge_error;

@@ -80,6 +80,11 @@ int budget_init(budget *b, const apf_params *params, const potential *pot, const
  * and back on a restart on the same number of ranks. */
 void budget_save(const budget *b, double state[BUDGET_STATE]);
 void budget_restore(budget *b, const double state[BUDGET_STATE]);
+/* A restart on another number of ranks, from the n_ranks states of the checkpoint: the
+ * running integrals summed over them (they are linear in the samples) on the rank that
+ * holds them, zero on the others; the reduced figures (the same in every state) on all.
+ * The sums then agree with an uninterrupted run's to rounding. */
+void budget_restore_merged(budget *b, const double *states, long n_ranks, bool holder);
 /* Reduces the kept rows and writes them (collective: every rank). */
 void budget_flush(budget *b);
 /* One sample at time t from the state array (every step; row = true on output rows, on

@@ -68,6 +68,9 @@ void exchange_max_with(double *value, long *payload, int n);
  * ignored elsewhere, may be NULL there). One collective: every rank calls it. */
 void exchange_gather_doubles(const double *mine, int n, double *all);
 void exchange_gather_longs(const long *mine, int n, long *all);
+/* The same with a count of its own on each rank: all holds the sum of the counts (the
+ * checkpoint's states). */
+void exchange_gather_varying(const double *mine, int count, double *all);
 /* Every rank gets from_rank's text (size bytes, the same size on every rank; the result
  * is NUL-terminated). One collective (MPI_Bcast). */
 void exchange_share_text(int from_rank, char *text, size_t size);
@@ -82,8 +85,5 @@ double exchange_wtime(void);
 /* The stop agreement of the time loop: the largest signal number and whether any rank
  * failed to write, on every rank (one collective). */
 void exchange_agree_stop(int *signal_number, bool *failed);
-/* Rank 0 receives every rank's count doubles, in rank order, into all (sized by the
- * caller: the sum of the counts; NULL elsewhere). Collective. */
-void exchange_gather_to_root(const double *mine, int count, double *all);
 
 #endif

@@ -27,8 +27,10 @@ and exits 1):
 import argparse
 import filecmp
 import glob
+import json
 import math
 import os
+import re
 import shlex
 import shutil
 import signal
@@ -236,16 +238,32 @@ def interrupted_run(args, full, part, how):
     return process.returncode, output, took, rank_statuses(records)
 
 
-def scenario_signal(args):
+def stop_a_run(args, how):
+    """the uninterrupted run in DIR/full, then the same run in DIR/part stopped by how;
+    (full, part, interrupted_run's result), or None after a FAIL"""
     full, part = os.path.join(args.out, "full"), os.path.join(args.out, "part")
     for d in (full, part):
         shutil.rmtree(d, ignore_errors=True)
     if not uninterrupted(args, full, part):
+        return None
+    result = interrupted_run(args, full, part, how)
+    return None if result is None else (full, part, result)
+
+
+def restart(args, part, checkpoint):
+    """apfsim --restart on the restart's rank count; False after a FAIL"""
+    restarted = run(mpirun(args, args.restart_ranks, base_command(args, part) + ["--restart", checkpoint]))
+    if restarted.returncode != 0:
+        fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
+        return False
+    return True
+
+
+def scenario_signal(args):
+    stopped = stop_a_run(args, "signal")
+    if stopped is None:
         return
-    result = interrupted_run(args, full, part, "signal")
-    if result is None:
-        return
-    status, output, took, statuses = result
+    full, part, (status, output, took, statuses) = stopped
     # mpirun passes a signal sent to it on to the ranks as SIGTERM
     number = signal.SIGTERM if args.to == "mpirun" else getattr(signal, "SIG" + args.signal)
     expected = 128 + number
@@ -257,7 +275,6 @@ def scenario_signal(args):
         if value != expected:
             fail(f"{rank}: status {value}, expected 128 + {signal.Signals(number).name} = {expected}")
     name = signal.Signals(number).name
-    import re
     match = re.search(r"interrupted at t = (\S+) \(step (\d+) of (\d+)\) by " + name, output)
     if not match:
         fail(f"no 'interrupted at t = ... (step N of M) by {name}' message:\n{output}")
@@ -267,7 +284,6 @@ def scenario_signal(args):
     if not os.path.exists(checkpoint):
         fail("no checkpoint.bin after the clean stop")
         return
-    import json
     try:
         with open(os.path.join(part, "summary.json")) as handle:
             summary = json.load(handle)
@@ -286,10 +302,7 @@ def scenario_signal(args):
             rows = rows_of(os.path.join(part, name))
             if len(rows) != step // every + 1:
                 fail(f"{name}: {len(rows)} rows after a stop at step {step}, expected {step // every + 1}")
-    restarted = run(mpirun(args, args.restart_ranks,
-                           base_command(args, part) + ["--restart", checkpoint]))
-    if restarted.returncode != 0:
-        fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
+    if not restart(args, part, checkpoint):
         return
     with open(os.path.join(part, "summary.json")) as handle:
         summary = json.load(handle)
@@ -303,15 +316,10 @@ def scenario_signal(args):
 
 
 def scenario_kill(args):
-    full, part = os.path.join(args.out, "full"), os.path.join(args.out, "part")
-    for d in (full, part):
-        shutil.rmtree(d, ignore_errors=True)
-    if not uninterrupted(args, full, part):
+    stopped = stop_a_run(args, "kill")
+    if stopped is None:
         return
-    result = interrupted_run(args, full, part, "kill")
-    if result is None:
-        return
-    status, output, took, _ = result
+    full, part, (status, output, took, _) = stopped
     if status == 0:
         fail("the job exited 0 after SIGKILL of a rank")
     if took > 10:
@@ -330,9 +338,7 @@ def scenario_kill(args):
     if not os.path.exists(checkpoint):
         fail("no checkpoint.bin before the kill (is simulation.checkpoint_every set?)")
         return
-    restarted = run(mpirun(args, args.restart_ranks, base_command(args, part) + ["--restart", checkpoint]))
-    if restarted.returncode != 0:
-        fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
+    if not restart(args, part, checkpoint):
         return
     names = compare_runs(full, part, args.ranks == args.restart_ranks)
     if not FAILURES:
@@ -371,7 +377,6 @@ def scenario_refuse(args):
     cases.append(("missing", os.path.join(args.out, "missing.bin"), [], r"cannot open the checkpoint"))
     cases.append(("another configuration", checkpoint, ["--set", "control.gain=2.5"],
                   r"written by another configuration \(first difference: .*gain"))
-    import re
     for label, path, extra, pattern in cases:
         records = os.path.join(args.out, "records_" + label.replace(" ", "_"))
         shutil.rmtree(records, ignore_errors=True)
