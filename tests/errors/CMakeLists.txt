@@ -94,7 +94,9 @@ errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writin
 
 # ---------------------------------------------------------------------------------------
 # A real full disk: a 64 KiB tmpfs (skipped, status 77, where it cannot be mounted; not
-# through run_check.py, which would count 77 as a failure)
+# through run_check.py, which would count 77 as a failure). ctest checks the status:
+# check_errors.py exits 0 only after every check held (no PASS_REGULAR_EXPRESSION, which
+# would ignore it)
 # ---------------------------------------------------------------------------------------
 set(tmpfs_dir ${errors_out}/errors_tmpfs_np2)
 add_test(NAME errors_tmpfs_np2
@@ -105,7 +107,7 @@ add_test(NAME errors_tmpfs_np2
                     $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${case2} ${short} -o ${tmpfs_dir}
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(errors_tmpfs_np2 PROPERTIES ENVIRONMENT "${errors_env}" SKIP_RETURN_CODE 77 TIMEOUT 120
-                     PASS_REGULAR_EXPRESSION "check_errors: ok" LABELS errors)
+                     FAIL_REGULAR_EXPRESSION "check_errors: FAIL" LABELS errors)
 
 # ---------------------------------------------------------------------------------------
 # The overwrite rule
