@@ -25,7 +25,7 @@ if(APFSIM_FUZZ)
   # The configuration code alone, with coverage, ASan and UBSan: no SUNDIALS (its package
   # wants an OpenMP this clang lacks) and nothing that runs. tests/fuzz/ holds the targets.
   add_library(apfsim_fuzz_core STATIC src/cells.c src/config_check.c src/config_read.c src/config_write.c
-              src/diagnostics.c src/graph.c src/layout.c src/params.c src/potential.c src/settings.c)
+              src/diagnostics.c src/file_write.c src/graph.c src/layout.c src/params.c src/potential.c src/settings.c)
   target_include_directories(apfsim_fuzz_core PUBLIC include)
   # generated swarms of at most 2000 robots: a 10^6-robot grid (configs/swarm_grid_1000.cfg, a
   # seed) takes over libFuzzer's 10 s per input under coverage and ASan; the loader's
