@@ -137,10 +137,13 @@ def mpirun(args, ranks, command, records=None):
 
 
 def rank_statuses(records):
+    """{"rank<R>.status": status} of the ranks that recorded one (rank_record.sh renames a
+    complete file into place, so a rank killed before it recorded has none)"""
     statuses = {}
     for path in glob.glob(os.path.join(records, "rank*.status")):
         with open(path) as handle:
-            statuses[os.path.basename(path)] = int(handle.read().strip())
+            text = handle.read().strip()
+        statuses[os.path.basename(path)] = int(text) if text.lstrip("-").isdigit() else text
     return statuses
 
 
@@ -205,9 +208,16 @@ def interrupted_run(args, full, part, how):
     hdf5 = any("hdf5" in s for s in args.set or [])
     records = os.path.join(args.out, "records")
     shutil.rmtree(records, ignore_errors=True)
+    env = None
+    if how == "signal" and args.to == "mpirun":
+        # mpirun passes the signal on as SIGTERM odls_base_sigkill_timeout seconds later (1 by
+        # default) and SIGKILLs the ranks as long again after that. Under another job's disk
+        # writes the stop's fsyncs took 0.9 s of that second: the test checks the clean stop,
+        # not a wall time (it reports the time), so it gives the ranks 3 s.
+        env = dict(os.environ, OMPI_MCA_odls_base_sigkill_timeout="3")
     process = subprocess.Popen(mpirun(args, args.ranks, base_command(args, part), records),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               start_new_session=True)
+                               start_new_session=True, env=env)
     full_size = os.path.getsize(os.path.join(full, "diagnostics.dat" if hdf5 else "RobotA.dat"))
     if not wait_for_rows(part, hdf5, full_size // 20, process):
         output = process.communicate()[0]
@@ -269,8 +279,8 @@ def scenario_signal(args):
     expected = 128 + number
     if status == 0:
         fail(f"the interrupted job exited 0:\n{output}")
-    if not statuses:
-        fail("no rank recorded its status")
+    if sorted(statuses) != sorted(f"rank{r}.status" for r in range(args.ranks)):
+        fail(f"{args.ranks} ranks, but statuses recorded: {statuses or 'none'} (a rank killed before it recorded?)")
     for rank, value in statuses.items():
         if value != expected:
             fail(f"{rank}: status {value}, expected 128 + {signal.Signals(number).name} = {expected}")
