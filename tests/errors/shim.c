@@ -12,6 +12,9 @@
  *   APFSIM_SHIM_VANISH_AFTER=N       after N opens of such files for writing, open for
  *                                    writing fails with ENOENT
  *                                    (the directory is gone)
+ *   APFSIM_SHIM_SLOW_FSYNC=NAME:S    fsync and fdatasync of the file DIR/NAME wait S seconds
+ *                                    first (a disk that is slow to flush: the second-signal
+ *                                    test of tests/restart catches a clean stop in progress)
  *   APFSIM_SHIM_RANK=R               act on MPI rank R only (OMPI_COMM_WORLD_RANK)
  *
  * The file an fd refers to is found through /proc/self/fd (stdio's internal writes are not
@@ -27,6 +30,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/uio.h>
+#include <time.h>
 #include <unistd.h>
 
 static int configured;      /* 0: not read yet, 1: active, -1: inactive */
@@ -34,6 +38,8 @@ static char dir[4200];      /* DIR/ */
 static long long budget = -1; /* bytes of growth left, or -1: no limit */
 static long long reserved;    /* reserved by fallocate, not grown into yet */
 static long opens_left = -1;  /* opens left, or -1: no limit */
+static char slow_name[256];   /* the file whose fsync waits, or "" */
+static double slow_seconds;
 
 static void configure(void)
 {
@@ -51,6 +57,12 @@ static void configure(void)
     const char *opens = getenv("APFSIM_SHIM_VANISH_AFTER");
     if (bytes && *bytes) budget = atoll(bytes);
     if (opens && *opens) opens_left = atol(opens);
+    const char *slow = getenv("APFSIM_SHIM_SLOW_FSYNC");
+    const char *colon = slow ? strrchr(slow, ':') : NULL;
+    if (colon && colon > slow && (size_t)(colon - slow) < sizeof slow_name) {
+        memcpy(slow_name, slow, (size_t)(colon - slow));
+        slow_seconds = atof(colon + 1);
+    }
     configured = 1;
 }
 
@@ -77,18 +89,26 @@ static bool under_dir(const char *path)
     return strncmp(p, dir, strlen(dir)) == 0;
 }
 
-static bool fd_under_dir(int fd)
+/* The path of fd's regular file, if it is under DIR. */
+static bool fd_path_under_dir(int fd, char *path, size_t size)
 {
     configure();
-    if (configured != 1 || budget < 0) return false;
+    if (configured != 1) return false;
     struct stat info;
     if (fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) return false;
-    char link[64], path[4096];
+    char link[64];
     snprintf(link, sizeof link, "/proc/self/fd/%d", fd);
-    ssize_t n = readlink(link, path, sizeof path - 1);
+    ssize_t n = readlink(link, path, size - 1);
     if (n <= 0) return false;
     path[n] = '\0';
     return strncmp(path, dir, strlen(dir)) == 0;
+}
+
+static bool fd_under_dir(int fd)
+{
+    char path[4096];
+    configure();
+    return budget >= 0 && fd_path_under_dir(fd, path, sizeof path);
 }
 
 /* How many of count bytes at offset (-1: at the end) of fd may be written: -1 (errno
@@ -316,4 +336,28 @@ int openat64(int at, const char *path, int flags, ...)
     va_end(args);
     if ((at == AT_FDCWD || path[0] == '/') && vanished(path, flags)) return -1;
     return real(at, path, flags, mode);
+}
+
+/* fsync, fdatasync: DIR/NAME's wait first (APFSIM_SHIM_SLOW_FSYNC). */
+static void slow_flush(int fd)
+{
+    char path[4096];
+    if (!fd_path_under_dir(fd, path, sizeof path) || !slow_name[0] || strcmp(path + strlen(dir), slow_name) != 0)
+        return;
+    struct timespec wait = {(time_t)slow_seconds, (long)(1e9 * (slow_seconds - (double)(time_t)slow_seconds))};
+    nanosleep(&wait, NULL);
+}
+
+int fsync(int fd)
+{
+    REAL("fsync", int, (int));
+    slow_flush(fd);
+    return real(fd);
+}
+
+int fdatasync(int fd)
+{
+    REAL("fdatasync", int, (int));
+    slow_flush(fd);
+    return real(fd);
 }

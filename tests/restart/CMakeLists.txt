@@ -42,5 +42,8 @@ restart_test(restart_sigterm_rank_hdf5_checkpoints "restart_check signal: ok: SI
              --set simulation.output_every=100 --set simulation.output_format=hdf5
              --set simulation.checkpoint_every=20000)
 endif()
+restart_test(restart_second_signal "restart_check second: ok: the second SIGINT ended the stop"
+             second --set simulation.steps=100000000 --set simulation.output_every=2000
+             --shim $<TARGET_FILE:apfsim_shim>) # 1 rank: about 10 minutes uninterrupted
 restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)

@@ -19,6 +19,11 @@ and exits 1):
            ends within 10 s with a non-zero status, every text file is a prefix of
            DIR/full's (its last row possibly cut), the restart from the last checkpoint
            gives DIR/full's files;
+  second   a run on one rank whose checkpoint's fsync is made slow (--shim: tests/errors'
+           LD_PRELOAD shim, APFSIM_SHIM_SLOW_FSYNC), sent SIGINT, then SIGINT again while
+           the clean stop waits in that fsync: status 130 at once with the "second signal"
+           message, checkpoint.bin never written (only its temporary), the rows flushed by
+           the stop complete;
   refuse   a checkpoint of a short run, then --restart with: another configuration, the
            file cut short, one byte flipped, a file that is no checkpoint, a missing file:
            each refused with status 1 on every rank and its message, the run's files
@@ -357,6 +362,66 @@ def scenario_kill(args):
               f"{args.restart_ranks} ranks from the last checkpoint: {', '.join(names)} identical")
 
 
+SLOW_FSYNC_SECONDS = 60
+
+
+def scenario_second(args):
+    part = os.path.join(args.out, "part")
+    shutil.rmtree(part, ignore_errors=True)
+    records = os.path.join(args.out, "records")
+    shutil.rmtree(records, ignore_errors=True)
+    os.makedirs(part)
+    env = dict(os.environ, LD_PRELOAD=args.shim, APFSIM_SHIM_DIR=part,
+               APFSIM_SHIM_SLOW_FSYNC=f"checkpoint.bin.tmp:{SLOW_FSYNC_SECONDS}")
+    if "ASAN_OPTIONS" in env:  # the shim is preloaded before the sanitizers' runtime
+        env["ASAN_OPTIONS"] += ":verify_asan_link_order=0"
+    process = subprocess.Popen(mpirun(args, 1, base_command(args, part), records), stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, start_new_session=True, env=env)
+    try:
+        if not wait_for_rows(part, False, 4096, process):
+            fail(f"the run ended (or wrote nothing) before it could be interrupted:\n{process.communicate()[0]}")
+            return
+        ranks = apfsim_pids(process.pid)
+        if len(ranks) != 1:
+            fail(f"expected one apfsim process, found {ranks}")
+            return
+        os.kill(ranks[0], signal.SIGINT)
+        temporary = os.path.join(part, "checkpoint.bin.tmp")
+        started = time.monotonic()
+        while not os.path.exists(temporary) and process.poll() is None and time.monotonic() - started < 60:
+            time.sleep(0.02)
+        if not os.path.exists(temporary):
+            fail(f"the clean stop never began its checkpoint:\n{process.communicate()[0]}")
+            return
+        time.sleep(0.5)  # past the 0.2 s in which a second signal counts as the same Ctrl-C
+        sent = time.monotonic()
+        os.kill(ranks[0], signal.SIGINT)
+        output = process.communicate(timeout=SLOW_FSYNC_SECONDS / 2)[0]
+        took = time.monotonic() - sent
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        fail(f"the second SIGINT did not end the run within {SLOW_FSYNC_SECONDS / 2:.0f} s "
+             f"(it waited for the checkpoint's fsync)")
+        return
+    for path in sorted(glob.glob(os.path.join(records, "rank*.stderr"))):
+        with open(path) as handle:
+            output += handle.read()
+    statuses = rank_statuses(records)
+    if statuses != {"rank0.status": 130}:
+        fail(f"rank statuses {statuses}, expected 130 (128 + SIGINT) from the one rank")
+    if "apfsim: second signal: stopping at once" not in output:
+        fail(f"no 'second signal: stopping at once' message:\n{output}")
+    if "interrupted at t =" in output:
+        fail(f"the stop finished although it was waiting in the checkpoint's fsync:\n{output}")
+    if os.path.exists(os.path.join(part, "checkpoint.bin")):
+        fail("checkpoint.bin exists: the checkpoint was completed")
+    counts = [len(rows_of(os.path.join(part, name))) for name in data_files(part)]
+    if not FAILURES:
+        print(f"restart_check second: ok: the second SIGINT ended the stop in its checkpoint's fsync (the job ended "
+              f"{took:.2f} s after it), status 130; no checkpoint.bin; {len(counts)} files of complete rows "
+              f"({min(counts)} to {max(counts)} rows)")
+
+
 def scenario_refuse(args):
     part = os.path.join(args.out, "part")
     shutil.rmtree(part, ignore_errors=True)
@@ -411,7 +476,7 @@ def scenario_refuse(args):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("scenario", choices=["signal", "kill", "refuse"])
+    parser.add_argument("scenario", choices=["signal", "kill", "second", "refuse"])
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--rank-record", required=True)
     parser.add_argument("--mpirun", required=True, help="the launcher and its -np flag, as one string")
@@ -422,11 +487,13 @@ def main():
     parser.add_argument("--signal", default="INT", choices=["INT", "TERM"])
     parser.add_argument("--to", default="rank", choices=["rank", "mpirun"])
     parser.add_argument("--set", action="append")
+    parser.add_argument("--shim", help="tests/errors' LD_PRELOAD shim (scenario second)")
     args = parser.parse_args()
     if args.restart_ranks is None:
         args.restart_ranks = args.ranks
     os.makedirs(args.out, exist_ok=True)
-    {"signal": scenario_signal, "kill": scenario_kill, "refuse": scenario_refuse}[args.scenario](args)
+    {"signal": scenario_signal, "kill": scenario_kill, "second": scenario_second,
+     "refuse": scenario_refuse}[args.scenario](args)
     return 1 if FAILURES else 0
 
 
