@@ -98,16 +98,29 @@ errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writin
 # check_errors.py exits 0 only after every check held (no PASS_REGULAR_EXPRESSION, which
 # would ignore it)
 # ---------------------------------------------------------------------------------------
-set(tmpfs_dir ${errors_out}/errors_tmpfs_np2)
-add_test(NAME errors_tmpfs_np2
-         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${tmpfs_dir}
-                 --records ${tmpfs_dir}_records --ranks 2 --tmpfs 64k --path "${tmpfs_dir}/RobotA\\.dat: write failed"
-                 --reason "No space left on device" --timeout 90
-                 -- ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh ${tmpfs_dir}_records
-                    $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${case2} ${short} -o ${tmpfs_dir}
-         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(errors_tmpfs_np2 PROPERTIES ENVIRONMENT "${errors_env}" SKIP_RETURN_CODE 77 TIMEOUT 120
-                     FAIL_REGULAR_EXPRESSION "check_errors: FAIL" LABELS errors)
+# tmpfs_test(NAME RANKS SIZE PATH [MIN_ROWS FILE:N...] ARGS ...)
+function(tmpfs_test name ranks size)
+  cmake_parse_arguments(PARSE_ARGV 3 T "" "PATH" "MIN_ROWS;ARGS")
+  set(dir ${errors_out}/${name})
+  set(min)
+  foreach(spec IN LISTS T_MIN_ROWS)
+    list(APPEND min --min-rows ${spec})
+  endforeach()
+  add_test(NAME ${name}
+           COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${dir}
+                   --records ${dir}_records --ranks ${ranks} --tmpfs ${size} --path "${dir}/${T_PATH}"
+                   --reason "No space left on device" ${min} --timeout 90
+                   -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh ${dir}_records
+                      $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${T_ARGS} -o ${dir}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${errors_env}" SKIP_RETURN_CODE 77 TIMEOUT 120
+                       FAIL_REGULAR_EXPRESSION "check_errors: FAIL" LABELS errors)
+endfunction()
+tmpfs_test(errors_tmpfs_np2 2 64k PATH "RobotA\\.dat: write failed" ARGS ${case2} ${short})
+# HDF5 filling the disk in mid-run: the first 4096-row block (1.1 MB) fits in 3 MiB beside
+# diagnostics.dat, the second does not
+tmpfs_test(errors_tmpfs_hdf5_np3 3 3m PATH "trajectory\\.h5: writing rows 4096 to [0-9]+ failed"
+           MIN_ROWS trajectory.h5:4096 ARGS ${case2} --set simulation.steps=64000 --set simulation.output_format=\"hdf5\")
 
 # ---------------------------------------------------------------------------------------
 # The overwrite rule
