@@ -12,6 +12,7 @@ trap '' INT TERM
 rank=${OMPI_COMM_WORLD_RANK:-${PMI_RANK:?rank_record.sh: not started by mpirun (no OMPI_COMM_WORLD_RANK or PMI_RANK)}}
 "$@" >"$dir/rank$rank.stdout" 2>"$dir/rank$rank.stderr"
 status=$?
+date +%s.%N >"$dir/rank$rank.ended" 2>/dev/null # when the program ended, for timings
 # into place whole: a reader never sees an empty status file
 echo "$status" >"$dir/rank$rank.status.tmp" && mv "$dir/rank$rank.status.tmp" "$dir/rank$rank.status"
 exit "$status"

@@ -23,8 +23,10 @@ restart_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpi
              signal --ranks 3 --restart-ranks 3 --signal INT --to mpirun ${long})
 endif()
 restart_test(restart_sigint_mpirun_hdf5 "restart_check signal: ok: SIGINT to mpirun on 2 ranks"
-             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --set simulation.steps=600000
-             --set simulation.output_every=300 --set simulation.output_format=hdf5)
+             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --set simulation.steps=1200000
+             --set simulation.output_every=600 --set simulation.output_format=hdf5)
+# (the signal comes 1 s after trajectory.h5 appears and mpirun passes it on 5 s later, when
+# the run must still be going: 1200000 steps take about 11 s here in the release build)
 if(NOT APFSIM_SANITIZE)
 restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTERM to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --set simulation.integrator=arkode

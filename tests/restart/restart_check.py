@@ -165,6 +165,19 @@ def wait_for_rows(directory, hdf5, minimum_bytes, process, limit=60):
     return False
 
 
+def wait_for_start(directory, process, after=1.0, limit=60):
+    """True once DIR/trajectory.h5 has existed for after seconds: an HDF5 run shows no rows
+    before its first 512-row block of diagnostics.dat, a quarter of a 2000-row run, and a
+    signal sent then to mpirun reaches the ranks 5 s later, too late for a short run"""
+    started = time.monotonic()
+    while not os.path.exists(os.path.join(directory, "trajectory.h5")):
+        if process.poll() is not None or time.monotonic() - started > limit:
+            return False
+        time.sleep(0.05)
+    time.sleep(after)
+    return process.poll() is None
+
+
 def apfsim_pids(parent):
     """the apfsim processes below mpirun (pid parent), in pid order"""
     parents, names = {}, {}
@@ -217,14 +230,17 @@ def interrupted_run(args, full, part, how):
     if how == "signal" and args.to == "mpirun":
         # mpirun passes the signal on as SIGTERM odls_base_sigkill_timeout seconds later (1 by
         # default) and SIGKILLs the ranks as long again after that. Under another job's disk
-        # writes the stop's fsyncs took 0.9 s of that second: the test checks the clean stop,
-        # not a wall time (it reports the time), so it gives the ranks 3 s.
-        env = dict(os.environ, OMPI_MCA_odls_base_sigkill_timeout="3")
+        # writes the stop's fsyncs took 0.9 s of that second, and under the sanitizers beside
+        # another test the HDF5 stop took 2.4 s: the test checks the clean stop, not a wall
+        # time (it reports the time), so it gives the ranks 5 s.
+        env = dict(os.environ, OMPI_MCA_odls_base_sigkill_timeout="5")
     process = subprocess.Popen(mpirun(args, args.ranks, base_command(args, part), records),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                start_new_session=True, env=env)
     full_size = os.path.getsize(os.path.join(full, "diagnostics.dat" if hdf5 else "RobotA.dat"))
-    if not wait_for_rows(part, hdf5, full_size // 20, process):
+    started = (wait_for_start(part, process) if hdf5 and how == "signal" and args.to == "mpirun"
+               else wait_for_rows(part, hdf5, full_size // 20, process))
+    if not started:
         output = process.communicate()[0]
         fail(f"the run ended (or wrote nothing) before it could be interrupted:\n{output}")
         return None
@@ -233,7 +249,7 @@ def interrupted_run(args, full, part, how):
         process.communicate()
         fail("the run ended before it could be interrupted (make it longer)")
         return None
-    sent = time.monotonic()
+    sent, sent_wall = time.monotonic(), time.time()
     if how == "kill":
         os.kill(ranks[len(ranks) // 2], signal.SIGKILL)
     elif args.to == "mpirun":
@@ -250,6 +266,14 @@ def interrupted_run(args, full, part, how):
     for path in sorted(glob.glob(os.path.join(records, "rank*.stderr"))):
         with open(path) as handle:
             output += handle.read()
+    ended = []
+    for path in glob.glob(os.path.join(records, "rank*.ended")):
+        with open(path) as handle:
+            ended.append(float(handle.read()) - sent_wall)
+    if ended and how == "signal":
+        delay = float(env["OMPI_MCA_odls_base_sigkill_timeout"]) if env else 0.0
+        print(f"restart_check: the ranks ended {min(ended) - delay:.2f} to {max(ended) - delay:.2f} s after "
+              f"their signal" + (f" (mpirun passed it on {delay:.0f} s after the signal to it)" if env else ""))
     return process.returncode, output, took, rank_statuses(records)
 
 
