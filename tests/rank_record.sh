@@ -1,7 +1,8 @@
 #!/bin/sh
 # rank_record.sh DIR PROGRAM [ARG ...]: run under mpirun in place of PROGRAM; runs PROGRAM
 # and records this rank's stdout, stderr and exit status in DIR/rank<R>.stdout, .stderr
-# and .status, R = OMPI_COMM_WORLD_RANK (Open MPI) or PMI_RANK (MPICH). tests/run_check.py
+# and .status (and when it ended, in .ended: seconds since the epoch), R =
+# OMPI_COMM_WORLD_RANK (Open MPI) or PMI_RANK (MPICH). tests/run_check.py
 # --ranks-dir DIR then checks every rank's status and which ranks printed the error.
 # A rank killed from outside (another rank's MPI_Abort, a signal) records no status.
 dir=$1

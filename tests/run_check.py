@@ -108,7 +108,7 @@ def check_ranks(args, failures):
         elif re.search(r"(?i)error", stderr):
             failures.append(f"rank {rank} printed an error that is not the expected one: {stderr.strip()[:300]!r}")
     extra = sorted(set(os.listdir(args.ranks_dir)) -
-                   {f"rank{r}.{kind}" for r in range(args.ranks) for kind in ("status", "stderr", "stdout")})
+                   {f"rank{r}.{kind}" for r in range(args.ranks) for kind in ("status", "stderr", "stdout", "ended")})
     if extra:
         failures.append(f"{args.ranks_dir}: unexpected records {extra} (more ranks than {args.ranks}?)")
     if args.one_rank_prints and len(printing) != 1:
