@@ -8,7 +8,8 @@ set(launch --apfsim $<TARGET_FILE:apfsim> --rank-record ${APFSIM_TESTS_DIR}/rank
 set(long --set simulation.steps=240000 --set simulation.output_every=20)
 
 function(restart_test name expect)
-  apfsim_checked_test(${name} EXPECT ${expect} TIMEOUT 600
+  # the longest, restart_sigint_mpirun_hdf5, took 424 s under the sanitizers in CI
+  apfsim_checked_test(${name} EXPECT ${expect} TIMEOUT 900
                       COMMAND ${check} ${ARGN} ${launch} --out ${APFSIM_TEST_OUT}/${name})
   set_tests_properties(${name} PROPERTIES LABELS restart)
 endfunction()
