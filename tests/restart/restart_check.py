@@ -141,6 +141,15 @@ def mpirun(args, ranks, command, records=None):
     return launch + [args.apfsim] + command
 
 
+def rank_stderr(records):
+    """every rank's recorded stderr, in rank order"""
+    text = ""
+    for path in sorted(glob.glob(os.path.join(records, "rank*.stderr"))):
+        with open(path) as handle:
+            text += handle.read()
+    return text
+
+
 def rank_statuses(records):
     """{"rank<R>.status": status} of the ranks that recorded one (rank_record.sh renames a
     complete file into place, so a rank killed before it recorded has none)"""
@@ -163,6 +172,9 @@ def wait_for_rows(directory, hdf5, minimum_bytes, process, limit=60):
             return True
         time.sleep(0.05)
     return False
+
+
+MPIRUN_GRACE_SECONDS = 5
 
 
 def wait_for_start(directory, process, after=1.0, limit=60):
@@ -232,8 +244,8 @@ def interrupted_run(args, full, part, how):
         # default) and SIGKILLs the ranks as long again after that. Under another job's disk
         # writes the stop's fsyncs took 0.9 s of that second, and under the sanitizers beside
         # another test the HDF5 stop took 2.4 s: the test checks the clean stop, not a wall
-        # time (it reports the time), so it gives the ranks 5 s.
-        env = dict(os.environ, OMPI_MCA_odls_base_sigkill_timeout="5")
+        # time (it reports the time), so it gives the ranks MPIRUN_GRACE_SECONDS.
+        env = dict(os.environ, OMPI_MCA_odls_base_sigkill_timeout=str(MPIRUN_GRACE_SECONDS))
     process = subprocess.Popen(mpirun(args, args.ranks, base_command(args, part), records),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                start_new_session=True, env=env)
@@ -263,15 +275,13 @@ def interrupted_run(args, full, part, how):
         output = process.communicate()[0]
         fail("the job did not end within 60 s of the signal")
     took = time.monotonic() - sent
-    for path in sorted(glob.glob(os.path.join(records, "rank*.stderr"))):
-        with open(path) as handle:
-            output += handle.read()
+    output += rank_stderr(records)
     ended = []
     for path in glob.glob(os.path.join(records, "rank*.ended")):
         with open(path) as handle:
             ended.append(float(handle.read()) - sent_wall)
     if ended and how == "signal":
-        delay = float(env["OMPI_MCA_odls_base_sigkill_timeout"]) if env else 0.0
+        delay = MPIRUN_GRACE_SECONDS if env else 0
         print(f"restart_check: the ranks ended {min(ended) - delay:.2f} to {max(ended) - delay:.2f} s after "
               f"their signal" + (f" (mpirun passed it on {delay:.0f} s after the signal to it)" if env else ""))
     return process.returncode, output, took, rank_statuses(records)
@@ -427,9 +437,7 @@ def scenario_second(args):
         fail(f"the second SIGINT did not end the run within {SLOW_FSYNC_SECONDS / 2:.0f} s "
              f"(it waited for the checkpoint's fsync)")
         return
-    for path in sorted(glob.glob(os.path.join(records, "rank*.stderr"))):
-        with open(path) as handle:
-            output += handle.read()
+    output += rank_stderr(records)
     statuses = rank_statuses(records)
     if statuses != {"rank0.status": 130}:
         fail(f"rank statuses {statuses}, expected 130 (128 + SIGINT) from the one rank")
