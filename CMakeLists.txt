@@ -24,9 +24,9 @@ pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
 if(APFSIM_FUZZ)
   # The configuration code alone, with coverage, ASan and UBSan: no SUNDIALS (its package
   # wants an OpenMP this clang lacks) and nothing that runs. tests/fuzz/ holds the targets.
-  add_library(apfsim_fuzz_core STATIC src/cells.c src/config_check.c src/config_read.c src/config_write.c
-              src/diagnostics.c src/file_write.c src/graph.c src/layout.c src/params.c src/potential.c src/settings.c)
-  target_include_directories(apfsim_fuzz_core PUBLIC include)
+  add_library(apfsim_fuzz_core STATIC src/swarm/cells.c src/config/config_check.c src/config/config_read.c src/config/config_write.c
+              src/base/diagnostics.c src/io/file_write.c src/swarm/graph.c src/swarm/layout.c src/base/params.c src/model/potential.c src/config/settings.c)
+  target_include_directories(apfsim_fuzz_core PUBLIC src)
   # generated swarms of at most 2000 robots: a 10^6-robot grid (configs/swarm_grid_1000.cfg, a
   # seed) takes over libFuzzer's 10 s per input under coverage and ASan; the loader's
   # limit checks still run, at this bound
@@ -59,44 +59,44 @@ if(APFSIM_SANITIZE)
 endif()
 
 add_library(apfsim_core STATIC
-  src/budget.c
-  src/checkpoint.c
-  src/cli.c
-  src/cells.c
-  src/config_check.c
-  src/config_read.c
-  src/config_write.c
-  src/diagnostics.c
-  src/dynamics.c
-  src/energy.c
-  src/exchange.c
-  src/file_write.c
-  src/formation.c
-  src/graph.c
-  src/integrator.c
-  src/integrator_arkode.c
-  src/integrator_rk4.c
-  src/layout.c
-  src/output.c
-  src/output_hdf5.c
-  src/params.c
-  src/partition.c
-  src/potential.c
-  src/rigidity.c
-  src/settings.c
-  src/sim.c
-  src/sim_stop.c
-  src/stability.c
-  src/stop.c
-  src/summary.c
-  src/timers.c)
-target_include_directories(apfsim_core PUBLIC include)
+  src/analysis/budget.c
+  src/analysis/rigidity.c
+  src/analysis/stability.c
+  src/base/diagnostics.c
+  src/base/params.c
+  src/config/cli.c
+  src/config/config_check.c
+  src/config/config_read.c
+  src/config/config_write.c
+  src/config/settings.c
+  src/integrate/integrator.c
+  src/integrate/integrator_arkode.c
+  src/integrate/integrator_rk4.c
+  src/io/checkpoint.c
+  src/io/file_write.c
+  src/io/output.c
+  src/io/output_hdf5.c
+  src/io/summary.c
+  src/model/dynamics.c
+  src/model/energy.c
+  src/model/formation.c
+  src/model/potential.c
+  src/parallel/exchange.c
+  src/run/sim.c
+  src/run/sim_stop.c
+  src/run/stop.c
+  src/run/timers.c
+  src/swarm/cells.c
+  src/swarm/graph.c
+  src/swarm/layout.c
+  src/swarm/partition.c)
+target_include_directories(apfsim_core PUBLIC src)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               ZLIB::ZLIB apfsim_warnings)
 
-add_executable(apfsim src/main.c)
+add_executable(apfsim src/run/main.c)
 target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)
 
 # Prints phi at points read from stdin: lets the plotting tests compare their potential.

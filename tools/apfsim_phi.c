@@ -1,8 +1,8 @@
 /* apfsim_phi CONFIG: reads "x y" lines from stdin, prints "x y phi" (%.17g) per line,
  * with the run's own potential code (phi = 1 outside free space for the navigation
  * function). The plotting tests use it to check their numpy potential. */
-#include "apfsim/config.h"
-#include "apfsim/potential.h"
+#include "config/config.h"
+#include "model/potential.h"
 
 #include <stdio.h>
 

@@ -25,13 +25,13 @@
  *
  * Exit status 0 when every check passed. */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/config.h"
-#include "apfsim/dynamics.h"
-#include "apfsim/exchange.h"
-#include "apfsim/formation.h"
-#include "apfsim/integrator_arkode.h"
-#include "apfsim/integrator.h"
-#include "apfsim/potential.h"
+#include "config/config.h"
+#include "model/dynamics.h"
+#include "parallel/exchange.h"
+#include "model/formation.h"
+#include "integrate/integrator_arkode.h"
+#include "integrate/integrator.h"
+#include "model/potential.h"
 
 #include "check.h"
 #include "test_model.h"

@@ -10,7 +10,7 @@
  * - an accepted configuration's resolved echo (config_write_resolved, what --check prints
  *   and run.cfg holds) loads again and echoes to the same text. */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/config.h"
+#include "config/config.h"
 
 #include <stddef.h>
 #include <stdint.h>

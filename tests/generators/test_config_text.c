@@ -2,8 +2,8 @@
  * overrides of their keys; xoshiro256** against the first outputs of its reference
  * implementation for a state from splitmix64(0), computed independently in Python
  * (tests/generators/check_generated.py's Xoshiro256ss). */
-#include "apfsim/config.h"
-#include "apfsim/layout.h"
+#include "config/config.h"
+#include "swarm/layout.h"
 
 #include <stdio.h>
 #include <string.h>

@@ -3,9 +3,9 @@
  *     x = i + t, y = -i + 2 t, vx = 1000 + i, vy = k
  * at t = 0.5 k, which check_hdf5.py verifies with h5py and meshio.
  * Usage: hdf5_writer CONFIG OUTPUT_DIR ROWS */
-#include "apfsim/config.h"
-#include "apfsim/exchange.h"
-#include "apfsim/output_hdf5.h"
+#include "config/config.h"
+#include "parallel/exchange.h"
+#include "io/output_hdf5.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -16,10 +16,10 @@
  * MPI) and prints ghosts, neighbour ranks and bytes sent per rank per RK4 step (4
  * exchanges of 32 bytes per robot sent), min / avg / max over ranks, beside Allgather's. */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/config.h"
-#include "apfsim/exchange.h"
-#include "apfsim/partition.h"
-#include "apfsim/sim.h"
+#include "config/config.h"
+#include "parallel/exchange.h"
+#include "swarm/partition.h"
+#include "run/sim.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -6,12 +6,12 @@
  * own forces.
  *   test_numerics GRID_CONFIG   (a tests/numerics/configs grid, for exact vs Lanczos) */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/energy.h"
-#include "apfsim/formation.h"
-#include "apfsim/partition.h"
-#include "apfsim/potential.h"
-#include "apfsim/rigidity.h"
-#include "apfsim/stability.h"
+#include "model/energy.h"
+#include "model/formation.h"
+#include "swarm/partition.h"
+#include "model/potential.h"
+#include "analysis/rigidity.h"
+#include "analysis/stability.h"
 
 #include "../unit/check.h"
 #include "../unit/test_util.h"

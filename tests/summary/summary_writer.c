@@ -2,8 +2,8 @@
  * (quotes, backslashes, newlines, tabs, control characters, UTF-8, bytes that are not
  * UTF-8) and whose numbers include NaN and infinities; check_summary.py "strings" then
  * reads it with json.load. No MPI: summary.c only formats. */
-#include "apfsim/params.h"
-#include "apfsim/summary.h"
+#include "base/params.h"
+#include "io/summary.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -11,12 +11,12 @@
  * one RK4 step of a linear system is exactly its degree-4 Taylor polynomial (the weights);
  * the step coupling holds u_i - f_i from the step's start (a constant force over the step). */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/dynamics.h"
-#include "apfsim/exchange.h"
-#include "apfsim/formation.h"
-#include "apfsim/integrator.h"
-#include "apfsim/partition.h"
-#include "apfsim/potential.h"
+#include "model/dynamics.h"
+#include "parallel/exchange.h"
+#include "model/formation.h"
+#include "integrate/integrator.h"
+#include "swarm/partition.h"
+#include "model/potential.h"
 
 #include "check.h"
 #include "test_model.h"

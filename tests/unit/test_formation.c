@@ -2,9 +2,9 @@
  * penalty formula, and independence of which robots a rank owns (every partition, both
  * kinds, 1 to 5 ranks, bitwise), against a sum over each robot's own incident edges. */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/dynamics.h"
-#include "apfsim/formation.h"
-#include "apfsim/partition.h"
+#include "model/dynamics.h"
+#include "model/formation.h"
+#include "swarm/partition.h"
 
 #include "check.h"
 #include "test_util.h"

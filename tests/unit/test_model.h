@@ -3,12 +3,12 @@
 #ifndef APFSIM_TEST_MODEL_H
 #define APFSIM_TEST_MODEL_H
 
-#include "apfsim/dynamics.h"
-#include "apfsim/exchange.h"
-#include "apfsim/formation.h"
-#include "apfsim/integrator.h"
-#include "apfsim/partition.h"
-#include "apfsim/potential.h"
+#include "model/dynamics.h"
+#include "parallel/exchange.h"
+#include "model/formation.h"
+#include "integrate/integrator.h"
+#include "swarm/partition.h"
+#include "model/potential.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -1,7 +1,7 @@
 /* Unit tests of the potential: analytic gradient against central differences, the
  * navigation function's properties, many obstacles without overflow, the probe. */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/potential.h"
+#include "model/potential.h"
 
 #include "check.h"
 #include "test_util.h"

@@ -2,9 +2,9 @@
  * order 4 on a damped oscillator with a known solution, and the 2005 scheme's step coupling
  * converging to the stage coupling as h -> 0. */
 #define _POSIX_C_SOURCE 200809L
-#include "apfsim/dynamics.h"
-#include "apfsim/exchange.h"
-#include "apfsim/integrator.h"
+#include "model/dynamics.h"
+#include "parallel/exchange.h"
+#include "integrate/integrator.h"
 
 #include "check.h"
 #include "test_model.h"

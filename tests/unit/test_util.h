@@ -3,7 +3,7 @@
 #ifndef APFSIM_TEST_UTIL_H
 #define APFSIM_TEST_UTIL_H
 
-#include "apfsim/config.h"
+#include "config/config.h"
 
 #include <stdint.h>
 #include <stdio.h>

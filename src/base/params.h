@@ -1,0 +1,155 @@
+/* The resolved parameters of one run: what the configuration file, the defaults and the
+ * command line amount to. Filled by config.c through the settings table (settings.c);
+ * read by every other module. Units are the user's (consistent) units. */
+#ifndef APFSIM_PARAMS_H
+#define APFSIM_PARAMS_H
+
+#include <stdbool.h>
+
+enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
+
+/* Sizes apfsim refuses beyond (counts stay in int, their products in 64 bits). */
+#ifndef APF_ROBOTS_MAX /* the fuzz build lowers it: a generated swarm there must stay quick */
+#define APF_ROBOTS_MAX 100000000L /* 10^8 robots */
+#endif
+#define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
+#define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
+
+typedef enum { INTEGRATOR_RK4, INTEGRATOR_ARKODE } integrator_kind;
+typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;
+typedef enum { POTENTIAL_QUADRATIC, POTENTIAL_NAVIGATION } potential_kind;
+typedef enum { GRADIENT_ANALYTIC, GRADIENT_CENTRAL, GRADIENT_PROBE } gradient_kind;
+typedef enum { LAW_GRADIENT, LAW_NORMALIZED } law_kind;
+typedef enum { OUTPUT_TEXT, OUTPUT_NONE, OUTPUT_HDF5 } output_format_kind;
+typedef enum { EXCHANGE_AUTO, EXCHANGE_ALLGATHER, EXCHANGE_NEIGHBOR } exchange_kind;
+typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_kind;
+typedef enum { LAYOUT_GRID, LAYOUT_POLYGON, LAYOUT_RANDOM, LAYOUT_FILE } layout_kind;
+typedef enum { GRAPH_RADIUS, GRAPH_NEAREST, GRAPH_DELAUNAY } graph_kind;
+typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
+
+/* The head of a group a setting may take instead of a list (robots = { layout = ...; },
+ * formation.edges = { type = ...; }): whether it was given, and where. */
+typedef struct apf_group_head {
+    bool given; /* the setting was given as this group */
+    int line;   /* its line in the config file */
+} apf_group_head;
+
+/* robots = { layout = ...; }: the generator of the robots (layout.c). */
+typedef struct apf_layout {
+    apf_group_head head;
+    int kind;                /* layout_kind */
+    long rows, cols;         /* grid */
+    double spacing;          /* grid: distance of neighbouring rows and columns */
+    double origin[2];        /* grid: robot r0 */
+    long count;              /* polygon, random: number of robots */
+    double radius;           /* polygon: circumradius; random: disc radius */
+    double center[2];        /* polygon, random */
+    double angle;            /* polygon: angle of vertex 0, radians */
+    double min_separation;   /* random: least distance between two robots */
+    long seed;               /* random: seed of the generator (xoshiro256**) */
+    char path[APF_PATH_MAX]; /* file: CSV, relative to the config file */
+    double velocity[2];      /* every robot's initial velocity (file: unless a column) */
+    double mass;             /* every robot's mass (file: unless a column) */
+} apf_layout;
+
+/* formation.edges = { type = ...; }: the generator of the edges (graph.c). */
+typedef struct apf_graph {
+    apf_group_head head;
+    int kind;      /* graph_kind */
+    double radius; /* radius: pairs closer than this at t_start */
+    long k;        /* nearest: each robot's k nearest */
+} apf_graph;
+
+/* formation.edges given as name pairs, resolved to indices once the robots are known. */
+typedef struct apf_edge_names {
+    char a[APF_NAME_MAX], b[APF_NAME_MAX];
+    int line;
+} apf_edge_names;
+
+/* A disc: an obstacle, or the workspace. */
+typedef struct apf_disc {
+    double center[2];
+    double radius;
+} apf_disc;
+
+typedef struct apf_robot {
+    char name[APF_NAME_MAX]; /* unique; names the output file Robot<name>.dat */
+    double position[2];      /* at t_start */
+    double velocity[2];      /* at t_start */
+    double mass;             /* > 0 */
+    int line;                /* line of its group in the config file, for messages */
+} apf_robot;
+
+typedef struct apf_params {
+    char config_path[APF_PATH_MAX]; /* the file the run was read from */
+
+    /* simulation */
+    double t_start, t_end;
+    long steps;     /* fixed steps over [t_start, t_end] */
+    double dt;      /* as given; the step used is (t_end - t_start) / steps */
+    int integrator; /* integrator_kind */
+    int coupling;   /* coupling_kind */
+    char output_dir[APF_PATH_MAX];
+    long output_every; /* write a row every this many steps (and at t_end) */
+    long checkpoint_every; /* write DIR/checkpoint.bin every this many steps (0: at clean stops only) */
+    int output_format; /* output_format_kind */
+    int exchange;      /* exchange_kind: how ranks share robot states */
+    int stability;     /* stability_kind: what a step above the stability limit does */
+
+    /* potential */
+    int potential_type; /* potential_kind */
+    double target[2];
+    double kappa; /* navigation function exponent, > 0 */
+    bool has_workspace;
+    apf_disc workspace;
+    int n_obstacles;
+    apf_disc *obstacles;   /* n_obstacles, owned */
+    int gradient;          /* gradient_kind */
+    double central_step;   /* central differences: step in x and y */
+    double probe_radius;   /* probe: radius delta */
+    long probe_directions; /* probe: number of directions D */
+
+    /* control */
+    int law;        /* law_kind */
+    double gain;    /* k_f */
+    double damping; /* c: viscous friction of each robot */
+
+    /* formation */
+    double stiffness;         /* k_s */
+    double formation_damping; /* k_d */
+    int edges_kind;           /* edges_kind: "complete", a list of names, or a generator */
+    bool edges_complete;      /* edges_kind == EDGES_COMPLETE: every pair i < j */
+    apf_graph graph;          /* edges_kind == EDGES_GENERATED */
+    int n_edge_names;
+    apf_edge_names *edge_names; /* EDGES_LIST as read; owned, freed once resolved */
+    int edges_line;             /* line of formation.edges, for messages */
+    int n_edges;
+    int (*edges)[2];    /* n_edges robot index pairs, owned; generated and complete graphs
+                           in sorted (i, j), i < j, order, lists in the order given */
+    bool rest_initial;  /* rest lengths = initial edge lengths */
+    double rest_length; /* otherwise, one rest length for every edge */
+
+    /* robots */
+    apf_layout layout; /* robots given as a generator group (layout.head.given) */
+    int robots_line;   /* line of robots, for messages */
+    int n_robots;
+    apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order */
+
+    /* arkode (simulation.integrator = "arkode") */
+    char arkode_method[APF_NAME_MAX];
+    bool arkode_adaptive;
+    double arkode_rtol, arkode_atol;
+    long arkode_max_steps;
+    bool arkode_imex;
+} apf_params;
+
+void params_destroy(apf_params *params);
+/* Robot names are letters, digits, '_', '-', '.' (they name files). */
+bool params_name_is_safe(const char *name);
+
+/* The fixed step h = (t_end - t_start) / steps and the time of step n, computed so that
+ * time is never accumulated. */
+double params_step(const apf_params *params);
+double params_time(const apf_params *params, long n);
+
+#endif

@@ -1,0 +1,46 @@
+/* The configuration: a libconfig file plus --set overrides, validated against the
+ * settings table into apf_params, robots and edges generated. Every problem is reported
+ * (file, line, key, what was expected) before anything runs. Reading: config_read.c;
+ * checks across keys: config_check.c; run.cfg, --help and robots.dat / edges.dat:
+ * config_write.c. */
+#ifndef APFSIM_CONFIG_H
+#define APFSIM_CONFIG_H
+
+#include "base/diagnostics.h"
+#include "base/params.h"
+
+#include <stdio.h>
+
+/* Reads path, applies the overrides ("key=value", in order) and checks everything.
+ * Returns 0 with params filled, or -1 with every problem added to diag (params is then
+ * still safe to destroy). */
+int config_load(const char *path, const char *const *overrides, int n_overrides, apf_params *params,
+                diagnostics *diag);
+/* The same from text in memory; source_name stands for the file in messages and in
+ * params->config_path. @include directives in text open nothing (they are errors). */
+int config_load_text(const char *text, const char *source_name, const char *const *overrides, int n_overrides,
+                     apf_params *params, diagnostics *diag);
+
+/* The same from text in memory; source_name stands for the file in messages (and a
+ * file layout's path is relative to its directory). */
+int config_load_text(const char *text, const char *source_name, const char *const *overrides, int n_overrides,
+                     apf_params *params, diagnostics *diag);
+
+/* Writes params in libconfig syntax: every key of the schema, defaults filled in, numbers
+ * in the shortest form that reads back to the same double. Reading it back gives the
+ * same run. */
+void config_write_resolved(FILE *stream, const apf_params *params);
+
+/* Prints the schema (keys, types, defaults, meanings) for --help. */
+void config_print_schema(FILE *stream);
+
+/* Notes for --check that are not errors: robots without any formation edge (how many,
+ * and the first few names). Prints nothing when there is nothing to say. */
+void config_print_notes(FILE *stream, const apf_params *params);
+
+/* Writes OUTPUT_DIR/robots.dat (name x y vx vy mass, index order) and
+ * OUTPUT_DIR/edges.dat (name_i name_j rest_length, edge order): what was generated.
+ * Returns 0, or -1 with the problem in diag. */
+int config_write_robots_edges(const apf_params *params, diagnostics *diag);
+
+#endif

@@ -1,0 +1,359 @@
+/* Writing the configuration: run.cfg (the resolved run, from the settings table with one
+ * write operation per setting type), --help's schema, and the generated robots and edges
+ * (robots.dat, edges.dat). Generator groups are written as groups, so that a rerun of
+ * run.cfg regenerates the same robots and edges and --check stays short at any N. */
+#include "config/config.h"
+#include "io/file_write.h"
+
+#include "config/config_internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The shortest decimal that reads back to x, always with a '.' or an exponent so that
+ * libconfig reads it as a float. */
+static void format_double(double x, char *buffer, size_t size)
+{
+    for (int digits = 15; digits <= 17; ++digits) {
+        snprintf(buffer, size, "%.*g", digits, x);
+        if (strtod(buffer, NULL) == x) break;
+    }
+    if (!strpbrk(buffer, ".eEn")) {
+        size_t length = strlen(buffer);
+        if (length + 2 < size) memcpy(buffer + length, ".0", 3);
+    }
+}
+
+static void write_number(FILE *stream, double x)
+{
+    char number[64];
+    format_double(x, number, sizeof number);
+    fputs(number, stream);
+}
+
+static void write_quoted(FILE *stream, const char *text)
+{
+    fputc('"', stream);
+    for (const char *p = text; *p; ++p) {
+        if (*p == '"' || *p == '\\') fputc('\\', stream);
+        fputc(*p, stream);
+    }
+    fputc('"', stream);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The per-type write operations: the value of spec at base                              */
+/* ------------------------------------------------------------------------------------ */
+
+typedef void (*write_op)(FILE *stream, const setting_spec *spec, const void *base, const char *indent);
+
+static const void *field_of(const setting_spec *spec, const void *base)
+{
+    return (const char *)base + spec->offset;
+}
+
+static void write_float(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    double x;
+    memcpy(&x, field_of(spec, base), sizeof x);
+    write_number(stream, x);
+}
+
+static void write_int(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    long x;
+    memcpy(&x, field_of(spec, base), sizeof x);
+    fprintf(stream, "%ld", x);
+}
+
+static void write_bool(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    bool x;
+    memcpy(&x, field_of(spec, base), sizeof x);
+    fputs(x ? "true" : "false", stream);
+}
+
+static void write_string(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    write_quoted(stream, field_of(spec, base));
+}
+
+static void write_choice(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    int index;
+    char name[64];
+    memcpy(&index, field_of(spec, base), sizeof index);
+    write_quoted(stream, settings_choice_name(spec->choices, index, name, sizeof name));
+}
+
+static void write_vec2(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    double x[2];
+    memcpy(x, field_of(spec, base), sizeof x);
+    fputc('[', stream);
+    write_number(stream, x[0]);
+    fputs(", ", stream);
+    write_number(stream, x[1]);
+    fputc(']', stream);
+}
+
+static void write_length(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    bool word;
+    memcpy(&word, (const char *)base + spec->flag_offset, sizeof word);
+    if (word)
+        write_quoted(stream, spec->word);
+    else
+        write_float(stream, spec, base, indent);
+}
+
+static void write_keys(FILE *stream, setting_scope scope, const void *base, int kind, const char *separator);
+
+/* A generator group: its keys (those of its kind), defaults filled in. */
+static bool write_generator_group(FILE *stream, const setting_spec *spec, const void *params)
+{
+    if (spec->group_scope == SCOPE_RUN) return false;
+    const char *group = (const char *)params + spec->group_offset;
+    apf_group_head head;
+    memcpy(&head, group, sizeof head);
+    if (!head.given) return false;
+    const setting_spec *selector = settings_selector(spec->group_scope);
+    int kind = 0;
+    if (selector) memcpy(&kind, group + selector->offset, sizeof kind);
+    fputs("{ ", stream);
+    write_keys(stream, spec->group_scope, group, kind, " ");
+    fputs("}", stream);
+    return true;
+}
+
+static void write_list(FILE *stream, const setting_spec *spec, const void *params, const char *indent)
+{
+    if (write_generator_group(stream, spec, params)) return;
+    const char *items;
+    memcpy(&items, field_of(spec, params), sizeof items);
+    int n;
+    memcpy(&n, (const char *)params + spec->count_offset, sizeof n);
+    fputs("(", stream);
+    for (int i = 0; i < n; ++i) {
+        fprintf(stream, "%s\n%s  { ", i ? "," : "", indent);
+        write_keys(stream, spec->item_scope, items + (size_t)i * spec->item_size, 0, " ");
+        fputs("}", stream);
+    }
+    if (n)
+        fprintf(stream, "\n%s)", indent);
+    else
+        fputs(")", stream);
+}
+
+static void write_edges(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    (void)indent;
+    const apf_params *params = base;
+    if (params->edges_kind == EDGES_COMPLETE) {
+        write_quoted(stream, spec->word);
+        return;
+    }
+    if (write_generator_group(stream, spec, params)) return;
+    fputs("(", stream);
+    for (int e = 0; e < params->n_edges; ++e)
+        fprintf(stream, "%s[\"%s\", \"%s\"]", e ? ", " : " ", params->robots[params->edges[e][0]].name,
+                params->robots[params->edges[e][1]].name);
+    fputs(params->n_edges ? " )" : ")", stream);
+}
+
+static const write_op write_ops[SETTING_TYPE_COUNT] = {
+    [SETTING_FLOAT] = write_float, [SETTING_INT] = write_int,       [SETTING_BOOL] = write_bool,
+    [SETTING_STRING] = write_string, [SETTING_CHOICE] = write_choice, [SETTING_VEC2] = write_vec2,
+    [SETTING_LENGTH] = write_length, [SETTING_EDGES] = write_edges,   [SETTING_LIST] = write_list,
+};
+
+/* "key = value;" for every key of a flat scope (a list item, a generator group of kind). */
+static void write_keys(FILE *stream, setting_scope scope, const void *base, int kind, const char *separator)
+{
+    for (size_t k = 0; k < settings_count; ++k) {
+        const setting_spec *spec = &settings_table[k];
+        if (spec->scope != scope || !settings_applies(spec, kind)) continue;
+        fprintf(stream, "%s = ", spec->key);
+        write_ops[spec->type](stream, spec, base, "");
+        fprintf(stream, ";%s", separator);
+    }
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* run.cfg                                                                               */
+/* ------------------------------------------------------------------------------------ */
+
+/* Number of leading components two dotted paths share. */
+static int common_depth(const char *a, const char *b, int max_depth)
+{
+    int depth = 0;
+    while (depth < max_depth) {
+        size_t la = strcspn(a, "."), lb = strcspn(b, ".");
+        if (la != lb || strncmp(a, b, la) != 0 || !a[la] || !b[lb]) break;
+        a += la + 1;
+        b += lb + 1;
+        ++depth;
+    }
+    return depth;
+}
+
+static int depth_of(const char *key)
+{
+    int depth = 0;
+    for (const char *p = key; *p; ++p)
+        depth += *p == '.';
+    return depth;
+}
+
+/* Whether run.cfg leaves the key out: a key saying what an earlier key of the table says
+ * (dt after steps, resolved), or a key of an optional group that was not given. */
+static bool left_out(const setting_spec *spec, const apf_params *params)
+{
+    if (spec->exclusive_with) {
+        const setting_spec *twin = settings_find(spec->exclusive_with, SCOPE_RUN);
+        if (twin && twin < spec) return true;
+    }
+    if (spec->optional_group) {
+        bool present;
+        memcpy(&present, (const char *)params + spec->presence_offset, sizeof present);
+        if (!present) return true;
+    }
+    return false;
+}
+
+void config_write_resolved(FILE *stream, const apf_params *params)
+{
+    fprintf(stream, "# Resolved configuration of an apfsim run (read from %s).\n", params->config_path);
+    const char *open = ""; /* the key whose groups are open */
+    int open_depth = 0;
+    for (size_t i = 0; i < settings_count; ++i) {
+        const setting_spec *spec = &settings_table[i];
+        if (spec->scope != SCOPE_RUN || left_out(spec, params)) continue;
+        int depth = depth_of(spec->key);
+        int keep = common_depth(open, spec->key, open_depth < depth ? open_depth : depth);
+        for (int d = open_depth; d > keep; --d)
+            fprintf(stream, "%*s};\n", 2 * (d - 1), "");
+        const char *p = spec->key;
+        for (int d = 0; d < depth; ++d) {
+            size_t length = strcspn(p, ".");
+            if (d >= keep) fprintf(stream, "%*s%.*s = {\n", 2 * d, "", (int)length, p);
+            p += length + 1;
+        }
+        char indent[64];
+        snprintf(indent, sizeof indent, "%*s", 2 * depth, "");
+        fprintf(stream, "%s%s = ", indent, p);
+        write_ops[spec->type](stream, spec, params, indent);
+        fputs(";\n", stream);
+        open = spec->key;
+        open_depth = depth;
+    }
+    for (int d = open_depth; d > 0; --d)
+        fprintf(stream, "%*s};\n", 2 * (d - 1), "");
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* --help                                                                                */
+/* ------------------------------------------------------------------------------------ */
+
+void config_print_schema(FILE *stream)
+{
+    int scope = -1;
+    char expected[256];
+    for (size_t i = 0; i < settings_count; ++i) {
+        const setting_spec *spec = &settings_table[i];
+        if ((int)spec->scope != scope) {
+            scope = (int)spec->scope;
+            const setting_spec *owner = settings_owner(spec->scope);
+            if (owner && owner->item_scope == spec->scope)
+                fprintf(stream, "  each item of %s = ( { ... }, ... ):\n", owner->key);
+            else if (owner)
+                fprintf(stream, "  %s = { ... } (a generator; keys marked [kinds] belong to those kinds):\n",
+                        owner->key);
+        }
+        settings_describe(spec, expected, sizeof expected);
+        bool nested = spec->scope == SCOPE_RUN && strchr(spec->key, '.') != strrchr(spec->key, '.');
+        const char *need = spec->need == SETTING_REQUIRED ? (nested ? "required in its group" : "required")
+                           : spec->default_value          ? spec->default_value
+                                                          : "see meaning";
+        bool self_described = spec->type == SETTING_EDGES || spec->type == SETTING_LIST;
+        char applies[80] = "";
+        if (spec->applies) snprintf(applies, sizeof applies, "[%s] ", spec->applies);
+        fprintf(stream, "  %-28s %-12s %s%s%s%s%s\n", spec->key, need, applies, spec->meaning,
+                self_described ? "" : " (", self_described ? "" : expected, self_described ? "" : ")");
+    }
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* robots.dat and edges.dat                                                              */
+/* ------------------------------------------------------------------------------------ */
+
+/* Through PATH.tmp and a rename: the table is whole or absent, never cut. */
+static int write_table(const char *path, const apf_params *params, bool edges, diagnostics *diag)
+{
+    size_t length = strlen(path) + 8;
+    char *temporary = malloc(length);
+    if (!temporary) {
+        diagnostics_add(diag, "out of memory");
+        return -1;
+    }
+    snprintf(temporary, length, "%s.tmp", path);
+    FILE *file = fopen(temporary, "w");
+    if (!file) {
+        diagnostics_add(diag, "%s: cannot write: %s", temporary, strerror(errno));
+        free(temporary);
+        return -1;
+    }
+    char a[64], b[64], c[64], d[64], e[64];
+    if (!edges) {
+        fputs("# name x y vx vy mass (at t_start, robot index order)\n", file);
+        for (int i = 0; i < params->n_robots; ++i) {
+            const apf_robot *robot = &params->robots[i];
+            format_double(robot->position[0], a, sizeof a);
+            format_double(robot->position[1], b, sizeof b);
+            format_double(robot->velocity[0], c, sizeof c);
+            format_double(robot->velocity[1], d, sizeof d);
+            format_double(robot->mass, e, sizeof e);
+            fprintf(file, "%s %s %s %s %s %s\n", robot->name, a, b, c, d, e);
+        }
+    } else {
+        fputs("# name_i name_j rest_length (edge order)\n", file);
+        for (int k = 0; k < params->n_edges; ++k) {
+            const apf_robot *ri = &params->robots[params->edges[k][0]];
+            const apf_robot *rj = &params->robots[params->edges[k][1]];
+            double rest = params->rest_initial ? hypot(ri->position[0] - rj->position[0],
+                                                       ri->position[1] - rj->position[1])
+                                               : params->rest_length;
+            format_double(rest, a, sizeof a);
+            fprintf(file, "%s %s %s\n", ri->name, rj->name, a);
+        }
+    }
+    char error[2 * APF_PATH_MAX + 128];
+    int status = file_commit(file, temporary, path, error, sizeof error);
+    if (status != 0) diagnostics_add(diag, "%s", error);
+    free(temporary);
+    return status;
+}
+
+int config_write_robots_edges(const apf_params *params, diagnostics *diag)
+{
+    size_t length = strlen(params->output_dir) + 16;
+    char *path = malloc(length);
+    if (!path) {
+        diagnostics_add(diag, "out of memory");
+        return -1;
+    }
+    snprintf(path, length, "%s/robots.dat", params->output_dir);
+    int status = write_table(path, params, false, diag);
+    snprintf(path, length, "%s/edges.dat", params->output_dir);
+    if (status == 0) status = write_table(path, params, true, diag);
+    free(path);
+    return status;
+}

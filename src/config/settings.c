@@ -1,0 +1,335 @@
+/* The settings table (see settings.h). The order of the table is the order of --help and
+ * of the resolved configuration; keys of one group stay together, and the keys of a list
+ * item or of a generator group follow the SCOPE_RUN keys. */
+#include "config/settings.h"
+
+#include "base/params.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#define RUN(field) offsetof(apf_params, field)
+#define ROBOT(field) offsetof(apf_robot, field)
+#define DISC(field) offsetof(apf_disc, field)
+#define LAYOUT(field) offsetof(apf_layout, field)
+#define GRAPH(field) offsetof(apf_graph, field)
+#define ANY SETTING_NO_MIN /* for entries written positionally */
+
+const setting_spec settings_table[] = {
+    {.key = "simulation.t_start", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
+     .min = SETTING_NO_MIN, .offset = RUN(t_start), .meaning = "start time"},
+    {.key = "simulation.t_end", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = RUN(t_end), .meaning = "end time, > t_start"},
+    {.key = "simulation.steps", .type = SETTING_INT, .scope = SCOPE_RUN, .need = SETTING_NO_DEFAULT, .min = 1,
+     .offset = RUN(steps), .exclusive_with = "simulation.dt",
+     .meaning = "number of fixed steps over [t_start, t_end] (give steps or dt)"},
+    {.key = "simulation.dt", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_NO_DEFAULT, .min = 0,
+     .min_exclusive = true, .offset = RUN(dt), .exclusive_with = "simulation.steps",
+     .meaning = "fixed step; must divide t_end - t_start (give steps or dt)"},
+    {.key = "simulation.integrator", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"rk4\"",
+     .min = SETTING_NO_MIN, .choices = "rk4|arkode", .offset = RUN(integrator),
+     .meaning = "hand-written classic RK4, or SUNDIALS ARKode"},
+    {.key = "simulation.coupling", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"stage\"",
+     .min = SETTING_NO_MIN, .choices = "stage|step", .offset = RUN(coupling),
+     .meaning = "stage: robots exchange states at every RK stage; step: the 2005 scheme, forces held over a step"},
+    {.key = "simulation.output_dir", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"out\"",
+     .min = SETTING_NO_MIN, .offset = RUN(output_dir), .size = APF_PATH_MAX,
+     .meaning = "directory of the Robot<name>.dat files (-o overrides)"},
+    {.key = "simulation.output_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "1",
+     .min = 1,
+     .offset = RUN(output_every), .meaning = "write a row every this many steps (t_start and t_end always)"},
+    {.key = "simulation.checkpoint_every", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "0",
+     .min = 0, .offset = RUN(checkpoint_every),
+     .meaning = "write DIR/checkpoint.bin every this many steps (0: only at a clean stop); apfsim --restart "
+                "continues from it"},
+    {.key = "simulation.output_format", .type = SETTING_CHOICE, .scope = SCOPE_RUN,
+     .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none|hdf5",
+     .offset = RUN(output_format),
+     .meaning = "text: Robot<name>.dat per robot; hdf5: DIR/trajectory.h5 (parallel HDF5) and its XDMF; none: "
+                "only run.cfg and the summary (benchmarks)"},
+    {.key = "simulation.exchange", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"auto\"",
+     .min = SETTING_NO_MIN, .choices = "auto|allgather|neighbor", .offset = RUN(exchange),
+     .meaning = "allgather: every rank gets every state; neighbor: ghosts of the robots its edges reach; auto: the "
+     "cheaper"},
+    {.key = "simulation.stability", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"warn\"",
+     .min = SETTING_NO_MIN, .choices = "warn|refuse|ignore", .offset = RUN(stability),
+     .meaning = "a step above the estimated stability limit: warn before the first step, refuse to run, or ignore"},
+    {.key = "potential.type", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .choices = "quadratic|navigation", .offset = RUN(potential_type),
+     .meaning = "quadratic: |q - target|^2 / 2; navigation: Koditschek-Rimon function"},
+    {.key = "potential.target", .type = SETTING_VEC2, .scope = SCOPE_RUN, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = RUN(target), .meaning = "target position q_T"},
+    {.key = "potential.kappa", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "2.0", .min = 0,
+     .min_exclusive = true, .offset = RUN(kappa), .meaning = "navigation function exponent"},
+    {.key = "potential.workspace.center", .type = SETTING_VEC2, .scope = SCOPE_RUN,
+     .default_value = "[0.0, 0.0]", .min = SETTING_NO_MIN, .offset = RUN(workspace.center),
+     .optional_group = true, .presence_offset = RUN(has_workspace),
+     .meaning = "workspace disc center (navigation)"},
+    {.key = "potential.workspace.radius", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = 0, .min_exclusive = true, .offset = RUN(workspace.radius), .optional_group = true,
+     .presence_offset = RUN(has_workspace),
+     .meaning = "workspace disc radius; no workspace group: unbounded"},
+    {.key = "potential.obstacles", .type = SETTING_LIST, .scope = SCOPE_RUN, .default_value = "()",
+     .min = SETTING_NO_MIN, .offset = RUN(obstacles), .item_scope = SCOPE_OBSTACLE,
+     .item_size = sizeof(apf_disc), .count_offset = RUN(n_obstacles),
+     .meaning = "obstacle discs ( { center = [x, y]; radius = r; }, ... )"},
+    {.key = "potential.gradient", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"analytic\"",
+     .min = SETTING_NO_MIN, .choices = "analytic|central|probe", .offset = RUN(gradient),
+     .meaning = "how grad phi is found: exact, central differences, or the 2005 program's direction probe"},
+    {.key = "potential.central.step", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0e-6",
+     .min = 0, .min_exclusive = true, .offset = RUN(central_step), .meaning = "central differences: step"},
+    {.key = "potential.probe.radius", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.1",
+     .min = 0, .min_exclusive = true, .offset = RUN(probe_radius),
+     .meaning = "probe: radius delta of the probe circle"},
+    {.key = "potential.probe.directions", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "360",
+     .min = 1, .offset = RUN(probe_directions),
+     .meaning = "probe: number of directions D, at angles 2 pi m / D"},
+    {.key = "control.law", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"gradient\"",
+     .min = SETTING_NO_MIN, .choices = "gradient|normalized", .offset = RUN(law),
+     .meaning = "u = -gain grad phi, or u = -gain grad phi / |grad phi| (the 2005 program's)"},
+    {.key = "control.gain", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0", .min = 0,
+     .offset = RUN(gain), .meaning = "k_f"},
+    {.key = "control.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
+     .offset = RUN(damping), .meaning = "c: viscous friction -c v on each robot"},
+    {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
+     .min = 0,
+     .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},
+    {.key = "formation.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
+     .offset = RUN(formation_damping), .meaning = "k_d of the penalty 2 (r . dv) r"},
+    {.key = "formation.edges", .type = SETTING_EDGES, .scope = SCOPE_RUN, .default_value = "\"complete\"",
+     .min = SETTING_NO_MIN, .offset = RUN(edges), .word = "complete", .group_scope = SCOPE_GRAPH,
+     .group_offset = RUN(graph),
+     .meaning = "\"complete\", a list of robot name pairs ( [\"A\", \"B\"], ... ), or a generator "
+                "{ type = \"radius\" | \"nearest\" | \"delaunay\"; ... }"},
+    {.key = "formation.rest_length", .type = SETTING_LENGTH, .scope = SCOPE_RUN,
+     .default_value = "\"initial\"",
+     .min = 0, .min_exclusive = true, .offset = RUN(rest_length), .word = "initial",
+     .flag_offset = RUN(rest_initial),
+     .meaning = "d of every edge, or \"initial\": each edge's initial length"},
+
+    {.key = "robots", .type = SETTING_LIST, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN,
+     .offset = RUN(robots), .item_scope = SCOPE_ROBOT, .item_size = sizeof(apf_robot),
+     .count_offset = RUN(n_robots), .item_has_line = true, .item_line_offset = ROBOT(line),
+     .group_scope = SCOPE_LAYOUT, .group_offset = RUN(layout),
+     .meaning = "the robots: a list ( { name; position; velocity; mass; }, ... ), at least one, or a generator "
+                "{ layout = \"grid\" | \"polygon\" | \"random\" | \"file\"; ... }"},
+
+    {.key = "arkode.method", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"rk4\"",
+     .min = SETTING_NO_MIN, .offset = RUN(arkode_method), .size = APF_NAME_MAX,
+     .meaning = "\"rk4\" or a SUNDIALS ERK table name, e.g. \"ARKODE_DORMAND_PRINCE_7_4_5\""},
+    {.key = "arkode.adaptive", .type = SETTING_BOOL, .scope = SCOPE_RUN, .default_value = "false",
+     .min = SETTING_NO_MIN, .offset = RUN(arkode_adaptive),
+     .meaning = "error-controlled steps (needs a table with an embedding)"},
+    {.key = "arkode.rtol", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0e-8", .min = 0,
+     .min_exclusive = true, .offset = RUN(arkode_rtol), .meaning = "relative tolerance (adaptive)"},
+    {.key = "arkode.atol", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0e-10", .min = 0,
+     .min_exclusive = true, .offset = RUN(arkode_atol), .meaning = "absolute tolerance (adaptive)"},
+    {.key = "arkode.max_steps", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "100000", .min = 1,
+     .offset = RUN(arkode_max_steps), .meaning = "most internal steps per output interval"},
+    {.key = "arkode.imex", .type = SETTING_BOOL, .scope = SCOPE_RUN, .default_value = "false",
+     .min = SETTING_NO_MIN, .offset = RUN(arkode_imex),
+     .meaning = "ARKStep IMEX: formation forces implicit, the rest explicit"},
+    {.key = "name", .type = SETTING_STRING, .scope = SCOPE_ROBOT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = ROBOT(name), .size = APF_NAME_MAX,
+     .meaning = "unique name (letters, digits, _ - .); output file Robot<name>.dat"},
+    {.key = "position", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = ROBOT(position), .meaning = "position at t_start"},
+    {.key = "velocity", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = ROBOT(velocity), .meaning = "velocity at t_start"},
+    {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "1.0", .min = 0,
+     .min_exclusive = true, .offset = ROBOT(mass), .meaning = "mass"},
+    {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = DISC(center), .meaning = "obstacle center"},
+    {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = DISC(radius), .meaning = "obstacle radius"},
+    {.key = "layout", .type = SETTING_CHOICE, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .choices = "grid|polygon|random|file", .offset = LAYOUT(kind), .selector = true,
+     .meaning = "how the robots are made"},
+    {.key = "rows", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(rows), .applies = "grid",
+     .meaning = "grid: number of rows; robot k = row * cols + col, named r<k>"},
+    {.key = "cols", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(cols), .applies = "grid", .meaning = "grid: number of columns"},
+    {.key = "spacing", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(spacing), .applies = "grid",
+     .meaning = "grid: robot (row, col) at origin + (col, row) * spacing"},
+    {.key = "origin", .type = SETTING_VEC2, .scope = SCOPE_LAYOUT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(origin), .applies = "grid",
+     .meaning = "grid: position of robot r0"},
+    {.key = "count", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(count), .applies = "polygon|random",
+     .meaning = "polygon, random: number of robots, named r0, r1, ..."},
+    {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(radius), .applies = "polygon|random",
+     .meaning = "polygon: circumradius; random: radius of the disc"},
+    {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_LAYOUT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(center), .applies = "polygon|random",
+     .meaning = "polygon, random: center of the circle or disc"},
+    {.key = "angle", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(angle), .applies = "polygon",
+     .meaning = "polygon: vertex k at angle + 2 pi k / count (radians)"},
+    {.key = "min_separation", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0", .min = 0,
+     .offset = LAYOUT(min_separation), .applies = "random",
+     .meaning = "random: candidates closer than this to a placed robot are rejected"},
+    {.key = "seed", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .default_value = "1", .min = 0,
+     .offset = LAYOUT(seed), .applies = "random",
+     .meaning = "random: seed of the xoshiro256** generator (same robots on every machine)"},
+    {.key = "path", .type = SETTING_STRING, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .offset = LAYOUT(path), .size = APF_PATH_MAX, .applies = "file",
+     .meaning = "file: CSV with a header name,x,y[,vx,vy,mass], relative to the config file"},
+    {.key = "velocity", .type = SETTING_VEC2, .scope = SCOPE_LAYOUT, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(velocity),
+     .meaning = "initial velocity of every robot (file: unless a vx, vy column)"},
+    {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "1.0", .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(mass),
+     .meaning = "mass of every robot (file: unless a mass column)"},
+    {.key = "type", .type = SETTING_CHOICE, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED,
+     .min = SETTING_NO_MIN, .choices = "radius|nearest|delaunay", .offset = GRAPH(kind), .selector = true,
+     .meaning = "how the edges are made from the initial positions, in sorted (i, j) order"},
+    {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = GRAPH(radius), .applies = "radius",
+     .meaning = "radius: an edge between every two robots closer than this"},
+    {.key = "k", .type = SETTING_INT, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED, .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = GRAPH(k), .applies = "nearest",
+     .meaning = "nearest: edges to each robot's k nearest (ties: lower index), made symmetric"},
+};
+
+const size_t settings_count = sizeof settings_table / sizeof settings_table[0];
+
+const setting_spec *settings_find(const char *key, setting_scope scope)
+{
+    for (size_t i = 0; i < settings_count; ++i)
+        if (settings_table[i].scope == scope && strcmp(settings_table[i].key, key) == 0)
+            return &settings_table[i];
+    return NULL;
+}
+
+size_t settings_index(const setting_spec *spec) { return (size_t)(spec - settings_table); }
+
+const setting_spec *settings_owner(setting_scope scope)
+{
+    if (scope == SCOPE_RUN) return NULL;
+    for (size_t i = 0; i < settings_count; ++i) {
+        const setting_spec *spec = &settings_table[i];
+        if (spec->scope == SCOPE_RUN && (spec->item_scope == scope || spec->group_scope == scope))
+            return spec;
+    }
+    return NULL;
+}
+
+const setting_spec *settings_selector(setting_scope scope)
+{
+    for (size_t i = 0; i < settings_count; ++i)
+        if (settings_table[i].scope == scope && settings_table[i].selector) return &settings_table[i];
+    return NULL;
+}
+
+bool settings_applies(const setting_spec *spec, int kind)
+{
+    if (!spec->applies) return true;
+    const setting_spec *selector = settings_selector(spec->scope);
+    char name[64];
+    if (!selector) return true;
+    const char *kind_name = settings_choice_name(selector->choices, kind, name, sizeof name);
+    return settings_choice_index(spec->applies, kind_name) >= 0;
+}
+
+bool settings_is_group(const char *key, setting_scope scope)
+{
+    size_t length = strlen(key);
+    for (size_t i = 0; i < settings_count; ++i) {
+        const setting_spec *spec = &settings_table[i];
+        if (spec->scope == scope && strncmp(spec->key, key, length) == 0 && spec->key[length] == '.')
+            return true;
+    }
+    return false;
+}
+
+int settings_choice_index(const char *choices, const char *name)
+{
+    size_t length = strlen(name);
+    int index = 0;
+    for (const char *p = choices; *p; ++index) {
+        const char *end = strchr(p, '|');
+        size_t item = end ? (size_t)(end - p) : strlen(p);
+        if (item == length && strncmp(p, name, length) == 0) return index;
+        if (!end) break;
+        p = end + 1;
+    }
+    return -1;
+}
+
+const char *settings_choice_name(const char *choices, int index, char *buffer, size_t size)
+{
+    const char *p = choices;
+    for (int i = 0; i < index && p; ++i) {
+        p = strchr(p, '|');
+        if (p) ++p;
+    }
+    if (!p || size == 0) return "";
+    size_t item = strcspn(p, "|");
+    if (item >= size) item = size - 1;
+    memcpy(buffer, p, item);
+    buffer[item] = '\0';
+    return buffer;
+}
+
+const char *settings_choice_name_of(const char *key, int index, char *buffer, size_t size)
+{
+    const setting_spec *spec = settings_find(key, SCOPE_RUN);
+    return spec && spec->choices ? settings_choice_name(spec->choices, index, buffer, size) : "";
+}
+
+void settings_describe(const setting_spec *spec, char *buffer, size_t size)
+{
+    char bound[96] = "";
+    if (spec->min > SETTING_NO_MIN && spec->max > 0)
+        snprintf(bound, sizeof bound, " %s %g and <= %g", spec->min_exclusive ? ">" : ">=", spec->min,
+                 spec->max);
+    else if (spec->min > SETTING_NO_MIN)
+        snprintf(bound, sizeof bound, " %s %g", spec->min_exclusive ? ">" : ">=", spec->min);
+    switch (spec->type) {
+    case SETTING_FLOAT:
+        snprintf(buffer, size, "a number%s", bound);
+        break;
+    case SETTING_INT:
+        snprintf(buffer, size, "a whole number%s", bound);
+        break;
+    case SETTING_BOOL:
+        snprintf(buffer, size, "true or false");
+        break;
+    case SETTING_STRING:
+        snprintf(buffer, size, "a non-empty string");
+        break;
+    case SETTING_CHOICE: {
+        /* "one of \"a\", \"b\"" */
+        size_t used = (size_t)snprintf(buffer, size, "one of");
+        char name[64];
+        for (int i = 0; used < size; ++i) {
+            const char *item = settings_choice_name(spec->choices, i, name, sizeof name);
+            if (!*item) break;
+            used += (size_t)snprintf(buffer + used, size - used, "%s \"%s\"", i ? "," : "", item);
+        }
+        break;
+    }
+    case SETTING_VEC2:
+        snprintf(buffer, size, "a pair of numbers [x, y]");
+        break;
+    case SETTING_LENGTH:
+        snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);
+        break;
+    case SETTING_EDGES:
+        snprintf(buffer, size,
+                 "\"%s\" or a list of robot name pairs ( [\"A\", \"B\"], ... ) or a generator { type = ...; }",
+                 spec->word);
+        break;
+    case SETTING_LIST:
+        snprintf(buffer, size, "a list of groups ( { ... }, ... )%s",
+                 spec->group_scope != SCOPE_RUN ? " or a group { ... }" : "");
+        break;
+    case SETTING_TYPE_COUNT:
+        buffer[0] = '\0';
+        break;
+    }
+}

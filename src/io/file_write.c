@@ -1,0 +1,91 @@
+/* Whole files or none (see file_write.h). */
+#define _POSIX_C_SOURCE 200809L
+#include "io/file_write.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <libgen.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+int file_write_all(int fd, const void *data, size_t length)
+{
+    const char *next = data;
+    while (length > 0) {
+        ssize_t done = write(fd, next, length);
+        if (done < 0) {
+            if (errno == EINTR) continue;
+            return -1;
+        }
+        next += done;
+        length -= (size_t)done;
+    }
+    return 0;
+}
+
+/* The rename reaches the disk with its directory (some file systems refuse fsync on a
+ * directory: the file is written either way). */
+static void sync_directory_of(const char *path)
+{
+    char *copy = strdup(path);
+    if (!copy) return;
+    int dir = open(dirname(copy), O_RDONLY);
+    if (dir >= 0) {
+        (void)fsync(dir);
+        close(dir);
+    }
+    free(copy);
+}
+
+int file_replace(const char *path, const void *data, size_t length, char *error, size_t size)
+{
+    size_t temporary_size = strlen(path) + 8;
+    char *temporary = malloc(temporary_size);
+    if (!temporary) {
+        snprintf(error, size, "%s: out of memory", path);
+        return -1;
+    }
+    snprintf(temporary, temporary_size, "%s.tmp", path);
+    const char *failed = NULL, *file = temporary;
+    int code = 0; /* errno of the first failure */
+    int fd = open(temporary, O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    if (fd < 0) {
+        failed = "cannot open for writing", code = errno;
+    } else {
+        if (file_write_all(fd, data, length) != 0) failed = "cannot write", code = errno;
+        else if (fsync(fd) != 0) failed = "cannot write to disk (fsync)", code = errno;
+        if (close(fd) != 0 && !failed) failed = "cannot write (close)", code = errno;
+        if (!failed && rename(temporary, path) != 0) failed = "cannot rename", file = path, code = errno;
+        if (failed) unlink(temporary); /* no part of the file is left behind */
+    }
+    if (failed && file == path) {
+        const char *slash = strrchr(temporary, '/');
+        snprintf(error, size, "%s: %s %s to it: %s", path, failed, slash ? slash + 1 : temporary, strerror(code));
+    } else if (failed) {
+        snprintf(error, size, "%s: %s: %s", file, failed, strerror(code));
+    }
+    free(temporary);
+    if (failed) return -1;
+    sync_directory_of(path);
+    return 0;
+}
+
+int file_commit(FILE *file, const char *temporary, const char *path, char *error, size_t size)
+{
+    errno = 0;
+    int status = fflush(file) == 0 && !ferror(file) ? 0 : -1;
+    int code = errno;
+    if (fclose(file) != 0 && status == 0) {
+        status = -1;
+        code = errno;
+    }
+    if (status != 0) {
+        snprintf(error, size, "%s: write failed: %s", path, code ? strerror(code) : "an I/O error");
+    } else if (rename(temporary, path) != 0) {
+        snprintf(error, size, "%s: cannot rename to %s: %s", temporary, path, strerror(errno));
+        status = -1;
+    }
+    if (status != 0) remove(temporary);
+    return status;
+}

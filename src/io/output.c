@@ -1,0 +1,356 @@
+/* Output files (see output.h and docs/output.md). */
+#define _POSIX_C_SOURCE 200809L
+#include "io/output.h"
+
+#include "config/config.h"
+#include "model/dynamics.h"
+#include "io/file_write.h"
+#include "run/timers.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#ifndef APFSIM_VERSION
+#define APFSIM_VERSION "unknown"
+#endif
+
+enum {
+    OUTPUT_KEEP_BYTES = 16 << 20, /* raw rows kept between flushes, at most */
+    OUTPUT_TEXT_BYTES = 1 << 16,  /* the formatting buffer */
+    OUTPUT_ROW_MAX = 5 * 25 + 1,  /* five %.17g numbers (24 characters at most) */
+};
+static const double FLUSH_INTERVAL = 1.0; /* seconds of wall time */
+
+/* mkdir -p; ranks may race to create the same directory, so EEXIST is success. */
+static int make_directories(const char *path)
+{
+    char partial[APF_PATH_MAX];
+    size_t length = strlen(path);
+    if (length == 0 || length >= sizeof partial) return -1;
+    memcpy(partial, path, length + 1);
+    for (size_t i = 1; i <= length; ++i) {
+        if (partial[i] != '/' && partial[i] != '\0') continue;
+        char saved = partial[i];
+        partial[i] = '\0';
+        if (mkdir(partial, 0777) != 0 && errno != EEXIST) return -1;
+        partial[i] = saved;
+    }
+    struct stat info;
+    return stat(path, &info) == 0 && S_ISDIR(info.st_mode) ? 0 : -1;
+}
+
+static void robot_path(const output *out, int l, char *path, size_t size)
+{
+    snprintf(path, size, "%s/Robot%s.dat", out->params->output_dir, out->params->robots[out->robots[l]].name);
+}
+
+static void fail(output *out, const char *path, const char *what)
+{
+    if (!out->failed)
+        snprintf(out->error, sizeof out->error, "%s: %s: %s", path, what, strerror(errno));
+    out->failed = true;
+}
+
+/* Creates path holding text (a robot file's header). A file that did not get all of it
+ * is removed: an empty or cut header must not pass for a run's file. */
+static void write_new_file(output *out, const char *path, const char *text, size_t length)
+{
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    if (fd < 0) {
+        fail(out, path, "cannot open for writing");
+        return;
+    }
+    bool ok = file_write_all(fd, text, length) == 0;
+    if (!ok) fail(out, path, "write failed");
+    if (close(fd) != 0 && ok) {
+        ok = false;
+        fail(out, path, "write failed");
+    }
+    if (!ok) unlink(path);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* An earlier run in the output directory (docs/output.md, "Overwrite rule")             */
+/* ------------------------------------------------------------------------------------ */
+
+/* The files of a run in its directory: what --overwrite removes. The first three mark
+ * an earlier run (the others come only with one of them). */
+static bool run_marker(const char *name)
+{
+    size_t length = strlen(name);
+    return strcmp(name, "run.cfg") == 0 || strcmp(name, "trajectory.h5") == 0 ||
+           (length > 9 && strncmp(name, "Robot", 5) == 0 && strcmp(name + length - 4, ".dat") == 0);
+}
+
+static bool run_file(const char *name)
+{
+    static const char *const names[] = {"trajectory.xdmf", "diagnostics.dat", "robots.dat",  "edges.dat",
+                                        "summary.json",    "checkpoint.bin",  "run.cfg.tmp", "robots.dat.tmp",
+                                        "edges.dat.tmp"};
+    for (size_t k = 0; k < sizeof names / sizeof *names; ++k)
+        if (strcmp(name, names[k]) == 0) return true;
+    return run_marker(name) || strncmp(name, "checkpoint.bin.", 15) == 0;
+}
+
+int output_prepare_directory(const apf_params *params, bool refuse_existing, bool remove_existing,
+                             diagnostics *diag)
+{
+    const char *dir = params->output_dir;
+    if (!refuse_existing && !remove_existing) return 0;
+    DIR *listing = opendir(dir);
+    if (!listing) return 0; /* absent (output_open creates it), or output_open reports why not */
+    long robot_files = 0;
+    bool config = false, hdf5 = false;
+    int status = 0;
+    char path[APF_PATH_MAX + 300];
+    for (struct dirent *entry; (entry = readdir(listing));) {
+        const char *name = entry->d_name;
+        if (!run_file(name)) continue;
+        snprintf(path, sizeof path, "%s/%s", dir, name);
+        struct stat info;
+        /* only files: a directory of such a name is nobody's result (and not removed) */
+        if (lstat(path, &info) != 0 || S_ISDIR(info.st_mode)) continue;
+        if (remove_existing) {
+            if (unlink(path) != 0 && errno != ENOENT) {
+                diagnostics_add(diag, "%s: cannot remove the earlier run's file (--overwrite): %s", path,
+                                strerror(errno));
+                status = -1;
+            }
+            continue;
+        }
+        if (!run_marker(name)) continue;
+        if (strcmp(name, "run.cfg") == 0) config = true;
+        else if (strcmp(name, "trajectory.h5") == 0) hdf5 = true;
+        else robot_files++;
+    }
+    closedir(listing);
+    if (remove_existing || (!config && !hdf5 && robot_files == 0)) return status;
+    char found[128] = "";
+    size_t used = 0;
+    if (config) used += (size_t)snprintf(found + used, sizeof found - used, "run.cfg");
+    if (robot_files > 0)
+        used += (size_t)snprintf(found + used, sizeof found - used, "%s%ld Robot*.dat", used ? ", " : "",
+                                 robot_files);
+    if (hdf5) snprintf(found + used, sizeof found - used, "%strajectory.h5", used ? ", " : "");
+    size_t length = strlen(dir);
+    diagnostics_add(diag,
+                    "%s%s holds an earlier run (%s); pass --overwrite to replace it, or choose another "
+                    "-o DIR",
+                    dir, length > 0 && dir[length - 1] == '/' ? "" : "/", found);
+    return -1;
+}
+
+int output_keep_rows(const char *path, long rows, char *error, size_t size)
+{
+    int fd = open(path, O_RDWR);
+    if (fd < 0) {
+        snprintf(error, size, "%s: cannot open it to continue: %s", path, strerror(errno));
+        return -1;
+    }
+    /* the comment lines at the top, then rows: keep through the rows-th row's newline */
+    char block[1 << 16];
+    long found = 0;
+    off_t offset = 0, keep = -1;
+    bool line_start = true, comment = false;
+    ssize_t got;
+    while (keep < 0 && (got = read(fd, block, sizeof block)) > 0) {
+        for (ssize_t i = 0; i < got && keep < 0; ++i) {
+            if (line_start) comment = block[i] == '#';
+            line_start = block[i] == '\n';
+            if (line_start && !comment && ++found == rows) keep = offset + i + 1;
+            if (line_start && comment && rows == 0) keep = offset + i + 1;
+        }
+        offset += got;
+    }
+    int status = 0;
+    if (rows == 0 && keep < 0) keep = offset; /* header only */
+    if (keep < 0) {
+        snprintf(error, size,
+                 "%s holds %ld complete rows; the checkpoint needs %ld (is this the directory its run wrote?)", path,
+                 found, rows);
+        status = -1;
+    } else if (ftruncate(fd, keep) != 0) {
+        snprintf(error, size, "%s: cannot cut it back to the checkpoint's %ld rows: %s", path, rows, strerror(errno));
+        status = -1;
+    }
+    close(fd);
+    return status;
+}
+
+int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
+                long resume_rows, diagnostics *diag)
+{
+    memset(out, 0, sizeof *out);
+    out->params = params;
+    out->enabled = params->output_format == OUTPUT_TEXT;
+    out->count = count;
+    out->last_flush = timers_now();
+    if (make_directories(params->output_dir) != 0) {
+        diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir,
+                        strerror(errno));
+        return -1;
+    }
+    if (params->output_format == OUTPUT_HDF5) {
+        /* collective: every rank opens it (the caller agrees on failure) */
+        output_hdf5_formation graph = {form->n_edges, (const int(*)[2])form->edges, form->rest_length};
+        out->hdf5 = output_hdf5_open(params, &graph, global_of, count, resume_rows, diag);
+        out->rows_written = resume_rows > 0 ? resume_rows : 0;
+        return out->hdf5 ? 0 : -1;
+    }
+    if (!out->enabled) return 0;
+    out->rows_written = resume_rows > 0 ? resume_rows : 0;
+    long expected = params->steps / params->output_every + 2;
+    long capacity = OUTPUT_KEEP_BYTES / (STATE_PER_ROBOT * (long)sizeof(double) * (count > 0 ? count : 1));
+    if (capacity < 1) capacity = 1;
+    if (capacity > expected) capacity = expected;
+    out->capacity = (int)capacity;
+    out->robots = calloc(count > 0 ? (size_t)count : 1, sizeof *out->robots);
+    out->times = calloc((size_t)capacity, sizeof *out->times);
+    size_t values = (size_t)capacity * (size_t)(count > 0 ? count : 1) * STATE_PER_ROBOT;
+    out->rows = calloc(values, sizeof *out->rows);
+    out->text = malloc(OUTPUT_TEXT_BYTES);
+    if (!out->robots || !out->times || !out->rows || !out->text) {
+        diagnostics_add(diag, "out of memory opening the output files");
+        return -1;
+    }
+    for (int l = 0; l < count; ++l) {
+        out->robots[l] = global_of[l];
+        const apf_robot *robot = &params->robots[global_of[l]];
+        char path[APF_PATH_MAX + APF_NAME_MAX + 16];
+        robot_path(out, l, path, sizeof path);
+        if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
+            if (output_keep_rows(path, resume_rows, out->error, sizeof out->error) != 0) {
+                diagnostics_add(diag, "%s", out->error);
+                return -1;
+            }
+            continue;
+        }
+        int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
+                              "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n"
+                              "# columns: t x vx y vy\n",
+                              APFSIM_VERSION, params->config_path, robot->name, global_of[l],
+                              params->n_robots);
+        if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
+        write_new_file(out, path, out->text, (size_t)length);
+        if (out->failed) {
+            diagnostics_add(diag, "%s", out->error);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* Appends text (whole rows) to the open file fd of path; a failed write is cut back to
+ * the file's length before it, so the file keeps whole rows only. */
+static void append_rows(output *out, int fd, const char *path, const char *text, size_t length)
+{
+    off_t before = lseek(fd, 0, SEEK_END);
+    if (file_write_all(fd, text, length) == 0) return;
+    int error = errno;
+    if (before >= 0) (void)!ftruncate(fd, before);
+    errno = error;
+    fail(out, path, "write failed");
+}
+
+int output_flush(output *out)
+{
+    if (out->hdf5 && output_hdf5_flush(out->hdf5) != 0 && !out->failed) {
+        out->failed = true;
+        snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
+    }
+    if (!out->enabled || !out->text) return out->failed ? -1 : 0;
+    /* after a failure nothing more is written: the files keep the rows they had */
+    for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
+        char path[APF_PATH_MAX + APF_NAME_MAX + 16];
+        robot_path(out, l, path, sizeof path);
+        int fd = open(path, O_WRONLY | O_APPEND);
+        if (fd < 0) {
+            fail(out, path, "cannot open for writing");
+            break;
+        }
+        size_t used = 0;
+        for (int k = 0; k < out->kept && !out->failed; ++k) {
+            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
+            used += (size_t)snprintf(out->text + used, OUTPUT_TEXT_BYTES - used,
+                                     "%.17g %.17g %.17g %.17g %.17g\n", out->times[k], s[0], s[2], s[1],
+                                     s[3]);
+            if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
+                append_rows(out, fd, path, out->text, used);
+                used = 0;
+            }
+        }
+        if (close(fd) != 0) fail(out, path, "write failed");
+    }
+    out->kept = 0;
+    out->last_flush = timers_now();
+    return out->failed ? -1 : 0;
+}
+
+bool output_failed(const output *out)
+{
+    return out->failed || (out->hdf5 && output_hdf5_failed(out->hdf5));
+}
+
+void output_rows(output *out, double t, const double *y)
+{
+    out->rows_written++;
+    if (out->hdf5) output_hdf5_row(out->hdf5, t, y); /* collective: every rank, every row */
+    if (!out->enabled) return;
+    out->times[out->kept] = t;
+    memcpy(out->rows + (size_t)out->kept * (size_t)out->count * STATE_PER_ROBOT, y,
+           (size_t)out->count * STATE_PER_ROBOT * sizeof *y);
+    out->kept++;
+    /* a cheap clock read per row; a failing run then loses at most a second's rows */
+    if (out->kept == out->capacity || timers_now() - out->last_flush >= FLUSH_INTERVAL) output_flush(out);
+}
+
+
+int output_close(output *out)
+{
+    int status = output_flush(out);
+    if (out->hdf5) {
+        if (output_hdf5_close(out->hdf5) != 0 && !out->failed) {
+            out->failed = true;
+            snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
+        }
+        output_hdf5_destroy(out->hdf5);
+        out->hdf5 = NULL;
+        if (out->failed) status = -1;
+    }
+    free(out->robots);
+    free(out->times);
+    free(out->rows);
+    free(out->text);
+    out->robots = NULL;
+    out->times = NULL;
+    out->rows = NULL;
+    out->text = NULL;
+    out->kept = 0;
+    return status;
+}
+
+int output_write_config(const apf_params *params, diagnostics *diag)
+{
+    /* through a temporary and a rename: run.cfg is whole or absent, never cut */
+    char path[APF_PATH_MAX + 16], temporary[APF_PATH_MAX + 16];
+    snprintf(path, sizeof path, "%s/run.cfg", params->output_dir);
+    snprintf(temporary, sizeof temporary, "%s/run.cfg.tmp", params->output_dir);
+    FILE *file = fopen(temporary, "w");
+    if (!file) {
+        diagnostics_add(diag, "%s: cannot open for writing: %s", temporary, strerror(errno));
+        return -1;
+    }
+    config_write_resolved(file, params);
+    char error[2 * APF_PATH_MAX + 128];
+    if (file_commit(file, temporary, path, error, sizeof error) != 0) {
+        diagnostics_add(diag, "%s", error);
+        return -1;
+    }
+    return 0;
+}

@@ -1,0 +1,93 @@
+/* The one right-hand side of the robots' equations of motion (see docs/model.md):
+ *     dq_i/dt = v_i,   m_i dv_i/dt = u_i - c v_i - f_i
+ * for this rank's robots, from its local states (owned robots and ghosts, partition.h).
+ * RK4 and ARKode both call it.
+ *
+ * State layout, everywhere in apfsim: 4 doubles per robot, (x, y, vx, vy). An integrator's
+ * vector holds the rank's owned robots (n_owned, in local order); dyn->states holds every
+ * local robot (n_local), the owned ones at robots [offset, offset + n_owned). */
+#ifndef APFSIM_DYNAMICS_H
+#define APFSIM_DYNAMICS_H
+
+#include "parallel/exchange.h"
+#include "model/formation.h"
+#include "base/params.h"
+#include "swarm/partition.h"
+#include "model/potential.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+
+enum { STATE_PER_ROBOT = 4 };
+
+typedef struct dynamics {
+    const potential *pot;
+    const partition *pt;
+    const formation_part *part; /* the rank's edges */
+    exchange *ex;
+    int n_owned, n_local, offset; /* as in the partition */
+    int law;                      /* law_kind */
+    double gain;                  /* k_f */
+    double damping;               /* c */
+    bool quadratic_gradient;      /* quadratic well, gradient law, analytic gradient: u inline */
+    double target[2];             /* of the quadratic well */
+    double *mass;      /* per owned robot; owned */
+    double *states;    /* 4 n_local: the local states after the last share; owned */
+    double *force;     /* 2 n_local: scratch for the formation forces; owned */
+    double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling); owned */
+    double *direction; /* 4 n_local: a shared Jacobian-vector direction (IMEX); owned */
+    long evaluations;  /* right-hand side evaluations (of the owned robots) */
+    double *track_max; /* set: the next force evaluation also tracks the edge metric */
+    int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
+} dynamics;
+
+int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
+                  exchange *ex);
+void dynamics_destroy(dynamics *dyn);
+
+/* The owned robots' part of dyn->states (an integrator may build its stage state there:
+ * sharing it then needs no copy). */
+static inline double *dynamics_owned(dynamics *dyn)
+{
+    return dyn->states + STATE_PER_ROBOT * (size_t)dyn->offset;
+}
+
+/* Asks the next formation force evaluation to raise *max_error to the largest edge error
+ * of the rank's counted edges at the states it uses, *at = the part index where it rose
+ * (-1 if not). The time loop asks when the integrator's next advance begins with forces
+ * from dyn->states as they are (integrator.h: forces_from_shared), saving a pass. */
+void dynamics_track_edges(dynamics *dyn, double *max_error, int *at);
+
+/* dyn->states from the owned states y_owned (one collective call: all ranks). */
+void dynamics_share(dynamics *dyn, const double *y_owned);
+/* ydot of the owned robots from dyn->states (no communication). */
+void dynamics_derivative(dynamics *dyn, double *ydot_owned);
+/* The derivative k_s of the owned robots from dyn->states, used at once by classic RK4
+ * (one pass, no stored slope; the same arithmetic as storing k_s and combining after):
+ *   stage 1: sum = k1,       next = y + h/2 k1;    stage 2: sum += 2 k2, next = y + h/2 k2;
+ *   stage 3: sum += 2 k3,    next = y + h k3;      stage 4: y += h/6 (sum + k4).
+ * next may be the owned part of dyn->states (each robot is written after it is read). */
+void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next);
+/* Share, then derivative: the stage-coupled right-hand side. */
+void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
+
+/* The IMEX split (ARKode, arkode.imex = true): dynamics_rhs = nonstiff + stiff, term by
+ * term. The stiff part is the formation's mechanics: the springs f_i AND the kinematics
+ * dq_i/dt = v_i, because the stiff oscillation runs through both (with dq/dt = v explicit,
+ * the implicit stage solve would be explicit in q and the step limit would stay).
+ * Neither counts in dyn->evaluations (ARKode counts its own calls). */
+/* Non-stiff: dq_i/dt = 0, m_i dv_i/dt = u_i - c v_i. Owned robots only: no communication. */
+void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
+/* Stiff: dq_i/dt = v_i, m_i dv_i/dt = -f_i. Shares first (one collective call: all ranks). */
+void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
+/* The stiff part's Jacobian at y_owned times w_owned, exact: shares both (two collective
+ * calls: all ranks; the direction's ghosts too). For ARKode's Newton-Krylov solve. */
+void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
+                                   double *jw_owned);
+
+/* Step coupling: samples u_i - f_i from dyn->states and holds them ... */
+void dynamics_hold(dynamics *dyn);
+/* ... and the held right-hand side: only -c v_i uses the stage velocity. */
+void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned);
+
+#endif

@@ -1,0 +1,54 @@
+/* Energy and power terms (see energy.h). */
+#include "model/energy.h"
+
+#include <stddef.h>
+
+void energy_add_robots(energy_terms *t, const energy_model *m, const double *states, const double *mass,
+                       const int *robots, int count)
+{
+    for (int l = 0; l < count; ++l) {
+        int i = robots ? robots[l] : l;
+        const double *s = states + 4 * (size_t)i;
+        double v2 = s[2] * s[2] + s[3] * s[3];
+        t->kinetic += 0.5 * mass[l] * v2;
+        t->friction += m->damping * v2;
+        if (m->law == LAW_NORMALIZED) {
+            double direction[2];
+            potential_descent(m->pot, s, direction);
+            t->input += m->gain * (direction[0] * s[2] + direction[1] * s[3]);
+        } else {
+            t->potential += m->gain * potential_phi(m->pot, s);
+        }
+    }
+}
+
+void energy_add_robot_powers(energy_terms *t, const energy_model *m, const double *states, const int *robots,
+                             int count)
+{
+    for (int l = 0; l < count; ++l) {
+        const double *s = states + 4 * (size_t)(robots ? robots[l] : l);
+        t->friction += m->damping * (s[2] * s[2] + s[3] * s[3]);
+        if (m->law == LAW_NORMALIZED) {
+            double direction[2];
+            potential_descent(m->pot, s, direction);
+            t->input += m->gain * (direction[0] * s[2] + direction[1] * s[3]);
+        }
+    }
+}
+
+void energy_add_edges(energy_terms *t, const energy_model *m, const double *states, const int (*edges)[2],
+                      const double *rest, int count)
+{
+    for (int e = 0; e < count; ++e) {
+        const double *si = states + 4 * (size_t)edges[e][0], *sj = states + 4 * (size_t)edges[e][1];
+        double rx = si[0] - sj[0], ry = si[1] - sj[1];
+        double c = rx * rx + ry * ry - rest[e] * rest[e];
+        double cdot = 2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3]));
+        t->spring += 0.25 * m->stiffness * c * c;
+        t->damper += 0.5 * m->formation_damping * cdot * cdot;
+    }
+}
+
+double energy_total(const energy_terms *t) { return t->kinetic + t->spring + t->potential; }
+
+double energy_dissipation(const energy_terms *t) { return t->friction + t->damper; }

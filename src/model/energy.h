@@ -1,0 +1,48 @@
+/* The energy and power terms of the robots' equations (docs/model.md, "Energy budget"):
+ *     E = sum_i m_i |v_i|^2 / 2 + (k_s / 4) sum_edges C_ij^2 + k_f sum_i phi(q_i)
+ *     dE/dt = -c sum_i |v_i|^2 - (k_d / 2) sum_edges Cd_ij^2            (gradient law)
+ * With the normalized law there is no potential energy: E = kinetic + springs and
+ * dE/dt = sum_i u_i . v_i - dissipation (the power balance).
+ * Pure: sums over a given set of robots and edges of a plain state array (4 doubles per
+ * robot: x, y, vx, vy; indices into that array), so a rank sums its own robots and
+ * edges (owned robots and ghosts alike are just indices) and reduces the sums. */
+#ifndef APFSIM_ENERGY_H
+#define APFSIM_ENERGY_H
+
+#include "model/potential.h"
+
+typedef struct energy_model {
+    const potential *pot;
+    int law;                  /* law_kind */
+    double gain;              /* k_f */
+    double damping;           /* c */
+    double stiffness;         /* k_s */
+    double formation_damping; /* k_d */
+} energy_model;
+
+typedef struct energy_terms {
+    double kinetic;   /* sum m |v|^2 / 2 */
+    double spring;    /* (k_s / 4) sum C^2 */
+    double potential; /* k_f sum phi (gradient law; 0 with the normalized law) */
+    double friction;  /* c sum |v|^2: power dissipated by friction */
+    double damper;    /* (k_d / 2) sum Cd^2: power dissipated by the formation dampers */
+    double input;     /* sum u . v: power of the normalized law's input (0 with the gradient law,
+                         whose input is the potential term of E) */
+} energy_terms;
+
+/* Adds robots robots[0 .. count) (indices into states; NULL means 0 .. count - 1) with
+ * masses mass[0 .. count) to terms. */
+void energy_add_robots(energy_terms *terms, const energy_model *model, const double *states, const double *mass,
+                       const int *robots, int count);
+/* Only the robots' powers (friction and input), for the samples between output rows:
+ * the potential term (a logarithm per obstacle) is left out. */
+void energy_add_robot_powers(energy_terms *terms, const energy_model *model, const double *states,
+                             const int *robots, int count);
+/* Adds edges edges[0 .. count) (index pairs into states) with rest lengths rest[0 .. count). */
+void energy_add_edges(energy_terms *terms, const energy_model *model, const double *states, const int (*edges)[2],
+                      const double *rest, int count);
+
+double energy_total(const energy_terms *terms);       /* kinetic + spring + potential */
+double energy_dissipation(const energy_terms *terms); /* friction + damper */
+
+#endif

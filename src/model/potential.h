@@ -1,0 +1,52 @@
+/* The artificial potential phi and the direction it drives a robot in: quadratic well or
+ * Koditschek-Rimon navigation function (see docs/model.md). Pure functions of a position:
+ * no MPI, no files. */
+#ifndef APFSIM_POTENTIAL_H
+#define APFSIM_POTENTIAL_H
+
+#include "base/params.h"
+
+typedef struct potential {
+    int type; /* potential_kind */
+    double target[2];
+    double kappa;
+    /* discs[0] is the workspace when has_workspace, then the obstacles: the factors
+     * beta_k of the navigation function, in this order */
+    bool has_workspace;
+    int n_discs;
+    apf_disc *discs; /* owned */
+    int gradient;    /* gradient_kind */
+    double central_step;
+    double probe_radius;
+    int probe_directions;
+    double *probe_unit; /* probe_directions unit vectors (cos, sin); owned */
+} potential;
+
+int potential_init(potential *pot, const apf_params *params);
+void potential_destroy(potential *pot);
+
+/* phi(q); 1 outside free space for the navigation function. */
+double potential_phi(const potential *pot, const double q[2]);
+
+/* grad phi(q) by the configured method (analytic or central; the probe gives no
+ * gradient, see potential_descent). Zero outside free space. */
+void potential_gradient(const potential *pot, const double q[2], double grad[2]);
+
+/* The unit direction of steepest descent, -grad phi / |grad phi|, or the best probe
+ * direction. Returns 0 and a zero vector where there is none (gradient zero, or no probe
+ * direction descends). */
+int potential_descent(const potential *pot, const double q[2], double direction[2]);
+
+/* Where q is: -1 in free space; otherwise the first disc q violates (beta_k <= 0),
+ * numbered as in the config: 0 the workspace boundary, k >= 1 obstacle k. */
+int potential_locate(const potential *pot, const double q[2]);
+
+/* The distances from q to the nearest obstacle boundary and to the workspace boundary
+ * (negative inside an obstacle, outside the workspace); HUGE_VAL where there is none. */
+void potential_clearances(const potential *pot, const double q[2], double *to_obstacles,
+                          double *to_workspace);
+
+/* The same check straight from the parameters (for validating a config). */
+int potential_locate_params(const apf_params *params, const double q[2]);
+
+#endif

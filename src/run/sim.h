@@ -1,0 +1,78 @@
+/* The root object of a run: owns the parameters, potential, formation, partition,
+ * exchange, dynamics, integrator, output and timers; builds them in dependency order and
+ * destroys them in reverse. */
+#ifndef APFSIM_SIM_H
+#define APFSIM_SIM_H
+
+#include "analysis/budget.h" /* numerics hook */
+#include "io/checkpoint.h"
+#include "config/cli.h"
+#include "model/dynamics.h"
+#include "parallel/exchange.h"
+#include "model/formation.h"
+#include "integrate/integrator.h"
+#include "io/output.h"
+#include "base/params.h"
+#include "swarm/partition.h"
+#include "model/potential.h"
+#include "run/timers.h"
+
+typedef struct sim_metrics {
+    double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
+    long max_edge_error_at[2];     /* edge, step */
+    double min_obstacle_clearance; /* min over the run of the distance to an obstacle */
+    long min_obstacle_clearance_at[2];
+    double min_workspace_clearance; /* min over the run of the distance to the workspace boundary */
+    long min_workspace_clearance_at[2];
+} sim_metrics;
+
+typedef struct sim {
+    int rank, size;
+    bool quiet;
+    bool overwrite;  /* --overwrite: an earlier run in the output directory is replaced */
+    bool restarting; /* --restart: the directory holds the run being continued (kept as is) */
+    apf_params params;
+    potential pot;
+    formation form;
+    partition pt;
+    exchange *ex;
+    dynamics dyn;
+    integrator *integ;
+    output out;
+    timers time;
+    double *y;         /* the owned robots' states, STATE_PER_ROBOT each; owned */
+    int exchange_kind; /* exchange_kind that runs (auto resolved) */
+    long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
+    long steps_done;
+    sim_metrics metrics; /* this rank's part until sim_run combines them */
+    budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
+    bool budget_open;    /* bud is in use (not with output_format "none") */
+    int track_at;        /* where the edge metric rose in a tracked force evaluation */
+    checkpoint resume;      /* the checkpoint read (restarting); owned */
+    long start_step;        /* the step the time loop begins at (resume.step, or 0) */
+    bool checkpointed;      /* this run wrote DIR/checkpoint.bin */
+    /* how the run ended, the same on every rank once sim_run returns: */
+    int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
+    char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
+    int built;           /* how many parts sim_build built, for sim_destroy */
+} sim;
+
+/* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
+ * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
+int sim_init(sim *s, const cli_options *options);
+/* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
+ * params, quiet, overwrite and restarting; sim_init's second half, for programs that make
+ * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
+int sim_build(sim *s);
+/* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
+ * rank (collision, non-finite state, write error). */
+int sim_run(sim *s);
+void sim_destroy(sim *s);
+
+/* The exchange the run uses after simulation.exchange = "auto": "neighbor" when
+ * n_robots >= SIM_AUTO_MIN_ROBOTS and the ghosts summed over ranks are at most half of
+ * what Allgather delivers, (size - 1) n_robots; else "allgather". Pure. */
+enum { SIM_AUTO_MIN_ROBOTS = 64 };
+int sim_auto_exchange(int n_robots, int size, long ghosts_total);
+
+#endif

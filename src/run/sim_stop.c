@@ -1,0 +1,120 @@
+/* Checkpoints and clean stops of the time loop (see sim_stop.h; format and guarantees:
+ * docs/output.md, "Clean stops" and "Checkpoints and restarts"). */
+#include "run/sim_stop.h"
+
+#include "run/stop.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Looks between stop agreements: each costs one small reduction, so the small runs (fast
+ * steps) agree every few ms of work and the large ones every step. */
+long sim_stop_interval(int n_robots)
+{
+    long looks = 65536 / (n_robots > 0 ? n_robots : 1);
+    return looks < 1 ? 1 : looks > 64 ? 64 : looks;
+}
+
+/* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
+ * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
+ * reported by one rank. */
+int sim_write_checkpoint(sim *s, long n, int *reason_from)
+{
+    const apf_params *p = &s->params;
+    diagnostics diag;
+    diagnostics_init(&diag);
+    bool flushed = output_flush(&s->out) == 0;
+    if (s->budget_open) budget_flush(&s->bud); /* numerics hook */
+    if (!exchange_all_ok(flushed)) { /* the message comes with the end of the run's */
+        diagnostics_destroy(&diag);
+        return 1;
+    }
+    checkpoint ck = {.step = n, .t = params_time(p, n), .n_robots = p->n_robots, .rows = s->out.rows_written,
+                     .budget_rows = s->budget_open ? s->bud.rows : 0, .n_ranks = s->size,
+                     .blob_doubles = s->budget_open ? BUDGET_STATE : 0};
+    sim_metrics m = s->metrics;
+    exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
+    exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
+    exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    ck.metrics[0] = m.max_edge_error;
+    ck.metrics[1] = m.min_obstacle_clearance;
+    ck.metrics[2] = m.min_workspace_clearance;
+    memcpy(ck.metrics_at[0], m.max_edge_error_at, sizeof ck.metrics_at[0]);
+    memcpy(ck.metrics_at[1], m.min_obstacle_clearance_at, sizeof ck.metrics_at[1]);
+    memcpy(ck.metrics_at[2], m.min_workspace_clearance_at, sizeof ck.metrics_at[2]);
+    integrator_stats st;
+    integrator_get_stats(s->integ, &st);
+    long stats[CHECKPOINT_STATS] = {st.steps, st.rhs_explicit, st.rhs_implicit, st.error_test_failures,
+                                    st.nonlinear_iterations, st.linear_iterations};
+    memcpy(ck.stats, stats, sizeof stats);
+
+    /* (global index, state) of the owned robots, and each rank's budget state, to rank 0 */
+    int owned = s->pt.n_owned, per = STATE_PER_ROBOT + 1;
+    double *mine = malloc((size_t)(owned > 0 ? owned : 1) * (size_t)per * sizeof *mine);
+    double blob[BUDGET_STATE] = {0};
+    bool root = s->rank == 0;
+    double *all = root ? malloc((size_t)p->n_robots * (size_t)per * sizeof *all) : NULL;
+    double *blobs = root ? malloc((size_t)s->size * BUDGET_STATE * sizeof *blobs) : NULL;
+    ck.states = root ? malloc((size_t)p->n_robots * STATE_PER_ROBOT * sizeof *ck.states) : NULL;
+    bool ok = exchange_all_ok(mine && (!root || (all && blobs && ck.states)));
+    if (ok) {
+        for (int l = 0; l < owned; ++l) {
+            mine[(size_t)l * (size_t)per] = s->pt.global[s->pt.offset + l];
+            memcpy(mine + (size_t)l * (size_t)per + 1, s->y + STATE_PER_ROBOT * (size_t)l,
+                   STATE_PER_ROBOT * sizeof *mine);
+        }
+        if (s->budget_open) budget_save(&s->bud, blob);
+        exchange_gather_varying(mine, owned * per, all);
+        exchange_gather_doubles(blob, BUDGET_STATE, blobs);
+    } else {
+        diagnostics_add(&diag, "out of memory writing the checkpoint");
+    }
+    int status = ok ? 0 : -1;
+    if (ok && root) {
+        for (long k = 0; k < p->n_robots; ++k) {
+            const double *record = all + (size_t)k * (size_t)per;
+            memcpy(ck.states + STATE_PER_ROBOT * (size_t)record[0], record + 1, STATE_PER_ROBOT * sizeof *record);
+        }
+        ck.blobs = blobs;
+        status = checkpoint_write(p, &ck, &diag);
+    }
+    free(mine);
+    free(all);
+    free(blobs);
+    free(ck.states);
+    int failing = exchange_first_failure(status == 0);
+    if (failing >= 0 && s->rank == failing) {
+        diagnostics_print(&diag, stderr);
+        fflush(stderr);
+        snprintf(s->stop_reason, sizeof s->stop_reason, "%s",
+                 diag.count > 0 ? diag.messages[0] : "writing the checkpoint failed");
+    }
+    if (failing >= 0) *reason_from = failing;
+    else s->checkpointed = true;
+    diagnostics_destroy(&diag);
+    return failing >= 0;
+}
+
+/* The agreed stop: the step, the files, the checkpoint and the message. */
+int sim_stop_cleanly(sim *s, long n, int signal_number, int *reason_from)
+{
+    const apf_params *p = &s->params;
+    int failed = sim_write_checkpoint(s, n, reason_from);
+    if (s->out.hdf5) output_hdf5_skip_views(s->out.hdf5);
+    char where[APF_PATH_MAX + 32], what[256];
+    checkpoint_path(p, where, sizeof where);
+    snprintf(what, sizeof what, "interrupted at t = %.10g (step %ld of %ld) by %s", params_time(p, n), n, p->steps,
+             stop_signal_name(signal_number));
+    if (!failed) snprintf(s->stop_reason, sizeof s->stop_reason, "%s", what); /* else the checkpoint's failure */
+    if (s->rank == 0) {
+        if (failed)
+            fprintf(stderr, "apfsim: %s; no checkpoint was written\n", what);
+        else
+            fprintf(stderr, "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s %s\n", what, where,
+                    where, p->config_path);
+        fflush(stderr);
+    }
+    return failed ? 1 : 128 + signal_number;
+}
+

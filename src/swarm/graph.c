@@ -1,0 +1,608 @@
+/* Generated formation graphs (see graph.h).
+ *
+ * Delaunay and degenerate points: Qhull ("d Qbb Qc Qz Q12", no 'Qt', no joggle 'QJ', so
+ * nothing random) merges the triangles of co-circular points into one convex facet (a
+ * grid's unit squares, a polygon's whole circle). apfsim triangulates each such facet
+ * itself, as a fan from its lowest-index robot: on a grid, square (row, col) gets the
+ * diagonal from robot row * cols + col (lower left) to (row + 1) * cols + col + 1 (upper
+ * right). The result depends on the positions and the robot order only. Collinear point
+ * sets (a 1-row grid) have no triangles: their Delaunay graph is the path through the
+ * points in order along the line. Robots at (nearly) the same position are refused. */
+#define _POSIX_C_SOURCE 200809L
+#include "swarm/graph.h"
+
+#include "swarm/cells.h"
+#include "base/diagnostics.h"
+#include "base/params.h"
+
+#include <libqhull_r/qhull_ra.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------------------------ */
+/* Edge lists                                                                            */
+/* ------------------------------------------------------------------------------------ */
+
+static int edges_add(graph_edges *out, int i, int j)
+{
+    if (out->count == out->capacity) {
+        size_t capacity = out->capacity ? 2 * out->capacity : 1024;
+        void *grown = realloc(out->pairs, capacity * sizeof *out->pairs);
+        if (!grown) return -1;
+        out->pairs = grown;
+        out->capacity = capacity;
+    }
+    out->pairs[out->count][0] = i < j ? i : j;
+    out->pairs[out->count][1] = i < j ? j : i;
+    ++out->count;
+    return 0;
+}
+
+static int compare_pairs(const void *a, const void *b)
+{
+    const int *x = a, *y = b;
+    if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+    return (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* Sorts and removes repeats. */
+static void edges_finish(graph_edges *out)
+{
+    if (out->count == 0) return;
+    bool sorted = true; /* radius edges come out sorted already */
+    for (size_t e = 1; e < out->count && sorted; ++e)
+        sorted = compare_pairs(out->pairs[e - 1], out->pairs[e]) < 0;
+    if (!sorted) qsort(out->pairs, out->count, sizeof *out->pairs, compare_pairs);
+    size_t kept = 1;
+    for (size_t e = 1; e < out->count; ++e)
+        if (out->pairs[e][0] != out->pairs[kept - 1][0] || out->pairs[e][1] != out->pairs[kept - 1][1]) {
+            out->pairs[kept][0] = out->pairs[e][0];
+            out->pairs[kept][1] = out->pairs[e][1];
+            ++kept;
+        }
+    out->count = kept;
+}
+
+static void bounding_box(const double *xy, int n, double box[4])
+{
+    box[0] = box[2] = xy[0];
+    box[1] = box[3] = xy[1];
+    for (int i = 1; i < n; ++i) {
+        box[0] = fmin(box[0], xy[2 * i]);
+        box[1] = fmin(box[1], xy[2 * i + 1]);
+        box[2] = fmax(box[2], xy[2 * i]);
+        box[3] = fmax(box[3], xy[2 * i + 1]);
+    }
+}
+
+/* A cell list packed by cell: the robots of each cell lie next to each other in sx, sy,
+ * sid (so a search reads memory in order, whatever the robots' order), and the cells are
+ * found through an open-addressing hash of their coordinates (memory O(N) however far
+ * apart the robots are). */
+typedef struct cell_grid {
+    cells coords;          /* origin and cell size; cx, cy of every robot */
+    size_t mask;           /* hash slots - 1 */
+    int *slot_cx, *slot_cy; /* per slot: its cell */
+    int *slot_start;       /* per slot: first robot in sx, sy, sid; -1: empty slot */
+    int *slot_count;
+    double *sx, *sy;       /* positions, grouped by cell */
+    int *sid;              /* robot indices, grouped by cell */
+} cell_grid;
+
+static void grid_destroy(cell_grid *g)
+{
+    cells_destroy(&g->coords);
+    free(g->slot_cx);
+    free(g->slot_cy);
+    free(g->slot_start);
+    free(g->slot_count);
+    free(g->sx);
+    free(g->sy);
+    free(g->sid);
+    memset(g, 0, sizeof *g);
+}
+
+static size_t grid_slot(const cell_grid *g, int cx, int cy)
+{
+    uint64_t h = (uint64_t)(uint32_t)cx * 0x9e3779b97f4a7c15ULL;
+    h ^= (uint64_t)(uint32_t)cy * 0xc2b2ae3d27d4eb4fULL;
+    h ^= h >> 29;
+    size_t s = (size_t)(h & g->mask);
+    while (g->slot_start[s] >= 0 && (g->slot_cx[s] != cx || g->slot_cy[s] != cy))
+        s = (s + 1) & g->mask;
+    return s;
+}
+
+/* The robots of cell (cx, cy): sid[*begin .. *end). */
+static void grid_cell(const cell_grid *g, int cx, int cy, int *begin, int *end)
+{
+    size_t s = grid_slot(g, cx, cy);
+    *begin = g->slot_start[s] < 0 ? 0 : g->slot_start[s];
+    *end = g->slot_start[s] < 0 ? 0 : g->slot_start[s] + g->slot_count[s];
+}
+
+static int grid_build(cell_grid *g, const double *xy, int n, double size)
+{
+    memset(g, 0, sizeof *g);
+    double box[4];
+    bounding_box(xy, n, box);
+    size_t slots = 16;
+    while (slots < 2 * (size_t)n)
+        slots *= 2;
+    g->mask = slots - 1;
+    g->slot_cx = malloc(slots * sizeof *g->slot_cx);
+    g->slot_cy = malloc(slots * sizeof *g->slot_cy);
+    g->slot_start = malloc(slots * sizeof *g->slot_start);
+    g->slot_count = calloc(slots, sizeof *g->slot_count);
+    g->sx = malloc((size_t)n * sizeof *g->sx);
+    g->sy = malloc((size_t)n * sizeof *g->sy);
+    g->sid = malloc((size_t)n * sizeof *g->sid);
+    /* only the coordinates of the cell list: no buckets */
+    g->coords = (cells){.x0 = box[0], .y0 = box[1], .inverse = 1.0 / size};
+    g->coords.cx = malloc((size_t)n * sizeof *g->coords.cx);
+    g->coords.cy = malloc((size_t)n * sizeof *g->coords.cy);
+    bool ok = g->slot_cx && g->slot_cy && g->slot_start && g->slot_count && g->sx && g->sy && g->sid &&
+              g->coords.cx && g->coords.cy;
+    if (!ok) {
+        grid_destroy(g);
+        return -1;
+    }
+    for (size_t s = 0; s < slots; ++s)
+        g->slot_start[s] = -1;
+    int *cx = g->coords.cx, *cy = g->coords.cy;
+    for (int i = 0; i < n; ++i) {
+        cells_coords(&g->coords, xy + 2 * i, &cx[i], &cy[i]);
+        size_t s = grid_slot(g, cx[i], cy[i]);
+        if (g->slot_start[s] < 0) {
+            g->slot_start[s] = 0;
+            g->slot_cx[s] = cx[i];
+            g->slot_cy[s] = cy[i];
+        }
+        g->slot_count[s]++;
+    }
+    int start = 0;
+    for (size_t s = 0; s < slots; ++s)
+        if (g->slot_start[s] >= 0) {
+            g->slot_start[s] = start;
+            start += g->slot_count[s];
+            g->slot_count[s] = 0; /* refilled below */
+        }
+    for (int i = 0; i < n; ++i) {
+        size_t s = grid_slot(g, cx[i], cy[i]);
+        int place = g->slot_start[s] + g->slot_count[s]++;
+        g->sx[place] = xy[2 * i];
+        g->sy[place] = xy[2 * i + 1];
+        g->sid[place] = i;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* radius: every pair with |q_i - q_j|^2 < r^2, from cells of side r                     */
+/* ------------------------------------------------------------------------------------ */
+
+static int compare_ints(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
+int graph_radius(const double *xy, int n, double radius, graph_edges *out, char *error, size_t size)
+{
+    cell_grid g;
+    int *near = NULL;
+    size_t near_capacity = 0;
+    int status = -1;
+    if (grid_build(&g, xy, n, radius) != 0) goto memory;
+    const double r2 = radius * radius;
+    /* robots in index order, each one's neighbours sorted: the pairs come out sorted */
+    for (int i = 0; i < n; ++i) {
+        size_t found = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                int begin, end;
+                grid_cell(&g, g.coords.cx[i] + dx, g.coords.cy[i] + dy, &begin, &end);
+                for (int q = begin; q < end; ++q) {
+                    double ex = xy[2 * i] - g.sx[q], ey = xy[2 * i + 1] - g.sy[q];
+                    if (g.sid[q] <= i || ex * ex + ey * ey >= r2) continue;
+                    if (found == near_capacity) {
+                        size_t capacity = near_capacity ? 2 * near_capacity : 64;
+                        int *grown = realloc(near, capacity * sizeof *near);
+                        if (!grown) goto memory;
+                        near = grown;
+                        near_capacity = capacity;
+                    }
+                    near[found++] = g.sid[q];
+                }
+            }
+        if (found > 1) qsort(near, found, sizeof *near, compare_ints);
+        if (out->count + found > (size_t)APF_EDGES_MAX) {
+            snprintf(error, size, "radius %g gives more than %ld edges: expected a smaller radius", radius,
+                     APF_EDGES_MAX);
+            goto done;
+        }
+        for (size_t f = 0; f < found; ++f)
+            if (edges_add(out, i, near[f]) != 0) goto memory;
+    }
+    status = 0;
+    goto done;
+memory:
+    snprintf(error, size, "out of memory");
+done:
+    free(near);
+    grid_destroy(&g);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* nearest: each robot's k nearest by (|q_i - q_j|^2, j), searched ring by ring of cells */
+/* ------------------------------------------------------------------------------------ */
+
+typedef struct candidate {
+    double d2;
+    int j;
+} candidate;
+
+static bool closer(double d2, int j, const candidate *c) { return d2 < c->d2 || (d2 == c->d2 && j < c->j); }
+
+int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size)
+{
+    double box[4];
+    bounding_box(xy, n, box);
+    double width = box[2] - box[0], height = box[3] - box[1], extent = fmax(width, height);
+    /* about k + 1 robots per cell for points spread over the box (or along a line) */
+    double side = fmax(sqrt(width * height * (k + 1) / n), extent * (k + 1) / n);
+    if (!(side > 0)) side = 1;
+    int rings = (int)fmin(ceil(extent / side) + 2, 1073741824.0);
+    cell_grid g;
+    candidate *best = malloc((size_t)k * sizeof *best);
+    if (!best || grid_build(&g, xy, n, side) != 0) {
+        free(best);
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    int status = 0;
+    for (int p = 0; p < n && status == 0; ++p) {
+        int i = g.sid[p];
+        double x = g.sx[p], y = g.sy[p];
+        int found = 0;
+        for (int ring = 0; ring <= rings; ++ring) {
+            /* the cells at Chebyshev distance ring from robot i's cell */
+            for (int dy = -ring; dy <= ring; ++dy) {
+                int step = (dy == -ring || dy == ring || ring == 0) ? 1 : 2 * ring; /* the ring only */
+                for (int dx = -ring; dx <= ring; dx += step) {
+                    int begin, end;
+                    grid_cell(&g, g.coords.cx[i] + dx, g.coords.cy[i] + dy, &begin, &end);
+                    for (int q = begin; q < end; ++q) {
+                        int j = g.sid[q];
+                        if (j == i) continue;
+                        double ex = x - g.sx[q], ey = y - g.sy[q];
+                        double d2 = ex * ex + ey * ey;
+                        if (found == k && !closer(d2, j, &best[k - 1])) continue;
+                        int slot = found < k ? found++ : k - 1;
+                        while (slot > 0 && closer(d2, j, &best[slot - 1])) {
+                            best[slot] = best[slot - 1];
+                            --slot;
+                        }
+                        best[slot] = (candidate){d2, j};
+                    }
+                }
+            }
+            /* robots not seen yet lie in rings > ring: at least ring * side away */
+            double reach = ring * side;
+            if (found == k && best[k - 1].d2 < reach * reach) break;
+        }
+        for (int f = 0; f < found; ++f)
+            if (edges_add(out, i, best[f].j) != 0) {
+                snprintf(error, size, "out of memory");
+                status = -1;
+                break;
+            }
+    }
+    free(best);
+    grid_destroy(&g);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* delaunay                                                                              */
+/* ------------------------------------------------------------------------------------ */
+
+typedef struct angle_of {
+    double angle;
+    int point;
+} angle_of;
+
+static int compare_angles(const void *a, const void *b)
+{
+    const angle_of *x = a, *y = b;
+    if (x->angle != y->angle) return x->angle < y->angle ? -1 : 1;
+    return (x->point > y->point) - (x->point < y->point);
+}
+
+/* The path through collinear points, in order along their line. */
+static int collinear_path(const double *xy, int n, const double direction[2], graph_edges *out)
+{
+    angle_of *order = malloc((size_t)n * sizeof *order);
+    if (!order) return -1;
+    for (int i = 0; i < n; ++i)
+        order[i] = (angle_of){(xy[2 * i] - xy[0]) * direction[0] + (xy[2 * i + 1] - xy[1]) * direction[1], i};
+    qsort(order, (size_t)n, sizeof *order, compare_angles);
+    int status = 0;
+    for (int i = 1; i < n && status == 0; ++i)
+        status = edges_add(out, order[i - 1].point, order[i].point);
+    free(order);
+    return status;
+}
+
+/* A direction along which all points lie (within rounding), or false if they span the plane. */
+static bool all_collinear(const double *xy, int n, double direction[2])
+{
+    double box[4];
+    bounding_box(xy, n, box);
+    double extent = fmax(box[2] - box[0], box[3] - box[1]);
+    int far = 0;
+    double far_d2 = 0;
+    for (int i = 1; i < n; ++i) {
+        double ex = xy[2 * i] - xy[0], ey = xy[2 * i + 1] - xy[1];
+        if (ex * ex + ey * ey > far_d2) {
+            far_d2 = ex * ex + ey * ey;
+            far = i;
+        }
+    }
+    if (far == 0) {
+        direction[0] = 1;
+        direction[1] = 0;
+        return true;
+    }
+    double length = sqrt(far_d2);
+    direction[0] = (xy[2 * far] - xy[0]) / length;
+    direction[1] = (xy[2 * far + 1] - xy[1]) / length;
+    for (int i = 1; i < n; ++i) {
+        double ex = xy[2 * i] - xy[0], ey = xy[2 * i + 1] - xy[1];
+        if (fabs(ex * direction[1] - ey * direction[0]) > 1e-12 * extent) return false;
+    }
+    return true;
+}
+
+/* Robots at the same position (within 1e-12 of the extent), found by sorting. */
+static int find_coincident(const double *xy, int n, int *a, int *b)
+{
+    angle_of *order = malloc((size_t)n * sizeof *order);
+    if (!order) return -1;
+    for (int i = 0; i < n; ++i)
+        order[i] = (angle_of){xy[2 * i], i};
+    qsort(order, (size_t)n, sizeof *order, compare_angles);
+    double box[4];
+    bounding_box(xy, n, box);
+    double tolerance = 1e-12 * fmax(fmax(box[2] - box[0], box[3] - box[1]), 1e-300);
+    int found = 0;
+    /* same x within tolerance, then same y: a window scan over the x order */
+    for (int s = 0; s < n && !found; ++s)
+        for (int t = s + 1; t < n && order[t].angle - order[s].angle <= tolerance; ++t) {
+            int i = order[s].point, j = order[t].point;
+            if (fabs(xy[2 * i + 1] - xy[2 * j + 1]) <= tolerance) {
+                *a = i < j ? i : j;
+                *b = i < j ? j : i;
+                found = 1;
+                break;
+            }
+        }
+    free(order);
+    return found;
+}
+
+typedef struct morton_key {
+    uint64_t key;
+    int point;
+} morton_key;
+
+static int compare_morton(const void *a, const void *b)
+{
+    const morton_key *x = a, *y = b;
+    if (x->key != y->key) return x->key < y->key ? -1 : 1;
+    return (x->point > y->point) - (x->point < y->point);
+}
+
+/* The bits of a 21-bit v spread to the even bits of the result. */
+static uint64_t spread_bits(uint64_t v)
+{
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+}
+
+/* order[k] = the point with the k-th Morton key of its cell (2^21 cells a side). */
+static int morton_order(const double *xy, int n, int *order)
+{
+    morton_key *keys = malloc((size_t)n * sizeof *keys);
+    if (!keys) return -1;
+    double box[4];
+    bounding_box(xy, n, box);
+    double extent = fmax(box[2] - box[0], box[3] - box[1]);
+    double scale = extent > 0 ? 2097151.0 / extent : 0;
+    for (int i = 0; i < n; ++i) {
+        uint64_t cx = (uint64_t)((xy[2 * i] - box[0]) * scale);
+        uint64_t cy = (uint64_t)((xy[2 * i + 1] - box[1]) * scale);
+        keys[i] = (morton_key){spread_bits(cx) | spread_bits(cy) << 1, i};
+    }
+    qsort(keys, (size_t)n, sizeof *keys, compare_morton);
+    for (int i = 0; i < n; ++i)
+        order[i] = keys[i].point;
+    free(keys);
+    return 0;
+}
+
+int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_t size)
+{
+    int a, b;
+    int coincident = n >= 2 ? find_coincident(xy, n, &a, &b) : 0;
+    if (coincident < 0) {
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    if (coincident) {
+        snprintf(error, size, "robots %d and %d start at the same position (%g, %g): a Delaunay graph needs "
+                              "distinct positions",
+                 a, b, xy[2 * a], xy[2 * a + 1]);
+        return -1;
+    }
+    double direction[2] = {1, 0};
+    if (n < 3 || all_collinear(xy, n, direction)) {
+        if (n < 2) return 0;
+        if (collinear_path(xy, n, direction, out) != 0) {
+            snprintf(error, size, "out of memory");
+            return -1;
+        }
+        edges_finish(out);
+        return 0;
+    }
+
+    /* Qhull gets the points in Morton (Z-curve) order of their cells: its point location
+     * walks fewer facets (about 1.4x faster at 10^6); ids map back through order[]. */
+    coordT *points = malloc(2 * (size_t)n * sizeof *points);
+    int *order = malloc((size_t)n * sizeof *order);
+    angle_of *fan = NULL;
+    size_t fan_capacity = 0;
+    if (!points || !order || morton_order(xy, n, order) != 0) {
+        free(points);
+        free(order);
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    for (int i = 0; i < n; ++i) {
+        points[2 * i] = xy[2 * order[i]];
+        points[2 * i + 1] = xy[2 * order[i] + 1];
+    }
+    char *messages = NULL;
+    size_t messages_length = 0;
+    FILE *errors = open_memstream(&messages, &messages_length);
+    qhT qh_qh;
+    qhT *qh = &qh_qh;
+    qh_zero(qh, errors);
+    char options[] = "qhull d Qbb Qc Qz Q12";
+    int status = 0;
+    int exitcode = qh_new_qhull(qh, 2, n, points, False, options, NULL, errors);
+    if (exitcode != 0) {
+        if (errors) fflush(errors);
+        snprintf(error, size, "Qhull failed (code %d): %.300s", exitcode, messages ? messages : "");
+        status = -1;
+    } else {
+        facetT *facet;
+        vertexT *vertex, **vertexp;
+        FORALLfacets
+        {
+            if (facet->upperdelaunay || status != 0) continue;
+            size_t m = 0;
+            double cx = 0, cy = 0;
+            FOREACHvertex_(facet->vertices)
+            {
+                int id = qh_pointid(qh, vertex->point);
+                if (id < 0 || id >= n) continue;
+                id = order[id];
+                if (m == fan_capacity) {
+                    size_t capacity = fan_capacity ? 2 * fan_capacity : 16;
+                    angle_of *grown = realloc(fan, capacity * sizeof *fan);
+                    if (!grown) {
+                        status = -1;
+                        break;
+                    }
+                    fan = grown;
+                    fan_capacity = capacity;
+                }
+                fan[m++].point = id;
+                cx += xy[2 * id];
+                cy += xy[2 * id + 1];
+            }
+            if (status != 0 || m < 2) continue;
+            cx /= (double)m;
+            cy /= (double)m;
+            for (size_t v = 0; v < m; ++v)
+                fan[v].angle = atan2(xy[2 * fan[v].point + 1] - cy, xy[2 * fan[v].point] - cx);
+            qsort(fan, m, sizeof *fan, compare_angles);
+            size_t low = 0;
+            for (size_t v = 1; v < m; ++v)
+                if (fan[v].point < fan[low].point) low = v;
+            /* the boundary of the facet, and a fan from its lowest-index robot */
+            for (size_t v = 0; v < m && status == 0; ++v)
+                status = edges_add(out, fan[v].point, fan[(v + 1) % m].point);
+            for (size_t v = 2; v + 1 < m && status == 0; ++v)
+                status = edges_add(out, fan[low].point, fan[(low + v) % m].point);
+        }
+        if (status != 0) snprintf(error, size, "out of memory");
+    }
+    int curlong, totlong;
+    qh_freeqhull(qh, !qh_ALL);
+    qh_memfreeshort(qh, &curlong, &totlong);
+    if (errors) fclose(errors);
+    free(messages);
+    free(points);
+    free(order);
+    free(fan);
+    if (status == 0) edges_finish(out);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* From the parameters                                                                   */
+/* ------------------------------------------------------------------------------------ */
+
+int graph_generate(apf_params *params, const char *source, diagnostics *diag)
+{
+    const apf_graph *graph = &params->graph;
+    int n = params->n_robots;
+    char error[512] = "";
+    if (graph->kind == GRAPH_NEAREST && graph->k >= n) {
+        diagnostics_add_at(diag, source, graph->head.line, "formation.edges.k",
+                      "expected k < the number of robots (%d), got %ld", n, graph->k);
+        return -1;
+    }
+    double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof *xy);
+    graph_edges out = {0};
+    int status = -1;
+    if (xy) {
+        for (int i = 0; i < n; ++i) {
+            xy[2 * i] = params->robots[i].position[0];
+            xy[2 * i + 1] = params->robots[i].position[1];
+        }
+        switch (graph->kind) {
+        case GRAPH_RADIUS:
+            status = graph_radius(xy, n, graph->radius, &out, error, sizeof error);
+            break;
+        case GRAPH_NEAREST:
+            if ((long long)graph->k * n > APF_EDGES_MAX)
+                snprintf(error, sizeof error, "k = %ld on %d robots is more than %ld edges", graph->k, n,
+                         APF_EDGES_MAX);
+            else
+                status = graph_nearest(xy, n, (int)graph->k, &out, error, sizeof error);
+            break;
+        default:
+            status = graph_delaunay(xy, n, &out, error, sizeof error);
+            break;
+        }
+    } else {
+        snprintf(error, sizeof error, "out of memory (%d robots)", n);
+    }
+    free(xy);
+    if (status == 0) {
+        edges_finish(&out);
+        free(params->edges);
+        params->edges = out.pairs;
+        params->n_edges = (int)out.count;
+        if (!params->edges) params->edges = calloc(1, sizeof *params->edges);
+        return 0;
+    }
+    free(out.pairs);
+    const char *kind = graph->kind == GRAPH_RADIUS    ? "radius"
+                       : graph->kind == GRAPH_NEAREST ? "nearest"
+                                                      : "delaunay";
+    diagnostics_add_at(diag, source, graph->head.line, "formation.edges", "type \"%s\": %s", kind, error);
+    return -1;
+}

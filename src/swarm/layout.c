@@ -1,0 +1,404 @@
+/* Generated robots (see layout.h). */
+#define _XOPEN_SOURCE 700
+#include "swarm/layout.h"
+
+#include "swarm/cells.h"
+#include "base/diagnostics.h"
+#include "base/params.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const double PI = 3.14159265358979323846;
+
+/* ------------------------------------------------------------------------------------ */
+/* splitmix64 and xoshiro256** (the published reference definitions, written anew)       */
+/* ------------------------------------------------------------------------------------ */
+
+static uint64_t splitmix64(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+void layout_rng_seed(layout_rng *rng, uint64_t seed)
+{
+    uint64_t state = seed;
+    for (int i = 0; i < 4; ++i)
+        rng->s[i] = splitmix64(&state);
+}
+
+uint64_t layout_rng_next(layout_rng *rng)
+{
+    uint64_t *s = rng->s;
+    uint64_t result = rotl(s[1] * 5, 7) * 9;
+    uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return result;
+}
+
+double layout_rng_uniform(layout_rng *rng) { return (double)(layout_rng_next(rng) >> 11) * 0x1.0p-53; }
+
+/* ------------------------------------------------------------------------------------ */
+/* Layouts                                                                               */
+/* ------------------------------------------------------------------------------------ */
+
+static int allocate(apf_params *p, long count, const char *source, diagnostics *diag)
+{
+    if (count < 1 || count > APF_ROBOTS_MAX) {
+        diagnostics_add_at(diag, source, p->layout.head.line, "robots",
+                      "the layout gives %ld robots: expected 1 to %ld", count, APF_ROBOTS_MAX);
+        return -1;
+    }
+    p->robots = calloc((size_t)count, sizeof *p->robots);
+    if (!p->robots) {
+        diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld robots)", count);
+        return -1;
+    }
+    p->n_robots = (int)count;
+    const apf_layout *layout = &p->layout;
+    for (long k = 0; k < count; ++k) {
+        apf_robot *robot = &p->robots[k];
+        snprintf(robot->name, sizeof robot->name, "r%ld", k);
+        robot->velocity[0] = layout->velocity[0];
+        robot->velocity[1] = layout->velocity[1];
+        robot->mass = layout->mass;
+        robot->line = layout->head.line;
+    }
+    return 0;
+}
+
+static int make_grid(apf_params *p, const char *source, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    /* rows, cols <= 10^8 each: the product fits in 64 bits */
+    long long count = (long long)g->rows * (long long)g->cols;
+    if (count > APF_ROBOTS_MAX) {
+        diagnostics_add_at(diag, source, g->head.line, "robots",
+                      "a grid of %ld x %ld is %lld robots: expected at most %ld", g->rows, g->cols, count,
+                      APF_ROBOTS_MAX);
+        return -1;
+    }
+    if (allocate(p, (long)count, source, diag) != 0) return -1;
+    for (long row = 0; row < g->rows; ++row)
+        for (long col = 0; col < g->cols; ++col) {
+            apf_robot *robot = &p->robots[row * g->cols + col];
+            robot->position[0] = g->origin[0] + (double)col * g->spacing;
+            robot->position[1] = g->origin[1] + (double)row * g->spacing;
+        }
+    return 0;
+}
+
+static int make_polygon(apf_params *p, const char *source, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    if (allocate(p, g->count, source, diag) != 0) return -1;
+    for (long k = 0; k < g->count; ++k) {
+        double a = g->angle + 2 * PI * (double)k / (double)g->count;
+        p->robots[k].position[0] = g->center[0] + g->radius * cos(a);
+        p->robots[k].position[1] = g->center[1] + g->radius * sin(a);
+    }
+    return 0;
+}
+
+/* Candidates x = cx + R (2u - 1), y = cy + R (2v - 1) from two uniforms u, v in turn,
+ * kept when inside the disc (u' ^ 2 + v' ^ 2 <= 1 with u' = 2u - 1, v' = 2v - 1) and at
+ * least min_separation from every robot placed before. */
+static int make_random(apf_params *p, const char *source, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    if (allocate(p, g->count, source, diag) != 0) return -1;
+    double d = g->min_separation, d2 = d * d;
+    cells grid = {0};
+    double corner[2] = {g->center[0] - g->radius, g->center[1] - g->radius};
+    if (d > 0 && cells_init(&grid, (int)g->count, corner[0], corner[1], d) != 0) {
+        diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%ld robots)", g->count);
+        return -1;
+    }
+    layout_rng rng;
+    layout_rng_seed(&rng, (uint64_t)g->seed);
+    int status = 0;
+    for (long k = 0; k < g->count; ++k) {
+        long attempts = 0;
+        for (;;) {
+            if (attempts == LAYOUT_RANDOM_ATTEMPTS) {
+                diagnostics_add_at(diag, source, g->head.line, "robots",
+                              "layout \"random\" placed only %ld of %ld robots: %d candidates in a row were "
+                              "outside the disc or closer than min_separation = %g to a placed robot (a disc "
+                              "of radius %g holds roughly %.0f robots at that separation; enlarge radius or "
+                              "reduce count or min_separation)",
+                              k, g->count, LAYOUT_RANDOM_ATTEMPTS, d, g->radius,
+                              d > 0 ? 0.9069 * g->radius * g->radius / (0.25 * d * d) : 0.0);
+                status = -1;
+                break;
+            }
+            ++attempts;
+            double u = 2 * layout_rng_uniform(&rng) - 1;
+            double v = 2 * layout_rng_uniform(&rng) - 1;
+            if (u * u + v * v > 1) continue;
+            double q[2] = {g->center[0] + g->radius * u, g->center[1] + g->radius * v};
+            if (d > 0) {
+                bool near = false;
+                int cx, cy;
+                cells_coords(&grid, q, &cx, &cy);
+                for (int dy = -1; dy <= 1 && !near; ++dy)
+                    for (int dx = -1; dx <= 1 && !near; ++dx)
+                        for (int j = cells_first(&grid, cx + dx, cy + dy); j >= 0; j = cells_next(&grid, j)) {
+                            if (!cells_in(&grid, j, cx + dx, cy + dy)) continue;
+                            double ex = q[0] - p->robots[j].position[0], ey = q[1] - p->robots[j].position[1];
+                            if (ex * ex + ey * ey < d2) {
+                                near = true;
+                                break;
+                            }
+                        }
+                if (near) continue;
+            }
+            p->robots[k].position[0] = q[0];
+            p->robots[k].position[1] = q[1];
+            if (d > 0) cells_insert(&grid, (int)k, q);
+            break;
+        }
+        if (status != 0) break;
+    }
+    cells_destroy(&grid);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The CSV file                                                                          */
+/* ------------------------------------------------------------------------------------ */
+
+enum { COLUMN_NAME, COLUMN_X, COLUMN_Y, COLUMN_VX, COLUMN_VY, COLUMN_MASS, COLUMN_COUNT };
+static const char *const column_names[COLUMN_COUNT] = {"name", "x", "y", "vx", "vy", "mass"};
+
+/* The next field of a line, trimmed of blanks; *cursor moves past its comma. */
+static char *next_field(char **cursor, bool *more)
+{
+    char *field = *cursor, *comma = strchr(field, ',');
+    *more = comma != NULL;
+    if (comma) {
+        *comma = '\0';
+        *cursor = comma + 1;
+    } else {
+        *cursor = field + strlen(field);
+    }
+    while (*field == ' ' || *field == '\t')
+        ++field;
+    size_t length = strlen(field);
+    while (length > 0 && (field[length - 1] == ' ' || field[length - 1] == '\t'))
+        field[--length] = '\0';
+    return field;
+}
+
+static void file_path(const apf_params *p, char *path, size_t size)
+{
+    const char *given = p->layout.path;
+    const char *slash = strrchr(p->config_path, '/');
+    if (given[0] == '/' || !slash)
+        snprintf(path, size, "%s", given);
+    else
+        snprintf(path, size, "%.*s/%s", (int)(slash - p->config_path), p->config_path, given);
+}
+
+static char *read_whole(const char *path, size_t *length)
+{
+    FILE *file = fopen(path, "rb");
+    if (!file) return NULL;
+    char *text = NULL;
+    if (fseek(file, 0, SEEK_END) == 0) {
+        long size = ftell(file);
+        if (size >= 0 && fseek(file, 0, SEEK_SET) == 0 && (text = malloc((size_t)size + 1))) {
+            *length = fread(text, 1, (size_t)size, file);
+            text[*length] = '\0';
+            if (*length != (size_t)size) {
+                free(text);
+                text = NULL;
+            }
+        }
+    }
+    fclose(file);
+    return text;
+}
+
+enum { FILE_REPORTS = 20 };
+
+static int make_file(apf_params *p, const char *source, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    char path[2 * APF_PATH_MAX];
+    file_path(p, path, sizeof path);
+    size_t length = 0;
+    char *text = read_whole(path, &length);
+    if (!text) {
+        diagnostics_add_at(diag, source, g->head.line, "robots.path", "cannot read the robots file %s: %s", path,
+                      strerror(errno ? errno : EIO));
+        return -1;
+    }
+    if (memchr(text, '\0', length)) {
+        diagnostics_add_at(diag, source, g->head.line, "robots.path", "%s: not a text file", path);
+        free(text);
+        return -1;
+    }
+    long lines = 1;
+    for (size_t i = 0; i < length; ++i)
+        lines += text[i] == '\n';
+
+    int errors = 0, column_of[COLUMN_COUNT], n_columns = 0;
+    int columns[COLUMN_COUNT];
+    for (int c = 0; c < COLUMN_COUNT; ++c)
+        column_of[c] = -1;
+    char *line = text, *end_of_line;
+    long number = 1;
+    /* the header */
+    end_of_line = strchr(line, '\n');
+    if (end_of_line) *end_of_line = '\0';
+    if (end_of_line && end_of_line > line && end_of_line[-1] == '\r') end_of_line[-1] = '\0';
+    bool more = true;
+    for (char *cursor = line; more;) {
+        char *field = next_field(&cursor, &more);
+        int c = 0;
+        while (c < COLUMN_COUNT && strcmp(field, column_names[c]) != 0)
+            ++c;
+        if (c == COLUMN_COUNT || column_of[c] >= 0 || n_columns == COLUMN_COUNT) {
+            diagnostics_add(diag, "%s:1: expected a header of the columns name,x,y and optionally vx,vy,mass "
+                                  "(each once), got \"%s\" as column %d",
+                            path, field, n_columns + 1);
+            free(text);
+            return -1;
+        }
+        column_of[c] = n_columns;
+        columns[n_columns++] = c;
+    }
+    if (column_of[COLUMN_NAME] < 0 || column_of[COLUMN_X] < 0 || column_of[COLUMN_Y] < 0 ||
+        (column_of[COLUMN_VX] < 0) != (column_of[COLUMN_VY] < 0)) {
+        diagnostics_add(diag, "%s:1: expected a header with the columns name, x and y (and vx with vy)",
+                        path);
+        free(text);
+        return -1;
+    }
+    p->robots = calloc((size_t)lines, sizeof *p->robots);
+    if (!p->robots) {
+        diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%ld rows)", lines);
+        free(text);
+        return -1;
+    }
+    int n = 0;
+    for (line = end_of_line ? end_of_line + 1 : text + length; line < text + length; line = end_of_line + 1) {
+        ++number;
+        end_of_line = strchr(line, '\n');
+        if (!end_of_line) end_of_line = text + length;
+        *end_of_line = '\0';
+        if (end_of_line > line && end_of_line[-1] == '\r') end_of_line[-1] = '\0';
+        if (strspn(line, " \t") == strlen(line)) continue; /* a blank line */
+        if (n >= APF_ROBOTS_MAX) {
+            diagnostics_add(diag, "%s:%ld: more than %ld robots", path, number, APF_ROBOTS_MAX);
+            ++errors;
+            break;
+        }
+        apf_robot *robot = &p->robots[n];
+        robot->velocity[0] = g->velocity[0];
+        robot->velocity[1] = g->velocity[1];
+        robot->mass = g->mass;
+        robot->line = (int)number;
+        int fields = 0;
+        bool bad = false;
+        more = true;
+        for (char *cursor = line; more && !bad;) {
+            char *field = next_field(&cursor, &more);
+            if (fields == n_columns) {
+                fields++;
+                break;
+            }
+            int c = columns[fields++];
+            if (c == COLUMN_NAME) {
+                if (strlen(field) >= APF_NAME_MAX || !params_name_is_safe(field)) {
+                    diagnostics_add(diag,
+                                    "%s:%ld: name: expected 1 to %d letters, digits, '_', '-' or '.', got \"%s\"",
+                                    path, number, APF_NAME_MAX - 1, field);
+                    bad = true;
+                    continue;
+                }
+                memcpy(robot->name, field, strlen(field) + 1);
+                continue;
+            }
+            char *end;
+            errno = 0;
+            double value = strtod(field, &end);
+            if (end == field || *end || !isfinite(value) || (c == COLUMN_MASS && !(value > 0))) {
+                diagnostics_add(diag, "%s:%ld: %s: expected %s, got \"%s\"", path, number, column_names[c],
+                                c == COLUMN_MASS ? "a number > 0" : "a finite number", field);
+                bad = true;
+                continue;
+            }
+            switch (c) {
+            case COLUMN_X:
+                robot->position[0] = value;
+                break;
+            case COLUMN_Y:
+                robot->position[1] = value;
+                break;
+            case COLUMN_VX:
+                robot->velocity[0] = value;
+                break;
+            case COLUMN_VY:
+                robot->velocity[1] = value;
+                break;
+            default:
+                robot->mass = value;
+                break;
+            }
+        }
+        if (!bad && fields != n_columns) {
+            bool many = fields > n_columns;
+            diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %s%d",
+                            path, number, n_columns, many ? "more than " : "", many ? n_columns : fields);
+            bad = true;
+        }
+        if (bad && ++errors >= FILE_REPORTS) {
+            diagnostics_add(diag, "%s: stopped after %d bad lines", path, errors);
+            break;
+        }
+        ++n;
+    }
+    free(text);
+    /* run.cfg lives elsewhere: it names the file by its absolute path, so a rerun finds it */
+    char *absolute = realpath(path, NULL);
+    if (absolute && strlen(absolute) < sizeof p->layout.path)
+        memcpy(p->layout.path, absolute, strlen(absolute) + 1);
+    free(absolute);
+    if (errors == 0 && n == 0) {
+        diagnostics_add(diag, "%s: expected at least one robot after the header", path);
+        ++errors;
+    }
+    p->n_robots = n;
+    return errors ? -1 : 0;
+}
+
+int layout_generate(apf_params *params, const char *source, diagnostics *diag)
+{
+    free(params->robots);
+    params->robots = NULL;
+    params->n_robots = 0;
+    switch (params->layout.kind) {
+    case LAYOUT_GRID:
+        return make_grid(params, source, diag);
+    case LAYOUT_POLYGON:
+        return make_polygon(params, source, diag);
+    case LAYOUT_RANDOM:
+        return make_random(params, source, diag);
+    default:
+        return make_file(params, source, diag);
+    }
+}

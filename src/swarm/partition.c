@@ -1,0 +1,313 @@
+/* Robots -> ranks and the ghost plan (see partition.h). */
+#include "swarm/partition.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+void partition_block(int n_global, int size, int rank, int *first, int *count)
+{
+    int base = n_global / size, extra = n_global % size;
+    *count = base + (rank < extra ? 1 : 0);
+    *first = rank * base + (rank < extra ? rank : extra);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The Hilbert curve                                                                     */
+/* ------------------------------------------------------------------------------------ */
+
+enum { HILBERT_BITS = 20 }; /* a 2^20 x 2^20 grid over the robots' bounding box */
+
+/* The distance along the Hilbert curve of cell (x, y) of a 2^bits square: at each level
+ * the quadrant's index (0 1 / 3 2 in the curve's U), then the cell is turned into that
+ * quadrant's frame (reflected and transposed as the curve enters it). */
+static uint64_t hilbert_distance(uint32_t x, uint32_t y)
+{
+    uint64_t d = 0;
+    for (uint32_t s = 1u << (HILBERT_BITS - 1); s > 0; s >>= 1) {
+        uint32_t rx = (x & s) ? 1 : 0, ry = (y & s) ? 1 : 0;
+        d += (uint64_t)s * s * ((3 * rx) ^ ry);
+        if (ry == 0) {
+            if (rx == 1) {
+                x = ~x;
+                y = ~y;
+            }
+            uint32_t t = x;
+            x = y;
+            y = t;
+        }
+    }
+    return d;
+}
+
+typedef struct keyed {
+    uint64_t key;
+    int index;
+} keyed;
+
+static int compare_keyed(const void *a, const void *b)
+{
+    const keyed *p = a, *q = b;
+    if (p->key != q->key) return p->key < q->key ? -1 : 1;
+    return (p->index > q->index) - (p->index < q->index);
+}
+
+int partition_hilbert_order(const apf_params *params, int *order)
+{
+    int n = params->n_robots;
+    keyed *keys = malloc((n > 0 ? (size_t)n : 1) * sizeof *keys);
+    if (!keys) return -1;
+    double low[2] = {HUGE_VAL, HUGE_VAL}, high[2] = {-HUGE_VAL, -HUGE_VAL};
+    for (int i = 0; i < n; ++i)
+        for (int a = 0; a < 2; ++a) {
+            low[a] = fmin(low[a], params->robots[i].position[a]);
+            high[a] = fmax(high[a], params->robots[i].position[a]);
+        }
+    double extent = n > 0 ? fmax(high[0] - low[0], high[1] - low[1]) : 0;
+    const double cells = (double)((1u << HILBERT_BITS) - 1);
+    double scale = extent > 0 ? cells / extent : 0;
+    for (int i = 0; i < n; ++i) {
+        double cx = (params->robots[i].position[0] - low[0]) * scale;
+        double cy = (params->robots[i].position[1] - low[1]) * scale;
+        uint32_t x = (uint32_t)fmin(fmax(cx, 0), cells), y = (uint32_t)fmin(fmax(cy, 0), cells);
+        keys[i].key = hilbert_distance(x, y);
+        keys[i].index = i;
+    }
+    qsort(keys, (size_t)n, sizeof *keys, compare_keyed);
+    for (int k = 0; k < n; ++k)
+        order[k] = keys[k].index;
+    free(keys);
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* A rank's view                                                                         */
+/* ------------------------------------------------------------------------------------ */
+
+static int compare_int(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
+/* (owner rank, global index) pairs, compared lexicographically. */
+typedef struct rank_robot {
+    int rank, robot;
+} rank_robot;
+
+static int compare_rank_robot(const void *a, const void *b)
+{
+    const rank_robot *p = a, *q = b;
+    if (p->rank != q->rank) return (p->rank > q->rank) - (p->rank < q->rank);
+    return (p->robot > q->robot) - (p->robot < q->robot);
+}
+
+static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
+
+/* The owners: blocks of indices, or chunks of the Hilbert order. */
+static int assign_owners(partition *pt, const apf_params *params)
+{
+    int n = pt->n_global;
+    if (pt->replicated) {
+        for (int r = 0; r < pt->size; ++r) {
+            int first, count;
+            partition_block(n, pt->size, r, &first, &count);
+            for (int i = first; i < first + count; ++i)
+                pt->owner[i] = r;
+        }
+        return 0;
+    }
+    int *order = alloc((size_t)n, sizeof *order);
+    if (!order || partition_hilbert_order(params, order) != 0) {
+        free(order);
+        return -1;
+    }
+    for (int r = 0; r < pt->size; ++r) {
+        int first, count;
+        partition_block(n, pt->size, r, &first, &count);
+        for (int k = first; k < first + count; ++k)
+            pt->owner[order[k]] = r;
+    }
+    free(order);
+    return 0;
+}
+
+/* The edges with an owned end, in global order, in local indices (local_of: global ->
+ * local, -1 where not held). */
+static int build_part(partition *pt, const formation *form, const int *local_of)
+{
+    formation_part *part = &pt->part;
+    part->stiffness = form->stiffness;
+    part->damping = form->damping;
+    size_t capacity = 0;
+    for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
+        int i = pt->global[l];
+        capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
+    }
+    int *ids = alloc(capacity, sizeof *ids);
+    if (!ids) return -1;
+    size_t m = 0;
+    for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
+        int i = pt->global[l];
+        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
+            int e = form->incident_edge[slot], j = form->incident_other[slot];
+            /* an edge with both ends owned is taken once, from its first end */
+            if (pt->owner[j] != pt->rank || form->edges[e][0] == i) ids[m++] = e;
+        }
+    }
+    qsort(ids, m, sizeof *ids, compare_int);
+    part->n_edges = (int)m;
+    part->edge = alloc(m, sizeof *part->edge);
+    part->counted = alloc(m, sizeof *part->counted);
+    if (!part->edge || !part->counted) {
+        free(ids);
+        return -1;
+    }
+    for (size_t k = 0; k < m; ++k) {
+        int e = ids[k];
+        part->edge[k].i = local_of[form->edges[e][0]];
+        part->edge[k].j = local_of[form->edges[e][1]];
+        part->edge[k].rest = form->rest_length[e];
+        part->counted[k] = pt->owner[form->edges[e][0]] == pt->rank;
+    }
+    part->global = ids; /* sorted edge indices: the part's global numbering */
+    return 0;
+}
+
+/* Ghosts and the send lists of a ghosted view; local_of gets the ghosts' local indices. */
+static int build_ghosts(partition *pt, const formation *form, int *local_of)
+{
+    /* every (other rank, robot) pair an owned robot's edge reaches: the ghosts received
+     * are (owner of the far end, far end), the robots sent are (owner of the far end,
+     * near end) */
+    size_t capacity = 0;
+    for (int l = 0; l < pt->n_owned; ++l) {
+        int i = pt->global[l];
+        capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
+    }
+    rank_robot *recv = alloc(capacity, sizeof *recv), *send = alloc(capacity, sizeof *send);
+    if (!recv || !send) {
+        free(recv);
+        free(send);
+        return -1;
+    }
+    size_t m = 0;
+    for (int l = 0; l < pt->n_owned; ++l) {
+        int i = pt->global[l];
+        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
+            int j = form->incident_other[slot], r = pt->owner[j];
+            if (r == pt->rank) continue;
+            recv[m] = (rank_robot){r, j};
+            send[m] = (rank_robot){r, i};
+            ++m;
+        }
+    }
+    qsort(recv, m, sizeof *recv, compare_rank_robot);
+    qsort(send, m, sizeof *send, compare_rank_robot);
+    size_t n_recv = 0, n_send = 0;
+    for (size_t k = 0; k < m; ++k) {
+        if (k == 0 || compare_rank_robot(&recv[k], &recv[n_recv - 1]) != 0) recv[n_recv++] = recv[k];
+        if (k == 0 || compare_rank_robot(&send[k], &send[n_send - 1]) != 0) send[n_send++] = send[k];
+    }
+    int n_neighbors = 0;
+    for (size_t k = 0; k < n_recv; ++k)
+        if (k == 0 || recv[k].rank != recv[k - 1].rank) ++n_neighbors;
+
+    pt->n_local = pt->n_owned + (int)n_recv;
+    int *global = realloc(pt->global, (pt->n_local > 0 ? (size_t)pt->n_local : 1) * sizeof *global);
+    pt->neighbors = alloc((size_t)n_neighbors, sizeof *pt->neighbors);
+    pt->recv_count = alloc((size_t)n_neighbors, sizeof *pt->recv_count);
+    pt->send_count = alloc((size_t)n_neighbors, sizeof *pt->send_count);
+    pt->send_local = alloc(n_send, sizeof *pt->send_local);
+    if (global) pt->global = global;
+    if (!global || !pt->neighbors || !pt->recv_count || !pt->send_count || !pt->send_local) {
+        free(recv);
+        free(send);
+        return -1;
+    }
+    pt->n_neighbors = n_neighbors;
+    int b = -1;
+    for (size_t k = 0; k < n_recv; ++k) {
+        if (k == 0 || recv[k].rank != recv[k - 1].rank) pt->neighbors[++b] = recv[k].rank;
+        pt->recv_count[b]++;
+        int l = pt->n_owned + (int)k;
+        pt->global[l] = recv[k].robot;
+        local_of[recv[k].robot] = l;
+    }
+    /* the graph is symmetric: the ranks sent to are the ranks received from */
+    b = 0;
+    for (size_t k = 0; k < n_send; ++k) {
+        while (b < n_neighbors && pt->neighbors[b] != send[k].rank)
+            ++b;
+        if (b == n_neighbors) { /* cannot happen for an undirected graph */
+            free(recv);
+            free(send);
+            return -1;
+        }
+        pt->send_count[b]++;
+        pt->send_local[k] = local_of[send[k].robot];
+    }
+    free(recv);
+    free(send);
+    return 0;
+}
+
+int partition_build(partition *pt, const apf_params *params, const formation *form, int size, int rank,
+                    bool replicated)
+{
+    memset(pt, 0, sizeof *pt);
+    int n = params->n_robots;
+    pt->n_global = n;
+    pt->size = size;
+    pt->rank = rank;
+    pt->replicated = replicated;
+    pt->owner = alloc((size_t)n, sizeof *pt->owner);
+    int *local_of = alloc((size_t)n, sizeof *local_of);
+    int status = -1;
+    if (!pt->owner || !local_of || assign_owners(pt, params) != 0) goto done;
+
+    if (replicated) {
+        int first, count;
+        partition_block(n, size, rank, &first, &count);
+        pt->offset = first;
+        pt->n_owned = count;
+        pt->n_local = n;
+        pt->global = alloc((size_t)n, sizeof *pt->global);
+        if (!pt->global) goto done;
+        for (int i = 0; i < n; ++i)
+            pt->global[i] = local_of[i] = i;
+    } else {
+        for (int i = 0; i < n; ++i)
+            if (pt->owner[i] == rank) pt->n_owned++;
+        pt->global = alloc((size_t)pt->n_owned, sizeof *pt->global);
+        if (!pt->global) goto done;
+        for (int i = 0; i < n; ++i)
+            local_of[i] = -1;
+        int l = 0;
+        for (int i = 0; i < n; ++i)
+            if (pt->owner[i] == rank) {
+                pt->global[l] = i;
+                local_of[i] = l++;
+            }
+        pt->n_local = pt->n_owned;
+        if (build_ghosts(pt, form, local_of) != 0) goto done;
+    }
+    status = build_part(pt, form, local_of);
+done:
+    free(local_of);
+    if (status != 0) partition_destroy(pt);
+    return status;
+}
+
+void partition_destroy(partition *pt)
+{
+    free(pt->owner);
+    free(pt->global);
+    free(pt->neighbors);
+    free(pt->recv_count);
+    free(pt->send_count);
+    free(pt->send_local);
+    formation_part_destroy(&pt->part);
+    memset(pt, 0, sizeof *pt);
+}

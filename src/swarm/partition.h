@@ -1,0 +1,59 @@
+/* Which rank owns which robots, and what else each rank must hold: its ghost plan
+ * (LAMMPS' ghost atoms; docs/performance.md). Pure: no MPI; every rank builds the same
+ * ownership from the same parameters, and its own local view.
+ *
+ * Two kinds:
+ *   replicated (simulation.exchange = "allgather"): contiguous blocks of robot indices
+ *     (the first n mod size ranks hold one more); every rank holds every robot, local
+ *     index = global index, its own block at [offset, offset + n_owned);
+ *   ghosted ("neighbor"): robots sorted along a Hilbert curve of their initial positions
+ *     (ties by index), contiguous chunks of the curve per rank (equal counts +-1); a rank
+ *     holds its robots (local 0 .. n_owned - 1, in increasing global index) and then
+ *     ghost copies of the other ranks' robots its edges reach (ordered by owner rank, then
+ *     global index: the order in which each owner sends them).
+ * In both, the rank's formation part holds the edges with an owned end in global edge
+ * order, in local indices (formation.h). */
+#ifndef APFSIM_PARTITION_H
+#define APFSIM_PARTITION_H
+
+#include "model/formation.h"
+#include "base/params.h"
+
+#include <stdbool.h>
+
+typedef struct partition {
+    int n_global;   /* robots in the run */
+    int size, rank; /* ranks, and the one this view is of */
+    bool replicated;
+    int n_owned;    /* robots this rank integrates */
+    int offset;     /* local index of its first owned robot (0 unless replicated) */
+    int n_local;    /* robots it holds: owned + ghosts (n_global when replicated) */
+    int *owner;     /* n_global: the rank of every robot; owned */
+    int *global;    /* n_local: global index of every local robot; owned */
+    /* the ghost plan (ghosted only; the graph is symmetric: a rank sends to the ranks it
+     * receives from) */
+    int n_neighbors;
+    int *neighbors;  /* n_neighbors ranks, increasing; owned */
+    int *recv_count; /* per neighbor: ghosts received from it, in local order; owned */
+    int *send_count; /* per neighbor: owned robots sent to it; owned */
+    int *send_local; /* sum of send_count: local indices of the robots sent, per neighbor in
+                        increasing global index (the receiver's ghost order); owned */
+    formation_part part; /* the edges with an owned end */
+} partition;
+
+/* Contiguous blocks: the first n_global mod size ranks hold one robot more. */
+void partition_block(int n_global, int size, int rank, int *first, int *count);
+
+/* The position of robot i along the Hilbert curve order of params' initial positions:
+ * order[k] = the k-th robot along the curve (ties by index). Returns 0 or -1 (memory). */
+int partition_hilbert_order(const apf_params *params, int *order);
+
+/* Builds rank's view. Returns 0, or -1 when out of memory. */
+int partition_build(partition *pt, const apf_params *params, const formation *form, int size, int rank,
+                    bool replicated);
+void partition_destroy(partition *pt);
+
+/* Ghosts this rank holds (n_local - n_owned). */
+static inline int partition_ghosts(const partition *pt) { return pt->n_local - pt->n_owned; }
+
+#endif
