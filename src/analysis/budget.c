@@ -61,11 +61,12 @@ static void quadrature_add(quadrature *q, double h, double spacing, double f)
         q->value += h / 24 * (9 * l[0] + 19 * l[1] - 5 * l[2] + l[3]);
 }
 
-int budget_init(budget *b, const apf_params *p, const potential *pot, const int *robots, const double *mass,
+int budget_init(budget *b, const apf_comm *comm, const apf_params *p, const potential *pot, const int *robots, const double *mass,
                 int n_robots, const int (*edges)[2], const double *rest, int n_edges, double h, bool writer,
                 long resume_rows, diagnostics *diag)
 {
     memset(b, 0, sizeof *b);
+    b->comm = comm;
     b->fd = -1;
     b->model = (energy_model){.pot = pot,
                               .law = p->law,
@@ -194,8 +195,8 @@ void budget_flush(budget *b)
 {
     if (b->kept == 0) return;
     size_t used = 0;
-    exchange_sum_many(&b->kept_sums[0][0], b->kept * BUDGET_SUMS);
-    exchange_max_many(&b->kept_maxima[0][0], b->kept * BUDGET_MAXIMA);
+    exchange_sum_many(b->comm, &b->kept_sums[0][0], b->kept * BUDGET_SUMS);
+    exchange_max_many(b->comm, &b->kept_maxima[0][0], b->kept * BUDGET_MAXIMA);
     for (int k = 0; k < b->kept; ++k) {
         const double *sums = b->kept_sums[k], *maxima = b->kept_maxima[k];
         double t = b->kept_t[k];

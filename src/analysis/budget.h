@@ -19,6 +19,7 @@
 #include "base/diagnostics.h"
 #include "model/energy.h"
 #include "base/params.h"
+#include "parallel/exchange.h"
 
 #include <stdbool.h>
 #include <stdio.h>
@@ -38,6 +39,7 @@ enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 8, BUDGET_MAXIMA = 3 };
 enum { BUDGET_STATE = 39 };
 
 typedef struct budget {
+    const apf_comm *comm; /* the run's ranks: the rows are reduced over them */
     energy_model model;
     /* rows kept until the next reduction: time, this rank's sums and maxima per row */
     int kept;
@@ -73,7 +75,7 @@ typedef struct budget {
  * rest: this rank's edges (each edge on exactly one rank). h: the sampling interval.
  * Rank 0 (writer) opens DIR/diagnostics.dat (resume_rows >= 0, a restart: continues it
  * after that many rows). Returns 0, or -1 with the problem in diag. */
-int budget_init(budget *b, const apf_params *params, const potential *pot, const int *robots,
+int budget_init(budget *b, const apf_comm *comm, const apf_params *params, const potential *pot, const int *robots,
                 const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
                 double h, bool writer, long resume_rows, diagnostics *diag);
 /* The rank's running state, for a checkpoint (no rows may be kept: budget_flush first),

@@ -1,5 +1,5 @@
 /* The SUNDIALS ARKode adapter (see integrator_arkode.h and docs/integrators.md): the only
- * file that includes SUNDIALS headers. It holds MPI_COMM_WORLD for NVECTOR_PARALLEL and
+ * file that includes SUNDIALS headers. It holds the run's communicator for NVECTOR_PARALLEL and
  * SUNContext_Create but makes no MPI calls of its own; the collectives happen inside the
  * right-hand sides (dynamics_rhs shares states) and inside NVECTOR_PARALLEL's norms, which is
  * why every rank makes the same sequence of ARKode calls and every decision ARKode takes
@@ -24,13 +24,12 @@
  *     into the integrator, which outlives the context. */
 #include "integrate/integrator_arkode.h"
 
-#include "parallel/exchange.h"
+#include "parallel/exchange_mpi.h"
 
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_butcher_dirk.h>
 #include <arkode/arkode_butcher_erk.h>
 #include <arkode/arkode_erkstep.h>
-#include <mpi.h>
 #include <nvector/nvector_parallel.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
@@ -203,6 +202,7 @@ typedef struct arkode_integrator {
     integrator base;    /* the interface's head (integrator.h) */
     dynamics *dyn;      /* the right-hand side; not owned */
     MPI_Comm comm;      /* of the vector; SUNContext_Create keeps a pointer to it */
+    const apf_comm *group; /* the same ranks, for the agreements */
     SUNContext ctx;     /* owned */
     N_Vector y;         /* wraps y_local; owned (not its data) */
     SUNLinearSolver ls; /* SPGMR (IMEX); owned */
@@ -405,12 +405,13 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
     long interval = p->arkode_adaptive ? p->output_every : 1;
     ark->base = (integrator){&arkode_ops, p, dyn, y_owned, 0, interval, false};
     ark->dyn = dyn;
-    ark->comm = MPI_COMM_WORLD;
+    ark->comm = exchange_mpi_comm(exchange_comm(dyn->ex));
+    ark->group = exchange_comm(dyn->ex);
     ark->imex = p->arkode_imex;
     ark->adaptive = p->arkode_adaptive;
     ark->h = params_step(p);
     ark->max_steps = p->arkode_max_steps;
-    ark->speak = exchange_rank() == 0;
+    ark->speak = exchange_rank(ark->group) == 0;
     ark->t = p->t_start;
 
     arkode_method info;
@@ -518,9 +519,9 @@ static int arkode_advance(integrator *it, long to_step, diagnostics *diag)
         if (ok) it->step = next;
     }
     /* the rank that failed first reports; every rank stops */
-    int failing = exchange_first_failure(ok);
+    int failing = exchange_first_failure(ark->group, ok);
     if (failing >= 0) {
-        if (failing == exchange_rank())
+        if (failing == exchange_rank(ark->group))
             for (int i = 0; i < found.count; ++i)
                 diagnostics_add(diag, "%s", found.messages[i]);
         diagnostics_destroy(&found);
@@ -541,7 +542,7 @@ static int arkode_restart(integrator *it, long step, diagnostics *diag)
                          : ERKStepReInit(ark->mem, rhs_full, t, ark->y);
     bool ok = flag == ARK_SUCCESS;
     if (!ok) fail(ark, diag, ark->imex ? "ARKStepReInit" : "ERKStepReInit", flag);
-    if (!exchange_all_ok(ok)) return -1;
+    if (!exchange_all_ok(ark->group, ok)) return -1;
     ark->t = t;
     it->step = step;
     return 0;

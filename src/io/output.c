@@ -183,7 +183,7 @@ int output_keep_rows(const char *path, long rows, char *error, size_t size)
     return status;
 }
 
-int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
+int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
                 long resume_rows, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
@@ -199,7 +199,7 @@ int output_open(output *out, const apf_params *params, const formation *form, co
     if (params->output_format == OUTPUT_HDF5) {
         /* collective: every rank opens it (the caller agrees on failure) */
         output_hdf5_formation graph = {form->n_edges, (const int(*)[2])form->edges, form->rest_length};
-        out->hdf5 = output_hdf5_open(params, &graph, global_of, count, resume_rows, diag);
+        out->hdf5 = output_hdf5_open(comm, params, &graph, global_of, count, resume_rows, diag);
         out->rows_written = resume_rows > 0 ? resume_rows : 0;
         return out->hdf5 ? 0 : -1;
     }

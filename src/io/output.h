@@ -51,7 +51,7 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
  * of the owned robots' files (global_of: global index of each owned robot). With
  * resume_rows >= 0 (a restart) the files are continued instead: cut back to their header
  * and first resume_rows rows. Returns 0, or -1 with the problem in diag. */
-int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
+int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
                 long resume_rows, diagnostics *diag);
 /* Cuts the text file path back to its leading comment lines and first rows rows.
  * Returns 0, or -1 with the message in error (fewer rows there, or an OS error). */

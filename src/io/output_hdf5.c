@@ -44,6 +44,7 @@ struct output_hdf5 {
     char path[APF_PATH_MAX + 32];      /* DIR/trajectory.h5 */
     char xdmf_path[APF_PATH_MAX + 32]; /* DIR/trajectory.xdmf */
     char old_path[APF_PATH_MAX + 32];  /* DIR/trajectory.h5.old: a restart's earlier file */
+    const apf_comm *comm; /* the run's ranks: the file's MPI-IO and agreements */
     int n_global, count;
     bool is_root;
     hid_t file, time_set, state_set, transfer;
@@ -400,7 +401,7 @@ static int replay_rows(output_hdf5 *out, const apf_params *p, hsize_t rows, diag
     hid_t state_set = old >= 0 ? H5Dopen2(old, "state", H5P_DEFAULT) : H5I_INVALID_HID;
     bool ok = time_set >= 0 && state_set >= 0;
     long every = p->checkpoint_every, next_checkpoint = every;
-    for (hsize_t k = 0; k < rows && exchange_all_ok(ok);) {
+    for (hsize_t k = 0; k < rows && exchange_all_ok(out->comm, ok);) {
         /* the rows up to the next block's end: full, or the periodic checkpoint's step */
         hsize_t m = (hsize_t)(out->capacity - out->kept);
         while (every > 0 && next_checkpoint < p->steps &&
@@ -440,13 +441,13 @@ static int replay_rows(output_hdf5 *out, const apf_params *p, hsize_t rows, diag
     if (state_set >= 0) H5Dclose(state_set);
     if (time_set >= 0) H5Dclose(time_set);
     if (old >= 0) H5Fclose(old);
-    ok = exchange_all_ok(ok) && !out->failed && !out->stopped;
+    ok = exchange_all_ok(out->comm, ok) && !out->failed && !out->stopped;
     if (!ok) diagnostics_add(diag, "%s: cannot read the rows of the run being continued", out->old_path);
     else if (out->is_root) remove(out->old_path);
     return ok ? 0 : -1;
 }
 
-output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_formation *formation,
+output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_formation *formation,
                               const int *global_of, int count, long resume_rows, diagnostics *diag)
 {
     /* apfsim reports the failure; HDF5 prints its error stack only when asked (debugging) */
@@ -462,13 +463,14 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     snprintf(out->old_path, sizeof out->old_path, "%s/trajectory.h5.old", params->output_dir);
     out->n_global = params->n_robots;
     out->count = count;
-    out->is_root = exchange_rank() == 0;
+    out->comm = comm;
+    out->is_root = exchange_rank(comm) == 0;
     size_t row_bytes = (size_t)(count > 0 ? count : 1) * 4 * sizeof(double);
     out->capacity = (int)(KEEP_BYTES / row_bytes);
     if (out->capacity < 1) out->capacity = 1;
     if (out->capacity > 4096) out->capacity = 4096;
     /* every rank keeps the same number of rows, so that all flush at the same row */
-    out->capacity = (int)exchange_min(out->capacity);
+    out->capacity = (int)exchange_min(comm, out->capacity);
     out->times = malloc((size_t)out->capacity * sizeof *out->times);
     out->rows = malloc((size_t)out->capacity * row_bytes);
     bool ok = out->times && out->rows && plan_runs(out, global_of) == 0;
@@ -488,12 +490,12 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
             remove(out->path); /* a file without its metadata is no run's result */
         }
     }
-    if (!exchange_all_ok(ok && created == 0)) {
+    if (!exchange_all_ok(comm, ok && created == 0)) {
         output_hdf5_destroy(out);
         return NULL;
     }
 
-    hid_t access = (hid_t)exchange_parallel_file_access();
+    hid_t access = (hid_t)exchange_parallel_file_access(comm);
     out->file = access < 0 ? H5I_INVALID_HID : H5Fopen(out->path, H5F_ACC_RDWR, access);
     if (access >= 0) H5Pclose(access);
     if (out->file >= 0) {
@@ -504,7 +506,7 @@ output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_format
     H5Pset_dxpl_mpio(out->transfer, H5FD_MPIO_COLLECTIVE);
     ok = out->file >= 0 && out->time_set >= 0 && out->state_set >= 0;
     if (!ok) diagnostics_add(diag, "%s: cannot open the HDF5 file for parallel writing", out->path);
-    if (!exchange_all_ok(ok)) {
+    if (!exchange_all_ok(comm, ok)) {
         output_hdf5_close(out);
         output_hdf5_destroy(out);
         return NULL;
@@ -537,10 +539,10 @@ void output_hdf5_row(output_hdf5 *out, double t, const double *y)
  * lowest rank that failed itself keeps the message. Returns 0, or -1 on every rank. */
 static int agree_step(output_hdf5 *out, herr_t status, int error_number)
 {
-    int first = exchange_first_failure(status >= 0);
+    int first = exchange_first_failure(out->comm, status >= 0);
     if (first < 0) return 0;
     out->stopped = true;
-    if (exchange_rank() == first) {
+    if (exchange_rank(out->comm) == first) {
         char what[128];
         snprintf(what, sizeof what, "writing rows %llu to %llu failed", (unsigned long long)out->rows_on_disk,
                  (unsigned long long)(out->rows_on_disk + (hsize_t)out->kept - 1));

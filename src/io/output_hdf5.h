@@ -11,6 +11,7 @@
 
 #include "base/diagnostics.h"
 #include "base/params.h"
+#include "parallel/exchange.h"
 
 #include <stdbool.h>
 
@@ -27,7 +28,7 @@ typedef struct output_hdf5_formation {
  * every rank for the rows of its robots (global_of: the global index of each of the
  * count robots, in the order of the states given to output_hdf5_row). Returns the
  * writer, or NULL with the problem in diag (on the rank that saw it; the caller agrees). */
-output_hdf5 *output_hdf5_open(const apf_params *params, const output_hdf5_formation *formation,
+output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_formation *formation,
                               const int *global_of, int count, long resume_rows, diagnostics *diag);
 /* Collective (every rank at the same rows). One row of the owned states y (4 doubles per
  * robot, x y vx vy) at time t; written when the kept block is full. */

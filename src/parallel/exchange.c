@@ -1,12 +1,20 @@
 /* The MPI module (see exchange.h): every MPI call of apfsim is in this file. */
-#include "parallel/exchange.h"
+#include "parallel/exchange_mpi.h"
 
 #include <hdf5.h>
 #include <mpi.h>
 #include <stdlib.h>
 #include <string.h>
 
+/* A group of ranks a run lives on: the whole job, or a part of it (ensembles). */
+struct apf_comm {
+    MPI_Comm comm;
+    int rank, size;
+    bool owned; /* made by exchange_split: freed with it */
+};
+
 struct exchange {
+    const apf_comm *comm;
     const partition *pt;
     int values; /* doubles per robot */
     exchange_counters counters;
@@ -26,28 +34,58 @@ int exchange_start(int *argc, char ***argv) { return MPI_Init(argc, argv) == MPI
 
 void exchange_stop(void) { MPI_Finalize(); }
 
-int exchange_rank(void)
+static apf_comm world = {.comm = MPI_COMM_NULL};
+
+static void comm_fill(apf_comm *c, MPI_Comm comm, bool owned)
 {
-    int rank = 0;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    return rank;
+    c->comm = comm;
+    c->owned = owned;
+    MPI_Comm_rank(comm, &c->rank);
+    MPI_Comm_size(comm, &c->size);
 }
 
-int exchange_size(void)
+/* The program's start is the one place that names MPI_COMM_WORLD. */
+apf_comm *exchange_world(void)
 {
-    int size = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-    return size;
+    if (world.comm == MPI_COMM_NULL) comm_fill(&world, MPI_COMM_WORLD, false);
+    return &world;
 }
 
-void exchange_abort(int code) { MPI_Abort(MPI_COMM_WORLD, code); }
+apf_comm *exchange_split(const apf_comm *parent, int color, int key)
+{
+    MPI_Comm comm = MPI_COMM_NULL;
+    apf_comm *c = calloc(1, sizeof *c);
+    int rc = MPI_Comm_split(parent->comm, color < 0 ? MPI_UNDEFINED : color, key, &comm);
+    if (!c || rc != MPI_SUCCESS || comm == MPI_COMM_NULL) {
+        if (comm != MPI_COMM_NULL) MPI_Comm_free(&comm);
+        free(c);
+        return NULL;
+    }
+    comm_fill(c, comm, true);
+    return c;
+}
+
+void exchange_comm_free(apf_comm *c)
+{
+    if (!c || !c->owned) return;
+    MPI_Comm_free(&c->comm);
+    free(c);
+}
+
+int exchange_rank(const apf_comm *c) { return c->rank; }
+int exchange_size(const apf_comm *c) { return c->size; }
+
+MPI_Comm exchange_mpi_comm(const apf_comm *c) { return c->comm; }
+
+void exchange_abort(const apf_comm *c, int code) { MPI_Abort(c->comm, code); }
 
 static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
 
-exchange *exchange_create(const partition *pt, int values_per_robot)
+exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_per_robot)
 {
     exchange *ex = calloc(1, sizeof *ex);
     if (!ex) return NULL;
+    ex->comm = comm;
     ex->pt = pt;
     ex->values = values_per_robot;
     ex->graph = MPI_COMM_NULL;
@@ -100,7 +138,7 @@ exchange *exchange_create(const partition *pt, int values_per_robot)
             weights[b] = 1;
         if (!weights) k = 0, ok = false;
         const int *ranks = k > 0 ? pt->neighbors : &none;
-        int rc = MPI_Dist_graph_create_adjacent(MPI_COMM_WORLD, k, ranks, weights ? weights : &none, k, ranks,
+        int rc = MPI_Dist_graph_create_adjacent(comm->comm, k, ranks, weights ? weights : &none, k, ranks,
                                                 weights ? weights : &none, MPI_INFO_NULL, 0, &ex->graph);
         free(weights);
         if (rc != MPI_SUCCESS) ok = false;
@@ -136,9 +174,9 @@ void exchange_share(exchange *ex, const double *owned, double *local)
     if (pt->replicated) {
         const void *send = owned == mine ? MPI_IN_PLACE : (const void *)owned;
         if (ex->equal_blocks)
-            MPI_Allgather(send, n, MPI_DOUBLE, local, n, MPI_DOUBLE, MPI_COMM_WORLD);
+            MPI_Allgather(send, n, MPI_DOUBLE, local, n, MPI_DOUBLE, ex->comm->comm);
         else
-            MPI_Allgatherv(send, n, MPI_DOUBLE, local, ex->counts, ex->displs, MPI_DOUBLE, MPI_COMM_WORLD);
+            MPI_Allgatherv(send, n, MPI_DOUBLE, local, ex->counts, ex->displs, MPI_DOUBLE, ex->comm->comm);
         ex->counters.bytes_sent += ex->block_bytes;
     } else {
         if (owned != mine) memcpy(mine, owned, (size_t)n * sizeof *mine);
@@ -160,53 +198,45 @@ void exchange_share(exchange *ex, const double *owned, double *local)
 
 void exchange_get_counters(const exchange *ex, exchange_counters *counters) { *counters = ex->counters; }
 
-bool exchange_all_ok(bool ok)
+const apf_comm *exchange_comm(const exchange *ex) { return ex->comm; }
+
+/* Every scalar reduction of the run: value on every rank, combined by op. */
+static void reduce(const apf_comm *c, void *value, int count, MPI_Datatype type, MPI_Op op)
 {
-    int mine = ok ? 1 : 0, all = 0;
-    MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_LAND, MPI_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, value, count, type, op, c->comm);
+}
+
+bool exchange_all_ok(const apf_comm *c, bool ok)
+{
+    int all = ok ? 1 : 0;
+    reduce(c, &all, 1, MPI_INT, MPI_LAND);
     return all != 0;
 }
 
-int exchange_first_failure(bool ok)
+int exchange_first_failure(const apf_comm *c, bool ok)
 {
-    int size = exchange_size();
-    int mine = ok ? size : exchange_rank(), lowest = size;
-    MPI_Allreduce(&mine, &lowest, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    return lowest < size ? lowest : -1;
+    int lowest = ok ? c->size : c->rank;
+    reduce(c, &lowest, 1, MPI_INT, MPI_MIN);
+    return lowest < c->size ? lowest : -1;
 }
 
-static double reduce(double value, MPI_Op op)
-{
-    double result = value;
-    MPI_Allreduce(&value, &result, 1, MPI_DOUBLE, op, MPI_COMM_WORLD);
-    return result;
-}
-
-double exchange_max(double value) { return reduce(value, MPI_MAX); }
-double exchange_min(double value) { return reduce(value, MPI_MIN); }
-double exchange_sum(double value) { return reduce(value, MPI_SUM); }
-
-static long reduce_long(long value, MPI_Op op)
-{
-    long result = value;
-    MPI_Allreduce(&value, &result, 1, MPI_LONG, op, MPI_COMM_WORLD);
-    return result;
-}
-
-long exchange_min_long(long value) { return reduce_long(value, MPI_MIN); }
-long exchange_sum_long(long value) { return reduce_long(value, MPI_SUM); }
+double exchange_max(const apf_comm *c, double value) { return reduce(c, &value, 1, MPI_DOUBLE, MPI_MAX), value; }
+double exchange_min(const apf_comm *c, double value) { return reduce(c, &value, 1, MPI_DOUBLE, MPI_MIN), value; }
+double exchange_sum(const apf_comm *c, double value) { return reduce(c, &value, 1, MPI_DOUBLE, MPI_SUM), value; }
+long exchange_min_long(const apf_comm *c, long value) { return reduce(c, &value, 1, MPI_LONG, MPI_MIN), value; }
+long exchange_sum_long(const apf_comm *c, long value) { return reduce(c, &value, 1, MPI_LONG, MPI_SUM), value; }
 
 /* numerics hook: one collective for a block of rows' sums and one for their maxima
  * (budget.c). The sums are added on rank 0 in rank order: MPI_Allreduce may pick its
  * summation order by message size, and a block cut short by a checkpoint would then round
  * differently from the same rows in a longer block. */
-void exchange_sum_many(double *values, int n)
+void exchange_sum_many(const apf_comm *c, double *values, int n)
 {
-    int size = exchange_size(), rank = exchange_rank();
+    int size = c->size, rank = c->rank;
     if (size == 1) return;
     double *all = rank == 0 ? malloc((size_t)size * (size_t)n * sizeof *all) : NULL;
-    if (rank == 0 && !all) exchange_abort(1); /* a few pages */
-    MPI_Gather(values, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    if (rank == 0 && !all) exchange_abort(c, 1); /* a few pages */
+    MPI_Gather(values, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, c->comm);
     if (rank == 0)
         for (int i = 0; i < n; ++i) {
             double sum = all[i];
@@ -215,81 +245,84 @@ void exchange_sum_many(double *values, int n)
             values[i] = sum;
         }
     free(all);
-    MPI_Bcast(values, n, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    MPI_Bcast(values, n, MPI_DOUBLE, 0, c->comm);
 }
-void exchange_max_many(double *values, int n)
-{
-    MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-}
+void exchange_max_many(const apf_comm *c, double *values, int n) { reduce(c, values, n, MPI_DOUBLE, MPI_MAX); }
 
-static void reduce_with(double *value, long *payload, int n, MPI_Op op)
+static void reduce_with(const apf_comm *c, double *value, long *payload, int n, MPI_Op op)
 {
     struct {
         double value;
         int rank;
-    } mine = {*value, exchange_rank()}, best;
-    MPI_Allreduce(&mine, &best, 1, MPI_DOUBLE_INT, op, MPI_COMM_WORLD);
-    MPI_Bcast(payload, n, MPI_LONG, best.rank, MPI_COMM_WORLD);
+    } best = {*value, c->rank};
+    reduce(c, &best, 1, MPI_DOUBLE_INT, op);
+    MPI_Bcast(payload, n, MPI_LONG, best.rank, c->comm);
     *value = best.value;
 }
 
-void exchange_min_with(double *value, long *payload, int n) { reduce_with(value, payload, n, MPI_MINLOC); }
-void exchange_max_with(double *value, long *payload, int n) { reduce_with(value, payload, n, MPI_MAXLOC); }
+void exchange_min_with(const apf_comm *c, double *value, long *payload, int n)
+{
+    reduce_with(c, value, payload, n, MPI_MINLOC);
+}
+void exchange_max_with(const apf_comm *c, double *value, long *payload, int n)
+{
+    reduce_with(c, value, payload, n, MPI_MAXLOC);
+}
 
 /* the summary's per-rank figures and the reason a run stopped (sim.c, summary.c) */
-void exchange_gather_doubles(const double *mine, int n, double *all)
+void exchange_gather_doubles(const apf_comm *c, const double *mine, int n, double *all)
 {
-    MPI_Gather(mine, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    MPI_Gather(mine, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, c->comm);
 }
 
-void exchange_gather_longs(const long *mine, int n, long *all)
+void exchange_gather_longs(const apf_comm *c, const long *mine, int n, long *all)
 {
-    MPI_Gather(mine, n, MPI_LONG, all, n, MPI_LONG, 0, MPI_COMM_WORLD);
+    MPI_Gather(mine, n, MPI_LONG, all, n, MPI_LONG, 0, c->comm);
 }
 
-void exchange_gather_varying(const double *mine, int count, double *all)
+void exchange_gather_varying(const apf_comm *c, const double *mine, int count, double *all)
 {
-    int size = exchange_size(), rank = exchange_rank();
+    int size = c->size, rank = c->rank;
     int *counts = NULL, *displs = NULL;
     if (rank == 0) {
         counts = calloc((size_t)size, sizeof *counts);
         displs = calloc((size_t)size, sizeof *displs);
-        if (!counts || !displs) exchange_abort(1); /* a few ints per rank */
+        if (!counts || !displs) exchange_abort(c, 1); /* a few ints per rank */
     }
-    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, c->comm);
     if (rank == 0)
         for (int r = 1; r < size; ++r)
             displs[r] = displs[r - 1] + counts[r - 1];
-    MPI_Gatherv(mine, count, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    MPI_Gatherv(mine, count, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, 0, c->comm);
     free(counts);
     free(displs);
 }
 
-void exchange_share_text(int from_rank, char *text, size_t size)
+void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t size)
 {
     if (size == 0) return;
     /* sent whole (size bytes): the receivers' lengths need no agreement first */
-    MPI_Bcast(text, (int)size, MPI_CHAR, from_rank, MPI_COMM_WORLD);
+    MPI_Bcast(text, (int)size, MPI_CHAR, from_rank, c->comm);
     text[size - 1] = '\0';
 }
 
 double exchange_wtime(void) { return MPI_Wtime(); }
 
-int64_t exchange_parallel_file_access(void)
+int64_t exchange_parallel_file_access(const apf_comm *c)
 {
     hid_t access = H5Pcreate(H5P_FILE_ACCESS);
     if (access < 0) return -1;
-    if (H5Pset_fapl_mpio(access, MPI_COMM_WORLD, MPI_INFO_NULL) < 0) {
+    if (H5Pset_fapl_mpio(access, c->comm, MPI_INFO_NULL) < 0) {
         H5Pclose(access);
         return -1;
     }
     return access;
 }
 
-void exchange_agree_stop(int *signal_number, bool *failed)
+void exchange_agree_stop(const apf_comm *c, int *signal_number, bool *failed)
 {
-    int mine[2] = {*signal_number, *failed ? 1 : 0}, all[2];
-    MPI_Allreduce(mine, all, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    int all[2] = {*signal_number, *failed ? 1 : 0};
+    reduce(c, all, 2, MPI_INT, MPI_MAX);
     *signal_number = all[0];
     *failed = all[1] != 0;
 }

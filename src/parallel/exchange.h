@@ -20,17 +20,26 @@
 /* MPI_Init / MPI_Finalize. exchange_start returns 0, or -1 if MPI failed to start. */
 int exchange_start(int *argc, char ***argv);
 void exchange_stop(void);
-int exchange_rank(void);
-int exchange_size(void);
-/* Abort every rank (for failures that leave no clean way out). */
-void exchange_abort(int code);
+
+typedef struct apf_comm apf_comm;
+/* The whole job (MPI_COMM_WORLD): for the program's start only. Not to be freed. */
+apf_comm *exchange_world(void);
+/* Collective on parent: the ranks of the same color form a communicator, ordered by key.
+ * color < 0: this rank joins none (NULL). NULL on failure too. */
+apf_comm *exchange_split(const apf_comm *parent, int color, int key);
+/* Frees a communicator of exchange_split (collective on it); the world is left alone. */
+void exchange_comm_free(apf_comm *c);
+int exchange_rank(const apf_comm *c);
+int exchange_size(const apf_comm *c);
+/* Abort every rank of c (for failures that leave no clean way out). */
+void exchange_abort(const apf_comm *c, int code);
 
 typedef struct exchange exchange;
 
 /* Built from the partition (kept by pointer: it must outlive the exchange), for
  * values_per_robot doubles per robot. Every rank calls it (the graph communicator is a
  * collective). Returns NULL when out of memory, on that rank. */
-exchange *exchange_create(const partition *pt, int values_per_robot);
+exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_per_robot);
 void exchange_destroy(exchange *ex);
 
 /* Fills local (n_local robots) from owned (n_owned robots): the owned part, then the
@@ -45,45 +54,47 @@ typedef struct exchange_counters {
                           (replicated), or its robots to each neighbour that needs them */
 } exchange_counters;
 void exchange_get_counters(const exchange *ex, exchange_counters *counters);
+/* The communicator the exchange was created on. */
+const apf_comm *exchange_comm(const exchange *ex);
 
 /* True on every rank if ok is true on every rank. */
-bool exchange_all_ok(bool ok);
+bool exchange_all_ok(const apf_comm *c, bool ok);
 /* The lowest rank where ok is false, or -1 if it is true everywhere (the same answer on
  * every rank: that rank reports, all stop). */
-int exchange_first_failure(bool ok);
-double exchange_max(double value);
-double exchange_min(double value);
-double exchange_sum(double value);
-long exchange_min_long(long value);
-long exchange_sum_long(long value);
+int exchange_first_failure(const apf_comm *c, bool ok);
+double exchange_max(const apf_comm *c, double value);
+double exchange_min(const apf_comm *c, double value);
+double exchange_sum(const apf_comm *c, double value);
+long exchange_min_long(const apf_comm *c, long value);
+long exchange_sum_long(const apf_comm *c, long value);
 /* numerics hook: elementwise over ranks, in place, n values (one collective each) */
-void exchange_sum_many(double *values, int n);
-void exchange_max_many(double *values, int n);
+void exchange_sum_many(const apf_comm *c, double *values, int n);
+void exchange_max_many(const apf_comm *c, double *values, int n);
 /* The smallest (largest) value over ranks, with the n ints of payload that the rank
  * holding it attached (which robot, which step): every rank gets both. */
-void exchange_min_with(double *value, long *payload, int n);
-void exchange_max_with(double *value, long *payload, int n);
+void exchange_min_with(const apf_comm *c, double *value, long *payload, int n);
+void exchange_max_with(const apf_comm *c, double *value, long *payload, int n);
 
 /* Rank 0 receives every rank's n values, in rank order, into all (size x n values;
  * ignored elsewhere, may be NULL there). One collective: every rank calls it. */
-void exchange_gather_doubles(const double *mine, int n, double *all);
-void exchange_gather_longs(const long *mine, int n, long *all);
+void exchange_gather_doubles(const apf_comm *c, const double *mine, int n, double *all);
+void exchange_gather_longs(const apf_comm *c, const long *mine, int n, long *all);
 /* The same with a count of its own on each rank: all holds the sum of the counts (the
  * checkpoint's states). */
-void exchange_gather_varying(const double *mine, int count, double *all);
+void exchange_gather_varying(const apf_comm *c, const double *mine, int count, double *all);
 /* Every rank gets from_rank's text (size bytes, the same size on every rank; the result
  * is NUL-terminated). One collective (MPI_Bcast). */
-void exchange_share_text(int from_rank, char *text, size_t size);
+void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t size);
 
 /* An HDF5 file-access property list (hid_t) set for MPI-IO on all ranks, for parallel
  * HDF5 (output_hdf5.c); the caller closes it. -1 on failure. */
-int64_t exchange_parallel_file_access(void);
+int64_t exchange_parallel_file_access(const apf_comm *c);
 
 /* Wall clock in seconds. */
 double exchange_wtime(void);
 
 /* The stop agreement of the time loop: the largest signal number and whether any rank
  * failed to write, on every rank (one collective). */
-void exchange_agree_stop(int *signal_number, bool *failed);
+void exchange_agree_stop(const apf_comm *c, int *signal_number, bool *failed);
 
 #endif

@@ -13,12 +13,12 @@ int main(int argc, char **argv)
         return 1;
     }
     cli_options options;
-    cli_status parsed = cli_parse(argc, argv, &options, exchange_rank() == 0);
+    cli_status parsed = cli_parse(argc, argv, &options, exchange_rank(exchange_world()) == 0);
     int status = parsed == CLI_USAGE_ERROR ? 2 : 0;
 
     if (parsed == CLI_RUN) {
         sim run;
-        status = sim_init(&run, &options);
+        status = sim_init(&run, &options, exchange_world());
         if (status == 0) status = sim_run(&run);
         if (status < 0) status = 0; /* --check */
         sim_destroy(&run);

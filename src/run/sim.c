@@ -39,7 +39,7 @@
 /* The first rank that failed prints its problems; every rank learns that one failed. */
 static int agree(const sim *s, bool ok, const diagnostics *diag)
 {
-    int failing = exchange_first_failure(ok);
+    int failing = exchange_first_failure(s->comm, ok);
     if (failing < 0) return 0;
     if (s->rank == failing) {
         diagnostics_print(diag, stderr);
@@ -63,8 +63,8 @@ static int build_partition(sim *s, int *chosen)
     if (kind != EXCHANGE_ALLGATHER) {
         built = partition_build(&s->pt, p, &s->form, s->size, s->rank, false) == 0;
         /* collective: every rank takes part, a rank out of memory with no ghosts */
-        s->ghosts_total = exchange_sum_long(built ? partition_ghosts(&s->pt) : 0);
-        if (!exchange_all_ok(built)) return -1;
+        s->ghosts_total = exchange_sum_long(s->comm, built ? partition_ghosts(&s->pt) : 0);
+        if (!exchange_all_ok(s->comm, built)) return -1;
         if (kind == EXCHANGE_AUTO) kind = sim_auto_exchange(p->n_robots, s->size, s->ghosts_total);
     }
     if (kind == EXCHANGE_ALLGATHER) {
@@ -179,7 +179,7 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
                 rest[n_edges++] = part->edge[k].rest;
             }
         double h = params_step(p) * (double)s->integ->interval;
-        status = budget_init(&s->bud, p, &s->pot, robots, s->dyn.mass, count, (const int(*)[2])edges, rest,
+        status = budget_init(&s->bud, s->comm, p, &s->pot, robots, s->dyn.mass, count, (const int(*)[2])edges, rest,
                              n_edges, h, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
         if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
     } else {
@@ -193,8 +193,8 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
 
 int sim_build(sim *s)
 {
-    s->rank = exchange_rank();
-    s->size = exchange_size();
+    s->rank = exchange_rank(s->comm);
+    s->size = exchange_size(s->comm);
     apf_params *p = &s->params;
     diagnostics diag;
     diagnostics_init(&diag);
@@ -212,13 +212,13 @@ int sim_build(sim *s)
     if (status == 0) s->built = 1;
     if (status == 0) status = formation_init(&s->form, p);
     if (status == 0) s->built = 2;
-    if (!exchange_all_ok(status == 0)) goto out_of_memory;
+    if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
     int chosen = EXCHANGE_ALLGATHER;
     if (build_partition(s, &chosen) != 0) goto out_of_memory;
     s->exchange_kind = chosen;
     s->built = 3;
-    s->ex = exchange_create(&s->pt, STATE_PER_ROBOT);
-    if (!exchange_all_ok(s->ex != NULL)) goto out_of_memory;
+    s->ex = exchange_create(s->comm, &s->pt, STATE_PER_ROBOT);
+    if (!exchange_all_ok(s->comm, s->ex != NULL)) goto out_of_memory;
     s->built = 4;
     status = dynamics_init(&s->dyn, p, &s->pot, &s->pt, s->ex);
     if (status == 0) s->built = 5;
@@ -227,7 +227,7 @@ int sim_build(sim *s)
         s->y = calloc(n > 0 ? n : 1, sizeof *s->y);
         if (!s->y) status = -1;
     }
-    if (!exchange_all_ok(status == 0)) goto out_of_memory;
+    if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
     s->built = 6;
     for (int l = 0; l < s->pt.n_owned; ++l) {
         int g = s->pt.global[s->pt.offset + l];
@@ -266,7 +266,7 @@ int sim_build(sim *s)
                           : output_prepare_directory(p, !s->overwrite && !s->restarting,
                                                      s->overwrite && !s->restarting, &diag);
     if (agree(s, status == 0, &diag)) goto fail;
-    status = output_open(&s->out, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
+    status = output_open(&s->out, s->comm, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
                          s->restarting ? s->resume.rows : -1, &diag);
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
@@ -287,11 +287,12 @@ fail:
     return 1;
 }
 
-int sim_init(sim *s, const cli_options *options)
+int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
 {
     memset(s, 0, sizeof *s);
-    s->rank = exchange_rank();
-    s->size = exchange_size();
+    s->comm = comm;
+    s->rank = exchange_rank(s->comm);
+    s->size = exchange_size(s->comm);
     s->quiet = options->quiet;
     stop_install();
     s->overwrite = options->overwrite;
@@ -394,7 +395,7 @@ static long find_failure(const sim *s)
             break;
         }
     }
-    return s->pt.replicated ? found : exchange_min_long(found);
+    return s->pt.replicated ? found : exchange_min_long(s->comm, found);
 }
 
 /* s->stop_reason, cut at its size if it must be (the stderr line stays whole). */
@@ -512,13 +513,13 @@ static void progress_update(progress *pr, const sim *s, long step)
 /* min / avg / max over ranks of a value. */
 static void spread(const sim *s, double value, double out[3])
 {
-    out[0] = exchange_min(value);
-    out[1] = exchange_sum(value) / s->size;
-    out[2] = exchange_max(value);
+    out[0] = exchange_min(s->comm, value);
+    out[1] = exchange_sum(s->comm, value) / s->size;
+    out[2] = exchange_max(s->comm, value);
 }
 
 /* rank 0 receives each rank's value into all (ranks values there; NULL elsewhere) */
-static void gather(double value, double *all) { exchange_gather_doubles(&value, 1, all); }
+static void gather(const sim *s, double value, double *all) { exchange_gather_doubles(s->comm, &value, 1, all); }
 
 /* Every figure of the summary (summary.h), reduced and gathered over the ranks (each
  * rank calls it: collectives); rank 0 prints the text (not with -q) and writes
@@ -528,9 +529,9 @@ static int print_summary(sim *s, const exchange_counters *loop)
 {
     const apf_params *p = &s->params;
     sim_metrics m = s->metrics;
-    exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
-    exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
-    exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    exchange_max_with(s->comm, &m.max_edge_error, m.max_edge_error_at, 2);
+    exchange_min_with(s->comm, &m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
+    exchange_min_with(s->comm, &m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
     char checkpoint_file[APF_PATH_MAX + 32];
     checkpoint_path(p, checkpoint_file, sizeof checkpoint_file);
     summary sm = {.version = APFSIM_VERSION, .config_path = p->config_path, .robots = p->n_robots,
@@ -547,7 +548,7 @@ static int print_summary(sim *s, const exchange_counters *loop)
     enum { PER_RANK = TIMER_COUNT + 2 }; /* the timers' seconds, bytes per step, ghosts */
     double *per_rank = s->rank == 0 ? malloc((size_t)PER_RANK * (size_t)s->size * sizeof *per_rank) : NULL;
     long *calls = s->rank == 0 ? malloc((size_t)TIMER_COUNT * (size_t)s->size * sizeof *calls) : NULL;
-    bool gathered = exchange_all_ok(s->rank != 0 || (per_rank && calls));
+    bool gathered = exchange_all_ok(s->comm, s->rank != 0 || (per_rank && calls));
     double *column[PER_RANK] = {0};
     for (int k = 0; gathered && s->rank == 0 && k < PER_RANK; ++k)
         column[k] = per_rank + (size_t)k * (size_t)s->size;
@@ -558,11 +559,11 @@ static int print_summary(sim *s, const exchange_counters *loop)
     for (int i = 0; i < TIMER_COUNT; ++i) {
         spread(s, s->time.elapsed[i], spread3);
         sm.timer[i] = (summary_spread){spread3[0], spread3[1], spread3[2], column[i]};
-        sm.timer_calls[i] = (long)exchange_max((double)s->time.calls[i]);
+        sm.timer_calls[i] = (long)exchange_max(s->comm, (double)s->time.calls[i]);
         if (gathered) {
-            gather(s->time.elapsed[i], column[i]);
+            gather(s, s->time.elapsed[i], column[i]);
             long *mine = s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL;
-            exchange_gather_longs(&s->time.calls[i], 1, mine);
+            exchange_gather_longs(s->comm, &s->time.calls[i], 1, mine);
             sm.timer_calls_per_rank[i] = mine;
         }
     }
@@ -572,8 +573,8 @@ static int print_summary(sim *s, const exchange_counters *loop)
     spread(s, ghosts, spread3);
     sm.ghosts = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT + 1]};
     if (gathered) {
-        gather(bytes, column[TIMER_COUNT]);
-        gather(ghosts, column[TIMER_COUNT + 1]);
+        gather(s, bytes, column[TIMER_COUNT]);
+        gather(s, ghosts, column[TIMER_COUNT + 1]);
     }
 
     double cx = 0, cy = 0;
@@ -581,13 +582,13 @@ static int print_summary(sim *s, const exchange_counters *loop)
         cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
         cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
     }
-    sm.centroid[0] = exchange_sum(cx) / p->n_robots;
-    sm.centroid[1] = exchange_sum(cy) / p->n_robots;
+    sm.centroid[0] = exchange_sum(s->comm, cx) / p->n_robots;
+    sm.centroid[1] = exchange_sum(s->comm, cy) / p->n_robots;
     sm.target[0] = p->target[0];
     sm.target[1] = p->target[1];
     sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
     integrator_get_stats(s->integ, &sm.stats);
-    sm.rhs_evaluations = (long)exchange_max((double)sm.stats.rhs_explicit);
+    sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
 
     int status = 0;
     if (s->rank == 0) {
@@ -624,7 +625,7 @@ static int print_summary(sim *s, const exchange_counters *loop)
     free(calls);
     /* every rank waits for rank 0's file: a rank that exited early (status 1) would let
        mpirun kill rank 0 in the middle of writing it */
-    return exchange_all_ok(status == 0) ? 0 : 1;
+    return exchange_all_ok(s->comm, status == 0) ? 0 : 1;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -683,7 +684,7 @@ int sim_run(sim *s)
         if (looks % agree_every == 0) {
             int signal_number = stop_requested();
             bool write_failed = output_failed(&s->out) || (s->budget_open && budget_failed(&s->bud));
-            exchange_agree_stop(&signal_number, &write_failed);
+            exchange_agree_stop(s->comm, &signal_number, &write_failed);
             if (write_failed) {
                 status = 1;
                 break;
@@ -715,7 +716,7 @@ int sim_run(sim *s)
                      "%s%s", k ? "\n" : "", diag.messages[k]);
         diagnostics_destroy(&diag);
         if (advanced != 0) {
-            reason_from = exchange_first_failure(s->stop_reason[0] == '\0'); /* the lowest failing rank */
+            reason_from = exchange_first_failure(s->comm, s->stop_reason[0] == '\0'); /* the lowest failing rank */
             if (reason_from < 0) reason_from = 0;
             status = 1;
             break;
@@ -734,7 +735,7 @@ int sim_run(sim *s)
     timers_stop(&s->time, TIMER_OUTPUT);
     s->time.calls[TIMER_OUTPUT]--; /* calls count rows, not the close */
     /* one message, from the lowest rank that failed; every rank exits 1 */
-    int failing = exchange_first_failure(written);
+    int failing = exchange_first_failure(s->comm, written);
     if (failing >= 0) {
         if (s->rank == failing) {
             fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", p->output_dir,
@@ -764,7 +765,7 @@ int sim_run(sim *s)
     if (status == 0) snprintf(s->stop_reason, sizeof s->stop_reason, "completed");
     if (status == 1) {
         if (s->rank == reason_from && !s->stop_reason[0]) snprintf(s->stop_reason, sizeof s->stop_reason, "failed");
-        exchange_share_text(reason_from, s->stop_reason, sizeof s->stop_reason);
+        exchange_share_text(s->comm, reason_from, s->stop_reason, sizeof s->stop_reason);
     }
     s->exit_status = status;
     if (print_summary(s, &loop) != 0) status = 1;

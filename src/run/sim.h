@@ -27,6 +27,7 @@ typedef struct sim_metrics {
 } sim_metrics;
 
 typedef struct sim {
+    const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
     bool quiet;
     bool overwrite;  /* --overwrite: an earlier run in the output directory is replaced */
@@ -59,9 +60,9 @@ typedef struct sim {
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
-int sim_init(sim *s, const cli_options *options);
+int sim_init(sim *s, const cli_options *options, const apf_comm *comm);
 /* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
- * params, quiet, overwrite and restarting; sim_init's second half, for programs that make
+ * comm, params, quiet, overwrite and restarting; sim_init's second half, for programs that make
  * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
 /* The time loop. Returns the exit status: 0, or 1 after a failure reported on every

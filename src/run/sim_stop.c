@@ -26,7 +26,7 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
     diagnostics_init(&diag);
     bool flushed = output_flush(&s->out) == 0;
     if (s->budget_open) budget_flush(&s->bud); /* numerics hook */
-    if (!exchange_all_ok(flushed)) { /* the message comes with the end of the run's */
+    if (!exchange_all_ok(s->comm, flushed)) { /* the message comes with the end of the run's */
         diagnostics_destroy(&diag);
         return 1;
     }
@@ -34,9 +34,9 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
                      .budget_rows = s->budget_open ? s->bud.rows : 0, .n_ranks = s->size,
                      .blob_doubles = s->budget_open ? BUDGET_STATE : 0};
     sim_metrics m = s->metrics;
-    exchange_max_with(&m.max_edge_error, m.max_edge_error_at, 2);
-    exchange_min_with(&m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
-    exchange_min_with(&m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    exchange_max_with(s->comm, &m.max_edge_error, m.max_edge_error_at, 2);
+    exchange_min_with(s->comm, &m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
+    exchange_min_with(s->comm, &m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
     ck.metrics[0] = m.max_edge_error;
     ck.metrics[1] = m.min_obstacle_clearance;
     ck.metrics[2] = m.min_workspace_clearance;
@@ -57,7 +57,7 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
     double *all = root ? malloc((size_t)p->n_robots * (size_t)per * sizeof *all) : NULL;
     double *blobs = root ? malloc((size_t)s->size * BUDGET_STATE * sizeof *blobs) : NULL;
     ck.states = root ? malloc((size_t)p->n_robots * STATE_PER_ROBOT * sizeof *ck.states) : NULL;
-    bool ok = exchange_all_ok(mine && (!root || (all && blobs && ck.states)));
+    bool ok = exchange_all_ok(s->comm, mine && (!root || (all && blobs && ck.states)));
     if (ok) {
         for (int l = 0; l < owned; ++l) {
             mine[(size_t)l * (size_t)per] = s->pt.global[s->pt.offset + l];
@@ -65,8 +65,8 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
                    STATE_PER_ROBOT * sizeof *mine);
         }
         if (s->budget_open) budget_save(&s->bud, blob);
-        exchange_gather_varying(mine, owned * per, all);
-        exchange_gather_doubles(blob, BUDGET_STATE, blobs);
+        exchange_gather_varying(s->comm, mine, owned * per, all);
+        exchange_gather_doubles(s->comm, blob, BUDGET_STATE, blobs);
     } else {
         diagnostics_add(&diag, "out of memory writing the checkpoint");
     }
@@ -83,7 +83,7 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
     free(all);
     free(blobs);
     free(ck.states);
-    int failing = exchange_first_failure(status == 0);
+    int failing = exchange_first_failure(s->comm, status == 0);
     if (failing >= 0 && s->rank == failing) {
         diagnostics_print(&diag, stderr);
         fflush(stderr);

@@ -70,9 +70,9 @@ static int run_open(run *r, const char *config, const char *const *overrides, in
     if (status == 0 && r->params.integrator == INTEGRATOR_ARKODE)
         status = arkode_check_params(&r->params, &diag);
     /* every rank builds (the exchanges are collective) unless the config is refused */
-    if (exchange_all_ok(status == 0)) status = test_model_open(&r->m, &r->params, true, true, &diag);
-    if (!exchange_all_ok(status == 0)) {
-        if (exchange_rank() == 0) diagnostics_print(&diag, stdout);
+    if (exchange_all_ok(exchange_world(), status == 0)) status = test_model_open(&r->m, &r->params, true, true, &diag);
+    if (!exchange_all_ok(exchange_world(), status == 0)) {
+        if (exchange_rank(exchange_world()) == 0) diagnostics_print(&diag, stdout);
         diagnostics_destroy(&diag);
         run_close(r);
         return -1;
@@ -101,7 +101,7 @@ static int run_advance(run *r, long n_to)
         diagnostics_destroy(&diag);
         r->n = next;
     }
-    return exchange_all_ok(ok) ? 0 : -1;
+    return exchange_all_ok(exchange_world(), ok) ? 0 : -1;
 }
 
 /* Right-hand side evaluations so far (explicit; implicit in *implicit). */
@@ -385,7 +385,7 @@ static void test_every_table(void)
 
 static int mode_unit(void)
 {
-    if (exchange_size() != 1) {
+    if (exchange_size(exchange_world()) != 1) {
         printf("test_arkode unit: run on 1 rank\n");
         return 2;
     }
@@ -437,13 +437,13 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
         }
     }
     long at[1] = {(long)(worst_t * 1e9)};
-    exchange_max_with(&worst, at, 1);
+    exchange_max_with(exchange_world(), &worst, at, 1);
     integrator_stats st;
     integrator_get_stats(a.m.integ, &st);
-    bool speak = exchange_rank() == 0;
+    bool speak = exchange_rank(exchange_world()) == 0;
     if (speak) {
         printf("twin %s: %d robots on %d ranks, %ld steps of h = %g\n", config, a.params.n_robots,
-               exchange_size(), steps, params_step(&a.params));
+               exchange_size(exchange_world()), steps, params_step(&a.params));
         printf("  max |position ARKode rk4 - hand-written RK4| = %.3e (at t = %.6g), limit 1e-12\n", worst,
                (double)at[0] * 1e-9);
         printf("  right-hand side evaluations: first step %ld, then %ld..%ld per step; ARKode counts %ld for "
@@ -548,7 +548,7 @@ static double integrate_spec(const char *config, run_spec *spec, double sample_d
             }
         }
     }
-    double seconds = exchange_max(exchange_wtime() - started);
+    double seconds = exchange_max(exchange_world(), exchange_wtime() - started);
     if (keep) {
         spec->steps = run_steps(&r);
         spec->rhs = run_evaluations(&r, &spec->rhs_implicit);
@@ -658,15 +658,15 @@ static int mode_compare(int argc, char **argv)
         } else if (open && strchr(arg, '=') && open->n_sets < MAX_SETS) {
             open->sets[open->n_sets++] = arg;
         } else {
-            if (exchange_rank() == 0) printf("test_arkode compare: unexpected argument %s\n", arg);
+            if (exchange_rank(exchange_world()) == 0) printf("test_arkode compare: unexpected argument %s\n", arg);
             return 2;
         }
     }
     if ((!reference_dir && !reference_run) || n_specs == 0 || repeat < 1 || !(sample_dt > 0)) {
-        if (exchange_rank() == 0) printf("test_arkode compare: needs a reference and at least one --run\n");
+        if (exchange_rank(exchange_world()) == 0) printf("test_arkode compare: needs a reference and at least one --run\n");
         return 2;
     }
-    bool speak = exchange_rank() == 0;
+    bool speak = exchange_rank(exchange_world()) == 0;
 
     /* the reference */
     apf_params base;
@@ -717,7 +717,7 @@ static int mode_compare(int argc, char **argv)
 
     if (speak) {
         printf("%s: %d robots on %d ranks, positions sampled every %g against %s\n", config, base.n_robots,
-               exchange_size(), sample_dt, reference_dir ? reference_dir : "a reference run");
+               exchange_size(exchange_world()), sample_dt, reference_dir ? reference_dir : "a reference run");
         if (reference_run)
             printf("reference: %s, %s (%ld steps)\n", reference_run->integrator, reference_run->step_text,
                    reference_run->steps);
@@ -773,7 +773,7 @@ int main(int argc, char **argv)
 {
     if (exchange_start(&argc, &argv) != 0) return 2;
     /* every rank makes the same checks: rank 0 reports them */
-    if (exchange_rank() != 0 && !freopen("/dev/null", "w", stdout)) return 2;
+    if (exchange_rank(exchange_world()) != 0 && !freopen("/dev/null", "w", stdout)) return 2;
     int status = 2;
     if (argc >= 2 && strcmp(argv[1], "unit") == 0)
         status = mode_unit();
@@ -781,7 +781,7 @@ int main(int argc, char **argv)
         status = mode_twin(argv[2], argc - 3, argv + 3);
     else if (argc >= 3 && strcmp(argv[1], "compare") == 0)
         status = mode_compare(argc - 2, argv + 2);
-    else if (exchange_rank() == 0)
+    else if (exchange_rank(exchange_world()) == 0)
         printf(
             "usage: test_arkode unit | twin CONFIG [KEY=VALUE ...] | compare CONFIG ... (see the source)\n");
     exchange_stop();

@@ -15,7 +15,7 @@
 int main(int argc, char **argv)
 {
     if (exchange_start(&argc, &argv) != 0 || argc != 4) return 2;
-    int rank = exchange_rank(), size = exchange_size(), status = 1;
+    int rank = exchange_rank(exchange_world()), size = exchange_size(exchange_world()), status = 1;
     apf_params params;
     diagnostics diag;
     diagnostics_init(&diag);
@@ -37,7 +37,7 @@ int main(int argc, char **argv)
     for (int e = 0; e < params.n_edges; ++e)
         rest[e] = 1.0 + e;
     output_hdf5_formation form = {params.n_edges, (const int(*)[2])params.edges, rest};
-    output_hdf5 *out = output_hdf5_open(&params, &form, global_of, count, -1, &diag);
+    output_hdf5 *out = output_hdf5_open(exchange_world(), &params, &form, global_of, count, -1, &diag);
     if (out) {
         for (long k = 0; k < rows; ++k) {
             double t = 0.5 * (double)k;

@@ -77,14 +77,14 @@ int main(int argc, char **argv)
     if (exchange_start(&argc, &argv) != 0) return 2;
     int status = 2;
     if (argc < 4) {
-        if (exchange_rank() == 0) fprintf(stderr, "usage: bench_grid ROWS COLS STEPS [KEY=VALUE ...]\n");
+        if (exchange_rank(exchange_world()) == 0) fprintf(stderr, "usage: bench_grid ROWS COLS STEPS [KEY=VALUE ...]\n");
         goto done;
     }
     long rows = strtol(argv[1], NULL, 10), cols = strtol(argv[2], NULL, 10);
     long steps = strtol(argv[3], NULL, 10);
     if (strcmp(argv[3], "--plan") == 0) steps = 1;
     if (rows < 1 || cols < 2 || steps < 1 || rows * cols > 100000000) {
-        if (exchange_rank() == 0) fprintf(stderr, "bench_grid: bad ROWS COLS STEPS\n");
+        if (exchange_rank(exchange_world()) == 0) fprintf(stderr, "bench_grid: bad ROWS COLS STEPS\n");
         goto done;
     }
     char path[] = "/tmp/apfsim_bench_XXXXXX";
@@ -115,12 +115,13 @@ int main(int argc, char **argv)
 
     sim s;
     memset(&s, 0, sizeof s);
+    s.comm = exchange_world();
     diagnostics diag;
     diagnostics_init(&diag);
     int loaded = config_load(path, overrides, n_overrides, &s.params, &diag);
     remove(path);
-    if (!exchange_all_ok(loaded == 0)) {
-        if (exchange_rank() == 0) diagnostics_print(&diag, stderr);
+    if (!exchange_all_ok(exchange_world(), loaded == 0)) {
+        if (exchange_rank(exchange_world()) == 0) diagnostics_print(&diag, stderr);
         diagnostics_destroy(&diag);
         goto done;
     }
@@ -135,7 +136,7 @@ int main(int argc, char **argv)
     int(*edges)[2] = calloc(4 * (size_t)n, sizeof *edges);
     if (!robots || !edges) {
         fprintf(stderr, "bench_grid: out of memory\n");
-        exchange_abort(2);
+        exchange_abort(exchange_world(), 2);
     }
     int m = 0;
     for (long r = 0; r < rows; ++r)
@@ -168,8 +169,8 @@ int main(int argc, char **argv)
         goto done;
     }
     status = sim_build(&s);
-    double setup = exchange_max(exchange_wtime() - started);
-    if (exchange_rank() == 0) printf("bench_grid: %d robots, %d edges, setup %.3f s\n", n, m, setup);
+    double setup = exchange_max(exchange_world(), exchange_wtime() - started);
+    if (exchange_rank(exchange_world()) == 0) printf("bench_grid: %d robots, %d edges, setup %.3f s\n", n, m, setup);
     struct timespec cpu0, cpu1;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
     double wall0 = exchange_wtime();
@@ -177,12 +178,12 @@ int main(int argc, char **argv)
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
     /* the machine may be shared: the processor time each rank got, beside the wall time */
     double cpu = (double)(cpu1.tv_sec - cpu0.tv_sec) + 1e-9 * (double)(cpu1.tv_nsec - cpu0.tv_nsec);
-    double wall = exchange_max(exchange_wtime() - wall0), cpu_max = exchange_max(cpu);
-    if (exchange_rank() == 0 && status == 0)
+    double wall = exchange_max(exchange_world(), exchange_wtime() - wall0), cpu_max = exchange_max(exchange_world(), cpu);
+    if (exchange_rank(exchange_world()) == 0 && status == 0)
         printf("bench_grid: run %.3f s wall, %.3f s processor time (max over ranks): %.4g M robot-stages per "
                "wall second, %.4g M per processor second and rank\n",
                wall, cpu_max, 4e-6 * (double)steps * n / wall,
-               4e-6 * (double)steps * n / cpu_max / exchange_size());
+               4e-6 * (double)steps * n / cpu_max / exchange_size(exchange_world()));
     sim_destroy(&s);
 done:
     exchange_stop();

@@ -592,7 +592,7 @@ static void test_geometry(apf_params *p)
 int main(int argc, char **argv)
 {
     if (exchange_start(&argc, &argv) != 0) return 2;
-    if (exchange_size() != 1) {
+    if (exchange_size(exchange_world()) != 1) {
         fprintf(stderr, "test_terms runs on 1 rank\n");
         exchange_stop();
         return 2;

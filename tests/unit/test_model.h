@@ -48,9 +48,9 @@ static inline int test_model_open(test_model *m, const apf_params *params, bool 
     memset(m, 0, sizeof *m);
     bool ok = potential_init(&m->pot, params) == 0 && formation_init(&m->form, params) == 0;
     if (ok) m->built = 1;
-    ok = ok && partition_build(&m->pt, params, &m->form, exchange_size(), exchange_rank(), replicated) == 0;
+    ok = ok && partition_build(&m->pt, params, &m->form, exchange_size(exchange_world()), exchange_rank(exchange_world()), replicated) == 0;
     if (ok) m->built = 2;
-    if (ok) m->ex = exchange_create(&m->pt, STATE_PER_ROBOT);
+    if (ok) m->ex = exchange_create(exchange_world(), &m->pt, STATE_PER_ROBOT);
     ok = ok && m->ex;
     if (ok) m->built = 3;
     ok = ok && dynamics_init(&m->dyn, params, &m->pot, &m->pt, m->ex) == 0;

@@ -1,0 +1,27 @@
+# A run on its own communicator: two runs side by side in one 4-rank job (two halves,
+# exchange_split), case 2 with text output and five robots with HDF5 output, each compared
+# byte for byte with the same configuration run alone on 2 ranks.
+add_executable(two_runs two_runs.c)
+target_link_libraries(two_runs PRIVATE apfsim_core apfsim_warnings)
+set(case2 configs/case2_navigation.cfg)
+set(five tests/configs/five_robots.cfg)
+set(short simulation.t_end=1.0 simulation.steps=2000)
+set(dir ${APFSIM_TEST_OUT}/comm)
+apfsim_mpi_test(comm_alone_case2 2 -q ${case2} --set simulation.t_end=1.0 --set simulation.steps=2000
+                -o ${dir}/alone_case2)
+apfsim_mpi_test(comm_alone_five 2 -q ${five} --set simulation.t_end=1.0 --set simulation.steps=2000
+                --set simulation.output_format="hdf5" -o ${dir}/alone_five)
+apfsim_checked_test(comm_two_runs EXPECT "half 0 \\(2 ranks\\).*status 0" "half 1 \\(2 ranks\\).*status 0"
+                    CLEAN ${dir}/together_case2 ${dir}/together_five
+                    COMMAND ${APFSIM_MPIRUN} 4 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:two_runs> ${MPIEXEC_POSTFLAGS}
+                            ${case2} ${dir}/together_case2 ${short} --
+                            ${five} ${dir}/together_five ${short} simulation.output_format="hdf5")
+set_tests_properties(comm_two_runs PROPERTIES FIXTURES_SETUP comm_runs)
+set_tests_properties(comm_two_runs PROPERTIES FIXTURES_REQUIRED comm_runs_alone)
+set_tests_properties(comm_alone_case2 comm_alone_five PROPERTIES FIXTURES_SETUP comm_runs_alone)
+add_test(NAME comm_two_runs_case2_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/alone_case2 ${dir}/together_case2)
+add_test(NAME comm_two_runs_five_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/same_h5.py ${dir}/alone_five/trajectory.h5
+                 ${dir}/together_five/trajectory.h5)
+set_tests_properties(comm_two_runs_case2_identical comm_two_runs_five_identical PROPERTIES FIXTURES_REQUIRED comm_runs)
