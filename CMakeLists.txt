@@ -83,7 +83,15 @@ add_library(apfsim_core STATIC
   src/model/potential.c
   src/parallel/exchange.c
   src/run/sim.c
-  src/run/sim_stop.c
+  src/run/duty_budget.c
+  src/run/duty_checkpoint.c
+  src/run/duty_checks.c
+  src/run/duty_output.c
+  src/run/duty_progress.c
+  src/run/duty_stop.c
+  src/run/duty_summary.c
+  src/run/hooks.c
+  src/run/program.c
   src/run/stop.c
   src/run/timers.c
   src/swarm/cells.c
@@ -96,7 +104,7 @@ target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConf
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               ZLIB::ZLIB apfsim_warnings)
 
-add_executable(apfsim src/run/main.c)
+add_executable(apfsim src/main.c)
 target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)
 
 # Prints phi at points read from stdin: lets the plotting tests compare their potential.

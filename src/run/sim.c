@@ -20,7 +20,7 @@
 #include "base/diagnostics.h"
 #include "analysis/rigidity.h"
 #include "config/settings.h"
-#include "run/sim_stop.h"
+#include "run/duties.h"
 #include "analysis/stability.h"
 #include "run/stop.h"
 #include "io/summary.h"
@@ -191,6 +191,19 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
     return status;
 }
 
+/* The time loop's duties (duties.h), in the order they run at each point. */
+static int register_duties(sim *s)
+{
+    int status = duty_checks_register(s);
+    if (status == 0) status = duty_output_register(s);
+    if (status == 0 && s->budget_open) status = duty_budget_register(s);
+    if (status == 0) status = duty_stop_register(s);
+    if (status == 0 && s->params.checkpoint_every > 0) status = duty_checkpoint_register(s);
+    if (status == 0 && s->rank == 0 && !s->quiet) status = duty_progress_register(s);
+    if (status == 0) status = duty_summary_register(s);
+    return status;
+}
+
 int sim_build(sim *s)
 {
     s->rank = exchange_rank(s->comm);
@@ -277,6 +290,7 @@ int sim_build(sim *s)
     s->budget_open = status == 0 && p->output_format != OUTPUT_NONE;
     if (s->budget_open) status = numerics_budget_open(s, &diag); /* numerics hook */
     if (agree(s, status == 0, &diag)) goto fail;
+    if (!exchange_all_ok(s->comm, register_duties(s) == 0)) goto out_of_memory;
     diagnostics_destroy(&diag);
     return 0;
 out_of_memory:
@@ -342,6 +356,7 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
 
 void sim_destroy(sim *s)
 {
+    hooks_destroy(&s->hooks);
     if (s->built >= 7) output_close(&s->out);
     if (s->budget_open) budget_close(&s->bud); /* numerics hook */
     integrator_destroy(s->integ);
@@ -357,45 +372,42 @@ void sim_destroy(sim *s)
 }
 
 /* ------------------------------------------------------------------------------------ */
-/* Checks and metrics                                                                    */
+/* The time loop                                                                         */
 /* ------------------------------------------------------------------------------------ */
 
-enum { REGION_NOT_FINITE = -2 };
+int sim_add_hook(sim *s, const sim_hook *hook, void *state) { return hooks_add(&s->hooks, hook, state); }
 
-/* The local index of the owned robot with global index robot (owned robots are in
- * increasing global order), or -1. */
-static int owned_local(const sim *s, long robot)
+bool sim_is_row(const apf_params *p, long step) { return step % p->output_every == 0 || step == p->steps; }
+
+const char *sim_write_error(const sim *s) { return hooks_write_error(&s->hooks, s); }
+
+/* Looks between stop agreements: each costs one small reduction, so the small runs (fast
+ * steps) agree every few ms of work and the large ones every step. */
+static long agreement_interval(int n_robots)
 {
-    const int *global = s->pt.global + s->pt.offset;
-    int low = 0, high = s->pt.n_owned - 1;
-    while (low <= high) {
-        int mid = low + (high - low) / 2;
-        if (global[mid] == robot) return s->pt.offset + mid;
-        if (global[mid] < robot) low = mid + 1;
-        else high = mid - 1;
-    }
-    return -1;
+    long looks = 65536 / (n_robots > 0 ? n_robots : 1);
+    return looks < 1 ? 1 : looks > 64 ? 64 : looks;
 }
 
-/* The lowest robot (global index) whose state is not finite or not in free space, or
- * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
- * else agreed over the ranks' own robots. */
-static long find_failure(const sim *s)
+/* The integrator's advance from step n to the next look; on a failure its messages are
+ * printed and become this rank's stop_reason. Returns 0 or 1, the same on every rank. */
+static int advance(sim *s, long n)
 {
-    const double *states = s->dyn.states;
-    int from = s->pt.replicated ? 0 : s->pt.offset;
-    int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
-    long found = s->params.n_robots;
-    const bool discs = s->pot.n_discs > 0;
-    for (int l = from; l < to; ++l) {
-        const double *y = states + STATE_PER_ROBOT * (size_t)l;
-        if (!isfinite(y[0]) || !isfinite(y[1]) || !isfinite(y[2]) || !isfinite(y[3]) ||
-            (discs && potential_locate(&s->pot, y) >= 0)) {
-            found = s->pt.global[l];
-            break;
-        }
+    const long steps = s->params.steps, next = n + s->integ->interval < steps ? n + s->integ->interval : steps;
+    diagnostics diag;
+    diagnostics_init(&diag);
+    timers_start(&s->time, TIMER_COMPUTE);
+    int advanced = integrator_advance(s->integ, next, &diag);
+    timers_stop(&s->time, TIMER_COMPUTE);
+    if (diag.count > 0) {
+        diagnostics_print(&diag, stderr);
+        fflush(stderr);
     }
-    return s->pt.replicated ? found : exchange_min_long(s->comm, found);
+    for (int k = 0; advanced != 0 && k < diag.count; ++k) /* the messages, one a line */
+        snprintf(s->stop_reason + strlen(s->stop_reason), sizeof s->stop_reason - strlen(s->stop_reason), "%s%s",
+                 k ? "\n" : "", diag.messages[k]);
+    diagnostics_destroy(&diag);
+    return advanced != 0;
 }
 
 /* s->stop_reason, cut at its size if it must be (the stderr line stays whole). */
@@ -408,366 +420,76 @@ static void set_reason(sim *s, const char *format, ...)
     va_end(args);
 }
 
-/* The failure's message, by the owner of the robot; it is also the run's stop_reason there
- * (the summary's "reason"). */
-static void report_failure(sim *s, long robot, long step)
+/* After the loop: the first write failure is reported once, by the lowest rank that has
+ * one, and fails the run; the run's reason is then the lowest rank's that holds one
+ * (the failure's finder), shared with every rank. */
+static int settle(sim *s, int status)
 {
-    if (s->pt.owner[robot] != s->rank) return;
-    const apf_params *p = &s->params;
-    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)owned_local(s, robot);
-    bool finite = isfinite(y[0]) && isfinite(y[1]) && isfinite(y[2]) && isfinite(y[3]);
-    int region = finite ? potential_locate(&s->pot, y) : REGION_NOT_FINITE;
-    double t = params_time(p, step);
-    const char *name = p->robots[robot].name;
-    char *message = s->stop_reason;
-    size_t size = sizeof s->stop_reason;
-    if (region == REGION_NOT_FINITE)
-        snprintf(message, size,
-                 "robot %s: non-finite state (x = %g, y = %g, vx = %g, vy = %g) at t = %.10g "
-                 "(step %ld of %ld): the integration is unstable at h = %g%s",
-                 name, y[0], y[1], y[2], y[3], t, step, p->steps, params_step(p),
-                 p->coupling == COUPLING_STEP ? " (the step coupling needs h < 2 c / omega_max^2; see README)"
-                                              : "");
-    else if (region == 0)
-        snprintf(message, size,
-                 "robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
-                 "of %ld), position (%.10g, %.10g)",
-                 name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
-                 y[0], y[1]);
-    else
-        snprintf(message, size,
-                 "robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
-                 "%ld), position (%.10g, %.10g)",
-                 name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
-                 p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
-    fprintf(stderr, "apfsim: error: %s\n", message);
-    fflush(stderr);
-}
-
-/* The edge metric after an evaluation that tracked it at step (k: the part index where the
- * maximum rose, or -1). */
-static void edge_metric_at(sim *s, int k, long step)
-{
-    if (k < 0) return;
-    s->metrics.max_edge_error_at[0] = s->pt.part.global[k];
-    s->metrics.max_edge_error_at[1] = step;
-}
-
-/* The rank's edges (those whose first end it owns) and robots at step. The edges are left
- * to the next force evaluation when the integrator's advance begins with one from these
- * states (the same numbers, one pass fewer); *pending then says so. */
-static void add_metrics(sim *s, long step, bool *pending)
-{
-    sim_metrics *m = &s->metrics;
-    const double *states = s->dyn.states;
-    *pending = step < s->params.steps && s->integ->forces_from_shared;
-    if (*pending) {
-        dynamics_track_edges(&s->dyn, &m->max_edge_error, &s->track_at);
-    } else {
-        int k;
-        formation_part_track_errors(&s->pt.part, states, &m->max_edge_error, &k);
-        edge_metric_at(s, k, step);
-    }
-    if (s->pot.n_discs == 0) return;
-    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
-        double to_obstacles, to_workspace;
-        potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
-        if (to_obstacles < m->min_obstacle_clearance) {
-            m->min_obstacle_clearance = to_obstacles;
-            m->min_obstacle_clearance_at[0] = s->pt.global[l];
-            m->min_obstacle_clearance_at[1] = step;
+    const char *error = sim_write_error(s);
+    int failing = exchange_first_failure(s->comm, error == NULL);
+    if (failing >= 0) {
+        const char *dir = s->params.output_dir;
+        if (s->rank == failing) {
+            fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", dir, error);
+            fflush(stderr);
         }
-        if (to_workspace < m->min_workspace_clearance) {
-            m->min_workspace_clearance = to_workspace;
-            m->min_workspace_clearance_at[0] = s->pt.global[l];
-            m->min_workspace_clearance_at[1] = step;
-        }
+        /* the first failure is the run's reason */
+        if ((status == 0 || s->stopped_on_write) && s->rank == failing)
+            set_reason(s, "writing the output files in %s failed: %s", dir, error);
+        status = 1;
     }
+    if (status == 0) snprintf(s->stop_reason, sizeof s->stop_reason, "completed");
+    if (status == 1) { /* a clean stop's reason is already everywhere */
+        int from = exchange_first_failure(s->comm, s->stop_reason[0] == '\0');
+        if (from < 0) from = 0;
+        if (s->rank == from && !s->stop_reason[0]) snprintf(s->stop_reason, sizeof s->stop_reason, "failed");
+        exchange_share_text(s->comm, from, s->stop_reason, sizeof s->stop_reason);
+    }
+    return status;
 }
 
-/* ------------------------------------------------------------------------------------ */
-/* Reporting                                                                             */
-/* ------------------------------------------------------------------------------------ */
-
-typedef struct progress {
-    bool enabled, live;
-    double started;
-    long next_step;
-} progress;
-
-static void progress_update(progress *pr, const sim *s, long step)
-{
-    if (!pr->enabled || step < pr->next_step) return;
-    long total = s->params.steps;
-    double elapsed = timers_now() - pr->started;
-    pr->next_step = step + (total / 20 > 0 ? total / 20 : 1);
-    if (elapsed < 1.0) return; /* short runs stay silent */
-    double fraction = (double)step / (double)total;
-    double left = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
-    fprintf(stderr, "%sapfsim: %3.0f%%  t = %-10.6g  %.1f s elapsed, about %.1f s left%s",
-            pr->live ? "\r" : "", 100 * fraction, params_time(&s->params, step), elapsed, left,
-            pr->live ? "   " : "\n");
-    fflush(stderr);
-}
-
-/* min / avg / max over ranks of a value. */
-static void spread(const sim *s, double value, double out[3])
-{
-    out[0] = exchange_min(s->comm, value);
-    out[1] = exchange_sum(s->comm, value) / s->size;
-    out[2] = exchange_max(s->comm, value);
-}
-
-/* rank 0 receives each rank's value into all (ranks values there; NULL elsewhere) */
-static void gather(const sim *s, double value, double *all) { exchange_gather_doubles(s->comm, &value, 1, all); }
-
-/* Every figure of the summary (summary.h), reduced and gathered over the ranks (each
- * rank calls it: collectives); rank 0 prints the text (not with -q) and writes
- * DIR/summary.json (always). Returns 0, or 1 on every rank if summary.json could not be
- * written. */
-static int print_summary(sim *s, const exchange_counters *loop)
-{
-    const apf_params *p = &s->params;
-    sim_metrics m = s->metrics;
-    exchange_max_with(s->comm, &m.max_edge_error, m.max_edge_error_at, 2);
-    exchange_min_with(s->comm, &m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
-    exchange_min_with(s->comm, &m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
-    char checkpoint_file[APF_PATH_MAX + 32];
-    checkpoint_path(p, checkpoint_file, sizeof checkpoint_file);
-    summary sm = {.version = APFSIM_VERSION, .config_path = p->config_path, .robots = p->n_robots,
-                  .ranks = s->size, .h = params_step(p), .exit_status = s->exit_status,
-                  .reason = s->stop_reason, .start_step = s->start_step,
-                  .checkpoint = s->checkpointed ? checkpoint_file : NULL, .steps_done = s->steps_done, .steps_planned = p->steps,
-                  .t_start = p->t_start, .t_reached = params_time(p, s->steps_done), .t_end = p->t_end,
-                  .budget = s->budget_open ? &s->bud : NULL, .replicated = s->pt.replicated,
-                  .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
-                  .output_format = p->output_format, .output_dir = p->output_dir,
-                  .rows_written = s->out.rows_written};
-
-    /* per rank on rank 0 (allocated there; a rank 0 out of memory leaves them null) */
-    enum { PER_RANK = TIMER_COUNT + 2 }; /* the timers' seconds, bytes per step, ghosts */
-    double *per_rank = s->rank == 0 ? malloc((size_t)PER_RANK * (size_t)s->size * sizeof *per_rank) : NULL;
-    long *calls = s->rank == 0 ? malloc((size_t)TIMER_COUNT * (size_t)s->size * sizeof *calls) : NULL;
-    bool gathered = exchange_all_ok(s->comm, s->rank != 0 || (per_rank && calls));
-    double *column[PER_RANK] = {0};
-    for (int k = 0; gathered && s->rank == 0 && k < PER_RANK; ++k)
-        column[k] = per_rank + (size_t)k * (size_t)s->size;
-
-    long run_steps = s->steps_done - s->start_step; /* this run's: a restart's begin at its checkpoint */
-    double steps = run_steps > 0 ? (double)run_steps : 1;
-    double spread3[3];
-    for (int i = 0; i < TIMER_COUNT; ++i) {
-        spread(s, s->time.elapsed[i], spread3);
-        sm.timer[i] = (summary_spread){spread3[0], spread3[1], spread3[2], column[i]};
-        sm.timer_calls[i] = (long)exchange_max(s->comm, (double)s->time.calls[i]);
-        if (gathered) {
-            gather(s, s->time.elapsed[i], column[i]);
-            long *mine = s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL;
-            exchange_gather_longs(s->comm, &s->time.calls[i], 1, mine);
-            sm.timer_calls_per_rank[i] = mine;
-        }
-    }
-    double bytes = (double)loop->bytes_sent / steps, ghosts = (double)partition_ghosts(&s->pt);
-    spread(s, bytes, spread3);
-    sm.bytes_per_step = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT]};
-    spread(s, ghosts, spread3);
-    sm.ghosts = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT + 1]};
-    if (gathered) {
-        gather(s, bytes, column[TIMER_COUNT]);
-        gather(s, ghosts, column[TIMER_COUNT + 1]);
-    }
-
-    double cx = 0, cy = 0;
-    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
-        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
-        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
-    }
-    sm.centroid[0] = exchange_sum(s->comm, cx) / p->n_robots;
-    sm.centroid[1] = exchange_sum(s->comm, cy) / p->n_robots;
-    sm.target[0] = p->target[0];
-    sm.target[1] = p->target[1];
-    sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
-    integrator_get_stats(s->integ, &sm.stats);
-    sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
-
-    int status = 0;
-    if (s->rank == 0) {
-        char name[32];
-        sm.integrator = settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
-        sm.coupling = p->coupling == COUPLING_STAGE ? "stage" : "step";
-        double wall = sm.wall = sm.timer[TIMER_TOTAL].max;
-        sm.steps_per_second = wall > 0 ? run_steps / wall : 0;
-        sm.us_per_robot_step = run_steps > 0 ? 1e6 * wall * s->size / ((double)run_steps * p->n_robots) : 0;
-        sm.robot_stages_per_second = wall > 0 ? (double)sm.rhs_evaluations * p->n_robots / wall : 0;
-        if (p->n_edges > 0) {
-            long k = m.max_edge_error_at[0];
-            sm.edge_error = (summary_extreme){true, m.max_edge_error, k, NULL, m.max_edge_error_at[1],
-                                              params_time(p, m.max_edge_error_at[1])};
-            for (int end = 0; end < 2; ++end) {
-                sm.edge_robots[end] = s->form.edges[k][end];
-                sm.edge_names[end] = p->robots[s->form.edges[k][end]].name;
-            }
-            sm.rest_length = s->form.rest_length[k];
-        }
-        /* not finite: no obstacles (no workspace), or no step checked */
-        const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
-        const long *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
-        summary_extreme *extreme[2] = {&sm.obstacle_clearance, &sm.workspace_clearance};
-        for (int c = 0; c < 2; ++c)
-            if (isfinite(clearance[c]))
-                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0], p->robots[at[c][0]].name,
-                                                at[c][1], params_time(p, at[c][1])};
-        integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
-        if (!s->quiet) summary_print_text(&sm, stdout);
-        status = summary_write_json(&sm) == 0 ? 0 : 1;
-    }
-    free(per_rank);
-    free(calls);
-    /* every rank waits for rank 0's file: a rank that exited early (status 1) would let
-       mpirun kill rank 0 in the middle of writing it */
-    return exchange_all_ok(s->comm, status == 0) ? 0 : 1;
-}
-
-/* ------------------------------------------------------------------------------------ */
-/* The time loop                                                                         */
-/* ------------------------------------------------------------------------------------ */
-
+/* The loop: at each look the duties of the step (and of the row, and of the agreement),
+ * then the advance; every duty is a hook (hooks.h). The exchanges inside the steps are
+ * timed on their own; compute is the rest. */
 int sim_run(sim *s)
 {
     const apf_params *p = &s->params;
-    const long interval = s->integ->interval, agree_every = sim_stop_interval(p->n_robots);
-    progress pr = {.enabled = s->rank == 0 && !s->quiet,
-                   .live = isatty(STDERR_FILENO) != 0,
-                   .started = timers_now(),
-                   .next_step = s->start_step};
-    int status = 0;
-    s->stop_reason[0] = '\0'; /* set by the failure, on the rank that saw it (reason_from) */
+    const long agree_every = agreement_interval(p->n_robots);
+    s->stop_reason[0] = '\0'; /* set by a failure, on the rank that found it */
     exchange_counters before, after;
     exchange_get_counters(s->ex, &before);
-    integrator_stats initial;
+    integrator_stats initial, final;
     integrator_get_stats(s->integ, &initial);
-    int reason_from = 0; /* the rank that holds the failure's message (stop_reason) */
-    long evaluations_before = initial.rhs_explicit + initial.rhs_implicit;
 
     timers_start(&s->time, TIMER_TOTAL);
-    /* a restart's first look was made before its checkpoint: only its metrics again */
-    bool looked = s->restarting;
-    for (long n = s->start_step, looks = 1;; ++looks) {
-        timers_start(&s->time, TIMER_CHECK);
-        long robot = find_failure(s);
-        bool pending = false;
-        if (robot == p->n_robots) add_metrics(s, n, &pending);
-        timers_stop(&s->time, TIMER_CHECK);
-        if (robot < p->n_robots) {
-            report_failure(s, robot, n);
-            reason_from = s->pt.owner[robot];
-            status = 1;
-            break;
-        }
-        s->steps_done = n;
-        if (s->budget_open && !looked) { /* numerics hook: every look, reduced and written on rows; counted as checks */
-            timers_start(&s->time, TIMER_CHECK);
-            budget_sample(&s->bud, s->dyn.states, params_time(p, n), n % p->output_every == 0 || n == p->steps);
-            timers_stop(&s->time, TIMER_CHECK);
-        }
-
-        if ((n % p->output_every == 0 || n == p->steps) && !looked) {
-            timers_start(&s->time, TIMER_OUTPUT);
-            output_rows(&s->out, params_time(p, n), s->y);
-            timers_stop(&s->time, TIMER_OUTPUT);
-        }
-        looked = false;
-        if (n == p->steps) break;
-
-        /* every rank stops at the same step: on a signal (cleanly, with a checkpoint) or
-         * after a write failure (the message comes at the end) */
-        if (looks % agree_every == 0) {
-            int signal_number = stop_requested();
-            bool write_failed = output_failed(&s->out) || (s->budget_open && budget_failed(&s->bud));
-            exchange_agree_stop(s->comm, &signal_number, &write_failed);
-            if (write_failed) {
-                status = 1;
-                break;
-            }
-            if (signal_number) {
-                status = sim_stop_cleanly(s, n, signal_number, &reason_from);
-                break;
-            }
-        }
-        if (p->checkpoint_every > 0 && n % p->checkpoint_every == 0 && n != s->start_step &&
-            sim_write_checkpoint(s, n, &reason_from) != 0) {
-            status = 1;
-            break;
-        }
-
-        long next = n + interval < p->steps ? n + interval : p->steps;
-        diagnostics diag;
-        diagnostics_init(&diag);
-        timers_start(&s->time, TIMER_COMPUTE);
-        int advanced = integrator_advance(s->integ, next, &diag);
-        timers_stop(&s->time, TIMER_COMPUTE);
-        if (pending) edge_metric_at(s, s->track_at, n);
-        if (diag.count > 0) {
-            diagnostics_print(&diag, stderr);
-            fflush(stderr);
-        }
-        for (int k = 0; advanced != 0 && k < diag.count; ++k) /* the messages, one a line */
-            snprintf(s->stop_reason + strlen(s->stop_reason), sizeof s->stop_reason - strlen(s->stop_reason),
-                     "%s%s", k ? "\n" : "", diag.messages[k]);
-        diagnostics_destroy(&diag);
-        if (advanced != 0) {
-            reason_from = exchange_first_failure(s->comm, s->stop_reason[0] == '\0'); /* the lowest failing rank */
-            if (reason_from < 0) reason_from = 0;
-            status = 1;
-            break;
-        }
-        n = next;
-        progress_update(&pr, s, n);
+    long n = s->start_step;
+    s->repeating_look = s->restarting; /* a restart's first look was made before its checkpoint */
+    int status = hooks_call(&s->hooks, s, SIM_AT_START, n);
+    for (long looks = 1; status == 0; ++looks) {
+        status = hooks_call(&s->hooks, s, SIM_AT_STEP, n);
+        if (status == 0 && sim_is_row(p, n)) status = hooks_call(&s->hooks, s, SIM_AT_ROW, n);
+        s->repeating_look = false;
+        if (status != 0 || n == p->steps) break;
+        if (looks % agree_every == 0) status = hooks_call(&s->hooks, s, SIM_AT_AGREE, n);
+        if (status == 0) status = hooks_call(&s->hooks, s, SIM_BEFORE_ADVANCE, n);
+        if (status != 0) break;
+        status = advance(s, n);
+        hooks_call(&s->hooks, s, SIM_AFTER_ADVANCE, n);
+        n = s->integ->step;
     }
     timers_stop(&s->time, TIMER_TOTAL);
-    if (pr.enabled && pr.live && timers_now() - pr.started >= 1.0) fputc('\n', stderr);
+    hooks_call(&s->hooks, s, SIM_AT_END, n);
 
-    timers_start(&s->time, TIMER_OUTPUT);
-    bool written = output_close(&s->out) == 0;
-    if (s->budget_open) { /* numerics hook */
-        written = budget_close(&s->bud) == 0 && written;
-    }
-    timers_stop(&s->time, TIMER_OUTPUT);
-    s->time.calls[TIMER_OUTPUT]--; /* calls count rows, not the close */
-    /* one message, from the lowest rank that failed; every rank exits 1 */
-    int failing = exchange_first_failure(s->comm, written);
-    if (failing >= 0) {
-        if (s->rank == failing) {
-            fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", p->output_dir,
-                    s->out.failed || !s->budget_open ? s->out.error : budget_error(&s->bud));
-            fflush(stderr);
-        }
-        if (status == 0) { /* the first failure is the run's reason */
-            if (s->rank == failing)
-                set_reason(s, "writing the output files in %s failed: %s", p->output_dir,
-                           s->out.failed || !s->budget_open ? s->out.error : budget_error(&s->bud));
-            reason_from = failing;
-        }
-        status = 1;
-    }
-    /* the exchanges inside the steps are theirs; compute is the rest */
     exchange_get_counters(s->ex, &after);
-    exchange_counters loop = {after.calls - before.calls, after.seconds - before.seconds,
-                              after.bytes_sent - before.bytes_sent};
-    s->time.elapsed[TIMER_EXCHANGE] = loop.seconds;
-    s->time.calls[TIMER_EXCHANGE] = loop.calls;
-    s->time.elapsed[TIMER_COMPUTE] -= loop.seconds;
-    integrator_stats st;
-    integrator_get_stats(s->integ, &st);
-    s->time.calls[TIMER_COMPUTE] = st.rhs_explicit + st.rhs_implicit - evaluations_before;
-    /* how the run ended, the same on every rank, for the summary (status is: every path
-     * above agreed on it); a clean stop's reason is already everywhere */
-    if (status == 0) snprintf(s->stop_reason, sizeof s->stop_reason, "completed");
-    if (status == 1) {
-        if (s->rank == reason_from && !s->stop_reason[0]) snprintf(s->stop_reason, sizeof s->stop_reason, "failed");
-        exchange_share_text(s->comm, reason_from, s->stop_reason, sizeof s->stop_reason);
-    }
-    s->exit_status = status;
-    if (print_summary(s, &loop) != 0) status = 1;
+    s->loop_counters = (exchange_counters){after.calls - before.calls, after.seconds - before.seconds,
+                                           after.bytes_sent - before.bytes_sent};
+    s->time.elapsed[TIMER_EXCHANGE] = s->loop_counters.seconds;
+    s->time.calls[TIMER_EXCHANGE] = s->loop_counters.calls;
+    s->time.elapsed[TIMER_COMPUTE] -= s->loop_counters.seconds;
+    integrator_get_stats(s->integ, &final);
+    s->time.calls[TIMER_COMPUTE] =
+        final.rhs_explicit + final.rhs_implicit - initial.rhs_explicit - initial.rhs_implicit;
+    s->exit_status = status = settle(s, status);
+    if (hooks_call(&s->hooks, s, SIM_AT_FINISH, n) != 0) status = 1;
     return status;
 }

@@ -15,6 +15,7 @@
 #include "base/params.h"
 #include "swarm/partition.h"
 #include "model/potential.h"
+#include "run/hooks.h"
 #include "run/timers.h"
 
 typedef struct sim_metrics {
@@ -56,6 +57,10 @@ typedef struct sim {
     int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
     char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
     int built;           /* how many parts sim_build built, for sim_destroy */
+    sim_hooks hooks;     /* the time loop's duties (duties.h) and any a program adds */
+    bool repeating_look; /* a restart's first look: its rows and samples were written before */
+    bool stopped_on_write;             /* the stop agreement saw a write failure */
+    exchange_counters loop_counters;   /* the exchanges of the time loop */
 } sim;
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
@@ -65,9 +70,16 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm);
  * comm, params, quiet, overwrite and restarting; sim_init's second half, for programs that make
  * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
-/* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
- * rank (collision, non-finite state, write error). */
+/* The time loop (hooks.h). Returns the exit status: 0, 1 after a failure reported on
+ * every rank (collision, non-finite state, write error), 128 + N after a clean stop. */
 int sim_run(sim *s);
+/* Adds a duty to the time loop, after the standard ones (call between sim_init and
+ * sim_run). Returns 0, or -1 when the list is full. */
+int sim_add_hook(sim *s, const sim_hook *hook, void *state);
+/* Step is an output row: every output_every steps, and the last. */
+bool sim_is_row(const apf_params *p, long step);
+/* The first write failure of the run's files on this rank, or NULL. */
+const char *sim_write_error(const sim *s);
 void sim_destroy(sim *s);
 
 /* The exchange the run uses after simulation.exchange = "auto": "neighbor" when

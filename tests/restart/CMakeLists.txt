@@ -2,6 +2,10 @@
 # from outside: signals to a rank and to mpirun, SIGKILL of a rank, restarts on another
 # rank count compared byte for byte with the uninterrupted run (text, diagnostics.dat,
 # trajectory.h5 and its XDMF, run.cfg), bad checkpoints refused.
+# apfsim with a duty that waits at step APFSIM_WAIT_AT_STEP for a signal (apfsim_wait.c):
+# the scenarios signal or kill a run that cannot have finished first.
+add_executable(apfsim_wait apfsim_wait.c)
+target_link_libraries(apfsim_wait PRIVATE apfsim_core apfsim_warnings)
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
 set(launch --apfsim $<TARGET_FILE:apfsim> --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh
            --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")

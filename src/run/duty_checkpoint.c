@@ -1,25 +1,16 @@
-/* Checkpoints and clean stops of the time loop (see sim_stop.h; format and guarantees:
- * docs/output.md, "Clean stops" and "Checkpoints and restarts"). */
-#include "run/sim_stop.h"
-
-#include "run/stop.h"
+/* The checkpoint duty: DIR/checkpoint.bin every simulation.checkpoint_every steps, and
+ * the checkpoint write itself, which a clean stop makes too (format and guarantees:
+ * docs/output.md, "Checkpoints and restarts"). */
+#include "run/duties.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* Looks between stop agreements: each costs one small reduction, so the small runs (fast
- * steps) agree every few ms of work and the large ones every step. */
-long sim_stop_interval(int n_robots)
-{
-    long looks = 65536 / (n_robots > 0 ? n_robots : 1);
-    return looks < 1 ? 1 : looks > 64 ? 64 : looks;
-}
-
 /* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
  * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
- * reported by one rank. */
-int sim_write_checkpoint(sim *s, long n, int *reason_from)
+ * reported by one rank (its message is that rank's stop_reason). */
+int sim_write_checkpoint(sim *s, long n)
 {
     const apf_params *p = &s->params;
     diagnostics diag;
@@ -90,31 +81,24 @@ int sim_write_checkpoint(sim *s, long n, int *reason_from)
         snprintf(s->stop_reason, sizeof s->stop_reason, "%s",
                  diag.count > 0 ? diag.messages[0] : "writing the checkpoint failed");
     }
-    if (failing >= 0) *reason_from = failing;
-    else s->checkpointed = true;
+    if (failing < 0) s->checkpointed = true;
     diagnostics_destroy(&diag);
     return failing >= 0;
 }
 
-/* The agreed stop: the step, the files, the checkpoint and the message. */
-int sim_stop_cleanly(sim *s, long n, int signal_number, int *reason_from)
+static int checkpoint_call(sim *s, void *state, sim_point point, long step)
 {
-    const apf_params *p = &s->params;
-    int failed = sim_write_checkpoint(s, n, reason_from);
-    if (s->out.hdf5) output_hdf5_skip_views(s->out.hdf5);
-    char where[APF_PATH_MAX + 32], what[256];
-    checkpoint_path(p, where, sizeof where);
-    snprintf(what, sizeof what, "interrupted at t = %.10g (step %ld of %ld) by %s", params_time(p, n), n, p->steps,
-             stop_signal_name(signal_number));
-    if (!failed) snprintf(s->stop_reason, sizeof s->stop_reason, "%s", what); /* else the checkpoint's failure */
-    if (s->rank == 0) {
-        if (failed)
-            fprintf(stderr, "apfsim: %s; no checkpoint was written\n", what);
-        else
-            fprintf(stderr, "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s %s\n", what, where,
-                    where, p->config_path);
-        fflush(stderr);
-    }
-    return failed ? 1 : 128 + signal_number;
+    (void)state;
+    (void)point;
+    long every = s->params.checkpoint_every;
+    if (step % every != 0 || step == s->start_step) return 0;
+    return sim_write_checkpoint(s, step);
 }
 
+static const sim_hook checkpoint_hook = {
+    .name = "checkpoints",
+    .points = SIM_POINT(SIM_BEFORE_ADVANCE),
+    .call = checkpoint_call,
+};
+
+int duty_checkpoint_register(sim *s) { return sim_add_hook(s, &checkpoint_hook, NULL); }

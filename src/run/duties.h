@@ -1,0 +1,25 @@
+/* The time loop's standard duties (hooks.h), one file each, registered by sim_build in
+ * this order: checks and metrics, output, energy budget, clean stops, checkpoints,
+ * progress, summary. Each returns 0, or -1 when out of memory (or the list is full). */
+#ifndef APFSIM_DUTIES_H
+#define APFSIM_DUTIES_H
+
+#include "run/sim.h"
+
+int duty_checks_register(sim *s);     /* duty_checks.c: free space, finite states, metrics */
+int duty_output_register(sim *s);     /* duty_output.c: rows, the files closed */
+int duty_budget_register(sim *s);     /* duty_budget.c: the energy budget, diagnostics.dat */
+int duty_stop_register(sim *s);       /* duty_stop.c: signals and write failures, agreed */
+int duty_checkpoint_register(sim *s); /* duty_checkpoint.c: simulation.checkpoint_every */
+int duty_progress_register(sim *s);   /* duty_progress.c: rank 0's progress line */
+int duty_summary_register(sim *s);    /* duty_summary.c: the text summary, summary.json */
+
+/* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
+ * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
+ * reported by one rank (its message is that rank's stop_reason). */
+int sim_write_checkpoint(sim *s, long n);
+/* Collective: the agreed stop on signal_number at step n: the checkpoint, the message, the
+ * reason. Returns the exit status, 128 + signal_number (1 if the checkpoint failed). */
+int sim_stop_cleanly(sim *s, long n, int signal_number);
+
+#endif

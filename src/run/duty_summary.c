@@ -1,0 +1,149 @@
+/* The summary duty, once the run's status and reason are settled: every figure of the
+ * summary (io/summary.h), reduced and gathered over the ranks; rank 0 prints the text (not
+ * with -q) and writes DIR/summary.json (always). */
+#include "run/duties.h"
+
+#include "config/settings.h"
+#include "io/summary.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#ifndef APFSIM_VERSION
+#define APFSIM_VERSION "unknown"
+#endif
+
+/* min / avg / max over ranks of a value. */
+static void spread(const sim *s, double value, double out[3])
+{
+    out[0] = exchange_min(s->comm, value);
+    out[1] = exchange_sum(s->comm, value) / s->size;
+    out[2] = exchange_max(s->comm, value);
+}
+
+/* rank 0 receives each rank's value into all (ranks values there; NULL elsewhere) */
+static void gather(const sim *s, double value, double *all) { exchange_gather_doubles(s->comm, &value, 1, all); }
+
+/* Every figure of the summary (summary.h), reduced and gathered over the ranks (each
+ * rank calls it: collectives); rank 0 prints the text (not with -q) and writes
+ * DIR/summary.json (always). Returns 0, or 1 on every rank if summary.json could not be
+ * written. */
+static int print_summary(sim *s)
+{
+    const apf_params *p = &s->params;
+    sim_metrics m = s->metrics;
+    exchange_max_with(s->comm, &m.max_edge_error, m.max_edge_error_at, 2);
+    exchange_min_with(s->comm, &m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
+    exchange_min_with(s->comm, &m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    char checkpoint_file[APF_PATH_MAX + 32];
+    checkpoint_path(p, checkpoint_file, sizeof checkpoint_file);
+    summary sm = {.version = APFSIM_VERSION, .config_path = p->config_path, .robots = p->n_robots,
+                  .ranks = s->size, .h = params_step(p), .exit_status = s->exit_status,
+                  .reason = s->stop_reason, .start_step = s->start_step,
+                  .checkpoint = s->checkpointed ? checkpoint_file : NULL, .steps_done = s->steps_done, .steps_planned = p->steps,
+                  .t_start = p->t_start, .t_reached = params_time(p, s->steps_done), .t_end = p->t_end,
+                  .budget = s->budget_open ? &s->bud : NULL, .replicated = s->pt.replicated,
+                  .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
+                  .output_format = p->output_format, .output_dir = p->output_dir,
+                  .rows_written = s->out.rows_written};
+
+    /* per rank on rank 0 (allocated there; a rank 0 out of memory leaves them null) */
+    enum { PER_RANK = TIMER_COUNT + 2 }; /* the timers' seconds, bytes per step, ghosts */
+    double *per_rank = s->rank == 0 ? malloc((size_t)PER_RANK * (size_t)s->size * sizeof *per_rank) : NULL;
+    long *calls = s->rank == 0 ? malloc((size_t)TIMER_COUNT * (size_t)s->size * sizeof *calls) : NULL;
+    bool gathered = exchange_all_ok(s->comm, s->rank != 0 || (per_rank && calls));
+    double *column[PER_RANK] = {0};
+    for (int k = 0; gathered && s->rank == 0 && k < PER_RANK; ++k)
+        column[k] = per_rank + (size_t)k * (size_t)s->size;
+
+    long run_steps = s->steps_done - s->start_step; /* this run's: a restart's begin at its checkpoint */
+    double steps = run_steps > 0 ? (double)run_steps : 1;
+    double spread3[3];
+    for (int i = 0; i < TIMER_COUNT; ++i) {
+        spread(s, s->time.elapsed[i], spread3);
+        sm.timer[i] = (summary_spread){spread3[0], spread3[1], spread3[2], column[i]};
+        sm.timer_calls[i] = (long)exchange_max(s->comm, (double)s->time.calls[i]);
+        if (gathered) {
+            gather(s, s->time.elapsed[i], column[i]);
+            long *mine = s->rank == 0 ? calls + (size_t)i * (size_t)s->size : NULL;
+            exchange_gather_longs(s->comm, &s->time.calls[i], 1, mine);
+            sm.timer_calls_per_rank[i] = mine;
+        }
+    }
+    double bytes = (double)s->loop_counters.bytes_sent / steps, ghosts = (double)partition_ghosts(&s->pt);
+    spread(s, bytes, spread3);
+    sm.bytes_per_step = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT]};
+    spread(s, ghosts, spread3);
+    sm.ghosts = (summary_spread){spread3[0], spread3[1], spread3[2], column[TIMER_COUNT + 1]};
+    if (gathered) {
+        gather(s, bytes, column[TIMER_COUNT]);
+        gather(s, ghosts, column[TIMER_COUNT + 1]);
+    }
+
+    double cx = 0, cy = 0;
+    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
+        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
+        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
+    }
+    sm.centroid[0] = exchange_sum(s->comm, cx) / p->n_robots;
+    sm.centroid[1] = exchange_sum(s->comm, cy) / p->n_robots;
+    sm.target[0] = p->target[0];
+    sm.target[1] = p->target[1];
+    sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
+    integrator_get_stats(s->integ, &sm.stats);
+    sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
+
+    int status = 0;
+    if (s->rank == 0) {
+        char name[32];
+        sm.integrator = settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
+        sm.coupling = p->coupling == COUPLING_STAGE ? "stage" : "step";
+        double wall = sm.wall = sm.timer[TIMER_TOTAL].max;
+        sm.steps_per_second = wall > 0 ? run_steps / wall : 0;
+        sm.us_per_robot_step = run_steps > 0 ? 1e6 * wall * s->size / ((double)run_steps * p->n_robots) : 0;
+        sm.robot_stages_per_second = wall > 0 ? (double)sm.rhs_evaluations * p->n_robots / wall : 0;
+        if (p->n_edges > 0) {
+            long k = m.max_edge_error_at[0];
+            sm.edge_error = (summary_extreme){true, m.max_edge_error, k, NULL, m.max_edge_error_at[1],
+                                              params_time(p, m.max_edge_error_at[1])};
+            for (int end = 0; end < 2; ++end) {
+                sm.edge_robots[end] = s->form.edges[k][end];
+                sm.edge_names[end] = p->robots[s->form.edges[k][end]].name;
+            }
+            sm.rest_length = s->form.rest_length[k];
+        }
+        /* not finite: no obstacles (no workspace), or no step checked */
+        const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
+        const long *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
+        summary_extreme *extreme[2] = {&sm.obstacle_clearance, &sm.workspace_clearance};
+        for (int c = 0; c < 2; ++c)
+            if (isfinite(clearance[c]))
+                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0], p->robots[at[c][0]].name,
+                                                at[c][1], params_time(p, at[c][1])};
+        integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
+        if (!s->quiet) summary_print_text(&sm, stdout);
+        status = summary_write_json(&sm) == 0 ? 0 : 1;
+    }
+    free(per_rank);
+    free(calls);
+    /* every rank waits for rank 0's file: a rank that exited early (status 1) would let
+       mpirun kill rank 0 in the middle of writing it */
+    return exchange_all_ok(s->comm, status == 0) ? 0 : 1;
+}
+
+static int summary_call(sim *s, void *state, sim_point point, long step)
+{
+    (void)state;
+    (void)point;
+    (void)step;
+    return print_summary(s);
+}
+
+static const sim_hook summary_hook = {
+    .name = "summary",
+    .points = SIM_POINT(SIM_AT_FINISH),
+    .call = summary_call,
+};
+
+int duty_summary_register(sim *s) { return sim_add_hook(s, &summary_hook, NULL); }
