@@ -25,7 +25,7 @@ if(APFSIM_FUZZ)
   # The configuration code alone, with coverage, ASan and UBSan: no SUNDIALS (its package
   # wants an OpenMP this clang lacks) and nothing that runs. tests/fuzz/ holds the targets.
   add_library(apfsim_fuzz_core STATIC src/swarm/cells.c src/config/config_check.c src/config/config_read.c src/config/config_write.c
-              src/base/diagnostics.c src/io/file_write.c src/swarm/graph.c src/swarm/layout.c src/base/params.c src/model/potential.c src/config/settings.c)
+              src/base/diagnostics.c src/base/file_write.c src/swarm/graph.c src/swarm/layout.c src/base/params.c src/model/potential.c src/config/settings.c)
   target_include_directories(apfsim_fuzz_core PUBLIC src)
   # generated swarms of at most 2000 robots: a 10^6-robot grid (configs/swarm_grid_1000.cfg, a
   # seed) takes over libFuzzer's 10 s per input under coverage and ASan; the loader's
@@ -72,17 +72,19 @@ add_library(apfsim_core STATIC
   src/integrate/integrator.c
   src/integrate/integrator_arkode.c
   src/integrate/integrator_rk4.c
+  src/integrate/integrators.c
   src/io/checkpoint.c
-  src/io/file_write.c
+  src/base/file_write.c
   src/io/output.c
   src/io/output_hdf5.c
   src/io/summary.c
-  src/model/dynamics.c
+  src/integrate/dynamics.c
   src/model/energy.c
   src/model/formation.c
   src/model/potential.c
   src/parallel/exchange.c
   src/run/sim.c
+  src/run/duties.c
   src/run/duty_budget.c
   src/run/duty_checkpoint.c
   src/run/duty_checks.c
@@ -91,9 +93,10 @@ add_library(apfsim_core STATIC
   src/run/duty_stop.c
   src/run/duty_summary.c
   src/run/hooks.c
+  src/run/loop.c
   src/run/program.c
   src/run/stop.c
-  src/run/timers.c
+  src/base/timers.c
   src/swarm/cells.c
   src/swarm/graph.c
   src/swarm/layout.c

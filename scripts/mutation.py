@@ -14,7 +14,7 @@ The score per file is killed / (killed + survived). Survivors are printed with t
 Usage (from the repository root; pip install -r scripts/requirements-dev.txt):
   nice scripts/mutation.py [FILE ...] [--sample N --seed S] [--timeout SECONDS]
                            [--label quick | --regex REGEX] [--build-dir build/mutation]
-Default files: src/model/formation.c src/model/dynamics.c src/model/potential.c src/integrate/integrator_rk4.c.
+Default files: src/model/formation.c src/integrate/dynamics.c src/model/potential.c src/integrate/integrator_rk4.c.
 --sample N tests N mutants per file that compile to new code, drawn at random (seeded).
 The original file is restored on every exit path (also on Ctrl-C); if the script is killed
 hard, `git checkout -- src/` does it.
@@ -33,7 +33,7 @@ import tempfile
 import time
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-DEFAULT_FILES = ["src/model/formation.c", "src/model/dynamics.c", "src/model/potential.c", "src/integrate/integrator_rk4.c"]
+DEFAULT_FILES = ["src/model/formation.c", "src/integrate/dynamics.c", "src/model/potential.c", "src/integrate/integrator_rk4.c"]
 
 
 def run(command, timeout=None, **kwargs):

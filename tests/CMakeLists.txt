@@ -175,6 +175,10 @@ set_tests_properties(run_check_selftest PROPERTIES LABELS quick)
 # MPI is called from one module only (the ARKode adapter may hold a communicator).
 apfsim_checked_test(mpi_behind_one_door EXPECT "mpi_door: [1-9][0-9]* files checked, 0 failed"
                     COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_door.py ${PROJECT_SOURCE_DIR}/src)
+# the folders of src/ are layers: includes point down only, and no circles (docs/architecture.md)
+apfsim_checked_test(layers_point_down EXPECT "layers: [1-9][0-9]* files checked, 0 failed"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layers.py ${PROJECT_SOURCE_DIR}/src)
+set_tests_properties(mpi_behind_one_door layers_point_down PROPERTIES LABELS quick)
 
 # ---------------------------------------------------------------------------------------
 # Decomposition: the same run on 1, 2 and 3 ranks writes byte-identical files

@@ -4,8 +4,7 @@
 #include "analysis/budget.h"
 
 #include "parallel/exchange.h"
-#include "io/file_write.h"
-#include "io/output.h"
+#include "base/file_write.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -109,7 +108,7 @@ int budget_init(budget *b, const apf_comm *comm, const apf_params *p, const pote
     }
     if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
         char error[APF_PATH_MAX + 256];
-        if (output_keep_rows(b->path, resume_rows, error, sizeof error) != 0) {
+        if (file_keep_rows(b->path, resume_rows, error, sizeof error) != 0) {
             diagnostics_add(diag, "%s", error);
             return -1;
         }

@@ -3,7 +3,7 @@
  * (robots.dat, edges.dat). Generator groups are written as groups, so that a rerun of
  * run.cfg regenerates the same robots and edges and --check stays short at any N. */
 #include "config/config.h"
-#include "io/file_write.h"
+#include "base/file_write.h"
 
 #include "config/config_internal.h"
 

@@ -11,7 +11,7 @@
 #define APFSIM_INTEGRATOR_H
 
 #include "base/diagnostics.h"
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "base/params.h"
 
 #include <stdbool.h>
@@ -54,13 +54,6 @@ struct integrator {
                                 as they are (the states at the step reached): RK4 */
 };
 
-/* Checks the chosen integrator's own settings (ARKode's methods and combinations); every
- * problem goes to diag. Returns 0 or -1. Needs no MPI. */
-int integrator_check_params(const apf_params *params, diagnostics *diag);
-/* Creates the integrator chosen by params at t_start for y (wrapped, not copied) and
- * shares the initial state. Every rank calls it. Returns NULL with the problem in diag
- * (on the ranks where it failed). */
-integrator *integrator_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag);
 /* Advances y to t = params_time(to_step), to_step > the step reached. Returns 0, or -1 on
  * every rank with the problem in diag of the lowest failing rank (empty on the others). */
 int integrator_advance(integrator *it, long to_step, diagnostics *diag);

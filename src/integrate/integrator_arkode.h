@@ -14,7 +14,7 @@
 #define APFSIM_INTEGRATOR_ARKODE_H
 
 #include "base/diagnostics.h"
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "integrate/integrator.h"
 #include "base/params.h"
 

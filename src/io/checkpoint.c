@@ -13,7 +13,7 @@
 #include "io/checkpoint.h"
 
 #include "config/config.h"
-#include "io/file_write.h"
+#include "base/file_write.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -3,9 +3,9 @@
 #include "io/output.h"
 
 #include "config/config.h"
-#include "model/dynamics.h"
-#include "io/file_write.h"
-#include "run/timers.h"
+#include "integrate/dynamics.h"
+#include "base/file_write.h"
+#include "base/timers.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -146,43 +146,6 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
     return -1;
 }
 
-int output_keep_rows(const char *path, long rows, char *error, size_t size)
-{
-    int fd = open(path, O_RDWR);
-    if (fd < 0) {
-        snprintf(error, size, "%s: cannot open it to continue: %s", path, strerror(errno));
-        return -1;
-    }
-    /* the comment lines at the top, then rows: keep through the rows-th row's newline */
-    char block[1 << 16];
-    long found = 0;
-    off_t offset = 0, keep = -1;
-    bool line_start = true, comment = false;
-    ssize_t got;
-    while (keep < 0 && (got = read(fd, block, sizeof block)) > 0) {
-        for (ssize_t i = 0; i < got && keep < 0; ++i) {
-            if (line_start) comment = block[i] == '#';
-            line_start = block[i] == '\n';
-            if (line_start && !comment && ++found == rows) keep = offset + i + 1;
-            if (line_start && comment && rows == 0) keep = offset + i + 1;
-        }
-        offset += got;
-    }
-    int status = 0;
-    if (rows == 0 && keep < 0) keep = offset; /* header only */
-    if (keep < 0) {
-        snprintf(error, size,
-                 "%s holds %ld complete rows; the checkpoint needs %ld (is this the directory its run wrote?)", path,
-                 found, rows);
-        status = -1;
-    } else if (ftruncate(fd, keep) != 0) {
-        snprintf(error, size, "%s: cannot cut it back to the checkpoint's %ld rows: %s", path, rows, strerror(errno));
-        status = -1;
-    }
-    close(fd);
-    return status;
-}
-
 int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
                 long resume_rows, diagnostics *diag)
 {
@@ -225,7 +188,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
         robot_path(out, l, path, sizeof path);
         if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
-            if (output_keep_rows(path, resume_rows, out->error, sizeof out->error) != 0) {
+            if (file_keep_rows(path, resume_rows, out->error, sizeof out->error) != 0) {
                 diagnostics_add(diag, "%s", out->error);
                 return -1;
             }

@@ -53,9 +53,6 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
  * and first resume_rows rows. Returns 0, or -1 with the problem in diag. */
 int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
                 long resume_rows, diagnostics *diag);
-/* Cuts the text file path back to its leading comment lines and first rows rows.
- * Returns 0, or -1 with the message in error (fewer rows there, or an OS error). */
-int output_keep_rows(const char *path, long rows, char *error, size_t size);
 /* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
 void output_rows(output *out, double t, const double *y);
 /* Writes what is kept. Returns 0, or -1 if a write failed (now or before). */

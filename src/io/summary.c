@@ -3,7 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "io/summary.h"
 
-#include "io/file_write.h"
+#include "base/file_write.h"
 #include "base/params.h"
 
 #include <math.h>

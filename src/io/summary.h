@@ -7,7 +7,7 @@
 
 #include "analysis/budget.h"
 #include "integrate/integrator.h"
-#include "run/timers.h"
+#include "base/timers.h"
 
 #include <stdbool.h>
 #include <stdio.h>

@@ -1,10 +1,16 @@
-/* The time loop's standard duties (hooks.h), one file each, registered by sim_build in
- * this order: checks and metrics, output, energy budget, clean stops, checkpoints,
- * progress, summary. Each returns 0, or -1 when out of memory (or the list is full). */
+/* The time loop's standard duties (hooks.h), one file each, registered by
+ * duties_add_standard in this order: checks and metrics, output, energy budget, clean
+ * stops, checkpoints, progress, summary. Each returns 0, or -1 when out of memory (or the
+ * list is full). */
 #ifndef APFSIM_DUTIES_H
 #define APFSIM_DUTIES_H
 
+#include "run/loop.h"
 #include "run/sim.h"
+
+/* Collective: every standard duty the run needs, after sim_init (and before any extra
+ * duty of the program's). Returns 0, or -1 on every rank when one ran out of memory. */
+int duties_add_standard(sim *s);
 
 int duty_checks_register(sim *s);     /* duty_checks.c: free space, finite states, metrics */
 int duty_output_register(sim *s);     /* duty_output.c: rows, the files closed */

@@ -3,6 +3,7 @@
 
 #include "config/cli.h"
 #include "parallel/exchange.h"
+#include "run/duties.h"
 #include "run/sim.h"
 #include "run/stop.h"
 
@@ -22,6 +23,7 @@ int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state
     if (parsed == CLI_RUN) {
         sim run;
         status = sim_init(&run, &options, world);
+        if (status == 0 && duties_add_standard(&run) != 0) status = 1;
         if (status == 0 && extra && !exchange_all_ok(world, sim_add_hook(&run, extra, extra_state) == 0)) status = 1;
         if (status == 0) status = sim_run(&run);
         if (status < 0) status = 0; /* --check */

@@ -7,7 +7,7 @@
 #include "analysis/budget.h" /* numerics hook */
 #include "io/checkpoint.h"
 #include "config/cli.h"
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
 #include "integrate/integrator.h"
@@ -16,7 +16,7 @@
 #include "swarm/partition.h"
 #include "model/potential.h"
 #include "run/hooks.h"
-#include "run/timers.h"
+#include "base/timers.h"
 
 typedef struct sim_metrics {
     double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
@@ -70,16 +70,6 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm);
  * comm, params, quiet, overwrite and restarting; sim_init's second half, for programs that make
  * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
-/* The time loop (hooks.h). Returns the exit status: 0, 1 after a failure reported on
- * every rank (collision, non-finite state, write error), 128 + N after a clean stop. */
-int sim_run(sim *s);
-/* Adds a duty to the time loop, after the standard ones (call between sim_init and
- * sim_run). Returns 0, or -1 when the list is full. */
-int sim_add_hook(sim *s, const sim_hook *hook, void *state);
-/* Step is an output row: every output_every steps, and the last. */
-bool sim_is_row(const apf_params *p, long step);
-/* The first write failure of the run's files on this rank, or NULL. */
-const char *sim_write_error(const sim *s);
 void sim_destroy(sim *s);
 
 /* The exchange the run uses after simulation.exchange = "auto": "neighbor" when

@@ -26,7 +26,7 @@
  * Exit status 0 when every check passed. */
 #define _POSIX_C_SOURCE 200809L
 #include "config/config.h"
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
 #include "integrate/integrator_arkode.h"

@@ -8,6 +8,7 @@
  * usage: two_runs CONFIG_A DIR_A [KEY=VALUE ...] -- CONFIG_B DIR_B [KEY=VALUE ...]  (2+ ranks) */
 #include "config/cli.h"
 #include "parallel/exchange.h"
+#include "run/duties.h"
 #include "run/sim.h"
 
 #include <stdio.h>
@@ -38,6 +39,7 @@ int main(int argc, char **argv)
                                .quiet = true, .overwrite = true};
         sim run;
         status = sim_init(&run, &options, mine);
+        if (status == 0 && duties_add_standard(&run) != 0) status = 1;
         if (status == 0) status = sim_run(&run);
         sim_destroy(&run);
         if (exchange_rank(mine) == 0)

@@ -19,6 +19,7 @@
 #include "config/config.h"
 #include "parallel/exchange.h"
 #include "swarm/partition.h"
+#include "run/duties.h"
 #include "run/sim.h"
 
 #include <stdio.h>
@@ -169,6 +170,7 @@ int main(int argc, char **argv)
         goto done;
     }
     status = sim_build(&s);
+    if (status == 0 && duties_add_standard(&s) != 0) status = 1;
     double setup = exchange_max(exchange_world(), exchange_wtime() - started);
     if (exchange_rank(exchange_world()) == 0) printf("bench_grid: %d robots, %d edges, setup %.3f s\n", n, m, setup);
     struct timespec cpu0, cpu1;

@@ -11,7 +11,7 @@
  * one RK4 step of a linear system is exactly its degree-4 Taylor polynomial (the weights);
  * the step coupling holds u_i - f_i from the step's start (a constant force over the step). */
 #define _POSIX_C_SOURCE 200809L
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
 #include "integrate/integrator.h"

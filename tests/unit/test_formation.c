@@ -2,7 +2,7 @@
  * penalty formula, and independence of which robots a rank owns (every partition, both
  * kinds, 1 to 5 ranks, bitwise), against a sum over each robot's own incident edges. */
 #define _POSIX_C_SOURCE 200809L
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "model/formation.h"
 #include "swarm/partition.h"
 

@@ -3,10 +3,10 @@
 #ifndef APFSIM_TEST_MODEL_H
 #define APFSIM_TEST_MODEL_H
 
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
-#include "integrate/integrator.h"
+#include "integrate/integrators.h"
 #include "swarm/partition.h"
 #include "model/potential.h"
 

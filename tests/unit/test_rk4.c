@@ -2,7 +2,7 @@
  * order 4 on a damped oscillator with a known solution, and the 2005 scheme's step coupling
  * converging to the stage coupling as h -> 0. */
 #define _POSIX_C_SOURCE 200809L
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "integrate/integrator.h"
 

@@ -1,5 +1,5 @@
 /* The right-hand side (see dynamics.h). */
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -1,6 +1,6 @@
 /* Wall-clock timers (see timers.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "run/timers.h"
+#include "base/timers.h"
 
 #include <string.h>
 #include <time.h>

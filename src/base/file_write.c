@@ -1,10 +1,12 @@
 /* Whole files or none (see file_write.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "io/file_write.h"
+#include "base/file_write.h"
 
 #include <errno.h>
 #include <fcntl.h>
 #include <libgen.h>
+#include <stdbool.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -87,5 +89,42 @@ int file_commit(FILE *file, const char *temporary, const char *path, char *error
         status = -1;
     }
     if (status != 0) remove(temporary);
+    return status;
+}
+
+int file_keep_rows(const char *path, long rows, char *error, size_t size)
+{
+    int fd = open(path, O_RDWR);
+    if (fd < 0) {
+        snprintf(error, size, "%s: cannot open it to continue: %s", path, strerror(errno));
+        return -1;
+    }
+    /* the comment lines at the top, then rows: keep through the rows-th row's newline */
+    char block[1 << 16];
+    long found = 0;
+    off_t offset = 0, keep = -1;
+    bool line_start = true, comment = false;
+    ssize_t got;
+    while (keep < 0 && (got = read(fd, block, sizeof block)) > 0) {
+        for (ssize_t i = 0; i < got && keep < 0; ++i) {
+            if (line_start) comment = block[i] == '#';
+            line_start = block[i] == '\n';
+            if (line_start && !comment && ++found == rows) keep = offset + i + 1;
+            if (line_start && comment && rows == 0) keep = offset + i + 1;
+        }
+        offset += got;
+    }
+    int status = 0;
+    if (rows == 0 && keep < 0) keep = offset; /* header only */
+    if (keep < 0) {
+        snprintf(error, size,
+                 "%s holds %ld complete rows; the checkpoint needs %ld (is this the directory its run wrote?)", path,
+                 found, rows);
+        status = -1;
+    } else if (ftruncate(fd, keep) != 0) {
+        snprintf(error, size, "%s: cannot cut it back to the checkpoint's %ld rows: %s", path, rows, strerror(errno));
+        status = -1;
+    }
+    close(fd);
     return status;
 }

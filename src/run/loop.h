@@ -1,0 +1,19 @@
+/* The time loop of a run (loop.c): sim_run calls, at each point of a step, the duties
+ * registered for it (hooks.h; the standard ones: duties_add_standard in duties.h). */
+#ifndef APFSIM_LOOP_H
+#define APFSIM_LOOP_H
+
+#include "run/sim.h"
+
+/* The time loop (hooks.h). Returns the exit status: 0, 1 after a failure reported on
+ * every rank (collision, non-finite state, write error), 128 + N after a clean stop. */
+int sim_run(sim *s);
+/* Adds a duty to the time loop, after the standard ones (call between sim_init and
+ * sim_run). Returns 0, or -1 when the list is full. */
+int sim_add_hook(sim *s, const sim_hook *hook, void *state);
+/* Step is an output row: every output_every steps, and the last. */
+bool sim_is_row(const apf_params *p, long step);
+/* The first write failure of the run's files on this rank, or NULL. */
+const char *sim_write_error(const sim *s);
+
+#endif
