@@ -146,12 +146,14 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
     return -1;
 }
 
+/* output_format "text": the Robot<name>.dat files */
+static bool writes_text(const output *out) { return out->params->output_format == OUTPUT_TEXT; }
+
 int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
                 long resume_rows, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
     out->params = params;
-    out->enabled = params->output_format == OUTPUT_TEXT;
     out->count = count;
     out->last_flush = timers_now();
     if (make_directories(params->output_dir) != 0) {
@@ -166,7 +168,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
         out->rows_written = resume_rows > 0 ? resume_rows : 0;
         return out->hdf5 ? 0 : -1;
     }
-    if (!out->enabled) return 0;
+    if (!writes_text(out)) return 0;
     out->rows_written = resume_rows > 0 ? resume_rows : 0;
     long expected = params->steps / params->output_every + 2;
     long capacity = OUTPUT_KEEP_BYTES / (STATE_PER_ROBOT * (long)sizeof(double) * (count > 0 ? count : 1));
@@ -227,7 +229,7 @@ int output_flush(output *out)
         out->failed = true;
         snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
     }
-    if (!out->enabled || !out->text) return out->failed ? -1 : 0;
+    if (!writes_text(out) || !out->text) return out->failed ? -1 : 0;
     /* after a failure nothing more is written: the files keep the rows they had */
     for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
@@ -264,7 +266,7 @@ void output_rows(output *out, double t, const double *y)
 {
     out->rows_written++;
     if (out->hdf5) output_hdf5_row(out->hdf5, t, y); /* collective: every rank, every row */
-    if (!out->enabled) return;
+    if (!writes_text(out)) return;
     out->times[out->kept] = t;
     memcpy(out->rows + (size_t)out->kept * (size_t)out->count * STATE_PER_ROBOT, y,
            (size_t)out->count * STATE_PER_ROBOT * sizeof *y);

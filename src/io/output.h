@@ -20,7 +20,6 @@
 #include <stdbool.h>
 
 typedef struct output {
-    bool enabled;       /* output_format "text" */
     output_hdf5 *hdf5;  /* output_format "hdf5": the shared file (collective calls); owned */
     int count;          /* the robots written by this rank */
     const apf_params *params; /* names, the directory; not owned (outlives the output) */

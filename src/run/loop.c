@@ -82,15 +82,32 @@ static int settle(sim *s, int status)
 /* The loop: at each look the duties of the step (and of the row, and of the agreement),
  * then the advance; every duty is a hook (hooks.h). The exchanges inside the steps are
  * timed on their own; compute is the rest. */
+/* The loop's share of the exchanges and of the integrator's evaluations, in the timers
+ * (compute is the advance less the exchanges inside it). */
+static void account(sim *s, const exchange_counters *before, const integrator_stats *initial)
+{
+    exchange_counters after;
+    exchange_get_counters(s->ex, &after);
+    s->loop_counters = (exchange_counters){after.calls - before->calls, after.seconds - before->seconds,
+                                           after.bytes_sent - before->bytes_sent};
+    s->time.elapsed[TIMER_EXCHANGE] = s->loop_counters.seconds;
+    s->time.calls[TIMER_EXCHANGE] = s->loop_counters.calls;
+    s->time.elapsed[TIMER_COMPUTE] -= s->loop_counters.seconds;
+    integrator_stats final;
+    integrator_get_stats(s->integ, &final);
+    s->time.calls[TIMER_COMPUTE] =
+        final.rhs_explicit + final.rhs_implicit - initial->rhs_explicit - initial->rhs_implicit;
+}
+
 int sim_run(sim *s)
 {
     const apf_params *p = &s->params;
     const long agree_every = agreement_interval(p->n_robots);
-    s->stop_reason[0] = '\0'; /* set by a failure, on the rank that found it */
-    exchange_counters before, after;
+    exchange_counters before;
     exchange_get_counters(s->ex, &before);
-    integrator_stats initial, final;
+    integrator_stats initial;
     integrator_get_stats(s->integ, &initial);
+    s->stop_reason[0] = '\0'; /* set by a failure, on the rank that found it */
 
     timers_start(&s->time, TIMER_TOTAL);
     long n = s->start_step;
@@ -111,15 +128,7 @@ int sim_run(sim *s)
     timers_stop(&s->time, TIMER_TOTAL);
     hooks_call(&s->hooks, s, SIM_AT_END, n);
 
-    exchange_get_counters(s->ex, &after);
-    s->loop_counters = (exchange_counters){after.calls - before.calls, after.seconds - before.seconds,
-                                           after.bytes_sent - before.bytes_sent};
-    s->time.elapsed[TIMER_EXCHANGE] = s->loop_counters.seconds;
-    s->time.calls[TIMER_EXCHANGE] = s->loop_counters.calls;
-    s->time.elapsed[TIMER_COMPUTE] -= s->loop_counters.seconds;
-    integrator_get_stats(s->integ, &final);
-    s->time.calls[TIMER_COMPUTE] =
-        final.rhs_explicit + final.rhs_implicit - initial.rhs_explicit - initial.rhs_implicit;
+    account(s, &before, &initial);
     s->exit_status = status = settle(s, status);
     if (hooks_call(&s->hooks, s, SIM_AT_FINISH, n) != 0) status = 1;
     return status;
