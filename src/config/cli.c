@@ -16,6 +16,7 @@ void cli_print_usage(FILE *stream)
 {
     fputs("Usage: apfsim [options] CONFIG\n"
           "       mpirun -np P apfsim [options] CONFIG   (1 <= P <= number of robots)\n"
+          "       apfsim [options] --restart CHECKPOINT [CONFIG]\n"
           "\n"
           "Simulates a robot formation moving through an artificial potential field to a\n"
           "target (docs/model.md). CONFIG is a libconfig file (see configs/).\n"
@@ -31,8 +32,10 @@ void cli_print_usage(FILE *stream)
           "                       DIR/summary.json is still written)\n"
           "      --overwrite      replace an earlier run in the output directory (refused without it)\n"
           "      --restart CHECKPOINT\n"
-          "                       continue the run saved in CHECKPOINT (DIR/checkpoint.bin) with the\n"
-          "                       same CONFIG, on any number of ranks; its data files are continued\n"
+          "                       continue the run saved in CHECKPOINT (DIR/checkpoint.bin), on any\n"
+          "                       number of ranks; its data files are continued. Without CONFIG the\n"
+          "                       configuration stored in the checkpoint is used, in the checkpoint's\n"
+          "                       directory (--set and -o still apply); with CONFIG it must be the same\n"
           "  -h, --help           this text\n"
           "  -V, --version        the version\n"
           "\n"
@@ -100,6 +103,7 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
             return CLI_USAGE_ERROR;
         }
     }
+    if (options->restart_path && optind == argc) return CLI_RUN; /* the checkpoint's configuration */
     if (optind != argc - 1) {
         if (speak)
             fprintf(stderr, "apfsim: %s (see apfsim --help)\n",

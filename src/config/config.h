@@ -17,14 +17,11 @@
 int config_load(const char *path, const char *const *overrides, int n_overrides, apf_params *params,
                 diagnostics *diag);
 /* The same from text in memory; source_name stands for the file in messages and in
- * params->config_path. @include directives in text open nothing (they are errors). */
+ * params->config_path (a file layout's path is relative to its directory). @include
+ * directives in text open nothing (they are errors). */
 int config_load_text(const char *text, const char *source_name, const char *const *overrides, int n_overrides,
                      apf_params *params, diagnostics *diag);
 
-/* The same from text in memory; source_name stands for the file in messages (and a
- * file layout's path is relative to its directory). */
-int config_load_text(const char *text, const char *source_name, const char *const *overrides, int n_overrides,
-                     apf_params *params, diagnostics *diag);
 
 /* Writes params in libconfig syntax: every key of the schema, defaults filled in, numbers
  * in the shortest form that reads back to the same double. Reading it back gives the

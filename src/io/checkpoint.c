@@ -244,35 +244,35 @@ static unsigned char *read_whole(const char *path, size_t *size, diagnostics *di
     return data;
 }
 
-int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, diagnostics *diag)
+/* The whole file, its header and CRC-32 checked; r is left after the header, its size
+ * short of the CRC. NULL with the problem in diag. */
+static unsigned char *read_verified(const char *path, reader *r, diagnostics *diag)
 {
-    memset(ck, 0, sizeof *ck);
     size_t size = 0;
     unsigned char *data = read_whole(path, &size, diag);
-    if (!data) return -1;
-    reader r = {data, 0, size};
+    if (!data) return NULL;
+    *r = (reader){data, 0, size};
     char magic[8];
     uint32_t version = 0, mark = 0, crc = 0;
     uint64_t digest = 0, payload = 0;
-    int status = -1;
-    if (!get(&r, magic, sizeof magic) || memcmp(magic, MAGIC, sizeof magic) != 0) {
+    if (!get(r, magic, sizeof magic) || memcmp(magic, MAGIC, sizeof magic) != 0) {
         diagnostics_add(diag, "%s: not an apfsim checkpoint (it does not begin with \"APFSIMCK\")", path);
-        goto done;
+        goto fail;
     }
-    get(&r, &version, sizeof version);
-    get(&r, &mark, sizeof mark);
+    get(r, &version, sizeof version);
+    get(r, &mark, sizeof mark);
     if (version != VERSION || mark != BYTE_ORDER_MARK) {
         diagnostics_add(diag, "%s: checkpoint format %u%s; this apfsim reads format %d", path, (unsigned)version,
                         mark != BYTE_ORDER_MARK ? " of another byte order" : "", VERSION);
-        goto done;
+        goto fail;
     }
-    get(&r, &digest, sizeof digest);
-    if (!get(&r, &payload, sizeof payload) || payload > size || size - HEAD_BYTES - sizeof crc != payload) {
+    get(r, &digest, sizeof digest);
+    if (!get(r, &payload, sizeof payload) || payload > size || size - HEAD_BYTES - sizeof crc != payload) {
         diagnostics_add(diag,
                         "%s: truncated or damaged checkpoint: %zu bytes, its header announces %llu (an interrupted "
                         "copy?)",
                         path, size, (unsigned long long)(payload + HEAD_BYTES + sizeof crc));
-        goto done;
+        goto fail;
     }
     memcpy(&crc, data + size - sizeof crc, sizeof crc);
     uint32_t computed = (uint32_t)crc32(0L, NULL, 0);
@@ -284,9 +284,54 @@ int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, 
     if (computed != crc) {
         diagnostics_add(diag, "%s: corrupted checkpoint: CRC-32 %08x, the file records %08x", path,
                         (unsigned)computed, (unsigned)crc);
-        goto done;
+        goto fail;
     }
-    r.size = size - sizeof crc;
+    r->size = size - sizeof crc;
+    return data;
+fail:
+    free(data);
+    return NULL;
+}
+
+/* The configuration text at the end of a verified checkpoint (r after the header), or
+ * NULL if its lengths do not add up. */
+static const char *stored_text(const reader *r, long *text_length)
+{
+    reader fields = *r; /* step, t, robots, rows, budget rows, ranks, blob length: 8 bytes each */
+    bool ok = fields.size - fields.used > 7 * 8;
+    fields.used += 7 * 8;
+    ok = ok && get_long(&fields, text_length) && *text_length >= 0 && (size_t)*text_length <= r->size - fields.used;
+    return ok ? (const char *)r->data + (r->size - (size_t)*text_length) : NULL;
+}
+
+char *checkpoint_read_config(const char *path, diagnostics *diag)
+{
+    reader r;
+    unsigned char *data = read_verified(path, &r, diag);
+    if (!data) return NULL;
+    long length = 0;
+    const char *text = stored_text(&r, &length);
+    char *copy = text ? malloc((size_t)length + 1) : NULL;
+    if (copy) {
+        memcpy(copy, text, (size_t)length);
+        copy[length] = '\0';
+    } else {
+        diagnostics_add(diag, "%s: %s", path, text ? "out of memory reading the checkpoint"
+                                                   : "damaged checkpoint (its lengths do not add up)");
+    }
+    free(data);
+    return copy;
+}
+
+int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, diagnostics *diag)
+{
+    memset(ck, 0, sizeof *ck);
+    reader r;
+    unsigned char *data = read_verified(path, &r, diag);
+    if (!data) return -1;
+    uint64_t digest = 0;
+    memcpy(&digest, data + 16, sizeof digest); /* after the magic, the version and the mark */
+    int status = -1;
     long text_length = 0;
     bool ok = get_long(&r, &ck->step) && get(&r, &ck->t, sizeof ck->t) && get_long(&r, &ck->n_robots) &&
               get_long(&r, &ck->rows) && get_long(&r, &ck->budget_rows) && get_long(&r, &ck->n_ranks) &&
@@ -311,7 +356,7 @@ int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, 
         diagnostics_add(diag, "%s: out of memory reading the checkpoint", path);
         goto done;
     }
-    const char *theirs = (const char *)data + (size - sizeof crc - (size_t)text_length);
+    const char *theirs = (const char *)data + (r.size - (size_t)text_length);
     if (digest != fnv1a(mine, mine_length) || (size_t)text_length != mine_length ||
         memcmp(theirs, mine, mine_length) != 0) {
         char difference[512];

@@ -43,6 +43,11 @@ int checkpoint_write(const apf_params *params, const checkpoint *ck, diagnostics
  * digest, robot count). Returns 0, or -1 with what is wrong in diag (ck then holds
  * nothing to free). */
 int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, diagnostics *diag);
+/* The configuration stored in the checkpoint at path (the resolved settings that bear on
+ * the results: no output directory, checkpoint interval, exchange or stability setting),
+ * format and checksum checked: a NUL-terminated text to free, or NULL with the problem in
+ * diag. --restart without CONFIG reads the run from it. */
+char *checkpoint_read_config(const char *path, diagnostics *diag);
 void checkpoint_destroy(checkpoint *ck);
 
 #endif

@@ -22,7 +22,7 @@ int exchange_start(int *argc, char ***argv);
 void exchange_stop(void);
 
 typedef struct apf_comm apf_comm;
-/* The whole job (MPI_COMM_WORLD): for the program's start only. Not to be freed. */
+/* The whole job: for the program's start only. Not to be freed. */
 apf_comm *exchange_world(void);
 /* Collective on parent: the ranks of the same color form a communicator, ordered by key.
  * color < 0: this rank joins none (NULL). NULL on failure too. */

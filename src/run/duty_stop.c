@@ -14,7 +14,10 @@ int sim_stop_cleanly(sim *s, long n, int signal_number)
     const apf_params *p = &s->params;
     int failed = sim_write_checkpoint(s, n);
     if (s->out.hdf5) output_hdf5_skip_views(s->out.hdf5);
-    char where[APF_PATH_MAX + 32], what[256];
+    char where[APF_PATH_MAX + 32], what[256], again[64] = "";
+    /* the checkpoint's configuration leaves out the interval of its checkpoints */
+    if (p->checkpoint_every > 0)
+        snprintf(again, sizeof again, " --set simulation.checkpoint_every=%ld", p->checkpoint_every);
     checkpoint_path(p, where, sizeof where);
     snprintf(what, sizeof what, "interrupted at t = %.10g (step %ld of %ld) by %s", params_time(p, n), n, p->steps,
              stop_signal_name(signal_number));
@@ -23,8 +26,8 @@ int sim_stop_cleanly(sim *s, long n, int signal_number)
         if (failed)
             fprintf(stderr, "apfsim: %s; no checkpoint was written\n", what);
         else
-            fprintf(stderr, "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s %s\n", what, where,
-                    where, p->config_path);
+            fprintf(stderr, "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s%s\n", what, where,
+                    where, again);
         fflush(stderr);
     }
     return failed ? 1 : 128 + signal_number;

@@ -287,6 +287,39 @@ fail:
     return 1;
 }
 
+/* --restart CHECKPOINT without CONFIG: the configuration stored in the checkpoint (its
+ * output directory left blank there), in the directory the checkpoint is in, then the
+ * command line's --set. */
+static int load_from_checkpoint(const cli_options *options, apf_params *params, diagnostics *diag)
+{
+    static const char blank[] = "output_dir = \"\";";
+    char *text = checkpoint_read_config(options->restart_path, diag);
+    if (!text) return -1;
+    const char *path = options->restart_path, *slash = strrchr(path, '/');
+    size_t length = slash ? (size_t)(slash - path) : 1;
+    char *at = strstr(text, blank);
+    /* the text with the directory in place of the blank, quoted as libconfig reads it */
+    size_t size = at ? strlen(text) + 2 * length + 1 : 0, used = 0;
+    char *filled = at ? malloc(size) : NULL;
+    int status = -1;
+    if (filled) {
+        used += (size_t)snprintf(filled, size, "%.*soutput_dir = \"", (int)(at - text), text);
+        for (size_t k = 0; k < length; ++k) {
+            char c = slash ? path[k] : '.';
+            if (c == '"' || c == '\\') filled[used++] = '\\';
+            filled[used++] = c;
+        }
+        snprintf(filled + used, size - used, "\";%s", at + strlen(blank));
+        status = config_load_text(filled, path, options->overrides, options->n_overrides, params, diag);
+    } else {
+        diagnostics_add(diag, "%s: %s", path, at ? "out of memory reading the checkpoint's configuration"
+                                                 : "the checkpoint's configuration has no output_dir");
+    }
+    free(filled);
+    free(text);
+    return status;
+}
+
 int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
 {
     memset(s, 0, sizeof *s);
@@ -299,8 +332,9 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
 
     diagnostics diag;
     diagnostics_init(&diag);
-    int status =
-        config_load(options->config_path, options->overrides, options->n_overrides, &s->params, &diag);
+    int status = options->config_path ? config_load(options->config_path, options->overrides,
+                                                    options->n_overrides, &s->params, &diag)
+                                      : load_from_checkpoint(options, &s->params, &diag);
     if (status == 0 && options->output_dir) {
         if (strlen(options->output_dir) >= sizeof s->params.output_dir || !options->output_dir[0]) {
             diagnostics_add(&diag, "-o %s: expected a directory name of 1 to %zu characters",

@@ -54,3 +54,12 @@ restart_test(restart_second_signal "restart_check second: ok: the second SIGINT 
              --shim $<TARGET_FILE:apfsim_shim>) # 1 rank: about 10 minutes uninterrupted
 restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)
+
+# The stop message's "continue with" command, run as printed (no CONFIG: the checkpoint's
+# own configuration; the run was started with -o and --set), gives the uninterrupted files.
+apfsim_checked_test(restart_continue_as_printed EXPECT "continue_as_printed: [1-9][0-9]* files compared, 0 failed"
+                    TIMEOUT 300
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/continue_as_printed.py
+                            $<TARGET_FILE:apfsim> $<TARGET_FILE:apfsim_wait> ${MPIEXEC_EXECUTABLE}
+                            ${MPIEXEC_NUMPROC_FLAG} ${APFSIM_TEST_OUT}/restart_continue_as_printed)
+set_tests_properties(restart_continue_as_printed PROPERTIES LABELS restart)
