@@ -27,46 +27,13 @@ static void budget_fail(budget *b, const char *what)
     b->failed = true;
 }
 
-static void quadrature_reset(quadrature *q)
-{
-    memset(q, 0, sizeof *q);
-    q->n = -1;
-}
-
-/* f at the next sample, spaced h from the last; a different spacing (only the last
- * interval of an adaptive ARKode run can be shorter) is taken by the trapezoid rule. */
-static void quadrature_add(quadrature *q, double h, double spacing, double f)
-{
-    if (q->n >= 0 && fabs(spacing - h) > 1e-9 * h) {
-        q->value += spacing / 2 * (q->last[0] + f);
-        q->n = 3; /* a fresh start of the fourth-order formula is not possible: keep adding */
-        memmove(q->last + 1, q->last, 3 * sizeof *q->last);
-        q->last[0] = f;
-        return;
-    }
-    long n = ++q->n;
-    if (n < 4) q->first[n] = f;
-    memmove(q->last + 1, q->last, 3 * sizeof *q->last);
-    q->last[0] = f;
-    const double *a = q->first, *l = q->last;
-    if (n == 0)
-        q->value = 0;
-    else if (n == 1)
-        q->value = h / 2 * (a[0] + a[1]); /* provisional: second order at this sample only */
-    else if (n == 2)
-        q->value = h / 3 * (a[0] + 4 * a[1] + a[2]);
-    else if (n == 3)
-        q->value = 3 * h / 8 * (a[0] + 3 * a[1] + 3 * a[2] + a[3]);
-    else
-        q->value += h / 24 * (9 * l[0] + 19 * l[1] - 5 * l[2] + l[3]);
-}
-
-int budget_init(budget *b, const apf_params *p, const potential *pot, const int *robots, const double *mass,
-                int n_robots, const int (*edges)[2], const double *rest, int n_edges, double h, bool writer,
-                long resume_rows, diagnostics *diag)
+int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *dyn, const int *robots,
+                const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
+                bool writer, long resume_rows, diagnostics *diag)
 {
     memset(b, 0, sizeof *b);
     b->fd = -1;
+    b->dyn = dyn;
     b->model = (energy_model){.pot = pot,
                               .law = p->law,
                               .gain = p->gain,
@@ -78,13 +45,12 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
     b->target[1] = p->target[1];
     b->n_robots = n_robots;
     b->n_edges = n_edges;
-    b->h = h;
     b->writer = writer;
     b->robots = malloc((n_robots > 0 ? (size_t)n_robots : 1) * sizeof *b->robots);
     b->mass = malloc((n_robots > 0 ? (size_t)n_robots : 1) * sizeof *b->mass);
     b->edges = malloc((n_edges > 0 ? (size_t)n_edges : 1) * sizeof *b->edges);
     b->rest = malloc((n_edges > 0 ? (size_t)n_edges : 1) * sizeof *b->rest);
-    if (!b->robots || !b->mass || !b->edges || !b->rest) {
+    if (!b->robots || !b->mass || !b->edges || !b->rest || dynamics_enable_powers(dyn) != 0) {
         diagnostics_add(diag, "out of memory for the energy budget");
         return -1;
     }
@@ -96,9 +62,7 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
         memcpy(b->edges, edges, (size_t)n_edges * sizeof *edges);
         memcpy(b->rest, rest, (size_t)n_edges * sizeof *rest);
     }
-    quadrature_reset(&b->dissipated);
-    quadrature_reset(&b->input);
-    quadrature_reset(&b->gross);
+    memset(dyn->work, 0, sizeof dyn->work);
     if (!writer) return 0;
     snprintf(b->path, sizeof b->path, "%s/diagnostics.dat", p->output_dir);
     b->text = malloc((size_t)BUDGET_BLOCK * BUDGET_ROW_MAX);
@@ -147,23 +111,15 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, const int 
     return 0;
 }
 
-void budget_sample(budget *b, const double *states, double t, bool row)
+void budget_row(budget *b, double t)
 {
+    if (b->kept == BUDGET_BLOCK) budget_flush(b);
+    const double *states = b->dyn->states;
     energy_terms terms = {0};
-    if (row)
-        energy_add_robots(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
-    else /* between rows the quadrature needs the powers only */
-        energy_add_robot_powers(&terms, &b->model, states, b->robots, b->n_robots);
+    energy_add_robot_energies(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
     energy_add_edges(&terms, &b->model, states, (const int(*)[2])b->edges, b->rest, b->n_edges);
-    double dissipation = energy_dissipation(&terms);
-    double spacing = b->dissipated.n >= 0 ? t - b->t_sample : b->h;
-    b->t_sample = t;
-    quadrature_add(&b->dissipated, b->h, spacing, dissipation);
-    quadrature_add(&b->input, b->h, spacing, terms.input);
-    quadrature_add(&b->gross, b->h, spacing, dissipation + fabs(terms.input));
-    if (!row) return;
 
-    /* this rank's part of the row, then the reductions (collective) */
+    /* this rank's part of the row; the reductions come with the block's */
     double edge_error = 0, to_obstacles = HUGE_VAL, to_workspace = HUGE_VAL, cx = 0, cy = 0;
     for (int e = 0; e < b->n_edges; ++e) {
         const double *si = states + 4 * (size_t)b->edges[e][0], *sj = states + 4 * (size_t)b->edges[e][1];
@@ -178,21 +134,39 @@ void budget_sample(budget *b, const double *states, double t, bool row)
         cx += s[0];
         cy += s[1];
     }
-    double *sums = b->kept_sums[b->kept], *maxima = b->kept_maxima[b->kept];
-    double row_sums[BUDGET_SUMS] = {energy_total(&terms), dissipation, terms.input, b->dissipated.value,
-                                    b->input.value, b->gross.value, cx, cy};
+    const double *work = b->dyn->work;
+    /* the powers (sums[1], sums[2]) are the next step's first stage's (budget_step) */
+    double row_sums[BUDGET_SUMS] = {energy_total(&terms), 0, 0, work[WORK_DISSIPATED], work[WORK_INPUT],
+                                    work[WORK_GROSS], cx, cy};
     double row_maxima[BUDGET_MAXIMA] = {edge_error, -to_obstacles, -to_workspace}; /* min as -max(-x) */
-    memcpy(sums, row_sums, sizeof row_sums);
-    memcpy(maxima, row_maxima, sizeof row_maxima);
-    b->kept_fourth_order[b->kept] = b->dissipated.n >= 3;
+    memcpy(b->kept_sums[b->kept], row_sums, sizeof row_sums);
+    memcpy(b->kept_maxima[b->kept], row_maxima, sizeof row_maxima);
     b->kept_t[b->kept++] = t;
-    if (b->kept == BUDGET_BLOCK) budget_flush(b);
+    b->pending = true;
+}
+
+/* The waiting row's powers. */
+static void complete_row(budget *b, const double power[2])
+{
+    b->kept_sums[b->kept - 1][1] = power[0];
+    b->kept_sums[b->kept - 1][2] = power[1];
+    b->pending = false;
+}
+
+void budget_step(budget *b)
+{
+    if (b->pending) complete_row(b, b->dyn->start_power);
 }
 
 /* The kept rows, reduced over ranks (two collectives), into the metrics and the file. */
 void budget_flush(budget *b)
 {
     if (b->kept == 0) return;
+    if (b->pending) { /* no step follows it (yet): its powers alone, the same numbers */
+        double power[2];
+        dynamics_powers(b->dyn, power);
+        complete_row(b, power);
+    }
     size_t used = 0;
     exchange_sum_many(&b->kept_sums[0][0], b->kept * BUDGET_SUMS);
     exchange_max_many(&b->kept_maxima[0][0], b->kept * BUDGET_MAXIMA);
@@ -207,7 +181,7 @@ void budget_flush(budget *b)
         double residual = energy - b->e_start + dissipated - input_work;
         double scale = fabs(b->e_start) + gross;
         double relative = scale > 0 ? fabs(residual) / scale : 0;
-        if (b->kept_fourth_order[k] && !(relative <= b->max_violation)) { /* NaN counts as a violation */
+        if (!(relative <= b->max_violation)) { /* NaN counts as a violation */
             b->max_violation = relative;
             b->max_violation_t = t;
         }
@@ -237,73 +211,37 @@ void budget_flush(budget *b)
     }
 }
 
-enum { QUADRATURE_STATE = 10 }; /* first[4], last[4], n, value */
-
-static double *save_quadrature(const quadrature *q, double *to)
-{
-    memcpy(to, q->first, sizeof q->first);
-    memcpy(to + 4, q->last, sizeof q->last);
-    to[8] = (double)q->n;
-    to[9] = q->value;
-    return to + QUADRATURE_STATE;
-}
-
-static const double *restore_quadrature(quadrature *q, const double *from)
-{
-    memcpy(q->first, from, sizeof q->first);
-    memcpy(q->last, from + 4, sizeof q->last);
-    q->n = (long)from[8];
-    q->value = from[9];
-    return from + QUADRATURE_STATE;
-}
-
 void budget_save(const budget *b, double state[BUDGET_STATE])
 {
-    double *to = save_quadrature(&b->dissipated, state);
-    to = save_quadrature(&b->input, to);
-    to = save_quadrature(&b->gross, to);
-    const double reduced[] = {b->t_sample,      (double)b->rows, b->e_start, b->e_last,       b->dissipated_last,
-                              b->input_last,    b->t_last,       b->max_violation, b->max_violation_t};
-    memcpy(to, reduced, sizeof reduced);
+    memcpy(state, b->dyn->work, sizeof b->dyn->work);
+    const double reduced[] = {(double)b->rows,    b->e_start, b->e_last,        b->dissipated_last,
+                              b->input_last,      b->t_last,  b->max_violation, b->max_violation_t};
+    _Static_assert(sizeof reduced / sizeof *reduced + WORK_TERMS == BUDGET_STATE, "the state's length");
+    memcpy(state + WORK_TERMS, reduced, sizeof reduced);
 }
 
 void budget_restore(budget *b, const double state[BUDGET_STATE])
 {
-    const double *from = restore_quadrature(&b->dissipated, state);
-    from = restore_quadrature(&b->input, from);
-    from = restore_quadrature(&b->gross, from);
-    b->t_sample = from[0];
-    b->rows = (long)from[1];
-    b->e_start = from[2];
-    b->e_last = from[3];
-    b->dissipated_last = from[4];
-    b->input_last = from[5];
-    b->t_last = from[6];
-    b->max_violation = from[7];
-    b->max_violation_t = from[8];
+    memcpy(b->dyn->work, state, sizeof b->dyn->work);
+    const double *from = state + WORK_TERMS;
+    b->rows = (long)from[0];
+    b->e_start = from[1];
+    b->e_last = from[2];
+    b->dissipated_last = from[3];
+    b->input_last = from[4];
+    b->t_last = from[5];
+    b->max_violation = from[6];
+    b->max_violation_t = from[7];
 }
 
 void budget_restore_merged(budget *b, const double *states, long n_ranks, bool holder)
 {
     budget_restore(b, states);
-    quadrature *mine[3] = {&b->dissipated, &b->input, &b->gross};
-    for (int k = 0; k < 3; ++k) {
-        quadrature *sum = mine[k];
-        for (long r = 1; r < n_ranks; ++r) {
-            quadrature other;
-            restore_quadrature(&other, states + (size_t)r * BUDGET_STATE + (size_t)k * QUADRATURE_STATE);
-            for (int i = 0; i < 4; ++i) {
-                sum->first[i] += other.first[i];
-                sum->last[i] += other.last[i];
-            }
-            sum->value += other.value;
-        }
-        if (!holder) { /* its own samples from here on; the sample count stays */
-            memset(sum->first, 0, sizeof sum->first);
-            memset(sum->last, 0, sizeof sum->last);
-            sum->value = 0;
-        }
-    }
+    double *work = b->dyn->work;
+    for (long r = 1; r < n_ranks; ++r)
+        for (int k = 0; k < WORK_TERMS; ++k)
+            work[k] += states[(size_t)r * BUDGET_STATE + (size_t)k];
+    if (!holder) memset(work, 0, sizeof b->dyn->work); /* its own powers from here on */
 }
 
 void budget_summary(const budget *b, FILE *stream)

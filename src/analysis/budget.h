@@ -1,48 +1,47 @@
 /* The run's energy budget and diagnostics time series (docs/output.md,
  * "diagnostics.dat"; docs/model.md, "Energy budget").
  *
- * Every sampled step each rank sums the energy terms of its own robots and edges
- * (energy.h) and integrates its net outflow, dissipation - input power, with a
- * fourth-order quadrature on the sampling grid (Simpson, 3/8, then the 3-step
- * Adams-Moulton weights), which is linear, so the ranks' integrals add up. On output rows
- * each rank keeps its part of the row; every BUDGET_BLOCK rows (and at budget_close) the
- * kept rows are reduced over ranks in one go (exchange_sum_many / max_many: two
- * collectives per block, not per row; every rank calls budget_sample with row = true at
- * the same steps, and budget_close) and rank 0 writes them to DIR/diagnostics.dat. The budget residual
+ * The integrals of the dissipated and the input power are extra states of the integrator
+ * (dynamics.h: dyn->work, advanced with the same stages as the robots' states from the
+ * powers each derivative pass sums), each rank its own robots and counted edges; the budget
+ * itself only looks at output rows. On a row each rank sums E (kinetic + springs +
+ * potential) of its robots and edges and keeps its part of the row; the row's instantaneous
+ * powers come from the next step's first stage (budget_step), or are computed alone when no
+ * step follows. Every BUDGET_BLOCK rows (and at budget_flush / budget_close) the kept rows
+ * are reduced over ranks in one go (exchange_sum_many / max_many: two collectives per
+ * block, not per row; every rank calls budget_row at the same steps) and rank 0 writes
+ * them to DIR/diagnostics.dat. The budget residual
  *     R(t) = E(t) - E(t_start) + integral (dissipation - input) dt
- * is zero for the exact solution; its largest relative size |R| / (|E(t_start)| +
- * integral (dissipation + |input|) dt) over the rows from the fourth sample on is what
- * the summary reports. */
+ * is zero for the exact solution, and the integrator's error of the augmented system
+ * otherwise (order 4 from the first step with RK4); its largest relative size |R| /
+ * (|E(t_start)| + integral (dissipation + |input|) dt) over the rows is what the summary
+ * reports.
+ *
+ * The time loop calls: budget_init after the integrator is created; budget_row(b, t) on
+ * every output row (after the states at t are shared); budget_step(b) after every
+ * integrator advance; budget_flush before a checkpoint; budget_close at the end. */
 #ifndef APFSIM_BUDGET_H
 #define APFSIM_BUDGET_H
 
 #include "base/diagnostics.h"
+#include "model/dynamics.h"
 #include "model/energy.h"
 #include "base/params.h"
 
 #include <stdbool.h>
 #include <stdio.h>
 
-/* A running integral of samples f_0, f_1, ... at spacing h, fourth order from the
- * fourth sample on: Simpson (n = 2), Simpson's 3/8 (n = 3), then
- * I_n = I_(n-1) + h/24 (9 f_n + 19 f_(n-1) - 5 f_(n-2) + f_(n-3)). */
-typedef struct quadrature {
-    double first[4]; /* f_0 .. f_3 */
-    double last[4];  /* f_n, f_(n-1), f_(n-2), f_(n-3) */
-    long n;          /* index of the last sample; -1 before the first */
-    double value;    /* I_n */
-} quadrature;
-
 enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 8, BUDGET_MAXIMA = 3 };
-/* doubles of budget_save's state: three quadratures of 10, then 9 reduced figures */
-enum { BUDGET_STATE = 39 };
+/* doubles of budget_save's state: the rank's extra states (dyn->work), then 8 reduced figures */
+enum { BUDGET_STATE = WORK_TERMS + 8 };
 
 typedef struct budget {
     energy_model model;
+    dynamics *dyn; /* its states, powers and extra states (dyn->work); not owned */
     /* rows kept until the next reduction: time, this rank's sums and maxima per row */
     int kept;
+    bool pending; /* the last kept row waits for its powers (the next step's first stage) */
     double kept_t[BUDGET_BLOCK];
-    bool kept_fourth_order[BUDGET_BLOCK]; /* the quadrature had its fourth sample */
     double kept_sums[BUDGET_BLOCK][BUDGET_SUMS];
     double kept_maxima[BUDGET_BLOCK][BUDGET_MAXIMA];
     int n_global; /* robots in the run, for the centroid */
@@ -53,16 +52,12 @@ typedef struct budget {
     int n_edges;     /* this rank's edges: index pairs into the state array, rest lengths */
     int (*edges)[2]; /* owned */
     double *rest;    /* owned */
-    double h;        /* sampling interval */
-    double t_sample; /* time of the last sample */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
     int fd;          /* DIR/diagnostics.dat, or -1 */
     char *text;      /* the formatting buffer of a block of rows; owned */
     char path[APF_PATH_MAX + 32];
     bool failed;     /* a write failed: nothing more is written (the rows before stay whole) */
     char error[APF_PATH_MAX + 256]; /* the first failure: "PATH: write failed: strerror" */
-    /* local running integrals: dissipation, input power, and dissipation + |input| */
-    quadrature dissipated, input, gross;
     /* reduced at rows */
     long rows;
     double e_start, e_last, dissipated_last, input_last, t_last;
@@ -70,26 +65,31 @@ typedef struct budget {
 } budget;
 
 /* robots: indices into the state array of this rank's robots, mass their masses; edges,
- * rest: this rank's edges (each edge on exactly one rank). h: the sampling interval.
- * Rank 0 (writer) opens DIR/diagnostics.dat (resume_rows >= 0, a restart: continues it
- * after that many rows). Returns 0, or -1 with the problem in diag. */
-int budget_init(budget *b, const apf_params *params, const potential *pot, const int *robots,
+ * rest: this rank's edges (each edge on exactly one rank). dyn: the run's dynamics, whose
+ * powers it turns on (dynamics_enable_powers). Rank 0 (writer) opens DIR/diagnostics.dat
+ * (resume_rows >= 0, a restart: continues it after that many rows). Returns 0, or -1 with
+ * the problem in diag. */
+int budget_init(budget *b, const apf_params *params, const potential *pot, dynamics *dyn, const int *robots,
                 const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
-                double h, bool writer, long resume_rows, diagnostics *diag);
+                bool writer, long resume_rows, diagnostics *diag);
 /* The rank's running state, for a checkpoint (no rows may be kept: budget_flush first),
  * and back on a restart on the same number of ranks. */
 void budget_save(const budget *b, double state[BUDGET_STATE]);
 void budget_restore(budget *b, const double state[BUDGET_STATE]);
 /* A restart on another number of ranks, from the n_ranks states of the checkpoint: the
- * running integrals summed over them (they are linear in the samples) on the rank that
- * holds them, zero on the others; the reduced figures (the same in every state) on all.
- * The sums then agree with an uninterrupted run's to rounding. */
+ * extra states summed over them (they are linear in the powers) on the rank that holds
+ * them, zero on the others; the reduced figures (the same in every state) on all. The
+ * sums then agree with an uninterrupted run's to rounding. */
 void budget_restore_merged(budget *b, const double *states, long n_ranks, bool holder);
-/* Reduces the kept rows and writes them (collective: every rank). */
+/* Completes and reduces the kept rows and writes them (collective: every rank). */
 void budget_flush(budget *b);
-/* One sample at time t from the state array (every step; row = true on output rows, on
- * every rank alike: then it reduces over ranks and rank 0 writes the row). */
-void budget_sample(budget *b, const double *states, double t, bool row);
+/* An output row at time t from dyn->states (the states at t, shared): E, the metrics and
+ * the extra states; collective every BUDGET_BLOCK rows (every rank calls it at the same
+ * steps). */
+void budget_row(budget *b, double t);
+/* After an integrator advance: a row left waiting takes the powers of the advance's first
+ * stage (dyn->start_power, at the row's states). No communication. */
+void budget_step(budget *b);
 /* The summary lines (rank 0). */
 void budget_summary(const budget *b, FILE *stream);
 /* Reduces and writes the kept rows (collective: every rank), closes the file. Safe to call

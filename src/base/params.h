@@ -93,6 +93,7 @@ typedef struct apf_params {
     long output_every; /* write a row every this many steps (and at t_end) */
     long checkpoint_every; /* write DIR/checkpoint.bin every this many steps (0: at clean stops only) */
     int output_format; /* output_format_kind */
+    bool diagnostics;  /* DIR/diagnostics.dat and the energy budget, with any output_format */
     int exchange;      /* exchange_kind: how ranks share robot states */
     int stability;     /* stability_kind: what a step above the stability limit does */
 

@@ -46,7 +46,10 @@ const setting_spec settings_table[] = {
      .default_value = "\"text\"", .min = SETTING_NO_MIN, .choices = "text|none|hdf5",
      .offset = RUN(output_format),
      .meaning = "text: Robot<name>.dat per robot; hdf5: DIR/trajectory.h5 (parallel HDF5) and its XDMF; none: "
-                "only run.cfg and the summary (benchmarks)"},
+                "no trajectories (benchmarks)"},
+    {.key = "simulation.diagnostics", .type = SETTING_BOOL, .scope = SCOPE_RUN, .default_value = "true",
+     .min = SETTING_NO_MIN, .offset = RUN(diagnostics),
+     .meaning = "DIR/diagnostics.dat and the energy budget (with any output_format, \"none\" too)"},
     {.key = "simulation.exchange", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"auto\"",
      .min = SETTING_NO_MIN, .choices = "auto|allgather|neighbor", .offset = RUN(exchange),
      .meaning = "allgather: every rank gets every state; neighbor: ghosts of the robots its edges reach; auto: the "

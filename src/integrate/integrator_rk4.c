@@ -3,7 +3,10 @@
  *   y <- y + h/6 (k1 + 2 k2 + 2 k3 + k4).
  * Per step, stage coupling: k1 from the states shared at the end of the last step, each
  * later stage's state built straight in the dynamics' owned states and shared from there
- * (3 exchanges), then y shared (1): 4 exchanges per step. Step coupling: only the last. */
+ * (3 exchanges), then y shared (1): 4 exchanges per step. Step coupling: only the last.
+ * With the energy budget on, the integrals of the dissipated and the input power are extra
+ * states of the same RK4 (dynamics_powers_rk4), from the powers each stage's derivative
+ * pass sums: no evaluation of their own. */
 #include "integrate/integrator_rk4.h"
 
 #include <stdio.h>
@@ -20,10 +23,12 @@ typedef struct rk4 {
     double *stage; /* the stage state (step coupling); owned */
 } rk4;
 
-/* F at the stage state (step coupling) into slope. */
-static void stage_slope(rk4 *rk, const double *stage)
+/* F at the stage state (step coupling) into slope; with the energy budget on, the stage's
+ * powers into its extra states (stage coupling does both inside dynamics_derivative_rk4). */
+static void stage_slope(rk4 *rk, int index, const double *stage)
 {
     dynamics_held_derivative(rk->base.dyn, stage, rk->slope);
+    if (rk->base.dyn->powers) dynamics_powers_rk4(rk->base.dyn, index, rk->h);
 }
 
 /* Stage coupling: each stage's state is built where the exchange reads it (the owned part
@@ -50,22 +55,22 @@ static void rk4_step_held(rk4 *rk)
     const double h = rk->h, half = 0.5 * h;
 
     dynamics_hold(dyn);
-    dynamics_held_derivative(dyn, y, slope); /* k1 */
+    stage_slope(rk, 1, y); /* k1 */
     for (int i = 0; i < n; ++i) {
         sum[i] = slope[i];
         stage[i] = y[i] + half * slope[i];
     }
-    stage_slope(rk, stage); /* k2 */
+    stage_slope(rk, 2, stage); /* k2 */
     for (int i = 0; i < n; ++i) {
         sum[i] += 2 * slope[i];
         stage[i] = y[i] + half * slope[i];
     }
-    stage_slope(rk, stage); /* k3 */
+    stage_slope(rk, 3, stage); /* k3 */
     for (int i = 0; i < n; ++i) {
         sum[i] += 2 * slope[i];
         stage[i] = y[i] + h * slope[i];
     }
-    stage_slope(rk, stage); /* k4 */
+    stage_slope(rk, 4, stage); /* k4 */
     const double sixth = h / 6;
     for (int i = 0; i < n; ++i)
         y[i] += sixth * (sum[i] + slope[i]);

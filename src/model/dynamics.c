@@ -1,6 +1,7 @@
 /* The right-hand side (see dynamics.h). */
 #include "model/dynamics.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -45,6 +46,7 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->force);
     free(dyn->held);
     free(dyn->direction);
+    free(dyn->held_input);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -70,6 +72,39 @@ void dynamics_track_edges(dynamics *dyn, double *max_error, int *at)
 {
     dyn->track_max = max_error;
     dyn->track_at = at;
+}
+
+int dynamics_enable_powers(dynamics *dyn)
+{
+    dyn->held_input = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->held_input);
+    if (!dyn->held_input) return -1;
+    dyn->powers = true;
+    return 0;
+}
+
+/* A robot's share of the powers: |v|^2 (times c later) and, with the normalized law, u . v.
+ * One expression for the derivative passes and dynamics_powers, so that they agree bitwise. */
+static inline void robot_power(const dynamics *dyn, const double *s, double ux, double uy, double *v2,
+                               double *input)
+{
+    *v2 += s[2] * s[2] + s[3] * s[3];
+    if (dyn->law == LAW_NORMALIZED) *input += ux * s[2] + uy * s[3];
+}
+
+static inline void set_power(dynamics *dyn, double v2, double damper, double input)
+{
+    dyn->power[0] = dyn->damping * v2 + damper;
+    dyn->power[1] = input;
+}
+
+/* The formation forces of the local robots into dyn->force; with the powers on, the
+ * dampers' power of the counted edges into *damper. */
+static void local_forces_powered(dynamics *dyn, double *damper)
+{
+    formation_part_forces_powered(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max,
+                                  dyn->track_at, damper);
+    dyn->track_max = NULL;
+    dyn->track_at = NULL;
 }
 
 /* The formation forces of the local robots into dyn->force. */
@@ -103,10 +138,14 @@ static inline void combine(int stage, double half, double h, double sixth, size_
  * (a constant after inlining) computes u = -k_f grad phi = -k_f (q - target) inline, as
  * potential_gradient does. The parameters are read into locals once: the stores to out
  * could otherwise alias them. */
-static inline void derivative_pass(dynamics *dyn, int stage, bool quadratic, double h, double *restrict y,
-                                   double *restrict sum, double *restrict out)
+static inline void derivative_pass(dynamics *dyn, int stage, bool quadratic, bool powers, double h,
+                                   double *restrict y, double *restrict sum, double *restrict out)
 {
-    local_forces(dyn);
+    double damper = 0, v2 = 0, input = 0;
+    if (powers)
+        local_forces_powered(dyn, &damper);
+    else
+        local_forces(dyn);
     const double *states = dynamics_owned(dyn);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
     const double *mass = dyn->mass;
@@ -126,6 +165,7 @@ static inline void derivative_pass(dynamics *dyn, int stage, bool quadratic, dou
             ux = u[0];
             uy = u[1];
         }
+        if (powers) robot_power(dyn, st, ux, uy, &v2, &input);
         double d0 = st[2], d1 = st[3];
         double d2 = (ux - c * st[2] - force[2 * (size_t)l]) / mass[l];
         double d3 = (uy - c * st[3] - force[2 * (size_t)l + 1]) / mass[l];
@@ -135,34 +175,82 @@ static inline void derivative_pass(dynamics *dyn, int stage, bool quadratic, dou
         combine(stage, half, h, sixth, at + 3, d3, y, sum, out);
     }
     dyn->evaluations++;
+    if (powers) {
+        set_power(dyn, v2, damper, input);
+        if (stage > 0) dynamics_powers_rk4(dyn, stage, h);
+    }
 }
 
 void dynamics_derivative(dynamics *dyn, double *ydot_owned)
 {
-    if (dyn->quadratic_gradient)
-        derivative_pass(dyn, 0, true, 0, NULL, NULL, ydot_owned);
-    else
-        derivative_pass(dyn, 0, false, 0, NULL, NULL, ydot_owned);
+    bool q = dyn->quadratic_gradient, p = dyn->powers;
+    if (q && p) derivative_pass(dyn, 0, true, true, 0, NULL, NULL, ydot_owned);
+    else if (q) derivative_pass(dyn, 0, true, false, 0, NULL, NULL, ydot_owned);
+    else if (p) derivative_pass(dyn, 0, false, true, 0, NULL, NULL, ydot_owned);
+    else derivative_pass(dyn, 0, false, false, 0, NULL, NULL, ydot_owned);
 }
+
+/* one specialized pass per stage, control and powers */
+#define RK4_STAGES(quadratic, powers)                                                                        \
+    switch (stage) {                                                                                         \
+    case 1: derivative_pass(dyn, 1, quadratic, powers, h, y, sum, next); break;                              \
+    case 2: derivative_pass(dyn, 2, quadratic, powers, h, y, sum, next); break;                              \
+    case 3: derivative_pass(dyn, 3, quadratic, powers, h, y, sum, next); break;                              \
+    default: derivative_pass(dyn, 4, quadratic, powers, h, y, sum, next); break;                             \
+    }
 
 void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next)
 {
-    /* one specialized pass per stage and control */
-    if (dyn->quadratic_gradient) {
+    bool q = dyn->quadratic_gradient, p = dyn->powers;
+    if (q && p) RK4_STAGES(true, true)
+    else if (q) RK4_STAGES(true, false)
+    else if (p) RK4_STAGES(false, true)
+    else RK4_STAGES(false, false)
+}
+#undef RK4_STAGES
+
+void dynamics_powers_rk4(dynamics *dyn, int stage, double h)
+{
+    const double g[WORK_TERMS] = {dyn->power[0], dyn->power[1], dyn->power[0] + fabs(dyn->power[1])};
+    if (stage == 1) {
+        dyn->start_power[0] = dyn->power[0];
+        dyn->start_power[1] = dyn->power[1];
+    }
+    for (int k = 0; k < WORK_TERMS; ++k) {
         switch (stage) {
-        case 1: derivative_pass(dyn, 1, true, h, y, sum, next); break;
-        case 2: derivative_pass(dyn, 2, true, h, y, sum, next); break;
-        case 3: derivative_pass(dyn, 3, true, h, y, sum, next); break;
-        default: derivative_pass(dyn, 4, true, h, y, sum, next); break;
+        case 1: dyn->work_sum[k] = g[k]; break;
+        case 2:
+        case 3: dyn->work_sum[k] += 2 * g[k]; break;
+        default: dyn->work[k] += h / 6 * (dyn->work_sum[k] + g[k]); break;
         }
-        return;
     }
-    switch (stage) {
-    case 1: derivative_pass(dyn, 1, false, h, y, sum, next); break;
-    case 2: derivative_pass(dyn, 2, false, h, y, sum, next); break;
-    case 3: derivative_pass(dyn, 3, false, h, y, sum, next); break;
-    default: derivative_pass(dyn, 4, false, h, y, sum, next); break;
+}
+
+void dynamics_powers_step(dynamics *dyn, int stages, const double *b, const double (*power)[2], double h)
+{
+    double sum[WORK_TERMS] = {0};
+    for (int i = 0; i < stages; ++i) {
+        sum[0] += b[i] * power[i][0];
+        sum[1] += b[i] * power[i][1];
+        sum[2] += b[i] * (power[i][0] + fabs(power[i][1]));
     }
+    for (int k = 0; k < WORK_TERMS; ++k)
+        dyn->work[k] += h * sum[k];
+}
+
+void dynamics_powers(dynamics *dyn, double power[2])
+{
+    const double *states = dynamics_owned(dyn);
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *st = states + STATE_PER_ROBOT * (size_t)l;
+        double u[2] = {0, 0};
+        if (dyn->law == LAW_NORMALIZED) control_input(dyn, st, u);
+        robot_power(dyn, st, u[0], u[1], &v2, &input);
+    }
+    set_power(dyn, v2, formation_part_damper_power(dyn->part, dyn->states), input);
+    power[0] = dyn->power[0];
+    power[1] = dyn->power[1];
 }
 
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned)
@@ -226,7 +314,10 @@ void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const d
 
 void dynamics_hold(dynamics *dyn)
 {
-    local_forces(dyn);
+    if (dyn->powers)
+        local_forces_powered(dyn, &dyn->held_damper);
+    else
+        local_forces(dyn);
     const double *states = dynamics_owned(dyn);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
     for (int l = 0; l < dyn->n_owned; ++l) {
@@ -235,11 +326,16 @@ void dynamics_hold(dynamics *dyn)
         control_input(dyn, s, u);
         dyn->held[2 * l] = u[0] - force[2 * l];
         dyn->held[2 * l + 1] = u[1] - force[2 * l + 1];
+        if (dyn->powers) {
+            dyn->held_input[2 * l] = u[0];
+            dyn->held_input[2 * l + 1] = u[1];
+        }
     }
 }
 
 void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
+    double v2 = 0, input = 0;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
@@ -247,6 +343,8 @@ void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot
         d[1] = s[3];
         d[2] = (dyn->held[2 * l] - dyn->damping * s[2]) / dyn->mass[l];
         d[3] = (dyn->held[2 * l + 1] - dyn->damping * s[3]) / dyn->mass[l];
+        if (dyn->powers) robot_power(dyn, s, dyn->held_input[2 * l], dyn->held_input[2 * l + 1], &v2, &input);
     }
+    if (dyn->powers) set_power(dyn, v2, dyn->held_damper, input);
     dyn->evaluations++;
 }

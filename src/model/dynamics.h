@@ -20,6 +20,12 @@
 
 enum { STATE_PER_ROBOT = 4 };
 
+/* The energy budget's extra states (docs/model.md, "Energy budget"): the integrals over the
+ * run of the dissipated power D, the input power P (normalized law; 0 with the gradient law,
+ * whose input is in E) and D + |P| (the budget's scale), each of this rank's owned robots and
+ * counted edges (the sums are linear: the ranks' integrals add up). */
+enum { WORK_DISSIPATED, WORK_INPUT, WORK_GROSS, WORK_TERMS };
+
 typedef struct dynamics {
     const potential *pot;
     const partition *pt;
@@ -39,6 +45,16 @@ typedef struct dynamics {
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
     double *track_max; /* set: the next force evaluation also tracks the edge metric */
     int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
+    /* the energy budget (dynamics_enable_powers): every derivative pass also sums D and P
+     * at its states, from the terms it computes anyway, and the integrator advances the
+     * integrals `work` with the same stages as the states */
+    bool powers;
+    double power[2];            /* D, P at the last pass's states (this rank's part) */
+    double start_power[2];      /* D, P at the first stage of the last step: at its start */
+    double work[WORK_TERMS];     /* the extra states: integrals from t_start */
+    double work_sum[WORK_TERMS]; /* RK4: k1 + 2 k2 + 2 k3 of the extra states so far */
+    double *held_input;         /* 2 n_owned: u_i held over the step (step coupling); owned */
+    double held_damper;         /* the dampers' power held over the step (step coupling) */
 } dynamics;
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -85,9 +101,24 @@ void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned
 void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
                                    double *jw_owned);
 
+/* The energy budget: from now on every derivative pass (and the step coupling's hold) also
+ * sums D and P into dyn->power. Returns 0, or -1 out of memory. */
+int dynamics_enable_powers(dynamics *dyn);
+/* D and P at dyn->states, computed alone: bitwise what the first stage of a step from these
+ * states sums (stage or step coupling), for a row that no step follows. No communication. */
+void dynamics_powers(dynamics *dyn, double power[2]);
+/* The extra states' share of an RK4 stage (as dynamics_derivative_rk4's stages, from
+ * dyn->power): stage 1 also keeps dyn->power as the step's start_power; stage 4 adds
+ * h/6 (k1 + 2 k2 + 2 k3 + k4) to dyn->work. */
+void dynamics_powers_rk4(dynamics *dyn, int stage, double h);
+/* One step of a general explicit table from the stages' powers: work += h sum_i b_i g_i. */
+void dynamics_powers_step(dynamics *dyn, int stages, const double *b, const double (*power)[2], double h);
+
 /* Step coupling: samples u_i - f_i from dyn->states and holds them ... */
 void dynamics_hold(dynamics *dyn);
-/* ... and the held right-hand side: only -c v_i uses the stage velocity. */
+/* ... and the held right-hand side: only -c v_i uses the stage velocity. The powers (when
+ * on) are the scheme's own: friction c |v|^2 and input u_held . v at the stage velocity, the
+ * dampers' power held from the sample, like the forces it comes from. */
 void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned);
 
 #endif

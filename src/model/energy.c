@@ -22,17 +22,13 @@ void energy_add_robots(energy_terms *t, const energy_model *m, const double *sta
     }
 }
 
-void energy_add_robot_powers(energy_terms *t, const energy_model *m, const double *states, const int *robots,
-                             int count)
+void energy_add_robot_energies(energy_terms *t, const energy_model *m, const double *states, const double *mass,
+                               const int *robots, int count)
 {
     for (int l = 0; l < count; ++l) {
         const double *s = states + 4 * (size_t)(robots ? robots[l] : l);
-        t->friction += m->damping * (s[2] * s[2] + s[3] * s[3]);
-        if (m->law == LAW_NORMALIZED) {
-            double direction[2];
-            potential_descent(m->pot, s, direction);
-            t->input += m->gain * (direction[0] * s[2] + direction[1] * s[3]);
-        }
+        t->kinetic += 0.5 * mass[l] * (s[2] * s[2] + s[3] * s[3]);
+        if (m->law != LAW_NORMALIZED) t->potential += m->gain * potential_phi(m->pot, s);
     }
 }
 

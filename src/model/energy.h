@@ -34,10 +34,11 @@ typedef struct energy_terms {
  * masses mass[0 .. count) to terms. */
 void energy_add_robots(energy_terms *terms, const energy_model *model, const double *states, const double *mass,
                        const int *robots, int count);
-/* Only the robots' powers (friction and input), for the samples between output rows:
- * the potential term (a logarithm per obstacle) is left out. */
-void energy_add_robot_powers(energy_terms *terms, const energy_model *model, const double *states,
-                             const int *robots, int count);
+/* Only the robots' energies (kinetic, and the potential with the gradient law), for the
+ * budget's rows: its powers come from the integrator's stages (dynamics.h), so the control
+ * (a gradient of phi per robot) is not evaluated again. */
+void energy_add_robot_energies(energy_terms *terms, const energy_model *model, const double *states,
+                               const double *mass, const int *robots, int count);
 /* Adds edges edges[0 .. count) (index pairs into states) with rest lengths rest[0 .. count). */
 void energy_add_edges(energy_terms *terms, const energy_model *model, const double *states, const int (*edges)[2],
                       const double *rest, int count);

@@ -90,13 +90,19 @@ static inline void track(double r2, double d, int k, double *max_error, int *at)
     }
 }
 
+/* Cd = 2 r . (v_i - v_j) of an edge, one expression for the forces and the powers. */
+static inline double edge_cd(double rx, double ry, double dvx, double dvy) { return 2 * (rx * dvx + ry * dvy); }
+
 /* The force loop, with the metric when tracking (a constant after inlining). Edges are
  * taken in runs with the same first end i (a grid's or a sorted list's edges of a robot
  * come together): i's force is kept in registers over the run, which is the same sequence
- * of additions as through memory (no edge of the run has i as its other end). */
+ * of additions as through memory (no edge of the run has i as its other end). When
+ * powering, it also sums the dampers' power (k_d/2) Cd^2 over the counted edges. */
 static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
-                               double *restrict force, bool tracking, double *max_error, int *at)
+                               double *restrict force, bool tracking, double *max_error, int *at,
+                               bool powering, double *damper)
 {
+    double cd2 = 0; /* sum of Cd^2 over the counted edges (powering) */
     const double ks = part->stiffness, kd = part->damping;
     const formation_edge *edge = part->edge;
     const int n = part->n_edges;
@@ -112,10 +118,13 @@ static inline void forces_pass(const formation_part *part, const double *restric
             double rx = xi - sj[0], ry = yi - sj[1];
             double r2 = rx * rx + ry * ry;
             double magnitude;
-            if (kd == 0) /* the common case: no velocity terms to load */
+            if (kd == 0) { /* the common case: no velocity terms to load */
                 magnitude = ks * (r2 - d * d);
-            else
-                magnitude = ks * (r2 - d * d) + kd * (2 * (rx * (vxi - sj[2]) + ry * (vyi - sj[3])));
+            } else {
+                double cd = edge_cd(rx, ry, vxi - sj[2], vyi - sj[3]);
+                magnitude = ks * (r2 - d * d) + kd * cd;
+                if (powering && part->counted[k]) cd2 += cd * cd;
+            }
             double *fj = force + 2 * (size_t)edge[k].j;
             fx += magnitude * rx;
             fy += magnitude * ry;
@@ -126,18 +135,44 @@ static inline void forces_pass(const formation_part *part, const double *restric
         force[2 * (size_t)i] = fx;
         force[2 * (size_t)i + 1] = fy;
     }
+    if (powering) *damper = 0.5 * kd * cd2;
 }
 
 void formation_part_forces(const formation_part *part, const double *states, int n_local, double *force)
 {
-    forces_pass(part, states, n_local, force, false, NULL, NULL);
+    forces_pass(part, states, n_local, force, false, NULL, NULL, false, NULL);
 }
 
 void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local,
                                    double *force, double *max_error, int *at)
 {
     *at = -1;
-    forces_pass(part, states, n_local, force, true, max_error, at);
+    forces_pass(part, states, n_local, force, true, max_error, at, false, NULL);
+}
+
+void formation_part_forces_powered(const formation_part *part, const double *states, int n_local,
+                                   double *force, double *max_error, int *at, double *damper)
+{
+    if (max_error) {
+        *at = -1;
+        forces_pass(part, states, n_local, force, true, max_error, at, true, damper);
+    } else {
+        forces_pass(part, states, n_local, force, false, NULL, NULL, true, damper);
+    }
+}
+
+double formation_part_damper_power(const formation_part *part, const double *states)
+{
+    const double kd = part->damping;
+    if (kd == 0) return 0;
+    double cd2 = 0; /* the same terms, in the same order, as forces_pass adds */
+    for (int k = 0; k < part->n_edges; ++k) {
+        if (!part->counted[k]) continue;
+        const double *si = states + 4 * (size_t)part->edge[k].i, *sj = states + 4 * (size_t)part->edge[k].j;
+        double cd = edge_cd(si[0] - sj[0], si[1] - sj[1], si[2] - sj[2], si[3] - sj[3]);
+        cd2 += cd * cd;
+    }
+    return 0.5 * kd * cd2;
 }
 
 void formation_part_track_errors(const formation_part *part, const double *states, double *max_error,

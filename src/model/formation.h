@@ -58,6 +58,15 @@ void formation_part_forces(const formation_part *part, const double *states, int
 void formation_part_forces_tracked(const formation_part *part, const double *states, int n_local,
                                    double *force, double *max_error, int *at);
 
+/* formation_part_forces that also sets *damper = (k_d/2) sum over the part's counted edges of
+ * Cd_ij^2, the power the dampers dissipate (each edge counted by one rank: the ranks' sums
+ * add up), from the same pass; with max_error (else NULL) tracked as above. For the energy
+ * budget's stage powers (dynamics.h). */
+void formation_part_forces_powered(const formation_part *part, const double *states, int n_local,
+                                   double *force, double *max_error, int *at, double *damper);
+/* That power alone, bitwise the same number as formation_part_forces_powered's. */
+double formation_part_damper_power(const formation_part *part, const double *states);
+
 /* The same metric alone (no forces). */
 void formation_part_track_errors(const formation_part *part, const double *states, double *max_error,
                                  int *at);

@@ -146,7 +146,7 @@ static int numerics_budget_resume(sim *s, diagnostics *diag)
 {
     const checkpoint *ck = &s->resume;
     if (ck->blob_doubles != BUDGET_STATE) {
-        diagnostics_add(diag, "the checkpoint holds no energy-budget state (%ld values, expected %d)",
+        diagnostics_add(diag, "the checkpoint's energy-budget state has %ld values, this apfsim's %d",
                         ck->blob_doubles, BUDGET_STATE);
         return -1;
     }
@@ -158,8 +158,7 @@ static int numerics_budget_resume(sim *s, diagnostics *diag)
 }
 
 /* The energy budget over this rank's owned robots and the edges it counts (each edge on
- * exactly one rank), in local indices of the shared state array. Not for output "none":
- * a benchmark run samples nothing it does not report. */
+ * exactly one rank), in local indices of the shared state array (simulation.diagnostics). */
 static int numerics_budget_open(sim *s, diagnostics *diag)
 {
     const apf_params *p = &s->params;
@@ -178,9 +177,8 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
                 edges[n_edges][1] = part->edge[k].j;
                 rest[n_edges++] = part->edge[k].rest;
             }
-        double h = params_step(p) * (double)s->integ->interval;
-        status = budget_init(&s->bud, p, &s->pot, robots, s->dyn.mass, count, (const int(*)[2])edges, rest,
-                             n_edges, h, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
+        status = budget_init(&s->bud, p, &s->pot, &s->dyn, robots, s->dyn.mass, count, (const int(*)[2])edges,
+                             rest, n_edges, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
         if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
     } else {
         diagnostics_add(diag, "out of memory for the energy budget");
@@ -274,7 +272,7 @@ int sim_build(sim *s)
     if (status == 0 && s->rank == 0 && !s->restarting) status = output_write_config(p, &diag);
     if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
         status = config_write_robots_edges(p, &diag);
-    s->budget_open = status == 0 && p->output_format != OUTPUT_NONE;
+    s->budget_open = status == 0 && p->diagnostics;
     if (s->budget_open) status = numerics_budget_open(s, &diag); /* numerics hook */
     if (agree(s, status == 0, &diag)) goto fail;
     diagnostics_destroy(&diag);
@@ -664,9 +662,9 @@ int sim_run(sim *s)
             break;
         }
         s->steps_done = n;
-        if (s->budget_open && !looked) { /* numerics hook: every look, reduced and written on rows; counted as checks */
-            timers_start(&s->time, TIMER_CHECK);
-            budget_sample(&s->bud, s->dyn.states, params_time(p, n), n % p->output_every == 0 || n == p->steps);
+        if (s->budget_open && !looked && (n % p->output_every == 0 || n == p->steps)) {
+            timers_start(&s->time, TIMER_CHECK); /* numerics hook: on rows; counted as checks */
+            budget_row(&s->bud, params_time(p, n));
             timers_stop(&s->time, TIMER_CHECK);
         }
 
@@ -705,6 +703,7 @@ int sim_run(sim *s)
         timers_start(&s->time, TIMER_COMPUTE);
         int advanced = integrator_advance(s->integ, next, &diag);
         timers_stop(&s->time, TIMER_COMPUTE);
+        if (s->budget_open) budget_step(&s->bud); /* numerics hook: after every advance */
         if (pending) edge_metric_at(s, s->track_at, n);
         if (diag.count > 0) {
             diagnostics_print(&diag, stderr);

@@ -46,7 +46,7 @@ typedef struct sim {
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
     budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
-    bool budget_open;    /* bud is in use (not with output_format "none") */
+    bool budget_open;    /* bud is in use (simulation.diagnostics) */
     int track_at;        /* where the edge metric rose in a tracked force evaluation */
     checkpoint resume;      /* the checkpoint read (restarting); owned */
     long start_step;        /* the step the time loop begins at (resume.step, or 0) */

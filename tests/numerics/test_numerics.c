@@ -342,10 +342,11 @@ static void test_energy(void)
     energy_add_robots(&part1, &model, states, mass, first, 1);
     energy_add_robots(&part2, &model, states, mass + 1, rest, 2);
     check(fabs(part1.kinetic + part2.kinetic - t.kinetic) < 1e-14, "robot sums split over index lists");
-    energy_terms powers = {0};
-    energy_add_robot_powers(&powers, &model, states, NULL, 3);
-    check(powers.friction == t.friction && powers.input == t.input && powers.kinetic == 0 && powers.potential == 0,
-          "the powers alone are the same powers");
+    energy_terms energies = {0};
+    energy_add_robot_energies(&energies, &model, states, mass, NULL, 3);
+    check(energies.kinetic == t.kinetic && energies.potential == t.potential && energies.friction == 0 &&
+              energies.input == 0,
+          "the energies alone are the same energies");
     formation_destroy(&form);
     potential_destroy(&pot);
     params_destroy(&p);
