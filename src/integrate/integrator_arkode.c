@@ -35,6 +35,7 @@
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -199,6 +200,26 @@ int arkode_check_params(const apf_params *p, diagnostics *diag)
 /* The integrator                                                                        */
 /* ------------------------------------------------------------------------------------ */
 
+enum {
+    MAX_STAGES = 16, /* of any SUNDIALS table (Fehlberg 7(8): 13) */
+    RECORDS = 64,    /* right-hand side calls remembered for the energy budget */
+};
+
+/* The energy budget with ARKode (dyn->powers on): every call of the right-hand side that
+ * sees a stage state (ERK: the full one; IMEX: the explicit part, evaluated once per stage
+ * at the converged stage state) leaves its powers here with its time; after each accepted
+ * step its stages are the latest calls at t_n + c_i h, in stage order (a rejected attempt's
+ * calls come before them, a first-same-as-last stage was the step before's last call),
+ * summed with the table's weights b_i: the quadrature of the augmented system, of the
+ * method's order from the first step. */
+typedef struct arkode_budget {
+    int stages;
+    double b[MAX_STAGES], c[MAX_STAGES]; /* the (explicit) table's */
+    long calls;                          /* recorded so far; call k is at k % RECORDS */
+    double t[RECORDS], power[RECORDS][2];
+    long missed; /* steps whose stages were not all found (none is expected) */
+} arkode_budget;
+
 typedef struct arkode_integrator {
     integrator base;    /* the interface's head (integrator.h) */
     dynamics *dyn;      /* the right-hand side; not owned */
@@ -216,6 +237,7 @@ typedef struct arkode_integrator {
     integrator_stats stats; /* after the last advance */
     char error[512];        /* ARKode's last error message */
     int warnings;           /* printed so far */
+    arkode_budget budget;   /* with dyn->powers */
 } arkode_integrator;
 
 enum {
@@ -259,21 +281,72 @@ static int fail(arkode_integrator *ark, diagnostics *diag, const char *call, int
         if (flag_ < 0) return fail(ark, diag, #call, flag_);                                                 \
     } while (0)
 
+/* A call's powers (dyn->power), for the energy budget. */
+static void record_powers(arkode_integrator *ark, double t)
+{
+    if (!ark->dyn->powers) return;
+    arkode_budget *bu = &ark->budget;
+    int k = (int)(bu->calls++ % RECORDS);
+    bu->t[k] = t;
+    bu->power[k][0] = ark->dyn->power[0];
+    bu->power[k][1] = ark->dyn->power[1];
+}
+
+/* After an accepted step from t_n of size h: its stages' powers into the extra states; the
+ * first step of an advance also gives the row at t_n its powers (dyn->start_power). */
+static void budget_after_step(arkode_integrator *ark, double t_n, double h, bool first)
+{
+    arkode_budget *bu = &ark->budget;
+    double power[MAX_STAGES][2];
+    long at = bu->calls, oldest = bu->calls > RECORDS ? bu->calls - RECORDS : 0;
+    const double tolerance = 1e-6 * fabs(h); /* far below the gaps between a table's c_i */
+    for (int i = bu->stages - 1; i >= 0; --i) {
+        double t_i = t_n + bu->c[i] * h;
+        long k = at - 1;
+        while (k >= oldest && !(fabs(bu->t[k % RECORDS] - t_i) <= tolerance))
+            --k;
+        if (k < oldest) {
+            bu->missed++;
+            if (first) ark->dyn->start_power[0] = ark->dyn->start_power[1] = NAN;
+            return;
+        }
+        power[i][0] = bu->power[k % RECORDS][0];
+        power[i][1] = bu->power[k % RECORDS][1];
+        at = k;
+    }
+    if (first) {
+        ark->dyn->start_power[0] = power[0][0];
+        ark->dyn->start_power[1] = power[0][1];
+    }
+    dynamics_powers_step(ark->dyn, bu->stages, bu->b, (const double(*)[2])power, h);
+}
+
+/* The table the budget sums with (the explicit one with IMEX: the ARK pairs share b). */
+static void budget_table(arkode_integrator *ark, ARKodeButcherTable B)
+{
+    arkode_budget *bu = &ark->budget;
+    bu->stages = B->stages < MAX_STAGES ? B->stages : MAX_STAGES;
+    for (int i = 0; i < bu->stages; ++i) {
+        bu->b[i] = B->b[i];
+        bu->c[i] = B->c[i];
+    }
+}
+
 /* The right-hand sides: never an error return, so that every rank's ARKode takes the same
  * path; a non-finite state fails the error test (adaptive) or the time loop's check. */
 static int rhs_full(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
-    (void)t;
     arkode_integrator *ark = data;
     dynamics_rhs(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    record_powers(ark, t);
     return 0;
 }
 
 static int rhs_nonstiff(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
-    (void)t;
     arkode_integrator *ark = data;
     dynamics_rhs_nonstiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    record_powers(ark, t);
     return 0;
 }
 
@@ -435,6 +508,7 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
         diagnostics_add(diag, "ARKode: the table of \"%s\" did not load", p->arkode_method);
         goto done;
     }
+    budget_table(ark, B);
     status = ark->imex ? setup_ark(ark, p, B, pair, diag) : setup_erk(ark, p, B, &info, diag);
 done:
     if (B) ARKodeButcherTable_Free(B);
@@ -475,12 +549,22 @@ static int evolve(arkode_integrator *ark, double t_next, diagnostics *diag)
     }
     realtype t_reached = ark->t;
     int flag;
-    if (ark->imex) {
+    if (ark->imex)
         CHECK(ARKStepSetStopTime(ark->mem, t_next));
-        flag = ARKStepEvolve(ark->mem, t_next, ark->y, &t_reached, ARK_NORMAL);
-    } else {
+    else
         CHECK(ERKStepSetStopTime(ark->mem, t_next));
-        flag = ERKStepEvolve(ark->mem, t_next, ark->y, &t_reached, ARK_NORMAL);
+    /* with the energy budget, one step at a time (the same steps: ARKode's one-step mode
+     * differs only in returning after each), so that each step's stages can be summed */
+    bool budget = ark->dyn->powers;
+    int mode = budget ? ARK_ONE_STEP : ARK_NORMAL;
+    for (bool first = true;; first = false) {
+        realtype t_from = t_reached, h = 0;
+        flag = ark->imex ? ARKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode)
+                         : ERKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode);
+        if (flag < 0 || !budget) break;
+        CHECK(ark->imex ? ARKStepGetLastStep(ark->mem, &h) : ERKStepGetLastStep(ark->mem, &h));
+        budget_after_step(ark, t_from, h, first);
+        if (!(t_reached < t_next)) break;
     }
     if (flag < 0) {
         diagnostics_add(diag, "ARKode: the integration from t = %.10g to t = %.10g failed", ark->t, t_next);
@@ -560,6 +644,10 @@ static void arkode_describe(const integrator *it, char *buffer, size_t size)
              "and %ld linear iterations",
              st->steps, st->rhs_explicit, st->rhs_implicit, st->error_test_failures, st->nonlinear_iterations,
              st->linear_iterations);
+    long missed = ((const arkode_integrator *)it)->budget.missed;
+    size_t used = strlen(buffer);
+    if (missed > 0 && used < size) /* not expected: the energy budget then lacks those steps */
+        snprintf(buffer + used, size - used, "; the energy budget found not all stages of %ld steps", missed);
 }
 
 static void arkode_destroy(integrator *it)

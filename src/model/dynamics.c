@@ -265,6 +265,7 @@ void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned)
 
 void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
+    double v2 = 0, input = 0;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
@@ -274,7 +275,17 @@ void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_ow
         d[1] = 0;
         d[2] = (u[0] - dyn->damping * s[2]) / dyn->mass[l];
         d[3] = (u[1] - dyn->damping * s[3]) / dyn->mass[l];
+        if (dyn->powers) robot_power(dyn, s, u[0], u[1], &v2, &input);
     }
+    if (!dyn->powers) return;
+    /* the dampers' power needs the other ends of the edges: a share of its own (ARKStep
+     * calls the explicit part once per stage, at the converged stage state, on every rank) */
+    double damper = 0;
+    if (dyn->part->damping != 0) {
+        dynamics_share(dyn, y_owned);
+        damper = formation_part_damper_power(dyn->part, dyn->states);
+    }
+    set_power(dyn, v2, damper, input);
 }
 
 /* The stiff part's shape, shared by the part itself and its (linear in w) Jacobian

@@ -92,7 +92,8 @@ void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
  * dq_i/dt = v_i, because the stiff oscillation runs through both (with dq/dt = v explicit,
  * the implicit stage solve would be explicit in q and the step limit would stay).
  * Neither counts in dyn->evaluations (ARKode counts its own calls). */
-/* Non-stiff: dq_i/dt = 0, m_i dv_i/dt = u_i - c v_i. Owned robots only: no communication. */
+/* Non-stiff: dq_i/dt = 0, m_i dv_i/dt = u_i - c v_i. Owned robots only: no communication,
+ * but with the powers on and k_d > 0 it shares y_owned for the dampers' power (collective). */
 void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
 /* Stiff: dq_i/dt = v_i, m_i dv_i/dt = -f_i. Shares first (one collective call: all ranks). */
 void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
