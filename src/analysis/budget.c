@@ -179,17 +179,21 @@ void budget_flush(budget *b)
         double edge_error = maxima[0], to_obstacles = -maxima[1], to_workspace = -maxima[2];
         if (b->rows == 0) b->e_start = energy;
         double residual = energy - b->e_start + dissipated - input_work;
-        double scale = fabs(b->e_start) + gross;
-        double relative = scale > 0 ? fabs(residual) / scale : 0;
-        if (!(relative <= b->max_violation)) { /* NaN counts as a violation */
-            b->max_violation = relative;
-            b->max_violation_t = t;
+        if (!isnan(b->max_residual) && !(fabs(residual) <= b->max_residual)) { /* a NaN stays */
+            b->max_residual = fabs(residual);
+            b->max_residual_t = t;
         }
         b->rows++;
         b->e_last = energy;
         b->dissipated_last = dissipated;
         b->input_last = input_work;
+        b->gross_last = gross;
         b->t_last = t;
+        /* relative to the run's energy scale so far (not each row's: near t_start it is
+         * as small as E(t_start), which may be 0) */
+        double scale = fabs(b->e_start) + gross;
+        b->max_violation = scale > 0 ? b->max_residual / scale : 0;
+        b->max_violation_t = b->max_residual_t;
         if (b->fd >= 0 && !b->failed)
             used += (size_t)snprintf(b->text + used, (size_t)BUDGET_ROW_MAX * BUDGET_BLOCK - used,
                                      "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t,
@@ -214,8 +218,9 @@ void budget_flush(budget *b)
 void budget_save(const budget *b, double state[BUDGET_STATE])
 {
     memcpy(state, b->dyn->work, sizeof b->dyn->work);
-    const double reduced[] = {(double)b->rows,    b->e_start, b->e_last,        b->dissipated_last,
-                              b->input_last,      b->t_last,  b->max_violation, b->max_violation_t};
+    const double reduced[] = {(double)b->rows, b->e_start,      b->e_last,       b->dissipated_last, b->input_last,
+                              b->gross_last,   b->t_last,       b->max_residual, b->max_residual_t,
+                              b->max_violation};
     _Static_assert(sizeof reduced / sizeof *reduced + WORK_TERMS == BUDGET_STATE, "the state's length");
     memcpy(state + WORK_TERMS, reduced, sizeof reduced);
 }
@@ -229,9 +234,11 @@ void budget_restore(budget *b, const double state[BUDGET_STATE])
     b->e_last = from[2];
     b->dissipated_last = from[3];
     b->input_last = from[4];
-    b->t_last = from[5];
-    b->max_violation = from[6];
-    b->max_violation_t = from[7];
+    b->gross_last = from[5];
+    b->t_last = from[6];
+    b->max_residual = from[7];
+    b->max_residual_t = b->max_violation_t = from[8];
+    b->max_violation = from[9];
 }
 
 void budget_restore_merged(budget *b, const double *states, long n_ranks, bool holder)

@@ -13,9 +13,9 @@
  * them to DIR/diagnostics.dat. The budget residual
  *     R(t) = E(t) - E(t_start) + integral (dissipation - input) dt
  * is zero for the exact solution, and the integrator's error of the augmented system
- * otherwise (order 4 from the first step with RK4); its largest relative size |R| /
- * (|E(t_start)| + integral (dissipation + |input|) dt) over the rows is what the summary
- * reports.
+ * otherwise (order 4 from the first step with RK4); max |R| over the rows relative to the
+ * run's energy scale |E(t_start)| + integral (dissipation + |input|) dt (to the last row)
+ * is what the summary reports.
  *
  * The time loop calls: budget_init after the integrator is created; budget_row(b, t) on
  * every output row (after the states at t are shared); budget_step(b) after every
@@ -32,8 +32,8 @@
 #include <stdio.h>
 
 enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 8, BUDGET_MAXIMA = 3 };
-/* doubles of budget_save's state: the rank's extra states (dyn->work), then 8 reduced figures */
-enum { BUDGET_STATE = WORK_TERMS + 8 };
+/* doubles of budget_save's state: the rank's extra states (dyn->work), then 10 reduced figures */
+enum { BUDGET_STATE = WORK_TERMS + 10 };
 
 typedef struct budget {
     energy_model model;
@@ -60,8 +60,9 @@ typedef struct budget {
     char error[APF_PATH_MAX + 256]; /* the first failure: "PATH: write failed: strerror" */
     /* reduced at rows */
     long rows;
-    double e_start, e_last, dissipated_last, input_last, t_last;
-    double max_violation, max_violation_t;
+    double e_start, e_last, dissipated_last, input_last, gross_last, t_last;
+    double max_residual, max_residual_t; /* max |R| over the rows, and where */
+    double max_violation, max_violation_t; /* max |R| / (|E(t_start)| + integral (D + |P|) to the last row) */
 } budget;
 
 /* robots: indices into the state array of this rank's robots, mass their masses; edges,
