@@ -292,33 +292,46 @@ static void record_powers(arkode_integrator *ark, double t)
     bu->power[k][1] = ark->dyn->power[1];
 }
 
+/* Whether call k was at time t (within a tolerance far below the gaps between a table's c_i). */
+static bool call_at(const arkode_budget *bu, long k, double t, double h)
+{
+    return fabs(bu->t[k % RECORDS] - t) <= 1e-6 * fabs(h);
+}
+
 /* After an accepted step from t_n of size h: its stages' powers into the extra states; the
- * first step of an advance also gives the row at t_n its powers (dyn->start_power). */
+ * first step of an advance also gives the row at t_n its powers (dyn->start_power). Stages
+ * 1 .. s-1 are the latest run of consecutive calls at t_n + c_i h (ERKStep may evaluate
+ * the next step's first stage, at t_n + h, before the step is reported), stage 0 the
+ * latest call at t_n before them. */
 static void budget_after_step(arkode_integrator *ark, double t_n, double h, bool first)
 {
     arkode_budget *bu = &ark->budget;
+    const int s = bu->stages;
+    long oldest = bu->calls > RECORDS ? bu->calls - RECORDS : 0, run = -1, zero = -1;
+    for (long k = bu->calls - (s - 1); k > oldest && run < 0; --k) {
+        bool match = true;
+        for (int i = 1; i < s && match; ++i)
+            match = call_at(bu, k + i - 1, t_n + bu->c[i] * h, h);
+        if (match) run = k;
+    }
+    for (long k = run - 1; run > oldest && k >= oldest && zero < 0; --k)
+        if (call_at(bu, k, t_n, h)) zero = k;
+    if (zero < 0) {
+        bu->missed++;
+        if (first) ark->dyn->start_power[0] = ark->dyn->start_power[1] = NAN;
+        return;
+    }
     double power[MAX_STAGES][2];
-    long at = bu->calls, oldest = bu->calls > RECORDS ? bu->calls - RECORDS : 0;
-    const double tolerance = 1e-6 * fabs(h); /* far below the gaps between a table's c_i */
-    for (int i = bu->stages - 1; i >= 0; --i) {
-        double t_i = t_n + bu->c[i] * h;
-        long k = at - 1;
-        while (k >= oldest && !(fabs(bu->t[k % RECORDS] - t_i) <= tolerance))
-            --k;
-        if (k < oldest) {
-            bu->missed++;
-            if (first) ark->dyn->start_power[0] = ark->dyn->start_power[1] = NAN;
-            return;
-        }
+    for (int i = 0; i < s; ++i) {
+        long k = i == 0 ? zero : run + i - 1;
         power[i][0] = bu->power[k % RECORDS][0];
         power[i][1] = bu->power[k % RECORDS][1];
-        at = k;
     }
     if (first) {
         ark->dyn->start_power[0] = power[0][0];
         ark->dyn->start_power[1] = power[0][1];
     }
-    dynamics_powers_step(ark->dyn, bu->stages, bu->b, (const double(*)[2])power, h);
+    dynamics_powers_step(ark->dyn, s, bu->b, (const double(*)[2])power, h);
 }
 
 /* The table the budget sums with (the explicit one with IMEX: the ARK pairs share b). */

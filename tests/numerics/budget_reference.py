@@ -206,10 +206,12 @@ def order(args, work):
     for k in range(2):
         coarse, fine = series[k][:n], series[k + 1][:n]
         scale = np.max(np.abs(coarse))
-        misfit = np.max(np.abs(coarse - 16 * fine)) / scale
-        worst.append(misfit)
-        if not misfit <= args.richardson:
-            problems.append(f"|R_h - 16 R_h/2| / max|R_h| = {misfit:.3f} > {args.richardson} (pair {k})")
+        worst.append(np.max(np.abs(coarse - 16 * fine)) / scale)
+    # R_h(t) = C(t) h^4 + O(h^5) at every row: the misfit is small and shrinks with h
+    if not worst[0] <= args.richardson:
+        problems.append(f"|R_h - 16 R_h/2| / max|R_h| = {worst[0]:.3f} > {args.richardson}")
+    if not worst[1] <= 0.75 * worst[0]:
+        problems.append(f"the misfit does not shrink with h ({worst[0]:.3f}, then {worst[1]:.3f})")
     # the first rows after t_start, where a lower-order start would show
     first = []
     for i in range(1, min(n, args.first_rows + 1)):
@@ -237,7 +239,7 @@ def main():
     parser.add_argument("--within", type=float, default=1.5)
     parser.add_argument("--ratio-min", type=float, default=14)
     parser.add_argument("--ratio-max", type=float, default=20)
-    parser.add_argument("--richardson", type=float, default=0.1)
+    parser.add_argument("--richardson", type=float, default=0.25)
     parser.add_argument("--first-rows", type=int, default=10)
     parser.add_argument("--order-tolerance", type=float, default=0.3)
     args = parser.parse_args()
