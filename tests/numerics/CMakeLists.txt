@@ -69,16 +69,51 @@ numerics_limit(grid20_rk4 ${grid20} ${hard_kick})
 numerics_limit(grid20_step ${grid20} ${hard_kick} --set simulation.coupling=step)
 
 # ---------------------------------------------------------------------------------------
-# The energy budget closes and converges at order 4 (budget_order.py): gradient law with
-# k_d = 0 (case 1), k_d > 0 and unequal masses (five robots, grid); the normalized law's
-# power balance (case 2)
+# The energy budget (issue 17): apfsim's max relative residual against an independent
+# augmented RK4 in numpy (budget_reference.py compare: within 1.5x at S and 2 S steps, the
+# ratio S -> 2 S in a measured range), and diagnostics.dat's residual column at order 4 at
+# every row (budget_reference.py order: S, 2 S, 4 S steps)
 # ---------------------------------------------------------------------------------------
+function(numerics_reference name ranks config steps)
+  if(APFSIM_SANITIZE)
+    return()
+  endif()
+  apfsim_checked_test(numerics_budget_${name} TIMEOUT 900
+    EXPECT "^ok: [^ ]+ .*: ${steps} steps: apfsim [0-9.e+-]+, reference [0-9.e+-]+ \\(x[0-9.]+\\)\\x3b .*ratio apfsim [0-9.]+, reference [0-9.]+ \\(need "
+    REJECT "^FAIL"
+    COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/budget_reference.py compare --apfsim $<TARGET_FILE:apfsim>
+            --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks}" --config ${config} --steps ${steps} ${ARGN})
+  numerics_labels(numerics_budget_${name})
+endfunction()
+set(triangle tests/numerics/configs/triangle_damped.cfg)
+# issue 17's case (measured: 5.625e-8 and 2.990e-9, ratio 18.8, apfsim = reference to 4 digits)
+numerics_reference(triangle 2 ${triangle} 1600)
+numerics_reference(triangle_arkode 2 ${triangle} 1600 --set simulation.integrator=arkode)
+# case 1 (k_d = 0): 6.21e-9, 1.68e-10, ratio 37.1 in both
+numerics_reference(case1 2 configs/case1_quadratic.cfg 1600 --ratio-min 30 --ratio-max 45)
+# five robots: 2.01e-9, 1.29e-10, ratio 15.6; 6 x 6 grid: 1.24e-11, 8.47e-13, ratio 14.7
+numerics_reference(five_robots 3 tests/configs/five_robots.cfg 5000)
+numerics_reference(grid6 3 ${grid6} 1000)
+# case 2, the normalized law's power balance over 2 s (1.79e-10 and 4.11e-12, ratio 43.6;
+# the reference 1.95e-10: on 3 ranks the scale sums each rank's |P|)
+numerics_reference(case2_power_balance 3 configs/case2_navigation.cfg 1000 --set simulation.t_end=2.0
+                   --ratio-min 35 --ratio-max 55)
+# order 4 at every row, from the first (measured misfits 0.150 and 0.076, first rows 4.11;
+# the quadrature before: 0.71 and 0.55, first rows 2.4 .. 3.6)
+if(NOT APFSIM_SANITIZE)
+  apfsim_checked_test(numerics_budget_order_rows TIMEOUT 900
+    EXPECT "^ok: [^ ]+ .*: 401 rows at 400, 800, 1600 steps: max \\|R_h - 16 R_h/2\\| / max \\|R_h\\| = [0-9.]+, [0-9.]+ "
+    REJECT "^FAIL"
+    COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/budget_reference.py order --apfsim $<TARGET_FILE:apfsim>
+            --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2" --config ${triangle} --steps 400
+            --set simulation.t_end=2 --set simulation.output_every=1)
+  numerics_labels(numerics_budget_order_rows)
+endif()
+# the 2005 scheme's budget is its own (held forces): first order (measured 1.00)
 function(numerics_budget name config steps)
   if(APFSIM_SANITIZE)
     return()
   endif()
-  # its verdict line: "ok: CONFIG ...: max |R| = A at STEPS steps, B at 2 STEPS steps: order P
-  # (need >= 3.5); relative Q (need <= TOL)"
   math(EXPR fine "2 * ${steps}")
   apfsim_checked_test(numerics_budget_${name} TIMEOUT 900
     EXPECT "^ok: [^ ]+ .*: max \\|R\\| = [0-9.e+-]+ at ${steps} steps, [0-9.e+-]+ at ${fine} steps: order [0-9.]+ \\(need >= [0-9.]+\\)\\x3b relative [0-9.e+-]+ \\(need <= [0-9.e+-]+\\)$"
@@ -87,14 +122,16 @@ function(numerics_budget name config steps)
             --config ${config} --steps ${steps} ${ARGN})
   numerics_labels(numerics_budget_${name})
 endfunction()
-numerics_budget(case1 configs/case1_quadratic.cfg 400 --set simulation.t_end=2.0)
-numerics_budget(five_robots tests/configs/five_robots.cfg 1000 --set simulation.t_end=2.0)
-# rows every 10 steps: the samples between rows (powers only) feed the same quadrature
-numerics_budget(five_robots_rows tests/configs/five_robots.cfg 1000 --set simulation.t_end=2.0
-                --set simulation.output_every=10)
-numerics_budget(grid6 ${grid6} 200 --set simulation.t_end=1.0)
-numerics_budget(case2_power_balance configs/case2_navigation.cfg 1000 --set simulation.t_end=2.0
-                --tolerance 1e-5)
+numerics_budget(step_coupling ${triangle} 1600 --set simulation.coupling=step --min-order 0.9 --tolerance 1e-3)
+# ARKode adaptive: the stages of every accepted step (Dormand-Prince, rows every 10 steps:
+# measured 8.1e-11 relative; the quadrature on the rows before: 1.3e-5)
+apfsim_run_test(numerics_budget_adaptive 2
+  EXPECT "^  energy budget    .*max relative [0-9.]+e-1[0-9] \\(t = "
+  REJECT "found not all stages"
+  ARGS configs/case1_quadratic.cfg --set simulation.integrator=arkode --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5
+       --set arkode.adaptive=true --set simulation.t_end=2 --set simulation.steps=400 --set simulation.output_every=10
+       -o ${numerics_out}/budget_adaptive)
+numerics_labels(numerics_budget_adaptive)
 
 # ---------------------------------------------------------------------------------------
 # --check prints the advisor and the rigidity (stdout, one "# ..." line each, every line
