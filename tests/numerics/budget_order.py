@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
-"""The energy budget of an apfsim run closes, and converges at order 4 with the step.
+"""The energy budget of an apfsim run closes, and converges at a given order with the step
+(tests/numerics uses it for the 2005 scheme's first order; the fourth order of RK4 and
+ARKode is budget_reference.py's).
 
 Runs apfsim at steps S and 2 S (h and h/2) with the given --set overrides and reads the
 budget residual R(t) = E(t) - E(t_start) + dissipated - input_work, the last column of
-DIR/diagnostics.dat, on the rows common to both runs from t_start + 4 h on (the quadrature
-is fourth order from the fourth sample). Checks that
+DIR/diagnostics.dat, on the rows common to both runs from t_start + 4 h on. Checks that
   - max |R| relative to |E(t_start)| + the integral of dissipation + |input| is below
     --tolerance at h,
   - the observed order log2(max |R(h)| / max |R(h/2)|) is at least --min-order,
