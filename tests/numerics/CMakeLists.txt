@@ -91,8 +91,9 @@ numerics_reference(triangle 2 ${triangle} 1600)
 numerics_reference(triangle_arkode 2 ${triangle} 1600 --set simulation.integrator=arkode)
 # case 1 (k_d = 0): 6.21e-9, 1.68e-10, ratio 37.1 in both
 numerics_reference(case1 2 configs/case1_quadratic.cfg 1600 --ratio-min 30 --ratio-max 45)
-# five robots: 2.01e-9, 1.29e-10, ratio 15.6; 6 x 6 grid: 1.24e-11, 8.47e-13, ratio 14.7
-numerics_reference(five_robots 3 tests/configs/five_robots.cfg 5000)
+# five robots over 2 s: 3.057e-9, 1.956e-10, ratio 15.6 (over its 10 s: 2.01e-9, 1.29e-10,
+# 15.6, but 25 times longer); 6 x 6 grid: 1.24e-11, 8.47e-13, ratio 14.7
+numerics_reference(five_robots 3 tests/configs/five_robots.cfg 1000 --set simulation.t_end=2.0)
 numerics_reference(grid6 3 ${grid6} 1000)
 # case 2, the normalized law's power balance over 2 s (1.79e-10 and 4.11e-12, ratio 43.6;
 # the reference 1.95e-10: on 3 ranks the scale sums each rank's |P|)
