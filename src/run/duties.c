@@ -5,7 +5,7 @@ int duties_add_standard(sim *s)
 {
     int status = duty_checks_register(s);
     if (status == 0) status = duty_output_register(s);
-    if (status == 0 && s->budget_open) status = duty_budget_register(s);
+    if (status == 0 && s->params.diagnostics) status = duty_budget_register(s);
     if (status == 0) status = duty_stop_register(s);
     if (status == 0 && s->params.checkpoint_every > 0) status = duty_checkpoint_register(s);
     if (status == 0 && s->rank == 0 && !s->quiet) status = duty_progress_register(s);

@@ -16,14 +16,14 @@ int sim_write_checkpoint(sim *s, long n)
     diagnostics diag;
     diagnostics_init(&diag);
     bool flushed = output_flush(&s->out) == 0;
-    if (s->budget_open) budget_flush(&s->bud); /* numerics hook */
+    if (s->params.diagnostics) budget_flush(&s->bud);
     if (!exchange_all_ok(s->comm, flushed)) { /* the message comes with the end of the run's */
         diagnostics_destroy(&diag);
         return 1;
     }
     checkpoint ck = {.step = n, .t = params_time(p, n), .n_robots = p->n_robots, .rows = s->out.rows_written,
-                     .budget_rows = s->budget_open ? s->bud.rows : 0, .n_ranks = s->size,
-                     .blob_doubles = s->budget_open ? BUDGET_STATE : 0};
+                     .budget_rows = s->params.diagnostics ? s->bud.rows : 0, .n_ranks = s->size,
+                     .blob_doubles = s->params.diagnostics ? BUDGET_STATE : 0};
     sim_metrics m = s->metrics;
     exchange_max_with(s->comm, &m.max_edge_error, m.max_edge_error_at, 2);
     exchange_min_with(s->comm, &m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
@@ -55,7 +55,7 @@ int sim_write_checkpoint(sim *s, long n)
             memcpy(mine + (size_t)l * (size_t)per + 1, s->y + STATE_PER_ROBOT * (size_t)l,
                    STATE_PER_ROBOT * sizeof *mine);
         }
-        if (s->budget_open) budget_save(&s->bud, blob);
+        if (s->params.diagnostics) budget_save(&s->bud, blob);
         exchange_gather_varying(s->comm, mine, owned * per, all);
         exchange_gather_doubles(s->comm, blob, BUDGET_STATE, blobs);
     } else {

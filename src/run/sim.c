@@ -146,7 +146,7 @@ static int numerics_budget_resume(sim *s, diagnostics *diag)
 {
     const checkpoint *ck = &s->resume;
     if (ck->blob_doubles != BUDGET_STATE) {
-        diagnostics_add(diag, "the checkpoint holds no energy-budget state (%ld values, expected %d)",
+        diagnostics_add(diag, "the checkpoint's energy-budget state has %ld values, this apfsim's %d",
                         ck->blob_doubles, BUDGET_STATE);
         return -1;
     }
@@ -158,8 +158,7 @@ static int numerics_budget_resume(sim *s, diagnostics *diag)
 }
 
 /* The energy budget over this rank's owned robots and the edges it counts (each edge on
- * exactly one rank), in local indices of the shared state array. Not for output "none":
- * a benchmark run samples nothing it does not report. */
+ * exactly one rank), in local indices of the shared state array (simulation.diagnostics). */
 static int numerics_budget_open(sim *s, diagnostics *diag)
 {
     const apf_params *p = &s->params;
@@ -178,9 +177,8 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
                 edges[n_edges][1] = part->edge[k].j;
                 rest[n_edges++] = part->edge[k].rest;
             }
-        double h = params_step(p) * (double)s->integ->interval;
-        status = budget_init(&s->bud, s->comm, p, &s->pot, robots, s->dyn.mass, count, (const int(*)[2])edges, rest,
-                             n_edges, h, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
+        status = budget_init(&s->bud, p, &s->pot, &s->dyn, robots, s->dyn.mass, count, (const int(*)[2])edges,
+                             rest, n_edges, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
         if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
     } else {
         diagnostics_add(diag, "out of memory for the energy budget");
@@ -274,8 +272,8 @@ int sim_build(sim *s)
     if (status == 0 && s->rank == 0 && !s->restarting) status = output_write_config(p, &diag);
     if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
         status = config_write_robots_edges(p, &diag);
-    s->budget_open = status == 0 && p->output_format != OUTPUT_NONE;
-    if (s->budget_open) status = numerics_budget_open(s, &diag); /* numerics hook */
+    if (status == 0 && p->diagnostics) status = numerics_budget_open(s, &diag);
+    s->built = 8;
     if (agree(s, status == 0, &diag)) goto fail;
     diagnostics_destroy(&diag);
     return 0;
@@ -378,7 +376,7 @@ void sim_destroy(sim *s)
 {
     hooks_destroy(&s->hooks);
     if (s->built >= 7) output_close(&s->out);
-    if (s->budget_open) budget_close(&s->bud); /* numerics hook */
+    if (s->built >= 8 && s->params.diagnostics) budget_close(&s->bud);
     integrator_destroy(s->integ);
     if (s->built >= 6) free(s->y);
     if (s->built >= 5) dynamics_destroy(&s->dyn);

@@ -47,8 +47,7 @@ typedef struct sim {
     long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
-    budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
-    bool budget_open;    /* bud is in use (not with output_format "none") */
+    budget bud;          /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */
     int track_at;        /* where the edge metric rose in a tracked force evaluation */
     checkpoint resume;      /* the checkpoint read (restarting); owned */
     long start_step;        /* the step the time loop begins at (resume.step, or 0) */
