@@ -571,14 +571,18 @@ static int evolve(arkode_integrator *ark, double t_next, diagnostics *diag)
      * differs only in returning after each), so that each step's stages can be summed */
     bool budget = ark->dyn->powers;
     int mode = budget ? ARK_ONE_STEP : ARK_NORMAL;
-    for (bool first = true;; first = false) {
+    for (long taken = 1;; ++taken) {
         realtype t_from = t_reached, h = 0;
         flag = ark->imex ? ARKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode)
                          : ERKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode);
         if (flag < 0 || !budget) break;
         CHECK(ark->imex ? ARKStepGetLastStep(ark->mem, &h) : ERKStepGetLastStep(ark->mem, &h));
-        budget_after_step(ark, t_from, h, first);
+        budget_after_step(ark, t_from, h, taken == 1);
         if (!(t_reached < t_next)) break;
+        if (taken >= ark->max_steps) { /* what ARK_NORMAL's calls count and refuse */
+            flag = ARK_TOO_MUCH_WORK;
+            break;
+        }
     }
     if (flag < 0) {
         diagnostics_add(diag, "ARKode: the integration from t = %.10g to t = %.10g failed", ark->t, t_next);

@@ -104,7 +104,8 @@ summary_checked(summary_disk_full summary_disk_full none ${disk_full})
 list(APPEND summary_tests summary_write_failure_run summary_write_failure summary_disk_full_setup
      summary_disk_full_run summary_disk_full)
 
-# Every output format writes it, naming its files and rows ("none" has no budget).
+# Every output format writes it, naming its files and rows (diagnostics.dat and the budget
+# with any format; none with simulation.diagnostics = false).
 foreach(format none hdf5)
   set(dir ${summary_out}/format_${format})
   apfsim_run_test(summary_format_${format}_run 2 FILES ${dir}/summary.json
@@ -114,6 +115,13 @@ foreach(format none hdf5)
   summary_checked(summary_format_${format} summary_format_${format} output ${dir} ${format} 201)
   list(APPEND summary_tests summary_format_${format}_run summary_format_${format})
 endforeach()
+set(dir ${summary_out}/format_none_no_diagnostics)
+apfsim_run_test(summary_no_diagnostics_run 2 FILES ${dir}/summary.json
+                ARGS -q ${summary_case2} --set simulation.t_end=0.1 --set simulation.steps=200
+                     --set simulation.output_format="none" --set simulation.diagnostics=false -o ${dir})
+set_tests_properties(summary_no_diagnostics_run PROPERTIES FIXTURES_SETUP summary_no_diagnostics)
+summary_checked(summary_no_diagnostics summary_no_diagnostics output ${dir} none 201 --no-diagnostics)
+list(APPEND summary_tests summary_no_diagnostics_run summary_no_diagnostics)
 
 # The JSON writer alone (no MPI): strings that need escaping, bytes that are not UTF-8,
 # NaN and infinities.

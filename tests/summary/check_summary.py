@@ -255,7 +255,9 @@ def check_output(args):
     check(f"output.format is {args.format!r}", out["format"] == args.format, repr(out["format"]))
     files = {"text": ["Robot<name>.dat", "robots.dat", "edges.dat", "run.cfg", "diagnostics.dat", "summary.json"],
              "hdf5": ["trajectory.h5", "trajectory.xdmf", "run.cfg", "diagnostics.dat", "summary.json"],
-             "none": ["run.cfg", "summary.json"]}[args.format]
+             "none": ["run.cfg", "diagnostics.dat", "summary.json"]}[args.format]
+    if not args.diagnostics:  # simulation.diagnostics = false: no diagnostics.dat, no budget
+        files = [name for name in files if name != "diagnostics.dat"]
     check("output.files", out["files"] == files, str(out["files"]))
     for name in files:
         if "<" not in name:
@@ -263,9 +265,9 @@ def check_output(args):
     rows = None if args.format == "none" else args.rows
     check(f"output.rows_written is {rows}", out["rows_written"] == rows, repr(out["rows_written"]))
     budget = summary["energy_budget"]
-    if args.format == "none":
-        check("energy_budget is null (no budget with output \"none\")", budget is None, repr(budget))
-    else:
+    if not args.diagnostics:
+        check("energy_budget is null (simulation.diagnostics = false)", budget is None, repr(budget))
+    else:  # any output format, "none" too
         check("energy_budget has a row per output row", budget is not None and budget["rows"] == args.rows
               and out["diagnostics_rows"] == args.rows, repr(budget))
     check("no summary.json.tmp left", not os.path.exists(os.path.join(args.dir, "summary.json.tmp")))
@@ -318,6 +320,8 @@ def main():
     output.add_argument("dir")
     output.add_argument("format", choices=("text", "hdf5", "none"))
     output.add_argument("rows", type=int)
+    output.add_argument("--no-diagnostics", dest="diagnostics", action="store_false",
+                        help="the run had simulation.diagnostics = false")
     args = parser.parse_args()
     try:
         if args.command == "run":
