@@ -15,6 +15,8 @@ option(APFSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(APFSIM_BUILD_TESTS "Build the tests" ON)
 option(APFSIM_FUZZ "Build only the libFuzzer targets (clang; the fuzz preset)" OFF)
 
+# (the library version string tells the MPI vendor, below)
+set(MPI_DETERMINE_LIBRARY_VERSION TRUE)
 find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
@@ -41,6 +43,60 @@ if(APFSIM_FUZZ)
 endif()
 # SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
 find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
+
+# Which MPI this is (the tests skip what needs Open MPI's launcher elsewhere): OpenMPI,
+# MPICH (also Intel MPI, MVAPICH, Cray MPICH) or other.
+if(MPI_C_LIBRARY_VERSION_STRING MATCHES "Open MPI")
+  set(APFSIM_MPI_VENDOR OpenMPI)
+elseif(MPI_C_LIBRARY_VERSION_STRING MATCHES "MPICH|Intel\\(R\\) MPI|MVAPICH")
+  set(APFSIM_MPI_VENDOR MPICH)
+else()
+  set(APFSIM_MPI_VENDOR other)
+endif()
+# apfsim_foreign_mpi(LIBRARY OUT): OUT = the MPI libraries (sonames) LIBRARY needs that are
+# not the MPI found above: a library built against another MPI, e.g. Debian's Open MPI
+# builds in an MPICH build. Empty when readelf is missing.
+set(apfsim_mpi_sonames)
+foreach(library IN LISTS MPI_C_LIBRARIES)
+  execute_process(COMMAND ${CMAKE_READELF} -d ${library} OUTPUT_VARIABLE dynamic ERROR_QUIET)
+  string(REGEX MATCHALL "Library soname: \\[[^]]+\\]" sonames "${dynamic}")
+  string(REGEX REPLACE "Library soname: \\[([^]]+)\\]" "\\1" sonames "${sonames}")
+  list(APPEND apfsim_mpi_sonames ${sonames})
+endforeach()
+function(apfsim_foreign_mpi library out)
+  set(foreign)
+  if(CMAKE_READELF AND library)
+    execute_process(COMMAND ${CMAKE_READELF} -d ${library} OUTPUT_VARIABLE dynamic ERROR_QUIET)
+    string(REGEX MATCHALL "Shared library: \\[libmpi[^]]*\\]" needed "${dynamic}")
+    string(REGEX REPLACE "Shared library: \\[([^]]+)\\]" "\\1" needed "${needed}")
+    foreach(soname IN LISTS needed)
+      if(NOT soname IN_LIST apfsim_mpi_sonames)
+        list(APPEND foreign ${soname})
+      endif()
+    endforeach()
+  endif()
+  set(${out} "${foreign}" PARENT_SCOPE)
+endfunction()
+# SUNDIALS' parallel vector is compiled against one MPI's handles: Debian builds it against
+# Open MPI (it needs libmpi.so.40). Linked with another MPI (the mpich preset), both
+# libraries load; the RK4 runs are unaffected (byte-identical files, tests/mpich), but
+# ARKode's first reduction hands Open MPI's MPI_DOUBLE and MPI_SUM to MPICH's
+# MPI_Allreduce, which aborts ("Invalid MPI_Op", measured). On such a mismatch the ARKode
+# tests are skipped (tests/CMakeLists.txt) and integrator = "arkode" is documented as
+# unavailable (docs/cluster.md). A SUNDIALS built against the same MPI (a cluster's module)
+# has no mismatch.
+set(apfsim_nvec_library)
+if(TARGET SUNDIALS::nvecparallel_shared)
+  get_target_property(apfsim_nvec_library SUNDIALS::nvecparallel_shared LOCATION)
+endif()
+apfsim_foreign_mpi("${apfsim_nvec_library}" foreign)
+set(APFSIM_SUNDIALS_MPI_MISMATCH OFF)
+if(foreign)
+  set(APFSIM_SUNDIALS_MPI_MISMATCH ON)
+  message(WARNING "SUNDIALS' ${apfsim_nvec_library} is built against ${foreign}, not this MPI "
+          "(${apfsim_mpi_sonames}): integrator = \"arkode\" aborts in its first reduction with this "
+          "build; the ARKode tests are skipped. RK4 is unaffected (docs/cluster.md).")
+endif()
 # Parallel HDF5 (Debian: libhdf5-openmpi-dev) for simulation.output_format = "hdf5"
 set(HDF5_PREFER_PARALLEL ON)
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -48,6 +104,14 @@ find_package(ZLIB REQUIRED) # crc32 of checkpoints
 if(NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "apfsim needs a parallel (MPI) HDF5; on Debian: apt-get install libhdf5-openmpi-dev")
 endif()
+# HDF5 must be built against this MPI (the mpich preset names MPICH's h5pcc)
+list(GET HDF5_C_LIBRARIES 0 apfsim_hdf5_library)
+apfsim_foreign_mpi("${apfsim_hdf5_library}" foreign)
+if(foreign)
+  message(FATAL_ERROR "${apfsim_hdf5_library} is built against ${foreign}, not this MPI (${apfsim_mpi_sonames}): "
+          "name the HDF5 of this MPI with -DHDF5_C_COMPILER_EXECUTABLE=... (e.g. /usr/bin/h5pcc.mpich)")
+endif()
+message(STATUS "MPI: ${APFSIM_MPI_VENDOR} (${apfsim_mpi_sonames}, launcher ${MPIEXEC_EXECUTABLE}), HDF5 ${apfsim_hdf5_library}")
 
 add_library(apfsim_warnings INTERFACE)
 target_compile_options(apfsim_warnings INTERFACE -Wall -Wextra -Wpedantic

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks to build, test and plot apfsim:
 # Debian packages (compilers, CMake, Ninja, Open MPI, SUNDIALS, libconfig, parallel HDF5,
-# Qhull, LAPACK; clang for the fuzzer, LAMMPS for the side-by-side benchmark), and into
+# Qhull, LAPACK; MPICH and its parallel HDF5 beside Open MPI for the mpich preset; clang for
+# the fuzzer, LAMMPS for the side-by-side benchmark), and into
 # the project-local venv .venv/ the Python packages of scripts/requirements.txt (runtime:
 # plotting) and scripts/requirements-test.txt (tests, references), and the plotting
 # package itself (scripts/apfsim_plot, editable: `.venv/bin/python -m apfsim_plot ...`).
@@ -13,6 +14,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 apt_packages=(build-essential cmake ninja-build pkg-config
               libopenmpi-dev openmpi-bin libsundials-dev libconfig-dev
               libhdf5-openmpi-dev hdf5-tools zlib1g-dev libqhull-dev liblapack-dev liblapacke-dev
+              mpich libmpich-dev libhdf5-mpich-dev
               clang-14 libclang-rt-14-dev lammps
               python3 python3-venv)
 

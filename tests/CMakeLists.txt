@@ -16,6 +16,42 @@ if(APFSIM_SANITIZE)
        UBSAN_OPTIONS=halt_on_error=1:exitcode=87:print_stacktrace=1)
 endif()
 set(APFSIM_MPIRUN ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})
+# The launcher's flag that keeps the other ranks running when one exits non-zero (the
+# per-rank tests record every rank's own status): Open MPI takes it from the environment
+# (OMPI_MCA_orte_abort_on_non_zero_status=0, apfsim_rank_test), MPICH's Hydra as a flag.
+set(APFSIM_MPIRUN_KEEP_GOING)
+if(APFSIM_MPI_VENDOR STREQUAL "MPICH")
+  set(APFSIM_MPIRUN_KEEP_GOING -disable-auto-cleanup)
+  # MPICH's ranks poll without yielding their core: mpich/yield.c makes them yield, as
+  # Open MPI's ranks do above (oversubscribed tests took 40x longer without)
+  add_library(apfsim_mpich_yield MODULE mpich/yield.c)
+  target_link_libraries(apfsim_mpich_yield PRIVATE apfsim_warnings ${CMAKE_DL_LIBS})
+  list(APPEND APFSIM_MPI_ENV LD_PRELOAD=$<TARGET_FILE:apfsim_mpich_yield>)
+endif()
+
+# apfsim_needs(WHAT TESTS...): TESTS are not run (ctest lists them as "Not Run (Disabled)")
+# when this build lacks WHAT, said once at configure time:
+#   openmpi: Open MPI itself (its OMPI_* variables, mpirun's signal forwarding, --mca);
+#   arkode: SUNDIALS' parallel vector built against this MPI (APFSIM_SUNDIALS_MPI_MISMATCH).
+function(apfsim_needs what)
+  if(what STREQUAL "openmpi")
+    set(lacking FALSE)
+    if(NOT APFSIM_MPI_VENDOR STREQUAL "OpenMPI")
+      set(lacking TRUE)
+    endif()
+    set(reason "they need Open MPI, this build uses ${APFSIM_MPI_VENDOR}")
+  elseif(what STREQUAL "arkode")
+    set(lacking ${APFSIM_SUNDIALS_MPI_MISMATCH})
+    set(reason "SUNDIALS' nvecparallel is built against another MPI (integrator = \"arkode\" aborts)")
+  else()
+    message(FATAL_ERROR "apfsim_needs: unknown need ${what}")
+  endif()
+  if(lacking AND ARGN)
+    set_tests_properties(${ARGN} PROPERTIES DISABLED TRUE)
+    list(JOIN ARGN " " names)
+    message(STATUS "skipped, ${reason}: ${names}")
+  endif()
+endfunction()
 
 if(EXISTS ${PROJECT_SOURCE_DIR}/.venv/bin/python)
   set(APFSIM_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python)
@@ -139,7 +175,8 @@ function(apfsim_rank_test name ranks expect)
   set(records ${APFSIM_TEST_OUT}/${name}_records)
   apfsim_checked_test(${name} STATUS any ${options} TIMEOUT ${K_TIMEOUT}
                       RANKS_DIR ${records} RANKS ${ranks} RANK_STATUS ${K_STATUS} ONE_RANK_PRINTS ${expect}
-                      COMMAND ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh
+                      COMMAND ${APFSIM_MPIRUN} ${ranks} ${APFSIM_MPIRUN_KEEP_GOING} ${MPIEXEC_PREFLAGS}
+                              ${APFSIM_TESTS_DIR}/rank_record.sh
                               ${records} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} ${K_ARGS})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV};OMPI_MCA_orte_abort_on_non_zero_status=0")
 endfunction()
@@ -356,3 +393,6 @@ apfsim_run_test(case2_full_run 3
 foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors)
   add_subdirectory(${dir})
 endforeach()
+if(APFSIM_MPI_VENDOR STREQUAL "MPICH")
+  add_subdirectory(mpich)
+endif()

@@ -151,3 +151,7 @@ arkode_failure_test(arkode_bad_imex_method 2
 arkode_failure_test(arkode_stiff_rk4_unstable 3 "non-finite state|left the workspace|hit obstacle" STATUS 1
                     ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4
                          -o ${arkode_out}/stiff_rk4)
+
+# every test here runs ARKode
+get_property(arkode_tests DIRECTORY PROPERTY TESTS)
+apfsim_needs(arkode ${arkode_tests})
