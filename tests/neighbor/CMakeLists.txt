@@ -28,10 +28,12 @@ set_tests_properties(neighbor_config_grid neighbor_config_swarm neighbor_config_
                      FIXTURES_SETUP neighbor_configs LABELS neighbor)
 
 # neighbor_runs(NAME CONFIG RUNS... [SETS KEY=VALUE...]): apfsim once per run, each run
-# "EXCHANGE:RANKS", into ${nb_out}/NAME_EXCHANGE_npRANKS; fixture neighbor_NAME.
+# "EXCHANGE:RANKS", into ${nb_out}/NAME_EXCHANGE_npRANKS; fixture neighbor_NAME; the tests'
+# names in neighbor_tests.
 function(neighbor_runs name config)
   cmake_parse_arguments(PARSE_ARGV 2 R "" "" "RUNS;SETS")
   set(dirs)
+  set(tests)
   set(sets)
   foreach(s IN LISTS R_SETS)
     list(APPEND sets --set ${s})
@@ -46,8 +48,10 @@ function(neighbor_runs name config)
     set_tests_properties(neighbor_${name}_${exchange}_np${np} PROPERTIES FIXTURES_SETUP neighbor_${name}
                          FIXTURES_REQUIRED neighbor_configs LABELS neighbor)
     list(APPEND dirs ${dir})
+    list(APPEND tests neighbor_${name}_${exchange}_np${np})
   endforeach()
   set(neighbor_dirs ${dirs} PARENT_SCOPE)
+  set(neighbor_tests ${tests} PARENT_SCOPE)
 endfunction()
 
 # neighbor_same(NAME DIRS...): the runs' Robot*.dat files are byte-identical.
@@ -71,6 +75,39 @@ neighbor_same(grid_step ${neighbor_dirs})
 neighbor_runs(arkode_fixed ${nb_cfg}/grid.cfg RUNS neighbor:1 neighbor:2 neighbor:3 neighbor:4 allgather:2
               SETS simulation.integrator="arkode" arkode.method="ARKODE_DORMAND_PRINCE_7_4_5")
 neighbor_same(arkode_fixed ${neighbor_dirs})
+
+# ---------------------------------------------------------------------------------------
+# Open MPI's TCP transport (OMPI_MCA_btl=tcp,self), the path messages take between nodes:
+# the same files as the shared-memory runs above
+# ---------------------------------------------------------------------------------------
+neighbor_runs(grid_tcp ${nb_cfg}/grid.cfg RUNS neighbor:3 allgather:3)
+set(tcp_tests ${neighbor_tests})
+# the 2-rank run says that its messages went over TCP (btl_base_verbose: the TCP
+# transport's connect() to the other rank), so that shared memory cannot stand in unnoticed
+apfsim_run_test(neighbor_grid_tcp_neighbor_np2 2 EXPECT "btl: ?tcp: attempting to connect\\(\\) to"
+                ARGS -q ${nb_cfg}/grid.cfg --set simulation.exchange="neighbor" -o ${nb_out}/grid_tcp_neighbor_np2)
+set_tests_properties(neighbor_grid_tcp_neighbor_np2 PROPERTIES FIXTURES_SETUP neighbor_grid_tcp
+                     FIXTURES_REQUIRED neighbor_configs LABELS neighbor)
+list(APPEND tcp_tests neighbor_grid_tcp_neighbor_np2)
+neighbor_runs(swarm_tcp ${nb_cfg}/swarm.cfg RUNS neighbor:3)
+list(APPEND tcp_tests ${neighbor_tests})
+set_tests_properties(${tcp_tests} PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV};OMPI_MCA_btl=tcp,self")
+set_tests_properties(neighbor_grid_tcp_neighbor_np2 PROPERTIES
+                     ENVIRONMENT "${APFSIM_MPI_ENV};OMPI_MCA_btl=tcp,self;OMPI_MCA_btl_base_verbose=30")
+foreach(name grid swarm)
+  add_test(NAME neighbor_${name}_tcp_identical
+           COMMAND ${APFSIM_VENV_PYTHON} ${same_files} ${nb_out}/${name}_neighbor_np1 ${nb_out}/${name}_tcp_neighbor_np3)
+  set_tests_properties(neighbor_${name}_tcp_identical PROPERTIES FIXTURES_REQUIRED "neighbor_${name};neighbor_${name}_tcp"
+                       LABELS neighbor)
+  list(APPEND tcp_tests neighbor_${name}_tcp_identical)
+endforeach()
+add_test(NAME neighbor_grid_tcp_all_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${same_files} ${nb_out}/grid_neighbor_np2 ${nb_out}/grid_tcp_neighbor_np2
+                 ${nb_out}/grid_tcp_allgather_np3)
+set_tests_properties(neighbor_grid_tcp_all_identical PROPERTIES FIXTURES_REQUIRED "neighbor_grid;neighbor_grid_tcp"
+                     LABELS neighbor)
+list(APPEND tcp_tests neighbor_grid_tcp_all_identical)
+apfsim_needs(openmpi ${tcp_tests})
 
 # ---------------------------------------------------------------------------------------
 # Adaptive ARKode and IMEX: global norms (error tests, GMRES) sum in an order that
