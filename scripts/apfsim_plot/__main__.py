@@ -8,8 +8,16 @@ import sys
 from . import animate, compare, energy, formation, potential, trajectories
 from .cli import run_cli
 
-COMMANDS = {"trajectories": trajectories, "formation": formation, "potential": potential,
-            "animate": animate, "compare": compare, "energy": energy}
+# The commands, one line each: name -> module with SUMMARY, add_arguments(parser), run(args)
+# (a new command is a module and one line here)
+COMMANDS = {
+    "trajectories": trajectories,
+    "formation": formation,
+    "potential": potential,
+    "animate": animate,
+    "compare": compare,
+    "energy": energy,
+}
 PROG = "apfsim_plot"
 
 

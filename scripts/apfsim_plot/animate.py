@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import model, scene
-from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib
+from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
 
 SUMMARY = "an animation (GIF, or MP4 with ffmpeg) of the formation moving"
@@ -154,12 +154,9 @@ def save_mp4(fig, info, path, fps: float, dpi: int):
 
 
 def add_arguments(ap):
-    ap.add_argument("run", metavar="RUN",
-                    help="apfsim run: an output directory (Robot*.dat and run.cfg, or "
-                         "trajectory.h5) or a trajectory.h5 file")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="animation to write: .gif, or .mp4 when ffmpeg is installed "
-                         "(default: run.gif in the run's directory)")
+    add_common_arguments(ap, "run.gif in the run's directory", dpi=80,
+                         output_help="animation to write: .gif, or .mp4 when ffmpeg is installed",
+                         max_paths=scene.MAX_PATHS, polygon=True, grid=160)
     ap.add_argument("--fps", type=float, default=20.0, help="frames per second (default: 20)")
     ap.add_argument("--speed", type=float, default=1.0,
                     help="simulated time per second of animation (default: 1)")
@@ -167,15 +164,6 @@ def add_arguments(ap):
                     help="at most N frames, thinned evenly beyond (default: 600)")
     ap.add_argument("--trail-points", type=int, default=400, metavar="N",
                     help="points per robot in the path drawn so far (default: 400)")
-    ap.add_argument("--max-paths", type=int, default=scene.MAX_PATHS, metavar="N",
-                    help="draw the trails of at most N robots (every k-th robot beyond); "
-                         f"0 draws all (default: {scene.MAX_PATHS})")
-    ap.add_argument("--polygon", choices=("auto", "edges", "hull", "none"), default="auto",
-                    help="formation drawn as its edges, its outline, or not (default: auto)")
-    ap.add_argument("--grid", type=int, default=160, metavar="N",
-                    help="potential grid points per axis (default: 160)")
-    ap.add_argument("--dpi", type=int, default=80, help="resolution (default: 80)")
-    ap.add_argument("--title", default=None, help="title (default: names the case)")
 
 
 def run(args):

@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 from . import model, scene
-from .cli import OKABE_ITO, ApfsimError, check_output, robot_colors, setup_matplotlib
+from .cli import OKABE_ITO, ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .formation import LINESTYLES, MAX_LINES, ROW_BUDGET, wants_log
 from .reader import BLOCK_ELEMENTS, Run, open_run
 from .trajectories import trajectory_arrays
@@ -189,22 +189,10 @@ def plot(a: Run, b: Run, max_points: int | None = 2000,
 
 
 def add_arguments(ap):
-    ap.add_argument("run_a", metavar="RUN_A",
-                    help="first apfsim run (output directory or trajectory.h5)")
-    ap.add_argument("run_b", metavar="RUN_B",
-                    help="second apfsim run (output directory or trajectory.h5)")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: compare.png in the current directory)")
-    ap.add_argument("--max-points", type=int, default=2000, metavar="N",
-                    help="draw at most N rows of each path; 0 draws all (default: 2000)")
-    ap.add_argument("--max-paths", type=int, default=scene.MAX_PATHS, metavar="N",
-                    help="draw the paths of at most N robots of each run (every k-th "
-                         f"robot beyond); 0 draws all (default: {scene.MAX_PATHS})")
-    ap.add_argument("--grid", type=int, default=200, metavar="N",
-                    help="potential grid points per axis (default: 200)")
-    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
-    ap.add_argument("--title", default=None, help="figure title (default: names the runs)")
+    add_common_arguments(ap, "compare.png in the current directory", dpi=150,
+                         runs=(("run_a", "RUN_A", "first apfsim run (output directory or trajectory.h5)"),
+                               ("run_b", "RUN_B", "second apfsim run (output directory or trajectory.h5)")),
+                         title_default="names the runs", max_points=2000, max_paths=scene.MAX_PATHS, grid=200)
 
 
 def run(args):

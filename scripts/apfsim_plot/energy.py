@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import check_output, setup_matplotlib
+from .cli import check_output, setup_matplotlib, add_arguments as add_common_arguments
 from .params import case_name
 from .reader import DIAGNOSTICS_NAME, Diagnostics, read_diagnostics
 
@@ -61,14 +61,9 @@ def plot(d: Diagnostics, figsize=(8.0, 6.5), title: str | None = None):
 
 
 def add_arguments(ap):
-    ap.add_argument("run", metavar="RUN",
-                    help=f"apfsim output directory (its {DIAGNOSTICS_NAME} and run.cfg) or "
-                         f"its {DIAGNOSTICS_NAME}")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: energy.png in the run's directory)")
-    ap.add_argument("--dpi", type=int, default=120, help="raster resolution (default: 120)")
-    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
+    add_common_arguments(ap, "energy.png in the run's directory", dpi=120,
+                         runs=(("run", "RUN", f"apfsim output directory (its {DIAGNOSTICS_NAME} and run.cfg) "
+                                               f"or its {DIAGNOSTICS_NAME}"),))
 
 
 def run(args):

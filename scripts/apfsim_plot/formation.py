@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import model, scene
-from .cli import OKABE_ITO, check_output, robot_colors, setup_matplotlib
+from .cli import OKABE_ITO, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
 
 SUMMARY = "edge length errors, distances to the target and clearances versus time"
@@ -209,20 +209,13 @@ def plot(run: Run, log: str = "auto", max_points: int | None = 5000,
 
 
 def add_arguments(ap):
-    ap.add_argument("run", metavar="RUN",
-                    help="apfsim run: an output directory (Robot*.dat and run.cfg, or "
-                         "trajectory.h5) or a trajectory.h5 file")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: formation.png in the run's directory)")
+    add_common_arguments(ap, "formation.png in the run's directory", dpi=150)
     ap.add_argument("--log", choices=("auto", "on", "off"), default="auto",
                     help="log y scales: where values span decades (auto, default), "
                          "always, or never")
     ap.add_argument("--max-points", type=int, default=5000, metavar="N",
                     help="plot at most N output times, evenly subsampled; 0 plots every row "
                          "(default: 5000)")
-    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
-    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
 
 
 def run(args):

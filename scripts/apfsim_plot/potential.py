@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import model, scene
-from .cli import ApfsimError, check_output, setup_matplotlib
+from .cli import ApfsimError, check_output, setup_matplotlib, add_arguments as add_common_arguments
 from .params import Params
 from .reader import HDF5_NAME, HDF5_SUFFIXES, Run, load_params_or_run
 
@@ -149,23 +149,16 @@ def plot(params: Params, run: Run | None = None, grid: int = 200,
 
 
 def add_arguments(ap):
-    ap.add_argument("source", metavar="RUN-or-CONFIG",
-                    help="apfsim run (output directory or trajectory.h5), or an apfsim "
-                         "config file (resolved by apfsim --check)")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: potential.png in the run's directory, or "
-                         "CONFIGNAME_potential.png in the current directory)")
-    ap.add_argument("--grid", type=int, default=300, metavar="N",
-                    help="contour grid points per axis (default: 300)")
+    add_common_arguments(ap, "potential.png in the run's directory, or CONFIGNAME_potential.png in "
+                             "the current directory", dpi=150,
+                         runs=(("source", "RUN-or-CONFIG", "apfsim run (output directory or trajectory.h5), "
+                                                           "or an apfsim config file (resolved by apfsim --check)"),),
+                         grid=300, levels=25)
     ap.add_argument("--surface-grid", type=int, default=100, metavar="N",
                     help="surface grid points per axis (default: 100)")
-    ap.add_argument("--levels", type=int, default=25, help="contour levels (default: 25)")
     ap.add_argument("--apfsim", metavar="PROGRAM", default=None,
                     help="the apfsim program that resolves a config file (default: "
                          "$APFSIM, apfsim on PATH, or build/release/apfsim)")
-    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
-    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
 
 
 def run(args):

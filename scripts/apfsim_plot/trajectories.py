@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import model, scene
-from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib
+from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
 
 SUMMARY = "robot paths and the formation over the potential's contours"
@@ -92,29 +92,11 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
 
 
 def add_arguments(ap):
-    ap.add_argument("run", metavar="RUN",
-                    help="apfsim run: an output directory (Robot*.dat and run.cfg, or "
-                         "trajectory.h5) or a trajectory.h5 file")
-    ap.add_argument("-o", "--output", metavar="FILE",
-                    help="image to write; format from the extension: .png, .pdf or .svg "
-                         "(default: trajectories.png in the run's directory)")
+    add_common_arguments(ap, "trajectories.png in the run's directory", dpi=150, max_points=2000,
+                         max_paths=scene.MAX_PATHS, polygon=True, grid=250, levels=20)
     ap.add_argument("--every", type=float, default=None, metavar="DT",
                     help="draw the formation every DT time units (default: about 8 times "
                          "over the run)")
-    ap.add_argument("--max-points", type=int, default=2000, metavar="N",
-                    help="draw at most N rows of each path, evenly subsampled, first and "
-                         "last kept; 0 draws every row (default: 2000)")
-    ap.add_argument("--max-paths", type=int, default=scene.MAX_PATHS, metavar="N",
-                    help="draw the paths of at most N robots (every k-th robot beyond); "
-                         f"0 draws all (default: {scene.MAX_PATHS})")
-    ap.add_argument("--polygon", choices=("auto", "edges", "hull", "none"), default="auto",
-                    help="draw the formation as its edges, its outline (convex hull) or "
-                         "not at all; auto: edges unless there are too many (default)")
-    ap.add_argument("--grid", type=int, default=250, metavar="N",
-                    help="potential grid points per axis (default: 250)")
-    ap.add_argument("--levels", type=int, default=20, help="contour levels (default: 20)")
-    ap.add_argument("--dpi", type=int, default=150, help="raster resolution (default: 150)")
-    ap.add_argument("--title", default=None, help="figure title (default: names the case)")
 
 
 def run(args):

@@ -1,0 +1,149 @@
+#!/usr/bin/env python3
+"""Peak memory per rank: apfsim against LAMMPS on the same grid spring network.
+
+Every rank runs under /usr/bin/time -f %M (`mpiexec -n P /usr/bin/time ... PROGRAM`), so
+each rank's peak resident set (RSS) is measured by itself; oversubscribed ranks measure
+memory truthfully (unlike time). For each grid (--grids, default 100x100, 316x316,
+1000x1000: N = 10^4, 10^5, 10^6) and rank count (--ranks, default 1,2,4):
+  apfsim  configs/swarm_grid_1000.cfg with robots.rows / cols set, simulation.steps = 2,
+          output_format "none" (radius-1.5 edges: 4 per robot; the stability advisor on,
+          as shipped), and
+  LAMMPS  (at the grids of --lammps-grids, default 1000x1000 only) the same network through
+          scripts/bench_lammps.py (read_data, bond_style harmonic, 2 steps),
+and a rank of an almost empty apfsim run (the same configuration with 2 x max(2, P) robots):
+the memory of the MPI library and the program alone.
+
+Prints a markdown table: every rank's peak RSS (largest first), the sum over the ranks,
+and bytes per robot (largest rank / N, and the largest rank minus the empty rank, / N).
+With --markdown FILE it also rewrites FILE's section between the bench_scale:memory
+markers; with --json FILE it records every run. One run per point: peak RSS does not
+depend on the load of the machine (the numbers repeat to a few MB).
+"""
+import argparse
+import datetime
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_lammps  # noqa: E402
+import bench_scale  # noqa: E402
+
+TIME = "/usr/bin/time"
+# each rank writes its own /usr/bin/time file (ranks printing to one stderr interleave)
+PER_RANK = ('exec ' + TIME + ' -f %M -o "$0/rss.${OMPI_COMM_WORLD_RANK:-$PMI_RANK}" "$@"')
+
+
+def run_ranks(command, ranks, cwd=None):
+    """Runs `mpiexec -n ranks /usr/bin/time -f %M -o ... command`; returns each rank's peak
+    RSS (kB), largest first, and the command."""
+    with tempfile.TemporaryDirectory(prefix="bench_memory_rss_") as rss_dir:
+        full = ["mpiexec", "-n", str(ranks), "sh", "-c", PER_RANK, rss_dir] + command
+        done = subprocess.run(full, capture_output=True, text=True, cwd=cwd,
+                              env={**os.environ, **bench_lammps.MPI_ENV})
+        values = []
+        for name in os.listdir(rss_dir):
+            with open(os.path.join(rss_dir, name)) as f:
+                values.append(int(f.read().split()[-1]))
+    if done.returncode != 0 or len(values) != ranks:
+        sys.exit(f"bench_memory: {' '.join(full)} failed (exit {done.returncode}, {len(values)} ranks measured):\n"
+                 f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
+    shown = ["mpiexec", "-n", str(ranks), TIME, "-f", "%M"] + command
+    return sorted(values, reverse=True), " ".join(shown)
+
+
+def apfsim_run(apfsim, root, ranks, rows, cols, outdir):
+    config = os.path.join(root, "configs/swarm_grid_1000.cfg")
+    return run_ranks([apfsim, "-q", config, "--overwrite", "-o", outdir,
+                      "--set", f"robots.rows={rows}", "--set", f"robots.cols={cols}",
+                      "--set", "simulation.steps=2", "--set", 'simulation.output_format="none"'], ranks)
+
+
+def empty_run(apfsim, root, ranks, outdir):
+    """the same configuration with 2 x max(2, ranks) robots: MPI and the program alone"""
+    return apfsim_run(apfsim, root, ranks, 2, max(2, ranks), outdir)
+
+
+def lammps_run(lmp, workdir, ranks, rows, cols):
+    script, _, _ = bench_lammps.prepare(workdir, rows, cols, steps=2)
+    return run_ranks([lmp, "-in", os.path.basename(script), "-log", "none", "-nocite"], ranks,
+                     cwd=os.path.dirname(script))
+
+
+def mb(kb):
+    return kb / 1024.0
+
+
+def markdown(record):
+    empty = {r["ranks"]: max(r["rss_kb"]) for r in record["runs"] if r["program"] == "empty"}
+    lines = [f"Measured {record['date']} on {record['machine']['cpu']} ({record['machine']['cores']} cores), "
+             f"{record['apfsim_version']}, {record['lammps_version']}: `python3 scripts/bench_memory.py`.",
+             "Peak RSS of each rank (MB, largest first), one run each; 2 steps, output none.",
+             "",
+             "| program | robots N | ranks | peak RSS per rank (MB) | sum (MB) | largest rank / N (B) | "
+             "(largest - empty rank) / N (B) |",
+             "|---|---:|---:|---|---:|---:|---:|"]
+    for r in record["runs"]:
+        if r["program"] == "empty":
+            continue
+        ranks, n = r["ranks"], r["robots"]
+        top = max(r["rss_kb"])
+        base = empty.get(ranks)
+        per_rank = " + ".join(f"{mb(v):.0f}" for v in r["rss_kb"])
+        lines.append(f"| {r['program']} | {n:,} | {ranks} | {per_rank} | {mb(sum(r['rss_kb'])):.0f} | "
+                     f"{top * 1024 / n:.0f} | "
+                     + (f"{(top - base) * 1024 / n:.0f} |" if base is not None and r["program"] == "apfsim" else "- |"))
+    lines += ["", "Empty apfsim rank (the same configuration with 2 x max(2, P) robots): "
+              + ", ".join(f"{mb(v):.0f} MB on {p} rank{'s' if p > 1 else ''}" for p, v in sorted(empty.items())) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--apfsim", default=os.path.join(root, "build/release/apfsim"))
+    parser.add_argument("--lmp", default="lmp")
+    parser.add_argument("--grids", default="100x100,316x316,1000x1000", help="apfsim's grids, ROWSxCOLS,...")
+    parser.add_argument("--lammps-grids", default="1000x1000", help="LAMMPS's grids ('' for none)")
+    parser.add_argument("--ranks", default="1,2,4")
+    parser.add_argument("--data-dir", default="/work/bench-data", help="LAMMPS data files (kept, reused)")
+    parser.add_argument("--markdown", help="rewrite this file's bench_scale:memory section")
+    parser.add_argument("--json", help="write every run here")
+    args = parser.parse_args()
+    ranks = [int(p) for p in args.ranks.split(",")]
+    grids = [tuple(int(v) for v in g.split("x")) for g in args.grids.split(",") if g]
+    lammps_grids = [tuple(int(v) for v in g.split("x")) for g in args.lammps_grids.split(",") if g]
+    record = {"date": datetime.date.today().isoformat(), "machine": bench_scale.machine(),
+              "apfsim_version": bench_scale.version_of([args.apfsim, "--version"]),
+              "lammps_version": bench_scale.version_of([args.lmp, "-h"]), "runs": []}
+    with tempfile.TemporaryDirectory(prefix="bench_memory_") as work:
+        for p in ranks:
+            rss, command = empty_run(args.apfsim, root, p, os.path.join(work, "empty"))
+            record["runs"].append({"program": "empty", "robots": 2 * max(2, p), "ranks": p, "rss_kb": rss,
+                                   "command": command})
+        for rows, cols in sorted(set(grids) | set(lammps_grids), key=lambda g: g[0] * g[1]):
+            for p in ranks:
+                for program in ("apfsim", "LAMMPS"):
+                    if program == "apfsim" and (rows, cols) in grids:
+                        rss, command = apfsim_run(args.apfsim, root, p, rows, cols, os.path.join(work, "apfsim"))
+                    elif program == "LAMMPS" and (rows, cols) in lammps_grids:
+                        rss, command = lammps_run(args.lmp, args.data_dir, p, rows, cols)
+                    else:
+                        continue
+                    record["runs"].append({"program": program, "robots": rows * cols, "ranks": p,
+                                           "rss_kb": rss, "command": command})
+                    print(f"{program:7} {rows}x{cols} on {p}: " + " + ".join(f"{mb(v):.0f}" for v in rss) + " MB",
+                          flush=True)
+    text = markdown(record)
+    print(text)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(record, f, indent=1)
+    if args.markdown:
+        bench_scale.replace_section(args.markdown, "memory", text)
+
+
+if __name__ == "__main__":
+    main()
