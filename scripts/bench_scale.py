@@ -16,6 +16,13 @@ bytes sent per rank per step, ghosts per rank, setup time and peak memory per ra
 With --baseline-apfsim it also times case 2 (3 robots, 3 ranks, configs/case2_navigation.cfg)
 with that binary and with --apfsim, interleaved.
 
+With --configs CFG [CFG ...] it times those configurations instead (what
+scripts/benchmark.py did): each configuration on each rank count (--ranks, default 1,2,3
+here) is run --repeat times, interleaved, with --set KEY=VALUE passed on, and the median
+loop time (apfsim's own summary line) is printed with its min, max and ratio to the first
+row. Timings on a loaded or oversubscribed machine are noisy: compare ratios from one
+invocation, not numbers across invocations.
+
 It rewrites the section between the bench_scale markers of docs/performance.md and writes
 a JSON record of every run. Rates come from the loop timers of the programs themselves
 (apfsim's "steps ... in W s" summary line, LAMMPS's "Loop time of"), never from the
@@ -386,6 +393,31 @@ def version_of(command):
         return "?"
 
 
+def time_configs(apfsim, configs, ranks, sets, repeat):
+    """--configs: every configuration on every rank count, --repeat times interleaved;
+    prints median / min / max loop seconds and the ratio to the first row."""
+    settings = dict(s.split("=", 1) for s in sets)
+    cases = [(c, r) for c in configs for r in ranks]
+    times = {case: [] for case in cases}
+    steps = {}
+    with tempfile.TemporaryDirectory(prefix="bench_scale_") as work:
+        for _ in range(repeat):
+            for config, p in cases:
+                # the repeats rerun into one directory (run_apfsim passes --overwrite); ranks
+                # beyond the cores must yield when they wait
+                r = run_apfsim(apfsim, p, config, work, settings, rss=False,
+                               env={"OMPI_MCA_mpi_yield_when_idle": "1"})
+                steps[(config, p)] = r["steps"]
+                times[(config, p)].append(r["loop_s"])
+    base = None
+    print(f"{'config':40} {'ranks':>5} {'steps':>7} {'median s':>9} {'min s':>8} {'max s':>8} {'ratio':>6}")
+    for case in cases:
+        median = statistics.median(times[case])
+        base = base or median
+        print(f"{case[0]:40} {case[1]:5d} {steps[case]:7d} {median:9.4f} {min(times[case]):8.4f} "
+              f"{max(times[case]):8.4f} {median / base:6.2f}")
+
+
 # ------------------------------------------------------------------------------------ #
 # main                                                                                   #
 # ------------------------------------------------------------------------------------ #
@@ -397,7 +429,7 @@ def main():
     parser.add_argument("--lmp", default="lmp")
     parser.add_argument("--grids", default="100x100,316x316,1000x1000",
                         help="comma-separated RxC grids, or N for a square grid of about N (default: %(default)s)")
-    parser.add_argument("--ranks", default="1,2")
+    parser.add_argument("--ranks", default=None, help="comma-separated rank counts (default 1,2; 1,2,3 with --configs)")
     parser.add_argument("--exchanges", default="neighbor,allgather")
     parser.add_argument("--edges", choices=["radius", "delaunay"], default="radius",
                         help="radius: radius-1.5 graph (4 edges per robot); delaunay: 3 per robot "
@@ -430,7 +462,17 @@ def main():
                              "own binding, one rank per core; e.g. '--bind-to none' on a machine busy with "
                              "other work)")
     parser.add_argument("--no-rss", action="store_true", help="do not wrap runs in /usr/bin/time")
+    parser.add_argument("--configs", nargs="+", metavar="CFG",
+                        help="time these configurations instead (see above); --ranks, --repeat and --set apply")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="with --configs: passed to apfsim as --set")
     args = parser.parse_args()
+    if args.configs:
+        ranks = [int(r) for r in (args.ranks or "1,2,3").split(",")]
+        time_configs(os.path.abspath(args.apfsim), args.configs, ranks, args.set, args.repeat)
+        return
+    if args.set:
+        parser.error("--set applies to --configs only")
 
     if args.from_json:
         texts = []
@@ -446,7 +488,7 @@ def main():
     global MPI_ARGS
     MPI_ARGS = args.mpi_args.split()
     apfsim = os.path.abspath(args.apfsim)
-    ranks = [int(r) for r in args.ranks.split(",")]
+    ranks = [int(r) for r in (args.ranks or "1,2").split(",")]
     exchanges = [e for e in args.exchanges.split(",") if e]  # "": LAMMPS only
     grids = [grid_of(g) for g in args.grids.split(",") if g]
     record = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "machine": machine(),
@@ -509,7 +551,7 @@ def main():
             for round_ in range(args.case2_repeat):
                 pair = [("baseline", c2["baseline_binary"]), ("new", apfsim)]
                 for which, binary in (pair if round_ % 2 == 0 else pair[::-1]):
-                    # 3 ranks on 2 cores: ranks that wait must yield (as scripts/benchmark.py)
+                    # 3 ranks on 2 cores: ranks that wait must yield
                     r = run_apfsim(binary, 3, c2cfg, os.path.join(work, f"case2_{which}"), {}, rss=False,
                                    env={"OMPI_MCA_mpi_yield_when_idle": "1"})
                     c2[which].append(r)
