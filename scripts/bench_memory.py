@@ -21,7 +21,6 @@ depend on the load of the machine (the numbers repeat to a few MB).
 """
 import argparse
 import datetime
-import json
 import os
 import subprocess
 import sys
@@ -137,12 +136,7 @@ def main():
                     print(f"{program:7} {rows}x{cols} on {p}: " + " + ".join(f"{mb(v):.0f}" for v in rss) + " MB",
                           flush=True)
     text = markdown(record)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(record, f, indent=1)
-    if args.markdown:
-        bench_scale.replace_section(args.markdown, "memory", text)
+    bench_scale.publish(text, record, args.json, args.markdown, "memory")
 
 
 if __name__ == "__main__":

@@ -373,6 +373,17 @@ def replace_section(path, name, text):
         f.write(head + begin + "\n" + text + end + tail)
 
 
+def publish(text, record, json_path, markdown_path, section):
+    """Prints the table TEXT, writes RECORD to json_path and TEXT into markdown_path's
+    bench_scale:SECTION (each when given)."""
+    print(text)
+    if json_path:
+        with open(json_path, "w") as f:
+            json.dump(record, f, indent=1)
+    if markdown_path:
+        replace_section(markdown_path, section, text)
+
+
 def machine():
     cpu = platform.processor() or "?"
     try:
@@ -564,12 +575,7 @@ def main():
     rows = summarize(record)
     record["summary"] = rows
     text = markdown(record, rows)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(record, f, indent=1)
-    if args.markdown:
-        replace_section(args.markdown, args.section, text)
+    publish(text, record, args.json, args.markdown, args.section)
     if args.scaling:
         command = [sys.executable, os.path.join(here, "scripts/bench_scaling.py"), "--apfsim", apfsim,
                    "--grid", args.scaling_grid, "--ranks-list", args.scaling, "--performance", args.json,

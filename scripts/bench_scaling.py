@@ -215,12 +215,7 @@ def main():
               "ghost_const_from": "apfsim" if measured else "Hilbert prediction", "messages": neighbours,
               "projection": projection}
     text = markdown(record)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(record, f, indent=1)
-    if args.markdown:
-        bench_scale.replace_section(args.markdown, args.section, text)
+    bench_scale.publish(text, record, args.json, args.markdown, args.section)
 
 
 def markdown(record):
