@@ -134,6 +134,11 @@ typedef struct apf_params {
     int robots_line;   /* line of robots, for messages */
     int n_robots;
     apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order */
+    /* start = { offset; rotation; }: every robot's initial position is turned by
+     * start_rotation (radians, about the robots' centroid), then moved by start_offset
+     * (config_check.c, once the robots are made); both zero: left as they are */
+    double start_offset[2];
+    double start_rotation;
 
     /* arkode (simulation.integrator = "arkode") */
     char arkode_method[APF_NAME_MAX];

@@ -225,6 +225,36 @@ static int compare_edge_keys(const void *a, const void *b)
     return (x->order > y->order) - (x->order < y->order);
 }
 
+/* start = { offset; rotation; }: the robots' initial positions turned about their
+ * centroid (summed in index order), then moved. Nothing is touched when both are zero, so
+ * a run without a start group keeps its positions to the last bit. */
+static void apply_start(apf_params *p)
+{
+    const double a = p->start_rotation, dx = p->start_offset[0], dy = p->start_offset[1];
+    if (p->n_robots == 0 || !isfinite(a) || !isfinite(dx) || !isfinite(dy)) return;
+    if (a != 0) {
+        double cx = 0, cy = 0;
+        for (int i = 0; i < p->n_robots; ++i) {
+            cx += p->robots[i].position[0];
+            cy += p->robots[i].position[1];
+        }
+        cx /= p->n_robots;
+        cy /= p->n_robots;
+        const double c = cos(a), s = sin(a);
+        for (int i = 0; i < p->n_robots; ++i) {
+            double *q = p->robots[i].position;
+            double x = q[0] - cx, y = q[1] - cy;
+            q[0] = cx + (c * x - s * y);
+            q[1] = cy + (s * x + c * y);
+        }
+    }
+    if (dx != 0 || dy != 0)
+        for (int i = 0; i < p->n_robots; ++i) {
+            p->robots[i].position[0] += dx;
+            p->robots[i].position[1] += dy;
+        }
+}
+
 static void check_complete(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -415,6 +445,7 @@ int config_check(apf_params *params, const config_given *given, const char *sour
         name_table names = {0};
         int before_robots = diag->count;
         check_robots(&ctx, &names);
+        if (diag->count == before_robots) apply_start(params); /* before the edges: they are measured */
         bool graph_ok = given->read_errors == 0 || params->edges_kind != EDGES_GENERATED;
         if (diag->count == before_robots && graph_ok) check_edges(&ctx, &names);
         free(names.slot);

@@ -229,9 +229,17 @@ static bool left_out(const setting_spec *spec, const apf_params *params)
     return false;
 }
 
-void config_write_resolved(FILE *stream, const apf_params *params)
+void config_write_resolved(FILE *stream, const apf_params *given)
 {
-    fprintf(stream, "# Resolved configuration of an apfsim run (read from %s).\n", params->config_path);
+    fprintf(stream, "# Resolved configuration of an apfsim run (read from %s).\n", given->config_path);
+    /* listed robots are written where they start (start = { ... } applied): the start
+     * group then reads back as no change; a generator is written as such, with its start */
+    apf_params resolved = *given; /* shallow: only read below */
+    if (!given->layout.head.given) {
+        resolved.start_offset[0] = resolved.start_offset[1] = 0.0;
+        resolved.start_rotation = 0.0;
+    }
+    const apf_params *params = &resolved;
     const char *open = ""; /* the key whose groups are open */
     int open_depth = 0;
     for (size_t i = 0; i < settings_count; ++i) {

@@ -115,6 +115,14 @@ const setting_spec settings_table[] = {
      .meaning = "the robots: a list ( { name; position; velocity; mass; }, ... ), at least one, or a generator "
                 "{ layout = \"grid\" | \"polygon\" | \"random\" | \"file\"; ... }"},
 
+    {.key = "start.offset", .type = SETTING_VEC2, .scope = SCOPE_RUN, .default_value = "[0.0, 0.0]",
+     .min = SETTING_NO_MIN, .offset = RUN(start_offset),
+     .meaning = "moves every robot's initial position by [dx, dy] (after start.rotation; starting-point studies)"},
+    {.key = "start.rotation", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
+     .min = SETTING_NO_MIN, .offset = RUN(start_rotation),
+     .meaning = "turns the robots' initial positions by this angle (radians, counter-clockwise) about their "
+                "centroid"},
+
     {.key = "arkode.method", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"rk4\"",
      .min = SETTING_NO_MIN, .offset = RUN(arkode_method), .size = APF_NAME_MAX,
      .meaning = "\"rk4\" or a SUNDIALS ERK table name, e.g. \"ARKODE_DORMAND_PRINCE_7_4_5\""},
