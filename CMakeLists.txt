@@ -86,6 +86,9 @@ add_library(apfsim_core STATIC
   src/run/sim_stop.c
   src/run/stop.c
   src/run/timers.c
+  src/sweep/sweep_file.c
+  src/sweep/sweep_members.c
+  src/sweep/sweep_table.c
   src/swarm/cells.c
   src/swarm/graph.c
   src/swarm/layout.c

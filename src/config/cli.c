@@ -16,6 +16,7 @@ void cli_print_usage(FILE *stream)
 {
     fputs("Usage: apfsim [options] CONFIG\n"
           "       mpirun -np P apfsim [options] CONFIG   (1 <= P <= number of robots)\n"
+          "       mpirun -np P apfsim --sweep SWEEP CONFIG [-o DIR] [--set KEY=VALUE ...] [--overwrite | --resume]\n"
           "\n"
           "Simulates a robot formation moving through an artificial potential field to a\n"
           "target (docs/model.md). CONFIG is a libconfig file (see configs/).\n"
@@ -33,6 +34,10 @@ void cli_print_usage(FILE *stream)
           "      --restart CHECKPOINT\n"
           "                       continue the run saved in CHECKPOINT (DIR/checkpoint.bin) with the\n"
           "                       same CONFIG, on any number of ranks; its data files are continued\n"
+          "      --sweep SWEEP    run the members of the sweep file SWEEP (docs/sweeps.md): CONFIG with the\n"
+          "                       --sets, then each member's values; writes DIR/sweep.csv (a row per member),\n"
+          "                       DIR/sweep.json and DIR/run.cfg\n"
+          "      --resume         with --sweep: run only the members missing from DIR/sweep.csv\n"
           "  -h, --help           this text\n"
           "  -V, --version        the version\n"
           "\n"
@@ -61,6 +66,8 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
                                                  {"version", no_argument, NULL, 'V'},
                                                  {"overwrite", no_argument, NULL, 'W'},
                                                  {"restart", required_argument, NULL, 'R'},
+                                                 {"sweep", required_argument, NULL, 'S'},
+                                                 {"resume", no_argument, NULL, 'U'},
                                                  {NULL, 0, NULL, 0}};
     opterr = 0;
     optind = 1;
@@ -85,6 +92,12 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
         case 'R':
             options->restart_path = optarg;
             break;
+        case 'S':
+            options->sweep_path = optarg;
+            break;
+        case 'U':
+            options->resume = true;
+            break;
         case 'h':
             if (speak) cli_print_usage(stdout);
             return CLI_DONE;
@@ -107,6 +120,14 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
         return CLI_USAGE_ERROR;
     }
     options->config_path = argv[optind];
+    if (options->resume && !options->sweep_path) {
+        if (speak) fprintf(stderr, "apfsim: --resume continues a sweep: it needs --sweep SWEEP (see apfsim --help)\n");
+        return CLI_USAGE_ERROR;
+    }
+    if (options->resume && options->overwrite) {
+        if (speak) fprintf(stderr, "apfsim: --resume keeps the table, --overwrite replaces it: give one (see apfsim --help)\n");
+        return CLI_USAGE_ERROR;
+    }
     return CLI_RUN;
 }
 

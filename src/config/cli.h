@@ -14,6 +14,8 @@ typedef struct cli_options {
     bool quiet; /* -q: no progress, no summary */
     bool overwrite;           /* --overwrite: replace an earlier run in the output directory */
     const char *restart_path; /* --restart CHECKPOINT: continue from it, or NULL */
+    const char *sweep_path;   /* --sweep SWEEP: an ensemble of runs of CONFIG, or NULL */
+    bool resume;              /* --resume: the sweep runs only the members missing from its table */
 } cli_options;
 
 typedef enum {

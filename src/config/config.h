@@ -26,6 +26,14 @@ int config_load_text(const char *text, const char *source_name, const char *cons
 int config_load_text(const char *text, const char *source_name, const char *const *overrides, int n_overrides,
                      apf_params *params, diagnostics *diag);
 
+/* What --set KEY=VALUE takes for a key of the run in params (a loaded configuration: list
+ * items are looked up in it): CONFIG_KEY_NUMBER, CONFIG_KEY_WHOLE (an integer setting),
+ * CONFIG_KEY_PAIR ([x, y]), CONFIG_KEY_OTHER (strings, choices, lists); or
+ * CONFIG_KEY_UNKNOWN with the reason in reason (no such setting, no such item). For the
+ * sweeps, which vary numbers through --set. */
+enum { CONFIG_KEY_UNKNOWN = -1, CONFIG_KEY_OTHER, CONFIG_KEY_NUMBER, CONFIG_KEY_WHOLE, CONFIG_KEY_PAIR };
+int config_key_kind(const apf_params *params, const char *key, char *reason, size_t size);
+
 /* Writes params in libconfig syntax: every key of the schema, defaults filled in, numbers
  * in the shortest form that reads back to the same double. Reading it back gives the
  * same run. */

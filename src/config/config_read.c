@@ -672,6 +672,29 @@ static void apply_override(parse_context *ctx, const char *override)
     config_destroy(&scratch);
 }
 
+int config_key_kind(const apf_params *params, const char *key, char *reason, size_t size)
+{
+    diagnostics diag;
+    diagnostics_init(&diag);
+    parse_context ctx = {.source = params->config_path, .diag = &diag, .params = (apf_params *)params};
+    const setting_spec *spec = settings_find(key, SCOPE_RUN);
+    void *base = NULL;
+    int found = spec ? 1 : find_nested_key(&ctx, key, &spec, &base);
+    int kind = CONFIG_KEY_OTHER;
+    if (found <= 0) {
+        snprintf(reason, size, "%s", found < 0 && diag.count > 0 ? diag.messages[0] : "unknown setting (see --help)");
+        kind = CONFIG_KEY_UNKNOWN;
+    } else if (spec->type == SETTING_FLOAT || spec->type == SETTING_LENGTH) {
+        kind = CONFIG_KEY_NUMBER;
+    } else if (spec->type == SETTING_INT) {
+        kind = CONFIG_KEY_WHOLE;
+    } else if (spec->type == SETTING_VEC2) {
+        kind = CONFIG_KEY_PAIR;
+    }
+    diagnostics_destroy(&diag);
+    return kind;
+}
+
 /* ------------------------------------------------------------------------------------ */
 /* Loading                                                                               */
 /* ------------------------------------------------------------------------------------ */

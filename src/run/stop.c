@@ -47,7 +47,13 @@ void stop_install(void)
     sigaction(SIGTERM, &action, NULL);
 }
 
-int stop_requested(void) { return first_signal; }
+static bool held = false;
+
+int stop_requested(void) { return held ? 0 : first_signal; }
+
+void stop_hold(bool hold) { held = hold; }
+
+int stop_received(void) { return first_signal; }
 
 const char *stop_signal_name(int signal_number)
 {

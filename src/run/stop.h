@@ -7,10 +7,16 @@
 #ifndef APFSIM_STOP_H
 #define APFSIM_STOP_H
 
+#include <stdbool.h>
+
 /* Installs the handlers for SIGINT and SIGTERM. */
 void stop_install(void);
-/* The first signal received, or 0. */
+/* The first signal received, or 0 (0 while held). */
 int stop_requested(void);
+/* A sweep holds the signals while its members run (they go on to their end; the sweep
+ * stops between members): stop_requested() then answers 0, stop_received() the signal. */
+void stop_hold(bool hold);
+int stop_received(void);
 /* After a clean stop: if the process has not ended within seconds (MPI_Finalize waits
  * for mpirun, which is tearing the job down after a Ctrl-C and will SIGKILL the ranks a
  * second after its SIGTERM), it ends with status. */
