@@ -6,10 +6,11 @@ import argparse
 import sys
 
 from . import animate, compare, energy, formation, potential, trajectories
+from . import sweep  # apfsim --sweep's table (its own module)
 from .cli import run_cli
 
 COMMANDS = {"trajectories": trajectories, "formation": formation, "potential": potential,
-            "animate": animate, "compare": compare, "energy": energy}
+            "animate": animate, "compare": compare, "energy": energy, "sweep": sweep}
 PROG = "apfsim_plot"
 
 
