@@ -353,6 +353,6 @@ apfsim_run_test(case2_full_run 3
         ${case2_full}/run.cfg:10
   ARGS ${case2} -o ${case2_full})
 
-foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors)
+foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors sweep)
   add_subdirectory(${dir})
 endforeach()

@@ -1,0 +1,98 @@
+# apfsim --sweep (issue 16): members equal standalone runs, the same table on any ranks and
+# ranks_per_member, statuses as rows, each bad sweep file refused on every rank, the values
+# of the members recomputed, stop and resume. Checks by tests/sweep/sweep_check.py.
+set(sweep_dir ${CMAKE_CURRENT_SOURCE_DIR})
+set(sweep_out ${APFSIM_TEST_OUT}/sweep)
+set(sweep_check ${APFSIM_VENV_PYTHON} ${sweep_dir}/sweep_check.py)
+set(case2 configs/case2_navigation.cfg)
+set(apfsim_np1 ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS})
+# case 2 over 4 s (8000 steps): members of about 15 ms
+set(short --set simulation.t_end=4.0 --set simulation.steps=8000)
+
+# sweep_run(NAME RANKS ARGS...): apfsim --sweep on RANKS ranks into ${sweep_out}/NAME, a fixture
+function(sweep_run name ranks)
+  apfsim_run_test(sweep_${name}_run ${ranks} ARGS --overwrite ${ARGN} -o ${sweep_out}/${name})
+  set_tests_properties(sweep_${name}_run PROPERTIES FIXTURES_SETUP sweep_${name} LABELS sweep)
+endfunction()
+# sweep_test(NAME FIXTURES COMMAND...): a check of the runs of FIXTURES
+function(sweep_test name fixtures)
+  apfsim_checked_test(sweep_${name} EXPECT "sweep_check [a-z]+: [1-9][0-9]* passed, 0 failed" COMMAND ${ARGN})
+  set(required)
+  foreach(f ${fixtures})
+    list(APPEND required sweep_${f})
+  endforeach()
+  set_tests_properties(sweep_${name} PROPERTIES FIXTURES_REQUIRED "${required}" LABELS sweep)
+endfunction()
+
+# member identity: 6 members of a 2-axis product, each row against a standalone run
+sweep_run(identity 2 --sweep ${sweep_dir}/identity.sweep ${case2} ${short})
+sweep_test(identity identity ${sweep_check} identity ${sweep_out}/identity ${sweep_out}/identity_standalone
+           ${case2} --set simulation.t_end=4.0 --set simulation.steps=8000 --need-arrival -- ${apfsim_np1})
+
+# the same table on 1, 2 and 3 ranks (ranks_per_member 1), and on 2 and 4 ranks with
+# ranks_per_member 2 (one group of two, two groups of two)
+set(ranks_sets --set simulation.t_end=2.0 --set simulation.steps=4000)
+foreach(np 1 2 3)
+  sweep_run(ranks_np${np} ${np} --sweep ${sweep_dir}/ranks.sweep ${case2} ${ranks_sets})
+endforeach()
+foreach(np 2 4)
+  sweep_run(ranks_rpm2_np${np} ${np} --sweep ${sweep_dir}/ranks_rpm2.sweep ${case2} ${ranks_sets})
+endforeach()
+sweep_test(same_tables "ranks_np1;ranks_np2;ranks_np3;ranks_rpm2_np2;ranks_rpm2_np4"
+           ${sweep_check} same ${sweep_out}/ranks_np1 ${sweep_out}/ranks_np2 ${sweep_out}/ranks_np3
+           ${sweep_out}/ranks_rpm2_np2 ${sweep_out}/ranks_rpm2_np4)
+
+# statuses are rows: collisions, a departure from the workspace, starts inside the obstacle
+# and outside the workspace; exit 0
+sweep_run(statuses 2 --sweep ${sweep_dir}/statuses.sweep ${sweep_dir}/statuses.cfg)
+sweep_test(statuses statuses ${sweep_check} statuses ${sweep_out}/statuses
+           collision completed left_workspace invalid invalid collision)
+sweep_run(unstable 2 --sweep ${sweep_dir}/unstable.sweep ${case2} --set simulation.stability=refuse)
+sweep_test(unstable unstable ${sweep_check} statuses ${sweep_out}/unstable completed unstable unstable)
+
+# the members' values: ranges, product order, zip, the random draws (SplitMix64 here in Python)
+sweep_run(values 2 --sweep ${sweep_dir}/values.sweep ${case2} --set simulation.t_end=0.5 --set simulation.steps=1000)
+sweep_test(values values ${sweep_check} values ${sweep_out}/values
+           --ranges "[{\"key\": \"control.gain\", \"from\": 2.0, \"to\": 8.0, \"count\": 4}, {\"key\": \"potential.kappa\", \"from\": 1.0, \"to\": 4.0, \"count\": 3, \"spacing\": \"log\"}]"
+           --bounds "[[\"start.offset[0]\", -0.5, 0.5], [\"start.offset[1]\", -0.25, 0.25], [\"robots[1].mass\", 0.5, 2.0]]")
+sweep_run(zip 1 --sweep ${sweep_dir}/zip.sweep ${case2} --set simulation.t_end=0.5 --set simulation.steps=1000)
+sweep_test(zip zip ${sweep_check} values ${sweep_out}/zip)
+
+# stop and resume: SIGINT to mpirun once 4 rows are in, --resume, the uninterrupted table
+apfsim_checked_test(sweep_resume EXPECT "sweep_check resume: [1-9][0-9]* passed, 0 failed" TIMEOUT 600
+                    COMMAND ${sweep_check} resume ${sweep_out}/resume_stopped ${sweep_out}/resume_full --after 4
+                            -- ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
+                               --sweep ${sweep_dir}/resume.sweep ${case2})
+set_tests_properties(sweep_resume PROPERTIES LABELS sweep)
+
+# a bad sweep file: refused before any member runs, on every rank (status 1 each, one
+# message): each tests/sweep/bad/*.sweep names its message on its first line
+file(GLOB bad_sweeps ${sweep_dir}/bad/*.sweep)
+foreach(bad IN LISTS bad_sweeps)
+  get_filename_component(name ${bad} NAME_WE)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${bad})
+  file(STRINGS ${bad} head LIMIT_COUNT 1)
+  if(NOT head MATCHES "^# expect: (.+)$")
+    message(FATAL_ERROR "${bad}: the first line must be \"# expect: REGEX\"")
+  endif()
+  apfsim_rank_test(sweep_bad_${name} 2 "${CMAKE_MATCH_1}" ARGS --sweep ${bad} ${case2} -o ${sweep_out}/bad_${name})
+  set_tests_properties(sweep_bad_${name} PROPERTIES LABELS sweep)
+endforeach()
+apfsim_rank_test(sweep_bad_restart 2 "--sweep with --restart"
+                 ARGS --sweep ${sweep_dir}/identity.sweep --restart ${sweep_out}/none.bin ${case2} -o ${sweep_out}/bad_restart)
+apfsim_rank_test(sweep_bad_missing_file 2 "nonexistent\\.sweep: cannot read the sweep file"
+                 ARGS --sweep ${sweep_dir}/nonexistent.sweep ${case2} -o ${sweep_out}/bad_missing)
+apfsim_rank_test(sweep_bad_base 2 "--set: control\\.gain: expected a number >= 0, got -1"
+                 ARGS --sweep ${sweep_dir}/identity.sweep ${case2} --set control.gain=-1 -o ${sweep_out}/bad_base)
+# an earlier sweep in DIR is refused without --overwrite or --resume
+apfsim_rank_test(sweep_bad_existing 2 "holds an earlier sweep \\(sweep\\.csv\\)\\; pass --overwrite"
+                 ARGS --sweep ${sweep_dir}/statuses.sweep ${sweep_dir}/statuses.cfg -o ${sweep_out}/statuses)
+set_tests_properties(sweep_bad_restart sweep_bad_missing_file sweep_bad_base sweep_bad_existing PROPERTIES LABELS sweep)
+set_tests_properties(sweep_bad_existing PROPERTIES FIXTURES_REQUIRED sweep_statuses)
+
+# the plot command on a real sweep's table (tests/plots checks the figures themselves)
+apfsim_checked_test(sweep_plot EXPECT_STDOUT "wrote .*sweep\\.png: line of 6 members"
+                    FILES ${sweep_out}/statuses/sweep.png
+                    COMMAND ${APFSIM_VENV_PYTHON} -m apfsim_plot sweep ${sweep_out}/statuses)
+set_tests_properties(sweep_plot PROPERTIES FIXTURES_REQUIRED sweep_statuses LABELS sweep
+                     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
