@@ -91,7 +91,7 @@ set_tests_properties(sweep_bad_restart sweep_bad_missing_file sweep_bad_base swe
 set_tests_properties(sweep_bad_existing PROPERTIES FIXTURES_REQUIRED sweep_statuses)
 
 # the plot command on a real sweep's table (tests/plots checks the figures themselves)
-apfsim_checked_test(sweep_plot EXPECT_STDOUT "wrote .*sweep\\.png: line of 6 members"
+apfsim_checked_test(sweep_plot EXPECT_STDOUT "wrote .*sweep\\.png: start of 6 members"
                     FILES ${sweep_out}/statuses/sweep.png
                     COMMAND ${APFSIM_VENV_PYTHON} -m apfsim_plot sweep ${sweep_out}/statuses)
 set_tests_properties(sweep_plot PROPERTIES FIXTURES_REQUIRED sweep_statuses LABELS sweep
