@@ -88,6 +88,7 @@ add_library(apfsim_core STATIC
   src/run/timers.c
   src/sweep/sweep_file.c
   src/sweep/sweep_members.c
+  src/sweep/sweep_run.c
   src/sweep/sweep_table.c
   src/swarm/cells.c
   src/swarm/graph.c

@@ -326,3 +326,40 @@ void exchange_agree_stop(const apf_comm *c, int *signal_number, bool *failed)
     *signal_number = all[0];
     *failed = all[1] != 0;
 }
+
+/* ------------------------------------------------------------------------------------ */
+/* ensemble: a sweep's requests and rows between its groups (sweep_run.c), point to      */
+/* point on the world communicator (plain bytes: one job, one machine type), and a      */
+/* group's broadcast of the member it runs next                                         */
+/* ------------------------------------------------------------------------------------ */
+
+bool exchange_ensemble_probe(const apf_comm *c, int tag, int *source)
+{
+    int flag = 0;
+    MPI_Status status;
+    if (MPI_Iprobe(MPI_ANY_SOURCE, tag, c->comm, &flag, &status) != MPI_SUCCESS || !flag) return false;
+    *source = status.MPI_SOURCE;
+    return true;
+}
+
+void exchange_ensemble_send(const apf_comm *c, int to, int tag, const void *bytes, size_t size)
+{
+    MPI_Send(bytes, (int)size, MPI_BYTE, to, tag, c->comm);
+}
+
+void exchange_ensemble_recv(const apf_comm *c, int from, int tag, void *bytes, size_t size)
+{
+    MPI_Recv(bytes, (int)size, MPI_BYTE, from, tag, c->comm, MPI_STATUS_IGNORE);
+}
+
+void exchange_ensemble_recv_any(const apf_comm *c, int tag, void *bytes, size_t size, int *source)
+{
+    MPI_Status status;
+    MPI_Recv(bytes, (int)size, MPI_BYTE, MPI_ANY_SOURCE, tag, c->comm, &status);
+    *source = status.MPI_SOURCE;
+}
+
+void exchange_ensemble_bcast(const apf_comm *c, void *bytes, size_t size)
+{
+    if (c->size > 1) MPI_Bcast(bytes, (int)size, MPI_BYTE, 0, c->comm);
+}

@@ -97,4 +97,15 @@ double exchange_wtime(void);
  * failed to write, on every rank (one collective). */
 void exchange_agree_stop(const apf_comm *c, int *signal_number, bool *failed);
 
+/* ---- ensemble: the messages of a sweep (sweep_run.c) ---- */
+/* Whether a message of tag waits from any rank of c (its sender in *source); returns at once. */
+bool exchange_ensemble_probe(const apf_comm *c, int tag, int *source);
+/* size bytes to (from) one rank of c; blocking. */
+void exchange_ensemble_send(const apf_comm *c, int to, int tag, const void *bytes, size_t size);
+void exchange_ensemble_recv(const apf_comm *c, int from, int tag, void *bytes, size_t size);
+/* The next message of tag from any rank (its sender in *source). */
+void exchange_ensemble_recv_any(const apf_comm *c, int tag, void *bytes, size_t size, int *source);
+/* Rank 0 of c's size bytes to every rank of c (collective on c). */
+void exchange_ensemble_bcast(const apf_comm *c, void *bytes, size_t size);
+
 #endif

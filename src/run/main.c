@@ -1,8 +1,9 @@
-/* apfsim: prolog (MPI, command line, configuration), the run, epilog. */
+/* apfsim: prolog (MPI, command line, configuration), the run or the sweep, epilog. */
 #include "config/cli.h"
 #include "parallel/exchange.h"
 #include "run/sim.h"
 #include "run/stop.h"
+#include "sweep/sweep_run.h"
 
 #include <stdio.h>
 
@@ -16,7 +17,9 @@ int main(int argc, char **argv)
     cli_status parsed = cli_parse(argc, argv, &options, exchange_rank(exchange_world()) == 0);
     int status = parsed == CLI_USAGE_ERROR ? 2 : 0;
 
-    if (parsed == CLI_RUN) {
+    if (parsed == CLI_RUN && options.sweep_path) {
+        status = sweep_main(&options, exchange_world()); /* an ensemble of runs (docs/sweeps.md) */
+    } else if (parsed == CLI_RUN) {
         sim run;
         status = sim_init(&run, &options, exchange_world());
         if (status == 0) status = sim_run(&run);

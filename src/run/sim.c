@@ -262,7 +262,7 @@ int sim_build(sim *s)
 
     /* no lost results: an earlier run in the directory is refused, or replaced with
      * --overwrite, before any rank writes; a restart continues the run that is there */
-    status = s->rank != 0 ? 0
+    status = s->rank != 0 || s->no_files ? 0
                           : output_prepare_directory(p, !s->overwrite && !s->restarting,
                                                      s->overwrite && !s->restarting, &diag);
     if (agree(s, status == 0, &diag)) goto fail;
@@ -271,7 +271,7 @@ int sim_build(sim *s)
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
     /* a restart continues a directory that holds these already */
-    if (status == 0 && s->rank == 0 && !s->restarting) status = output_write_config(p, &diag);
+    if (status == 0 && s->rank == 0 && !s->restarting && !s->no_files) status = output_write_config(p, &diag);
     if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
         status = config_write_robots_edges(p, &diag);
     s->budget_open = status == 0 && p->output_format != OUTPUT_NONE;
@@ -338,6 +338,14 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
     diagnostics_destroy(&diag);
     if (failed) return 1;
     return sim_build(s);
+}
+
+int sim_add_hook(sim *s, const sim_hook *hook, void *state)
+{
+    if (s->n_hooks == SIM_HOOKS_MAX) return -1;
+    s->hooks[s->n_hooks] = hook;
+    s->hook_states[s->n_hooks++] = state;
+    return 0;
 }
 
 void sim_destroy(sim *s)
@@ -587,6 +595,9 @@ static int print_summary(sim *s, const exchange_counters *loop)
     sm.target[0] = p->target[0];
     sm.target[1] = p->target[1];
     sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
+    s->outcome = (sim_outcome){sm.centroid_distance, p->n_edges > 0 ? m.max_edge_error : NAN,
+                               isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN,
+                               isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN};
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
 
@@ -619,7 +630,7 @@ static int print_summary(sim *s, const exchange_counters *loop)
                                                 at[c][1], params_time(p, at[c][1])};
         integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
         if (!s->quiet) summary_print_text(&sm, stdout);
-        status = summary_write_json(&sm) == 0 ? 0 : 1;
+        status = s->no_files ? 0 : summary_write_json(&sm) == 0 ? 0 : 1;
     }
     free(per_rank);
     free(calls);
@@ -722,6 +733,8 @@ int sim_run(sim *s)
             break;
         }
         n = next;
+        for (int h = 0; h < s->n_hooks; ++h)
+            if (s->hooks[h]->points & (1u << SIM_AT_STEP)) s->hooks[h]->call(s, s->hook_states[h], SIM_AT_STEP, n);
         progress_update(&pr, s, n);
     }
     timers_stop(&s->time, TIMER_TOTAL);

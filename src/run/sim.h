@@ -26,6 +26,23 @@ typedef struct sim_metrics {
     long min_workspace_clearance_at[2];
 } sim_metrics;
 
+/* ---- sweep hook (interim: the shape of the time loop's hook list announced for main,
+ * which replaces it; only SIM_AT_STEP is called here, after each step with the states at
+ * that step shared, on every rank; the return value is not looked at yet) ---- */
+typedef struct sim sim;
+typedef enum { SIM_AT_START, SIM_AT_STEP, SIM_AT_ROW, SIM_AT_END, SIM_POINT_COUNT } sim_point;
+typedef struct sim_hook {
+    const char *name;
+    unsigned points;
+    int (*call)(sim *s, void *state, sim_point point, long step);
+} sim_hook;
+enum { SIM_HOOKS_MAX = 8 };
+/* How a run ended, the summary's figures, on every rank after sim_run (sweep rows):
+ * NaN for no edges / no obstacles / no workspace. */
+typedef struct sim_outcome {
+    double centroid_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
+} sim_outcome;
+
 typedef struct sim {
     const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
@@ -56,7 +73,15 @@ typedef struct sim {
     int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
     char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
     int built;           /* how many parts sim_build built, for sim_destroy */
+    /* sweep: */
+    const sim_hook *hooks[SIM_HOOKS_MAX]; /* called by sim_run (interim, see above) */
+    void *hook_states[SIM_HOOKS_MAX];
+    int n_hooks;
+    sim_outcome outcome; /* set by sim_run */
+    bool no_files;       /* a member of keep = "none": no run.cfg, no summary.json (set before sim_build) */
 } sim;
+/* Adds a hook (kept by pointer, with its state) before sim_run. 0, or -1 when full. */
+int sim_add_hook(sim *s, const sim_hook *hook, void *state);
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */

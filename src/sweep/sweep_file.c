@@ -102,9 +102,12 @@ static void check_known(reader *rd, const config_setting_t *group, const char *d
         }
         if (ok) continue;
         snprintf(key, sizeof key, "%s%s%s", display, display[0] ? "." : "", name);
-        snprintf(list, sizeof list, "%s", known);
-        for (char *c = list; *c; ++c)
-            if (*c == '|') *c = ',';
+        size_t used = 0;
+        for (const char *p = known; *p && used + 3 < sizeof list; ++p) {
+            if (*p == '|') list[used++] = ',', list[used++] = ' ';
+            else list[used++] = *p;
+        }
+        list[used] = '\0';
         problem(rd, member, key, "unknown key (known here: %s)", list);
     }
 }

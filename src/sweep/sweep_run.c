@@ -48,7 +48,7 @@ enum { POLL_EVERY = 16 }; /* steps between rank 0's looks for requests */
 /* What a rank knows of the sweep. */
 typedef struct sweep_context {
     const cli_options *options;
-    apf_comm *world, *group;
+    apf_comm *world, *group; /* the job; this rank's group (owned) */
     int rank, size;            /* in world */
     int group_rank, groups;    /* in its group; the number of groups */
     sweep_spec spec;
@@ -157,7 +157,7 @@ static int watch_step(sim *s, void *state, sim_point point, long step)
         cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
         cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
     }
-    if (!s->pt.replicated) {
+    if (!s->pt.replicated) { /* a collective of the member's ranks: every one calls the hook */
         cx = exchange_sum(s->comm, cx);
         cy = exchange_sum(s->comm, cy);
     }
@@ -229,8 +229,9 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     if (status == 0) {
         if (spec->keep == SWEEP_KEEP_NONE)
             snprintf(s.params.output_dir, sizeof s.params.output_dir, "%s", c->dir); /* exists: nothing made */
-        else
-            snprintf(s.params.output_dir, sizeof s.params.output_dir, "%s/members/%ld", c->dir, member);
+        else /* DIR is at most APF_PATH_MAX - 33 characters (read_inputs) */
+            snprintf(s.params.output_dir, sizeof s.params.output_dir, "%.*s/members/%ld",
+                     (int)sizeof s.params.output_dir - 33, c->dir, member);
         status = integrator_check_params(&s.params, &diag);
     }
     if (status == 0 && exchange_size(c->group) > s.params.n_robots) {
@@ -265,7 +266,8 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     member_watch watch = {.c = c, .radius = spec->arrival_radius, .entered_t = NAN,
                           .poll = c->rank == 0 && c->groups > 1};
     static const sim_hook watch_hook = {.name = "sweep: arrival", .points = 1u << SIM_AT_STEP, .call = watch_step};
-    int built = sim_build(&s, c->group);
+    s.comm = c->group;
+    int built = sim_build(&s);
     if (built == 0) {
         sim_add_hook(&s, &watch_hook, &watch);
         watch_step(&s, &watch, SIM_AT_STEP, s.start_step); /* t_start */

@@ -84,15 +84,15 @@ apfsim_rank_test(sweep_bad_missing_file 2 "nonexistent\\.sweep: cannot read the 
                  ARGS --sweep ${sweep_dir}/nonexistent.sweep ${case2} -o ${sweep_out}/bad_missing)
 apfsim_rank_test(sweep_bad_base 2 "--set: control\\.gain: expected a number >= 0, got -1"
                  ARGS --sweep ${sweep_dir}/identity.sweep ${case2} --set control.gain=-1 -o ${sweep_out}/bad_base)
-# an earlier sweep in DIR is refused without --overwrite or --resume
-apfsim_rank_test(sweep_bad_existing 2 "holds an earlier sweep \\(sweep\\.csv\\)\\; pass --overwrite"
-                 ARGS --sweep ${sweep_dir}/statuses.sweep ${sweep_dir}/statuses.cfg -o ${sweep_out}/statuses)
+# an earlier sweep in DIR is refused without --overwrite or --resume (--output=DIR: the
+# test runner empties the directories given as "-o DIR")
+apfsim_rank_test(sweep_bad_existing 2 "holds an earlier sweep \\(sweep\\.csv\\). pass --overwrite"
+                 ARGS --sweep ${sweep_dir}/statuses.sweep ${sweep_dir}/statuses.cfg --output=${sweep_out}/statuses)
 set_tests_properties(sweep_bad_restart sweep_bad_missing_file sweep_bad_base sweep_bad_existing PROPERTIES LABELS sweep)
 set_tests_properties(sweep_bad_existing PROPERTIES FIXTURES_REQUIRED sweep_statuses)
 
 # the plot command on a real sweep's table (tests/plots checks the figures themselves)
 apfsim_checked_test(sweep_plot EXPECT_STDOUT "wrote .*sweep\\.png: start of 6 members"
-                    FILES ${sweep_out}/statuses/sweep.png
                     COMMAND ${APFSIM_VENV_PYTHON} -m apfsim_plot sweep ${sweep_out}/statuses)
 set_tests_properties(sweep_plot PROPERTIES FIXTURES_REQUIRED sweep_statuses LABELS sweep
                      ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")

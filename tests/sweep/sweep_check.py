@@ -256,8 +256,30 @@ def cmd_statuses(args):
 # resume
 # ---------------------------------------------------------------------------------------
 
+def apfsim_pids(parent):
+    """The apfsim processes below mpirun (pid parent)."""
+    parents, names = {}, {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            names[int(entry)] = stat[stat.index("(") + 1:stat.rindex(")")]
+            parents[int(entry)] = int(stat[stat.rindex(")") + 2:].split()[1])
+
+    def below(pid):
+        while pid in parents and pid != parent:
+            pid = parents[pid]
+        return pid == parent
+    return sorted(p for p, n in names.items() if n == "apfsim" and below(p))
+
+
 def cmd_resume(args, prefix):
+    import shutil
     stopped = Path(args.dir)
+    shutil.rmtree(stopped, ignore_errors=True)
+    shutil.rmtree(args.reference, ignore_errors=True)
     command = prefix + ["--overwrite", "-o", str(stopped)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
@@ -271,7 +293,12 @@ def cmd_resume(args, prefix):
             pass
         time.sleep(0.02)
     check(process.poll() is None, "the sweep ended before it was signalled (make its members longer)")
-    os.kill(process.pid, signal.SIGINT)  # mpirun passes it on to the ranks
+    # every rank, as a terminal's Ctrl-C reaches them (mpirun would pass a signal to it on
+    # only odls_base_sigkill_timeout seconds later, as SIGTERM, and SIGKILL as long after)
+    ranks = apfsim_pids(process.pid)
+    check(len(ranks) == 2, f"apfsim ranks below mpirun: {ranks}")
+    for pid in ranks:
+        os.kill(pid, signal.SIGINT)
     out, err = process.communicate(timeout=300)
     check(process.returncode == 130, f"stopped sweep: exit {process.returncode} (expected 130); {err[-2000:]}")
     info = json.loads((stopped / "sweep.json").read_text())
