@@ -106,10 +106,14 @@ def choose_mode(sw: Sweep) -> str:
                       "this command draws one number, two axes, two numbers or start.offset")
 
 
-def _status_legend(ax, statuses, colors, loc="best"):
+def _status_legend(ax, statuses, colors, loc="best", dot=None):
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     handles = [Patch(facecolor=colors[s], edgecolor="none", label=s.replace("_", " "))
                for s in statuses]
+    if dot:
+        handles.append(Line2D([], [], ls="none", marker=".", color="white", mec="black", mew=0.3,
+                              ms=8, label=dot))
     if handles:
         ax.legend(handles=handles, fontsize=8, loc=loc, framealpha=0.9)
 
@@ -179,8 +183,13 @@ def plot_heatmap(sw: Sweep, fig, metric: str):
                 value[r, c] = float(np.median(m[good]))
     ax = fig.subplots()
     cmap = matplotlib.colormaps["viridis"].with_extremes(bad=(1, 1, 1, 0))
+    from matplotlib.colors import LogNorm
+    finite = value[np.isfinite(value)]
+    # a log scale when the values span more than a decade (arrival is at the small end)
+    norm = (LogNorm(vmin=float(finite.min()), vmax=float(finite.max()))
+            if len(finite) and finite.min() > 0 and finite.max() > 10 * finite.min() else None)
     mesh = ax.pcolormesh(np.arange(len(vx) + 1) - 0.5, np.arange(len(vy) + 1) - 0.5,
-                         np.ma.masked_invalid(value), cmap=cmap, shading="flat", gid="metric")
+                         np.ma.masked_invalid(value), cmap=cmap, norm=norm, shading="flat", gid="metric")
     cb = fig.colorbar(mesh, ax=ax, pad=0.02)
     cb.set_label(metric.replace("_", " ") + (" (completed members" +
                  (", median over samples)" if sw.samples > 1 else ")")))
@@ -193,19 +202,21 @@ def plot_heatmap(sw: Sweep, fig, metric: str):
                       np.ma.masked_invalid(codes),
                       cmap=ListedColormap([STATUS_COLORS[s] for s in present]),
                       vmin=-0.5, vmax=len(present) - 0.5, shading="flat", gid="failures")
-    # completed but not arrived, within the map: a dot
-    if metric != "t_arrival":
-        for r in range(len(vy)):
-            for c in range(len(vx)):
-                sel = (iy == r) & (ix == c) & (sw.status == "completed")
-                if sel.any() and not sw.arrived[sel].any():
-                    ax.plot(c, r, ".", color="white", ms=3, gid="not_arrived")
-    no_arrival = [] if metric != "t_arrival" else ["completed, not arrived"]
+    # completed but not arrived (within arrival_radius at t_end): a dot on the cell
+    dots = 0
+    for r in range(len(vy)):
+        for c in range(len(vx)):
+            sel = (iy == r) & (ix == c) & (sw.status == "completed")
+            if sel.any() and not sw.arrived[sel].any():
+                ax.plot(c, r, ".", color="white", mec="black", mew=0.3, ms=5, gid="not_arrived")
+                dots += 1
+    no_arrival = ["completed, not arrived"] if dots else []
     ax.set_xticks(range(len(vx)), [f"{v:.3g}" for v in vx], rotation=45 if len(vx) > 8 else 0)
     ax.set_yticks(range(len(vy)), [f"{v:.3g}" for v in vy])
     ax.set_xlabel(kx)
     ax.set_ylabel(ky)
-    _status_legend(ax, present, STATUS_COLORS, loc="upper right")
+    _status_legend(ax, present, STATUS_COLORS, loc="upper right",
+                   dot=f"completed, not within {sw.arrival_radius:g} at t_end" if dots else None)
     return dict(mode="heatmap", xlabel=kx, ylabel=ky, failures=int(sum((cell_status == s).sum()
                 for s in present)), failure_statuses=present, notes=no_arrival, axes=[ax])
 

@@ -112,7 +112,7 @@ def test_two_axes_heatmap(tmp_path):
     metric = np.ma.masked_invalid(meshes["metric"].get_array()).compressed()
     assert sorted(np.round(metric, 6)) == sorted([0.1, 0.08, 0.16, 0.4])
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert legend == ["collision", "non finite"]
+    assert legend[:2] == ["collision", "non finite"]
 
 
 def test_start_offset_map(tmp_path):
