@@ -7,7 +7,7 @@
 #include "analysis/budget.h" /* numerics hook */
 #include "io/checkpoint.h"
 #include "config/cli.h"
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
 #include "integrate/integrator.h"
@@ -15,7 +15,8 @@
 #include "base/params.h"
 #include "swarm/partition.h"
 #include "model/potential.h"
-#include "run/timers.h"
+#include "run/hooks.h"
+#include "base/timers.h"
 
 typedef struct sim_metrics {
     double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
@@ -26,19 +27,8 @@ typedef struct sim_metrics {
     long min_workspace_clearance_at[2];
 } sim_metrics;
 
-/* ---- sweep hook (interim: the shape of the time loop's hook list announced for main,
- * which replaces it; only SIM_AT_STEP is called here, after each step with the states at
- * that step shared, on every rank; the return value is not looked at yet) ---- */
-typedef struct sim sim;
-typedef enum { SIM_AT_START, SIM_AT_STEP, SIM_AT_ROW, SIM_AT_END, SIM_POINT_COUNT } sim_point;
-typedef struct sim_hook {
-    const char *name;
-    unsigned points;
-    int (*call)(sim *s, void *state, sim_point point, long step);
-} sim_hook;
-enum { SIM_HOOKS_MAX = 8 };
-/* How a run ended, the summary's figures, on every rank after sim_run (sweep rows):
- * NaN for no edges / no obstacles / no workspace. */
+/* How a run ended, the summary's figures (duty_summary.c), on every rank after sim_run:
+ * NaN for no edges, no obstacles, no workspace. For the rows of a sweep. */
 typedef struct sim_outcome {
     double centroid_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
 } sim_outcome;
@@ -73,15 +63,14 @@ typedef struct sim {
     int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
     char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
     int built;           /* how many parts sim_build built, for sim_destroy */
-    /* sweep: */
-    const sim_hook *hooks[SIM_HOOKS_MAX]; /* called by sim_run (interim, see above) */
-    void *hook_states[SIM_HOOKS_MAX];
-    int n_hooks;
-    sim_outcome outcome; /* set by sim_run */
-    bool no_files;       /* a member of keep = "none": no run.cfg, no summary.json (set before sim_build) */
+    sim_hooks hooks;     /* the time loop's duties (duties.h) and any a program adds */
+    bool repeating_look; /* a restart's first look: its rows and samples were written before */
+    bool stopped_on_write;             /* the stop agreement saw a write failure */
+    exchange_counters loop_counters;   /* the exchanges of the time loop */
+    /* sweeps: */
+    sim_outcome outcome; /* set by the summary duty */
+    bool no_files;       /* a sweep member of keep = "none": no run.cfg, no summary.json (set before sim_build) */
 } sim;
-/* Adds a hook (kept by pointer, with its state) before sim_run. 0, or -1 when full. */
-int sim_add_hook(sim *s, const sim_hook *hook, void *state);
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
@@ -90,9 +79,6 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm);
  * comm, params, quiet, overwrite and restarting; sim_init's second half, for programs that make
  * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
-/* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
- * rank (collision, non-finite state, write error). */
-int sim_run(sim *s);
 void sim_destroy(sim *s);
 
 /* The exchange the run uses after simulation.exchange = "auto": "neighbor" when

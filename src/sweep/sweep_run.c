@@ -20,12 +20,14 @@
 
 #include "analysis/stability.h"
 #include "base/diagnostics.h"
+#include "base/timers.h"
 #include "config/config.h"
-#include "integrate/integrator.h"
+#include "integrate/integrators.h"
 #include "io/output.h"
+#include "run/duties.h"
+#include "run/loop.h"
 #include "run/sim.h"
 #include "run/stop.h"
-#include "run/timers.h"
 #include "sweep/sweep_file.h"
 #include "sweep/sweep_table.h"
 
@@ -265,12 +267,14 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     s.no_files = spec->keep == SWEEP_KEEP_NONE;
     member_watch watch = {.c = c, .radius = spec->arrival_radius, .entered_t = NAN,
                           .poll = c->rank == 0 && c->groups > 1};
-    static const sim_hook watch_hook = {.name = "sweep: arrival", .points = 1u << SIM_AT_STEP, .call = watch_step};
+    static const sim_hook watch_hook = {.name = "sweep: arrival and requests", .points = SIM_POINT(SIM_AT_STEP),
+                                        .call = watch_step};
     s.comm = c->group;
+    /* the same run as apfsim CONFIG --set ... alone: sim_init's second half, its duties */
     int built = sim_build(&s);
+    if (built == 0 && !exchange_all_ok(c->group, duties_add_standard(&s) == 0 && sim_add_hook(&s, &watch_hook, &watch) == 0))
+        built = 1;
     if (built == 0) {
-        sim_add_hook(&s, &watch_hook, &watch);
-        watch_step(&s, &watch, SIM_AT_STEP, s.start_step); /* t_start */
         sim_run(&s);
         r->steps = s.steps_done;
         r->t = params_time(&s.params, s.steps_done);

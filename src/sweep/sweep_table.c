@@ -5,7 +5,7 @@
 #include "sweep/sweep_table.h"
 
 #include "config/config.h"
-#include "io/file_write.h"
+#include "base/file_write.h"
 
 #include <errno.h>
 #include <math.h>
