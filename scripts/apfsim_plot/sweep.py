@@ -244,7 +244,7 @@ def plot_points(sw: Sweep, fig, mode: str, apfsim=None):
         if params is not None:
             from .scene import draw_obstacles
             draw_obstacles(ax, params)
-            ax.plot(*params.target, marker="*", ms=14, color="gold", mec="black", zorder=5,
+            ax.plot(*params.target, marker="*", ms=11, color="gold", mec="black", zorder=5,
                     ls="none", label="target", gid="target")
     else:
         xlabel, ylabel = sw.varied
@@ -252,9 +252,10 @@ def plot_points(sw: Sweep, fig, mode: str, apfsim=None):
     outcome = sw.outcome()
     present = [s for s in OUTCOME_COLORS if (outcome == s).any()]
     size = max(4.0, min(30.0, 6000.0 / max(sw.n, 1)))
+    colors = dict(OUTCOME_COLORS, invalid="0.72") if mode == "start" else OUTCOME_COLORS
     for s in present:
         sel = outcome == s
-        ax.scatter(x[sel], y[sel], s=size, color=OUTCOME_COLORS[s], edgecolors="none",
+        ax.scatter(x[sel], y[sel], s=size, color=colors[s], edgecolors="none",
                    zorder=4 if s in ("arrived", "completed") else 3, gid=f"outcome:{s}",
                    label=f"{s.replace('_', ' ')} ({int(sel.sum())})")
     ax.set_xlabel(xlabel)
@@ -265,7 +266,7 @@ def plot_points(sw: Sweep, fig, mode: str, apfsim=None):
             w = params.workspace
             ax.set_xlim(w.center[0] - 1.05 * w.radius, w.center[0] + 1.05 * w.radius)
             ax.set_ylim(w.center[1] - 1.05 * w.radius, w.center[1] + 1.05 * w.radius)
-    ax.legend(fontsize=8, loc="upper left", framealpha=0.9, markerscale=2.0)
+    ax.legend(fontsize=8, loc="upper left", framealpha=0.9, markerscale=1.5)
     failures = int(sw.failed().sum())
     return dict(mode=mode, xlabel=xlabel, ylabel=ylabel, failures=failures, outcomes=present,
                 axes=[ax], scene=params is not None)
