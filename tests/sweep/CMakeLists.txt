@@ -58,6 +58,12 @@ sweep_test(values values ${sweep_check} values ${sweep_out}/values
 sweep_run(zip 1 --sweep ${sweep_dir}/zip.sweep ${case2} --set simulation.t_end=0.5 --set simulation.steps=1000)
 sweep_test(zip zip ${sweep_check} values ${sweep_out}/zip)
 
+# the start setting (start.rotation about the centroid, then start.offset), listed robots
+# and a generated polygon
+sweep_test(start_listed "" ${sweep_check} start ${case2} ${sweep_out}/start_listed -- $<TARGET_FILE:apfsim>)
+sweep_test(start_generated "" ${sweep_check} start ${sweep_dir}/polygon.cfg ${sweep_out}/start_generated
+           --rotation -1.1 --offset 0.5 0.75 -- $<TARGET_FILE:apfsim>)
+
 # stop and resume: SIGINT to mpirun once 4 rows are in, --resume, the uninterrupted table
 apfsim_checked_test(sweep_resume EXPECT "sweep_check resume: [1-9][0-9]* passed, 0 failed" TIMEOUT 600
                     COMMAND ${sweep_check} resume ${sweep_out}/resume_stopped ${sweep_out}/resume_full --after 4

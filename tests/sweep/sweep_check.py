@@ -10,6 +10,8 @@
   values    the varied columns recomputed here from the sweep file (product/zip order,
             linear/log spacing, SplitMix64 draws of the random keys)
   statuses  a sweep's statuses are the given list, member by member
+  start     the start setting: every robot turned about the centroid, then moved
+            (apfsim --check's positions against the same arithmetic here)
   resume    SIGINT to mpirun once sweep.csv holds --after rows, then --resume: the stopped
             sweep.json has members_done < members (the precondition), exit 130, the
             resumed table equals an uninterrupted sweep's (wall_s aside)
@@ -322,6 +324,45 @@ def cmd_resume(args, prefix):
     cmd_same(args)
 
 
+# ---------------------------------------------------------------------------------------
+# start: the start setting moves the robots (rotation about the centroid, then offset)
+# ---------------------------------------------------------------------------------------
+
+def positions(apfsim, config, sets, work):
+    """The robots' initial positions as the run made them: DIR/robots.dat of a 1-step run
+    (numbers in the shortest form that reads back to the same double)."""
+    out = Path(work) / "start_run"
+    command = [apfsim, "-q", "--overwrite", config, "-o", str(out), "--set", "simulation.steps=1", "--set", "simulation.t_end=0.001"]
+    command += [a for s in sets for a in ("--set", s)]
+    done = run(command, timeout=60)
+    check(done.returncode == 0, f"{' '.join(command)}: exit {done.returncode}: {done.stderr}")
+    rows = [ln.split() for ln in (out / "robots.dat").read_text().splitlines()
+            if ln.strip() and not ln.startswith("#")]
+    return [(float(r[1]), float(r[2])) for r in rows]
+
+
+def cmd_start(args, prefix):
+    base = positions(prefix[0], args.config, [], args.work)
+    check(len(base) >= 2, "no robots read from --check")
+    cx = sum(x for x, _ in base) / len(base)
+    cy = sum(y for _, y in base) / len(base)
+    a, dx, dy = args.rotation, args.offset[0], args.offset[1]
+    expected = [(cx + math.cos(a) * (x - cx) - math.sin(a) * (y - cy) + dx,
+                 cy + math.sin(a) * (x - cx) + math.cos(a) * (y - cy) + dy) for x, y in base]
+    moved = positions(prefix[0], args.config, [f"start.rotation={a!r}", f"start.offset=[{dx!r}, {dy!r}]"], args.work)
+    check(len(moved) == len(base), "robot count")
+    for (x, y), (ex, ey) in zip(moved, expected):
+        check(abs(x - ex) < 1e-12 and abs(y - ey) < 1e-12, f"moved to ({x}, {y}), expected ({ex}, {ey})")
+    # the pairwise distances are kept (a rigid motion)
+    for i in range(len(base)):
+        for j in range(i):
+            d0 = math.dist(base[i], base[j])
+            check(abs(math.dist(moved[i], moved[j]) - d0) < 1e-12, f"distance {i}-{j} changed")
+    shifted = positions(prefix[0], args.config, [f"start.offset=[{dx!r}, {dy!r}]"], args.work)
+    check(shifted == [(x + dx, y + dy) for x, y in base], "offset alone: x + dx exactly")
+    check(positions(prefix[0], args.config, ["start.rotation=0.0"], args.work) == base, "no change: the positions to the bit")
+
+
 def main():
     argv = sys.argv[1:]
     prefix = []
@@ -345,6 +386,11 @@ def main():
     p = sub.add_parser("statuses")
     p.add_argument("dir")
     p.add_argument("expect", nargs="+")
+    p = sub.add_parser("start")
+    p.add_argument("config")
+    p.add_argument("work")
+    p.add_argument("--rotation", type=float, default=0.7)
+    p.add_argument("--offset", type=float, nargs=2, default=[0.25, -0.5])
     p = sub.add_parser("resume")
     p.add_argument("dir")
     p.add_argument("reference")
@@ -358,6 +404,8 @@ def main():
         cmd_values(args)
     elif args.name == "statuses":
         cmd_statuses(args)
+    elif args.name == "start":
+        cmd_start(args, prefix)
     else:
         cmd_resume(args, prefix)
     print(f"sweep_check {args.name}: {PASSED[0]} passed, {len(FAILURES)} failed")
