@@ -163,9 +163,12 @@ static int watch_step(sim *s, void *state, sim_point point, long step)
         cx = exchange_sum(s->comm, cx);
         cy = exchange_sum(s->comm, cy);
     }
-    double d = hypot(cx / p->n_robots - p->target[0], cy / p->n_robots - p->target[1]);
-    if (d <= w->radius && !w->inside) w->entered_t = params_time(p, step);
-    w->inside = d <= w->radius;
+    /* squared: no hypot in the hot loop (a centroid exactly on the circle is the only case
+     * where the two could disagree) */
+    double ex = cx / p->n_robots - p->target[0], ey = cy / p->n_robots - p->target[1];
+    bool inside = ex * ex + ey * ey <= w->radius * w->radius;
+    if (inside && !w->inside) w->entered_t = params_time(p, step);
+    w->inside = inside;
     return 0;
 }
 
