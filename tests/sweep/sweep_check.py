@@ -259,22 +259,10 @@ def cmd_statuses(args):
 # ---------------------------------------------------------------------------------------
 
 def apfsim_pids(parent):
-    """The apfsim processes below mpirun (pid parent)."""
-    parents, names = {}, {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                stat = Path(f"/proc/{entry}/stat").read_text()
-            except OSError:
-                continue
-            names[int(entry)] = stat[stat.index("(") + 1:stat.rindex(")")]
-            parents[int(entry)] = int(stat[stat.rindex(")") + 2:].split()[1])
-
-    def below(pid):
-        while pid in parents and pid != parent:
-            pid = parents[pid]
-        return pid == parent
-    return sorted(p for p, n in names.items() if n == "apfsim" and below(p))
+    """The apfsim processes below mpirun (pid parent): tests/restart's."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "restart"))
+    from restart_check import apfsim_pids as below_mpirun
+    return below_mpirun(parent)
 
 
 def cmd_resume(args, prefix):
