@@ -164,7 +164,11 @@ add_library(apfsim_core STATIC
   src/swarm/cells.c
   src/swarm/graph.c
   src/swarm/layout.c
-  src/swarm/partition.c)
+  src/swarm/partition.c
+  src/sweep/sweep_file.c
+  src/sweep/sweep_members.c
+  src/sweep/sweep_run.c
+  src/sweep/sweep_table.c)
 target_include_directories(apfsim_core PUBLIC src)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m

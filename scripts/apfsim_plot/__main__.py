@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import animate, compare, energy, formation, potential, trajectories
+from . import animate, compare, energy, formation, potential, sweep, trajectories
 from .cli import run_cli
 
 # The commands, one line each: name -> module with SUMMARY, add_arguments(parser), run(args)
@@ -17,6 +17,7 @@ COMMANDS = {
     "animate": animate,
     "compare": compare,
     "energy": energy,
+    "sweep": sweep,
 }
 PROG = "apfsim_plot"
 

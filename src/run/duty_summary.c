@@ -91,6 +91,9 @@ static int print_summary(sim *s)
     sm.target[0] = p->target[0];
     sm.target[1] = p->target[1];
     sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
+    s->outcome = (sim_outcome){sm.centroid_distance, p->n_edges > 0 ? m.max_edge_error : NAN,
+                               isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN,
+                               isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN};
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
 
@@ -123,7 +126,7 @@ static int print_summary(sim *s)
                                                 at[c][1], params_time(p, at[c][1])};
         integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
         if (!s->quiet) summary_print_text(&sm, stdout);
-        status = summary_write_json(&sm) == 0 ? 0 : 1;
+        status = s->no_files ? 0 : summary_write_json(&sm) == 0 ? 0 : 1; /* a sweep member's may be none */
     }
     free(per_rank);
     free(calls);

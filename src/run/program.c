@@ -11,6 +11,11 @@
 
 int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state)
 {
+    return program_main_sweeps(argc, argv, extra, extra_state, NULL);
+}
+
+int program_main_sweeps(int argc, char **argv, const sim_hook *extra, void *extra_state, program_sweep sweep)
+{
     if (exchange_start(&argc, &argv) != 0) {
         fprintf(stderr, "apfsim: error: MPI failed to start\n");
         return 1;
@@ -20,7 +25,14 @@ int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state
     cli_status parsed = cli_parse(argc, argv, &options, exchange_rank(world) == 0);
     int status = parsed == CLI_USAGE_ERROR ? 2 : 0;
 
-    if (parsed == CLI_RUN) {
+    if (parsed == CLI_RUN && options.sweep_path) { /* an ensemble of runs (docs/sweeps.md) */
+        if (sweep) {
+            status = sweep(&options, world);
+        } else {
+            if (exchange_rank(world) == 0) fprintf(stderr, "apfsim: error: this program runs no sweeps (--sweep)\n");
+            status = 1;
+        }
+    } else if (parsed == CLI_RUN) {
         sim run;
         status = sim_init(&run, &options, world);
         if (status == 0 && duties_add_standard(&run) != 0) status = 1;

@@ -260,7 +260,7 @@ int sim_build(sim *s)
 
     /* no lost results: an earlier run in the directory is refused, or replaced with
      * --overwrite, before any rank writes; a restart continues the run that is there */
-    status = s->rank != 0 ? 0
+    status = s->rank != 0 || s->no_files ? 0
                           : output_prepare_directory(p, !s->overwrite && !s->restarting,
                                                      s->overwrite && !s->restarting, &diag);
     if (agree(s, status == 0, &diag)) goto fail;
@@ -269,7 +269,7 @@ int sim_build(sim *s)
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
     /* a restart continues a directory that holds these already */
-    if (status == 0 && s->rank == 0 && !s->restarting) status = output_write_config(p, &diag);
+    if (status == 0 && s->rank == 0 && !s->restarting && !s->no_files) status = output_write_config(p, &diag);
     if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
         status = config_write_robots_edges(p, &diag);
     if (status == 0 && p->diagnostics) status = numerics_budget_open(s, &diag);

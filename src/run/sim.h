@@ -27,6 +27,12 @@ typedef struct sim_metrics {
     long min_workspace_clearance_at[2];
 } sim_metrics;
 
+/* How a run ended, the summary's figures (duty_summary.c), on every rank after sim_run:
+ * NaN for no edges, no obstacles, no workspace. For the rows of a sweep. */
+typedef struct sim_outcome {
+    double centroid_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
+} sim_outcome;
+
 typedef struct sim {
     const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
@@ -60,6 +66,9 @@ typedef struct sim {
     bool repeating_look; /* a restart's first look: its rows and samples were written before */
     bool stopped_on_write;             /* the stop agreement saw a write failure */
     exchange_counters loop_counters;   /* the exchanges of the time loop */
+    /* sweeps: */
+    sim_outcome outcome; /* set by the summary duty */
+    bool no_files;       /* a sweep member of keep = "none": no run.cfg, no summary.json (set before sim_build) */
 } sim;
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
