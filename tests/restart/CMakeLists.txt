@@ -1,52 +1,65 @@
 # Clean stops, checkpoints and restarts (issue 9), each scenario of restart_check.py run
-# from outside: signals to a rank and to mpirun, SIGKILL of a rank, restarts on another
-# rank count compared byte for byte with the uninterrupted run (text, diagnostics.dat,
-# trajectory.h5 and its XDMF, run.cfg), bad checkpoints refused.
+# from outside: signals to a rank and to mpirun, SIGKILL of a rank, a rank without mpirun,
+# restarts on another rank count compared byte for byte with the uninterrupted run (text,
+# diagnostics.dat, trajectory.h5 and its XDMF, run.cfg), bad checkpoints refused.
+#
+# The run that is interrupted is apfsim_wait's (APFSIM_WAIT_AT_STEP=N: it waits at step N,
+# rows and periodic checkpoints written, until the signal; restart_check.py waits for its
+# DIR/waiting_at_step, then signals): no scenario races the end of a run, so each is a few
+# thousand steps (h = 0.0005 as in case 2, t_end shortened) and takes seconds, even under
+# the sanitizers. The uninterrupted run and the restart are apfsim's own. The waiting steps
+# N fall between rows and between periodic checkpoints, and the HDF5 ones past a 512-row
+# block of diagnostics.dat (and one past the first 4096-row block of trajectory.h5).
+# Label restart; every scenario also sanitize (each is its own code path: stage and step
+# coupling, ARKode, text and HDF5, signal to a rank or to mpirun, SIGKILL, refusals).
+if(NOT TARGET apfsim_wait)
+  # (until apfsim_wait is on main: then this guard goes, a missing target must not drop tests)
+  message(WARNING "tests/restart: no target apfsim_wait (the test-only apfsim that waits at a step): "
+                  "the restart tests are not defined")
+  return()
+endif()
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
-set(launch --apfsim $<TARGET_FILE:apfsim> --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh
-           --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")
-set(long --set simulation.steps=240000 --set simulation.output_every=20)
+set(launch --apfsim $<TARGET_FILE:apfsim> --apfsim-wait $<TARGET_FILE:apfsim_wait>
+           --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")
+set(short --set simulation.t_end=1.0 --set simulation.steps=2000)
 
 function(restart_test name expect)
-  # the longest, restart_sigint_mpirun_hdf5, took 424 s under the sanitizers in CI
-  apfsim_checked_test(${name} EXPECT ${expect} TIMEOUT 900
+  apfsim_checked_test(${name} EXPECT ${expect} TIMEOUT 300
                       COMMAND ${check} ${ARGN} ${launch} --out ${APFSIM_TEST_OUT}/${name})
-  set_tests_properties(${name} PROPERTIES LABELS restart)
+  set_tests_properties(${name} PROPERTIES LABELS "restart;sanitize")
 endfunction()
 
 restart_test(restart_sigint_rank_stage_text "restart_check signal: ok: SIGINT to rank on 3 ranks"
-             signal --ranks 3 --restart-ranks 2 --signal INT --to rank ${long})
-if(NOT APFSIM_SANITIZE) # under the sanitizers (3-5x slower) the other four cover the code paths
+             signal --ranks 3 --restart-ranks 2 --signal INT --to rank --wait-at 1235 ${short}
+             --set simulation.output_every=2)
+# the step coupling's limit is h = 0.000333 for case 2: h = 0.00025 here
 restart_test(restart_sigterm_rank_step_text "restart_check signal: ok: SIGTERM to rank on 2 ranks"
-             signal --ranks 2 --restart-ranks 3 --signal TERM --to rank --set simulation.coupling=step
-             --set simulation.steps=1000000 --set simulation.output_every=50) # one exchange a step: fast
+             signal --ranks 2 --restart-ranks 3 --signal TERM --to rank --wait-at 2503 --set simulation.coupling=step
+             --set simulation.t_end=1.0 --set simulation.steps=4000 --set simulation.output_every=5)
 restart_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpirun on 3 ranks"
-             signal --ranks 3 --restart-ranks 3 --signal INT --to mpirun ${long})
-endif()
+             signal --ranks 3 --restart-ranks 3 --signal INT --to mpirun --wait-at 1111 ${short}
+             --set simulation.output_every=2)
 restart_test(restart_sigint_mpirun_hdf5 "restart_check signal: ok: SIGINT to mpirun on 2 ranks"
-             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --set simulation.steps=1200000
-             --set simulation.output_every=600 --set simulation.output_format=hdf5)
-# (the signal comes 1 s after trajectory.h5 appears and mpirun passes it on 5 s later, when
-# the run must still be going: 1200000 steps take about 11 s here in the release build)
-if(NOT APFSIM_SANITIZE)
+             signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --wait-at 1234 ${short}
+             --set simulation.output_format=hdf5)
 restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTERM to rank on 3 ranks"
-             signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --set simulation.integrator=arkode
-             --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5 --set simulation.steps=100000
-             --set simulation.output_every=20)
-endif()
+             signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --wait-at 1357 ${short}
+             --set simulation.integrator=arkode --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5)
+# one rank, no mpirun (a singleton MPI start), stopped and restarted
+restart_test(restart_sigint_direct "restart_check signal: ok: SIGINT to rank on 1 rank without mpirun"
+             signal --launch direct --ranks 1 --restart-ranks 1 --signal INT --to rank --wait-at 777 ${short})
 restart_test(restart_sigkill_rank "restart_check kill: ok: SIGKILL of one rank of 3"
-             kill --ranks 3 --restart-ranks 2 ${long} --set simulation.checkpoint_every=6000)
+             kill --ranks 3 --restart-ranks 2 --wait-at 1234 ${short} --set simulation.output_every=2
+             --set simulation.checkpoint_every=500)
 restart_test(restart_sigkill_rank_hdf5 "restart_check kill: ok: SIGKILL of one rank of 3"
-             kill --ranks 3 --restart-ranks 2 --set simulation.steps=600000 --set simulation.output_every=300
-             --set simulation.output_format=hdf5 --set simulation.checkpoint_every=30000)
-if(NOT APFSIM_SANITIZE)
+             kill --ranks 3 --restart-ranks 2 --wait-at 1000 ${short} --set simulation.output_format=hdf5
+             --set simulation.checkpoint_every=300)
+# 6001 rows: the stop at step 4500 is past trajectory.h5's first 4096-row block and four
+# periodic checkpoints
 restart_test(restart_sigterm_rank_hdf5_checkpoints "restart_check signal: ok: SIGTERM to rank on 3 ranks"
-             signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --set simulation.steps=600000
-             --set simulation.output_every=100 --set simulation.output_format=hdf5
-             --set simulation.checkpoint_every=20000)
-endif()
+             signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --wait-at 4500 --set simulation.t_end=3.0
+             --set simulation.steps=6000 --set simulation.output_format=hdf5 --set simulation.checkpoint_every=1000)
 restart_test(restart_second_signal "restart_check second: ok: the second SIGINT ended the stop"
-             second --set simulation.steps=100000000 --set simulation.output_every=2000
-             --shim $<TARGET_FILE:apfsim_shim>) # 1 rank: about 10 minutes uninterrupted
+             second --wait-at 1000 ${short} --shim $<TARGET_FILE:apfsim_shim>)
 restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)

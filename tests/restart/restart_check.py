@@ -1,29 +1,39 @@
 #!/usr/bin/env python3
 """Clean stops, checkpoints and restarts, checked from outside (issue 9).
 
-    restart_check.py SCENARIO --apfsim BIN --mpirun MPIRUN... --out DIR [--config CFG]
-                     [--ranks P] [--restart-ranks Q] [--signal INT|TERM] [--to mpirun|rank]
-                     [--set KEY=VALUE ...]
+    restart_check.py SCENARIO --apfsim BIN --apfsim-wait BIN --mpirun MPIRUN... --out DIR
+                     [--config CFG] [--ranks P] [--restart-ranks Q] [--launch mpirun|direct]
+                     [--wait-at N] [--signal INT|TERM] [--to mpirun|rank] [--set KEY=VALUE ...]
+
+The run that is interrupted is --apfsim-wait's (apfsim_wait, a test-only build of the same
+sources: with APFSIM_WAIT_AT_STEP=N it writes its rows and periodic checkpoints up to step
+N, rank 0 creates DIR/waiting_at_step, and every rank waits there, agreeing on a stop
+every 10 ms, until a signal reaches one of them; it then stops at step N as a signal stops
+any run). The test waits for that file, then signals: the run is short and the signal
+never races its end. The uninterrupted run and the restart are --apfsim's (the installed
+program). --launch direct runs each program on one rank without mpirun (a singleton MPI
+start, P = Q = 1).
 
 Scenarios (each prints "restart_check SCENARIO: ok ..." and exits 0, or prints FAIL lines
 and exits 1):
   signal   the run on P ranks, uninterrupted, into DIR/full; the same run into DIR/part,
-           sent --signal (to mpirun, or to one rank) once it has written rows: every rank
-           that reports a status reports 128 + signal, the message names the step, every
-           data file ends with a complete row and holds exactly the rows up to that step,
-           DIR/part/checkpoint.bin exists; then apfsim --restart on Q ranks: status 0 and
-           the data files equal DIR/full's (text: byte for byte; diagnostics.dat byte for
-           byte when Q == P, else to 1e-9 relative; HDF5: every dataset and attribute equal,
-           compared with h5py);
-  kill     the same with SIGKILL to one rank and simulation.checkpoint_every set: the job
-           ends within 10 s with a non-zero status, every text file is a prefix of
-           DIR/full's (its last row possibly cut), the restart from the last checkpoint
-           gives DIR/full's files;
+           waiting at step N and sent --signal (to mpirun, or to one rank): every rank
+           reports 128 + signal, the message names step N, every data file ends with a
+           complete row and holds exactly the rows up to step N, summary.json says so,
+           DIR/part/checkpoint.bin exists; then apfsim --restart on Q ranks: status 0,
+           summary.json starts at step N, and the data files equal DIR/full's (text: byte
+           for byte; diagnostics.dat byte for byte when Q == P, else to 1e-9 relative;
+           HDF5: byte for byte, the differing objects named with h5py);
+  kill     the same with SIGKILL to one rank while it waits at step N, with
+           simulation.checkpoint_every = C set: the job ends within 10 s with a non-zero
+           status, every text file is a prefix of DIR/full's of exactly the rows up to step
+           N, the restart from the last checkpoint starts at step C * floor(N / C) (in
+           summary.json) and gives DIR/full's files;
   second   a run on one rank whose checkpoint's fsync is made slow (--shim: tests/errors'
-           LD_PRELOAD shim, APFSIM_SHIM_SLOW_FSYNC), sent SIGINT, then SIGINT again while
-           the clean stop waits in that fsync: status 130 at once with the "second signal"
-           message, checkpoint.bin never written (only its temporary), the rows flushed by
-           the stop complete;
+           LD_PRELOAD shim, APFSIM_SHIM_SLOW_FSYNC), waiting at step N, sent SIGINT, then
+           SIGINT again while the clean stop waits in that fsync: status 130 at once with
+           the "second signal" message, checkpoint.bin never written (only its temporary),
+           the rows flushed by the stop complete;
   refuse   a checkpoint of a short run, then --restart with: another configuration, the
            file cut short, one byte flipped, a file that is no checkpoint, a missing file:
            each refused with status 1 on every rank and its message, the run's files
@@ -133,12 +143,17 @@ def compare_runs(full, part, same_ranks):
     return names
 
 
-def mpirun(args, ranks, command, records=None):
-    launch = shlex.split(args.mpirun) + [str(ranks)]
+def launch(args, ranks, command, records=None, program=None):
+    """the command line of PROGRAM (default --apfsim) on RANKS ranks: under mpirun, each rank
+    through rank_record.sh into RECORDS when given; with --launch direct, the program alone"""
+    program = program or args.apfsim
+    if args.launch == "direct":
+        return [program] + command
+    line = shlex.split(args.mpirun) + [str(ranks)]
     if records:
         os.makedirs(records, exist_ok=True)
-        launch += [args.rank_record, records]
-    return launch + [args.apfsim] + command
+        line += [args.rank_record, records]
+    return line + [program] + command
 
 
 def rank_stderr(records):
@@ -161,37 +176,57 @@ def rank_statuses(records):
     return statuses
 
 
-def wait_for_rows(directory, hdf5, minimum_bytes, process, limit=60):
-    # HDF5 rows are kept in blocks: diagnostics.dat (written every 512 rows) shows the progress
-    target = os.path.join(directory, "diagnostics.dat" if hdf5 else "RobotA.dat")
-    started = time.monotonic()
-    while time.monotonic() - started < limit:
-        if process.poll() is not None:
-            return False
-        if os.path.exists(target) and os.path.getsize(target) > minimum_bytes:
-            return True
-        time.sleep(0.05)
-    return False
-
-
+# mpirun passes a signal sent to it on to the ranks as SIGTERM odls_base_sigkill_timeout
+# seconds later (1 by default) and SIGKILLs the ranks as long again after that. Under
+# another job's disk writes the stop's fsyncs took 0.9 s of that second, and under the
+# sanitizers beside another test the HDF5 stop took 2.4 s: the test checks the clean stop,
+# not a wall time (it reports the time), so it gives the ranks MPIRUN_GRACE_SECONDS.
 MPIRUN_GRACE_SECONDS = 5
+# how long the run may take to reach its waiting step (a few thousand steps: seconds, even
+# under the sanitizers on a loaded machine); past it the test fails, naming the step
+WAIT_LIMIT_SECONDS = 120
+WAITING_FILE = "waiting_at_step"
 
 
-def wait_for_start(directory, process, after=1.0, limit=60):
-    """True once DIR/trajectory.h5 has existed for after seconds: an HDF5 run shows no rows
-    before its first 512-row block of diagnostics.dat, a quarter of a 2000-row run, and a
-    signal sent then to mpirun reaches the ranks 5 s later, too late for a short run"""
+def start_waiting_run(args, part, records, env):
+    """apfsim_wait on P ranks into PART, waiting at --wait-at; returns (process, rank pids)
+    once DIR/waiting_at_step exists, or (None, None) after a FAIL (the job then ended)"""
+    env = dict(env or os.environ, APFSIM_WAIT_AT_STEP=str(args.wait_at))
+    process = subprocess.Popen(launch(args, args.ranks, base_command(args, part), records, args.apfsim_wait),
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               start_new_session=True, env=env)
+    waiting = os.path.join(part, WAITING_FILE)
     started = time.monotonic()
-    while not os.path.exists(os.path.join(directory, "trajectory.h5")):
-        if process.poll() is not None or time.monotonic() - started > limit:
-            return False
-        time.sleep(0.05)
-    time.sleep(after)
-    return process.poll() is None
+    while not os.path.exists(waiting):
+        if process.poll() is not None:
+            fail(f"the run ended (status {process.returncode}) before it waited at step {args.wait_at} "
+                 f"(no {waiting}):\n{process.communicate()[0]}{rank_stderr(records)}")
+            return None, None
+        if time.monotonic() - started > WAIT_LIMIT_SECONDS:
+            end_job(process)
+            fail(f"the run did not reach step {args.wait_at} within {WAIT_LIMIT_SECONDS} s (no {waiting})")
+            return None, None
+        time.sleep(0.02)
+    ranks = [process.pid] if args.launch == "direct" else apfsim_pids(process.pid, args.apfsim_wait)
+    if len(ranks) != args.ranks:
+        end_job(process)
+        fail(f"{args.ranks} ranks, but {len(ranks)} {os.path.basename(args.apfsim_wait)} processes found below "
+             f"mpirun: {ranks}")
+        return None, None
+    return process, ranks
 
 
-def apfsim_pids(parent):
-    """the apfsim processes below mpirun (pid parent), in pid order"""
+def end_job(process):
+    """SIGKILL to the job's process group (a waiting run never ends by itself)"""
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    return process.communicate()[0]
+
+
+def apfsim_pids(parent, program):
+    """the processes of PROGRAM below mpirun (pid parent), in pid order"""
     parents, names = {}, {}
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
@@ -208,7 +243,8 @@ def apfsim_pids(parent):
         while pid in parents and pid != parent:
             pid = parents[pid]
         return pid == parent
-    return sorted(pid for pid, name in names.items() if name == "apfsim" and below(pid))
+    comm = os.path.basename(program)[:15]  # the kernel keeps 15 characters of the name
+    return sorted(pid for pid, name in names.items() if name == comm and below(pid))
 
 
 def base_command(args, directory):
@@ -216,6 +252,12 @@ def base_command(args, directory):
     for setting in args.set or []:
         command += ["--set", setting]
     return command
+
+
+def setting(args, key, default):
+    """the value of --set KEY=VALUE (the last one), as an int, or DEFAULT"""
+    values = [int(s.split("=", 1)[1]) for s in args.set or [] if s.startswith(key + "=")]
+    return values[-1] if values else default
 
 
 def run(command, timeout=600, env=None):
@@ -226,7 +268,7 @@ def run(command, timeout=600, env=None):
 def uninterrupted(args, full, part):
     """the run never stopped, made in part (its output directory is in run.cfg and the HDF5
     file) and moved to full"""
-    done = run(mpirun(args, args.ranks, base_command(args, part)))
+    done = run(launch(args, args.ranks, base_command(args, part)))
     if done.returncode != 0:
         fail(f"the uninterrupted run failed ({done.returncode}):\n{done.stdout}")
         return False
@@ -234,32 +276,17 @@ def uninterrupted(args, full, part):
     return True
 
 
-def interrupted_run(args, full, part, how):
-    hdf5 = any("hdf5" in s for s in args.set or [])
+def interrupted_run(args, part, how):
+    """the run waiting at --wait-at, then signalled (how "signal") or one rank SIGKILLed
+    (how "kill"); (status, output, seconds from the signal to the job's end, rank statuses),
+    or None after a FAIL"""
     records = os.path.join(args.out, "records")
     shutil.rmtree(records, ignore_errors=True)
     env = None
     if how == "signal" and args.to == "mpirun":
-        # mpirun passes the signal on as SIGTERM odls_base_sigkill_timeout seconds later (1 by
-        # default) and SIGKILLs the ranks as long again after that. Under another job's disk
-        # writes the stop's fsyncs took 0.9 s of that second, and under the sanitizers beside
-        # another test the HDF5 stop took 2.4 s: the test checks the clean stop, not a wall
-        # time (it reports the time), so it gives the ranks MPIRUN_GRACE_SECONDS.
         env = dict(os.environ, OMPI_MCA_odls_base_sigkill_timeout=str(MPIRUN_GRACE_SECONDS))
-    process = subprocess.Popen(mpirun(args, args.ranks, base_command(args, part), records),
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               start_new_session=True, env=env)
-    full_size = os.path.getsize(os.path.join(full, "diagnostics.dat" if hdf5 else "RobotA.dat"))
-    started = (wait_for_start(part, process) if hdf5 and how == "signal" and args.to == "mpirun"
-               else wait_for_rows(part, hdf5, full_size // 20, process))
-    if not started:
-        output = process.communicate()[0]
-        fail(f"the run ended (or wrote nothing) before it could be interrupted:\n{output}")
-        return None
-    ranks = apfsim_pids(process.pid)
-    if not ranks:
-        process.communicate()
-        fail("the run ended before it could be interrupted (make it longer)")
+    process, ranks = start_waiting_run(args, part, records, env)
+    if process is None:
         return None
     sent, sent_wall = time.monotonic(), time.time()
     if how == "kill":
@@ -271,10 +298,11 @@ def interrupted_run(args, full, part, how):
     try:
         output = process.communicate(timeout=60)[0]
     except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
-        output = process.communicate()[0]
+        output = end_job(process)
         fail("the job did not end within 60 s of the signal")
     took = time.monotonic() - sent
+    if args.launch == "direct":
+        return process.returncode, output, took, {"rank0.status": process.returncode}
     output += rank_stderr(records)
     ended = []
     for path in glob.glob(os.path.join(records, "rank*.ended")):
@@ -295,17 +323,41 @@ def stop_a_run(args, how):
         shutil.rmtree(d, ignore_errors=True)
     if not uninterrupted(args, full, part):
         return None
-    result = interrupted_run(args, full, part, how)
-    return None if result is None else (full, part, result)
+    result = interrupted_run(args, part, how)
+    if result is None:
+        return None
+    # rank 0's mark of the wait is no output of the run's: the restart finds the directory
+    # as any stopped run leaves it
+    waiting = os.path.join(part, WAITING_FILE)
+    if not os.path.exists(waiting):
+        fail(f"{waiting} vanished")
+    else:
+        os.remove(waiting)
+    return full, part, result
 
 
-def restart(args, part, checkpoint):
-    """apfsim --restart on the restart's rank count; False after a FAIL"""
-    restarted = run(mpirun(args, args.restart_ranks, base_command(args, part) + ["--restart", checkpoint]))
+def restart(args, part, checkpoint, start_step):
+    """apfsim --restart on the restart's rank count: status 0 and summary.json completed from
+    START_STEP; False after a FAIL"""
+    restarted = run(launch(args, args.restart_ranks, base_command(args, part) + ["--restart", checkpoint]))
     if restarted.returncode != 0:
         fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
         return False
+    with open(os.path.join(part, "summary.json")) as handle:
+        summary = json.load(handle)
+    if summary.get("status") != "completed" or summary.get("start_step") != start_step:
+        fail(f"summary.json of the restart: status {summary.get('status')!r}, start_step "
+             f"{summary.get('start_step')!r}, expected completed from step {start_step}")
     return True
+
+
+def check_rows(args, part, step, files):
+    """each of FILES (text) in PART ends with a complete row and holds the rows up to STEP"""
+    every = setting(args, "simulation.output_every", 1)
+    for name in files:
+        rows = rows_of(os.path.join(part, name))
+        if len(rows) != step // every + 1:
+            fail(f"{name}: {len(rows)} rows after a stop at step {step}, expected {step // every + 1}")
 
 
 def scenario_signal(args):
@@ -329,6 +381,8 @@ def scenario_signal(args):
         fail(f"no 'interrupted at t = ... (step N of M) by {name}' message:\n{output}")
         return
     step = int(match.group(2))
+    if step != args.wait_at:
+        fail(f"stopped at step {step}, not at step {args.wait_at} where the run waited for the signal")
     checkpoint = os.path.join(part, "checkpoint.bin")
     if not os.path.exists(checkpoint):
         fail("no checkpoint.bin after the clean stop")
@@ -345,26 +399,23 @@ def scenario_signal(args):
                  f"{summary.get('steps_done')!r}, checkpoint {summary.get('checkpoint')!r}")
     except (OSError, ValueError) as problem:
         fail(f"summary.json of the stopped run: {problem}")
-    every = next((int(s.split("=")[1]) for s in args.set or [] if s.startswith("simulation.output_every=")), 1)
     if not any("hdf5" in s for s in args.set or []):
-        for name in data_files(part):
-            rows = rows_of(os.path.join(part, name))
-            if len(rows) != step // every + 1:
-                fail(f"{name}: {len(rows)} rows after a stop at step {step}, expected {step // every + 1}")
-    if not restart(args, part, checkpoint):
+        check_rows(args, part, step, data_files(part))
+    if not restart(args, part, checkpoint, step):
         return
-    with open(os.path.join(part, "summary.json")) as handle:
-        summary = json.load(handle)
-    if summary.get("status") != "completed" or summary.get("start_step") != step:
-        fail(f"summary.json of the restart: status {summary.get('status')!r}, start_step {summary.get('start_step')!r}")
     names = compare_runs(full, part, args.ranks == args.restart_ranks)
     if not FAILURES:
-        print(f"restart_check signal: ok: SIG{args.signal} to {args.to} on {args.ranks} ranks stopped every rank "
+        how = "1 rank without mpirun" if args.launch == "direct" else f"{args.ranks} ranks"
+        print(f"restart_check signal: ok: SIG{args.signal} to {args.to} on {how} stopped every rank "
               f"at step {step} (status {expected}, {took:.2f} s after the signal); restarted on "
               f"{args.restart_ranks} ranks: {', '.join(names)} identical to the uninterrupted run")
 
 
 def scenario_kill(args):
+    every = setting(args, "simulation.checkpoint_every", 0)
+    if every <= 0:
+        fail("scenario kill needs --set simulation.checkpoint_every=C")
+        return
     stopped = stop_a_run(args, "kill")
     if stopped is None:
         return
@@ -373,27 +424,25 @@ def scenario_kill(args):
         fail("the job exited 0 after SIGKILL of a rank")
     if took > 10:
         fail(f"the job took {took:.1f} s to end after SIGKILL of a rank (limit 10 s)")
-    cut = 0
-    for name in data_files(part):
-        if not name.endswith(".dat"):
-            continue
+    text = [name for name in data_files(part) if name.endswith(".dat")]
+    for name in text:
         with open(os.path.join(part, name), "rb") as a, open(os.path.join(full, name), "rb") as b:
-            mine, theirs = a.read(), b.read()
-        if not theirs.startswith(mine):
-            fail(f"{name}: not a prefix of the uninterrupted run's file")
-        if mine and not mine.endswith(b"\n"):
-            cut += 1
+            if not b.read().startswith(a.read()):
+                fail(f"{name}: not a prefix of the uninterrupted run's file")
+    check_rows(args, part, args.wait_at, text)  # the rows written before the wait are flushed
     checkpoint = os.path.join(part, "checkpoint.bin")
     if not os.path.exists(checkpoint):
-        fail("no checkpoint.bin before the kill (is simulation.checkpoint_every set?)")
+        fail("no checkpoint.bin before the kill")
         return
-    if not restart(args, part, checkpoint):
+    last = args.wait_at // every * every
+    if not restart(args, part, checkpoint, last):
         return
     names = compare_runs(full, part, args.ranks == args.restart_ranks)
     if not FAILURES:
-        print(f"restart_check kill: ok: SIGKILL of one rank of {args.ranks}: the job ended in {took:.2f} s with "
-              f"status {status}; text files valid prefixes ({cut} with a cut last row); restarted on "
-              f"{args.restart_ranks} ranks from the last checkpoint: {', '.join(names)} identical")
+        print(f"restart_check kill: ok: SIGKILL of one rank of {args.ranks} waiting at step {args.wait_at}: the "
+              f"job ended in {took:.2f} s with status {status}; {len(text)} text files hold the rows up to that step; "
+              f"restarted on {args.restart_ranks} ranks from the checkpoint of step {last}: {', '.join(names)} "
+              f"identical")
 
 
 SLOW_FSYNC_SECONDS = 60
@@ -409,23 +458,18 @@ def scenario_second(args):
                APFSIM_SHIM_SLOW_FSYNC=f"checkpoint.bin.tmp:{SLOW_FSYNC_SECONDS}")
     if "ASAN_OPTIONS" in env:  # the shim is preloaded before the sanitizers' runtime
         env["ASAN_OPTIONS"] += ":verify_asan_link_order=0"
-    process = subprocess.Popen(mpirun(args, 1, base_command(args, part), records), stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True, start_new_session=True, env=env)
+    args.ranks = 1
+    process, ranks = start_waiting_run(args, part, records, env)
+    if process is None:
+        return
     try:
-        if not wait_for_rows(part, False, 4096, process):
-            fail(f"the run ended (or wrote nothing) before it could be interrupted:\n{process.communicate()[0]}")
-            return
-        ranks = apfsim_pids(process.pid)
-        if len(ranks) != 1:
-            fail(f"expected one apfsim process, found {ranks}")
-            return
         os.kill(ranks[0], signal.SIGINT)
         temporary = os.path.join(part, "checkpoint.bin.tmp")
         started = time.monotonic()
         while not os.path.exists(temporary) and process.poll() is None and time.monotonic() - started < 60:
             time.sleep(0.02)
         if not os.path.exists(temporary):
-            fail(f"the clean stop never began its checkpoint:\n{process.communicate()[0]}")
+            fail(f"the clean stop never began its checkpoint:\n{end_job(process)}")
             return
         time.sleep(0.5)  # past the 0.2 s in which a second signal counts as the same Ctrl-C
         sent = time.monotonic()
@@ -433,7 +477,7 @@ def scenario_second(args):
         output = process.communicate(timeout=SLOW_FSYNC_SECONDS / 2)[0]
         took = time.monotonic() - sent
     except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
+        end_job(process)
         fail(f"the second SIGINT did not end the run within {SLOW_FSYNC_SECONDS / 2:.0f} s "
              f"(it waited for the checkpoint's fsync)")
         return
@@ -447,6 +491,7 @@ def scenario_second(args):
         fail(f"the stop finished although it was waiting in the checkpoint's fsync:\n{output}")
     if os.path.exists(os.path.join(part, "checkpoint.bin")):
         fail("checkpoint.bin exists: the checkpoint was completed")
+    check_rows(args, part, args.wait_at, data_files(part))
     counts = [len(rows_of(os.path.join(part, name))) for name in data_files(part)]
     if not FAILURES:
         print(f"restart_check second: ok: the second SIGINT ended the stop in its checkpoint's fsync (the job ended "
@@ -458,7 +503,7 @@ def scenario_refuse(args):
     part = os.path.join(args.out, "part")
     shutil.rmtree(part, ignore_errors=True)
     command = base_command(args, part)
-    done = run(mpirun(args, args.ranks, command))
+    done = run(launch(args, args.ranks, command))
     checkpoint = os.path.join(part, "checkpoint.bin")
     if done.returncode != 0 or not os.path.exists(checkpoint):
         fail(f"the run that writes a checkpoint failed or wrote none ({done.returncode}):\n{done.stdout}")
@@ -489,7 +534,7 @@ def scenario_refuse(args):
         shutil.rmtree(records, ignore_errors=True)
         # every rank must record its own status: mpirun must not kill the others when the
         # first exits 1
-        result = run(mpirun(args, args.ranks, command + extra + ["--restart", path], records),
+        result = run(launch(args, args.ranks, command + extra + ["--restart", path], records),
                      env=dict(os.environ, OMPI_MCA_orte_abort_on_non_zero_status="0"))
         statuses = rank_statuses(records)
         if len(statuses) != args.ranks or any(v != 1 for v in statuses.values()):
@@ -509,7 +554,10 @@ def scenario_refuse(args):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", choices=["signal", "kill", "second", "refuse"])
-    parser.add_argument("--apfsim", required=True)
+    parser.add_argument("--apfsim", required=True, help="the program of the uninterrupted runs and restarts")
+    parser.add_argument("--apfsim-wait", help="apfsim_wait, the program of the run that is interrupted")
+    parser.add_argument("--wait-at", type=int, help="the step at which that run waits for its signal")
+    parser.add_argument("--launch", default="mpirun", choices=["mpirun", "direct"])
     parser.add_argument("--rank-record", required=True)
     parser.add_argument("--mpirun", required=True, help="the launcher and its -np flag, as one string")
     parser.add_argument("--out", required=True)
@@ -523,6 +571,11 @@ def main():
     args = parser.parse_args()
     if args.restart_ranks is None:
         args.restart_ranks = args.ranks
+    if args.scenario != "refuse" and (not args.apfsim_wait or args.wait_at is None):
+        parser.error(f"scenario {args.scenario} needs --apfsim-wait and --wait-at")
+    if args.launch == "direct" and (args.ranks != 1 or args.restart_ranks != 1 or args.scenario != "signal"
+                                    or args.to != "rank"):
+        parser.error("--launch direct: scenario signal to the rank, on 1 rank, restarted on 1 rank")
     os.makedirs(args.out, exist_ok=True)
     {"signal": scenario_signal, "kill": scenario_kill, "second": scenario_second,
      "refuse": scenario_refuse}[args.scenario](args)
