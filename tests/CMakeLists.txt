@@ -1,6 +1,24 @@
 # apfsim's tests. MPI launching for this machine lives here, built from FindMPI's
 # variables; the environment lets Open MPI run as root and oversubscribe the 2 cores
 # (these variables are ignored by other MPIs, where the flags would be rejected).
+#
+# Labels: quick (the edit loop, under 30 s), sanitize (below), and one per folder or topic
+# (arkode, numerics, neighbor, restart, errors, summary, plots, bench, ranks).
+# The release preset runs every test. The asan preset (AddressSanitizer + UBSan +
+# LeakSanitizer) runs the label sanitize only (CMakePresets.json's filter), chosen so that
+# every code path still runs once under the sanitizers: each module and unit test, each
+# integrator (RK4 stage and step coupling, ARKode fixed, adaptive and IMEX), each exchange
+# (allgather, neighbor) and partition (1 rank, uneven, 4 ranks), text, HDF5 and none
+# output, each kind of failure (configuration, --set, command line, collision, workspace,
+# non-finite, integrator, write errors of every source, summary.json, overwrite, restart
+# refusals), every restart scenario, the errors shim. What only repeats a path to check
+# numbers runs in release alone: the same run on more configs or rank counts (the
+# decomposition, regression and neighbor identity sets), comparisons with references,
+# the stability bisections and budget orders, plots and the Python-only checks (a check
+# that reads a sanitize run's files is not itself sanitize; its run is). Each folder's
+# list closes its CMakeLists.txt (apfsim_sanitize, after the labels it sets). The
+# tests/bad/*.cfg files all run under ASan + UBSan + LeakSanitizer as seeds of the fuzz
+# preset's target (tests/fuzz), so under asan a few of them stand for the loader's paths.
 set(APFSIM_MPI_ENV
     OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
     OMPI_MCA_mpi_yield_when_idle=1)
@@ -32,6 +50,11 @@ foreach(input configs/case1_quadratic.cfg configs/case2_navigation.cfg configs/2
   endif()
 endforeach()
 set(APFSIM_TEST_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
+
+# apfsim_sanitize(TEST...): adds the label sanitize (the asan preset's tests; see above)
+function(apfsim_sanitize)
+  set_property(TEST ${ARGN} APPEND PROPERTY LABELS sanitize)
+endfunction()
 set(APFSIM_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR}) # the functions below also serve tests/*/
 
 # apfsim_checked_test(NAME [STATUS N] [EXPECT REGEX...] [EXPECT_STDOUT REGEX...] [REJECT REGEX...]
@@ -352,6 +375,19 @@ apfsim_run_test(case2_full_run 3
   FILES ${case2_full}/RobotA.dat:16001 ${case2_full}/RobotB.dat:16001 ${case2_full}/RobotC.dat:16001
         ${case2_full}/run.cfg:10
   ARGS ${case2} -o ${case2_full})
+
+# under the sanitizers (see the top of this file): the unit tests, one run per kind of
+# decomposition (1 rank; uneven robots on 2 ranks with the step coupling and the probe;
+# 4 ranks), loader and --set failures standing for tests/bad, the command line, the
+# failures of one rank
+apfsim_sanitize(unit_potential unit_formation unit_rk4
+  decomposition_case2_np1_run decomposition_case2_np3_run decomposition_case2_2005_np2_run
+  decomposition_five_robots_np4_run
+  bad_syntax_error bad_several_problems bad_unknown_key bad_start_in_obstacle bad_gen_file_malformed
+  bad_gen_delaunay_coincident bad_gen_random_unplaceable bad_more_ranks_than_robots bad_missing_file
+  bad_set_unknown_key bad_set_no_equals bad_set_edge_list_pair bad_set_name_too_long
+  cli_help cli_set_list_items cli_set_edge_list_and_initial cli_unknown_option
+  run_collision ranks_output_rank1 ranks_collision_last_rank)
 
 foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors)
   add_subdirectory(${dir})

@@ -25,21 +25,41 @@ set(case2 configs/case2_navigation.cfg)
 set(short --set simulation.t_end=1.0 --set simulation.steps=2000)
 set(errors_env "${APFSIM_MPI_ENV};OMPI_MCA_orte_abort_on_non_zero_status=0;OMPI_MCA_btl=self,tcp")
 
-# errors_test(NAME RANKS PATH REGEX REASON TEXT [MIN_ROWS FILE:N...] [WRAP ARG...] ARGS ...)
+# errors_test(NAME RANKS PATH REGEX REASON TEXT [MIN_ROWS FILE:N...] [WRAP ARG...] [TMPFS SIZE]
+#             ARGS ...)
 # WRAP: what runs each rank's rank_record.sh (a shell with a limit, env with the shim).
+# TMPFS SIZE: the run's directory is a tmpfs of that size, mounted by check_errors.py (a
+# real full disk); skipped, status 77, where it cannot be mounted, so not through
+# run_check.py, which would count 77 as a failure: ctest checks check_errors.py's status,
+# 0 only after every check held (no PASS_REGULAR_EXPRESSION, which would ignore it).
 function(errors_test name ranks)
-  cmake_parse_arguments(PARSE_ARGV 2 E "" "PATH;REASON" "MIN_ROWS;WRAP;ARGS")
+  cmake_parse_arguments(PARSE_ARGV 2 E "" "PATH;REASON;TMPFS" "MIN_ROWS;WRAP;ARGS")
   set(dir ${errors_out}/${name})
   set(records ${errors_out}/${name}_records)
-  set(min)
+  set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${dir} --records ${records}
+            --ranks ${ranks})
+  if(E_TMPFS)
+    list(APPEND check --tmpfs ${E_TMPFS})
+  endif()
+  list(APPEND check --path "${dir}/${E_PATH}" --reason "${E_REASON}")
   foreach(spec IN LISTS E_MIN_ROWS)
-    list(APPEND min --min-rows ${spec})
+    list(APPEND check --min-rows ${spec})
   endforeach()
-  apfsim_checked_test(${name} EXPECT "check_errors: ok" TIMEOUT 120
-    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${dir} --records ${records}
-            --ranks ${ranks} --path "${dir}/${E_PATH}" --reason "${E_REASON}" ${min} --timeout 90
-            -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${E_WRAP} ${APFSIM_TESTS_DIR}/rank_record.sh ${records}
-               $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${E_ARGS} -o ${dir})
+  # (WRAP stays inline: a list built from it would split its shell command at the "\;")
+  if(E_TMPFS)
+    add_test(NAME ${name}
+             COMMAND ${check} --timeout 90 -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${E_WRAP}
+                     ${APFSIM_TESTS_DIR}/rank_record.sh ${records} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
+                     -q ${E_ARGS} -o ${dir}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+                         FAIL_REGULAR_EXPRESSION "check_errors: FAIL")
+  else()
+    apfsim_checked_test(${name} EXPECT "check_errors: ok" TIMEOUT 120
+      COMMAND ${check} --timeout 90 -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${E_WRAP}
+              ${APFSIM_TESTS_DIR}/rank_record.sh ${records} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
+              -q ${E_ARGS} -o ${dir})
+  endif()
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${errors_env}" LABELS errors)
 endfunction()
 
@@ -93,34 +113,15 @@ errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writin
             ARGS ${case2} ${short})
 
 # ---------------------------------------------------------------------------------------
-# A real full disk: a 64 KiB tmpfs (skipped, status 77, where it cannot be mounted; not
-# through run_check.py, which would count 77 as a failure). ctest checks the status:
-# check_errors.py exits 0 only after every check held (no PASS_REGULAR_EXPRESSION, which
-# would ignore it)
+# A real full disk: a 64 KiB tmpfs (errors_test's TMPFS: skipped where it cannot be mounted)
 # ---------------------------------------------------------------------------------------
-# tmpfs_test(NAME RANKS SIZE PATH [MIN_ROWS FILE:N...] ARGS ...)
-function(tmpfs_test name ranks size)
-  cmake_parse_arguments(PARSE_ARGV 3 T "" "PATH" "MIN_ROWS;ARGS")
-  set(dir ${errors_out}/${name})
-  set(min)
-  foreach(spec IN LISTS T_MIN_ROWS)
-    list(APPEND min --min-rows ${spec})
-  endforeach()
-  add_test(NAME ${name}
-           COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_errors.py --dir ${dir}
-                   --records ${dir}_records --ranks ${ranks} --tmpfs ${size} --path "${dir}/${T_PATH}"
-                   --reason "No space left on device" ${min} --timeout 90
-                   -- ${APFSIM_MPIRUN} ${ranks} ${MPIEXEC_PREFLAGS} ${APFSIM_TESTS_DIR}/rank_record.sh ${dir}_records
-                      $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS} -q ${T_ARGS} -o ${dir}
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${errors_env}" SKIP_RETURN_CODE 77 TIMEOUT 120
-                       FAIL_REGULAR_EXPRESSION "check_errors: FAIL" LABELS errors)
-endfunction()
-tmpfs_test(errors_tmpfs_np2 2 64k PATH "RobotA\\.dat: write failed" ARGS ${case2} ${short})
+errors_test(errors_tmpfs_np2 2 PATH "RobotA\\.dat: write failed" REASON "No space left on device" TMPFS 64k
+            ARGS ${case2} ${short})
 # HDF5 filling the disk in mid-run: the first 4096-row block (1.1 MB) fits in 3 MiB beside
 # diagnostics.dat, the second does not
-tmpfs_test(errors_tmpfs_hdf5_np3 3 3m PATH "trajectory\\.h5: writing rows 4096 to [0-9]+ failed"
-           MIN_ROWS trajectory.h5:4096 ARGS ${case2} --set simulation.steps=64000 --set simulation.output_format=\"hdf5\")
+errors_test(errors_tmpfs_hdf5_np3 3 PATH "trajectory\\.h5: writing rows 4096 to [0-9]+ failed"
+            REASON "No space left on device" TMPFS 3m MIN_ROWS trajectory.h5:4096
+            ARGS ${case2} --set simulation.steps=64000 --set simulation.output_format=\"hdf5\")
 
 # ---------------------------------------------------------------------------------------
 # The overwrite rule
@@ -140,3 +141,9 @@ apfsim_rank_test(errors_overwrite_refused 3
                       --set simulation.output_dir=\"${refuse_dir}\")
 set_tests_properties(errors_overwrite_refused PROPERTIES FIXTURES_REQUIRED errors_refused LABELS errors)
 set_tests_properties(errors_overwrite errors_overwrite_refused_setup PROPERTIES LABELS errors)
+
+# under the sanitizers: each source of write errors once (the file size limit on text, on
+# HDF5 and in mid-run with rows kept; a full disk on one rank and on HDF5; a vanished
+# directory on 1 rank and on rank 2 alone) and the overwrite rule
+apfsim_sanitize(errors_ulimit_text_np1 errors_ulimit_hdf5_np3 errors_ulimit_rows_kept_np3 errors_enospc_rank1_np3
+                errors_enospc_hdf5_np3 errors_vanish_np1 errors_vanish_rank2_np3 errors_overwrite errors_overwrite_refused)

@@ -65,3 +65,10 @@ add_executable(test_config_text test_config_text.c)
 target_link_libraries(test_config_text PRIVATE apfsim_core apfsim_warnings)
 add_test(NAME generators_config_text COMMAND ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_config_text>)
 set_tests_properties(generators_config_text PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 120)
+
+# under the sanitizers: each layout (file, grid, polygon, random) and each graph (complete,
+# nearest, Delaunay, radius and its strict form, Delaunay of collinear robots) once, the
+# isolated-robots note, config_load_text
+apfsim_sanitize(generators_file_complete_run generators_grid_nearest_run generators_grid_row_delaunay_run
+                generators_polygon8_delaunay_run generators_random_radius_run generators_grid_radius_strict_run
+                generators_check_isolated generators_config_text)

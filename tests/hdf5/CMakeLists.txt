@@ -28,9 +28,12 @@ foreach(np 1 2 3)
   set_tests_properties(hdf5_run_np${np} PROPERTIES FIXTURES_SETUP hdf5_run)
   list(APPEND h5dirs ${APFSIM_TEST_OUT}/hdf5_run_np${np})
 endforeach()
+# (rows every 25 steps, 201 rows: the XDMF view of each row is costly under the sanitizers)
 apfsim_mpi_test(hdf5_run_neighbor 3 -q tests/configs/five_robots.cfg --set simulation.exchange="neighbor"
-                --set simulation.output_format="hdf5" -o ${APFSIM_TEST_OUT}/hdf5_run_neighbor)
-apfsim_mpi_test(hdf5_run_neighbor_text 2 -q tests/configs/five_robots.cfg -o ${APFSIM_TEST_OUT}/hdf5_run_neighbor_text)
+                --set simulation.output_format="hdf5" --set simulation.output_every=25
+                -o ${APFSIM_TEST_OUT}/hdf5_run_neighbor)
+apfsim_mpi_test(hdf5_run_neighbor_text 2 -q tests/configs/five_robots.cfg --set simulation.output_every=25
+                -o ${APFSIM_TEST_OUT}/hdf5_run_neighbor_text)
 set_tests_properties(hdf5_run_neighbor hdf5_run_neighbor_text PROPERTIES FIXTURES_SETUP hdf5_run)
 apfsim_checked_test(hdf5_run_check EXPECT "check_run: [0-9]+ rows of 3 robots, 3 HDF5 runs: ok"
                     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts
@@ -41,3 +44,9 @@ apfsim_checked_test(hdf5_run_check_neighbor EXPECT "check_run: [0-9]+ rows of 6 
                             ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_run.py
                             ${APFSIM_TEST_OUT}/hdf5_run_neighbor_text ${APFSIM_TEST_OUT}/hdf5_run_neighbor)
 set_tests_properties(hdf5_run_check hdf5_run_check_neighbor PROPERTIES FIXTURES_REQUIRED hdf5_run)
+
+# under the sanitizers: apfsim's HDF5 output with robots not in blocks (neighbor exchange;
+# in blocks: tests/summary, tests/restart). The writer alone crosses its 4096-row block in
+# release only: past a few hundred rows under the sanitizers the XDMF view costs minutes
+# (about 40 ms a row, see tests/restart).
+apfsim_sanitize(hdf5_run_neighbor)

@@ -149,3 +149,11 @@ add_test(NAME neighbor_bench_grid_plan
          COMMAND ${APFSIM_VENV_PYTHON} ${APFSIM_TESTS_DIR}/run_check.py --expect "\\| 2 \\| 600 \\| 30 / 30\\.0 / 30 \\| 1 \\| 3840 / 3840 \\| 76800 \\|"
                  -- $<TARGET_FILE:bench_grid> 30 40 --plan 2,3,4)
 set_tests_properties(neighbor_bench_grid_plan PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300 LABELS neighbor)
+
+# under the sanitizers: the neighbor exchange once per integrator and coupling (the grid
+# with the gradient law, the swarm with obstacles), the many-robots-few-files run, both
+# failures, the benchmark driver and the plans (allgather: tests/CMakeLists.txt's runs)
+apfsim_sanitize(neighbor_grid_neighbor_np3 neighbor_swarm_neighbor_np2 neighbor_grid_step_neighbor_np3
+                neighbor_arkode_fixed_neighbor_np3 neighbor_arkode_adaptive_neighbor_np3 neighbor_imex_neighbor_np3
+                neighbor_ulimit_run neighbor_collision neighbor_unstable neighbor_bench_grid_neighbor
+                neighbor_bench_grid_plan)

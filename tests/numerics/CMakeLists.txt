@@ -27,12 +27,9 @@ numerics_labels(numerics_unit)
 # blow-up criterion in its header), within 10 %
 # ---------------------------------------------------------------------------------------
 # numerics_limit(NAME CONFIG [--kick KEY=VALUE | --kick-all V] [--set KEY=VALUE ...])
-# Numerical results, not memory safety: with the sanitizers (ten times slower, and these
-# make hundreds of runs) they are left out; the --check and run tests below stay.
+# Numerical results, not memory safety: not labelled sanitize (they make hundreds of runs;
+# the --check and run tests below are).
 function(numerics_limit name config)
-  if(APFSIM_SANITIZE)
-    return()
-  endif()
   # its verdict line: "ok: CONFIG ... predicted P measured M (...); difference D % (tolerance 10 %)"
   apfsim_checked_test(numerics_limit_${name} TIMEOUT 900 CLEAN ${numerics_out}/limit_${name}
     EXPECT "^ok: [^ ]+ .*: predicted [0-9.e+-]+ measured [0-9.e+-]+ \\(stable at h = [0-9.e+-]+, unstable at h = [0-9.e+-]+\\)\\x3b difference [0-9.]+ % \\(tolerance 10 %\\)$"
@@ -74,9 +71,6 @@ numerics_limit(grid20_step ${grid20} ${hard_kick} --set simulation.coupling=step
 # power balance (case 2)
 # ---------------------------------------------------------------------------------------
 function(numerics_budget name config steps)
-  if(APFSIM_SANITIZE)
-    return()
-  endif()
   # its verdict line: "ok: CONFIG ...: max |R| = A at STEPS steps, B at 2 STEPS steps: order P
   # (need >= 3.5); relative Q (need <= TOL)"
   math(EXPR fine "2 * ${steps}")
@@ -187,3 +181,8 @@ set_tests_properties(numerics_diagnostics_decomposition numerics_plot_energy PRO
                      FIXTURES_REQUIRED numerics_diagnostics LABELS numerics)
 set_tests_properties(numerics_plot_energy PROPERTIES ENVIRONMENT
   "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
+
+# under the sanitizers: the unit tests, --check's advisor (exact, Lanczos, IMEX) and
+# rigidity (rank, pebble game, rigid parts), refuse, warn, the rigidity warning
+apfsim_sanitize(numerics_unit numerics_check_case2 numerics_check_stiff_imex numerics_check_square
+                numerics_check_grid20 numerics_refuse numerics_warn numerics_warn_rigidity)

@@ -6,12 +6,15 @@
 # The run that is interrupted is apfsim_wait's (APFSIM_WAIT_AT_STEP=N: it waits at step N,
 # rows and periodic checkpoints written, until the signal; restart_check.py waits for its
 # DIR/waiting_at_step, then signals): no scenario races the end of a run, so each is a few
-# thousand steps (h = 0.0005 as in case 2, t_end shortened) and takes seconds, even under
-# the sanitizers. The uninterrupted run and the restart are apfsim's own. The waiting steps
-# N fall between rows and between periodic checkpoints, and the HDF5 ones past a 512-row
-# block of diagnostics.dat (and one past the first 4096-row block of trajectory.h5).
-# Label restart; every scenario also sanitize (each is its own code path: stage and step
-# coupling, ARKode, text and HDF5, signal to a rank or to mpirun, SIGKILL, refusals).
+# thousand steps (h = 0.0005 as in case 2, t_end shortened) and takes seconds. The
+# uninterrupted run and the restart are apfsim's own. The waiting steps N fall between rows
+# and between periodic checkpoints.
+# Label restart; all but one also sanitize (each is its own code path: stage and step
+# coupling, ARKode, text and HDF5, signal to a rank or to mpirun, SIGKILL, refusals). The
+# HDF5 ones under the sanitizers keep 201 rows: the XDMF view costs about 40 ms a row there
+# (an HDF5 virtual dataset per row and column, every allocation unwound in full for
+# LeakSanitizer); restart_sigterm_rank_hdf5_checkpoints, 6001 rows across trajectory.h5's
+# first 4096-row block and diagnostics.dat's 512-row blocks, runs in release only.
 if(NOT TARGET apfsim_wait)
   # (until apfsim_wait is on main: then this guard goes, a missing target must not drop tests)
   message(WARNING "tests/restart: no target apfsim_wait (the test-only apfsim that waits at a step): "
@@ -28,6 +31,11 @@ function(restart_test name expect)
                       COMMAND ${check} ${ARGN} ${launch} --out ${APFSIM_TEST_OUT}/${name})
   set_tests_properties(${name} PROPERTIES LABELS "restart;sanitize")
 endfunction()
+# (the same, release only)
+function(restart_release_test name)
+  restart_test(${ARGV})
+  set_tests_properties(${name} PROPERTIES LABELS restart)
+endfunction()
 
 restart_test(restart_sigint_rank_stage_text "restart_check signal: ok: SIGINT to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 2 --signal INT --to rank --wait-at 1235 ${short}
@@ -41,7 +49,7 @@ restart_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpi
              --set simulation.output_every=2)
 restart_test(restart_sigint_mpirun_hdf5 "restart_check signal: ok: SIGINT to mpirun on 2 ranks"
              signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --wait-at 1234 ${short}
-             --set simulation.output_format=hdf5)
+             --set simulation.output_every=10 --set simulation.output_format=hdf5)
 restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTERM to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --wait-at 1357 ${short}
              --set simulation.integrator=arkode --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5)
@@ -52,11 +60,11 @@ restart_test(restart_sigkill_rank "restart_check kill: ok: SIGKILL of one rank o
              kill --ranks 3 --restart-ranks 2 --wait-at 1234 ${short} --set simulation.output_every=2
              --set simulation.checkpoint_every=500)
 restart_test(restart_sigkill_rank_hdf5 "restart_check kill: ok: SIGKILL of one rank of 3"
-             kill --ranks 3 --restart-ranks 2 --wait-at 1000 ${short} --set simulation.output_format=hdf5
-             --set simulation.checkpoint_every=300)
-# 6001 rows: the stop at step 4500 is past trajectory.h5's first 4096-row block and four
-# periodic checkpoints
-restart_test(restart_sigterm_rank_hdf5_checkpoints "restart_check signal: ok: SIGTERM to rank on 3 ranks"
+             kill --ranks 3 --restart-ranks 2 --wait-at 1000 ${short} --set simulation.output_every=10
+             --set simulation.output_format=hdf5 --set simulation.checkpoint_every=300)
+# 6001 rows: the stop at step 4500 is past trajectory.h5's first 4096-row block, eight of
+# diagnostics.dat's 512-row blocks and four periodic checkpoints
+restart_release_test(restart_sigterm_rank_hdf5_checkpoints "restart_check signal: ok: SIGTERM to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --wait-at 4500 --set simulation.t_end=3.0
              --set simulation.steps=6000 --set simulation.output_format=hdf5 --set simulation.checkpoint_every=1000)
 restart_test(restart_second_signal "restart_check second: ok: the second SIGINT ended the stop"
