@@ -1,5 +1,5 @@
 /* The SUNDIALS ARKode adapter (see integrator_arkode.h and docs/integrators.md): the only
- * file that includes SUNDIALS headers. It holds MPI_COMM_WORLD for NVECTOR_PARALLEL and
+ * file that includes SUNDIALS headers. It holds the run's communicator for NVECTOR_PARALLEL and
  * SUNContext_Create but makes no MPI calls of its own; the collectives happen inside the
  * right-hand sides (dynamics_rhs shares states) and inside NVECTOR_PARALLEL's norms, which is
  * why every rank makes the same sequence of ARKode calls and every decision ARKode takes
@@ -24,17 +24,17 @@
  *     into the integrator, which outlives the context. */
 #include "integrate/integrator_arkode.h"
 
-#include "parallel/exchange.h"
+#include "parallel/exchange_mpi.h"
 
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_butcher_dirk.h>
 #include <arkode/arkode_butcher_erk.h>
 #include <arkode/arkode_erkstep.h>
-#include <mpi.h>
 #include <nvector/nvector_parallel.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -199,10 +199,31 @@ int arkode_check_params(const apf_params *p, diagnostics *diag)
 /* The integrator                                                                        */
 /* ------------------------------------------------------------------------------------ */
 
+enum {
+    MAX_STAGES = 16, /* of any SUNDIALS table (Fehlberg 7(8): 13) */
+    RECORDS = 64,    /* right-hand side calls remembered for the energy budget */
+};
+
+/* The energy budget with ARKode (dyn->powers on): every call of the right-hand side that
+ * sees a stage state (ERK: the full one; IMEX: the explicit part, evaluated once per stage
+ * at the converged stage state) leaves its powers here with its time; after each accepted
+ * step its stages are the latest calls at t_n + c_i h, in stage order (a rejected attempt's
+ * calls come before them, a first-same-as-last stage was the step before's last call),
+ * summed with the table's weights b_i: the quadrature of the augmented system, of the
+ * method's order from the first step. */
+typedef struct arkode_budget {
+    int stages;
+    double b[MAX_STAGES], c[MAX_STAGES]; /* the (explicit) table's */
+    long calls;                          /* recorded so far; call k is at k % RECORDS */
+    double t[RECORDS], power[RECORDS][2];
+    long missed; /* steps whose stages were not all found (none is expected) */
+} arkode_budget;
+
 typedef struct arkode_integrator {
     integrator base;    /* the interface's head (integrator.h) */
     dynamics *dyn;      /* the right-hand side; not owned */
     MPI_Comm comm;      /* of the vector; SUNContext_Create keeps a pointer to it */
+    const apf_comm *group; /* the same ranks, for the agreements */
     SUNContext ctx;     /* owned */
     N_Vector y;         /* wraps y_local; owned (not its data) */
     SUNLinearSolver ls; /* SPGMR (IMEX); owned */
@@ -216,6 +237,7 @@ typedef struct arkode_integrator {
     integrator_stats stats; /* after the last advance */
     char error[512];        /* ARKode's last error message */
     int warnings;           /* printed so far */
+    arkode_budget budget;   /* with dyn->powers */
 } arkode_integrator;
 
 enum {
@@ -259,21 +281,85 @@ static int fail(arkode_integrator *ark, diagnostics *diag, const char *call, int
         if (flag_ < 0) return fail(ark, diag, #call, flag_);                                                 \
     } while (0)
 
+/* A call's powers (dyn->power), for the energy budget. */
+static void record_powers(arkode_integrator *ark, double t)
+{
+    if (!ark->dyn->powers) return;
+    arkode_budget *bu = &ark->budget;
+    int k = (int)(bu->calls++ % RECORDS);
+    bu->t[k] = t;
+    bu->power[k][0] = ark->dyn->power[0];
+    bu->power[k][1] = ark->dyn->power[1];
+}
+
+/* Whether call k was at time t (within a tolerance far below the gaps between a table's c_i). */
+static bool call_at(const arkode_budget *bu, long k, double t, double h)
+{
+    return fabs(bu->t[k % RECORDS] - t) <= 1e-6 * fabs(h);
+}
+
+/* After an accepted step from t_n of size h: its stages' powers into the extra states; the
+ * first step of an advance also gives the row at t_n its powers (dyn->start_power). Stages
+ * 1 .. s-1 are the latest run of consecutive calls at t_n + c_i h (ERKStep may evaluate
+ * the next step's first stage, at t_n + h, before the step is reported), stage 0 the
+ * latest call at t_n before them. */
+static void budget_after_step(arkode_integrator *ark, double t_n, double h, bool first)
+{
+    arkode_budget *bu = &ark->budget;
+    const int s = bu->stages;
+    long oldest = bu->calls > RECORDS ? bu->calls - RECORDS : 0, run = -1, zero = -1;
+    for (long k = bu->calls - (s - 1); k > oldest && run < 0; --k) {
+        bool match = true;
+        for (int i = 1; i < s && match; ++i)
+            match = call_at(bu, k + i - 1, t_n + bu->c[i] * h, h);
+        if (match) run = k;
+    }
+    for (long k = run - 1; run > oldest && k >= oldest && zero < 0; --k)
+        if (call_at(bu, k, t_n, h)) zero = k;
+    if (zero < 0) {
+        bu->missed++;
+        if (first) ark->dyn->start_power[0] = ark->dyn->start_power[1] = NAN;
+        return;
+    }
+    double power[MAX_STAGES][2];
+    for (int i = 0; i < s; ++i) {
+        long k = i == 0 ? zero : run + i - 1;
+        power[i][0] = bu->power[k % RECORDS][0];
+        power[i][1] = bu->power[k % RECORDS][1];
+    }
+    if (first) {
+        ark->dyn->start_power[0] = power[0][0];
+        ark->dyn->start_power[1] = power[0][1];
+    }
+    dynamics_powers_step(ark->dyn, s, bu->b, (const double(*)[2])power, h);
+}
+
+/* The table the budget sums with (the explicit one with IMEX: the ARK pairs share b). */
+static void budget_table(arkode_integrator *ark, ARKodeButcherTable B)
+{
+    arkode_budget *bu = &ark->budget;
+    bu->stages = B->stages < MAX_STAGES ? B->stages : MAX_STAGES;
+    for (int i = 0; i < bu->stages; ++i) {
+        bu->b[i] = B->b[i];
+        bu->c[i] = B->c[i];
+    }
+}
+
 /* The right-hand sides: never an error return, so that every rank's ARKode takes the same
  * path; a non-finite state fails the error test (adaptive) or the time loop's check. */
 static int rhs_full(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
-    (void)t;
     arkode_integrator *ark = data;
     dynamics_rhs(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    record_powers(ark, t);
     return 0;
 }
 
 static int rhs_nonstiff(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
-    (void)t;
     arkode_integrator *ark = data;
     dynamics_rhs_nonstiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    record_powers(ark, t);
     return 0;
 }
 
@@ -405,12 +491,13 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
     long interval = p->arkode_adaptive ? p->output_every : 1;
     ark->base = (integrator){&arkode_ops, p, dyn, y_owned, 0, interval, false};
     ark->dyn = dyn;
-    ark->comm = MPI_COMM_WORLD;
+    ark->comm = exchange_mpi_comm(exchange_comm(dyn->ex));
+    ark->group = exchange_comm(dyn->ex);
     ark->imex = p->arkode_imex;
     ark->adaptive = p->arkode_adaptive;
     ark->h = params_step(p);
     ark->max_steps = p->arkode_max_steps;
-    ark->speak = exchange_rank() == 0;
+    ark->speak = exchange_rank(ark->group) == 0;
     ark->t = p->t_start;
 
     arkode_method info;
@@ -435,6 +522,7 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
         diagnostics_add(diag, "ARKode: the table of \"%s\" did not load", p->arkode_method);
         goto done;
     }
+    budget_table(ark, B);
     status = ark->imex ? setup_ark(ark, p, B, pair, diag) : setup_erk(ark, p, B, &info, diag);
 done:
     if (B) ARKodeButcherTable_Free(B);
@@ -475,12 +563,26 @@ static int evolve(arkode_integrator *ark, double t_next, diagnostics *diag)
     }
     realtype t_reached = ark->t;
     int flag;
-    if (ark->imex) {
+    if (ark->imex)
         CHECK(ARKStepSetStopTime(ark->mem, t_next));
-        flag = ARKStepEvolve(ark->mem, t_next, ark->y, &t_reached, ARK_NORMAL);
-    } else {
+    else
         CHECK(ERKStepSetStopTime(ark->mem, t_next));
-        flag = ERKStepEvolve(ark->mem, t_next, ark->y, &t_reached, ARK_NORMAL);
+    /* with the energy budget, one step at a time (the same steps: ARKode's one-step mode
+     * differs only in returning after each), so that each step's stages can be summed */
+    bool budget = ark->dyn->powers;
+    int mode = budget ? ARK_ONE_STEP : ARK_NORMAL;
+    for (long taken = 1;; ++taken) {
+        realtype t_from = t_reached, h = 0;
+        flag = ark->imex ? ARKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode)
+                         : ERKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode);
+        if (flag < 0 || !budget) break;
+        CHECK(ark->imex ? ARKStepGetLastStep(ark->mem, &h) : ERKStepGetLastStep(ark->mem, &h));
+        budget_after_step(ark, t_from, h, taken == 1);
+        if (!(t_reached < t_next)) break;
+        if (taken >= ark->max_steps) { /* what ARK_NORMAL's calls count and refuse */
+            flag = ARK_TOO_MUCH_WORK;
+            break;
+        }
     }
     if (flag < 0) {
         diagnostics_add(diag, "ARKode: the integration from t = %.10g to t = %.10g failed", ark->t, t_next);
@@ -518,9 +620,9 @@ static int arkode_advance(integrator *it, long to_step, diagnostics *diag)
         if (ok) it->step = next;
     }
     /* the rank that failed first reports; every rank stops */
-    int failing = exchange_first_failure(ok);
+    int failing = exchange_first_failure(ark->group, ok);
     if (failing >= 0) {
-        if (failing == exchange_rank())
+        if (failing == exchange_rank(ark->group))
             for (int i = 0; i < found.count; ++i)
                 diagnostics_add(diag, "%s", found.messages[i]);
         diagnostics_destroy(&found);
@@ -541,7 +643,7 @@ static int arkode_restart(integrator *it, long step, diagnostics *diag)
                          : ERKStepReInit(ark->mem, rhs_full, t, ark->y);
     bool ok = flag == ARK_SUCCESS;
     if (!ok) fail(ark, diag, ark->imex ? "ARKStepReInit" : "ERKStepReInit", flag);
-    if (!exchange_all_ok(ok)) return -1;
+    if (!exchange_all_ok(ark->group, ok)) return -1;
     ark->t = t;
     it->step = step;
     return 0;
@@ -560,6 +662,10 @@ static void arkode_describe(const integrator *it, char *buffer, size_t size)
              "and %ld linear iterations",
              st->steps, st->rhs_explicit, st->rhs_implicit, st->error_test_failures, st->nonlinear_iterations,
              st->linear_iterations);
+    long missed = ((const arkode_integrator *)it)->budget.missed;
+    size_t used = strlen(buffer);
+    if (missed > 0 && used < size) /* not expected: the energy budget then lacks those steps */
+        snprintf(buffer + used, size - used, "; the energy budget found not all stages of %ld steps", missed);
 }
 
 static void arkode_destroy(integrator *it)

@@ -3,9 +3,9 @@
 #include "io/output.h"
 
 #include "config/config.h"
-#include "model/dynamics.h"
-#include "io/file_write.h"
-#include "run/timers.h"
+#include "integrate/dynamics.h"
+#include "base/file_write.h"
+#include "base/timers.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -146,49 +146,14 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
     return -1;
 }
 
-int output_keep_rows(const char *path, long rows, char *error, size_t size)
-{
-    int fd = open(path, O_RDWR);
-    if (fd < 0) {
-        snprintf(error, size, "%s: cannot open it to continue: %s", path, strerror(errno));
-        return -1;
-    }
-    /* the comment lines at the top, then rows: keep through the rows-th row's newline */
-    char block[1 << 16];
-    long found = 0;
-    off_t offset = 0, keep = -1;
-    bool line_start = true, comment = false;
-    ssize_t got;
-    while (keep < 0 && (got = read(fd, block, sizeof block)) > 0) {
-        for (ssize_t i = 0; i < got && keep < 0; ++i) {
-            if (line_start) comment = block[i] == '#';
-            line_start = block[i] == '\n';
-            if (line_start && !comment && ++found == rows) keep = offset + i + 1;
-            if (line_start && comment && rows == 0) keep = offset + i + 1;
-        }
-        offset += got;
-    }
-    int status = 0;
-    if (rows == 0 && keep < 0) keep = offset; /* header only */
-    if (keep < 0) {
-        snprintf(error, size,
-                 "%s holds %ld complete rows; the checkpoint needs %ld (is this the directory its run wrote?)", path,
-                 found, rows);
-        status = -1;
-    } else if (ftruncate(fd, keep) != 0) {
-        snprintf(error, size, "%s: cannot cut it back to the checkpoint's %ld rows: %s", path, rows, strerror(errno));
-        status = -1;
-    }
-    close(fd);
-    return status;
-}
+/* output_format "text": the Robot<name>.dat files */
+static bool writes_text(const output *out) { return out->params->output_format == OUTPUT_TEXT; }
 
-int output_open(output *out, const apf_params *params, const formation *form, const int *global_of, int count,
+int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
                 long resume_rows, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
     out->params = params;
-    out->enabled = params->output_format == OUTPUT_TEXT;
     out->count = count;
     out->last_flush = timers_now();
     if (make_directories(params->output_dir) != 0) {
@@ -199,11 +164,11 @@ int output_open(output *out, const apf_params *params, const formation *form, co
     if (params->output_format == OUTPUT_HDF5) {
         /* collective: every rank opens it (the caller agrees on failure) */
         output_hdf5_formation graph = {form->n_edges, (const int(*)[2])form->edges, form->rest_length};
-        out->hdf5 = output_hdf5_open(params, &graph, global_of, count, resume_rows, diag);
+        out->hdf5 = output_hdf5_open(comm, params, &graph, global_of, count, resume_rows, diag);
         out->rows_written = resume_rows > 0 ? resume_rows : 0;
         return out->hdf5 ? 0 : -1;
     }
-    if (!out->enabled) return 0;
+    if (!writes_text(out)) return 0;
     out->rows_written = resume_rows > 0 ? resume_rows : 0;
     long expected = params->steps / params->output_every + 2;
     long capacity = OUTPUT_KEEP_BYTES / (STATE_PER_ROBOT * (long)sizeof(double) * (count > 0 ? count : 1));
@@ -225,7 +190,7 @@ int output_open(output *out, const apf_params *params, const formation *form, co
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
         robot_path(out, l, path, sizeof path);
         if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
-            if (output_keep_rows(path, resume_rows, out->error, sizeof out->error) != 0) {
+            if (file_keep_rows(path, resume_rows, out->error, sizeof out->error) != 0) {
                 diagnostics_add(diag, "%s", out->error);
                 return -1;
             }
@@ -264,7 +229,7 @@ int output_flush(output *out)
         out->failed = true;
         snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
     }
-    if (!out->enabled || !out->text) return out->failed ? -1 : 0;
+    if (!writes_text(out) || !out->text) return out->failed ? -1 : 0;
     /* after a failure nothing more is written: the files keep the rows they had */
     for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
@@ -301,7 +266,7 @@ void output_rows(output *out, double t, const double *y)
 {
     out->rows_written++;
     if (out->hdf5) output_hdf5_row(out->hdf5, t, y); /* collective: every rank, every row */
-    if (!out->enabled) return;
+    if (!writes_text(out)) return;
     out->times[out->kept] = t;
     memcpy(out->rows + (size_t)out->kept * (size_t)out->count * STATE_PER_ROBOT, y,
            (size_t)out->count * STATE_PER_ROBOT * sizeof *y);

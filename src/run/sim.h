@@ -7,7 +7,7 @@
 #include "analysis/budget.h" /* numerics hook */
 #include "io/checkpoint.h"
 #include "config/cli.h"
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
 #include "integrate/integrator.h"
@@ -15,7 +15,8 @@
 #include "base/params.h"
 #include "swarm/partition.h"
 #include "model/potential.h"
-#include "run/timers.h"
+#include "run/hooks.h"
+#include "base/timers.h"
 
 typedef struct sim_metrics {
     double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
@@ -27,6 +28,7 @@ typedef struct sim_metrics {
 } sim_metrics;
 
 typedef struct sim {
+    const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
     bool quiet;
     bool overwrite;  /* --overwrite: an earlier run in the output directory is replaced */
@@ -45,8 +47,7 @@ typedef struct sim {
     long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
-    budget bud;          /* numerics hook: energy budget, DIR/diagnostics.dat */
-    bool budget_open;    /* bud is in use (not with output_format "none") */
+    budget bud;          /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */
     int track_at;        /* where the edge metric rose in a tracked force evaluation */
     checkpoint resume;      /* the checkpoint read (restarting); owned */
     long start_step;        /* the step the time loop begins at (resume.step, or 0) */
@@ -55,18 +56,19 @@ typedef struct sim {
     int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
     char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
     int built;           /* how many parts sim_build built, for sim_destroy */
+    sim_hooks hooks;     /* the time loop's duties (duties.h) and any a program adds */
+    bool repeating_look; /* a restart's first look: its rows and samples were written before */
+    bool stopped_on_write;             /* the stop agreement saw a write failure */
+    exchange_counters loop_counters;   /* the exchanges of the time loop */
 } sim;
 
 /* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
  * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
-int sim_init(sim *s, const cli_options *options);
+int sim_init(sim *s, const cli_options *options, const apf_comm *comm);
 /* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
- * params, quiet, overwrite and restarting; sim_init's second half, for programs that make
+ * comm, params, quiet, overwrite and restarting; sim_init's second half, for programs that make
  * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
 int sim_build(sim *s);
-/* The time loop. Returns the exit status: 0, or 1 after a failure reported on every
- * rank (collision, non-finite state, write error). */
-int sim_run(sim *s);
 void sim_destroy(sim *s);
 
 /* The exchange the run uses after simulation.exchange = "auto": "neighbor" when

@@ -156,3 +156,6 @@ arkode_failure_test(arkode_stiff_rk4_unstable 3 "non-finite state|left the works
 # two refusals, the unstable run (ARKode adaptive: tests/neighbor)
 apfsim_sanitize(arkode_unit arkode_twin_five_robots arkode_stiff_imex_run arkode_bad_unknown_method
                 arkode_bad_imex_method arkode_stiff_rk4_unstable)
+# every test here runs ARKode
+get_property(arkode_tests DIRECTORY PROPERTY TESTS)
+apfsim_needs(arkode ${arkode_tests})

@@ -3,8 +3,9 @@
 # restarts on another rank count compared byte for byte with the uninterrupted run (text,
 # diagnostics.dat, trajectory.h5 and its XDMF, run.cfg), bad checkpoints refused.
 #
-# The run that is interrupted is apfsim_wait's (APFSIM_WAIT_AT_STEP=N: it waits at step N,
-# rows and periodic checkpoints written, until the signal; restart_check.py waits for its
+# The run that is interrupted is apfsim_wait's (apfsim with one more duty, apfsim_wait.c,
+# never installed; APFSIM_WAIT_AT_STEP=N: it waits at step N, rows and periodic
+# checkpoints written, until the signal; restart_check.py waits for its
 # DIR/waiting_at_step, then signals): no scenario races the end of a run, so each is a few
 # thousand steps (h = 0.0005 as in case 2, t_end shortened) and takes seconds. The
 # uninterrupted run and the restart are apfsim's own. The waiting steps N fall between rows
@@ -15,12 +16,8 @@
 # (an HDF5 virtual dataset per row and column, every allocation unwound in full for
 # LeakSanitizer); restart_sigterm_rank_hdf5_checkpoints, 6001 rows across trajectory.h5's
 # first 4096-row block and diagnostics.dat's 512-row blocks, runs in release only.
-if(NOT TARGET apfsim_wait)
-  # (until apfsim_wait is on main: then this guard goes, a missing target must not drop tests)
-  message(WARNING "tests/restart: no target apfsim_wait (the test-only apfsim that waits at a step): "
-                  "the restart tests are not defined")
-  return()
-endif()
+add_executable(apfsim_wait apfsim_wait.c)
+target_link_libraries(apfsim_wait PRIVATE apfsim_core apfsim_warnings)
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
 set(launch --apfsim $<TARGET_FILE:apfsim> --apfsim-wait $<TARGET_FILE:apfsim_wait>
            --rank-record ${APFSIM_TESTS_DIR}/rank_record.sh --mpirun "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}")
@@ -71,3 +68,12 @@ restart_test(restart_second_signal "restart_check second: ok: the second SIGINT 
              second --wait-at 1000 ${short} --shim $<TARGET_FILE:apfsim_shim>)
 restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)
+
+# The stop message's "continue with" command, run as printed (no CONFIG: the checkpoint's
+# own configuration; the run was started with -o and --set), gives the uninterrupted files.
+apfsim_checked_test(restart_continue_as_printed EXPECT "continue_as_printed: [1-9][0-9]* files compared, 0 failed"
+                    TIMEOUT 300
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/continue_as_printed.py
+                            $<TARGET_FILE:apfsim> $<TARGET_FILE:apfsim_wait> ${MPIEXEC_EXECUTABLE}
+                            ${MPIEXEC_NUMPROC_FLAG} ${APFSIM_TEST_OUT}/restart_continue_as_printed)
+set_tests_properties(restart_continue_as_printed PROPERTIES LABELS "restart;sanitize")

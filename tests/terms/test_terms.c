@@ -11,7 +11,7 @@
  * one RK4 step of a linear system is exactly its degree-4 Taylor polynomial (the weights);
  * the step coupling holds u_i - f_i from the step's start (a constant force over the step). */
 #define _POSIX_C_SOURCE 200809L
-#include "model/dynamics.h"
+#include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
 #include "integrate/integrator.h"
@@ -592,7 +592,7 @@ static void test_geometry(apf_params *p)
 int main(int argc, char **argv)
 {
     if (exchange_start(&argc, &argv) != 0) return 2;
-    if (exchange_size() != 1) {
+    if (exchange_size(exchange_world()) != 1) {
         fprintf(stderr, "test_terms runs on 1 rank\n");
         exchange_stop();
         return 2;
