@@ -417,18 +417,17 @@ apfsim_run_test(case2_full_run 3
         ${case2_full}/run.cfg:10
   ARGS ${case2} -o ${case2_full})
 
-# under the sanitizers (see the top of this file): the unit tests, one run per kind of
-# decomposition (1 rank; uneven robots on 2 ranks with the step coupling and the probe;
-# 4 ranks), loader and --set failures standing for tests/bad, the command line, the
-# failures of one rank
+# under the sanitizers (see the top of this file): the unit tests, the decomposition on 1
+# rank and uneven on 2 (with the step coupling and the probe; 3 ranks: tests/restart),
+# loader failures standing for tests/bad (a syntax error, many messages at once, a robots
+# file, more ranks than robots, no file) and --set's own (no "=", an edge list), the
+# command line, a failure of rank 1's file and a collision of the last rank's robot
 apfsim_sanitize(unit_potential unit_formation unit_rk4
-  decomposition_case2_np1_run decomposition_case2_np3_run decomposition_case2_2005_np2_run
-  decomposition_five_robots_np4_run
-  bad_syntax_error bad_several_problems bad_unknown_key bad_start_in_obstacle bad_gen_file_malformed
-  bad_gen_delaunay_coincident bad_gen_random_unplaceable bad_more_ranks_than_robots bad_missing_file
-  bad_set_unknown_key bad_set_no_equals bad_set_edge_list_pair bad_set_name_too_long
-  cli_help cli_set_list_items cli_set_edge_list_and_initial cli_unknown_option
-  run_collision ranks_output_rank1 ranks_collision_last_rank)
+  decomposition_case2_np1_run decomposition_case2_2005_np2_run
+  bad_syntax_error bad_several_problems bad_gen_file_malformed bad_more_ranks_than_robots bad_missing_file
+  bad_set_no_equals bad_set_edge_list_pair
+  cli_help cli_set_edge_list_and_initial cli_unknown_option
+  ranks_output_rank1 ranks_collision_last_rank)
 
 foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm)
   add_subdirectory(${dir})

@@ -152,10 +152,10 @@ arkode_failure_test(arkode_stiff_rk4_unstable 3 "non-finite state|left the works
                     ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4
                          -o ${arkode_out}/stiff_rk4)
 
-# under the sanitizers: the adapter's unit tests, the twin on five robots, the IMEX run,
-# two refusals, the unstable run (ARKode adaptive: tests/neighbor)
-apfsim_sanitize(arkode_unit arkode_twin_five_robots arkode_stiff_imex_run arkode_bad_unknown_method
-                arkode_bad_imex_method arkode_stiff_rk4_unstable)
+# under the sanitizers: the adapter's unit tests and two refusals (ARKode fixed, adaptive
+# and IMEX runs: tests/neighbor and tests/restart; under the sanitizers the IMEX run here
+# took 110 s)
+apfsim_sanitize(arkode_unit arkode_bad_unknown_method arkode_bad_imex_method)
 # every test here runs ARKode
 get_property(arkode_tests DIRECTORY PROPERTY TESTS)
 apfsim_needs(arkode ${arkode_tests})

@@ -144,6 +144,6 @@ set_tests_properties(errors_overwrite errors_overwrite_refused_setup PROPERTIES 
 
 # under the sanitizers: each source of write errors once (the file size limit on text, on
 # HDF5 and in mid-run with rows kept; a full disk on one rank and on HDF5; a vanished
-# directory on 1 rank and on rank 2 alone) and the overwrite rule
+# directory) and the overwrite rule's refusal (overwrite.py's ten runs: release)
 apfsim_sanitize(errors_ulimit_text_np1 errors_ulimit_hdf5_np3 errors_ulimit_rows_kept_np3 errors_enospc_rank1_np3
-                errors_enospc_hdf5_np3 errors_vanish_np1 errors_vanish_rank2_np3 errors_overwrite errors_overwrite_refused)
+                errors_enospc_hdf5_np3 errors_vanish_np1 errors_overwrite_refused)

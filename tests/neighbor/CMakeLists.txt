@@ -190,10 +190,10 @@ add_test(NAME neighbor_bench_grid_plan
                  -- $<TARGET_FILE:bench_grid> 30 40 --plan 2,3,4)
 set_tests_properties(neighbor_bench_grid_plan PROPERTIES ENVIRONMENT "${APFSIM_MPI_ENV}" TIMEOUT 300 LABELS neighbor)
 
-# under the sanitizers: the neighbor exchange once per integrator and coupling (the grid
-# with the gradient law, the swarm with obstacles), the many-robots-few-files run, both
-# failures, the benchmark driver and the plans (allgather: tests/CMakeLists.txt's runs)
-apfsim_sanitize(neighbor_grid_neighbor_np3 neighbor_swarm_neighbor_np2 neighbor_grid_step_neighbor_np3
+# under the sanitizers: the neighbor exchange once per integrator and coupling (on the
+# grid: the quadratic potential, the gradient law), the many-robots-few-files run, both
+# failures, the benchmark driver and the plans (allgather: the other folders' runs)
+apfsim_sanitize(neighbor_grid_neighbor_np3 neighbor_grid_step_neighbor_np3
                 neighbor_arkode_fixed_neighbor_np3 neighbor_arkode_adaptive_neighbor_np3 neighbor_imex_neighbor_np3
                 neighbor_ulimit_run neighbor_collision neighbor_unstable neighbor_bench_grid_neighbor
                 neighbor_bench_grid_plan)

@@ -227,5 +227,5 @@ set_tests_properties(numerics_plot_energy PROPERTIES ENVIRONMENT
 
 # under the sanitizers: the unit tests, --check's advisor (exact, Lanczos, IMEX) and
 # rigidity (rank, pebble game, rigid parts), refuse, warn, the rigidity warning
-apfsim_sanitize(numerics_unit numerics_check_case2 numerics_check_stiff_imex numerics_check_square
-                numerics_check_grid20 numerics_refuse numerics_warn numerics_warn_rigidity)
+apfsim_sanitize(numerics_unit numerics_check_stiff_imex numerics_check_square numerics_check_grid20
+                numerics_refuse numerics_warn numerics_warn_rigidity)

@@ -21,7 +21,8 @@ import tempfile
 
 def run(args, steps, out):
     command = [args.apfsim, "-q", args.config, "-o", str(out), "--set", f"simulation.steps={steps}",
-               "--set", "simulation.output_every=1"] + sum((["--set", s] for s in args.set), [])
+               "--set", "simulation.output_every=1", "--set", 'simulation.output_format="none"'  # diagnostics.dat alone
+               ] + sum((["--set", s] for s in args.set), [])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         sys.exit(f"budget_order: {' '.join(command)} failed:\n{result.stderr}")

@@ -156,7 +156,8 @@ def reference(model, steps, every):
 # apfsim
 # ------------------------------------------------------------------------------------------
 def run_apfsim(args, steps, out):
-    command = args.mpirun + [args.apfsim, "-q", args.config, "-o", str(out), "--set", f"simulation.steps={steps}"]
+    command = args.mpirun + [args.apfsim, "-q", args.config, "-o", str(out), "--set", f"simulation.steps={steps}",
+                             "--set", 'simulation.output_format="none"']  # diagnostics.dat, run.cfg, summary.json
     command += sum((["--set", s] for s in args.set), [])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:

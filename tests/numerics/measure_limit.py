@@ -13,8 +13,9 @@ Blow-up criterion (a run at step h is "unstable" when any of these holds):
      (--kick: an initial velocity of one robot; --kick-all: of every robot) that excites the fast modes well above what
      the control input causes, but stays in the linear regime (an unstable mode saturated
      by the springs' nonlinearity would no longer grow: criterion 2 catches it).
-Each run uses simulation.stability = "ignore" (the advisor must not refuse it), rows every
-step, and the given --set overrides. The step is h = (t_end - t_start) / steps, so the
+Each run uses simulation.stability = "ignore" (the advisor must not refuse it), rows of
+diagnostics.dat every step (output_format "none": no Robot files), and the given --set
+overrides. The step is h = (t_end - t_start) / steps, so the
 bisection is on steps; it stops when the stable and unstable steps differ by < 0.5 %.
 
 Prints "predicted P measured M (stable at h_s, unstable at h_u)" and exits 1 when
@@ -32,7 +33,10 @@ import tempfile
 def run(args, steps, out):
     command = [args.apfsim, "-q", args.config, "-o", str(out), "--set", f"simulation.steps={steps}",
                "--set", "simulation.stability=ignore",
-               "--set", "simulation.output_every=1"]
+               "--set", "simulation.output_every=1",
+               # diagnostics.dat alone: the Robot files (at every step, 36 of them for the
+               # grid) are not read, and writing them was most of each run
+               "--set", 'simulation.output_format="none"']
     for item in args.set:
         command += ["--set", item]
     for item in kicks(args):

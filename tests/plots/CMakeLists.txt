@@ -20,12 +20,22 @@ if(NOT DEFINED APFSIM_PLOT_RUN_DIR)
                        FIXTURES_SETUP plot_runs)
 endif()
 
-# through tests/run_check.py: status 0, at least one test passed, none failed or skipped
-apfsim_checked_test(plots_pytest TIMEOUT 900 EXPECT "[1-9][0-9]* passed" REJECT "[0-9]+ (failed|skipped|errors?)\\b"
-                    COMMAND ${APFSIM_VENV_PYTHON} -m pytest -q -p no:cacheprovider
-                            --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(plots_pytest PROPERTIES
-  FIXTURES_REQUIRED plot_runs
-  ENVIRONMENT "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"
-  TIMEOUT 1800
-  LABELS plots)
+# One ctest test per file (plots_<file>, e.g. plots_lazy for test_lazy.py), so that they
+# run side by side (one pytest of them all took 200 s of CPU alone: the longest test of the
+# suite); each through tests/run_check.py: status 0, at least one test passed, none failed
+# or skipped. The session's fixtures (conftest.py) are cheap, made again per file.
+file(GLOB plot_test_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
+if(NOT plot_test_files)
+  message(FATAL_ERROR "tests/plots: no test_*.py")
+endif()
+foreach(file IN LISTS plot_test_files)
+  get_filename_component(stem ${file} NAME_WE)
+  string(REGEX REPLACE "^test_" "plots_" name ${stem})
+  apfsim_checked_test(${name} TIMEOUT 900 EXPECT "[1-9][0-9]* passed" REJECT "[0-9]+ (failed|skipped|errors?)\\b"
+                      COMMAND ${APFSIM_VENV_PYTHON} -m pytest -q -p no:cacheprovider
+                              --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp/${stem} ${file})
+  set_tests_properties(${name} PROPERTIES
+    FIXTURES_REQUIRED plot_runs
+    ENVIRONMENT "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"
+    LABELS plots)
+endforeach()

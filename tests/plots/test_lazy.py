@@ -186,14 +186,23 @@ COMMAND_ARGS = {
 }
 
 
+@pytest.fixture(scope="module")
+def opened_rss_kb(big_h5, tmp_path_factory):
+    """The peak resident size of the process that only opens the 10^5-robot run (measured
+    once for every command below)."""
+    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
+    code, err, base = peak_rss_kb([], env, tmp_path_factory.mktemp("opened"))
+    assert code == 0, err
+    return base
+
+
 @pytest.mark.parametrize("command", list(COMMAND_ARGS))
-def test_commands_on_a_huge_run(command, big_h5, tmp_path):
+def test_commands_on_a_huge_run(command, big_h5, opened_rss_kb, tmp_path):
     """Each command plots the 10^5-robot run; its peak resident size stays below that of
     the process that only opens the run plus 60% of /state (reading /state whole would
     add all of it; measured here: 17 to 92 MB above the baseline for a 247 MB /state)."""
     env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
-    code, err, base = peak_rss_kb([], env, tmp_path)
-    assert code == 0, err
+    base = opened_rss_kb
     out = tmp_path / ("big.gif" if command == "animate" else "big.png")
     args = [big_h5, big_h5] if command == "compare" else [big_h5]
     code, err, rss = peak_rss_kb([command, *args, "-o", out, *COMMAND_ARGS[command]], env,

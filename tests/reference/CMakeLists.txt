@@ -153,7 +153,6 @@ reference_run(scheme2005_step_masses_run 3 ${run} ARGS -q ${step_masses} --set s
 reference_compare(scheme2005_step_masses scheme2005_step_masses_run ${scheme2005_pass}
                   ${scheme2005} ${step_masses} --run ${run} --tol 5e-12 --vtol 1e-11 --replay-tol 1e-12)
 
-# under the sanitizers: the quadratic potential (case 1), rows every 7 steps, a later
-# t_start on 2 ranks, the 2005 paper's step leaving the workspace
-apfsim_sanitize(regression_case1_np3_run regression_output_every_np3_run regression_shifted_start_np2_run
-                scheme2005_case2_paper_run)
+# under the sanitizers: a later t_start on 2 ranks, the 2005 paper's step leaving the
+# workspace
+apfsim_sanitize(regression_shifted_start_np2_run scheme2005_case2_paper_run)

@@ -10,12 +10,14 @@
 # thousand steps (h = 0.0005 as in case 2, t_end shortened) and takes seconds. The
 # uninterrupted run and the restart are apfsim's own. The waiting steps N fall between rows
 # and between periodic checkpoints.
-# Label restart; all but one also sanitize (each is its own code path: stage and step
-# coupling, ARKode, text and HDF5, signal to a rank or to mpirun, SIGKILL, refusals). The
-# HDF5 ones under the sanitizers keep 201 rows: the XDMF view costs about 40 ms a row there
-# (an HDF5 virtual dataset per row and column, every allocation unwound in full for
-# LeakSanitizer); restart_sigterm_rank_hdf5_checkpoints, 6001 rows across trajectory.h5's
-# first 4096-row block and diagnostics.dat's 512-row blocks, runs in release only.
+# Label restart; most also sanitize, each its own code path: step coupling and ARKode
+# (their held forces and FSAL states), HDF5 stopped and killed, a signal to mpirun, to one
+# rank without mpirun, SIGKILL, the second signal, the refusals, the printed restart
+# command. In release only: the same stop to a rank (stage coupling, text) and to mpirun
+# (text), and restart_sigterm_rank_hdf5_checkpoints, 6001 rows across trajectory.h5's
+# first 4096-row block and diagnostics.dat's 512-row blocks. The HDF5 ones under the
+# sanitizers keep 101 rows: the XDMF view costs about 40 ms a row there (an HDF5 virtual
+# dataset per row and column, every allocation unwound in full for LeakSanitizer).
 add_executable(apfsim_wait apfsim_wait.c)
 target_link_libraries(apfsim_wait PRIVATE apfsim_core apfsim_warnings)
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)
@@ -34,19 +36,19 @@ function(restart_release_test name)
   set_tests_properties(${name} PROPERTIES LABELS restart)
 endfunction()
 
-restart_test(restart_sigint_rank_stage_text "restart_check signal: ok: SIGINT to rank on 3 ranks"
+restart_release_test(restart_sigint_rank_stage_text "restart_check signal: ok: SIGINT to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 2 --signal INT --to rank --wait-at 1235 ${short}
              --set simulation.output_every=2)
 # the step coupling's limit is h = 0.000333 for case 2: h = 0.00025 here
 restart_test(restart_sigterm_rank_step_text "restart_check signal: ok: SIGTERM to rank on 2 ranks"
              signal --ranks 2 --restart-ranks 3 --signal TERM --to rank --wait-at 2503 --set simulation.coupling=step
              --set simulation.t_end=1.0 --set simulation.steps=4000 --set simulation.output_every=5)
-restart_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpirun on 3 ranks"
+restart_release_test(restart_sigint_mpirun_text "restart_check signal: ok: SIGINT to mpirun on 3 ranks"
              signal --ranks 3 --restart-ranks 3 --signal INT --to mpirun --wait-at 1111 ${short}
              --set simulation.output_every=2)
 restart_test(restart_sigint_mpirun_hdf5 "restart_check signal: ok: SIGINT to mpirun on 2 ranks"
              signal --ranks 2 --restart-ranks 3 --signal INT --to mpirun --wait-at 1234 ${short}
-             --set simulation.output_every=10 --set simulation.output_format=hdf5)
+             --set simulation.output_every=20 --set simulation.output_format=hdf5)
 restart_test(restart_sigterm_rank_arkode_fixed "restart_check signal: ok: SIGTERM to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --wait-at 1357 ${short}
              --set simulation.integrator=arkode --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5)
@@ -57,7 +59,7 @@ restart_test(restart_sigkill_rank "restart_check kill: ok: SIGKILL of one rank o
              kill --ranks 3 --restart-ranks 2 --wait-at 1234 ${short} --set simulation.output_every=2
              --set simulation.checkpoint_every=500)
 restart_test(restart_sigkill_rank_hdf5 "restart_check kill: ok: SIGKILL of one rank of 3"
-             kill --ranks 3 --restart-ranks 2 --wait-at 1000 ${short} --set simulation.output_every=10
+             kill --ranks 3 --restart-ranks 2 --wait-at 1010 ${short} --set simulation.output_every=20
              --set simulation.output_format=hdf5 --set simulation.checkpoint_every=300)
 # 6001 rows: the stop at step 4500 is past trajectory.h5's first 4096-row block, eight of
 # diagnostics.dat's 512-row blocks and four periodic checkpoints

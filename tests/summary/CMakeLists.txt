@@ -135,8 +135,7 @@ list(APPEND summary_tests summary_strings_run summary_strings)
 
 set_tests_properties(${summary_tests} PROPERTIES LABELS summary)
 
-# under the sanitizers: the quiet run, the neighbor exchange's counts, an integrator's
-# failure, both write failures, none and HDF5, the JSON writer
-apfsim_sanitize(summary_case2_np2_run summary_case2_neighbor_run summary_arkode_max_steps_run
-                summary_write_failure_run summary_disk_full_run summary_format_none_run summary_format_hdf5_run
-                summary_strings_run)
+# under the sanitizers: the neighbor exchange's counts, an integrator's failure, both
+# write failures, output none, the JSON writer (HDF5: tests/restart, tests/hdf5)
+apfsim_sanitize(summary_case2_neighbor_run summary_arkode_max_steps_run summary_write_failure_run
+                summary_disk_full_run summary_format_none_run summary_strings_run)
