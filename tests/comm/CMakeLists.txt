@@ -25,3 +25,7 @@ add_test(NAME comm_two_runs_five_identical
          COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/same_h5.py ${dir}/alone_five/trajectory.h5
                  ${dir}/together_five/trajectory.h5)
 set_tests_properties(comm_two_runs_case2_identical comm_two_runs_five_identical PROPERTIES FIXTURES_REQUIRED comm_runs)
+
+# under the sanitizers: two runs on their own communicators in one job (the standalone
+# runs it needs come as its fixture)
+apfsim_sanitize(comm_two_runs)

@@ -102,3 +102,8 @@ apfsim_checked_test(sweep_plot EXPECT_STDOUT "wrote .*sweep\\.png: start of 6 me
                     COMMAND ${APFSIM_VENV_PYTHON} -m apfsim_plot sweep ${sweep_out}/statuses)
 set_tests_properties(sweep_plot PROPERTIES FIXTURES_REQUIRED sweep_statuses LABELS sweep
                      ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
+
+# under the sanitizers (see the top of tests/CMakeLists.txt): a sweep whose members collide,
+# leave the workspace and start inside the obstacle, members of 2 ranks each on 4 ranks
+# (their own communicators), a bad sweep file and --sweep with --restart
+apfsim_sanitize(sweep_statuses_run sweep_ranks_rpm2_np4_run sweep_bad_restart sweep_bad_missing_file)
