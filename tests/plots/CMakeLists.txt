@@ -33,7 +33,7 @@ foreach(file IN LISTS plot_test_files)
   string(REGEX REPLACE "^test_" "plots_" name ${stem})
   apfsim_checked_test(${name} TIMEOUT 900 EXPECT "[1-9][0-9]* passed" REJECT "[0-9]+ (failed|skipped|errors?)\\b"
                       COMMAND ${APFSIM_VENV_PYTHON} -m pytest -q -p no:cacheprovider
-                              --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp/${stem} ${file})
+                              --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest-tmp-${stem} ${file})
   set_tests_properties(${name} PROPERTIES
     FIXTURES_REQUIRED plot_runs
     ENVIRONMENT "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"

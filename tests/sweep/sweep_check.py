@@ -258,11 +258,11 @@ def cmd_statuses(args):
 # resume
 # ---------------------------------------------------------------------------------------
 
-def apfsim_pids(parent):
-    """The apfsim processes below mpirun (pid parent): tests/restart's."""
+def apfsim_pids(parent, program):
+    """The processes of program below mpirun (pid parent): tests/restart's."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "restart"))
     from restart_check import apfsim_pids as below_mpirun
-    return below_mpirun(parent)
+    return below_mpirun(parent, program)
 
 
 def cmd_resume(args, prefix):
@@ -285,7 +285,7 @@ def cmd_resume(args, prefix):
     check(process.poll() is None, "the sweep ended before it was signalled (make its members longer)")
     # every rank, as a terminal's Ctrl-C reaches them (mpirun would pass a signal to it on
     # only odls_base_sigkill_timeout seconds later, as SIGTERM, and SIGKILL as long after)
-    ranks = apfsim_pids(process.pid)
+    ranks = apfsim_pids(process.pid, Path(prefix[prefix.index("--sweep") - 1]).name)
     check(len(ranks) == 2, f"apfsim ranks below mpirun: {ranks}")
     for pid in ranks:
         os.kill(pid, signal.SIGINT)
