@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "base/file_write.h"
 
+#include "base/params.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <libgen.h>
@@ -9,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 int file_write_all(int fd, const void *data, size_t length)
@@ -127,4 +130,22 @@ int file_keep_rows(const char *path, long rows, char *error, size_t size)
     }
     close(fd);
     return status;
+}
+
+/* mkdir -p; ranks may race to create the same directory, so EEXIST is success. */
+int file_make_directories(const char *path)
+{
+    char partial[APF_PATH_MAX];
+    size_t length = strlen(path);
+    if (length == 0 || length >= sizeof partial) return -1;
+    memcpy(partial, path, length + 1);
+    for (size_t i = 1; i <= length; ++i) {
+        if (partial[i] != '/' && partial[i] != '\0') continue;
+        char saved = partial[i];
+        partial[i] = '\0';
+        if (mkdir(partial, 0777) != 0 && errno != EEXIST) return -1;
+        partial[i] = saved;
+    }
+    struct stat info;
+    return stat(path, &info) == 0 && S_ISDIR(info.st_mode) ? 0 : -1;
 }

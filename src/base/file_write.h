@@ -21,4 +21,8 @@ int file_commit(FILE *file, const char *temporary, const char *path, char *error
  * Returns 0, or -1 with the message in error (fewer rows there, or an OS error). */
 int file_keep_rows(const char *path, long rows, char *error, size_t size);
 
+/* mkdir -p path; ranks may race to create the same directory, so EEXIST is success.
+ * Returns 0 when path is a directory, else -1 (errno says why). */
+int file_make_directories(const char *path);
+
 #endif

@@ -9,6 +9,7 @@
 #include "base/diagnostics.h"
 #include "base/params.h"
 
+#include <stddef.h>
 #include <stdio.h>
 
 /* Reads path, applies the overrides ("key=value", in order) and checks everything.
@@ -47,5 +48,10 @@ void config_print_notes(FILE *stream, const apf_params *params);
  * OUTPUT_DIR/edges.dat (name_i name_j rest_length, edge order): what was generated.
  * Returns 0, or -1 with the problem in diag. */
 int config_write_robots_edges(const apf_params *params, diagnostics *diag);
+
+/* A short account of what a libconfig setting holds ("2.5", "a list of 3", ...), for the
+ * "got ..." of messages; also for files read with libconfig above this layer (sweeps). */
+struct config_setting_t;
+void config_describe_value(const struct config_setting_t *setting, char *buffer, size_t size);
 
 #endif

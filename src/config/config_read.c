@@ -48,8 +48,7 @@ static int line_of(const config_setting_t *setting)
     return setting ? (int)config_setting_source_line(setting) : 0;
 }
 
-/* A short account of what a setting holds, for "got ..." in messages. */
-static void describe_value(const config_setting_t *setting, char *buffer, size_t size)
+void config_describe_value(const config_setting_t *setting, char *buffer, size_t size)
 {
     switch (config_setting_type(setting)) {
     case CONFIG_TYPE_INT:
@@ -85,7 +84,7 @@ static void report_expected(parse_context *ctx, const config_setting_t *setting,
 {
     char expected[256], got[256];
     settings_describe(spec, expected, sizeof expected);
-    describe_value(setting, got, sizeof got);
+    config_describe_value(setting, got, sizeof got);
     report(ctx, line_of(setting), key, "expected %s, got %s", expected, got);
 }
 
@@ -333,7 +332,7 @@ static bool read_list(parse_context *ctx, const setting_spec *spec, const config
         }
         if (config_setting_type(item) != CONFIG_TYPE_GROUP) {
             char got[256];
-            describe_value(item, got, sizeof got);
+            config_describe_value(item, got, sizeof got);
             report(ctx, line_of(item), display, "expected a group { ... }, got %s", got);
             continue;
         }
@@ -406,7 +405,7 @@ static bool read_edges(parse_context *ctx, const setting_spec *spec, const confi
         }
         if (!a || !b) {
             char got[256];
-            describe_value(pair, got, sizeof got);
+            config_describe_value(pair, got, sizeof got);
             report(ctx, line_of(pair), key, "edge %d: expected a pair of robot names [\"A\", \"B\"], got %s",
                    i + 1, got);
             continue;
@@ -541,7 +540,7 @@ static void parse_group(parse_context *ctx, const config_setting_t *group, const
         } else if (settings_is_group(key, scope)) {
             if (config_setting_type(member) != CONFIG_TYPE_GROUP) {
                 char got[256];
-                describe_value(member, got, sizeof got);
+                config_describe_value(member, got, sizeof got);
                 report(ctx, line_of(member), display, "expected a group { ... }, got %s", got);
                 continue;
             }

@@ -27,24 +27,6 @@ enum {
 };
 static const double FLUSH_INTERVAL = 1.0; /* seconds of wall time */
 
-/* mkdir -p; ranks may race to create the same directory, so EEXIST is success. */
-static int make_directories(const char *path)
-{
-    char partial[APF_PATH_MAX];
-    size_t length = strlen(path);
-    if (length == 0 || length >= sizeof partial) return -1;
-    memcpy(partial, path, length + 1);
-    for (size_t i = 1; i <= length; ++i) {
-        if (partial[i] != '/' && partial[i] != '\0') continue;
-        char saved = partial[i];
-        partial[i] = '\0';
-        if (mkdir(partial, 0777) != 0 && errno != EEXIST) return -1;
-        partial[i] = saved;
-    }
-    struct stat info;
-    return stat(path, &info) == 0 && S_ISDIR(info.st_mode) ? 0 : -1;
-}
-
 static void robot_path(const output *out, int l, char *path, size_t size)
 {
     snprintf(path, size, "%s/Robot%s.dat", out->params->output_dir, out->params->robots[out->robots[l]].name);
@@ -156,7 +138,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
     out->params = params;
     out->count = count;
     out->last_flush = timers_now();
-    if (make_directories(params->output_dir) != 0) {
+    if (file_make_directories(params->output_dir) != 0) {
         diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir,
                         strerror(errno));
         return -1;

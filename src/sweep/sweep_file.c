@@ -48,41 +48,10 @@ static bool is_whole_setting(const config_setting_t *s)
     return type == CONFIG_TYPE_INT || type == CONFIG_TYPE_INT64;
 }
 
-/* "got ..." for messages */
-static void describe(const config_setting_t *s, char *buffer, size_t size)
-{
-    switch (config_setting_type(s)) {
-    case CONFIG_TYPE_INT:
-    case CONFIG_TYPE_INT64:
-        snprintf(buffer, size, "%lld", config_setting_get_int64(s));
-        break;
-    case CONFIG_TYPE_FLOAT:
-        snprintf(buffer, size, "%.17g", config_setting_get_float(s));
-        break;
-    case CONFIG_TYPE_STRING:
-        snprintf(buffer, size, "\"%s\"", config_setting_get_string(s));
-        break;
-    case CONFIG_TYPE_BOOL:
-        snprintf(buffer, size, "%s", config_setting_get_bool(s) ? "true" : "false");
-        break;
-    case CONFIG_TYPE_ARRAY:
-        snprintf(buffer, size, "an array of %d", config_setting_length(s));
-        break;
-    case CONFIG_TYPE_LIST:
-        snprintf(buffer, size, "a list of %d", config_setting_length(s));
-        break;
-    case CONFIG_TYPE_GROUP:
-        snprintf(buffer, size, "a group");
-        break;
-    default:
-        snprintf(buffer, size, "nothing");
-    }
-}
-
 #define expected(rd, setting, key, what)                                                                   \
     do {                                                                                                   \
         char got_[256];                                                                                    \
-        describe(setting, got_, sizeof got_);                                                              \
+        config_describe_value(setting, got_, sizeof got_);                                                              \
         problem(rd, setting, key, "expected %s, got %s", what, got_);                                      \
     } while (0)
 

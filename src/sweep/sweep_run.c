@@ -16,6 +16,7 @@
  *   - a signal (SIGINT, SIGTERM) is held while members run: no new member is handed out,
  *     the members in flight finish, the table is written, every rank exits 128 + signal. */
 #define _POSIX_C_SOURCE 200809L
+#include "base/file_write.h"
 #include "sweep/sweep_run.h"
 
 #include "analysis/stability.h"
@@ -357,23 +358,6 @@ static bool all_fine(sweep_context *c, const diagnostics *diag)
     return ok;
 }
 
-/* mkdir -p (the ranks of the members may race to make DIR/members/<k>: EEXIST is fine) */
-static int make_directory(const char *path)
-{
-    char partial[APF_PATH_MAX];
-    size_t length = strlen(path);
-    if (length == 0 || length >= sizeof partial) return -1;
-    memcpy(partial, path, length + 1);
-    for (size_t i = 1; i <= length; ++i) {
-        if (partial[i] != '/' && partial[i] != '\0') continue;
-        char saved = partial[i];
-        partial[i] = '\0';
-        if (mkdir(partial, 0777) != 0 && errno != EEXIST) return -1;
-        partial[i] = saved;
-    }
-    return 0;
-}
-
 /* DIR: an earlier sweep refused (or removed with --overwrite; kept with --resume). */
 static int prepare_directory(sweep_context *c, const apf_params *base, diagnostics *diag)
 {
@@ -404,7 +388,7 @@ static int prepare_directory(sweep_context *c, const apf_params *base, diagnosti
     }
     /* DIR and DIR/members exist before any member: output_open makes no directory of ours */
     snprintf(path, sizeof path, "%s%s", c->dir, c->spec.keep != SWEEP_KEEP_NONE ? "/members" : "");
-    if (make_directory(path) != 0) {
+    if (file_make_directories(path) != 0) {
         diagnostics_add(diag, "%s: cannot create the directory: %s", path, strerror(errno));
         return -1;
     }
