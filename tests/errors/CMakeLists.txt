@@ -104,10 +104,12 @@ errors_test(errors_vanish_np1 1 PATH "RobotA\\.dat: cannot open for writing" REA
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_np1 APFSIM_SHIM_VANISH_AFTER=4
             ARGS ${case2} ${short})
 # rank 2 alone: its RobotC.dat header is written, the directory is gone for its rows; the
-# others keep their rows up to the step where every rank stopped (its first flush, after
-# a second of wall time or more: 500 to 800 rows measured)
+# others keep their rows up to the step where every rank stopped: the first stop agreement
+# after rank 2's first flush (a second of wall time or more: 500 to 800 rows measured on an
+# idle machine, 64 on a loaded one). The first agreement comes after 64 steps (3 robots),
+# so 64 rows is what any machine keeps, however slow.
 errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writing" REASON "No such file or directory"
-            MIN_ROWS RobotA.dat:100 RobotB.dat:100
+            MIN_ROWS RobotA.dat:64 RobotB.dat:64
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_rank2_np3 APFSIM_SHIM_RANK=2
                  APFSIM_SHIM_VANISH_AFTER=1
             ARGS ${case2} ${short})
@@ -115,7 +117,10 @@ errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writin
 # ---------------------------------------------------------------------------------------
 # A real full disk: a 64 KiB tmpfs (errors_test's TMPFS: skipped where it cannot be mounted)
 # ---------------------------------------------------------------------------------------
-errors_test(errors_tmpfs_np2 2 PATH "RobotA\\.dat: write failed" REASON "No space left on device" TMPFS 64k
+# Which file meets the full disk first depends on when each rank flushes (rank 0: RobotA.dat
+# and diagnostics.dat, rank 1: RobotB.dat and RobotC.dat); the message names that one.
+errors_test(errors_tmpfs_np2 2 PATH "(Robot[ABC]|diagnostics)\\.dat: write failed" REASON "No space left on device"
+            TMPFS 64k
             ARGS ${case2} ${short})
 # HDF5 filling the disk in mid-run: the first 4096-row block (1.1 MB) fits in 3 MiB beside
 # diagnostics.dat, the second does not
