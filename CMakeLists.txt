@@ -160,6 +160,7 @@ add_library(apfsim_core STATIC
   src/run/loop.c
   src/run/program.c
   src/run/stop.c
+  src/base/text_buffer.c
   src/base/timers.c
   src/swarm/cells.c
   src/swarm/graph.c

@@ -4,6 +4,7 @@
 #include "io/summary.h"
 
 #include "base/file_write.h"
+#include "base/text_buffer.h"
 #include "base/params.h"
 
 #include <math.h>
@@ -86,9 +87,7 @@ void summary_print_text(const summary *sm, FILE *out)
 enum { JSON_DEPTH = 8 };
 
 typedef struct json {
-    char *text;
-    size_t length, capacity;
-    bool failed;             /* out of memory */
+    text_buffer out;         /* the file's text */
     int depth;               /* open objects */
     bool first[JSON_DEPTH];  /* no member yet in the object at each depth */
 } json;
@@ -96,31 +95,10 @@ typedef struct json {
 static void put(json *j, const char *format, ...) __attribute__((format(printf, 2, 3)));
 static void put(json *j, const char *format, ...)
 {
-    if (j->failed) return;
     va_list args;
     va_start(args, format);
-    int n = vsnprintf(NULL, 0, format, args);
+    text_vput(&j->out, format, args);
     va_end(args);
-    if (n < 0) {
-        j->failed = true;
-        return;
-    }
-    if (j->length + (size_t)n + 1 > j->capacity) {
-        size_t capacity = j->capacity ? j->capacity : 4096;
-        while (j->length + (size_t)n + 1 > capacity)
-            capacity *= 2;
-        char *grown = realloc(j->text, capacity);
-        if (!grown) {
-            j->failed = true;
-            return;
-        }
-        j->text = grown;
-        j->capacity = capacity;
-    }
-    va_start(args, format);
-    vsnprintf(j->text + j->length, (size_t)n + 1, format, args);
-    va_end(args);
-    j->length += (size_t)n;
 }
 
 /* The length of a valid UTF-8 sequence at s (1 to 4), or 0 if it is not one. */
@@ -193,7 +171,7 @@ static void begin(json *j)
 {
     put(j, "{");
     if (j->depth + 1 >= JSON_DEPTH) {
-        j->failed = true; /* a bug, not an input: the layout below is fixed */
+        j->out.failed = true; /* a bug, not an input: the layout below is fixed */
         return;
     }
     j->first[++j->depth] = true;
@@ -461,14 +439,14 @@ int summary_write_json(const summary *sm)
     snprintf(path, sizeof path, "%s/summary.json", sm->output_dir);
     json j = {0};
     summary_json(&j, sm);
-    if (j.failed) {
+    if (j.out.failed) {
         fprintf(stderr, "apfsim: %s: %s: out of memory writing the summary\n", severity(sm), path);
-        free(j.text);
+        free(j.out.data);
         return -1;
     }
     char error[2 * APF_PATH_MAX + 128];
-    int status = file_replace(path, j.text, j.length, error, sizeof error);
-    free(j.text);
+    int status = file_replace(path, j.out.data, j.out.length, error, sizeof error);
+    free(j.out.data);
     if (status != 0) {
         fprintf(stderr, "apfsim: %s: %s\n", severity(sm), error);
         fflush(stderr);

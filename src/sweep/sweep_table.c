@@ -6,6 +6,7 @@
 
 #include "config/config.h"
 #include "base/file_write.h"
+#include "base/text_buffer.h"
 
 #include <errno.h>
 #include <math.h>
@@ -18,52 +19,16 @@ const char *const sweep_status_names[SWEEP_STATUS_COUNT] = {
     "completed", "collision", "left_workspace", "non_finite", "unstable", "invalid", "failed"};
 
 /* ------------------------------------------------------------------------------------ */
-/* A growing text                                                                        */
+/* Rows and values, into a text_buffer (base/text_buffer.h)                              */
 /* ------------------------------------------------------------------------------------ */
 
-typedef struct text {
-    char *data;
-    size_t length, capacity;
-    bool failed;
-} text;
-
-static void put(text *t, const char *format, ...) __attribute__((format(printf, 2, 3)));
-static void put(text *t, const char *format, ...)
+static void put_number(text_buffer *t, double value)
 {
-    if (t->failed) return;
-    va_list args;
-    va_start(args, format);
-    int n = vsnprintf(NULL, 0, format, args);
-    va_end(args);
-    if (n < 0) {
-        t->failed = true;
-        return;
-    }
-    if (t->length + (size_t)n + 1 > t->capacity) {
-        size_t capacity = t->capacity ? 2 * t->capacity : 256;
-        while (capacity < t->length + (size_t)n + 1)
-            capacity *= 2;
-        char *grown = realloc(t->data, capacity);
-        if (!grown) {
-            t->failed = true;
-            return;
-        }
-        t->data = grown;
-        t->capacity = capacity;
-    }
-    va_start(args, format);
-    vsnprintf(t->data + t->length, t->capacity - t->length, format, args);
-    va_end(args);
-    t->length += (size_t)n;
-}
-
-static void put_number(text *t, double value)
-{
-    if (isfinite(value)) put(t, "%.17g", value);
+    if (isfinite(value)) text_put(t, "%.17g", value);
 }
 
 /* the member and its varied values: the start of its row, the same text on a resume */
-static void put_member(text *t, const sweep_spec *spec, long member)
+static void put_member(text_buffer *t, const sweep_spec *spec, long member)
 {
     double values[2 * (SWEEP_AXES_MAX + 64)];
     double *v = spec->columns <= (int)(sizeof values / sizeof values[0]) ? values : NULL;
@@ -72,14 +37,14 @@ static void put_member(text *t, const sweep_spec *spec, long member)
         return;
     }
     sweep_member_values(spec, member, v);
-    put(t, "%ld", member);
+    text_put(t, "%ld", member);
     int column = 0;
     for (int a = 0; a < spec->n_axes + spec->n_random; ++a) {
         const sweep_key *k = a < spec->n_axes ? &spec->axes[a].k : &spec->random[a - spec->n_axes].k;
         for (int c = 0; c < k->width; ++c) {
             char number[40];
             sweep_format_number(v[column++], k->kind == CONFIG_KEY_WHOLE, number, sizeof number);
-            put(t, ",%s", number);
+            text_put(t, ",%s", number);
         }
     }
 }
@@ -100,28 +65,28 @@ void sweep_table_header(const sweep_spec *spec, char *buffer, size_t size)
 
 char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
 {
-    text t = {0};
+    text_buffer t = {0};
     put_member(&t, spec, r->member);
     int status = r->status >= 0 && r->status < SWEEP_STATUS_COUNT ? r->status : SWEEP_FAILED;
-    put(&t, ",%s,\"", sweep_status_names[status]);
+    text_put(&t, ",%s,\"", sweep_status_names[status]);
     for (const char *p = r->reason; *p && p < r->reason + sizeof r->reason; ++p) {
-        if (*p == '"') put(&t, "\"\"");
-        else if (*p == '\n') put(&t, "; ");
-        else if (*p != '\r') put(&t, "%c", *p);
+        if (*p == '"') text_put(&t, "\"\"");
+        else if (*p == '\n') text_put(&t, "; ");
+        else if (*p != '\r') text_put(&t, "%c", *p);
     }
-    put(&t, "\",%ld,", r->steps);
+    text_put(&t, "\",%ld,", r->steps);
     put_number(&t, r->t);
-    put(&t, ",");
+    text_put(&t, ",");
     put_number(&t, r->final_distance);
-    put(&t, ",%s,", r->arrived ? "true" : "false");
+    text_put(&t, ",%s,", r->arrived ? "true" : "false");
     if (r->arrived) put_number(&t, r->t_arrival);
     const double rest[] = {r->max_formation_error, r->min_obstacle_clearance, r->min_workspace_clearance,
                            r->wall_s};
     for (size_t i = 0; i < sizeof rest / sizeof rest[0]; ++i) {
-        put(&t, ",");
+        text_put(&t, ",");
         put_number(&t, rest[i]);
     }
-    put(&t, "\n");
+    text_put(&t, "\n");
     if (t.failed) {
         free(t.data);
         return NULL;
@@ -229,7 +194,7 @@ static int read_rows(sweep_table *table, const char *name, bool required, diagno
         }
         char *end;
         long member = strtol(line, &end, 10);
-        text start = {0};
+        text_buffer start = {0};
         if (end != line && member >= 0 && member < table->spec->members) put_member(&start, table->spec, member);
         int row_status = status_of_line(table->spec, line);
         if (!start.data || strncmp(line, start.data, start.length) != 0 || line[start.length] != ',' ||
@@ -265,15 +230,15 @@ int sweep_table_resume(sweep_table *table, diagnostics *diag)
  * (part 0), past it (part 1, no header: sweep.pending.csv) or all (part 2) */
 static int write_whole(sweep_table *table, const char *name, int part)
 {
-    text t = {0};
+    text_buffer t = {0};
     char header[8192];
     sweep_table_header(table->spec, header, sizeof header);
-    if (part != 1) put(&t, "%s", header);
+    if (part != 1) text_put(&t, "%s", header);
     long prefix = 0;
     while (prefix < table->spec->members && table->lines[prefix])
         ++prefix;
     for (long k = part == 1 ? prefix : 0; k < (part == 0 ? prefix : table->spec->members); ++k)
-        if (table->lines[k]) put(&t, "%s", table->lines[k]);
+        if (table->lines[k]) text_put(&t, "%s", table->lines[k]);
     char path[APF_PATH_MAX + 64], error[APF_PATH_MAX + 256];
     path_of(table, name, path, sizeof path);
     if (t.failed) {
@@ -358,38 +323,38 @@ void sweep_table_destroy(sweep_table *table)
 /* sweep.json                                                                            */
 /* ------------------------------------------------------------------------------------ */
 
-static void put_string(text *t, const char *s)
+static void put_string(text_buffer *t, const char *s)
 {
-    put(t, "\"");
+    text_put(t, "\"");
     for (const unsigned char *p = (const unsigned char *)(s ? s : ""); *p; ++p) {
-        if (*p == '"' || *p == '\\') put(t, "\\%c", *p);
-        else if (*p < 0x20) put(t, "\\u%04x", *p);
-        else put(t, "%c", *p);
+        if (*p == '"' || *p == '\\') text_put(t, "\\%c", *p);
+        else if (*p < 0x20) text_put(t, "\\u%04x", *p);
+        else text_put(t, "%c", *p);
     }
-    put(t, "\"");
+    text_put(t, "\"");
 }
 
-static void put_json_number(text *t, double value)
+static void put_json_number(text_buffer *t, double value)
 {
-    if (isfinite(value)) put(t, "%.17g", value);
-    else put(t, "null");
+    if (isfinite(value)) text_put(t, "%.17g", value);
+    else text_put(t, "null");
 }
 
-static void put_key(text *t, const sweep_key *k)
+static void put_key(text_buffer *t, const sweep_key *k)
 {
-    put(t, "\"key\": ");
+    text_put(t, "\"key\": ");
     put_string(t, k->key);
-    put(t, ", \"kind\": \"%s\"", k->kind == CONFIG_KEY_PAIR ? "pair" : k->kind == CONFIG_KEY_WHOLE ? "whole" : "number");
+    text_put(t, ", \"kind\": \"%s\"", k->kind == CONFIG_KEY_PAIR ? "pair" : k->kind == CONFIG_KEY_WHOLE ? "whole" : "number");
 }
 
-static void put_value(text *t, const double *v, int width)
+static void put_value(text_buffer *t, const double *v, int width)
 {
     if (width == 2) {
-        put(t, "[");
+        text_put(t, "[");
         put_json_number(t, v[0]);
-        put(t, ", ");
+        text_put(t, ", ");
         put_json_number(t, v[1]);
-        put(t, "]");
+        text_put(t, "]");
     } else {
         put_json_number(t, v[0]);
     }
@@ -400,59 +365,59 @@ int sweep_table_write_json(sweep_table *table, const sweep_summary *sm)
     const sweep_spec *spec = table->spec;
     static const char *const combine[] = {"product", "zip"}, *const keep[] = {"none", "summary", "all"},
                              *const spacing[] = {"list", "linear", "log"};
-    text t = {0};
-    put(&t, "{\n  \"apfsim_version\": ");
+    text_buffer t = {0};
+    text_put(&t, "{\n  \"apfsim_version\": ");
     put_string(&t, sm->version);
-    put(&t, ",\n  \"config\": ");
+    text_put(&t, ",\n  \"config\": ");
     put_string(&t, sm->config_path);
-    put(&t, ",\n  \"sweep\": ");
+    text_put(&t, ",\n  \"sweep\": ");
     put_string(&t, sm->sweep_path);
-    put(&t, ",\n  \"set\": [");
+    text_put(&t, ",\n  \"set\": [");
     for (int i = 0; i < sm->n_base_sets; ++i) {
-        put(&t, "%s", i ? ", " : "");
+        text_put(&t, "%s", i ? ", " : "");
         put_string(&t, sm->base_sets[i]);
     }
-    put(&t, "],\n  \"status\": \"%s\",\n  \"exit_status\": %d,\n  \"stopped\": ",
+    text_put(&t, "],\n  \"status\": \"%s\",\n  \"exit_status\": %d,\n  \"stopped\": ",
         sm->exit_status == 0 ? "completed" : "interrupted", sm->exit_status);
     if (sm->stopped) put_string(&t, sm->stopped);
-    else put(&t, "null");
-    put(&t, ",\n  \"members\": %ld,\n  \"members_done\": %ld,\n  \"counts\": {", spec->members, table->done);
+    else text_put(&t, "null");
+    text_put(&t, ",\n  \"members\": %ld,\n  \"members_done\": %ld,\n  \"counts\": {", spec->members, table->done);
     for (int s = 0; s < SWEEP_STATUS_COUNT; ++s)
-        put(&t, "%s\"%s\": %ld", s ? ", " : "", sweep_status_names[s], table->counts[s]);
-    put(&t, "},\n  \"members_run\": %ld,\n  \"wall_s\": ", sm->members_run);
+        text_put(&t, "%s\"%s\": %ld", s ? ", " : "", sweep_status_names[s], table->counts[s]);
+    text_put(&t, "},\n  \"members_run\": %ld,\n  \"wall_s\": ", sm->members_run);
     put_json_number(&t, sm->wall_s);
-    put(&t, ",\n  \"members_per_second\": ");
+    text_put(&t, ",\n  \"members_per_second\": ");
     put_json_number(&t, sm->wall_s > 0 ? (double)sm->members_run / sm->wall_s : NAN);
-    put(&t, ",\n  \"ranks\": %d,\n  \"groups\": %d,\n  \"ranks_per_member\": %ld,\n", sm->ranks, sm->groups,
+    text_put(&t, ",\n  \"ranks\": %d,\n  \"groups\": %d,\n  \"ranks_per_member\": %ld,\n", sm->ranks, sm->groups,
         spec->ranks_per_member);
-    put(&t, "  \"resolved\": {\n    \"combine\": \"%s\", \"samples\": %ld, \"seed\": %ld, \"keep\": \"%s\", "
+    text_put(&t, "  \"resolved\": {\n    \"combine\": \"%s\", \"samples\": %ld, \"seed\": %ld, \"keep\": \"%s\", "
             "\"arrival_radius\": ",
         combine[spec->combine], spec->samples, spec->seed, keep[spec->keep]);
     put_json_number(&t, spec->arrival_radius);
-    put(&t, ", \"points\": %ld,\n    \"axes\": [", spec->points);
+    text_put(&t, ", \"points\": %ld,\n    \"axes\": [", spec->points);
     for (int a = 0; a < spec->n_axes; ++a) {
         const sweep_axis *axis = &spec->axes[a];
-        put(&t, "%s\n      {", a ? "," : "");
+        text_put(&t, "%s\n      {", a ? "," : "");
         put_key(&t, &axis->k);
-        put(&t, ", \"spacing\": \"%s\", \"values\": [", spacing[axis->spacing]);
+        text_put(&t, ", \"spacing\": \"%s\", \"values\": [", spacing[axis->spacing]);
         for (long i = 0; i < axis->count; ++i) {
-            put(&t, "%s", i ? ", " : "");
+            text_put(&t, "%s", i ? ", " : "");
             put_value(&t, axis->values + (size_t)i * (size_t)axis->k.width, axis->k.width);
         }
-        put(&t, "]}");
+        text_put(&t, "]}");
     }
-    put(&t, "%s],\n    \"random\": [", spec->n_axes ? "\n    " : "");
+    text_put(&t, "%s],\n    \"random\": [", spec->n_axes ? "\n    " : "");
     for (int r = 0; r < spec->n_random; ++r) {
         const sweep_random *random = &spec->random[r];
-        put(&t, "%s\n      {", r ? "," : "");
+        text_put(&t, "%s\n      {", r ? "," : "");
         put_key(&t, &random->k);
-        put(&t, ", \"lower\": ");
+        text_put(&t, ", \"lower\": ");
         put_value(&t, random->lower, random->k.width);
-        put(&t, ", \"upper\": ");
+        text_put(&t, ", \"upper\": ");
         put_value(&t, random->upper, random->k.width);
-        put(&t, "}");
+        text_put(&t, "}");
     }
-    put(&t, "%s],\n    \"prng\": \"SplitMix64 from mix(seed ^ mix(member + 1)); u = (z >> 11) 2^-53\"\n  }\n}\n",
+    text_put(&t, "%s],\n    \"prng\": \"SplitMix64 from mix(seed ^ mix(member + 1)); u = (z >> 11) 2^-53\"\n  }\n}\n",
         spec->n_random ? "\n    " : "");
     char path[APF_PATH_MAX + 64], error[APF_PATH_MAX + 256];
     path_of(table, "sweep.json", path, sizeof path);
