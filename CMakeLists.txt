@@ -147,6 +147,7 @@ add_library(apfsim_core STATIC
   src/model/formation.c
   src/model/potential.c
   src/parallel/exchange.c
+  src/parallel/spread.c
   src/run/sim.c
   src/run/duties.c
   src/run/duty_budget.c

@@ -2,8 +2,21 @@
 #include "base/params.h"
 
 #include <ctype.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+const char *params_robot_name(const apf_params *params, long k, char buffer[APF_NAME_MAX])
+{
+    if (params->robots) return params->robots[k].name;
+    snprintf(buffer, APF_NAME_MAX, "r%ld", k); /* generated robots are named by index */
+    return buffer;
+}
+
+double params_robot_mass(const apf_params *params, long k)
+{
+    return params->robots ? params->robots[k].mass : params->layout.mass;
+}
 
 void params_destroy(apf_params *params)
 {

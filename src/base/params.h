@@ -14,6 +14,11 @@ enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 #endif
 #define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
 #define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
+/* From this many robots, a grid or polygon with radius or nearest edges and a ghosted
+ * exchange is spread: each rank makes its own share (parallel/spread.c). Below it (and
+ * for lists, "complete", Delaunay, random and file layouts, allgather) every rank holds
+ * the whole swarm, which is small or must be whole to be made. */
+#define APF_SPREAD_MIN_ROBOTS 65L
 
 typedef enum { INTEGRATOR_RK4, INTEGRATOR_ARKODE } integrator_kind;
 typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;
@@ -134,7 +139,12 @@ typedef struct apf_params {
     apf_layout layout; /* robots given as a generator group (layout.head.given) */
     int robots_line;   /* line of robots, for messages */
     int n_robots;
-    apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order */
+    apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order; NULL
+                          when spread */
+    /* the swarm is spread (APF_SPREAD_MIN_ROBOTS): robots and edges stay NULL here, each
+     * rank makes its share at setup (parallel/spread.c); n_robots is the layout's count,
+     * n_edges the run's once made; config_make_whole makes them here instead */
+    bool spread;
     /* start = { offset; rotation; }: every robot's initial position is turned by
      * start_rotation (radians, about the robots' centroid), then moved by start_offset
      * (config_check.c, once the robots are made); both zero: left as they are */
@@ -150,6 +160,9 @@ typedef struct apf_params {
 } apf_params;
 
 void params_destroy(apf_params *params);
+/* Robot k's name (buffer holds the computed r<k> of a spread swarm) and mass. */
+const char *params_robot_name(const apf_params *params, long k, char buffer[APF_NAME_MAX]);
+double params_robot_mass(const apf_params *params, long k);
 /* Robot names are letters, digits, '_', '-', '.' (they name files). */
 bool params_name_is_safe(const char *name);
 

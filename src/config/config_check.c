@@ -171,9 +171,23 @@ static int names_add(name_table *table, int i)
 /* Robots                                                                                */
 /* ------------------------------------------------------------------------------------ */
 
+/* A swarm each rank can make its share of (params.h, APF_SPREAD_MIN_ROBOTS). */
+static bool spreadable(const apf_params *p)
+{
+    return p->layout.head.given && layout_is_closed_form(&p->layout) && p->exchange != EXCHANGE_ALLGATHER &&
+           p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_DELAUNAY &&
+           layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS;
+}
+
 static void check_robots(check_context *ctx, name_table *names)
 {
     apf_params *p = ctx->params;
+    if (spreadable(p)) { /* made at setup, each rank its share; named r<k>: unique */
+        long count = layout_checked_count(p, ctx->source, ctx->diag);
+        p->spread = count > 0;
+        if (p->spread) p->n_robots = (int)count;
+        return;
+    }
     if (p->layout.head.given) {
         if (layout_generate(p, ctx->source, ctx->diag) != 0) return;
     } else if (was_given(ctx, "robots") && p->n_robots == 0) {
@@ -232,27 +246,18 @@ static void apply_start(apf_params *p)
 {
     const double a = p->start_rotation, dx = p->start_offset[0], dy = p->start_offset[1];
     if (p->n_robots == 0 || !isfinite(a) || !isfinite(dx) || !isfinite(dy)) return;
+    if (a == 0 && dx == 0 && dy == 0) return;
+    double centroid[2] = {0, 0};
     if (a != 0) {
-        double cx = 0, cy = 0;
         for (int i = 0; i < p->n_robots; ++i) {
-            cx += p->robots[i].position[0];
-            cy += p->robots[i].position[1];
+            centroid[0] += p->robots[i].position[0];
+            centroid[1] += p->robots[i].position[1];
         }
-        cx /= p->n_robots;
-        cy /= p->n_robots;
-        const double c = cos(a), s = sin(a);
-        for (int i = 0; i < p->n_robots; ++i) {
-            double *q = p->robots[i].position;
-            double x = q[0] - cx, y = q[1] - cy;
-            q[0] = cx + (c * x - s * y);
-            q[1] = cy + (s * x + c * y);
-        }
+        centroid[0] /= p->n_robots;
+        centroid[1] /= p->n_robots;
     }
-    if (dx != 0 || dy != 0)
-        for (int i = 0; i < p->n_robots; ++i) {
-            p->robots[i].position[0] += dx;
-            p->robots[i].position[1] += dy;
-        }
+    for (int i = 0; i < p->n_robots; ++i)
+        layout_start_move(p, centroid, p->robots[i].position);
 }
 
 static void check_complete(check_context *ctx)
@@ -352,7 +357,10 @@ static void check_edges(check_context *ctx, const name_table *names)
         check_edge_list(ctx, names);
         break;
     case EDGES_GENERATED:
-        graph_generate(p, ctx->source, ctx->diag);
+        if (p->spread)
+            graph_check_counts(p, ctx->source, ctx->diag); /* made at setup */
+        else
+            graph_generate(p, ctx->source, ctx->diag);
         break;
     }
     free(p->edge_names); /* resolved: the names live in the robots */
@@ -377,33 +385,41 @@ static void describe_region(const apf_params *p, int region, char *buffer, size_
 
 enum { FREE_SPACE_REPORTS = 20 };
 
+void config_check_start_position(const apf_params *p, const char *source, long i, const double q[2],
+                                 long *outside, diagnostics *diag)
+{
+    if (!isfinite(q[0])) return; /* rejected: reported already */
+    int region = potential_locate_params(p, q);
+    if (region < 0 || ++*outside > FREE_SPACE_REPORTS) return;
+    char where[256], key[APF_PATH_MAX + 64], name[APF_NAME_MAX];
+    describe_region(p, region, where, sizeof where);
+    int line = p->robots ? p->robots[i].line : p->layout.head.line;
+    if (!p->layout.head.given)
+        snprintf(key, sizeof key, "robots[%ld].position", i);
+    else if (p->layout.kind == LAYOUT_FILE)
+        snprintf(key, sizeof key, "robots (%s line %d)", p->layout.path, line);
+    else
+        snprintf(key, sizeof key, "robots (generated robot %ld)", i);
+    if (p->layout.head.given) line = p->layout.head.line;
+    diagnostics_add_at(diag, source, line, key, "robot \"%s\" starts at (%g, %g), %s: expected a position in free space",
+                       params_robot_name(p, i, name), q[0], q[1], where);
+}
+
+void config_check_outside_total(const char *source, long outside, diagnostics *diag)
+{
+    if (outside > FREE_SPACE_REPORTS)
+        diagnostics_add_at(diag, source, 0, "robots", "%ld robots start outside free space (the first %d are listed)",
+                           outside, FREE_SPACE_REPORTS);
+}
+
 static void check_free_space(check_context *ctx)
 {
     apf_params *p = ctx->params;
     char where[256];
-    int outside = 0;
-    for (int i = 0; i < p->n_robots; ++i) {
-        if (!isfinite(p->robots[i].position[0])) continue; /* rejected: reported already */
-        int region = potential_locate_params(p, p->robots[i].position);
-        if (region < 0) continue;
-        if (++outside > FREE_SPACE_REPORTS) continue;
-        describe_region(p, region, where, sizeof where);
-        char key[APF_PATH_MAX + 64];
-        int line = p->robots[i].line;
-        if (!p->layout.head.given)
-            snprintf(key, sizeof key, "robots[%d].position", i);
-        else if (p->layout.kind == LAYOUT_FILE)
-            snprintf(key, sizeof key, "robots (%s line %d)", p->layout.path, line);
-        else
-            snprintf(key, sizeof key, "robots (generated robot %d)", i);
-        if (p->layout.head.given) line = p->layout.head.line;
-        report(ctx, line, key,
-               "robot \"%s\" starts at (%g, %g), %s: expected a position in free space", p->robots[i].name,
-               p->robots[i].position[0], p->robots[i].position[1], where);
-    }
-    if (outside > FREE_SPACE_REPORTS)
-        report(ctx, 0, "robots", "%d robots start outside free space (the first %d are listed)", outside,
-               FREE_SPACE_REPORTS);
+    long outside = 0;
+    for (int i = 0; i < p->n_robots && p->robots; ++i) /* a spread swarm's: at setup */
+        config_check_start_position(p, ctx->source, i, p->robots[i].position, &outside, ctx->diag);
+    config_check_outside_total(ctx->source, outside, ctx->diag);
     /* the workspace bounds every potential's robots (a run stops when one leaves it), so a
      * target outside it is an error whatever the potential; inside an obstacle only for
      * the navigation function (the quadratic well knows nothing of obstacles) */
@@ -445,7 +461,7 @@ int config_check(apf_params *params, const config_given *given, const char *sour
         name_table names = {0};
         int before_robots = diag->count;
         check_robots(&ctx, &names);
-        if (diag->count == before_robots) apply_start(params); /* before the edges: they are measured */
+        if (diag->count == before_robots && !params->spread) apply_start(params); /* before the edges: they are measured */
         bool graph_ok = given->read_errors == 0 || params->edges_kind != EDGES_GENERATED;
         if (diag->count == before_robots && graph_ok) check_edges(&ctx, &names);
         free(names.slot);
@@ -453,6 +469,22 @@ int config_check(apf_params *params, const config_given *given, const char *sour
     }
     check_combinations(&ctx);
     return diag->count - errors_before;
+}
+
+int config_make_whole(apf_params *params, diagnostics *diag)
+{
+    if (!params->spread) return 0;
+    params->spread = false;
+    const char *source = params->config_path;
+    int before = diag->count;
+    if (layout_generate(params, source, diag) != 0) return -1;
+    apply_start(params);
+    if (graph_generate(params, source, diag) != 0) return -1;
+    long outside = 0;
+    for (int i = 0; i < params->n_robots; ++i)
+        config_check_start_position(params, source, i, params->robots[i].position, &outside, diag);
+    config_check_outside_total(source, outside, diag);
+    return diag->count == before ? 0 : -1;
 }
 
 /* ------------------------------------------------------------------------------------ */

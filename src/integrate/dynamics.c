@@ -35,7 +35,7 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
         return -1;
     }
     for (int l = 0; l < dyn->n_owned; ++l)
-        dyn->mass[l] = params->robots[pt->global[dyn->offset + l]].mass;
+        dyn->mass[l] = params_robot_mass(params, pt->global[dyn->offset + l]);
     return 0;
 }
 

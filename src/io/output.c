@@ -29,7 +29,9 @@ static const double FLUSH_INTERVAL = 1.0; /* seconds of wall time */
 
 static void robot_path(const output *out, int l, char *path, size_t size)
 {
-    snprintf(path, size, "%s/Robot%s.dat", out->params->output_dir, out->params->robots[out->robots[l]].name);
+    char name[APF_NAME_MAX];
+    snprintf(path, size, "%s/Robot%s.dat", out->params->output_dir,
+             params_robot_name(out->params, out->robots[l], name));
 }
 
 static void fail(output *out, const char *path, const char *what)
@@ -168,7 +170,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
     }
     for (int l = 0; l < count; ++l) {
         out->robots[l] = global_of[l];
-        const apf_robot *robot = &params->robots[global_of[l]];
+        char name[APF_NAME_MAX];
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
         robot_path(out, l, path, sizeof path);
         if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
@@ -181,7 +183,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
         int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
                               "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n"
                               "# columns: t x vx y vy\n",
-                              APFSIM_VERSION, params->config_path, robot->name, global_of[l],
+                              APFSIM_VERSION, params->config_path, params_robot_name(params, global_of[l], name), global_of[l],
                               params->n_robots);
         if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
         write_new_file(out, path, out->text, (size_t)length);

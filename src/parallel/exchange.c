@@ -2,6 +2,7 @@
 #include "parallel/exchange_mpi.h"
 
 #include <hdf5.h>
+#include <limits.h>
 #include <mpi.h>
 #include <stdlib.h>
 #include <string.h>
@@ -362,4 +363,77 @@ void exchange_ensemble_recv_any(const apf_comm *c, int tag, void *bytes, size_t 
 void exchange_ensemble_bcast(const apf_comm *c, void *bytes, size_t size)
 {
     if (c->size > 1) MPI_Bcast(bytes, (int)size, MPI_BYTE, 0, c->comm);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The distributed setup (spread.c)                                                      */
+/* ------------------------------------------------------------------------------------ */
+
+enum { TAG_CARRY = 71 };
+
+/* Counts and offsets in records as MPI ints: a rank's share of records fits an int at
+ * every size apfsim accepts (10^8 robots, 10^9 edges over at least one rank: checked). */
+static bool counts_to_int(const long *counts, int size, int *as_int, int *displs)
+{
+    long offset = 0;
+    for (int r = 0; r < size; ++r) {
+        if (counts[r] < 0 || counts[r] > INT_MAX || offset > INT_MAX) return false;
+        as_int[r] = (int)counts[r];
+        displs[r] = (int)offset;
+        offset += counts[r];
+    }
+    return offset <= INT_MAX;
+}
+
+long exchange_records(const apf_comm *c, const void *send, const long *send_counts, size_t record_size,
+                      void **recv, long *recv_counts)
+{
+    int size = c->size;
+    *recv = NULL;
+    MPI_Alltoall(send_counts, 1, MPI_LONG, recv_counts, 1, MPI_LONG, c->comm);
+    long total = 0;
+    for (int r = 0; r < size; ++r)
+        total += recv_counts[r];
+    int *counts = alloc(4 * (size_t)size, sizeof *counts);
+    bool ok = counts && counts_to_int(send_counts, size, counts, counts + size) &&
+              counts_to_int(recv_counts, size, counts + 2 * size, counts + 3 * size);
+    void *into = ok ? alloc((size_t)total, record_size) : NULL;
+    MPI_Datatype record = MPI_DATATYPE_NULL;
+    ok = into != NULL && MPI_Type_contiguous((int)record_size, MPI_BYTE, &record) == MPI_SUCCESS &&
+         MPI_Type_commit(&record) == MPI_SUCCESS;
+    if (!exchange_all_ok(c, ok)) {
+        if (record != MPI_DATATYPE_NULL) MPI_Type_free(&record);
+        free(into);
+        free(counts);
+        return -1;
+    }
+    MPI_Alltoallv(send, counts, counts + size, record, into, counts + 2 * size, counts + 3 * size, record,
+                  c->comm);
+    MPI_Type_free(&record);
+    free(counts);
+    *recv = into;
+    return total;
+}
+
+void exchange_allgather_doubles(const apf_comm *c, const double *mine, int n, double *all)
+{
+    MPI_Allgather(mine, n, MPI_DOUBLE, all, n, MPI_DOUBLE, c->comm);
+}
+
+long exchange_exscan_long(const apf_comm *c, long value)
+{
+    long below = 0;
+    MPI_Exscan(&value, &below, 1, MPI_LONG, MPI_SUM, c->comm);
+    return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
+}
+
+void exchange_carry_receive(const apf_comm *c, double *values, int n)
+{
+    if (c->rank > 0) MPI_Recv(values, n, MPI_DOUBLE, c->rank - 1, TAG_CARRY, c->comm, MPI_STATUS_IGNORE);
+}
+
+void exchange_carry_pass(const apf_comm *c, double *values, int n)
+{
+    if (c->rank + 1 < c->size) MPI_Send(values, n, MPI_DOUBLE, c->rank + 1, TAG_CARRY, c->comm);
+    MPI_Bcast(values, n, MPI_DOUBLE, c->size - 1, c->comm);
 }

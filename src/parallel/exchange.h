@@ -109,3 +109,22 @@ void exchange_ensemble_recv_any(const apf_comm *c, int tag, void *bytes, size_t 
 void exchange_ensemble_bcast(const apf_comm *c, void *bytes, size_t size);
 
 #endif
+
+/* ---- the distributed setup (spread.c): records moved between ranks ---- */
+
+/* Every rank sends send_counts[r] records of record_size bytes (in rank order in send) to
+ * rank r and receives into *recv (allocated here, to free; counts per source rank in
+ * recv_counts, size entries), in source-rank order. Returns the number of records
+ * received, or -1 on every rank if any rank ran out of memory (nothing to free then).
+ * One collective. */
+long exchange_records(const apf_comm *c, const void *send, const long *send_counts, size_t record_size,
+                      void **recv, long *recv_counts);
+/* Every rank gets every rank's n doubles, in rank order, into all (size x n). */
+void exchange_allgather_doubles(const apf_comm *c, const double *mine, int n, double *all);
+/* The sum of value over the ranks below this one (0 on rank 0): exact. */
+long exchange_exscan_long(const apf_comm *c, long value);
+/* A sum carried from rank to rank in rank order (the same additions, in the same order, as
+ * one rank summing everything): receive the running n values from the rank below (rank 0:
+ * left as they are), add this rank's, pass them on; then every rank gets the last rank's. */
+void exchange_carry_receive(const apf_comm *c, double *values, int n);
+void exchange_carry_pass(const apf_comm *c, double *values, int n);

@@ -16,21 +16,6 @@ typedef struct checks {
     long pending_step;
 } checks;
 
-/* The local index of the owned robot with global index robot (owned robots are in
- * increasing global order), or -1. */
-static int owned_local(const sim *s, long robot)
-{
-    const int *global = s->pt.global + s->pt.offset;
-    int low = 0, high = s->pt.n_owned - 1;
-    while (low <= high) {
-        int mid = low + (high - low) / 2;
-        if (global[mid] == robot) return s->pt.offset + mid;
-        if (global[mid] < robot) low = mid + 1;
-        else high = mid - 1;
-    }
-    return -1;
-}
-
 /* The lowest robot (global index) whose state is not finite or not in free space, or
  * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
  * else agreed over the ranks' own robots. */
@@ -56,13 +41,14 @@ static long find_failure(const sim *s)
  * (the summary's "reason"). */
 static void report_failure(sim *s, long robot, long step)
 {
-    if (s->pt.owner[robot] != s->rank) return;
+    if (!partition_owns(&s->pt, (int)robot)) return;
     const apf_params *p = &s->params;
-    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)owned_local(s, robot);
+    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)partition_owned_local(&s->pt, (int)robot);
     bool finite = isfinite(y[0]) && isfinite(y[1]) && isfinite(y[2]) && isfinite(y[3]);
     int region = finite ? potential_locate(&s->pot, y) : REGION_NOT_FINITE;
     double t = params_time(p, step);
-    const char *name = p->robots[robot].name;
+    char buffer[APF_NAME_MAX];
+    const char *name = params_robot_name(p, robot, buffer);
     char *message = s->stop_reason;
     size_t size = sizeof s->stop_reason;
     if (region == REGION_NOT_FINITE)

@@ -15,6 +15,26 @@
 #endif
 
 /* min / avg / max over ranks of a value. */
+/* Edge k's ends and rest length (ends[2]): from the whole formation, or, for a spread
+ * swarm, from the rank that counts it (a sum over ranks of one nonzero term: exact). */
+static void edge_of(const sim *s, long k, double ends[3])
+{
+    if (!s->params.spread) {
+        ends[0] = s->form.edges[k][0];
+        ends[1] = s->form.edges[k][1];
+        ends[2] = s->form.rest_length[k];
+        return;
+    }
+    const formation_part *part = &s->pt.part;
+    for (int e = 0; e < part->n_edges; ++e)
+        if (part->counted[e] && part->global[e] == k) {
+            ends[0] = s->pt.global[part->edge[e].i];
+            ends[1] = s->pt.global[part->edge[e].j];
+            ends[2] = part->edge[e].rest;
+        }
+    exchange_sum_many(s->comm, ends, 3);
+}
+
 static void spread(const sim *s, double value, double out[3])
 {
     out[0] = exchange_min(s->comm, value);
@@ -97,6 +117,9 @@ static int print_summary(sim *s)
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
 
+    double edge[3] = {0, 0, 0}; /* the worst edge's ends and rest length */
+    if (p->n_edges > 0) edge_of(s, m.max_edge_error_at[0], edge);
+    char edge_names[2][APF_NAME_MAX], clearance_names[2][APF_NAME_MAX];
     int status = 0;
     if (s->rank == 0) {
         char name[32];
@@ -111,10 +134,10 @@ static int print_summary(sim *s)
             sm.edge_error = (summary_extreme){true, m.max_edge_error, k, NULL, m.max_edge_error_at[1],
                                               params_time(p, m.max_edge_error_at[1])};
             for (int end = 0; end < 2; ++end) {
-                sm.edge_robots[end] = s->form.edges[k][end];
-                sm.edge_names[end] = p->robots[s->form.edges[k][end]].name;
+                sm.edge_robots[end] = (int)edge[end];
+                sm.edge_names[end] = params_robot_name(p, (long)edge[end], edge_names[end]);
             }
-            sm.rest_length = s->form.rest_length[k];
+            sm.rest_length = edge[2];
         }
         /* not finite: no obstacles (no workspace), or no step checked */
         const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
@@ -122,7 +145,8 @@ static int print_summary(sim *s)
         summary_extreme *extreme[2] = {&sm.obstacle_clearance, &sm.workspace_clearance};
         for (int c = 0; c < 2; ++c)
             if (isfinite(clearance[c]))
-                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0], p->robots[at[c][0]].name,
+                *extreme[c] = (summary_extreme){true, clearance[c], at[c][0],
+                                                params_robot_name(p, at[c][0], clearance_names[c]),
                                                 at[c][1], params_time(p, at[c][1])};
         integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
         if (!s->quiet) summary_print_text(&sm, stdout);

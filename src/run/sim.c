@@ -113,6 +113,7 @@ static int numerics_advise(const sim *s, diagnostics *diag)
     /* rank 0 alone analyses (at 10^6 robots the Lanczos basis is hundreds of MB); a refusal
      * reaches the other ranks through the caller's agreement */
     if (p->stability == STABILITY_IGNORE || s->rank != 0) return 0;
+    if (p->spread) return 0; /* FIXME: the distributed advisor (a helper's branch) */
     stability_report report;
     if (stability_analyze(p, &report) != 0) {
         if (s->rank == 0) fprintf(stderr, "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
@@ -208,11 +209,19 @@ int sim_build(sim *s)
 
     status = potential_init(&s->pot, p);
     if (status == 0) s->built = 1;
-    if (status == 0) status = formation_init(&s->form, p);
+    if (status == 0 && !p->spread) status = formation_init(&s->form, p); /* spread: no whole formation */
     if (status == 0) s->built = 2;
     if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
     int chosen = EXCHANGE_ALLGATHER;
-    if (build_partition(s, &chosen) != 0) goto out_of_memory;
+    double *spread_states = NULL; /* a spread swarm's owned initial states */
+    if (p->spread) {
+        int spread = spread_build(s->comm, p, &s->pt, &spread_states, &s->held, &diag);
+        if (agree(s, spread != SPREAD_FAILED, &diag)) goto fail;
+        chosen = EXCHANGE_NEIGHBOR;
+        s->ghosts_total = exchange_sum_long(s->comm, partition_ghosts(&s->pt));
+    } else if (build_partition(s, &chosen) != 0) {
+        goto out_of_memory;
+    }
     s->exchange_kind = chosen;
     s->built = 3;
     s->ex = exchange_create(s->comm, &s->pt, STATE_PER_ROBOT);
@@ -225,21 +234,29 @@ int sim_build(sim *s)
         s->y = calloc(n > 0 ? n : 1, sizeof *s->y);
         if (!s->y) status = -1;
     }
-    if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
+    if (!exchange_all_ok(s->comm, status == 0)) {
+        free(spread_states);
+        goto out_of_memory;
+    }
     s->built = 6;
     for (int l = 0; l < s->pt.n_owned; ++l) {
         int g = s->pt.global[s->pt.offset + l];
-        const apf_robot *robot = &p->robots[g];
         double *y = s->y + STATE_PER_ROBOT * (size_t)l;
         if (s->restarting) {
             memcpy(y, s->resume.states + STATE_PER_ROBOT * (size_t)g, STATE_PER_ROBOT * sizeof *y);
             continue;
         }
+        if (spread_states) {
+            memcpy(y, spread_states + STATE_PER_ROBOT * (size_t)l, STATE_PER_ROBOT * sizeof *y);
+            continue;
+        }
+        const apf_robot *robot = &p->robots[g];
         y[0] = robot->position[0];
         y[1] = robot->position[1];
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
+    free(spread_states);
     s->metrics.min_obstacle_clearance = HUGE_VAL;
     s->metrics.min_workspace_clearance = HUGE_VAL;
     if (s->restarting && s->rank == 0) { /* the run's metrics so far; the other ranks add theirs */
@@ -270,7 +287,7 @@ int sim_build(sim *s)
     s->built = 7;
     /* a restart continues a directory that holds these already */
     if (status == 0 && s->rank == 0 && !s->restarting && !s->no_files) status = output_write_config(p, &diag);
-    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
+    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting && !p->spread)
         status = config_write_robots_edges(p, &diag);
     if (status == 0 && p->diagnostics) status = numerics_budget_open(s, &diag);
     s->built = 8;
@@ -358,6 +375,10 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
     diagnostics_destroy(&diag);
     if (failed) return 1;
     if (options->check) {
+        diagnostics_init(&diag); /* rank 0 makes a spread swarm whole to show it */
+        failed = agree(s, s->rank != 0 || config_make_whole(&s->params, &diag) == 0, &diag);
+        diagnostics_destroy(&diag);
+        if (failed) return 1;
         if (s->rank == 0) {
             config_write_resolved(stdout, &s->params);
             numerics_print_check(s); /* numerics hook */

@@ -14,6 +14,7 @@
 #include "io/output.h"
 #include "base/params.h"
 #include "swarm/partition.h"
+#include "parallel/spread.h"
 #include "model/potential.h"
 #include "run/hooks.h"
 #include "base/timers.h"
@@ -51,6 +52,7 @@ typedef struct sim {
     double *y;         /* the owned robots' states, STATE_PER_ROBOT each; owned */
     int exchange_kind; /* exchange_kind that runs (auto resolved) */
     long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
+    spread_held held;  /* a spread swarm's setup: the most robot and edge records held */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
     budget bud;          /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */

@@ -26,7 +26,7 @@
 /* Edge lists                                                                            */
 /* ------------------------------------------------------------------------------------ */
 
-static int edges_add(graph_edges *out, int i, int j)
+static int edges_add_directed(graph_edges *out, int i, int j)
 {
     if (out->count == out->capacity) {
         size_t capacity = out->capacity ? 2 * out->capacity : 1024;
@@ -35,11 +35,14 @@ static int edges_add(graph_edges *out, int i, int j)
         out->pairs = grown;
         out->capacity = capacity;
     }
-    out->pairs[out->count][0] = i < j ? i : j;
-    out->pairs[out->count][1] = i < j ? j : i;
+    out->pairs[out->count][0] = i;
+    out->pairs[out->count][1] = j;
     ++out->count;
     return 0;
 }
+
+static int edges_add(graph_edges *out, int i, int j) { return edges_add_directed(out, i < j ? i : j, i < j ? j : i); }
+
 
 static int compare_pairs(const void *a, const void *b)
 {
@@ -65,6 +68,8 @@ static void edges_finish(graph_edges *out)
         }
     out->count = kept;
 }
+
+void graph_finish(graph_edges *out) { edges_finish(out); }
 
 static void bounding_box(const double *xy, int n, double box[4])
 {
@@ -248,7 +253,8 @@ typedef struct candidate {
 
 static bool closer(double d2, int j, const candidate *c) { return d2 < c->d2 || (d2 == c->d2 && j < c->j); }
 
-int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size)
+int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *query, graph_edges *out,
+                           double *kth_d2, char *error, size_t size)
 {
     double box[4];
     bounding_box(xy, n, box);
@@ -258,7 +264,7 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
     if (!(side > 0)) side = 1;
     int rings = (int)fmin(ceil(extent / side) + 2, 1073741824.0);
     cell_grid g;
-    candidate *best = malloc((size_t)k * sizeof *best);
+    candidate *best = malloc((size_t)(k > 0 ? k : 1) * sizeof *best);
     if (!best || grid_build(&g, xy, n, side) != 0) {
         free(best);
         snprintf(error, size, "out of memory");
@@ -267,6 +273,7 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
     int status = 0;
     for (int p = 0; p < n && status == 0; ++p) {
         int i = g.sid[p];
+        if (query && !query[i]) continue;
         double x = g.sx[p], y = g.sy[p];
         int found = 0;
         for (int ring = 0; ring <= rings; ++ring) {
@@ -295,8 +302,9 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
             double reach = ring * side;
             if (found == k && best[k - 1].d2 < reach * reach) break;
         }
-        for (int f = 0; f < found; ++f)
-            if (edges_add(out, i, best[f].j) != 0) {
+        if (kth_d2) kth_d2[i] = found == k && k > 0 ? best[k - 1].d2 : HUGE_VAL;
+        for (int f = 0; f < found && out; ++f)
+            if (edges_add_directed(out, i, best[f].j) != 0) {
                 snprintf(error, size, "out of memory");
                 status = -1;
                 break;
@@ -305,6 +313,19 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
     free(best);
     grid_destroy(&g);
     return status;
+}
+
+int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size)
+{
+    size_t before = out->count;
+    if (graph_nearest_directed(xy, n, k, NULL, out, NULL, error, size) != 0) return -1;
+    for (size_t e = before; e < out->count; ++e) /* undirected: (i, j) with i < j */
+        if (out->pairs[e][0] > out->pairs[e][1]) {
+            int t = out->pairs[e][0];
+            out->pairs[e][0] = out->pairs[e][1];
+            out->pairs[e][1] = t;
+        }
+    return 0;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -554,16 +575,30 @@ int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_
 /* From the parameters                                                                   */
 /* ------------------------------------------------------------------------------------ */
 
+int graph_check_counts(const apf_params *params, const char *source, diagnostics *diag)
+{
+    const apf_graph *graph = &params->graph;
+    int n = params->n_robots;
+    if (graph->kind == GRAPH_NEAREST && graph->k >= n) {
+        diagnostics_add_at(diag, source, graph->head.line, "formation.edges.k",
+                           "expected k < the number of robots (%d), got %ld", n, graph->k);
+        return -1;
+    }
+    if (graph->kind == GRAPH_NEAREST && (long long)graph->k * n > APF_EDGES_MAX) {
+        diagnostics_add_at(diag, source, graph->head.line, "formation.edges",
+                           "type \"nearest\": k = %ld on %d robots is more than %ld edges", graph->k, n,
+                           APF_EDGES_MAX);
+        return -1;
+    }
+    return 0;
+}
+
 int graph_generate(apf_params *params, const char *source, diagnostics *diag)
 {
     const apf_graph *graph = &params->graph;
     int n = params->n_robots;
     char error[512] = "";
-    if (graph->kind == GRAPH_NEAREST && graph->k >= n) {
-        diagnostics_add_at(diag, source, graph->head.line, "formation.edges.k",
-                      "expected k < the number of robots (%d), got %ld", n, graph->k);
-        return -1;
-    }
+    if (graph->kind == GRAPH_NEAREST && graph->k >= n) return graph_check_counts(params, source, diag);
     double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof *xy);
     graph_edges out = {0};
     int status = -1;

@@ -26,8 +26,18 @@ typedef struct graph_edges {
  * message in error. */
 int graph_radius(const double *xy, int n, double radius, graph_edges *out, char *error, size_t size);
 int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size);
+/* Each queried point's k nearest (all points if query is NULL), as directed pairs (i, j)
+ * appended to out (out may be NULL), ties to the lower index; kth_d2[i] (if not NULL) the
+ * squared distance of i's k-th nearest, HUGE_VAL when fewer than k others. */
+int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *query, graph_edges *out,
+                           double *kth_d2, char *error, size_t size);
+/* Sorts the pairs and removes repeats. */
+void graph_finish(graph_edges *out);
 int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_t size);
 
+/* The checks of the counts alone (nearest: k < N, k N within APF_EDGES_MAX), for a
+ * spread swarm whose edges are made at setup. Returns 0, or -1 with the problem in diag. */
+int graph_check_counts(const apf_params *params, const char *source, diagnostics *diag);
 /* Generates params->edges from params->graph and the robots' positions. */
 int graph_generate(apf_params *params, const char *source, diagnostics *diag);
 

@@ -55,13 +55,69 @@ double layout_rng_uniform(layout_rng *rng) { return (double)(layout_rng_next(rng
 /* Layouts                                                                               */
 /* ------------------------------------------------------------------------------------ */
 
-static int allocate(apf_params *p, long count, const char *source, diagnostics *diag)
+bool layout_is_closed_form(const apf_layout *layout)
 {
+    return layout->kind == LAYOUT_GRID || layout->kind == LAYOUT_POLYGON;
+}
+
+long layout_count(const apf_layout *layout)
+{
+    if (layout->kind == LAYOUT_GRID) return layout->rows * layout->cols; /* each <= 10^8: fits */
+    return layout->kind == LAYOUT_FILE ? -1 : layout->count;
+}
+
+void layout_position(const apf_layout *g, long k, double q[2])
+{
+    if (g->kind == LAYOUT_GRID) {
+        long row = k / g->cols, col = k % g->cols;
+        q[0] = g->origin[0] + (double)col * g->spacing;
+        q[1] = g->origin[1] + (double)row * g->spacing;
+    } else {
+        double a = g->angle + 2 * PI * (double)k / (double)g->count;
+        q[0] = g->center[0] + g->radius * cos(a);
+        q[1] = g->center[1] + g->radius * sin(a);
+    }
+}
+
+void layout_start_move(const apf_params *p, const double centroid[2], double q[2])
+{
+    const double a = p->start_rotation;
+    if (a != 0) {
+        const double c = cos(a), s = sin(a), cx = centroid[0], cy = centroid[1];
+        double x = q[0] - cx, y = q[1] - cy;
+        q[0] = cx + (c * x - s * y);
+        q[1] = cy + (s * x + c * y);
+    }
+    if (p->start_offset[0] != 0 || p->start_offset[1] != 0) { /* x + 0 would turn -0 into +0 */
+        q[0] += p->start_offset[0];
+        q[1] += p->start_offset[1];
+    }
+}
+
+long layout_checked_count(const apf_params *p, const char *source, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    if (g->kind == LAYOUT_GRID) {
+        /* rows, cols <= 10^8 each: the product fits in 64 bits */
+        long long count = (long long)g->rows * (long long)g->cols;
+        if (count > APF_ROBOTS_MAX) {
+            diagnostics_add_at(diag, source, g->head.line, "robots",
+                               "a grid of %ld x %ld is %lld robots: expected at most %ld", g->rows, g->cols,
+                               count, APF_ROBOTS_MAX);
+            return -1;
+        }
+    }
+    long count = layout_count(g);
     if (count < 1 || count > APF_ROBOTS_MAX) {
-        diagnostics_add_at(diag, source, p->layout.head.line, "robots",
-                      "the layout gives %ld robots: expected 1 to %ld", count, APF_ROBOTS_MAX);
+        diagnostics_add_at(diag, source, g->head.line, "robots", "the layout gives %ld robots: expected 1 to %ld",
+                           count, APF_ROBOTS_MAX);
         return -1;
     }
+    return count;
+}
+
+static int allocate(apf_params *p, long count, const char *source, diagnostics *diag)
+{
     p->robots = calloc((size_t)count, sizeof *p->robots);
     if (!p->robots) {
         diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld robots)", count);
@@ -82,34 +138,19 @@ static int allocate(apf_params *p, long count, const char *source, diagnostics *
 
 static int make_grid(apf_params *p, const char *source, diagnostics *diag)
 {
-    const apf_layout *g = &p->layout;
-    /* rows, cols <= 10^8 each: the product fits in 64 bits */
-    long long count = (long long)g->rows * (long long)g->cols;
-    if (count > APF_ROBOTS_MAX) {
-        diagnostics_add_at(diag, source, g->head.line, "robots",
-                      "a grid of %ld x %ld is %lld robots: expected at most %ld", g->rows, g->cols, count,
-                      APF_ROBOTS_MAX);
-        return -1;
-    }
-    if (allocate(p, (long)count, source, diag) != 0) return -1;
-    for (long row = 0; row < g->rows; ++row)
-        for (long col = 0; col < g->cols; ++col) {
-            apf_robot *robot = &p->robots[row * g->cols + col];
-            robot->position[0] = g->origin[0] + (double)col * g->spacing;
-            robot->position[1] = g->origin[1] + (double)row * g->spacing;
-        }
+    long count = layout_checked_count(p, source, diag);
+    if (count < 0 || allocate(p, count, source, diag) != 0) return -1;
+    for (long k = 0; k < count; ++k)
+        layout_position(&p->layout, k, p->robots[k].position);
     return 0;
 }
 
 static int make_polygon(apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
-    if (allocate(p, g->count, source, diag) != 0) return -1;
-    for (long k = 0; k < g->count; ++k) {
-        double a = g->angle + 2 * PI * (double)k / (double)g->count;
-        p->robots[k].position[0] = g->center[0] + g->radius * cos(a);
-        p->robots[k].position[1] = g->center[1] + g->radius * sin(a);
-    }
+    if (layout_checked_count(p, source, diag) < 0 || allocate(p, g->count, source, diag) != 0) return -1;
+    for (long k = 0; k < g->count; ++k)
+        layout_position(g, k, p->robots[k].position);
     return 0;
 }
 
@@ -119,7 +160,7 @@ static int make_polygon(apf_params *p, const char *source, diagnostics *diag)
 static int make_random(apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
-    if (allocate(p, g->count, source, diag) != 0) return -1;
+    if (layout_checked_count(p, source, diag) < 0 || allocate(p, g->count, source, diag) != 0) return -1;
     double d = g->min_separation, d2 = d * d;
     cells grid = {0};
     double corner[2] = {g->center[0] - g->radius, g->center[1] - g->radius};

@@ -9,6 +9,7 @@
 #include "base/diagnostics.h"
 #include "base/params.h"
 
+#include <stdbool.h>
 #include <stdint.h>
 
 /* Candidates drawn for one robot of the random layout before it is declared unplaceable. */
@@ -18,6 +19,21 @@ enum { LAYOUT_RANDOM_ATTEMPTS = 100000 };
  * messages; a file layout's path is relative to params->config_path's directory.
  * Returns 0, or -1 with every problem in diag. */
 int layout_generate(apf_params *params, const char *source, diagnostics *diag);
+
+/* Grid and polygon give robot k's position by a formula (each rank makes its own robots,
+ * parallel/spread.c); random and file need every robot before it. */
+bool layout_is_closed_form(const apf_layout *layout);
+/* The layout's robot count (-1 for a file: known once read). */
+long layout_count(const apf_layout *layout);
+/* The count of a grid, polygon or random layout, checked against 1 .. APF_ROBOTS_MAX:
+ * the count, or -1 with the problem in diag. */
+long layout_checked_count(const apf_params *params, const char *source, diagnostics *diag);
+/* Robot k's position of a closed-form layout, before start = { ... }. */
+void layout_position(const apf_layout *layout, long k, double q[2]);
+/* start = { offset; rotation; } on one position: turned by start_rotation about centroid
+ * (the robots' mean position, summed in index order; unused when the rotation is 0), then
+ * moved by start_offset. */
+void layout_start_move(const apf_params *params, const double centroid[2], double q[2]);
 
 /* The generator of the random layout, exposed for tests. */
 typedef struct layout_rng {

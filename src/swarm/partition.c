@@ -13,6 +13,34 @@ void partition_block(int n_global, int size, int rank, int *first, int *count)
     *first = rank * base + (rank < extra ? rank : extra);
 }
 
+int partition_block_owner(int n_global, int size, int k)
+{
+    int base = n_global / size, extra = n_global % size;
+    int in_long = extra * (base + 1); /* the first extra ranks hold base + 1 */
+    return k < in_long ? k / (base + 1) : extra + (k - in_long) / base;
+}
+
+int partition_owned_local(const partition *pt, int robot)
+{
+    if (pt->replicated) return robot; /* local = global */
+    int lo = 0, hi = pt->n_owned - 1; /* owned robots are in increasing global index */
+    while (lo <= hi) {
+        int mid = lo + (hi - lo) / 2, g = pt->global[mid];
+        if (g == robot) return mid;
+        if (g < robot)
+            lo = mid + 1;
+        else
+            hi = mid - 1;
+    }
+    return -1;
+}
+
+bool partition_owns(const partition *pt, int robot)
+{
+    if (pt->replicated) return robot >= pt->offset && robot < pt->offset + pt->n_owned;
+    return partition_owned_local(pt, robot) >= 0;
+}
+
 /* ------------------------------------------------------------------------------------ */
 /* The Hilbert curve                                                                     */
 /* ------------------------------------------------------------------------------------ */
@@ -53,6 +81,20 @@ static int compare_keyed(const void *a, const void *b)
     return (p->index > q->index) - (p->index < q->index);
 }
 
+double partition_hilbert_scale(const double low[2], const double high[2])
+{
+    double extent = fmax(high[0] - low[0], high[1] - low[1]);
+    return extent > 0 ? (double)((1u << HILBERT_BITS) - 1) / extent : 0;
+}
+
+uint64_t partition_hilbert_key(const double low[2], double scale, const double q[2])
+{
+    const double cells = (double)((1u << HILBERT_BITS) - 1);
+    double cx = (q[0] - low[0]) * scale, cy = (q[1] - low[1]) * scale;
+    uint32_t x = (uint32_t)fmin(fmax(cx, 0), cells), y = (uint32_t)fmin(fmax(cy, 0), cells);
+    return hilbert_distance(x, y);
+}
+
 int partition_hilbert_order(const apf_params *params, int *order)
 {
     int n = params->n_robots;
@@ -64,14 +106,9 @@ int partition_hilbert_order(const apf_params *params, int *order)
             low[a] = fmin(low[a], params->robots[i].position[a]);
             high[a] = fmax(high[a], params->robots[i].position[a]);
         }
-    double extent = n > 0 ? fmax(high[0] - low[0], high[1] - low[1]) : 0;
-    const double cells = (double)((1u << HILBERT_BITS) - 1);
-    double scale = extent > 0 ? cells / extent : 0;
+    double scale = n > 0 ? partition_hilbert_scale(low, high) : 0;
     for (int i = 0; i < n; ++i) {
-        double cx = (params->robots[i].position[0] - low[0]) * scale;
-        double cy = (params->robots[i].position[1] - low[1]) * scale;
-        uint32_t x = (uint32_t)fmin(fmax(cx, 0), cells), y = (uint32_t)fmin(fmax(cy, 0), cells);
-        keys[i].key = hilbert_distance(x, y);
+        keys[i].key = partition_hilbert_key(low, scale, params->robots[i].position);
         keys[i].index = i;
     }
     qsort(keys, (size_t)n, sizeof *keys, compare_keyed);
@@ -91,14 +128,9 @@ static int compare_int(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* (owner rank, global index) pairs, compared lexicographically. */
-typedef struct rank_robot {
-    int rank, robot;
-} rank_robot;
-
 static int compare_rank_robot(const void *a, const void *b)
 {
-    const rank_robot *p = a, *q = b;
+    const partition_link *p = a, *q = b;
     if (p->rank != q->rank) return (p->rank > q->rank) - (p->rank < q->rank);
     return (p->robot > q->robot) - (p->robot < q->robot);
 }
@@ -175,34 +207,8 @@ static int build_part(partition *pt, const formation *form, const int *local_of)
     return 0;
 }
 
-/* Ghosts and the send lists of a ghosted view; local_of gets the ghosts' local indices. */
-static int build_ghosts(partition *pt, const formation *form, int *local_of)
+int partition_plan(partition *pt, partition_link *recv, partition_link *send, size_t m)
 {
-    /* every (other rank, robot) pair an owned robot's edge reaches: the ghosts received
-     * are (owner of the far end, far end), the robots sent are (owner of the far end,
-     * near end) */
-    size_t capacity = 0;
-    for (int l = 0; l < pt->n_owned; ++l) {
-        int i = pt->global[l];
-        capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
-    }
-    rank_robot *recv = alloc(capacity, sizeof *recv), *send = alloc(capacity, sizeof *send);
-    if (!recv || !send) {
-        free(recv);
-        free(send);
-        return -1;
-    }
-    size_t m = 0;
-    for (int l = 0; l < pt->n_owned; ++l) {
-        int i = pt->global[l];
-        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
-            int j = form->incident_other[slot], r = pt->owner[j];
-            if (r == pt->rank) continue;
-            recv[m] = (rank_robot){r, j};
-            send[m] = (rank_robot){r, i};
-            ++m;
-        }
-    }
     qsort(recv, m, sizeof *recv, compare_rank_robot);
     qsort(send, m, sizeof *send, compare_rank_robot);
     size_t n_recv = 0, n_send = 0;
@@ -221,36 +227,55 @@ static int build_ghosts(partition *pt, const formation *form, int *local_of)
     pt->send_count = alloc((size_t)n_neighbors, sizeof *pt->send_count);
     pt->send_local = alloc(n_send, sizeof *pt->send_local);
     if (global) pt->global = global;
-    if (!global || !pt->neighbors || !pt->recv_count || !pt->send_count || !pt->send_local) {
-        free(recv);
-        free(send);
-        return -1;
-    }
+    if (!global || !pt->neighbors || !pt->recv_count || !pt->send_count || !pt->send_local) return -1;
     pt->n_neighbors = n_neighbors;
     int b = -1;
     for (size_t k = 0; k < n_recv; ++k) {
         if (k == 0 || recv[k].rank != recv[k - 1].rank) pt->neighbors[++b] = recv[k].rank;
         pt->recv_count[b]++;
-        int l = pt->n_owned + (int)k;
-        pt->global[l] = recv[k].robot;
-        local_of[recv[k].robot] = l;
+        pt->global[pt->n_owned + (int)k] = recv[k].robot;
     }
     /* the graph is symmetric: the ranks sent to are the ranks received from */
     b = 0;
     for (size_t k = 0; k < n_send; ++k) {
         while (b < n_neighbors && pt->neighbors[b] != send[k].rank)
             ++b;
-        if (b == n_neighbors) { /* cannot happen for an undirected graph */
-            free(recv);
-            free(send);
-            return -1;
-        }
+        if (b == n_neighbors) return -1; /* cannot happen for an undirected graph */
         pt->send_count[b]++;
-        pt->send_local[k] = local_of[send[k].robot];
+        pt->send_local[k] = partition_owned_local(pt, send[k].robot);
     }
+    return 0;
+}
+
+/* Ghosts and the send lists of a ghosted view; local_of gets the ghosts' local indices. */
+static int build_ghosts(partition *pt, const formation *form, int *local_of)
+{
+    /* every (other rank, robot) pair an owned robot's edge reaches: the ghosts received
+     * are (owner of the far end, far end), the robots sent are (owner of the far end,
+     * near end) */
+    size_t capacity = 0;
+    for (int l = 0; l < pt->n_owned; ++l) {
+        int i = pt->global[l];
+        capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
+    }
+    partition_link *recv = alloc(capacity, sizeof *recv), *send = alloc(capacity, sizeof *send);
+    size_t m = 0;
+    for (int l = 0; recv && send && l < pt->n_owned; ++l) {
+        int i = pt->global[l];
+        for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
+            int j = form->incident_other[slot], r = pt->owner[j];
+            if (r == pt->rank) continue;
+            recv[m] = (partition_link){r, j};
+            send[m] = (partition_link){r, i};
+            ++m;
+        }
+    }
+    int status = recv && send ? partition_plan(pt, recv, send, m) : -1;
+    for (int l = pt->n_owned; status == 0 && l < pt->n_local; ++l)
+        local_of[pt->global[l]] = l;
     free(recv);
     free(send);
-    return 0;
+    return status;
 }
 
 int partition_build(partition *pt, const apf_params *params, const formation *form, int size, int rank,

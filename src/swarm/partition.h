@@ -20,6 +20,8 @@
 #include "base/params.h"
 
 #include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
 
 typedef struct partition {
     int n_global;   /* robots in the run */
@@ -28,7 +30,7 @@ typedef struct partition {
     int n_owned;    /* robots this rank integrates */
     int offset;     /* local index of its first owned robot (0 unless replicated) */
     int n_local;    /* robots it holds: owned + ghosts (n_global when replicated) */
-    int *owner;     /* n_global: the rank of every robot; owned */
+    int *owner;     /* n_global: the rank of every robot (NULL when spread); owned */
     int *global;    /* n_local: global index of every local robot; owned */
     /* the ghost plan (ghosted only; the graph is symmetric: a rank sends to the ranks it
      * receives from) */
@@ -44,10 +46,28 @@ typedef struct partition {
 /* Contiguous blocks: the first n_global mod size ranks hold one robot more. */
 void partition_block(int n_global, int size, int rank, int *first, int *count);
 
+/* The rank whose block (partition_block) holds index k. */
+int partition_block_owner(int n_global, int size, int k);
+/* Whether this rank owns robot (global index), and its local index (-1 if not owned). */
+bool partition_owns(const partition *pt, int robot);
+int partition_owned_local(const partition *pt, int robot);
+/* The Hilbert key of position q in the 2^20 x 2^20 grid over the box [low, high] (scale
+ * from partition_hilbert_scale): the curve order is by (key, index). */
+double partition_hilbert_scale(const double low[2], const double high[2]);
+uint64_t partition_hilbert_key(const double low[2], double scale, const double q[2]);
 /* The position of robot i along the Hilbert curve order of params' initial positions:
  * order[k] = the k-th robot along the curve (ties by index). Returns 0 or -1 (memory). */
 int partition_hilbert_order(const apf_params *params, int *order);
 
+/* A robot and the rank that owns it (ghost plans). */
+typedef struct partition_link {
+    int rank, robot;
+} partition_link;
+/* The ghost plan of a ghosted view whose owned robots (pt->global[0 .. n_owned), in
+ * increasing global index) are set: recv[k] is (owner, robot) of a far end some owned
+ * robot's edge reaches, send[k] (that owner, the owned near end); m pairs each, in any
+ * order with repeats (sorted here). Appends the ghosts to pt->global. Returns 0 or -1. */
+int partition_plan(partition *pt, partition_link *recv, partition_link *send, size_t m);
 /* Builds rank's view. Returns 0, or -1 when out of memory. */
 int partition_build(partition *pt, const apf_params *params, const formation *form, int size, int rank,
                     bool replicated);

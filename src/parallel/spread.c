@@ -1,0 +1,640 @@
+/* The distributed setup of a spread swarm (see spread.h). */
+#include "parallel/spread.h"
+
+#include "config/config.h"
+#include "swarm/graph.h"
+#include "swarm/layout.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A robot on its way to its owner. */
+typedef struct robot_record {
+    uint64_t key;  /* Hilbert key */
+    double q[2];   /* initial position */
+    int index;     /* global index */
+    int rank;      /* its owner, once known */
+} robot_record;
+
+/* A nearest pair (from -> to) for the owner of to, with from's position. */
+typedef struct pair_record {
+    double q[2];
+    int to, from;
+} pair_record;
+
+typedef struct index_count {
+    long index, count;
+} index_count;
+
+static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
+
+static void held_robots(spread_held *h, long change)
+{
+    h->robots += change;
+    if (h->robots > h->robots_peak) h->robots_peak = h->robots;
+}
+
+static void held_edges(spread_held *h, long change)
+{
+    h->edges += change;
+    if (h->edges > h->edges_peak) h->edges_peak = h->edges;
+}
+
+static int compare_curve(const void *a, const void *b)
+{
+    const robot_record *p = a, *q = b;
+    if (p->key != q->key) return p->key < q->key ? -1 : 1;
+    return (p->index > q->index) - (p->index < q->index);
+}
+
+static int compare_index(const void *a, const void *b)
+{
+    const robot_record *p = a, *q = b;
+    return (p->index > q->index) - (p->index < q->index);
+}
+
+static int compare_pairs(const void *a, const void *b)
+{
+    const int *x = a, *y = b;
+    if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+    return (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* The record of global index among n sorted by index, or NULL. */
+static const robot_record *find_robot(const robot_record *sorted, long n, int index)
+{
+    long lo = 0, hi = n - 1;
+    while (lo <= hi) {
+        long mid = lo + (hi - lo) / 2;
+        if (sorted[mid].index == index) return &sorted[mid];
+        if (sorted[mid].index < index)
+            lo = mid + 1;
+        else
+            hi = mid - 1;
+    }
+    return NULL;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 1. This rank's block of robots                                                        */
+/* ------------------------------------------------------------------------------------ */
+
+static int make_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
+                      spread_held *held, diagnostics *diag)
+{
+    int first, count;
+    partition_block(p->n_robots, exchange_size(comm), exchange_rank(comm), &first, &count);
+    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    bool ok = mine != NULL;
+    if (!ok) diagnostics_add(diag, "out of memory for %d robots", count);
+    for (int k = 0; ok && k < count; ++k) {
+        mine[k].index = first + k;
+        layout_position(&p->layout, first + k, mine[k].q);
+    }
+    if (!exchange_all_ok(comm, ok)) {
+        free(mine);
+        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+    }
+    held_robots(held, count);
+    const double a = p->start_rotation;
+    if (a != 0 || p->start_offset[0] != 0 || p->start_offset[1] != 0) {
+        double centroid[2] = {0, 0};
+        if (a != 0) { /* summed in index order, as one rank would: rank by rank */
+            exchange_carry_receive(comm, centroid, 2);
+            for (int k = 0; k < count; ++k) {
+                centroid[0] += mine[k].q[0];
+                centroid[1] += mine[k].q[1];
+            }
+            exchange_carry_pass(comm, centroid, 2);
+            centroid[0] /= p->n_robots;
+            centroid[1] /= p->n_robots;
+        }
+        for (int k = 0; k < count; ++k)
+            layout_start_move(p, centroid, mine[k].q);
+    }
+    long outside = 0;
+    for (int k = 0; k < count; ++k)
+        config_check_start_position(p, p->config_path, mine[k].index, mine[k].q, &outside, diag);
+    long total = exchange_sum_long(comm, outside);
+    if (outside > 0) config_check_outside_total(p->config_path, total, diag);
+    if (total > 0) {
+        free(mine);
+        held_robots(held, -count);
+        return outside > 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
+    }
+    *out = mine;
+    *count_out = count;
+    return SPREAD_OK;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 2. The Hilbert sort: every robot to its owner                                         */
+/* ------------------------------------------------------------------------------------ */
+
+/* Sends sorted[0 .. n) to the ranks dest_of gives (non-decreasing along sorted). */
+static long send_runs(const apf_comm *comm, const robot_record *sorted, long n, const int *dest, robot_record **recv)
+{
+    int size = exchange_size(comm);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts);
+    if (!exchange_all_ok(comm, counts != NULL)) {
+        free(counts);
+        return -1;
+    }
+    for (long t = 0; t < n; ++t)
+        counts[dest[t]]++;
+    long received = exchange_records(comm, sorted, counts, sizeof **recv, (void **)recv, counts + size);
+    free(counts);
+    return received;
+}
+
+static long sort_to_owners(const apf_comm *comm, const apf_params *p, robot_record *mine, long count,
+                           robot_record **owned, spread_held *held)
+{
+    int size = exchange_size(comm);
+    /* the box of the whole swarm (exact: max of -min and max) and the keys */
+    double box[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (long k = 0; k < count; ++k) {
+        box[0] = fmax(box[0], -mine[k].q[0]);
+        box[1] = fmax(box[1], -mine[k].q[1]);
+        box[2] = fmax(box[2], mine[k].q[0]);
+        box[3] = fmax(box[3], mine[k].q[1]);
+    }
+    exchange_max_many(comm, box, 4);
+    double low[2] = {-box[0], -box[1]}, high[2] = {box[2], box[3]};
+    double scale = partition_hilbert_scale(low, high);
+    for (long k = 0; k < count; ++k)
+        mine[k].key = partition_hilbert_key(low, scale, mine[k].q);
+    qsort(mine, (size_t)count, sizeof *mine, compare_curve);
+
+    /* regular sampling: size samples a rank (key, index; -1 where it has none), the
+     * splitters every size-th of them */
+    double *samples = alloc(2 * (size_t)size * (size_t)size, sizeof *samples);
+    int *dest = alloc((size_t)count, sizeof *dest);
+    robot_record *splitters = alloc((size_t)size * (size_t)size, sizeof *splitters);
+    double *local = alloc(2 * (size_t)size, sizeof *local);
+    if (!exchange_all_ok(comm, samples && dest && splitters && local)) {
+        free(samples), free(dest), free(splitters), free(local);
+        return -1;
+    }
+    for (int j = 0; j < size; ++j) {
+        long at = count > 0 ? (long)((double)j * (double)count / size) : -1;
+        local[2 * j] = at >= 0 ? (double)mine[at].key : -1;
+        local[2 * j + 1] = at >= 0 ? mine[at].index : -1;
+    }
+    exchange_allgather_doubles(comm, local, 2 * size, samples);
+    long m = 0;
+    for (long s = 0; s < (long)size * size; ++s)
+        if (samples[2 * s] >= 0) /* keys < 2^40 and indices: exact in doubles */
+            splitters[m++] = (robot_record){.key = (uint64_t)samples[2 * s], .index = (int)samples[2 * s + 1]};
+    qsort(splitters, (size_t)m, sizeof *splitters, compare_curve);
+    for (int r = 1; r < size; ++r)
+        splitters[r - 1] = splitters[(long)r * m / size];
+    for (long t = 0, r = 0; t < count; ++t) { /* mine is sorted: the ranks rise along it */
+        while (r < size - 1 && compare_curve(&mine[t], &splitters[r]) >= 0)
+            ++r;
+        dest[t] = (int)r;
+    }
+    robot_record *bucket = NULL;
+    long n_bucket = send_runs(comm, mine, count, dest, &bucket);
+    free(samples), free(dest), free(splitters), free(local);
+    if (n_bucket < 0) return -1;
+    held_robots(held, n_bucket);
+    free(mine);
+    held_robots(held, -count);
+    qsort(bucket, (size_t)n_bucket, sizeof *bucket, compare_curve);
+
+    /* each robot's place along the curve gives its owner (partition_block of the curve) */
+    long before = exchange_exscan_long(comm, n_bucket);
+    dest = alloc((size_t)n_bucket, sizeof *dest);
+    if (!exchange_all_ok(comm, dest != NULL)) {
+        free(bucket);
+        free(dest);
+        return -1;
+    }
+    for (long t = 0; t < n_bucket; ++t)
+        dest[t] = partition_block_owner(p->n_robots, size, (int)(before + t));
+    long n_owned = send_runs(comm, bucket, n_bucket, dest, owned);
+    free(dest);
+    free(bucket);
+    held_robots(held, -n_bucket);
+    if (n_owned < 0) return -1;
+    held_robots(held, n_owned);
+    int rank = exchange_rank(comm);
+    for (long t = 0; t < n_owned; ++t)
+        (*owned)[t].rank = rank;
+    qsort(*owned, (size_t)n_owned, sizeof **owned, compare_index);
+    return n_owned;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 3. Candidates: the other ranks' robots the owned robots' edges may reach              */
+/* ------------------------------------------------------------------------------------ */
+
+/* How far an owned robot's edges reach: radius r, or for nearest the largest k-th
+ * distance among the owned robots alone (HUGE_VAL when too few). -1 if out of memory. */
+static double reach_of(const apf_params *p, const robot_record *owned, long n_owned)
+{
+    if (p->graph.kind == GRAPH_RADIUS) return p->graph.radius;
+    if (n_owned <= p->graph.k) return HUGE_VAL;
+    double *xy = alloc(2 * (size_t)n_owned, sizeof *xy), *kth = alloc((size_t)n_owned, sizeof *kth);
+    double reach = -1;
+    char error[256];
+    if (xy && kth) {
+        for (long t = 0; t < n_owned; ++t) {
+            xy[2 * t] = owned[t].q[0];
+            xy[2 * t + 1] = owned[t].q[1];
+        }
+        if (graph_nearest_directed(xy, (int)n_owned, (int)p->graph.k, NULL, NULL, kth, error, sizeof error) == 0) {
+            reach = 0;
+            for (long t = 0; t < n_owned; ++t)
+                reach = fmax(reach, kth[t]);
+            reach = sqrt(reach);
+        }
+    }
+    free(xy);
+    free(kth);
+    return reach;
+}
+
+static bool inside(const double *box, const double q[2])
+{
+    return q[0] >= box[0] && q[1] >= box[1] && q[0] <= box[2] && q[1] <= box[3];
+}
+
+static long gather_candidates(const apf_comm *comm, const apf_params *p, const robot_record *owned, long n_owned,
+                              robot_record **candidates)
+{
+    int size = exchange_size(comm), rank = exchange_rank(comm);
+    double reach = reach_of(p, owned, n_owned);
+    double *boxes = alloc(4 * (size_t)size, sizeof *boxes);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts);
+    int *near = alloc((size_t)size, sizeof *near);
+    if (!exchange_all_ok(comm, reach >= 0 && boxes && counts && near)) {
+        free(boxes), free(counts), free(near);
+        return -1;
+    }
+    double own[4] = {HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (long t = 0; t < n_owned; ++t) {
+        own[0] = fmin(own[0], owned[t].q[0]);
+        own[1] = fmin(own[1], owned[t].q[1]);
+        own[2] = fmax(own[2], owned[t].q[0]);
+        own[3] = fmax(own[3], owned[t].q[1]);
+    }
+    /* grown by the reach and a margin far above the rounding of the growth */
+    double margin = 1e-9 * (fmax(own[2] - own[0], own[3] - own[1]) + (isfinite(reach) ? reach : 0) +
+                            fmax(fmax(fabs(own[0]), fabs(own[1])), fmax(fabs(own[2]), fabs(own[3]))));
+    double grown[4] = {own[0] - reach - margin, own[1] - reach - margin, own[2] + reach + margin,
+                       own[3] + reach + margin};
+    exchange_allgather_doubles(comm, grown, 4, boxes);
+    /* the ranks whose grown box meets this rank's box */
+    int n_near = 0;
+    for (int r = 0; r < size; ++r) {
+        const double *b = boxes + 4 * r;
+        if (r != rank && b[0] <= own[2] && b[2] >= own[0] && b[1] <= own[3] && b[3] >= own[1]) near[n_near++] = r;
+    }
+    for (long t = 0; t < n_owned; ++t)
+        for (int k = 0; k < n_near; ++k)
+            counts[near[k]] += inside(boxes + 4 * near[k], owned[t].q);
+    long total = 0, *at = counts + size;
+    for (int r = 0; r < size; ++r) {
+        at[r] = total;
+        total += counts[r];
+    }
+    robot_record *send = alloc((size_t)total, sizeof *send);
+    long received = -1;
+    if (exchange_all_ok(comm, send != NULL)) {
+        for (long t = 0; t < n_owned; ++t)
+            for (int k = 0; k < n_near; ++k)
+                if (inside(boxes + 4 * near[k], owned[t].q)) send[at[near[k]]++] = owned[t];
+        received = exchange_records(comm, send, counts, sizeof *send, (void **)candidates, counts + size);
+    }
+    free(send), free(boxes), free(counts), free(near);
+    return received;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 4. The owned robots' edges                                                            */
+/* ------------------------------------------------------------------------------------ */
+
+typedef struct spread_work {
+    robot_record *known; /* owned and candidates (and closure robots), sorted by index */
+    long n_known;
+    int (*edges)[2];     /* global index pairs with an owned end, i < j */
+    long n_edges, edges_capacity;
+} spread_work;
+
+static int add_edge(spread_work *w, int i, int j)
+{
+    if (w->n_edges == w->edges_capacity) {
+        long capacity = w->edges_capacity ? 2 * w->edges_capacity : 1024;
+        void *grown = realloc(w->edges, (size_t)capacity * sizeof *w->edges);
+        if (!grown) return -1;
+        w->edges = grown;
+        w->edges_capacity = capacity;
+    }
+    w->edges[w->n_edges][0] = i < j ? i : j;
+    w->edges[w->n_edges][1] = i < j ? j : i;
+    ++w->n_edges;
+    return 0;
+}
+
+/* nearest: the pairs (i -> j) with j on another rank go to j's owner, which adds the edge
+ * (and i, a robot it may not have had, with its position). */
+static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges *directed, int rank)
+{
+    int size = exchange_size(comm);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts), *at = NULL;
+    pair_record *send = NULL, *recv = NULL;
+    long n_send = 0;
+    for (size_t e = 0; counts && e < directed->count; ++e) {
+        const robot_record *j = &w->known[directed->pairs[e][1]];
+        if (j->rank != rank) counts[j->rank]++, ++n_send;
+    }
+    send = counts ? alloc((size_t)n_send, sizeof *send) : NULL;
+    at = counts ? alloc((size_t)size, sizeof *at) : NULL;
+    if (!exchange_all_ok(comm, counts && send && at)) {
+        free(counts), free(send), free(at);
+        return -1;
+    }
+    for (int r = 1; r < size; ++r)
+        at[r] = at[r - 1] + counts[r - 1];
+    for (size_t e = 0; e < directed->count; ++e) {
+        const robot_record *i = &w->known[directed->pairs[e][0]], *j = &w->known[directed->pairs[e][1]];
+        if (j->rank != rank) send[at[j->rank]++] = (pair_record){{i->q[0], i->q[1]}, j->index, i->index};
+    }
+    long received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
+    free(send), free(at);
+    if (received < 0) {
+        free(counts);
+        return -1;
+    }
+    /* the senders of pairs become known robots of their owners (the source rank) */
+    robot_record *grown = realloc(w->known, (size_t)(w->n_known + received + 1) * sizeof *grown);
+    int status = grown ? 0 : -1;
+    if (grown) w->known = grown;
+    long n = w->n_known, source = 0, left = counts[size];
+    for (long t = 0; status == 0 && t < received; ++t) {
+        while (left == 0)
+            left = counts[size + ++source];
+        --left;
+        if (!find_robot(w->known, n, recv[t].from))
+            w->known[w->n_known++] = (robot_record){.q = {recv[t].q[0], recv[t].q[1]}, .index = recv[t].from,
+                                                    .rank = (int)source};
+        if (add_edge(w, recv[t].to, recv[t].from) != 0) status = -1;
+    }
+    free(recv);
+    free(counts);
+    if (status == 0) { /* sorted again, repeats (a robot sent by two pairs) dropped */
+        qsort(w->known, (size_t)w->n_known, sizeof *w->known, compare_index);
+        long kept = 0;
+        for (long t = 0; t < w->n_known; ++t)
+            if (kept == 0 || w->known[t].index != w->known[kept - 1].index) w->known[kept++] = w->known[t];
+        w->n_known = kept;
+    }
+    return exchange_all_ok(comm, status == 0) ? 0 : -1;
+}
+
+static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w, char *error, size_t size)
+{
+    int rank = exchange_rank(comm);
+    long n = w->n_known;
+    double *xy = alloc(2 * (size_t)n, sizeof *xy);
+    unsigned char *query = alloc((size_t)n, sizeof *query);
+    graph_edges found = {0};
+    int status = -1;
+    snprintf(error, size, "out of memory");
+    if (xy && query) {
+        for (long t = 0; t < n; ++t) {
+            xy[2 * t] = w->known[t].q[0];
+            xy[2 * t + 1] = w->known[t].q[1];
+            query[t] = w->known[t].rank == rank;
+        }
+        if (p->graph.kind == GRAPH_RADIUS)
+            status = graph_radius(xy, (int)n, p->graph.radius, &found, error, size);
+        else
+            status = graph_nearest_directed(xy, (int)n, (int)p->graph.k, query, &found, NULL, error, size);
+    }
+    for (size_t e = 0; status == 0 && e < found.count; ++e) {
+        int a = found.pairs[e][0], b = found.pairs[e][1];
+        if ((query[a] || query[b]) && add_edge(w, w->known[a].index, w->known[b].index) != 0) status = -1;
+    }
+    free(xy);
+    free(query);
+    if (!exchange_all_ok(comm, status == 0)) status = -1;
+    if (status == 0 && p->graph.kind == GRAPH_NEAREST) status = close_nearest(comm, w, &found, rank);
+    free(found.pairs);
+    if (status != 0) return -1;
+    qsort(w->edges, (size_t)w->n_edges, sizeof *w->edges, compare_pairs);
+    long kept = 0;
+    for (long e = 0; e < w->n_edges; ++e)
+        if (kept == 0 || compare_pairs(w->edges[e], w->edges[kept - 1]) != 0) {
+            w->edges[kept][0] = w->edges[e][0];
+            w->edges[kept][1] = w->edges[e][1];
+            ++kept;
+        }
+    w->n_edges = kept;
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 5. The part, the edges' global numbers, the ghost plan                                */
+/* ------------------------------------------------------------------------------------ */
+
+/* first[l]: the global number of owned robot l's first edge (i, j > i): the edges before
+ * it in (i, j) order, counted over index blocks (partition_block) and their prefix sums. */
+static int number_edges(const apf_comm *comm, const partition *pt, const long *forward, long *first)
+{
+    int size = exchange_size(comm), rank = exchange_rank(comm);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts);
+    index_count *send = alloc((size_t)pt->n_owned, sizeof *send), *recv = NULL;
+    if (!exchange_all_ok(comm, counts && send)) {
+        free(counts), free(send);
+        return -1;
+    }
+    for (int l = 0; l < pt->n_owned; ++l) { /* owned robots rise in index: so do the ranks */
+        send[l] = (index_count){pt->global[l], forward[l]};
+        counts[partition_block_owner(pt->n_global, size, pt->global[l])]++;
+    }
+    long received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
+    int block_first, block_count;
+    partition_block(pt->n_global, size, rank, &block_first, &block_count);
+    long *in_block = received >= 0 ? alloc((size_t)block_count + 1, sizeof *in_block) : NULL;
+    bool ok = received >= 0 && in_block;
+    for (long t = 0; ok && t < received; ++t)
+        in_block[recv[t].index - block_first] = recv[t].count;
+    long sum = 0;
+    for (int b = 0; ok && b < block_count; ++b) { /* exclusive prefix sums */
+        long c = in_block[b];
+        in_block[b] = sum;
+        sum += c;
+    }
+    long before = exchange_exscan_long(comm, ok ? sum : 0);
+    for (long t = 0; ok && t < received; ++t) /* the answers, in the order asked */
+        recv[t].count = before + in_block[recv[t].index - block_first];
+    free(in_block);
+    index_count *answers = NULL;
+    long *back = counts + size; /* what each rank asked of this one is what it gets back */
+    long got = exchange_all_ok(comm, ok)
+                   ? exchange_records(comm, recv, back, sizeof *recv, (void **)&answers, counts)
+                   : -1;
+    for (long t = 0; got == pt->n_owned && t < got; ++t)
+        first[t] = answers[t].count;
+    free(answers), free(recv), free(send), free(counts);
+    return got == pt->n_owned ? 0 : -1;
+}
+
+static int compare_link_global(const void *a, const void *b)
+{
+    const partition_link *p = a, *q = b; /* (local, global) pairs by global */
+    return (p->robot > q->robot) - (p->robot < q->robot);
+}
+
+static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w, partition *pt, spread_held *held)
+{
+    int rank = exchange_rank(comm);
+    long m = w->n_edges;
+    partition_link *recv = alloc((size_t)m, sizeof *recv), *send = alloc((size_t)m, sizeof *send);
+    long *forward = alloc((size_t)pt->n_owned, sizeof *forward), *first = alloc((size_t)pt->n_owned, sizeof *first);
+    formation_part *part = &pt->part;
+    part->edge = alloc((size_t)m, sizeof *part->edge);
+    part->global = alloc((size_t)m, sizeof *part->global);
+    part->counted = alloc((size_t)m, sizeof *part->counted);
+    bool ok = recv && send && forward && first && part->edge && part->global && part->counted;
+    size_t links = 0;
+    for (long e = 0; ok && e < m; ++e) {
+        const robot_record *a = find_robot(w->known, w->n_known, w->edges[e][0]);
+        const robot_record *b = find_robot(w->known, w->n_known, w->edges[e][1]);
+        if (a->rank == rank) forward[partition_owned_local(pt, a->index)]++;
+        if (a->rank != rank || b->rank != rank) { /* the far end is a ghost */
+            const robot_record *near = a->rank == rank ? a : b, *far = a->rank == rank ? b : a;
+            recv[links] = (partition_link){far->rank, far->index};
+            send[links++] = (partition_link){far->rank, near->index};
+        }
+    }
+    ok = exchange_all_ok(comm, ok && partition_plan(pt, recv, send, links) == 0);
+    free(recv), free(send);
+    ok = ok && number_edges(comm, pt, forward, first) == 0;
+    /* local indices of the ghosts, by global index */
+    int n_ghosts = partition_ghosts(pt);
+    partition_link *ghost = ok ? alloc((size_t)n_ghosts, sizeof *ghost) : NULL;
+    ok = exchange_all_ok(comm, ghost != NULL);
+    for (int g = 0; ok && g < n_ghosts; ++g)
+        ghost[g] = (partition_link){pt->n_owned + g, pt->global[pt->n_owned + g]};
+    if (ok) qsort(ghost, (size_t)n_ghosts, sizeof *ghost, compare_link_global);
+    part->n_edges = (int)m;
+    part->stiffness = p->stiffness;
+    part->damping = p->formation_damping;
+    long next = 0; /* the number of the next edge of the current first end */
+    for (long e = 0; ok && e < m; ++e) {
+        int ends[2], local[2];
+        const robot_record *robot[2];
+        for (int end = 0; end < 2; ++end) {
+            ends[end] = w->edges[e][end];
+            robot[end] = find_robot(w->known, w->n_known, ends[end]);
+            local[end] = partition_owned_local(pt, ends[end]);
+            if (local[end] < 0) {
+                partition_link key = {0, ends[end]};
+                const partition_link *hit = bsearch(&key, ghost, (size_t)n_ghosts, sizeof *ghost, compare_link_global);
+                local[end] = hit->rank; /* the local index */
+            }
+        }
+        const double *qi = robot[0]->q, *qj = robot[1]->q;
+        part->edge[e] = (formation_edge){local[0], local[1],
+                                         p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
+        part->counted[e] = robot[0]->rank == rank;
+        if (part->counted[e]) {
+            if (e == 0 || w->edges[e - 1][0] != ends[0]) next = first[local[0]];
+            part->global[e] = (int)next++;
+        } else {
+            part->global[e] = -1; /* numbered by the rank that counts it */
+        }
+    }
+    free(ghost), free(forward), free(first);
+    held_edges(held, m);
+    return ok ? 0 : -1;
+}
+
+/* ------------------------------------------------------------------------------------ */
+
+int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **states, spread_held *held,
+                 diagnostics *diag)
+{
+    memset(pt, 0, sizeof *pt);
+    memset(held, 0, sizeof *held);
+    *states = NULL;
+    robot_record *mine = NULL, *owned = NULL, *candidates = NULL;
+    spread_work w = {0};
+    long count = 0;
+    int status = make_block(comm, p, &mine, &count, held, diag);
+    if (status != SPREAD_OK) return status;
+    long n_owned = sort_to_owners(comm, p, mine, count, &owned, held);
+    if (n_owned < 0) goto out_of_memory;
+    long n_candidates = gather_candidates(comm, p, owned, n_owned, &candidates);
+    if (n_candidates < 0) goto out_of_memory;
+    held_robots(held, n_candidates);
+
+    w.known = realloc(owned, (size_t)(n_owned + n_candidates + 1) * sizeof *owned);
+    bool ok = w.known != NULL;
+    if (ok) {
+        memcpy(w.known + n_owned, candidates, (size_t)n_candidates * sizeof *candidates);
+        w.n_known = n_owned + n_candidates;
+        owned = NULL;
+        qsort(w.known, (size_t)w.n_known, sizeof *w.known, compare_index);
+    }
+    free(candidates);
+    if (!exchange_all_ok(comm, ok)) goto out_of_memory;
+
+    pt->n_global = p->n_robots;
+    pt->size = exchange_size(comm);
+    pt->rank = exchange_rank(comm);
+    pt->n_owned = pt->n_local = (int)n_owned;
+    pt->global = alloc((size_t)n_owned, sizeof *pt->global);
+    *states = alloc(4 * (size_t)n_owned, sizeof **states);
+    if (!exchange_all_ok(comm, pt->global && *states)) goto out_of_memory;
+    for (long t = 0, l = 0; t < w.n_known; ++t)
+        if (w.known[t].rank == pt->rank) {
+            pt->global[l] = w.known[t].index;
+            double *y = *states + 4 * l++;
+            y[0] = w.known[t].q[0];
+            y[1] = w.known[t].q[1];
+            y[2] = p->layout.velocity[0];
+            y[3] = p->layout.velocity[1];
+        }
+
+    char error[512];
+    if (find_edges(comm, p, &w, error, sizeof error) != 0) goto out_of_memory;
+    held_edges(held, w.n_edges);
+    long counted = 0;
+    for (long e = 0; e < w.n_edges; ++e)
+        counted += partition_owns(pt, w.edges[e][0]);
+    long total = exchange_sum_long(comm, counted);
+    if (total > APF_EDGES_MAX) {
+        if (pt->rank == 0)
+            diagnostics_add_at(diag, p->config_path, p->graph.head.line, "formation.edges",
+                               "type \"%s\": %ld edges, more than the %ld allowed: expected a smaller %s",
+                               p->graph.kind == GRAPH_RADIUS ? "radius" : "nearest", total, APF_EDGES_MAX,
+                               p->graph.kind == GRAPH_RADIUS ? "radius" : "k");
+        status = pt->rank == 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
+        goto done;
+    }
+    p->n_edges = (int)total;
+    if (build_view(comm, p, &w, pt, held) != 0) goto out_of_memory;
+    status = SPREAD_OK;
+    goto done;
+out_of_memory:
+    diagnostics_add(diag, "out of memory making this rank's share of the %d robots", p->n_robots);
+    status = SPREAD_FAILED; /* every rank: the lowest reports */
+done:
+    free(owned);
+    free(w.known);
+    free(w.edges);
+    if (status != SPREAD_OK) {
+        partition_destroy(pt);
+        free(*states);
+        *states = NULL;
+    }
+    return status;
+}

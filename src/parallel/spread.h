@@ -1,0 +1,46 @@
+/* The distributed setup of a spread swarm (params->spread: a grid or polygon with radius
+ * or nearest edges and a ghosted exchange, from APF_SPREAD_MIN_ROBOTS robots): each rank
+ * makes its share, and no rank ever holds every robot, every edge or an owner of every
+ * robot (docs/scaling.md, "Memory").
+ *   1. each rank makes the robots of its block of indices (partition_block): positions by
+ *      formula (layout_position), start = { ... } with the centroid carried from rank to
+ *      rank in index order (the same additions as one rank summing all), the start checks;
+ *   2. the Hilbert keys over the swarm's box (a max reduction: exact), a parallel sort by
+ *      (key, index) (regular sampling), then each robot to the rank whose block of the
+ *      curve holds its place: the owners of partition.c's Hilbert chunks, ungathered;
+ *   3. each rank's box grown by the edges' reach (radius: r; nearest: the largest k-th
+ *      distance of its robots among themselves, a bound on the true one), and the robots
+ *      of the other ranks inside it as candidates;
+ *   4. the owned robots' edges, from graph.c on owned + candidates in global index order
+ *      (the same pairs, ties and order as on the whole swarm); nearest's symmetric closure
+ *      sends each pair (i -> j) with j elsewhere to j's owner;
+ *   5. the part (formation.h), the edges' global numbers (a prefix sum over index blocks)
+ *      and the ghost plan (partition_plan).
+ * The same partition, edges and states as partition_build on the whole swarm: results stay
+ * byte-identical on any rank count. */
+#ifndef APFSIM_SPREAD_H
+#define APFSIM_SPREAD_H
+
+#include "base/diagnostics.h"
+#include "base/params.h"
+#include "parallel/exchange.h"
+#include "swarm/partition.h"
+
+/* The most robot and edge records a rank held at once during the setup (the counter the
+ * tests hold against a rank's share). */
+typedef struct spread_held {
+    long robots, robots_peak;
+    long edges, edges_peak;
+} spread_held;
+
+enum { SPREAD_OK = 0, SPREAD_FAILED = 1, SPREAD_FAILED_ELSEWHERE = 2 };
+
+/* Builds this rank's partition pt (ghosted, owner NULL) and its owned robots' initial
+ * states (*states: 4 per owned robot, in local order, to free), and sets params->n_edges.
+ * Collective on comm. Returns SPREAD_OK on every rank, or on every rank one of
+ * SPREAD_FAILED (this rank's problems in diag: configuration errors name the file and
+ * line) and SPREAD_FAILED_ELSEWHERE. */
+int spread_build(const apf_comm *comm, apf_params *params, partition *pt, double **states, spread_held *held,
+                 diagnostics *diag);
+
+#endif
