@@ -26,9 +26,9 @@ static void budget_fail(budget *b, const char *what)
     b->failed = true;
 }
 
-int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *dyn, const int *robots,
-                const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
-                bool writer, long resume_rows, diagnostics *diag)
+int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *dyn, int first,
+                const double *mass, int n_robots, const formation_part *part, bool writer, long resume_rows,
+                diagnostics *diag)
 {
     memset(b, 0, sizeof *b);
     b->comm = exchange_comm(dyn->ex);
@@ -43,24 +43,14 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
     b->n_global = p->n_robots;
     b->target[0] = p->target[0];
     b->target[1] = p->target[1];
+    b->first = first;
     b->n_robots = n_robots;
-    b->n_edges = n_edges;
+    b->mass = mass;
+    b->part = part;
     b->writer = writer;
-    b->robots = malloc((n_robots > 0 ? (size_t)n_robots : 1) * sizeof *b->robots);
-    b->mass = malloc((n_robots > 0 ? (size_t)n_robots : 1) * sizeof *b->mass);
-    b->edges = malloc((n_edges > 0 ? (size_t)n_edges : 1) * sizeof *b->edges);
-    b->rest = malloc((n_edges > 0 ? (size_t)n_edges : 1) * sizeof *b->rest);
-    if (!b->robots || !b->mass || !b->edges || !b->rest || dynamics_enable_powers(dyn) != 0) {
+    if (dynamics_enable_powers(dyn) != 0) {
         diagnostics_add(diag, "out of memory for the energy budget");
         return -1;
-    }
-    if (n_robots > 0) {
-        memcpy(b->robots, robots, (size_t)n_robots * sizeof *robots);
-        memcpy(b->mass, mass, (size_t)n_robots * sizeof *mass);
-    }
-    if (n_edges > 0) {
-        memcpy(b->edges, edges, (size_t)n_edges * sizeof *edges);
-        memcpy(b->rest, rest, (size_t)n_edges * sizeof *rest);
     }
     memset(dyn->work, 0, sizeof dyn->work);
     if (!writer) return 0;
@@ -116,17 +106,19 @@ void budget_row(budget *b, double t)
     if (b->kept == BUDGET_BLOCK) budget_flush(b);
     const double *states = b->dyn->states;
     energy_terms terms = {0};
-    energy_add_robot_energies(&terms, &b->model, states, b->mass, b->robots, b->n_robots);
-    energy_add_edges(&terms, &b->model, states, (const int(*)[2])b->edges, b->rest, b->n_edges);
+    energy_add_robot_energies(&terms, &b->model, states + 4 * (size_t)b->first, b->mass, NULL, b->n_robots);
+    energy_add_part_edges(&terms, &b->model, states, b->part);
 
     /* this rank's part of the row; the reductions come with the block's */
     double edge_error = 0, to_obstacles = HUGE_VAL, to_workspace = HUGE_VAL, cx = 0, cy = 0;
-    for (int e = 0; e < b->n_edges; ++e) {
-        const double *si = states + 4 * (size_t)b->edges[e][0], *sj = states + 4 * (size_t)b->edges[e][1];
-        edge_error = fmax(edge_error, fabs(hypot(si[0] - sj[0], si[1] - sj[1]) - b->rest[e]));
-    }
+    const formation_part *part = b->part;
+    for (int k = 0; k < part->n_edges; ++k)
+        if (part->counted[k]) {
+            const double *si = states + 4 * (size_t)part->edge[k].i, *sj = states + 4 * (size_t)part->edge[k].j;
+            edge_error = fmax(edge_error, fabs(hypot(si[0] - sj[0], si[1] - sj[1]) - part->edge[k].rest));
+        }
     for (int l = 0; l < b->n_robots; ++l) {
-        const double *s = states + 4 * (size_t)b->robots[l];
+        const double *s = states + 4 * (size_t)(b->first + l);
         double o, w;
         potential_clearances(b->model.pot, s, &o, &w);
         to_obstacles = fmin(to_obstacles, o);
@@ -276,14 +268,8 @@ int budget_close(budget *b)
     }
     free(b->text);
     b->text = NULL;
-    free(b->robots);
-    free(b->mass);
-    free(b->edges);
-    free(b->rest);
-    b->robots = NULL;
     b->mass = NULL;
-    b->edges = NULL;
-    b->rest = NULL;
+    b->part = NULL;
     return b->failed ? -1 : 0;
 }
 

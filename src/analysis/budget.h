@@ -48,12 +48,9 @@ typedef struct budget {
     double kept_maxima[BUDGET_BLOCK][BUDGET_MAXIMA];
     int n_global; /* robots in the run, for the centroid */
     double target[2];
-    int n_robots;    /* this rank's robots: indices into the state array, and masses */
-    int *robots;     /* owned */
-    double *mass;    /* owned */
-    int n_edges;     /* this rank's edges: index pairs into the state array, rest lengths */
-    int (*edges)[2]; /* owned */
-    double *rest;    /* owned */
+    int first, n_robots;          /* this rank's robots: states [first, first + n_robots) */
+    const double *mass;           /* their masses (the dynamics') */
+    const formation_part *part;   /* its edges: the part's counted ones (the partition's) */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
     int fd;          /* DIR/diagnostics.dat, or -1 */
     char *text;      /* the formatting buffer of a block of rows; owned */
@@ -67,14 +64,15 @@ typedef struct budget {
     double max_violation, max_violation_t; /* max |R| / (|E(t_start)| + integral (D + |P|) to the last row) */
 } budget;
 
-/* robots: indices into the state array of this rank's robots, mass their masses; edges,
- * rest: this rank's edges (each edge on exactly one rank). dyn: the run's dynamics, whose
- * powers it turns on (dynamics_enable_powers). Rank 0 (writer) opens DIR/diagnostics.dat
+/* This rank's robots are the states first .. first + n_robots - 1 of the state array, with
+ * masses mass; its edges part's counted ones (each edge counted on exactly one rank); both
+ * are read in place and must outlive the budget. dyn: the run's dynamics, whose powers it
+ * turns on (dynamics_enable_powers). Rank 0 (writer) opens DIR/diagnostics.dat
  * (resume_rows >= 0, a restart: continues it after that many rows). Returns 0, or -1 with
  * the problem in diag. */
-int budget_init(budget *b, const apf_params *params, const potential *pot, dynamics *dyn, const int *robots,
-                const double *mass, int n_robots, const int (*edges)[2], const double *rest, int n_edges,
-                bool writer, long resume_rows, diagnostics *diag);
+int budget_init(budget *b, const apf_params *params, const potential *pot, dynamics *dyn, int first,
+                const double *mass, int n_robots, const formation_part *part, bool writer, long resume_rows,
+                diagnostics *diag);
 /* The rank's running state, for a checkpoint (no rows may be kept: budget_flush first),
  * and back on a restart on the same number of ranks. */
 void budget_save(const budget *b, double state[BUDGET_STATE]);

@@ -19,6 +19,8 @@ enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
  * for lists, "complete", Delaunay, random and file layouts, allgather) every rank holds
  * the whole swarm, which is small or must be whole to be made. */
 #define APF_SPREAD_MIN_ROBOTS 65L
+/* Delaunay edges are made from the whole swarm (Qhull), on every rank: up to this many. */
+#define APF_DELAUNAY_MAX_ROBOTS 1000000L
 
 typedef enum { INTEGRATOR_RK4, INTEGRATOR_ARKODE } integrator_kind;
 typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;

@@ -377,6 +377,13 @@ static void summary_json(json *j, const summary *sm)
     key_spread(j, "bytes_sent_per_step", &sm->bytes_per_step, sm->ranks);
     end(j);
 
+    key(j, "setup");
+    begin(j);
+    key_string(j, "swarm", sm->spread ? "spread" : "whole");
+    key_long(j, "robots_held_max", sm->held_robots);
+    key_long(j, "edges_held_max", sm->held_edges);
+    end(j);
+
     key(j, "integrator_stats");
     begin(j);
     key_string(j, "name", sm->integrator_name);

@@ -65,6 +65,9 @@ typedef struct summary {
     summary_spread ghosts;
     long ghosts_total;
     summary_spread bytes_per_step; /* bytes each rank sent per step */
+    /* the setup */
+    bool spread;                 /* each rank made its share (parallel/spread.h) */
+    long held_robots, held_edges; /* the most robot and edge records a rank held at setup */
     /* the integrator (rank 0's statistics: every rank takes the same steps) */
     const char *integrator_name;
     integrator_stats stats;

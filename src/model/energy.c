@@ -32,17 +32,28 @@ void energy_add_robot_energies(energy_terms *t, const energy_model *m, const dou
     }
 }
 
+static void add_edge(energy_terms *t, const energy_model *m, const double *si, const double *sj, double rest)
+{
+    double rx = si[0] - sj[0], ry = si[1] - sj[1];
+    double c = rx * rx + ry * ry - rest * rest;
+    double cdot = 2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3]));
+    t->spring += 0.25 * m->stiffness * c * c;
+    t->damper += 0.5 * m->formation_damping * cdot * cdot;
+}
+
 void energy_add_edges(energy_terms *t, const energy_model *m, const double *states, const int (*edges)[2],
                       const double *rest, int count)
 {
-    for (int e = 0; e < count; ++e) {
-        const double *si = states + 4 * (size_t)edges[e][0], *sj = states + 4 * (size_t)edges[e][1];
-        double rx = si[0] - sj[0], ry = si[1] - sj[1];
-        double c = rx * rx + ry * ry - rest[e] * rest[e];
-        double cdot = 2 * (rx * (si[2] - sj[2]) + ry * (si[3] - sj[3]));
-        t->spring += 0.25 * m->stiffness * c * c;
-        t->damper += 0.5 * m->formation_damping * cdot * cdot;
-    }
+    for (int e = 0; e < count; ++e)
+        add_edge(t, m, states + 4 * (size_t)edges[e][0], states + 4 * (size_t)edges[e][1], rest[e]);
+}
+
+void energy_add_part_edges(energy_terms *t, const energy_model *m, const double *states, const formation_part *part)
+{
+    for (int k = 0; k < part->n_edges; ++k)
+        if (part->counted[k])
+            add_edge(t, m, states + 4 * (size_t)part->edge[k].i, states + 4 * (size_t)part->edge[k].j,
+                     part->edge[k].rest);
 }
 
 double energy_total(const energy_terms *t) { return t->kinetic + t->spring + t->potential; }

@@ -9,6 +9,7 @@
 #ifndef APFSIM_ENERGY_H
 #define APFSIM_ENERGY_H
 
+#include "model/formation.h"
 #include "model/potential.h"
 
 typedef struct energy_model {
@@ -42,6 +43,8 @@ void energy_add_robot_energies(energy_terms *terms, const energy_model *model, c
 /* Adds edges edges[0 .. count) (index pairs into states) with rest lengths rest[0 .. count). */
 void energy_add_edges(energy_terms *terms, const energy_model *model, const double *states, const int (*edges)[2],
                       const double *rest, int count);
+/* The same over a rank's part of the formation: its counted edges, in part order. */
+void energy_add_part_edges(energy_terms *t, const energy_model *m, const double *states, const formation_part *part);
 
 double energy_total(const energy_terms *terms);       /* kinetic + spring + potential */
 double energy_dissipation(const energy_terms *terms); /* friction + damper */

@@ -66,7 +66,10 @@ static int print_summary(sim *s)
                   .budget = s->params.diagnostics ? &s->bud : NULL, .replicated = s->pt.replicated,
                   .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
                   .output_format = p->output_format, .output_dir = p->output_dir,
-                  .rows_written = s->out.rows_written};
+                  .rows_written = s->out.rows_written, .spread = p->spread};
+    /* a whole swarm is on every rank at setup; a spread one's ranks count their records */
+    sm.held_robots = p->spread ? (long)exchange_max(s->comm, (double)s->held.robots_peak) : p->n_robots;
+    sm.held_edges = p->spread ? (long)exchange_max(s->comm, (double)s->held.edges_peak) : p->n_edges;
 
     /* per rank on rank 0 (allocated there; a rank 0 out of memory leaves them null) */
     enum { PER_RANK = TIMER_COUNT + 2 }; /* the timers' seconds, bytes per step, ghosts */

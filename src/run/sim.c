@@ -105,6 +105,16 @@ static void numerics_print_check(const sim *s)
     }
 }
 
+static void numerics_warn_rigidity(rigidity_report *rigidity)
+{
+    if (!rigidity->rigid)
+        fprintf(stderr,
+                "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
+                "%d): it cannot hold its shape; apfsim --check names its rigid parts\n",
+                rigidity->rank, rigidity->expected);
+    rigidity_destroy(rigidity);
+}
+
 /* Before the first step: a step above the stability limit warns, or refuses (every rank
  * computes the same verdict from the same parameters). Returns 1 to refuse. */
 static int numerics_advise(const sim *s, diagnostics *diag)
@@ -126,17 +136,58 @@ static int numerics_advise(const sim *s, diagnostics *diag)
         return 1;
     }
     if (verdict == 1 && s->rank == 0) fprintf(stderr, "apfsim: warning: %s\n", message);
-    rigidity_report rigidity; /* a warning only: rank 0 alone looks, up to 20000 robots (the
-                                 pebble game is O(N E) at worst; --check looks at any size) */
-    if (p->n_edges > 0 && p->n_robots <= NUMERICS_RIGIDITY_MAX && rigidity_analyze_params(p, &rigidity) == 0) {
-        if (!rigidity.rigid)
-            fprintf(stderr,
-                    "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
-                    "%d): it cannot hold its shape; apfsim --check names its rigid parts\n",
-                    rigidity.rank, rigidity.expected);
-        rigidity_destroy(&rigidity);
+    if (p->n_edges > 0 && p->n_robots <= NUMERICS_RIGIDITY_MAX) {
+        rigidity_report rigidity; /* a warning only: rank 0 alone looks, up to 20000 robots (the
+                                     pebble game is O(N E) at worst; --check looks at any size) */
+        if (rigidity_analyze_params(p, &rigidity) == 0) numerics_warn_rigidity(&rigidity);
     }
     return 0;
+}
+
+/* The rigidity warning of a spread swarm of at most NUMERICS_RIGIDITY_MAX robots (a bound:
+ * O(1) memory): rank 0 gathers the positions and the counted edges. Collective. */
+static void numerics_spread_rigidity(const sim *s)
+{
+    const apf_params *p = &s->params;
+    if (!p->spread || p->stability == STABILITY_IGNORE || p->n_edges == 0 || p->n_robots > NUMERICS_RIGIDITY_MAX)
+        return;
+    const partition *pt = &s->pt;
+    int n = p->n_robots, m = p->n_edges, mine_edges = 0;
+    double *robots = calloc(3 * (size_t)pt->n_owned + 1, sizeof *robots);
+    double *edges = calloc(2 * (size_t)pt->part.n_edges + 1, sizeof *edges);
+    double *all_robots = s->rank == 0 ? calloc(3 * (size_t)n, sizeof *all_robots) : NULL;
+    double *all_edges = s->rank == 0 ? calloc(2 * (size_t)m + 1, sizeof *all_edges) : NULL;
+    double *positions = s->rank == 0 ? calloc(2 * (size_t)n, sizeof *positions) : NULL;
+    int(*pairs)[2] = s->rank == 0 ? calloc((size_t)m + 1, sizeof *pairs) : NULL;
+    bool ok = exchange_all_ok(s->comm, robots && edges && (s->rank != 0 || (all_robots && all_edges && positions && pairs)));
+    if (ok) {
+        for (int l = 0; l < pt->n_owned; ++l) {
+            robots[3 * l] = pt->global[l];
+            robots[3 * l + 1] = s->y[STATE_PER_ROBOT * (size_t)l];
+            robots[3 * l + 2] = s->y[STATE_PER_ROBOT * (size_t)l + 1];
+        }
+        for (int e = 0; e < pt->part.n_edges; ++e)
+            if (pt->part.counted[e]) {
+                edges[2 * mine_edges] = pt->global[pt->part.edge[e].i];
+                edges[2 * mine_edges++ + 1] = pt->global[pt->part.edge[e].j];
+            }
+        exchange_gather_varying(s->comm, robots, 3 * pt->n_owned, all_robots);
+        exchange_gather_varying(s->comm, edges, 2 * mine_edges, all_edges);
+    }
+    if (ok && s->rank == 0) {
+        for (int t = 0; t < n; ++t) {
+            int i = (int)all_robots[3 * t];
+            positions[2 * i] = all_robots[3 * t + 1];
+            positions[2 * i + 1] = all_robots[3 * t + 2];
+        }
+        for (int e = 0; e < m; ++e) {
+            pairs[e][0] = (int)all_edges[2 * e];
+            pairs[e][1] = (int)all_edges[2 * e + 1];
+        }
+        rigidity_report rigidity;
+        if (rigidity_analyze(n, positions, m, (const int(*)[2])pairs, &rigidity) == 0) numerics_warn_rigidity(&rigidity);
+    }
+    free(robots), free(edges), free(all_robots), free(all_edges), free(positions), free(pairs);
 }
 
 /* A restart: each rank takes back its own budget state when the ranks are as many as
@@ -162,31 +213,9 @@ static int numerics_budget_resume(sim *s, diagnostics *diag)
  * exactly one rank), in local indices of the shared state array (simulation.diagnostics). */
 static int numerics_budget_open(sim *s, diagnostics *diag)
 {
-    const apf_params *p = &s->params;
-    const formation_part *part = &s->pt.part;
-    int count = s->pt.n_owned, n_edges = 0;
-    int *robots = calloc(count > 0 ? (size_t)count : 1, sizeof *robots);
-    int(*edges)[2] = calloc(part->n_edges > 0 ? (size_t)part->n_edges : 1, sizeof *edges);
-    double *rest = calloc(part->n_edges > 0 ? (size_t)part->n_edges : 1, sizeof *rest);
-    int status = -1;
-    if (robots && edges && rest) {
-        for (int l = 0; l < count; ++l)
-            robots[l] = s->pt.offset + l;
-        for (int k = 0; k < part->n_edges; ++k)
-            if (part->counted[k]) {
-                edges[n_edges][0] = part->edge[k].i;
-                edges[n_edges][1] = part->edge[k].j;
-                rest[n_edges++] = part->edge[k].rest;
-            }
-        status = budget_init(&s->bud, p, &s->pot, &s->dyn, robots, s->dyn.mass, count, (const int(*)[2])edges,
-                             rest, n_edges, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
-        if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
-    } else {
-        diagnostics_add(diag, "out of memory for the energy budget");
-    }
-    free(robots);
-    free(edges);
-    free(rest);
+    int status = budget_init(&s->bud, &s->params, &s->pot, &s->dyn, s->pt.offset, s->dyn.mass, s->pt.n_owned,
+                             &s->pt.part, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
+    if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
     return status;
 }
 
@@ -270,6 +299,7 @@ int sim_build(sim *s)
                sizeof s->metrics.min_workspace_clearance_at);
     }
     s->start_step = s->restarting ? s->resume.step : 0;
+    if (!s->restarting) numerics_spread_rigidity(s); /* numerics hook */
     /* the exchanges begin here: every rank creates it */
     s->integ = integrator_create(p, &s->dyn, s->y, &diag);
     if (agree(s, s->integ != NULL, &diag)) goto fail;

@@ -584,6 +584,14 @@ int graph_check_counts(const apf_params *params, const char *source, diagnostics
                            "expected k < the number of robots (%d), got %ld", n, graph->k);
         return -1;
     }
+    if (graph->kind == GRAPH_DELAUNAY && n > APF_DELAUNAY_MAX_ROBOTS) {
+        diagnostics_add_at(diag, source, graph->head.line, "formation.edges",
+                           "type \"delaunay\" is made from the whole swarm on every rank, up to %ld robots: "
+                           "got %d; for larger swarms use type = \"radius\" or \"nearest\" (each rank makes "
+                           "its share)",
+                           APF_DELAUNAY_MAX_ROBOTS, n);
+        return -1;
+    }
     if (graph->kind == GRAPH_NEAREST && (long long)graph->k * n > APF_EDGES_MAX) {
         diagnostics_add_at(diag, source, graph->head.line, "formation.edges",
                            "type \"nearest\": k = %ld on %d robots is more than %ld edges", graph->k, n,
@@ -598,7 +606,7 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
     const apf_graph *graph = &params->graph;
     int n = params->n_robots;
     char error[512] = "";
-    if (graph->kind == GRAPH_NEAREST && graph->k >= n) return graph_check_counts(params, source, diag);
+    if (graph_check_counts(params, source, diag) != 0) return -1;
     double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof *xy);
     graph_edges out = {0};
     int status = -1;
@@ -612,11 +620,7 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
             status = graph_radius(xy, n, graph->radius, &out, error, sizeof error);
             break;
         case GRAPH_NEAREST:
-            if ((long long)graph->k * n > APF_EDGES_MAX)
-                snprintf(error, sizeof error, "k = %ld on %d robots is more than %ld edges", graph->k, n,
-                         APF_EDGES_MAX);
-            else
-                status = graph_nearest(xy, n, (int)graph->k, &out, error, sizeof error);
+            status = graph_nearest(xy, n, (int)graph->k, &out, error, sizeof error); /* k N checked */
             break;
         default:
             status = graph_delaunay(xy, n, &out, error, sizeof error);
