@@ -14,10 +14,10 @@ enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 #endif
 #define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
 #define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
-/* From this many robots, a grid or polygon with radius or nearest edges and a ghosted
- * exchange is spread: each rank makes its own share (parallel/spread.c). Below it (and
- * for lists, "complete", Delaunay, random and file layouts, allgather) every rank holds
- * the whole swarm, which is small or must be whole to be made. */
+/* From this many robots, a grid, polygon or random layout with radius or nearest edges and
+ * a ghosted exchange is spread: each rank makes its own share (parallel/spread.c). Below
+ * it (and for lists, "complete", Delaunay, file layouts, allgather) every rank holds the
+ * whole swarm, which is small or must be whole to be made. */
 #define APF_SPREAD_MIN_ROBOTS 65L
 /* Delaunay edges are made from the whole swarm (Qhull), on every rank: up to this many. */
 #define APF_DELAUNAY_MAX_ROBOTS 1000000L

@@ -174,7 +174,8 @@ static int names_add(name_table *table, int i)
 /* A swarm each rank can make its share of (params.h, APF_SPREAD_MIN_ROBOTS). */
 static bool spreadable(const apf_params *p)
 {
-    return p->layout.head.given && layout_is_closed_form(&p->layout) && p->exchange != EXCHANGE_ALLGATHER &&
+    return p->layout.head.given && (layout_is_closed_form(&p->layout) || p->layout.kind == LAYOUT_RANDOM) &&
+           p->exchange != EXCHANGE_ALLGATHER &&
            p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_DELAUNAY &&
            layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS;
 }

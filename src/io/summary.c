@@ -380,6 +380,7 @@ static void summary_json(json *j, const summary *sm)
     key(j, "setup");
     begin(j);
     key_string(j, "swarm", sm->spread ? "spread" : "whole");
+    key_long(j, "edges", sm->edges);
     key_long(j, "robots_held_max", sm->held_robots);
     key_long(j, "edges_held_max", sm->held_edges);
     end(j);

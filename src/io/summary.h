@@ -67,6 +67,7 @@ typedef struct summary {
     summary_spread bytes_per_step; /* bytes each rank sent per step */
     /* the setup */
     bool spread;                 /* each rank made its share (parallel/spread.h) */
+    long edges;                  /* formation edges of the run */
     long held_robots, held_edges; /* the most robot and edge records a rank held at setup */
     /* the integrator (rank 0's statistics: every rank takes the same steps) */
     const char *integrator_name;

@@ -66,7 +66,8 @@ static int print_summary(sim *s)
                   .budget = s->params.diagnostics ? &s->bud : NULL, .replicated = s->pt.replicated,
                   .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
                   .output_format = p->output_format, .output_dir = p->output_dir,
-                  .rows_written = s->out.rows_written, .spread = p->spread};
+                  .rows_written = s->out.rows_written, .spread = p->spread,
+                  .edges = p->n_edges};
     /* a whole swarm is on every rank at setup; a spread one's ranks count their records */
     sm.held_robots = p->spread ? (long)exchange_max(s->comm, (double)s->held.robots_peak) : p->n_robots;
     sm.held_edges = p->spread ? (long)exchange_max(s->comm, (double)s->held.edges_peak) : p->n_edges;

@@ -2,7 +2,6 @@
 #define _XOPEN_SOURCE 700
 #include "swarm/layout.h"
 
-#include "swarm/cells.h"
 #include "base/diagnostics.h"
 #include "base/params.h"
 
@@ -154,66 +153,203 @@ static int make_polygon(apf_params *p, const char *source, diagnostics *diag)
     return 0;
 }
 
-/* Candidates x = cx + R (2u - 1), y = cy + R (2v - 1) from two uniforms u, v in turn,
- * kept when inside the disc (u' ^ 2 + v' ^ 2 <= 1 with u' = 2u - 1, v' = 2v - 1) and at
- * least min_separation from every robot placed before. */
+/* ------------------------------------------------------------------------------------ */
+/* The random layout, tile by tile (README: the same robots on any number of ranks)      */
+/* ------------------------------------------------------------------------------------ */
+
+static int compare_remainders(const void *a, const void *b)
+{
+    const long *x = a, *y = b; /* (remainder, tile): larger remainders first, then lower tiles */
+    if (x[0] != y[0]) return x[0] > y[0] ? -1 : 1;
+    return (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* The sample points of a tile inside the disc (its weight). */
+static long tile_weight(const apf_layout *g, const layout_tiles *tiles, long tx, long ty)
+{
+    const double R = g->radius, cx = g->center[0], cy = g->center[1], T = tiles->side, step = T / LAYOUT_TILE_SAMPLES;
+    const double x0 = tiles->x0 + (double)tx * T, y0 = tiles->y0 + (double)ty * T;
+    long weight = 0;
+    for (int j = 0; j < LAYOUT_TILE_SAMPLES; ++j)
+        for (int i = 0; i < LAYOUT_TILE_SAMPLES; ++i) {
+            double ex = x0 + (i + 0.5) * step - cx, ey = y0 + (j + 0.5) * step - cy;
+            weight += ex * ex + ey * ey <= R * R;
+        }
+    return weight;
+}
+
+int layout_tiles_plan(const apf_layout *g, layout_tiles *tiles)
+{
+    memset(tiles, 0, sizeof *tiles);
+    const double R = g->radius, N = (double)g->count;
+    double wide = fmax(g->min_separation, sqrt(LAYOUT_TILE_ROBOTS * PI * R * R / N));
+    double across = floor(2 * R / wide);
+    tiles->m = across >= 1 ? (long)fmin(across, 65536) : 1; /* 2^32 tiles at most */
+    tiles->side = 2 * R / (double)tiles->m;
+    tiles->x0 = g->center[0] - R;
+    tiles->y0 = g->center[1] - R;
+    long count = tiles->m * tiles->m;
+    tiles->first = malloc(((size_t)count + 1) * sizeof *tiles->first);
+    long(*remainders)[2] = malloc(((size_t)count + 1) * sizeof *remainders);
+    if (!tiles->first || !remainders) {
+        free(remainders);
+        layout_tiles_destroy(tiles);
+        return -1;
+    }
+    long total = 0; /* sample points in the disc over all tiles; count x weight < 2^63 */
+    for (long t = 0; t < count; ++t) {
+        tiles->first[t] = tile_weight(g, tiles, t % tiles->m, t / tiles->m);
+        total += tiles->first[t];
+    }
+    long given = 0;
+    for (long t = 0; t < count; ++t) { /* largest remainders: the counts sum to count */
+        long share = total > 0 ? g->count * tiles->first[t] / total : 0;
+        /* a tile without sample points in the disc gets none (the leftover is below the
+           number of tiles with some) */
+        remainders[t][0] = total > 0 && tiles->first[t] > 0 ? g->count * tiles->first[t] % total : -1;
+        remainders[t][1] = t;
+        tiles->first[t] = share;
+        given += share;
+    }
+    qsort(remainders, (size_t)count, sizeof *remainders, compare_remainders);
+    for (long k = 0; k < g->count - given; ++k)
+        tiles->first[remainders[k][1]]++;
+    free(remainders);
+    long start = 0; /* counts -> each tile's first robot */
+    for (long t = 0; t <= count; ++t) {
+        long c = t < count ? tiles->first[t] : 0;
+        tiles->first[t] = start;
+        start += c;
+    }
+    return 0;
+}
+
+void layout_tiles_destroy(layout_tiles *tiles)
+{
+    free(tiles->first);
+    memset(tiles, 0, sizeof *tiles);
+}
+
+int layout_tile_color(const layout_tiles *tiles, long t) { return (int)(t % tiles->m % 2 + 2 * (t / tiles->m % 2)); }
+
+long layout_tile_place(const apf_layout *g, const layout_tiles *tiles, long t, layout_tile_robots robots_of,
+                       void *context, double *xy)
+{
+    const long m = tiles->m, tx = t % m, ty = t / m, n = tiles->first[t + 1] - tiles->first[t];
+    const double R = g->radius, cx = g->center[0], cy = g->center[1], T = tiles->side;
+    const double x0 = tiles->x0 + (double)tx * T, y0 = tiles->y0 + (double)ty * T, d = g->min_separation, d2 = d * d;
+    /* the neighbours placed before (earlier colours) */
+    const double *near_xy[9];
+    long near_count[9], near_tiles = 0;
+    double near_box[9][4];
+    for (long dy = -1; dy <= 1 && d > 0; ++dy)
+        for (long dx = -1; dx <= 1; ++dx) {
+            long nx = tx + dx, ny = ty + dy;
+            if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= m || ny >= m) continue;
+            long count = 0;
+            const double *placed = robots_of(context, ny * m + nx, &count);
+            if (!placed || count == 0) continue;
+            near_xy[near_tiles] = placed;
+            near_count[near_tiles] = count;
+            double bx = tiles->x0 + (double)nx * T, by = tiles->y0 + (double)ny * T;
+            near_box[near_tiles][0] = bx - d, near_box[near_tiles][1] = by - d;
+            near_box[near_tiles][2] = bx + T + d, near_box[near_tiles][3] = by + T + d;
+            ++near_tiles;
+        }
+    layout_rng rng;
+    layout_rng_seed(&rng, (uint64_t)g->seed + 0x9e3779b97f4a7c15ULL * (uint64_t)(t + 1));
+    for (long k = 0; k < n; ++k) {
+        long attempts = 0;
+        for (;;) {
+            if (attempts++ == LAYOUT_RANDOM_ATTEMPTS) return k;
+            double x = x0 + T * layout_rng_uniform(&rng);
+            double y = y0 + T * layout_rng_uniform(&rng);
+            double ex = x - cx, ey = y - cy;
+            if (ex * ex + ey * ey > R * R) continue;
+            bool near = false;
+            for (long j = 0; j < k && d > 0 && !near; ++j) {
+                double fx = x - xy[2 * j], fy = y - xy[2 * j + 1];
+                near = fx * fx + fy * fy < d2;
+            }
+            for (long b = 0; b < near_tiles && !near; ++b) {
+                const double *box = near_box[b];
+                if (x < box[0] || y < box[1] || x > box[2] || y > box[3]) continue; /* farther than d */
+                for (long j = 0; j < near_count[b] && !near; ++j) {
+                    double fx = x - near_xy[b][2 * j], fy = y - near_xy[b][2 * j + 1];
+                    near = fx * fx + fy * fy < d2;
+                }
+            }
+            if (near) continue;
+            xy[2 * k] = x;
+            xy[2 * k + 1] = y;
+            break;
+        }
+    }
+    return n;
+}
+
+void layout_random_failure(const apf_params *p, const char *source, long placed, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    double d = g->min_separation;
+    diagnostics_add_at(diag, source, g->head.line, "robots",
+                       "layout \"random\" placed only %ld of %ld robots: %d candidates in a row were "
+                       "outside the disc or closer than min_separation = %g to a placed robot (a disc "
+                       "of radius %g holds roughly %.0f robots at that separation; enlarge radius or "
+                       "reduce count or min_separation)",
+                       placed, g->count, LAYOUT_RANDOM_ATTEMPTS, d, g->radius,
+                       d > 0 ? 0.9069 * g->radius * g->radius / (0.25 * d * d) : 0.0);
+}
+
+/* The whole swarm's tiles on one rank: robots of tile t at xy + 2 first[t]. */
+typedef struct whole_tiles {
+    const layout_tiles *tiles;
+    const double *xy;
+    const long *placed; /* per tile: 0 until placed */
+} whole_tiles;
+
+static const double *whole_robots_of(void *context, long t, long *count)
+{
+    const whole_tiles *w = context;
+    *count = w->placed[t];
+    return w->xy + 2 * w->tiles->first[t];
+}
+
 static int make_random(apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
     if (layout_checked_count(p, source, diag) < 0 || allocate(p, g->count, source, diag) != 0) return -1;
-    double d = g->min_separation, d2 = d * d;
-    cells grid = {0};
-    double corner[2] = {g->center[0] - g->radius, g->center[1] - g->radius};
-    if (d > 0 && cells_init(&grid, (int)g->count, corner[0], corner[1], d) != 0) {
+    layout_tiles tiles = {0};
+    double *xy = malloc(2 * (size_t)g->count * sizeof *xy);
+    long *placed = NULL;
+    if (!xy || layout_tiles_plan(g, &tiles) != 0 || !(placed = calloc((size_t)(tiles.m * tiles.m), sizeof *placed))) {
         diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%ld robots)", g->count);
+        free(xy);
+        if (tiles.first) layout_tiles_destroy(&tiles);
         return -1;
     }
-    layout_rng rng;
-    layout_rng_seed(&rng, (uint64_t)g->seed);
+    whole_tiles whole = {&tiles, xy, placed};
+    long done = 0, count = tiles.m * tiles.m;
     int status = 0;
-    for (long k = 0; k < g->count; ++k) {
-        long attempts = 0;
-        for (;;) {
-            if (attempts == LAYOUT_RANDOM_ATTEMPTS) {
-                diagnostics_add_at(diag, source, g->head.line, "robots",
-                              "layout \"random\" placed only %ld of %ld robots: %d candidates in a row were "
-                              "outside the disc or closer than min_separation = %g to a placed robot (a disc "
-                              "of radius %g holds roughly %.0f robots at that separation; enlarge radius or "
-                              "reduce count or min_separation)",
-                              k, g->count, LAYOUT_RANDOM_ATTEMPTS, d, g->radius,
-                              d > 0 ? 0.9069 * g->radius * g->radius / (0.25 * d * d) : 0.0);
+    for (int color = 0; color < 4 && status == 0; ++color)
+        for (long t = 0; t < count && status == 0; ++t) {
+            if (layout_tile_color(&tiles, t) != color) continue;
+            long n = tiles.first[t + 1] - tiles.first[t];
+            long got = layout_tile_place(g, &tiles, t, whole_robots_of, &whole, xy + 2 * tiles.first[t]);
+            placed[t] = got;
+            done += got;
+            if (got < n) {
+                layout_random_failure(p, source, done, diag);
                 status = -1;
-                break;
             }
-            ++attempts;
-            double u = 2 * layout_rng_uniform(&rng) - 1;
-            double v = 2 * layout_rng_uniform(&rng) - 1;
-            if (u * u + v * v > 1) continue;
-            double q[2] = {g->center[0] + g->radius * u, g->center[1] + g->radius * v};
-            if (d > 0) {
-                bool near = false;
-                int cx, cy;
-                cells_coords(&grid, q, &cx, &cy);
-                for (int dy = -1; dy <= 1 && !near; ++dy)
-                    for (int dx = -1; dx <= 1 && !near; ++dx)
-                        for (int j = cells_first(&grid, cx + dx, cy + dy); j >= 0; j = cells_next(&grid, j)) {
-                            if (!cells_in(&grid, j, cx + dx, cy + dy)) continue;
-                            double ex = q[0] - p->robots[j].position[0], ey = q[1] - p->robots[j].position[1];
-                            if (ex * ex + ey * ey < d2) {
-                                near = true;
-                                break;
-                            }
-                        }
-                if (near) continue;
-            }
-            p->robots[k].position[0] = q[0];
-            p->robots[k].position[1] = q[1];
-            if (d > 0) cells_insert(&grid, (int)k, q);
-            break;
         }
-        if (status != 0) break;
+    for (long k = 0; k < g->count && status == 0; ++k) {
+        p->robots[k].position[0] = xy[2 * k];
+        p->robots[k].position[1] = xy[2 * k + 1];
     }
-    cells_destroy(&grid);
+    free(xy);
+    free(placed);
+    layout_tiles_destroy(&tiles);
     return status;
 }
 

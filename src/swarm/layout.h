@@ -35,6 +35,32 @@ void layout_position(const apf_layout *layout, long k, double q[2]);
  * moved by start_offset. */
 void layout_start_move(const apf_params *params, const double centroid[2], double q[2]);
 
+/* The random layout, tile by tile (README): the square around the disc in m x m tiles of
+ * side at least min_separation, about LAYOUT_TILE_ROBOTS robots each; tile t's count by
+ * its share of LAYOUT_TILE_SAMPLES^2 sample points in the disc (largest remainders), its
+ * robots numbered after the tiles before it, placed in four colours so that a tile sees
+ * only its own stream and its neighbours of earlier colours: any rank can make any tile. */
+enum { LAYOUT_TILE_ROBOTS = 64, LAYOUT_TILE_SAMPLES = 16 };
+typedef struct layout_tiles {
+    long m;        /* tiles per side; tile t = ty m + tx */
+    double side;   /* T = 2 radius / m */
+    double x0, y0; /* the corner of tile 0: center - radius */
+    long *first;   /* m^2 + 1: the index of each tile's first robot; owned */
+} layout_tiles;
+/* Returns 0, or -1 when out of memory. */
+int layout_tiles_plan(const apf_layout *layout, layout_tiles *tiles);
+void layout_tiles_destroy(layout_tiles *tiles);
+/* 0 .. 3: tiles of colour c are placed after those of colours < c. */
+int layout_tile_color(const layout_tiles *tiles, long t);
+/* The robots placed in tile t so far (count of them), or NULL when none or not held. */
+typedef const double *(*layout_tile_robots)(void *context, long t, long *count);
+/* Places tile t's robots (2 per robot into xy) against its neighbours' (robots_of):
+ * returns how many it placed (all, or fewer when a robot found no place). */
+long layout_tile_place(const apf_layout *layout, const layout_tiles *tiles, long t, layout_tile_robots robots_of,
+                       void *context, double *xy);
+/* The message of a random layout that could not place its robots (placed: how many were). */
+void layout_random_failure(const apf_params *params, const char *source, long placed, diagnostics *diag);
+
 /* The generator of the random layout, exposed for tests. */
 typedef struct layout_rng {
     uint64_t s[4];

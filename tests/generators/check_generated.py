@@ -2,8 +2,8 @@
 """Checks the robots and edges apfsim generated (RUN_DIR/robots.dat, RUN_DIR/edges.dat)
 against an independent computation from the configuration (read with libconf):
 
-- layouts: grid and polygon from their formulas; random from xoshiro256** / splitmix64
-  written here from their published definitions, the same rejection rule (README), and a
+- layouts: grid and polygon from their formulas; random tile by tile (README) from
+  xoshiro256** / splitmix64 written here from their published definitions, and a
   brute-force check of the disc and of min_separation; file from Python's csv module;
 - edges: radius by brute force over all pairs (and scipy's cKDTree as a second opinion),
   nearest by brute force with ties to the lower index, delaunay from scipy.spatial.Delaunay
@@ -57,6 +57,57 @@ class Xoshiro256ss:
         return (self.next() >> 11) * 2.0**-53
 
 
+def random_tiles(layout):
+    """The random layout, tile by tile, from README's description (brute force within the
+    3 x 3 tiles around a candidate)."""
+    n, R = layout["count"], float(layout["radius"])
+    cx, cy = (float(v) for v in layout.get("center", [0.0, 0.0]))
+    d = float(layout.get("min_separation", 0.0))
+    seed = layout.get("seed", 1)
+    m = max(1, math.floor(2 * R / max(d, math.sqrt(64 * math.pi * R * R / n))))
+    T = 2 * R / m
+    x0, y0 = cx - R, cy - R
+    step = T / 16
+
+    def weight(tx, ty):
+        bx, by = x0 + tx * T, y0 + ty * T
+        count = 0
+        for j in range(16):
+            for i in range(16):
+                ex, ey = bx + (i + 0.5) * step - cx, by + (j + 0.5) * step - cy
+                count += ex * ex + ey * ey <= R * R
+        return count
+
+    w = [weight(t % m, t // m) for t in range(m * m)]
+    W = sum(w)
+    counts = [n * wt // W for wt in w]
+    order = sorted((t for t in range(m * m) if w[t] > 0), key=lambda t: (-(n * w[t] % W), t))
+    for t in order[: n - sum(counts)]:
+        counts[t] += 1
+    placed = {}
+    for color in range(4):
+        for t in range(m * m):
+            tx, ty = t % m, t // m
+            if tx % 2 + 2 * (ty % 2) != color:
+                continue
+            rng = Xoshiro256ss((seed + 0x9E3779B97F4A7C15 * (t + 1)) & MASK)
+            near = [q for dy in (-1, 0, 1) for dx in (-1, 0, 1)
+                    if 0 <= tx + dx < m and 0 <= ty + dy < m
+                    for q in placed.get((ty + dy) * m + tx + dx, [])]
+            mine = []
+            bx, by = x0 + tx * T, y0 + ty * T
+            while len(mine) < counts[t]:
+                x = bx + T * rng.uniform()
+                y = by + T * rng.uniform()
+                if (x - cx) * (x - cx) + (y - cy) * (y - cy) > R * R:
+                    continue
+                if any((x - q[0]) * (x - q[0]) + (y - q[1]) * (y - q[1]) < d * d for q in near + mine):
+                    continue
+                mine.append((x, y))
+            placed[t] = mine
+    return [q for t in range(m * m) for q in placed.get(t, [])]
+
+
 def expected_robots(layout, config_dir):
     """[(name, x, y, vx, vy, mass)] in index order."""
     velocity = list(layout.get("velocity", [0.0, 0.0]))
@@ -76,18 +127,7 @@ def expected_robots(layout, config_dir):
             a = a0 + 2 * math.pi * k / n
             positions.append((c[0] + r * math.cos(a), c[1] + r * math.sin(a)))
     elif kind == "random":
-        n, r = layout["count"], float(layout["radius"])
-        c, d = layout.get("center", [0.0, 0.0]), float(layout.get("min_separation", 0.0))
-        rng = Xoshiro256ss(layout.get("seed", 1))
-        while len(positions) < n:
-            u = 2 * rng.uniform() - 1
-            v = 2 * rng.uniform() - 1
-            if u * u + v * v > 1:
-                continue
-            q = (c[0] + r * u, c[1] + r * v)
-            if any((q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2 < d * d for p in positions):
-                continue
-            positions.append(q)
+        positions = random_tiles(layout)
     elif kind == "file":
         rows = []
         with open(os.path.join(config_dir, layout["path"]), newline="") as handle:
