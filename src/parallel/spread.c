@@ -13,7 +13,10 @@
 
 /* A robot on its way to its owner. */
 typedef struct robot_record {
-    uint64_t key;  /* Hilbert key */
+    union {
+        uint64_t key; /* the Hilbert key, on the way to the owner */
+        long local;   /* then its local index (-1: a candidate that is no ghost) */
+    };
     double q[2];   /* initial position */
     int index;     /* global index */
     int rank;      /* its owner, once known */
@@ -496,7 +499,7 @@ static long gather_candidates(const apf_comm *comm, const apf_params *p, const r
 typedef struct spread_work {
     robot_record *known; /* owned and candidates (and closure robots), sorted by index */
     long n_known;
-    int (*edges)[2];     /* global index pairs with an owned end, i < j */
+    int (*edges)[2];     /* pairs with an owned end, i < j: global indices, once found indices into known */
     long n_edges, edges_capacity;
 } spread_work;
 
@@ -614,6 +617,13 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
             ++kept;
         }
     w->n_edges = kept;
+    /* the ends as indices into known (sorted by global index too: the order stays) */
+    for (long e = 0, a = 0; e < w->n_edges; ++e) {
+        while (w->known[a].index < w->edges[e][0]) /* first ends rise: a cursor */
+            ++a;
+        w->edges[e][0] = (int)a;
+        w->edges[e][1] = (int)(find_robot(w->known, w->n_known, w->edges[e][1]) - w->known);
+    }
     return 0;
 }
 
@@ -664,16 +674,11 @@ static int number_edges(const apf_comm *comm, const partition *pt, const long *f
     return got == pt->n_owned ? 0 : -1;
 }
 
-static int compare_link_global(const void *a, const void *b)
-{
-    const partition_link *p = a, *q = b; /* (local, global) pairs by global */
-    return (p->robot > q->robot) - (p->robot < q->robot);
-}
-
 static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w, partition *pt, spread_held *held)
 {
     int rank = exchange_rank(comm);
     long m = w->n_edges;
+    robot_record *known = w->known;
     partition_link *recv = alloc((size_t)m, sizeof *recv), *send = alloc((size_t)m, sizeof *send);
     long *forward = alloc((size_t)pt->n_owned, sizeof *forward), *first = alloc((size_t)pt->n_owned, sizeof *first);
     formation_part *part = &pt->part;
@@ -681,11 +686,12 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     part->global = alloc((size_t)m, sizeof *part->global);
     part->counted = alloc((size_t)m, sizeof *part->counted);
     bool ok = recv && send && forward && first && part->edge && part->global && part->counted;
+    for (long t = 0, l = 0; t < w->n_known; ++t) /* owned robots first, in index order */
+        known[t].local = known[t].rank == rank ? l++ : -1;
     size_t links = 0;
     for (long e = 0; ok && e < m; ++e) {
-        const robot_record *a = find_robot(w->known, w->n_known, w->edges[e][0]);
-        const robot_record *b = find_robot(w->known, w->n_known, w->edges[e][1]);
-        if (a->rank == rank) forward[partition_owned_local(pt, a->index)]++;
+        const robot_record *a = &known[w->edges[e][0]], *b = &known[w->edges[e][1]];
+        if (a->rank == rank) forward[a->local]++;
         if (a->rank != rank || b->rank != rank) { /* the far end is a ghost */
             const robot_record *near = a->rank == rank ? a : b, *far = a->rank == rank ? b : a;
             recv[links] = (partition_link){far->rank, far->index};
@@ -695,42 +701,25 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     ok = exchange_all_ok(comm, ok && partition_plan(pt, recv, send, links) == 0);
     free(recv), free(send);
     ok = ok && number_edges(comm, pt, forward, first) == 0;
-    /* local indices of the ghosts, by global index */
-    int n_ghosts = partition_ghosts(pt);
-    partition_link *ghost = ok ? alloc((size_t)n_ghosts, sizeof *ghost) : NULL;
-    ok = exchange_all_ok(comm, ghost != NULL);
-    for (int g = 0; ok && g < n_ghosts; ++g)
-        ghost[g] = (partition_link){pt->n_owned + g, pt->global[pt->n_owned + g]};
-    if (ok) qsort(ghost, (size_t)n_ghosts, sizeof *ghost, compare_link_global);
+    for (int l = pt->n_owned; ok && l < pt->n_local; ++l) /* the ghosts' local indices */
+        ((robot_record *)find_robot(known, w->n_known, pt->global[l]))->local = l;
     part->n_edges = (int)m;
     part->stiffness = p->stiffness;
     part->damping = p->formation_damping;
     long next = 0; /* the number of the next edge of the current first end */
     for (long e = 0; ok && e < m; ++e) {
-        int ends[2], local[2];
-        const robot_record *robot[2];
-        for (int end = 0; end < 2; ++end) {
-            ends[end] = w->edges[e][end];
-            robot[end] = find_robot(w->known, w->n_known, ends[end]);
-            local[end] = partition_owned_local(pt, ends[end]);
-            if (local[end] < 0) {
-                partition_link key = {0, ends[end]};
-                const partition_link *hit = bsearch(&key, ghost, (size_t)n_ghosts, sizeof *ghost, compare_link_global);
-                local[end] = hit->rank; /* the local index */
-            }
-        }
-        const double *qi = robot[0]->q, *qj = robot[1]->q;
-        part->edge[e] = (formation_edge){local[0], local[1],
-                                         p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
-        part->counted[e] = robot[0]->rank == rank;
+        const robot_record *a = &known[w->edges[e][0]], *b = &known[w->edges[e][1]];
+        part->edge[e] = (formation_edge){(int)a->local, (int)b->local,
+                                         p->rest_initial ? hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]) : p->rest_length};
+        part->counted[e] = a->rank == rank;
         if (part->counted[e]) {
-            if (e == 0 || w->edges[e - 1][0] != ends[0]) next = first[local[0]];
+            if (e == 0 || w->edges[e - 1][0] != w->edges[e][0]) next = first[a->local];
             part->global[e] = (int)next++;
         } else {
             part->global[e] = -1; /* numbered by the rank that counts it */
         }
     }
-    free(ghost), free(forward), free(first);
+    free(forward), free(first);
     held_edges(held, m);
     return ok ? 0 : -1;
 }
@@ -786,7 +775,7 @@ int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **st
     if (find_edges(comm, p, &w, held, error, sizeof error) != 0) goto out_of_memory;
     long counted = 0;
     for (long e = 0; e < w.n_edges; ++e)
-        counted += partition_owns(pt, w.edges[e][0]);
+        counted += w.known[w.edges[e][0]].rank == pt->rank;
     long total = exchange_sum_long(comm, counted);
     if (total > APF_EDGES_MAX) {
         if (pt->rank == 0)
