@@ -28,9 +28,12 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     dyn->mass = calloc(owned, sizeof *dyn->mass);
     dyn->states = calloc(STATE_PER_ROBOT * local, sizeof *dyn->states);
     dyn->force = calloc(2 * local, sizeof *dyn->force);
-    dyn->held = calloc(2 * owned, sizeof *dyn->held);
-    dyn->direction = calloc(STATE_PER_ROBOT * local, sizeof *dyn->direction);
-    if (!dyn->mass || !dyn->states || !dyn->force || !dyn->held || !dyn->direction) {
+    /* only for the schemes that use them: the step coupling's held inputs, ARKode's
+     * Jacobian-vector direction (IMEX) */
+    bool step = params->coupling == COUPLING_STEP, arkode = params->integrator == INTEGRATOR_ARKODE;
+    dyn->held = step ? calloc(2 * owned, sizeof *dyn->held) : NULL;
+    dyn->direction = arkode ? calloc(STATE_PER_ROBOT * local, sizeof *dyn->direction) : NULL;
+    if (!dyn->mass || !dyn->states || !dyn->force || (step && !dyn->held) || (arkode && !dyn->direction)) {
         dynamics_destroy(dyn);
         return -1;
     }
@@ -76,8 +79,10 @@ void dynamics_track_edges(dynamics *dyn, double *max_error, int *at)
 
 int dynamics_enable_powers(dynamics *dyn)
 {
-    dyn->held_input = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->held_input);
-    if (!dyn->held_input) return -1;
+    if (dyn->held) { /* the step coupling's held inputs, for its powers */
+        dyn->held_input = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->held_input);
+        if (!dyn->held_input) return -1;
+    }
     dyn->powers = true;
     return 0;
 }

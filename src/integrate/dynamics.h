@@ -40,8 +40,8 @@ typedef struct dynamics {
     double *mass;      /* per owned robot; owned */
     double *states;    /* 4 n_local: the local states after the last share; owned */
     double *force;     /* 2 n_local: scratch for the formation forces; owned */
-    double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling); owned */
-    double *direction; /* 4 n_local: a shared Jacobian-vector direction (IMEX); owned */
+    double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling, else NULL); owned */
+    double *direction; /* 4 n_local: a shared Jacobian-vector direction (ARKode, else NULL); owned */
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
     double *track_max; /* set: the next force evaluation also tracks the edge metric */
     int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
@@ -53,7 +53,7 @@ typedef struct dynamics {
     double start_power[2];      /* D, P at the first stage of the last step: at its start */
     double work[WORK_TERMS];     /* the extra states: integrals from t_start */
     double work_sum[WORK_TERMS]; /* RK4: k1 + 2 k2 + 2 k3 of the extra states so far */
-    double *held_input;         /* 2 n_owned: u_i held over the step (step coupling); owned */
+    double *held_input;         /* 2 n_owned: u_i held over the step (step coupling with powers); owned */
     double held_damper;         /* the dampers' power held over the step (step coupling) */
 } dynamics;
 

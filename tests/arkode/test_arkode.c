@@ -233,7 +233,7 @@ static void random_states(int n, double *states)
 }
 
 static const char *const four_robots =
-    "simulation: { t_end = 1.0; steps = 10; };\n"
+    "simulation: { t_end = 1.0; steps = 10; integrator = \"arkode\"; };\n"
     "potential: { type = \"navigation\"; target = [2.5, 2.5]; kappa = 1.6;\n"
     "             workspace = { center = [0.0, 0.0]; radius = 6.0; };\n"
     "             obstacles = ( { center = [0.3, 0.2]; radius = 0.2; } ); };\n"

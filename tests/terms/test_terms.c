@@ -617,7 +617,9 @@ int main(int argc, char **argv)
     p.rest_initial = true;
     test_rhs(&p, "rest lengths \"initial\"", 1e-12);
     p.rest_initial = false;
+    p.integrator = INTEGRATOR_ARKODE; /* the dynamics hold ARKode's Jacobian direction */
     test_imex(&p);
+    p.integrator = INTEGRATOR_RK4;
     test_step_coupling(&p);
     p.law = LAW_NORMALIZED;
     test_step_coupling(&p);
