@@ -8,7 +8,12 @@
  *     K block  A = 2 k_s r r^T + 2 k_d r s^T + g I   (+A on ii, jj; -A on ij, ji)
  *     D block  2 k_d r r^T                           (same pattern)
  * and Ju the 2 x 2 derivative of each robot's control input u(q) (-k_f I for the
- * quadratic potential with the gradient law, central differences of u otherwise). */
+ * quadratic potential with the gradient law, central differences of u otherwise).
+ *
+ * The exact path builds J densely from the whole system in apf_params (N <= 64: replicated,
+ * the caller runs it on one rank). The Lanczos path never holds more than the rank's share:
+ * a few vectors over its owned robots, one over its local robots (the ghosts' values), the
+ * spring blocks recomputed from the local states at every product. */
 #include "analysis/stability.h"
 
 #include "model/potential.h"
@@ -195,6 +200,27 @@ static void control_at(const potential *pot, int law, double gain, const double 
     }
 }
 
+/* du/dq at q, row-major 2 x 2: -k_f I for the quadratic potential with the gradient law,
+ * central differences of u otherwise (pot: the analytic gradient). */
+static void control_jacobian(const potential *pot, const apf_params *p, const double q[2], double ju[4])
+{
+    if (p->potential_type == POTENTIAL_QUADRATIC && p->law == LAW_GRADIENT) {
+        ju[0] = ju[3] = -p->gain;
+        ju[1] = ju[2] = 0;
+        return;
+    }
+    double delta = 1e-6 * (1 + hypot(q[0], q[1]));
+    for (int col = 0; col < 2; ++col) {
+        double plus[2] = {q[0], q[1]}, minus[2] = {q[0], q[1]}, up[2], um[2];
+        plus[col] += delta;
+        minus[col] -= delta;
+        control_at(pot, p->law, p->gain, plus, up);
+        control_at(pot, p->law, p->gain, minus, um);
+        ju[0 * 2 + col] = (up[0] - um[0]) / (2 * delta);
+        ju[1 * 2 + col] = (up[1] - um[1]) / (2 * delta);
+    }
+}
+
 static void model_destroy(linear_model *m)
 {
     free(m->q);
@@ -243,22 +269,7 @@ static int model_init(linear_model *m, const apf_params *p)
         m->v[2 * i + 1] = robot->velocity[1];
         m->mass[i] = robot->mass;
         m->gamma[i] = p->damping / robot->mass;
-        double *ju = m->ju + 4 * (size_t)i;
-        if (p->potential_type == POTENTIAL_QUADRATIC && p->law == LAW_GRADIENT) {
-            ju[0] = ju[3] = -p->gain;
-            continue;
-        }
-        const double *q = robot->position;
-        double delta = 1e-6 * (1 + hypot(q[0], q[1]));
-        for (int col = 0; col < 2; ++col) {
-            double plus[2] = {q[0], q[1]}, minus[2] = {q[0], q[1]}, up[2], um[2];
-            plus[col] += delta;
-            minus[col] -= delta;
-            control_at(&pot, p->law, p->gain, plus, up);
-            control_at(&pot, p->law, p->gain, minus, um);
-            ju[0 * 2 + col] = (up[0] - um[0]) / (2 * delta);
-            ju[1 * 2 + col] = (up[1] - um[1]) / (2 * delta);
-        }
+        control_jacobian(&pot, p, robot->position, m->ju + 4 * (size_t)i);
     }
     potential_destroy(&pot);
     const double ks = p->stiffness, kd = p->formation_damping;
@@ -349,113 +360,260 @@ static void step_amplification(const linear_model *m, const double *J, double h,
 }
 
 /* ------------------------------------------------------------------------------------ */
-/* Large N: Lanczos on S = M^-1/2 sym(K - Ju) M^-1/2, matrix-free                        */
+/* Large N: Lanczos on S = M^-1/2 sym(K - Ju) M^-1/2, matrix-free, on a rank's share      */
 /* ------------------------------------------------------------------------------------ */
 
-static void stiffness_times(const linear_model *m, const double *x, double *y)
+/* Sums over the ranks that are exact, hence the same bits for any number of ranks and any
+ * order of the terms: every term is split into a multiple of a quantum q1 and a remainder
+ * rounded to a multiple of q2 = q1 2^-(52-K), both fixed by the largest term over all
+ * ranks (one max reduction) and the count of terms (< 2^(K-1)): each part's sum then fits
+ * in 53 bits, so every partial sum, on a rank or between ranks, is exact. The terms lose
+ * what lies below q2 (2^-(104-2K) of the largest: 2^-60 at 2 10^6 terms). */
+typedef struct exact_sum {
+    double c1, c2; /* 1.5 2^52 q: (t + c) - c rounds t to a multiple of q */
+    double hi, lo;
+} exact_sum;
+
+enum { EXACT_SUMS_MAX = 2 };
+
+/* Sets up n sums from each one's largest |term| on this rank (local_max, reduced in
+ * place) and the number of terms over all ranks. Collective. */
+static void exact_begin(const stability_share *sh, exact_sum *sums, double *local_max, int n, double terms)
 {
-    for (int i = 0; i < m->n; ++i) {
-        const double *ju = m->ju + 4 * (size_t)i;
-        double s01 = 0.5 * (ju[1] + ju[2]);
-        double xi0 = x[2 * i] / sqrt(m->mass[i]), xi1 = x[2 * i + 1] / sqrt(m->mass[i]);
-        y[2 * i] = -(ju[0] * xi0 + s01 * xi1);
-        y[2 * i + 1] = -(s01 * xi0 + ju[3] * xi1);
-    }
-    for (int e = 0; e < m->n_edges; ++e) {
-        int i = m->edges[e][0], j = m->edges[e][1];
-        const double *A = m->A + 4 * (size_t)e;
-        double a01 = 0.5 * (A[1] + A[2]);
-        double dx = x[2 * i] / sqrt(m->mass[i]) - x[2 * j] / sqrt(m->mass[j]);
-        double dy = x[2 * i + 1] / sqrt(m->mass[i]) - x[2 * j + 1] / sqrt(m->mass[j]);
-        double fx = A[0] * dx + a01 * dy, fy = a01 * dx + A[3] * dy;
-        y[2 * i] += fx;
-        y[2 * i + 1] += fy;
-        y[2 * j] -= fx;
-        y[2 * j + 1] -= fy;
-    }
-    for (int i = 0; i < m->n; ++i) {
-        y[2 * i] /= sqrt(m->mass[i]);
-        y[2 * i + 1] /= sqrt(m->mass[i]);
+    if (sh->max) sh->max(sh->context, local_max, n);
+    int k = 1;
+    while (ldexp(1, k - 1) <= terms)
+        ++k;
+    for (int s = 0; s < n; ++s) {
+        int e = 0;
+        frexp(local_max[s], &e); /* largest term < 2^e */
+        double q1 = ldexp(1, e + k - 52), q2 = ldexp(1, e + 2 * k - 104);
+        sums[s].c1 = local_max[s] > 0 ? 1.5 * ldexp(q1, 52) : 0;
+        /* below the normal range the remainder is dropped (c2 = 0: lo stays 0) */
+        sums[s].c2 = local_max[s] > 0 && q2 >= ldexp(1, -1000) ? 1.5 * ldexp(q2, 52) : 0;
+        sums[s].hi = sums[s].lo = 0;
     }
 }
 
-/* Largest eigenvalue of S and its Ritz vector x (2n, unit), by Lanczos with full
- * reorthogonalization. */
-static int lanczos_top(const linear_model *m, int max_steps, double *theta, double *x, int *steps)
+static inline void exact_add(exact_sum *s, double t)
 {
-    const int n2 = 2 * m->n;
-    int k_max = max_steps < n2 ? max_steps : n2;
-    double *Q = calloc((size_t)k_max * n2, sizeof *Q);
-    double *w = calloc((size_t)n2, sizeof *w);
-    double *alpha = calloc((size_t)k_max, sizeof *alpha), *beta = calloc((size_t)k_max, sizeof *beta);
-    double *Z = calloc((size_t)k_max * k_max, sizeof *Z), *work = calloc(2 * (size_t)k_max + 2, sizeof *work);
-    int status = -1;
-    if (!Q || !w || !alpha || !beta || !Z || !work) goto done;
-    unsigned long seed = 12345;
-    double norm = 0;
-    for (int r = 0; r < n2; ++r) {
-        seed = seed * 6364136223846793005UL + 1442695040888963407UL;
-        Q[r] = (double)(seed >> 11) / 9007199254740992.0 - 0.5;
-        norm += Q[r] * Q[r];
+    if (s->c1 == 0) return; /* every term is 0 */
+    double hi = (t + s->c1) - s->c1;
+    s->hi += hi;
+    if (s->c2 != 0) s->lo += ((t - hi) + s->c2) - s->c2;
+}
+
+/* The n sums over all ranks. Collective. */
+static void exact_end(const stability_share *sh, const exact_sum *sums, int n, double *result)
+{
+    double parts[2 * EXACT_SUMS_MAX];
+    for (int s = 0; s < n; ++s) {
+        parts[2 * s] = sums[s].hi;
+        parts[2 * s + 1] = sums[s].lo;
     }
-    norm = sqrt(norm);
-    for (int r = 0; r < n2; ++r)
-        Q[r] /= norm;
-    int k = 0;
-    for (; k < k_max; ++k) {
-        double *qk = Q + (size_t)k * n2;
-        stiffness_times(m, qk, w);
-        double a = 0;
-        for (int r = 0; r < n2; ++r)
-            a += w[r] * qk[r];
-        alpha[k] = a;
-        /* full reorthogonalization, twice; above 10^6 unknowns (where it would cost seconds)
-         * against the last two vectors only: the largest Ritz value still converges from
-         * below to the top eigenvalue (lost orthogonality only adds copies of it) */
-        int from = n2 > 1000000 ? (k > 1 ? k - 1 : 0) : 0;
-        for (int pass = 0; pass < 2; ++pass)
-            for (int l = from; l <= k; ++l) {
-                const double *ql = Q + (size_t)l * n2;
-                double dot = 0;
-                for (int r = 0; r < n2; ++r)
-                    dot += w[r] * ql[r];
-                for (int r = 0; r < n2; ++r)
-                    w[r] -= dot * ql[r];
-            }
-        double b = 0;
-        for (int r = 0; r < n2; ++r)
-            b += w[r] * w[r];
-        b = sqrt(b);
-        beta[k] = b;
-        if (k + 1 == k_max || b <= 1e-12 * (fabs(a) + 1e-300)) {
-            ++k;
-            break;
+    if (sh->sum) sh->sum(sh->context, parts, 2 * n);
+    for (int s = 0; s < n; ++s)
+        result[s] = parts[2 * s] + parts[2 * s + 1];
+}
+
+/* The operator S on a rank: its owned rows; the springs from the local states (their
+ * blocks recomputed per product: storing them would cost 48 bytes per edge). */
+typedef struct lanczos_op {
+    const stability_share *sh;
+    int n2;                /* 2 n_owned: this rank's share of a vector */
+    double ks, kd;
+    double *ju;            /* 3 per owned robot: sym(Ju) = (xx, xy, yy); NULL: -gain I */
+    double gain;
+    double *inv_sqrt_mass; /* n_owned */
+    double *u;             /* 2 n_local: M^-1/2 x with the ghosts' values (shared) */
+    double terms[2];       /* over all ranks: entries of a vector, counted edges */
+} lanczos_op;
+
+/* u = M^-1/2 x over the owned robots, then the ghosts' values from their owners. */
+static void op_scale_share(const lanczos_op *op, const double *x)
+{
+    const stability_share *sh = op->sh;
+    double *u = op->u + 2 * (size_t)sh->offset;
+    for (int l = 0; l < sh->n_owned; ++l) {
+        u[2 * l] = x[2 * l] * op->inv_sqrt_mass[l];
+        u[2 * l + 1] = x[2 * l + 1] * op->inv_sqrt_mass[l];
+    }
+    if (sh->share) sh->share(sh->context, op->u);
+}
+
+/* The edge (i, j)'s relative position r and velocity s from the local states. */
+static void edge_state(const double *states, const formation_edge *edge, double r[2], double s[2])
+{
+    const double *a = states + 4 * (size_t)edge->i, *b = states + 4 * (size_t)edge->j;
+    r[0] = a[0] - b[0];
+    r[1] = a[1] - b[1];
+    s[0] = a[2] - b[2];
+    s[1] = a[3] - b[3];
+}
+
+/* y = S x on the owned robots (2 n_owned each). Each owned robot's row is its control
+ * term, then its edges in global edge order (the part's order), whichever robots are
+ * local: the same bits on any partition. Collective (one share). */
+static void op_times(const lanczos_op *op, const double *x, double *y)
+{
+    const stability_share *sh = op->sh;
+    op_scale_share(op, x);
+    const double *u = op->u;
+    const int offset = sh->offset, n_owned = sh->n_owned;
+    for (int l = 0; l < n_owned; ++l) {
+        double u0 = u[2 * (offset + l)], u1 = u[2 * (offset + l) + 1];
+        if (op->ju) {
+            const double *ju = op->ju + 3 * (size_t)l;
+            y[2 * l] = -(ju[0] * u0 + ju[1] * u1);
+            y[2 * l + 1] = -(ju[1] * u0 + ju[2] * u1);
+        } else {
+            y[2 * l] = -(-op->gain * u0);
+            y[2 * l + 1] = -(-op->gain * u1);
         }
-        double *next = Q + (size_t)(k + 1) * n2;
-        for (int r = 0; r < n2; ++r)
-            next[r] = w[r] / b;
     }
-    /* eigenpairs of the k x k tridiagonal T */
-    double *d = alpha, *e = beta;
-    lapack_int info = LAPACKE_dstev(LAPACK_COL_MAJOR, 'V', k, d, e, Z, k);
-    if (info != 0) goto done;
-    int top = k - 1; /* dstev sorts ascending */
-    *theta = d[top];
+    const formation_part *part = sh->part;
+    const double ks = op->ks, kd = op->kd;
+    for (int k = 0; k < part->n_edges; ++k) {
+        const formation_edge *edge = &part->edge[k];
+        double r[2], s[2];
+        edge_state(sh->states, edge, r, s);
+        double g = ks * (r[0] * r[0] + r[1] * r[1] - edge->rest * edge->rest) + kd * 2 * (r[0] * s[0] + r[1] * s[1]);
+        /* sym(A), A = 2 k_s r r^T + 2 k_d r s^T + g I */
+        double a00 = 2 * ks * r[0] * r[0] + 2 * kd * r[0] * s[0] + g;
+        double a11 = 2 * ks * r[1] * r[1] + 2 * kd * r[1] * s[1] + g;
+        double a01 = 0.5 * ((2 * ks * r[0] * r[1] + 2 * kd * r[0] * s[1]) + (2 * ks * r[1] * r[0] + 2 * kd * r[1] * s[0]));
+        int i = edge->i - offset, j = edge->j - offset;
+        double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
+        double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
+        double fx = a00 * dx + a01 * dy, fy = a01 * dx + a11 * dy;
+        if (i >= 0 && i < n_owned) {
+            y[2 * i] += fx;
+            y[2 * i + 1] += fy;
+        }
+        if (j >= 0 && j < n_owned) {
+            y[2 * j] -= fx;
+            y[2 * j + 1] -= fy;
+        }
+    }
+    for (int l = 0; l < n_owned; ++l) {
+        y[2 * l] *= op->inv_sqrt_mass[l];
+        y[2 * l + 1] *= op->inv_sqrt_mass[l];
+    }
+}
+
+/* a . b over all ranks (2 n_owned each), exact. Collective. */
+static double op_dot(const lanczos_op *op, const double *a, const double *b)
+{
+    double largest = 0, result = 0;
+    for (int r = 0; r < op->n2; ++r)
+        largest = fmax(largest, fabs(a[r] * b[r]));
+    exact_sum sum;
+    exact_begin(op->sh, &sum, &largest, 1, op->terms[0]);
+    for (int r = 0; r < op->n2; ++r)
+        exact_add(&sum, a[r] * b[r]);
+    exact_end(op->sh, &sum, 1, &result);
+    return result;
+}
+
+/* The start vector: a hash of each entry's global index (splitmix64), whatever the ranks. */
+static double start_entry(long index)
+{
+    unsigned long long z = (unsigned long long)index * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return (double)(z >> 11) / 9007199254740992.0 - 0.5;
+}
+
+/* One Lanczos run without a stored basis (three vectors: Paige's variant of the three-term
+ * recurrence, no reorthogonalization: lost orthogonality only adds copies of converged
+ * Ritz values, the largest still converges from below to the top eigenvalue).
+ * First pass (ritz NULL): up to max_steps steps into alpha, beta, *steps. Second pass:
+ * exactly *steps steps again, the same bits (same start, same arithmetic), accumulating
+ * y = sum_k ritz[k] v_k. Collective; every rank stops at the same step. */
+static void lanczos_pass(const lanczos_op *op, double **vectors, int max_steps, double *alpha, double *beta,
+                         int *steps, const double *ritz, double *y)
+{
+    const stability_share *sh = op->sh;
+    double *v = vectors[0], *v_prev = vectors[1], *w = vectors[2];
+    const int n2 = op->n2;
+    for (int l = 0; l < sh->n_owned; ++l) {
+        long g = sh->global ? sh->global[sh->offset + l] : l;
+        v[2 * l] = start_entry(2 * g);
+        v[2 * l + 1] = start_entry(2 * g + 1);
+    }
+    double norm = sqrt(op_dot(op, v, v));
     for (int r = 0; r < n2; ++r) {
-        double sum = 0;
-        for (int l = 0; l < k; ++l)
-            sum += Q[(size_t)l * n2 + r] * Z[(size_t)l + (size_t)top * k];
-        x[r] = sum;
+        v[r] /= norm;
+        v_prev[r] = 0;
+        if (y) y[r] = 0;
     }
+    double beta_prev = 0;
+    const int k_max = ritz ? *steps : max_steps;
+    int k = 0;
+    while (k < k_max) {
+        if (y)
+            for (int r = 0; r < n2; ++r)
+                y[r] += ritz[k] * v[r];
+        op_times(op, v, w);
+        for (int r = 0; r < n2; ++r)
+            w[r] -= beta_prev * v_prev[r];
+        double a = op_dot(op, w, v);
+        for (int r = 0; r < n2; ++r)
+            w[r] -= a * v[r];
+        double b = sqrt(op_dot(op, w, w));
+        alpha[k] = a;
+        beta[k] = b;
+        ++k;
+        if (k == k_max || b <= 1e-12 * (fabs(a) + 1e-300)) break;
+        for (int r = 0; r < n2; ++r)
+            w[r] /= b;
+        double *old = v_prev; /* v_prev <- v, v <- w, the old v_prev is the next w */
+        v_prev = v;
+        v = w;
+        w = old;
+        beta_prev = b;
+    }
+    *steps = k;
+}
+
+/* The largest eigenvalue theta of S and its unit Ritz vector x (2 n_owned, this rank's
+ * share): two passes of lanczos_pass, the k x k tridiagonal's top eigenpair by dstev in
+ * between (the same on every rank: its entries are exact sums). Collective. */
+static int lanczos_top(const lanczos_op *op, int max_steps, double *theta, double *x, double **vectors, int *steps)
+{
+    double *alpha = calloc((size_t)max_steps, sizeof *alpha), *beta = calloc((size_t)max_steps, sizeof *beta);
+    double *d = calloc((size_t)max_steps, sizeof *d), *e = calloc((size_t)max_steps, sizeof *e);
+    double *Z = calloc((size_t)max_steps * (size_t)max_steps, sizeof *Z), *ritz = calloc((size_t)max_steps, sizeof *ritz);
+    int status = -1;
+    /* a few KB, but every rank must agree before the collectives */
+    double failed = !alpha || !beta || !d || !e || !Z || !ritz;
+    if (op->sh->max) op->sh->max(op->sh->context, &failed, 1);
+    if (failed != 0) goto done;
+    int k = 0;
+    lanczos_pass(op, vectors, max_steps, alpha, beta, &k, NULL, NULL);
+    memcpy(d, alpha, (size_t)k * sizeof *d);
+    memcpy(e, beta, (size_t)k * sizeof *e);
+    lapack_int info = LAPACKE_dstev(LAPACK_COL_MAJOR, 'V', k, d, e, Z, k);
+    if (info != 0) goto done; /* the same on every rank: T is */
+    int top = k - 1;          /* dstev sorts ascending */
+    *theta = d[top];
+    for (int l = 0; l < k; ++l)
+        ritz[l] = Z[(size_t)l + (size_t)top * (size_t)k];
+    lanczos_pass(op, vectors, max_steps, alpha, beta, &k, ritz, x);
+    /* lost orthogonality leaves y = V s off unit length: normalize */
+    double norm = sqrt(op_dot(op, x, x));
+    for (int r = 0; r < op->n2; ++r)
+        x[r] /= norm;
     *steps = k;
     status = 0;
 done:
-    free(Q);
-    free(w);
     free(alpha);
     free(beta);
+    free(d);
+    free(e);
     free(Z);
-    free(work);
+    free(ritz);
     return status;
 }
 
@@ -529,103 +687,45 @@ done:
 
 int stability_analyze(const apf_params *p, stability_report *r) { return stability_analyze_path(p, r, -1); }
 
-int stability_analyze_path(const apf_params *p, stability_report *r, int path)
+/* The stability polynomials of the run's schemes; the report's limits start at none. */
+typedef struct scheme_polys {
+    double rk4[STABILITY_MAX_DEGREE + 1], method[STABILITY_MAX_DEGREE + 1];
+    int rk4_degree, method_degree;
+    bool arkode;
+} scheme_polys;
+
+static void report_begin(const apf_params *p, stability_report *r, scheme_polys *s)
 {
     memset(r, 0, sizeof *r);
-    linear_model m;
-    if (model_init(&m, p) != 0) return -1;
-    int status = -1;
-    double rk4_coef[STABILITY_MAX_DEGREE + 1], method_coef[STABILITY_MAX_DEGREE + 1];
-    int rk4_degree = stability_polynomial_of("rk4", rk4_coef);
-    int method_degree = -1;
-    const bool arkode = p->integrator == INTEGRATOR_ARKODE;
-    if (arkode) method_degree = stability_polynomial_of(p->arkode_method, method_coef);
-    r->has_method = arkode && !p->arkode_imex && method_degree > 0;
+    s->rk4_degree = stability_polynomial_of("rk4", s->rk4);
+    s->method_degree = -1;
+    s->arkode = p->integrator == INTEGRATOR_ARKODE;
+    if (s->arkode) s->method_degree = stability_polynomial_of(p->arkode_method, s->method);
+    r->has_method = s->arkode && !p->arkode_imex && s->method_degree > 0;
     r->h_rk4 = r->h_method = r->h_step = HUGE_VAL;
     r->h_imex = HUGE_VAL;
-    double *J = NULL, *work = NULL, *wr = NULL, *wi = NULL, *x = NULL;
-    const int n = p->n_robots, N = 4 * n;
-    double gmax = gamma_max(&m);
+}
 
-    if (path > 0 || (path < 0 && n <= STABILITY_EXACT_MAX)) {
-        r->exact = true;
-        J = malloc((size_t)N * N * sizeof *J);
-        work = malloc((size_t)N * N * sizeof *work);
-        wr = malloc((size_t)N * sizeof *wr);
-        wi = malloc((size_t)N * sizeof *wi);
-        if (!J || !work || !wr || !wi) goto done;
-        model_jacobian(&m, J);
-        memcpy(work, J, (size_t)N * N * sizeof *J);
-        if (spectral_radius(N, work, wr, wi, &r->rho) != 0) goto done;
-        r->growth = -HUGE_VAL;
-        for (int k = 0; k < N; ++k) {
-            double mag = hypot(wr[k], wi[k]);
-            if (mag >= r->rho && wi[k] >= 0) {
-                r->lambda[0] = wr[k];
-                r->lambda[1] = wi[k];
-            }
-            r->growth = fmax(r->growth, wr[k]);
-            if (wi[k] < 0) continue; /* its conjugate gives the same limit */
-            r->h_rk4 = fmin(r->h_rk4, stability_ray_limit(rk4_coef, rk4_degree, wr[k], wi[k]));
-            if (r->has_method)
-                r->h_method = fmin(r->h_method, stability_ray_limit(method_coef, method_degree, wr[k], wi[k]));
-        }
-    } else {
-        x = malloc(2 * (size_t)n * sizeof *x);
-        if (!x) goto done;
-        double theta = 0;
-        /* 120 steps, fewer when their basis would pass 8e6 doubles (64 MB): 30 at least */
-        double budget_steps = 8e6 / (2.0 * n);
-        int steps = budget_steps >= 120 ? 120 : budget_steps <= 30 ? 30 : (int)budget_steps;
-        if (lanczos_top(&m, steps, &theta, x, &r->lanczos_steps) != 0) goto done;
-        double d_stage = 0, d_held = 0;
-        for (int i = 0; i < n; ++i)
-            d_stage += m.gamma[i] * (x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]);
-        for (int e = 0; e < m.n_edges; ++e) {
-            int i = m.edges[e][0], j = m.edges[e][1];
-            const double *D = m.D + 4 * (size_t)e;
-            double dx = x[2 * i] / sqrt(m.mass[i]) - x[2 * j] / sqrt(m.mass[j]);
-            double dy = x[2 * i + 1] / sqrt(m.mass[i]) - x[2 * j + 1] / sqrt(m.mass[j]);
-            d_held += dx * (D[0] * dx + D[1] * dy) + dy * (D[2] * dx + D[3] * dy);
-        }
-        double d = d_stage + d_held;
-        double complex lambda = theta > d * d / 4 ? -d / 2 + I * sqrt(theta - d * d / 4)
-                                                  : -d / 2 + sqrt(fmax(0, d * d / 4 - theta));
-        if (theta <= 0) lambda = 0;
-        r->lambda[0] = creal(lambda);
-        r->lambda[1] = cimag(lambda);
-        r->rho = fmax(cabs(lambda), gmax);
-        r->growth = 0; /* not estimated on this path */
-        r->omega_max = theta > 0 ? sqrt(theta) : 0;
-        double modes[2][2] = {{creal(lambda), cimag(lambda)}, {-gmax, 0}};
-        for (int k = 0; k < 2; ++k) {
-            r->h_rk4 = fmin(r->h_rk4, stability_ray_limit(rk4_coef, rk4_degree, modes[k][0], modes[k][1]));
-            if (r->has_method)
-                r->h_method =
-                    fmin(r->h_method, stability_ray_limit(method_coef, method_degree, modes[k][0], modes[k][1]));
-        }
-        if (theta > 0) r->h_step = stability_step_mode_limit(theta, d_held, d_stage);
-    }
+/* Lowers the explicit schemes' limits to mode lambda = (re, im)'s. */
+static void report_mode(stability_report *r, const scheme_polys *s, double re, double im)
+{
+    r->h_rk4 = fmin(r->h_rk4, stability_ray_limit(s->rk4, s->rk4_degree, re, im));
+    if (r->has_method) r->h_method = fmin(r->h_method, stability_ray_limit(s->method, s->method_degree, re, im));
+}
 
-    /* omega_max on the exact path: the largest |lambda| among the oscillatory modes */
-    if (r->exact) {
-        for (int k = 0; k < N; ++k)
-            if (wi[k] > 0) r->omega_max = fmax(r->omega_max, hypot(wr[k], wi[k]));
-    }
+/* The common end: the leading-order step limit, IMEX's, and the configured run's. */
+static void report_finish(const apf_params *p, stability_report *r, const scheme_polys *s, double gmax)
+{
     r->h_step_simple = r->omega_max > 0 ? 2 * p->damping / (r->omega_max * r->omega_max) : HUGE_VAL;
-    if (r->exact) {
-        double guess = fmin(r->h_step_simple, r->h_rk4);
-        if (exact_step_limit(&m, J, r->growth, guess, &r->h_step) != 0) goto done;
-    }
     /* a "limit" below 1e-4 / |lambda| only reflects the bisection's tolerance: the mode grows
      * at every step (no friction against held springs) */
     if (r->h_step * r->rho < 1e-4) r->h_step = 0;
-    if (arkode && p->arkode_imex && method_degree > 0 && gmax > 0)
-        r->h_imex = stability_ray_limit(method_coef, method_degree, -gmax, 0);
+    if (s->arkode && p->arkode_imex && s->method_degree > 0 && gmax > 0)
+        r->h_imex = stability_ray_limit(s->method, s->method_degree, -gmax, 0);
 
     /* which limit the configured run is under */
     r->h_limit = HUGE_VAL;
-    if (!arkode) {
+    if (!s->arkode) {
         if (p->coupling == COUPLING_STEP) {
             r->h_limit = r->h_step;
             r->limit_of = "step coupling";
@@ -642,14 +742,197 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
         r->h_limit = r->h_method;
         r->limit_of = p->arkode_method;
     }
+}
+
+/* The exact path: dgeev on the whole 4N x 4N Jacobian (the whole system in params). */
+static int analyze_exact(const apf_params *p, stability_report *r)
+{
+    scheme_polys s;
+    report_begin(p, r, &s);
+    linear_model m;
+    if (model_init(&m, p) != 0) return -1;
+    int status = -1;
+    const int N = 4 * p->n_robots;
+    double gmax = gamma_max(&m);
+    r->exact = true;
+    double *J = malloc((size_t)N * N * sizeof *J), *work = malloc((size_t)N * N * sizeof *work);
+    double *wr = malloc((size_t)N * sizeof *wr), *wi = malloc((size_t)N * sizeof *wi);
+    if (!J || !work || !wr || !wi) goto done;
+    model_jacobian(&m, J);
+    memcpy(work, J, (size_t)N * N * sizeof *J);
+    if (spectral_radius(N, work, wr, wi, &r->rho) != 0) goto done;
+    r->growth = -HUGE_VAL;
+    for (int k = 0; k < N; ++k) {
+        double mag = hypot(wr[k], wi[k]);
+        if (mag >= r->rho && wi[k] >= 0) {
+            r->lambda[0] = wr[k];
+            r->lambda[1] = wi[k];
+        }
+        r->growth = fmax(r->growth, wr[k]);
+        if (wi[k] < 0) continue; /* its conjugate gives the same limit */
+        report_mode(r, &s, wr[k], wi[k]);
+    }
+    /* omega_max: the largest |lambda| among the oscillatory modes */
+    for (int k = 0; k < N; ++k)
+        if (wi[k] > 0) r->omega_max = fmax(r->omega_max, hypot(wr[k], wi[k]));
+    double h_simple = r->omega_max > 0 ? 2 * p->damping / (r->omega_max * r->omega_max) : HUGE_VAL;
+    if (exact_step_limit(&m, J, r->growth, fmin(h_simple, r->h_rk4), &r->h_step) != 0) goto done;
+    report_finish(p, r, &s, gmax);
     status = 0;
 done:
     free(J);
     free(work);
     free(wr);
     free(wi);
-    free(x);
     model_destroy(&m);
+    return status;
+}
+
+/* The Lanczos path on one rank from params: every robot owned, no ghosts, every edge
+ * counted (the tests' forced path and the sweep's replicated members). */
+int stability_analyze_path(const apf_params *p, stability_report *r, int path)
+{
+    if (path > 0 || (path < 0 && p->n_robots <= STABILITY_EXACT_MAX)) return analyze_exact(p, r);
+    const int n = p->n_robots, ne = p->n_edges;
+    double *states = calloc(4 * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
+    formation_part part = {.n_edges = ne, .stiffness = p->stiffness, .damping = p->formation_damping};
+    part.edge = calloc((size_t)ne + 1, sizeof *part.edge);
+    part.counted = calloc((size_t)ne + 1, sizeof *part.counted);
+    int status = -1;
+    if (states && mass && part.edge && part.counted) {
+        for (int i = 0; i < n; ++i) {
+            const apf_robot *robot = &p->robots[i];
+            memcpy(states + 4 * (size_t)i, robot->position, 2 * sizeof *states);
+            memcpy(states + 4 * (size_t)i + 2, robot->velocity, 2 * sizeof *states);
+            mass[i] = robot->mass;
+        }
+        for (int e = 0; e < ne; ++e) {
+            int i = p->edges[e][0], j = p->edges[e][1];
+            const double *qi = p->robots[i].position, *qj = p->robots[j].position;
+            part.edge[e] = (formation_edge){i, j, p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
+            part.counted[e] = 1;
+        }
+        stability_share share = {.n_global = n, .n_owned = n, .n_local = n, .states = states, .mass = mass,
+                                 .part = &part};
+        status = stability_analyze_shared(p, &share, r);
+    }
+    free(states);
+    free(mass);
+    free(part.edge);
+    free(part.counted);
+    return status;
+}
+
+/* sym(Ju) of every owned robot (3 each), from the analytic gradient whatever the run's
+ * method (see model_init). */
+static int owned_control_jacobians(const apf_params *p, const stability_share *sh, double *ju)
+{
+    apf_params geometry = *p;
+    geometry.gradient = GRADIENT_ANALYTIC;
+    geometry.probe_directions = 0;
+    potential pot;
+    if (potential_init(&pot, &geometry) != 0) return -1;
+    for (int l = 0; l < sh->n_owned; ++l) {
+        double full[4];
+        control_jacobian(&pot, p, sh->states + 4 * (size_t)(sh->offset + l), full);
+        ju[3 * (size_t)l] = full[0];
+        ju[3 * (size_t)l + 1] = 0.5 * (full[1] + full[2]);
+        ju[3 * (size_t)l + 2] = full[3];
+    }
+    potential_destroy(&pot);
+    return 0;
+}
+
+int stability_analyze_shared(const apf_params *p, const stability_share *sh, stability_report *r)
+{
+    scheme_polys s;
+    report_begin(p, r, &s);
+    const int n_owned = sh->n_owned;
+    const size_t n2 = 2 * (size_t)n_owned;
+    lanczos_op op = {.sh = sh, .n2 = (int)n2, .ks = p->stiffness, .kd = p->formation_damping, .gain = p->gain};
+    const bool constant_ju = p->potential_type == POTENTIAL_QUADRATIC && p->law == LAW_GRADIENT;
+    double *vectors[3], *x = calloc(n2 + 1, sizeof *x);
+    for (int k = 0; k < 3; ++k)
+        vectors[k] = calloc(n2 + 1, sizeof *vectors[k]);
+    op.inv_sqrt_mass = calloc((size_t)n_owned + 1, sizeof *op.inv_sqrt_mass);
+    op.u = calloc(2 * (size_t)sh->n_local + 1, sizeof *op.u);
+    if (!constant_ju) op.ju = calloc(3 * (size_t)n_owned + 1, sizeof *op.ju);
+    double failed = !x || !vectors[0] || !vectors[1] || !vectors[2] || !op.inv_sqrt_mass || !op.u ||
+                    (!constant_ju && (!op.ju || owned_control_jacobians(p, sh, op.ju) != 0));
+    if (sh->max) sh->max(sh->context, &failed, 1);
+    int status = -1;
+    if (failed != 0) goto done;
+
+    /* the terms of the sums over all ranks: vector entries, counted edges (exact counts) */
+    long counted = 0;
+    for (int k = 0; k < sh->part->n_edges; ++k)
+        counted += sh->part->counted[k] != 0;
+    double counts[2] = {0, (double)counted};
+    if (sh->sum) sh->sum(sh->context, counts, 2);
+    op.terms[0] = 2.0 * sh->n_global;
+    op.terms[1] = counts[1];
+    double gmax = 0;
+    for (int l = 0; l < n_owned; ++l) {
+        op.inv_sqrt_mass[l] = 1 / sqrt(sh->mass[l]);
+        gmax = fmax(gmax, p->damping / sh->mass[l]);
+    }
+    if (sh->max) sh->max(sh->context, &gmax, 1);
+
+    /* 120 steps, fewer for huge N (two products per step, one per pass): 30 at least */
+    double budget_steps = 8e6 / (2.0 * sh->n_global);
+    int steps = budget_steps >= 120 ? 120 : budget_steps <= 30 ? 30 : (int)budget_steps;
+    if (steps > 2 * sh->n_global) steps = 2 * sh->n_global;
+    double theta = 0;
+    if (lanczos_top(&op, steps, &theta, x, vectors, &r->lanczos_steps) != 0) goto done;
+
+    /* the mode's damping, Rayleigh quotients: d_stage = x^T M^-1/2 c M^-1/2 x over the
+     * owned robots, d_held = x^T M^-1/2 D M^-1/2 x over the counted edges (each once) */
+    op_scale_share(&op, x);
+    const double *u = op.u;
+    double largest[2] = {0, 0}, damping[2];
+    for (int pass = 0; pass < 2; ++pass) {
+        exact_sum sums[2];
+        if (pass == 1) exact_begin(sh, sums, largest, 2, fmax(op.terms[0], op.terms[1]));
+        for (int l = 0; l < n_owned; ++l) {
+            double term = p->damping / sh->mass[l] * (x[2 * l] * x[2 * l] + x[2 * l + 1] * x[2 * l + 1]);
+            if (pass == 0) largest[0] = fmax(largest[0], fabs(term));
+            else exact_add(&sums[0], term);
+        }
+        for (int k = 0; k < sh->part->n_edges; ++k) {
+            if (!sh->part->counted[k]) continue;
+            const formation_edge *edge = &sh->part->edge[k];
+            double rr[2], ss[2];
+            edge_state(sh->states, edge, rr, ss);
+            double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
+            double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
+            double along = rr[0] * dx + rr[1] * dy; /* D = 2 k_d r r^T */
+            double term = 2 * op.kd * along * along;
+            if (pass == 0) largest[1] = fmax(largest[1], fabs(term));
+            else exact_add(&sums[1], term);
+        }
+        if (pass == 1) exact_end(sh, sums, 2, damping);
+    }
+    double d_stage = damping[0], d_held = damping[1], d = d_stage + d_held;
+    double complex lambda = theta > d * d / 4 ? -d / 2 + I * sqrt(theta - d * d / 4)
+                                              : -d / 2 + sqrt(fmax(0, d * d / 4 - theta));
+    if (theta <= 0) lambda = 0;
+    r->lambda[0] = creal(lambda);
+    r->lambda[1] = cimag(lambda);
+    r->rho = fmax(cabs(lambda), gmax);
+    r->growth = 0; /* not estimated on this path */
+    r->omega_max = theta > 0 ? sqrt(theta) : 0;
+    report_mode(r, &s, creal(lambda), cimag(lambda));
+    report_mode(r, &s, -gmax, 0);
+    if (theta > 0) r->h_step = stability_step_mode_limit(theta, d_held, d_stage);
+    report_finish(p, r, &s, gmax);
+    status = 0;
+done:
+    free(x);
+    for (int k = 0; k < 3; ++k)
+        free(vectors[k]);
+    free(op.inv_sqrt_mass);
+    free(op.u);
+    free(op.ju);
     return status;
 }
 

@@ -8,14 +8,21 @@
  *     one-step amplification matrix, by bisection on h;
  *   - an explicit ARKode table: its stability polynomial from the Butcher table;
  *   - IMEX: not limited by the springs (only the explicit friction's -c/m is).
- * Exact (LAPACK dgeev on the 4N x 4N Jacobian) for N <= STABILITY_EXACT_MAX robots;
- * above, Lanczos (120 steps, 30 to 120 when N is huge) on the mass-normalized stiffness
- * with a matrix-free product, linear in the edges, and the fastest mode's damping by Rayleigh quotients.
- * Pure: plain arrays and apf_params, no MPI, no files. Units: 1/time, time. */
+ * Exact (LAPACK dgeev on the 4N x 4N Jacobian) for N <= STABILITY_EXACT_MAX robots, from
+ * the whole (tiny) system in apf_params; above, Lanczos (120 steps, 30 to 120 when N is
+ * huge) on the mass-normalized stiffness with a matrix-free product, linear in the edges,
+ * and the fastest mode's damping by Rayleigh quotients. The Lanczos path runs on a rank's
+ * share of the swarm (stability_share: its owned robots, ghosts, formation part), its
+ * vectors split over the ranks like the states, with no stored basis (three vectors, a
+ * second pass regenerates them for the Ritz vector); its sums are exact, so the report is
+ * bitwise the same on any number of ranks.
+ * Pure: plain arrays and apf_params' scalars, no MPI (the ranks talk through the share's
+ * callbacks), no files. Units: 1/time, time. */
 #ifndef APFSIM_STABILITY_H
 #define APFSIM_STABILITY_H
 
 #include "base/params.h"
+#include "model/formation.h"
 
 #include <stdbool.h>
 #include <stdio.h>
@@ -44,6 +51,28 @@ typedef struct stability_report {
 int stability_analyze(const apf_params *params, stability_report *report);
 /* The same with the path forced (tests): exact < 0 automatic, 0 Lanczos, 1 exact. */
 int stability_analyze_path(const apf_params *params, stability_report *report, int exact);
+
+/* A rank's share of the swarm for the Lanczos path (partition.h's local view): robots
+ * [offset, offset + n_owned) of the n_local it holds are its own, the others ghosts. */
+typedef struct stability_share {
+    int n_global;               /* robots in the run */
+    int n_owned, n_local, offset;
+    const int *global;          /* n_local: global index of every local robot (NULL: the identity) */
+    const double *states;       /* 4 n_local: (x, y, vx, vy) at t_start, ghosts included */
+    const double *mass;         /* n_owned */
+    const formation_part *part; /* the edges with an owned end (local ends, rest lengths, counted) */
+    /* collectives on every rank, in the same order (NULL: one rank, no ghosts): */
+    void *context;
+    void (*share)(void *context, double *local); /* 2 values per local robot: the ghosts' from their owners */
+    void (*sum)(void *context, double *values, int n); /* elementwise over the ranks, in place */
+    void (*max)(void *context, double *values, int n);
+} stability_share;
+
+/* The Lanczos path on every rank of the run (collective through share's callbacks), from
+ * params' scalars (potential, control, stiffness, integrator) and the share: the same
+ * report, bit for bit, on every rank and for any number of ranks. Returns 0, or -1 on
+ * every rank if one ran out of memory or LAPACK failed. */
+int stability_analyze_shared(const apf_params *params, const stability_share *share, stability_report *report);
 
 /* The lines --check prints ("largest stable step: 0.021 (rk4, stage); ..."), each line
  * starting with prefix. */
