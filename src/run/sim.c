@@ -78,25 +78,94 @@ static int build_partition(sim *s, int *chosen)
 
 /* ------------------------------------------------------------------------------------ */
 /* numerics hook: stability advisor, rigidity, energy budget (stability.h, rigidity.h,   */
-/* budget.h). Pure analyses of the parameters at t_start; the budget sums this rank's    */
-/* owned robots and counted edges (local indices into dyn.states) and reduces on rows.   */
+/* budget.h). The advisor's exact path and the rigidity analyse the parameters at t_start */
+/* (small swarms, replicated); its Lanczos path runs on every rank over the rank's share; */
+/* the budget sums this rank's owned robots and counted edges (local indices into         */
+/* dyn.states) and reduces on rows.                                                       */
 /* ------------------------------------------------------------------------------------ */
 
-enum { NUMERICS_RIGIDITY_MAX = 20000 }; /* robots, for the pebble game */
+enum { NUMERICS_RIGIDITY_MAX = 20000 }; /* robots, for the pebble game (O(N E) at worst) */
 
-/* --check: the advisor's and the rigidity's lines, as comments after the configuration. */
-static void numerics_print_check(const sim *s)
+/* The advisor's collectives (stability_share's callbacks): the ghosts of its vectors by an
+ * exchange of 2 values per robot on the run's partition (the same ghost plan as the
+ * states'), sums and maxima by reduction. */
+typedef struct numerics_comm {
+    exchange *ex;
+    const apf_comm *comm;
+    int offset;
+} numerics_comm;
+
+static void numerics_share(void *context, double *local)
+{
+    numerics_comm *c = context;
+    exchange_share(c->ex, local + 2 * (size_t)c->offset, local);
+}
+
+static void numerics_sum(void *context, double *values, int n)
+{
+    exchange_sum_many(((numerics_comm *)context)->comm, values, n);
+}
+
+static void numerics_max(void *context, double *values, int n)
+{
+    exchange_max_many(((numerics_comm *)context)->comm, values, n);
+}
+
+/* The advisor's report. Up to STABILITY_EXACT_MAX robots the exact path needs the whole
+ * (tiny) system: rank 0 alone analyses the replicated parameters (the report is rank 0's).
+ * Above, every rank takes part (collective; the run's states must be built): the Lanczos
+ * vectors over the owned robots, the product through the partition's ghosts; the report is
+ * the same on every rank. Returns 0, or -1 (on every rank, for the Lanczos path). */
+static int numerics_analyze(sim *s, stability_report *report)
+{
+    const apf_params *p = &s->params;
+    if (p->n_robots <= STABILITY_EXACT_MAX) return s->rank == 0 ? stability_analyze(p, report) : 0;
+    dynamics_share(&s->dyn, s->y); /* the ghosts' states at t_start (the integrator shares them again) */
+    numerics_comm c = {.ex = exchange_create(s->comm, &s->pt, 2), .comm = s->comm, .offset = s->pt.offset};
+    int status = -1;
+    if (exchange_all_ok(s->comm, c.ex != NULL)) {
+        stability_share share = {.n_global = p->n_robots, .n_owned = s->pt.n_owned, .n_local = s->pt.n_local,
+                                 .offset = s->pt.offset, .global = s->pt.global, .states = s->dyn.states,
+                                 .mass = s->dyn.mass, .part = &s->pt.part, .context = &c,
+                                 .share = numerics_share, .sum = numerics_sum, .max = numerics_max};
+        status = stability_analyze_shared(p, &share, report);
+    }
+    exchange_destroy(c.ex);
+    return status;
+}
+
+/* "N = 1000000 > limit 20000" */
+static void numerics_rigidity_skipped(FILE *stream, const char *prefix, const apf_params *p)
+{
+    fprintf(stream, "%srigidity: not checked (N = %d > limit %d)\n", prefix, p->n_robots, NUMERICS_RIGIDITY_MAX);
+}
+
+static int build_states(sim *s, diagnostics *diag);
+
+/* --check: the advisor's and the rigidity's lines, as comments after the configuration,
+ * printed by rank 0. Collective above STABILITY_EXACT_MAX robots: the ranks build the run's
+ * states and analyse their shares. */
+static void numerics_print_check(sim *s)
 {
     const apf_params *p = &s->params;
     stability_report report;
-    if (stability_analyze(p, &report) == 0)
+    int analysed = -1;
+    if (p->n_robots <= STABILITY_EXACT_MAX) {
+        if (s->rank == 0) analysed = stability_analyze(p, &report);
+    } else {
+        diagnostics diag;
+        diagnostics_init(&diag);
+        if (build_states(s, &diag) == 0) analysed = numerics_analyze(s, &report);
+        diagnostics_destroy(&diag);
+    }
+    if (s->rank != 0) return;
+    if (analysed == 0)
         stability_print(stdout, "# ", p, &report);
     else
         printf("# stability: the analysis failed (out of memory or LAPACK)\n");
     rigidity_report rigidity;
     if (p->n_robots > NUMERICS_RIGIDITY_MAX) {
-        printf("# rigidity: not checked above %d robots (the pebble game is O(N E) at worst)\n",
-               NUMERICS_RIGIDITY_MAX);
+        numerics_rigidity_skipped(stdout, "# ", p);
     } else if (rigidity_analyze_params(p, &rigidity) == 0) {
         rigidity_print(stdout, "# ", p, &rigidity);
         rigidity_destroy(&rigidity);
@@ -105,17 +174,18 @@ static void numerics_print_check(const sim *s)
     }
 }
 
-/* Before the first step: a step above the stability limit warns, or refuses (every rank
- * computes the same verdict from the same parameters). Returns 1 to refuse. */
-static int numerics_advise(const sim *s, diagnostics *diag)
+/* Before the first step, once the states are built: a step above the stability limit
+ * warns, or refuses (the verdict is rank 0's: a refusal reaches the other ranks through
+ * the caller's agreement). Returns 1 to refuse. */
+static int numerics_advise(sim *s, diagnostics *diag)
 {
     const apf_params *p = &s->params;
-    /* rank 0 alone analyses (at 10^6 robots the Lanczos basis is hundreds of MB); a refusal
-     * reaches the other ranks through the caller's agreement */
-    if (p->stability == STABILITY_IGNORE || s->rank != 0) return 0;
+    if (p->stability == STABILITY_IGNORE) return 0;
     stability_report report;
-    if (stability_analyze(p, &report) != 0) {
-        if (s->rank == 0) fprintf(stderr, "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
+    int analysed = numerics_analyze(s, &report);
+    if (s->rank != 0) return 0;
+    if (analysed != 0) {
+        fprintf(stderr, "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
         return 0;
     }
     char message[1024];
@@ -124,10 +194,12 @@ static int numerics_advise(const sim *s, diagnostics *diag)
         diagnostics_add(diag, "%s", message);
         return 1;
     }
-    if (verdict == 1 && s->rank == 0) fprintf(stderr, "apfsim: warning: %s\n", message);
-    rigidity_report rigidity; /* a warning only: rank 0 alone looks, up to 20000 robots (the
-                                 pebble game is O(N E) at worst; --check looks at any size) */
-    if (p->n_edges > 0 && p->n_robots <= NUMERICS_RIGIDITY_MAX && rigidity_analyze_params(p, &rigidity) == 0) {
+    if (verdict == 1) fprintf(stderr, "apfsim: warning: %s\n", message);
+    rigidity_report rigidity; /* a warning only: rank 0 alone looks, from the replicated
+                                 parameters, up to NUMERICS_RIGIDITY_MAX robots */
+    if (p->n_edges > 0 && p->n_robots > NUMERICS_RIGIDITY_MAX) {
+        numerics_rigidity_skipped(stderr, "apfsim: note: ", p);
+    } else if (p->n_edges > 0 && rigidity_analyze_params(p, &rigidity) == 0) {
         if (!rigidity.rigid)
             fprintf(stderr,
                     "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
@@ -189,22 +261,23 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
     return status;
 }
 
-int sim_build(sim *s)
+/* The run's pieces up to its states at t_start (also what --check's advisor needs): the
+ * potential, the formation, the partition, the exchange, the dynamics, s->y. Returns 0, or
+ * 1 on every rank (a message printed by one). */
+static int build_states(sim *s, diagnostics *diag)
 {
     s->rank = exchange_rank(s->comm);
     s->size = exchange_size(s->comm);
     apf_params *p = &s->params;
-    diagnostics diag;
-    diagnostics_init(&diag);
     int status = 0;
     if (s->size > p->n_robots) {
-        diagnostics_add(&diag,
+        diagnostics_add(diag,
                         "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
                         "mpirun -np %d or fewer)",
                         s->size, p->n_robots, p->n_robots);
         status = -1;
     }
-    if (agree(s, status == 0, &diag)) goto fail;
+    if (agree(s, status == 0, diag)) goto fail;
 
     status = potential_init(&s->pot, p);
     if (status == 0) s->built = 1;
@@ -240,6 +313,25 @@ int sim_build(sim *s)
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
+    return 0;
+out_of_memory:
+    diagnostics_add(diag, "out of memory building the run");
+    agree(s, false, diag);
+fail:
+    return 1;
+}
+
+/* The run: its states (build_states), then, with advise, the stability advisor's verdict
+ * (sim_init; a sweep has given its members the verdict already), then its metrics, the
+ * integrator, the output directory and files, the energy budget. */
+static int build_run(sim *s, bool advise)
+{
+    apf_params *p = &s->params;
+    diagnostics diag;
+    diagnostics_init(&diag);
+    int status = 0;
+    if (build_states(s, &diag) != 0) goto fail;
+    if (advise && agree(s, numerics_advise(s, &diag) == 0, &diag)) goto fail; /* numerics hook */
     s->metrics.min_obstacle_clearance = HUGE_VAL;
     s->metrics.min_workspace_clearance = HUGE_VAL;
     if (s->restarting && s->rank == 0) { /* the run's metrics so far; the other ranks add theirs */
@@ -277,13 +369,12 @@ int sim_build(sim *s)
     if (agree(s, status == 0, &diag)) goto fail;
     diagnostics_destroy(&diag);
     return 0;
-out_of_memory:
-    diagnostics_add(&diag, "out of memory building the run");
-    agree(s, false, &diag);
 fail:
     diagnostics_destroy(&diag);
     return 1;
 }
+
+int sim_build(sim *s) { return build_run(s, false); }
 
 /* --restart CHECKPOINT without CONFIG: the configuration stored in the checkpoint (its
  * output directory left blank there), in the directory the checkpoint is in, then the
@@ -358,18 +449,12 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
     diagnostics_destroy(&diag);
     if (failed) return 1;
     if (options->check) {
-        if (s->rank == 0) {
-            config_write_resolved(stdout, &s->params);
-            numerics_print_check(s); /* numerics hook */
-            config_print_notes(stdout, &s->params);
-        }
+        if (s->rank == 0) config_write_resolved(stdout, &s->params);
+        numerics_print_check(s); /* numerics hook: collective above STABILITY_EXACT_MAX robots */
+        if (s->rank == 0) config_print_notes(stdout, &s->params);
         return -1;
     }
-    diagnostics_init(&diag);
-    failed = agree(s, numerics_advise(s, &diag) == 0, &diag); /* numerics hook */
-    diagnostics_destroy(&diag);
-    if (failed) return 1;
-    return sim_build(s);
+    return build_run(s, true);
 }
 
 void sim_destroy(sim *s)

@@ -169,6 +169,28 @@ numerics_check(grid20 ARGS ${grid20} EXPECT
   "^# stability: linearization at t_start, fastest mode by Lanczos "
   "^# rigidity: the formation graph is generically rigid \\(rank 797 = 2N - 3, 1482 edges\\x3b generic rank by the \\(2,3\\) pebble game\\)$")
 
+# The Lanczos path on the distributed operator (issue 15): a 2000-robot grid with ghosts
+# (simulation.exchange = "neighbor") gives the same --check advisor lines and the same
+# 1-step run's warning on 1, 2 and 4 ranks, and its omega_max and modal damping match a
+# scipy reference (same_advice.py's header: every term of the product and the damping counts)
+apfsim_checked_test(numerics_lanczos_ranks TIMEOUT 300 CLEAN ${numerics_out}/lanczos_ranks
+  EXPECT "^ok: 2000 robots, 7732 edges, neighbor exchange: the same advice on 1, 2, 4 ranks .*omega_max [0-9.]+ \\(reference [0-9.]+, relative [0-9.e+-]+\\), Re lambda -[0-9.]+ \\(reference"
+  REJECT "^FAIL"
+  COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/same_advice.py --apfsim $<TARGET_FILE:apfsim>
+          --mpiexec "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}" --work ${numerics_out}/lanczos_ranks)
+set_tests_properties(numerics_lanczos_ranks PROPERTIES LABELS "numerics;neighbor")
+# above NUMERICS_RIGIDITY_MAX (20000) robots --check says the rigidity was not checked
+numerics_check(rigidity_skipped ARGS configs/swarm_grid_1000.cfg --set robots.rows=150 --set robots.cols=150 EXPECT
+  "^# stability: this run: h = 0\\.001 is within the limit [0-9.]+ \\(rk4, stage\\)$"
+  "^# rigidity: not checked \\(N = 22500 > limit 20000\\)$")
+# ... and so does the run, before its first step (2 ranks: the advisor's Lanczos path, too)
+apfsim_run_test(numerics_rigidity_skipped_run 2
+  EXPECT "^apfsim: note: rigidity: not checked \\(N = 22500 > limit 20000\\)$"
+  REJECT "warning"
+  ARGS -q configs/swarm_grid_1000.cfg --set robots.rows=150 --set robots.cols=150 --set simulation.steps=1
+       --set simulation.t_end=0.001 -o ${numerics_out}/rigidity_skipped)
+set_tests_properties(numerics_rigidity_skipped_run PROPERTIES LABELS numerics)
+
 # ---------------------------------------------------------------------------------------
 # Before the first step: warn (default), refuse, ignore
 # ---------------------------------------------------------------------------------------
