@@ -478,14 +478,14 @@ static void op_times(const lanczos_op *op, const double *x, double *y)
         double r[2], s[2];
         edge_state(sh->states, edge, r, s);
         double g = ks * (r[0] * r[0] + r[1] * r[1] - edge->rest * edge->rest) + kd * 2 * (r[0] * s[0] + r[1] * s[1]);
-        /* sym(A), A = 2 k_s r r^T + 2 k_d r s^T + g I */
-        double a00 = 2 * ks * r[0] * r[0] + 2 * kd * r[0] * s[0] + g;
-        double a11 = 2 * ks * r[1] * r[1] + 2 * kd * r[1] * s[1] + g;
-        double a01 = 0.5 * ((2 * ks * r[0] * r[1] + 2 * kd * r[0] * s[1]) + (2 * ks * r[1] * r[0] + 2 * kd * r[1] * s[0]));
         int i = edge->i - offset, j = edge->j - offset;
         double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
         double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
-        double fx = a00 * dx + a01 * dy, fy = a01 * dx + a11 * dy;
+        /* f = sym(A) du, A = 2 k_s r r^T + 2 k_d r s^T + g I:
+         * f = r (2 k_s r.du + k_d s.du) + s (k_d r.du) + g du */
+        double rd = r[0] * dx + r[1] * dy, sd = s[0] * dx + s[1] * dy;
+        double along_r = 2 * ks * rd + kd * sd, along_s = kd * rd;
+        double fx = r[0] * along_r + s[0] * along_s + g * dx, fy = r[1] * along_r + s[1] * along_s + g * dy;
         if (i >= 0 && i < n_owned) {
             y[2 * i] += fx;
             y[2 * i + 1] += fy;
@@ -505,8 +505,10 @@ static void op_times(const lanczos_op *op, const double *x, double *y)
 static double op_dot(const lanczos_op *op, const double *a, const double *b)
 {
     double largest = 0, result = 0;
-    for (int r = 0; r < op->n2; ++r)
-        largest = fmax(largest, fabs(a[r] * b[r]));
+    for (int r = 0; r < op->n2; ++r) {
+        double term = fabs(a[r] * b[r]);
+        if (term > largest) largest = term;
+    }
     exact_sum sum;
     exact_begin(op->sh, &sum, &largest, 1, op->terms[0]);
     for (int r = 0; r < op->n2; ++r)
@@ -552,16 +554,31 @@ static void lanczos_pass(const lanczos_op *op, double **vectors, int max_steps, 
     const int k_max = ritz ? *steps : max_steps;
     int k = 0;
     while (k < k_max) {
-        if (y)
-            for (int r = 0; r < n2; ++r)
-                y[r] += ritz[k] * v[r];
         op_times(op, v, w);
-        for (int r = 0; r < n2; ++r)
+        /* fused sweeps: each update also finds the largest term of the sum that follows */
+        double largest = 0, a = 0, b = 0;
+        for (int r = 0; r < n2; ++r) {
             w[r] -= beta_prev * v_prev[r];
-        double a = op_dot(op, w, v);
+            double term = fabs(w[r] * v[r]);
+            if (term > largest) largest = term;
+            if (y) y[r] += ritz[k] * v[r];
+        }
+        exact_sum sum;
+        exact_begin(sh, &sum, &largest, 1, op->terms[0]);
         for (int r = 0; r < n2; ++r)
+            exact_add(&sum, w[r] * v[r]);
+        exact_end(sh, &sum, 1, &a);
+        largest = 0;
+        for (int r = 0; r < n2; ++r) {
             w[r] -= a * v[r];
-        double b = sqrt(op_dot(op, w, w));
+            double term = w[r] * w[r];
+            if (term > largest) largest = term;
+        }
+        exact_begin(sh, &sum, &largest, 1, op->terms[0]);
+        for (int r = 0; r < n2; ++r)
+            exact_add(&sum, w[r] * w[r]);
+        exact_end(sh, &sum, 1, &b);
+        b = sqrt(b);
         alpha[k] = a;
         beta[k] = b;
         ++k;
