@@ -451,6 +451,48 @@ static void edge_state(const double *states, const formation_edge *edge, double 
     s[1] = a[3] - b[3];
 }
 
+/* y += the springs' rows of K u (u = op->u, shared) on the owned robots. With k_d = 0
+ * (moving false) the velocities drop out and are not read: the same bits, fewer loads. */
+static inline void springs_times(const lanczos_op *op, const bool moving, double *y)
+{
+    const stability_share *sh = op->sh;
+    const formation_part *part = sh->part;
+    const double *u = op->u;
+    const int offset = sh->offset, n_owned = sh->n_owned;
+    const double ks = op->ks, kd = op->kd;
+    for (int k = 0; k < part->n_edges; ++k) {
+        const formation_edge *edge = &part->edge[k];
+        const double *a = sh->states + 4 * (size_t)edge->i, *b = sh->states + 4 * (size_t)edge->j;
+        double r0 = a[0] - b[0], r1 = a[1] - b[1];
+        double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
+        double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
+        /* f = sym(A) du, A = 2 k_s r r^T + 2 k_d r s^T + g I, g = k_s C + k_d Cd:
+         * f = r (2 k_s r.du + k_d s.du) + s (k_d r.du) + g du */
+        double rd = r0 * dx + r1 * dy;
+        double g = ks * (r0 * r0 + r1 * r1 - edge->rest * edge->rest), fx, fy;
+        if (moving) {
+            double s0 = a[2] - b[2], s1 = a[3] - b[3], sd = s0 * dx + s1 * dy;
+            g += kd * 2 * (r0 * s0 + r1 * s1);
+            double along_r = 2 * ks * rd + kd * sd, along_s = kd * rd;
+            fx = r0 * along_r + s0 * along_s + g * dx;
+            fy = r1 * along_r + s1 * along_s + g * dy;
+        } else {
+            double along_r = 2 * ks * rd;
+            fx = r0 * along_r + g * dx;
+            fy = r1 * along_r + g * dy;
+        }
+        int i = edge->i - offset, j = edge->j - offset;
+        if (i >= 0 && i < n_owned) {
+            y[2 * i] += fx;
+            y[2 * i + 1] += fy;
+        }
+        if (j >= 0 && j < n_owned) {
+            y[2 * j] -= fx;
+            y[2 * j + 1] -= fy;
+        }
+    }
+}
+
 /* y = S x on the owned robots (2 n_owned each). Each owned robot's row is its control
  * term, then its edges in global edge order (the part's order), whichever robots are
  * local: the same bits on any partition. Collective (one share). */
@@ -471,30 +513,10 @@ static void op_times(const lanczos_op *op, const double *x, double *y)
             y[2 * l + 1] = -(-op->gain * u1);
         }
     }
-    const formation_part *part = sh->part;
-    const double ks = op->ks, kd = op->kd;
-    for (int k = 0; k < part->n_edges; ++k) {
-        const formation_edge *edge = &part->edge[k];
-        double r[2], s[2];
-        edge_state(sh->states, edge, r, s);
-        double g = ks * (r[0] * r[0] + r[1] * r[1] - edge->rest * edge->rest) + kd * 2 * (r[0] * s[0] + r[1] * s[1]);
-        int i = edge->i - offset, j = edge->j - offset;
-        double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
-        double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
-        /* f = sym(A) du, A = 2 k_s r r^T + 2 k_d r s^T + g I:
-         * f = r (2 k_s r.du + k_d s.du) + s (k_d r.du) + g du */
-        double rd = r[0] * dx + r[1] * dy, sd = s[0] * dx + s[1] * dy;
-        double along_r = 2 * ks * rd + kd * sd, along_s = kd * rd;
-        double fx = r[0] * along_r + s[0] * along_s + g * dx, fy = r[1] * along_r + s[1] * along_s + g * dy;
-        if (i >= 0 && i < n_owned) {
-            y[2 * i] += fx;
-            y[2 * i + 1] += fy;
-        }
-        if (j >= 0 && j < n_owned) {
-            y[2 * j] -= fx;
-            y[2 * j + 1] -= fy;
-        }
-    }
+    if (op->kd != 0)
+        springs_times(op, true, y);
+    else
+        springs_times(op, false, y);
     for (int l = 0; l < n_owned; ++l) {
         y[2 * l] *= op->inv_sqrt_mass[l];
         y[2 * l + 1] *= op->inv_sqrt_mass[l];
