@@ -173,7 +173,7 @@ numerics_check(grid20 ARGS ${grid20} EXPECT
 # (simulation.exchange = "neighbor") gives the same --check advisor lines and the same
 # 1-step run's warning on 1, 2 and 4 ranks, and its omega_max and modal damping match a
 # scipy reference (same_advice.py's header: every term of the product and the damping counts)
-apfsim_checked_test(numerics_lanczos_ranks TIMEOUT 300 CLEAN ${numerics_out}/lanczos_ranks
+apfsim_checked_test(numerics_lanczos_ranks TIMEOUT 600 CLEAN ${numerics_out}/lanczos_ranks
   EXPECT "^ok: 2000 robots, 7732 edges, neighbor exchange: the same advice on 1, 2, 4 ranks .*omega_max [0-9.]+ \\(reference [0-9.]+, relative [0-9.e+-]+\\), Re lambda -[0-9.]+ \\(reference"
   REJECT "^FAIL"
   COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/same_advice.py --apfsim $<TARGET_FILE:apfsim>
@@ -199,6 +199,13 @@ apfsim_failure_test(numerics_refuse 2
   "the step h = 0\\.01 exceeds the largest stable step 0\\.00366 of rk4, stage .*simulation\\.steps >= 2188.*formation\\.stiffness <= .*arkode\\.imex = true"
   STATUS 1 ARGS -q configs/stiff_imex.cfg --set simulation.integrator=rk4 --set simulation.stability=refuse
                 -o ${numerics_out}/refused)
+# ... and on the Lanczos path (2000 robots, 3 ranks with ghosts: every rank analyses its
+# share, rank 0 gives the verdict, every rank stops)
+apfsim_failure_test(numerics_refuse_lanczos 3
+  "the step h = 1 exceeds the largest stable step 0\\.[0-9]+ of rk4, stage .*\\(simulation\\.stability = \"refuse\"\\)$"
+  STATUS 1 ARGS -q configs/swarm_grid_1000.cfg --set robots.rows=40 --set robots.cols=50 --set simulation.steps=1
+                --set simulation.t_end=1.0 --set simulation.exchange=neighbor --set simulation.stability=refuse
+                -o ${numerics_out}/refused_lanczos)
 # warn: status 0, the warning printed once, and the run goes on to write every row
 apfsim_run_test(numerics_warn 2
   EXPECT "^apfsim: warning: configs/case2_navigation\\.cfg: simulation\\.steps: the step h = 0\\.0005 exceeds the largest stable step 0\\.000333 of step coupling .*set simulation\\.coupling = \"stage\""
@@ -216,7 +223,7 @@ apfsim_run_test(numerics_warn_rigidity 1
   EXPECT "^apfsim: warning: the formation graph is not rigid \\(rank 4 of its rigidity matrix < 2N - 3 = 5\\)"
   FILES ${numerics_out}/square/RobotA.dat:2
   ARGS -q tests/numerics/configs/square.cfg -o ${numerics_out}/square)
-numerics_labels(numerics_warn numerics_ignore numerics_warn_rigidity numerics_refuse)
+numerics_labels(numerics_warn numerics_ignore numerics_warn_rigidity numerics_refuse numerics_refuse_lanczos)
 
 # ---------------------------------------------------------------------------------------
 # diagnostics.dat: the same rows on 1 and 3 ranks (to rounding: its sums are grouped by
@@ -248,6 +255,7 @@ set_tests_properties(numerics_plot_energy PROPERTIES ENVIRONMENT
   "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
 
 # under the sanitizers: the unit tests, --check's advisor (exact, Lanczos, IMEX) and
-# rigidity (rank, pebble game, rigid parts), refuse, warn, the rigidity warning
+# rigidity (rank, pebble game, rigid parts), refuse, warn, the rigidity warning, the
+# distributed Lanczos path (1, 2, 4 ranks with ghosts: --check and a run)
 apfsim_sanitize(numerics_unit numerics_check_stiff_imex numerics_check_square numerics_check_grid20
-                numerics_refuse numerics_warn numerics_warn_rigidity)
+                numerics_refuse numerics_warn numerics_warn_rigidity numerics_lanczos_ranks)
