@@ -76,6 +76,17 @@ int file_replace(const char *path, const void *data, size_t length, char *error,
     return 0;
 }
 
+int file_rename_durably(const char *temporary, const char *path, char *error, size_t size)
+{
+    if (rename(temporary, path) != 0) {
+        snprintf(error, size, "%s: cannot rename to %s: %s", temporary, path, strerror(errno));
+        remove(temporary);
+        return -1;
+    }
+    sync_directory_of(path);
+    return 0;
+}
+
 int file_commit(FILE *file, const char *temporary, const char *path, char *error, size_t size)
 {
     errno = 0;

@@ -17,6 +17,11 @@ int file_replace(const char *path, const void *data, size_t length, char *error,
  * ...". 0 or -1. */
 int file_commit(FILE *file, const char *temporary, const char *path, char *error, size_t size);
 
+/* Renames temporary (written and made durable by the caller) onto path, then fsyncs the
+ * directory (best effort); on failure removes temporary, error holds "TEMPORARY: cannot
+ * rename to PATH: ...". 0 or -1. */
+int file_rename_durably(const char *temporary, const char *path, char *error, size_t size);
+
 /* Cuts the text file path back to its leading comment lines and first rows rows.
  * Returns 0, or -1 with the message in error (fewer rows there, or an OS error). */
 int file_keep_rows(const char *path, long rows, char *error, size_t size);

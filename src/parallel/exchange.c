@@ -2,7 +2,9 @@
 #include "parallel/exchange_mpi.h"
 
 #include <hdf5.h>
+#include <limits.h>
 #include <mpi.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -304,6 +306,187 @@ void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t si
     /* sent whole (size bytes): the receivers' lengths need no agreement first */
     MPI_Bcast(text, (int)size, MPI_CHAR, from_rank, c->comm);
     text[size - 1] = '\0';
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* collective files: MPI-IO (the checkpoint, robots.dat, edges.dat), each rank its own    */
+/* pieces of one file through a file view, and the reductions and the redistribution     */
+/* their writers need                                                                     */
+/* ------------------------------------------------------------------------------------ */
+
+struct apf_file {
+    MPI_File handle;
+    char path[4096];
+};
+
+/* "PATH: what: MPI's words" into error; -1. */
+static int file_failed(const char *path, const char *what, int code, char *error, size_t size)
+{
+    char words[MPI_MAX_ERROR_STRING] = "";
+    int length = 0;
+    if (MPI_Error_string(code, words, &length) != MPI_SUCCESS) snprintf(words, sizeof words, "MPI error %d", code);
+    snprintf(error, size, "%s: %s: %s", path, what, words);
+    return -1;
+}
+
+apf_file *exchange_file_open(const apf_comm *c, const char *path, bool writing, char *error, size_t size)
+{
+    apf_file *f = calloc(1, sizeof *f);
+    int ok = f != NULL && strlen(path) < sizeof f->path;
+    reduce(c, &ok, 1, MPI_INT, MPI_LAND); /* MPI_File_open is collective: all or none */
+    if (!ok) {
+        snprintf(error, size, "%s: out of memory (or a path too long) opening it", path);
+        free(f);
+        return NULL;
+    }
+    snprintf(f->path, sizeof f->path, "%s", path);
+    f->handle = MPI_FILE_NULL;
+    int mode = writing ? MPI_MODE_CREATE | MPI_MODE_WRONLY : MPI_MODE_RDONLY;
+    int rc = MPI_File_open(c->comm, path, mode, MPI_INFO_NULL, &f->handle);
+    bool opened = rc == MPI_SUCCESS;
+    if (opened && writing) rc = MPI_File_set_size(f->handle, 0); /* collective too */
+    if (rc != MPI_SUCCESS) {
+        file_failed(path, writing ? "cannot open for writing" : "cannot open", rc, error, size);
+        if (opened) MPI_File_close(&f->handle);
+        free(f);
+        return NULL;
+    }
+    return f;
+}
+
+/* The view of this rank's pieces (one collective MPI_File_set_view); the bytes in total. */
+static int file_view(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths, int *total,
+                     char *error, size_t size)
+{
+    (void)c;
+    int *blocks = alloc((size_t)n, sizeof *blocks);
+    MPI_Aint *places = alloc((size_t)n, sizeof *places);
+    long sum = 0;
+    bool fits = blocks && places;
+    for (int k = 0; fits && k < n; ++k) {
+        fits = lengths[k] >= 0 && lengths[k] <= INT_MAX && offsets[k] >= 0 && (k == 0 || offsets[k] >= offsets[k - 1] + lengths[k - 1]);
+        blocks[k] = (int)lengths[k];
+        places[k] = (MPI_Aint)offsets[k];
+        sum += lengths[k];
+    }
+    fits = fits && sum <= INT_MAX;
+    MPI_Datatype pieces = MPI_BYTE;
+    int rc = MPI_SUCCESS;
+    if (fits && n > 0) {
+        rc = MPI_Type_create_hindexed(n, blocks, places, MPI_BYTE, &pieces);
+        if (rc == MPI_SUCCESS) rc = MPI_Type_commit(&pieces);
+    }
+    free(blocks);
+    free(places);
+    if (rc != MPI_SUCCESS && pieces != MPI_BYTE) MPI_Type_free(&pieces);
+    if (rc != MPI_SUCCESS) pieces = MPI_BYTE;
+    /* every rank sets a view (collective), a failed one of plain bytes, and writes nothing */
+    int status = MPI_File_set_view(f->handle, 0, MPI_BYTE, pieces, "native", MPI_INFO_NULL);
+    if (status == MPI_SUCCESS) status = rc;
+    if (pieces != MPI_BYTE) MPI_Type_free(&pieces);
+    *total = fits && n > 0 ? (int)sum : 0;
+    if (!fits) {
+        snprintf(error, size, "%s: pieces out of order or above 2 GiB on one rank (out of memory?)", f->path);
+        return -1;
+    }
+    return status == MPI_SUCCESS ? 0 : file_failed(f->path, "cannot set the file view", status, error, size);
+}
+
+int exchange_file_write_at_all(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths,
+                               const void *data, char *error, size_t size)
+{
+    int total = 0;
+    int status = file_view(c, f, n, offsets, lengths, &total, error, size);
+    /* the collective write is entered by every rank, a failed one with nothing */
+    int rc = MPI_File_write_all(f->handle, data, status == 0 ? total : 0, MPI_BYTE, MPI_STATUS_IGNORE);
+    if (status == 0 && rc != MPI_SUCCESS) status = file_failed(f->path, "cannot write", rc, error, size);
+    return status;
+}
+
+int exchange_file_read_at_all(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths,
+                              void *data, char *error, size_t size)
+{
+    int total = 0;
+    int status = file_view(c, f, n, offsets, lengths, &total, error, size);
+    MPI_Status got;
+    int rc = MPI_File_read_all(f->handle, data, status == 0 ? total : 0, MPI_BYTE, &got);
+    int count = 0;
+    if (status == 0 && rc != MPI_SUCCESS) status = file_failed(f->path, "cannot read", rc, error, size);
+    if (status == 0 && (MPI_Get_count(&got, MPI_BYTE, &count) != MPI_SUCCESS || count != total)) {
+        snprintf(error, size, "%s: cannot read: %d bytes of %d (a file cut short?)", f->path, count, total);
+        status = -1;
+    }
+    return status;
+}
+
+int exchange_file_sync(const apf_comm *c, apf_file *f, char *error, size_t size)
+{
+    (void)c;
+    int rc = MPI_File_sync(f->handle);
+    return rc == MPI_SUCCESS ? 0 : file_failed(f->path, "cannot write to disk (fsync)", rc, error, size);
+}
+
+int exchange_file_close(const apf_comm *c, apf_file *f, char *error, size_t size)
+{
+    (void)c;
+    if (!f) return 0;
+    int rc = MPI_File_close(&f->handle);
+    int status = rc == MPI_SUCCESS ? 0 : file_failed(f->path, "cannot write (close)", rc, error, size);
+    free(f);
+    return status;
+}
+
+uint64_t exchange_sum_u64(const apf_comm *c, uint64_t value)
+{
+    reduce(c, &value, 1, MPI_UINT64_T, MPI_SUM); /* unsigned: wraps mod 2^64, in any order */
+    return value;
+}
+
+long exchange_exscan_long(const apf_comm *c, long value)
+{
+    long below = 0;
+    MPI_Exscan(&value, &below, 1, MPI_LONG, MPI_SUM, c->comm);
+    return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
+}
+
+int exchange_redistribute(const apf_comm *c, const void *send, const long *send_counts, char **received,
+                          long *received_bytes)
+{
+    int size = c->size;
+    int *counts = alloc((size_t)size * 4, sizeof *counts);
+    int ok = counts != NULL;
+    for (int r = 0; ok && r < size; ++r)
+        ok = send_counts[r] >= 0 && send_counts[r] <= INT_MAX;
+    reduce(c, &ok, 1, MPI_INT, MPI_LAND);
+    if (!ok) {
+        free(counts);
+        return -1;
+    }
+    int *send_displs = counts + size, *recv_counts = counts + 2 * size, *recv_displs = counts + 3 * size;
+    long sent = 0, got = 0;
+    for (int r = 0; r < size; ++r) {
+        counts[r] = (int)send_counts[r];
+        send_displs[r] = (int)sent;
+        sent += counts[r];
+    }
+    MPI_Alltoall(counts, 1, MPI_INT, recv_counts, 1, MPI_INT, c->comm);
+    for (int r = 0; r < size; ++r) {
+        recv_displs[r] = (int)got;
+        got += recv_counts[r];
+    }
+    char *buffer = malloc(got > 0 ? (size_t)got : 1);
+    ok = buffer != NULL && got <= INT_MAX && sent <= INT_MAX;
+    reduce(c, &ok, 1, MPI_INT, MPI_LAND);
+    if (ok)
+        MPI_Alltoallv(send, counts, send_displs, MPI_BYTE, buffer, recv_counts, recv_displs, MPI_BYTE, c->comm);
+    free(counts);
+    if (!ok) {
+        free(buffer);
+        return -1;
+    }
+    *received = buffer;
+    *received_bytes = got;
+    return 0;
 }
 
 double exchange_wtime(void) { return MPI_Wtime(); }

@@ -90,6 +90,35 @@ void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t si
  * HDF5 (output_hdf5.c); the caller closes it. -1 on failure. */
 int64_t exchange_parallel_file_access(const apf_comm *c);
 
+/* ---- collective files: MPI-IO for the files every rank writes its share of (the
+ * checkpoint, robots.dat, edges.dat), and the reductions and the redistribution they need.
+ * Each function is one collective on c (every rank calls it, with its own pieces); each
+ * returns 0, or -1 on the rank where MPI failed with "PATH: what failed: MPI's words" in
+ * error (the caller agrees). ---- */
+typedef struct apf_file apf_file;
+/* Opens path on every rank of c: for writing (created, cut to 0 bytes) or reading. NULL on
+ * failure (every rank fails together: MPI_File_open is collective). */
+apf_file *exchange_file_open(const apf_comm *c, const char *path, bool writing, char *error, size_t size);
+/* n pieces of this rank: piece k is lengths[k] bytes at file offset offsets[k] (increasing,
+ * not overlapping), taken from (put into) data one after the other. n may be 0. */
+int exchange_file_write_at_all(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths,
+                               const void *data, char *error, size_t size);
+int exchange_file_read_at_all(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths,
+                              void *data, char *error, size_t size);
+/* Every rank's writes reach the disk (MPI_File_sync: fsync). */
+int exchange_file_sync(const apf_comm *c, apf_file *f, char *error, size_t size);
+/* Closes and frees f (NULL: nothing). */
+int exchange_file_close(const apf_comm *c, apf_file *f, char *error, size_t size);
+/* The sum over ranks mod 2^64 (checksums: the same whatever the rank count). */
+uint64_t exchange_sum_u64(const apf_comm *c, uint64_t value);
+/* The sum of value over the ranks below this one (0 on rank 0). */
+long exchange_exscan_long(const apf_comm *c, long value);
+/* Rank r sends send_counts[r'] bytes to each rank r' (from send, one rank's bytes after the
+ * other's); *received (to free) gets every rank's bytes for this one, in rank order,
+ * *received_bytes of them. -1 when out of memory (on every rank: agreed). */
+int exchange_redistribute(const apf_comm *c, const void *send, const long *send_counts, char **received,
+                          long *received_bytes);
+
 /* Wall clock in seconds. */
 double exchange_wtime(void);
 

@@ -4,11 +4,10 @@
 #include "run/duties.h"
 
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-/* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
- * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
+/* Collective. Every file gets its rows up to step n, then every rank writes its share of
+ * the checkpoint of step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
  * reported by one rank (its message is that rank's stop_reason). */
 int sim_write_checkpoint(sim *s, long n)
 {
@@ -40,40 +39,13 @@ int sim_write_checkpoint(sim *s, long n)
                                     st.nonlinear_iterations, st.linear_iterations};
     memcpy(ck.stats, stats, sizeof stats);
 
-    /* (global index, state) of the owned robots, and each rank's budget state, to rank 0 */
-    int owned = s->pt.n_owned, per = STATE_PER_ROBOT + 1;
-    double *mine = malloc((size_t)(owned > 0 ? owned : 1) * (size_t)per * sizeof *mine);
+    /* every rank writes its owned robots' states (local order = increasing global index)
+     * and its budget state into the one file: nothing is gathered */
     double blob[BUDGET_STATE] = {0};
-    bool root = s->rank == 0;
-    double *all = root ? malloc((size_t)p->n_robots * (size_t)per * sizeof *all) : NULL;
-    double *blobs = root ? malloc((size_t)s->size * BUDGET_STATE * sizeof *blobs) : NULL;
-    ck.states = root ? malloc((size_t)p->n_robots * STATE_PER_ROBOT * sizeof *ck.states) : NULL;
-    bool ok = exchange_all_ok(s->comm, mine && (!root || (all && blobs && ck.states)));
-    if (ok) {
-        for (int l = 0; l < owned; ++l) {
-            mine[(size_t)l * (size_t)per] = s->pt.global[s->pt.offset + l];
-            memcpy(mine + (size_t)l * (size_t)per + 1, s->y + STATE_PER_ROBOT * (size_t)l,
-                   STATE_PER_ROBOT * sizeof *mine);
-        }
-        if (s->params.diagnostics) budget_save(&s->bud, blob);
-        exchange_gather_varying(s->comm, mine, owned * per, all);
-        exchange_gather_doubles(s->comm, blob, BUDGET_STATE, blobs);
-    } else {
-        diagnostics_add(&diag, "out of memory writing the checkpoint");
-    }
-    int status = ok ? 0 : -1;
-    if (ok && root) {
-        for (long k = 0; k < p->n_robots; ++k) {
-            const double *record = all + (size_t)k * (size_t)per;
-            memcpy(ck.states + STATE_PER_ROBOT * (size_t)record[0], record + 1, STATE_PER_ROBOT * sizeof *record);
-        }
-        ck.blobs = blobs;
-        status = checkpoint_write(p, &ck, &diag);
-    }
-    free(mine);
-    free(all);
-    free(blobs);
-    free(ck.states);
+    if (s->params.diagnostics) budget_save(&s->bud, blob);
+    checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y,
+                              .blob = blob};
+    int status = checkpoint_write(s->comm, p, &ck, &share, &diag);
     int failing = exchange_first_failure(s->comm, status == 0);
     if (failing >= 0 && s->rank == failing) {
         diagnostics_print(&diag, stderr);

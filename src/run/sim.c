@@ -231,14 +231,15 @@ int sim_build(sim *s)
         int g = s->pt.global[s->pt.offset + l];
         const apf_robot *robot = &p->robots[g];
         double *y = s->y + STATE_PER_ROBOT * (size_t)l;
-        if (s->restarting) {
-            memcpy(y, s->resume.states + STATE_PER_ROBOT * (size_t)g, STATE_PER_ROBOT * sizeof *y);
-            continue;
-        }
+        if (s->restarting) continue; /* read below */
         y[0] = robot->position[0];
         y[1] = robot->position[1];
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
+    }
+    if (s->restarting) { /* each rank reads its owned robots' states from the checkpoint */
+        checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y};
+        if (agree(s, checkpoint_read_states(s->comm, &s->resume, &share, &diag) == 0, &diag)) goto fail;
     }
     s->metrics.min_obstacle_clearance = HUGE_VAL;
     s->metrics.min_workspace_clearance = HUGE_VAL;

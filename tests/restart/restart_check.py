@@ -521,7 +521,7 @@ def scenario_refuse(args):
     damaged[len(damaged) // 2] ^= 0x10
     with open(flipped, "wb") as handle:
         handle.write(bytes(damaged))
-    cases.append(("corrupted", flipped, [], r"corrupted checkpoint: CRC-32"))
+    cases.append(("corrupted", flipped, [], r"corrupted checkpoint: checksum [0-9a-f]{16} of its (head|states)"))
     other = os.path.join(args.out, "other.bin")
     with open(other, "wb") as handle:
         handle.write(b"# not a checkpoint\n" * 10)
