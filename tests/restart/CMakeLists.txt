@@ -66,9 +66,18 @@ restart_test(restart_sigkill_rank_hdf5 "restart_check kill: ok: SIGKILL of one r
 restart_release_test(restart_sigterm_rank_hdf5_checkpoints "restart_check signal: ok: SIGTERM to rank on 3 ranks"
              signal --ranks 3 --restart-ranks 1 --signal TERM --to rank --wait-at 4500 --set simulation.t_end=3.0
              --set simulation.steps=6000 --set simulation.output_format=hdf5 --set simulation.checkpoint_every=1000)
+# Written on 3 ranks of the Hilbert partition (each rank's robots scattered over the
+# global order: its checkpoint share is many pieces of the file), restarted from the same
+# stopped directory on 2 and on 4 ranks: the 30 Robot files, robots.dat and edges.dat byte
+# for byte the uninterrupted run's each time.
+restart_test(restart_hilbert_3_to_2_and_4 "restart_check signal: ok: SIGTERM to rank on 3 ranks .*restarted on 2 and 4 ranks"
+             signal --ranks 3 --restart-ranks 2,4 --signal TERM --to rank --wait-at 1235
+             --config ${PROJECT_SOURCE_DIR}/configs/swarm_grid_1000.cfg --set robots.rows=6 --set robots.cols=5
+             --set "robots.origin=[-2.0,-2.5]" --set simulation.exchange="neighbor" --set simulation.output_format="text"
+             ${short} --set simulation.output_every=2 --set simulation.checkpoint_every=500)
 restart_test(restart_second_signal "restart_check second: ok: the second SIGINT ended the stop"
              second --wait-at 1000 ${short} --shim $<TARGET_FILE:apfsim_shim>)
-restart_test(restart_refused "restart_check refuse: ok: 5 bad restarts refused"
+restart_test(restart_refused "restart_check refuse: ok: 6 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)
 
 # The stop message's "continue with" command, run as printed (no CONFIG: the checkpoint's

@@ -2,7 +2,7 @@
 """Clean stops, checkpoints and restarts, checked from outside (issue 9).
 
     restart_check.py SCENARIO --apfsim BIN --apfsim-wait BIN --mpirun MPIRUN... --out DIR
-                     [--config CFG] [--ranks P] [--restart-ranks Q] [--launch mpirun|direct]
+                     [--config CFG] [--ranks P] [--restart-ranks Q[,Q2..]] [--launch mpirun|direct]
                      [--wait-at N] [--signal INT|TERM] [--to mpirun|rank] [--set KEY=VALUE ...]
 
 The run that is interrupted is --apfsim-wait's (apfsim_wait, a test-only build of the same
@@ -35,7 +35,8 @@ and exits 1):
            the "second signal" message, checkpoint.bin never written (only its temporary),
            the rows flushed by the stop complete;
   refuse   a checkpoint of a short run, then --restart with: another configuration, the
-           file cut short, one byte flipped, a file that is no checkpoint, a missing file:
+           file cut short, one byte flipped (in its middle, in its last robot's state), a
+           file that is no checkpoint, a missing file:
            each refused with status 1 on every rank and its message, the run's files
            untouched.
 """
@@ -78,7 +79,8 @@ def rows_of(path):
     rows = [line for line in data.split(b"\n") if line and not line.startswith(b"#")]
     for line in rows:
         values = [float(v) for v in line.split()]
-        if not values or not all(math.isfinite(v) for v in values):
+        # inf is a value (diagnostics.dat's clearance when there is no obstacle), nan is not
+        if not values or any(math.isnan(v) for v in values):
             fail(f"{path}: a row that does not parse: {line[:80]!r}")
             break
     return rows
@@ -336,12 +338,12 @@ def stop_a_run(args, how):
     return full, part, result
 
 
-def restart(args, part, checkpoint, start_step):
-    """apfsim --restart on the restart's rank count: status 0 and summary.json completed from
-    START_STEP; False after a FAIL"""
-    restarted = run(launch(args, args.restart_ranks, base_command(args, part) + ["--restart", checkpoint]))
+def restart(args, part, checkpoint, start_step, ranks):
+    """apfsim --restart on RANKS ranks: status 0 and summary.json completed from START_STEP;
+    False after a FAIL"""
+    restarted = run(launch(args, ranks, base_command(args, part) + ["--restart", checkpoint]))
     if restarted.returncode != 0:
-        fail(f"the restart failed ({restarted.returncode}):\n{restarted.stdout}")
+        fail(f"the restart on {ranks} ranks failed ({restarted.returncode}):\n{restarted.stdout}")
         return False
     with open(os.path.join(part, "summary.json")) as handle:
         summary = json.load(handle)
@@ -349,6 +351,29 @@ def restart(args, part, checkpoint, start_step):
         fail(f"summary.json of the restart: status {summary.get('status')!r}, start_step "
              f"{summary.get('start_step')!r}, expected completed from step {start_step}")
     return True
+
+
+def restarts(args, full, part, checkpoint, start_step):
+    """the restart on each of --restart-ranks' counts in turn, each from the stopped run's
+    directory as it was (a copy kept aside, put back at the same path before the next), its
+    files compared with the uninterrupted run's; the files compared, or None after a FAIL"""
+    kept = part + ".stopped"
+    shutil.rmtree(kept, ignore_errors=True)
+    if len(args.restart_ranks) > 1:
+        shutil.copytree(part, kept, symlinks=True)
+    names = None
+    for k, ranks in enumerate(args.restart_ranks):
+        if k > 0:
+            shutil.rmtree(part)
+            shutil.copytree(kept, part, symlinks=True)
+        if not restart(args, part, checkpoint, start_step, ranks):
+            return None
+        before = len(FAILURES)
+        names = compare_runs(full, part, args.ranks == ranks)
+        if len(FAILURES) > before:
+            FAILURES.append(f"(the files above: the restart on {ranks} ranks)")
+    shutil.rmtree(kept, ignore_errors=True)
+    return names
 
 
 def check_rows(args, part, step, files):
@@ -401,14 +426,15 @@ def scenario_signal(args):
         fail(f"summary.json of the stopped run: {problem}")
     if not any("hdf5" in s for s in args.set or []):
         check_rows(args, part, step, data_files(part))
-    if not restart(args, part, checkpoint, step):
+    names = restarts(args, full, part, checkpoint, step)
+    if names is None:
         return
-    names = compare_runs(full, part, args.ranks == args.restart_ranks)
     if not FAILURES:
         how = "1 rank without mpirun" if args.launch == "direct" else f"{args.ranks} ranks"
         print(f"restart_check signal: ok: SIG{args.signal} to {args.to} on {how} stopped every rank "
               f"at step {step} (status {expected}, {took:.2f} s after the signal); restarted on "
-              f"{args.restart_ranks} ranks: {', '.join(names)} identical to the uninterrupted run")
+              f"{' and '.join(map(str, args.restart_ranks))} ranks: {', '.join(names)} identical to the "
+              f"uninterrupted run")
 
 
 def scenario_kill(args):
@@ -435,13 +461,13 @@ def scenario_kill(args):
         fail("no checkpoint.bin before the kill")
         return
     last = args.wait_at // every * every
-    if not restart(args, part, checkpoint, last):
+    names = restarts(args, full, part, checkpoint, last)
+    if names is None:
         return
-    names = compare_runs(full, part, args.ranks == args.restart_ranks)
     if not FAILURES:
         print(f"restart_check kill: ok: SIGKILL of one rank of {args.ranks} waiting at step {args.wait_at}: the "
               f"job ended in {took:.2f} s with status {status}; {len(text)} text files hold the rows up to that step; "
-              f"restarted on {args.restart_ranks} ranks from the checkpoint of step {last}: {', '.join(names)} "
+              f"restarted on {' and '.join(map(str, args.restart_ranks))} ranks from the checkpoint of step {last}: {', '.join(names)} "
               f"identical")
 
 
@@ -522,6 +548,13 @@ def scenario_refuse(args):
     with open(flipped, "wb") as handle:
         handle.write(bytes(damaged))
     cases.append(("corrupted", flipped, [], r"corrupted checkpoint: checksum [0-9a-f]{16} of its (head|states)"))
+    # the last robot's vy: read by its owner alone, the checksum summed over the ranks
+    flipped_state = os.path.join(args.out, "flipped_state.bin")
+    damaged = bytearray(good)
+    damaged[-3] ^= 0x01
+    with open(flipped_state, "wb") as handle:
+        handle.write(bytes(damaged))
+    cases.append(("corrupted state", flipped_state, [], r"corrupted checkpoint: checksum [0-9a-f]{16} of its states"))
     other = os.path.join(args.out, "other.bin")
     with open(other, "wb") as handle:
         handle.write(b"# not a checkpoint\n" * 10)
@@ -563,17 +596,16 @@ def main():
     parser.add_argument("--out", required=True)
     parser.add_argument("--config", default="configs/case2_navigation.cfg")
     parser.add_argument("--ranks", type=int, default=3)
-    parser.add_argument("--restart-ranks", type=int, default=None)
+    parser.add_argument("--restart-ranks", default=None, help="the restart's rank count, or counts (2,4): one restart each")
     parser.add_argument("--signal", default="INT", choices=["INT", "TERM"])
     parser.add_argument("--to", default="rank", choices=["rank", "mpirun"])
     parser.add_argument("--set", action="append")
     parser.add_argument("--shim", help="tests/errors' LD_PRELOAD shim (scenario second)")
     args = parser.parse_args()
-    if args.restart_ranks is None:
-        args.restart_ranks = args.ranks
+    args.restart_ranks = [int(q) for q in args.restart_ranks.split(",")] if args.restart_ranks else [args.ranks]
     if args.scenario != "refuse" and (not args.apfsim_wait or args.wait_at is None):
         parser.error(f"scenario {args.scenario} needs --apfsim-wait and --wait-at")
-    if args.launch == "direct" and (args.ranks != 1 or args.restart_ranks != 1 or args.scenario != "signal"
+    if args.launch == "direct" and (args.ranks != 1 or args.restart_ranks != [1] or args.scenario != "signal"
                                     or args.to != "rank"):
         parser.error("--launch direct: scenario signal to the rank, on 1 rank, restarted on 1 rank")
     os.makedirs(args.out, exist_ok=True)
