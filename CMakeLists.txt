@@ -141,6 +141,7 @@ add_library(apfsim_core STATIC
   src/base/file_write.c
   src/io/output.c
   src/io/output_hdf5.c
+  src/io/robot_tables.c
   src/io/summary.c
   src/integrate/dynamics.c
   src/model/energy.c

@@ -1,7 +1,7 @@
 /* The configuration: a libconfig file plus --set overrides, validated against the
  * settings table into apf_params, robots and edges generated. Every problem is reported
  * (file, line, key, what was expected) before anything runs. Reading: config_read.c;
- * checks across keys: config_check.c; run.cfg, --help and robots.dat / edges.dat:
+ * checks across keys: config_check.c; run.cfg, --help, robot names and numbers as written:
  * config_write.c. */
 #ifndef APFSIM_CONFIG_H
 #define APFSIM_CONFIG_H
@@ -44,10 +44,11 @@ void config_print_schema(FILE *stream);
  * and the first few names). Prints nothing when there is nothing to say. */
 void config_print_notes(FILE *stream, const apf_params *params);
 
-/* Writes OUTPUT_DIR/robots.dat (name x y vx vy mass, index order) and
- * OUTPUT_DIR/edges.dat (name_i name_j rest_length, edge order): what was generated.
- * Returns 0, or -1 with the problem in diag. */
-int config_write_robots_edges(const apf_params *params, diagnostics *diag);
+/* The shortest decimal that reads back to x, always with a '.' or an exponent so that
+ * libconfig reads it as a float (run.cfg, robots.dat, edges.dat). */
+void config_format_double(double x, char *buffer, size_t size);
+/* The name of the robot of global index k: the one place that says where names come from. */
+const char *config_robot_name(const apf_params *params, int k);
 
 /* A short account of what a libconfig setting holds ("2.5", "a list of 3", ...), for the
  * "got ..." of messages; also for files read with libconfig above this layer (sweeps). */

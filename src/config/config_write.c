@@ -1,20 +1,16 @@
 /* Writing the configuration: run.cfg (the resolved run, from the settings table with one
- * write operation per setting type), --help's schema, and the generated robots and edges
- * (robots.dat, edges.dat). Generator groups are written as groups, so that a rerun of
- * run.cfg regenerates the same robots and edges and --check stays short at any N. */
+ * write operation per setting type), --help's schema, and what robots.dat and edges.dat
+ * (io/robot_tables.c) write of a robot: its name and its numbers. Generator groups are
+ * written as groups, so that a rerun of run.cfg regenerates the same robots and edges and
+ * --check stays short at any N. */
 #include "config/config.h"
-#include "base/file_write.h"
 
 #include "config/config_internal.h"
 
-#include <errno.h>
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* The shortest decimal that reads back to x, always with a '.' or an exponent so that
- * libconfig reads it as a float. */
-static void format_double(double x, char *buffer, size_t size)
+void config_format_double(double x, char *buffer, size_t size)
 {
     for (int digits = 15; digits <= 17; ++digits) {
         snprintf(buffer, size, "%.*g", digits, x);
@@ -29,7 +25,7 @@ static void format_double(double x, char *buffer, size_t size)
 static void write_number(FILE *stream, double x)
 {
     char number[64];
-    format_double(x, number, sizeof number);
+    config_format_double(x, number, sizeof number);
     fputs(number, stream);
 }
 
@@ -299,69 +295,4 @@ void config_print_schema(FILE *stream)
     }
 }
 
-/* ------------------------------------------------------------------------------------ */
-/* robots.dat and edges.dat                                                              */
-/* ------------------------------------------------------------------------------------ */
-
-/* Through PATH.tmp and a rename: the table is whole or absent, never cut. */
-static int write_table(const char *path, const apf_params *params, bool edges, diagnostics *diag)
-{
-    size_t length = strlen(path) + 8;
-    char *temporary = malloc(length);
-    if (!temporary) {
-        diagnostics_add(diag, "out of memory");
-        return -1;
-    }
-    snprintf(temporary, length, "%s.tmp", path);
-    FILE *file = fopen(temporary, "w");
-    if (!file) {
-        diagnostics_add(diag, "%s: cannot write: %s", temporary, strerror(errno));
-        free(temporary);
-        return -1;
-    }
-    char a[64], b[64], c[64], d[64], e[64];
-    if (!edges) {
-        fputs("# name x y vx vy mass (at t_start, robot index order)\n", file);
-        for (int i = 0; i < params->n_robots; ++i) {
-            const apf_robot *robot = &params->robots[i];
-            format_double(robot->position[0], a, sizeof a);
-            format_double(robot->position[1], b, sizeof b);
-            format_double(robot->velocity[0], c, sizeof c);
-            format_double(robot->velocity[1], d, sizeof d);
-            format_double(robot->mass, e, sizeof e);
-            fprintf(file, "%s %s %s %s %s %s\n", robot->name, a, b, c, d, e);
-        }
-    } else {
-        fputs("# name_i name_j rest_length (edge order)\n", file);
-        for (int k = 0; k < params->n_edges; ++k) {
-            const apf_robot *ri = &params->robots[params->edges[k][0]];
-            const apf_robot *rj = &params->robots[params->edges[k][1]];
-            double rest = params->rest_initial ? hypot(ri->position[0] - rj->position[0],
-                                                       ri->position[1] - rj->position[1])
-                                               : params->rest_length;
-            format_double(rest, a, sizeof a);
-            fprintf(file, "%s %s %s\n", ri->name, rj->name, a);
-        }
-    }
-    char error[2 * APF_PATH_MAX + 128];
-    int status = file_commit(file, temporary, path, error, sizeof error);
-    if (status != 0) diagnostics_add(diag, "%s", error);
-    free(temporary);
-    return status;
-}
-
-int config_write_robots_edges(const apf_params *params, diagnostics *diag)
-{
-    size_t length = strlen(params->output_dir) + 16;
-    char *path = malloc(length);
-    if (!path) {
-        diagnostics_add(diag, "out of memory");
-        return -1;
-    }
-    snprintf(path, length, "%s/robots.dat", params->output_dir);
-    int status = write_table(path, params, false, diag);
-    snprintf(path, length, "%s/edges.dat", params->output_dir);
-    if (status == 0) status = write_table(path, params, true, diag);
-    free(path);
-    return status;
-}
+const char *config_robot_name(const apf_params *params, int k) { return params->robots[k].name; }

@@ -23,6 +23,7 @@
 #include "integrate/integrators.h"
 #include "analysis/stability.h"
 #include "run/stop.h"
+#include "io/robot_tables.h"
 #include "io/summary.h"
 
 #include <math.h>
@@ -271,8 +272,12 @@ int sim_build(sim *s)
     s->built = 7;
     /* a restart continues a directory that holds these already */
     if (status == 0 && s->rank == 0 && !s->restarting && !s->no_files) status = output_write_config(p, &diag);
-    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting)
-        status = config_write_robots_edges(p, &diag);
+    /* collective: every rank writes its robots' and its counted edges' rows (the initial
+     * states are still in y) */
+    if (p->output_format == OUTPUT_TEXT && !s->restarting) {
+        if (agree(s, status == 0, &diag)) goto fail;
+        status = robot_tables_write(s->comm, p, &s->pt, s->y, s->dyn.mass, &diag);
+    }
     if (status == 0 && p->diagnostics) status = numerics_budget_open(s, &diag);
     s->built = 8;
     if (agree(s, status == 0, &diag)) goto fail;

@@ -1,0 +1,161 @@
+/* robots.dat and edges.dat (see robot_tables.h). Each rank formats its rows (its owned
+ * robots, its counted edges: both in increasing global index), sends each row to the rank
+ * of the contiguous block of global indices it falls in (one redistribution), orders its
+ * block, and writes it at its byte offset (the sum of the lower blocks' bytes: one
+ * exscan), rank 0 the header line before it: one collective write. */
+#include "io/robot_tables.h"
+
+#include "base/file_write.h"
+#include "config/config.h"
+
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A row on its way to its block: global index, length, then its bytes. */
+typedef struct row_head {
+    int32_t index, length;
+} row_head;
+
+/* The growing bytes of this rank's rows, per destination block in increasing order. */
+typedef struct rows {
+    char *data;
+    size_t used, size;
+    long *counts; /* bytes per destination rank */
+    bool failed;
+} rows;
+
+static int block_of(long index, long n, int size)
+{
+    long q = n / size, r = n % size; /* the first r blocks hold q + 1 */
+    return index < r * (q + 1) ? (int)(index / (q + 1)) : (int)(r + (index - r * (q + 1)) / (q > 0 ? q : 1));
+}
+
+static void add_row(rows *out, long index, long n, int size, const char *text)
+{
+    size_t length = strlen(text), need = sizeof(row_head) + length;
+    if (out->failed) return;
+    if (out->used + need > out->size) {
+        size_t grown = out->size ? out->size : 4096;
+        while (grown < out->used + need)
+            grown *= 2;
+        char *data = realloc(out->data, grown);
+        if (!data) {
+            out->failed = true;
+            return;
+        }
+        out->data = data;
+        out->size = grown;
+    }
+    row_head head = {(int32_t)index, (int32_t)length};
+    memcpy(out->data + out->used, &head, sizeof head);
+    memcpy(out->data + out->used + sizeof head, text, length);
+    out->used += need;
+    out->counts[block_of(index, n, size)] += (long)need;
+}
+
+/* Collective: the rows (n in all, over the ranks) to their blocks, then the file written:
+ * header, then every row in global order. 0, or -1 with error. */
+static int write_table(const apf_comm *comm, const char *path, const char *header, long n, rows *mine, char *error,
+                       size_t size)
+{
+    int rank = exchange_rank(comm), ranks = exchange_size(comm);
+    char *received = NULL, *block = NULL;
+    long received_bytes = 0;
+    int first = 0, count = 0;
+    partition_block((int)n, ranks, rank, &first, &count);
+    const char **row = calloc(count > 0 ? (size_t)count : 1, sizeof *row);
+    int32_t *length = calloc(count > 0 ? (size_t)count : 1, sizeof *length);
+    bool ok = exchange_all_ok(comm, !mine->failed && row && length);
+    if (ok) ok = exchange_redistribute(comm, mine->data, mine->counts, &received, &received_bytes) == 0;
+    long bytes = rank == 0 ? (long)strlen(header) : 0;
+    for (long at = 0; ok && at < received_bytes;) { /* each row in its place in the block */
+        row_head head;
+        memcpy(&head, received + at, sizeof head);
+        row[head.index - first] = received + at + sizeof head;
+        length[head.index - first] = head.length;
+        bytes += head.length;
+        at += (long)sizeof head + head.length;
+    }
+    block = ok ? malloc(bytes > 0 ? (size_t)bytes : 1) : NULL;
+    if (ok) {
+        long used = 0;
+        if (rank == 0) memcpy(block, header, strlen(header)), used = (long)strlen(header);
+        for (int k = 0; block && k < count; ++k) {
+            memcpy(block + used, row[k], (size_t)length[k]);
+            used += length[k];
+        }
+    }
+    free(row);
+    free(length);
+    ok = exchange_all_ok(comm, ok && block);
+    free(received);
+    if (!ok) {
+        free(block);
+        snprintf(error, size, "%s: out of memory writing it", path);
+        return -1;
+    }
+    long offset = exchange_exscan_long(comm, bytes);
+    char temporary[APF_PATH_MAX + 40];
+    snprintf(temporary, sizeof temporary, "%s.tmp", path);
+    apf_file *file = exchange_file_open(comm, temporary, true, error, size);
+    int status = file ? 0 : -1;
+    if (exchange_all_ok(comm, status == 0)) {
+        status = exchange_file_write_at_all(comm, file, bytes > 0 ? 1 : 0, &offset, &bytes, block, error, size);
+        int closed = exchange_file_close(comm, file, error, size);
+        if (status == 0) status = closed;
+        if (!exchange_all_ok(comm, status == 0)) {
+            if (rank == 0) remove(temporary); /* whole or absent */
+        } else if (rank == 0) {
+            status = file_rename_durably(temporary, path, error, size);
+        }
+    }
+    free(block);
+    return status;
+}
+
+int robot_tables_write(const apf_comm *comm, const apf_params *params, const partition *pt, const double *states,
+                       const double *mass, diagnostics *diag)
+{
+    int ranks = exchange_size(comm);
+    char path[APF_PATH_MAX + 32], error[2 * APF_PATH_MAX + 256] = "";
+    char line[5 * 64 + 3 * APF_NAME_MAX + 16], a[64], b[64], c[64], d[64], e[64];
+    rows robots = {.counts = calloc((size_t)ranks, sizeof(long))};
+    robots.failed = robots.counts == NULL;
+    for (int l = 0; l < pt->n_owned; ++l) { /* owned: local order is increasing global index */
+        int g = pt->global[pt->offset + l];
+        const double *y = states + 4 * (size_t)l;
+        config_format_double(y[0], a, sizeof a);
+        config_format_double(y[1], b, sizeof b);
+        config_format_double(y[2], c, sizeof c);
+        config_format_double(y[3], d, sizeof d);
+        config_format_double(mass[l], e, sizeof e);
+        snprintf(line, sizeof line, "%s %s %s %s %s %s\n", config_robot_name(params, g), a, b, c, d, e);
+        add_row(&robots, g, params->n_robots, ranks, line);
+    }
+    snprintf(path, sizeof path, "%s/robots.dat", params->output_dir);
+    int status = write_table(comm, path, "# name x y vx vy mass (at t_start, robot index order)\n", params->n_robots,
+                             &robots, error, sizeof error);
+    free(robots.data);
+    free(robots.counts);
+
+    const formation_part *part = &pt->part;
+    rows edges = {.counts = calloc((size_t)ranks, sizeof(long))};
+    edges.failed = edges.counts == NULL;
+    for (int k = 0; k < part->n_edges; ++k) { /* in increasing global edge order */
+        if (!part->counted[k]) continue;
+        config_format_double(part->edge[k].rest, a, sizeof a);
+        snprintf(line, sizeof line, "%s %s %s\n", config_robot_name(params, pt->global[part->edge[k].i]),
+                 config_robot_name(params, pt->global[part->edge[k].j]), a);
+        add_row(&edges, part->global[k], params->n_edges, ranks, line);
+    }
+    snprintf(path, sizeof path, "%s/edges.dat", params->output_dir);
+    if (exchange_all_ok(comm, status == 0))
+        status = write_table(comm, path, "# name_i name_j rest_length (edge order)\n", params->n_edges, &edges, error,
+                             sizeof error);
+    free(edges.data);
+    free(edges.counts);
+    if (status != 0) diagnostics_add(diag, "%s", error);
+    return status;
+}
