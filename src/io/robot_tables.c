@@ -2,16 +2,20 @@
  * robots, its counted edges: both in increasing global index), sends each row to the rank
  * of the contiguous block of global indices it falls in (one redistribution), orders its
  * block, and writes it at its byte offset (the sum of the lower blocks' bytes: one
- * exscan), rank 0 the header line before it: one collective write. */
+ * exscan) into PATH.tmp, rank 0 the header line before it; rank 0 renames it onto PATH. */
+#define _POSIX_C_SOURCE 200809L
 #include "io/robot_tables.h"
 
 #include "base/file_write.h"
 #include "config/config.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* A row on its way to its block: global index, length, then its bytes. */
 typedef struct row_head {
@@ -53,6 +57,18 @@ static void add_row(rows *out, long index, long n, int size, const char *text)
     memcpy(out->data + out->used + sizeof head, text, length);
     out->used += need;
     out->counts[block_of(index, n, size)] += (long)need;
+}
+
+/* All of length bytes at offset of fd (short writes and EINTR retried). 0, or -1 (errno). */
+static int write_at(int fd, const char *data, size_t length, long offset)
+{
+    for (size_t done = 0; done < length;) {
+        ssize_t wrote = pwrite(fd, data + done, length - done, (off_t)(offset + (long)done));
+        if (wrote < 0 && errno == EINTR) continue;
+        if (wrote <= 0) return -1;
+        done += (size_t)wrote;
+    }
+    return 0;
 }
 
 /* Collective: the rows (n in all, over the ranks) to their blocks, then the file written:
@@ -99,19 +115,26 @@ static int write_table(const apf_comm *comm, const char *path, const char *heade
     long offset = exchange_exscan_long(comm, bytes);
     char temporary[APF_PATH_MAX + 40];
     snprintf(temporary, sizeof temporary, "%s.tmp", path);
-    apf_file *file = exchange_file_open(comm, temporary, true, error, size);
-    int status = file ? 0 : -1;
-    if (exchange_all_ok(comm, status == 0)) {
-        status = exchange_file_write_at_all(comm, file, bytes > 0 ? 1 : 0, &offset, &bytes, block, error, size);
-        int closed = exchange_file_close(comm, file, error, size);
-        if (status == 0) status = closed;
-        if (!exchange_all_ok(comm, status == 0)) {
-            if (rank == 0) remove(temporary); /* whole or absent */
-        } else if (rank == 0) {
-            status = file_rename_durably(temporary, path, error, size);
-        }
+    /* rank 0 creates the temporary (cut to nothing), then every rank opens it and writes its
+     * block at its offset (plain POSIX: each rank's failure is its own, agreed after each
+     * step, so that no rank waits in a collective another left) */
+    int fd = rank == 0 ? open(temporary, O_WRONLY | O_CREAT | O_TRUNC, 0666) : -1;
+    const char *failed = fd < 0 && rank == 0 ? "cannot open for writing" : NULL;
+    int code = errno;
+    if (exchange_all_ok(comm, !failed) && rank != 0) {
+        fd = open(temporary, O_WRONLY);
+        if (fd < 0) failed = "cannot open for writing", code = errno;
+    }
+    if (fd >= 0) {
+        if (!failed && write_at(fd, block, (size_t)bytes, offset) != 0) failed = "cannot write", code = errno;
+        if (close(fd) != 0 && !failed) failed = "cannot write (close)", code = errno;
     }
     free(block);
+    if (failed) snprintf(error, size, "%s: %s: %s", temporary, failed, strerror(code));
+    bool written = exchange_all_ok(comm, !failed);
+    int status = failed ? -1 : 0;
+    if (!written && rank == 0) remove(temporary); /* whole or absent */
+    if (written && rank == 0) status = file_rename_durably(temporary, path, error, size);
     return status;
 }
 

@@ -98,12 +98,14 @@ errors_test(errors_enospc_hdf5_np3 3 PATH "trajectory\\.h5: writing rows 0 to [0
             REASON "No space left on device"
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_hdf5_np3 APFSIM_SHIM_ENOSPC_AFTER=100000
             ARGS ${case2} ${short} --set simulation.output_format=\"hdf5\")
-# rank 0 opens RobotA.dat and diagnostics.dat at the start; its next open (RobotA.dat at
-# the end) finds the directory gone
+# rank 0 opens RobotA.dat and diagnostics.dat at the start (and robots.dat.tmp and
+# edges.dat.tmp, as every rank does); its next open (RobotA.dat at the end) finds the
+# directory gone
 errors_test(errors_vanish_np1 1 PATH "RobotA\\.dat: cannot open for writing" REASON "No such file or directory"
-            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_np1 APFSIM_SHIM_VANISH_AFTER=4
+            WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_np1 APFSIM_SHIM_VANISH_AFTER=6
             ARGS ${case2} ${short})
-# rank 2 alone: its RobotC.dat header is written, the directory is gone for its rows; the
+# rank 2 alone: its RobotC.dat header is written (after its opens of robots.dat.tmp and
+# edges.dat.tmp, which every rank writes its share of), the directory is gone for its rows; the
 # others keep their rows up to the step where every rank stopped: the first stop agreement
 # after rank 2's first flush (a second of wall time or more: 500 to 800 rows measured on an
 # idle machine, 64 on a loaded one). The first agreement comes after 64 steps (3 robots),
@@ -111,7 +113,7 @@ errors_test(errors_vanish_np1 1 PATH "RobotA\\.dat: cannot open for writing" REA
 errors_test(errors_vanish_rank2_np3 3 PATH "RobotC\\.dat: cannot open for writing" REASON "No such file or directory"
             MIN_ROWS RobotA.dat:64 RobotB.dat:64
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_vanish_rank2_np3 APFSIM_SHIM_RANK=2
-                 APFSIM_SHIM_VANISH_AFTER=1
+                 APFSIM_SHIM_VANISH_AFTER=3
             ARGS ${case2} ${short})
 
 # ---------------------------------------------------------------------------------------
