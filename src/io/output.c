@@ -131,7 +131,7 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
 /* output_format "text": the Robot<name>.dat files */
 static bool writes_text(const output *out) { return out->params->output_format == OUTPUT_TEXT; }
 
-int output_open(output *out, const apf_comm *comm, const apf_params *params, const formation *form, const int *global_of, int count,
+int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const int *global_of, int count,
                 long resume_rows, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
@@ -145,8 +145,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
     }
     if (params->output_format == OUTPUT_HDF5) {
         /* collective: every rank opens it (the caller agrees on failure) */
-        output_hdf5_formation graph = {form->n_edges, (const int(*)[2])form->edges, form->rest_length};
-        out->hdf5 = output_hdf5_open(comm, params, &graph, global_of, count, resume_rows, diag);
+        out->hdf5 = output_hdf5_open(comm, params, share, global_of, count, resume_rows, diag);
         out->rows_written = resume_rows > 0 ? resume_rows : 0;
         return out->hdf5 ? 0 : -1;
     }

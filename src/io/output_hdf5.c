@@ -127,16 +127,22 @@ static hid_t create_group(hid_t where, const char *name)
     return group;
 }
 
-static int write_dataset(hid_t where, const char *name, hid_t type, int rank, const hsize_t *dims,
-                         const void *data)
+static hid_t create_dataset(hid_t where, const char *name, hid_t type, int rank, const hsize_t *dims)
 {
     hid_t space = H5Screate_simple(rank, dims, NULL);
     hid_t create = untimed(H5P_DATASET_CREATE);
     hid_t set = H5Dcreate2(where, name, type, space, H5P_DEFAULT, create, H5P_DEFAULT);
     H5Pclose(create);
+    H5Sclose(space);
+    return set;
+}
+
+static int write_dataset(hid_t where, const char *name, hid_t type, int rank, const hsize_t *dims,
+                         const void *data)
+{
+    hid_t set = create_dataset(where, name, type, rank, dims);
     herr_t status = set < 0 ? -1 : H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
     if (set >= 0) H5Dclose(set);
-    H5Sclose(space);
     return status < 0 ? -1 : 0;
 }
 
@@ -174,52 +180,169 @@ static char *resolved_configuration(const apf_params *params)
     return text;
 }
 
-static int write_robots(hid_t file, const apf_params *p)
+/* ---- /robots and /formation: every rank its share at its global indices ---- */
+
+/* This rank's elements of /robots (its robots, in increasing global order: the runs of
+ * out->runs) and of /formation (the edges it counts, in increasing global edge order). */
+typedef struct share_rows {
+    hid_t name_type;  /* fixed-length strings as wide as the longest name on any rank */
+    char *names;      /* count x width */
+    double *mass;     /* count */
+    int n_edges;      /* the run's */
+    int count_edges;  /* this rank's */
+    int n_edge_runs;
+    hsize_t (*edge_runs)[2];
+    int64_t *edges;   /* count_edges x 2 */
+    double *rest;     /* count_edges */
+} share_rows;
+
+static void share_rows_destroy(share_rows *rows)
 {
+    if (rows->name_type >= 0) H5Tclose(rows->name_type);
+    free(rows->names);
+    free(rows->mass);
+    free(rows->edge_runs);
+    free(rows->edges);
+    free(rows->rest);
+}
+
+/* Collective (every rank: the width of the names is agreed). 0, or -1 (memory). */
+static int share_rows_build(share_rows *rows, const output_hdf5 *out, const apf_params *p, const output_hdf5_share *share,
+                            const int *global_of, bool planned)
+{
+    memset(rows, 0, sizeof *rows);
+    rows->name_type = H5I_INVALID_HID;
     size_t width = 1;
-    for (int i = 0; i < p->n_robots; ++i) {
-        size_t length = strlen(p->robots[i].name) + 1;
+    for (int l = 0; planned && l < out->count; ++l) {
+        size_t length = strlen(config_robot_name(p, global_of[l])) + 1;
         if (length > width) width = length;
     }
-    char *names = calloc((size_t)p->n_robots, width);
-    double *mass = malloc((size_t)p->n_robots * sizeof *mass);
-    int status = -1;
-    hid_t group = create_group(file, "robots");
-    if (names && mass && group >= 0) {
-        for (int i = 0; i < p->n_robots; ++i) {
-            memcpy(names + (size_t)i * width, p->robots[i].name, strlen(p->robots[i].name));
-            mass[i] = p->robots[i].mass;
-        }
-        hid_t type = H5Tcopy(H5T_C_S1);
-        H5Tset_size(type, width);
-        H5Tset_strpad(type, H5T_STR_NULLPAD);
-        hsize_t n = (hsize_t)p->n_robots;
-        status = write_dataset(group, "name", type, 1, &n, names) |
-                 write_dataset(group, "mass", H5T_NATIVE_DOUBLE, 1, &n, mass);
-        H5Tclose(type);
+    width = (size_t)exchange_max(out->comm, (double)width);
+    if (!planned) return -1;
+    const formation_part *part = share->part;
+    rows->n_edges = share->n_edges;
+    for (int k = 0; k < part->n_edges; ++k)
+        rows->count_edges += part->counted[k] != 0;
+    size_t robots = out->count > 0 ? (size_t)out->count : 1, edges = rows->count_edges > 0 ? (size_t)rows->count_edges : 1;
+    rows->names = calloc(robots, width);
+    rows->mass = malloc(robots * sizeof *rows->mass);
+    rows->edge_runs = malloc(edges * sizeof *rows->edge_runs);
+    rows->edges = malloc(edges * 2 * sizeof *rows->edges);
+    rows->rest = malloc(edges * sizeof *rows->rest);
+    if (!rows->names || !rows->mass || !rows->edge_runs || !rows->edges || !rows->rest) return -1;
+    rows->name_type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(rows->name_type, width);
+    H5Tset_strpad(rows->name_type, H5T_STR_NULLPAD);
+    for (int l = 0; l < out->count; ++l) {
+        const char *name = config_robot_name(p, global_of[l]);
+        memcpy(rows->names + (size_t)out->slot[l] * width, name, strlen(name));
+        rows->mass[out->slot[l]] = share->mass[l];
     }
-    if (group >= 0) H5Gclose(group);
-    free(names);
-    free(mass);
+    int n = 0, runs = 0;
+    for (int k = 0; k < part->n_edges; ++k) {
+        if (!part->counted[k]) continue;
+        hsize_t e = (hsize_t)part->global[k];
+        rows->edges[2 * n] = share->global[part->edge[k].i];
+        rows->edges[2 * n + 1] = share->global[part->edge[k].j];
+        rows->rest[n++] = part->edge[k].rest;
+        if (runs > 0 && rows->edge_runs[runs - 1][0] + rows->edge_runs[runs - 1][1] == e) {
+            rows->edge_runs[runs - 1][1]++;
+        } else {
+            rows->edge_runs[runs][0] = e;
+            rows->edge_runs[runs++][1] = 1;
+        }
+    }
+    rows->n_edge_runs = runs;
+    return 0;
+}
+
+/* The elements of runs (start, length along the first dimension; rank 1 or 2, the second
+ * of columns elements) from data (total of them, one after the other). */
+static herr_t write_runs(hid_t set, hid_t type, int rank, hsize_t columns, const hsize_t (*runs)[2], int n_runs,
+                         hsize_t total, const void *data, hid_t transfer)
+{
+    hid_t file_space = H5Dget_space(set);
+    hsize_t memory_dims[2] = {total > 0 ? total : 1, columns};
+    hid_t memory = H5Screate_simple(rank, memory_dims, NULL);
+    H5Sselect_none(file_space);
+    for (int r = 0; r < n_runs; ++r) {
+        hsize_t start[2] = {runs[r][0], 0}, block[2] = {runs[r][1], columns};
+        H5Sselect_hyperslab(file_space, H5S_SELECT_OR, start, NULL, block, NULL);
+    }
+    if (total == 0) H5Sselect_none(memory);
+    herr_t status = H5Dwrite(set, type, memory, file_space, transfer, data);
+    H5Sclose(memory);
+    H5Sclose(file_space);
     return status;
 }
 
-static int write_formation(hid_t file, const output_hdf5_formation *form)
+enum { SET_NAME, SET_MASS, SET_EDGES, SET_REST, SETS };
+static const char *const SET_PATH[SETS] = {"robots/name", "robots/mass", "formation/edges", "formation/rest_length"};
+
+/* This rank's share of one of the four datasets. In rank 0's serial creation (stand_in)
+ * its own share, which allocates the dataset where the file has always had it (right
+ * after its creation); with no edge of its own it writes edge 0 as zeros there, which
+ * edge 0's rank overwrites in the collective writes that follow. */
+static herr_t write_share(hid_t set, int which, const output_hdf5 *out, const share_rows *rows, hid_t transfer,
+                          bool stand_in)
 {
-    int64_t *edges = malloc((size_t)(form->n_edges > 0 ? form->n_edges : 1) * 2 * sizeof *edges);
-    hid_t group = create_group(file, "formation");
-    int status = -1;
-    if (edges && group >= 0) {
-        for (int e = 0; e < form->n_edges; ++e) {
-            edges[2 * e] = form->edges[e][0];
-            edges[2 * e + 1] = form->edges[e][1];
-        }
-        hsize_t dims[2] = {(hsize_t)form->n_edges, 2};
-        status = write_dataset(group, "edges", H5T_NATIVE_INT64, 2, dims, edges) |
-                 write_dataset(group, "rest_length", H5T_NATIVE_DOUBLE, 1, dims, form->rest_length);
+    static const int64_t no_edge[2] = {0, 0};
+    static const double no_rest = 0.0;
+    static const hsize_t first_edge[1][2] = {{0, 1}};
+    const hsize_t(*robot_runs)[2] = (const hsize_t(*)[2])out->runs, (*edge_runs)[2] = (const hsize_t(*)[2])rows->edge_runs;
+    hsize_t robots = (hsize_t)out->count, edges = (hsize_t)rows->count_edges;
+    bool none = stand_in && rows->count_edges == 0;
+    if (none && rows->n_edges == 0 && which >= SET_EDGES) return 0; /* nothing to allocate */
+    switch (which) {
+    case SET_NAME:
+        return write_runs(set, rows->name_type, 1, 1, robot_runs, out->n_runs, robots, rows->names, transfer);
+    case SET_MASS:
+        return write_runs(set, H5T_NATIVE_DOUBLE, 1, 1, robot_runs, out->n_runs, robots, rows->mass, transfer);
+    case SET_EDGES:
+        return none ? write_runs(set, H5T_NATIVE_INT64, 2, 2, first_edge, 1, 1, no_edge, transfer)
+                    : write_runs(set, H5T_NATIVE_INT64, 2, 2, edge_runs, rows->n_edge_runs, edges, rows->edges, transfer);
+    default:
+        return none ? write_runs(set, H5T_NATIVE_DOUBLE, 1, 1, first_edge, 1, 1, &no_rest, transfer)
+                    : write_runs(set, H5T_NATIVE_DOUBLE, 1, 1, edge_runs, rows->n_edge_runs, edges, rows->rest, transfer);
     }
-    if (group >= 0) H5Gclose(group);
-    free(edges);
+}
+
+/* Rank 0, serial: the groups and datasets, each written (its share) right after its
+ * creation, in the file's order. */
+static int create_robots_formation(hid_t file, const output_hdf5 *out, const share_rows *rows)
+{
+    hid_t groups[2] = {create_group(file, "robots"), H5I_INVALID_HID};
+    hsize_t n = (hsize_t)out->n_global, edge_dims[2] = {(hsize_t)rows->n_edges, 2};
+    int status = groups[0] >= 0 ? 0 : -1;
+    for (int which = 0; status == 0 && which < SETS; ++which) {
+        if (which == SET_EDGES && (groups[1] = create_group(file, "formation")) < 0) {
+            status = -1;
+            break;
+        }
+        hid_t where = groups[which >= SET_EDGES], type = which == SET_NAME    ? rows->name_type
+                                                         : which == SET_EDGES ? H5T_NATIVE_INT64
+                                                                              : H5T_NATIVE_DOUBLE;
+        hid_t set = create_dataset(where, strchr(SET_PATH[which], '/') + 1, type, which == SET_EDGES ? 2 : 1,
+                                   which >= SET_EDGES ? edge_dims : &n);
+        if (set < 0 || write_share(set, which, out, rows, H5P_DEFAULT, true) < 0) status = -1;
+        if (set >= 0) H5Dclose(set);
+    }
+    for (int g = 0; g < 2; ++g)
+        if (groups[g] >= 0) H5Gclose(groups[g]);
+    return status;
+}
+
+/* Collective, on the parallel handle: every rank writes its share. */
+static int write_shares(const output_hdf5 *out, const share_rows *rows)
+{
+    int status = 0;
+    for (int which = 0; which < SETS; ++which) {
+        hid_t set = H5Dopen2(out->file, SET_PATH[which], H5P_DEFAULT);
+        /* a rank that cannot open it still takes part in the collective write, with nothing */
+        if (set < 0) status = -1;
+        else if (write_share(set, which, out, rows, out->transfer, false) < 0) status = -1;
+        if (set >= 0) H5Dclose(set);
+    }
     return status;
 }
 
@@ -297,7 +420,7 @@ static int create_series(hid_t file, int n_global)
     return status;
 }
 
-static int create_file(const output_hdf5 *out, const apf_params *p, const output_hdf5_formation *form)
+static int create_file(const output_hdf5 *out, const apf_params *p, const share_rows *rows)
 {
     hid_t file = H5Fcreate(out->path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file < 0) return -1;
@@ -310,8 +433,7 @@ static int create_file(const output_hdf5 *out, const apf_params *p, const output
                    write_string_attribute(file, "columns", "x vx y vy");
         free(configuration);
     }
-    status |= write_robots(file, p) | write_formation(file, form) | write_potential(file, p) |
-              create_series(file, p->n_robots);
+    status |= create_robots_formation(file, out, rows) | write_potential(file, p) | create_series(file, p->n_robots);
     if (H5Fclose(file) < 0) status = -1;
     return status;
 }
@@ -447,7 +569,7 @@ static int replay_rows(output_hdf5 *out, const apf_params *p, hsize_t rows, diag
     return ok ? 0 : -1;
 }
 
-output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_formation *formation,
+output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_share *share,
                               const int *global_of, int count, long resume_rows, diagnostics *diag)
 {
     /* apfsim reports the failure; HDF5 prints its error stack only when asked (debugging) */
@@ -474,6 +596,8 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
     out->times = malloc((size_t)out->capacity * sizeof *out->times);
     out->rows = malloc((size_t)out->capacity * row_bytes);
     bool ok = out->times && out->rows && plan_runs(out, global_of) == 0;
+    share_rows rows = {.name_type = H5I_INVALID_HID};
+    ok = share_rows_build(&rows, out, params, share, global_of, ok) == 0 && ok; /* collective */
     if (!ok) diagnostics_add(diag, "out of memory opening the HDF5 output");
 
     int created = 0;
@@ -482,7 +606,7 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
         H5Eclear2(H5E_DEFAULT);
         created = resume_rows >= 0 ? prepare_resume(out, (hsize_t)resume_rows, diag) : 0;
         bool moved = created == 0;
-        if (created == 0) created = create_file(out, params, formation);
+        if (created == 0) created = create_file(out, params, &rows);
         if (created != 0 && moved) {
             int error = errno;
             fail(out, out->path, "cannot create the HDF5 file", error);
@@ -491,6 +615,7 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
         }
     }
     if (!exchange_all_ok(comm, ok && created == 0)) {
+        share_rows_destroy(&rows);
         output_hdf5_destroy(out);
         return NULL;
     }
@@ -506,6 +631,12 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
     H5Pset_dxpl_mpio(out->transfer, H5FD_MPIO_COLLECTIVE);
     ok = out->file >= 0 && out->time_set >= 0 && out->state_set >= 0;
     if (!ok) diagnostics_add(diag, "%s: cannot open the HDF5 file for parallel writing", out->path);
+    /* every rank's robots and edges, at their global indices (collective) */
+    if (exchange_all_ok(comm, ok) && write_shares(out, &rows) != 0) {
+        diagnostics_add(diag, "%s: cannot write this rank's /robots and /formation", out->path);
+        ok = false;
+    }
+    share_rows_destroy(&rows);
     if (!exchange_all_ok(comm, ok)) {
         output_hdf5_close(out);
         output_hdf5_destroy(out);

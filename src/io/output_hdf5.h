@@ -11,24 +11,28 @@
 
 #include "base/diagnostics.h"
 #include "base/params.h"
+#include "model/formation.h"
 #include "parallel/exchange.h"
 
 #include <stdbool.h>
 
 typedef struct output_hdf5 output_hdf5;
 
-/* What the file records of the formation (the resolved edges and rest lengths). */
-typedef struct output_hdf5_formation {
-    int n_edges;
-    const int (*edges)[2];      /* global robot indices */
-    const double *rest_length; /* per edge */
-} output_hdf5_formation;
+/* What this rank writes of /robots and /formation: its robots' masses (in the order of
+ * global_of) and the edges of its formation part that it counts (each edge counted by one
+ * rank), each at its global index: no rank holds every robot or edge. */
+typedef struct output_hdf5_share {
+    const double *mass;         /* per robot of global_of */
+    int n_edges;                /* the formation's edges, over all ranks */
+    const formation_part *part; /* this rank's edges (increasing global edge order) */
+    const int *global;          /* global robot index of each local index of part's ends */
+} output_hdf5_share;
 
 /* Collective. Creates DIR/trajectory.h5 with the run's metadata (rank 0), then opens it on
  * every rank for the rows of its robots (global_of: the global index of each of the
  * count robots, in the order of the states given to output_hdf5_row). Returns the
  * writer, or NULL with the problem in diag (on the rank that saw it; the caller agrees). */
-output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_formation *formation,
+output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_share *share,
                               const int *global_of, int count, long resume_rows, diagnostics *diag);
 /* Collective (every rank at the same rows). One row of the owned states y (4 doubles per
  * robot, x y vx vy) at time t; written when the kept block is full. */

@@ -266,7 +266,8 @@ int sim_build(sim *s)
                           : output_prepare_directory(p, !s->overwrite && !s->restarting,
                                                      s->overwrite && !s->restarting, &diag);
     if (agree(s, status == 0, &diag)) goto fail;
-    status = output_open(&s->out, s->comm, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
+    output_hdf5_share share = {.mass = s->dyn.mass, .n_edges = p->n_edges, .part = &s->pt.part, .global = s->pt.global};
+    status = output_open(&s->out, s->comm, p, &share, s->pt.global + s->pt.offset, s->pt.n_owned,
                          s->restarting ? s->resume.rows : -1, &diag);
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;

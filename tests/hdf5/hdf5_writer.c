@@ -36,8 +36,26 @@ int main(int argc, char **argv)
         global_of[count++] = i;
     for (int e = 0; e < params.n_edges; ++e)
         rest[e] = 1.0 + e;
-    output_hdf5_formation form = {params.n_edges, (const int(*)[2])params.edges, rest};
-    output_hdf5 *out = output_hdf5_open(exchange_world(), &params, &form, global_of, count, -1, &diag);
+    /* this rank's share: its robots' masses, and the edges whose first end it owns (its
+     * part, ends as local indices; here local index = global index) */
+    int *identity = malloc((size_t)n * sizeof *identity);
+    double *mass = malloc((size_t)n * sizeof *mass);
+    formation_edge *edge = calloc((size_t)params.n_edges + 1, sizeof *edge);
+    int *edge_global = calloc((size_t)params.n_edges + 1, sizeof *edge_global);
+    unsigned char *counted = calloc((size_t)params.n_edges + 1, 1);
+    formation_part part = {.edge = edge, .global = edge_global, .counted = counted};
+    for (int i = 0; i < n; ++i)
+        identity[i] = i;
+    for (int l = 0; l < count; ++l)
+        mass[l] = params.robots[global_of[l]].mass;
+    for (int e = 0; e < params.n_edges; ++e)
+        if (params.edges[e][0] % size == rank) {
+            edge[part.n_edges] = (formation_edge){params.edges[e][0], params.edges[e][1], rest[e]};
+            edge_global[part.n_edges] = e;
+            counted[part.n_edges++] = 1;
+        }
+    output_hdf5_share share = {.mass = mass, .n_edges = params.n_edges, .part = &part, .global = identity};
+    output_hdf5 *out = output_hdf5_open(exchange_world(), &params, &share, global_of, count, -1, &diag);
     if (out) {
         for (long k = 0; k < rows; ++k) {
             double t = 0.5 * (double)k;
@@ -57,6 +75,11 @@ int main(int argc, char **argv)
     free(global_of);
     free(y);
     free(rest);
+    free(identity);
+    free(mass);
+    free(edge);
+    free(edge_global);
+    free(counted);
     params_destroy(&params);
 done:
     if (diag.count) diagnostics_print(&diag, stderr);
