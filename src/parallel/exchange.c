@@ -342,7 +342,12 @@ apf_file *exchange_file_open(const apf_comm *c, const char *path, bool writing, 
     snprintf(f->path, sizeof f->path, "%s", path);
     f->handle = MPI_FILE_NULL;
     int mode = writing ? MPI_MODE_CREATE | MPI_MODE_WRONLY : MPI_MODE_RDONLY;
-    int rc = MPI_File_open(c->comm, path, mode, MPI_INFO_NULL, &f->handle);
+    /* collective buffering of 4 MiB per aggregator rather than the default 32 MiB: the
+     * aggregating rank (rank 0) should not hold much more than its own share */
+    MPI_Info info = MPI_INFO_NULL;
+    if (MPI_Info_create(&info) == MPI_SUCCESS) MPI_Info_set(info, "cb_buffer_size", "4194304");
+    int rc = MPI_File_open(c->comm, path, mode, info, &f->handle);
+    if (info != MPI_INFO_NULL) MPI_Info_free(&info);
     bool opened = rc == MPI_SUCCESS;
     if (opened && writing) rc = MPI_File_set_size(f->handle, 0); /* collective too */
     if (rc != MPI_SUCCESS) {
