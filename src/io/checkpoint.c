@@ -189,9 +189,10 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
     char path[APF_PATH_MAX + 32], temporary[APF_PATH_MAX + 40], error[2 * APF_PATH_MAX + 256] = "";
     checkpoint_path(params, path, sizeof path);
     snprintf(temporary, sizeof temporary, "%s.tmp", path);
-    /* every rank knows the text's length (the offsets); rank 0 writes it */
+    /* rank 0 writes the text; every rank needs its length (the offsets) */
     size_t text_length = 0;
-    char *text = canonical_configuration(params, &text_length);
+    char *text = root ? canonical_configuration(params, &text_length) : NULL;
+    text_length = (size_t)exchange_sum_long(comm, text ? (long)text_length : 0);
     long blob_bytes = ck->blob_doubles * 8, text_bytes = padded((long)text_length);
     long first_text = text_at(ck->n_ranks, ck->blob_doubles);
     long first_state = states_at(ck->n_ranks, ck->blob_doubles, (long)text_length);
@@ -202,7 +203,7 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
     long *offsets = malloc((size_t)most * sizeof *offsets), *lengths = malloc((size_t)most * sizeof *lengths);
     size_t own_bytes = (root ? BLOBS_AT + (size_t)text_bytes : 0) + (size_t)blob_bytes + 32 * (size_t)share->count;
     unsigned char *data = calloc(own_bytes > 0 ? own_bytes : 1, 1);
-    int status = text && offsets && lengths && data ? 0 : -1;
+    int status = (text || !root) && offsets && lengths && data ? 0 : -1;
     if (status != 0) diagnostics_add(diag, "%s: out of memory writing the checkpoint", temporary);
     int status_agreed = agreed(comm, status, &go);
     int n = 0;
