@@ -10,6 +10,8 @@
 # thousand steps (h = 0.0005 as in case 2, t_end shortened) and takes seconds. The
 # uninterrupted run and the restart are apfsim's own. The waiting steps N fall between rows
 # and between periodic checkpoints.
+# restart_hilbert_3_to_2_and_4: a checkpoint written by 3 ranks of the Hilbert partition
+# (each rank's share many pieces of the file) read back on 2 and on 4 ranks.
 # Label restart; most also sanitize, each its own code path: step coupling and ARKode
 # (their held forces and FSAL states), HDF5 stopped and killed, a signal to mpirun, to one
 # rank without mpirun, SIGKILL, the second signal, the refusals, the printed restart

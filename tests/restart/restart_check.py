@@ -20,7 +20,8 @@ and exits 1):
            waiting at step N and sent --signal (to mpirun, or to one rank): every rank
            reports 128 + signal, the message names step N, every data file ends with a
            complete row and holds exactly the rows up to step N, summary.json says so,
-           DIR/part/checkpoint.bin exists; then apfsim --restart on Q ranks: status 0,
+           DIR/part/checkpoint.bin exists; then apfsim --restart on Q ranks (on each of
+           Q,Q2.., each from the stopped directory as it was): status 0,
            summary.json starts at step N, and the data files equal DIR/full's (text: byte
            for byte; diagnostics.dat byte for byte when Q == P, else to 1e-9 relative;
            HDF5: byte for byte, the differing objects named with h5py);
