@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <limits.h>
 #include <mpi.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -307,6 +308,164 @@ void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t si
     text[size - 1] = '\0';
 }
 
+/* ------------------------------------------------------------------------------------ */
+/* collective files: MPI-IO (the checkpoint, robots.dat, edges.dat), each rank its own    */
+/* pieces of one file through a file view, and the reductions and the redistribution     */
+/* their writers need                                                                     */
+/* ------------------------------------------------------------------------------------ */
+
+struct apf_file {
+    MPI_File handle;
+    char path[4096];
+};
+
+/* "PATH: what: MPI's words" into error; -1. */
+static int file_failed(const char *path, const char *what, int code, char *error, size_t size)
+{
+    char words[MPI_MAX_ERROR_STRING] = "";
+    int length = 0;
+    if (MPI_Error_string(code, words, &length) != MPI_SUCCESS) snprintf(words, sizeof words, "MPI error %d", code);
+    snprintf(error, size, "%s: %s: %s", path, what, words);
+    return -1;
+}
+
+apf_file *exchange_file_open(const apf_comm *c, const char *path, bool writing, char *error, size_t size)
+{
+    apf_file *f = calloc(1, sizeof *f);
+    int ok = f != NULL && strlen(path) < sizeof f->path;
+    reduce(c, &ok, 1, MPI_INT, MPI_LAND); /* MPI_File_open is collective: all or none */
+    if (!ok) {
+        snprintf(error, size, "%s: out of memory (or a path too long) opening it", path);
+        free(f);
+        return NULL;
+    }
+    snprintf(f->path, sizeof f->path, "%s", path);
+    f->handle = MPI_FILE_NULL;
+    int mode = writing ? MPI_MODE_CREATE | MPI_MODE_WRONLY : MPI_MODE_RDONLY;
+    /* collective buffering of 4 MiB per aggregator rather than the default 32 MiB: the
+     * aggregating rank (rank 0) should not hold much more than its own share */
+    MPI_Info info = MPI_INFO_NULL;
+    if (MPI_Info_create(&info) == MPI_SUCCESS) MPI_Info_set(info, "cb_buffer_size", "4194304");
+    int rc = MPI_File_open(c->comm, path, mode, info, &f->handle);
+    if (info != MPI_INFO_NULL) MPI_Info_free(&info);
+    bool opened = rc == MPI_SUCCESS;
+    if (opened && writing) rc = MPI_File_set_size(f->handle, 0); /* collective too */
+    if (rc != MPI_SUCCESS) {
+        file_failed(path, writing ? "cannot open for writing" : "cannot open", rc, error, size);
+        if (opened) MPI_File_close(&f->handle);
+        free(f);
+        return NULL;
+    }
+    return f;
+}
+
+/* The view of this rank's pieces (one collective MPI_File_set_view); the bytes in total. */
+static int file_view(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths, int *total,
+                     char *error, size_t size)
+{
+    (void)c;
+    int *blocks = alloc((size_t)n, sizeof *blocks);
+    MPI_Aint *places = alloc((size_t)n, sizeof *places);
+    long sum = 0;
+    bool fits = blocks && places;
+    for (int k = 0; fits && k < n; ++k) {
+        fits = lengths[k] >= 0 && lengths[k] <= INT_MAX && offsets[k] >= 0 && (k == 0 || offsets[k] >= offsets[k - 1] + lengths[k - 1]);
+        blocks[k] = (int)lengths[k];
+        places[k] = (MPI_Aint)offsets[k];
+        sum += lengths[k];
+    }
+    fits = fits && sum <= INT_MAX;
+    MPI_Datatype pieces = MPI_BYTE;
+    int rc = MPI_SUCCESS;
+    if (fits && n > 0) {
+        rc = MPI_Type_create_hindexed(n, blocks, places, MPI_BYTE, &pieces);
+        if (rc == MPI_SUCCESS) rc = MPI_Type_commit(&pieces);
+    }
+    free(blocks);
+    free(places);
+    if (rc != MPI_SUCCESS && pieces != MPI_BYTE) MPI_Type_free(&pieces);
+    if (rc != MPI_SUCCESS) pieces = MPI_BYTE;
+    /* every rank sets a view (collective), a failed one of plain bytes, and writes nothing */
+    int status = MPI_File_set_view(f->handle, 0, MPI_BYTE, pieces, "native", MPI_INFO_NULL);
+    if (status == MPI_SUCCESS) status = rc;
+    if (pieces != MPI_BYTE) MPI_Type_free(&pieces);
+    *total = fits && n > 0 ? (int)sum : 0;
+    if (!fits) {
+        snprintf(error, size, "%s: pieces out of order or above 2 GiB on one rank (out of memory?)", f->path);
+        return -1;
+    }
+    return status == MPI_SUCCESS ? 0 : file_failed(f->path, "cannot set the file view", status, error, size);
+}
+
+int exchange_file_write_at_all(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths,
+                               const void *data, char *error, size_t size)
+{
+    int total = 0;
+    int status = file_view(c, f, n, offsets, lengths, &total, error, size);
+    /* the collective write is entered by every rank, a failed one with nothing */
+    int rc = MPI_File_write_all(f->handle, data, status == 0 ? total : 0, MPI_BYTE, MPI_STATUS_IGNORE);
+    if (status == 0 && rc != MPI_SUCCESS) status = file_failed(f->path, "cannot write", rc, error, size);
+    return status;
+}
+
+int exchange_file_read_at_all(const apf_comm *c, apf_file *f, int n, const long *offsets, const long *lengths,
+                              void *data, char *error, size_t size)
+{
+    int total = 0;
+    int status = file_view(c, f, n, offsets, lengths, &total, error, size);
+    MPI_Status got;
+    int rc = MPI_File_read_all(f->handle, data, status == 0 ? total : 0, MPI_BYTE, &got);
+    int count = 0;
+    if (status == 0 && rc != MPI_SUCCESS) status = file_failed(f->path, "cannot read", rc, error, size);
+    if (status == 0 && (MPI_Get_count(&got, MPI_BYTE, &count) != MPI_SUCCESS || count != total)) {
+        snprintf(error, size, "%s: cannot read: %d bytes of %d (a file cut short?)", f->path, count, total);
+        status = -1;
+    }
+    return status;
+}
+
+int exchange_file_sync(const apf_comm *c, apf_file *f, char *error, size_t size)
+{
+    (void)c;
+    int rc = MPI_File_sync(f->handle);
+    return rc == MPI_SUCCESS ? 0 : file_failed(f->path, "cannot write to disk (fsync)", rc, error, size);
+}
+
+int exchange_file_close(const apf_comm *c, apf_file *f, char *error, size_t size)
+{
+    (void)c;
+    if (!f) return 0;
+    int rc = MPI_File_close(&f->handle);
+    int status = rc == MPI_SUCCESS ? 0 : file_failed(f->path, "cannot write (close)", rc, error, size);
+    free(f);
+    return status;
+}
+
+uint64_t exchange_sum_u64(const apf_comm *c, uint64_t value)
+{
+    reduce(c, &value, 1, MPI_UINT64_T, MPI_SUM); /* unsigned: wraps mod 2^64, in any order */
+    return value;
+}
+
+long exchange_exscan_long(const apf_comm *c, long value)
+{
+    long below = 0;
+    MPI_Exscan(&value, &below, 1, MPI_LONG, MPI_SUM, c->comm);
+    return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
+}
+
+int exchange_redistribute(const apf_comm *c, const void *send, const long *send_counts, char **received,
+                          long *received_bytes)
+{
+    long *counts = alloc((size_t)c->size, sizeof *counts);
+    if (!counts) exchange_abort(c, 1); /* a few longs per rank */
+    long got = exchange_records(c, send, send_counts, 1, (void **)received, counts); /* bytes as records */
+    free(counts);
+    if (got < 0) return -1;
+    *received_bytes = got;
+    return 0;
+}
+
 double exchange_wtime(void) { return MPI_Wtime(); }
 
 int64_t exchange_parallel_file_access(const apf_comm *c)
@@ -418,13 +577,6 @@ long exchange_records(const apf_comm *c, const void *send, const long *send_coun
 void exchange_allgather_doubles(const apf_comm *c, const double *mine, int n, double *all)
 {
     MPI_Allgather(mine, n, MPI_DOUBLE, all, n, MPI_DOUBLE, c->comm);
-}
-
-long exchange_exscan_long(const apf_comm *c, long value)
-{
-    long below = 0;
-    MPI_Exscan(&value, &below, 1, MPI_LONG, MPI_SUM, c->comm);
-    return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
 }
 
 void exchange_carry_receive(const apf_comm *c, double *values, int n)

@@ -23,6 +23,7 @@
 #include "integrate/integrators.h"
 #include "analysis/stability.h"
 #include "run/stop.h"
+#include "io/robot_tables.h"
 #include "io/summary.h"
 
 #include <math.h>
@@ -344,10 +345,7 @@ static int build_states(sim *s, diagnostics *diag)
     for (int l = 0; l < s->pt.n_owned; ++l) {
         int g = s->pt.global[s->pt.offset + l];
         double *y = s->y + STATE_PER_ROBOT * (size_t)l;
-        if (s->restarting) {
-            memcpy(y, s->resume.states + STATE_PER_ROBOT * (size_t)g, STATE_PER_ROBOT * sizeof *y);
-            continue;
-        }
+        if (s->restarting) continue; /* read below, from the checkpoint */
         if (spread_states) {
             memcpy(y, spread_states + STATE_PER_ROBOT * (size_t)l, STATE_PER_ROBOT * sizeof *y);
             continue;
@@ -359,6 +357,10 @@ static int build_states(sim *s, diagnostics *diag)
         y[3] = robot->velocity[1];
     }
     free(spread_states);
+    if (s->restarting) { /* each rank reads its owned robots' states from the checkpoint */
+        checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y};
+        if (agree(s, checkpoint_read_states(s->comm, &s->resume, &share, diag) == 0, diag)) goto fail;
+    }
     return 0;
 out_of_memory:
     diagnostics_add(diag, "out of memory building the run");
@@ -402,14 +404,19 @@ static int build_run(sim *s, bool advise)
                           : output_prepare_directory(p, !s->overwrite && !s->restarting,
                                                      s->overwrite && !s->restarting, &diag);
     if (agree(s, status == 0, &diag)) goto fail;
-    status = output_open(&s->out, s->comm, p, &s->form, s->pt.global + s->pt.offset, s->pt.n_owned,
+    output_hdf5_share share = {.mass = s->dyn.mass, .n_edges = p->n_edges, .part = &s->pt.part, .global = s->pt.global};
+    status = output_open(&s->out, s->comm, p, &share, s->pt.global + s->pt.offset, s->pt.n_owned,
                          s->restarting ? s->resume.rows : -1, &diag);
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
     /* a restart continues a directory that holds these already */
     if (status == 0 && s->rank == 0 && !s->restarting && !s->no_files) status = output_write_config(p, &diag);
-    if (status == 0 && s->rank == 0 && p->output_format == OUTPUT_TEXT && !s->restarting && !p->spread)
-        status = config_write_robots_edges(p, &diag);
+    /* collective: every rank writes its robots' and its counted edges' rows (the initial
+     * states are still in y) */
+    if (p->output_format == OUTPUT_TEXT && !s->restarting) {
+        if (agree(s, status == 0, &diag)) goto fail;
+        status = robot_tables_write(s->comm, p, &s->pt, s->y, s->dyn.mass, &diag);
+    }
     if (status == 0 && p->diagnostics) status = numerics_budget_open(s, &diag);
     s->built = 8;
     if (agree(s, status == 0, &diag)) goto fail;
