@@ -9,6 +9,7 @@
  * pass sums: no evaluation of their own. */
 #include "integrate/integrator_rk4.h"
 
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,9 +19,9 @@ typedef struct rk4 {
     int n;         /* doubles in the owned state */
     int coupling;  /* coupling_kind */
     double h;      /* the fixed step */
-    double *slope; /* k of the current stage; owned */
+    double *slope; /* k of the current stage (step coupling, else NULL); owned */
     double *sum;   /* k1 + 2 k2 + 2 k3 + k4 so far; owned */
-    double *stage; /* the stage state (step coupling); owned */
+    double *stage; /* the stage state (step coupling, else NULL); owned */
 } rk4;
 
 /* F at the stage state (step coupling) into slope; with the energy budget on, the stage's
@@ -132,14 +133,15 @@ integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagn
     rk4 *rk = calloc(1, sizeof *rk);
     int n = STATE_PER_ROBOT * dyn->n_owned;
     size_t size = n > 0 ? (size_t)n : 1;
+    bool held = params->coupling == COUPLING_STEP; /* stage coupling builds its stages in place */
     if (rk) {
-        rk->slope = calloc(size, sizeof *rk->slope);
+        rk->slope = held ? calloc(size, sizeof *rk->slope) : NULL;
         rk->sum = calloc(size, sizeof *rk->sum);
-        rk->stage = calloc(size, sizeof *rk->stage);
+        rk->stage = held ? calloc(size, sizeof *rk->stage) : NULL;
     }
     /* the first share is collective: every rank makes it, even one out of memory */
     dynamics_share(dyn, y);
-    if (!rk || !rk->slope || !rk->sum || !rk->stage) {
+    if (!rk || !rk->sum || (held && (!rk->slope || !rk->stage))) {
         if (rk) rk4_destroy(&rk->base);
         diagnostics_add(diag, "out of memory creating the RK4 integrator");
         return NULL;

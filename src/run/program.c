@@ -8,6 +8,20 @@
 #include "run/stop.h"
 
 #include <stdio.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
+/* glibc raises its mmap threshold as large blocks are freed, so that the setup's large
+ * temporaries (a spread swarm's sort buckets, candidates, cell lists) would stay in the
+ * heap after they are freed and count in the run's resident memory; a fixed threshold
+ * keeps blocks of 1 MiB and more mapped, returned to the system when freed. */
+static void keep_large_blocks_mapped(void)
+{
+#ifdef __GLIBC__
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#endif
+}
 
 int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state)
 {
@@ -16,6 +30,7 @@ int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state
 
 int program_main_sweeps(int argc, char **argv, const sim_hook *extra, void *extra_state, program_sweep sweep)
 {
+    keep_large_blocks_mapped();
     if (exchange_start(&argc, &argv) != 0) {
         fprintf(stderr, "apfsim: error: MPI failed to start\n");
         return 1;
