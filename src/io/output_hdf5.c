@@ -46,6 +46,7 @@ struct output_hdf5 {
     char old_path[APF_PATH_MAX + 32];  /* DIR/trajectory.h5.old: a restart's earlier file */
     const apf_comm *comm; /* the run's ranks: the file's MPI-IO and agreements */
     int n_global, count;
+    long rows_planned; /* rows the whole run writes at most: the chunks are no longer */
     bool is_root;
     hid_t file, time_set, state_set, transfer;
     int n_runs;
@@ -377,13 +378,22 @@ static int write_potential(hid_t file, const apf_params *p)
     return status;
 }
 
-/* /time and /state, empty and extendible. */
-static int create_series(hid_t file, int n_global)
+/* A chunk of /state: up to CHUNK_ROBOTS robots, rows up to CHUNK_BYTES and no more than the
+ * run writes (a short run of a large swarm would otherwise allocate whole unused chunks). */
+static void state_chunk(const output_hdf5 *out, hsize_t *chunk_rows, hsize_t *chunk_robots)
 {
-    hsize_t robots = (hsize_t)n_global;
-    hsize_t chunk_robots = robots < CHUNK_ROBOTS ? robots : CHUNK_ROBOTS;
-    hsize_t chunk_rows = CHUNK_BYTES / (chunk_robots * 4 * sizeof(double));
-    if (chunk_rows < 1) chunk_rows = 1;
+    hsize_t robots = (hsize_t)out->n_global;
+    *chunk_robots = robots < CHUNK_ROBOTS ? robots : CHUNK_ROBOTS;
+    *chunk_rows = CHUNK_BYTES / (*chunk_robots * 4 * sizeof(double));
+    if (*chunk_rows > (hsize_t)out->rows_planned) *chunk_rows = (hsize_t)out->rows_planned;
+    if (*chunk_rows < 1) *chunk_rows = 1;
+}
+
+/* /time and /state, empty and extendible. */
+static int create_series(hid_t file, const output_hdf5 *out)
+{
+    hsize_t robots = (hsize_t)out->n_global, chunk_rows, chunk_robots;
+    state_chunk(out, &chunk_rows, &chunk_robots);
     int status = 0;
 
     hsize_t time_dims = 0, time_max = H5S_UNLIMITED, time_chunk = TIME_CHUNK;
@@ -435,7 +445,7 @@ static int create_file(const output_hdf5 *out, const apf_params *p, const share_
                    write_string_attribute(file, "columns", "x vx y vy");
         free(configuration);
     }
-    status |= create_robots_formation(file, out, rows) | write_potential(file, p) | create_series(file, p->n_robots);
+    status |= create_robots_formation(file, out, rows) | write_potential(file, p) | create_series(file, out);
     if (H5Fclose(file) < 0) status = -1;
     return status;
 }
@@ -586,6 +596,7 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
     snprintf(out->xdmf_path, sizeof out->xdmf_path, "%s/trajectory.xdmf", params->output_dir);
     snprintf(out->old_path, sizeof out->old_path, "%s/trajectory.h5.old", params->output_dir);
     out->n_global = params->n_robots;
+    out->rows_planned = params->steps / params->output_every + 2; /* every output_every steps, and t_end */
     out->count = count;
     out->comm = comm;
     out->is_root = exchange_rank(comm) == 0;
@@ -742,9 +753,8 @@ static int check_room(const output_hdf5 *out)
 {
     struct stat info;
     if (stat(out->path, &info) != 0) return -1;
-    hsize_t robots = (hsize_t)out->n_global, chunk_robots = robots < CHUNK_ROBOTS ? robots : CHUNK_ROBOTS;
-    hsize_t chunk_rows = CHUNK_BYTES / (chunk_robots * 4 * sizeof(double));
-    if (chunk_rows < 1) chunk_rows = 1;
+    hsize_t robots = (hsize_t)out->n_global, chunk_rows, chunk_robots;
+    state_chunk(out, &chunk_rows, &chunk_robots);
     hsize_t rows = (hsize_t)out->kept + chunk_rows; /* the rows, and a partly filled chunk */
     double growth = (double)rows * (double)robots * 4 * sizeof(double) +
                     (double)((hsize_t)out->kept + TIME_CHUNK) * sizeof(double) + METADATA_SLACK;
