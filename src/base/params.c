@@ -2,20 +2,58 @@
 #include "base/params.h"
 
 #include <ctype.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+bool params_names_on_owners(const apf_params *params)
+{
+    return params->spread && params->layout.head.given && params->layout.kind == LAYOUT_FILE;
+}
+
+/* Robot k's place in the owned table, or -1. */
+static long owned_at(const apf_owned_robots *owned, long k)
+{
+    long lo = 0, hi = owned->count - 1;
+    while (lo <= hi) {
+        long mid = lo + (hi - lo) / 2;
+        if (owned->index[mid] == k) return mid;
+        if (owned->index[mid] < k)
+            lo = mid + 1;
+        else
+            hi = mid - 1;
+    }
+    return -1;
+}
+
 const char *params_robot_name(const apf_params *params, long k, char buffer[APF_NAME_MAX])
 {
     if (params->robots) return params->robots[k].name;
+    if (params_names_on_owners(params)) {
+        long at = owned_at(&params->owned, k);
+        return at >= 0 ? params->owned.name[at] : NULL;
+    }
     snprintf(buffer, APF_NAME_MAX, "r%ld", k); /* generated robots are named by index */
     return buffer;
 }
 
 double params_robot_mass(const apf_params *params, long k)
 {
-    return params->robots ? params->robots[k].mass : params->layout.mass;
+    if (params->robots) return params->robots[k].mass;
+    if (params_names_on_owners(params)) {
+        long at = owned_at(&params->owned, k);
+        return at >= 0 ? params->owned.mass[at] : NAN;
+    }
+    return params->layout.mass;
+}
+
+uint64_t params_name_hash(const char *name)
+{
+    uint64_t h = 1469598103934665603ULL; /* FNV-1a */
+    for (const unsigned char *p = (const unsigned char *)name; *p; ++p)
+        h = (h ^ *p) * 1099511628211ULL;
+    return h;
 }
 
 void params_destroy(apf_params *params)
@@ -24,6 +62,9 @@ void params_destroy(apf_params *params)
     free(params->edges);
     free(params->edge_names);
     free(params->robots);
+    free(params->owned.index);
+    free(params->owned.name);
+    free(params->owned.mass);
     memset(params, 0, sizeof *params);
 }
 

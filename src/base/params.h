@@ -5,6 +5,7 @@
 #define APFSIM_PARAMS_H
 
 #include <stdbool.h>
+#include <stdint.h>
 
 enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 
@@ -14,9 +15,10 @@ enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 #endif
 #define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
 #define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
-/* From this many robots, a grid or polygon with radius or nearest edges and a ghosted
- * exchange is spread: each rank makes its own share (parallel/spread.c). Below it (and
- * for lists, "complete", Delaunay, random and file layouts, allgather) every rank holds
+/* From this many robots, a grid, polygon or file layout with radius or nearest edges and
+ * a ghosted exchange is spread: each rank makes its own share (parallel/spread.c; a file's
+ * rows are counted up to this many at load). Below it (and for lists, "complete",
+ * Delaunay, random layouts, allgather) every rank holds
  * the whole swarm, which is small or must be whole to be made. */
 #define APF_SPREAD_MIN_ROBOTS 65L
 /* Delaunay edges are made from the whole swarm (Qhull), on every rank: up to this many. */
@@ -87,6 +89,16 @@ typedef struct apf_robot {
     int line;                /* line of its group in the config file, for messages */
 } apf_robot;
 
+/* The names and masses of this rank's owned robots of a spread file layout (from the
+ * file, set at setup by parallel/spread.c), by global index ascending; every other swarm
+ * has none (params->robots holds them, or they are computed). Owned by the params. */
+typedef struct apf_owned_robots {
+    long count;
+    int *index;
+    char (*name)[APF_NAME_MAX];
+    double *mass;
+} apf_owned_robots;
+
 typedef struct apf_params {
     char config_path[APF_PATH_MAX]; /* the file the run was read from */
 
@@ -145,8 +157,10 @@ typedef struct apf_params {
                           when spread */
     /* the swarm is spread (APF_SPREAD_MIN_ROBOTS): robots and edges stay NULL here, each
      * rank makes its share at setup (parallel/spread.c); n_robots is the layout's count,
-     * n_edges the run's once made; config_make_whole makes them here instead */
+     * n_edges the run's once made; config_make_whole makes them here instead. A spread
+     * file layout's n_robots is 0 until the ranks have counted its rows (spread_read_file) */
     bool spread;
+    apf_owned_robots owned; /* a spread file layout's: this rank's robots' names and masses */
     /* start = { offset; rotation; }: every robot's initial position is turned by
      * start_rotation (radians, about the robots' centroid), then moved by start_offset
      * (config_check.c, once the robots are made); both zero: left as they are */
@@ -162,9 +176,16 @@ typedef struct apf_params {
 } apf_params;
 
 void params_destroy(apf_params *params);
-/* Robot k's name (buffer holds the computed r<k> of a spread swarm) and mass. */
+/* Robot k's name (buffer holds the computed r<k> of a spread grid or polygon) and mass.
+ * A spread file layout's robots are known to their owners only: NULL and NaN elsewhere
+ * (params_names_on_owners; the summary fetches them from the owner). */
 const char *params_robot_name(const apf_params *params, long k, char buffer[APF_NAME_MAX]);
 double params_robot_mass(const apf_params *params, long k);
+/* Whether robot names and masses are on their owners only (a spread file layout): the
+ * same answer on every rank. */
+bool params_names_on_owners(const apf_params *params);
+/* The hash of a robot name (FNV-1a): the names' tables, the spread duplicate check. */
+uint64_t params_name_hash(const char *name);
 /* Robot names are letters, digits, '_', '-', '.' (they name files). */
 bool params_name_is_safe(const char *name);
 

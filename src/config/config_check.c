@@ -124,14 +124,6 @@ typedef struct name_table {
     const apf_robot *robots;
 } name_table;
 
-static uint64_t name_hash(const char *name)
-{
-    uint64_t h = 1469598103934665603ULL; /* FNV-1a */
-    for (const unsigned char *p = (const unsigned char *)name; *p; ++p)
-        h = (h ^ *p) * 1099511628211ULL;
-    return h;
-}
-
 static int names_init(name_table *table, const apf_robot *robots, int n)
 {
     size_t capacity = 16;
@@ -146,7 +138,7 @@ static int names_init(name_table *table, const apf_robot *robots, int n)
 /* The index of name, or -1. */
 static int names_find(const name_table *table, const char *name)
 {
-    for (size_t s = name_hash(name) & table->mask;; s = (s + 1) & table->mask) {
+    for (size_t s = params_name_hash(name) & table->mask;; s = (s + 1) & table->mask) {
         int entry = table->slot[s];
         if (entry == 0) return -1;
         if (strcmp(table->robots[entry - 1].name, name) == 0) return entry - 1;
@@ -157,7 +149,7 @@ static int names_find(const name_table *table, const char *name)
 static int names_add(name_table *table, int i)
 {
     const char *name = table->robots[i].name;
-    for (size_t s = name_hash(name) & table->mask;; s = (s + 1) & table->mask) {
+    for (size_t s = params_name_hash(name) & table->mask;; s = (s + 1) & table->mask) {
         int entry = table->slot[s];
         if (entry == 0) {
             table->slot[s] = i + 1;
@@ -179,6 +171,15 @@ static bool spreadable(const apf_params *p)
            layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS;
 }
 
+/* A file layout each rank can read its part of: the same settings, and at least
+ * APF_SPREAD_MIN_ROBOTS rows (read up to them: the count is known once the ranks have
+ * counted their parts, spread_read_file). */
+static bool file_spreadable(const apf_params *p)
+{
+    return p->layout.head.given && p->layout.kind == LAYOUT_FILE && p->exchange != EXCHANGE_ALLGATHER &&
+           p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_DELAUNAY;
+}
+
 static void check_robots(check_context *ctx, name_table *names)
 {
     apf_params *p = ctx->params;
@@ -187,6 +188,14 @@ static void check_robots(check_context *ctx, name_table *names)
         p->spread = count > 0;
         if (p->spread) p->n_robots = (int)count;
         return;
+    }
+    if (file_spreadable(p)) {
+        int many = layout_file_has_rows(p, ctx->source, APF_SPREAD_MIN_ROBOTS, ctx->diag);
+        if (many < 0) return;
+        if (many) { /* rows, names and count at setup (n_robots 0 until then) */
+            p->spread = true;
+            return;
+        }
     }
     if (p->layout.head.given) {
         if (layout_generate(p, ctx->source, ctx->diag) != 0) return;
@@ -357,10 +366,11 @@ static void check_edges(check_context *ctx, const name_table *names)
         check_edge_list(ctx, names);
         break;
     case EDGES_GENERATED:
-        if (p->spread)
-            graph_check_counts(p, ctx->source, ctx->diag); /* made at setup */
-        else
+        if (p->spread) { /* made at setup; a file's count is known there (spread_read_file) */
+            if (p->n_robots > 0) graph_check_counts(p, ctx->source, ctx->diag);
+        } else {
             graph_generate(p, ctx->source, ctx->diag);
+        }
         break;
     }
     free(p->edge_names); /* resolved: the names live in the robots */
@@ -385,15 +395,14 @@ static void describe_region(const apf_params *p, int region, char *buffer, size_
 
 enum { FREE_SPACE_REPORTS = 20 };
 
-void config_check_start_position(const apf_params *p, const char *source, long i, const double q[2],
-                                 long *outside, diagnostics *diag)
+void config_check_start_position(const apf_params *p, const char *source, long i, const char *name, int line,
+                                 const double q[2], long *outside, diagnostics *diag)
 {
     if (!isfinite(q[0])) return; /* rejected: reported already */
     int region = potential_locate_params(p, q);
     if (region < 0 || ++*outside > FREE_SPACE_REPORTS) return;
-    char where[256], key[APF_PATH_MAX + 64], name[APF_NAME_MAX];
+    char where[256], key[APF_PATH_MAX + 64];
     describe_region(p, region, where, sizeof where);
-    int line = p->robots ? p->robots[i].line : p->layout.head.line;
     if (!p->layout.head.given)
         snprintf(key, sizeof key, "robots[%ld].position", i);
     else if (p->layout.kind == LAYOUT_FILE)
@@ -402,7 +411,7 @@ void config_check_start_position(const apf_params *p, const char *source, long i
         snprintf(key, sizeof key, "robots (generated robot %ld)", i);
     if (p->layout.head.given) line = p->layout.head.line;
     diagnostics_add_at(diag, source, line, key, "robot \"%s\" starts at (%g, %g), %s: expected a position in free space",
-                       params_robot_name(p, i, name), q[0], q[1], where);
+                       name, q[0], q[1], where);
 }
 
 void config_check_outside_total(const char *source, long outside, diagnostics *diag)
@@ -418,7 +427,8 @@ static void check_free_space(check_context *ctx)
     char where[256];
     long outside = 0;
     for (int i = 0; i < p->n_robots && p->robots; ++i) /* a spread swarm's: at setup */
-        config_check_start_position(p, ctx->source, i, p->robots[i].position, &outside, ctx->diag);
+        config_check_start_position(p, ctx->source, i, p->robots[i].name, p->robots[i].line, p->robots[i].position,
+                                    &outside, ctx->diag);
     config_check_outside_total(ctx->source, outside, ctx->diag);
     /* the workspace bounds every potential's robots (a run stops when one leaves it), so a
      * target outside it is an error whatever the potential; inside an obstacle only for
@@ -482,7 +492,8 @@ int config_make_whole(apf_params *params, diagnostics *diag)
     if (graph_generate(params, source, diag) != 0) return -1;
     long outside = 0;
     for (int i = 0; i < params->n_robots; ++i)
-        config_check_start_position(params, source, i, params->robots[i].position, &outside, diag);
+        config_check_start_position(params, source, i, params->robots[i].name, params->robots[i].line,
+                                    params->robots[i].position, &outside, diag);
     config_check_outside_total(source, outside, diag);
     return diag->count == before ? 0 : -1;
 }

@@ -82,6 +82,47 @@ static const robot_record *find_robot(const robot_record *sorted, long n, int in
 /* 1. This rank's block of robots                                                        */
 /* ------------------------------------------------------------------------------------ */
 
+/* start = { ... } on this rank's block (mine: count records, consecutive indices, the
+ * ranks' blocks in rank order), then the start-position checks (names and lines from
+ * rows when a file's, else computed). Frees mine on failure. */
+static int start_and_check(const apf_comm *comm, const apf_params *p, robot_record *mine, long count,
+                           const apf_robot *rows, robot_record **out, long *count_out, spread_held *held,
+                           diagnostics *diag)
+{
+    const double a = p->start_rotation;
+    if (a != 0 || p->start_offset[0] != 0 || p->start_offset[1] != 0) {
+        double centroid[2] = {0, 0};
+        if (a != 0) { /* summed in index order, as one rank would: rank by rank */
+            exchange_carry_receive(comm, centroid, 2);
+            for (long k = 0; k < count; ++k) {
+                centroid[0] += mine[k].q[0];
+                centroid[1] += mine[k].q[1];
+            }
+            exchange_carry_pass(comm, centroid, 2);
+            centroid[0] /= p->n_robots;
+            centroid[1] /= p->n_robots;
+        }
+        for (long k = 0; k < count; ++k)
+            layout_start_move(p, centroid, mine[k].q);
+    }
+    long outside = 0;
+    char buffer[APF_NAME_MAX];
+    for (long k = 0; k < count; ++k)
+        config_check_start_position(p, p->config_path, mine[k].index,
+                                    rows ? rows[k].name : params_robot_name(p, mine[k].index, buffer),
+                                    rows ? rows[k].line : 0, mine[k].q, &outside, diag);
+    long total = exchange_sum_long(comm, outside);
+    if (outside > 0) config_check_outside_total(p->config_path, total, diag);
+    if (total > 0) {
+        free(mine);
+        held_robots(held, -count);
+        return outside > 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
+    }
+    *out = mine;
+    *count_out = count;
+    return SPREAD_OK;
+}
+
 static int make_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
                       spread_held *held, diagnostics *diag)
 {
@@ -99,35 +140,241 @@ static int make_block(const apf_comm *comm, const apf_params *p, robot_record **
         return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
     }
     held_robots(held, count);
-    const double a = p->start_rotation;
-    if (a != 0 || p->start_offset[0] != 0 || p->start_offset[1] != 0) {
-        double centroid[2] = {0, 0};
-        if (a != 0) { /* summed in index order, as one rank would: rank by rank */
-            exchange_carry_receive(comm, centroid, 2);
-            for (int k = 0; k < count; ++k) {
-                centroid[0] += mine[k].q[0];
-                centroid[1] += mine[k].q[1];
-            }
-            exchange_carry_pass(comm, centroid, 2);
-            centroid[0] /= p->n_robots;
-            centroid[1] /= p->n_robots;
-        }
-        for (int k = 0; k < count; ++k)
-            layout_start_move(p, centroid, mine[k].q);
+    return start_and_check(comm, p, mine, count, NULL, out, count_out, held, diag);
+}
+
+/* A file layout's block: the rows this rank read (spread_read_file), robots first ..
+ * first + count - 1 in file order (the rows stay until their owners took them). */
+static int make_file_block(const apf_comm *comm, const apf_params *p, const spread_file *rows, robot_record **out,
+                           long *count_out, spread_held *held, diagnostics *diag)
+{
+    long count = rows->count;
+    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    bool ok = mine != NULL;
+    if (!ok) diagnostics_add(diag, "out of memory for %ld robots", count);
+    for (long k = 0; ok && k < count; ++k) {
+        mine[k].index = (int)(rows->first + k);
+        mine[k].q[0] = rows->robot[k].position[0];
+        mine[k].q[1] = rows->robot[k].position[1];
     }
-    long outside = 0;
-    for (int k = 0; k < count; ++k)
-        config_check_start_position(p, p->config_path, mine[k].index, mine[k].q, &outside, diag);
-    long total = exchange_sum_long(comm, outside);
-    if (outside > 0) config_check_outside_total(p->config_path, total, diag);
-    if (total > 0) {
+    if (!exchange_all_ok(comm, ok)) {
         free(mine);
-        held_robots(held, -count);
-        return outside > 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
+        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
     }
-    *out = mine;
-    *count_out = count;
-    return SPREAD_OK;
+    held_robots(held, count); /* the rows, until their owners took them */
+    held_robots(held, count); /* and the records */
+    return start_and_check(comm, p, mine, count, rows->robot, out, count_out, held, diag);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 1b. A file layout: each rank reads its part of the file                               */
+/* ------------------------------------------------------------------------------------ */
+
+/* Every rank's answer from this rank's ok: SPREAD_OK everywhere, or SPREAD_FAILED where
+ * it failed (its messages in diag) and SPREAD_FAILED_ELSEWHERE on the others. */
+static int settle(const apf_comm *comm, bool ok)
+{
+    if (exchange_all_ok(comm, ok)) return SPREAD_OK;
+    return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+}
+
+/* Byte rank * size / ranks, without overflow. */
+static long share_at(long size, int ranks, int rank)
+{
+    return size / ranks * rank + size % ranks * rank / ranks;
+}
+
+/* A robot name on its way to the rank its hash picks (the duplicate check). */
+typedef struct name_record {
+    char name[APF_NAME_MAX];
+    int line, index;
+    int also; /* a duplicate's: the line of the name's first robot */
+} name_record;
+
+static int compare_names(const void *a, const void *b)
+{
+    const name_record *x = a, *y = b;
+    int c = strcmp(x->name, y->name);
+    return c ? c : (x->index > y->index) - (x->index < y->index);
+}
+
+static int compare_lines(const void *a, const void *b)
+{
+    const name_record *x = a, *y = b;
+    return (x->line > y->line) - (x->line < y->line);
+}
+
+/* Each name to the rank its hash picks, which reports every robot after the first of a
+ * name as the whole-swarm check does ("PATH:LINE: duplicate robot name ..."), up to 20
+ * in file order. Collective. */
+static int check_duplicates(const apf_comm *comm, const apf_params *p, const spread_file *rows, diagnostics *diag)
+{
+    int size = exchange_size(comm);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts), *at = alloc((size_t)size, sizeof *at);
+    name_record *send = alloc((size_t)rows->count, sizeof *send), *recv = NULL;
+    int *dest = alloc((size_t)rows->count, sizeof *dest);
+    long received = -1;
+    if (exchange_all_ok(comm, counts && at && send && dest)) {
+        for (long k = 0; k < rows->count; ++k)
+            counts[dest[k] = (int)(params_name_hash(rows->robot[k].name) % (uint64_t)size)]++;
+        for (int r = 1; r < size; ++r)
+            at[r] = at[r - 1] + counts[r - 1];
+        for (long k = 0; k < rows->count; ++k) {
+            name_record *record = &send[at[dest[k]]++];
+            memcpy(record->name, rows->robot[k].name, sizeof record->name);
+            record->line = rows->robot[k].line;
+            record->index = (int)(rows->first + k);
+        }
+        received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
+    }
+    free(counts), free(at), free(send), free(dest);
+    if (received < 0) {
+        diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
+        return SPREAD_FAILED; /* on every rank: the lowest reports */
+    }
+    /* by name, then file order: each later robot of a name is a duplicate of the first
+     * (kept in place: the writes stay behind the reads) */
+    qsort(recv, (size_t)received, sizeof *recv, compare_names);
+    long duplicates = 0;
+    int first_line = 0;
+    for (long t = 0; t < received; ++t) {
+        if (t == 0 || strcmp(recv[t].name, recv[t - 1].name) != 0) {
+            first_line = recv[t].line;
+            continue;
+        }
+        recv[duplicates] = recv[t];
+        recv[duplicates++].also = first_line;
+    }
+    qsort(recv, (size_t)duplicates, sizeof *recv, compare_lines);
+    for (long t = 0; t < duplicates && t < 20; ++t)
+        diagnostics_add_at(diag, p->config_path, p->layout.head.line, "robots.path",
+                           "%s:%d: duplicate robot name \"%s\" (also line %d)", p->layout.path, recv[t].line,
+                           recv[t].name, recv[t].also);
+    free(recv);
+    return settle(comm, duplicates == 0);
+}
+
+void spread_file_destroy(spread_file *rows)
+{
+    free(rows->robot);
+    memset(rows, 0, sizeof *rows);
+}
+
+int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, diagnostics *diag)
+{
+    memset(rows, 0, sizeof *rows);
+    const char *source = p->config_path;
+    int size = exchange_size(comm), rank = exchange_rank(comm);
+    layout_csv csv;
+    bool opened = layout_csv_open(p, source, &csv, diag) == 0; /* line 1: every rank */
+    int status = settle(comm, opened);
+    if (status != SPREAD_OK) {
+        if (opened) layout_csv_close(&csv);
+        return status;
+    }
+    /* bytes [r S / P, (r + 1) S / P) cut at line ends: each line is read by the rank whose
+     * part it starts in, and the neighbours' cuts agree (the same byte, the same '\n') */
+    long begin = 0, end = 0, n_rows = 0, newlines = 0;
+    char *text = NULL;
+    bool ok = layout_csv_line_start(&csv, p, source, share_at(csv.size, size, rank), &begin, diag) == 0 &&
+              layout_csv_line_start(&csv, p, source, share_at(csv.size, size, rank + 1), &end, diag) == 0;
+    if (ok) text = layout_csv_read(&csv, p, source, begin, end, diag);
+    if (text) layout_csv_count(text, (size_t)(end - begin), &n_rows, &newlines);
+    status = settle(comm, text != NULL);
+    /* the first line (the header is line 1) and robot of this part, and the whole count */
+    long first_line = 2 + exchange_exscan_long(comm, newlines);
+    rows->first = exchange_exscan_long(comm, n_rows);
+    long total = exchange_sum_long(comm, n_rows);
+    long errors = 0;
+    if (status == SPREAD_OK) {
+        rows->robot = alloc((size_t)n_rows, sizeof *rows->robot);
+        if (rows->robot)
+            errors = layout_csv_parse(&csv, &p->layout, text, (size_t)(end - begin), first_line, rows->first,
+                                      rows->robot, &rows->count, diag);
+        else
+            diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld rows)", n_rows);
+        status = settle(comm, rows->robot && errors == 0);
+    }
+    free(text);
+    if (status == SPREAD_OK) layout_csv_absolute(p, &csv); /* for run.cfg, as the whole file's reader */
+    bool counted = status != SPREAD_OK || rank != 0;
+    if (status == SPREAD_OK && rank == 0) {
+        p->n_robots = (int)total; /* <= APF_ROBOTS_MAX: the parser stops past it */
+        if (total == 0)
+            diagnostics_add(diag, "%s: expected at least one robot after the header", csv.path);
+        else
+            counted = graph_check_counts(p, source, diag) == 0; /* nearest's k needs the count */
+    }
+    layout_csv_close(&csv);
+    if (status == SPREAD_OK) status = settle(comm, counted);
+    if (status == SPREAD_OK) {
+        p->n_robots = (int)total;
+        status = check_duplicates(comm, p, rows, diag);
+    }
+    if (status != SPREAD_OK) {
+        spread_file_destroy(rows);
+        p->n_robots = 0;
+    }
+    rows->read = status == SPREAD_OK;
+    return status;
+}
+
+/* A file row's rest (velocity, mass, name), from the rank that read it to its owner. */
+typedef struct file_robot {
+    double velocity[2], mass;
+    long index;
+    char name[APF_NAME_MAX];
+} file_robot;
+
+/* The owned robots' velocities (2 each, in owned order), names and masses (params->owned)
+ * from the ranks that read their rows: the owners ask by index (the readers' blocks are
+ * known from their first indices), the readers answer in the order asked. Collective. */
+static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file *rows, const robot_record *owned,
+                          long n_owned, double *velocity)
+{
+    int size = exchange_size(comm);
+    double first = (double)rows->first, *firsts = alloc((size_t)size, sizeof *firsts);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts), *asked = NULL;
+    long *ask = alloc((size_t)n_owned, sizeof *ask);
+    file_robot *answers = NULL, *reply = NULL;
+    apf_owned_robots *mine = &p->owned;
+    mine->index = alloc((size_t)n_owned, sizeof *mine->index);
+    mine->name = alloc((size_t)n_owned, sizeof *mine->name);
+    mine->mass = alloc((size_t)n_owned, sizeof *mine->mass);
+    bool ok = exchange_all_ok(comm, firsts && counts && ask && mine->index && mine->name && mine->mass);
+    long n_asked = -1, got = -1;
+    if (ok) {
+        exchange_allgather_doubles(comm, &first, 1, firsts); /* indices < 2^31: exact */
+        for (long t = 0, reader = 0; t < n_owned; ++t) { /* owned rise in index: so do the readers */
+            while (reader + 1 < size && firsts[reader + 1] <= owned[t].index)
+                ++reader;
+            ask[t] = owned[t].index;
+            counts[reader]++;
+        }
+        n_asked = exchange_records(comm, ask, counts, sizeof *ask, (void **)&asked, counts + size);
+    }
+    if (n_asked >= 0) {
+        reply = alloc((size_t)n_asked, sizeof *reply);
+        for (long t = 0; reply && t < n_asked; ++t) {
+            const apf_robot *robot = &rows->robot[asked[t] - rows->first];
+            reply[t] = (file_robot){{robot->velocity[0], robot->velocity[1]}, robot->mass, asked[t], ""};
+            memcpy(reply[t].name, robot->name, sizeof reply[t].name);
+        }
+        long *back = counts + size; /* what each rank asked of this one is what it gets back */
+        if (exchange_all_ok(comm, reply != NULL))
+            got = exchange_records(comm, reply, back, sizeof *reply, (void **)&answers, counts);
+    }
+    ok = got == n_owned;
+    for (long t = 0; ok && t < n_owned; ++t) { /* in the order asked: the owned order */
+        mine->index[t] = owned[t].index;
+        memcpy(mine->name[t], answers[t].name, sizeof mine->name[t]);
+        mine->mass[t] = answers[t].mass;
+        velocity[2 * t] = answers[t].velocity[0];
+        velocity[2 * t + 1] = answers[t].velocity[1];
+    }
+    mine->count = ok ? n_owned : 0;
+    free(firsts), free(counts), free(ask), free(asked), free(reply), free(answers);
+    return exchange_all_ok(comm, ok) ? 0 : -1;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -559,19 +806,28 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
 
 /* ------------------------------------------------------------------------------------ */
 
-int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **states, spread_held *held,
-                 diagnostics *diag)
+int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partition *pt, double **states,
+                 spread_held *held, diagnostics *diag)
 {
     memset(pt, 0, sizeof *pt);
     memset(held, 0, sizeof *held);
     *states = NULL;
     robot_record *mine = NULL, *owned = NULL, *candidates = NULL;
+    double *velocity = NULL; /* a file's: the owned robots' initial velocities */
     spread_work w = {0};
     long count = 0;
-    int status = make_block(comm, p, &mine, &count, held, diag);
+    int status = rows ? make_file_block(comm, p, rows, &mine, &count, held, diag)
+                      : make_block(comm, p, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
     long n_owned = sort_to_owners(comm, p, mine, count, &owned, held);
     if (n_owned < 0) goto out_of_memory;
+    if (rows) {
+        velocity = alloc(2 * (size_t)n_owned, sizeof *velocity);
+        if (!exchange_all_ok(comm, velocity != NULL) || take_file_rows(comm, p, rows, owned, n_owned, velocity) != 0)
+            goto out_of_memory;
+        held_robots(held, -rows->count);
+        spread_file_destroy(rows); /* the owners have them */
+    }
     long n_candidates = gather_candidates(comm, p, owned, n_owned, &candidates);
     if (n_candidates < 0) goto out_of_memory;
     held_robots(held, n_candidates);
@@ -597,11 +853,12 @@ int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **st
     for (long t = 0, l = 0; t < w.n_known; ++t)
         if (w.known[t].rank == pt->rank) {
             pt->global[l] = w.known[t].index;
-            double *y = *states + 4 * l++;
+            double *y = *states + 4 * l;
             y[0] = w.known[t].q[0];
             y[1] = w.known[t].q[1];
-            y[2] = p->layout.velocity[0];
-            y[3] = p->layout.velocity[1];
+            y[2] = velocity ? velocity[2 * l] : p->layout.velocity[0];
+            y[3] = velocity ? velocity[2 * l + 1] : p->layout.velocity[1];
+            ++l;
         }
 
     char error[512];
@@ -628,6 +885,7 @@ out_of_memory:
     diagnostics_add(diag, "out of memory making this rank's share of the %d robots", p->n_robots);
     status = SPREAD_FAILED; /* every rank: the lowest reports */
 done:
+    free(velocity);
     free(owned);
     free(w.known);
     free(w.edges);

@@ -35,6 +35,18 @@ static void edge_of(const sim *s, long k, double ends[3])
     exchange_sum_many(s->comm, ends, 3);
 }
 
+/* Robot k's name into name, on every rank: computed or in the params, or (a spread file
+ * layout) from its owner. Collective. */
+static void name_of(const sim *s, long k, char name[APF_NAME_MAX])
+{
+    char buffer[APF_NAME_MAX];
+    const char *known = params_robot_name(&s->params, k, buffer);
+    snprintf(name, APF_NAME_MAX, "%s", known ? known : "");
+    if (!params_names_on_owners(&s->params)) return;
+    int owner = (int)exchange_max(s->comm, known ? s->rank : -1);
+    exchange_share_text(s->comm, owner, name, APF_NAME_MAX);
+}
+
 static void spread(const sim *s, double value, double out[3])
 {
     out[0] = exchange_min(s->comm, value);
@@ -122,7 +134,13 @@ static int print_summary(sim *s)
 
     double edge[3] = {0, 0, 0}; /* the worst edge's ends and rest length */
     if (p->n_edges > 0) edge_of(s, m.max_edge_error_at[0], edge);
-    char edge_names[2][APF_NAME_MAX], clearance_names[2][APF_NAME_MAX];
+    char edge_names[2][APF_NAME_MAX] = {"", ""}, clearance_names[2][APF_NAME_MAX] = {"", ""};
+    for (int end = 0; end < 2 && p->n_edges > 0; ++end)
+        name_of(s, (long)edge[end], edge_names[end]);
+    const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
+    const long *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
+    for (int c = 0; c < 2; ++c) /* not finite: no obstacles (no workspace), or no step checked */
+        if (isfinite(clearance[c])) name_of(s, at[c][0], clearance_names[c]);
     int status = 0;
     if (s->rank == 0) {
         char name[32];
@@ -138,18 +156,15 @@ static int print_summary(sim *s)
                                               params_time(p, m.max_edge_error_at[1])};
             for (int end = 0; end < 2; ++end) {
                 sm.edge_robots[end] = (int)edge[end];
-                sm.edge_names[end] = params_robot_name(p, (long)edge[end], edge_names[end]);
+                sm.edge_names[end] = edge_names[end];
             }
             sm.rest_length = edge[2];
         }
-        /* not finite: no obstacles (no workspace), or no step checked */
-        const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
-        const long *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
         summary_extreme *extreme[2] = {&sm.obstacle_clearance, &sm.workspace_clearance};
         for (int c = 0; c < 2; ++c)
             if (isfinite(clearance[c]))
                 *extreme[c] = (summary_extreme){true, clearance[c], at[c][0],
-                                                params_robot_name(p, at[c][0], clearance_names[c]),
+                                                clearance_names[c],
                                                 at[c][1], params_time(p, at[c][1])};
         integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
         if (!s->quiet) summary_print_text(&sm, stdout);

@@ -219,6 +219,14 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
     return status;
 }
 
+/* A spread file layout's rows: each rank reads its part of the file, and all learn the
+ * count (params.n_robots) before anything needs it. Collective; 1 on every rank if failed. */
+static int read_spread_file(sim *s, diagnostics *diag)
+{
+    if (!params_names_on_owners(&s->params) || s->file_rows.read) return 0;
+    return agree(s, spread_read_file(s->comm, &s->params, &s->file_rows, diag) != SPREAD_FAILED, diag);
+}
+
 int sim_build(sim *s)
 {
     s->rank = exchange_rank(s->comm);
@@ -227,6 +235,7 @@ int sim_build(sim *s)
     diagnostics diag;
     diagnostics_init(&diag);
     int status = 0;
+    if (read_spread_file(s, &diag)) goto fail; /* read already when sim_init ran */
     if (s->size > p->n_robots) {
         diagnostics_add(&diag,
                         "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
@@ -244,7 +253,8 @@ int sim_build(sim *s)
     int chosen = EXCHANGE_ALLGATHER;
     double *spread_states = NULL; /* a spread swarm's owned initial states */
     if (p->spread) {
-        int spread = spread_build(s->comm, p, &s->pt, &spread_states, &s->held, &diag);
+        spread_file *rows = params_names_on_owners(p) ? &s->file_rows : NULL;
+        int spread = spread_build(s->comm, p, rows, &s->pt, &spread_states, &s->held, &diag);
         if (agree(s, spread != SPREAD_FAILED, &diag)) goto fail;
         chosen = EXCHANGE_NEIGHBOR;
         s->ghosts_total = exchange_sum_long(s->comm, partition_ghosts(&s->pt));
@@ -390,6 +400,11 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
         }
     }
     if (status == 0) status = integrator_check_params(&s->params, &diag);
+    /* a spread file's count first: the checkpoint and the ranks are held against it */
+    if (agree(s, status == 0, &diag) || read_spread_file(s, &diag)) {
+        diagnostics_destroy(&diag);
+        return 1;
+    }
     if (status == 0 && options->restart_path) {
         status = checkpoint_read(options->restart_path, &s->params, &s->resume, &diag);
         s->restarting = status == 0;
@@ -435,6 +450,7 @@ void sim_destroy(sim *s)
     if (s->built >= 3) partition_destroy(&s->pt);
     if (s->built >= 2) formation_destroy(&s->form);
     if (s->built >= 1) potential_destroy(&s->pot);
+    spread_file_destroy(&s->file_rows);
     params_destroy(&s->params);
     checkpoint_destroy(&s->resume);
     memset(s, 0, sizeof *s);

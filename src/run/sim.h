@@ -53,6 +53,7 @@ typedef struct sim {
     int exchange_kind; /* exchange_kind that runs (auto resolved) */
     long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
     spread_held held;  /* a spread swarm's setup: the most robot and edge records held */
+    spread_file file_rows; /* a spread file layout's rows this rank read, until the setup */
     long steps_done;
     sim_metrics metrics; /* this rank's part until sim_run combines them */
     budget bud;          /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */

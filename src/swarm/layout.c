@@ -221,7 +221,7 @@ static int make_random(apf_params *p, const char *source, diagnostics *diag)
 /* The CSV file                                                                          */
 /* ------------------------------------------------------------------------------------ */
 
-enum { COLUMN_NAME, COLUMN_X, COLUMN_Y, COLUMN_VX, COLUMN_VY, COLUMN_MASS, COLUMN_COUNT };
+enum { COLUMN_NAME, COLUMN_X, COLUMN_Y, COLUMN_VX, COLUMN_VY, COLUMN_MASS, COLUMN_COUNT = LAYOUT_CSV_COLUMNS };
 static const char *const column_names[COLUMN_COUNT] = {"name", "x", "y", "vx", "vy", "mass"};
 
 /* The next field of a line, trimmed of blanks; *cursor moves past its comma. */
@@ -253,178 +253,290 @@ static void file_path(const apf_params *p, char *path, size_t size)
         snprintf(path, size, "%.*s/%s", (int)(slash - p->config_path), p->config_path, given);
 }
 
-static char *read_whole(const char *path, size_t *length)
+/* A line (without its '\n') is blank when only blanks remain once one '\r' is cut. */
+static bool blank_line(const char *line, size_t length)
 {
-    FILE *file = fopen(path, "rb");
-    if (!file) return NULL;
-    char *text = NULL;
-    if (fseek(file, 0, SEEK_END) == 0) {
-        long size = ftell(file);
-        if (size >= 0 && fseek(file, 0, SEEK_SET) == 0 && (text = malloc((size_t)size + 1))) {
-            *length = fread(text, 1, (size_t)size, file);
-            text[*length] = '\0';
-            if (*length != (size_t)size) {
-                free(text);
-                text = NULL;
-            }
-        }
-    }
-    fclose(file);
-    return text;
+    if (length > 0 && line[length - 1] == '\r') --length;
+    for (size_t i = 0; i < length; ++i)
+        if (line[i] != ' ' && line[i] != '\t') return false;
+    return true;
 }
 
-enum { FILE_REPORTS = 20 };
-
-static int make_file(apf_params *p, const char *source, diagnostics *diag)
+/* Bytes [begin, end) of the file into text (room for end - begin + 1: NUL-terminated). */
+static int read_range(FILE *file, long begin, long end, char *text)
 {
-    const apf_layout *g = &p->layout;
-    char path[2 * APF_PATH_MAX];
-    file_path(p, path, sizeof path);
-    size_t length = 0;
-    char *text = read_whole(path, &length);
-    if (!text) {
-        diagnostics_add_at(diag, source, g->head.line, "robots.path", "cannot read the robots file %s: %s", path,
-                      strerror(errno ? errno : EIO));
-        return -1;
-    }
-    if (memchr(text, '\0', length)) {
-        diagnostics_add_at(diag, source, g->head.line, "robots.path", "%s: not a text file", path);
-        free(text);
-        return -1;
-    }
-    long lines = 1;
-    for (size_t i = 0; i < length; ++i)
-        lines += text[i] == '\n';
+    size_t n = (size_t)(end - begin);
+    if (fseeko(file, (off_t)begin, SEEK_SET) != 0 || fread(text, 1, n, file) != n) return -1;
+    text[n] = '\0';
+    return 0;
+}
 
-    int errors = 0, column_of[COLUMN_COUNT], n_columns = 0;
-    int columns[COLUMN_COUNT];
+static void cannot_read(const apf_params *p, const char *source, const char *path, int error, diagnostics *diag)
+{
+    diagnostics_add_at(diag, source, p->layout.head.line, "robots.path", "cannot read the robots file %s: %s", path,
+                       strerror(error ? error : EIO));
+}
+
+static int parse_header(layout_csv *csv, char *line, diagnostics *diag)
+{
+    int column_of[COLUMN_COUNT];
     for (int c = 0; c < COLUMN_COUNT; ++c)
         column_of[c] = -1;
-    char *line = text, *end_of_line;
-    long number = 1;
-    /* the header */
-    end_of_line = strchr(line, '\n');
-    if (end_of_line) *end_of_line = '\0';
-    if (end_of_line && end_of_line > line && end_of_line[-1] == '\r') end_of_line[-1] = '\0';
     bool more = true;
     for (char *cursor = line; more;) {
         char *field = next_field(&cursor, &more);
         int c = 0;
         while (c < COLUMN_COUNT && strcmp(field, column_names[c]) != 0)
             ++c;
-        if (c == COLUMN_COUNT || column_of[c] >= 0 || n_columns == COLUMN_COUNT) {
+        if (c == COLUMN_COUNT || column_of[c] >= 0 || csv->n_columns == COLUMN_COUNT) {
             diagnostics_add(diag, "%s:1: expected a header of the columns name,x,y and optionally vx,vy,mass "
                                   "(each once), got \"%s\" as column %d",
-                            path, field, n_columns + 1);
-            free(text);
+                            csv->path, field, csv->n_columns + 1);
             return -1;
         }
-        column_of[c] = n_columns;
-        columns[n_columns++] = c;
+        column_of[c] = csv->n_columns;
+        csv->columns[csv->n_columns++] = c;
     }
     if (column_of[COLUMN_NAME] < 0 || column_of[COLUMN_X] < 0 || column_of[COLUMN_Y] < 0 ||
         (column_of[COLUMN_VX] < 0) != (column_of[COLUMN_VY] < 0)) {
-        diagnostics_add(diag, "%s:1: expected a header with the columns name, x and y (and vx with vy)",
-                        path);
-        free(text);
+        diagnostics_add(diag, "%s:1: expected a header with the columns name, x and y (and vx with vy)", csv->path);
         return -1;
     }
-    p->robots = calloc((size_t)lines, sizeof *p->robots);
-    if (!p->robots) {
-        diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%ld rows)", lines);
-        free(text);
-        return -1;
+    return 0;
+}
+
+int layout_csv_open(const apf_params *p, const char *source, layout_csv *csv, diagnostics *diag)
+{
+    memset(csv, 0, sizeof *csv);
+    file_path(p, csv->path, sizeof csv->path);
+    errno = 0;
+    csv->file = fopen(csv->path, "rb");
+    bool readable = csv->file && fseeko(csv->file, 0, SEEK_END) == 0 && (csv->size = (long)ftello(csv->file)) >= 0 &&
+                    fseeko(csv->file, 0, SEEK_SET) == 0;
+    char *line = NULL;
+    size_t capacity = 0;
+    ssize_t length = readable ? getline(&line, &capacity, csv->file) : -1;
+    if (readable && length < 0) {
+        readable = !ferror(csv->file); /* at the end: an empty file, an empty header */
+        length = 0;
     }
-    int n = 0;
-    for (line = end_of_line ? end_of_line + 1 : text + length; line < text + length; line = end_of_line + 1) {
+    int status = -1;
+    if (!readable) {
+        cannot_read(p, source, csv->path, errno, diag);
+    } else if (memchr(line ? line : "", '\0', (size_t)length)) {
+        diagnostics_add_at(diag, source, p->layout.head.line, "robots.path", "%s: not a text file", csv->path);
+    } else {
+        csv->header_end = (long)length;
+        char empty[1] = "", *header = line ? line : empty;
+        if (length > 0 && header[length - 1] == '\n') header[--length] = '\0';
+        if (length > 0 && header[length - 1] == '\r') header[--length] = '\0';
+        status = parse_header(csv, header, diag);
+    }
+    free(line);
+    if (status != 0) layout_csv_close(csv);
+    return status;
+}
+
+void layout_csv_close(layout_csv *csv)
+{
+    if (csv->file) fclose(csv->file);
+    csv->file = NULL;
+}
+
+int layout_csv_line_start(const layout_csv *csv, const apf_params *p, const char *source, long at, long *start,
+                          diagnostics *diag)
+{
+    if (at <= csv->header_end) {
+        *start = csv->header_end;
+        return 0;
+    }
+    char chunk[4097];
+    for (long from = at - 1; from < csv->size;) {
+        long n = csv->size - from < 4096 ? csv->size - from : 4096;
+        errno = 0;
+        if (read_range(csv->file, from, from + n, chunk) != 0) {
+            cannot_read(p, source, csv->path, errno, diag);
+            return -1;
+        }
+        const char *newline = memchr(chunk, '\n', (size_t)n);
+        if (newline) {
+            *start = from + (long)(newline - chunk) + 1;
+            return 0;
+        }
+        from += n;
+    }
+    *start = csv->size;
+    return 0;
+}
+
+char *layout_csv_read(const layout_csv *csv, const apf_params *p, const char *source, long begin, long end,
+                      diagnostics *diag)
+{
+    char *text = malloc((size_t)(end - begin) + 1);
+    if (!text) {
+        diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld bytes of %s)",
+                           end - begin, csv->path);
+        return NULL;
+    }
+    errno = 0;
+    if (read_range(csv->file, begin, end, text) != 0) {
+        cannot_read(p, source, csv->path, errno, diag);
+    } else if (memchr(text, '\0', (size_t)(end - begin))) {
+        diagnostics_add_at(diag, source, p->layout.head.line, "robots.path", "%s: not a text file", csv->path);
+    } else {
+        return text;
+    }
+    free(text);
+    return NULL;
+}
+
+void layout_csv_count(const char *text, size_t length, long *rows, long *newlines)
+{
+    *rows = *newlines = 0;
+    for (const char *line = text, *end = text + length; line < end;) {
+        const char *newline = memchr(line, '\n', (size_t)(end - line));
+        size_t n = newline ? (size_t)(newline - line) : (size_t)(end - line);
+        *rows += !blank_line(line, n);
+        *newlines += newline != NULL;
+        line += n + 1;
+    }
+}
+
+long layout_csv_rows_up_to(const layout_csv *csv, long wanted)
+{
+    if (fseeko(csv->file, (off_t)csv->header_end, SEEK_SET) != 0) return -1;
+    char *line = NULL;
+    size_t capacity = 0;
+    long rows = 0;
+    ssize_t length;
+    while (rows < wanted && (length = getline(&line, &capacity, csv->file)) >= 0) {
+        if (length > 0 && line[length - 1] == '\n') --length;
+        rows += !blank_line(line, (size_t)length);
+    }
+    bool failed = ferror(csv->file);
+    free(line);
+    return failed ? -1 : rows;
+}
+
+/* One row into robot (the layout's velocity and mass unless columns); false if bad (its
+ * message in diag). */
+static bool parse_row(const layout_csv *csv, const apf_layout *g, char *line, long number, apf_robot *robot,
+                      diagnostics *diag)
+{
+    const int n_columns = csv->n_columns;
+    robot->velocity[0] = g->velocity[0];
+    robot->velocity[1] = g->velocity[1];
+    robot->mass = g->mass;
+    robot->line = (int)number;
+    int fields = 0;
+    bool more = true;
+    for (char *cursor = line; more;) {
+        char *field = next_field(&cursor, &more);
+        if (fields == n_columns) {
+            fields++;
+            break;
+        }
+        int c = csv->columns[fields++];
+        if (c == COLUMN_NAME) {
+            if (strlen(field) >= APF_NAME_MAX || !params_name_is_safe(field)) {
+                diagnostics_add(diag, "%s:%ld: name: expected 1 to %d letters, digits, '_', '-' or '.', got \"%s\"",
+                                csv->path, number, APF_NAME_MAX - 1, field);
+                return false;
+            }
+            memcpy(robot->name, field, strlen(field) + 1);
+            continue;
+        }
+        char *end;
+        errno = 0;
+        double value = strtod(field, &end);
+        if (end == field || *end || !isfinite(value) || (c == COLUMN_MASS && !(value > 0))) {
+            diagnostics_add(diag, "%s:%ld: %s: expected %s, got \"%s\"", csv->path, number, column_names[c],
+                            c == COLUMN_MASS ? "a number > 0" : "a finite number", field);
+            return false;
+        }
+        double *slot[] = {[COLUMN_X] = &robot->position[0], [COLUMN_Y] = &robot->position[1],
+                          [COLUMN_VX] = &robot->velocity[0], [COLUMN_VY] = &robot->velocity[1],
+                          [COLUMN_MASS] = &robot->mass};
+        *slot[c] = value;
+    }
+    if (fields != n_columns) {
+        bool many = fields > n_columns;
+        diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %s%d", csv->path,
+                        number, n_columns, many ? "more than " : "", many ? n_columns : fields);
+        return false;
+    }
+    return true;
+}
+
+long layout_csv_parse(const layout_csv *csv, const apf_layout *g, char *text, size_t length, long first_line,
+                      long first_index, apf_robot *robot, long *n_out, diagnostics *diag)
+{
+    long errors = 0, n = 0, number = first_line - 1;
+    for (char *line = text, *end_of_line; line < text + length; line = end_of_line + 1) {
         ++number;
-        end_of_line = strchr(line, '\n');
+        end_of_line = memchr(line, '\n', (size_t)(text + length - line));
         if (!end_of_line) end_of_line = text + length;
         *end_of_line = '\0';
+        if (blank_line(line, (size_t)(end_of_line - line))) continue;
         if (end_of_line > line && end_of_line[-1] == '\r') end_of_line[-1] = '\0';
-        if (strspn(line, " \t") == strlen(line)) continue; /* a blank line */
-        if (n >= APF_ROBOTS_MAX) {
-            diagnostics_add(diag, "%s:%ld: more than %ld robots", path, number, APF_ROBOTS_MAX);
+        if (first_index + n >= APF_ROBOTS_MAX) {
+            diagnostics_add(diag, "%s:%ld: more than %ld robots", csv->path, number, APF_ROBOTS_MAX);
             ++errors;
             break;
         }
-        apf_robot *robot = &p->robots[n];
-        robot->velocity[0] = g->velocity[0];
-        robot->velocity[1] = g->velocity[1];
-        robot->mass = g->mass;
-        robot->line = (int)number;
-        int fields = 0;
-        bool bad = false;
-        more = true;
-        for (char *cursor = line; more && !bad;) {
-            char *field = next_field(&cursor, &more);
-            if (fields == n_columns) {
-                fields++;
-                break;
-            }
-            int c = columns[fields++];
-            if (c == COLUMN_NAME) {
-                if (strlen(field) >= APF_NAME_MAX || !params_name_is_safe(field)) {
-                    diagnostics_add(diag,
-                                    "%s:%ld: name: expected 1 to %d letters, digits, '_', '-' or '.', got \"%s\"",
-                                    path, number, APF_NAME_MAX - 1, field);
-                    bad = true;
-                    continue;
-                }
-                memcpy(robot->name, field, strlen(field) + 1);
-                continue;
-            }
-            char *end;
-            errno = 0;
-            double value = strtod(field, &end);
-            if (end == field || *end || !isfinite(value) || (c == COLUMN_MASS && !(value > 0))) {
-                diagnostics_add(diag, "%s:%ld: %s: expected %s, got \"%s\"", path, number, column_names[c],
-                                c == COLUMN_MASS ? "a number > 0" : "a finite number", field);
-                bad = true;
-                continue;
-            }
-            switch (c) {
-            case COLUMN_X:
-                robot->position[0] = value;
-                break;
-            case COLUMN_Y:
-                robot->position[1] = value;
-                break;
-            case COLUMN_VX:
-                robot->velocity[0] = value;
-                break;
-            case COLUMN_VY:
-                robot->velocity[1] = value;
-                break;
-            default:
-                robot->mass = value;
-                break;
-            }
-        }
-        if (!bad && fields != n_columns) {
-            bool many = fields > n_columns;
-            diagnostics_add(diag, "%s:%ld: expected %d comma-separated fields (as the header), got %s%d",
-                            path, number, n_columns, many ? "more than " : "", many ? n_columns : fields);
-            bad = true;
-        }
-        if (bad && ++errors >= FILE_REPORTS) {
-            diagnostics_add(diag, "%s: stopped after %d bad lines", path, errors);
+        if (!parse_row(csv, g, line, number, &robot[n], diag) && ++errors >= LAYOUT_CSV_REPORTS) {
+            diagnostics_add(diag, "%s: stopped after %ld bad lines", csv->path, errors);
             break;
         }
         ++n;
     }
-    free(text);
+    *n_out = n;
+    return errors;
+}
+
+void layout_csv_absolute(apf_params *p, const layout_csv *csv)
+{
     /* run.cfg lives elsewhere: it names the file by its absolute path, so a rerun finds it */
-    char *absolute = realpath(path, NULL);
-    if (absolute && strlen(absolute) < sizeof p->layout.path)
-        memcpy(p->layout.path, absolute, strlen(absolute) + 1);
+    char *absolute = realpath(csv->path, NULL);
+    if (absolute && strlen(absolute) < sizeof p->layout.path) memcpy(p->layout.path, absolute, strlen(absolute) + 1);
     free(absolute);
-    if (errors == 0 && n == 0) {
-        diagnostics_add(diag, "%s: expected at least one robot after the header", path);
-        ++errors;
+}
+
+int layout_file_has_rows(apf_params *p, const char *source, long wanted, diagnostics *diag)
+{
+    layout_csv csv;
+    if (layout_csv_open(p, source, &csv, diag) != 0) return -1;
+    errno = 0;
+    long rows = layout_csv_rows_up_to(&csv, wanted);
+    if (rows < 0) cannot_read(p, source, csv.path, errno, diag);
+    layout_csv_close(&csv);
+    return rows < 0 ? -1 : rows >= wanted;
+}
+
+static int make_file(apf_params *p, const char *source, diagnostics *diag)
+{
+    layout_csv csv;
+    if (layout_csv_open(p, source, &csv, diag) != 0) return -1;
+    char *text = layout_csv_read(&csv, p, source, csv.header_end, csv.size, diag);
+    int status = -1;
+    long rows = 0, newlines = 0, n = 0;
+    size_t length = (size_t)(csv.size - csv.header_end);
+    if (text) layout_csv_count(text, length, &rows, &newlines);
+    if (text && !(p->robots = calloc((size_t)rows + 1, sizeof *p->robots)))
+        diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld rows)", rows);
+    if (text && p->robots) {
+        long errors = layout_csv_parse(&csv, &p->layout, text, length, 2, 0, p->robots, &n, diag);
+        layout_csv_absolute(p, &csv);
+        if (errors == 0 && n == 0) {
+            diagnostics_add(diag, "%s: expected at least one robot after the header", csv.path);
+            ++errors;
+        }
+        p->n_robots = (int)n;
+        status = errors ? -1 : 0;
     }
-    p->n_robots = n;
-    return errors ? -1 : 0;
+    free(text);
+    layout_csv_close(&csv);
+    return status;
 }
 
 int layout_generate(apf_params *params, const char *source, diagnostics *diag)

@@ -10,7 +10,9 @@
 #include "base/params.h"
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 /* Candidates drawn for one robot of the random layout before it is declared unplaceable. */
 enum { LAYOUT_RANDOM_ATTEMPTS = 100000 };
@@ -34,6 +36,47 @@ void layout_position(const apf_layout *layout, long k, double q[2]);
  * (the robots' mean position, summed in index order; unused when the rotation is 0), then
  * moved by start_offset. */
 void layout_start_move(const apf_params *params, const double centroid[2], double q[2]);
+
+/* The CSV file layout in pieces a rank can run on its part of the file (parallel/spread.c
+ * reads a byte range on each rank; make_file reads it whole through the same pieces). */
+enum { LAYOUT_CSV_COLUMNS = 6, LAYOUT_CSV_REPORTS = 20 /* bad lines reported, then it stops */ };
+typedef struct layout_csv {
+    char path[2 * APF_PATH_MAX]; /* as opened (relative to the configuration's folder): messages */
+    FILE *file;
+    long size;                   /* bytes */
+    long header_end;             /* the byte after line 1 (and its '\n') */
+    int n_columns;
+    int columns[LAYOUT_CSV_COLUMNS]; /* the column (name, x, y, vx, vy, mass) of each field */
+} layout_csv;
+/* Opens params->layout.path and reads line 1, the header (every rank reads it itself: it
+ * is small). Returns 0, or -1 with the problem in diag (nothing to close then). */
+int layout_csv_open(const apf_params *params, const char *source, layout_csv *csv, diagnostics *diag);
+void layout_csv_close(layout_csv *csv);
+/* The start of the first line at or after byte at: after the first '\n' at or after
+ * at - 1, and never before the rows (header_end); size if none. Reads from at - 1 to that
+ * '\n' only. 0, or -1 with the problem in diag. */
+int layout_csv_line_start(const layout_csv *csv, const apf_params *params, const char *source, long at, long *start,
+                          diagnostics *diag);
+/* Bytes [begin, end) of the file, NUL-terminated, to free; NULL with the problem in diag
+ * (unreadable, out of memory, or not text). */
+char *layout_csv_read(const layout_csv *csv, const apf_params *params, const char *source, long begin, long end,
+                      diagnostics *diag);
+/* The robots (non-blank lines) and the '\n's of text[0 .. length). */
+void layout_csv_count(const char *text, size_t length, long *rows, long *newlines);
+/* The rows of text[0 .. length) (whole lines, the first of them line first_line of the
+ * file, its first robot the file's robot first_index): robot[] gets them in order (room
+ * for layout_csv_count's rows; the layout's velocity and mass unless columns), *n how
+ * many; messages "PATH:LINE: ..." in diag, up to LAYOUT_CSV_REPORTS bad lines. Modifies
+ * text. Returns the number of bad lines (0: every row made). */
+long layout_csv_parse(const layout_csv *csv, const apf_layout *layout, char *text, size_t length, long first_line,
+                      long first_index, apf_robot *robot, long *n, diagnostics *diag);
+/* Up to wanted rows counted from the start (-1 if unreadable). */
+long layout_csv_rows_up_to(const layout_csv *csv, long wanted);
+/* params->layout.path becomes the file's absolute path (run.cfg lives elsewhere). */
+void layout_csv_absolute(apf_params *params, const layout_csv *csv);
+/* Whether the file has at least wanted rows (read up to them only: a spread swarm's
+ * test): 1 or 0, or -1 with the problem in diag (unreadable file, bad header). */
+int layout_file_has_rows(apf_params *params, const char *source, long wanted, diagnostics *diag);
 
 /* The generator of the random layout, exposed for tests. */
 typedef struct layout_rng {

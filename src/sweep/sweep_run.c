@@ -240,7 +240,9 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
                      (int)sizeof s.params.output_dir - 33, c->dir, member);
         status = integrator_check_params(&s.params, &diag);
     }
-    if (status == 0 && exchange_size(c->group) > s.params.n_robots) {
+    /* a spread file's count is known at its setup (sim_build checks the ranks then) */
+    bool counted = !params_names_on_owners(&s.params);
+    if (status == 0 && counted && exchange_size(c->group) > s.params.n_robots) {
         diagnostics_add(&diag, "%d ranks per member for %d robots", exchange_size(c->group), s.params.n_robots);
         status = -1;
     }
