@@ -187,26 +187,12 @@ static long share_at(long size, int ranks, int rank)
 /* A robot name on its way to the rank its hash picks (the duplicate check). */
 typedef struct name_record {
     char name[APF_NAME_MAX];
-    int line, index;
-    int also; /* a duplicate's: the line of the name's first robot */
+    int line;
 } name_record;
 
-static int compare_names(const void *a, const void *b)
-{
-    const name_record *x = a, *y = b;
-    int c = strcmp(x->name, y->name);
-    return c ? c : (x->index > y->index) - (x->index < y->index);
-}
-
-static int compare_lines(const void *a, const void *b)
-{
-    const name_record *x = a, *y = b;
-    return (x->line > y->line) - (x->line < y->line);
-}
-
-/* Each name to the rank its hash picks, which reports every robot after the first of a
- * name as the whole-swarm check does ("PATH:LINE: duplicate robot name ..."), up to 20
- * in file order. Collective. */
+/* Each name to the rank its hash picks (its high half: the low half places it in that
+ * rank's table), which reports every robot after the first of a name as the whole-swarm
+ * check does ("PATH:LINE: duplicate robot name ..."), up to 20, in file order. Collective. */
 static int check_duplicates(const apf_comm *comm, const apf_params *p, const spread_file *rows, diagnostics *diag)
 {
     int size = exchange_size(comm);
@@ -216,14 +202,13 @@ static int check_duplicates(const apf_comm *comm, const apf_params *p, const spr
     long received = -1;
     if (exchange_all_ok(comm, counts && at && send && dest)) {
         for (long k = 0; k < rows->count; ++k)
-            counts[dest[k] = (int)(params_name_hash(rows->robot[k].name) % (uint64_t)size)]++;
+            counts[dest[k] = (int)((params_name_hash(rows->robot[k].name) >> 32) % (uint64_t)size)]++;
         for (int r = 1; r < size; ++r)
             at[r] = at[r - 1] + counts[r - 1];
         for (long k = 0; k < rows->count; ++k) {
             name_record *record = &send[at[dest[k]]++];
             memcpy(record->name, rows->robot[k].name, sizeof record->name);
             record->line = rows->robot[k].line;
-            record->index = (int)(rows->first + k);
         }
         received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
     }
@@ -232,26 +217,32 @@ static int check_duplicates(const apf_comm *comm, const apf_params *p, const spr
         diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
         return SPREAD_FAILED; /* on every rank: the lowest reports */
     }
-    /* by name, then file order: each later robot of a name is a duplicate of the first
-     * (kept in place: the writes stay behind the reads) */
-    qsort(recv, (size_t)received, sizeof *recv, compare_names);
-    long duplicates = 0;
-    int first_line = 0;
-    for (long t = 0; t < received; ++t) {
-        if (t == 0 || strcmp(recv[t].name, recv[t - 1].name) != 0) {
-            first_line = recv[t].line;
-            continue;
+    /* the records came in source-rank order, each source's in its order: file order. A
+     * table of the names seen (open addressing): a name seen before is a duplicate of its
+     * first robot, as the whole-swarm check reports it */
+    size_t capacity = 16;
+    while (capacity < 2 * (size_t)received)
+        capacity *= 2;
+    long *slot = calloc(capacity, sizeof *slot), duplicates = 0; /* record + 1, 0: empty */
+    if (!slot) diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
+    for (long t = 0; slot && t < received; ++t)
+        for (size_t at_slot = params_name_hash(recv[t].name) & (capacity - 1);; at_slot = (at_slot + 1) & (capacity - 1)) {
+            if (slot[at_slot] == 0) {
+                slot[at_slot] = t + 1;
+                break;
+            }
+            const name_record *first = &recv[slot[at_slot] - 1];
+            if (strcmp(first->name, recv[t].name) != 0) continue;
+            if (++duplicates <= 20)
+                diagnostics_add_at(diag, p->config_path, p->layout.head.line, "robots.path",
+                                   "%s:%d: duplicate robot name \"%s\" (also line %d)", p->layout.path,
+                                   recv[t].line, recv[t].name, first->line);
+            break;
         }
-        recv[duplicates] = recv[t];
-        recv[duplicates++].also = first_line;
-    }
-    qsort(recv, (size_t)duplicates, sizeof *recv, compare_lines);
-    for (long t = 0; t < duplicates && t < 20; ++t)
-        diagnostics_add_at(diag, p->config_path, p->layout.head.line, "robots.path",
-                           "%s:%d: duplicate robot name \"%s\" (also line %d)", p->layout.path, recv[t].line,
-                           recv[t].name, recv[t].also);
+    bool ok = slot && duplicates == 0;
+    free(slot);
     free(recv);
-    return settle(comm, duplicates == 0);
+    return settle(comm, ok);
 }
 
 void spread_file_destroy(spread_file *rows)
