@@ -15,11 +15,11 @@ enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 #endif
 #define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
 #define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
-/* From this many robots, a grid, polygon or file layout with radius or nearest edges and
- * a ghosted exchange is spread: each rank makes its own share (parallel/spread.c; a file's
- * rows are counted up to this many at load). Below it (and for lists, "complete",
- * Delaunay, random layouts, allgather) every rank holds
- * the whole swarm, which is small or must be whole to be made. */
+/* From this many robots, a grid, polygon, random or file layout with radius or nearest
+ * edges and a ghosted exchange is spread: each rank makes its own share (parallel/spread.c;
+ * a file's rows are counted up to this many at load). Below it (and for lists,
+ * "complete", Delaunay, allgather) every rank holds the whole swarm, which is small or
+ * must be whole to be made. */
 #define APF_SPREAD_MIN_ROBOTS 65L
 /* Delaunay edges are made from the whole swarm (Qhull), on every rank: up to this many. */
 #define APF_DELAUNAY_MAX_ROBOTS 1000000L

@@ -13,7 +13,10 @@
 
 /* A robot on its way to its owner. */
 typedef struct robot_record {
-    uint64_t key;  /* Hilbert key */
+    union {
+        uint64_t key; /* the Hilbert key, on the way to the owner */
+        long local;   /* then its local index (-1: a candidate that is no ghost) */
+    };
     double q[2];   /* initial position */
     int index;     /* global index */
     int rank;      /* its owner, once known */
@@ -82,13 +85,223 @@ static const robot_record *find_robot(const robot_record *sorted, long n, int in
 /* 1. This rank's block of robots                                                        */
 /* ------------------------------------------------------------------------------------ */
 
-/* start = { ... } on this rank's block (mine: count records, consecutive indices, the
- * ranks' blocks in rank order), then the start-position checks (names and lines from
- * rows when a file's, else computed). Frees mine on failure. */
-static int start_and_check(const apf_comm *comm, const apf_params *p, robot_record *mine, long count,
-                           const apf_robot *rows, robot_record **out, long *count_out, spread_held *held,
-                           diagnostics *diag)
+/* The random layout's tiles on this rank (layout.h): its own (those whose first robot is in
+ * its block of indices) and the neighbours of its own held by other ranks, received colour
+ * by colour. */
+typedef struct tile_window {
+    const layout_tiles *tiles;
+    long lo, hi;    /* the tiles held: [lo, hi) */
+    double **xy;    /* per tile held: its robots' positions (own: into the rank's array) */
+    long *placed;   /* per tile held */
+} tile_window;
+
+static const double *window_robots_of(void *context, long t, long *count)
 {
+    const tile_window *w = context;
+    if (t < w->lo || t >= w->hi) return NULL;
+    *count = w->placed[t - w->lo];
+    return w->xy[t - w->lo];
+}
+
+typedef struct tile_robot {
+    double q[2];
+    long tile;
+} tile_robot;
+
+static int tile_owner(const apf_params *p, const layout_tiles *tiles, long t, int size)
+{
+    long first = tiles->first[t];
+    return first < p->n_robots ? partition_block_owner(p->n_robots, size, (int)first) : size - 1;
+}
+
+/* Sends the robots of this rank's tiles of colour color to the other ranks that hold a
+ * neighbour of them, and files those received. */
+static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w, long own_lo, long own_hi, int color,
+                       spread_held *held)
+{
+    const layout_tiles *tiles = w->tiles;
+    int size = exchange_size(comm), rank = exchange_rank(comm);
+    long m = tiles->m, *counts = alloc(2 * (size_t)size, sizeof *counts);
+    bool *to = alloc((size_t)size, sizeof *to);
+    tile_robot *send = NULL, *recv = NULL;
+    long n_send = 0;
+    for (int pass = 0; pass < 2; ++pass) { /* count, then fill in rank order */
+        long *at = counts + size;
+        if (pass == 1) {
+            send = alloc((size_t)n_send, sizeof *send);
+            for (long r = 0, sum = 0; r < size; sum += counts[r], ++r)
+                at[r] = sum;
+        }
+        for (long t = own_lo; counts && to && t < own_hi && (pass == 0 || send); ++t) {
+            if (layout_tile_color(tiles, t) != color) continue;
+            memset(to, 0, (size_t)size * sizeof *to);
+            long tx = t % m, ty = t / m;
+            for (long dy = -1; dy <= 1; ++dy)
+                for (long dx = -1; dx <= 1; ++dx)
+                    if (tx + dx >= 0 && ty + dy >= 0 && tx + dx < m && ty + dy < m)
+                        to[tile_owner(p, tiles, (ty + dy) * m + tx + dx, size)] = true;
+            long n = w->placed[t - w->lo];
+            for (int r = 0; r < size; ++r) {
+                if (!to[r] || r == rank) continue;
+                if (pass == 0) {
+                    counts[r] += n;
+                    n_send += n;
+                    continue;
+                }
+                for (long k = 0; k < n; ++k)
+                    send[at[r]++] = (tile_robot){{w->xy[t - w->lo][2 * k], w->xy[t - w->lo][2 * k + 1]}, t};
+            }
+        }
+    }
+    long received = -1;
+    if (exchange_all_ok(comm, counts && to && send))
+        received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
+    bool ok = received >= 0;
+    for (long k = 0; ok && k < received; ++k) {
+        long t = recv[k].tile, slot = t - w->lo;
+        if (!w->xy[slot]) {
+            w->xy[slot] = alloc(2 * (size_t)(tiles->first[t + 1] - tiles->first[t]), sizeof **w->xy);
+            if (!w->xy[slot]) {
+                ok = false;
+                break;
+            }
+        }
+        w->xy[slot][2 * w->placed[slot]] = recv[k].q[0];
+        w->xy[slot][2 * w->placed[slot]++ + 1] = recv[k].q[1];
+    }
+    if (ok) held_robots(held, received);
+    free(recv), free(send), free(counts), free(to);
+    return exchange_all_ok(comm, ok) ? 0 : -1;
+}
+
+/* This rank's robots of a random layout: the robots of its tiles, placed colour by colour. */
+static int make_random_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
+                             spread_held *held, diagnostics *diag)
+{
+    int size = exchange_size(comm), rank = exchange_rank(comm);
+    layout_tiles tiles = {0};
+    bool ok = layout_tiles_plan(&p->layout, &tiles) == 0;
+    long n_tiles = ok ? tiles.m * tiles.m : 0, own_lo = 0, own_hi = 0;
+    while (own_lo < n_tiles && tile_owner(p, &tiles, own_lo, size) < rank)
+        ++own_lo;
+    for (own_hi = own_lo; own_hi < n_tiles && tile_owner(p, &tiles, own_hi, size) == rank;)
+        ++own_hi;
+    tile_window w = {&tiles, own_lo - tiles.m - 1, own_hi + tiles.m + 1, NULL, NULL};
+    if (w.lo < 0) w.lo = 0;
+    if (w.hi > n_tiles) w.hi = n_tiles;
+    long first = ok ? tiles.first[own_lo] : 0, count = ok ? tiles.first[own_hi] - first : 0;
+    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    double *own_xy = alloc(2 * (size_t)count, sizeof *own_xy);
+    w.xy = alloc((size_t)(w.hi - w.lo), sizeof *w.xy);
+    w.placed = alloc((size_t)(w.hi - w.lo), sizeof *w.placed);
+    ok = ok && mine && own_xy && w.xy && w.placed;
+    if (!ok) diagnostics_add(diag, "out of memory for the random layout's tiles");
+    int status = exchange_all_ok(comm, ok) ? SPREAD_OK : ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+    if (status == SPREAD_OK) held_robots(held, count);
+    for (long t = own_lo; status == SPREAD_OK && t < own_hi; ++t)
+        w.xy[t - w.lo] = own_xy + 2 * (tiles.first[t] - first);
+    long done = 0;
+    for (int color = 0; color < 4 && status == SPREAD_OK; ++color) {
+        bool placed_all = true;
+        for (long t = own_lo; t < own_hi && placed_all; ++t) {
+            if (layout_tile_color(&tiles, t) != color) continue;
+            long n = tiles.first[t + 1] - tiles.first[t];
+            long got = layout_tile_place(&p->layout, &tiles, t, window_robots_of, &w, w.xy[t - w.lo]);
+            w.placed[t - w.lo] = got;
+            done += got;
+            if (got < n) {
+                layout_random_failure(p, p->config_path, done, diag);
+                placed_all = false;
+            }
+        }
+        if (!exchange_all_ok(comm, placed_all))
+            status = placed_all ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+        else if (share_tiles(comm, p, &w, own_lo, own_hi, color, held) != 0) {
+            diagnostics_add(diag, "out of memory sharing the random layout's tiles");
+            status = SPREAD_FAILED;
+        }
+    }
+    for (long t = w.lo; w.xy && t < w.hi; ++t)
+        if (t < own_lo || t >= own_hi) {
+            if (w.xy[t - w.lo]) held_robots(held, -w.placed[t - w.lo]);
+            free(w.xy[t - w.lo]);
+        }
+    for (long k = 0; status == SPREAD_OK && k < count; ++k) {
+        mine[k].index = (int)(first + k);
+        mine[k].q[0] = own_xy[2 * k];
+        mine[k].q[1] = own_xy[2 * k + 1];
+    }
+    free(w.xy), free(w.placed), free(own_xy);
+    layout_tiles_destroy(&tiles);
+    if (status != SPREAD_OK) {
+        free(mine);
+        held_robots(held, -count);
+        return status;
+    }
+    *out = mine;
+    *count_out = count;
+    return SPREAD_OK;
+}
+
+/* The robots of this rank's block of indices, by formula. */
+static int make_formula_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
+                              spread_held *held, diagnostics *diag)
+{
+    int first, count;
+    partition_block(p->n_robots, exchange_size(comm), exchange_rank(comm), &first, &count);
+    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    bool ok = mine != NULL;
+    if (!ok) diagnostics_add(diag, "out of memory for %d robots", count);
+    for (int k = 0; ok && k < count; ++k) {
+        mine[k].index = first + k;
+        layout_position(&p->layout, first + k, mine[k].q);
+    }
+    if (!exchange_all_ok(comm, ok)) {
+        free(mine);
+        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+    }
+    held_robots(held, count);
+    *out = mine;
+    *count_out = count;
+    return SPREAD_OK;
+}
+
+/* A file layout's block: the rows this rank read (spread_read_file), robots first ..
+ * first + count - 1 in file order (the rows stay until their owners took them). */
+static int make_file_block(const apf_comm *comm, const spread_file *rows, robot_record **out, long *count_out,
+                           spread_held *held, diagnostics *diag)
+{
+    long count = rows->count;
+    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    bool ok = mine != NULL;
+    if (!ok) diagnostics_add(diag, "out of memory for %ld robots", count);
+    for (long k = 0; ok && k < count; ++k) {
+        mine[k].index = (int)(rows->first + k);
+        mine[k].q[0] = rows->robot[k].position[0];
+        mine[k].q[1] = rows->robot[k].position[1];
+    }
+    if (!exchange_all_ok(comm, ok)) {
+        free(mine);
+        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+    }
+    held_robots(held, count); /* the rows, until their owners took them */
+    held_robots(held, count); /* and the records */
+    *out = mine;
+    *count_out = count;
+    return SPREAD_OK;
+}
+
+/* This rank's first robots (consecutive indices, rising with the rank; a file's: the rows
+ * it read), moved by start and checked (a file's robots by their names and lines). */
+static int make_block(const apf_comm *comm, const apf_params *p, const spread_file *rows, robot_record **out,
+                      long *count_out, spread_held *held, diagnostics *diag)
+{
+    robot_record *mine = NULL;
+    long count = 0;
+    int status = rows ? make_file_block(comm, rows, &mine, &count, held, diag)
+                 : p->layout.kind == LAYOUT_RANDOM ? make_random_block(comm, p, &mine, &count, held, diag)
+                                                   : make_formula_block(comm, p, &mine, &count, held, diag);
+    if (status != SPREAD_OK) return status;
     const double a = p->start_rotation;
     if (a != 0 || p->start_offset[0] != 0 || p->start_offset[1] != 0) {
         double centroid[2] = {0, 0};
@@ -109,8 +322,8 @@ static int start_and_check(const apf_comm *comm, const apf_params *p, robot_reco
     char buffer[APF_NAME_MAX];
     for (long k = 0; k < count; ++k)
         config_check_start_position(p, p->config_path, mine[k].index,
-                                    rows ? rows[k].name : params_robot_name(p, mine[k].index, buffer),
-                                    rows ? rows[k].line : 0, mine[k].q, &outside, diag);
+                                    rows ? rows->robot[k].name : params_robot_name(p, mine[k].index, buffer),
+                                    rows ? rows->robot[k].line : 0, mine[k].q, &outside, diag);
     long total = exchange_sum_long(comm, outside);
     if (outside > 0) config_check_outside_total(p->config_path, total, diag);
     if (total > 0) {
@@ -121,49 +334,6 @@ static int start_and_check(const apf_comm *comm, const apf_params *p, robot_reco
     *out = mine;
     *count_out = count;
     return SPREAD_OK;
-}
-
-static int make_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
-                      spread_held *held, diagnostics *diag)
-{
-    int first, count;
-    partition_block(p->n_robots, exchange_size(comm), exchange_rank(comm), &first, &count);
-    robot_record *mine = alloc((size_t)count, sizeof *mine);
-    bool ok = mine != NULL;
-    if (!ok) diagnostics_add(diag, "out of memory for %d robots", count);
-    for (int k = 0; ok && k < count; ++k) {
-        mine[k].index = first + k;
-        layout_position(&p->layout, first + k, mine[k].q);
-    }
-    if (!exchange_all_ok(comm, ok)) {
-        free(mine);
-        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
-    }
-    held_robots(held, count);
-    return start_and_check(comm, p, mine, count, NULL, out, count_out, held, diag);
-}
-
-/* A file layout's block: the rows this rank read (spread_read_file), robots first ..
- * first + count - 1 in file order (the rows stay until their owners took them). */
-static int make_file_block(const apf_comm *comm, const apf_params *p, const spread_file *rows, robot_record **out,
-                           long *count_out, spread_held *held, diagnostics *diag)
-{
-    long count = rows->count;
-    robot_record *mine = alloc((size_t)count, sizeof *mine);
-    bool ok = mine != NULL;
-    if (!ok) diagnostics_add(diag, "out of memory for %ld robots", count);
-    for (long k = 0; ok && k < count; ++k) {
-        mine[k].index = (int)(rows->first + k);
-        mine[k].q[0] = rows->robot[k].position[0];
-        mine[k].q[1] = rows->robot[k].position[1];
-    }
-    if (!exchange_all_ok(comm, ok)) {
-        free(mine);
-        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
-    }
-    held_robots(held, count); /* the rows, until their owners took them */
-    held_robots(held, count); /* and the records */
-    return start_and_check(comm, p, mine, count, rows->robot, out, count_out, held, diag);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -560,7 +730,7 @@ static long gather_candidates(const apf_comm *comm, const apf_params *p, const r
 typedef struct spread_work {
     robot_record *known; /* owned and candidates (and closure robots), sorted by index */
     long n_known;
-    int (*edges)[2];     /* global index pairs with an owned end, i < j */
+    int (*edges)[2];     /* pairs with an owned end, i < j: global indices, once found indices into known */
     long n_edges, edges_capacity;
 } spread_work;
 
@@ -635,7 +805,8 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
     return exchange_all_ok(comm, status == 0) ? 0 : -1;
 }
 
-static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w, char *error, size_t size)
+static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w, spread_held *held, char *error,
+                      size_t size)
 {
     int rank = exchange_rank(comm);
     long n = w->n_known;
@@ -655,6 +826,7 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
         else
             status = graph_nearest_directed(xy, (int)n, (int)p->graph.k, query, &found, NULL, error, size);
     }
+    held_edges(held, (long)found.count);
     for (size_t e = 0; status == 0 && e < found.count; ++e) {
         int a = found.pairs[e][0], b = found.pairs[e][1];
         if ((query[a] || query[b]) && add_edge(w, w->known[a].index, w->known[b].index) != 0) status = -1;
@@ -663,7 +835,9 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
     free(query);
     if (!exchange_all_ok(comm, status == 0)) status = -1;
     if (status == 0 && p->graph.kind == GRAPH_NEAREST) status = close_nearest(comm, w, &found, rank);
+    held_edges(held, w->n_edges); /* the edges kept, while the pairs found are still held */
     free(found.pairs);
+    held_edges(held, -(long)found.count);
     if (status != 0) return -1;
     qsort(w->edges, (size_t)w->n_edges, sizeof *w->edges, compare_pairs);
     long kept = 0;
@@ -674,6 +848,13 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
             ++kept;
         }
     w->n_edges = kept;
+    /* the ends as indices into known (sorted by global index too: the order stays) */
+    for (long e = 0, a = 0; e < w->n_edges; ++e) {
+        while (w->known[a].index < w->edges[e][0]) /* first ends rise: a cursor */
+            ++a;
+        w->edges[e][0] = (int)a;
+        w->edges[e][1] = (int)(find_robot(w->known, w->n_known, w->edges[e][1]) - w->known);
+    }
     return 0;
 }
 
@@ -724,16 +905,11 @@ static int number_edges(const apf_comm *comm, const partition *pt, const long *f
     return got == pt->n_owned ? 0 : -1;
 }
 
-static int compare_link_global(const void *a, const void *b)
-{
-    const partition_link *p = a, *q = b; /* (local, global) pairs by global */
-    return (p->robot > q->robot) - (p->robot < q->robot);
-}
-
 static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w, partition *pt, spread_held *held)
 {
     int rank = exchange_rank(comm);
     long m = w->n_edges;
+    robot_record *known = w->known;
     partition_link *recv = alloc((size_t)m, sizeof *recv), *send = alloc((size_t)m, sizeof *send);
     long *forward = alloc((size_t)pt->n_owned, sizeof *forward), *first = alloc((size_t)pt->n_owned, sizeof *first);
     formation_part *part = &pt->part;
@@ -741,11 +917,12 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     part->global = alloc((size_t)m, sizeof *part->global);
     part->counted = alloc((size_t)m, sizeof *part->counted);
     bool ok = recv && send && forward && first && part->edge && part->global && part->counted;
+    for (long t = 0, l = 0; t < w->n_known; ++t) /* owned robots first, in index order */
+        known[t].local = known[t].rank == rank ? l++ : -1;
     size_t links = 0;
     for (long e = 0; ok && e < m; ++e) {
-        const robot_record *a = find_robot(w->known, w->n_known, w->edges[e][0]);
-        const robot_record *b = find_robot(w->known, w->n_known, w->edges[e][1]);
-        if (a->rank == rank) forward[partition_owned_local(pt, a->index)]++;
+        const robot_record *a = &known[w->edges[e][0]], *b = &known[w->edges[e][1]];
+        if (a->rank == rank) forward[a->local]++;
         if (a->rank != rank || b->rank != rank) { /* the far end is a ghost */
             const robot_record *near = a->rank == rank ? a : b, *far = a->rank == rank ? b : a;
             recv[links] = (partition_link){far->rank, far->index};
@@ -755,42 +932,25 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     ok = exchange_all_ok(comm, ok && partition_plan(pt, recv, send, links) == 0);
     free(recv), free(send);
     ok = ok && number_edges(comm, pt, forward, first) == 0;
-    /* local indices of the ghosts, by global index */
-    int n_ghosts = partition_ghosts(pt);
-    partition_link *ghost = ok ? alloc((size_t)n_ghosts, sizeof *ghost) : NULL;
-    ok = exchange_all_ok(comm, ghost != NULL);
-    for (int g = 0; ok && g < n_ghosts; ++g)
-        ghost[g] = (partition_link){pt->n_owned + g, pt->global[pt->n_owned + g]};
-    if (ok) qsort(ghost, (size_t)n_ghosts, sizeof *ghost, compare_link_global);
+    for (int l = pt->n_owned; ok && l < pt->n_local; ++l) /* the ghosts' local indices */
+        ((robot_record *)find_robot(known, w->n_known, pt->global[l]))->local = l;
     part->n_edges = (int)m;
     part->stiffness = p->stiffness;
     part->damping = p->formation_damping;
     long next = 0; /* the number of the next edge of the current first end */
     for (long e = 0; ok && e < m; ++e) {
-        int ends[2], local[2];
-        const robot_record *robot[2];
-        for (int end = 0; end < 2; ++end) {
-            ends[end] = w->edges[e][end];
-            robot[end] = find_robot(w->known, w->n_known, ends[end]);
-            local[end] = partition_owned_local(pt, ends[end]);
-            if (local[end] < 0) {
-                partition_link key = {0, ends[end]};
-                const partition_link *hit = bsearch(&key, ghost, (size_t)n_ghosts, sizeof *ghost, compare_link_global);
-                local[end] = hit->rank; /* the local index */
-            }
-        }
-        const double *qi = robot[0]->q, *qj = robot[1]->q;
-        part->edge[e] = (formation_edge){local[0], local[1],
-                                         p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
-        part->counted[e] = robot[0]->rank == rank;
+        const robot_record *a = &known[w->edges[e][0]], *b = &known[w->edges[e][1]];
+        part->edge[e] = (formation_edge){(int)a->local, (int)b->local,
+                                         p->rest_initial ? hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]) : p->rest_length};
+        part->counted[e] = a->rank == rank;
         if (part->counted[e]) {
-            if (e == 0 || w->edges[e - 1][0] != ends[0]) next = first[local[0]];
+            if (e == 0 || w->edges[e - 1][0] != w->edges[e][0]) next = first[a->local];
             part->global[e] = (int)next++;
         } else {
             part->global[e] = -1; /* numbered by the rank that counts it */
         }
     }
-    free(ghost), free(forward), free(first);
+    free(forward), free(first);
     held_edges(held, m);
     return ok ? 0 : -1;
 }
@@ -807,8 +967,7 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     double *velocity = NULL; /* a file's: the owned robots' initial velocities */
     spread_work w = {0};
     long count = 0;
-    int status = rows ? make_file_block(comm, p, rows, &mine, &count, held, diag)
-                      : make_block(comm, p, &mine, &count, held, diag);
+    int status = make_block(comm, p, rows, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
     long n_owned = sort_to_owners(comm, p, mine, count, &owned, held);
     if (n_owned < 0) goto out_of_memory;
@@ -853,11 +1012,10 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
         }
 
     char error[512];
-    if (find_edges(comm, p, &w, error, sizeof error) != 0) goto out_of_memory;
-    held_edges(held, w.n_edges);
+    if (find_edges(comm, p, &w, held, error, sizeof error) != 0) goto out_of_memory;
     long counted = 0;
     for (long e = 0; e < w.n_edges; ++e)
-        counted += partition_owns(pt, w.edges[e][0]);
+        counted += w.known[w.edges[e][0]].rank == pt->rank;
     long total = exchange_sum_long(comm, counted);
     if (total > APF_EDGES_MAX) {
         if (pt->rank == 0)

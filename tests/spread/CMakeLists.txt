@@ -1,10 +1,29 @@
-# The spread file layout (issue 15): each rank reads its own part of the robots file (byte
-# ranges cut at line ends), and bad rows still get file:line messages in any rank's part.
-# The files come from make_csv.py at test time (fixed-width lines: known lines sit on the
-# parts' boundaries; see its docstring). Labelled "neighbor" (rank comparisons).
-# Included from tests/CMakeLists.txt, whose APFSIM_TEST_OUT, APFSIM_VENV_PYTHON,
-# apfsim_mpi_test and apfsim_failure_test it uses.
-set(sp_out ${APFSIM_TEST_OUT}/spread)
+# Spread swarms (parallel/spread.c): each rank makes only its share of a grid, polygon,
+# random or file layout with radius or nearest edges. Label neighbor (rank comparisons); two
+# runs under the sanitizers (spread_sanitized: the sort, the candidates, the random tiles'
+# phases and the nearest closure on 4 ranks; spread_file_neighbor_np3: a file's parts).
+set(spread_dir ${CMAKE_CURRENT_SOURCE_DIR})
+set(spread_out ${APFSIM_TEST_OUT}/spread)
+set(spread_check ${APFSIM_VENV_PYTHON} ${spread_dir}/check_spread.py ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:apfsim>)
+
+apfsim_checked_test(spread_identical EXPECT "check_spread: 0 failed" TIMEOUT 600
+  COMMAND ${spread_check} ${spread_out}/identity identity ${spread_dir}/grid_nearest_start.cfg
+          ${spread_dir}/polygon_radius.cfg ${spread_dir}/random_separated.cfg ${spread_dir}/random_nearest.cfg)
+apfsim_checked_test(spread_share EXPECT "check_spread: 0 failed"
+  COMMAND ${spread_check} ${spread_out}/share share ${spread_dir}/grid_share.cfg 4)
+set_tests_properties(spread_identical spread_share PROPERTIES LABELS neighbor)
+
+apfsim_run_test(spread_sanitized 4 EXPECT "ghosts per rank" REJECT "apfsim: error"
+  ARGS ${spread_dir}/random_nearest.cfg --set simulation.exchange="neighbor" -o ${spread_out}/sanitized)
+set_tests_properties(spread_sanitized PROPERTIES LABELS "neighbor")
+apfsim_sanitize(spread_sanitized)
+
+# ---------------------------------------------------------------------------------------
+# The file layout: each rank reads its own part of the robots file (byte ranges cut at
+# line ends), and bad rows still get file:line messages in any rank's part. The files come
+# from make_csv.py at test time (fixed-width lines: known lines sit on the parts'
+# boundaries; see its docstring).
+# ---------------------------------------------------------------------------------------
 set(sp_files ${CMAKE_CURRENT_BINARY_DIR}/files)
 set(make_csv ${CMAKE_CURRENT_SOURCE_DIR}/make_csv.py)
 set(same_files ${PROJECT_SOURCE_DIR}/tests/same_files.py)
@@ -43,7 +62,7 @@ foreach(run neighbor:1 neighbor:2 neighbor:3 neighbor:4 allgather:1 allgather:3 
   string(REPLACE ":" ";" parts ${run})
   list(GET parts 0 kind)
   list(GET parts 1 np)
-  set(dir ${sp_out}/good_${kind}_np${np})
+  set(dir ${spread_out}/file/good_${kind}_np${np})
   if(kind STREQUAL "list")
     apfsim_mpi_test(spread_file_${kind}_np${np} ${np} -q good.cfg -o ${dir})
     set_tests_properties(spread_file_${kind}_np${np} PROPERTIES WORKING_DIRECTORY ${sp_files}/list)
@@ -62,13 +81,13 @@ foreach(pair neighbor_np1:allgather_np1 neighbor_np2:list_np2 neighbor_np4:list_
   list(GET parts 0 a)
   list(GET parts 1 b)
   add_test(NAME spread_file_diagnostics_${a}
-           COMMAND ${CMAKE_COMMAND} -E compare_files ${sp_out}/good_${a}/diagnostics.dat ${sp_out}/good_${b}/diagnostics.dat)
+           COMMAND ${CMAKE_COMMAND} -E compare_files ${spread_out}/file/good_${a}/diagnostics.dat ${spread_out}/file/good_${b}/diagnostics.dat)
   list(APPEND checks spread_file_diagnostics_${a})
 endforeach()
 # the neighbor runs were spread, each rank holding less than the whole swarm
 add_test(NAME spread_file_was_spread
-         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_setup.py 300 ${sp_out}/good_neighbor_np1
-                 ${sp_out}/good_neighbor_np2 ${sp_out}/good_neighbor_np3 ${sp_out}/good_neighbor_np4)
+         COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_setup.py 300 ${spread_out}/file/good_neighbor_np1
+                 ${spread_out}/file/good_neighbor_np2 ${spread_out}/file/good_neighbor_np3 ${spread_out}/file/good_neighbor_np4)
 list(APPEND checks spread_file_was_spread)
 set_tests_properties(${checks} PROPERTIES FIXTURES_REQUIRED spread_file_runs LABELS neighbor)
 
@@ -83,18 +102,18 @@ foreach(case IN LISTS bad_cases)
   list(GET parts 0 name)
   list(GET parts 2 np)
   list(GET parts 3 expect)
-  apfsim_failure_test(spread_file_bad_${name} ${np} "${expect}" ARGS -q ${sp_files}/bad_${name}.cfg -o ${sp_out}/bad)
+  apfsim_failure_test(spread_file_bad_${name} ${np} "${expect}" ARGS -q ${sp_files}/bad_${name}.cfg -o ${spread_out}/file/bad)
   list(APPEND bad_tests spread_file_bad_${name})
 endforeach()
 # the whole file's reader (allgather) says the same
 apfsim_failure_test(spread_file_bad_fields_across_whole 4
                     "bad_fields_across\\.csv:78: expected 6 comma-separated fields \\(as the header\\), got 5"
-                    ARGS -q ${sp_files}/bad_fields_across.cfg --set simulation.exchange="allgather" -o ${sp_out}/bad)
+                    ARGS -q ${sp_files}/bad_fields_across.cfg --set simulation.exchange="allgather" -o ${spread_out}/file/bad)
 # start = { ... } and the start-position check on a spread file: the robot of line 200,
 # turned and moved, starts in an obstacle
 apfsim_failure_test(spread_file_start_in_obstacle 3
                     "start\\.cfg:[0-9]+: robots \\(/.*/start\\.csv line 200\\): robot \"n[0-9]+\" starts at .*inside obstacle 1 .*expected a position in free space"
-                    ARGS -q ${sp_files}/start.cfg -o ${sp_out}/bad)
+                    ARGS -q ${sp_files}/start.cfg -o ${spread_out}/file/bad)
 list(APPEND bad_tests spread_file_bad_fields_across_whole spread_file_start_in_obstacle)
 set_tests_properties(${bad_tests} PROPERTIES FIXTURES_REQUIRED spread_files LABELS neighbor)
 
