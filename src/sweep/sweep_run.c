@@ -247,7 +247,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
         status = -1;
     }
     r->status = SWEEP_INVALID;
-    if (status == 0 && s.params.stability != STABILITY_IGNORE) {
+    if (status == 0 && counted && s.params.stability != STABILITY_IGNORE) { /* a spread file's robots: unread */
         /* the advisor's verdict (a pure function of the parameters: the same on every rank) */
         stability_report report;
         char message[1024];
