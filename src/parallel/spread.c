@@ -266,22 +266,48 @@ static int make_formula_block(const apf_comm *comm, const apf_params *p, robot_r
     return SPREAD_OK;
 }
 
-/* This rank's first robots (consecutive indices, rising with the rank), moved by start and
- * checked. */
-static int make_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
-                      spread_held *held, diagnostics *diag)
+/* A file layout's block: the rows this rank read (spread_read_file), robots first ..
+ * first + count - 1 in file order (the rows stay until their owners took them). */
+static int make_file_block(const apf_comm *comm, const spread_file *rows, robot_record **out, long *count_out,
+                           spread_held *held, diagnostics *diag)
+{
+    long count = rows->count;
+    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    bool ok = mine != NULL;
+    if (!ok) diagnostics_add(diag, "out of memory for %ld robots", count);
+    for (long k = 0; ok && k < count; ++k) {
+        mine[k].index = (int)(rows->first + k);
+        mine[k].q[0] = rows->robot[k].position[0];
+        mine[k].q[1] = rows->robot[k].position[1];
+    }
+    if (!exchange_all_ok(comm, ok)) {
+        free(mine);
+        return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+    }
+    held_robots(held, count); /* the rows, until their owners took them */
+    held_robots(held, count); /* and the records */
+    *out = mine;
+    *count_out = count;
+    return SPREAD_OK;
+}
+
+/* This rank's first robots (consecutive indices, rising with the rank; a file's: the rows
+ * it read), moved by start and checked (a file's robots by their names and lines). */
+static int make_block(const apf_comm *comm, const apf_params *p, const spread_file *rows, robot_record **out,
+                      long *count_out, spread_held *held, diagnostics *diag)
 {
     robot_record *mine = NULL;
     long count = 0;
-    int status = p->layout.kind == LAYOUT_RANDOM ? make_random_block(comm, p, &mine, &count, held, diag)
-                                                 : make_formula_block(comm, p, &mine, &count, held, diag);
+    int status = rows ? make_file_block(comm, rows, &mine, &count, held, diag)
+                 : p->layout.kind == LAYOUT_RANDOM ? make_random_block(comm, p, &mine, &count, held, diag)
+                                                   : make_formula_block(comm, p, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
     const double a = p->start_rotation;
     if (a != 0 || p->start_offset[0] != 0 || p->start_offset[1] != 0) {
         double centroid[2] = {0, 0};
         if (a != 0) { /* summed in index order, as one rank would: rank by rank */
             exchange_carry_receive(comm, centroid, 2);
-            for (int k = 0; k < count; ++k) {
+            for (long k = 0; k < count; ++k) {
                 centroid[0] += mine[k].q[0];
                 centroid[1] += mine[k].q[1];
             }
@@ -289,12 +315,15 @@ static int make_block(const apf_comm *comm, const apf_params *p, robot_record **
             centroid[0] /= p->n_robots;
             centroid[1] /= p->n_robots;
         }
-        for (int k = 0; k < count; ++k)
+        for (long k = 0; k < count; ++k)
             layout_start_move(p, centroid, mine[k].q);
     }
     long outside = 0;
-    for (int k = 0; k < count; ++k)
-        config_check_start_position(p, p->config_path, mine[k].index, mine[k].q, &outside, diag);
+    char buffer[APF_NAME_MAX];
+    for (long k = 0; k < count; ++k)
+        config_check_start_position(p, p->config_path, mine[k].index,
+                                    rows ? rows->robot[k].name : params_robot_name(p, mine[k].index, buffer),
+                                    rows ? rows->robot[k].line : 0, mine[k].q, &outside, diag);
     long total = exchange_sum_long(comm, outside);
     if (outside > 0) config_check_outside_total(p->config_path, total, diag);
     if (total > 0) {
@@ -305,6 +334,208 @@ static int make_block(const apf_comm *comm, const apf_params *p, robot_record **
     *out = mine;
     *count_out = count;
     return SPREAD_OK;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 1b. A file layout: each rank reads its part of the file                               */
+/* ------------------------------------------------------------------------------------ */
+
+/* Every rank's answer from this rank's ok: SPREAD_OK everywhere, or SPREAD_FAILED where
+ * it failed (its messages in diag) and SPREAD_FAILED_ELSEWHERE on the others. */
+static int settle(const apf_comm *comm, bool ok)
+{
+    if (exchange_all_ok(comm, ok)) return SPREAD_OK;
+    return ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
+}
+
+/* Byte rank * size / ranks, without overflow. */
+static long share_at(long size, int ranks, int rank)
+{
+    return size / ranks * rank + size % ranks * rank / ranks;
+}
+
+/* A robot name on its way to the rank its hash picks (the duplicate check). */
+typedef struct name_record {
+    char name[APF_NAME_MAX];
+    int line;
+} name_record;
+
+/* Each name to the rank its hash picks (its high half: the low half places it in that
+ * rank's table), which reports every robot after the first of a name as the whole-swarm
+ * check does ("PATH:LINE: duplicate robot name ..."), up to 20, in file order. Collective. */
+static int check_duplicates(const apf_comm *comm, const apf_params *p, const spread_file *rows, diagnostics *diag)
+{
+    int size = exchange_size(comm);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts), *at = alloc((size_t)size, sizeof *at);
+    name_record *send = alloc((size_t)rows->count, sizeof *send), *recv = NULL;
+    int *dest = alloc((size_t)rows->count, sizeof *dest);
+    long received = -1;
+    if (exchange_all_ok(comm, counts && at && send && dest)) {
+        for (long k = 0; k < rows->count; ++k)
+            counts[dest[k] = (int)((params_name_hash(rows->robot[k].name) >> 32) % (uint64_t)size)]++;
+        for (int r = 1; r < size; ++r)
+            at[r] = at[r - 1] + counts[r - 1];
+        for (long k = 0; k < rows->count; ++k) {
+            name_record *record = &send[at[dest[k]]++];
+            memcpy(record->name, rows->robot[k].name, sizeof record->name);
+            record->line = rows->robot[k].line;
+        }
+        received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
+    }
+    free(counts), free(at), free(send), free(dest);
+    if (received < 0) {
+        diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
+        return SPREAD_FAILED; /* on every rank: the lowest reports */
+    }
+    /* the records came in source-rank order, each source's in its order: file order. A
+     * table of the names seen (open addressing): a name seen before is a duplicate of its
+     * first robot, as the whole-swarm check reports it */
+    size_t capacity = 16;
+    while (capacity < 2 * (size_t)received)
+        capacity *= 2;
+    long *slot = calloc(capacity, sizeof *slot), duplicates = 0; /* record + 1, 0: empty */
+    if (!slot) diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
+    for (long t = 0; slot && t < received; ++t)
+        for (size_t at_slot = params_name_hash(recv[t].name) & (capacity - 1);; at_slot = (at_slot + 1) & (capacity - 1)) {
+            if (slot[at_slot] == 0) {
+                slot[at_slot] = t + 1;
+                break;
+            }
+            const name_record *first = &recv[slot[at_slot] - 1];
+            if (strcmp(first->name, recv[t].name) != 0) continue;
+            if (++duplicates <= 20)
+                diagnostics_add_at(diag, p->config_path, p->layout.head.line, "robots.path",
+                                   "%s:%d: duplicate robot name \"%s\" (also line %d)", p->layout.path,
+                                   recv[t].line, recv[t].name, first->line);
+            break;
+        }
+    bool ok = slot && duplicates == 0;
+    free(slot);
+    free(recv);
+    return settle(comm, ok);
+}
+
+void spread_file_destroy(spread_file *rows)
+{
+    free(rows->robot);
+    memset(rows, 0, sizeof *rows);
+}
+
+int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, diagnostics *diag)
+{
+    memset(rows, 0, sizeof *rows);
+    const char *source = p->config_path;
+    int size = exchange_size(comm), rank = exchange_rank(comm);
+    layout_csv csv;
+    bool opened = layout_csv_open(p, source, &csv, diag) == 0; /* line 1: every rank */
+    int status = settle(comm, opened);
+    if (status != SPREAD_OK) {
+        if (opened) layout_csv_close(&csv);
+        return status;
+    }
+    /* bytes [r S / P, (r + 1) S / P) cut at line ends: each line is read by the rank whose
+     * part it starts in, and the neighbours' cuts agree (the same byte, the same '\n') */
+    long begin = 0, end = 0, n_rows = 0, newlines = 0;
+    char *text = NULL;
+    bool ok = layout_csv_line_start(&csv, p, source, share_at(csv.size, size, rank), &begin, diag) == 0 &&
+              layout_csv_line_start(&csv, p, source, share_at(csv.size, size, rank + 1), &end, diag) == 0;
+    if (ok) text = layout_csv_read(&csv, p, source, begin, end, diag);
+    if (text) layout_csv_count(text, (size_t)(end - begin), &n_rows, &newlines);
+    status = settle(comm, text != NULL);
+    /* the first line (the header is line 1) and robot of this part, and the whole count */
+    long first_line = 2 + exchange_exscan_long(comm, newlines);
+    rows->first = exchange_exscan_long(comm, n_rows);
+    long total = exchange_sum_long(comm, n_rows);
+    long errors = 0;
+    if (status == SPREAD_OK) {
+        rows->robot = alloc((size_t)n_rows, sizeof *rows->robot);
+        if (rows->robot)
+            errors = layout_csv_parse(&csv, &p->layout, text, (size_t)(end - begin), first_line, rows->first,
+                                      rows->robot, &rows->count, diag);
+        else
+            diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld rows)", n_rows);
+        status = settle(comm, rows->robot && errors == 0);
+    }
+    free(text);
+    if (status == SPREAD_OK) layout_csv_absolute(p, &csv); /* for run.cfg, as the whole file's reader */
+    bool counted = status != SPREAD_OK || rank != 0;
+    if (status == SPREAD_OK && rank == 0) {
+        p->n_robots = (int)total; /* <= APF_ROBOTS_MAX: the parser stops past it */
+        if (total == 0)
+            diagnostics_add(diag, "%s: expected at least one robot after the header", csv.path);
+        else
+            counted = graph_check_counts(p, source, diag) == 0; /* nearest's k needs the count */
+    }
+    layout_csv_close(&csv);
+    if (status == SPREAD_OK) status = settle(comm, counted);
+    if (status == SPREAD_OK) {
+        p->n_robots = (int)total;
+        status = check_duplicates(comm, p, rows, diag);
+    }
+    if (status != SPREAD_OK) {
+        spread_file_destroy(rows);
+        p->n_robots = 0;
+    }
+    rows->read = status == SPREAD_OK;
+    return status;
+}
+
+/* A file row's rest (velocity, mass, name), from the rank that read it to its owner. */
+typedef struct file_robot {
+    double velocity[2], mass;
+    long index;
+    char name[APF_NAME_MAX];
+} file_robot;
+
+/* The owned robots' velocities (2 each, in owned order), names and masses (params->owned)
+ * from the ranks that read their rows: the owners ask by index (the readers' blocks are
+ * known from their first indices), the readers answer in the order asked. Collective. */
+static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file *rows, const robot_record *owned,
+                          long n_owned, double *velocity)
+{
+    int size = exchange_size(comm);
+    double first = (double)rows->first, *firsts = alloc((size_t)size, sizeof *firsts);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts), *asked = NULL;
+    long *ask = alloc((size_t)n_owned, sizeof *ask);
+    file_robot *answers = NULL, *reply = NULL;
+    apf_owned_robots *mine = &p->owned;
+    mine->index = alloc((size_t)n_owned, sizeof *mine->index);
+    mine->name = alloc((size_t)n_owned, sizeof *mine->name);
+    mine->mass = alloc((size_t)n_owned, sizeof *mine->mass);
+    bool ok = exchange_all_ok(comm, firsts && counts && ask && mine->index && mine->name && mine->mass);
+    long n_asked = -1, got = -1;
+    if (ok) {
+        exchange_allgather_doubles(comm, &first, 1, firsts); /* indices < 2^31: exact */
+        for (long t = 0, reader = 0; t < n_owned; ++t) { /* owned rise in index: so do the readers */
+            while (reader + 1 < size && firsts[reader + 1] <= owned[t].index)
+                ++reader;
+            ask[t] = owned[t].index;
+            counts[reader]++;
+        }
+        n_asked = exchange_records(comm, ask, counts, sizeof *ask, (void **)&asked, counts + size);
+    }
+    if (n_asked >= 0) {
+        reply = alloc((size_t)n_asked, sizeof *reply);
+        for (long t = 0; reply && t < n_asked; ++t) {
+            const apf_robot *robot = &rows->robot[asked[t] - rows->first];
+            reply[t] = (file_robot){{robot->velocity[0], robot->velocity[1]}, robot->mass, asked[t], ""};
+            memcpy(reply[t].name, robot->name, sizeof reply[t].name);
+        }
+        long *back = counts + size; /* what each rank asked of this one is what it gets back */
+        if (exchange_all_ok(comm, reply != NULL))
+            got = exchange_records(comm, reply, back, sizeof *reply, (void **)&answers, counts);
+    }
+    ok = got == n_owned;
+    for (long t = 0; ok && t < n_owned; ++t) { /* in the order asked: the owned order */
+        mine->index[t] = owned[t].index;
+        memcpy(mine->name[t], answers[t].name, sizeof mine->name[t]);
+        mine->mass[t] = answers[t].mass;
+        velocity[2 * t] = answers[t].velocity[0];
+        velocity[2 * t + 1] = answers[t].velocity[1];
+    }
+    mine->count = ok ? n_owned : 0;
+    free(firsts), free(counts), free(ask), free(asked), free(reply), free(answers);
+    return exchange_all_ok(comm, ok) ? 0 : -1;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -724,21 +955,80 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     return ok ? 0 : -1;
 }
 
+static int compare_link_robot(const void *a, const void *b)
+{
+    const partition_link *p = a, *q = b; /* (local, global) pairs by global */
+    return (p->robot > q->robot) - (p->robot < q->robot);
+}
+
+/* A file layout's ghosts' names and masses, from their owners through the ghost plan (the
+ * edges' rows of edges.dat name both ends): params->owned then holds every robot this
+ * rank holds, by global index. */
+enum { NAME_DOUBLES = APF_NAME_MAX / sizeof(double) };
+static int add_ghost_names(const apf_comm *comm, apf_params *p, const partition *pt)
+{
+    apf_owned_robots *held = &p->owned;
+    int per = NAME_DOUBLES + 1, n = pt->n_local;
+    exchange *ex = exchange_create(comm, pt, per);
+    double *values = calloc((size_t)(n > 0 ? n : 1) * (size_t)per, sizeof *values);
+    int *index = malloc((size_t)(n > 0 ? n : 1) * sizeof *index);
+    char(*name)[APF_NAME_MAX] = malloc((size_t)(n > 0 ? n : 1) * sizeof *name);
+    double *mass = malloc((size_t)(n > 0 ? n : 1) * sizeof *mass);
+    bool ok = exchange_all_ok(comm, ex && values && index && name && mass);
+    if (ok) {
+        for (int l = 0; l < pt->n_owned; ++l) { /* owned: in held order already (by index) */
+            memcpy(values + (size_t)l * per, held->name[l], APF_NAME_MAX);
+            values[(size_t)l * per + NAME_DOUBLES] = held->mass[l];
+        }
+        exchange_share(ex, values, values);
+        partition_link *order = malloc((size_t)(n > 0 ? n : 1) * sizeof *order);
+        ok = order != NULL;
+        for (int l = 0; ok && l < n; ++l)
+            order[l] = (partition_link){l, pt->global[l]};
+        if (ok) qsort(order, (size_t)n, sizeof *order, compare_link_robot);
+        for (int k = 0; ok && k < n; ++k) { /* by global index */
+            const double *v = values + (size_t)order[k].rank * per;
+            index[k] = order[k].robot;
+            memcpy(name[k], v, APF_NAME_MAX);
+            name[k][APF_NAME_MAX - 1] = '\0';
+            mass[k] = v[NAME_DOUBLES];
+        }
+        free(order);
+    }
+    if (ok) {
+        free(held->index), free(held->name), free(held->mass);
+        *held = (apf_owned_robots){n, index, name, mass};
+    } else {
+        free(index), free(name), free(mass);
+    }
+    free(values);
+    exchange_destroy(ex);
+    return exchange_all_ok(comm, ok) ? 0 : -1;
+}
+
 /* ------------------------------------------------------------------------------------ */
 
-int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **states, spread_held *held,
-                 diagnostics *diag)
+int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partition *pt, double **states,
+                 spread_held *held, diagnostics *diag)
 {
     memset(pt, 0, sizeof *pt);
     memset(held, 0, sizeof *held);
     *states = NULL;
     robot_record *mine = NULL, *owned = NULL, *candidates = NULL;
+    double *velocity = NULL; /* a file's: the owned robots' initial velocities */
     spread_work w = {0};
     long count = 0;
-    int status = make_block(comm, p, &mine, &count, held, diag);
+    int status = make_block(comm, p, rows, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
     long n_owned = sort_to_owners(comm, p, mine, count, &owned, held);
     if (n_owned < 0) goto out_of_memory;
+    if (rows) {
+        velocity = alloc(2 * (size_t)n_owned, sizeof *velocity);
+        if (!exchange_all_ok(comm, velocity != NULL) || take_file_rows(comm, p, rows, owned, n_owned, velocity) != 0)
+            goto out_of_memory;
+        held_robots(held, -rows->count);
+        spread_file_destroy(rows); /* the owners have them */
+    }
     long n_candidates = gather_candidates(comm, p, owned, n_owned, &candidates);
     if (n_candidates < 0) goto out_of_memory;
     held_robots(held, n_candidates);
@@ -764,11 +1054,12 @@ int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **st
     for (long t = 0, l = 0; t < w.n_known; ++t)
         if (w.known[t].rank == pt->rank) {
             pt->global[l] = w.known[t].index;
-            double *y = *states + 4 * l++;
+            double *y = *states + 4 * l;
             y[0] = w.known[t].q[0];
             y[1] = w.known[t].q[1];
-            y[2] = p->layout.velocity[0];
-            y[3] = p->layout.velocity[1];
+            y[2] = velocity ? velocity[2 * l] : p->layout.velocity[0];
+            y[3] = velocity ? velocity[2 * l + 1] : p->layout.velocity[1];
+            ++l;
         }
 
     char error[512];
@@ -788,12 +1079,14 @@ int spread_build(const apf_comm *comm, apf_params *p, partition *pt, double **st
     }
     p->n_edges = (int)total;
     if (build_view(comm, p, &w, pt, held) != 0) goto out_of_memory;
+    if (params_names_on_owners(p) && add_ghost_names(comm, p, pt) != 0) goto out_of_memory;
     status = SPREAD_OK;
     goto done;
 out_of_memory:
     diagnostics_add(diag, "out of memory making this rank's share of the %d robots", p->n_robots);
     status = SPREAD_FAILED; /* every rank: the lowest reports */
 done:
+    free(velocity);
     free(owned);
     free(w.known);
     free(w.edges);

@@ -292,6 +292,14 @@ static int numerics_budget_open(sim *s, diagnostics *diag)
     return status;
 }
 
+/* A spread file layout's rows: each rank reads its part of the file, and all learn the
+ * count (params.n_robots) before anything needs it. Collective; 1 on every rank if failed. */
+static int read_spread_file(sim *s, diagnostics *diag)
+{
+    if (!params_names_on_owners(&s->params) || s->file_rows.read) return 0;
+    return agree(s, spread_read_file(s->comm, &s->params, &s->file_rows, diag) != SPREAD_FAILED, diag);
+}
+
 /* The run's pieces up to its states at t_start (also what --check's advisor needs): the
  * potential, the formation, the partition, the exchange, the dynamics, s->y. Returns 0, or
  * 1 on every rank (a message printed by one). */
@@ -301,6 +309,7 @@ static int build_states(sim *s, diagnostics *diag)
     s->size = exchange_size(s->comm);
     apf_params *p = &s->params;
     int status = 0;
+    if (read_spread_file(s, diag)) goto fail; /* read already when sim_init ran */
     if (s->size > p->n_robots) {
         diagnostics_add(diag,
                         "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
@@ -318,7 +327,8 @@ static int build_states(sim *s, diagnostics *diag)
     int chosen = EXCHANGE_ALLGATHER;
     double *spread_states = NULL; /* a spread swarm's owned initial states */
     if (p->spread) {
-        int spread = spread_build(s->comm, p, &s->pt, &spread_states, &s->held, diag);
+        spread_file *rows = params_names_on_owners(p) ? &s->file_rows : NULL;
+        int spread = spread_build(s->comm, p, rows, &s->pt, &spread_states, &s->held, diag);
         if (agree(s, spread != SPREAD_FAILED, diag)) goto fail;
         chosen = EXCHANGE_NEIGHBOR;
         s->ghosts_total = exchange_sum_long(s->comm, partition_ghosts(&s->pt));
@@ -487,6 +497,11 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
         }
     }
     if (status == 0) status = integrator_check_params(&s->params, &diag);
+    /* a spread file's count first: the checkpoint and the ranks are held against it */
+    if (agree(s, status == 0, &diag) || read_spread_file(s, &diag)) {
+        diagnostics_destroy(&diag);
+        return 1;
+    }
     if (status == 0 && options->restart_path) {
         status = checkpoint_read(options->restart_path, &s->params, &s->resume, &diag);
         s->restarting = status == 0;
@@ -526,6 +541,7 @@ void sim_destroy(sim *s)
     if (s->built >= 3) partition_destroy(&s->pt);
     if (s->built >= 2) formation_destroy(&s->form);
     if (s->built >= 1) potential_destroy(&s->pot);
+    spread_file_destroy(&s->file_rows);
     params_destroy(&s->params);
     checkpoint_destroy(&s->resume);
     memset(s, 0, sizeof *s);
