@@ -72,10 +72,57 @@ def apfsim_tool() -> Path:
 
 def run_command(command: str, *args, timeout: float = 300, cwd=None,
                 env=None) -> subprocess.CompletedProcess:
-    """Run `python -m apfsim_plot COMMAND ARGS` with the test's Python, headless."""
-    env = dict(os.environ if env is None else env, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "apfsim_plot", command, *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout, env=env, cwd=cwd)
+    """`python -m apfsim_plot COMMAND ARGS`, headless: its exit status, stdout and stderr.
+
+    Run in this process (apfsim_plot.__main__.main, what `python -m` calls: each command
+    in its own process paid matplotlib's import again, 1 to 2 s of CPU, most of the
+    plot tests' time), with what a process of its own would show: stdout and stderr
+    captured, Python's default warning filters with warnings printed to that stderr,
+    argparse's exits as the status, an uncaught exception as status 1 and its traceback,
+    matplotlib's settings restored and every figure closed after. The entry point itself
+    (`python -m apfsim_plot`) runs as a process in test_outputs.py and test_lazy.py. With
+    cwd or env (or APFSIM_PLOT_SUBPROCESS=1), a process of its own."""
+    argv = [command, *map(str, args)]
+    if cwd is not None or env is not None or os.environ.get("APFSIM_PLOT_SUBPROCESS") == "1":
+        env = dict(os.environ if env is None else env, MPLBACKEND="Agg")
+        return subprocess.run([sys.executable, "-m", "apfsim_plot", *argv],
+                              capture_output=True, text=True, timeout=timeout, env=env,
+                              cwd=cwd)
+    import contextlib
+    import io
+    import traceback
+    import warnings
+
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    from apfsim_plot.__main__ import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(warnings.catch_warnings())
+        stack.enter_context(matplotlib.rc_context())
+        stack.enter_context(contextlib.redirect_stdout(out))
+        stack.enter_context(contextlib.redirect_stderr(err))
+        warnings.resetwarnings()             # Python's defaults, as in a new process
+        for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning,
+                         ResourceWarning):
+            warnings.simplefilter("ignore", category)
+        warnings.showwarning = (lambda message, category, filename, lineno, file=None,
+                                line=None: err.write(warnings.formatwarning(
+                                    message, category, filename, lineno, line)))
+        try:
+            status = main(argv)
+        except SystemExit as exc:            # argparse: --help, a usage error
+            status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+            if not isinstance(exc.code, (int, type(None))):
+                err.write(f"{exc.code}\n")
+        except Exception:                    # what the interpreter prints, and its status
+            traceback.print_exc(file=err)
+            status = 1
+        finally:
+            plt.close("all")
+    return subprocess.CompletedProcess(["apfsim_plot", *argv], status, out.getvalue(),
+                                       err.getvalue())
 
 
 def read_dat(path) -> np.ndarray:
