@@ -5,11 +5,20 @@ add_executable(two_runs two_runs.c)
 target_link_libraries(two_runs PRIVATE apfsim_core apfsim_warnings)
 set(case2 configs/case2_navigation.cfg)
 set(five tests/configs/five_robots.cfg)
-set(short simulation.t_end=1.0 simulation.steps=2000)
+# 2000 steps; under the sanitizers (the two runs in one job, and the standalone runs they
+# are compared with) 500 at the same step size: the same path, a quarter of the HDF5
+# rows, whose allocations LeakSanitizer unwinds in full
+set(t_end 1.0)
+set(steps 2000)
+if(APFSIM_SANITIZE)
+  set(t_end 0.25)
+  set(steps 500)
+endif()
+set(short simulation.t_end=${t_end} simulation.steps=${steps})
 set(dir ${APFSIM_TEST_OUT}/comm)
-apfsim_mpi_test(comm_alone_case2 2 -q ${case2} --set simulation.t_end=1.0 --set simulation.steps=2000
+apfsim_mpi_test(comm_alone_case2 2 -q ${case2} --set simulation.t_end=${t_end} --set simulation.steps=${steps}
                 -o ${dir}/alone_case2)
-apfsim_mpi_test(comm_alone_five 2 -q ${five} --set simulation.t_end=1.0 --set simulation.steps=2000
+apfsim_mpi_test(comm_alone_five 2 -q ${five} --set simulation.t_end=${t_end} --set simulation.steps=${steps}
                 --set simulation.output_format="hdf5" -o ${dir}/alone_five)
 apfsim_checked_test(comm_two_runs EXPECT "half 0 \\(2 ranks\\).*status 0" "half 1 \\(2 ranks\\).*status 0"
                     CLEAN ${dir}/together_case2 ${dir}/together_five

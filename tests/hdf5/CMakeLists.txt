@@ -28,9 +28,14 @@ foreach(np 1 2 3)
   set_tests_properties(hdf5_run_np${np} PROPERTIES FIXTURES_SETUP hdf5_run)
   list(APPEND h5dirs ${APFSIM_TEST_OUT}/hdf5_run_np${np})
 endforeach()
-# (rows every 25 steps, 201 rows: the XDMF view of each row is costly under the sanitizers)
+# (rows every 25 steps, 201 rows: the XDMF view of each row is costly under the sanitizers;
+# there, where only the run is a test, a fifth of it: 1000 steps, 41 rows)
+set(neighbor_length)
+if(APFSIM_SANITIZE)
+  set(neighbor_length --set simulation.t_end=2.0 --set simulation.steps=1000)
+endif()
 apfsim_mpi_test(hdf5_run_neighbor 3 -q tests/configs/five_robots.cfg --set simulation.exchange="neighbor"
-                --set simulation.output_format="hdf5" --set simulation.output_every=25
+                --set simulation.output_format="hdf5" --set simulation.output_every=25 ${neighbor_length}
                 -o ${APFSIM_TEST_OUT}/hdf5_run_neighbor)
 apfsim_mpi_test(hdf5_run_neighbor_text 2 -q tests/configs/five_robots.cfg --set simulation.output_every=25
                 -o ${APFSIM_TEST_OUT}/hdf5_run_neighbor_text)

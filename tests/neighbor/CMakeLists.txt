@@ -15,15 +15,26 @@ target_link_libraries(bench_grid PRIVATE apfsim_core apfsim_warnings)
 
 # the configs: a 12 x 17 grid (radius-1.5 edges, quadratic, gradient law), a random
 # swarm of 90 with three obstacles (navigation function, normalized law), 200 robots for
-# the open-files test, a 4 x 6 grid for IMEX
+# the open-files test, a 4 x 6 grid for IMEX. Under the sanitizers, where these runs
+# stand for their code paths only (their comparisons run in release), the grid, the swarm
+# and the IMEX grid run a quarter of the steps at the same step size (0.005, 0.002, 0.01).
+if(APFSIM_SANITIZE)
+  set(nb_grid_length --steps 100 --t-end 0.5)
+  set(nb_swarm_length --steps 375 --t-end 0.75)
+  set(nb_grid24_length --steps 25 --t-end 0.25)
+else()
+  set(nb_grid_length --steps 400 --t-end 2)
+  set(nb_swarm_length --steps 1500 --t-end 3)
+  set(nb_grid24_length --steps 100 --t-end 1)
+endif()
 add_test(NAME neighbor_config_grid
-         COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} grid 12 17 ${nb_cfg}/grid.cfg --steps 400 --t-end 2)
+         COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} grid 12 17 ${nb_cfg}/grid.cfg ${nb_grid_length})
 add_test(NAME neighbor_config_swarm
-         COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} swarm 90 ${nb_cfg}/swarm.cfg --steps 1500 --t-end 3)
+         COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} swarm 90 ${nb_cfg}/swarm.cfg ${nb_swarm_length})
 add_test(NAME neighbor_config_grid200
          COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} grid 10 20 ${nb_cfg}/grid200.cfg --steps 50 --t-end 0.5)
 add_test(NAME neighbor_config_grid24
-         COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} grid 4 6 ${nb_cfg}/grid24.cfg --steps 100 --t-end 1)
+         COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} grid 4 6 ${nb_cfg}/grid24.cfg ${nb_grid24_length})
 set_tests_properties(neighbor_config_grid neighbor_config_swarm neighbor_config_grid200 neighbor_config_grid24 PROPERTIES
                      FIXTURES_SETUP neighbor_configs LABELS neighbor)
 
@@ -171,7 +182,7 @@ apfsim_failure_test(neighbor_collision 2 "robot B hit obstacle 1 \\(center \\(0,
 set_tests_properties(neighbor_collision PROPERTIES LABELS neighbor)
 apfsim_failure_test(neighbor_unstable 3 "robot r[0-9]+: non-finite state .* the integration is unstable at h = 0\\.05"
                     STATUS 1 ARGS ${nb_cfg}/grid.cfg --set simulation.exchange="neighbor" --set formation.stiffness=1e4
-                    --set simulation.steps=40 -o ${nb_out}/unstable)
+                    --set simulation.t_end=2 --set simulation.steps=40 -o ${nb_out}/unstable)
 set_tests_properties(neighbor_unstable PROPERTIES FIXTURES_REQUIRED neighbor_configs LABELS neighbor)
 
 # the benchmark driver runs (a few steps of a 100 x 100 grid, both exchanges)

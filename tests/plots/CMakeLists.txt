@@ -39,3 +39,7 @@ foreach(file IN LISTS plot_test_files)
     ENVIRONMENT "${APFSIM_MPI_ENV};PYTHONPATH=${PROJECT_SOURCE_DIR}/scripts;APFSIM=$<TARGET_FILE:apfsim>;APFSIM_RUN_DIR=${APFSIM_PLOT_RUN_DIR};APFSIM_RUN_DIR_B=${APFSIM_PLOT_RUN_DIR_B};APFSIM_PHI=$<TARGET_FILE:apfsim_phi>;APFSIM_PLOTS_STRICT=1;MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig"
     LABELS plots)
 endforeach()
+# the longest of them (about 30 to 45 s of CPU each: 10^5 robots, the large runs, every
+# command on every input) start first under ctest -j, also in a fresh build (no
+# Testing/Temporary/CTestCostData.txt yet)
+set_tests_properties(plots_lazy plots_large plots_outputs PROPERTIES COST 40)

@@ -69,7 +69,9 @@ apfsim_checked_test(sweep_resume EXPECT "sweep_check resume: [1-9][0-9]* passed,
                     COMMAND ${sweep_check} resume ${sweep_out}/resume_stopped ${sweep_out}/resume_full --after 4
                             -- ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
                                --sweep ${sweep_dir}/resume.sweep ${case2})
-set_tests_properties(sweep_resume PROPERTIES LABELS sweep)
+# (COST: ctest -j starts it among the first, not last in a fresh build, which has no
+# Testing/Temporary/CTestCostData.txt yet: one of the longest tests, 20 to 40 s)
+set_tests_properties(sweep_resume PROPERTIES LABELS sweep COST 40)
 
 # a bad sweep file: refused before any member runs, on every rank (status 1 each, one
 # message): each tests/sweep/bad/*.sweep names its message on its first line
