@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
 # The test command: bootstrap, then for each preset configure and build (warnings are
-# errors) and run its ctest preset: release (every test), asan (AddressSanitizer +
+# errors) and run its ctest preset: release (every test), mpich (the release build against
+# Debian's MPICH: the labels quick, ranks and neighbor, its files compared byte for byte
+# with the release build's, which it needs: after release), asan (AddressSanitizer +
 # UndefinedBehaviorSanitizer + LeakSanitizer on the tests labelled sanitize: every code
 # path once, see tests/CMakeLists.txt), fuzz (clang-14 builds the configuration loader's
 # libFuzzer target and runs it for 60 s; its ctest preset selects the label fuzz). At the
 # end, even after a failure, it prints the wall time of each phase.
-# Usage: scripts/test.sh [PRESET ...]   (default: release asan fuzz)
+# ctest runs twice as many tests at once as there are cores: most tests are short MPI
+# launches that wait on mpirun's start-up more than they compute (measured on 2 cores:
+# 109 launch-bound tests in 52-72 s with -j2, 31-40 s with -j4, 33 s with -j6).
+# Usage: scripts/test.sh [PRESET ...]   (default: release mpich asan fuzz)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -32,8 +37,9 @@ trap report EXIT
 timed bootstrap scripts/bootstrap.sh
 
 presets=("$@")
-[ ${#presets[@]} -gt 0 ] || presets=(release asan fuzz)
+[ ${#presets[@]} -gt 0 ] || presets=(release mpich asan fuzz)
 jobs=$(nproc 2>/dev/null || echo 2)
+test_jobs=$((2 * jobs))
 build() {
   cmake --preset "$1" -DAPFSIM_WERROR=ON >/dev/null
   cmake --build --preset "$1" -j "$jobs"
@@ -42,5 +48,5 @@ for preset in "${presets[@]}"; do
   echo "== $preset: configure and build"
   timed "$preset build" build "$preset"
   echo "== $preset: ctest"
-  timed "$preset tests" ctest --preset "$preset" -j "$jobs" --output-on-failure
+  timed "$preset tests" ctest --preset "$preset" -j "$test_jobs" --output-on-failure
 done
