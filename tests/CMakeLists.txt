@@ -22,7 +22,9 @@
 # decomposition, regression and neighbor identity sets), comparisons with references,
 # the stability bisections and budget orders, plots and the Python-only checks (a check
 # that reads a sanitize run's files is not itself sanitize; its run is). Each folder's
-# list closes its CMakeLists.txt (apfsim_sanitize, after the labels it sets). The
+# list closes its CMakeLists.txt (apfsim_sanitize, after the labels it sets). A run that
+# is there under the sanitizers for its path alone may keep fewer steps in asan builds, at
+# the same step size (tests/comm, hdf5_run_neighbor, the neighbor configs). The
 # tests/bad/*.cfg files all run under ASan + UBSan + LeakSanitizer as seeds of the fuzz
 # preset's target (tests/fuzz), so under asan a few of them stand for the loader's paths.
 set(APFSIM_MPI_ENV
