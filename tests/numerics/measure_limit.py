@@ -88,7 +88,10 @@ def predicted(args):
 
 def span_of(args):
     command = [args.apfsim, "--check", args.config] + sum((["--set", s] for s in args.set), [])
-    text = subprocess.run(command, capture_output=True, text=True).stdout
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"measure_limit: {' '.join(command)} exited {done.returncode}:\n{done.stdout}{done.stderr}")
+    text = done.stdout
     t0 = float(re.search(r"t_start = ([^;]+);", text).group(1))
     t1 = float(re.search(r"t_end = ([^;]+);", text).group(1))
     return t1 - t0
@@ -110,8 +113,11 @@ def main():
 
     args.n_robots = 0
     if args.kick_all:
-        check = subprocess.run([args.apfsim, "--check", args.config], capture_output=True, text=True).stdout
-        args.n_robots = len(re.findall(r"\bname = ", check))
+        check = subprocess.run([args.apfsim, "--check", args.config], capture_output=True, text=True)
+        args.n_robots = len(re.findall(r"\bname = ", check.stdout))
+        if check.returncode != 0 or args.n_robots == 0:  # a kick of no robot would measure the unkicked limit
+            sys.exit(f"measure_limit: apfsim --check {args.config} exited {check.returncode} naming "
+                     f"{args.n_robots} robots:\n{check.stdout}{check.stderr}")
     prediction, scheme = predicted(args)
     span = span_of(args)
     with tempfile.TemporaryDirectory() as temporary:
