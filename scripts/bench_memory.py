@@ -11,7 +11,9 @@ memory truthfully (unlike time). For each grid (--grids, default 100x100, 316x31
   LAMMPS  (at the grids of --lammps-grids, default 1000x1000 only) the same network through
           scripts/bench_lammps.py (read_data, bond_style harmonic, 2 steps),
 and a rank of an almost empty apfsim run (the same configuration with 2 x max(2, P) robots):
-the memory of the MPI library and the program alone.
+the memory of the MPI library and the program alone. Then the setup's time at the largest
+grid on 1 and 2 ranks (the slowest rank's process wall less summary.json's time loop;
+--setup-repeats runs each, interleaved, medians), and the issue's goals computed from it.
 
 Prints a markdown table: every rank's peak RSS (largest first), the sum over the ranks,
 and bytes per robot (largest rank / N, and the largest rank minus the empty rank, / N).
@@ -21,6 +23,8 @@ depend on the load of the machine (the numbers repeat to a few MB).
 """
 import argparse
 import datetime
+import json
+import statistics
 import os
 import subprocess
 import sys
@@ -32,12 +36,12 @@ import bench_scale  # noqa: E402
 
 TIME = "/usr/bin/time"
 # each rank writes its own /usr/bin/time file (ranks printing to one stderr interleave)
-PER_RANK = ('exec ' + TIME + ' -f %M -o "$0/rss.${OMPI_COMM_WORLD_RANK:-$PMI_RANK}" "$@"')
+PER_RANK = ('exec ' + TIME + ' -f "%M %e" -o "$0/rss.${OMPI_COMM_WORLD_RANK:-$PMI_RANK}" "$@"')
 
 
-def run_ranks(command, ranks, cwd=None):
+def run_ranks(command, ranks, cwd=None, walls=None):
     """Runs `mpiexec -n ranks /usr/bin/time -f %M -o ... command`; returns each rank's peak
-    RSS (kB), largest first, and the command."""
+    RSS (kB), largest first, and the command (each rank's wall seconds appended to walls)."""
     with tempfile.TemporaryDirectory(prefix="bench_memory_rss_") as rss_dir:
         full = ["mpiexec", "-n", str(ranks), "sh", "-c", PER_RANK, rss_dir] + command
         done = subprocess.run(full, capture_output=True, text=True, cwd=cwd,
@@ -45,7 +49,10 @@ def run_ranks(command, ranks, cwd=None):
         values = []
         for name in os.listdir(rss_dir):
             with open(os.path.join(rss_dir, name)) as f:
-                values.append(int(f.read().split()[-1]))
+                fields = f.read().split()
+                values.append(int(fields[-2]))
+                if walls is not None:
+                    walls.append(float(fields[-1]))
     if done.returncode != 0 or len(values) != ranks:
         sys.exit(f"bench_memory: {' '.join(full)} failed (exit {done.returncode}, {len(values)} ranks measured):\n"
                  f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
@@ -53,11 +60,19 @@ def run_ranks(command, ranks, cwd=None):
     return sorted(values, reverse=True), " ".join(shown)
 
 
-def apfsim_run(apfsim, root, ranks, rows, cols, outdir):
+def apfsim_run(apfsim, root, ranks, rows, cols, outdir, setup=None):
+    """setup (a list): gets the setup's seconds, the slowest rank's process wall less the
+    time loop's (summary.json's wall_seconds)"""
     config = os.path.join(root, "configs/swarm_grid_1000.cfg")
-    return run_ranks([apfsim, "-q", config, "--overwrite", "-o", outdir,
-                      "--set", f"robots.rows={rows}", "--set", f"robots.cols={cols}",
-                      "--set", "simulation.steps=2", "--set", 'simulation.output_format="none"'], ranks)
+    walls = []
+    result = run_ranks([apfsim, "-q", config, "--overwrite", "-o", outdir,
+                        "--set", f"robots.rows={rows}", "--set", f"robots.cols={cols}",
+                        "--set", "simulation.steps=2", "--set", 'simulation.output_format="none"'], ranks,
+                       walls=walls)
+    if setup is not None:
+        with open(os.path.join(outdir, "summary.json")) as f:
+            setup.append(max(walls) - json.load(f)["wall_seconds"])
+    return result
 
 
 def empty_run(apfsim, root, ranks, outdir):
@@ -96,6 +111,24 @@ def markdown(record):
                      + (f"{(top - base) * 1024 / n:.0f} |" if base is not None and r["program"] == "apfsim" else "- |"))
     lines += ["", "Empty apfsim rank (the same configuration with 2 x max(2, P) robots): "
               + ", ".join(f"{mb(v):.0f} MB on {p} rank{'s' if p > 1 else ''}" for p, v in sorted(empty.items())) + "."]
+    runs = {(r["robots"], r["ranks"]): r for r in record["runs"] if r["program"] == "apfsim"}
+    n = max((r["robots"] for r in record["runs"] if r["program"] == "apfsim"), default=0)
+    one, four = runs.get((n, 1)), runs.get((n, 4))
+    if one and four and 4 in empty:
+        p1, e4 = max(one["rss_kb"]), empty[4]
+        bound = 1.25 * (p1 - e4) / 4 + e4
+        lines += ["", f"Goals at N = {n:,}: the largest rank at P = 4 {mb(max(four['rss_kb'])):.0f} MB against "
+                  f"1.25 x (1-rank peak - empty rank) / 4 + empty rank = {mb(bound):.0f} MB; the sum over the 4 ranks "
+                  f"{mb(sum(four['rss_kb'])):.0f} MB against 1.3 x the 1-rank peak = {mb(1.3 * p1):.0f} MB; "
+                  f"bytes per robot on 1 rank {p1 * 1024 / n:.0f} (goal at most 400)."]
+    setup = record.get("setup")
+    if setup:
+        medians = {p: statistics.median(v) for p, v in setup["seconds"].items()}
+        lines += ["", f"Setup at N = {setup['robots']:,} (process wall less the time loop, the slowest rank; "
+                  f"medians of {len(next(iter(setup['seconds'].values())))} runs, interleaved): "
+                  + ", ".join(f"{medians[p]:.2f} s on {p} rank{'s' if int(p) > 1 else ''}" for p in sorted(medians))
+                  + (f"; 2 ranks / 1 rank = {medians['2'] / medians['1']:.2f} (goal at most 0.6)"
+                     if '1' in medians and '2' in medians else "") + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -110,6 +143,8 @@ def main():
     parser.add_argument("--data-dir", default="/work/bench-data", help="LAMMPS data files (kept, reused)")
     parser.add_argument("--markdown", help="rewrite this file's bench_scale:memory section")
     parser.add_argument("--json", help="write every run here")
+    parser.add_argument("--setup-repeats", type=int, default=3,
+                        help="runs of the largest grid on 1 and 2 ranks, interleaved, for the setup's time")
     args = parser.parse_args()
     ranks = [int(p) for p in args.ranks.split(",")]
     grids = [tuple(int(v) for v in g.split("x")) for g in args.grids.split(",") if g]
@@ -135,6 +170,13 @@ def main():
                                            "rss_kb": rss, "command": command})
                     print(f"{program:7} {rows}x{cols} on {p}: " + " + ".join(f"{mb(v):.0f}" for v in rss) + " MB",
                           flush=True)
+        rows, cols = max(grids, key=lambda g: g[0] * g[1])
+        seconds = {"1": [], "2": []}
+        for _ in range(args.setup_repeats):
+            for p in ("1", "2"):
+                apfsim_run(args.apfsim, root, int(p), rows, cols, os.path.join(work, "setup"), seconds[p])
+        record["setup"] = {"robots": rows * cols, "seconds": seconds}
+        print("setup: " + ", ".join(f"{p} ranks {v}" for p, v in seconds.items()), flush=True)
     text = markdown(record)
     bench_scale.publish(text, record, args.json, args.markdown, "memory")
 

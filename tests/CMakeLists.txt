@@ -4,9 +4,9 @@
 # OMPI_MCA_pml=ob1 names the messaging layer Open MPI selects here anyway (Debian's
 # openmpi-mca-params.conf excludes UCX; the cm layer finds no PSM/OFI hardware): probing
 # the others cost each launch about 0.2 s of its 0.75 s, over 500 launches.
-# OMPI_MCA_ess_singleton_isolated=1: apfsim started without mpirun (--check, --help, the
-# plotting package's and the sweep's configuration reads) is a singleton that starts no
-# orted daemon (0.2 s instead of 0.7 s; apfsim never spawns processes).
+# (OMPI_MCA_ess_singleton_isolated=1, singletons without an orted daemon, saved 0.5 s per
+# apfsim started without mpirun but made Open MPI 4.1's concurrent singletons race for
+# their session directory under /tmp: "orte_session_dir failed", a test failing at random.)
 #
 # Labels: quick (the edit loop, under 30 s), sanitize (below), and one per folder or topic
 # (arkode, numerics, neighbor, restart, errors, summary, plots, bench, ranks).
@@ -29,7 +29,7 @@
 # preset's target (tests/fuzz), so under asan a few of them stand for the loader's paths.
 set(APFSIM_MPI_ENV
     OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-    OMPI_MCA_mpi_yield_when_idle=1 OMPI_MCA_pml=ob1 OMPI_MCA_ess_singleton_isolated=1)
+    OMPI_MCA_mpi_yield_when_idle=1 OMPI_MCA_pml=ob1)
 if(APFSIM_SANITIZE)
   # The sanitizers exit with statuses of their own (86 AddressSanitizer and LeakSanitizer,
   # 87 UBSan), never apfsim's 1 or 2, so a test expecting a failure of apfsim's cannot pass
