@@ -59,13 +59,6 @@ static int compare_index(const void *a, const void *b)
     return (p->index > q->index) - (p->index < q->index);
 }
 
-static int compare_pairs(const void *a, const void *b)
-{
-    const int *x = a, *y = b;
-    if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
-    return (x[1] > y[1]) - (x[1] < y[1]);
-}
-
 /* The record of global index among n sorted by index, or NULL. */
 static const robot_record *find_robot(const robot_record *sorted, long n, int index)
 {
@@ -730,24 +723,8 @@ static long gather_candidates(const apf_comm *comm, const apf_params *p, const r
 typedef struct spread_work {
     robot_record *known; /* owned and candidates (and closure robots), sorted by index */
     long n_known;
-    int (*edges)[2];     /* pairs with an owned end, i < j: global indices, once found indices into known */
-    long n_edges, edges_capacity;
+    graph_edges edges;   /* pairs with an owned end, i < j: global indices, once found indices into known */
 } spread_work;
-
-static int add_edge(spread_work *w, int i, int j)
-{
-    if (w->n_edges == w->edges_capacity) {
-        long capacity = w->edges_capacity ? 2 * w->edges_capacity : 1024;
-        void *grown = realloc(w->edges, (size_t)capacity * sizeof *w->edges);
-        if (!grown) return -1;
-        w->edges = grown;
-        w->edges_capacity = capacity;
-    }
-    w->edges[w->n_edges][0] = i < j ? i : j;
-    w->edges[w->n_edges][1] = i < j ? j : i;
-    ++w->n_edges;
-    return 0;
-}
 
 /* nearest: the pairs (i -> j) with j on another rank go to j's owner, which adds the edge
  * (and i, a robot it may not have had, with its position). */
@@ -791,7 +768,7 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
         if (!find_robot(w->known, n, recv[t].from))
             w->known[w->n_known++] = (robot_record){.q = {recv[t].q[0], recv[t].q[1]}, .index = recv[t].from,
                                                     .rank = (int)source};
-        if (add_edge(w, recv[t].to, recv[t].from) != 0) status = -1;
+        if (graph_add(&w->edges, recv[t].to, recv[t].from) != 0) status = -1;
     }
     free(recv);
     free(counts);
@@ -829,31 +806,24 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
     held_edges(held, (long)found.count);
     for (size_t e = 0; status == 0 && e < found.count; ++e) {
         int a = found.pairs[e][0], b = found.pairs[e][1];
-        if ((query[a] || query[b]) && add_edge(w, w->known[a].index, w->known[b].index) != 0) status = -1;
+        if ((query[a] || query[b]) && graph_add(&w->edges, w->known[a].index, w->known[b].index) != 0) status = -1;
     }
     free(xy);
     free(query);
     if (!exchange_all_ok(comm, status == 0)) status = -1;
     if (status == 0 && p->graph.kind == GRAPH_NEAREST) status = close_nearest(comm, w, &found, rank);
-    held_edges(held, w->n_edges); /* the edges kept, while the pairs found are still held */
+    held_edges(held, (long)w->edges.count); /* the edges kept, while the pairs found are still held */
     free(found.pairs);
     held_edges(held, -(long)found.count);
     if (status != 0) return -1;
-    qsort(w->edges, (size_t)w->n_edges, sizeof *w->edges, compare_pairs);
-    long kept = 0;
-    for (long e = 0; e < w->n_edges; ++e)
-        if (kept == 0 || compare_pairs(w->edges[e], w->edges[kept - 1]) != 0) {
-            w->edges[kept][0] = w->edges[e][0];
-            w->edges[kept][1] = w->edges[e][1];
-            ++kept;
-        }
-    w->n_edges = kept;
+    graph_finish(&w->edges);
     /* the ends as indices into known (sorted by global index too: the order stays) */
-    for (long e = 0, a = 0; e < w->n_edges; ++e) {
-        while (w->known[a].index < w->edges[e][0]) /* first ends rise: a cursor */
+    int(*pairs)[2] = w->edges.pairs;
+    for (size_t e = 0, a = 0; e < w->edges.count; ++e) {
+        while (w->known[a].index < pairs[e][0]) /* first ends rise: a cursor */
             ++a;
-        w->edges[e][0] = (int)a;
-        w->edges[e][1] = (int)(find_robot(w->known, w->n_known, w->edges[e][1]) - w->known);
+        pairs[e][0] = (int)a;
+        pairs[e][1] = (int)(find_robot(w->known, w->n_known, pairs[e][1]) - w->known);
     }
     return 0;
 }
@@ -908,7 +878,8 @@ static int number_edges(const apf_comm *comm, const partition *pt, const long *f
 static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w, partition *pt, spread_held *held)
 {
     int rank = exchange_rank(comm);
-    long m = w->n_edges;
+    long m = (long)w->edges.count;
+    int(*pairs)[2] = w->edges.pairs;
     robot_record *known = w->known;
     partition_link *recv = alloc((size_t)m, sizeof *recv), *send = alloc((size_t)m, sizeof *send);
     long *forward = alloc((size_t)pt->n_owned, sizeof *forward), *first = alloc((size_t)pt->n_owned, sizeof *first);
@@ -921,7 +892,7 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
         known[t].local = known[t].rank == rank ? l++ : -1;
     size_t links = 0;
     for (long e = 0; ok && e < m; ++e) {
-        const robot_record *a = &known[w->edges[e][0]], *b = &known[w->edges[e][1]];
+        const robot_record *a = &known[pairs[e][0]], *b = &known[pairs[e][1]];
         if (a->rank == rank) forward[a->local]++;
         if (a->rank != rank || b->rank != rank) { /* the far end is a ghost */
             const robot_record *near = a->rank == rank ? a : b, *far = a->rank == rank ? b : a;
@@ -939,12 +910,12 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     part->damping = p->formation_damping;
     long next = 0; /* the number of the next edge of the current first end */
     for (long e = 0; ok && e < m; ++e) {
-        const robot_record *a = &known[w->edges[e][0]], *b = &known[w->edges[e][1]];
+        const robot_record *a = &known[pairs[e][0]], *b = &known[pairs[e][1]];
         part->edge[e] = (formation_edge){(int)a->local, (int)b->local,
                                          p->rest_initial ? hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]) : p->rest_length};
         part->counted[e] = a->rank == rank;
         if (part->counted[e]) {
-            if (e == 0 || w->edges[e - 1][0] != w->edges[e][0]) next = first[a->local];
+            if (e == 0 || pairs[e - 1][0] != pairs[e][0]) next = first[a->local];
             part->global[e] = (int)next++;
         } else {
             part->global[e] = -1; /* numbered by the rank that counts it */
@@ -1065,8 +1036,8 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     char error[512];
     if (find_edges(comm, p, &w, held, error, sizeof error) != 0) goto out_of_memory;
     long counted = 0;
-    for (long e = 0; e < w.n_edges; ++e)
-        counted += w.known[w.edges[e][0]].rank == pt->rank;
+    for (size_t e = 0; e < w.edges.count; ++e)
+        counted += w.known[w.edges.pairs[e][0]].rank == pt->rank;
     long total = exchange_sum_long(comm, counted);
     if (total > APF_EDGES_MAX) {
         if (pt->rank == 0)
@@ -1089,7 +1060,7 @@ done:
     free(velocity);
     free(owned);
     free(w.known);
-    free(w.edges);
+    free(w.edges.pairs);
     if (status != SPREAD_OK) {
         partition_destroy(pt);
         free(*states);

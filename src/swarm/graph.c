@@ -41,7 +41,7 @@ static int edges_add_directed(graph_edges *out, int i, int j)
     return 0;
 }
 
-static int edges_add(graph_edges *out, int i, int j) { return edges_add_directed(out, i < j ? i : j, i < j ? j : i); }
+int graph_add(graph_edges *out, int i, int j) { return edges_add_directed(out, i < j ? i : j, i < j ? j : i); }
 
 
 static int compare_pairs(const void *a, const void *b)
@@ -230,7 +230,7 @@ int graph_radius(const double *xy, int n, double radius, graph_edges *out, char 
             goto done;
         }
         for (size_t f = 0; f < found; ++f)
-            if (edges_add(out, i, near[f]) != 0) goto memory;
+            if (graph_add(out, i, near[f]) != 0) goto memory;
     }
     status = 0;
     goto done;
@@ -354,7 +354,7 @@ static int collinear_path(const double *xy, int n, const double direction[2], gr
     qsort(order, (size_t)n, sizeof *order, compare_angles);
     int status = 0;
     for (int i = 1; i < n && status == 0; ++i)
-        status = edges_add(out, order[i - 1].point, order[i].point);
+        status = graph_add(out, order[i - 1].point, order[i].point);
     free(order);
     return status;
 }
@@ -553,9 +553,9 @@ int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_
                 if (fan[v].point < fan[low].point) low = v;
             /* the boundary of the facet, and a fan from its lowest-index robot */
             for (size_t v = 0; v < m && status == 0; ++v)
-                status = edges_add(out, fan[v].point, fan[(v + 1) % m].point);
+                status = graph_add(out, fan[v].point, fan[(v + 1) % m].point);
             for (size_t v = 2; v + 1 < m && status == 0; ++v)
-                status = edges_add(out, fan[low].point, fan[(low + v) % m].point);
+                status = graph_add(out, fan[low].point, fan[(low + v) % m].point);
         }
         if (status != 0) snprintf(error, size, "out of memory");
     }

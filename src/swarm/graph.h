@@ -31,6 +31,8 @@ int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error,
  * squared distance of i's k-th nearest, HUGE_VAL when fewer than k others. */
 int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *query, graph_edges *out,
                            double *kth_d2, char *error, size_t size);
+/* Appends the pair as (min, max). Returns 0 or -1 (memory). */
+int graph_add(graph_edges *out, int i, int j);
 /* Sorts the pairs and removes repeats. */
 void graph_finish(graph_edges *out);
 int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_t size);
