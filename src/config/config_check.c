@@ -163,34 +163,27 @@ static int names_add(name_table *table, int i)
 /* Robots                                                                                */
 /* ------------------------------------------------------------------------------------ */
 
-/* A swarm each rank can make its share of (params.h, APF_SPREAD_MIN_ROBOTS). */
+/* Settings under which each rank can make its share of a generated swarm (params.h,
+ * APF_SPREAD_MIN_ROBOTS): a layout group, a ghosted exchange, radius or nearest edges. */
 static bool spreadable(const apf_params *p)
 {
-    return p->layout.head.given && (layout_is_closed_form(&p->layout) || p->layout.kind == LAYOUT_RANDOM) &&
-           p->exchange != EXCHANGE_ALLGATHER &&
-           p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_DELAUNAY &&
-           layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS;
-}
-
-/* A file layout each rank can read its part of: the same settings, and at least
- * APF_SPREAD_MIN_ROBOTS rows (read up to them: the count is known once the ranks have
- * counted their parts, spread_read_file). */
-static bool file_spreadable(const apf_params *p)
-{
-    return p->layout.head.given && p->layout.kind == LAYOUT_FILE && p->exchange != EXCHANGE_ALLGATHER &&
-           p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_DELAUNAY;
+    return p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
+           p->graph.kind != GRAPH_DELAUNAY;
 }
 
 static void check_robots(check_context *ctx, name_table *names)
 {
     apf_params *p = ctx->params;
-    if (spreadable(p)) { /* made at setup, each rank its share; named r<k>: unique */
+    /* grid, polygon, random: made at setup, each rank its share; named r<k>: unique */
+    if (spreadable(p) && p->layout.kind != LAYOUT_FILE && layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS) {
         long count = layout_checked_count(p, ctx->source, ctx->diag);
         p->spread = count > 0;
         if (p->spread) p->n_robots = (int)count;
         return;
     }
-    if (file_spreadable(p)) {
+    if (spreadable(p) && p->layout.kind == LAYOUT_FILE) { /* at least APF_SPREAD_MIN_ROBOTS rows (read
+                                                               up to them; the count once the ranks
+                                                               have counted their parts) */
         int many = layout_file_has_rows(p, ctx->source, APF_SPREAD_MIN_ROBOTS, ctx->diag);
         if (many < 0) return;
         if (many) { /* rows, names and count at setup (n_robots 0 until then) */

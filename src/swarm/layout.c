@@ -54,11 +54,6 @@ double layout_rng_uniform(layout_rng *rng) { return (double)(layout_rng_next(rng
 /* Layouts                                                                               */
 /* ------------------------------------------------------------------------------------ */
 
-bool layout_is_closed_form(const apf_layout *layout)
-{
-    return layout->kind == LAYOUT_GRID || layout->kind == LAYOUT_POLYGON;
-}
-
 long layout_count(const apf_layout *layout)
 {
     if (layout->kind == LAYOUT_GRID) return layout->rows * layout->cols; /* each <= 10^8: fits */

@@ -22,9 +22,6 @@ enum { LAYOUT_RANDOM_ATTEMPTS = 100000 };
  * Returns 0, or -1 with every problem in diag. */
 int layout_generate(apf_params *params, const char *source, diagnostics *diag);
 
-/* Grid and polygon give robot k's position by a formula (each rank makes its own robots,
- * parallel/spread.c); random and file need every robot before it. */
-bool layout_is_closed_form(const apf_layout *layout);
 /* The layout's robot count (-1 for a file: known once read). */
 long layout_count(const apf_layout *layout);
 /* The count of a grid, polygon or random layout, checked against 1 .. APF_ROBOTS_MAX:
