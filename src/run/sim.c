@@ -190,7 +190,7 @@ static void numerics_warn_rigidity(rigidity_report *rigidity)
 static void numerics_spread_rigidity(const sim *s)
 {
     const apf_params *p = &s->params;
-    if (!p->spread || p->stability == STABILITY_IGNORE || p->n_edges == 0 || p->n_robots > NUMERICS_RIGIDITY_MAX)
+    if (!p->spread || p->n_edges == 0 || p->n_robots > NUMERICS_RIGIDITY_MAX) /* stability "ignore": not called */
         return;
     const partition *pt = &s->pt;
     int n = p->n_robots, m = p->n_edges, mine_edges = 0;
