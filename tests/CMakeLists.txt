@@ -33,11 +33,11 @@ set(APFSIM_MPI_ENV
 if(APFSIM_SANITIZE)
   # The sanitizers exit with statuses of their own (86 AddressSanitizer and LeakSanitizer,
   # 87 UBSan), never apfsim's 1 or 2, so a test expecting a failure of apfsim's cannot pass
-  # on a sanitizer report. LeakSanitizer is on; tests/lsan.supp suppresses Open MPI's own
-  # allocations only (complete stacks are needed for that: fast_unwind_on_malloc=0). The
-  # same values are in CMakePresets.json's asan test preset.
+  # on a sanitizer report. LeakSanitizer is on; apfsim checks for leaks before
+  # MPI_Finalize (parallel/exchange.c) and tests/lsan.supp suppresses Open MPI's own
+  # allocations only, by module. The same values are in CMakePresets.json's asan test preset.
   list(APPEND APFSIM_MPI_ENV
-       ASAN_OPTIONS=exitcode=86:detect_leaks=1:abort_on_error=0:fast_unwind_on_malloc=0
+       ASAN_OPTIONS=exitcode=86:detect_leaks=1:abort_on_error=0
        LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0
        UBSAN_OPTIONS=halt_on_error=1:exitcode=87:print_stacktrace=1)
 endif()

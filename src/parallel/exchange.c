@@ -32,9 +32,43 @@ struct exchange {
     long n_send;          /* robots packed per exchange */
 };
 
-int exchange_start(int *argc, char ***argv) { return MPI_Init(argc, argv) == MPI_SUCCESS ? 0 : -1; }
+/* Under LeakSanitizer (the asan builds) the leaks looked for are apfsim's, not Open MPI's:
+ * what MPI_Init allocates is not tracked, and the leak check runs in exchange_stop, when
+ * apfsim has freed everything and what MPI holds is still reachable and its components
+ * loaded (so the few leaks of MPI's own are named by module, tests/lsan.supp). No
+ * suppression then needs a complete stack: the fast unwinder does, and a sanitized run
+ * costs a tenth of what the slow one took (measured: 2000 steps of case 2 on 3 ranks,
+ * 1.3 CPU s against 6 CPU s for 200). */
+#if defined(__SANITIZE_ADDRESS__)
+#define APF_LEAK_CHECKED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define APF_LEAK_CHECKED 1
+#endif
+#endif
+#ifdef APF_LEAK_CHECKED
+#include <sanitizer/lsan_interface.h>
+#endif
 
-void exchange_stop(void) { MPI_Finalize(); }
+int exchange_start(int *argc, char ***argv)
+{
+#ifdef APF_LEAK_CHECKED
+    __lsan_disable();
+#endif
+    int status = MPI_Init(argc, argv) == MPI_SUCCESS ? 0 : -1;
+#ifdef APF_LEAK_CHECKED
+    __lsan_enable();
+#endif
+    return status;
+}
+
+void exchange_stop(void)
+{
+#ifdef APF_LEAK_CHECKED
+    __lsan_do_leak_check(); /* exits with ASAN_OPTIONS' exitcode on a leak; none at exit */
+#endif
+    MPI_Finalize();
+}
 
 static apf_comm world = {.comm = MPI_COMM_NULL};
 

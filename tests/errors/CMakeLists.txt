@@ -17,7 +17,7 @@ target_link_libraries(apfsim_shim PRIVATE apfsim_warnings ${CMAKE_DL_LIBS})
 set(shim_env LD_PRELOAD=$<TARGET_FILE:apfsim_shim>)
 if(APFSIM_SANITIZE)
   list(APPEND shim_env
-       ASAN_OPTIONS=exitcode=86:detect_leaks=1:abort_on_error=0:fast_unwind_on_malloc=0:verify_asan_link_order=0)
+       ASAN_OPTIONS=exitcode=86:detect_leaks=1:abort_on_error=0:verify_asan_link_order=0)
 endif()
 
 set(errors_out ${APFSIM_TEST_OUT}/errors)
