@@ -173,11 +173,19 @@ numerics_check(grid20 ARGS ${grid20} EXPECT
 # (simulation.exchange = "neighbor") gives the same --check advisor lines and the same
 # 1-step run's warning on 1, 2 and 4 ranks, and its omega_max and modal damping match a
 # scipy reference (same_advice.py's header: every term of the product and the damping counts)
+# Under the sanitizers, for its code paths: 180 robots (still Lanczos, ghosts on 4 ranks)
+# on 1 and 4 ranks (2 ranks is the same path as 4).
+set(lanczos_ranks_size "2000 robots, 7732 edges" "1, 2, 4" --ranks 1,2,4)
+if(APFSIM_SANITIZE)
+  set(lanczos_ranks_size "180 robots, 641 edges" "1, 4" --ranks 1,4 --rows 12 --cols 15)
+endif()
+list(POP_FRONT lanczos_ranks_size lanczos_ranks_counts lanczos_ranks_on)
 apfsim_checked_test(numerics_lanczos_ranks TIMEOUT 600 CLEAN ${numerics_out}/lanczos_ranks
-  EXPECT "^ok: 2000 robots, 7732 edges, neighbor exchange: the same advice on 1, 2, 4 ranks .*omega_max [0-9.]+ \\(reference [0-9.]+, relative [0-9.e+-]+\\), Re lambda -[0-9.]+ \\(reference"
+  EXPECT "^ok: ${lanczos_ranks_counts}, neighbor exchange: the same advice on ${lanczos_ranks_on} ranks .*omega_max [0-9.]+ \\(reference [0-9.]+, relative [0-9.e+-]+\\), Re lambda -[0-9.]+ \\(reference"
   REJECT "^FAIL"
   COMMAND ${APFSIM_VENV_PYTHON} ${numerics_dir}/same_advice.py --apfsim $<TARGET_FILE:apfsim>
-          --mpiexec "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}" --work ${numerics_out}/lanczos_ranks)
+          --mpiexec "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}" --work ${numerics_out}/lanczos_ranks
+          ${lanczos_ranks_size})
 set_tests_properties(numerics_lanczos_ranks PROPERTIES LABELS "numerics;neighbor")
 # above NUMERICS_RIGIDITY_MAX (20000) robots --check says the rigidity was not checked
 numerics_check(rigidity_skipped ARGS configs/swarm_grid_1000.cfg --set robots.rows=150 --set robots.cols=150 EXPECT
