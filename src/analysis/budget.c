@@ -113,7 +113,7 @@ void budget_row(budget *b, double t)
     double edge_error = 0, to_obstacles = HUGE_VAL, to_workspace = HUGE_VAL, cx = 0, cy = 0;
     const formation_part *part = b->part;
     for (int k = 0; k < part->n_edges; ++k)
-        if (part->counted[k]) {
+        if (formation_part_counts(part, k)) {
             const double *si = states + 4 * (size_t)part->edge[k].i, *sj = states + 4 * (size_t)part->edge[k].j;
             edge_error = fmax(edge_error, fabs(hypot(si[0] - sj[0], si[1] - sj[1]) - part->edge[k].rest));
         }

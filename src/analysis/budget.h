@@ -46,7 +46,7 @@ typedef struct budget {
     double kept_t[BUDGET_BLOCK];
     double kept_sums[BUDGET_BLOCK][BUDGET_SUMS];
     double kept_maxima[BUDGET_BLOCK][BUDGET_MAXIMA];
-    int n_global; /* robots in the run, for the centroid */
+    apf_index n_global; /* robots in the run, for the centroid */
     double target[2];
     int first, n_robots;          /* this rank's robots: states [first, first + n_robots) */
     const double *mass;           /* their masses (the dynamics') */

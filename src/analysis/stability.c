@@ -834,11 +834,10 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
     if (path > 0 || (path < 0 && p->n_robots <= STABILITY_EXACT_MAX)) return analyze_exact(p, r);
     const int n = p->n_robots, ne = p->n_edges;
     double *states = calloc(4 * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
-    formation_part part = {.n_edges = ne, .stiffness = p->stiffness, .damping = p->formation_damping};
+    formation_part part = {.n_edges = ne, .owned_end = n, .stiffness = p->stiffness, .damping = p->formation_damping};
     part.edge = calloc((size_t)ne + 1, sizeof *part.edge);
-    part.counted = calloc((size_t)ne + 1, sizeof *part.counted);
     int status = -1;
-    if (states && mass && part.edge && part.counted) {
+    if (states && mass && part.edge) {
         for (int i = 0; i < n; ++i) {
             const apf_robot *robot = &p->robots[i];
             memcpy(states + 4 * (size_t)i, robot->position, 2 * sizeof *states);
@@ -849,7 +848,6 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
             int i = p->edges[e][0], j = p->edges[e][1];
             const double *qi = p->robots[i].position, *qj = p->robots[j].position;
             part.edge[e] = (formation_edge){i, j, p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
-            part.counted[e] = 1;
         }
         stability_share share = {.n_global = n, .n_owned = n, .n_local = n, .states = states, .mass = mass,
                                  .part = &part};
@@ -858,7 +856,6 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
     free(states);
     free(mass);
     free(part.edge);
-    free(part.counted);
     return status;
 }
 
@@ -905,7 +902,7 @@ int stability_analyze_shared(const apf_params *p, const stability_share *sh, sta
     /* the terms of the sums over all ranks: vector entries, counted edges (exact counts) */
     long counted = 0;
     for (int k = 0; k < sh->part->n_edges; ++k)
-        counted += sh->part->counted[k] != 0;
+        counted += formation_part_counts(sh->part, k);
     double counts[2] = {0, (double)counted};
     if (sh->sum) sh->sum(sh->context, counts, 2);
     op.terms[0] = 2.0 * sh->n_global;
@@ -938,7 +935,7 @@ int stability_analyze_shared(const apf_params *p, const stability_share *sh, sta
             else exact_add(&sums[0], term);
         }
         for (int k = 0; k < sh->part->n_edges; ++k) {
-            if (!sh->part->counted[k]) continue;
+            if (!formation_part_counts(sh->part, k)) continue;
             const formation_edge *edge = &sh->part->edge[k];
             double rr[2], ss[2];
             edge_state(sh->states, edge, rr, ss);
@@ -989,11 +986,11 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
 {
     char a[32], b[32], c[32];
     if (r->exact)
-        fprintf(stream, "%sstability: linearization at t_start, exact spectrum (LAPACK dgeev, %d x %d)\n", prefix,
+        fprintf(stream, "%sstability: linearization at t_start, exact spectrum (LAPACK dgeev, %" PRId64 " x %" PRId64 ")\n", prefix,
                 4 * p->n_robots, 4 * p->n_robots);
     else
         fprintf(stream,
-                "%sstability: linearization at t_start, fastest mode by Lanczos (%d iterations on the %d x %d "
+                "%sstability: linearization at t_start, fastest mode by Lanczos (%d iterations on the %" PRId64 " x %" PRId64 " "
                 "mass-normalized stiffness) and its modal damping\n",
                 prefix, r->lanczos_steps, 2 * p->n_robots, 2 * p->n_robots);
     fprintf(stream, "%sstability: largest |lambda| = %.6g /s (lambda = %.6g %+.6gi), omega_max = %.6g rad/s\n",

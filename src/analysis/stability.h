@@ -55,9 +55,9 @@ int stability_analyze_path(const apf_params *params, stability_report *report, i
 /* A rank's share of the swarm for the Lanczos path (partition.h's local view): robots
  * [offset, offset + n_owned) of the n_local it holds are its own, the others ghosts. */
 typedef struct stability_share {
-    int n_global;               /* robots in the run */
+    apf_index n_global;         /* robots in the run */
     int n_owned, n_local, offset;
-    const int *global;          /* n_local: global index of every local robot (NULL: the identity) */
+    const apf_index *global;    /* n_local: global index of every local robot (NULL: the identity) */
     const double *states;       /* 4 n_local: (x, y, vx, vy) at t_start, ghosts included */
     const double *mass;         /* n_owned */
     const formation_part *part; /* the edges with an owned end (local ends, rest lengths, counted) */

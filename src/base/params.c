@@ -13,7 +13,7 @@ bool params_names_on_owners(const apf_params *params)
 }
 
 /* Robot k's place in the owned table, or -1. */
-static long owned_at(const apf_owned_robots *owned, long k)
+static long owned_at(const apf_owned_robots *owned, apf_index k)
 {
     long lo = 0, hi = owned->count - 1;
     while (lo <= hi) {
@@ -27,18 +27,18 @@ static long owned_at(const apf_owned_robots *owned, long k)
     return -1;
 }
 
-const char *params_robot_name(const apf_params *params, long k, char buffer[APF_NAME_MAX])
+const char *params_robot_name(const apf_params *params, apf_index k, char buffer[APF_NAME_MAX])
 {
     if (params->robots) return params->robots[k].name;
     if (params_names_on_owners(params)) {
         long at = owned_at(&params->owned, k);
         return at >= 0 ? params->owned.name[at] : NULL;
     }
-    snprintf(buffer, APF_NAME_MAX, "r%ld", k); /* generated robots are named by index */
+    snprintf(buffer, APF_NAME_MAX, "r%" PRId64, k); /* generated robots are named by index */
     return buffer;
 }
 
-double params_robot_mass(const apf_params *params, long k)
+double params_robot_mass(const apf_params *params, apf_index k)
 {
     if (params->robots) return params->robots[k].mass;
     if (params_names_on_owners(params)) {

@@ -5,16 +5,32 @@
 #define APFSIM_PARAMS_H
 
 #include <stdbool.h>
-#include <stdint.h>
+#include <inttypes.h> /* apf_index, printed with PRId64 */
 
 enum { APF_NAME_MAX = 64, APF_PATH_MAX = 4096 };
 
-/* Sizes apfsim refuses beyond (counts stay in int, their products in 64 bits). */
+/* A global robot or edge index, or a count of them over the whole run (LAMMPS' tagint and
+ * bigint): 64 bits, since a spread swarm's edges pass 2^31 long before its robots do (4 x
+ * 10^9 edges at 10^9 robots). Indices into one rank's arrays (its owned robots and ghosts,
+ * its formation part: formation_edge) stay int, checked at setup; so do whole swarms'. */
+typedef int64_t apf_index;
+
+/* Sizes apfsim refuses beyond. A spread swarm (each rank makes its share): 10^12 robots,
+ * under the 2^40 = 1.1 x 10^12 cells of the Hilbert grid (partition.c: an even swarm keeps
+ * about a robot a cell), and 10^13 edges; both far under 2^53, below which the setup's
+ * sample sort carries keys and indices exactly in doubles, and every product of them (4 N
+ * state entries, 32 N checkpoint bytes, a robots.dat or edges.dat offset) fits in 64
+ * bits. */
 #ifndef APF_ROBOTS_MAX /* the fuzz build lowers it: a generated swarm there must stay quick */
-#define APF_ROBOTS_MAX 100000000L /* 10^8 robots */
+#define APF_ROBOTS_MAX ((apf_index)1000000000000) /* 10^12 robots */
 #endif
-#define APF_EDGES_MAX 1000000000L          /* 10^9 edges of any graph (2 E fits an int) */
-#define APF_COMPLETE_EDGES_MAX 10000000L   /* "complete": 10^7 edges, N <= 4472 */
+#define APF_EDGES_MAX ((apf_index)10000000000000) /* 10^13 edges */
+/* A whole swarm (held by every rank: robot lists, "complete", Delaunay, allgather, files
+ * and layouts below APF_SPREAD_MIN_ROBOTS) is indexed in int: up to 10^8 robots and 10^9
+ * edges (2 E fits an int: the incidence lists). */
+#define APF_WHOLE_ROBOTS_MAX (APF_ROBOTS_MAX < 100000000 ? APF_ROBOTS_MAX : (apf_index)100000000)
+#define APF_WHOLE_EDGES_MAX ((apf_index)1000000000)
+#define APF_COMPLETE_EDGES_MAX ((apf_index)10000000)  /* "complete": 10^7 edges, N <= 4472 */
 /* From this many robots, a grid, polygon, random or file layout with radius or nearest
  * edges and a ghosted exchange is spread: each rank makes its own share (parallel/spread.c;
  * a file's rows are counted up to this many at load). Below it (and for lists,
@@ -94,7 +110,7 @@ typedef struct apf_robot {
  * has none (params->robots holds them, or they are computed). Owned by the params. */
 typedef struct apf_owned_robots {
     long count;
-    int *index;
+    apf_index *index;
     char (*name)[APF_NAME_MAX];
     double *mass;
 } apf_owned_robots;
@@ -122,7 +138,7 @@ typedef struct apf_params {
     double kappa; /* navigation function exponent, > 0 */
     bool has_workspace;
     apf_disc workspace;
-    int n_obstacles;
+    apf_index n_obstacles; /* a list's count, as every list's (settings.c) */
     apf_disc *obstacles;   /* n_obstacles, owned */
     int gradient;          /* gradient_kind */
     double central_step;   /* central differences: step in x and y */
@@ -143,8 +159,8 @@ typedef struct apf_params {
     int n_edge_names;
     apf_edge_names *edge_names; /* EDGES_LIST as read; owned, freed once resolved */
     int edges_line;             /* line of formation.edges, for messages */
-    int n_edges;
-    int (*edges)[2];    /* n_edges robot index pairs, owned; generated and complete graphs
+    apf_index n_edges;
+    int (*edges)[2];    /* n_edges robot index pairs (a whole swarm's), owned; generated and complete graphs
                            in sorted (i, j), i < j, order, lists in the order given */
     bool rest_initial;  /* rest lengths = initial edge lengths */
     double rest_length; /* otherwise, one rest length for every edge */
@@ -152,7 +168,7 @@ typedef struct apf_params {
     /* robots */
     apf_layout layout; /* robots given as a generator group (layout.head.given) */
     int robots_line;   /* line of robots, for messages */
-    int n_robots;
+    apf_index n_robots;
     apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order; NULL
                           when spread */
     /* the swarm is spread (APF_SPREAD_MIN_ROBOTS): robots and edges stay NULL here, each
@@ -179,8 +195,8 @@ void params_destroy(apf_params *params);
 /* Robot k's name (buffer holds the computed r<k> of a spread grid or polygon) and mass.
  * A spread file layout's robots are known to their owners only: NULL and NaN elsewhere
  * (params_names_on_owners; the summary fetches them from the owner). */
-const char *params_robot_name(const apf_params *params, long k, char buffer[APF_NAME_MAX]);
-double params_robot_mass(const apf_params *params, long k);
+const char *params_robot_name(const apf_params *params, apf_index k, char buffer[APF_NAME_MAX]);
+double params_robot_mass(const apf_params *params, apf_index k);
 /* Whether robot names and masses are on their owners only (a spread file layout): the
  * same answer on every rank. */
 bool params_names_on_owners(const apf_params *params);

@@ -176,9 +176,9 @@ static void check_robots(check_context *ctx, name_table *names)
     apf_params *p = ctx->params;
     /* grid, polygon, random: made at setup, each rank its share; named r<k>: unique */
     if (spreadable(p) && p->layout.kind != LAYOUT_FILE && layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS) {
-        long count = layout_checked_count(p, ctx->source, ctx->diag);
+        apf_index count = layout_checked_count(p, ctx->source, ctx->diag);
         p->spread = count > 0;
-        if (p->spread) p->n_robots = (int)count;
+        if (p->spread) p->n_robots = count;
         return;
     }
     if (spreadable(p) && p->layout.kind == LAYOUT_FILE) { /* at least APF_SPREAD_MIN_ROBOTS rows (read
@@ -197,7 +197,7 @@ static void check_robots(check_context *ctx, name_table *names)
         report(ctx, given_line(ctx, "robots"), "robots", "expected at least one robot, got an empty list");
     }
     if (names_init(names, p->robots, p->n_robots) != 0) {
-        report(ctx, 0, "robots", "out of memory (%d robots)", p->n_robots);
+        report(ctx, 0, "robots", "out of memory (%" PRId64 " robots)", p->n_robots);
         return;
     }
     if (p->layout.head.given) { /* names r<k>, or made safe by the file reader */
@@ -478,8 +478,15 @@ int config_check(apf_params *params, const config_given *given, const char *sour
 int config_make_whole(apf_params *params, diagnostics *diag)
 {
     if (!params->spread) return 0;
-    params->spread = false;
     const char *source = params->config_path;
+    if (params->n_robots > APF_WHOLE_ROBOTS_MAX) {
+        diagnostics_add_at(diag, source, params->layout.head.line, "robots",
+                           "--check makes a spread swarm whole to show it, up to %" PRId64 " robots: this one has %"
+                           PRId64 " (a run makes each rank's share)",
+                           APF_WHOLE_ROBOTS_MAX, params->n_robots);
+        return -1;
+    }
+    params->spread = false;
     int before = diag->count;
     if (layout_generate(params, source, diag) != 0) return -1;
     apply_start(params);

@@ -264,7 +264,7 @@ static void set_pointer_at(void *base, size_t offset, void *pointer)
     memcpy((char *)base + offset, &pointer, sizeof pointer);
 }
 
-static int *count_at(void *base, size_t offset) { return (int *)(void *)((char *)base + offset); }
+static apf_index *count_at(void *base, size_t offset) { return (apf_index *)(void *)((char *)base + offset); }
 
 /* One group given for a key that takes a group alternative: defaults, then its keys. */
 static void read_generator_group(parse_context *ctx, const setting_spec *spec,

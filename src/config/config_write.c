@@ -135,10 +135,10 @@ static void write_list(FILE *stream, const setting_spec *spec, const void *param
     if (write_generator_group(stream, spec, params)) return;
     const char *items;
     memcpy(&items, field_of(spec, params), sizeof items);
-    int n;
+    apf_index n;
     memcpy(&n, (const char *)params + spec->count_offset, sizeof n);
     fputs("(", stream);
-    for (int i = 0; i < n; ++i) {
+    for (apf_index i = 0; i < n; ++i) {
         fprintf(stream, "%s\n%s  { ", i ? "," : "", indent);
         write_keys(stream, spec->item_scope, items + (size_t)i * spec->item_size, 0, " ");
         fputs("}", stream);

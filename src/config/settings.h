@@ -66,7 +66,7 @@ typedef struct setting_spec {
     /* SETTING_LIST: its items; SETTING_LIST and SETTING_EDGES: the group alternative */
     setting_scope item_scope; /* SCOPE_RUN: no list of groups */
     size_t item_size;         /* bytes of one item */
-    size_t count_offset;      /* int count of items in apf_params */
+    size_t count_offset;      /* apf_index count of items in apf_params */
     bool item_has_line;       /* items hold their config line (an int at item_line_offset) */
     size_t item_line_offset;
     setting_scope group_scope; /* SCOPE_RUN: no group alternative */

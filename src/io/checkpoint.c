@@ -443,7 +443,7 @@ int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, 
     }
     free(mine);
     if (ck->n_robots != params->n_robots || ck->step > params->steps) {
-        diagnostics_add(diag, "%s: the checkpoint holds %ld robots at step %ld; CONFIG has %d robots and %ld steps",
+        diagnostics_add(diag, "%s: the checkpoint holds %" PRId64 " robots at step %ld; CONFIG has %" PRId64 " robots and %ld steps",
                         path, ck->n_robots, ck->step, params->n_robots, params->steps);
         goto done;
     }

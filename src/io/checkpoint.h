@@ -23,11 +23,11 @@ enum { CHECKPOINT_METRICS = 3, CHECKPOINT_STATS = 6 };
 typedef struct checkpoint {
     long step;                            /* the step reached; t = params_time(step) */
     double t;
-    long n_robots;
+    apf_index n_robots;
     long rows;                            /* data rows written per robot (text or HDF5) */
     long budget_rows;                     /* rows of diagnostics.dat */
     double metrics[CHECKPOINT_METRICS];   /* max edge error, min obstacle and workspace clearance */
-    long metrics_at[CHECKPOINT_METRICS][2];
+    apf_index metrics_at[CHECKPOINT_METRICS][2]; /* the edge or robot, the step */
     long stats[CHECKPOINT_STATS];         /* integrator_stats, in its order */
     long n_ranks;                         /* ranks of the run that wrote it */
     long blob_doubles;                    /* per-rank energy-budget state length */
@@ -41,7 +41,7 @@ typedef struct checkpoint {
 /* One rank's share: its owned robots (global indices increasing) and their states. */
 typedef struct checkpoint_share {
     int count;
-    const int *global;   /* count global indices, increasing */
+    const apf_index *global; /* count global indices, increasing */
     double *states;      /* count x 4 (x, y, vx, vy), in that order: written, or read into */
     const double *blob;  /* blob_doubles of this rank's energy-budget state (writing) */
 } checkpoint_share;

@@ -133,7 +133,7 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
 /* output_format "text": the Robot<name>.dat files */
 static bool writes_text(const output *out) { return out->params->output_format == OUTPUT_TEXT; }
 
-int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const int *global_of, int count,
+int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const apf_index *global_of, int count,
                 long resume_rows, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
@@ -180,7 +180,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
             continue;
         }
         int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
-                              "# apfsim %s\n# config: %s\n# robot: %s (index %d of %d)\n"
+                              "# apfsim %s\n# config: %s\n# robot: %s (index %" PRId64 " of %" PRId64 ")\n"
                               "# columns: t x vx y vy\n",
                               APFSIM_VERSION, params->config_path, params_robot_name(params, global_of[l], name), global_of[l],
                               params->n_robots);

@@ -23,7 +23,7 @@ typedef struct output {
     output_hdf5 *hdf5;  /* output_format "hdf5": the shared file (collective calls); owned */
     int count;          /* the robots written by this rank */
     const apf_params *params; /* names, the directory; not owned (outlives the output) */
-    int *robots;        /* count: global index of each robot written; owned */
+    apf_index *robots;  /* count: global index of each robot written; owned */
     int capacity;       /* rows kept at most between flushes */
     int kept;           /* rows kept now */
     double *times;      /* capacity: t of each kept row; owned */
@@ -51,7 +51,7 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
  * this rank writes of HDF5's /robots and /formation). With
  * resume_rows >= 0 (a restart) the files are continued instead: cut back to their header
  * and first resume_rows rows. Returns 0, or -1 with the problem in diag. */
-int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const int *global_of, int count,
+int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const apf_index *global_of, int count,
                 long resume_rows, diagnostics *diag);
 /* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
 void output_rows(output *out, double t, const double *y);

@@ -45,7 +45,8 @@ struct output_hdf5 {
     char xdmf_path[APF_PATH_MAX + 32]; /* DIR/trajectory.xdmf */
     char old_path[APF_PATH_MAX + 32];  /* DIR/trajectory.h5.old: a restart's earlier file */
     const apf_comm *comm; /* the run's ranks: the file's MPI-IO and agreements */
-    int n_global, count;
+    apf_index n_global;
+    int count;
     long rows_planned; /* rows the whole run writes at most: the chunks are no longer */
     bool is_root;
     hid_t file, time_set, state_set, transfer;
@@ -189,7 +190,7 @@ typedef struct share_rows {
     hid_t name_type;  /* fixed-length strings as wide as the longest name on any rank */
     char *names;      /* count x width */
     double *mass;     /* count */
-    int n_edges;      /* the run's */
+    apf_index n_edges; /* the run's */
     int count_edges;  /* this rank's */
     int n_edge_runs;
     hsize_t (*edge_runs)[2];
@@ -209,7 +210,7 @@ static void share_rows_destroy(share_rows *rows)
 
 /* Collective (every rank: the width of the names is agreed). 0, or -1 (memory). */
 static int share_rows_build(share_rows *rows, const output_hdf5 *out, const apf_params *p, const output_hdf5_share *share,
-                            const int *global_of, bool planned)
+                            const apf_index *global_of, bool planned)
 {
     memset(rows, 0, sizeof *rows);
     rows->name_type = H5I_INVALID_HID;
@@ -224,7 +225,7 @@ static int share_rows_build(share_rows *rows, const output_hdf5 *out, const apf_
     const formation_part *part = share->part;
     rows->n_edges = share->n_edges;
     for (int k = 0; k < part->n_edges; ++k)
-        rows->count_edges += part->counted[k] != 0;
+        rows->count_edges += formation_part_counts(part, k);
     size_t robots = out->count > 0 ? (size_t)out->count : 1, edges = rows->count_edges > 0 ? (size_t)rows->count_edges : 1;
     rows->names = calloc(robots, width);
     rows->mass = malloc(robots * sizeof *rows->mass);
@@ -243,7 +244,7 @@ static int share_rows_build(share_rows *rows, const output_hdf5 *out, const apf_
     }
     int n = 0, runs = 0;
     for (int k = 0; k < part->n_edges; ++k) {
-        if (!part->counted[k]) continue;
+        if (!formation_part_counts(part, k)) continue;
         hsize_t e = (hsize_t)part->global[k];
         rows->edges[2 * n] = share->global[part->edge[k].i];
         rows->edges[2 * n + 1] = share->global[part->edge[k].j];
@@ -454,17 +455,17 @@ static int create_file(const output_hdf5 *out, const apf_params *p, const share_
 /* Rows, written by all ranks together                                                   */
 /* ------------------------------------------------------------------------------------ */
 
-static int compare_ints(const void *a, const void *b)
+static int compare_indices(const void *a, const void *b)
 {
-    int x = *(const int *)a, y = *(const int *)b;
+    apf_index x = *(const apf_index *)a, y = *(const apf_index *)b;
     return (x > y) - (x < y);
 }
 
 /* The runs of consecutive global indices and each local robot's slot in global order. */
-static int plan_runs(output_hdf5 *out, const int *global_of)
+static int plan_runs(output_hdf5 *out, const apf_index *global_of)
 {
     int n = out->count;
-    int *sorted = malloc((size_t)(n > 0 ? n : 1) * sizeof *sorted);
+    apf_index *sorted = malloc((size_t)(n > 0 ? n : 1) * sizeof *sorted);
     out->slot = malloc((size_t)(n > 0 ? n : 1) * sizeof *out->slot);
     out->runs = malloc((size_t)(n > 0 ? n : 1) * sizeof *out->runs);
     if (!sorted || !out->slot || !out->runs) {
@@ -472,9 +473,9 @@ static int plan_runs(output_hdf5 *out, const int *global_of)
         return -1;
     }
     memcpy(sorted, global_of, (size_t)n * sizeof *sorted);
-    qsort(sorted, (size_t)n, sizeof *sorted, compare_ints);
+    qsort(sorted, (size_t)n, sizeof *sorted, compare_indices);
     for (int l = 0; l < n; ++l) {
-        int *found = bsearch(&global_of[l], sorted, (size_t)n, sizeof *sorted, compare_ints);
+        apf_index *found = bsearch(&global_of[l], sorted, (size_t)n, sizeof *sorted, compare_indices);
         out->slot[l] = (int)(found - sorted);
     }
     out->n_runs = 0;
@@ -582,7 +583,7 @@ static int replay_rows(output_hdf5 *out, const apf_params *p, hsize_t rows, diag
 }
 
 output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_share *share,
-                              const int *global_of, int count, long resume_rows, diagnostics *diag)
+                              const apf_index *global_of, int count, long resume_rows, diagnostics *diag)
 {
     /* apfsim reports the failure; HDF5 prints its error stack only when asked (debugging) */
     if (!getenv("APFSIM_HDF5_ERRORS")) H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
@@ -830,24 +831,24 @@ static int write_xdmf_file(const output_hdf5 *out, const double *times)
     FILE *xdmf = fopen(out->xdmf_path, "w");
     if (!xdmf) return -1;
     const char *h5 = "trajectory.h5";
-    int n = out->n_global;
+    apf_index n = out->n_global;
     fprintf(xdmf, "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
                   "    <Grid Name=\"robots\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
     for (hsize_t k = 0; k < out->rows_on_disk; ++k) {
         fprintf(xdmf,
                 "      <Grid Name=\"row %llu\" GridType=\"Uniform\">\n        <Time Value=\"%.17g\"/>\n"
-                "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%d\" NodesPerElement=\"1\">\n"
-                "          <DataItem Dimensions=\"%d 1\" NumberType=\"Int\" Precision=\"8\" "
+                "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%" PRId64 "\" NodesPerElement=\"1\">\n"
+                "          <DataItem Dimensions=\"%" PRId64 " 1\" NumberType=\"Int\" Precision=\"8\" "
                 "Format=\"HDF\">%s:/xdmf/vertices</DataItem>\n        </Topology>\n"
                 "        <Geometry GeometryType=\"XYZ\">\n"
-                "          <DataItem Dimensions=\"%d 3\" NumberType=\"Float\" Precision=\"8\" "
+                "          <DataItem Dimensions=\"%" PRId64 " 3\" NumberType=\"Float\" Precision=\"8\" "
                 "Format=\"HDF\">%s:/xdmf/position/%llu</DataItem>\n        </Geometry>\n",
                 (unsigned long long)k, times[k], n, n, h5, n, h5, (unsigned long long)k);
         const char *attributes[2] = {"velocity", "position"};
         for (int a = 0; a < 2; ++a)
             fprintf(xdmf,
                     "        <Attribute Name=\"%s\" AttributeType=\"Vector\" Center=\"Node\">\n"
-                    "          <DataItem Dimensions=\"%d 3\" NumberType=\"Float\" Precision=\"8\" "
+                    "          <DataItem Dimensions=\"%" PRId64 " 3\" NumberType=\"Float\" Precision=\"8\" "
                     "Format=\"HDF\">%s:/xdmf/%s/%llu</DataItem>\n        </Attribute>\n",
                     attributes[a], n, h5, attributes[a], (unsigned long long)k);
         fputs("      </Grid>\n", xdmf);

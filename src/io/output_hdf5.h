@@ -23,9 +23,9 @@ typedef struct output_hdf5 output_hdf5;
  * rank), each at its global index: no rank holds every robot or edge. */
 typedef struct output_hdf5_share {
     const double *mass;         /* per robot of global_of */
-    int n_edges;                /* the formation's edges, over all ranks */
+    apf_index n_edges;          /* the formation's edges, over all ranks */
     const formation_part *part; /* this rank's edges (increasing global edge order) */
-    const int *global;          /* global robot index of each local index of part's ends */
+    const apf_index *global;    /* global robot index of each local index of part's ends */
 } output_hdf5_share;
 
 /* Collective. Creates DIR/trajectory.h5 with the run's metadata (rank 0), then opens it on
@@ -33,7 +33,7 @@ typedef struct output_hdf5_share {
  * count robots, in the order of the states given to output_hdf5_row). Returns the
  * writer, or NULL with the problem in diag (on the rank that saw it; the caller agrees). */
 output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, const output_hdf5_share *share,
-                              const int *global_of, int count, long resume_rows, diagnostics *diag);
+                              const apf_index *global_of, int count, long resume_rows, diagnostics *diag);
 /* Collective (every rank at the same rows). One row of the owned states y (4 doubles per
  * robot, x y vx vy) at time t; written when the kept block is full. */
 void output_hdf5_row(output_hdf5 *out, double t, const double *y);

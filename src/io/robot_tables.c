@@ -19,7 +19,8 @@
 
 /* A row on its way to its block: global index, length, then its bytes. */
 typedef struct row_head {
-    int32_t index, length;
+    apf_index index;
+    int64_t length;
 } row_head;
 
 /* The growing bytes of this rank's rows, per destination block in increasing order. */
@@ -30,13 +31,7 @@ typedef struct rows {
     bool failed;
 } rows;
 
-static int block_of(long index, long n, int size)
-{
-    long q = n / size, r = n % size; /* the first r blocks hold q + 1 */
-    return index < r * (q + 1) ? (int)(index / (q + 1)) : (int)(r + (index - r * (q + 1)) / (q > 0 ? q : 1));
-}
-
-static void add_row(rows *out, long index, long n, int size, const char *text)
+static void add_row(rows *out, apf_index index, apf_index n, int size, const char *text)
 {
     size_t length = strlen(text), need = sizeof(row_head) + length;
     if (out->failed) return;
@@ -52,11 +47,11 @@ static void add_row(rows *out, long index, long n, int size, const char *text)
         out->data = data;
         out->size = grown;
     }
-    row_head head = {(int32_t)index, (int32_t)length};
+    row_head head = {index, (int64_t)length};
     memcpy(out->data + out->used, &head, sizeof head);
     memcpy(out->data + out->used + sizeof head, text, length);
     out->used += need;
-    out->counts[block_of(index, n, size)] += (long)need;
+    out->counts[partition_block_owner(n, size, index)] += (long)need;
 }
 
 /* All of length bytes at offset of fd (short writes and EINTR retried). 0, or -1 (errno). */
@@ -73,16 +68,16 @@ static int write_at(int fd, const char *data, size_t length, long offset)
 
 /* Collective: the rows (n in all, over the ranks) to their blocks, then the file written:
  * header, then every row in global order. 0, or -1 with error. */
-static int write_table(const apf_comm *comm, const char *path, const char *header, long n, rows *mine, char *error,
-                       size_t size)
+static int write_table(const apf_comm *comm, const char *path, const char *header, apf_index n, rows *mine,
+                       char *error, size_t size)
 {
     int rank = exchange_rank(comm), ranks = exchange_size(comm);
     char *received = NULL, *block = NULL;
     long received_bytes = 0;
-    int first = 0, count = 0;
-    partition_block((int)n, ranks, rank, &first, &count);
+    apf_index first = 0, count = 0;
+    partition_block(n, ranks, rank, &first, &count);
     const char **row = calloc(count > 0 ? (size_t)count : 1, sizeof *row);
-    int32_t *length = calloc(count > 0 ? (size_t)count : 1, sizeof *length);
+    int64_t *length = calloc(count > 0 ? (size_t)count : 1, sizeof *length);
     bool ok = exchange_all_ok(comm, !mine->failed && row && length);
     if (ok) ok = exchange_redistribute(comm, mine->data, mine->counts, &received, &received_bytes) == 0;
     long bytes = rank == 0 ? (long)strlen(header) : 0;
@@ -98,7 +93,7 @@ static int write_table(const apf_comm *comm, const char *path, const char *heade
     if (ok) {
         long used = 0;
         if (rank == 0) memcpy(block, header, strlen(header)), used = (long)strlen(header);
-        for (int k = 0; block && k < count; ++k) {
+        for (apf_index k = 0; block && k < count; ++k) {
             memcpy(block + used, row[k], (size_t)length[k]);
             used += length[k];
         }
@@ -148,7 +143,7 @@ int robot_tables_write(const apf_comm *comm, const apf_params *params, const par
     rows robots = {.counts = calloc((size_t)ranks, sizeof(long))};
     robots.failed = robots.counts == NULL;
     for (int l = 0; l < pt->n_owned; ++l) { /* owned: local order is increasing global index */
-        int g = pt->global[pt->offset + l];
+        apf_index g = pt->global[pt->offset + l];
         const double *y = states + 4 * (size_t)l;
         config_format_double(y[0], a, sizeof a);
         config_format_double(y[1], b, sizeof b);
@@ -168,7 +163,7 @@ int robot_tables_write(const apf_comm *comm, const apf_params *params, const par
     rows edges = {.counts = calloc((size_t)ranks, sizeof(long))};
     edges.failed = edges.counts == NULL;
     for (int k = 0; k < part->n_edges; ++k) { /* in increasing global edge order */
-        if (!part->counted[k]) continue;
+        if (!formation_part_counts(part, k)) continue;
         config_format_double(part->edge[k].rest, a, sizeof a);
         snprintf(line, sizeof line, "%s %s %s\n", params_robot_name(params, pt->global[part->edge[k].i], name[0]),
                  params_robot_name(params, pt->global[part->edge[k].j], name[1]), a);

@@ -18,7 +18,7 @@
 
 void summary_print_text(const summary *sm, FILE *out)
 {
-    fprintf(out, "apfsim %s: %d robot%s on %d rank%s, %s, %s coupling, h = %g\n", sm->config_path, sm->robots,
+    fprintf(out, "apfsim %s: %" PRId64 " robot%s on %d rank%s, %s, %s coupling, h = %g\n", sm->config_path, sm->robots,
             sm->robots == 1 ? "" : "s", sm->ranks, sm->ranks == 1 ? "" : "s", sm->integrator, sm->coupling,
             sm->h);
     fprintf(out,
@@ -50,7 +50,7 @@ void summary_print_text(const summary *sm, FILE *out)
         fprintf(out, ", no workspace boundary\n");
     if (sm->budget) budget_summary(sm->budget, out); /* numerics hook */
     if (sm->replicated)
-        fprintf(out, "  exchange         allgather: every rank holds all %d robots\n", sm->robots);
+        fprintf(out, "  exchange         allgather: every rank holds all %" PRId64 " robots\n", sm->robots);
     else
         fprintf(out,
                 "  exchange         neighbor: ghosts per rank min / avg / max %.0f / %.1f / %.0f "
@@ -206,6 +206,12 @@ static void key_long(json *j, const char *name, long value)
     put(j, "%ld", value);
 }
 
+static void key_index(json *j, const char *name, apf_index value)
+{
+    key(j, name);
+    put(j, "%" PRId64, value);
+}
+
 static void key_string(json *j, const char *name, const char *value)
 {
     key(j, name);
@@ -260,7 +266,7 @@ static bool extreme_begin(json *j, const char *name, const summary_extreme *e, b
     key_number(j, robot ? "min" : "max", e->value);
     if (robot) {
         key_string(j, "robot", e->name);
-        key_long(j, "robot_index", e->index);
+        key_index(j, "robot_index", e->index);
     }
     key_number(j, "t", e->t);
     key_long(j, "step", e->step);
@@ -280,7 +286,7 @@ static void summary_json(json *j, const summary *sm)
     begin(j);
     key_string(j, "apfsim_version", sm->version);
     key_string(j, "config", sm->config_path);
-    key_long(j, "robots", sm->robots);
+    key_index(j, "robots", sm->robots);
     key_long(j, "ranks", sm->ranks);
     key_string(j, "integrator", sm->integrator);
     key_string(j, "coupling", sm->coupling);
@@ -333,7 +339,7 @@ static void summary_json(json *j, const summary *sm)
 
     const summary_extreme *e = &sm->edge_error;
     if (extreme_begin(j, "formation_error", e, false)) {
-        key_long(j, "edge", e->index);
+        key_index(j, "edge", e->index);
         key(j, "robots");
         put(j, "[");
         string(j, sm->edge_names[0]);
@@ -341,7 +347,7 @@ static void summary_json(json *j, const summary *sm)
         string(j, sm->edge_names[1]);
         put(j, "]");
         key(j, "robot_indices");
-        put(j, "[%d, %d]", sm->edge_robots[0], sm->edge_robots[1]);
+        put(j, "[%" PRId64 ", %" PRId64 "]", sm->edge_robots[0], sm->edge_robots[1]);
         key_number(j, "rest_length", sm->rest_length);
         key_number(j, "relative", sm->rest_length > 0 ? e->value / sm->rest_length : NAN);
         end(j);
@@ -380,7 +386,7 @@ static void summary_json(json *j, const summary *sm)
     key(j, "setup");
     begin(j);
     key_string(j, "swarm", sm->spread ? "spread" : "whole");
-    key_long(j, "edges", sm->edges);
+    key_index(j, "edges", sm->edges);
     key_long(j, "robots_held_max", sm->held_robots);
     key_long(j, "edges_held_max", sm->held_edges);
     end(j);
@@ -423,7 +429,7 @@ static void summary_json(json *j, const summary *sm)
         string(j, files[k]);
     }
     put(j, "]");
-    if (sm->output_format == OUTPUT_TEXT) key_long(j, "robot_files", sm->robots);
+    if (sm->output_format == OUTPUT_TEXT) key_index(j, "robot_files", sm->robots);
     if (sm->output_format == OUTPUT_NONE) key_null(j, "rows_written");
     else key_long(j, "rows_written", sm->rows_written);
     if (sm->budget) key_long(j, "diagnostics_rows", sm->budget->rows);

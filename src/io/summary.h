@@ -22,7 +22,7 @@ typedef struct summary_spread {
 typedef struct summary_extreme {
     bool present;     /* false: no edges / no obstacles / no workspace (JSON null) */
     double value;     /* the largest error, or the smallest clearance */
-    long index;       /* the edge (formation error) or the robot (clearances) */
+    apf_index index;  /* the edge (formation error) or the robot (clearances) */
     const char *name; /* the robot's name (clearances) */
     long step;
     double t;
@@ -31,7 +31,8 @@ typedef struct summary_extreme {
 typedef struct summary {
     /* the run */
     const char *version, *config_path;
-    int robots, ranks;
+    apf_index robots;
+    int ranks;
     const char *integrator, *coupling;
     double h;
     /* how it ended */
@@ -55,7 +56,7 @@ typedef struct summary {
     double centroid[2], target[2], centroid_distance;
     /* the run's extremes */
     summary_extreme edge_error; /* index: the edge */
-    int edge_robots[2];         /* its robots' indices */
+    apf_index edge_robots[2];   /* its robots' indices */
     const char *edge_names[2];  /* and names */
     double rest_length;         /* its rest length d_ij */
     summary_extreme obstacle_clearance, workspace_clearance; /* index, name: the robot */
@@ -67,7 +68,7 @@ typedef struct summary {
     summary_spread bytes_per_step; /* bytes each rank sent per step */
     /* the setup */
     bool spread;                 /* each rank made its share (parallel/spread.h) */
-    long edges;                  /* formation edges of the run */
+    apf_index edges;             /* formation edges of the run */
     long held_robots, held_edges; /* the most robot and edge records a rank held at setup */
     /* the integrator (rank 0's statistics: every rank takes the same steps) */
     const char *integrator_name;

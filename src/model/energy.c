@@ -51,7 +51,7 @@ void energy_add_edges(energy_terms *t, const energy_model *m, const double *stat
 void energy_add_part_edges(energy_terms *t, const energy_model *m, const double *states, const formation_part *part)
 {
     for (int k = 0; k < part->n_edges; ++k)
-        if (part->counted[k])
+        if (formation_part_counts(part, k))
             add_edge(t, m, states + 4 * (size_t)part->edge[k].i, states + 4 * (size_t)part->edge[k].j,
                      part->edge[k].rest);
 }

@@ -67,7 +67,6 @@ void formation_part_destroy(formation_part *part)
 {
     free(part->edge);
     free(part->global);
-    free(part->counted);
     memset(part, 0, sizeof *part);
 }
 
@@ -123,14 +122,14 @@ static inline void forces_pass(const formation_part *part, const double *restric
             } else {
                 double cd = edge_cd(rx, ry, vxi - sj[2], vyi - sj[3]);
                 magnitude = ks * (r2 - d * d) + kd * cd;
-                if (powering && part->counted[k]) cd2 += cd * cd;
+                if (powering && formation_part_counts(part, k)) cd2 += cd * cd;
             }
             double *fj = force + 2 * (size_t)edge[k].j;
             fx += magnitude * rx;
             fy += magnitude * ry;
             fj[0] -= magnitude * rx;
             fj[1] -= magnitude * ry;
-            if (tracking && part->counted[k]) track(r2, d, k, max_error, at);
+            if (tracking && formation_part_counts(part, k)) track(r2, d, k, max_error, at);
         }
         force[2 * (size_t)i] = fx;
         force[2 * (size_t)i + 1] = fy;
@@ -167,7 +166,7 @@ double formation_part_damper_power(const formation_part *part, const double *sta
     if (kd == 0) return 0;
     double cd2 = 0; /* the same terms, in the same order, as forces_pass adds */
     for (int k = 0; k < part->n_edges; ++k) {
-        if (!part->counted[k]) continue;
+        if (!formation_part_counts(part, k)) continue;
         const double *si = states + 4 * (size_t)part->edge[k].i, *sj = states + 4 * (size_t)part->edge[k].j;
         double cd = edge_cd(si[0] - sj[0], si[1] - sj[1], si[2] - sj[2], si[3] - sj[3]);
         cd2 += cd * cd;
@@ -180,7 +179,7 @@ void formation_part_track_errors(const formation_part *part, const double *state
 {
     *at = -1;
     for (int k = 0; k < part->n_edges; ++k) {
-        if (!part->counted[k]) continue;
+        if (!formation_part_counts(part, k)) continue;
         const double *si = states + 4 * (size_t)part->edge[k].i, *sj = states + 4 * (size_t)part->edge[k].j;
         double rx = si[0] - sj[0], ry = si[1] - sj[1];
         track(rx * rx + ry * ry, part->edge[k].rest, k, max_error, at);

@@ -36,14 +36,22 @@ typedef struct formation_edge {
 
 typedef struct formation_part {
     int n_edges;
-    formation_edge *edge;   /* n_edges, in increasing global edge order; owned */
-    int *global;            /* n_edges: global index of each edge; owned */
-    unsigned char *counted; /* n_edges: 1 where the rank owns the edge's first end (each edge
-                               is counted by exactly one rank in the metrics); owned */
+    formation_edge *edge; /* n_edges, in increasing global edge order; owned */
+    apf_index *global;    /* n_edges: global index of each edge; owned */
+    int owned_first, owned_end; /* the local indices of the rank's owned robots: [first, end) */
     double stiffness, damping;
 } formation_part;
 
 void formation_part_destroy(formation_part *part);
+
+/* Whether the rank counts the part's edge k: it owns the edge's first end. Each edge is
+ * counted by exactly one rank (in the metrics, the sums, the tables); derived from the
+ * end's local index rather than stored (a byte an edge). */
+static inline bool formation_part_counts(const formation_part *part, int k)
+{
+    int i = part->edge[k].i;
+    return i >= part->owned_first && i < part->owned_end;
+}
 
 /* The penalty forces of every local robot that an edge of the part touches, from the local
  * states (4 doubles per local robot), into force (2 per local robot, n_local robots; zeroed

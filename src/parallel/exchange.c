@@ -98,7 +98,7 @@ exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_
         ex->displs = alloc((size_t)size, sizeof *ex->displs);
         ok = ex->counts && ex->displs;
         for (int r = 0; ok && r < size; ++r) {
-            int first, count;
+            apf_index first, count; /* a whole swarm's: int */
             partition_block(pt->n_global, size, r, &first, &count);
             ex->counts[r] = count * values_per_robot;
             ex->displs[r] = first * values_per_robot;
@@ -227,6 +227,10 @@ double exchange_min(const apf_comm *c, double value) { return reduce(c, &value, 
 double exchange_sum(const apf_comm *c, double value) { return reduce(c, &value, 1, MPI_DOUBLE, MPI_SUM), value; }
 long exchange_min_long(const apf_comm *c, long value) { return reduce(c, &value, 1, MPI_LONG, MPI_MIN), value; }
 long exchange_sum_long(const apf_comm *c, long value) { return reduce(c, &value, 1, MPI_LONG, MPI_SUM), value; }
+apf_index exchange_sum_index(const apf_comm *c, apf_index value)
+{
+    return reduce(c, &value, 1, MPI_INT64_T, MPI_SUM), value;
+}
 
 /* numerics hook: one collective for a block of rows' sums and one for their maxima
  * (budget.c). The sums are added on rank 0 in rank order: MPI_Allreduce may pick its
@@ -251,22 +255,22 @@ void exchange_sum_many(const apf_comm *c, double *values, int n)
 }
 void exchange_max_many(const apf_comm *c, double *values, int n) { reduce(c, values, n, MPI_DOUBLE, MPI_MAX); }
 
-static void reduce_with(const apf_comm *c, double *value, long *payload, int n, MPI_Op op)
+static void reduce_with(const apf_comm *c, double *value, int64_t *payload, int n, MPI_Op op)
 {
     struct {
         double value;
         int rank;
     } best = {*value, c->rank};
     reduce(c, &best, 1, MPI_DOUBLE_INT, op);
-    MPI_Bcast(payload, n, MPI_LONG, best.rank, c->comm);
+    MPI_Bcast(payload, n, MPI_INT64_T, best.rank, c->comm);
     *value = best.value;
 }
 
-void exchange_min_with(const apf_comm *c, double *value, long *payload, int n)
+void exchange_min_with(const apf_comm *c, double *value, int64_t *payload, int n)
 {
     reduce_with(c, value, payload, n, MPI_MINLOC);
 }
-void exchange_max_with(const apf_comm *c, double *value, long *payload, int n)
+void exchange_max_with(const apf_comm *c, double *value, int64_t *payload, int n)
 {
     reduce_with(c, value, payload, n, MPI_MAXLOC);
 }
@@ -452,6 +456,13 @@ long exchange_exscan_long(const apf_comm *c, long value)
     long below = 0;
     MPI_Exscan(&value, &below, 1, MPI_LONG, MPI_SUM, c->comm);
     return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
+}
+
+apf_index exchange_exscan_index(const apf_comm *c, apf_index value)
+{
+    apf_index below = 0;
+    MPI_Exscan(&value, &below, 1, MPI_INT64_T, MPI_SUM, c->comm);
+    return c->rank == 0 ? 0 : below;
 }
 
 int exchange_redistribute(const apf_comm *c, const void *send, const long *send_counts, char **received,

@@ -67,13 +67,15 @@ double exchange_min(const apf_comm *c, double value);
 double exchange_sum(const apf_comm *c, double value);
 long exchange_min_long(const apf_comm *c, long value);
 long exchange_sum_long(const apf_comm *c, long value);
+/* The same for global counts (robots, edges: params.h). */
+apf_index exchange_sum_index(const apf_comm *c, apf_index value);
 /* numerics hook: elementwise over ranks, in place, n values (one collective each) */
 void exchange_sum_many(const apf_comm *c, double *values, int n);
 void exchange_max_many(const apf_comm *c, double *values, int n);
-/* The smallest (largest) value over ranks, with the n ints of payload that the rank
- * holding it attached (which robot, which step): every rank gets both. */
-void exchange_min_with(const apf_comm *c, double *value, long *payload, int n);
-void exchange_max_with(const apf_comm *c, double *value, long *payload, int n);
+/* The smallest (largest) value over ranks, with the n integers of payload that the rank
+ * holding it attached (which robot or edge, which step): every rank gets both. */
+void exchange_min_with(const apf_comm *c, double *value, int64_t *payload, int n);
+void exchange_max_with(const apf_comm *c, double *value, int64_t *payload, int n);
 
 /* Rank 0 receives every rank's n values, in rank order, into all (size x n values;
  * ignored elsewhere, may be NULL there). One collective: every rank calls it. */
@@ -113,6 +115,7 @@ int exchange_file_close(const apf_comm *c, apf_file *f, char *error, size_t size
 uint64_t exchange_sum_u64(const apf_comm *c, uint64_t value);
 /* The sum of value over the ranks below this one (0 on rank 0). */
 long exchange_exscan_long(const apf_comm *c, long value);
+apf_index exchange_exscan_index(const apf_comm *c, apf_index value);
 /* Rank r sends send_counts[r'] bytes to each rank r' (from send, one rank's bytes after the
  * other's); *received (to free) gets every rank's bytes for this one, in rank order,
  * *received_bytes of them. -1 when out of memory (on every rank: agreed). */

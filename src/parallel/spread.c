@@ -5,32 +5,40 @@
 #include "swarm/graph.h"
 #include "swarm/layout.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* A robot on its way to its owner. */
+/* A robot on its way to its owner: 32 bytes, the key sharing its word with the owner and
+ * local index (known only once the key has done its work). */
 typedef struct robot_record {
     union {
         uint64_t key; /* the Hilbert key, on the way to the owner */
-        long local;   /* then its local index (-1: a candidate that is no ghost) */
+        struct {
+            int local; /* then its local index (-1: a candidate that is no ghost) */
+            int rank;  /* and its owner */
+        };
     };
-    double q[2];   /* initial position */
-    int index;     /* global index */
-    int rank;      /* its owner, once known */
+    double q[2];     /* initial position */
+    apf_index index; /* global index */
 } robot_record;
 
 /* A nearest pair (from -> to) for the owner of to, with from's position. */
 typedef struct pair_record {
     double q[2];
-    int to, from;
+    apf_index to, from;
 } pair_record;
 
 typedef struct index_count {
-    long index, count;
+    apf_index index, count;
 } index_count;
+
+/* The most robots a rank may own: its arrays of owned robots, ghosts and edges are indexed
+ * in int (formation_edge), with room left for the ghosts and candidates of its share. */
+#define SPREAD_RANK_ROBOTS_MAX (INT_MAX / 4)
 
 static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
 
@@ -60,7 +68,7 @@ static int compare_index(const void *a, const void *b)
 }
 
 /* The record of global index among n sorted by index, or NULL. */
-static const robot_record *find_robot(const robot_record *sorted, long n, int index)
+static const robot_record *find_robot(const robot_record *sorted, long n, apf_index index)
 {
     long lo = 0, hi = n - 1;
     while (lo <= hi) {
@@ -103,8 +111,8 @@ typedef struct tile_robot {
 
 static int tile_owner(const apf_params *p, const layout_tiles *tiles, long t, int size)
 {
-    long first = tiles->first[t];
-    return first < p->n_robots ? partition_block_owner(p->n_robots, size, (int)first) : size - 1;
+    apf_index first = tiles->first[t];
+    return first < p->n_robots ? partition_block_owner(p->n_robots, size, first) : size - 1;
 }
 
 /* Sends the robots of this rank's tiles of colour color to the other ranks that hold a
@@ -220,7 +228,7 @@ static int make_random_block(const apf_comm *comm, const apf_params *p, robot_re
             free(w.xy[t - w.lo]);
         }
     for (long k = 0; status == SPREAD_OK && k < count; ++k) {
-        mine[k].index = (int)(first + k);
+        mine[k].index = first + k;
         mine[k].q[0] = own_xy[2 * k];
         mine[k].q[1] = own_xy[2 * k + 1];
     }
@@ -240,12 +248,12 @@ static int make_random_block(const apf_comm *comm, const apf_params *p, robot_re
 static int make_formula_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
                               spread_held *held, diagnostics *diag)
 {
-    int first, count;
+    apf_index first, count;
     partition_block(p->n_robots, exchange_size(comm), exchange_rank(comm), &first, &count);
     robot_record *mine = alloc((size_t)count, sizeof *mine);
     bool ok = mine != NULL;
-    if (!ok) diagnostics_add(diag, "out of memory for %d robots", count);
-    for (int k = 0; ok && k < count; ++k) {
+    if (!ok) diagnostics_add(diag, "out of memory for %" PRId64 " robots", count);
+    for (apf_index k = 0; ok && k < count; ++k) {
         mine[k].index = first + k;
         layout_position(&p->layout, first + k, mine[k].q);
     }
@@ -269,7 +277,7 @@ static int make_file_block(const apf_comm *comm, const spread_file *rows, robot_
     bool ok = mine != NULL;
     if (!ok) diagnostics_add(diag, "out of memory for %ld robots", count);
     for (long k = 0; ok && k < count; ++k) {
-        mine[k].index = (int)(rows->first + k);
+        mine[k].index = rows->first + k;
         mine[k].q[0] = rows->robot[k].position[0];
         mine[k].q[1] = rows->robot[k].position[1];
     }
@@ -377,7 +385,7 @@ static int check_duplicates(const apf_comm *comm, const apf_params *p, const spr
     }
     free(counts), free(at), free(send), free(dest);
     if (received < 0) {
-        diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
+        diagnostics_add(diag, "out of memory checking the names of the %" PRId64 " robots", p->n_robots);
         return SPREAD_FAILED; /* on every rank: the lowest reports */
     }
     /* the records came in source-rank order, each source's in its order: file order. A
@@ -387,7 +395,7 @@ static int check_duplicates(const apf_comm *comm, const apf_params *p, const spr
     while (capacity < 2 * (size_t)received)
         capacity *= 2;
     long *slot = calloc(capacity, sizeof *slot), duplicates = 0; /* record + 1, 0: empty */
-    if (!slot) diagnostics_add(diag, "out of memory checking the names of the %d robots", p->n_robots);
+    if (!slot) diagnostics_add(diag, "out of memory checking the names of the %" PRId64 " robots", p->n_robots);
     for (long t = 0; slot && t < received; ++t)
         for (size_t at_slot = params_name_hash(recv[t].name) & (capacity - 1);; at_slot = (at_slot + 1) & (capacity - 1)) {
             if (slot[at_slot] == 0) {
@@ -437,8 +445,8 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     status = settle(comm, text != NULL);
     /* the first line (the header is line 1) and robot of this part, and the whole count */
     long first_line = 2 + exchange_exscan_long(comm, newlines);
-    rows->first = exchange_exscan_long(comm, n_rows);
-    long total = exchange_sum_long(comm, n_rows);
+    rows->first = exchange_exscan_index(comm, n_rows);
+    apf_index total = exchange_sum_index(comm, n_rows);
     long errors = 0;
     if (status == SPREAD_OK) {
         rows->robot = alloc((size_t)n_rows, sizeof *rows->robot);
@@ -453,7 +461,7 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     if (status == SPREAD_OK) layout_csv_absolute(p, &csv); /* for run.cfg, as the whole file's reader */
     bool counted = status != SPREAD_OK || rank != 0;
     if (status == SPREAD_OK && rank == 0) {
-        p->n_robots = (int)total; /* <= APF_ROBOTS_MAX: the parser stops past it */
+        p->n_robots = total; /* <= APF_ROBOTS_MAX: the parser stops past it */
         if (total == 0)
             diagnostics_add(diag, "%s: expected at least one robot after the header", csv.path);
         else
@@ -462,7 +470,7 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     layout_csv_close(&csv);
     if (status == SPREAD_OK) status = settle(comm, counted);
     if (status == SPREAD_OK) {
-        p->n_robots = (int)total;
+        p->n_robots = total;
         status = check_duplicates(comm, p, rows, diag);
     }
     if (status != SPREAD_OK) {
@@ -476,7 +484,7 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
 /* A file row's rest (velocity, mass, name), from the rank that read it to its owner. */
 typedef struct file_robot {
     double velocity[2], mass;
-    long index;
+    apf_index index;
     char name[APF_NAME_MAX];
 } file_robot;
 
@@ -488,8 +496,8 @@ static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
 {
     int size = exchange_size(comm);
     double first = (double)rows->first, *firsts = alloc((size_t)size, sizeof *firsts);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts), *asked = NULL;
-    long *ask = alloc((size_t)n_owned, sizeof *ask);
+    long *counts = alloc(2 * (size_t)size, sizeof *counts);
+    apf_index *ask = alloc((size_t)n_owned, sizeof *ask), *asked = NULL;
     file_robot *answers = NULL, *reply = NULL;
     apf_owned_robots *mine = &p->owned;
     mine->index = alloc((size_t)n_owned, sizeof *mine->index);
@@ -498,7 +506,7 @@ static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
     bool ok = exchange_all_ok(comm, firsts && counts && ask && mine->index && mine->name && mine->mass);
     long n_asked = -1, got = -1;
     if (ok) {
-        exchange_allgather_doubles(comm, &first, 1, firsts); /* indices < 2^31: exact */
+        exchange_allgather_doubles(comm, &first, 1, firsts); /* indices < 2^53: exact */
         for (long t = 0, reader = 0; t < n_owned; ++t) { /* owned rise in index: so do the readers */
             while (reader + 1 < size && firsts[reader + 1] <= owned[t].index)
                 ++reader;
@@ -589,7 +597,7 @@ static long sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
     long m = 0;
     for (long s = 0; s < (long)size * size; ++s)
         if (samples[2 * s] >= 0) /* keys < 2^40 and indices: exact in doubles */
-            splitters[m++] = (robot_record){.key = (uint64_t)samples[2 * s], .index = (int)samples[2 * s + 1]};
+            splitters[m++] = (robot_record){.key = (uint64_t)samples[2 * s], .index = (apf_index)samples[2 * s + 1]};
     qsort(splitters, (size_t)m, sizeof *splitters, compare_curve);
     for (int r = 1; r < size; ++r)
         splitters[r - 1] = splitters[(long)r * m / size];
@@ -608,7 +616,7 @@ static long sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
     qsort(bucket, (size_t)n_bucket, sizeof *bucket, compare_curve);
 
     /* each robot's place along the curve gives its owner (partition_block of the curve) */
-    long before = exchange_exscan_long(comm, n_bucket);
+    apf_index before = exchange_exscan_index(comm, n_bucket);
     dest = alloc((size_t)n_bucket, sizeof *dest);
     if (!exchange_all_ok(comm, dest != NULL)) {
         free(bucket);
@@ -616,7 +624,7 @@ static long sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
         return -1;
     }
     for (long t = 0; t < n_bucket; ++t)
-        dest[t] = partition_block_owner(p->n_robots, size, (int)(before + t));
+        dest[t] = partition_block_owner(p->n_robots, size, before + t);
     long n_owned = send_runs(comm, bucket, n_bucket, dest, owned);
     free(dest);
     free(bucket);
@@ -722,9 +730,15 @@ static long gather_candidates(const apf_comm *comm, const apf_params *p, const r
 
 typedef struct spread_work {
     robot_record *known; /* owned and candidates (and closure robots), sorted by index */
-    long n_known;
-    graph_edges edges;   /* pairs with an owned end, i < j: global indices, once found indices into known */
+    long n_known;        /* fits an int (spread_build checks) */
+    graph_edges edges;   /* pairs with an owned end, i < j: places in known (rising with the global index) */
 } spread_work;
+
+/* The place in known of the robot of global index (one w knows). */
+static int place_of(const spread_work *w, apf_index index)
+{
+    return (int)(find_robot(w->known, w->n_known, index) - w->known);
+}
 
 /* nearest: the pairs (i -> j) with j on another rank go to j's owner, which adds the edge
  * (and i, a robot it may not have had, with its position). */
@@ -756,11 +770,15 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
         free(counts);
         return -1;
     }
-    /* the senders of pairs become known robots of their owners (the source rank) */
-    robot_record *grown = realloc(w->known, (size_t)(w->n_known + received + 1) * sizeof *grown);
-    int status = grown ? 0 : -1;
-    if (grown) w->known = grown;
+    /* the senders of pairs become known robots of their owners (the source rank); the edges
+     * so far hold places in known, which move: their ends' indices are kept to find them */
     long n = w->n_known, source = 0, left = counts[size];
+    robot_record *grown = realloc(w->known, (size_t)(n + received + 1) * sizeof *grown);
+    apf_index *index_of = alloc((size_t)n, sizeof *index_of);
+    int status = grown && index_of && n + received <= INT_MAX ? 0 : -1;
+    if (grown) w->known = grown;
+    for (long t = 0; status == 0 && t < n; ++t)
+        index_of[t] = w->known[t].index;
     for (long t = 0; status == 0 && t < received; ++t) {
         while (left == 0)
             left = counts[size + ++source];
@@ -768,9 +786,7 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
         if (!find_robot(w->known, n, recv[t].from))
             w->known[w->n_known++] = (robot_record){.q = {recv[t].q[0], recv[t].q[1]}, .index = recv[t].from,
                                                     .rank = (int)source};
-        if (graph_add(&w->edges, recv[t].to, recv[t].from) != 0) status = -1;
     }
-    free(recv);
     free(counts);
     if (status == 0) { /* sorted again, repeats (a robot sent by two pairs) dropped */
         qsort(w->known, (size_t)w->n_known, sizeof *w->known, compare_index);
@@ -778,7 +794,14 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
         for (long t = 0; t < w->n_known; ++t)
             if (kept == 0 || w->known[t].index != w->known[kept - 1].index) w->known[kept++] = w->known[t];
         w->n_known = kept;
+        for (size_t e = 0; e < w->edges.count; ++e)
+            for (int end = 0; end < 2; ++end)
+                w->edges.pairs[e][end] = place_of(w, index_of[w->edges.pairs[e][end]]);
     }
+    for (long t = 0; status == 0 && t < received; ++t)
+        if (graph_add(&w->edges, place_of(w, recv[t].to), place_of(w, recv[t].from)) != 0) status = -1;
+    free(recv);
+    free(index_of);
     return exchange_all_ok(comm, status == 0) ? 0 : -1;
 }
 
@@ -804,9 +827,9 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
             status = graph_nearest_directed(xy, (int)n, (int)p->graph.k, query, &found, NULL, error, size);
     }
     held_edges(held, (long)found.count);
-    for (size_t e = 0; status == 0 && e < found.count; ++e) {
+    for (size_t e = 0; status == 0 && e < found.count; ++e) { /* places in known: the same order */
         int a = found.pairs[e][0], b = found.pairs[e][1];
-        if ((query[a] || query[b]) && graph_add(&w->edges, w->known[a].index, w->known[b].index) != 0) status = -1;
+        if ((query[a] || query[b]) && graph_add(&w->edges, a, b) != 0) status = -1;
     }
     free(xy);
     free(query);
@@ -816,15 +839,7 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
     free(found.pairs);
     held_edges(held, -(long)found.count);
     if (status != 0) return -1;
-    graph_finish(&w->edges);
-    /* the ends as indices into known (sorted by global index too: the order stays) */
-    int(*pairs)[2] = w->edges.pairs;
-    for (size_t e = 0, a = 0; e < w->edges.count; ++e) {
-        while (w->known[a].index < pairs[e][0]) /* first ends rise: a cursor */
-            ++a;
-        pairs[e][0] = (int)a;
-        pairs[e][1] = (int)(find_robot(w->known, w->n_known, pairs[e][1]) - w->known);
-    }
+    graph_finish(&w->edges); /* in (i, j) order of the places: of the global indices too */
     return 0;
 }
 
@@ -834,7 +849,7 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
 
 /* first[l]: the global number of owned robot l's first edge (i, j > i): the edges before
  * it in (i, j) order, counted over index blocks (partition_block) and their prefix sums. */
-static int number_edges(const apf_comm *comm, const partition *pt, const long *forward, long *first)
+static int number_edges(const apf_comm *comm, const partition *pt, const long *forward, apf_index *first)
 {
     int size = exchange_size(comm), rank = exchange_rank(comm);
     long *counts = alloc(2 * (size_t)size, sizeof *counts);
@@ -848,19 +863,19 @@ static int number_edges(const apf_comm *comm, const partition *pt, const long *f
         counts[partition_block_owner(pt->n_global, size, pt->global[l])]++;
     }
     long received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
-    int block_first, block_count;
+    apf_index block_first, block_count;
     partition_block(pt->n_global, size, rank, &block_first, &block_count);
-    long *in_block = received >= 0 ? alloc((size_t)block_count + 1, sizeof *in_block) : NULL;
+    apf_index *in_block = received >= 0 ? alloc((size_t)block_count + 1, sizeof *in_block) : NULL;
     bool ok = received >= 0 && in_block;
     for (long t = 0; ok && t < received; ++t)
         in_block[recv[t].index - block_first] = recv[t].count;
-    long sum = 0;
-    for (int b = 0; ok && b < block_count; ++b) { /* exclusive prefix sums */
-        long c = in_block[b];
+    apf_index sum = 0;
+    for (apf_index b = 0; ok && b < block_count; ++b) { /* exclusive prefix sums */
+        apf_index c = in_block[b];
         in_block[b] = sum;
         sum += c;
     }
-    long before = exchange_exscan_long(comm, ok ? sum : 0);
+    apf_index before = exchange_exscan_index(comm, ok ? sum : 0);
     for (long t = 0; ok && t < received; ++t) /* the answers, in the order asked */
         recv[t].count = before + in_block[recv[t].index - block_first];
     free(in_block);
@@ -882,12 +897,12 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     int(*pairs)[2] = w->edges.pairs;
     robot_record *known = w->known;
     partition_link *recv = alloc((size_t)m, sizeof *recv), *send = alloc((size_t)m, sizeof *send);
-    long *forward = alloc((size_t)pt->n_owned, sizeof *forward), *first = alloc((size_t)pt->n_owned, sizeof *first);
+    long *forward = alloc((size_t)pt->n_owned, sizeof *forward);
+    apf_index *first = alloc((size_t)pt->n_owned, sizeof *first);
     formation_part *part = &pt->part;
     part->edge = alloc((size_t)m, sizeof *part->edge);
     part->global = alloc((size_t)m, sizeof *part->global);
-    part->counted = alloc((size_t)m, sizeof *part->counted);
-    bool ok = recv && send && forward && first && part->edge && part->global && part->counted;
+    bool ok = recv && send && forward && first && part->edge && part->global;
     for (long t = 0, l = 0; t < w->n_known; ++t) /* owned robots first, in index order */
         known[t].local = known[t].rank == rank ? l++ : -1;
     size_t links = 0;
@@ -906,17 +921,18 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     for (int l = pt->n_owned; ok && l < pt->n_local; ++l) /* the ghosts' local indices */
         ((robot_record *)find_robot(known, w->n_known, pt->global[l]))->local = l;
     part->n_edges = (int)m;
+    part->owned_first = 0;
+    part->owned_end = pt->n_owned;
     part->stiffness = p->stiffness;
     part->damping = p->formation_damping;
-    long next = 0; /* the number of the next edge of the current first end */
+    apf_index next = 0; /* the number of the next edge of the current first end */
     for (long e = 0; ok && e < m; ++e) {
         const robot_record *a = &known[pairs[e][0]], *b = &known[pairs[e][1]];
-        part->edge[e] = (formation_edge){(int)a->local, (int)b->local,
+        part->edge[e] = (formation_edge){a->local, b->local,
                                          p->rest_initial ? hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]) : p->rest_length};
-        part->counted[e] = a->rank == rank;
-        if (part->counted[e]) {
+        if (a->rank == rank) { /* counted here (formation_part_counts) */
             if (e == 0 || pairs[e - 1][0] != pairs[e][0]) next = first[a->local];
-            part->global[e] = (int)next++;
+            part->global[e] = next++;
         } else {
             part->global[e] = -1; /* numbered by the rank that counts it */
         }
@@ -942,7 +958,7 @@ static int add_ghost_names(const apf_comm *comm, apf_params *p, const partition 
     int per = NAME_DOUBLES + 1, n = pt->n_local;
     exchange *ex = exchange_create(comm, pt, per);
     double *values = calloc((size_t)(n > 0 ? n : 1) * (size_t)per, sizeof *values);
-    int *index = malloc((size_t)(n > 0 ? n : 1) * sizeof *index);
+    apf_index *index = malloc((size_t)(n > 0 ? n : 1) * sizeof *index);
     char(*name)[APF_NAME_MAX] = malloc((size_t)(n > 0 ? n : 1) * sizeof *name);
     double *mass = malloc((size_t)(n > 0 ? n : 1) * sizeof *mass);
     bool ok = exchange_all_ok(comm, ex && values && index && name && mass);
@@ -979,6 +995,21 @@ static int add_ghost_names(const apf_comm *comm, apf_params *p, const partition 
 
 /* ------------------------------------------------------------------------------------ */
 
+/* Whether this rank's count of what (its robots known, its edges) fits its int-indexed
+ * arrays (up to most): SPREAD_OK on every rank, or the failure (the ranks that are over
+ * say so, naming the limit). Collective. */
+static int fits_rank(const apf_comm *comm, const apf_params *p, long count, long most, const char *what,
+                     diagnostics *diag)
+{
+    bool ok = count <= most;
+    if (!ok)
+        diagnostics_add(diag,
+                        "%" PRId64 " robots on %d ranks: rank %d holds %ld %s, more than the %ld one rank holds "
+                        "(its local indices are int): expected more ranks",
+                        p->n_robots, exchange_size(comm), exchange_rank(comm), count, what, most);
+    return settle(comm, ok);
+}
+
 int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partition *pt, double **states,
                  spread_held *held, diagnostics *diag)
 {
@@ -989,6 +1020,17 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     double *velocity = NULL; /* a file's: the owned robots' initial velocities */
     spread_work w = {0};
     long count = 0;
+    int size = exchange_size(comm);
+    apf_index share = p->n_robots / size + (p->n_robots % size != 0); /* the most a rank owns */
+    if (share > SPREAD_RANK_ROBOTS_MAX) {
+        if (exchange_rank(comm) == 0)
+            diagnostics_add(diag,
+                            "%" PRId64 " robots on %d ranks are %" PRId64 " a rank, more than the %d one rank "
+                            "holds (its local indices are int): expected at least %" PRId64 " ranks",
+                            p->n_robots, size, share, SPREAD_RANK_ROBOTS_MAX,
+                            (p->n_robots + SPREAD_RANK_ROBOTS_MAX - 1) / SPREAD_RANK_ROBOTS_MAX);
+        return exchange_rank(comm) == 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
+    }
     int status = make_block(comm, p, rows, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
     long n_owned = sort_to_owners(comm, p, mine, count, &owned, held);
@@ -1014,6 +1056,9 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     }
     free(candidates);
     if (!exchange_all_ok(comm, ok)) goto out_of_memory;
+    /* room left for the robots nearest's closure adds (checked as it adds them) */
+    status = fits_rank(comm, p, w.n_known, INT_MAX / 2, "robot records (owned and candidates)", diag);
+    if (status != SPREAD_OK) goto done;
 
     pt->n_global = p->n_robots;
     pt->size = exchange_size(comm);
@@ -1035,26 +1080,28 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
 
     char error[512];
     if (find_edges(comm, p, &w, held, error, sizeof error) != 0) goto out_of_memory;
-    long counted = 0;
+    status = fits_rank(comm, p, (long)w.edges.count, INT_MAX, "edges", diag);
+    if (status != SPREAD_OK) goto done;
+    apf_index counted = 0;
     for (size_t e = 0; e < w.edges.count; ++e)
         counted += w.known[w.edges.pairs[e][0]].rank == pt->rank;
-    long total = exchange_sum_long(comm, counted);
+    apf_index total = exchange_sum_index(comm, counted);
     if (total > APF_EDGES_MAX) {
         if (pt->rank == 0)
             diagnostics_add_at(diag, p->config_path, p->graph.head.line, "formation.edges",
-                               "type \"%s\": %ld edges, more than the %ld allowed: expected a smaller %s",
+                               "type \"%s\": %" PRId64 " edges, more than the %" PRId64 " allowed: expected a smaller %s",
                                p->graph.kind == GRAPH_RADIUS ? "radius" : "nearest", total, APF_EDGES_MAX,
                                p->graph.kind == GRAPH_RADIUS ? "radius" : "k");
         status = pt->rank == 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
         goto done;
     }
-    p->n_edges = (int)total;
+    p->n_edges = total;
     if (build_view(comm, p, &w, pt, held) != 0) goto out_of_memory;
     if (params_names_on_owners(p) && add_ghost_names(comm, p, pt) != 0) goto out_of_memory;
     status = SPREAD_OK;
     goto done;
 out_of_memory:
-    diagnostics_add(diag, "out of memory making this rank's share of the %d robots", p->n_robots);
+    diagnostics_add(diag, "out of memory making this rank's share of the %" PRId64 " robots", p->n_robots);
     status = SPREAD_FAILED; /* every rank: the lowest reports */
 done:
     free(velocity);

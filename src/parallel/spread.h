@@ -41,7 +41,8 @@ enum { SPREAD_OK = 0, SPREAD_FAILED = 1, SPREAD_FAILED_ELSEWHERE = 2 };
 typedef struct spread_file {
     bool read; /* spread_read_file succeeded (params->n_robots is the count) */
     apf_robot *robot;
-    long count, first;
+    long count;
+    apf_index first;
 } spread_file;
 
 /* A spread file layout (params_names_on_owners): rank r reads bytes [r S / P, (r + 1) S / P)

@@ -17,17 +17,17 @@
 /* min / avg / max over ranks of a value. */
 /* Edge k's ends and rest length (ends[2]): from the whole formation, or, for a spread
  * swarm, from the rank that counts it (a sum over ranks of one nonzero term: exact). */
-static void edge_of(const sim *s, long k, double ends[3])
+static void edge_of(const sim *s, apf_index k, double ends[3])
 {
     if (!s->params.spread) {
-        ends[0] = s->form.edges[k][0];
+        ends[0] = s->form.edges[k][0]; /* a whole swarm's: int indices */
         ends[1] = s->form.edges[k][1];
         ends[2] = s->form.rest_length[k];
         return;
     }
     const formation_part *part = &s->pt.part;
     for (int e = 0; e < part->n_edges; ++e)
-        if (part->counted[e] && part->global[e] == k) {
+        if (formation_part_counts(part, e) && part->global[e] == k) {
             ends[0] = s->pt.global[part->edge[e].i];
             ends[1] = s->pt.global[part->edge[e].j];
             ends[2] = part->edge[e].rest;
@@ -37,7 +37,7 @@ static void edge_of(const sim *s, long k, double ends[3])
 
 /* Robot k's name into name, on every rank: computed or in the params, or (a spread file
  * layout) from its owner. Collective. */
-static void name_of(const sim *s, long k, char name[APF_NAME_MAX])
+static void name_of(const sim *s, apf_index k, char name[APF_NAME_MAX])
 {
     char buffer[APF_NAME_MAX];
     const char *known = params_robot_name(&s->params, k, buffer);
@@ -137,9 +137,9 @@ static int print_summary(sim *s)
     if (p->n_edges > 0) edge_of(s, m.max_edge_error_at[0], edge);
     char edge_names[2][APF_NAME_MAX] = {"", ""}, clearance_names[2][APF_NAME_MAX] = {"", ""};
     for (int end = 0; end < 2 && p->n_edges > 0; ++end)
-        name_of(s, (long)edge[end], edge_names[end]);
+        name_of(s, (apf_index)edge[end], edge_names[end]);
     const double clearance[2] = {m.min_obstacle_clearance, m.min_workspace_clearance};
-    const long *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
+    const apf_index *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
     for (int c = 0; c < 2; ++c) /* not finite: no obstacles (no workspace), or no step checked */
         if (isfinite(clearance[c])) name_of(s, at[c][0], clearance_names[c]);
     int status = 0;
@@ -152,11 +152,11 @@ static int print_summary(sim *s)
         sm.us_per_robot_step = run_steps > 0 ? 1e6 * wall * s->size / ((double)run_steps * p->n_robots) : 0;
         sm.robot_stages_per_second = wall > 0 ? (double)sm.rhs_evaluations * p->n_robots / wall : 0;
         if (p->n_edges > 0) {
-            long k = m.max_edge_error_at[0];
+            apf_index k = m.max_edge_error_at[0];
             sm.edge_error = (summary_extreme){true, m.max_edge_error, k, NULL, m.max_edge_error_at[1],
                                               params_time(p, m.max_edge_error_at[1])};
             for (int end = 0; end < 2; ++end) {
-                sm.edge_robots[end] = (int)edge[end];
+                sm.edge_robots[end] = (apf_index)edge[end]; /* < 2^53: exact in the doubles summed */
                 sm.edge_names[end] = edge_names[end];
             }
             sm.rest_length = edge[2];

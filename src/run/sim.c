@@ -49,7 +49,7 @@ static int agree(const sim *s, bool ok, const diagnostics *diag)
     return 1;
 }
 
-int sim_auto_exchange(int n_robots, int size, long ghosts_total)
+int sim_auto_exchange(apf_index n_robots, int size, long ghosts_total)
 {
     if (n_robots < SIM_AUTO_MIN_ROBOTS) return EXCHANGE_ALLGATHER;
     return 2 * ghosts_total <= (long)(size - 1) * n_robots ? EXCHANGE_NEIGHBOR : EXCHANGE_ALLGATHER;
@@ -138,7 +138,7 @@ static int numerics_analyze(sim *s, stability_report *report)
 /* "N = 1000000 > limit 20000" */
 static void numerics_rigidity_skipped(FILE *stream, const char *prefix, const apf_params *p)
 {
-    fprintf(stream, "%srigidity: not checked (N = %d > limit %d)\n", prefix, p->n_robots, NUMERICS_RIGIDITY_MAX);
+    fprintf(stream, "%srigidity: not checked (N = %" PRId64 " > limit %d)\n", prefix, p->n_robots, NUMERICS_RIGIDITY_MAX);
 }
 
 static int build_states(sim *s, diagnostics *diag);
@@ -208,7 +208,7 @@ static void numerics_spread_rigidity(const sim *s)
             robots[3 * l + 2] = s->y[STATE_PER_ROBOT * (size_t)l + 1];
         }
         for (int e = 0; e < pt->part.n_edges; ++e)
-            if (pt->part.counted[e]) {
+            if (formation_part_counts(&pt->part, e)) {
                 edges[2 * mine_edges] = pt->global[pt->part.edge[e].i];
                 edges[2 * mine_edges++ + 1] = pt->global[pt->part.edge[e].j];
             }
@@ -312,8 +312,8 @@ static int build_states(sim *s, diagnostics *diag)
     if (read_spread_file(s, diag)) goto fail; /* read already when sim_init ran */
     if (s->size > p->n_robots) {
         diagnostics_add(diag,
-                        "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
-                        "mpirun -np %d or fewer)",
+                        "%d MPI ranks for %" PRId64 " robots: each rank needs at least one robot (run with "
+                        "mpirun -np %" PRId64 " or fewer)",
                         s->size, p->n_robots, p->n_robots);
         status = -1;
     }
@@ -353,7 +353,7 @@ static int build_states(sim *s, diagnostics *diag)
     }
     s->built = 6;
     for (int l = 0; l < s->pt.n_owned; ++l) {
-        int g = s->pt.global[s->pt.offset + l];
+        apf_index g = s->pt.global[s->pt.offset + l];
         double *y = s->y + STATE_PER_ROBOT * (size_t)l;
         if (s->restarting) continue; /* read below, from the checkpoint */
         if (spread_states) {
@@ -508,8 +508,8 @@ int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
     }
     if (status == 0 && s->size > s->params.n_robots) {
         diagnostics_add(&diag,
-                        "%d MPI ranks for %d robots: each rank needs at least one robot (run with "
-                        "mpirun -np %d or fewer)",
+                        "%d MPI ranks for %" PRId64 " robots: each rank needs at least one robot (run with "
+                        "mpirun -np %" PRId64 " or fewer)",
                         s->size, s->params.n_robots, s->params.n_robots);
         status = -1;
     }

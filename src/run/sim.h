@@ -21,11 +21,11 @@
 
 typedef struct sim_metrics {
     double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
-    long max_edge_error_at[2];     /* edge, step */
-    double min_obstacle_clearance; /* min over the run of the distance to an obstacle */
-    long min_obstacle_clearance_at[2];
+    apf_index max_edge_error_at[2]; /* edge, step (as the checkpoint stores them: int64) */
+    double min_obstacle_clearance;  /* min over the run of the distance to an obstacle */
+    apf_index min_obstacle_clearance_at[2]; /* robot, step */
     double min_workspace_clearance; /* min over the run of the distance to the workspace boundary */
-    long min_workspace_clearance_at[2];
+    apf_index min_workspace_clearance_at[2];
 } sim_metrics;
 
 /* How a run ended, the summary's figures (duty_summary.c), on every rank after sim_run:
@@ -87,6 +87,6 @@ void sim_destroy(sim *s);
  * n_robots >= SIM_AUTO_MIN_ROBOTS and the ghosts summed over ranks are at most half of
  * what Allgather delivers, (size - 1) n_robots; else "allgather". Pure. */
 enum { SIM_AUTO_MIN_ROBOTS = 64 };
-int sim_auto_exchange(int n_robots, int size, long ghosts_total);
+int sim_auto_exchange(apf_index n_robots, int size, long ghosts_total);
 
 #endif

@@ -224,9 +224,9 @@ int graph_radius(const double *xy, int n, double radius, graph_edges *out, char 
                 }
             }
         if (found > 1) qsort(near, found, sizeof *near, compare_ints);
-        if (out->count + found > (size_t)APF_EDGES_MAX) {
-            snprintf(error, size, "radius %g gives more than %ld edges: expected a smaller radius", radius,
-                     APF_EDGES_MAX);
+        if (out->count + found > (size_t)APF_WHOLE_EDGES_MAX) { /* int-indexed: a whole swarm, a rank's share */
+            snprintf(error, size, "radius %g gives more than %" PRId64 " edges: expected a smaller radius", radius,
+                     APF_WHOLE_EDGES_MAX);
             goto done;
         }
         for (size_t f = 0; f < found; ++f)
@@ -578,24 +578,24 @@ int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_
 int graph_check_counts(const apf_params *params, const char *source, diagnostics *diag)
 {
     const apf_graph *graph = &params->graph;
-    int n = params->n_robots;
+    apf_index n = params->n_robots, most = params->spread ? APF_EDGES_MAX : APF_WHOLE_EDGES_MAX;
     if (graph->kind == GRAPH_NEAREST && graph->k >= n) {
         diagnostics_add_at(diag, source, graph->head.line, "formation.edges.k",
-                           "expected k < the number of robots (%d), got %ld", n, graph->k);
+                           "expected k < the number of robots (%" PRId64 "), got %ld", n, graph->k);
         return -1;
     }
     if (graph->kind == GRAPH_DELAUNAY && n > APF_DELAUNAY_MAX_ROBOTS) {
         diagnostics_add_at(diag, source, graph->head.line, "formation.edges",
                            "type \"delaunay\" is made from the whole swarm on every rank, up to %ld robots: "
-                           "got %d; for larger swarms use type = \"radius\" or \"nearest\" (each rank makes "
-                           "its share)",
+                           "got %" PRId64 "; for larger swarms use type = \"radius\" or \"nearest\" (each rank "
+                           "makes its share)",
                            APF_DELAUNAY_MAX_ROBOTS, n);
         return -1;
     }
-    if (graph->kind == GRAPH_NEAREST && (long long)graph->k * n > APF_EDGES_MAX) {
+    if (graph->kind == GRAPH_NEAREST && graph->k > most / n) { /* k N, without overflow */
         diagnostics_add_at(diag, source, graph->head.line, "formation.edges",
-                           "type \"nearest\": k = %ld on %d robots is more than %ld edges", graph->k, n,
-                           APF_EDGES_MAX);
+                           "type \"nearest\": k = %ld on %" PRId64 " robots is more than %" PRId64 " edges", graph->k,
+                           n, most);
         return -1;
     }
     return 0;

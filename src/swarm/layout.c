@@ -54,16 +54,18 @@ double layout_rng_uniform(layout_rng *rng) { return (double)(layout_rng_next(rng
 /* Layouts                                                                               */
 /* ------------------------------------------------------------------------------------ */
 
-long layout_count(const apf_layout *layout)
+apf_index layout_count(const apf_layout *layout)
 {
-    if (layout->kind == LAYOUT_GRID) return layout->rows * layout->cols; /* each <= 10^8: fits */
+    if (layout->kind == LAYOUT_GRID) /* rows, cols <= APF_ROBOTS_MAX: their product may not fit */
+        return layout->cols > 0 && layout->rows > APF_ROBOTS_MAX / layout->cols ? APF_ROBOTS_MAX + 1
+                                                                                 : layout->rows * layout->cols;
     return layout->kind == LAYOUT_FILE ? -1 : layout->count;
 }
 
-void layout_position(const apf_layout *g, long k, double q[2])
+void layout_position(const apf_layout *g, apf_index k, double q[2])
 {
     if (g->kind == LAYOUT_GRID) {
-        long row = k / g->cols, col = k % g->cols;
+        apf_index row = k / g->cols, col = k % g->cols;
         q[0] = g->origin[0] + (double)col * g->spacing;
         q[1] = g->origin[1] + (double)row * g->spacing;
     } else {
@@ -88,36 +90,45 @@ void layout_start_move(const apf_params *p, const double centroid[2], double q[2
     }
 }
 
-long layout_checked_count(const apf_params *p, const char *source, diagnostics *diag)
+apf_index layout_checked_count(const apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
-    if (g->kind == LAYOUT_GRID) {
-        /* rows, cols <= 10^8 each: the product fits in 64 bits */
-        long long count = (long long)g->rows * (long long)g->cols;
-        if (count > APF_ROBOTS_MAX) {
-            diagnostics_add_at(diag, source, g->head.line, "robots",
-                               "a grid of %ld x %ld is %lld robots: expected at most %ld", g->rows, g->cols,
-                               count, APF_ROBOTS_MAX);
-            return -1;
-        }
+    apf_index count = layout_count(g);
+    if (g->kind == LAYOUT_GRID && count > APF_ROBOTS_MAX) {
+        diagnostics_add_at(diag, source, g->head.line, "robots",
+                           "a grid of %ld x %ld is more than %" PRId64 " robots, the most apfsim runs", g->rows,
+                           g->cols, APF_ROBOTS_MAX);
+        return -1;
     }
-    long count = layout_count(g);
     if (count < 1 || count > APF_ROBOTS_MAX) {
-        diagnostics_add_at(diag, source, g->head.line, "robots", "the layout gives %ld robots: expected 1 to %ld",
-                           count, APF_ROBOTS_MAX);
+        diagnostics_add_at(diag, source, g->head.line, "robots",
+                           "the layout gives %" PRId64 " robots: expected 1 to %" PRId64, count, APF_ROBOTS_MAX);
         return -1;
     }
     return count;
 }
 
+int layout_whole_check(const apf_params *p, const char *source, apf_index count, diagnostics *diag)
+{
+    if (count <= APF_WHOLE_ROBOTS_MAX) return 0;
+    diagnostics_add_at(diag, source, p->layout.head.line, "robots",
+                       "%" PRId64 " robots, more than the %" PRId64 " of a swarm every rank holds whole; a grid, "
+                       "polygon, random or file layout with formation.edges of type \"radius\" or \"nearest\" "
+                       "and simulation.exchange other than \"allgather\" is spread over the ranks instead (up to %"
+                       PRId64 " robots)",
+                       count, APF_WHOLE_ROBOTS_MAX, APF_ROBOTS_MAX);
+    return -1;
+}
+
 static int allocate(apf_params *p, long count, const char *source, diagnostics *diag)
 {
+    if (layout_whole_check(p, source, count, diag) != 0) return -1;
     p->robots = calloc((size_t)count, sizeof *p->robots);
     if (!p->robots) {
         diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld robots)", count);
         return -1;
     }
-    p->n_robots = (int)count;
+    p->n_robots = count;
     const apf_layout *layout = &p->layout;
     for (long k = 0; k < count; ++k) {
         apf_robot *robot = &p->robots[k];
@@ -132,7 +143,7 @@ static int allocate(apf_params *p, long count, const char *source, diagnostics *
 
 static int make_grid(apf_params *p, const char *source, diagnostics *diag)
 {
-    long count = layout_checked_count(p, source, diag);
+    apf_index count = layout_checked_count(p, source, diag);
     if (count < 0 || allocate(p, count, source, diag) != 0) return -1;
     for (long k = 0; k < count; ++k)
         layout_position(&p->layout, k, p->robots[k].position);
@@ -611,7 +622,7 @@ long layout_csv_parse(const layout_csv *csv, const apf_layout *g, char *text, si
         if (blank_line(line, (size_t)(end_of_line - line))) continue;
         if (end_of_line > line && end_of_line[-1] == '\r') end_of_line[-1] = '\0';
         if (first_index + n >= APF_ROBOTS_MAX) {
-            diagnostics_add(diag, "%s:%ld: more than %ld robots", csv->path, number, APF_ROBOTS_MAX);
+            diagnostics_add(diag, "%s:%ld: more than %" PRId64 " robots", csv->path, number, APF_ROBOTS_MAX);
             ++errors;
             break;
         }
@@ -653,6 +664,11 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
     long rows = 0, newlines = 0, n = 0;
     size_t length = (size_t)(csv.size - csv.header_end);
     if (text) layout_csv_count(text, length, &rows, &newlines);
+    if (text && layout_whole_check(p, source, rows, diag) != 0) {
+        free(text);
+        layout_csv_close(&csv);
+        return -1;
+    }
     if (text && !(p->robots = calloc((size_t)rows + 1, sizeof *p->robots)))
         diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld rows)", rows);
     if (text && p->robots) {
@@ -662,7 +678,7 @@ static int make_file(apf_params *p, const char *source, diagnostics *diag)
             diagnostics_add(diag, "%s: expected at least one robot after the header", csv.path);
             ++errors;
         }
-        p->n_robots = (int)n;
+        p->n_robots = n;
         status = errors ? -1 : 0;
     }
     free(text);

@@ -23,12 +23,15 @@ enum { LAYOUT_RANDOM_ATTEMPTS = 100000 };
 int layout_generate(apf_params *params, const char *source, diagnostics *diag);
 
 /* The layout's robot count (-1 for a file: known once read). */
-long layout_count(const apf_layout *layout);
+apf_index layout_count(const apf_layout *layout);
 /* The count of a grid, polygon or random layout, checked against 1 .. APF_ROBOTS_MAX:
  * the count, or -1 with the problem in diag. */
-long layout_checked_count(const apf_params *params, const char *source, diagnostics *diag);
+apf_index layout_checked_count(const apf_params *params, const char *source, diagnostics *diag);
+/* Whether count robots fit a whole swarm (APF_WHOLE_ROBOTS_MAX): 0, or -1 with a message
+ * naming the limit and the spread layouts in diag. */
+int layout_whole_check(const apf_params *params, const char *source, apf_index count, diagnostics *diag);
 /* Robot k's position of a closed-form layout, before start = { ... }. */
-void layout_position(const apf_layout *layout, long k, double q[2]);
+void layout_position(const apf_layout *layout, apf_index k, double q[2]);
 /* start = { offset; rotation; } on one position: turned by start_rotation about centroid
  * (the robots' mean position, summed in index order; unused when the rotation is 0), then
  * moved by start_offset. */

@@ -6,26 +6,27 @@
 #include <stdlib.h>
 #include <string.h>
 
-void partition_block(int n_global, int size, int rank, int *first, int *count)
+void partition_block(apf_index n_global, int size, int rank, apf_index *first, apf_index *count)
 {
-    int base = n_global / size, extra = n_global % size;
+    apf_index base = n_global / size, extra = n_global % size;
     *count = base + (rank < extra ? 1 : 0);
     *first = rank * base + (rank < extra ? rank : extra);
 }
 
-int partition_block_owner(int n_global, int size, int k)
+int partition_block_owner(apf_index n_global, int size, apf_index k)
 {
-    int base = n_global / size, extra = n_global % size;
-    int in_long = extra * (base + 1); /* the first extra ranks hold base + 1 */
-    return k < in_long ? k / (base + 1) : extra + (k - in_long) / base;
+    apf_index base = n_global / size, extra = n_global % size;
+    apf_index in_long = extra * (base + 1); /* the first extra ranks hold base + 1 */
+    return (int)(k < in_long ? k / (base + 1) : extra + (k - in_long) / base);
 }
 
-int partition_owned_local(const partition *pt, int robot)
+int partition_owned_local(const partition *pt, apf_index robot)
 {
-    if (pt->replicated) return robot; /* local = global */
+    if (pt->replicated) return (int)robot; /* local = global: a whole swarm's, an int */
     int lo = 0, hi = pt->n_owned - 1; /* owned robots are in increasing global index */
     while (lo <= hi) {
-        int mid = lo + (hi - lo) / 2, g = pt->global[mid];
+        int mid = lo + (hi - lo) / 2;
+        apf_index g = pt->global[mid];
         if (g == robot) return mid;
         if (g < robot)
             lo = mid + 1;
@@ -35,7 +36,7 @@ int partition_owned_local(const partition *pt, int robot)
     return -1;
 }
 
-bool partition_owns(const partition *pt, int robot)
+bool partition_owns(const partition *pt, apf_index robot)
 {
     if (pt->replicated) return robot >= pt->offset && robot < pt->offset + pt->n_owned;
     return partition_owned_local(pt, robot) >= 0;
@@ -122,9 +123,9 @@ int partition_hilbert_order(const apf_params *params, int *order)
 /* A rank's view                                                                         */
 /* ------------------------------------------------------------------------------------ */
 
-static int compare_int(const void *a, const void *b)
+static int compare_index(const void *a, const void *b)
 {
-    int x = *(const int *)a, y = *(const int *)b;
+    apf_index x = *(const apf_index *)a, y = *(const apf_index *)b;
     return (x > y) - (x < y);
 }
 
@@ -143,9 +144,9 @@ static int assign_owners(partition *pt, const apf_params *params)
     int n = pt->n_global;
     if (pt->replicated) {
         for (int r = 0; r < pt->size; ++r) {
-            int first, count;
+            apf_index first, count;
             partition_block(n, pt->size, r, &first, &count);
-            for (int i = first; i < first + count; ++i)
+            for (apf_index i = first; i < first + count; ++i)
                 pt->owner[i] = r;
         }
         return 0;
@@ -156,9 +157,9 @@ static int assign_owners(partition *pt, const apf_params *params)
         return -1;
     }
     for (int r = 0; r < pt->size; ++r) {
-        int first, count;
+        apf_index first, count;
         partition_block(n, pt->size, r, &first, &count);
-        for (int k = first; k < first + count; ++k)
+        for (apf_index k = first; k < first + count; ++k)
             pt->owner[order[k]] = r;
     }
     free(order);
@@ -172,12 +173,14 @@ static int build_part(partition *pt, const formation *form, const int *local_of)
     formation_part *part = &pt->part;
     part->stiffness = form->stiffness;
     part->damping = form->damping;
+    part->owned_first = pt->offset;
+    part->owned_end = pt->offset + pt->n_owned;
     size_t capacity = 0;
     for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
         int i = pt->global[l];
         capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
     }
-    int *ids = alloc(capacity, sizeof *ids);
+    apf_index *ids = alloc(capacity, sizeof *ids);
     if (!ids) return -1;
     size_t m = 0;
     for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
@@ -188,20 +191,18 @@ static int build_part(partition *pt, const formation *form, const int *local_of)
             if (pt->owner[j] != pt->rank || form->edges[e][0] == i) ids[m++] = e;
         }
     }
-    qsort(ids, m, sizeof *ids, compare_int);
+    qsort(ids, m, sizeof *ids, compare_index);
     part->n_edges = (int)m;
     part->edge = alloc(m, sizeof *part->edge);
-    part->counted = alloc(m, sizeof *part->counted);
-    if (!part->edge || !part->counted) {
+    if (!part->edge) {
         free(ids);
         return -1;
     }
     for (size_t k = 0; k < m; ++k) {
-        int e = ids[k];
+        apf_index e = ids[k];
         part->edge[k].i = local_of[form->edges[e][0]];
         part->edge[k].j = local_of[form->edges[e][1]];
         part->edge[k].rest = form->rest_length[e];
-        part->counted[k] = pt->owner[form->edges[e][0]] == pt->rank;
     }
     part->global = ids; /* sorted edge indices: the part's global numbering */
     return 0;
@@ -221,7 +222,7 @@ int partition_plan(partition *pt, partition_link *recv, partition_link *send, si
         if (k == 0 || recv[k].rank != recv[k - 1].rank) ++n_neighbors;
 
     pt->n_local = pt->n_owned + (int)n_recv;
-    int *global = realloc(pt->global, (pt->n_local > 0 ? (size_t)pt->n_local : 1) * sizeof *global);
+    apf_index *global = realloc(pt->global, (pt->n_local > 0 ? (size_t)pt->n_local : 1) * sizeof *global);
     pt->neighbors = alloc((size_t)n_neighbors, sizeof *pt->neighbors);
     pt->recv_count = alloc((size_t)n_neighbors, sizeof *pt->recv_count);
     pt->send_count = alloc((size_t)n_neighbors, sizeof *pt->send_count);
@@ -293,7 +294,7 @@ int partition_build(partition *pt, const apf_params *params, const formation *fo
     if (!pt->owner || !local_of || assign_owners(pt, params) != 0) goto done;
 
     if (replicated) {
-        int first, count;
+        apf_index first, count;
         partition_block(n, size, rank, &first, &count);
         pt->offset = first;
         pt->n_owned = count;

@@ -12,7 +12,9 @@
  *     ghost copies of the other ranks' robots its edges reach (ordered by owner rank, then
  *     global index: the order in which each owner sends them).
  * In both, the rank's formation part holds the edges with an owned end in global edge
- * order, in local indices (formation.h). */
+ * order, in local indices (formation.h). Global indices and counts are apf_index (a
+ * spread swarm's pass 2^31), local ones int (a rank's arrays: checked at setup). The
+ * owner array and partition_build are for whole swarms (int-indexed, params.h). */
 #ifndef APFSIM_PARTITION_H
 #define APFSIM_PARTITION_H
 
@@ -24,14 +26,14 @@
 #include <stdint.h>
 
 typedef struct partition {
-    int n_global;   /* robots in the run */
+    apf_index n_global; /* robots in the run */
     int size, rank; /* ranks, and the one this view is of */
     bool replicated;
     int n_owned;    /* robots this rank integrates */
     int offset;     /* local index of its first owned robot (0 unless replicated) */
     int n_local;    /* robots it holds: owned + ghosts (n_global when replicated) */
     int *owner;     /* n_global: the rank of every robot (NULL when spread); owned */
-    int *global;    /* n_local: global index of every local robot; owned */
+    apf_index *global; /* n_local: global index of every local robot; owned */
     /* the ghost plan (ghosted only; the graph is symmetric: a rank sends to the ranks it
      * receives from) */
     int n_neighbors;
@@ -44,13 +46,13 @@ typedef struct partition {
 } partition;
 
 /* Contiguous blocks: the first n_global mod size ranks hold one robot more. */
-void partition_block(int n_global, int size, int rank, int *first, int *count);
+void partition_block(apf_index n_global, int size, int rank, apf_index *first, apf_index *count);
 
 /* The rank whose block (partition_block) holds index k. */
-int partition_block_owner(int n_global, int size, int k);
+int partition_block_owner(apf_index n_global, int size, apf_index k);
 /* Whether this rank owns robot (global index), and its local index (-1 if not owned). */
-bool partition_owns(const partition *pt, int robot);
-int partition_owned_local(const partition *pt, int robot);
+bool partition_owns(const partition *pt, apf_index robot);
+int partition_owned_local(const partition *pt, apf_index robot);
 /* The Hilbert key of position q in the 2^20 x 2^20 grid over the box [low, high] (scale
  * from partition_hilbert_scale): the curve order is by (key, index). */
 double partition_hilbert_scale(const double low[2], const double high[2]);
@@ -61,7 +63,8 @@ int partition_hilbert_order(const apf_params *params, int *order);
 
 /* A robot and the rank that owns it (ghost plans). */
 typedef struct partition_link {
-    int rank, robot;
+    int rank;
+    apf_index robot;
 } partition_link;
 /* The ghost plan of a ghosted view whose owned robots (pt->global[0 .. n_owned), in
  * increasing global index) are set: recv[k] is (owner, robot) of a far end some owned

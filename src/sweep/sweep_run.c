@@ -243,7 +243,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     /* a spread file's count is known at its setup (sim_build checks the ranks then) */
     bool counted = !params_names_on_owners(&s.params);
     if (status == 0 && counted && exchange_size(c->group) > s.params.n_robots) {
-        diagnostics_add(&diag, "%d ranks per member for %d robots", exchange_size(c->group), s.params.n_robots);
+        diagnostics_add(&diag, "%d ranks per member for %" PRId64 " robots", exchange_size(c->group), s.params.n_robots);
         status = -1;
     }
     r->status = SWEEP_INVALID;
@@ -424,7 +424,7 @@ static int read_inputs(sweep_context *c, apf_params *base)
                                c->spec.ranks_per_member);
         else if (c->spec.ranks_per_member > base->n_robots)
             diagnostics_add_at(&diag, o->sweep_path, c->spec.ranks_per_member_line, "sweep.ranks_per_member",
-                               "expected at most the %d robots (a rank needs one), got %ld", base->n_robots,
+                               "expected at most the %" PRId64 " robots (a rank needs one), got %ld", base->n_robots,
                                c->spec.ranks_per_member);
     }
     const char *dir = o->output_dir ? o->output_dir : base->output_dir;

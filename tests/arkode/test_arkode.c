@@ -442,7 +442,7 @@ static int mode_twin(const char *config, int n_overrides, char **overrides)
     integrator_get_stats(a.m.integ, &st);
     bool speak = exchange_rank(exchange_world()) == 0;
     if (speak) {
-        printf("twin %s: %d robots on %d ranks, %ld steps of h = %g\n", config, a.params.n_robots,
+        printf("twin %s: %" PRId64 " robots on %d ranks, %ld steps of h = %g\n", config, a.params.n_robots,
                exchange_size(exchange_world()), steps, params_step(&a.params));
         printf("  max |position ARKode rk4 - hand-written RK4| = %.3e (at t = %.6g), limit 1e-12\n", worst,
                (double)at[0] * 1e-9);
@@ -716,7 +716,7 @@ static int mode_compare(int argc, char **argv)
     }
 
     if (speak) {
-        printf("%s: %d robots on %d ranks, positions sampled every %g against %s\n", config, base.n_robots,
+        printf("%s: %" PRId64 " robots on %d ranks, positions sampled every %g against %s\n", config, base.n_robots,
                exchange_size(exchange_world()), sample_dt, reference_dir ? reference_dir : "a reference run");
         if (reference_run)
             printf("reference: %s, %s (%ld steps)\n", reference_run->integrator, reference_run->step_text,

@@ -29,7 +29,7 @@ int main(int argc, char **argv)
     mkdir(argv[2], 0777);
     long rows = strtol(argv[3], NULL, 10);
     int n = params.n_robots, count = 0;
-    int *global_of = malloc((size_t)n * sizeof *global_of);
+    apf_index *global_of = malloc((size_t)n * sizeof *global_of);
     double *y = malloc((size_t)n * 4 * sizeof *y);
     double *rest = calloc((size_t)params.n_edges + 1, sizeof *rest);
     for (int i = rank; i < n; i += size)
@@ -38,12 +38,12 @@ int main(int argc, char **argv)
         rest[e] = 1.0 + e;
     /* this rank's share: its robots' masses, and the edges whose first end it owns (its
      * part, ends as local indices; here local index = global index) */
-    int *identity = malloc((size_t)n * sizeof *identity);
+    apf_index *identity = malloc((size_t)n * sizeof *identity);
     double *mass = malloc((size_t)n * sizeof *mass);
     formation_edge *edge = calloc((size_t)params.n_edges + 1, sizeof *edge);
-    int *edge_global = calloc((size_t)params.n_edges + 1, sizeof *edge_global);
-    unsigned char *counted = calloc((size_t)params.n_edges + 1, 1);
-    formation_part part = {.edge = edge, .global = edge_global, .counted = counted};
+    apf_index *edge_global = calloc((size_t)params.n_edges + 1, sizeof *edge_global);
+    /* every edge of the part is counted: its first ends all count as owned */
+    formation_part part = {.edge = edge, .global = edge_global, .owned_first = 0, .owned_end = n};
     for (int i = 0; i < n; ++i)
         identity[i] = i;
     for (int l = 0; l < count; ++l)
@@ -51,8 +51,7 @@ int main(int argc, char **argv)
     for (int e = 0; e < params.n_edges; ++e)
         if (params.edges[e][0] % size == rank) {
             edge[part.n_edges] = (formation_edge){params.edges[e][0], params.edges[e][1], rest[e]};
-            edge_global[part.n_edges] = e;
-            counted[part.n_edges++] = 1;
+            edge_global[part.n_edges++] = e;
         }
     output_hdf5_share share = {.mass = mass, .n_edges = params.n_edges, .part = &part, .global = identity};
     output_hdf5 *out = output_hdf5_open(exchange_world(), &params, &share, global_of, count, -1, &diag);
@@ -60,7 +59,7 @@ int main(int argc, char **argv)
         for (long k = 0; k < rows; ++k) {
             double t = 0.5 * (double)k;
             for (int l = 0; l < count; ++l) {
-                int i = global_of[l];
+                apf_index i = global_of[l];
                 y[4 * l] = i + t;
                 y[4 * l + 1] = -i + 2 * t;
                 y[4 * l + 2] = 1000 + i;
@@ -79,7 +78,6 @@ int main(int argc, char **argv)
     free(mass);
     free(edge);
     free(edge_global);
-    free(counted);
     params_destroy(&params);
 done:
     if (diag.count) diagnostics_print(&diag, stderr);

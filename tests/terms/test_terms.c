@@ -574,14 +574,14 @@ static void test_geometry(apf_params *p)
     test_model m;
     model_init(&m, p, false);
     const formation_part *part = &m.pt.part;
-    check(part->n_edges == p->n_edges, "the part holds every edge (%d of %d)", part->n_edges, p->n_edges);
+    check(part->n_edges == p->n_edges, "the part holds every edge (%d of %" PRId64 ")", part->n_edges, p->n_edges);
     double y[NV];
     initial_state(p, y);
     y[0] += 0.25;
     y[5] -= 0.5;
     for (int e = 0; e < p->n_edges && e < part->n_edges; ++e) {
         int k = e; /* the part's index of edge e */
-        check(part->global[k] == e, "part edge %d is edge %d (%d)", k, e, part->global[k]);
+        check(part->global[k] == e, "part edge %d is edge %d (%" PRId64 ")", k, e, part->global[k]);
         int i = p->edges[e][0], j = p->edges[e][1];
         double expected = hypot(y[4 * i] - y[4 * j], y[4 * i + 1] - y[4 * j + 1]) - rest_of(p, e);
         check(fabs(formation_part_edge_error(part, y, k) - expected) <= 1e-14, "edge %d error |r| - d", e);
