@@ -437,7 +437,7 @@ apfsim_sanitize(unit_potential unit_formation unit_rk4
   cli_help cli_set_edge_list_and_initial cli_unknown_option
   ranks_output_rank1 ranks_collision_last_rank)
 
-foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm sweep spread)
+foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm sweep spread index64)
   add_subdirectory(${dir})
 endforeach()
 if(APFSIM_MPI_VENDOR STREQUAL "MPICH")

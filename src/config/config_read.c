@@ -6,6 +6,7 @@
 
 #include "config/config_internal.h"
 
+#include <ctype.h>
 #include <libconfig.h>
 #include <math.h>
 #include <stdarg.h>
@@ -453,14 +454,91 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
     return true;
 }
 
+/* libconfig (1.5) reads an integer literal beyond 32 bits without its L suffix wrapped
+ * round (5000000000 as 705032704): a cluster-sized count would change silently. The
+ * length of the digits at c if they are such a literal (no '.', exponent or L after
+ * them, above 2^31 - 1), else 0. */
+static size_t wide_literal(const char *c)
+{
+    size_t n = strspn(c, "0123456789");
+    if (n == 0 || c[n] == '.' || c[n] == 'e' || c[n] == 'E' || c[n] == 'L' || c[n] == 'x' || c[n] == 'X') return 0;
+    size_t skip = strspn(c, "0");
+    return n - skip > 10 || (n - skip == 10 && strncmp(c + skip, "2147483647", 10) > 0) ? n : 0;
+}
+
+/* The whole of the file at path, NUL-terminated, to free; NULL if unreadable. */
+static char *read_whole(const char *path)
+{
+    FILE *file = fopen(path, "rb");
+    if (!file) return NULL;
+    char *text = NULL;
+    size_t used = 0, size = 0, got;
+    do {
+        if (used + 4096 + 1 > size) {
+            char *grown = realloc(text, size = 2 * size + 4096 + 1);
+            if (!grown) {
+                free(text);
+                fclose(file);
+                return NULL;
+            }
+            text = grown;
+        }
+        got = fread(text + used, 1, size - used - 1, file);
+        used += got;
+    } while (got > 0);
+    text[used] = '\0';
+    fclose(file);
+    return text;
+}
+
+/* The first such literal of a configuration's text (strings and comments skipped): 0 or
+ * -1 with "SOURCE:LINE: ..." in diag. */
+static int refuse_wide_literals(const char *text, const char *source, diagnostics *diag)
+{
+    int line = 1;
+    for (const char *c = text; *c; ++c) {
+        if (*c == '\n') {
+            ++line;
+        } else if (*c == '"') { /* a string, escapes and all */
+            for (++c; *c && *c != '"'; ++c) {
+                if (*c == '\\' && c[1]) ++c;
+                line += *c == '\n';
+            }
+            if (!*c) break;
+        } else if (*c == '#' || (c[0] == '/' && c[1] == '/')) {
+            c += strcspn(c, "\n") - 1;
+        } else if (c[0] == '/' && c[1] == '*') {
+            const char *end = strstr(c + 2, "*/");
+            for (const char *t = c; t < (end ? end : c + strlen(c)); ++t)
+                line += *t == '\n';
+            if (!end) break;
+            c = end + 1;
+        } else if (isdigit((unsigned char)*c) && (c == text || !(isalnum((unsigned char)c[-1]) || c[-1] == '_' ||
+                                                               c[-1] == '.'))) {
+            size_t n = wide_literal(c);
+            if (n > 0) {
+                diagnostics_add(diag,
+                                "%s:%d: the integer %.*s is beyond 32 bits, which libconfig reads wrapped round "
+                                "without its suffix: expected %.*sL",
+                                source, line, (int)n, c, (int)n, c);
+                return -1;
+            }
+            c += strspn(c, "0123456789xXabcdefABCDEF") - 1;
+        }
+    }
+    return 0;
+}
+
 /* Parses "value = TEXT;" with libconfig, so that defaults and --set values follow the
- * file's own syntax. Returns the setting, or NULL if TEXT is not a value. */
+ * file's own syntax (a bare integer beyond 32 bits, libconfig's L added: --set takes the
+ * number as written). Returns the setting, or NULL if TEXT is not a value. */
 static config_setting_t *parse_value_text(config_t *scratch, const char *text)
 {
     size_t length = strlen(text) + 16;
     char *source = malloc(length);
     if (!source) return NULL;
-    snprintf(source, length, "value = %s;", text);
+    bool wide = wide_literal(text + (text[0] == '-')) == strlen(text) - (text[0] == '-');
+    snprintf(source, length, "value = %s%s;", text, wide ? "L" : "");
     int ok = config_read_string(scratch, source);
     free(source);
     return ok == CONFIG_TRUE ? config_lookup(scratch, "value") : NULL;
@@ -755,10 +833,14 @@ int config_load(const char *path, const char *const *overrides, int n_overrides,
     config_t file;
     config_init(&file);
     int status = -1;
-    if (config_read_file(&file, path) != CONFIG_TRUE)
+    char *text = read_whole(path); /* for its literals; NULL: libconfig says why */
+    if (text && refuse_wide_literals(text, path, diag) != 0)
+        ;
+    else if (config_read_file(&file, path) != CONFIG_TRUE)
         report_syntax(&file, path, diag);
     else
         status = load_parsed(&file, path, overrides, n_overrides, params, diag);
+    free(text);
     config_destroy(&file);
     return status;
 }
@@ -778,7 +860,9 @@ int config_load_text(const char *text, const char *source_name, const char *cons
     const char *layout = NULL;
     for (int i = 0; i < n_overrides; ++i)
         if (strncmp(overrides[i], "robots.layout", 13) == 0) reads_file = true;
-    if (config_read_string(&file, text) != CONFIG_TRUE) {
+    if (refuse_wide_literals(text, source_name, diag) != 0) {
+        ;
+    } else if (config_read_string(&file, text) != CONFIG_TRUE) {
         report_syntax(&file, source_name, diag);
     } else if ((config_lookup_string(&file, "robots.layout", &layout) == CONFIG_TRUE &&
                 strcmp(layout, "file") == 0) ||

@@ -1025,9 +1025,9 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     if (share > SPREAD_RANK_ROBOTS_MAX) {
         if (exchange_rank(comm) == 0)
             diagnostics_add(diag,
-                            "%" PRId64 " robots on %d ranks are %" PRId64 " a rank, more than the %d one rank "
+                            "%" PRId64 " robots on %d rank%s are %" PRId64 " a rank, more than the %d one rank "
                             "holds (its local indices are int): expected at least %" PRId64 " ranks",
-                            p->n_robots, size, share, SPREAD_RANK_ROBOTS_MAX,
+                            p->n_robots, size, size == 1 ? "" : "s", share, SPREAD_RANK_ROBOTS_MAX,
                             (p->n_robots + SPREAD_RANK_ROBOTS_MAX - 1) / SPREAD_RANK_ROBOTS_MAX);
         return exchange_rank(comm) == 0 ? SPREAD_FAILED : SPREAD_FAILED_ELSEWHERE;
     }
