@@ -64,14 +64,16 @@ sweep_test(start_listed "" ${sweep_check} start ${case2} ${sweep_out}/start_list
 sweep_test(start_generated "" ${sweep_check} start ${sweep_dir}/polygon.cfg ${sweep_out}/start_generated
            --rotation -1.1 --offset 0.5 0.75 -- $<TARGET_FILE:apfsim>)
 
-# stop and resume: SIGINT to mpirun once 4 rows are in, --resume, the uninterrupted table
+# stop and resume: SIGINT to every rank once 4 rows are in and a member waits at its start
+# (hold_shim.c: members 6 on wait for the signal), --resume, the uninterrupted table
+add_library(apfsim_hold_shim SHARED hold_shim.c)
+target_link_libraries(apfsim_hold_shim PRIVATE apfsim_warnings ${CMAKE_DL_LIBS})
 apfsim_checked_test(sweep_resume EXPECT "sweep_check resume: [1-9][0-9]* passed, 0 failed" TIMEOUT 600
                     COMMAND ${sweep_check} resume ${sweep_out}/resume_stopped ${sweep_out}/resume_full --after 4
+                            --hold-shim $<TARGET_FILE:apfsim_hold_shim> --hold-from 6
                             -- ${APFSIM_MPIRUN} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS}
                                --sweep ${sweep_dir}/resume.sweep ${case2})
-# (COST: ctest -j starts it among the first, not last in a fresh build, which has no
-# Testing/Temporary/CTestCostData.txt yet: one of the longest tests, 20 to 40 s)
-set_tests_properties(sweep_resume PROPERTIES LABELS sweep COST 40)
+set_tests_properties(sweep_resume PROPERTIES LABELS sweep)
 
 # a bad sweep file: refused before any member runs, on every rank (status 1 each, one
 # message): each tests/sweep/bad/*.sweep names its message on its first line

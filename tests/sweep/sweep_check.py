@@ -12,7 +12,9 @@
   statuses  a sweep's statuses are the given list, member by member
   start     the start setting: every robot turned about the centroid, then moved
             (apfsim --check's positions against the same arithmetic here)
-  resume    SIGINT to mpirun once sweep.csv holds --after rows, then --resume: the stopped
+  resume    SIGINT to every rank once sweep.csv holds --after rows and a member waits at
+            its start (--hold-shim: tests/sweep/hold_shim.c; members --hold-from on wait
+            for the signal, so that the sweep cannot have ended first), then --resume: the stopped
             sweep.json has members_done < members (the precondition), exit 130, the
             resumed table equals an uninterrupted sweep's (wall_s aside)
 
@@ -270,25 +272,35 @@ def cmd_resume(args, prefix):
     stopped = Path(args.dir)
     shutil.rmtree(stopped, ignore_errors=True)
     shutil.rmtree(args.reference, ignore_errors=True)
-    command = prefix + ["--overwrite", "-o", str(stopped)]
+    # the stopped sweep's ranks with the shim (env runs the program with it, not mpirun);
+    # its cue next to DIR
+    program = prefix.index("--sweep") - 1
+    flag = Path(f"{stopped}.waiting")
+    flag.unlink(missing_ok=True)
+    command = (prefix[:program] + ["env", f"LD_PRELOAD={args.hold_shim}",
+                                   f"APFSIM_HOLD_MEMBERS={stopped / 'members'}",
+                                   f"APFSIM_HOLD_FROM={args.hold_from}", f"APFSIM_HOLD_FLAG={flag}"]
+               + prefix[program:] + ["--overwrite", "-o", str(stopped)])
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
     table = stopped / "sweep.csv"
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and process.poll() is None:
         try:
-            if len(table.read_text().splitlines()) - 1 >= args.after:
+            if flag.exists() and len(table.read_text().splitlines()) - 1 >= args.after:
                 break
         except OSError:
             pass
         time.sleep(0.02)
-    check(process.poll() is None, "the sweep ended before it was signalled (make its members longer)")
+    check(flag.exists(), f"no member waited at its start (members {args.hold_from} on, {flag})")
+    check(process.poll() is None, "the sweep ended before it was signalled (a waiting member cannot end)")
     # every rank, as a terminal's Ctrl-C reaches them (mpirun would pass a signal to it on
     # only odls_base_sigkill_timeout seconds later, as SIGTERM, and SIGKILL as long after)
-    ranks = apfsim_pids(process.pid, Path(prefix[prefix.index("--sweep") - 1]).name)
+    ranks = apfsim_pids(process.pid, Path(prefix[program]).name)
     check(len(ranks) == 2, f"apfsim ranks below mpirun: {ranks}")
     for pid in ranks:
         os.kill(pid, signal.SIGINT)
+    # the waiting members go on once their rank's handler has run; the sweep stops after them
     out, err = process.communicate(timeout=300)
     check(process.returncode == 130, f"stopped sweep: exit {process.returncode} (expected 130); {err[-2000:]}")
     info = json.loads((stopped / "sweep.json").read_text())
@@ -383,6 +395,8 @@ def main():
     p.add_argument("dir")
     p.add_argument("reference")
     p.add_argument("--after", type=int, default=3)
+    p.add_argument("--hold-shim", required=True, help="tests/sweep/hold_shim.c's library")
+    p.add_argument("--hold-from", type=int, required=True, help="the first member that waits")
     args = ap.parse_args(argv)
     if args.name == "identity":
         cmd_identity(args, prefix)
