@@ -99,7 +99,9 @@ def robot_colors(n: int) -> list:
         return list(OKABE_ITO[:n])
     import matplotlib
     cmap = matplotlib.colormaps["viridis"]
-    return [cmap(v) for v in np.linspace(0.0, 0.95, n)]
+    # one call on every value (a call per robot took 10 s for 10^5 robots): the same
+    # colours as cmap(v) of each v
+    return [tuple(c) for c in cmap(np.linspace(0.0, 0.95, n)).tolist()]
 
 
 def check_output(path, allowed=IMAGE_FORMATS) -> Path:
