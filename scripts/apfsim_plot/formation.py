@@ -37,12 +37,16 @@ def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
     T, E = len(q), len(edges)
     out = {k: np.empty(T) for k in ("max", "rms", "min")}
     block = max(1, budget // max(E, 1))
+    i, j = np.ascontiguousarray(edges[:, 0]), np.ascontiguousarray(edges[:, 1])
     for a in range(0, T, block):
-        e = model.edge_lengths(q[a:a + block], edges) - rest
+        e = model.edge_lengths_ij(q[a:a + block], i, j) - rest
         ae = np.abs(e)
-        out["max"][a:a + block] = np.nanmax(ae, axis=1)
-        out["rms"][a:a + block] = np.sqrt(np.nanmean(e * e, axis=1))
-        out["min"][a:a + block] = np.nanmin(e, axis=1)
+        # without NaN (most blocks), max, mean and min: the same numbers as nanmax,
+        # nanmean and nanmin, without their copies
+        nan = bool(np.isnan(e).any())
+        out["max"][a:a + block] = np.nanmax(ae, axis=1) if nan else ae.max(axis=1)
+        out["rms"][a:a + block] = np.sqrt(np.nanmean(e * e, axis=1) if nan else np.mean(e * e, axis=1))
+        out["min"][a:a + block] = np.nanmin(e, axis=1) if nan else e.min(axis=1)
     return out
 
 

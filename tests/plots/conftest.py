@@ -132,7 +132,10 @@ def read_dat(path) -> np.ndarray:
     if not text.endswith("\n"):
         text = text[: text.rfind("\n") + 1]
     lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
-    return np.array([[float(v) for v in ln.split()] for ln in lines]).reshape(-1, 5)
+    if not lines:
+        return np.empty((0, 5))
+    # numpy's own parser (a row of another length is an error), not apfsim_plot's
+    return np.loadtxt(lines, ndmin=2).reshape(-1, 5)
 
 
 def read_cfg(path_or_text) -> dict:
@@ -195,7 +198,8 @@ def write_run_dir(path: Path, cfg_text: str, names, t, q, v=None, config="synthe
         with open(path / f"Robot{name}.dat", "w") as fh:
             fh.write(f"# apfsim 0.1.0\n# config: {config}\n"
                      f"# robot: {name} (index {i} of {n})\n# columns: t x vx y vy\n")
-            np.savetxt(fh, rows, fmt="%.17g")
+            # what np.savetxt(fh, rows, fmt="%.17g") writes, in one formatting
+            fh.write(("%.17g %.17g %.17g %.17g %.17g\n" * len(rows)) % tuple(rows.ravel()))
     return path
 
 

@@ -34,20 +34,27 @@ def big_run(tmp_path_factory, apfsim_tool):
     return write_run_dir(base / "run", cfg, names, t, q, config="big.cfg")
 
 
-def test_read_big_run(big_run):
+@pytest.fixture(scope="module")
+def opened(big_run):
+    """big_run read once for the tests that look at the reader's arrays (the commands,
+    run_command, read it themselves)."""
     from apfsim_plot.reader import open_run
-    run = open_run(big_run)
+    with open_run(big_run) as run:
+        yield run
+
+
+def test_read_big_run(opened):
+    run = opened
     assert run.q.shape == (N_ROWS, N_ROBOTS, 2)
     assert run.params.n_edges == N_ROBOTS * (N_ROBOTS - 1) // 2
 
 
-def test_trajectories_of_a_big_run(big_run, tmp_path):
+def test_trajectories_of_a_big_run(big_run, opened, tmp_path):
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
 
     from apfsim_plot import trajectories
-    from apfsim_plot.reader import open_run
-    run = open_run(big_run)
+    run = opened
     fig, info = trajectories.plot(run, grid=60, max_paths=0)
     try:
         assert info["polygon"] == "hull"        # 719400 edges per snapshot: outlines
@@ -80,7 +87,7 @@ def test_formation_of_a_big_run(big_run, tmp_path):
     assert_image(out)
 
 
-def test_formation_series_of_a_big_run(big_run):
+def test_formation_series_of_a_big_run(big_run, opened):
     """719400 edges: the edge errors are summarized (max, RMS, min over edges) over at
     most EDGE_BUDGET / E output times, the first and the last kept; the last row's
     figures against pdist of the files' positions and run.cfg's start ("initial" rest
@@ -88,11 +95,9 @@ def test_formation_series_of_a_big_run(big_run):
     from scipy.spatial.distance import pdist
 
     from apfsim_plot import formation
-    from apfsim_plot.reader import open_run
     n_edges = N_ROBOTS * (N_ROBOTS - 1) // 2
     cap = max(100, formation.EDGE_BUDGET // n_edges)
-    with open_run(big_run) as run:
-        s = formation.formation_series(run)
+    s = formation.formation_series(opened)
     assert s["edge_error"] is None and s["distance"] is None
     rows = s["rows"]
     assert rows[0] == 0 and rows[-1] == N_ROWS - 1 and len(rows) == min(cap, N_ROWS)

@@ -177,12 +177,15 @@ def peak_rss_kb(args, env, tmp_path) -> tuple[int, str, int]:
     return done.returncode, done.stderr, int(hwm.read_text())
 
 
+# (at a low resolution, and 2 frames: what is checked here is memory, the figures' pixels
+# in test_outputs.py; drawing 10^5 robots' paths at the default resolutions was half the
+# commands' time)
 COMMAND_ARGS = {
-    "trajectories": [],
-    "formation": [],
-    "potential": ["--grid", "120", "--surface-grid", "40"],
-    "animate": ["--max-frames", "3", "--grid", "60"],
-    "compare": [],
+    "trajectories": ["--dpi", "40"],
+    "formation": ["--dpi", "40"],
+    "potential": ["--grid", "120", "--surface-grid", "40", "--dpi", "40"],
+    "animate": ["--max-frames", "2", "--grid", "60", "--dpi", "40"],
+    "compare": ["--dpi", "40"],
 }
 
 
