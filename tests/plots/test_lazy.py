@@ -9,6 +9,7 @@ the peak of memory allocated (tracemalloc) and of the commands' resident size me
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -147,34 +148,73 @@ def test_reader_reads_state_a_block_at_a_time(big_h5, state_reads):
     assert peak < STATE_BYTES / 3, f"peak {peak / 1e6:.0f} MB for a {STATE_BYTES / 1e6:.0f} MB /state"
 
 
-# Runs a command of apfsim_plot (or, with no arguments, only opens the run given in
-# $RUN) and writes the process's peak resident size (VmHWM, reset by exec, unlike the
-# ru_maxrss a forked child inherits) to $HWM_FILE at exit.
+# Runs commands of apfsim_plot, each in a process of its own forked from this one, which
+# imported matplotlib, h5py and apfsim_plot once (a process started per command paid
+# those imports again, a second or more each). A request on stdin is a JSON list:
+# [args, out, hwm]; the child sends its stdout and stderr to out, runs
+# `python -m apfsim_plot ARGS` (with no args: only opens the run given in $RUN), and
+# writes its peak resident size to hwm: VmHWM, which a forked child inherits, reset to
+# its resident size at the fork (/proc/self/clear_refs, 5), so that it is the peak of
+# this command alone. The exit status comes back as a line on stdout.
 PEAK_RSS = """\
-import atexit, os, runpy, sys
-def hwm():
-    with open("/proc/self/status") as f:
-        kb = next(line.split()[1] for line in f if line.startswith("VmHWM:"))
-    with open(os.environ["HWM_FILE"], "w") as f:
-        f.write(kb)
-atexit.register(hwm)
-if len(sys.argv) > 1:
-    sys.argv = ["apfsim_plot"] + sys.argv[1:]
-    runpy.run_module("apfsim_plot", run_name="__main__", alter_sys=True)
-else:
-    import matplotlib.pyplot, apfsim_plot.__main__
-    from apfsim_plot.reader import open_run
-    open_run(os.environ["RUN"])
+import json, os, runpy, sys, traceback
+import h5py, matplotlib.pyplot, apfsim_plot.__main__
+from apfsim_plot.reader import open_run
+for request in sys.stdin:
+    args, out, hwm = json.loads(request)
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            with open("/proc/self/clear_refs", "w") as f:
+                f.write("5")
+            fd = os.open(out, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            os.dup2(fd, 1)
+            os.dup2(fd, 2)
+            if args:
+                sys.argv = ["apfsim_plot"] + args
+                try:
+                    runpy.run_module("apfsim_plot", run_name="__main__", alter_sys=True)
+                    code = 0
+                except SystemExit as exc:
+                    code = exc.code if isinstance(exc.code, int) else (exc.code is not None)
+            else:
+                open_run(os.environ["RUN"])
+                code = 0
+            with open("/proc/self/status") as f:
+                kb = next(line.split()[1] for line in f if line.startswith("VmHWM:"))
+            with open(hwm, "w") as f:
+                f.write(kb)
+        except BaseException:
+            traceback.print_exc()
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+    print(os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), flush=True)
 """
 
 
-def peak_rss_kb(args, env, tmp_path) -> tuple[int, str, int]:
-    """(exit status, stderr, peak resident size in kB) of PEAK_RSS run with args."""
-    hwm = tmp_path / "hwm"
-    done = subprocess.run([sys.executable, "-c", PEAK_RSS, *map(str, args)],
-                          env=dict(env, HWM_FILE=str(hwm)), capture_output=True,
-                          text=True, timeout=900)
-    return done.returncode, done.stderr, int(hwm.read_text())
+@pytest.fixture(scope="module")
+def peak_rss_kb(big_h5):
+    """A function (args, tmp_path) -> (exit status, stderr and stdout, peak resident size
+    in kB) of a command run by PEAK_RSS (one server for the module's commands)."""
+    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
+    server = subprocess.Popen([sys.executable, "-c", PEAK_RSS], env=env, text=True,
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+
+    def run(args, tmp_path):
+        out, hwm = tmp_path / "output", tmp_path / "hwm"
+        server.stdin.write(json.dumps([list(map(str, args)), str(out), str(hwm)]) + "\n")
+        server.stdin.flush()
+        code = int(server.stdout.readline())
+        text = out.read_text()
+        assert hwm.exists() or code != 0, text
+        return code, text, int(hwm.read_text()) if hwm.exists() else -1
+
+    yield run
+    server.stdin.close()
+    assert server.wait(timeout=60) == 0
 
 
 # (at a low resolution, and 2 frames: what is checked here is memory, the figures' pixels
@@ -190,25 +230,23 @@ COMMAND_ARGS = {
 
 
 @pytest.fixture(scope="module")
-def opened_rss_kb(big_h5, tmp_path_factory):
+def opened_rss_kb(peak_rss_kb, tmp_path_factory):
     """The peak resident size of the process that only opens the 10^5-robot run (measured
     once for every command below)."""
-    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
-    code, err, base = peak_rss_kb([], env, tmp_path_factory.mktemp("opened"))
+    code, err, base = peak_rss_kb([], tmp_path_factory.mktemp("opened"))
     assert code == 0, err
     return base
 
 
 @pytest.mark.parametrize("command", list(COMMAND_ARGS))
-def test_commands_on_a_huge_run(command, big_h5, opened_rss_kb, tmp_path):
+def test_commands_on_a_huge_run(command, big_h5, peak_rss_kb, opened_rss_kb, tmp_path):
     """Each command plots the 10^5-robot run; its peak resident size stays below that of
     the process that only opens the run plus 60% of /state (reading /state whole would
     add all of it; measured here: 17 to 92 MB above the baseline for a 247 MB /state)."""
-    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
     base = opened_rss_kb
     out = tmp_path / ("big.gif" if command == "animate" else "big.png")
     args = [big_h5, big_h5] if command == "compare" else [big_h5]
-    code, err, rss = peak_rss_kb([command, *args, "-o", out, *COMMAND_ARGS[command]], env,
+    code, err, rss = peak_rss_kb([command, *args, "-o", out, *COMMAND_ARGS[command]],
                                  tmp_path)
     assert code == 0, err
     assert_image(out)
