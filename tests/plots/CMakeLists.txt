@@ -11,10 +11,12 @@
 if(NOT DEFINED APFSIM_PLOT_RUN_DIR)
   set(APFSIM_PLOT_RUN_DIR ${APFSIM_TEST_OUT}/plots_case2_stage)
   set(APFSIM_PLOT_RUN_DIR_B ${APFSIM_TEST_OUT}/plots_case2_step)
+  # (the first second of case 2 at its own step, h = 8/16000: 2001 rows, not the 16001
+  # of 16000 steps to t = 1 that every plot test read and drew before)
   apfsim_mpi_test(plots_fixture_case2_stage 3 -q configs/case2_navigation.cfg
-                  --set simulation.t_end=1.0 -o ${APFSIM_PLOT_RUN_DIR})
+                  --set simulation.t_end=1.0 --set simulation.steps=2000 -o ${APFSIM_PLOT_RUN_DIR})
   apfsim_mpi_test(plots_fixture_case2_step 3 -q configs/case2_navigation.cfg
-                  --set simulation.t_end=1.0 --set simulation.coupling=step
+                  --set simulation.t_end=1.0 --set simulation.steps=2000 --set simulation.coupling=step
                   -o ${APFSIM_PLOT_RUN_DIR_B})
   set_tests_properties(plots_fixture_case2_stage plots_fixture_case2_step PROPERTIES
                        FIXTURES_SETUP plot_runs)

@@ -11,7 +11,7 @@ from conftest import (CONFIGS, assert_image, read_cfg, read_dat, resolved_config
                       write_run_dir)
 
 N_ROBOTS = 1200
-N_ROWS = 401
+N_ROWS = 201           # above the 100 rows a formation series of 719400 edges keeps
 
 
 @pytest.fixture(scope="module")
