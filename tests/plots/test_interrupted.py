@@ -107,7 +107,9 @@ def test_every_command_plots_a_cut_run(command, cut_run, tmp_path):
     run, name = cut_run
     out = tmp_path / ("out.gif" if command == "animate" else "out.png")
     args = [run, run] if command == "compare" else [run]
-    done = run_command(command, *args, "-o", out)
+    # (at a low resolution: what is checked is the warning and that a figure is drawn;
+    # the default resolution's figures of this run are test_outputs.py's)
+    done = run_command(command, *args, "-o", out, "--dpi", "50")
     assert done.returncode == 0, done.stderr
     lines = done.stderr.strip().splitlines()
     assert lines and all(f"apfsim_plot {command}: warning: " in ln for ln in lines), lines

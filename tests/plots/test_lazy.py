@@ -134,8 +134,9 @@ def test_reader_reads_state_a_block_at_a_time(big_h5, state_reads):
     np.testing.assert_allclose(s["distance_stats"]["max"], dist.max(axis=1), rtol=1e-15)
     np.testing.assert_allclose(s["distance_stats"]["min"], dist.min(axis=1), rtol=1e-15)
     e = grid_edges()
-    r = q[:, e[:, 0]] - q[:, e[:, 1]]
-    err = np.hypot(r[..., 0], r[..., 1]) - SPACING
+    x, y = np.ascontiguousarray(ex[..., 0]), np.ascontiguousarray(ex[..., 2])  # (fast gathers)
+    err = np.hypot(np.take(x, e[:, 0], axis=1) - np.take(x, e[:, 1], axis=1),
+                   np.take(y, e[:, 0], axis=1) - np.take(y, e[:, 1], axis=1)) - SPACING
     np.testing.assert_allclose(s["edge_stats"]["max"], np.abs(err).max(axis=1), rtol=0,
                                atol=1e-15)
     assert np.all(d["max"] == 0) and d["interpolated"] is None and d["diff"] is None

@@ -42,9 +42,18 @@ def src(request, run_dir, h5_dir):
         request.param]
 
 
-def test_trajectories(src, tmp_path):
+@pytest.fixture
+def dpi(request, src, run_dir):
+    """The resolution options for a figure of src: none (each command's default) for the
+    text run, a low one for the same numbers from HDF5 (what those check is that the
+    command reads the file and draws; drawing and encoding the default's millions of
+    pixels again was most of their time)."""
+    return [] if src == run_dir else ["--dpi", "50"]
+
+
+def test_trajectories(src, dpi, tmp_path):
     out = tmp_path / "trajectories.png"
-    done = run_command("trajectories", src, "-o", out, "--every", "0.25")
+    done = run_command("trajectories", src, "-o", out, "--every", "0.25", *dpi)
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
     assert_image(out)
@@ -59,9 +68,9 @@ def test_format_from_extension(run_dir, tmp_path, ext, magic):
     assert magic in head, f"{out} does not look like {ext}"
 
 
-def test_potential_from_run(src, tmp_path):
+def test_potential_from_run(src, dpi, tmp_path):
     out = tmp_path / "potential.png"
-    done = run_command("potential", src, "-o", out)
+    done = run_command("potential", src, "-o", out, *dpi)
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
@@ -74,17 +83,17 @@ def test_potential_from_config(config, apfsim_tool, tmp_path):
     assert_image(out)
 
 
-def test_formation(src, tmp_path):
+def test_formation(src, dpi, tmp_path):
     out = tmp_path / "formation.png"
-    done = run_command("formation", src, "-o", out)
+    done = run_command("formation", src, "-o", out, *dpi)
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
 
-def test_animate_gif(src, tmp_path):
+def test_animate_gif(src, dpi, tmp_path):
     from PIL import Image
     out = tmp_path / "run.gif"
-    done = run_command("animate", src, "-o", out, "--fps", "10", "--speed", "0.5")
+    done = run_command("animate", src, "-o", out, "--fps", "10", "--speed", "0.5", *dpi)
     assert done.returncode == 0, done.stderr
     assert_image(out)
     with Image.open(out) as im:
@@ -105,9 +114,9 @@ def test_animate_mp4_without_ffmpeg(run_dir, tmp_path):
     assert "ffmpeg" in done.stderr and len(done.stderr.strip().splitlines()) == 1
 
 
-def test_compare(src, run_dir_b, tmp_path):
+def test_compare(src, dpi, run_dir_b, tmp_path):
     out = tmp_path / "compare.png"
-    done = run_command("compare", src, run_dir_b, "-o", out)
+    done = run_command("compare", src, run_dir_b, "-o", out, *dpi)
     assert done.returncode == 0, done.stderr
     assert "max |q_A - q_B|" in done.stdout
     assert_image(out)
