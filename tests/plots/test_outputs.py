@@ -43,7 +43,7 @@ def src(request, run_dir, h5_dir):
 
 
 @pytest.fixture
-def dpi(request, src, run_dir):
+def dpi(src, run_dir):
     """The resolution options for a figure of src: none (each command's default) for the
     text run, a low one for the same numbers from HDF5 (what those check is that the
     command reads the file and draws; drawing and encoding the default's millions of
