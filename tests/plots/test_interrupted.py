@@ -109,7 +109,8 @@ def test_every_command_plots_a_cut_run(command, cut_run, tmp_path):
     args = [run, run] if command == "compare" else [run]
     # (at a low resolution: what is checked is the warning and that a figure is drawn;
     # the default resolution's figures of this run are test_outputs.py's)
-    done = run_command(command, *args, "-o", out, "--dpi", "50")
+    coarse = ["--grid", "100", "--surface-grid", "30"] if command == "potential" else []
+    done = run_command(command, *args, "-o", out, "--dpi", "50", *coarse)
     assert done.returncode == 0, done.stderr
     lines = done.stderr.strip().splitlines()
     assert lines and all(f"apfsim_plot {command}: warning: " in ln for ln in lines), lines

@@ -68,9 +68,14 @@ def test_format_from_extension(run_dir, tmp_path, ext, magic):
     assert magic in head, f"{out} does not look like {ext}"
 
 
+# (the HDF5 variants', and the configs', on coarser grids too: the 3-D surface of the
+# default 100 x 100 grid was most of the command's time)
+COARSE = ["--grid", "100", "--surface-grid", "30"]
+
+
 def test_potential_from_run(src, dpi, tmp_path):
     out = tmp_path / "potential.png"
-    done = run_command("potential", src, "-o", out, *dpi)
+    done = run_command("potential", src, "-o", out, *dpi, *(COARSE if dpi else []))
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
@@ -78,7 +83,8 @@ def test_potential_from_run(src, dpi, tmp_path):
 @pytest.mark.parametrize("config", ["case1_quadratic.cfg", "case2_navigation.cfg"])
 def test_potential_from_config(config, apfsim_tool, tmp_path):
     out = tmp_path / "potential.png"
-    done = run_command("potential", CONFIGS / config, "-o", out, "--grid", "120")
+    done = run_command("potential", CONFIGS / config, "-o", out, "--grid", "120",
+                       "--surface-grid", "30", "--dpi", "50")
     assert done.returncode == 0, done.stderr
     assert_image(out)
 
