@@ -39,13 +39,18 @@ def edge_error_stats(q: np.ndarray, edges: np.ndarray, rest: np.ndarray,
     block = max(1, budget // max(E, 1))
     i, j = np.ascontiguousarray(edges[:, 0]), np.ascontiguousarray(edges[:, 1])
     for a in range(0, T, block):
-        e = model.edge_lengths_ij(q[a:a + block], i, j) - rest
-        ae = np.abs(e)
-        # without NaN (most blocks), max, mean and min: the same numbers as nanmax,
-        # nanmean and nanmin, without their copies
+        e = model.edge_lengths_ij(q[a:a + block], i, j)
+        e -= rest
+        # without NaN (most blocks), max, sum / count and min: the same numbers as nanmax,
+        # nanmean (its sum, then its division) and nanmin, without their copies
         nan = bool(np.isnan(e).any())
+        ae = np.abs(e)
         out["max"][a:a + block] = np.nanmax(ae, axis=1) if nan else ae.max(axis=1)
-        out["rms"][a:a + block] = np.sqrt(np.nanmean(e * e, axis=1) if nan else np.mean(e * e, axis=1))
+        # e * e (in |e|'s array, used) laid out times-first, as the fancy indexing of the
+        # lengths laid it out before: the sums over edges in the same order, bit for bit
+        ee = np.asfortranarray(np.multiply(e, e, out=ae))
+        out["rms"][a:a + block] = np.sqrt(np.nanmean(ee, axis=1) if nan else
+                                          np.sum(ee, axis=1) / ee.shape[1])
         out["min"][a:a + block] = np.nanmin(e, axis=1) if nan else e.min(axis=1)
     return out
 

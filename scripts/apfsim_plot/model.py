@@ -102,7 +102,10 @@ def edge_lengths_ij(q: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     dx -= np.take(x, j, axis=-1)
     dy = np.take(y, i, axis=-1)
     dy -= np.take(y, j, axis=-1)
-    return np.sqrt(dx * dx + dy * dy)
+    dx *= dx                             # in place: sqrt(dx * dx + dy * dy), bit for bit
+    dy *= dy
+    dx += dy
+    return np.sqrt(dx, out=dx)
 
 
 def plot_extent(params: Params, points: np.ndarray | None = None, grow: float = 0.15):
