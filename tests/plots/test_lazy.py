@@ -122,23 +122,27 @@ def test_reader_reads_state_a_block_at_a_time(big_h5, state_reads):
         tracemalloc.stop()
     run.close()
 
-    # What was read is right (the closed-form states).
-    ex = exact_states(0, T)
-    assert np.array_equal(paths, ex[rows][:, robots][..., [0, 2]])
+    # What was read is right (the closed-form states), row by row (the whole run's
+    # states and temporaries, a gigabyte, cost more in page faults than in arithmetic).
     assert len(robots) == 1000 and np.array_equal(robots, np.arange(0, N, 100))
-    assert np.array_equal(one[:, 0], ex[:, 12345][:, [0, 2]])
     assert points.shape[1] == 2
-    q = ex[..., [0, 2]]
-    target = np.array([2.5, 2.5])
-    dist = np.hypot(q[..., 0] - target[0], q[..., 1] - target[1])
-    np.testing.assert_allclose(s["distance_stats"]["max"], dist.max(axis=1), rtol=1e-15)
-    np.testing.assert_allclose(s["distance_stats"]["min"], dist.min(axis=1), rtol=1e-15)
     e = grid_edges()
-    x, y = np.ascontiguousarray(ex[..., 0]), np.ascontiguousarray(ex[..., 2])  # (fast gathers)
-    err = np.hypot(np.take(x, e[:, 0], axis=1) - np.take(x, e[:, 1], axis=1),
-                   np.take(y, e[:, 0], axis=1) - np.take(y, e[:, 1], axis=1)) - SPACING
-    np.testing.assert_allclose(s["edge_stats"]["max"], np.abs(err).max(axis=1), rtol=0,
-                               atol=1e-15)
+    i, j = e[:, 0].copy(), e[:, 1].copy()
+    want_paths, want_one = np.empty((T, len(robots), 2)), np.empty((T, 2))
+    dmax, dmin, emax = np.empty(T), np.empty(T), np.empty(T)
+    for r in range(T):
+        row = exact_states(r, r + 1)[0]
+        want_paths[r], want_one[r] = row[robots][:, [0, 2]], row[12345, [0, 2]]
+        x, y = row[:, 0].copy(), row[:, 2].copy()
+        dist = np.hypot(x - 2.5, y - 2.5)            # the target, case 2's
+        dmax[r], dmin[r] = dist.max(), dist.min()
+        err = np.hypot(x[i] - x[j], y[i] - y[j]) - SPACING
+        emax[r] = np.abs(err).max()
+    assert np.array_equal(paths, want_paths[rows])
+    assert np.array_equal(one[:, 0], want_one)
+    np.testing.assert_allclose(s["distance_stats"]["max"], dmax, rtol=1e-15)
+    np.testing.assert_allclose(s["distance_stats"]["min"], dmin, rtol=1e-15)
+    np.testing.assert_allclose(s["edge_stats"]["max"], emax, rtol=0, atol=1e-15)
     assert np.all(d["max"] == 0) and d["interpolated"] is None and d["diff"] is None
 
     # And it was read a block at a time: no read of more than 1/8 of /state, and the
