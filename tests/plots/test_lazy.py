@@ -9,6 +9,7 @@ the peak of memory allocated (tracemalloc) and of the commands' resident size me
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -121,22 +122,27 @@ def test_reader_reads_state_a_block_at_a_time(big_h5, state_reads):
         tracemalloc.stop()
     run.close()
 
-    # What was read is right (the closed-form states).
-    ex = exact_states(0, T)
-    assert np.array_equal(paths, ex[rows][:, robots][..., [0, 2]])
+    # What was read is right (the closed-form states), row by row (the whole run's
+    # states and temporaries, a gigabyte, cost more in page faults than in arithmetic).
     assert len(robots) == 1000 and np.array_equal(robots, np.arange(0, N, 100))
-    assert np.array_equal(one[:, 0], ex[:, 12345][:, [0, 2]])
     assert points.shape[1] == 2
-    q = ex[..., [0, 2]]
-    target = np.array([2.5, 2.5])
-    dist = np.hypot(q[..., 0] - target[0], q[..., 1] - target[1])
-    np.testing.assert_allclose(s["distance_stats"]["max"], dist.max(axis=1), rtol=1e-15)
-    np.testing.assert_allclose(s["distance_stats"]["min"], dist.min(axis=1), rtol=1e-15)
     e = grid_edges()
-    r = q[:, e[:, 0]] - q[:, e[:, 1]]
-    err = np.hypot(r[..., 0], r[..., 1]) - SPACING
-    np.testing.assert_allclose(s["edge_stats"]["max"], np.abs(err).max(axis=1), rtol=0,
-                               atol=1e-15)
+    i, j = e[:, 0].copy(), e[:, 1].copy()
+    want_paths, want_one = np.empty((T, len(robots), 2)), np.empty((T, 2))
+    dmax, dmin, emax = np.empty(T), np.empty(T), np.empty(T)
+    for r in range(T):
+        row = exact_states(r, r + 1)[0]
+        want_paths[r], want_one[r] = row[robots][:, [0, 2]], row[12345, [0, 2]]
+        x, y = row[:, 0].copy(), row[:, 2].copy()
+        dist = np.hypot(x - 2.5, y - 2.5)            # the target, case 2's
+        dmax[r], dmin[r] = dist.max(), dist.min()
+        err = np.hypot(x[i] - x[j], y[i] - y[j]) - SPACING
+        emax[r] = np.abs(err).max()
+    assert np.array_equal(paths, want_paths[rows])
+    assert np.array_equal(one[:, 0], want_one)
+    np.testing.assert_allclose(s["distance_stats"]["max"], dmax, rtol=1e-15)
+    np.testing.assert_allclose(s["distance_stats"]["min"], dmin, rtol=1e-15)
+    np.testing.assert_allclose(s["edge_stats"]["max"], emax, rtol=0, atol=1e-15)
     assert np.all(d["max"] == 0) and d["interpolated"] is None and d["diff"] is None
 
     # And it was read a block at a time: no read of more than 1/8 of /state, and the
@@ -147,65 +153,105 @@ def test_reader_reads_state_a_block_at_a_time(big_h5, state_reads):
     assert peak < STATE_BYTES / 3, f"peak {peak / 1e6:.0f} MB for a {STATE_BYTES / 1e6:.0f} MB /state"
 
 
-# Runs a command of apfsim_plot (or, with no arguments, only opens the run given in
-# $RUN) and writes the process's peak resident size (VmHWM, reset by exec, unlike the
-# ru_maxrss a forked child inherits) to $HWM_FILE at exit.
+# Runs commands of apfsim_plot, each in a process of its own forked from this one, which
+# imported matplotlib, h5py and apfsim_plot once (a process started per command paid
+# those imports again, a second or more each). A request on stdin is a JSON list:
+# [args, out, hwm]; the child sends its stdout and stderr to out, runs
+# `python -m apfsim_plot ARGS` (with no args: only opens the run given in $RUN), and
+# writes its peak resident size to hwm: VmHWM, which a forked child inherits, reset to
+# its resident size at the fork (/proc/self/clear_refs, 5), so that it is the peak of
+# this command alone. The exit status comes back as a line on stdout.
 PEAK_RSS = """\
-import atexit, os, runpy, sys
-def hwm():
-    with open("/proc/self/status") as f:
-        kb = next(line.split()[1] for line in f if line.startswith("VmHWM:"))
-    with open(os.environ["HWM_FILE"], "w") as f:
-        f.write(kb)
-atexit.register(hwm)
-if len(sys.argv) > 1:
-    sys.argv = ["apfsim_plot"] + sys.argv[1:]
-    runpy.run_module("apfsim_plot", run_name="__main__", alter_sys=True)
-else:
-    import matplotlib.pyplot, apfsim_plot.__main__
-    from apfsim_plot.reader import open_run
-    open_run(os.environ["RUN"])
+import json, os, runpy, sys, traceback
+import h5py, matplotlib.pyplot, apfsim_plot.__main__
+from apfsim_plot.reader import open_run
+for request in sys.stdin:
+    args, out, hwm = json.loads(request)
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            with open("/proc/self/clear_refs", "w") as f:
+                f.write("5")
+            fd = os.open(out, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            os.dup2(fd, 1)
+            os.dup2(fd, 2)
+            if args:
+                sys.argv = ["apfsim_plot"] + args
+                try:
+                    runpy.run_module("apfsim_plot", run_name="__main__", alter_sys=True)
+                    code = 0
+                except SystemExit as exc:
+                    code = exc.code if isinstance(exc.code, int) else (exc.code is not None)
+            else:
+                open_run(os.environ["RUN"])
+                code = 0
+            with open("/proc/self/status") as f:
+                kb = next(line.split()[1] for line in f if line.startswith("VmHWM:"))
+            with open(hwm, "w") as f:
+                f.write(kb)
+        except BaseException:
+            traceback.print_exc()
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+    print(os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), flush=True)
 """
 
 
-def peak_rss_kb(args, env, tmp_path) -> tuple[int, str, int]:
-    """(exit status, stderr, peak resident size in kB) of PEAK_RSS run with args."""
-    hwm = tmp_path / "hwm"
-    done = subprocess.run([sys.executable, "-c", PEAK_RSS, *map(str, args)],
-                          env=dict(env, HWM_FILE=str(hwm)), capture_output=True,
-                          text=True, timeout=900)
-    return done.returncode, done.stderr, int(hwm.read_text())
+@pytest.fixture(scope="module")
+def peak_rss_kb(big_h5):
+    """A function (args, tmp_path) -> (exit status, stderr and stdout, peak resident size
+    in kB) of a command run by PEAK_RSS (one server for the module's commands)."""
+    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
+    server = subprocess.Popen([sys.executable, "-c", PEAK_RSS], env=env, text=True,
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+
+    def run(args, tmp_path):
+        out, hwm = tmp_path / "output", tmp_path / "hwm"
+        server.stdin.write(json.dumps([list(map(str, args)), str(out), str(hwm)]) + "\n")
+        server.stdin.flush()
+        code = int(server.stdout.readline())
+        text = out.read_text()
+        assert hwm.exists() or code != 0, text
+        return code, text, int(hwm.read_text()) if hwm.exists() else -1
+
+    yield run
+    server.stdin.close()
+    assert server.wait(timeout=60) == 0
 
 
+# (at a low resolution, and 2 frames: what is checked here is memory, the figures' pixels
+# in test_outputs.py; drawing 10^5 robots' paths at the default resolutions was half the
+# commands' time)
 COMMAND_ARGS = {
-    "trajectories": [],
-    "formation": [],
-    "potential": ["--grid", "120", "--surface-grid", "40"],
-    "animate": ["--max-frames", "3", "--grid", "60"],
-    "compare": [],
+    "trajectories": ["--dpi", "40"],
+    "formation": ["--dpi", "40"],
+    "potential": ["--grid", "120", "--surface-grid", "40", "--dpi", "40"],
+    "animate": ["--max-frames", "2", "--grid", "60", "--dpi", "40"],
+    "compare": ["--dpi", "40"],
 }
 
 
 @pytest.fixture(scope="module")
-def opened_rss_kb(big_h5, tmp_path_factory):
+def opened_rss_kb(peak_rss_kb, tmp_path_factory):
     """The peak resident size of the process that only opens the 10^5-robot run (measured
     once for every command below)."""
-    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
-    code, err, base = peak_rss_kb([], env, tmp_path_factory.mktemp("opened"))
+    code, err, base = peak_rss_kb([], tmp_path_factory.mktemp("opened"))
     assert code == 0, err
     return base
 
 
 @pytest.mark.parametrize("command", list(COMMAND_ARGS))
-def test_commands_on_a_huge_run(command, big_h5, opened_rss_kb, tmp_path):
+def test_commands_on_a_huge_run(command, big_h5, peak_rss_kb, opened_rss_kb, tmp_path):
     """Each command plots the 10^5-robot run; its peak resident size stays below that of
     the process that only opens the run plus 60% of /state (reading /state whole would
     add all of it; measured here: 17 to 92 MB above the baseline for a 247 MB /state)."""
-    env = dict(os.environ, MPLBACKEND="Agg", RUN=str(big_h5))
     base = opened_rss_kb
     out = tmp_path / ("big.gif" if command == "animate" else "big.png")
     args = [big_h5, big_h5] if command == "compare" else [big_h5]
-    code, err, rss = peak_rss_kb([command, *args, "-o", out, *COMMAND_ARGS[command]], env,
+    code, err, rss = peak_rss_kb([command, *args, "-o", out, *COMMAND_ARGS[command]],
                                  tmp_path)
     assert code == 0, err
     assert_image(out)
