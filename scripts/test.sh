@@ -62,14 +62,19 @@ start_fuzz() {
   timed "fuzz build" build fuzz
   echo "== fuzz: ctest, beside the next presets (output in $fuzz_log)"
   fuzz_start=$SECONDS
-  ctest --preset fuzz --output-on-failure >"$fuzz_log" 2>&1 &
+  { # its own wall time, from its start to its end (not to the wait for it)
+    status=0
+    ctest --preset fuzz --output-on-failure >"$fuzz_log" 2>&1 || status=$?
+    echo $((SECONDS - fuzz_start)) >"$fuzz_log.seconds"
+    exit "$status"
+  } &
   fuzz_pid=$!
 }
 end_fuzz() {
   local status=0
   wait "$fuzz_pid" || status=$?
   fuzz_pid=
-  phases+=("fuzz tests $((SECONDS - fuzz_start))")
+  phases+=("fuzz tests $(cat "$fuzz_log.seconds" 2>/dev/null || echo $((SECONDS - fuzz_start)))")
   echo "== fuzz: ctest (ran beside the others)"
   cat "$fuzz_log"
   return "$status"
