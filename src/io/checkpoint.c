@@ -192,7 +192,7 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
     /* rank 0 writes the text; every rank needs its length (the offsets) */
     size_t text_length = 0;
     char *text = root ? canonical_configuration(params, &text_length) : NULL;
-    text_length = (size_t)exchange_sum_long(comm, text ? (long)text_length : 0);
+    text_length = (size_t)exchange_sum_index(comm, text ? (long)text_length : 0);
     long blob_bytes = ck->blob_doubles * 8, text_bytes = padded((long)text_length);
     long first_text = text_at(ck->n_ranks, ck->blob_doubles);
     long first_state = states_at(ck->n_ranks, ck->blob_doubles, (long)text_length);

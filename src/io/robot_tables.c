@@ -107,7 +107,7 @@ static int write_table(const apf_comm *comm, const char *path, const char *heade
         snprintf(error, size, "%s: out of memory writing it", path);
         return -1;
     }
-    long offset = exchange_exscan_long(comm, bytes);
+    long offset = exchange_exscan_index(comm, bytes);
     char temporary[APF_PATH_MAX + 40];
     snprintf(temporary, sizeof temporary, "%s.tmp", path);
     /* rank 0 creates the temporary (cut to nothing), then every rank opens it and writes its

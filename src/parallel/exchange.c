@@ -260,7 +260,6 @@ double exchange_max(const apf_comm *c, double value) { return reduce(c, &value, 
 double exchange_min(const apf_comm *c, double value) { return reduce(c, &value, 1, MPI_DOUBLE, MPI_MIN), value; }
 double exchange_sum(const apf_comm *c, double value) { return reduce(c, &value, 1, MPI_DOUBLE, MPI_SUM), value; }
 long exchange_min_long(const apf_comm *c, long value) { return reduce(c, &value, 1, MPI_LONG, MPI_MIN), value; }
-long exchange_sum_long(const apf_comm *c, long value) { return reduce(c, &value, 1, MPI_LONG, MPI_SUM), value; }
 apf_index exchange_sum_index(const apf_comm *c, apf_index value)
 {
     return reduce(c, &value, 1, MPI_INT64_T, MPI_SUM), value;
@@ -485,18 +484,11 @@ uint64_t exchange_sum_u64(const apf_comm *c, uint64_t value)
     return value;
 }
 
-long exchange_exscan_long(const apf_comm *c, long value)
-{
-    long below = 0;
-    MPI_Exscan(&value, &below, 1, MPI_LONG, MPI_SUM, c->comm);
-    return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
-}
-
 apf_index exchange_exscan_index(const apf_comm *c, apf_index value)
 {
     apf_index below = 0;
     MPI_Exscan(&value, &below, 1, MPI_INT64_T, MPI_SUM, c->comm);
-    return c->rank == 0 ? 0 : below;
+    return c->rank == 0 ? 0 : below; /* MPI leaves rank 0's undefined */
 }
 
 int exchange_redistribute(const apf_comm *c, const void *send, const long *send_counts, char **received,

@@ -66,8 +66,8 @@ double exchange_max(const apf_comm *c, double value);
 double exchange_min(const apf_comm *c, double value);
 double exchange_sum(const apf_comm *c, double value);
 long exchange_min_long(const apf_comm *c, long value);
-long exchange_sum_long(const apf_comm *c, long value);
-/* The same for global counts (robots, edges: params.h). */
+/* The sum of a global count or offset over the ranks (robots, edges, bytes, lines: 64 bits,
+ * params.h's apf_index). */
 apf_index exchange_sum_index(const apf_comm *c, apf_index value);
 /* numerics hook: elementwise over ranks, in place, n values (one collective each) */
 void exchange_sum_many(const apf_comm *c, double *values, int n);
@@ -114,7 +114,6 @@ int exchange_file_close(const apf_comm *c, apf_file *f, char *error, size_t size
 /* The sum over ranks mod 2^64 (checksums: the same whatever the rank count). */
 uint64_t exchange_sum_u64(const apf_comm *c, uint64_t value);
 /* The sum of value over the ranks below this one (0 on rank 0). */
-long exchange_exscan_long(const apf_comm *c, long value);
 apf_index exchange_exscan_index(const apf_comm *c, apf_index value);
 /* Rank r sends send_counts[r'] bytes to each rank r' (from send, one rank's bytes after the
  * other's); *received (to free) gets every rank's bytes for this one, in rank order,

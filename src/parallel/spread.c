@@ -325,7 +325,7 @@ static int make_block(const apf_comm *comm, const apf_params *p, const spread_fi
         config_check_start_position(p, p->config_path, mine[k].index,
                                     rows ? rows->robot[k].name : params_robot_name(p, mine[k].index, buffer),
                                     rows ? rows->robot[k].line : 0, mine[k].q, &outside, diag);
-    long total = exchange_sum_long(comm, outside);
+    long total = exchange_sum_index(comm, outside);
     if (outside > 0) config_check_outside_total(p->config_path, total, diag);
     if (total > 0) {
         free(mine);
@@ -444,7 +444,7 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     if (text) layout_csv_count(text, (size_t)(end - begin), &n_rows, &newlines);
     status = settle(comm, text != NULL);
     /* the first line (the header is line 1) and robot of this part, and the whole count */
-    long first_line = 2 + exchange_exscan_long(comm, newlines);
+    long first_line = 2 + exchange_exscan_index(comm, newlines);
     rows->first = exchange_exscan_index(comm, n_rows);
     apf_index total = exchange_sum_index(comm, n_rows);
     long errors = 0;

@@ -64,7 +64,7 @@ static int build_partition(sim *s, int *chosen)
     if (kind != EXCHANGE_ALLGATHER) {
         built = partition_build(&s->pt, p, &s->form, s->size, s->rank, false) == 0;
         /* collective: every rank takes part, a rank out of memory with no ghosts */
-        s->ghosts_total = exchange_sum_long(s->comm, built ? partition_ghosts(&s->pt) : 0);
+        s->ghosts_total = exchange_sum_index(s->comm, built ? partition_ghosts(&s->pt) : 0);
         if (!exchange_all_ok(s->comm, built)) return -1;
         if (kind == EXCHANGE_AUTO) kind = sim_auto_exchange(p->n_robots, s->size, s->ghosts_total);
     }
@@ -331,7 +331,7 @@ static int build_states(sim *s, diagnostics *diag)
         int spread = spread_build(s->comm, p, rows, &s->pt, &spread_states, &s->held, diag);
         if (agree(s, spread != SPREAD_FAILED, diag)) goto fail;
         chosen = EXCHANGE_NEIGHBOR;
-        s->ghosts_total = exchange_sum_long(s->comm, partition_ghosts(&s->pt));
+        s->ghosts_total = exchange_sum_index(s->comm, partition_ghosts(&s->pt));
     } else if (build_partition(s, &chosen) != 0) {
         goto out_of_memory;
     }
