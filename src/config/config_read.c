@@ -825,6 +825,18 @@ static void report_syntax(config_t *file, const char *source, diagnostics *diag)
                         config_error_line(file), config_error_text(file));
 }
 
+/* libconfig's parse of the file at path (NULL: of text) into file, after the wide-literal
+ * check of its text (when read; NULL: libconfig reports the unreadable file): true, or
+ * false with the message in diag. */
+static bool parse_checked(config_t *file, const char *text, const char *path, const char *source,
+                          diagnostics *diag)
+{
+    if (text && refuse_wide_literals(text, source, diag) != 0) return false;
+    if ((path ? config_read_file(file, path) : config_read_string(file, text)) == CONFIG_TRUE) return true;
+    report_syntax(file, source, diag);
+    return false;
+}
+
 int config_load(const char *path, const char *const *overrides, int n_overrides, apf_params *params,
                 diagnostics *diag)
 {
@@ -834,11 +846,7 @@ int config_load(const char *path, const char *const *overrides, int n_overrides,
     config_init(&file);
     int status = -1;
     char *text = read_whole(path); /* for its literals; NULL: libconfig says why */
-    if (text && refuse_wide_literals(text, path, diag) != 0)
-        ;
-    else if (config_read_file(&file, path) != CONFIG_TRUE)
-        report_syntax(&file, path, diag);
-    else
+    if (parse_checked(&file, text, path, path, diag))
         status = load_parsed(&file, path, overrides, n_overrides, params, diag);
     free(text);
     config_destroy(&file);
@@ -860,10 +868,8 @@ int config_load_text(const char *text, const char *source_name, const char *cons
     const char *layout = NULL;
     for (int i = 0; i < n_overrides; ++i)
         if (strncmp(overrides[i], "robots.layout", 13) == 0) reads_file = true;
-    if (refuse_wide_literals(text, source_name, diag) != 0) {
-        ;
-    } else if (config_read_string(&file, text) != CONFIG_TRUE) {
-        report_syntax(&file, source_name, diag);
+    if (!parse_checked(&file, text, NULL, source_name, diag)) {
+        /* reported */
     } else if ((config_lookup_string(&file, "robots.layout", &layout) == CONFIG_TRUE &&
                 strcmp(layout, "file") == 0) ||
                reads_file) {
