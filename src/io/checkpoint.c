@@ -19,6 +19,7 @@
 
 #include "config/config.h"
 #include "base/file_write.h"
+#include "base/util.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -93,13 +94,6 @@ static long states_at(long n_ranks, long blob_doubles, long text_length)
     return text_at(n_ranks, blob_doubles) + padded(text_length);
 }
 
-static uint64_t splitmix(uint64_t x)
-{
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
-}
-
 /* The checksum terms of bytes (a multiple of 8) lying at file offset at. */
 static uint64_t sum_words(const void *bytes, long length, long at)
 {
@@ -108,7 +102,7 @@ static uint64_t sum_words(const void *bytes, long length, long at)
     for (long k = 0; k + 8 <= length; k += 8) {
         uint64_t word, index = (uint64_t)((at + k) / 8);
         memcpy(&word, data + k, sizeof word);
-        if (index != HEAD_SUM_WORD && index != STATES_SUM_WORD) sum += splitmix(word ^ splitmix(index));
+        if (index != HEAD_SUM_WORD && index != STATES_SUM_WORD) sum += apf_mix64(word ^ apf_mix64(index));
     }
     return sum;
 }

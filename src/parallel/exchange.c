@@ -1,5 +1,6 @@
 /* The MPI module (see exchange.h): every MPI call of apfsim is in this file. */
 #include "parallel/exchange_mpi.h"
+#include "base/util.h"
 
 #include <hdf5.h>
 #include <limits.h>
@@ -115,7 +116,6 @@ MPI_Comm exchange_mpi_comm(const apf_comm *c) { return c->comm; }
 
 void exchange_abort(const apf_comm *c, int code) { MPI_Abort(c->comm, code); }
 
-static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
 
 exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_per_robot)
 {
@@ -128,8 +128,8 @@ exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_
     int size = pt->size;
     bool ok = true;
     if (pt->replicated) {
-        ex->counts = alloc((size_t)size, sizeof *ex->counts);
-        ex->displs = alloc((size_t)size, sizeof *ex->displs);
+        ex->counts = apf_calloc((size_t)size, sizeof *ex->counts);
+        ex->displs = apf_calloc((size_t)size, sizeof *ex->displs);
         ok = ex->counts && ex->displs;
         for (int r = 0; ok && r < size; ++r) {
             apf_index first, count; /* a whole swarm's: int */
@@ -141,16 +141,16 @@ exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_
         ex->block_bytes = (long)pt->n_owned * values_per_robot * (long)sizeof(double) * (size - 1);
     } else {
         int k = pt->n_neighbors;
-        ex->send_counts = alloc((size_t)k, sizeof(int));
-        ex->send_displs = alloc((size_t)k, sizeof(int));
-        ex->recv_counts = alloc((size_t)k, sizeof(int));
-        ex->recv_displs = alloc((size_t)k, sizeof(int));
+        ex->send_counts = apf_calloc((size_t)k, sizeof(int));
+        ex->send_displs = apf_calloc((size_t)k, sizeof(int));
+        ex->recv_counts = apf_calloc((size_t)k, sizeof(int));
+        ex->recv_displs = apf_calloc((size_t)k, sizeof(int));
         long n_send = 0, n_recv = 0;
         for (int b = 0; b < k; ++b) {
             n_send += pt->send_count[b];
             n_recv += pt->recv_count[b];
         }
-        ex->send_buffer = alloc((size_t)n_send * (size_t)values_per_robot, sizeof(double));
+        ex->send_buffer = apf_calloc((size_t)n_send * (size_t)values_per_robot, sizeof(double));
         ok = ex->send_counts && ex->send_displs && ex->recv_counts && ex->recv_displs && ex->send_buffer;
         long sent = 0, received = 0;
         for (int b = 0; ok && b < k; ++b) {
@@ -169,7 +169,7 @@ exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_
     if (!pt->replicated && size > 1) {
         int k = ok ? pt->n_neighbors : 0;
         /* unit weights rather than MPI_UNWEIGHTED, a sentinel pointer compilers flag */
-        int *weights = alloc((size_t)k, sizeof *weights), none = 0;
+        int *weights = apf_calloc((size_t)k, sizeof *weights), none = 0;
         for (int b = 0; weights && b < k; ++b)
             weights[b] = 1;
         if (!weights) k = 0, ok = false;
@@ -401,8 +401,8 @@ static int file_view(const apf_comm *c, apf_file *f, int n, const long *offsets,
                      char *error, size_t size)
 {
     (void)c;
-    int *blocks = alloc((size_t)n, sizeof *blocks);
-    MPI_Aint *places = alloc((size_t)n, sizeof *places);
+    int *blocks = apf_calloc((size_t)n, sizeof *blocks);
+    MPI_Aint *places = apf_calloc((size_t)n, sizeof *places);
     long sum = 0;
     bool fits = blocks && places;
     for (int k = 0; fits && k < n; ++k) {
@@ -494,7 +494,7 @@ apf_index exchange_exscan_index(const apf_comm *c, apf_index value)
 int exchange_redistribute(const apf_comm *c, const void *send, const long *send_counts, char **received,
                           long *received_bytes)
 {
-    long *counts = alloc((size_t)c->size, sizeof *counts);
+    long *counts = apf_calloc((size_t)c->size, sizeof *counts);
     if (!counts) exchange_abort(c, 1); /* a few longs per rank */
     long got = exchange_records(c, send, send_counts, 1, (void **)received, counts); /* bytes as records */
     free(counts);
@@ -590,10 +590,10 @@ long exchange_records(const apf_comm *c, const void *send, const long *send_coun
     long total = 0;
     for (int r = 0; r < size; ++r)
         total += recv_counts[r];
-    int *counts = alloc(4 * (size_t)size, sizeof *counts);
+    int *counts = apf_calloc(4 * (size_t)size, sizeof *counts);
     bool ok = counts && counts_to_int(send_counts, size, counts, counts + size) &&
               counts_to_int(recv_counts, size, counts + 2 * size, counts + 3 * size);
-    void *into = ok ? alloc((size_t)total, record_size) : NULL;
+    void *into = ok ? apf_calloc((size_t)total, record_size) : NULL;
     MPI_Datatype record = MPI_DATATYPE_NULL;
     ok = into != NULL && MPI_Type_contiguous((int)record_size, MPI_BYTE, &record) == MPI_SUCCESS &&
          MPI_Type_commit(&record) == MPI_SUCCESS;

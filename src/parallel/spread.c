@@ -2,6 +2,7 @@
 #include "parallel/spread.h"
 
 #include "config/config.h"
+#include "base/util.h"
 #include "swarm/graph.h"
 #include "swarm/layout.h"
 
@@ -40,7 +41,6 @@ typedef struct index_count {
  * in int (formation_edge), with room left for the ghosts and candidates of its share. */
 #define SPREAD_RANK_ROBOTS_MAX (INT_MAX / 4)
 
-static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
 
 static void held_robots(spread_held *h, long change)
 {
@@ -122,14 +122,14 @@ static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w
 {
     const layout_tiles *tiles = w->tiles;
     int size = exchange_size(comm), rank = exchange_rank(comm);
-    long m = tiles->m, *counts = alloc(2 * (size_t)size, sizeof *counts);
-    bool *to = alloc((size_t)size, sizeof *to);
+    long m = tiles->m, *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
+    bool *to = apf_calloc((size_t)size, sizeof *to);
     tile_robot *send = NULL, *recv = NULL;
     long n_send = 0;
     for (int pass = 0; pass < 2; ++pass) { /* count, then fill in rank order */
         long *at = counts + size;
         if (pass == 1) {
-            send = alloc((size_t)n_send, sizeof *send);
+            send = apf_calloc((size_t)n_send, sizeof *send);
             for (long r = 0, sum = 0; r < size; sum += counts[r], ++r)
                 at[r] = sum;
         }
@@ -161,7 +161,7 @@ static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w
     for (long k = 0; ok && k < received; ++k) {
         long t = recv[k].tile, slot = t - w->lo;
         if (!w->xy[slot]) {
-            w->xy[slot] = alloc(2 * (size_t)(tiles->first[t + 1] - tiles->first[t]), sizeof **w->xy);
+            w->xy[slot] = apf_calloc(2 * (size_t)(tiles->first[t + 1] - tiles->first[t]), sizeof **w->xy);
             if (!w->xy[slot]) {
                 ok = false;
                 break;
@@ -191,10 +191,10 @@ static int make_random_block(const apf_comm *comm, const apf_params *p, robot_re
     if (w.lo < 0) w.lo = 0;
     if (w.hi > n_tiles) w.hi = n_tiles;
     long first = ok ? tiles.first[own_lo] : 0, count = ok ? tiles.first[own_hi] - first : 0;
-    robot_record *mine = alloc((size_t)count, sizeof *mine);
-    double *own_xy = alloc(2 * (size_t)count, sizeof *own_xy);
-    w.xy = alloc((size_t)(w.hi - w.lo), sizeof *w.xy);
-    w.placed = alloc((size_t)(w.hi - w.lo), sizeof *w.placed);
+    robot_record *mine = apf_calloc((size_t)count, sizeof *mine);
+    double *own_xy = apf_calloc(2 * (size_t)count, sizeof *own_xy);
+    w.xy = apf_calloc((size_t)(w.hi - w.lo), sizeof *w.xy);
+    w.placed = apf_calloc((size_t)(w.hi - w.lo), sizeof *w.placed);
     ok = ok && mine && own_xy && w.xy && w.placed;
     if (!ok) diagnostics_add(diag, "out of memory for the random layout's tiles");
     int status = exchange_all_ok(comm, ok) ? SPREAD_OK : ok ? SPREAD_FAILED_ELSEWHERE : SPREAD_FAILED;
@@ -250,7 +250,7 @@ static int make_formula_block(const apf_comm *comm, const apf_params *p, robot_r
 {
     apf_index first, count;
     partition_block(p->n_robots, exchange_size(comm), exchange_rank(comm), &first, &count);
-    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    robot_record *mine = apf_calloc((size_t)count, sizeof *mine);
     bool ok = mine != NULL;
     if (!ok) diagnostics_add(diag, "out of memory for %" PRId64 " robots", count);
     for (apf_index k = 0; ok && k < count; ++k) {
@@ -273,7 +273,7 @@ static int make_file_block(const apf_comm *comm, const spread_file *rows, robot_
                            spread_held *held, diagnostics *diag)
 {
     long count = rows->count;
-    robot_record *mine = alloc((size_t)count, sizeof *mine);
+    robot_record *mine = apf_calloc((size_t)count, sizeof *mine);
     bool ok = mine != NULL;
     if (!ok) diagnostics_add(diag, "out of memory for %ld robots", count);
     for (long k = 0; ok && k < count; ++k) {
@@ -367,9 +367,9 @@ typedef struct name_record {
 static int check_duplicates(const apf_comm *comm, const apf_params *p, const spread_file *rows, diagnostics *diag)
 {
     int size = exchange_size(comm);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts), *at = alloc((size_t)size, sizeof *at);
-    name_record *send = alloc((size_t)rows->count, sizeof *send), *recv = NULL;
-    int *dest = alloc((size_t)rows->count, sizeof *dest);
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts), *at = apf_calloc((size_t)size, sizeof *at);
+    name_record *send = apf_calloc((size_t)rows->count, sizeof *send), *recv = NULL;
+    int *dest = apf_calloc((size_t)rows->count, sizeof *dest);
     long received = -1;
     if (exchange_all_ok(comm, counts && at && send && dest)) {
         for (long k = 0; k < rows->count; ++k)
@@ -449,7 +449,7 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     apf_index total = exchange_sum_index(comm, n_rows);
     long errors = 0;
     if (status == SPREAD_OK) {
-        rows->robot = alloc((size_t)n_rows, sizeof *rows->robot);
+        rows->robot = apf_calloc((size_t)n_rows, sizeof *rows->robot);
         if (rows->robot)
             errors = layout_csv_parse(&csv, &p->layout, text, (size_t)(end - begin), first_line, rows->first,
                                       rows->robot, &rows->count, diag);
@@ -495,14 +495,14 @@ static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
                           long n_owned, double *velocity)
 {
     int size = exchange_size(comm);
-    double first = (double)rows->first, *firsts = alloc((size_t)size, sizeof *firsts);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts);
-    apf_index *ask = alloc((size_t)n_owned, sizeof *ask), *asked = NULL;
+    double first = (double)rows->first, *firsts = apf_calloc((size_t)size, sizeof *firsts);
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
+    apf_index *ask = apf_calloc((size_t)n_owned, sizeof *ask), *asked = NULL;
     file_robot *answers = NULL, *reply = NULL;
     apf_owned_robots *mine = &p->owned;
-    mine->index = alloc((size_t)n_owned, sizeof *mine->index);
-    mine->name = alloc((size_t)n_owned, sizeof *mine->name);
-    mine->mass = alloc((size_t)n_owned, sizeof *mine->mass);
+    mine->index = apf_calloc((size_t)n_owned, sizeof *mine->index);
+    mine->name = apf_calloc((size_t)n_owned, sizeof *mine->name);
+    mine->mass = apf_calloc((size_t)n_owned, sizeof *mine->mass);
     bool ok = exchange_all_ok(comm, firsts && counts && ask && mine->index && mine->name && mine->mass);
     long n_asked = -1, got = -1;
     if (ok) {
@@ -516,7 +516,7 @@ static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
         n_asked = exchange_records(comm, ask, counts, sizeof *ask, (void **)&asked, counts + size);
     }
     if (n_asked >= 0) {
-        reply = alloc((size_t)n_asked, sizeof *reply);
+        reply = apf_calloc((size_t)n_asked, sizeof *reply);
         for (long t = 0; reply && t < n_asked; ++t) {
             const apf_robot *robot = &rows->robot[asked[t] - rows->first];
             reply[t] = (file_robot){{robot->velocity[0], robot->velocity[1]}, robot->mass, asked[t], ""};
@@ -547,7 +547,7 @@ static int take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
 static long send_runs(const apf_comm *comm, const robot_record *sorted, long n, const int *dest, robot_record **recv)
 {
     int size = exchange_size(comm);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts);
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
     if (!exchange_all_ok(comm, counts != NULL)) {
         free(counts);
         return -1;
@@ -580,10 +580,10 @@ static long sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
 
     /* regular sampling: size samples a rank (key, index; -1 where it has none), the
      * splitters every size-th of them */
-    double *samples = alloc(2 * (size_t)size * (size_t)size, sizeof *samples);
-    int *dest = alloc((size_t)count, sizeof *dest);
-    robot_record *splitters = alloc((size_t)size * (size_t)size, sizeof *splitters);
-    double *local = alloc(2 * (size_t)size, sizeof *local);
+    double *samples = apf_calloc(2 * (size_t)size * (size_t)size, sizeof *samples);
+    int *dest = apf_calloc((size_t)count, sizeof *dest);
+    robot_record *splitters = apf_calloc((size_t)size * (size_t)size, sizeof *splitters);
+    double *local = apf_calloc(2 * (size_t)size, sizeof *local);
     if (!exchange_all_ok(comm, samples && dest && splitters && local)) {
         free(samples), free(dest), free(splitters), free(local);
         return -1;
@@ -617,7 +617,7 @@ static long sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
 
     /* each robot's place along the curve gives its owner (partition_block of the curve) */
     apf_index before = exchange_exscan_index(comm, n_bucket);
-    dest = alloc((size_t)n_bucket, sizeof *dest);
+    dest = apf_calloc((size_t)n_bucket, sizeof *dest);
     if (!exchange_all_ok(comm, dest != NULL)) {
         free(bucket);
         free(dest);
@@ -648,7 +648,7 @@ static double reach_of(const apf_params *p, const robot_record *owned, long n_ow
 {
     if (p->graph.kind == GRAPH_RADIUS) return p->graph.radius;
     if (n_owned <= p->graph.k) return HUGE_VAL;
-    double *xy = alloc(2 * (size_t)n_owned, sizeof *xy), *kth = alloc((size_t)n_owned, sizeof *kth);
+    double *xy = apf_calloc(2 * (size_t)n_owned, sizeof *xy), *kth = apf_calloc((size_t)n_owned, sizeof *kth);
     double reach = -1;
     char error[256];
     if (xy && kth) {
@@ -678,9 +678,9 @@ static long gather_candidates(const apf_comm *comm, const apf_params *p, const r
 {
     int size = exchange_size(comm), rank = exchange_rank(comm);
     double reach = reach_of(p, owned, n_owned);
-    double *boxes = alloc(4 * (size_t)size, sizeof *boxes);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts);
-    int *near = alloc((size_t)size, sizeof *near);
+    double *boxes = apf_calloc(4 * (size_t)size, sizeof *boxes);
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
+    int *near = apf_calloc((size_t)size, sizeof *near);
     if (!exchange_all_ok(comm, reach >= 0 && boxes && counts && near)) {
         free(boxes), free(counts), free(near);
         return -1;
@@ -712,7 +712,7 @@ static long gather_candidates(const apf_comm *comm, const apf_params *p, const r
         at[r] = total;
         total += counts[r];
     }
-    robot_record *send = alloc((size_t)total, sizeof *send);
+    robot_record *send = apf_calloc((size_t)total, sizeof *send);
     long received = -1;
     if (exchange_all_ok(comm, send != NULL)) {
         for (long t = 0; t < n_owned; ++t)
@@ -745,15 +745,15 @@ static int place_of(const spread_work *w, apf_index index)
 static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges *directed, int rank)
 {
     int size = exchange_size(comm);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts), *at = NULL;
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts), *at = NULL;
     pair_record *send = NULL, *recv = NULL;
     long n_send = 0;
     for (size_t e = 0; counts && e < directed->count; ++e) {
         const robot_record *j = &w->known[directed->pairs[e][1]];
         if (j->rank != rank) counts[j->rank]++, ++n_send;
     }
-    send = counts ? alloc((size_t)n_send, sizeof *send) : NULL;
-    at = counts ? alloc((size_t)size, sizeof *at) : NULL;
+    send = counts ? apf_calloc((size_t)n_send, sizeof *send) : NULL;
+    at = counts ? apf_calloc((size_t)size, sizeof *at) : NULL;
     if (!exchange_all_ok(comm, counts && send && at)) {
         free(counts), free(send), free(at);
         return -1;
@@ -774,7 +774,7 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
      * so far hold places in known, which move: their ends' indices are kept to find them */
     long n = w->n_known, source = 0, left = counts[size];
     robot_record *grown = realloc(w->known, (size_t)(n + received + 1) * sizeof *grown);
-    apf_index *index_of = alloc((size_t)n, sizeof *index_of);
+    apf_index *index_of = apf_calloc((size_t)n, sizeof *index_of);
     int status = grown && index_of && n + received <= INT_MAX ? 0 : -1;
     if (grown) w->known = grown;
     for (long t = 0; status == 0 && t < n; ++t)
@@ -810,8 +810,8 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
 {
     int rank = exchange_rank(comm);
     long n = w->n_known;
-    double *xy = alloc(2 * (size_t)n, sizeof *xy);
-    unsigned char *query = alloc((size_t)n, sizeof *query);
+    double *xy = apf_calloc(2 * (size_t)n, sizeof *xy);
+    unsigned char *query = apf_calloc((size_t)n, sizeof *query);
     graph_edges found = {0};
     int status = -1;
     snprintf(error, size, "out of memory");
@@ -852,8 +852,8 @@ static int find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
 static int number_edges(const apf_comm *comm, const partition *pt, const long *forward, apf_index *first)
 {
     int size = exchange_size(comm), rank = exchange_rank(comm);
-    long *counts = alloc(2 * (size_t)size, sizeof *counts);
-    index_count *send = alloc((size_t)pt->n_owned, sizeof *send), *recv = NULL;
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
+    index_count *send = apf_calloc((size_t)pt->n_owned, sizeof *send), *recv = NULL;
     if (!exchange_all_ok(comm, counts && send)) {
         free(counts), free(send);
         return -1;
@@ -865,7 +865,7 @@ static int number_edges(const apf_comm *comm, const partition *pt, const long *f
     long received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
     apf_index block_first, block_count;
     partition_block(pt->n_global, size, rank, &block_first, &block_count);
-    apf_index *in_block = received >= 0 ? alloc((size_t)block_count + 1, sizeof *in_block) : NULL;
+    apf_index *in_block = received >= 0 ? apf_calloc((size_t)block_count + 1, sizeof *in_block) : NULL;
     bool ok = received >= 0 && in_block;
     for (long t = 0; ok && t < received; ++t)
         in_block[recv[t].index - block_first] = recv[t].count;
@@ -896,12 +896,12 @@ static int build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     long m = (long)w->edges.count;
     int(*pairs)[2] = w->edges.pairs;
     robot_record *known = w->known;
-    partition_link *recv = alloc((size_t)m, sizeof *recv), *send = alloc((size_t)m, sizeof *send);
-    long *forward = alloc((size_t)pt->n_owned, sizeof *forward);
-    apf_index *first = alloc((size_t)pt->n_owned, sizeof *first);
+    partition_link *recv = apf_calloc((size_t)m, sizeof *recv), *send = apf_calloc((size_t)m, sizeof *send);
+    long *forward = apf_calloc((size_t)pt->n_owned, sizeof *forward);
+    apf_index *first = apf_calloc((size_t)pt->n_owned, sizeof *first);
     formation_part *part = &pt->part;
-    part->edge = alloc((size_t)m, sizeof *part->edge);
-    part->global = alloc((size_t)m, sizeof *part->global);
+    part->edge = apf_calloc((size_t)m, sizeof *part->edge);
+    part->global = apf_calloc((size_t)m, sizeof *part->global);
     bool ok = recv && send && forward && first && part->edge && part->global;
     for (long t = 0, l = 0; t < w->n_known; ++t) /* owned robots first, in index order */
         known[t].local = known[t].rank == rank ? l++ : -1;
@@ -1036,7 +1036,7 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     long n_owned = sort_to_owners(comm, p, mine, count, &owned, held);
     if (n_owned < 0) goto out_of_memory;
     if (rows) {
-        velocity = alloc(2 * (size_t)n_owned, sizeof *velocity);
+        velocity = apf_calloc(2 * (size_t)n_owned, sizeof *velocity);
         if (!exchange_all_ok(comm, velocity != NULL) || take_file_rows(comm, p, rows, owned, n_owned, velocity) != 0)
             goto out_of_memory;
         held_robots(held, -rows->count);
@@ -1064,8 +1064,8 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     pt->size = exchange_size(comm);
     pt->rank = exchange_rank(comm);
     pt->n_owned = pt->n_local = (int)n_owned;
-    pt->global = alloc((size_t)n_owned, sizeof *pt->global);
-    *states = alloc(4 * (size_t)n_owned, sizeof **states);
+    pt->global = apf_calloc((size_t)n_owned, sizeof *pt->global);
+    *states = apf_calloc(4 * (size_t)n_owned, sizeof **states);
     if (!exchange_all_ok(comm, pt->global && *states)) goto out_of_memory;
     for (long t = 0, l = 0; t < w.n_known; ++t)
         if (w.known[t].rank == pt->rank) {

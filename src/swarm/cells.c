@@ -1,5 +1,6 @@
 /* A hashed cell list (see cells.h). */
 #include "swarm/cells.h"
+#include "base/util.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -54,10 +55,7 @@ void cells_coords(const cells *c, const double *q, int *cx, int *cy)
 
 static size_t bucket(const cells *c, int cx, int cy)
 {
-    uint64_t h = (uint64_t)(uint32_t)cx * 0x9e3779b97f4a7c15ULL;
-    h ^= (uint64_t)(uint32_t)cy * 0xc2b2ae3d27d4eb4fULL;
-    h ^= h >> 29;
-    return (size_t)(h & c->mask);
+    return (size_t)(apf_cell_hash(cx, cy) & c->mask);
 }
 
 void cells_insert(cells *c, int i, const double *q)

@@ -14,6 +14,7 @@
 #include "swarm/cells.h"
 #include "base/diagnostics.h"
 #include "base/params.h"
+#include "base/util.h"
 
 #include <libqhull_r/qhull_ra.h>
 #include <math.h>
@@ -112,10 +113,7 @@ static void grid_destroy(cell_grid *g)
 
 static size_t grid_slot(const cell_grid *g, int cx, int cy)
 {
-    uint64_t h = (uint64_t)(uint32_t)cx * 0x9e3779b97f4a7c15ULL;
-    h ^= (uint64_t)(uint32_t)cy * 0xc2b2ae3d27d4eb4fULL;
-    h ^= h >> 29;
-    size_t s = (size_t)(h & g->mask);
+    size_t s = (size_t)(apf_cell_hash(cx, cy) & g->mask);
     while (g->slot_start[s] >= 0 && (g->slot_cx[s] != cx || g->slot_cy[s] != cy))
         s = (s + 1) & g->mask;
     return s;

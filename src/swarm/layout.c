@@ -4,6 +4,7 @@
 
 #include "base/diagnostics.h"
 #include "base/params.h"
+#include "base/util.h"
 
 #include <errno.h>
 #include <math.h>
@@ -17,21 +18,13 @@ static const double PI = 3.14159265358979323846;
 /* splitmix64 and xoshiro256** (the published reference definitions, written anew)       */
 /* ------------------------------------------------------------------------------------ */
 
-static uint64_t splitmix64(uint64_t *state)
-{
-    uint64_t z = (*state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-}
-
 static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
 void layout_rng_seed(layout_rng *rng, uint64_t seed)
 {
     uint64_t state = seed;
     for (int i = 0; i < 4; ++i)
-        rng->s[i] = splitmix64(&state);
+        rng->s[i] = apf_splitmix64(&state);
 }
 
 uint64_t layout_rng_next(layout_rng *rng)
@@ -263,7 +256,7 @@ long layout_tile_place(const apf_layout *g, const layout_tiles *tiles, long t, l
             ++near_tiles;
         }
     layout_rng rng;
-    layout_rng_seed(&rng, (uint64_t)g->seed + 0x9e3779b97f4a7c15ULL * (uint64_t)(t + 1));
+    layout_rng_seed(&rng, (uint64_t)g->seed + APF_SPLITMIX_GAMMA * (uint64_t)(t + 1));
     for (long k = 0; k < n; ++k) {
         long attempts = 0;
         for (;;) {

@@ -1,5 +1,6 @@
 /* Robots -> ranks and the ghost plan (see partition.h). */
 #include "swarm/partition.h"
+#include "base/util.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -136,7 +137,6 @@ static int compare_rank_robot(const void *a, const void *b)
     return (p->robot > q->robot) - (p->robot < q->robot);
 }
 
-static void *alloc(size_t count, size_t size) { return calloc(count > 0 ? count : 1, size); }
 
 /* The owners: blocks of indices, or chunks of the Hilbert order. */
 static int assign_owners(partition *pt, const apf_params *params)
@@ -151,7 +151,7 @@ static int assign_owners(partition *pt, const apf_params *params)
         }
         return 0;
     }
-    int *order = alloc((size_t)n, sizeof *order);
+    int *order = apf_calloc((size_t)n, sizeof *order);
     if (!order || partition_hilbert_order(params, order) != 0) {
         free(order);
         return -1;
@@ -180,7 +180,7 @@ static int build_part(partition *pt, const formation *form, const int *local_of)
         int i = pt->global[l];
         capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
     }
-    apf_index *ids = alloc(capacity, sizeof *ids);
+    apf_index *ids = apf_calloc(capacity, sizeof *ids);
     if (!ids) return -1;
     size_t m = 0;
     for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
@@ -193,7 +193,7 @@ static int build_part(partition *pt, const formation *form, const int *local_of)
     }
     qsort(ids, m, sizeof *ids, compare_index);
     part->n_edges = (int)m;
-    part->edge = alloc(m, sizeof *part->edge);
+    part->edge = apf_calloc(m, sizeof *part->edge);
     if (!part->edge) {
         free(ids);
         return -1;
@@ -223,10 +223,10 @@ int partition_plan(partition *pt, partition_link *recv, partition_link *send, si
 
     pt->n_local = pt->n_owned + (int)n_recv;
     apf_index *global = realloc(pt->global, (pt->n_local > 0 ? (size_t)pt->n_local : 1) * sizeof *global);
-    pt->neighbors = alloc((size_t)n_neighbors, sizeof *pt->neighbors);
-    pt->recv_count = alloc((size_t)n_neighbors, sizeof *pt->recv_count);
-    pt->send_count = alloc((size_t)n_neighbors, sizeof *pt->send_count);
-    pt->send_local = alloc(n_send, sizeof *pt->send_local);
+    pt->neighbors = apf_calloc((size_t)n_neighbors, sizeof *pt->neighbors);
+    pt->recv_count = apf_calloc((size_t)n_neighbors, sizeof *pt->recv_count);
+    pt->send_count = apf_calloc((size_t)n_neighbors, sizeof *pt->send_count);
+    pt->send_local = apf_calloc(n_send, sizeof *pt->send_local);
     if (global) pt->global = global;
     if (!global || !pt->neighbors || !pt->recv_count || !pt->send_count || !pt->send_local) return -1;
     pt->n_neighbors = n_neighbors;
@@ -259,7 +259,7 @@ static int build_ghosts(partition *pt, const formation *form, int *local_of)
         int i = pt->global[l];
         capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
     }
-    partition_link *recv = alloc(capacity, sizeof *recv), *send = alloc(capacity, sizeof *send);
+    partition_link *recv = apf_calloc(capacity, sizeof *recv), *send = apf_calloc(capacity, sizeof *send);
     size_t m = 0;
     for (int l = 0; recv && send && l < pt->n_owned; ++l) {
         int i = pt->global[l];
@@ -288,8 +288,8 @@ int partition_build(partition *pt, const apf_params *params, const formation *fo
     pt->size = size;
     pt->rank = rank;
     pt->replicated = replicated;
-    pt->owner = alloc((size_t)n, sizeof *pt->owner);
-    int *local_of = alloc((size_t)n, sizeof *local_of);
+    pt->owner = apf_calloc((size_t)n, sizeof *pt->owner);
+    int *local_of = apf_calloc((size_t)n, sizeof *local_of);
     int status = -1;
     if (!pt->owner || !local_of || assign_owners(pt, params) != 0) goto done;
 
@@ -299,14 +299,14 @@ int partition_build(partition *pt, const apf_params *params, const formation *fo
         pt->offset = first;
         pt->n_owned = count;
         pt->n_local = n;
-        pt->global = alloc((size_t)n, sizeof *pt->global);
+        pt->global = apf_calloc((size_t)n, sizeof *pt->global);
         if (!pt->global) goto done;
         for (int i = 0; i < n; ++i)
             pt->global[i] = local_of[i] = i;
     } else {
         for (int i = 0; i < n; ++i)
             if (pt->owner[i] == rank) pt->n_owned++;
-        pt->global = alloc((size_t)pt->n_owned, sizeof *pt->global);
+        pt->global = apf_calloc((size_t)pt->n_owned, sizeof *pt->global);
         if (!pt->global) goto done;
         for (int i = 0; i < n; ++i)
             local_of[i] = -1;

@@ -5,6 +5,7 @@
 #include "sweep/sweep_file.h"
 
 #include "config/config.h"
+#include "base/util.h"
 
 #include <inttypes.h>
 #include <math.h>
@@ -12,19 +13,11 @@
 #include <stdio.h>
 #include <string.h>
 
-static uint64_t mix64(uint64_t z)
-{
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-}
-
 double sweep_uniform(long seed, long member, int draw)
 {
-    const uint64_t golden = 0x9E3779B97F4A7C15ULL;
-    uint64_t state = mix64((uint64_t)seed ^ mix64((uint64_t)member + 1));
-    state += golden * ((uint64_t)draw + 1); /* SplitMix64's state after draw + 1 steps */
-    return (double)(mix64(state) >> 11) * 0x1.0p-53;
+    uint64_t state = apf_mix64((uint64_t)seed ^ apf_mix64((uint64_t)member + 1));
+    state += APF_SPLITMIX_GAMMA * ((uint64_t)draw + 1); /* SplitMix64's state after draw + 1 steps */
+    return (double)(apf_mix64(state) >> 11) * 0x1.0p-53;
 }
 
 void sweep_member_values(const sweep_spec *spec, long member, double *values)
