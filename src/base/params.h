@@ -1,5 +1,5 @@
 /* The resolved parameters of one run: what the configuration file, the defaults and the
- * command line amount to. Filled by config.c through the settings table (settings.c);
+ * command line amount to. Filled by config/config_read.c through the settings table (settings.c);
  * read by every other module. Units are the user's (consistent) units. */
 #ifndef APFSIM_PARAMS_H
 #define APFSIM_PARAMS_H

@@ -1,6 +1,6 @@
 /* Wall-clock timers of the phases of a run, in the manner of CoMD's performanceTimers:
  * an enum, a name table that shows the hierarchy, time and calls summed over the run,
- * and their spread over ranks (min / avg / max) in the summary (sim.c). */
+ * and their spread over ranks (min / avg / max) in the summary (run/duty_summary.c). */
 #ifndef APFSIM_TIMERS_H
 #define APFSIM_TIMERS_H
 
