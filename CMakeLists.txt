@@ -147,6 +147,7 @@ add_library(apfsim_core STATIC
   src/model/energy.c
   src/model/formation.c
   src/model/potential.c
+  src/model/safety.c
   src/parallel/exchange.c
   src/parallel/spread.c
   src/run/sim.c

@@ -440,6 +440,7 @@ apfsim_sanitize(unit_potential unit_formation unit_rk4
 foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm sweep spread index64)
   add_subdirectory(${dir})
 endforeach()
+add_subdirectory(safety)
 if(APFSIM_MPI_VENDOR STREQUAL "MPICH")
   add_subdirectory(mpich)
 endif()

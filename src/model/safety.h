@@ -1,0 +1,92 @@
+/* The safety filter's arithmetic (issue 23; docs/model.md, "Safety filter"; not yet wired
+ * into runs): the barrier constraints of Wang, Ames and Egerstedt's decentralized safety
+ * barrier certificate for double integrators (IEEE T-RO 33(3), 2017) for one robot against
+ * its neighbours, the obstacles and the workspace boundary, and the exact solution of the
+ * robot's QP
+ *
+ *     min |a - a_des|^2  subject to  n_k . a <= r_k (k = 0 .. m-1)  and  |a| <= alpha
+ *
+ * in its commanded acceleration a (Euclidean norm: the limit is a disc, a ball in 3-D).
+ * Pure: no MPI, no files, no allocation (the caller hands the rows' storage). Dimension
+ * dim = 2 or 3 per call; vectors are dim doubles.
+ *
+ * Determinism: the answer is a fixed sequence of floating-point operations on the rows in
+ * the order they were appended, so the same rows in the same order give bitwise the same
+ * answer. Another order gives the same exact optimum (it is unique) but may differ in the
+ * last bits: for files that do not depend on the partition, append a robot's rows in an
+ * order that does not either (docs/model.md: neighbours by increasing global index, then
+ * the obstacles in the configuration's order, then the workspace). */
+#ifndef APFSIM_SAFETY_H
+#define APFSIM_SAFETY_H
+
+#include <stdbool.h>
+
+enum { SAFETY_DIM_MAX = 3 };
+
+/* One constraint n . a <= bound on the commanded acceleration a. */
+typedef struct safety_halfspace {
+    double normal[SAFETY_DIM_MAX]; /* a unit vector; components past dim are 0 */
+    double bound;
+} safety_halfspace;
+
+/* A robot's constraints of one right-hand-side evaluation. */
+typedef struct safety_set {
+    int dim;                /* 2 or 3 */
+    int n_rows, capacity;   /* rows appended, rows the storage holds */
+    safety_halfspace *row;  /* the caller's storage; not owned */
+    double q[SAFETY_DIM_MAX], v[SAFETY_DIM_MAX]; /* the robot's position and velocity */
+    double alpha;           /* its acceleration limit, > 0 (also the limit of its QP) */
+    double friction_rate;   /* c / m_i: its actual acceleration is a - friction_rate v */
+    double gamma;           /* the barrier's rate, > 0 (h_dot >= -gamma h^3) */
+    int n_contact;          /* barriers with gap <= 0 (bodies touch or overlap, or the body
+                               is not inside the workspace): their contact form (docs) */
+    int n_dropped;          /* rows not appended: the storage was full (their h still counts) */
+    double h_min;           /* the smallest h of every barrier added (INFINITY: none yet) */
+} safety_set;
+
+/* A set on the caller's storage of capacity rows (no allocation). */
+void safety_set_init(safety_set *set, int dim, safety_halfspace *rows, int capacity);
+
+/* Empties the set for robot (q, v) with limit alpha, friction rate c / m and gamma. */
+void safety_set_begin(safety_set *set, const double *q, const double *v, double alpha, double friction_rate,
+                      double gamma);
+
+/* Appends the robot's share alpha / (alpha + alpha_j) of the pair barrier with neighbour
+ * (q_j, v_j) of limit alpha_j at safe distance distance (D_s), and returns h_ij. At
+ * |q - q_j| = 0 no row is appended (no direction) and the set counts a contact. */
+double safety_set_add_pair(safety_set *set, const double *q_j, const double *v_j, double alpha_j,
+                           double distance);
+
+/* Appends the barrier of a spherical obstacle (centre center) that the robot must keep
+ * distance away from (rho_k + r_i), taking the whole margin; returns h. */
+double safety_set_add_obstacle(safety_set *set, const double *center, double distance);
+
+/* Appends the barrier of the workspace ball around center that the robot's centre must keep
+ * within reach of it (R - r_i); returns h. At the centre the row's direction is the
+ * velocity's (none at rest). */
+double safety_set_add_workspace(safety_set *set, const double *center, double reach);
+
+/* The QP's answer. */
+typedef struct safety_result {
+    double a[SAFETY_DIM_MAX]; /* the filtered commanded acceleration */
+    bool changed;    /* a_des was not feasible (a != a_des) */
+    bool saturated;  /* the limit is active at a (|a| = alpha to 1e-12) */
+    bool infeasible; /* no a satisfies every row within the limit: a is the fallback */
+    double violation; /* max over rows of n_k . a - bound_k (at most ~1e-12 alpha if feasible) */
+} safety_result;
+
+/* Solves the QP over rows[0 .. n_rows) (unit normals) with the limit |a| <= limit
+ * (INFINITY: none), exactly (no iteration to a tolerance: incremental, one boundary at a
+ * time; expected time linear in n_rows in 2-D, worst quadratic; one dimension more in 3-D).
+ * Infeasible: the least-violating point, which minimizes the largest violation
+ * max_k (n_k . a - bound_k) within the limit and among those points is closest to a_des. */
+void safety_solve(int dim, const safety_halfspace *rows, int n_rows, const double *a_des, double limit,
+                  safety_result *result);
+
+/* safety_solve on the set's rows with the robot's limit. */
+static inline void safety_set_solve(const safety_set *set, const double *a_des, safety_result *result)
+{
+    safety_solve(set->dim, set->row, set->n_rows, a_des, set->alpha, result);
+}
+
+#endif
