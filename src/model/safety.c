@@ -423,9 +423,9 @@ static bool solve_space(const problem *pb, int count, double *out, int *failed)
     return true;
 }
 
-/* The fallback's first stage: the smallest largest violation t within the ball (rows
- * [0, start) are feasible together and x is their optimum). Returns t; x its point. */
-static double least_violation(problem *pb, const safety_halfspace *rows, int n_rows, int start, double *x)
+/* The fallback's first stage: moves x to a point of the smallest largest violation within
+ * the ball (rows [0, start) are feasible together and x is their optimum). */
+static void least_violation(problem *pb, const safety_halfspace *rows, int n_rows, int start, double *x)
 {
     const int dim = pb->dim;
     double t = 0.0;
@@ -443,7 +443,6 @@ static double least_violation(problem *pb, const safety_halfspace *rows, int n_r
         excess = dot(dim, rows[i].normal, x) - rows[i].bound;
         if (excess > t) t = excess;
     }
-    return t;
 }
 
 static double max_violation(int dim, const safety_halfspace *rows, int n_rows, const double *a)

@@ -77,7 +77,8 @@ typedef struct safety_result {
 
 /* Solves the QP over rows[0 .. n_rows) (unit normals) with the limit |a| <= limit
  * (INFINITY: none), exactly (no iteration to a tolerance: incremental, one boundary at a
- * time; expected time linear in n_rows in 2-D, worst quadratic; one dimension more in 3-D).
+ * time; time linear in n_rows when few rows are violated, at worst quadratic in 2-D and
+ * cubic in 3-D).
  * Infeasible: the least-violating point, which minimizes the largest violation
  * max_k (n_k . a - bound_k) within the limit and among those points is closest to a_des. */
 void safety_solve(int dim, const safety_halfspace *rows, int n_rows, const double *a_des, double limit,

@@ -24,8 +24,8 @@ PART:
   loop     closed loops (robots that would collide, an obstacle, the workspace) with each
            robot's acceleration from test_safety's `filter` mode: wherever the QPs were
            feasible, dh/dt + gamma h^3 >= 0 for every barrier (dh/dt by finite differences
-           along the motion), no gap below 0; the same loop unfiltered breaks that (the
-           check can fail).
+           along the motion), no gap below 0, each robot's smallest h (the ledger's) as
+           numpy's; the same loop unfiltered breaks the certificate (the check can fail).
 Prints "check_safety PART: N passed, M failed" and exits 1 on any failure.
 """
 import argparse
@@ -506,6 +506,18 @@ def barriers(q, v, alpha, radius, gamma, obstacles, workspace):
     return np.array(out)
 
 
+def smallest_h_per_robot(q, v, alpha, radius, gamma, obstacles, workspace):
+    """Each robot's smallest h over its own barriers (its pairs, the obstacles, the workspace)."""
+    n = len(q)
+    out = []
+    for i in range(n):
+        hs = [pair_h_b(q[i] - q[j], v[i] - v[j], 2 * alpha, 2 * radius, gamma)[0] for j in range(n) if j != i]
+        hs += [pair_h_b(q[i] - c, v[i], alpha, rho + radius, gamma)[0] for c, rho in obstacles]
+        hs.append(workspace_h(q[i], v[i], workspace[0], workspace[1] - radius, alpha))
+        out.append(min(hs))
+    return np.array(out)
+
+
 def gaps(q, radius, obstacles, workspace):
     n = len(q)
     out = [np.linalg.norm(q[i] - q[j]) - 2 * radius for i in range(n) for j in range(i + 1, n)]
@@ -516,13 +528,14 @@ def gaps(q, radius, obstacles, workspace):
 
 def closed_loop(program, dim, filtered):
     """Returns (worst (dh/dt + gamma h^3) / scale over feasible stages, smallest gap,
-    infeasible stages, stages)."""
+    infeasible stages, stages, the largest distance to a goal at the end). Unfiltered, the
+    loop stops where the certificate first fails by 1e-3 (all the check needs)."""
     q, v, goals, radius, obstacles, workspace = loop_scene(dim)
     n = len(q)
     alpha, gamma, friction, gain, damping = 2.0, 1.0, 0.3, 1.5, 1.2
     dt, steps = 0.01, 700
     process = subprocess.Popen([program, "filter"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    worst, smallest_gap, infeasible = math.inf, math.inf, 0
+    worst, smallest_gap, infeasible, ledger_error = math.inf, math.inf, 0, 0.0
     try:
         for _ in range(steps):
             a_des = gain * (goals - q) - damping * v
@@ -538,6 +551,9 @@ def closed_loop(program, dim, filtered):
                 answers = [process.stdout.readline().split() for _ in range(n)]
                 a = np.array([[float(x) for x in row[:dim]] for row in answers])
                 stage_infeasible = any(int(row[dim]) for row in answers)
+                h_min = np.array([float(row[dim + 3]) for row in answers])
+                expected = smallest_h_per_robot(q, v, alpha, radius, gamma, obstacles, workspace)
+                ledger_error = max(ledger_error, float(np.max(np.abs(h_min - expected) / (1 + np.abs(expected)))))
             else:
                 a, stage_infeasible = a_des, False
             infeasible += stage_infeasible
@@ -552,6 +568,8 @@ def closed_loop(program, dim, filtered):
             if not stage_infeasible and np.min(gaps(q, radius, obstacles, workspace)) > 0:
                 scale = 1 + np.abs(gamma * h ** 3) + np.linalg.norm(v) ** 2
                 worst = min(worst, float(np.min((h_dot + gamma * h ** 3) / scale)))
+                if not filtered and worst < -1e-3:
+                    break
             # exact motion under the held actual acceleration's command (friction: linear ODE)
             decay = math.exp(-friction * dt)
             v_next = v * decay + a / friction * (1 - decay)
@@ -562,6 +580,9 @@ def closed_loop(program, dim, filtered):
         process.stdin.close()
         process.wait(timeout=60)
     reached = float(np.max(np.linalg.norm(q - goals, axis=1)))
+    if filtered:
+        check(ledger_error <= 1e-12, f"loop {dim}-D: each robot's smallest h differs from numpy's by "
+              f"{ledger_error:.3g} (relative)")
     return worst, smallest_gap, infeasible, steps, reached
 
 
@@ -573,8 +594,8 @@ def part_loop(program):
         check(worst >= -1e-7, f"loop {dim}-D: dh/dt + gamma h^3 = {worst:.3g} (relative) < 0 at a feasible stage")
         check(gap >= 0.0, f"loop {dim}-D: a gap closed to {gap:.4g}")
         check(infeasible < steps // 2, f"loop {dim}-D: {infeasible} infeasible stages of {steps}")
-        worst, gap, _, _, _ = closed_loop(program, dim, False)
-        print(f"loop {dim}-D unfiltered: min (dh/dt + gamma h^3)/scale {worst:.3g}, smallest gap {gap:.4g}")
+        worst, _, _, _, _ = closed_loop(program, dim, False)
+        print(f"loop {dim}-D unfiltered: (dh/dt + gamma h^3)/scale reaches {worst:.3g}")
         check(worst < -1e-3, f"loop {dim}-D unfiltered: the certificate never fails ({worst:.3g}): a check "
               "without teeth")
 
