@@ -6,12 +6,15 @@ Usage: check_safety.py TEST_SAFETY PART [--instances N] [--seed S]
 PART:
   qp       random QPs  min |a - g|^2  s.t.  n_k . a <= r_k,  |a| <= limit  in 2-D and 3-D
            (feasible and infeasible, with and without the limit, and degenerate ones:
-           repeated and opposite rows, the optimum at a vertex, g feasible, rows permuted)
+           repeated and opposite rows, the optimum at a vertex, g feasible; each also with
+           its rows reversed: the same answer to 1e-9, the fallback's to 1e-4)
            solved by test_safety's `qp` mode and by quadprog (Goldfarb-Idnani). The ball is
            not linear: with the limit active the reference is quadprog's projection of s g,
            s in (0, 1] found by bisection on |a(s)| = limit (the KKT conditions of the ball
            make a = proj(g / (1 + mu)); |a(s)| is monotone: the dual function is concave).
-           Feasible: the C answer within 1e-9 (relative to max(|g|, |a|)) of the reference.
+           (Repeated rows and opposite pairs that leave a hyperplane are merged for quadprog,
+           whose active-set method fails on them.) Feasible: the C answer within 1e-9
+           (relative to max(|g|, |a|, the limit)) of the reference.
            Infeasible: the largest violation min_a max_k (n_k . a - r_k) from scipy's
            linprog (no limit) or from bisection on t with quadprog (the limit: feasible iff
            the projection of 0 on {n . a <= r + t} lies in the ball), within 1e-9; the point
