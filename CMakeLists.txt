@@ -41,8 +41,9 @@ if(APFSIM_FUZZ)
   add_subdirectory(tests/fuzz)
   return()
 endif()
-# SUNDIALS' package config does not pull in MPI: MPI is found above and linked ourselves.
-find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecparallel sunlinsolspgmr)
+# SUNDIALS without MPI: ARKode runs on its serial vector, whose reductions the adapter
+# makes over the ranks through exchange.c (integrator_arkode.c), so any MPI serves.
+find_package(SUNDIALS 6.4 CONFIG REQUIRED COMPONENTS arkode nvecserial sunlinsolspgmr)
 
 # Which MPI this is (the tests skip what needs Open MPI's launcher elsewhere): OpenMPI,
 # MPICH (also Intel MPI, MVAPICH, Cray MPICH) or other.
@@ -77,26 +78,6 @@ function(apfsim_foreign_mpi library out)
   endif()
   set(${out} "${foreign}" PARENT_SCOPE)
 endfunction()
-# SUNDIALS' parallel vector is compiled against one MPI's handles: Debian builds it against
-# Open MPI (it needs libmpi.so.40). Linked with another MPI (the mpich preset), both
-# libraries load; the RK4 runs are unaffected (byte-identical files, tests/mpich), but
-# ARKode's first reduction hands Open MPI's MPI_DOUBLE and MPI_SUM to MPICH's
-# MPI_Allreduce, which aborts ("Invalid MPI_Op", measured). On such a mismatch the ARKode
-# tests are skipped (tests/CMakeLists.txt) and integrator = "arkode" is documented as
-# unavailable (docs/cluster.md). A SUNDIALS built against the same MPI (a cluster's module)
-# has no mismatch.
-set(apfsim_nvec_library)
-if(TARGET SUNDIALS::nvecparallel_shared)
-  get_target_property(apfsim_nvec_library SUNDIALS::nvecparallel_shared LOCATION)
-endif()
-apfsim_foreign_mpi("${apfsim_nvec_library}" foreign)
-set(APFSIM_SUNDIALS_MPI_MISMATCH OFF)
-if(foreign)
-  set(APFSIM_SUNDIALS_MPI_MISMATCH ON)
-  message(WARNING "SUNDIALS' ${apfsim_nvec_library} is built against ${foreign}, not this MPI "
-          "(${apfsim_mpi_sonames}): integrator = \"arkode\" aborts in its first reduction with this "
-          "build; the ARKode tests are skipped. RK4 is unaffected (docs/cluster.md).")
-endif()
 # Parallel HDF5 (Debian: libhdf5-openmpi-dev) for simulation.output_format = "hdf5"
 set(HDF5_PREFER_PARALLEL ON)
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -175,7 +156,7 @@ add_library(apfsim_core STATIC
 target_include_directories(apfsim_core PUBLIC src)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m
-                      PRIVATE SUNDIALS::arkode SUNDIALS::nvecparallel SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
+                      PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               ZLIB::ZLIB apfsim_warnings)
 
 add_executable(apfsim src/main.c)

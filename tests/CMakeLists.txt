@@ -57,8 +57,7 @@ endif()
 
 # apfsim_needs(WHAT TESTS...): TESTS are not run (ctest lists them as "Not Run (Disabled)")
 # when this build lacks WHAT, said once at configure time:
-#   openmpi: Open MPI itself (its OMPI_* variables, mpirun's signal forwarding, --mca);
-#   arkode: SUNDIALS' parallel vector built against this MPI (APFSIM_SUNDIALS_MPI_MISMATCH).
+#   openmpi: Open MPI itself (its OMPI_* variables, mpirun's signal forwarding, --mca).
 function(apfsim_needs what)
   if(what STREQUAL "openmpi")
     set(lacking FALSE)
@@ -66,9 +65,6 @@ function(apfsim_needs what)
       set(lacking TRUE)
     endif()
     set(reason "they need Open MPI, this build uses ${APFSIM_MPI_VENDOR}")
-  elseif(what STREQUAL "arkode")
-    set(lacking ${APFSIM_SUNDIALS_MPI_MISMATCH})
-    set(reason "SUNDIALS' nvecparallel is built against another MPI (integrator = \"arkode\" aborts)")
   else()
     message(FATAL_ERROR "apfsim_needs: unknown need ${what}")
   endif()

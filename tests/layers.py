@@ -20,7 +20,7 @@ implemented = {f"{p.parent.name}/{p.stem}" for p in files if p.suffix == ".c"}
 
 
 def unit_of(layer, stem):
-    """A .c and its .h are one unit; a header with no .c of its own (exchange_mpi.h)
+    """A .c and its .h are one unit; a header with no .c of its own (name_part.h)
     belongs to the unit it extends (exchange)."""
     if f"{layer}/{stem}" in implemented or "_" not in stem:
         return f"{layer}/{stem}"

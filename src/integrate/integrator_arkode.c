@@ -1,11 +1,17 @@
 /* The SUNDIALS ARKode adapter (see integrator_arkode.h and docs/integrators.md): the only
- * file that includes SUNDIALS headers. It holds the run's communicator for NVECTOR_PARALLEL and
- * SUNContext_Create but makes no MPI calls of its own; the collectives happen inside the
- * right-hand sides (dynamics_rhs shares states) and inside NVECTOR_PARALLEL's norms, which is
- * why every rank makes the same sequence of ARKode calls and every decision ARKode takes
- * (step sizes, error tests, Newton convergence) rests on global reductions.
+ * file that includes SUNDIALS headers. It makes no MPI calls: the collectives happen inside
+ * the right-hand sides (dynamics_rhs shares states) and inside the vector's reductions
+ * (exchange.h), which is why every rank makes the same sequence of ARKode calls and every
+ * decision ARKode takes (step sizes, error tests, Newton convergence) rests on global
+ * reductions.
  *
  * Choices, all for SUNDIALS 6.4.1:
+ *   - the vector: SUNDIALS' serial vector over the rank's owned states, its reductions
+ *     (dot products, norms, minima, the tests) replaced by the local part the serial vector
+ *     computes, then one reduction over the ranks through exchange.h: what NVECTOR_PARALLEL
+ *     computes (the same local sums, one MPI_Allreduce of the same operation), but with any
+ *     MPI apfsim is built with (Debian's NVECTOR_PARALLEL is built against Open MPI, and
+ *     aborted in an MPICH build's first reduction);
  *   - explicit methods: ERKStep; IMEX: ARKStep, the non-stiff part explicit and the stiff
  *     part (formation springs and kinematics) implicit, Newton with matrix-free SPGMR and
  *     exact Jacobian-vector products (dynamics_stiff_jacobian_times);
@@ -15,23 +21,25 @@
  *     RK4 on case 2). For such tables that are not really FSAL the adapter installs a
  *     no-op post-process-step function, after which ERKStep must assume the state changed
  *     and evaluates the first stage afresh (s per step; tests/arkode checks every table);
+ *   - the energy budget's stages: a post-process-stage function (called before each
+ *     stage's right-hand side, changing nothing) names the stage the next call evaluates
+ *     (see arkode_budget);
  *   - the Lagrange interpolant: output times are always stop times, so the interpolant is
  *     never evaluated inside a step, and unlike the default Hermite one (degree >= 4 for
  *     order >= 5 tables) it costs no extra right-hand side evaluations;
  *   - the stop time is set before every advance (ERKStepSetStopTime is not cleared in
- *     6.4.1, and there is no ClearStopTime before 6.5.1) and the returned time is checked;
- *   - SUNContext_Create takes a pointer to the communicator (by value in 7.x): it points
- *     into the integrator, which outlives the context. */
+ *     6.4.1, and there is no ClearStopTime before 6.5.1) and the returned time is checked. */
 #include "integrate/integrator_arkode.h"
 
-#include "parallel/exchange_mpi.h"
+#include "parallel/exchange.h"
 
 #include <arkode/arkode_arkstep.h>
 #include <arkode/arkode_butcher_dirk.h>
 #include <arkode/arkode_butcher_erk.h>
 #include <arkode/arkode_erkstep.h>
-#include <nvector/nvector_parallel.h>
+#include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
+#include <sundials/sundials_math.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
 
 #include <math.h>
@@ -196,44 +204,192 @@ int arkode_check_params(const apf_params *p, diagnostics *diag)
 }
 
 /* ------------------------------------------------------------------------------------ */
+/* The vector                                                                            */
+/* ------------------------------------------------------------------------------------ */
+
+/* A serial vector's content with the ranks it is a part of: the serial operations see the
+ * first member only (and N_VDestroy_Serial frees the whole block); the clones below keep
+ * the rest. */
+typedef struct owned_content {
+    struct _N_VectorContent_Serial serial; /* this rank's part: its owned states */
+    const apf_comm *comm;                  /* the ranks holding the other parts */
+    sunindextype global_length;            /* of the whole vector, over the ranks */
+} owned_content;
+
+static const owned_content *content_of(N_Vector v) { return v->content; }
+static const apf_comm *comm_of(N_Vector v) { return content_of(v)->comm; }
+
+/* the vector's length is the global one: ARKode's norms divide by it, and its linear
+ * solver interface scales GMRES' tolerance with its square root */
+static sunindextype owned_length(N_Vector v) { return content_of(v)->global_length; }
+
+static realtype owned_dot(N_Vector x, N_Vector y) { return exchange_sum(comm_of(x), N_VDotProdLocal(x, y)); }
+static realtype owned_max_norm(N_Vector x) { return exchange_max(comm_of(x), N_VMaxNormLocal(x)); }
+static realtype owned_wrms_norm(N_Vector x, N_Vector w)
+{
+    return SUNRsqrt(exchange_sum(comm_of(x), N_VWSqrSumLocal(x, w)) / (realtype)owned_length(x));
+}
+static realtype owned_wrms_norm_mask(N_Vector x, N_Vector w, N_Vector id)
+{
+    return SUNRsqrt(exchange_sum(comm_of(x), N_VWSqrSumMaskLocal(x, w, id)) / (realtype)owned_length(x));
+}
+static realtype owned_wl2_norm(N_Vector x, N_Vector w)
+{
+    return SUNRsqrt(exchange_sum(comm_of(x), N_VWSqrSumLocal(x, w)));
+}
+static realtype owned_l1_norm(N_Vector x) { return exchange_sum(comm_of(x), N_VL1NormLocal(x)); }
+/* (the serial vector's minimum reads its first element: a rank may own no robots) */
+static realtype owned_min(N_Vector x)
+{
+    const realtype *data = N_VGetArrayPointer(x);
+    sunindextype n = content_of(x)->serial.length;
+    realtype least = BIG_REAL;
+    if (n > 0) least = data[0];
+    for (sunindextype i = 1; i < n; ++i)
+        if (data[i] < least) least = data[i];
+    return exchange_min(comm_of(x), least);
+}
+static booleantype owned_inv_test(N_Vector x, N_Vector z)
+{
+    return exchange_all_ok(comm_of(x), N_VInvTestLocal(x, z)) ? SUNTRUE : SUNFALSE;
+}
+static booleantype owned_constr_mask(N_Vector c, N_Vector x, N_Vector m)
+{
+    return exchange_all_ok(comm_of(x), N_VConstrMaskLocal(c, x, m)) ? SUNTRUE : SUNFALSE;
+}
+static realtype owned_min_quotient(N_Vector num, N_Vector denom)
+{
+    return exchange_min(comm_of(num), N_VMinQuotientLocal(num, denom));
+}
+/* the fused dot products of classical Gram-Schmidt (SPGMR, IMEX): one reduction for all */
+static int owned_dot_multi(int n, N_Vector x, N_Vector *y, realtype *dots)
+{
+    if (N_VDotProdMultiLocal(n, x, y, dots) != 0) return -1;
+    exchange_sum_each(comm_of(x), dots, n);
+    return 0;
+}
+static int owned_dot_multi_reduce(int n, N_Vector x, realtype *sums)
+{
+    if (n < 1) return -1;
+    exchange_sum_each(comm_of(x), sums, n);
+    return 0;
+}
+
+static N_Vector owned_clone_empty(N_Vector w)
+{
+    N_Vector v = N_VNewEmpty(w->sunctx);
+    owned_content *content = malloc(sizeof *content);
+    if (!v || !content || N_VCopyOps(w, v) != 0) {
+        free(content);
+        N_VFreeEmpty(v);
+        return NULL;
+    }
+    *content = *content_of(w);
+    content->serial.own_data = SUNFALSE;
+    content->serial.data = NULL;
+    v->content = content;
+    return v;
+}
+
+static N_Vector owned_clone(N_Vector w)
+{
+    N_Vector v = owned_clone_empty(w);
+    if (!v) return NULL;
+    owned_content *content = v->content;
+    sunindextype n = content->serial.length;
+    if (n > 0) {
+        content->serial.data = malloc((size_t)n * sizeof(realtype));
+        if (!content->serial.data) {
+            N_VDestroy(v);
+            return NULL;
+        }
+        content->serial.own_data = SUNTRUE;
+    }
+    return v;
+}
+
+/* The vector over n_local values at data (wrapped, not copied) of n_global over the ranks of
+ * comm; dot_multi: with the fused dot products (IMEX). NULL when out of memory. */
+static N_Vector owned_vector(const apf_comm *comm, double *data, sunindextype n_local, sunindextype n_global,
+                             bool dot_multi, SUNContext ctx)
+{
+    N_Vector v = N_VMake_Serial(n_local, data, ctx);
+    owned_content *content = malloc(sizeof *content);
+    if (!v || !content) {
+        free(content);
+        if (v) N_VDestroy(v);
+        return NULL;
+    }
+    *content = (owned_content){*(N_VectorContent_Serial)v->content, comm, n_global};
+    free(v->content);
+    v->content = content;
+    N_Vector_Ops ops = v->ops;
+    ops->nvclone = owned_clone;
+    ops->nvcloneempty = owned_clone_empty;
+    ops->nvgetlength = owned_length;
+    ops->nvdotprod = owned_dot;
+    ops->nvmaxnorm = owned_max_norm;
+    ops->nvwrmsnorm = owned_wrms_norm;
+    ops->nvwrmsnormmask = owned_wrms_norm_mask;
+    ops->nvmin = owned_min;
+    ops->nvwl2norm = owned_wl2_norm;
+    ops->nvl1norm = owned_l1_norm;
+    ops->nvinvtest = owned_inv_test;
+    ops->nvconstrmask = owned_constr_mask;
+    ops->nvminquotient = owned_min_quotient;
+    ops->nvdotprodmulti = dot_multi ? owned_dot_multi : NULL;
+    ops->nvdotprodmultiallreduce = owned_dot_multi_reduce;
+    /* the fused and array operations stay off (the serial vector's default), the
+     * elementwise and local ones are the serial vector's */
+    return v;
+}
+
+/* ------------------------------------------------------------------------------------ */
 /* The integrator                                                                        */
 /* ------------------------------------------------------------------------------------ */
 
-enum {
-    MAX_STAGES = 16, /* of any SUNDIALS table (Fehlberg 7(8): 13) */
-    RECORDS = 64,    /* right-hand side calls remembered for the energy budget */
-};
+enum { MAX_STAGES = 16 }; /* of any SUNDIALS table (Fehlberg 7(8): 13) */
 
-/* The energy budget with ARKode (dyn->powers on): every call of the right-hand side that
- * sees a stage state (ERK: the full one; IMEX: the explicit part, evaluated once per stage
- * at the converged stage state) leaves its powers here with its time; after each accepted
- * step its stages are the latest calls at t_n + c_i h, in stage order (a rejected attempt's
- * calls come before them, a first-same-as-last stage was the step before's last call),
- * summed with the table's weights b_i: the quadrature of the augmented system, of the
- * method's order from the first step. */
+/* The energy budget with ARKode (dyn->powers on): the powers of each stage of each step
+ * attempt, summed after each accepted step with the table's weights b_i (the quadrature
+ * of the augmented system, of the method's order from the first step). The post-process-
+ * stage function, which ARKode calls on each stage's state just before that stage's
+ * right-hand side, names the stage: a new step attempt (ARKode's count) starts at stage 0
+ * (ARKStep) or 1 (ERKStep), each further call is the next stage. The right-hand side that
+ * sees the stage state (ERK: the full one; IMEX: the explicit part, at the converged stage
+ * state) keeps its powers there.
+ * ERKStep's first stage is the full right-hand side at the step's start, outside the
+ * stages: the first call after (re)start (before the first step's initial-step estimate),
+ * then for each next step the last call of the step before when that is not a stage (a
+ * fresh evaluation at its end), else (a first-same-as-last table) its last stage. */
 typedef struct arkode_budget {
     int stages;
-    double b[MAX_STAGES], c[MAX_STAGES]; /* the (explicit) table's */
-    long calls;                          /* recorded so far; call k is at k % RECORDS */
-    double t[RECORDS], power[RECORDS][2];
-    long missed; /* steps whose stages were not all found (none is expected) */
+    double b[MAX_STAGES];        /* the (explicit) table's weights */
+    long attempt;                /* ARKode's step attempt of power[] (0: none since (re)start) */
+    int next_stage;              /* the stage the next call evaluates, or -1: not a stage */
+    int found;                   /* stages of this attempt kept so far */
+    double power[MAX_STAGES][2]; /* D, P of each stage of that attempt */
+    bool erk;                    /* ERKStep: stage 0 is outside the attempts */
+    bool start_found;            /* ERK: power[0] holds the step's first stage */
+    bool last_was_stage;         /* ERK: the latest call was a stage's */
+    double last_full[2];         /* ERK: the latest call that was not a stage's */
+    long missed;                 /* steps whose stages were not all found (none is expected) */
 } arkode_budget;
 
 typedef struct arkode_integrator {
-    integrator base;    /* the interface's head (integrator.h) */
-    dynamics *dyn;      /* the right-hand side; not owned */
-    MPI_Comm comm;      /* of the vector; SUNContext_Create keeps a pointer to it */
-    const apf_comm *group; /* the same ranks, for the agreements */
-    SUNContext ctx;     /* owned */
-    N_Vector y;         /* wraps y_local; owned (not its data) */
-    SUNLinearSolver ls; /* SPGMR (IMEX); owned */
-    void *mem;          /* ERKStep or ARKStep memory; owned */
-    bool imex;          /* ARKStep (else ERKStep) */
-    bool adaptive;      /* error-controlled steps (else the fixed step h) */
-    double h;           /* the simulation's fixed step */
-    long max_steps;     /* arkode.max_steps, for messages */
-    bool speak;         /* rank 0: prints ARKode's warnings */
-    double t;           /* time of y_local */
+    integrator base;       /* the interface's head (integrator.h) */
+    dynamics *dyn;         /* the right-hand side; not owned */
+    const apf_comm *group; /* the ranks of the vector, for the agreements */
+    SUNContext ctx;        /* owned */
+    N_Vector y;            /* wraps y_local; owned (not its data) */
+    SUNLinearSolver ls;    /* SPGMR (IMEX); owned */
+    void *mem;             /* ERKStep or ARKStep memory; owned */
+    bool imex;             /* ARKStep (else ERKStep) */
+    bool adaptive;         /* error-controlled steps (else the fixed step h) */
+    double h;              /* the simulation's fixed step */
+    long max_steps;        /* arkode.max_steps, for messages */
+    bool speak;            /* rank 0: prints ARKode's warnings */
+    double t;              /* time of y_local */
     integrator_stats stats; /* after the last advance */
     char error[512];        /* ARKode's last error message */
     int warnings;           /* printed so far */
@@ -281,57 +437,91 @@ static int fail(arkode_integrator *ark, diagnostics *diag, const char *call, int
         if (flag_ < 0) return fail(ark, diag, #call, flag_);                                                 \
     } while (0)
 
+/* The budget's records start afresh (creation, restart: ARKode's attempt count is reset). */
+static void budget_reset(arkode_budget *bu)
+{
+    bu->attempt = 0;
+    bu->next_stage = -1;
+    bu->found = 0;
+    bu->start_found = false;
+    bu->last_was_stage = false;
+}
+
+/* The post-process-stage function: names the stage of the next right-hand side call
+ * (see arkode_budget); changes nothing. */
+static int before_stage_rhs(realtype t, N_Vector y, void *data)
+{
+    (void)t, (void)y;
+    arkode_integrator *ark = data;
+    arkode_budget *bu = &ark->budget;
+    if (!ark->dyn->powers) return 0;
+    long attempt = 0;
+    int flag = ark->imex ? ARKStepGetNumStepAttempts(ark->mem, &attempt)
+                         : ERKStepGetNumStepAttempts(ark->mem, &attempt);
+    if (flag < 0) return 0; /* (not expected) the step then counts as missed */
+    if (attempt != bu->attempt) {
+        bu->attempt = attempt;
+        bu->next_stage = bu->erk ? 1 : 0;
+        bu->found = 0;
+    } else {
+        bu->next_stage = bu->found + (bu->erk ? 1 : 0);
+    }
+    return 0;
+}
+
 /* A call's powers (dyn->power), for the energy budget. */
-static void record_powers(arkode_integrator *ark, double t)
+static void record_powers(arkode_integrator *ark)
 {
     if (!ark->dyn->powers) return;
     arkode_budget *bu = &ark->budget;
-    int k = (int)(bu->calls++ % RECORDS);
-    bu->t[k] = t;
-    bu->power[k][0] = ark->dyn->power[0];
-    bu->power[k][1] = ark->dyn->power[1];
+    const double *power = ark->dyn->power;
+    int stage = bu->next_stage;
+    bu->next_stage = -1;
+    bu->last_was_stage = stage >= 0;
+    if (stage >= 0 && stage < bu->stages) {
+        bu->power[stage][0] = power[0];
+        bu->power[stage][1] = power[1];
+        bu->found++;
+    } else if (stage < 0 && bu->erk) {
+        if (!bu->start_found) { /* the first call after (re)start: the first step's start */
+            bu->power[0][0] = power[0];
+            bu->power[0][1] = power[1];
+            bu->start_found = true;
+        }
+        bu->last_full[0] = power[0];
+        bu->last_full[1] = power[1];
+    }
 }
 
-/* Whether call k was at time t (within a tolerance far below the gaps between a table's c_i). */
-static bool call_at(const arkode_budget *bu, long k, double t, double h)
-{
-    return fabs(bu->t[k % RECORDS] - t) <= 1e-6 * fabs(h);
-}
-
-/* After an accepted step from t_n of size h: its stages' powers into the extra states; the
- * first step of an advance also gives the row at t_n its powers (dyn->start_power). Stages
- * 1 .. s-1 are the latest run of consecutive calls at t_n + c_i h (ERKStep may evaluate
- * the next step's first stage, at t_n + h, before the step is reported), stage 0 the
- * latest call at t_n before them. */
-static void budget_after_step(arkode_integrator *ark, double t_n, double h, bool first)
+/* After an accepted step of size h: its stages' powers into the extra states; the first
+ * step of an advance also gives the row at its start its powers (dyn->start_power). */
+static void budget_after_step(arkode_integrator *ark, double h, bool first)
 {
     arkode_budget *bu = &ark->budget;
     const int s = bu->stages;
-    long oldest = bu->calls > RECORDS ? bu->calls - RECORDS : 0, run = -1, zero = -1;
-    for (long k = bu->calls - (s - 1); k > oldest && run < 0; --k) {
-        bool match = true;
-        for (int i = 1; i < s && match; ++i)
-            match = call_at(bu, k + i - 1, t_n + bu->c[i] * h, h);
-        if (match) run = k;
-    }
-    for (long k = run - 1; run > oldest && k >= oldest && zero < 0; --k)
-        if (call_at(bu, k, t_n, h)) zero = k;
-    if (zero < 0) {
+    long attempt = -1;
+    if (ark->imex)
+        ARKStepGetNumStepAttempts(ark->mem, &attempt);
+    else
+        ERKStepGetNumStepAttempts(ark->mem, &attempt);
+    bool complete = attempt == bu->attempt && bu->found == (bu->erk ? s - 1 : s) && (!bu->erk || bu->start_found);
+    if (!complete) {
         bu->missed++;
         if (first) ark->dyn->start_power[0] = ark->dyn->start_power[1] = NAN;
-        return;
+    } else {
+        if (first) {
+            ark->dyn->start_power[0] = bu->power[0][0];
+            ark->dyn->start_power[1] = bu->power[0][1];
+        }
+        dynamics_powers_step(ark->dyn, s, bu->b, (const double(*)[2])bu->power, h);
     }
-    double power[MAX_STAGES][2];
-    for (int i = 0; i < s; ++i) {
-        long k = i == 0 ? zero : run + i - 1;
-        power[i][0] = bu->power[k % RECORDS][0];
-        power[i][1] = bu->power[k % RECORDS][1];
+    bu->found = 0;
+    if (bu->erk) { /* the next step's first stage */
+        const double *start = bu->last_was_stage ? bu->power[s - 1] : bu->last_full;
+        bu->power[0][0] = start[0];
+        bu->power[0][1] = start[1];
+        bu->start_found = complete || !bu->last_was_stage;
     }
-    if (first) {
-        ark->dyn->start_power[0] = power[0][0];
-        ark->dyn->start_power[1] = power[0][1];
-    }
-    dynamics_powers_step(ark->dyn, s, bu->b, (const double(*)[2])power, h);
 }
 
 /* The table the budget sums with (the explicit one with IMEX: the ARK pairs share b). */
@@ -339,27 +529,29 @@ static void budget_table(arkode_integrator *ark, ARKodeButcherTable B)
 {
     arkode_budget *bu = &ark->budget;
     bu->stages = B->stages < MAX_STAGES ? B->stages : MAX_STAGES;
-    for (int i = 0; i < bu->stages; ++i) {
+    for (int i = 0; i < bu->stages; ++i)
         bu->b[i] = B->b[i];
-        bu->c[i] = B->c[i];
-    }
+    bu->erk = !ark->imex;
+    budget_reset(bu);
 }
 
 /* The right-hand sides: never an error return, so that every rank's ARKode takes the same
  * path; a non-finite state fails the error test (adaptive) or the time loop's check. */
 static int rhs_full(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
+    (void)t;
     arkode_integrator *ark = data;
     dynamics_rhs(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-    record_powers(ark, t);
+    record_powers(ark);
     return 0;
 }
 
 static int rhs_nonstiff(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
+    (void)t;
     arkode_integrator *ark = data;
     dynamics_rhs_nonstiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-    record_powers(ark, t);
+    record_powers(ark);
     return 0;
 }
 
@@ -405,6 +597,7 @@ static int setup_erk(arkode_integrator *ark, const apf_params *p, ARKodeButcherT
     CHECK(ERKStepSetInterpolantType(ark->mem, ARK_INTERP_LAGRANGE));
     CHECK(ERKStepSetTable(ark->mem, B));
     if (info->erk_workaround) CHECK(ERKStepSetPostprocessStepFn(ark->mem, after_step));
+    CHECK(ERKStepSetPostprocessStageFn(ark->mem, before_stage_rhs));
     if (p->arkode_adaptive)
         CHECK(ERKStepSStolerances(ark->mem, p->arkode_rtol, p->arkode_atol));
     else
@@ -417,7 +610,6 @@ static int setup_erk(arkode_integrator *ark, const apf_params *p, ARKodeButcherT
 static int setup_ark(arkode_integrator *ark, const apf_params *p, ARKodeButcherTable Be, int pair,
                      diagnostics *diag)
 {
-    CHECK(N_VEnableDotProdMulti_Parallel(ark->y, SUNTRUE));
     ark->mem = ARKStepCreate(rhs_nonstiff, rhs_stiff, p->t_start, ark->y, ark->ctx);
     if (!ark->mem) {
         diagnostics_add(diag, "ARKode: ARKStepCreate failed (out of memory?)");
@@ -426,6 +618,7 @@ static int setup_ark(arkode_integrator *ark, const apf_params *p, ARKodeButcherT
     CHECK(ARKStepSetErrHandlerFn(ark->mem, on_message, ark));
     CHECK(ARKStepSetUserData(ark->mem, ark));
     CHECK(ARKStepSetInterpolantType(ark->mem, ARK_INTERP_LAGRANGE));
+    CHECK(ARKStepSetPostprocessStageFn(ark->mem, before_stage_rhs));
     ARKodeButcherTable Bi = ARKodeButcherTable_LoadDIRK(ark_pairs[pair].implicit_id);
     if (!Bi) {
         diagnostics_add(diag, "ARKode: the implicit partner of %s did not load",
@@ -438,7 +631,8 @@ static int setup_ark(arkode_integrator *ark, const apf_params *p, ARKodeButcherT
     /* unpreconditioned GMRES needs about as many iterations as the Newton matrix has
      * distinct eigenvalues (about 4 per robot): a Krylov space of the whole system, up
      * to MAX_KRYLOV */
-    int krylov = STATE_PER_ROBOT * p->n_robots < MAX_KRYLOV ? STATE_PER_ROBOT * p->n_robots : MAX_KRYLOV;
+    apf_index states = STATE_PER_ROBOT * p->n_robots;
+    int krylov = states < MAX_KRYLOV ? (int)states : MAX_KRYLOV;
     ark->ls = SUNLinSol_SPGMR(ark->y, SUN_PREC_NONE, krylov, ark->ctx);
     if (!ark->ls) {
         diagnostics_add(diag, "ARKode: SUNLinSol_SPGMR failed (out of memory?)");
@@ -491,7 +685,6 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
     long interval = p->arkode_adaptive ? p->output_every : 1;
     ark->base = (integrator){&arkode_ops, p, dyn, y_owned, 0, interval, false};
     ark->dyn = dyn;
-    ark->comm = exchange_mpi_comm(exchange_comm(dyn->ex));
     ark->group = exchange_comm(dyn->ex);
     ark->imex = p->arkode_imex;
     ark->adaptive = p->arkode_adaptive;
@@ -504,16 +697,18 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
     ARKodeButcherTable B = NULL;
     int status = -1;
     if (arkode_method_info(p->arkode_method, p->arkode_imex, &info, diag) != 0) goto done;
-    int flag = SUNContext_Create(&ark->comm, &ark->ctx);
+    /* (the communicator would serve SUNDIALS' profiler and MPI logger only: none) */
+    int flag = SUNContext_Create(NULL, &ark->ctx);
     if (flag != 0) {
         diagnostics_add(diag, "ARKode: SUNContext_Create failed (%d)", flag);
         goto done;
     }
     sunindextype n_global = (sunindextype)STATE_PER_ROBOT * p->n_robots;
-    ark->y = N_VMake_Parallel(ark->comm, (sunindextype)STATE_PER_ROBOT * dyn->n_owned, n_global, y_owned,
-                              ark->ctx);
+    /* classical Gram-Schmidt's fused dot products (IMEX: SPGMR) */
+    ark->y = owned_vector(ark->group, y_owned, (sunindextype)STATE_PER_ROBOT * dyn->n_owned, n_global, ark->imex,
+                          ark->ctx);
     if (!ark->y) {
-        diagnostics_add(diag, "ARKode: N_VMake_Parallel failed (out of memory?)");
+        diagnostics_add(diag, "ARKode: the vector could not be made (out of memory?)");
         goto done;
     }
     int pair;
@@ -572,12 +767,12 @@ static int evolve(arkode_integrator *ark, double t_next, diagnostics *diag)
     bool budget = ark->dyn->powers;
     int mode = budget ? ARK_ONE_STEP : ARK_NORMAL;
     for (long taken = 1;; ++taken) {
-        realtype t_from = t_reached, h = 0;
+        realtype h = 0;
         flag = ark->imex ? ARKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode)
                          : ERKStepEvolve(ark->mem, t_next, ark->y, &t_reached, mode);
         if (flag < 0 || !budget) break;
         CHECK(ark->imex ? ARKStepGetLastStep(ark->mem, &h) : ERKStepGetLastStep(ark->mem, &h));
-        budget_after_step(ark, t_from, h, taken == 1);
+        budget_after_step(ark, h, taken == 1);
         if (!(t_reached < t_next)) break;
         if (taken >= ark->max_steps) { /* what ARK_NORMAL's calls count and refuse */
             flag = ARK_TOO_MUCH_WORK;
@@ -644,6 +839,7 @@ static int arkode_restart(integrator *it, long step, diagnostics *diag)
     bool ok = flag == ARK_SUCCESS;
     if (!ok) fail(ark, diag, ark->imex ? "ARKStepReInit" : "ERKStepReInit", flag);
     if (!exchange_all_ok(ark->group, ok)) return -1;
+    budget_reset(&ark->budget);
     ark->t = t;
     it->step = step;
     return 0;

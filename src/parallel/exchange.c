@@ -1,5 +1,5 @@
 /* The MPI module (see exchange.h): every MPI call of apfsim is in this file. */
-#include "parallel/exchange_mpi.h"
+#include "parallel/exchange.h"
 #include "base/util.h"
 
 #include <hdf5.h>
@@ -112,7 +112,6 @@ void exchange_comm_free(apf_comm *c)
 int exchange_rank(const apf_comm *c) { return c->rank; }
 int exchange_size(const apf_comm *c) { return c->size; }
 
-MPI_Comm exchange_mpi_comm(const apf_comm *c) { return c->comm; }
 
 void exchange_abort(const apf_comm *c, int code) { MPI_Abort(c->comm, code); }
 
@@ -134,8 +133,8 @@ exchange *exchange_create(const apf_comm *comm, const partition *pt, int values_
         for (int r = 0; ok && r < size; ++r) {
             apf_index first, count; /* a whole swarm's: int */
             partition_block(pt->n_global, size, r, &first, &count);
-            ex->counts[r] = count * values_per_robot;
-            ex->displs[r] = first * values_per_robot;
+            ex->counts[r] = (int)(count * values_per_robot);
+            ex->displs[r] = (int)(first * values_per_robot);
         }
         ex->equal_blocks = pt->n_global % size == 0;
         ex->block_bytes = (long)pt->n_owned * values_per_robot * (long)sizeof(double) * (size - 1);
@@ -287,6 +286,9 @@ void exchange_sum_many(const apf_comm *c, double *values, int n)
     MPI_Bcast(values, n, MPI_DOUBLE, 0, c->comm);
 }
 void exchange_max_many(const apf_comm *c, double *values, int n) { reduce(c, values, n, MPI_DOUBLE, MPI_MAX); }
+/* the ARKode vector's fused dot products: MPI's summation order, as SUNDIALS' parallel
+ * vector sums them (one MPI_Allreduce) */
+void exchange_sum_each(const apf_comm *c, double *values, int n) { reduce(c, values, n, MPI_DOUBLE, MPI_SUM); }
 
 static void reduce_with(const apf_comm *c, double *value, int64_t *payload, int n, MPI_Op op)
 {

@@ -1,6 +1,6 @@
 /* The only door to MPI: start and stop, the sharing of robot states between ranks (every
  * stage), agreement between ranks, reductions and the clock. Nothing else in apfsim
- * includes <mpi.h> (the ARKode adapter holds the communicator NVECTOR_PARALLEL needs).
+ * includes MPI's header.
  *
  * The sharing follows a partition (partition.h), built once:
  *   replicated: MPI_Allgather(v) of every rank's block: every rank gets every state;
@@ -72,6 +72,10 @@ apf_index exchange_sum_index(const apf_comm *c, apf_index value);
 /* numerics hook: elementwise over ranks, in place, n values (one collective each) */
 void exchange_sum_many(const apf_comm *c, double *values, int n);
 void exchange_max_many(const apf_comm *c, double *values, int n);
+/* Each of the n values summed over the ranks in MPI's order (one MPI_Allreduce, which may
+ * choose its order by n: exchange_sum_many's order is the ranks'), in place: the ARKode
+ * vector's fused dot products, as SUNDIALS' parallel vector sums them. */
+void exchange_sum_each(const apf_comm *c, double *values, int n);
 /* The smallest (largest) value over ranks, with the n integers of payload that the rank
  * holding it attached (which robot or edge, which step): every rank gets both. */
 void exchange_min_with(const apf_comm *c, double *value, int64_t *payload, int n);

@@ -156,6 +156,3 @@ arkode_failure_test(arkode_stiff_rk4_unstable 3 "non-finite state|left the works
 # and IMEX runs: tests/neighbor and tests/restart; under the sanitizers the IMEX run here
 # took 110 s)
 apfsim_sanitize(arkode_unit arkode_bad_unknown_method arkode_bad_imex_method)
-# every test here runs ARKode
-get_property(arkode_tests DIRECTORY PROPERTY TESTS)
-apfsim_needs(arkode ${arkode_tests})

@@ -138,9 +138,6 @@ neighbor_runs(imex ${nb_cfg}/grid24.cfg RUNS neighbor:3 allgather:3
                    formation.stiffness=1e4 arkode.rtol=1e-8 arkode.atol=1e-10)
 add_test(NAME neighbor_imex_agree COMMAND ${APFSIM_VENV_PYTHON} ${compare} ${neighbor_dirs} --tol 1e-7)
 set_tests_properties(neighbor_imex_agree PROPERTIES FIXTURES_REQUIRED neighbor_imex LABELS neighbor)
-get_property(nb_tests DIRECTORY PROPERTY TESTS)
-list(FILTER nb_tests INCLUDE REGEX "^neighbor_(arkode|imex)_")
-apfsim_needs(arkode ${nb_tests})
 
 # ---------------------------------------------------------------------------------------
 # Output at size

@@ -123,6 +123,12 @@ function(numerics_budget name config steps)
   numerics_labels(numerics_budget_${name})
 endfunction()
 numerics_budget(step_coupling ${triangle} 1600 --set simulation.coupling=step --min-order 0.9 --tolerance 1e-3)
+# ARKode's Heun-Euler (c = 0, 1, not first-same-as-last): its second stage is at t_n + h,
+# the time of the next step's first stage, evaluated before the step returns; the stages
+# named by ARKode's post-process-stage hook, not by time (measured: relative 1.81e-5, order
+# 3.6; the time-matched stages, which took the next step's first for the second, 4.64e-5)
+numerics_budget(arkode_heun_euler ${triangle} 800 --set simulation.integrator=arkode
+                --set arkode.method=ARKODE_HEUN_EULER_2_1_2 --min-order 1.8 --tolerance 3e-5)
 # ARKode adaptive: the stages of every accepted step (Dormand-Prince, rows every 10 steps:
 # measured 8.1e-11 relative; the quadrature on the rows before: 1.3e-5)
 apfsim_run_test(numerics_budget_adaptive 2
