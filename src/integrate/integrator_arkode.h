@@ -1,7 +1,8 @@
 /* The SUNDIALS ARKode integrator (simulation.integrator = "arkode"): one ERKStep or
- * ARKStep (IMEX) integrator for the whole run over an NVECTOR_PARALLEL vector that wraps
- * the rank's owned robot states; its right-hand side is dynamics_rhs, the one RK4 uses
- * (which shares the ghosts, or every state, before the forces).
+ * ARKStep (IMEX) integrator for the whole run over a vector that wraps the rank's owned
+ * robot states (SUNDIALS' serial vector, its reductions over the ranks through exchange.h);
+ * its right-hand side is dynamics_rhs, the one RK4 uses (which shares the ghosts, or every
+ * state, before the forces).
  * This is the only module that includes SUNDIALS headers (docs/integrators.md).
  *
  * Methods (arkode.method):

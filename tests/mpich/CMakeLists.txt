@@ -34,3 +34,14 @@ endforeach()
 # a generated 40 x 50 grid with radius edges into trajectory.h5 (parallel HDF5 on each MPI's MPI-IO)
 mpich_same(grid_hdf5 2 configs/swarm_grid_1000.cfg --set robots.rows=40 --set robots.cols=50
            --set simulation.steps=20 --set simulation.output_format="hdf5")
+# ARKode on its serial vector, reduced through exchange.c (any MPI): fixed-step Dormand-Prince
+# (first same as last), adaptive (error tests on the global norms), IMEX fixed and adaptive
+# (Newton, GMRES's fused dot products). Each MPI_Allreduce sums in its MPI's order, which
+# MPICH and Open MPI share here on 2 and 3 ranks (measured; on 2 the sum commutes anyway).
+# Short: MPICH's ranks poll, and adaptive IMEX to t = 0.5 on 3 ranks took 98 s.
+set(arkode --set simulation.integrator=arkode)
+mpich_same(arkode_fixed 3 configs/case2_navigation.cfg ${arkode} --set arkode.method=ARKODE_DORMAND_PRINCE_7_4_5
+           --set simulation.t_end=0.5 --set simulation.steps=1000)
+mpich_same(arkode_adaptive 3 configs/case2_arkode.cfg --set simulation.t_end=0.5)
+mpich_same(arkode_imex 3 configs/stiff_imex.cfg --set simulation.t_end=0.5)
+mpich_same(arkode_imex_adaptive 2 configs/stiff_imex.cfg --set simulation.t_end=0.1 --set arkode.adaptive=true)
