@@ -238,17 +238,8 @@ static realtype owned_wl2_norm(N_Vector x, N_Vector w)
     return SUNRsqrt(exchange_sum(comm_of(x), N_VWSqrSumLocal(x, w)));
 }
 static realtype owned_l1_norm(N_Vector x) { return exchange_sum(comm_of(x), N_VL1NormLocal(x)); }
-/* (the serial vector's minimum reads its first element: a rank may own no robots) */
-static realtype owned_min(N_Vector x)
-{
-    const realtype *data = N_VGetArrayPointer(x);
-    sunindextype n = content_of(x)->serial.length;
-    realtype least = BIG_REAL;
-    if (n > 0) least = data[0];
-    for (sunindextype i = 1; i < n; ++i)
-        if (data[i] < least) least = data[i];
-    return exchange_min(comm_of(x), least);
-}
+/* (the serial vector's local minimum reads its first element: every rank owns a robot) */
+static realtype owned_min(N_Vector x) { return exchange_min(comm_of(x), N_VMinLocal(x)); }
 static booleantype owned_inv_test(N_Vector x, N_Vector z)
 {
     return exchange_all_ok(comm_of(x), N_VInvTestLocal(x, z)) ? SUNTRUE : SUNFALSE;

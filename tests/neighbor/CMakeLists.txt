@@ -27,6 +27,11 @@ else()
   set(nb_swarm_length --steps 1500 --t-end 3)
   set(nb_grid24_length --steps 100 --t-end 1)
 endif()
+# MPICH's ranks poll (tests/mpich): the IMEX grid's GMRES, a reduction per Krylov vector,
+# took 33 s and 92 s on 3 ranks at full length; the MPICH build runs a quarter of it too
+if(APFSIM_MPI_VENDOR STREQUAL "MPICH")
+  set(nb_grid24_length --steps 25 --t-end 0.25)
+endif()
 add_test(NAME neighbor_config_grid
          COMMAND ${APFSIM_VENV_PYTHON} ${make_grid} grid 12 17 ${nb_cfg}/grid.cfg ${nb_grid_length})
 add_test(NAME neighbor_config_swarm
