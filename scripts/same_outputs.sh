@@ -18,6 +18,11 @@ case "${1:-}" in
 run)
   apfsim=$(realpath "$2") dir=$3 ranks=${4:-3}
   mkdir -p "$dir"
+  # a session directory of its own: Open MPI 4's shared /tmp/ompi.<host>.<uid> races between
+  # jobs that start and end together (open-mpi/ompi#8510); ignored by other MPIs
+  OMPI_MCA_orte_tmpdir_base=$(mktemp -d "${TMPDIR:-/tmp}/apfsim-same.XXXXXX")
+  export OMPI_MCA_orte_tmpdir_base
+  trap 'rm -rf "$OMPI_MCA_orte_tmpdir_base"' EXIT
   for cfg in "$root"/configs/*.cfg "$root"/configs/2005/*.cfg; do
     name=$(basename "$cfg" .cfg)
     extra=()

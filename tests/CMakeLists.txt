@@ -42,6 +42,27 @@ if(APFSIM_SANITIZE)
        UBSAN_OPTIONS=halt_on_error=1:exitcode=87:print_stacktrace=1)
 endif()
 set(APFSIM_MPIRUN ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})
+
+# Every test has an Open MPI session directory of its own (OMPI_MCA_orte_tmpdir_base,
+# APFSIM_SESSIONS/<test>; tests/run_check.py empties it before the run). In the shared
+# /tmp/ompi.<host>.<uid>, a job that ends removes that directory while a job of another test
+# starting beside it creates its own below it: "A call to mkdir was unable to create the
+# desired directory ... orte_session_dir failed" (open-mpi/ompi#8510), a test failing at
+# random under ctest -j. A test's own launches run one after the other. MPICH ignores it.
+# apfsim_private_sessions(), called once in each folder's CMakeLists.txt, gives one to every
+# test of that folder when the file ends (whatever ENVIRONMENT its tests set before);
+# test private_sessions checks that no test of the suite lacks one.
+set(APFSIM_SESSIONS ${CMAKE_CURRENT_BINARY_DIR}/sessions)
+function(apfsim_private_sessions)
+  cmake_language(DEFER CALL apfsim_give_sessions)
+endfunction()
+function(apfsim_give_sessions)
+  get_property(tests DIRECTORY PROPERTY TESTS)
+  foreach(test IN LISTS tests)
+    set_property(TEST ${test} APPEND PROPERTY ENVIRONMENT OMPI_MCA_orte_tmpdir_base=${APFSIM_SESSIONS}/${test})
+  endforeach()
+endfunction()
+apfsim_private_sessions()
 # The launcher's flag that keeps the other ranks running when one exits non-zero (the
 # per-rank tests record every rank's own status): Open MPI takes it from the environment
 # (OMPI_MCA_orte_abort_on_non_zero_status=0, apfsim_rank_test), MPICH's Hydra as a flag.
@@ -247,6 +268,12 @@ apfsim_checked_test(mpi_behind_one_door EXPECT "mpi_door: [1-9][0-9]* files chec
 apfsim_checked_test(layers_point_down EXPECT "layers: [1-9][0-9]* files checked, 0 failed"
                     COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layers.py ${PROJECT_SOURCE_DIR}/src)
 set_tests_properties(mpi_behind_one_door layers_point_down PROPERTIES LABELS quick)
+# every test of this build runs with its own Open MPI session directory (above), and so does
+# every mpiexec of scripts/*.sh
+apfsim_checked_test(private_sessions EXPECT "private_sessions: [1-9][0-9]* tests and [1-9][0-9]* scripts checked, 0 failed"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/private_sessions.py
+                            ${CMAKE_CTEST_COMMAND} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/scripts)
+set_tests_properties(private_sessions PROPERTIES LABELS quick)
 
 # ---------------------------------------------------------------------------------------
 # Decomposition: the same run on 1, 2 and 3 ranks writes byte-identical files

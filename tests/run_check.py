@@ -23,7 +23,9 @@ With --log FILE, the output the checks see (stdout, then stderr, then the ranks'
 is written to FILE after the run, whatever the verdict, for later checks of it (a summary
 line another test reads).
 Before the run, every --clean DIR is removed and created empty (a run that writes
-nothing cannot pass on an earlier run's files), then every --mkdir DIR is created.
+nothing cannot pass on an earlier run's files), then every --mkdir DIR is created; so is
+the test's own Open MPI session directory, OMPI_MCA_orte_tmpdir_base (tests/CMakeLists.txt),
+of a killed run's leftovers.
 A command still running after --timeout seconds is killed with its process group: a hang
 fails the test (ctest's TIMEOUT is the outer guard).
 """
@@ -156,8 +158,9 @@ def main():
     # LeakSanitizer's own tracer sometimes crashes at exit while MPI's threads run ("Tracer
     # caught signal 11 ... LeakSanitizer has encountered a fatal error": no leak check was
     # made). Such a run, and only such a run, is made once more; a leak report never is.
+    session = os.environ.get("OMPI_MCA_orte_tmpdir_base")
     for attempt in (1, 2):
-        for directory in args.clean + ([args.ranks_dir] if args.ranks_dir else []):
+        for directory in args.clean + ([args.ranks_dir] if args.ranks_dir else []) + ([session] if session else []):
             shutil.rmtree(directory, ignore_errors=True)
             if os.path.exists(directory):
                 print(f"run_check: FAIL: cannot remove {directory}")

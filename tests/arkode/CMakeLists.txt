@@ -2,6 +2,7 @@
 # "arkode". Included from tests/CMakeLists.txt, whose APFSIM_MPI_ENV, APFSIM_MPIRUN,
 # APFSIM_TEST_OUT, APFSIM_VENV_PYTHON, apfsim_checked_test, apfsim_run_test and
 # apfsim_failure_test (all through tests/run_check.py) it uses.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(arkode_out ${APFSIM_TEST_OUT}/arkode)
 set(references ${PROJECT_SOURCE_DIR}/tests/reference)
 set(compare ${PROJECT_SOURCE_DIR}/tests/compare.py)

@@ -3,6 +3,7 @@
 # grid networks against scipy's cKDTree, the Hilbert ghost census against a brute-force
 # count, the network model's arithmetic, and a short LAMMPS run of a generated data file
 # (skipped when `lmp` is not installed). Expected from the parent: APFSIM_VENV_PYTHON.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 
 add_test(NAME bench_pytest
          COMMAND ${APFSIM_VENV_PYTHON} -m pytest -q -p no:cacheprovider

@@ -1,6 +1,7 @@
 # A run on its own communicator: two runs side by side in one 4-rank job (two halves,
 # exchange_split), case 2 with text output and five robots with HDF5 output, each compared
 # byte for byte with the same configuration run alone on 2 ranks.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 add_executable(two_runs two_runs.c)
 target_link_libraries(two_runs PRIVATE apfsim_core apfsim_warnings)
 set(case2 configs/case2_navigation.cfg)

@@ -10,6 +10,7 @@
 # needed; skipped otherwise). Ranks talk over TCP here (btl self,tcp): Open MPI's shared
 # memory segments are files, which the file size limit would cut too.
 # Expected from the parent: the apfsim_* functions, APFSIM_TEST_OUT, APFSIM_VENV_PYTHON.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 
 add_library(apfsim_shim SHARED shim.c)
 target_link_libraries(apfsim_shim PRIVATE apfsim_warnings ${CMAKE_DL_LIBS})

@@ -2,6 +2,7 @@
 # cases/ runs one step on 1 rank with text output, then check_generated.py compares its
 # robots.dat and edges.dat with an independent computation (numpy, scipy.spatial).
 # Bad generator input lives in tests/bad/gen_*.cfg (picked up by the parent).
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 file(GLOB generator_cases ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.cfg)
 foreach(case IN LISTS generator_cases)
   get_filename_component(name ${case} NAME_WE)

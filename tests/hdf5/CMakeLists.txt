@@ -1,5 +1,6 @@
 # The parallel HDF5 writer alone, on 1, 2 and 3 ranks, robots interleaved over ranks, rows
 # crossing the writer's block size; checked with h5py and meshio.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 add_executable(hdf5_writer hdf5_writer.c)
 target_link_libraries(hdf5_writer PRIVATE apfsim_core apfsim_warnings)
 foreach(np 1 2 3)

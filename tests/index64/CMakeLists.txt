@@ -6,6 +6,7 @@
 # naming it; a whole (allgather) swarm above APF_WHOLE_ROBOTS_MAX, and --check on a spread
 # swarm above it, likewise; libconfig's 32-bit integers (below). Each refusal comes before any per-robot allocation (well under
 # a second). Label quick.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(index64_cfg ${PROJECT_SOURCE_DIR}/configs/swarm_grid_1000.cfg)
 set(index64_out ${APFSIM_TEST_OUT}/index64)
 

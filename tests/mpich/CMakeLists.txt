@@ -4,6 +4,7 @@
 # apfsim (built against Open MPI; scripts/test.sh builds release first) under Open MPI's
 # mpiexec, then compares every data file (same_as_openmpi.py). Included from
 # tests/CMakeLists.txt, whose APFSIM_* variables and apfsim_checked_test it uses.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(APFSIM_OPENMPI_APFSIM ${PROJECT_SOURCE_DIR}/build/release/apfsim CACHE FILEPATH
     "apfsim built against Open MPI, for the MPICH build's byte-identity tests")
 find_program(APFSIM_OPENMPI_MPIEXEC NAMES mpiexec.openmpi DOC "Open MPI's launcher")

@@ -3,6 +3,7 @@
 # APFSIM_MPIRUN, APFSIM_TEST_OUT, APFSIM_VENV_PYTHON, apfsim_mpi_test and
 # apfsim_failure_test it uses. The configs are written at test time by make_grid.py
 # (explicit robots and edges, positions from a fixed seed).
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(nb_out ${APFSIM_TEST_OUT}/neighbor)
 set(nb_cfg ${CMAKE_CURRENT_BINARY_DIR}/configs)
 set(make_grid ${CMAKE_CURRENT_SOURCE_DIR}/make_grid.py)

@@ -3,6 +3,7 @@
 # APFSIM_MPI_ENV, APFSIM_VENV_PYTHON, APFSIM_TEST_OUT and runners (apfsim_checked_test,
 # apfsim_run_test, apfsim_failure_test: each test checks its exact exit status and what it
 # claims) it uses. Regexes cannot hold ";": \x3b.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(numerics_out ${APFSIM_TEST_OUT}/numerics)
 set(numerics_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(grid6 tests/numerics/configs/grid6.cfg)

@@ -7,6 +7,7 @@
 # Expected from the parent: APFSIM_VENV_PYTHON, and APFSIM_PLOT_RUN_DIR /
 # APFSIM_PLOT_RUN_DIR_B with the fixture plot_runs that writes them. When the parent does
 # not define the run directories, the fixture is defined here.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 
 if(NOT DEFINED APFSIM_PLOT_RUN_DIR)
   set(APFSIM_PLOT_RUN_DIR ${APFSIM_TEST_OUT}/plots_case2_stage)

@@ -3,6 +3,7 @@
 # (apfsim_run_test, apfsim_failure_test, apfsim_checked_test: tests/run_check.py) it uses.
 # Every run starts from an empty output directory (the runner empties "-o DIR") and must
 # exit with the expected status; every comparison must exit 0 and print its PASS line.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(reference_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(reference_out ${APFSIM_TEST_OUT}/reference)
 

@@ -20,6 +20,7 @@
 # first 4096-row block and diagnostics.dat's 512-row blocks. The HDF5 ones under the
 # sanitizers keep 101 rows: the XDMF view costs about 40 ms a row there (an HDF5 virtual
 # dataset per row and column, every allocation unwound in full for LeakSanitizer).
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 add_executable(apfsim_wait apfsim_wait.c)
 target_link_libraries(apfsim_wait PRIVATE apfsim_core apfsim_warnings)
 set(check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_check.py)

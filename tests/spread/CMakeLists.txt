@@ -2,6 +2,7 @@
 # random or file layout with radius or nearest edges. Label neighbor (rank comparisons); two
 # runs under the sanitizers (spread_sanitized: the sort, the candidates, the random tiles'
 # phases and the nearest closure on 4 ranks; spread_file_neighbor_np3: a file's parts).
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(spread_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(spread_out ${APFSIM_TEST_OUT}/spread)
 set(spread_check ${APFSIM_VENV_PYTHON} ${spread_dir}/check_spread.py ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:apfsim>)

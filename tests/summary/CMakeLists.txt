@@ -3,6 +3,7 @@
 # (apfsim_run_test, apfsim_failure_test, apfsim_checked_test: each checks its exact exit
 # status) it uses. Each run is a fixture; check_summary.py then reads its summary.json with
 # json.load and checks it against the run's own files. Regexes cannot hold ";": \x3b.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(summary_out ${APFSIM_TEST_OUT}/summary)
 set(summary_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_summary.py)
 set(summary_case2 configs/case2_navigation.cfg)

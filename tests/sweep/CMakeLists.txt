@@ -1,6 +1,7 @@
 # apfsim --sweep (issue 16): members equal standalone runs, the same table on any ranks and
 # ranks_per_member, statuses as rows, each bad sweep file refused on every rank, the values
 # of the members recomputed, stop and resume. Checks by tests/sweep/sweep_check.py.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 set(sweep_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(sweep_out ${APFSIM_TEST_OUT}/sweep)
 set(sweep_check ${APFSIM_VENV_PYTHON} ${sweep_dir}/sweep_check.py)
