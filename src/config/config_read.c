@@ -491,14 +491,74 @@ static char *read_whole(const char *path)
     return text;
 }
 
-/* The first such literal of a configuration's text (strings and comments skipped): 0 or
- * -1 with "SOURCE:LINE: ..." in diag. */
-static int refuse_wide_literals(const char *text, const char *source, diagnostics *diag)
+/* How deep libconfig 1.5 nests @include files (its MAX_INCLUDE_DEPTH; deeper, it reports
+ * "include file nesting too deep" itself). */
+enum { INCLUDE_DEPTH_MAX = 10 };
+
+/* libconfig's @include directive at c, which only blanks precede on its line (1.5's scanner:
+ * ^[ \t]*@include[ \t]+"NAME", \\ and \" in NAME undone): the length of the directive up
+ * to its closing quote, with NAME (malloc'd) in name; 0 if c starts none. */
+static size_t include_directive(const char *c, const char *line_start, char **name)
+{
+    for (const char *b = line_start; b < c; ++b)
+        if (*b != ' ' && *b != '\t') return 0;
+    if (strncmp(c, "@include", 8) != 0 || (c[8] != ' ' && c[8] != '\t')) return 0;
+    const char *open = c + 8 + strspn(c + 8, " \t");
+    if (*open != '"') return 0;
+    const char *close = open + 1;
+    while (*close && *close != '"')
+        close += close[0] == '\\' && (close[1] == '\\' || close[1] == '"') ? 2 : 1;
+    if (!*close) return 0;
+    char *out = malloc((size_t)(close - open));
+    if (!out) return 0;
+    size_t n = 0;
+    for (const char *t = open + 1; t < close; ++t) {
+        if (t[0] == '\\' && (t[1] == '\\' || t[1] == '"')) ++t;
+        out[n++] = *t;
+    }
+    out[n] = '\0';
+    *name = out;
+    return (size_t)(close - c) + 1;
+}
+
+static int refuse_wide_literals(const char *text, const char *source, const char *from, const char *include_dir,
+                                int depth, diagnostics *diag);
+
+/* The wide-literal check of the file an @include at source:line names, opened as libconfig
+ * opens it (include_dir/NAME when apfsim set an include directory, else NAME itself). An
+ * unreadable file is left to libconfig's own report ("cannot open include file"). */
+static int refuse_included(const char *name, const char *source, int line, const char *include_dir, int depth,
+                           diagnostics *diag)
+{
+    size_t length = strlen(name) + (include_dir ? strlen(include_dir) + 1 : 0) + 1;
+    char *path = malloc(length);
+    if (!path) return 0;
+    snprintf(path, length, "%s%s%s", include_dir ? include_dir : "", include_dir ? "/" : "", name);
+    char *text = depth < INCLUDE_DEPTH_MAX ? read_whole(path) : NULL;
+    int status = 0;
+    if (text) {
+        char from[FILENAME_MAX + 32];
+        snprintf(from, sizeof from, "%s:%d", source, line);
+        status = refuse_wide_literals(text, path, from, include_dir, depth + 1, diag);
+    }
+    free(text);
+    free(path);
+    return status;
+}
+
+/* The first such literal of a configuration's text and of the files it includes, at any
+ * depth (strings and comments skipped): 0 or -1 with "FILE:LINE: ..." in diag, FILE the
+ * file that holds the literal (from: "FILE:LINE" of the @include that read it, NULL in
+ * the configuration itself). */
+static int refuse_wide_literals(const char *text, const char *source, const char *from, const char *include_dir,
+                                int depth, diagnostics *diag)
 {
     int line = 1;
+    const char *line_start = text;
     for (const char *c = text; *c; ++c) {
         if (*c == '\n') {
             ++line;
+            line_start = c + 1;
         } else if (*c == '"') { /* a string, escapes and all */
             for (++c; *c && *c != '"'; ++c) {
                 if (*c == '\\' && c[1]) ++c;
@@ -513,14 +573,24 @@ static int refuse_wide_literals(const char *text, const char *source, diagnostic
                 line += *t == '\n';
             if (!end) break;
             c = end + 1;
+        } else if (*c == '@') {
+            char *name = NULL;
+            size_t n = include_directive(c, line_start, &name);
+            if (n > 0) {
+                int status = refuse_included(name, source, line, include_dir, depth, diag);
+                free(name);
+                if (status != 0) return status;
+                c += n - 1;
+            }
         } else if (isdigit((unsigned char)*c) && (c == text || !(isalnum((unsigned char)c[-1]) || c[-1] == '_' ||
                                                                c[-1] == '.'))) {
             size_t n = wide_literal(c);
             if (n > 0) {
                 diagnostics_add(diag,
                                 "%s:%d: the integer %.*s is beyond 32 bits, which libconfig reads wrapped round "
-                                "without its suffix: expected %.*sL",
-                                source, line, (int)n, c, (int)n, c);
+                                "without its suffix: expected %.*sL%s%s%s",
+                                source, line, (int)n, c, (int)n, c, from ? " (in the file @include'd at " : "",
+                                from ? from : "", from ? ")" : "");
                 return -1;
             }
             c += strspn(c, "0123456789xXabcdefABCDEF") - 1;
@@ -826,12 +896,13 @@ static void report_syntax(config_t *file, const char *source, diagnostics *diag)
 }
 
 /* libconfig's parse of the file at path (NULL: of text) into file, after the wide-literal
- * check of its text (when read; NULL: libconfig reports the unreadable file): true, or
- * false with the message in diag. */
+ * check of its text and of every file it includes, opened by file's include rule (when
+ * read; NULL: libconfig reports the unreadable file): true, or false with the message in
+ * diag. */
 static bool parse_checked(config_t *file, const char *text, const char *path, const char *source,
                           diagnostics *diag)
 {
-    if (text && refuse_wide_literals(text, source, diag) != 0) return false;
+    if (text && refuse_wide_literals(text, source, NULL, config_get_include_dir(file), 0, diag) != 0) return false;
     if ((path ? config_read_file(file, path) : config_read_string(file, text)) == CONFIG_TRUE) return true;
     report_syntax(file, source, diag);
     return false;

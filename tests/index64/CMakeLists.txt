@@ -26,6 +26,15 @@ apfsim_run_test(index64_grid_above_limit 1 STATUS 1
 apfsim_run_test(index64_wide_literal_refused 1 STATUS 1
   EXPECT "grid_wide_literal\\.cfg:29: the integer 3000000000 is beyond 32 bits, which libconfig reads wrapped round without its suffix: expected 3000000000L"
   ARGS ${CMAKE_CURRENT_SOURCE_DIR}/grid_wide_literal.cfg -o ${index64_out}/wide)
+# ... and in every file it @includes, at any depth: the message names the included file and
+# line; with the suffix there the number is read whole (5 x 10^9 rows, not 705032704)
+apfsim_run_test(index64_wide_literal_included_refused 1 STATUS 1
+  EXPECT "apfsim: error: tests/index64/include_rows_wide\\.inc:2: the integer 5000000000 is beyond 32 bits, which libconfig reads wrapped round without its suffix: expected 5000000000L \\(in the file @include'd at tests/index64/include_robots\\.inc:2\\)"
+  ARGS tests/index64/include_wide.cfg -o ${index64_out}/wide_included)
+apfsim_run_test(index64_wide_literal_included_suffixed 1 STATUS 1
+  EXPECT "include_suffixed\\.cfg:28: robots: a grid of 5000000000 x 1000 is more than 1000000000000 robots"
+  REJECT "beyond 32 bits"
+  ARGS tests/index64/include_suffixed.cfg -o ${index64_out}/wide_included_suffixed)
 apfsim_run_test(index64_wide_set_taken 1 STATUS 1
   EXPECT "apfsim: error: 3000000000 robots on 1 rank are 3000000000 a rank, more than the 536870911"
   ARGS ${index64_cfg} --set robots.rows=3000000000 --set robots.cols=1 -o ${index64_out}/wide_set)
@@ -37,5 +46,5 @@ apfsim_run_test(index64_check_above_whole 1 STATUS 1
   EXPECT "robots: --check makes a spread swarm whole to show it, up to 100000000 robots: this one has 400000000 \\(a run makes each rank's share\\)"
   ARGS --check ${index64_cfg} --set robots.rows=20000 --set robots.cols=20000)
 set_tests_properties(index64_unit index64_grid_1e10_accepted index64_grid_above_limit index64_wide_literal_refused
-                     index64_wide_set_taken index64_whole_above_limit index64_check_above_whole PROPERTIES LABELS quick)
+                     index64_wide_literal_included_refused index64_wide_literal_included_suffixed index64_wide_set_taken index64_whole_above_limit index64_check_above_whole PROPERTIES LABELS quick)
 apfsim_sanitize(index64_unit index64_grid_1e10_accepted)
