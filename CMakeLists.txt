@@ -127,6 +127,7 @@ add_library(apfsim_core STATIC
   src/analysis/rigidity.c
   src/analysis/stability.c
   src/base/diagnostics.c
+  src/base/number_text.c
   src/base/params.c
   src/config/cli.c
   src/config/config_check.c

@@ -243,7 +243,7 @@ endfunction()
 # ---------------------------------------------------------------------------------------
 # Unit tests of the pure modules, and of RK4 through the real right-hand side (1 rank)
 # ---------------------------------------------------------------------------------------
-foreach(unit test_potential test_formation test_rk4)
+foreach(unit test_potential test_formation test_rk4 test_number_text)
   add_executable(${unit} unit/${unit}.c)
   target_link_libraries(${unit} PRIVATE apfsim_core apfsim_warnings)
 endforeach()
@@ -252,7 +252,10 @@ apfsim_checked_test(unit_potential EXPECT "test_potential: [1-9][0-9]* passed, 0
 apfsim_checked_test(unit_formation EXPECT "test_formation: [1-9][0-9]* passed, 0 failed" COMMAND $<TARGET_FILE:test_formation>)
 apfsim_checked_test(unit_rk4 EXPECT "test_rk4: [1-9][0-9]* passed, 0 failed"
                     COMMAND ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_rk4>)
-set_tests_properties(unit_potential unit_formation unit_rk4 PROPERTIES LABELS quick)
+# number_text_g17 writes diagnostics.dat's numbers: printf's own bytes, checked against it
+apfsim_checked_test(unit_number_text EXPECT "test_number_text: [1-9][0-9]* passed, 0 failed"
+                    COMMAND $<TARGET_FILE:test_number_text>)
+set_tests_properties(unit_potential unit_formation unit_rk4 unit_number_text PROPERTIES LABELS quick)
 
 # the runner itself fails what it must fail (a wrong status, a sanitizer's, an error text,
 # a missing, short or NaN file, an old file, a hang, the per-rank checks; NaN in the comparisons)

@@ -5,6 +5,7 @@
 
 #include "parallel/exchange.h"
 #include "base/file_write.h"
+#include "base/number_text.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -17,7 +18,23 @@
 #define APFSIM_VERSION "unknown"
 #endif
 
-enum { BUDGET_ROW_MAX = 11 * 25 + 1 }; /* eleven %.17g numbers (24 characters at most) */
+enum {
+    BUDGET_COLUMNS = 11,
+    BUDGET_ROW_MAX = BUDGET_COLUMNS * 25 + 1, /* eleven %.17g numbers (24 characters at most) */
+};
+
+/* A row of diagnostics.dat at text: its numbers as %.17g writes them (number_text_g17: the
+ * same bytes, without printf's multi-precision arithmetic, which made the budget cost a
+ * fifth of case 2's loop on 3 ranks), space-separated. Returns its length. */
+static size_t format_row(char *text, const double row[BUDGET_COLUMNS])
+{
+    size_t used = 0;
+    for (int k = 0; k < BUDGET_COLUMNS; ++k) {
+        used += (size_t)number_text_g17(row[k], text + used);
+        text[used++] = k + 1 < BUDGET_COLUMNS ? ' ' : '\n';
+    }
+    return used;
+}
 
 /* The first write failure: kept for the run's one message; nothing more is written. */
 static void budget_fail(budget *b, const char *what)
@@ -167,7 +184,7 @@ void budget_flush(budget *b)
         double t = b->kept_t[k];
         double energy = sums[0], dissipation = sums[1], input = sums[2], dissipated = sums[3];
         double input_work = sums[4], gross = sums[5];
-        double cx = sums[6] / b->n_global, cy = sums[7] / b->n_global;
+        double cx = sums[6] / (double)b->n_global, cy = sums[7] / (double)b->n_global;
         double edge_error = maxima[0], to_obstacles = -maxima[1], to_workspace = -maxima[2];
         if (b->rows == 0) b->e_start = energy;
         double residual = energy - b->e_start + dissipated - input_work;
@@ -186,12 +203,12 @@ void budget_flush(budget *b)
         double scale = fabs(b->e_start) + gross;
         b->max_violation = scale > 0 ? b->max_residual / scale : 0;
         b->max_violation_t = b->max_residual_t;
-        if (b->fd >= 0 && !b->failed)
-            used += (size_t)snprintf(b->text + used, (size_t)BUDGET_ROW_MAX * BUDGET_BLOCK - used,
-                                     "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t,
-                                     energy, dissipation, dissipated, edge_error, to_obstacles, to_workspace,
-                                     hypot(cx - b->target[0], cy - b->target[1]), input, input_work,
-                                     residual);
+        if (b->fd >= 0 && !b->failed) {
+            const double row[BUDGET_COLUMNS] = {
+                t, energy, dissipation, dissipated, edge_error, to_obstacles, to_workspace,
+                hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual};
+            used += format_row(b->text + used, row);
+        }
     }
     b->kept = 0;
     /* written at once: a failed run keeps every reduced row, and a failed write is cut
