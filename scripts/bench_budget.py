@@ -13,6 +13,12 @@ OMPI_MCA_pml=ob1, a session directory of its own). Reports the medians of the lo
 (summary.json's "total" timer, max over ranks) and the ratios diagnostics on / off (the
 goal: <= 1.05), with the load average before and after (the machine may be shared: timings
 on a loaded machine are noisy; medians, side by side, in one run).
+
+    scripts/bench_budget.py --instructions [--after ...] [--before ...] [--config ...]
+
+counts instead what no load changes: the instructions of one run on 1 rank (valgrind
+--tool=callgrind, its "totals"), diagnostics on and off, after and before, and their ratio;
+on 1 rank the budget's rows and the robots' rows are all one process's work.
 """
 import argparse
 import json
@@ -36,6 +42,36 @@ def loop_seconds(binary, ranks, config, extra, out):
         return json.load(handle)["timers"]["total"]["max"]
 
 
+def instructions(binary, config, extra, work):
+    """instructions (callgrind's Ir) of one run of binary on 1 rank, mpirun-less"""
+    counts = os.path.join(work, "callgrind.out")
+    command = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={counts}", binary, "-q", config, "-o",
+               os.path.join(work, "out"), "--overwrite"] + extra
+    result = subprocess.run(command, capture_output=True, text=True, env=ENV)
+    if result.returncode != 0:
+        sys.exit(f"bench_budget: {' '.join(command)} failed:\n{result.stderr}")
+    with open(counts) as handle:
+        for line in handle:
+            if line.startswith("totals:"):
+                return int(line.split()[1])
+    sys.exit(f"bench_budget: no totals in {counts}")
+
+
+def count_instructions(args, binaries, sets):
+    counts = {}
+    with tempfile.TemporaryDirectory() as work:
+        ENV["OMPI_MCA_orte_tmpdir_base"] = os.path.join(work, "sessions")
+        for who, binary in binaries:
+            for state, value in (("on", "true"), ("off", "false")):
+                counts[f"{who}, diagnostics {state}"] = instructions(
+                    binary, args.config, ["--set", f"simulation.diagnostics={value}"] + sets, work)
+    print(f"{os.path.relpath(args.config, ROOT)} {' '.join(args.set)} on 1 rank, instructions of the run (callgrind):")
+    for name, value in counts.items():
+        print(f"  {name:24s} {value:14,d}")
+    for who, _ in binaries:
+        print(f"  {who + ': diagnostics on / off':30s} {counts[f'{who}, diagnostics on'] / counts[f'{who}, diagnostics off']:.3f}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--after", default=os.path.join(ROOT, "build", "release", "apfsim"))
@@ -45,9 +81,12 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--set", action="append", default=[])
     parser.add_argument("--json")
+    parser.add_argument("--instructions", action="store_true", help="count instructions (callgrind) instead")
     args = parser.parse_args()
     sets = sum((["--set", s] for s in args.set), [])
     binaries = [("after", args.after)] + ([("before", args.before)] if os.path.exists(args.before) else [])
+    if args.instructions:
+        return count_instructions(args, binaries, sets)
     variants = [(f"{who}, diagnostics {state}", binary, ["--set", f"simulation.diagnostics={value}"])
                 for who, binary in binaries for state, value in (("on", "true"), ("off", "false"))]
     times = {name: [] for name, _, _ in variants}

@@ -460,7 +460,7 @@ apfsim_run_test(case2_full_run 3
 # loader failures standing for tests/bad (a syntax error, many messages at once, a robots
 # file, more ranks than robots, no file) and --set's own (no "=", an edge list), the
 # command line, a failure of rank 1's file and a collision of the last rank's robot
-apfsim_sanitize(unit_potential unit_formation unit_rk4
+apfsim_sanitize(unit_potential unit_formation unit_rk4 unit_number_text
   decomposition_case2_np1_run decomposition_case2_2005_np2_run
   bad_syntax_error bad_several_problems bad_gen_file_malformed bad_more_ranks_than_robots bad_missing_file
   bad_set_no_equals bad_set_edge_list_pair

@@ -50,17 +50,22 @@ static void scaled(uint64_t m, int k, uint64_t word[4])
  * exponent in *exponent (magnitude ~ digits 10^(exponent - 16)); 0 outside the range. */
 static uint64_t decimal_digits(double magnitude, int *exponent)
 {
-    int e;
-    double fraction = frexp(magnitude, &e); /* magnitude = fraction 2^e, fraction in [0.5, 1) */
-    uint64_t m = (uint64_t)ldexp(fraction, 53);
-    int shift = 53 - e; /* magnitude = m / 2^shift */
-    if (shift < 0) {    /* an integer (below 10^17 < 2^57: m 2^-shift fits) */
+    uint64_t bits;
+    memcpy(&bits, &magnitude, sizeof bits);
+    int biased = (int)(bits >> 52); /* magnitude > 0: no sign bit */
+    if (biased == 0) return 0;      /* subnormal */
+    uint64_t m = (bits & ((1ull << 52) - 1)) | 1ull << 52;
+    int shift = 1075 - biased; /* magnitude = m / 2^shift */
+    if (shift < 0) {           /* an integer (below 10^17 < 2^57: m 2^-shift fits) */
         m <<= -shift;
         shift = 0;
     }
     if (shift > SHIFT_MAX) return 0;
-    int x = (int)floor(log10(magnitude));
-    for (int attempt = 0; attempt < 3; ++attempt) { /* log10 may be one off near a power of 10 */
+    /* floor(log10 magnitude) is floor(p log10 2) or one more, p = biased - 1023; 1233 / 4096
+     * is log10 2 to 5e-6, so x starts at most 2 below it */
+    int p = biased - 1023;
+    int x = p >= 0 ? p * 1233 / 4096 : -((-p * 1233 + 4095) / 4096);
+    for (int attempt = 0; attempt < 4; ++attempt) {
         int k = DIGITS - 1 - x;
         if (k < 0 || k > SCALE_MAX) return 0;
         uint64_t word[4];
@@ -102,11 +107,15 @@ int number_text_g17(double x, char *out)
     int exponent = 0;
     uint64_t value = magnitude >= 1e-22 && magnitude < 1e17 ? decimal_digits(magnitude, &exponent) : 0;
     if (value == 0) return snprintf(out, NUMBER_TEXT_MAX, "%.17g", x);
+    static const char pairs[201] = "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+                                   "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+                                   "8081828384858687888990919293949596979899";
     char digit[DIGITS];
-    for (int i = DIGITS - 1; i >= 0; --i) {
-        digit[i] = (char)('0' + value % 10);
-        value /= 10;
+    for (int i = DIGITS - 2; i > 0; i -= 2) { /* two at a time, from the last */
+        memcpy(digit + i, pairs + 2 * (value % 100), 2);
+        value /= 100;
     }
+    digit[0] = (char)('0' + value);
     int last = DIGITS - 1; /* %g drops the trailing zeros */
     while (last > 0 && digit[last] == '0')
         --last;
