@@ -534,7 +534,7 @@ static int refuse_included(const char *name, const char *source, int line, const
     char *path = malloc(length);
     if (!path) return 0;
     snprintf(path, length, "%s%s%s", include_dir ? include_dir : "", include_dir ? "/" : "", name);
-    char *text = depth < INCLUDE_DEPTH_MAX ? read_whole(path) : NULL;
+    char *text = depth <= INCLUDE_DEPTH_MAX ? read_whole(path) : NULL;
     int status = 0;
     if (text) {
         char from[FILENAME_MAX + 32];
