@@ -272,7 +272,7 @@ apfsim_checked_test(layers_point_down EXPECT "layers: [1-9][0-9]* files checked,
                     COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layers.py ${PROJECT_SOURCE_DIR}/src)
 set_tests_properties(mpi_behind_one_door layers_point_down PROPERTIES LABELS quick)
 # every test of this build runs with its own Open MPI session directory (above), and so does
-# every mpiexec of scripts/*.sh
+# every mpiexec of scripts/*.sh; no two tests write to one output directory (-o DIR)
 apfsim_checked_test(private_sessions EXPECT "private_sessions: [1-9][0-9]* tests and [1-9][0-9]* scripts checked, 0 failed"
                     COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/private_sessions.py
                             ${CMAKE_CTEST_COMMAND} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/scripts)

@@ -1,14 +1,17 @@
 #!/usr/bin/env python3
-"""Every launch of Open MPI has a session directory no concurrent job shares.
+"""Tests that run at once share no directory: each has its Open MPI session directory and
+its output directories.
 
     private_sessions.py CTEST BUILD_DIR SCRIPTS_DIR
 
 Concurrent jobs in one /tmp/ompi.<host>.<uid> race (open-mpi/ompi#8510: one ending
-removes the directory another starting creates its own below, "orte_session_dir failed").
-Checks, from `ctest --show-only=json-v1` of BUILD_DIR, that every test's environment sets
-OMPI_MCA_orte_tmpdir_base exactly once, each test to a directory of its own (a test's own
-launches run one after another), and that every shell script in SCRIPTS_DIR that starts
-mpiexec or mpirun sets OMPI_MCA_orte_tmpdir_base. Prints one "FAIL:" line per problem.
+removes the directory another starting creates its own below, "orte_session_dir failed"),
+and two tests emptying one output directory (tests/run_check.py empties every -o DIR)
+race for it. Checks, from `ctest --show-only=json-v1` of BUILD_DIR, that every test's
+environment sets OMPI_MCA_orte_tmpdir_base exactly once, each test to a directory of its
+own (a test's own launches run one after another), that no two tests write to one -o
+directory, and that every shell script in SCRIPTS_DIR that starts mpiexec or mpirun sets
+OMPI_MCA_orte_tmpdir_base. Prints one "FAIL:" line per problem.
 """
 import json
 import pathlib
@@ -31,7 +34,7 @@ def main():
     listing = subprocess.run([ctest, "--show-only=json-v1", "--test-dir", build], capture_output=True, text=True,
                              check=True)
     tests = json.loads(listing.stdout)["tests"]
-    failures, owner = [], {}
+    failures, owner, writer = [], {}, {}
     for test in tests:
         values = [entry.split("=", 1)[1] for entry in environment(test) if entry.startswith(VARIABLE + "=")]
         if len(values) != 1:
@@ -40,6 +43,12 @@ def main():
         if values[0] in owner:
             failures.append(f"tests {owner[values[0]]} and {test['name']} share the session directory {values[0]}")
         owner[values[0]] = test["name"]
+        command = test.get("command", [])
+        for flag, directory in zip(command, command[1:]):
+            if flag in ("-o", "--output"):
+                if directory in writer:
+                    failures.append(f"tests {writer[directory]} and {test['name']} both write to {directory}")
+                writer[directory] = test["name"]
     shells = sorted(pathlib.Path(scripts).glob("*.sh"))
     for script in shells:
         text = script.read_text()

@@ -113,18 +113,19 @@ foreach(case IN LISTS bad_cases)
   list(GET parts 0 name)
   list(GET parts 2 np)
   list(GET parts 3 expect)
-  apfsim_failure_test(spread_file_bad_${name} ${np} "${expect}" ARGS -q ${sp_files}/bad_${name}.cfg -o ${spread_out}/file/bad)
+  apfsim_failure_test(spread_file_bad_${name} ${np} "${expect}" ARGS -q ${sp_files}/bad_${name}.cfg -o ${spread_out}/file/bad_${name})
   list(APPEND bad_tests spread_file_bad_${name})
 endforeach()
 # the whole file's reader (allgather) says the same
 apfsim_failure_test(spread_file_bad_fields_across_whole 4
                     "bad_fields_across\\.csv:78: expected 6 comma-separated fields \\(as the header\\), got 5"
-                    ARGS -q ${sp_files}/bad_fields_across.cfg --set simulation.exchange="allgather" -o ${spread_out}/file/bad)
+                    ARGS -q ${sp_files}/bad_fields_across.cfg --set simulation.exchange="allgather"
+                         -o ${spread_out}/file/bad_fields_across_whole)
 # start = { ... } and the start-position check on a spread file: the robot of line 200,
 # turned and moved, starts in an obstacle
 apfsim_failure_test(spread_file_start_in_obstacle 3
                     "start\\.cfg:[0-9]+: robots \\(/.*/start\\.csv line 200\\): robot \"n[0-9]+\" starts at .*inside obstacle 1 .*expected a position in free space"
-                    ARGS -q ${sp_files}/start.cfg -o ${spread_out}/file/bad)
+                    ARGS -q ${sp_files}/start.cfg -o ${spread_out}/file/start_in_obstacle)
 list(APPEND bad_tests spread_file_bad_fields_across_whole spread_file_start_in_obstacle)
 set_tests_properties(${bad_tests} PROPERTIES FIXTURES_REQUIRED spread_files LABELS neighbor)
 
