@@ -3,6 +3,7 @@
 # APFSIM_VENV_PYTHON and apfsim_checked_test (exact exit status and the tally line) it uses.
 # test_safety is the C side: its own checks, and the modes that check_safety.py feeds with
 # instances to compare against quadprog, scipy's linprog and numpy (check_safety.py's header).
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
 add_executable(test_safety test_safety.c)
 target_link_libraries(test_safety PRIVATE apfsim_core apfsim_warnings)
 set(safety_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_safety.py $<TARGET_FILE:test_safety>)
