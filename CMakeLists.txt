@@ -138,6 +138,7 @@ add_library(apfsim_core STATIC
   src/integrate/integrator_rk4.c
   src/integrate/integrators.c
   src/io/checkpoint.c
+  src/io/failure.c
   src/base/file_write.c
   src/io/output.c
   src/io/output_hdf5.c

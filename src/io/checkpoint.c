@@ -1,13 +1,14 @@
-/* Checkpoint files (see checkpoint.h). Layout (format 2), all numbers in the writing
+/* Checkpoint files (see checkpoint.h). Layout (format 3), all numbers in the writing
  * machine's byte order (the byte-order mark tells a reader on another), every part a
  * whole number of 8-byte words:
  *   0    "APFSIMCK"  magic
- *   8    uint32 version (2), uint32 byte-order mark 0x01020304
+ *   8    uint32 version (3), uint32 byte-order mark 0x01020304
  *   16   uint64 configuration digest, uint64 file bytes
  *   32   uint64 head checksum, uint64 states checksum
- *   48   int64 step, float64 t, int64 n_robots, rows, budget_rows, n_ranks, blob_doubles,
- *        configuration text bytes L; float64 metrics[3], int64 metrics_at[3][2], int64 stats[6]
- *   232  float64 blobs[n_ranks][blob_doubles]   (rank r writes its own)
+ *   48   int64 step, float64 t, int64 n_robots, n_ranks, sections K, configuration text bytes L
+ *   96   K entries: char name[16] (NUL-padded), int64 size (bytes per copy), int64 copies
+ *   96 + 32 K  each section's copies x size bytes, in the table's order (rank r writes
+ *        copy r of a per-rank section, rank 0 a one-copy section)
  *        the canonical configuration text, NUL-padded to a multiple of 8 (rank 0)
  *   S    float64 states[n_robots][4]             (each robot's owner, at S + 32 k)
  * A checksum is the sum mod 2^64 of mix(i, w) over the 8-byte words w at word index i of
@@ -82,17 +83,26 @@ void checkpoint_path(const apf_params *params, char *path, size_t size)
 /* The layout and its checksums                                                          */
 /* ------------------------------------------------------------------------------------ */
 
-enum { VERSION = 2, FIELDS_AT = 48, BLOBS_AT = 232, HEAD_SUM_WORD = 4, STATES_SUM_WORD = 5 };
+enum { VERSION = 3, FIELDS_AT = 48, TABLE_AT = 96, ENTRY_BYTES = 32, HEAD_SUM_WORD = 4, STATES_SUM_WORD = 5 };
 static const char MAGIC[8] = {'A', 'P', 'F', 'S', 'I', 'M', 'C', 'K'};
 static const uint32_t BYTE_ORDER_MARK = 0x01020304u;
 
-static long padded(long bytes) { return (bytes + 7) / 8 * 8; }
-/* The byte where the text begins and where the states do. */
-static long text_at(long n_ranks, long blob_doubles) { return BLOBS_AT + n_ranks * blob_doubles * 8; }
-static long states_at(long n_ranks, long blob_doubles, long text_length)
+void checkpoint_put_long(unsigned char *bytes, long k, int64_t value) { memcpy(bytes + 8 * k, &value, 8); }
+void checkpoint_put_double(unsigned char *bytes, long k, double value) { memcpy(bytes + 8 * k, &value, 8); }
+int64_t checkpoint_get_long(const unsigned char *bytes, long k)
 {
-    return text_at(n_ranks, blob_doubles) + padded(text_length);
+    int64_t value;
+    memcpy(&value, bytes + 8 * k, sizeof value);
+    return value;
 }
+double checkpoint_get_double(const unsigned char *bytes, long k)
+{
+    double value;
+    memcpy(&value, bytes + 8 * k, sizeof value);
+    return value;
+}
+
+static long padded(long bytes) { return (bytes + 7) / 8 * 8; }
 
 /* The checksum terms of bytes (a multiple of 8) lying at file offset at. */
 static uint64_t sum_words(const void *bytes, long length, long at)
@@ -136,35 +146,53 @@ static uint64_t sum_states(const checkpoint_share *share, long at)
 /* Writing                                                                               */
 /* ------------------------------------------------------------------------------------ */
 
-static void put_long(unsigned char *at, long value)
+/* A rank's pieces of the file, in file order: where each lies and its bytes, one after
+ * the other in data. */
+typedef struct pieces {
+    int n;
+    long *offsets, *lengths;
+    unsigned char *data;
+    size_t used;
+    uint64_t head_sum; /* the checksum terms of the head's pieces */
+} pieces;
+
+/* Appends length bytes (a multiple of 8; NULL: zeros) at file offset at. */
+static void add_piece(pieces *p, long at, const void *bytes, long length)
 {
-    int64_t v = value;
-    memcpy(at, &v, sizeof v);
+    if (length <= 0) return;
+    if (bytes) memcpy(p->data + p->used, bytes, (size_t)length);
+    p->head_sum += sum_words(p->data + p->used, length, at);
+    if (p->n > 0 && p->offsets[p->n - 1] + p->lengths[p->n - 1] == at) {
+        p->lengths[p->n - 1] += length;
+    } else {
+        p->offsets[p->n] = at;
+        p->lengths[p->n++] = length;
+    }
+    p->used += (size_t)length;
 }
 
-/* Rank 0's header (BLOBS_AT bytes) but for its checksums. */
-static void fill_header(unsigned char *head, const checkpoint *ck, uint64_t digest, long file_bytes, long text_length)
+/* Rank 0's header and section table (TABLE_AT + 32 n bytes) but for its checksums. */
+static void fill_header(unsigned char *head, const checkpoint *ck, const checkpoint_piece *sections, int n,
+                        uint64_t digest, long file_bytes, long text_length, long n_ranks)
 {
     uint32_t version = VERSION;
     memcpy(head, MAGIC, sizeof MAGIC);
     memcpy(head + 8, &version, sizeof version);
     memcpy(head + 12, &BYTE_ORDER_MARK, sizeof BYTE_ORDER_MARK);
     memcpy(head + 16, &digest, sizeof digest);
-    put_long(head + 24, file_bytes);
-    unsigned char *at = head + FIELDS_AT;
-    put_long(at, ck->step);
-    memcpy(at + 8, &ck->t, sizeof ck->t);
-    long fields[] = {ck->n_robots, ck->rows, ck->budget_rows, ck->n_ranks, ck->blob_doubles, text_length};
-    at += 16;
-    for (size_t i = 0; i < sizeof fields / sizeof *fields; ++i, at += 8)
-        put_long(at, fields[i]);
-    memcpy(at, ck->metrics, sizeof ck->metrics);
-    at += sizeof ck->metrics;
-    for (int m = 0; m < CHECKPOINT_METRICS; ++m)
-        for (int k = 0; k < 2; ++k, at += 8)
-            put_long(at, ck->metrics_at[m][k]);
-    for (int i = 0; i < CHECKPOINT_STATS; ++i, at += 8)
-        put_long(at, ck->stats[i]);
+    checkpoint_put_long(head, 3, file_bytes);
+    checkpoint_put_long(head, 6, ck->step);
+    checkpoint_put_double(head, 7, ck->t);
+    checkpoint_put_long(head, 8, ck->n_robots);
+    checkpoint_put_long(head, 9, n_ranks);
+    checkpoint_put_long(head, 10, n);
+    checkpoint_put_long(head, 11, text_length);
+    for (int k = 0; k < n; ++k) {
+        unsigned char *entry = head + TABLE_AT + ENTRY_BYTES * k;
+        snprintf((char *)entry, CHECKPOINT_NAME_MAX, "%s", sections[k].section->name);
+        checkpoint_put_long(entry, 2, sections[k].section->size);
+        checkpoint_put_long(entry, 3, sections[k].section->per_rank ? n_ranks : 1);
+    }
 }
 
 /* Whether every rank's ok holds; else the lowest failing rank keeps its message and
@@ -177,62 +205,59 @@ static int agreed(const apf_comm *comm, int status, bool *go)
 }
 
 int checkpoint_write(const apf_comm *comm, const apf_params *params, const checkpoint *ck,
-                     const checkpoint_share *share, diagnostics *diag)
+                     const checkpoint_piece *sections, int n, const checkpoint_share *share, diagnostics *diag)
 {
-    bool root = exchange_rank(comm) == 0, go = true;
+    int rank = exchange_rank(comm), ranks = exchange_size(comm);
+    bool root = rank == 0, go = true;
     char path[APF_PATH_MAX + 32], temporary[APF_PATH_MAX + 40], error[2 * APF_PATH_MAX + 256] = "";
     checkpoint_path(params, path, sizeof path);
     snprintf(temporary, sizeof temporary, "%s.tmp", path);
     /* rank 0 writes the text; every rank needs its length (the offsets) */
     size_t text_length = 0;
     char *text = root ? canonical_configuration(params, &text_length) : NULL;
-    text_length = (size_t)exchange_sum_index(comm, text ? (long)text_length : 0);
-    long blob_bytes = ck->blob_doubles * 8, text_bytes = padded((long)text_length);
-    long first_text = text_at(ck->n_ranks, ck->blob_doubles);
-    long first_state = states_at(ck->n_ranks, ck->blob_doubles, (long)text_length);
+    text_length = (size_t)exchange_sum_index(comm, text ? (apf_index)text_length : 0);
+    long table_bytes = TABLE_AT + ENTRY_BYTES * (long)n, sections_bytes = 0, mine = 0;
+    for (int k = 0; k < n; ++k) {
+        long size = sections[k].section->size;
+        sections_bytes += sections[k].section->per_rank ? size * ranks : size;
+        mine += sections[k].section->per_rank || root ? size : 0;
+    }
+    long first_text = table_bytes + sections_bytes, text_bytes = padded((long)text_length);
+    long first_state = first_text + text_bytes;
     long file_bytes = first_state + 32 * ck->n_robots;
-    /* this rank's pieces in file order: (rank 0's header and) its blob, (rank 0's text),
-     * its states' runs; their bytes one after the other */
-    int most = share->count + 3;
-    long *offsets = malloc((size_t)most * sizeof *offsets), *lengths = malloc((size_t)most * sizeof *lengths);
-    size_t own_bytes = (root ? BLOBS_AT + (size_t)text_bytes : 0) + (size_t)blob_bytes + 32 * (size_t)share->count;
-    unsigned char *data = calloc(own_bytes > 0 ? own_bytes : 1, 1);
-    int status = (text || !root) && offsets && lengths && data ? 0 : -1;
+    int most = share->count + n + 3;
+    size_t own_bytes = (size_t)(root ? table_bytes + text_bytes : 0) + (size_t)mine + 32 * (size_t)share->count;
+    pieces p = {.offsets = malloc((size_t)most * sizeof *p.offsets), .lengths = malloc((size_t)most * sizeof *p.lengths),
+                .data = calloc(own_bytes > 0 ? own_bytes : 1, 1)};
+    int status = (text || !root) && p.offsets && p.lengths && p.data && n <= CHECKPOINT_SECTIONS_MAX ? 0 : -1;
     if (status != 0) diagnostics_add(diag, "%s: out of memory writing the checkpoint", temporary);
     int status_agreed = agreed(comm, status, &go);
-    int n = 0;
-    size_t used = 0;
     uint64_t head_sum = 0, states_sum = 0;
     if (go) {
-        long blob_at = BLOBS_AT + exchange_rank(comm) * blob_bytes;
         if (root) {
-            fill_header(data, ck, fnv1a(text, text_length), file_bytes, (long)text_length);
-            offsets[n] = 0, lengths[n++] = BLOBS_AT;
-            used = BLOBS_AT;
+            fill_header(p.data, ck, sections, n, fnv1a(text, text_length), file_bytes, (long)text_length, ranks);
+            add_piece(&p, 0, NULL, table_bytes);
         }
-        if (blob_bytes > 0) memcpy(data + used, share->blob, (size_t)blob_bytes);
-        if (root && blob_bytes > 0) lengths[0] += blob_bytes; /* rank 0's blob follows the header */
-        else if (blob_bytes > 0) offsets[n] = blob_at, lengths[n++] = blob_bytes;
-        used += (size_t)blob_bytes;
+        long at = table_bytes;
+        for (int k = 0; k < n; ++k) {
+            const checkpoint_section *section = sections[k].section;
+            if (section->per_rank) add_piece(&p, at + rank * section->size, sections[k].bytes, section->size);
+            else if (root) add_piece(&p, at, sections[k].bytes, section->size);
+            at += section->per_rank ? section->size * ranks : section->size;
+        }
         if (root && text_bytes > 0) {
-            memcpy(data + used, text, text_length); /* the padding stays 0 */
-            offsets[n] = first_text, lengths[n++] = text_bytes;
-            if (n == 2 && offsets[0] + lengths[0] == first_text) lengths[0] += text_bytes, --n; /* one rank */
-            used += (size_t)text_bytes;
+            memcpy(p.data + p.used, text, text_length); /* the padding stays 0 */
+            add_piece(&p, first_text, NULL, text_bytes);
         }
-        if (root) /* the header and its blob at 0, the text at first_text */
-            head_sum = sum_words(data, BLOBS_AT + blob_bytes, 0) +
-                       sum_words(data + BLOBS_AT + blob_bytes, text_bytes, first_text);
-        else
-            head_sum = sum_words(data, blob_bytes, blob_at);
-        memcpy(data + used, share->states, 32 * (size_t)share->count);
-        n += state_runs(share, first_state, offsets + n, lengths + n);
+        head_sum = p.head_sum;
+        memcpy(p.data + p.used, share->states, 32 * (size_t)share->count);
+        p.n += state_runs(share, first_state, p.offsets + p.n, p.lengths + p.n);
         states_sum = sum_states(share, first_state);
         head_sum = exchange_sum_u64(comm, head_sum);
         states_sum = exchange_sum_u64(comm, states_sum);
         if (root) {
-            memcpy(data + 8 * HEAD_SUM_WORD, &head_sum, sizeof head_sum);
-            memcpy(data + 8 * STATES_SUM_WORD, &states_sum, sizeof states_sum);
+            memcpy(p.data + 8 * HEAD_SUM_WORD, &head_sum, sizeof head_sum);
+            memcpy(p.data + 8 * STATES_SUM_WORD, &states_sum, sizeof states_sum);
         }
     }
     free(text);
@@ -241,15 +266,17 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
         file = exchange_file_open(comm, temporary, true, error, sizeof error);
         status_agreed = agreed(comm, file ? 0 : -1, &go);
     }
-    if (go) status_agreed = agreed(comm, exchange_file_write_at_all(comm, file, n, offsets, lengths, data, error, sizeof error), &go);
+    if (go)
+        status_agreed = agreed(
+            comm, exchange_file_write_at_all(comm, file, p.n, p.offsets, p.lengths, p.data, error, sizeof error), &go);
     if (go) status_agreed = agreed(comm, exchange_file_sync(comm, file, error, sizeof error), &go);
     if (file) {
         int closed = exchange_file_close(comm, file, error, sizeof error);
         if (go) status_agreed = agreed(comm, closed, &go);
     }
-    free(offsets);
-    free(lengths);
-    free(data);
+    free(p.offsets);
+    free(p.lengths);
+    free(p.data);
     /* every rank's bytes are on the disk: rank 0 puts the whole file in place */
     if (go) status_agreed = agreed(comm, root ? file_rename_durably(temporary, path, error, sizeof error) : 0, &go);
     else if (root && file) remove(temporary); /* no part of a checkpoint is left behind */
@@ -260,13 +287,6 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
 /* ------------------------------------------------------------------------------------ */
 /* Reading                                                                               */
 /* ------------------------------------------------------------------------------------ */
-
-static long get_long(const unsigned char *at)
-{
-    int64_t v;
-    memcpy(&v, at, sizeof v);
-    return (long)v;
-}
 
 /* The first line where the two configurations differ, for the message. */
 static void first_difference(const char *mine, size_t mine_length, const char *theirs, size_t theirs_length,
@@ -290,25 +310,39 @@ static void first_difference(const char *mine, size_t mine_length, const char *t
     snprintf(out, size, "one is longer");
 }
 
+/* Reads length bytes at offset into buffer; false on a short read. */
+static bool read_fully(int fd, unsigned char *buffer, size_t length, off_t offset)
+{
+    size_t done = 0;
+    while (done < length) {
+        ssize_t got = pread(fd, buffer + done, length - done, offset + (off_t)done);
+        if (got < 0 && errno == EINTR) continue;
+        if (got <= 0) return false;
+        done += (size_t)got;
+    }
+    return true;
+}
 
 /* The head (bytes 0 .. the states) of the checkpoint at path, read and checked: its
- * format, length and head checksum. ck gets the header's fields (no blobs), *text the
- * configuration text inside the head. NULL with the problem in diag. */
-static unsigned char *read_head(const char *path, checkpoint *ck, const char **text, long *text_length,
-                                uint64_t *digest, diagnostics *diag)
+ * format, length, section table and head checksum. ck gets the header's fields and the
+ * sections (pointing into the head, which ck->head owns), *text the configuration text
+ * inside the head. -1 with the problem in diag (nothing to free then). */
+static int read_head(const char *path, checkpoint *ck, const char **text, long *text_length, uint64_t *digest,
+                     diagnostics *diag)
 {
+    memset(ck, 0, sizeof *ck);
     int fd = open(path, O_RDONLY);
     struct stat info;
     if (fd < 0 || fstat(fd, &info) != 0) {
         diagnostics_add(diag, "%s: cannot open the checkpoint: %s", path, strerror(errno));
         if (fd >= 0) close(fd);
-        return NULL;
+        return -1;
     }
-    unsigned char header[BLOBS_AT];
+    unsigned char header[TABLE_AT];
     unsigned char *head = NULL;
     ssize_t got = pread(fd, header, sizeof header, 0);
     uint32_t version = 0, mark = 0;
-    long announced = 0;
+    long announced = 0, size = (long)info.st_size;
     if (got >= 8 && memcmp(header, MAGIC, sizeof MAGIC) != 0) {
         diagnostics_add(diag, "%s: not an apfsim checkpoint (it does not begin with \"APFSIMCK\")", path);
         goto fail;
@@ -316,14 +350,20 @@ static unsigned char *read_head(const char *path, checkpoint *ck, const char **t
     if (got >= 16) {
         memcpy(&version, header + 8, sizeof version);
         memcpy(&mark, header + 12, sizeof mark);
-        if (version != VERSION || mark != BYTE_ORDER_MARK) {
-            diagnostics_add(diag, "%s: checkpoint format %u%s; this apfsim reads format %d", path, (unsigned)version,
-                            mark != BYTE_ORDER_MARK ? " of another byte order" : "", VERSION);
+        if (mark != BYTE_ORDER_MARK) {
+            diagnostics_add(diag, "%s: checkpoint of another byte order; this apfsim reads its own machine's", path);
+            goto fail;
+        }
+        if (version != VERSION) {
+            diagnostics_add(diag,
+                            "%s: checkpoint format %u, written by %s apfsim; this apfsim reads format %d only "
+                            "(continue the run with the apfsim that wrote it, or run it again from the start)",
+                            path, (unsigned)version, version < VERSION ? "an earlier" : "a later", VERSION);
             goto fail;
         }
     }
-    if (got >= 32) announced = get_long(header + 24);
-    if (got != (ssize_t)sizeof header || announced != (long)info.st_size) {
+    if (got >= 32) announced = (long)checkpoint_get_long(header, 3);
+    if (got != (ssize_t)sizeof header || announced != size) {
         diagnostics_add(diag,
                         "%s: truncated or damaged checkpoint: %lld bytes, its header announces %ld (an interrupted "
                         "copy?)",
@@ -331,43 +371,37 @@ static unsigned char *read_head(const char *path, checkpoint *ck, const char **t
         goto fail;
     }
     memcpy(digest, header + 16, sizeof *digest);
-    const unsigned char *at = header + FIELDS_AT;
-    ck->step = get_long(at);
-    memcpy(&ck->t, at + 8, sizeof ck->t);
-    ck->n_robots = get_long(at + 16);
-    ck->rows = get_long(at + 24);
-    ck->budget_rows = get_long(at + 32);
-    ck->n_ranks = get_long(at + 40);
-    ck->blob_doubles = get_long(at + 48);
-    *text_length = get_long(at + 56);
-    at += 64;
-    memcpy(ck->metrics, at, sizeof ck->metrics);
-    at += sizeof ck->metrics;
-    for (int m = 0; m < CHECKPOINT_METRICS; ++m, at += 16) {
-        ck->metrics_at[m][0] = get_long(at);
-        ck->metrics_at[m][1] = get_long(at + 8);
+    ck->step = (long)checkpoint_get_long(header, 6);
+    ck->t = checkpoint_get_double(header, 7);
+    ck->n_robots = checkpoint_get_long(header, 8);
+    ck->n_ranks = (long)checkpoint_get_long(header, 9);
+    long n = (long)checkpoint_get_long(header, 10);
+    *text_length = (long)checkpoint_get_long(header, 11);
+    bool fits = ck->n_robots > 0 && ck->n_ranks > 0 && ck->step >= 0 && n >= 0 && n <= CHECKPOINT_SECTIONS_MAX &&
+                *text_length >= 0 && ck->n_robots <= size / 32 && ck->n_ranks <= size / 8 && *text_length <= size;
+    long table_bytes = TABLE_AT + ENTRY_BYTES * n;
+    unsigned char table[TABLE_AT + ENTRY_BYTES * CHECKPOINT_SECTIONS_MAX];
+    if (fits && !read_fully(fd, table, (size_t)table_bytes, 0)) fits = false;
+    long at = table_bytes;
+    for (long k = 0; fits && k < n; ++k) {
+        const unsigned char *entry = table + TABLE_AT + ENTRY_BYTES * k;
+        long bytes = (long)checkpoint_get_long(entry, 2), copies = (long)checkpoint_get_long(entry, 3);
+        fits = memchr(entry, '\0', CHECKPOINT_NAME_MAX) && bytes >= 0 && bytes % 8 == 0 && bytes <= size &&
+               (copies == 1 || copies == ck->n_ranks) && copies <= size / (bytes > 0 ? bytes : 1) &&
+               at <= size - copies * bytes;
+        if (!fits) break;
+        memcpy(ck->names[k], entry, CHECKPOINT_NAME_MAX);
+        ck->data[k] = (checkpoint_data){.bytes = NULL, .size = bytes, .copies = copies};
+        at += copies * bytes;
     }
-    for (int i = 0; i < CHECKPOINT_STATS; ++i, at += 8)
-        ck->stats[i] = get_long(at);
-    long size = (long)info.st_size;
-    bool fits = ck->n_robots > 0 && ck->n_ranks > 0 && ck->blob_doubles >= 0 && *text_length >= 0 && ck->step >= 0 &&
-                ck->rows >= 0 && ck->budget_rows >= 0 && ck->n_robots <= size / 32 &&
-                ck->n_ranks <= size / 8 && ck->blob_doubles <= size / 8 && ck->n_ranks * ck->blob_doubles <= size / 8 &&
-                *text_length <= size;
-    ck->states_at = fits ? states_at(ck->n_ranks, ck->blob_doubles, *text_length) : 0;
-    if (!fits || ck->states_at + 32 * ck->n_robots != size) {
+    long first_text = at;
+    ck->states_at = fits ? first_text + padded(*text_length) : 0;
+    if (!fits || ck->states_at > size || ck->states_at + 32 * ck->n_robots != size) {
         diagnostics_add(diag, "%s: damaged checkpoint (its lengths do not add up)", path);
         goto fail;
     }
     head = malloc((size_t)ck->states_at);
-    size_t done = 0;
-    while (head && done < (size_t)ck->states_at) {
-        got = pread(fd, head + done, (size_t)ck->states_at - done, (off_t)done);
-        if (got < 0 && errno == EINTR) continue;
-        if (got <= 0) break;
-        done += (size_t)got;
-    }
-    if (!head || done != (size_t)ck->states_at) {
+    if (!head || !read_fully(fd, head, (size_t)ck->states_at, 0)) {
         diagnostics_add(diag, "%s: cannot read the checkpoint%s%s", path, head ? ": " : " (out of memory)",
                         head ? strerror(errno) : "");
         goto fail;
@@ -381,23 +415,30 @@ static unsigned char *read_head(const char *path, checkpoint *ck, const char **t
         goto fail;
     }
     close(fd);
+    at = table_bytes;
+    for (long k = 0; k < n; ++k) {
+        ck->data[k].bytes = head + at;
+        at += ck->data[k].copies * ck->data[k].size;
+    }
+    ck->n_sections = (int)n;
+    ck->head = head;
     snprintf(ck->path, sizeof ck->path, "%s", path);
-    *text = (const char *)head + text_at(ck->n_ranks, ck->blob_doubles);
-    return head;
+    *text = (const char *)head + first_text;
+    return 0;
 fail:
     free(head);
     close(fd);
-    return NULL;
+    memset(ck, 0, sizeof *ck);
+    return -1;
 }
 
 char *checkpoint_read_config(const char *path, diagnostics *diag)
 {
-    checkpoint ck = {0};
+    checkpoint ck;
     const char *text = NULL;
     long length = 0;
     uint64_t digest = 0;
-    unsigned char *head = read_head(path, &ck, &text, &length, &digest, diag);
-    if (!head) return NULL;
+    if (read_head(path, &ck, &text, &length, &digest, diag) != 0) return NULL;
     char *copy = malloc((size_t)length + 1);
     if (copy) {
         memcpy(copy, text, (size_t)length);
@@ -405,24 +446,21 @@ char *checkpoint_read_config(const char *path, diagnostics *diag)
     } else {
         diagnostics_add(diag, "%s: out of memory reading the checkpoint", path);
     }
-    free(head);
+    checkpoint_destroy(&ck);
     return copy;
 }
 
 int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, diagnostics *diag)
 {
-    memset(ck, 0, sizeof *ck);
     const char *theirs = NULL;
     long text_length = 0;
     uint64_t digest = 0;
-    unsigned char *head = read_head(path, ck, &theirs, &text_length, &digest, diag);
-    if (!head) return -1;
-    int status = -1;
+    if (read_head(path, ck, &theirs, &text_length, &digest, diag) != 0) return -1;
     size_t mine_length = 0;
     char *mine = canonical_configuration(params, &mine_length);
     if (!mine) {
         diagnostics_add(diag, "%s: out of memory reading the checkpoint", path);
-        goto done;
+        goto fail;
     }
     if (digest != fnv1a(mine, mine_length) || (size_t)text_length != mine_length ||
         memcmp(theirs, mine, mine_length) != 0) {
@@ -433,25 +471,36 @@ int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, 
                         "restart with the configuration that wrote it",
                         path, difference);
         free(mine);
-        goto done;
+        goto fail;
     }
     free(mine);
     if (ck->n_robots != params->n_robots || ck->step > params->steps) {
         diagnostics_add(diag, "%s: the checkpoint holds %" PRId64 " robots at step %ld; CONFIG has %" PRId64 " robots and %ld steps",
                         path, ck->n_robots, ck->step, params->n_robots, params->steps);
-        goto done;
+        goto fail;
     }
-    size_t blobs = (size_t)(ck->n_ranks * ck->blob_doubles);
-    ck->blobs = malloc((blobs > 0 ? blobs : 1) * sizeof *ck->blobs);
-    if (!ck->blobs) {
-        diagnostics_add(diag, "%s: out of memory reading the checkpoint", path);
-        goto done;
+    return 0;
+fail:
+    checkpoint_destroy(ck);
+    return -1;
+}
+
+int checkpoint_find(const checkpoint *ck, const checkpoint_section *section, checkpoint_data *data,
+                    diagnostics *diag)
+{
+    for (int k = 0; k < ck->n_sections; ++k) {
+        if (strcmp(ck->names[k], section->name) != 0) continue;
+        long copies = section->per_rank ? ck->n_ranks : 1;
+        if (ck->data[k].size != section->size || ck->data[k].copies != copies) {
+            diagnostics_add(diag, "%s: the checkpoint's section \"%s\" has %ld x %ld bytes, this apfsim's %ld x %ld",
+                            ck->path, section->name, ck->data[k].copies, ck->data[k].size, copies, section->size);
+            return -1;
+        }
+        *data = ck->data[k];
+        return 0;
     }
-    memcpy(ck->blobs, head + BLOBS_AT, blobs * sizeof *ck->blobs);
-    status = 0;
-done:
-    free(head);
-    return status;
+    diagnostics_add(diag, "%s: the checkpoint has no section \"%s\"", ck->path, section->name);
+    return -1;
 }
 
 int checkpoint_read_states(const apf_comm *comm, const checkpoint *ck, checkpoint_share *share, diagnostics *diag)
@@ -491,6 +540,6 @@ int checkpoint_read_states(const apf_comm *comm, const checkpoint *ck, checkpoin
 
 void checkpoint_destroy(checkpoint *ck)
 {
-    free(ck->blobs);
-    ck->blobs = NULL;
+    free(ck->head);
+    memset(ck, 0, sizeof *ck);
 }

@@ -293,6 +293,7 @@ static void summary_json(json *j, const summary *sm)
     key_number(j, "h", sm->h);
 
     key_string(j, "status", status_word(sm->exit_status));
+    key_string(j, "failure", failure_name(sm->failure));
     key_long(j, "exit_status", sm->exit_status);
     key_string(j, "reason", sm->reason && sm->reason[0] ? sm->reason : status_word(sm->exit_status));
 

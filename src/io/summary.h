@@ -8,6 +8,7 @@
 #include "analysis/budget.h"
 #include "integrate/integrator.h"
 #include "base/timers.h"
+#include "io/failure.h"
 
 #include <stdbool.h>
 #include <stdio.h>
@@ -36,7 +37,8 @@ typedef struct summary {
     const char *integrator, *coupling;
     double h;
     /* how it ended */
-    int exit_status;    /* apfsim's exit status: 0, 1 (failure), 128 + signal */
+    int exit_status;     /* apfsim's exit status: 0, 1 (failure), 128 + signal */
+    apf_failure failure; /* its kind (failure.h) */
     const char *reason; /* "completed" or the message; "" until sim_run sets one */
     long start_step;        /* 0, or the checkpoint's step a restart began at */
     const char *checkpoint; /* the last checkpoint this run wrote, or NULL */

@@ -8,7 +8,7 @@ int duties_add_standard(sim *s)
     if (status == 0 && s->params.diagnostics) status = duty_budget_register(s);
     if (status == 0) status = duty_stop_register(s);
     if (status == 0 && s->params.checkpoint_every > 0) status = duty_checkpoint_register(s);
-    if (status == 0 && s->rank == 0 && !s->quiet) status = duty_progress_register(s);
+    if (status == 0 && s->rank == 0 && !s->options.quiet) status = duty_progress_register(s);
     if (status == 0) status = duty_summary_register(s);
     /* collective: a rank out of memory stops every rank */
     return exchange_all_ok(s->comm, status == 0) ? 0 : -1;

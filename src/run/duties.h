@@ -20,9 +20,25 @@ int duty_checkpoint_register(sim *s); /* duty_checkpoint.c: simulation.checkpoin
 int duty_progress_register(sim *s);   /* duty_progress.c: rank 0's progress line */
 int duty_summary_register(sim *s);    /* duty_summary.c: the text summary, summary.json */
 
+/* The checks duty's metrics of the run so far: the largest formation error, the smallest
+ * clearances, with where and when. */
+typedef struct sim_metrics {
+    double max_edge_error;                  /* max over the run of | |r_ij| - d_ij | */
+    apf_index max_edge_error_at[2];         /* edge, step */
+    double min_obstacle_clearance;          /* min over the run of the distance to an obstacle */
+    apf_index min_obstacle_clearance_at[2]; /* robot, step */
+    double min_workspace_clearance;         /* min over the run of the distance to the workspace boundary */
+    apf_index min_workspace_clearance_at[2];
+} sim_metrics;
+
+/* Collective: the run's metrics so far, combined over the ranks (the same on every rank;
+ * +-HUGE_VAL where nothing was measured, no edges, obstacles or workspace: the caller
+ * looks at isfinite). The summary's and a sweep's; the checks duty must be registered. */
+void duty_checks_metrics(const sim *s, sim_metrics *metrics);
+
 /* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
  * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure
- * reported by one rank (its message is that rank's stop_reason). */
+ * reported by one rank (its message is that rank's reason, s->end). */
 int sim_write_checkpoint(sim *s, long n);
 /* Collective: the agreed stop on signal_number at step n: the checkpoint, the message, the
  * reason. Returns the exit status, 128 + signal_number (1 if the checkpoint failed). */

@@ -2,7 +2,8 @@
  * space; with Allgather every rank holds every state and checks all robots, without
  * communication, else its own, and the ranks agree on the lowest failing robot: its owner
  * reports, all stop at the same step), then adds its robots and edges to the run's
- * metrics (the largest formation error, the smallest clearances, with where and when). */
+ * metrics (the largest formation error, the smallest clearances, with where and when),
+ * which it keeps in its state and its checkpoint section "metrics". */
 #include "run/duties.h"
 
 #include <math.h>
@@ -12,19 +13,24 @@
 enum { REGION_NOT_FINITE = -2 };
 
 typedef struct checks {
-    bool pending; /* the edge metric of step pending_step is tracked by the next force evaluation */
+    sim_metrics metrics; /* this rank's part (rank 0's holds a restart's figures so far) */
+    bool pending;        /* the edge metric of step pending_step is tracked by the next force evaluation */
     long pending_step;
+    int track_at; /* where the edge metric rose in that evaluation (a part index), or -1 */
+    const sim *s; /* for the checkpoint section's reduction */
 } checks;
+
+static const sim_hook checks_hook;
 
 /* The lowest robot (global index) whose state is not finite or not in free space, or
  * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
  * else agreed over the ranks' own robots. */
-static long find_failure(const sim *s)
+static apf_index find_failure(const sim *s)
 {
     const double *states = s->dyn.states;
     int from = s->pt.replicated ? 0 : s->pt.offset;
     int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
-    long found = s->params.n_robots;
+    apf_index found = s->params.n_robots;
     const bool discs = s->pot.n_discs > 0;
     for (int l = from; l < to; ++l) {
         const double *y = states + STATE_PER_ROBOT * (size_t)l;
@@ -34,53 +40,51 @@ static long find_failure(const sim *s)
             break;
         }
     }
-    return s->pt.replicated ? found : exchange_min_long(s->comm, found);
+    return s->pt.replicated ? found : exchange_min_long(s->comm, found); /* long: 64 bits */
 }
 
-/* The failure's message, by the owner of the robot; it is also the run's stop_reason there
- * (the summary's "reason"). */
-static void report_failure(sim *s, long robot, long step)
+/* The failure's kind and message, by the owner of the robot; they are also the run's end
+ * there (the summary's "failure" and "reason"). */
+static void report_failure(sim *s, apf_index robot, long step)
 {
-    if (!partition_owns(&s->pt, (int)robot)) return;
+    if (!partition_owns(&s->pt, robot)) return;
     const apf_params *p = &s->params;
-    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)partition_owned_local(&s->pt, (int)robot);
+    const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)partition_owned_local(&s->pt, robot);
     bool finite = isfinite(y[0]) && isfinite(y[1]) && isfinite(y[2]) && isfinite(y[3]);
     int region = finite ? potential_locate(&s->pot, y) : REGION_NOT_FINITE;
     double t = params_time(p, step);
     char buffer[APF_NAME_MAX];
     const char *name = params_robot_name(p, robot, buffer);
-    char *message = s->stop_reason;
-    size_t size = sizeof s->stop_reason;
     if (region == REGION_NOT_FINITE)
-        snprintf(message, size,
+        sim_fail(s, APF_FAIL_NON_FINITE,
                  "robot %s: non-finite state (x = %g, y = %g, vx = %g, vy = %g) at t = %.10g "
                  "(step %ld of %ld): the integration is unstable at h = %g%s",
                  name, y[0], y[1], y[2], y[3], t, step, p->steps, params_step(p),
                  p->coupling == COUPLING_STEP ? " (the step coupling needs h < 2 c / omega_max^2; see README)"
                                               : "");
     else if (region == 0)
-        snprintf(message, size,
+        sim_fail(s, APF_FAIL_LEFT_WORKSPACE,
                  "robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
                  "of %ld), position (%.10g, %.10g)",
                  name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
                  y[0], y[1]);
     else
-        snprintf(message, size,
+        sim_fail(s, APF_FAIL_COLLISION,
                  "robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
                  "%ld), position (%.10g, %.10g)",
                  name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
                  p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
-    fprintf(stderr, "apfsim: error: %s\n", message);
+    fprintf(stderr, "apfsim: error: %s\n", s->end.reason);
     fflush(stderr);
 }
 
 /* The edge metric after an evaluation that tracked it at step (k: the part index where the
  * maximum rose, or -1). */
-static void edge_metric_at(sim *s, int k, long step)
+static void edge_metric_at(const sim *s, checks *c, int k, long step)
 {
     if (k < 0) return;
-    s->metrics.max_edge_error_at[0] = s->pt.part.global[k];
-    s->metrics.max_edge_error_at[1] = step;
+    c->metrics.max_edge_error_at[0] = s->pt.part.global[k];
+    c->metrics.max_edge_error_at[1] = step;
 }
 
 /* The rank's edges (those whose first end it owns) and robots at step. The edges are left
@@ -88,16 +92,16 @@ static void edge_metric_at(sim *s, int k, long step)
  * states (the same numbers, one pass fewer); c->pending then says so. */
 static void add_metrics(sim *s, checks *c, long step)
 {
-    sim_metrics *m = &s->metrics;
+    sim_metrics *m = &c->metrics;
     const double *states = s->dyn.states;
     c->pending = step < s->params.steps && s->integ->forces_from_shared;
     c->pending_step = step;
     if (c->pending) {
-        dynamics_track_edges(&s->dyn, &m->max_edge_error, &s->track_at);
+        dynamics_track_edges(&s->dyn, &m->max_edge_error, &c->track_at);
     } else {
         int k;
         formation_part_track_errors(&s->pt.part, states, &m->max_edge_error, &k);
-        edge_metric_at(s, k, step);
+        edge_metric_at(s, c, k, step);
     }
     if (s->pot.n_discs == 0) return;
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
@@ -120,12 +124,12 @@ static int checks_call(sim *s, void *state, sim_point point, long step)
 {
     checks *c = state;
     if (point == SIM_AFTER_ADVANCE) {
-        if (c->pending) edge_metric_at(s, s->track_at, c->pending_step);
+        if (c->pending) edge_metric_at(s, c, c->track_at, c->pending_step);
         c->pending = false;
         return 0;
     }
     timers_start(&s->time, TIMER_CHECK);
-    long robot = find_failure(s);
+    apf_index robot = find_failure(s);
     if (robot == s->params.n_robots) add_metrics(s, c, step);
     timers_stop(&s->time, TIMER_CHECK);
     if (robot < s->params.n_robots) {
@@ -143,12 +147,68 @@ static const sim_hook checks_hook = {
     .destroy = free,
 };
 
+void duty_checks_metrics(const sim *s, sim_metrics *metrics)
+{
+    const checks *c = hooks_state_of(&s->hooks, &checks_hook);
+    *metrics = c->metrics;
+    exchange_max_with(s->comm, &metrics->max_edge_error, metrics->max_edge_error_at, 2);
+    exchange_min_with(s->comm, &metrics->min_obstacle_clearance, metrics->min_obstacle_clearance_at, 2);
+    exchange_min_with(s->comm, &metrics->min_workspace_clearance, metrics->min_workspace_clearance_at, 2);
+}
+
+/* The checkpoint section "metrics": the run's metrics combined over the ranks (its pack
+ * reduces: every rank packs), each figure with its edge or robot and its step. */
+enum { METRICS = 3, METRICS_WORDS = 3 * METRICS };
+
+static void metrics_pack(void *owner, unsigned char *out)
+{
+    const checks *c = owner;
+    sim_metrics m;
+    duty_checks_metrics(c->s, &m);
+    const double value[METRICS] = {m.max_edge_error, m.min_obstacle_clearance, m.min_workspace_clearance};
+    const apf_index *at[METRICS] = {m.max_edge_error_at, m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
+    for (int k = 0; k < METRICS; ++k) {
+        checkpoint_put_double(out, 3 * k, value[k]);
+        checkpoint_put_long(out, 3 * k + 1, at[k][0]);
+        checkpoint_put_long(out, 3 * k + 2, at[k][1]);
+    }
+}
+
+/* Rank 0 takes the run's metrics so far; the other ranks add theirs from the restart on. */
+static int metrics_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    (void)ranks, (void)diag;
+    if (rank != 0) return 0;
+    sim_metrics *m = &((checks *)owner)->metrics;
+    double *value[METRICS] = {&m->max_edge_error, &m->min_obstacle_clearance, &m->min_workspace_clearance};
+    apf_index *at[METRICS] = {m->max_edge_error_at, m->min_obstacle_clearance_at, m->min_workspace_clearance_at};
+    for (int k = 0; k < METRICS; ++k) {
+        *value[k] = checkpoint_get_double(data->bytes, 3 * k);
+        at[k][0] = checkpoint_get_long(data->bytes, 3 * k + 1);
+        at[k][1] = checkpoint_get_long(data->bytes, 3 * k + 2);
+    }
+    return 0;
+}
+
+static const checkpoint_section metrics_section = {
+    .name = "metrics", .size = 8 * METRICS_WORDS, .pack = metrics_pack, .unpack = metrics_unpack};
+
 int duty_checks_register(sim *s)
 {
     checks *c = calloc(1, sizeof *c);
-    if (!c || sim_add_hook(s, &checks_hook, c) != 0) {
+    if (!c) return -1;
+    c->s = s;
+    c->track_at = -1;
+    c->metrics.min_obstacle_clearance = HUGE_VAL;
+    c->metrics.min_workspace_clearance = HUGE_VAL;
+    if (sim_add_hook(s, &checks_hook, c) != 0) {
         free(c);
         return -1;
     }
-    return 0;
+    diagnostics diag; /* a restart's metrics so far (the same message on every rank) */
+    diagnostics_init(&diag);
+    int status = sim_add_section(s, &metrics_section, c, &diag);
+    if (status != 0 && s->rank == 0) diagnostics_print(&diag, stderr);
+    diagnostics_destroy(&diag);
+    return status;
 }

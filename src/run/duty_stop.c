@@ -21,7 +21,7 @@ int sim_stop_cleanly(sim *s, long n, int signal_number)
     checkpoint_path(p, where, sizeof where);
     snprintf(what, sizeof what, "interrupted at t = %.10g (step %ld of %ld) by %s", params_time(p, n), n, p->steps,
              stop_signal_name(signal_number));
-    if (!failed) snprintf(s->stop_reason, sizeof s->stop_reason, "%s", what); /* else the checkpoint's failure */
+    if (!failed) sim_fail(s, APF_STOP_SIGNAL, "%s", what); /* else the checkpoint's failure */
     if (s->rank == 0) {
         if (failed)
             fprintf(stderr, "apfsim: %s; no checkpoint was written\n", what);

@@ -64,15 +64,13 @@ static void gather(const sim *s, double value, double *all) { exchange_gather_do
 static int print_summary(sim *s)
 {
     const apf_params *p = &s->params;
-    sim_metrics m = s->metrics;
-    exchange_max_with(s->comm, &m.max_edge_error, m.max_edge_error_at, 2);
-    exchange_min_with(s->comm, &m.min_obstacle_clearance, m.min_obstacle_clearance_at, 2);
-    exchange_min_with(s->comm, &m.min_workspace_clearance, m.min_workspace_clearance_at, 2);
+    sim_metrics m;
+    duty_checks_metrics(s, &m);
     char checkpoint_file[APF_PATH_MAX + 32];
     checkpoint_path(p, checkpoint_file, sizeof checkpoint_file);
     summary sm = {.version = APFSIM_VERSION, .config_path = p->config_path, .robots = p->n_robots,
-                  .ranks = s->size, .h = params_step(p), .exit_status = s->exit_status,
-                  .reason = s->stop_reason, .start_step = s->start_step,
+                  .ranks = s->size, .h = params_step(p), .exit_status = s->end.exit_status,
+                  .failure = s->end.failure, .reason = s->end.reason, .start_step = s->start_step,
                   .checkpoint = s->checkpointed ? checkpoint_file : NULL, .steps_done = s->steps_done, .steps_planned = p->steps,
                   .t_start = p->t_start, .t_reached = params_time(p, s->steps_done), .t_end = p->t_end,
                   .budget = s->params.diagnostics ? &s->bud : NULL, .replicated = s->pt.replicated,
@@ -117,19 +115,10 @@ static int print_summary(sim *s)
         gather(s, ghosts, column[TIMER_COUNT + 1]);
     }
 
-    double cx = 0, cy = 0;
-    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
-        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
-        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
-    }
-    sm.centroid[0] = exchange_sum(s->comm, cx) / p->n_robots;
-    sm.centroid[1] = exchange_sum(s->comm, cy) / p->n_robots;
+    sim_centroid(s, sm.centroid);
     sm.target[0] = p->target[0];
     sm.target[1] = p->target[1];
     sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
-    s->outcome = (sim_outcome){sm.centroid_distance, p->n_edges > 0 ? m.max_edge_error : NAN,
-                               isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN,
-                               isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN};
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
 
@@ -168,8 +157,8 @@ static int print_summary(sim *s)
                                                 clearance_names[c],
                                                 at[c][1], params_time(p, at[c][1])};
         integrator_describe(s->integ, sm.integrator_line, sizeof sm.integrator_line);
-        if (!s->quiet) summary_print_text(&sm, stdout);
-        status = s->no_files ? 0 : summary_write_json(&sm) == 0 ? 0 : 1; /* a sweep member's may be none */
+        if (!s->options.quiet) summary_print_text(&sm, stdout);
+        status = s->options.no_files ? 0 : summary_write_json(&sm) == 0 ? 0 : 1; /* a sweep member's may be none */
     }
     free(per_rank);
     free(calls);

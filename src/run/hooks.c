@@ -33,6 +33,13 @@ const char *hooks_write_error(const sim_hooks *hooks, const struct sim *s)
     return NULL;
 }
 
+void *hooks_state_of(const sim_hooks *hooks, const sim_hook *hook)
+{
+    for (int k = 0; k < hooks->count; ++k)
+        if (hooks->hook[k] == hook) return hooks->state[k];
+    return NULL;
+}
+
 void hooks_destroy(sim_hooks *hooks)
 {
     for (int k = 0; k < hooks->count; ++k)

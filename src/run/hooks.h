@@ -2,8 +2,9 @@
  * (checks, output, energy budget, stop agreement, checkpoints, progress, summary) is a
  * small module with its own state that names the points of the loop it must be called at;
  * the loop calls the duties registered for each point, in registration order, and names
- * none of them. A new duty is a new file and one registration line (sim_register_duties
- * in sim.c, or sim_add_hook by a program that drives runs, e.g. an ensemble).
+ * none of them. A new duty is a new file and one registration line (duties_add_standard
+ * in duties.c, or sim_add_hook by a program that drives runs, e.g. an ensemble); what it
+ * keeps across a restart is its own checkpoint section (sim_add_section in sim.h).
  *
  * The points, in the order the loop meets them at step n (t_n = t_start + n h):
  *   SIM_AT_START        once, before the first look (n: the first step, 0 or a restart's)
@@ -37,7 +38,7 @@ typedef struct sim_hook {
     const char *name;
     unsigned points; /* SIM_POINT(p) | ... : where it is called */
     /* Returns 0 to go on, or the run's exit status to stop it (1: a failure, whose message
-     * the hook printed on the rank that found it and left in s->stop_reason there;
+     * the hook printed on the rank that found it and left in s->end there, sim_fail;
      * 128 + N: a clean stop). Collective where it must be: every rank returns the same. */
     int (*call)(struct sim *s, void *state, sim_point point, long step);
     /* The first write failure of its files on this rank, or NULL (NULL: writes nothing). */
@@ -61,6 +62,8 @@ int hooks_add(sim_hooks *hooks, const sim_hook *hook, void *state);
 int hooks_call(sim_hooks *hooks, struct sim *s, sim_point point, long step);
 /* The first write failure on this rank over the hooks, in order, or NULL. */
 const char *hooks_write_error(const sim_hooks *hooks, const struct sim *s);
+/* The state hook was added with (the first time), or NULL: how a duty finds its own. */
+void *hooks_state_of(const sim_hooks *hooks, const sim_hook *hook);
 void hooks_destroy(sim_hooks *hooks);
 
 #endif

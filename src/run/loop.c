@@ -14,14 +14,24 @@ const char *sim_write_error(const sim *s) { return hooks_write_error(&s->hooks, 
 
 /* Looks between stop agreements: each costs one small reduction, so the small runs (fast
  * steps) agree every few ms of work and the large ones every step. */
-static long agreement_interval(int n_robots)
+static long agreement_interval(apf_index n_robots)
 {
-    long looks = 65536 / (n_robots > 0 ? n_robots : 1);
-    return looks < 1 ? 1 : looks > 64 ? 64 : looks;
+    apf_index looks = 65536 / (n_robots > 0 ? n_robots : 1);
+    return looks < 1 ? 1 : looks > 64 ? 64 : (long)looks;
+}
+
+void sim_fail(sim *s, apf_failure kind, const char *format, ...)
+{
+    va_list args;
+    va_start(args, format);
+    vsnprintf(s->end.reason, sizeof s->end.reason, format, args);
+    va_end(args);
+    s->end.failure = kind;
 }
 
 /* The integrator's advance from step n to the next look; on a failure its messages are
- * printed and become this rank's stop_reason. Returns 0 or 1, the same on every rank. */
+ * printed and become this rank's reason (kind "failed"). Returns 0 or 1, the same on
+ * every rank. */
 static int advance(sim *s, long n)
 {
     const long steps = s->params.steps, next = n + s->integ->interval < steps ? n + s->integ->interval : steps;
@@ -34,26 +44,18 @@ static int advance(sim *s, long n)
         diagnostics_print(&diag, stderr);
         fflush(stderr);
     }
+    char *reason = s->end.reason;
     for (int k = 0; advanced != 0 && k < diag.count; ++k) /* the messages, one a line */
-        snprintf(s->stop_reason + strlen(s->stop_reason), sizeof s->stop_reason - strlen(s->stop_reason), "%s%s",
-                 k ? "\n" : "", diag.messages[k]);
+        snprintf(reason + strlen(reason), sizeof s->end.reason - strlen(reason), "%s%s", k ? "\n" : "",
+                 diag.messages[k]);
+    if (advanced != 0) s->end.failure = APF_FAIL_OTHER;
     diagnostics_destroy(&diag);
     return advanced != 0;
 }
 
-/* s->stop_reason, cut at its size if it must be (the stderr line stays whole). */
-static void set_reason(sim *s, const char *format, ...) __attribute__((format(printf, 2, 3)));
-static void set_reason(sim *s, const char *format, ...)
-{
-    va_list args;
-    va_start(args, format);
-    vsnprintf(s->stop_reason, sizeof s->stop_reason, format, args);
-    va_end(args);
-}
-
 /* After the loop: the first write failure is reported once, by the lowest rank that has
- * one, and fails the run; the run's reason is then the lowest rank's that holds one
- * (the failure's finder), shared with every rank. */
+ * one, and fails the run; the run's reason and kind are then the lowest rank's that holds
+ * one (the failure's finder), shared with every rank. */
 static int settle(sim *s, int status)
 {
     const char *error = sim_write_error(s);
@@ -66,15 +68,16 @@ static int settle(sim *s, int status)
         }
         /* the first failure is the run's reason */
         if ((status == 0 || s->stopped_on_write) && s->rank == failing)
-            set_reason(s, "writing the output files in %s failed: %s", dir, error);
+            sim_fail(s, APF_FAIL_OTHER, "writing the output files in %s failed: %s", dir, error);
         status = 1;
     }
-    if (status == 0) snprintf(s->stop_reason, sizeof s->stop_reason, "completed");
+    if (status == 0) sim_fail(s, APF_OK, "completed");
     if (status == 1) { /* a clean stop's reason is already everywhere */
-        int from = exchange_first_failure(s->comm, s->stop_reason[0] == '\0');
+        int from = exchange_first_failure(s->comm, s->end.reason[0] == '\0');
         if (from < 0) from = 0;
-        if (s->rank == from && !s->stop_reason[0]) snprintf(s->stop_reason, sizeof s->stop_reason, "failed");
-        exchange_share_text(s->comm, from, s->stop_reason, sizeof s->stop_reason);
+        if (s->rank == from && !s->end.reason[0]) sim_fail(s, APF_FAIL_OTHER, "failed");
+        exchange_share_text(s->comm, from, s->end.reason, sizeof s->end.reason);
+        s->end.failure = (apf_failure)exchange_max(s->comm, s->rank == from ? (double)s->end.failure : -1.0);
     }
     return status;
 }
@@ -107,7 +110,7 @@ int sim_run(sim *s)
     exchange_get_counters(s->ex, &before);
     integrator_stats initial;
     integrator_get_stats(s->integ, &initial);
-    s->stop_reason[0] = '\0'; /* set by a failure, on the rank that found it */
+    s->end = (sim_end){.failure = APF_OK}; /* set by a failure, on the rank that found it */
 
     timers_start(&s->time, TIMER_TOTAL);
     long n = s->start_step;
@@ -129,7 +132,7 @@ int sim_run(sim *s)
     hooks_call(&s->hooks, s, SIM_AT_END, n);
 
     account(s, &before, &initial);
-    s->exit_status = status = settle(s, status);
+    s->end.exit_status = status = settle(s, status);
     if (hooks_call(&s->hooks, s, SIM_AT_FINISH, n) != 0) status = 1;
     return status;
 }

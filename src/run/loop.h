@@ -13,6 +13,9 @@ int sim_run(sim *s);
 int sim_add_hook(sim *s, const sim_hook *hook, void *state);
 /* Step is an output row: every output_every steps, and the last. */
 bool sim_is_row(const apf_params *p, long step);
+/* The run's failure on this rank, where it is found: its kind and its message (cut at
+ * s->end.reason's size), the run's end once sim_run settles it on every rank. */
+void sim_fail(sim *s, apf_failure kind, const char *format, ...) __attribute__((format(printf, 3, 4)));
 /* The first write failure of the run's files on this rank, or NULL. */
 const char *sim_write_error(const sim *s);
 

@@ -49,10 +49,10 @@ static int agree(const sim *s, bool ok, const diagnostics *diag)
     return 1;
 }
 
-int sim_auto_exchange(apf_index n_robots, int size, long ghosts_total)
+int sim_auto_exchange(apf_index n_robots, int size, apf_index ghosts_total)
 {
     if (n_robots < SIM_AUTO_MIN_ROBOTS) return EXCHANGE_ALLGATHER;
-    return 2 * ghosts_total <= (long)(size - 1) * n_robots ? EXCHANGE_NEIGHBOR : EXCHANGE_ALLGATHER;
+    return 2 * ghosts_total <= (apf_index)(size - 1) * n_robots ? EXCHANGE_NEIGHBOR : EXCHANGE_ALLGATHER;
 }
 
 /* The partition of simulation.exchange (auto decided here: the same on every rank). */
@@ -71,7 +71,7 @@ static int build_partition(sim *s, int *chosen)
     if (kind == EXCHANGE_ALLGATHER) {
         if (built) partition_destroy(&s->pt);
         if (partition_build(&s->pt, p, &s->form, s->size, s->rank, true) != 0) return -1;
-        s->ghosts_total = (long)(s->size - 1) * p->n_robots;
+        s->ghosts_total = (apf_index)(s->size - 1) * p->n_robots;
     }
     *chosen = kind;
     return 0;
@@ -143,14 +143,14 @@ static void numerics_rigidity_skipped(FILE *stream, const char *prefix, const ap
 
 static int build_states(sim *s, diagnostics *diag);
 
-/* --check: the advisor's and the rigidity's lines, as comments after the configuration,
- * printed by rank 0. Collective above STABILITY_EXACT_MAX robots: the ranks build the run's
- * states and analyse their shares. */
-static void numerics_print_check(sim *s)
+void sim_print_check(const apf_params *params, const apf_comm *comm)
 {
+    sim check = {.comm = comm, .params = *params}; /* the parameters borrowed, never freed here */
+    sim *s = &check;
     const apf_params *p = &s->params;
     stability_report report;
     int analysed = -1;
+    s->rank = exchange_rank(comm);
     if (p->n_robots <= STABILITY_EXACT_MAX) {
         if (s->rank == 0) analysed = stability_analyze(p, &report);
     } else {
@@ -159,7 +159,10 @@ static void numerics_print_check(sim *s)
         if (build_states(s, &diag) == 0) analysed = numerics_analyze(s, &report);
         diagnostics_destroy(&diag);
     }
-    if (s->rank != 0) return;
+    memset(&check.params, 0, sizeof check.params);
+    sim_destroy(&check);
+    p = params;
+    if (exchange_rank(comm) != 0) return;
     if (analysed == 0)
         stability_print(stdout, "# ", p, &report);
     else
@@ -263,34 +266,120 @@ static int numerics_advise(sim *s, diagnostics *diag)
     return 0;
 }
 
-/* A restart: each rank takes back its own budget state when the ranks are as many as
- * when the checkpoint was written (then diagnostics.dat continues byte for byte); else
- * the integrals summed over the old ranks go to rank 0 and the others start from zero
- * (the same to rounding, as between runs on different rank counts). */
-static int numerics_budget_resume(sim *s, diagnostics *diag)
+/* ------------------------------------------------------------------------------------ */
+/* The sections of the run's own parts in a checkpoint (checkpoint.h): the output's rows, */
+/* the energy budget's per-rank state, the integrator's counts                            */
+/* ------------------------------------------------------------------------------------ */
+
+int sim_add_section(sim *s, const checkpoint_section *section, void *owner, diagnostics *diag)
 {
-    const checkpoint *ck = &s->resume;
-    if (ck->blob_doubles != BUDGET_STATE) {
-        diagnostics_add(diag, "the checkpoint's energy-budget state has %ld values, this apfsim's %d",
-                        ck->blob_doubles, BUDGET_STATE);
+    sim_sections *list = &s->sections;
+    if (list->count >= CHECKPOINT_SECTIONS_MAX) {
+        diagnostics_add(diag, "too many checkpoint sections (the most is %d)", CHECKPOINT_SECTIONS_MAX);
         return -1;
     }
-    if (ck->n_ranks == s->size)
-        budget_restore(&s->bud, ck->blobs + (size_t)s->rank * BUDGET_STATE);
-    else
-        budget_restore_merged(&s->bud, ck->blobs, ck->n_ranks, s->rank == 0);
+    list->section[list->count] = section;
+    list->owner[list->count++] = owner;
+    if (!s->restarting) return 0;
+    checkpoint_data data;
+    if (checkpoint_find(&s->resume, section, &data, diag) != 0) return -1;
+    return section->unpack(owner, &data, s->rank, s->size, diag);
+}
+
+/* The output: its rows per robot file (or of trajectory.h5) so far, which a restart cuts
+ * its files back to. */
+static void output_pack(void *owner, unsigned char *out)
+{
+    checkpoint_put_long(out, 0, ((const output *)owner)->rows_written);
+}
+
+static int output_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    (void)rank, (void)ranks;
+    long rows = (long)checkpoint_get_long(data->bytes, 0);
+    if (rows < 0) {
+        diagnostics_add(diag, "damaged checkpoint: %ld rows written", rows);
+        return -1;
+    }
+    ((output *)owner)->rows_written = rows; /* output_open continues from them */
     return 0;
 }
 
-/* The energy budget over this rank's owned robots and the edges it counts (each edge on
- * exactly one rank), in local indices of the shared state array (simulation.diagnostics). */
-static int numerics_budget_open(sim *s, diagnostics *diag)
+static const checkpoint_section output_section = {
+    .name = "output", .size = 8, .pack = output_pack, .unpack = output_unpack};
+
+/* The integrator's counts at the checkpoint: a record (a restart counts its own steps and
+ * evaluations from zero, the summary's figures are the restarted part's). */
+enum { INTEGRATOR_COUNTS = 6 };
+
+static void integrator_pack(void *owner, unsigned char *out)
 {
-    int status = budget_init(&s->bud, &s->params, &s->pot, &s->dyn, s->pt.offset, s->dyn.mass, s->pt.n_owned,
-                             &s->pt.part, s->rank == 0, s->restarting ? s->resume.budget_rows : -1, diag);
-    if (status == 0 && s->restarting) status = numerics_budget_resume(s, diag);
-    return status;
+    integrator_stats st;
+    integrator_get_stats(owner, &st);
+    const long counts[INTEGRATOR_COUNTS] = {st.steps, st.rhs_explicit, st.rhs_implicit, st.error_test_failures,
+                                            st.nonlinear_iterations, st.linear_iterations};
+    for (int k = 0; k < INTEGRATOR_COUNTS; ++k)
+        checkpoint_put_long(out, k, counts[k]);
 }
+
+static int integrator_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    (void)owner, (void)data, (void)rank, (void)ranks, (void)diag;
+    return 0;
+}
+
+static const checkpoint_section integrator_section = {
+    .name = "integrator", .size = 8 * INTEGRATOR_COUNTS, .pack = integrator_pack, .unpack = integrator_unpack};
+
+/* The energy budget over this rank's owned robots and the edges it counts (each edge on
+ * exactly one rank), in local indices of the shared state array (simulation.diagnostics);
+ * resume_rows: the rows of diagnostics.dat to continue from, or -1. */
+static int budget_open(sim *s, long resume_rows, diagnostics *diag)
+{
+    return budget_init(&s->bud, &s->params, &s->pot, &s->dyn, s->pt.offset, s->dyn.mass, s->pt.n_owned,
+                       &s->pt.part, s->rank == 0, resume_rows, diag);
+}
+
+/* Each rank's copy: the rows of diagnostics.dat, then its budget state. */
+static void budget_pack(void *owner, unsigned char *out)
+{
+    const sim *s = owner;
+    double state[BUDGET_STATE];
+    budget_save(&s->bud, state);
+    checkpoint_put_long(out, 0, s->bud.rows);
+    memcpy(out + 8, state, sizeof state);
+}
+
+/* A restart opens the budget at the checkpoint's rows; each rank takes back its own state
+ * when the ranks are as many as when the checkpoint was written (then diagnostics.dat
+ * continues byte for byte); else the integrals summed over the old ranks go to rank 0 and
+ * the others start from zero (the same to rounding, as between runs on different rank
+ * counts). */
+static int budget_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    sim *s = owner;
+    long rows = (long)checkpoint_get_long(data->bytes, 0);
+    if (budget_open(s, rows, diag) != 0) return -1;
+    double *states = malloc((size_t)data->copies * sizeof(double[BUDGET_STATE]));
+    if (!states) {
+        diagnostics_add(diag, "out of memory reading the checkpoint's energy budget");
+        return -1;
+    }
+    for (long r = 0; r < data->copies; ++r)
+        memcpy(states + r * BUDGET_STATE, data->bytes + r * data->size + 8, sizeof(double[BUDGET_STATE]));
+    if (data->copies == ranks)
+        budget_restore(&s->bud, states + (size_t)rank * BUDGET_STATE);
+    else
+        budget_restore_merged(&s->bud, states, data->copies, rank == 0);
+    free(states);
+    return 0;
+}
+
+static const checkpoint_section budget_section = {.name = "budget",
+                                                  .size = 8 * (1 + BUDGET_STATE),
+                                                  .per_rank = true,
+                                                  .pack = budget_pack,
+                                                  .unpack = budget_unpack};
 
 /* A spread file layout's rows: each rank reads its part of the file, and all learn the
  * count (params.n_robots) before anything needs it. Collective; 1 on every rank if failed. */
@@ -309,7 +398,7 @@ static int build_states(sim *s, diagnostics *diag)
     s->size = exchange_size(s->comm);
     apf_params *p = &s->params;
     int status = 0;
-    if (read_spread_file(s, diag)) goto fail; /* read already when sim_init ran */
+    if (read_spread_file(s, diag)) goto fail;
     if (s->size > p->n_robots) {
         diagnostics_add(diag,
                         "%d MPI ranks for %" PRId64 " robots: each rank needs at least one robot (run with "
@@ -379,55 +468,49 @@ fail:
     return 1;
 }
 
-/* The run: its states (build_states), then, with advise, the stability advisor's verdict
- * (sim_init; a sweep has given its members the verdict already), then its metrics, the
- * integrator, the output directory and files, the energy budget. */
-static int build_run(sim *s, bool advise)
+/* The run: its states (build_states), then, with options.advise, the stability advisor's
+ * verdict, then the integrator, the output directory and files, the energy budget, each
+ * with its checkpoint section (unpacked at once on a restart). */
+int sim_build(sim *s)
 {
     apf_params *p = &s->params;
     diagnostics diag;
     diagnostics_init(&diag);
     int status = 0;
     if (build_states(s, &diag) != 0) goto fail;
-    if (advise && agree(s, numerics_advise(s, &diag) == 0, &diag)) goto fail; /* numerics hook */
-    s->metrics.min_obstacle_clearance = HUGE_VAL;
-    s->metrics.min_workspace_clearance = HUGE_VAL;
-    if (s->restarting && s->rank == 0) { /* the run's metrics so far; the other ranks add theirs */
-        s->metrics.max_edge_error = s->resume.metrics[0];
-        s->metrics.min_obstacle_clearance = s->resume.metrics[1];
-        s->metrics.min_workspace_clearance = s->resume.metrics[2];
-        memcpy(s->metrics.max_edge_error_at, s->resume.metrics_at[0], sizeof s->metrics.max_edge_error_at);
-        memcpy(s->metrics.min_obstacle_clearance_at, s->resume.metrics_at[1],
-               sizeof s->metrics.min_obstacle_clearance_at);
-        memcpy(s->metrics.min_workspace_clearance_at, s->resume.metrics_at[2],
-               sizeof s->metrics.min_workspace_clearance_at);
-    }
+    if (s->options.advise && agree(s, numerics_advise(s, &diag) == 0, &diag)) goto fail; /* numerics hook */
     s->start_step = s->restarting ? s->resume.step : 0;
     /* the exchanges begin here: every rank creates it */
     s->integ = integrator_create(p, &s->dyn, s->y, &diag);
     if (agree(s, s->integ != NULL, &diag)) goto fail;
     if (s->restarting && agree(s, integrator_restart(s->integ, s->start_step, &diag) == 0, &diag)) goto fail;
+    if (agree(s, sim_add_section(s, &integrator_section, s->integ, &diag) == 0, &diag)) goto fail;
 
     /* no lost results: an earlier run in the directory is refused, or replaced with
      * --overwrite, before any rank writes; a restart continues the run that is there */
-    status = s->rank != 0 || s->no_files ? 0
-                          : output_prepare_directory(p, !s->overwrite && !s->restarting,
-                                                     s->overwrite && !s->restarting, &diag);
+    const sim_options *o = &s->options;
+    status = s->rank != 0 || o->no_files ? 0
+                                         : output_prepare_directory(p, !o->overwrite && !s->restarting,
+                                                                    o->overwrite && !s->restarting, &diag);
+    if (status == 0) status = sim_add_section(s, &output_section, &s->out, &diag); /* the rows to continue from */
     if (agree(s, status == 0, &diag)) goto fail;
     output_hdf5_share share = {.mass = s->dyn.mass, .n_edges = p->n_edges, .part = &s->pt.part, .global = s->pt.global};
     status = output_open(&s->out, s->comm, p, &share, s->pt.global + s->pt.offset, s->pt.n_owned,
-                         s->restarting ? s->resume.rows : -1, &diag);
+                         s->restarting ? s->out.rows_written : -1, &diag);
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
     /* a restart continues a directory that holds these already */
-    if (status == 0 && s->rank == 0 && !s->restarting && !s->no_files) status = output_write_config(p, &diag);
+    if (status == 0 && s->rank == 0 && !s->restarting && !o->no_files) status = output_write_config(p, &diag);
     /* collective: every rank writes its robots' and its counted edges' rows (the initial
      * states are still in y) */
     if (p->output_format == OUTPUT_TEXT && !s->restarting) {
         if (agree(s, status == 0, &diag)) goto fail;
         status = robot_tables_write(s->comm, p, &s->pt, s->y, s->dyn.mass, &diag);
     }
-    if (status == 0 && p->diagnostics) status = numerics_budget_open(s, &diag);
+    if (status == 0 && p->diagnostics) { /* a restart's is opened by its section */
+        if (!s->restarting) status = budget_open(s, -1, &diag);
+        if (status == 0) status = sim_add_section(s, &budget_section, s, &diag);
+    }
     s->built = 8;
     if (agree(s, status == 0, &diag)) goto fail;
     diagnostics_destroy(&diag);
@@ -437,96 +520,28 @@ fail:
     return 1;
 }
 
-int sim_build(sim *s) { return build_run(s, false); }
-
-/* --restart CHECKPOINT without CONFIG: the configuration stored in the checkpoint (its
- * output directory left blank there), in the directory the checkpoint is in, then the
- * command line's --set. */
-static int load_from_checkpoint(const cli_options *options, apf_params *params, diagnostics *diag)
-{
-    static const char blank[] = "output_dir = \"\";";
-    char *text = checkpoint_read_config(options->restart_path, diag);
-    if (!text) return -1;
-    const char *path = options->restart_path, *slash = strrchr(path, '/');
-    size_t length = slash ? (size_t)(slash - path) : 1;
-    char *at = strstr(text, blank);
-    /* the text with the directory in place of the blank, quoted as libconfig reads it */
-    size_t size = at ? strlen(text) + 2 * length + 1 : 0, used = 0;
-    char *filled = at ? malloc(size) : NULL;
-    int status = -1;
-    if (filled) {
-        used += (size_t)snprintf(filled, size, "%.*soutput_dir = \"", (int)(at - text), text);
-        for (size_t k = 0; k < length; ++k) {
-            char c = slash ? path[k] : '.';
-            if (c == '"' || c == '\\') filled[used++] = '\\';
-            filled[used++] = c;
-        }
-        snprintf(filled + used, size - used, "\";%s", at + strlen(blank));
-        status = config_load_text(filled, path, options->overrides, options->n_overrides, params, diag);
-    } else {
-        diagnostics_add(diag, "%s: %s", path, at ? "out of memory reading the checkpoint's configuration"
-                                                 : "the checkpoint's configuration has no output_dir");
-    }
-    free(filled);
-    free(text);
-    return status;
-}
-
-int sim_init(sim *s, const cli_options *options, const apf_comm *comm)
+int sim_init(sim *s, sim_inputs *inputs, const sim_options *options, const apf_comm *comm)
 {
     memset(s, 0, sizeof *s);
     s->comm = comm;
-    s->rank = exchange_rank(s->comm);
-    s->size = exchange_size(s->comm);
-    s->quiet = options->quiet;
-    stop_install();
-    s->overwrite = options->overwrite;
+    s->options = *options;
+    s->params = inputs->params;
+    s->file_rows = inputs->file_rows;
+    s->restarting = inputs->restarting;
+    s->resume = inputs->resume;
+    memset(inputs, 0, sizeof *inputs);
+    return sim_build(s);
+}
 
-    diagnostics diag;
-    diagnostics_init(&diag);
-    int status = options->config_path ? config_load(options->config_path, options->overrides,
-                                                    options->n_overrides, &s->params, &diag)
-                                      : load_from_checkpoint(options, &s->params, &diag);
-    if (status == 0 && options->output_dir) {
-        if (strlen(options->output_dir) >= sizeof s->params.output_dir || !options->output_dir[0]) {
-            diagnostics_add(&diag, "-o %s: expected a directory name of 1 to %zu characters",
-                            options->output_dir, sizeof s->params.output_dir - 1);
-            status = -1;
-        } else {
-            snprintf(s->params.output_dir, sizeof s->params.output_dir, "%s", options->output_dir);
-        }
+void sim_centroid(const sim *s, double centroid[2])
+{
+    double cx = 0, cy = 0;
+    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
+        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
+        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
     }
-    if (status == 0) status = integrator_check_params(&s->params, &diag);
-    /* a spread file's count first: the checkpoint and the ranks are held against it */
-    if (agree(s, status == 0, &diag) || read_spread_file(s, &diag)) {
-        diagnostics_destroy(&diag);
-        return 1;
-    }
-    if (status == 0 && options->restart_path) {
-        status = checkpoint_read(options->restart_path, &s->params, &s->resume, &diag);
-        s->restarting = status == 0;
-    }
-    if (status == 0 && s->size > s->params.n_robots) {
-        diagnostics_add(&diag,
-                        "%d MPI ranks for %" PRId64 " robots: each rank needs at least one robot (run with "
-                        "mpirun -np %" PRId64 " or fewer)",
-                        s->size, s->params.n_robots, s->params.n_robots);
-        status = -1;
-    }
-    int failed = agree(s, status == 0, &diag);
-    diagnostics_destroy(&diag);
-    if (failed) return 1;
-    if (options->check) {
-        diagnostics_init(&diag); /* a spread swarm made whole on every rank, to be shown */
-        failed = agree(s, config_make_whole(&s->params, &diag) == 0, &diag);
-        diagnostics_destroy(&diag);
-        if (failed) return 1;
-        if (s->rank == 0) config_write_resolved(stdout, &s->params);
-        numerics_print_check(s); /* numerics hook: collective above STABILITY_EXACT_MAX robots */
-        if (s->rank == 0) config_print_notes(stdout, &s->params);
-        return -1;
-    }
-    return build_run(s, true);
+    centroid[0] = exchange_sum(s->comm, cx) / (double)s->params.n_robots;
+    centroid[1] = exchange_sum(s->comm, cy) / (double)s->params.n_robots;
 }
 
 void sim_destroy(sim *s)

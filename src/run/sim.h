@@ -1,12 +1,16 @@
 /* The root object of a run: owns the parameters, potential, formation, partition,
- * exchange, dynamics, integrator, output and timers; builds them in dependency order and
- * destroys them in reverse. */
+ * exchange, dynamics, integrator, output, energy budget and timers; builds them in
+ * dependency order and destroys them in reverse. What is private to one duty of the time
+ * loop (the checks' metrics, the progress line's clock) is that duty's state (duties.h);
+ * what a part of the run keeps across a restart is its own checkpoint section
+ * (sim_add_section). Reading the configuration, applying the command line, reading a
+ * checkpoint and --check are the program's (program.c). */
 #ifndef APFSIM_SIM_H
 #define APFSIM_SIM_H
 
 #include "analysis/budget.h" /* numerics hook */
 #include "io/checkpoint.h"
-#include "config/cli.h"
+#include "io/failure.h"
 #include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "model/formation.h"
@@ -19,27 +23,34 @@
 #include "run/hooks.h"
 #include "base/timers.h"
 
-typedef struct sim_metrics {
-    double max_edge_error;         /* max over the run of | |r_ij| - d_ij | */
-    apf_index max_edge_error_at[2]; /* edge, step (as the checkpoint stores them: int64) */
-    double min_obstacle_clearance;  /* min over the run of the distance to an obstacle */
-    apf_index min_obstacle_clearance_at[2]; /* robot, step */
-    double min_workspace_clearance; /* min over the run of the distance to the workspace boundary */
-    apf_index min_workspace_clearance_at[2];
-} sim_metrics;
+/* How a run is to be built, beside its parameters. */
+typedef struct sim_options {
+    bool quiet;     /* -q: no summary text, no progress line */
+    bool overwrite; /* --overwrite: an earlier run in the output directory is replaced */
+    bool no_files;  /* a sweep member of keep = "none": no directory prepared, no run.cfg, no summary.json */
+    bool advise;    /* the stability advisor's verdict before the first step (a sweep gave its members theirs) */
+} sim_options;
 
-/* How a run ended, the summary's figures (duty_summary.c), on every rank after sim_run:
- * NaN for no edges, no obstacles, no workspace. For the rows of a sweep. */
-typedef struct sim_outcome {
-    double centroid_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
-} sim_outcome;
+/* How the run ended, the same on every rank once sim_run returns. */
+typedef struct sim_end {
+    int exit_status;     /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
+    apf_failure failure; /* its kind (io/failure.h), set with the reason where it is found */
+    char reason[1024];   /* "completed", or the failure's message, or "interrupted at t = .." */
+} sim_end;
+
+/* The parts that keep restart data: each section with its owner, in registration order
+ * (the order of the checkpoint's sections). */
+typedef struct sim_sections {
+    int count;
+    const checkpoint_section *section[CHECKPOINT_SECTIONS_MAX];
+    void *owner[CHECKPOINT_SECTIONS_MAX];
+} sim_sections;
 
 typedef struct sim {
     const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
-    bool quiet;
-    bool overwrite;  /* --overwrite: an earlier run in the output directory is replaced */
-    bool restarting; /* --restart: the directory holds the run being continued (kept as is) */
+    sim_options options;
+    bool restarting; /* the run continues the checkpoint resume (its directory kept as is) */
     apf_params params;
     potential pot;
     formation form;
@@ -48,45 +59,63 @@ typedef struct sim {
     dynamics dyn;
     integrator *integ;
     output out;
+    budget bud; /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */
     timers time;
-    double *y;         /* the owned robots' states, STATE_PER_ROBOT each; owned */
-    int exchange_kind; /* exchange_kind that runs (auto resolved) */
-    long ghosts_total; /* ghosts summed over ranks (the auto rule's measure) */
-    spread_held held;  /* a spread swarm's setup: the most robot and edge records held */
-    spread_file file_rows; /* a spread file layout's rows this rank read, until the setup */
-    long steps_done;
-    sim_metrics metrics; /* this rank's part until sim_run combines them */
-    budget bud;          /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */
-    int track_at;        /* where the edge metric rose in a tracked force evaluation */
-    checkpoint resume;      /* the checkpoint read (restarting); owned */
-    long start_step;        /* the step the time loop begins at (resume.step, or 0) */
-    bool checkpointed;      /* this run wrote DIR/checkpoint.bin */
-    /* how the run ended, the same on every rank once sim_run returns: */
-    int exit_status;        /* what sim_run returns: 0, 1 (failure), 128 + signal (clean stop) */
-    char stop_reason[1024]; /* "completed", or the failure's message, or "interrupted by SIGINT at t = .." */
-    int built;           /* how many parts sim_build built, for sim_destroy */
-    sim_hooks hooks;     /* the time loop's duties (duties.h) and any a program adds */
-    bool repeating_look; /* a restart's first look: its rows and samples were written before */
-    bool stopped_on_write;             /* the stop agreement saw a write failure */
-    exchange_counters loop_counters;   /* the exchanges of the time loop */
-    /* sweeps: */
-    sim_outcome outcome; /* set by the summary duty */
-    bool no_files;       /* a sweep member of keep = "none": no run.cfg, no summary.json (set before sim_build) */
+    double *y;                 /* the owned robots' states, STATE_PER_ROBOT each; owned */
+    int exchange_kind;         /* exchange_kind that runs (auto resolved) */
+    apf_index ghosts_total;    /* ghosts summed over ranks (the auto rule's measure) */
+    spread_held held;          /* a spread swarm's setup: the most robot and edge records held */
+    spread_file file_rows;     /* a spread file layout's rows this rank read, until the setup */
+    checkpoint resume;         /* the checkpoint continued (restarting); owned */
+    sim_sections sections;     /* what a checkpoint holds beside the states */
+    long start_step;           /* the step the time loop begins at (resume.step, or 0) */
+    long steps_done;           /* the last step checked without a problem */
+    bool checkpointed;         /* this run wrote DIR/checkpoint.bin */
+    sim_end end;               /* how the run ended */
+    int built;                 /* how many parts sim_build built, for sim_destroy */
+    sim_hooks hooks;           /* the time loop's duties (duties.h) and any a program adds */
+    bool repeating_look;       /* a restart's first look: its rows and samples were written before */
+    bool stopped_on_write;     /* the stop agreement saw a write failure */
+    exchange_counters loop_counters; /* the exchanges of the time loop */
 } sim;
 
-/* Reads and checks the configuration and builds the run. Returns 0, 1 for a problem
- * reported on every rank (exit status 1), or -1 for --check done (exit status 0). */
-int sim_init(sim *s, const cli_options *options, const apf_comm *comm);
-/* Builds the run from s->params, already filled and checked (s zeroed otherwise but for
- * comm, params, quiet, overwrite and restarting; sim_init's second half, for programs that make
- * their own parameters). Returns 0, or 1 for a problem reported on every rank. */
+/* What a run is built from (the program's prolog, program.c): sim_init takes it over. */
+typedef struct sim_inputs {
+    apf_params params;     /* filled and checked */
+    spread_file file_rows; /* a spread file layout's rows this rank read (spread_read_file), or none */
+    bool restarting;       /* resume holds the checkpoint to continue (checkpoint_read) */
+    checkpoint resume;
+} sim_inputs;
+
+/* Builds the run on comm from inputs (taken over: s owns them, *inputs is zeroed).
+ * Returns 0, or 1 for a problem reported on every rank (s is to be destroyed all the
+ * same). */
+int sim_init(sim *s, sim_inputs *inputs, const sim_options *options, const apf_comm *comm);
+/* sim_init's building, for a program that fills s itself (s zeroed but for comm, params,
+ * options, and restarting with resume). Returns 0, or 1 for a problem reported on every
+ * rank. */
 int sim_build(sim *s);
 void sim_destroy(sim *s);
+
+/* --check's analyses of params (the stability advisor, the rigidity), printed by rank 0
+ * as comments. Collective above STABILITY_EXACT_MAX robots: the ranks build the run's
+ * states on comm and analyse their shares. */
+void sim_print_check(const apf_params *params, const apf_comm *comm);
+
+/* Adds a part's checkpoint section (checkpoint.h) with its owner, for every checkpoint the
+ * run writes; on a restart the section is unpacked from resume at once. The same sections
+ * in the same order on every rank. Returns 0, or -1 with the problem in diag (the list is
+ * full, or the section is missing or damaged in the checkpoint). */
+int sim_add_section(sim *s, const checkpoint_section *section, void *owner, diagnostics *diag);
+
+/* The centroid of the robots' positions, on every rank (collective: the owned robots'
+ * sums, reduced). The summary's and the sweep's arrival. */
+void sim_centroid(const sim *s, double centroid[2]);
 
 /* The exchange the run uses after simulation.exchange = "auto": "neighbor" when
  * n_robots >= SIM_AUTO_MIN_ROBOTS and the ghosts summed over ranks are at most half of
  * what Allgather delivers, (size - 1) n_robots; else "allgather". Pure. */
 enum { SIM_AUTO_MIN_ROBOTS = 64 };
-int sim_auto_exchange(apf_index n_robots, int size, long ghosts_total);
+int sim_auto_exchange(apf_index n_robots, int size, apf_index ghosts_total);
 
 #endif

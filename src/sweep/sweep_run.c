@@ -91,7 +91,7 @@ static void keep_row(sweep_context *c, const sweep_result *r)
     if (!line) return;
     sweep_table_add(&c->table, r->member, r->status, line);
     c->members_run++;
-    if (r->status != SWEEP_COMPLETED) c->failed++;
+    if (r->status != APF_OK) c->failed++;
 }
 
 static void progress(sweep_context *c, bool last)
@@ -137,49 +137,41 @@ static void poll_requests(sweep_context *c)
 /* One member, on the group's communicator                                               */
 /* ------------------------------------------------------------------------------------ */
 
-/* The run's hooks' state: the centroid's arrival, and rank 0's polling. */
+/* The run's hook's state: the centroid's arrival, rank 0's polling, and the figures of
+ * the row, taken at the run's end. */
 typedef struct member_watch {
     sweep_context *c;
     double radius;
     bool inside;      /* the centroid within the radius at the last step seen */
     double entered_t; /* when it last came inside */
     bool poll;        /* world rank 0 with other groups: answer requests */
+    /* at the end (NaN for no edges, no obstacles, no workspace): */
+    double final_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
 } member_watch;
 
-static int watch_step(sim *s, void *state, sim_point point, long step)
+static int watch_call(sim *s, void *state, sim_point point, long step)
 {
     member_watch *w = state;
-    if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
-    (void)point;
-    /* the centroid in global order when every rank holds every robot, else over ranks */
     const apf_params *p = &s->params;
-    double cx = 0, cy = 0;
-    int from = s->pt.replicated ? 0 : s->pt.offset;
-    int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
-    for (int l = from; l < to; ++l) {
-        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
-        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
+    double centroid[2]; /* a collective of the member's ranks: every one calls the hook */
+    sim_centroid(s, centroid);
+    double ex = centroid[0] - p->target[0], ey = centroid[1] - p->target[1];
+    if (point == SIM_AT_END) { /* the summary's figures */
+        sim_metrics m;
+        duty_checks_metrics(s, &m);
+        w->final_distance = hypot(ex, ey);
+        w->max_edge_error = p->n_edges > 0 ? m.max_edge_error : NAN;
+        w->min_obstacle_clearance = isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN;
+        w->min_workspace_clearance = isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN;
+        return 0;
     }
-    if (!s->pt.replicated) { /* a collective of the member's ranks: every one calls the hook */
-        cx = exchange_sum(s->comm, cx);
-        cy = exchange_sum(s->comm, cy);
-    }
+    if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
     /* squared: no hypot in the hot loop (a centroid exactly on the circle is the only case
      * where the two could disagree) */
-    double ex = cx / p->n_robots - p->target[0], ey = cy / p->n_robots - p->target[1];
     bool inside = ex * ex + ey * ey <= w->radius * w->radius;
     if (inside && !w->inside) w->entered_t = params_time(p, step);
     w->inside = inside;
     return 0;
-}
-
-/* A run's failure as a status, from its reason (sim.c's messages). */
-static int status_of_failure(const char *reason)
-{
-    if (strstr(reason, " hit obstacle ")) return SWEEP_COLLISION;
-    if (strstr(reason, " left the workspace ")) return SWEEP_LEFT_WORKSPACE;
-    if (strstr(reason, "non-finite state")) return SWEEP_NON_FINITE;
-    return SWEEP_FAILED;
 }
 
 static void join_messages(const diagnostics *diag, char *reason, size_t size)
@@ -229,71 +221,75 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     int saved = quiet_begin();
     sim s;
     memset(&s, 0, sizeof s);
+    sim_inputs in;
+    memset(&in, 0, sizeof in);
+    apf_params *p = &in.params;
     diagnostics diag;
     diagnostics_init(&diag);
-    int status = config_load(c->options->config_path, c->overrides, n, &s.params, &diag);
+    int status = config_load(c->options->config_path, c->overrides, n, p, &diag);
     if (status == 0) {
         if (spec->keep == SWEEP_KEEP_NONE)
-            snprintf(s.params.output_dir, sizeof s.params.output_dir, "%s", c->dir); /* exists: nothing made */
+            snprintf(p->output_dir, sizeof p->output_dir, "%s", c->dir); /* exists: nothing made */
         else /* DIR is at most APF_PATH_MAX - 33 characters (read_inputs) */
-            snprintf(s.params.output_dir, sizeof s.params.output_dir, "%.*s/members/%ld",
-                     (int)sizeof s.params.output_dir - 33, c->dir, member);
-        status = integrator_check_params(&s.params, &diag);
+            snprintf(p->output_dir, sizeof p->output_dir, "%.*s/members/%ld",
+                     (int)sizeof p->output_dir - 33, c->dir, member);
+        status = integrator_check_params(p, &diag);
     }
     /* a spread file's count is known at its setup (sim_build checks the ranks then) */
-    bool counted = !params_names_on_owners(&s.params);
-    if (status == 0 && counted && exchange_size(c->group) > s.params.n_robots) {
-        diagnostics_add(&diag, "%d ranks per member for %" PRId64 " robots", exchange_size(c->group), s.params.n_robots);
+    bool counted = !params_names_on_owners(p);
+    if (status == 0 && counted && exchange_size(c->group) > p->n_robots) {
+        diagnostics_add(&diag, "%d ranks per member for %" PRId64 " robots", exchange_size(c->group), p->n_robots);
         status = -1;
     }
-    r->status = SWEEP_INVALID;
-    if (status == 0 && counted && s.params.stability != STABILITY_IGNORE) { /* a spread file's robots: unread */
+    r->status = APF_FAIL_CONFIG;
+    if (status == 0 && counted && p->stability != STABILITY_IGNORE) { /* a spread file's robots: unread */
         /* the advisor's verdict (a pure function of the parameters: the same on every rank) */
         stability_report report;
         char message[1024];
-        if (stability_analyze(&s.params, &report) == 0 &&
-            stability_verdict(&s.params, &report, message, sizeof message) == 2) {
+        if (stability_analyze(p, &report) == 0 &&
+            stability_verdict(p, &report, message, sizeof message) == 2) {
             diagnostics_add(&diag, "%s", message);
-            r->status = SWEEP_UNSTABLE;
+            r->status = APF_FAIL_UNSTABLE;
             status = -1;
         }
     }
     if (status != 0) {
         join_messages(&diag, r->reason, sizeof r->reason);
         diagnostics_destroy(&diag);
-        params_destroy(&s.params);
+        params_destroy(p);
         quiet_end(saved);
         r->wall_s = timers_now() - started;
         return;
     }
     diagnostics_destroy(&diag);
 
-    s.quiet = true;
-    s.overwrite = true; /* DIR/members/<k> is this sweep's (the sweep refused an earlier one) */
-    s.no_files = spec->keep == SWEEP_KEEP_NONE;
+    /* DIR/members/<k> is this sweep's (the sweep refused an earlier one); the advisor's
+     * verdict is given above */
+    sim_options options = {.quiet = true, .overwrite = true, .no_files = spec->keep == SWEEP_KEEP_NONE};
     member_watch watch = {.c = c, .radius = spec->arrival_radius, .entered_t = NAN,
-                          .poll = c->rank == 0 && c->groups > 1};
-    static const sim_hook watch_hook = {.name = "sweep: arrival and requests", .points = SIM_POINT(SIM_AT_STEP),
-                                        .call = watch_step};
-    s.comm = c->group;
-    /* the same run as apfsim CONFIG --set ... alone: sim_init's second half, its duties */
-    int built = sim_build(&s);
+                          .poll = c->rank == 0 && c->groups > 1, .final_distance = NAN, .max_edge_error = NAN,
+                          .min_obstacle_clearance = NAN, .min_workspace_clearance = NAN};
+    static const sim_hook watch_hook = {.name = "sweep: arrival, requests, the row's figures",
+                                        .points = SIM_POINT(SIM_AT_STEP) | SIM_POINT(SIM_AT_END),
+                                        .call = watch_call};
+    /* the same run as apfsim CONFIG --set ... alone, its duties */
+    int built = sim_init(&s, &in, &options, c->group);
     if (built == 0 && !exchange_all_ok(c->group, duties_add_standard(&s) == 0 && sim_add_hook(&s, &watch_hook, &watch) == 0))
         built = 1;
     if (built == 0) {
         sim_run(&s);
         r->steps = s.steps_done;
         r->t = params_time(&s.params, s.steps_done);
-        r->final_distance = s.outcome.centroid_distance;
-        r->max_formation_error = s.outcome.max_edge_error;
-        r->min_obstacle_clearance = s.outcome.min_obstacle_clearance;
-        r->min_workspace_clearance = s.outcome.min_workspace_clearance;
-        snprintf(r->reason, sizeof r->reason, "%s", s.stop_reason);
-        r->status = s.exit_status == 0 ? SWEEP_COMPLETED : status_of_failure(s.stop_reason);
-        r->arrived = r->status == SWEEP_COMPLETED && watch.inside;
+        r->final_distance = watch.final_distance;
+        r->max_formation_error = watch.max_edge_error;
+        r->min_obstacle_clearance = watch.min_obstacle_clearance;
+        r->min_workspace_clearance = watch.min_workspace_clearance;
+        snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
+        r->status = s.end.failure; /* a member is never stopped by a signal: held */
+        r->arrived = r->status == APF_OK && watch.inside;
         r->t_arrival = r->arrived ? watch.entered_t : NAN;
     } else {
-        r->status = SWEEP_FAILED;
+        r->status = APF_FAIL_OTHER;
         snprintf(r->reason, sizeof r->reason, "the run could not be built (out of memory, or its directory)");
     }
     sim_destroy(&s);

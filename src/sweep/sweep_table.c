@@ -15,8 +15,6 @@
 #include <string.h>
 #include <unistd.h>
 
-const char *const sweep_status_names[SWEEP_STATUS_COUNT] = {
-    "completed", "collision", "left_workspace", "non_finite", "unstable", "invalid", "failed"};
 
 /* ------------------------------------------------------------------------------------ */
 /* Rows and values, into a text_buffer (base/text_buffer.h)                              */
@@ -67,8 +65,7 @@ char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
 {
     text_buffer t = {0};
     put_member(&t, spec, r->member);
-    int status = r->status >= 0 && r->status < SWEEP_STATUS_COUNT ? r->status : SWEEP_FAILED;
-    text_put(&t, ",%s,\"", sweep_status_names[status]);
+    text_put(&t, ",%s,\"", failure_name((apf_failure)r->status));
     for (const char *p = r->reason; *p && p < r->reason + sizeof r->reason; ++p) {
         if (*p == '"') text_put(&t, "\"\"");
         else if (*p == '\n') text_put(&t, "; ");
@@ -158,9 +155,8 @@ static int status_of_line(const sweep_spec *spec, const char *line)
         ++p;
     }
     size_t length = strcspn(p, ",");
-    for (int s = 0; s < SWEEP_STATUS_COUNT; ++s)
-        if (strlen(sweep_status_names[s]) == length && strncmp(p, sweep_status_names[s], length) == 0) return s;
-    return -1;
+    int kind = failure_of_name(p, length);
+    return kind == APF_STOP_SIGNAL ? -1 : kind; /* no member is stopped by a signal */
 }
 
 static int read_rows(sweep_table *table, const char *name, bool required, diagnostics *diag)
@@ -382,8 +378,8 @@ int sweep_table_write_json(sweep_table *table, const sweep_summary *sm)
     if (sm->stopped) put_string(&t, sm->stopped);
     else text_put(&t, "null");
     text_put(&t, ",\n  \"members\": %ld,\n  \"members_done\": %ld,\n  \"counts\": {", spec->members, table->done);
-    for (int s = 0; s < SWEEP_STATUS_COUNT; ++s)
-        text_put(&t, "%s\"%s\": %ld", s ? ", " : "", sweep_status_names[s], table->counts[s]);
+    for (int s = 0; s < APF_FAILURE_COUNT; ++s) /* no member is stopped by a signal */
+        if (s != APF_STOP_SIGNAL) text_put(&t, "%s\"%s\": %ld", s ? ", " : "", failure_name((apf_failure)s), table->counts[s]);
     text_put(&t, "},\n  \"members_run\": %ld,\n  \"wall_s\": ", sm->members_run);
     put_json_number(&t, sm->wall_s);
     text_put(&t, ",\n  \"members_per_second\": ");

@@ -8,23 +8,15 @@
 #ifndef APFSIM_SWEEP_TABLE_H
 #define APFSIM_SWEEP_TABLE_H
 
+#include "io/failure.h"
 #include "sweep/sweep_file.h"
 
 #include <stdbool.h>
 #include <stdio.h>
 
-typedef enum {
-    SWEEP_COMPLETED,      /* ran to t_end */
-    SWEEP_COLLISION,      /* a robot hit an obstacle */
-    SWEEP_LEFT_WORKSPACE, /* a robot left the workspace */
-    SWEEP_NON_FINITE,     /* a state became NaN or infinite */
-    SWEEP_UNSTABLE,       /* the stability advisor refused the member (simulation.stability) */
-    SWEEP_INVALID,        /* the member's configuration fails its checks (a start in an obstacle) */
-    SWEEP_FAILED,         /* anything else (a write error of keep = "all", out of memory) */
-    SWEEP_STATUS_COUNT
-} sweep_status;
-
-extern const char *const sweep_status_names[SWEEP_STATUS_COUNT];
+/* A member's status is its run's failure kind (io/failure.h), named as summary.json
+ * names it: any kind but APF_STOP_SIGNAL (members run on through a signal; the sweep
+ * stops between them). */
 
 enum { SWEEP_REASON_MAX = 1024 };
 
@@ -32,7 +24,7 @@ enum { SWEEP_REASON_MAX = 1024 };
  * share one machine type). Numbers not known are NaN (written as empty fields). */
 typedef struct sweep_result {
     long member;
-    int status; /* sweep_status */
+    int status; /* apf_failure */
     int arrived;
     int signal_number; /* a leader's request: the signal its rank received, or 0 */
     long steps;
@@ -45,9 +37,9 @@ typedef struct sweep_table {
     const sweep_spec *spec;
     char dir[APF_PATH_MAX];
     char **lines;  /* per member: its row (with its newline), or NULL; owned */
-    int *status;   /* per member: sweep_status, or -1 */
+    int *status;   /* per member: apf_failure, or -1 */
     long done;     /* rows held */
-    long counts[SWEEP_STATUS_COUNT];
+    long counts[APF_FAILURE_COUNT];
     long prefix;   /* rows [0, prefix) are in sweep.csv */
     FILE *csv, *pending;
     bool failed;   /* a write failed (error says which) */

@@ -9,6 +9,7 @@
 #include "config/cli.h"
 #include "parallel/exchange.h"
 #include "run/duties.h"
+#include "run/program.h"
 #include "run/sim.h"
 
 #include <stdio.h>
@@ -38,7 +39,7 @@ int main(int argc, char **argv)
                                .overrides = (const char **)argv + first_arg + 2, .n_overrides = end - first_arg - 2,
                                .quiet = true, .overwrite = true};
         sim run;
-        status = sim_init(&run, &options, mine);
+        status = program_build_run(&run, &options, mine);
         if (status == 0 && duties_add_standard(&run) != 0) status = 1;
         if (status == 0) status = sim_run(&run);
         sim_destroy(&run);

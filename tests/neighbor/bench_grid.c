@@ -128,8 +128,7 @@ int main(int argc, char **argv)
     }
     diagnostics_destroy(&diag);
 
-    s.quiet = quiet;
-    s.overwrite = true; /* a benchmark reruns into its own directory */
+    s.options = (sim_options){.quiet = quiet, .overwrite = true}; /* a benchmark reruns into its own directory */
     double started = exchange_wtime();
     apf_params *p = &s.params;
     int n = (int)(rows * cols);

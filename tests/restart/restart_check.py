@@ -348,7 +348,8 @@ def restart(args, part, checkpoint, start_step, ranks):
         return False
     with open(os.path.join(part, "summary.json")) as handle:
         summary = json.load(handle)
-    if summary.get("status") != "completed" or summary.get("start_step") != start_step:
+    if (summary.get("status") != "completed" or summary.get("failure") != "completed"
+            or summary.get("start_step") != start_step):
         fail(f"summary.json of the restart: status {summary.get('status')!r}, start_step "
              f"{summary.get('start_step')!r}, expected completed from step {start_step}")
     return True
@@ -416,11 +417,13 @@ def scenario_signal(args):
     try:
         with open(os.path.join(part, "summary.json")) as handle:
             summary = json.load(handle)
-        if (summary.get("status") != "interrupted" or summary.get("exit_status") != expected
+        if (summary.get("status") != "interrupted" or summary.get("failure") != "interrupted"
+                or summary.get("exit_status") != expected
                 or not str(summary.get("reason", "")).startswith(f"interrupted at t = {match.group(1)} (step {step} ")
                 or summary.get("steps_done") != step
                 or summary.get("checkpoint") != os.path.join(part, "checkpoint.bin")):
-            fail(f"summary.json of the stopped run: status {summary.get('status')!r}, exit_status "
+            fail(f"summary.json of the stopped run: status {summary.get('status')!r}, failure "
+                 f"{summary.get('failure')!r}, exit_status "
                  f"{summary.get('exit_status')!r}, reason {summary.get('reason')!r}, steps_done "
                  f"{summary.get('steps_done')!r}, checkpoint {summary.get('checkpoint')!r}")
     except (OSError, ValueError) as problem:
@@ -556,6 +559,14 @@ def scenario_refuse(args):
     with open(flipped_state, "wb") as handle:
         handle.write(bytes(damaged))
     cases.append(("corrupted state", flipped_state, [], r"corrupted checkpoint: checksum [0-9a-f]{16} of its states"))
+    # a checkpoint of format 2 (an earlier apfsim's): the version word, bytes 8-11
+    older = os.path.join(args.out, "older.bin")
+    damaged = bytearray(good)
+    damaged[8:12] = (2).to_bytes(4, sys.byteorder)
+    with open(older, "wb") as handle:
+        handle.write(bytes(damaged))
+    cases.append(("older format", older, [], r"checkpoint format 2, written by an earlier apfsim; this apfsim reads "
+                                              r"format 3 only"))
     other = os.path.join(args.out, "other.bin")
     with open(other, "wb") as handle:
         handle.write(b"# not a checkpoint\n" * 10)

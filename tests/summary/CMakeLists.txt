@@ -58,15 +58,16 @@ apfsim_failure_test(summary_paper_run 2 "robot B left the workspace \\(center \\
                     KEPT ${paper}/RobotB.dat MIN_ROWS 124 ARGS configs/2005/case2_paper.cfg -o ${paper})
 set_tests_properties(summary_paper_run PROPERTIES FIXTURES_SETUP summary_paper)
 summary_checked(summary_paper summary_paper run ${paper} --config configs/2005/case2_paper.cfg --ranks 2 --steps 2000
-                --status failed --exit-status 1 --records ${APFSIM_TEST_OUT}/summary_paper_run_records
+                --status failed --failure left_workspace --exit-status 1
+                --records ${APFSIM_TEST_OUT}/summary_paper_run_records
                 --reason "^robot B left the workspace \\(center \\(0, 0\\), radius 5\\.2\\) at t = 0\\.62 \\(step 124 of 2000\\)")
 set(last_rank ${summary_out}/collision_last_rank)
 apfsim_failure_test(summary_collision_last_rank_run 3 "robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\)"
                     REJECT "final centroid" ARGS -q tests/runs/collision_last_rank.cfg -o ${last_rank})
 set_tests_properties(summary_collision_last_rank_run PROPERTIES FIXTURES_SETUP summary_collision_last_rank)
 summary_checked(summary_collision_last_rank summary_collision_last_rank run ${last_rank}
-                --config tests/runs/collision_last_rank.cfg --ranks 3 --steps 400 --status failed --exit-status 1
-                --records ${APFSIM_TEST_OUT}/summary_collision_last_rank_run_records
+                --config tests/runs/collision_last_rank.cfg --ranks 3 --steps 400 --status failed --failure collision
+                --exit-status 1 --records ${APFSIM_TEST_OUT}/summary_collision_last_rank_run_records
                 --reason "^robot C hit obstacle 1 \\(center \\(0, 0\\), radius 1\\) at t = 0\\.7 \\(step 70 of 400\\)")
 # an integrator's failure (ARKode out of steps): its messages, one a line, are the reason
 set(arkode_fails ${summary_out}/arkode_max_steps)
@@ -74,11 +75,21 @@ apfsim_failure_test(summary_arkode_max_steps_run 2 "more than arkode\\.max_steps
                     ARGS -q configs/case2_arkode.cfg --set arkode.max_steps=1 -o ${arkode_fails})
 set_tests_properties(summary_arkode_max_steps_run PROPERTIES FIXTURES_SETUP summary_arkode_max_steps)
 summary_checked(summary_arkode_max_steps summary_arkode_max_steps run ${arkode_fails} --config configs/case2_arkode.cfg
-                --ranks 2 --steps 16000 --status failed --exit-status 1
+                --ranks 2 --steps 16000 --status failed --failure failed --exit-status 1
                 --records ${APFSIM_TEST_OUT}/summary_arkode_max_steps_run_records
                 --reason "^ARKode: the integration from t = 0 to t = 0\\.01 failed\\nARKode: .*ARK_TOO_MUCH_WORK.*\\nARKode: more than arkode\\.max_steps = 1 steps in one output interval$")
+# a state that is no longer finite (case 1 at h = 0.8, the advisor ignored; its figures
+# overflow: only how it ended is checked)
+set(non_finite ${summary_out}/non_finite)
+apfsim_failure_test(summary_non_finite_run 2 "robot A: non-finite state .* at t = 3\\.2 \\(step 4 of 10\\)"
+                    ARGS -q configs/case1_quadratic.cfg --set simulation.steps=10 --set simulation.stability="ignore"
+                         -o ${non_finite})
+set_tests_properties(summary_non_finite_run PROPERTIES FIXTURES_SETUP summary_non_finite)
+summary_checked(summary_non_finite summary_non_finite kind ${non_finite} failed non_finite 1
+                "^robot A: non-finite state")
 list(APPEND summary_tests summary_paper_run summary_paper summary_collision_last_rank_run summary_collision_last_rank
-     summary_arkode_max_steps_run summary_arkode_max_steps)
+     summary_arkode_max_steps_run summary_arkode_max_steps
+     summary_non_finite_run summary_non_finite)
 
 # Writing it fails (a directory named summary.json is in the way): one message naming the
 # file, status 1 on every rank, and no summary.json.tmp left behind.

@@ -19,6 +19,10 @@
         directory and what depends on the number of ranks; the budget's figures to 1e-9
         relative (they are reduced over ranks), its largest residual to 1e-6 absolute and
         not where it peaks (rounding-sized, so rounding decides).
+    check_summary.py kind DIR STATUS FAILURE EXIT_STATUS REASON
+        summary.json parses and says how the run ended: status, failure kind, exit status,
+        and a reason matching REGEX (a run whose figures overflowed: nothing else is looked
+        at).
     check_summary.py none DIR
         there is no summary.json file (the run could not write it) and no summary.json.tmp.
     check_summary.py strings DIR
@@ -83,7 +87,8 @@ def check_strings(args):
               '\ufffd\ufffd surrogate \ufffd\ufffd\ufffd end')
     check("the reason: newlines, quotes, control characters, UTF-8 kept, other bytes U+FFFD",
           summary["reason"] == reason, f"{summary['reason']!r} vs {reason!r}")
-    check("status failed, exit_status 1", summary["status"] == "failed" and summary["exit_status"] == 1)
+    check("status failed, failure collision, exit_status 1", summary["status"] == "failed"
+          and summary["failure"] == "collision" and summary["exit_status"] == 1)
     check("NaN and infinities are null", summary["h"] is None and summary["wall_seconds"] is None
           and summary["steps_per_second"] is None and summary["timers"]["total"]["per_rank"] == [1.5, None])
     check("-0 and 0.1 read back", summary["centroid"] == [0.1, -0.0] and math.copysign(1, summary["centroid"][1]) < 0)
@@ -129,6 +134,8 @@ def check_run(args):
     summary = load(args.dir)
     check("summary.json parses", True)
     check(f"status is {args.status!r}", summary["status"] == args.status, repr(summary["status"]))
+    failure = args.failure or args.status  # completed, interrupted: the kind is the status
+    check(f"failure is {failure!r}", summary["failure"] == failure, repr(summary["failure"]))
     check(f"exit_status is {args.exit_status}", summary["exit_status"] == args.exit_status,
           repr(summary["exit_status"]))
     if args.reason:
@@ -306,12 +313,20 @@ def main():
     run.add_argument("--steps", type=int, required=True)
     run.add_argument("--status", required=True, choices=("completed", "failed", "interrupted"))
     run.add_argument("--exit-status", type=int, required=True)
+    run.add_argument("--failure", choices=("collision", "left_workspace", "non_finite", "failed"),
+                     help="the failure kind of a failed run (docs/output.md, \"Failure kinds\")")
     run.add_argument("--exchange", default="allgather", choices=("allgather", "neighbor"))
     run.add_argument("--reason")
     run.add_argument("--records")
     run.add_argument("--quiet-log")
     same = commands.add_parser("same")
     same.add_argument("dirs", nargs="+")
+    kind = commands.add_parser("kind")
+    kind.add_argument("dir")
+    kind.add_argument("status")
+    kind.add_argument("failure")
+    kind.add_argument("exit_status", type=int)
+    kind.add_argument("reason")
     none = commands.add_parser("none")
     none.add_argument("dir")
     strings = commands.add_parser("strings")
@@ -336,6 +351,12 @@ def main():
             check_strings(args)
         elif args.command == "output":
             check_output(args)
+        elif args.command == "kind":
+            summary = load(args.dir)
+            for key in ("status", "failure", "exit_status"):
+                check(f"{key} is {getattr(args, key)!r}", summary[key] == getattr(args, key), repr(summary[key]))
+            check(f"reason matches {args.reason!r}", re.search(args.reason, summary["reason"]) is not None,
+                  repr(summary["reason"]))
         else:
             path = os.path.join(args.dir, "summary.json")
             check(f"{path} is not a file", not os.path.isfile(path))

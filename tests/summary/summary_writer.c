@@ -24,6 +24,7 @@ int main(int argc, char **argv)
                   .coupling = "stage",
                   .h = NAN,
                   .exit_status = 1,
+                  .failure = APF_FAIL_COLLISION,
                   .reason = "line one\nline \"two\"\r\x01\x1f\x7f caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82 "
                             "bad \xff\xc3 overlong \xc0\xaf surrogate \xed\xa0\x80 end",
                   .steps_done = 5,
