@@ -196,7 +196,7 @@ static void check_robots(check_context *ctx, name_table *names)
     } else if (was_given(ctx, "robots") && p->n_robots == 0) {
         report(ctx, given_line(ctx, "robots"), "robots", "expected at least one robot, got an empty list");
     }
-    if (names_init(names, p->robots, p->n_robots) != 0) {
+    if (names_init(names, p->robots, (int)p->n_robots) != 0) { /* a whole swarm's: an int count */
         report(ctx, 0, "robots", "out of memory (%" PRId64 " robots)", p->n_robots);
         return;
     }
@@ -256,8 +256,8 @@ static void apply_start(apf_params *p)
             centroid[0] += p->robots[i].position[0];
             centroid[1] += p->robots[i].position[1];
         }
-        centroid[0] /= p->n_robots;
-        centroid[1] /= p->n_robots;
+        centroid[0] /= (double)p->n_robots;
+        centroid[1] /= (double)p->n_robots;
     }
     for (int i = 0; i < p->n_robots; ++i)
         layout_start_move(p, centroid, p->robots[i].position);
@@ -507,7 +507,7 @@ enum { ISOLATED_NAMED = 10 };
 
 void config_print_notes(FILE *stream, const apf_params *params)
 {
-    int n = params->n_robots;
+    int n = (int)params->n_robots; /* a whole swarm's (--check makes a spread one whole) */
     if (n < 2) return;
     bool *linked = calloc((size_t)n, sizeof *linked);
     if (!linked) return;

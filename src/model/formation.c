@@ -9,7 +9,7 @@
 int formation_init(formation *form, const apf_params *params)
 {
     memset(form, 0, sizeof *form);
-    int n = params->n_robots, m = params->n_edges;
+    int n = (int)params->n_robots, m = (int)params->n_edges; /* a whole swarm's: int indices */
     form->n_robots = n;
     form->n_edges = m;
     form->stiffness = params->stiffness;

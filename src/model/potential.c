@@ -17,7 +17,7 @@ int potential_init(potential *pot, const apf_params *params)
     pot->target[1] = params->target[1];
     pot->kappa = params->kappa;
     pot->has_workspace = params->has_workspace;
-    pot->n_discs = params->n_obstacles + (params->has_workspace ? 1 : 0);
+    pot->n_discs = (int)params->n_obstacles + (params->has_workspace ? 1 : 0); /* a list's: small */
     pot->discs = calloc(pot->n_discs > 0 ? (size_t)pot->n_discs : 1, sizeof *pot->discs);
     pot->gradient = params->gradient;
     pot->central_step = params->central_step;

@@ -28,8 +28,8 @@ static void edge_of(const sim *s, apf_index k, double ends[3])
     const formation_part *part = &s->pt.part;
     for (int e = 0; e < part->n_edges; ++e)
         if (formation_part_counts(part, e) && part->global[e] == k) {
-            ends[0] = s->pt.global[part->edge[e].i];
-            ends[1] = s->pt.global[part->edge[e].j];
+            ends[0] = (double)s->pt.global[part->edge[e].i]; /* < 2^53: exact */
+            ends[1] = (double)s->pt.global[part->edge[e].j];
             ends[2] = part->edge[e].rest;
         }
     exchange_sum_many(s->comm, ends, 3);
@@ -137,9 +137,10 @@ static int print_summary(sim *s)
         sm.integrator = settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
         sm.coupling = p->coupling == COUPLING_STAGE ? "stage" : "step";
         double wall = sm.wall = sm.timer[TIMER_TOTAL].max;
-        sm.steps_per_second = wall > 0 ? run_steps / wall : 0;
-        sm.us_per_robot_step = run_steps > 0 ? 1e6 * wall * s->size / ((double)run_steps * p->n_robots) : 0;
-        sm.robot_stages_per_second = wall > 0 ? (double)sm.rhs_evaluations * p->n_robots / wall : 0;
+        sm.steps_per_second = wall > 0 ? (double)run_steps / wall : 0;
+        sm.us_per_robot_step =
+            run_steps > 0 ? 1e6 * wall * s->size / ((double)run_steps * (double)p->n_robots) : 0;
+        sm.robot_stages_per_second = wall > 0 ? (double)sm.rhs_evaluations * (double)p->n_robots / wall : 0;
         if (p->n_edges > 0) {
             apf_index k = m.max_edge_error_at[0];
             sm.edge_error = (summary_extreme){true, m.max_edge_error, k, NULL, m.max_edge_error_at[1],

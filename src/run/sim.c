@@ -196,7 +196,8 @@ static void numerics_spread_rigidity(const sim *s)
     if (!p->spread || p->n_edges == 0 || p->n_robots > NUMERICS_RIGIDITY_MAX) /* stability "ignore": not called */
         return;
     const partition *pt = &s->pt;
-    int n = p->n_robots, m = p->n_edges, mine_edges = 0;
+    /* n <= NUMERICS_RIGIDITY_MAX robots, so n and its edges are ints (rigidity.h's) */
+    int n = (int)p->n_robots, m = (int)p->n_edges, mine_edges = 0;
     double *robots = calloc(3 * (size_t)pt->n_owned + 1, sizeof *robots);
     double *edges = calloc(2 * (size_t)pt->part.n_edges + 1, sizeof *edges);
     double *all_robots = s->rank == 0 ? calloc(3 * (size_t)n, sizeof *all_robots) : NULL;
@@ -206,14 +207,14 @@ static void numerics_spread_rigidity(const sim *s)
     bool ok = exchange_all_ok(s->comm, robots && edges && (s->rank != 0 || (all_robots && all_edges && positions && pairs)));
     if (ok) {
         for (int l = 0; l < pt->n_owned; ++l) {
-            robots[3 * l] = pt->global[l];
+            robots[3 * l] = (double)pt->global[l]; /* < 2^53: exact */
             robots[3 * l + 1] = s->y[STATE_PER_ROBOT * (size_t)l];
             robots[3 * l + 2] = s->y[STATE_PER_ROBOT * (size_t)l + 1];
         }
         for (int e = 0; e < pt->part.n_edges; ++e)
             if (formation_part_counts(&pt->part, e)) {
-                edges[2 * mine_edges] = pt->global[pt->part.edge[e].i];
-                edges[2 * mine_edges++ + 1] = pt->global[pt->part.edge[e].j];
+                edges[2 * mine_edges] = (double)pt->global[pt->part.edge[e].i];
+                edges[2 * mine_edges++ + 1] = (double)pt->global[pt->part.edge[e].j];
             }
         exchange_gather_varying(s->comm, robots, 3 * pt->n_owned, all_robots);
         exchange_gather_varying(s->comm, edges, 2 * mine_edges, all_edges);
