@@ -1,41 +1,22 @@
-/* The run (see sim.h).
- *
- * Setup: the configuration, the potential, the formation, the partition of the robots
- * over the ranks (simulation.exchange: blocks with every state everywhere, or Hilbert
- * chunks with ghosts), the exchange built from it, the dynamics, the integrator (which
- * shares the initial states), the output.
- *
- * Time loop, per look n = 0, k, 2k, .. steps (k = 1, or output_every when the integrator
- * picks its own steps; t_n = t_start + n h):
- *   - each rank checks its robots at t_n (finite, in free space); with Allgather every
- *     rank holds every state and checks all robots (no communication), otherwise its own
- *     and the ranks agree on the lowest failing robot (one reduction): its owner reports,
- *     all stop at the same step;
- *   - each rank adds its robots and edges to the run's metrics and keeps its rows;
- *   - the integrator advances to t_{n+k} (it shares the states it needs, and those at
- *     t_{n+k} at the end). */
+/* The run's building (see sim.h): from the parameters the program read, the potential,
+ * the formation, the partition of the robots over the ranks (simulation.exchange: blocks
+ * with every state everywhere, or Hilbert chunks with ghosts), the exchange built from it,
+ * the dynamics, the states (a restart's from its checkpoint), the integrator (which shares
+ * the initial states), the output and the energy budget, with the checkpoint sections of
+ * the integrator, the output and the budget; --check's analyses (sim_print_check). The
+ * time loop is loop.c's, its duties duty_*.c. */
 #include "run/sim.h"
 
-#include "config/config.h"
-#include "base/diagnostics.h"
 #include "analysis/rigidity.h"
-#include "config/settings.h"
-#include "integrate/integrators.h"
 #include "analysis/stability.h"
-#include "run/stop.h"
+#include "base/diagnostics.h"
+#include "integrate/integrators.h"
 #include "io/robot_tables.h"
-#include "io/summary.h"
+#include "run/stop.h"
 
-#include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
-
-#ifndef APFSIM_VERSION
-#define APFSIM_VERSION "unknown"
-#endif
 
 /* The first rank that failed prints its problems; every rank learns that one failed. */
 static int agree(const sim *s, bool ok, const diagnostics *diag)
@@ -56,7 +37,7 @@ int sim_auto_exchange(apf_index n_robots, int size, apf_index ghosts_total)
 }
 
 /* The partition of simulation.exchange (auto decided here: the same on every rank). */
-static int build_partition(sim *s, int *chosen)
+static int build_partition(sim *s)
 {
     const apf_params *p = &s->params;
     int kind = p->exchange;
@@ -73,7 +54,6 @@ static int build_partition(sim *s, int *chosen)
         if (partition_build(&s->pt, p, &s->form, s->size, s->rank, true) != 0) return -1;
         s->ghosts_total = (apf_index)(s->size - 1) * p->n_robots;
     }
-    *chosen = kind;
     return 0;
 }
 
@@ -414,18 +394,15 @@ static int build_states(sim *s, diagnostics *diag)
     if (status == 0 && !p->spread) status = formation_init(&s->form, p); /* spread: no whole formation */
     if (status == 0) s->built = 2;
     if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
-    int chosen = EXCHANGE_ALLGATHER;
     double *spread_states = NULL; /* a spread swarm's owned initial states */
     if (p->spread) {
         spread_file *rows = params_names_on_owners(p) ? &s->file_rows : NULL;
         int spread = spread_build(s->comm, p, rows, &s->pt, &spread_states, &s->held, diag);
         if (agree(s, spread != SPREAD_FAILED, diag)) goto fail;
-        chosen = EXCHANGE_NEIGHBOR;
         s->ghosts_total = exchange_sum_index(s->comm, partition_ghosts(&s->pt));
-    } else if (build_partition(s, &chosen) != 0) {
+    } else if (build_partition(s) != 0) {
         goto out_of_memory;
     }
-    s->exchange_kind = chosen;
     s->built = 3;
     s->ex = exchange_create(s->comm, &s->pt, STATE_PER_ROBOT);
     if (!exchange_all_ok(s->comm, s->ex != NULL)) goto out_of_memory;

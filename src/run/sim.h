@@ -62,7 +62,6 @@ typedef struct sim {
     budget bud; /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */
     timers time;
     double *y;                 /* the owned robots' states, STATE_PER_ROBOT each; owned */
-    int exchange_kind;         /* exchange_kind that runs (auto resolved) */
     apf_index ghosts_total;    /* ghosts summed over ranks (the auto rule's measure) */
     spread_held held;          /* a spread swarm's setup: the most robot and edge records held */
     spread_file file_rows;     /* a spread file layout's rows this rank read, until the setup */
