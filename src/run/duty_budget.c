@@ -26,6 +26,13 @@ static int budget_call(sim *s, void *state, sim_point point, long step)
     }
 }
 
+static int budget_flush_call(sim *s, void *state)
+{
+    (void)state;
+    budget_flush(&s->bud);
+    return 0; /* a failure comes with budget_write_error */
+}
+
 static const char *budget_write_error(const sim *s, void *state)
 {
     (void)state;
@@ -36,6 +43,7 @@ static const sim_hook budget_hook = {
     .name = "energy budget",
     .points = SIM_POINT(SIM_AT_ROW) | SIM_POINT(SIM_AFTER_ADVANCE) | SIM_POINT(SIM_AT_END),
     .call = budget_call,
+    .flush = budget_flush_call,
     .write_error = budget_write_error,
 };
 

@@ -15,8 +15,7 @@ int sim_write_checkpoint(sim *s, long n)
 {
     const apf_params *p = &s->params;
     const sim_sections *list = &s->sections;
-    bool flushed = output_flush(&s->out) == 0;
-    if (s->params.diagnostics) budget_flush(&s->bud);
+    bool flushed = sim_flush(s) == 0;
     if (!exchange_all_ok(s->comm, flushed)) return 1; /* the message comes with the end of the run's */
     long bytes = 0;
     for (int k = 0; k < list->count; ++k)

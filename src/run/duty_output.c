@@ -19,6 +19,12 @@ static int output_call(sim *s, void *state, sim_point point, long step)
     return 0;
 }
 
+static int output_flush_call(sim *s, void *state)
+{
+    (void)state;
+    return output_flush(&s->out);
+}
+
 static const char *output_write_error(const sim *s, void *state)
 {
     (void)state;
@@ -29,6 +35,7 @@ static const sim_hook output_hook = {
     .name = "output",
     .points = SIM_POINT(SIM_AT_ROW) | SIM_POINT(SIM_AT_END),
     .call = output_call,
+    .flush = output_flush_call,
     .write_error = output_write_error,
 };
 

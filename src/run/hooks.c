@@ -23,6 +23,14 @@ int hooks_call(sim_hooks *hooks, struct sim *s, sim_point point, long step)
     return 0;
 }
 
+int hooks_flush(sim_hooks *hooks, struct sim *s)
+{
+    int status = 0;
+    for (int k = 0; k < hooks->count; ++k)
+        if (hooks->hook[k]->flush && hooks->hook[k]->flush(s, hooks->state[k]) != 0) status = -1;
+    return status;
+}
+
 const char *hooks_write_error(const sim_hooks *hooks, const struct sim *s)
 {
     for (int k = 0; k < hooks->count; ++k) {

@@ -41,6 +41,9 @@ typedef struct sim_hook {
      * the hook printed on the rank that found it and left in s->end there, sim_fail;
      * 128 + N: a clean stop). Collective where it must be: every rank returns the same. */
     int (*call)(struct sim *s, void *state, sim_point point, long step);
+    /* Puts its files' kept rows on the disk, before a checkpoint (NULL: keeps none).
+     * Returns 0, or -1 on a failure (its message comes with write_error). */
+    int (*flush)(struct sim *s, void *state);
     /* The first write failure of its files on this rank, or NULL (NULL: writes nothing). */
     const char *(*write_error)(const struct sim *s, void *state);
     void (*destroy)(void *state); /* frees state (NULL: nothing to free) */
@@ -60,6 +63,8 @@ int hooks_add(sim_hooks *hooks, const sim_hook *hook, void *state);
 /* Calls the hooks of point in order; stops at the first that returns non-zero and
  * returns that status (0: all went on). */
 int hooks_call(sim_hooks *hooks, struct sim *s, sim_point point, long step);
+/* Every hook's flush, in order. Returns 0, or -1 when one failed on this rank. */
+int hooks_flush(sim_hooks *hooks, struct sim *s);
 /* The first write failure on this rank over the hooks, in order, or NULL. */
 const char *hooks_write_error(const sim_hooks *hooks, const struct sim *s);
 /* The state hook was added with (the first time), or NULL: how a duty finds its own. */

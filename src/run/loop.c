@@ -12,6 +12,8 @@ bool sim_is_row(const apf_params *p, long step) { return step % p->output_every 
 
 const char *sim_write_error(const sim *s) { return hooks_write_error(&s->hooks, s); }
 
+int sim_flush(sim *s) { return hooks_flush(&s->hooks, s); }
+
 /* Looks between stop agreements: each costs one small reduction, so the small runs (fast
  * steps) agree every few ms of work and the large ones every step. */
 static long agreement_interval(apf_index n_robots)

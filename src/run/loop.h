@@ -16,6 +16,9 @@ bool sim_is_row(const apf_params *p, long step);
 /* The run's failure on this rank, where it is found: its kind and its message (cut at
  * s->end.reason's size), the run's end once sim_run settles it on every rank. */
 void sim_fail(sim *s, apf_failure kind, const char *format, ...) __attribute__((format(printf, 3, 4)));
+/* Every duty's files' kept rows on the disk (the duties' flush, before a checkpoint).
+ * Returns 0, or -1 when a write failed on this rank (its message: sim_write_error). */
+int sim_flush(sim *s);
 /* The first write failure of the run's files on this rank, or NULL. */
 const char *sim_write_error(const sim *s);
 

@@ -22,8 +22,7 @@ static int wait_call(sim *s, void *state, sim_point point, long step)
 {
     (void)point;
     if (step != *(const long *)state) return 0;
-    bool flushed = output_flush(&s->out) == 0;
-    if (s->params.diagnostics) budget_flush(&s->bud);
+    bool flushed = sim_flush(s) == 0;
     if (!exchange_all_ok(s->comm, flushed)) return 1; /* the write error comes at the end */
     if (s->rank == 0) {
         char path[APF_PATH_MAX + 32];
