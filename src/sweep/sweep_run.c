@@ -11,7 +11,7 @@
  *     requests between its own members' steps (a SIM_AT_STEP hook that polls) and between
  *     members, so no rank sits idle as a dispatcher;
  *   - a member is CONFIG with the base --sets, then the member's values as --sets, run by
- *     sim_build / sim_run: the same figures as apfsim CONFIG --set ... run alone. It
+ *     sim_init / sim_run: the same figures as apfsim CONFIG --set ... run alone. It
  *     prints nothing (its messages are the reasons in the table);
  *   - a signal (SIGINT, SIGTERM) is held while members run: no new member is handed out,
  *     the members in flight finish, the table is written, every rank exits 128 + signal. */
@@ -235,7 +235,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
                      (int)sizeof p->output_dir - 33, c->dir, member);
         status = integrator_check_params(p, &diag);
     }
-    /* a spread file's count is known at its setup (sim_build checks the ranks then) */
+    /* a spread file's count is known at its setup (sim_init checks the ranks then) */
     bool counted = !params_names_on_owners(p);
     if (status == 0 && counted && exchange_size(c->group) > p->n_robots) {
         diagnostics_add(&diag, "%d ranks per member for %" PRId64 " robots", exchange_size(c->group), p->n_robots);
