@@ -8,8 +8,10 @@
 #include "run/loop.h"
 #include "run/sim.h"
 
-/* Collective: every standard duty the run needs, after sim_init (and before any extra
- * duty of the program's). Returns 0, or -1 on every rank when one ran out of memory. */
+/* Collective: every standard duty the run needs, while sim_init builds the run
+ * (sim_options.add_duties: a restart's sections reach them before a file is touched) or
+ * after it, and before any extra duty of the program's. Returns 0, or -1 on every rank
+ * when one ran out of memory (or a restart's section was missing). */
 int duties_add_standard(sim *s);
 
 int duty_checks_register(sim *s);     /* duty_checks.c: free space, finite states, metrics */

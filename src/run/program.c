@@ -128,6 +128,12 @@ static int program_check(apf_params *params, const apf_comm *comm)
     return 0;
 }
 
+static int add_standard_duties(sim *s, void *context)
+{
+    (void)context;
+    return duties_add_standard(s);
+}
+
 int program_build_run(sim *s, const cli_options *options, const apf_comm *comm)
 {
     memset(s, 0, sizeof *s);
@@ -139,7 +145,8 @@ int program_build_run(sim *s, const cli_options *options, const apf_comm *comm)
         checkpoint_destroy(&in.resume);
         return 1;
     }
-    sim_options run_options = {.quiet = options->quiet, .overwrite = options->overwrite, .advise = true};
+    sim_options run_options = {.quiet = options->quiet, .overwrite = options->overwrite, .advise = true,
+                               .add_duties = add_standard_duties};
     return sim_init(s, &in, &run_options, comm);
 }
 
@@ -160,7 +167,6 @@ static int program_run(const cli_options *options, apf_comm *world, const sim_ho
     }
     sim run;
     int status = program_build_run(&run, options, world);
-    if (status == 0 && duties_add_standard(&run) != 0) status = 1;
     if (status == 0 && extra && !exchange_all_ok(world, sim_add_hook(&run, extra, extra_state) == 0)) status = 1;
     if (status == 0) status = sim_run(&run);
     sim_destroy(&run);

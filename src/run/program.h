@@ -16,7 +16,8 @@ int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state
 
 /* The program's prolog and the run it builds: the configuration of options (CONFIG and
  * its --sets, or the checkpoint's), -o, a spread file's rows, the checkpoint of --restart,
- * then sim_init on comm (the stability advisor's verdict included). Not --check. Returns
+ * then sim_init on comm with the standard duties (the stability advisor's verdict
+ * included). Not --check. Returns
  * 0, or 1 for a problem reported on every rank (s is to be destroyed all the same). */
 int program_build_run(sim *s, const cli_options *options, const apf_comm *comm);
 

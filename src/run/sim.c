@@ -463,6 +463,13 @@ int sim_build(sim *s)
     if (agree(s, s->integ != NULL, &diag)) goto fail;
     if (s->restarting && agree(s, integrator_restart(s->integ, s->start_step, &diag) == 0, &diag)) goto fail;
     if (agree(s, sim_add_section(s, &integrator_section, s->integ, &diag) == 0, &diag)) goto fail;
+    if (s->options.add_duties && s->options.add_duties(s, s->options.context) != 0) goto fail;
+    if (s->restarting) { /* the sections of the output and the budget found, before either touches a file */
+        checkpoint_data data;
+        status = checkpoint_find(&s->resume, &output_section, &data, &diag);
+        if (status == 0 && p->diagnostics) status = checkpoint_find(&s->resume, &budget_section, &data, &diag);
+        if (agree(s, status == 0, &diag)) goto fail;
+    }
 
     /* no lost results: an earlier run in the directory is refused, or replaced with
      * --overwrite, before any rank writes; a restart continues the run that is there */

@@ -23,12 +23,21 @@
 #include "run/hooks.h"
 #include "base/timers.h"
 
+struct sim;
+
 /* How a run is to be built, beside its parameters. */
 typedef struct sim_options {
     bool quiet;     /* -q: no summary text, no progress line */
     bool overwrite; /* --overwrite: an earlier run in the output directory is replaced */
     bool no_files;  /* a sweep member of keep = "none": no directory prepared, no run.cfg, no summary.json */
     bool advise;    /* the stability advisor's verdict before the first step (a sweep gave its members theirs) */
+    /* Adds the run's duties (duties_add_standard, and any of the caller's) once the states
+     * and the integrator are built and before any file is opened or cut back: a restart's
+     * sections reach their duties before the run touches its directory. Collective; returns
+     * 0, or -1 on every rank (a message printed by one). NULL: the caller adds them after
+     * sim_init. */
+    int (*add_duties)(struct sim *s, void *context);
+    void *context;
 } sim_options;
 
 /* How the run ended, the same on every rank once sim_run returns. */

@@ -181,6 +181,16 @@ static void join_messages(const diagnostics *diag, char *reason, size_t size)
         snprintf(reason + strlen(reason), size - strlen(reason), "%s%s", k ? "; " : "", diag->messages[k]);
 }
 
+/* The member's duties: the standard ones and its watch. */
+static int member_duties(sim *s, void *context)
+{
+    static const sim_hook watch_hook = {.name = "sweep: arrival, requests, the row's figures",
+                                        .points = SIM_POINT(SIM_AT_STEP) | SIM_POINT(SIM_AT_END),
+                                        .call = watch_call};
+    int status = duties_add_standard(s);
+    return exchange_all_ok(s->comm, status == 0 && sim_add_hook(s, &watch_hook, context) == 0) ? 0 : -1;
+}
+
 /* The member's stderr goes nowhere while it runs: its messages are the row's reason. */
 static int quiet_begin(void)
 {
@@ -263,19 +273,15 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     }
     diagnostics_destroy(&diag);
 
-    /* DIR/members/<k> is this sweep's (the sweep refused an earlier one); the advisor's
-     * verdict is given above */
-    sim_options options = {.quiet = true, .overwrite = true, .no_files = spec->keep == SWEEP_KEEP_NONE};
     member_watch watch = {.c = c, .radius = spec->arrival_radius, .entered_t = NAN,
                           .poll = c->rank == 0 && c->groups > 1, .final_distance = NAN, .max_edge_error = NAN,
                           .min_obstacle_clearance = NAN, .min_workspace_clearance = NAN};
-    static const sim_hook watch_hook = {.name = "sweep: arrival, requests, the row's figures",
-                                        .points = SIM_POINT(SIM_AT_STEP) | SIM_POINT(SIM_AT_END),
-                                        .call = watch_call};
+    /* DIR/members/<k> is this sweep's (the sweep refused an earlier one); the advisor's
+     * verdict is given above */
+    sim_options options = {.quiet = true, .overwrite = true, .no_files = spec->keep == SWEEP_KEEP_NONE,
+                           .add_duties = member_duties, .context = &watch};
     /* the same run as apfsim CONFIG --set ... alone, its duties */
     int built = sim_init(&s, &in, &options, c->group);
-    if (built == 0 && !exchange_all_ok(c->group, duties_add_standard(&s) == 0 && sim_add_hook(&s, &watch_hook, &watch) == 0))
-        built = 1;
     if (built == 0) {
         sim_run(&s);
         r->steps = s.steps_done;

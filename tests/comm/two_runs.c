@@ -39,8 +39,7 @@ int main(int argc, char **argv)
                                .overrides = (const char **)argv + first_arg + 2, .n_overrides = end - first_arg - 2,
                                .quiet = true, .overwrite = true};
         sim run;
-        status = program_build_run(&run, &options, mine);
-        if (status == 0 && duties_add_standard(&run) != 0) status = 1;
+        status = program_build_run(&run, &options, mine); /* with the standard duties */
         if (status == 0) status = sim_run(&run);
         sim_destroy(&run);
         if (exchange_rank(mine) == 0)

@@ -79,7 +79,7 @@ restart_test(restart_hilbert_3_to_2_and_4 "restart_check signal: ok: SIGTERM to 
              ${short} --set simulation.output_every=2 --set simulation.checkpoint_every=500)
 restart_test(restart_second_signal "restart_check second: ok: the second SIGINT ended the stop"
              second --wait-at 1000 ${short} --shim $<TARGET_FILE:apfsim_shim>)
-restart_test(restart_refused "restart_check refuse: ok: 7 bad restarts refused"
+restart_test(restart_refused "restart_check refuse: ok: 8 bad restarts refused"
              refuse --ranks 3 --set simulation.steps=2000 --set simulation.checkpoint_every=500)
 
 # The stop message's "continue with" command, run as printed (no CONFIG: the checkpoint's

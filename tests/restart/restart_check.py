@@ -529,6 +529,23 @@ def scenario_second(args):
               f"({min(counts)} to {max(counts)} rows)")
 
 
+def head_checksum(data, head):
+    """docs/output.md: the sum mod 2^64 of mix(i, w) over the head's 8-byte words but the
+    two checksum words (4 and 5), mix(i, w) = splitmix64(w xor splitmix64(i))"""
+    mask = (1 << 64) - 1
+
+    def mix(z):
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        return z ^ (z >> 31)
+
+    total = 0
+    for i in range(head // 8):
+        if i not in (4, 5):
+            total = (total + mix(int.from_bytes(data[8 * i:8 * i + 8], sys.byteorder) ^ mix(i))) & mask
+    return total
+
+
 def scenario_refuse(args):
     part = os.path.join(args.out, "part")
     shutil.rmtree(part, ignore_errors=True)
@@ -567,6 +584,22 @@ def scenario_refuse(args):
         handle.write(bytes(damaged))
     cases.append(("older format", older, [], r"checkpoint format 2, written by an earlier apfsim; this apfsim reads "
                                               r"format 3 only"))
+    # its "metrics" section renamed, the head checksum made anew as docs/output.md defines it:
+    # the restart finds no section of that name
+    renamed = os.path.join(args.out, "renamed.bin")
+    damaged = bytearray(good)
+    n_robots, n_sections = (int.from_bytes(damaged[at:at + 8], sys.byteorder, signed=True) for at in (64, 80))
+    names = [bytes(damaged[96 + 32 * k:112 + 32 * k]).rstrip(b"\0") for k in range(n_sections)]
+    if b"metrics" not in names:
+        fail(f"the checkpoint's sections are {names}, without \"metrics\"")
+    else:
+        k = names.index(b"metrics")
+        damaged[96 + 32 * k:112 + 32 * k] = b"metricz".ljust(16, b"\0")
+        head = len(damaged) - 32 * n_robots
+        damaged[32:40] = head_checksum(damaged, head).to_bytes(8, sys.byteorder)
+        with open(renamed, "wb") as handle:
+            handle.write(bytes(damaged))
+        cases.append(("section missing", renamed, [], r'the checkpoint has no section "metrics"'))
     other = os.path.join(args.out, "other.bin")
     with open(other, "wb") as handle:
         handle.write(b"# not a checkpoint\n" * 10)
