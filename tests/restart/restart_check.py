@@ -348,7 +348,8 @@ def restart(args, part, checkpoint, start_step, ranks):
         return False
     with open(os.path.join(part, "summary.json")) as handle:
         summary = json.load(handle)
-    if summary.get("status") != "completed" or summary.get("start_step") != start_step:
+    if (summary.get("status") != "completed" or summary.get("failure") != "completed"
+            or summary.get("start_step") != start_step):
         fail(f"summary.json of the restart: status {summary.get('status')!r}, start_step "
              f"{summary.get('start_step')!r}, expected completed from step {start_step}")
     return True
@@ -416,11 +417,13 @@ def scenario_signal(args):
     try:
         with open(os.path.join(part, "summary.json")) as handle:
             summary = json.load(handle)
-        if (summary.get("status") != "interrupted" or summary.get("exit_status") != expected
+        if (summary.get("status") != "interrupted" or summary.get("failure") != "interrupted"
+                or summary.get("exit_status") != expected
                 or not str(summary.get("reason", "")).startswith(f"interrupted at t = {match.group(1)} (step {step} ")
                 or summary.get("steps_done") != step
                 or summary.get("checkpoint") != os.path.join(part, "checkpoint.bin")):
-            fail(f"summary.json of the stopped run: status {summary.get('status')!r}, exit_status "
+            fail(f"summary.json of the stopped run: status {summary.get('status')!r}, failure "
+                 f"{summary.get('failure')!r}, exit_status "
                  f"{summary.get('exit_status')!r}, reason {summary.get('reason')!r}, steps_done "
                  f"{summary.get('steps_done')!r}, checkpoint {summary.get('checkpoint')!r}")
     except (OSError, ValueError) as problem:
@@ -526,6 +529,23 @@ def scenario_second(args):
               f"({min(counts)} to {max(counts)} rows)")
 
 
+def head_checksum(data, head):
+    """docs/output.md: the sum mod 2^64 of mix(i, w) over the head's 8-byte words but the
+    two checksum words (4 and 5), mix(i, w) = splitmix64(w xor splitmix64(i))"""
+    mask = (1 << 64) - 1
+
+    def mix(z):
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        return z ^ (z >> 31)
+
+    total = 0
+    for i in range(head // 8):
+        if i not in (4, 5):
+            total = (total + mix(int.from_bytes(data[8 * i:8 * i + 8], sys.byteorder) ^ mix(i))) & mask
+    return total
+
+
 def scenario_refuse(args):
     part = os.path.join(args.out, "part")
     shutil.rmtree(part, ignore_errors=True)
@@ -556,6 +576,30 @@ def scenario_refuse(args):
     with open(flipped_state, "wb") as handle:
         handle.write(bytes(damaged))
     cases.append(("corrupted state", flipped_state, [], r"corrupted checkpoint: checksum [0-9a-f]{16} of its states"))
+    # a checkpoint of format 2 (an earlier apfsim's): the version word, bytes 8-11
+    older = os.path.join(args.out, "older.bin")
+    damaged = bytearray(good)
+    damaged[8:12] = (2).to_bytes(4, sys.byteorder)
+    with open(older, "wb") as handle:
+        handle.write(bytes(damaged))
+    cases.append(("older format", older, [], r"checkpoint format 2, written by an earlier apfsim; this apfsim reads "
+                                              r"format 3 only"))
+    # its "metrics" section renamed, the head checksum made anew as docs/output.md defines it:
+    # the restart finds no section of that name
+    renamed = os.path.join(args.out, "renamed.bin")
+    damaged = bytearray(good)
+    n_robots, n_sections = (int.from_bytes(damaged[at:at + 8], sys.byteorder, signed=True) for at in (64, 80))
+    names = [bytes(damaged[96 + 32 * k:112 + 32 * k]).rstrip(b"\0") for k in range(n_sections)]
+    if b"metrics" not in names:
+        fail(f"the checkpoint's sections are {names}, without \"metrics\"")
+    else:
+        k = names.index(b"metrics")
+        damaged[96 + 32 * k:112 + 32 * k] = b"metricz".ljust(16, b"\0")
+        head = len(damaged) - 32 * n_robots
+        damaged[32:40] = head_checksum(damaged, head).to_bytes(8, sys.byteorder)
+        with open(renamed, "wb") as handle:
+            handle.write(bytes(damaged))
+        cases.append(("section missing", renamed, [], r'the checkpoint has no section "metrics"'))
     other = os.path.join(args.out, "other.bin")
     with open(other, "wb") as handle:
         handle.write(b"# not a checkpoint\n" * 10)
