@@ -266,7 +266,10 @@ apfsim_checked_test(mpi_behind_one_door EXPECT "mpi_door: [1-9][0-9]* files chec
 # the folders of src/ are layers: includes point down only, and no circles (docs/architecture.md)
 apfsim_checked_test(layers_point_down EXPECT "layers: [1-9][0-9]* files checked, 0 failed"
                     COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layers.py ${PROJECT_SOURCE_DIR}/src)
-set_tests_properties(mpi_behind_one_door layers_point_down PROPERTIES LABELS quick)
+# the comments name files and functions that exist (the stale ones are the ones that lie)
+apfsim_checked_test(comments_name_what_exists EXPECT "comments: [1-9][0-9]* files checked, 0 failed"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/comments.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(mpi_behind_one_door layers_point_down comments_name_what_exists PROPERTIES LABELS quick)
 # every test of this build runs with its own Open MPI session directory (above), and so does
 # every mpiexec of scripts/*.sh; no two tests write to one output directory (-o DIR)
 apfsim_checked_test(private_sessions EXPECT "private_sessions: [1-9][0-9]* tests and [1-9][0-9]* scripts checked, 0 failed"

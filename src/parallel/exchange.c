@@ -310,7 +310,7 @@ void exchange_max_with(const apf_comm *c, double *value, int64_t *payload, int n
     reduce_with(c, value, payload, n, MPI_MAXLOC);
 }
 
-/* the summary's per-rank figures and the reason a run stopped (sim.c, summary.c) */
+/* the summary's per-rank figures and the reason a run stopped (run/duty_summary.c) */
 void exchange_gather_doubles(const apf_comm *c, const double *mine, int n, double *all)
 {
     MPI_Gather(mine, n, MPI_DOUBLE, all, n, MPI_DOUBLE, 0, c->comm);
