@@ -16,6 +16,7 @@
 
 #include "config/config.h"
 #include "parallel/exchange.h"
+#include "base/util.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -354,11 +355,11 @@ static int write_potential(hid_t file, const apf_params *p)
 {
     hid_t group = create_group(file, "potential");
     if (group < 0) return -1;
-    int m = p->n_obstacles;
-    double *discs = malloc((size_t)(m > 0 ? m : 1) * 3 * sizeof *discs);
+    size_t m = (size_t)p->n_obstacles;
+    double *discs = apf_calloc(3 * m, sizeof *discs);
     int status = -1;
     if (discs) {
-        for (int k = 0; k < m; ++k) {
+        for (size_t k = 0; k < m; ++k) {
             discs[3 * k] = p->obstacles[k].center[0];
             discs[3 * k + 1] = p->obstacles[k].center[1];
             discs[3 * k + 2] = p->obstacles[k].radius;
@@ -666,7 +667,7 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
 
 void output_hdf5_row(output_hdf5 *out, double t, const double *y)
 {
-    double *row = out->rows + (size_t)out->kept * out->count * 4;
+    double *row = out->rows + (size_t)out->kept * (size_t)out->count * 4;
     for (int l = 0; l < out->count; ++l) {
         const double *s = y + 4 * (size_t)l;
         double *d = row + 4 * (size_t)out->slot[l];
