@@ -1,7 +1,8 @@
 /* The one right-hand side of the robots' equations of motion (see docs/model.md):
  *     dq_i/dt = v_i,   m_i dv_i/dt = u_i - c v_i - f_i
  * for this rank's robots, from its local states (owned robots and ghosts, partition.h).
- * RK4 and ARKode both call it.
+ * Derivatives only: the integrators own their stages (integrator_rk4.c's fused stage loop
+ * calls the per-robot pass below; ARKode calls dynamics_rhs and the IMEX parts).
  *
  * State layout, everywhere in apfsim: 4 doubles per robot, (x, y, vx, vy). An integrator's
  * vector holds the rank's owned robots (n_owned, in local order); dyn->states holds every
@@ -15,6 +16,7 @@
 #include "swarm/partition.h"
 #include "model/potential.h"
 
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 
@@ -47,12 +49,11 @@ typedef struct dynamics {
     int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
     /* the energy budget (dynamics_enable_powers): every derivative pass also sums D and P
      * at its states, from the terms it computes anyway, and the integrator advances the
-     * integrals `work` with the same stages as the states */
+     * integrals `work` with the same stages as the states (dynamics_work_rates) */
     bool powers;
     double power[2];            /* D, P at the last pass's states (this rank's part) */
-    double start_power[2];      /* D, P at the first stage of the last step: at its start */
-    double work[WORK_TERMS];     /* the extra states: integrals from t_start */
-    double work_sum[WORK_TERMS]; /* RK4: k1 + 2 k2 + 2 k3 of the extra states so far */
+    double start_power[2];      /* D, P at the first stage of the last step: at its start (the integrator sets it) */
+    double work[WORK_TERMS];    /* the extra states: integrals from t_start */
     double *held_input;         /* 2 n_owned: u_i held over the step (step coupling with powers); owned */
     double held_damper;         /* the dampers' power held over the step (step coupling) */
 } dynamics;
@@ -78,12 +79,6 @@ void dynamics_track_edges(dynamics *dyn, double *max_error, int *at);
 void dynamics_share(dynamics *dyn, const double *y_owned);
 /* ydot of the owned robots from dyn->states (no communication). */
 void dynamics_derivative(dynamics *dyn, double *ydot_owned);
-/* The derivative k_s of the owned robots from dyn->states, used at once by classic RK4
- * (one pass, no stored slope; the same arithmetic as storing k_s and combining after):
- *   stage 1: sum = k1,       next = y + h/2 k1;    stage 2: sum += 2 k2, next = y + h/2 k2;
- *   stage 3: sum += 2 k3,    next = y + h k3;      stage 4: y += h/6 (sum + k4).
- * next may be the owned part of dyn->states (each robot is written after it is read). */
-void dynamics_derivative_rk4(dynamics *dyn, int stage, double h, double *y, double *sum, double *next);
 /* Share, then derivative: the stage-coupled right-hand side. */
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
 
@@ -108,12 +103,6 @@ int dynamics_enable_powers(dynamics *dyn);
 /* D and P at dyn->states, computed alone: bitwise what the first stage of a step from these
  * states sums (stage or step coupling), for a row that no step follows. No communication. */
 void dynamics_powers(dynamics *dyn, double power[2]);
-/* The extra states' share of an RK4 stage (as dynamics_derivative_rk4's stages, from
- * dyn->power): stage 1 also keeps dyn->power as the step's start_power; stage 4 adds
- * h/6 (k1 + 2 k2 + 2 k3 + k4) to dyn->work. */
-void dynamics_powers_rk4(dynamics *dyn, int stage, double h);
-/* One step of a general explicit table from the stages' powers: work += h sum_i b_i g_i. */
-void dynamics_powers_step(dynamics *dyn, int stages, const double *b, const double (*power)[2], double h);
 
 /* Step coupling: samples u_i - f_i from dyn->states and holds them ... */
 void dynamics_hold(dynamics *dyn);
@@ -121,5 +110,119 @@ void dynamics_hold(dynamics *dyn);
  * on) are the scheme's own: friction c |v|^2 and input u_held . v at the stage velocity, the
  * dampers' power held from the sample, like the forces it comes from. */
 void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned);
+
+/* ------------------------------------------------------------------------------------ */
+/* One derivative pass, robot by robot, for an integrator's fused stage loop             */
+/* ------------------------------------------------------------------------------------ */
+
+/* u_i of a robot at q. */
+static inline void dynamics_control(const dynamics *dyn, const double q[2], double u[2])
+{
+    if (dyn->law == LAW_NORMALIZED) {
+        double direction[2];
+        potential_descent(dyn->pot, q, direction);
+        u[0] = dyn->gain * direction[0];
+        u[1] = dyn->gain * direction[1];
+    } else {
+        double grad[2];
+        potential_gradient(dyn->pot, q, grad);
+        u[0] = -dyn->gain * grad[0];
+        u[1] = -dyn->gain * grad[1];
+    }
+}
+
+/* A robot's share of the powers at its state s: |v|^2 (times c later) and, with the
+ * normalized law, u . v. One expression for every pass and dynamics_powers, so that they
+ * agree bitwise. */
+static inline void dynamics_robot_power(const dynamics *dyn, const double *s, double ux, double uy, double *v2,
+                                        double *input)
+{
+    *v2 += s[2] * s[2] + s[3] * s[3];
+    if (dyn->law == LAW_NORMALIZED) *input += ux * s[2] + uy * s[3];
+}
+
+/* The integrands of the extra states `work` (WORK_*) from the powers D, P at a state. */
+static inline void dynamics_work_rates(const double power[2], double rate[WORK_TERMS])
+{
+    rate[WORK_DISSIPATED] = power[0];
+    rate[WORK_INPUT] = power[1];
+    rate[WORK_GROSS] = power[0] + fabs(power[1]);
+}
+
+/* A derivative pass over the owned robots at dyn->states, for a loop that uses each robot's
+ * derivative as soon as it is computed (no stored slope):
+ *     dynamics_pass pass = dynamics_pass_begin(dyn);   (the formation forces)
+ *     for each owned robot l: dynamics_pass_robot(&pass, l, quadratic, powers, d);
+ *     dynamics_pass_end(dyn, &pass);                    (counts it; D, P into dyn->power)
+ * quadratic = dyn->quadratic_gradient and powers = dyn->powers, passed as constants by a
+ * caller that specializes its loop on them: quadratic computes u = -k_f (q - target)
+ * inline, as potential_gradient does. The parameters are read into the pass once: the
+ * caller's stores could otherwise alias the dynamics' fields. */
+typedef struct dynamics_pass {
+    const dynamics *dyn;
+    const double *states; /* the owned robots' part of dyn->states */
+    const double *force;  /* their formation forces (2 each) */
+    const double *mass;
+    double gain, damping, target[2];
+    double damper, v2, input; /* the powers' sums (powers on) */
+} dynamics_pass;
+
+/* The formation forces at dyn->states into dyn->force (tracking the edges if asked,
+ * dynamics_track_edges). Returns, with the powers on, the dampers' power of the counted
+ * edges, else 0. No communication. */
+double dynamics_forces(dynamics *dyn);
+
+/* The start of a pass: the formation forces. */
+static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
+{
+    dynamics_pass pass = {.dyn = dyn,
+                          .states = dynamics_owned(dyn),
+                          .force = dyn->force + 2 * (size_t)dyn->offset,
+                          .mass = dyn->mass,
+                          .gain = dyn->gain,
+                          .damping = dyn->damping,
+                          .target = {dyn->target[0], dyn->target[1]}};
+    pass.damper = dynamics_forces(dyn);
+    return pass;
+}
+
+/* Owned robot l's derivative d (4 values, the state layout) in the pass. */
+static inline void dynamics_pass_robot(dynamics_pass *pass, int l, bool quadratic, bool powers,
+                                       double d[STATE_PER_ROBOT])
+{
+    const double *st = pass->states + STATE_PER_ROBOT * (size_t)l;
+    const double *f = pass->force + 2 * (size_t)l;
+    double ux, uy;
+    if (quadratic) {
+        ux = -pass->gain * (st[0] - pass->target[0]);
+        uy = -pass->gain * (st[1] - pass->target[1]);
+    } else {
+        double u[2];
+        dynamics_control(pass->dyn, st, u);
+        ux = u[0];
+        uy = u[1];
+    }
+    if (powers) dynamics_robot_power(pass->dyn, st, ux, uy, &pass->v2, &pass->input);
+    d[0] = st[2];
+    d[1] = st[3];
+    d[2] = (ux - pass->damping * st[2] - f[0]) / pass->mass[l];
+    d[3] = (uy - pass->damping * st[3] - f[1]) / pass->mass[l];
+}
+
+/* D and P from a pass's sums. */
+static inline void dynamics_set_power(dynamics *dyn, double v2, double damper, double input)
+{
+    dyn->power[0] = dyn->damping * v2 + damper;
+    dyn->power[1] = input;
+}
+
+/* The end of a pass: one evaluation more; with the powers on, dyn->power = D, P at its
+ * states. (The pass is inline throughout: its address never leaves the caller, so that it
+ * stays in registers.) */
+static inline void dynamics_pass_end(dynamics *dyn, const dynamics_pass *pass)
+{
+    dyn->evaluations++;
+    if (dyn->powers) dynamics_set_power(dyn, pass->v2, pass->damper, pass->input);
+}
 
 #endif

@@ -21,3 +21,16 @@ void integrator_destroy(integrator *it)
 {
     if (it) it->ops->destroy(it);
 }
+
+void dynamics_powers_step(dynamics *dyn, int stages, const double *b, const double (*power)[2], double h)
+{
+    double sum[WORK_TERMS] = {0};
+    for (int i = 0; i < stages; ++i) {
+        double rate[WORK_TERMS];
+        dynamics_work_rates(power[i], rate);
+        for (int k = 0; k < WORK_TERMS; ++k)
+            sum[k] += b[i] * rate[k];
+    }
+    for (int k = 0; k < WORK_TERMS; ++k)
+        dyn->work[k] += h * sum[k];
+}

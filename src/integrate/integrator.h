@@ -67,4 +67,10 @@ void integrator_describe(const integrator *it, char *buffer, size_t size);
 const char *integrator_name(const integrator *it);
 void integrator_destroy(integrator *it);
 
+/* The energy budget's extra states (dynamics.h, WORK_*) over one step h of an explicit
+ * table with weights b (stages of them), from its stages' powers D, P:
+ * dyn->work += h sum_i b_i g(power_i), g = dynamics_work_rates. For an integrator that
+ * keeps its stages' powers (ARKode); RK4 advances them in its stage loop. */
+void dynamics_powers_step(dynamics *dyn, int stages, const double *b, const double (*power)[2], double h);
+
 #endif

@@ -1,12 +1,14 @@
-/* Classic fixed-step RK4 (see integrator_rk4.h):
+/* Classic fixed-step RK4 (see integrator_rk4.h), from the tableau rk4_classic:
  *   k1 = F(y), k2 = F(y + h/2 k1), k3 = F(y + h/2 k2), k4 = F(y + h k3),
  *   y <- y + h/6 (k1 + 2 k2 + 2 k3 + k4).
+ * The integrator owns its stages: each stage is one derivative pass of the dynamics
+ * (dynamics_pass_*), whose per-robot derivatives this file combines at once (a fused loop,
+ * no stored slope; the same arithmetic as storing k_s and combining after).
  * Per step, stage coupling: k1 from the states shared at the end of the last step, each
  * later stage's state built straight in the dynamics' owned states and shared from there
  * (3 exchanges), then y shared (1): 4 exchanges per step. Step coupling: only the last.
- * With the energy budget on, the integrals of the dissipated and the input power are extra
- * states of the same RK4 (dynamics_powers_rk4), from the powers each stage's derivative
- * pass sums: no evaluation of their own. */
+ * With the energy budget on, the integrals dyn->work are extra states of the same stages,
+ * from the powers each stage's derivative pass sums: no evaluation of their own. */
 #include "integrate/integrator_rk4.h"
 
 #include <stdbool.h>
@@ -14,68 +16,178 @@
 #include <stdlib.h>
 #include <string.h>
 
+const rk4_tableau rk4_classic = {
+    .a = {{0, 0, 0, 0}, {0.5, 0, 0, 0}, {0, 0.5, 0, 0}, {0, 0, 1, 0}},
+    .c = {0, 0.5, 0.5, 1},
+    .weight = {1, 2, 2, 1},
+    .denominator = 6,
+};
+
+enum { LAST = RK4_STAGE_COUNT - 1 };
+
 typedef struct rk4 {
     integrator base;
     int n;         /* doubles in the owned state */
     int coupling;  /* coupling_kind */
     double h;      /* the fixed step */
     double *slope; /* k of the current stage (step coupling, else NULL); owned */
-    double *sum;   /* k1 + 2 k2 + 2 k3 + k4 so far; owned */
+    double *sum;   /* weight . k of the stages so far; owned */
     double *stage; /* the stage state (step coupling, else NULL); owned */
+    double work_sum[WORK_TERMS]; /* the same sum for the extra states dyn->work */
 } rk4;
 
-/* F at the stage state (step coupling) into slope; with the energy budget on, the stage's
- * powers into its extra states (stage coupling does both inside dynamics_derivative_rk4). */
-static void stage_slope(rk4 *rk, int index, const double *stage)
+/* ------------------------------------------------------------------------------------ */
+/* The stages: what stage s (0 .. LAST) does with its derivative k                       */
+/* ------------------------------------------------------------------------------------ */
+
+/* Stage s's coefficients for the step h, from the tableau. */
+typedef struct stage_use {
+    double weight; /* of k in the sum */
+    double next;   /* h a[s+1][s]: the next stage's state is y + next k (s < LAST) */
+    double end;    /* h / denominator: the step's end is y + end (sum + weight k) (s = LAST) */
+} stage_use;
+
+static inline stage_use stage_use_of(int s, double h)
 {
-    dynamics_held_derivative(rk->base.dyn, stage, rk->slope);
-    if (rk->base.dyn->powers) dynamics_powers_rk4(rk->base.dyn, index, rk->h);
+    const rk4_tableau *t = &rk4_classic;
+    return (stage_use){t->weight[s], s < LAST ? t->a[s + 1][s] * h : 0, h / t->denominator};
 }
 
-/* Stage coupling: each stage's state is built where the exchange reads it (the owned part
- * of the dynamics' states), and each derivative is combined as it is computed. */
+/* Component k of stage s's derivative at index i into the weighted sum; at the last stage,
+ * the step's end into y. */
+static inline void weigh(int s, const stage_use *use, size_t i, double k, double *restrict y,
+                         double *restrict sum)
+{
+    if (s == 0)
+        sum[i] = use->weight * k;
+    else if (s < LAST)
+        sum[i] += use->weight * k;
+    else
+        y[i] += use->end * (sum[i] + use->weight * k);
+}
+
+/* ... and before the last stage, the next stage's state into out. */
+static inline void combine(int s, const stage_use *use, size_t i, double k, double *restrict y,
+                           double *restrict sum, double *restrict out)
+{
+    weigh(s, use, i, k, y, sum);
+    if (s < LAST) out[i] = y[i] + use->next * k;
+}
+
+/* The extra states' share of stage s, from the powers of its derivative pass (dyn->power);
+ * the first stage's powers are the step's start_power. */
+static void work_stage(rk4 *rk, int s)
+{
+    dynamics *dyn = rk->base.dyn;
+    if (s == 0) {
+        dyn->start_power[0] = dyn->power[0];
+        dyn->start_power[1] = dyn->power[1];
+    }
+    double rate[WORK_TERMS];
+    dynamics_work_rates(dyn->power, rate);
+    const stage_use use = stage_use_of(s, rk->h);
+    for (int k = 0; k < WORK_TERMS; ++k)
+        weigh(s, &use, (size_t)k, rate[k], dyn->work, rk->work_sum);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* Stage coupling: one fused pass per stage                                              */
+/* ------------------------------------------------------------------------------------ */
+
+/* Stage s's derivative pass at dyn->states, each robot's derivative combined as it is
+ * computed; next (the owned part of dyn->states) receives the next stage's state, each
+ * robot written after it is read. s, quadratic and powers are constants after inlining. */
+static inline void fused_stage(dynamics *dyn, int s, bool quadratic, bool powers, double h, double *restrict y,
+                               double *restrict sum, double *restrict next)
+{
+    const stage_use use = stage_use_of(s, h);
+    dynamics_pass pass = dynamics_pass_begin(dyn);
+    const int n = dyn->n_owned;
+    for (int l = 0; l < n; ++l) {
+        double d[STATE_PER_ROBOT];
+        dynamics_pass_robot(&pass, l, quadratic, powers, d);
+        const size_t at = STATE_PER_ROBOT * (size_t)l;
+        for (int c = 0; c < STATE_PER_ROBOT; ++c)
+            combine(s, &use, at + (size_t)c, d[c], y, sum, next);
+    }
+    dynamics_pass_end(dyn, &pass);
+}
+
+/* Stage s from dyn->states: one specialized pass per stage, control and powers (each
+ * call's arguments are constants). */
+static void stage_pass(rk4 *rk, int s)
+{
+    dynamics *dyn = rk->base.dyn;
+    double h = rk->h, *y = rk->base.y, *sum = rk->sum, *next = dynamics_owned(dyn);
+    const bool q = dyn->quadratic_gradient, p = dyn->powers;
+    switch (RK4_STAGE_COUNT * (2 * q + p) + s) {
+    case 0: fused_stage(dyn, 0, false, false, h, y, sum, next); break;
+    case 1: fused_stage(dyn, 1, false, false, h, y, sum, next); break;
+    case 2: fused_stage(dyn, 2, false, false, h, y, sum, next); break;
+    case 3: fused_stage(dyn, 3, false, false, h, y, sum, next); break;
+    case 4: fused_stage(dyn, 0, false, true, h, y, sum, next); break;
+    case 5: fused_stage(dyn, 1, false, true, h, y, sum, next); break;
+    case 6: fused_stage(dyn, 2, false, true, h, y, sum, next); break;
+    case 7: fused_stage(dyn, 3, false, true, h, y, sum, next); break;
+    case 8: fused_stage(dyn, 0, true, false, h, y, sum, next); break;
+    case 9: fused_stage(dyn, 1, true, false, h, y, sum, next); break;
+    case 10: fused_stage(dyn, 2, true, false, h, y, sum, next); break;
+    case 11: fused_stage(dyn, 3, true, false, h, y, sum, next); break;
+    case 12: fused_stage(dyn, 0, true, true, h, y, sum, next); break;
+    case 13: fused_stage(dyn, 1, true, true, h, y, sum, next); break;
+    case 14: fused_stage(dyn, 2, true, true, h, y, sum, next); break;
+    default: fused_stage(dyn, 3, true, true, h, y, sum, next); break;
+    }
+    if (p) work_stage(rk, s);
+}
+
+/* Each stage's state is built where the exchange reads it (the owned part of the
+ * dynamics' states). */
 static void rk4_step_stage(rk4 *rk)
 {
     dynamics *dyn = rk->base.dyn;
-    double *y = rk->base.y, *next = dynamics_owned(dyn);
-    dynamics_derivative_rk4(dyn, 1, rk->h, y, rk->sum, next); /* k1 from the shared states */
-    for (int stage = 2; stage <= 4; ++stage) {
-        dynamics_share(dyn, next);
-        dynamics_derivative_rk4(dyn, stage, rk->h, y, rk->sum, next);
+    stage_pass(rk, 0); /* k1 from the shared states */
+    for (int s = 1; s < RK4_STAGE_COUNT; ++s) {
+        dynamics_share(dyn, dynamics_owned(dyn));
+        stage_pass(rk, s);
     }
-    dynamics_share(dyn, y);
+    dynamics_share(dyn, rk->base.y);
 }
 
-/* Step coupling: u_i - f_i held from the start of the step. */
+/* ------------------------------------------------------------------------------------ */
+/* Step coupling: u_i - f_i held from the start of the step                              */
+/* ------------------------------------------------------------------------------------ */
+
+static inline void combine_all(int s, double h, int n, const double *restrict k, double *restrict y,
+                               double *restrict sum, double *restrict out)
+{
+    const stage_use use = stage_use_of(s, h);
+    for (int i = 0; i < n; ++i)
+        combine(s, &use, (size_t)i, k[i], y, sum, out);
+}
+
+/* Stage s at the stage state `from`: the held derivative into slope, then combined. */
+static void held_stage(rk4 *rk, int s, const double *from)
+{
+    dynamics *dyn = rk->base.dyn;
+    dynamics_held_derivative(dyn, from, rk->slope);
+    if (dyn->powers) work_stage(rk, s);
+    switch (s) { /* one specialized loop per stage */
+    case 0: combine_all(0, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
+    case 1: combine_all(1, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
+    case 2: combine_all(2, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
+    default: combine_all(LAST, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
+    }
+}
+
 static void rk4_step_held(rk4 *rk)
 {
     dynamics *dyn = rk->base.dyn;
-    double *restrict y = rk->base.y;
-    double *restrict slope = rk->slope, *restrict sum = rk->sum, *restrict stage = rk->stage;
-    const int n = rk->n;
-    const double h = rk->h, half = 0.5 * h;
-
     dynamics_hold(dyn);
-    stage_slope(rk, 1, y); /* k1 */
-    for (int i = 0; i < n; ++i) {
-        sum[i] = slope[i];
-        stage[i] = y[i] + half * slope[i];
-    }
-    stage_slope(rk, 2, stage); /* k2 */
-    for (int i = 0; i < n; ++i) {
-        sum[i] += 2 * slope[i];
-        stage[i] = y[i] + half * slope[i];
-    }
-    stage_slope(rk, 3, stage); /* k3 */
-    for (int i = 0; i < n; ++i) {
-        sum[i] += 2 * slope[i];
-        stage[i] = y[i] + h * slope[i];
-    }
-    stage_slope(rk, 4, stage); /* k4 */
-    const double sixth = h / 6;
-    for (int i = 0; i < n; ++i)
-        y[i] += sixth * (sum[i] + slope[i]);
-    dynamics_share(dyn, y);
+    held_stage(rk, 0, rk->base.y); /* k1 */
+    for (int s = 1; s < RK4_STAGE_COUNT; ++s)
+        held_stage(rk, s, rk->stage);
+    dynamics_share(dyn, rk->base.y);
 }
 
 static void rk4_step(rk4 *rk)

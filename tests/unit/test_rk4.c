@@ -1,10 +1,12 @@
 /* Unit tests of the hand-written RK4 through the real right-hand side (run on 1 rank):
- * order 4 on a damped oscillator with a known solution, and the 2005 scheme's step coupling
- * converging to the stage coupling as h -> 0. */
+ * its tableau against the eight conditions of order 4 (and the fused loop's assumption on
+ * it), order 4 on a damped oscillator with a known solution, and the 2005 scheme's step
+ * coupling converging to the stage coupling as h -> 0. */
 #define _POSIX_C_SOURCE 200809L
 #include "integrate/dynamics.h"
 #include "parallel/exchange.h"
 #include "integrate/integrator.h"
+#include "integrate/integrator_rk4.h"
 
 #include "check.h"
 #include "test_model.h"
@@ -12,6 +14,47 @@
 
 #include <math.h>
 #include <string.h>
+
+/* The tableau rk4_classic: b = weight / denominator meets the eight order conditions of
+ * order 4 (Butcher; Hairer, Norsett, Wanner I, II.2), c_i = sum_j a_ij, and A is zero off
+ * its subdiagonal (the fused stage loop builds each stage from the last derivative). */
+static void test_tableau(void)
+{
+    const rk4_tableau *t = &rk4_classic;
+    enum { S = RK4_STAGE_COUNT };
+    double b[S], ac[S] = {0}, ac2[S] = {0}, aac[S] = {0};
+    for (int i = 0; i < S; ++i) {
+        b[i] = t->weight[i] / t->denominator;
+        double row = 0;
+        for (int j = 0; j < S; ++j) {
+            row += t->a[i][j];
+            ac[i] += t->a[i][j] * t->c[j];
+            ac2[i] += t->a[i][j] * t->c[j] * t->c[j];
+            if (j != i - 1) check(t->a[i][j] == 0, "a[%d][%d] = %g: A is zero off its subdiagonal", i, j, t->a[i][j]);
+        }
+        check(fabs(row - t->c[i]) < 1e-15, "c[%d] = %g = the row sum %g", i, t->c[i], row);
+    }
+    for (int i = 0; i < S; ++i)
+        for (int j = 0; j < S; ++j)
+            aac[i] += t->a[i][j] * ac[j];
+    double sums[8] = {0};
+    for (int i = 0; i < S; ++i) {
+        const double c = t->c[i];
+        sums[0] += b[i];
+        sums[1] += b[i] * c;
+        sums[2] += b[i] * c * c;
+        sums[3] += b[i] * ac[i];
+        sums[4] += b[i] * c * c * c;
+        sums[5] += b[i] * c * ac[i];
+        sums[6] += b[i] * ac2[i];
+        sums[7] += b[i] * aac[i];
+    }
+    const double expected[8] = {1, 1.0 / 2, 1.0 / 3, 1.0 / 6, 1.0 / 4, 1.0 / 8, 1.0 / 12, 1.0 / 24};
+    const char *names[8] = {"sum b", "b.c", "b.c^2", "b.Ac", "b.c^3", "b.(c Ac)", "b.Ac^2", "b.AAc"};
+    for (int k = 0; k < 8; ++k)
+        check(fabs(sums[k] - expected[k]) < 1e-15, "order condition %s = %.17g, expected %.17g", names[k], sums[k],
+              expected[k]);
+}
 
 /* Integrates params with the given coupling and step count; final owned state in y
  * (1 rank: every robot, in index order). */
@@ -114,6 +157,7 @@ static void test_step_converges_to_stage(void)
 int main(int argc, char **argv)
 {
     if (exchange_start(&argc, &argv) != 0) return 2;
+    test_tableau();
     test_order();
     test_step_converges_to_stage();
     int status = check_report("test_rk4");
