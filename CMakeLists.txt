@@ -126,6 +126,11 @@ add_library(apfsim_core STATIC
   src/analysis/budget.c
   src/analysis/rigidity.c
   src/analysis/stability.c
+  src/analysis/stability_dense.c
+  src/analysis/stability_lanczos.c
+  src/analysis/stability_linear.c
+  src/analysis/stability_polynomial.c
+  src/analysis/stability_step.c
   src/base/diagnostics.c
   src/base/params.c
   src/config/cli.c

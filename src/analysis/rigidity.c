@@ -44,9 +44,9 @@ static int add_part(rigidity_report *r, const int *robots, int count, int *capac
 static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], rigidity_report *r)
 {
     const int cols = 2 * n, rows = ne > 0 ? ne : 1;
-    double *R = calloc((size_t)rows * cols, sizeof *R), *S = calloc((size_t)cols + 1, sizeof *S);
-    double *VT = calloc((size_t)cols * cols, sizeof *VT), *superb = calloc((size_t)cols + 1, sizeof *superb);
-    char *pair = calloc((size_t)n * n, 1);
+    double *R = calloc((size_t)rows * (size_t)cols, sizeof *R), *S = calloc((size_t)cols + 1, sizeof *S);
+    double *VT = calloc((size_t)cols * (size_t)cols, sizeof *VT), *superb = calloc((size_t)cols + 1, sizeof *superb);
+    char *pair = calloc((size_t)n * (size_t)n, 1);
     int *cluster = calloc((size_t)n, sizeof *cluster);
     char *in = calloc((size_t)n, 1), *covered = calloc((size_t)ne + 1, 1);
     int status = -1, capacity = 0;
@@ -54,10 +54,11 @@ static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], ri
     for (int e = 0; e < ne; ++e) {
         int i = edges[e][0], j = edges[e][1];
         double rx = q[2 * i] - q[2 * j], ry = q[2 * i + 1] - q[2 * j + 1];
-        R[(size_t)e * cols + 2 * i] = rx;
-        R[(size_t)e * cols + 2 * i + 1] = ry;
-        R[(size_t)e * cols + 2 * j] = -rx;
-        R[(size_t)e * cols + 2 * j + 1] = -ry;
+        double *row = R + (size_t)e * (size_t)cols;
+        row[2 * i] = rx;
+        row[2 * i + 1] = ry;
+        row[2 * j] = -rx;
+        row[2 * j + 1] = -ry;
     }
     int k_min = ne < cols ? ne : cols;
     if (ne > 0) {
@@ -65,7 +66,7 @@ static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], ri
         if (info != 0) goto done;
     } else {
         for (int c = 0; c < cols; ++c)
-            VT[(size_t)c * cols + c] = 1;
+            VT[(size_t)c * (size_t)cols + (size_t)c] = 1;
         k_min = 0;
     }
     double tol = (ne > cols ? ne : cols) * DBL_EPSILON * (k_min > 0 ? S[0] : 0) * 100;
@@ -80,11 +81,11 @@ static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], ri
             double rx = q[2 * i] - q[2 * j], ry = q[2 * i + 1] - q[2 * j + 1];
             double length = hypot(rx, ry), worst = 0;
             for (int k = rank; k < cols; ++k) {
-                const double *v = VT + (size_t)k * cols;
+                const double *v = VT + (size_t)k * (size_t)cols;
                 double rate = rx * (v[2 * i] - v[2 * j]) + ry * (v[2 * i + 1] - v[2 * j + 1]);
                 worst = fmax(worst, fabs(rate));
             }
-            pair[(size_t)i * n + j] = pair[(size_t)j * n + i] = worst <= 1e-7 * length;
+            pair[(size_t)i * (size_t)n + (size_t)j] = pair[(size_t)j * (size_t)n + (size_t)i] = worst <= 1e-7 * length;
         }
     /* rigid parts: greedily grown from each edge not yet inside one, then lone robots */
     char *touched = in; /* robots in some part */
@@ -97,7 +98,7 @@ static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], ri
             if (k == edges[e][0] || k == edges[e][1]) continue;
             bool all = true;
             for (int m = 0; m < count && all; ++m)
-                all = pair[(size_t)k * n + cluster[m]];
+                all = pair[(size_t)k * (size_t)n + (size_t)cluster[m]];
             if (all) cluster[count++] = k;
         }
         /* sort the part's robots */
@@ -295,7 +296,7 @@ int rigidity_analyze_params(const apf_params *p, rigidity_report *r)
         q[2 * i] = p->robots[i].position[0];
         q[2 * i + 1] = p->robots[i].position[1];
     }
-    int status = rigidity_analyze(p->n_robots, q, p->n_edges, (const int(*)[2])p->edges, r);
+    int status = rigidity_analyze((int)p->n_robots, q, (int)p->n_edges, (const int(*)[2])p->edges, r);
     free(q);
     return status;
 }

@@ -37,6 +37,11 @@ static void test_polynomials(void)
     check(degree == 6, "DOPRI degree %d, expected 6", degree);
     for (int k = 0; k <= 6; ++k)
         check(fabs(coef[k] - dp[k]) < 1e-14, "DOPRI coef[%d] = %.17g, expected %.17g", k, coef[k], dp[k]);
+    /* the step coupling's R and phi take the tableau's exact form: 1/k! to the last bit */
+    double exact[STABILITY_MAX_DEGREE + 1];
+    check(stability_polynomial_rk4(exact) == 4, "rk4 (exact form) degree 4");
+    for (int k = 0; k <= 4; ++k)
+        check(exact[k] == rk4[k], "rk4 exact coef[%d] = %.17g = %.17g", k, exact[k], rk4[k]);
     check(stability_polynomial_of("ARKODE_NO_SUCH_TABLE", coef) < 0, "unknown table refused");
     check(stability_polynomial_of("heun", coef) < 0, "non-SUNDIALS name refused");
 

@@ -107,11 +107,11 @@ static void test_order(void)
                                  check_max(fabs(y[2] - vx), fabs(y[3] - vy)));
         if (steps > 50) { /* a NaN error fails the ratio check (previous > 0 would skip it) */
             double ratio = previous / error;
-            printf("  h = %-8g error %.3e  ratio %.2f\n", 5.0 / steps, error, ratio);
-            check(ratio > 14 && ratio < 18, "RK4 error ratio per halving ~16 (h = %g: %.2f)", 5.0 / steps,
+            printf("  h = %-8g error %.3e  ratio %.2f\n", 5.0 / (double)steps, error, ratio);
+            check(ratio > 14 && ratio < 18, "RK4 error ratio per halving ~16 (h = %g: %.2f)", 5.0 / (double)steps,
                   ratio);
         } else {
-            printf("  h = %-8g error %.3e\n", 5.0 / steps, error);
+            printf("  h = %-8g error %.3e\n", 5.0 / (double)steps, error);
         }
         previous = error;
     }
@@ -139,14 +139,14 @@ static void test_step_converges_to_stage(void)
         for (int i = 0; i < 12; ++i)
             difference = check_max(difference, fabs(stage[i] - step[i]));
         if (steps > 250) {
-            printf("  h = %-8g difference %.3e  ratio %.2f\n", 1.0 / steps, difference,
+            printf("  h = %-8g difference %.3e  ratio %.2f\n", 1.0 / (double)steps, difference,
                    previous / difference);
             check(previous / difference > 1.8,
                   "the step scheme converges to the stage scheme (first order: "
                   "ratio %.2f at h = %g)",
-                  previous / difference, 1.0 / steps);
+                  previous / difference, 1.0 / (double)steps);
         } else {
-            printf("  h = %-8g difference %.3e\n", 1.0 / steps, difference);
+            printf("  h = %-8g difference %.3e\n", 1.0 / (double)steps, difference);
         }
         previous = difference;
     }
