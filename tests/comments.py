@@ -44,7 +44,7 @@ for f, t in sorted(texts.items()):
                 continue
             if name + '.c' in known_files or name + '.h' in known_files:
                 continue
-            if any(i.startswith(name + '_') for i in identifiers):
+            if any(i.startswith(name.rstrip('_') + '_') for i in identifiers):
                 continue  # a family: "checkpoint_put, _get" 
             bad.append(f'{rel}:{line}: names {name}, which is defined nowhere')
 for b in bad:

@@ -1,6 +1,6 @@
 /* One interface to the time integrators (simulation.integrator): the hand-written RK4
  * (integrator_rk4.c, stage or step coupling) and SUNDIALS ARKode (integrator_arkode.c:
- * fixed, adaptive, IMEX). The time loop (sim.c) only creates, advances and destroys.
+ * fixed, adaptive, IMEX). The time loop (run/loop.c) only creates, advances and destroys.
  *
  * Contract: after integrator_create and after every integrator_advance, y (the owned
  * robots' states, n_owned x STATE_PER_ROBOT) holds the state at the time reached and
