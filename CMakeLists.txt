@@ -149,6 +149,13 @@ add_library(apfsim_core STATIC
   src/model/potential.c
   src/parallel/exchange.c
   src/parallel/spread.c
+  src/parallel/spread_block.c
+  src/parallel/spread_candidates.c
+  src/parallel/spread_edges.c
+  src/parallel/spread_file.c
+  src/parallel/spread_record.c
+  src/parallel/spread_sort.c
+  src/parallel/spread_view.c
   src/run/sim.c
   src/run/duties.c
   src/run/duty_budget.c

@@ -1,0 +1,123 @@
+/* Step 4 of a spread swarm's setup: the owned robots' edges (see spread_edges.h). */
+#include "parallel/spread_edges.h"
+
+#include "base/util.h"
+
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+/* A nearest pair (from -> to) for the owner of to, with from's position. */
+typedef struct pair_record {
+    double q[2];
+    apf_index to, from;
+} pair_record;
+
+/* The place in known of the robot of global index (one w knows). */
+static int place_of(const spread_work *w, apf_index index)
+{
+    return (int)(spread_find_robot(w->known, w->n_known, index) - w->known);
+}
+
+/* nearest: the pairs (i -> j) with j on another rank go to j's owner, which adds the edge
+ * (and i, a robot it may not have had, with its position). */
+static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges *directed, int rank)
+{
+    int size = exchange_size(comm);
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts), *at = NULL;
+    pair_record *send = NULL, *recv = NULL;
+    long n_send = 0;
+    for (size_t e = 0; counts && e < directed->count; ++e) {
+        const robot_record *j = &w->known[directed->pairs[e][1]];
+        if (j->rank != rank) counts[j->rank]++, ++n_send;
+    }
+    send = counts ? apf_calloc((size_t)n_send, sizeof *send) : NULL;
+    at = counts ? apf_calloc((size_t)size, sizeof *at) : NULL;
+    if (!exchange_all_ok(comm, counts && send && at)) {
+        free(counts), free(send), free(at);
+        return -1;
+    }
+    for (int r = 1; r < size; ++r)
+        at[r] = at[r - 1] + counts[r - 1];
+    for (size_t e = 0; e < directed->count; ++e) {
+        const robot_record *i = &w->known[directed->pairs[e][0]], *j = &w->known[directed->pairs[e][1]];
+        if (j->rank != rank) send[at[j->rank]++] = (pair_record){{i->q[0], i->q[1]}, j->index, i->index};
+    }
+    long received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
+    free(send), free(at);
+    if (received < 0) {
+        free(counts);
+        return -1;
+    }
+    /* the senders of pairs become known robots of their owners (the source rank); the edges
+     * so far hold places in known, which move: their ends' indices are kept to find them */
+    long n = w->n_known, source = 0, left = counts[size];
+    robot_record *grown = realloc(w->known, (size_t)(n + received + 1) * sizeof *grown);
+    apf_index *index_of = apf_calloc((size_t)n, sizeof *index_of);
+    int status = grown && index_of && n + received <= INT_MAX ? 0 : -1;
+    if (grown) w->known = grown;
+    for (long t = 0; status == 0 && t < n; ++t)
+        index_of[t] = w->known[t].index;
+    for (long t = 0; status == 0 && t < received; ++t) {
+        while (left == 0)
+            left = counts[size + ++source];
+        --left;
+        if (!spread_find_robot(w->known, n, recv[t].from))
+            w->known[w->n_known++] = (robot_record){.q = {recv[t].q[0], recv[t].q[1]}, .index = recv[t].from,
+                                                    .rank = (int)source};
+    }
+    free(counts);
+    if (status == 0) { /* sorted again, repeats (a robot sent by two pairs) dropped */
+        qsort(w->known, (size_t)w->n_known, sizeof *w->known, spread_compare_index);
+        long kept = 0;
+        for (long t = 0; t < w->n_known; ++t)
+            if (kept == 0 || w->known[t].index != w->known[kept - 1].index) w->known[kept++] = w->known[t];
+        w->n_known = kept;
+        for (size_t e = 0; e < w->edges.count; ++e)
+            for (int end = 0; end < 2; ++end)
+                w->edges.pairs[e][end] = place_of(w, index_of[w->edges.pairs[e][end]]);
+    }
+    for (long t = 0; status == 0 && t < received; ++t)
+        if (graph_add(&w->edges, place_of(w, recv[t].to), place_of(w, recv[t].from)) != 0) status = -1;
+    free(recv);
+    free(index_of);
+    return exchange_all_ok(comm, status == 0) ? 0 : -1;
+}
+
+int spread_find_edges(const apf_comm *comm, const apf_params *p, spread_work *w, spread_held *held, char *error,
+                      size_t size)
+{
+    int rank = exchange_rank(comm);
+    long n = w->n_known;
+    double *xy = apf_calloc(2 * (size_t)n, sizeof *xy);
+    unsigned char *query = apf_calloc((size_t)n, sizeof *query);
+    graph_edges found = {0};
+    int status = -1;
+    snprintf(error, size, "out of memory");
+    if (xy && query) {
+        for (long t = 0; t < n; ++t) {
+            xy[2 * t] = w->known[t].q[0];
+            xy[2 * t + 1] = w->known[t].q[1];
+            query[t] = w->known[t].rank == rank;
+        }
+        if (p->graph.kind == GRAPH_RADIUS)
+            status = graph_radius(xy, (int)n, p->graph.radius, &found, error, size);
+        else
+            status = graph_nearest_directed(xy, (int)n, (int)p->graph.k, query, &found, NULL, error, size);
+    }
+    spread_held_edges(held, (long)found.count);
+    for (size_t e = 0; status == 0 && e < found.count; ++e) { /* places in known: the same order */
+        int a = found.pairs[e][0], b = found.pairs[e][1];
+        if ((query[a] || query[b]) && graph_add(&w->edges, a, b) != 0) status = -1;
+    }
+    free(xy);
+    free(query);
+    if (!exchange_all_ok(comm, status == 0)) status = -1;
+    if (status == 0 && p->graph.kind == GRAPH_NEAREST) status = close_nearest(comm, w, &found, rank);
+    spread_held_edges(held, (long)w->edges.count); /* the edges kept, while the pairs found are still held */
+    free(found.pairs);
+    spread_held_edges(held, -(long)found.count);
+    if (status != 0) return -1;
+    graph_finish(&w->edges); /* in (i, j) order of the places: of the global indices too */
+    return 0;
+}

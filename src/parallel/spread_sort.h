@@ -1,0 +1,16 @@
+/* Step 2 of a spread swarm's setup: every robot to its owner. The Hilbert keys over the
+ * swarm's box (a max reduction: exact), a parallel sort by (key, index) with regular
+ * sampling, then each robot to the rank whose block of the curve holds its place: the
+ * owners of partition.c's Hilbert chunks, never gathered. */
+#ifndef APFSIM_SPREAD_SORT_H
+#define APFSIM_SPREAD_SORT_H
+
+#include "parallel/spread_record.h"
+
+/* Sends this rank's block (mine: count records, freed here on success) to the owners;
+ * *owned gets this rank's robots (their rank set), in index order, to free. Collective.
+ * Returns their count, or -1 on every rank (out of memory). */
+long spread_sort_to_owners(const apf_comm *comm, const apf_params *p, robot_record *mine, long count,
+                           robot_record **owned, spread_held *held);
+
+#endif
