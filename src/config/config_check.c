@@ -252,10 +252,7 @@ static void apply_start(apf_params *p)
     if (a == 0 && dx == 0 && dy == 0) return;
     double centroid[2] = {0, 0};
     if (a != 0) {
-        for (int i = 0; i < p->n_robots; ++i) {
-            centroid[0] += p->robots[i].position[0];
-            centroid[1] += p->robots[i].position[1];
-        }
+        layout_sum_positions(centroid, p->robots[0].position, sizeof *p->robots, p->n_robots);
         centroid[0] /= p->n_robots;
         centroid[1] /= p->n_robots;
     }

@@ -232,10 +232,7 @@ int spread_make_block(const apf_comm *comm, const apf_params *p, const spread_fi
         double centroid[2] = {0, 0};
         if (a != 0) { /* summed in index order, as one rank would: rank by rank */
             exchange_carry_receive(comm, centroid, 2);
-            for (long k = 0; k < count; ++k) {
-                centroid[0] += mine[k].q[0];
-                centroid[1] += mine[k].q[1];
-            }
+            if (count > 0) layout_sum_positions(centroid, mine[0].q, sizeof *mine, count);
             exchange_carry_pass(comm, centroid, 2);
             centroid[0] /= p->n_robots;
             centroid[1] /= p->n_robots;

@@ -83,6 +83,16 @@ void layout_start_move(const apf_params *p, const double centroid[2], double q[2
     }
 }
 
+void layout_sum_positions(double sum[2], const double *first, size_t stride, long count)
+{
+    const char *at = (const char *)first;
+    for (long k = 0; k < count; ++k, at += stride) {
+        const double *q = (const double *)at;
+        sum[0] += q[0];
+        sum[1] += q[1];
+    }
+}
+
 apf_index layout_checked_count(const apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;

@@ -36,6 +36,11 @@ void layout_position(const apf_layout *layout, apf_index k, double q[2]);
  * (the robots' mean position, summed in index order; unused when the rotation is 0), then
  * moved by start_offset. */
 void layout_start_move(const apf_params *params, const double centroid[2], double q[2]);
+/* Adds count positions to sum[0..1] in order, the first at first, each stride bytes after
+ * the one before (a field of an array of structs): start's centroid is the sum of the
+ * robots' positions in index order over their count, whether one rank sums them all or
+ * each rank its block after the ranks below it (the same additions either way). */
+void layout_sum_positions(double sum[2], const double *first, size_t stride, long count);
 
 /* The CSV file layout in pieces a rank can run on its part of the file (parallel/spread.c
  * reads a byte range on each rank; make_file reads it whole through the same pieces). */
