@@ -245,7 +245,7 @@ static int share_rows_build(share_rows *rows, const output_hdf5 *out, const apf_
     int n = 0, runs = 0;
     for (int k = 0; k < part->n_edges; ++k) {
         if (!formation_part_counts(part, k)) continue;
-        hsize_t e = (hsize_t)part->global[k];
+        hsize_t e = (hsize_t)formation_part_global(part, k);
         rows->edges[2 * n] = share->global[part->edge[k].i];
         rows->edges[2 * n + 1] = share->global[part->edge[k].j];
         rows->rest[n++] = part->edge[k].rest;

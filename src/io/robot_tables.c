@@ -167,7 +167,7 @@ int robot_tables_write(const apf_comm *comm, const apf_params *params, const par
         config_format_double(part->edge[k].rest, a, sizeof a);
         snprintf(line, sizeof line, "%s %s %s\n", params_robot_name(params, pt->global[part->edge[k].i], name[0]),
                  params_robot_name(params, pt->global[part->edge[k].j], name[1]), a);
-        add_row(&edges, part->global[k], params->n_edges, ranks, line);
+        add_row(&edges, formation_part_global(part, k), params->n_edges, ranks, line);
     }
     snprintf(path, sizeof path, "%s/edges.dat", params->output_dir);
     if (exchange_all_ok(comm, status == 0))

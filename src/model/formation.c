@@ -67,6 +67,7 @@ void formation_part_destroy(formation_part *part)
 {
     free(part->edge);
     free(part->global);
+    free(part->base);
     memset(part, 0, sizeof *part);
 }
 

@@ -37,7 +37,12 @@ typedef struct formation_edge {
 typedef struct formation_part {
     int n_edges;
     formation_edge *edge; /* n_edges, in increasing global edge order; owned */
-    apf_index *global;    /* n_edges: global index of each edge; owned */
+    /* the global numbers of the edges (formation_part_global), one of: */
+    apf_index *global; /* n_edges: each edge's (a whole swarm's part); owned, or NULL */
+    apf_index *base;   /* per owned robot: the number of its first counted edge less that
+                          edge's place in the part (a spread swarm's: its counted edges are
+                          numbered consecutively per first end, and lie together in the
+                          part); owned, or NULL */
     int owned_first, owned_end; /* the local indices of the rank's owned robots: [first, end) */
     double stiffness, damping;
 } formation_part;
@@ -51,6 +56,12 @@ static inline bool formation_part_counts(const formation_part *part, int k)
 {
     int i = part->edge[k].i;
     return i >= part->owned_first && i < part->owned_end;
+}
+
+/* The global number of the part's edge k, which the rank counts (formation_part_counts). */
+static inline apf_index formation_part_global(const formation_part *part, int k)
+{
+    return part->global ? part->global[k] : part->base[part->edge[k].i - part->owned_first] + k;
 }
 
 /* The penalty forces of every local robot that an edge of the part touches, from the local

@@ -64,11 +64,10 @@ int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     robot_record *known = w->known;
     partition_link *recv = apf_calloc((size_t)m, sizeof *recv), *send = apf_calloc((size_t)m, sizeof *send);
     long *forward = apf_calloc((size_t)pt->n_owned, sizeof *forward);
-    apf_index *first = apf_calloc((size_t)pt->n_owned, sizeof *first);
     formation_part *part = &pt->part;
+    apf_index *first = part->base = apf_calloc((size_t)pt->n_owned, sizeof *part->base); /* made the base below */
     part->edge = apf_calloc((size_t)m, sizeof *part->edge);
-    part->global = apf_calloc((size_t)m, sizeof *part->global);
-    bool ok = recv && send && forward && first && part->edge && part->global;
+    bool ok = recv && send && forward && first && part->edge;
     for (long t = 0, l = 0; t < w->n_known; ++t) /* owned robots first, in index order */
         known[t].local = known[t].rank == rank ? l++ : -1;
     size_t links = 0;
@@ -91,19 +90,14 @@ int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     part->owned_end = pt->n_owned;
     part->stiffness = p->stiffness;
     part->damping = p->formation_damping;
-    apf_index next = 0; /* the number of the next edge of the current first end */
     for (long e = 0; ok && e < m; ++e) {
         const robot_record *a = &known[pairs[e][0]], *b = &known[pairs[e][1]];
         part->edge[e] = (formation_edge){a->local, b->local,
                                          p->rest_initial ? hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]) : p->rest_length};
-        if (a->rank == rank) { /* counted here (formation_part_counts) */
-            if (e == 0 || pairs[e - 1][0] != pairs[e][0]) next = first[a->local];
-            part->global[e] = next++;
-        } else {
-            part->global[e] = -1; /* numbered by the rank that counts it */
-        }
+        /* counted here (formation_part_counts): a's edges follow its first, numbered on */
+        if (a->rank == rank && (e == 0 || pairs[e - 1][0] != pairs[e][0])) first[a->local] -= e;
     }
-    free(forward), free(first);
+    free(forward);
     spread_held_edges(held, m);
     return ok ? 0 : -1;
 }

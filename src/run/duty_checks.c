@@ -79,7 +79,7 @@ static void report_failure(sim *s, long robot, long step)
 static void edge_metric_at(sim *s, int k, long step)
 {
     if (k < 0) return;
-    s->metrics.max_edge_error_at[0] = s->pt.part.global[k];
+    s->metrics.max_edge_error_at[0] = formation_part_global(&s->pt.part, k);
     s->metrics.max_edge_error_at[1] = step;
 }
 

@@ -27,7 +27,7 @@ static void edge_of(const sim *s, apf_index k, double ends[3])
     }
     const formation_part *part = &s->pt.part;
     for (int e = 0; e < part->n_edges; ++e)
-        if (formation_part_counts(part, e) && part->global[e] == k) {
+        if (formation_part_counts(part, e) && formation_part_global(part, e) == k) {
             ends[0] = s->pt.global[part->edge[e].i];
             ends[1] = s->pt.global[part->edge[e].j];
             ends[2] = part->edge[e].rest;
