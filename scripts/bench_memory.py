@@ -122,7 +122,7 @@ def markdown(record):
                   f"{mb(sum(four['rss_kb'])):.0f} MB against 1.3 x the 1-rank peak = {mb(1.3 * p1):.0f} MB; "
                   f"bytes per robot on 1 rank {p1 * 1024 / n:.0f} (goal at most 400)."]
     setup = record.get("setup")
-    if setup:
+    if setup and all(setup["seconds"].values()):  # --setup-repeats 0: none measured
         medians = {p: statistics.median(v) for p, v in setup["seconds"].items()}
         lines += ["", f"Setup at N = {setup['robots']:,} (process wall less the time loop, the slowest rank; "
                   f"medians of {len(next(iter(setup['seconds'].values())))} runs, interleaved): "

@@ -253,8 +253,8 @@ static void apply_start(apf_params *p)
     double centroid[2] = {0, 0};
     if (a != 0) {
         layout_sum_positions(centroid, p->robots[0].position, sizeof *p->robots, p->n_robots);
-        centroid[0] /= p->n_robots;
-        centroid[1] /= p->n_robots;
+        centroid[0] /= (double)p->n_robots;
+        centroid[1] /= (double)p->n_robots;
     }
     for (int i = 0; i < p->n_robots; ++i)
         layout_start_move(p, centroid, p->robots[i].position);

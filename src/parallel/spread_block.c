@@ -234,8 +234,8 @@ int spread_make_block(const apf_comm *comm, const apf_params *p, const spread_fi
             exchange_carry_receive(comm, centroid, 2);
             if (count > 0) layout_sum_positions(centroid, mine[0].q, sizeof *mine, count);
             exchange_carry_pass(comm, centroid, 2);
-            centroid[0] /= p->n_robots;
-            centroid[1] /= p->n_robots;
+            centroid[0] /= (double)p->n_robots;
+            centroid[1] /= (double)p->n_robots;
         }
         for (long k = 0; k < count; ++k)
             layout_start_move(p, centroid, mine[k].q);

@@ -100,18 +100,18 @@ int spread_find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
             xy[2 * t + 1] = w->known[t].q[1];
             query[t] = w->known[t].rank == rank;
         }
+        /* only the pairs with an owned end: radius's straight into the edges, nearest's
+         * directed (i -> j, i owned) kept for the closure */
         if (p->graph.kind == GRAPH_RADIUS)
-            status = graph_radius(xy, (int)n, p->graph.radius, &found, error, size);
+            status = graph_radius(xy, (int)n, p->graph.radius, query, &w->edges, error, size);
         else
             status = graph_nearest_directed(xy, (int)n, (int)p->graph.k, query, &found, NULL, error, size);
     }
-    spread_held_edges(held, (long)found.count);
-    for (size_t e = 0; status == 0 && e < found.count; ++e) { /* places in known: the same order */
-        int a = found.pairs[e][0], b = found.pairs[e][1];
-        if ((query[a] || query[b]) && graph_add(&w->edges, a, b) != 0) status = -1;
-    }
     free(xy);
     free(query);
+    spread_held_edges(held, (long)found.count);
+    for (size_t e = 0; status == 0 && e < found.count; ++e) /* places in known: the same order */
+        if (graph_add(&w->edges, found.pairs[e][0], found.pairs[e][1]) != 0) status = -1;
     if (!exchange_all_ok(comm, status == 0)) status = -1;
     if (status == 0 && p->graph.kind == GRAPH_NEAREST) status = close_nearest(comm, w, &found, rank);
     spread_held_edges(held, (long)w->edges.count); /* the edges kept, while the pairs found are still held */

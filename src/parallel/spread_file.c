@@ -216,8 +216,8 @@ int spread_add_ghost_names(const apf_comm *comm, apf_params *p, const partition 
     bool ok = exchange_all_ok(comm, ex && values && index && name && mass);
     if (ok) {
         for (int l = 0; l < pt->n_owned; ++l) { /* owned: in held order already (by index) */
-            memcpy(values + (size_t)l * per, held->name[l], APF_NAME_MAX);
-            values[(size_t)l * per + NAME_DOUBLES] = held->mass[l];
+            memcpy(values + (size_t)l * (size_t)per, held->name[l], APF_NAME_MAX);
+            values[(size_t)l * (size_t)per + NAME_DOUBLES] = held->mass[l];
         }
         exchange_share(ex, values, values);
         partition_link *order = malloc((size_t)(n > 0 ? n : 1) * sizeof *order);
@@ -226,7 +226,7 @@ int spread_add_ghost_names(const apf_comm *comm, apf_params *p, const partition 
             order[l] = (partition_link){l, pt->global[l]};
         if (ok) qsort(order, (size_t)n, sizeof *order, compare_link_robot);
         for (int k = 0; ok && k < n; ++k) { /* by global index */
-            const double *v = values + (size_t)order[k].rank * per;
+            const double *v = values + (size_t)order[k].rank * (size_t)per;
             index[k] = order[k].robot;
             memcpy(name[k], v, APF_NAME_MAX);
             name[k][APF_NAME_MAX - 1] = '\0';

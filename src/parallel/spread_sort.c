@@ -62,7 +62,7 @@ long spread_sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
     for (int j = 0; j < size; ++j) {
         long at = count > 0 ? (long)((double)j * (double)count / size) : -1;
         local[2 * j] = at >= 0 ? (double)mine[at].key : -1;
-        local[2 * j + 1] = at >= 0 ? mine[at].index : -1;
+        local[2 * j + 1] = at >= 0 ? (double)mine[at].index : -1;
     }
     exchange_allgather_doubles(comm, local, 2 * size, samples);
     long m = 0;

@@ -68,8 +68,9 @@ int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     apf_index *first = part->base = apf_calloc((size_t)pt->n_owned, sizeof *part->base); /* made the base below */
     part->edge = apf_calloc((size_t)m, sizeof *part->edge);
     bool ok = recv && send && forward && first && part->edge;
-    for (long t = 0, l = 0; t < w->n_known; ++t) /* owned robots first, in index order */
-        known[t].local = known[t].rank == rank ? l++ : -1;
+    int next_local = 0;
+    for (long t = 0; t < w->n_known; ++t) /* owned robots first, in index order */
+        known[t].local = known[t].rank == rank ? next_local++ : -1;
     size_t links = 0;
     for (long e = 0; ok && e < m; ++e) {
         const robot_record *a = &known[pairs[e][0]], *b = &known[pairs[e][1]];

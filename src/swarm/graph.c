@@ -193,7 +193,8 @@ static int compare_ints(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-int graph_radius(const double *xy, int n, double radius, graph_edges *out, char *error, size_t size)
+int graph_radius(const double *xy, int n, double radius, const unsigned char *query, graph_edges *out, char *error,
+                 size_t size)
 {
     cell_grid g;
     int *near = NULL;
@@ -211,6 +212,7 @@ int graph_radius(const double *xy, int n, double radius, graph_edges *out, char 
                 for (int q = begin; q < end; ++q) {
                     double ex = xy[2 * i] - g.sx[q], ey = xy[2 * i + 1] - g.sy[q];
                     if (g.sid[q] <= i || ex * ex + ey * ey >= r2) continue;
+                    if (query && !query[i] && !query[g.sid[q]]) continue;
                     if (found == near_capacity) {
                         size_t capacity = near_capacity ? 2 * near_capacity : 64;
                         int *grown = realloc(near, capacity * sizeof *near);
@@ -602,7 +604,7 @@ int graph_check_counts(const apf_params *params, const char *source, diagnostics
 int graph_generate(apf_params *params, const char *source, diagnostics *diag)
 {
     const apf_graph *graph = &params->graph;
-    int n = params->n_robots;
+    int n = (int)params->n_robots; /* a whole swarm: int (APF_WHOLE_ROBOTS_MAX) */
     char error[512] = "";
     if (graph_check_counts(params, source, diag) != 0) return -1;
     double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof *xy);
@@ -615,7 +617,7 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
         }
         switch (graph->kind) {
         case GRAPH_RADIUS:
-            status = graph_radius(xy, n, graph->radius, &out, error, sizeof error);
+            status = graph_radius(xy, n, graph->radius, NULL, &out, error, sizeof error);
             break;
         case GRAPH_NEAREST:
             status = graph_nearest(xy, n, (int)graph->k, &out, error, sizeof error); /* k N checked */

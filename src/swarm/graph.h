@@ -24,7 +24,10 @@ typedef struct graph_edges {
 /* The functions below take n points (xy: x0, y0, x1, y1, ...), append edges i < j to out
  * in sorted order (graph_finish sorts and removes repeats), and return 0, or -1 with a
  * message in error. */
-int graph_radius(const double *xy, int n, double radius, graph_edges *out, char *error, size_t size);
+/* graph_radius: the pairs closer than radius with a queried end (query[i] != 0; every pair
+ * if query is NULL). */
+int graph_radius(const double *xy, int n, double radius, const unsigned char *query, graph_edges *out, char *error,
+                 size_t size);
 int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size);
 /* Each queried point's k nearest (all points if query is NULL), as directed pairs (i, j)
  * appended to out (out may be NULL), ties to the lower index; kth_d2[i] (if not NULL) the

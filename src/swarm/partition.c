@@ -99,7 +99,7 @@ uint64_t partition_hilbert_key(const double low[2], double scale, const double q
 
 int partition_hilbert_order(const apf_params *params, int *order)
 {
-    int n = params->n_robots;
+    int n = (int)params->n_robots; /* a whole swarm: int (APF_WHOLE_ROBOTS_MAX) */
     keyed *keys = malloc((n > 0 ? (size_t)n : 1) * sizeof *keys);
     if (!keys) return -1;
     double low[2] = {HUGE_VAL, HUGE_VAL}, high[2] = {-HUGE_VAL, -HUGE_VAL};
@@ -141,7 +141,7 @@ static int compare_rank_robot(const void *a, const void *b)
 /* The owners: blocks of indices, or chunks of the Hilbert order. */
 static int assign_owners(partition *pt, const apf_params *params)
 {
-    int n = pt->n_global;
+    int n = (int)pt->n_global; /* a whole swarm */
     if (pt->replicated) {
         for (int r = 0; r < pt->size; ++r) {
             apf_index first, count;
@@ -177,14 +177,14 @@ static int build_part(partition *pt, const formation *form, const int *local_of)
     part->owned_end = pt->offset + pt->n_owned;
     size_t capacity = 0;
     for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
-        int i = pt->global[l];
+        int i = (int)pt->global[l];
         capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
     }
     apf_index *ids = apf_calloc(capacity, sizeof *ids);
     if (!ids) return -1;
     size_t m = 0;
     for (int l = pt->offset; l < pt->offset + pt->n_owned; ++l) {
-        int i = pt->global[l];
+        int i = (int)pt->global[l];
         for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
             int e = form->incident_edge[slot], j = form->incident_other[slot];
             /* an edge with both ends owned is taken once, from its first end */
@@ -256,13 +256,13 @@ static int build_ghosts(partition *pt, const formation *form, int *local_of)
      * near end) */
     size_t capacity = 0;
     for (int l = 0; l < pt->n_owned; ++l) {
-        int i = pt->global[l];
+        int i = (int)pt->global[l];
         capacity += (size_t)(form->incident_start[i + 1] - form->incident_start[i]);
     }
     partition_link *recv = apf_calloc(capacity, sizeof *recv), *send = apf_calloc(capacity, sizeof *send);
     size_t m = 0;
     for (int l = 0; recv && send && l < pt->n_owned; ++l) {
-        int i = pt->global[l];
+        int i = (int)pt->global[l];
         for (int slot = form->incident_start[i]; slot < form->incident_start[i + 1]; ++slot) {
             int j = form->incident_other[slot], r = pt->owner[j];
             if (r == pt->rank) continue;
@@ -283,7 +283,7 @@ int partition_build(partition *pt, const apf_params *params, const formation *fo
                     bool replicated)
 {
     memset(pt, 0, sizeof *pt);
-    int n = params->n_robots;
+    int n = (int)params->n_robots; /* a whole swarm: int (APF_WHOLE_ROBOTS_MAX) */
     pt->n_global = n;
     pt->size = size;
     pt->rank = rank;
@@ -296,8 +296,8 @@ int partition_build(partition *pt, const apf_params *params, const formation *fo
     if (replicated) {
         apf_index first, count;
         partition_block(n, size, rank, &first, &count);
-        pt->offset = first;
-        pt->n_owned = count;
+        pt->offset = (int)first;
+        pt->n_owned = (int)count;
         pt->n_local = n;
         pt->global = apf_calloc((size_t)n, sizeof *pt->global);
         if (!pt->global) goto done;
