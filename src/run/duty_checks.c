@@ -83,7 +83,7 @@ static void report_failure(sim *s, apf_index robot, long step)
 static void edge_metric_at(const sim *s, checks *c, int k, long step)
 {
     if (k < 0) return;
-    c->metrics.max_edge_error_at[0] = s->pt.part.global[k];
+    c->metrics.max_edge_error_at[0] = formation_part_global(&s->pt.part, k);
     c->metrics.max_edge_error_at[1] = step;
 }
 
