@@ -70,13 +70,14 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
         return -1;
     }
     memset(dyn->work, 0, sizeof dyn->work);
-    if (!writer) return 0;
-    snprintf(b->path, sizeof b->path, "%s/diagnostics.dat", p->output_dir);
+    /* every rank writes the text of its share of a block's rows (budget_flush) */
     b->text = malloc((size_t)BUDGET_BLOCK * BUDGET_ROW_MAX);
     if (!b->text) {
         diagnostics_add(diag, "out of memory for the energy budget");
         return -1;
     }
+    if (!writer) return 0;
+    snprintf(b->path, sizeof b->path, "%s/diagnostics.dat", p->output_dir);
     if (resume_rows >= 0) { /* a restart continues the file after the checkpoint's rows */
         char error[APF_PATH_MAX + 256];
         if (file_keep_rows(b->path, resume_rows, error, sizeof error) != 0) {
@@ -179,6 +180,11 @@ void budget_flush(budget *b)
     size_t used = 0;
     exchange_sum_many(b->comm, &b->kept_sums[0][0], b->kept * BUDGET_SUMS);
     exchange_max_many(b->comm, &b->kept_maxima[0][0], b->kept * BUDGET_MAXIMA);
+    /* Every rank has every reduced row; each writes the text of a contiguous share of them
+     * and rank 0 gathers the shares in rank order: the text, not the sums, was the budget's
+     * cost, and on rank 0 alone it held every other rank up at the next exchange. */
+    int ranks = exchange_size(b->comm), rank = exchange_rank(b->comm);
+    int share_from = (int)((long)b->kept * rank / ranks), share_to = (int)((long)b->kept * (rank + 1) / ranks);
     for (int k = 0; k < b->kept; ++k) {
         const double *sums = b->kept_sums[k], *maxima = b->kept_maxima[k];
         double t = b->kept_t[k];
@@ -203,7 +209,7 @@ void budget_flush(budget *b)
         double scale = fabs(b->e_start) + gross;
         b->max_violation = scale > 0 ? b->max_residual / scale : 0;
         b->max_violation_t = b->max_residual_t;
-        if (b->fd >= 0 && !b->failed) {
+        if (k >= share_from && k < share_to) {
             const double row[BUDGET_COLUMNS] = {
                 t, energy, dissipation, dissipated, edge_error, to_obstacles, to_workspace,
                 hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual};
@@ -211,6 +217,7 @@ void budget_flush(budget *b)
         }
     }
     b->kept = 0;
+    used = exchange_gather_text(b->comm, b->text, used);
     /* written at once: a failed run keeps every reduced row, and a failed write is cut
      * back to the rows before it */
     if (b->fd >= 0 && !b->failed && used > 0) {

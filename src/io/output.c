@@ -5,6 +5,7 @@
 #include "config/config.h"
 #include "integrate/dynamics.h"
 #include "base/file_write.h"
+#include "base/number_text.h"
 #include "base/timers.h"
 
 #include <dirent.h>
@@ -225,9 +226,13 @@ int output_flush(output *out)
         size_t used = 0;
         for (int k = 0; k < out->kept && !out->failed; ++k) {
             const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
-            used += (size_t)snprintf(out->text + used, OUTPUT_TEXT_BYTES - used,
-                                     "%.17g %.17g %.17g %.17g %.17g\n", out->times[k], s[0], s[2], s[1],
-                                     s[3]);
+            /* t x vx y vy as "%.17g" writes them (number_text_g17: the same bytes, a tenth
+             * of glibc's instructions, which were half of case 2's) */
+            const double row[5] = {out->times[k], s[0], s[2], s[1], s[3]};
+            for (int c = 0; c < 5; ++c) {
+                used += (size_t)number_text_g17(row[c], out->text + used);
+                out->text[used++] = c < 4 ? ' ' : '\n';
+            }
             if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
                 append_rows(out, fd, path, out->text, used);
                 used = 0;

@@ -339,6 +339,31 @@ void exchange_gather_varying(const apf_comm *c, const double *mine, int count, d
     free(displs);
 }
 
+size_t exchange_gather_text(const apf_comm *c, char *text, size_t length)
+{
+    int size = c->size, rank = c->rank, count = (int)length;
+    if (size == 1) return length;
+    int *counts = NULL, *displs = NULL;
+    if (rank == 0) {
+        counts = calloc((size_t)size, sizeof *counts);
+        displs = calloc((size_t)size, sizeof *displs);
+        if (!counts || !displs) exchange_abort(c, 1); /* a few ints per rank */
+    }
+    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, c->comm);
+    size_t total = 0;
+    if (rank == 0) {
+        for (int r = 1; r < size; ++r)
+            displs[r] = displs[r - 1] + counts[r - 1];
+        total = (size_t)displs[size - 1] + (size_t)counts[size - 1];
+        MPI_Gatherv(MPI_IN_PLACE, 0, MPI_CHAR, text, counts, displs, MPI_CHAR, 0, c->comm);
+    } else {
+        MPI_Gatherv(text, count, MPI_CHAR, NULL, NULL, NULL, MPI_CHAR, 0, c->comm);
+    }
+    free(counts);
+    free(displs);
+    return total;
+}
+
 void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t size)
 {
     if (size == 0) return;

@@ -88,6 +88,10 @@ void exchange_gather_longs(const apf_comm *c, const long *mine, int n, long *all
 /* The same with a count of its own on each rank: all holds the sum of the counts (the
  * checkpoint's states). */
 void exchange_gather_varying(const apf_comm *c, const double *mine, int count, double *all);
+/* Rank 0 receives every rank's length bytes of text, in rank order, after its own, which
+ * are at the start of text (text holds the sum of the lengths there). Returns the sum on
+ * rank 0, 0 elsewhere. One collective (MPI_Gather, MPI_Gatherv). */
+size_t exchange_gather_text(const apf_comm *c, char *text, size_t length);
 /* Every rank gets from_rank's text (size bytes, the same size on every rank; the result
  * is NUL-terminated). One collective (MPI_Bcast). */
 void exchange_share_text(const apf_comm *c, int from_rank, char *text, size_t size);
