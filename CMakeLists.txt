@@ -36,6 +36,7 @@ if(APFSIM_FUZZ)
   target_compile_options(apfsim_fuzz_core PUBLIC -Wall -Wextra -Wpedantic $<$<BOOL:${APFSIM_WERROR}>:-Werror>
                          -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
                          -fno-omit-frame-pointer)
+  target_compile_options(apfsim_fuzz_core PRIVATE -Wconversion) # src/'s own, as apfsim_core's
   target_link_libraries(apfsim_fuzz_core PUBLIC PkgConfig::LIBCONFIG PkgConfig::QHULL m)
   enable_testing()
   add_subdirectory(tests/fuzz)
@@ -174,7 +175,12 @@ target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConf
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               ZLIB::ZLIB apfsim_warnings)
 
+# src/ is also clean under -Wconversion (with C's -Wsign-conversion): a 64-bit global robot or
+# edge index narrowed to int is a warning there (issue 22); the tests are not held to it
+target_compile_options(apfsim_core PRIVATE -Wconversion)
+
 add_executable(apfsim src/main.c)
+target_compile_options(apfsim PRIVATE -Wconversion)
 target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)
 
 # Prints phi at points read from stdin: lets the plotting tests compare their potential.

@@ -165,7 +165,7 @@ int spread_take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
     if (ok) {
         exchange_allgather_doubles(comm, &first, 1, firsts); /* indices < 2^53: exact */
         for (long t = 0, reader = 0; t < n_owned; ++t) { /* owned rise in index: so do the readers */
-            while (reader + 1 < size && firsts[reader + 1] <= owned[t].index)
+            while (reader + 1 < size && firsts[reader + 1] <= (double)owned[t].index)
                 ++reader;
             ask[t] = owned[t].index;
             counts[reader]++;

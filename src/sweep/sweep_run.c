@@ -291,7 +291,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
         r->min_obstacle_clearance = watch.min_obstacle_clearance;
         r->min_workspace_clearance = watch.min_workspace_clearance;
         snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
-        r->status = s.end.failure; /* a member is never stopped by a signal: held */
+        r->status = (int)s.end.failure; /* a member is never stopped by a signal: held */
         r->arrived = r->status == APF_OK && watch.inside;
         r->t_arrival = r->arrived ? watch.entered_t : NAN;
     } else {
