@@ -31,12 +31,12 @@ void sim_fail(sim *s, apf_failure kind, const char *format, ...)
     s->end.failure = kind;
 }
 
-/* The integrator's advance from step n to the next look; on a failure its messages are
+/* The integrator's advance from step n to the next look (until at most); on a failure its messages are
  * printed and become this rank's reason (kind "failed"). Returns 0 or 1, the same on
  * every rank. */
-static int advance(sim *s, long n)
+static int advance(sim *s, long n, long until)
 {
-    const long steps = s->params.steps, next = n + s->integ->interval < steps ? n + s->integ->interval : steps;
+    const long next = n + s->integ->interval < until ? n + s->integ->interval : until;
     diagnostics diag;
     diagnostics_init(&diag);
     timers_start(&s->time, TIMER_COMPUTE);
@@ -104,37 +104,68 @@ static void account(sim *s, const exchange_counters *before, const integrator_st
         final.rhs_explicit + final.rhs_implicit - initial->rhs_explicit - initial->rhs_implicit;
 }
 
-int sim_run(sim *s)
+int sim_begin(sim *s)
+{
+    sim_loop *l = &s->loop;
+    *l = (sim_loop){.begun = true, .n = s->start_step};
+    exchange_get_counters(s->ex, &l->before);
+    integrator_get_stats(s->integ, &l->initial);
+    s->end = (sim_end){.failure = APF_OK}; /* set by a failure, on the rank that found it */
+    s->repeating_look = s->restarting; /* a restart's first look was made before its checkpoint */
+    timers_start(&s->time, TIMER_TOTAL);
+    l->status = hooks_call(&s->hooks, s, SIM_AT_START, l->n);
+    timers_stop(&s->time, TIMER_TOTAL);
+    s->time.calls[TIMER_TOTAL]--; /* calls count sim_advance_to's */
+    return l->status;
+}
+
+bool sim_loop_ended(const sim *s)
+{
+    return s->loop.finished || s->loop.status != 0 || (s->loop.looked && s->loop.n == s->params.steps);
+}
+
+int sim_advance_to(sim *s, long step)
 {
     const apf_params *p = &s->params;
-    const long agree_every = agreement_interval(p->n_robots);
-    exchange_counters before;
-    exchange_get_counters(s->ex, &before);
-    integrator_stats initial;
-    integrator_get_stats(s->integ, &initial);
-    s->end = (sim_end){.failure = APF_OK}; /* set by a failure, on the rank that found it */
-
+    sim_loop *l = &s->loop;
+    const long agree_every = agreement_interval(p->n_robots), until = step < p->steps ? step : p->steps;
+    if (!l->begun || l->finished) return l->status != 0 ? l->status : 1;
     timers_start(&s->time, TIMER_TOTAL);
-    long n = s->start_step;
-    s->repeating_look = s->restarting; /* a restart's first look was made before its checkpoint */
-    int status = hooks_call(&s->hooks, s, SIM_AT_START, n);
-    for (long looks = 1; status == 0; ++looks) {
-        status = hooks_call(&s->hooks, s, SIM_AT_STEP, n);
-        if (status == 0 && sim_is_row(p, n)) status = hooks_call(&s->hooks, s, SIM_AT_ROW, n);
-        s->repeating_look = false;
-        if (status != 0 || n == p->steps) break;
-        if (looks % agree_every == 0) status = hooks_call(&s->hooks, s, SIM_AT_AGREE, n);
-        if (status == 0) status = hooks_call(&s->hooks, s, SIM_BEFORE_ADVANCE, n);
-        if (status != 0) break;
-        status = advance(s, n);
-        hooks_call(&s->hooks, s, SIM_AFTER_ADVANCE, n);
-        n = s->integ->step;
+    while (l->status == 0) {
+        if (!l->looked) {
+            l->status = hooks_call(&s->hooks, s, SIM_AT_STEP, l->n);
+            if (l->status == 0 && sim_is_row(p, l->n)) l->status = hooks_call(&s->hooks, s, SIM_AT_ROW, l->n);
+            s->repeating_look = false;
+            l->looked = true;
+            l->looks++;
+        }
+        if (l->status != 0 || l->n >= until) break;
+        if (l->looks % agree_every == 0) l->status = hooks_call(&s->hooks, s, SIM_AT_AGREE, l->n);
+        if (l->status == 0) l->status = hooks_call(&s->hooks, s, SIM_BEFORE_ADVANCE, l->n);
+        if (l->status != 0) break;
+        l->status = advance(s, l->n, until);
+        hooks_call(&s->hooks, s, SIM_AFTER_ADVANCE, l->n);
+        l->n = s->integ->step;
+        l->looked = false;
     }
     timers_stop(&s->time, TIMER_TOTAL);
-    hooks_call(&s->hooks, s, SIM_AT_END, n);
+    return l->status;
+}
 
-    account(s, &before, &initial);
-    s->end.exit_status = status = settle(s, status);
-    if (hooks_call(&s->hooks, s, SIM_AT_FINISH, n) != 0) status = 1;
+int sim_finish(sim *s)
+{
+    sim_loop *l = &s->loop;
+    if (!l->begun || l->finished) return s->end.exit_status;
+    l->finished = true;
+    hooks_call(&s->hooks, s, SIM_AT_END, l->n);
+    account(s, &l->before, &l->initial);
+    int status = s->end.exit_status = settle(s, l->status);
+    if (hooks_call(&s->hooks, s, SIM_AT_FINISH, l->n) != 0) status = 1;
     return status;
+}
+
+int sim_run(sim *s)
+{
+    if (sim_begin(s) == 0) sim_advance_to(s, s->params.steps);
+    return sim_finish(s);
 }

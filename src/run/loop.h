@@ -8,6 +8,19 @@
 /* The time loop (hooks.h). Returns the exit status: 0, 1 after a failure reported on
  * every rank (collision, non-finite state, write error), 128 + N after a clean stop. */
 int sim_run(sim *s);
+/* sim_run in pieces, for a program that steps a run and looks at it between the pieces:
+ * sim_begin (the duties' start), sim_advance_to (the looks and advances up to step, made
+ * as sim_run makes them: sim_run is these three), sim_finish (the files closed, the run's
+ * end settled, the summary). Each is collective. sim_begin and sim_advance_to return 0, or
+ * the loop's end as sim_run's status before settling (1 a failure, 128 + N a clean stop);
+ * a step past the run's last is its last (the integrator stops at step: an adaptive
+ * ARKode's steps then differ from one sim_run); sim_finish returns the exit status. The
+ * loop time (the timer "total") counts sim_advance_to's calls only. */
+int sim_begin(sim *s);
+int sim_advance_to(sim *s, long step);
+int sim_finish(sim *s);
+/* The loop can go no further: its last step's look is made, or it failed or stopped. */
+bool sim_loop_ended(const sim *s);
 /* Adds a duty to the time loop, after the standard ones (call between sim_init and
  * sim_run). Returns 0, or -1 when the list is full. */
 int sim_add_hook(sim *s, const sim_hook *hook, void *state);

@@ -55,6 +55,17 @@ typedef struct sim_sections {
     void *owner[CHECKPOINT_SECTIONS_MAX];
 } sim_sections;
 
+/* Where a stepped time loop stands (loop.c: sim_begin, sim_advance_to, sim_finish). */
+typedef struct sim_loop {
+    bool begun, finished;
+    long n;           /* the step the states are at */
+    long looks;       /* looks made, for the stop agreement's interval */
+    bool looked;      /* step n's look (its duties) is made */
+    int status;       /* 0, or the loop's end: 1 failed, 128 + N stopped */
+    exchange_counters before; /* the exchanges and the integrator's counts at sim_begin */
+    integrator_stats initial;
+} sim_loop;
+
 typedef struct sim {
     const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
@@ -85,6 +96,7 @@ typedef struct sim {
     bool repeating_look;       /* a restart's first look: its rows and samples were written before */
     bool stopped_on_write;     /* the stop agreement saw a write failure */
     exchange_counters loop_counters; /* the exchanges of the time loop */
+    sim_loop loop;             /* the time loop's place (sim_run, or a program that steps it) */
 } sim;
 
 /* What a run is built from (the program's prolog, program.c): sim_init takes it over. */

@@ -39,3 +39,22 @@ set_tests_properties(comm_two_runs_case2_identical comm_two_runs_five_identical 
 # under the sanitizers: two runs on their own communicators in one job (the standalone
 # runs it needs come as its fixture)
 apfsim_sanitize(comm_two_runs)
+
+# A run stepped in pieces (sim_begin, sim_advance_to, sim_finish), case 2 on 3 ranks, its
+# files compared byte for byte with the executable's run (comm_alone_case2's settings)
+add_executable(stepped_run stepped_run.c)
+target_link_libraries(stepped_run PRIVATE apfsim_core apfsim_warnings)
+apfsim_mpi_test(comm_whole_case2 3 -q ${case2} --set simulation.t_end=${t_end} --set simulation.steps=${steps}
+                --set simulation.diagnostics=true -o ${dir}/whole_case2)
+apfsim_checked_test(comm_stepped_run EXPECT "in [0-9]+ pieces, 0 ended wrong: status 0"
+                    CLEAN ${dir}/stepped_case2
+                    COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:stepped_run> ${MPIEXEC_POSTFLAGS}
+                            ${case2} ${dir}/stepped_case2 ${short} simulation.diagnostics=true)
+add_test(NAME comm_stepped_run_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/whole_case2 ${dir}/stepped_case2)
+add_test(NAME comm_stepped_run_diagnostics_identical
+         COMMAND ${CMAKE_COMMAND} -E compare_files ${dir}/whole_case2/diagnostics.dat ${dir}/stepped_case2/diagnostics.dat)
+set_tests_properties(comm_whole_case2 comm_stepped_run PROPERTIES FIXTURES_SETUP comm_stepped)
+set_tests_properties(comm_stepped_run_identical comm_stepped_run_diagnostics_identical
+                     PROPERTIES FIXTURES_REQUIRED comm_stepped)
+apfsim_sanitize(comm_stepped_run)
