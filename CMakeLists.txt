@@ -137,6 +137,10 @@ add_library(apfsim_core STATIC
   src/model/formation.c
   src/model/potential.c
   src/model/safety.c
+  src/model/contact.c
+  src/swarm/contact_list.c
+  src/parallel/contact_halo.c
+  src/run/duty_contact.c
   src/parallel/exchange.c
   src/parallel/spread.c
   src/parallel/spread_block.c

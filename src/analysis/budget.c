@@ -58,6 +58,8 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
                               .stiffness = p->stiffness,
                               .formation_damping = p->formation_damping};
     b->n_global = p->n_robots;
+    b->params = p;
+    b->bodies = params_body_radius_max(p) > 0;
     b->target[0] = p->target[0];
     b->target[1] = p->target[1];
     b->first = first;
@@ -139,6 +141,11 @@ void budget_row(budget *b, double t)
         const double *s = states + 4 * (size_t)(b->first + l);
         double o, w;
         potential_clearances(b->model.pot, s, &o, &w);
+        if (b->bodies) { /* the body's clearance */
+            double body = params_robot_radius(b->params, b->dyn->pt->global[b->first + l]);
+            o -= body;
+            w -= body;
+        }
         to_obstacles = fmin(to_obstacles, o);
         to_workspace = fmin(to_workspace, w);
         cx += s[0];

@@ -50,6 +50,8 @@ typedef struct budget {
     double target[2];
     int first, n_robots;          /* this rank's robots: states [first, first + n_robots) */
     const double *mass;           /* their masses (the dynamics') */
+    const apf_params *params;     /* the robots' body radii, when bodies (not owned) */
+    bool bodies;                  /* some body_radius > 0: the clearances are the bodies' */
     const formation_part *part;   /* its edges: the part's counted ones (the partition's) */
     bool writer;     /* rank 0: writes DIR/diagnostics.dat */
     int fd;          /* DIR/diagnostics.dat, or -1 */

@@ -38,6 +38,31 @@ const char *params_robot_name(const apf_params *params, apf_index k, char buffer
     return buffer;
 }
 
+double params_robot_radius(const apf_params *params, apf_index k)
+{
+    return params->robots ? params->robots[k].body_radius : params->layout.body_radius;
+}
+
+double params_body_radius_max(const apf_params *params)
+{
+    if (!params->robots) return params->layout.body_radius;
+    double largest = 0;
+    for (apf_index k = 0; k < params->n_robots; ++k)
+        if (params->robots[k].body_radius > largest) largest = params->robots[k].body_radius;
+    return largest;
+}
+
+int params_contact_mode(const apf_params *params)
+{
+    if (params->contact != CONTACT_AUTO) return params->contact;
+    return params_body_radius_max(params) > 0 ? CONTACT_STOP : CONTACT_IGNORE;
+}
+
+double params_contact_skin(const apf_params *params)
+{
+    return params->contact_skin > 0 ? params->contact_skin : params_body_radius_max(params);
+}
+
 double params_robot_mass(const apf_params *params, apf_index k)
 {
     if (params->robots) return params->robots[k].mass;

@@ -51,6 +51,9 @@ typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_ki
 typedef enum { LAYOUT_GRID, LAYOUT_POLYGON, LAYOUT_RANDOM, LAYOUT_FILE } layout_kind;
 typedef enum { GRAPH_RADIUS, GRAPH_NEAREST, GRAPH_DELAUNAY } graph_kind;
 typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
+/* simulation.contact: auto resolves to stop when some body_radius > 0, else ignore
+ * (params_contact_mode). */
+typedef enum { CONTACT_AUTO, CONTACT_STOP, CONTACT_COUNT, CONTACT_IGNORE } contact_kind;
 
 /* The head of a group a setting may take instead of a list (robots = { layout = ...; },
  * formation.edges = { type = ...; }): whether it was given, and where. */
@@ -75,6 +78,7 @@ typedef struct apf_layout {
     char path[APF_PATH_MAX]; /* file: CSV, relative to the config file */
     double velocity[2];      /* every robot's initial velocity (file: unless a column) */
     double mass;             /* every robot's mass (file: unless a column) */
+    double body_radius;      /* every robot's body radius (robots.body_radius), >= 0 */
 } apf_layout;
 
 /* formation.edges = { type = ...; }: the generator of the edges (graph.c). */
@@ -102,6 +106,7 @@ typedef struct apf_robot {
     double position[2];      /* at t_start */
     double velocity[2];      /* at t_start */
     double mass;             /* > 0 */
+    double body_radius;      /* >= 0: the robot is a disc of this radius (0: a point) */
     int line;                /* line of its group in the config file, for messages */
 } apf_robot;
 
@@ -131,6 +136,9 @@ typedef struct apf_params {
     bool diagnostics;  /* DIR/diagnostics.dat and the energy budget, with any output_format */
     int exchange;      /* exchange_kind: how ranks share robot states */
     int stability;     /* stability_kind: what a step above the stability limit does */
+    /* robot-robot contact (run/duty_contact.c, docs/model.md "Bodies and contact") */
+    int contact;         /* contact_kind as given (params_contact_mode resolves auto) */
+    double contact_skin; /* the search's skin (0: the largest body radius) */
 
     /* potential */
     int potential_type; /* potential_kind */
@@ -200,6 +208,14 @@ double params_robot_mass(const apf_params *params, apf_index k);
 /* Whether robot names and masses are on their owners only (a spread file layout): the
  * same answer on every rank. */
 bool params_names_on_owners(const apf_params *params);
+/* Robot k's body radius (a list's, or the layout's for every robot), and the largest over
+ * the swarm (a whole swarm's loop over its robots; a spread swarm's layout radius). */
+double params_robot_radius(const apf_params *params, apf_index k);
+double params_body_radius_max(const apf_params *params);
+/* simulation.contact resolved: auto is stop when some body radius > 0, else ignore. */
+int params_contact_mode(const apf_params *params);
+/* The contact search's skin: simulation.contact_skin, or the largest body radius. */
+double params_contact_skin(const apf_params *params);
 /* The hash of a robot name (FNV-1a): the names' tables, the spread duplicate check. */
 uint64_t params_name_hash(const char *name);
 /* Robot names are letters, digits, '_', '-', '.' (they name files). */

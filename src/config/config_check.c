@@ -390,7 +390,8 @@ void config_check_start_position(const apf_params *p, const char *source, long i
                                  const double q[2], long *outside, diagnostics *diag)
 {
     if (!isfinite(q[0])) return; /* rejected: reported already */
-    int region = potential_locate_params(p, q);
+    double body = params_robot_radius(p, i);
+    int region = potential_locate_params(p, q, body);
     if (region < 0 || ++*outside > FREE_SPACE_REPORTS) return;
     char where[256], key[APF_PATH_MAX + 64];
     describe_region(p, region, where, sizeof where);
@@ -401,8 +402,15 @@ void config_check_start_position(const apf_params *p, const char *source, long i
     else
         snprintf(key, sizeof key, "robots (generated robot %ld)", i);
     if (p->layout.head.given) line = p->layout.head.line;
-    diagnostics_add_at(diag, source, line, key, "robot \"%s\" starts at (%g, %g), %s: expected a position in free space",
-                       name, q[0], q[1], where);
+    if (body > 0)
+        diagnostics_add_at(diag, source, line, key,
+                           "robot \"%s\" (body_radius %g) starts at (%g, %g), its body %s: expected the body in "
+                           "free space",
+                           name, body, q[0], q[1], where);
+    else
+        diagnostics_add_at(diag, source, line, key,
+                           "robot \"%s\" starts at (%g, %g), %s: expected a position in free space", name, q[0],
+                           q[1], where);
 }
 
 void config_check_outside_total(const char *source, long outside, diagnostics *diag)
@@ -424,7 +432,7 @@ static void check_free_space(check_context *ctx)
     /* the workspace bounds every potential's robots (a run stops when one leaves it), so a
      * target outside it is an error whatever the potential; inside an obstacle only for
      * the navigation function (the quadratic well knows nothing of obstacles) */
-    int region = isfinite(p->target[0]) ? potential_locate_params(p, p->target) : -1;
+    int region = isfinite(p->target[0]) ? potential_locate_params(p, p->target, 0) : -1;
     if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
         describe_region(p, region, where, sizeof where);
         report(ctx, given_line(ctx, "potential.target"), "potential.target",
@@ -443,6 +451,16 @@ static void check_combinations(check_context *ctx)
         report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
                "\"step\" is the hand-written RK4's sampled-data scheme: ARKode is stage-coupled; use "
                "integrator = \"rk4\" or coupling = \"stage\"");
+}
+
+/* The contact search needs a reach: bodies, or a skin of its own. */
+static void check_contact(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    if ((p->contact == CONTACT_STOP || p->contact == CONTACT_COUNT) && !(params_contact_skin(p) > 0))
+        report(ctx, given_line(ctx, "simulation.contact"), "simulation.contact",
+               "\"%s\" with every body_radius 0 needs simulation.contact_skin > 0 (how close a pair is watched)",
+               p->contact == CONTACT_STOP ? "stop" : "count");
 }
 
 int config_check(apf_params *params, const config_given *given, const char *source, diagnostics *diag)
@@ -467,6 +485,7 @@ int config_check(apf_params *params, const config_given *given, const char *sour
         if (diag->count == before_robots && graph_ok) check_edges(&ctx, &names);
         free(names.slot);
         if (diag->count == before_robots) check_free_space(&ctx);
+        if (diag->count == before_robots) check_contact(&ctx);
     }
     check_combinations(&ctx);
     return diag->count - errors_before;

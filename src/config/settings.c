@@ -57,6 +57,15 @@ const setting_spec settings_table[] = {
     {.key = "simulation.stability", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"warn\"",
      .min = SETTING_NO_MIN, .choices = "warn|refuse|ignore", .offset = RUN(stability),
      .meaning = "a step above the estimated stability limit: warn before the first step, refuse to run, or ignore"},
+    /* robot-robot contact (run/duty_contact.c; docs/model.md, "Bodies and contact") */
+    {.key = "simulation.contact", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"auto\"",
+     .min = SETTING_NO_MIN, .choices = "auto|stop|count|ignore", .offset = RUN(contact),
+     .meaning = "two robots' bodies touching (|q_i - q_j| < r_i + r_j): stop the run, count the contacts, or "
+     "ignore them; auto: stop when some body_radius > 0, else ignore"},
+    {.key = "simulation.contact_skin", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
+     .min = 0, .offset = RUN(contact_skin),
+     .meaning = "the contact search's skin: pairs closer than it are watched for the smallest separation, "
+     "its lists rebuilt when a robot moved half of it (0: the largest body_radius)"},
     {.key = "potential.type", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .choices = "quadratic|navigation", .offset = RUN(potential_type),
      .meaning = "quadratic: |q - target|^2 / 2; navigation: Koditschek-Rimon function"},
@@ -150,6 +159,8 @@ const setting_spec settings_table[] = {
      .min = SETTING_NO_MIN, .offset = ROBOT(velocity), .meaning = "velocity at t_start"},
     {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "1.0", .min = 0,
      .min_exclusive = true, .offset = ROBOT(mass), .meaning = "mass"},
+    {.key = "body_radius", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "0.0", .min = 0,
+     .offset = ROBOT(body_radius), .meaning = "radius of the robot's body, a disc (0: a point)"},
     {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .offset = DISC(center), .meaning = "obstacle center"},
     {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED, .min = 0,
@@ -195,6 +206,8 @@ const setting_spec settings_table[] = {
     {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "1.0", .min = 0,
      .min_exclusive = true, .offset = LAYOUT(mass),
      .meaning = "mass of every robot (file: unless a mass column)"},
+    {.key = "body_radius", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0", .min = 0,
+     .offset = LAYOUT(body_radius), .meaning = "radius of every robot's body, a disc (0: points)"},
     {.key = "type", .type = SETTING_CHOICE, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .choices = "radius|nearest|delaunay", .offset = GRAPH(kind), .selector = true,
      .meaning = "how the edges are made from the initial positions, in sorted (i, j) order"},

@@ -13,6 +13,7 @@ static const char *const names[APF_FAILURE_COUNT] = {
     [APF_FAIL_CONFIG] = "invalid",
     [APF_FAIL_OTHER] = "failed",
     [APF_STOP_SIGNAL] = "interrupted",
+    [APF_FAIL_ROBOT_COLLISION] = "robot_collision",
 };
 
 const char *failure_name(apf_failure kind)

@@ -14,6 +14,7 @@ typedef enum apf_failure {
     APF_FAIL_CONFIG,         /* "invalid": the configuration fails its checks */
     APF_FAIL_OTHER,          /* "failed": the integrator, a write, out of memory */
     APF_STOP_SIGNAL,         /* "interrupted": a clean stop on SIGINT or SIGTERM */
+    APF_FAIL_ROBOT_COLLISION, /* "robot_collision": two robots' bodies touched (contact "stop") */
     APF_FAILURE_COUNT
 } apf_failure;
 

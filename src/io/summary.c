@@ -48,6 +48,16 @@ void summary_print_text(const summary *sm, FILE *out)
         fprintf(out, ", workspace boundary min %.6g (robot %s at t = %.6g)\n", w->value, w->name, w->t);
     else
         fprintf(out, ", no workspace boundary\n");
+    if (sm->contact_mode) {
+        const summary_extreme *c = &sm->min_separation;
+        fprintf(out, "  robot contact    %s: %" PRId64 " contact%s", sm->contact_mode, sm->contacts,
+                sm->contacts == 1 ? "" : "s");
+        if (c->present)
+            fprintf(out, ", min separation %.6g (robots %s-%s at t = %.6g)\n", c->value, sm->separation_names[0],
+                    sm->separation_names[1], c->t);
+        else
+            fprintf(out, ", no pair closer than the skin\n");
+    }
     if (sm->budget) budget_summary(sm->budget, out); /* numerics hook */
     if (sm->replicated)
         fprintf(out, "  exchange         allgather: every rank holds all %" PRId64 " robots\n", sm->robots);
@@ -355,6 +365,32 @@ static void summary_json(json *j, const summary *sm)
     }
     if (extreme_begin(j, "obstacle_clearance", &sm->obstacle_clearance, true)) end(j);
     if (extreme_begin(j, "workspace_clearance", &sm->workspace_clearance, true)) end(j);
+    if (sm->contact_mode) { /* robot-robot contact */
+        key(j, "robot_contact");
+        begin(j);
+        key_string(j, "mode", sm->contact_mode);
+        key_index(j, "contacts", sm->contacts);
+        const summary_extreme *c = &sm->min_separation;
+        if (c->present && isfinite(c->value)) {
+            key(j, "min_separation");
+            begin(j);
+            key_number(j, "min", c->value);
+            key(j, "robots");
+            put(j, "[");
+            string(j, sm->separation_names[0]);
+            put(j, ", ");
+            string(j, sm->separation_names[1]);
+            put(j, "]");
+            key(j, "robot_indices");
+            put(j, "[%" PRId64 ", %" PRId64 "]", sm->separation_robots[0], sm->separation_robots[1]);
+            key_number(j, "t", c->t);
+            key_long(j, "step", c->step);
+            end(j);
+        } else
+            key_null(j, "min_separation");
+        end(j);
+    } else
+        key_null(j, "robot_contact");
 
     const budget *b = sm->budget;
     if (b && b->rows > 0) { /* the figures budget_summary prints */

@@ -62,6 +62,14 @@ typedef struct summary {
     const char *edge_names[2];  /* and names */
     double rest_length;         /* its rest length d_ij */
     summary_extreme obstacle_clearance, workspace_clearance; /* index, name: the robot */
+    /* robot-robot contact (run/duty_contact.c): off (contact_mode NULL: JSON null), or its
+     * mode, the entries into contact, and the smallest separation (present: some pair came
+     * closer than the skin) with its two robots */
+    const char *contact_mode;
+    apf_index contacts;
+    summary_extreme min_separation; /* index: the first robot */
+    apf_index separation_robots[2];
+    const char *separation_names[2];
     const budget *budget; /* the energy budget, NULL when not open (output "none") */
     /* the exchange */
     bool replicated; /* allgather: every rank holds every robot */

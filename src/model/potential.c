@@ -6,6 +6,7 @@
 #include "model/potential.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -70,6 +71,20 @@ int potential_locate(const potential *pot, const double q[2])
     return -1;
 }
 
+int potential_locate_body(const potential *pot, const double q[2], double body)
+{
+    if (body == 0) return potential_locate(pot, q); /* a point: the very same arithmetic */
+    for (int k = 0; k < pot->n_discs; ++k) {
+        double dx = q[0] - pot->discs[k].center[0], dy = q[1] - pot->discs[k].center[1];
+        double d2 = dx * dx + dy * dy;
+        bool workspace = pot->has_workspace && k == 0;
+        double reach = workspace ? pot->discs[k].radius - body : pot->discs[k].radius + body;
+        bool violated = workspace ? !(reach > 0 && reach * reach - d2 > 0) : !(d2 - reach * reach > 0);
+        if (violated) return disc_number(pot, k);
+    }
+    return -1;
+}
+
 void potential_clearances(const potential *pot, const double q[2], double *to_obstacles, double *to_workspace)
 {
     *to_obstacles = *to_workspace = HUGE_VAL;
@@ -83,13 +98,13 @@ void potential_clearances(const potential *pot, const double q[2], double *to_ob
     }
 }
 
-int potential_locate_params(const apf_params *params, const double q[2])
+int potential_locate_params(const apf_params *params, const double q[2], double body)
 {
     apf_params geometry = *params;
     geometry.probe_directions = 0; /* no probe table needed */
     potential pot;
     if (potential_init(&pot, &geometry) != 0) return -1;
-    int region = potential_locate(&pot, q);
+    int region = potential_locate_body(&pot, q, body);
     potential_destroy(&pot);
     return region;
 }

@@ -41,12 +41,17 @@ int potential_descent(const potential *pot, const double q[2], double direction[
  * numbered as in the config: 0 the workspace boundary, k >= 1 obstacle k. */
 int potential_locate(const potential *pot, const double q[2]);
 
+/* The same for a robot's body, a disc of radius body >= 0 about q: it violates obstacle k
+ * when |q - c_k| <= rho_k + body, the workspace when |q - c_0| >= rho_0 - body (body 0:
+ * potential_locate itself). */
+int potential_locate_body(const potential *pot, const double q[2], double body);
+
 /* The distances from q to the nearest obstacle boundary and to the workspace boundary
  * (negative inside an obstacle, outside the workspace); HUGE_VAL where there is none. */
 void potential_clearances(const potential *pot, const double q[2], double *to_obstacles,
                           double *to_workspace);
 
-/* The same check straight from the parameters (for validating a config). */
-int potential_locate_params(const apf_params *params, const double q[2]);
+/* The body's check straight from the parameters (for validating a config). */
+int potential_locate_params(const apf_params *params, const double q[2], double body);
 
 #endif

@@ -21,6 +21,18 @@ int duty_stop_register(sim *s);       /* duty_stop.c: signals and write failures
 int duty_checkpoint_register(sim *s); /* duty_checkpoint.c: simulation.checkpoint_every */
 int duty_progress_register(sim *s);   /* duty_progress.c: rank 0's progress line */
 int duty_summary_register(sim *s);    /* duty_summary.c: the text summary, summary.json */
+int duty_contact_register(sim *s);    /* duty_contact.c: robot-robot contact (simulation.contact) */
+
+/* The contact duty's figures of the run so far (collective; on: the duty runs, else the
+ * rest is unset and nothing was reduced). */
+typedef struct contact_figures {
+    bool on;
+    int mode;                        /* CONTACT_STOP or CONTACT_COUNT */
+    apf_index contacts;              /* entries into contact over the run (a pair again only after it separated) */
+    double min_separation;           /* min |q_a - q_b| - r_a - r_b over pairs closer than the skin; HUGE_VAL: none */
+    apf_index min_separation_at[3];  /* a, b (a < b), step; -1: none */
+} contact_figures;
+void duty_contact_figures(const sim *s, contact_figures *figures);
 
 /* The checks duty's metrics of the run so far: the largest formation error, the smallest
  * clearances, with where and when. */

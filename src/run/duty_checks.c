@@ -18,6 +18,7 @@ typedef struct checks {
     long pending_step;
     int track_at; /* where the edge metric rose in that evaluation (a part index), or -1 */
     const sim *s; /* for the checkpoint section's reduction */
+    bool bodies;  /* some robot has a body_radius > 0: the checks and clearances use the bodies */
 } checks;
 
 static const sim_hook checks_hook;
@@ -25,7 +26,7 @@ static const sim_hook checks_hook;
 /* The lowest robot (global index) whose state is not finite or not in free space, or
  * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
  * else agreed over the ranks' own robots. */
-static apf_index find_failure(const sim *s)
+static apf_index find_failure(const sim *s, bool bodies)
 {
     const double *states = s->dyn.states;
     int from = s->pt.replicated ? 0 : s->pt.offset;
@@ -35,7 +36,7 @@ static apf_index find_failure(const sim *s)
     for (int l = from; l < to; ++l) {
         const double *y = states + STATE_PER_ROBOT * (size_t)l;
         if (!isfinite(y[0]) || !isfinite(y[1]) || !isfinite(y[2]) || !isfinite(y[3]) ||
-            (discs && potential_locate(&s->pot, y) >= 0)) {
+            (discs && potential_locate_body(&s->pot, y, bodies ? params_robot_radius(&s->params, s->pt.global[l]) : 0) >= 0)) {
             found = s->pt.global[l];
             break;
         }
@@ -51,7 +52,8 @@ static void report_failure(sim *s, apf_index robot, long step)
     const apf_params *p = &s->params;
     const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)partition_owned_local(&s->pt, robot);
     bool finite = isfinite(y[0]) && isfinite(y[1]) && isfinite(y[2]) && isfinite(y[3]);
-    int region = finite ? potential_locate(&s->pot, y) : REGION_NOT_FINITE;
+    double body = params_robot_radius(p, robot);
+    int region = finite ? potential_locate_body(&s->pot, y, body) : REGION_NOT_FINITE;
     double t = params_time(p, step);
     char buffer[APF_NAME_MAX];
     const char *name = params_robot_name(p, robot, buffer);
@@ -64,15 +66,15 @@ static void report_failure(sim *s, apf_index robot, long step)
                                               : "");
     else if (region == 0)
         sim_fail(s, APF_FAIL_LEFT_WORKSPACE,
-                 "robot %s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
+                 "robot %s%s left the workspace (center (%g, %g), radius %g) at t = %.10g (step %ld "
                  "of %ld), position (%.10g, %.10g)",
-                 name, p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
+                 name, body > 0 ? "'s body" : "", p->workspace.center[0], p->workspace.center[1], p->workspace.radius, t, step, p->steps,
                  y[0], y[1]);
     else
         sim_fail(s, APF_FAIL_COLLISION,
-                 "robot %s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
+                 "robot %s%s hit obstacle %d (center (%g, %g), radius %g) at t = %.10g (step %ld of "
                  "%ld), position (%.10g, %.10g)",
-                 name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
+                 name, body > 0 ? "'s body" : "", region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
                  p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
     fprintf(stderr, "apfsim: error: %s\n", s->end.reason);
     fflush(stderr);
@@ -107,6 +109,11 @@ static void add_metrics(sim *s, checks *c, long step)
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         double to_obstacles, to_workspace;
         potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
+        if (c->bodies) { /* the body's clearance: its distance less its radius */
+            double body = params_robot_radius(&s->params, s->pt.global[l]);
+            to_obstacles -= body;
+            to_workspace -= body;
+        }
         if (to_obstacles < m->min_obstacle_clearance) {
             m->min_obstacle_clearance = to_obstacles;
             m->min_obstacle_clearance_at[0] = s->pt.global[l];
@@ -129,7 +136,7 @@ static int checks_call(sim *s, void *state, sim_point point, long step)
         return 0;
     }
     timers_start(&s->time, TIMER_CHECK);
-    apf_index robot = find_failure(s);
+    apf_index robot = find_failure(s, c->bodies);
     if (robot == s->params.n_robots) add_metrics(s, c, step);
     timers_stop(&s->time, TIMER_CHECK);
     if (robot < s->params.n_robots) {
@@ -199,6 +206,7 @@ int duty_checks_register(sim *s)
     if (!c) return -1;
     c->s = s;
     c->track_at = -1;
+    c->bodies = params_body_radius_max(&s->params) > 0;
     c->metrics.min_obstacle_clearance = HUGE_VAL;
     c->metrics.min_workspace_clearance = HUGE_VAL;
     if (sim_add_hook(s, &checks_hook, c) != 0) {

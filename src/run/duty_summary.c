@@ -131,8 +131,27 @@ static int print_summary(sim *s)
     const apf_index *at[2] = {m.min_obstacle_clearance_at, m.min_workspace_clearance_at};
     for (int c = 0; c < 2; ++c) /* not finite: no obstacles (no workspace), or no step checked */
         if (isfinite(clearance[c])) name_of(s, at[c][0], clearance_names[c]);
+    contact_figures contact; /* robot-robot contact (duty_contact.c) */
+    duty_contact_figures(s, &contact);
+    char separation_names[2][APF_NAME_MAX] = {"", ""};
+    bool separated = contact.on && contact.min_separation < HUGE_VAL;
+    for (int end = 0; end < 2 && separated; ++end)
+        name_of(s, contact.min_separation_at[end], separation_names[end]);
     int status = 0;
     if (s->rank == 0) {
+        if (contact.on) {
+            sm.contact_mode = contact.mode == CONTACT_STOP ? "stop" : "count";
+            sm.contacts = contact.contacts;
+            if (separated) {
+                long step = (long)contact.min_separation_at[2];
+                sm.min_separation = (summary_extreme){true, contact.min_separation, contact.min_separation_at[0],
+                                                      separation_names[0], step, params_time(p, step)};
+                for (int end = 0; end < 2; ++end) {
+                    sm.separation_robots[end] = contact.min_separation_at[end];
+                    sm.separation_names[end] = separation_names[end];
+                }
+            }
+        }
         char name[32];
         sm.integrator = settings_choice_name_of("simulation.integrator", p->integrator, name, sizeof name);
         sm.coupling = p->coupling == COUPLING_STAGE ? "stage" : "step";

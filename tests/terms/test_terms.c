@@ -535,7 +535,7 @@ static void test_geometry(apf_params *p)
             double inside[2] = {disc->center[0] + 0.5 * disc->radius, disc->center[1]};
             check(potential_locate(&pot, inside) == k + 1, "locate: inside obstacle %d (%s workspace): %d",
                   k + 1, pass ? "without" : "with", potential_locate(&pot, inside));
-            check(potential_locate_params(p, inside) == k + 1, "locate_params: inside obstacle %d", k + 1);
+            check(potential_locate_params(p, inside, 0) == k + 1, "locate_params: inside obstacle %d", k + 1);
         }
         double far[2] = {p->workspace.center[0] + 1.01 * p->workspace.radius, p->workspace.center[1]};
         check(potential_locate(&pot, far) == (pass == 0 ? 0 : -1), "locate: beyond the workspace radius");

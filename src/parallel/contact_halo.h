@@ -1,0 +1,49 @@
+/* The contact ghosts: the robots of other ranks within reach of a rank's own, for the
+ * robot-robot contact search (run/duty_contact.c; docs/architecture.md, "The contact
+ * halo"), in the manner of LAMMPS' neighbor lists with a skin.
+ *
+ * A build (collective): every rank's bounding box of its owned robots (one allgather of 4
+ * doubles a rank: O(P)), then each rank sends each other rank the owned robots within
+ * reach = 2 r_max + 2 skin of that rank's box (index, position, radius). Between builds
+ * the same robots' positions are sent again, in the same order (exchange_records), and a
+ * build is due when some robot moved more than half the skin since the last one (one
+ * allreduce of the largest displacement). Nothing here is O(N): a rank holds its owned
+ * robots' build positions, the robots it sends and the ghosts it receives, and O(P)
+ * counts. Only exchange.c's collectives: no MPI here. */
+#ifndef APFSIM_CONTACT_HALO_H
+#define APFSIM_CONTACT_HALO_H
+
+#include "parallel/exchange.h"
+
+#include <stdbool.h>
+
+typedef struct contact_halo {
+    const apf_comm *comm;
+    int size, rank;
+    double reach;     /* 2 r_max + 2 skin: the distance from a rank's box within which it needs a robot */
+    double half_skin; /* a build is due when a robot moved farther than this since the last */
+    int n_owned;
+    double *built;    /* n_owned x 2: the owned robots' positions at the last build */
+    long *send_counts, *recv_counts; /* size each: robots sent to, received from, each rank */
+    long n_send;
+    int *send_owned;  /* n_send: the owned robots sent (their owned position), rank by rank */
+    double *send_q;   /* n_send x 2: their positions, packed for a refresh */
+    long n_ghosts;    /* robots received, in source-rank order, each rank's in its order */
+    apf_index *ghost_index;
+    double *ghost_q;  /* n_ghosts x 2 */
+    double *ghost_r;  /* n_ghosts */
+    long builds;      /* builds so far */
+} contact_halo;
+
+/* An empty halo for n_owned robots. Returns 0 or -1 (memory, on this rank). */
+int contact_halo_init(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin);
+void contact_halo_destroy(contact_halo *h);
+
+/* Collective. The ghosts for the owned robots' current states (stride values each,
+ * position first), global indices index and radii radius: a build when first or due
+ * (*rebuilt then true), else a refresh of the ghosts' positions. Returns 0, or -1 on every
+ * rank when one ran out of memory. */
+int contact_halo_update(contact_halo *h, const double *states, int stride, const apf_index *index,
+                        const double *radius, bool first, bool *rebuilt);
+
+#endif
