@@ -147,6 +147,7 @@ typedef struct member_watch {
     bool poll;        /* world rank 0 with other groups: answer requests */
     /* at the end (NaN for no edges, no obstacles, no workspace): */
     double final_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
+    double min_robot_separation; /* the contact duty's, NaN without */
 } member_watch;
 
 static int watch_call(sim *s, void *state, sim_point point, long step)
@@ -163,6 +164,9 @@ static int watch_call(sim *s, void *state, sim_point point, long step)
         w->max_edge_error = p->n_edges > 0 ? m.max_edge_error : NAN;
         w->min_obstacle_clearance = isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN;
         w->min_workspace_clearance = isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN;
+        contact_figures contact; /* collective too */
+        duty_contact_figures(s, &contact);
+        w->min_robot_separation = contact.on && isfinite(contact.min_separation) ? contact.min_separation : NAN;
         return 0;
     }
     if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
@@ -215,7 +219,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     memset(r, 0, sizeof *r);
     r->member = member;
     r->t = r->final_distance = r->t_arrival = r->max_formation_error = NAN;
-    r->min_obstacle_clearance = r->min_workspace_clearance = NAN;
+    r->min_obstacle_clearance = r->min_workspace_clearance = r->min_robot_separation = NAN;
     double started = timers_now();
     const sweep_spec *spec = &c->spec;
 
@@ -275,7 +279,8 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
 
     member_watch watch = {.c = c, .radius = spec->arrival_radius, .entered_t = NAN,
                           .poll = c->rank == 0 && c->groups > 1, .final_distance = NAN, .max_edge_error = NAN,
-                          .min_obstacle_clearance = NAN, .min_workspace_clearance = NAN};
+                          .min_obstacle_clearance = NAN, .min_workspace_clearance = NAN,
+                          .min_robot_separation = NAN};
     /* DIR/members/<k> is this sweep's (the sweep refused an earlier one); the advisor's
      * verdict is given above */
     sim_options options = {.quiet = true, .overwrite = true, .no_files = spec->keep == SWEEP_KEEP_NONE,
@@ -290,6 +295,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
         r->max_formation_error = watch.max_edge_error;
         r->min_obstacle_clearance = watch.min_obstacle_clearance;
         r->min_workspace_clearance = watch.min_workspace_clearance;
+        r->min_robot_separation = watch.min_robot_separation;
         snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
         r->status = (int)s.end.failure; /* a member is never stopped by a signal: held */
         r->arrived = r->status == APF_OK && watch.inside;

@@ -58,7 +58,7 @@ void sweep_table_header(const sweep_spec *spec, char *buffer, size_t size)
     if (used < size)
         snprintf(buffer + used, size - used,
                  ",status,reason,steps,t,final_distance,arrived,t_arrival,max_formation_error,"
-                 "min_obstacle_clearance,min_workspace_clearance,wall_s\n");
+                 "min_obstacle_clearance,min_workspace_clearance,min_robot_separation,wall_s\n");
 }
 
 char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
@@ -78,7 +78,7 @@ char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
     text_put(&t, ",%s,", r->arrived ? "true" : "false");
     if (r->arrived) put_number(&t, r->t_arrival);
     const double rest[] = {r->max_formation_error, r->min_obstacle_clearance, r->min_workspace_clearance,
-                           r->wall_s};
+                           r->min_robot_separation, r->wall_s};
     for (size_t i = 0; i < sizeof rest / sizeof rest[0]; ++i) {
         text_put(&t, ",");
         put_number(&t, rest[i]);

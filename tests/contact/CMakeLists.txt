@@ -54,3 +54,17 @@ set_tests_properties(contact_crossing_allgather contact_crossing_allgather_stop 
   contact_crossing_neighbor_stop contact_grid_spread contact_grid_spread_stop contact_grid_whole
   contact_negative_radius contact_negative_radius_list contact_overlap_start_spread contact_overlap_start_list
   contact_no_reach contact_body_obstacle contact_point_passes PROPERTIES LABELS contact)
+
+# sweep.csv's min_robot_separation (and robot_collision status with "stop") against standalone
+# runs of each member (tests/sweep/sweep_check.py identity compares every figure)
+set(contact_np1 ${APFSIM_MPIRUN} 1 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:apfsim> ${MPIEXEC_POSTFLAGS})
+foreach(mode count stop)
+  apfsim_run_test(contact_sweep_${mode}_run 2 ARGS --overwrite --sweep ${contact_dir}/contact.sweep
+    ${contact_dir}/crossing.cfg --set simulation.contact="${mode}" -o ${contact_out}/sweep_${mode})
+  apfsim_checked_test(contact_sweep_${mode} EXPECT "sweep_check [a-z]+: [1-9][0-9]* passed, 0 failed"
+    COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/sweep/sweep_check.py identity ${contact_out}/sweep_${mode}
+            ${contact_out}/sweep_${mode}_standalone ${contact_dir}/crossing.cfg --set simulation.contact="${mode}"
+            -- ${contact_np1})
+  set_tests_properties(contact_sweep_${mode}_run PROPERTIES FIXTURES_SETUP contact_sweep_${mode} LABELS contact)
+  set_tests_properties(contact_sweep_${mode} PROPERTIES FIXTURES_REQUIRED contact_sweep_${mode} LABELS contact)
+endforeach()

@@ -194,7 +194,7 @@ def cmd_identity(args, prefix):
         done = run(command, timeout=600)
         summary = json.loads((out / "summary.json").read_text())
         k = row[0]
-        check(row[col["status"]] in ("completed", "collision", "left_workspace", "non_finite"),
+        check(row[col["status"]] in ("completed", "collision", "left_workspace", "non_finite", "robot_collision"),
               f"member {k}: status {row[col['status']]}")
         check((summary["status"] == "completed") == (row[col["status"]] == "completed"),
               f"member {k}: standalone {summary['status']}, table {row[col['status']]}")
@@ -204,7 +204,8 @@ def cmd_identity(args, prefix):
                    "final_distance": summary["centroid_distance"],
                    "max_formation_error": (summary["formation_error"] or {}).get("max"),
                    "min_obstacle_clearance": (summary["obstacle_clearance"] or {}).get("min"),
-                   "min_workspace_clearance": (summary["workspace_clearance"] or {}).get("min")}
+                   "min_workspace_clearance": (summary["workspace_clearance"] or {}).get("min"),
+                   "min_robot_separation": ((summary["robot_contact"] or {}).get("min_separation") or {}).get("min")}
         for name, value in figures.items():
             got = number(row[col[name]])
             check(got == value, f"member {k}: {name} {got!r} != summary.json's {value!r}")
