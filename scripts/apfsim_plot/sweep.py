@@ -24,14 +24,14 @@ from .cli import ApfsimError, check_output, setup_matplotlib, warn, add_argument
 
 SUMMARY = "a sweep's outcomes: metrics against a value, a heat map, or a map of starting points"
 
-STATUSES = ("completed", "collision", "left_workspace", "non_finite", "unstable", "invalid",
-            "failed")
+STATUSES = ("completed", "collision", "left_workspace", "non_finite", "robot_collision", "unstable",
+            "invalid", "failed")
 # failures in colours of their own (Okabe & Ito); completed members take the metric's map
 STATUS_COLORS = {"collision": "#D55E00", "left_workspace": "#E69F00", "non_finite": "#CC79A7",
-                 "unstable": "#56B4E9", "invalid": "#000000", "failed": "#999999"}
+                 "robot_collision": "#F0E442", "unstable": "#56B4E9", "invalid": "#000000", "failed": "#999999"}
 OUTCOME_COLORS = {"arrived": "#009E73", "completed": "#0072B2", **STATUS_COLORS}
 NUMBER_COLUMNS = ("steps", "t", "final_distance", "t_arrival", "max_formation_error",
-                  "min_obstacle_clearance", "min_workspace_clearance", "wall_s")
+                  "min_obstacle_clearance", "min_workspace_clearance", "min_robot_separation", "wall_s")
 METRICS = ("final_distance", "t_arrival", "max_formation_error", "min_obstacle_clearance")
 
 

@@ -121,7 +121,7 @@ static int refresh(contact_halo *h, const double *states, int stride)
     void *received = NULL;
     long got = exchange_records(h->comm, h->send_q, h->send_counts, 2 * sizeof *h->send_q, &received, h->recv_counts);
     if (got < 0) return -1;
-    memcpy(h->ghost_q, received, 2 * (size_t)got * sizeof *h->ghost_q);
+    if (got > 0) memcpy(h->ghost_q, received, 2 * (size_t)got * sizeof *h->ghost_q);
     free(received);
     return 0;
 }

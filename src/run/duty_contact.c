@@ -40,6 +40,8 @@ typedef struct contact_duty {
     double min_separation;  /* the smallest separation (below the skin) on this rank */
     apf_index min_at[3];    /* its pair a, b and step */
     bool started;
+    long last_ok; /* the last step looked at without a contact that stops (-1: none yet) */
+    const sim *s; /* for the checkpoint section's reduction */
 } contact_duty;
 
 static const sim_hook contact_hook;
@@ -100,12 +102,17 @@ static bool search(sim *s, contact_duty *c)
             c->q[2 * l] = owned[STATE_PER_ROBOT * (size_t)l];
             c->q[2 * l + 1] = owned[STATE_PER_ROBOT * (size_t)l + 1];
         }
-        memcpy(c->q + 2 * c->n_owned, c->halo.ghost_q, 2 * (size_t)c->halo.n_ghosts * sizeof *c->q);
+        const long ghosts = c->halo.n_ghosts; /* none on one rank: no ghost arrays */
+        if (ghosts > 0) memcpy(c->q + 2 * c->n_owned, c->halo.ghost_q, 2 * (size_t)ghosts * sizeof *c->q);
         if (rebuilt) {
-            memcpy(c->index, global, (size_t)c->n_owned * sizeof *c->index);
-            memcpy(c->r, c->owned_radius, (size_t)c->n_owned * sizeof *c->r);
-            memcpy(c->index + c->n_owned, c->halo.ghost_index, (size_t)c->halo.n_ghosts * sizeof *c->index);
-            memcpy(c->r + c->n_owned, c->halo.ghost_r, (size_t)c->halo.n_ghosts * sizeof *c->r);
+            if (c->n_owned > 0) {
+                memcpy(c->index, global, (size_t)c->n_owned * sizeof *c->index);
+                memcpy(c->r, c->owned_radius, (size_t)c->n_owned * sizeof *c->r);
+            }
+            if (ghosts > 0) {
+                memcpy(c->index + c->n_owned, c->halo.ghost_index, (size_t)ghosts * sizeof *c->index);
+                memcpy(c->r + c->n_owned, c->halo.ghost_r, (size_t)ghosts * sizeof *c->r);
+            }
             ok = contact_list_build(&c->list, c->n_candidates, c->n_owned, c->index, c->q, c->r, 2 * c->skin,
                                     c->cell) == 0;
         }
@@ -113,9 +120,10 @@ static bool search(sim *s, contact_duty *c)
     return exchange_all_ok(s->comm, ok);
 }
 
-/* The listed pairs' separations at step: the smallest, the contacts and their entries.
- * Returns false when out of memory (on this rank). */
-static bool evaluate(contact_duty *c, long step)
+/* The listed pairs' separations at step: the smallest, the contacts and their entries
+ * (not on a restart's first look, whose contacts the checkpoint counted). Returns false
+ * when out of memory (on this rank). */
+static bool evaluate(contact_duty *c, long step, bool count_entries)
 {
     contact_pair *swap = c->before;
     long swap_capacity = c->capacity_before;
@@ -134,7 +142,7 @@ static bool evaluate(contact_duty *c, long step)
         if (separation < 0 && !append_contact(c, a, b)) return false;
     }
     contact_pairs_sort(c->now, c->n_now);
-    c->entries += contact_entries(c->before, c->n_before, c->now, c->n_now);
+    if (count_entries) c->entries += contact_entries(c->before, c->n_before, c->now, c->n_now);
     return true;
 }
 
@@ -194,7 +202,7 @@ static int contact_call(sim *s, void *state, sim_point point, long step)
     contact_duty *c = state;
     timers_start(&s->time, TIMER_CHECK);
     bool ok = search(s, c);
-    ok = exchange_all_ok(s->comm, ok && evaluate(c, step));
+    ok = exchange_all_ok(s->comm, ok && evaluate(c, step, !s->repeating_look));
     timers_stop(&s->time, TIMER_CHECK);
     if (!ok) {
         if (s->rank == 0) fprintf(stderr, "apfsim: error: contact search: out of memory\n");
@@ -202,9 +210,14 @@ static int contact_call(sim *s, void *state, sim_point point, long step)
         return 1;
     }
     bool at_start = step == 0 && !s->restarting;
-    if (c->mode != CONTACT_STOP && !at_start) return 0;
-    contact_pair lowest = lowest_contact(s, c);
-    if (lowest.a == s->params.n_robots) return 0;
+    contact_pair lowest = {s->params.n_robots, s->params.n_robots};
+    if (c->mode == CONTACT_STOP || at_start) lowest = lowest_contact(s, c);
+    if (lowest.a == s->params.n_robots) {
+        c->last_ok = step;
+        return 0;
+    }
+    /* as for an obstacle: the last step checked without a problem is the one before */
+    s->steps_done = c->last_ok >= 0 ? c->last_ok : s->start_step;
     report_contact(s, c, lowest, step);
     return 1;
 }
@@ -237,6 +250,38 @@ void duty_contact_figures(const sim *s, contact_figures *figures)
     figures->min_separation_at[0] = a, figures->min_separation_at[1] = b, figures->min_separation_at[2] = step;
 }
 
+/* The checkpoint section "contact": the entries and the smallest separation with its pair
+ * and step, combined over the ranks (its pack reduces: every rank packs). A restart's
+ * first look repeats the checkpoint's step: its contacts are not counted again. */
+enum { CONTACT_WORDS = 5 };
+
+static void contact_pack(void *owner, unsigned char *out)
+{
+    const contact_duty *c = owner;
+    contact_figures f;
+    duty_contact_figures(c->s, &f);
+    checkpoint_put_long(out, 0, f.contacts);
+    checkpoint_put_double(out, 1, f.min_separation);
+    for (int k = 0; k < 3; ++k)
+        checkpoint_put_long(out, 2 + k, f.min_separation_at[k]);
+}
+
+/* Rank 0 takes the run's figures so far; the other ranks add theirs from the restart on. */
+static int contact_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    (void)ranks, (void)diag;
+    if (rank != 0) return 0;
+    contact_duty *c = owner;
+    c->entries = checkpoint_get_long(data->bytes, 0);
+    c->min_separation = checkpoint_get_double(data->bytes, 1);
+    for (int k = 0; k < 3; ++k)
+        c->min_at[k] = checkpoint_get_long(data->bytes, 2 + k);
+    return 0;
+}
+
+static const checkpoint_section contact_section = {
+    .name = "contact", .size = 8 * CONTACT_WORDS, .pack = contact_pack, .unpack = contact_unpack};
+
 int duty_contact_register(sim *s)
 {
     const apf_params *p = &s->params;
@@ -249,11 +294,21 @@ int duty_contact_register(sim *s)
     c->n_owned = s->pt.n_owned;
     c->min_separation = HUGE_VAL;
     c->min_at[0] = c->min_at[1] = c->min_at[2] = -1;
+    c->last_ok = -1;
     c->owned_radius = malloc((size_t)(c->n_owned > 0 ? c->n_owned : 1) * sizeof *c->owned_radius);
     int status = c->owned_radius ? contact_halo_init(&c->halo, s->comm, c->n_owned, c->cell, c->skin / 2) : -1;
     for (int l = 0; status == 0 && l < c->n_owned; ++l)
         c->owned_radius[l] = params_robot_radius(p, s->pt.global[s->pt.offset + l]);
+    c->s = s;
     if (status == 0) status = sim_add_hook(s, &contact_hook, c);
-    if (status != 0) contact_destroy(c);
+    if (status != 0) {
+        contact_destroy(c);
+        return status;
+    }
+    diagnostics diag; /* a restart's figures so far (the same message on every rank) */
+    diagnostics_init(&diag);
+    status = sim_add_section(s, &contact_section, c, &diag);
+    if (status != 0 && s->rank == 0) diagnostics_print(&diag, stderr);
+    diagnostics_destroy(&diag);
     return status;
 }

@@ -68,3 +68,10 @@ foreach(mode count stop)
   set_tests_properties(contact_sweep_${mode}_run PROPERTIES FIXTURES_SETUP contact_sweep_${mode} LABELS contact)
   set_tests_properties(contact_sweep_${mode} PROPERTIES FIXTURES_REQUIRED contact_sweep_${mode} LABELS contact)
 endforeach()
+
+# a restart carries the count and the smallest separation (checkpoint section "contact")
+apfsim_checked_test(contact_restart EXPECT "check_contact: 0 failed" TIMEOUT 300
+  COMMAND ${contact_check} restart ${contact_dir}/crossing.cfg 2 3)
+set_tests_properties(contact_restart PROPERTIES LABELS contact)
+# the halo, the lists and the duty under ASan and UBSan too (the asan preset's label)
+apfsim_sanitize(contact_grid_spread contact_crossing_neighbor contact_overlap_start_spread contact_restart)

@@ -12,9 +12,16 @@ stop CONFIG RANKS...: the same config with contact = "stop": every run exits 1 w
     failure robot_collision, its reason names the first pair numpy finds in contact
     (lowest (i, j) at the first step with one) and that step, and every Robot*.dat has
     complete rows up to the step before it.
+restart CONFIG RANKS RESTART_RANKS: the config (contact = "count") uninterrupted on RANKS
+    ranks, and again with checkpoints every 140 steps, restarted from its last
+    (step 280) on RESTART_RANKS ranks: the restart exits 0, its Robot*.dat are the
+    uninterrupted run's byte for byte, and summary.json's robot_contact is the same (the
+    checkpoint's section "contact" carries the count and the smallest separation; the
+    pairs in contact at step 280 are not counted twice: numpy finds some).
 Radii: body_radius of each robot (a list) or of the layout, read from the config.
 
 Usage: check_contact.py MPIEXEC APFSIM OUT_DIR reference|stop CONFIG RANKS... [--set KEY=VALUE...]
+       check_contact.py MPIEXEC APFSIM OUT_DIR restart CONFIG RANKS RESTART_RANKS
 (stop reads the reference run's directory: run reference first.)"""
 import filecmp
 import glob
@@ -75,8 +82,35 @@ def data_files(out):
                   if os.path.basename(p) != "diagnostics.dat")
 
 
+def restart(mpiexec, apfsim, out_dir, config, ranks, restart_ranks):
+    name = os.path.splitext(os.path.basename(config))[0]
+    whole, part = os.path.join(out_dir, f"{name}_whole"), os.path.join(out_dir, f"{name}_restarted")
+    check("uninterrupted run: exit 0", run(mpiexec, apfsim, ranks, config, whole, []).returncode == 0)
+    first = run(mpiexec, apfsim, ranks, config, part, ["--set", "simulation.checkpoint_every=140"])
+    check("run with checkpoints: exit 0", first.returncode == 0)
+    command = [mpiexec, "-n", str(restart_ranks), apfsim, "-q", "--restart", os.path.join(part, "checkpoint.bin")]
+    again = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    check(f"restart from step 280 on {restart_ranks} ranks: exit 0 {again.stderr[-300:]}", again.returncode == 0)
+    a = json.load(open(os.path.join(whole, "summary.json")))
+    b = json.load(open(os.path.join(part, "summary.json")))
+    check(f"restart began at step 280 (start_step {b['start_step']})", b["start_step"] == 280)
+    check(f"robot_contact the uninterrupted run's: {b['robot_contact']} == {a['robot_contact']}",
+          a["robot_contact"] == b["robot_contact"])
+    files = [f for f in data_files(whole) if f.startswith("Robot")]
+    check(f"Robot files identical ({len(files)})", all(filecmp.cmp(os.path.join(whole, f), os.path.join(part, f),
+                                                                  shallow=False) for f in files))
+    names, q = positions(whole)
+    _, _, sep = brute_force(q, radii_of(config, names))
+    check(f"numpy: {int((sep[280] < 0).sum())} pairs in contact at step 280 (the test tests the repeat)",
+          (sep[280] < 0).any())
+    print(f"check_contact: {failures} failed")
+    return 1 if failures else 0
+
+
 def main():
     mpiexec, apfsim, out_dir, mode, config = sys.argv[1:6]
+    if mode == "restart":
+        return restart(mpiexec, apfsim, out_dir, config, int(sys.argv[6]), int(sys.argv[7]))
     rest = sys.argv[6:]
     sets = rest[rest.index("--set"):] if "--set" in rest else []
     ranks = [int(x) for x in rest[:len(rest) - len(sets)]]
