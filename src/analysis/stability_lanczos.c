@@ -1,7 +1,9 @@
 /* The distributed Lanczos path (see stability_lanczos.h): S = M^-1/2 sym(K - Ju) M^-1/2,
- * matrix-free, on a rank's share. It never holds more than the share: a few vectors over its
- * owned robots, one over its local robots (the ghosts' values), the spring blocks
- * recomputed from the local states at every product. */
+ * matrix-free, on a rank's share. It never holds more than the share: four vectors over its
+ * owned robots, one over its local robots (the ghosts' values), as much of them as it can
+ * in memory the caller lends; the spring blocks, the control Jacobians and M^-1/2
+ * recomputed from the local states and the masses at every product (the same bits as
+ * stored ones: the same expressions). */
 #include "analysis/stability_lanczos.h"
 
 #include "analysis/stability_linear.h"
@@ -72,9 +74,9 @@ typedef struct lanczos_op {
     const stability_share *sh;
     int n2;                /* 2 n_owned: this rank's share of a vector */
     double ks, kd;
-    double *ju;            /* 3 per owned robot: sym(Ju) = (xx, xy, yy); NULL: -gain I */
+    const apf_params *p;
+    const potential *pot;  /* sym(Ju) from it, per owned robot at every product; NULL: -gain I */
     double gain;
-    double *inv_sqrt_mass; /* n_owned */
     double *u;             /* 2 n_local: M^-1/2 x with the ghosts' values (shared) */
     double terms[2];       /* over all ranks: entries of a vector, counted edges */
 } lanczos_op;
@@ -85,8 +87,9 @@ static void op_scale_share(const lanczos_op *op, const double *x)
     const stability_share *sh = op->sh;
     double *u = op->u + 2 * (size_t)sh->offset;
     for (int l = 0; l < sh->n_owned; ++l) {
-        u[2 * l] = x[2 * l] * op->inv_sqrt_mass[l];
-        u[2 * l + 1] = x[2 * l + 1] * op->inv_sqrt_mass[l];
+        double inv_sqrt_mass = 1 / sqrt(sh->mass[l]);
+        u[2 * l] = x[2 * l] * inv_sqrt_mass;
+        u[2 * l + 1] = x[2 * l + 1] * inv_sqrt_mass;
     }
     if (sh->share) sh->share(sh->context, op->u);
 }
@@ -143,6 +146,18 @@ static inline void springs_times(const lanczos_op *op, const bool moving, double
     }
 }
 
+/* sym(Ju) = (xx, xy, yy) of owned robot l, from the analytic gradient whatever the run's
+ * method (stability_potential_init). */
+static void owned_control_jacobian(const potential *pot, const apf_params *p, const stability_share *sh, int l,
+                                   double ju[3])
+{
+    double full[4];
+    stability_control_jacobian(pot, p, sh->states + 4 * (size_t)(sh->offset + l), full);
+    ju[0] = full[0];
+    ju[1] = 0.5 * (full[1] + full[2]);
+    ju[2] = full[3];
+}
+
 /* y = S x on the owned robots (2 n_owned each). Each owned robot's row is its control
  * term, then its edges in global edge order (the part's order), whichever robots are
  * local: the same bits on any partition. Collective (one share). */
@@ -154,8 +169,9 @@ static void op_times(const lanczos_op *op, const double *x, double *y)
     const int offset = sh->offset, n_owned = sh->n_owned;
     for (int l = 0; l < n_owned; ++l) {
         double u0 = u[2 * (offset + l)], u1 = u[2 * (offset + l) + 1];
-        if (op->ju) {
-            const double *ju = op->ju + 3 * (size_t)l;
+        if (op->pot) {
+            double ju[3];
+            owned_control_jacobian(op->pot, op->p, sh, l, ju);
             y[2 * l] = -(ju[0] * u0 + ju[1] * u1);
             y[2 * l + 1] = -(ju[1] * u0 + ju[2] * u1);
         } else {
@@ -168,8 +184,9 @@ static void op_times(const lanczos_op *op, const double *x, double *y)
     else
         springs_times(op, false, y);
     for (int l = 0; l < n_owned; ++l) {
-        y[2 * l] *= op->inv_sqrt_mass[l];
-        y[2 * l + 1] *= op->inv_sqrt_mass[l];
+        double inv_sqrt_mass = 1 / sqrt(sh->mass[l]);
+        y[2 * l] *= inv_sqrt_mass;
+        y[2 * l + 1] *= inv_sqrt_mass;
     }
 }
 
@@ -304,38 +321,31 @@ done:
     return status;
 }
 
-/* sym(Ju) of every owned robot (3 each), from the analytic gradient whatever the run's
- * method (stability_potential_init). */
-static int owned_control_jacobians(const apf_params *p, const stability_share *sh, double *ju)
-{
-    potential pot;
-    if (stability_potential_init(&pot, p) != 0) return -1;
-    for (int l = 0; l < sh->n_owned; ++l) {
-        double full[4];
-        stability_control_jacobian(&pot, p, sh->states + 4 * (size_t)(sh->offset + l), full);
-        ju[3 * (size_t)l] = full[0];
-        ju[3 * (size_t)l + 1] = 0.5 * (full[1] + full[2]);
-        ju[3 * (size_t)l + 2] = full[3];
-    }
-    potential_destroy(&pot);
-    return 0;
-}
-
 int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stability_mode *mode)
 {
     memset(mode, 0, sizeof *mode);
     const int n_owned = sh->n_owned;
     const size_t n2 = 2 * (size_t)n_owned;
-    lanczos_op op = {.sh = sh, .n2 = (int)n2, .ks = p->stiffness, .kd = p->formation_damping, .gain = p->gain};
+    lanczos_op op = {.sh = sh, .n2 = (int)n2, .ks = p->stiffness, .kd = p->formation_damping, .p = p, .gain = p->gain};
     const bool constant_ju = p->potential_type == POTENTIAL_QUADRATIC && p->law == LAW_GRADIENT;
-    double *vectors[3], *x = calloc(n2 + 1, sizeof *x);
-    for (int k = 0; k < 3; ++k)
-        vectors[k] = calloc(n2 + 1, sizeof *vectors[k]);
-    op.inv_sqrt_mass = calloc((size_t)n_owned + 1, sizeof *op.inv_sqrt_mass);
-    op.u = calloc(2 * (size_t)sh->n_local + 1, sizeof *op.u);
-    if (!constant_ju) op.ju = calloc(3 * (size_t)n_owned + 1, sizeof *op.ju);
-    double failed = !x || !vectors[0] || !vectors[1] || !vectors[2] || !op.inv_sqrt_mass || !op.u ||
-                    (!constant_ju && (!op.ju || owned_control_jacobians(p, sh, op.ju) != 0));
+    /* x, then the three Lanczos vectors: the lent ones first, the rest allocated */
+    double *owned_vectors[4] = {NULL, NULL, NULL, NULL}, *allocated[4] = {NULL, NULL, NULL, NULL};
+    bool ok = true;
+    for (int k = 0; k < 4; ++k) {
+        if (sh->lent_owned && k < sh->lent_owned_vectors) {
+            owned_vectors[k] = sh->lent_owned + (size_t)k * n2;
+            continue;
+        }
+        owned_vectors[k] = allocated[k] = calloc(n2 + 1, sizeof *allocated[k]);
+        ok = ok && allocated[k];
+    }
+    double *x = owned_vectors[0], *vectors[3] = {owned_vectors[1], owned_vectors[2], owned_vectors[3]};
+    double *u_allocated = sh->lent_local ? NULL : calloc(2 * (size_t)sh->n_local + 1, sizeof *u_allocated);
+    op.u = sh->lent_local ? sh->lent_local : u_allocated;
+    potential pot;
+    bool pot_made = !constant_ju && stability_potential_init(&pot, p) == 0;
+    if (pot_made) op.pot = &pot;
+    double failed = !ok || !op.u || (!constant_ju && !pot_made);
     if (sh->max) sh->max(sh->context, &failed, 1);
     int status = -1;
     if (failed != 0) goto done;
@@ -349,10 +359,8 @@ int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stabi
     op.terms[0] = 2.0 * (double)sh->n_global;
     op.terms[1] = counts[1];
     double gmax = 0;
-    for (int l = 0; l < n_owned; ++l) {
-        op.inv_sqrt_mass[l] = 1 / sqrt(sh->mass[l]);
+    for (int l = 0; l < n_owned; ++l)
         gmax = fmax(gmax, p->damping / sh->mass[l]);
-    }
     if (sh->max) sh->max(sh->context, &gmax, 1);
 
     /* 120 steps, fewer for huge N (two products per step, one per pass): 30 at least */
@@ -395,11 +403,9 @@ int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stabi
     mode->gamma_max = gmax;
     status = 0;
 done:
-    free(x);
-    for (int k = 0; k < 3; ++k)
-        free(vectors[k]);
-    free(op.inv_sqrt_mass);
-    free(op.u);
-    free(op.ju);
+    for (int k = 0; k < 4; ++k)
+        free(allocated[k]);
+    free(u_allocated);
+    if (pot_made) potential_destroy(&pot);
     return status;
 }

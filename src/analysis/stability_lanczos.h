@@ -21,6 +21,12 @@ typedef struct stability_share {
     const double *states;       /* 4 n_local: (x, y, vx, vy) at t_start, ghosts included */
     const double *mass;         /* n_owned */
     const formation_part *part; /* the edges with an owned end (local ends, rest lengths, counted) */
+    /* memory the caller lends for the pass (NULL / 0: it allocates its own), so that its peak
+     * stays within the run's: the ghosts' vector (2 n_local doubles) and up to 4 vectors of
+     * 2 n_owned doubles each, one after the other; their contents are overwritten */
+    double *lent_local;
+    double *lent_owned;
+    int lent_owned_vectors;
     /* collectives on every rank, in the same order (NULL: one rank, no ghosts): */
     void *context;
     void (*share)(void *context, double *local); /* 2 values per local robot: the ghosts' from their owners */

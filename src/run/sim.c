@@ -96,7 +96,9 @@ static void numerics_max(void *context, double *values, int n)
  * (tiny) system: rank 0 alone analyses the replicated parameters (the report is rank 0's).
  * Above, every rank takes part (collective; the run's states must be built): the Lanczos
  * vectors over the owned robots, the product through the partition's ghosts; the report is
- * the same on every rank. Returns 0, or -1 (on every rank, for the Lanczos path). */
+ * the same on every rank. Its ghosts' vector and two of its four vectors are the run's
+ * memory, borrowed before the first step (the forces, and y while dyn.states holds a copy):
+ * its peak stays within the run's. Returns 0, or -1 (on every rank, for the Lanczos path). */
 static int numerics_analyze(sim *s, stability_report *report)
 {
     const apf_params *p = &s->params;
@@ -108,9 +110,14 @@ static int numerics_analyze(sim *s, stability_report *report)
         stability_share share = {.n_global = p->n_robots, .n_owned = s->pt.n_owned, .n_local = s->pt.n_local,
                                  .offset = s->pt.offset, .global = s->pt.global, .states = s->dyn.states,
                                  .mass = s->dyn.mass, .part = &s->pt.part, .context = &c,
-                                 .share = numerics_share, .sum = numerics_sum, .max = numerics_max};
+                                 .share = numerics_share, .sum = numerics_sum, .max = numerics_max,
+                                 /* lent: the forces (not yet computed) and y (a copy of the
+                                  * owned states just shared, put back below) */
+                                 .lent_local = s->dyn.force, .lent_owned = s->y,
+                                 .lent_owned_vectors = STATE_PER_ROBOT / 2};
         status = stability_analyze_shared(p, &share, report);
     }
+    memcpy(s->y, dynamics_owned(&s->dyn), STATE_PER_ROBOT * (size_t)s->pt.n_owned * sizeof *s->y);
     exchange_destroy(c.ex);
     return status;
 }
