@@ -87,11 +87,11 @@ static void bounding_box(const double *xy, int n, double box[4])
 /* A cell list packed by cell: the robots of each cell lie next to each other in sx, sy,
  * sid (so a search reads memory in order, whatever the robots' order), and the cells are
  * found through an open-addressing hash of their coordinates (memory O(N) however far
- * apart the robots are). */
+ * apart the robots are). A slot names its cell by its first robot (sid[slot_start], the
+ * lowest index in the cell, whose cx, cy are the cell's): 8 bytes a slot, not 16. */
 typedef struct cell_grid {
     cells coords;          /* origin and cell size; cx, cy of every robot */
     size_t mask;           /* hash slots - 1 */
-    int *slot_cx, *slot_cy; /* per slot: its cell */
     int *slot_start;       /* per slot: first robot in sx, sy, sid; -1: empty slot */
     int *slot_count;
     double *sx, *sy;       /* positions, grouped by cell */
@@ -101,8 +101,6 @@ typedef struct cell_grid {
 static void grid_destroy(cell_grid *g)
 {
     cells_destroy(&g->coords);
-    free(g->slot_cx);
-    free(g->slot_cy);
     free(g->slot_start);
     free(g->slot_count);
     free(g->sx);
@@ -111,13 +109,21 @@ static void grid_destroy(cell_grid *g)
     memset(g, 0, sizeof *g);
 }
 
-static size_t grid_slot(const cell_grid *g, int cx, int cy)
+/* The slot of cell (cx, cy) (or the empty slot it would take). counting: grid_build's
+ * first pass, when a slot holds its first robot itself; later it holds that robot's place
+ * in sid. */
+static size_t grid_slot_of(const cell_grid *g, int cx, int cy, bool counting)
 {
     size_t s = (size_t)(apf_cell_hash(cx, cy) & g->mask);
-    while (g->slot_start[s] >= 0 && (g->slot_cx[s] != cx || g->slot_cy[s] != cy))
-        s = (s + 1) & g->mask;
+    const int *rcx = g->coords.cx, *rcy = g->coords.cy;
+    for (; g->slot_start[s] >= 0; s = (s + 1) & g->mask) {
+        int first = counting ? g->slot_start[s] : g->sid[g->slot_start[s]];
+        if (rcx[first] == cx && rcy[first] == cy) break;
+    }
     return s;
 }
+
+static size_t grid_slot(const cell_grid *g, int cx, int cy) { return grid_slot_of(g, cx, cy, false); }
 
 /* The robots of cell (cx, cy): sid[*begin .. *end). */
 static void grid_cell(const cell_grid *g, int cx, int cy, int *begin, int *end)
@@ -136,8 +142,6 @@ static int grid_build(cell_grid *g, const double *xy, int n, double size)
     while (slots < 2 * (size_t)n)
         slots *= 2;
     g->mask = slots - 1;
-    g->slot_cx = malloc(slots * sizeof *g->slot_cx);
-    g->slot_cy = malloc(slots * sizeof *g->slot_cy);
     g->slot_start = malloc(slots * sizeof *g->slot_start);
     g->slot_count = calloc(slots, sizeof *g->slot_count);
     g->sx = malloc((size_t)n * sizeof *g->sx);
@@ -147,7 +151,7 @@ static int grid_build(cell_grid *g, const double *xy, int n, double size)
     g->coords = (cells){.x0 = box[0], .y0 = box[1], .inverse = 1.0 / size};
     g->coords.cx = malloc((size_t)n * sizeof *g->coords.cx);
     g->coords.cy = malloc((size_t)n * sizeof *g->coords.cy);
-    bool ok = g->slot_cx && g->slot_cy && g->slot_start && g->slot_count && g->sx && g->sy && g->sid &&
+    bool ok = g->slot_start && g->slot_count && g->sx && g->sy && g->sid &&
               g->coords.cx && g->coords.cy;
     if (!ok) {
         grid_destroy(g);
@@ -158,23 +162,24 @@ static int grid_build(cell_grid *g, const double *xy, int n, double size)
     int *cx = g->coords.cx, *cy = g->coords.cy;
     for (int i = 0; i < n; ++i) {
         cells_coords(&g->coords, xy + 2 * i, &cx[i], &cy[i]);
-        size_t s = grid_slot(g, cx[i], cy[i]);
-        if (g->slot_start[s] < 0) {
-            g->slot_start[s] = 0;
-            g->slot_cx[s] = cx[i];
-            g->slot_cy[s] = cy[i];
-        }
+        size_t s = grid_slot_of(g, cx[i], cy[i], true);
+        if (g->slot_start[s] < 0) g->slot_start[s] = i; /* the cell's first robot */
         g->slot_count[s]++;
     }
     int start = 0;
     for (size_t s = 0; s < slots; ++s)
-        if (g->slot_start[s] >= 0) {
+        if (g->slot_start[s] >= 0) { /* the first robot placed at once: it names the cell */
+            int first = g->slot_start[s];
             g->slot_start[s] = start;
             start += g->slot_count[s];
-            g->slot_count[s] = 0; /* refilled below */
+            g->slot_count[s] = 1;
+            g->sx[g->slot_start[s]] = xy[2 * first];
+            g->sy[g->slot_start[s]] = xy[2 * first + 1];
+            g->sid[g->slot_start[s]] = first;
         }
     for (int i = 0; i < n; ++i) {
         size_t s = grid_slot(g, cx[i], cy[i]);
+        if (g->sid[g->slot_start[s]] == i) continue; /* placed above */
         int place = g->slot_start[s] + g->slot_count[s]++;
         g->sx[place] = xy[2 * i];
         g->sy[place] = xy[2 * i + 1];
