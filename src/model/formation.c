@@ -68,6 +68,7 @@ void formation_part_destroy(formation_part *part)
     free(part->edge);
     free(part->global);
     free(part->base);
+    free(part->base_runs);
     memset(part, 0, sizeof *part);
 }
 

@@ -42,7 +42,13 @@ typedef struct formation_part {
     apf_index *base;   /* per owned robot: the number of its first counted edge less that
                           edge's place in the part (a spread swarm's: its counted edges are
                           numbered consecutively per first end, and lie together in the
-                          part); owned, or NULL */
+                          part); or, with base_runs, per run of owned robots that share
+                          it; owned, or NULL */
+    int *base_runs;    /* the first owned robot of each run (rising), or NULL: base is per
+                          robot. A run of owned robots with consecutive indices and the
+                          edges between them shares its base (a grid's row within a rank's
+                          chunk): 8 bytes a robot less; owned */
+    int n_base_runs;
     int owned_first, owned_end; /* the local indices of the rank's owned robots: [first, end) */
     double stiffness, damping;
 } formation_part;
@@ -61,7 +67,16 @@ static inline bool formation_part_counts(const formation_part *part, int k)
 /* The global number of the part's edge k, which the rank counts (formation_part_counts). */
 static inline apf_index formation_part_global(const formation_part *part, int k)
 {
-    return part->global ? part->global[k] : part->base[part->edge[k].i - part->owned_first] + k;
+    if (part->global) return part->global[k];
+    int owned = part->edge[k].i - part->owned_first;
+    if (!part->base_runs) return part->base[owned] + k;
+    int low = 0, high = part->n_base_runs - 1; /* the last run that starts at or before it */
+    while (low < high) {
+        int mid = low + (high - low + 1) / 2;
+        if (part->base_runs[mid] <= owned) low = mid;
+        else high = mid - 1;
+    }
+    return part->base[low] + k;
 }
 
 /* The penalty forces of every local robot that an edge of the part touches, from the local

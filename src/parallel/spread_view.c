@@ -56,6 +56,32 @@ static int number_edges(const apf_comm *comm, const partition *pt, const long *f
     return got == pt->n_owned ? 0 : -1;
 }
 
+/* The part's bases by runs (formation_part's base_runs) when that is at most half the
+ * memory: runs of 12 bytes against 8 a robot. Returns 0, or -1 out of memory. */
+static int compress_bases(formation_part *part)
+{
+    int n = part->owned_end - part->owned_first, runs = 0;
+    for (int l = 0; l < n; ++l)
+        runs += l == 0 || part->base[l] != part->base[l - 1];
+    if (3 * (long)runs > n) return 0;
+    apf_index *base = apf_calloc((size_t)runs, sizeof *base);
+    int *starts = apf_calloc((size_t)runs, sizeof *starts);
+    if (!base || !starts) {
+        free(base), free(starts);
+        return -1;
+    }
+    for (int l = 0, r = 0; l < n; ++l)
+        if (l == 0 || part->base[l] != part->base[l - 1]) {
+            base[r] = part->base[l];
+            starts[r++] = l;
+        }
+    free(part->base);
+    part->base = base;
+    part->base_runs = starts;
+    part->n_base_runs = runs;
+    return 0;
+}
+
 int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w, partition *pt, spread_held *held)
 {
     int rank = exchange_rank(comm);
@@ -100,5 +126,5 @@ int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     }
     free(forward);
     spread_held_edges(held, m);
-    return ok ? 0 : -1;
+    return ok && compress_bases(part) == 0 ? 0 : -1;
 }
