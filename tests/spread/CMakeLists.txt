@@ -13,6 +13,11 @@ apfsim_checked_test(spread_identical EXPECT "check_spread: 0 failed" TIMEOUT 600
 apfsim_checked_test(spread_share EXPECT "check_spread: 0 failed"
   COMMAND ${spread_check} ${spread_out}/share share ${spread_dir}/grid_share.cfg 4)
 set_tests_properties(spread_identical spread_share PROPERTIES LABELS neighbor)
+# the stability advisor's peak within the run's (10^6 robots on 2 ranks, advisor on and off)
+apfsim_checked_test(spread_advisor_memory EXPECT "check_memory: ok"
+  COMMAND ${APFSIM_VENV_PYTHON} ${spread_dir}/check_memory.py ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:apfsim>
+          ${spread_out}/memory ${PROJECT_SOURCE_DIR}/configs/swarm_grid_1000.cfg 1000 2)
+set_tests_properties(spread_advisor_memory PROPERTIES LABELS neighbor)
 
 apfsim_run_test(spread_sanitized 4 EXPECT "ghosts per rank" REJECT "apfsim: error"
   ARGS ${spread_dir}/random_nearest.cfg --set simulation.exchange="neighbor" -o ${spread_out}/sanitized)
