@@ -31,7 +31,7 @@ STATUS_COLORS = {"collision": "#D55E00", "left_workspace": "#E69F00", "non_finit
                  "unstable": "#56B4E9", "invalid": "#000000", "failed": "#999999"}
 OUTCOME_COLORS = {"arrived": "#009E73", "completed": "#0072B2", **STATUS_COLORS}
 NUMBER_COLUMNS = ("steps", "t", "final_distance", "t_arrival", "max_formation_error",
-                  "min_obstacle_clearance", "min_workspace_clearance", "wall_s")
+                  "min_obstacle_clearance", "min_workspace_clearance", "saturated_stages", "wall_s")
 METRICS = ("final_distance", "t_arrival", "max_formation_error", "min_obstacle_clearance")
 
 

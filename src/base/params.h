@@ -149,6 +149,10 @@ typedef struct apf_params {
     int law;        /* law_kind */
     double gain;    /* k_f */
     double damping; /* c: viscous friction of each robot */
+    /* control.max_acceleration: |a_i| <= alpha for the commanded a_i = (u_i - f_i) / m_i
+     * (Euclidean norm; docs/model.md, "Actuator limits"); "none" (the default): no limit */
+    double max_acceleration;  /* alpha > 0 when limited */
+    bool unlimited_acceleration; /* "none": the word was given (or defaulted) */
 
     /* formation */
     double stiffness;         /* k_s */

@@ -433,6 +433,22 @@ static void check_free_space(check_context *ctx)
     }
 }
 
+/* control.max_acceleration (issue 23 item 4): the limit acts on u_i - f_i at each
+ * right-hand-side evaluation, so the schemes that split or hold that sum are refused. */
+static void check_acceleration_limit(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    if (p->unlimited_acceleration) return;
+    int line = given_line(ctx, "control.max_acceleration");
+    const char *key = "control.max_acceleration";
+    if (p->coupling == COUPLING_STEP)
+        report(ctx, line, key, "a limit with the 2005 scheme's step coupling is not supported: expected "
+               "simulation.coupling = \"stage\" or max_acceleration = \"none\"");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        report(ctx, line, key, "a limit couples the formation forces with the control, which ARKode's IMEX split "
+               "treats apart: expected arkode.imex = false or max_acceleration = \"none\"");
+}
+
 static void check_combinations(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -443,6 +459,7 @@ static void check_combinations(check_context *ctx)
         report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
                "\"step\" is the hand-written RK4's sampled-data scheme: ARKode is stage-coupled; use "
                "integrator = \"rk4\" or coupling = \"stage\"");
+    check_acceleration_limit(ctx);
 }
 
 int config_check(apf_params *params, const config_given *given, const char *source, diagnostics *diag)

@@ -94,6 +94,12 @@ const setting_spec settings_table[] = {
      .offset = RUN(gain), .meaning = "k_f"},
     {.key = "control.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
      .offset = RUN(damping), .meaning = "c: viscous friction -c v on each robot"},
+    /* actuator limits (issue 23 item 4) */
+    {.key = "control.max_acceleration", .type = SETTING_LENGTH, .scope = SCOPE_RUN, .default_value = "\"none\"",
+     .min = 0, .min_exclusive = true, .offset = RUN(max_acceleration), .word = "none",
+     .flag_offset = RUN(unlimited_acceleration),
+     .meaning = "alpha: the commanded acceleration (u_i - f_i) / m_i is scaled down to |a_i| <= alpha "
+                "(Euclidean norm), or \"none\": no limit"},
     {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
      .min = 0,
      .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},

@@ -23,6 +23,8 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
                               pot->gradient == GRADIENT_ANALYTIC;
     dyn->target[0] = pot->target[0];
     dyn->target[1] = pot->target[1];
+    dyn->limited = !params->unlimited_acceleration;
+    dyn->max_acceleration = dyn->limited ? params->max_acceleration : 0;
     size_t owned = dyn->n_owned > 0 ? (size_t)dyn->n_owned : 1;
     size_t local = dyn->n_local > 0 ? (size_t)dyn->n_local : 1;
     dyn->mass = calloc(owned, sizeof *dyn->mass);
@@ -104,14 +106,14 @@ double dynamics_forces(dynamics *dyn)
     return damper;
 }
 
-/* The derivative pass storing ydot (quadratic, powers: constants after inlining). */
-static inline void derivative_pass(dynamics *dyn, bool quadratic, bool powers, double *restrict ydot)
+/* The derivative pass storing ydot (variant: a constant after inlining). */
+static inline void derivative_pass(dynamics *dyn, unsigned variant, double *restrict ydot)
 {
     dynamics_pass pass = dynamics_pass_begin(dyn);
     const int n = dyn->n_owned;
     for (int l = 0; l < n; ++l) {
         double d[STATE_PER_ROBOT];
-        dynamics_pass_robot(&pass, l, quadratic, powers, d);
+        dynamics_pass_robot(&pass, l, variant, d);
         memcpy(ydot + STATE_PER_ROBOT * (size_t)l, d, sizeof d);
     }
     dynamics_pass_end(dyn, &pass);
@@ -119,22 +121,36 @@ static inline void derivative_pass(dynamics *dyn, bool quadratic, bool powers, d
 
 void dynamics_derivative(dynamics *dyn, double *ydot_owned)
 {
-    bool q = dyn->quadratic_gradient, p = dyn->powers;
-    if (q && p) derivative_pass(dyn, true, true, ydot_owned);
-    else if (q) derivative_pass(dyn, true, false, ydot_owned);
-    else if (p) derivative_pass(dyn, false, true, ydot_owned);
-    else derivative_pass(dyn, false, false, ydot_owned);
+    switch (dynamics_pass_variant(dyn)) { /* one specialized loop per variant */
+    case 0: derivative_pass(dyn, 0, ydot_owned); break;
+    case 1: derivative_pass(dyn, 1, ydot_owned); break;
+    case 2: derivative_pass(dyn, 2, ydot_owned); break;
+    case 3: derivative_pass(dyn, 3, ydot_owned); break;
+    case 4: derivative_pass(dyn, 4, ydot_owned); break;
+    case 5: derivative_pass(dyn, 5, ydot_owned); break;
+    case 6: derivative_pass(dyn, 6, ydot_owned); break;
+    default: derivative_pass(dyn, 7, ydot_owned); break;
+    }
 }
 
 void dynamics_powers(dynamics *dyn, double power[2])
 {
     const double *states = dynamics_owned(dyn);
     double v2 = 0, input = 0;
+    /* the limit's power needs the forces (the scratch: every pass computes its own) */
+    if (dyn->limited) formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
+    const double *force = dyn->force + 2 * (size_t)dyn->offset;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
-        if (dyn->law == LAW_NORMALIZED) dynamics_control(dyn, st, u);
-        dynamics_robot_power(dyn, st, u[0], u[1], &v2, &input);
+        if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, u);
+        double ux = dyn->law == LAW_NORMALIZED ? u[0] : 0, uy = dyn->law == LAW_NORMALIZED ? u[1] : 0;
+        dynamics_robot_power(dyn, st, ux, uy, &v2, &input);
+        if (dyn->limited) { /* as dynamics_pass_robot's limited branch */
+            double ax = u[0] - force[2 * l], ay = u[1] - force[2 * l + 1], most = dyn->max_acceleration * dyn->mass[l];
+            double norm2 = ax * ax + ay * ay;
+            if (norm2 > most * most) input += dynamics_limit_power(most / sqrt(norm2), ax, ay, st);
+        }
     }
     dynamics_set_power(dyn, v2, formation_part_damper_power(dyn->part, dyn->states), input);
     power[0] = dyn->power[0];

@@ -45,6 +45,10 @@ typedef struct dynamics {
     double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling, else NULL); owned */
     double *direction; /* 4 n_local: a shared Jacobian-vector direction (ARKode, else NULL); owned */
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
+    /* actuator limits (control.max_acceleration): |(u_i - f_i) / m_i| <= alpha */
+    bool limited;           /* a limit is configured */
+    double max_acceleration; /* alpha (limited) */
+    long saturated;         /* robot-stages where the limit bound (this rank's owned robots) */
     double *track_max; /* set: the next force evaluation also tracks the edge metric */
     int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
     /* the energy budget (dynamics_enable_powers): every derivative pass also sums D and P
@@ -141,6 +145,13 @@ static inline void dynamics_robot_power(const dynamics *dyn, const double *s, do
     if (dyn->law == LAW_NORMALIZED) *input += ux * s[2] + uy * s[3];
 }
 
+/* The power of the actuator limit's force (scale - 1)(u_i - f_i) on a robot it binds
+ * (scale < 1): the budget's input P counts it (docs/model.md, "Actuator limits"). */
+static inline double dynamics_limit_power(double scale, double ax, double ay, const double *s)
+{
+    return (scale - 1) * (ax * s[2] + ay * s[3]);
+}
+
 /* The integrands of the extra states `work` (WORK_*) from the powers D, P at a state. */
 static inline void dynamics_work_rates(const double power[2], double rate[WORK_TERMS])
 {
@@ -149,22 +160,39 @@ static inline void dynamics_work_rates(const double power[2], double rate[WORK_T
     rate[WORK_GROSS] = power[0] + fabs(power[1]);
 }
 
+/* The variants of a pass, the bits of `variant` (dynamics_pass_variant): a caller
+ * specializes its loop on each, so that a feature that is off costs nothing in the loop. */
+enum {
+    PASS_QUADRATIC = 1, /* dyn->quadratic_gradient: u = -k_f (q - target) inline */
+    PASS_POWERS = 2,    /* dyn->powers: the energy budget's sums */
+    PASS_LIMITED = 4,   /* dyn->limited: the actuator limit */
+    PASS_VARIANTS = 8
+};
+
+static inline unsigned dynamics_pass_variant(const dynamics *dyn)
+{
+    return (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
+           (dyn->limited ? PASS_LIMITED : 0u);
+}
+
 /* A derivative pass over the owned robots at dyn->states, for a loop that uses each robot's
  * derivative as soon as it is computed (no stored slope):
  *     dynamics_pass pass = dynamics_pass_begin(dyn);   (the formation forces)
- *     for each owned robot l: dynamics_pass_robot(&pass, l, quadratic, powers, d);
+ *     for each owned robot l: dynamics_pass_robot(&pass, l, variant, d);
  *     dynamics_pass_end(dyn, &pass);                    (counts it; D, P into dyn->power)
- * quadratic = dyn->quadratic_gradient and powers = dyn->powers, passed as constants by a
- * caller that specializes its loop on them: quadratic computes u = -k_f (q - target)
- * inline, as potential_gradient does. The parameters are read into the pass once: the
- * caller's stores could otherwise alias the dynamics' fields. */
+ * variant = dynamics_pass_variant(dyn), passed as a constant by a caller that specializes
+ * its loop on it: PASS_QUADRATIC computes u = -k_f (q - target) inline, as
+ * potential_gradient does. The parameters are read into the pass once: the caller's stores
+ * could otherwise alias the dynamics' fields. */
 typedef struct dynamics_pass {
     const dynamics *dyn;
     const double *states; /* the owned robots' part of dyn->states */
     const double *force;  /* their formation forces (2 each) */
     const double *mass;
     double gain, damping, target[2];
+    double max_acceleration;  /* alpha (PASS_LIMITED) */
     double damper, v2, input; /* the powers' sums (powers on) */
+    long saturated;           /* robots the limit bound in this pass (PASS_LIMITED) */
 } dynamics_pass;
 
 /* The formation forces at dyn->states into dyn->force (tracking the edges if asked,
@@ -181,15 +209,16 @@ static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
                           .mass = dyn->mass,
                           .gain = dyn->gain,
                           .damping = dyn->damping,
-                          .target = {dyn->target[0], dyn->target[1]}};
+                          .target = {dyn->target[0], dyn->target[1]},
+                          .max_acceleration = dyn->max_acceleration};
     pass.damper = dynamics_forces(dyn);
     return pass;
 }
 
 /* Owned robot l's derivative d (4 values, the state layout) in the pass. */
-static inline void dynamics_pass_robot(dynamics_pass *pass, int l, bool quadratic, bool powers,
-                                       double d[STATE_PER_ROBOT])
+static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned variant, double d[STATE_PER_ROBOT])
 {
+    const bool quadratic = variant & PASS_QUADRATIC, powers = variant & PASS_POWERS;
     const double *st = pass->states + STATE_PER_ROBOT * (size_t)l;
     const double *f = pass->force + 2 * (size_t)l;
     double ux, uy;
@@ -207,6 +236,19 @@ static inline void dynamics_pass_robot(dynamics_pass *pass, int l, bool quadrati
     d[1] = st[3];
     d[2] = (ux - pass->damping * st[2] - f[0]) / pass->mass[l];
     d[3] = (uy - pass->damping * st[3] - f[1]) / pass->mass[l];
+    if (variant & PASS_LIMITED) {
+        /* m a = u - f, scaled down to |a| = alpha along its direction when |a| > alpha; where
+         * the limit does not bind the derivative is the unlimited one, bit for bit */
+        double ax = ux - f[0], ay = uy - f[1], most = pass->max_acceleration * pass->mass[l];
+        double norm2 = ax * ax + ay * ay;
+        if (norm2 > most * most) {
+            double scale = most / sqrt(norm2);
+            d[2] = (scale * ax - pass->damping * st[2]) / pass->mass[l];
+            d[3] = (scale * ay - pass->damping * st[3]) / pass->mass[l];
+            pass->saturated++;
+            if (powers) pass->input += dynamics_limit_power(scale, ax, ay, st);
+        }
+    }
 }
 
 /* D and P from a pass's sums. */
@@ -222,6 +264,7 @@ static inline void dynamics_set_power(dynamics *dyn, double v2, double damper, d
 static inline void dynamics_pass_end(dynamics *dyn, const dynamics_pass *pass)
 {
     dyn->evaluations++;
+    dyn->saturated += pass->saturated;
     if (dyn->powers) dynamics_set_power(dyn, pass->v2, pass->damper, pass->input);
 }
 

@@ -96,8 +96,8 @@ static void work_stage(rk4 *rk, int s)
 
 /* Stage s's derivative pass at dyn->states, each robot's derivative combined as it is
  * computed; next (the owned part of dyn->states) receives the next stage's state, each
- * robot written after it is read. s, quadratic and powers are constants after inlining. */
-static inline void fused_stage(dynamics *dyn, int s, bool quadratic, bool powers, double h, double *restrict y,
+ * robot written after it is read. s and variant are constants after inlining. */
+static inline void fused_stage(dynamics *dyn, int s, unsigned variant, double h, double *restrict y,
                                double *restrict sum, double *restrict next)
 {
     const stage_use use = stage_use_of(s, h);
@@ -105,7 +105,7 @@ static inline void fused_stage(dynamics *dyn, int s, bool quadratic, bool powers
     const int n = dyn->n_owned;
     for (int l = 0; l < n; ++l) {
         double d[STATE_PER_ROBOT];
-        dynamics_pass_robot(&pass, l, quadratic, powers, d);
+        dynamics_pass_robot(&pass, l, variant, d);
         const size_t at = STATE_PER_ROBOT * (size_t)l;
         for (int c = 0; c < STATE_PER_ROBOT; ++c)
             combine(s, &use, at + (size_t)c, d[c], y, sum, next);
@@ -113,32 +113,35 @@ static inline void fused_stage(dynamics *dyn, int s, bool quadratic, bool powers
     dynamics_pass_end(dyn, &pass);
 }
 
-/* Stage s from dyn->states: one specialized pass per stage, control and powers (each
- * call's arguments are constants). */
+/* The four stages of one variant (a constant after inlining). */
+static inline void variant_stage(dynamics *dyn, int s, unsigned variant, double h, double *restrict y,
+                                 double *restrict sum, double *restrict next)
+{
+    switch (s) {
+    case 0: fused_stage(dyn, 0, variant, h, y, sum, next); break;
+    case 1: fused_stage(dyn, 1, variant, h, y, sum, next); break;
+    case 2: fused_stage(dyn, 2, variant, h, y, sum, next); break;
+    default: fused_stage(dyn, 3, variant, h, y, sum, next); break;
+    }
+}
+
+/* Stage s from dyn->states: one specialized pass per stage and variant (control, powers,
+ * limit: each call's arguments are constants). */
 static void stage_pass(rk4 *rk, int s)
 {
     dynamics *dyn = rk->base.dyn;
     double h = rk->h, *y = rk->base.y, *sum = rk->sum, *next = dynamics_owned(dyn);
-    const bool q = dyn->quadratic_gradient, p = dyn->powers;
-    switch (RK4_STAGE_COUNT * (2 * q + p) + s) {
-    case 0: fused_stage(dyn, 0, false, false, h, y, sum, next); break;
-    case 1: fused_stage(dyn, 1, false, false, h, y, sum, next); break;
-    case 2: fused_stage(dyn, 2, false, false, h, y, sum, next); break;
-    case 3: fused_stage(dyn, 3, false, false, h, y, sum, next); break;
-    case 4: fused_stage(dyn, 0, false, true, h, y, sum, next); break;
-    case 5: fused_stage(dyn, 1, false, true, h, y, sum, next); break;
-    case 6: fused_stage(dyn, 2, false, true, h, y, sum, next); break;
-    case 7: fused_stage(dyn, 3, false, true, h, y, sum, next); break;
-    case 8: fused_stage(dyn, 0, true, false, h, y, sum, next); break;
-    case 9: fused_stage(dyn, 1, true, false, h, y, sum, next); break;
-    case 10: fused_stage(dyn, 2, true, false, h, y, sum, next); break;
-    case 11: fused_stage(dyn, 3, true, false, h, y, sum, next); break;
-    case 12: fused_stage(dyn, 0, true, true, h, y, sum, next); break;
-    case 13: fused_stage(dyn, 1, true, true, h, y, sum, next); break;
-    case 14: fused_stage(dyn, 2, true, true, h, y, sum, next); break;
-    default: fused_stage(dyn, 3, true, true, h, y, sum, next); break;
+    switch (dynamics_pass_variant(dyn)) {
+    case 0: variant_stage(dyn, s, 0, h, y, sum, next); break;
+    case 1: variant_stage(dyn, s, 1, h, y, sum, next); break;
+    case 2: variant_stage(dyn, s, 2, h, y, sum, next); break;
+    case 3: variant_stage(dyn, s, 3, h, y, sum, next); break;
+    case 4: variant_stage(dyn, s, 4, h, y, sum, next); break;
+    case 5: variant_stage(dyn, s, 5, h, y, sum, next); break;
+    case 6: variant_stage(dyn, s, 6, h, y, sum, next); break;
+    default: variant_stage(dyn, s, 7, h, y, sum, next); break;
     }
-    if (p) work_stage(rk, s);
+    if (dyn->powers) work_stage(rk, s);
 }
 
 /* Each stage's state is built where the exchange reads it (the owned part of the

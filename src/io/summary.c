@@ -48,6 +48,9 @@ void summary_print_text(const summary *sm, FILE *out)
         fprintf(out, ", workspace boundary min %.6g (robot %s at t = %.6g)\n", w->value, w->name, w->t);
     else
         fprintf(out, ", no workspace boundary\n");
+    if (sm->limited)
+        fprintf(out, "  actuator limit   |a| <= %g: saturated in %" PRId64 " robot-stages\n", sm->max_acceleration,
+                sm->saturated_stages);
     if (sm->budget) budget_summary(sm->budget, out); /* numerics hook */
     if (sm->replicated)
         fprintf(out, "  exchange         allgather: every rank holds all %" PRId64 " robots\n", sm->robots);
@@ -337,6 +340,9 @@ static void summary_json(json *j, const summary *sm)
     key_point(j, "centroid", sm->centroid);
     key_point(j, "target", sm->target);
     key_number(j, "centroid_distance", sm->centroid_distance);
+    if (sm->limited) key_number(j, "max_acceleration", sm->max_acceleration);
+    else key_null(j, "max_acceleration");
+    key_index(j, "saturated_stages", sm->saturated_stages);
 
     const summary_extreme *e = &sm->edge_error;
     if (extreme_begin(j, "formation_error", e, false)) {

@@ -62,6 +62,10 @@ typedef struct summary {
     const char *edge_names[2];  /* and names */
     double rest_length;         /* its rest length d_ij */
     summary_extreme obstacle_clearance, workspace_clearance; /* index, name: the robot */
+    /* the actuator limit (control.max_acceleration) */
+    bool limited;              /* a limit was configured */
+    double max_acceleration;   /* alpha (limited) */
+    apf_index saturated_stages; /* robot-stages where it bound, summed over the ranks (0 unlimited) */
     const budget *budget; /* the energy budget, NULL when not open (output "none") */
     /* the exchange */
     bool replicated; /* allgather: every rank holds every robot */

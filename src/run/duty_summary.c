@@ -121,6 +121,9 @@ static int print_summary(sim *s)
     sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
+    sm.limited = s->dyn.limited;
+    sm.max_acceleration = s->dyn.max_acceleration;
+    sm.saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
 
     double edge[3] = {0, 0, 0}; /* the worst edge's ends and rest length */
     if (p->n_edges > 0) edge_of(s, m.max_edge_error_at[0], edge);

@@ -147,6 +147,7 @@ typedef struct member_watch {
     bool poll;        /* world rank 0 with other groups: answer requests */
     /* at the end (NaN for no edges, no obstacles, no workspace): */
     double final_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
+    apf_index saturated_stages; /* summed over the member's ranks */
 } member_watch;
 
 static int watch_call(sim *s, void *state, sim_point point, long step)
@@ -163,6 +164,7 @@ static int watch_call(sim *s, void *state, sim_point point, long step)
         w->max_edge_error = p->n_edges > 0 ? m.max_edge_error : NAN;
         w->min_obstacle_clearance = isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN;
         w->min_workspace_clearance = isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN;
+        w->saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
         return 0;
     }
     if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
@@ -290,6 +292,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
         r->max_formation_error = watch.max_edge_error;
         r->min_obstacle_clearance = watch.min_obstacle_clearance;
         r->min_workspace_clearance = watch.min_workspace_clearance;
+        r->saturated_stages = watch.saturated_stages;
         snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
         r->status = (int)s.end.failure; /* a member is never stopped by a signal: held */
         r->arrived = r->status == APF_OK && watch.inside;

@@ -58,7 +58,7 @@ void sweep_table_header(const sweep_spec *spec, char *buffer, size_t size)
     if (used < size)
         snprintf(buffer + used, size - used,
                  ",status,reason,steps,t,final_distance,arrived,t_arrival,max_formation_error,"
-                 "min_obstacle_clearance,min_workspace_clearance,wall_s\n");
+                 "min_obstacle_clearance,min_workspace_clearance,saturated_stages,wall_s\n");
 }
 
 char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
@@ -77,12 +77,13 @@ char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
     put_number(&t, r->final_distance);
     text_put(&t, ",%s,", r->arrived ? "true" : "false");
     if (r->arrived) put_number(&t, r->t_arrival);
-    const double rest[] = {r->max_formation_error, r->min_obstacle_clearance, r->min_workspace_clearance,
-                           r->wall_s};
+    const double rest[] = {r->max_formation_error, r->min_obstacle_clearance, r->min_workspace_clearance};
     for (size_t i = 0; i < sizeof rest / sizeof rest[0]; ++i) {
         text_put(&t, ",");
         put_number(&t, rest[i]);
     }
+    text_put(&t, ",%" PRId64 ",", r->saturated_stages);
+    put_number(&t, r->wall_s);
     text_put(&t, "\n");
     if (t.failed) {
         free(t.data);

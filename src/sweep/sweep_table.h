@@ -29,6 +29,7 @@ typedef struct sweep_result {
     int signal_number; /* a leader's request: the signal its rank received, or 0 */
     long steps;
     double t, final_distance, t_arrival, max_formation_error, min_obstacle_clearance, min_workspace_clearance;
+    apf_index saturated_stages; /* robot-stages where the actuator limit bound (0: none or no limit) */
     double wall_s;
     char reason[SWEEP_REASON_MAX];
 } sweep_result;

@@ -21,7 +21,8 @@ from apfsim_plot.__main__ import main
 
 ROOT = Path(__file__).resolve().parents[2]
 TAIL = ["status", "reason", "steps", "t", "final_distance", "arrived", "t_arrival",
-        "max_formation_error", "min_obstacle_clearance", "min_workspace_clearance", "wall_s"]
+        "max_formation_error", "min_obstacle_clearance", "min_workspace_clearance", "saturated_stages",
+        "wall_s"]
 
 
 def _run_cfg(directory: Path):

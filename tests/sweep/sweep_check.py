@@ -204,7 +204,8 @@ def cmd_identity(args, prefix):
                    "final_distance": summary["centroid_distance"],
                    "max_formation_error": (summary["formation_error"] or {}).get("max"),
                    "min_obstacle_clearance": (summary["obstacle_clearance"] or {}).get("min"),
-                   "min_workspace_clearance": (summary["workspace_clearance"] or {}).get("min")}
+                   "min_workspace_clearance": (summary["workspace_clearance"] or {}).get("min"),
+                   "saturated_stages": summary["saturated_stages"]}
         for name, value in figures.items():
             got = number(row[col[name]])
             check(got == value, f"member {k}: {name} {got!r} != summary.json's {value!r}")
