@@ -104,7 +104,13 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
         "# columns: t E dissipation dissipated max_edge_error min_obstacle_clearance "
         "min_workspace_clearance centroid_distance input_power input_work budget_residual\n",
         APFSIM_VERSION, p->config_path,
-        p->law == LAW_NORMALIZED
+        !p->unlimited_acceleration /* the limit's force does work: input_power holds it */
+            ? (p->law == LAW_NORMALIZED
+                   ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law, actuator limit: dE/dt = input_power - "
+                     "dissipation, input_power = u . v + the limit's)"
+                   : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law, actuator limit: dE/dt = "
+                     "input_power - dissipation, input_power the limit's)")
+        : p->law == LAW_NORMALIZED
             ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
             : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
     if (length < 0 || (size_t)length >= (size_t)BUDGET_BLOCK * BUDGET_ROW_MAX ||
