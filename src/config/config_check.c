@@ -521,6 +521,13 @@ enum { ISOLATED_NAMED = 10 };
 
 void config_print_notes(FILE *stream, const apf_params *params)
 {
+    if (!params->unlimited_acceleration) /* the advisor's Jacobian is the unlimited law's */
+        fprintf(stream, "# note: control.max_acceleration = %g: the stability advisor linearises the unlimited law; "
+                "where the limit binds, the Jacobian of the commanded acceleration is scaled by alpha / |a| < 1 "
+                "and projected across a's direction (the friction is not limited), which for the gradient law's "
+                "symmetric Jacobian moves its eigenvalues towards 0: the advisor's step limit stays on the safe "
+                "side\n",
+                params->max_acceleration);
     int n = (int)params->n_robots; /* a whole swarm's (--check makes a spread one whole) */
     if (n < 2) return;
     bool *linked = calloc((size_t)n, sizeof *linked);
