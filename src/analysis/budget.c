@@ -56,10 +56,12 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
                               .gain = p->gain,
                               .damping = p->damping,
                               .stiffness = p->stiffness,
-                              .formation_damping = p->formation_damping};
+                              .formation_damping = p->formation_damping,
+                              .goal = dyn->goal}; /* the owned robots', in the order summed */
     b->n_global = p->n_robots;
-    b->target[0] = p->target[0];
-    b->target[1] = p->target[1];
+    /* centroid_distance: to the goals' centroid (potential.target without goals of their own) */
+    b->target[0] = dyn->goal_centroid[0];
+    b->target[1] = dyn->goal_centroid[1];
     b->first = first;
     b->n_robots = n_robots;
     b->mass = mass;

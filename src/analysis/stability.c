@@ -112,12 +112,14 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
     if (path > 0 || (path < 0 && p->n_robots <= STABILITY_EXACT_MAX)) return analyze_exact(p, r);
     const int n = (int)p->n_robots, ne = (int)p->n_edges; /* a whole system: its counts fit */
     double *states = calloc(4 * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
+    double *goal = calloc(2 * (size_t)n + 1, sizeof *goal); /* the robots' goals */
     formation_part part = {.n_edges = ne, .owned_end = n, .stiffness = p->stiffness, .damping = p->formation_damping};
     part.edge = calloc((size_t)ne + 1, sizeof *part.edge);
     int status = -1;
-    if (states && mass && part.edge) {
+    if (states && mass && goal && part.edge) {
         for (int i = 0; i < n; ++i) {
             const apf_robot *robot = &p->robots[i];
+            params_robot_goal(p, i, robot->position, goal + 2 * (size_t)i);
             memcpy(states + 4 * (size_t)i, robot->position, 2 * sizeof *states);
             memcpy(states + 4 * (size_t)i + 2, robot->velocity, 2 * sizeof *states);
             mass[i] = robot->mass;
@@ -128,11 +130,12 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
             part.edge[e] = (formation_edge){i, j, p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
         }
         stability_share share = {.n_global = n, .n_owned = n, .n_local = n, .states = states, .mass = mass,
-                                 .part = &part};
+                                 .goal = goal, .part = &part};
         status = stability_analyze_shared(p, &share, r);
     }
     free(states);
     free(mass);
+    free(goal);
     free(part.edge);
     return status;
 }

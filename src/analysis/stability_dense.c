@@ -72,7 +72,9 @@ static int model_init(linear_model *m, const apf_params *p)
         m->v[2 * i + 1] = robot->velocity[1];
         m->mass[i] = robot->mass;
         m->gamma[i] = p->damping / robot->mass;
-        stability_control_jacobian(&pot, p, robot->position, m->ju + 4 * (size_t)i);
+        double goal[2];
+        params_robot_goal(p, i, robot->position, goal);
+        stability_control_jacobian(&pot, p, robot->position, goal, m->ju + 4 * (size_t)i);
     }
     potential_destroy(&pot);
     const double ks = p->stiffness, kd = p->formation_damping;

@@ -312,7 +312,8 @@ static int owned_control_jacobians(const apf_params *p, const stability_share *s
     if (stability_potential_init(&pot, p) != 0) return -1;
     for (int l = 0; l < sh->n_owned; ++l) {
         double full[4];
-        stability_control_jacobian(&pot, p, sh->states + 4 * (size_t)(sh->offset + l), full);
+        stability_control_jacobian(&pot, p, sh->states + 4 * (size_t)(sh->offset + l),
+                                   sh->goal ? sh->goal + 2 * (size_t)l : p->target, full);
         ju[3 * (size_t)l] = full[0];
         ju[3 * (size_t)l + 1] = 0.5 * (full[1] + full[2]);
         ju[3 * (size_t)l + 2] = full[3];

@@ -20,6 +20,7 @@ typedef struct stability_share {
     const apf_index *global;    /* n_local: global index of every local robot (NULL: the identity) */
     const double *states;       /* 4 n_local: (x, y, vx, vy) at t_start, ghosts included */
     const double *mass;         /* n_owned */
+    const double *goal;         /* 2 n_owned: the owned robots' goals (per-robot goals), or NULL: potential.target */
     const formation_part *part; /* the edges with an owned end (local ends, rest lengths, counted) */
     /* collectives on every rank, in the same order (NULL: one rank, no ghosts): */
     void *context;

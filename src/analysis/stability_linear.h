@@ -11,8 +11,10 @@
  * Returns 0, or -1 (potential_init failed). */
 int stability_potential_init(potential *pot, const apf_params *params);
 
-/* du/dq at q, row-major 2 x 2: -k_f I for the quadratic potential with the gradient law,
- * central differences of u otherwise (pot: from stability_potential_init). */
-void stability_control_jacobian(const potential *pot, const apf_params *params, const double q[2], double ju[4]);
+/* du/dq at q for a robot with goal target (per-robot goals; potential.target else), row-major
+ * 2 x 2: -k_f I for the quadratic potential with the gradient law, central differences of u
+ * otherwise (pot: from stability_potential_init). */
+void stability_control_jacobian(const potential *pot, const apf_params *params, const double q[2],
+                                const double target[2], double ju[4]);
 
 #endif

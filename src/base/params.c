@@ -86,3 +86,45 @@ bool params_name_is_safe(const char *name)
         if (!isalnum((unsigned char)*p) && *p != '_' && *p != '-' && *p != '.') return false;
     return true;
 }
+
+/* ------------------------------------------------------------------------------------ */
+/* Per-robot goals                                                                       */
+/* ------------------------------------------------------------------------------------ */
+
+bool params_has_goals(const apf_params *params)
+{
+    if (params->layout.head.given) return params->layout.target_offset;
+    for (apf_index k = 0; k < params->n_robots && params->robots; ++k)
+        if (params->robots[k].has_target) return true;
+    return false;
+}
+
+void params_layout_centre(const apf_params *params, double centre[2])
+{
+    const apf_layout *l = &params->layout;
+    if (l->kind == LAYOUT_GRID) {
+        centre[0] = l->origin[0] + 0.5 * (double)(l->cols - 1) * l->spacing;
+        centre[1] = l->origin[1] + 0.5 * (double)(l->rows - 1) * l->spacing;
+    } else {
+        centre[0] = l->center[0];
+        centre[1] = l->center[1];
+    }
+    centre[0] += params->start_offset[0];
+    centre[1] += params->start_offset[1];
+}
+
+void params_robot_goal(const apf_params *params, apf_index k, const double q0[2], double goal[2])
+{
+    goal[0] = params->target[0];
+    goal[1] = params->target[1];
+    if (params->layout.head.given) {
+        if (!params->layout.target_offset) return;
+        double centre[2];
+        params_layout_centre(params, centre);
+        goal[0] += q0[0] - centre[0];
+        goal[1] += q0[1] - centre[1];
+    } else if (params->robots && params->robots[k].has_target) {
+        goal[0] = params->robots[k].target[0];
+        goal[1] = params->robots[k].target[1];
+    }
+}

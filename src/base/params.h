@@ -75,6 +75,9 @@ typedef struct apf_layout {
     char path[APF_PATH_MAX]; /* file: CSV, relative to the config file */
     double velocity[2];      /* every robot's initial velocity (file: unless a column) */
     double mass;             /* every robot's mass (file: unless a column) */
+    /* per-robot goals: robot i's goal is potential.target + (its layout position - the
+     * layout's centre) (params_robot_goal; grid, polygon, random) */
+    bool target_offset;
 } apf_layout;
 
 /* formation.edges = { type = ...; }: the generator of the edges (graph.c). */
@@ -103,6 +106,9 @@ typedef struct apf_robot {
     double velocity[2];      /* at t_start */
     double mass;             /* > 0 */
     int line;                /* line of its group in the config file, for messages */
+    /* per-robot goal (robots[i].target): q_T,i; potential.target when not given */
+    double target[2];
+    bool has_target; /* target was given */
 } apf_robot;
 
 /* The names and masses of this rank's owned robots of a spread file layout (from the
@@ -201,6 +207,15 @@ void params_destroy(apf_params *params);
  * (params_names_on_owners; the summary fetches them from the owner). */
 const char *params_robot_name(const apf_params *params, apf_index k, char buffer[APF_NAME_MAX]);
 double params_robot_mass(const apf_params *params, apf_index k);
+/* Per-robot goals (docs/model.md, "Per-robot goals"): whether any robot has a goal of its
+ * own (robots[i].target in a list, robots.target_offset in a layout; the same answer on
+ * every rank), and robot k's goal q_T,k from its position q0 at t_start (as the run
+ * starts it, start.offset applied): potential.target when it has none of its own. */
+bool params_has_goals(const apf_params *params);
+void params_robot_goal(const apf_params *params, apf_index k, const double q0[2], double goal[2]);
+/* The centre of a layout (grid: the middle of its rows and columns; polygon, random: its
+ * center), moved by start.offset: the point the robots' goal offsets are taken from. */
+void params_layout_centre(const apf_params *params, double centre[2]);
 /* Whether robot names and masses are on their owners only (a spread file layout): the
  * same answer on every rank. */
 bool params_names_on_owners(const apf_params *params);

@@ -431,6 +431,19 @@ static void check_free_space(check_context *ctx)
                "the target (%g, %g) is %s: expected a point in free space", p->target[0], p->target[1],
                where);
     }
+    /* the listed robots' own goals, the same way (a layout's offsets: documented, not checked) */
+    for (apf_index i = 0; i < p->n_robots && p->robots && !p->layout.head.given; ++i) {
+        const apf_robot *r = &p->robots[i];
+        if (!r->has_target) continue;
+        region = isfinite(r->target[0]) ? potential_locate_params(p, r->target) : -1;
+        if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
+            char key[96];
+            snprintf(key, sizeof key, "robots[%" PRId64 "].target", i);
+            describe_region(p, region, where, sizeof where);
+            report(ctx, r->line, key, "robot \"%s\"'s goal (%g, %g) is %s: expected a point in free space", r->name,
+                   r->target[0], r->target[1], where);
+        }
+    }
 }
 
 /* control.max_acceleration (issue 23 item 4): the limit acts on u_i - f_i at each
@@ -460,6 +473,11 @@ static void check_combinations(check_context *ctx)
                "\"step\" is the hand-written RK4's sampled-data scheme: ARKode is stage-coupled; use "
                "integrator = \"rk4\" or coupling = \"stage\"");
     check_acceleration_limit(ctx);
+    /* a layout's goal offsets are taken from the positions as laid out and moved by
+     * start.offset; a turn would need the robots' centroid first */
+    if (p->layout.head.given && p->layout.target_offset && p->start_rotation != 0)
+        report(ctx, given_line(ctx, "start.rotation"), "start.rotation",
+               "robots.target_offset takes each goal from the layout's shape: expected start.rotation = 0 with it");
 }
 
 int config_check(apf_params *params, const config_given *given, const char *source, diagnostics *diag)

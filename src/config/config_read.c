@@ -267,6 +267,17 @@ static void set_pointer_at(void *base, size_t offset, void *pointer)
 
 static apf_index *count_at(void *base, size_t offset) { return (apf_index *)(void *)((char *)base + offset); }
 
+/* The item keys without a default (setting_spec.given_offset): whether each was given. */
+static void mark_item_keys_given(setting_scope scope, void *base, const bool *given)
+{
+    for (size_t k = 0; k < settings_count; ++k) {
+        const setting_spec *spec = &settings_table[k];
+        if (spec->scope != scope || spec->need != SETTING_NO_DEFAULT) continue;
+        bool present = given[k];
+        memcpy((char *)base + spec->given_offset, &present, sizeof present);
+    }
+}
+
 /* One group given for a key that takes a group alternative: defaults, then its keys. */
 static void read_generator_group(parse_context *ctx, const setting_spec *spec,
                                  const config_setting_t *setting, const char *key)
@@ -340,6 +351,7 @@ static bool read_list(parse_context *ctx, const setting_spec *spec, const config
         memset(item_given.given, 0, settings_count * sizeof(bool));
         apply_defaults(ctx, spec->item_scope, base);
         parse_group(ctx, item, NULL, display, spec->item_scope, base, &item_given);
+        mark_item_keys_given(spec->item_scope, base, item_given.given);
         /* required keys of a list item */
         for (size_t k = 0; k < settings_count; ++k) {
             const setting_spec *item_spec = &settings_table[k];
@@ -799,8 +811,14 @@ static void apply_override(parse_context *ctx, const char *override)
     ctx->no_lines = true;
     if (!value) {
         report(ctx, 0, key, "cannot read the value \"%s\"", text);
-    } else if (assign_value(ctx, spec, value, base, key) && spec->scope != SCOPE_ROBOT &&
-               spec->scope != SCOPE_OBSTACLE) {
+    } else if (!assign_value(ctx, spec, value, base, key)) {
+        /* reported */
+    } else if (spec->scope == SCOPE_ROBOT || spec->scope == SCOPE_OBSTACLE) {
+        if (spec->need == SETTING_NO_DEFAULT) { /* an item key without a default: now given */
+            bool present = true;
+            memcpy((char *)base + spec->given_offset, &present, sizeof present);
+        }
+    } else {
         ctx->given.given[settings_index(spec)] = true;
         ctx->given.line[settings_index(spec)] = 0;
         if (spec->exclusive_with) {

@@ -177,6 +177,11 @@ static void write_keys(FILE *stream, setting_scope scope, const void *base, int 
     for (size_t k = 0; k < settings_count; ++k) {
         const setting_spec *spec = &settings_table[k];
         if (spec->scope != scope || !settings_applies(spec, kind)) continue;
+        if (spec->scope != SCOPE_RUN && spec->need == SETTING_NO_DEFAULT) { /* written only when given */
+            bool present;
+            memcpy(&present, (const char *)base + spec->given_offset, sizeof present);
+            if (!present) continue;
+        }
         fprintf(stream, "%s = ", spec->key);
         write_ops[spec->type](stream, spec, base, "");
         fprintf(stream, ";%s", separator);

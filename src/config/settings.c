@@ -156,6 +156,10 @@ const setting_spec settings_table[] = {
      .min = SETTING_NO_MIN, .offset = ROBOT(velocity), .meaning = "velocity at t_start"},
     {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "1.0", .min = 0,
      .min_exclusive = true, .offset = ROBOT(mass), .meaning = "mass"},
+    /* per-robot goals (issue 23 item 2) */
+    {.key = "target", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_NO_DEFAULT,
+     .min = SETTING_NO_MIN, .offset = ROBOT(target), .given_offset = ROBOT(has_target),
+     .meaning = "this robot's goal q_T,i (default: potential.target), in both potentials and the metrics"},
     {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .offset = DISC(center), .meaning = "obstacle center"},
     {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED, .min = 0,
@@ -201,6 +205,11 @@ const setting_spec settings_table[] = {
     {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "1.0", .min = 0,
      .min_exclusive = true, .offset = LAYOUT(mass),
      .meaning = "mass of every robot (file: unless a mass column)"},
+    /* per-robot goals (issue 23 item 2) */
+    {.key = "target_offset", .type = SETTING_BOOL, .scope = SCOPE_LAYOUT, .default_value = "false",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(target_offset), .applies = "grid|polygon|random",
+     .meaning = "each robot's goal is potential.target + its offset from the layout's centre (the shape "
+                "moved to the target); false: every goal is potential.target"},
     {.key = "type", .type = SETTING_CHOICE, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .choices = "radius|nearest|delaunay", .offset = GRAPH(kind), .selector = true,
      .meaning = "how the edges are made from the initial positions, in sorted (i, j) order"},

@@ -78,6 +78,9 @@ typedef struct setting_spec {
     /* another SCOPE_RUN key saying the same thing another way: given both, --set's later
      * one wins (simulation.steps and simulation.dt) */
     const char *exclusive_with;
+    /* a key of a list item with no default (need SETTING_NO_DEFAULT, robots[i].target): the
+     * bool in the item set when the key was given; run.cfg writes the key only then */
+    size_t given_offset;
 } setting_spec;
 
 #define SETTING_NO_MIN (-1.0e308)

@@ -23,6 +23,8 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
                               pot->gradient == GRADIENT_ANALYTIC;
     dyn->target[0] = pot->target[0];
     dyn->target[1] = pot->target[1];
+    dyn->goal_centroid[0] = pot->target[0];
+    dyn->goal_centroid[1] = pot->target[1];
     dyn->limited = !params->unlimited_acceleration;
     dyn->max_acceleration = dyn->limited ? params->max_acceleration : 0;
     size_t owned = dyn->n_owned > 0 ? (size_t)dyn->n_owned : 1;
@@ -52,7 +54,19 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->held);
     free(dyn->direction);
     free(dyn->held_input);
+    free(dyn->goal);
     memset(dyn, 0, sizeof *dyn);
+}
+
+int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0_owned)
+{
+    if (!params_has_goals(params)) return 0;
+    dyn->goal = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->goal);
+    if (!dyn->goal) return -1;
+    for (int l = 0; l < dyn->n_owned; ++l)
+        params_robot_goal(params, dyn->pt->global[dyn->offset + l], q0_owned + STATE_PER_ROBOT * (size_t)l,
+                          dyn->goal + 2 * (size_t)l);
+    return 0;
 }
 
 void dynamics_share(dynamics *dyn, const double *y_owned) { exchange_share(dyn->ex, y_owned, dyn->states); }
@@ -129,7 +143,15 @@ void dynamics_derivative(dynamics *dyn, double *ydot_owned)
     case 4: derivative_pass(dyn, 4, ydot_owned); break;
     case 5: derivative_pass(dyn, 5, ydot_owned); break;
     case 6: derivative_pass(dyn, 6, ydot_owned); break;
-    default: derivative_pass(dyn, 7, ydot_owned); break;
+    case 7: derivative_pass(dyn, 7, ydot_owned); break;
+    case 8: derivative_pass(dyn, 8, ydot_owned); break;
+    case 9: derivative_pass(dyn, 9, ydot_owned); break;
+    case 10: derivative_pass(dyn, 10, ydot_owned); break;
+    case 11: derivative_pass(dyn, 11, ydot_owned); break;
+    case 12: derivative_pass(dyn, 12, ydot_owned); break;
+    case 13: derivative_pass(dyn, 13, ydot_owned); break;
+    case 14: derivative_pass(dyn, 14, ydot_owned); break;
+    default: derivative_pass(dyn, 15, ydot_owned); break;
     }
 }
 
@@ -143,7 +165,7 @@ void dynamics_powers(dynamics *dyn, double power[2])
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
-        if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, u);
+        if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
         double ux = dyn->law == LAW_NORMALIZED ? u[0] : 0, uy = dyn->law == LAW_NORMALIZED ? u[1] : 0;
         dynamics_robot_power(dyn, st, ux, uy, &v2, &input);
         if (dyn->limited) { /* as dynamics_pass_robot's limited branch */
@@ -174,7 +196,7 @@ void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_ow
         const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
         double u[2];
-        dynamics_control(dyn, s, u);
+        dynamics_control(dyn, s, dynamics_goal(dyn, l), u);
         d[0] = 0;
         d[1] = 0;
         d[2] = (u[0] - dyn->damping * s[2]) / dyn->mass[l];
@@ -235,7 +257,7 @@ void dynamics_hold(dynamics *dyn)
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + STATE_PER_ROBOT * (size_t)l;
         double u[2];
-        dynamics_control(dyn, s, u);
+        dynamics_control(dyn, s, dynamics_goal(dyn, l), u);
         dyn->held[2 * l] = u[0] - force[2 * l];
         dyn->held[2 * l + 1] = u[1] - force[2 * l + 1];
         if (dyn->powers) {

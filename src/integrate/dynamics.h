@@ -38,7 +38,10 @@ typedef struct dynamics {
     double gain;                  /* k_f */
     double damping;               /* c */
     bool quadratic_gradient;      /* quadratic well, gradient law, analytic gradient: u inline */
-    double target[2];             /* of the quadratic well */
+    double target[2];             /* potential.target */
+    /* per-robot goals (params_has_goals; dynamics_set_goal): each owned robot's q_T,i */
+    double *goal;            /* 2 n_owned, or NULL: every goal is target (nothing allocated); owned */
+    double goal_centroid[2]; /* the goals' mean over the swarm (target without goals of their own) */
     double *mass;      /* per owned robot; owned */
     double *states;    /* 4 n_local: the local states after the last share; owned */
     double *force;     /* 2 n_local: scratch for the formation forces; owned */
@@ -65,6 +68,10 @@ typedef struct dynamics {
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
                   exchange *ex);
 void dynamics_destroy(dynamics *dyn);
+/* Per-robot goals (params_has_goals): allocates dyn->goal and sets owned robot l's goal
+ * from its position at t_start, q0 + 4 l (the state layout). Returns 0, or -1 out of
+ * memory. Without goals of their own: nothing (dyn->goal stays NULL). */
+int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0_owned);
 
 /* The owned robots' part of dyn->states (an integrator may build its stage state there:
  * sharing it then needs no copy). */
@@ -119,17 +126,23 @@ void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot
 /* One derivative pass, robot by robot, for an integrator's fused stage loop             */
 /* ------------------------------------------------------------------------------------ */
 
-/* u_i of a robot at q. */
-static inline void dynamics_control(const dynamics *dyn, const double q[2], double u[2])
+/* Owned robot l's goal q_T,l. */
+static inline const double *dynamics_goal(const dynamics *dyn, int l)
+{
+    return dyn->goal ? dyn->goal + 2 * (size_t)l : dyn->target;
+}
+
+/* u_i of a robot at q with goal target. */
+static inline void dynamics_control(const dynamics *dyn, const double q[2], const double target[2], double u[2])
 {
     if (dyn->law == LAW_NORMALIZED) {
         double direction[2];
-        potential_descent(dyn->pot, q, direction);
+        potential_descent_to(dyn->pot, q, target, direction);
         u[0] = dyn->gain * direction[0];
         u[1] = dyn->gain * direction[1];
     } else {
         double grad[2];
-        potential_gradient(dyn->pot, q, grad);
+        potential_gradient_to(dyn->pot, q, target, grad);
         u[0] = -dyn->gain * grad[0];
         u[1] = -dyn->gain * grad[1];
     }
@@ -166,13 +179,14 @@ enum {
     PASS_QUADRATIC = 1, /* dyn->quadratic_gradient: u = -k_f (q - target) inline */
     PASS_POWERS = 2,    /* dyn->powers: the energy budget's sums */
     PASS_LIMITED = 4,   /* dyn->limited: the actuator limit */
-    PASS_VARIANTS = 8
+    PASS_GOALS = 8,     /* dyn->goal: per-robot goals */
+    PASS_VARIANTS = 16
 };
 
 static inline unsigned dynamics_pass_variant(const dynamics *dyn)
 {
     return (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
-           (dyn->limited ? PASS_LIMITED : 0u);
+           (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u);
 }
 
 /* A derivative pass over the owned robots at dyn->states, for a loop that uses each robot's
@@ -189,6 +203,7 @@ typedef struct dynamics_pass {
     const double *states; /* the owned robots' part of dyn->states */
     const double *force;  /* their formation forces (2 each) */
     const double *mass;
+    const double *goal; /* the owned robots' goals (PASS_GOALS) */
     double gain, damping, target[2];
     double max_acceleration;  /* alpha (PASS_LIMITED) */
     double damper, v2, input; /* the powers' sums (powers on) */
@@ -207,6 +222,7 @@ static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
                           .states = dynamics_owned(dyn),
                           .force = dyn->force + 2 * (size_t)dyn->offset,
                           .mass = dyn->mass,
+                          .goal = dyn->goal,
                           .gain = dyn->gain,
                           .damping = dyn->damping,
                           .target = {dyn->target[0], dyn->target[1]},
@@ -221,13 +237,14 @@ static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned vari
     const bool quadratic = variant & PASS_QUADRATIC, powers = variant & PASS_POWERS;
     const double *st = pass->states + STATE_PER_ROBOT * (size_t)l;
     const double *f = pass->force + 2 * (size_t)l;
+    const double *target = (variant & PASS_GOALS) ? pass->goal + 2 * (size_t)l : pass->target;
     double ux, uy;
     if (quadratic) {
-        ux = -pass->gain * (st[0] - pass->target[0]);
-        uy = -pass->gain * (st[1] - pass->target[1]);
+        ux = -pass->gain * (st[0] - target[0]);
+        uy = -pass->gain * (st[1] - target[1]);
     } else {
         double u[2];
-        dynamics_control(pass->dyn, st, u);
+        dynamics_control(pass->dyn, st, target, u);
         ux = u[0];
         uy = u[1];
     }

@@ -139,7 +139,15 @@ static void stage_pass(rk4 *rk, int s)
     case 4: variant_stage(dyn, s, 4, h, y, sum, next); break;
     case 5: variant_stage(dyn, s, 5, h, y, sum, next); break;
     case 6: variant_stage(dyn, s, 6, h, y, sum, next); break;
-    default: variant_stage(dyn, s, 7, h, y, sum, next); break;
+    case 7: variant_stage(dyn, s, 7, h, y, sum, next); break;
+    case 8: variant_stage(dyn, s, 8, h, y, sum, next); break;
+    case 9: variant_stage(dyn, s, 9, h, y, sum, next); break;
+    case 10: variant_stage(dyn, s, 10, h, y, sum, next); break;
+    case 11: variant_stage(dyn, s, 11, h, y, sum, next); break;
+    case 12: variant_stage(dyn, s, 12, h, y, sum, next); break;
+    case 13: variant_stage(dyn, s, 13, h, y, sum, next); break;
+    case 14: variant_stage(dyn, s, 14, h, y, sum, next); break;
+    default: variant_stage(dyn, s, 15, h, y, sum, next); break;
     }
     if (dyn->powers) work_stage(rk, s);
 }

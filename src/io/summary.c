@@ -28,8 +28,14 @@ void summary_print_text(const summary *sm, FILE *out)
             1e-6 * sm->robot_stages_per_second);
     if (sm->exit_status != 0 && sm->reason && sm->reason[0]) /* the first line of the reason */
         fprintf(out, "  stopped          %.*s\n", (int)strcspn(sm->reason, "\n"), sm->reason);
-    fprintf(out, "  final centroid   (%.10g, %.10g), distance to target %.6g\n", sm->centroid[0],
-            sm->centroid[1], sm->centroid_distance);
+    if (sm->goals)
+        fprintf(out, "  final centroid   (%.10g, %.10g), distance to the goals' centroid (%.10g, %.10g) %.6g\n",
+                sm->centroid[0], sm->centroid[1], sm->goal_centroid[0], sm->goal_centroid[1], sm->centroid_distance);
+    else
+        fprintf(out, "  final centroid   (%.10g, %.10g), distance to target %.6g\n", sm->centroid[0],
+                sm->centroid[1], sm->centroid_distance);
+    fprintf(out, "  goals            largest final distance of a robot from its goal %.6g%s\n", sm->max_goal_distance,
+            sm->goals ? " (per-robot goals)" : "");
     const summary_extreme *e = &sm->edge_error;
     if (e->present)
         fprintf(out,
@@ -209,6 +215,12 @@ static void key_long(json *j, const char *name, long value)
     put(j, "%ld", value);
 }
 
+static void key_bool(json *j, const char *name, bool value)
+{
+    key(j, name);
+    put(j, "%s", value ? "true" : "false");
+}
+
 static void key_index(json *j, const char *name, apf_index value)
 {
     key(j, name);
@@ -340,6 +352,9 @@ static void summary_json(json *j, const summary *sm)
     key_point(j, "centroid", sm->centroid);
     key_point(j, "target", sm->target);
     key_number(j, "centroid_distance", sm->centroid_distance);
+    key_bool(j, "per_robot_goals", sm->goals);
+    key_point(j, "goal_centroid", sm->goal_centroid);
+    key_number(j, "max_goal_distance", sm->max_goal_distance);
     if (sm->limited) key_number(j, "max_acceleration", sm->max_acceleration);
     else key_null(j, "max_acceleration");
     key_index(j, "saturated_stages", sm->saturated_stages);

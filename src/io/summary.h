@@ -56,6 +56,10 @@ typedef struct summary {
     const long *timer_calls_per_rank[TIMER_COUNT]; /* ranks values on rank 0, else NULL */
     /* where the robots ended */
     double centroid[2], target[2], centroid_distance;
+    /* per-robot goals: whether any robot has one of its own, their centroid (the target
+     * without), which centroid_distance is measured to, and max_i |q_i - q_T,i| */
+    bool goals;
+    double goal_centroid[2], max_goal_distance;
     /* the run's extremes */
     summary_extreme edge_error; /* index: the edge */
     apf_index edge_robots[2];   /* its robots' indices */

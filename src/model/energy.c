@@ -3,6 +3,12 @@
 
 #include <stddef.h>
 
+/* The l-th summed robot's goal. */
+static const double *goal_of(const energy_model *m, int l)
+{
+    return m->goal ? m->goal + 2 * (size_t)l : m->pot->target;
+}
+
 void energy_add_robots(energy_terms *t, const energy_model *m, const double *states, const double *mass,
                        const int *robots, int count)
 {
@@ -14,10 +20,10 @@ void energy_add_robots(energy_terms *t, const energy_model *m, const double *sta
         t->friction += m->damping * v2;
         if (m->law == LAW_NORMALIZED) {
             double direction[2];
-            potential_descent(m->pot, s, direction);
+            potential_descent_to(m->pot, s, goal_of(m, l), direction);
             t->input += m->gain * (direction[0] * s[2] + direction[1] * s[3]);
         } else {
-            t->potential += m->gain * potential_phi(m->pot, s);
+            t->potential += m->gain * potential_phi_to(m->pot, s, goal_of(m, l));
         }
     }
 }
@@ -28,7 +34,7 @@ void energy_add_robot_energies(energy_terms *t, const energy_model *m, const dou
     for (int l = 0; l < count; ++l) {
         const double *s = states + 4 * (size_t)(robots ? robots[l] : l);
         t->kinetic += 0.5 * mass[l] * (s[2] * s[2] + s[3] * s[3]);
-        if (m->law != LAW_NORMALIZED) t->potential += m->gain * potential_phi(m->pot, s);
+        if (m->law != LAW_NORMALIZED) t->potential += m->gain * potential_phi_to(m->pot, s, goal_of(m, l));
     }
 }
 

@@ -19,6 +19,8 @@ typedef struct energy_model {
     double damping;           /* c */
     double stiffness;         /* k_s */
     double formation_damping; /* k_d */
+    /* per-robot goals: robot l's (the l-th robot summed) at goal + 2 l; NULL: pot->target */
+    const double *goal;
 } energy_model;
 
 typedef struct energy_terms {

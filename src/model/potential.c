@@ -95,7 +95,7 @@ int potential_locate_params(const apf_params *params, const double q[2])
 }
 
 /* ln phi of the navigation function (ln 0 = -inf at the target); 0 outside free space. */
-static double navigation_log_phi(const potential *pot, const double q[2])
+static double navigation_log_phi(const potential *pot, const double q[2], const double target[2])
 {
     double log_beta = 0;
     for (int k = 0; k < pot->n_discs; ++k) {
@@ -104,7 +104,7 @@ static double navigation_log_phi(const potential *pot, const double q[2])
         if (!(beta > 0)) return 0;
         log_beta += log(beta);
     }
-    double gx = q[0] - pot->target[0], gy = q[1] - pot->target[1];
+    double gx = q[0] - target[0], gy = q[1] - target[1];
     double gamma = gx * gx + gy * gy;
     if (gamma == 0) return -HUGE_VAL;
     double log_gamma = log(gamma);
@@ -113,20 +113,23 @@ static double navigation_log_phi(const potential *pot, const double q[2])
     return log_gamma - log_sum / pot->kappa;
 }
 
-double potential_phi(const potential *pot, const double q[2])
+double potential_phi_to(const potential *pot, const double q[2], const double target[2])
 {
     if (pot->type == POTENTIAL_QUADRATIC) {
-        double dx = q[0] - pot->target[0], dy = q[1] - pot->target[1];
+        double dx = q[0] - target[0], dy = q[1] - target[1];
         return 0.5 * (dx * dx + dy * dy);
     }
-    return exp(navigation_log_phi(pot, q));
+    return exp(navigation_log_phi(pot, q, target));
 }
+
+double potential_phi(const potential *pot, const double q[2]) { return potential_phi_to(pot, q, pot->target); }
 
 /* The analytic gradient; with magnitude = false only its direction is needed, and the
  * positive factor exp(L - (1 + 1/kappa) A) is left out. Zero outside free space. */
-static void analytic_gradient(const potential *pot, const double q[2], double grad[2], bool magnitude)
+static void analytic_gradient(const potential *pot, const double q[2], const double target[2], double grad[2],
+                              bool magnitude)
 {
-    double gx = q[0] - pot->target[0], gy = q[1] - pot->target[1];
+    double gx = q[0] - target[0], gy = q[1] - target[1];
     if (pot->type == POTENTIAL_QUADRATIC) {
         grad[0] = gx;
         grad[1] = gy;
@@ -161,7 +164,7 @@ static void analytic_gradient(const potential *pot, const double q[2], double gr
     grad[1] = factor * dir_y;
 }
 
-static void central_gradient(const potential *pot, const double q[2], double grad[2])
+static void central_gradient(const potential *pot, const double q[2], const double target[2], double grad[2])
 {
     double h = pot->central_step;
     double xp[2] = {q[0] + h, q[1]}, xm[2] = {q[0] - h, q[1]};
@@ -170,16 +173,21 @@ static void central_gradient(const potential *pot, const double q[2], double gra
         grad[0] = grad[1] = 0;
         return;
     }
-    grad[0] = (potential_phi(pot, xp) - potential_phi(pot, xm)) / (2 * h);
-    grad[1] = (potential_phi(pot, yp) - potential_phi(pot, ym)) / (2 * h);
+    grad[0] = (potential_phi_to(pot, xp, target) - potential_phi_to(pot, xm, target)) / (2 * h);
+    grad[1] = (potential_phi_to(pot, yp, target) - potential_phi_to(pot, ym, target)) / (2 * h);
+}
+
+void potential_gradient_to(const potential *pot, const double q[2], const double target[2], double grad[2])
+{
+    if (pot->gradient == GRADIENT_CENTRAL)
+        central_gradient(pot, q, target, grad);
+    else
+        analytic_gradient(pot, q, target, grad, true);
 }
 
 void potential_gradient(const potential *pot, const double q[2], double grad[2])
 {
-    if (pot->gradient == GRADIENT_CENTRAL)
-        central_gradient(pot, q, grad);
-    else
-        analytic_gradient(pot, q, grad, true);
+    potential_gradient_to(pot, q, pot->target, grad);
 }
 
 /* A score that orders points as -phi does (larger score, smaller phi), for the probe.
@@ -187,9 +195,9 @@ void potential_gradient(const potential *pot, const double q[2], double grad[2])
  * ln beta - kappa ln gamma; beta's product is kept as mantissa and exponent (frexp), which
  * costs two logarithms per point instead of one per obstacle. -inf outside free space,
  * +inf at the target. */
-static double descent_score(const potential *pot, const double q[2])
+static double descent_score(const potential *pot, const double q[2], const double target[2])
 {
-    double gx = q[0] - pot->target[0], gy = q[1] - pot->target[1];
+    double gx = q[0] - target[0], gy = q[1] - target[1];
     double gamma = gx * gx + gy * gy;
     if (pot->type == POTENTIAL_QUADRATIC) return -gamma;
     double mantissa = 1;
@@ -206,14 +214,14 @@ static double descent_score(const potential *pot, const double q[2])
     return log(mantissa) + exponent * 0.69314718055994530942 - pot->kappa * log(gamma);
 }
 
-static int probe_descent(const potential *pot, const double q[2], double direction[2])
+static int probe_descent(const potential *pot, const double q[2], const double target[2], double direction[2])
 {
-    double best = descent_score(pot, q);
+    double best = descent_score(pot, q, target);
     int best_m = -1;
     for (int m = 0; m < pot->probe_directions; ++m) {
         double p[2] = {q[0] + pot->probe_radius * pot->probe_unit[2 * m],
                        q[1] + pot->probe_radius * pot->probe_unit[2 * m + 1]};
-        double value = descent_score(pot, p);
+        double value = descent_score(pot, p, target);
         if (value > best) {
             best = value;
             best_m = m;
@@ -228,14 +236,14 @@ static int probe_descent(const potential *pot, const double q[2], double directi
     return 1;
 }
 
-int potential_descent(const potential *pot, const double q[2], double direction[2])
+int potential_descent_to(const potential *pot, const double q[2], const double target[2], double direction[2])
 {
-    if (pot->gradient == GRADIENT_PROBE) return probe_descent(pot, q, direction);
+    if (pot->gradient == GRADIENT_PROBE) return probe_descent(pot, q, target, direction);
     double grad[2];
     if (pot->gradient == GRADIENT_CENTRAL)
-        central_gradient(pot, q, grad);
+        central_gradient(pot, q, target, grad);
     else
-        analytic_gradient(pot, q, grad, false);
+        analytic_gradient(pot, q, target, grad, false);
     double norm = hypot(grad[0], grad[1]);
     if (!(norm > 0)) {
         direction[0] = direction[1] = 0;
@@ -244,4 +252,9 @@ int potential_descent(const potential *pot, const double q[2], double direction[
     direction[0] = -grad[0] / norm;
     direction[1] = -grad[1] / norm;
     return 1;
+}
+
+int potential_descent(const potential *pot, const double q[2], double direction[2])
+{
+    return potential_descent_to(pot, q, pot->target, direction);
 }

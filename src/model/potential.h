@@ -37,6 +37,13 @@ void potential_gradient(const potential *pot, const double q[2], double grad[2])
  * direction descends). */
 int potential_descent(const potential *pot, const double q[2], double direction[2]);
 
+/* The same for a robot with a goal of its own (docs/model.md, "Per-robot goals"):
+ * gamma = |q - target|^2 in the navigation function, |q - target|^2 / 2 the quadratic
+ * well; the functions above are these with target = pot->target. */
+double potential_phi_to(const potential *pot, const double q[2], const double target[2]);
+void potential_gradient_to(const potential *pot, const double q[2], const double target[2], double grad[2]);
+int potential_descent_to(const potential *pot, const double q[2], const double target[2], double direction[2]);
+
 /* Where q is: -1 in free space; otherwise the first disc q violates (beta_k <= 0),
  * numbered as in the config: 0 the workspace boundary, k >= 1 obstacle k. */
 int potential_locate(const potential *pot, const double q[2]);

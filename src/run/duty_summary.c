@@ -118,7 +118,12 @@ static int print_summary(sim *s)
     sim_centroid(s, sm.centroid);
     sm.target[0] = p->target[0];
     sm.target[1] = p->target[1];
-    sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
+    /* with goals of their own: the centroid's distance to the goals' centroid */
+    sm.goals = s->dyn.goal != NULL;
+    sm.goal_centroid[0] = s->dyn.goal_centroid[0];
+    sm.goal_centroid[1] = s->dyn.goal_centroid[1];
+    sm.centroid_distance = hypot(sm.centroid[0] - sm.goal_centroid[0], sm.centroid[1] - sm.goal_centroid[1]);
+    sm.max_goal_distance = sim_max_goal_distance(s);
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
     sm.limited = s->dyn.limited;

@@ -107,7 +107,7 @@ static int numerics_analyze(sim *s, stability_report *report)
     if (exchange_all_ok(s->comm, c.ex != NULL)) {
         stability_share share = {.n_global = p->n_robots, .n_owned = s->pt.n_owned, .n_local = s->pt.n_local,
                                  .offset = s->pt.offset, .global = s->pt.global, .states = s->dyn.states,
-                                 .mass = s->dyn.mass, .part = &s->pt.part, .context = &c,
+                                 .mass = s->dyn.mass, .goal = s->dyn.goal, .part = &s->pt.part, .context = &c,
                                  .share = numerics_share, .sum = numerics_sum, .max = numerics_max};
         status = stability_analyze_shared(p, &share, report);
     }
@@ -373,6 +373,37 @@ static int read_spread_file(sim *s, diagnostics *diag)
 /* The run's pieces up to its states at t_start (also what --check's advisor needs): the
  * potential, the formation, the partition, the exchange, the dynamics, s->y. Returns 0, or
  * 1 on every rank (a message printed by one). */
+/* Per-robot goals (params_has_goals) from the owned robots' positions at t_start (a
+ * spread swarm's from its setup's states, a whole one's from params; a restart's too,
+ * the goals being the configuration's), and the goals' centroid (collective). Nothing
+ * without goals of their own. */
+static int build_goals(sim *s, const double *spread_states)
+{
+    const apf_params *p = &s->params;
+    if (!params_has_goals(p)) return 0;
+    const double *q0 = spread_states;
+    double *whole = NULL;
+    if (!q0) {
+        whole = calloc(STATE_PER_ROBOT * (size_t)(s->pt.n_owned > 0 ? s->pt.n_owned : 1), sizeof *whole);
+        if (!whole) return -1;
+        for (int l = 0; l < s->pt.n_owned; ++l)
+            memcpy(whole + STATE_PER_ROBOT * (size_t)l, p->robots[s->pt.global[s->pt.offset + l]].position,
+                   2 * sizeof *whole);
+        q0 = whole;
+    }
+    int status = dynamics_set_goals(&s->dyn, p, q0);
+    free(whole);
+    double sum[2] = {0, 0};
+    for (int l = 0; status == 0 && l < s->pt.n_owned; ++l) {
+        sum[0] += s->dyn.goal[2 * (size_t)l];
+        sum[1] += s->dyn.goal[2 * (size_t)l + 1];
+    }
+    exchange_sum_many(s->comm, sum, 2);
+    s->dyn.goal_centroid[0] = sum[0] / (double)p->n_robots;
+    s->dyn.goal_centroid[1] = sum[1] / (double)p->n_robots;
+    return status;
+}
+
 static int build_states(sim *s, diagnostics *diag)
 {
     s->rank = exchange_rank(s->comm);
@@ -433,7 +464,9 @@ static int build_states(sim *s, diagnostics *diag)
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
+    status = build_goals(s, spread_states);
     free(spread_states);
+    if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
     if (s->restarting) { /* each rank reads its owned robots' states from the checkpoint */
         checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y};
         if (agree(s, checkpoint_read_states(s->comm, &s->resume, &share, diag) == 0, diag)) goto fail;
@@ -516,6 +549,17 @@ int sim_init(sim *s, sim_inputs *inputs, const sim_options *options, const apf_c
     s->resume = inputs->resume;
     memset(inputs, 0, sizeof *inputs);
     return sim_build(s);
+}
+
+double sim_max_goal_distance(const sim *s)
+{
+    double largest = 0;
+    for (int l = 0; l < s->pt.n_owned; ++l) {
+        const double *q = s->dyn.states + STATE_PER_ROBOT * (size_t)(s->pt.offset + l), *goal = dynamics_goal(&s->dyn, l);
+        double d = hypot(q[0] - goal[0], q[1] - goal[1]);
+        if (d > largest || d != d) largest = d; /* NaN wins */
+    }
+    return exchange_max(s->comm, largest);
 }
 
 void sim_centroid(const sim *s, double centroid[2])

@@ -119,6 +119,9 @@ int sim_add_section(sim *s, const checkpoint_section *section, void *owner, diag
 /* The centroid of the robots' positions, on every rank (collective: the owned robots'
  * sums, reduced). The summary's and the sweep's arrival. */
 void sim_centroid(const sim *s, double centroid[2]);
+/* The largest distance |q_i - q_T,i| of a robot from its own goal at dyn->states
+ * (collective: the same on every rank). */
+double sim_max_goal_distance(const sim *s);
 
 /* The exchange the run uses after simulation.exchange = "auto": "neighbor" when
  * n_robots >= SIM_AUTO_MIN_ROBOTS and the ghosts summed over ranks are at most half of

@@ -156,7 +156,8 @@ static int watch_call(sim *s, void *state, sim_point point, long step)
     const apf_params *p = &s->params;
     double centroid[2]; /* a collective of the member's ranks: every one calls the hook */
     sim_centroid(s, centroid);
-    double ex = centroid[0] - p->target[0], ey = centroid[1] - p->target[1];
+    /* to the goals' centroid (potential.target without goals of their own) */
+    double ex = centroid[0] - s->dyn.goal_centroid[0], ey = centroid[1] - s->dyn.goal_centroid[1];
     if (point == SIM_AT_END) { /* the summary's figures */
         sim_metrics m;
         duty_checks_metrics(s, &m);

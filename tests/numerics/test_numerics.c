@@ -293,7 +293,7 @@ static void test_energy(void)
     formation form;
     potential_init(&pot, &p);
     formation_init(&form, &p);
-    energy_model model = {&pot, p.law, p.gain, p.damping, p.stiffness, p.formation_damping};
+    energy_model model = {&pot, p.law, p.gain, p.damping, p.stiffness, p.formation_damping, NULL};
     double states[12] = {0, 0, 1, 0, 2, 0, 0, 1, 0, 1.5, -0.5, 0.25};
     double mass[3] = {2, 0.5, 1};
     energy_terms t = {0};
