@@ -12,7 +12,12 @@ set(goals_launch --apfsim $<TARGET_FILE:apfsim> --mpiexec ${MPIEXEC_EXECUTABLE} 
 # limit that never binds against none
 apfsim_checked_test(goals_limit EXPECT "^check_goals limit: [1-9][0-9]* passed, 0 failed$"
                     COMMAND ${goals_check} limit ${goals_launch} --out ${goals_out}/limit)
-# alpha <= 0, a word, the step coupling, ARKode IMEX: refused with file, line and key
+# per-robot goals: the antipodal swap and a spread polygon with target_offset against
+# solve_ivp on 1-3 ranks, the navigation function's own goal, the metrics, a restart
+apfsim_checked_test(goals_goals EXPECT "^check_goals goals: [1-9][0-9]* passed, 0 failed$"
+                    COMMAND ${goals_check} goals ${goals_launch} --out ${goals_out}/goals)
+# alpha <= 0, a word, the step coupling, ARKode IMEX; target_offset with start.rotation, a
+# goal outside the workspace: refused with file, line and key
 apfsim_checked_test(goals_limit_bad EXPECT "^check_goals bad: [1-9][0-9]* passed, 0 failed$"
                     COMMAND ${goals_check} bad ${goals_launch} --out ${goals_out}/bad)
-set_tests_properties(goals_limit goals_limit_bad PROPERTIES LABELS "goals")
+set_tests_properties(goals_limit goals_goals goals_limit_bad PROPERTIES LABELS "goals")

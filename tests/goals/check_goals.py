@@ -15,10 +15,28 @@ goals" and "Actuator limits"), checked against independent computations.
         neighbor): Robot*.dat byte-identical, saturated_stages equal and > 0, and the
         limited run differs from the unlimited one; a limit that never binds (1e9) gives
         Robot*.dat and diagnostics.dat byte-identical to no limit and saturated_stages 0.
+    check_goals.py goals --apfsim EXE --mpiexec MPIEXEC --np-flag FLAG --out DIR
+        configs/safety/antipodal_swap.cfg (8 robots, robots[i].target = -position, no edges,
+        quadratic well): every Robot file against solve_ivp of the robot's own decoupled ODE
+        m dv/dt = -k_f (q - q_T,i) - c v (to 1e-7, RK4 at h = 5e-3), on 1 and 3 ranks
+        (byte-identical); summary.json: per_robot_goals, goal_centroid (the goals' mean),
+        centroid_distance to it, max_goal_distance = max_i |q_i - q_T,i| from the files'
+        last rows; diagnostics.dat's E(t_start) = k_f sum |q_i - q_T,i|^2 / 2 (phi of each
+        robot's own goal: 512, not the 128 of one target) and a closed budget; a checkpoint
+        at step 1300 restarted on 2 ranks gives the same Robot files byte for byte.
+        The navigation function with a goal of a robot's own: two robots without edges, B
+        with robots[1].target, each byte-identical to a run of that robot alone with
+        potential.target its goal (gamma_i = |q - q_T,i|^2 in both potentials).
+        tests/goals/polygon_goals.cfg (80 robots, a spread polygon, robots.target_offset,
+        start.offset): the goals (10, -3) + 5 (cos, sin)(2 pi k / 80) from the robots' files
+        against solve_ivp, on 1, 2 and 3 ranks byte-identical.
+        Without per-robot goals, summary.json's per_robot_goals is false and goal_centroid
+        is potential.target.
     check_goals.py bad --apfsim EXE --out DIR
         a limit of 0, of -1, of a word, with coupling = "step", with ARKode IMEX: each
         refused before any step with exit status 1 and "FILE:LINE: control.max_acceleration"
-        (or the key read) and what was expected.
+        (or the key read) and what was expected; robots.target_offset with start.rotation,
+        a robot's goal outside the workspace, target_offset in a file layout: refused.
 Prints one line per check and "check_goals MODE: P passed, F failed"; exit status 1 on a
 failure.
 """
@@ -162,8 +180,156 @@ def cmd_limit(args):
     check("five robots: ... and saturated_stages 0", summary(never)["saturated_stages"] == 0)
 
 
+ANTIPODAL_CFG = "configs/safety/antipodal_swap.cfg"
+POLYGON_CFG = "tests/goals/polygon_goals.cfg"
+
+
+def oscillator(t_eval, q0, v0, goal, gain, mass, damping):
+    def rhs(_t, y):
+        return np.concatenate([y[2:], (-gain * (y[:2] - goal) - damping * y[2:]) / mass])
+
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), np.concatenate([q0, v0]), method="DOP853",
+                    t_eval=t_eval, rtol=1e-12, atol=1e-12)
+    return sol.y.T
+
+
+def robots_dat(directory):
+    """name -> (x, y, vx, vy, mass) at t_start, from robots.dat."""
+    out = {}
+    for line in (Path(directory) / "robots.dat").read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        f = line.split()
+        out[f[0]] = np.array([float(v) for v in f[1:6]])
+    return out
+
+
+def compare_oscillators(label, directory, goals, gain, damping, tolerance):
+    start = robots_dat(directory)
+    worst = 0.0
+    for name, goal in goals.items():
+        rows = robot_rows(Path(directory) / f"Robot{name}.dat")
+        r = start[name]
+        ref = oscillator(rows[:, 0], r[:2], r[2:4], goal, gain, r[4], damping)
+        worst = max(worst, float(np.max(np.abs(rows[:, [1, 3, 2, 4]] - ref))))
+    check(f"{label}: {len(goals)} Robot files against solve_ivp to their own goals (max error {worst:.2e})",
+          worst <= tolerance)
+
+
+def final_goal_distance(directory, goals):
+    worst = 0.0
+    for name, goal in goals.items():
+        last = robot_rows(Path(directory) / f"Robot{name}.dat")[-1]
+        worst = max(worst, math.hypot(last[1] - goal[0], last[3] - goal[1]))
+    return worst
+
+
+def cmd_goals(args):
+    out = Path(args.out)
+    # the antipodal swap: each robot to the antipodal point
+    goals = {f"R{k}": -4.0 * np.array([math.cos(2 * math.pi * k / 8), math.sin(2 * math.pi * k / 8)])
+             for k in range(8)}
+    dirs = []
+    for ranks in (1, 3):
+        d = out / f"antipodal_np{ranks}"
+        run(args, ranks, ANTIPODAL_CFG, d, "simulation.checkpoint_every=1300")
+        dirs.append(d)
+    compare_oscillators("antipodal swap", dirs[0], goals, 2.0, 2.0, 1e-7)
+    names = data_files(dirs[0])
+    check("antipodal swap: 3 ranks byte-identical to 1", len(names) == 8 and same_files(dirs[0], dirs[1], names))
+    s = summary(dirs[0])
+    check("antipodal swap: per_robot_goals true", s["per_robot_goals"] is True)
+    check(f"antipodal swap: goal_centroid {s['goal_centroid']} is the goals' mean (0, 0)",
+          max(abs(c) for c in s["goal_centroid"]) < 1e-12)
+    c = s["centroid"]
+    check("antipodal swap: centroid_distance to the goals' centroid",
+          abs(s["centroid_distance"] - math.hypot(c[0] - s["goal_centroid"][0], c[1] - s["goal_centroid"][1])) < 1e-15)
+    expected = final_goal_distance(dirs[0], goals)
+    check(f"antipodal swap: max_goal_distance {s['max_goal_distance']:.6g} = the files' {expected:.6g}",
+          abs(s["max_goal_distance"] - expected) <= 1e-12 * max(1.0, expected) and expected > 0)
+    first = [float(v) for v in rows_of(dirs[0] / "diagnostics.dat")[0].split()]
+    check(f"antipodal swap: E(t_start) = {first[1]} = k_f sum |q_i - q_T,i|^2 / 2 = 512", abs(first[1] - 512.0) < 1e-9)
+    residual = s["energy_budget"]["max_relative_residual"]
+    check(f"antipodal swap: energy budget residual {residual:.2e} < 1e-9", residual < 1e-9)
+    # restart from the checkpoint at step 1300 on 2 ranks: the same files
+    restarted = out / "antipodal_restart"
+    subprocess.run(["rm", "-rf", str(restarted)], check=True)
+    subprocess.run(["cp", "-r", str(dirs[0]), str(restarted)], check=True)
+    command = [args.mpiexec, args.np_flag, "2", args.apfsim, "-q", "--restart", str(restarted / "checkpoint.bin"),
+               "-o", str(restarted)]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=240)
+    check("antipodal swap: restart from step 1300 on 2 ranks: exit 0", done.returncode == 0, done.stderr)
+    check("antipodal swap: ... from step 1300", summary(restarted)["start_step"] == 1300)
+    check("antipodal swap: ... Robot files byte-identical to the uninterrupted run", same_files(dirs[0], restarted, names))
+
+    # the navigation function with a goal of a robot's own
+    def nav_cfg(name, target, robots):
+        path = out / f"{name}.cfg"
+        path.write_text(f"""simulation: {{ t_start = 0.0; t_end = 20.0; steps = 10000; output_every = 20; }};
+potential:  {{ type = "navigation"; target = {target}; kappa = 2.0;
+              workspace = {{ center = [0.0, 0.0]; radius = 6.0; }};
+              obstacles = ( {{ center = [0.0, 0.0]; radius = 1.0; }} ); }};
+control:    {{ law = "normalized"; gain = 3.0; damping = 3.0; }};
+formation:  {{ edges = (); }};
+robots = ( {robots} );
+""")
+        return str(path)
+
+    a = '{ name = "A"; position = [-3.0, -2.0]; }'
+    b = '{ name = "B"; position = [-2.0, -3.5]; target = [-1.0, 3.0]; }'
+    b_plain = '{ name = "B"; position = [-2.0, -3.5]; }'
+    both, alone_a, alone_b = out / "nav_both", out / "nav_A", out / "nav_B"
+    run(args, 2, nav_cfg("nav_both", "[2.5, 2.5]", a + ",\n" + b), both)
+    run(args, 1, nav_cfg("nav_A", "[2.5, 2.5]", a), alone_a)
+    run(args, 1, nav_cfg("nav_B", "[-1.0, 3.0]", b_plain), alone_b)
+    check("navigation: A's rows (potential.target) identical to A alone",
+          rows_of(both / "RobotA.dat") == rows_of(alone_a / "RobotA.dat"))
+    check("navigation: B's rows (its own goal) identical to B alone with potential.target = its goal",
+          rows_of(both / "RobotB.dat") == rows_of(alone_b / "RobotB.dat"))
+    b_last = robot_rows(both / "RobotB.dat")[-1]
+    check(f"navigation: B ends near its own goal (distance {math.hypot(b_last[1] + 1, b_last[3] - 3):.3g} < 0.1)",
+          math.hypot(b_last[1] + 1.0, b_last[3] - 3.0) < 0.1)
+    a_last = robot_rows(both / "RobotA.dat")[-1]
+    check(f"navigation: A ends near potential.target (distance {math.hypot(a_last[1] - 2.5, a_last[3] - 2.5):.3g})",
+          math.hypot(a_last[1] - 2.5, a_last[3] - 2.5) < 0.1)
+
+    # a spread polygon with robots.target_offset
+    goals = {f"r{k}": np.array([10.0, -3.0]) + 5.0 * np.array([math.cos(2 * math.pi * k / 80),
+                                                              math.sin(2 * math.pi * k / 80)]) for k in range(80)}
+    dirs = []
+    for ranks in (1, 2, 3):
+        d = out / f"polygon_np{ranks}"
+        run(args, ranks, POLYGON_CFG, d)
+        dirs.append(d)
+    check("polygon: a spread swarm", summary(dirs[1])["setup"]["swarm"] == "spread", json.dumps(summary(dirs[1])["setup"]))
+    compare_oscillators("polygon, target_offset", dirs[0], goals, 1.0, 1.5, 1e-7)
+    names = data_files(dirs[0])
+    for d in dirs[1:]:
+        check(f"polygon: {d.name} byte-identical to {dirs[0].name}", len(names) == 80 and same_files(dirs[0], d, names))
+    s = summary(dirs[2])
+    check(f"polygon: goal_centroid {s['goal_centroid']} = potential.target", np.allclose(s["goal_centroid"], [10, -3],
+                                                                                          atol=1e-12))
+    expected = final_goal_distance(dirs[2], goals)
+    check(f"polygon: max_goal_distance {s['max_goal_distance']:.6g} = the files' {expected:.6g}",
+          abs(s["max_goal_distance"] - expected) <= 1e-12 * max(1.0, expected))
+
+    # without goals of their own
+    plain = out / "plain"
+    run(args, 1, POLYGON_CFG, plain, "robots.target_offset=false")
+    s = summary(plain)
+    check("no per-robot goals: per_robot_goals false, goal_centroid = potential.target",
+          s["per_robot_goals"] is False and s["goal_centroid"] == [10.0, -3.0])
+    compare_oscillators("no per-robot goals: every robot to potential.target", plain,
+                        {name: np.array([10.0, -3.0]) for name in goals}, 1.0, 1.5, 1e-7)
+
+
 def cmd_bad(args):
     out = Path(args.out)
+    (out / "outside.cfg").write_text("""simulation: { t_end = 1.0; steps = 10; };
+potential:  { type = "quadratic"; workspace = { center = [0.0, 0.0]; radius = 3.0; }; };
+robots = ( { name = "A"; position = [1.0, 0.0]; },
+           { name = "B"; position = [0.0, 1.0]; target = [-4.0, 0.0]; } );
+""")
     cases = [
         (["control.max_acceleration=0.0"], r"control\.max_acceleration.*> 0"),
         (["control.max_acceleration=-1.0"], r"control\.max_acceleration.*> 0"),
@@ -173,24 +339,31 @@ def cmd_bad(args):
         (['simulation.integrator="arkode"', "arkode.imex=true"],
          r"limit_single\.cfg:9: control\.max_acceleration: .*IMEX.*expected"),
     ]
-    for k, (sets, pattern) in enumerate(cases):
+    goal_cases = [
+        (POLYGON_CFG, ["start.rotation=0.5"], r"start\.rotation: robots\.target_offset .*expected start\.rotation = 0"),
+        (str(Path(args.out) / "outside.cfg"), [],
+         r"outside\.cfg:4: robots\[1\]\.target: robot \"B\"'s goal \(-4, 0\) is outside the workspace.*"
+         r"expected a point in free space"),
+    ]
+    cases = [(LIMIT_CFG, sets, pattern) for sets, pattern in cases] + goal_cases
+    for k, (cfg, sets, pattern) in enumerate(cases):
         d = out / f"bad{k}"
-        done = run(args, 0, LIMIT_CFG, d, *sets, expect=1)
+        done = run(args, 0, cfg, d, *sets, expect=1)
         text = done.stdout + done.stderr
         check(f"{sets}: message matches {pattern!r}", re.search(pattern, text) is not None, text)
-        check(f"{sets}: no step was taken (no RobotA.dat)", not (d / "RobotA.dat").exists())
+        check(f"{sets}: no step was taken (no Robot file)", not list(d.glob("Robot*.dat")))
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mode", choices=("limit", "bad"))
+    parser.add_argument("mode", choices=("limit", "goals", "bad"))
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--mpiexec", default="mpiexec")
     parser.add_argument("--np-flag", default="-n")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    {"limit": cmd_limit, "bad": cmd_bad}[args.mode](args)
+    {"limit": cmd_limit, "goals": cmd_goals, "bad": cmd_bad}[args.mode](args)
     print(f"check_goals {args.mode}: {passed} passed, {failed} failed")
     return 1 if failed else 0
 
