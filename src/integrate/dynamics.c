@@ -5,6 +5,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* dyn->variant from the flags it stands for. */
+static void update_variant(dynamics *dyn)
+{
+    dyn->variant = (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
+                   (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u);
+}
+
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
                   exchange *ex)
 {
@@ -43,6 +50,7 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     }
     for (int l = 0; l < dyn->n_owned; ++l)
         dyn->mass[l] = params_robot_mass(params, pt->global[dyn->offset + l]);
+    update_variant(dyn);
     return 0;
 }
 
@@ -66,6 +74,7 @@ int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0
     for (int l = 0; l < dyn->n_owned; ++l)
         params_robot_goal(params, dyn->pt->global[dyn->offset + l], q0_owned + STATE_PER_ROBOT * (size_t)l,
                           dyn->goal + 2 * (size_t)l);
+    update_variant(dyn);
     return 0;
 }
 
@@ -84,6 +93,7 @@ int dynamics_enable_powers(dynamics *dyn)
         if (!dyn->held_input) return -1;
     }
     dyn->powers = true;
+    update_variant(dyn);
     return 0;
 }
 
@@ -120,8 +130,10 @@ double dynamics_forces(dynamics *dyn)
     return damper;
 }
 
-/* The derivative pass storing ydot (variant: a constant after inlining). */
-static inline void derivative_pass(dynamics *dyn, unsigned variant, double *restrict ydot)
+/* The derivative pass storing ydot (variant: a constant where it is inlined, always:
+ * once in each of the functions below). */
+static inline __attribute__((always_inline)) void derivative_pass(dynamics *dyn, unsigned variant,
+                                                                  double *restrict ydot)
 {
     dynamics_pass pass = dynamics_pass_begin(dyn);
     const int n = dyn->n_owned;
@@ -133,27 +145,19 @@ static inline void derivative_pass(dynamics *dyn, unsigned variant, double *rest
     dynamics_pass_end(dyn, &pass);
 }
 
-void dynamics_derivative(dynamics *dyn, double *ydot_owned)
-{
-    switch (dynamics_pass_variant(dyn)) { /* one specialized loop per variant */
-    case 0: derivative_pass(dyn, 0, ydot_owned); break;
-    case 1: derivative_pass(dyn, 1, ydot_owned); break;
-    case 2: derivative_pass(dyn, 2, ydot_owned); break;
-    case 3: derivative_pass(dyn, 3, ydot_owned); break;
-    case 4: derivative_pass(dyn, 4, ydot_owned); break;
-    case 5: derivative_pass(dyn, 5, ydot_owned); break;
-    case 6: derivative_pass(dyn, 6, ydot_owned); break;
-    case 7: derivative_pass(dyn, 7, ydot_owned); break;
-    case 8: derivative_pass(dyn, 8, ydot_owned); break;
-    case 9: derivative_pass(dyn, 9, ydot_owned); break;
-    case 10: derivative_pass(dyn, 10, ydot_owned); break;
-    case 11: derivative_pass(dyn, 11, ydot_owned); break;
-    case 12: derivative_pass(dyn, 12, ydot_owned); break;
-    case 13: derivative_pass(dyn, 13, ydot_owned); break;
-    case 14: derivative_pass(dyn, 14, ydot_owned); break;
-    default: derivative_pass(dyn, 15, ydot_owned); break;
-    }
-}
+/* One specialized pass per variant (dynamics_pass_variant). */
+typedef void derivative_function(dynamics *dyn, double *restrict ydot);
+#define DERIVATIVE(V)                                                                                              \
+    static void derivative_##V(dynamics *dyn, double *restrict ydot) { derivative_pass(dyn, V##u, ydot); }
+DERIVATIVE(0) DERIVATIVE(1) DERIVATIVE(2) DERIVATIVE(3) DERIVATIVE(4) DERIVATIVE(5) DERIVATIVE(6) DERIVATIVE(7)
+DERIVATIVE(8) DERIVATIVE(9) DERIVATIVE(10) DERIVATIVE(11) DERIVATIVE(12) DERIVATIVE(13) DERIVATIVE(14)
+DERIVATIVE(15)
+#undef DERIVATIVE
+static derivative_function *const derivative_functions[PASS_VARIANTS] = {
+    derivative_0, derivative_1, derivative_2,  derivative_3,  derivative_4,  derivative_5,  derivative_6,  derivative_7,
+    derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15};
+
+void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_functions[dyn->variant](dyn, ydot_owned); }
 
 void dynamics_powers(dynamics *dyn, double power[2])
 {

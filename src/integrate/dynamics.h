@@ -49,6 +49,7 @@ typedef struct dynamics {
     double *direction; /* 4 n_local: a shared Jacobian-vector direction (ARKode, else NULL); owned */
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
     /* actuator limits (control.max_acceleration): |(u_i - f_i) / m_i| <= alpha */
+    unsigned variant;       /* the pass variant (PASS_*: below), kept by dynamics.c as the flags change */
     bool limited;           /* a limit is configured */
     double max_acceleration; /* alpha (limited) */
     long saturated;         /* robot-stages where the limit bound (this rank's owned robots) */
@@ -183,11 +184,7 @@ enum {
     PASS_VARIANTS = 16
 };
 
-static inline unsigned dynamics_pass_variant(const dynamics *dyn)
-{
-    return (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
-           (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u);
-}
+static inline unsigned dynamics_pass_variant(const dynamics *dyn) { return dyn->variant; }
 
 /* A derivative pass over the owned robots at dyn->states, for a loop that uses each robot's
  * derivative as soon as it is computed (no stored slope):

@@ -96,9 +96,11 @@ static void work_stage(rk4 *rk, int s)
 
 /* Stage s's derivative pass at dyn->states, each robot's derivative combined as it is
  * computed; next (the owned part of dyn->states) receives the next stage's state, each
- * robot written after it is read. s and variant are constants after inlining. */
-static inline void fused_stage(dynamics *dyn, int s, unsigned variant, double h, double *restrict y,
-                               double *restrict sum, double *restrict next)
+ * robot written after it is read. s and variant are constants where it is inlined (in
+ * every one of the stage functions below: always, so that no flag is tested in the loop). */
+static inline __attribute__((always_inline)) void fused_stage(dynamics *dyn, int s, unsigned variant, double h,
+                                                              double *restrict y, double *restrict sum,
+                                                              double *restrict next)
 {
     const stage_use use = stage_use_of(s, h);
     dynamics_pass pass = dynamics_pass_begin(dyn);
@@ -113,42 +115,32 @@ static inline void fused_stage(dynamics *dyn, int s, unsigned variant, double h,
     dynamics_pass_end(dyn, &pass);
 }
 
-/* The four stages of one variant (a constant after inlining). */
-static inline void variant_stage(dynamics *dyn, int s, unsigned variant, double h, double *restrict y,
-                                 double *restrict sum, double *restrict next)
-{
-    switch (s) {
-    case 0: fused_stage(dyn, 0, variant, h, y, sum, next); break;
-    case 1: fused_stage(dyn, 1, variant, h, y, sum, next); break;
-    case 2: fused_stage(dyn, 2, variant, h, y, sum, next); break;
-    default: fused_stage(dyn, 3, variant, h, y, sum, next); break;
+/* One function per stage and pass variant (dynamics_pass_variant: control, powers, limit,
+ * goals), each fused_stage with its constants. */
+typedef void stage_function(dynamics *dyn, double h, double *restrict y, double *restrict sum, double *restrict next);
+#define RK4_STAGE(V, S)                                                                                            \
+    static void stage_##V##_##S(dynamics *dyn, double h, double *restrict y, double *restrict sum,                 \
+                                double *restrict next)                                                             \
+    {                                                                                                              \
+        fused_stage(dyn, S, V##u, h, y, sum, next);                                                                \
     }
-}
+#define RK4_STAGES(V) RK4_STAGE(V, 0) RK4_STAGE(V, 1) RK4_STAGE(V, 2) RK4_STAGE(V, 3)
+RK4_STAGES(0) RK4_STAGES(1) RK4_STAGES(2) RK4_STAGES(3) RK4_STAGES(4) RK4_STAGES(5) RK4_STAGES(6) RK4_STAGES(7)
+RK4_STAGES(8) RK4_STAGES(9) RK4_STAGES(10) RK4_STAGES(11) RK4_STAGES(12) RK4_STAGES(13) RK4_STAGES(14)
+RK4_STAGES(15)
+#define RK4_ROW(V) {stage_##V##_0, stage_##V##_1, stage_##V##_2, stage_##V##_3}
+static stage_function *const stage_functions[PASS_VARIANTS][RK4_STAGE_COUNT] = {
+    RK4_ROW(0),  RK4_ROW(1),  RK4_ROW(2),  RK4_ROW(3),  RK4_ROW(4),  RK4_ROW(5),  RK4_ROW(6),  RK4_ROW(7),
+    RK4_ROW(8),  RK4_ROW(9),  RK4_ROW(10), RK4_ROW(11), RK4_ROW(12), RK4_ROW(13), RK4_ROW(14), RK4_ROW(15)};
+#undef RK4_ROW
+#undef RK4_STAGES
+#undef RK4_STAGE
 
-/* Stage s from dyn->states: one specialized pass per stage and variant (control, powers,
- * limit: each call's arguments are constants). */
+/* Stage s from dyn->states: its variant's specialized pass. */
 static void stage_pass(rk4 *rk, int s)
 {
     dynamics *dyn = rk->base.dyn;
-    double h = rk->h, *y = rk->base.y, *sum = rk->sum, *next = dynamics_owned(dyn);
-    switch (dynamics_pass_variant(dyn)) {
-    case 0: variant_stage(dyn, s, 0, h, y, sum, next); break;
-    case 1: variant_stage(dyn, s, 1, h, y, sum, next); break;
-    case 2: variant_stage(dyn, s, 2, h, y, sum, next); break;
-    case 3: variant_stage(dyn, s, 3, h, y, sum, next); break;
-    case 4: variant_stage(dyn, s, 4, h, y, sum, next); break;
-    case 5: variant_stage(dyn, s, 5, h, y, sum, next); break;
-    case 6: variant_stage(dyn, s, 6, h, y, sum, next); break;
-    case 7: variant_stage(dyn, s, 7, h, y, sum, next); break;
-    case 8: variant_stage(dyn, s, 8, h, y, sum, next); break;
-    case 9: variant_stage(dyn, s, 9, h, y, sum, next); break;
-    case 10: variant_stage(dyn, s, 10, h, y, sum, next); break;
-    case 11: variant_stage(dyn, s, 11, h, y, sum, next); break;
-    case 12: variant_stage(dyn, s, 12, h, y, sum, next); break;
-    case 13: variant_stage(dyn, s, 13, h, y, sum, next); break;
-    case 14: variant_stage(dyn, s, 14, h, y, sum, next); break;
-    default: variant_stage(dyn, s, 15, h, y, sum, next); break;
-    }
+    stage_functions[dynamics_pass_variant(dyn)][s](dyn, rk->h, rk->base.y, rk->sum, dynamics_owned(dyn));
     if (dyn->powers) work_stage(rk, s);
 }
 
