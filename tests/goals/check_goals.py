@@ -15,6 +15,8 @@ goals" and "Actuator limits"), checked against independent computations.
         neighbor): Robot*.dat byte-identical, saturated_stages equal and > 0, and the
         limited run differs from the unlimited one; a limit that never binds (1e9) gives
         Robot*.dat and diagnostics.dat byte-identical to no limit and saturated_stages 0.
+        A sweep over alpha (1.5, 3, 1e9) on 2 ranks: sweep.csv's saturated_stages column
+        equals each member's run alone.
     check_goals.py goals --apfsim EXE --mpiexec MPIEXEC --np-flag FLAG --out DIR
         configs/safety/antipodal_swap.cfg (8 robots, robots[i].target = -position, no edges,
         quadratic well): every Robot file against solve_ivp of the robot's own decoupled ODE
@@ -178,6 +180,30 @@ def cmd_limit(args):
     check("five robots: ... and diagnostics.dat's rows (its header names the limit)",
           rows_of(never / "diagnostics.dat") == rows_of(free / "diagnostics.dat"))
     check("five robots: ... and saturated_stages 0", summary(never)["saturated_stages"] == 0)
+
+    # a sweep over alpha on 2 ranks: sweep.csv's saturated_stages column is each member's count
+    sweep_file = out / "alpha.sweep"
+    sweep_file.write_text("""sweep = {
+  axes = ( { key = "control.max_acceleration"; values = [1.5, 3.0, 1.0e9]; } );
+  keep = "none";
+  arrival_radius = 0.05;
+};
+""")
+    sweep_dir = out / "sweep"
+    command = [args.mpiexec, args.np_flag, "2", args.apfsim, "--overwrite", "--sweep", str(sweep_file), LIMIT_CFG,
+               "-o", str(sweep_dir)]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=240)
+    check("sweep over alpha on 2 ranks: exit 0", done.returncode == 0, done.stdout + done.stderr)
+    lines = (sweep_dir / "sweep.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    check("sweep.csv has a saturated_stages column", "saturated_stages" in header, lines[0])
+    if "saturated_stages" in header:
+        column = [int(line.split(",")[header.index("saturated_stages")]) for line in lines[1:]]
+        single = summary(out / "single_rk4")["saturated_stages"]
+        alpha3 = out / "single_alpha3"
+        run(args, 0, LIMIT_CFG, alpha3, "control.max_acceleration=3.0")
+        expected = [single, summary(alpha3)["saturated_stages"], 0]
+        check(f"sweep.csv's saturated_stages {column} = the runs' own {expected}", column == expected)
 
 
 ANTIPODAL_CFG = "configs/safety/antipodal_swap.cfg"
