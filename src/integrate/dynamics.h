@@ -39,7 +39,7 @@ typedef struct dynamics {
     double damping;               /* c */
     bool quadratic_gradient;      /* quadratic well, gradient law, analytic gradient: u inline */
     double target[2];             /* potential.target */
-    /* per-robot goals (params_has_goals; dynamics_set_goal): each owned robot's q_T,i */
+    /* per-robot goals (params_has_goals; dynamics_set_goals): each owned robot's q_T,i */
     double *goal;            /* 2 n_owned, or NULL: every goal is target (nothing allocated); owned */
     double goal_centroid[2]; /* the goals' mean over the swarm (target without goals of their own) */
     double *mass;      /* per owned robot; owned */

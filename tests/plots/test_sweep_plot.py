@@ -54,7 +54,7 @@ def write_sweep(directory: Path, axes, random, rows):
             w.writerow([k, *values, status, "completed" if done else f"robot A: {status}, at t = 1",
                         16000 if done else 900, 8 if done else 0.45, distance,
                         "true" if arrived else "false", 3.5 if arrived else "", 7.7e-4,
-                        0.9, 0.6, 0.03])
+                        0.9, 0.6, 0, 0.03])
     counts = {s: sum(1 for r in rows if r[len(varied)] == s) for s in sweep_plot.STATUSES}
     info = {"config": "configs/case2_navigation.cfg", "members": len(rows),
             "members_done": len(rows), "counts": counts,
