@@ -31,7 +31,8 @@ goals" and "Actuator limits"), checked against independent computations.
         potential.target its goal (gamma_i = |q - q_T,i|^2 in both potentials).
         tests/goals/polygon_goals.cfg (80 robots, a spread polygon, robots.target_offset,
         start.offset): the goals (10, -3) + 5 (cos, sin)(2 pi k / 80) from the robots' files
-        against solve_ivp, on 1, 2 and 3 ranks byte-identical.
+        against solve_ivp, on 1, 2 and 3 ranks byte-identical; a checkpoint of 3 ranks at step
+        700 restarted on 2 ranks gives the same Robot files.
         Without per-robot goals, summary.json's per_robot_goals is false and goal_centroid
         is potential.target.
     check_goals.py bad --apfsim EXE --out DIR
@@ -332,6 +333,17 @@ robots = ( {robots} );
     names = data_files(dirs[0])
     for d in dirs[1:]:
         check(f"polygon: {d.name} byte-identical to {dirs[0].name}", len(names) == 80 and same_files(dirs[0], d, names))
+    # a spread swarm's restart: the goals again from the layout, not from the checkpoint's states
+    first = out / "polygon_checkpoint"
+    run(args, 3, POLYGON_CFG, first, "simulation.checkpoint_every=700")
+    restarted = out / "polygon_restart"
+    subprocess.run(["rm", "-rf", str(restarted)], check=True)
+    subprocess.run(["cp", "-r", str(first), str(restarted)], check=True)
+    command = [args.mpiexec, args.np_flag, "2", args.apfsim, "-q", "--restart", str(restarted / "checkpoint.bin"),
+               "-o", str(restarted)]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=240)
+    check("polygon: restart from step 700 (3 ranks) on 2 ranks: exit 0", done.returncode == 0, done.stderr)
+    check("polygon: ... Robot files byte-identical to the uninterrupted run", same_files(first, restarted, names))
     s = summary(dirs[2])
     check(f"polygon: goal_centroid {s['goal_centroid']} = potential.target", np.allclose(s["goal_centroid"], [10, -3],
                                                                                           atol=1e-12))
