@@ -56,12 +56,14 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
                               .gain = p->gain,
                               .damping = p->damping,
                               .stiffness = p->stiffness,
-                              .formation_damping = p->formation_damping};
+                              .formation_damping = p->formation_damping,
+                              .goal = dyn->goal}; /* the owned robots', in the order summed */
     b->n_global = p->n_robots;
     b->params = p;
     b->bodies = params_body_radius_max(p) > 0;
-    b->target[0] = p->target[0];
-    b->target[1] = p->target[1];
+    /* centroid_distance: to the goals' centroid (potential.target without goals of their own) */
+    b->target[0] = dyn->goal_centroid[0];
+    b->target[1] = dyn->goal_centroid[1];
     b->first = first;
     b->n_robots = n_robots;
     b->mass = mass;
@@ -106,7 +108,13 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
         "# columns: t E dissipation dissipated max_edge_error min_obstacle_clearance "
         "min_workspace_clearance centroid_distance input_power input_work budget_residual\n",
         APFSIM_VERSION, p->config_path,
-        p->law == LAW_NORMALIZED
+        !p->unlimited_acceleration /* the limit's force does work: input_power holds it */
+            ? (p->law == LAW_NORMALIZED
+                   ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law, actuator limit: dE/dt = input_power - "
+                     "dissipation, input_power = u . v + the limit's)"
+                   : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law, actuator limit: dE/dt = "
+                     "input_power - dissipation, input_power the limit's)")
+        : p->law == LAW_NORMALIZED
             ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
             : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
     if (length < 0 || (size_t)length >= (size_t)BUDGET_BLOCK * BUDGET_ROW_MAX ||

@@ -152,7 +152,8 @@ static void owned_control_jacobian(const potential *pot, const apf_params *p, co
                                    double ju[3])
 {
     double full[4];
-    stability_control_jacobian(pot, p, sh->states + 4 * (size_t)(sh->offset + l), full);
+    stability_control_jacobian(pot, p, sh->states + 4 * (size_t)(sh->offset + l),
+                               sh->goal ? sh->goal + 2 * (size_t)l : p->target, full);
     ju[0] = full[0];
     ju[1] = 0.5 * (full[1] + full[2]);
     ju[2] = full[3];

@@ -79,6 +79,9 @@ typedef struct apf_layout {
     double velocity[2];      /* every robot's initial velocity (file: unless a column) */
     double mass;             /* every robot's mass (file: unless a column) */
     double body_radius;      /* every robot's body radius (robots.body_radius), >= 0 */
+    /* per-robot goals: robot i's goal is potential.target + (its layout position - the
+     * layout's centre) (params_robot_goal; grid, polygon, random) */
+    bool target_offset;
 } apf_layout;
 
 /* formation.edges = { type = ...; }: the generator of the edges (graph.c). */
@@ -108,6 +111,9 @@ typedef struct apf_robot {
     double mass;             /* > 0 */
     double body_radius;      /* >= 0: the robot is a disc of this radius (0: a point) */
     int line;                /* line of its group in the config file, for messages */
+    /* per-robot goal (robots[i].target): q_T,i; potential.target when not given */
+    double target[2];
+    bool has_target; /* target was given */
 } apf_robot;
 
 /* The names and masses of this rank's owned robots of a spread file layout (from the
@@ -157,6 +163,10 @@ typedef struct apf_params {
     int law;        /* law_kind */
     double gain;    /* k_f */
     double damping; /* c: viscous friction of each robot */
+    /* control.max_acceleration: |a_i| <= alpha for the commanded a_i = (u_i - f_i) / m_i
+     * (Euclidean norm; docs/model.md, "Actuator limits"); "none" (the default): no limit */
+    double max_acceleration;  /* alpha > 0 when limited */
+    bool unlimited_acceleration; /* "none": the word was given (or defaulted) */
 
     /* formation */
     double stiffness;         /* k_s */
@@ -205,6 +215,15 @@ void params_destroy(apf_params *params);
  * (params_names_on_owners; the summary fetches them from the owner). */
 const char *params_robot_name(const apf_params *params, apf_index k, char buffer[APF_NAME_MAX]);
 double params_robot_mass(const apf_params *params, apf_index k);
+/* Per-robot goals (docs/model.md, "Per-robot goals"): whether any robot has a goal of its
+ * own (robots[i].target in a list, robots.target_offset in a layout; the same answer on
+ * every rank), and robot k's goal q_T,k from its position q0 at t_start (as the run
+ * starts it, start.offset applied): potential.target when it has none of its own. */
+bool params_has_goals(const apf_params *params);
+void params_robot_goal(const apf_params *params, apf_index k, const double q0[2], double goal[2]);
+/* The centre of a layout (grid: the middle of its rows and columns; polygon, random: its
+ * center), moved by start.offset: the point the robots' goal offsets are taken from. */
+void params_layout_centre(const apf_params *params, double centre[2]);
 /* Whether robot names and masses are on their owners only (a spread file layout): the
  * same answer on every rank. */
 bool params_names_on_owners(const apf_params *params);

@@ -439,6 +439,35 @@ static void check_free_space(check_context *ctx)
                "the target (%g, %g) is %s: expected a point in free space", p->target[0], p->target[1],
                where);
     }
+    /* the listed robots' own goals, the same way (a layout's offsets: documented, not checked) */
+    for (apf_index i = 0; i < p->n_robots && p->robots && !p->layout.head.given; ++i) {
+        const apf_robot *r = &p->robots[i];
+        if (!r->has_target) continue;
+        region = isfinite(r->target[0]) ? potential_locate_params(p, r->target, 0) : -1;
+        if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
+            char key[96];
+            snprintf(key, sizeof key, "robots[%" PRId64 "].target", i);
+            describe_region(p, region, where, sizeof where);
+            report(ctx, r->line, key, "robot \"%s\"'s goal (%g, %g) is %s: expected a point in free space", r->name,
+                   r->target[0], r->target[1], where);
+        }
+    }
+}
+
+/* control.max_acceleration (issue 23 item 4): the limit acts on u_i - f_i at each
+ * right-hand-side evaluation, so the schemes that split or hold that sum are refused. */
+static void check_acceleration_limit(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    if (p->unlimited_acceleration) return;
+    int line = given_line(ctx, "control.max_acceleration");
+    const char *key = "control.max_acceleration";
+    if (p->coupling == COUPLING_STEP)
+        report(ctx, line, key, "a limit with the 2005 scheme's step coupling is not supported: expected "
+               "simulation.coupling = \"stage\" or max_acceleration = \"none\"");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        report(ctx, line, key, "a limit couples the formation forces with the control, which ARKode's IMEX split "
+               "treats apart: expected arkode.imex = false or max_acceleration = \"none\"");
 }
 
 static void check_combinations(check_context *ctx)
@@ -451,6 +480,12 @@ static void check_combinations(check_context *ctx)
         report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
                "\"step\" is the hand-written RK4's sampled-data scheme: ARKode is stage-coupled; use "
                "integrator = \"rk4\" or coupling = \"stage\"");
+    check_acceleration_limit(ctx);
+    /* a layout's goal offsets are taken from the positions as laid out and moved by
+     * start.offset; a turn would need the robots' centroid first */
+    if (p->layout.head.given && p->layout.target_offset && p->start_rotation != 0)
+        report(ctx, given_line(ctx, "start.rotation"), "start.rotation",
+               "robots.target_offset takes each goal from the layout's shape: expected start.rotation = 0 with it");
 }
 
 /* The contact search needs a reach: bodies, or a skin of its own. */
@@ -523,6 +558,13 @@ enum { ISOLATED_NAMED = 10 };
 
 void config_print_notes(FILE *stream, const apf_params *params)
 {
+    if (!params->unlimited_acceleration) /* the advisor's Jacobian is the unlimited law's */
+        fprintf(stream, "# note: control.max_acceleration = %g: the stability advisor linearises the unlimited law; "
+                "where the limit binds, the Jacobian of the commanded acceleration is scaled by alpha / |a| < 1 "
+                "and projected across a's direction (the friction is not limited), which for the gradient law's "
+                "symmetric Jacobian moves its eigenvalues towards 0: the advisor's step limit stays on the safe "
+                "side\n",
+                params->max_acceleration);
     int n = (int)params->n_robots; /* a whole swarm's (--check makes a spread one whole) */
     if (n < 2) return;
     bool *linked = calloc((size_t)n, sizeof *linked);

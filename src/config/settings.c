@@ -103,6 +103,12 @@ const setting_spec settings_table[] = {
      .offset = RUN(gain), .meaning = "k_f"},
     {.key = "control.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
      .offset = RUN(damping), .meaning = "c: viscous friction -c v on each robot"},
+    /* actuator limits (issue 23 item 4) */
+    {.key = "control.max_acceleration", .type = SETTING_LENGTH, .scope = SCOPE_RUN, .default_value = "\"none\"",
+     .min = 0, .min_exclusive = true, .offset = RUN(max_acceleration), .word = "none",
+     .flag_offset = RUN(unlimited_acceleration),
+     .meaning = "alpha: the commanded acceleration (u_i - f_i) / m_i is scaled down to |a_i| <= alpha "
+                "(Euclidean norm), or \"none\": no limit"},
     {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
      .min = 0,
      .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},
@@ -161,6 +167,10 @@ const setting_spec settings_table[] = {
      .min_exclusive = true, .offset = ROBOT(mass), .meaning = "mass"},
     {.key = "body_radius", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "0.0", .min = 0,
      .offset = ROBOT(body_radius), .meaning = "radius of the robot's body, a disc (0: a point)"},
+    /* per-robot goals (issue 23 item 2) */
+    {.key = "target", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_NO_DEFAULT,
+     .min = SETTING_NO_MIN, .offset = ROBOT(target), .given_offset = ROBOT(has_target),
+     .meaning = "this robot's goal q_T,i (default: potential.target), in both potentials and the metrics"},
     {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .offset = DISC(center), .meaning = "obstacle center"},
     {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED, .min = 0,
@@ -208,6 +218,11 @@ const setting_spec settings_table[] = {
      .meaning = "mass of every robot (file: unless a mass column)"},
     {.key = "body_radius", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0", .min = 0,
      .offset = LAYOUT(body_radius), .meaning = "radius of every robot's body, a disc (0: points)"},
+    /* per-robot goals (issue 23 item 2) */
+    {.key = "target_offset", .type = SETTING_BOOL, .scope = SCOPE_LAYOUT, .default_value = "false",
+     .min = SETTING_NO_MIN, .offset = LAYOUT(target_offset), .applies = "grid|polygon|random",
+     .meaning = "each robot's goal is potential.target + its offset from the layout's centre (the shape "
+                "moved to the target); false: every goal is potential.target"},
     {.key = "type", .type = SETTING_CHOICE, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .choices = "radius|nearest|delaunay", .offset = GRAPH(kind), .selector = true,
      .meaning = "how the edges are made from the initial positions, in sorted (i, j) order"},

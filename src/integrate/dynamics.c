@@ -5,6 +5,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* dyn->variant from the flags it stands for. */
+static void update_variant(dynamics *dyn)
+{
+    dyn->variant = (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
+                   (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u);
+}
+
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
                   exchange *ex)
 {
@@ -23,6 +30,10 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
                               pot->gradient == GRADIENT_ANALYTIC;
     dyn->target[0] = pot->target[0];
     dyn->target[1] = pot->target[1];
+    dyn->goal_centroid[0] = pot->target[0];
+    dyn->goal_centroid[1] = pot->target[1];
+    dyn->limited = !params->unlimited_acceleration;
+    dyn->max_acceleration = dyn->limited ? params->max_acceleration : 0;
     size_t owned = dyn->n_owned > 0 ? (size_t)dyn->n_owned : 1;
     size_t local = dyn->n_local > 0 ? (size_t)dyn->n_local : 1;
     dyn->mass = calloc(owned, sizeof *dyn->mass);
@@ -39,6 +50,7 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     }
     for (int l = 0; l < dyn->n_owned; ++l)
         dyn->mass[l] = params_robot_mass(params, pt->global[dyn->offset + l]);
+    update_variant(dyn);
     return 0;
 }
 
@@ -50,7 +62,20 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->held);
     free(dyn->direction);
     free(dyn->held_input);
+    free(dyn->goal);
     memset(dyn, 0, sizeof *dyn);
+}
+
+int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0_owned)
+{
+    if (!params_has_goals(params)) return 0;
+    dyn->goal = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->goal);
+    if (!dyn->goal) return -1;
+    for (int l = 0; l < dyn->n_owned; ++l)
+        params_robot_goal(params, dyn->pt->global[dyn->offset + l], q0_owned + STATE_PER_ROBOT * (size_t)l,
+                          dyn->goal + 2 * (size_t)l);
+    update_variant(dyn);
+    return 0;
 }
 
 void dynamics_share(dynamics *dyn, const double *y_owned) { exchange_share(dyn->ex, y_owned, dyn->states); }
@@ -68,6 +93,7 @@ int dynamics_enable_powers(dynamics *dyn)
         if (!dyn->held_input) return -1;
     }
     dyn->powers = true;
+    update_variant(dyn);
     return 0;
 }
 
@@ -104,37 +130,53 @@ double dynamics_forces(dynamics *dyn)
     return damper;
 }
 
-/* The derivative pass storing ydot (quadratic, powers: constants after inlining). */
-static inline void derivative_pass(dynamics *dyn, bool quadratic, bool powers, double *restrict ydot)
+/* The derivative pass storing ydot (variant: a constant where it is inlined, always:
+ * once in each of the functions below). */
+static inline __attribute__((always_inline)) void derivative_pass(dynamics *dyn, unsigned variant,
+                                                                  double *restrict ydot)
 {
     dynamics_pass pass = dynamics_pass_begin(dyn);
     const int n = dyn->n_owned;
     for (int l = 0; l < n; ++l) {
         double d[STATE_PER_ROBOT];
-        dynamics_pass_robot(&pass, l, quadratic, powers, d);
+        dynamics_pass_robot(&pass, l, variant, d);
         memcpy(ydot + STATE_PER_ROBOT * (size_t)l, d, sizeof d);
     }
     dynamics_pass_end(dyn, &pass);
 }
 
-void dynamics_derivative(dynamics *dyn, double *ydot_owned)
-{
-    bool q = dyn->quadratic_gradient, p = dyn->powers;
-    if (q && p) derivative_pass(dyn, true, true, ydot_owned);
-    else if (q) derivative_pass(dyn, true, false, ydot_owned);
-    else if (p) derivative_pass(dyn, false, true, ydot_owned);
-    else derivative_pass(dyn, false, false, ydot_owned);
-}
+/* One specialized pass per variant (dynamics_pass_variant). */
+typedef void derivative_function(dynamics *dyn, double *restrict ydot);
+#define DERIVATIVE(V)                                                                                              \
+    static void derivative_##V(dynamics *dyn, double *restrict ydot) { derivative_pass(dyn, V##u, ydot); }
+DERIVATIVE(0) DERIVATIVE(1) DERIVATIVE(2) DERIVATIVE(3) DERIVATIVE(4) DERIVATIVE(5) DERIVATIVE(6) DERIVATIVE(7)
+DERIVATIVE(8) DERIVATIVE(9) DERIVATIVE(10) DERIVATIVE(11) DERIVATIVE(12) DERIVATIVE(13) DERIVATIVE(14)
+DERIVATIVE(15)
+#undef DERIVATIVE
+static derivative_function *const derivative_functions[PASS_VARIANTS] = {
+    derivative_0, derivative_1, derivative_2,  derivative_3,  derivative_4,  derivative_5,  derivative_6,  derivative_7,
+    derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15};
+
+void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_functions[dyn->variant](dyn, ydot_owned); }
 
 void dynamics_powers(dynamics *dyn, double power[2])
 {
     const double *states = dynamics_owned(dyn);
     double v2 = 0, input = 0;
+    /* the limit's power needs the forces (the scratch: every pass computes its own) */
+    if (dyn->limited) formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
+    const double *force = dyn->force + 2 * (size_t)dyn->offset;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
-        if (dyn->law == LAW_NORMALIZED) dynamics_control(dyn, st, u);
-        dynamics_robot_power(dyn, st, u[0], u[1], &v2, &input);
+        if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
+        double ux = dyn->law == LAW_NORMALIZED ? u[0] : 0, uy = dyn->law == LAW_NORMALIZED ? u[1] : 0;
+        dynamics_robot_power(dyn, st, ux, uy, &v2, &input);
+        if (dyn->limited) { /* as dynamics_pass_robot's limited branch */
+            double ax = u[0] - force[2 * l], ay = u[1] - force[2 * l + 1], most = dyn->max_acceleration * dyn->mass[l];
+            double norm2 = ax * ax + ay * ay;
+            if (norm2 > most * most) input += dynamics_limit_power(most / sqrt(norm2), ax, ay, st);
+        }
     }
     dynamics_set_power(dyn, v2, formation_part_damper_power(dyn->part, dyn->states), input);
     power[0] = dyn->power[0];
@@ -158,7 +200,7 @@ void dynamics_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_ow
         const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
         double u[2];
-        dynamics_control(dyn, s, u);
+        dynamics_control(dyn, s, dynamics_goal(dyn, l), u);
         d[0] = 0;
         d[1] = 0;
         d[2] = (u[0] - dyn->damping * s[2]) / dyn->mass[l];
@@ -219,7 +261,7 @@ void dynamics_hold(dynamics *dyn)
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + STATE_PER_ROBOT * (size_t)l;
         double u[2];
-        dynamics_control(dyn, s, u);
+        dynamics_control(dyn, s, dynamics_goal(dyn, l), u);
         dyn->held[2 * l] = u[0] - force[2 * l];
         dyn->held[2 * l + 1] = u[1] - force[2 * l + 1];
         if (dyn->powers) {

@@ -56,6 +56,10 @@ typedef struct summary {
     const long *timer_calls_per_rank[TIMER_COUNT]; /* ranks values on rank 0, else NULL */
     /* where the robots ended */
     double centroid[2], target[2], centroid_distance;
+    /* per-robot goals: whether any robot has one of its own, their centroid (the target
+     * without), which centroid_distance is measured to, and max_i |q_i - q_T,i| */
+    bool goals;
+    double goal_centroid[2], max_goal_distance;
     /* the run's extremes */
     summary_extreme edge_error; /* index: the edge */
     apf_index edge_robots[2];   /* its robots' indices */
@@ -70,6 +74,10 @@ typedef struct summary {
     summary_extreme min_separation; /* index: the first robot */
     apf_index separation_robots[2];
     const char *separation_names[2];
+    /* the actuator limit (control.max_acceleration) */
+    bool limited;              /* a limit was configured */
+    double max_acceleration;   /* alpha (limited) */
+    apf_index saturated_stages; /* robot-stages where it bound, summed over the ranks (0 unlimited) */
     const budget *budget; /* the energy budget, NULL when not open (output "none") */
     /* the exchange */
     bool replicated; /* allgather: every rank holds every robot */

@@ -118,9 +118,17 @@ static int print_summary(sim *s)
     sim_centroid(s, sm.centroid);
     sm.target[0] = p->target[0];
     sm.target[1] = p->target[1];
-    sm.centroid_distance = hypot(sm.centroid[0] - p->target[0], sm.centroid[1] - p->target[1]);
+    /* with goals of their own: the centroid's distance to the goals' centroid */
+    sm.goals = s->dyn.goal != NULL;
+    sm.goal_centroid[0] = s->dyn.goal_centroid[0];
+    sm.goal_centroid[1] = s->dyn.goal_centroid[1];
+    sm.centroid_distance = hypot(sm.centroid[0] - sm.goal_centroid[0], sm.centroid[1] - sm.goal_centroid[1]);
+    sm.max_goal_distance = sim_max_goal_distance(s);
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);
+    sm.limited = s->dyn.limited;
+    sm.max_acceleration = s->dyn.max_acceleration;
+    sm.saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
 
     double edge[3] = {0, 0, 0}; /* the worst edge's ends and rest length */
     if (p->n_edges > 0) edge_of(s, m.max_edge_error_at[0], edge);

@@ -148,6 +148,7 @@ typedef struct member_watch {
     /* at the end (NaN for no edges, no obstacles, no workspace): */
     double final_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
     double min_robot_separation; /* the contact duty's, NaN without */
+    apf_index saturated_stages; /* summed over the member's ranks */
 } member_watch;
 
 static int watch_call(sim *s, void *state, sim_point point, long step)
@@ -156,7 +157,8 @@ static int watch_call(sim *s, void *state, sim_point point, long step)
     const apf_params *p = &s->params;
     double centroid[2]; /* a collective of the member's ranks: every one calls the hook */
     sim_centroid(s, centroid);
-    double ex = centroid[0] - p->target[0], ey = centroid[1] - p->target[1];
+    /* to the goals' centroid (potential.target without goals of their own) */
+    double ex = centroid[0] - s->dyn.goal_centroid[0], ey = centroid[1] - s->dyn.goal_centroid[1];
     if (point == SIM_AT_END) { /* the summary's figures */
         sim_metrics m;
         duty_checks_metrics(s, &m);
@@ -167,6 +169,7 @@ static int watch_call(sim *s, void *state, sim_point point, long step)
         contact_figures contact; /* collective too */
         duty_contact_figures(s, &contact);
         w->min_robot_separation = contact.on && isfinite(contact.min_separation) ? contact.min_separation : NAN;
+        w->saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
         return 0;
     }
     if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
@@ -296,6 +299,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
         r->min_obstacle_clearance = watch.min_obstacle_clearance;
         r->min_workspace_clearance = watch.min_workspace_clearance;
         r->min_robot_separation = watch.min_robot_separation;
+        r->saturated_stages = watch.saturated_stages;
         snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
         r->status = (int)s.end.failure; /* a member is never stopped by a signal: held */
         r->arrived = r->status == APF_OK && watch.inside;

@@ -30,6 +30,7 @@ typedef struct sweep_result {
     long steps;
     double t, final_distance, t_arrival, max_formation_error, min_obstacle_clearance, min_workspace_clearance;
     double min_robot_separation; /* the contact duty's (NaN: contact off, or no pair within the skin) */
+    apf_index saturated_stages; /* robot-stages where the actuator limit bound (0: none or no limit) */
     double wall_s;
     char reason[SWEEP_REASON_MAX];
 } sweep_result;

@@ -205,7 +205,8 @@ def cmd_identity(args, prefix):
                    "max_formation_error": (summary["formation_error"] or {}).get("max"),
                    "min_obstacle_clearance": (summary["obstacle_clearance"] or {}).get("min"),
                    "min_workspace_clearance": (summary["workspace_clearance"] or {}).get("min"),
-                   "min_robot_separation": ((summary["robot_contact"] or {}).get("min_separation") or {}).get("min")}
+                   "min_robot_separation": ((summary["robot_contact"] or {}).get("min_separation") or {}).get("min"),
+                   "saturated_stages": summary["saturated_stages"]}
         for name, value in figures.items():
             got = number(row[col[name]])
             check(got == value, f"member {k}: {name} {got!r} != summary.json's {value!r}")
