@@ -187,7 +187,53 @@ target_link_libraries(apfsim PRIVATE apfsim_core apfsim_warnings)
 add_executable(apfsim_phi tools/apfsim_phi.c)
 target_link_libraries(apfsim_phi PRIVATE apfsim_core apfsim_warnings)
 
-install(TARGETS apfsim RUNTIME DESTINATION bin)
+# The library (include/apfsim/apfsim.h, src/api; docs/api.md): libapfsim, shared and
+# static, from the core's sources and the API compiled once more, position-independent and
+# with hidden symbols, so that the shared one exports the API's apf_ functions only. The
+# core above stays as it was for the executable and the tests.
+include(GNUInstallDirs)
+configure_file(include/apfsim/apfsim.h.in ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h @ONLY)
+get_target_property(apfsim_core_sources apfsim_core SOURCES)
+add_library(apfsim_lib_objects OBJECT ${apfsim_core_sources} src/api/api.c)
+set_target_properties(apfsim_lib_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
+target_include_directories(apfsim_lib_objects PUBLIC src ${PROJECT_BINARY_DIR}/include)
+target_compile_definitions(apfsim_lib_objects PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
+target_compile_options(apfsim_lib_objects PRIVATE -Wconversion)
+set(apfsim_private_libraries PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m SUNDIALS::arkode SUNDIALS::nvecserial
+    SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE ZLIB::ZLIB)
+target_link_libraries(apfsim_lib_objects PUBLIC MPI::MPI_C ${apfsim_private_libraries} PRIVATE apfsim_warnings)
+foreach(kind IN ITEMS shared static)
+  string(TOUPPER ${kind} type)
+  add_library(apfsim_${kind} ${type} $<TARGET_OBJECTS:apfsim_lib_objects>)
+  set_target_properties(apfsim_${kind} PROPERTIES OUTPUT_NAME apfsim)
+  target_include_directories(apfsim_${kind} INTERFACE $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(apfsim_${kind} PUBLIC MPI::MPI_C PRIVATE ${apfsim_private_libraries})
+endforeach()
+set_target_properties(apfsim_shared PROPERTIES EXPORT_NAME apfsim VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR})
+
+install(TARGETS apfsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS apfsim_shared EXPORT apfsimTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS apfsim_static ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/apfsim)
+# find_package(apfsim): apfsim::apfsim (the shared library), MPI found for its header
+include(CMakePackageConfigHelpers)
+set(apfsim_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/apfsim)
+install(EXPORT apfsimTargets NAMESPACE apfsim:: DESTINATION ${apfsim_cmake_dir})
+configure_package_config_file(cmake/apfsimConfig.cmake.in ${PROJECT_BINARY_DIR}/apfsimConfig.cmake
+                              INSTALL_DESTINATION ${apfsim_cmake_dir})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/apfsimConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/apfsimConfig.cmake ${PROJECT_BINARY_DIR}/apfsimConfigVersion.cmake
+        DESTINATION ${apfsim_cmake_dir})
+# pkg-config: the MPI's own .pc for its flags (Open MPI: ompi-c, MPICH: mpich)
+if(APFSIM_MPI_VENDOR STREQUAL "MPICH")
+  set(apfsim_pc_mpi mpich)
+else()
+  set(apfsim_pc_mpi ompi-c)
+endif()
+configure_file(cmake/apfsim.pc.in ${PROJECT_BINARY_DIR}/apfsim.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/apfsim.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 if(APFSIM_BUILD_TESTS)
   enable_testing()

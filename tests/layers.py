@@ -3,14 +3,16 @@
 layers below it, never above (docs/architecture.md), and no two files include each other
 through a circle. Layers, lowest first:
 
-    base < model < swarm < config < parallel < integrate < analysis < io < run < (src/main.c)
+    base < model < swarm < config < parallel < integrate < analysis < io < run < sweep < api < (src/main.c)
+
+(api, the public C API, includes include/apfsim/apfsim.h: "apfsim/..." is above every layer.)
 
 No source file found, or a folder that is not a known layer, is a failure."""
 import pathlib
 import re
 import sys
 
-LAYERS = ["base", "model", "swarm", "config", "parallel", "integrate", "analysis", "io", "run", "sweep"]
+LAYERS = ["base", "model", "swarm", "config", "parallel", "integrate", "analysis", "io", "run", "sweep", "api"]
 src = pathlib.Path(sys.argv[1])
 include = re.compile(r'^#include "([a-z_]+)/([a-z_]+)\.h"', re.M)
 failures = []
@@ -38,6 +40,8 @@ for path in files:
     rank = LAYERS.index(layer) if layer != "main" else len(LAYERS)
     unit = unit_of(layer, path.stem)
     for used_layer, name in include.findall(path.read_text()):
+        if used_layer == "apfsim" and layer == "api":  # the public header it implements
+            continue
         if used_layer not in LAYERS:
             failures.append(f"{path}: includes {used_layer}/{name}.h, not a layer")
             continue

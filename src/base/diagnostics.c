@@ -56,3 +56,14 @@ void diagnostics_print(const diagnostics *diag, FILE *stream)
     for (int i = 0; i < diag->count; ++i)
         fprintf(stream, "apfsim: error: %s\n", diag->messages[i]);
 }
+
+static FILE *message_stream; /* NULL: stderr (not a constant initializer in C) */
+
+FILE *diagnostics_stream(void) { return message_stream ? message_stream : stderr; }
+
+FILE *diagnostics_set_stream(FILE *stream)
+{
+    FILE *previous = diagnostics_stream();
+    message_stream = stream;
+    return previous;
+}

@@ -21,4 +21,12 @@ void diagnostics_add_at(diagnostics *diag, const char *source, int line, const c
 /* Prints every message on its own line, each prefixed with "apfsim: error: ". */
 void diagnostics_print(const diagnostics *diag, FILE *stream);
 
+/* The process-wide stream of the run's messages (errors, warnings, notes, the progress
+ * line): stderr unless diagnostics_set_stream changed it. Every message of src/ goes to it,
+ * so that a caller of the library (src/api) can capture them during its calls. */
+FILE *diagnostics_stream(void);
+/* Makes stream (NULL: stderr) the messages' stream; returns the one it replaces. Not
+ * thread-safe: a process drives its runs from one thread (docs/api.md). */
+FILE *diagnostics_set_stream(FILE *stream);
+
 #endif

@@ -7,6 +7,8 @@
 
 typedef struct cli_options {
     const char *config_path;
+    const char *config_text;   /* the library API's configuration text in place of a file (NULL: none) */
+    const char *config_source; /* the text's name in messages */
     const char *output_dir; /* -o DIR, or NULL */
     const char **overrides; /* --set KEY=VALUE, in order; owned array */
     int n_overrides;

@@ -31,6 +31,7 @@
  *     6.4.1, and there is no ClearStopTime before 6.5.1) and the returned time is checked. */
 #include "integrate/integrator_arkode.h"
 
+#include "base/diagnostics.h"
 #include "parallel/exchange.h"
 
 #include <arkode/arkode_arkstep.h>
@@ -401,9 +402,9 @@ static void on_message(int code, const char *module, const char *function, char 
     arkode_integrator *ark = data;
     if (code == ARK_WARNING) {
         if (ark->speak && ark->warnings < MAX_WARNINGS) {
-            fprintf(stderr, "apfsim: warning: ARKode %s: %s%s\n", function, message,
+            fprintf(diagnostics_stream(), "apfsim: warning: ARKode %s: %s%s\n", function, message,
                     ++ark->warnings == MAX_WARNINGS ? " (no more ARKode warnings are shown)" : "");
-            fflush(stderr);
+            fflush(diagnostics_stream());
         }
         return;
     }

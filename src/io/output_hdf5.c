@@ -14,6 +14,7 @@
 #define _GNU_SOURCE /* fallocate(2) */
 #include "io/output_hdf5.h"
 
+#include "base/diagnostics.h"
 #include "config/config.h"
 #include "parallel/exchange.h"
 #include "base/util.h"
@@ -925,7 +926,7 @@ int output_hdf5_close(output_hdf5 *out)
             remove(out->xdmf_path); /* a cut XDMF file is no view */
         }
         if (out->views_interrupted)
-            fprintf(stderr,
+            fprintf(diagnostics_stream(),
                     "apfsim: note: a signal came while the XDMF view was written: %s is complete and closed, "
                     "%s was not written\n",
                     out->path, out->xdmf_path);

@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "io/summary.h"
 
+#include "base/diagnostics.h"
 #include "base/file_write.h"
 #include "base/text_buffer.h"
 #include "base/params.h"
@@ -455,7 +456,7 @@ int summary_write_json(const summary *sm)
     json j = {0};
     summary_json(&j, sm);
     if (j.out.failed) {
-        fprintf(stderr, "apfsim: %s: %s: out of memory writing the summary\n", severity(sm), path);
+        fprintf(diagnostics_stream(), "apfsim: %s: %s: out of memory writing the summary\n", severity(sm), path);
         free(j.out.data);
         return -1;
     }
@@ -463,8 +464,8 @@ int summary_write_json(const summary *sm)
     int status = file_replace(path, j.out.data, j.out.length, error, sizeof error);
     free(j.out.data);
     if (status != 0) {
-        fprintf(stderr, "apfsim: %s: %s\n", severity(sm), error);
-        fflush(stderr);
+        fprintf(diagnostics_stream(), "apfsim: %s: %s\n", severity(sm), error);
+        fflush(diagnostics_stream());
         return -1;
     }
     return 0;

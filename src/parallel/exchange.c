@@ -102,6 +102,22 @@ apf_comm *exchange_split(const apf_comm *parent, int color, int key)
     return c;
 }
 
+apf_comm *exchange_adopt(const void *mpi_comm)
+{
+    int initialized = 0, finalized = 0;
+    MPI_Initialized(&initialized);
+    MPI_Finalized(&finalized);
+    if (!initialized || finalized || !mpi_comm) return NULL;
+    MPI_Comm comm = MPI_COMM_NULL;
+    apf_comm *c = calloc(1, sizeof *c);
+    if (!c || MPI_Comm_dup(*(const MPI_Comm *)mpi_comm, &comm) != MPI_SUCCESS) {
+        free(c);
+        return NULL;
+    }
+    comm_fill(c, comm, true);
+    return c;
+}
+
 void exchange_comm_free(apf_comm *c)
 {
     if (!c || !c->owned) return;

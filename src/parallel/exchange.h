@@ -29,6 +29,11 @@ apf_comm *exchange_world(void);
 apf_comm *exchange_split(const apf_comm *parent, int color, int key);
 /* Frees a communicator of exchange_split (collective on it); the world is left alone. */
 void exchange_comm_free(apf_comm *c);
+/* A run's own duplicate of a caller's communicator (the library API, src/api: mpi_comm
+ * points to an MPI_Comm, as this header names no MPI type), freed with exchange_comm_free.
+ * Collective on it. NULL when MPI is not initialized (or already finalized) or the
+ * duplication failed. */
+apf_comm *exchange_adopt(const void *mpi_comm);
 int exchange_rank(const apf_comm *c);
 int exchange_size(const apf_comm *c);
 /* Abort every rank of c (for failures that leave no clean way out). */

@@ -3,6 +3,7 @@
  * docs/output.md, "Checkpoints and restarts"). */
 #include "run/duties.h"
 
+#include "base/diagnostics.h"
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -43,8 +44,8 @@ int sim_write_checkpoint(sim *s, long n)
     free(packed);
     int failing = exchange_first_failure(s->comm, status == 0);
     if (failing >= 0 && s->rank == failing) {
-        diagnostics_print(&diag, stderr);
-        fflush(stderr);
+        diagnostics_print(&diag, diagnostics_stream());
+        fflush(diagnostics_stream());
         sim_fail(s, APF_FAIL_OTHER, "%s", diag.count > 0 ? diag.messages[0] : "writing the checkpoint failed");
     }
     if (failing < 0) s->checkpointed = true;

@@ -6,6 +6,7 @@
  * which it keeps in its state and its checkpoint section "metrics". */
 #include "run/duties.h"
 
+#include "base/diagnostics.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -74,8 +75,8 @@ static void report_failure(sim *s, apf_index robot, long step)
                  "%ld), position (%.10g, %.10g)",
                  name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
                  p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1]);
-    fprintf(stderr, "apfsim: error: %s\n", s->end.reason);
-    fflush(stderr);
+    fprintf(diagnostics_stream(), "apfsim: error: %s\n", s->end.reason);
+    fflush(diagnostics_stream());
 }
 
 /* The edge metric after an evaluation that tracked it at step (k: the part index where the
@@ -208,7 +209,7 @@ int duty_checks_register(sim *s)
     diagnostics diag; /* a restart's metrics so far (the same message on every rank) */
     diagnostics_init(&diag);
     int status = sim_add_section(s, &metrics_section, c, &diag);
-    if (status != 0 && s->rank == 0) diagnostics_print(&diag, stderr);
+    if (status != 0 && s->rank == 0) diagnostics_print(&diag, diagnostics_stream());
     diagnostics_destroy(&diag);
     return status;
 }

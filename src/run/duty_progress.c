@@ -2,6 +2,7 @@
  * than a second (a live line on a terminal, one line each otherwise). */
 #include "run/duties.h"
 
+#include "base/diagnostics.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <unistd.h>
@@ -21,7 +22,7 @@ static int progress_call(sim *s, void *state, sim_point point, long step)
         return 0;
     }
     if (point == SIM_AT_END) {
-        if (pr->live && timers_now() - pr->started >= 1.0) fputc('\n', stderr);
+        if (pr->live && timers_now() - pr->started >= 1.0) fputc('\n', diagnostics_stream());
         return 0;
     }
     step = s->integ->step; /* the step reached by the advance */
@@ -32,9 +33,9 @@ static int progress_call(sim *s, void *state, sim_point point, long step)
     if (elapsed < 1.0) return 0; /* short runs stay silent */
     double fraction = (double)step / (double)total;
     double left = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
-    fprintf(stderr, "%sapfsim: %3.0f%%  t = %-10.6g  %.1f s elapsed, about %.1f s left%s", pr->live ? "\r" : "",
+    fprintf(diagnostics_stream(), "%sapfsim: %3.0f%%  t = %-10.6g  %.1f s elapsed, about %.1f s left%s", pr->live ? "\r" : "",
             100 * fraction, params_time(&s->params, step), elapsed, left, pr->live ? "   " : "\n");
-    fflush(stderr);
+    fflush(diagnostics_stream());
     return 0;
 }
 

@@ -4,6 +4,7 @@
  * rank (its message comes with the end of the run). */
 #include "run/duties.h"
 
+#include "base/diagnostics.h"
 #include "run/stop.h"
 
 #include <stdio.h>
@@ -24,11 +25,11 @@ int sim_stop_cleanly(sim *s, long n, int signal_number)
     if (!failed) sim_fail(s, APF_STOP_SIGNAL, "%s", what); /* else the checkpoint's failure */
     if (s->rank == 0) {
         if (failed)
-            fprintf(stderr, "apfsim: %s; no checkpoint was written\n", what);
+            fprintf(diagnostics_stream(), "apfsim: %s; no checkpoint was written\n", what);
         else
-            fprintf(stderr, "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s%s\n", what, where,
+            fprintf(diagnostics_stream(), "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s%s\n", what, where,
                     where, again);
-        fflush(stderr);
+        fflush(diagnostics_stream());
     }
     return failed ? 1 : 128 + signal_number;
 }

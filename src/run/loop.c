@@ -2,6 +2,7 @@
  * and of the agreement, then the integrator's advance; the loop names no duty. */
 #include "run/loop.h"
 
+#include "base/diagnostics.h"
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -43,8 +44,8 @@ static int advance(sim *s, long n, long until)
     int advanced = integrator_advance(s->integ, next, &diag);
     timers_stop(&s->time, TIMER_COMPUTE);
     if (diag.count > 0) {
-        diagnostics_print(&diag, stderr);
-        fflush(stderr);
+        diagnostics_print(&diag, diagnostics_stream());
+        fflush(diagnostics_stream());
     }
     char *reason = s->end.reason;
     for (int k = 0; advanced != 0 && k < diag.count; ++k) /* the messages, one a line */
@@ -65,8 +66,8 @@ static int settle(sim *s, int status)
     if (failing >= 0) {
         const char *dir = s->params.output_dir;
         if (s->rank == failing) {
-            fprintf(stderr, "apfsim: error: writing the output files in %s failed: %s\n", dir, error);
-            fflush(stderr);
+            fprintf(diagnostics_stream(), "apfsim: error: writing the output files in %s failed: %s\n", dir, error);
+            fflush(diagnostics_stream());
         }
         /* the first failure is the run's reason */
         if ((status == 0 || s->stopped_on_write) && s->rank == failing)

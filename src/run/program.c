@@ -35,8 +35,8 @@ static int agree(const apf_comm *comm, bool ok, const diagnostics *diag)
     int failing = exchange_first_failure(comm, ok);
     if (failing < 0) return 0;
     if (exchange_rank(comm) == failing) {
-        diagnostics_print(diag, stderr);
-        fflush(stderr);
+        diagnostics_print(diag, diagnostics_stream());
+        fflush(diagnostics_stream());
     }
     return 1;
 }
@@ -80,7 +80,10 @@ static int program_load(const cli_options *options, const apf_comm *comm, sim_in
     apf_params *p = &in->params;
     diagnostics diag;
     diagnostics_init(&diag);
-    int status = options->config_path
+    int status = options->config_text
+                     ? config_load_text(options->config_text, options->config_source, options->overrides,
+                                        options->n_overrides, p, &diag)
+                 : options->config_path
                      ? config_load(options->config_path, options->overrides, options->n_overrides, p, &diag)
                      : load_from_checkpoint(options, p, &diag);
     if (status == 0 && options->output_dir) {
@@ -182,7 +185,7 @@ int program_main_sweeps(int argc, char **argv, const sim_hook *extra, void *extr
 {
     keep_large_blocks_mapped();
     if (exchange_start(&argc, &argv) != 0) {
-        fprintf(stderr, "apfsim: error: MPI failed to start\n");
+        fprintf(diagnostics_stream(), "apfsim: error: MPI failed to start\n");
         return 1;
     }
     apf_comm *world = exchange_world();
@@ -194,7 +197,7 @@ int program_main_sweeps(int argc, char **argv, const sim_hook *extra, void *extr
         if (sweep) {
             status = sweep(&options, world);
         } else {
-            if (exchange_rank(world) == 0) fprintf(stderr, "apfsim: error: this program runs no sweeps (--sweep)\n");
+            if (exchange_rank(world) == 0) fprintf(diagnostics_stream(), "apfsim: error: this program runs no sweeps (--sweep)\n");
             status = 1;
         }
     } else if (parsed == CLI_RUN) {

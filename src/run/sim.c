@@ -24,8 +24,8 @@ static int agree(const sim *s, bool ok, const diagnostics *diag)
     int failing = exchange_first_failure(s->comm, ok);
     if (failing < 0) return 0;
     if (s->rank == failing) {
-        diagnostics_print(diag, stderr);
-        fflush(stderr);
+        diagnostics_print(diag, diagnostics_stream());
+        fflush(diagnostics_stream());
     }
     return 1;
 }
@@ -161,7 +161,7 @@ void sim_print_check(const apf_params *params, const apf_comm *comm)
 static void numerics_warn_rigidity(rigidity_report *rigidity)
 {
     if (!rigidity->rigid)
-        fprintf(stderr,
+        fprintf(diagnostics_stream(),
                 "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
                 "%d): it cannot hold its shape; apfsim --check names its rigid parts\n",
                 rigidity->rank, rigidity->expected);
@@ -227,7 +227,7 @@ static int numerics_advise(sim *s, diagnostics *diag)
     if (!s->restarting) numerics_spread_rigidity(s); /* collective; a whole swarm's: below */
     if (s->rank != 0) return 0;
     if (analysed != 0) {
-        fprintf(stderr, "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
+        fprintf(diagnostics_stream(), "apfsim: warning: the stability advisor failed (out of memory or LAPACK)\n");
         return 0;
     }
     char message[1024];
@@ -236,12 +236,12 @@ static int numerics_advise(sim *s, diagnostics *diag)
         diagnostics_add(diag, "%s", message);
         return 1;
     }
-    if (verdict == 1) fprintf(stderr, "apfsim: warning: %s\n", message);
+    if (verdict == 1) fprintf(diagnostics_stream(), "apfsim: warning: %s\n", message);
     rigidity_report rigidity; /* a warning only: rank 0 alone looks, from the replicated
                                  parameters, up to NUMERICS_RIGIDITY_MAX robots (a spread
                                  swarm: numerics_spread_rigidity) */
     if (p->n_edges > 0 && p->n_robots > NUMERICS_RIGIDITY_MAX)
-        numerics_rigidity_skipped(stderr, "apfsim: note: ", p);
+        numerics_rigidity_skipped(diagnostics_stream(), "apfsim: note: ", p);
     else if (p->n_edges > 0 && !p->spread && rigidity_analyze_params(p, &rigidity) == 0)
         numerics_warn_rigidity(&rigidity);
     return 0;

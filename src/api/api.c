@@ -1,0 +1,328 @@
+/* The public C API (include/apfsim/apfsim.h, docs/api.md): a run built by the program's
+ * prolog (program_build_run) on the caller's communicator, stepped with the time loop in
+ * pieces (sim_begin, sim_advance_to, sim_finish). The run's messages are captured during
+ * each call (diagnostics_stream) to be the handle's error text, and printed on stderr
+ * unless the run is quiet. */
+#define _POSIX_C_SOURCE 200809L
+#include "apfsim/apfsim.h"
+
+#include "base/diagnostics.h"
+#include "config/cli.h"
+#include "parallel/exchange.h"
+#include "run/duties.h"
+#include "run/loop.h"
+#include "run/program.h"
+#include "run/sim.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define APF_EXPORT __attribute__((visibility("default")))
+
+struct apf_run {
+    apf_comm *comm; /* the run's duplicate of the caller's communicator; owned */
+    sim s;
+    bool quiet;
+    bool finished;
+    int finish_status; /* apf_finish's return, for a second call */
+    char *error;       /* the last failed call's messages ("" none); owned */
+};
+
+static char *open_error; /* the last failed open's messages on this process; owned */
+static const char nothing[] = "";
+
+/* ------------------------------------------------------------------------------------ */
+/* the messages of a call                                                                */
+/* ------------------------------------------------------------------------------------ */
+
+typedef struct capture {
+    FILE *stream, *previous;
+    char *text;
+    size_t size;
+} capture;
+
+static void capture_begin(capture *c)
+{
+    *c = (capture){0};
+    c->stream = open_memstream(&c->text, &c->size);
+    /* without a memory stream (out of memory) the messages go where they went */
+    c->previous = c->stream ? diagnostics_set_stream(c->stream) : diagnostics_stream();
+}
+
+/* Ends the capture: its text printed where messages went before (unless quiet); on a
+ * failed call (failed: the same on every rank) the first rank's non-empty text, shared
+ * with every rank, is returned (owned by the caller), else NULL. Collective when failed. */
+static char *capture_end(capture *c, const apf_comm *comm, bool quiet, bool failed)
+{
+    if (c->stream) {
+        diagnostics_set_stream(c->previous);
+        fclose(c->stream);
+    }
+    const char *text = c->text ? c->text : nothing;
+    if (!quiet && text[0]) {
+        fputs(text, c->previous);
+        fflush(c->previous);
+    }
+    char *shared = NULL;
+    if (failed && comm) {
+        int from = exchange_first_failure(comm, text[0] == '\0');
+        size_t size = from < 0 ? 1 : (size_t)exchange_max(comm, (double)strlen(text) + 1.0);
+        shared = calloc(size, 1);
+        if (shared && from >= 0) {
+            if (exchange_rank(comm) == from) memcpy(shared, text, size);
+            exchange_share_text(comm, from, shared, size);
+        }
+    } else if (failed) {
+        shared = strdup(text);
+    }
+    free(c->text);
+    return shared;
+}
+
+static void keep_error(apf_run *run, char *text)
+{
+    free(run->error);
+    run->error = text;
+}
+
+/* sim's statuses as the API's: 0, 1 a failure, 128 + N a clean stop */
+static int status_of_loop(int status) { return status == 0 ? APF_SUCCESS : status > 128 ? APF_ERR_STOPPED : APF_ERR_RUN; }
+
+/* ------------------------------------------------------------------------------------ */
+/* version, open, destroy                                                                */
+/* ------------------------------------------------------------------------------------ */
+
+APF_EXPORT const char *apf_version(int *major, int *minor, int *patch)
+{
+    if (major) *major = APF_VERSION_MAJOR;
+    if (minor) *minor = APF_VERSION_MINOR;
+    if (patch) *patch = APF_VERSION_PATCH;
+    return APF_VERSION_STRING;
+}
+
+APF_EXPORT const char *apf_open_error_text(void) { return open_error ? open_error : nothing; }
+
+static void set_open_error(const char *text)
+{
+    free(open_error);
+    open_error = text ? strdup(text) : NULL;
+}
+
+static int run_open(MPI_Comm comm, const char *path, const char *text, const char *source_name,
+                    const char *const *overrides, int n_overrides, const apf_open_options *options, apf_run **out)
+{
+    if (!out) return APF_ERR_ARGUMENT;
+    *out = NULL;
+    set_open_error(NULL);
+    if ((!path && !text) || n_overrides < 0 || (n_overrides > 0 && !overrides)) {
+        set_open_error("apfsim: error: apf_open: no configuration, or overrides missing\n");
+        return APF_ERR_ARGUMENT;
+    }
+    apf_open_options defaults = {0};
+    if (!options) options = &defaults;
+    apf_run *run = calloc(1, sizeof *run);
+    if (!run) {
+        set_open_error("apfsim: error: apf_open: out of memory\n");
+        return APF_ERR_MEMORY;
+    }
+    run->comm = exchange_adopt(&comm);
+    if (!run->comm) {
+        free(run);
+        set_open_error("apfsim: error: apf_open: MPI is not initialized, or the communicator could not be duplicated\n");
+        return APF_ERR_MPI;
+    }
+    run->quiet = options->quiet != 0;
+    cli_options cli = {.config_path = path,
+                       .config_text = text,
+                       .config_source = source_name ? source_name : "<text>",
+                       .output_dir = options->output_dir,
+                       .overrides = (const char **)overrides,
+                       .n_overrides = n_overrides,
+                       .quiet = run->quiet,
+                       .overwrite = options->overwrite != 0};
+    capture c;
+    capture_begin(&c);
+    int status = program_build_run(&run->s, &cli, run->comm) == 0 ? APF_SUCCESS : APF_ERR_CONFIG;
+    int built = status;
+    if (status == APF_SUCCESS) status = status_of_loop(sim_begin(&run->s));
+    /* the first step's look (its rows, its checks): the states are then readable */
+    if (status == APF_SUCCESS) status = status_of_loop(sim_advance_to(&run->s, run->s.loop.n));
+    char *error = capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS);
+    if (status == APF_SUCCESS) {
+        *out = run;
+        return status;
+    }
+    if (built == APF_SUCCESS) { /* a run that failed at its start: its files closed */
+        capture_begin(&c);
+        sim_finish(&run->s);
+        free(capture_end(&c, run->comm, run->quiet, false));
+    }
+    free(open_error);
+    open_error = error;
+    sim_destroy(&run->s);
+    exchange_comm_free(run->comm);
+    free(run);
+    return status;
+}
+
+APF_EXPORT int apf_open_file(MPI_Comm comm, const char *config_path, const char *const *overrides, int n_overrides,
+                             const apf_open_options *options, apf_run **run)
+{
+    if (!config_path) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
+    return run_open(comm, config_path, NULL, NULL, overrides, n_overrides, options, run);
+}
+
+APF_EXPORT int apf_open_text(MPI_Comm comm, const char *config_text, const char *source_name,
+                             const char *const *overrides, int n_overrides, const apf_open_options *options,
+                             apf_run **run)
+{
+    if (!config_text) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
+    return run_open(comm, NULL, config_text, source_name, overrides, n_overrides, options, run);
+}
+
+APF_EXPORT int apf_finish(apf_run *run)
+{
+    if (!run) return APF_ERR_ARGUMENT;
+    if (run->finished) return run->finish_status;
+    capture c;
+    capture_begin(&c);
+    int status = status_of_loop(sim_finish(&run->s));
+    run->finished = true;
+    run->finish_status = status;
+    keep_error(run, capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS));
+    return status;
+}
+
+APF_EXPORT void apf_destroy(apf_run *run)
+{
+    if (!run) return;
+    apf_finish(run);
+    capture c;
+    capture_begin(&c);
+    sim_destroy(&run->s);
+    free(capture_end(&c, run->comm, run->quiet, false));
+    exchange_comm_free(run->comm);
+    free(run->error);
+    free(run);
+}
+
+APF_EXPORT const char *apf_error_text(const apf_run *run) { return run && run->error ? run->error : nothing; }
+
+/* ------------------------------------------------------------------------------------ */
+/* stepping                                                                              */
+/* ------------------------------------------------------------------------------------ */
+
+static int advance_to(apf_run *run, long step)
+{
+    if (run->finished) return APF_ERR_STATE;
+    if (run->s.loop.status != 0) return status_of_loop(run->s.loop.status); /* it ended early */
+    capture c;
+    capture_begin(&c);
+    int status = status_of_loop(sim_advance_to(&run->s, step));
+    keep_error(run, capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS));
+    return status;
+}
+
+APF_EXPORT int apf_step(apf_run *run, long n)
+{
+    if (!run || n < 0) return APF_ERR_ARGUMENT;
+    long now = run->s.loop.n, last = run->s.params.steps;
+    return advance_to(run, n >= last - now ? last : now + n);
+}
+
+APF_EXPORT int apf_step_to_time(apf_run *run, double t)
+{
+    if (!run || isnan(t)) return APF_ERR_ARGUMENT;
+    const apf_params *p = &run->s.params;
+    long now = run->s.loop.n, last = p->steps;
+    double steps = floor((t - p->t_start) / params_step(p) + 1e-9);
+    long target = steps >= (double)last ? last : steps <= (double)now ? now : (long)steps;
+    return advance_to(run, target);
+}
+
+APF_EXPORT long apf_current_step(const apf_run *run) { return run ? run->s.loop.n : -1; }
+APF_EXPORT double apf_current_time(const apf_run *run)
+{
+    return run ? params_time(&run->s.params, run->s.loop.n) : NAN;
+}
+APF_EXPORT long apf_last_step(const apf_run *run) { return run ? run->s.params.steps : -1; }
+
+/* ------------------------------------------------------------------------------------ */
+/* the robots                                                                            */
+/* ------------------------------------------------------------------------------------ */
+
+APF_EXPORT int64_t apf_robot_count(const apf_run *run) { return run ? (int64_t)run->s.params.n_robots : -1; }
+APF_EXPORT int apf_owned_count(const apf_run *run) { return run ? run->s.pt.n_owned : -1; }
+
+/* The owned robots, in increasing global index in both partitions (partition.h), at
+ * local offset .. offset + n_owned of the shared states. */
+APF_EXPORT const double *apf_owned_states(const apf_run *run)
+{
+    return run ? run->s.dyn.states + STATE_PER_ROBOT * (size_t)run->s.pt.offset : NULL;
+}
+
+APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capacity)
+{
+    if (!run || !indices || capacity < run->s.pt.n_owned) return APF_ERR_ARGUMENT;
+    for (int k = 0; k < run->s.pt.n_owned; ++k)
+        indices[k] = (int64_t)run->s.pt.global[run->s.pt.offset + k];
+    return APF_SUCCESS;
+}
+
+/* pairs (x, y) or (vx, vy) from the states, at first (0 or 2) of each robot's four */
+static int copy_pairs(const apf_run *run, double *pairs, int capacity, int first)
+{
+    if (!run || !pairs || capacity < run->s.pt.n_owned) return APF_ERR_ARGUMENT;
+    const double *states = apf_owned_states(run);
+    for (size_t k = 0; k < (size_t)run->s.pt.n_owned; ++k) {
+        pairs[2 * k] = states[STATE_PER_ROBOT * k + (size_t)first];
+        pairs[2 * k + 1] = states[STATE_PER_ROBOT * k + (size_t)first + 1];
+    }
+    return APF_SUCCESS;
+}
+
+APF_EXPORT int apf_owned_positions(const apf_run *run, double *positions, int capacity)
+{
+    return copy_pairs(run, positions, capacity, 0);
+}
+APF_EXPORT int apf_owned_velocities(const apf_run *run, double *velocities, int capacity)
+{
+    return copy_pairs(run, velocities, capacity, 2);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* metrics, checkpoint                                                                   */
+/* ------------------------------------------------------------------------------------ */
+
+APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
+{
+    if (!run || !metrics) return APF_ERR_ARGUMENT;
+    const sim *s = &run->s;
+    sim_metrics m;
+    duty_checks_metrics(s, &m); /* collective */
+    double centroid[2];
+    sim_centroid(s, centroid); /* collective */
+    *metrics = (apf_metrics){.step = s->loop.n,
+                             .steps_done = s->steps_done,
+                             .time = params_time(&s->params, s->loop.n),
+                             .centroid = {centroid[0], centroid[1]},
+                             .centroid_distance = hypot(centroid[0] - s->params.target[0],
+                                                        centroid[1] - s->params.target[1]),
+                             .max_formation_error = m.max_edge_error,
+                             .min_obstacle_clearance = m.min_obstacle_clearance,
+                             .min_workspace_clearance = m.min_workspace_clearance};
+    return APF_SUCCESS;
+}
+
+APF_EXPORT int apf_write_checkpoint(apf_run *run)
+{
+    if (!run) return APF_ERR_ARGUMENT;
+    if (run->finished || run->s.loop.status != 0) return APF_ERR_STATE;
+    capture c;
+    capture_begin(&c);
+    int status = sim_write_checkpoint(&run->s, run->s.loop.n) == 0 ? APF_SUCCESS : APF_ERR_RUN;
+    keep_error(run, capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS));
+    return status;
+}
