@@ -466,7 +466,7 @@ apfsim_sanitize(unit_potential unit_formation unit_rk4 unit_number_text
   cli_help cli_set_edge_list_and_initial cli_unknown_option
   ranks_output_rank1 ranks_collision_last_rank)
 
-foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm sweep spread index64)
+foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm sweep spread index64 api)
   add_subdirectory(${dir})
 endforeach()
 add_subdirectory(safety)

@@ -1,0 +1,29 @@
+# The C API (include/apfsim/apfsim.h, docs/api.md): a client program against the shared
+# libapfsim of the build (test_api.c), and examples/ built against the installed package
+# and run on 3 ranks, its files compared with the executable's run of case 2.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
+set(dir ${APFSIM_TEST_OUT}/api)
+set(case2 configs/case2_navigation.cfg)
+
+add_executable(test_api test_api.c)
+target_link_libraries(test_api PRIVATE apfsim_shared)
+apfsim_checked_test(api_client EXPECT_STDOUT "15 robot states compared" "test_api: 0 failures"
+                    CLEAN ${dir}/client
+                    COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_api> ${MPIEXEC_POSTFLAGS}
+                            ${case2} ${dir}/client tests/bad/steps_negative.cfg A,B,C)
+
+# the executable's run and the installed example's, byte for byte
+apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
+apfsim_checked_test(api_installed_example EXPECT_STDOUT "centroid distance [0-9.e-]+ at t = 8"
+                    "exports [0-9]+ apf_ functions and nothing else"
+                    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/installed_example.sh ${PROJECT_BINARY_DIR}
+                            ${PROJECT_SOURCE_DIR} ${dir}/installed ${dir}/example_case2 ${MPIEXEC_EXECUTABLE}
+                            ${MPIEXEC_NUMPROC_FLAG})
+set_tests_properties(api_installed_example PROPERTIES TIMEOUT 600)
+add_test(NAME api_installed_example_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/executable_case2
+                 ${dir}/example_case2)
+set_tests_properties(api_executable_case2 api_installed_example PROPERTIES FIXTURES_SETUP api_example)
+set_tests_properties(api_installed_example_identical PROPERTIES FIXTURES_REQUIRED api_example)
+set_property(TEST api_client api_executable_case2 api_installed_example api_installed_example_identical
+             APPEND PROPERTY LABELS api)
