@@ -8,9 +8,9 @@ set(case2 configs/case2_navigation.cfg)
 add_executable(test_api test_api.c)
 target_link_libraries(test_api PRIVATE apfsim_shared)
 apfsim_checked_test(api_client EXPECT_STDOUT "15 robot states compared" "test_api: 0 failures"
-                    CLEAN ${dir}/client
+                    REJECT "apfsim: error" CLEAN ${dir}/client ${dir}/client_collision
                     COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_api> ${MPIEXEC_POSTFLAGS}
-                            ${case2} ${dir}/client tests/bad/steps_negative.cfg A,B,C)
+                            ${case2} ${dir}/client tests/bad/steps_negative.cfg A,B,C tests/runs/collision_last_rank.cfg)
 
 # the executable's run and the installed example's, byte for byte
 apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)

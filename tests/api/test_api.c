@@ -8,7 +8,11 @@
  *    and after apf_finish each is compared with the row of that step of DIR/Robot<name>.dat
  *    parsed from the file (17 significant digits: equal as doubles). NAMES gives each
  *    global index's robot name.
- * usage: test_api CONFIG DIR BAD_CONFIG NAMES (e.g. "A,B,C") */
+ * 4. COLLISION (tests/runs/collision_last_rank.cfg: robot C of the last rank hits an
+ *    obstacle) stepped to its end: APF_ERR_RUN with the collision in apf_error_text on
+ *    every rank, and apf_finish returns it too.
+ * Every run is quiet: nothing of the library may reach stderr (the test rejects it).
+ * usage: test_api CONFIG DIR BAD_CONFIG NAMES COLLISION (e.g. NAMES "A,B,C") */
 #include <apfsim/apfsim.h>
 
 #include <math.h>
@@ -89,8 +93,8 @@ int main(int argc, char **argv)
 {
     MPI_Init(&argc, &argv);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    if (argc != 5) {
-        if (rank == 0) fprintf(stderr, "usage: test_api CONFIG DIR BAD_CONFIG NAMES\n");
+    if (argc != 6) {
+        if (rank == 0) fprintf(stderr, "usage: test_api CONFIG DIR BAD_CONFIG NAMES COLLISION\n");
         MPI_Finalize();
         return 2;
     }
@@ -186,6 +190,25 @@ int main(int argc, char **argv)
         check("every robot compared at every probe", total == 3 * PROBES);
         if (rank == 0) printf("test_api: %d robot states compared with the files\n", total);
     }
+    /* 4. a run that fails */
+    char collision_dir[1024];
+    snprintf(collision_dir, sizeof collision_dir, "%s_collision", dir);
+    apf_open_options collision_options = {.output_dir = collision_dir, .overwrite = 1, .quiet = 1};
+    status = apf_open_file(MPI_COMM_WORLD, argv[5], NULL, 0, &collision_options, &run);
+    check("open the collision", status == APF_SUCCESS);
+    if (status == APF_SUCCESS) {
+        status = apf_step(run, 100);
+        while (status == APF_SUCCESS && apf_current_step(run) < apf_last_step(run))
+            status = apf_step(run, 100);
+        check("the collision: APF_ERR_RUN", status == APF_ERR_RUN);
+        const char *text = apf_error_text(run);
+        check("the collision in the error text on every rank", strstr(text, "robot C hit obstacle 1") != NULL);
+        if (!strstr(text, "robot C hit obstacle 1")) fprintf(stderr, "rank %d: got \"%s\"\n", rank, text);
+        check("a step after the failure returns it", apf_step(run, 1) == APF_ERR_RUN);
+        check("finish returns the failure", apf_finish(run) == APF_ERR_RUN);
+        apf_destroy(run);
+    }
+
     int all_failures = 0;
     MPI_Allreduce(&failures, &all_failures, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
     if (rank == 0) printf("test_api: %d failures\n", all_failures);
