@@ -6,7 +6,8 @@
  * 3. CONFIG (case 2) stepped in pieces into DIR: at the steps of PROBES the owned robots'
  *    indices, positions and velocities are read (copied, and through the no-copy view),
  *    and after apf_finish each is compared with the row of that step of DIR/Robot<name>.dat
- *    parsed from the file (17 significant digits: equal as doubles). NAMES gives each
+ *    parsed from the file (17 significant digits: equal as doubles); a checkpoint is
+ *    written at step 250 (its file must be there). NAMES gives each
  *    global index's robot name.
  * 4. COLLISION (tests/runs/collision_last_rank.cfg: robot C of the last rank hits an
  *    obstacle) stepped to its end: APF_ERR_RUN with the collision in apf_error_text on
@@ -154,6 +155,14 @@ int main(int argc, char **argv)
                           states[APF_STATE_PER_ROBOT * r + 3] == pr->velocity[2 * r + 1]);
             for (int r = 1; r < pr->n; ++r)
                 check("indices increase", pr->index[r] > pr->index[r - 1]);
+            if (pr->step == 250) { /* a checkpoint now, between pieces */
+                check("a checkpoint", apf_write_checkpoint(run) == APF_SUCCESS);
+                char path[1024];
+                snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
+                FILE *f = fopen(path, "rb");
+                check("the checkpoint's file", f != NULL);
+                if (f) fclose(f);
+            }
         }
         apf_metrics metrics;
         check("metrics", apf_get_metrics(run, &metrics) == APF_SUCCESS);
