@@ -210,6 +210,9 @@ foreach(kind IN ITEMS shared static)
                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(apfsim_${kind} PUBLIC MPI::MPI_C PRIVATE ${apfsim_private_libraries})
 endforeach()
+if(APFSIM_SANITIZE) # the objects are sanitized (apfsim_warnings): the shared library links the runtimes
+  target_link_options(apfsim_shared PRIVATE -fsanitize=address,undefined)
+endif()
 set_target_properties(apfsim_shared PROPERTIES EXPORT_NAME apfsim VERSION ${PROJECT_VERSION}
                       SOVERSION ${PROJECT_VERSION_MAJOR})
 

@@ -21,6 +21,8 @@ def sources(dirs, ends=('.c', '.h')):
 texts = {f: open(f, encoding='utf-8').read() for f in sources(scan)}
 known_files = {os.path.basename(f) for f in sources(code_dirs, ('.c', '.h', '.py', '.sh', '.cfg', '.sweep', '.md'))}
 known_files |= {os.path.basename(f) for f in sources([os.path.join(root, 'configs')], ('.cfg', '.sweep'))}
+# headers configured by CMake (include/apfsim/apfsim.h.in) are known by the name they get
+known_files |= {os.path.basename(f)[:-3] for f in sources(scan, ('.h.in',))}
 code = ''
 for f in sources(code_dirs, ('.c', '.h', '.py')):
     code += comment.sub(' ', open(f, encoding='utf-8').read())

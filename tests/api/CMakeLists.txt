@@ -6,7 +6,7 @@ set(dir ${APFSIM_TEST_OUT}/api)
 set(case2 configs/case2_navigation.cfg)
 
 add_executable(test_api test_api.c)
-target_link_libraries(test_api PRIVATE apfsim_shared)
+target_link_libraries(test_api PRIVATE apfsim_shared apfsim_warnings)
 apfsim_checked_test(api_client EXPECT_STDOUT "15 robot states compared" "test_api: 0 failures"
                     REJECT "apfsim: error" CLEAN ${dir}/client ${dir}/client_collision
                     COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_api> ${MPIEXEC_POSTFLAGS}
