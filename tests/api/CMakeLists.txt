@@ -27,3 +27,6 @@ set_tests_properties(api_executable_case2 api_installed_example PROPERTIES FIXTU
 set_tests_properties(api_installed_example_identical PROPERTIES FIXTURES_REQUIRED api_example)
 set_property(TEST api_client api_executable_case2 api_installed_example api_installed_example_identical
              APPEND PROPERTY LABELS api)
+# under the sanitizers: the API's paths (opens that fail, a run in pieces, a checkpoint, a
+# failing run); the installed example is a build of its own, release only
+apfsim_sanitize(api_client)
