@@ -12,6 +12,19 @@ apfsim_checked_test(api_client EXPECT_STDOUT "15 robot states compared" "test_ap
                     COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:test_api> ${MPIEXEC_POSTFLAGS}
                             ${case2} ${dir}/client tests/bad/steps_negative.cfg A,B,C tests/runs/collision_last_rank.cfg)
 
+# apf_write_checkpoint's checkpoint (step 250 of the client's run) continued by
+# `apfsim --restart` in a copy of the client's directory: the same files as the client's
+# run to its end
+apfsim_checked_test(api_restart_from_checkpoint
+                    COMMAND sh -c "rm -rf \"$1\" && cp -r \"$0\" \"$1\" && exec \"$2\" \"$3\" 3 \"$4\" -q --restart \"$1/checkpoint.bin\""
+                            ${dir}/client ${dir}/client_restarted ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}
+                            $<TARGET_FILE:apfsim>)
+add_test(NAME api_restart_from_checkpoint_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/client ${dir}/client_restarted)
+set_tests_properties(api_client PROPERTIES FIXTURES_SETUP api_client_run)
+set_tests_properties(api_restart_from_checkpoint PROPERTIES FIXTURES_REQUIRED api_client_run FIXTURES_SETUP api_restarted)
+set_tests_properties(api_restart_from_checkpoint_identical PROPERTIES FIXTURES_REQUIRED api_restarted)
+
 # the executable's run and the installed example's, byte for byte
 apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
 apfsim_checked_test(api_installed_example EXPECT_STDOUT "centroid distance [0-9.e-]+ at t = 8"
@@ -25,8 +38,8 @@ add_test(NAME api_installed_example_identical
                  ${dir}/example_case2)
 set_tests_properties(api_executable_case2 api_installed_example PROPERTIES FIXTURES_SETUP api_example)
 set_tests_properties(api_installed_example_identical PROPERTIES FIXTURES_REQUIRED api_example)
-set_property(TEST api_client api_executable_case2 api_installed_example api_installed_example_identical
-             APPEND PROPERTY LABELS api)
+set_property(TEST api_client api_restart_from_checkpoint api_restart_from_checkpoint_identical api_executable_case2
+             api_installed_example api_installed_example_identical APPEND PROPERTY LABELS api)
 # under the sanitizers: the API's paths (opens that fail, a run in pieces, a checkpoint, a
 # failing run); the installed example is a build of its own, release only
 apfsim_sanitize(api_client)
