@@ -192,8 +192,8 @@ static void report_contact(sim *s, const contact_duty *c, contact_pair pair, lon
                  "%ld), positions (%.10g, %.10g) and (%.10g, %.10g)",
                  name_a, name_b, c->r[u], c->r[v], separation, t, step, p->steps, c->q[2 * u], c->q[2 * u + 1],
                  c->q[2 * v], c->q[2 * v + 1]);
-    fprintf(stderr, "apfsim: error: %s\n", s->end.reason);
-    fflush(stderr);
+    fprintf(diagnostics_stream(), "apfsim: error: %s\n", s->end.reason);
+    fflush(diagnostics_stream());
 }
 
 static int contact_call(sim *s, void *state, sim_point point, long step)
@@ -205,7 +205,7 @@ static int contact_call(sim *s, void *state, sim_point point, long step)
     ok = exchange_all_ok(s->comm, ok && evaluate(c, step, !s->repeating_look));
     timers_stop(&s->time, TIMER_CHECK);
     if (!ok) {
-        if (s->rank == 0) fprintf(stderr, "apfsim: error: contact search: out of memory\n");
+        if (s->rank == 0) fprintf(diagnostics_stream(), "apfsim: error: contact search: out of memory\n");
         sim_fail(s, APF_FAIL_OTHER, "contact search: out of memory");
         return 1;
     }
@@ -308,7 +308,7 @@ int duty_contact_register(sim *s)
     diagnostics diag; /* a restart's figures so far (the same message on every rank) */
     diagnostics_init(&diag);
     status = sim_add_section(s, &contact_section, c, &diag);
-    if (status != 0 && s->rank == 0) diagnostics_print(&diag, stderr);
+    if (status != 0 && s->rank == 0) diagnostics_print(&diag, diagnostics_stream());
     diagnostics_destroy(&diag);
     return status;
 }
