@@ -6,6 +6,7 @@
 #define APFSIM_DUTIES_H
 
 #include "run/loop.h"
+#include "analysis/budget.h"
 #include "run/sim.h"
 
 /* Collective: every standard duty the run needs, while sim_init builds the run
@@ -49,6 +50,9 @@ typedef struct sim_metrics {
  * +-HUGE_VAL where nothing was measured, no edges, obstacles or workspace: the caller
  * looks at isfinite). The summary's and a sweep's; the checks duty must be registered. */
 void duty_checks_metrics(const sim *s, sim_metrics *metrics);
+/* The energy budget duty's budget (its state), or NULL without it (simulation.diagnostics
+ * false). The summary's. */
+const budget *duty_budget_of(const sim *s);
 
 /* Collective. Every file gets its rows up to step n, then rank 0 writes the checkpoint of
  * step n (after that step's rows, before its advance). Returns 0, or 1 after a failure

@@ -73,7 +73,7 @@ static int print_summary(sim *s)
                   .failure = s->end.failure, .reason = s->end.reason, .start_step = s->start_step,
                   .checkpoint = s->checkpointed ? checkpoint_file : NULL, .steps_done = s->steps_done, .steps_planned = p->steps,
                   .t_start = p->t_start, .t_reached = params_time(p, s->steps_done), .t_end = p->t_end,
-                  .budget = s->params.diagnostics ? &s->bud : NULL, .replicated = s->pt.replicated,
+                  .budget = duty_budget_of(s), .replicated = s->pt.replicated,
                   .ghosts_total = s->ghosts_total, .integrator_name = integrator_name(s->integ),
                   .output_format = p->output_format, .output_dir = p->output_dir,
                   .rows_written = s->out.rows_written, .spread = p->spread,

@@ -6,7 +6,11 @@
  * in duties.c, or sim_add_hook by a program that drives runs, e.g. an ensemble); what it
  * keeps across a restart is its own checkpoint section (sim_add_section in sim.h).
  *
- * The points, in the order the loop meets them at step n (t_n = t_start + n h):
+ * The points, in the order the run meets them at step n (t_n = t_start + n h):
+ *   SIM_AT_OPEN         once, in sim_build, after the output directory is prepared and the
+ *                       output's files are open: a duty opens files of its own (and adds the
+ *                       checkpoint section that continues them); a failure's message is
+ *                       printed by the rank that found it, and sim_build fails on every rank
  *   SIM_AT_START        once, before the first look (n: the first step, 0 or a restart's)
  *   SIM_AT_STEP         every look: the states at step n, shared on every rank
  *   SIM_AT_ROW          on output rows (every output_every steps, t_start and t_end)
@@ -21,6 +25,7 @@
 struct sim;
 
 typedef enum sim_point {
+    SIM_AT_OPEN,
     SIM_AT_START,
     SIM_AT_STEP,
     SIM_AT_ROW,

@@ -2,9 +2,9 @@
  * the formation, the partition of the robots over the ranks (simulation.exchange: blocks
  * with every state everywhere, or Hilbert chunks with ghosts), the exchange built from it,
  * the dynamics, the states (a restart's from its checkpoint), the integrator (which shares
- * the initial states), the output and the energy budget, with the checkpoint sections of
- * the integrator, the output and the budget; --check's analyses (sim_print_check). The
- * time loop is loop.c's, its duties duty_*.c. */
+ * the initial states) and the output, with the checkpoint sections of the integrator and
+ * the output, then the duties' own files (SIM_AT_OPEN: the energy budget's); --check's
+ * analyses (sim_print_check). The time loop is loop.c's, its duties duty_*.c. */
 #include "run/sim.h"
 
 #include "analysis/rigidity.h"
@@ -255,8 +255,8 @@ static int numerics_advise(sim *s, diagnostics *diag)
 }
 
 /* ------------------------------------------------------------------------------------ */
-/* The sections of the run's own parts in a checkpoint (checkpoint.h): the output's rows, */
-/* the energy budget's per-rank state, the integrator's counts                            */
+/* The sections of the run's own parts in a checkpoint (checkpoint.h): the output's rows */
+/* and the integrator's counts (the duties' are their own: duty_*.c)                      */
 /* ------------------------------------------------------------------------------------ */
 
 int sim_add_section(sim *s, const checkpoint_section *section, void *owner, diagnostics *diag)
@@ -318,56 +318,6 @@ static int integrator_unpack(void *owner, const checkpoint_data *data, int rank,
 
 static const checkpoint_section integrator_section = {
     .name = "integrator", .size = 8 * INTEGRATOR_COUNTS, .pack = integrator_pack, .unpack = integrator_unpack};
-
-/* The energy budget over this rank's owned robots and the edges it counts (each edge on
- * exactly one rank), in local indices of the shared state array (simulation.diagnostics);
- * resume_rows: the rows of diagnostics.dat to continue from, or -1. */
-static int budget_open(sim *s, long resume_rows, diagnostics *diag)
-{
-    return budget_init(&s->bud, &s->params, &s->pot, &s->dyn, s->pt.offset, s->dyn.mass, s->pt.n_owned,
-                       &s->pt.part, s->rank == 0, resume_rows, diag);
-}
-
-/* Each rank's copy: the rows of diagnostics.dat, then its budget state. */
-static void budget_pack(void *owner, unsigned char *out)
-{
-    const sim *s = owner;
-    double state[BUDGET_STATE];
-    budget_save(&s->bud, state);
-    checkpoint_put_long(out, 0, s->bud.rows);
-    memcpy(out + 8, state, sizeof state);
-}
-
-/* A restart opens the budget at the checkpoint's rows; each rank takes back its own state
- * when the ranks are as many as when the checkpoint was written (then diagnostics.dat
- * continues byte for byte); else the integrals summed over the old ranks go to rank 0 and
- * the others start from zero (the same to rounding, as between runs on different rank
- * counts). */
-static int budget_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
-{
-    sim *s = owner;
-    long rows = (long)checkpoint_get_long(data->bytes, 0);
-    if (budget_open(s, rows, diag) != 0) return -1;
-    double *states = malloc((size_t)data->copies * sizeof(double[BUDGET_STATE]));
-    if (!states) {
-        diagnostics_add(diag, "out of memory reading the checkpoint's energy budget");
-        return -1;
-    }
-    for (long r = 0; r < data->copies; ++r)
-        memcpy(states + r * BUDGET_STATE, data->bytes + r * data->size + 8, sizeof(double[BUDGET_STATE]));
-    if (data->copies == ranks)
-        budget_restore(&s->bud, states + (size_t)rank * BUDGET_STATE);
-    else
-        budget_restore_merged(&s->bud, states, data->copies, rank == 0);
-    free(states);
-    return 0;
-}
-
-static const checkpoint_section budget_section = {.name = "budget",
-                                                  .size = 8 * (1 + BUDGET_STATE),
-                                                  .per_rank = true,
-                                                  .pack = budget_pack,
-                                                  .unpack = budget_unpack};
 
 /* A spread file layout's rows: each rank reads its part of the file, and all learn the
  * count (params.n_robots) before anything needs it. Collective; 1 on every rank if failed. */
@@ -487,8 +437,9 @@ fail:
 }
 
 /* The run: its states (build_states), then, with options.advise, the stability advisor's
- * verdict, then the integrator, the output directory and files, the energy budget, each
- * with its checkpoint section (unpacked at once on a restart). */
+ * verdict, then the integrator, the duties (options.add_duties), the output directory and
+ * files, then the duties' own files (SIM_AT_OPEN), each with its checkpoint section
+ * (unpacked at once on a restart). */
 int sim_build(sim *s)
 {
     apf_params *p = &s->params;
@@ -504,10 +455,9 @@ int sim_build(sim *s)
     if (s->restarting && agree(s, integrator_restart(s->integ, s->start_step, &diag) == 0, &diag)) goto fail;
     if (agree(s, sim_add_section(s, &integrator_section, s->integ, &diag) == 0, &diag)) goto fail;
     if (s->options.add_duties && s->options.add_duties(s, s->options.context) != 0) goto fail;
-    if (s->restarting) { /* the sections of the output and the budget found, before either touches a file */
+    if (s->restarting) { /* the output's section found (the duties' were, as they were added) before it touches a file */
         checkpoint_data data;
         status = checkpoint_find(&s->resume, &output_section, &data, &diag);
-        if (status == 0 && p->diagnostics) status = checkpoint_find(&s->resume, &budget_section, &data, &diag);
         if (agree(s, status == 0, &diag)) goto fail;
     }
 
@@ -532,12 +482,10 @@ int sim_build(sim *s)
         if (agree(s, status == 0, &diag)) goto fail;
         status = robot_tables_write(s->comm, p, &s->pt, s->y, s->dyn.mass, &diag);
     }
-    if (status == 0 && p->diagnostics) { /* a restart's is opened by its section */
-        if (!s->restarting) status = budget_open(s, -1, &diag);
-        if (status == 0) status = sim_add_section(s, &budget_section, s, &diag);
-    }
     s->built = 8;
     if (agree(s, status == 0, &diag)) goto fail;
+    /* the duties' own files (the energy budget's diagnostics.dat): each failing rank prints its own */
+    if (agree(s, hooks_call(&s->hooks, s, SIM_AT_OPEN, s->start_step) == 0, &diag)) goto fail;
     diagnostics_destroy(&diag);
     return 0;
 fail:
@@ -584,7 +532,6 @@ void sim_destroy(sim *s)
 {
     hooks_destroy(&s->hooks);
     if (s->built >= 7) output_close(&s->out);
-    if (s->built >= 8 && s->params.diagnostics) budget_close(&s->bud);
     integrator_destroy(s->integ);
     if (s->built >= 6) free(s->y);
     if (s->built >= 5) dynamics_destroy(&s->dyn);

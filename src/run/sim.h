@@ -1,14 +1,13 @@
 /* The root object of a run: owns the parameters, potential, formation, partition,
- * exchange, dynamics, integrator, output, energy budget and timers; builds them in
- * dependency order and destroys them in reverse. What is private to one duty of the time
- * loop (the checks' metrics, the progress line's clock) is that duty's state (duties.h);
+ * exchange, dynamics, integrator, output and timers; builds them in dependency order and
+ * destroys them in reverse. What is private to one duty of the time loop (the checks'
+ * metrics, the energy budget, the progress line's clock) is that duty's state (duties.h);
  * what a part of the run keeps across a restart is its own checkpoint section
  * (sim_add_section). Reading the configuration, applying the command line, reading a
  * checkpoint and --check are the program's (program.c). */
 #ifndef APFSIM_SIM_H
 #define APFSIM_SIM_H
 
-#include "analysis/budget.h" /* numerics hook */
 #include "io/checkpoint.h"
 #include "io/failure.h"
 #include "integrate/dynamics.h"
@@ -79,7 +78,6 @@ typedef struct sim {
     dynamics dyn;
     integrator *integ;
     output out;
-    budget bud; /* the energy budget, DIR/diagnostics.dat (simulation.diagnostics) */
     timers time;
     double *y;                 /* the owned robots' states, STATE_PER_ROBOT each; owned */
     apf_index ghosts_total;    /* ghosts summed over ranks (the auto rule's measure) */
