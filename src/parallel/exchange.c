@@ -337,19 +337,26 @@ void exchange_gather_longs(const apf_comm *c, const long *mine, int n, long *all
     MPI_Gather(mine, n, MPI_LONG, all, n, MPI_LONG, 0, c->comm);
 }
 
+/* A gather's layout on rank 0: every rank's count and where it goes (NULL elsewhere; the
+ * caller frees both). One collective (MPI_Gather). */
+static void gather_layout(const apf_comm *c, int count, int **counts, int **displs)
+{
+    *counts = *displs = NULL;
+    if (c->rank == 0) {
+        *counts = calloc((size_t)c->size, sizeof **counts);
+        *displs = calloc((size_t)c->size, sizeof **displs);
+        if (!*counts || !*displs) exchange_abort(c, 1); /* a few ints per rank */
+    }
+    MPI_Gather(&count, 1, MPI_INT, *counts, 1, MPI_INT, 0, c->comm);
+    if (c->rank == 0)
+        for (int r = 1; r < c->size; ++r)
+            (*displs)[r] = (*displs)[r - 1] + (*counts)[r - 1];
+}
+
 void exchange_gather_varying(const apf_comm *c, const double *mine, int count, double *all)
 {
-    int size = c->size, rank = c->rank;
-    int *counts = NULL, *displs = NULL;
-    if (rank == 0) {
-        counts = calloc((size_t)size, sizeof *counts);
-        displs = calloc((size_t)size, sizeof *displs);
-        if (!counts || !displs) exchange_abort(c, 1); /* a few ints per rank */
-    }
-    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, c->comm);
-    if (rank == 0)
-        for (int r = 1; r < size; ++r)
-            displs[r] = displs[r - 1] + counts[r - 1];
+    int *counts, *displs;
+    gather_layout(c, count, &counts, &displs);
     MPI_Gatherv(mine, count, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, 0, c->comm);
     free(counts);
     free(displs);
@@ -357,23 +364,15 @@ void exchange_gather_varying(const apf_comm *c, const double *mine, int count, d
 
 size_t exchange_gather_text(const apf_comm *c, char *text, size_t length)
 {
-    int size = c->size, rank = c->rank, count = (int)length;
-    if (size == 1) return length;
-    int *counts = NULL, *displs = NULL;
-    if (rank == 0) {
-        counts = calloc((size_t)size, sizeof *counts);
-        displs = calloc((size_t)size, sizeof *displs);
-        if (!counts || !displs) exchange_abort(c, 1); /* a few ints per rank */
-    }
-    MPI_Gather(&count, 1, MPI_INT, counts, 1, MPI_INT, 0, c->comm);
+    if (c->size == 1) return length;
+    int *counts, *displs;
+    gather_layout(c, (int)length, &counts, &displs);
     size_t total = 0;
-    if (rank == 0) {
-        for (int r = 1; r < size; ++r)
-            displs[r] = displs[r - 1] + counts[r - 1];
-        total = (size_t)displs[size - 1] + (size_t)counts[size - 1];
+    if (c->rank == 0) {
+        total = (size_t)displs[c->size - 1] + (size_t)counts[c->size - 1];
         MPI_Gatherv(MPI_IN_PLACE, 0, MPI_CHAR, text, counts, displs, MPI_CHAR, 0, c->comm);
     } else {
-        MPI_Gatherv(text, count, MPI_CHAR, NULL, NULL, NULL, MPI_CHAR, 0, c->comm);
+        MPI_Gatherv(text, (int)length, MPI_CHAR, NULL, NULL, NULL, MPI_CHAR, 0, c->comm);
     }
     free(counts);
     free(displs);
