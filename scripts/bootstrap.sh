@@ -5,7 +5,9 @@
 # the fuzzer, LAMMPS for the side-by-side benchmark), and into
 # the project-local venv .venv/ the Python packages of scripts/requirements.txt (runtime:
 # plotting) and scripts/requirements-test.txt (tests, references), and the plotting
-# package itself (scripts/apfsim_plot, editable: `.venv/bin/python -m apfsim_plot ...`).
+# package itself (scripts/apfsim_plot, editable: `.venv/bin/python -m apfsim_plot ...`) and the
+# Python package apfsim (python/apfsim, editable; mpi4py is built from source against the
+# system's Open MPI, a few minutes the first time, then pip's wheel cache).
 # scripts/requirements-dev.txt (developer tools) is not installed here.
 # Idempotent and quiet when everything is already there.
 set -euo pipefail
@@ -33,22 +35,26 @@ fi
 
 venv="$root/.venv"
 reqs=("$root/scripts/requirements.txt" "$root/scripts/requirements-test.txt")
-project="$root/scripts/pyproject.toml"
+projects=("$root/scripts/pyproject.toml" "$root/python/pyproject.toml")
 stamp="$venv/.requirements.stamp"
 if [ ! -x "$venv/bin/python" ]; then
   echo "bootstrap: creating Python venv in $venv"
   python3 -m venv "$venv"
 fi
-# The stamp is the requirement files and the package's pyproject.toml as installed: any
+# The stamp is the requirement files and the packages' pyproject.toml as installed: any
 # change to one of them installs again.
-if [ ! -f "$stamp" ] || ! cat "${reqs[@]}" "$project" | cmp -s - "$stamp"; then
+if [ ! -f "$stamp" ] || ! cat "${reqs[@]}" "${projects[@]}" | cmp -s - "$stamp"; then
   echo "bootstrap: installing Python packages from scripts/requirements.txt and" \
-       "scripts/requirements-test.txt, and scripts/apfsim_plot"
+       "scripts/requirements-test.txt, scripts/apfsim_plot and python/apfsim"
   "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "${reqs[0]}" -r "${reqs[1]}"
   # Editable: the venv imports apfsim_plot from this tree. The venv's own setuptools
   # builds it when it has one recent enough (no download); else pip fetches one.
   "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps \
       --no-build-isolation -e "$root/scripts" 2>/dev/null ||
     "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e "$root/scripts"
-  cat "${reqs[@]}" "$project" > "$stamp"
+  # the Python package apfsim (python/apfsim, over libapfsim and mpi4py), editable too
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps \
+      --no-build-isolation -e "$root/python" 2>/dev/null ||
+    "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e "$root/python"
+  cat "${reqs[@]}" "${projects[@]}" > "$stamp"
 fi
