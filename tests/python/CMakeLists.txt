@@ -1,0 +1,35 @@
+# The Python package apfsim (python/apfsim, docs/api.md "Python") on 3 ranks through mpi4py:
+# case 2 stepped in pieces, its states read between the pieces equal to the Robot*.dat rows
+# and its files byte for byte the executable's; bad configurations raising apfsim.Error on
+# every rank; the context manager closing the run. The package loads the build's libapfsim
+# (APFSIM_LIBRARY). mpi4py in .venv is built against the system's Open MPI (bootstrap), so
+# an MPICH build skips them.
+apfsim_private_sessions() # an Open MPI session directory for each test (tests/CMakeLists.txt)
+set(dir ${APFSIM_TEST_OUT}/python)
+set(case2 configs/case2_navigation.cfg)
+set(python_run ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} ${APFSIM_VENV_PYTHON})
+
+apfsim_mpi_test(python_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
+apfsim_checked_test(python_case2_pieces EXPECT_STDOUT "27 robot states compared at steps .*, 0 failures"
+                    REJECT "apfsim: error" "Traceback" CLEAN ${dir}/case2
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/case2_pieces.py ${case2} ${dir}/case2)
+add_test(NAME python_case2_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/executable_case2 ${dir}/case2)
+set_tests_properties(python_executable_case2 python_case2_pieces PROPERTIES FIXTURES_SETUP python_case2)
+set_tests_properties(python_case2_identical PROPERTIES FIXTURES_REQUIRED python_case2)
+
+apfsim_checked_test(python_bad_config
+                    EXPECT_STDOUT "3 of 3 ranks raised apfsim.Error with file:line: key for each bad input"
+                    REJECT "Traceback" CLEAN ${dir}/after_bad
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/bad_config.py tests/bad/steps_negative.cfg
+                            ${case2} ${dir}/after_bad)
+apfsim_checked_test(python_context_manager EXPECT_STDOUT "context manager: 0 problems on 3 ranks"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/context
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/context.py ${case2} ${dir}/context)
+
+set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
+                 python_context_manager)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager APPEND PROPERTY ENVIRONMENT
+             APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
+set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
+apfsim_needs(openmpi ${python_tests})
