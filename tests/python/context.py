@@ -13,7 +13,8 @@ import apfsim
 
 
 def summary(directory):
-    return json.loads((pathlib.Path(directory) / "summary.json").read_text())
+    path = pathlib.Path(directory) / "summary.json"
+    return json.loads(path.read_text()) if path.is_file() else {"steps_done": None, "status": "no summary.json"}
 
 
 def main():
