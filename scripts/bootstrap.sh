@@ -6,8 +6,8 @@
 # the project-local venv .venv/ the Python packages of scripts/requirements.txt (runtime:
 # plotting) and scripts/requirements-test.txt (tests, references), and the plotting
 # package itself (scripts/apfsim_plot, editable: `.venv/bin/python -m apfsim_plot ...`) and the
-# Python package apfsim (python/apfsim, editable; mpi4py is built from source against the
-# system's Open MPI, a few minutes the first time, then pip's wheel cache).
+# Python package apfsim (python/apfsim, editable; mpi4py's wheel loads the system's MPI
+# library at import).
 # scripts/requirements-dev.txt (developer tools) is not installed here.
 # Idempotent and quiet when everything is already there.
 set -euo pipefail
