@@ -65,6 +65,8 @@ class Params:
     gradient: str
     coupling: str
     integrator: str
+    body_radii: np.ndarray = field(default_factory=lambda: np.zeros(0))   # (N,); 0: a point
+    contact: str = "ignore"          # simulation.contact: "stop", "count" or "ignore"
     raw: dict = field(default_factory=dict, repr=False)   # the parsed configuration
 
     @property
@@ -74,6 +76,10 @@ class Params:
     @property
     def n_edges(self) -> int:
         return len(self.edges)
+
+    @property
+    def has_bodies(self) -> bool:
+        return bool(len(self.body_radii) and np.any(self.body_radii > 0))
 
 
 # ---------------------------------------------------------------------------------------
@@ -294,6 +300,31 @@ def formation_from_config(cfg: dict, robots: Robots, src: str):
     return edges, rest_lengths
 
 
+def body_radii_from_config(cfg: dict, n: int, src: str) -> np.ndarray:
+    """Each robot's body radius (N,): robots[i].body_radius of a list, robots.body_radius
+    of a layout (every robot). A configuration without the key (a run written before
+    bodies existed) has points: radius 0."""
+    robots = cfg.get("robots") if hasattr(cfg, "get") else None
+    if hasattr(robots, "keys"):
+        r = robots.get("body_radius", 0.0)
+        return np.full(n, _num(r, "robots.body_radius", src))
+    if isinstance(robots, (list, tuple)) and len(robots) == n:
+        return np.array([_num(g.get("body_radius", 0.0) if hasattr(g, "get") else 0.0,
+                              f"robots[{k}].body_radius", src)
+                         for k, g in enumerate(robots)], dtype=float)
+    return np.zeros(n)
+
+
+def contact_mode(cfg: dict, radii: np.ndarray) -> str:
+    """simulation.contact as the run applied it: "auto" is "stop" when some radius is
+    > 0, else "ignore" (docs/model.md, "Bodies and contact")."""
+    sim = cfg.get("simulation", {}) if hasattr(cfg, "get") else {}
+    mode = str(sim.get("contact", "ignore")) if hasattr(sim, "get") else "ignore"
+    if mode == "auto":
+        mode = "stop" if len(radii) and np.any(radii > 0) else "ignore"
+    return mode
+
+
 def make_params(cfg: dict, source: str, case: str | None = None,
                 robots: Robots | None = None, formation=None) -> Params:
     """Params from a resolved configuration; robots and formation (edges, rest_lengths)
@@ -341,7 +372,9 @@ def make_params(cfg: dict, source: str, case: str | None = None,
         rest_lengths=np.asarray(rest_lengths, dtype=float), t_start=t_start, t_end=t_end,
         law=text(ctl, "law", "control"), gradient=text(pot, "gradient", "potential"),
         coupling=text(sim, "coupling", "simulation"),
-        integrator=text(sim, "integrator", "simulation"), raw=cfg)
+        integrator=text(sim, "integrator", "simulation"),
+        body_radii=(radii := body_radii_from_config(cfg, len(robots.names), src)),
+        contact=contact_mode(cfg, radii), raw=cfg)
 
 
 def load_params(path, case: str | None = None, apfsim=None) -> Params:
