@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import animate, compare, energy, formation, potential, sweep, trajectories
+from . import animate, compare, energy, formation, potential, separation, sweep, trajectories
 from .cli import run_cli
 
 # The commands, one line each: name -> module with SUMMARY, add_arguments(parser), run(args)
@@ -18,6 +18,7 @@ COMMANDS = {
     "compare": compare,
     "energy": energy,
     "sweep": sweep,
+    "separation": separation,
 }
 PROG = "apfsim_plot"
 

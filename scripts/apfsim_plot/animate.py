@@ -3,6 +3,8 @@ label. GIF through Pillow; MP4 where ffmpeg is installed.
 
 --speed is simulated time per second of animation, --fps the frame rate: frame k shows
 the output row at (or just before) t_0 + k * speed / fps, and the last frame the last row.
+Robots with bodies (body_radius > 0) are discs to scale; red crosses mark the pairs whose
+bodies overlap in the frame.
 Each frame reads one output row; the trails (paths so far) of at most --max-paths robots
 are read once, on the frames' rows and --trail-points rows spread over the run.
 
@@ -78,12 +80,17 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
                       edgecolors="black", linewidths=0.6 if p.n_robots <= 1000 else 0.0,
                       zorder=6)
     dots.set_gid("robots")
+    # bodies to scale, moved with the robots, and the pairs in contact in the frame
+    bodies = body_robots = None
+    if p.has_bodies:
+        bodies, body_robots = scene.draw_bodies(ax, q0, p, colors)
+    touching = scene.draw_contacts(ax, np.zeros((0, 2))) if p.has_bodies else None
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, ha="left", va="top",
                     fontsize=12, family="monospace", zorder=8,
                     bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
     label.set_gid("time")
     fig.legend(handles=scene.legend_handles(p.names, colors, scene.scene_extras(
-        p, "formation" if mode != "none" else None)),
+        p, "formation" if mode != "none" else None) + scene.body_extras(p, None)),
         loc="outside right upper", fontsize=8, framealpha=0.9)
     scene.frame_scene(ax, extent, title or scene.run_title(run, "animation"))
     width = max(len(f"{run.t[-1]:.3f}"), 5)
@@ -97,9 +104,15 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
         formation.set_segments(scene.formation_segments(q, p.edges, mode))
         dots.set_offsets(q)
         label.set_text(f"t = {run.t[r]:{width}.3f}")
-        return trails, formation, dots, label
+        if bodies is None:
+            return trails, formation, dots, label
+        bodies.set_offsets(q[body_robots])
+        touching.set_offsets(scene.contact_points(q, scene.contact_pairs(q, p.body_radii)))
+        return trails, formation, bodies, dots, touching, label
 
-    for artist in (trails, formation, dots, label):
+    moving = (trails, formation, dots, label) if bodies is None else \
+        (trails, formation, bodies, dots, touching, label)
+    for artist in moving:
         artist.set_animated(True)
     update(0)
     # Lay the figure out once, then freeze it: constrained layout on every frame would
@@ -107,7 +120,7 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
     fig.canvas.draw()
     fig.set_layout_engine("none")
     return fig, dict(rows=rows, update=update, polygon=mode, extent=extent,
-                     trail_robots=trail_robots, artists=(trails, formation, dots, label))
+                     trail_robots=trail_robots, artists=moving)
 
 
 def render_frames(fig, info):

@@ -254,3 +254,94 @@ def scene_extras(params: Params, formation_label: str | None):
     if params.workspace is not None:
         extra.append(Line2D([], [], color="black", lw=1.8, label="workspace boundary"))
     return extra
+
+
+# ---------------------------------------------------------------------------------------
+# Bodies and robot-robot contact (docs/model.md, "Bodies and contact")
+# ---------------------------------------------------------------------------------------
+
+MAX_BODIES = 20000             # body circles drawn at most (every k-th robot beyond)
+
+
+def body_robots(radii: np.ndarray, max_bodies: int = MAX_BODIES) -> np.ndarray:
+    """Indices of the robots whose bodies are drawn: those of radius > 0, every k-th
+    beyond max_bodies (so that a 10^6-robot figure stays drawable)."""
+    idx = np.flatnonzero(np.asarray(radii) > 0)
+    if max_bodies and len(idx) > max_bodies:
+        idx = idx[::int(math.ceil(len(idx) / max_bodies))]
+    return idx
+
+
+def contact_pairs(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """The pairs (K, 2), i < j, whose bodies overlap at positions q (N, 2):
+    |q_i - q_j| < r_i + r_j (the contact test of docs/model.md). A k-d tree finds the
+    candidates within 2 r_max, so 10^4 and more robots cost little."""
+    radii = np.asarray(radii, dtype=float)
+    if len(q) < 2 or not np.any(radii > 0):
+        return np.zeros((0, 2), dtype=int)
+    from scipy.spatial import cKDTree
+    ok = np.all(np.isfinite(q), axis=1)
+    idx = np.flatnonzero(ok)
+    pairs = cKDTree(q[idx]).query_pairs(2.0 * float(radii.max()), output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), dtype=int)
+    i, j = idx[pairs[:, 0]], idx[pairs[:, 1]]
+    d = np.hypot(*(q[i] - q[j]).T)
+    keep = d < radii[i] + radii[j]
+    out = np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1)[keep]
+    return out[np.lexsort((out[:, 1], out[:, 0]))] if len(out) else out
+
+
+def body_patches(ax, q: np.ndarray, radii: np.ndarray, robots: np.ndarray, colors):
+    """The bodies of the robots `robots` at positions q (N, 2) as one collection of
+    circles to scale (widths in data units: an EllipseCollection, whose centres an
+    animation moves with set_offsets), or None when there are none."""
+    if len(robots) == 0:
+        return None
+    from matplotlib.collections import EllipseCollection
+    d = 2.0 * np.asarray(radii, dtype=float)[robots]
+    ec = EllipseCollection(d, d, np.zeros(len(robots)), units="xy", offsets=q[robots],
+                           offset_transform=ax.transData,
+                           facecolors=[colors[i] for i in robots], edgecolors="black",
+                           linewidths=0.6 if len(robots) <= 1000 else 0.1, alpha=0.45,
+                           zorder=5)
+    ec.set_gid("bodies")
+    return ec
+
+
+def draw_bodies(ax, q: np.ndarray, params: Params, colors, max_bodies: int = MAX_BODIES):
+    """Bodies at q (N, 2) to scale; nothing (None) when every radius is 0. Returns the
+    collection and the robots drawn."""
+    robots = body_robots(params.body_radii, max_bodies) if params.has_bodies else np.zeros(0, int)
+    pc = body_patches(ax, q, params.body_radii, robots, colors)
+    if pc is not None:
+        ax.add_collection(pc)
+    return pc, robots
+
+
+def contact_points(q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Where to mark each contact (K, 2): the midpoint of the pair's centres."""
+    if len(pairs) == 0:
+        return np.zeros((0, 2))
+    return 0.5 * (q[pairs[:, 0]] + q[pairs[:, 1]])
+
+
+def draw_contacts(ax, points: np.ndarray, gid: str = "contacts"):
+    """Robot-robot contacts as red crosses."""
+    return ax.scatter(points[:, 0], points[:, 1], s=60, marker="x", c="#D00000",
+                      linewidths=1.6, zorder=8, gid=gid)
+
+
+def body_extras(params: Params, n_contacts: int | None):
+    """Legend entries for the bodies and the contacts (none without bodies)."""
+    if not params.has_bodies:
+        return []
+    from matplotlib.lines import Line2D
+    r = params.body_radii[params.body_radii > 0]
+    size = f"r = {r[0]:g}" if np.all(r == r[0]) else f"r = {r.min():g} .. {r.max():g}"
+    extra = [Line2D([], [], ls="none", marker="o", ms=10, mfc="0.7", mec="black", alpha=0.6,
+                    label=f"body, to scale ({size})")]
+    if n_contacts is not None:
+        extra.append(Line2D([], [], ls="none", marker="x", ms=8, mec="#D00000", mew=1.6,
+                            label=f"robot-robot contact ({n_contacts})"))
+    return extra

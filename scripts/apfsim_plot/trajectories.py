@@ -2,7 +2,9 @@
 
 Draws each robot's path, the formation as its edges (or its outline for large
 formations) every --every time units, over filled contours of phi, with the obstacles,
-the workspace boundary, the start positions and the target. All paths are one
+the workspace boundary, the start positions and the target; robots with bodies
+(body_radius > 0) as discs to scale at the end, and red crosses where two bodies came
+into contact. All paths are one
 LineCollection, subsampled to --max-points rows; beyond --max-paths robots, every k-th
 robot's path is drawn (every robot's start and end still are), so that runs of 10^5
 robots read only what is drawn.
@@ -30,6 +32,21 @@ def trajectory_arrays(run: Run, max_points: int | None = None,
     rows = scene.subsample_rows(run.n_rows, max_points)
     robots = scene.path_robots(run.n_robots, max_paths)
     return rows, robots, run.positions(rows, robots)
+
+
+def contact_marks(run: Run, rows: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Where pairs came into contact (K, 2), at the rows given: a pair's midpoint at the
+    first row of each stretch of rows it is in contact (docs/model.md counts entries the
+    same way, at every step: between rows drawn a brief contact can be missed)."""
+    marks, before = [], set()
+    for a, q in run.iter_rows(rows):
+        for k in range(len(q)):
+            pairs = scene.contact_pairs(q[k], radii)
+            now = set(map(tuple, pairs.tolist()))
+            new = np.array(sorted(now - before), dtype=int).reshape(-1, 2)
+            marks.append(scene.contact_points(q[k], new))
+            before = now
+    return np.concatenate(marks) if marks else np.zeros((0, 2))
 
 
 def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
@@ -74,11 +91,22 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
         ax.add_collection(fc)
     scene.draw_paths(ax, paths, [colors[i] for i in robots], **scene.path_style(len(robots)))
     scene.draw_markers(ax, p, start, end, colors)
+    # bodies to scale at the last row, and where pairs of bodies touched (each entry into
+    # contact at the rows drawn, at the pair's midpoint); nothing for points
+    contacts = np.zeros((0, 2))
+    n_contacts = None
+    if p.has_bodies:
+        scene.draw_bodies(ax, end, p, colors)
+        contacts = contact_marks(run, rows, p.body_radii)
+        n_contacts = len(contacts)
+        if n_contacts:
+            scene.draw_contacts(ax, contacts)
 
     label = None
     if mode != "none" and len(seg):
         label = ("formation outline" if mode == "hull" else "formation") + f", Δt = {every:g}"
-    fig.legend(handles=scene.legend_handles(p.names, colors, scene.scene_extras(p, label)),
+    fig.legend(handles=scene.legend_handles(p.names, colors, scene.scene_extras(p, label)
+                                          + scene.body_extras(p, n_contacts)),
                loc="outside right upper", fontsize=9, framealpha=0.9)
     if title is None:
         title = scene.run_title(run, "trajectories")
@@ -87,7 +115,7 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
                       f"(every {robots[1] - robots[0]}-th)")
     scene.frame_scene(ax, extent, title)
     info = dict(rows=rows, robots=robots, paths=paths, snapshot_rows=snaps, polygon=mode,
-                every=every, extent=extent)
+                every=every, extent=extent, contacts=contacts)
     return fig, info
 
 
