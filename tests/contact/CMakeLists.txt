@@ -26,6 +26,23 @@ set_tests_properties(contact_grid_spread_stop PROPERTIES DEPENDS contact_grid_sp
 apfsim_checked_test(contact_grid_whole EXPECT "check_contact: 0 failed" TIMEOUT 400
   COMMAND ${contact_check} reference ${contact_dir}/grid_contract.cfg 1 3 --set simulation.exchange="allgather")
 
+# the shipped safety configs (configs/safety, issue 23 item 7), shortened: the two triangles
+# meet (numpy's brute force finds the contacts summary.json counts, on 1 and 2 ranks) and,
+# with contact "stop", the run ends with robot_collision at numpy's first contact; the 10^4
+# spread swarm runs its default on 2 ranks and counts contacts
+set(two_triangles_short --set simulation.contact="count" --set simulation.output_every=1
+    --set simulation.t_end=3.0 --set simulation.steps=600)
+apfsim_checked_test(contact_safety_two_triangles EXPECT "check_contact: 0 failed" TIMEOUT 400
+  COMMAND ${contact_check} reference ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg 1 2 ${two_triangles_short})
+apfsim_checked_test(contact_safety_two_triangles_stop EXPECT "check_contact: 0 failed" TIMEOUT 400
+  COMMAND ${contact_check} stop ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg 1 2 ${two_triangles_short})
+set_tests_properties(contact_safety_two_triangles_stop PROPERTIES DEPENDS contact_safety_two_triangles)
+apfsim_run_test(contact_safety_swarm_obstacles 2 TIMEOUT 400
+  EXPECT "robot contact +count: [1-9][0-9]* contacts, min separation -"
+  ARGS ${PROJECT_SOURCE_DIR}/configs/safety/swarm_obstacles.cfg -o ${contact_out}/swarm_obstacles)
+set_tests_properties(contact_safety_two_triangles contact_safety_two_triangles_stop
+  contact_safety_swarm_obstacles PROPERTIES LABELS contact)
+
 # bad input, refused before any step with file, line, key or with both robots named
 apfsim_run_test(contact_negative_radius 2 STATUS 1
   EXPECT "negative_layout\\.cfg:6: robots\\.body_radius: expected a number >= 0"
