@@ -40,8 +40,13 @@ set_tests_properties(contact_safety_two_triangles_stop PROPERTIES DEPENDS contac
 apfsim_run_test(contact_safety_swarm_obstacles 2 TIMEOUT 400
   EXPECT "robot contact +count: [1-9][0-9]* contacts, min separation -"
   ARGS ${PROJECT_SOURCE_DIR}/configs/safety/swarm_obstacles.cfg -o ${contact_out}/swarm_obstacles)
+# the antipodal swap's bodies (radius 0.3) overlap at the centre: numpy's count and smallest
+# separation are summary.json's (its paths are checked by tests/goals)
+apfsim_checked_test(contact_safety_antipodal_swap EXPECT "check_contact: 0 failed" TIMEOUT 400
+  COMMAND ${contact_check} reference ${PROJECT_SOURCE_DIR}/configs/safety/antipodal_swap.cfg 1 2
+          --set simulation.output_every=1 --set simulation.t_end=3.0 --set simulation.steps=600)
 set_tests_properties(contact_safety_two_triangles contact_safety_two_triangles_stop
-  contact_safety_swarm_obstacles PROPERTIES LABELS contact)
+  contact_safety_swarm_obstacles contact_safety_antipodal_swap PROPERTIES LABELS contact)
 
 # bad input, refused before any step with file, line, key or with both robots named
 apfsim_run_test(contact_negative_radius 2 STATUS 1
