@@ -327,9 +327,11 @@ def contact_points(q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
 
 
 def draw_contacts(ax, points: np.ndarray, gid: str = "contacts"):
-    """Robot-robot contacts as red crosses."""
-    return ax.scatter(points[:, 0], points[:, 1], s=60, marker="x", c="#D00000",
-                      linewidths=1.6, zorder=8, gid=gid)
+    """Robot-robot contacts as red crosses (smaller when there are many)."""
+    n = max(len(points), 1)
+    return ax.scatter(points[:, 0], points[:, 1], s=60.0 if n <= 50 else max(1.0, 3000.0 / n),
+                      marker="x", c="#D00000", linewidths=1.6 if n <= 50 else 0.5, zorder=8,
+                      gid=gid)
 
 
 def body_extras(params: Params, n_contacts: int | None):

@@ -34,6 +34,17 @@ def trajectory_arrays(run: Run, max_points: int | None = None,
     return rows, robots, run.positions(rows, robots)
 
 
+CONTACT_ROBOT_ROWS = 2_000_000    # robot-rows searched for contacts (a large swarm: fewer rows)
+
+
+def contact_rows(n_rows: int, n_robots: int, max_points: int | None) -> np.ndarray:
+    """The rows searched for contacts: the paths' rows, fewer for large swarms so that
+    at most CONTACT_ROBOT_ROWS robot positions are read (every robot at each row)."""
+    cap = max(2, CONTACT_ROBOT_ROWS // max(n_robots, 1))
+    limit = cap if not max_points or max_points <= 0 else min(int(max_points), cap)
+    return scene.subsample_rows(n_rows, limit)
+
+
 def contact_marks(run: Run, rows: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """Where pairs came into contact (K, 2), at the rows given: a pair's midpoint at the
     first row of each stretch of rows it is in contact (docs/model.md counts entries the
@@ -97,7 +108,8 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
     n_contacts = None
     if p.has_bodies:
         scene.draw_bodies(ax, end, p, colors)
-        contacts = contact_marks(run, rows, p.body_radii)
+        contacts = contact_marks(run, contact_rows(run.n_rows, p.n_robots, max_points),
+                                 p.body_radii)
         n_contacts = len(contacts)
         if n_contacts:
             scene.draw_contacts(ax, contacts)
