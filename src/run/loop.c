@@ -7,7 +7,13 @@
 #include <stdio.h>
 #include <string.h>
 
-int sim_add_hook(sim *s, const sim_hook *hook, void *state) { return hooks_add(&s->hooks, hook, state); }
+int sim_add_hook(sim *s, const sim_hook *hook, void *state)
+{
+    if (hooks_add(&s->hooks, hook, state) != 0) return -1;
+    /* added after sim_build (a program's own duty): its files are opened now */
+    bool late = s->built >= SIM_BUILT_ALL && (hook->points & SIM_POINT(SIM_AT_OPEN));
+    return late && !exchange_all_ok(s->comm, hook->call(s, state, SIM_AT_OPEN, s->start_step) == 0) ? -1 : 0;
+}
 
 bool sim_is_row(const apf_params *p, long step) { return step % p->output_every == 0 || step == p->steps; }
 

@@ -22,7 +22,8 @@ int sim_finish(sim *s);
 /* The loop can go no further: its last step's look is made, or it failed or stopped. */
 bool sim_loop_ended(const sim *s);
 /* Adds a duty to the time loop, after the standard ones (call between sim_init and
- * sim_run). Returns 0, or -1 when the list is full. */
+ * sim_run; collective when the duty has SIM_AT_OPEN, which is then called at once).
+ * Returns 0, or -1 when the list is full or its files failed to open on some rank. */
 int sim_add_hook(sim *s, const sim_hook *hook, void *state);
 /* Step is an output row: every output_every steps, and the last. */
 bool sim_is_row(const apf_params *p, long step);

@@ -482,7 +482,7 @@ int sim_build(sim *s)
         if (agree(s, status == 0, &diag)) goto fail;
         status = robot_tables_write(s->comm, p, &s->pt, s->y, s->dyn.mass, &diag);
     }
-    s->built = 8;
+    s->built = SIM_BUILT_ALL;
     if (agree(s, status == 0, &diag)) goto fail;
     /* the duties' own files (the energy budget's diagnostics.dat): each failing rank prints its own */
     if (agree(s, hooks_call(&s->hooks, s, SIM_AT_OPEN, s->start_step) == 0, &diag)) goto fail;

@@ -65,6 +65,8 @@ typedef struct sim_loop {
     integrator_stats initial;
 } sim_loop;
 
+enum { SIM_BUILT_ALL = 8 }; /* sim.built once every part is built (the duties' files next) */
+
 typedef struct sim {
     const apf_comm *comm; /* the ranks this run lives on (not owned): every collective uses it */
     int rank, size;
@@ -89,7 +91,7 @@ typedef struct sim {
     long steps_done;           /* the last step checked without a problem */
     bool checkpointed;         /* this run wrote DIR/checkpoint.bin */
     sim_end end;               /* how the run ended */
-    int built;                 /* how many parts sim_build built, for sim_destroy */
+    int built;                 /* how many parts sim_build built, for sim_destroy (SIM_BUILT_ALL: done) */
     sim_hooks hooks;           /* the time loop's duties (duties.h) and any a program adds */
     bool repeating_look;       /* a restart's first look: its rows and samples were written before */
     bool stopped_on_write;     /* the stop agreement saw a write failure */
