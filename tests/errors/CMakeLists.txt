@@ -88,7 +88,10 @@ errors_test(errors_ulimit_rows_kept_np3 3 PATH "diagnostics\\.dat: write failed"
 # The shim: a disk that fills (on rank 1 alone, or on all), a directory that vanishes
 # ---------------------------------------------------------------------------------------
 errors_test(errors_enospc_rank1_np3 3 PATH "RobotB\\.dat: write failed" REASON "No space left on device"
-            MIN_ROWS RobotB.dat:500 RobotA.dat:500 RobotC.dat:500 # all stop after B's failure
+            # all stop after B's failure, which comes at the first flush past 100000 bytes (row
+            # 1040 or later: A and C keep at least that); what B keeps is its rows up to its last
+            # flush before it, a wall-clock matter (a flush a second): 0 to 1040 rows, complete
+            MIN_ROWS RobotA.dat:500 RobotC.dat:500
             WRAP env ${shim_env} APFSIM_SHIM_DIR=${errors_out}/errors_enospc_rank1_np3 APFSIM_SHIM_RANK=1
                  APFSIM_SHIM_ENOSPC_AFTER=100000
             ARGS ${case2} ${short})
