@@ -244,6 +244,19 @@ static void key_string(json *j, const char *name, const char *value)
     string(j, value);
 }
 
+/* "robots": [names], "robot_indices": [indices] of a pair (an edge's ends, a contact). */
+static void key_robot_pair(json *j, const char *const names[2], const apf_index robots[2])
+{
+    key(j, "robots");
+    put(j, "[");
+    string(j, names[0]);
+    put(j, ", ");
+    string(j, names[1]);
+    put(j, "]");
+    key(j, "robot_indices");
+    put(j, "[%" PRId64 ", %" PRId64 "]", robots[0], robots[1]);
+}
+
 static void key_null(json *j, const char *name)
 {
     key(j, name);
@@ -373,14 +386,7 @@ static void summary_json(json *j, const summary *sm)
     const summary_extreme *e = &sm->edge_error;
     if (extreme_begin(j, "formation_error", e, false)) {
         key_index(j, "edge", e->index);
-        key(j, "robots");
-        put(j, "[");
-        string(j, sm->edge_names[0]);
-        put(j, ", ");
-        string(j, sm->edge_names[1]);
-        put(j, "]");
-        key(j, "robot_indices");
-        put(j, "[%" PRId64 ", %" PRId64 "]", sm->edge_robots[0], sm->edge_robots[1]);
+        key_robot_pair(j, sm->edge_names, sm->edge_robots);
         key_number(j, "rest_length", sm->rest_length);
         key_number(j, "relative", sm->rest_length > 0 ? e->value / sm->rest_length : NAN);
         end(j);
@@ -397,14 +403,7 @@ static void summary_json(json *j, const summary *sm)
             key(j, "min_separation");
             begin(j);
             key_number(j, "min", c->value);
-            key(j, "robots");
-            put(j, "[");
-            string(j, sm->separation_names[0]);
-            put(j, ", ");
-            string(j, sm->separation_names[1]);
-            put(j, "]");
-            key(j, "robot_indices");
-            put(j, "[%" PRId64 ", %" PRId64 "]", sm->separation_robots[0], sm->separation_robots[1]);
+            key_robot_pair(j, sm->separation_names, sm->separation_robots);
             key_number(j, "t", c->t);
             key_long(j, "step", c->step);
             end(j);
