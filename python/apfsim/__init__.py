@@ -116,6 +116,8 @@ _open_file = _declare("apf_open_file", ctypes.c_int, _Comm, ctypes.c_char_p, _ch
                       ctypes.POINTER(_OpenOptions), ctypes.POINTER(_run_p))
 _open_text = _declare("apf_open_text", ctypes.c_int, _Comm, ctypes.c_char_p, ctypes.c_char_p, _char_pp,
                       ctypes.c_int, ctypes.POINTER(_OpenOptions), ctypes.POINTER(_run_p))
+_open_checkpoint = _declare("apf_open_checkpoint", ctypes.c_int, _Comm, ctypes.c_char_p, ctypes.c_char_p, _char_pp,
+                            ctypes.c_int, ctypes.POINTER(_OpenOptions), ctypes.POINTER(_run_p))
 _open_error_text = _declare("apf_open_error_text", ctypes.c_char_p)
 _step = _declare("apf_step", ctypes.c_int, _run_p, ctypes.c_long)
 _step_to_time = _declare("apf_step_to_time", ctypes.c_int, _run_p, ctypes.c_double)
@@ -152,11 +154,15 @@ class Run:
     messages name it source_name (default "<text>"), and its relative robots file is taken
     from the current directory. overrides: strings in --set syntax ("simulation.steps=32000").
     output_dir, overwrite, quiet: as -o, --overwrite and -q of the executable.
+    restart: the path of a checkpoint (DIR/checkpoint.bin, from write_checkpoint or
+    simulation.checkpoint_every) to continue, as `apfsim --restart CHECKPOINT [CONFIG]`
+    (apf_open_checkpoint): config None takes the checkpoint's own configuration, and the run
+    goes on into the checkpoint's directory; on any number of ranks.
     A failure raises apfsim.Error (code ERR_CONFIG for a bad configuration, its text the
     messages with file, line and key) on every rank."""
 
-    def __init__(self, config, overrides=(), comm=None, output_dir=None, overwrite=False, quiet=False,
-                 text=None, source_name=None):
+    def __init__(self, config=None, overrides=(), comm=None, output_dir=None, overwrite=False, quiet=False,
+                 text=None, source_name=None, restart=None):
         self._handle = None
         self._finished = None
         comm = MPI.COMM_WORLD if comm is None else comm
@@ -170,15 +176,23 @@ class Run:
             text = isinstance(config, str) and "\n" in config
         handle = _run_p()
         c_comm = _Comm(MPI._handleof(comm))
-        if text:
+        if restart is not None:
+            if text:
+                raise ValueError("apfsim.Run: restart takes a configuration file's path (or None), not text")
+            call = "apf_open_checkpoint"
+            status = _open_checkpoint(c_comm, os.fsencode(restart), os.fsencode(config) if config is not None else None,
+                                      array, len(encoded), ctypes.byref(options), ctypes.byref(handle))
+        elif text:
+            call = "apf_open_text"
             name = source_name.encode() if source_name else None
             status = _open_text(c_comm, config.encode(), name, array, len(encoded), ctypes.byref(options),
                                 ctypes.byref(handle))
         else:
+            call = "apf_open_file"
             status = _open_file(c_comm, os.fsencode(config), array, len(encoded), ctypes.byref(options),
                                 ctypes.byref(handle))
         if status != SUCCESS:
-            raise Error(status, _text(_open_error_text()), "apf_open_text" if text else "apf_open_file")
+            raise Error(status, _text(_open_error_text()), call)
         self._handle = handle
         self.comm = comm
 

@@ -110,13 +110,15 @@ static void set_open_error(const char *text)
     open_error = text ? strdup(text) : NULL;
 }
 
-static int run_open(MPI_Comm comm, const char *path, const char *text, const char *source_name,
+/* A run from a configuration file (path), a text, or a checkpoint (restart, with path or
+ * the checkpoint's own configuration), as the executable's command line builds it. */
+static int run_open(MPI_Comm comm, const char *path, const char *text, const char *source_name, const char *restart,
                     const char *const *overrides, int n_overrides, const apf_open_options *options, apf_run **out)
 {
     if (!out) return APF_ERR_ARGUMENT;
     *out = NULL;
     set_open_error(NULL);
-    if ((!path && !text) || n_overrides < 0 || (n_overrides > 0 && !overrides)) {
+    if ((!path && !text && !restart) || n_overrides < 0 || (n_overrides > 0 && !overrides)) {
         set_open_error("apfsim: error: apf_open: no configuration, or overrides missing\n");
         return APF_ERR_ARGUMENT;
     }
@@ -137,6 +139,7 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
     cli_options cli = {.config_path = path,
                        .config_text = text,
                        .config_source = source_name ? source_name : "<text>",
+                       .restart_path = restart,
                        .output_dir = options->output_dir,
                        .overrides = (const char **)overrides,
                        .n_overrides = n_overrides,
@@ -171,7 +174,7 @@ APF_EXPORT int apf_open_file(MPI_Comm comm, const char *config_path, const char 
                              const apf_open_options *options, apf_run **run)
 {
     if (!config_path) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
-    return run_open(comm, config_path, NULL, NULL, overrides, n_overrides, options, run);
+    return run_open(comm, config_path, NULL, NULL, NULL, overrides, n_overrides, options, run);
 }
 
 APF_EXPORT int apf_open_text(MPI_Comm comm, const char *config_text, const char *source_name,
@@ -179,7 +182,15 @@ APF_EXPORT int apf_open_text(MPI_Comm comm, const char *config_text, const char 
                              apf_run **run)
 {
     if (!config_text) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
-    return run_open(comm, NULL, config_text, source_name, overrides, n_overrides, options, run);
+    return run_open(comm, NULL, config_text, source_name, NULL, overrides, n_overrides, options, run);
+}
+
+APF_EXPORT int apf_open_checkpoint(MPI_Comm comm, const char *checkpoint_path, const char *config_path,
+                                   const char *const *overrides, int n_overrides, const apf_open_options *options,
+                                   apf_run **run)
+{
+    if (!checkpoint_path) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
+    return run_open(comm, config_path, NULL, NULL, checkpoint_path, overrides, n_overrides, options, run);
 }
 
 APF_EXPORT int apf_finish(apf_run *run)

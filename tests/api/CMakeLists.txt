@@ -25,6 +25,20 @@ set_tests_properties(api_client PROPERTIES FIXTURES_SETUP api_client_run)
 set_tests_properties(api_restart_from_checkpoint PROPERTIES FIXTURES_REQUIRED api_client_run FIXTURES_SETUP api_restarted)
 set_tests_properties(api_restart_from_checkpoint_identical PROPERTIES FIXTURES_REQUIRED api_restarted)
 
+# the same checkpoint continued through the API (apf_open_checkpoint) on 2 ranks, in
+# pieces: the same files again
+add_executable(api_restart api_restart.c)
+target_link_libraries(api_restart PRIVATE apfsim_shared apfsim_warnings)
+apfsim_checked_test(api_open_checkpoint EXPECT_STDOUT "restarted at step 250, ended at step 2000"
+                    REJECT "apfsim: error" "failed"
+                    COMMAND sh -c "rm -rf \"$1\" && cp -r \"$0\" \"$1\" && exec \"$2\" \"$3\" 2 \"$4\" \"$1/checkpoint.bin\""
+                            ${dir}/client ${dir}/client_api_restarted ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}
+                            $<TARGET_FILE:api_restart>)
+add_test(NAME api_open_checkpoint_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/client ${dir}/client_api_restarted)
+set_tests_properties(api_open_checkpoint PROPERTIES FIXTURES_REQUIRED api_client_run FIXTURES_SETUP api_api_restarted)
+set_tests_properties(api_open_checkpoint_identical PROPERTIES FIXTURES_REQUIRED api_api_restarted)
+
 # the executable's run and the installed example's, byte for byte
 apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
 apfsim_checked_test(api_installed_example EXPECT_STDOUT "centroid distance [0-9.e-]+ at t = 8"
@@ -38,7 +52,8 @@ add_test(NAME api_installed_example_identical
                  ${dir}/example_case2)
 set_tests_properties(api_executable_case2 api_installed_example PROPERTIES FIXTURES_SETUP api_example)
 set_tests_properties(api_installed_example_identical PROPERTIES FIXTURES_REQUIRED api_example)
-set_property(TEST api_client api_restart_from_checkpoint api_restart_from_checkpoint_identical api_executable_case2
+set_property(TEST api_client api_restart_from_checkpoint api_restart_from_checkpoint_identical api_open_checkpoint
+             api_open_checkpoint_identical api_executable_case2
              api_installed_example api_installed_example_identical APPEND PROPERTY LABELS api)
 # under the sanitizers: the API's paths (opens that fail, a run in pieces, a checkpoint, a
 # failing run); the installed example is a build of its own, release only

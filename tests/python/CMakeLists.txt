@@ -26,10 +26,13 @@ apfsim_checked_test(python_bad_config
 apfsim_checked_test(python_context_manager EXPECT_STDOUT "context manager: 0 problems on 3 ranks"
                     REJECT "Traceback" "apfsim: error" CLEAN ${dir}/context
                     COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/context.py ${case2} ${dir}/context)
+apfsim_checked_test(python_restart EXPECT_STDOUT "restart: ([3-9]|[1-9][0-9]) of \\1 files identical to the whole run's, 0 problems"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/restart
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/restart.py ${case2} ${dir}/restart)
 
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
-                 python_context_manager)
-set_property(TEST python_case2_pieces python_bad_config python_context_manager APPEND PROPERTY ENVIRONMENT
+                 python_context_manager python_restart)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
