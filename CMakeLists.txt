@@ -224,7 +224,14 @@ install(TARGETS apfsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS apfsim_shared EXPORT apfsimTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS apfsim_static ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/apfsim)
-# find_package(apfsim): apfsim::apfsim (the shared library), MPI found for its header
+# find_package(apfsim): apfsim::apfsim (the shared library), MPI found for its header, and
+# apfsim::apfsim_static (libapfsim.a with the libraries it needs: their paths as found here)
+foreach(target SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsolspgmr_shared)
+  get_target_property(location ${target} LOCATION)
+  list(APPEND apfsim_static_dependencies ${location})
+endforeach()
+list(APPEND apfsim_static_dependencies ${LIBCONFIG_LINK_LIBRARIES} ${QHULL_LINK_LIBRARIES} ${LAPACKE_LINK_LIBRARIES}
+     ${HDF5_C_LIBRARIES} ${ZLIB_LIBRARIES} m)
 include(CMakePackageConfigHelpers)
 set(apfsim_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/apfsim)
 install(EXPORT apfsimTargets NAMESPACE apfsim:: DESTINATION ${apfsim_cmake_dir})

@@ -43,6 +43,7 @@ set_tests_properties(api_open_checkpoint_identical PROPERTIES FIXTURES_REQUIRED 
 apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
 apfsim_checked_test(api_installed_example EXPECT_STDOUT "centroid distance [0-9.e-]+ at t = 8"
                     "exports [0-9]+ apf_ functions and nothing else"
+                    "case2_static \\(libapfsim.a\\): the same Robot"
                     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/installed_example.sh ${PROJECT_BINARY_DIR}
                             ${PROJECT_SOURCE_DIR} ${dir}/installed ${dir}/example_case2 ${MPIEXEC_EXECUTABLE}
                             ${MPIEXEC_NUMPROC_FLAG})

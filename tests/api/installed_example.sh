@@ -35,4 +35,12 @@ export PKG_CONFIG_PATH
 cc "$source/examples/case2.c" -o "$work/case2_pc" $(pkg-config --cflags --libs apfsim) -Wl,-rpath,"$prefix/lib"
 ldd "$work/case2_pc" | grep "$prefix/lib/libapfsim.so" || { echo "FAIL: case2_pc does not use the installed library"; exit 1; }
 ldd "$work/examples/case2" | grep "$prefix/lib/libapfsim.so" || { echo "FAIL: case2 does not use the installed library"; exit 1; }
+if ldd "$work/examples/case2_static" | grep -q libapfsim; then echo "FAIL: case2_static loads libapfsim.so"; exit 1; fi
+nm "$work/examples/case2_static" | grep ' T apf_open_file$' >/dev/null || { echo "FAIL: case2_static holds no apf_open_file"; exit 1; }
 "$mpiexec" "$np_flag" 3 "$work/examples/case2" configs/case2_navigation.cfg "$out"
+# the static library's program writes the same files
+"$mpiexec" "$np_flag" 3 "$work/examples/case2_static" configs/case2_navigation.cfg "$work/static_case2" >/dev/null
+for f in "$out"/Robot*.dat "$out"/diagnostics.dat; do
+  cmp "$f" "$work/static_case2/$(basename "$f")" || { echo "FAIL: case2_static's $(basename "$f") differs"; exit 1; }
+done
+echo "case2_static (libapfsim.a): the same Robot*.dat and diagnostics.dat"
