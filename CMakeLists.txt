@@ -105,6 +105,8 @@ if(APFSIM_SANITIZE)
 endif()
 
 add_library(apfsim_core STATIC
+  src/api/api.c
+  src/program/program.c
   src/analysis/budget.c
   src/analysis/rigidity.c
   src/analysis/stability.c
@@ -161,7 +163,7 @@ add_library(apfsim_core STATIC
   src/run/duty_summary.c
   src/run/hooks.c
   src/run/loop.c
-  src/run/program.c
+  src/run/run_inputs.c
   src/run/stop.c
   src/base/text_buffer.c
   src/base/timers.c
@@ -173,7 +175,7 @@ add_library(apfsim_core STATIC
   src/sweep/sweep_members.c
   src/sweep/sweep_run.c
   src/sweep/sweep_table.c)
-target_include_directories(apfsim_core PUBLIC src)
+target_include_directories(apfsim_core PUBLIC src ${PROJECT_BINARY_DIR}/include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
@@ -198,7 +200,7 @@ target_link_libraries(apfsim_phi PRIVATE apfsim_core apfsim_warnings)
 include(GNUInstallDirs)
 configure_file(include/apfsim/apfsim.h.in ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h @ONLY)
 get_target_property(apfsim_core_sources apfsim_core SOURCES)
-add_library(apfsim_lib_objects OBJECT ${apfsim_core_sources} src/api/api.c)
+add_library(apfsim_lib_objects OBJECT ${apfsim_core_sources})
 set_target_properties(apfsim_lib_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
 target_include_directories(apfsim_lib_objects PUBLIC src ${PROJECT_BINARY_DIR}/include)
 target_compile_definitions(apfsim_lib_objects PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")

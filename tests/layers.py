@@ -3,7 +3,7 @@
 layers below it, never above (docs/architecture.md), and no two files include each other
 through a circle. Layers, lowest first:
 
-    base < model < swarm < config < parallel < integrate < analysis < io < run < sweep < api < (src/main.c)
+    base < model < swarm < config < parallel < integrate < analysis < io < run < sweep < api < program < (src/main.c)
 
 (api, the public C API, includes include/apfsim/apfsim.h: "apfsim/..." is above every layer.)
 
@@ -12,7 +12,7 @@ import pathlib
 import re
 import sys
 
-LAYERS = ["base", "model", "swarm", "config", "parallel", "integrate", "analysis", "io", "run", "sweep", "api"]
+LAYERS = ["base", "model", "swarm", "config", "parallel", "integrate", "analysis", "io", "run", "sweep", "api", "program"]
 src = pathlib.Path(sys.argv[1])
 include = re.compile(r'^#include "([a-z_]+)/([a-z_]+)\.h"', re.M)
 failures = []

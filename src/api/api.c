@@ -1,17 +1,19 @@
 /* The public C API (include/apfsim/apfsim.h, docs/api.md): a run built by the program's
- * prolog (program_build_run) on the caller's communicator, stepped with the time loop in
+ * prolog (run_build_from_options) on the caller's communicator, stepped with the time loop in
  * pieces (sim_begin, sim_advance_to, sim_finish). The run's messages are captured during
- * each call (diagnostics_stream) to be the handle's error text, and printed on stderr
- * unless the run is quiet. */
-#define _POSIX_C_SOURCE 200809L
+ * each call (diagnostics_stream) to be the handle's error text, and printed on stderr as
+ * they come unless the run is quiet. The apfsim executable is a client too (program/program.c,
+ * through api_program.h's two additions). */
+#define _GNU_SOURCE /* fopencookie: the messages shown as they come and kept */
 #include "apfsim/apfsim.h"
+#include "api/api_program.h"
 
 #include "base/diagnostics.h"
 #include "config/cli.h"
 #include "parallel/exchange.h"
 #include "run/duties.h"
 #include "run/loop.h"
-#include "run/program.h"
+#include "run/run_inputs.h"
 #include "run/sim.h"
 
 #include <math.h>
@@ -24,8 +26,9 @@
 struct apf_run {
     apf_comm *comm; /* the run's duplicate of the caller's communicator; owned */
     sim s;
-    bool quiet;
+    bool shown;   /* its messages go to stderr as they come (else only kept: quiet) */
     bool finished;
+    int exit_status;   /* the executable's exit status of the run so far (0, 1, 128 + N) */
     int finish_status; /* apf_finish's return, for a second call */
     char *error;       /* the last failed call's messages ("" none); owned */
 };
@@ -38,33 +41,59 @@ static const char nothing[] = "";
 /* ------------------------------------------------------------------------------------ */
 
 typedef struct capture {
-    FILE *stream, *previous;
+    FILE *stream, *previous, *memory;
     char *text;
     size_t size;
 } capture;
 
-static void capture_begin(capture *c)
+/* a shown capture's writes: kept in memory and passed on where messages went */
+static ssize_t tee_write(void *cookie, const char *bytes, size_t size)
 {
-    *c = (capture){0};
-    c->stream = open_memstream(&c->text, &c->size);
-    /* without a memory stream (out of memory) the messages go where they went */
-    c->previous = c->stream ? diagnostics_set_stream(c->stream) : diagnostics_stream();
+    capture *c = cookie;
+    fwrite(bytes, 1, size, c->memory);
+    fwrite(bytes, 1, size, c->previous);
+    fflush(c->previous);
+    return (ssize_t)size;
 }
 
-/* Ends the capture: its text printed where messages went before (unless quiet); on a
- * failed call (failed: the same on every rank) the first rank's non-empty text, shared
- * with every rank, is returned (owned by the caller), else NULL. Collective when failed. */
-static char *capture_end(capture *c, const apf_comm *comm, bool quiet, bool failed)
+static int tee_close(void *cookie)
+{
+    capture *c = cookie;
+    return fclose(c->memory);
+}
+
+/* Captures the messages of a call; shown: they also go where messages went, as they come
+ * (a long step's progress lines), else only kept. */
+static void capture_begin(capture *c, bool shown)
+{
+    *c = (capture){.previous = diagnostics_stream()};
+    c->memory = open_memstream(&c->text, &c->size);
+    c->stream = c->memory;
+    if (c->memory && shown) {
+        c->stream = fopencookie(c, "w", (cookie_io_functions_t){.write = tee_write, .close = tee_close});
+        if (c->stream) {
+            setvbuf(c->stream, NULL, _IONBF, 0); /* unbuffered, as stderr */
+        } else { /* no tee: shown, not kept */
+            fclose(c->memory);
+            free(c->text);
+            c->memory = NULL;
+            c->text = NULL;
+        }
+    }
+    /* without a memory stream (out of memory) the messages go where they went */
+    if (c->stream) diagnostics_set_stream(c->stream);
+}
+
+/* Ends the capture; on a failed call (failed: the same on every rank) the first rank's
+ * non-empty text, shared with every rank, is returned (owned by the caller), else NULL.
+ * Collective when failed. */
+static char *capture_end(capture *c, const apf_comm *comm, bool failed)
 {
     if (c->stream) {
         diagnostics_set_stream(c->previous);
-        fclose(c->stream);
+        fclose(c->stream); /* a tee's closes its memory stream */
     }
     const char *text = c->text ? c->text : nothing;
-    if (!quiet && text[0]) {
-        fputs(text, c->previous);
-        fflush(c->previous);
-    }
     char *shared = NULL;
     if (failed && comm) {
         int from = exchange_first_failure(comm, text[0] == '\0');
@@ -110,6 +139,54 @@ static void set_open_error(const char *text)
     open_error = text ? strdup(text) : NULL;
 }
 
+/* A run on comm from the command line's inputs (cli), its messages shown as they come or
+ * only kept, with a test program's extra duty (NULL: none); exit_status (NULL: not asked)
+ * gets the executable's status of a failed open (1, or 128 + N: stopped at its start). */
+static int open_run(MPI_Comm comm, const cli_options *cli, bool shown, const sim_hook *extra, void *extra_state,
+                    apf_run **out, int *exit_status)
+{
+    *out = NULL;
+    if (exit_status) *exit_status = 1;
+    apf_run *run = calloc(1, sizeof *run);
+    if (!run) {
+        set_open_error("apfsim: error: apf_open: out of memory\n");
+        return APF_ERR_MEMORY;
+    }
+    run->comm = exchange_adopt(&comm);
+    if (!run->comm) {
+        free(run);
+        set_open_error("apfsim: error: apf_open: MPI is not initialized, or the communicator could not be duplicated\n");
+        return APF_ERR_MPI;
+    }
+    run->shown = shown;
+    capture c;
+    capture_begin(&c, run->shown);
+    int status = run_build_from_options(&run->s, cli, run->comm) == 0 ? APF_SUCCESS : APF_ERR_CONFIG;
+    if (status == APF_SUCCESS && extra && !exchange_all_ok(run->comm, sim_add_hook(&run->s, extra, extra_state) == 0))
+        status = APF_ERR_CONFIG;
+    int built = status;
+    if (status == APF_SUCCESS) status = status_of_loop(sim_begin(&run->s));
+    /* the first step's look (its rows, its checks): the states are then readable */
+    if (status == APF_SUCCESS) status = status_of_loop(sim_advance_to(&run->s, run->s.loop.n));
+    char *error = capture_end(&c, run->comm, status != APF_SUCCESS);
+    if (status == APF_SUCCESS) {
+        *out = run;
+        return status;
+    }
+    if (built == APF_SUCCESS) { /* a run that failed at its start: its files closed */
+        capture_begin(&c, run->shown);
+        int ended = sim_finish(&run->s);
+        if (exit_status) *exit_status = ended;
+        free(capture_end(&c, run->comm, false));
+    }
+    free(open_error);
+    open_error = error;
+    sim_destroy(&run->s);
+    exchange_comm_free(run->comm);
+    free(run);
+    return status;
+}
+
 /* A run from a configuration file (path), a text, or a checkpoint (restart, with path or
  * the checkpoint's own configuration), as the executable's command line builds it. */
 static int run_open(MPI_Comm comm, const char *path, const char *text, const char *source_name, const char *restart,
@@ -124,18 +201,6 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
     }
     apf_open_options defaults = {0};
     if (!options) options = &defaults;
-    apf_run *run = calloc(1, sizeof *run);
-    if (!run) {
-        set_open_error("apfsim: error: apf_open: out of memory\n");
-        return APF_ERR_MEMORY;
-    }
-    run->comm = exchange_adopt(&comm);
-    if (!run->comm) {
-        free(run);
-        set_open_error("apfsim: error: apf_open: MPI is not initialized, or the communicator could not be duplicated\n");
-        return APF_ERR_MPI;
-    }
-    run->quiet = options->quiet != 0;
     cli_options cli = {.config_path = path,
                        .config_text = text,
                        .config_source = source_name ? source_name : "<text>",
@@ -143,32 +208,19 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
                        .output_dir = options->output_dir,
                        .overrides = (const char **)overrides,
                        .n_overrides = n_overrides,
-                       .quiet = run->quiet,
+                       .quiet = options->quiet != 0,
                        .overwrite = options->overwrite != 0};
-    capture c;
-    capture_begin(&c);
-    int status = program_build_run(&run->s, &cli, run->comm) == 0 ? APF_SUCCESS : APF_ERR_CONFIG;
-    int built = status;
-    if (status == APF_SUCCESS) status = status_of_loop(sim_begin(&run->s));
-    /* the first step's look (its rows, its checks): the states are then readable */
-    if (status == APF_SUCCESS) status = status_of_loop(sim_advance_to(&run->s, run->s.loop.n));
-    char *error = capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS);
-    if (status == APF_SUCCESS) {
-        *out = run;
-        return status;
-    }
-    if (built == APF_SUCCESS) { /* a run that failed at its start: its files closed */
-        capture_begin(&c);
-        sim_finish(&run->s);
-        free(capture_end(&c, run->comm, run->quiet, false));
-    }
-    free(open_error);
-    open_error = error;
-    sim_destroy(&run->s);
-    exchange_comm_free(run->comm);
-    free(run);
-    return status;
+    return open_run(comm, &cli, options->quiet == 0, NULL, NULL, out, NULL);
 }
+
+int api_open_command_line(MPI_Comm comm, const cli_options *options, const sim_hook *extra, void *extra_state,
+                          apf_run **run, int *exit_status)
+{
+    set_open_error(NULL);
+    return open_run(comm, options, true, extra, extra_state, run, exit_status);
+}
+
+int api_exit_status(const apf_run *run) { return run->exit_status; }
 
 APF_EXPORT int apf_open_file(MPI_Comm comm, const char *config_path, const char *const *overrides, int n_overrides,
                              const apf_open_options *options, apf_run **run)
@@ -198,11 +250,12 @@ APF_EXPORT int apf_finish(apf_run *run)
     if (!run) return APF_ERR_ARGUMENT;
     if (run->finished) return run->finish_status;
     capture c;
-    capture_begin(&c);
-    int status = status_of_loop(sim_finish(&run->s));
+    capture_begin(&c, run->shown);
+    run->exit_status = sim_finish(&run->s);
+    int status = status_of_loop(run->exit_status);
     run->finished = true;
     run->finish_status = status;
-    keep_error(run, capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS));
+    keep_error(run, capture_end(&c, run->comm, status != APF_SUCCESS));
     return status;
 }
 
@@ -211,9 +264,9 @@ APF_EXPORT void apf_destroy(apf_run *run)
     if (!run) return;
     apf_finish(run);
     capture c;
-    capture_begin(&c);
+    capture_begin(&c, run->shown);
     sim_destroy(&run->s);
-    free(capture_end(&c, run->comm, run->quiet, false));
+    free(capture_end(&c, run->comm, false));
     exchange_comm_free(run->comm);
     free(run->error);
     free(run);
@@ -230,9 +283,10 @@ static int advance_to(apf_run *run, long step)
     if (run->finished) return APF_ERR_STATE;
     if (run->s.loop.status != 0) return status_of_loop(run->s.loop.status); /* it ended early */
     capture c;
-    capture_begin(&c);
-    int status = status_of_loop(sim_advance_to(&run->s, step));
-    keep_error(run, capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS));
+    capture_begin(&c, run->shown);
+    run->exit_status = sim_advance_to(&run->s, step);
+    int status = status_of_loop(run->exit_status);
+    keep_error(run, capture_end(&c, run->comm, status != APF_SUCCESS));
     return status;
 }
 
@@ -332,8 +386,8 @@ APF_EXPORT int apf_write_checkpoint(apf_run *run)
     if (!run) return APF_ERR_ARGUMENT;
     if (run->finished || run->s.loop.status != 0) return APF_ERR_STATE;
     capture c;
-    capture_begin(&c);
+    capture_begin(&c, run->shown);
     int status = sim_write_checkpoint(&run->s, run->s.loop.n) == 0 ? APF_SUCCESS : APF_ERR_RUN;
-    keep_error(run, capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS));
+    keep_error(run, capture_end(&c, run->comm, status != APF_SUCCESS));
     return status;
 }

@@ -9,7 +9,7 @@
 #include "config/cli.h"
 #include "parallel/exchange.h"
 #include "run/loop.h"
-#include "run/program.h"
+#include "run/run_inputs.h"
 #include "run/sim.h"
 
 #include <stdio.h>
@@ -27,7 +27,7 @@ int main(int argc, char **argv)
     cli_options options = {.config_path = argv[1], .output_dir = argv[2], .overrides = (const char **)argv + 3,
                            .n_overrides = argc - 3, .quiet = true, .overwrite = true};
     sim run;
-    int status = program_build_run(&run, &options, world); /* with the standard duties */
+    int status = run_build_from_options(&run, &options, world); /* with the standard duties */
     static const long pieces[] = {7, 1, 250, 1, 7, 250};
     long pieces_made = 0, wrong = 0;
     if (status == 0) status = sim_begin(&run);

@@ -9,7 +9,7 @@
 #include "config/cli.h"
 #include "parallel/exchange.h"
 #include "run/duties.h"
-#include "run/program.h"
+#include "run/run_inputs.h"
 #include "run/sim.h"
 
 #include <stdio.h>
@@ -39,7 +39,7 @@ int main(int argc, char **argv)
                                .overrides = (const char **)argv + first_arg + 2, .n_overrides = end - first_arg - 2,
                                .quiet = true, .overwrite = true};
         sim run;
-        status = program_build_run(&run, &options, mine); /* with the standard duties */
+        status = run_build_from_options(&run, &options, mine); /* with the standard duties */
         if (status == 0) status = sim_run(&run);
         sim_destroy(&run);
         if (exchange_rank(mine) == 0)

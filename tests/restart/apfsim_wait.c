@@ -7,7 +7,7 @@
  * kill a run that cannot have finished first, on any machine, however fast or busy. */
 #define _POSIX_C_SOURCE 200809L
 #include "run/duties.h"
-#include "run/program.h"
+#include "program/program.h"
 #include "run/stop.h"
 
 #include <errno.h>

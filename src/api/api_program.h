@@ -1,0 +1,22 @@
+/* What the apfsim executable (program/program.c) needs of the library beyond the public calls
+ * of include/apfsim/apfsim.h: a run opened from its parsed command line, its messages
+ * shown as they come even with -q (which hides progress and summary only), with a test
+ * program's extra duty; and the process's exit status of a run. */
+#ifndef APFSIM_API_PROGRAM_H
+#define APFSIM_API_PROGRAM_H
+
+#include "apfsim/apfsim.h"
+#include "config/cli.h"
+#include "run/hooks.h"
+
+/* apf_open_file / apf_open_checkpoint of the options (CONFIG or --restart's checkpoint,
+ * --set, -o, -q, --overwrite), extra (NULL: none) added to its duties with extra_state.
+ * On a failure *exit_status is the executable's status (1, or 128 + N). Collective. */
+int api_open_command_line(MPI_Comm comm, const cli_options *options, const sim_hook *extra, void *extra_state,
+                          apf_run **run, int *exit_status);
+
+/* The executable's exit status for the run so far: 0, 1 (it failed), 128 + N (stopped
+ * cleanly on signal N). Local. */
+int api_exit_status(const apf_run *run);
+
+#endif
