@@ -51,10 +51,17 @@ set_tests_properties(api_installed_example PROPERTIES TIMEOUT 600)
 add_test(NAME api_installed_example_identical
          COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/executable_case2
                  ${dir}/example_case2)
-set_tests_properties(api_executable_case2 api_installed_example PROPERTIES FIXTURES_SETUP api_example)
-set_tests_properties(api_installed_example_identical PROPERTIES FIXTURES_REQUIRED api_example)
+# the 10^4-robot swarm: trajectory.h5 (every dataset and attribute but the directory's
+# name) and diagnostics.dat
+apfsim_mpi_test(api_executable_swarm_10k 3 -q tests/configs/swarm_10k.cfg -o ${dir}/executable_swarm_10k)
+add_test(NAME api_installed_example_swarm_10k_identical
+         COMMAND sh -c "\"$0\" \"$1\" \"$2/trajectory.h5\" \"$3/trajectory.h5\" && cmp \"$2/diagnostics.dat\" \"$3/diagnostics.dat\""
+                 ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/comm/same_h5.py ${dir}/executable_swarm_10k
+                 ${dir}/example_case2_swarm_10k)
+set_tests_properties(api_executable_case2 api_executable_swarm_10k api_installed_example PROPERTIES FIXTURES_SETUP api_example)
+set_tests_properties(api_installed_example_identical api_installed_example_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED api_example)
 set_property(TEST api_client api_restart_from_checkpoint api_restart_from_checkpoint_identical api_open_checkpoint
-             api_open_checkpoint_identical api_executable_case2
+             api_open_checkpoint_identical api_executable_case2 api_executable_swarm_10k api_installed_example_swarm_10k_identical
              api_installed_example api_installed_example_identical APPEND PROPERTY LABELS api)
 # under the sanitizers: the API's paths (opens that fail, a run in pieces, a checkpoint, a
 # failing run); the installed example is a build of its own, release only

@@ -5,6 +5,8 @@
 # example run on 3 ranks into OUT. Also checks that the installed libapfsim.so exports only
 # apf_ functions and that apfsim.pc links a program.
 #
+# The example also runs tests/configs/swarm_10k.cfg (10^4 robots) into OUT_swarm_10k.
+#
 # usage: installed_example.sh BUILD SOURCE WORK OUT MPIEXEC NP_FLAG
 set -euo pipefail
 build=$1 source=$2 work=$3 out=$4 mpiexec=$5 np_flag=$6
@@ -38,6 +40,9 @@ ldd "$work/examples/case2" | grep "$prefix/lib/libapfsim.so" || { echo "FAIL: ca
 if ldd "$work/examples/case2_static" | grep -q libapfsim; then echo "FAIL: case2_static loads libapfsim.so"; exit 1; fi
 nm "$work/examples/case2_static" | grep ' T apf_open_file$' >/dev/null || { echo "FAIL: case2_static holds no apf_open_file"; exit 1; }
 "$mpiexec" "$np_flag" 3 "$work/examples/case2" configs/case2_navigation.cfg "$out"
+# and a 10^4-robot swarm (compared with the executable's by the tests after this one)
+rm -rf "${out}_swarm_10k"
+"$mpiexec" "$np_flag" 3 "$work/examples/case2" tests/configs/swarm_10k.cfg "${out}_swarm_10k"
 # the static library's program writes the same files
 "$mpiexec" "$np_flag" 3 "$work/examples/case2_static" configs/case2_navigation.cfg "$work/static_case2" >/dev/null
 for f in "$out"/Robot*.dat "$out"/diagnostics.dat; do

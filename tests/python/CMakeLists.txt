@@ -29,10 +29,21 @@ apfsim_checked_test(python_context_manager EXPECT_STDOUT "context manager: 0 pro
 apfsim_checked_test(python_restart EXPECT_STDOUT "restart: ([3-9]|[1-9][0-9]) of \\1 files identical to the whole run's, 0 problems"
                     REJECT "Traceback" "apfsim: error" CLEAN ${dir}/restart
                     COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/restart.py ${case2} ${dir}/restart)
+apfsim_mpi_test(python_executable_swarm_10k 3 -q tests/configs/swarm_10k.cfg -o ${dir}/executable_swarm_10k)
+apfsim_checked_test(python_swarm_10k EXPECT_STDOUT "swarm: 10000 robots on 3 ranks, owned sets a partition: True, 0 ranks"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/swarm_10k
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/swarm.py tests/configs/swarm_10k.cfg ${dir}/swarm_10k)
+add_test(NAME python_swarm_10k_identical
+         COMMAND sh -c "\"$0\" \"$1\" \"$2/trajectory.h5\" \"$3/trajectory.h5\" && cmp \"$2/diagnostics.dat\" \"$3/diagnostics.dat\""
+                 ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/comm/same_h5.py ${dir}/executable_swarm_10k
+                 ${dir}/swarm_10k)
+set_tests_properties(python_executable_swarm_10k python_swarm_10k PROPERTIES FIXTURES_SETUP python_swarm)
+set_tests_properties(python_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED python_swarm)
 
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
-                 python_context_manager python_restart)
-set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart APPEND PROPERTY ENVIRONMENT
+                 python_context_manager python_restart python_executable_swarm_10k python_swarm_10k
+                 python_swarm_10k_identical)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
