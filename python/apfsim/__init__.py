@@ -53,7 +53,8 @@ class _Metrics(ctypes.Structure):
     _fields_ = [("step", ctypes.c_long), ("steps_done", ctypes.c_long), ("time", ctypes.c_double),
                 ("centroid", ctypes.c_double * 2), ("centroid_distance", ctypes.c_double),
                 ("max_formation_error", ctypes.c_double), ("min_obstacle_clearance", ctypes.c_double),
-                ("min_workspace_clearance", ctypes.c_double)]
+                ("min_workspace_clearance", ctypes.c_double), ("min_robot_separation", ctypes.c_double),
+                ("robot_contacts", ctypes.c_int64), ("saturated_stages", ctypes.c_int64)]
 
 
 class _OpenOptions(ctypes.Structure):
@@ -129,6 +130,7 @@ _owned_count = _declare("apf_owned_count", ctypes.c_int, _run_p)
 _owned_indices = _declare("apf_owned_indices", ctypes.c_int, _run_p, ctypes.POINTER(ctypes.c_int64), ctypes.c_int)
 _owned_states = _declare("apf_owned_states", ctypes.POINTER(ctypes.c_double), _run_p)
 _get_metrics = _declare("apf_get_metrics", ctypes.c_int, _run_p, ctypes.POINTER(_Metrics))
+_outcome = _declare("apf_outcome", ctypes.c_char_p, _run_p)
 _write_checkpoint = _declare("apf_write_checkpoint", ctypes.c_int, _run_p)
 _finish = _declare("apf_finish", ctypes.c_int, _run_p)
 _destroy = _declare("apf_destroy", None, _run_p)
@@ -299,14 +301,24 @@ class Run:
     def metrics(self):
         """The run's figures so far, the same on every rank (apf_metrics as a dict:
         step, steps_done, time, centroid (x, y), centroid_distance, max_formation_error,
-        min_obstacle_clearance, min_workspace_clearance; one with nothing to measure is
-        +-inf). Collective: every rank reads it."""
+        min_obstacle_clearance, min_workspace_clearance, min_robot_separation,
+        robot_contacts, saturated_stages; one with nothing to measure is +-inf).
+        Collective: every rank reads it."""
         m = _Metrics()
         self._check(_get_metrics(self._live(), ctypes.byref(m)), "apf_get_metrics")
         return {"step": m.step, "steps_done": m.steps_done, "time": m.time,
                 "centroid": (m.centroid[0], m.centroid[1]), "centroid_distance": m.centroid_distance,
                 "max_formation_error": m.max_formation_error, "min_obstacle_clearance": m.min_obstacle_clearance,
-                "min_workspace_clearance": m.min_workspace_clearance}
+                "min_workspace_clearance": m.min_workspace_clearance,
+                "min_robot_separation": m.min_robot_separation, "robot_contacts": m.robot_contacts,
+                "saturated_stages": m.saturated_stages}
+
+    @property
+    def outcome(self):
+        """"running", "ended" (it ended early: finish settles how), and after finish the
+        end's kind as summary.json's "failure" names it ("completed", "collision",
+        "robot_collision", ...): apf_outcome. Local."""
+        return _outcome(self._live()).decode()
 
     def write_checkpoint(self):
         """DIR/checkpoint.bin of the current step (apfsim --restart continues it). Collective."""

@@ -10,6 +10,7 @@
 
 #include "base/diagnostics.h"
 #include "config/cli.h"
+#include "io/failure.h"
 #include "parallel/exchange.h"
 #include "run/duties.h"
 #include "run/loop.h"
@@ -377,8 +378,23 @@ APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
                                                         centroid[1] - s->params.target[1]),
                              .max_formation_error = m.max_edge_error,
                              .min_obstacle_clearance = m.min_obstacle_clearance,
-                             .min_workspace_clearance = m.min_workspace_clearance};
+                             .min_workspace_clearance = m.min_workspace_clearance,
+                             .min_robot_separation = HUGE_VAL};
+    contact_figures contact;
+    duty_contact_figures(s, &contact); /* collective */
+    if (contact.on) {
+        metrics->robot_contacts = (int64_t)contact.contacts;
+        metrics->min_robot_separation = contact.min_separation;
+    }
+    metrics->saturated_stages = (int64_t)exchange_sum_index(s->comm, (apf_index)s->dyn.saturated); /* collective */
     return APF_SUCCESS;
+}
+
+APF_EXPORT const char *apf_outcome(const apf_run *run)
+{
+    if (!run) return "invalid";
+    if (!run->finished) return run->s.loop.status == 0 ? "running" : "ended";
+    return failure_name(run->s.end.failure); /* shared by the ranks at the finish */
 }
 
 APF_EXPORT int apf_write_checkpoint(apf_run *run)

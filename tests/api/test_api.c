@@ -11,7 +11,8 @@
  *    global index's robot name.
  * 4. COLLISION (tests/runs/collision_last_rank.cfg: robot C of the last rank hits an
  *    obstacle) stepped to its end: APF_ERR_RUN with the collision in apf_error_text on
- *    every rank, and apf_finish returns it too.
+ *    every rank, and apf_finish returns it too; apf_outcome says "ended", then
+ *    "collision" on every rank after apf_finish (case 2 "running", then "completed").
  * Every run is quiet: nothing of the library may reach stderr (the test rejects it).
  * usage: test_api CONFIG DIR BAD_CONFIG NAMES COLLISION (e.g. NAMES "A,B,C") */
 #include <apfsim/apfsim.h>
@@ -178,8 +179,12 @@ int main(int argc, char **argv)
         check("metrics: at the last step, all done", metrics.step == 2000 && metrics.steps_done == 2000);
         check("metrics: finite", isfinite(metrics.centroid_distance) && isfinite(metrics.max_formation_error) &&
                                      isfinite(metrics.min_obstacle_clearance));
+        check("metrics: contact off (no bodies), no limit", metrics.min_robot_separation == HUGE_VAL &&
+                                                            metrics.robot_contacts == 0 && metrics.saturated_stages == 0);
         check("a step past the end does nothing", apf_step(run, 5) == APF_SUCCESS && apf_current_step(run) == 2000);
+        check("outcome before finish: running", strcmp(apf_outcome(run), "running") == 0);
         check("finish", apf_finish(run) == APF_SUCCESS);
+        check("outcome after finish: completed", strcmp(apf_outcome(run), "completed") == 0);
         check("a step after finish: APF_ERR_STATE", apf_step(run, 1) == APF_ERR_STATE);
         check("finish again returns the first's", apf_finish(run) == APF_SUCCESS);
         apf_destroy(run);
@@ -223,7 +228,9 @@ int main(int argc, char **argv)
         check("the collision in the error text on every rank", strstr(text, "robot C hit obstacle 1") != NULL);
         if (!strstr(text, "robot C hit obstacle 1")) fprintf(stderr, "rank %d: got \"%s\"\n", rank, text);
         check("a step after the failure returns it", apf_step(run, 1) == APF_ERR_RUN);
+        check("outcome after the failure: ended", strcmp(apf_outcome(run), "ended") == 0);
         check("finish returns the failure", apf_finish(run) == APF_ERR_RUN);
+        check("outcome after finish: collision on every rank", strcmp(apf_outcome(run), "collision") == 0);
         apf_destroy(run);
     }
 

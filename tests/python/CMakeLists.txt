@@ -39,11 +39,15 @@ add_test(NAME python_swarm_10k_identical
                  ${dir}/swarm_10k)
 set_tests_properties(python_executable_swarm_10k python_swarm_10k PROPERTIES FIXTURES_SETUP python_swarm)
 set_tests_properties(python_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED python_swarm)
+apfsim_checked_test(python_contact_metrics EXPECT_STDOUT "contact metrics: [1-9][0-9]* contacts, separation -[0-9.e-]+, 0 problems on 3 ranks"
+                    REJECT "Traceback" CLEAN ${dir}/contact
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/contact_metrics.py configs/safety/antipodal_swap.cfg
+                            ${dir}/contact)
 
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
                  python_context_manager python_restart python_executable_swarm_10k python_swarm_10k
-                 python_swarm_10k_identical)
-set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k APPEND PROPERTY ENVIRONMENT
+                 python_swarm_10k_identical python_contact_metrics)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k python_contact_metrics APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
