@@ -214,6 +214,54 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
     return open_run(comm, &cli, options->quiet == 0, NULL, NULL, out, NULL);
 }
 
+APF_EXPORT int apf_open_args(MPI_Comm comm, int argc, char **argv, apf_run **run)
+{
+    if (!run) return APF_ERR_ARGUMENT;
+    *run = NULL;
+    set_open_error(NULL);
+    if (argc < 1 || !argv) {
+        set_open_error("apfsim: error: apf_open_args: no arguments (argv[0] is the program's name)\n");
+        return APF_ERR_ARGUMENT;
+    }
+    /* getopt permutes what it parses, and the caller's argv stays as it was */
+    char **copy = calloc((size_t)argc + 1, sizeof *copy);
+    if (!copy) {
+        set_open_error("apfsim: error: apf_open_args: out of memory\n");
+        return APF_ERR_MEMORY;
+    }
+    memcpy(copy, argv, (size_t)argc * sizeof *copy);
+    capture c;
+    capture_begin(&c, false);
+    cli_options options;
+    cli_status parsed = cli_parse(argc, copy, &options, CLI_ERRORS);
+    if (parsed == CLI_DONE) {
+        fprintf(diagnostics_stream(), "apfsim: error: apf_open_args: --help and --version run nothing\n");
+        parsed = CLI_USAGE_ERROR;
+    } else if (parsed == CLI_RUN && (options.check || options.sweep_path)) {
+        fprintf(diagnostics_stream(), "apfsim: error: apf_open_args: %s is the executable's, not a run "
+                                      "(apfsim --check, apfsim --sweep)\n", options.check ? "--check" : "--sweep");
+        parsed = CLI_USAGE_ERROR;
+    }
+    /* the arguments are the same on every rank: so is the verdict, and its message */
+    char *text = capture_end(&c, NULL, parsed != CLI_RUN);
+    int status = APF_ERR_ARGUMENT;
+    if (parsed == CLI_RUN) {
+        status = open_run(comm, &options, true, NULL, NULL, run, NULL);
+    } else {
+        set_open_error(text && text[0] ? text : "apfsim: error: apf_open_args: bad arguments\n");
+        apf_comm *shared = exchange_adopt(&comm); /* for the rank that shows it */
+        if (!shared || exchange_rank(shared) == 0) {
+            fputs(apf_open_error_text(), diagnostics_stream());
+            fflush(diagnostics_stream());
+        }
+        exchange_comm_free(shared);
+    }
+    free(text);
+    cli_destroy(&options);
+    free(copy);
+    return status;
+}
+
 int api_open_command_line(MPI_Comm comm, const cli_options *options, const sim_hook *extra, void *extra_state,
                           apf_run **run, int *exit_status)
 {

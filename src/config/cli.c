@@ -3,6 +3,7 @@
 #include "config/cli.h"
 
 #include "config/config.h"
+#include "base/diagnostics.h"
 
 #include <getopt.h>
 #include <stdlib.h>
@@ -56,7 +57,7 @@ void cli_print_usage(FILE *stream)
     config_print_schema(stream);
 }
 
-cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
+cli_status cli_parse(int argc, char **argv, cli_options *options, cli_voice voice)
 {
     memset(options, 0, sizeof *options);
     options->overrides = calloc((size_t)argc + 1, sizeof *options->overrides);
@@ -75,6 +76,7 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
     opterr = 0;
     optind = 1;
     int option;
+    bool speak = voice != CLI_SILENT; /* the errors */
     while ((option = getopt_long(argc, argv, ":o:s:cqhV", long_options, NULL)) != -1) {
         switch (option) {
         case 'o':
@@ -102,34 +104,34 @@ cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak)
             options->resume = true;
             break;
         case 'h':
-            if (speak) cli_print_usage(stdout);
+            if (voice == CLI_SPEAK) cli_print_usage(stdout);
             return CLI_DONE;
         case 'V':
-            if (speak) printf("apfsim %s\n", APFSIM_VERSION);
+            if (voice == CLI_SPEAK) printf("apfsim %s\n", APFSIM_VERSION);
             return CLI_DONE;
         case ':':
             if (speak)
-                fprintf(stderr, "apfsim: option %s needs a value (see apfsim --help)\n", argv[optind - 1]);
+                fprintf(diagnostics_stream(), "apfsim: option %s needs a value (see apfsim --help)\n", argv[optind - 1]);
             return CLI_USAGE_ERROR;
         default:
-            if (speak) fprintf(stderr, "apfsim: unknown option %s (see apfsim --help)\n", argv[optind - 1]);
+            if (speak) fprintf(diagnostics_stream(), "apfsim: unknown option %s (see apfsim --help)\n", argv[optind - 1]);
             return CLI_USAGE_ERROR;
         }
     }
     if (options->restart_path && optind == argc) return CLI_RUN; /* the checkpoint's configuration */
     if (optind != argc - 1) {
         if (speak)
-            fprintf(stderr, "apfsim: %s (see apfsim --help)\n",
+            fprintf(diagnostics_stream(), "apfsim: %s (see apfsim --help)\n",
                     optind >= argc ? "expected a CONFIG file" : "expected exactly one CONFIG file");
         return CLI_USAGE_ERROR;
     }
     options->config_path = argv[optind];
     if (options->resume && !options->sweep_path) {
-        if (speak) fprintf(stderr, "apfsim: --resume continues a sweep: it needs --sweep SWEEP (see apfsim --help)\n");
+        if (speak) fprintf(diagnostics_stream(), "apfsim: --resume continues a sweep: it needs --sweep SWEEP (see apfsim --help)\n");
         return CLI_USAGE_ERROR;
     }
     if (options->resume && options->overwrite) {
-        if (speak) fprintf(stderr, "apfsim: --resume keeps the table, --overwrite replaces it: give one (see apfsim --help)\n");
+        if (speak) fprintf(diagnostics_stream(), "apfsim: --resume keeps the table, --overwrite replaces it: give one (see apfsim --help)\n");
         return CLI_USAGE_ERROR;
     }
     return CLI_RUN;

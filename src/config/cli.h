@@ -26,8 +26,13 @@ typedef enum {
     CLI_USAGE_ERROR /* message printed: exit 2 */
 } cli_status;
 
-/* Parses argv. Only when speak is true (rank 0) does it print help, version or errors. */
-cli_status cli_parse(int argc, char **argv, cli_options *options, bool speak);
+/* What cli_parse prints: nothing (the program's ranks but 0), its errors only (on
+ * diagnostics_stream: the library's apf_open_args), or also --help's and --version's text
+ * on stdout (the program's rank 0). */
+typedef enum { CLI_SILENT, CLI_ERRORS, CLI_SPEAK } cli_voice;
+
+/* Parses argv (permuting it, as getopt does), saying what voice allows. */
+cli_status cli_parse(int argc, char **argv, cli_options *options, cli_voice voice);
 void cli_destroy(cli_options *options);
 void cli_print_usage(FILE *stream);
 

@@ -80,7 +80,7 @@ int program_main(int argc, char **argv, const sim_hook *extra, void *extra_state
     }
     apf_comm *world = exchange_world();
     cli_options options;
-    cli_status parsed = cli_parse(argc, argv, &options, exchange_rank(world) == 0);
+    cli_status parsed = cli_parse(argc, argv, &options, exchange_rank(world) == 0 ? CLI_SPEAK : CLI_SILENT);
     int status = parsed == CLI_USAGE_ERROR ? 2 : 0;
 
     if (parsed == CLI_RUN && options.sweep_path) { /* an ensemble of runs (docs/sweeps.md) */

@@ -39,6 +39,24 @@ add_test(NAME api_open_checkpoint_identical
 set_tests_properties(api_open_checkpoint PROPERTIES FIXTURES_REQUIRED api_client_run FIXTURES_SETUP api_api_restarted)
 set_tests_properties(api_open_checkpoint_identical PROPERTIES FIXTURES_REQUIRED api_api_restarted)
 
+# apf_open_args: the executable's command line through the library, the same files as
+# the executable's with the same arguments; bad arguments refused
+add_executable(api_args api_args.c)
+target_link_libraries(api_args PRIVATE apfsim_shared apfsim_warnings)
+apfsim_checked_test(api_open_args EXPECT_STDOUT "api_args: 0 failures" CLEAN ${dir}/args
+                    COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:api_args> ${MPIEXEC_POSTFLAGS}
+                            ${case2} ${dir}/args)
+apfsim_checked_test(api_open_args_refused STATUS 1 EXPECT_STDOUT "api_args: 0 failures"
+                    EXPECT "unknown option --bogus" "--check is the executable's" REJECT "Usage: apfsim"
+                    COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:api_args> ${MPIEXEC_POSTFLAGS}
+                            refuse ${case2})
+apfsim_mpi_test(api_open_args_executable 3 -q --set simulation.steps=500 ${case2} -o ${dir}/args_executable)
+add_test(NAME api_open_args_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/args_executable ${dir}/args)
+set_tests_properties(api_open_args api_open_args_executable PROPERTIES FIXTURES_SETUP api_args_runs)
+set_tests_properties(api_open_args_identical PROPERTIES FIXTURES_REQUIRED api_args_runs)
+apfsim_sanitize(api_open_args)
+
 # the executable's run and the installed example's, byte for byte
 apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
 apfsim_checked_test(api_installed_example EXPECT_STDOUT "centroid distance [0-9.e-]+ at t = 8"
@@ -61,7 +79,8 @@ add_test(NAME api_installed_example_swarm_10k_identical
 set_tests_properties(api_executable_case2 api_executable_swarm_10k api_installed_example PROPERTIES FIXTURES_SETUP api_example)
 set_tests_properties(api_installed_example_identical api_installed_example_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED api_example)
 set_property(TEST api_client api_restart_from_checkpoint api_restart_from_checkpoint_identical api_open_checkpoint
-             api_open_checkpoint_identical api_executable_case2 api_executable_swarm_10k api_installed_example_swarm_10k_identical
+             api_open_checkpoint_identical api_open_args api_open_args_refused api_open_args_executable api_open_args_identical
+             api_executable_case2 api_executable_swarm_10k api_installed_example_swarm_10k_identical
              api_installed_example api_installed_example_identical APPEND PROPERTY LABELS api)
 # under the sanitizers: the API's paths (opens that fail, a run in pieces, a checkpoint, a
 # failing run); the installed example is a build of its own, release only
