@@ -9,21 +9,14 @@
  * usage: api_args CONFIG DIR | api_args refuse CONFIG */
 #include <apfsim/apfsim.h>
 
+#include "api_check.h"
+
 #include <stdio.h>
 #include <string.h>
 #if defined(__SANITIZE_ADDRESS__)
 #include <sanitizer/lsan_interface.h>
 #endif
 
-static int failures, rank;
-
-static void check(const char *what, int ok)
-{
-    if (!ok) {
-        ++failures;
-        fprintf(stderr, "rank %d: FAIL: %s\n", rank, what);
-    }
-}
 
 static void refused(const char *what, int argc, char **argv, const char *reason)
 {

@@ -17,6 +17,8 @@
  * usage: test_api CONFIG DIR BAD_CONFIG NAMES COLLISION (e.g. NAMES "A,B,C") */
 #include <apfsim/apfsim.h>
 
+#include "api_check.h"
+
 #include <math.h>
 #include <stdio.h>
 #if defined(__SANITIZE_ADDRESS__)
@@ -25,15 +27,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures, rank;
-
-static void check(const char *what, int ok)
-{
-    if (!ok) {
-        ++failures;
-        fprintf(stderr, "rank %d: FAIL: %s\n", rank, what);
-    }
-}
 
 enum { PROBES = 5, MAX_OWNED = 64 };
 static const long probe_steps[PROBES] = {0, 1, 7, 250, 2000};
