@@ -422,8 +422,10 @@ APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
                              .steps_done = s->steps_done,
                              .time = params_time(&s->params, s->loop.n),
                              .centroid = {centroid[0], centroid[1]},
-                             .centroid_distance = hypot(centroid[0] - s->params.target[0],
-                                                        centroid[1] - s->params.target[1]),
+                             /* to the goals' centroid, as summary.json's (potential.target
+                                without goals of the robots' own) */
+                             .centroid_distance = hypot(centroid[0] - s->dyn.goal_centroid[0],
+                                                        centroid[1] - s->dyn.goal_centroid[1]),
                              .max_formation_error = m.max_edge_error,
                              .min_obstacle_clearance = m.min_obstacle_clearance,
                              .min_workspace_clearance = m.min_workspace_clearance,
