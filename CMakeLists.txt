@@ -124,6 +124,7 @@ add_library(apfsim_core STATIC
   src/integrate/integrator.c
   src/integrate/integrator_arkode.c
   src/integrate/integrator_rk4.c
+  src/integrate/safety_filter.c
   src/integrate/integrators.c
   src/io/checkpoint.c
   src/io/failure.c

@@ -58,6 +58,11 @@ int params_contact_mode(const apf_params *params)
     return params_body_radius_max(params) > 0 ? CONTACT_STOP : CONTACT_IGNORE;
 }
 
+bool params_safety_on(const apf_params *params)
+{
+    return params->has_safety && params->safety_type == SAFETY_BARRIER;
+}
+
 double params_contact_skin(const apf_params *params)
 {
     return params->contact_skin > 0 ? params->contact_skin : params_body_radius_max(params);

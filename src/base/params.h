@@ -54,6 +54,8 @@ typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
 /* simulation.contact: auto resolves to stop when some body_radius > 0, else ignore
  * (params_contact_mode). */
 typedef enum { CONTACT_AUTO, CONTACT_STOP, CONTACT_COUNT, CONTACT_IGNORE } contact_kind;
+/* control.safety.type: no filter, or the barrier certificate's QP (docs/model.md). */
+typedef enum { SAFETY_NONE, SAFETY_BARRIER } safety_kind;
 
 /* The head of a group a setting may take instead of a list (robots = { layout = ...; },
  * formation.edges = { type = ...; }): whether it was given, and where. */
@@ -167,6 +169,14 @@ typedef struct apf_params {
      * (Euclidean norm; docs/model.md, "Actuator limits"); "none" (the default): no limit */
     double max_acceleration;  /* alpha > 0 when limited */
     bool unlimited_acceleration; /* "none": the word was given (or defaulted) */
+    /* control.safety (docs/model.md, "Safety filter"): the barrier filter of every
+     * right-hand-side evaluation (integrate/safety_filter.c); absent: "none" */
+    bool has_safety;              /* the group was given */
+    int safety_type;              /* safety_kind */
+    double safety_distance;       /* D_s, when given */
+    bool safety_distance_bodies;  /* "bodies": D_s = r_i + r_j of each pair (obstacles: rho_k + r_i) */
+    double safety_gamma;          /* gamma > 0: h_dot >= -gamma h^3 */
+    double safety_range;          /* robots closer than this (centre to centre) give rows */
 
     /* formation */
     double stiffness;         /* k_s */
@@ -231,6 +241,8 @@ bool params_names_on_owners(const apf_params *params);
  * the swarm (a whole swarm's loop over its robots; a spread swarm's layout radius). */
 double params_robot_radius(const apf_params *params, apf_index k);
 double params_body_radius_max(const apf_params *params);
+/* Whether the safety filter is on (control.safety.type = "barrier"). */
+bool params_safety_on(const apf_params *params);
 /* simulation.contact resolved: auto is stop when some body radius > 0, else ignore. */
 int params_contact_mode(const apf_params *params);
 /* The contact search's skin: simulation.contact_skin, or the largest body radius. */

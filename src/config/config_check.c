@@ -4,6 +4,7 @@
  * a hash table, duplicate edges by sorting) or O(robots x obstacles). */
 #include "config/config.h"
 
+#include "swarm/cells.h"
 #include "swarm/graph.h"
 #include "swarm/layout.h"
 #include "model/potential.h"
@@ -470,6 +471,103 @@ static void check_acceleration_limit(check_context *ctx)
                "treats apart: expected arkode.imex = false or max_acceleration = \"none\"");
 }
 
+/* Bodies that overlap at the start (a whole swarm's, with the contact search or the
+ * filter on): refused here with the robot's file line, before any step; a spread swarm's
+ * are found at its setup's first look (run/duty_contact.c). A cell list of cells 2 r_max:
+ * linear in the robots. */
+enum { OVERLAP_REPORTS = 20 };
+
+static void check_overlap(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    if (!p->robots || p->n_robots < 2) return;
+    if (params_contact_mode(p) == CONTACT_IGNORE && !params_safety_on(p)) return;
+    double r_max = params_body_radius_max(p);
+    if (!(r_max > 0)) return;
+    int n = (int)p->n_robots; /* a whole swarm's: an int count */
+    double x0 = p->robots[0].position[0], y0 = p->robots[0].position[1];
+    for (int k = 1; k < n; ++k)
+        x0 = fmin(x0, p->robots[k].position[0]), y0 = fmin(y0, p->robots[k].position[1]);
+    cells c;
+    if (!isfinite(x0) || !isfinite(y0) || cells_init(&c, n, x0, y0, 2 * r_max) != 0) return;
+    for (int k = 0; k < n; ++k)
+        cells_insert(&c, k, p->robots[k].position);
+    long found = 0;
+    for (int a = 0; a < n; ++a)
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy) {
+                int cx = c.cx[a] + dx, cy = c.cy[a] + dy;
+                for (int b = cells_first(&c, cx, cy); b >= 0; b = cells_next(&c, b)) {
+                    if (b <= a || !cells_in(&c, b, cx, cy)) continue;
+                    const apf_robot *ra = &p->robots[a], *rb = &p->robots[b];
+                    double distance = hypot(ra->position[0] - rb->position[0], ra->position[1] - rb->position[1]);
+                    if (!(distance < ra->body_radius + rb->body_radius) || ++found > OVERLAP_REPORTS) continue;
+                    char key[96];
+                    int line = p->layout.head.given ? p->layout.head.line : rb->line;
+                    if (p->layout.head.given)
+                        snprintf(key, sizeof key, "robots (generated robot %d)", b);
+                    else
+                        snprintf(key, sizeof key, "robots[%d].position", b);
+                    report(ctx, line, key,
+                           "robots %s and %s overlap at the start: positions (%.10g, %.10g) and (%.10g, %.10g), "
+                           "distance %.10g < body radii %g + %g: expected bodies apart",
+                           ra->name, rb->name, ra->position[0], ra->position[1], rb->position[0], rb->position[1],
+                           distance, ra->body_radius, rb->body_radius);
+                }
+            }
+    cells_destroy(&c);
+    if (found > OVERLAP_REPORTS)
+        report(ctx, 0, "robots", "%ld pairs of bodies overlap at the start (the first %d are listed)", found,
+               OVERLAP_REPORTS);
+}
+
+/* The two largest body radii of the swarm (a spread swarm's: its layout's, twice). */
+static void largest_radii(const apf_params *p, double *first, double *second)
+{
+    *first = *second = p->robots ? 0 : p->layout.body_radius;
+    for (apf_index k = 0; p->robots && k < p->n_robots; ++k) {
+        double r = p->robots[k].body_radius;
+        if (r > *first)
+            *second = *first, *first = r;
+        else if (r > *second)
+            *second = r;
+    }
+}
+
+/* control.safety (issue 23 items 5, 8): the barrier needs the limit alpha (the braking
+ * both robots can give), a safe distance no smaller than the bodies, a range no smaller
+ * than the distance, and a right-hand side that filters at every evaluation. */
+static void check_safety(check_context *ctx, bool robots_ok)
+{
+    apf_params *p = ctx->params;
+    if (!params_safety_on(p)) return;
+    int line = given_line(ctx, "control.safety.type");
+    const char *key = "control.safety.type";
+    if (p->unlimited_acceleration)
+        report(ctx, line, key, "\"barrier\" needs the acceleration limit: expected control.max_acceleration = "
+               "alpha > 0 (the braking each robot can give), got \"none\"");
+    if (p->coupling == COUPLING_STEP)
+        report(ctx, line, key, "the filter with the 2005 scheme's step coupling is not supported (it holds u_i - "
+               "f_i over a step): expected simulation.coupling = \"stage\" or control.safety.type = \"none\"");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        report(ctx, line, key, "the filter acts on u_i - f_i together, which ARKode's IMEX split treats apart: "
+               "expected arkode.imex = false or control.safety.type = \"none\"");
+    if (!robots_ok) return;
+    double first, second;
+    largest_radii(p, &first, &second);
+    double bodies = first + second; /* the largest r_i + r_j */
+    if (!p->safety_distance_bodies && p->safety_distance < bodies)
+        report(ctx, given_line(ctx, "control.safety.distance"), "control.safety.distance",
+               "expected a safe distance D_s >= r_i + r_j of every pair (the two largest bodies: %g + %g = %g), "
+               "got %g",
+               first, second, bodies, p->safety_distance);
+    double distance = p->safety_distance_bodies ? bodies : p->safety_distance;
+    if (p->safety_range < distance)
+        report(ctx, given_line(ctx, "control.safety.range"), "control.safety.range",
+               "expected a range >= the safe distance D_s = %g (%s), got %g", distance,
+               p->safety_distance_bodies ? "the two largest r_i + r_j" : "control.safety.distance", p->safety_range);
+}
+
 static void check_combinations(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -521,6 +619,11 @@ int config_check(apf_params *params, const config_given *given, const char *sour
         free(names.slot);
         if (diag->count == before_robots) check_free_space(&ctx);
         if (diag->count == before_robots) check_contact(&ctx);
+        bool robots_ok = diag->count == before_robots;
+        if (robots_ok) check_overlap(&ctx);
+        check_safety(&ctx, robots_ok);
+    } else {
+        check_safety(&ctx, false);
     }
     check_combinations(&ctx);
     return diag->count - errors_before;

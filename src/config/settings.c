@@ -109,6 +109,24 @@ const setting_spec settings_table[] = {
      .flag_offset = RUN(unlimited_acceleration),
      .meaning = "alpha: the commanded acceleration (u_i - f_i) / m_i is scaled down to |a_i| <= alpha "
                 "(Euclidean norm), or \"none\": no limit"},
+    /* the safety filter (issue 23 item 5; integrate/safety_filter.c, docs/model.md) */
+    {.key = "control.safety.type", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"none\"",
+     .min = SETTING_NO_MIN, .choices = "none|barrier", .offset = RUN(safety_type), .optional_group = true,
+     .presence_offset = RUN(has_safety),
+     .meaning = "barrier: each robot's commanded acceleration replaced at every right-hand-side evaluation by "
+                "the closest one that keeps the Wang-Ames-Egerstedt barriers (needs control.max_acceleration); "
+                "none: no filter"},
+    {.key = "control.safety.distance", .type = SETTING_LENGTH, .scope = SCOPE_RUN, .default_value = "\"bodies\"",
+     .min = 0, .min_exclusive = true, .offset = RUN(safety_distance), .word = "bodies",
+     .flag_offset = RUN(safety_distance_bodies), .optional_group = true, .presence_offset = RUN(has_safety),
+     .meaning = "D_s: the least distance of two robots' centres (>= r_i + r_j), or \"bodies\": r_i + r_j of each pair"},
+    {.key = "control.safety.gamma", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0", .min = 0,
+     .min_exclusive = true, .offset = RUN(safety_gamma), .optional_group = true, .presence_offset = RUN(has_safety),
+     .meaning = "gamma: the barrier's rate, dh/dt >= -gamma h^3"},
+    {.key = "control.safety.range", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED, .min = 0,
+     .min_exclusive = true, .offset = RUN(safety_range), .optional_group = true, .presence_offset = RUN(has_safety),
+     .meaning = "robots whose centres are closer than this give a robot rows (>= D_s); obstacles whose surface "
+                "is closer than this to its centre"},
     {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
      .min = 0,
      .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},

@@ -9,7 +9,8 @@
 static void update_variant(dynamics *dyn)
 {
     dyn->variant = (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
-                   (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u);
+                   (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u) |
+                   (dyn->filter ? PASS_SAFETY : 0u);
 }
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -63,6 +64,8 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->direction);
     free(dyn->held_input);
     free(dyn->goal);
+    if (dyn->filter) safety_filter_destroy(dyn->filter);
+    free(dyn->filter);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -84,6 +87,20 @@ void dynamics_track_edges(dynamics *dyn, double *max_error, int *at)
 {
     dyn->track_max = max_error;
     dyn->track_at = at;
+}
+
+int dynamics_set_filter(dynamics *dyn, const apf_params *params, const apf_comm *comm)
+{
+    if (!params_safety_on(params)) return 0;
+    dyn->filter = calloc(1, sizeof *dyn->filter);
+    if (!dyn->filter) return -1;
+    if (safety_filter_init(dyn->filter, params, comm, dyn->n_owned, dyn->pt->global + dyn->offset) != 0) {
+        free(dyn->filter);
+        dyn->filter = NULL;
+        return -1;
+    }
+    update_variant(dyn);
+    return 0;
 }
 
 int dynamics_enable_powers(dynamics *dyn)
@@ -151,11 +168,16 @@ typedef void derivative_function(dynamics *dyn, double *restrict ydot);
     static void derivative_##V(dynamics *dyn, double *restrict ydot) { derivative_pass(dyn, V##u, ydot); }
 DERIVATIVE(0) DERIVATIVE(1) DERIVATIVE(2) DERIVATIVE(3) DERIVATIVE(4) DERIVATIVE(5) DERIVATIVE(6) DERIVATIVE(7)
 DERIVATIVE(8) DERIVATIVE(9) DERIVATIVE(10) DERIVATIVE(11) DERIVATIVE(12) DERIVATIVE(13) DERIVATIVE(14)
-DERIVATIVE(15)
+DERIVATIVE(15) DERIVATIVE(16) DERIVATIVE(17) DERIVATIVE(18) DERIVATIVE(19) DERIVATIVE(20) DERIVATIVE(21)
+DERIVATIVE(22) DERIVATIVE(23) DERIVATIVE(24) DERIVATIVE(25) DERIVATIVE(26) DERIVATIVE(27) DERIVATIVE(28)
+DERIVATIVE(29) DERIVATIVE(30) DERIVATIVE(31)
 #undef DERIVATIVE
 static derivative_function *const derivative_functions[PASS_VARIANTS] = {
     derivative_0, derivative_1, derivative_2,  derivative_3,  derivative_4,  derivative_5,  derivative_6,  derivative_7,
-    derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15};
+    derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15,
+    derivative_16, derivative_17, derivative_18, derivative_19, derivative_20, derivative_21, derivative_22,
+    derivative_23, derivative_24, derivative_25, derivative_26, derivative_27, derivative_28, derivative_29,
+    derivative_30, derivative_31};
 
 void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_functions[dyn->variant](dyn, ydot_owned); }
 
@@ -166,18 +188,34 @@ void dynamics_powers(dynamics *dyn, double power[2])
     /* the limit's power needs the forces (the scratch: every pass computes its own) */
     if (dyn->limited) formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
+    /* the filter's power: its QP at these states, as the first stage from them would
+     * solve it (collective), its ledger left as it was (no stage) */
+    safety_filter *filter = dyn->filter;
+    safety_filter kept = {0};
+    if (filter) {
+        kept = *filter;
+        if (safety_filter_begin(filter, states) != 0) dyn->filter_failed = true;
+    }
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
         if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
         double ux = dyn->law == LAW_NORMALIZED ? u[0] : 0, uy = dyn->law == LAW_NORMALIZED ? u[1] : 0;
         dynamics_robot_power(dyn, st, ux, uy, &v2, &input);
-        if (dyn->limited) { /* as dynamics_pass_robot's limited branch */
+        if (filter) { /* as dynamics_pass_robot's filter branch */
+            const double m = dyn->mass[l];
+            const double a_des[2] = {(u[0] - force[2 * l]) / m, (u[1] - force[2 * l + 1]) / m};
+            double a[2];
+            safety_filter_robot(filter, l, a_des, dyn->damping / m, a);
+            input += dynamics_filter_power(m, a_des, a, st);
+        } else if (dyn->limited) { /* as dynamics_pass_robot's limited branch */
             double ax = u[0] - force[2 * l], ay = u[1] - force[2 * l + 1], most = dyn->max_acceleration * dyn->mass[l];
             double norm2 = ax * ax + ay * ay;
             if (norm2 > most * most) input += dynamics_limit_power(most / sqrt(norm2), ax, ay, st);
         }
     }
+    if (filter) filter->filtered = kept.filtered, filter->saturated = kept.saturated,
+                filter->infeasible = kept.infeasible, filter->h_min = kept.h_min;
     dynamics_set_power(dyn, v2, formation_part_damper_power(dyn->part, dyn->states), input);
     power[0] = dyn->power[0];
     power[1] = dyn->power[1];

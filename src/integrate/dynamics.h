@@ -15,6 +15,7 @@
 #include "base/params.h"
 #include "swarm/partition.h"
 #include "model/potential.h"
+#include "integrate/safety_filter.h"
 
 #include <math.h>
 #include <stdbool.h>
@@ -53,6 +54,9 @@ typedef struct dynamics {
     bool limited;           /* a limit is configured */
     double max_acceleration; /* alpha (limited) */
     long saturated;         /* robot-stages where the limit bound (this rank's owned robots) */
+    /* the safety filter (control.safety; integrate/safety_filter.h), or NULL: none */
+    safety_filter *filter;  /* owned */
+    bool filter_failed;     /* a pass's filter ran out of memory (on every rank): the run stops */
     double *track_max; /* set: the next force evaluation also tracks the edge metric */
     int *track_at;     /*   (formation_part_forces_tracked), then the request is cleared */
     /* the energy budget (dynamics_enable_powers): every derivative pass also sums D and P
@@ -112,6 +116,9 @@ void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const d
 /* The energy budget: from now on every derivative pass (and the step coupling's hold) also
  * sums D and P into dyn->power. Returns 0, or -1 out of memory. */
 int dynamics_enable_powers(dynamics *dyn);
+/* The safety filter (params_safety_on; integrate/safety_filter.h) on comm, for every pass
+ * from now on. Returns 0 (nothing without the filter), or -1 out of memory. */
+int dynamics_set_filter(dynamics *dyn, const apf_params *params, const apf_comm *comm);
 /* D and P at dyn->states, computed alone: bitwise what the first stage of a step from these
  * states sums (stage or step coupling), for a row that no step follows. No communication. */
 void dynamics_powers(dynamics *dyn, double power[2]);
@@ -166,6 +173,12 @@ static inline double dynamics_limit_power(double scale, double ax, double ay, co
     return (scale - 1) * (ax * s[2] + ay * s[3]);
 }
 
+/* The power of the safety filter's force m (a - a_des) on a robot (the budget's input P). */
+static inline double dynamics_filter_power(double m, const double a_des[2], const double a[2], const double *s)
+{
+    return m * ((a[0] - a_des[0]) * s[2] + (a[1] - a_des[1]) * s[3]);
+}
+
 /* The integrands of the extra states `work` (WORK_*) from the powers D, P at a state. */
 static inline void dynamics_work_rates(const double power[2], double rate[WORK_TERMS])
 {
@@ -181,7 +194,8 @@ enum {
     PASS_POWERS = 2,    /* dyn->powers: the energy budget's sums */
     PASS_LIMITED = 4,   /* dyn->limited: the actuator limit */
     PASS_GOALS = 8,     /* dyn->goal: per-robot goals */
-    PASS_VARIANTS = 16
+    PASS_SAFETY = 16,   /* dyn->filter: the safety filter (with the limit: its QP holds it) */
+    PASS_VARIANTS = 32
 };
 
 static inline unsigned dynamics_pass_variant(const dynamics *dyn) { return dyn->variant; }
@@ -203,6 +217,7 @@ typedef struct dynamics_pass {
     const double *goal; /* the owned robots' goals (PASS_GOALS) */
     double gain, damping, target[2];
     double max_acceleration;  /* alpha (PASS_LIMITED) */
+    safety_filter *filter;    /* PASS_SAFETY */
     double damper, v2, input; /* the powers' sums (powers on) */
     long saturated;           /* robots the limit bound in this pass (PASS_LIMITED) */
 } dynamics_pass;
@@ -223,8 +238,12 @@ static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
                           .gain = dyn->gain,
                           .damping = dyn->damping,
                           .target = {dyn->target[0], dyn->target[1]},
-                          .max_acceleration = dyn->max_acceleration};
+                          .max_acceleration = dyn->max_acceleration,
+                          .filter = dyn->filter};
     pass.damper = dynamics_forces(dyn);
+    /* the filter's candidates at the pass's states, before the loop overwrites any
+     * (collective: every rank begins every pass) */
+    if (dyn->filter && safety_filter_begin(dyn->filter, dynamics_owned(dyn)) != 0) dyn->filter_failed = true;
     return pass;
 }
 
@@ -250,7 +269,16 @@ static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned vari
     d[1] = st[3];
     d[2] = (ux - pass->damping * st[2] - f[0]) / pass->mass[l];
     d[3] = (uy - pass->damping * st[3] - f[1]) / pass->mass[l];
-    if (variant & PASS_LIMITED) {
+    if (variant & PASS_SAFETY) {
+        /* the QP's answer replaces the commanded a = (u - f) / m; it holds the limit */
+        const double m = pass->mass[l];
+        const double a_des[2] = {(ux - f[0]) / m, (uy - f[1]) / m};
+        double a[2];
+        pass->saturated += safety_filter_robot(pass->filter, l, a_des, pass->damping / m, a);
+        d[2] = (m * a[0] - pass->damping * st[2]) / m;
+        d[3] = (m * a[1] - pass->damping * st[3]) / m;
+        if (powers) pass->input += dynamics_filter_power(m, a_des, a, st);
+    } else if (variant & PASS_LIMITED) {
         /* m a = u - f, scaled down to |a| = alpha along its direction when |a| > alpha; where
          * the limit does not bind the derivative is the unlimited one, bit for bit */
         double ax = ux - f[0], ay = uy - f[1], most = pass->max_acceleration * pass->mass[l];

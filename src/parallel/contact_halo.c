@@ -8,10 +8,16 @@
 /* A robot as a build sends it. */
 typedef struct halo_record {
     apf_index index;
-    double q[2], r;
+    double s[4], r; /* position, velocity (width 4; else 0), radius */
 } halo_record;
 
 int contact_halo_init(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin)
+{
+    return contact_halo_init_width(h, comm, n_owned, reach, half_skin, 2);
+}
+
+int contact_halo_init_width(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin,
+                            int width)
 {
     memset(h, 0, sizeof *h);
     h->comm = comm;
@@ -19,6 +25,7 @@ int contact_halo_init(contact_halo *h, const apf_comm *comm, int n_owned, double
     h->rank = exchange_rank(comm);
     h->reach = reach;
     h->half_skin = half_skin;
+    h->width = width;
     h->n_owned = n_owned;
     h->built = calloc(2 * (size_t)(n_owned > 0 ? n_owned : 1), sizeof *h->built);
     h->send_counts = calloc((size_t)h->size, sizeof *h->send_counts);
@@ -71,7 +78,8 @@ static int build(contact_halo *h, const double *states, int stride, const apf_in
     free(h->send_owned), free(h->send_q);
     h->n_send = n_send;
     h->send_owned = malloc((size_t)(n_send > 0 ? n_send : 1) * sizeof *h->send_owned);
-    h->send_q = malloc(2 * (size_t)(n_send > 0 ? n_send : 1) * sizeof *h->send_q);
+    const size_t width = (size_t)h->width;
+    h->send_q = malloc(width * (size_t)(n_send > 0 ? n_send : 1) * sizeof *h->send_q);
     halo_record *records = malloc((size_t)(n_send > 0 ? n_send : 1) * sizeof *records);
     bool ok = h->send_owned && h->send_q && records;
     if (ok) {
@@ -81,7 +89,9 @@ static int build(contact_halo *h, const double *states, int stride, const apf_in
                 const double *q = states + (size_t)stride * (size_t)l;
                 if (box_distance(boxes + 4 * r, q) < h->reach) {
                     h->send_owned[k] = l;
-                    records[k++] = (halo_record){index[l], {q[0], q[1]}, radius[l]};
+                    records[k] = (halo_record){index[l], {q[0], q[1], 0, 0}, radius[l]};
+                    if (width == 4) records[k].s[2] = q[2], records[k].s[3] = q[3];
+                    ++k;
                 }
             }
     }
@@ -97,13 +107,14 @@ static int build(contact_halo *h, const double *states, int stride, const apf_in
     free(h->ghost_index), free(h->ghost_q), free(h->ghost_r);
     h->n_ghosts = got;
     h->ghost_index = malloc((size_t)(got > 0 ? got : 1) * sizeof *h->ghost_index);
-    h->ghost_q = malloc(2 * (size_t)(got > 0 ? got : 1) * sizeof *h->ghost_q);
+    h->ghost_q = malloc(width * (size_t)(got > 0 ? got : 1) * sizeof *h->ghost_q);
     h->ghost_r = malloc((size_t)(got > 0 ? got : 1) * sizeof *h->ghost_r);
     ok = h->ghost_index && h->ghost_q && h->ghost_r;
     const halo_record *in = received;
     for (long k = 0; ok && k < got; ++k) {
         h->ghost_index[k] = in[k].index;
-        h->ghost_q[2 * k] = in[k].q[0], h->ghost_q[2 * k + 1] = in[k].q[1];
+        for (size_t c = 0; c < width; ++c)
+            h->ghost_q[width * (size_t)k + c] = in[k].s[c];
         h->ghost_r[k] = in[k].r;
     }
     free(received);
@@ -111,17 +122,19 @@ static int build(contact_halo *h, const double *states, int stride, const apf_in
     return exchange_all_ok(h->comm, ok) ? 0 : -1;
 }
 
-/* The same robots' positions again, in the build's order. */
+/* The same robots' states again, in the build's order. */
 static int refresh(contact_halo *h, const double *states, int stride)
 {
+    const size_t width = (size_t)h->width;
     for (long k = 0; k < h->n_send; ++k) {
         const double *q = states + (size_t)stride * (size_t)h->send_owned[k];
-        h->send_q[2 * k] = q[0], h->send_q[2 * k + 1] = q[1];
+        memcpy(h->send_q + width * (size_t)k, q, width * sizeof *q);
     }
     void *received = NULL;
-    long got = exchange_records(h->comm, h->send_q, h->send_counts, 2 * sizeof *h->send_q, &received, h->recv_counts);
+    long got = exchange_records(h->comm, h->send_q, h->send_counts, width * sizeof *h->send_q, &received,
+                                h->recv_counts);
     if (got < 0) return -1;
-    if (got > 0) memcpy(h->ghost_q, received, 2 * (size_t)got * sizeof *h->ghost_q);
+    if (got > 0) memcpy(h->ghost_q, received, width * (size_t)got * sizeof *h->ghost_q);
     free(received);
     return 0;
 }

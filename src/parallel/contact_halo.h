@@ -9,7 +9,11 @@
  * build is due when some robot moved more than half the skin since the last one (one
  * allreduce of the largest displacement). Nothing here is O(N): a rank holds its owned
  * robots' build positions, the robots it sends and the ghosts it receives, and O(P)
- * counts. Only exchange.c's collectives: no MPI here. */
+ * counts. Only exchange.c's collectives: no MPI here.
+ *
+ * Width: the contact search refreshes positions (width 2); the safety filter
+ * (integrate/safety_filter.c) positions and velocities at every right-hand-side
+ * evaluation (width 4: its robots' stage states), with reach range + 2 skin. */
 #ifndef APFSIM_CONTACT_HALO_H
 #define APFSIM_CONTACT_HALO_H
 
@@ -22,27 +26,31 @@ typedef struct contact_halo {
     int size, rank;
     double reach;     /* 2 r_max + 2 skin: the distance from a rank's box within which it needs a robot */
     double half_skin; /* a build is due when a robot moved farther than this since the last */
+    int width;        /* values of a robot's state sent: 2 (position) or 4 (position, velocity) */
     int n_owned;
     double *built;    /* n_owned x 2: the owned robots' positions at the last build */
     long *send_counts, *recv_counts; /* size each: robots sent to, received from, each rank */
     long n_send;
     int *send_owned;  /* n_send: the owned robots sent (their owned position), rank by rank */
-    double *send_q;   /* n_send x 2: their positions, packed for a refresh */
+    double *send_q;   /* n_send x width: their states, packed for a refresh */
     long n_ghosts;    /* robots received, in source-rank order, each rank's in its order */
     apf_index *ghost_index;
-    double *ghost_q;  /* n_ghosts x 2 */
+    double *ghost_q;  /* n_ghosts x width: position (then velocity) */
     double *ghost_r;  /* n_ghosts */
     long builds;      /* builds so far */
 } contact_halo;
 
-/* An empty halo for n_owned robots. Returns 0 or -1 (memory, on this rank). */
+/* An empty halo for n_owned robots, width 2. Returns 0 or -1 (memory, on this rank). */
 int contact_halo_init(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin);
+/* The same with width values of each state sent (2 or 4). */
+int contact_halo_init_width(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin,
+                            int width);
 void contact_halo_destroy(contact_halo *h);
 
-/* Collective. The ghosts for the owned robots' current states (stride values each,
- * position first), global indices index and radii radius: a build when first or due
+/* Collective. The ghosts for the owned robots' current states (stride >= width values
+ * each, position first), global indices index and radii radius: a build when first or due
  * (*rebuilt then true), else a refresh of the ghosts' positions. Returns 0, or -1 on every
- * rank when one ran out of memory. */
+ * rank when one ran out of memory. On one rank: no ghosts, only the build decision. */
 int contact_halo_update(contact_halo *h, const double *states, int stride, const apf_index *index,
                         const double *radius, bool first, bool *rebuilt);
 

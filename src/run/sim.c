@@ -397,6 +397,7 @@ static int build_states(sim *s, diagnostics *diag)
     s->built = 4;
     status = dynamics_init(&s->dyn, p, &s->pot, &s->pt, s->ex);
     if (status == 0) s->built = 5;
+    if (status == 0) status = dynamics_set_filter(&s->dyn, p, s->comm);
     if (status == 0) {
         size_t n = STATE_PER_ROBOT * (size_t)s->pt.n_owned;
         s->y = calloc(n > 0 ? n : 1, sizeof *s->y);

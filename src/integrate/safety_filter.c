@@ -1,0 +1,219 @@
+/* The safety filter in the right-hand side (see safety_filter.h). */
+#include "integrate/safety_filter.h"
+
+#include "swarm/cells.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { FILTER_STATE = 4 }; /* q, v of a candidate (the state layout, dynamics.h) */
+
+int safety_filter_init(safety_filter *f, const apf_params *params, const apf_comm *comm, int n_owned,
+                       const apf_index *owned_index)
+{
+    memset(f, 0, sizeof *f);
+    f->dim = 2;
+    f->gamma = params->safety_gamma;
+    f->range = params->safety_range;
+    f->alpha = params->max_acceleration;
+    f->distance_bodies = params->safety_distance_bodies;
+    f->distance = params->safety_distance;
+    /* a skin that is a fair part of the range, and no smaller than a body: the lists are
+     * rebuilt when a robot moved half of it */
+    double r_max = params_body_radius_max(params);
+    f->skin = fmax(0.25 * f->range, r_max);
+    f->n_owned = n_owned;
+    f->owned_index = owned_index;
+    f->obstacles = params->obstacles;
+    f->n_obstacles = (int)params->n_obstacles;
+    f->has_workspace = params->has_workspace;
+    f->workspace = params->workspace;
+    f->h_min = INFINITY;
+    size_t owned = (size_t)(n_owned > 0 ? n_owned : 1);
+    f->owned_radius = malloc(owned * sizeof *f->owned_radius);
+    f->first = calloc(owned + 1, sizeof *f->first);
+    if (!f->owned_radius || !f->first ||
+        contact_halo_init_width(&f->halo, comm, n_owned, f->range + 2 * f->skin, f->skin / 2, FILTER_STATE) != 0) {
+        safety_filter_destroy(f);
+        return -1;
+    }
+    for (int l = 0; l < n_owned; ++l)
+        f->owned_radius[l] = params_robot_radius(params, owned_index[l]);
+    return 0;
+}
+
+void safety_filter_destroy(safety_filter *f)
+{
+    contact_halo_destroy(&f->halo);
+    free(f->owned_radius), free(f->index), free(f->state), free(f->radius);
+    free(f->first), free(f->neighbor), free(f->rows);
+    memset(f, 0, sizeof *f);
+}
+
+/* The candidates' arrays for n robots. */
+static bool reserve_candidates(safety_filter *f, int n)
+{
+    if (n <= f->capacity) return true;
+    int capacity = n > 2 * f->capacity ? n : 2 * f->capacity;
+    apf_index *index = realloc(f->index, (size_t)capacity * sizeof *index);
+    if (index) f->index = index;
+    double *state = realloc(f->state, FILTER_STATE * (size_t)capacity * sizeof *state);
+    if (state) f->state = state;
+    double *radius = realloc(f->radius, (size_t)capacity * sizeof *radius);
+    if (radius) f->radius = radius;
+    if (!index || !state || !radius) return false;
+    f->capacity = capacity;
+    return true;
+}
+
+/* A candidate of a list, by global index (the rows' order). */
+typedef struct ranked {
+    apf_index index;
+    int candidate;
+} ranked;
+
+static int compare_ranked(const void *a, const void *b)
+{
+    apf_index x = ((const ranked *)a)->index, y = ((const ranked *)b)->index;
+    return (x > y) - (x < y);
+}
+
+/* Each owned robot's candidates within range + 2 skin at the pass's positions, sorted by
+ * global index. Returns 0 or -1 (memory). */
+static int build_lists(safety_filter *f)
+{
+    const int n = f->n_candidates;
+    const double cut = f->range + 2 * f->skin;
+    f->longest = 0;
+    f->first[0] = 0;
+    if (f->n_owned == 0) return 0;
+    double x0 = f->state[0], y0 = f->state[1];
+    for (int k = 1; k < n; ++k) {
+        const double *q = f->state + FILTER_STATE * (size_t)k;
+        x0 = q[0] < x0 ? q[0] : x0, y0 = q[1] < y0 ? q[1] : y0;
+    }
+    cells c;
+    if (cells_init(&c, n, x0, y0, cut) != 0) return -1;
+    for (int k = 0; k < n; ++k)
+        cells_insert(&c, k, f->state + FILTER_STATE * (size_t)k);
+    long used = 0;
+    int status = 0;
+    ranked *segment = NULL;
+    long segment_capacity = 0;
+    for (int u = 0; u < f->n_owned && status == 0; ++u) {
+        const double *qu = f->state + FILTER_STATE * (size_t)u;
+        long count = 0;
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy) {
+                int cx = c.cx[u] + dx, cy = c.cy[u] + dy;
+                for (int v = cells_first(&c, cx, cy); v >= 0 && status == 0; v = cells_next(&c, v)) {
+                    if (v == u || !cells_in(&c, v, cx, cy)) continue;
+                    const double *qv = f->state + FILTER_STATE * (size_t)v;
+                    double ex = qu[0] - qv[0], ey = qu[1] - qv[1];
+                    if (!(sqrt(ex * ex + ey * ey) < cut)) continue;
+                    if (count == segment_capacity) {
+                        long grown_capacity = segment_capacity > 0 ? 2 * segment_capacity : 32;
+                        ranked *grown = realloc(segment, (size_t)grown_capacity * sizeof *grown);
+                        if (!grown) {
+                            status = -1;
+                            break;
+                        }
+                        segment = grown, segment_capacity = grown_capacity;
+                    }
+                    segment[count++] = (ranked){f->index[v], v};
+                }
+            }
+        if (status != 0) break;
+        qsort(segment, (size_t)count, sizeof *segment, compare_ranked);
+        if (used + count > f->n_neighbor_capacity) {
+            long capacity = used + count > 2 * f->n_neighbor_capacity ? used + count : 2 * f->n_neighbor_capacity;
+            int *grown = realloc(f->neighbor, (size_t)capacity * sizeof *grown);
+            if (!grown) {
+                status = -1;
+                break;
+            }
+            f->neighbor = grown, f->n_neighbor_capacity = capacity;
+        }
+        for (long k = 0; k < count; ++k)
+            f->neighbor[used + k] = segment[k].candidate;
+        used += count;
+        if (used > INT32_MAX) status = -1; /* a rank's lists: int offsets */
+        f->first[u + 1] = (int)used;
+        if (count > f->longest) f->longest = (int)count;
+    }
+    free(segment);
+    cells_destroy(&c);
+    if (status != 0) return -1;
+    int rows = f->longest + f->n_obstacles + 1;
+    if (rows > f->row_capacity) {
+        safety_halfspace *grown = realloc(f->rows, (size_t)rows * sizeof *grown);
+        if (!grown) return -1;
+        f->rows = grown, f->row_capacity = rows;
+    }
+    return 0;
+}
+
+int safety_filter_begin(safety_filter *f, const double *owned_states)
+{
+    bool rebuilt = false;
+    if (contact_halo_update(&f->halo, owned_states, FILTER_STATE, f->owned_index, f->owned_radius, !f->started,
+                            &rebuilt) != 0)
+        return -1;
+    f->started = true;
+    long n = f->n_owned + f->halo.n_ghosts;
+    bool ok = n <= INT32_MAX && reserve_candidates(f, (int)n);
+    if (ok) {
+        f->n_candidates = (int)n;
+        if (f->n_owned > 0) memcpy(f->state, owned_states, FILTER_STATE * (size_t)f->n_owned * sizeof *f->state);
+        const long ghosts = f->halo.n_ghosts;
+        if (ghosts > 0)
+            memcpy(f->state + FILTER_STATE * (size_t)f->n_owned, f->halo.ghost_q,
+                   FILTER_STATE * (size_t)ghosts * sizeof *f->state);
+        if (rebuilt) {
+            if (f->n_owned > 0) {
+                memcpy(f->index, f->owned_index, (size_t)f->n_owned * sizeof *f->index);
+                memcpy(f->radius, f->owned_radius, (size_t)f->n_owned * sizeof *f->radius);
+            }
+            if (ghosts > 0) {
+                memcpy(f->index + f->n_owned, f->halo.ghost_index, (size_t)ghosts * sizeof *f->index);
+                memcpy(f->radius + f->n_owned, f->halo.ghost_r, (size_t)ghosts * sizeof *f->radius);
+            }
+            ok = build_lists(f) == 0;
+        }
+    }
+    return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
+}
+
+bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double friction_rate, double a[2])
+{
+    const double *s = f->state + FILTER_STATE * (size_t)l;
+    const double r_l = f->owned_radius[l];
+    safety_set set;
+    safety_set_init(&set, f->dim, f->rows, f->row_capacity);
+    safety_set_begin(&set, s, s + 2, f->alpha, friction_rate, f->gamma);
+    for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
+        int j = f->neighbor[k];
+        const double *t = f->state + FILTER_STATE * (size_t)j;
+        double ex = s[0] - t[0], ey = s[1] - t[1];
+        if (!(sqrt(ex * ex + ey * ey) < f->range)) continue;
+        double distance = f->distance_bodies ? r_l + f->radius[j] : f->distance;
+        safety_set_add_pair(&set, t, t + 2, f->alpha, distance);
+    }
+    for (int k = 0; k < f->n_obstacles; ++k) {
+        const apf_disc *o = &f->obstacles[k];
+        double ex = s[0] - o->center[0], ey = s[1] - o->center[1];
+        if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(&set, o->center, o->radius + r_l);
+    }
+    if (f->has_workspace) safety_set_add_workspace(&set, f->workspace.center, f->workspace.radius - r_l);
+    safety_result result;
+    safety_set_solve(&set, a_des, &result);
+    a[0] = result.a[0];
+    a[1] = result.a[1];
+    f->filtered += result.changed;
+    f->saturated += result.saturated;
+    f->infeasible += result.infeasible;
+    if (set.h_min < f->h_min) f->h_min = set.h_min;
+    return result.saturated;
+}

@@ -1,0 +1,85 @@
+/* The safety filter in the right-hand side (control.safety = { type = "barrier"; ... };
+ * docs/model.md, "Safety filter"): at every derivative pass each owned robot's commanded
+ * acceleration a_i = (u_i - f_i) / m_i is replaced by the answer of its QP
+ * (model/safety.h) over the barrier rows of
+ *   - every robot j whose centre is within `range` of its own at the pass's states, by
+ *     increasing global index (owned robots and the filter's ghosts alike),
+ *   - every obstacle whose surface is within `range` of its centre, in the configuration's
+ *     order,
+ *   - the workspace, when there is one,
+ * with the limit |a| <= alpha (control.max_acceleration), so that the rows and their
+ * order, and so the answer's bits, do not depend on the partition.
+ *
+ * The neighbours' stage states: a contact halo of width 4 (parallel/contact_halo.c:
+ * positions and velocities of other ranks' robots within range + 2 skin of the rank's
+ * box, refreshed at every pass, rebuilt when some robot moved more than half the skin,
+ * the skin being max(range / 4, r_max)), and a candidate list per owned robot (its
+ * candidates within range + 2 skin at the build, sorted by global index), rebuilt with the
+ * halo. The pass's states are copied at its start (safety_filter_begin, collective): the
+ * fused RK4 loop overwrites the owned states with the next stage's as it goes.
+ *
+ * The ledger (this rank's owned robots, summed over the ranks by the summary): stages
+ * filtered (the answer differs from a_i), saturated (the limit active at the answer),
+ * infeasible (the least-violating fallback), and the smallest h of every barrier of every
+ * pass. */
+#ifndef APFSIM_SAFETY_FILTER_H
+#define APFSIM_SAFETY_FILTER_H
+
+#include "base/params.h"
+#include "model/safety.h"
+#include "parallel/contact_halo.h"
+#include "parallel/exchange.h"
+
+#include <stdbool.h>
+
+typedef struct safety_filter {
+    int dim;                  /* 2: apfsim's robots (the QP takes 2 or 3) */
+    double gamma, range, alpha;
+    bool distance_bodies;     /* D_s = r_i + r_j (else distance) */
+    double distance;
+    double skin;              /* of the candidate lists and the halo */
+    contact_halo halo;        /* the other ranks' robots within reach, with their states */
+    int n_owned;
+    const apf_index *owned_index; /* the owned robots' global indices (the partition's); not owned */
+    double *owned_radius;         /* n_owned body radii; owned */
+    /* the candidates of the pass: the owned robots, then the halo's ghosts */
+    int n_candidates, capacity;
+    apf_index *index;
+    double *state;  /* 4 each: the pass's q, v */
+    double *radius;
+    /* candidate lists (at the last build): owned robot l's in neighbor[first[l] .. first[l+1]) */
+    int *first;     /* n_owned + 1 */
+    int *neighbor;
+    long n_neighbor_capacity;
+    int longest;    /* the longest list: the rows' storage holds it and the obstacles and workspace */
+    const apf_disc *obstacles;
+    int n_obstacles;
+    bool has_workspace;
+    apf_disc workspace;
+    safety_halfspace *rows;
+    int row_capacity;
+    bool started;
+    /* the ledger of this rank's owned robots (robot-stages) */
+    long filtered, saturated, infeasible;
+    double h_min; /* INFINITY: no barrier yet */
+} safety_filter;
+
+/* A filter for the owned robots (global indices owned_index, n_owned), from the params
+ * (control.safety, control.max_acceleration, the bodies, obstacles and workspace).
+ * Returns 0, or -1 out of memory (this rank). */
+int safety_filter_init(safety_filter *f, const apf_params *params, const apf_comm *comm, int n_owned,
+                       const apf_index *owned_index);
+void safety_filter_destroy(safety_filter *f);
+
+/* Collective (every rank, at every pass): the pass's candidates from the owned states
+ * owned_states (4 each), the halo and the lists brought up to date. Returns 0, or -1 on
+ * every rank when one ran out of memory (the pass then leaves the accelerations
+ * unfiltered; the run is stopped by the caller). */
+int safety_filter_begin(safety_filter *f, const double *owned_states);
+
+/* Owned robot l's filtered commanded acceleration a from its desired one a_des, with its
+ * friction rate c / m_l; counts the ledger. Returns whether the limit is active at a.
+ * No communication. */
+bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double friction_rate, double a[2]);
+
+#endif
