@@ -217,3 +217,14 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double 
     if (set.h_min < f->h_min) f->h_min = set.h_min;
     return result.saturated;
 }
+
+void safety_filter_ledger(const safety_filter *f, const apf_comm *comm, safety_ledger *ledger)
+{
+    *ledger = (safety_ledger){.on = f != NULL, .h_min = INFINITY};
+    if (!f) return;
+    apf_index counts[3] = {f->filtered, f->saturated, f->infeasible};
+    for (int k = 0; k < 3; ++k) /* integers: the same sum in any order */
+        counts[k] = exchange_sum_index(comm, counts[k]);
+    ledger->filtered = counts[0], ledger->saturated = counts[1], ledger->infeasible = counts[2];
+    ledger->h_min = exchange_min(comm, f->h_min);
+}

@@ -82,4 +82,12 @@ int safety_filter_begin(safety_filter *f, const double *owned_states);
  * No communication. */
 bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double friction_rate, double a[2]);
 
+/* The run's ledger over the ranks (collective; f NULL on every rank: the filter is off). */
+typedef struct safety_ledger {
+    bool on;
+    apf_index filtered, saturated, infeasible; /* robot-stages, summed over the ranks */
+    double h_min;                              /* the smallest h (INFINITY: no barrier) */
+} safety_ledger;
+void safety_filter_ledger(const safety_filter *f, const apf_comm *comm, safety_ledger *ledger);
+
 #endif

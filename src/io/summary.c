@@ -68,6 +68,17 @@ void summary_print_text(const summary *sm, FILE *out)
     if (sm->limited)
         fprintf(out, "  actuator limit   |a| <= %g: saturated in %" PRId64 " robot-stages\n", sm->max_acceleration,
                 sm->saturated_stages);
+    if (sm->safety) {
+        fprintf(out, "  safety filter    barrier (D_s ");
+        if (isnan(sm->safety_distance))
+            fprintf(out, "r_i + r_j");
+        else
+            fprintf(out, "%g", sm->safety_distance);
+        fprintf(out, ", gamma %g, range %g): %" PRId64 " robot-stages filtered, %" PRId64 " saturated, %" PRId64
+                " infeasible, smallest h %.6g\n",
+                sm->safety_gamma, sm->safety_range, sm->safety_filtered, sm->safety_saturated, sm->safety_infeasible,
+                sm->safety_h_min);
+    }
     if (sm->budget) budget_summary(sm->budget, out); /* numerics hook */
     if (sm->replicated)
         fprintf(out, "  exchange         allgather: every rank holds all %" PRId64 " robots\n", sm->robots);
@@ -382,6 +393,22 @@ static void summary_json(json *j, const summary *sm)
     if (sm->limited) key_number(j, "max_acceleration", sm->max_acceleration);
     else key_null(j, "max_acceleration");
     key_index(j, "saturated_stages", sm->saturated_stages);
+    if (sm->safety) { /* the safety filter's ledger */
+        key(j, "safety");
+        begin(j);
+        key_string(j, "type", "barrier");
+        if (isnan(sm->safety_distance)) key_string(j, "distance", "bodies");
+        else key_number(j, "distance", sm->safety_distance);
+        key_number(j, "gamma", sm->safety_gamma);
+        key_number(j, "range", sm->safety_range);
+        key_index(j, "filtered_stages", sm->safety_filtered);
+        key_index(j, "saturated_stages", sm->safety_saturated);
+        key_index(j, "infeasible_stages", sm->safety_infeasible);
+        key_number(j, "min_h", sm->safety_h_min);
+        end(j);
+    } else {
+        key_null(j, "safety");
+    }
 
     const summary_extreme *e = &sm->edge_error;
     if (extreme_begin(j, "formation_error", e, false)) {

@@ -78,6 +78,12 @@ typedef struct summary {
     bool limited;              /* a limit was configured */
     double max_acceleration;   /* alpha (limited) */
     apf_index saturated_stages; /* robot-stages where it bound, summed over the ranks (0 unlimited) */
+    /* the safety filter (control.safety): its settings and ledger (integrate/safety_filter.h) */
+    bool safety;
+    double safety_distance; /* D_s, NAN: "bodies" (r_i + r_j) */
+    double safety_gamma, safety_range;
+    apf_index safety_filtered, safety_saturated, safety_infeasible; /* robot-stages */
+    double safety_h_min;    /* the smallest h over the run (INFINITY: no barrier) */
     const budget *budget; /* the energy budget, NULL when not open (output "none") */
     /* the exchange */
     bool replicated; /* allgather: every rank holds every robot */

@@ -129,6 +129,14 @@ static int print_summary(sim *s)
     sm.limited = s->dyn.limited;
     sm.max_acceleration = s->dyn.max_acceleration;
     sm.saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
+    safety_ledger ledger; /* the safety filter's (collective) */
+    safety_filter_ledger(s->dyn.filter, s->comm, &ledger);
+    sm.safety = ledger.on;
+    sm.safety_distance = p->safety_distance_bodies ? NAN : p->safety_distance;
+    sm.safety_gamma = p->safety_gamma;
+    sm.safety_range = p->safety_range;
+    sm.safety_filtered = ledger.filtered, sm.safety_saturated = ledger.saturated;
+    sm.safety_infeasible = ledger.infeasible, sm.safety_h_min = ledger.h_min;
 
     double edge[3] = {0, 0, 0}; /* the worst edge's ends and rest length */
     if (p->n_edges > 0) edge_of(s, m.max_edge_error_at[0], edge);

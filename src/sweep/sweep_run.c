@@ -149,6 +149,7 @@ typedef struct member_watch {
     double final_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
     double min_robot_separation; /* the contact duty's, NaN without */
     apf_index saturated_stages; /* summed over the member's ranks */
+    safety_ledger safety;       /* the safety filter's */
 } member_watch;
 
 static int watch_call(sim *s, void *state, sim_point point, long step)
@@ -170,6 +171,7 @@ static int watch_call(sim *s, void *state, sim_point point, long step)
         duty_contact_figures(s, &contact);
         w->min_robot_separation = contact.on && isfinite(contact.min_separation) ? contact.min_separation : NAN;
         w->saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
+        safety_filter_ledger(s->dyn.filter, s->comm, &w->safety); /* collective too */
         return 0;
     }
     if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
@@ -223,6 +225,7 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     r->member = member;
     r->t = r->final_distance = r->t_arrival = r->max_formation_error = NAN;
     r->min_obstacle_clearance = r->min_workspace_clearance = r->min_robot_separation = NAN;
+    r->safety_filtered_stages = r->safety_saturated_stages = r->safety_infeasible_stages = r->safety_min_h = NAN;
     double started = timers_now();
     const sweep_spec *spec = &c->spec;
 
@@ -300,6 +303,12 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
         r->min_workspace_clearance = watch.min_workspace_clearance;
         r->min_robot_separation = watch.min_robot_separation;
         r->saturated_stages = watch.saturated_stages;
+        if (watch.safety.on) {
+            r->safety_filtered_stages = (double)watch.safety.filtered;
+            r->safety_saturated_stages = (double)watch.safety.saturated;
+            r->safety_infeasible_stages = (double)watch.safety.infeasible;
+            r->safety_min_h = watch.safety.h_min;
+        }
         snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
         r->status = (int)s.end.failure; /* a member is never stopped by a signal: held */
         r->arrived = r->status == APF_OK && watch.inside;

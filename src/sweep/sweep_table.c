@@ -58,7 +58,8 @@ void sweep_table_header(const sweep_spec *spec, char *buffer, size_t size)
     if (used < size)
         snprintf(buffer + used, size - used,
                  ",status,reason,steps,t,final_distance,arrived,t_arrival,max_formation_error,"
-                 "min_obstacle_clearance,min_workspace_clearance,min_robot_separation,saturated_stages,wall_s\n");
+                 "min_obstacle_clearance,min_workspace_clearance,min_robot_separation,saturated_stages,wall_s,"
+                 "safety_filtered_stages,safety_saturated_stages,safety_infeasible_stages,safety_min_h\n");
 }
 
 char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
@@ -85,6 +86,12 @@ char *sweep_table_format(const sweep_spec *spec, const sweep_result *r)
     }
     text_put(&t, ",%" PRId64 ",", r->saturated_stages);
     put_number(&t, r->wall_s);
+    const double safety[] = {r->safety_filtered_stages, r->safety_saturated_stages, r->safety_infeasible_stages,
+                             r->safety_min_h};
+    for (size_t i = 0; i < sizeof safety / sizeof safety[0]; ++i) {
+        text_put(&t, ",");
+        put_number(&t, safety[i]);
+    }
     text_put(&t, "\n");
     if (t.failed) {
         free(t.data);

@@ -32,6 +32,8 @@ typedef struct sweep_result {
     double min_robot_separation; /* the contact duty's (NaN: contact off, or no pair within the skin) */
     apf_index saturated_stages; /* robot-stages where the actuator limit bound (0: none or no limit) */
     double wall_s;
+    /* the safety filter's ledger (NaN: the filter off), after wall_s in the table */
+    double safety_filtered_stages, safety_saturated_stages, safety_infeasible_stages, safety_min_h;
     char reason[SWEEP_REASON_MAX];
 } sweep_result;
 
