@@ -31,7 +31,8 @@ apfsim_checked_test(contact_grid_whole EXPECT "check_contact: 0 failed" TIMEOUT 
 # with contact "stop", the run ends with robot_collision at numpy's first contact; the 10^4
 # spread swarm runs its default on 2 ranks and counts contacts
 set(two_triangles_short --set simulation.contact="count" --set simulation.output_every=1
-    --set simulation.t_end=3.0 --set simulation.steps=600)
+    --set simulation.t_end=3.0 --set simulation.steps=600
+    --set control.safety.type="none" --set control.max_acceleration="none") # the file without its filter
 apfsim_checked_test(contact_safety_two_triangles EXPECT "check_contact: 0 failed" TIMEOUT 400
   COMMAND ${contact_check} reference ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg 1 2 ${two_triangles_short})
 apfsim_checked_test(contact_safety_two_triangles_stop EXPECT "check_contact: 0 failed" TIMEOUT 400

@@ -4,7 +4,7 @@ Robot*.dat files; its figure; bodies drawn to scale in trajectories and animate,
 nothing new for points.
 
 Runs made here with $APFSIM (one process): configs/safety/two_triangles.cfg with
-contact "count" (6 robots: the all-pairs path), and tests/contact/grid_contract.cfg
+contact "count" and without its filter (6 robots: the all-pairs path), and tests/contact/grid_contract.cfg
 (144 robots of radius 0.3 contracting: the k-d tree path)."""
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ def _run(apfsim, config, out, *sets):
 def triangles(apfsim_tool, tmp_path_factory) -> Path:
     return _run(apfsim_tool, CONFIGS / "safety" / "two_triangles.cfg",
                 tmp_path_factory.mktemp("bodies") / "triangles", 'simulation.contact="count"',
-                "simulation.output_every=1", "simulation.t_end=3.0", "simulation.steps=600")
+                "simulation.output_every=1", "simulation.t_end=3.0", "simulation.steps=600",
+                'control.safety.type="none"', 'control.max_acceleration="none"')  # without its filter: contacts
 
 
 @pytest.fixture(scope="module")
