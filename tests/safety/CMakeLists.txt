@@ -59,3 +59,29 @@ apfsim_checked_test(safety_filter_ranks_grid_whole EXPECT "^check_filter ranks: 
 set_tests_properties(safety_filter_loop safety_filter_loop_obstacle safety_filter_swap safety_filter_triangles
   safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
   safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole PROPERTIES LABELS "safety;filter")
+
+# bad input (issue 23 item 8): every problem of bad_filter.cfg at once, with file, line and
+# key, before any step (no Robot file), on 3 ranks; every rank exits 1 by itself, one prints
+set(bad_filter ${CMAKE_CURRENT_SOURCE_DIR}/bad_filter.cfg)
+apfsim_run_test(safety_filter_bad 3 STATUS 1
+  EXPECT "bad_filter.cfg:11: control.safety.gamma: expected a number > 0, got 0"
+         "bad_filter.cfg:15: robots\\[2\\]\\.position: robots B and C overlap at the start"
+         "bad_filter.cfg:8: control.safety.type: \"barrier\" needs the acceleration limit"
+         "bad_filter.cfg:8: control.safety.type: the filter with the 2005 scheme's step coupling is not supported"
+         "bad_filter.cfg:9: control.safety.distance: expected a safe distance D_s >= r_i \\+ r_j"
+         "bad_filter.cfg:10: control.safety.range: expected a range >= the safe distance D_s = 0.25"
+  REJECT "Robot|step 1"
+  ARGS ${bad_filter} -o ${safety_out}/bad)
+apfsim_rank_test(safety_filter_bad_ranks 3 "control.safety.range: expected a range"
+  ARGS ${bad_filter} -o ${safety_out}/bad_ranks)
+# alpha <= 0, and ARKode's IMEX split, each with the key's line
+apfsim_run_test(safety_filter_bad_alpha 2 STATUS 1
+  EXPECT "control.max_acceleration: expected a number > 0 or \"none\", got 0"
+  ARGS ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg --set control.max_acceleration=0.0
+       -o ${safety_out}/bad_alpha)
+apfsim_run_test(safety_filter_bad_imex 2 STATUS 1
+  EXPECT "two_triangles.cfg:23: control.safety.type: the filter acts on u_i - f_i together, which ARKode's IMEX"
+  ARGS ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg --set simulation.integrator="arkode"
+       --set arkode.imex=true -o ${safety_out}/bad_imex)
+set_tests_properties(safety_filter_bad safety_filter_bad_ranks safety_filter_bad_alpha safety_filter_bad_imex
+  PROPERTIES LABELS "safety;filter;quick")
