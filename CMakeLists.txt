@@ -142,6 +142,7 @@ add_library(apfsim_core STATIC
   src/swarm/contact_list.c
   src/parallel/contact_halo.c
   src/run/duty_contact.c
+  src/run/duty_safety.c
   src/parallel/exchange.c
   src/parallel/spread.c
   src/parallel/spread_block.c

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import animate, compare, energy, formation, potential, separation, sweep, trajectories
+from . import animate, compare, energy, formation, potential, safety_map, separation, sweep, trajectories
 from .cli import run_cli
 
 # The commands, one line each: name -> module with SUMMARY, add_arguments(parser), run(args)
@@ -19,6 +19,7 @@ COMMANDS = {
     "energy": energy,
     "sweep": sweep,
     "separation": separation,
+    "safety_map": safety_map,
 }
 PROG = "apfsim_plot"
 

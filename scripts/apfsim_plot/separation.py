@@ -2,8 +2,9 @@
 s_ij = |q_i - q_j| - r_i - r_j (docs/model.md, "Bodies and contact"), from the run's
 positions and each robot's body_radius (run.cfg), with the zero line (below it, bodies
 overlap: a contact) and the smallest separation of summary.json's robot_contact marked.
-The smallest barrier value h over time, from diagnostics.dat once the safety filter is
-wired into runs (issue 23), is to be a second panel of this figure.
+With the safety filter on (control.safety), a second panel draws the smallest barrier value
+h over time from the run's safety.dat (docs/output.md: the smallest h over the stages since
+the row before), with the zero line (h >= 0 is the filter's certificate).
 
 Few robots: every pair at every row (numpy). Many: a k-d tree per row (scipy's cKDTree):
 the nearest-neighbour distances bound the smallest separation, and only the pairs within
@@ -91,13 +92,31 @@ def read_summary_contact(run: Run):
         return None
 
 
+def read_safety(run: Run):
+    """The run's safety.dat (t, min_h, filtered, saturated, infeasible) as a dict of arrays,
+    or None (no file: the filter off, or an HDF5 file elsewhere)."""
+    path = Path(run.path) / "safety.dat"
+    if not path.is_file():
+        return None
+    data = np.loadtxt(path, comments="#", ndmin=2)
+    if data.size == 0:
+        return None
+    return dict(t=data[:, 0], min_h=data[:, 1], filtered=data[:, 2], saturated=data[:, 3],
+                infeasible=data[:, 4])
+
+
 def plot(run: Run, max_points: int | None = 5000, figsize=(8.0, 4.8), title: str | None = None):
-    """Make the figure. Returns (fig, info): the series (separation_series) and 'summary'
-    (summary.json's robot_contact or None)."""
+    """Make the figure. Returns (fig, info): the series (separation_series), 'summary'
+    (summary.json's robot_contact or None) and 'safety' (read_safety: the h panel's, or None)."""
     import matplotlib.pyplot as plt
     series = separation_series(run, max_points)
     contact = read_summary_contact(run)
-    fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+    safety = read_safety(run)
+    if safety is None:
+        fig, ax = plt.subplots(figsize=figsize, layout="constrained")
+    else:
+        fig, (ax, ax_h) = plt.subplots(2, 1, sharex=True, figsize=(figsize[0], figsize[1] * 1.6),
+                                       layout="constrained")
     t, s = series["t"], series["min"]
     ax.plot(t, s, lw=1.2, color="#0072B2", label="min over pairs of |q_i - q_j| - r_i - r_j",
             gid="separation")
@@ -115,12 +134,25 @@ def plot(run: Run, max_points: int | None = 5000, figsize=(8.0, 4.8), title: str
     ax.set_xlabel("t")
     ax.set_ylabel("smallest separation")
     ax.legend(fontsize=8)
+    if safety is not None:
+        finite = np.isfinite(safety["min_h"])  # the first row: no stage yet
+        ax_h.plot(safety["t"][finite], safety["min_h"][finite], lw=1.2, color="#009E73", gid="min_h",
+                  label="smallest h over the stages since the row before (safety.dat)")
+        ax_h.axhline(0.0, color="black", lw=0.9, ls="--", label="h = 0 (the certificate's edge)", gid="h_zero")
+        infeasible = np.diff(safety["infeasible"], prepend=0.0) > 0
+        if infeasible.any():
+            ax_h.plot(safety["t"][infeasible & finite], safety["min_h"][infeasible & finite], ls="none",
+                      marker="x", color="#D55E00", ms=5, gid="infeasible",
+                      label=f"infeasible stages ({int(safety['infeasible'][-1])} robot-stages in all)")
+        ax_h.set_xlabel("t")
+        ax_h.set_ylabel("smallest h")
+        ax_h.legend(fontsize=8)
     if title is None:
         title = scene.run_title(run, "robot-robot separation")
         if not run.params.has_bodies:
             title += "\npoints (every body_radius 0): centre distances"
     ax.set_title(title)
-    return fig, dict(series, summary=contact)
+    return fig, dict(series, summary=contact, safety=safety)
 
 
 def add_arguments(ap):

@@ -215,7 +215,7 @@ void dynamics_powers(dynamics *dyn, double power[2])
         }
     }
     if (filter) filter->filtered = kept.filtered, filter->saturated = kept.saturated,
-                filter->infeasible = kept.infeasible, filter->h_min = kept.h_min;
+                filter->infeasible = kept.infeasible, filter->h_min = kept.h_min, filter->h_window = kept.h_window;
     dynamics_set_power(dyn, v2, formation_part_damper_power(dyn->part, dyn->states), input);
     power[0] = dyn->power[0];
     power[1] = dyn->power[1];

@@ -30,7 +30,7 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     f->n_obstacles = (int)params->n_obstacles;
     f->has_workspace = params->has_workspace;
     f->workspace = params->workspace;
-    f->h_min = INFINITY;
+    f->h_min = f->h_window = INFINITY;
     size_t owned = (size_t)(n_owned > 0 ? n_owned : 1);
     f->owned_radius = malloc(owned * sizeof *f->owned_radius);
     f->first = calloc(owned + 1, sizeof *f->first);
@@ -215,6 +215,7 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double 
     f->saturated += result.saturated;
     f->infeasible += result.infeasible;
     if (set.h_min < f->h_min) f->h_min = set.h_min;
+    if (set.h_min < f->h_window) f->h_window = set.h_min;
     return result.saturated;
 }
 

@@ -62,6 +62,7 @@ typedef struct safety_filter {
     /* the ledger of this rank's owned robots (robot-stages) */
     long filtered, saturated, infeasible;
     double h_min; /* INFINITY: no barrier yet */
+    double h_window; /* the smallest h since the safety duty's last row (run/duty_safety.c resets it) */
 } safety_filter;
 
 /* A filter for the owned robots (global indices owned_index, n_owned), from the params

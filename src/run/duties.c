@@ -5,6 +5,7 @@ int duties_add_standard(sim *s)
 {
     int status = duty_checks_register(s);
     if (status == 0 && params_contact_mode(&s->params) != CONTACT_IGNORE) status = duty_contact_register(s);
+    if (status == 0 && s->dyn.filter) status = duty_safety_register(s);
     if (status == 0) status = duty_output_register(s);
     if (status == 0 && s->params.diagnostics) status = duty_budget_register(s);
     if (status == 0) status = duty_stop_register(s);

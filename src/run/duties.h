@@ -23,6 +23,7 @@ int duty_checkpoint_register(sim *s); /* duty_checkpoint.c: simulation.checkpoin
 int duty_progress_register(sim *s);   /* duty_progress.c: rank 0's progress line */
 int duty_summary_register(sim *s);    /* duty_summary.c: the text summary, summary.json */
 int duty_contact_register(sim *s);    /* duty_contact.c: robot-robot contact (simulation.contact) */
+int duty_safety_register(sim *s);     /* duty_safety.c: the safety filter's safety.dat (control.safety) */
 
 /* The contact duty's figures of the run so far (collective; on: the duty runs, else the
  * rest is unset and nothing was reduced). */
