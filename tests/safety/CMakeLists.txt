@@ -85,3 +85,9 @@ apfsim_run_test(safety_filter_bad_imex 2 STATUS 1
        --set arkode.imex=true -o ${safety_out}/bad_imex)
 set_tests_properties(safety_filter_bad safety_filter_bad_ranks safety_filter_bad_alpha safety_filter_bad_imex
   PROPERTIES LABELS "safety;filter;quick")
+# the shipped 10^4-robot spread swarm with the filter (configs/safety/swarm_obstacles_filter.cfg):
+# no contact where the same file without the filter counts about 2 * 10^4
+apfsim_run_test(safety_filter_swarm_obstacles 2 TIMEOUT 400
+  EXPECT "robot contact +count: 0 contacts, min separation 0\\.0" "safety filter +barrier"
+  ARGS ${PROJECT_SOURCE_DIR}/configs/safety/swarm_obstacles_filter.cfg -o ${safety_out}/swarm_obstacles_filter)
+set_tests_properties(safety_filter_swarm_obstacles PROPERTIES LABELS "safety;filter")
