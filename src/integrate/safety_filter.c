@@ -112,7 +112,7 @@ static int build_lists(safety_filter *f)
                     if (v == u || !cells_in(&c, v, cx, cy)) continue;
                     const double *qv = f->state + FILTER_STATE * (size_t)v;
                     double ex = qu[0] - qv[0], ey = qu[1] - qv[1];
-                    if (!(sqrt(ex * ex + ey * ey) < cut)) continue;
+                    if (!(ex * ex + ey * ey < cut * cut)) continue;
                     if (count == segment_capacity) {
                         long grown_capacity = segment_capacity > 0 ? 2 * segment_capacity : 32;
                         ranked *grown = realloc(segment, (size_t)grown_capacity * sizeof *grown);
@@ -193,11 +193,12 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double 
     safety_set set;
     safety_set_init(&set, f->dim, f->rows, f->row_capacity);
     safety_set_begin(&set, s, s + 2, f->alpha, friction_rate, f->gamma);
+    const double range2 = f->range * f->range; /* squares: no root for the candidates out of range */
     for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
         int j = f->neighbor[k];
         const double *t = f->state + FILTER_STATE * (size_t)j;
         double ex = s[0] - t[0], ey = s[1] - t[1];
-        if (!(sqrt(ex * ex + ey * ey) < f->range)) continue;
+        if (!(ex * ex + ey * ey < range2)) continue;
         double distance = f->distance_bodies ? r_l + f->radius[j] : f->distance;
         safety_set_add_pair(&set, t, t + 2, f->alpha, distance);
     }

@@ -15,6 +15,10 @@ triangles: configs/safety/two_triangles.cfg as shipped (the filter on) runs to t
     filter and its limit (--set) it stops with robot_collision.
 ranks CONFIG RANKS... [--set ...]: the config with the filter on each rank count: exit 0,
     the same Robot*.dat (byte for byte) and the same summary.json safety ledger as the first.
+restart: configs/safety/antipodal_swap_filter.cfg cut to 300 steps on 2 ranks, uninterrupted,
+    and again with a checkpoint every 140 steps restarted from its last (step 280) on 3
+    ranks: the same Robot*.dat byte for byte (the filter's halo and lists are rebuilt on a
+    restart: its answers do not depend on when they were built), safety.dat continued.
 infeasible: two robots head-on too fast to brake (tests/safety/headon.cfg): the QP is
     infeasible at some stages, summary.json counts them (infeasible_stages > 0) and the
     smallest h is negative.
@@ -270,6 +274,28 @@ def cmd_ranks(mpiexec, apfsim, out, args):
         check(f"{n} ranks: the same safety ledger", ledger == first[2])
 
 
+def cmd_restart(mpiexec, apfsim, out, args):
+    config = os.path.join(ROOT, "configs/safety/antipodal_swap_filter.cfg")
+    short = ["--set", "simulation.steps=300", "--set", "simulation.t_end=1.5", "--set", "simulation.output_every=1"]
+    whole, part = os.path.join(out, "whole"), os.path.join(out, "restarted")
+    r = run(mpiexec, apfsim, 2, config, whole, short)
+    check(f"uninterrupted: exit 0 ({r.stderr.strip()[:300]})", r.returncode == 0)
+    r = run(mpiexec, apfsim, 2, config, part, short + ["--set", "simulation.checkpoint_every=140"])
+    check(f"with checkpoints: exit 0 ({r.stderr.strip()[:300]})", r.returncode == 0)
+    again = subprocess.run([mpiexec, "-n", "3", apfsim, "-q", "--restart", os.path.join(part, "checkpoint.bin")],
+                           capture_output=True, text=True, timeout=600)
+    check(f"restart on 3 ranks: exit 0 ({again.stderr.strip()[:300]})", again.returncode == 0)
+    if again.returncode != 0:
+        return
+    check("restart began at step 280", summary(part)["start_step"] == 280)
+    files = sorted(os.path.basename(p) for p in glob.glob(os.path.join(whole, "Robot*.dat")))
+    check(f"restart: {len(files)} Robot files byte-identical to the uninterrupted run's",
+          len(files) == 8 and all(filecmp.cmp(os.path.join(whole, f), os.path.join(part, f), shallow=False)
+                                  for f in files))
+    t = np.loadtxt(os.path.join(part, "safety.dat"), comments="#", ndmin=2)[:, 0]
+    check(f"safety.dat continued to t_end ({t[-1]:g}) with rows from the restart on", t[-1] == 1.5 and len(t) > 281)
+
+
 def cmd_infeasible(mpiexec, apfsim, out, args):
     config = os.path.join(os.path.dirname(os.path.abspath(__file__)), "headon.cfg")
     r = run(mpiexec, apfsim, 2, config, out, [])
@@ -285,7 +311,7 @@ def main():
     mpiexec, apfsim, out, mode = sys.argv[1:5]
     os.makedirs(out, exist_ok=True)
     {"loop": cmd_loop, "swap": cmd_swap, "triangles": cmd_triangles, "ranks": cmd_ranks,
-     "infeasible": cmd_infeasible}[mode](mpiexec, apfsim, out, sys.argv[5:])
+     "restart": cmd_restart, "infeasible": cmd_infeasible}[mode](mpiexec, apfsim, out, sys.argv[5:])
     print(f"check_filter {mode}: {passed} passed, {failures} failed")
     sys.exit(1 if failures else 0)
 
