@@ -51,6 +51,11 @@ foreach(exchange allgather neighbor)
     ${PROJECT_SOURCE_DIR}/configs/safety/antipodal_swap.cfg 1 2 3 4 ${filter_on}
     --set simulation.exchange="${exchange}" --set simulation.t_end=3.0 --set simulation.steps=600)
 endforeach()
+# ARKode's explicit RK4 table: the filter in its right-hand side, the same files on 1 and 2 ranks
+apfsim_checked_test(safety_filter_ranks_arkode EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
+  TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_arkode ranks
+  ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg 1 2 --set simulation.integrator="arkode"
+  --set simulation.contact="count")
 set(grid_filter --set control.max_acceleration=1.0 --set control.safety.type="barrier" --set control.safety.range=1.2)
 apfsim_checked_test(safety_filter_ranks_grid_spread EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
   TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_grid_spread ranks
@@ -60,7 +65,8 @@ apfsim_checked_test(safety_filter_ranks_grid_whole EXPECT "^check_filter ranks: 
   ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set simulation.exchange="allgather")
 set_tests_properties(safety_filter_loop safety_filter_loop_obstacle safety_filter_swap safety_filter_triangles
   safety_filter_restart safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
-  safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole PROPERTIES LABELS "safety;filter")
+  safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole safety_filter_ranks_arkode
+  PROPERTIES LABELS "safety;filter")
 
 # bad input (issue 23 item 8): every problem of bad_filter.cfg at once, with file, line and
 # key, before any step (no Robot file), on 3 ranks; every rank exits 1 by itself, one prints
