@@ -1,5 +1,5 @@
-/* The safety filter's arithmetic (issue 23; docs/model.md, "Safety filter"; not yet wired
- * into runs): the barrier constraints of Wang, Ames and Egerstedt's decentralized safety
+/* The safety filter's arithmetic (issue 23; docs/model.md, "Safety filter"; used in runs by
+ * integrate/safety_filter.c): the barrier constraints of Wang, Ames and Egerstedt's decentralized safety
  * barrier certificate for double integrators (IEEE T-RO 33(3), 2017) for one robot against
  * its neighbours, the obstacles and the workspace boundary, and the exact solution of the
  * robot's QP
