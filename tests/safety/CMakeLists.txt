@@ -41,6 +41,8 @@ apfsim_checked_test(safety_filter_triangles EXPECT "^check_filter triangles: [1-
                     TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/triangles triangles)
 apfsim_checked_test(safety_filter_restart EXPECT "^check_filter restart: [1-9][0-9]* passed, 0 failed$"
                     TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/restart restart)
+apfsim_checked_test(safety_filter_sweep EXPECT "^check_filter sweep: [1-9][0-9]* passed, 0 failed$"
+                    TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/sweep sweep)
 apfsim_checked_test(safety_filter_infeasible EXPECT "^check_filter infeasible: [1-9][0-9]* passed, 0 failed$"
                     TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/infeasible infeasible)
 # the same files on 1 to 4 ranks: the swap whole (allgather, neighbor: no edges, only the
@@ -64,7 +66,7 @@ apfsim_checked_test(safety_filter_ranks_grid_whole EXPECT "^check_filter ranks: 
   TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_grid_whole ranks
   ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set simulation.exchange="allgather")
 set_tests_properties(safety_filter_loop safety_filter_loop_obstacle safety_filter_swap safety_filter_triangles
-  safety_filter_restart safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
+  safety_filter_restart safety_filter_sweep safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
   safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole safety_filter_ranks_arkode
   PROPERTIES LABELS "safety;filter")
 

@@ -19,6 +19,10 @@ restart: configs/safety/antipodal_swap_filter.cfg cut to 300 steps on 2 ranks, u
     and again with a checkpoint every 140 steps restarted from its last (step 280) on 3
     ranks: the same Robot*.dat byte for byte (the filter's halo and lists are rebuilt on a
     restart: its answers do not depend on when they were built), safety.dat continued.
+sweep: the shipped configs/safety/sweep_gamma_alpha.sweep over antipodal_swap_filter.cfg on 2
+    ranks: 25 completed members; every member without an infeasible stage has
+    min_robot_separation >= 0 (the guarantee), and some member has infeasible stages (the
+    table shows both sides).
 infeasible: two robots head-on too fast to brake (tests/safety/headon.cfg): the QP is
     infeasible at some stages, summary.json counts them (infeasible_stages > 0) and the
     smallest h is negative.
@@ -296,6 +300,26 @@ def cmd_restart(mpiexec, apfsim, out, args):
     check(f"safety.dat continued to t_end ({t[-1]:g}) with rows from the restart on", t[-1] == 1.5 and len(t) > 281)
 
 
+def cmd_sweep(mpiexec, apfsim, out, args):
+    import csv
+    command = [mpiexec, "-n", "2", apfsim, "-q", "--overwrite", "--sweep",
+               os.path.join(ROOT, "configs/safety/sweep_gamma_alpha.sweep"), "-o", out,
+               os.path.join(ROOT, "configs/safety/antipodal_swap_filter.cfg")]
+    r = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    check(f"sweep: exit 0 ({r.stderr.strip()[:300]})", r.returncode == 0)
+    if r.returncode != 0:
+        return
+    with open(os.path.join(out, "sweep.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    check(f"sweep: 25 members, all completed ({len(rows)})", len(rows) == 25 and all(x["status"] == "completed"
+                                                                                     for x in rows))
+    feasible = [x for x in rows if int(x["safety_infeasible_stages"]) == 0]
+    bad = [x["member"] for x in feasible if not float(x["min_robot_separation"]) >= 0]
+    check(f"sweep: the {len(feasible)} members without an infeasible stage have min_robot_separation >= 0 "
+          f"(not: {bad})", len(feasible) > 0 and not bad)
+    check(f"sweep: {25 - len(feasible)} members with infeasible stages", len(feasible) < 25)
+
+
 def cmd_infeasible(mpiexec, apfsim, out, args):
     config = os.path.join(os.path.dirname(os.path.abspath(__file__)), "headon.cfg")
     r = run(mpiexec, apfsim, 2, config, out, [])
@@ -311,7 +335,7 @@ def main():
     mpiexec, apfsim, out, mode = sys.argv[1:5]
     os.makedirs(out, exist_ok=True)
     {"loop": cmd_loop, "swap": cmd_swap, "triangles": cmd_triangles, "ranks": cmd_ranks,
-     "restart": cmd_restart, "infeasible": cmd_infeasible}[mode](mpiexec, apfsim, out, sys.argv[5:])
+     "restart": cmd_restart, "sweep": cmd_sweep, "infeasible": cmd_infeasible}[mode](mpiexec, apfsim, out, sys.argv[5:])
     print(f"check_filter {mode}: {passed} passed, {failures} failed")
     sys.exit(1 if failures else 0)
 
