@@ -126,7 +126,7 @@ static int build_lists(safety_filter *f)
                 }
             }
         if (status != 0) break;
-        qsort(segment, (size_t)count, sizeof *segment, compare_ranked);
+        if (count > 1) qsort(segment, (size_t)count, sizeof *segment, compare_ranked); /* none: no array */
         if (used + count > f->n_neighbor_capacity) {
             long capacity = used + count > 2 * f->n_neighbor_capacity ? used + count : 2 * f->n_neighbor_capacity;
             int *grown = realloc(f->neighbor, (size_t)capacity * sizeof *grown);

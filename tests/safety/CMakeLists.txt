@@ -101,3 +101,7 @@ apfsim_run_test(safety_filter_swarm_obstacles 2 TIMEOUT 400
   EXPECT "robot contact +count: 0 contacts, min separation 0\\.0" "safety filter +barrier"
   ARGS ${PROJECT_SOURCE_DIR}/configs/safety/swarm_obstacles_filter.cfg -o ${safety_out}/swarm_obstacles_filter)
 set_tests_properties(safety_filter_swarm_obstacles PROPERTIES LABELS "safety;filter")
+# the filter's lists, halo and duty under ASan and UBSan too (the asan preset's label; a robot
+# with no candidate once passed a null array to qsort)
+apfsim_sanitize(safety_filter_loop_obstacle safety_filter_restart safety_filter_ranks_grid_spread
+                safety_filter_infeasible safety_filter_bad)
