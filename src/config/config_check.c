@@ -477,11 +477,55 @@ static void check_acceleration_limit(check_context *ctx)
  * linear in the robots. */
 enum { OVERLAP_REPORTS = 20 };
 
+/* A spread grid or polygon (made at setup): its two first robots are its closest, so their
+ * bodies overlap exactly when the spacing (a grid's) or the side (a polygon's) is below
+ * 2 r; their positions as the setup makes them (start.rotation about the layout's centre,
+ * start.offset). A random or file layout's overlaps are found at the first look. */
+static void check_overlap_spread(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    const apf_layout *l = &p->layout;
+    double r = l->body_radius, q[2][2], centre[2], gap;
+    const char *key;
+    if (l->kind == LAYOUT_GRID) {
+        gap = l->spacing;
+        key = "robots.spacing";
+        q[0][0] = l->origin[0], q[0][1] = l->origin[1];
+        q[1][0] = l->origin[0] + (l->cols > 1 ? l->spacing : 0), q[1][1] = l->origin[1] + (l->cols > 1 ? 0 : l->spacing);
+        centre[0] = l->origin[0] + 0.5 * (double)(l->cols - 1) * l->spacing;
+        centre[1] = l->origin[1] + 0.5 * (double)(l->rows - 1) * l->spacing;
+    } else if (l->kind == LAYOUT_POLYGON) {
+        const double pi = 3.14159265358979323846;
+        gap = 2 * l->radius * sin(pi / (double)l->count);
+        key = "robots.radius";
+        for (int k = 0; k < 2; ++k) {
+            double angle = l->angle + 2 * pi * k / (double)l->count;
+            q[k][0] = l->center[0] + l->radius * cos(angle), q[k][1] = l->center[1] + l->radius * sin(angle);
+        }
+        centre[0] = l->center[0], centre[1] = l->center[1];
+    } else {
+        return;
+    }
+    if (!(gap < 2 * r)) return;
+    for (int k = 0; k < 2; ++k)
+        layout_start_move(p, centre, q[k]);
+    const setting_spec *spec = settings_find(key + strlen("robots."), SCOPE_LAYOUT);
+    int line = spec && ctx->given->line[settings_index(spec)] > 0 ? ctx->given->line[settings_index(spec)] : l->head.line;
+    report(ctx, line, key,
+           "robots r0 and r1 overlap at the start: positions (%.10g, %.10g) and (%.10g, %.10g), distance %.10g < "
+           "body radii %g + %g: expected bodies apart (%s %g < 2 body_radius)",
+           q[0][0], q[0][1], q[1][0], q[1][1], gap, r, r, l->kind == LAYOUT_GRID ? "spacing" : "side", gap);
+}
+
 static void check_overlap(check_context *ctx)
 {
     apf_params *p = ctx->params;
-    if (!p->robots || p->n_robots < 2) return;
     if (params_contact_mode(p) == CONTACT_IGNORE && !params_safety_on(p)) return;
+    if (p->spread) {
+        check_overlap_spread(ctx);
+        return;
+    }
+    if (!p->robots || p->n_robots < 2) return;
     double r_max = params_body_radius_max(p);
     if (!(r_max > 0)) return;
     int n = (int)p->n_robots; /* a whole swarm's: an int count */

@@ -93,8 +93,15 @@ apfsim_run_test(safety_filter_bad_imex 2 STATUS 1
   EXPECT "two_triangles.cfg:23: control.safety.type: the filter acts on u_i - f_i together, which ARKode's IMEX"
   ARGS ${PROJECT_SOURCE_DIR}/configs/safety/two_triangles.cfg --set simulation.integrator="arkode"
        --set arkode.imex=true -o ${safety_out}/bad_imex)
+# a spread grid whose spacing puts bodies over each other: refused by the configuration check
+# (file, line, key robots.spacing) with the positions the setup would make, on 3 ranks
+apfsim_run_test(safety_filter_bad_spread_overlap 3 STATUS 1
+  EXPECT "grid_contract.cfg:[0-9]+: robots.spacing: robots r0 and r1 overlap at the start: positions \\(-2\\.844931814, -4\\.481772276\\)"
+  ARGS ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg --set robots.spacing=0.5 --set start.rotation=0.5
+       --set "start.offset=[1.0, 2.0]" --set control.max_acceleration=1.0 --set control.safety.type="barrier"
+       --set control.safety.range=1.2 -o ${safety_out}/bad_spread_overlap)
 set_tests_properties(safety_filter_bad safety_filter_bad_ranks safety_filter_bad_alpha safety_filter_bad_imex
-  PROPERTIES LABELS "safety;filter;quick")
+  safety_filter_bad_spread_overlap PROPERTIES LABELS "safety;filter;quick")
 # the shipped 10^4-robot spread swarm with the filter (configs/safety/swarm_obstacles_filter.cfg):
 # no contact where the same file without the filter counts about 2 * 10^4
 apfsim_run_test(safety_filter_swarm_obstacles 2 TIMEOUT 400
