@@ -135,11 +135,13 @@ add_library(apfsim_core STATIC
   src/io/robot_tables.c
   src/io/summary.c
   src/integrate/dynamics.c
+  src/integrate/dynamics_model.c
   src/model/energy.c
   src/model/formation.c
   src/model/potential.c
   src/model/safety.c
   src/model/contact.c
+  src/model/robot_model.c
   src/swarm/contact_list.c
   src/parallel/contact_halo.c
   src/run/duty_contact.c

@@ -103,12 +103,26 @@ static int analyze_exact(const apf_params *p, stability_report *r)
     return status;
 }
 
+/* The kinematic models (single integrator, unicycle) are not linearized yet: a report with
+ * no limit, which the print and the verdict name (simulation.stability = "refuse" is refused
+ * with them, config_check.c). */
+static bool kinematic_report(const apf_params *p, stability_report *r)
+{
+    if (params_model(p) == MODEL_DOUBLE_INTEGRATOR) return false;
+    memset(r, 0, sizeof *r);
+    r->h_rk4 = r->h_method = r->h_step = r->h_step_simple = r->h_imex = r->h_limit = HUGE_VAL;
+    r->limit_of = "not estimated for kinematic robot models";
+    r->kinematic = true;
+    return true;
+}
+
 int stability_analyze(const apf_params *p, stability_report *r) { return stability_analyze_path(p, r, -1); }
 
 /* The Lanczos path on one rank from params: every robot owned, no ghosts, every edge
  * counted (the tests' forced path and the sweep's replicated members). */
 int stability_analyze_path(const apf_params *p, stability_report *r, int path)
 {
+    if (kinematic_report(p, r)) return 0;
     if (path > 0 || (path < 0 && p->n_robots <= STABILITY_EXACT_MAX)) return analyze_exact(p, r);
     const int n = (int)p->n_robots, ne = (int)p->n_edges; /* a whole system: its counts fit */
     double *states = calloc(4 * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
@@ -142,6 +156,7 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
 
 int stability_analyze_shared(const apf_params *p, const stability_share *sh, stability_report *r)
 {
+    if (kinematic_report(p, r)) return 0;
     scheme_polys s;
     report_begin(p, r, &s);
     stability_mode mode;
@@ -177,6 +192,11 @@ static const char *format_step(double h, char *buffer, size_t size)
 void stability_print(FILE *stream, const char *prefix, const apf_params *p, const stability_report *r)
 {
     char a[32], b[32], c[32];
+    if (r->kinematic) {
+        fprintf(stream, "%sstability: not estimated: the advisor linearizes double integrators only (robots.model "
+                "is kinematic here; docs/model.md, \"Robot models\")\n", prefix);
+        return;
+    }
     if (r->exact)
         fprintf(stream, "%sstability: linearization at t_start, exact spectrum (LAPACK dgeev, %" PRId64 " x %" PRId64 ")\n", prefix,
                 4 * p->n_robots, 4 * p->n_robots);

@@ -43,6 +43,16 @@ double params_robot_radius(const apf_params *params, apf_index k)
     return params->robots ? params->robots[k].body_radius : params->layout.body_radius;
 }
 
+const apf_model_keys *params_robot_model(const apf_params *params, apf_index k)
+{
+    return params->robots ? &params->robots[k].model : &params->layout.model;
+}
+
+int params_model(const apf_params *params)
+{
+    return params->robots && params->n_robots > 0 ? params->robots[0].model.model : params->layout.model.model;
+}
+
 double params_body_radius_max(const apf_params *params)
 {
     if (!params->robots) return params->layout.body_radius;

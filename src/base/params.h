@@ -54,6 +54,20 @@ typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
 /* simulation.contact: auto resolves to stop when some body_radius > 0, else ignore
  * (params_contact_mode). */
 typedef enum { CONTACT_AUTO, CONTACT_STOP, CONTACT_COUNT, CONTACT_IGNORE } contact_kind;
+/* robots[i].model / robots.model (docs/model.md, "Robot models"): today's point masses, or
+ * the kinematic single integrator and unicycle. */
+typedef enum { MODEL_DOUBLE_INTEGRATOR, MODEL_SINGLE_INTEGRATOR, MODEL_UNICYCLE } robot_model_kind;
+
+/* A robot's model and its keys (robot keys: per robot in lists, once in layouts). The
+ * unicycle's keys mean nothing to the other models. */
+typedef struct apf_model_keys {
+    int model;             /* robot_model_kind */
+    double lookahead;      /* unicycle: l > 0, the look-ahead point p = q + l (cos theta, sin theta) */
+    double heading;        /* unicycle: theta at t_start, radians */
+    double max_speed;      /* unicycle: |v| <= this (unlimited_speed: no limit) */
+    double max_turn_rate;  /* unicycle: |omega| <= this (unlimited_turn: no limit) */
+    bool unlimited_speed, unlimited_turn;
+} apf_model_keys;
 
 /* The head of a group a setting may take instead of a list (robots = { layout = ...; },
  * formation.edges = { type = ...; }): whether it was given, and where. */
@@ -82,6 +96,7 @@ typedef struct apf_layout {
     /* per-robot goals: robot i's goal is potential.target + (its layout position - the
      * layout's centre) (params_robot_goal; grid, polygon, random) */
     bool target_offset;
+    apf_model_keys model; /* every robot's model (robots.model, robots.lookahead, ...) */
 } apf_layout;
 
 /* formation.edges = { type = ...; }: the generator of the edges (graph.c). */
@@ -114,6 +129,7 @@ typedef struct apf_robot {
     /* per-robot goal (robots[i].target): q_T,i; potential.target when not given */
     double target[2];
     bool has_target; /* target was given */
+    apf_model_keys model; /* robots[i].model, robots[i].lookahead, ... */
 } apf_robot;
 
 /* The names and masses of this rank's owned robots of a spread file layout (from the
@@ -235,6 +251,10 @@ double params_body_radius_max(const apf_params *params);
 int params_contact_mode(const apf_params *params);
 /* The contact search's skin: simulation.contact_skin, or the largest body radius. */
 double params_contact_skin(const apf_params *params);
+/* Robot k's model keys (a list's, or the layout's for every robot), and the run's model:
+ * every robot's (config_check refuses a list of mixed models). */
+const apf_model_keys *params_robot_model(const apf_params *params, apf_index k);
+int params_model(const apf_params *params);
 /* The hash of a robot name (FNV-1a): the names' tables, the spread duplicate check. */
 uint64_t params_name_hash(const char *name);
 /* Robot names are letters, digits, '_', '-', '.' (they name files). */

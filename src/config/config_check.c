@@ -470,6 +470,75 @@ static void check_acceleration_limit(check_context *ctx)
                "treats apart: expected arkode.imex = false or max_acceleration = \"none\"");
 }
 
+/* The robot models (docs/model.md, "Robot models"): one model for every robot, and what
+ * the kinematic ones cannot take. */
+static const char *model_name(int model)
+{
+    return model == MODEL_UNICYCLE ? "unicycle" : model == MODEL_SINGLE_INTEGRATOR ? "single_integrator"
+                                                                                  : "double_integrator";
+}
+
+static void check_models(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    const bool list = !p->layout.head.given && p->robots && p->n_robots > 0;
+    if (list)
+        for (apf_index i = 1; i < p->n_robots; ++i)
+            if (p->robots[i].model.model != p->robots[0].model.model) {
+                char key[64];
+                snprintf(key, sizeof key, "robots[%" PRId64 "].model", i);
+                report(ctx, p->robots[i].line, key,
+                       "\"%s\" differs from robots[0]'s \"%s\": mixed models in one run are not supported: "
+                       "expected one model for every robot",
+                       model_name(p->robots[i].model.model), model_name(p->robots[0].model.model));
+                break;
+            }
+    const int model = list ? p->robots[0].model.model : p->layout.model.model;
+    if (model == MODEL_DOUBLE_INTEGRATOR) return;
+    const char *name = model_name(model);
+    if (!(p->damping > 0))
+        report(ctx, given_line(ctx, "control.damping"), "control.damping",
+               "robots of model \"%s\" move at (u - f) / c: expected control.damping = c > 0", name);
+    if (p->formation_damping != 0)
+        report(ctx, given_line(ctx, "formation.damping"), "formation.damping",
+               "k_d acts on the robots' velocities, which a kinematic \"%s\" robot's command would depend on: "
+               "expected formation.damping = 0 (c damps it)", name);
+    if (!p->unlimited_acceleration)
+        report(ctx, given_line(ctx, "control.max_acceleration"), "control.max_acceleration",
+               "a \"%s\" robot has no acceleration to limit: expected max_acceleration = \"none\"%s", name,
+               model == MODEL_UNICYCLE ? " (robots.max_speed and robots.max_turn_rate limit a unicycle)" : "");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        report(ctx, given_line(ctx, "arkode.imex"), "arkode.imex",
+               "the IMEX split is the double integrator's (springs and dq/dt = v implicit): expected arkode.imex = "
+               "false with \"%s\" robots", name);
+    if (model == MODEL_UNICYCLE && p->coupling == COUPLING_STEP)
+        report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
+               "the 2005 step coupling holds u - f over a step, but a unicycle's command turns with its heading: "
+               "expected coupling = \"stage\" with \"unicycle\" robots");
+    if (model == MODEL_UNICYCLE && p->diagnostics)
+        report(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics",
+               "the energy budget is not defined for unicycles yet (their energy lives at the look-ahead points): "
+               "expected simulation.diagnostics = false with \"unicycle\" robots");
+    if (p->stability == STABILITY_REFUSE)
+        report(ctx, given_line(ctx, "simulation.stability"), "simulation.stability",
+               "the stability advisor does not estimate \"%s\" robots yet, so it cannot refuse a step: expected "
+               "\"warn\" or \"ignore\"", name);
+    /* a kinematic robot's state has no velocity (dynamics.h): a given one would be dropped */
+    if (list) {
+        for (apf_index i = 0; i < p->n_robots; ++i)
+            if (p->robots[i].velocity[0] != 0 || p->robots[i].velocity[1] != 0) {
+                char key[64];
+                snprintf(key, sizeof key, "robots[%" PRId64 "].velocity", i);
+                report(ctx, p->robots[i].line, key,
+                       "a \"%s\" robot's velocity is its command, not a state: expected [0, 0] or no velocity", name);
+                break;
+            }
+    } else if (p->layout.velocity[0] != 0 || p->layout.velocity[1] != 0) {
+        report(ctx, p->layout.head.line, "robots.velocity",
+               "a \"%s\" robot's velocity is its command, not a state: expected [0, 0] or no velocity", name);
+    }
+}
+
 static void check_combinations(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -481,6 +550,7 @@ static void check_combinations(check_context *ctx)
                "\"step\" is the hand-written RK4's sampled-data scheme: ARKode is stage-coupled; use "
                "integrator = \"rk4\" or coupling = \"stage\"");
     check_acceleration_limit(ctx);
+    check_models(ctx);
     /* a layout's goal offsets are taken from the positions as laid out and moved by
      * start.offset; a turn would need the robots' centroid first */
     if (p->layout.head.given && p->layout.target_offset && p->start_rotation != 0)

@@ -171,6 +171,23 @@ const setting_spec settings_table[] = {
     {.key = "target", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_NO_DEFAULT,
      .min = SETTING_NO_MIN, .offset = ROBOT(target), .given_offset = ROBOT(has_target),
      .meaning = "this robot's goal q_T,i (default: potential.target), in both potentials and the metrics"},
+    /* robot models (issue 24 item 2; docs/model.md, "Robot models") */
+    {.key = "model", .type = SETTING_CHOICE, .scope = SCOPE_ROBOT, .default_value = "\"double_integrator\"",
+     .min = SETTING_NO_MIN, .choices = "double_integrator|single_integrator|unicycle", .offset = ROBOT(model.model),
+     .meaning = "double_integrator: m dv/dt = u - c v - f; single_integrator: dq/dt = (u - f) / c; "
+                "unicycle: (x, y, theta) driven through its look-ahead point"},
+    {.key = "lookahead", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "0.1", .min = 0,
+     .min_exclusive = true, .offset = ROBOT(model.lookahead),
+     .meaning = "unicycle: l, the look-ahead point p = q + l (cos theta, sin theta) that the formation and the "
+                "potential act on"},
+    {.key = "heading", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "0.0", .min = SETTING_NO_MIN,
+     .offset = ROBOT(model.heading), .meaning = "unicycle: heading theta at t_start (radians)"},
+    {.key = "max_speed", .type = SETTING_LENGTH, .scope = SCOPE_ROBOT, .default_value = "\"none\"", .min = 0,
+     .min_exclusive = true, .offset = ROBOT(model.max_speed), .word = "none", .flag_offset = ROBOT(model.unlimited_speed),
+     .meaning = "unicycle: |v| <= this, or \"none\""},
+    {.key = "max_turn_rate", .type = SETTING_LENGTH, .scope = SCOPE_ROBOT, .default_value = "\"none\"", .min = 0,
+     .min_exclusive = true, .offset = ROBOT(model.max_turn_rate), .word = "none",
+     .flag_offset = ROBOT(model.unlimited_turn), .meaning = "unicycle: |omega| <= this (rad/s), or \"none\""},
     {.key = "center", .type = SETTING_VEC2, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .offset = DISC(center), .meaning = "obstacle center"},
     {.key = "radius", .type = SETTING_FLOAT, .scope = SCOPE_OBSTACLE, .need = SETTING_REQUIRED, .min = 0,
@@ -223,6 +240,23 @@ const setting_spec settings_table[] = {
      .min = SETTING_NO_MIN, .offset = LAYOUT(target_offset), .applies = "grid|polygon|random",
      .meaning = "each robot's goal is potential.target + its offset from the layout's centre (the shape "
                 "moved to the target); false: every goal is potential.target"},
+    /* robot models (issue 24 item 2; docs/model.md, "Robot models") */
+    {.key = "model", .type = SETTING_CHOICE, .scope = SCOPE_LAYOUT, .default_value = "\"double_integrator\"",
+     .min = SETTING_NO_MIN, .choices = "double_integrator|single_integrator|unicycle", .offset = LAYOUT(model.model),
+     .meaning = "every robot's model: double_integrator: m dv/dt = u - c v - f; single_integrator: dq/dt = (u - f) / c; "
+                "unicycle: (x, y, theta) driven through its look-ahead point"},
+    {.key = "lookahead", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.1", .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(model.lookahead),
+     .meaning = "unicycle: l, the look-ahead point p = q + l (cos theta, sin theta) that the formation and the "
+                "potential act on"},
+    {.key = "heading", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .default_value = "0.0", .min = SETTING_NO_MIN,
+     .offset = LAYOUT(model.heading), .meaning = "unicycle: heading theta at t_start (radians)"},
+    {.key = "max_speed", .type = SETTING_LENGTH, .scope = SCOPE_LAYOUT, .default_value = "\"none\"", .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(model.max_speed), .word = "none", .flag_offset = LAYOUT(model.unlimited_speed),
+     .meaning = "unicycle: |v| <= this, or \"none\""},
+    {.key = "max_turn_rate", .type = SETTING_LENGTH, .scope = SCOPE_LAYOUT, .default_value = "\"none\"", .min = 0,
+     .min_exclusive = true, .offset = LAYOUT(model.max_turn_rate), .word = "none",
+     .flag_offset = LAYOUT(model.unlimited_turn), .meaning = "unicycle: |omega| <= this (rad/s), or \"none\""},
     {.key = "type", .type = SETTING_CHOICE, .scope = SCOPE_GRAPH, .need = SETTING_REQUIRED,
      .min = SETTING_NO_MIN, .choices = "radius|nearest|delaunay", .offset = GRAPH(kind), .selector = true,
      .meaning = "how the edges are made from the initial positions, in sorted (i, j) order"},

@@ -1,6 +1,8 @@
 /* The right-hand side (see dynamics.h). */
 #include "integrate/dynamics.h"
 
+#include "model/robot_model.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,6 +52,24 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     }
     for (int l = 0; l < dyn->n_owned; ++l)
         dyn->mass[l] = params_robot_mass(params, pt->global[dyn->offset + l]);
+    dyn->model = params_model(params);
+    if (dyn->model == MODEL_UNICYCLE) { /* only the unicycle's arrays: the others' memory is unchanged */
+        dyn->lookahead = calloc(local, sizeof *dyn->lookahead);
+        dyn->point = calloc(STATE_PER_ROBOT * local, sizeof *dyn->point);
+        dyn->max_speed = calloc(owned, sizeof *dyn->max_speed);
+        dyn->max_turn = calloc(owned, sizeof *dyn->max_turn);
+        if (!dyn->lookahead || !dyn->point || !dyn->max_speed || !dyn->max_turn) {
+            dynamics_destroy(dyn);
+            return -1;
+        }
+        for (int l = 0; l < dyn->n_local; ++l)
+            dyn->lookahead[l] = params_robot_model(params, pt->global[l])->lookahead;
+        for (int l = 0; l < dyn->n_owned; ++l) {
+            const apf_model_keys *keys = params_robot_model(params, pt->global[dyn->offset + l]);
+            dyn->max_speed[l] = keys->unlimited_speed ? INFINITY : keys->max_speed;
+            dyn->max_turn[l] = keys->unlimited_turn ? INFINITY : keys->max_turn_rate;
+        }
+    }
     update_variant(dyn);
     return 0;
 }
@@ -63,6 +83,10 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->direction);
     free(dyn->held_input);
     free(dyn->goal);
+    free(dyn->lookahead);
+    free(dyn->point);
+    free(dyn->max_speed);
+    free(dyn->max_turn);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -157,10 +181,35 @@ static derivative_function *const derivative_functions[PASS_VARIANTS] = {
     derivative_0, derivative_1, derivative_2,  derivative_3,  derivative_4,  derivative_5,  derivative_6,  derivative_7,
     derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15};
 
-void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_functions[dyn->variant](dyn, ydot_owned); }
+void dynamics_derivative(dynamics *dyn, double *ydot_owned)
+{
+    if (dyn->model != MODEL_DOUBLE_INTEGRATOR) {
+        dynamics_model_derivative(dyn, ydot_owned);
+        return;
+    }
+    derivative_functions[dyn->variant](dyn, ydot_owned);
+}
 
 void dynamics_powers(dynamics *dyn, double power[2])
 {
+    if (dyn->model != MODEL_DOUBLE_INTEGRATOR) { /* a pass's powers: the same bits as a step's first stage */
+        double *scratch = dyn->direction; /* not there without ARKode: a pass of its own */
+        double *ydot = scratch ? scratch : calloc(STATE_PER_ROBOT * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *ydot);
+        if (ydot) { /* not an evaluation, and no edge tracking asked of the next one */
+            long evaluations = dyn->evaluations;
+            double *track_max = dyn->track_max;
+            int *track_at = dyn->track_at;
+            dyn->track_max = NULL;
+            dynamics_model_derivative(dyn, ydot);
+            dyn->evaluations = evaluations;
+            dyn->track_max = track_max;
+            dyn->track_at = track_at;
+        }
+        if (!scratch) free(ydot);
+        power[0] = dyn->power[0];
+        power[1] = dyn->power[1];
+        return;
+    }
     const double *states = dynamics_owned(dyn);
     double v2 = 0, input = 0;
     /* the limit's power needs the forces (the scratch: every pass computes its own) */
@@ -274,6 +323,22 @@ void dynamics_hold(dynamics *dyn)
 void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
     double v2 = 0, input = 0;
+    if (dyn->model == MODEL_SINGLE_INTEGRATOR) { /* dq/dt = (u - f) / c held over the step */
+        for (int l = 0; l < dyn->n_owned; ++l) {
+            double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l, w[2];
+            robot_model_command(2, dyn->held + 2 * (size_t)l, (const double[2]){0, 0}, dyn->damping, w);
+            d[0] = w[0];
+            d[1] = w[1];
+            d[2] = d[3] = 0;
+            if (dyn->powers) {
+                v2 += w[0] * w[0] + w[1] * w[1];
+                if (dyn->law == LAW_NORMALIZED) input += dyn->held_input[2 * l] * w[0] + dyn->held_input[2 * l + 1] * w[1];
+            }
+        }
+        if (dyn->powers) dynamics_set_power(dyn, v2, dyn->held_damper, input);
+        dyn->evaluations++;
+        return;
+    }
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = y_owned + STATE_PER_ROBOT * (size_t)l;
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;

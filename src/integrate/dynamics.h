@@ -64,6 +64,15 @@ typedef struct dynamics {
     double work[WORK_TERMS];    /* the extra states: integrals from t_start */
     double *held_input;         /* 2 n_owned: u_i held over the step (step coupling with powers); owned */
     double held_damper;         /* the dampers' power held over the step (step coupling) */
+    /* the robot model (params_model; docs/model.md, "Robot models"): the double integrator
+     * runs the pass below; the kinematic models run dynamics_model.c's pass instead (one
+     * test per pass, not per robot). Their state keeps 4 doubles a robot: the single
+     * integrator's (x, y, 0, 0), the unicycle's (x, y, theta, 0) */
+    int model;          /* robot_model_kind */
+    double *lookahead;  /* unicycle: l of every local robot (n_local), else NULL; owned */
+    double *point;      /* unicycle: 4 n_local, the look-ahead points (px, py, 0, 0) the formation acts on; owned */
+    double *max_speed;  /* unicycle: per owned robot (INFINITY: no limit); owned */
+    double *max_turn;   /* unicycle: per owned robot (INFINITY: no limit); owned */
 } dynamics;
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -91,6 +100,9 @@ void dynamics_track_edges(dynamics *dyn, double *max_error, int *at);
 void dynamics_share(dynamics *dyn, const double *y_owned);
 /* ydot of the owned robots from dyn->states (no communication). */
 void dynamics_derivative(dynamics *dyn, double *ydot_owned);
+/* The kinematic models' derivative pass (dynamics_model.c; dyn->model is not the double
+ * integrator): ydot of the owned robots from dyn->states, with the powers (when on). */
+void dynamics_model_derivative(dynamics *dyn, double *ydot_owned);
 /* Share, then derivative: the stage-coupled right-hand side. */
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
 

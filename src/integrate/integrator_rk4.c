@@ -136,10 +136,19 @@ static stage_function *const stage_functions[PASS_VARIANTS][RK4_STAGE_COUNT] = {
 #undef RK4_STAGES
 #undef RK4_STAGE
 
-/* Stage s from dyn->states: its variant's specialized pass. */
+static void combine_slope(rk4 *rk, int s, double *out);
+
+/* Stage s from dyn->states: its variant's specialized pass (the double integrator), or the
+ * kinematic models' pass into the slope, then combined (dynamics_model.c). */
 static void stage_pass(rk4 *rk, int s)
 {
     dynamics *dyn = rk->base.dyn;
+    if (dyn->model != MODEL_DOUBLE_INTEGRATOR) {
+        dynamics_model_derivative(dyn, rk->slope);
+        if (dyn->powers) work_stage(rk, s);
+        combine_slope(rk, s, dynamics_owned(dyn));
+        return;
+    }
     stage_functions[dynamics_pass_variant(dyn)][s](dyn, rk->h, rk->base.y, rk->sum, dynamics_owned(dyn));
     if (dyn->powers) work_stage(rk, s);
 }
@@ -169,18 +178,24 @@ static inline void combine_all(int s, double h, int n, const double *restrict k,
         combine(s, &use, (size_t)i, k[i], y, sum, out);
 }
 
+/* Stage s's slope combined: into the sum, the next stage's state into out. */
+static void combine_slope(rk4 *rk, int s, double *out)
+{
+    switch (s) { /* one specialized loop per stage */
+    case 0: combine_all(0, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, out); break;
+    case 1: combine_all(1, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, out); break;
+    case 2: combine_all(2, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, out); break;
+    default: combine_all(LAST, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, out); break;
+    }
+}
+
 /* Stage s at the stage state `from`: the held derivative into slope, then combined. */
 static void held_stage(rk4 *rk, int s, const double *from)
 {
     dynamics *dyn = rk->base.dyn;
     dynamics_held_derivative(dyn, from, rk->slope);
     if (dyn->powers) work_stage(rk, s);
-    switch (s) { /* one specialized loop per stage */
-    case 0: combine_all(0, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
-    case 1: combine_all(1, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
-    case 2: combine_all(2, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
-    default: combine_all(LAST, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, rk->stage); break;
-    }
+    combine_slope(rk, s, rk->stage);
 }
 
 static void rk4_step_held(rk4 *rk)
@@ -249,14 +264,15 @@ integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagn
     int n = STATE_PER_ROBOT * dyn->n_owned;
     size_t size = n > 0 ? (size_t)n : 1;
     bool held = params->coupling == COUPLING_STEP; /* stage coupling builds its stages in place */
+    bool sloped = held || dyn->model != MODEL_DOUBLE_INTEGRATOR; /* a kinematic model's pass stores its slope */
     if (rk) {
-        rk->slope = held ? calloc(size, sizeof *rk->slope) : NULL;
+        rk->slope = sloped ? calloc(size, sizeof *rk->slope) : NULL;
         rk->sum = calloc(size, sizeof *rk->sum);
         rk->stage = held ? calloc(size, sizeof *rk->stage) : NULL;
     }
     /* the first share is collective: every rank makes it, even one out of memory */
     dynamics_share(dyn, y);
-    if (!rk || !rk->sum || (held && (!rk->slope || !rk->stage))) {
+    if (!rk || !rk->sum || (sloped && !rk->slope) || (held && !rk->stage)) {
         if (rk) rk4_destroy(&rk->base);
         diagnostics_add(diag, "out of memory creating the RK4 integrator");
         return NULL;

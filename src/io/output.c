@@ -24,7 +24,7 @@
 enum {
     OUTPUT_KEEP_BYTES = 16 << 20, /* raw rows kept between flushes, at most */
     OUTPUT_TEXT_BYTES = 1 << 16,  /* the formatting buffer */
-    OUTPUT_ROW_MAX = 5 * 25 + 1,  /* five %.17g numbers (24 characters at most) */
+    OUTPUT_ROW_MAX = 6 * 25 + 1,  /* five %.17g numbers (24 characters at most), a unicycle's six */
 };
 static const double FLUSH_INTERVAL = 1.0; /* seconds of wall time */
 
@@ -182,9 +182,9 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
         }
         int length = snprintf(out->text, OUTPUT_TEXT_BYTES,
                               "# apfsim %s\n# config: %s\n# robot: %s (index %" PRId64 " of %" PRId64 ")\n"
-                              "# columns: t x vx y vy\n",
+                              "# columns: t x vx y vy%s\n",
                               APFSIM_VERSION, params->config_path, params_robot_name(params, global_of[l], name), global_of[l],
-                              params->n_robots);
+                              params->n_robots, params_model(params) == MODEL_UNICYCLE ? " heading" : "");
         if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
         write_new_file(out, path, out->text, (size_t)length);
         if (out->failed) {
@@ -214,6 +214,7 @@ int output_flush(output *out)
         snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
     }
     if (!writes_text(out) || !out->text) return out->failed ? -1 : 0;
+    const bool unicycle = params_model(out->params) == MODEL_UNICYCLE;
     /* after a failure nothing more is written: the files keep the rows they had */
     for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
@@ -229,9 +230,13 @@ int output_flush(output *out)
             /* t x vx y vy as "%.17g" writes them (number_text_g17: the same bytes, a tenth
              * of glibc's instructions, which were half of case 2's) */
             const double row[5] = {out->times[k], s[0], s[2], s[1], s[3]};
-            for (int c = 0; c < 5; ++c) {
-                used += (size_t)number_text_g17(row[c], out->text + used);
-                out->text[used++] = c < 4 ? ' ' : '\n';
+            /* a unicycle's state is (x, y, theta, 0): no velocity (its columns 0), the heading last */
+            const double unicycle_row[6] = {out->times[k], s[0], 0, s[1], 0, s[2]};
+            const double *values = unicycle ? unicycle_row : row;
+            const int columns = unicycle ? 6 : 5;
+            for (int c = 0; c < columns; ++c) {
+                used += (size_t)number_text_g17(values[c], out->text + used);
+                out->text[used++] = c < columns - 1 ? ' ' : '\n';
             }
             if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
                 append_rows(out, fd, path, out->text, used);

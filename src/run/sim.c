@@ -421,6 +421,12 @@ static int build_states(sim *s, diagnostics *diag)
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
+    if (!s->restarting && params_model(p) != MODEL_DOUBLE_INTEGRATOR) /* the kinematic state (dynamics.h) */
+        for (int l = 0; l < s->pt.n_owned; ++l) {
+            double *y = s->y + STATE_PER_ROBOT * (size_t)l;
+            y[2] = params_model(p) == MODEL_UNICYCLE ? params_robot_model(p, s->pt.global[s->pt.offset + l])->heading : 0;
+            y[3] = 0;
+        }
     status = build_goals(s, spread_states);
     free(spread_states);
     if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;

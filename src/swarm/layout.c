@@ -140,6 +140,7 @@ static int allocate(apf_params *p, long count, const char *source, diagnostics *
         robot->velocity[1] = layout->velocity[1];
         robot->mass = layout->mass;
         robot->body_radius = layout->body_radius;
+        robot->model = layout->model;
         robot->line = layout->head.line;
     }
     return 0;
@@ -574,6 +575,7 @@ static bool parse_row(const layout_csv *csv, const apf_layout *g, char *line, lo
     robot->velocity[1] = g->velocity[1];
     robot->mass = g->mass;
     robot->body_radius = g->body_radius;
+    robot->model = g->model;
     robot->line = (int)number;
     int fields = 0;
     bool more = true;
