@@ -103,9 +103,61 @@ static int analyze_exact(const apf_params *p, stability_report *r)
     return status;
 }
 
-/* The kinematic models (single integrator, unicycle) are not linearized yet: a report with
- * no limit, which the print and the verdict name (simulation.stability = "refuse" is refused
- * with them, config_check.c). */
+/* The single integrator dq/dt = (u - f) / c on the exact path: its 2N x 2N Jacobian
+ * (J_u - K) / c is the double integrator's dv/dq block (J_u - K) / m_i (stability_dense.c)
+ * times m_i / c. RK4 and an explicit ARKode table from each eigenvalue's ray, as for the
+ * double integrator; the step coupling holds u - f over the step: forward Euler, stable
+ * while |1 + h lambda| <= 1, h <= -2 Re lambda / |lambda|^2. */
+static int analyze_single_integrator(const apf_params *p, stability_report *r)
+{
+    scheme_polys s;
+    report_begin(p, r, &s);
+    stability_spectrum sp;
+    if (stability_spectrum_init(&sp, p) != 0) return -1;
+    const int n = 2 * sp.n_robots, N = sp.n;
+    double *S = malloc((size_t)n * (size_t)n * sizeof *S), *wr = malloc((size_t)n * sizeof *wr),
+           *wi = malloc((size_t)n * sizeof *wi);
+    int status = -1;
+    if (S && wr && wi) {
+        for (int i = 0; i < sp.n_robots; ++i)
+            for (int a = 0; a < 2; ++a)
+                for (int col = 0; col < sp.n_robots; ++col)
+                    for (int b = 0; b < 2; ++b) {
+                        size_t row4 = 4 * (size_t)i + 2 + (size_t)a, col4 = 4 * (size_t)col + (size_t)b;
+                        double mass = params_robot_mass(p, i);
+                        S[(size_t)(2 * i + a) + (size_t)(2 * col + b) * (size_t)n] =
+                            sp.J[row4 + col4 * (size_t)N] * mass / p->damping;
+                    }
+        status = stability_spectral_radius(n, S, wr, wi, &r->rho);
+    }
+    if (status == 0) {
+        r->exact = true;
+        r->single_integrator = true;
+        r->growth = -HUGE_VAL;
+        for (int k = 0; k < n; ++k) {
+            double mag2 = wr[k] * wr[k] + wi[k] * wi[k];
+            if (hypot(wr[k], wi[k]) >= r->rho && wi[k] >= 0) {
+                r->lambda[0] = wr[k];
+                r->lambda[1] = wi[k];
+            }
+            r->growth = fmax(r->growth, wr[k]);
+            if (mag2 > 0) r->h_step = fmin(r->h_step, wr[k] < 0 ? -2 * wr[k] / mag2 : 0);
+            if (wi[k] < 0) continue; /* its conjugate gives the same limit */
+            report_mode(r, &s, wr[k], wi[k]);
+        }
+        report_finish(p, r, &s, 0);
+        r->h_step_simple = HUGE_VAL;
+    }
+    free(S);
+    free(wr);
+    free(wi);
+    stability_spectrum_destroy(&sp);
+    return status;
+}
+
+/* The unicycle, and the single integrator above the exact path's size, are not linearized
+ * yet: a report with no limit, which the print and the verdict name (simulation.stability =
+ * "refuse" is refused with them, config_check.c). */
 static bool kinematic_report(const apf_params *p, stability_report *r)
 {
     if (params_model(p) == MODEL_DOUBLE_INTEGRATOR) return false;
@@ -122,8 +174,10 @@ int stability_analyze(const apf_params *p, stability_report *r) { return stabili
  * counted (the tests' forced path and the sweep's replicated members). */
 int stability_analyze_path(const apf_params *p, stability_report *r, int path)
 {
+    const bool exact = path > 0 || (path < 0 && p->n_robots <= STABILITY_EXACT_MAX);
+    if (exact && params_model(p) == MODEL_SINGLE_INTEGRATOR) return analyze_single_integrator(p, r);
     if (kinematic_report(p, r)) return 0;
-    if (path > 0 || (path < 0 && p->n_robots <= STABILITY_EXACT_MAX)) return analyze_exact(p, r);
+    if (exact) return analyze_exact(p, r);
     const int n = (int)p->n_robots, ne = (int)p->n_edges; /* a whole system: its counts fit */
     double *states = calloc(4 * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
     double *goal = calloc(2 * (size_t)n + 1, sizeof *goal); /* the robots' goals */
@@ -193,8 +247,25 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
 {
     char a[32], b[32], c[32];
     if (r->kinematic) {
-        fprintf(stream, "%sstability: not estimated: the advisor linearizes double integrators only (robots.model "
-                "is kinematic here; docs/model.md, \"Robot models\")\n", prefix);
+        fprintf(stream, "%sstability: not estimated: the advisor does not linearize unicycles, nor single integrators "
+                "above %d robots, yet (docs/model.md, \"Robot models\")\n", prefix, STABILITY_EXACT_MAX);
+        return;
+    }
+    if (r->single_integrator) {
+        fprintf(stream, "%sstability: single integrators: linearization at t_start, exact spectrum of (J_u - K) / c "
+                "(LAPACK dgeev, %" PRId64 " x %" PRId64 "); largest |lambda| = %.6g /s (lambda = %.6g %+.6gi)\n",
+                prefix, 2 * p->n_robots, 2 * p->n_robots, r->rho, r->lambda[0], r->lambda[1]);
+        fprintf(stream, "%slargest stable step: %s (rk4, stage); %s (step coupling: forward Euler)", prefix,
+                format_step(r->h_rk4, a, sizeof a), format_step(r->h_step, b, sizeof b));
+        if (r->has_method) fprintf(stream, "; %s (%s)", format_step(r->h_method, c, sizeof c), p->arkode_method);
+        fputc('\n', stream);
+        double h = params_step(p);
+        if (!isfinite(r->h_limit))
+            fprintf(stream, "%sstability: this run (h = %g, %s): no step limit applies\n", prefix, h,
+                    r->limit_of ? r->limit_of : "-");
+        else
+            fprintf(stream, "%sstability: this run: h = %g %s the limit %.6g (%s)\n", prefix, h,
+                    h <= r->h_limit ? "is within" : "EXCEEDS", r->h_limit, r->limit_of);
         return;
     }
     if (r->exact)
@@ -254,6 +325,13 @@ int stability_verdict(const apf_params *p, const stability_report *r, char *mess
                  "set simulation.steps >= %ld (dt <= %.3g): the springs are implicit, the explicit part's "
                  "friction -c/m limits the step (a smaller control.damping raises the limit)",
                  steps, r->h_limit);
+        fix = what;
+    } else if (r->single_integrator) {
+        /* dq/dt = -(K / c) q: lambda ~ k_s / c, the limit ~ c / k_s */
+        snprintf(what, sizeof what,
+                 "set simulation.steps >= %ld (dt <= %.3g), or formation.stiffness <= %.3g, or a larger "
+                 "control.damping (single integrators: the limit grows with c / k_s)",
+                 steps, r->h_limit, p->stiffness * r->h_limit / h);
         fix = what;
     } else {
         /* explicit RK: omega ~ sqrt(k_s), the limit ~ 1/sqrt(k_s) */

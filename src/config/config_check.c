@@ -478,6 +478,8 @@ static const char *model_name(int model)
                                                                                   : "double_integrator";
 }
 
+enum { STABILITY_EXACT_ROBOTS = 64 }; /* analysis/stability.h's STABILITY_EXACT_MAX (a layer above) */
+
 static void check_models(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -519,10 +521,11 @@ static void check_models(check_context *ctx)
         report(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics",
                "the energy budget is not defined for unicycles yet (their energy lives at the look-ahead points): "
                "expected simulation.diagnostics = false with \"unicycle\" robots");
-    if (p->stability == STABILITY_REFUSE)
+    /* the advisor estimates single integrators on its exact path only (stability.c) */
+    if (p->stability == STABILITY_REFUSE && (model == MODEL_UNICYCLE || p->n_robots > STABILITY_EXACT_ROBOTS))
         report(ctx, given_line(ctx, "simulation.stability"), "simulation.stability",
-               "the stability advisor does not estimate \"%s\" robots yet, so it cannot refuse a step: expected "
-               "\"warn\" or \"ignore\"", name);
+               "the stability advisor does not estimate \"%s\" robots%s yet, so it cannot refuse a step: expected "
+               "\"warn\" or \"ignore\"", name, model == MODEL_UNICYCLE ? "" : " above 64 robots");
     /* a kinematic robot's state has no velocity (dynamics.h): a given one would be dropped */
     if (list) {
         for (apf_index i = 0; i < p->n_robots; ++i)

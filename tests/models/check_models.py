@@ -177,10 +177,59 @@ def mode_si(args):
         residuals.append(np.abs(diag[:, names.index("budget_residual")]).max())
         check(f"diagnostics.dat E(t_start) = springs + potential (numpy), {steps} steps",
               abs(diag[0, names.index("E")] - e0) < 1e-12 * e0, f"{diag[0, names.index('E')]} vs {e0}")
+    mode_si_stability(args, out)
     print(f"      budget residuals {residuals[0]:.3e} (400 steps), {residuals[1]:.3e} (800), E(0) = {e0:.4g}")
     check("energy budget closed: residual < 2e-5 E(0) and order 4 (ratio 12 .. 20)",
           residuals[1] < 2e-5 * e0 and 12 < residuals[0] / residuals[1] < 20,
           f"{residuals[1]:.3e}, ratio {residuals[0] / residuals[1]:.2f}")
+
+
+def mode_si_stability(args, out):
+    """The advisor's single-integrator limits against numpy: the Jacobian of (u - f)/c by central
+    differences, its eigenvalues, RK4's real-axis limit 2.785293563 / |lambda| and Euler's
+    2 / |lambda| (the spectrum is real: a symmetric K, a gradient law); then measured: RK4 at
+    0.95 and 1.05 times the limit over 2 s."""
+    s = SI
+    q0 = s["q0"].ravel()
+    f = lambda y: si_rhs(y.reshape(-1, 2), s["target"], s["gain"], s["c"], s["edges"], s["ks"], s["rest"]).ravel()
+    eps = 1e-6
+    J = np.column_stack([(f(q0 + eps * e) - f(q0 - eps * e)) / (2 * eps) for e in np.eye(len(q0))])
+    lam = np.linalg.eigvals(J)
+    rho = np.abs(lam).max()
+    h_rk4, h_euler = 2.785293563405282 / rho, 2 / rho
+    done = subprocess.run([args.apfsim, "--check", SI_CFG], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    m = re.search(r"largest \|lambda\| = ([0-9.e+-]+) /s", done.stdout)
+    limits = re.search(r"largest stable step: ([0-9.e+-]+) \(rk4, stage\); ([0-9.e+-]+) \(step coupling", done.stdout)
+    check("--check: the single integrator's spectrum", m is not None and limits is not None, done.stdout + done.stderr)
+    if m is None or limits is None:
+        return
+    print(f"      |lambda|max: apfsim {float(m.group(1)):.6g}, numpy {rho:.6g}; limits rk4 {limits.group(1)} "
+          f"(numpy {h_rk4:.4g}), Euler {limits.group(2)} (numpy {h_euler:.4g})")
+    check("largest |lambda| = numpy's to 1e-5", abs(float(m.group(1)) - rho) < 1e-5 * rho)
+    this = re.search(r"the limit ([0-9.e+-]+) \(rk4, stage\)", done.stdout)
+    check("rk4 limit = 2.785 / |lambda| (6 digits)", this is not None and abs(float(this.group(1)) - h_rk4) < 1e-5 * h_rk4)
+    done = subprocess.run([args.apfsim, "--check", "--set", 'simulation.coupling="step"', SI_CFG], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    euler = re.search(r"the limit ([0-9.e+-]+) \(step coupling\)", done.stdout)
+    check("step coupling limit = 2 / |lambda| (6 digits)", euler is not None and abs(float(euler.group(1)) - h_euler)
+          < 1e-5 * h_euler, done.stdout)
+    # measured where the system is linear (no springs: dq/dt = -(k_f / c)(q - q_T), lambda = k_f / c): RK4
+    # at 0.95 and 1.05 times the advisor's limit, 100 s; the distance to the target shrinks, then grows
+    done = subprocess.run([args.apfsim, "--check", "--set", "formation.stiffness=0", SI_CFG], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    linear = re.search(r"the limit ([0-9.e+-]+) \(rk4, stage\)", done.stdout)
+    check("no springs: rk4 limit = 2.785 c / k_f", linear is not None and
+          abs(float(linear.group(1)) - 2.785293563405282 * s["c"] / s["gain"]) < 1e-5, done.stdout)
+    if linear is None:
+        return
+    for factor in (0.95, 1.05):
+        steps = int(math.ceil(100.0 / (factor * float(linear.group(1)))))
+        run(args, 0, SI_CFG, out / f"h_{factor}", "formation.stiffness=0", "simulation.t_end=100",
+            f"simulation.steps={steps}", "simulation.output_every=1", 'simulation.stability="ignore"')
+        a = rows(out / f"h_{factor}" / "RobotA.dat")
+        d0, d1 = np.hypot(a[0, 1] - 1.0, a[0, 3] - 0.5), np.hypot(a[-1, 1] - 1.0, a[-1, 3] - 0.5)
+        check(f"h = {factor} x the limit: |q - q_T| {'shrinks' if factor < 1 else 'grows'} ({d0:.3g} -> {d1:.3g})",
+              (d1 < 1e-3 * d0) if factor < 1 else (d1 > 1e3 * d0))
 
 
 def random_unicycles(rng, n, limited):
