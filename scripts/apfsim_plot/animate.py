@@ -85,6 +85,8 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
     if p.has_bodies:
         bodies, body_robots = scene.draw_bodies(ax, q0, p, colors)
     touching = scene.draw_contacts(ax, np.zeros((0, 2))) if p.has_bodies else None
+    # unicycles: an arrow along each robot's heading, moved and turned with it
+    arrows = scene.draw_headings(ax, q0, run.headings([0])[0], extent, colors) if run.unicycle else None
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, ha="left", va="top",
                     fontsize=12, family="monospace", zorder=8,
                     bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
@@ -104,14 +106,21 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
         formation.set_segments(scene.formation_segments(q, p.edges, mode))
         dots.set_offsets(q)
         label.set_text(f"t = {run.t[r]:{width}.3f}")
+        if arrows is not None:
+            heading = run.headings([r])[0]
+            length = 0.04 * float(extent[1] - extent[0])
+            arrows.set_offsets(q)
+            arrows.set_UVC(np.cos(heading) * length, np.sin(heading) * length)
         if bodies is None:
-            return trails, formation, dots, label
+            return (trails, formation, dots, label) + ((arrows,) if arrows is not None else ())
         bodies.set_offsets(q[body_robots])
         touching.set_offsets(scene.contact_points(q, scene.contact_pairs(q, p.body_radii)))
-        return trails, formation, bodies, dots, touching, label
+        return (trails, formation, bodies, dots, touching, label) + ((arrows,) if arrows is not None else ())
 
     moving = (trails, formation, dots, label) if bodies is None else \
         (trails, formation, bodies, dots, touching, label)
+    if arrows is not None:
+        moving = moving + (arrows,)
     for artist in moving:
         artist.set_animated(True)
     update(0)

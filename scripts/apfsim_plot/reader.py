@@ -31,7 +31,11 @@ from .params import (Params, Robots, case_name, load_params, make_params, parse_
                      read_config)
 
 DATA_COLUMNS = ("t", "x", "vx", "y", "vy")
+# a unicycle run's Robot*.dat (docs/output.md): the heading last; its states hold the heading
+# in the vx column (as HDF5's /state does) and 0 in vy
+UNICYCLE_DATA_COLUMNS = DATA_COLUMNS + ("heading",)
 STATE_COLUMNS = ("x", "vx", "y", "vy")
+UNICYCLE_STATE_COLUMNS = ("x", "heading", "y", "unused")
 HDF5_NAME = "trajectory.h5"
 DIAGNOSTICS_NAME = "diagnostics.dat"
 DIAGNOSTICS_COLUMNS = ("t", "E", "dissipation", "dissipated", "max_edge_error",
@@ -159,7 +163,12 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
     must be a complete row."""
     path = Path(path)
     fname = path.name
-    version, header, _, data, cut, rows = _read_data_file(path, DATA_COLUMNS)
+    version, header, names, data, cut, rows = _read_data_file(path, DATA_COLUMNS, extra=True)
+    if names not in (DATA_COLUMNS, UNICYCLE_DATA_COLUMNS):
+        raise ApfsimError(f"{fname}: columns are {' '.join(names)!r}, expected "
+                          f"{' '.join(DATA_COLUMNS)!r} (a file of another format)")
+    if names == UNICYCLE_DATA_COLUMNS:  # x heading y 0: the HDF5 layout of a unicycle's state
+        data = np.column_stack([data[:, 0], data[:, 1], data[:, 5], data[:, 3], data[:, 4]])
     cut_at = path.stat().st_size if cut else None
     name = fname[len("Robot"):-len(".dat")]
     index = count = None
@@ -173,7 +182,9 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
         index, count = int(rm.group("index")), int(rm.group("count"))
     if cut and warn_cut:
         _cut_warning(fname, cut, rows, cut_at)
-    return RobotFile(path, name, index, count, version, header.get("config"), data, cut, cut_at)
+    rf = RobotFile(path, name, index, count, version, header.get("config"), data, cut, cut_at)
+    rf.unicycle = names == UNICYCLE_DATA_COLUMNS
+    return rf
 
 
 class Diagnostics:
@@ -398,8 +409,9 @@ class Run:
     demand. Robots are in index order (run.cfg's `robots`, robots.dat, /robots)."""
 
     def __init__(self, path: Path, source: Path, fmt: str, params: Params, t: np.ndarray,
-                 states, version: str):
+                 states, version: str, unicycle: bool = False):
         self.path = path                 # the output directory
+        self.unicycle = unicycle         # unicycles: states' vx column is the heading, vy 0
         self.source = source             # the directory (text) or the .h5 file (hdf5)
         self.format = fmt                # "text" or "hdf5"
         self.params = params
@@ -451,8 +463,16 @@ class Run:
         return np.ascontiguousarray(self.states(rows, robots)[..., [0, 2]])
 
     def velocities(self, rows=None, robots=None) -> np.ndarray:
-        """Velocities (len(rows), len(robots), 2): vx, vy."""
+        """Velocities (len(rows), len(robots), 2): vx, vy (a unicycle run's: not in its files, 0)."""
+        if self.unicycle:
+            return np.zeros(self.states(rows, robots).shape[:-1] + (2,))
         return np.ascontiguousarray(self.states(rows, robots)[..., [1, 3]])
+
+    def headings(self, rows=None, robots=None) -> np.ndarray | None:
+        """A unicycle run's headings (len(rows), len(robots)), radians; None for other runs."""
+        if not self.unicycle:
+            return None
+        return np.ascontiguousarray(self.states(rows, robots)[..., 1])
 
     def position(self, row: int) -> np.ndarray:
         """Every robot's position (N, 2) at one output row."""
@@ -567,7 +587,8 @@ def read_text_run(outdir) -> Run:
     data = np.empty((rows, n, 4))
     for i, r in enumerate(rfs):
         data[:, i, :] = r.data[:rows, 1:]
-    return Run(outdir, outdir, "text", params, t.copy(), _MemoryStates(data), first.version)
+    unicycle = bool(rfs[0].unicycle)
+    return Run(outdir, outdir, "text", params, t.copy(), _MemoryStates(data), first.version, unicycle=unicycle)
 
 
 def _h5_text(value) -> str:
@@ -610,7 +631,8 @@ def read_hdf5_run(path) -> Run:
         cols = attr("columns")
         cols = tuple(_h5_text(c) for c in np.atleast_1d(cols)) if not isinstance(
             cols, (str, bytes)) else tuple(_h5_text(cols).split())
-        if cols != STATE_COLUMNS:
+        unicycle = cols == UNICYCLE_STATE_COLUMNS
+        if cols != STATE_COLUMNS and not unicycle:
             raise ApfsimError(f"{fname}: columns are {' '.join(cols)!r}, expected "
                               f"{' '.join(STATE_COLUMNS)!r}")
         version = _h5_text(attr("apfsim_version"))
@@ -667,7 +689,7 @@ def read_hdf5_run(path) -> Run:
     except BaseException:
         f.close()
         raise
-    return Run(outdir, path, "hdf5", params, t, states, version)
+    return Run(outdir, path, "hdf5", params, t, states, version, unicycle=unicycle)
 
 
 def _is_hdf5_file(path: Path) -> bool:

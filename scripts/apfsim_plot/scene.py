@@ -216,6 +216,15 @@ def draw_markers(ax, params: Params, start: np.ndarray, end: np.ndarray, colors)
                edgecolors="black", linewidths=1.0, zorder=7, gid="target")
 
 
+def draw_headings(ax, q: np.ndarray, heading: np.ndarray, extent, colors, gid: str = "headings"):
+    """Unicycles drawn with their heading: an arrow from each robot's centre q along
+    (cos theta, sin theta), 4 % of the plot's width long (docs/model.md, "Robot models")."""
+    length = 0.04 * float(extent[1] - extent[0])
+    u, v = np.cos(heading) * length, np.sin(heading) * length
+    return ax.quiver(q[:, 0], q[:, 1], u, v, color=colors, angles="xy", scale_units="xy", scale=1,
+                     width=0.004, zorder=7, gid=gid)
+
+
 def frame_scene(ax, extent, title: str):
     """The plane's frame shared by every scene plot: limits, equal axes, labels, title."""
     ax.set_xlim(extent[0], extent[1])

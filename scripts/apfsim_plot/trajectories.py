@@ -102,6 +102,9 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
         ax.add_collection(fc)
     scene.draw_paths(ax, paths, [colors[i] for i in robots], **scene.path_style(len(robots)))
     scene.draw_markers(ax, p, start, end, colors)
+    if run.unicycle:  # unicycles with their headings, at the start and the end
+        scene.draw_headings(ax, start, run.headings([0])[0], extent, "black", gid="start_headings")
+        scene.draw_headings(ax, end, run.headings([run.n_rows - 1])[0], extent, colors, gid="end_headings")
     # bodies to scale at the last row, and where pairs of bodies touched (each entry into
     # contact at the rows drawn, at the pair's midpoint); nothing for points
     contacts = np.zeros((0, 2))

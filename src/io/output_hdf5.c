@@ -2,7 +2,7 @@
  *
  * File layout (all float64 unless said):
  *   /time (T)                      extendible, chunked
- *   /state (T, N, 4)               extendible, chunked; columns x, vx, y, vy
+ *   /state (T, N, 4)               extendible, chunked; columns x, vx, y, vy (unicycles: x, heading, y, 0)
  *   /robots/name (N)               fixed-length strings; /robots/mass (N)
  *   /formation/edges (E, 2) int64; /formation/rest_length (E)
  *   /potential                     attributes type, target, kappa; /potential/obstacles (M, 3)
@@ -63,6 +63,7 @@ struct output_hdf5 {
     bool stopped; /* some rank failed a collective write: nothing more is written, by any rank */
     bool closed;
     bool skip_views; /* a clean stop: no time for the views (the restart writes them) */
+    bool unicycle;   /* a unicycle run: /state's columns are x, heading, y, unused (0) */
     int (*interrupted)(void); /* a signal came: the views stop (NULL: never asked) */
     bool views_interrupted;
     char error[APF_PATH_MAX + 512];
@@ -421,12 +422,18 @@ static int create_series(hid_t file, const output_hdf5 *out)
     status |= set < 0 ? -1 : 0;
     if (set >= 0) {
         const char *columns[4] = {"x", "vx", "y", "vy"};
+        /* a unicycle's state (x, y, theta, 0): its heading in the vx column (docs/output.md) */
+        const char *unicycle_columns[4] = {"x", "heading", "y", "unused"};
+        const char *const *names = out->unicycle ? unicycle_columns : columns;
+        const size_t width = out->unicycle ? 8 : 3;
         hid_t type = H5Tcopy(H5T_C_S1);
-        H5Tset_size(type, 3);
-        char packed[4][3] = {{0}};
-        for (int c = 0; c < 4; ++c)
-            memcpy(packed[c], columns[c], strlen(columns[c]));
-        status |= write_attribute(set, "columns", type, 4, packed);
+        H5Tset_size(type, width);
+        char packed[4][8] = {{0}}, narrow[4][3] = {{0}};
+        for (int c = 0; c < 4; ++c) {
+            memcpy(packed[c], names[c], strlen(names[c]));
+            memcpy(narrow[c], names[c], strlen(names[c]) < 3 ? strlen(names[c]) : 3);
+        }
+        status |= write_attribute(set, "columns", type, 4, out->unicycle ? (void *)packed : (void *)narrow);
         H5Tclose(type);
         H5Dclose(set);
     }
@@ -445,7 +452,7 @@ static int create_file(const output_hdf5 *out, const apf_params *p, const share_
         status |= write_string_attribute(file, "apfsim_version", APFSIM_VERSION) |
                    write_string_attribute(file, "config", configuration) |
                    write_string_attribute(file, "config_file", p->config_path) |
-                   write_string_attribute(file, "columns", "x vx y vy");
+                   write_string_attribute(file, "columns", out->unicycle ? "x heading y unused" : "x vx y vy");
         free(configuration);
     }
     status |= create_robots_formation(file, out, rows) | write_potential(file, p) | create_series(file, out);
@@ -599,6 +606,7 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
     snprintf(out->xdmf_path, sizeof out->xdmf_path, "%s/trajectory.xdmf", params->output_dir);
     snprintf(out->old_path, sizeof out->old_path, "%s/trajectory.h5.old", params->output_dir);
     out->n_global = params->n_robots;
+    out->unicycle = params_model(params) == MODEL_UNICYCLE;
     out->rows_planned = params->steps / params->output_every + 2; /* every output_every steps, and t_end */
     out->count = count;
     out->comm = comm;
@@ -847,12 +855,12 @@ static int write_xdmf_file(const output_hdf5 *out, const double *times)
                 "Format=\"HDF\">%s:/xdmf/position/%llu</DataItem>\n        </Geometry>\n",
                 (unsigned long long)k, times[k], n, n, h5, n, h5, (unsigned long long)k);
         const char *attributes[2] = {"velocity", "position"};
-        for (int a = 0; a < 2; ++a)
+        for (int a = 0; a < 2; ++a) /* a unicycle's "velocity" view holds (heading, 0, 0): named so */
             fprintf(xdmf,
                     "        <Attribute Name=\"%s\" AttributeType=\"Vector\" Center=\"Node\">\n"
                     "          <DataItem Dimensions=\"%" PRId64 " 3\" NumberType=\"Float\" Precision=\"8\" "
                     "Format=\"HDF\">%s:/xdmf/%s/%llu</DataItem>\n        </Attribute>\n",
-                    attributes[a], n, h5, attributes[a], (unsigned long long)k);
+                    a == 0 && out->unicycle ? "heading" : attributes[a], n, h5, attributes[a], (unsigned long long)k);
         fputs("      </Grid>\n", xdmf);
     }
     fputs("    </Grid>\n  </Domain>\n</Xdmf>\n", xdmf);

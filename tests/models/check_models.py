@@ -334,6 +334,31 @@ def mode_case2(args):
           errors.max() < 0.08 and late < 0.01, f"{errors.max():.4f} / {late:.4f}")
     check("clear of the obstacle", clearance > 0.5, f"{clearance:.3f}")
     check("rows to t_end = 12", abs(t_rows[-1] - 12.0) < 1e-12)
+    # HDF5 on 2 ranks: /state's columns x, heading, y, unused, equal to the text files' values
+    import h5py
+    run(args, 2, UNI_CFG, out / "hdf5", 'simulation.output_format="hdf5"')
+    with h5py.File(out / "hdf5" / "trajectory.h5", "r") as f:
+        columns = [c.decode() for c in f["state"].attrs["columns"]]
+        state = f["state"][...]
+        names = [n.decode() if isinstance(n, bytes) else n for n in f["robots"]["name"][...]]
+    check("HDF5 /state columns: x heading y unused", columns == ["x", "heading", "y", "unused"], str(columns))
+    same = all(np.array_equal(state[:, names.index(n), [0, 2, 1]], d[:, [1, 3, 5]]) for n, d in zip("ABC", data))
+    check("HDF5 /state (x, y, heading) = the text files' columns, bit for bit", same)
+    xdmf = (out / "hdf5" / "trajectory.xdmf").read_text()
+    # apfsim_plot draws the unicycles with their headings, from either format
+    import matplotlib
+    matplotlib.use("Agg")
+    from apfsim_plot import reader, trajectories
+    for fmt, where in (("text", out / "case2"), ("hdf5", out / "hdf5")):
+        r = reader.open_run(where)
+        fig, _ = trajectories.plot(r)
+        arrows = [a for a in fig.axes[0].collections if a.get_gid() == "end_headings"]
+        ok = len(arrows) == 1 and np.allclose(np.arctan2(arrows[0].V, arrows[0].U), th[-1], atol=1e-9) and \
+            np.allclose(arrows[0].get_offsets(), q[-1])
+        check(f"apfsim_plot trajectories ({fmt}): an arrow at each robot's final q along its heading", ok)
+        check(f"apfsim_plot ({fmt}): a unicycle run's velocities are 0, its headings the files'",
+              np.all(r.velocities() == 0) and np.array_equal(r.headings(), th))
+    check("XDMF: the heading attribute, no velocity", 'Name="heading"' in xdmf and 'Name="velocity"' not in xdmf)
 
 
 def mode_ranks(args):
