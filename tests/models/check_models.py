@@ -20,10 +20,12 @@ and scipy written from the formulas, never from apfsim's output.
     check_models.py case2 ...
         configs/unicycle/case2_unicycle.cfg on 3 ranks: the look-ahead points' centroid
         at the end near the target, the formation kept (edge errors at p), the robots clear
-        of the obstacle, the data files' heading column.
+        of the obstacle; adaptive ARKode equal to RK4 to 1e-5 (measured 1.1e-6); HDF5's /state equal to the
+        text files; apfsim_plot's heading arrows.
     check_models.py ranks ...
         si_three.cfg, case2_unicycle.cfg (allgather) and a spread 10 x 10 grid of unicycles
-        (radius edges, neighbor exchange) on 1, 2 and 3 ranks: Robot*.dat byte-identical.
+        (radius edges, neighbor exchange) on 1, 2 and 3 ranks: Robot*.dat byte-identical;
+        checkpoints of 3 ranks restarted on 2 give the same files.
     check_models.py bad ...
         c = 0, lookahead <= 0, an unknown model, mixed models, unicycle with the step
         coupling, ARKode IMEX, the energy budget, k_d > 0, max_acceleration, a velocity,
@@ -334,6 +336,12 @@ def mode_case2(args):
           errors.max() < 0.08 and late < 0.01, f"{errors.max():.4f} / {late:.4f}")
     check("clear of the obstacle", clearance > 0.5, f"{clearance:.3f}")
     check("rows to t_end = 12", abs(t_rows[-1] - 12.0) < 1e-12)
+    # adaptive ARKode (Dormand-Prince 5(4), rtol 1e-8) through the same kinematic pass
+    run(args, 2, UNI_CFG, out / "adaptive", 'simulation.integrator="arkode"',
+        'arkode.method="ARKODE_DORMAND_PRINCE_7_4_5"', "arkode.adaptive=true")
+    adaptive = [rows(out / "adaptive" / f"Robot{n}.dat") for n in "ABC"]
+    gap = max(np.abs(a[:, [1, 3, 5]] - d[:, [1, 3, 5]]).max() for a, d in zip(adaptive, data))
+    check("adaptive ARKode (DOPRI 5(4)) = RK4 to 1e-5 on every row", gap < 1e-5, f"{gap:.3e}")
     # HDF5 on 2 ranks: /state's columns x, heading, y, unused, equal to the text files' values
     import h5py
     run(args, 2, UNI_CFG, out / "hdf5", 'simulation.output_format="hdf5"')
@@ -370,6 +378,18 @@ def mode_ranks(args):
             run(args, ranks, cfg, out / f"{tag}_{ranks}", *sets)
         check(f"{name}: Robot*.dat byte-identical on 1, 2, 3 ranks",
               same_files(out / f"{tag}_1", out / f"{tag}_2") and same_files(out / f"{tag}_1", out / f"{tag}_3"))
+    # a checkpoint restarted on another rank count: the kinematic states continue byte for byte
+    for name, cfg, sets, at in (("case2_unicycle", UNI_CFG, ["simulation.output_every=100"], 13000),
+                                ("si_three", SI_CFG, [], 250)):
+        first, restarted = out / f"{name}_checkpoint", out / f"{name}_restart"
+        run(args, 3, cfg, first, *sets, f"simulation.checkpoint_every={at}")
+        subprocess.run(["rm", "-rf", str(restarted)], check=True)
+        subprocess.run(["cp", "-r", str(first), str(restarted)], check=True)
+        command = [args.mpiexec, args.np_flag, "2", args.apfsim, "-q", "--restart", str(restarted / "checkpoint.bin"),
+                   "-o", str(restarted)]
+        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
+        check(f"{name}: restart from step {at} (3 ranks) on 2 ranks: exit 0", done.returncode == 0, done.stderr)
+        check(f"{name}: ... Robot*.dat byte-identical to the run on 1 rank", same_files(out / f"{name}_1", restarted))
     check("spread grid: 100 robot files", len(list((out / "spread_grid_of_unicycles_1").glob("Robot*.dat"))) == 100)
 
 
