@@ -7,7 +7,7 @@ and scipy written from the formulas, never from apfsim's output.
         row against solve_ivp (DOP853, rtol 1e-12) of dq_i/dt = (u_i - f_i) / c, with RK4
         at 400 and 800 steps (error below 1e-5, ratio of the errors 16 +- 25 %: order 4);
         the step coupling against forward Euler of the same ODE written in numpy (the held
-        command is Euler: to 1e-12); ARKode's fixed RK4 equal to the hand-written one
+        command is Euler: to 1e-12) and its budget residual of first order; ARKode's fixed RK4 equal to the hand-written one
         (1e-12); the velocity columns 0; the energy budget (E = springs + potential,
         D = c |w|^2) closed to 1e-6 of its scale.
     check_models.py unicycle ...
@@ -160,6 +160,17 @@ def mode_si(args):
         q = q + h * si_rhs(q, s["target"], s["gain"], s["c"], s["edges"], s["ks"], s["rest"])
     check("step coupling = forward Euler of dq/dt = (u - f)/c to 1e-12", worst < 1e-12, f"{worst:.3e}")
 
+    # its budget: the held scheme's own error, first order (the double integrator's is too)
+    held = []
+    for steps in (400, 800):
+        run(args, 1, SI_CFG, out / f"step_{steps}", 'simulation.coupling="step"', f"simulation.steps={steps}",
+            f"simulation.output_every={steps // 100}")
+        path = out / f"step_{steps}" / "diagnostics.dat"
+        names = [l for l in path.read_text().splitlines() if l.startswith("# columns:")][0].split(":", 1)[1].split()
+        held.append(np.abs(rows(path)[:, names.index("budget_residual")]).max())
+    print(f"      step coupling budget residuals {held[0]:.3e} (400 steps), {held[1]:.3e} (800)")
+    check("step coupling budget: first order (ratio 1.8 .. 2.6)", 1.8 < held[0] / held[1] < 2.6,
+          f"ratio {held[0] / held[1]:.2f}")
     # ARKode's fixed RK4 is the same method
     run(args, 1, SI_CFG, out / "arkode", 'simulation.integrator="arkode"', "simulation.output_every=4")
     a, b = si_files(out / "arkode"), si_files(out / "rk4_400")
