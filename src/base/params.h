@@ -67,6 +67,9 @@ typedef struct apf_model_keys {
     double max_speed;      /* unicycle: |v| <= this (unlimited_speed: no limit) */
     double max_turn_rate;  /* unicycle: |omega| <= this (unlimited_turn: no limit) */
     bool unlimited_speed, unlimited_turn;
+    /* a list item's keys as given (run.cfg writes a robot's model keys only then, so that a
+     * list without them reads as it did before the models) */
+    bool given_model, given_lookahead, given_heading, given_speed, given_turn;
 } apf_model_keys;
 
 /* The head of a group a setting may take instead of a list (robots = { layout = ...; },

@@ -29,7 +29,8 @@ and scipy written from the formulas, never from apfsim's output.
     check_models.py bad ...
         c = 0, lookahead <= 0, an unknown model, mixed models, unicycle with the step
         coupling, ARKode IMEX, the energy budget, k_d > 0, max_acceleration, a velocity,
-        stability = "refuse": each refused with exit status 1 and "FILE:LINE: key".
+        stability = "refuse" with unicycles: each refused with exit status 1 and "FILE:LINE:
+        key"; single integrators with stability = "refuse": run within the limit, refused above.
 Prints one line per check and "check_models MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
@@ -431,7 +432,7 @@ def mode_bad(args):
          "control.max_acceleration", "none"),
         ("a velocity", si.replace('position = [0.1, -0.6];', 'position = [0.1, -0.6]; velocity = [1.0, 0.0];'),
          "robots[1].velocity", "[0, 0]"),
-        ("stability refuse", si.replace("output_every = 4;", 'output_every = 4; stability = "refuse";'),
+        ("stability refuse (unicycle)", base.replace("diagnostics = false;", 'diagnostics = false; stability = "refuse";'),
          "simulation.stability", "warn"),
     ]
     for what, text, key, expected in cases:
@@ -442,6 +443,13 @@ def mode_bad(args):
         check(f"{what}: refused with FILE:LINE: {key}: ... {expected}",
               line_of is not None and expected in done.stderr and int(line_of.group(1)) > 0, done.stderr.strip())
         check(f"{what}: nothing run (no Robot*.dat)", not list((out / "never").glob("Robot*.dat")))
+    # single integrators (up to 64 robots) have the advisor's limit: "refuse" refuses a step above it
+    cfg = out / "si_refuse.cfg"
+    cfg.write_text(si.replace("output_every = 4;", 'output_every = 4; stability = "refuse";'))
+    run(args, 0, cfg, out / "si_refuse_ok")
+    done = run(args, 0, cfg, out / "si_refused", "simulation.steps=40", expect=1)
+    check("single integrator, stability refuse, h above the limit: refused naming the limit",
+          "exceeds the largest stable step" in done.stderr, done.stderr)
     # the same refusal on every rank, no hang
     cfg = out / "c_0_unicycle_.cfg"
     done = run(args, 3, cfg, out / "never", expect=1)
