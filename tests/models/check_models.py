@@ -16,7 +16,9 @@ and scipy written from the formulas, never from apfsim's output.
         apfsim against one RK4 step in numpy of Robotarium's create_si_to_uni_mapping
         formulas (p = q + l (cos th, sin th), w = (u - f(p)) / c at p,
         v = cos th w_x + sin th w_y, omega = (-sin th w_x + cos th w_y) / l, each clipped),
-        to 1e-12; 400 steps against solve_ivp to 1e-7; the header's heading column.
+        to 1e-12; a formation against solve_ivp (order 4); a look-ahead point on a straight
+        line and the heading's closed form tan(theta / 2) = tan(theta0 / 2) exp(-|w| t / l);
+        the header's heading column.
     check_models.py case2 ...
         configs/unicycle/case2_unicycle.cfg on 3 ranks: the look-ahead points' centroid
         at the end near the target, the formation kept (edge errors at p), the robots clear
@@ -324,6 +326,29 @@ def mode_unicycle(args):
           f"{errors[0] / errors[1]:.2f}")
     check("unicycle trajectory: RK4 within 1e-5 of solve_ivp at 800 steps, order 4 (ratio 12 .. 20)",
           errors[1] < 1e-5 and 12 < errors[0] / errors[1] < 20, f"{errors[1]:.3e}, ratio {errors[0] / errors[1]:.2f}")
+    # the closed form: a look-ahead point driven at a constant velocity w (the normalized law
+    # toward a target 10^7 away along x: w = (k_f / c) e_x to 1e-7) moves on a straight line, and
+    # the heading obeys dtheta/dt = -(|w| / l) sin theta: tan(theta / 2) = tan(theta0 / 2) exp(-|w| t / l)
+    theta0, look1, gain1, c1 = 2.5, 0.3, 1.2, 2.0
+    line_cfg = out / "straight_line.cfg"
+    line_cfg.write_text(
+        "simulation: { t_end = 3.0; steps = 3000; output_every = 30; diagnostics = false; };\n"
+        f'potential: {{ type = "quadratic"; target = [1.0e7, {0.5 + look1 * math.sin(theta0)!r}]; }};\n'
+        f'control: {{ law = "normalized"; gain = {gain1}; damping = {c1}; }};\n'
+        "formation: { edges = (); };\n"
+        f'robots = ( {{ name = "u0"; position = [0.0, 0.5]; model = "unicycle"; lookahead = {look1}; '
+        f"heading = {theta0}; }} );\n")
+    run(args, 1, line_cfg, out / "straight_line")
+    d = rows(out / "straight_line" / "Robotu0.dat")
+    t, th = d[:, 0], d[:, 5]
+    closed = 2 * np.arctan(np.tan(theta0 / 2) * np.exp(-(gain1 / c1) * t / look1))
+    px, py = d[:, 1] + look1 * np.cos(th), d[:, 3] + look1 * np.sin(th)
+    err = np.abs(th - closed).max()
+    print(f"      straight line: heading against the closed form {err:.2e}; look-ahead point off its line "
+          f"{np.abs(py - py[0]).max():.2e}, speed error {np.abs(px - px[0] - (gain1 / c1) * t).max():.2e}")
+    check("straight line: the heading's closed form to 1e-7", err < 1e-7, f"{err:.3e}")
+    check("straight line: the look-ahead point moves along its line at |w| = k_f / c (1e-7)",
+          np.abs(py - py[0]).max() < 1e-7 and np.abs(px - px[0] - (gain1 / c1) * t).max() < 1e-7)
     header = (out / "trajectory" / "Robotu0.dat").read_text().splitlines()
     check("header: # columns: t x vx y vy heading", "# columns: t x vx y vy heading" in header)
     check("velocity columns 0", all(np.all(d[:, 2] == 0) and np.all(d[:, 4] == 0) for d in data))
