@@ -121,6 +121,7 @@ add_library(apfsim_core STATIC
   src/config/config_read.c
   src/config/config_write.c
   src/config/settings.c
+  src/integrate/controller.c
   src/integrate/integrator.c
   src/integrate/integrator_arkode.c
   src/integrate/integrator_rk4.c
@@ -173,9 +174,9 @@ add_library(apfsim_core STATIC
   src/sweep/sweep_members.c
   src/sweep/sweep_run.c
   src/sweep/sweep_table.c)
-target_include_directories(apfsim_core PUBLIC src)
+target_include_directories(apfsim_core PUBLIC src include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m
+target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m ${CMAKE_DL_LIBS}
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
                               ZLIB::ZLIB apfsim_warnings)
 
@@ -200,10 +201,10 @@ configure_file(include/apfsim/apfsim.h.in ${PROJECT_BINARY_DIR}/include/apfsim/a
 get_target_property(apfsim_core_sources apfsim_core SOURCES)
 add_library(apfsim_lib_objects OBJECT ${apfsim_core_sources} src/api/api.c)
 set_target_properties(apfsim_lib_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
-target_include_directories(apfsim_lib_objects PUBLIC src ${PROJECT_BINARY_DIR}/include)
+target_include_directories(apfsim_lib_objects PUBLIC src include ${PROJECT_BINARY_DIR}/include)
 target_compile_definitions(apfsim_lib_objects PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_compile_options(apfsim_lib_objects PRIVATE -Wconversion)
-set(apfsim_private_libraries PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m SUNDIALS::arkode SUNDIALS::nvecserial
+set(apfsim_private_libraries PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m ${CMAKE_DL_LIBS} SUNDIALS::arkode SUNDIALS::nvecserial
     SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE ZLIB::ZLIB)
 target_link_libraries(apfsim_lib_objects PUBLIC MPI::MPI_C ${apfsim_private_libraries} PRIVATE apfsim_warnings)
 foreach(kind IN ITEMS shared static)
@@ -223,7 +224,8 @@ set_target_properties(apfsim_shared PROPERTIES EXPORT_NAME apfsim VERSION ${PROJ
 install(TARGETS apfsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS apfsim_shared EXPORT apfsimTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS apfsim_static ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/apfsim)
+install(FILES ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h include/apfsim/controller.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/apfsim)
 # find_package(apfsim): apfsim::apfsim (the shared library), MPI found for its header
 include(CMakePackageConfigHelpers)
 set(apfsim_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/apfsim)

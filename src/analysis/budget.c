@@ -109,11 +109,16 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
         "min_workspace_clearance centroid_distance input_power input_work budget_residual\n",
         APFSIM_VERSION, p->config_path,
         !p->unlimited_acceleration /* the limit's force does work: input_power holds it */
-            ? (p->law == LAW_NORMALIZED
+            ? (p->law == LAW_PLUGIN
+                   ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (plugin law, actuator limit: dE/dt = input_power - "
+                     "dissipation, input_power = u . v + the limit's)"
+               : p->law == LAW_NORMALIZED
                    ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law, actuator limit: dE/dt = input_power - "
                      "dissipation, input_power = u . v + the limit's)"
                    : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law, actuator limit: dE/dt = "
                      "input_power - dissipation, input_power the limit's)")
+        : p->law == LAW_PLUGIN
+            ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (plugin law: dE/dt = input_power - dissipation, input_power = u . v)"
         : p->law == LAW_NORMALIZED
             ? "E = sum m|v|^2/2 + (k_s/4) sum C^2 (normalized law: dE/dt = input_power - dissipation)"
             : "E = sum m|v|^2/2 + (k_s/4) sum C^2 + k_f sum phi (gradient law: dE/dt = -dissipation)");
@@ -285,7 +290,7 @@ void budget_restore_merged(budget *b, const double *states, long n_ranks, bool h
 void budget_summary(const budget *b, FILE *stream)
 {
     if (b->rows == 0) return;
-    if (b->model.law == LAW_NORMALIZED)
+    if (b->model.law != LAW_GRADIENT)
         fprintf(stream,
                 "  power balance    E = kinetic + springs: E(t_start) = %.10g, E(t = %.6g) = %.10g, input work "
                 "%.10g, dissipated %.10g; E - E(t_start) - work + dissipated: max relative %.3g (t = %.6g)\n",

@@ -44,7 +44,7 @@ typedef enum { INTEGRATOR_RK4, INTEGRATOR_ARKODE } integrator_kind;
 typedef enum { COUPLING_STAGE, COUPLING_STEP } coupling_kind;
 typedef enum { POTENTIAL_QUADRATIC, POTENTIAL_NAVIGATION } potential_kind;
 typedef enum { GRADIENT_ANALYTIC, GRADIENT_CENTRAL, GRADIENT_PROBE } gradient_kind;
-typedef enum { LAW_GRADIENT, LAW_NORMALIZED } law_kind;
+typedef enum { LAW_GRADIENT, LAW_NORMALIZED, LAW_PLUGIN } law_kind;
 typedef enum { OUTPUT_TEXT, OUTPUT_NONE, OUTPUT_HDF5 } output_format_kind;
 typedef enum { EXCHANGE_AUTO, EXCHANGE_ALLGATHER, EXCHANGE_NEIGHBOR } exchange_kind;
 typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_kind;
@@ -97,6 +97,27 @@ typedef struct apf_edge_names {
     char a[APF_NAME_MAX], b[APF_NAME_MAX];
     int line;
 } apf_edge_names;
+
+/* control.plugin_settings = { name = value; ... }: the plugin's own keys, passed through
+ * unread by apfsim (numbers, integers, booleans, strings, lists of numbers), for the
+ * plugin's helpers (integrate/controller.c). */
+enum { APF_PLUGIN_SETTINGS_MAX = 32, APF_PLUGIN_VECTOR_MAX = 16, APF_PLUGIN_TEXT_MAX = 256 };
+typedef enum { PLUGIN_VALUE_FLOAT, PLUGIN_VALUE_INT, PLUGIN_VALUE_BOOL, PLUGIN_VALUE_STRING,
+               PLUGIN_VALUE_VECTOR } plugin_value_kind;
+typedef struct apf_plugin_setting {
+    char name[APF_NAME_MAX];
+    int kind;                              /* plugin_value_kind */
+    int line;                              /* in the config file (0: --set) */
+    long integer;                          /* INT, BOOL */
+    int count;                             /* VECTOR: numbers given */
+    double number[APF_PLUGIN_VECTOR_MAX];  /* FLOAT: number[0]; VECTOR: count of them */
+    char text[APF_PLUGIN_TEXT_MAX];        /* STRING */
+} apf_plugin_setting;
+typedef struct apf_plugin_settings {
+    int line;  /* of the group (0: not given) */
+    int count;
+    apf_plugin_setting item[APF_PLUGIN_SETTINGS_MAX];
+} apf_plugin_settings;
 
 /* A disc: an obstacle, or the workspace. */
 typedef struct apf_disc {
@@ -167,6 +188,11 @@ typedef struct apf_params {
      * (Euclidean norm; docs/model.md, "Actuator limits"); "none" (the default): no limit */
     double max_acceleration;  /* alpha > 0 when limited */
     bool unlimited_acceleration; /* "none": the word was given (or defaulted) */
+    /* control.law = "plugin" (integrate/controller.c, include/apfsim/controller.h) */
+    char plugin[APF_PATH_MAX];           /* control.plugin as given: relative to the config file's directory */
+    int plugin_line;                     /* its line, for messages */
+    bool has_plugin;                     /* law is "plugin": run.cfg writes the plugin's keys */
+    apf_plugin_settings plugin_settings; /* control.plugin_settings */
 
     /* formation */
     double stiffness;         /* k_s */

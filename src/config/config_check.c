@@ -470,8 +470,40 @@ static void check_acceleration_limit(check_context *ctx)
                "treats apart: expected arkode.imex = false or max_acceleration = \"none\"");
 }
 
+/* control.law = "plugin" (integrate/controller.c): a plugin named, and the schemes that
+ * evaluate u outside the right-hand side's pass (the step coupling's hold, ARKode's IMEX
+ * split) refused. The plugin's path is kept as given; its line is kept for the loader's
+ * messages (a missing file, symbol, ABI version or a failing init, at setup). */
+static void check_plugin(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    p->has_plugin = p->law == LAW_PLUGIN; /* run.cfg writes the plugin's keys with its law only */
+    p->plugin_line = given_line(ctx, "control.plugin");
+    bool named = strcmp(p->plugin, "none") != 0;
+    if (p->law != LAW_PLUGIN) {
+        if (named)
+            report(ctx, p->plugin_line, "control.plugin",
+                   "a plugin is named but control.law is not \"plugin\": expected control.law = \"plugin\" or no "
+                   "control.plugin");
+        return;
+    }
+    if (!named)
+        report(ctx, given_line(ctx, "control.law"), "control.plugin",
+               "control.law = \"plugin\" needs the controller's shared object: expected control.plugin = "
+               "\"path/to/lib.so\"");
+    if (p->coupling == COUPLING_STEP)
+        report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
+               "a plugin's control is evaluated at every stage: expected coupling = \"stage\" with control.law = "
+               "\"plugin\"");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        report(ctx, given_line(ctx, "arkode.imex"), "arkode.imex",
+               "ARKode's IMEX split evaluates the control apart from the springs: expected arkode.imex = false "
+               "with control.law = \"plugin\"");
+}
+
 static void check_combinations(check_context *ctx)
 {
+    check_plugin(ctx);
     apf_params *p = ctx->params;
     if (p->gradient == GRADIENT_PROBE && p->law != LAW_NORMALIZED)
         report(ctx, given_line(ctx, "potential.gradient"), "potential.gradient",

@@ -265,6 +265,7 @@ static void set_pointer_at(void *base, size_t offset, void *pointer)
     memcpy((char *)base + offset, &pointer, sizeof pointer);
 }
 
+static void *pointer_at_field(void *base, size_t offset) { return (char *)base + offset; }
 static apf_index *count_at(void *base, size_t offset) { return (apf_index *)(void *)((char *)base + offset); }
 
 /* The item keys without a default (setting_spec.given_offset): whether each was given. */
@@ -437,6 +438,103 @@ static bool read_edges(parse_context *ctx, const setting_spec *spec, const confi
     return true;
 }
 
+/* ------------------------------------------------------------------------------------ */
+/* A group passed through (control.plugin_settings): the plugin's own keys                */
+/* ------------------------------------------------------------------------------------ */
+
+/* One value of the group into item (its name already set): true, or false reported. */
+static bool read_passthrough_value(parse_context *ctx, const config_setting_t *setting, const char *key,
+                                   apf_plugin_setting *item)
+{
+    item->line = ctx->no_lines ? 0 : line_of(setting);
+    switch (config_setting_type(setting)) {
+    case CONFIG_TYPE_INT:
+    case CONFIG_TYPE_INT64:
+        item->kind = PLUGIN_VALUE_INT;
+        item->integer = (long)config_setting_get_int64(setting);
+        item->number[0] = (double)item->integer;
+        return true;
+    case CONFIG_TYPE_FLOAT:
+        item->kind = PLUGIN_VALUE_FLOAT;
+        item->number[0] = config_setting_get_float(setting);
+        return true;
+    case CONFIG_TYPE_BOOL:
+        item->kind = PLUGIN_VALUE_BOOL;
+        item->integer = config_setting_get_bool(setting);
+        return true;
+    case CONFIG_TYPE_STRING: {
+        const char *text = config_setting_get_string(setting);
+        if (strlen(text) >= sizeof item->text) {
+            report(ctx, line_of(setting), key, "too long (at most %zu characters)", sizeof item->text - 1);
+            return false;
+        }
+        item->kind = PLUGIN_VALUE_STRING;
+        snprintf(item->text, sizeof item->text, "%s", text);
+        return true;
+    }
+    case CONFIG_TYPE_ARRAY:
+    case CONFIG_TYPE_LIST: {
+        int n = config_setting_length(setting);
+        bool numbers = n <= APF_PLUGIN_VECTOR_MAX;
+        for (int k = 0; k < n && numbers; ++k)
+            numbers = is_number(config_setting_get_elem(setting, (unsigned)k));
+        if (!numbers) break;
+        item->kind = PLUGIN_VALUE_VECTOR;
+        item->count = n;
+        for (int k = 0; k < n; ++k)
+            item->number[k] = number_of(config_setting_get_elem(setting, (unsigned)k));
+        return true;
+    }
+    default:
+        break;
+    }
+    char got[256];
+    config_describe_value(setting, got, sizeof got);
+    report(ctx, line_of(setting), key,
+           "expected a number, true or false, a string or a list of at most %d numbers, got %s",
+           APF_PLUGIN_VECTOR_MAX, got);
+    return false;
+}
+
+/* The item of name in settings, added if new (NULL: full, reported). */
+static apf_plugin_setting *passthrough_item(parse_context *ctx, apf_plugin_settings *settings, const char *name,
+                                            int line, const char *key)
+{
+    for (int k = 0; k < settings->count; ++k)
+        if (strcmp(settings->item[k].name, name) == 0) return &settings->item[k];
+    if (settings->count == APF_PLUGIN_SETTINGS_MAX || strlen(name) >= APF_NAME_MAX) {
+        report(ctx, line, key, "at most %d keys of at most %d characters", APF_PLUGIN_SETTINGS_MAX,
+               APF_NAME_MAX - 1);
+        return NULL;
+    }
+    apf_plugin_setting *item = &settings->item[settings->count++];
+    memset(item, 0, sizeof *item);
+    snprintf(item->name, sizeof item->name, "%s", name);
+    return item;
+}
+
+static bool read_passthrough(parse_context *ctx, const setting_spec *spec, const config_setting_t *setting,
+                             void *base, const char *key)
+{
+    apf_plugin_settings *settings = pointer_at_field(base, spec->offset);
+    if (config_setting_type(setting) != CONFIG_TYPE_GROUP) {
+        report_expected(ctx, setting, key, spec);
+        return false;
+    }
+    memset(settings, 0, sizeof *settings);
+    settings->line = line_of(setting);
+    bool ok = true;
+    for (int k = 0; k < config_setting_length(setting); ++k) {
+        const config_setting_t *member = config_setting_get_elem(setting, (unsigned)k);
+        char member_key[CONFIG_KEY_MAX];
+        snprintf(member_key, sizeof member_key, "%s.%s", key, config_setting_name(member));
+        apf_plugin_setting *item =
+            passthrough_item(ctx, settings, config_setting_name(member), line_of(member), member_key);
+        if (!item || !read_passthrough_value(ctx, member, member_key, item)) ok = false;
+    }
+    return ok;
+}
+
 /* Converts a setting to the spec's type, checks it and stores it at base + offset.
  * Returns false (having reported why) when the value is not acceptable. */
 static bool assign_value(parse_context *ctx, const setting_spec *spec, const config_setting_t *setting,
@@ -444,6 +542,7 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
 {
     if (spec->type == SETTING_LIST) return read_list(ctx, spec, setting, key);
     if (spec->type == SETTING_EDGES) return read_edges(ctx, spec, setting, key);
+    if (spec->type == SETTING_PASSTHROUGH) return read_passthrough(ctx, spec, setting, base, key);
     const read_ops *ops = &scalar_ops[spec->type];
     setting_value value = {0};
     if (!ops->convert(spec, setting, &value)) {
@@ -765,6 +864,37 @@ static int find_nested_key(parse_context *ctx, const char *key, const setting_sp
     return 0;
 }
 
+/* --set GROUP.NAME=VALUE of a passed-through group (control.plugin_settings.gain=2): true
+ * when key is one (set, or reported). */
+static bool override_passthrough(parse_context *ctx, const char *key, const char *text)
+{
+    for (size_t i = 0; i < settings_count; ++i) {
+        const setting_spec *spec = &settings_table[i];
+        size_t length = strlen(spec->key);
+        if (spec->type != SETTING_PASSTHROUGH || strncmp(key, spec->key, length) != 0 || key[length] != '.' ||
+            !key[length + 1] || strchr(key + length + 1, '.'))
+            continue;
+        apf_plugin_settings *settings = pointer_at_field(ctx->params, spec->offset);
+        config_t scratch;
+        config_init(&scratch);
+        config_setting_t *value = parse_value_text(&scratch, text);
+        const char *source = ctx->source;
+        ctx->source = "--set";
+        ctx->no_lines = true;
+        if (!value) {
+            report(ctx, 0, key, "cannot read the value \"%s\" (strings in quotes)", text);
+        } else {
+            apf_plugin_setting *item = passthrough_item(ctx, settings, key + length + 1, 0, key);
+            if (item) read_passthrough_value(ctx, value, key, item);
+        }
+        ctx->source = source;
+        ctx->no_lines = false;
+        config_destroy(&scratch);
+        return true;
+    }
+    return false;
+}
+
 static void apply_override(parse_context *ctx, const char *override)
 {
     const char *equals = strchr(override, '=');
@@ -781,6 +911,7 @@ static void apply_override(parse_context *ctx, const char *override)
         int found = find_nested_key(ctx, key, &spec, &base);
         if (found < 0) return; /* reported */
     }
+    if (!spec && override_passthrough(ctx, key, equals + 1)) return;
     if (!spec || spec->type == SETTING_LIST) {
         diagnostics_add(ctx->diag, "--set %s: unknown setting (scalar settings only; see --help)", key);
         return;

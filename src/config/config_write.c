@@ -165,10 +165,39 @@ static void write_edges(FILE *stream, const setting_spec *spec, const void *base
     fputs(params->n_edges ? " )" : ")", stream);
 }
 
+/* A passed-through group: its keys as read, one a line. */
+static void write_passthrough(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
+{
+    const apf_plugin_settings *settings = field_of(spec, base);
+    fputs("{", stream);
+    for (int k = 0; k < settings->count; ++k) {
+        const apf_plugin_setting *item = &settings->item[k];
+        fprintf(stream, "\n%s  %s = ", indent, item->name);
+        switch (item->kind) {
+        case PLUGIN_VALUE_INT: fprintf(stream, "%ld%s", item->integer, item->integer != (int)item->integer ? "L" : ""); break;
+        case PLUGIN_VALUE_BOOL: fputs(item->integer ? "true" : "false", stream); break;
+        case PLUGIN_VALUE_STRING: write_quoted(stream, item->text); break;
+        case PLUGIN_VALUE_VECTOR:
+            fputs("[", stream);
+            for (int i = 0; i < item->count; ++i) {
+                if (i) fputs(", ", stream);
+                write_number(stream, item->number[i]);
+            }
+            fputs("]", stream);
+            break;
+        default: write_number(stream, item->number[0]); break;
+        }
+        fputs(";", stream);
+    }
+    if (settings->count) fprintf(stream, "\n%s", indent);
+    fputs("}", stream);
+}
+
 static const write_op write_ops[SETTING_TYPE_COUNT] = {
     [SETTING_FLOAT] = write_float, [SETTING_INT] = write_int,       [SETTING_BOOL] = write_bool,
     [SETTING_STRING] = write_string, [SETTING_CHOICE] = write_choice, [SETTING_VEC2] = write_vec2,
     [SETTING_LENGTH] = write_length, [SETTING_EDGES] = write_edges,   [SETTING_LIST] = write_list,
+    [SETTING_PASSTHROUGH] = write_passthrough,
 };
 
 /* "key = value;" for every key of a flat scope (a list item, a generator group of kind). */

@@ -97,8 +97,20 @@ const setting_spec settings_table[] = {
      .min = 1, .offset = RUN(probe_directions),
      .meaning = "probe: number of directions D, at angles 2 pi m / D"},
     {.key = "control.law", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"gradient\"",
-     .min = SETTING_NO_MIN, .choices = "gradient|normalized", .offset = RUN(law),
-     .meaning = "u = -gain grad phi, or u = -gain grad phi / |grad phi| (the 2005 program's)"},
+     .min = SETTING_NO_MIN, .choices = "gradient|normalized|plugin", .offset = RUN(law),
+     .meaning = "u = -gain grad phi, or u = -gain grad phi / |grad phi| (the 2005 program's), or u from "
+                "control.plugin (include/apfsim/controller.h)"},
+    /* controller plugins (issue 25 item 3; integrate/controller.c): written to run.cfg with the
+     * plugin law only */
+    {.key = "control.plugin", .type = SETTING_STRING, .scope = SCOPE_RUN, .default_value = "\"none\"",
+     .min = SETTING_NO_MIN, .offset = RUN(plugin), .size = APF_PATH_MAX, .optional_group = true,
+     .presence_offset = RUN(has_plugin),
+     .meaning = "control.law = \"plugin\": the controller's shared object, relative to the config file's "
+                "directory"},
+    {.key = "control.plugin_settings", .type = SETTING_PASSTHROUGH, .scope = SCOPE_RUN, .min = SETTING_NO_MIN,
+     .offset = RUN(plugin_settings), .optional_group = true, .presence_offset = RUN(has_plugin),
+     .meaning = "the plugin's own keys { name = value; ... }, passed to it unread (numbers, booleans, strings, "
+                "lists of numbers; --set control.plugin_settings.NAME=VALUE)"},
     {.key = "control.gain", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0", .min = 0,
      .offset = RUN(gain), .meaning = "k_f"},
     {.key = "control.damping", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0", .min = 0,
@@ -357,6 +369,9 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
         break;
     case SETTING_LENGTH:
         snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);
+        break;
+    case SETTING_PASSTHROUGH:
+        snprintf(buffer, size, "a group { name = value; ... }");
         break;
     case SETTING_EDGES:
         snprintf(buffer, size,

@@ -18,6 +18,8 @@ typedef enum {
     SETTING_LENGTH, /* a number (double at offset) or the word (bool at flag_offset) */
     SETTING_EDGES,  /* the word ("complete"), a list of name pairs, or a group of group_scope */
     SETTING_LIST,   /* a list of groups of item_scope, or one group of group_scope */
+    SETTING_PASSTHROUGH, /* a group of keys apfsim does not read (apf_plugin_settings at offset):
+                            numbers, booleans, strings, lists of numbers */
     SETTING_TYPE_COUNT
 } setting_type;
 

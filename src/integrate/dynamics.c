@@ -9,7 +9,8 @@
 static void update_variant(dynamics *dyn)
 {
     dyn->variant = (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
-                   (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u);
+                   (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u) |
+                   (dyn->controller ? PASS_PLUGIN : 0u);
 }
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -63,6 +64,8 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->direction);
     free(dyn->held_input);
     free(dyn->goal);
+    controller_destroy(dyn->controller);
+    free(dyn->control);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -77,6 +80,26 @@ int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0
     update_variant(dyn);
     return 0;
 }
+
+int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_controller_plugin *given, int rank,
+                            int n_ranks, diagnostics *diag)
+{
+    if (params->law != LAW_PLUGIN) return 0;
+    dyn->control = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->control);
+    if (!dyn->control) {
+        diagnostics_add(diag, "out of memory for the controller plugin");
+        return -1;
+    }
+    dyn->time = params->t_start;
+    dyn->controller = controller_open(params, given, dyn, rank, n_ranks, diag);
+    if (!dyn->controller) return -1;
+    update_variant(dyn);
+    return 0;
+}
+
+/* The plugin's controls at dyn->states (the time loop's finiteness check stops a run whose
+ * plugin failed: its u are NaN). */
+static void plugin_controls(dynamics *dyn) { controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control); }
 
 void dynamics_share(dynamics *dyn, const double *y_owned) { exchange_share(dyn->ex, y_owned, dyn->states); }
 
@@ -122,6 +145,7 @@ static void local_forces(dynamics *dyn)
 
 double dynamics_forces(dynamics *dyn)
 {
+    if (dyn->controller) plugin_controls(dyn);
     double damper = 0;
     if (dyn->powers)
         local_forces_powered(dyn, &damper);
@@ -151,11 +175,16 @@ typedef void derivative_function(dynamics *dyn, double *restrict ydot);
     static void derivative_##V(dynamics *dyn, double *restrict ydot) { derivative_pass(dyn, V##u, ydot); }
 DERIVATIVE(0) DERIVATIVE(1) DERIVATIVE(2) DERIVATIVE(3) DERIVATIVE(4) DERIVATIVE(5) DERIVATIVE(6) DERIVATIVE(7)
 DERIVATIVE(8) DERIVATIVE(9) DERIVATIVE(10) DERIVATIVE(11) DERIVATIVE(12) DERIVATIVE(13) DERIVATIVE(14)
-DERIVATIVE(15)
+DERIVATIVE(15) DERIVATIVE(16) DERIVATIVE(17) DERIVATIVE(18) DERIVATIVE(19) DERIVATIVE(20) DERIVATIVE(21)
+DERIVATIVE(22) DERIVATIVE(23) DERIVATIVE(24) DERIVATIVE(25) DERIVATIVE(26) DERIVATIVE(27) DERIVATIVE(28)
+DERIVATIVE(29) DERIVATIVE(30) DERIVATIVE(31)
 #undef DERIVATIVE
 static derivative_function *const derivative_functions[PASS_VARIANTS] = {
     derivative_0, derivative_1, derivative_2,  derivative_3,  derivative_4,  derivative_5,  derivative_6,  derivative_7,
-    derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15};
+    derivative_8,  derivative_9,  derivative_10, derivative_11, derivative_12, derivative_13, derivative_14,
+    derivative_15, derivative_16, derivative_17, derivative_18, derivative_19, derivative_20, derivative_21,
+    derivative_22, derivative_23, derivative_24, derivative_25, derivative_26, derivative_27, derivative_28,
+    derivative_29, derivative_30, derivative_31};
 
 void dynamics_derivative(dynamics *dyn, double *ydot_owned) { derivative_functions[dyn->variant](dyn, ydot_owned); }
 
@@ -165,12 +194,18 @@ void dynamics_powers(dynamics *dyn, double power[2])
     double v2 = 0, input = 0;
     /* the limit's power needs the forces (the scratch: every pass computes its own) */
     if (dyn->limited) formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
+    if (dyn->controller) plugin_controls(dyn);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
-        if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
-        double ux = dyn->law == LAW_NORMALIZED ? u[0] : 0, uy = dyn->law == LAW_NORMALIZED ? u[1] : 0;
+        if (dyn->controller) {
+            u[0] = dyn->control[2 * (size_t)l];
+            u[1] = dyn->control[2 * (size_t)l + 1];
+        } else if (dyn->law == LAW_NORMALIZED || dyn->limited) {
+            dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
+        }
+        double ux = dyn->law != LAW_GRADIENT ? u[0] : 0, uy = dyn->law != LAW_GRADIENT ? u[1] : 0;
         dynamics_robot_power(dyn, st, ux, uy, &v2, &input);
         if (dyn->limited) { /* as dynamics_pass_robot's limited branch */
             double ax = u[0] - force[2 * l], ay = u[1] - force[2 * l + 1], most = dyn->max_acceleration * dyn->mass[l];

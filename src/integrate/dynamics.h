@@ -15,6 +15,7 @@
 #include "base/params.h"
 #include "swarm/partition.h"
 #include "model/potential.h"
+#include "integrate/controller.h"
 
 #include <math.h>
 #include <stdbool.h>
@@ -64,6 +65,11 @@ typedef struct dynamics {
     double work[WORK_TERMS];    /* the extra states: integrals from t_start */
     double *held_input;         /* 2 n_owned: u_i held over the step (step coupling with powers); owned */
     double held_damper;         /* the dampers' power held over the step (step coupling) */
+    /* control.law = "plugin" (dynamics_set_controller): u of the owned robots from the plugin,
+     * asked once per pass (dynamics_forces) at dyn->time, read by the PASS_PLUGIN variant */
+    controller *controller; /* owned, or NULL: a built-in law */
+    double *control;        /* 2 n_owned: the plugin's u at the last pass (plugin only); owned */
+    double time;            /* the time of dyn->states, for the plugin (set by the integrators) */
 } dynamics;
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -73,6 +79,11 @@ void dynamics_destroy(dynamics *dyn);
  * from its position at t_start, q0 + 4 l (the state layout). Returns 0, or -1 out of
  * memory. Without goals of their own: nothing (dyn->goal stays NULL). */
 int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0_owned);
+/* control.law = "plugin": loads and initializes the controller (controller_open: the table
+ * given, or params' control.plugin) for the owned robots, after dynamics_set_goals (its
+ * gradient helper uses the goals). Returns 0, or -1 with the reason in diag. Local. */
+int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_controller_plugin *given, int rank,
+                            int n_ranks, diagnostics *diag);
 
 /* The owned robots' part of dyn->states (an integrator may build its stage state there:
  * sharing it then needs no copy). */
@@ -150,13 +161,13 @@ static inline void dynamics_control(const dynamics *dyn, const double q[2], cons
 }
 
 /* A robot's share of the powers at its state s: |v|^2 (times c later) and, with the
- * normalized law, u . v. One expression for every pass and dynamics_powers, so that they
+ * normalized law or a plugin, u . v. One expression for every pass and dynamics_powers, so that they
  * agree bitwise. */
 static inline void dynamics_robot_power(const dynamics *dyn, const double *s, double ux, double uy, double *v2,
                                         double *input)
 {
     *v2 += s[2] * s[2] + s[3] * s[3];
-    if (dyn->law == LAW_NORMALIZED) *input += ux * s[2] + uy * s[3];
+    if (dyn->law != LAW_GRADIENT) *input += ux * s[2] + uy * s[3]; /* normalized, plugin: u is an input */
 }
 
 /* The power of the actuator limit's force (scale - 1)(u_i - f_i) on a robot it binds
@@ -181,7 +192,8 @@ enum {
     PASS_POWERS = 2,    /* dyn->powers: the energy budget's sums */
     PASS_LIMITED = 4,   /* dyn->limited: the actuator limit */
     PASS_GOALS = 8,     /* dyn->goal: per-robot goals */
-    PASS_VARIANTS = 16
+    PASS_PLUGIN = 16,   /* dyn->controller: u from the plugin, computed at the pass's start */
+    PASS_VARIANTS = 32
 };
 
 static inline unsigned dynamics_pass_variant(const dynamics *dyn) { return dyn->variant; }
@@ -201,6 +213,7 @@ typedef struct dynamics_pass {
     const double *force;  /* their formation forces (2 each) */
     const double *mass;
     const double *goal; /* the owned robots' goals (PASS_GOALS) */
+    const double *control; /* the plugin's u of the owned robots (PASS_PLUGIN) */
     double gain, damping, target[2];
     double max_acceleration;  /* alpha (PASS_LIMITED) */
     double damper, v2, input; /* the powers' sums (powers on) */
@@ -208,8 +221,8 @@ typedef struct dynamics_pass {
 } dynamics_pass;
 
 /* The formation forces at dyn->states into dyn->force (tracking the edges if asked,
- * dynamics_track_edges). Returns, with the powers on, the dampers' power of the counted
- * edges, else 0. No communication. */
+ * dynamics_track_edges), and with a plugin its controls into dyn->control. Returns, with
+ * the powers on, the dampers' power of the counted edges, else 0. No communication. */
 double dynamics_forces(dynamics *dyn);
 
 /* The start of a pass: the formation forces. */
@@ -220,6 +233,7 @@ static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
                           .force = dyn->force + 2 * (size_t)dyn->offset,
                           .mass = dyn->mass,
                           .goal = dyn->goal,
+                          .control = dyn->control,
                           .gain = dyn->gain,
                           .damping = dyn->damping,
                           .target = {dyn->target[0], dyn->target[1]},
@@ -236,7 +250,10 @@ static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned vari
     const double *f = pass->force + 2 * (size_t)l;
     const double *target = (variant & PASS_GOALS) ? pass->goal + 2 * (size_t)l : pass->target;
     double ux, uy;
-    if (quadratic) {
+    if (variant & PASS_PLUGIN) {
+        ux = pass->control[2 * (size_t)l];
+        uy = pass->control[2 * (size_t)l + 1];
+    } else if (quadratic) {
         ux = -pass->gain * (st[0] - target[0]);
         uy = -pass->gain * (st[1] - target[1]);
     } else {

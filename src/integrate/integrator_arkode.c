@@ -531,8 +531,8 @@ static void budget_table(arkode_integrator *ark, ARKodeButcherTable B)
  * path; a non-finite state fails the error test (adaptive) or the time loop's check. */
 static int rhs_full(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
-    (void)t;
     arkode_integrator *ark = data;
+    ark->dyn->time = t; /* a plugin's time */
     dynamics_rhs(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
     record_powers(ark);
     return 0;

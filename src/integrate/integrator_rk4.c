@@ -127,11 +127,15 @@ typedef void stage_function(dynamics *dyn, double h, double *restrict y, double 
 #define RK4_STAGES(V) RK4_STAGE(V, 0) RK4_STAGE(V, 1) RK4_STAGE(V, 2) RK4_STAGE(V, 3)
 RK4_STAGES(0) RK4_STAGES(1) RK4_STAGES(2) RK4_STAGES(3) RK4_STAGES(4) RK4_STAGES(5) RK4_STAGES(6) RK4_STAGES(7)
 RK4_STAGES(8) RK4_STAGES(9) RK4_STAGES(10) RK4_STAGES(11) RK4_STAGES(12) RK4_STAGES(13) RK4_STAGES(14)
-RK4_STAGES(15)
+RK4_STAGES(15) RK4_STAGES(16) RK4_STAGES(17) RK4_STAGES(18) RK4_STAGES(19) RK4_STAGES(20) RK4_STAGES(21)
+RK4_STAGES(22) RK4_STAGES(23) RK4_STAGES(24) RK4_STAGES(25) RK4_STAGES(26) RK4_STAGES(27) RK4_STAGES(28)
+RK4_STAGES(29) RK4_STAGES(30) RK4_STAGES(31)
 #define RK4_ROW(V) {stage_##V##_0, stage_##V##_1, stage_##V##_2, stage_##V##_3}
 static stage_function *const stage_functions[PASS_VARIANTS][RK4_STAGE_COUNT] = {
     RK4_ROW(0),  RK4_ROW(1),  RK4_ROW(2),  RK4_ROW(3),  RK4_ROW(4),  RK4_ROW(5),  RK4_ROW(6),  RK4_ROW(7),
-    RK4_ROW(8),  RK4_ROW(9),  RK4_ROW(10), RK4_ROW(11), RK4_ROW(12), RK4_ROW(13), RK4_ROW(14), RK4_ROW(15)};
+    RK4_ROW(8),  RK4_ROW(9),  RK4_ROW(10), RK4_ROW(11), RK4_ROW(12), RK4_ROW(13), RK4_ROW(14), RK4_ROW(15),
+    RK4_ROW(16), RK4_ROW(17), RK4_ROW(18), RK4_ROW(19), RK4_ROW(20), RK4_ROW(21), RK4_ROW(22), RK4_ROW(23),
+    RK4_ROW(24), RK4_ROW(25), RK4_ROW(26), RK4_ROW(27), RK4_ROW(28), RK4_ROW(29), RK4_ROW(30), RK4_ROW(31)};
 #undef RK4_ROW
 #undef RK4_STAGES
 #undef RK4_STAGE
@@ -140,6 +144,8 @@ static stage_function *const stage_functions[PASS_VARIANTS][RK4_STAGE_COUNT] = {
 static void stage_pass(rk4 *rk, int s)
 {
     dynamics *dyn = rk->base.dyn;
+    if (dyn->controller) /* the plugin's time: the stage's node */
+        dyn->time = params_time(rk->base.params, rk->base.step) + rk4_classic.c[s] * rk->h;
     stage_functions[dynamics_pass_variant(dyn)][s](dyn, rk->h, rk->base.y, rk->sum, dynamics_owned(dyn));
     if (dyn->powers) work_stage(rk, s);
 }
@@ -155,6 +161,7 @@ static void rk4_step_stage(rk4 *rk)
         stage_pass(rk, s);
     }
     dynamics_share(dyn, rk->base.y);
+    if (dyn->controller) dyn->time = params_time(rk->base.params, rk->base.step + 1);
 }
 
 /* ------------------------------------------------------------------------------------ */

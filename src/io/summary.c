@@ -415,10 +415,10 @@ static void summary_json(json *j, const summary *sm)
 
     const budget *b = sm->budget;
     if (b && b->rows > 0) { /* the figures budget_summary prints */
-        bool normalized = b->model.law == LAW_NORMALIZED;
+        bool normalized = b->model.law != LAW_GRADIENT; /* an input power: normalized, plugin */
         key(j, "energy_budget");
         begin(j);
-        key_string(j, "law", normalized ? "normalized" : "gradient");
+        key_string(j, "law", b->model.law == LAW_PLUGIN ? "plugin" : normalized ? "normalized" : "gradient");
         key_number(j, "E_start", b->e_start);
         key_number(j, "t_last", b->t_last);
         key_number(j, "E_last", b->e_last);

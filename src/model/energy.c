@@ -18,7 +18,9 @@ void energy_add_robots(energy_terms *t, const energy_model *m, const double *sta
         double v2 = s[2] * s[2] + s[3] * s[3];
         t->kinetic += 0.5 * mass[l] * v2;
         t->friction += m->damping * v2;
-        if (m->law == LAW_NORMALIZED) {
+        if (m->law == LAW_PLUGIN) {
+            /* a plugin's u is not known here: its input power comes from the passes */
+        } else if (m->law == LAW_NORMALIZED) {
             double direction[2];
             potential_descent_to(m->pot, s, goal_of(m, l), direction);
             t->input += m->gain * (direction[0] * s[2] + direction[1] * s[3]);
@@ -34,7 +36,7 @@ void energy_add_robot_energies(energy_terms *t, const energy_model *m, const dou
     for (int l = 0; l < count; ++l) {
         const double *s = states + 4 * (size_t)(robots ? robots[l] : l);
         t->kinetic += 0.5 * mass[l] * (s[2] * s[2] + s[3] * s[3]);
-        if (m->law != LAW_NORMALIZED) t->potential += m->gain * potential_phi_to(m->pot, s, goal_of(m, l));
+        if (m->law == LAW_GRADIENT) t->potential += m->gain * potential_phi_to(m->pot, s, goal_of(m, l));
     }
 }
 

@@ -424,6 +424,9 @@ static int build_states(sim *s, diagnostics *diag)
     status = build_goals(s, spread_states);
     free(spread_states);
     if (!exchange_all_ok(s->comm, status == 0)) goto out_of_memory;
+    /* control.law = "plugin": loaded and initialized on every rank before any step */
+    if (agree(s, dynamics_set_controller(&s->dyn, p, s->options.controller, s->rank, s->size, diag) == 0, diag))
+        goto fail;
     if (s->restarting) { /* each rank reads its owned robots' states from the checkpoint */
         checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y};
         if (agree(s, checkpoint_read_states(s->comm, &s->resume, &share, diag) == 0, diag)) goto fail;

@@ -37,6 +37,9 @@ typedef struct sim_options {
      * sim_init. */
     int (*add_duties)(struct sim *s, void *context);
     void *context;
+    /* control.law = "plugin" with the controller's functions handed in (the library's
+     * apf_open_options.controller) in place of control.plugin's file; NULL: the file */
+    const apf_controller_plugin *controller;
 } sim_options;
 
 /* How the run ended, the same on every rank once sim_run returns. */
