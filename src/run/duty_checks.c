@@ -58,7 +58,12 @@ static void report_failure(sim *s, apf_index robot, long step)
     double t = params_time(p, step);
     char buffer[APF_NAME_MAX];
     const char *name = params_robot_name(p, robot, buffer);
-    if (region == REGION_NOT_FINITE)
+    if (region == REGION_NOT_FINITE && s->dyn.controller && s->dyn.controller->reported)
+        sim_fail(s, APF_FAIL_NON_FINITE,
+                 "robot %s: non-finite state at t = %.10g (step %ld of %ld): the controller plugin's compute "
+                 "failed (its message above), its u are NaN",
+                 name, t, step, p->steps);
+    else if (region == REGION_NOT_FINITE)
         sim_fail(s, APF_FAIL_NON_FINITE,
                  "robot %s: non-finite state (x = %g, y = %g, vx = %g, vy = %g) at t = %.10g "
                  "(step %ld of %ld): the integration is unstable at h = %g%s",
