@@ -24,7 +24,10 @@ import pathlib
 import numpy as np
 from mpi4py import MPI
 
-__all__ = ["Run", "Error", "version", "library_path"]
+from . import controller as _controller
+from .controller import ControllerState
+
+__all__ = ["Run", "Error", "ControllerState", "version", "library_path"]
 
 # apf_status (apfsim.h), by value
 STATUS_NAMES = {0: "APF_SUCCESS", 1: "APF_ERR_ARGUMENT", 2: "APF_ERR_CONFIG", 3: "APF_ERR_RUN",
@@ -58,7 +61,8 @@ class _Metrics(ctypes.Structure):
 
 class _OpenOptions(ctypes.Structure):
     """apf_open_options"""
-    _fields_ = [("output_dir", ctypes.c_char_p), ("overwrite", ctypes.c_int), ("quiet", ctypes.c_int)]
+    _fields_ = [("output_dir", ctypes.c_char_p), ("overwrite", ctypes.c_int), ("quiet", ctypes.c_int),
+                ("controller", ctypes.POINTER(_controller.Table))]
 
 
 def _comm_type():
@@ -152,20 +156,26 @@ class Run:
     messages name it source_name (default "<text>"), and its relative robots file is taken
     from the current directory. overrides: strings in --set syntax ("simulation.steps=32000").
     output_dir, overwrite, quiet: as -o, --overwrite and -q of the executable.
+    controller: a Python function of an apfsim.ControllerState returning the owned robots'
+    control u, shape (n_owned, 2), in place of the configuration's law (control.law =
+    "plugin" through the C plugin ABI; apfsim.controller's text); None: the configuration's.
     A failure raises apfsim.Error (code ERR_CONFIG for a bad configuration, its text the
     messages with file, line and key) on every rank."""
 
     def __init__(self, config, overrides=(), comm=None, output_dir=None, overwrite=False, quiet=False,
-                 text=None, source_name=None):
+                 text=None, source_name=None, controller=None):
         self._handle = None
         self._finished = None
+        # the callbacks live as long as the run (the library calls them until apf_destroy)
+        self._controller = _controller.make_table(controller) if controller is not None else None
         comm = MPI.COMM_WORLD if comm is None else comm
         if isinstance(overrides, (str, bytes)):
             overrides = [overrides]
         encoded = [o.encode() if isinstance(o, str) else bytes(o) for o in overrides]
         array = (ctypes.c_char_p * max(len(encoded), 1))(*encoded)
         options = _OpenOptions(os.fsencode(output_dir) if output_dir is not None else None,
-                               1 if overwrite else 0, 1 if quiet else 0)
+                               1 if overwrite else 0, 1 if quiet else 0,
+                               ctypes.pointer(self._controller[0]) if self._controller else None)
         if text is None:
             text = isinstance(config, str) and "\n" in config
         handle = _run_p()

@@ -134,6 +134,23 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
         return APF_ERR_MPI;
     }
     run->quiet = options->quiet != 0;
+    /* a program's controller: the plugin law, its functions in place of a file */
+    const char **all = NULL;
+    if (options->controller) {
+        all = calloc((size_t)n_overrides + 2, sizeof *all);
+        if (!all) {
+            exchange_comm_free(run->comm);
+            free(run);
+            set_open_error("apfsim: error: apf_open: out of memory\n");
+            return APF_ERR_MEMORY;
+        }
+        for (int k = 0; k < n_overrides; ++k)
+            all[k] = overrides[k];
+        all[n_overrides] = "control.law=plugin";
+        all[n_overrides + 1] = "control.plugin=\"<program>\"";
+        overrides = all;
+        n_overrides += 2;
+    }
     cli_options cli = {.config_path = path,
                        .config_text = text,
                        .config_source = source_name ? source_name : "<text>",
@@ -141,7 +158,8 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
                        .overrides = (const char **)overrides,
                        .n_overrides = n_overrides,
                        .quiet = run->quiet,
-                       .overwrite = options->overwrite != 0};
+                       .overwrite = options->overwrite != 0,
+                       .controller = options->controller};
     capture c;
     capture_begin(&c);
     int status = program_build_run(&run->s, &cli, run->comm) == 0 ? APF_SUCCESS : APF_ERR_CONFIG;
@@ -150,6 +168,7 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
     /* the first step's look (its rows, its checks): the states are then readable */
     if (status == APF_SUCCESS) status = status_of_loop(sim_advance_to(&run->s, run->s.loop.n));
     char *error = capture_end(&c, run->comm, run->quiet, status != APF_SUCCESS);
+    free(all);
     if (status == APF_SUCCESS) {
         *out = run;
         return status;

@@ -18,6 +18,8 @@ typedef struct cli_options {
     const char *restart_path; /* --restart CHECKPOINT: continue from it, or NULL */
     const char *sweep_path;   /* --sweep SWEEP: an ensemble of runs of CONFIG, or NULL */
     bool resume;              /* --resume: the sweep runs only the members missing from its table */
+    /* the library API's controller (apf_open_options.controller), or NULL */
+    const struct apf_controller_plugin *controller;
 } cli_options;
 
 typedef enum {

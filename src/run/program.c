@@ -149,7 +149,7 @@ int program_build_run(sim *s, const cli_options *options, const apf_comm *comm)
         return 1;
     }
     sim_options run_options = {.quiet = options->quiet, .overwrite = options->overwrite, .advise = true,
-                               .add_duties = add_standard_duties};
+                               .add_duties = add_standard_duties, .controller = options->controller};
     return sim_init(s, &in, &run_options, comm);
 }
 

@@ -27,9 +27,26 @@ apfsim_checked_test(python_context_manager EXPECT_STDOUT "context manager: 0 pro
                     REJECT "Traceback" "apfsim: error" CLEAN ${dir}/context
                     COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/context.py ${case2} ${dir}/context)
 
+# a Python controller reimplementing the gradient law (apfsim.Run(controller=fn), through the
+# controller plugin ABI) against the executable's built-in gradient law on case 2, 3 ranks:
+# the same trajectories (byte for byte: the same arithmetic, -k_f grad phi from the same
+# gradient); a controller that raises or returns the wrong shape stops the run on every rank
+set(gradient_case2 control.law=gradient simulation.t_end=2 simulation.steps=4000)
+apfsim_mpi_test(python_executable_gradient 3 -q ${case2} --set control.law=gradient --set simulation.t_end=2
+                --set simulation.steps=4000 -o ${dir}/executable_gradient)
+apfsim_checked_test(python_controller EXPECT_STDOUT "python controller: 0 problems on 3 ranks"
+                    REJECT "Traceback" CLEAN ${dir}/controller
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/controller.py ${case2} ${dir}/controller
+                            ${gradient_case2})
+add_test(NAME python_controller_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/executable_gradient
+                 ${dir}/controller/gradient)
+set_tests_properties(python_executable_gradient python_controller PROPERTIES FIXTURES_SETUP python_controller)
+set_tests_properties(python_controller_identical PROPERTIES FIXTURES_REQUIRED python_controller)
+
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
-                 python_context_manager)
-set_property(TEST python_case2_pieces python_bad_config python_context_manager APPEND PROPERTY ENVIRONMENT
+                 python_context_manager python_executable_gradient python_controller python_controller_identical)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager python_controller APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
