@@ -8,7 +8,7 @@ import os, re, sys
 
 root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
 scan = [os.path.join(root, d) for d in ('src', 'include')]
-code_dirs = scan + [os.path.join(root, 'tests')]
+code_dirs = scan + [os.path.join(root, 'tests'), os.path.join(root, 'examples')]
 comment = re.compile(r'/\*.*?\*/|//[^\n]*', re.S)
 
 def sources(dirs, ends=('.c', '.h')):

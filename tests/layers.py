@@ -5,7 +5,8 @@ through a circle. Layers, lowest first:
 
     base < model < swarm < config < parallel < integrate < analysis < io < run < sweep < api < (src/main.c)
 
-(api, the public C API, includes include/apfsim/apfsim.h: "apfsim/..." is above every layer.)
+(api, the public C API, includes include/apfsim/apfsim.h: "apfsim/..." is above every layer;
+include/apfsim/controller.h, the plugin ABI, depends on nothing and may be included anywhere.)
 
 No source file found, or a folder that is not a known layer, is a failure."""
 import pathlib
@@ -40,7 +41,9 @@ for path in files:
     rank = LAYERS.index(layer) if layer != "main" else len(LAYERS)
     unit = unit_of(layer, path.stem)
     for used_layer, name in include.findall(path.read_text()):
-        if used_layer == "apfsim" and layer == "api":  # the public header it implements
+        if used_layer == "apfsim" and (layer == "api" or name == "controller"):
+            # api: the public header it implements; controller.h, the plugin ABI, includes
+            # nothing and describes structs every layer may hand a plugin
             continue
         if used_layer not in LAYERS:
             failures.append(f"{path}: includes {used_layer}/{name}.h, not a layer")

@@ -11,8 +11,8 @@
  * This header is all a plugin needs: it includes only <stdint.h>, and everything of
  * apfsim a plugin may call (the potential's gradient, its settings) is a function pointer
  * of the context it is handed, so
- *     cc -shared -fPIC -I PREFIX/include my_law.c -o my_law.so
- * builds one, with no link against libapfsim.
+ *     cc -shared -fPIC -I PREFIX/include gradient.c -o gradient.so
+ * builds one (examples/controllers/gradient.c), with no link against libapfsim.
  *
  * A plugin exports four functions with C linkage (declared below):
  *     int  apf_controller_abi_version(void);    return APF_CONTROLLER_ABI_VERSION

@@ -1,8 +1,6 @@
 /* A controller plugin (see controller.h): loading, the context's helpers, the calls. */
 #include "integrate/controller.h"
 
-#include "integrate/dynamics.h"
-
 #include <dlfcn.h>
 #include <errno.h>
 #include <math.h>
@@ -92,19 +90,25 @@ static int get_vector(apf_controller_context *ctx, const char *name, double *val
     return APF_CONTROLLER_FOUND;
 }
 
+/* Owned robot l's goal (dynamics_goal's rule). */
+static const double *goal_of(const controller_share *share, int l)
+{
+    return share->goal ? share->goal + 2 * (size_t)l : share->pot->target;
+}
+
 static int gradient(const apf_controller_context *ctx, int l, const double q[2], double grad[2])
 {
-    const dynamics *dyn = host_of(ctx)->dyn;
-    if (l < 0 || l >= dyn->n_owned) return -1;
-    potential_gradient_to(dyn->pot, q, dynamics_goal(dyn, l), grad);
+    const controller_share *share = &host_of(ctx)->share;
+    if (l < 0 || l >= share->n_owned) return -1;
+    potential_gradient_to(share->pot, q, goal_of(share, l), grad);
     return 0;
 }
 
 static double potential_value(const apf_controller_context *ctx, int l, const double q[2])
 {
-    const dynamics *dyn = host_of(ctx)->dyn;
-    if (l < 0 || l >= dyn->n_owned) return NAN;
-    return potential_phi_to(dyn->pot, q, dynamics_goal(dyn, l));
+    const controller_share *share = &host_of(ctx)->share;
+    if (l < 0 || l >= share->n_owned) return NAN;
+    return potential_phi_to(share->pot, q, goal_of(share, l));
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -170,15 +174,15 @@ static int load_file(controller *c, const apf_params *p, diagnostics *diag)
     return 0;
 }
 
-controller *controller_open(const apf_params *params, const apf_controller_plugin *given, const dynamics *dyn,
-                            int rank, int n_ranks, diagnostics *diag)
+controller *controller_open(const apf_params *params, const apf_controller_plugin *given,
+                            const controller_share *share, int rank, int n_ranks, diagnostics *diag)
 {
     controller *c = calloc(1, sizeof *c);
     if (!c) {
         diagnostics_add(diag, "out of memory for the controller plugin");
         return NULL;
     }
-    c->dyn = dyn;
+    c->share = *share;
     c->settings = &params->plugin_settings;
     snprintf(c->settings_key, sizeof c->settings_key, "control.plugin_settings");
     if (given) {
@@ -218,12 +222,12 @@ controller *controller_open(const apf_params *params, const apf_controller_plugi
                                     .gradient = gradient,
                                     .potential = potential_value,
                                     .host = c};
-    const formation_part *part = dyn->part;
-    c->state = (apf_controller_state){.n_owned = dyn->n_owned,
-                                      .n_local = dyn->n_local,
-                                      .owned_offset = dyn->offset,
-                                      .global = dyn->pt->global,
-                                      .mass = dyn->mass,
+    const formation_part *part = share->part;
+    c->state = (apf_controller_state){.n_owned = share->n_owned,
+                                      .n_local = share->n_local,
+                                      .owned_offset = share->offset,
+                                      .global = share->global,
+                                      .mass = share->mass,
                                       .n_edges = part->n_edges,
                                       .edges = (const apf_controller_edge *)(const void *)part->edge,
                                       .stiffness = part->stiffness,

@@ -9,8 +9,19 @@
 #include "apfsim/controller.h"
 #include "base/diagnostics.h"
 #include "base/params.h"
+#include "model/formation.h"
+#include "model/potential.h"
 
-struct dynamics;
+/* What the plugin sees of the rank's robots and what its helpers need: the dynamics'
+ * arrays, lent (no copy; they live as long as the run). */
+typedef struct controller_share {
+    const potential *pot;
+    const double *goal;       /* 2 n_owned: the owned robots' goals, or NULL: pot->target */
+    int n_owned, n_local, offset; /* as in the partition */
+    const apf_index *global;  /* n_local global indices */
+    const double *mass;       /* n_owned */
+    const formation_part *part; /* the rank's edges */
+} controller_share;
 
 typedef struct controller {
     apf_controller_plugin fn;      /* the plugin's functions */
@@ -18,7 +29,7 @@ typedef struct controller {
     apf_controller_context ctx;    /* handed to every call */
     apf_controller_state state;    /* the view compute gets: the dynamics' arrays, no copy */
     const apf_plugin_settings *settings; /* control.plugin_settings (the run's params) */
-    const struct dynamics *dyn;    /* the potential and the owned robots' goals, for the helpers */
+    controller_share share;        /* the potential and the owned robots' goals, for the helpers */
     char path[APF_PATH_MAX];       /* the plugin as resolved */
     char settings_key[64];         /* "control.plugin_settings", for the helpers' messages */
     bool initialized;              /* init returned 0: destroy is due */
@@ -26,12 +37,12 @@ typedef struct controller {
 } controller;
 
 /* The plugin of params (control.plugin, relative to the config file's directory), or the
- * table given (non-NULL: no file is loaded), initialized for dyn's owned robots. Returns
+ * table given (non-NULL: no file is loaded), initialized for the share's owned robots. Returns
  * the controller, or NULL with the reason in diag ("FILE:LINE: control.plugin: PATH: ...":
  * no such file, a missing symbol, another ABI version, a failing init). Local: the caller
  * agrees over the ranks. */
-controller *controller_open(const apf_params *params, const apf_controller_plugin *given, const struct dynamics *dyn,
-                            int rank, int n_ranks, diagnostics *diag);
+controller *controller_open(const apf_params *params, const apf_controller_plugin *given,
+                            const controller_share *share, int rank, int n_ranks, diagnostics *diag);
 /* The controls u (2 per owned robot) at the local states (4 per local robot) at time t.
  * Returns 0, or -1 when the plugin failed: u is then NaN (the time loop's finiteness check
  * stops the run) and the plugin's message is printed once on this rank. */

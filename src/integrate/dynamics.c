@@ -91,7 +91,15 @@ int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_c
         return -1;
     }
     dyn->time = params->t_start;
-    dyn->controller = controller_open(params, given, dyn, rank, n_ranks, diag);
+    controller_share share = {.pot = dyn->pot,
+                              .goal = dyn->goal,
+                              .n_owned = dyn->n_owned,
+                              .n_local = dyn->n_local,
+                              .offset = dyn->offset,
+                              .global = dyn->pt->global,
+                              .mass = dyn->mass,
+                              .part = dyn->part};
+    dyn->controller = controller_open(params, given, &share, rank, n_ranks, diag);
     if (!dyn->controller) return -1;
     update_variant(dyn);
     return 0;
