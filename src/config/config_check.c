@@ -597,6 +597,11 @@ void config_print_notes(FILE *stream, const apf_params *params)
                 "symmetric Jacobian moves its eigenvalues towards 0: the advisor's step limit stays on the safe "
                 "side\n",
                 params->max_acceleration);
+    if (params->law == LAW_PLUGIN) /* the plugin is loaded by a run, not by --check */
+        fprintf(stream, "# note: control.law = \"plugin\": the plugin %s is loaded when the run starts (--check does "
+                "not load it); the stability advisor does not see its law and linearises the gradient law "
+                "-control.gain grad phi with the formation's springs in its place\n",
+                params->plugin);
     int n = (int)params->n_robots; /* a whole swarm's (--check makes a spread one whole) */
     if (n < 2) return;
     bool *linked = calloc((size_t)n, sizeof *linked);

@@ -93,3 +93,20 @@ list(APPEND plugin_tests plugins_error_compute_fails plugins_settings_good plugi
 
 set_property(TEST ${plugin_tests} APPEND PROPERTY FIXTURES_REQUIRED plugins_built)
 set_property(TEST plugins_build ${plugin_tests} APPEND PROPERTY LABELS plugins)
+
+# the settings' own checks (no plugin loaded): a plugin without the plugin law, the plugin
+# law without a plugin, the schemes that evaluate u outside the pass
+apfsim_run_test(plugins_config_plugin_without_law 1 STATUS 1
+                EXPECT "control.plugin: a plugin is named but control.law is not \"plugin\""
+                ARGS --check ${case2} --set control.plugin=x.so)
+apfsim_run_test(plugins_config_law_without_plugin 1 STATUS 1
+                EXPECT "control.plugin: control.law = \"plugin\" needs the controller's shared object"
+                ARGS --check ${case2} --set control.law=plugin)
+apfsim_run_test(plugins_config_step_coupling 1 STATUS 1
+                EXPECT "simulation.coupling: a plugin's control is evaluated at every stage"
+                ARGS --check configs/plugins/flocking.cfg --set simulation.coupling=step)
+apfsim_run_test(plugins_config_settings_set 1 EXPECT_STDOUT "    a = 4[^.]" "    v = .1[.]0, 2[.]0.[^0-9]"
+                ARGS --check configs/plugins/flocking.cfg --set control.plugin_settings.a=4
+                     --set control.plugin_settings.v=[1,2])
+set_property(TEST plugins_config_plugin_without_law plugins_config_law_without_plugin plugins_config_step_coupling
+             plugins_config_settings_set APPEND PROPERTY LABELS plugins quick)
