@@ -44,6 +44,19 @@ set_tests_properties(plugins_grid_builtin plugins_grid_gradient PROPERTIES FIXTU
 set_tests_properties(plugins_grid_identical PROPERTIES FIXTURES_REQUIRED plugins_grid)
 list(APPEND plugin_tests plugins_grid_builtin plugins_grid_gradient plugins_grid_identical)
 
+# ... and a 10^4-robot spread swarm (100 x 100 grid) on 3 ranks
+set(swarm configs/swarm_grid_1000.cfg --set robots.rows=100 --set robots.cols=100 --set simulation.t_end=0.1
+          --set simulation.steps=100 --set simulation.output_every=10 --set simulation.output_format=text)
+apfsim_mpi_test(plugins_swarm_1e4_builtin 3 -q ${swarm} -o ${dir}/swarm_builtin)
+apfsim_mpi_test(plugins_swarm_1e4_gradient 3 -q ${swarm} --set control.law=plugin
+                --set control.plugin=${work}/gradient.so -o ${dir}/swarm_gradient)
+add_test(NAME plugins_swarm_1e4_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/swarm_builtin
+                 ${dir}/swarm_gradient)
+set_tests_properties(plugins_swarm_1e4_builtin plugins_swarm_1e4_gradient PROPERTIES FIXTURES_SETUP plugins_swarm)
+set_tests_properties(plugins_swarm_1e4_identical PROPERTIES FIXTURES_REQUIRED plugins_swarm)
+list(APPEND plugin_tests plugins_swarm_1e4_builtin plugins_swarm_1e4_gradient plugins_swarm_1e4_identical)
+
 # the flocking law (Olfati-Saber 2006, algorithm 1): configs/plugins/flocking.cfg on 1, 2, 3
 # ranks, the same files; the 3-rank run against numpy's integration and the law's properties
 set(flocking configs/plugins/flocking.cfg --set control.plugin=${work}/flocking.so)

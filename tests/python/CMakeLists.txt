@@ -44,9 +44,30 @@ add_test(NAME python_controller_identical
 set_tests_properties(python_executable_gradient python_controller PROPERTIES FIXTURES_SETUP python_controller)
 set_tests_properties(python_controller_identical PROPERTIES FIXTURES_REQUIRED python_controller)
 
+# ... and on a 10^4-robot spread swarm (100 x 100 grid, radius edges, ghosts) on 3 ranks
+set(swarm_sets robots.rows=100 robots.cols=100 simulation.t_end=0.1 simulation.steps=100 simulation.output_every=10
+               simulation.output_format=text)
+set(swarm_args)
+foreach(set IN LISTS swarm_sets)
+  list(APPEND swarm_args --set ${set})
+endforeach()
+apfsim_mpi_test(python_executable_swarm 3 -q configs/swarm_grid_1000.cfg ${swarm_args} -o ${dir}/executable_swarm)
+apfsim_checked_test(python_controller_swarm
+                    EXPECT_STDOUT "gradient_controller: 10000 of 10000 robots driven by the Python law on 3 ranks"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/controller_swarm
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/gradient_controller.py
+                            configs/swarm_grid_1000.cfg ${dir}/controller_swarm ${swarm_sets})
+add_test(NAME python_controller_swarm_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/executable_swarm
+                 ${dir}/controller_swarm)
+set_tests_properties(python_executable_swarm python_controller_swarm PROPERTIES FIXTURES_SETUP python_swarm)
+set_tests_properties(python_controller_swarm_identical PROPERTIES FIXTURES_REQUIRED python_swarm)
+
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
-                 python_context_manager python_executable_gradient python_controller python_controller_identical)
-set_property(TEST python_case2_pieces python_bad_config python_context_manager python_controller APPEND PROPERTY ENVIRONMENT
+                 python_context_manager python_executable_gradient python_controller python_controller_identical
+                 python_executable_swarm python_controller_swarm python_controller_swarm_identical)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager python_controller python_controller_swarm
+             APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
