@@ -30,6 +30,17 @@ set_tests_properties(plugins_case2_builtin plugins_case2_gradient PROPERTIES FIX
 set_tests_properties(plugins_case2_identical plugins_case2_diagnostics PROPERTIES FIXTURES_REQUIRED plugins_case2)
 list(APPEND plugin_tests plugins_case2_builtin plugins_case2_gradient plugins_case2_identical plugins_case2_diagnostics)
 
+# ... and through ARKode (adaptive Dormand-Prince: the plugin at every right-hand side's t)
+apfsim_mpi_test(plugins_arkode_builtin 3 -q configs/case2_arkode.cfg --set control.law=gradient -o ${dir}/arkode_builtin)
+apfsim_mpi_test(plugins_arkode_gradient 3 -q configs/case2_arkode.cfg --set control.law=plugin
+                --set control.plugin=${work}/gradient.so -o ${dir}/arkode_gradient)
+add_test(NAME plugins_arkode_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/arkode_builtin
+                 ${dir}/arkode_gradient)
+set_tests_properties(plugins_arkode_builtin plugins_arkode_gradient PROPERTIES FIXTURES_SETUP plugins_arkode)
+set_tests_properties(plugins_arkode_identical PROPERTIES FIXTURES_REQUIRED plugins_arkode)
+list(APPEND plugin_tests plugins_arkode_builtin plugins_arkode_gradient plugins_arkode_identical)
+
 # ... and on a spread swarm (a 20 x 20 grid with radius edges: each rank makes its share,
 # the plugin sees its owned robots and their ghosts) on 3 ranks
 set(grid configs/swarm_grid_1000.cfg --set robots.rows=20 --set robots.cols=20 --set simulation.t_end=0.2
