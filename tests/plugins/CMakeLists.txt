@@ -30,6 +30,24 @@ set_tests_properties(plugins_case2_builtin plugins_case2_gradient PROPERTIES FIX
 set_tests_properties(plugins_case2_identical plugins_case2_diagnostics PROPERTIES FIXTURES_REQUIRED plugins_case2)
 list(APPEND plugin_tests plugins_case2_builtin plugins_case2_gradient plugins_case2_identical plugins_case2_diagnostics)
 
+# a restart: the plugin is loaded and initialized again from the checkpoint's configuration,
+# and a stateless law (gradient.so) continues into the same files as the run without a stop
+apfsim_mpi_test(plugins_restart_full 2 -q ${case2} --set control.law=plugin --set control.plugin=${work}/gradient.so
+                --set simulation.t_end=1 --set simulation.steps=2000 --set simulation.checkpoint_every=700
+                -o ${dir}/restart_full)
+apfsim_checked_test(plugins_restart_continued
+                    COMMAND sh -c "rm -rf \"$1\" && cp -r \"$0\" \"$1\" && exec \"$2\" \"$3\" 2 \"$4\" -q --restart \"$1/checkpoint.bin\""
+                            ${dir}/restart_full ${dir}/restart_continued ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}
+                            $<TARGET_FILE:apfsim>)
+add_test(NAME plugins_restart_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/restart_full
+                 ${dir}/restart_continued)
+set_tests_properties(plugins_restart_full PROPERTIES FIXTURES_SETUP plugins_restart_run)
+set_tests_properties(plugins_restart_continued PROPERTIES FIXTURES_REQUIRED plugins_restart_run
+                     FIXTURES_SETUP plugins_restarted)
+set_tests_properties(plugins_restart_identical PROPERTIES FIXTURES_REQUIRED plugins_restarted)
+list(APPEND plugin_tests plugins_restart_full plugins_restart_continued plugins_restart_identical)
+
 # ... and through ARKode (adaptive Dormand-Prince: the plugin at every right-hand side's t)
 apfsim_mpi_test(plugins_arkode_builtin 3 -q configs/case2_arkode.cfg --set control.law=gradient -o ${dir}/arkode_builtin)
 apfsim_mpi_test(plugins_arkode_gradient 3 -q configs/case2_arkode.cfg --set control.law=plugin
