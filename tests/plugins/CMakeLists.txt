@@ -152,3 +152,8 @@ apfsim_run_test(plugins_config_settings_set 1 EXPECT_STDOUT "    a = 4[^.]" "   
                      --set control.plugin_settings.v=[1,2])
 set_property(TEST plugins_config_plugin_without_law plugins_config_law_without_plugin plugins_config_step_coupling
              plugins_config_settings_set APPEND PROPERTY LABELS plugins quick)
+# under the sanitizers: the loader's paths (each refusal, a failing compute, the settings),
+# a plugin's run on a spread swarm and with ghosts of a list (the ABI's arrays read)
+apfsim_sanitize(plugins_build plugins_error_missing_file plugins_error_missing_symbol plugins_error_abi_mismatch
+                plugins_error_init_fails plugins_error_settings_wrong_type plugins_error_compute_fails
+                plugins_grid_gradient plugins_flocking_np3 plugins_settings_good)
