@@ -105,6 +105,8 @@ if(APFSIM_SANITIZE)
 endif()
 
 add_library(apfsim_core STATIC
+  src/api/api.c
+  src/program/program.c
   src/analysis/budget.c
   src/analysis/rigidity.c
   src/analysis/stability.c
@@ -162,7 +164,7 @@ add_library(apfsim_core STATIC
   src/run/duty_summary.c
   src/run/hooks.c
   src/run/loop.c
-  src/run/program.c
+  src/run/run_inputs.c
   src/run/stop.c
   src/base/text_buffer.c
   src/base/timers.c
@@ -174,7 +176,7 @@ add_library(apfsim_core STATIC
   src/sweep/sweep_members.c
   src/sweep/sweep_run.c
   src/sweep/sweep_table.c)
-target_include_directories(apfsim_core PUBLIC src include)
+target_include_directories(apfsim_core PUBLIC src include ${PROJECT_BINARY_DIR}/include)
 target_compile_definitions(apfsim_core PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(apfsim_core PUBLIC MPI::MPI_C PkgConfig::LIBCONFIG PkgConfig::QHULL HDF5::HDF5 m ${CMAKE_DL_LIBS}
                       PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr PkgConfig::LAPACKE
@@ -199,7 +201,7 @@ target_link_libraries(apfsim_phi PRIVATE apfsim_core apfsim_warnings)
 include(GNUInstallDirs)
 configure_file(include/apfsim/apfsim.h.in ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h @ONLY)
 get_target_property(apfsim_core_sources apfsim_core SOURCES)
-add_library(apfsim_lib_objects OBJECT ${apfsim_core_sources} src/api/api.c)
+add_library(apfsim_lib_objects OBJECT ${apfsim_core_sources})
 set_target_properties(apfsim_lib_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
 target_include_directories(apfsim_lib_objects PUBLIC src include ${PROJECT_BINARY_DIR}/include)
 target_compile_definitions(apfsim_lib_objects PUBLIC APFSIM_VERSION="${PROJECT_VERSION}")
@@ -212,6 +214,7 @@ foreach(kind IN ITEMS shared static)
   add_library(apfsim_${kind} ${type} $<TARGET_OBJECTS:apfsim_lib_objects>)
   set_target_properties(apfsim_${kind} PROPERTIES OUTPUT_NAME apfsim)
   target_include_directories(apfsim_${kind} INTERFACE $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+                             $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(apfsim_${kind} PUBLIC MPI::MPI_C PRIVATE ${apfsim_private_libraries})
 endforeach()
@@ -226,7 +229,14 @@ install(TARGETS apfsim_shared EXPORT apfsimTargets LIBRARY DESTINATION ${CMAKE_I
 install(TARGETS apfsim_static ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES ${PROJECT_BINARY_DIR}/include/apfsim/apfsim.h include/apfsim/controller.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/apfsim)
-# find_package(apfsim): apfsim::apfsim (the shared library), MPI found for its header
+# find_package(apfsim): apfsim::apfsim (the shared library), MPI found for its header, and
+# apfsim::apfsim_static (libapfsim.a with the libraries it needs: their paths as found here)
+foreach(target SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsolspgmr_shared)
+  get_target_property(location ${target} LOCATION)
+  list(APPEND apfsim_static_dependencies ${location})
+endforeach()
+list(APPEND apfsim_static_dependencies ${LIBCONFIG_LINK_LIBRARIES} ${QHULL_LINK_LIBRARIES} ${LAPACKE_LINK_LIBRARIES}
+     ${HDF5_C_LIBRARIES} ${ZLIB_LIBRARIES} m ${CMAKE_DL_LIBS})
 include(CMakePackageConfigHelpers)
 set(apfsim_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/apfsim)
 install(EXPORT apfsimTargets NAMESPACE apfsim:: DESTINATION ${apfsim_cmake_dir})

@@ -56,7 +56,8 @@ class _Metrics(ctypes.Structure):
     _fields_ = [("step", ctypes.c_long), ("steps_done", ctypes.c_long), ("time", ctypes.c_double),
                 ("centroid", ctypes.c_double * 2), ("centroid_distance", ctypes.c_double),
                 ("max_formation_error", ctypes.c_double), ("min_obstacle_clearance", ctypes.c_double),
-                ("min_workspace_clearance", ctypes.c_double)]
+                ("min_workspace_clearance", ctypes.c_double), ("min_robot_separation", ctypes.c_double),
+                ("robot_contacts", ctypes.c_int64), ("saturated_stages", ctypes.c_int64)]
 
 
 class _OpenOptions(ctypes.Structure):
@@ -120,6 +121,8 @@ _open_file = _declare("apf_open_file", ctypes.c_int, _Comm, ctypes.c_char_p, _ch
                       ctypes.POINTER(_OpenOptions), ctypes.POINTER(_run_p))
 _open_text = _declare("apf_open_text", ctypes.c_int, _Comm, ctypes.c_char_p, ctypes.c_char_p, _char_pp,
                       ctypes.c_int, ctypes.POINTER(_OpenOptions), ctypes.POINTER(_run_p))
+_open_checkpoint = _declare("apf_open_checkpoint", ctypes.c_int, _Comm, ctypes.c_char_p, ctypes.c_char_p, _char_pp,
+                            ctypes.c_int, ctypes.POINTER(_OpenOptions), ctypes.POINTER(_run_p))
 _open_error_text = _declare("apf_open_error_text", ctypes.c_char_p)
 _step = _declare("apf_step", ctypes.c_int, _run_p, ctypes.c_long)
 _step_to_time = _declare("apf_step_to_time", ctypes.c_int, _run_p, ctypes.c_double)
@@ -131,6 +134,7 @@ _owned_count = _declare("apf_owned_count", ctypes.c_int, _run_p)
 _owned_indices = _declare("apf_owned_indices", ctypes.c_int, _run_p, ctypes.POINTER(ctypes.c_int64), ctypes.c_int)
 _owned_states = _declare("apf_owned_states", ctypes.POINTER(ctypes.c_double), _run_p)
 _get_metrics = _declare("apf_get_metrics", ctypes.c_int, _run_p, ctypes.POINTER(_Metrics))
+_outcome = _declare("apf_outcome", ctypes.c_char_p, _run_p)
 _write_checkpoint = _declare("apf_write_checkpoint", ctypes.c_int, _run_p)
 _finish = _declare("apf_finish", ctypes.c_int, _run_p)
 _destroy = _declare("apf_destroy", None, _run_p)
@@ -156,14 +160,18 @@ class Run:
     messages name it source_name (default "<text>"), and its relative robots file is taken
     from the current directory. overrides: strings in --set syntax ("simulation.steps=32000").
     output_dir, overwrite, quiet: as -o, --overwrite and -q of the executable.
+    restart: the path of a checkpoint (DIR/checkpoint.bin, from write_checkpoint or
+    simulation.checkpoint_every) to continue, as `apfsim --restart CHECKPOINT [CONFIG]`
+    (apf_open_checkpoint): config None takes the checkpoint's own configuration, and the run
+    goes on into the checkpoint's directory; on any number of ranks.
     controller: a Python function of an apfsim.ControllerState returning the owned robots'
     control u, shape (n_owned, 2), in place of the configuration's law (control.law =
     "plugin" through the C plugin ABI; apfsim.controller's text); None: the configuration's.
     A failure raises apfsim.Error (code ERR_CONFIG for a bad configuration, its text the
     messages with file, line and key) on every rank."""
 
-    def __init__(self, config, overrides=(), comm=None, output_dir=None, overwrite=False, quiet=False,
-                 text=None, source_name=None, controller=None):
+    def __init__(self, config=None, overrides=(), comm=None, output_dir=None, overwrite=False, quiet=False,
+                 text=None, source_name=None, restart=None, controller=None):
         self._handle = None
         self._finished = None
         # the callbacks live as long as the run (the library calls them until apf_destroy)
@@ -180,15 +188,23 @@ class Run:
             text = isinstance(config, str) and "\n" in config
         handle = _run_p()
         c_comm = _Comm(MPI._handleof(comm))
-        if text:
+        if restart is not None:
+            if text:
+                raise ValueError("apfsim.Run: restart takes a configuration file's path (or None), not text")
+            call = "apf_open_checkpoint"
+            status = _open_checkpoint(c_comm, os.fsencode(restart), os.fsencode(config) if config is not None else None,
+                                      array, len(encoded), ctypes.byref(options), ctypes.byref(handle))
+        elif text:
+            call = "apf_open_text"
             name = source_name.encode() if source_name else None
             status = _open_text(c_comm, config.encode(), name, array, len(encoded), ctypes.byref(options),
                                 ctypes.byref(handle))
         else:
+            call = "apf_open_file"
             status = _open_file(c_comm, os.fsencode(config), array, len(encoded), ctypes.byref(options),
                                 ctypes.byref(handle))
         if status != SUCCESS:
-            raise Error(status, _text(_open_error_text()), "apf_open_text" if text else "apf_open_file")
+            raise Error(status, _text(_open_error_text()), call)
         self._handle = handle
         self.comm = comm
 
@@ -295,14 +311,24 @@ class Run:
     def metrics(self):
         """The run's figures so far, the same on every rank (apf_metrics as a dict:
         step, steps_done, time, centroid (x, y), centroid_distance, max_formation_error,
-        min_obstacle_clearance, min_workspace_clearance; one with nothing to measure is
-        +-inf). Collective: every rank reads it."""
+        min_obstacle_clearance, min_workspace_clearance, min_robot_separation,
+        robot_contacts, saturated_stages; one with nothing to measure is +-inf).
+        Collective: every rank reads it."""
         m = _Metrics()
         self._check(_get_metrics(self._live(), ctypes.byref(m)), "apf_get_metrics")
         return {"step": m.step, "steps_done": m.steps_done, "time": m.time,
                 "centroid": (m.centroid[0], m.centroid[1]), "centroid_distance": m.centroid_distance,
                 "max_formation_error": m.max_formation_error, "min_obstacle_clearance": m.min_obstacle_clearance,
-                "min_workspace_clearance": m.min_workspace_clearance}
+                "min_workspace_clearance": m.min_workspace_clearance,
+                "min_robot_separation": m.min_robot_separation, "robot_contacts": m.robot_contacts,
+                "saturated_stages": m.saturated_stages}
+
+    @property
+    def outcome(self):
+        """"running", "ended" (it ended early: finish settles how), and after finish the
+        end's kind as summary.json's "failure" names it ("completed", "collision",
+        "robot_collision", ...): apf_outcome. Local."""
+        return _outcome(self._live()).decode()
 
     def write_checkpoint(self):
         """DIR/checkpoint.bin of the current step (apfsim --restart continues it). Collective."""

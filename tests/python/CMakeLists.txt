@@ -26,6 +26,23 @@ apfsim_checked_test(python_bad_config
 apfsim_checked_test(python_context_manager EXPECT_STDOUT "context manager: 0 problems on 3 ranks"
                     REJECT "Traceback" "apfsim: error" CLEAN ${dir}/context
                     COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/context.py ${case2} ${dir}/context)
+apfsim_checked_test(python_restart EXPECT_STDOUT "restart: ([3-9]|[1-9][0-9]) of \\1 files identical to the whole run's, 0 problems"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/restart
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/restart.py ${case2} ${dir}/restart)
+apfsim_mpi_test(python_executable_swarm_10k 3 -q tests/configs/swarm_10k.cfg -o ${dir}/executable_swarm_10k)
+apfsim_checked_test(python_swarm_10k EXPECT_STDOUT "swarm: 10000 robots on 3 ranks, owned sets a partition: True, 0 ranks"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/swarm_10k
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/swarm.py tests/configs/swarm_10k.cfg ${dir}/swarm_10k)
+add_test(NAME python_swarm_10k_identical
+         COMMAND sh -c "\"$0\" \"$1\" \"$2/trajectory.h5\" \"$3/trajectory.h5\" && cmp \"$2/diagnostics.dat\" \"$3/diagnostics.dat\""
+                 ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/comm/same_h5.py ${dir}/executable_swarm_10k
+                 ${dir}/swarm_10k)
+set_tests_properties(python_executable_swarm_10k python_swarm_10k PROPERTIES FIXTURES_SETUP python_swarm)
+set_tests_properties(python_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED python_swarm)
+apfsim_checked_test(python_contact_metrics EXPECT_STDOUT "contact metrics: [1-9][0-9]* contacts, separation -[0-9.e-]+, 0 problems on 3 ranks"
+                    REJECT "Traceback" CLEAN ${dir}/contact
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/contact_metrics.py configs/safety/antipodal_swap.cfg
+                            ${dir}/contact)
 
 # a Python controller reimplementing the gradient law (apfsim.Run(controller=fn), through the
 # controller plugin ABI) against the executable's built-in gradient law on case 2, 3 ranks:
@@ -64,10 +81,12 @@ set_tests_properties(python_executable_swarm python_controller_swarm PROPERTIES 
 set_tests_properties(python_controller_swarm_identical PROPERTIES FIXTURES_REQUIRED python_swarm)
 
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
-                 python_context_manager python_executable_gradient python_controller python_controller_identical
-                 python_executable_swarm python_controller_swarm python_controller_swarm_identical)
-set_property(TEST python_case2_pieces python_bad_config python_context_manager python_controller python_controller_swarm
-             APPEND PROPERTY ENVIRONMENT
+                 python_context_manager python_restart python_executable_swarm_10k python_swarm_10k
+                 python_swarm_10k_identical python_contact_metrics python_executable_gradient python_controller
+                 python_controller_identical python_executable_swarm python_controller_swarm
+                 python_controller_swarm_identical)
+set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k
+             python_contact_metrics python_controller python_controller_swarm APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
