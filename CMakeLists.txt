@@ -127,6 +127,7 @@ add_library(apfsim_core STATIC
   src/integrate/integrator.c
   src/integrate/integrator_arkode.c
   src/integrate/integrator_rk4.c
+  src/integrate/safety_filter.c
   src/integrate/integrators.c
   src/io/checkpoint.c
   src/io/failure.c
@@ -144,6 +145,7 @@ add_library(apfsim_core STATIC
   src/swarm/contact_list.c
   src/parallel/contact_halo.c
   src/run/duty_contact.c
+  src/run/duty_safety.c
   src/parallel/exchange.c
   src/parallel/spread.c
   src/parallel/spread_block.c
