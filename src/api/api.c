@@ -202,6 +202,21 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
     }
     apf_open_options defaults = {0};
     if (!options) options = &defaults;
+    /* a program's controller: the plugin law, its functions in place of a file */
+    const char **all = NULL;
+    if (options->controller) {
+        all = calloc((size_t)n_overrides + 2, sizeof *all);
+        if (!all) {
+            set_open_error("apfsim: error: apf_open: out of memory\n");
+            return APF_ERR_MEMORY;
+        }
+        for (int k = 0; k < n_overrides; ++k)
+            all[k] = overrides[k];
+        all[n_overrides] = "control.law=plugin";
+        all[n_overrides + 1] = "control.plugin=\"<program>\"";
+        overrides = all;
+        n_overrides += 2;
+    }
     cli_options cli = {.config_path = path,
                        .config_text = text,
                        .config_source = source_name ? source_name : "<text>",
@@ -210,8 +225,11 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
                        .overrides = (const char **)overrides,
                        .n_overrides = n_overrides,
                        .quiet = options->quiet != 0,
-                       .overwrite = options->overwrite != 0};
-    return open_run(comm, &cli, options->quiet == 0, NULL, NULL, out, NULL);
+                       .overwrite = options->overwrite != 0,
+                       .controller = options->controller};
+    int status = open_run(comm, &cli, options->quiet == 0, NULL, NULL, out, NULL);
+    free(all);
+    return status;
 }
 
 APF_EXPORT int apf_open_args(MPI_Comm comm, int argc, char **argv, apf_run **run)

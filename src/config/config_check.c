@@ -471,6 +471,37 @@ static void check_acceleration_limit(check_context *ctx)
                "treats apart: expected arkode.imex = false or max_acceleration = \"none\"");
 }
 
+/* control.law = "plugin" (integrate/controller.c): a plugin named, and the schemes that
+ * evaluate u outside the right-hand side's pass (the step coupling's hold, ARKode's IMEX
+ * split) refused. The plugin's path is kept as given; its line is kept for the loader's
+ * messages (a missing file, symbol, ABI version or a failing init, at setup). */
+static void check_plugin(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    p->has_plugin = p->law == LAW_PLUGIN; /* run.cfg writes the plugin's keys with its law only */
+    p->plugin_line = given_line(ctx, "control.plugin");
+    bool named = strcmp(p->plugin, "none") != 0;
+    if (p->law != LAW_PLUGIN) {
+        if (named)
+            report(ctx, p->plugin_line, "control.plugin",
+                   "a plugin is named but control.law is not \"plugin\": expected control.law = \"plugin\" or no "
+                   "control.plugin");
+        return;
+    }
+    if (!named)
+        report(ctx, given_line(ctx, "control.law"), "control.plugin",
+               "control.law = \"plugin\" needs the controller's shared object: expected control.plugin = "
+               "\"path/to/lib.so\"");
+    if (p->coupling == COUPLING_STEP)
+        report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
+               "a plugin's control is evaluated at every stage: expected coupling = \"stage\" with control.law = "
+               "\"plugin\"");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        report(ctx, given_line(ctx, "arkode.imex"), "arkode.imex",
+               "ARKode's IMEX split evaluates the control apart from the springs: expected arkode.imex = false "
+               "with control.law = \"plugin\"");
+}
+
 /* Bodies that overlap at the start (a whole swarm's, with the contact search or the
  * filter on): refused here with the robot's file line, before any step; a spread swarm's
  * are found at its setup's first look (run/duty_contact.c). A cell list of cells 2 r_max:
@@ -655,6 +686,10 @@ static void check_models(check_context *ctx)
         report(ctx, given_line(ctx, "arkode.imex"), "arkode.imex",
                "the IMEX split is the double integrator's (springs and dq/dt = v implicit): expected arkode.imex = "
                "false with \"%s\" robots", name);
+    if (p->law == LAW_PLUGIN) /* the kinematic pass (dynamics_model.c) computes its own command */
+        report(ctx, given_line(ctx, "control.law"), "control.law",
+               "a controller plugin drives double integrators only (it returns the force u): expected "
+               "control.law = \"gradient\" or \"normalized\" with \"%s\" robots", name);
     if (model == MODEL_UNICYCLE && p->coupling == COUPLING_STEP)
         report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
                "the 2005 step coupling holds u - f over a step, but a unicycle's command turns with its heading: "
@@ -686,6 +721,7 @@ static void check_models(check_context *ctx)
 
 static void check_combinations(check_context *ctx)
 {
+    check_plugin(ctx);
     apf_params *p = ctx->params;
     if (p->gradient == GRADIENT_PROBE && p->law != LAW_NORMALIZED)
         report(ctx, given_line(ctx, "potential.gradient"), "potential.gradient",
@@ -785,6 +821,11 @@ void config_print_notes(FILE *stream, const apf_params *params)
                 "symmetric Jacobian moves its eigenvalues towards 0: the advisor's step limit stays on the safe "
                 "side\n",
                 params->max_acceleration);
+    if (params->law == LAW_PLUGIN) /* the plugin is loaded by a run, not by --check */
+        fprintf(stream, "# note: control.law = \"plugin\": the plugin %s is loaded when the run starts (--check does "
+                "not load it); the stability advisor does not see its law and linearises the gradient law "
+                "-control.gain grad phi with the formation's springs in its place\n",
+                params->plugin);
     int n = (int)params->n_robots; /* a whole swarm's (--check makes a spread one whole) */
     if (n < 2) return;
     bool *linked = calloc((size_t)n, sizeof *linked);

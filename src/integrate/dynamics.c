@@ -12,7 +12,7 @@ static void update_variant(dynamics *dyn)
 {
     dyn->variant = (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
                    (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u) |
-                   (dyn->filter ? PASS_SAFETY : 0u);
+                   (dyn->filter ? PASS_SAFETY : 0u) | (dyn->controller ? PASS_PLUGIN : 0u);
 }
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -90,6 +90,8 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->point);
     free(dyn->max_speed);
     free(dyn->max_turn);
+    controller_destroy(dyn->controller);
+    free(dyn->control);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -104,6 +106,34 @@ int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0
     update_variant(dyn);
     return 0;
 }
+
+int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_controller_plugin *given, int rank,
+                            int n_ranks, diagnostics *diag)
+{
+    if (params->law != LAW_PLUGIN) return 0;
+    dyn->control = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->control);
+    if (!dyn->control) {
+        diagnostics_add(diag, "out of memory for the controller plugin");
+        return -1;
+    }
+    dyn->time = params->t_start;
+    controller_share share = {.pot = dyn->pot,
+                              .goal = dyn->goal,
+                              .n_owned = dyn->n_owned,
+                              .n_local = dyn->n_local,
+                              .offset = dyn->offset,
+                              .global = dyn->pt->global,
+                              .mass = dyn->mass,
+                              .part = dyn->part};
+    dyn->controller = controller_open(params, given, &share, rank, n_ranks, diag);
+    if (!dyn->controller) return -1;
+    update_variant(dyn);
+    return 0;
+}
+
+/* The plugin's controls at dyn->states (the time loop's finiteness check stops a run whose
+ * plugin failed: its u are NaN). */
+static void plugin_controls(dynamics *dyn) { controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control); }
 
 void dynamics_share(dynamics *dyn, const double *y_owned) { exchange_share(dyn->ex, y_owned, dyn->states); }
 
@@ -163,6 +193,7 @@ static void local_forces(dynamics *dyn)
 
 double dynamics_forces(dynamics *dyn)
 {
+    if (dyn->controller) plugin_controls(dyn);
     double damper = 0;
     if (dyn->powers)
         local_forces_powered(dyn, &damper);
@@ -191,17 +222,23 @@ typedef void derivative_function(dynamics *dyn, double *restrict ydot);
 #define DERIVATIVE(V)                                                                                              \
     static void derivative_##V(dynamics *dyn, double *restrict ydot) { derivative_pass(dyn, V##u, ydot); }
 DERIVATIVE(0) DERIVATIVE(1) DERIVATIVE(2) DERIVATIVE(3) DERIVATIVE(4) DERIVATIVE(5) DERIVATIVE(6) DERIVATIVE(7)
-DERIVATIVE(8) DERIVATIVE(9) DERIVATIVE(10) DERIVATIVE(11) DERIVATIVE(12) DERIVATIVE(13) DERIVATIVE(14)
-DERIVATIVE(15) DERIVATIVE(16) DERIVATIVE(17) DERIVATIVE(18) DERIVATIVE(19) DERIVATIVE(20) DERIVATIVE(21)
-DERIVATIVE(22) DERIVATIVE(23) DERIVATIVE(24) DERIVATIVE(25) DERIVATIVE(26) DERIVATIVE(27) DERIVATIVE(28)
-DERIVATIVE(29) DERIVATIVE(30) DERIVATIVE(31)
+DERIVATIVE(8) DERIVATIVE(9) DERIVATIVE(10) DERIVATIVE(11) DERIVATIVE(12) DERIVATIVE(13) DERIVATIVE(14) DERIVATIVE(15)
+DERIVATIVE(16) DERIVATIVE(17) DERIVATIVE(18) DERIVATIVE(19) DERIVATIVE(20) DERIVATIVE(21) DERIVATIVE(22) DERIVATIVE(23)
+DERIVATIVE(24) DERIVATIVE(25) DERIVATIVE(26) DERIVATIVE(27) DERIVATIVE(28) DERIVATIVE(29) DERIVATIVE(30) DERIVATIVE(31)
+DERIVATIVE(32) DERIVATIVE(33) DERIVATIVE(34) DERIVATIVE(35) DERIVATIVE(36) DERIVATIVE(37) DERIVATIVE(38) DERIVATIVE(39)
+DERIVATIVE(40) DERIVATIVE(41) DERIVATIVE(42) DERIVATIVE(43) DERIVATIVE(44) DERIVATIVE(45) DERIVATIVE(46) DERIVATIVE(47)
+DERIVATIVE(48) DERIVATIVE(49) DERIVATIVE(50) DERIVATIVE(51) DERIVATIVE(52) DERIVATIVE(53) DERIVATIVE(54) DERIVATIVE(55)
+DERIVATIVE(56) DERIVATIVE(57) DERIVATIVE(58) DERIVATIVE(59) DERIVATIVE(60) DERIVATIVE(61) DERIVATIVE(62) DERIVATIVE(63)
 #undef DERIVATIVE
 static derivative_function *const derivative_functions[PASS_VARIANTS] = {
-    derivative_0, derivative_1, derivative_2,  derivative_3,  derivative_4,  derivative_5,  derivative_6,  derivative_7,
+    derivative_0, derivative_1, derivative_2, derivative_3, derivative_4, derivative_5, derivative_6, derivative_7,
     derivative_8, derivative_9, derivative_10, derivative_11, derivative_12, derivative_13, derivative_14, derivative_15,
-    derivative_16, derivative_17, derivative_18, derivative_19, derivative_20, derivative_21, derivative_22,
-    derivative_23, derivative_24, derivative_25, derivative_26, derivative_27, derivative_28, derivative_29,
-    derivative_30, derivative_31};
+    derivative_16, derivative_17, derivative_18, derivative_19, derivative_20, derivative_21, derivative_22, derivative_23,
+    derivative_24, derivative_25, derivative_26, derivative_27, derivative_28, derivative_29, derivative_30, derivative_31,
+    derivative_32, derivative_33, derivative_34, derivative_35, derivative_36, derivative_37, derivative_38, derivative_39,
+    derivative_40, derivative_41, derivative_42, derivative_43, derivative_44, derivative_45, derivative_46, derivative_47,
+    derivative_48, derivative_49, derivative_50, derivative_51, derivative_52, derivative_53, derivative_54, derivative_55,
+    derivative_56, derivative_57, derivative_58, derivative_59, derivative_60, derivative_61, derivative_62, derivative_63};
 
 void dynamics_derivative(dynamics *dyn, double *ydot_owned)
 {
@@ -236,6 +273,7 @@ void dynamics_powers(dynamics *dyn, double power[2])
     double v2 = 0, input = 0;
     /* the limit's power needs the forces (the scratch: every pass computes its own) */
     if (dyn->limited) formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
+    if (dyn->controller) plugin_controls(dyn);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
     /* the filter's power: its QP at these states, as the first stage from them would
      * solve it (collective), its ledger left as it was (no stage) */
@@ -248,8 +286,13 @@ void dynamics_powers(dynamics *dyn, double power[2])
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
-        if (dyn->law == LAW_NORMALIZED || dyn->limited) dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
-        double ux = dyn->law == LAW_NORMALIZED ? u[0] : 0, uy = dyn->law == LAW_NORMALIZED ? u[1] : 0;
+        if (dyn->controller) {
+            u[0] = dyn->control[2 * (size_t)l];
+            u[1] = dyn->control[2 * (size_t)l + 1];
+        } else if (dyn->law == LAW_NORMALIZED || dyn->limited) {
+            dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
+        }
+        double ux = dyn->law != LAW_GRADIENT ? u[0] : 0, uy = dyn->law != LAW_GRADIENT ? u[1] : 0;
         dynamics_robot_power(dyn, st, ux, uy, &v2, &input);
         if (filter) { /* as dynamics_pass_robot's filter branch */
             const double m = dyn->mass[l];

@@ -126,16 +126,23 @@ typedef void stage_function(dynamics *dyn, double h, double *restrict y, double 
     }
 #define RK4_STAGES(V) RK4_STAGE(V, 0) RK4_STAGE(V, 1) RK4_STAGE(V, 2) RK4_STAGE(V, 3)
 RK4_STAGES(0) RK4_STAGES(1) RK4_STAGES(2) RK4_STAGES(3) RK4_STAGES(4) RK4_STAGES(5) RK4_STAGES(6) RK4_STAGES(7)
-RK4_STAGES(8) RK4_STAGES(9) RK4_STAGES(10) RK4_STAGES(11) RK4_STAGES(12) RK4_STAGES(13) RK4_STAGES(14)
-RK4_STAGES(15) RK4_STAGES(16) RK4_STAGES(17) RK4_STAGES(18) RK4_STAGES(19) RK4_STAGES(20) RK4_STAGES(21)
-RK4_STAGES(22) RK4_STAGES(23) RK4_STAGES(24) RK4_STAGES(25) RK4_STAGES(26) RK4_STAGES(27) RK4_STAGES(28)
-RK4_STAGES(29) RK4_STAGES(30) RK4_STAGES(31)
+RK4_STAGES(8) RK4_STAGES(9) RK4_STAGES(10) RK4_STAGES(11) RK4_STAGES(12) RK4_STAGES(13) RK4_STAGES(14) RK4_STAGES(15)
+RK4_STAGES(16) RK4_STAGES(17) RK4_STAGES(18) RK4_STAGES(19) RK4_STAGES(20) RK4_STAGES(21) RK4_STAGES(22) RK4_STAGES(23)
+RK4_STAGES(24) RK4_STAGES(25) RK4_STAGES(26) RK4_STAGES(27) RK4_STAGES(28) RK4_STAGES(29) RK4_STAGES(30) RK4_STAGES(31)
+RK4_STAGES(32) RK4_STAGES(33) RK4_STAGES(34) RK4_STAGES(35) RK4_STAGES(36) RK4_STAGES(37) RK4_STAGES(38) RK4_STAGES(39)
+RK4_STAGES(40) RK4_STAGES(41) RK4_STAGES(42) RK4_STAGES(43) RK4_STAGES(44) RK4_STAGES(45) RK4_STAGES(46) RK4_STAGES(47)
+RK4_STAGES(48) RK4_STAGES(49) RK4_STAGES(50) RK4_STAGES(51) RK4_STAGES(52) RK4_STAGES(53) RK4_STAGES(54) RK4_STAGES(55)
+RK4_STAGES(56) RK4_STAGES(57) RK4_STAGES(58) RK4_STAGES(59) RK4_STAGES(60) RK4_STAGES(61) RK4_STAGES(62) RK4_STAGES(63)
 #define RK4_ROW(V) {stage_##V##_0, stage_##V##_1, stage_##V##_2, stage_##V##_3}
 static stage_function *const stage_functions[PASS_VARIANTS][RK4_STAGE_COUNT] = {
-    RK4_ROW(0),  RK4_ROW(1),  RK4_ROW(2),  RK4_ROW(3),  RK4_ROW(4),  RK4_ROW(5),  RK4_ROW(6),  RK4_ROW(7),
-    RK4_ROW(8),  RK4_ROW(9),  RK4_ROW(10), RK4_ROW(11), RK4_ROW(12), RK4_ROW(13), RK4_ROW(14), RK4_ROW(15),
+    RK4_ROW(0), RK4_ROW(1), RK4_ROW(2), RK4_ROW(3), RK4_ROW(4), RK4_ROW(5), RK4_ROW(6), RK4_ROW(7),
+    RK4_ROW(8), RK4_ROW(9), RK4_ROW(10), RK4_ROW(11), RK4_ROW(12), RK4_ROW(13), RK4_ROW(14), RK4_ROW(15),
     RK4_ROW(16), RK4_ROW(17), RK4_ROW(18), RK4_ROW(19), RK4_ROW(20), RK4_ROW(21), RK4_ROW(22), RK4_ROW(23),
-    RK4_ROW(24), RK4_ROW(25), RK4_ROW(26), RK4_ROW(27), RK4_ROW(28), RK4_ROW(29), RK4_ROW(30), RK4_ROW(31)};
+    RK4_ROW(24), RK4_ROW(25), RK4_ROW(26), RK4_ROW(27), RK4_ROW(28), RK4_ROW(29), RK4_ROW(30), RK4_ROW(31),
+    RK4_ROW(32), RK4_ROW(33), RK4_ROW(34), RK4_ROW(35), RK4_ROW(36), RK4_ROW(37), RK4_ROW(38), RK4_ROW(39),
+    RK4_ROW(40), RK4_ROW(41), RK4_ROW(42), RK4_ROW(43), RK4_ROW(44), RK4_ROW(45), RK4_ROW(46), RK4_ROW(47),
+    RK4_ROW(48), RK4_ROW(49), RK4_ROW(50), RK4_ROW(51), RK4_ROW(52), RK4_ROW(53), RK4_ROW(54), RK4_ROW(55),
+    RK4_ROW(56), RK4_ROW(57), RK4_ROW(58), RK4_ROW(59), RK4_ROW(60), RK4_ROW(61), RK4_ROW(62), RK4_ROW(63)};
 #undef RK4_ROW
 #undef RK4_STAGES
 #undef RK4_STAGE
@@ -147,6 +154,8 @@ static void combine_slope(rk4 *rk, int s, double *out);
 static void stage_pass(rk4 *rk, int s)
 {
     dynamics *dyn = rk->base.dyn;
+    if (dyn->controller) /* the plugin's time: the stage's node */
+        dyn->time = params_time(rk->base.params, rk->base.step) + rk4_classic.c[s] * rk->h;
     if (dyn->model != MODEL_DOUBLE_INTEGRATOR) {
         dynamics_model_derivative(dyn, rk->slope);
         if (dyn->powers) work_stage(rk, s);
@@ -168,6 +177,7 @@ static void rk4_step_stage(rk4 *rk)
         stage_pass(rk, s);
     }
     dynamics_share(dyn, rk->base.y);
+    if (dyn->controller) dyn->time = params_time(rk->base.params, rk->base.step + 1);
 }
 
 /* ------------------------------------------------------------------------------------ */

@@ -455,6 +455,8 @@ def mode_bad(args):
          "formation.damping = 0"),
         ("max_acceleration", base.replace("damping = 3.0;", "damping = 3.0; max_acceleration = 2.0;"),
          "control.max_acceleration", "none"),
+        ("plugin law", base.replace('law = "normalized";', 'law = "plugin"; plugin = "x.so";'),
+         "control.law", "double integrators only"),
         ("a velocity", si.replace('position = [0.1, -0.6];', 'position = [0.1, -0.6]; velocity = [1.0, 0.0];'),
          "robots[1].velocity", "[0, 0]"),
         ("stability refuse (unicycle)", base.replace("diagnostics = false;", 'diagnostics = false; stability = "refuse";'),
