@@ -39,6 +39,20 @@ add_test(NAME python_swarm_10k_identical
                  ${dir}/swarm_10k)
 set_tests_properties(python_executable_swarm_10k python_swarm_10k PROPERTIES FIXTURES_SETUP python_swarm)
 set_tests_properties(python_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED python_swarm)
+# the same from the installed package (tests/api's prefix: cmake --install of this build),
+# the library the package loads named by APFSIM_LIBRARY
+apfsim_checked_test(python_installed_swarm_10k EXPECT_STDOUT "swarm: 10000 robots on 3 ranks, owned sets a partition: True, 0 ranks"
+                    "library: .*/api/installed/prefix/lib/libapfsim.so"
+                    REJECT "Traceback" "apfsim: error" CLEAN ${dir}/installed_swarm_10k
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/swarm.py tests/configs/swarm_10k.cfg ${dir}/installed_swarm_10k)
+set_property(TEST python_installed_swarm_10k APPEND PROPERTY ENVIRONMENT
+             APFSIM_LIBRARY=${APFSIM_TEST_OUT}/api/installed/prefix/lib/libapfsim.so)
+set_tests_properties(python_installed_swarm_10k PROPERTIES FIXTURES_REQUIRED api_example FIXTURES_SETUP python_installed)
+add_test(NAME python_installed_swarm_10k_identical
+         COMMAND sh -c "\"$0\" \"$1\" \"$2/trajectory.h5\" \"$3/trajectory.h5\" && cmp \"$2/diagnostics.dat\" \"$3/diagnostics.dat\""
+                 ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/comm/same_h5.py ${dir}/executable_swarm_10k
+                 ${dir}/installed_swarm_10k)
+set_tests_properties(python_installed_swarm_10k_identical PROPERTIES FIXTURES_REQUIRED "python_swarm;python_installed")
 apfsim_checked_test(python_contact_metrics EXPECT_STDOUT "contact metrics: [1-9][0-9]* contacts, separation -[0-9.e-]+, 0 problems on 3 ranks"
                     REJECT "Traceback" CLEAN ${dir}/contact
                     COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/contact_metrics.py configs/safety/antipodal_swap.cfg
@@ -82,7 +96,8 @@ set_tests_properties(python_controller_swarm_identical PROPERTIES FIXTURES_REQUI
 
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
                  python_context_manager python_restart python_executable_swarm_10k python_swarm_10k
-                 python_swarm_10k_identical python_contact_metrics python_executable_gradient python_controller
+                 python_swarm_10k_identical python_installed_swarm_10k python_installed_swarm_10k_identical
+                 python_contact_metrics python_executable_gradient python_controller
                  python_controller_identical python_executable_swarm python_controller_swarm
                  python_controller_swarm_identical)
 set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k

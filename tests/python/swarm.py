@@ -33,6 +33,7 @@ def main():
     partition = np.array_equal(every, np.arange(n))
     problems = comm.allreduce(problems)
     if comm.rank == 0:
+        print(f"library: {apfsim.library_path}")
         print(f"swarm: {n} robots on {comm.size} ranks, owned sets a partition: {partition}, "
               f"{problems} ranks whose final states differ from trajectory.h5")
     sys.exit(0 if problems == 0 and partition else 1)
