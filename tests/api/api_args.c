@@ -30,7 +30,13 @@ static void refused(const char *what, int argc, char **argv, const char *reason)
 
 int main(int argc, char **argv)
 {
+#if defined(__SANITIZE_ADDRESS__)
+    __lsan_disable(); /* MPI_Init's own allocations, as exchange_start does */
+#endif
     MPI_Init(&argc, &argv);
+#if defined(__SANITIZE_ADDRESS__)
+    __lsan_enable();
+#endif
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     if (argc != 3) {
         if (rank == 0) fprintf(stderr, "usage: api_args CONFIG DIR\n");
