@@ -140,25 +140,26 @@ static void set_open_error(const char *text)
     open_error = text ? strdup(text) : NULL;
 }
 
-/* A run on comm from the command line's inputs (cli), its messages shown as they come or
- * only kept, with a test program's extra duty (NULL: none); exit_status (NULL: not asked)
- * gets the executable's status of a failed open (1, or 128 + N: stopped at its start). */
-static int open_run(MPI_Comm comm, const cli_options *cli, bool shown, const sim_hook *extra, void *extra_state,
+/* A run on comm (the run's own duplicate, taken over; NULL: MPI failed) from the command
+ * line's inputs (cli), its messages shown as they come or only kept, with a test program's
+ * extra duty (NULL: none); exit_status (NULL: not asked) gets the executable's status of a
+ * failed open (1, or 128 + N: stopped at its start). */
+static int open_run(apf_comm *comm, const cli_options *cli, bool shown, const sim_hook *extra, void *extra_state,
                     apf_run **out, int *exit_status)
 {
     *out = NULL;
     if (exit_status) *exit_status = 1;
-    apf_run *run = calloc(1, sizeof *run);
-    if (!run) {
-        set_open_error("apfsim: error: apf_open: out of memory\n");
-        return APF_ERR_MEMORY;
-    }
-    run->comm = exchange_adopt(&comm);
-    if (!run->comm) {
-        free(run);
+    if (!comm) {
         set_open_error("apfsim: error: apf_open: MPI is not initialized, or the communicator could not be duplicated\n");
         return APF_ERR_MPI;
     }
+    apf_run *run = calloc(1, sizeof *run);
+    if (!run) {
+        exchange_comm_free(comm);
+        set_open_error("apfsim: error: apf_open: out of memory\n");
+        return APF_ERR_MEMORY;
+    }
+    run->comm = comm;
     run->shown = shown;
     capture c;
     capture_begin(&c, run->shown);
@@ -227,7 +228,7 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
                        .quiet = options->quiet != 0,
                        .overwrite = options->overwrite != 0,
                        .controller = options->controller};
-    int status = open_run(comm, &cli, options->quiet == 0, NULL, NULL, out, NULL);
+    int status = open_run(exchange_adopt(&comm), &cli, options->quiet == 0, NULL, NULL, out, NULL);
     free(all);
     return status;
 }
@@ -264,7 +265,7 @@ APF_EXPORT int apf_open_args(MPI_Comm comm, int argc, char **argv, apf_run **run
     char *text = capture_end(&c, NULL, parsed != CLI_RUN);
     int status = APF_ERR_ARGUMENT;
     if (parsed == CLI_RUN) {
-        status = open_run(comm, &options, true, NULL, NULL, run, NULL);
+        status = open_run(exchange_adopt(&comm), &options, true, NULL, NULL, run, NULL);
     } else {
         set_open_error(text && text[0] ? text : "apfsim: error: apf_open_args: bad arguments\n");
         apf_comm *shared = exchange_adopt(&comm); /* for the rank that shows it */
@@ -280,11 +281,12 @@ APF_EXPORT int apf_open_args(MPI_Comm comm, int argc, char **argv, apf_run **run
     return status;
 }
 
-int api_open_command_line(MPI_Comm comm, const cli_options *options, const sim_hook *extra, void *extra_state,
+int api_open_command_line(const apf_comm *comm, const cli_options *options, const sim_hook *extra, void *extra_state,
                           apf_run **run, int *exit_status)
 {
     set_open_error(NULL);
-    return open_run(comm, options, true, extra, extra_state, run, exit_status);
+    /* the run's own communicator: a duplicate of comm (a split of one color) */
+    return open_run(exchange_split(comm, 0, exchange_rank(comm)), options, true, extra, extra_state, run, exit_status);
 }
 
 int api_exit_status(const apf_run *run) { return run->exit_status; }

@@ -7,12 +7,13 @@
 
 #include "apfsim/apfsim.h"
 #include "config/cli.h"
+#include "parallel/exchange.h"
 #include "run/hooks.h"
 
 /* apf_open_file / apf_open_checkpoint of the options (CONFIG or --restart's checkpoint,
  * --set, -o, -q, --overwrite), extra (NULL: none) added to its duties with extra_state.
  * On a failure *exit_status is the executable's status (1, or 128 + N). Collective. */
-int api_open_command_line(MPI_Comm comm, const cli_options *options, const sim_hook *extra, void *extra_state,
+int api_open_command_line(const apf_comm *comm, const cli_options *options, const sim_hook *extra, void *extra_state,
                           apf_run **run, int *exit_status);
 
 /* The executable's exit status for the run so far: 0, 1 (it failed), 128 + N (stopped

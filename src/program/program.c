@@ -62,7 +62,7 @@ static int program_run(const cli_options *options, apf_comm *world, const sim_ho
      * parsed command line, messages shown even with -q, the exit status) */
     apf_run *run = NULL;
     int status = 1;
-    if (api_open_command_line(MPI_COMM_WORLD, options, extra, extra_state, &run, &status) == APF_SUCCESS) {
+    if (api_open_command_line(world, options, extra, extra_state, &run, &status) == APF_SUCCESS) {
         apf_step(run, apf_last_step(run));
         apf_finish(run);
         status = api_exit_status(run);
