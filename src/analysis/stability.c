@@ -243,6 +243,18 @@ static const char *format_step(double h, char *buffer, size_t size)
     return buffer;
 }
 
+/* The run's own step against the limit that applies to it. */
+static void print_this_run(FILE *stream, const char *prefix, const apf_params *p, const stability_report *r)
+{
+    double h = params_step(p);
+    if (!isfinite(r->h_limit))
+        fprintf(stream, "%sstability: this run (h = %g, %s): no step limit applies\n", prefix, h,
+                r->limit_of ? r->limit_of : "-");
+    else
+        fprintf(stream, "%sstability: this run: h = %g %s the limit %.6g (%s)\n", prefix, h,
+                h <= r->h_limit ? "is within" : "EXCEEDS", r->h_limit, r->limit_of);
+}
+
 void stability_print(FILE *stream, const char *prefix, const apf_params *p, const stability_report *r)
 {
     char a[32], b[32], c[32];
@@ -259,13 +271,7 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
                 format_step(r->h_rk4, a, sizeof a), format_step(r->h_step, b, sizeof b));
         if (r->has_method) fprintf(stream, "; %s (%s)", format_step(r->h_method, c, sizeof c), p->arkode_method);
         fputc('\n', stream);
-        double h = params_step(p);
-        if (!isfinite(r->h_limit))
-            fprintf(stream, "%sstability: this run (h = %g, %s): no step limit applies\n", prefix, h,
-                    r->limit_of ? r->limit_of : "-");
-        else
-            fprintf(stream, "%sstability: this run: h = %g %s the limit %.6g (%s)\n", prefix, h,
-                    h <= r->h_limit ? "is within" : "EXCEEDS", r->h_limit, r->limit_of);
+        print_this_run(stream, prefix, p, r);
         return;
     }
     if (r->exact)
@@ -286,13 +292,7 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
         fprintf(stream, "; imex (%s): not limited by the springs, explicit part h <= %s", p->arkode_method,
                 format_step(r->h_imex, a, sizeof a));
     fputc('\n', stream);
-    double h = params_step(p);
-    if (!isfinite(r->h_limit))
-        fprintf(stream, "%sstability: this run (h = %g, %s): no step limit applies\n", prefix, h,
-                r->limit_of ? r->limit_of : "-");
-    else
-        fprintf(stream, "%sstability: this run: h = %g %s the limit %.6g (%s)\n", prefix, h,
-                h <= r->h_limit ? "is within" : "EXCEEDS", r->h_limit, r->limit_of);
+    print_this_run(stream, prefix, p, r);
 }
 
 int stability_verdict(const apf_params *p, const stability_report *r, char *message, size_t size)
