@@ -3,9 +3,10 @@
 layers below it, never above (docs/architecture.md), and no two files include each other
 through a circle. Layers, lowest first:
 
-    base < model < swarm < config < parallel < integrate < analysis < io < run < sweep < api < program < (src/main.c)
+    base < model < swarm < config < parallel < integrate < analysis < io < run < api < sweep < program < (src/main.c)
 
-(api, the public C API, includes include/apfsim/apfsim.h: "apfsim/..." is above every layer;
+(api, the public C API, includes include/apfsim/apfsim.h, and so may its clients above it,
+sweep and program: "apfsim/apfsim.h" is of api's layer;
 include/apfsim/controller.h, the plugin ABI, depends on nothing and may be included anywhere.)
 
 No source file found, or a folder that is not a known layer, is a failure."""
@@ -13,7 +14,7 @@ import pathlib
 import re
 import sys
 
-LAYERS = ["base", "model", "swarm", "config", "parallel", "integrate", "analysis", "io", "run", "sweep", "api", "program"]
+LAYERS = ["base", "model", "swarm", "config", "parallel", "integrate", "analysis", "io", "run", "api", "sweep", "program"]
 src = pathlib.Path(sys.argv[1])
 include = re.compile(r'^#include "([a-z_]+)/([a-z_]+)\.h"', re.M)
 failures = []
@@ -41,7 +42,7 @@ for path in files:
     rank = LAYERS.index(layer) if layer != "main" else len(LAYERS)
     unit = unit_of(layer, path.stem)
     for used_layer, name in include.findall(path.read_text()):
-        if used_layer == "apfsim" and (layer == "api" or name == "controller"):
+        if used_layer == "apfsim" and (rank >= LAYERS.index("api") or name == "controller"):
             # api: the public header it implements; controller.h, the plugin ABI, includes
             # nothing and describes structs every layer may hand a plugin
             continue

@@ -57,13 +57,16 @@ class _Metrics(ctypes.Structure):
                 ("centroid", ctypes.c_double * 2), ("centroid_distance", ctypes.c_double),
                 ("max_formation_error", ctypes.c_double), ("min_obstacle_clearance", ctypes.c_double),
                 ("min_workspace_clearance", ctypes.c_double), ("min_robot_separation", ctypes.c_double),
-                ("robot_contacts", ctypes.c_int64), ("saturated_stages", ctypes.c_int64)]
+                ("robot_contacts", ctypes.c_int64), ("saturated_stages", ctypes.c_int64),
+                ("time_done", ctypes.c_double), ("safety_on", ctypes.c_int),
+                ("safety_filtered_stages", ctypes.c_int64), ("safety_saturated_stages", ctypes.c_int64),
+                ("safety_infeasible_stages", ctypes.c_int64), ("safety_min_h", ctypes.c_double)]
 
 
 class _OpenOptions(ctypes.Structure):
     """apf_open_options"""
     _fields_ = [("output_dir", ctypes.c_char_p), ("overwrite", ctypes.c_int), ("quiet", ctypes.c_int),
-                ("controller", ctypes.POINTER(_controller.Table))]
+                ("controller", ctypes.POINTER(_controller.Table)), ("no_files", ctypes.c_int)]
 
 
 def _comm_type():
@@ -135,6 +138,9 @@ _owned_indices = _declare("apf_owned_indices", ctypes.c_int, _run_p, ctypes.POIN
 _owned_states = _declare("apf_owned_states", ctypes.POINTER(ctypes.c_double), _run_p)
 _get_metrics = _declare("apf_get_metrics", ctypes.c_int, _run_p, ctypes.POINTER(_Metrics))
 _outcome = _declare("apf_outcome", ctypes.c_char_p, _run_p)
+_end_reason = _declare("apf_end_reason", ctypes.c_char_p, _run_p)
+_StepCallback = ctypes.CFUNCTYPE(ctypes.c_int, _run_p, ctypes.c_long, ctypes.c_void_p)
+_set_step_callback = _declare("apf_set_step_callback", ctypes.c_int, _run_p, _StepCallback, ctypes.c_void_p)
 _write_checkpoint = _declare("apf_write_checkpoint", ctypes.c_int, _run_p)
 _finish = _declare("apf_finish", ctypes.c_int, _run_p)
 _destroy = _declare("apf_destroy", None, _run_p)
@@ -167,11 +173,13 @@ class Run:
     controller: a Python function of an apfsim.ControllerState returning the owned robots'
     control u, shape (n_owned, 2), in place of the configuration's law (control.law =
     "plugin" through the C plugin ABI; apfsim.controller's text); None: the configuration's.
+    no_files: the run writes no file and makes no directory (apf_open_options.no_files): its
+    figures (metrics) are all it gives.
     A failure raises apfsim.Error (code ERR_CONFIG for a bad configuration, its text the
     messages with file, line and key) on every rank."""
 
     def __init__(self, config=None, overrides=(), comm=None, output_dir=None, overwrite=False, quiet=False,
-                 text=None, source_name=None, restart=None, controller=None):
+                 text=None, source_name=None, restart=None, controller=None, no_files=False):
         self._handle = None
         self._finished = None
         # the callbacks live as long as the run (the library calls them until apf_destroy)
@@ -183,7 +191,8 @@ class Run:
         array = (ctypes.c_char_p * max(len(encoded), 1))(*encoded)
         options = _OpenOptions(os.fsencode(output_dir) if output_dir is not None else None,
                                1 if overwrite else 0, 1 if quiet else 0,
-                               ctypes.pointer(self._controller[0]) if self._controller else None)
+                               ctypes.pointer(self._controller[0]) if self._controller else None,
+                               1 if no_files else 0)
         if text is None:
             text = isinstance(config, str) and "\n" in config
         handle = _run_p()
@@ -237,11 +246,34 @@ class Run:
         return False
 
     # --- stepping ----------------------------------------------------------------------
-    def step(self, n=1):
+    def step(self, n=1, callback=None):
         """Advances n steps (never past the last step), making every output row, check and
         checkpoint on the way; raises Error (ERR_RUN, ERR_STOPPED) if the run ended early.
-        Collective."""
-        self._check(_step(self._live(), int(n)), "apf_step")
+        callback: a function of the step called after every step (apf_set_step_callback),
+        on every rank, which may read the run (states, metrics) but not step it; a true
+        return (the same on every rank) ends step there. Collective."""
+        handle = self._live()
+        if callback is None:
+            self._check(_step(handle, int(n)), "apf_step")
+            return
+        raised = []
+
+        def after_step(_run, step, _user):
+            try:
+                return 1 if callback(step) else 0
+            except BaseException as error:  # an exception cannot cross C: it ends the stepping
+                raised.append(error)
+                return 1
+
+        function = _StepCallback(after_step)
+        self._check(_set_step_callback(handle, function, None), "apf_set_step_callback")
+        try:
+            status = _step(handle, int(n))
+        finally:
+            _set_step_callback(handle, _StepCallback(), None)
+        if raised:
+            raise raised[0]
+        self._check(status, "apf_step")
 
     def step_to_time(self, t):
         """Advances to the last step whose time is at most t. Collective."""
@@ -312,8 +344,10 @@ class Run:
         """The run's figures so far, the same on every rank (apf_metrics as a dict:
         step, steps_done, time, centroid (x, y), centroid_distance, max_formation_error,
         min_obstacle_clearance, min_workspace_clearance, min_robot_separation,
-        robot_contacts, saturated_stages; one with nothing to measure is +-inf).
-        Collective: every rank reads it."""
+        robot_contacts, saturated_stages, time_done (the time of steps_done), and the safety
+        filter's ledger safety_on, safety_filtered_stages, safety_saturated_stages,
+        safety_infeasible_stages, safety_min_h (NaN without the filter); one with nothing
+        to measure is +-inf). Collective: every rank reads it."""
         m = _Metrics()
         self._check(_get_metrics(self._live(), ctypes.byref(m)), "apf_get_metrics")
         return {"step": m.step, "steps_done": m.steps_done, "time": m.time,
@@ -321,7 +355,10 @@ class Run:
                 "max_formation_error": m.max_formation_error, "min_obstacle_clearance": m.min_obstacle_clearance,
                 "min_workspace_clearance": m.min_workspace_clearance,
                 "min_robot_separation": m.min_robot_separation, "robot_contacts": m.robot_contacts,
-                "saturated_stages": m.saturated_stages}
+                "saturated_stages": m.saturated_stages, "time_done": m.time_done,
+                "safety_on": bool(m.safety_on), "safety_filtered_stages": m.safety_filtered_stages,
+                "safety_saturated_stages": m.safety_saturated_stages,
+                "safety_infeasible_stages": m.safety_infeasible_stages, "safety_min_h": m.safety_min_h}
 
     @property
     def outcome(self):
@@ -329,6 +366,12 @@ class Run:
         end's kind as summary.json's "failure" names it ("completed", "collision",
         "robot_collision", ...): apf_outcome. Local."""
         return _outcome(self._live()).decode()
+
+    @property
+    def end_reason(self):
+        """after finish, summary.json's "reason" ("completed", the failure's message);
+        "" before (apf_end_reason). Local."""
+        return _end_reason(self._live()).decode()
 
     def write_checkpoint(self):
         """DIR/checkpoint.bin of the current step (apfsim --restart continues it). Collective."""

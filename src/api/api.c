@@ -32,9 +32,15 @@ struct apf_run {
     int exit_status;   /* the executable's exit status of the run so far (0, 1, 128 + N) */
     int finish_status; /* apf_finish's return, for a second call */
     char *error;       /* the last failed call's messages ("" none); owned */
+    bool no_files;     /* apf_open_options.no_files */
+    apf_step_callback callback; /* after every step (apf_set_step_callback), or NULL */
+    void *callback_user;
+    bool in_callback; /* a callback may read the run, not step it */
 };
 
-static char *open_error; /* the last failed open's messages on this process; owned */
+static char *open_error;  /* the last failed open's messages on this process; owned */
+static char *open_reason; /* its reason (summary.json's "reason"); owned */
+static const char *open_outcome; /* its kind's name (static), NULL: none */
 static const char nothing[] = "";
 
 /* ------------------------------------------------------------------------------------ */
@@ -138,6 +144,34 @@ static void set_open_error(const char *text)
 {
     free(open_error);
     open_error = text ? strdup(text) : NULL;
+    free(open_reason);
+    open_reason = NULL;
+    open_outcome = text ? failure_name(APF_FAIL_CONFIG) : NULL;
+}
+
+APF_EXPORT const char *apf_open_outcome(void) { return open_outcome ? open_outcome : nothing; }
+APF_EXPORT const char *apf_open_reason(void)
+{
+    return open_reason ? open_reason : open_outcome ? apf_open_error_text() : nothing;
+}
+
+/* A setup's messages as a reason: "apfsim: error: " taken off each error line, the other
+ * lines (warnings, notes) left out, one a line (owned by the caller; NULL: out of memory). */
+static char *reason_of_messages(const char *text)
+{
+    static const char prefix[] = "apfsim: error: ";
+    char *reason = calloc(strlen(text) + 1, 1);
+    if (!reason) return NULL;
+    for (const char *line = text; *line;) {
+        const char *end = strchr(line, '\n');
+        size_t length = end ? (size_t)(end - line) : strlen(line);
+        if (strncmp(line, prefix, sizeof prefix - 1) == 0) {
+            if (reason[0]) strcat(reason, "\n");
+            strncat(reason, line + sizeof prefix - 1, length - (sizeof prefix - 1));
+        }
+        line += length + (end ? 1 : 0);
+    }
+    return reason;
 }
 
 /* A run on comm (the run's own duplicate, taken over; NULL: MPI failed) from the command
@@ -167,6 +201,10 @@ static int open_run(apf_comm *comm, const cli_options *cli, bool shown, const si
     if (status == APF_SUCCESS && extra && !exchange_all_ok(run->comm, sim_add_hook(&run->s, extra, extra_state) == 0))
         status = APF_ERR_CONFIG;
     int built = status;
+    /* the advisor's refusal is a kind of its own (rank 0's verdict, shared) */
+    apf_failure setup_failure = APF_FAIL_CONFIG;
+    if (built != APF_SUCCESS && exchange_max(run->comm, (double)run->s.end.failure) == (double)APF_FAIL_UNSTABLE)
+        setup_failure = APF_FAIL_UNSTABLE;
     if (status == APF_SUCCESS) status = status_of_loop(sim_begin(&run->s));
     /* the first step's look (its rows, its checks): the states are then readable */
     if (status == APF_SUCCESS) status = status_of_loop(sim_advance_to(&run->s, run->s.loop.n));
@@ -175,11 +213,18 @@ static int open_run(apf_comm *comm, const cli_options *cli, bool shown, const si
         *out = run;
         return status;
     }
+    free(open_reason);
+    open_reason = NULL;
+    open_outcome = failure_name(setup_failure);
     if (built == APF_SUCCESS) { /* a run that failed at its start: its files closed */
         capture_begin(&c, run->shown);
         int ended = sim_finish(&run->s);
         if (exit_status) *exit_status = ended;
         free(capture_end(&c, run->comm, false));
+        open_outcome = failure_name(run->s.end.failure); /* shared by the ranks at the finish */
+        open_reason = strdup(run->s.end.reason);
+    } else {
+        open_reason = reason_of_messages(error ? error : nothing);
     }
     free(open_error);
     open_error = error;
@@ -191,8 +236,16 @@ static int open_run(apf_comm *comm, const cli_options *cli, bool shown, const si
 
 /* A run from a configuration file (path), a text, or a checkpoint (restart, with path or
  * the checkpoint's own configuration), as the executable's command line builds it. */
-static int run_open(MPI_Comm comm, const char *path, const char *text, const char *source_name, const char *restart,
-                    const char *const *overrides, int n_overrides, const apf_open_options *options, apf_run **out)
+/* The run's own communicator: a duplicate of the caller's MPI communicator (mpi), or of
+ * the program's (parent, when mpi is NULL). NULL: MPI failed. Collective. */
+static apf_comm *own_comm(const MPI_Comm *mpi, const apf_comm *parent)
+{
+    return mpi ? exchange_adopt(mpi) : exchange_split(parent, 0, exchange_rank(parent));
+}
+
+static int run_open(const MPI_Comm *mpi, const apf_comm *parent, const char *path, const char *text,
+                    const char *source_name, const char *restart, const char *const *overrides, int n_overrides,
+                    const apf_open_options *options, apf_run **out)
 {
     if (!out) return APF_ERR_ARGUMENT;
     *out = NULL;
@@ -203,20 +256,27 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
     }
     apf_open_options defaults = {0};
     if (!options) options = &defaults;
-    /* a program's controller: the plugin law, its functions in place of a file */
+    /* after the caller's: a program's controller (the plugin law, its functions in place
+     * of a file), a run without files (no data, no budget's file, no checkpoints) */
     const char **all = NULL;
-    if (options->controller) {
-        all = calloc((size_t)n_overrides + 2, sizeof *all);
+    if (options->controller || options->no_files) {
+        all = calloc((size_t)n_overrides + 5, sizeof *all);
         if (!all) {
             set_open_error("apfsim: error: apf_open: out of memory\n");
             return APF_ERR_MEMORY;
         }
         for (int k = 0; k < n_overrides; ++k)
             all[k] = overrides[k];
-        all[n_overrides] = "control.law=plugin";
-        all[n_overrides + 1] = "control.plugin=\"<program>\"";
+        if (options->controller) {
+            all[n_overrides++] = "control.law=plugin";
+            all[n_overrides++] = "control.plugin=\"<program>\"";
+        }
+        if (options->no_files) {
+            all[n_overrides++] = "simulation.output_format=none";
+            all[n_overrides++] = "simulation.diagnostics=false";
+            all[n_overrides++] = "simulation.checkpoint_every=0";
+        }
         overrides = all;
-        n_overrides += 2;
     }
     cli_options cli = {.config_path = path,
                        .config_text = text,
@@ -227,9 +287,11 @@ static int run_open(MPI_Comm comm, const char *path, const char *text, const cha
                        .n_overrides = n_overrides,
                        .quiet = options->quiet != 0,
                        .overwrite = options->overwrite != 0,
+                       .no_files = options->no_files != 0,
                        .controller = options->controller};
-    int status = open_run(exchange_adopt(&comm), &cli, options->quiet == 0, NULL, NULL, out, NULL);
+    int status = open_run(own_comm(mpi, parent), &cli, options->quiet == 0, NULL, NULL, out, NULL);
     free(all);
+    if (*out) (*out)->no_files = options->no_files != 0;
     return status;
 }
 
@@ -291,11 +353,18 @@ int api_open_command_line(const apf_comm *comm, const cli_options *options, cons
 
 int api_exit_status(const apf_run *run) { return run->exit_status; }
 
+int api_open_file_on(const apf_comm *comm, const char *config_path, const char *const *overrides, int n_overrides,
+                     const apf_open_options *options, apf_run **run)
+{
+    if (!config_path) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
+    return run_open(NULL, comm, config_path, NULL, NULL, NULL, overrides, n_overrides, options, run);
+}
+
 APF_EXPORT int apf_open_file(MPI_Comm comm, const char *config_path, const char *const *overrides, int n_overrides,
                              const apf_open_options *options, apf_run **run)
 {
     if (!config_path) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
-    return run_open(comm, config_path, NULL, NULL, NULL, overrides, n_overrides, options, run);
+    return run_open(&comm, NULL, config_path, NULL, NULL, NULL, overrides, n_overrides, options, run);
 }
 
 APF_EXPORT int apf_open_text(MPI_Comm comm, const char *config_text, const char *source_name,
@@ -303,7 +372,7 @@ APF_EXPORT int apf_open_text(MPI_Comm comm, const char *config_text, const char 
                              apf_run **run)
 {
     if (!config_text) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
-    return run_open(comm, NULL, config_text, source_name, NULL, overrides, n_overrides, options, run);
+    return run_open(&comm, NULL, NULL, config_text, source_name, NULL, overrides, n_overrides, options, run);
 }
 
 APF_EXPORT int apf_open_checkpoint(MPI_Comm comm, const char *checkpoint_path, const char *config_path,
@@ -311,12 +380,13 @@ APF_EXPORT int apf_open_checkpoint(MPI_Comm comm, const char *checkpoint_path, c
                                    apf_run **run)
 {
     if (!checkpoint_path) return run ? (*run = NULL, APF_ERR_ARGUMENT) : APF_ERR_ARGUMENT;
-    return run_open(comm, config_path, NULL, NULL, checkpoint_path, overrides, n_overrides, options, run);
+    return run_open(&comm, NULL, config_path, NULL, NULL, checkpoint_path, overrides, n_overrides, options, run);
 }
 
 APF_EXPORT int apf_finish(apf_run *run)
 {
     if (!run) return APF_ERR_ARGUMENT;
+    if (run->in_callback) return APF_ERR_STATE;
     if (run->finished) return run->finish_status;
     capture c;
     capture_begin(&c, run->shown);
@@ -347,13 +417,39 @@ APF_EXPORT const char *apf_error_text(const apf_run *run) { return run && run->e
 /* stepping                                                                              */
 /* ------------------------------------------------------------------------------------ */
 
+APF_EXPORT int apf_set_step_callback(apf_run *run, apf_step_callback callback, void *user)
+{
+    if (!run) return APF_ERR_ARGUMENT;
+    if (run->in_callback) return APF_ERR_STATE;
+    run->callback = callback;
+    run->callback_user = callback ? user : NULL;
+    return APF_SUCCESS;
+}
+
+/* To step, in one piece, or step by step with the caller's function after each. */
+static int advance_with_callback(apf_run *run, long step)
+{
+    if (!run->callback) return sim_advance_to(&run->s, step);
+    int status = 0;
+    while (status == 0 && run->s.loop.n < step) {
+        status = sim_advance_to(&run->s, run->s.loop.n + 1);
+        if (status != 0) break;
+        run->in_callback = true;
+        int done = run->callback(run, run->s.loop.n, run->callback_user);
+        run->in_callback = false;
+        if (done) break;
+    }
+    return status;
+}
+
 static int advance_to(apf_run *run, long step)
 {
+    if (run->in_callback) return APF_ERR_STATE;
     if (run->finished) return APF_ERR_STATE;
     if (run->s.loop.status != 0) return status_of_loop(run->s.loop.status); /* it ended early */
     capture c;
     capture_begin(&c, run->shown);
-    run->exit_status = sim_advance_to(&run->s, step);
+    run->exit_status = advance_with_callback(run, step);
     int status = status_of_loop(run->exit_status);
     keep_error(run, capture_end(&c, run->comm, status != APF_SUCCESS));
     return status;
@@ -446,7 +542,8 @@ APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
                                 without goals of the robots' own) */
                              .centroid_distance = hypot(centroid[0] - s->dyn.goal_centroid[0],
                                                         centroid[1] - s->dyn.goal_centroid[1]),
-                             .max_formation_error = m.max_edge_error,
+                             /* nothing to measure without edges: -HUGE_VAL, as documented */
+                             .max_formation_error = s->params.n_edges > 0 ? m.max_edge_error : -HUGE_VAL,
                              .min_obstacle_clearance = m.min_obstacle_clearance,
                              .min_workspace_clearance = m.min_workspace_clearance,
                              .min_robot_separation = HUGE_VAL};
@@ -457,6 +554,17 @@ APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
         metrics->min_robot_separation = contact.min_separation;
     }
     metrics->saturated_stages = (int64_t)exchange_sum_index(s->comm, (apf_index)s->dyn.saturated); /* collective */
+    metrics->time_done = params_time(&s->params, s->steps_done);
+    safety_ledger ledger;
+    safety_filter_ledger(s->dyn.filter, s->comm, &ledger); /* collective */
+    metrics->safety_on = ledger.on;
+    metrics->safety_min_h = NAN;
+    if (ledger.on) {
+        metrics->safety_filtered_stages = (int64_t)ledger.filtered;
+        metrics->safety_saturated_stages = (int64_t)ledger.saturated;
+        metrics->safety_infeasible_stages = (int64_t)ledger.infeasible;
+        metrics->safety_min_h = ledger.h_min;
+    }
     return APF_SUCCESS;
 }
 
@@ -467,10 +575,15 @@ APF_EXPORT const char *apf_outcome(const apf_run *run)
     return failure_name(run->s.end.failure); /* shared by the ranks at the finish */
 }
 
+APF_EXPORT const char *apf_end_reason(const apf_run *run)
+{
+    return run && run->finished ? run->s.end.reason : nothing; /* shared by the ranks at the finish */
+}
+
 APF_EXPORT int apf_write_checkpoint(apf_run *run)
 {
     if (!run) return APF_ERR_ARGUMENT;
-    if (run->finished || run->s.loop.status != 0) return APF_ERR_STATE;
+    if (run->in_callback || run->finished || run->s.loop.status != 0 || run->no_files) return APF_ERR_STATE;
     capture c;
     capture_begin(&c, run->shown);
     int status = sim_write_checkpoint(&run->s, run->s.loop.n) == 0 ? APF_SUCCESS : APF_ERR_RUN;

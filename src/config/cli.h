@@ -18,6 +18,7 @@ typedef struct cli_options {
     const char *restart_path; /* --restart CHECKPOINT: continue from it, or NULL */
     const char *sweep_path;   /* --sweep SWEEP: an ensemble of runs of CONFIG, or NULL */
     bool resume;              /* --resume: the sweep runs only the members missing from its table */
+    bool no_files;            /* the library's apf_open_options.no_files: no directory, no file */
     /* the library API's controller (apf_open_options.controller), or NULL */
     const struct apf_controller_plugin *controller;
 } cli_options;

@@ -135,13 +135,13 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
 static bool writes_text(const output *out) { return out->params->output_format == OUTPUT_TEXT; }
 
 int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const apf_index *global_of, int count,
-                long resume_rows, diagnostics *diag)
+                long resume_rows, bool no_files, diagnostics *diag)
 {
     memset(out, 0, sizeof *out);
     out->params = params;
     out->count = count;
     out->last_flush = timers_now();
-    if (file_make_directories(params->output_dir) != 0) {
+    if (!no_files && file_make_directories(params->output_dir) != 0) {
         diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir,
                         strerror(errno));
         return -1;

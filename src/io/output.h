@@ -46,13 +46,14 @@ typedef struct output {
  * Returns 0, or -1 with the problem in diag. */
 int output_prepare_directory(const apf_params *params, bool refuse_existing, bool remove_existing,
                              diagnostics *diag);
-/* Creates the output directory (and its parents) and, for text output, writes the headers
+/* Creates the output directory (and its parents; not for a run without files, whose
+ * output_format is "none") and, for text output, writes the headers
  * of the owned robots' files (global_of: global index of each owned robot; share: what
  * this rank writes of HDF5's /robots and /formation). With
  * resume_rows >= 0 (a restart) the files are continued instead: cut back to their header
  * and first resume_rows rows. Returns 0, or -1 with the problem in diag. */
 int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const apf_index *global_of, int count,
-                long resume_rows, diagnostics *diag);
+                long resume_rows, bool no_files, diagnostics *diag);
 /* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
 void output_rows(output *out, double t, const double *y);
 /* Writes what is kept. Returns 0, or -1 if a write failed (now or before). */

@@ -13,7 +13,8 @@
 int sim_stop_cleanly(sim *s, long n, int signal_number)
 {
     const apf_params *p = &s->params;
-    int failed = sim_write_checkpoint(s, n);
+    bool files = !s->options.no_files; /* a run without files (the library's no_files) writes none */
+    int failed = files ? sim_write_checkpoint(s, n) : 0;
     if (s->out.hdf5) output_hdf5_skip_views(s->out.hdf5);
     char where[APF_PATH_MAX + 32], what[256], again[64] = "";
     /* the checkpoint's configuration leaves out the interval of its checkpoints */
@@ -24,7 +25,7 @@ int sim_stop_cleanly(sim *s, long n, int signal_number)
              stop_signal_name(signal_number));
     if (!failed) sim_fail(s, APF_STOP_SIGNAL, "%s", what); /* else the checkpoint's failure */
     if (s->rank == 0) {
-        if (failed)
+        if (failed || !files)
             fprintf(diagnostics_stream(), "apfsim: %s; no checkpoint was written\n", what);
         else
             fprintf(diagnostics_stream(), "apfsim: %s; checkpoint %s; continue with: apfsim --restart %s%s\n", what, where,

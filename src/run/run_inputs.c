@@ -123,6 +123,7 @@ int run_build_from_options(sim *s, const cli_options *options, const apf_comm *c
         return 1;
     }
     sim_options run_options = {.quiet = options->quiet, .overwrite = options->overwrite, .advise = true,
+                               .no_files = options->no_files,
                                .add_duties = add_standard_duties, .controller = options->controller};
     return sim_init(s, &in, &run_options, comm);
 }

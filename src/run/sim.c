@@ -241,6 +241,7 @@ static int numerics_advise(sim *s, diagnostics *diag)
     int verdict = stability_verdict(p, &report, message, sizeof message);
     if (verdict == 2) {
         diagnostics_add(diag, "%s", message);
+        s->end.failure = APF_FAIL_UNSTABLE; /* the refusal's kind (rank 0's: the library shares it) */
         return 1;
     }
     if (verdict == 1) fprintf(diagnostics_stream(), "apfsim: warning: %s\n", message);
@@ -481,7 +482,7 @@ int sim_build(sim *s)
     if (agree(s, status == 0, &diag)) goto fail;
     output_hdf5_share share = {.mass = s->dyn.mass, .n_edges = p->n_edges, .part = &s->pt.part, .global = s->pt.global};
     status = output_open(&s->out, s->comm, p, &share, s->pt.global + s->pt.offset, s->pt.n_owned,
-                         s->restarting ? s->out.rows_written : -1, &diag);
+                         s->restarting ? s->out.rows_written : -1, o->no_files, &diag);
     if (status == 0 && s->out.hdf5) output_hdf5_on_interrupt(s->out.hdf5, stop_requested);
     s->built = 7;
     /* a restart continues a directory that holds these already */

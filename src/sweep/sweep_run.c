@@ -19,15 +19,13 @@
 #include "base/file_write.h"
 #include "sweep/sweep_run.h"
 
-#include "analysis/stability.h"
+#include "api/api_program.h"
+#include "apfsim/apfsim.h"
 #include "base/diagnostics.h"
 #include "base/timers.h"
 #include "config/config.h"
-#include "integrate/integrators.h"
+#include "io/failure.h"
 #include "io/output.h"
-#include "run/duties.h"
-#include "run/loop.h"
-#include "run/sim.h"
 #include "run/stop.h"
 #include "sweep/sweep_file.h"
 #include "sweep/sweep_table.h"
@@ -137,67 +135,31 @@ static void poll_requests(sweep_context *c)
 /* One member, on the group's communicator                                               */
 /* ------------------------------------------------------------------------------------ */
 
-/* The run's hook's state: the centroid's arrival, rank 0's polling, and the figures of
- * the row, taken at the run's end. */
+/* The member's watch, at every step (the library's step callback): the centroid's
+ * arrival, and world rank 0's answers to the other groups' requests. */
 typedef struct member_watch {
     sweep_context *c;
     double radius;
     bool inside;      /* the centroid within the radius at the last step seen */
     double entered_t; /* when it last came inside */
     bool poll;        /* world rank 0 with other groups: answer requests */
-    /* at the end (NaN for no edges, no obstacles, no workspace): */
-    double final_distance, max_edge_error, min_obstacle_clearance, min_workspace_clearance;
-    double min_robot_separation; /* the contact duty's, NaN without */
-    apf_index saturated_stages; /* summed over the member's ranks */
-    safety_ledger safety;       /* the safety filter's */
 } member_watch;
 
-static int watch_call(sim *s, void *state, sim_point point, long step)
+/* A look at the run's step (collective: every rank of the member makes it). */
+static void watch_look(member_watch *w, apf_run *run, long step)
 {
-    member_watch *w = state;
-    const apf_params *p = &s->params;
-    double centroid[2]; /* a collective of the member's ranks: every one calls the hook */
-    sim_centroid(s, centroid);
-    /* to the goals' centroid (potential.target without goals of their own) */
-    double ex = centroid[0] - s->dyn.goal_centroid[0], ey = centroid[1] - s->dyn.goal_centroid[1];
-    if (point == SIM_AT_END) { /* the summary's figures */
-        sim_metrics m;
-        duty_checks_metrics(s, &m);
-        w->final_distance = hypot(ex, ey);
-        w->max_edge_error = p->n_edges > 0 ? m.max_edge_error : NAN;
-        w->min_obstacle_clearance = isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN;
-        w->min_workspace_clearance = isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN;
-        contact_figures contact; /* collective too */
-        duty_contact_figures(s, &contact);
-        w->min_robot_separation = contact.on && isfinite(contact.min_separation) ? contact.min_separation : NAN;
-        w->saturated_stages = exchange_sum_index(s->comm, (apf_index)s->dyn.saturated);
-        safety_filter_ledger(s->dyn.filter, s->comm, &w->safety); /* collective too */
-        return 0;
-    }
-    if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
-    /* squared: no hypot in the hot loop (a centroid exactly on the circle is the only case
-     * where the two could disagree) */
-    bool inside = ex * ex + ey * ey <= w->radius * w->radius;
-    if (inside && !w->inside) w->entered_t = params_time(p, step);
+    apf_metrics m;
+    apf_get_metrics(run, &m);
+    bool inside = m.centroid_distance <= w->radius;
+    if (inside && !w->inside) w->entered_t = m.time;
     w->inside = inside;
+    if (w->poll && step % POLL_EVERY == 0) poll_requests(w->c);
+}
+
+static int watch_step(apf_run *run, long step, void *user)
+{
+    watch_look(user, run, step);
     return 0;
-}
-
-static void join_messages(const diagnostics *diag, char *reason, size_t size)
-{
-    reason[0] = '\0';
-    for (int k = 0; k < diag->count; ++k)
-        snprintf(reason + strlen(reason), size - strlen(reason), "%s%s", k ? "; " : "", diag->messages[k]);
-}
-
-/* The member's duties: the standard ones and its watch. */
-static int member_duties(sim *s, void *context)
-{
-    static const sim_hook watch_hook = {.name = "sweep: arrival, requests, the row's figures",
-                                        .points = SIM_POINT(SIM_AT_STEP) | SIM_POINT(SIM_AT_END),
-                                        .call = watch_call};
-    int status = duties_add_standard(s);
-    return exchange_all_ok(s->comm, status == 0 && sim_add_hook(s, &watch_hook, context) == 0) ? 0 : -1;
 }
 
 /* The member's stderr goes nowhere while it runs: its messages are the row's reason. */
@@ -219,6 +181,36 @@ static void quiet_end(int saved)
     close(saved);
 }
 
+/* A kind's name (apf_outcome's) as the table's status. */
+static int status_of_outcome(const char *outcome)
+{
+    int kind = failure_of_name(outcome, strlen(outcome));
+    return kind >= 0 ? kind : APF_FAIL_OTHER;
+}
+
+/* The row's figures of a run at its end (before apf_finish: collective). */
+static void take_figures(apf_run *run, sweep_result *r)
+{
+    apf_metrics m;
+    apf_get_metrics(run, &m);
+    r->steps = m.steps_done;
+    r->t = m.time_done;
+    r->final_distance = m.centroid_distance;
+    r->max_formation_error = isfinite(m.max_formation_error) ? m.max_formation_error : NAN;
+    r->min_obstacle_clearance = isfinite(m.min_obstacle_clearance) ? m.min_obstacle_clearance : NAN;
+    r->min_workspace_clearance = isfinite(m.min_workspace_clearance) ? m.min_workspace_clearance : NAN;
+    r->min_robot_separation = isfinite(m.min_robot_separation) ? m.min_robot_separation : NAN;
+    r->saturated_stages = m.saturated_stages;
+    if (m.safety_on) {
+        r->safety_filtered_stages = (double)m.safety_filtered_stages;
+        r->safety_saturated_stages = (double)m.safety_saturated_stages;
+        r->safety_infeasible_stages = (double)m.safety_infeasible_stages;
+        r->safety_min_h = m.safety_min_h;
+    }
+}
+
+/* One member: CONFIG with the base --sets and the member's, run through the library as
+ * `apfsim CONFIG --set ...` runs alone, on the group's communicator, quiet. */
 static void run_member(sweep_context *c, long member, sweep_result *r)
 {
     memset(r, 0, sizeof *r);
@@ -236,88 +228,35 @@ static void run_member(sweep_context *c, long member, sweep_result *r)
     for (int i = 0; i < n_sets; ++i)
         c->overrides[n++] = c->sets[i];
     /* the table's figures need no trajectory: "none" and "summary" write none */
-    if (spec->keep != SWEEP_KEEP_ALL) c->overrides[n++] = "simulation.output_format=none";
+    if (spec->keep == SWEEP_KEEP_SUMMARY) c->overrides[n++] = "simulation.output_format=none";
+    char dir[APF_PATH_MAX]; /* DIR is at most APF_PATH_MAX - 33 characters (read_inputs) */
+    snprintf(dir, sizeof dir, "%.*s/members/%ld", (int)sizeof dir - 33, c->dir, member);
+    /* DIR/members/<k> is this sweep's (the sweep refused an earlier one) */
+    apf_open_options options = {.output_dir = spec->keep == SWEEP_KEEP_NONE ? c->dir : dir,
+                                .overwrite = 1, .quiet = 1, .no_files = spec->keep == SWEEP_KEEP_NONE};
 
     int saved = quiet_begin();
-    sim s;
-    memset(&s, 0, sizeof s);
-    sim_inputs in;
-    memset(&in, 0, sizeof in);
-    apf_params *p = &in.params;
-    diagnostics diag;
-    diagnostics_init(&diag);
-    int status = config_load(c->options->config_path, c->overrides, n, p, &diag);
-    if (status == 0) {
-        if (spec->keep == SWEEP_KEEP_NONE)
-            snprintf(p->output_dir, sizeof p->output_dir, "%s", c->dir); /* exists: nothing made */
-        else /* DIR is at most APF_PATH_MAX - 33 characters (read_inputs) */
-            snprintf(p->output_dir, sizeof p->output_dir, "%.*s/members/%ld",
-                     (int)sizeof p->output_dir - 33, c->dir, member);
-        status = integrator_check_params(p, &diag);
-    }
-    /* a spread file's count is known at its setup (sim_init checks the ranks then) */
-    bool counted = !params_names_on_owners(p);
-    if (status == 0 && counted && exchange_size(c->group) > p->n_robots) {
-        diagnostics_add(&diag, "%d ranks per member for %" PRId64 " robots", exchange_size(c->group), p->n_robots);
-        status = -1;
-    }
-    r->status = APF_FAIL_CONFIG;
-    if (status == 0 && counted && p->stability != STABILITY_IGNORE) { /* a spread file's robots: unread */
-        /* the advisor's verdict (a pure function of the parameters: the same on every rank) */
-        stability_report report;
-        char message[1024];
-        if (stability_analyze(p, &report) == 0 &&
-            stability_verdict(p, &report, message, sizeof message) == 2) {
-            diagnostics_add(&diag, "%s", message);
-            r->status = APF_FAIL_UNSTABLE;
-            status = -1;
-        }
-    }
-    if (status != 0) {
-        join_messages(&diag, r->reason, sizeof r->reason);
-        diagnostics_destroy(&diag);
-        params_destroy(p);
+    apf_run *run = NULL;
+    if (api_open_file_on(c->group, c->options->config_path, c->overrides, n, &options, &run) != APF_SUCCESS) {
+        /* refused (its kind: "invalid", "unstable"), or failed at its first look */
+        r->status = status_of_outcome(apf_open_outcome());
+        snprintf(r->reason, sizeof r->reason, "%s", apf_open_reason());
         quiet_end(saved);
         r->wall_s = timers_now() - started;
         return;
     }
-    diagnostics_destroy(&diag);
-
     member_watch watch = {.c = c, .radius = spec->arrival_radius, .entered_t = NAN,
-                          .poll = c->rank == 0 && c->groups > 1, .final_distance = NAN, .max_edge_error = NAN,
-                          .min_obstacle_clearance = NAN, .min_workspace_clearance = NAN,
-                          .min_robot_separation = NAN};
-    /* DIR/members/<k> is this sweep's (the sweep refused an earlier one); the advisor's
-     * verdict is given above */
-    sim_options options = {.quiet = true, .overwrite = true, .no_files = spec->keep == SWEEP_KEEP_NONE,
-                           .add_duties = member_duties, .context = &watch};
-    /* the same run as apfsim CONFIG --set ... alone, its duties */
-    int built = sim_init(&s, &in, &options, c->group);
-    if (built == 0) {
-        sim_run(&s);
-        r->steps = s.steps_done;
-        r->t = params_time(&s.params, s.steps_done);
-        r->final_distance = watch.final_distance;
-        r->max_formation_error = watch.max_edge_error;
-        r->min_obstacle_clearance = watch.min_obstacle_clearance;
-        r->min_workspace_clearance = watch.min_workspace_clearance;
-        r->min_robot_separation = watch.min_robot_separation;
-        r->saturated_stages = watch.saturated_stages;
-        if (watch.safety.on) {
-            r->safety_filtered_stages = (double)watch.safety.filtered;
-            r->safety_saturated_stages = (double)watch.safety.saturated;
-            r->safety_infeasible_stages = (double)watch.safety.infeasible;
-            r->safety_min_h = watch.safety.h_min;
-        }
-        snprintf(r->reason, sizeof r->reason, "%s", s.end.reason);
-        r->status = (int)s.end.failure; /* a member is never stopped by a signal: held */
-        r->arrived = r->status == APF_OK && watch.inside;
-        r->t_arrival = r->arrived ? watch.entered_t : NAN;
-    } else {
-        r->status = APF_FAIL_OTHER;
-        snprintf(r->reason, sizeof r->reason, "the run could not be built (out of memory, or its directory)");
-    }
-    sim_destroy(&s);
+                          .poll = c->rank == 0 && c->groups > 1};
+    watch_look(&watch, run, apf_current_step(run)); /* the first look's */
+    apf_set_step_callback(run, watch_step, &watch);
+    apf_step(run, apf_last_step(run)); /* a failure ends it early: the figures say where */
+    take_figures(run, r);
+    apf_finish(run);
+    r->status = status_of_outcome(apf_outcome(run)); /* never stopped by a signal: held */
+    snprintf(r->reason, sizeof r->reason, "%s", apf_end_reason(run));
+    r->arrived = r->status == APF_OK && watch.inside;
+    r->t_arrival = r->arrived ? watch.entered_t : NAN;
+    apf_destroy(run);
     quiet_end(saved);
     r->wall_s = timers_now() - started;
 }

@@ -57,6 +57,21 @@ set_tests_properties(api_open_args api_open_args_executable PROPERTIES FIXTURES_
 set_tests_properties(api_open_args_identical PROPERTIES FIXTURES_REQUIRED api_args_runs)
 apfsim_sanitize(api_open_args)
 
+# a driver's calls (the sweep's members): a step callback (the files still the
+# executable's), a run without files, the ends' kinds and reasons, the filter's ledger
+add_executable(api_callback api_callback.c)
+target_link_libraries(api_callback PRIVATE apfsim_shared apfsim_warnings)
+apfsim_checked_test(api_step_callback EXPECT_STDOUT "api_callback: 0 failures" CLEAN ${dir}/driver
+                    COMMAND ${APFSIM_MPIRUN} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:api_callback> ${MPIEXEC_POSTFLAGS}
+                            ${case2} ${dir}/driver tests/bad/steps_negative.cfg
+                            configs/safety/antipodal_swap_filter.cfg)
+add_test(NAME api_step_callback_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/args_executable
+                 ${dir}/driver/callback)
+set_tests_properties(api_step_callback PROPERTIES FIXTURES_SETUP api_callback_run)
+set_tests_properties(api_step_callback_identical PROPERTIES FIXTURES_REQUIRED "api_callback_run;api_args_runs")
+apfsim_sanitize(api_step_callback)
+
 # the executable's run and the installed example's, byte for byte
 apfsim_mpi_test(api_executable_case2 3 -q ${case2} -o ${dir}/executable_case2)
 apfsim_checked_test(api_installed_example EXPECT_STDOUT "centroid distance [0-9.e-]+ at t = 8"
