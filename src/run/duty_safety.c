@@ -2,9 +2,14 @@
  * "safety.dat"): at every output row the ranks' ledger is reduced and rank 0 writes a row of
  * DIR/safety.dat: t, the smallest h over the stages since the last row (inf at the first
  * row: no stage yet), and the robot-stages filtered, saturated and infeasible since the
- * run began (a restart: since it). At every look it stops the run when a pass's filter ran
- * out of memory. Registered only with the filter on: "none" costs nothing. */
+ * run began. The ledger and the rows written are a checkpoint section: a restart cuts
+ * safety.dat back to the checkpoint's rows and goes on counting, so the file and
+ * summary.json's ledger end as the uninterrupted run's. At every look it stops the run when
+ * a pass's filter ran out of memory. Registered only with the filter on: "none" costs
+ * nothing. */
 #include "run/duties.h"
+
+#include "base/file_write.h"
 
 #include <errno.h>
 #include <math.h>
@@ -13,6 +18,8 @@
 #include <string.h>
 
 typedef struct safety_duty {
+    sim *s;
+    long rows;              /* rows of safety.dat written (rank 0's count; every rank keeps it) */
     FILE *file;             /* rank 0's safety.dat, or NULL */
     char path[APF_PATH_MAX + 16];
     char error[APF_PATH_MAX + 128]; /* the first write failure, or "" */
@@ -30,11 +37,70 @@ static void note_error(safety_duty *d, const char *what)
     if (!d->error[0]) snprintf(d->error, sizeof d->error, "%s %s: %s", what, d->path, strerror(errno));
 }
 
+/* The section: per rank, the rows written, then its ledger (the counts, the smallest h,
+ * the smallest h since the last row). */
+enum { SECTION_WORDS = 6 };
+
+static void safety_pack(void *owner, unsigned char *out)
+{
+    const safety_duty *d = owner;
+    const safety_filter *f = d->s->dyn.filter;
+    checkpoint_put_long(out, 0, d->rows);
+    checkpoint_put_long(out, 1, f->filtered);
+    checkpoint_put_long(out, 2, f->saturated);
+    checkpoint_put_long(out, 3, f->infeasible);
+    checkpoint_put_double(out, 4, f->h_min);
+    checkpoint_put_double(out, 5, f->h_window);
+}
+
+/* Each rank takes back its own ledger when the ranks are as many as at the checkpoint;
+ * else rank 0 holds the old ranks' sums and smallest h (the ledger is reduced by sums and
+ * minima: the same figures) and the others start from zero. */
+static int safety_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    (void)diag;
+    safety_duty *d = owner;
+    safety_filter *f = d->s->dyn.filter;
+    d->rows = (long)checkpoint_get_long(data->bytes, 0);
+    f->filtered = f->saturated = f->infeasible = 0;
+    f->h_min = f->h_window = INFINITY;
+    for (long r = 0; r < data->copies; ++r) {
+        if (data->copies == ranks ? r != rank : rank != 0) continue;
+        const unsigned char *copy = data->bytes + r * data->size;
+        f->filtered += (long)checkpoint_get_long(copy, 1);
+        f->saturated += (long)checkpoint_get_long(copy, 2);
+        f->infeasible += (long)checkpoint_get_long(copy, 3);
+        f->h_min = fmin(f->h_min, checkpoint_get_double(copy, 4));
+        f->h_window = fmin(f->h_window, checkpoint_get_double(copy, 5));
+    }
+    return 0;
+}
+
+static const checkpoint_section safety_section = {.name = "safety",
+                                                  .size = 8 * SECTION_WORDS,
+                                                  .per_rank = true,
+                                                  .pack = safety_pack,
+                                                  .unpack = safety_unpack};
+
 static int open_file(sim *s, safety_duty *d)
 {
+    diagnostics diag;
+    diagnostics_init(&diag);
+    int added = sim_add_section(s, &safety_section, d, &diag); /* a restart's: unpacked now */
+    if (added != 0) {
+        diagnostics_print(&diag, diagnostics_stream());
+        fflush(diagnostics_stream());
+    }
+    diagnostics_destroy(&diag);
+    if (added != 0) return -1;
     if (s->rank != 0 || s->options.no_files) return 0;
     snprintf(d->path, sizeof d->path, "%s/safety.dat", s->params.output_dir);
-    d->file = fopen(d->path, s->restarting ? "a" : "w"); /* a restart continues the file */
+    /* a restart continues the file after the checkpoint's rows */
+    if (s->restarting && file_keep_rows(d->path, d->rows, d->error, sizeof d->error) != 0) {
+        fprintf(diagnostics_stream(), "apfsim: error: %s\n", d->error);
+        return -1;
+    }
+    d->file = fopen(d->path, s->restarting ? "a" : "w");
     if (!d->file) {
         note_error(d, "cannot open");
         fprintf(diagnostics_stream(), "apfsim: error: %s\n", d->error);
@@ -49,7 +115,9 @@ static int open_file(sim *s, safety_duty *d)
 
 static void write_row(sim *s, safety_duty *d, long step)
 {
+    if (s->repeating_look) return; /* a restart's first row was written before its checkpoint */
     safety_filter *f = s->dyn.filter;
+    d->rows++;
     double h = exchange_min(s->comm, f->h_window);
     f->h_window = INFINITY;
     safety_ledger ledger;
@@ -113,6 +181,7 @@ int duty_safety_register(sim *s)
 {
     safety_duty *d = calloc(1, sizeof *d);
     if (!d) return -1;
+    d->s = s;
     int status = sim_add_hook(s, &safety_hook, d);
     if (status != 0) free(d);
     return status;

@@ -320,6 +320,25 @@ static int integrator_unpack(void *owner, const checkpoint_data *data, int rank,
 static const checkpoint_section integrator_section = {
     .name = "integrator", .size = 8 * INTEGRATOR_COUNTS, .pack = integrator_pack, .unpack = integrator_unpack};
 
+/* The robot-stages the actuator limit bound (control.max_acceleration), per rank: a
+ * restart goes on counting, so the summary's figure is the whole run's (on another rank
+ * count rank 0 holds the old ranks' sum). */
+static void limit_pack(void *owner, unsigned char *out) { checkpoint_put_long(out, 0, ((const dynamics *)owner)->saturated); }
+
+static int limit_unpack(void *owner, const checkpoint_data *data, int rank, int ranks, diagnostics *diag)
+{
+    (void)diag;
+    dynamics *dyn = owner;
+    dyn->saturated = 0;
+    for (long r = 0; r < data->copies; ++r)
+        if (data->copies == ranks ? r == rank : rank == 0)
+            dyn->saturated += (long)checkpoint_get_long(data->bytes + r * data->size, 0);
+    return 0;
+}
+
+static const checkpoint_section limit_section = {
+    .name = "actuator_limit", .size = 8, .per_rank = true, .pack = limit_pack, .unpack = limit_unpack};
+
 /* A spread file layout's rows: each rank reads its part of the file, and all learn the
  * count (params.n_robots) before anything needs it. Collective; 1 on every rank if failed. */
 static int read_spread_file(sim *s, diagnostics *diag)
@@ -465,6 +484,7 @@ int sim_build(sim *s)
     if (agree(s, s->integ != NULL, &diag)) goto fail;
     if (s->restarting && agree(s, integrator_restart(s->integ, s->start_step, &diag) == 0, &diag)) goto fail;
     if (agree(s, sim_add_section(s, &integrator_section, s->integ, &diag) == 0, &diag)) goto fail;
+    if (s->dyn.limited && agree(s, sim_add_section(s, &limit_section, &s->dyn, &diag) == 0, &diag)) goto fail;
     if (s->options.add_duties && s->options.add_duties(s, s->options.context) != 0) goto fail;
     if (s->restarting) { /* the output's section found (the duties' were, as they were added) before it touches a file */
         checkpoint_data data;

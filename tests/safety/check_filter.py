@@ -298,6 +298,14 @@ def cmd_restart(mpiexec, apfsim, out, args):
                                   for f in files))
     t = np.loadtxt(os.path.join(part, "safety.dat"), comments="#", ndmin=2)[:, 0]
     check(f"safety.dat continued to t_end ({t[-1]:g}) with rows from the restart on", t[-1] == 1.5 and len(t) > 281)
+    # the ledger is a checkpoint section: the file and the summary's figures are the whole run's
+    check("restart: safety.dat byte-identical to the uninterrupted run's",
+          filecmp.cmp(os.path.join(whole, "safety.dat"), os.path.join(part, "safety.dat"), shallow=False))
+    a, b = summary(whole), summary(part)
+    check(f"restart: summary.json's safety ledger the whole run's ({b['safety']} vs {a['safety']})",
+          a["safety"] == b["safety"] and a["safety"]["filtered_stages"] > 0)
+    check(f"restart: saturated_stages the whole run's ({b['saturated_stages']} vs {a['saturated_stages']})",
+          a["saturated_stages"] == b["saturated_stages"] and a["saturated_stages"] > 0)
 
 
 def cmd_sweep(mpiexec, apfsim, out, args):
