@@ -34,6 +34,7 @@ STATUS_NAMES = {0: "APF_SUCCESS", 1: "APF_ERR_ARGUMENT", 2: "APF_ERR_CONFIG", 3:
                 4: "APF_ERR_STOPPED", 5: "APF_ERR_STATE", 6: "APF_ERR_MEMORY", 7: "APF_ERR_MPI"}
 SUCCESS, ERR_ARGUMENT, ERR_CONFIG, ERR_RUN, ERR_STOPPED, ERR_STATE, ERR_MEMORY, ERR_MPI = range(8)
 STATE_PER_ROBOT = 4  # APF_STATE_PER_ROBOT: x, y, vx, vy
+INPUT_PER_ROBOT = 2  # APF_INPUT_PER_ROBOT: an external force (x, y)
 
 
 class Error(Exception):
@@ -136,6 +137,7 @@ _robot_count = _declare("apf_robot_count", ctypes.c_int64, _run_p)
 _owned_count = _declare("apf_owned_count", ctypes.c_int, _run_p)
 _owned_indices = _declare("apf_owned_indices", ctypes.c_int, _run_p, ctypes.POINTER(ctypes.c_int64), ctypes.c_int)
 _owned_states = _declare("apf_owned_states", ctypes.POINTER(ctypes.c_double), _run_p)
+_set_inputs = _declare("apf_set_inputs", ctypes.c_int, _run_p, ctypes.POINTER(ctypes.c_double), ctypes.c_int)
 _get_metrics = _declare("apf_get_metrics", ctypes.c_int, _run_p, ctypes.POINTER(_Metrics))
 _outcome = _declare("apf_outcome", ctypes.c_char_p, _run_p)
 _end_reason = _declare("apf_end_reason", ctypes.c_char_p, _run_p)
@@ -337,6 +339,22 @@ class Run:
             self._check(_owned_indices(handle, indices.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), n),
                         "apf_owned_indices")
         return indices
+
+    def set_inputs(self, inputs):
+        """Robot-level inputs (apf_set_inputs): an external force on each owned robot,
+        shape (owned_count, 2) in global index order, added to its control u from now on
+        (held over every step and stage until set again; the actuator limit and the safety
+        filter still bind); None: none again. Copied. Local: each rank its own robots
+        (from a step callback too)."""
+        handle = self._live()
+        if inputs is None:
+            self._check(_set_inputs(handle, None, 0), "apf_set_inputs")
+            return
+        n = _owned_count(handle)
+        array = np.ascontiguousarray(inputs, dtype=np.float64)
+        if array.shape != (n, INPUT_PER_ROBOT):
+            raise ValueError(f"apfsim.Run.set_inputs: expected shape ({n}, {INPUT_PER_ROBOT}), got {array.shape}")
+        self._check(_set_inputs(handle, array.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), n), "apf_set_inputs")
 
     # --- figures, files, the end -------------------------------------------------------
     @property

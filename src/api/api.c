@@ -522,6 +522,24 @@ APF_EXPORT int apf_owned_velocities(const apf_run *run, double *velocities, int 
     return copy_pairs(run, velocities, capacity, 2);
 }
 
+APF_EXPORT int apf_set_inputs(apf_run *run, const double *inputs, int capacity)
+{
+    if (!run || (inputs && capacity < run->s.pt.n_owned)) return APF_ERR_ARGUMENT;
+    if (run->finished) return APF_ERR_STATE;
+    const apf_params *p = &run->s.params;
+    if (inputs && (p->coupling == COUPLING_STEP || (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex))) {
+        /* both evaluate u outside the right-hand side's pass */
+        keep_error(run, strdup("apfsim: error: apf_set_inputs: robot-level inputs need the stage coupling and an "
+                               "explicit method (not simulation.coupling = \"step\", not arkode.imex = true)\n"));
+        return APF_ERR_STATE;
+    }
+    if (dynamics_set_inputs(&run->s.dyn, inputs) != 0) {
+        keep_error(run, strdup("apfsim: error: apf_set_inputs: out of memory\n"));
+        return APF_ERR_MEMORY;
+    }
+    return APF_SUCCESS;
+}
+
 /* ------------------------------------------------------------------------------------ */
 /* metrics, checkpoint                                                                   */
 /* ------------------------------------------------------------------------------------ */

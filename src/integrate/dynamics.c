@@ -12,7 +12,7 @@ static void update_variant(dynamics *dyn)
 {
     dyn->variant = (dyn->quadratic_gradient ? PASS_QUADRATIC : 0u) | (dyn->powers ? PASS_POWERS : 0u) |
                    (dyn->limited ? PASS_LIMITED : 0u) | (dyn->goal ? PASS_GOALS : 0u) |
-                   (dyn->filter ? PASS_SAFETY : 0u) | (dyn->controller ? PASS_PLUGIN : 0u);
+                   (dyn->filter ? PASS_SAFETY : 0u) | (dyn->controller || dyn->inputs ? PASS_PLUGIN : 0u);
 }
 
 int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot, const partition *pt,
@@ -92,6 +92,7 @@ void dynamics_destroy(dynamics *dyn)
     free(dyn->max_turn);
     controller_destroy(dyn->controller);
     free(dyn->control);
+    free(dyn->inputs);
     memset(dyn, 0, sizeof *dyn);
 }
 
@@ -133,7 +134,41 @@ int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_c
 
 /* The plugin's controls at dyn->states (the time loop's finiteness check stops a run whose
  * plugin failed: its u are NaN). */
-static void plugin_controls(dynamics *dyn) { controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control); }
+/* dyn->control at dyn->states: the plugin's u, or the built-in law's, plus the inputs. */
+static void plugin_controls(dynamics *dyn)
+{
+    if (dyn->controller) {
+        controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control);
+    } else {
+        const double *states = dynamics_owned(dyn);
+        for (int l = 0; l < dyn->n_owned; ++l)
+            dynamics_control(dyn, states + STATE_PER_ROBOT * (size_t)l, dynamics_goal(dyn, l),
+                             dyn->control + 2 * (size_t)l);
+    }
+    if (dyn->inputs)
+        for (size_t k = 0; k < 2 * (size_t)dyn->n_owned; ++k)
+            dyn->control[k] += dyn->inputs[k];
+}
+
+int dynamics_set_inputs(dynamics *dyn, const double *inputs)
+{
+    size_t n = 2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1);
+    if (!inputs) {
+        free(dyn->inputs);
+        dyn->inputs = NULL;
+        if (!dyn->controller) {
+            free(dyn->control);
+            dyn->control = NULL;
+        }
+    } else {
+        if (!dyn->inputs) dyn->inputs = calloc(n, sizeof *dyn->inputs);
+        if (!dyn->control) dyn->control = calloc(n, sizeof *dyn->control);
+        if (!dyn->inputs || !dyn->control) return -1;
+        memcpy(dyn->inputs, inputs, 2 * (size_t)dyn->n_owned * sizeof *inputs);
+    }
+    update_variant(dyn);
+    return 0;
+}
 
 void dynamics_share(dynamics *dyn, const double *y_owned) { exchange_share(dyn->ex, y_owned, dyn->states); }
 
@@ -193,7 +228,7 @@ static void local_forces(dynamics *dyn)
 
 double dynamics_forces(dynamics *dyn)
 {
-    if (dyn->controller) plugin_controls(dyn);
+    if (dyn->control) plugin_controls(dyn);
     double damper = 0;
     if (dyn->powers)
         local_forces_powered(dyn, &damper);
@@ -273,7 +308,7 @@ void dynamics_powers(dynamics *dyn, double power[2])
     double v2 = 0, input = 0;
     /* the limit's power needs the forces (the scratch: every pass computes its own) */
     if (dyn->limited) formation_part_forces(dyn->part, dyn->states, dyn->n_local, dyn->force);
-    if (dyn->controller) plugin_controls(dyn);
+    if (dyn->control) plugin_controls(dyn);
     const double *force = dyn->force + 2 * (size_t)dyn->offset;
     /* the filter's power: its QP at these states, as the first stage from them would
      * solve it (collective), its ledger left as it was (no stage) */
@@ -286,9 +321,10 @@ void dynamics_powers(dynamics *dyn, double power[2])
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *st = states + STATE_PER_ROBOT * (size_t)l;
         double u[2] = {0, 0};
-        if (dyn->controller) {
+        if (dyn->control) {
             u[0] = dyn->control[2 * (size_t)l];
             u[1] = dyn->control[2 * (size_t)l + 1];
+            dynamics_input_power(dyn, dyn->inputs, l, st, &input);
         } else if (dyn->law == LAW_NORMALIZED || dyn->limited) {
             dynamics_control(dyn, st, dynamics_goal(dyn, l), u);
         }

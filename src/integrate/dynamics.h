@@ -81,7 +81,11 @@ typedef struct dynamics {
     /* control.law = "plugin" (dynamics_set_controller): u of the owned robots from the plugin,
      * asked once per pass (dynamics_forces) at dyn->time, read by the PASS_PLUGIN variant */
     controller *controller; /* owned, or NULL: a built-in law */
-    double *control;        /* 2 n_owned: the plugin's u at the last pass (plugin only); owned */
+    double *control;        /* 2 n_owned: the plugin's u (or the law's) plus the inputs at the last pass
+                               (a plugin or inputs only); owned */
+    /* robot-level inputs (the library's apf_set_inputs): an external force on each owned
+     * robot added to its u, held until set again; NULL: none (the pass is the one without) */
+    double *inputs; /* 2 n_owned; owned */
     double time;            /* the time of dyn->states, for the plugin (set by the integrators) */
 } dynamics;
 
@@ -136,6 +140,11 @@ void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned
 void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
                                    double *jw_owned);
 
+/* Robot-level inputs (the library's apf_set_inputs): inputs[2 l], inputs[2 l + 1] the
+ * external force on owned robot l, added to its control u at every pass from now on; NULL:
+ * none again (the pass without, bit for bit). Returns 0, or -1 out of memory. Local. */
+int dynamics_set_inputs(dynamics *dyn, const double *inputs);
+
 /* The energy budget: from now on every derivative pass (and the step coupling's hold) also
  * sums D and P into dyn->power. Returns 0, or -1 out of memory. */
 int dynamics_enable_powers(dynamics *dyn);
@@ -189,6 +198,14 @@ static inline void dynamics_robot_power(const dynamics *dyn, const double *s, do
     if (dyn->law != LAW_GRADIENT) *input += ux * s[2] + uy * s[3]; /* normalized, plugin: u is an input */
 }
 
+/* The inputs' power on robot l (with the gradient law: its u is in E, the inputs are not;
+ * the other laws count all of u, inputs included, in dynamics_robot_power). */
+static inline void dynamics_input_power(const dynamics *dyn, const double *inputs, int l, const double *s,
+                                        double *input)
+{
+    if (inputs && dyn->law == LAW_GRADIENT) *input += inputs[2 * (size_t)l] * s[2] + inputs[2 * (size_t)l + 1] * s[3];
+}
+
 /* The power of the actuator limit's force (scale - 1)(u_i - f_i) on a robot it binds
  * (scale < 1): the budget's input P counts it (docs/model.md, "Actuator limits"). */
 static inline double dynamics_limit_power(double scale, double ax, double ay, const double *s)
@@ -218,7 +235,7 @@ enum {
     PASS_LIMITED = 4,   /* dyn->limited: the actuator limit */
     PASS_GOALS = 8,     /* dyn->goal: per-robot goals */
     PASS_SAFETY = 16,   /* dyn->filter: the safety filter (with the limit: its QP holds it) */
-    PASS_PLUGIN = 32,   /* dyn->controller: u from the plugin, computed at the pass's start */
+    PASS_PLUGIN = 32,   /* dyn->controller or dyn->inputs: u from dyn->control, computed at the pass's start */
     PASS_VARIANTS = 64
 };
 
@@ -240,6 +257,7 @@ typedef struct dynamics_pass {
     const double *mass;
     const double *goal; /* the owned robots' goals (PASS_GOALS) */
     const double *control; /* the plugin's u of the owned robots (PASS_PLUGIN) */
+    const double *inputs;  /* the inputs in it (PASS_PLUGIN with inputs), or NULL */
     double gain, damping, target[2];
     double max_acceleration;  /* alpha (PASS_LIMITED) */
     safety_filter *filter;    /* PASS_SAFETY */
@@ -261,6 +279,7 @@ static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
                           .mass = dyn->mass,
                           .goal = dyn->goal,
                           .control = dyn->control,
+                          .inputs = dyn->inputs,
                           .gain = dyn->gain,
                           .damping = dyn->damping,
                           .target = {dyn->target[0], dyn->target[1]},
@@ -284,6 +303,7 @@ static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned vari
     if (variant & PASS_PLUGIN) {
         ux = pass->control[2 * (size_t)l];
         uy = pass->control[2 * (size_t)l + 1];
+        if (powers) dynamics_input_power(pass->dyn, pass->inputs, l, st, &pass->input);
     } else if (quadratic) {
         ux = -pass->gain * (st[0] - target[0]);
         uy = -pass->gain * (st[1] - target[1]);

@@ -55,6 +55,11 @@ void dynamics_model_derivative(dynamics *dyn, double *ydot_owned)
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
         double u[2], w[2];
         dynamics_control(dyn, at + STATE_PER_ROBOT * (size_t)l, dynamics_goal(dyn, l), u);
+        if (dyn->inputs) { /* the library's inputs, at the point u acts on; their power is P's */
+            const double *in = dyn->inputs + 2 * (size_t)l;
+            u[0] += in[0];
+            u[1] += in[1];
+        }
         robot_model_command(2, u, force + 2 * (size_t)l, dyn->damping, w);
         if (unicycle) {
             double v, omega, rate[3];
@@ -73,6 +78,7 @@ void dynamics_model_derivative(dynamics *dyn, double *ydot_owned)
         /* the budget (single integrator): D = c |w|^2, P = u . w (normalized law) */
         v2 += w[0] * w[0] + w[1] * w[1];
         if (dyn->law == LAW_NORMALIZED) input += u[0] * w[0] + u[1] * w[1];
+        else if (dyn->inputs) input += dyn->inputs[2 * (size_t)l] * w[0] + dyn->inputs[2 * (size_t)l + 1] * w[1];
     }
     dyn->evaluations++;
     if (dyn->powers) dynamics_set_power(dyn, v2, 0, input);
