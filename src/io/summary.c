@@ -97,16 +97,16 @@ void summary_print_text(const summary *sm, FILE *out)
                 sm->timer[i].min, sm->timer[i].avg, sm->timer[i].max);
     const char *dir = sm->output_dir;
     if (sm->output_format == OUTPUT_TEXT)
-        fprintf(out,
-                "  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg, %s/diagnostics.dat\n",
-                dir, sm->rows_written, dir, dir);
+        fprintf(out, "  output           %s/Robot<name>.dat (%ld rows each), %s/run.cfg", dir, sm->rows_written, dir);
     else if (sm->output_format == OUTPUT_HDF5)
-        fprintf(out,
-                "  output           %s/trajectory.h5 (%ld rows), %s/trajectory.xdmf, %s/run.cfg, "
-                "%s/diagnostics.dat\n",
-                dir, sm->rows_written, dir, dir, dir);
+        fprintf(out, "  output           %s/trajectory.h5 (%ld rows), %s/trajectory.xdmf, %s/run.cfg", dir,
+                sm->rows_written, dir, dir);
     else
-        fprintf(out, "  output           none (simulation.output_format), %s/run.cfg\n", dir);
+        fprintf(out, "  output           none (simulation.output_format), %s/run.cfg", dir);
+    /* the duties' files, as summary.json's "files" lists them */
+    if (sm->budget) fprintf(out, ", %s/diagnostics.dat", dir);
+    if (sm->safety) fprintf(out, ", %s/safety.dat", dir);
+    fprintf(out, "\n");
     fflush(out);
 }
 
@@ -506,6 +506,7 @@ static void summary_json(json *j, const summary *sm)
     }
     files[n_files++] = "run.cfg";
     if (sm->budget) files[n_files++] = "diagnostics.dat";
+    if (sm->safety) files[n_files++] = "safety.dat";
     files[n_files++] = "summary.json";
     key(j, "files");
     put(j, "[");
