@@ -138,9 +138,12 @@ void budget_row(budget *b, double t)
 {
     if (b->kept == BUDGET_BLOCK) budget_flush(b);
     const double *states = b->dyn->states;
+    /* a unicycle's potential and springs act at its look-ahead point (its state holds no
+     * velocity: no kinetic term, as the single integrator's zeros give none) */
+    const double *at = dynamics_model_energy_points(b->dyn);
     energy_terms terms = {0};
-    energy_add_robot_energies(&terms, &b->model, states + 4 * (size_t)b->first, b->mass, NULL, b->n_robots);
-    energy_add_part_edges(&terms, &b->model, states, b->part);
+    energy_add_robot_energies(&terms, &b->model, at + 4 * (size_t)b->first, b->mass, NULL, b->n_robots);
+    energy_add_part_edges(&terms, &b->model, at, b->part);
 
     /* this rank's part of the row; the reductions come with the block's */
     double edge_error = 0, to_obstacles = HUGE_VAL, to_workspace = HUGE_VAL, cx = 0, cy = 0;

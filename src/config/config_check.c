@@ -694,10 +694,6 @@ static void check_models(check_context *ctx)
         report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
                "the 2005 step coupling holds u - f over a step, but a unicycle's command turns with its heading: "
                "expected coupling = \"stage\" with \"unicycle\" robots");
-    if (model == MODEL_UNICYCLE && p->diagnostics)
-        report(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics",
-               "the energy budget is not defined for unicycles yet (their energy lives at the look-ahead points): "
-               "expected simulation.diagnostics = false with \"unicycle\" robots");
     /* the advisor estimates single integrators on its exact path only (stability.c) */
     if (p->stability == STABILITY_REFUSE && (model == MODEL_UNICYCLE || p->n_robots > STABILITY_EXACT_ROBOTS))
         report(ctx, given_line(ctx, "simulation.stability"), "simulation.stability",

@@ -122,6 +122,10 @@ void dynamics_derivative(dynamics *dyn, double *ydot_owned);
 /* The kinematic models' derivative pass (dynamics_model.c; dyn->model is not the double
  * integrator): ydot of the owned robots from dyn->states, with the powers (when on). */
 void dynamics_model_derivative(dynamics *dyn, double *ydot_owned);
+/* Where the robots' energy lives, in the state layout, at dyn->states: the states
+ * themselves, or a unicycle's look-ahead points (px, py, 0, 0) (into dyn->point: the next
+ * pass computes its own). For the energy budget's rows. */
+const double *dynamics_model_energy_points(dynamics *dyn);
 /* Share, then derivative: the stage-coupled right-hand side. */
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
 

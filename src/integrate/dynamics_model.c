@@ -43,6 +43,13 @@ static const double *model_forces(dynamics *dyn)
     return dyn->point;
 }
 
+const double *dynamics_model_energy_points(dynamics *dyn)
+{
+    if (dyn->model != MODEL_UNICYCLE) return dyn->states;
+    lookahead_points(dyn);
+    return dyn->point;
+}
+
 void dynamics_model_derivative(dynamics *dyn, double *ydot_owned)
 {
     const double *at = model_forces(dyn) + STATE_PER_ROBOT * (size_t)dyn->offset; /* where u acts */
@@ -53,7 +60,7 @@ void dynamics_model_derivative(dynamics *dyn, double *ydot_owned)
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + STATE_PER_ROBOT * (size_t)l;
         double *d = ydot_owned + STATE_PER_ROBOT * (size_t)l;
-        double u[2], w[2];
+        double u[2], w[2], pdot[2];
         dynamics_control(dyn, at + STATE_PER_ROBOT * (size_t)l, dynamics_goal(dyn, l), u);
         if (dyn->inputs) { /* the library's inputs, at the point u acts on; their power is P's */
             const double *in = dyn->inputs + 2 * (size_t)l;
@@ -69,16 +76,21 @@ void dynamics_model_derivative(dynamics *dyn, double *ydot_owned)
             d[0] = rate[0];
             d[1] = rate[1];
             d[2] = rate[2];
+            robot_model_lookahead_velocity(s[2], v, omega, dyn->lookahead[dyn->offset + l], pdot);
         } else {
-            d[0] = w[0];
-            d[1] = w[1];
+            d[0] = pdot[0] = w[0];
+            d[1] = pdot[1] = w[1];
             d[2] = 0;
         }
         d[3] = 0;
-        /* the budget (single integrator): D = c |w|^2, P = u . w (normalized law) */
-        v2 += w[0] * w[0] + w[1] * w[1];
-        if (dyn->law == LAW_NORMALIZED) input += u[0] * w[0] + u[1] * w[1];
-        else if (dyn->inputs) input += dyn->inputs[2 * (size_t)l] * w[0] + dyn->inputs[2 * (size_t)l + 1] * w[1];
+        /* the budget at the point u acts on, moving at pdot (= w but where a unicycle's limit
+         * binds): c w = u - f there, so dE/dt = (u - c w) . pdot with E's springs (and the
+         * gradient law's potential) at the points: D = c w . pdot, P = u . pdot (normalized
+         * law; the gradient law's u is in E, the library's inputs are not) */
+        v2 += w[0] * pdot[0] + w[1] * pdot[1];
+        if (dyn->law == LAW_NORMALIZED) input += u[0] * pdot[0] + u[1] * pdot[1];
+        else if (dyn->inputs)
+            input += dyn->inputs[2 * (size_t)l] * pdot[0] + dyn->inputs[2 * (size_t)l + 1] * pdot[1];
     }
     dyn->evaluations++;
     if (dyn->powers) dynamics_set_power(dyn, v2, 0, input);

@@ -32,6 +32,14 @@ static inline void robot_model_lookahead_point(const double q[2], double theta, 
 void robot_model_unicycle_inputs(double theta, const double w[2], double l, double max_speed, double max_turn_rate,
                                  double *v, double *omega);
 
+/* The velocity of the unicycle's look-ahead point, dp/dt = v (cos theta, sin theta) +
+ * l omega (-sin theta, cos theta): the command w where no limit binds. */
+static inline void robot_model_lookahead_velocity(double theta, double v, double omega, double l, double pdot[2])
+{
+    pdot[0] = v * cos(theta) - l * omega * sin(theta);
+    pdot[1] = v * sin(theta) + l * omega * cos(theta);
+}
+
 /* The unicycle's rates (dx/dt, dy/dt, dtheta/dt) from its inputs. */
 static inline void robot_model_unicycle_rates(double theta, double v, double omega, double rate[3])
 {

@@ -352,6 +352,40 @@ def mode_unicycle(args):
     header = (out / "trajectory" / "Robotu0.dat").read_text().splitlines()
     check("header: # columns: t x vx y vy heading", "# columns: t x vx y vy heading" in header)
     check("velocity columns 0", all(np.all(d[:, 2] == 0) and np.all(d[:, 4] == 0) for d in data))
+    unicycle_budget(args, out, rng)
+
+
+def unicycle_budget(args, out, rng):
+    """The unicycles' energy budget (docs/model.md, "Energy budget"): E = k_f sum phi(p_i) +
+    (k_s/4) sum C_ij^2 at the look-ahead points p, D = c w . dp/dt (w where no limit binds).
+    A complete formation of 4 with speed and turn limits that bind: E(t_start) from numpy at
+    the points, and the residual at RK4's level, falling with the step."""
+    n, edges, ks, gain, target = 4, [(i, j) for i in range(4) for j in range(i + 1, 4)], 5.0, 1.3, np.array([0.5, -0.25])
+    q = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) + rng.uniform(-0.2, 0.2, size=(4, 2)) - 2.0
+    th = rng.uniform(-math.pi, math.pi, size=n)
+    look, vmax, wmax = rng.uniform(0.2, 0.4, size=n), np.array([0.3, 0.5, np.inf, 0.4]), np.array([1.0, np.inf, 0.8, 2.0])
+    p = q + look[:, None] * np.column_stack([np.cos(th), np.sin(th)])
+    e0 = 0.5 * gain * ((p - target) ** 2).sum() + ks / 4 * sum(
+        (((p[i] - p[j]) ** 2).sum() - 1) ** 2 for i, j in edges)
+    residuals = []
+    for steps in (400, 800):
+        cfg = out / f"budget_{steps}.cfg"
+        unicycle_cfg(cfg, q, th, look, vmax, wmax, edges, ks, 4.0, steps, gain=gain)  # target (0.5, -0.25)
+        cfg.write_text(cfg.read_text().replace("diagnostics = false", "diagnostics = true"))
+        run(args, 1, cfg, out / f"budget_{steps}")
+        path = out / f"budget_{steps}" / "diagnostics.dat"
+        diag = rows(path)
+        header = [l for l in path.read_text().splitlines() if l.startswith("# columns:")][0]
+        names = header.split(":", 1)[1].split()
+        residuals.append(np.abs(diag[:, names.index("budget_residual")]).max())
+        check(f"unicycle budget: E(t_start) = potential + springs at the look-ahead points (numpy), {steps} steps",
+              abs(diag[0, names.index("E")] - e0) < 1e-12 * e0, f"{diag[0, names.index('E')]} vs {e0}")
+        dissipated = diag[-1, names.index("dissipated")]
+        check(f"unicycle budget: energy dissipated ({dissipated:.4g}) is a good part of E(0)", dissipated > 0.1 * e0)
+    print(f"      unicycle budget residuals {residuals[0]:.3e} (400 steps), {residuals[1]:.3e} (800), E(0) = {e0:.4g}")
+    check("unicycle budget closed with the limits binding: residual < 1e-5 E(0), falling with the step (ratio > 8)",
+          residuals[1] < 1e-5 * e0 and residuals[0] / residuals[1] > 8,
+          f"{residuals[1]:.3e}, ratio {residuals[0] / residuals[1]:.2f}")
 
 
 def mode_case2(args):
@@ -449,8 +483,6 @@ def mode_bad(args):
          "arkode: { imex = true; };\n", "arkode.imex", "imex = false"),
         ("single integrator, ARKode IMEX", si.replace("steps = 400;", 'steps = 400; integrator = "arkode";') +
          "arkode: { imex = true; };\n", "arkode.imex", "imex = false"),
-        ("unicycle, energy budget", base.replace("diagnostics = false", "diagnostics = true"), "simulation.diagnostics",
-         "diagnostics = false"),
         ("formation damping", base.replace("damping = 0.0;", "damping = 2.0;"), "formation.damping",
          "formation.damping = 0"),
         ("max_acceleration", base.replace("damping = 3.0;", "damping = 3.0; max_acceleration = 2.0;"),
