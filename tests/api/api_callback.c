@@ -158,6 +158,9 @@ int main(int argc, char **argv)
     int all = 0;
     MPI_Allreduce(&failures, &all, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
     if (rank == 0) printf("api_callback: %d failures\n", all);
+#if defined(__SANITIZE_ADDRESS__)
+    __lsan_do_leak_check(); /* before MPI_Finalize, as exchange_stop's: MPI's own still named */
+#endif
     MPI_Finalize();
     return all == 0 ? 0 : 1;
 }
