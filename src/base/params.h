@@ -56,6 +56,9 @@ typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
 typedef enum { CONTACT_AUTO, CONTACT_STOP, CONTACT_COUNT, CONTACT_IGNORE } contact_kind;
 /* control.safety.type: no filter, or the barrier certificate's QP (docs/model.md). */
 typedef enum { SAFETY_NONE, SAFETY_BARRIER } safety_kind;
+/* control.safety.deadlock: the nominal acceleration as given, or turned to the right of the
+ * robots ahead (integrate/safety_filter.c; docs/model.md, "Deadlocks"). */
+typedef enum { SAFETY_DEADLOCK_NONE, SAFETY_DEADLOCK_RIGHT_HAND } safety_deadlock_kind;
 /* robots[i].model / robots.model (docs/model.md, "Robot models"): today's point masses, or
  * the kinematic single integrator and unicycle. */
 typedef enum { MODEL_DOUBLE_INTEGRATOR, MODEL_SINGLE_INTEGRATOR, MODEL_UNICYCLE } robot_model_kind;
@@ -222,6 +225,8 @@ typedef struct apf_params {
     bool safety_distance_bodies;  /* "bodies": D_s = r_i + r_j of each pair (obstacles: rho_k + r_i) */
     double safety_gamma;          /* gamma > 0: h_dot >= -gamma h^3 */
     double safety_range;          /* robots closer than this (centre to centre) give rows */
+    int safety_deadlock;          /* safety_deadlock_kind */
+    double safety_deflection;     /* "right_hand": the largest turn of the nominal acceleration, radians */
 
     /* formation */
     double stiffness;         /* k_s */

@@ -615,6 +615,11 @@ static void largest_radii(const apf_params *p, double *first, double *second)
 static void check_safety(check_context *ctx, bool robots_ok)
 {
     apf_params *p = ctx->params;
+    /* the deadlock rule turns the filter's QP target: nothing to turn without the filter */
+    if (p->safety_deadlock != SAFETY_DEADLOCK_NONE && !params_safety_on(p))
+        report(ctx, given_line(ctx, "control.safety.deadlock"), "control.safety.deadlock",
+               "\"right_hand\" turns the safety filter's nominal acceleration: expected control.safety.type = "
+               "\"barrier\" or control.safety.deadlock = \"none\"");
     if (!params_safety_on(p)) return;
     int line = given_line(ctx, "control.safety.type");
     const char *key = "control.safety.type";

@@ -139,6 +139,16 @@ const setting_spec settings_table[] = {
      .min_exclusive = true, .offset = RUN(safety_range), .optional_group = true, .presence_offset = RUN(has_safety),
      .meaning = "robots whose centres are closer than this give a robot rows (>= D_s); obstacles whose surface "
                 "is closer than this to its centre"},
+    {.key = "control.safety.deadlock", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"none\"",
+     .min = SETTING_NO_MIN, .choices = "none|right_hand", .offset = RUN(safety_deadlock), .optional_group = true,
+     .presence_offset = RUN(has_safety),
+     .meaning = "right_hand: before the QP each robot's nominal acceleration is turned clockwise, by up to "
+                "control.safety.deflection, the more the closer a robot ahead of it is (symmetric deadlocks "
+                "become a roundabout; the rows stay hard); none: the nominal acceleration as given"},
+    {.key = "control.safety.deflection", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0",
+     .min = 0, .min_exclusive = true, .max = 1.5, .offset = RUN(safety_deflection), .optional_group = true,
+     .presence_offset = RUN(has_safety),
+     .meaning = "right_hand: the largest turn of the nominal acceleration, radians"},
     {.key = "formation.stiffness", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
      .min = 0,
      .offset = RUN(stiffness), .meaning = "k_s of the penalty (|r|^2 - d^2) r"},

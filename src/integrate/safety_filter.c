@@ -20,6 +20,8 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     f->alpha = params->max_acceleration;
     f->distance_bodies = params->safety_distance_bodies;
     f->distance = params->safety_distance;
+    f->deadlock = params->safety_deadlock;
+    f->deflection = params->safety_deflection;
     /* a skin that is a fair part of the range, and no smaller than a body: the lists are
      * rebuilt when a robot moved half of it */
     double r_max = params_body_radius_max(params);
@@ -186,10 +188,53 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
     return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
 }
 
-bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double friction_rate, double a[2])
+/* control.safety.deadlock = "right_hand" (docs/model.md, "Deadlocks"): the nominal
+ * acceleration a_des turned clockwise by theta = deflection * max_j w_j, with, for each
+ * robot j within range, w_j = max(0, e_ij . a_des / |a_des|) * clamp(2 (range - |q_j -
+ * q_i|) / (range - D_ij), 0, 1) and e_ij the unit vector from i to j: the more a robot is
+ * ahead and the closer it is, the more the turn (all of it from halfway between range and
+ * D_ij in). Robots that meet head-on all turn the same way round each other, as traffic in
+ * a roundabout does, before their barriers lock them into a symmetric ring. Only the QP's
+ * target moves: its rows stay as they are. The same robots and states as the rows, in the
+ * same order, so the answer does not depend on the partition either. */
+static void deadlock_turn(const safety_filter *f, int l, const double a_des[2], double a_nom[2])
+{
+    a_nom[0] = a_des[0], a_nom[1] = a_des[1];
+    double length = sqrt(a_des[0] * a_des[0] + a_des[1] * a_des[1]);
+    if (!(length > 0.0)) return;
+    const double *s = f->state + FILTER_STATE * (size_t)l;
+    const double ux = a_des[0] / length, uy = a_des[1] / length;
+    const double range2 = f->range * f->range;
+    double weight = 0.0;
+    for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
+        int j = f->neighbor[k];
+        const double *t = f->state + FILTER_STATE * (size_t)j;
+        double ex = t[0] - s[0], ey = t[1] - s[1], d2 = ex * ex + ey * ey;
+        if (!(d2 < range2) || !(d2 > 0.0)) continue;
+        double d = sqrt(d2), ahead = (ex * ux + ey * uy) / d;
+        if (!(ahead > 0.0)) continue;
+        double distance = f->distance_bodies ? f->owned_radius[l] + f->radius[j] : f->distance;
+        double span = f->range - distance;
+        double near = span > 0.0 ? 2.0 * (f->range - d) / span : 1.0;
+        if (near > 1.0) near = 1.0;
+        if (ahead * near > weight) weight = ahead * near;
+    }
+    if (!(weight > 0.0)) return;
+    double theta = f->deflection * weight, c = cos(theta), sn = sin(theta);
+    a_nom[0] = c * a_des[0] + sn * a_des[1];
+    a_nom[1] = -sn * a_des[0] + c * a_des[1];
+}
+
+bool safety_filter_robot(safety_filter *f, int l, const double a_des_given[2], double friction_rate, double a[2])
 {
     const double *s = f->state + FILTER_STATE * (size_t)l;
     const double r_l = f->owned_radius[l];
+    double a_turned[2];
+    const double *a_des = a_des_given;
+    if (f->deadlock == SAFETY_DEADLOCK_RIGHT_HAND) {
+        deadlock_turn(f, l, a_des_given, a_turned);
+        a_des = a_turned;
+    }
     safety_set set;
     safety_set_init(&set, f->dim, f->rows, f->row_capacity);
     safety_set_begin(&set, s, s + 2, f->alpha, friction_rate, f->gamma);
@@ -212,6 +257,7 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double 
     safety_set_solve(&set, a_des, &result);
     a[0] = result.a[0];
     a[1] = result.a[1];
+    if (a_des != a_des_given) result.changed = a[0] != a_des_given[0] || a[1] != a_des_given[1];
     f->filtered += result.changed;
     f->saturated += result.saturated;
     f->infeasible += result.infeasible;

@@ -37,6 +37,8 @@ typedef struct safety_filter {
     double gamma, range, alpha;
     bool distance_bodies;     /* D_s = r_i + r_j (else distance) */
     double distance;
+    int deadlock;             /* safety_deadlock_kind: how the nominal acceleration is turned */
+    double deflection;        /* "right_hand": its largest turn, radians */
     double skin;              /* of the candidate lists and the halo */
     contact_halo halo;        /* the other ranks' robots within reach, with their states */
     int n_owned;
