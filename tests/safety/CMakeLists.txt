@@ -65,9 +65,26 @@ apfsim_checked_test(safety_filter_ranks_grid_spread EXPECT "^check_filter ranks:
 apfsim_checked_test(safety_filter_ranks_grid_whole EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
   TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_grid_whole ranks
   ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set simulation.exchange="allgather")
+# the deadlock rule (control.safety.deadlock = "right_hand"; docs/model.md, "Deadlocks"): the
+# closed loop against numpy's own turn, the swaps it resolves (4 to 16 robots, two rows
+# head-on: separation >= D_s - 1e-9, every goal within 0.05), the same files on 1 to 4 ranks
+# (neighbor exchange) and under ARKode's explicit table on 1 and 2
+apfsim_checked_test(safety_filter_loop_deadlock EXPECT "^check_filter loop: [1-9][0-9]* passed, 0 failed$"
+                    TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/loop_deadlock loop --deadlock)
+apfsim_checked_test(safety_filter_deadlock EXPECT "^check_filter deadlock: [1-9][0-9]* passed, 0 failed$"
+                    TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/deadlock deadlock)
+apfsim_checked_test(safety_filter_ranks_deadlock EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
+  TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_deadlock ranks
+  ${PROJECT_SOURCE_DIR}/configs/safety/antipodal_swap_filter.cfg 1 2 3 4 --set simulation.exchange="neighbor"
+  --set simulation.t_end=4.0 --set simulation.steps=800)
+apfsim_checked_test(safety_filter_ranks_deadlock_arkode EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
+  TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_deadlock_arkode ranks
+  ${PROJECT_SOURCE_DIR}/configs/safety/antipodal_swap_filter.cfg 1 2 --set simulation.integrator="arkode"
+  --set simulation.t_end=4.0)
 set_tests_properties(safety_filter_loop safety_filter_loop_obstacle safety_filter_swap safety_filter_triangles
   safety_filter_restart safety_filter_sweep safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
   safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole safety_filter_ranks_arkode
+  safety_filter_loop_deadlock safety_filter_deadlock safety_filter_ranks_deadlock safety_filter_ranks_deadlock_arkode
   PROPERTIES LABELS "safety;filter")
 
 # bad input (issue 23 item 8): every problem of bad_filter.cfg at once, with file, line and
@@ -100,8 +117,21 @@ apfsim_run_test(safety_filter_bad_spread_overlap 3 STATUS 1
   ARGS ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg --set robots.spacing=0.5 --set start.rotation=0.5
        --set "start.offset=[1.0, 2.0]" --set control.max_acceleration=1.0 --set control.safety.type="barrier"
        --set control.safety.range=1.2 -o ${safety_out}/bad_spread_overlap)
+# the deadlock rule's keys: a turn beyond 1.5 rad and the rule without the filter, both at
+# once with their lines, on 3 ranks; an unknown rule
+apfsim_run_test(safety_filter_bad_deadlock 3 STATUS 1
+  EXPECT "bad_deadlock.cfg:9: control.safety.deflection: expected a number > 0 and <= 1.5, got 2"
+         "bad_deadlock.cfg:8: control.safety.deadlock: \"right_hand\" turns the safety filter's nominal acceleration"
+  REJECT "Robot|step 1"
+  ARGS ${CMAKE_CURRENT_SOURCE_DIR}/bad_deadlock.cfg -o ${safety_out}/bad_deadlock)
+apfsim_run_test(safety_filter_bad_deadlock_choice 2 STATUS 1
+  EXPECT "bad_deadlock_choice.cfg:8: control.safety.deadlock: expected one of \"none\", \"right_hand\", got \"left\""
+         "bad_deadlock_choice.cfg:9: control.safety.deflection: expected a number > 0 and <= 1.5, got 0"
+  REJECT "Robot|step 1"
+  ARGS ${CMAKE_CURRENT_SOURCE_DIR}/bad_deadlock_choice.cfg -o ${safety_out}/bad_deadlock_choice)
 set_tests_properties(safety_filter_bad safety_filter_bad_ranks safety_filter_bad_alpha safety_filter_bad_imex
-  safety_filter_bad_spread_overlap PROPERTIES LABELS "safety;filter;quick")
+  safety_filter_bad_spread_overlap safety_filter_bad_deadlock safety_filter_bad_deadlock_choice
+  PROPERTIES LABELS "safety;filter;quick")
 # the shipped 10^4-robot spread swarm with the filter (configs/safety/swarm_obstacles_filter.cfg):
 # no contact where the same file without the filter counts about 2 * 10^4
 apfsim_run_test(safety_filter_swarm_obstacles 2 TIMEOUT 400

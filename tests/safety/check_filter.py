@@ -2,11 +2,13 @@
 """The safety filter in runs (control.safety; integrate/safety_filter.c) against independent
 computations.
 
-loop: the antipodal swap (configs/safety/antipodal_swap.cfg) with the filter, 1.5 s at
+loop [--obstacle] [--deadlock]: the antipodal swap (configs/safety/antipodal_swap.cfg) with the filter, 3 s at
     output_every 1, against this file's own closed loop: RK4 with the filter's QP solved by
     quadprog at every stage, rows from issue 23's formulas (pair share alpha_i / (alpha_i +
     alpha_j), friction c / m v_i in the bound), neighbours within range, an obstacle and the
-    workspace added (--obstacle): every Robot*.dat row within 1e-7 of numpy's.
+    workspace added (--obstacle), the nominal acceleration turned by the deadlock rule
+    (--deadlock: this file's own turn, from docs/model.md's formula): every Robot*.dat row
+    within 1e-7 of numpy's.
 swap: the whole swap (10 s, output every step) with the filter: exit 0, no contact, the
     smallest centre distance over all pairs and rows >= D_s - 1e-9 (numpy), no infeasible
     stage, summary.json's min_h <= numpy's smallest h at the rows; without it contacts.
@@ -23,6 +25,14 @@ sweep: the shipped configs/safety/sweep_gamma_alpha.sweep over antipodal_swap_fi
     ranks: 25 completed members; every member without an infeasible stage has
     min_robot_separation >= 0 (the guarantee), and some member has infeasible stages (the
     table shows both sides).
+deadlock: swaps that deadlock under the filter alone, with control.safety.deadlock =
+    "right_hand" (docs/model.md, "Deadlocks"): 4, 6, 8 (the shipped
+    antipodal_swap_filter.cfg), 12 and 16 robots on circles, other body radii, alphas,
+    gammas and ranges, and two rows of 4 head-on: each exits 0 with no contact and no
+    infeasible stage, the smallest centre distance over every pair and output row (every
+    step) >= D_s - 1e-9 and every robot within 0.05 of its goal at the end (numpy from the
+    Robot*.dat files and the goals); the shipped file with deadlock = "none" stays short of
+    its goals (> 1), so the rule is what gets them there.
 infeasible: two robots head-on too fast to brake (tests/safety/headon.cfg): the QP is
     infeasible at some stages, summary.json counts them (infeasible_stages > 0) and the
     smallest h is negative.
@@ -114,13 +124,33 @@ def smallest_h(states, alpha, distance, rng):
 # ------------------------------------------------------------------------------------------
 # loop: an independent closed loop
 # ------------------------------------------------------------------------------------------
-def filtered_derivative(y, goals, gain, damping, mass, obstacle, workspace):
-    """dy/dt of every robot, each commanded acceleration through its QP (quadprog)."""
+def right_hand_turn(a_des, q, others, distance, rng, deflection):
+    """docs/model.md's deadlock rule: a_des turned clockwise by deflection * max_j w_j, w_j =
+    (how much j is ahead) * (how close: 1 from halfway between range and D_s in)."""
+    size = np.linalg.norm(a_des)
+    if size == 0:
+        return a_des
+    weights = [0.0]
+    for p in others:
+        e = p - q
+        d = np.linalg.norm(e)
+        if 0 < d < rng:
+            weights.append(max(0.0, e @ a_des / (d * size)) * min(1.0, 2 * (rng - d) / (rng - distance)))
+    theta = deflection * max(weights)
+    turn = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
+    return turn @ a_des
+
+
+def filtered_derivative(y, goals, gain, damping, mass, obstacle, workspace, deflection=None):
+    """dy/dt of every robot, each commanded acceleration through its QP (quadprog); with a
+    deflection, the QP's target turned by the deadlock rule first."""
     n = len(y)
     d = np.zeros_like(y)
     for i in range(n):
         q, v = y[i, :2], y[i, 2:]
         a_des = -gain * (q - goals[i]) / mass
+        if deflection is not None:
+            a_des = right_hand_turn(a_des, q, [y[j, :2] for j in range(n) if j != i], 2 * RADIUS, RANGE, deflection)
         normals, bounds = [], []
         friction = damping / mass
         for j in range(n):  # by increasing index, as the filter appends them
@@ -163,11 +193,14 @@ def filtered_derivative(y, goals, gain, damping, mass, obstacle, workspace):
 
 def cmd_loop(mpiexec, apfsim, out, args):
     with_obstacle = "--obstacle" in args
+    deflection = 1.0 if "--deadlock" in args else None
     obstacle = (np.array([0.0, 0.0]), 0.4) if with_obstacle else None
     workspace = (np.array([0.0, 0.0]), 6.0) if with_obstacle else None
     steps, t_end = 600, 3.0
     extra = FILTER + ["--set", "simulation.steps=%d" % steps, "--set", "simulation.t_end=%r" % t_end,
                       "--set", "simulation.output_every=1"]
+    if deflection is not None:
+        extra += ["--set", 'control.safety.deadlock="right_hand"', "--set", "control.safety.deflection=%r" % deflection]
     config = SWAP
     if with_obstacle:  # the swap's file with an obstacle at the centre and a workspace (lists: no --set)
         config = os.path.join(out, "swap_obstacle.cfg")
@@ -189,14 +222,16 @@ def cmd_loop(mpiexec, apfsim, out, args):
     h = t_end / steps
     worst = 0.0
     for step in range(steps):
-        k1 = filtered_derivative(y, goals, 2.0, 2.0, 1.0, obstacle, workspace)
-        k2 = filtered_derivative(y + h / 2 * k1, goals, 2.0, 2.0, 1.0, obstacle, workspace)
-        k3 = filtered_derivative(y + h / 2 * k2, goals, 2.0, 2.0, 1.0, obstacle, workspace)
-        k4 = filtered_derivative(y + h * k3, goals, 2.0, 2.0, 1.0, obstacle, workspace)
+        k1 = filtered_derivative(y, goals, 2.0, 2.0, 1.0, obstacle, workspace, deflection)
+        k2 = filtered_derivative(y + h / 2 * k1, goals, 2.0, 2.0, 1.0, obstacle, workspace, deflection)
+        k3 = filtered_derivative(y + h / 2 * k2, goals, 2.0, 2.0, 1.0, obstacle, workspace, deflection)
+        k4 = filtered_derivative(y + h * k3, goals, 2.0, 2.0, 1.0, obstacle, workspace, deflection)
         y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         worst = max(worst, float(np.max(np.abs(states[step + 1] - y))))
     moved = float(np.max(np.abs(states[-1, :, :2] - q0)))
-    check(f"loop{' with an obstacle and the workspace' if with_obstacle else ''}: every row within 1e-7 of "
+    what = (" with an obstacle and the workspace" if with_obstacle else "") + \
+        (" with the deadlock rule" if deflection is not None else "")
+    check(f"loop{what}: every row within 1e-7 of "
           f"numpy's RK4 with quadprog's QP at each stage (largest difference {worst:.3g}; robots moved {moved:.3g})",
           worst <= 1e-7 and moved > 1.0)
     ledger = summary(out)["safety"]
@@ -320,6 +355,77 @@ def cmd_sweep(mpiexec, apfsim, out, args):
     check(f"sweep: {25 - len(feasible)} members with infeasible stages", len(feasible) < 25)
 
 
+def swap_config(path, n, radius_circle, body, alpha, t_end, gamma=1.0, rng=2.0, rows=None):
+    """A swap file: n robots on a circle to the antipodal points, or (rows = spacing) two
+    rows of n / 2 head-on at x = -+radius_circle, each to the other side; the rule on."""
+    robots, goals = [], []
+    for i in range(n):
+        if rows is None:
+            angle = 2 * math.pi * i / n
+            p = np.array([radius_circle * math.cos(angle), radius_circle * math.sin(angle)])
+            g = -p
+        else:
+            y = (i // 2 - (n // 2 - 1) / 2) * rows
+            p = np.array([radius_circle if i % 2 else -radius_circle, y])
+            g = np.array([-p[0], y])
+        robots.append('{ name = "R%d"; position = [%r, %r]; body_radius = %r; target = [%r, %r]; }'
+                      % (i, float(p[0]), float(p[1]), body, float(g[0]), float(g[1])))
+        goals.append(g)
+    text = f"""simulation: {{ t_end = {float(t_end)!r}; dt = 0.005; output_every = 1; contact = "count"; }};
+potential:  {{ type = "quadratic"; target = [0.0, 0.0]; }};
+control:    {{ law = "gradient"; gain = 2.0; damping = 2.0; max_acceleration = {alpha!r};
+              safety = {{ type = "barrier"; gamma = {gamma!r}; range = {rng!r}; deadlock = "right_hand"; }}; }};
+formation:  {{ edges = (); }};
+robots = ( {(", " + chr(10) + "           ").join(robots)} );
+"""
+    with open(path, "w") as f:
+        f.write(text)
+    return np.array(goals), 2 * body
+
+
+def cmd_deadlock(mpiexec, apfsim, out, args):
+    shipped = os.path.join(ROOT, "configs/safety/antipodal_swap_filter.cfg")
+    # name: (robots, circle radius, body radius, alpha, t_end, gamma, range, rows)
+    cases = {"circle4_r045_alpha8": (4, 4.0, 0.45, 8.0, 15, 1.0, 2.0, None),
+             "circle6_alpha8": (6, 4.0, 0.3, 8.0, 15, 1.0, 2.0, None),
+             "circle12_r02_alpha2": (12, 4.0, 0.2, 2.0, 20, 1.0, 2.0, None),
+             "circle16_gamma3_range3": (16, 5.0, 0.3, 4.0, 30, 3.0, 3.0, None),
+             "rows8": (8, 3.0, 0.3, 4.0, 20, 1.0, 2.0, 0.8),
+             "shipped8": None}
+    for name, case in cases.items():
+        d = os.path.join(out, name)
+        os.makedirs(d, exist_ok=True)
+        if case is None:
+            config = shipped
+            q0, goals = swap_scene()
+            distance = 2 * RADIUS
+            extra = ["--set", "simulation.output_every=1"]
+        else:
+            config = os.path.join(d, "swap.cfg")
+            goals, distance = swap_config(config, *case)
+            extra = []
+        r = run(mpiexec, apfsim, 2, config, os.path.join(d, "run"), extra)
+        check(f"{name}: exit 0 ({r.stderr.strip()[:300]})", r.returncode == 0)
+        if r.returncode != 0:
+            continue
+        s = summary(os.path.join(d, "run"))
+        _, states = trajectories(os.path.join(d, "run"))
+        smallest = smallest_distance(states)
+        far = float(np.max(np.linalg.norm(states[-1, :, :2] - goals, axis=1)))
+        ledger = s["safety"]
+        check(f"{name}: {states.shape[1]} robots, {len(states)} rows: smallest centre distance {smallest:.9g} >= "
+              f"D_s - 1e-9 = {distance - 1e-9:.9g}, no contact ({s['robot_contact']['contacts']}), no infeasible "
+              f"stage ({ledger['infeasible_stages']})",
+              smallest >= distance - 1e-9 and s["robot_contact"]["contacts"] == 0 and ledger["infeasible_stages"] == 0)
+        check(f"{name}: every robot within 0.05 of its goal at t = {s['t_reached']:g} "
+              f"(largest {far:.3g}; summary {s['max_goal_distance']:.3g})", far <= 0.05)
+    d = os.path.join(out, "shipped8_none")
+    r = run(mpiexec, apfsim, 1, shipped, d, ["--set", 'control.safety.deadlock="none"'])
+    far = summary(d)["max_goal_distance"] if r.returncode == 0 else 0.0
+    check(f"shipped file with deadlock = \"none\": exit 0, the ring deadlock (largest goal distance {far:.3g} > 1)",
+          r.returncode == 0 and far > 1.0)
+
+
 def cmd_infeasible(mpiexec, apfsim, out, args):
     config = os.path.join(os.path.dirname(os.path.abspath(__file__)), "headon.cfg")
     r = run(mpiexec, apfsim, 2, config, out, [])
@@ -335,7 +441,8 @@ def main():
     mpiexec, apfsim, out, mode = sys.argv[1:5]
     os.makedirs(out, exist_ok=True)
     {"loop": cmd_loop, "swap": cmd_swap, "triangles": cmd_triangles, "ranks": cmd_ranks,
-     "restart": cmd_restart, "sweep": cmd_sweep, "infeasible": cmd_infeasible}[mode](mpiexec, apfsim, out, sys.argv[5:])
+     "restart": cmd_restart, "sweep": cmd_sweep, "infeasible": cmd_infeasible,
+     "deadlock": cmd_deadlock}[mode](mpiexec, apfsim, out, sys.argv[5:])
     print(f"check_filter {mode}: {passed} passed, {failures} failed")
     sys.exit(1 if failures else 0)
 
