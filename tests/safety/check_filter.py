@@ -261,7 +261,7 @@ def cmd_swap(mpiexec, apfsim, out, args):
     check(f"swap: summary.json's min_h {ledger['min_h']:.12g} <= numpy's smallest h at the rows {h_rows:.12g} "
           f"(+1e-9), and >= 0 (the certificate)", ledger["min_h"] <= h_rows + 1e-9 and ledger["min_h"] >= 0)
     print(f"note swap: the largest distance to a goal at the end is {s['max_goal_distance']:.4g} "
-          f"(the symmetric swap deadlocks under the filter: docs/model.md)")
+          f"(the symmetric swap deadlocks under the filter without its right-hand rule: docs/model.md)")
     r = run(mpiexec, apfsim, 1, SWAP, off, [])
     s = summary(off) if r.returncode == 0 else {}
     check("swap without the filter: contacts counted",
