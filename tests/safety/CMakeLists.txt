@@ -142,3 +142,5 @@ set_tests_properties(safety_filter_swarm_obstacles PROPERTIES LABELS "safety;fil
 # with no candidate once passed a null array to qsort)
 apfsim_sanitize(safety_filter_loop_obstacle safety_filter_restart safety_filter_ranks_grid_spread
                 safety_filter_infeasible safety_filter_bad)
+# the deadlock rule's turn on 1 to 4 ranks, and its keys' refusals
+apfsim_sanitize(safety_filter_ranks_deadlock safety_filter_bad_deadlock safety_filter_bad_deadlock_choice)
