@@ -68,7 +68,7 @@ apfsim_checked_test(safety_filter_ranks_grid_whole EXPECT "^check_filter ranks: 
 # the deadlock rule (control.safety.deadlock = "right_hand"; docs/model.md, "Deadlocks"): the
 # closed loop against numpy's own turn, the swaps it resolves (4 to 16 robots, two rows
 # head-on: separation >= D_s - 1e-9, every goal within 0.05), the same files on 1 to 4 ranks
-# (neighbor exchange) and under ARKode's explicit table on 1 and 2
+# (neighbor exchange), under ARKode's explicit table on 1 and 2, and a spread grid on 1 to 4
 apfsim_checked_test(safety_filter_loop_deadlock EXPECT "^check_filter loop: [1-9][0-9]* passed, 0 failed$"
                     TIMEOUT 300 COMMAND ${filter_check} ${safety_out}/loop_deadlock loop --deadlock)
 apfsim_checked_test(safety_filter_deadlock EXPECT "^check_filter deadlock: [1-9][0-9]* passed, 0 failed$"
@@ -81,11 +81,15 @@ apfsim_checked_test(safety_filter_ranks_deadlock_arkode EXPECT "^check_filter ra
   TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_deadlock_arkode ranks
   ${PROJECT_SOURCE_DIR}/configs/safety/antipodal_swap_filter.cfg 1 2 --set simulation.integrator="arkode"
   --set simulation.t_end=4.0)
+# the rule on the contracting 12 x 12 grid, spread (neighbor exchange): the filter's ghosts turn it too
+apfsim_checked_test(safety_filter_ranks_deadlock_grid_spread EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
+  TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_deadlock_grid_spread ranks
+  ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set control.safety.deadlock="right_hand")
 set_tests_properties(safety_filter_loop safety_filter_loop_obstacle safety_filter_swap safety_filter_triangles
   safety_filter_restart safety_filter_sweep safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
   safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole safety_filter_ranks_arkode
   safety_filter_loop_deadlock safety_filter_deadlock safety_filter_ranks_deadlock safety_filter_ranks_deadlock_arkode
-  PROPERTIES LABELS "safety;filter")
+  safety_filter_ranks_deadlock_grid_spread PROPERTIES LABELS "safety;filter")
 
 # bad input (issue 23 item 8): every problem of bad_filter.cfg at once, with file, line and
 # key, before any step (no Robot file), on 3 ranks; every rank exits 1 by itself, one prints
