@@ -74,10 +74,11 @@ void summary_print_text(const summary *sm, FILE *out)
             fprintf(out, "r_i + r_j");
         else
             fprintf(out, "%g", sm->safety_distance);
-        fprintf(out, ", gamma %g, range %g): %" PRId64 " robot-stages filtered, %" PRId64 " saturated, %" PRId64
+        fprintf(out, ", gamma %g, range %g", sm->safety_gamma, sm->safety_range);
+        if (sm->safety_right_hand) fprintf(out, ", right-hand rule up to %g rad", sm->safety_deflection);
+        fprintf(out, "): %" PRId64 " robot-stages filtered, %" PRId64 " saturated, %" PRId64
                 " infeasible, smallest h %.6g\n",
-                sm->safety_gamma, sm->safety_range, sm->safety_filtered, sm->safety_saturated, sm->safety_infeasible,
-                sm->safety_h_min);
+                sm->safety_filtered, sm->safety_saturated, sm->safety_infeasible, sm->safety_h_min);
     }
     if (sm->budget) budget_summary(sm->budget, out); /* numerics hook */
     if (sm->replicated)
@@ -401,6 +402,9 @@ static void summary_json(json *j, const summary *sm)
         else key_number(j, "distance", sm->safety_distance);
         key_number(j, "gamma", sm->safety_gamma);
         key_number(j, "range", sm->safety_range);
+        key_string(j, "deadlock", sm->safety_right_hand ? "right_hand" : "none");
+        if (sm->safety_right_hand) key_number(j, "deflection", sm->safety_deflection);
+        else key_null(j, "deflection");
         key_index(j, "filtered_stages", sm->safety_filtered);
         key_index(j, "saturated_stages", sm->safety_saturated);
         key_index(j, "infeasible_stages", sm->safety_infeasible);

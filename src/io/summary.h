@@ -82,6 +82,8 @@ typedef struct summary {
     bool safety;
     double safety_distance; /* D_s, NAN: "bodies" (r_i + r_j) */
     double safety_gamma, safety_range;
+    bool safety_right_hand;    /* control.safety.deadlock = "right_hand" */
+    double safety_deflection;  /* its largest turn (radians) */
     apf_index safety_filtered, safety_saturated, safety_infeasible; /* robot-stages */
     double safety_h_min;    /* the smallest h over the run (INFINITY: no barrier) */
     const budget *budget; /* the energy budget, NULL when not open (output "none") */

@@ -135,6 +135,8 @@ static int print_summary(sim *s)
     sm.safety_distance = p->safety_distance_bodies ? NAN : p->safety_distance;
     sm.safety_gamma = p->safety_gamma;
     sm.safety_range = p->safety_range;
+    sm.safety_right_hand = p->safety_deadlock == SAFETY_DEADLOCK_RIGHT_HAND;
+    sm.safety_deflection = p->safety_deflection;
     sm.safety_filtered = ledger.filtered, sm.safety_saturated = ledger.saturated;
     sm.safety_infeasible = ledger.infeasible, sm.safety_h_min = ledger.h_min;
 
