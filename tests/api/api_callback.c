@@ -131,11 +131,11 @@ int main(int argc, char **argv)
     apf_destroy(run);
 
     /* 4. the filter's ledger, against the same run without it; no edges */
-    const char *filter_off[] = {"control.safety.type=\"none\""};
+    const char *filter_off[] = {"control.safety.type=\"none\"", "control.safety.deadlock=\"none\""};
     apf_metrics on = {0}, off = {0};
     for (int k = 0; k < 2; ++k) {
         run = NULL;
-        if (apf_open_file(MPI_COMM_WORLD, safety, filter_off, k, &no_files, &run) != APF_SUCCESS) {
+        if (apf_open_file(MPI_COMM_WORLD, safety, filter_off, 2 * k, &no_files, &run) != APF_SUCCESS) {
             check("open the safety case", 0);
             fprintf(stderr, "%s", apf_open_error_text());
             continue;
