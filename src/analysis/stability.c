@@ -155,12 +155,11 @@ static int analyze_single_integrator(const apf_params *p, stability_report *r)
     return status;
 }
 
-/* The unicycle, and the single integrator above the exact path's size, are not linearized
- * yet: a report with no limit, which the print and the verdict name (simulation.stability =
- * "refuse" is refused with them, config_check.c). */
+/* The unicycle is not linearized yet: a report with no limit, which the print and the
+ * verdict name (simulation.stability = "refuse" is refused with it, config_check.c). */
 static bool kinematic_report(const apf_params *p, stability_report *r)
 {
-    if (params_model(p) == MODEL_DOUBLE_INTEGRATOR) return false;
+    if (params_model(p) != MODEL_UNICYCLE) return false;
     memset(r, 0, sizeof *r);
     r->h_rk4 = r->h_method = r->h_step = r->h_step_simple = r->h_imex = r->h_limit = HUGE_VAL;
     r->limit_of = "not estimated for kinematic robot models";
@@ -208,9 +207,43 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
     return status;
 }
 
+/* The single integrator above the exact path's size: dq/dt = (u - f) / c has the Jacobian
+ * (J_u - K) / c, the double integrator's stiffness block with every mass c: Lanczos on the
+ * share with the masses c gives its largest eigenvalue theta of sym(K - J_u) / c, the mode
+ * lambda = -theta (real: exact for the gradient law, whose J_u is symmetric; the normalized
+ * law's symmetric part otherwise, as on the double integrator's path). RK4 and an explicit
+ * table from its ray; the step coupling's forward Euler: h <= 2 / theta. */
+static int analyze_single_integrator_shared(const apf_params *p, const stability_share *sh, stability_report *r)
+{
+    scheme_polys s;
+    report_begin(p, r, &s);
+    double *c = malloc((size_t)(sh->n_owned > 0 ? sh->n_owned : 1) * sizeof *c);
+    if (!c) return -1; /* the share's collectives: every rank has its n_owned doubles or fails alike */
+    for (int l = 0; l < sh->n_owned; ++l)
+        c[l] = p->damping;
+    stability_share with_c = *sh;
+    with_c.mass = c;
+    stability_mode mode;
+    int status = stability_lanczos_mode(p, &with_c, &mode);
+    free(c);
+    if (status != 0) return -1;
+    r->lanczos_steps = mode.steps;
+    r->single_integrator = true;
+    r->lambda[0] = mode.theta > 0 ? -mode.theta : 0;
+    r->lambda[1] = 0;
+    r->rho = fabs(r->lambda[0]);
+    r->growth = 0; /* not estimated on this path */
+    report_mode(r, &s, r->lambda[0], 0);
+    if (mode.theta > 0) r->h_step = 2 / mode.theta;
+    report_finish(p, r, &s, 0);
+    r->h_step_simple = HUGE_VAL;
+    return 0;
+}
+
 int stability_analyze_shared(const apf_params *p, const stability_share *sh, stability_report *r)
 {
     if (kinematic_report(p, r)) return 0;
+    if (params_model(p) == MODEL_SINGLE_INTEGRATOR) return analyze_single_integrator_shared(p, sh, r);
     scheme_polys s;
     report_begin(p, r, &s);
     stability_mode mode;
@@ -259,14 +292,19 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
 {
     char a[32], b[32], c[32];
     if (r->kinematic) {
-        fprintf(stream, "%sstability: not estimated: the advisor does not linearize unicycles, nor single integrators "
-                "above %d robots, yet (docs/model.md, \"Robot models\")\n", prefix, STABILITY_EXACT_MAX);
+        fprintf(stream, "%sstability: not estimated: the advisor does not linearize unicycles yet (docs/model.md, "
+                "\"Robot models\")\n", prefix);
         return;
     }
     if (r->single_integrator) {
-        fprintf(stream, "%sstability: single integrators: linearization at t_start, exact spectrum of (J_u - K) / c "
-                "(LAPACK dgeev, %" PRId64 " x %" PRId64 "); largest |lambda| = %.6g /s (lambda = %.6g %+.6gi)\n",
-                prefix, 2 * p->n_robots, 2 * p->n_robots, r->rho, r->lambda[0], r->lambda[1]);
+        if (r->exact)
+            fprintf(stream, "%sstability: single integrators: linearization at t_start, exact spectrum of (J_u - K) / c "
+                    "(LAPACK dgeev, %" PRId64 " x %" PRId64 "); largest |lambda| = %.6g /s (lambda = %.6g %+.6gi)\n",
+                    prefix, 2 * p->n_robots, 2 * p->n_robots, r->rho, r->lambda[0], r->lambda[1]);
+        else
+            fprintf(stream, "%sstability: single integrators: linearization at t_start, largest eigenvalue of "
+                    "sym(K - J_u) / c by Lanczos (%d iterations, %" PRId64 " x %" PRId64 "); lambda = %.6g /s\n",
+                    prefix, r->lanczos_steps, 2 * p->n_robots, 2 * p->n_robots, r->lambda[0]);
         fprintf(stream, "%slargest stable step: %s (rk4, stage); %s (step coupling: forward Euler)", prefix,
                 format_step(r->h_rk4, a, sizeof a), format_step(r->h_step, b, sizeof b));
         if (r->has_method) fprintf(stream, "; %s (%s)", format_step(r->h_method, c, sizeof c), p->arkode_method);

@@ -42,7 +42,7 @@ typedef struct stability_report {
     double h_imex;        /* IMEX: the explicit part's limit (friction -c/m only) */
     double h_limit;       /* the limit of the configured run; HUGE_VAL if none applies */
     const char *limit_of; /* which scheme h_limit belongs to, e.g. "rk4, stage" */
-    bool kinematic;       /* a unicycle (or a single integrator above the exact path): not estimated */
+    bool kinematic;       /* a unicycle: not estimated */
     bool single_integrator; /* the single integrator's exact spectrum of (J_u - K) / c */
 } stability_report;
 

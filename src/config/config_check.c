@@ -656,7 +656,6 @@ static const char *model_name(int model)
                                                                                   : "double_integrator";
 }
 
-enum { STABILITY_EXACT_ROBOTS = 64 }; /* analysis/stability.h's STABILITY_EXACT_MAX (a layer above) */
 
 static void check_models(check_context *ctx)
 {
@@ -699,11 +698,11 @@ static void check_models(check_context *ctx)
         report(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling",
                "the 2005 step coupling holds u - f over a step, but a unicycle's command turns with its heading: "
                "expected coupling = \"stage\" with \"unicycle\" robots");
-    /* the advisor estimates single integrators on its exact path only (stability.c) */
-    if (p->stability == STABILITY_REFUSE && (model == MODEL_UNICYCLE || p->n_robots > STABILITY_EXACT_ROBOTS))
+    /* the advisor does not linearize unicycles (stability.c) */
+    if (p->stability == STABILITY_REFUSE && model == MODEL_UNICYCLE)
         report(ctx, given_line(ctx, "simulation.stability"), "simulation.stability",
-               "the stability advisor does not estimate \"%s\" robots%s yet, so it cannot refuse a step: expected "
-               "\"warn\" or \"ignore\"", name, model == MODEL_UNICYCLE ? "" : " above 64 robots");
+               "the stability advisor does not estimate \"%s\" robots yet, so it cannot refuse a step: expected "
+               "\"warn\" or \"ignore\"", name);
     /* a kinematic robot's state has no velocity (dynamics.h): a given one would be dropped */
     if (list) {
         for (apf_index i = 0; i < p->n_robots; ++i)

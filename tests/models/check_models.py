@@ -502,7 +502,7 @@ def mode_bad(args):
         check(f"{what}: refused with FILE:LINE: {key}: ... {expected}",
               line_of is not None and expected in done.stderr and int(line_of.group(1)) > 0, done.stderr.strip())
         check(f"{what}: nothing run (no Robot*.dat)", not list((out / "never").glob("Robot*.dat")))
-    # single integrators (up to 64 robots) have the advisor's limit: "refuse" refuses a step above it
+    # single integrators have the advisor's limit (exact up to 64 robots, Lanczos above): "refuse" refuses a step above it
     cfg = out / "si_refuse.cfg"
     cfg.write_text(si.replace("output_every = 4;", 'output_every = 4; stability = "refuse";'))
     run(args, 0, cfg, out / "si_refuse_ok")

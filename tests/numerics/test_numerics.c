@@ -175,6 +175,39 @@ static void test_advisor(const char *grid_path)
     check(close_rel(lanczos.h_step, exact.h_step, 0.10), "step limit Lanczos %g exact %g", lanczos.h_step,
           exact.h_step);
     params_destroy(&p);
+
+    /* the same grid of single integrators (no k_d: refused with them): the Lanczos path with
+     * the masses c against the exact spectrum of (J_u - K) / c */
+    char sets[40][64];
+    const char *overrides[40];
+    int n_sets = 0;
+    for (int k = 0; k < 36; ++k) {
+        snprintf(sets[n_sets], sizeof sets[n_sets], "robots[%d].model=\"single_integrator\"", k);
+        overrides[n_sets] = sets[n_sets];
+        n_sets++;
+    }
+    overrides[n_sets++] = "formation.damping=0";
+    diagnostics_init(&diag);
+    if (config_load(grid_path, overrides, n_sets, &p, &diag) != 0) {
+        diagnostics_print(&diag, stderr);
+        check(0, "%s loads with single integrators", grid_path);
+        diagnostics_destroy(&diag);
+        return;
+    }
+    diagnostics_destroy(&diag);
+    check(stability_analyze_path(&p, &exact, 1) == 0 && exact.single_integrator && exact.exact, "single integrators exact");
+    check(stability_analyze_path(&p, &lanczos, 0) == 0 && lanczos.single_integrator && !lanczos.exact &&
+              !lanczos.kinematic, "single integrators Lanczos");
+    check(close_rel(lanczos.rho, exact.rho, 0.01), "single integrators: |lambda| Lanczos %g exact %g", lanczos.rho,
+          exact.rho);
+    check(lanczos.lambda[1] == 0 && exact.lambda[1] == 0 && lanczos.lambda[0] < 0, "single integrators: a real mode");
+    check(close_rel(lanczos.h_rk4, exact.h_rk4, 0.01), "single integrators: rk4 limit Lanczos %g exact %g",
+          lanczos.h_rk4, exact.h_rk4);
+    check(close_rel(lanczos.h_step, exact.h_step, 0.01), "single integrators: Euler limit Lanczos %g exact %g",
+          lanczos.h_step, exact.h_step);
+    printf("single integrators, 36: |lambda| Lanczos %.6g exact %.6g, rk4 limit %.6g / %.6g\n", lanczos.rho, exact.rho,
+           lanczos.h_rk4, exact.h_rk4);
+    params_destroy(&p);
 }
 
 /* ------------------------------------------------------------------------------------ */
