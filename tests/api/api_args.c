@@ -13,9 +13,6 @@
 
 #include <stdio.h>
 #include <string.h>
-#if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/lsan_interface.h>
-#endif
 
 
 static void refused(const char *what, int argc, char **argv, const char *reason)
@@ -30,14 +27,7 @@ static void refused(const char *what, int argc, char **argv, const char *reason)
 
 int main(int argc, char **argv)
 {
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_disable(); /* MPI_Init's own allocations, as exchange_start does */
-#endif
-    MPI_Init(&argc, &argv);
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_enable();
-#endif
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    api_test_init(&argc, &argv);
     if (argc != 3) {
         if (rank == 0) fprintf(stderr, "usage: api_args CONFIG DIR\n");
         MPI_Finalize();
@@ -51,11 +41,7 @@ int main(int argc, char **argv)
         refused("--check", 3, (char *[]){"apfsim", "--check", c, NULL}, "--check");
         refused("--help", 2, (char *[]){"apfsim", "--help", NULL}, "run nothing");
         refused("two configs", 3, (char *[]){"apfsim", c, c, NULL}, "exactly one CONFIG");
-        int all = 0;
-        MPI_Allreduce(&failures, &all, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-        if (rank == 0) printf("api_args: %d failures\n", all);
-        MPI_Finalize();
-        return all == 0 ? 1 : 2;
+        return api_test_end("api_args") == 0 ? 1 : 2;
     }
     char *args[] = {"apfsim", "-q", "--set", "simulation.steps=500", argv[1], "-o", argv[2], "--overwrite", NULL};
     char *before[9];
@@ -70,12 +56,5 @@ int main(int argc, char **argv)
         check("finished", apf_finish(run) == APF_SUCCESS);
         apf_destroy(run);
     }
-    int all = 0;
-    MPI_Allreduce(&failures, &all, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    if (rank == 0) printf("api_args: %d failures\n", all);
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_do_leak_check();
-#endif
-    MPI_Finalize();
-    return all != 0;
+    return api_test_end("api_args") != 0;
 }

@@ -20,9 +20,6 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
-#if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/lsan_interface.h>
-#endif
 
 typedef struct watch {
     long calls, last_step, stop_at;
@@ -49,14 +46,7 @@ static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0;
 
 int main(int argc, char **argv)
 {
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_disable(); /* MPI_Init's own allocations, as exchange_start does */
-#endif
-    MPI_Init(&argc, &argv);
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_enable();
-#endif
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    api_test_init(&argc, &argv);
     if (argc != 5) {
         if (rank == 0) fprintf(stderr, "usage: api_callback CASE2 DIR BAD_CONFIG SAFETY\n");
         MPI_Finalize();
@@ -155,12 +145,5 @@ int main(int argc, char **argv)
                (long long)on.safety_filtered_stages, on.safety_min_h, on.min_robot_separation,
                (long long)off.robot_contacts);
 
-    int all = 0;
-    MPI_Allreduce(&failures, &all, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    if (rank == 0) printf("api_callback: %d failures\n", all);
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_do_leak_check(); /* before MPI_Finalize, as exchange_stop's: MPI's own still named */
-#endif
-    MPI_Finalize();
-    return all == 0 ? 0 : 1;
+    return api_test_end("api_callback") == 0 ? 0 : 1;
 }

@@ -21,9 +21,6 @@
 
 #include <math.h>
 #include <stdio.h>
-#if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/lsan_interface.h> /* the leak check before MPI_Finalize, as exchange_stop's */
-#endif
 #include <stdlib.h>
 #include <string.h>
 
@@ -89,14 +86,7 @@ static void check_bad_open(const char *bad_config)
 
 int main(int argc, char **argv)
 {
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_disable(); /* MPI_Init's own allocations are MPI's (as exchange_start) */
-#endif
-    MPI_Init(&argc, &argv);
-#if defined(__SANITIZE_ADDRESS__)
-    __lsan_enable();
-#endif
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    api_test_init(&argc, &argv);
     if (argc != 6) {
         if (rank == 0) fprintf(stderr, "usage: test_api CONFIG DIR BAD_CONFIG NAMES COLLISION\n");
         MPI_Finalize();
@@ -227,14 +217,5 @@ int main(int argc, char **argv)
         apf_destroy(run);
     }
 
-    int all_failures = 0;
-    MPI_Allreduce(&failures, &all_failures, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
-    if (rank == 0) printf("test_api: %d failures\n", all_failures);
-#if defined(__SANITIZE_ADDRESS__)
-    /* after MPI_Finalize Open MPI's unloaded components leave allocations of no module
-     * that tests/lsan.supp cannot name */
-    __lsan_do_leak_check();
-#endif
-    MPI_Finalize();
-    return all_failures ? 1 : 0;
+    return api_test_end("test_api") ? 1 : 0;
 }

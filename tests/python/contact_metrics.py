@@ -16,6 +16,7 @@ import sys
 from mpi4py import MPI
 
 import apfsim
+from mpi_report import finish
 
 
 def main():
@@ -57,15 +58,8 @@ def main():
             pass
         if run.outcome != "robot_collision":
             problems.append(f"contact stop: outcome {run.outcome!r} after finish")
-    problems = comm.allgather(problems)
-    if comm.rank == 0:
-        count = sum(len(p) for p in problems)
-        print(f"contact metrics: {metrics['robot_contacts']} contacts, separation {metrics['min_robot_separation']:.6g}, "
-              f"{count} problems on {comm.size} ranks")
-        for rank, mine in enumerate(problems):
-            for p in mine:
-                print(f"FAIL rank {rank}: {p}")
-    sys.exit(1 if any(problems) else 0)
+    finish(comm, problems, f"contact metrics: {metrics['robot_contacts']} contacts, "
+                           f"separation {metrics['min_robot_separation']:.6g}")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ import sys
 from mpi4py import MPI
 
 import apfsim
+from mpi_report import finish
 
 STEPS = 400
 
@@ -81,15 +82,7 @@ def main():
         except ValueError:
             if run.step_index != 7:
                 problems.append(f"a raising callback: stepping went on to {run.step_index}")
-    problems = comm.allgather(problems)
-    if comm.rank == 0:
-        count = sum(len(p) for p in problems)
-        print(f"driver: {len(seen)} callbacks, filtered {with_files['safety_filtered_stages']} stages, "
-              f"{count} problems on {comm.size} ranks")
-        for rank, mine in enumerate(problems):
-            for p in mine:
-                print(f"FAIL rank {rank}: {p}")
-    sys.exit(1 if any(problems) else 0)
+    finish(comm, problems, f"driver: {len(seen)} callbacks, filtered {with_files['safety_filtered_stages']} stages")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import numpy as np
 from mpi4py import MPI
 
 import apfsim
+from mpi_report import finish
 
 STEPS, T_END, GAIN, FRICTION, A = 300, 3.0, 1.5, 0.7, 2.0
 TARGET = np.array([1.0, -0.5])
@@ -118,14 +119,7 @@ def main():
             problems.append("a wrong shape: not refused")
         except ValueError:
             pass
-    problems = comm.allgather(problems)
-    if comm.rank == 0:
-        count = sum(len(p) for p in problems)
-        print("inputs: " + ", ".join(f"{k} {v:.3g}" for k, v in worst.items()) + f", {count} problems on {comm.size} ranks")
-        for rank, mine in enumerate(problems):
-            for p in mine:
-                print(f"FAIL rank {rank}: {p}")
-    sys.exit(1 if any(problems) else 0)
+    finish(comm, problems, "inputs: " + ", ".join(f"{k} {v:.3g}" for k, v in worst.items()))
 
 
 if __name__ == "__main__":
