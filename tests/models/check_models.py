@@ -84,6 +84,14 @@ def rows(path):
     return np.loadtxt(path, comments="#", ndmin=2)
 
 
+def diagnostics(directory):
+    """DIR/diagnostics.dat's columns by the names of its "# columns:" line"""
+    path = Path(directory) / "diagnostics.dat"
+    header = [l for l in path.read_text().splitlines() if l.startswith("# columns:")][0]
+    data = rows(path)
+    return {name: data[:, k] for k, name in enumerate(header.split(":", 1)[1].split())}
+
+
 def same_files(a, b):
     names = sorted(p.name for p in Path(a).glob("Robot*.dat"))
     return len(names) > 0 and all(filecmp.cmp(Path(a) / n, Path(b) / n, shallow=False) for n in names)
@@ -168,9 +176,7 @@ def mode_si(args):
     for steps in (400, 800):
         run(args, 1, SI_CFG, out / f"step_{steps}", 'simulation.coupling="step"', f"simulation.steps={steps}",
             f"simulation.output_every={steps // 100}")
-        path = out / f"step_{steps}" / "diagnostics.dat"
-        names = [l for l in path.read_text().splitlines() if l.startswith("# columns:")][0].split(":", 1)[1].split()
-        held.append(np.abs(rows(path)[:, names.index("budget_residual")]).max())
+        held.append(np.abs(diagnostics(out / f"step_{steps}")["budget_residual"]).max())
     print(f"      step coupling budget residuals {held[0]:.3e} (400 steps), {held[1]:.3e} (800)")
     check("step coupling budget: first order (ratio 1.8 .. 2.6)", 1.8 < held[0] / held[1] < 2.6,
           f"ratio {held[0] / held[1]:.2f}")
@@ -186,13 +192,10 @@ def mode_si(args):
         (((s["q0"][i] - s["q0"][j]) ** 2).sum() - 1) ** 2 for i, j in s["edges"])
     residuals = []
     for steps in (400, 800):
-        path = out / f"rk4_{steps}" / "diagnostics.dat"
-        diag = rows(path)
-        header = [l for l in path.read_text().splitlines() if l.startswith("# columns:")][0]
-        names = header.split(":", 1)[1].split()
-        residuals.append(np.abs(diag[:, names.index("budget_residual")]).max())
+        diag = diagnostics(out / f"rk4_{steps}")
+        residuals.append(np.abs(diag["budget_residual"]).max())
         check(f"diagnostics.dat E(t_start) = springs + potential (numpy), {steps} steps",
-              abs(diag[0, names.index("E")] - e0) < 1e-12 * e0, f"{diag[0, names.index('E')]} vs {e0}")
+              abs(diag["E"][0] - e0) < 1e-12 * e0, f"{diag['E'][0]} vs {e0}")
     mode_si_stability(args, out)
     print(f"      budget residuals {residuals[0]:.3e} (400 steps), {residuals[1]:.3e} (800), E(0) = {e0:.4g}")
     check("energy budget closed: residual < 2e-5 E(0) and order 4 (ratio 12 .. 20)",
@@ -373,14 +376,11 @@ def unicycle_budget(args, out, rng):
         unicycle_cfg(cfg, q, th, look, vmax, wmax, edges, ks, 4.0, steps, gain=gain)  # target (0.5, -0.25)
         cfg.write_text(cfg.read_text().replace("diagnostics = false", "diagnostics = true"))
         run(args, 1, cfg, out / f"budget_{steps}")
-        path = out / f"budget_{steps}" / "diagnostics.dat"
-        diag = rows(path)
-        header = [l for l in path.read_text().splitlines() if l.startswith("# columns:")][0]
-        names = header.split(":", 1)[1].split()
-        residuals.append(np.abs(diag[:, names.index("budget_residual")]).max())
+        diag = diagnostics(out / f"budget_{steps}")
+        residuals.append(np.abs(diag["budget_residual"]).max())
         check(f"unicycle budget: E(t_start) = potential + springs at the look-ahead points (numpy), {steps} steps",
-              abs(diag[0, names.index("E")] - e0) < 1e-12 * e0, f"{diag[0, names.index('E')]} vs {e0}")
-        dissipated = diag[-1, names.index("dissipated")]
+              abs(diag["E"][0] - e0) < 1e-12 * e0, f"{diag['E'][0]} vs {e0}")
+        dissipated = diag["dissipated"][-1]
         check(f"unicycle budget: energy dissipated ({dissipated:.4g}) is a good part of E(0)", dissipated > 0.1 * e0)
     print(f"      unicycle budget residuals {residuals[0]:.3e} (400 steps), {residuals[1]:.3e} (800), E(0) = {e0:.4g}")
     check("unicycle budget closed with the limits binding: residual < 1e-5 E(0), falling with the step (ratio > 8)",
