@@ -27,7 +27,7 @@ if(APFSIM_FUZZ)
   # The configuration code alone, with coverage, ASan and UBSan: no SUNDIALS (its package
   # wants an OpenMP this clang lacks) and nothing that runs. tests/fuzz/ holds the targets.
   add_library(apfsim_fuzz_core STATIC src/swarm/cells.c src/config/config_check.c src/config/config_read.c src/config/config_write.c
-              src/base/diagnostics.c src/base/file_write.c src/swarm/graph.c src/swarm/layout.c src/base/params.c src/model/potential.c src/config/settings.c)
+              src/base/diagnostics.c src/base/file_write.c src/swarm/graph.c src/swarm/layout.c src/base/params.c src/model/potential.c src/model/potential_space.c src/config/settings.c)
   target_include_directories(apfsim_fuzz_core PUBLIC src)
   # generated swarms of at most 2000 robots: a 10^6-robot grid (configs/swarm_grid_1000.cfg, a
   # seed) takes over libFuzzer's 10 s per input under coverage and ASan; the loader's
@@ -138,9 +138,12 @@ add_library(apfsim_core STATIC
   src/io/summary.c
   src/integrate/dynamics.c
   src/integrate/dynamics_model.c
+  src/integrate/dynamics_space.c
   src/model/energy.c
   src/model/formation.c
+  src/model/formation_space.c
   src/model/potential.c
+  src/model/potential_space.c
   src/model/safety.c
   src/model/contact.c
   src/model/robot_model.c

@@ -467,7 +467,7 @@ apfsim_sanitize(unit_potential unit_formation unit_rk4 unit_number_text
   ranks_output_rank1 ranks_collision_last_rank)
 
 foreach(dir plots arkode reference numerics neighbor generators terms hdf5 bench restart summary errors comm sweep spread
-            index64 contact goals api python models plugins)
+            index64 contact goals api python models plugins space)
   add_subdirectory(${dir})
 endforeach()
 add_subdirectory(safety)

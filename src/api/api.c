@@ -392,9 +392,13 @@ APF_EXPORT int apf_owned_count(const apf_run *run) { return run ? run->s.pt.n_ow
 
 /* The owned robots, in increasing global index in both partitions (partition.h), at
  * local offset .. offset + n_owned of the shared states. */
+/* The state accessors and the metrics are the plane's (4 doubles a robot, 2-component
+ * points): a 3-D run (simulation.dimension = 3) gets none of them yet (docs/api.md). */
+static bool in_3d(const apf_run *run) { return run && run->s.dyn.dimension == 3; }
+
 APF_EXPORT const double *apf_owned_states(const apf_run *run)
 {
-    return run ? run->s.dyn.states + STATE_PER_ROBOT * (size_t)run->s.pt.offset : NULL;
+    return run && !in_3d(run) ? run->s.dyn.states + STATE_PER_ROBOT * (size_t)run->s.pt.offset : NULL;
 }
 
 APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capacity)
@@ -409,6 +413,7 @@ APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capac
 static int copy_pairs(const apf_run *run, double *pairs, int capacity, int first)
 {
     if (!run || !pairs || capacity < run->s.pt.n_owned) return APF_ERR_ARGUMENT;
+    if (in_3d(run)) return APF_ERR_STATE;
     const double *states = apf_owned_states(run);
     for (size_t k = 0; k < (size_t)run->s.pt.n_owned; ++k) {
         pairs[2 * k] = states[STATE_PER_ROBOT * k + (size_t)first];
@@ -433,6 +438,7 @@ APF_EXPORT int apf_owned_velocities(const apf_run *run, double *velocities, int 
 APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
 {
     if (!run || !metrics) return APF_ERR_ARGUMENT;
+    if (in_3d(run)) return APF_ERR_STATE; /* on every rank: the run's dimension is everyone's */
     const sim *s = &run->s;
     sim_metrics m;
     duty_checks_metrics(s, &m); /* collective */

@@ -102,10 +102,16 @@ void params_destroy(apf_params *params)
     free(params->edges);
     free(params->edge_names);
     free(params->robots);
+    free(params->robots_z);
     free(params->owned.index);
     free(params->owned.name);
     free(params->owned.mass);
     memset(params, 0, sizeof *params);
+}
+
+apf_robot_z params_robot_z(const apf_params *params, apf_index k)
+{
+    return params->robots_z ? params->robots_z[k] : (apf_robot_z){0, 0, 0};
 }
 
 double params_step(const apf_params *params)

@@ -87,15 +87,15 @@ typedef struct apf_layout {
     int kind;                /* layout_kind */
     long rows, cols;         /* grid */
     double spacing;          /* grid: distance of neighbouring rows and columns */
-    double origin[2];        /* grid: robot r0 */
+    double origin[3];        /* grid: robot r0 (z: 3-D runs) */
     long count;              /* polygon, random: number of robots */
     double radius;           /* polygon: circumradius; random: disc radius */
-    double center[2];        /* polygon, random */
+    double center[3];        /* polygon, random (z: 3-D runs) */
     double angle;            /* polygon: angle of vertex 0, radians */
     double min_separation;   /* random: least distance between two robots */
     long seed;               /* random: seed of the generator (xoshiro256**) */
     char path[APF_PATH_MAX]; /* file: CSV, relative to the config file */
-    double velocity[2];      /* every robot's initial velocity (file: unless a column) */
+    double velocity[3];      /* every robot's initial velocity (file: unless a column; z: 3-D runs) */
     double mass;             /* every robot's mass (file: unless a column) */
     double body_radius;      /* every robot's body radius (robots.body_radius), >= 0 */
     /* per-robot goals: robot i's goal is potential.target + (its layout position - the
@@ -139,9 +139,9 @@ typedef struct apf_plugin_settings {
     apf_plugin_setting item[APF_PLUGIN_SETTINGS_MAX];
 } apf_plugin_settings;
 
-/* A disc: an obstacle, or the workspace. */
+/* A disc: an obstacle, or the workspace (a ball in a 3-D run: center[2] is its z, 0 in 2-D). */
 typedef struct apf_disc {
-    double center[2];
+    double center[3];
     double radius;
 } apf_disc;
 
@@ -158,6 +158,13 @@ typedef struct apf_robot {
     apf_model_keys model; /* robots[i].model, robots[i].lookahead, ... */
 } apf_robot;
 
+/* The third components of a list robot's vectors in a 3-D run (simulation.dimension = 3),
+ * apart from apf_robot so that a 2-D swarm's robots take no byte more: params->robots_z,
+ * one per robot, or NULL (every z 0). */
+typedef struct apf_robot_z {
+    double position, velocity, target;
+} apf_robot_z;
+
 /* The names and masses of this rank's owned robots of a spread file layout (from the
  * file, set at setup by parallel/spread.c), by global index ascending; every other swarm
  * has none (params->robots holds them, or they are computed). Owned by the params. */
@@ -172,6 +179,7 @@ typedef struct apf_params {
     char config_path[APF_PATH_MAX]; /* the file the run was read from */
 
     /* simulation */
+    int dimension; /* 2 or 3 (simulation.dimension): the space the robots move in */
     double t_start, t_end;
     long steps;     /* fixed steps over [t_start, t_end] */
     double dt;      /* as given; the step used is (t_end - t_start) / steps */
@@ -190,7 +198,7 @@ typedef struct apf_params {
 
     /* potential */
     int potential_type; /* potential_kind */
-    double target[2];
+    double target[3];   /* z: 3-D runs */
     double kappa; /* navigation function exponent, > 0 */
     bool has_workspace;
     apf_disc workspace;
@@ -244,6 +252,7 @@ typedef struct apf_params {
     apf_index n_robots;
     apf_robot *robots; /* n_robots, owned: as listed or as generated, in index order; NULL
                           when spread */
+    apf_robot_z *robots_z; /* a list's z components (3-D, when some was given), n_robots, owned; or NULL */
     /* the swarm is spread (APF_SPREAD_MIN_ROBOTS): robots and edges stay NULL here, each
      * rank makes its share at setup (parallel/spread.c); n_robots is the layout's count,
      * n_edges the run's once made; config_make_whole makes them here instead. A spread
@@ -253,7 +262,7 @@ typedef struct apf_params {
     /* start = { offset; rotation; }: every robot's initial position is turned by
      * start_rotation (radians, about the robots' centroid), then moved by start_offset
      * (config_check.c, once the robots are made); both zero: left as they are */
-    double start_offset[2];
+    double start_offset[3]; /* z: 3-D runs */
     double start_rotation;
 
     /* arkode (simulation.integrator = "arkode") */
@@ -300,6 +309,9 @@ int params_model(const apf_params *params);
 uint64_t params_name_hash(const char *name);
 /* Robot names are letters, digits, '_', '-', '.' (they name files). */
 bool params_name_is_safe(const char *name);
+
+/* A list robot k's z components (3-D runs; all 0 without robots_z). */
+apf_robot_z params_robot_z(const apf_params *params, apf_index k);
 
 /* The fixed step h = (t_end - t_start) / steps and the time of step n, computed so that
  * time is never accumulated. */

@@ -376,9 +376,16 @@ static void check_edges(check_context *ctx, const name_table *names)
 
 static void describe_region(const apf_params *p, int region, char *buffer, size_t size)
 {
-    if (region == 0)
+    if (region == 0 && p->dimension == 3)
+        snprintf(buffer, size, "outside the workspace (center (%g, %g, %g), radius %g)", p->workspace.center[0],
+                 p->workspace.center[1], p->workspace.center[2], p->workspace.radius);
+    else if (region == 0)
         snprintf(buffer, size, "outside the workspace (center (%g, %g), radius %g)", p->workspace.center[0],
                  p->workspace.center[1], p->workspace.radius);
+    else if (p->dimension == 3)
+        snprintf(buffer, size, "inside obstacle %d (center (%g, %g, %g), radius %g)", region,
+                 p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
+                 p->obstacles[region - 1].center[2], p->obstacles[region - 1].radius);
     else
         snprintf(buffer, size, "inside obstacle %d (center (%g, %g), radius %g)", region,
                  p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
@@ -421,9 +428,50 @@ void config_check_outside_total(const char *source, long outside, diagnostics *d
                            outside, FREE_SPACE_REPORTS);
 }
 
+/* check_free_space in 3-D: the listed robots' starts, the target and the goals against
+ * the balls (points: bodies are refused in 3-D). */
+static void check_free_space_3d(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    char where[256];
+    for (apf_index i = 0; i < p->n_robots && p->robots && !p->layout.head.given; ++i) {
+        const apf_robot *r = &p->robots[i];
+        apf_robot_z z = params_robot_z(p, i);
+        const double q[3] = {r->position[0], r->position[1], z.position};
+        int region = isfinite(q[0]) ? potential_locate_params_3d(p, q, 0) : -1;
+        char key[96];
+        if (region >= 0) {
+            snprintf(key, sizeof key, "robots[%" PRId64 "].position", i);
+            describe_region(p, region, where, sizeof where);
+            report(ctx, r->line, key, "robot \"%s\" starts at (%g, %g, %g), %s: expected a position in free space",
+                   r->name, q[0], q[1], q[2], where);
+        }
+        if (!r->has_target) continue;
+        const double goal[3] = {r->target[0], r->target[1], z.target};
+        region = isfinite(goal[0]) ? potential_locate_params_3d(p, goal, 0) : -1;
+        if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
+            snprintf(key, sizeof key, "robots[%" PRId64 "].target", i);
+            describe_region(p, region, where, sizeof where);
+            report(ctx, r->line, key, "robot \"%s\"'s goal (%g, %g, %g) is %s: expected a point in free space",
+                   r->name, goal[0], goal[1], goal[2], where);
+        }
+    }
+    int region = isfinite(p->target[0]) ? potential_locate_params_3d(p, p->target, 0) : -1;
+    if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
+        describe_region(p, region, where, sizeof where);
+        report(ctx, given_line(ctx, "potential.target"), "potential.target",
+               "the target (%g, %g, %g) is %s: expected a point in free space", p->target[0], p->target[1],
+               p->target[2], where);
+    }
+}
+
 static void check_free_space(check_context *ctx)
 {
     apf_params *p = ctx->params;
+    if (p->dimension == 3) {
+        check_free_space_3d(ctx);
+        return;
+    }
     char where[256];
     long outside = 0;
     for (int i = 0; i < p->n_robots && p->robots; ++i) /* a spread swarm's: at setup */
@@ -719,6 +767,9 @@ static void check_models(check_context *ctx)
     }
 }
 
+static void check_dimension(check_context *ctx);
+static int apply_start_3d(apf_params *p);
+
 static void check_combinations(check_context *ctx)
 {
     check_plugin(ctx);
@@ -732,11 +783,85 @@ static void check_combinations(check_context *ctx)
                "integrator = \"rk4\" or coupling = \"stage\"");
     check_acceleration_limit(ctx);
     check_models(ctx);
+    check_dimension(ctx);
     /* a layout's goal offsets are taken from the positions as laid out and moved by
      * start.offset; a turn would need the robots' centroid first */
     if (p->layout.head.given && p->layout.target_offset && p->start_rotation != 0)
         report(ctx, given_line(ctx, "start.rotation"), "start.rotation",
                "robots.target_offset takes each goal from the layout's shape: expected start.rotation = 0 with it");
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* 3-D (simulation.dimension = 3; docs/model.md, "3-D")                                  */
+/* ------------------------------------------------------------------------------------ */
+
+/* A key whose feature is the plane's only so far: refused, named, in a 3-D run. */
+#define not_in_3d(ctx, line, key, ...) report(ctx, line, key, "not yet available in 3-D (simulation.dimension = 3): " __VA_ARGS__)
+
+/* What a 3-D run cannot do yet, each refused with its key (all of them at once). */
+static void check_dimension(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    if (p->dimension != 3) return;
+    if (p->layout.head.given)
+        not_in_3d(ctx, p->layout.head.line, "robots.layout", "expected a list of robots ( { name; position = [x, y, z]; }, ... )");
+    if (p->edges_kind == EDGES_GENERATED)
+        not_in_3d(ctx, p->graph.head.given ? p->graph.head.line : p->edges_line, "formation.edges", "the edge generators (radius, nearest, Delaunay): expected \"complete\" or a list of name pairs");
+    for (apf_index i = 0; p->robots && !p->layout.head.given && i < p->n_robots; ++i) {
+        char key[64];
+        if (p->robots[i].model.model != MODEL_DOUBLE_INTEGRATOR) {
+            snprintf(key, sizeof key, "robots[%" PRId64 "].model", i);
+            not_in_3d(ctx, p->robots[i].line, key, "the kinematic models (single_integrator, unicycle): expected \"double_integrator\"");
+            break;
+        }
+    }
+    for (apf_index i = 0; p->robots && !p->layout.head.given && i < p->n_robots; ++i)
+        if (p->robots[i].body_radius > 0) {
+            char key[64];
+            snprintf(key, sizeof key, "robots[%" PRId64 "].body_radius", i);
+            not_in_3d(ctx, p->robots[i].line, key, "robots' bodies and the contact search: expected body_radius = 0");
+            break;
+        }
+    if (p->contact == CONTACT_STOP || p->contact == CONTACT_COUNT)
+        not_in_3d(ctx, given_line(ctx, "simulation.contact"), "simulation.contact", "the contact search: expected \"auto\" or \"ignore\"");
+    if (params_safety_on(p))
+        not_in_3d(ctx, given_line(ctx, "control.safety.type"), "control.safety.type", "the safety filter: expected \"none\"");
+    if (p->gradient == GRADIENT_PROBE)
+        not_in_3d(ctx, given_line(ctx, "potential.gradient"), "potential.gradient", "the probe (its directions are the plane's): expected \"analytic\" or \"central\"");
+    if (p->law == LAW_PLUGIN)
+        not_in_3d(ctx, given_line(ctx, "control.law"), "control.law", "controller plugins (their u has two components): expected \"gradient\" or \"normalized\"");
+    if (!p->unlimited_acceleration)
+        not_in_3d(ctx, given_line(ctx, "control.max_acceleration"), "control.max_acceleration", "the actuator limit: expected \"none\"");
+    if (p->coupling == COUPLING_STEP)
+        not_in_3d(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling", "the 2005 step coupling: expected \"stage\"");
+    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
+        not_in_3d(ctx, given_line(ctx, "arkode.imex"), "arkode.imex", "the IMEX split: expected false");
+    if (p->stability != STABILITY_IGNORE)
+        not_in_3d(ctx, given_line(ctx, "simulation.stability"), "simulation.stability", "the stability advisor and the rigidity check: expected \"ignore\"");
+    if (p->diagnostics)
+        not_in_3d(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics", "the energy budget (diagnostics.dat): expected false");
+    if (p->output_format == OUTPUT_HDF5)
+        not_in_3d(ctx, given_line(ctx, "simulation.output_format"), "simulation.output_format", "HDF5 output: expected \"text\" or \"none\"");
+    if (p->start_rotation != 0)
+        not_in_3d(ctx, given_line(ctx, "start.rotation"), "start.rotation", "a turn needs an axis in 3-D: expected 0");
+}
+
+/* start.offset in 3-D: every listed robot moved by [dx, dy, dz] (its z in robots_z). */
+static int apply_start_3d(apf_params *p)
+{
+    const double *offset = p->start_offset;
+    if (p->n_robots == 0 || !isfinite(offset[0]) || !isfinite(offset[1]) || !isfinite(offset[2])) return 0;
+    if (offset[0] == 0 && offset[1] == 0 && offset[2] == 0) return 0;
+    if (!p->robots_z && offset[2] != 0) {
+        p->robots_z = calloc((size_t)p->n_robots, sizeof *p->robots_z);
+        if (!p->robots_z) return -1;
+    }
+    for (apf_index i = 0; i < p->n_robots; ++i) {
+        p->robots[i].position[0] += offset[0];
+        p->robots[i].position[1] += offset[1];
+        if (p->robots_z) p->robots_z[i].position += offset[2];
+    }
+    return 0;
 }
 
 /* The contact search needs a reach: bodies, or a skin of its own. */
@@ -766,7 +891,11 @@ int config_check(apf_params *params, const config_given *given, const char *sour
         name_table names = {0};
         int before_robots = diag->count;
         check_robots(&ctx, &names);
-        if (diag->count == before_robots && !params->spread) apply_start(params); /* before the edges: they are measured */
+        if (diag->count == before_robots && !params->spread && params->dimension == 3) {
+            if (apply_start_3d(params) != 0) report(&ctx, 0, "start.offset", "out of memory");
+        } else if (diag->count == before_robots && !params->spread) {
+            apply_start(params); /* before the edges: they are measured */
+        }
         bool graph_ok = given->read_errors == 0 || params->edges_kind != EDGES_GENERATED;
         if (diag->count == before_robots && graph_ok) check_edges(&ctx, &names);
         free(names.slot);

@@ -25,6 +25,14 @@ typedef struct parse_context {
     config_given given; /* per spec of the table, settings_count each */
     char present_groups[MAX_PRESENT_GROUPS][CONFIG_KEY_MAX];
     int n_present_groups;
+    /* the run's simulation.dimension as given (read ahead of the other keys: a vector's
+     * components are checked against it as it is read); 0 while the defaults are applied,
+     * whose vectors take either */
+    int dimension;
+    /* the robot list being read (its z components go to robots_z, allocated at the first) */
+    char *robot_items;
+    int robot_count;
+    apf_robot_z *robots_z;
 } parse_context;
 
 /* ------------------------------------------------------------------------------------ */
@@ -95,7 +103,8 @@ static void report_expected(parse_context *ctx, const config_setting_t *setting,
 
 /* A value read from the config, before it is stored. */
 typedef struct setting_value {
-    double number[2]; /* FLOAT, VEC2, LENGTH */
+    double number[3]; /* FLOAT, VEC2 (x, y, z), LENGTH */
+    int components;   /* VEC2: 2 or 3 given */
     long long whole;  /* INT */
     bool flag;        /* BOOL; LENGTH: the word was given */
     const char *text; /* STRING */
@@ -205,17 +214,22 @@ static void store_choice(const setting_spec *spec, const setting_value *value, v
 static bool convert_vec2(const setting_spec *spec, const config_setting_t *setting, setting_value *value)
 {
     (void)spec;
-    if (!config_setting_is_aggregate(setting) || config_setting_length(setting) != 2) return false;
-    const config_setting_t *x = config_setting_get_elem(setting, 0);
-    const config_setting_t *y = config_setting_get_elem(setting, 1);
-    if (!is_number(x) || !is_number(y) || !isfinite(number_of(x)) || !isfinite(number_of(y))) return false;
-    value->number[0] = number_of(x);
-    value->number[1] = number_of(y);
+    if (!config_setting_is_aggregate(setting)) return false;
+    int n = config_setting_length(setting);
+    if (n != 2 && n != 3) return false;
+    for (int c = 0; c < n; ++c) {
+        const config_setting_t *x = config_setting_get_elem(setting, (unsigned)c);
+        if (!is_number(x) || !isfinite(number_of(x))) return false;
+        value->number[c] = number_of(x);
+    }
+    value->components = n;
     return true;
 }
+/* x, y (and z: a robot's goes to its robots_z slot, store_vector_z) */
 static void store_vec2(const setting_spec *spec, const setting_value *value, void *base)
 {
-    memcpy((char *)base + spec->offset, value->number, 2 * sizeof(double));
+    size_t count = spec->scope == SCOPE_ROBOT ? 2 : 3;
+    memcpy((char *)base + spec->offset, value->number, count * sizeof(double));
 }
 
 static bool convert_length(const setting_spec *spec, const config_setting_t *setting, setting_value *value)
@@ -315,6 +329,10 @@ static bool read_list(parse_context *ctx, const setting_spec *spec, const config
         free(pointer_at(params, spec->offset));
         set_pointer_at(params, spec->offset, NULL);
         *count_at(params, spec->count_offset) = 0;
+        if (spec->item_scope == SCOPE_ROBOT) {
+            free(params->robots_z);
+            params->robots_z = NULL;
+        }
         read_generator_group(ctx, spec, setting, key);
         return true;
     }
@@ -333,6 +351,12 @@ static bool read_list(parse_context *ctx, const setting_spec *spec, const config
         free(item_given.line);
         free(item_given.group_given);
         return false;
+    }
+    bool robots = spec->item_scope == SCOPE_ROBOT;
+    if (robots) {
+        ctx->robot_items = items;
+        ctx->robot_count = n;
+        ctx->robots_z = NULL;
     }
     for (int i = 0; i < n; ++i) {
         const config_setting_t *item = config_setting_get_elem(setting, (unsigned)i);
@@ -371,6 +395,12 @@ static bool read_list(parse_context *ctx, const setting_spec *spec, const config
     free(pointer_at(params, spec->offset));
     set_pointer_at(params, spec->offset, items);
     *count_at(params, spec->count_offset) = n;
+    if (robots) {
+        free(params->robots_z);
+        params->robots_z = ctx->robots_z;
+        ctx->robot_items = NULL;
+        ctx->robots_z = NULL;
+    }
     clear_generator_group(spec, params);
     return true;
 }
@@ -537,6 +567,26 @@ static bool read_passthrough(parse_context *ctx, const setting_spec *spec, const
 
 /* Converts a setting to the spec's type, checks it and stores it at base + offset.
  * Returns false (having reported why) when the value is not acceptable. */
+/* A list robot's z component into its robots_z slot (the list being read, or the list read
+ * for an override's robots[i]): the slots are allocated at the first z other than 0. */
+static void store_robot_z(parse_context *ctx, const setting_spec *spec, const void *base, double z)
+{
+    char *items = ctx->robot_items ? ctx->robot_items : (char *)ctx->params->robots;
+    int count = ctx->robot_items ? ctx->robot_count : (int)ctx->params->n_robots;
+    apf_robot_z **slots = ctx->robot_items ? &ctx->robots_z : &ctx->params->robots_z;
+    if (!items || count <= 0) return;
+    if (!*slots) {
+        if (z == 0) return;
+        *slots = calloc((size_t)count, sizeof **slots);
+        if (!*slots) {
+            diagnostics_add(ctx->diag, "%s: out of memory", ctx->source);
+            return;
+        }
+    }
+    size_t index = (size_t)((const char *)base - items) / sizeof(apf_robot);
+    if (index < (size_t)count) memcpy((char *)&(*slots)[index] + spec->z_offset, &z, sizeof z);
+}
+
 static bool assign_value(parse_context *ctx, const setting_spec *spec, const config_setting_t *setting,
                          void *base, const char *key)
 {
@@ -549,7 +599,7 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
         report_expected(ctx, setting, key, spec);
         /* a rejected point is stored as NaN, so the free-space checks skip what is reported */
         if (spec->type == SETTING_VEC2) {
-            value.number[0] = value.number[1] = NAN;
+            value.number[0] = value.number[1] = value.number[2] = NAN;
             ops->store(spec, &value, base);
         }
         return false;
@@ -561,7 +611,15 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
             report_expected(ctx, setting, key, spec);
         return false;
     }
+    if (spec->type == SETTING_VEC2 && ctx->dimension != 0 && value.components != ctx->dimension) {
+        report(ctx, line_of(setting), key, "expected %s (simulation.dimension = %d), got %d components",
+               ctx->dimension == 3 ? "[x, y, z]" : "[x, y]", ctx->dimension, value.components);
+        value.number[0] = value.number[1] = value.number[2] = NAN;
+        ops->store(spec, &value, base);
+        return false;
+    }
     ops->store(spec, &value, base);
+    if (spec->type == SETTING_VEC2 && spec->scope == SCOPE_ROBOT) store_robot_z(ctx, spec, base, value.number[2]);
     return true;
 }
 
@@ -727,6 +785,8 @@ static config_setting_t *parse_value_text(config_t *scratch, const char *text)
 
 static void apply_defaults(parse_context *ctx, setting_scope scope, void *base)
 {
+    int dimension = ctx->dimension; /* a default vector [0, 0] is every dimension's zero */
+    ctx->dimension = 0;
     for (size_t i = 0; i < settings_count; ++i) {
         const setting_spec *spec = &settings_table[i];
         if (spec->scope != scope || !spec->default_value) continue;
@@ -736,6 +796,7 @@ static void apply_defaults(parse_context *ctx, setting_scope scope, void *base)
         if (value) assign_value(ctx, spec, value, base, spec->key);
         config_destroy(&scratch);
     }
+    ctx->dimension = dimension;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -995,6 +1056,25 @@ int config_key_kind(const apf_params *params, const char *key, char *reason, siz
 /* Loading                                                                               */
 /* ------------------------------------------------------------------------------------ */
 
+/* simulation.dimension as the file and the overrides (the last wins) give it, read before
+ * any vector so that each is checked as it is read: 2 or 3, or 2 for anything else (the
+ * key's own reading reports a bad value). */
+static int given_dimension(const config_t *file, const char *const *overrides, int n_overrides)
+{
+    long long value = 2;
+    const config_setting_t *setting = config_lookup(file, "simulation.dimension");
+    if (setting && (config_setting_type(setting) == CONFIG_TYPE_INT || config_setting_type(setting) == CONFIG_TYPE_INT64))
+        value = config_setting_get_int64(setting);
+    const char *key = "simulation.dimension=";
+    for (int i = 0; i < n_overrides; ++i)
+        if (strncmp(overrides[i], key, strlen(key)) == 0) {
+            char *end;
+            long long given = strtoll(overrides[i] + strlen(key), &end, 10);
+            if (end != overrides[i] + strlen(key) && *end == '\0') value = given;
+        }
+    return value == 3 ? 3 : 2;
+}
+
 /* Reads what libconfig parsed (file or text), applies overrides, checks. */
 static int load_parsed(config_t *file, const char *source, const char *const *overrides, int n_overrides,
                        apf_params *params, diagnostics *diag)
@@ -1004,6 +1084,7 @@ static int load_parsed(config_t *file, const char *source, const char *const *ov
     ctx.given.given = calloc(settings_count, sizeof(bool));
     ctx.given.line = calloc(settings_count, sizeof(int));
     ctx.given.group_given = calloc(settings_count, sizeof(bool));
+    ctx.dimension = given_dimension(file, overrides, n_overrides);
     if (!ctx.given.given || !ctx.given.line || !ctx.given.group_given) {
         diagnostics_add(diag, "%s: out of memory", source);
     } else {

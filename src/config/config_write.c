@@ -89,15 +89,30 @@ static void write_choice(FILE *stream, const setting_spec *spec, const void *bas
     write_quoted(stream, settings_choice_name(spec->choices, index, name, sizeof name));
 }
 
+/* The run config_write_resolved writes (NULL: --help's defaults): a 3-D run's vectors
+ * take their z, a list robot's from params->robots_z. */
+static const apf_params *writing;
+
 static void write_vec2(FILE *stream, const setting_spec *spec, const void *base, const char *indent)
 {
     (void)indent;
-    double x[2];
-    memcpy(x, field_of(spec, base), sizeof x);
+    double x[3] = {0, 0, 0};
+    memcpy(x, field_of(spec, base), 2 * sizeof *x);
+    bool space = writing && writing->dimension == 3;
+    if (space && spec->scope != SCOPE_ROBOT) {
+        memcpy(&x[2], (const char *)field_of(spec, base) + 2 * sizeof *x, sizeof *x);
+    } else if (space && writing->robots) {
+        apf_robot_z z = params_robot_z(writing, (const apf_robot *)base - writing->robots);
+        memcpy(&x[2], (const char *)&z + spec->z_offset, sizeof *x);
+    }
     fputc('[', stream);
     write_number(stream, x[0]);
     fputs(", ", stream);
     write_number(stream, x[1]);
+    if (space) {
+        fputs(", ", stream);
+        write_number(stream, x[2]);
+    }
     fputc(']', stream);
 }
 
@@ -266,10 +281,11 @@ void config_write_resolved(FILE *stream, const apf_params *given)
      * group then reads back as no change; a generator is written as such, with its start */
     apf_params resolved = *given; /* shallow: only read below */
     if (!given->layout.head.given) {
-        resolved.start_offset[0] = resolved.start_offset[1] = 0.0;
+        resolved.start_offset[0] = resolved.start_offset[1] = resolved.start_offset[2] = 0.0;
         resolved.start_rotation = 0.0;
     }
     const apf_params *params = &resolved;
+    writing = params;
     const char *open = ""; /* the key whose groups are open */
     int open_depth = 0;
     for (size_t i = 0; i < settings_count; ++i) {
@@ -295,6 +311,7 @@ void config_write_resolved(FILE *stream, const apf_params *given)
     }
     for (int d = open_depth; d > 0; --d)
         fprintf(stream, "%*s};\n", 2 * (d - 1), "");
+    writing = NULL;
 }
 
 /* ------------------------------------------------------------------------------------ */

@@ -10,12 +10,16 @@
 
 #define RUN(field) offsetof(apf_params, field)
 #define ROBOT(field) offsetof(apf_robot, field)
+#define ROBOT_Z(field) offsetof(apf_robot_z, field)
 #define DISC(field) offsetof(apf_disc, field)
 #define LAYOUT(field) offsetof(apf_layout, field)
 #define GRAPH(field) offsetof(apf_graph, field)
 #define ANY SETTING_NO_MIN /* for entries written positionally */
 
 const setting_spec settings_table[] = {
+    {.key = "simulation.dimension", .type = SETTING_INT, .scope = SCOPE_RUN, .default_value = "2", .min = 2,
+     .max = 3, .offset = RUN(dimension),
+     .meaning = "2 or 3: the space the robots move in; in 3-D every vector takes [x, y, z] (docs/model.md, \"3-D\")"},
     {.key = "simulation.t_start", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "0.0",
      .min = SETTING_NO_MIN, .offset = RUN(t_start), .meaning = "start time"},
     {.key = "simulation.t_end", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .need = SETTING_REQUIRED,
@@ -190,16 +194,16 @@ const setting_spec settings_table[] = {
      .min = SETTING_NO_MIN, .offset = ROBOT(name), .size = APF_NAME_MAX,
      .meaning = "unique name (letters, digits, _ - .); output file Robot<name>.dat"},
     {.key = "position", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_REQUIRED,
-     .min = SETTING_NO_MIN, .offset = ROBOT(position), .meaning = "position at t_start"},
+     .min = SETTING_NO_MIN, .offset = ROBOT(position), .z_offset = ROBOT_Z(position), .meaning = "position at t_start"},
     {.key = "velocity", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .default_value = "[0.0, 0.0]",
-     .min = SETTING_NO_MIN, .offset = ROBOT(velocity), .meaning = "velocity at t_start"},
+     .min = SETTING_NO_MIN, .offset = ROBOT(velocity), .z_offset = ROBOT_Z(velocity), .meaning = "velocity at t_start"},
     {.key = "mass", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "1.0", .min = 0,
      .min_exclusive = true, .offset = ROBOT(mass), .meaning = "mass"},
     {.key = "body_radius", .type = SETTING_FLOAT, .scope = SCOPE_ROBOT, .default_value = "0.0", .min = 0,
      .offset = ROBOT(body_radius), .meaning = "radius of the robot's body, a disc (0: a point)"},
     /* per-robot goals (issue 23 item 2) */
     {.key = "target", .type = SETTING_VEC2, .scope = SCOPE_ROBOT, .need = SETTING_NO_DEFAULT,
-     .min = SETTING_NO_MIN, .offset = ROBOT(target), .given_offset = ROBOT(has_target),
+     .min = SETTING_NO_MIN, .offset = ROBOT(target), .z_offset = ROBOT_Z(target), .given_offset = ROBOT(has_target),
      .meaning = "this robot's goal q_T,i (default: potential.target), in both potentials and the metrics"},
     /* robot models (issue 24 item 2; docs/model.md, "Robot models"); in a list item written to
      * run.cfg only when given (their defaults still apply) */
@@ -428,7 +432,7 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
         break;
     }
     case SETTING_VEC2:
-        snprintf(buffer, size, "a pair of numbers [x, y]");
+        snprintf(buffer, size, "a pair of numbers [x, y] (simulation.dimension = 3: [x, y, z])");
         break;
     case SETTING_LENGTH:
         snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);

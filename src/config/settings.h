@@ -14,7 +14,8 @@ typedef enum {
     SETTING_BOOL,   /* true | false */
     SETTING_STRING, /* any non-empty string (stored in a char array of size) */
     SETTING_CHOICE, /* one of the strings in choices, stored as its index (int) */
-    SETTING_VEC2,   /* [x, y] (double[2]) */
+    SETTING_VEC2,   /* [x, y] (double[3], z 0), or [x, y, z] in a 3-D run (simulation.dimension):
+                       the z at offset + 2 doubles; a robot's in params->robots_z (z_offset) */
     SETTING_LENGTH, /* a number (double at offset) or the word (bool at flag_offset) */
     SETTING_EDGES,  /* the word ("complete"), a list of name pairs, or a group of group_scope */
     SETTING_LIST,   /* a list of groups of item_scope, or one group of group_scope */
@@ -83,6 +84,8 @@ typedef struct setting_spec {
     /* a key of a list item with no default (need SETTING_NO_DEFAULT, robots[i].target): the
      * bool in the item set when the key was given; run.cfg writes the key only then */
     size_t given_offset;
+    /* SETTING_VEC2 of SCOPE_ROBOT: the z's offset in apf_robot_z (params->robots_z) */
+    size_t z_offset;
 } setting_spec;
 
 #define SETTING_NO_MIN (-1.0e308)

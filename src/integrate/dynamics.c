@@ -33,20 +33,24 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
                               pot->gradient == GRADIENT_ANALYTIC;
     dyn->target[0] = pot->target[0];
     dyn->target[1] = pot->target[1];
+    dyn->target[2] = pot->target[2];
     dyn->goal_centroid[0] = pot->target[0];
     dyn->goal_centroid[1] = pot->target[1];
+    dyn->goal_centroid[2] = pot->target[2];
+    dyn->dimension = params->dimension == 3 ? 3 : 2;
+    dyn->stride = 2 * dyn->dimension;
     dyn->limited = !params->unlimited_acceleration;
     dyn->max_acceleration = dyn->limited ? params->max_acceleration : 0;
     size_t owned = dyn->n_owned > 0 ? (size_t)dyn->n_owned : 1;
     size_t local = dyn->n_local > 0 ? (size_t)dyn->n_local : 1;
     dyn->mass = calloc(owned, sizeof *dyn->mass);
-    dyn->states = calloc(STATE_PER_ROBOT * local, sizeof *dyn->states);
-    dyn->force = calloc(2 * local, sizeof *dyn->force);
+    dyn->states = calloc((size_t)dyn->stride * local, sizeof *dyn->states);
+    dyn->force = calloc((size_t)dyn->dimension * local, sizeof *dyn->force);
     /* only for the schemes that use them: the step coupling's held inputs, ARKode's
      * Jacobian-vector direction (IMEX) */
     bool step = params->coupling == COUPLING_STEP, arkode = params->integrator == INTEGRATOR_ARKODE;
     dyn->held = step ? calloc(2 * owned, sizeof *dyn->held) : NULL;
-    dyn->direction = arkode ? calloc(STATE_PER_ROBOT * local, sizeof *dyn->direction) : NULL;
+    dyn->direction = arkode ? calloc((size_t)dyn->stride * local, sizeof *dyn->direction) : NULL;
     if (!dyn->mass || !dyn->states || !dyn->force || (step && !dyn->held) || (arkode && !dyn->direction)) {
         dynamics_destroy(dyn);
         return -1;
@@ -54,6 +58,7 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     for (int l = 0; l < dyn->n_owned; ++l)
         dyn->mass[l] = params_robot_mass(params, pt->global[dyn->offset + l]);
     dyn->model = params_model(params);
+    dyn->general_pass = dyn->model != MODEL_DOUBLE_INTEGRATOR || dyn->dimension == 3;
     if (dyn->model == MODEL_UNICYCLE) { /* only the unicycle's arrays: the others' memory is unchanged */
         dyn->lookahead = calloc(local, sizeof *dyn->lookahead);
         dyn->point = calloc(STATE_PER_ROBOT * local, sizeof *dyn->point);
@@ -98,11 +103,16 @@ void dynamics_destroy(dynamics *dyn)
 int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0_owned)
 {
     if (!params_has_goals(params)) return 0;
-    dyn->goal = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->goal);
+    size_t d = (size_t)dyn->dimension;
+    dyn->goal = calloc(d * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->goal);
     if (!dyn->goal) return -1;
-    for (int l = 0; l < dyn->n_owned; ++l)
-        params_robot_goal(params, dyn->pt->global[dyn->offset + l], q0_owned + STATE_PER_ROBOT * (size_t)l,
-                          dyn->goal + 2 * (size_t)l);
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        apf_index k = dyn->pt->global[dyn->offset + l];
+        params_robot_goal(params, k, q0_owned + (size_t)dyn->stride * (size_t)l, dyn->goal + d * (size_t)l);
+        if (d == 3) /* a list robot's goal in 3-D (config_check refuses layouts there) */
+            dyn->goal[3 * (size_t)l + 2] = params->robots[k].has_target ? params_robot_z(params, k).target
+                                                                        : params->target[2];
+    }
     update_variant(dyn);
     return 0;
 }
@@ -242,8 +252,8 @@ static derivative_function *const derivative_functions[PASS_VARIANTS] = {
 
 void dynamics_derivative(dynamics *dyn, double *ydot_owned)
 {
-    if (dyn->model != MODEL_DOUBLE_INTEGRATOR) {
-        dynamics_model_derivative(dyn, ydot_owned);
+    if (dyn->general_pass) {
+        dynamics_general_derivative(dyn, ydot_owned);
         return;
     }
     derivative_functions[dyn->variant](dyn, ydot_owned);

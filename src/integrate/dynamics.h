@@ -40,13 +40,18 @@ typedef struct dynamics {
     double gain;                  /* k_f */
     double damping;               /* c */
     bool quadratic_gradient;      /* quadratic well, gradient law, analytic gradient: u inline */
-    double target[2];             /* potential.target */
+    double target[3];             /* potential.target (z: 3-D) */
     /* per-robot goals (params_has_goals; dynamics_set_goals): each owned robot's q_T,i */
-    double *goal;            /* 2 n_owned, or NULL: every goal is target (nothing allocated); owned */
-    double goal_centroid[2]; /* the goals' mean over the swarm (target without goals of their own) */
+    double *goal;            /* D n_owned, or NULL: every goal is target (nothing allocated); owned */
+    double goal_centroid[3]; /* the goals' mean over the swarm (target without goals of their own) */
+    /* the space (simulation.dimension): 2, the plane's passes below; 3, dynamics_space.c's
+     * pass (a state of SPACE_STATE doubles a robot, forces and goals of 3) */
+    int dimension;
+    int stride;         /* doubles of a robot's state: 4 (STATE_PER_ROBOT), or 6 in 3-D */
+    bool general_pass;  /* not the plane's double-integrator pass: a kinematic model or 3-D (one test a pass) */
     double *mass;      /* per owned robot; owned */
     double *states;    /* 4 n_local: the local states after the last share; owned */
-    double *force;     /* 2 n_local: scratch for the formation forces; owned */
+    double *force;     /* 2 n_local (3-D: 3): scratch for the formation forces; owned */
     double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling, else NULL); owned */
     double *direction; /* 4 n_local: a shared Jacobian-vector direction (ARKode, else NULL); owned */
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
@@ -102,7 +107,7 @@ int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_c
  * sharing it then needs no copy). */
 static inline double *dynamics_owned(dynamics *dyn)
 {
-    return dyn->states + STATE_PER_ROBOT * (size_t)dyn->offset;
+    return dyn->states + (size_t)dyn->stride * (size_t)dyn->offset;
 }
 
 /* Asks the next formation force evaluation to raise *max_error to the largest edge error
@@ -118,6 +123,18 @@ void dynamics_derivative(dynamics *dyn, double *ydot_owned);
 /* The kinematic models' derivative pass (dynamics_model.c; dyn->model is not the double
  * integrator): ydot of the owned robots from dyn->states, with the powers (when on). */
 void dynamics_model_derivative(dynamics *dyn, double *ydot_owned);
+/* The 3-D pass (dynamics_space.c; dyn->dimension = 3): ydot of the owned robots from
+ * dyn->states, SPACE_STATE doubles a robot. */
+void dynamics_space_derivative(dynamics *dyn, double *ydot_owned);
+/* The pass that is not the plane's double integrator's (dyn->general_pass): 3-D, or a
+ * kinematic model. */
+static inline void dynamics_general_derivative(dynamics *dyn, double *ydot_owned)
+{
+    if (dyn->dimension == 3)
+        dynamics_space_derivative(dyn, ydot_owned);
+    else
+        dynamics_model_derivative(dyn, ydot_owned);
+}
 /* Share, then derivative: the stage-coupled right-hand side. */
 void dynamics_rhs(dynamics *dyn, const double *y_owned, double *ydot_owned);
 
@@ -161,6 +178,11 @@ void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot
 static inline const double *dynamics_goal(const dynamics *dyn, int l)
 {
     return dyn->goal ? dyn->goal + 2 * (size_t)l : dyn->target;
+}
+/* The same in a run of any dimension (3 per goal in 3-D). */
+static inline const double *dynamics_goal_any(const dynamics *dyn, int l)
+{
+    return dyn->goal ? dyn->goal + (size_t)dyn->dimension * (size_t)l : dyn->target;
 }
 
 /* u_i of a robot at q with goal target. */

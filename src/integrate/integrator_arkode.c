@@ -695,9 +695,9 @@ integrator *arkode_create(const apf_params *p, dynamics *dyn, double *y_owned, d
         diagnostics_add(diag, "ARKode: SUNContext_Create failed (%d)", flag);
         goto done;
     }
-    sunindextype n_global = (sunindextype)STATE_PER_ROBOT * p->n_robots;
+    sunindextype n_global = (sunindextype)dyn->stride * p->n_robots; /* 4 or 6 doubles a robot */
     /* classical Gram-Schmidt's fused dot products (IMEX: SPGMR) */
-    ark->y = owned_vector(ark->group, y_owned, (sunindextype)STATE_PER_ROBOT * dyn->n_owned, n_global, ark->imex,
+    ark->y = owned_vector(ark->group, y_owned, (sunindextype)dyn->stride * dyn->n_owned, n_global, ark->imex,
                           ark->ctx);
     if (!ark->y) {
         diagnostics_add(diag, "ARKode: the vector could not be made (out of memory?)");

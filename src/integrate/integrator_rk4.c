@@ -156,8 +156,8 @@ static void stage_pass(rk4 *rk, int s)
     dynamics *dyn = rk->base.dyn;
     if (dyn->controller) /* the plugin's time: the stage's node */
         dyn->time = params_time(rk->base.params, rk->base.step) + rk4_classic.c[s] * rk->h;
-    if (dyn->model != MODEL_DOUBLE_INTEGRATOR) {
-        dynamics_model_derivative(dyn, rk->slope);
+    if (dyn->general_pass) {
+        dynamics_general_derivative(dyn, rk->slope);
         if (dyn->powers) work_stage(rk, s);
         combine_slope(rk, s, dynamics_owned(dyn));
         return;
@@ -275,10 +275,10 @@ static const integrator_ops rk4_ops = {"rk4", rk4_advance, rk4_get_stats, rk4_de
 integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagnostics *diag)
 {
     rk4 *rk = calloc(1, sizeof *rk);
-    int n = STATE_PER_ROBOT * dyn->n_owned;
+    int n = dyn->stride * dyn->n_owned;
     size_t size = n > 0 ? (size_t)n : 1;
     bool held = params->coupling == COUPLING_STEP; /* stage coupling builds its stages in place */
-    bool sloped = held || dyn->model != MODEL_DOUBLE_INTEGRATOR; /* a kinematic model's pass stores its slope */
+    bool sloped = held || dyn->general_pass; /* a kinematic model's or 3-D pass stores its slope */
     if (rk) {
         rk->slope = sloped ? calloc(size, sizeof *rk->slope) : NULL;
         rk->sum = calloc(size, sizeof *rk->sum);

@@ -10,7 +10,8 @@
  *   96 + 32 K  each section's copies x size bytes, in the table's order (rank r writes
  *        copy r of a per-rank section, rank 0 a one-copy section)
  *        the canonical configuration text, NUL-padded to a multiple of 8 (rank 0)
- *   S    float64 states[n_robots][4]             (each robot's owner, at S + 32 k)
+ *   S    float64 states[n_robots][4]             (each robot's owner, at S + 32 k; a 3-D
+ *                                                run's [n_robots][6] at S + 48 k)
  * A checksum is the sum mod 2^64 of mix(i, w) over the 8-byte words w at word index i of
  * its part (the head: bytes 0 .. S but for the two checksum words; the states: S .. end),
  * mix a bijection of w for each i: each rank sums the words it writes (or reads), a
@@ -37,7 +38,7 @@ static char *canonical_configuration(const apf_params *params, size_t *length)
     copy.output_dir[0] = '\0';
     copy.checkpoint_every = 0;
     copy.exchange = EXCHANGE_AUTO;
-    copy.stability = STABILITY_WARN;
+    copy.stability = params->dimension == 3 ? STABILITY_IGNORE : STABILITY_WARN; /* 3-D: the only one (config_check) */
     char *text = NULL;
     FILE *stream = open_memstream(&text, length);
     if (!stream) return NULL;
@@ -117,17 +118,22 @@ static uint64_t sum_words(const void *bytes, long length, long at)
     return sum;
 }
 
+/* A robot's bytes in the states: 32 (x, y, vx, vy), 48 in 3-D. */
+static long share_robot_bytes(const checkpoint_share *share) { return share->stride == 6 ? 48 : 32; }
+static long params_robot_bytes(const apf_params *params) { return params->dimension == 3 ? 48 : 32; }
+
 /* The pieces of a share's states: runs of consecutive global indices (offsets, lengths). */
 static int state_runs(const checkpoint_share *share, long at, long *offsets, long *lengths)
 {
     int n = 0;
+    const long bytes = share_robot_bytes(share);
     for (int l = 0; l < share->count; ++l) {
-        long where = at + 32L * share->global[l];
+        long where = at + bytes * share->global[l];
         if (n > 0 && offsets[n - 1] + lengths[n - 1] == where) {
-            lengths[n - 1] += 32;
+            lengths[n - 1] += bytes;
         } else {
             offsets[n] = where;
-            lengths[n++] = 32;
+            lengths[n++] = bytes;
         }
     }
     return n;
@@ -137,8 +143,9 @@ static int state_runs(const checkpoint_share *share, long at, long *offsets, lon
 static uint64_t sum_states(const checkpoint_share *share, long at)
 {
     uint64_t sum = 0;
+    const long bytes = share_robot_bytes(share);
     for (int l = 0; l < share->count; ++l)
-        sum += sum_words(share->states + 4 * (size_t)l, 32, at + 32L * share->global[l]);
+        sum += sum_words(share->states + (size_t)(bytes / 8) * (size_t)l, bytes, at + bytes * share->global[l]);
     return sum;
 }
 
@@ -224,9 +231,10 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
     }
     long first_text = table_bytes + sections_bytes, text_bytes = padded((long)text_length);
     long first_state = first_text + text_bytes;
-    long file_bytes = first_state + 32 * ck->n_robots;
+    const long robot_bytes = share_robot_bytes(share);
+    long file_bytes = first_state + robot_bytes * ck->n_robots;
     int most = share->count + n + 3;
-    size_t own_bytes = (size_t)(root ? table_bytes + text_bytes : 0) + (size_t)mine + 32 * (size_t)share->count;
+    size_t own_bytes = (size_t)(root ? table_bytes + text_bytes : 0) + (size_t)mine + (size_t)robot_bytes * (size_t)share->count;
     pieces p = {.offsets = malloc((size_t)most * sizeof *p.offsets), .lengths = malloc((size_t)most * sizeof *p.lengths),
                 .data = calloc(own_bytes > 0 ? own_bytes : 1, 1)};
     int status = (text || !root) && p.offsets && p.lengths && p.data && n <= CHECKPOINT_SECTIONS_MAX ? 0 : -1;
@@ -250,7 +258,7 @@ int checkpoint_write(const apf_comm *comm, const apf_params *params, const check
             add_piece(&p, first_text, NULL, text_bytes);
         }
         head_sum = p.head_sum;
-        memcpy(p.data + p.used, share->states, 32 * (size_t)share->count);
+        memcpy(p.data + p.used, share->states, (size_t)robot_bytes * (size_t)share->count);
         p.n += state_runs(share, first_state, p.offsets + p.n, p.lengths + p.n);
         states_sum = sum_states(share, first_state);
         head_sum = exchange_sum_u64(comm, head_sum);
@@ -396,7 +404,9 @@ static int read_head(const char *path, checkpoint *ck, const char **text, long *
     }
     long first_text = at;
     ck->states_at = fits ? first_text + padded(*text_length) : 0;
-    if (!fits || ck->states_at > size || ck->states_at + 32 * ck->n_robots != size) {
+    /* 32 bytes a robot, 48 in 3-D (checkpoint_read holds it against the run's dimension) */
+    ck->robot_bytes = fits && ck->states_at + 48 * ck->n_robots == size ? 48 : 32;
+    if (!fits || ck->states_at > size || ck->states_at + ck->robot_bytes * ck->n_robots != size) {
         diagnostics_add(diag, "%s: damaged checkpoint (its lengths do not add up)", path);
         goto fail;
     }
@@ -474,6 +484,11 @@ int checkpoint_read(const char *path, const apf_params *params, checkpoint *ck, 
         goto fail;
     }
     free(mine);
+    if (ck->robot_bytes != params_robot_bytes(params)) {
+        diagnostics_add(diag, "%s: its states have %ld bytes a robot, a %d-D run's have %ld (simulation.dimension)", path,
+                        ck->robot_bytes, params->dimension, params_robot_bytes(params));
+        goto fail;
+    }
     if (ck->n_robots != params->n_robots || ck->step > params->steps) {
         diagnostics_add(diag, "%s: the checkpoint holds %" PRId64 " robots at step %ld; CONFIG has %" PRId64 " robots and %ld steps",
                         path, ck->n_robots, ck->step, params->n_robots, params->steps);

@@ -67,6 +67,7 @@ typedef struct checkpoint {
     /* read: where the states are and their checksum, for checkpoint_read_states */
     char path[APF_PATH_MAX + 32];
     long states_at;
+    long robot_bytes; /* of a robot's state: 32, or 48 in 3-D */
     uint64_t states_sum;
 } checkpoint;
 
@@ -75,6 +76,7 @@ typedef struct checkpoint_share {
     int count;
     const apf_index *global; /* count global indices, increasing */
     double *states;          /* count x 4 (x, y, vx, vy), in that order: written, or read into */
+    int stride;              /* doubles a robot: 0 or 4, or 6 in 3-D (x, y, z, vx, vy, vz) */
 } checkpoint_share;
 
 /* 8-byte words of a section: value at word k of bytes. */

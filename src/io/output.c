@@ -25,6 +25,7 @@ enum {
     OUTPUT_KEEP_BYTES = 16 << 20, /* raw rows kept between flushes, at most */
     OUTPUT_TEXT_BYTES = 1 << 16,  /* the formatting buffer */
     OUTPUT_ROW_MAX = 6 * 25 + 1,  /* five %.17g numbers (24 characters at most), a unicycle's six */
+    OUTPUT_ROW_MAX_3D = 7 * 25 + 1, /* seven in 3-D */
 };
 static const double FLUSH_INTERVAL = 1.0; /* seconds of wall time */
 
@@ -140,6 +141,7 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
     memset(out, 0, sizeof *out);
     out->params = params;
     out->count = count;
+    out->stride = params->dimension == 3 ? 6 : STATE_PER_ROBOT;
     out->last_flush = timers_now();
     if (file_make_directories(params->output_dir) != 0) {
         diagnostics_add(diag, "%s: cannot create the output directory: %s", params->output_dir,
@@ -155,13 +157,13 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
     if (!writes_text(out)) return 0;
     out->rows_written = resume_rows > 0 ? resume_rows : 0;
     long expected = params->steps / params->output_every + 2;
-    long capacity = OUTPUT_KEEP_BYTES / (STATE_PER_ROBOT * (long)sizeof(double) * (count > 0 ? count : 1));
+    long capacity = OUTPUT_KEEP_BYTES / (out->stride * (long)sizeof(double) * (count > 0 ? count : 1));
     if (capacity < 1) capacity = 1;
     if (capacity > expected) capacity = expected;
     out->capacity = (int)capacity;
     out->robots = calloc(count > 0 ? (size_t)count : 1, sizeof *out->robots);
     out->times = calloc((size_t)capacity, sizeof *out->times);
-    size_t values = (size_t)capacity * (size_t)(count > 0 ? count : 1) * STATE_PER_ROBOT;
+    size_t values = (size_t)capacity * (size_t)(count > 0 ? count : 1) * (size_t)out->stride;
     out->rows = calloc(values, sizeof *out->rows);
     out->text = malloc(OUTPUT_TEXT_BYTES);
     if (!out->robots || !out->times || !out->rows || !out->text) {
@@ -184,7 +186,9 @@ int output_open(output *out, const apf_comm *comm, const apf_params *params, con
                               "# apfsim %s\n# config: %s\n# robot: %s (index %" PRId64 " of %" PRId64 ")\n"
                               "# columns: t x vx y vy%s\n",
                               APFSIM_VERSION, params->config_path, params_robot_name(params, global_of[l], name), global_of[l],
-                              params->n_robots, params_model(params) == MODEL_UNICYCLE ? " heading" : "");
+                              params->n_robots, params_model(params) == MODEL_UNICYCLE ? " heading"
+                                                : params->dimension == 3     ? " z vz"
+                                                                             : "");
         if (length < 0 || length >= OUTPUT_TEXT_BYTES) length = 0;
         write_new_file(out, path, out->text, (size_t)length);
         if (out->failed) {
@@ -214,7 +218,8 @@ int output_flush(output *out)
         snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
     }
     if (!writes_text(out) || !out->text) return out->failed ? -1 : 0;
-    const bool unicycle = params_model(out->params) == MODEL_UNICYCLE;
+    const bool unicycle = params_model(out->params) == MODEL_UNICYCLE, space = out->stride == 6;
+    const size_t row_max = space ? OUTPUT_ROW_MAX_3D : OUTPUT_ROW_MAX;
     /* after a failure nothing more is written: the files keep the rows they had */
     for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
@@ -226,19 +231,27 @@ int output_flush(output *out)
         }
         size_t used = 0;
         for (int k = 0; k < out->kept && !out->failed; ++k) {
-            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
-            /* t x vx y vy as "%.17g" writes them (number_text_g17: the same bytes, a tenth
-             * of glibc's instructions, which were half of case 2's) */
-            const double row[5] = {out->times[k], s[0], s[2], s[1], s[3]};
-            /* a unicycle's state is (x, y, theta, 0): no velocity (its columns 0), the heading last */
-            const double unicycle_row[6] = {out->times[k], s[0], 0, s[1], 0, s[2]};
-            const double *values = unicycle ? unicycle_row : row;
-            const int columns = unicycle ? 6 : 5;
-            for (int c = 0; c < columns; ++c) {
-                used += (size_t)number_text_g17(values[c], out->text + used);
-                out->text[used++] = c < columns - 1 ? ' ' : '\n';
+            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * (size_t)out->stride;
+            if (space) { /* (x, y, z, vx, vy, vz) as t x vx y vy z vz: the plane's columns first */
+                const double space_row[7] = {out->times[k], s[0], s[3], s[1], s[4], s[2], s[5]};
+                for (int c = 0; c < 7; ++c) {
+                    used += (size_t)number_text_g17(space_row[c], out->text + used);
+                    out->text[used++] = c < 6 ? ' ' : '\n';
+                }
+            } else {
+                /* t x vx y vy as "%.17g" writes them (number_text_g17: the same bytes, a tenth
+                 * of glibc's instructions, which were half of case 2's) */
+                const double row[5] = {out->times[k], s[0], s[2], s[1], s[3]};
+                /* a unicycle's state is (x, y, theta, 0): no velocity (its columns 0), the heading last */
+                const double unicycle_row[6] = {out->times[k], s[0], 0, s[1], 0, s[2]};
+                const double *values = unicycle ? unicycle_row : row;
+                const int columns = unicycle ? 6 : 5;
+                for (int c = 0; c < columns; ++c) {
+                    used += (size_t)number_text_g17(values[c], out->text + used);
+                    out->text[used++] = c < columns - 1 ? ' ' : '\n';
+                }
             }
-            if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
+            if (OUTPUT_TEXT_BYTES - used < row_max || k == out->kept - 1) {
                 append_rows(out, fd, path, out->text, used);
                 used = 0;
             }
@@ -261,8 +274,8 @@ void output_rows(output *out, double t, const double *y)
     if (out->hdf5) output_hdf5_row(out->hdf5, t, y); /* collective: every rank, every row */
     if (!writes_text(out)) return;
     out->times[out->kept] = t;
-    memcpy(out->rows + (size_t)out->kept * (size_t)out->count * STATE_PER_ROBOT, y,
-           (size_t)out->count * STATE_PER_ROBOT * sizeof *y);
+    memcpy(out->rows + (size_t)out->kept * (size_t)out->count * (size_t)out->stride, y,
+           (size_t)out->count * (size_t)out->stride * sizeof *y);
     out->kept++;
     /* a cheap clock read per row; a failing run then loses at most a second's rows */
     if (out->kept == out->capacity || timers_now() - out->last_flush >= FLUSH_INTERVAL) output_flush(out);

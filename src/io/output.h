@@ -27,7 +27,8 @@ typedef struct output {
     int capacity;       /* rows kept at most between flushes */
     int kept;           /* rows kept now */
     double *times;      /* capacity: t of each kept row; owned */
-    double *rows;       /* capacity x count x 4: the owned states of each kept row; owned */
+    int stride;         /* doubles of a robot's state: 4, or 6 in 3-D (simulation.dimension) */
+    double *rows;       /* capacity x count x stride: the owned states of each kept row; owned */
     char *text;         /* the formatting buffer; owned */
     double last_flush;  /* wall time of the last flush */
     long rows_written;  /* rows per robot so far (kept ones included) */
@@ -53,7 +54,8 @@ int output_prepare_directory(const apf_params *params, bool refuse_existing, boo
  * and first resume_rows rows. Returns 0, or -1 with the problem in diag. */
 int output_open(output *out, const apf_comm *comm, const apf_params *params, const output_hdf5_share *share, const apf_index *global_of, int count,
                 long resume_rows, diagnostics *diag);
-/* One row (t x vx y vy) per owned robot from the owned states y (4 doubles per robot). */
+/* One row (t x vx y vy; 3-D: t x vx y vy z vz) per owned robot from the owned states y
+ * (4 doubles per robot; 3-D: 6, x y z vx vy vz). */
 void output_rows(output *out, double t, const double *y);
 /* Writes what is kept. Returns 0, or -1 if a write failed (now or before). */
 int output_flush(output *out);

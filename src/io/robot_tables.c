@@ -138,12 +138,27 @@ int robot_tables_write(const apf_comm *comm, const apf_params *params, const par
 {
     int ranks = exchange_size(comm);
     char path[APF_PATH_MAX + 32], error[2 * APF_PATH_MAX + 256] = "";
-    char line[5 * 64 + 3 * APF_NAME_MAX + 16], a[64], b[64], c[64], d[64], e[64];
+    char line[7 * 64 + 3 * APF_NAME_MAX + 16], a[64], b[64], c[64], d[64], e[64], f[64], g3[64];
+    const bool space = params->dimension == 3;
     char name[2][APF_NAME_MAX];
     rows robots = {.counts = calloc((size_t)ranks, sizeof(long))};
     robots.failed = robots.counts == NULL;
     for (int l = 0; l < pt->n_owned; ++l) { /* owned: local order is increasing global index */
         apf_index g = pt->global[pt->offset + l];
+        if (space) { /* (x, y, z, vx, vy, vz) */
+            const double *y = states + 6 * (size_t)l;
+            config_format_double(y[0], a, sizeof a);
+            config_format_double(y[1], b, sizeof b);
+            config_format_double(y[2], c, sizeof c);
+            config_format_double(y[3], d, sizeof d);
+            config_format_double(y[4], e, sizeof e);
+            config_format_double(y[5], f, sizeof f);
+            config_format_double(mass[l], g3, sizeof g3);
+            snprintf(line, sizeof line, "%s %s %s %s %s %s %s %s\n", params_robot_name(params, g, name[0]), a, b, c, d,
+                     e, f, g3);
+            add_row(&robots, g, params->n_robots, ranks, line);
+            continue;
+        }
         const double *y = states + 4 * (size_t)l;
         config_format_double(y[0], a, sizeof a);
         config_format_double(y[1], b, sizeof b);
@@ -154,7 +169,10 @@ int robot_tables_write(const apf_comm *comm, const apf_params *params, const par
         add_row(&robots, g, params->n_robots, ranks, line);
     }
     snprintf(path, sizeof path, "%s/robots.dat", params->output_dir);
-    int status = write_table(comm, path, "# name x y vx vy mass (at t_start, robot index order)\n", params->n_robots,
+    int status = write_table(comm, path,
+                             space ? "# name x y z vx vy vz mass (at t_start, robot index order)\n"
+                                   : "# name x y vx vy mass (at t_start, robot index order)\n",
+                             params->n_robots,
                              &robots, error, sizeof error);
     free(robots.data);
     free(robots.counts);

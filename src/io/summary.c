@@ -29,7 +29,12 @@ void summary_print_text(const summary *sm, FILE *out)
             1e-6 * sm->robot_stages_per_second);
     if (sm->exit_status != 0 && sm->reason && sm->reason[0]) /* the first line of the reason */
         fprintf(out, "  stopped          %.*s\n", (int)strcspn(sm->reason, "\n"), sm->reason);
-    if (sm->goals)
+    if (sm->dimension == 3)
+        fprintf(out, "  final centroid   (%.10g, %.10g, %.10g), distance to the goals' centroid (%.10g, %.10g, %.10g) "
+                     "%.6g\n",
+                sm->centroid[0], sm->centroid[1], sm->centroid[2], sm->goal_centroid[0], sm->goal_centroid[1],
+                sm->goal_centroid[2], sm->centroid_distance);
+    else if (sm->goals)
         fprintf(out, "  final centroid   (%.10g, %.10g), distance to the goals' centroid (%.10g, %.10g) %.6g\n",
                 sm->centroid[0], sm->centroid[1], sm->goal_centroid[0], sm->goal_centroid[1], sm->centroid_distance);
     else
@@ -221,13 +226,18 @@ static void key_number(json *j, const char *name, double value)
 }
 
 /* "name": [x, y] */
-static void key_point(json *j, const char *name, const double point[2])
+/* [x, y], or [x, y, z] in 3-D (dimension 3) */
+static void key_point(json *j, const char *name, const double point[3], int dimension)
 {
     key(j, name);
     put(j, "[");
     number(j, point[0]);
     put(j, ", ");
     number(j, point[1]);
+    if (dimension == 3) {
+        put(j, ", ");
+        number(j, point[2]);
+    }
     put(j, "]");
 }
 
@@ -384,11 +394,11 @@ static void summary_json(json *j, const summary *sm)
     }
     end(j);
 
-    key_point(j, "centroid", sm->centroid);
-    key_point(j, "target", sm->target);
+    key_point(j, "centroid", sm->centroid, sm->dimension);
+    key_point(j, "target", sm->target, sm->dimension);
     key_number(j, "centroid_distance", sm->centroid_distance);
     key_bool(j, "per_robot_goals", sm->goals);
-    key_point(j, "goal_centroid", sm->goal_centroid);
+    key_point(j, "goal_centroid", sm->goal_centroid, sm->dimension);
     key_number(j, "max_goal_distance", sm->max_goal_distance);
     if (sm->limited) key_number(j, "max_acceleration", sm->max_acceleration);
     else key_null(j, "max_acceleration");

@@ -55,11 +55,12 @@ typedef struct summary {
     long timer_calls[TIMER_COUNT];
     const long *timer_calls_per_rank[TIMER_COUNT]; /* ranks values on rank 0, else NULL */
     /* where the robots ended */
-    double centroid[2], target[2], centroid_distance;
+    double centroid[3], target[3], centroid_distance; /* z: 3-D runs */
+    int dimension; /* 2, or 3: the points above have three components */
     /* per-robot goals: whether any robot has one of its own, their centroid (the target
      * without), which centroid_distance is measured to, and max_i |q_i - q_T,i| */
     bool goals;
-    double goal_centroid[2], max_goal_distance;
+    double goal_centroid[3], max_goal_distance;
     /* the run's extremes */
     summary_extreme edge_error; /* index: the edge */
     apf_index edge_robots[2];   /* its robots' indices */

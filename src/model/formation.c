@@ -30,7 +30,11 @@ int formation_init(formation *form, const apf_params *params)
         int i = params->edges[e][0], j = params->edges[e][1];
         form->edges[e][0] = i;
         form->edges[e][1] = j;
-        if (params->rest_initial) {
+        if (params->rest_initial && params->dimension == 3) {
+            const double *qi = params->robots[i].position, *qj = params->robots[j].position;
+            double dz = params_robot_z(params, i).position - params_robot_z(params, j).position;
+            form->rest_length[e] = sqrt((qi[0] - qj[0]) * (qi[0] - qj[0]) + (qi[1] - qj[1]) * (qi[1] - qj[1]) + dz * dz);
+        } else if (params->rest_initial) {
             const double *qi = params->robots[i].position, *qj = params->robots[j].position;
             form->rest_length[e] = hypot(qi[0] - qj[0], qi[1] - qj[1]);
         } else {

@@ -114,4 +114,12 @@ void formation_part_forces_derivative(const formation_part *part, const double *
 /* |r_ij| - d_ij of the part's edge k. */
 double formation_part_edge_error(const formation_part *part, const double *states, int k);
 
+/* 3-D (simulation.dimension = 3; formation_space.c): states of 6 doubles a local robot
+ * (x, y, z, vx, vy, vz), forces of 3. With max_error (else NULL) the edge metric as
+ * formation_part_forces_tracked's (*at = -1 first). */
+void formation_part_forces_3d(const formation_part *part, const double *states, int n_local, double *force,
+                              double *max_error, int *at);
+void formation_part_track_errors_3d(const formation_part *part, const double *states, double *max_error, int *at);
+double formation_part_edge_error_3d(const formation_part *part, const double *states, int k);
+
 #endif

@@ -16,6 +16,7 @@ int potential_init(potential *pot, const apf_params *params)
     pot->type = params->potential_type;
     pot->target[0] = params->target[0];
     pot->target[1] = params->target[1];
+    pot->target[2] = params->target[2];
     pot->kappa = params->kappa;
     pot->has_workspace = params->has_workspace;
     pot->n_discs = (int)params->n_obstacles + (params->has_workspace ? 1 : 0); /* a list's: small */

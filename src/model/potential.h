@@ -8,7 +8,7 @@
 
 typedef struct potential {
     int type; /* potential_kind */
-    double target[2];
+    double target[3]; /* z: 3-D runs */
     double kappa;
     /* discs[0] is the workspace when has_workspace, then the obstacles: the factors
      * beta_k of the navigation function, in this order */
@@ -60,5 +60,15 @@ void potential_clearances(const potential *pot, const double q[2], double *to_ob
 
 /* The body's check straight from the parameters (for validating a config). */
 int potential_locate_params(const apf_params *params, const double q[2], double body);
+
+/* 3-D (simulation.dimension = 3; potential_space.c): the same functions over balls, q
+ * and target in R^3. The probe is not available in 3-D (config_check refuses it). */
+int potential_locate_3d(const potential *pot, const double q[3]);
+int potential_locate_body_3d(const potential *pot, const double q[3], double body);
+void potential_clearances_3d(const potential *pot, const double q[3], double *to_obstacles, double *to_workspace);
+double potential_phi_3d(const potential *pot, const double q[3], const double target[3]);
+void potential_gradient_3d(const potential *pot, const double q[3], const double target[3], double grad[3]);
+int potential_descent_3d(const potential *pot, const double q[3], const double target[3], double direction[3]);
+int potential_locate_params_3d(const apf_params *params, const double q[3], double body);
 
 #endif

@@ -37,7 +37,8 @@ int sim_write_checkpoint(sim *s, long n)
     checkpoint header = {.step = n, .t = params_time(p, n), .n_robots = p->n_robots, .n_ranks = s->size};
     /* every rank writes its owned robots' states (local order = increasing global index)
      * and its sections' copies into the one file: nothing is gathered */
-    checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y};
+    checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y,
+                              .stride = s->dyn.stride};
     diagnostics diag;
     diagnostics_init(&diag);
     int status = checkpoint_write(s->comm, p, &header, pieces, list->count, &share, &diag);

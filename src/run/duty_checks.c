@@ -27,8 +27,28 @@ static const sim_hook checks_hook;
 /* The lowest robot (global index) whose state is not finite or not in free space, or
  * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
  * else agreed over the ranks' own robots. */
+/* find_failure in 3-D (points: config_check refuses bodies there). */
+static apf_index find_failure_3d(const sim *s)
+{
+    int from = s->pt.replicated ? 0 : s->pt.offset;
+    int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
+    apf_index found = s->params.n_robots;
+    for (int l = from; l < to; ++l) {
+        const double *y = s->dyn.states + 6 * (size_t)l;
+        bool finite = true;
+        for (int c = 0; c < 6; ++c)
+            finite = finite && isfinite(y[c]);
+        if (!finite || (s->pot.n_discs > 0 && potential_locate_3d(&s->pot, y) >= 0)) {
+            found = s->pt.global[l];
+            break;
+        }
+    }
+    return s->pt.replicated ? found : exchange_min_long(s->comm, found);
+}
+
 static apf_index find_failure(const sim *s, bool bodies)
 {
+    if (s->dyn.dimension == 3) return find_failure_3d(s);
     const double *states = s->dyn.states;
     int from = s->pt.replicated ? 0 : s->pt.offset;
     int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
@@ -47,9 +67,47 @@ static apf_index find_failure(const sim *s, bool bodies)
 
 /* The failure's kind and message, by the owner of the robot; they are also the run's end
  * there (the summary's "failure" and "reason"). */
+/* report_failure in 3-D. */
+static void report_failure_3d(sim *s, apf_index robot, long step)
+{
+    const apf_params *p = &s->params;
+    const double *y = s->dyn.states + 6 * (size_t)partition_owned_local(&s->pt, robot);
+    bool finite = true;
+    for (int c = 0; c < 6; ++c)
+        finite = finite && isfinite(y[c]);
+    int region = finite ? potential_locate_3d(&s->pot, y) : REGION_NOT_FINITE;
+    double t = params_time(p, step);
+    char buffer[APF_NAME_MAX];
+    const char *name = params_robot_name(p, robot, buffer);
+    if (region == REGION_NOT_FINITE)
+        sim_fail(s, APF_FAIL_NON_FINITE,
+                 "robot %s: non-finite state (x = %g, y = %g, z = %g, vx = %g, vy = %g, vz = %g) at t = %.10g "
+                 "(step %ld of %ld): the integration is unstable at h = %g",
+                 name, y[0], y[1], y[2], y[3], y[4], y[5], t, step, p->steps, params_step(p));
+    else if (region == 0)
+        sim_fail(s, APF_FAIL_LEFT_WORKSPACE,
+                 "robot %s left the workspace (center (%g, %g, %g), radius %g) at t = %.10g (step %ld of %ld), "
+                 "position (%.10g, %.10g, %.10g)",
+                 name, p->workspace.center[0], p->workspace.center[1], p->workspace.center[2], p->workspace.radius,
+                 t, step, p->steps, y[0], y[1], y[2]);
+    else
+        sim_fail(s, APF_FAIL_COLLISION,
+                 "robot %s hit obstacle %d (center (%g, %g, %g), radius %g) at t = %.10g (step %ld of %ld), "
+                 "position (%.10g, %.10g, %.10g)",
+                 name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
+                 p->obstacles[region - 1].center[2], p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1],
+                 y[2]);
+    fprintf(diagnostics_stream(), "apfsim: error: %s\n", s->end.reason);
+    fflush(diagnostics_stream());
+}
+
 static void report_failure(sim *s, apf_index robot, long step)
 {
     if (!partition_owns(&s->pt, robot)) return;
+    if (s->dyn.dimension == 3) {
+        report_failure_3d(s, robot, step);
+        return;
+    }
     const apf_params *p = &s->params;
     const double *y = s->dyn.states + STATE_PER_ROBOT * (size_t)partition_owned_local(&s->pt, robot);
     bool finite = isfinite(y[0]) && isfinite(y[1]) && isfinite(y[2]) && isfinite(y[3]);
@@ -108,13 +166,20 @@ static void add_metrics(sim *s, checks *c, long step)
         dynamics_track_edges(&s->dyn, &m->max_edge_error, &c->track_at);
     } else {
         int k;
-        formation_part_track_errors(&s->pt.part, states, &m->max_edge_error, &k);
+        if (s->dyn.dimension == 3)
+            formation_part_track_errors_3d(&s->pt.part, states, &m->max_edge_error, &k);
+        else
+            formation_part_track_errors(&s->pt.part, states, &m->max_edge_error, &k);
         edge_metric_at(s, c, k, step);
     }
     if (s->pot.n_discs == 0) return;
+    const bool space = s->dyn.dimension == 3;
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         double to_obstacles, to_workspace;
-        potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
+        if (space)
+            potential_clearances_3d(&s->pot, states + 6 * (size_t)l, &to_obstacles, &to_workspace);
+        else
+            potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
         if (c->bodies) { /* the body's clearance: its distance less its radius */
             double body = params_robot_radius(&s->params, s->pt.global[l]);
             to_obstacles -= body;

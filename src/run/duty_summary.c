@@ -123,6 +123,15 @@ static int print_summary(sim *s)
     sm.goal_centroid[0] = s->dyn.goal_centroid[0];
     sm.goal_centroid[1] = s->dyn.goal_centroid[1];
     sm.centroid_distance = hypot(sm.centroid[0] - sm.goal_centroid[0], sm.centroid[1] - sm.goal_centroid[1]);
+    sm.dimension = s->dyn.dimension;
+    if (sm.dimension == 3) { /* the centroid's z (collective), the distance in R^3 */
+        sim_centroid_z(s, &sm.centroid[2]);
+        sm.target[2] = p->target[2];
+        sm.goal_centroid[2] = s->dyn.goal_centroid[2];
+        double dx = sm.centroid[0] - sm.goal_centroid[0], dy = sm.centroid[1] - sm.goal_centroid[1];
+        double dz = sm.centroid[2] - sm.goal_centroid[2];
+        sm.centroid_distance = sqrt(dx * dx + dy * dy + dz * dz);
+    }
     sm.max_goal_distance = sim_max_goal_distance(s);
     integrator_get_stats(s->integ, &sm.stats);
     sm.rhs_evaluations = (long)exchange_max(s->comm, (double)sm.stats.rhs_explicit);

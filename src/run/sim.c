@@ -138,6 +138,14 @@ void sim_print_check(const apf_params *params, const apf_comm *comm)
     stability_report report;
     int analysed = -1;
     s->rank = exchange_rank(comm);
+    if (p->dimension == 3) { /* the analyses are the plane's yet */
+        memset(&check.params, 0, sizeof check.params);
+        sim_destroy(&check);
+        if (exchange_rank(comm) == 0)
+            printf("# stability: not yet available in 3-D (simulation.dimension = 3)\n"
+                   "# rigidity: not yet available in 3-D (simulation.dimension = 3)\n");
+        return;
+    }
     if (p->n_robots <= STABILITY_EXACT_MAX) {
         if (s->rank == 0) analysed = stability_analyze(p, &report);
     } else {
@@ -340,24 +348,25 @@ static int build_goals(sim *s, const double *spread_states)
     if (!params_has_goals(p)) return 0;
     const double *q0 = spread_states;
     double *whole = NULL;
+    const size_t stride = (size_t)s->dyn.stride;
     if (!q0) {
-        whole = calloc(STATE_PER_ROBOT * (size_t)(s->pt.n_owned > 0 ? s->pt.n_owned : 1), sizeof *whole);
+        whole = calloc(stride * (size_t)(s->pt.n_owned > 0 ? s->pt.n_owned : 1), sizeof *whole);
         if (!whole) return -1;
         for (int l = 0; l < s->pt.n_owned; ++l)
-            memcpy(whole + STATE_PER_ROBOT * (size_t)l, p->robots[s->pt.global[s->pt.offset + l]].position,
+            memcpy(whole + stride * (size_t)l, p->robots[s->pt.global[s->pt.offset + l]].position,
                    2 * sizeof *whole);
         q0 = whole;
     }
     int status = dynamics_set_goals(&s->dyn, p, q0);
     free(whole);
-    double sum[2] = {0, 0};
-    for (int l = 0; status == 0 && l < s->pt.n_owned; ++l) {
-        sum[0] += s->dyn.goal[2 * (size_t)l];
-        sum[1] += s->dyn.goal[2 * (size_t)l + 1];
-    }
-    exchange_sum_many(s->comm, sum, 2);
-    s->dyn.goal_centroid[0] = sum[0] / (double)p->n_robots;
-    s->dyn.goal_centroid[1] = sum[1] / (double)p->n_robots;
+    const int d = s->dyn.dimension;
+    double sum[3] = {0, 0, 0};
+    for (int l = 0; status == 0 && l < s->pt.n_owned; ++l)
+        for (int c = 0; c < d; ++c)
+            sum[c] += s->dyn.goal[(size_t)d * (size_t)l + (size_t)c];
+    exchange_sum_many(s->comm, sum, d);
+    for (int c = 0; c < d; ++c)
+        s->dyn.goal_centroid[c] = sum[c] / (double)p->n_robots;
     return status;
 }
 
@@ -392,14 +401,15 @@ static int build_states(sim *s, diagnostics *diag)
         goto out_of_memory;
     }
     s->built = 3;
-    s->ex = exchange_create(s->comm, &s->pt, STATE_PER_ROBOT);
+    s->ex = exchange_create(s->comm, &s->pt, p->dimension == 3 ? 6 : STATE_PER_ROBOT); /* a robot's state */
     if (!exchange_all_ok(s->comm, s->ex != NULL)) goto out_of_memory;
     s->built = 4;
     status = dynamics_init(&s->dyn, p, &s->pot, &s->pt, s->ex);
     if (status == 0) s->built = 5;
     if (status == 0) status = dynamics_set_filter(&s->dyn, p, s->comm);
+    const size_t stride = (size_t)s->dyn.stride;
     if (status == 0) {
-        size_t n = STATE_PER_ROBOT * (size_t)s->pt.n_owned;
+        size_t n = stride * (size_t)s->pt.n_owned;
         s->y = calloc(n > 0 ? n : 1, sizeof *s->y);
         if (!s->y) status = -1;
     }
@@ -410,13 +420,23 @@ static int build_states(sim *s, diagnostics *diag)
     s->built = 6;
     for (int l = 0; l < s->pt.n_owned; ++l) {
         apf_index g = s->pt.global[s->pt.offset + l];
-        double *y = s->y + STATE_PER_ROBOT * (size_t)l;
+        double *y = s->y + stride * (size_t)l;
         if (s->restarting) continue; /* read below, from the checkpoint */
         if (spread_states) {
             memcpy(y, spread_states + STATE_PER_ROBOT * (size_t)l, STATE_PER_ROBOT * sizeof *y);
             continue;
         }
         const apf_robot *robot = &p->robots[g];
+        if (p->dimension == 3) { /* (x, y, z, vx, vy, vz): a list's robots (config_check) */
+            apf_robot_z z = params_robot_z(p, g);
+            y[0] = robot->position[0];
+            y[1] = robot->position[1];
+            y[2] = z.position;
+            y[3] = robot->velocity[0];
+            y[4] = robot->velocity[1];
+            y[5] = z.velocity;
+            continue;
+        }
         y[0] = robot->position[0];
         y[1] = robot->position[1];
         y[2] = robot->velocity[0];
@@ -435,7 +455,8 @@ static int build_states(sim *s, diagnostics *diag)
     if (agree(s, dynamics_set_controller(&s->dyn, p, s->options.controller, s->rank, s->size, diag) == 0, diag))
         goto fail;
     if (s->restarting) { /* each rank reads its owned robots' states from the checkpoint */
-        checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y};
+        checkpoint_share share = {.count = s->pt.n_owned, .global = s->pt.global + s->pt.offset, .states = s->y,
+                                  .stride = s->dyn.stride};
         if (agree(s, checkpoint_read_states(s->comm, &s->resume, &share, diag) == 0, diag)) goto fail;
     }
     return 0;
@@ -519,9 +540,13 @@ int sim_init(sim *s, sim_inputs *inputs, const sim_options *options, const apf_c
 double sim_max_goal_distance(const sim *s)
 {
     double largest = 0;
+    const bool space = s->dyn.dimension == 3;
     for (int l = 0; l < s->pt.n_owned; ++l) {
-        const double *q = s->dyn.states + STATE_PER_ROBOT * (size_t)(s->pt.offset + l), *goal = dynamics_goal(&s->dyn, l);
-        double d = hypot(q[0] - goal[0], q[1] - goal[1]);
+        const double *q = s->dyn.states + (size_t)s->dyn.stride * (size_t)(s->pt.offset + l);
+        const double *goal = dynamics_goal_any(&s->dyn, l);
+        double d = space ? sqrt((q[0] - goal[0]) * (q[0] - goal[0]) + (q[1] - goal[1]) * (q[1] - goal[1]) +
+                                (q[2] - goal[2]) * (q[2] - goal[2]))
+                         : hypot(q[0] - goal[0], q[1] - goal[1]);
         if (d > largest || d != d) largest = d; /* NaN wins */
     }
     return exchange_max(s->comm, largest);
@@ -530,12 +555,21 @@ double sim_max_goal_distance(const sim *s)
 void sim_centroid(const sim *s, double centroid[2])
 {
     double cx = 0, cy = 0;
+    const size_t stride = (size_t)s->dyn.stride;
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
-        cx += s->dyn.states[STATE_PER_ROBOT * (size_t)l];
-        cy += s->dyn.states[STATE_PER_ROBOT * (size_t)l + 1];
+        cx += s->dyn.states[stride * (size_t)l];
+        cy += s->dyn.states[stride * (size_t)l + 1];
     }
     centroid[0] = exchange_sum(s->comm, cx) / (double)s->params.n_robots;
     centroid[1] = exchange_sum(s->comm, cy) / (double)s->params.n_robots;
+}
+
+void sim_centroid_z(const sim *s, double *z)
+{
+    double sum = 0;
+    for (int l = s->pt.offset; s->dyn.dimension == 3 && l < s->pt.offset + s->pt.n_owned; ++l)
+        sum += s->dyn.states[6 * (size_t)l + 2];
+    *z = exchange_sum(s->comm, sum) / (double)s->params.n_robots;
 }
 
 void sim_destroy(sim *s)

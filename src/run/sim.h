@@ -84,7 +84,7 @@ typedef struct sim {
     integrator *integ;
     output out;
     timers time;
-    double *y;                 /* the owned robots' states, STATE_PER_ROBOT each; owned */
+    double *y;                 /* the owned robots' states, dyn.stride each (4; 6 in 3-D); owned */
     apf_index ghosts_total;    /* ghosts summed over ranks (the auto rule's measure) */
     spread_held held;          /* a spread swarm's setup: the most robot and edge records held */
     spread_file file_rows;     /* a spread file layout's rows this rank read, until the setup */
@@ -134,6 +134,8 @@ int sim_add_section(sim *s, const checkpoint_section *section, void *owner, diag
 /* The centroid of the robots' positions, on every rank (collective: the owned robots'
  * sums, reduced). The summary's and the sweep's arrival. */
 void sim_centroid(const sim *s, double centroid[2]);
+/* The centroid's z in a 3-D run (collective: every rank; 0 in 2-D). */
+void sim_centroid_z(const sim *s, double *z);
 /* The largest distance |q_i - q_T,i| of a robot from its own goal at dyn->states
  * (collective: the same on every rank). */
 double sim_max_goal_distance(const sim *s);

@@ -1,0 +1,73 @@
+/* The formation's forces in 3-D (formation.h, "3-D"): the same penalty spring-dampers,
+ * f_i = sum over edges (i, j) of (k_s C_ij + k_d Cd_ij) r_ij with C = |r|^2 - d^2 and
+ * Cd = 2 r . (v_i - v_j), over states of SPACE_STATE doubles a robot (x, y, z, vx, vy, vz)
+ * into forces of SPACE_D a robot. Each edge once, added to i and subtracted from j in
+ * global edge order (as formation.c's loop): bitwise the same sums on any partition. */
+#include "model/formation.h"
+#include "model/space.h"
+
+#include <math.h>
+#include <stdbool.h>
+#include <string.h>
+
+/* the error | |r| - d | of a counted edge into the maximum */
+static inline void track_edge(double r2, double d, int k, double *max_error, int *at)
+{
+    double error = fabs(sqrt(r2) - d);
+    if (error > *max_error) {
+        *max_error = error;
+        *at = k;
+    }
+}
+
+static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
+                               double *restrict force, double *max_error, int *at, int dimension)
+{
+    const double ks = part->stiffness, kd = part->damping;
+    const int stride = 2 * dimension;
+    memset(force, 0, (size_t)dimension * (size_t)n_local * sizeof *force);
+    for (int k = 0; k < part->n_edges; ++k) {
+        const int i = part->edge[k].i, j = part->edge[k].j;
+        const double *si = states + (size_t)stride * (size_t)i, *sj = states + (size_t)stride * (size_t)j;
+        const double d = part->edge[k].rest;
+        double r[SPACE_D], s[SPACE_D];
+        space_sub(si, sj, r, dimension);
+        double r2 = space_dot(r, r, dimension), magnitude = ks * (r2 - d * d);
+        if (kd != 0) {
+            space_sub(si + dimension, sj + dimension, s, dimension);
+            magnitude += kd * 2 * space_dot(r, s, dimension);
+        }
+        for (int c = 0; c < dimension; ++c) {
+            force[(size_t)dimension * (size_t)i + (size_t)c] += magnitude * r[c];
+            force[(size_t)dimension * (size_t)j + (size_t)c] -= magnitude * r[c];
+        }
+        if (max_error && formation_part_counts(part, k)) track_edge(r2, d, k, max_error, at);
+    }
+}
+
+void formation_part_forces_3d(const formation_part *part, const double *states, int n_local, double *force,
+                              double *max_error, int *at)
+{
+    if (max_error) *at = -1;
+    forces_pass(part, states, n_local, force, max_error, at, SPACE_D);
+}
+
+void formation_part_track_errors_3d(const formation_part *part, const double *states, double *max_error, int *at)
+{
+    *at = -1;
+    for (int k = 0; k < part->n_edges; ++k) {
+        if (!formation_part_counts(part, k)) continue;
+        double r[SPACE_D];
+        space_sub(states + SPACE_STATE * (size_t)part->edge[k].i, states + SPACE_STATE * (size_t)part->edge[k].j, r,
+                  SPACE_D);
+        track_edge(space_dot(r, r, SPACE_D), part->edge[k].rest, k, max_error, at);
+    }
+}
+
+double formation_part_edge_error_3d(const formation_part *part, const double *states, int k)
+{
+    double r[SPACE_D];
+    space_sub(states + SPACE_STATE * (size_t)part->edge[k].i, states + SPACE_STATE * (size_t)part->edge[k].j, r,
+              SPACE_D);
+    return sqrt(space_dot(r, r, SPACE_D)) - part->edge[k].rest;
+}
