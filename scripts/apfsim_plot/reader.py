@@ -164,6 +164,9 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
     path = Path(path)
     fname = path.name
     version, header, names, data, cut, rows = _read_data_file(path, DATA_COLUMNS, extra=True)
+    if names == DATA_COLUMNS + ("z", "vz"):  # docs/model.md, "3-D"
+        raise ApfsimError(f"{fname}: a 3-D run's file (columns t x vx y vy z vz): the figures are not yet "
+                          f"available in 3-D (simulation.dimension = 3)")
     if names not in (DATA_COLUMNS, UNICYCLE_DATA_COLUMNS):
         raise ApfsimError(f"{fname}: columns are {' '.join(names)!r}, expected "
                           f"{' '.join(DATA_COLUMNS)!r} (a file of another format)")
