@@ -279,6 +279,9 @@ class Run:
         handle = self._live()
         n = _owned_count(handle)
         pointer = _owned_states(handle)
+        if n > 0 and not pointer:  # a 3-D run's states (6 doubles a robot): not yet here
+            raise Error(5, "the state accessors are not yet available in 3-D (simulation.dimension = 3)",
+                        "apf_owned_states")
         if n == 0 or not pointer:
             return np.empty((0, STATE_PER_ROBOT))
         array = np.ctypeslib.as_array(pointer, shape=(n, STATE_PER_ROBOT))

@@ -840,8 +840,6 @@ static void check_dimension(check_context *ctx)
         not_in_3d(ctx, given_line(ctx, "simulation.stability"), "simulation.stability", "the stability advisor and the rigidity check: expected \"ignore\"");
     if (p->diagnostics)
         not_in_3d(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics", "the energy budget (diagnostics.dat): expected false");
-    if (p->output_format == OUTPUT_HDF5)
-        not_in_3d(ctx, given_line(ctx, "simulation.output_format"), "simulation.output_format", "HDF5 output: expected \"text\" or \"none\"");
     if (p->start_rotation != 0)
         not_in_3d(ctx, given_line(ctx, "start.rotation"), "start.rotation", "a turn needs an axis in 3-D: expected 0");
 }

@@ -10,7 +10,10 @@
  *   attributes of /: apfsim_version, config (run.cfg's text), config_file, columns "x vx y vy"
  *   /xdmf/position/<k>, /xdmf/velocity/<k> (N, 3): virtual datasets onto /state row k
  *                                  (x, y, 0) and (vx, vy, 0), written at close for the XDMF
- *                                  view; /xdmf/vertices (N, 1) int64 0 .. N-1 */
+ *                                  view; /xdmf/vertices (N, 1) int64 0 .. N-1
+ * A 3-D run (simulation.dimension = 3): /state (T, N, 6), columns x, vx, y, vy, z, vz; the
+ * views (x, y, z) and (vx, vy, vz); /potential's target (3), obstacles (M, 4) center x, y,
+ * z, radius, workspace (4). */
 #define _GNU_SOURCE /* fallocate(2) */
 #include "io/output_hdf5.h"
 
@@ -57,13 +60,14 @@ struct output_hdf5 {
     int *slot;          /* count: where robot l's columns go in a kept row (sorted global order) */
     int capacity, kept; /* rows kept at most, and now */
     double *times;      /* capacity */
-    double *rows;       /* capacity x count x 4, columns x vx y vy, robots in global order */
+    double *rows;       /* capacity x count x columns, columns x vx y vy (z vz), robots in global order */
     hsize_t rows_on_disk;
     bool failed;  /* this rank's own failure, in error: it reports it (output_hdf5_close: -1) */
     bool stopped; /* some rank failed a collective write: nothing more is written, by any rank */
     bool closed;
     bool skip_views; /* a clean stop: no time for the views (the restart writes them) */
     bool unicycle;   /* a unicycle run: /state's columns are x, heading, y, unused (0) */
+    int columns;     /* /state's columns: 4, or 6 in 3-D (x vx y vy z vz) */
     int (*interrupted)(void); /* a signal came: the views stop (NULL: never asked) */
     bool views_interrupted;
     char error[APF_PATH_MAX + 512];
@@ -357,24 +361,25 @@ static int write_potential(hid_t file, const apf_params *p)
 {
     hid_t group = create_group(file, "potential");
     if (group < 0) return -1;
-    size_t m = (size_t)p->n_obstacles;
-    double *discs = apf_calloc(3 * m, sizeof *discs);
+    size_t m = (size_t)p->n_obstacles, d = p->dimension == 3 ? 3 : 2; /* a ball's centre in 3-D */
+    double *discs = apf_calloc((d + 1) * m, sizeof *discs);
     int status = -1;
     if (discs) {
         for (size_t k = 0; k < m; ++k) {
-            discs[3 * k] = p->obstacles[k].center[0];
-            discs[3 * k + 1] = p->obstacles[k].center[1];
-            discs[3 * k + 2] = p->obstacles[k].radius;
+            for (size_t c = 0; c < d; ++c)
+                discs[(d + 1) * k + c] = p->obstacles[k].center[c];
+            discs[(d + 1) * k + d] = p->obstacles[k].radius;
         }
-        hsize_t dims[2] = {(hsize_t)m, 3};
+        hsize_t dims[2] = {(hsize_t)m, (hsize_t)(d + 1)};
         status = write_string_attribute(group, "type",
                                         p->potential_type == POTENTIAL_NAVIGATION ? "navigation" : "quadratic") |
-                 write_attribute(group, "target", H5T_NATIVE_DOUBLE, 2, p->target) |
+                 write_attribute(group, "target", H5T_NATIVE_DOUBLE, (hsize_t)d, p->target) |
                  write_attribute(group, "kappa", H5T_NATIVE_DOUBLE, 0, &p->kappa) |
                  write_dataset(group, "obstacles", H5T_NATIVE_DOUBLE, 2, dims, discs);
         if (p->has_workspace) {
-            double workspace[3] = {p->workspace.center[0], p->workspace.center[1], p->workspace.radius};
-            status |= write_attribute(group, "workspace", H5T_NATIVE_DOUBLE, 3, workspace);
+            double workspace[4] = {p->workspace.center[0], p->workspace.center[1], p->workspace.center[2], 0};
+            workspace[d] = p->workspace.radius;
+            status |= write_attribute(group, "workspace", H5T_NATIVE_DOUBLE, (hsize_t)d + 1, workspace);
         }
     }
     free(discs);
@@ -388,7 +393,7 @@ static void state_chunk(const output_hdf5 *out, hsize_t *chunk_rows, hsize_t *ch
 {
     hsize_t robots = (hsize_t)out->n_global;
     *chunk_robots = robots < CHUNK_ROBOTS ? robots : CHUNK_ROBOTS;
-    *chunk_rows = CHUNK_BYTES / (*chunk_robots * 4 * sizeof(double));
+    *chunk_rows = CHUNK_BYTES / (*chunk_robots * (hsize_t)out->columns * sizeof(double));
     if (*chunk_rows > (hsize_t)out->rows_planned) *chunk_rows = (hsize_t)out->rows_planned;
     if (*chunk_rows < 1) *chunk_rows = 1;
 }
@@ -411,8 +416,9 @@ static int create_series(hid_t file, const output_hdf5 *out)
     H5Pclose(create);
     H5Sclose(space);
 
-    hsize_t dims[3] = {0, robots, 4}, max[3] = {H5S_UNLIMITED, robots, 4};
-    hsize_t chunk[3] = {chunk_rows, chunk_robots, 4};
+    const hsize_t width = (hsize_t)out->columns;
+    hsize_t dims[3] = {0, robots, width}, max[3] = {H5S_UNLIMITED, robots, width};
+    hsize_t chunk[3] = {chunk_rows, chunk_robots, width};
     space = H5Screate_simple(3, dims, max);
     create = untimed(H5P_DATASET_CREATE);
     H5Pset_chunk(create, 3, chunk);
@@ -421,19 +427,20 @@ static int create_series(hid_t file, const output_hdf5 *out)
     set = H5Dcreate2(file, "state", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
     status |= set < 0 ? -1 : 0;
     if (set >= 0) {
-        const char *columns[4] = {"x", "vx", "y", "vy"};
+        const char *columns[6] = {"x", "vx", "y", "vy", "z", "vz"};
         /* a unicycle's state (x, y, theta, 0): its heading in the vx column (docs/output.md) */
         const char *unicycle_columns[4] = {"x", "heading", "y", "unused"};
         const char *const *names = out->unicycle ? unicycle_columns : columns;
-        const size_t width = out->unicycle ? 8 : 3;
+        const size_t name_width = out->unicycle ? 8 : 3;
         hid_t type = H5Tcopy(H5T_C_S1);
-        H5Tset_size(type, width);
-        char packed[4][8] = {{0}}, narrow[4][3] = {{0}};
-        for (int c = 0; c < 4; ++c) {
+        H5Tset_size(type, name_width);
+        char packed[6][8] = {{0}}, narrow[6][3] = {{0}};
+        for (int c = 0; c < out->columns; ++c) {
             memcpy(packed[c], names[c], strlen(names[c]));
             memcpy(narrow[c], names[c], strlen(names[c]) < 3 ? strlen(names[c]) : 3);
         }
-        status |= write_attribute(set, "columns", type, 4, out->unicycle ? (void *)packed : (void *)narrow);
+        status |= write_attribute(set, "columns", type, (hsize_t)out->columns,
+                                  out->unicycle ? (void *)packed : (void *)narrow);
         H5Tclose(type);
         H5Dclose(set);
     }
@@ -452,7 +459,7 @@ static int create_file(const output_hdf5 *out, const apf_params *p, const share_
         status |= write_string_attribute(file, "apfsim_version", APFSIM_VERSION) |
                    write_string_attribute(file, "config", configuration) |
                    write_string_attribute(file, "config_file", p->config_path) |
-                   write_string_attribute(file, "columns", out->unicycle ? "x heading y unused" : "x vx y vy");
+                   write_string_attribute(file, "columns", out->unicycle ? "x heading y unused" : out->columns == 6 ? "x vx y vy z vz" : "x vx y vy");
         free(configuration);
     }
     status |= create_robots_formation(file, out, rows) | write_potential(file, p) | create_series(file, out);
@@ -563,15 +570,15 @@ static int replay_rows(output_hdf5 *out, const apf_params *p, hsize_t rows, diag
         H5Sclose(memory);
         H5Sclose(file_space);
         file_space = H5Dget_space(state_set);
-        hsize_t memory_dims[3] = {m, (hsize_t)(out->count > 0 ? out->count : 1), 4};
+        hsize_t memory_dims[3] = {m, (hsize_t)(out->count > 0 ? out->count : 1), (hsize_t)out->columns};
         memory = H5Screate_simple(3, memory_dims, NULL);
         H5Sselect_none(file_space);
         for (int r = 0; r < out->n_runs; ++r) {
-            hsize_t start[3] = {k, out->runs[r][0], 0}, block[3] = {m, out->runs[r][1], 4};
+            hsize_t start[3] = {k, out->runs[r][0], 0}, block[3] = {m, out->runs[r][1], (hsize_t)out->columns};
             H5Sselect_hyperslab(file_space, H5S_SELECT_OR, start, NULL, block, NULL);
         }
         if (out->count == 0) H5Sselect_none(memory);
-        double *to = out->rows + (size_t)out->kept * (size_t)out->count * 4;
+        double *to = out->rows + (size_t)out->kept * (size_t)out->count * (size_t)out->columns;
         if (ok && out->count > 0)
             ok = H5Dread(state_set, H5T_NATIVE_DOUBLE, memory, file_space, H5P_DEFAULT, to) >= 0;
         H5Sclose(memory);
@@ -607,11 +614,12 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
     snprintf(out->old_path, sizeof out->old_path, "%s/trajectory.h5.old", params->output_dir);
     out->n_global = params->n_robots;
     out->unicycle = params_model(params) == MODEL_UNICYCLE;
+    out->columns = params->dimension == 3 ? 6 : 4;
     out->rows_planned = params->steps / params->output_every + 2; /* every output_every steps, and t_end */
     out->count = count;
     out->comm = comm;
     out->is_root = exchange_rank(comm) == 0;
-    size_t row_bytes = (size_t)(count > 0 ? count : 1) * 4 * sizeof(double);
+    size_t row_bytes = (size_t)(count > 0 ? count : 1) * (size_t)out->columns * sizeof(double);
     out->capacity = (int)(KEEP_BYTES / row_bytes);
     if (out->capacity < 1) out->capacity = 1;
     if (out->capacity > 4096) out->capacity = 4096;
@@ -676,6 +684,20 @@ output_hdf5 *output_hdf5_open(const apf_comm *comm, const apf_params *params, co
 
 void output_hdf5_row(output_hdf5 *out, double t, const double *y)
 {
+    if (out->columns == 6) { /* (x, y, z, vx, vy, vz) as x vx y vy z vz */
+        double *row = out->rows + (size_t)out->kept * (size_t)out->count * 6;
+        for (int l = 0; l < out->count; ++l) {
+            const double *s = y + 6 * (size_t)l;
+            double *d = row + 6 * (size_t)out->slot[l];
+            for (int c = 0; c < 3; ++c) {
+                d[2 * c] = s[c];
+                d[2 * c + 1] = s[3 + c];
+            }
+        }
+        out->times[out->kept++] = t;
+        if (out->kept == out->capacity) output_hdf5_flush(out);
+        return;
+    }
     double *row = out->rows + (size_t)out->kept * (size_t)out->count * 4;
     for (int l = 0; l < out->count; ++l) {
         const double *s = y + 4 * (size_t)l;
@@ -716,18 +738,18 @@ static int agree_step(output_hdf5 *out, herr_t status, int error_number)
 static int write_kept(output_hdf5 *out)
 {
     hsize_t first = out->rows_on_disk, rows = (hsize_t)out->kept;
-    hsize_t time_extent = first + rows, state_extent[3] = {first + rows, (hsize_t)out->n_global, 4};
+    hsize_t time_extent = first + rows, state_extent[3] = {first + rows, (hsize_t)out->n_global, (hsize_t)out->columns};
     herr_t status;
     int error;
 
     H5Eclear2(H5E_DEFAULT);
     if (STEP(H5Dset_extent(out->state_set, state_extent)) != 0) return -1;
     hid_t file_space = H5Dget_space(out->state_set);
-    hsize_t memory_dims[3] = {rows, (hsize_t)(out->count > 0 ? out->count : 1), 4};
+    hsize_t memory_dims[3] = {rows, (hsize_t)(out->count > 0 ? out->count : 1), (hsize_t)out->columns};
     hid_t memory = H5Screate_simple(3, memory_dims, NULL);
     H5Sselect_none(file_space);
     for (int r = 0; r < out->n_runs; ++r) {
-        hsize_t start[3] = {first, out->runs[r][0], 0}, block[3] = {rows, out->runs[r][1], 4};
+        hsize_t start[3] = {first, out->runs[r][0], 0}, block[3] = {rows, out->runs[r][1], (hsize_t)out->columns};
         H5Sselect_hyperslab(file_space, H5S_SELECT_OR, start, NULL, block, NULL);
     }
     if (out->count == 0) H5Sselect_none(memory);
@@ -767,7 +789,7 @@ static int check_room(const output_hdf5 *out)
     hsize_t robots = (hsize_t)out->n_global, chunk_rows, chunk_robots;
     state_chunk(out, &chunk_rows, &chunk_robots);
     hsize_t rows = (hsize_t)out->kept + chunk_rows; /* the rows, and a partly filled chunk */
-    double growth = (double)rows * (double)robots * 4 * sizeof(double) +
+    double growth = (double)rows * (double)robots * out->columns * sizeof(double) +
                     (double)((hsize_t)out->kept + TIME_CHUNK) * sizeof(double) + METADATA_SLACK;
     struct rlimit limit;
     if (getrlimit(RLIMIT_FSIZE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
@@ -811,16 +833,17 @@ bool output_hdf5_failed(const output_hdf5 *out) { return out->failed || out->sto
 /* The XDMF view                                                                         */
 /* ------------------------------------------------------------------------------------ */
 
-/* A virtual (N, 3) dataset of row k of /state: columns a and b of it, then zeros. */
-static int create_view(hid_t group, const char *name, hsize_t k, hsize_t n, int column)
+/* A virtual (N, 3) dataset of row k of /state: every other column from column (2 of them
+ * then zeros; 3 of a 3-D run's 6 columns). */
+static int create_view(hid_t group, const char *name, hsize_t k, hsize_t n, int column, int columns)
 {
-    hsize_t dims[2] = {n, 3};
+    hsize_t dims[2] = {n, 3}, taken = (hsize_t)columns / 2;
     hid_t space = H5Screate_simple(2, dims, NULL);
-    hsize_t state_dims[3] = {k + 1, n, 4};
+    hsize_t state_dims[3] = {k + 1, n, (hsize_t)columns};
     hid_t source = H5Screate_simple(3, state_dims, NULL);
-    hsize_t start[3] = {k, 0, (hsize_t)column}, stride[3] = {1, 1, 2}, count[3] = {1, n, 2};
+    hsize_t start[3] = {k, 0, (hsize_t)column}, stride[3] = {1, 1, 2}, count[3] = {1, n, taken};
     H5Sselect_hyperslab(source, H5S_SELECT_SET, start, stride, count, NULL);
-    hsize_t vstart[2] = {0, 0}, vcount[2] = {n, 2};
+    hsize_t vstart[2] = {0, 0}, vcount[2] = {n, taken};
     H5Sselect_hyperslab(space, H5S_SELECT_SET, vstart, NULL, vcount, NULL);
     hid_t create = untimed(H5P_DATASET_CREATE);
     double zero = 0;
@@ -899,7 +922,8 @@ static int write_xdmf(output_hdf5 *out)
                 break;
             }
             snprintf(name, sizeof name, "%llu", (unsigned long long)k);
-            status |= create_view(position, name, k, n, 0) | create_view(velocity, name, k, n, 1);
+            status |= create_view(position, name, k, n, 0, out->columns) |
+                      create_view(velocity, name, k, n, 1, out->columns);
         }
     }
     if (velocity >= 0) H5Gclose(velocity);

@@ -28,6 +28,11 @@ written from the formulas in this file, never from apfsim's output.
         a checkpoint of the tetrahedron (its states 6 doubles a robot, equal to the
         trajectory's row), restarted on 3 ranks without CONFIG and on 2 with it, from files
         cut back past it: Robot*.dat byte-identical to the whole run.
+    check_space.py hdf5 ...
+        HDF5 output of the tetrahedron on 3 ranks (h5py): /state (T, 4, 6) with columns
+        x vx y vy z vz equal bit for bit to the text files of 1 rank, the XDMF views
+        (x, y, z) and (vx, vy, vz), trajectory.xdmf's geometries XYZ, /potential's balls;
+        a checkpoint restarted on 2 ranks gives the same /state and /time.
 Prints one line per check and "check_space MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
@@ -248,7 +253,6 @@ def mode_config(args):
                 ("potential.gradient", 'potential.gradient="probe"'),
                 ("simulation.stability", 'simulation.stability="warn"'),
                 ("simulation.diagnostics", "simulation.diagnostics=true"),
-                ("simulation.output_format", 'simulation.output_format="hdf5"'),
                 ("start.rotation", "start.rotation=0.5"),
                 ("control.max_acceleration", "control.max_acceleration=2.0"),
                 ("simulation.contact", 'simulation.contact="count"')]
@@ -442,15 +446,53 @@ def mode_restart(args):
               summary["start_step"] == 3000 and same_files(out / "whole", copy))
 
 
+def mode_hdf5(args):
+    import shutil
+    import xml.etree.ElementTree as ET
+    import h5py
+    out = Path(args.out)
+    sets = ("simulation.t_end=2.0", "simulation.steps=4000", "simulation.output_every=4")
+    run(args, 0, CASE, out / "text", *sets)
+    run(args, 3, CASE, out / "h5", *sets, 'simulation.output_format="hdf5"', "simulation.checkpoint_every=1500")
+    with h5py.File(out / "h5" / "trajectory.h5", "r") as f:
+        state, time = f["state"][...], f["time"][...]
+        check("/state (T, 4, 6), columns x vx y vy z vz",
+              state.shape == (1001, 4, 6) and [c.decode() for c in f["state"].attrs["columns"]] ==
+              ["x", "vx", "y", "vy", "z", "vz"], str(state.shape))
+        same = all(np.array_equal(np.column_stack([time, state[:, k, :]]), rows(out / "text" / f"Robot{n}.dat"))
+                   for k, n in enumerate("ABCD"))
+        check("/state on 3 ranks equal to the text files of 1 rank (every bit)", same)
+        views = all(np.array_equal(f[f"xdmf/position/{k}"][...], state[k][:, [0, 2, 4]]) and
+                    np.array_equal(f[f"xdmf/velocity/{k}"][...], state[k][:, [1, 3, 5]]) for k in (0, 500, 1000))
+        check("XDMF views: (x, y, z) and (vx, vy, vz) of /state's rows", views)
+        check("/potential: target (3), obstacles (M, 4), workspace (4)",
+              list(f["potential"].attrs["target"]) == [2.5, 2.5, 1.0] and f["potential/obstacles"].shape == (1, 4)
+              and list(f["potential"].attrs["workspace"]) == [0, 0, 0, 5.2])
+    root = ET.parse(out / "h5" / "trajectory.xdmf").getroot()
+    geometries = root.findall(".//Geometry")
+    check("trajectory.xdmf: every step's geometry XYZ of (4, 3) points",
+          len(geometries) == 1001 and all(g.get("GeometryType") == "XYZ" and
+                                          g.find("DataItem").get("Dimensions") == "4 3" for g in geometries))
+    copy = out / "restart"
+    shutil.rmtree(copy, ignore_errors=True)
+    shutil.copytree(out / "h5", copy)
+    done = subprocess.run([args.mpiexec, args.np_flag, "2", args.apfsim, "-q", "--restart", str(copy / "checkpoint.bin")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    check("HDF5 restart on 2 ranks: exit 0", done.returncode == 0, done.stderr[-1500:])
+    with h5py.File(copy / "trajectory.h5", "r") as f, h5py.File(out / "h5" / "trajectory.h5", "r") as g:
+        check("HDF5 restart: /state and /time equal to the whole run's",
+              np.array_equal(f["state"][...], g["state"][...]) and np.array_equal(f["time"][...], g["time"][...]))
+
+
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("mode", choices=["config", "model", "ranks", "restart"])
+    parser.add_argument("mode", choices=["config", "model", "ranks", "restart", "hdf5"])
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--mpiexec", required=True)
     parser.add_argument("--np-flag", default="-n")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
-    {"config": mode_config, "model": mode_model, "ranks": mode_ranks, "restart": mode_restart}[args.mode](args)
+    {"config": mode_config, "model": mode_model, "ranks": mode_ranks, "restart": mode_restart, "hdf5": mode_hdf5}[args.mode](args)
     print(f"check_space {args.mode}: {passed} passed, {failed} failed")
     return 1 if failed else 0
 
