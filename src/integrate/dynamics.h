@@ -103,9 +103,15 @@ int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0
 int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_controller_plugin *given, int rank,
                             int n_ranks, diagnostics *diag);
 
-/* The owned robots' part of dyn->states (an integrator may build its stage state there:
- * sharing it then needs no copy). */
+/* The owned robots' part of dyn->states in the plane (an integrator may build its stage
+ * state there: sharing it then needs no copy). */
 static inline double *dynamics_owned(dynamics *dyn)
+{
+    return dyn->states + STATE_PER_ROBOT * (size_t)dyn->offset;
+}
+/* The same in a run of any dimension (dyn->stride doubles a robot: 6 in 3-D); the plane's
+ * passes keep the constant above. */
+static inline double *dynamics_owned_any(dynamics *dyn)
 {
     return dyn->states + (size_t)dyn->stride * (size_t)dyn->offset;
 }

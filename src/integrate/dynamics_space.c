@@ -30,7 +30,7 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
     formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
     dyn->track_max = NULL;
     dyn->track_at = NULL;
-    const double *states = dynamics_owned(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
         double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];

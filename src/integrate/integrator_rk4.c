@@ -24,11 +24,13 @@ const rk4_tableau rk4_classic = {
 };
 
 enum { LAST = RK4_STAGE_COUNT - 1 };
+/* rk4.coupling's third value: a 3-D run's stage coupling (rk4_step_space) */
+enum { RK4_SPACE = COUPLING_STEP + 1 };
 
 typedef struct rk4 {
     integrator base;
     int n;         /* doubles in the owned state */
-    int coupling;  /* coupling_kind */
+    int coupling;  /* coupling_kind, or RK4_SPACE */
     double h;      /* the fixed step */
     double *slope; /* k of the current stage (step coupling, else NULL); owned */
     double *sum;   /* weight . k of the stages so far; owned */
@@ -159,7 +161,7 @@ static void stage_pass(rk4 *rk, int s)
     if (dyn->general_pass) {
         dynamics_general_derivative(dyn, rk->slope);
         if (dyn->powers) work_stage(rk, s);
-        combine_slope(rk, s, dynamics_owned(dyn));
+        combine_slope(rk, s, dynamics_owned_any(dyn));
         return;
     }
     stage_functions[dynamics_pass_variant(dyn)][s](dyn, rk->h, rk->base.y, rk->sum, dynamics_owned(dyn));
@@ -178,6 +180,18 @@ static void rk4_step_stage(rk4 *rk)
     }
     dynamics_share(dyn, rk->base.y);
     if (dyn->controller) dyn->time = params_time(rk->base.params, rk->base.step + 1);
+}
+
+/* rk4_step_stage of a 3-D run (its stage states 6 doubles a robot). */
+static void rk4_step_space(rk4 *rk)
+{
+    dynamics *dyn = rk->base.dyn;
+    stage_pass(rk, 0);
+    for (int s = 1; s < RK4_STAGE_COUNT; ++s) {
+        dynamics_share(dyn, dynamics_owned_any(dyn));
+        stage_pass(rk, s);
+    }
+    dynamics_share(dyn, rk->base.y);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -226,8 +240,10 @@ static void rk4_step(rk4 *rk)
 {
     if (rk->coupling == COUPLING_STAGE)
         rk4_step_stage(rk);
-    else
+    else if (rk->coupling == COUPLING_STEP)
         rk4_step_held(rk);
+    else
+        rk4_step_space(rk);
 }
 
 static int rk4_advance(integrator *it, long to_step, diagnostics *diag)
@@ -250,7 +266,7 @@ static void rk4_describe(const integrator *it, char *buffer, size_t size)
 {
     const rk4 *rk = (const rk4 *)it;
     snprintf(buffer, size, "%ld steps, %ld RHS evaluations (%s coupling)", it->step, it->dyn->evaluations,
-             rk->coupling == COUPLING_STAGE ? "stage" : "step");
+             rk->coupling == COUPLING_STEP ? "step" : "stage");
 }
 
 static void rk4_destroy(integrator *it)
@@ -293,7 +309,7 @@ integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagn
     }
     rk->base = (integrator){&rk4_ops, params, dyn, y, 0, 1, true};
     rk->n = n;
-    rk->coupling = params->coupling;
+    rk->coupling = dyn->dimension == 3 ? RK4_SPACE : params->coupling; /* 3-D: stage coupling (config_check) */
     rk->h = params_step(params);
     return &rk->base;
 }

@@ -211,6 +211,35 @@ static void append_rows(output *out, int fd, const char *path, const char *text,
     fail(out, path, "write failed");
 }
 
+/* A 3-D run's rows (x, y, z, vx, vy, vz as t x vx y vy z vz: the plane's columns first),
+ * apart from the plane's loop below so that it stays the code it was. */
+static void flush_space(output *out)
+{
+    for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
+        char path[APF_PATH_MAX + APF_NAME_MAX + 16];
+        robot_path(out, l, path, sizeof path);
+        int fd = open(path, O_WRONLY | O_APPEND);
+        if (fd < 0) {
+            fail(out, path, "cannot open for writing");
+            break;
+        }
+        size_t used = 0;
+        for (int k = 0; k < out->kept && !out->failed; ++k) {
+            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * 6;
+            const double row[7] = {out->times[k], s[0], s[3], s[1], s[4], s[2], s[5]};
+            for (int c = 0; c < 7; ++c) {
+                used += (size_t)number_text_g17(row[c], out->text + used);
+                out->text[used++] = c < 6 ? ' ' : '\n';
+            }
+            if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX_3D || k == out->kept - 1) {
+                append_rows(out, fd, path, out->text, used);
+                used = 0;
+            }
+        }
+        if (close(fd) != 0) fail(out, path, "write failed");
+    }
+}
+
 int output_flush(output *out)
 {
     if (out->hdf5 && output_hdf5_flush(out->hdf5) != 0 && !out->failed) {
@@ -218,8 +247,13 @@ int output_flush(output *out)
         snprintf(out->error, sizeof out->error, "%.*s", (int)sizeof out->error - 1, output_hdf5_error(out->hdf5));
     }
     if (!writes_text(out) || !out->text) return out->failed ? -1 : 0;
-    const bool unicycle = params_model(out->params) == MODEL_UNICYCLE, space = out->stride == 6;
-    const size_t row_max = space ? OUTPUT_ROW_MAX_3D : OUTPUT_ROW_MAX;
+    if (out->stride == 6) {
+        flush_space(out);
+        out->kept = 0;
+        out->last_flush = timers_now();
+        return out->failed ? -1 : 0;
+    }
+    const bool unicycle = params_model(out->params) == MODEL_UNICYCLE;
     /* after a failure nothing more is written: the files keep the rows they had */
     for (int l = 0; l < out->count && out->kept > 0 && !out->failed; ++l) {
         char path[APF_PATH_MAX + APF_NAME_MAX + 16];
@@ -231,27 +265,19 @@ int output_flush(output *out)
         }
         size_t used = 0;
         for (int k = 0; k < out->kept && !out->failed; ++k) {
-            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * (size_t)out->stride;
-            if (space) { /* (x, y, z, vx, vy, vz) as t x vx y vy z vz: the plane's columns first */
-                const double space_row[7] = {out->times[k], s[0], s[3], s[1], s[4], s[2], s[5]};
-                for (int c = 0; c < 7; ++c) {
-                    used += (size_t)number_text_g17(space_row[c], out->text + used);
-                    out->text[used++] = c < 6 ? ' ' : '\n';
-                }
-            } else {
-                /* t x vx y vy as "%.17g" writes them (number_text_g17: the same bytes, a tenth
-                 * of glibc's instructions, which were half of case 2's) */
-                const double row[5] = {out->times[k], s[0], s[2], s[1], s[3]};
-                /* a unicycle's state is (x, y, theta, 0): no velocity (its columns 0), the heading last */
-                const double unicycle_row[6] = {out->times[k], s[0], 0, s[1], 0, s[2]};
-                const double *values = unicycle ? unicycle_row : row;
-                const int columns = unicycle ? 6 : 5;
-                for (int c = 0; c < columns; ++c) {
-                    used += (size_t)number_text_g17(values[c], out->text + used);
-                    out->text[used++] = c < columns - 1 ? ' ' : '\n';
-                }
+            const double *s = out->rows + ((size_t)k * (size_t)out->count + (size_t)l) * STATE_PER_ROBOT;
+            /* t x vx y vy as "%.17g" writes them (number_text_g17: the same bytes, a tenth
+             * of glibc's instructions, which were half of case 2's) */
+            const double row[5] = {out->times[k], s[0], s[2], s[1], s[3]};
+            /* a unicycle's state is (x, y, theta, 0): no velocity (its columns 0), the heading last */
+            const double unicycle_row[6] = {out->times[k], s[0], 0, s[1], 0, s[2]};
+            const double *values = unicycle ? unicycle_row : row;
+            const int columns = unicycle ? 6 : 5;
+            for (int c = 0; c < columns; ++c) {
+                used += (size_t)number_text_g17(values[c], out->text + used);
+                out->text[used++] = c < columns - 1 ? ' ' : '\n';
             }
-            if (OUTPUT_TEXT_BYTES - used < row_max || k == out->kept - 1) {
+            if (OUTPUT_TEXT_BYTES - used < OUTPUT_ROW_MAX || k == out->kept - 1) {
                 append_rows(out, fd, path, out->text, used);
                 used = 0;
             }

@@ -153,6 +153,26 @@ static void edge_metric_at(const sim *s, checks *c, int k, long step)
     c->metrics.max_edge_error_at[1] = step;
 }
 
+/* The clearances of a 3-D run's owned robots (points: bodies are refused in 3-D). */
+static void add_clearances_3d(const sim *s, checks *c, long step)
+{
+    sim_metrics *m = &c->metrics;
+    for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
+        double to_obstacles, to_workspace;
+        potential_clearances_3d(&s->pot, s->dyn.states + 6 * (size_t)l, &to_obstacles, &to_workspace);
+        if (to_obstacles < m->min_obstacle_clearance) {
+            m->min_obstacle_clearance = to_obstacles;
+            m->min_obstacle_clearance_at[0] = s->pt.global[l];
+            m->min_obstacle_clearance_at[1] = step;
+        }
+        if (to_workspace < m->min_workspace_clearance) {
+            m->min_workspace_clearance = to_workspace;
+            m->min_workspace_clearance_at[0] = s->pt.global[l];
+            m->min_workspace_clearance_at[1] = step;
+        }
+    }
+}
+
 /* The rank's edges (those whose first end it owns) and robots at step. The edges are left
  * to the next force evaluation when the integrator's advance begins with one from these
  * states (the same numbers, one pass fewer); c->pending then says so. */
@@ -173,13 +193,13 @@ static void add_metrics(sim *s, checks *c, long step)
         edge_metric_at(s, c, k, step);
     }
     if (s->pot.n_discs == 0) return;
-    const bool space = s->dyn.dimension == 3;
+    if (s->dyn.dimension == 3) {
+        add_clearances_3d(s, c, step);
+        return;
+    }
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         double to_obstacles, to_workspace;
-        if (space)
-            potential_clearances_3d(&s->pot, states + 6 * (size_t)l, &to_obstacles, &to_workspace);
-        else
-            potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
+        potential_clearances(&s->pot, states + STATE_PER_ROBOT * (size_t)l, &to_obstacles, &to_workspace);
         if (c->bodies) { /* the body's clearance: its distance less its radius */
             double body = params_robot_radius(&s->params, s->pt.global[l]);
             to_obstacles -= body;
