@@ -86,6 +86,7 @@ typedef struct apf_layout {
     apf_group_head head;
     int kind;                /* layout_kind */
     long rows, cols;         /* grid */
+    long layers;             /* grid, 3-D: layers of rows x cols, spacing apart in z (1 in 2-D) */
     double spacing;          /* grid: distance of neighbouring rows and columns */
     double origin[3];        /* grid: robot r0 (z: 3-D runs) */
     long count;              /* polygon, random: number of robots */

@@ -168,7 +168,7 @@ static int names_add(name_table *table, int i)
  * APF_SPREAD_MIN_ROBOTS): a layout group, a ghosted exchange, radius or nearest edges. */
 static bool spreadable(const apf_params *p)
 {
-    return p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
+    return p->dimension != 3 && p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
            p->graph.kind != GRAPH_DELAUNAY;
 }
 
@@ -434,14 +434,19 @@ static void check_free_space_3d(check_context *ctx)
 {
     apf_params *p = ctx->params;
     char where[256];
-    for (apf_index i = 0; i < p->n_robots && p->robots && !p->layout.head.given; ++i) {
+    long outside = 0;
+    for (apf_index i = 0; i < p->n_robots && p->robots; ++i) {
         const apf_robot *r = &p->robots[i];
         apf_robot_z z = params_robot_z(p, i);
         const double q[3] = {r->position[0], r->position[1], z.position};
         int region = isfinite(q[0]) ? potential_locate_params_3d(p, q, 0) : -1;
         char key[96];
+        if (region >= 0 && ++outside > FREE_SPACE_REPORTS) continue;
         if (region >= 0) {
-            snprintf(key, sizeof key, "robots[%" PRId64 "].position", i);
+            if (p->layout.head.given)
+                snprintf(key, sizeof key, "robots (generated robot %" PRId64 ")", i);
+            else
+                snprintf(key, sizeof key, "robots[%" PRId64 "].position", i);
             describe_region(p, region, where, sizeof where);
             report(ctx, r->line, key, "robot \"%s\" starts at (%g, %g, %g), %s: expected a position in free space",
                    r->name, q[0], q[1], q[2], where);
@@ -456,6 +461,7 @@ static void check_free_space_3d(check_context *ctx)
                    r->name, goal[0], goal[1], goal[2], where);
         }
     }
+    config_check_outside_total(ctx->source, outside, ctx->diag);
     int region = isfinite(p->target[0]) ? potential_locate_params_3d(p, p->target, 0) : -1;
     if (region == 0 || (region > 0 && p->potential_type == POTENTIAL_NAVIGATION)) {
         describe_region(p, region, where, sizeof where);
@@ -802,11 +808,21 @@ static void check_combinations(check_context *ctx)
 static void check_dimension(check_context *ctx)
 {
     apf_params *p = ctx->params;
-    if (p->dimension != 3) return;
-    if (p->layout.head.given)
-        not_in_3d(ctx, p->layout.head.line, "robots.layout", "expected a list of robots ( { name; position = [x, y, z]; }, ... )");
-    if (p->edges_kind == EDGES_GENERATED)
-        not_in_3d(ctx, p->graph.head.given ? p->graph.head.line : p->edges_line, "formation.edges", "the edge generators (radius, nearest, Delaunay): expected \"complete\" or a list of name pairs");
+    if (p->dimension != 3) {
+        if (p->layout.head.given && p->layout.kind == LAYOUT_GRID && p->layout.layers != 1)
+            report(ctx, p->layout.head.line, "robots.layers", "a grid's layers are 3-D's: expected 1 (or simulation.dimension = 3)");
+        return;
+    }
+    if (p->layout.head.given && p->layout.kind != LAYOUT_GRID)
+        not_in_3d(ctx, p->layout.head.line, "robots.layout", "the polygon, random and file layouts: expected \"grid\" (with layers) or a list of robots ( { name; position = [x, y, z]; }, ... )");
+    if (p->layout.head.given && p->layout.target_offset)
+        not_in_3d(ctx, p->layout.head.line, "robots.target_offset", "goals offset from a layout: expected false");
+    if (p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_RADIUS)
+        not_in_3d(ctx, p->graph.head.given ? p->graph.head.line : p->edges_line, "formation.edges", "the nearest and Delaunay generators: expected type = \"radius\", \"complete\" or a list of name pairs");
+    if (p->layout.head.given && p->layout.model.model != MODEL_DOUBLE_INTEGRATOR)
+        not_in_3d(ctx, p->layout.head.line, "robots.model", "the kinematic models (single_integrator, unicycle): expected \"double_integrator\"");
+    if (p->layout.head.given && p->layout.body_radius > 0)
+        not_in_3d(ctx, p->layout.head.line, "robots.body_radius", "robots' bodies and the contact search: expected body_radius = 0");
     for (apf_index i = 0; p->robots && !p->layout.head.given && i < p->n_robots; ++i) {
         char key[64];
         if (p->robots[i].model.model != MODEL_DOUBLE_INTEGRATOR) {

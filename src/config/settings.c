@@ -245,6 +245,10 @@ const setting_spec settings_table[] = {
      .meaning = "grid: number of rows; robot k = row * cols + col, named r<k>"},
     {.key = "cols", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 1,
      .max = APF_ROBOTS_MAX, .offset = LAYOUT(cols), .applies = "grid", .meaning = "grid: number of columns"},
+    {.key = "layers", .type = SETTING_INT, .scope = SCOPE_LAYOUT, .default_value = "1", .min = 1,
+     .max = APF_ROBOTS_MAX, .offset = LAYOUT(layers), .applies = "grid",
+     .meaning = "grid, 3-D: layers of rows x cols, robot k = (layer * rows + row) * cols + col at z = origin z + "
+                "layer * spacing (2-D: 1)"},
     {.key = "spacing", .type = SETTING_FLOAT, .scope = SCOPE_LAYOUT, .need = SETTING_REQUIRED, .min = 0,
      .min_exclusive = true, .offset = LAYOUT(spacing), .applies = "grid",
      .meaning = "grid: robot (row, col) at origin + (col, row) * spacing"},

@@ -606,6 +606,27 @@ int graph_check_counts(const apf_params *params, const char *source, diagnostics
     return 0;
 }
 
+/* 3-D radius edges (simulation.dimension = 3): the plane's pairs closer than radius in x, y
+ * hold every pair closer in R^3 (|dq| >= |(dx, dy)|); those closer in R^3 are kept, in
+ * their order (the z from params->robots_z). */
+static void keep_within_3d(const apf_params *params, double radius, graph_edges *out)
+{
+    size_t kept = 0;
+    const double r2 = radius * radius;
+    for (size_t e = 0; e < out->count; ++e) {
+        int i = out->pairs[e][0], j = out->pairs[e][1];
+        const double *qi = params->robots[i].position, *qj = params->robots[j].position;
+        double dx = qi[0] - qj[0], dy = qi[1] - qj[1];
+        double dz = params_robot_z(params, i).position - params_robot_z(params, j).position;
+        if (dx * dx + dy * dy + dz * dz < r2) {
+            out->pairs[kept][0] = i;
+            out->pairs[kept][1] = j;
+            ++kept;
+        }
+    }
+    out->count = kept;
+}
+
 int graph_generate(apf_params *params, const char *source, diagnostics *diag)
 {
     const apf_graph *graph = &params->graph;
@@ -623,6 +644,7 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
         switch (graph->kind) {
         case GRAPH_RADIUS:
             status = graph_radius(xy, n, graph->radius, NULL, &out, error, sizeof error);
+            if (status == 0 && params->dimension == 3) keep_within_3d(params, graph->radius, &out);
             break;
         case GRAPH_NEAREST:
             status = graph_nearest(xy, n, (int)graph->k, &out, error, sizeof error); /* k N checked */

@@ -155,6 +155,35 @@ static int make_grid(apf_params *p, const char *source, diagnostics *diag)
     return 0;
 }
 
+/* A 3-D grid (simulation.dimension = 3): layers of rows x cols, robot k = (layer * rows +
+ * row) * cols + col at origin + (col, row, layer) * spacing, its z in params->robots_z. A
+ * whole swarm (config_check makes no 3-D swarm spread). */
+static int make_grid_3d(apf_params *p, const char *source, diagnostics *diag)
+{
+    const apf_layout *g = &p->layout;
+    apf_index plane = layout_checked_count(p, source, diag);
+    if (plane < 0) return -1;
+    if (g->layers > APF_WHOLE_ROBOTS_MAX / plane) {
+        diagnostics_add_at(diag, source, g->head.line, "robots.layers",
+                           "a grid of %ld x %ld x %ld is more than the %" PRId64 " robots of a whole swarm (3-D)",
+                           g->rows, g->cols, g->layers, APF_WHOLE_ROBOTS_MAX);
+        return -1;
+    }
+    apf_index count = plane * g->layers;
+    if (allocate(p, (long)count, source, diag) != 0) return -1;
+    p->robots_z = calloc((size_t)count, sizeof *p->robots_z);
+    if (!p->robots_z) {
+        diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%" PRId64 " robots)", count);
+        return -1;
+    }
+    for (apf_index k = 0; k < count; ++k) {
+        layout_position(g, k % plane, p->robots[k].position);
+        p->robots_z[k].position = g->origin[2] + (double)(k / plane) * g->spacing;
+        p->robots_z[k].velocity = g->velocity[2];
+    }
+    return 0;
+}
+
 static int make_polygon(apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
@@ -697,10 +726,12 @@ int layout_generate(apf_params *params, const char *source, diagnostics *diag)
 {
     free(params->robots);
     params->robots = NULL;
+    free(params->robots_z);
+    params->robots_z = NULL;
     params->n_robots = 0;
     switch (params->layout.kind) {
     case LAYOUT_GRID:
-        return make_grid(params, source, diag);
+        return params->dimension == 3 ? make_grid_3d(params, source, diag) : make_grid(params, source, diag);
     case LAYOUT_POLYGON:
         return make_polygon(params, source, diag);
     case LAYOUT_RANDOM:

@@ -5,7 +5,7 @@ apfsim_private_sessions() # an Open MPI session directory for each test (tests/C
 set(space_out ${APFSIM_TEST_OUT}/space)
 set(space_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space.py)
 set(space_launch --apfsim $<TARGET_FILE:apfsim> --mpiexec ${MPIEXEC_EXECUTABLE} --np-flag=${MPIEXEC_NUMPROC_FLAG})
-foreach(mode config model ranks restart hdf5)
+foreach(mode config model ranks restart hdf5 grid)
   apfsim_checked_test(space_${mode} EXPECT "^check_space ${mode}: [1-9][0-9]* passed, 0 failed$"
                       COMMAND ${space_check} ${mode} ${space_launch} --out ${space_out}/${mode})
   set_tests_properties(space_${mode} PROPERTIES LABELS "space")

@@ -33,6 +33,11 @@ written from the formulas in this file, never from apfsim's output.
         x vx y vy z vz equal bit for bit to the text files of 1 rank, the XDMF views
         (x, y, z) and (vx, vy, vz), trajectory.xdmf's geometries XYZ, /potential's balls;
         a checkpoint restarted on 2 ranks gives the same /state and /time.
+    check_space.py grid ...
+        a 3 x 4 x 3 grid (robots.layers) with radius edges in R^3, rest lengths "initial",
+        k_d, a z velocity and start.offset: its robots against the layout's formula, its
+        edges against scipy's cKDTree, its run against a numpy RK4, and the same files on
+        2 and 3 ranks with the neighbor exchange; layers refused in 2-D.
 Prints one line per check and "check_space MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
@@ -106,6 +111,7 @@ class Model:
         self.obstacles = [(np.array(o[0], float), o[1]) for o in obstacles]
         self.mass = np.ones(n) if mass is None else np.array(mass, float)
         self.edges = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        self.rests = None  # one rest length for every edge, or one each
 
     def grad_phi(self, q, goal):
         """grad of phi = gamma / (gamma^kappa + beta)^(1/kappa), gamma = |q - goal|^2,
@@ -128,9 +134,10 @@ class Model:
 
     def forces(self, q, v):
         f = np.zeros_like(q)
-        for i, j in self.edges:
+        for e, (i, j) in enumerate(self.edges):
             r, s = q[i] - q[j], v[i] - v[j]
-            m = self.ks * (r @ r - self.rest ** 2) + self.kd * 2 * (r @ s)
+            d = self.rest if self.rests is None else self.rests[e]
+            m = self.ks * (r @ r - d ** 2) + self.kd * 2 * (r @ s)
             f[i] += m * r
             f[j] -= m * r
         return f
@@ -276,9 +283,9 @@ def mode_config(args):
               re.search(rf"unicycle\.cfg:\d+: {re.escape(key)}: not yet available in 3-D", text_out) is not None,
               text_out[-2500:])
     grid = out / "grid.cfg"
-    grid.write_text(re.sub(r"robots = \(.*\);", 'robots = { layout = "grid"; rows = 2; cols = 2; spacing = 1.0; '
-                           'origin = [-2.0, -3.0, -1.0]; };', text, flags=re.S)
-                    .replace('edges = "complete";', 'edges = { type = "radius"; radius = 1.5; };'))
+    grid.write_text(re.sub(r"robots = \(.*\);", 'robots = { layout = "polygon"; count = 4; radius = 0.5; '
+                           'center = [-2.0, -3.0, -1.0]; };', text, flags=re.S)
+                    .replace('edges = "complete";', 'edges = { type = "nearest"; k = 2; };'))
     done = run(args, 0, grid, out / "grid", expect=1)
     text_out = done.stdout + done.stderr
     for key in ("robots.layout", "formation.edges"):
@@ -300,6 +307,18 @@ def mode_config(args):
                           capture_output=True, text=True, timeout=60)
     check("3-D: a start above the ball (inside its disc in x, y) accepted by --check", done.returncode == 0,
           done.stderr[-800:])
+    # start.offset moves z too; rest lengths "initial" are distances in R^3
+    run(args, 0, CASE, out / "moved", "start.offset=[0.25, -0.5, 0.75]", 'formation.rest_length="initial"',
+        "simulation.t_end=0.01", "simulation.steps=20")
+    table = np.array([[float(x) for x in line.split()[1:4]]
+                      for line in (out / "moved" / "robots.dat").read_text().splitlines()[1:]])
+    check("start.offset [dx, dy, dz] moves every robot in R^3",
+          np.allclose(table, tetrahedron() + [0.25, -0.5, 0.75], rtol=0, atol=1e-15), str(table))
+    rest = [float(line.split()[2]) for line in (out / "moved" / "edges.dat").read_text().splitlines()[1:]]
+    q = tetrahedron()
+    expected = [np.linalg.norm(q[i] - q[j]) for i in range(4) for j in range(i + 1, 4)]
+    check("rest_length \"initial\": the initial distances in R^3 (edges of 1)",
+          np.allclose(rest, expected, rtol=0, atol=1e-12) and abs(expected[-1] - 1) < 1e-12, str(rest))
     # run.cfg read back: the same trajectories
     first = out / "first"
     run(args, 0, CASE, first, "simulation.t_end=0.5", "simulation.steps=1000")
@@ -484,15 +503,62 @@ def mode_hdf5(args):
               np.array_equal(f["state"][...], g["state"][...]) and np.array_equal(f["time"][...], g["time"][...]))
 
 
+GRID_CFG = """simulation: {{ dimension = 3; t_end = 0.5; steps = 500; stability = "ignore"; diagnostics = false; }};
+potential: {{ type = "quadratic"; target = [1.0, 1.0, 2.0]; }};
+control: {{ law = "gradient"; gain = 2.0; damping = 1.0; }};
+formation: {{ stiffness = 20.0; damping = 0.5; edges = {{ type = "radius"; radius = 1.5; }}; rest_length = "initial"; }};
+robots = {{ layout = "grid"; rows = {rows}; cols = {cols}; layers = {layers}; spacing = 1.0; origin = [-1.0, 0.5, 0.25];
+  velocity = [0.0, 0.0, 0.5]; }};
+start = {{ offset = [0.5, 0.0, -0.25]; }};
+"""
+
+
+def mode_grid(args):
+    from scipy.spatial import cKDTree
+    out = Path(args.out)
+    rows_, cols, layers = 3, 4, 3
+    cfg = out / "grid.cfg"
+    cfg.parent.mkdir(parents=True, exist_ok=True)
+    cfg.write_text(GRID_CFG.format(rows=rows_, cols=cols, layers=layers))
+    run(args, 0, cfg, out / "np1")
+    # the layout, independently: robot k = (layer * rows + row) * cols + col
+    k = np.arange(rows_ * cols * layers)
+    q0 = np.stack([-1.0 + k % cols, 0.5 + (k // cols) % rows_, 0.25 + k // (rows_ * cols)], axis=1) + [0.5, 0, -0.25]
+    table = (out / "np1" / "robots.dat").read_text().splitlines()[1:]
+    names = [line.split()[0] for line in table]
+    got_q0 = np.array([[float(x) for x in line.split()[1:4]] for line in table])
+    check("grid with layers: r<k> at origin + (col, row, layer) spacing, moved by start.offset",
+          names == [f"r{i}" for i in k] and np.array_equal(got_q0, q0), "\n".join(table[:5]))
+    pairs = sorted(cKDTree(q0).query_pairs(1.5))
+    edges = [tuple(line.split()[:2]) for line in (out / "np1" / "edges.dat").read_text().splitlines()[1:]]
+    check(f"radius edges in R^3 = scipy cKDTree's pairs ({len(pairs)}: axis neighbours and face diagonals)",
+          edges == [(f"r{i}", f"r{j}") for i, j in pairs], f"{len(edges)} vs {len(pairs)}")
+    model = Model(q0, v0=np.tile([0, 0, 0.5], (len(k), 1)), target=(1.0, 1.0, 2.0), law="gradient",
+                  potential="quadratic", gain=2.0, c=1.0, ks=20.0, kd=0.5, obstacles=(), workspace=((0, 0, 0), 1e9))
+    model.edges = pairs
+    model.rests = [np.linalg.norm(q0[i] - q0[j]) for i, j in pairs]
+    t, got = apfsim_states(out / "np1", names)
+    err = np.max(np.abs(got - model.rk4(0.5, 500)))
+    moved = np.max(np.abs(got[-1] - got[0]))
+    check(f"the grid's run against numpy RK4 (max difference {err:.2e} < 1e-10; the states moved by {moved:.2f})",
+          err < 1e-10 and moved > 0.1)
+    for n in (2, 3):
+        run(args, n, cfg, out / f"np{n}", 'simulation.exchange="neighbor"')
+        check(f"grid on {n} ranks, neighbor exchange = 1 rank", same_files(out / "np1", out / f"np{n}"))
+    done = run(args, 0, "configs/swarm_grid_1000.cfg", out / "plane", "robots.layers=2", "robots.rows=10",
+               "robots.cols=10", expect=1)
+    check("2-D: robots.layers other than 1 refused", "robots.layers" in done.stderr, done.stderr[-800:])
+
+
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("mode", choices=["config", "model", "ranks", "restart", "hdf5"])
+    parser.add_argument("mode", choices=["config", "model", "ranks", "restart", "hdf5", "grid"])
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--mpiexec", required=True)
     parser.add_argument("--np-flag", default="-n")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
-    {"config": mode_config, "model": mode_model, "ranks": mode_ranks, "restart": mode_restart, "hdf5": mode_hdf5}[args.mode](args)
+    {"config": mode_config, "model": mode_model, "ranks": mode_ranks, "restart": mode_restart, "hdf5": mode_hdf5, "grid": mode_grid}[args.mode](args)
     print(f"check_space {args.mode}: {passed} passed, {failed} failed")
     return 1 if failed else 0
 
