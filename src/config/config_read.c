@@ -93,6 +93,8 @@ static void report_expected(parse_context *ctx, const config_setting_t *setting,
 {
     char expected[256], got[256];
     settings_describe(spec, expected, sizeof expected);
+    if (spec->type == SETTING_VEC2 && ctx->dimension == 3) /* the 3-D run's vectors */
+        snprintf(expected, sizeof expected, "three numbers [x, y, z] (simulation.dimension = 3)");
     config_describe_value(setting, got, sizeof got);
     report(ctx, line_of(setting), key, "expected %s, got %s", expected, got);
 }
@@ -609,6 +611,12 @@ static bool assign_value(parse_context *ctx, const setting_spec *spec, const con
             report(ctx, line_of(setting), key, "too long (at most %zu characters)", spec->size - 1);
         else
             report_expected(ctx, setting, key, spec);
+        return false;
+    }
+    if (spec->type == SETTING_VEC2 && ctx->dimension != 3 && value.components == 3) { /* the plane's message */
+        report_expected(ctx, setting, key, spec);
+        value.number[0] = value.number[1] = value.number[2] = NAN;
+        ops->store(spec, &value, base);
         return false;
     }
     if (spec->type == SETTING_VEC2 && ctx->dimension != 0 && value.components != ctx->dimension) {

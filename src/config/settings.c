@@ -436,7 +436,7 @@ void settings_describe(const setting_spec *spec, char *buffer, size_t size)
         break;
     }
     case SETTING_VEC2:
-        snprintf(buffer, size, "a pair of numbers [x, y] (simulation.dimension = 3: [x, y, z])");
+        snprintf(buffer, size, "a pair of numbers [x, y]"); /* a 3-D run's: config_read.c's report_expected */
         break;
     case SETTING_LENGTH:
         snprintf(buffer, size, "a number%s or \"%s\"", bound, spec->word);

@@ -10,7 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-int potential_init(potential *pot, const apf_params *params)
+/* potential_init with probe_directions directions in the probe's table (0: none, for the
+ * geometry alone: potential_locate_params, without a copy of the parameters). */
+static int init_with_probes(potential *pot, const apf_params *params, long probe_directions)
 {
     memset(pot, 0, sizeof *pot);
     pot->type = params->potential_type;
@@ -24,7 +26,7 @@ int potential_init(potential *pot, const apf_params *params)
     pot->gradient = params->gradient;
     pot->central_step = params->central_step;
     pot->probe_radius = params->probe_radius;
-    pot->probe_directions = (int)params->probe_directions;
+    pot->probe_directions = (int)probe_directions;
     pot->probe_unit = calloc(2 * (size_t)pot->probe_directions + 1, sizeof *pot->probe_unit);
     if (!pot->discs || !pot->probe_unit) {
         potential_destroy(pot);
@@ -42,6 +44,13 @@ int potential_init(potential *pot, const apf_params *params)
     }
     return 0;
 }
+
+int potential_init(potential *pot, const apf_params *params)
+{
+    return init_with_probes(pot, params, params->probe_directions);
+}
+
+int potential_init_geometry(potential *pot, const apf_params *params) { return init_with_probes(pot, params, 0); }
 
 void potential_destroy(potential *pot)
 {
@@ -101,10 +110,8 @@ void potential_clearances(const potential *pot, const double q[2], double *to_ob
 
 int potential_locate_params(const apf_params *params, const double q[2], double body)
 {
-    apf_params geometry = *params;
-    geometry.probe_directions = 0; /* no probe table needed */
-    potential pot;
-    if (potential_init(&pot, &geometry) != 0) return -1;
+    potential pot; /* no probe table needed */
+    if (potential_init_geometry(&pot, params) != 0) return -1;
     int region = potential_locate_body(&pot, q, body);
     potential_destroy(&pot);
     return region;

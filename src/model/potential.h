@@ -23,6 +23,8 @@ typedef struct potential {
 } potential;
 
 int potential_init(potential *pot, const apf_params *params);
+/* The same without the probe's table: the discs and the target only (the checks'). */
+int potential_init_geometry(potential *pot, const apf_params *params);
 void potential_destroy(potential *pot);
 
 /* phi(q); 1 outside free space for the navigation function. */

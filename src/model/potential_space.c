@@ -163,10 +163,8 @@ int potential_descent_3d(const potential *pot, const double q[3], const double t
 
 int potential_locate_params_3d(const apf_params *params, const double q[3], double body)
 {
-    apf_params geometry = *params;
-    geometry.probe_directions = 0; /* no probe table needed */
-    potential pot;
-    if (potential_init(&pot, &geometry) != 0) return -1;
+    potential pot; /* no probe table needed */
+    if (potential_init_geometry(&pot, params) != 0) return -1;
     int region = locate_body(&pot, q, body, SPACE_D);
     potential_destroy(&pot);
     return region;

@@ -245,14 +245,14 @@ def mode_config(args):
     # 2-D run with a 3-component vector
     done = run(args, 2, "configs/case2_navigation.cfg", out / "plane", "potential.target=[2.5, 2.5, 0.0]", expect=1)
     check("2-D: a 3-component vector refused",
-          re.search(r"potential\.target: expected \[x, y\] \(simulation\.dimension = 2\), got 3",
+          re.search(r"potential\.target: expected a pair of numbers \[x, y\], got an array of 3",
                     done.stdout + done.stderr) is not None, done.stderr[-1500:])
     done = run(args, 0, CASE, out / "four", "simulation.dimension=4", expect=1)
     check("dimension 4 refused", "simulation.dimension" in done.stderr, done.stderr[-800:])
     # a dimension other than the file's, from --set: the file's 3-vectors refused in 2-D
     done = run(args, 0, CASE, out / "set2", "simulation.dimension=2", expect=1)
     check("--set dimension=2 on a 3-D file: its vectors refused",
-          len(re.findall(r"expected \[x, y\] \(simulation\.dimension = 2\), got 3", done.stderr)) >= 5,
+          len(re.findall(r"expected a pair of numbers \[x, y\], got an array of 3", done.stderr)) >= 5,
           done.stderr[-1500:])
     # what is not yet 3-D: each refused, named, at once
     features = [("simulation.coupling", 'simulation.coupling="step"'),
