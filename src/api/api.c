@@ -488,9 +488,13 @@ APF_EXPORT int apf_owned_count(const apf_run *run) { return run ? run->s.pt.n_ow
 
 /* The owned robots, in increasing global index in both partitions (partition.h), at
  * local offset .. offset + n_owned of the shared states. */
+/* The state accessors and the metrics are the plane's (4 doubles a robot, 2-component
+ * points): a 3-D run (simulation.dimension = 3) gets none of them yet (docs/api.md). */
+static bool in_3d(const apf_run *run) { return run && run->s.dyn.dimension == 3; }
+
 APF_EXPORT const double *apf_owned_states(const apf_run *run)
 {
-    return run ? run->s.dyn.states + STATE_PER_ROBOT * (size_t)run->s.pt.offset : NULL;
+    return run && !in_3d(run) ? run->s.dyn.states + STATE_PER_ROBOT * (size_t)run->s.pt.offset : NULL;
 }
 
 APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capacity)
@@ -505,6 +509,7 @@ APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capac
 static int copy_pairs(const apf_run *run, double *pairs, int capacity, int first)
 {
     if (!run || !pairs || capacity < run->s.pt.n_owned) return APF_ERR_ARGUMENT;
+    if (in_3d(run)) return APF_ERR_STATE;
     const double *states = apf_owned_states(run);
     for (size_t k = 0; k < (size_t)run->s.pt.n_owned; ++k) {
         pairs[2 * k] = states[STATE_PER_ROBOT * k + (size_t)first];
@@ -527,6 +532,11 @@ APF_EXPORT int apf_set_inputs(apf_run *run, const double *inputs, int capacity)
     if (!run || (inputs && capacity < run->s.pt.n_owned)) return APF_ERR_ARGUMENT;
     if (run->finished) return APF_ERR_STATE;
     const apf_params *p = &run->s.params;
+    if (inputs && in_3d(run)) { /* the 3-D pass (dynamics_space.c) takes none yet */
+        keep_error(run, strdup("apfsim: error: apf_set_inputs: robot-level inputs are not yet available in 3-D "
+                               "(simulation.dimension = 3)\n"));
+        return APF_ERR_STATE;
+    }
     if (inputs && (p->coupling == COUPLING_STEP || (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex))) {
         /* both evaluate u outside the right-hand side's pass */
         keep_error(run, strdup("apfsim: error: apf_set_inputs: robot-level inputs need the stage coupling and an "
@@ -547,6 +557,7 @@ APF_EXPORT int apf_set_inputs(apf_run *run, const double *inputs, int capacity)
 APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
 {
     if (!run || !metrics) return APF_ERR_ARGUMENT;
+    if (in_3d(run)) return APF_ERR_STATE; /* on every rank: the run's dimension is everyone's */
     const sim *s = &run->s;
     sim_metrics m;
     duty_checks_metrics(s, &m); /* collective */
