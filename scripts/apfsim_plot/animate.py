@@ -8,6 +8,9 @@ bodies overlap in the frame.
 Each frame reads one output row; the trails (paths so far) of at most --max-paths robots
 are read once, on the frames' rows and --trail-points rows spread over the run.
 
+A 3-D run (simulation.dimension = 3) moves on 3-D axes (animate_space): the obstacles and
+the workspace as spheres, no potential behind; each frame draws the whole figure.
+
     python -m apfsim_plot animate RUN -o run.gif [--fps 20] [--speed 1]
 """
 
@@ -17,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import model, scene
+from . import model, scene, scene3d
 from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
 
@@ -47,6 +50,9 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
             title: str | None = None):
     """Build the figure. Returns (fig, info): info['rows'] are the frames' output rows,
     info['update'](k) sets frame k and returns the artists that move."""
+    if run.dimension == 3:
+        return animate_space(run, fps, speed, max_frames, trail_points, max_paths, polygon,
+                             figsize, title)
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
 
@@ -132,9 +138,82 @@ def animate(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 6
                      trail_robots=trail_robots, artists=moving)
 
 
+def animate_space(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: int = 600,
+                  trail_points: int = 400, max_paths: int | None = scene.MAX_PATHS,
+                  polygon: str = "auto", figsize=(8.5, 6.5), title: str | None = None):
+    """A 3-D run's animation on 3-D axes (scene3d): the balls and the target fixed, the
+    robots, their trails and the formation moving; info as animate()'s, with 'box' and
+    'redraw' True (3-D artists are projected when the whole figure draws: no blitting)."""
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    p = run.params
+    rows = frame_rows(run.t, fps, speed, max_frames)
+    mode = scene.polygon_mode(polygon, p.n_edges, 1)
+    box = model.plot_box(p, scene3d.run_points(run))
+    colors = robot_colors(p.n_robots)
+    trail_robots = scene.path_robots(p.n_robots, max_paths)
+    trail_rows = np.union1d(scene.subsample_rows(run.n_rows, trail_points), rows)
+    trail_q = run.positions(trail_rows, trail_robots)
+    q0 = run.position(0)
+
+    fig = plt.figure(figsize=figsize, layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    scene3d.draw_balls(ax, p)
+    scene3d.draw_target(ax, p, 200.0)
+    scene3d.scatter(ax, q0, "start", s=scene.marker_size(p.n_robots, 20.0), facecolors="white",
+                    edgecolors="black", linewidths=0.6 if p.n_robots <= 1000 else 0.0)
+    style = scene.path_style(len(trail_robots))
+    trails = Line3DCollection([trail_q[:1, m, :] for m in range(len(trail_robots))],
+                              colors=[colors[i] for i in trail_robots],
+                              linewidths=style["linewidth"], alpha=style["alpha"])
+    trails.set_gid("trails")
+    ax.add_collection3d(trails)
+    formation = Line3DCollection(scene3d.formation_segments(q0, p.edges, mode), colors="black",
+                                 linewidths=1.0)
+    formation.set_gid("formation")
+    ax.add_collection3d(formation)
+    dots = scene3d.scatter(ax, q0, "robots", s=scene.marker_size(p.n_robots, 40.0), c=colors,
+                           edgecolors="black", linewidths=0.6 if p.n_robots <= 1000 else 0.0)
+    label = ax.text2D(0.02, 0.97, "", transform=ax.transAxes, ha="left", va="top",
+                      fontsize=12, family="monospace",
+                      bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
+    label.set_gid("time")
+    fig.legend(handles=scene.legend_handles(p.names, colors, scene3d.extras(
+        p, "formation" if mode != "none" else None)), loc="outside right upper", fontsize=8,
+        framealpha=0.9)
+    scene3d.frame_box(ax, box, title or scene.run_title(run, "animation in 3-D"))
+    width = max(len(f"{run.t[-1]:.3f}"), 5)
+
+    def update(k):
+        r = int(rows[k])
+        q = run.position(r)
+        upto = int(np.searchsorted(trail_rows, r, side="right"))
+        pick = scene.subsample_rows(upto, trail_points)
+        trails.set_segments([trail_q[pick, m, :] for m in range(len(trail_robots))])
+        formation.set_segments(scene3d.formation_segments(q, p.edges, mode))
+        dots._offsets3d = (q[:, 0], q[:, 1], q[:, 2])
+        label.set_text(f"t = {run.t[r]:{width}.3f}")
+        return (trails, formation, dots, label)
+
+    update(0)
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+    return fig, dict(rows=rows, update=update, polygon=mode, extent=box, box=box,
+                     trail_robots=trail_robots, artists=(trails, formation, dots, label),
+                     redraw=True)
+
+
 def render_frames(fig, info):
-    """Yield each frame as an RGB array (H, W, 3), drawing only what moves (blitting)."""
+    """Yield each frame as an RGB array (H, W, 3), drawing only what moves (blitting;
+    a 3-D figure, info['redraw']: the whole figure each frame)."""
     canvas = fig.canvas
+    if info.get("redraw"):
+        for k in range(len(info["rows"])):
+            info["update"](k)
+            canvas.draw()
+            yield np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        return
     ax = info["artists"][0].axes
     canvas.draw()                       # static content; animated artists are skipped
     background = canvas.copy_from_bbox(fig.bbox)

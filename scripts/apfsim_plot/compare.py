@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from . import model, scene
+from . import model, scene, scene3d
 from .cli import OKABE_ITO, ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .formation import LINESTYLES, MAX_LINES, ROW_BUDGET, wants_log
 from .reader import BLOCK_ELEMENTS, Run, open_run
@@ -86,7 +86,7 @@ def position_difference(a: Run, b: Run, max_rows: int | None = None) -> dict:
             _interpolated(other, iother, t[s:e])
         qA, qB = (qb_, qo) if which != "A" else (qo, qb_)
         d = qA - qB
-        dd = np.hypot(d[..., 0], d[..., 1])
+        dd = model.distances(d) if d.shape[-1] == 3 else np.hypot(d[..., 0], d[..., 1])
         if diff is not None:
             diff[s:e] = dd
         masked = np.where(np.isnan(dd), -np.inf, dd)
@@ -102,7 +102,7 @@ def position_difference(a: Run, b: Run, max_rows: int | None = None) -> dict:
 
 def _scene_key(p):
     discs = ([p.workspace] if p.workspace is not None else []) + p.obstacles
-    return tuple((float(d.center[0]), float(d.center[1]), d.radius) for d in discs)
+    return tuple(tuple(float(c) for c in d.center) + (d.radius,) for d in discs)
 
 
 def _label(run: Run) -> str:
@@ -116,14 +116,78 @@ def _label(run: Run) -> str:
 def plot(a: Run, b: Run, max_points: int | None = 2000,
          max_paths: int | None = scene.MAX_PATHS, grid: int = 200, figsize=(15.0, 6.5),
          title: str | None = None):
-    """Make the figure; returns (fig, info) with the drawn paths and the difference."""
-    import matplotlib.pyplot as plt
-    from matplotlib.lines import Line2D
-
+    """Make the figure; returns (fig, info) with the drawn paths and the difference (two
+    3-D runs: the paths on 3-D axes, _paths_space)."""
     pa = a.params
+    if a.dimension != b.dimension:
+        raise ApfsimError(f"{a.source} is a {a.dimension}-D run and {b.source} a "
+                          f"{b.dimension}-D run (simulation.dimension): nothing to compare")
     rows_a, robots_a, paths_a = trajectory_arrays(a, max_points, max_paths)
     rows_b, robots_b, paths_b = trajectory_arrays(b, max_points, max_paths)
     diff = position_difference(a, b)
+    if a.dimension == 3:
+        fig, ax, ax2, ca, index_a = _paths_space(a, b, paths_a, robots_a, paths_b, robots_b,
+                                                 figsize)
+    else:
+        fig, ax, ax2, ca, index_a = _paths_plane(a, b, paths_a, robots_a, paths_b, robots_b,
+                                                 grid, figsize)
+    _difference_panel(ax2, diff, ca, index_a)
+    names = diff["names"]
+    if title is None:
+        title = f"{pa.case} vs {b.params.case}: A = {a.source}, B = {b.source}"
+        if set(a.names) != set(b.names):
+            title += f" ({len(names)} robots in common)"
+    fig.suptitle(title)
+    return fig, dict(rows_a=rows_a, robots_a=robots_a, paths_a=paths_a, rows_b=rows_b,
+                     robots_b=robots_b, paths_b=paths_b, **diff)
+
+
+def _legend(a: Run, b: Run, ca):
+    from matplotlib.lines import Line2D
+    return scene.legend_handles(a.params.names, ca, [
+        Line2D([], [], color="black", lw=1.5, label=f"A  {_label(a)}"),
+        Line2D([], [], color="black", lw=1.5, ls=(0, (4, 2)), label=f"B  {_label(b)}"),
+        Line2D([], [], ls="none", marker="o", mfc="0.6", mec="black", label="end A"),
+        Line2D([], [], ls="none", marker="s", mfc="0.6", mec="black", label="end B"),
+    ])
+
+
+def _paths_space(a: Run, b: Run, paths_a, robots_a, paths_b, robots_b, figsize):
+    """The left panel of two 3-D runs: 3-D axes, both runs' paths, A's balls (B's too when
+    they differ), A's start and end, B's end."""
+    import matplotlib.pyplot as plt
+    pa = a.params
+    start_a, end_a = a.positions([0, a.n_rows - 1])
+    end_b = b.position(b.n_rows - 1)
+    box = model.plot_box(pa, np.concatenate([paths_a.reshape(-1, 3), paths_b.reshape(-1, 3),
+                                             start_a, end_a, end_b]))
+    fig = plt.figure(figsize=figsize, layout="constrained")
+    gs = fig.add_gridspec(1, 2, width_ratios=[1.0, 1.15])
+    ax = fig.add_subplot(gs[0, 0], projection="3d")
+    ax2 = fig.add_subplot(gs[0, 1])
+    scene3d.draw_balls(ax, pa)
+    if _scene_key(b.params) != _scene_key(pa):
+        scene3d.draw_balls(ax, b.params)
+    ca = robot_colors(pa.n_robots)
+    index_a = {n: i for i, n in enumerate(a.names)}
+    cb = [ca[index_a[n]] if n in index_a else "0.3" for n in b.names]
+    style = scene.path_style(max(len(robots_a), len(robots_b)))
+    scene3d.draw_paths(ax, paths_a, [ca[i] for i in robots_a], gid="paths_a", **style)
+    scene3d.draw_paths(ax, paths_b, [cb[i] for i in robots_b], linestyle=(0, (4, 2)),
+                       gid="paths_b", linewidth=style["linewidth"] * 1.4,
+                       alpha=style["alpha"] * 0.8)
+    scene3d.draw_markers(ax, pa, start_a, end_a, ca)
+    scene3d.scatter(ax, end_b, "end_b", s=scene.marker_size(b.n_robots, 30.0), marker="s",
+                    c=cb, edgecolors="black", linewidths=0.5 if b.n_robots <= 1000 else 0.0)
+    scene3d.frame_box(ax, box, "paths in 3-D")
+    ax.legend(handles=_legend(a, b, ca), fontsize=8, loc="upper left", framealpha=0.9)
+    return fig, ax, ax2, ca, index_a
+
+
+def _paths_plane(a: Run, b: Run, paths_a, robots_a, paths_b, robots_b, grid, figsize):
+    """The left panel of two plane runs: both runs' paths over A's potential."""
+    import matplotlib.pyplot as plt
+    pa = a.params
     start_a, end_a = a.positions([0, a.n_rows - 1])
     end_b = b.position(b.n_rows - 1)
     extent = model.plot_extent(pa, np.concatenate([paths_a.reshape(-1, 2),
@@ -149,14 +213,12 @@ def plot(a: Run, b: Run, max_points: int | None = 2000,
                c=cb, edgecolors="black", linewidths=0.5 if b.n_robots <= 1000 else 0.0,
                zorder=6, gid="end_b")
     scene.frame_scene(ax, extent, "paths")
-    handles = scene.legend_handles(pa.names, ca, [
-        Line2D([], [], color="black", lw=1.5, label=f"A  {_label(a)}"),
-        Line2D([], [], color="black", lw=1.5, ls=(0, (4, 2)), label=f"B  {_label(b)}"),
-        Line2D([], [], ls="none", marker="o", mfc="0.6", mec="black", label="end A"),
-        Line2D([], [], ls="none", marker="s", mfc="0.6", mec="black", label="end B"),
-    ])
-    ax.legend(handles=handles, fontsize=8, loc="upper left", framealpha=0.9)
+    ax.legend(handles=_legend(a, b, ca), fontsize=8, loc="upper left", framealpha=0.9)
+    return fig, ax, ax2, ca, index_a
 
+
+def _difference_panel(ax2, diff, ca, index_a):
+    """The right panel: |q_A - q_B| of each robot (or max and mean) versus time."""
     t, dd, names = diff["t"], diff["diff"], diff["names"]
     logscale = wants_log(dd if dd is not None else diff["max"], "auto", 1.5)
     if dd is not None:
@@ -179,13 +241,6 @@ def plot(a: Run, b: Run, max_points: int | None = 2000,
     ax2.set_title(f"position difference ({note})")
     ax2.grid(True, which="both", alpha=0.3)
     ax2.legend(fontsize=8, loc="best")
-    if title is None:
-        title = f"{pa.case} vs {b.params.case}: A = {a.source}, B = {b.source}"
-        if set(a.names) != set(b.names):
-            title += f" ({len(names)} robots in common)"
-    fig.suptitle(title)
-    return fig, dict(rows_a=rows_a, robots_a=robots_a, paths_a=paths_a, rows_b=rows_b,
-                     robots_b=robots_b, paths_b=paths_b, **diff)
 
 
 def add_arguments(ap):

@@ -88,7 +88,7 @@ def formation_series(run: Run, max_points: int | None = None) -> dict:
             for k in est:
                 est[k][a:b] = st[k]
         d = q - p.target
-        dd = np.hypot(d[..., 0], d[..., 1])
+        dd = model.distances(d) if run.dimension == 3 else np.hypot(d[..., 0], d[..., 1])
         if dist is not None:
             dist[a:b] = dd
         else:

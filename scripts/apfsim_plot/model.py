@@ -1,5 +1,5 @@
 """The model in numpy (docs/model.md): the potential phi, free space, clearances, edge
-lengths, and the plane area the plots show. Units are the run's own (free units)."""
+lengths, and the plane area the plots show; a 3-D run's phi, its slices and its box. Units are the run's own (free units)."""
 
 from __future__ import annotations
 
@@ -76,6 +76,8 @@ def clearance(params: Params, q: np.ndarray):
     Negative means inside an obstacle / outside the workspace.
     """
     q = np.asarray(q, dtype=float)
+    if q.shape[-1] == 3:                 # a 3-D run: balls
+        return _clearance_space(params, q)
     obs = np.stack([np.hypot(q[..., 0] - o.center[0], q[..., 1] - o.center[1]) - o.radius
                     for o in params.obstacles], axis=-1) if params.obstacles \
         else np.zeros(q.shape[:-1] + (0,))
@@ -84,6 +86,25 @@ def clearance(params: Params, q: np.ndarray):
         c = params.workspace.center
         ws = params.workspace.radius - np.hypot(q[..., 0] - c[0], q[..., 1] - c[1])
     return obs, ws
+
+
+def _clearance_space(params: Params, q: np.ndarray):
+    def dist(c):
+        d = q - c
+        return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+    obs = np.stack([dist(o.center) - o.radius for o in params.obstacles], axis=-1) \
+        if params.obstacles else np.zeros(q.shape[:-1] + (0,))
+    ws = params.workspace.radius - dist(params.workspace.center) \
+        if params.workspace is not None else None
+    return obs, ws
+
+
+def distances(d: np.ndarray) -> np.ndarray:
+    """|d| over the last axis of d (..., 2) or (..., 3): np.hypot in the plane (the
+    figures' numbers, bit for bit), the sum of squares in R^3."""
+    if d.shape[-1] == 3:
+        return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+    return np.hypot(d[..., 0], d[..., 1])
 
 
 def edge_lengths(q: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -97,6 +118,9 @@ def edge_lengths_ij(q: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """edge_lengths for the edges (i[k], j[k]), i and j contiguous (a caller that asks
     for many blocks of rows splits its edges once)."""
     q = np.asarray(q)
+    if q.shape[-1] == 3:                 # a 3-D run
+        d = np.take(q, i, axis=-2) - np.take(q, j, axis=-2)
+        return distances(d)
     x, y = np.ascontiguousarray(q[..., 0]), np.ascontiguousarray(q[..., 1])
     dx = np.take(x, i, axis=-1)
     dx -= np.take(x, j, axis=-1)
@@ -141,3 +165,115 @@ def potential_grid(params: Params, extent, n: int = 250, outside: float = np.nan
     ys = np.linspace(extent[2], extent[3], n)
     X, Y = np.meshgrid(xs, ys)
     return X, Y, phi(params, X, Y, outside=outside)
+
+
+# ---------------------------------------------------------------------------------------
+# 3-D runs (docs/model.md, "3-D"): the same formulas with |.| in R^3, balls for discs
+# ---------------------------------------------------------------------------------------
+
+def betas_space(params: Params, x, y, z):
+    """[beta_0 (workspace ball, when bounded), beta_1..beta_M (obstacle balls)] at (x, y, z)."""
+    out = []
+    if params.workspace is not None:
+        c, r = params.workspace.center, params.workspace.radius
+        dx, dy, dz = x - c[0], y - c[1], z - c[2]
+        out.append(r * r - (dx * dx + dy * dy + dz * dz))
+    for ob in params.obstacles:
+        c, r = ob.center, ob.radius
+        dx, dy, dz = x - c[0], y - c[1], z - c[2]
+        out.append((dx * dx + dy * dy + dz * dz) - r * r)
+    return out
+
+
+def phi_space(params: Params, x, y, z, outside: float | None = None) -> np.ndarray:
+    """phi at points (x, y, z) of a 3-D run, as phi() in the plane (the same logarithms;
+    outside as there)."""
+    x, y, z = (np.asarray(v, dtype=float) for v in (x, y, z))
+    tx, ty, tz = params.target
+    dx, dy, dz = x - tx, y - ty, z - tz
+    gamma = dx * dx + dy * dy + dz * dz
+    shape = np.broadcast(x, y, z).shape
+    free = np.ones(shape, dtype=bool)
+    bs = betas_space(params, x, y, z)
+    for b in bs:
+        free &= b > 0
+    if params.potential == "quadratic":
+        val = np.broadcast_to(0.5 * gamma, shape)
+        return val.copy() if outside is None else np.where(free, val, outside)
+    L = np.zeros(shape)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for b in bs:
+            L = L + np.log(np.where(b > 0, b, 1.0))
+        lg = np.log(gamma)
+        val = np.exp(lg - np.logaddexp(params.kappa * lg, L) / params.kappa)
+    return np.where(free, val, 1.0 if outside is None else outside)
+
+
+def parse_slice(text: str | None, params: Params):
+    """The plane of a 3-D potential figure: "AXIS=VALUE" (AXIS x, y or z), or None for
+    z = the target's z. Returns (axis index, value)."""
+    if text is None:
+        return 2, float(params.target[2])
+    axis, sep, value = text.partition("=")
+    axis = axis.strip().lower()
+    if not sep or axis not in ("x", "y", "z"):
+        raise ValueError(f"--slice {text!r}: expected AXIS=VALUE with AXIS x, y or z (e.g. z=1.0)")
+    try:
+        v = float(value)
+    except ValueError:
+        raise ValueError(f"--slice {text!r}: {value.strip()!r} is not a number") from None
+    if not np.isfinite(v):
+        raise ValueError(f"--slice {text!r}: the value must be finite")
+    return "xyz".index(axis), v
+
+
+def slice_axes(axis: int):
+    """The plane's two in-plane axes (u, v), in x, y, z order."""
+    return tuple(k for k in range(3) if k != axis)
+
+
+def slice_discs(params: Params, axis: int, value: float):
+    """The balls cut by the plane coordinate[axis] = value: [(kind, k, centre (2,) in the
+    plane's (u, v), radius)], kind "workspace" or "obstacle"; a ball the plane misses is
+    left out (radius sqrt(rho^2 - d^2), d the centre's distance to the plane)."""
+    u, v = slice_axes(axis)
+    out = []
+    balls = ([("workspace", 0, params.workspace)] if params.workspace is not None else []) + \
+        [("obstacle", k, ob) for k, ob in enumerate(params.obstacles)]
+    for kind, k, ball in balls:
+        d = value - float(ball.center[axis])
+        if abs(d) < ball.radius:
+            out.append((kind, k, np.array([ball.center[u], ball.center[v]]),
+                        float(np.sqrt(ball.radius ** 2 - d * d))))
+    return out
+
+
+def slice_grid(params: Params, axis: int, value: float, extent, n: int = 250,
+               outside: float = np.nan):
+    """U, V, PHI on an n x n grid of the plane coordinate[axis] = value over extent
+    (umin, umax, vmin, vmax) of its in-plane axes; values outside free space = outside."""
+    U, V = np.meshgrid(np.linspace(extent[0], extent[1], n), np.linspace(extent[2], extent[3], n))
+    xyz = [None, None, None]
+    a, b = slice_axes(axis)
+    xyz[a], xyz[b], xyz[axis] = U, V, np.full_like(U, value)
+    return U, V, phi_space(params, *xyz, outside=outside)
+
+
+def plot_box(params: Params, points: np.ndarray | None = None, grow: float = 0.15):
+    """(xmin, xmax, ymin, ymax, zmin, zmax) of a 3-D figure: a cube (equal aspect). The
+    workspace ball's box when bounded, else the box of the points, the target, the
+    robots' start and the obstacle balls, grown by `grow` of its size."""
+    if params.workspace is not None:
+        c, r = params.workspace.center, 1.04 * params.workspace.radius
+        return tuple(float(v) for k in range(3) for v in (c[k] - r, c[k] + r))
+    pts = [params.target.reshape(1, 3), params.positions.reshape(-1, 3)]
+    if points is not None:
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        pts.append(p[np.all(np.isfinite(p), axis=1)])
+    for o in params.obstacles:
+        pts.append(o.center.reshape(1, 3) + np.array([[-1, -1, -1], [1, 1, 1]]) * o.radius)
+    allp = np.concatenate(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    half = max(float(np.max(hi - lo)), 1e-9) * (0.5 + grow)
+    mid = (lo + hi) / 2
+    return tuple(float(v) for k in range(3) for v in (mid[k] - half, mid[k] + half))

@@ -30,7 +30,7 @@ NOT_RESOLVED = ("not a resolved configuration: give a run's run.cfg, or a config
 
 @dataclass
 class Disc:
-    center: np.ndarray   # (2,)
+    center: np.ndarray   # (2,); a 3-D run's balls: (3,)
     radius: float
 
 
@@ -67,6 +67,7 @@ class Params:
     integrator: str
     body_radii: np.ndarray = field(default_factory=lambda: np.zeros(0))   # (N,); 0: a point
     contact: str = "ignore"          # simulation.contact: "stop", "count" or "ignore"
+    dimension: int = 2               # simulation.dimension: 3 gives every vector above 3 components
     raw: dict = field(default_factory=dict, repr=False)   # the parsed configuration
 
     @property
@@ -189,19 +190,43 @@ def _vec2(value, name, src) -> np.ndarray:
     return arr
 
 
+def _vec(value, name, src, dimension: int = 2) -> np.ndarray:
+    """A vector of the run's dimension: [x, y] (the plane's message), or [x, y, z] in 3-D."""
+    if dimension == 2:
+        return _vec2(value, name, src)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.shape != (3,):
+        raise ApfsimError(f"{src}: {name} must be [x, y, z] (simulation.dimension = 3), "
+                          f"got {value!r}")
+    return arr
+
+
+def dimension_of(cfg: dict, src: str) -> int:
+    """simulation.dimension of a resolved configuration: 2 or 3; a run written before the
+    key existed is 2-D."""
+    sim = cfg.get("simulation", {}) if hasattr(cfg, "get") else {}
+    dim = sim.get("dimension", 2) if hasattr(sim, "get") else 2
+    if isinstance(dim, bool) or dim not in (2, 3):
+        raise ApfsimError(f"{src}: simulation.dimension must be 2 or 3, got {dim!r}")
+    return int(dim)
+
+
 def _num(value, name, src) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ApfsimError(f"{src}: {name} must be a number, got {value!r}")
     return float(value)
 
 
-def _disc(group, name, src) -> Disc:
+def _disc(group, name, src, dimension: int = 2) -> Disc:
     if not hasattr(group, "keys"):
         raise ApfsimError(f"{src}: {name} must be a group with center and radius")
     radius = _num(_key(group, "radius", name, src), f"{name}.radius", src)
     if not radius > 0:
         raise ApfsimError(f"{src}: {name}.radius must be > 0, got {radius!r}")
-    return Disc(_vec2(_key(group, "center", name, src), f"{name}.center", src), radius)
+    return Disc(_vec(_key(group, "center", name, src), f"{name}.center", src, dimension), radius)
 
 
 def case_name(config_path: str | None, fallback: str | None = None) -> str:
@@ -225,7 +250,9 @@ def complete_edges(n: int) -> np.ndarray:
 
 
 def robots_from_config(cfg: dict, src: str) -> Robots:
-    """The `robots` list of a resolved configuration."""
+    """The `robots` list of a resolved configuration (positions and velocities (N, 3) in
+    a 3-D run)."""
+    dim = dimension_of(cfg, src)
     robots = cfg.get("robots") if hasattr(cfg, "get") else None
     if robots is None:
         raise ApfsimError(f"{src}: no 'robots' list (not an apfsim configuration?)")
@@ -243,16 +270,16 @@ def robots_from_config(cfg: dict, src: str) -> Robots:
         if not isinstance(name, str) or not name:
             raise ApfsimError(f"{src}: {where}.name must be a non-empty string")
         names.append(name)
-        pos.append(_vec2(_key(r, "position", where, src), f"{where}.position", src))
-        vel.append(_vec2(_key(r, "velocity", where, src), f"{where}.velocity", src))
+        pos.append(_vec(_key(r, "position", where, src), f"{where}.position", src, dim))
+        vel.append(_vec(_key(r, "velocity", where, src), f"{where}.velocity", src, dim))
         mass.append(_num(_key(r, "mass", where, src), f"{where}.mass", src))
     if len(set(names)) != len(names):
         seen, dup = set(), set()
         for n in names:
             (dup if n in seen else seen).add(n)
         raise ApfsimError(f"{src}: duplicate robot names: {', '.join(sorted(dup))}")
-    return Robots(names, np.array(pos, dtype=float).reshape(-1, 2),
-                  np.array(vel, dtype=float).reshape(-1, 2), np.array(mass, dtype=float))
+    return Robots(names, np.array(pos, dtype=float).reshape(-1, dim),
+                  np.array(vel, dtype=float).reshape(-1, dim), np.array(mass, dtype=float))
 
 
 def formation_from_config(cfg: dict, robots: Robots, src: str):
@@ -338,7 +365,8 @@ def make_params(cfg: dict, source: str, case: str | None = None,
     if ptype not in ("quadratic", "navigation"):
         raise ApfsimError(f"{src}: potential.type must be \"quadratic\" or \"navigation\", "
                           f"got {ptype!r}")
-    target = _vec2(_key(pot, "target", "potential", src), "potential.target", src)
+    dim = dimension_of(cfg, src)
+    target = _vec(_key(pot, "target", "potential", src), "potential.target", src, dim)
     kappa = None
     if ptype == "navigation":
         kappa = _num(_key(pot, "kappa", "potential", src), "potential.kappa", src)
@@ -347,15 +375,18 @@ def make_params(cfg: dict, source: str, case: str | None = None,
     # The workspace and the obstacles bound free space for either potential (a run
     # stops when a robot leaves it); only the navigation function's phi depends on them.
     # No workspace group means an unbounded workspace (apfsim's schema).
-    workspace = (_disc(pot["workspace"], "potential.workspace", src)
+    workspace = (_disc(pot["workspace"], "potential.workspace", src, dim)
                  if "workspace" in pot else None)
     obs = _key(pot, "obstacles", "potential", src)
     if not isinstance(obs, (list, tuple)):
         raise ApfsimError(f"{src}: potential.obstacles must be a list of groups")
-    obstacles = [_disc(o, f"potential.obstacles[{k}]", src) for k, o in enumerate(obs)]
+    obstacles = [_disc(o, f"potential.obstacles[{k}]", src, dim) for k, o in enumerate(obs)]
 
     if robots is None:
         robots = robots_from_config(cfg, src)
+    if robots.positions.shape[1:] != (dim,):
+        raise ApfsimError(f"{src}: simulation.dimension = {dim}, but the robots' positions have "
+                          f"{robots.positions.shape[1]} components (files of another run?)")
     edges, rest_lengths = formation if formation is not None else \
         formation_from_config(cfg, robots, src)
 
@@ -374,7 +405,7 @@ def make_params(cfg: dict, source: str, case: str | None = None,
         coupling=text(sim, "coupling", "simulation"),
         integrator=text(sim, "integrator", "simulation"),
         body_radii=(radii := body_radii_from_config(cfg, len(robots.names), src)),
-        contact=contact_mode(cfg, radii), raw=cfg)
+        contact=contact_mode(cfg, radii), dimension=dim, raw=cfg)
 
 
 def load_params(path, case: str | None = None, apfsim=None) -> Params:

@@ -1,11 +1,12 @@
 """The one reader of apfsim runs, for both output formats (docs/output.md).
 
-- text: DIR/Robot<name>.dat per robot (rows t x vx y vy) and DIR/run.cfg; the robots and
+- text: DIR/Robot<name>.dat per robot (rows t x vx y vy; a 3-D run's t x vx y vy z vz) and
+  DIR/run.cfg; the robots and
   edges from DIR/robots.dat and DIR/edges.dat when the run has them (generated robots),
   else from run.cfg. A file whose last line is cut (an interrupted run) is read up to its
   last complete row, with a warning.
 - hdf5: DIR/trajectory.h5 (or the file itself): /time (T), /state (T, N, 4) with columns
-  x vx y vy, /robots/name, /robots/mass, /formation/edges (E, 2), /formation/rest_length,
+  x vx y vy (a 3-D run: (T, N, 6), x vx y vy z vz), /robots/name, /robots/mass, /formation/edges (E, 2), /formation/rest_length,
   and the resolved configuration as the root attribute `config`. /state is read lazily,
   a selection of rows and robots at a time, so that a run far larger than memory plots.
 
@@ -15,6 +16,8 @@
 
 open_run() returns a Run whose states are read through Run.states() / positions() /
 velocities() / iter_rows(); Run.q and Run.v read everything (small runs, tests).
+Run.dimension is 2 or 3 (simulation.dimension): positions and velocities have that many
+components, x, y (, z).
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ DATA_COLUMNS = ("t", "x", "vx", "y", "vy")
 # in the vx column (as HDF5's /state does) and 0 in vy
 UNICYCLE_DATA_COLUMNS = DATA_COLUMNS + ("heading",)
 STATE_COLUMNS = ("x", "vx", "y", "vy")
+# a 3-D run (docs/model.md, "3-D"): the plane's columns, then z and vz
+SPACE_DATA_COLUMNS = DATA_COLUMNS + ("z", "vz")
+SPACE_STATE_COLUMNS = STATE_COLUMNS + ("z", "vz")
 UNICYCLE_STATE_COLUMNS = ("x", "heading", "y", "unused")
 HDF5_NAME = "trajectory.h5"
 DIAGNOSTICS_NAME = "diagnostics.dat"
@@ -164,10 +170,7 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
     path = Path(path)
     fname = path.name
     version, header, names, data, cut, rows = _read_data_file(path, DATA_COLUMNS, extra=True)
-    if names == DATA_COLUMNS + ("z", "vz"):  # docs/model.md, "3-D"
-        raise ApfsimError(f"{fname}: a 3-D run's file (columns t x vx y vy z vz): the figures are not yet "
-                          f"available in 3-D (simulation.dimension = 3)")
-    if names not in (DATA_COLUMNS, UNICYCLE_DATA_COLUMNS):
+    if names not in (DATA_COLUMNS, UNICYCLE_DATA_COLUMNS, SPACE_DATA_COLUMNS):
         raise ApfsimError(f"{fname}: columns are {' '.join(names)!r}, expected "
                           f"{' '.join(DATA_COLUMNS)!r} (a file of another format)")
     if names == UNICYCLE_DATA_COLUMNS:  # x heading y 0: the HDF5 layout of a unicycle's state
@@ -187,6 +190,7 @@ def read_robot_file(path, warn_cut: bool = True) -> RobotFile:
         _cut_warning(fname, cut, rows, cut_at)
     rf = RobotFile(path, name, index, count, version, header.get("config"), data, cut, cut_at)
     rf.unicycle = names == UNICYCLE_DATA_COLUMNS
+    rf.dimension = 3 if names == SPACE_DATA_COLUMNS else 2
     return rf
 
 
@@ -215,6 +219,12 @@ def read_diagnostics(path) -> Diagnostics:
     if not path.exists():
         raise ApfsimError(f"{path}: no such file or directory")
     file = path / DIAGNOSTICS_NAME if path.is_dir() else path
+    if not file.is_file() and path.is_dir() and (path / "run.cfg").is_file():
+        from .params import dimension_of
+        if dimension_of(read_config(path / "run.cfg"), str(path / "run.cfg")) == 3:
+            raise ApfsimError(f"{path}: a 3-D run (simulation.dimension = 3): the energy "
+                              f"budget is not yet available in 3-D, so the run wrote no "
+                              f"{DIAGNOSTICS_NAME} (docs/model.md, \"3-D\")")
     if not file.is_file():
         raise ApfsimError(f"{path}: no {DIAGNOSTICS_NAME} (apfsim writes it into every "
                           f"output directory)")
@@ -259,9 +269,12 @@ def _table_rows(path: Path, ncol: int, what: str):
     return out
 
 
-def read_robots_table(path) -> Robots:
-    """DIR/robots.dat: one robot a row, index order: name x y vx vy mass."""
+def read_robots_table(path, dimension: int = 2) -> Robots:
+    """DIR/robots.dat: one robot a row, index order: name x y vx vy mass (a 3-D run:
+    name x y z vx vy vz mass)."""
     path = Path(path)
+    if dimension == 3:
+        return _read_space_robots_table(path)
     rows = _table_rows(path, 6, "name x y vx vy mass")
     if not rows:
         raise ApfsimError(f"{path.name}: no robots")
@@ -274,6 +287,21 @@ def read_robots_table(path) -> Robots:
     if len(set(names)) != len(names):
         raise ApfsimError(f"{path.name}: duplicate robot names")
     return Robots(names, vals[:, [0, 1]].copy(), vals[:, [2, 3]].copy(), vals[:, 4].copy())
+
+
+def _read_space_robots_table(path: Path) -> Robots:
+    """A 3-D run's robots.dat: name x y z vx vy vz mass."""
+    rows = _table_rows(path, 8, "name x y z vx vy vz mass (simulation.dimension = 3)")
+    if not rows:
+        raise ApfsimError(f"{path.name}: no robots")
+    names = [f[0] for _, f in rows]
+    bad = next((n for n, f in rows if not _all_float(f[1:])), None)
+    if bad is not None:
+        raise ApfsimError(f"{path.name}: line {bad} is not numeric")
+    vals = np.array([[float(v) for v in f[1:]] for _, f in rows]).reshape(-1, 7)
+    if len(set(names)) != len(names):
+        raise ApfsimError(f"{path.name}: duplicate robot names")
+    return Robots(names, vals[:, 0:3].copy(), vals[:, 3:6].copy(), vals[:, 6].copy())
 
 
 def _all_float(fields) -> bool:
@@ -340,7 +368,8 @@ def _count(sel, n):
 
 
 class _MemoryStates:
-    """A text run's states, all in memory: (T, N, 4), columns x vx y vy."""
+    """A text run's states, all in memory: (T, N, 4), columns x vx y vy (3-D: (T, N, 6),
+    x vx y vy z vz)."""
 
     def __init__(self, data: np.ndarray):
         self.data = data
@@ -372,9 +401,10 @@ class _HDF5States:
             rsel, pick = slice(lo, hi), robots - lo
             width = hi - lo
         n_robots = _count(robots, N)
+        width_state = self.shape[2]      # 4, or 6 in 3-D
         if out_rows == 0 or n_robots == 0:
-            return np.empty((out_rows, n_robots, 4))
-        block = max(1, BLOCK_ELEMENTS // max(4 * width, 1))
+            return np.empty((out_rows, n_robots, width_state))
+        block = max(1, BLOCK_ELEMENTS // max(width_state * width, 1))
         row_list = np.arange(*rows.indices(self.shape[0])) if isinstance(rows, slice) \
             else rows
 
@@ -390,7 +420,7 @@ class _HDF5States:
 
         if out_rows <= block:                 # one read, no copy
             return part(row_list)
-        out = np.empty((out_rows, n_robots, 4))
+        out = np.empty((out_rows, n_robots, width_state))
         for a in range(0, out_rows, block):
             chunk = row_list[a:a + block]
             out[a:a + len(chunk)] = part(chunk)
@@ -441,6 +471,11 @@ class Run:
         return self.params.n_robots
 
     @property
+    def dimension(self) -> int:
+        """2, or 3 for a 3-D run (simulation.dimension): the components of a position."""
+        return self.params.dimension
+
+    @property
     def stopped_early(self) -> bool:
         """True when the last row is before t_end (the run stopped on an error, or was
         interrupted)."""
@@ -450,7 +485,8 @@ class Run:
 
     # -- reading states --------------------------------------------------------------
     def states(self, rows=None, robots=None) -> np.ndarray:
-        """States (len(rows), len(robots), 4), columns x vx y vy. rows and robots: None
+        """States (len(rows), len(robots), 4), columns x vx y vy (a 3-D run: 6, x vx y vy
+        z vz). rows and robots: None
         (all), a slice, or integer indices (any order, repeats allowed)."""
         rs, rinv = _as_index(rows, self.n_rows, "rows")
         cs, cinv = _as_index(robots, self.n_robots, "robots")
@@ -462,13 +498,17 @@ class Run:
         return out
 
     def positions(self, rows=None, robots=None) -> np.ndarray:
-        """Positions (len(rows), len(robots), 2): x, y."""
+        """Positions (len(rows), len(robots), 2): x, y (a 3-D run: 3, x, y, z)."""
+        if self.dimension == 3:
+            return np.ascontiguousarray(self.states(rows, robots)[..., [0, 2, 4]])
         return np.ascontiguousarray(self.states(rows, robots)[..., [0, 2]])
 
     def velocities(self, rows=None, robots=None) -> np.ndarray:
         """Velocities (len(rows), len(robots), 2): vx, vy (a unicycle run's: not in its files, 0)."""
         if self.unicycle:
             return np.zeros(self.states(rows, robots).shape[:-1] + (2,))
+        if self.dimension == 3:
+            return np.ascontiguousarray(self.states(rows, robots)[..., [1, 3, 5]])
         return np.ascontiguousarray(self.states(rows, robots)[..., [1, 3]])
 
     def headings(self, rows=None, robots=None) -> np.ndarray | None:
@@ -483,10 +523,10 @@ class Run:
 
     def iter_rows(self, rows=None, robots=None, budget: int = BLOCK_ELEMENTS):
         """Yield (start, q) over the rows asked for, q = positions (k, M, 2) of a block of
-        consecutive entries rows[start:start + k], with k * M * 4 <= budget."""
+        consecutive entries rows[start:start + k], with k * M * 4 <= budget (3-D: 6)."""
         rows = np.arange(self.n_rows) if rows is None else np.asarray(rows, dtype=np.int64)
         m = _count(_as_index(robots, self.n_robots, "robots")[0], self.n_robots)
-        block = max(1, budget // max(4 * m, 1))
+        block = max(1, budget // max((6 if self.dimension == 3 else 4) * m, 1))
         for a in range(0, len(rows), block):
             yield a, self.positions(rows[a:a + block], robots)
 
@@ -518,7 +558,8 @@ def _text_robots_and_formation(outdir: Path, cfg: dict, src: str):
     """Robots and formation of a text run: robots.dat / edges.dat when present."""
     robots = formation = None
     if (outdir / "robots.dat").is_file():
-        robots = read_robots_table(outdir / "robots.dat")
+        from .params import dimension_of
+        robots = read_robots_table(outdir / "robots.dat", dimension_of(cfg, src))
     if (outdir / "edges.dat").is_file():
         if robots is None:
             from .params import robots_from_config
@@ -562,6 +603,10 @@ def read_text_run(outdir) -> Run:
         if rf.index is not None and (rf.index != i or rf.count != n):
             raise ApfsimError(f"Robot{name}.dat: header says index {rf.index} of "
                               f"{rf.count}, run.cfg has it at index {i} of {n}")
+        if rf.dimension != params.dimension:
+            raise ApfsimError(f"Robot{name}.dat: a {rf.dimension}-D run's file (columns "
+                              f"{' '.join(SPACE_DATA_COLUMNS if rf.dimension == 3 else DATA_COLUMNS)}), "
+                              f"run.cfg has simulation.dimension = {params.dimension}")
         rfs.append(rf)
 
     # An interrupted run: files cut inside their last line, and files with a row more
@@ -587,7 +632,7 @@ def read_text_run(outdir) -> Run:
             k = int(np.argmax(r.data[:rows, 0] != t))
             raise ApfsimError(f"Robot{r.name}.dat: output times differ from "
                               f"Robot{rfs[0].name}.dat at row {k + 1}")
-    data = np.empty((rows, n, 4))
+    data = np.empty((rows, n, 2 * params.dimension))
     for i, r in enumerate(rfs):
         data[:, i, :] = r.data[:rows, 1:]
     unicycle = bool(rfs[0].unicycle)
@@ -635,13 +680,14 @@ def read_hdf5_run(path) -> Run:
         cols = tuple(_h5_text(c) for c in np.atleast_1d(cols)) if not isinstance(
             cols, (str, bytes)) else tuple(_h5_text(cols).split())
         unicycle = cols == UNICYCLE_STATE_COLUMNS
-        if cols != STATE_COLUMNS and not unicycle:
+        space = cols == SPACE_STATE_COLUMNS
+        if cols != STATE_COLUMNS and not unicycle and not space:
             raise ApfsimError(f"{fname}: columns are {' '.join(cols)!r}, expected "
                               f"{' '.join(STATE_COLUMNS)!r}")
         version = _h5_text(attr("apfsim_version"))
         cfg_text = _h5_text(attr("config"))
         time = need("/time", 1)
-        state = need("/state", 3, 4)
+        state = need("/state", 3, 6 if space else 4)
         names_ds = need("/robots/name", 1)
         mass = need("/robots/mass", 1)
         edges_ds = need("/formation/edges", 2, 2)
@@ -683,7 +729,8 @@ def read_hdf5_run(path) -> Run:
         cfg = parse_config(cfg_text, src)
         states = _HDF5States(f, state, n_rows)
         first = states.read(slice(0, 1), slice(0, N))[0]
-        robots = Robots(names, first[:, [0, 2]].copy(), first[:, [1, 3]].copy(),
+        pos, vel = ([0, 2, 4], [1, 3, 5]) if space else ([0, 2], [1, 3])
+        robots = Robots(names, first[:, pos].copy(), first[:, vel].copy(),
                         np.asarray(mass[()], dtype=float))
         case_file = _h5_text(f.attrs["config_file"]) if "config_file" in f.attrs else None
         outdir = path.parent

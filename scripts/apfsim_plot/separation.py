@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import scene
+from . import model, scene
 from .cli import ApfsimError, check_output, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
 
@@ -32,7 +32,8 @@ def _all_pairs(q: np.ndarray, radii: np.ndarray):
     """Smallest separation and its pair at each row of q (k, N, 2), every pair."""
     i, j = np.triu_indices(q.shape[1], k=1)
     d = q[:, i, :] - q[:, j, :]
-    s = np.hypot(d[..., 0], d[..., 1]) - (radii[i] + radii[j])
+    s = (model.distances(d) if d.shape[-1] == 3 else np.hypot(d[..., 0], d[..., 1])) \
+        - (radii[i] + radii[j])
     k = np.nanargmin(s, axis=1)
     return s[np.arange(len(s)), k], i[k], j[k]
 
@@ -53,7 +54,8 @@ def _tree_row(q: np.ndarray, radii: np.ndarray):
         i, j = sorted((int(a[k]), int(nn[k, 1])))
         return bound, i, j
     i, j = pairs[:, 0], pairs[:, 1]
-    s = np.hypot(*(q[i] - q[j]).T) - radii[i] - radii[j]
+    s = (model.distances(q[i] - q[j]) if q.shape[-1] == 3 else np.hypot(*(q[i] - q[j]).T)) \
+        - radii[i] - radii[j]
     k = int(np.argmin(s))
     return float(s[k]), int(min(i[k], j[k])), int(max(i[k], j[k]))
 

@@ -9,6 +9,9 @@ LineCollection, subsampled to --max-points rows; beyond --max-paths robots, ever
 robot's path is drawn (every robot's start and end still are), so that runs of 10^5
 robots read only what is drawn.
 
+A 3-D run (simulation.dimension = 3) is drawn on 3-D axes (plot_space): the obstacles
+and the workspace as spheres, no potential behind the paths.
+
     python -m apfsim_plot trajectories RUN [-o FILE.png|.pdf|.svg] [--every DT]
 """
 
@@ -18,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import model, scene
+from . import model, scene, scene3d
 from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
 
@@ -65,6 +68,8 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
          levels: int = 20, figsize=(9.0, 7.5), title: str | None = None):
     """Make the figure. Returns (fig, info); info has what was drawn: 'rows', 'robots',
     'paths', 'snapshot_rows', 'polygon', 'every', 'extent'."""
+    if run.dimension == 3:
+        return plot_space(run, every, max_points, max_paths, polygon, figsize, title)
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
 
@@ -131,6 +136,55 @@ def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
     scene.frame_scene(ax, extent, title)
     info = dict(rows=rows, robots=robots, paths=paths, snapshot_rows=snaps, polygon=mode,
                 every=every, extent=extent, contacts=contacts)
+    return fig, info
+
+
+def plot_space(run: Run, every: float | None = None, max_points: int | None = 2000,
+               max_paths: int | None = scene.MAX_PATHS, polygon: str = "auto",
+               figsize=(9.0, 7.5), title: str | None = None):
+    """A 3-D run's figure (scene3d): 3-D axes with the paths, the formation every `every`,
+    the start and end positions, the target, the obstacle balls and the workspace sphere;
+    no potential behind them (a volume: `potential --slice` draws it on a plane). info as
+    plot()'s, with 'box' (the cube drawn) for 'extent'."""
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    p = run.params
+    span = float(run.t[-1] - run.t[0])
+    if every is None:
+        every = scene.nice_step(span)
+    rows, robots, paths = trajectory_arrays(run, max_points, max_paths)
+    snaps = scene.snapshot_rows(run.t, every)
+    mode = scene.polygon_mode(polygon, p.n_edges, len(snaps))
+    colors = robot_colors(p.n_robots)
+    snap_q = run.positions(snaps)
+    start, end = run.positions([0, run.n_rows - 1])
+    box = model.plot_box(p, np.concatenate([paths.reshape(-1, 3), start, end,
+                                            snap_q.reshape(-1, 3)]))
+
+    fig = plt.figure(figsize=figsize, layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    scene3d.draw_balls(ax, p)
+    seg = np.concatenate([scene3d.formation_segments(q, p.edges, mode) for q in snap_q])
+    if len(seg):
+        fc = Line3DCollection(seg, colors="black", linewidths=0.8, alpha=0.75)
+        fc.set_gid("formation")
+        ax.add_collection3d(fc)
+    scene3d.draw_paths(ax, paths, [colors[i] for i in robots], **scene.path_style(len(robots)))
+    scene3d.draw_markers(ax, p, start, end, colors)
+    label = None
+    if mode != "none" and len(seg):
+        label = ("formation outline" if mode == "hull" else "formation") + f", Δt = {every:g}"
+    fig.legend(handles=scene.legend_handles(p.names, colors, scene3d.extras(p, label)),
+               loc="outside right upper", fontsize=9, framealpha=0.9)
+    if title is None:
+        title = scene.run_title(run, "trajectories in 3-D")
+        if len(robots) < p.n_robots:
+            title += (f"\npaths of {len(robots)} of the {p.n_robots} robots "
+                      f"(every {robots[1] - robots[0]}-th)")
+    scene3d.frame_box(ax, box, title)
+    info = dict(rows=rows, robots=robots, paths=paths, snapshot_rows=snaps, polygon=mode,
+                every=every, extent=box, box=box, contacts=np.zeros((0, 3)))
     return fig, info
 
 
