@@ -409,11 +409,12 @@ def mode_model(args):
     table = (out / "case" / "robots.dat").read_text().splitlines()
     check("robots.dat: x y z vx vy vz", table[0].startswith("# name x y z vx vy vz mass") and
           [float(x) for x in table[4].split()[1:4]] == list(q0[3]), "\n".join(table))
-    plot = subprocess.run([sys.executable, "-m", "apfsim_plot", "trajectories", str(out / "case")], cwd=ROOT,
+    plot = subprocess.run([sys.executable, "-m", "apfsim_plot", "trajectories", str(out / "case"), "-o",
+                           str(out / "case" / "trajectories.png")], cwd=ROOT,
                           capture_output=True, text=True, timeout=120,
-                          env=dict(os.environ, PYTHONPATH=str(ROOT / "scripts")))
-    check("apfsim_plot refuses a 3-D run's files (not yet 3-D)",
-          plot.returncode != 0 and "not yet available in 3-D" in plot.stderr, plot.stderr[-800:])
+                          env=dict(os.environ, PYTHONPATH=str(ROOT / "scripts"), MPLBACKEND="Agg"))
+    check("apfsim_plot draws a 3-D run's files (3-D axes; tests/plots/test_space.py checks the figures)",
+          plot.returncode == 0 and (out / "case" / "trajectories.png").is_file(), plot.stderr[-800:])
     summary = json.loads((out / "case" / "summary.json").read_text())
     check("summary.json: 3-component centroid and target",
           len(summary["centroid"]) == 3 and summary["target"] == [2.5, 2.5, 1] and
