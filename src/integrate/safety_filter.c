@@ -2,6 +2,7 @@
 #include "integrate/safety_filter.h"
 
 #include "swarm/cells.h"
+#include "swarm/contact_list.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -34,7 +35,8 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     size_t owned = (size_t)(n_owned > 0 ? n_owned : 1);
     f->owned_radius = malloc(owned * sizeof *f->owned_radius);
     f->first = calloc(owned + 1, sizeof *f->first);
-    if (!f->owned_radius || !f->first ||
+    f->state = malloc(FILTER_STATE * owned * sizeof *f->state);
+    if (!f->owned_radius || !f->first || !f->state ||
         contact_halo_init_width(&f->halo, comm, n_owned, f->range + 2 * f->skin, f->skin / 2, FILTER_STATE) != 0) {
         safety_filter_destroy(f);
         return -1;
@@ -47,25 +49,25 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
 void safety_filter_destroy(safety_filter *f)
 {
     contact_halo_destroy(&f->halo);
-    free(f->owned_radius), free(f->index), free(f->state), free(f->radius);
+    free(f->owned_radius), free(f->state);
     free(f->first), free(f->neighbor), free(f->rows);
     memset(f, 0, sizeof *f);
 }
 
-/* The candidates' arrays for n robots. */
-static bool reserve_candidates(safety_filter *f, int n)
+/* The candidates as they are now: the pass's copy of the owned states, the halo's ghosts
+ * in place. */
+static void see_points(safety_filter *f)
 {
-    if (n <= f->capacity) return true;
-    int capacity = n > 2 * f->capacity ? n : 2 * f->capacity;
-    apf_index *index = realloc(f->index, (size_t)capacity * sizeof *index);
-    if (index) f->index = index;
-    double *state = realloc(f->state, FILTER_STATE * (size_t)capacity * sizeof *state);
-    if (state) f->state = state;
-    double *radius = realloc(f->radius, (size_t)capacity * sizeof *radius);
-    if (radius) f->radius = radius;
-    if (!index || !state || !radius) return false;
-    f->capacity = capacity;
-    return true;
+    f->points = (contact_points){.n = f->n_owned + (int)f->halo.n_ghosts,
+                                 .n_owned = f->n_owned,
+                                 .owned_q = f->state,
+                                 .owned_r = f->owned_radius,
+                                 .owned_index = f->owned_index,
+                                 .owned_stride = FILTER_STATE,
+                                 .ghost_q = f->halo.ghost_q,
+                                 .ghost_r = f->halo.ghost_r,
+                                 .ghost_index = f->halo.ghost_index,
+                                 .ghost_stride = FILTER_STATE};
 }
 
 /* A candidate of a list, by global index (the rows' order). */
@@ -84,20 +86,21 @@ static int compare_ranked(const void *a, const void *b)
  * global index. Returns 0 or -1 (memory). */
 static int build_lists(safety_filter *f)
 {
-    const int n = f->n_candidates;
+    const contact_points *p = &f->points;
+    const int n = p->n;
     const double cut = f->range + 2 * f->skin;
     f->longest = 0;
     f->first[0] = 0;
     if (f->n_owned == 0) return 0;
     double x0 = f->state[0], y0 = f->state[1];
     for (int k = 1; k < n; ++k) {
-        const double *q = f->state + FILTER_STATE * (size_t)k;
+        const double *q = contact_points_q(p, k);
         x0 = q[0] < x0 ? q[0] : x0, y0 = q[1] < y0 ? q[1] : y0;
     }
     cells c;
     if (cells_init(&c, n, x0, y0, cut) != 0) return -1;
     for (int k = 0; k < n; ++k)
-        cells_insert(&c, k, f->state + FILTER_STATE * (size_t)k);
+        cells_insert(&c, k, contact_points_q(p, k));
     long used = 0;
     int status = 0;
     ranked *segment = NULL;
@@ -110,7 +113,7 @@ static int build_lists(safety_filter *f)
                 int cx = c.cx[u] + dx, cy = c.cy[u] + dy;
                 for (int v = cells_first(&c, cx, cy); v >= 0 && status == 0; v = cells_next(&c, v)) {
                     if (v == u || !cells_in(&c, v, cx, cy)) continue;
-                    const double *qv = f->state + FILTER_STATE * (size_t)v;
+                    const double *qv = contact_points_q(p, v);
                     double ex = qu[0] - qv[0], ey = qu[1] - qv[1];
                     if (!(ex * ex + ey * ey < cut * cut)) continue;
                     if (count == segment_capacity) {
@@ -122,7 +125,7 @@ static int build_lists(safety_filter *f)
                         }
                         segment = grown, segment_capacity = grown_capacity;
                     }
-                    segment[count++] = (ranked){f->index[v], v};
+                    segment[count++] = (ranked){contact_points_index(p, v), v};
                 }
             }
         if (status != 0) break;
@@ -163,25 +166,11 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
         return -1;
     f->started = true;
     long n = f->n_owned + f->halo.n_ghosts;
-    bool ok = n <= INT32_MAX && reserve_candidates(f, (int)n);
+    bool ok = n <= INT32_MAX;
     if (ok) {
-        f->n_candidates = (int)n;
         if (f->n_owned > 0) memcpy(f->state, owned_states, FILTER_STATE * (size_t)f->n_owned * sizeof *f->state);
-        const long ghosts = f->halo.n_ghosts;
-        if (ghosts > 0)
-            memcpy(f->state + FILTER_STATE * (size_t)f->n_owned, f->halo.ghost_q,
-                   FILTER_STATE * (size_t)ghosts * sizeof *f->state);
-        if (rebuilt) {
-            if (f->n_owned > 0) {
-                memcpy(f->index, f->owned_index, (size_t)f->n_owned * sizeof *f->index);
-                memcpy(f->radius, f->owned_radius, (size_t)f->n_owned * sizeof *f->radius);
-            }
-            if (ghosts > 0) {
-                memcpy(f->index + f->n_owned, f->halo.ghost_index, (size_t)ghosts * sizeof *f->index);
-                memcpy(f->radius + f->n_owned, f->halo.ghost_r, (size_t)ghosts * sizeof *f->radius);
-            }
-            ok = build_lists(f) == 0;
-        }
+        see_points(f);
+        if (rebuilt) ok = build_lists(f) == 0;
     }
     return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
 }
@@ -196,10 +185,10 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double 
     const double range2 = f->range * f->range; /* squares: no root for the candidates out of range */
     for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
         int j = f->neighbor[k];
-        const double *t = f->state + FILTER_STATE * (size_t)j;
+        const double *t = contact_points_q(&f->points, j);
         double ex = s[0] - t[0], ey = s[1] - t[1];
         if (!(ex * ex + ey * ey < range2)) continue;
-        double distance = f->distance_bodies ? r_l + f->radius[j] : f->distance;
+        double distance = f->distance_bodies ? r_l + contact_points_r(&f->points, j) : f->distance;
         safety_set_add_pair(&set, t, t + 2, f->alpha, distance);
     }
     for (int k = 0; k < f->n_obstacles; ++k) {

@@ -29,6 +29,7 @@
 #include "model/safety.h"
 #include "parallel/contact_halo.h"
 #include "parallel/exchange.h"
+#include "swarm/contact_list.h"
 
 #include <stdbool.h>
 
@@ -42,11 +43,9 @@ typedef struct safety_filter {
     int n_owned;
     const apf_index *owned_index; /* the owned robots' global indices (the partition's); not owned */
     double *owned_radius;         /* n_owned body radii; owned */
-    /* the candidates of the pass: the owned robots, then the halo's ghosts */
-    int n_candidates, capacity;
-    apf_index *index;
-    double *state;  /* 4 each: the pass's q, v */
-    double *radius;
+    /* the candidates of the pass: the owned robots, then the halo's ghosts (in place) */
+    double *state;  /* n_owned x 4: the pass's q, v of the owned robots */
+    contact_points points;
     /* candidate lists (at the last build): owned robot l's in neighbor[first[l] .. first[l+1]) */
     int *first;     /* n_owned + 1 */
     int *neighbor;

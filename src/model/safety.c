@@ -97,11 +97,12 @@ static double set_note_h(safety_set *set, double h)
 }
 
 /* The row of one barrier (see the top of the file): unit normal n, gap, w = dgap/dt, the
- * curvature term kappa, A, the robot's share of the margin. Returns h. */
-static double set_append(safety_set *set, const double *normal, double gap, double w, double kappa,
-                         double alpha_sum, double share)
+ * curvature term kappa, A, the robot's share of the margin. Returns h. Inlined with dim a
+ * constant (2 or 3, set->dim): the loops unrolled, the same operations in the same order. */
+static inline __attribute__((always_inline)) double set_append(safety_set *set, const int dim, const double *normal,
+                                                               double gap, double w, double kappa, double alpha_sum,
+                                                               double share)
 {
-    const int dim = set->dim;
     double h, margin;
     if (gap > 0.0) {
         double root = sqrt(2.0 * alpha_sum * gap);
@@ -123,11 +124,12 @@ static double set_append(safety_set *set, const double *normal, double gap, doub
     return set_note_h(set, h);
 }
 
-/* The pair form against a point (q_j, v_j): also the obstacle's (v_j = 0, alpha_j = 0). */
-static double set_add_relative(safety_set *set, const double *q_j, const double *v_j, double alpha_j,
-                               double distance)
+/* The pair form against a point (q_j, v_j): also the obstacle's (v_j = 0, alpha_j = 0);
+ * dim a constant where inlined (set_add_relative_dim). */
+static inline __attribute__((always_inline)) double set_add_relative_in(safety_set *set, const int dim,
+                                                                        const double *q_j, const double *v_j,
+                                                                        double alpha_j, double distance)
 {
-    const int dim = set->dim;
     double dp[SAFETY_DIM_MAX] = {0.0}, dv[SAFETY_DIM_MAX] = {0.0};
     for (int d = 0; d < dim; ++d) {
         dp[d] = set->q[d] - q_j[d];
@@ -146,8 +148,15 @@ static double set_add_relative(safety_set *set, const double *q_j, const double 
         double t = dv[d] + w * normal[d]; /* dv minus its part along dp / |dp| */
         tangential2 += t * t;
     }
-    return set_append(set, normal, length - distance, w, tangential2 / length, alpha_sum,
+    return set_append(set, dim, normal, length - distance, w, tangential2 / length, alpha_sum,
                       set->alpha / alpha_sum);
+}
+
+static double set_add_relative(safety_set *set, const double *q_j, const double *v_j, double alpha_j,
+                               double distance)
+{
+    return set->dim == 2 ? set_add_relative_in(set, 2, q_j, v_j, alpha_j, distance)
+                         : set_add_relative_in(set, 3, q_j, v_j, alpha_j, distance);
 }
 
 double safety_set_add_pair(safety_set *set, const double *q_j, const double *v_j, double alpha_j,
@@ -191,7 +200,7 @@ double safety_set_add_workspace(safety_set *set, const double *center, double re
             normal[d] = set->v[d] / speed;
     }
     double w = -dot(dim, normal, set->v);
-    return set_append(set, normal, reach - length, w, kappa, set->alpha, 1.0);
+    return set_append(set, dim, normal, reach - length, w, kappa, set->alpha, 1.0);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -455,6 +464,45 @@ static double max_violation(int dim, const safety_halfspace *rows, int n_rows, c
     return worst;
 }
 
+/* The common case of a 2-D QP: no row violated at the optimum of the limit alone (a_des,
+ * or its projection on the disc), so that it is the answer. Computed with solve_plane's
+ * operations on that path (its plane the whole space: origin, e1, e2, the products by 1
+ * and 0 kept, so that the bits, signed zeros included, are its), the rows checked as it
+ * checks them and the result filled as safety_solve fills it; returns false, result
+ * untouched, when some row is violated (then the general construction decides). */
+static bool solve_unbound_2d(const problem *pb, const safety_halfspace *rows, int n_rows, const double *a_des,
+                             safety_result *result)
+{
+    const double centre0 = 0.0 - 0.0 * 1.0 - 0.0 * 0.0, centre1 = 0.0 - 0.0 * 0.0 - 0.0 * 1.0;
+    double radius = INFINITY;
+    if (isfinite(pb->limit)) {
+        double r2 = pb->limit * pb->limit - (centre0 * centre0 + centre1 * centre1);
+        if (r2 < -2.0 * pb->tol * pb->limit) return false;
+        radius = r2 > 0.0 ? sqrt(r2) : 0.0;
+    }
+    const double gc0 = pb->goal.target[0] - centre0, gc1 = pb->goal.target[1] - centre1;
+    double g1 = gc0 * 1.0 + gc1 * 0.0, g2 = gc0 * 0.0 + gc1 * 1.0;
+    double length = sqrt(g1 * g1 + g2 * g2);
+    if (length > radius) {
+        g1 *= radius / length;
+        g2 *= radius / length;
+    }
+    const double x0 = centre0 + g1 * 1.0 + g2 * 0.0, x1 = centre1 + g1 * 0.0 + g2 * 1.0;
+    double worst = -INFINITY;
+    for (int k = 0; k < n_rows; ++k) {
+        const double along = rows[k].normal[0] * x0 + rows[k].normal[1] * x1;
+        if (!(along - (rows[k].bound + pb->view.relax) <= pb->tol)) return false; /* NaN too, as there */
+        const double excess = along - rows[k].bound;
+        if (excess > worst) worst = excess;
+    }
+    result->a[0] = x0;
+    result->a[1] = x1;
+    result->changed = x0 != a_des[0] || x1 != a_des[1];
+    result->violation = n_rows > 0 ? worst : 0.0;
+    if (isfinite(pb->limit)) result->saturated = sqrt(x0 * x0 + x1 * x1) >= pb->limit * (1.0 - SAFETY_TOLERANCE);
+    return true;
+}
+
 void safety_solve(int dim, const safety_halfspace *rows, int n_rows, const double *a_des, double limit,
                   safety_result *result)
 {
@@ -471,6 +519,8 @@ void safety_solve(int dim, const safety_halfspace *rows, int n_rows, const doubl
     pb.tol = SAFETY_TOLERANCE * scale;
     for (int d = 0; d < dim; ++d)
         pb.goal.target[d] = a_des[d];
+
+    if (dim == 2 && solve_unbound_2d(&pb, rows, n_rows, a_des, result)) return;
 
     double x[SAFETY_DIM_MAX] = {0.0};
     int failed = -1;

@@ -139,25 +139,46 @@ static int refresh(contact_halo *h, const double *states, int stride)
     return 0;
 }
 
-int contact_halo_update(contact_halo *h, const double *states, int stride, const apf_index *index,
-                        const double *radius, bool first, bool *rebuilt)
+bool contact_halo_due(contact_halo *h, const double *states, int stride, bool first)
 {
     bool due = first;
+    h->moved = 0;
     if (!first) {
-        double moved = 0;
+        /* the largest squared displacement, then one root: sqrt is correctly rounded and
+         * monotone, so sqrt(max d^2) is max sqrt(d^2) bit for bit (NaN ignored by both) */
+        double moved2 = 0;
         for (int l = 0; l < h->n_owned; ++l) {
             const double *q = states + (size_t)stride * (size_t)l;
             double dx = q[0] - h->built[2 * l], dy = q[1] - h->built[2 * l + 1];
-            moved = fmax(moved, sqrt(dx * dx + dy * dy));
+            moved2 = fmax(moved2, dx * dx + dy * dy);
         }
-        due = h->size > 1 ? exchange_max(h->comm, moved) > h->half_skin : moved > h->half_skin;
+        double moved = sqrt(moved2);
+        h->moved = h->size > 1 ? exchange_max(h->comm, moved) : moved;
+        due = h->moved > h->half_skin;
     }
-    *rebuilt = due;
+    if (due) h->moved = 0; /* the build's positions will be the current ones */
+    return due;
+}
+
+int contact_halo_build(contact_halo *h, const double *states, int stride, const apf_index *index,
+                       const double *radius)
+{
     if (h->size == 1) { /* no other rank: only the build positions (for the next decision) */
-        if (due)
-            for (int l = 0; l < h->n_owned; ++l)
-                h->built[2 * l] = states[(size_t)stride * (size_t)l], h->built[2 * l + 1] = states[(size_t)stride * (size_t)l + 1];
+        for (int l = 0; l < h->n_owned; ++l)
+            h->built[2 * l] = states[(size_t)stride * (size_t)l], h->built[2 * l + 1] = states[(size_t)stride * (size_t)l + 1];
         return 0;
     }
-    return due ? build(h, states, stride, index, radius) : refresh(h, states, stride);
+    return build(h, states, stride, index, radius);
+}
+
+int contact_halo_refresh(contact_halo *h, const double *states, int stride)
+{
+    return h->size == 1 ? 0 : refresh(h, states, stride);
+}
+
+int contact_halo_update(contact_halo *h, const double *states, int stride, const apf_index *index,
+                        const double *radius, bool first, bool *rebuilt)
+{
+    *rebuilt = contact_halo_due(h, states, stride, first);
+    return *rebuilt ? contact_halo_build(h, states, stride, index, radius) : contact_halo_refresh(h, states, stride);
 }

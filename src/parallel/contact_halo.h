@@ -38,6 +38,8 @@ typedef struct contact_halo {
     double *ghost_q;  /* n_ghosts x width: position (then velocity) */
     double *ghost_r;  /* n_ghosts */
     long builds;      /* builds so far */
+    double moved;     /* after an update: the largest displacement of any rank's robot since the
+                         last build (0 at a build), the same on every rank */
 } contact_halo;
 
 /* An empty halo for n_owned robots, width 2. Returns 0 or -1 (memory, on this rank). */
@@ -46,6 +48,17 @@ int contact_halo_init(contact_halo *h, const apf_comm *comm, int n_owned, double
 int contact_halo_init_width(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin,
                             int width);
 void contact_halo_destroy(contact_halo *h);
+
+/* The update in its parts, for a caller that refreshes only when it needs the ghosts'
+ * states (all collective, each called on every rank or none):
+ * contact_halo_due: whether a build is due (first, or some robot moved more than half the
+ * skin since the last), with h->moved set (0 when due); then contact_halo_build (returns 0
+ * or -1 on every rank, out of memory) or, when the ghosts' states are wanted,
+ * contact_halo_refresh (0 or -1). */
+bool contact_halo_due(contact_halo *h, const double *states, int stride, bool first);
+int contact_halo_build(contact_halo *h, const double *states, int stride, const apf_index *index,
+                       const double *radius);
+int contact_halo_refresh(contact_halo *h, const double *states, int stride);
 
 /* Collective. The ghosts for the owned robots' current states (stride >= width values
  * each, position first), global indices index and radii radius: a build when first or due

@@ -29,10 +29,11 @@ typedef struct contact_duty {
     contact_list list;
     int n_owned;
     double *owned_radius; /* n_owned: the owned robots' body radii */
-    /* the candidates: owned robots, then contact ghosts (capacity: of the arrays) */
-    int n_candidates, capacity;
-    apf_index *index;
-    double *q, *r;
+    /* the candidates: owned robots (in the dynamics' states), then contact ghosts (the
+     * halo's), seen in place */
+    contact_points points;
+    double margin;    /* for rounding in the watched pairs' bound (contact_list_watched) */
+    double ghost_gap; /* the smallest gap of a pair with a ghost over the ranks (at the build) */
     /* the pairs in contact at the last look and at this one, sorted (a, b) */
     contact_pair *before, *now;
     long n_before, n_now, capacity_before, capacity_now;
@@ -51,24 +52,8 @@ static void contact_destroy(void *state)
     contact_duty *c = state;
     contact_halo_destroy(&c->halo);
     contact_list_destroy(&c->list);
-    free(c->owned_radius), free(c->index), free(c->q), free(c->r), free(c->before), free(c->now);
+    free(c->owned_radius), free(c->before), free(c->now);
     free(c);
-}
-
-/* The candidates' arrays for n robots. */
-static bool reserve_candidates(contact_duty *c, int n)
-{
-    if (n <= c->capacity) return true;
-    int capacity = n > 2 * c->capacity ? n : 2 * c->capacity;
-    apf_index *index = realloc(c->index, (size_t)capacity * sizeof *index);
-    if (index) c->index = index;
-    double *q = realloc(c->q, 2 * (size_t)capacity * sizeof *q);
-    if (q) c->q = q;
-    double *r = realloc(c->r, (size_t)capacity * sizeof *r);
-    if (r) c->r = r;
-    if (!index || !q || !r) return false;
-    c->capacity = capacity;
-    return true;
 }
 
 static bool append_contact(contact_duty *c, apf_index a, apf_index b)
@@ -84,56 +69,78 @@ static bool append_contact(contact_duty *c, apf_index a, apf_index b)
     return true;
 }
 
-/* The halo, the candidates and (after a halo build) the list, for the states of this
- * look. Returns true, or false on every rank when one ran out of memory. */
-static bool search(sim *s, contact_duty *c)
+/* The candidates as they are now: the owned robots' states and the halo's ghosts. */
+static void see_points(sim *s, contact_duty *c)
+{
+    c->points = (contact_points){.n = c->n_owned + (int)c->halo.n_ghosts,
+                                 .n_owned = c->n_owned,
+                                 .owned_q = s->dyn.states + STATE_PER_ROBOT * (size_t)s->pt.offset,
+                                 .owned_r = c->owned_radius,
+                                 .owned_index = s->pt.global + s->pt.offset,
+                                 .owned_stride = STATE_PER_ROBOT,
+                                 .ghost_q = c->halo.ghost_q,
+                                 .ghost_r = c->halo.ghost_r,
+                                 .ghost_index = c->halo.ghost_index,
+                                 .ghost_stride = 2};
+}
+
+/* The halo and (after a halo build) the list, for the states of this look; the pairs
+ * that need a look now into *watched. Returns true, or false on every rank when one ran
+ * out of memory.
+ *
+ * Why no contact is missed: between builds no robot moved farther than moved (the halo's,
+ * the largest over the ranks), so a pair's separation now is at least its gap at the build
+ * minus 2 moved (the triangle inequality on both centres). A pair with gap >= skin + 2 moved
+ * (+ a margin far above the rounding of the gaps, moved and the separations, all computed
+ * from the same stored positions) is therefore at least the skin apart now, neither in
+ * contact nor a candidate for the smallest separation below the skin: the list is sorted by
+ * gap, and only its first pairs, below that bound, are evaluated (every look; at a build,
+ * moved = 0: the pairs below the skin). Every pair below the skin now is in the list (its
+ * gap < 2 skin: contact_list.h). The ghosts' positions are refreshed only when a pair with a
+ * ghost is among them (the smallest such gap over the ranks, taken at the build, against
+ * the same bound: every rank decides alike, and the refresh is collective); the others'
+ * separations need no ghost position. tests/contact (the mutation check of
+ * check_contact.py) breaks the bound and sees the contacts missed. */
+static bool search(sim *s, contact_duty *c, long *watched)
 {
     const double *owned = s->dyn.states + STATE_PER_ROBOT * (size_t)s->pt.offset;
     const apf_index *global = s->pt.global + s->pt.offset;
-    bool rebuilt = false;
-    if (contact_halo_update(&c->halo, owned, STATE_PER_ROBOT, global, c->owned_radius, !c->started, &rebuilt) != 0)
-        return false;
-    c->started = true;
-    long n = c->n_owned + c->halo.n_ghosts;
-    bool ok = n <= INT32_MAX && reserve_candidates(c, (int)n); /* a rank's robots: int (params.h) */
-    if (ok) {
-        c->n_candidates = (int)n;
-        for (int l = 0; l < c->n_owned; ++l) {
-            c->q[2 * l] = owned[STATE_PER_ROBOT * (size_t)l];
-            c->q[2 * l + 1] = owned[STATE_PER_ROBOT * (size_t)l + 1];
+    bool ok = true;
+    *watched = 0;
+    if (contact_halo_due(&c->halo, owned, STATE_PER_ROBOT, !c->started)) {
+        ok = contact_halo_build(&c->halo, owned, STATE_PER_ROBOT, global, c->owned_radius) == 0;
+        c->started = true;
+        if (ok) {
+            see_points(s, c);
+            ok = c->n_owned + c->halo.n_ghosts <= INT32_MAX && /* a rank's robots: int (params.h) */
+                 contact_list_build(&c->list, &c->points, 2 * c->skin, c->cell) == 0;
         }
-        const long ghosts = c->halo.n_ghosts; /* none on one rank: no ghost arrays */
-        if (ghosts > 0) memcpy(c->q + 2 * c->n_owned, c->halo.ghost_q, 2 * (size_t)ghosts * sizeof *c->q);
-        if (rebuilt) {
-            if (c->n_owned > 0) {
-                memcpy(c->index, global, (size_t)c->n_owned * sizeof *c->index);
-                memcpy(c->r, c->owned_radius, (size_t)c->n_owned * sizeof *c->r);
-            }
-            if (ghosts > 0) {
-                memcpy(c->index + c->n_owned, c->halo.ghost_index, (size_t)ghosts * sizeof *c->index);
-                memcpy(c->r + c->n_owned, c->halo.ghost_r, (size_t)ghosts * sizeof *c->r);
-            }
-            ok = contact_list_build(&c->list, c->n_candidates, c->n_owned, c->index, c->q, c->r, 2 * c->skin,
-                                    c->cell) == 0;
-        }
+        if (!exchange_all_ok(s->comm, ok)) return false;
+        c->ghost_gap = c->halo.size > 1 ? exchange_min(s->comm, c->list.ghost_gap) : c->list.ghost_gap;
+    } else if (c->ghost_gap < c->skin + 2 * c->halo.moved + c->margin) {
+        if (contact_halo_refresh(&c->halo, owned, STATE_PER_ROBOT) != 0) return false; /* on every rank */
     }
-    return exchange_all_ok(s->comm, ok);
+    see_points(s, c);
+    *watched = contact_list_watched(&c->list, c->skin, c->halo.moved, c->margin);
+    return true;
 }
 
-/* The listed pairs' separations at step: the smallest, the contacts and their entries
+/* The watched pairs' separations at step: the smallest, the contacts and their entries
  * (not on a restart's first look, whose contacts the checkpoint counted). Returns false
  * when out of memory (on this rank). */
-static bool evaluate(contact_duty *c, long step, bool count_entries)
+static bool evaluate(contact_duty *c, long watched, long step, bool count_entries)
 {
     contact_pair *swap = c->before;
     long swap_capacity = c->capacity_before;
     c->before = c->now, c->n_before = c->n_now, c->capacity_before = c->capacity_now;
     c->now = swap, c->n_now = 0, c->capacity_now = swap_capacity;
-    for (long k = 0; k < c->list.n_pairs; ++k) {
+    const contact_points *p = &c->points;
+    for (long k = 0; k < watched; ++k) {
         int u = c->list.pair[k][0], v = c->list.pair[k][1];
-        double separation = contact_separation(c->q + 2 * u, c->r[u], c->q + 2 * v, c->r[v]);
+        double separation =
+            contact_separation(contact_points_q(p, u), contact_points_r(p, u), contact_points_q(p, v), contact_points_r(p, v));
         if (!(separation < c->skin)) continue;
-        apf_index a = c->index[u], b = c->index[v];
+        apf_index a = contact_points_index(p, u), b = contact_points_index(p, v);
         if (separation < c->min_separation ||
             (separation == c->min_separation && c->min_at[2] == step && contact_pair_before(a, b, c->min_at[0], c->min_at[1]))) {
             c->min_separation = separation;
@@ -158,8 +165,8 @@ static contact_pair lowest_contact(const sim *s, const contact_duty *c)
 /* A candidate's number on this rank, or -1. */
 static int candidate_of(const contact_duty *c, apf_index robot)
 {
-    for (int k = 0; k < c->n_candidates; ++k)
-        if (c->index[k] == robot) return k;
+    for (int k = 0; k < c->points.n; ++k)
+        if (contact_points_index(&c->points, k) == robot) return k;
     return -1;
 }
 
@@ -170,7 +177,10 @@ static void report_contact(sim *s, const contact_duty *c, contact_pair pair, lon
     const apf_params *p = &s->params;
     int u = candidate_of(c, pair.a), v = candidate_of(c, pair.b);
     if (u < 0 || v < 0) return; /* cannot happen: the pair was found here */
-    double separation = contact_separation(c->q + 2 * u, c->r[u], c->q + 2 * v, c->r[v]);
+    const contact_points *pts = &c->points;
+    const double *qa = contact_points_q(pts, u), *qb = contact_points_q(pts, v);
+    const double ra = contact_points_r(pts, u), rb = contact_points_r(pts, v);
+    double separation = contact_separation(qa, ra, qb, rb);
     char name_a[APF_NAME_MAX], name_b[APF_NAME_MAX], buffer[APF_NAME_MAX];
     const char *a = params_robot_name(p, pair.a, buffer);
     snprintf(name_a, sizeof name_a, "%s", a ? a : "?");
@@ -184,14 +194,13 @@ static void report_contact(sim *s, const contact_duty *c, contact_pair pair, lon
         sim_fail(s, APF_FAIL_CONFIG,
                  "robots %s and %s overlap at the start: positions (%.10g, %.10g) and (%.10g, %.10g), distance "
                  "%.10g < body radii %g + %g: expected bodies apart (simulation.contact = \"%s\")",
-                 name_a, name_b, c->q[2 * u], c->q[2 * u + 1], c->q[2 * v], c->q[2 * v + 1],
-                 separation + c->r[u] + c->r[v], c->r[u], c->r[v], c->mode == CONTACT_STOP ? "stop" : "count");
+                 name_a, name_b, qa[0], qa[1], qb[0], qb[1], separation + ra + rb, ra, rb,
+                 c->mode == CONTACT_STOP ? "stop" : "count");
     else
         sim_fail(s, APF_FAIL_ROBOT_COLLISION,
                  "robots %s and %s collided (bodies of radii %g and %g, separation %.10g) at t = %.10g (step %ld of "
                  "%ld), positions (%.10g, %.10g) and (%.10g, %.10g)",
-                 name_a, name_b, c->r[u], c->r[v], separation, t, step, p->steps, c->q[2 * u], c->q[2 * u + 1],
-                 c->q[2 * v], c->q[2 * v + 1]);
+                 name_a, name_b, ra, rb, separation, t, step, p->steps, qa[0], qa[1], qb[0], qb[1]);
     fprintf(diagnostics_stream(), "apfsim: error: %s\n", s->end.reason);
     fflush(diagnostics_stream());
 }
@@ -201,8 +210,9 @@ static int contact_call(sim *s, void *state, sim_point point, long step)
     (void)point;
     contact_duty *c = state;
     timers_start(&s->time, TIMER_CHECK);
-    bool ok = search(s, c);
-    ok = exchange_all_ok(s->comm, ok && evaluate(c, step, !s->repeating_look));
+    long watched = 0;
+    bool ok = search(s, c, &watched);
+    ok = exchange_all_ok(s->comm, ok && evaluate(c, watched, step, !s->repeating_look));
     timers_stop(&s->time, TIMER_CHECK);
     if (!ok) {
         if (s->rank == 0) fprintf(diagnostics_stream(), "apfsim: error: contact search: out of memory\n");
@@ -291,6 +301,7 @@ int duty_contact_register(sim *s)
     c->skin = params_contact_skin(p);
     double r_max = params_body_radius_max(p);
     c->cell = 2 * r_max + 2 * c->skin;
+    c->margin = 1e-9 * c->cell; /* the listed pairs' centres are less than 2 cells apart */
     c->n_owned = s->pt.n_owned;
     c->min_separation = HUGE_VAL;
     c->min_at[0] = c->min_at[1] = c->min_at[2] = -1;
