@@ -53,6 +53,12 @@ int params_model(const apf_params *params)
     return params->robots && params->n_robots > 0 ? params->robots[0].model.model : params->layout.model.model;
 }
 
+bool params_uniform_radius(const apf_params *params, double *radius)
+{
+    *radius = params->layout.body_radius;
+    return !params->robots;
+}
+
 double params_body_radius_max(const apf_params *params)
 {
     if (!params->robots) return params->layout.body_radius;

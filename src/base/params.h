@@ -285,6 +285,9 @@ bool params_names_on_owners(const apf_params *params);
 /* Robot k's body radius (a list's, or the layout's for every robot), and the largest over
  * the swarm (a whole swarm's loop over its robots; a spread swarm's layout radius). */
 double params_robot_radius(const apf_params *params, apf_index k);
+/* Whether every robot has the same body radius (a layout's): then *radius is it, and a
+ * per-robot array of radii is not needed. */
+bool params_uniform_radius(const apf_params *params, double *radius);
 double params_body_radius_max(const apf_params *params);
 /* Whether the safety filter is on (control.safety.type = "barrier"). */
 bool params_safety_on(const apf_params *params);

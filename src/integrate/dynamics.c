@@ -208,6 +208,7 @@ static inline __attribute__((always_inline)) void derivative_pass(dynamics *dyn,
                                                                   double *restrict ydot)
 {
     dynamics_pass pass = dynamics_pass_begin(dyn);
+    dynamics_pass_prepare(&pass, variant);
     const int n = dyn->n_owned;
     for (int l = 0; l < n; ++l) {
         double d[STATE_PER_ROBOT];

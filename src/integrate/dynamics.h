@@ -227,6 +227,7 @@ static inline unsigned dynamics_pass_variant(const dynamics *dyn) { return dyn->
 /* A derivative pass over the owned robots at dyn->states, for a loop that uses each robot's
  * derivative as soon as it is computed (no stored slope):
  *     dynamics_pass pass = dynamics_pass_begin(dyn);   (the formation forces)
+ *     dynamics_pass_prepare(&pass, variant);           (the filter's QPs, if on)
  *     for each owned robot l: dynamics_pass_robot(&pass, l, variant, d);
  *     dynamics_pass_end(dyn, &pass);                    (counts it; D, P into dyn->power)
  * variant = dynamics_pass_variant(dyn), passed as a constant by a caller that specializes
@@ -273,8 +274,10 @@ static inline dynamics_pass dynamics_pass_begin(dynamics *dyn)
     return pass;
 }
 
-/* Owned robot l's derivative d (4 values, the state layout) in the pass. */
-static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned variant, double d[STATE_PER_ROBOT])
+/* Owned robot l's derivative d (4 values, the state layout) in the pass, computed. */
+static inline __attribute__((always_inline)) void dynamics_pass_robot_computed(dynamics_pass *pass, int l,
+                                                                               unsigned variant,
+                                                                               double d[STATE_PER_ROBOT])
 {
     const bool quadratic = variant & PASS_QUADRATIC, powers = variant & PASS_POWERS;
     const double *st = pass->states + STATE_PER_ROBOT * (size_t)l;
@@ -320,6 +323,41 @@ static inline void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned vari
             if (powers) pass->input += dynamics_limit_power(scale, ax, ay, st);
         }
     }
+}
+
+/* With the filter (PASS_SAFETY), before the pass's loop (dynamics_pass_prepare): every
+ * owned robot's derivative computed at once, its velocity part d[2], d[3] kept in its slot
+ * of dyn->force (the scratch of the pass, read only by robot l's own derivative, before it
+ * is overwritten), the powers summed in the loop's order. The QPs read the neighbours'
+ * states of the pass, which the fused RK4 loop overwrites as it goes: computed before it,
+ * they read them in place (no copy of the states). */
+static inline __attribute__((always_inline)) void dynamics_pass_prepare(dynamics_pass *pass, unsigned variant)
+{
+    if (!(variant & PASS_SAFETY)) return;
+    double *kept = pass->dyn->force + 2 * (size_t)pass->dyn->offset;
+    const int n = pass->dyn->n_owned;
+    for (int l = 0; l < n; ++l) {
+        double d[STATE_PER_ROBOT];
+        dynamics_pass_robot_computed(pass, l, variant, d);
+        kept[2 * (size_t)l] = d[2];
+        kept[2 * (size_t)l + 1] = d[3];
+    }
+}
+
+/* Owned robot l's derivative d (4 values, the state layout) in the pass (prepared by
+ * dynamics_pass_prepare). */
+static inline __attribute__((always_inline)) void dynamics_pass_robot(dynamics_pass *pass, int l, unsigned variant,
+                                                                      double d[STATE_PER_ROBOT])
+{
+    if (variant & PASS_SAFETY) { /* computed by dynamics_pass_prepare */
+        const double *st = pass->states + STATE_PER_ROBOT * (size_t)l;
+        d[0] = st[2];
+        d[1] = st[3];
+        d[2] = pass->force[2 * (size_t)l];
+        d[3] = pass->force[2 * (size_t)l + 1];
+        return;
+    }
+    dynamics_pass_robot_computed(pass, l, variant, d);
 }
 
 /* D and P from a pass's sums. */

@@ -104,6 +104,7 @@ static inline __attribute__((always_inline)) void fused_stage(dynamics *dyn, int
 {
     const stage_use use = stage_use_of(s, h);
     dynamics_pass pass = dynamics_pass_begin(dyn);
+    dynamics_pass_prepare(&pass, variant);
     const int n = dyn->n_owned;
     for (int l = 0; l < n; ++l) {
         double d[STATE_PER_ROBOT];

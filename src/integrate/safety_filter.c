@@ -33,15 +33,18 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     f->workspace = params->workspace;
     f->h_min = f->h_window = INFINITY;
     size_t owned = (size_t)(n_owned > 0 ? n_owned : 1);
-    f->owned_radius = malloc(owned * sizeof *f->owned_radius);
+    /* the radii: one for all (a layout: no array), else each owned robot's */
+    double uniform = 0;
+    bool one_radius = params_uniform_radius(params, &uniform);
+    f->owned_radius = one_radius ? NULL : malloc(owned * sizeof *f->owned_radius);
     f->first = calloc(owned + 1, sizeof *f->first);
-    f->state = malloc(FILTER_STATE * owned * sizeof *f->state);
-    if (!f->owned_radius || !f->first || !f->state ||
+    if ((!one_radius && !f->owned_radius) || !f->first ||
         contact_halo_init_width(&f->halo, comm, n_owned, f->range + 2 * f->skin, f->skin / 2, FILTER_STATE) != 0) {
         safety_filter_destroy(f);
         return -1;
     }
-    for (int l = 0; l < n_owned; ++l)
+    f->halo.uniform_radius = uniform;
+    for (int l = 0; !one_radius && l < n_owned; ++l)
         f->owned_radius[l] = params_robot_radius(params, owned_index[l]);
     return 0;
 }
@@ -49,19 +52,20 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
 void safety_filter_destroy(safety_filter *f)
 {
     contact_halo_destroy(&f->halo);
-    free(f->owned_radius), free(f->state);
+    free(f->owned_radius);
     free(f->first), free(f->neighbor), free(f->rows);
     memset(f, 0, sizeof *f);
 }
 
-/* The candidates as they are now: the pass's copy of the owned states, the halo's ghosts
- * in place. */
-static void see_points(safety_filter *f)
+/* The candidates as they are now: the pass's owned states and the halo's ghosts, in place
+ * (the pass computes every QP before it writes a state: dynamics_pass_prepare). */
+static void see_points(safety_filter *f, const double *owned_states)
 {
     f->points = (contact_points){.n = f->n_owned + (int)f->halo.n_ghosts,
                                  .n_owned = f->n_owned,
-                                 .owned_q = f->state,
+                                 .owned_q = owned_states,
                                  .owned_r = f->owned_radius,
+                                 .uniform_r = f->halo.uniform_radius,
                                  .owned_index = f->owned_index,
                                  .owned_stride = FILTER_STATE,
                                  .ghost_q = f->halo.ghost_q,
@@ -92,7 +96,7 @@ static int build_lists(safety_filter *f)
     f->longest = 0;
     f->first[0] = 0;
     if (f->n_owned == 0) return 0;
-    double x0 = f->state[0], y0 = f->state[1];
+    double x0 = contact_points_q(p, 0)[0], y0 = contact_points_q(p, 0)[1];
     for (int k = 1; k < n; ++k) {
         const double *q = contact_points_q(p, k);
         x0 = q[0] < x0 ? q[0] : x0, y0 = q[1] < y0 ? q[1] : y0;
@@ -106,7 +110,7 @@ static int build_lists(safety_filter *f)
     ranked *segment = NULL;
     long segment_capacity = 0;
     for (int u = 0; u < f->n_owned && status == 0; ++u) {
-        const double *qu = f->state + FILTER_STATE * (size_t)u;
+        const double *qu = contact_points_q(p, u);
         long count = 0;
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy) {
@@ -168,8 +172,7 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
     long n = f->n_owned + f->halo.n_ghosts;
     bool ok = n <= INT32_MAX;
     if (ok) {
-        if (f->n_owned > 0) memcpy(f->state, owned_states, FILTER_STATE * (size_t)f->n_owned * sizeof *f->state);
-        see_points(f);
+        see_points(f, owned_states);
         if (rebuilt) ok = build_lists(f) == 0;
     }
     return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
@@ -177,8 +180,8 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
 
 bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double friction_rate, double a[2])
 {
-    const double *s = f->state + FILTER_STATE * (size_t)l;
-    const double r_l = f->owned_radius[l];
+    const double *s = contact_points_q(&f->points, l);
+    const double r_l = contact_points_r(&f->points, l);
     safety_set set;
     safety_set_init(&set, f->dim, f->rows, f->row_capacity);
     safety_set_begin(&set, s, s + 2, f->alpha, friction_rate, f->gamma);

@@ -15,8 +15,9 @@
  * box, refreshed at every pass, rebuilt when some robot moved more than half the skin,
  * the skin being max(range / 4, r_max)), and a candidate list per owned robot (its
  * candidates within range + 2 skin at the build, sorted by global index), rebuilt with the
- * halo. The pass's states are copied at its start (safety_filter_begin, collective): the
- * fused RK4 loop overwrites the owned states with the next stage's as it goes.
+ * halo. The pass's owned states are read in place (safety_filter_begin, collective, gives
+ * them): the pass computes every robot's QP before the fused RK4 loop overwrites any of
+ * them with the next stage's (dynamics_pass_prepare).
  *
  * The ledger (this rank's owned robots, summed over the ranks by the summary): stages
  * filtered (the answer differs from a_i), saturated (the limit active at the answer),
@@ -42,10 +43,9 @@ typedef struct safety_filter {
     contact_halo halo;        /* the other ranks' robots within reach, with their states */
     int n_owned;
     const apf_index *owned_index; /* the owned robots' global indices (the partition's); not owned */
-    double *owned_radius;         /* n_owned body radii; owned */
+    double *owned_radius;         /* n_owned body radii (NULL: all halo.uniform_radius); owned */
     /* the candidates of the pass: the owned robots, then the halo's ghosts (in place) */
-    double *state;  /* n_owned x 4: the pass's q, v of the owned robots */
-    contact_points points;
+    contact_points points; /* the pass's: owned states (4 each), then the halo's ghosts */
     /* candidate lists (at the last build): owned robot l's in neighbor[first[l] .. first[l+1]) */
     int *first;     /* n_owned + 1 */
     int *neighbor;

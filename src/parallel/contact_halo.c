@@ -89,7 +89,7 @@ static int build(contact_halo *h, const double *states, int stride, const apf_in
                 const double *q = states + (size_t)stride * (size_t)l;
                 if (box_distance(boxes + 4 * r, q) < h->reach) {
                     h->send_owned[k] = l;
-                    records[k] = (halo_record){index[l], {q[0], q[1], 0, 0}, radius[l]};
+                    records[k] = (halo_record){index[l], {q[0], q[1], 0, 0}, radius ? radius[l] : h->uniform_radius};
                     if (width == 4) records[k].s[2] = q[2], records[k].s[3] = q[3];
                     ++k;
                 }

@@ -38,6 +38,7 @@ typedef struct contact_halo {
     double *ghost_q;  /* n_ghosts x width: position (then velocity) */
     double *ghost_r;  /* n_ghosts */
     long builds;      /* builds so far */
+    double uniform_radius; /* the owned robots' radius when a build is given none (NULL) */
     double moved;     /* after an update: the largest displacement of any rank's robot since the
                          last build (0 at a build), the same on every rank */
 } contact_halo;
@@ -61,7 +62,7 @@ int contact_halo_build(contact_halo *h, const double *states, int stride, const 
 int contact_halo_refresh(contact_halo *h, const double *states, int stride);
 
 /* Collective. The ghosts for the owned robots' current states (stride >= width values
- * each, position first), global indices index and radii radius: a build when first or due
+ * each, position first), global indices index and radii radius (NULL: all h->uniform_radius): a build when first or due
  * (*rebuilt then true), else a refresh of the ghosts' positions. Returns 0, or -1 on every
  * rank when one ran out of memory. On one rank: no ghosts, only the build decision. */
 int contact_halo_update(contact_halo *h, const double *states, int stride, const apf_index *index,

@@ -28,7 +28,7 @@ typedef struct contact_duty {
     contact_halo halo;
     contact_list list;
     int n_owned;
-    double *owned_radius; /* n_owned: the owned robots' body radii */
+    double *owned_radius; /* n_owned: the owned robots' body radii (NULL: all halo.uniform_radius) */
     /* the candidates: owned robots (in the dynamics' states), then contact ghosts (the
      * halo's), seen in place */
     contact_points points;
@@ -76,6 +76,7 @@ static void see_points(sim *s, contact_duty *c)
                                  .n_owned = c->n_owned,
                                  .owned_q = s->dyn.states + STATE_PER_ROBOT * (size_t)s->pt.offset,
                                  .owned_r = c->owned_radius,
+                                 .uniform_r = c->halo.uniform_radius,
                                  .owned_index = s->pt.global + s->pt.offset,
                                  .owned_stride = STATE_PER_ROBOT,
                                  .ghost_q = c->halo.ghost_q,
@@ -306,9 +307,13 @@ int duty_contact_register(sim *s)
     c->min_separation = HUGE_VAL;
     c->min_at[0] = c->min_at[1] = c->min_at[2] = -1;
     c->last_ok = -1;
-    c->owned_radius = malloc((size_t)(c->n_owned > 0 ? c->n_owned : 1) * sizeof *c->owned_radius);
-    int status = c->owned_radius ? contact_halo_init(&c->halo, s->comm, c->n_owned, c->cell, c->skin / 2) : -1;
-    for (int l = 0; status == 0 && l < c->n_owned; ++l)
+    /* the radii: one for all (a layout: no array), else each owned robot's */
+    double uniform = 0;
+    bool one_radius = params_uniform_radius(p, &uniform);
+    c->owned_radius = one_radius ? NULL : malloc((size_t)(c->n_owned > 0 ? c->n_owned : 1) * sizeof *c->owned_radius);
+    int status = one_radius || c->owned_radius ? contact_halo_init(&c->halo, s->comm, c->n_owned, c->cell, c->skin / 2) : -1;
+    c->halo.uniform_radius = uniform;
+    for (int l = 0; status == 0 && !one_radius && l < c->n_owned; ++l)
         c->owned_radius[l] = params_robot_radius(p, s->pt.global[s->pt.offset + l]);
     c->s = s;
     if (status == 0) status = sim_add_hook(s, &contact_hook, c);

@@ -73,7 +73,7 @@ int contact_list_build(contact_list *list, const contact_points *p, double cut, 
     int status = 0;
     for (int u = 0; u < p->n_owned && status == 0; ++u) {
         const double *qu = contact_points_q(p, u);
-        const double ru = p->owned_r[u];
+        const double ru = contact_points_r(p, u);
         const apf_index iu = p->owned_index[u];
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy) {

@@ -16,11 +16,12 @@
 #include <stddef.h>
 
 /* A rank's robots as the lists see them, without a copy: candidate k < n_owned is owned
- * robot k (position owned_q + owned_stride k), candidate n_owned + g ghost g (ghost_q +
- * ghost_stride g). */
+ * robot k (position owned_q + owned_stride k, radius owned_r[k], or uniform_r for all when
+ * owned_r is NULL), candidate n_owned + g ghost g (ghost_q + ghost_stride g). */
 typedef struct contact_points {
     int n, n_owned;
     const double *owned_q, *owned_r;
+    double uniform_r;
     const apf_index *owned_index;
     int owned_stride;
     const double *ghost_q, *ghost_r;
@@ -35,7 +36,7 @@ static inline const double *contact_points_q(const contact_points *p, int k)
 }
 static inline double contact_points_r(const contact_points *p, int k)
 {
-    return k < p->n_owned ? p->owned_r[k] : p->ghost_r[k - p->n_owned];
+    return k < p->n_owned ? (p->owned_r ? p->owned_r[k] : p->uniform_r) : p->ghost_r[k - p->n_owned];
 }
 static inline apf_index contact_points_index(const contact_points *p, int k)
 {
