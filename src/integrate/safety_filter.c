@@ -32,6 +32,7 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     f->has_workspace = params->has_workspace;
     f->workspace = params->workspace;
     f->h_min = f->h_window = INFINITY;
+    safety_set_init(&f->set, f->dim, NULL, 0); /* its rows from the first build (build_lists) */
     size_t owned = (size_t)(n_owned > 0 ? n_owned : 1);
     /* the radii: one for all (a layout: no array), else each owned robot's */
     double uniform = 0;
@@ -53,7 +54,7 @@ void safety_filter_destroy(safety_filter *f)
 {
     contact_halo_destroy(&f->halo);
     free(f->owned_radius);
-    free(f->first), free(f->neighbor), free(f->rows);
+    free(f->first), free(f->neighbor), free(f->rows), free(f->near), free(f->near_distance);
     memset(f, 0, sizeof *f);
 }
 
@@ -158,7 +159,14 @@ static int build_lists(safety_filter *f)
         safety_halfspace *grown = realloc(f->rows, (size_t)rows * sizeof *grown);
         if (!grown) return -1;
         f->rows = grown, f->row_capacity = rows;
+        const double **near = realloc(f->near, (size_t)rows * sizeof *near);
+        if (!near) return -1;
+        f->near = near;
+        double *near_distance = realloc(f->near_distance, (size_t)rows * sizeof *near_distance);
+        if (!near_distance) return -1;
+        f->near_distance = near_distance;
     }
+    safety_set_init(&f->set, f->dim, f->rows, f->row_capacity);
     return 0;
 }
 
@@ -182,33 +190,42 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double 
 {
     const double *s = contact_points_q(&f->points, l);
     const double r_l = contact_points_r(&f->points, l);
-    safety_set set;
-    safety_set_init(&set, f->dim, f->rows, f->row_capacity);
-    safety_set_begin(&set, s, s + 2, f->alpha, friction_rate, f->gamma);
+    safety_set *set = &f->set; /* on the rows' storage (build_lists) */
+    safety_set_begin(set, s, s + 2, f->alpha, friction_rate, f->gamma);
     const double range2 = f->range * f->range; /* squares: no root for the candidates out of range */
-    for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
-        int j = f->neighbor[k];
-        const double *t = contact_points_q(&f->points, j);
+    /* the candidates in range, in the list's order, then their rows at once (locals: the
+     * stores below cannot then be taken to change the filter's fields) */
+    const contact_points points = f->points;
+    const int *neighbor = f->neighbor;
+    const double **near_state = f->near;
+    double *near_distance = f->near_distance;
+    const bool distance_bodies = f->distance_bodies;
+    const double distance = f->distance;
+    int near = 0;
+    for (int k = f->first[l], end = f->first[l + 1]; k < end; ++k) {
+        int j = neighbor[k];
+        const double *t = contact_points_q(&points, j);
         double ex = s[0] - t[0], ey = s[1] - t[1];
         if (!(ex * ex + ey * ey < range2)) continue;
-        double distance = f->distance_bodies ? r_l + contact_points_r(&f->points, j) : f->distance;
-        safety_set_add_pair(&set, t, t + 2, f->alpha, distance);
+        near_state[near] = t;
+        near_distance[near++] = distance_bodies ? r_l + contact_points_r(&points, j) : distance;
     }
+    safety_set_add_pairs(set, near, near_state, near_distance, f->alpha);
     for (int k = 0; k < f->n_obstacles; ++k) {
         const apf_disc *o = &f->obstacles[k];
         double ex = s[0] - o->center[0], ey = s[1] - o->center[1];
-        if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(&set, o->center, o->radius + r_l);
+        if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(set, o->center, o->radius + r_l);
     }
-    if (f->has_workspace) safety_set_add_workspace(&set, f->workspace.center, f->workspace.radius - r_l);
+    if (f->has_workspace) safety_set_add_workspace(set, f->workspace.center, f->workspace.radius - r_l);
     safety_result result;
-    safety_set_solve(&set, a_des, &result);
+    safety_set_solve(set, a_des, &result);
     a[0] = result.a[0];
     a[1] = result.a[1];
     f->filtered += result.changed;
     f->saturated += result.saturated;
     f->infeasible += result.infeasible;
-    if (set.h_min < f->h_min) f->h_min = set.h_min;
-    if (set.h_min < f->h_window) f->h_window = set.h_min;
+    if (set->h_min < f->h_min) f->h_min = set->h_min;
+    if (set->h_min < f->h_window) f->h_window = set->h_min;
     return result.saturated;
 }
 

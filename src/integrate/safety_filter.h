@@ -57,6 +57,9 @@ typedef struct safety_filter {
     apf_disc workspace;
     safety_halfspace *rows;
     int row_capacity;
+    safety_set set;              /* on rows (each robot's QP begins it again) */
+    const double **near;         /* row_capacity: a robot's candidates in range (their states) */
+    double *near_distance;       /* row_capacity: their safe distances */
     bool started;
     /* the ledger of this rank's owned robots (robot-stages) */
     long filtered, saturated, infeasible;

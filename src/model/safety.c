@@ -77,9 +77,14 @@ void safety_set_init(safety_set *set, int dim, safety_halfspace *rows, int capac
 void safety_set_begin(safety_set *set, const double *q, const double *v, double alpha, double friction_rate,
                       double gamma)
 {
-    for (int d = 0; d < SAFETY_DIM_MAX; ++d) {
-        set->q[d] = d < set->dim ? q[d] : 0.0;
-        set->v[d] = d < set->dim ? v[d] : 0.0;
+    if (set->dim == 2) { /* the loop below, unrolled */
+        set->q[0] = q[0], set->q[1] = q[1], set->q[2] = 0.0;
+        set->v[0] = v[0], set->v[1] = v[1], set->v[2] = 0.0;
+    } else {
+        for (int d = 0; d < SAFETY_DIM_MAX; ++d) {
+            set->q[d] = d < set->dim ? q[d] : 0.0;
+            set->v[d] = d < set->dim ? v[d] : 0.0;
+        }
     }
     set->alpha = alpha;
     set->friction_rate = friction_rate;
@@ -163,6 +168,17 @@ double safety_set_add_pair(safety_set *set, const double *q_j, const double *v_j
                            double distance)
 {
     return set_add_relative(set, q_j, v_j, alpha_j, distance);
+}
+
+void safety_set_add_pairs(safety_set *set, int n, const double *const *states, const double *distance,
+                          double alpha_j)
+{
+    if (set->dim == 2)
+        for (int k = 0; k < n; ++k)
+            set_add_relative_in(set, 2, states[k], states[k] + 2, alpha_j, distance[k]);
+    else
+        for (int k = 0; k < n; ++k)
+            set_add_relative_in(set, 3, states[k], states[k] + 3, alpha_j, distance[k]);
 }
 
 double safety_set_add_obstacle(safety_set *set, const double *center, double distance)
@@ -470,17 +486,17 @@ static double max_violation(int dim, const safety_halfspace *rows, int n_rows, c
  * and 0 kept, so that the bits, signed zeros included, are its), the rows checked as it
  * checks them and the result filled as safety_solve fills it; returns false, result
  * untouched, when some row is violated (then the general construction decides). */
-static bool solve_unbound_2d(const problem *pb, const safety_halfspace *rows, int n_rows, const double *a_des,
-                             safety_result *result)
+static bool solve_unbound_2d(const safety_halfspace *rows, int n_rows, const double *a_des, double limit,
+                             double tol, safety_result *result)
 {
     const double centre0 = 0.0 - 0.0 * 1.0 - 0.0 * 0.0, centre1 = 0.0 - 0.0 * 0.0 - 0.0 * 1.0;
     double radius = INFINITY;
-    if (isfinite(pb->limit)) {
-        double r2 = pb->limit * pb->limit - (centre0 * centre0 + centre1 * centre1);
-        if (r2 < -2.0 * pb->tol * pb->limit) return false;
+    if (isfinite(limit)) {
+        double r2 = limit * limit - (centre0 * centre0 + centre1 * centre1);
+        if (r2 < -2.0 * tol * limit) return false;
         radius = r2 > 0.0 ? sqrt(r2) : 0.0;
     }
-    const double gc0 = pb->goal.target[0] - centre0, gc1 = pb->goal.target[1] - centre1;
+    const double gc0 = a_des[0] - centre0, gc1 = a_des[1] - centre1;
     double g1 = gc0 * 1.0 + gc1 * 0.0, g2 = gc0 * 0.0 + gc1 * 1.0;
     double length = sqrt(g1 * g1 + g2 * g2);
     if (length > radius) {
@@ -491,36 +507,36 @@ static bool solve_unbound_2d(const problem *pb, const safety_halfspace *rows, in
     double worst = -INFINITY;
     for (int k = 0; k < n_rows; ++k) {
         const double along = rows[k].normal[0] * x0 + rows[k].normal[1] * x1;
-        if (!(along - (rows[k].bound + pb->view.relax) <= pb->tol)) return false; /* NaN too, as there */
+        if (!(along - (rows[k].bound + 0.0) <= tol)) return false; /* unrelaxed; NaN too, as there */
         const double excess = along - rows[k].bound;
         if (excess > worst) worst = excess;
     }
-    result->a[0] = x0;
-    result->a[1] = x1;
-    result->changed = x0 != a_des[0] || x1 != a_des[1];
-    result->violation = n_rows > 0 ? worst : 0.0;
-    if (isfinite(pb->limit)) result->saturated = sqrt(x0 * x0 + x1 * x1) >= pb->limit * (1.0 - SAFETY_TOLERANCE);
+    *result = (safety_result){.a = {x0, x1, 0.0},
+                              .changed = x0 != a_des[0] || x1 != a_des[1],
+                              .violation = n_rows > 0 ? worst : 0.0,
+                              .saturated = isfinite(limit) && sqrt(x0 * x0 + x1 * x1) >= limit * (1.0 - SAFETY_TOLERANCE)};
     return true;
 }
 
 void safety_solve(int dim, const safety_halfspace *rows, int n_rows, const double *a_des, double limit,
                   safety_result *result)
 {
-    memset(result, 0, sizeof *result);
-    problem pb = {.dim = dim, .view = {.row = rows, .pivot = -1, .relax = 0.0}, .limit = limit};
-    double scale = sqrt(dot(dim, a_des, a_des));
+    double scale;
     if (isfinite(limit)) {
         scale = limit;
     } else {
+        scale = sqrt(dot(dim, a_des, a_des));
         for (int k = 0; k < n_rows; ++k)
             if (fabs(rows[k].bound) > scale) scale = fabs(rows[k].bound);
     }
     if (!(scale > 0.0)) scale = DBL_MIN;
-    pb.tol = SAFETY_TOLERANCE * scale;
+    const double tol = SAFETY_TOLERANCE * scale;
+    if (dim == 2 && solve_unbound_2d(rows, n_rows, a_des, limit, tol, result)) return;
+
+    memset(result, 0, sizeof *result);
+    problem pb = {.dim = dim, .view = {.row = rows, .pivot = -1, .relax = 0.0}, .limit = limit, .tol = tol};
     for (int d = 0; d < dim; ++d)
         pb.goal.target[d] = a_des[d];
-
-    if (dim == 2 && solve_unbound_2d(&pb, rows, n_rows, a_des, result)) return;
 
     double x[SAFETY_DIM_MAX] = {0.0};
     int failed = -1;

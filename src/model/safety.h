@@ -57,6 +57,12 @@ void safety_set_begin(safety_set *set, const double *q, const double *v, double 
 double safety_set_add_pair(safety_set *set, const double *q_j, const double *v_j, double alpha_j,
                            double distance);
 
+/* safety_set_add_pair for n neighbours at once, each's state states[k] (position, then
+ * velocity: dim values each) at safe distance distance[k], all of limit alpha_j (the same
+ * rows in the same order, without a call each). */
+void safety_set_add_pairs(safety_set *set, int n, const double *const *states, const double *distance,
+                          double alpha_j);
+
 /* Appends the barrier of a spherical obstacle (centre center) that the robot must keep
  * distance away from (rho_k + r_i), taking the whole margin; returns h. */
 double safety_set_add_obstacle(safety_set *set, const double *center, double distance);
