@@ -100,8 +100,10 @@ static void see_points(sim *s, contact_duty *c)
  * gap < 2 skin: contact_list.h). The ghosts' positions are refreshed only when a pair with a
  * ghost is among them (the smallest such gap over the ranks, taken at the build, against
  * the same bound: every rank decides alike, and the refresh is collective); the others'
- * separations need no ghost position. tests/contact (the mutation check of
- * check_contact.py) breaks the bound and sees the contacts missed. */
+ * separations need no ghost position. tests/contact/headon.cfg brings a pair into contact
+ * between two builds: with the bound weakened (moved for skin + 2 moved) its first contact
+ * is found late and check_contact.py fails; with the ghosts never refreshed the spread grid
+ * (grid_contract.cfg, 2 and 3 ranks) counts wrong. */
 static bool search(sim *s, contact_duty *c, long *watched)
 {
     const double *owned = s->dyn.states + STATE_PER_ROBOT * (size_t)s->pt.offset;
