@@ -25,7 +25,13 @@ with the load average before and after: on a shared machine timings are noisy; o
 ratios of one invocation (same rounds, same load) compare.
 
 --small: the same at 100 x 100 robots (10^4), a check that the script works (well under a
-minute on 2 ranks); its timings mean little. docs/performance.md, "Contact search and the
+minute on 2 ranks); its timings mean little.
+
+--instructions: each variant once under valgrind's callgrind, counting the instructions of
+the time loop only (sim_advance_to, --toggle-collect), summed over the ranks, and their
+ratios to "none": deterministic, so that a shared machine can compare variants (the peak
+RSS is measured without valgrind, as above). --side SIDE sets the grid (default 1000;
+316 gives 10^5 robots, a few minutes under callgrind). docs/performance.md, "Contact search and the
 safety filter", says how the numbers there were taken.
 """
 import argparse
@@ -50,6 +56,24 @@ VARIANTS = {"none": ["--set", 'simulation.contact="ignore"'],
             "contact": CONTACT,
             "filter": FILTER + ["--set", 'simulation.contact="ignore"'],
             "both": CONTACT + FILTER}
+
+
+def instructions(apfsim, ranks, side, steps, extra, out):
+    """One run under callgrind: the time loop's instructions summed over the ranks."""
+    with tempfile.TemporaryDirectory(prefix="bench_contact_cg_") as cg:
+        command = ["mpiexec", "-n", str(ranks), "valgrind", "--tool=callgrind", "--toggle-collect=sim_advance_to",
+                   f"--callgrind-out-file={cg}/cg.%p", apfsim, "-q", "--overwrite", "-o", out,
+                   "--set", f"robots.rows={side}", "--set", f"robots.cols={side}",
+                   "--set", f"simulation.steps={steps}", "--set", "robots.body_radius=0.2",
+                   "--set", 'simulation.output_format="none"'] + extra + [CONFIG]
+        done = subprocess.run(command, capture_output=True, text=True, env=ENV)
+        if done.returncode != 0:
+            sys.exit(f"bench_contact: {' '.join(command)} failed:\n{done.stderr[-3000:]}")
+        total = 0
+        for name in os.listdir(cg):
+            with open(os.path.join(cg, name)) as f:
+                total += next(int(line.split()[1]) for line in f if line.startswith("totals:"))
+    return total
 
 
 def run(apfsim, ranks, side, steps, extra, out):
@@ -81,8 +105,24 @@ def main():
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--small", action="store_true", help="100 x 100 robots: a check that it works")
     parser.add_argument("--json")
+    parser.add_argument("--instructions", action="store_true", help="the loop's instructions under callgrind")
+    parser.add_argument("--side", type=int, help="robots a side (default 1000; --small: 100)")
     args = parser.parse_args()
-    side = 100 if args.small else 1000
+    side = args.side or (100 if args.small else 1000)
+    if args.instructions:
+        with tempfile.TemporaryDirectory(prefix="bench_contact_") as work:
+            ENV["OMPI_MCA_orte_tmpdir_base"] = os.path.join(work, "sessions")
+            counts = {n: instructions(args.apfsim, args.ranks, side, args.steps, VARIANTS[n], os.path.join(work, n))
+                      for n in VARIANTS}
+        print(f"{side * side} robots, {args.steps} steps, {args.ranks} ranks: the time loop's instructions "
+              "(callgrind, summed over the ranks)")
+        for n, count in counts.items():
+            print(f"  {n:10s} {count:16d}  {count / counts['none']:.3f} x none")
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump({"robots": side * side, "steps": args.steps, "ranks": args.ranks,
+                           "instructions": counts}, f, indent=2)
+        return
     names = list(VARIANTS)
     loop = {n: [] for n in names}
     memory = {n: [] for n in names}

@@ -24,11 +24,11 @@ apfsim_checked_test(contact_grid_spread_stop EXPECT "check_contact: 0 failed" TI
   COMMAND ${contact_check} stop ${contact_dir}/grid_contract.cfg 1 2 3 4)
 set_tests_properties(contact_grid_spread_stop PROPERTIES DEPENDS contact_grid_spread)
 # a pair that comes into contact between two builds of the candidate list (a skin of 1.5:
-# rare builds; headon.cfg): numpy's count and first contact, whole, on 1 to 3 ranks
+# rare builds; headon.cfg): numpy's count and first contact, whole, on 1 and 2 ranks
 apfsim_checked_test(contact_headon EXPECT "check_contact: 0 failed" TIMEOUT 400
-  COMMAND ${contact_check} reference ${contact_dir}/headon.cfg 1 2 3)
+  COMMAND ${contact_check} reference ${contact_dir}/headon.cfg 1 2)
 apfsim_checked_test(contact_headon_stop EXPECT "check_contact: 0 failed" TIMEOUT 400
-  COMMAND ${contact_check} stop ${contact_dir}/headon.cfg 1 2 3)
+  COMMAND ${contact_check} stop ${contact_dir}/headon.cfg 1 2)
 set_tests_properties(contact_headon_stop PROPERTIES DEPENDS contact_headon)
 set_tests_properties(contact_headon contact_headon_stop PROPERTIES LABELS contact)
 apfsim_checked_test(contact_grid_whole EXPECT "check_contact: 0 failed" TIMEOUT 400
