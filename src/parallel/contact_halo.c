@@ -145,12 +145,14 @@ bool contact_halo_due(contact_halo *h, const double *states, int stride, bool fi
     h->moved = 0;
     if (!first) {
         /* the largest squared displacement, then one root: sqrt is correctly rounded and
-         * monotone, so sqrt(max d^2) is max sqrt(d^2) bit for bit (NaN ignored by both) */
+         * monotone, so sqrt(max d^2) is max sqrt(d^2) bit for bit; a NaN is skipped, as
+         * fmax skipped it (the comparison is false), without fmax's call */
         double moved2 = 0;
         for (int l = 0; l < h->n_owned; ++l) {
             const double *q = states + (size_t)stride * (size_t)l;
             double dx = q[0] - h->built[2 * l], dy = q[1] - h->built[2 * l + 1];
-            moved2 = fmax(moved2, dx * dx + dy * dy);
+            double d2 = dx * dx + dy * dy;
+            moved2 = d2 > moved2 ? d2 : moved2;
         }
         double moved = sqrt(moved2);
         h->moved = h->size > 1 ? exchange_max(h->comm, moved) : moved;
