@@ -75,7 +75,8 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
 void safety_filter_destroy(safety_filter *f);
 
 /* Collective (every rank, at every pass): the pass's candidates from the owned states
- * owned_states (4 each), the halo and the lists brought up to date. Returns 0, or -1 on
+ * owned_states (4 each; read in place by safety_filter_robot, so unchanged until the pass's
+ * last QP), the halo and the lists brought up to date. Returns 0, or -1 on
  * every rank when one ran out of memory (the pass then leaves the accelerations
  * unfiltered; the run is stopped by the caller). */
 int safety_filter_begin(safety_filter *f, const double *owned_states);
