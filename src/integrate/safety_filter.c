@@ -2,6 +2,7 @@
 #include "integrate/safety_filter.h"
 
 #include "swarm/cells.h"
+#include "swarm/contact_list.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -33,15 +34,20 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     f->has_workspace = params->has_workspace;
     f->workspace = params->workspace;
     f->h_min = f->h_window = INFINITY;
+    safety_set_init(&f->set, f->dim, NULL, 0); /* its rows from the first build (build_lists) */
     size_t owned = (size_t)(n_owned > 0 ? n_owned : 1);
-    f->owned_radius = malloc(owned * sizeof *f->owned_radius);
+    /* the radii: one for all (a layout: no array), else each owned robot's */
+    double uniform = 0;
+    bool one_radius = params_uniform_radius(params, &uniform);
+    f->owned_radius = one_radius ? NULL : malloc(owned * sizeof *f->owned_radius);
     f->first = calloc(owned + 1, sizeof *f->first);
-    if (!f->owned_radius || !f->first ||
+    if ((!one_radius && !f->owned_radius) || !f->first ||
         contact_halo_init_width(&f->halo, comm, n_owned, f->range + 2 * f->skin, f->skin / 2, FILTER_STATE) != 0) {
         safety_filter_destroy(f);
         return -1;
     }
-    for (int l = 0; l < n_owned; ++l)
+    f->halo.uniform_radius = uniform;
+    for (int l = 0; !one_radius && l < n_owned; ++l)
         f->owned_radius[l] = params_robot_radius(params, owned_index[l]);
     return 0;
 }
@@ -49,25 +55,26 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
 void safety_filter_destroy(safety_filter *f)
 {
     contact_halo_destroy(&f->halo);
-    free(f->owned_radius), free(f->index), free(f->state), free(f->radius);
-    free(f->first), free(f->neighbor), free(f->rows);
+    free(f->owned_radius);
+    free(f->first), free(f->neighbor), free(f->rows), free(f->near), free(f->near_distance);
     memset(f, 0, sizeof *f);
 }
 
-/* The candidates' arrays for n robots. */
-static bool reserve_candidates(safety_filter *f, int n)
+/* The candidates as they are now: the pass's owned states and the halo's ghosts, in place
+ * (the pass computes every QP before it writes a state: dynamics_pass_prepare). */
+static void see_points(safety_filter *f, const double *owned_states)
 {
-    if (n <= f->capacity) return true;
-    int capacity = n > 2 * f->capacity ? n : 2 * f->capacity;
-    apf_index *index = realloc(f->index, (size_t)capacity * sizeof *index);
-    if (index) f->index = index;
-    double *state = realloc(f->state, FILTER_STATE * (size_t)capacity * sizeof *state);
-    if (state) f->state = state;
-    double *radius = realloc(f->radius, (size_t)capacity * sizeof *radius);
-    if (radius) f->radius = radius;
-    if (!index || !state || !radius) return false;
-    f->capacity = capacity;
-    return true;
+    f->points = (contact_points){.n = f->n_owned + (int)f->halo.n_ghosts,
+                                 .n_owned = f->n_owned,
+                                 .owned_q = owned_states,
+                                 .owned_r = f->owned_radius,
+                                 .uniform_r = f->halo.uniform_radius,
+                                 .owned_index = f->owned_index,
+                                 .owned_stride = FILTER_STATE,
+                                 .ghost_q = f->halo.ghost_q,
+                                 .ghost_r = f->halo.ghost_r,
+                                 .ghost_index = f->halo.ghost_index,
+                                 .ghost_stride = FILTER_STATE};
 }
 
 /* A candidate of a list, by global index (the rows' order). */
@@ -86,33 +93,34 @@ static int compare_ranked(const void *a, const void *b)
  * global index. Returns 0 or -1 (memory). */
 static int build_lists(safety_filter *f)
 {
-    const int n = f->n_candidates;
+    const contact_points *p = &f->points;
+    const int n = p->n;
     const double cut = f->range + 2 * f->skin;
     f->longest = 0;
     f->first[0] = 0;
     if (f->n_owned == 0) return 0;
-    double x0 = f->state[0], y0 = f->state[1];
+    double x0 = contact_points_q(p, 0)[0], y0 = contact_points_q(p, 0)[1];
     for (int k = 1; k < n; ++k) {
-        const double *q = f->state + FILTER_STATE * (size_t)k;
+        const double *q = contact_points_q(p, k);
         x0 = q[0] < x0 ? q[0] : x0, y0 = q[1] < y0 ? q[1] : y0;
     }
     cells c;
     if (cells_init(&c, n, x0, y0, cut) != 0) return -1;
     for (int k = 0; k < n; ++k)
-        cells_insert(&c, k, f->state + FILTER_STATE * (size_t)k);
+        cells_insert(&c, k, contact_points_q(p, k));
     long used = 0;
     int status = 0;
     ranked *segment = NULL;
     long segment_capacity = 0;
     for (int u = 0; u < f->n_owned && status == 0; ++u) {
-        const double *qu = f->state + FILTER_STATE * (size_t)u;
+        const double *qu = contact_points_q(p, u);
         long count = 0;
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy) {
                 int cx = c.cx[u] + dx, cy = c.cy[u] + dy;
                 for (int v = cells_first(&c, cx, cy); v >= 0 && status == 0; v = cells_next(&c, v)) {
                     if (v == u || !cells_in(&c, v, cx, cy)) continue;
-                    const double *qv = f->state + FILTER_STATE * (size_t)v;
+                    const double *qv = contact_points_q(p, v);
                     double ex = qu[0] - qv[0], ey = qu[1] - qv[1];
                     if (!(ex * ex + ey * ey < cut * cut)) continue;
                     if (count == segment_capacity) {
@@ -124,7 +132,7 @@ static int build_lists(safety_filter *f)
                         }
                         segment = grown, segment_capacity = grown_capacity;
                     }
-                    segment[count++] = (ranked){f->index[v], v};
+                    segment[count++] = (ranked){contact_points_index(p, v), v};
                 }
             }
         if (status != 0) break;
@@ -153,7 +161,14 @@ static int build_lists(safety_filter *f)
         safety_halfspace *grown = realloc(f->rows, (size_t)rows * sizeof *grown);
         if (!grown) return -1;
         f->rows = grown, f->row_capacity = rows;
+        const double **near = realloc(f->near, (size_t)rows * sizeof *near);
+        if (!near) return -1;
+        f->near = near;
+        double *near_distance = realloc(f->near_distance, (size_t)rows * sizeof *near_distance);
+        if (!near_distance) return -1;
+        f->near_distance = near_distance;
     }
+    safety_set_init(&f->set, f->dim, f->rows, f->row_capacity);
     return 0;
 }
 
@@ -165,25 +180,10 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
         return -1;
     f->started = true;
     long n = f->n_owned + f->halo.n_ghosts;
-    bool ok = n <= INT32_MAX && reserve_candidates(f, (int)n);
+    bool ok = n <= INT32_MAX;
     if (ok) {
-        f->n_candidates = (int)n;
-        if (f->n_owned > 0) memcpy(f->state, owned_states, FILTER_STATE * (size_t)f->n_owned * sizeof *f->state);
-        const long ghosts = f->halo.n_ghosts;
-        if (ghosts > 0)
-            memcpy(f->state + FILTER_STATE * (size_t)f->n_owned, f->halo.ghost_q,
-                   FILTER_STATE * (size_t)ghosts * sizeof *f->state);
-        if (rebuilt) {
-            if (f->n_owned > 0) {
-                memcpy(f->index, f->owned_index, (size_t)f->n_owned * sizeof *f->index);
-                memcpy(f->radius, f->owned_radius, (size_t)f->n_owned * sizeof *f->radius);
-            }
-            if (ghosts > 0) {
-                memcpy(f->index + f->n_owned, f->halo.ghost_index, (size_t)ghosts * sizeof *f->index);
-                memcpy(f->radius + f->n_owned, f->halo.ghost_r, (size_t)ghosts * sizeof *f->radius);
-            }
-            ok = build_lists(f) == 0;
-        }
+        see_points(f, owned_states);
+        if (rebuilt) ok = build_lists(f) == 0;
     }
     return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
 }
@@ -202,18 +202,18 @@ static void deadlock_turn(const safety_filter *f, int l, const double a_des[2], 
     a_nom[0] = a_des[0], a_nom[1] = a_des[1];
     double length = sqrt(a_des[0] * a_des[0] + a_des[1] * a_des[1]);
     if (!(length > 0.0)) return;
-    const double *s = f->state + FILTER_STATE * (size_t)l;
+    const double *s = contact_points_q(&f->points, l);
     const double ux = a_des[0] / length, uy = a_des[1] / length;
     const double range2 = f->range * f->range;
     double weight = 0.0;
     for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
         int j = f->neighbor[k];
-        const double *t = f->state + FILTER_STATE * (size_t)j;
+        const double *t = contact_points_q(&f->points, j);
         double ex = t[0] - s[0], ey = t[1] - s[1], d2 = ex * ex + ey * ey;
         if (!(d2 < range2) || !(d2 > 0.0)) continue;
         double d = sqrt(d2), ahead = (ex * ux + ey * uy) / d;
         if (!(ahead > 0.0)) continue;
-        double distance = f->distance_bodies ? f->owned_radius[l] + f->radius[j] : f->distance;
+        double distance = f->distance_bodies ? contact_points_r(&f->points, l) + contact_points_r(&f->points, j) : f->distance;
         double span = f->range - distance;
         double near = span > 0.0 ? 2.0 * (f->range - d) / span : 1.0;
         if (near > 1.0) near = 1.0;
@@ -227,42 +227,51 @@ static void deadlock_turn(const safety_filter *f, int l, const double a_des[2], 
 
 bool safety_filter_robot(safety_filter *f, int l, const double a_des_given[2], double friction_rate, double a[2])
 {
-    const double *s = f->state + FILTER_STATE * (size_t)l;
-    const double r_l = f->owned_radius[l];
+    const double *s = contact_points_q(&f->points, l);
+    const double r_l = contact_points_r(&f->points, l);
     double a_turned[2];
     const double *a_des = a_des_given;
     if (f->deadlock == SAFETY_DEADLOCK_RIGHT_HAND) {
         deadlock_turn(f, l, a_des_given, a_turned);
         a_des = a_turned;
     }
-    safety_set set;
-    safety_set_init(&set, f->dim, f->rows, f->row_capacity);
-    safety_set_begin(&set, s, s + 2, f->alpha, friction_rate, f->gamma);
+    safety_set *set = &f->set; /* on the rows' storage (build_lists) */
+    safety_set_begin(set, s, s + 2, f->alpha, friction_rate, f->gamma);
     const double range2 = f->range * f->range; /* squares: no root for the candidates out of range */
-    for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
-        int j = f->neighbor[k];
-        const double *t = f->state + FILTER_STATE * (size_t)j;
+    /* the candidates in range, in the list's order, then their rows at once (locals: the
+     * stores below cannot then be taken to change the filter's fields) */
+    const contact_points points = f->points;
+    const int *neighbor = f->neighbor;
+    const double **near_state = f->near;
+    double *near_distance = f->near_distance;
+    const bool distance_bodies = f->distance_bodies;
+    const double distance = f->distance;
+    int near = 0;
+    for (int k = f->first[l], end = f->first[l + 1]; k < end; ++k) {
+        int j = neighbor[k];
+        const double *t = contact_points_q(&points, j);
         double ex = s[0] - t[0], ey = s[1] - t[1];
         if (!(ex * ex + ey * ey < range2)) continue;
-        double distance = f->distance_bodies ? r_l + f->radius[j] : f->distance;
-        safety_set_add_pair(&set, t, t + 2, f->alpha, distance);
+        near_state[near] = t;
+        near_distance[near++] = distance_bodies ? r_l + contact_points_r(&points, j) : distance;
     }
+    safety_set_add_pairs(set, near, near_state, near_distance, f->alpha);
     for (int k = 0; k < f->n_obstacles; ++k) {
         const apf_disc *o = &f->obstacles[k];
         double ex = s[0] - o->center[0], ey = s[1] - o->center[1];
-        if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(&set, o->center, o->radius + r_l);
+        if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(set, o->center, o->radius + r_l);
     }
-    if (f->has_workspace) safety_set_add_workspace(&set, f->workspace.center, f->workspace.radius - r_l);
+    if (f->has_workspace) safety_set_add_workspace(set, f->workspace.center, f->workspace.radius - r_l);
     safety_result result;
-    safety_set_solve(&set, a_des, &result);
+    safety_set_solve(set, a_des, &result);
     a[0] = result.a[0];
     a[1] = result.a[1];
     if (a_des != a_des_given) result.changed = a[0] != a_des_given[0] || a[1] != a_des_given[1];
     f->filtered += result.changed;
     f->saturated += result.saturated;
     f->infeasible += result.infeasible;
-    if (set.h_min < f->h_min) f->h_min = set.h_min;
-    if (set.h_min < f->h_window) f->h_window = set.h_min;
+    if (set->h_min < f->h_min) f->h_min = set->h_min;
+    if (set->h_min < f->h_window) f->h_window = set->h_min;
     return result.saturated;
 }
 

@@ -15,8 +15,9 @@
  * box, refreshed at every pass, rebuilt when some robot moved more than half the skin,
  * the skin being max(range / 4, r_max)), and a candidate list per owned robot (its
  * candidates within range + 2 skin at the build, sorted by global index), rebuilt with the
- * halo. The pass's states are copied at its start (safety_filter_begin, collective): the
- * fused RK4 loop overwrites the owned states with the next stage's as it goes.
+ * halo. The pass's owned states are read in place (safety_filter_begin, collective, gives
+ * them): the pass computes every robot's QP before the fused RK4 loop overwrites any of
+ * them with the next stage's (dynamics_pass_prepare).
  *
  * The ledger (this rank's owned robots, summed over the ranks by the summary): stages
  * filtered (the answer differs from a_i), saturated (the limit active at the answer),
@@ -29,6 +30,7 @@
 #include "model/safety.h"
 #include "parallel/contact_halo.h"
 #include "parallel/exchange.h"
+#include "swarm/contact_list.h"
 
 #include <stdbool.h>
 
@@ -43,12 +45,9 @@ typedef struct safety_filter {
     contact_halo halo;        /* the other ranks' robots within reach, with their states */
     int n_owned;
     const apf_index *owned_index; /* the owned robots' global indices (the partition's); not owned */
-    double *owned_radius;         /* n_owned body radii; owned */
-    /* the candidates of the pass: the owned robots, then the halo's ghosts */
-    int n_candidates, capacity;
-    apf_index *index;
-    double *state;  /* 4 each: the pass's q, v */
-    double *radius;
+    double *owned_radius;         /* n_owned body radii (NULL: all halo.uniform_radius); owned */
+    /* the candidates of the pass: the owned robots, then the halo's ghosts (in place) */
+    contact_points points; /* the pass's: owned states (4 each), then the halo's ghosts */
     /* candidate lists (at the last build): owned robot l's in neighbor[first[l] .. first[l+1]) */
     int *first;     /* n_owned + 1 */
     int *neighbor;
@@ -60,6 +59,9 @@ typedef struct safety_filter {
     apf_disc workspace;
     safety_halfspace *rows;
     int row_capacity;
+    safety_set set;              /* on rows (each robot's QP begins it again) */
+    const double **near;         /* row_capacity: a robot's candidates in range (their states) */
+    double *near_distance;       /* row_capacity: their safe distances */
     bool started;
     /* the ledger of this rank's owned robots (robot-stages) */
     long filtered, saturated, infeasible;
@@ -75,7 +77,8 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
 void safety_filter_destroy(safety_filter *f);
 
 /* Collective (every rank, at every pass): the pass's candidates from the owned states
- * owned_states (4 each), the halo and the lists brought up to date. Returns 0, or -1 on
+ * owned_states (4 each; read in place by safety_filter_robot, so unchanged until the pass's
+ * last QP), the halo and the lists brought up to date. Returns 0, or -1 on
  * every rank when one ran out of memory (the pass then leaves the accelerations
  * unfiltered; the run is stopped by the caller). */
 int safety_filter_begin(safety_filter *f, const double *owned_states);
