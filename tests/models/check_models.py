@@ -36,9 +36,7 @@ and scipy written from the formulas, never from apfsim's output.
 Prints one line per check and "check_models MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
-import filecmp
 import math
-import os
 import re
 import subprocess
 import sys
@@ -47,41 +45,11 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-ROOT = Path(__file__).resolve().parents[2]
-# as tests/CMakeLists.txt sets them (root in containers, more ranks than cores)
-for name, value in (("OMPI_ALLOW_RUN_AS_ROOT", "1"), ("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"),
-                    ("OMPI_MCA_rmaps_base_oversubscribe", "1")):
-    os.environ.setdefault(name, value)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from check_harness import ROOT, check, rows, run, same_files, summary_line  # noqa: E402
+
 SI_CFG = "tests/models/si_three.cfg"
 UNI_CFG = "configs/unicycle/case2_unicycle.cfg"
-passed = failed = 0
-
-
-def check(what, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-        print(f"ok    {what}")
-    else:
-        failed += 1
-        print(f"FAIL  {what}{': ' + detail if detail else ''}")
-    return ok
-
-
-def run(args, ranks, cfg, out, *sets, expect=0):
-    command = [args.mpiexec, args.np_flag, str(ranks)] if ranks else []
-    command += [args.apfsim, "-q", "--overwrite", "-o", str(out)]
-    for s in sets:
-        command += ["--set", s]
-    command.append(str(cfg))
-    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    check(f"{Path(cfg).name} {' '.join(sets)} on {ranks or 1} rank(s): exit {expect}",
-          done.returncode == expect, f"exit {done.returncode}\n{done.stdout}\n{done.stderr}")
-    return done
-
-
-def rows(path):
-    return np.loadtxt(path, comments="#", ndmin=2)
 
 
 def diagnostics(directory):
@@ -91,10 +59,6 @@ def diagnostics(directory):
     data = rows(path)
     return {name: data[:, k] for k, name in enumerate(header.split(":", 1)[1].split())}
 
-
-def same_files(a, b):
-    names = sorted(p.name for p in Path(a).glob("Robot*.dat"))
-    return len(names) > 0 and all(filecmp.cmp(Path(a) / n, Path(b) / n, shallow=False) for n in names)
 
 
 # ---- the formulas (docs/model.md), in numpy -------------------------------------------
@@ -525,8 +489,7 @@ def main():
     args = parser.parse_args()
     Path(args.out).mkdir(parents=True, exist_ok=True)
     {"si": mode_si, "unicycle": mode_unicycle, "case2": mode_case2, "ranks": mode_ranks, "bad": mode_bad}[args.mode](args)
-    print(f"check_models {args.mode}: {passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return summary_line("check_models", args.mode)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,6 @@ written from the formulas in this file, never from apfsim's output.
 Prints one line per check and "check_space MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
-import filecmp
 import json
 import math
 import os
@@ -53,44 +52,11 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-ROOT = Path(__file__).resolve().parents[2]
-for name, value in (("OMPI_ALLOW_RUN_AS_ROOT", "1"), ("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"),
-                    ("OMPI_MCA_rmaps_base_oversubscribe", "1")):
-    os.environ.setdefault(name, value)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from check_harness import ROOT, check, rows, run, same_files, summary_line  # noqa: E402
+
 CASE = "configs/3d/case2_tetrahedron.cfg"
-passed = failed = 0
 
-
-def check(what, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-        print(f"ok    {what}")
-    else:
-        failed += 1
-        print(f"FAIL  {what}{': ' + detail if detail else ''}")
-    return ok
-
-
-def run(args, ranks, cfg, out, *sets, expect=0, quiet=True):
-    command = [args.mpiexec, args.np_flag, str(ranks)] if ranks else []
-    command += [args.apfsim] + (["-q"] if quiet else []) + ["--overwrite", "-o", str(out)]
-    for s in sets:
-        command += ["--set", s]
-    command.append(str(cfg))
-    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    check(f"{Path(cfg).name} {' '.join(sets)} on {ranks or 1} rank(s): exit {expect}",
-          done.returncode == expect, f"exit {done.returncode}\n{done.stdout}\n{done.stderr}")
-    return done
-
-
-def rows(path):
-    return np.loadtxt(path, comments="#", ndmin=2)
-
-
-def same_files(a, b):
-    names = sorted(p.name for p in Path(a).glob("Robot*.dat"))
-    return len(names) > 0 and all(filecmp.cmp(Path(a) / n, Path(b) / n, shallow=False) for n in names)
 
 
 # ---- the model (docs/model.md), in numpy ------------------------------------------------
@@ -560,8 +526,7 @@ def main():
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
     {"config": mode_config, "model": mode_model, "ranks": mode_ranks, "restart": mode_restart, "hdf5": mode_hdf5, "grid": mode_grid}[args.mode](args)
-    print(f"check_space {args.mode}: {passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return summary_line("check_space", args.mode)
 
 
 if __name__ == "__main__":
