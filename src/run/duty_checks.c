@@ -153,6 +153,22 @@ static void edge_metric_at(const sim *s, checks *c, int k, long step)
     c->metrics.max_edge_error_at[1] = step;
 }
 
+/* A robot's clearances into the smallest so far, with the robot and the step. */
+static inline void keep_clearances(sim_metrics *m, double to_obstacles, double to_workspace, apf_index robot,
+                                   long step)
+{
+    if (to_obstacles < m->min_obstacle_clearance) {
+        m->min_obstacle_clearance = to_obstacles;
+        m->min_obstacle_clearance_at[0] = robot;
+        m->min_obstacle_clearance_at[1] = step;
+    }
+    if (to_workspace < m->min_workspace_clearance) {
+        m->min_workspace_clearance = to_workspace;
+        m->min_workspace_clearance_at[0] = robot;
+        m->min_workspace_clearance_at[1] = step;
+    }
+}
+
 /* The clearances of a 3-D run's owned robots (points: bodies are refused in 3-D). */
 static void add_clearances_3d(const sim *s, checks *c, long step)
 {
@@ -160,16 +176,7 @@ static void add_clearances_3d(const sim *s, checks *c, long step)
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         double to_obstacles, to_workspace;
         potential_clearances_3d(&s->pot, s->dyn.states + 6 * (size_t)l, &to_obstacles, &to_workspace);
-        if (to_obstacles < m->min_obstacle_clearance) {
-            m->min_obstacle_clearance = to_obstacles;
-            m->min_obstacle_clearance_at[0] = s->pt.global[l];
-            m->min_obstacle_clearance_at[1] = step;
-        }
-        if (to_workspace < m->min_workspace_clearance) {
-            m->min_workspace_clearance = to_workspace;
-            m->min_workspace_clearance_at[0] = s->pt.global[l];
-            m->min_workspace_clearance_at[1] = step;
-        }
+        keep_clearances(m, to_obstacles, to_workspace, s->pt.global[l], step);
     }
 }
 
@@ -205,16 +212,7 @@ static void add_metrics(sim *s, checks *c, long step)
             to_obstacles -= body;
             to_workspace -= body;
         }
-        if (to_obstacles < m->min_obstacle_clearance) {
-            m->min_obstacle_clearance = to_obstacles;
-            m->min_obstacle_clearance_at[0] = s->pt.global[l];
-            m->min_obstacle_clearance_at[1] = step;
-        }
-        if (to_workspace < m->min_workspace_clearance) {
-            m->min_workspace_clearance = to_workspace;
-            m->min_workspace_clearance_at[0] = s->pt.global[l];
-            m->min_workspace_clearance_at[1] = step;
-        }
+        keep_clearances(m, to_obstacles, to_workspace, s->pt.global[l], step);
     }
 }
 
