@@ -10,3 +10,10 @@ foreach(mode config model ranks restart hdf5 grid)
                       COMMAND ${space_check} ${mode} ${space_launch} --out ${space_out}/${mode})
   set_tests_properties(space_${mode} PROPERTIES LABELS "space")
 endforeach()
+
+# a 2-D run lifted onto a tilted plane of R^3 gives the 2-D trajectories turned (issue 24's
+# first check): both potentials, both laws, RK4 and ARKode; the 3-D run on 3 ranks
+apfsim_checked_test(space_tilt EXPECT "^check_space_tilt: [1-9][0-9]* passed, 0 failed$"
+                    COMMAND ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_tilt.py ${space_launch}
+                            --out ${space_out}/tilt)
+set_tests_properties(space_tilt PROPERTIES LABELS "space")
