@@ -33,8 +33,8 @@ __all__ = ["Run", "Error", "ControllerState", "version", "library_path"]
 STATUS_NAMES = {0: "APF_SUCCESS", 1: "APF_ERR_ARGUMENT", 2: "APF_ERR_CONFIG", 3: "APF_ERR_RUN",
                 4: "APF_ERR_STOPPED", 5: "APF_ERR_STATE", 6: "APF_ERR_MEMORY", 7: "APF_ERR_MPI"}
 SUCCESS, ERR_ARGUMENT, ERR_CONFIG, ERR_RUN, ERR_STOPPED, ERR_STATE, ERR_MEMORY, ERR_MPI = range(8)
-STATE_PER_ROBOT = 4  # APF_STATE_PER_ROBOT: x, y, vx, vy
-INPUT_PER_ROBOT = 2  # APF_INPUT_PER_ROBOT: an external force (x, y)
+STATE_PER_ROBOT = 4  # APF_STATE_PER_ROBOT: x, y, vx, vy (in the plane; 2 x Run.dimension)
+INPUT_PER_ROBOT = 2  # APF_INPUT_PER_ROBOT: an external force (x, y) (in the plane; Run.dimension)
 
 
 class Error(Exception):
@@ -61,7 +61,8 @@ class _Metrics(ctypes.Structure):
                 ("robot_contacts", ctypes.c_int64), ("saturated_stages", ctypes.c_int64),
                 ("time_done", ctypes.c_double), ("safety_on", ctypes.c_int),
                 ("safety_filtered_stages", ctypes.c_int64), ("safety_saturated_stages", ctypes.c_int64),
-                ("safety_infeasible_stages", ctypes.c_int64), ("safety_min_h", ctypes.c_double)]
+                ("safety_infeasible_stages", ctypes.c_int64), ("safety_min_h", ctypes.c_double),
+                ("centroid_z", ctypes.c_double)]
 
 
 class _OpenOptions(ctypes.Structure):
@@ -135,6 +136,7 @@ _current_time = _declare("apf_current_time", ctypes.c_double, _run_p)
 _last_step = _declare("apf_last_step", ctypes.c_long, _run_p)
 _robot_count = _declare("apf_robot_count", ctypes.c_int64, _run_p)
 _owned_count = _declare("apf_owned_count", ctypes.c_int, _run_p)
+_dimension = _declare("apf_dimension", ctypes.c_int, _run_p)
 _owned_indices = _declare("apf_owned_indices", ctypes.c_int, _run_p, ctypes.POINTER(ctypes.c_int64), ctypes.c_int)
 _owned_states = _declare("apf_owned_states", ctypes.POINTER(ctypes.c_double), _run_p)
 _set_inputs = _declare("apf_set_inputs", ctypes.c_int, _run_p, ctypes.POINTER(ctypes.c_double), ctypes.c_int)
@@ -306,31 +308,39 @@ class Run:
     @property
     def states(self):
         """The owned robots' states as the run holds them, no copy: a read-only float64
-        array of owned_count x 4 (x, y, vx, vy), rows in increasing global index. It views
+        array of owned_count x 2 dimension (x, y, vx, vy; in 3-D x, y, z, vx, vy, vz), rows
+        in increasing global index. It views
         the library's memory and is valid only until the next collective call on the run
         (step, step_to_time, metrics, write_checkpoint, finish, close): after one, read the
         property again; keep values with .copy()."""
         handle = self._live()
         n = _owned_count(handle)
+        width = 2 * _dimension(handle)
         pointer = _owned_states(handle)
-        if n > 0 and not pointer:  # a 3-D run's states (6 doubles a robot): not yet here
-            raise Error(5, "the state accessors are not yet available in 3-D (simulation.dimension = 3)",
-                        "apf_owned_states")
         if n == 0 or not pointer:
-            return np.empty((0, STATE_PER_ROBOT))
-        array = np.ctypeslib.as_array(pointer, shape=(n, STATE_PER_ROBOT))
+            return np.empty((0, width))
+        array = np.ctypeslib.as_array(pointer, shape=(n, width))
         array.flags.writeable = False
         return array
 
     @property
+    def dimension(self):
+        """the run's space, 2 or 3 (simulation.dimension): the columns of positions"""
+        return _dimension(self._live())
+
+    @property
     def positions(self):
-        """owned_count x 2 (x, y): a strided read-only view of states (same lifetime)"""
-        return self.states[:, 0:2]
+        """owned_count x dimension (x, y, and z in 3-D): a strided read-only view of states
+        (same lifetime)"""
+        d = self.dimension
+        return self.states[:, 0:d]
 
     @property
     def velocities(self):
-        """owned_count x 2 (vx, vy): a strided read-only view of states (same lifetime)"""
-        return self.states[:, 2:4]
+        """owned_count x dimension (vx, vy, and vz in 3-D): a strided read-only view of
+        states (same lifetime)"""
+        d = self.dimension
+        return self.states[:, d:2 * d]
 
     @property
     def global_indices(self):
@@ -345,7 +355,7 @@ class Run:
 
     def set_inputs(self, inputs):
         """Robot-level inputs (apf_set_inputs): an external force on each owned robot,
-        shape (owned_count, 2) in global index order, added to its control u from now on
+        shape (owned_count, dimension) in global index order, added to its control u from now on
         (held over every step and stage until set again; the actuator limit and the safety
         filter still bind); None: none again. Copied. Local: each rank its own robots
         (from a step callback too)."""
@@ -353,26 +363,28 @@ class Run:
         if inputs is None:
             self._check(_set_inputs(handle, None, 0), "apf_set_inputs")
             return
-        n = _owned_count(handle)
+        n, d = _owned_count(handle), _dimension(handle)
         array = np.ascontiguousarray(inputs, dtype=np.float64)
-        if array.shape != (n, INPUT_PER_ROBOT):
-            raise ValueError(f"apfsim.Run.set_inputs: expected shape ({n}, {INPUT_PER_ROBOT}), got {array.shape}")
+        if array.shape != (n, d):
+            raise ValueError(f"apfsim.Run.set_inputs: expected shape ({n}, {d}), got {array.shape}")
         self._check(_set_inputs(handle, array.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), n), "apf_set_inputs")
 
     # --- figures, files, the end -------------------------------------------------------
     @property
     def metrics(self):
         """The run's figures so far, the same on every rank (apf_metrics as a dict:
-        step, steps_done, time, centroid (x, y), centroid_distance, max_formation_error,
+        step, steps_done, time, centroid ((x, y), or (x, y, z) in 3-D), centroid_distance, max_formation_error,
         min_obstacle_clearance, min_workspace_clearance, min_robot_separation,
         robot_contacts, saturated_stages, time_done (the time of steps_done), and the safety
         filter's ledger safety_on, safety_filtered_stages, safety_saturated_stages,
         safety_infeasible_stages, safety_min_h (NaN without the filter); one with nothing
         to measure is +-inf). Collective: every rank reads it."""
         m = _Metrics()
-        self._check(_get_metrics(self._live(), ctypes.byref(m)), "apf_get_metrics")
+        handle = self._live()
+        self._check(_get_metrics(handle, ctypes.byref(m)), "apf_get_metrics")
+        centroid = (m.centroid[0], m.centroid[1]) + ((m.centroid_z,) if _dimension(handle) == 3 else ())
         return {"step": m.step, "steps_done": m.steps_done, "time": m.time,
-                "centroid": (m.centroid[0], m.centroid[1]), "centroid_distance": m.centroid_distance,
+                "centroid": centroid, "centroid_distance": m.centroid_distance,
                 "max_formation_error": m.max_formation_error, "min_obstacle_clearance": m.min_obstacle_clearance,
                 "min_workspace_clearance": m.min_workspace_clearance,
                 "min_robot_separation": m.min_robot_separation, "robot_contacts": m.robot_contacts,

@@ -487,14 +487,13 @@ APF_EXPORT int64_t apf_robot_count(const apf_run *run) { return run ? (int64_t)r
 APF_EXPORT int apf_owned_count(const apf_run *run) { return run ? run->s.pt.n_owned : -1; }
 
 /* The owned robots, in increasing global index in both partitions (partition.h), at
- * local offset .. offset + n_owned of the shared states. */
-/* The state accessors and the metrics are the plane's (4 doubles a robot, 2-component
- * points): a 3-D run (simulation.dimension = 3) gets none of them yet (docs/api.md). */
-static bool in_3d(const apf_run *run) { return run && run->s.dyn.dimension == 3; }
+ * local offset .. offset + n_owned of the shared states: 2 d doubles a robot (q, v), d =
+ * apf_dimension (4 in the plane, STATE_PER_ROBOT; 6 in 3-D, dyn->stride). */
+APF_EXPORT int apf_dimension(const apf_run *run) { return run ? run->s.dyn.dimension : -1; }
 
 APF_EXPORT const double *apf_owned_states(const apf_run *run)
 {
-    return run && !in_3d(run) ? run->s.dyn.states + STATE_PER_ROBOT * (size_t)run->s.pt.offset : NULL;
+    return run ? run->s.dyn.states + (size_t)run->s.dyn.stride * (size_t)run->s.pt.offset : NULL;
 }
 
 APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capacity)
@@ -505,26 +504,25 @@ APF_EXPORT int apf_owned_indices(const apf_run *run, int64_t *indices, int capac
     return APF_SUCCESS;
 }
 
-/* pairs (x, y) or (vx, vy) from the states, at first (0 or 2) of each robot's four */
-static int copy_pairs(const apf_run *run, double *pairs, int capacity, int first)
+/* d-vectors (q or v) from the states, d = the dimension, at first (0 or d) of each robot's 2 d */
+static int copy_vectors(const apf_run *run, double *vectors, int capacity, bool velocity)
 {
-    if (!run || !pairs || capacity < run->s.pt.n_owned) return APF_ERR_ARGUMENT;
-    if (in_3d(run)) return APF_ERR_STATE;
+    if (!run || !vectors || capacity < run->s.pt.n_owned) return APF_ERR_ARGUMENT;
+    const size_t d = (size_t)run->s.dyn.dimension, stride = (size_t)run->s.dyn.stride, first = velocity ? d : 0;
     const double *states = apf_owned_states(run);
-    for (size_t k = 0; k < (size_t)run->s.pt.n_owned; ++k) {
-        pairs[2 * k] = states[STATE_PER_ROBOT * k + (size_t)first];
-        pairs[2 * k + 1] = states[STATE_PER_ROBOT * k + (size_t)first + 1];
-    }
+    for (size_t k = 0; k < (size_t)run->s.pt.n_owned; ++k)
+        for (size_t c = 0; c < d; ++c)
+            vectors[d * k + c] = states[stride * k + first + c];
     return APF_SUCCESS;
 }
 
 APF_EXPORT int apf_owned_positions(const apf_run *run, double *positions, int capacity)
 {
-    return copy_pairs(run, positions, capacity, 0);
+    return copy_vectors(run, positions, capacity, false);
 }
 APF_EXPORT int apf_owned_velocities(const apf_run *run, double *velocities, int capacity)
 {
-    return copy_pairs(run, velocities, capacity, 2);
+    return copy_vectors(run, velocities, capacity, true);
 }
 
 APF_EXPORT int apf_set_inputs(apf_run *run, const double *inputs, int capacity)
@@ -532,11 +530,6 @@ APF_EXPORT int apf_set_inputs(apf_run *run, const double *inputs, int capacity)
     if (!run || (inputs && capacity < run->s.pt.n_owned)) return APF_ERR_ARGUMENT;
     if (run->finished) return APF_ERR_STATE;
     const apf_params *p = &run->s.params;
-    if (inputs && in_3d(run)) { /* the 3-D pass (dynamics_space.c) takes none yet */
-        keep_error(run, strdup("apfsim: error: apf_set_inputs: robot-level inputs are not yet available in 3-D "
-                               "(simulation.dimension = 3)\n"));
-        return APF_ERR_STATE;
-    }
     if (inputs && (p->coupling == COUPLING_STEP || (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex))) {
         /* both evaluate u outside the right-hand side's pass */
         keep_error(run, strdup("apfsim: error: apf_set_inputs: robot-level inputs need the stage coupling and an "
@@ -557,20 +550,23 @@ APF_EXPORT int apf_set_inputs(apf_run *run, const double *inputs, int capacity)
 APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
 {
     if (!run || !metrics) return APF_ERR_ARGUMENT;
-    if (in_3d(run)) return APF_ERR_STATE; /* on every rank: the run's dimension is everyone's */
     const sim *s = &run->s;
     sim_metrics m;
     duty_checks_metrics(s, &m); /* collective */
-    double centroid[2];
-    sim_centroid(s, centroid); /* collective */
+    double centroid[2], z;
+    sim_centroid(s, centroid);  /* collective */
+    sim_centroid_z(s, &z);      /* collective; 0 in the plane */
+    const double *goal = s->dyn.goal_centroid;
+    const double dx = centroid[0] - goal[0], dy = centroid[1] - goal[1], dz = z - goal[2];
     *metrics = (apf_metrics){.step = s->loop.n,
                              .steps_done = s->steps_done,
                              .time = params_time(&s->params, s->loop.n),
                              .centroid = {centroid[0], centroid[1]},
                              /* to the goals' centroid, as summary.json's (potential.target
                                 without goals of the robots' own) */
-                             .centroid_distance = hypot(centroid[0] - s->dyn.goal_centroid[0],
-                                                        centroid[1] - s->dyn.goal_centroid[1]),
+                             /* in R^3 as summary.json's (duty_summary.c) */
+                             .centroid_distance = s->dyn.dimension == 3 ? sqrt(dx * dx + dy * dy + dz * dz)
+                                                                        : hypot(dx, dy),
                              /* nothing to measure without edges: -HUGE_VAL, as documented */
                              .max_formation_error = s->params.n_edges > 0 ? m.max_edge_error : -HUGE_VAL,
                              .min_obstacle_clearance = m.min_obstacle_clearance,
@@ -584,6 +580,7 @@ APF_EXPORT int apf_get_metrics(apf_run *run, apf_metrics *metrics)
     }
     metrics->saturated_stages = (int64_t)exchange_sum_index(s->comm, (apf_index)s->dyn.saturated); /* collective */
     metrics->time_done = params_time(&s->params, s->steps_done);
+    metrics->centroid_z = z;
     safety_ledger ledger;
     safety_filter_ledger(s->dyn.filter, s->comm, &ledger); /* collective */
     metrics->safety_on = ledger.on;

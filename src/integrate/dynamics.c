@@ -162,7 +162,8 @@ static void plugin_controls(dynamics *dyn)
 
 int dynamics_set_inputs(dynamics *dyn, const double *inputs)
 {
-    size_t n = 2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1);
+    /* a robot's input has the space's components (2, or 3 in 3-D: dynamics_space.c) */
+    size_t n = (size_t)dyn->dimension * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1);
     if (!inputs) {
         free(dyn->inputs);
         dyn->inputs = NULL;
@@ -174,7 +175,7 @@ int dynamics_set_inputs(dynamics *dyn, const double *inputs)
         if (!dyn->inputs) dyn->inputs = calloc(n, sizeof *dyn->inputs);
         if (!dyn->control) dyn->control = calloc(n, sizeof *dyn->control);
         if (!dyn->inputs || !dyn->control) return -1;
-        memcpy(dyn->inputs, inputs, 2 * (size_t)dyn->n_owned * sizeof *inputs);
+        memcpy(dyn->inputs, inputs, (size_t)dyn->dimension * (size_t)dyn->n_owned * sizeof *inputs);
     }
     update_variant(dyn);
     return 0;

@@ -90,7 +90,7 @@ typedef struct dynamics {
                                (a plugin or inputs only); owned */
     /* robot-level inputs (the library's apf_set_inputs): an external force on each owned
      * robot added to its u, held until set again; NULL: none (the pass is the one without) */
-    double *inputs; /* 2 n_owned; owned */
+    double *inputs; /* dimension x n_owned; owned */
     double time;            /* the time of dyn->states, for the plugin (set by the integrators) */
 } dynamics;
 
@@ -167,8 +167,8 @@ void dynamics_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned
 void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
                                    double *jw_owned);
 
-/* Robot-level inputs (the library's apf_set_inputs): inputs[2 l], inputs[2 l + 1] the
- * external force on owned robot l, added to its control u at every pass from now on; NULL:
+/* Robot-level inputs (the library's apf_set_inputs): inputs[d l .. d l + d - 1] (d =
+ * dyn->dimension) the external force on owned robot l, added to its control u at every pass from now on; NULL:
  * none again (the pass without, bit for bit). Returns 0, or -1 out of memory. Local. */
 int dynamics_set_inputs(dynamics *dyn, const double *inputs);
 

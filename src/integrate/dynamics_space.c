@@ -35,6 +35,9 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
         double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
         space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+        if (dyn->inputs) /* the library's robot-level inputs (apf_set_inputs), added to u */
+            for (int c = 0; c < SPACE_D; ++c)
+                u[c] += dyn->inputs[SPACE_D * (size_t)l + (size_t)c];
         for (int c = 0; c < SPACE_D; ++c) {
             d[c] = s[SPACE_D + c];
             d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];

@@ -65,6 +65,10 @@ apfsim_checked_test(python_driver EXPECT_STDOUT "driver: 400 callbacks, filtered
 apfsim_checked_test(python_inputs EXPECT_STDOUT "inputs: double_integrator .* 0 problems on 3 ranks"
                     REJECT "Traceback" CLEAN ${dir}/inputs
                     COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/inputs.py ${dir}/inputs)
+# the library in 3-D: 6-double states, 3-component inputs and metrics against numpy's RK4
+apfsim_checked_test(python_space EXPECT_STDOUT "space: 3-D states .* 0 problems on 3 ranks"
+                    REJECT "Traceback" CLEAN ${dir}/space
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/space.py ${dir}/space)
 
 # a Python controller reimplementing the gradient law (apfsim.Run(controller=fn), through the
 # controller plugin ABI) against the executable's built-in gradient law on case 2, 3 ranks:
@@ -105,11 +109,11 @@ set_tests_properties(python_controller_swarm_identical PROPERTIES FIXTURES_REQUI
 set(python_tests python_executable_case2 python_case2_pieces python_case2_identical python_bad_config
                  python_context_manager python_restart python_executable_swarm_10k python_swarm_10k
                  python_swarm_10k_identical python_installed_swarm_10k python_installed_swarm_10k_identical
-                 python_contact_metrics python_driver python_inputs python_executable_gradient python_controller
+                 python_contact_metrics python_driver python_inputs python_space python_executable_gradient python_controller
                  python_controller_identical python_executable_swarm python_controller_swarm
                  python_controller_swarm_identical)
 set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k
-             python_contact_metrics python_driver python_inputs python_controller python_controller_swarm APPEND PROPERTY ENVIRONMENT
+             python_contact_metrics python_driver python_inputs python_space python_controller python_controller_swarm APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})
