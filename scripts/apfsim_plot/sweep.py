@@ -5,7 +5,8 @@ clearance) against its value, failed members marked by status. Two axes: a heat 
 the final distance (or --metric t_arrival) with collisions and the other failures in
 colours of their own. start.offset varied (samples or an axis): the starting points (the
 base formation's centroid moved by each offset) coloured by outcome over the obstacles
-and the workspace, the basin of attraction of the controller. Two other varied numbers:
+and the workspace, the basin of attraction of the controller (a 3-D base: the starting
+centroids in R^3 on 3-D axes among the obstacle balls). Two other varied numbers:
 the same map in their plane.
 
     python -m apfsim_plot sweep DIR [-o FILE.png|.pdf|.svg] [--metric final_distance|t_arrival]
@@ -221,7 +222,7 @@ def plot_heatmap(sw: Sweep, fig, metric: str):
                 for s in present)), failure_statuses=present, notes=no_arrival, axes=[ax])
 
 
-def _base_centroid(sw: Sweep, apfsim=None):
+def _base_centroid(sw: Sweep, apfsim=None, dimension: int = 2):
     """The base formation's centroid and the scene's Params, from DIR/run.cfg."""
     from .params import load_params
     cfg = sw.dir / "run.cfg"
@@ -229,11 +230,47 @@ def _base_centroid(sw: Sweep, apfsim=None):
         params = load_params(cfg, apfsim=apfsim)
     except ApfsimError as exc:
         warn(f"{cfg}: {exc}: drawing the offsets without the scene")
-        return np.zeros(2), None
+        return np.zeros(dimension), None
     return params.positions.mean(axis=0), params
 
 
+def plot_start_3d(sw: Sweep, fig, centre, params):
+    """start.offset of a 3-D base (three columns): the starting centroids in R^3 on
+    matplotlib's 3-D axes, coloured by outcome among the obstacle balls and the workspace
+    sphere (scene3d), the target a star."""
+    from . import scene3d
+    ax = fig.add_subplot(projection="3d")
+    points = centre + np.column_stack([sw.numbers[f"start.offset[{c}]"] for c in range(3)])
+    if params is not None:
+        scene3d.draw_balls(ax, params)
+        scene3d.draw_target(ax, params)
+    outcome = sw.outcome()
+    present = [s for s in OUTCOME_COLORS if (outcome == s).any()]
+    size = max(4.0, min(30.0, 6000.0 / max(sw.n, 1)))
+    colors = dict(OUTCOME_COLORS, invalid="0.72")
+    for s in present:
+        sel = outcome == s
+        scene3d.scatter(ax, points[sel], f"outcome:{s}", s=size, color=colors[s], edgecolors="none",
+                        label=f"{s.replace('_', ' ')} ({int(sel.sum())})")
+    if params is not None and params.workspace is not None:
+        c, r = params.workspace.center, 1.05 * params.workspace.radius
+        box = (c[0] - r, c[0] + r, c[1] - r, c[1] + r, c[2] - r, c[2] + r)
+    else:
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        half = 0.575 * float(np.max(hi - lo)) or 1.0
+        mid = (lo + hi) / 2
+        box = (mid[0] - half, mid[0] + half, mid[1] - half, mid[1] + half, mid[2] - half, mid[2] + half)
+    scene3d.frame_box(ax, box)
+    ax.legend(fontsize=8, loc="upper left", framealpha=0.9, markerscale=1.5)
+    return dict(mode="start", xlabel="x of the starting centroid", ylabel="y of the starting centroid",
+                zlabel="z of the starting centroid", failures=int(sw.failed().sum()), outcomes=present,
+                axes=[ax], scene=params is not None)
+
+
 def plot_points(sw: Sweep, fig, mode: str, apfsim=None):
+    if mode == "start" and "start.offset[2]" in sw.numbers:
+        centre, params = _base_centroid(sw, apfsim, dimension=3)
+        return plot_start_3d(sw, fig, centre, params)
     ax = fig.subplots()
     params = None
     if mode == "start":

@@ -124,18 +124,25 @@ static const char *read_choice(reader *rd, const config_setting_t *group, const 
     return NULL;
 }
 
-/* A value of the key's kind: a number (whole for whole settings) or a pair. */
+/* A value of the key's kind: a number (whole for whole settings) or a vector of the
+ * base's dimension (a pair in the plane, a triple in 3-D). */
 static bool read_value(reader *rd, const config_setting_t *s, const sweep_key *k, const char *key, double *out)
 {
     if (k->kind == CONFIG_KEY_PAIR) {
-        if (!s || !config_setting_is_aggregate(s) || config_setting_length(s) != 2 ||
-            !is_number(config_setting_get_elem(s, 0)) || !is_number(config_setting_get_elem(s, 1))) {
-            expected(rd, s, key, "a pair of numbers [x, y] (the key is a pair)");
+        bool numbers = s && config_setting_is_aggregate(s) && config_setting_length(s) == k->width;
+        for (int c = 0; numbers && c < k->width; ++c)
+            numbers = is_number(config_setting_get_elem(s, (unsigned)c));
+        if (!numbers) {
+            expected(rd, s, key, k->width == 3 ? "three numbers [x, y, z] (the key is a vector; simulation.dimension = 3)"
+                                               : "a pair of numbers [x, y] (the key is a pair)");
             return false;
         }
-        out[0] = number_of(config_setting_get_elem(s, 0));
-        out[1] = number_of(config_setting_get_elem(s, 1));
-        if (!isfinite(out[0]) || !isfinite(out[1])) {
+        bool finite = true;
+        for (int c = 0; c < k->width; ++c) {
+            out[c] = number_of(config_setting_get_elem(s, (unsigned)c));
+            finite = finite && isfinite(out[c]);
+        }
+        if (!finite) {
             expected(rd, s, key, "finite numbers");
             return false;
         }
@@ -182,7 +189,7 @@ static bool read_key(reader *rd, const config_setting_t *group, const char *disp
                 name);
         return false;
     }
-    k->width = k->kind == CONFIG_KEY_PAIR ? 2 : 1;
+    k->width = k->kind == CONFIG_KEY_PAIR ? rd->base->dimension : 1; /* a vector has the run's components */
     return true;
 }
 
@@ -202,7 +209,9 @@ static void read_axis(reader *rd, const config_setting_t *group, const char *dis
     if (values) {
         snprintf(key, sizeof key, "%s.values", display);
         if (!config_setting_is_aggregate(values)) {
-            expected(rd, values, key, w == 2 ? "a list of pairs ( [x, y], ... )" : "a list of numbers [a, b, ...]");
+            expected(rd, values, key, w == 3   ? "a list of vectors ( [x, y, z], ... )"
+                                      : w == 2 ? "a list of pairs ( [x, y], ... )"
+                                               : "a list of numbers [a, b, ...]");
             return;
         }
         int n = config_setting_length(values);
@@ -229,9 +238,10 @@ static void read_axis(reader *rd, const config_setting_t *group, const char *dis
         problem(rd, group, display, "expected values = [ ... ] or from, to and count");
         return;
     }
-    if (w == 2) {
+    if (w > 1) {
         snprintf(key, sizeof key, "%s.from", display);
-        problem(rd, from, key, "\"%s\" is a pair: give its values = ( [x, y], ... )", axis->k.key);
+        problem(rd, from, key, w == 3 ? "\"%s\" is a vector: give its values = ( [x, y, z], ... )"
+                                      : "\"%s\" is a pair: give its values = ( [x, y], ... )", axis->k.key);
         return;
     }
     bool ok = true;

@@ -23,8 +23,8 @@ typedef enum { SWEEP_LIST, SWEEP_LINEAR, SWEEP_LOG } sweep_spacing;
 /* A key that varies: a setting of the run, as --set names it. */
 typedef struct sweep_key {
     char key[SWEEP_KEY_MAX];
-    int kind;  /* CONFIG_KEY_NUMBER, CONFIG_KEY_WHOLE or CONFIG_KEY_PAIR (config.h) */
-    int width; /* numbers per value: 1, or 2 for a pair */
+    int kind;  /* CONFIG_KEY_NUMBER, CONFIG_KEY_WHOLE or CONFIG_KEY_PAIR (config.h: a vector) */
+    int width; /* numbers per value: 1, or the base's dimension for a vector ([x, y] or [x, y, z]) */
     int line;  /* of its group in the sweep file */
 } sweep_key;
 
@@ -38,7 +38,7 @@ typedef struct sweep_axis {
 
 typedef struct sweep_random {
     sweep_key k;
-    double lower[2], upper[2]; /* each drawn uniformly in [lower, upper) */
+    double lower[3], upper[3]; /* each drawn uniformly in [lower, upper) */
 } sweep_random;
 
 typedef struct sweep_spec {

@@ -58,7 +58,7 @@ static const sweep_key *column_key(const sweep_spec *spec, int column, int *comp
     for (int a = 0; a < spec->n_axes + spec->n_random; ++a) {
         const sweep_key *k = a < spec->n_axes ? &spec->axes[a].k : &spec->random[a - spec->n_axes].k;
         if (column < k->width) {
-            *component = k->width == 2 ? column : -1;
+            *component = k->kind == CONFIG_KEY_PAIR ? column : -1;
             return k;
         }
         column -= k->width;
@@ -91,11 +91,15 @@ int sweep_member_sets(const sweep_spec *spec, const double *values, char (*sets)
     int column = 0, n = 0;
     for (int a = 0; a < spec->n_axes + spec->n_random; ++a) {
         const sweep_key *k = a < spec->n_axes ? &spec->axes[a].k : &spec->random[a - spec->n_axes].k;
-        char x[40], y[40];
+        char x[40], y[40], z[40];
         sweep_format_number(values[column], k->kind == CONFIG_KEY_WHOLE, x, sizeof x);
         if (k->width == 2) {
             sweep_format_number(values[column + 1], false, y, sizeof y);
             snprintf(sets[n++], SWEEP_SET_MAX, "%s=[%s, %s]", k->key, x, y);
+        } else if (k->width == 3) {
+            sweep_format_number(values[column + 1], false, y, sizeof y);
+            sweep_format_number(values[column + 2], false, z, sizeof z);
+            snprintf(sets[n++], SWEEP_SET_MAX, "%s=[%s, %s, %s]", k->key, x, y, z);
         } else {
             snprintf(sets[n++], SWEEP_SET_MAX, "%s=%s", k->key, x);
         }

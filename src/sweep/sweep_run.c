@@ -376,10 +376,6 @@ static int read_inputs(sweep_context *c, apf_params *base)
     else if (o->check)
         diagnostics_add(&diag, "--sweep with --check: check the base case alone (apfsim --check CONFIG)");
     if (diag.count == 0) config_load(o->config_path, o->overrides, o->n_overrides, base, &diag);
-    if (diag.count == 0 && base->dimension == 3) /* its members' figures and random keys are the plane's */
-        diagnostics_add_at(&diag, o->config_path, 0, "simulation.dimension",
-                           "not yet available in 3-D (simulation.dimension = 3): sweeps (--sweep): expected a 2-D "
-                           "base configuration");
     if (diag.count == 0) sweep_read(o->sweep_path, base, &c->spec, &diag);
     if (diag.count == 0) {
         if (c->size % c->spec.ranks_per_member != 0)

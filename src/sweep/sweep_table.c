@@ -28,7 +28,7 @@ static void put_number(text_buffer *t, double value)
 /* the member and its varied values: the start of its row, the same text on a resume */
 static void put_member(text_buffer *t, const sweep_spec *spec, long member)
 {
-    double values[2 * (SWEEP_AXES_MAX + 64)];
+    double values[3 * (SWEEP_AXES_MAX + 64)]; /* vectors of up to 3 components */
     double *v = spec->columns <= (int)(sizeof values / sizeof values[0]) ? values : NULL;
     if (!v) {
         t->failed = true;
@@ -349,16 +349,18 @@ static void put_key(text_buffer *t, const sweep_key *k)
 {
     text_put(t, "\"key\": ");
     put_string(t, k->key);
-    text_put(t, ", \"kind\": \"%s\"", k->kind == CONFIG_KEY_PAIR ? "pair" : k->kind == CONFIG_KEY_WHOLE ? "whole" : "number");
+    text_put(t, ", \"kind\": \"%s\"", k->kind == CONFIG_KEY_PAIR ? (k->width == 3 ? "triple" : "pair")
+                                      : k->kind == CONFIG_KEY_WHOLE ? "whole" : "number");
 }
 
 static void put_value(text_buffer *t, const double *v, int width)
 {
-    if (width == 2) {
+    if (width > 1) { /* a vector: [x, y] or [x, y, z] */
         text_put(t, "[");
-        put_json_number(t, v[0]);
-        text_put(t, ", ");
-        put_json_number(t, v[1]);
+        for (int c = 0; c < width; ++c) {
+            if (c > 0) text_put(t, ", ");
+            put_json_number(t, v[c]);
+        }
         text_put(t, "]");
     } else {
         put_json_number(t, v[0]);

@@ -26,26 +26,30 @@ TAIL = ["status", "reason", "steps", "t", "final_distance", "arrived", "t_arriva
         "wall_s"]
 
 
-def _run_cfg(directory: Path):
+def _run_cfg(directory: Path, config="configs/case2_navigation.cfg"):
     apfsim = os.environ.get("APFSIM")
     if not apfsim:
         if os.environ.get("APFSIM_PLOTS_STRICT") == "1":
             pytest.fail("APFSIM is not set")
         pytest.skip("APFSIM is not set")
-    done = subprocess.run([apfsim, "--check", str(ROOT / "configs/case2_navigation.cfg")],
+    done = subprocess.run([apfsim, "--check", str(ROOT / config)],
                           capture_output=True, text=True, check=True)
     (directory / "run.cfg").write_text(done.stdout)
 
 
-def write_sweep(directory: Path, axes, random, rows):
+def _columns(key):
+    """a varied key's columns: a number's one, a pair's two, a 3-D vector's three"""
+    width = {"pair": 2, "triple": 3}.get(key.get("kind"), 1)
+    return [key["key"]] if width == 1 else [f"{key['key']}[{c}]" for c in range(width)]
+
+
+def write_sweep(directory: Path, axes, random, rows, config="configs/case2_navigation.cfg"):
     """rows: (values..., status, final_distance, arrived) per member."""
     directory.mkdir(parents=True, exist_ok=True)
-    _run_cfg(directory)
+    _run_cfg(directory, config)
     varied = []
-    for a in axes:
-        varied += [a["key"]] if a.get("kind") != "pair" else [f"{a['key']}[0]", f"{a['key']}[1]"]
-    for r in random:
-        varied += [r["key"]] if r.get("kind") != "pair" else [f"{r['key']}[0]", f"{r['key']}[1]"]
+    for a in axes + random:
+        varied += _columns(a)
     with (directory / "sweep.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["member"] + varied + TAIL)
@@ -141,6 +145,34 @@ def test_start_offset_map(tmp_path):
     assert np.allclose(np.sort(drawn[:, 0]), np.sort(centroid[0] + offsets[:, 0]))
     # the obstacle and the workspace are drawn
     assert len(ax.patches) == 2
+
+
+def test_start_offset_map_3d(tmp_path):
+    """a 3-D base (configs/3d/case2_tetrahedron.cfg): the starting centroids in R^3 on 3-D
+    axes, among the obstacle ball and the workspace sphere, the target a star"""
+    rng = np.random.default_rng(4)
+    offsets = rng.uniform(-3.0, 3.0, size=(40, 3))
+    random = [{"key": "start.offset", "kind": "triple", "lower": [-3.0] * 3, "upper": [3.0] * 3}]
+    rows = []
+    for k, offset in enumerate(offsets):
+        status = ("invalid", "completed")[k % 2]
+        rows.append((*offset, status, 0.01, status == "completed" and k % 4 == 1))
+    d = write_sweep(tmp_path / "start3d", [], random, rows, config="configs/3d/case2_tetrahedron.cfg")
+    assert main(["sweep", str(d)]) == 0
+    _png(d / "sweep.png")
+    fig, info = sweep_plot.plot(sweep_plot.Sweep(d))
+    ax = info["axes"][0]
+    assert info["mode"] == "start" and info["scene"] and ax.name == "3d"
+    assert set(info["outcomes"]) == {"arrived", "completed", "invalid"} and info["failures"] == 20
+    corners = np.array([[-2.5, -4.0, -1.0], [-1.5, -4.0, -1.0], [-2.0, -3.1339745962155614, -1.0],
+                        [-2.0, -3.7113248654051871, -0.18350341907227397]])
+    points = corners.mean(axis=0) + offsets
+    drawn = np.concatenate([np.column_stack(c._offsets3d) for c in ax.collections
+                            if str(c.get_gid()).startswith("outcome:")])
+    for axis in range(3):
+        assert np.allclose(np.sort(drawn[:, axis]), np.sort(points[:, axis]))
+    gids = {str(a.get_gid()) for a in ax.collections}
+    assert {"obstacle:0", "workspace", "target"} <= gids
 
 
 def test_not_a_sweep(tmp_path, capsys):

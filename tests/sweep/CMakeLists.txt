@@ -30,6 +30,16 @@ sweep_run(identity 2 --sweep ${sweep_dir}/identity.sweep ${case2} ${short})
 sweep_test(identity identity ${sweep_check} identity ${sweep_out}/identity ${sweep_out}/identity_standalone
            ${case2} --set simulation.t_end=4.0 --set simulation.steps=8000 --need-arrival -- ${apfsim_np1})
 
+# a 3-D sweep (simulation.dimension = 3): a random start.offset [dx, dy, dz] (three
+# columns) crossed with an axis, each row against a standalone run, the draws in Python
+set(tetrahedron configs/3d/case2_tetrahedron.cfg)
+set(space_sets --set simulation.t_end=8.0 --set simulation.steps=16000 --set simulation.output_every=1)
+sweep_run(space 2 --sweep ${sweep_dir}/space.sweep ${tetrahedron} ${space_sets})
+sweep_test(space space ${sweep_check} identity ${sweep_out}/space ${sweep_out}/space_standalone
+           ${tetrahedron} ${space_sets} --need-arrival -- ${apfsim_np1})
+sweep_test(space_values space ${sweep_check} values ${sweep_out}/space
+           --bounds "[[\"start.offset[0]\", -0.5, 0.5], [\"start.offset[1]\", -0.5, 0.5], [\"start.offset[2]\", -0.5, 1.0]]")
+
 # the same table on 1, 2 and 3 ranks (ranks_per_member 1), and on 2 and 4 ranks with
 # ranks_per_member 2 (one group of two, two groups of two)
 set(ranks_sets --set simulation.t_end=2.0 --set simulation.steps=4000)
@@ -99,6 +109,9 @@ apfsim_rank_test(sweep_bad_base 2 "--set: control\\.gain: expected a number >= 0
 # test runner empties the directories given as "-o DIR")
 apfsim_rank_test(sweep_bad_existing 2 "holds an earlier sweep \\(sweep\\.csv\\). pass --overwrite"
                  ARGS --sweep ${sweep_dir}/statuses.sweep ${sweep_dir}/statuses.cfg --output=${sweep_out}/statuses)
+apfsim_rank_test(sweep_bad_space_pair 2 "space_pair\\.sweep:4: sweep\\.random\\[0\\]\\.lower: expected three numbers \\[x, y, z\\]"
+                 ARGS --sweep ${sweep_dir}/space_pair.sweep ${tetrahedron} -o ${sweep_out}/bad_space_pair)
+set_tests_properties(sweep_bad_space_pair PROPERTIES LABELS sweep)
 set_tests_properties(sweep_bad_restart sweep_bad_missing_file sweep_bad_base sweep_bad_existing PROPERTIES LABELS sweep)
 set_tests_properties(sweep_bad_existing PROPERTIES FIXTURES_REQUIRED sweep_statuses)
 

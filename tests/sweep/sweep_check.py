@@ -139,15 +139,17 @@ def cmd_values(args):
 # ---------------------------------------------------------------------------------------
 
 def member_sets(header, row, kinds):
-    """The --sets of a row's varied values (pairs joined), as the table holds them."""
+    """The --sets of a row's varied values (a vector's columns key[0], key[1] (, key[2])
+    joined), as the table holds them."""
     varied = header[1:header.index("status")]
     sets, i = [], 0
     while i < len(varied):
         name = varied[i]
         if name.endswith("[0]"):
             key = name[:-3]
-            sets.append(f"{key}=[{row[1 + i]}, {row[2 + i]}]")
-            i += 2
+            width = 3 if i + 2 < len(varied) and varied[i + 2] == f"{key}[2]" else 2
+            sets.append(f"{key}=[{', '.join(row[1 + i + c] for c in range(width))}]")
+            i += width
         else:
             sets.append(f"{name}={row[1 + i]}")
             i += 1
@@ -155,7 +157,8 @@ def member_sets(header, row, kinds):
 
 
 def arrival_from_files(directory, names, target, radius):
-    """(inside at the last row, t of the first row of the last stretch inside)."""
+    """(inside at the last row, t of the first row of the last stretch inside); in the
+    plane (t x vx y vy) or in R^3 (t x vx y vy z vz: the target has three components)."""
     columns = []
     for name in names:
         rows = [ln.split() for ln in (Path(directory) / f"Robot{name}.dat").read_text().splitlines()
@@ -163,12 +166,10 @@ def arrival_from_files(directory, names, target, radius):
         columns.append(rows)
     inside, entered = False, math.nan
     n = len(names)
+    axes = [1, 3, 5][:len(target)]
     for k in range(len(columns[0])):
-        cx = cy = 0.0
-        for rows in columns:
-            cx += float(rows[k][1])
-            cy += float(rows[k][3])
-        d = math.hypot(cx / n - target[0], cy / n - target[1])
+        centroid = [sum(float(rows[k][a]) for rows in columns) / n for a in axes]
+        d = math.hypot(*(c - t for c, t in zip(centroid, target)))
         if d <= radius and not inside:
             entered = float(columns[0][k][0])
         inside = d <= radius
