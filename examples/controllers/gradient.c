@@ -3,7 +3,8 @@
  * with k_f = control.gain and phi the run's potential at robot i's own goal, reached
  * through the context's gradient helper. Run with the same configuration and
  *     control.law = "plugin"; control.plugin = "gradient.so";
- * its Robot*.dat files are byte for byte those of control.law = "gradient" (tests/plugins).
+ * its Robot*.dat files are byte for byte those of control.law = "gradient" (tests/plugins), in
+ * the plane and in 3-D (ctx->dimension, ABI version 2; tests/space/check_space_models.py).
  * An optional control.plugin_settings.gain replaces control.gain.
  *
  * Build (no link against libapfsim):  cc -shared -fPIC -I PREFIX/include gradient.c -o gradient.so */
@@ -33,12 +34,13 @@ int apf_controller_init(apf_controller_context *ctx)
 int apf_controller_compute(apf_controller_context *ctx, const apf_controller_state *state, double *u)
 {
     const double gain = *(const double *)ctx->user;
+    const int d = ctx->dimension; /* 2, or 3: a state of 2 d doubles (position first), u of d */
     for (int l = 0; l < state->n_owned; ++l) {
-        const double *s = state->states + 4 * (state->owned_offset + l);
-        double grad[2];
+        const double *s = state->states + 2 * d * (state->owned_offset + l);
+        double grad[3];
         ctx->gradient(ctx, l, s, grad);
-        u[2 * l] = -gain * grad[0];
-        u[2 * l + 1] = -gain * grad[1];
+        for (int c = 0; c < d; ++c)
+            u[d * l + c] = -gain * grad[c];
     }
     return 0;
 }

@@ -6,7 +6,8 @@
  * side (each RK4 stage, each ARKode right-hand side), asks it for the control u of each
  * robot the rank owns. The equations stay those of the model:
  *     dq_i/dt = v_i,   m_i dv_i/dt = u_i - c v_i - f_i
- * (c = control.damping, f_i the formation's springs and dampers, computed by apfsim).
+ * (c = control.damping, f_i the formation's springs and dampers, computed by apfsim),
+ * in the plane or in R^3 (ctx->dimension: 2 or 3; ABI version 2).
  *
  * This header is all a plugin needs: it includes only <stdint.h>, and everything of
  * apfsim a plugin may call (the potential's gradient, its settings) is a function pointer
@@ -24,8 +25,10 @@
  *
  * Versioning: APF_CONTROLLER_ABI_VERSION is raised whenever a struct below changes its
  * layout or a call its meaning; fields are only ever appended. apfsim refuses a plugin
- * whose apf_controller_abi_version() differs from its own (rebuild the plugin against
- * the installed header).
+ * whose apf_controller_abi_version() is not one it runs (rebuild the plugin against the
+ * installed header). Version 2 appended apf_controller_context.dimension (3-D runs); a
+ * plugin of version 1 still runs in the plane (what it reads of the context is as it
+ * was), and is refused in 3-D, whose states it would read as the plane's.
  *
  * Ranks and threads: every rank of the run loads its own copy of the plugin and calls
  * init, compute and destroy on one thread; ranks never share a context. A plugin must
@@ -42,7 +45,9 @@
 extern "C" {
 #endif
 
-#define APF_CONTROLLER_ABI_VERSION 1
+#define APF_CONTROLLER_ABI_VERSION 2
+/* the oldest version apfsim still runs (in the plane only) */
+#define APF_CONTROLLER_ABI_OLDEST 1
 
 /* A formation edge (i, j) of the rank's part: local indices into the state's arrays,
  * its rest length d_ij. The gains k_s, k_d are the state's stiffness and damping. */
@@ -53,15 +58,16 @@ typedef struct apf_controller_edge {
 
 /* What compute sees: the rank's local robots, owned ones and ghosts. Local index k runs
  * over [0, n_local); the owned robots are k = owned_offset + l for l in [0, n_owned), in
- * increasing global index, and u[2 l], u[2 l + 1] is owned robot l's control. Read only;
- * the pointers are valid during the call only. */
+ * increasing global index, and u[2 l], u[2 l + 1] is owned robot l's control (in 3-D,
+ * ctx->dimension = 3: u[3 l], u[3 l + 1], u[3 l + 2]). Read only; the pointers are valid
+ * during the call only. */
 typedef struct apf_controller_state {
     double time;          /* t of this evaluation (an RK4 stage: t_n + c_s h) */
     int n_owned;          /* robots this rank integrates */
     int n_local;          /* owned robots + ghosts */
     int owned_offset;     /* local index of owned robot 0 */
     const int64_t *global; /* n_local: each local robot's global index (0-based, configuration order) */
-    const double *states; /* 4 n_local: x, y, vx, vy of each local robot */
+    const double *states; /* 4 n_local: x, y, vx, vy of each local robot (3-D: 6 n_local, x, y, z, vx, vy, vz) */
     const double *mass;   /* n_owned: the owned robots' masses */
     int n_edges;          /* the rank's formation edges: every edge with an owned end */
     const apf_controller_edge *edges; /* n_edges */
@@ -98,12 +104,15 @@ struct apf_controller_context {
     int (*get_string)(apf_controller_context *ctx, const char *name, const char **value);
     int (*get_vector)(apf_controller_context *ctx, const char *name, double *values, int capacity, int *count);
     /* The potential of docs/model.md for owned robot l (its own goal), at any point q:
-     * grad phi(q) (potential.gradient: analytic or central differences), and phi(q).
-     * gradient returns 0, or -1 for an l outside [0, n_owned). */
-    int (*gradient)(const apf_controller_context *ctx, int l, const double q[2], double grad[2]);
-    double (*potential)(const apf_controller_context *ctx, int l, const double q[2]);
+     * grad phi(q) (potential.gradient: analytic or central differences), and phi(q), q
+     * and grad of `dimension` components (2; 3-D: 3). gradient returns 0, or -1 for an l
+     * outside [0, n_owned). */
+    int (*gradient)(const apf_controller_context *ctx, int l, const double *q, double *grad);
+    double (*potential)(const apf_controller_context *ctx, int l, const double *q);
     char message[1024];     /* the plugin's error message when init or compute fails */
     void *host;             /* apfsim's own: do not touch */
+    /* version 2: */
+    int dimension;          /* simulation.dimension: 2, or 3 (states of 6 doubles, u and q of 3) */
 };
 
 /* A controller as a table of functions: what apfsim makes of a plugin's four symbols,

@@ -760,16 +760,20 @@ static void check_models(check_context *ctx)
     /* a kinematic robot's state has no velocity (dynamics.h): a given one would be dropped */
     if (list) {
         for (apf_index i = 0; i < p->n_robots; ++i)
-            if (p->robots[i].velocity[0] != 0 || p->robots[i].velocity[1] != 0) {
+            if (p->robots[i].velocity[0] != 0 || p->robots[i].velocity[1] != 0 ||
+                (p->dimension == 3 && params_robot_z(p, i).velocity != 0)) {
                 char key[64];
                 snprintf(key, sizeof key, "robots[%" PRId64 "].velocity", i);
                 report(ctx, p->robots[i].line, key,
-                       "a \"%s\" robot's velocity is its command, not a state: expected [0, 0] or no velocity", name);
+                       "a \"%s\" robot's velocity is its command, not a state: expected %s or no velocity", name,
+                       p->dimension == 3 ? "[0, 0, 0]" : "[0, 0]");
                 break;
             }
-    } else if (p->layout.velocity[0] != 0 || p->layout.velocity[1] != 0) {
+    } else if (p->layout.velocity[0] != 0 || p->layout.velocity[1] != 0 ||
+               (p->dimension == 3 && p->layout.velocity[2] != 0)) {
         report(ctx, p->layout.head.line, "robots.velocity",
-               "a \"%s\" robot's velocity is its command, not a state: expected [0, 0] or no velocity", name);
+               "a \"%s\" robot's velocity is its command, not a state: expected %s or no velocity", name,
+               p->dimension == 3 ? "[0, 0, 0]" : "[0, 0]");
     }
 }
 
@@ -804,6 +808,11 @@ static void check_combinations(check_context *ctx)
 /* A key whose feature is the plane's only so far: refused, named, in a 3-D run. */
 #define not_in_3d(ctx, line, key, ...) report(ctx, line, key, "not yet available in 3-D (simulation.dimension = 3): " __VA_ARGS__)
 
+/* The unicycle's refusal in 3-D: not "not yet", a planar robot. */
+static const char unicycle_planar[] = "the unicycle is a planar robot (state x, y and its heading theta, turning about "
+                                      "the plane's normal), so it is 2-D only: expected \"double_integrator\" or "
+                                      "\"single_integrator\" in 3-D (simulation.dimension = 3)";
+
 /* What a 3-D run cannot do yet, each refused with its key (all of them at once). */
 static void check_dimension(check_context *ctx)
 {
@@ -819,15 +828,16 @@ static void check_dimension(check_context *ctx)
         not_in_3d(ctx, p->layout.head.line, "robots.target_offset", "goals offset from a layout: expected false");
     if (p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_RADIUS)
         not_in_3d(ctx, p->graph.head.given ? p->graph.head.line : p->edges_line, "formation.edges", "the nearest and Delaunay generators: expected type = \"radius\", \"complete\" or a list of name pairs");
-    if (p->layout.head.given && p->layout.model.model != MODEL_DOUBLE_INTEGRATOR)
-        not_in_3d(ctx, p->layout.head.line, "robots.model", "the kinematic models (single_integrator, unicycle): expected \"double_integrator\"");
+    /* the unicycle is planar by definition (state x, y, heading): not a 3-D robot */
+    if (p->layout.head.given && p->layout.model.model == MODEL_UNICYCLE)
+        report(ctx, p->layout.head.line, "robots.model", "%s", unicycle_planar);
     if (p->layout.head.given && p->layout.body_radius > 0)
         not_in_3d(ctx, p->layout.head.line, "robots.body_radius", "robots' bodies and the contact search: expected body_radius = 0");
     for (apf_index i = 0; p->robots && !p->layout.head.given && i < p->n_robots; ++i) {
         char key[64];
-        if (p->robots[i].model.model != MODEL_DOUBLE_INTEGRATOR) {
+        if (p->robots[i].model.model == MODEL_UNICYCLE) {
             snprintf(key, sizeof key, "robots[%" PRId64 "].model", i);
-            not_in_3d(ctx, p->robots[i].line, key, "the kinematic models (single_integrator, unicycle): expected \"double_integrator\"");
+            report(ctx, p->robots[i].line, key, "%s", unicycle_planar);
             break;
         }
     }
@@ -843,15 +853,7 @@ static void check_dimension(check_context *ctx)
     if (params_safety_on(p))
         not_in_3d(ctx, given_line(ctx, "control.safety.type"), "control.safety.type", "the safety filter: expected \"none\"");
     if (p->gradient == GRADIENT_PROBE)
-        not_in_3d(ctx, given_line(ctx, "potential.gradient"), "potential.gradient", "the probe (its directions are the plane's): expected \"analytic\" or \"central\"");
-    if (p->law == LAW_PLUGIN)
-        not_in_3d(ctx, given_line(ctx, "control.law"), "control.law", "controller plugins (their u has two components): expected \"gradient\" or \"normalized\"");
-    if (!p->unlimited_acceleration)
-        not_in_3d(ctx, given_line(ctx, "control.max_acceleration"), "control.max_acceleration", "the actuator limit: expected \"none\"");
-    if (p->coupling == COUPLING_STEP)
-        not_in_3d(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling", "the 2005 step coupling: expected \"stage\"");
-    if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
-        not_in_3d(ctx, given_line(ctx, "arkode.imex"), "arkode.imex", "the IMEX split: expected false");
+        not_in_3d(ctx, given_line(ctx, "potential.gradient"), "potential.gradient", "the probe: its D directions at angles 2 pi m / D lie in the plane, and directions on the sphere would be another method: expected \"analytic\" or \"central\"");
     if (p->stability != STABILITY_IGNORE)
         not_in_3d(ctx, given_line(ctx, "simulation.stability"), "simulation.stability", "the stability advisor and the rigidity check: expected \"ignore\"");
     if (p->diagnostics)

@@ -90,24 +90,28 @@ static int get_vector(apf_controller_context *ctx, const char *name, double *val
     return APF_CONTROLLER_FOUND;
 }
 
-/* Owned robot l's goal (dynamics_goal's rule). */
+/* Owned robot l's goal (dynamics_goal_any's rule). */
 static const double *goal_of(const controller_share *share, int l)
 {
-    return share->goal ? share->goal + 2 * (size_t)l : share->pot->target;
+    return share->goal ? share->goal + (size_t)share->dimension * (size_t)l : share->pot->target;
 }
 
-static int gradient(const apf_controller_context *ctx, int l, const double q[2], double grad[2])
+static int gradient(const apf_controller_context *ctx, int l, const double *q, double *grad)
 {
     const controller_share *share = &host_of(ctx)->share;
     if (l < 0 || l >= share->n_owned) return -1;
-    potential_gradient_to(share->pot, q, goal_of(share, l), grad);
+    if (share->dimension == 3)
+        potential_gradient_3d(share->pot, q, goal_of(share, l), grad);
+    else
+        potential_gradient_to(share->pot, q, goal_of(share, l), grad);
     return 0;
 }
 
-static double potential_value(const apf_controller_context *ctx, int l, const double q[2])
+static double potential_value(const apf_controller_context *ctx, int l, const double *q)
 {
     const controller_share *share = &host_of(ctx)->share;
     if (l < 0 || l >= share->n_owned) return NAN;
+    if (share->dimension == 3) return potential_phi_3d(share->pot, q, goal_of(share, l));
     return potential_phi_to(share->pot, q, goal_of(share, l));
 }
 
@@ -192,12 +196,25 @@ controller *controller_open(const apf_params *params, const apf_controller_plugi
         controller_destroy(c);
         return NULL;
     }
-    if (c->fn.abi_version != APF_CONTROLLER_ABI_VERSION || !c->fn.init || !c->fn.compute) {
-        diagnostics_add_at(diag, params->config_path, params->plugin_line, "control.plugin",
-                           "%s: the plugin was built for controller ABI version %d, apfsim's is %d (rebuild it "
-                           "against this apfsim's include/apfsim/controller.h)%s",
-                           c->path, c->fn.abi_version, APF_CONTROLLER_ABI_VERSION,
-                           c->fn.init && c->fn.compute ? "" : "; its table lacks init or compute");
+    /* a version-1 plugin reads the context's first fields only, as they were, and the
+     * plane's states: it runs in 2-D */
+    const bool runs = c->fn.abi_version == APF_CONTROLLER_ABI_VERSION ||
+                      (c->fn.abi_version >= APF_CONTROLLER_ABI_OLDEST && c->fn.abi_version < APF_CONTROLLER_ABI_VERSION &&
+                       share->dimension == 2);
+    if (!runs || !c->fn.init || !c->fn.compute) {
+        if (runs || c->fn.abi_version != APF_CONTROLLER_ABI_OLDEST)
+            diagnostics_add_at(diag, params->config_path, params->plugin_line, "control.plugin",
+                               "%s: the plugin was built for controller ABI version %d, apfsim's is %d (rebuild it "
+                               "against this apfsim's include/apfsim/controller.h)%s",
+                               c->path, c->fn.abi_version, APF_CONTROLLER_ABI_VERSION,
+                               c->fn.init && c->fn.compute ? "" : "; its table lacks init or compute");
+        else
+            diagnostics_add_at(diag, params->config_path, params->plugin_line, "control.plugin",
+                               "%s: the plugin was built for controller ABI version %d, which knows the plane only: "
+                               "a 3-D run (simulation.dimension = 3) needs version %d (ctx->dimension, states of 6 "
+                               "doubles, u of 3 a robot): rebuild it against this apfsim's "
+                               "include/apfsim/controller.h",
+                               c->path, c->fn.abi_version, APF_CONTROLLER_ABI_VERSION);
         controller_destroy(c);
         return NULL;
     }
@@ -221,7 +238,8 @@ controller *controller_open(const apf_params *params, const apf_controller_plugi
                                     .get_vector = get_vector,
                                     .gradient = gradient,
                                     .potential = potential_value,
-                                    .host = c};
+                                    .host = c,
+                                    .dimension = share->dimension};
     const formation_part *part = share->part;
     c->state = (apf_controller_state){.n_owned = share->n_owned,
                                       .n_local = share->n_local,
@@ -248,7 +266,7 @@ int controller_compute(controller *c, const double *states, double t, double *u)
     c->state.time = t;
     c->state.states = states;
     if (c->fn.compute(&c->ctx, &c->state, u) == 0) return 0;
-    for (int k = 0; k < 2 * c->state.n_owned; ++k)
+    for (int k = 0; k < c->share.dimension * c->state.n_owned; ++k)
         u[k] = NAN;
     if (!c->reported) {
         FILE *stream = diagnostics_stream();

@@ -16,11 +16,12 @@
  * arrays, lent (no copy; they live as long as the run). */
 typedef struct controller_share {
     const potential *pot;
-    const double *goal;       /* 2 n_owned: the owned robots' goals, or NULL: pot->target */
+    const double *goal;       /* dimension n_owned: the owned robots' goals, or NULL: pot->target */
     int n_owned, n_local, offset; /* as in the partition */
     const apf_index *global;  /* n_local global indices */
     const double *mass;       /* n_owned */
     const formation_part *part; /* the rank's edges */
+    int dimension;              /* simulation.dimension: 2 or 3 (states of 2 dimension doubles a robot) */
 } controller_share;
 
 typedef struct controller {
@@ -43,7 +44,7 @@ typedef struct controller {
  * agrees over the ranks. */
 controller *controller_open(const apf_params *params, const apf_controller_plugin *given,
                             const controller_share *share, int rank, int n_ranks, diagnostics *diag);
-/* The controls u (2 per owned robot) at the local states (4 per local robot) at time t.
+/* The controls u (dimension per owned robot) at the local states (2 dimension per local robot) at time t.
  * Returns 0, or -1 when the plugin failed: u is then NaN (the time loop's finiteness check
  * stops the run) and the plugin's message is printed once on this rank. */
 int controller_compute(controller *c, const double *states, double t, double *u);

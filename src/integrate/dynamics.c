@@ -49,7 +49,7 @@ int dynamics_init(dynamics *dyn, const apf_params *params, const potential *pot,
     /* only for the schemes that use them: the step coupling's held inputs, ARKode's
      * Jacobian-vector direction (IMEX) */
     bool step = params->coupling == COUPLING_STEP, arkode = params->integrator == INTEGRATOR_ARKODE;
-    dyn->held = step ? calloc(2 * owned, sizeof *dyn->held) : NULL;
+    dyn->held = step ? calloc((size_t)dyn->dimension * owned, sizeof *dyn->held) : NULL;
     dyn->direction = arkode ? calloc((size_t)dyn->stride * local, sizeof *dyn->direction) : NULL;
     if (!dyn->mass || !dyn->states || !dyn->force || (step && !dyn->held) || (arkode && !dyn->direction)) {
         dynamics_destroy(dyn);
@@ -122,7 +122,7 @@ int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_c
                             int n_ranks, diagnostics *diag)
 {
     if (params->law != LAW_PLUGIN) return 0;
-    dyn->control = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->control);
+    dyn->control = calloc((size_t)dyn->dimension * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->control);
     if (!dyn->control) {
         diagnostics_add(diag, "out of memory for the controller plugin");
         return -1;
@@ -135,7 +135,8 @@ int dynamics_set_controller(dynamics *dyn, const apf_params *params, const apf_c
                               .offset = dyn->offset,
                               .global = dyn->pt->global,
                               .mass = dyn->mass,
-                              .part = dyn->part};
+                              .part = dyn->part,
+                              .dimension = dyn->dimension};
     dyn->controller = controller_open(params, given, &share, rank, n_ranks, diag);
     if (!dyn->controller) return -1;
     update_variant(dyn);
@@ -205,7 +206,8 @@ int dynamics_set_filter(dynamics *dyn, const apf_params *params, const apf_comm 
 int dynamics_enable_powers(dynamics *dyn)
 {
     if (dyn->held) { /* the step coupling's held inputs, for its powers */
-        dyn->held_input = calloc(2 * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *dyn->held_input);
+        dyn->held_input = calloc((size_t)dyn->dimension * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1),
+                                 sizeof *dyn->held_input);
         if (!dyn->held_input) return -1;
     }
     dyn->powers = true;
@@ -432,6 +434,10 @@ void dynamics_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const d
 
 void dynamics_hold(dynamics *dyn)
 {
+    if (dyn->dimension == 3) {
+        dynamics_space_hold(dyn);
+        return;
+    }
     dynamics_pass pass = dynamics_pass_begin(dyn);
     dyn->held_damper = pass.damper;
     const double *states = pass.states, *force = pass.force;
@@ -450,6 +456,10 @@ void dynamics_hold(dynamics *dyn)
 
 void dynamics_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned)
 {
+    if (dyn->dimension == 3) {
+        dynamics_space_held_derivative(dyn, y_owned, ydot_owned);
+        return;
+    }
     double v2 = 0, input = 0;
     if (dyn->model == MODEL_SINGLE_INTEGRATOR) { /* dq/dt = (u - f) / c held over the step */
         for (int l = 0; l < dyn->n_owned; ++l) {

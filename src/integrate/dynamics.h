@@ -52,7 +52,7 @@ typedef struct dynamics {
     double *mass;      /* per owned robot; owned */
     double *states;    /* 4 n_local: the local states after the last share; owned */
     double *force;     /* 2 n_local (3-D: 3): scratch for the formation forces; owned */
-    double *held;      /* 2 n_owned: u_i - f_i at the last sample (step coupling, else NULL); owned */
+    double *held;      /* 2 n_owned (3-D: 3): u_i - f_i at the last sample (step coupling, else NULL); owned */
     double *direction; /* 4 n_local: a shared Jacobian-vector direction (ARKode, else NULL); owned */
     long evaluations;  /* right-hand side evaluations (of the owned robots) */
     /* actuator limits (control.max_acceleration): |(u_i - f_i) / m_i| <= alpha */
@@ -86,7 +86,7 @@ typedef struct dynamics {
     /* control.law = "plugin" (dynamics_set_controller): u of the owned robots from the plugin,
      * asked once per pass (dynamics_forces) at dyn->time, read by the PASS_PLUGIN variant */
     controller *controller; /* owned, or NULL: a built-in law */
-    double *control;        /* 2 n_owned: the plugin's u (or the law's) plus the inputs at the last pass
+    double *control;        /* 2 n_owned (3-D: 3): the plugin's u (or the law's) plus the inputs at the last pass
                                (a plugin or inputs only); owned */
     /* robot-level inputs (the library's apf_set_inputs): an external force on each owned
      * robot added to its u, held until set again; NULL: none (the pass is the one without) */
@@ -140,6 +140,13 @@ const double *dynamics_model_energy_points(dynamics *dyn);
 /* The 3-D pass (dynamics_space.c; dyn->dimension = 3): ydot of the owned robots from
  * dyn->states, SPACE_STATE doubles a robot. */
 void dynamics_space_derivative(dynamics *dyn, double *ydot_owned);
+/* The IMEX split and the step coupling below, in 3-D (dynamics_space.c; the same contracts). */
+void dynamics_space_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
+void dynamics_space_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
+void dynamics_space_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
+                                         double *jw_owned);
+void dynamics_space_hold(dynamics *dyn);
+void dynamics_space_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned);
 /* The pass that is not the plane's double integrator's (dyn->general_pass): 3-D, or a
  * kinematic model. */
 static inline void dynamics_general_derivative(dynamics *dyn, double *ydot_owned)

@@ -1,13 +1,19 @@
 /* The 3-D derivative pass (simulation.dimension = 3; docs/model.md, "3-D"): for each owned
  * robot, state (q, v) in R^3 x R^3,
  *     dq_i/dt = v_i,   m_i dv_i/dt = u_i - c v_i - f_i,
- * u_i = -k_f grad phi(q_i) (gradient law) or k_f times the unit descent direction
- * (normalized law), f_i the formation's spring-dampers (formation_part_forces_3d). The
- * pass stores its derivatives (RK4's slope, ARKode's ydot); the plane's fused passes
- * (dynamics.h) are untouched. What is not yet 3-D is refused by config_check. */
+ * u_i = -k_f grad phi(q_i) (gradient law), k_f times the unit descent direction
+ * (normalized law) or a controller plugin's (3 components), f_i the formation's
+ * spring-dampers (formation_part_forces_3d); with control.max_acceleration the commanded
+ * a_i = (u_i - f_i) / m_i limited in its norm as in the plane. The single integrator's
+ * state is (q, 0): dq_i/dt = (u_i - f_i) / c. The pass stores its derivatives (RK4's slope,
+ * ARKode's ydot); below it, the IMEX split and the 2005 step coupling of the same
+ * equations. The plane's fused passes (dynamics.h) are untouched. What is not yet 3-D is
+ * refused by config_check. */
 #include "integrate/dynamics.h"
+#include "model/robot_model.h"
 #include "model/space.h"
 
+#include <math.h>
 #include <stddef.h>
 
 /* u of a robot at q with goal target (R^3). */
@@ -25,20 +31,180 @@ static inline void space_control(const dynamics *dyn, const double *q, const dou
     }
 }
 
+/* Owned robot l's u: the plugin's of this pass (dyn->control), or the law's. */
+static inline void space_input(const dynamics *dyn, int l, const double *s, double *u)
+{
+    if (dyn->controller) {
+        for (int c = 0; c < SPACE_D; ++c)
+            u[c] = dyn->control[SPACE_D * (size_t)l + (size_t)c];
+    } else {
+        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+    }
+}
+
+/* The actuator limit (docs/model.md, "Actuator limits"), as the plane's PASS_LIMITED: where
+ * |u - f| > alpha m the velocity's derivative is recomputed with u - f scaled to alpha m
+ * along its direction; elsewhere d stays the unlimited one. Returns 1 where it bound. */
+static inline int space_limit(const dynamics *dyn, int l, const double *s, const double *u, const double *f, double *d)
+{
+    double a[SPACE_D], most = dyn->max_acceleration * dyn->mass[l];
+    space_sub(u, f, a, SPACE_D);
+    double norm2 = space_dot(a, a, SPACE_D);
+    if (!(norm2 > most * most)) return 0;
+    double scale = most / sqrt(norm2);
+    for (int c = 0; c < SPACE_D; ++c)
+        d[SPACE_D + c] = (scale * a[c] - dyn->damping * s[SPACE_D + c]) / dyn->mass[l];
+    return 1;
+}
+
+/* The single integrator (state (q, 0)): dq/dt = w = (u - f) / c, the velocity slots' rates
+ * 0; the powers (when on) as the plane's kinematic pass: D = c |w|^2, P = u . w (normalized). */
+static void space_single_derivative(dynamics *dyn, const double *states, const double *force, double *ydot_owned)
+{
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
+        double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D], w[SPACE_D];
+        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+        robot_model_command(SPACE_D, u, f, dyn->damping, w);
+        for (int c = 0; c < SPACE_D; ++c) {
+            d[c] = w[c];
+            d[SPACE_D + c] = 0;
+        }
+        if (dyn->powers) {
+            v2 += space_dot(w, w, SPACE_D);
+            if (dyn->law == LAW_NORMALIZED) input += space_dot(u, w, SPACE_D);
+        }
+    }
+    if (dyn->powers) dynamics_set_power(dyn, v2, 0, input);
+}
+
 void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
 {
     formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
     dyn->track_max = NULL;
     dyn->track_at = NULL;
+    if (dyn->controller) controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control);
     const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    if (dyn->model == MODEL_SINGLE_INTEGRATOR) {
+        space_single_derivative(dyn, states, force, ydot_owned);
+        dyn->evaluations++;
+        return;
+    }
+    const bool limited = dyn->limited;
+    long saturated = 0;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
         double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
-        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+        space_input(dyn, l, s, u);
         for (int c = 0; c < SPACE_D; ++c) {
             d[c] = s[SPACE_D + c];
             d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];
         }
+        if (limited) saturated += space_limit(dyn, l, s, u, f, d);
     }
+    dyn->saturated += saturated;
+    dyn->evaluations++;
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The IMEX split in 3-D (dynamics.h's, term by term): the stiff part the formation's     */
+/* mechanics (springs and dq/dt = v), the rest explicit                                  */
+/* ------------------------------------------------------------------------------------ */
+
+void dynamics_space_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
+{
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = y_owned + SPACE_STATE * (size_t)l;
+        double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
+        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+        for (int c = 0; c < SPACE_D; ++c) {
+            d[c] = 0;
+            d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c]) / dyn->mass[l];
+        }
+        if (dyn->powers) {
+            v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
+            if (dyn->law != LAW_GRADIENT) input += space_dot(u, s + SPACE_D, SPACE_D);
+        }
+    }
+    if (dyn->powers) dynamics_set_power(dyn, v2, 0, input); /* (the dampers' power of k_d: not yet in 3-D) */
+}
+
+/* d(q)/dt = the velocities of x, d(v)/dt = -dyn->force / m (the stiff part and, linear in
+ * x, its Jacobian product). */
+static void space_stiff_assemble(const dynamics *dyn, const double *x_owned, double *out_owned)
+{
+    const double *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *x = x_owned + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
+        double *d = out_owned + SPACE_STATE * (size_t)l;
+        for (int c = 0; c < SPACE_D; ++c) {
+            d[c] = x[SPACE_D + c];
+            d[SPACE_D + c] = -f[c] / dyn->mass[l];
+        }
+    }
+}
+
+void dynamics_space_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
+{
+    dynamics_share(dyn, y_owned);
+    formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, NULL, NULL);
+    space_stiff_assemble(dyn, y_owned, ydot_owned);
+}
+
+void dynamics_space_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
+                                         double *jw_owned)
+{
+    dynamics_share(dyn, y_owned);
+    exchange_share(dyn->ex, w_owned, dyn->direction);
+    formation_part_forces_derivative_3d(dyn->part, dyn->states, dyn->direction, dyn->n_local, dyn->force);
+    space_stiff_assemble(dyn, w_owned, jw_owned);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The 2005 step coupling in 3-D: u_i - f_i sampled at the step's start, held            */
+/* ------------------------------------------------------------------------------------ */
+
+void dynamics_space_hold(dynamics *dyn)
+{
+    formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
+    dyn->track_max = NULL;
+    dyn->track_at = NULL;
+    dyn->held_damper = 0; /* (the dampers' power of k_d: not yet in 3-D) */
+    const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        double u[SPACE_D];
+        space_control(dyn, states + SPACE_STATE * (size_t)l, dynamics_goal_any(dyn, l), u);
+        for (int c = 0; c < SPACE_D; ++c) {
+            dyn->held[SPACE_D * (size_t)l + (size_t)c] = u[c] - force[SPACE_D * (size_t)l + (size_t)c];
+            if (dyn->powers) dyn->held_input[SPACE_D * (size_t)l + (size_t)c] = u[c];
+        }
+    }
+}
+
+void dynamics_space_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned)
+{
+    const bool single = dyn->model == MODEL_SINGLE_INTEGRATOR;
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = y_owned + SPACE_STATE * (size_t)l, *held = dyn->held + SPACE_D * (size_t)l;
+        double *d = ydot_owned + SPACE_STATE * (size_t)l, velocity[SPACE_D];
+        for (int c = 0; c < SPACE_D; ++c) {
+            if (single) { /* dq/dt = (u - f) / c held over the step: forward Euler */
+                d[c] = velocity[c] = held[c] / dyn->damping;
+                d[SPACE_D + c] = 0;
+            } else {
+                d[c] = velocity[c] = s[SPACE_D + c];
+                d[SPACE_D + c] = (held[c] - dyn->damping * s[SPACE_D + c]) / dyn->mass[l];
+            }
+        }
+        if (dyn->powers) {
+            v2 += space_dot(velocity, velocity, SPACE_D);
+            if (dyn->law != LAW_GRADIENT)
+                input += space_dot(dyn->held_input + SPACE_D * (size_t)l, velocity, SPACE_D);
+        }
+    }
+    if (dyn->powers) dynamics_set_power(dyn, v2, dyn->held_damper, input);
     dyn->evaluations++;
 }

@@ -542,7 +542,10 @@ static int rhs_nonstiff(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
     (void)t;
     arkode_integrator *ark = data;
-    dynamics_rhs_nonstiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    if (ark->dyn->dimension == 3)
+        dynamics_space_rhs_nonstiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    else
+        dynamics_rhs_nonstiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
     record_powers(ark);
     return 0;
 }
@@ -551,7 +554,10 @@ static int rhs_stiff(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
     (void)t;
     arkode_integrator *ark = data;
-    dynamics_rhs_stiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    if (ark->dyn->dimension == 3)
+        dynamics_space_rhs_stiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    else
+        dynamics_rhs_stiff(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
     return 0;
 }
 
@@ -562,8 +568,12 @@ static int stiff_jacobian_times(N_Vector w, N_Vector jw, realtype t, N_Vector y,
 {
     (void)t, (void)fy, (void)scratch;
     arkode_integrator *ark = data;
-    dynamics_stiff_jacobian_times(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(w),
-                                  N_VGetArrayPointer(jw));
+    if (ark->dyn->dimension == 3)
+        dynamics_space_stiff_jacobian_times(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(w),
+                                            N_VGetArrayPointer(jw));
+    else
+        dynamics_stiff_jacobian_times(ark->dyn, N_VGetArrayPointer(y), N_VGetArrayPointer(w),
+                                      N_VGetArrayPointer(jw));
     return 0;
 }
 
@@ -623,7 +633,7 @@ static int setup_ark(arkode_integrator *ark, const apf_params *p, ARKodeButcherT
     /* unpreconditioned GMRES needs about as many iterations as the Newton matrix has
      * distinct eigenvalues (about 4 per robot): a Krylov space of the whole system, up
      * to MAX_KRYLOV */
-    apf_index states = STATE_PER_ROBOT * p->n_robots;
+    apf_index states = (apf_index)ark->dyn->stride * p->n_robots; /* 4 or 6 doubles a robot */
     int krylov = states < MAX_KRYLOV ? (int)states : MAX_KRYLOV;
     ark->ls = SUNLinSol_SPGMR(ark->y, SUN_PREC_NONE, krylov, ark->ctx);
     if (!ark->ls) {

@@ -193,6 +193,7 @@ static void rk4_step_space(rk4 *rk)
         stage_pass(rk, s);
     }
     dynamics_share(dyn, rk->base.y);
+    if (dyn->controller) dyn->time = params_time(rk->base.params, rk->base.step + 1);
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -310,7 +311,8 @@ integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagn
     }
     rk->base = (integrator){&rk4_ops, params, dyn, y, 0, 1, true};
     rk->n = n;
-    rk->coupling = dyn->dimension == 3 ? RK4_SPACE : params->coupling; /* 3-D: stage coupling (config_check) */
+    /* 3-D stage coupling: its own loop (6 doubles a robot); the step coupling's is any dimension's */
+    rk->coupling = dyn->dimension == 3 && params->coupling == COUPLING_STAGE ? RK4_SPACE : params->coupling;
     rk->h = params_step(params);
     return &rk->base;
 }

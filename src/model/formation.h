@@ -119,6 +119,9 @@ double formation_part_edge_error(const formation_part *part, const double *state
  * formation_part_forces_tracked's (*at = -1 first). */
 void formation_part_forces_3d(const formation_part *part, const double *states, int n_local, double *force,
                               double *max_error, int *at);
+/* formation_part_forces_derivative's in 3-D (forces of 3 a robot). */
+void formation_part_forces_derivative_3d(const formation_part *part, const double *states, const double *dstates,
+                                         int n_local, double *dforce);
 void formation_part_track_errors_3d(const formation_part *part, const double *states, double *max_error, int *at);
 double formation_part_edge_error_3d(const formation_part *part, const double *states, int k);
 

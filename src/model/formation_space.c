@@ -52,6 +52,34 @@ void formation_part_forces_3d(const formation_part *part, const double *states, 
     forces_pass(part, states, n_local, force, max_error, at, SPACE_D);
 }
 
+/* d(magnitude r) = (k_s dC + k_d dCd) r + magnitude dr, dC = 2 r . dr, dCd = 2 (dr . s + r . ds),
+ * s = v_i - v_j: formation.c's derivative with the sums over x, y, z. */
+void formation_part_forces_derivative_3d(const formation_part *part, const double *states, const double *dstates,
+                                         int n_local, double *dforce)
+{
+    const double ks = part->stiffness, kd = part->damping;
+    memset(dforce, 0, SPACE_D * (size_t)n_local * sizeof *dforce);
+    for (int k = 0; k < part->n_edges; ++k) {
+        const int i = part->edge[k].i, j = part->edge[k].j;
+        const double *si = states + SPACE_STATE * (size_t)i, *sj = states + SPACE_STATE * (size_t)j;
+        const double *dsi = dstates + SPACE_STATE * (size_t)i, *dsj = dstates + SPACE_STATE * (size_t)j;
+        const double d = part->edge[k].rest;
+        double r[SPACE_D], s[SPACE_D], dr[SPACE_D], ds[SPACE_D];
+        space_sub(si, sj, r, SPACE_D);
+        space_sub(si + SPACE_D, sj + SPACE_D, s, SPACE_D);
+        space_sub(dsi, dsj, dr, SPACE_D);
+        space_sub(dsi + SPACE_D, dsj + SPACE_D, ds, SPACE_D);
+        double magnitude = ks * (space_dot(r, r, SPACE_D) - d * d) + kd * 2 * space_dot(r, s, SPACE_D);
+        double dmagnitude =
+            ks * 2 * space_dot(r, dr, SPACE_D) + kd * 2 * (space_dot(dr, s, SPACE_D) + space_dot(r, ds, SPACE_D));
+        for (int c = 0; c < SPACE_D; ++c) {
+            double change = dmagnitude * r[c] + magnitude * dr[c];
+            dforce[SPACE_D * (size_t)i + (size_t)c] += change;
+            dforce[SPACE_D * (size_t)j + (size_t)c] -= change;
+        }
+    }
+}
+
 void formation_part_track_errors_3d(const formation_part *part, const double *states, double *max_error, int *at)
 {
     *at = -1;

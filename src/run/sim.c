@@ -462,7 +462,10 @@ static int build_states(sim *s, diagnostics *diag)
         y[2] = robot->velocity[0];
         y[3] = robot->velocity[1];
     }
-    if (!s->restarting && params_model(p) != MODEL_DOUBLE_INTEGRATOR) /* the kinematic state (dynamics.h) */
+    if (!s->restarting && params_model(p) != MODEL_DOUBLE_INTEGRATOR && p->dimension == 3) /* (q, 0): a 3-D single integrator */
+        for (int l = 0; l < s->pt.n_owned; ++l)
+            s->y[stride * (size_t)l + 3] = s->y[stride * (size_t)l + 4] = s->y[stride * (size_t)l + 5] = 0;
+    else if (!s->restarting && params_model(p) != MODEL_DOUBLE_INTEGRATOR) /* the kinematic state (dynamics.h) */
         for (int l = 0; l < s->pt.n_owned; ++l) {
             double *y = s->y + STATE_PER_ROBOT * (size_t)l;
             y[2] = params_model(p) == MODEL_UNICYCLE ? params_robot_model(p, s->pt.global[s->pt.offset + l])->heading : 0;

@@ -112,7 +112,7 @@ function(plugin_error name message)
 endfunction()
 plugin_error(missing_file "no_such_plugin.so: No such file or directory")
 plugin_error(missing_symbol "no_compute.so: the plugin does not export apf_controller_compute")
-plugin_error(abi_mismatch "bad_abi.so: the plugin was built for controller ABI version 2, apfsim's is 1")
+plugin_error(abi_mismatch "bad_abi.so: the plugin was built for controller ABI version 3, apfsim's is 2")
 plugin_error(init_fails "bad_init.so: the plugin's init failed: the test plugin refuses to start")
 plugin_error(settings_wrong_type "gradient.so: the plugin's init failed: .*settings_wrong_type.cfg:5: control.plugin_settings.gain: expected a number, got a string")
 # a compute that fails: the run stops at that step with the plugin's message

@@ -10,3 +10,11 @@ foreach(mode config model ranks restart hdf5 grid)
                       COMMAND ${space_check} ${mode} ${space_launch} --out ${space_out}/${mode})
   set_tests_properties(space_${mode} PROPERTIES LABELS "space")
 endforeach()
+# the robot models, the actuator limit, IMEX, the step coupling and plugins in 3-D
+# (check_space_models.py: its header says what each mode checks)
+set(space_models_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_models.py)
+foreach(mode single limit imex step plugin)
+  apfsim_checked_test(space_models_${mode} EXPECT "^check_space_models ${mode}: [1-9][0-9]* passed, 0 failed$"
+                      COMMAND ${space_models_check} ${mode} ${space_launch} --out ${space_out}/models_${mode})
+  set_tests_properties(space_models_${mode} PROPERTIES LABELS "space")
+endforeach()

@@ -7,9 +7,9 @@ written from the formulas in this file, never from apfsim's output.
         3-component one in a 2-D run refused with "FILE:LINE: key:" and what was expected,
         every problem at once (from the file and from --set), exit status 1 on every rank
         of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (a layout, an
-        edge generator, the unicycle, bodies, the safety filter, the probe, a plugin, the
-        step coupling, IMEX, the advisor, the budget, HDF5, a turn) refused with its key
-        and "not yet available in 3-D"; a start in an obstacle ball refused; run.cfg of a
+        edge generator, bodies, the safety filter, the probe, the advisor, the budget, a
+        turn) refused with its key and "not yet available in 3-D", the unicycle as a planar
+        robot; a start in an obstacle ball refused; run.cfg of a
         3-D run read back gives the same trajectories.
     check_space.py model ...
         configs/3d/case2_tetrahedron.cfg (a tetrahedron around a spherical obstacle, the
@@ -221,13 +221,10 @@ def mode_config(args):
           len(re.findall(r"expected a pair of numbers \[x, y\], got an array of 3", done.stderr)) >= 5,
           done.stderr[-1500:])
     # what is not yet 3-D: each refused, named, at once
-    features = [("simulation.coupling", 'simulation.coupling="step"'),
-                ("control.law", 'control.law="plugin"'),
-                ("potential.gradient", 'potential.gradient="probe"'),
+    features = [("potential.gradient", 'potential.gradient="probe"'),
                 ("simulation.stability", 'simulation.stability="warn"'),
                 ("simulation.diagnostics", "simulation.diagnostics=true"),
                 ("start.rotation", "start.rotation=0.5"),
-                ("control.max_acceleration", "control.max_acceleration=2.0"),
                 ("simulation.contact", 'simulation.contact="count"')]
     sets = [s for _, s in features]
     done = run(args, 2, CASE, out / "features", *sets, 'simulation.contact_skin=0.5', expect=1)
@@ -244,10 +241,13 @@ def mode_config(args):
                         .replace('gradient = "analytic"; };', 'gradient = "analytic"; };\narkode: { imex = true; };'))
     done = run(args, 0, unicycle, out / "unicycle", expect=1)
     text_out = done.stdout + done.stderr
-    for key in ("robots[0].model", "robots[0].body_radius", "arkode.imex"):
+    for key in ("robots[0].body_radius",):
         check(f"3-D: {key} refused as not yet 3-D",
               re.search(rf"unicycle\.cfg:\d+: {re.escape(key)}: not yet available in 3-D", text_out) is not None,
               text_out[-2500:])
+    check("3-D: the unicycle refused as a planar robot (tests/space/check_space_models.py: the other models)",
+          re.search(r"unicycle\.cfg:\d+: robots\[0\]\.model: the unicycle is a planar robot", text_out) is not None,
+          text_out[-2500:])
     grid = out / "grid.cfg"
     grid.write_text(re.sub(r"robots = \(.*\);", 'robots = { layout = "polygon"; count = 4; radius = 0.5; '
                            'center = [-2.0, -3.0, -1.0]; };', text, flags=re.S)
