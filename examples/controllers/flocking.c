@@ -25,6 +25,8 @@
  * range (1.2: r = range d). configs/plugins/flocking.cfg; tests/plugins check the run against
  * an independent numpy integration of the same equations and the consensus.
  *
+ * The same in 3-D (ctx->dimension = 3: the norms and terms in R^3).
+ *
  * Build (no link against libapfsim):  cc -shared -fPIC -I PREFIX/include flocking.c -o flocking.so -lm */
 #include <apfsim/controller.h>
 
@@ -75,40 +77,47 @@ static double bump(const flocking *f, double z)
     return 0;
 }
 
-/* The pair term of robot i from neighbour j: phi_alpha n_ij + a_ij (p_j - p_i). */
-static void pair_term(const flocking *f, const double *si, const double *sj, double d, double out[2])
+/* The pair term of robot i from neighbour j: phi_alpha n_ij + a_ij (p_j - p_i), in dim
+ * components (states of 2 dim doubles: position, then velocity). */
+static void pair_term(const flocking *f, const double *si, const double *sj, double d, int dim, double out[3])
 {
-    double dx = sj[0] - si[0], dy = sj[1] - si[1], z2 = dx * dx + dy * dy;
+    double delta[3], z2 = (sj[0] - si[0]) * (sj[0] - si[0]);
+    delta[0] = sj[0] - si[0];
+    for (int c = 1; c < dim; ++c) {
+        delta[c] = sj[c] - si[c];
+        z2 += delta[c] * delta[c];
+    }
     double r_alpha = sigma_norm(f, f->range * d * f->range * d), d_alpha = sigma_norm(f, d * d);
     double z = sigma_norm(f, z2), scale = 1 / sqrt(1 + f->epsilon * z2);
     double s = z - d_alpha + f->c;
     double phi = 0.5 * ((f->a + f->b) * s / sqrt(1 + s * s) + (f->a - f->b));
     double rho = bump(f, z / r_alpha);
-    out[0] = rho * phi * dx * scale + rho * (sj[2] - si[2]);
-    out[1] = rho * phi * dy * scale + rho * (sj[3] - si[3]);
+    for (int c = 0; c < dim; ++c)
+        out[c] = rho * phi * delta[c] * scale + rho * (sj[dim + c] - si[dim + c]);
 }
 
 int apf_controller_compute(apf_controller_context *ctx, const apf_controller_state *state, double *u)
 {
     const flocking *f = ctx->user;
     const int first = state->owned_offset, end = state->owned_offset + state->n_owned;
-    for (int l = 0; l < 2 * state->n_owned; ++l)
+    const int dim = ctx->dimension; /* 2, or 3 (ABI version 2) */
+    for (int l = 0; l < dim * state->n_owned; ++l)
         u[l] = 0;
     /* each owned end of each edge, in the edges' (global) order: a robot's sum is taken in
      * the same order on any number of ranks */
     for (int e = 0; e < state->n_edges; ++e) {
         const apf_controller_edge *edge = &state->edges[e];
-        const double *si = state->states + 4 * edge->i, *sj = state->states + 4 * edge->j;
-        double term[2];
+        const double *si = state->states + 2 * dim * edge->i, *sj = state->states + 2 * dim * edge->j;
+        double term[3];
         if (edge->i >= first && edge->i < end) {
-            pair_term(f, si, sj, edge->rest_length, term);
-            u[2 * (edge->i - first)] += term[0];
-            u[2 * (edge->i - first) + 1] += term[1];
+            pair_term(f, si, sj, edge->rest_length, dim, term);
+            for (int c = 0; c < dim; ++c)
+                u[dim * (edge->i - first) + c] += term[c];
         }
         if (edge->j >= first && edge->j < end) {
-            pair_term(f, sj, si, edge->rest_length, term);
-            u[2 * (edge->j - first)] += term[0];
-            u[2 * (edge->j - first) + 1] += term[1];
+            pair_term(f, sj, si, edge->rest_length, dim, term);
+            for (int c = 0; c < dim; ++c)
+                u[dim * (edge->j - first) + c] += term[c];
         }
     }
     return 0;

@@ -24,7 +24,9 @@ each on 1 and 3 ranks with the same files.
         a controller plugin in 3-D (examples/controllers/gradient.c built with cc, ABI
         version 2: ctx->dimension, 6 doubles a state, u of 3): its Robot*.dat byte-identical
         to the built-in gradient law's, which equals a numpy RK4; a plugin of ABI version 1
-        refused in 3-D (it knows the plane only) and still run in 2-D.
+        refused in 3-D (it knows the plane only) and still run in 2-D; Olfati-Saber's
+        flocking (examples/controllers/flocking.c) in R^3 keeps the mean velocity and
+        reaches velocity consensus.
 Prints one line per check and "check_space_models MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
@@ -154,16 +156,17 @@ NAMES = "ABCD"
 
 
 def write_cfg(path, model="double_integrator", law="normalized", potential="navigation", ks=300.0, kd=0.0,
-              t_end=0.5, steps=1000, mass_b=1.0, extra="", sim_extra=""):
+              t_end=0.5, steps=1000, mass_b=1.0, extra="", sim_extra="", velocities=None, workspace=5.2, c=3.0):
     q0 = tetrahedron()
+    speeds = [""] * 4 if velocities is None else [f" velocity = [{v[0]!r}, {v[1]!r}, {v[2]!r}];" for v in velocities]
     robots = ",\n".join(f'  {{ name = "{n}"; position = [{float(q[0])!r}, {float(q[1])!r}, {float(q[2])!r}]; model = "{model}";'
-                        f'{" mass = " + repr(mass_b) + ";" if n == "B" else ""} }}' for n, q in zip(NAMES, q0))
+                        f'{" mass = " + repr(mass_b) + ";" if n == "B" else ""}{w} }}' for n, q, w in zip(NAMES, q0, speeds))
     obstacles = "{ center = [0.0, 0.0, 0.0]; radius = 1.5; }" if potential == "navigation" else ""
     text = f"""simulation: {{ dimension = 3; t_end = {t_end}; steps = {steps}; output_every = 1;{sim_extra}
   stability = "ignore"; diagnostics = false; }};
 potential: {{ type = "{potential}"; target = [2.5, 2.5, 1.0]; kappa = 1.6;
-  workspace = {{ center = [0.0, 0.0, 0.0]; radius = 5.2; }}; obstacles = ( {obstacles} ); }};
-control: {{ law = "{law}"; gain = 5.0; damping = 3.0; }};
+  workspace = {{ center = [0.0, 0.0, 0.0]; radius = {workspace}; }}; obstacles = ( {obstacles} ); }};
+control: {{ law = "{law}"; gain = 5.0; damping = {c}; }};
 formation: {{ stiffness = {ks}; damping = {kd}; edges = "complete"; rest_length = 1.0; }};
 robots = (
 {robots} );
@@ -333,6 +336,19 @@ def mode_plugin(args):
     run(args, 0, cfg, out / "builtin_limited", "control.max_acceleration=3.0")
     check("the plugin with the actuator limit = the built-in law with it (files byte-identical)",
           same_files(out / "builtin_limited", out / "plugin_limited"))
+    # Olfati-Saber's flocking (examples/controllers/flocking.c) in R^3: with k_s = c = 0 its
+    # pairwise antisymmetric u keeps the mean velocity, and the velocities reach consensus
+    build_plugin(ROOT / "examples" / "controllers" / "flocking.c", out / "flocking.so")
+    v0 = [[0.5, 0.0, -0.4], [0.0, 0.3, 0.6], [-0.2, -0.3, 0.0], [0.1, 0.2, -0.5]]
+    cfg = write_cfg(out / "flocking.cfg", law="plugin", potential="quadratic", ks=0.0, c=0.0, velocities=v0,
+                    workspace=100.0, t_end=4.0, steps=4000, extra="")
+    t, got = on_ranks(args, cfg, out / "flocking", f'control.plugin="{out / "flocking.so"}"')
+    v = got[:, 12:].reshape(len(t), 4, 3)
+    drift = np.max(np.abs(v.mean(axis=1) - np.mean(v0, axis=0)))
+    spread = [np.max(np.abs(v[k] - v[k].mean(axis=0))) for k in (0, -1)]
+    check(f"flocking in 3-D: the mean velocity kept ({drift:.1e} < 1e-12), the velocities' spread "
+          f"{spread[0]:.2f} -> {spread[1]:.3f} (consensus, z too)", drift < 1e-12 and spread[1] < spread[0] / 5)
+    cfg = write_cfg(out / "plugin.cfg", law="gradient", potential="quadratic", kd=1.0, mass_b=2.0)
     (out / "v1.c").write_text(PLUGIN_V1)
     build_plugin(out / "v1.c", out / "v1.so")
     done = run(args, 2, cfg, out / "v1", 'control.law="plugin"', f'control.plugin="{out / "v1.so"}"', expect=1)
