@@ -49,10 +49,10 @@ void config_print_notes(FILE *stream, const apf_params *params);
  * Returns 0 (also when not spread), or -1 with the problems in diag. */
 int config_make_whole(apf_params *params, diagnostics *diag);
 /* The start-position check of robot i (name; line: its line in a robots file or list) at
- * q (free space), as the load makes it: the first 20 outside are reported, all counted in
+ * q (free space; q[2] its z in 3-D), as the load makes it: the first 20 outside are reported, all counted in
  * *outside; then the total (if more than 20). */
 void config_check_start_position(const apf_params *params, const char *source, long i, const char *name, int line,
-                                 const double q[2], long *outside, diagnostics *diag);
+                                 const double *q, long *outside, diagnostics *diag);
 void config_check_outside_total(const char *source, long outside, diagnostics *diag);
 
 /* The shortest decimal that reads back to x, always with a '.' or an exponent so that

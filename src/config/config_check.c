@@ -165,19 +165,38 @@ static int names_add(name_table *table, int i)
 /* ------------------------------------------------------------------------------------ */
 
 /* Settings under which each rank can make its share of a generated swarm (params.h,
- * APF_SPREAD_MIN_ROBOTS): a layout group, a ghosted exchange, radius or nearest edges. */
+ * APF_SPREAD_MIN_ROBOTS): a layout group, a ghosted exchange, radius or nearest edges;
+ * in 3-D a grid (its layers) with radius edges. */
 static bool spreadable(const apf_params *p)
 {
-    return p->dimension != 3 && p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
+    bool space_ok = p->dimension != 3 || (p->layout.kind == LAYOUT_GRID && p->graph.kind == GRAPH_RADIUS);
+    return space_ok && p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
            p->graph.kind != GRAPH_DELAUNAY;
+}
+
+/* A layout's count, a 3-D grid's with its layers (more than APF_ROBOTS_MAX: that plus 1). */
+static apf_index spread_count(const apf_params *p)
+{
+    apf_index plane = layout_count(&p->layout);
+    if (p->dimension != 3 || plane <= 0) return plane;
+    return p->layout.layers > APF_ROBOTS_MAX / plane ? APF_ROBOTS_MAX + 1 : plane * p->layout.layers;
 }
 
 static void check_robots(check_context *ctx, name_table *names)
 {
     apf_params *p = ctx->params;
     /* grid, polygon, random: made at setup, each rank its share; named r<k>: unique */
-    if (spreadable(p) && p->layout.kind != LAYOUT_FILE && layout_count(&p->layout) >= APF_SPREAD_MIN_ROBOTS) {
+    if (spreadable(p) && p->layout.kind != LAYOUT_FILE && spread_count(p) >= APF_SPREAD_MIN_ROBOTS) {
         apf_index count = layout_checked_count(p, ctx->source, ctx->diag);
+        if (count > 0 && p->dimension == 3) { /* the layers of the plane's count */
+            count = spread_count(p);
+            if (count > APF_ROBOTS_MAX) {
+                report(ctx, p->layout.head.line, "robots.layers",
+                       "a grid of %ld x %ld x %ld is more than %" PRId64 " robots, the most apfsim runs",
+                       p->layout.rows, p->layout.cols, p->layout.layers, APF_ROBOTS_MAX);
+                count = 0;
+            }
+        }
         p->spread = count > 0;
         if (p->spread) p->n_robots = count;
         return;
@@ -395,11 +414,12 @@ static void describe_region(const apf_params *p, int region, char *buffer, size_
 enum { FREE_SPACE_REPORTS = 20 };
 
 void config_check_start_position(const apf_params *p, const char *source, long i, const char *name, int line,
-                                 const double q[2], long *outside, diagnostics *diag)
+                                 const double *q, long *outside, diagnostics *diag)
 {
     if (!isfinite(q[0])) return; /* rejected: reported already */
     double body = params_robot_radius(p, i);
-    int region = potential_locate_params(p, q, body);
+    const bool space = p->dimension == 3; /* q has a z (a spread 3-D swarm's; bodies refused there) */
+    int region = space ? potential_locate_params_3d(p, q, 0) : potential_locate_params(p, q, body);
     if (region < 0 || ++*outside > FREE_SPACE_REPORTS) return;
     char where[256], key[APF_PATH_MAX + 64];
     describe_region(p, region, where, sizeof where);
@@ -410,7 +430,11 @@ void config_check_start_position(const apf_params *p, const char *source, long i
     else
         snprintf(key, sizeof key, "robots (generated robot %ld)", i);
     if (p->layout.head.given) line = p->layout.head.line;
-    if (body > 0)
+    if (space)
+        diagnostics_add_at(diag, source, line, key,
+                           "robot \"%s\" starts at (%g, %g, %g), %s: expected a position in free space", name, q[0],
+                           q[1], q[2], where);
+    else if (body > 0)
         diagnostics_add_at(diag, source, line, key,
                            "robot \"%s\" (body_radius %g) starts at (%g, %g), its body %s: expected the body in "
                            "free space",
@@ -939,12 +963,15 @@ int config_make_whole(apf_params *params, diagnostics *diag)
     params->spread = false;
     int before = diag->count;
     if (layout_generate(params, source, diag) != 0) return -1;
-    apply_start(params);
+    if (params->dimension == 3 && apply_start_3d(params) != 0) return -1;
+    if (params->dimension != 3) apply_start(params);
     if (graph_generate(params, source, diag) != 0) return -1;
     long outside = 0;
-    for (int i = 0; i < params->n_robots; ++i)
-        config_check_start_position(params, source, i, params->robots[i].name, params->robots[i].line,
-                                    params->robots[i].position, &outside, diag);
+    for (int i = 0; i < params->n_robots; ++i) {
+        const apf_robot *r = &params->robots[i];
+        const double q[3] = {r->position[0], r->position[1], params_robot_z(params, i).position};
+        config_check_start_position(params, source, i, r->name, r->line, q, &outside, diag);
+    }
     config_check_outside_total(source, outside, diag);
     return diag->count == before ? 0 : -1;
 }

@@ -92,12 +92,21 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     pt->rank = exchange_rank(comm);
     pt->n_owned = pt->n_local = (int)n_owned;
     pt->global = apf_calloc((size_t)n_owned, sizeof *pt->global);
-    *states = apf_calloc(4 * (size_t)n_owned, sizeof **states);
+    const long stride = p->dimension == 3 ? 6 : 4; /* a robot's state (dynamics.h) */
+    *states = apf_calloc((size_t)stride * (size_t)n_owned, sizeof **states);
     if (!exchange_all_ok(comm, pt->global && *states)) goto out_of_memory;
     for (long t = 0, l = 0; t < w.n_known; ++t)
         if (w.known[t].rank == pt->rank) {
             pt->global[l] = w.known[t].index;
-            double *y = *states + 4 * l;
+            double *y = *states + stride * l;
+            if (stride == 6) { /* x, y, z, vx, vy, vz: a 3-D grid's (no file layout in 3-D) */
+                for (int c = 0; c < 3; ++c) {
+                    y[c] = w.known[t].q[c];
+                    y[3 + c] = p->layout.velocity[c];
+                }
+                ++l;
+                continue;
+            }
             y[0] = w.known[t].q[0];
             y[1] = w.known[t].q[1];
             y[2] = velocity ? velocity[2 * l] : p->layout.velocity[0];

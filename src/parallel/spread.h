@@ -21,7 +21,7 @@
 #include "parallel/spread_file.h"
 
 /* Builds this rank's partition pt (ghosted, owner NULL) and its owned robots' initial
- * states (*states: 4 per owned robot, in local order, to free), and sets params->n_edges.
+ * states (*states: 4 per owned robot, 6 in 3-D, in local order, to free), and sets params->n_edges.
  * rows: a file layout's (spread_read_file; emptied once the owners have their velocities,
  * names and masses, params->owned), else NULL.
  * Collective on comm. Returns SPREAD_OK on every rank, or on every rank one of

@@ -177,7 +177,10 @@ static int make_formula_block(const apf_comm *comm, const apf_params *p, robot_r
     if (!ok) diagnostics_add(diag, "out of memory for %" PRId64 " robots", count);
     for (apf_index k = 0; ok && k < count; ++k) {
         mine[k].index = first + k;
-        layout_position(&p->layout, first + k, mine[k].q);
+        if (p->dimension == 3)
+            layout_position_3d(&p->layout, first + k, mine[k].q);
+        else
+            layout_position(&p->layout, first + k, mine[k].q);
     }
     int status = spread_settle(comm, ok);
     if (status != SPREAD_OK) {
@@ -227,8 +230,12 @@ int spread_make_block(const apf_comm *comm, const apf_params *p, const spread_fi
                  : p->layout.kind == LAYOUT_RANDOM ? make_random_block(comm, p, &mine, &count, held, diag)
                                                    : make_formula_block(comm, p, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
-    const double a = p->start_rotation;
-    if (a != 0 || p->start_offset[0] != 0 || p->start_offset[1] != 0) {
+    const double a = p->start_rotation, *offset = p->start_offset;
+    if (p->dimension == 3 && (offset[0] != 0 || offset[1] != 0 || offset[2] != 0)) { /* no turn in 3-D */
+        for (long k = 0; k < count; ++k) /* as a whole swarm's (config_check's apply_start_3d) */
+            for (int c = 0; c < 3; ++c)
+                mine[k].q[c] += offset[c];
+    } else if (p->dimension != 3 && (a != 0 || offset[0] != 0 || offset[1] != 0)) {
         double centroid[2] = {0, 0};
         if (a != 0) { /* summed in index order, as one rank would: rank by rank */
             exchange_carry_receive(comm, centroid, 2);

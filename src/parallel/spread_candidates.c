@@ -33,45 +33,62 @@ static double reach_of(const apf_params *p, const robot_record *owned, long n_ow
     return reach;
 }
 
-static bool inside(const double *box, const double q[2])
+/* Boxes of d dimensions (2, or 3 in 3-D): lows, then highs, 2 d doubles. */
+static bool inside(const double *box, int d, const double q[3])
 {
-    return q[0] >= box[0] && q[1] >= box[1] && q[0] <= box[2] && q[1] <= box[3];
+    for (int a = 0; a < d; ++a)
+        if (q[a] < box[a] || q[a] > box[d + a]) return false;
+    return true;
+}
+
+static bool boxes_meet(const double *a, const double *b, int d)
+{
+    for (int c = 0; c < d; ++c)
+        if (a[c] > b[d + c] || a[d + c] < b[c]) return false;
+    return true;
 }
 
 long spread_gather_candidates(const apf_comm *comm, const apf_params *p, const robot_record *owned, long n_owned,
                               robot_record **candidates)
 {
     int size = exchange_size(comm), rank = exchange_rank(comm);
+    const int d = p->dimension == 3 ? 3 : 2;
     double reach = reach_of(p, owned, n_owned);
-    double *boxes = apf_calloc(4 * (size_t)size, sizeof *boxes);
+    double *boxes = apf_calloc(2 * (size_t)d * (size_t)size, sizeof *boxes);
     long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
     int *near = apf_calloc((size_t)size, sizeof *near);
     if (!exchange_all_ok(comm, reach >= 0 && boxes && counts && near)) {
         free(boxes), free(counts), free(near);
         return -1;
     }
-    double own[4] = {HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-    for (long t = 0; t < n_owned; ++t) {
-        own[0] = fmin(own[0], owned[t].q[0]);
-        own[1] = fmin(own[1], owned[t].q[1]);
-        own[2] = fmax(own[2], owned[t].q[0]);
-        own[3] = fmax(own[3], owned[t].q[1]);
-    }
-    /* grown by the reach and a margin far above the rounding of the growth */
-    double margin = 1e-9 * (fmax(own[2] - own[0], own[3] - own[1]) + (isfinite(reach) ? reach : 0) +
-                            fmax(fmax(fabs(own[0]), fabs(own[1])), fmax(fabs(own[2]), fabs(own[3]))));
-    double grown[4] = {own[0] - reach - margin, own[1] - reach - margin, own[2] + reach + margin,
-                       own[3] + reach + margin};
-    exchange_allgather_doubles(comm, grown, 4, boxes);
-    /* the ranks whose grown box meets this rank's box */
-    int n_near = 0;
-    for (int r = 0; r < size; ++r) {
-        const double *b = boxes + 4 * r;
-        if (r != rank && b[0] <= own[2] && b[2] >= own[0] && b[1] <= own[3] && b[3] >= own[1]) near[n_near++] = r;
+    double own[6], grown[6], extent = 0, largest = 0;
+    for (int a = 0; a < d; ++a) {
+        own[a] = HUGE_VAL;
+        own[d + a] = -HUGE_VAL;
     }
     for (long t = 0; t < n_owned; ++t)
+        for (int a = 0; a < d; ++a) {
+            own[a] = fmin(own[a], owned[t].q[a]);
+            own[d + a] = fmax(own[d + a], owned[t].q[a]);
+        }
+    for (int a = 0; a < d; ++a) {
+        extent = a == 0 ? own[d] - own[0] : fmax(extent, own[d + a] - own[a]);
+        largest = fmax(largest, fmax(fabs(own[a]), fabs(own[d + a])));
+    }
+    /* grown by the reach and a margin far above the rounding of the growth */
+    double margin = 1e-9 * (extent + (isfinite(reach) ? reach : 0) + largest);
+    for (int a = 0; a < d; ++a) {
+        grown[a] = own[a] - reach - margin;
+        grown[d + a] = own[d + a] + reach + margin;
+    }
+    exchange_allgather_doubles(comm, grown, 2 * d, boxes);
+    /* the ranks whose grown box meets this rank's box */
+    int n_near = 0;
+    for (int r = 0; r < size; ++r)
+        if (r != rank && boxes_meet(boxes + 2 * d * r, own, d)) near[n_near++] = r;
+    for (long t = 0; t < n_owned; ++t)
         for (int k = 0; k < n_near; ++k)
-            counts[near[k]] += inside(boxes + 4 * near[k], owned[t].q);
+            counts[near[k]] += inside(boxes + 2 * d * near[k], d, owned[t].q);
     long total = 0, *at = counts + size;
     for (int r = 0; r < size; ++r) {
         at[r] = total;
@@ -82,7 +99,7 @@ long spread_gather_candidates(const apf_comm *comm, const apf_params *p, const r
     if (exchange_all_ok(comm, send != NULL)) {
         for (long t = 0; t < n_owned; ++t)
             for (int k = 0; k < n_near; ++k)
-                if (inside(boxes + 4 * near[k], owned[t].q)) send[at[near[k]]++] = owned[t];
+                if (inside(boxes + 2 * d * near[k], d, owned[t].q)) send[at[near[k]]++] = owned[t];
         received = exchange_records(comm, send, counts, sizeof *send, (void **)candidates, counts + size);
     }
     free(send), free(boxes), free(counts), free(near);

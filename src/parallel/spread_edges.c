@@ -4,6 +4,7 @@
 #include "base/util.h"
 
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -84,10 +85,95 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
     return exchange_all_ok(comm, status == 0) ? 0 : -1;
 }
 
+/* A known robot's slab of z (3-D radius edges). */
+typedef struct slab_place {
+    long slab;
+    int place;
+} slab_place;
+
+static int compare_slab_place(const void *a, const void *b)
+{
+    const slab_place *x = a, *y = b;
+    if (x->slab != y->slab) return (x->slab > y->slab) - (x->slab < y->slab);
+    return (x->place > y->place) - (x->place < y->place);
+}
+
+/* 3-D radius edges with an owned end: a whole swarm's are the plane's pairs (graph_radius
+ * on x, y) closer in R^3 (graph.c). The plane's pairs of a whole column of layers would be
+ * too many, so the known robots go in slabs of z a little thicker than the radius (a pair
+ * closer than it lies in one slab or two adjacent ones), and each slab with the next is
+ * searched in x, y; a pair is taken in the search of its lower slab (a pair within one
+ * slab: of that slab and the next), kept when closer in R^3 as the whole swarm's test
+ * has it. The same pairs; graph_finish sorts them. */
+static int radius_edges_3d(const apf_params *p, spread_work *w, int rank, char *error, size_t size)
+{
+    long n = w->n_known;
+    const double radius = p->graph.radius, r2 = radius * radius, thickness = radius * (1 + 1e-6);
+    slab_place *slabs = apf_calloc((size_t)n, sizeof *slabs);
+    double *xy = apf_calloc(2 * (size_t)n, sizeof *xy);
+    unsigned char *query = apf_calloc((size_t)n, sizeof *query);
+    int *place_of_point = apf_calloc((size_t)n, sizeof *place_of_point);
+    bool *in_lower = apf_calloc((size_t)n, sizeof *in_lower);
+    graph_edges found = {0};
+    int status = -1;
+    snprintf(error, size, "out of memory");
+    if (!slabs || !xy || !query || !place_of_point || !in_lower) goto done;
+    double z_low = HUGE_VAL;
+    for (long t = 0; t < n; ++t)
+        z_low = fmin(z_low, w->known[t].q[2]);
+    for (long t = 0; t < n; ++t)
+        slabs[t] = (slab_place){(long)floor((w->known[t].q[2] - z_low) / thickness), (int)t};
+    qsort(slabs, (size_t)n, sizeof *slabs, compare_slab_place);
+    status = 0;
+    for (long begin = 0; status == 0 && begin < n;) {
+        long middle = begin, end;
+        while (middle < n && slabs[middle].slab == slabs[begin].slab)
+            ++middle;
+        end = middle;
+        while (end < n && slabs[end].slab == slabs[begin].slab + 1)
+            ++end;
+        /* this slab and the next, merged in place order (graph_radius's points in order) */
+        long m = 0;
+        for (long x = begin, y = middle; x < middle || y < end; ++m) {
+            bool from_lower = y == end || (x < middle && slabs[x].place < slabs[y].place);
+            place_of_point[m] = from_lower ? slabs[x++].place : slabs[y++].place;
+            in_lower[m] = from_lower;
+            const robot_record *r = &w->known[place_of_point[m]];
+            xy[2 * m] = r->q[0];
+            xy[2 * m + 1] = r->q[1];
+            query[m] = r->rank == rank;
+        }
+        found.count = 0;
+        status = graph_radius(xy, (int)m, radius, query, &found, error, size);
+        for (size_t e = 0; status == 0 && e < found.count; ++e) {
+            int i = found.pairs[e][0], j = found.pairs[e][1];
+            if (!in_lower[i] && !in_lower[j]) continue; /* both in the next slab: its own search */
+            const robot_record *a = &w->known[place_of_point[i]], *b = &w->known[place_of_point[j]];
+            double dx = a->q[0] - b->q[0], dy = a->q[1] - b->q[1], dz = a->q[2] - b->q[2];
+            if (dx * dx + dy * dy + dz * dz < r2 && graph_add(&w->edges, place_of_point[i], place_of_point[j]) != 0) {
+                snprintf(error, size, "out of memory");
+                status = -1;
+            }
+        }
+        begin = middle;
+    }
+done:
+    free(found.pairs);
+    free(slabs), free(xy), free(query), free(place_of_point), free(in_lower);
+    return status;
+}
+
 int spread_find_edges(const apf_comm *comm, const apf_params *p, spread_work *w, spread_held *held, char *error,
                       size_t size)
 {
     int rank = exchange_rank(comm);
+    if (p->dimension == 3) { /* radius (config_check spreads no other 3-D generator) */
+        int status = radius_edges_3d(p, w, rank, error, size);
+        spread_held_edges(held, (long)w->edges.count);
+        if (!exchange_all_ok(comm, status == 0)) return -1;
+        graph_finish(&w->edges);
+        return 0;
+    }
     long n = w->n_known;
     double *xy = apf_calloc(2 * (size_t)n, sizeof *xy);
     unsigned char *query = apf_calloc((size_t)n, sizeof *query);

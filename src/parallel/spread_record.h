@@ -21,8 +21,9 @@ typedef struct spread_held {
 
 enum { SPREAD_OK = 0, SPREAD_FAILED = 1, SPREAD_FAILED_ELSEWHERE = 2 };
 
-/* A robot on its way to its owner: 32 bytes, the key sharing its word with the owner and
- * local index (known only once the key has done its work). */
+/* A robot on its way to its owner: 40 bytes, the key sharing its word with the owner and
+ * local index (known only once the key has done its work); q[2] is z in 3-D (0 in the
+ * plane). */
 typedef struct robot_record {
     union {
         uint64_t key; /* the Hilbert key, on the way to the owner */
@@ -31,7 +32,7 @@ typedef struct robot_record {
             int rank;  /* and its owner */
         };
     };
-    double q[2];     /* initial position */
+    double q[3];     /* initial position */
     apf_index index; /* global index */
 } robot_record;
 

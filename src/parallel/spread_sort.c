@@ -14,6 +14,23 @@ static int compare_curve(const void *a, const void *b)
     return (p->index > q->index) - (p->index < q->index);
 }
 
+/* The 3-D keys (partition_hilbert_key_3d) over the whole swarm's box, as the whole
+ * swarm's partition_hilbert_order takes them. */
+static void space_keys(const apf_comm *comm, robot_record *mine, long count)
+{
+    double box[6] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (long k = 0; k < count; ++k)
+        for (int a = 0; a < 3; ++a) {
+            box[a] = fmax(box[a], -mine[k].q[a]);
+            box[3 + a] = fmax(box[3 + a], mine[k].q[a]);
+        }
+    exchange_max_many(comm, box, 6);
+    double low[3] = {-box[0], -box[1], -box[2]}, high[3] = {box[3], box[4], box[5]};
+    double scale = partition_hilbert_scale_3d(low, high);
+    for (long k = 0; k < count; ++k)
+        mine[k].key = partition_hilbert_key_3d(low, scale, mine[k].q);
+}
+
 /* Sends sorted[0 .. n) to the ranks dest_of gives (non-decreasing along sorted). */
 static long send_runs(const apf_comm *comm, const robot_record *sorted, long n, const int *dest, robot_record **recv)
 {
@@ -34,19 +51,22 @@ long spread_sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
                            robot_record **owned, spread_held *held)
 {
     int size = exchange_size(comm);
-    /* the box of the whole swarm (exact: max of -min and max) and the keys */
-    double box[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-    for (long k = 0; k < count; ++k) {
-        box[0] = fmax(box[0], -mine[k].q[0]);
-        box[1] = fmax(box[1], -mine[k].q[1]);
-        box[2] = fmax(box[2], mine[k].q[0]);
-        box[3] = fmax(box[3], mine[k].q[1]);
+    if (p->dimension == 3) {
+        space_keys(comm, mine, count);
+    } else { /* the box of the whole swarm (exact: max of -min and max) and the keys */
+        double box[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+        for (long k = 0; k < count; ++k) {
+            box[0] = fmax(box[0], -mine[k].q[0]);
+            box[1] = fmax(box[1], -mine[k].q[1]);
+            box[2] = fmax(box[2], mine[k].q[0]);
+            box[3] = fmax(box[3], mine[k].q[1]);
+        }
+        exchange_max_many(comm, box, 4);
+        double low[2] = {-box[0], -box[1]}, high[2] = {box[2], box[3]};
+        double scale = partition_hilbert_scale(low, high);
+        for (long k = 0; k < count; ++k)
+            mine[k].key = partition_hilbert_key(low, scale, mine[k].q);
     }
-    exchange_max_many(comm, box, 4);
-    double low[2] = {-box[0], -box[1]}, high[2] = {box[2], box[3]};
-    double scale = partition_hilbert_scale(low, high);
-    for (long k = 0; k < count; ++k)
-        mine[k].key = partition_hilbert_key(low, scale, mine[k].q);
     qsort(mine, (size_t)count, sizeof *mine, compare_curve);
 
     /* regular sampling: size samples a rank (key, index; -1 where it has none), the
@@ -67,7 +87,7 @@ long spread_sort_to_owners(const apf_comm *comm, const apf_params *p, robot_reco
     exchange_allgather_doubles(comm, local, 2 * size, samples);
     long m = 0;
     for (long s = 0; s < (long)size * size; ++s)
-        if (samples[2 * s] >= 0) /* keys < 2^40 and indices: exact in doubles */
+        if (samples[2 * s] >= 0) /* keys < 2^51 and indices: exact in doubles */
             splitters[m++] = (robot_record){.key = (uint64_t)samples[2 * s], .index = (apf_index)samples[2 * s + 1]};
     qsort(splitters, (size_t)m, sizeof *splitters, compare_curve);
     for (int r = 1; r < size; ++r)

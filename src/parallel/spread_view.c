@@ -82,6 +82,14 @@ static int compress_bases(formation_part *part)
     return 0;
 }
 
+/* An edge's initial length, as formation_init measures a whole swarm's (a: its lower end). */
+static double initial_length(const apf_params *p, const robot_record *a, const robot_record *b)
+{
+    if (p->dimension != 3) return hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]);
+    double dz = a->q[2] - b->q[2];
+    return sqrt((a->q[0] - b->q[0]) * (a->q[0] - b->q[0]) + (a->q[1] - b->q[1]) * (a->q[1] - b->q[1]) + dz * dz);
+}
+
 int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w, partition *pt, spread_held *held)
 {
     int rank = exchange_rank(comm);
@@ -119,8 +127,7 @@ int spread_build_view(const apf_comm *comm, const apf_params *p, spread_work *w,
     part->damping = p->formation_damping;
     for (long e = 0; ok && e < m; ++e) {
         const robot_record *a = &known[pairs[e][0]], *b = &known[pairs[e][1]];
-        part->edge[e] = (formation_edge){a->local, b->local,
-                                         p->rest_initial ? hypot(a->q[0] - b->q[0], a->q[1] - b->q[1]) : p->rest_length};
+        part->edge[e] = (formation_edge){a->local, b->local, p->rest_initial ? initial_length(p, a, b) : p->rest_length};
         /* counted here (formation_part_counts): a's edges follow its first, numbered on */
         if (a->rank == rank && (e == 0 || pairs[e - 1][0] != pairs[e][0])) first[a->local] -= e;
     }

@@ -443,7 +443,7 @@ static int build_states(sim *s, diagnostics *diag)
         double *y = s->y + stride * (size_t)l;
         if (s->restarting) continue; /* read below, from the checkpoint */
         if (spread_states) {
-            memcpy(y, spread_states + STATE_PER_ROBOT * (size_t)l, STATE_PER_ROBOT * sizeof *y);
+            memcpy(y, spread_states + stride * (size_t)l, stride * sizeof *y); /* 4 a robot, 6 in 3-D */
             continue;
         }
         const apf_robot *robot = &p->robots[g];

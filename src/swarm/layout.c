@@ -68,6 +68,13 @@ void layout_position(const apf_layout *g, apf_index k, double q[2])
     }
 }
 
+void layout_position_3d(const apf_layout *g, apf_index k, double q[3])
+{
+    apf_index plane = g->rows * g->cols; /* the grid's (config_check: 3-D layouts are grids) */
+    layout_position(g, k % plane, q);
+    q[2] = g->origin[2] + (double)(k / plane) * g->spacing;
+}
+
 void layout_start_move(const apf_params *p, const double centroid[2], double q[2])
 {
     const double a = p->start_rotation;

@@ -32,6 +32,8 @@ apf_index layout_checked_count(const apf_params *params, const char *source, dia
 int layout_whole_check(const apf_params *params, const char *source, apf_index count, diagnostics *diag);
 /* Robot k's position of a closed-form layout, before start = { ... }. */
 void layout_position(const apf_layout *layout, apf_index k, double q[2]);
+/* Robot k's position of a 3-D grid (layers of rows x cols, make_grid_3d's), before start. */
+void layout_position_3d(const apf_layout *layout, apf_index k, double q[3]);
 /* start = { offset; rotation; } on one position: turned by start_rotation about centroid
  * (the robots' mean position, summed in index order; unused when the rotation is 0), then
  * moved by start_offset. */

@@ -71,6 +71,39 @@ static uint64_t hilbert_distance(uint32_t x, uint32_t y)
     return d;
 }
 
+/* The 3-D curve (simulation.dimension = 3): a 2^17 cube (3 x 17 = 51 bits, so that a key
+ * stays exact in the double of the setup's sample sort), after Skilling, "Programming the
+ * Hilbert curve" (AIP Conf. Proc. 707, 2004): the axes to the curve's transpose (the
+ * inverse undo of the excess work, then the Gray code), whose bits, read level by level
+ * from the top and x, y, z within a level, are the distance along the curve. */
+enum { HILBERT_BITS_3D = 17 };
+
+static uint64_t hilbert_distance_3d(uint32_t x, uint32_t y, uint32_t z)
+{
+    uint32_t axis[3] = {x, y, z};
+    for (uint32_t q = 1u << (HILBERT_BITS_3D - 1); q > 1; q >>= 1) {
+        uint32_t p = q - 1;
+        for (int i = 0; i < 3; ++i)
+            if (axis[i] & q) {
+                axis[0] ^= p; /* invert */
+            } else {
+                uint32_t t = (axis[0] ^ axis[i]) & p; /* exchange */
+                axis[0] ^= t;
+                axis[i] ^= t;
+            }
+    }
+    for (int i = 1; i < 3; ++i)
+        axis[i] ^= axis[i - 1];
+    uint32_t t = 0;
+    for (uint32_t q = 1u << (HILBERT_BITS_3D - 1); q > 1; q >>= 1)
+        if (axis[2] & q) t ^= q - 1;
+    uint64_t d = 0;
+    for (int level = HILBERT_BITS_3D - 1; level >= 0; --level)
+        for (int i = 0; i < 3; ++i)
+            d = (d << 1) | (((axis[i] ^ t) >> level) & 1u);
+    return d;
+}
+
 typedef struct keyed {
     uint64_t key;
     int index;
@@ -97,11 +130,51 @@ uint64_t partition_hilbert_key(const double low[2], double scale, const double q
     return hilbert_distance(x, y);
 }
 
+double partition_hilbert_scale_3d(const double low[3], const double high[3])
+{
+    double extent = fmax(fmax(high[0] - low[0], high[1] - low[1]), high[2] - low[2]);
+    return extent > 0 ? (double)((1u << HILBERT_BITS_3D) - 1) / extent : 0;
+}
+
+uint64_t partition_hilbert_key_3d(const double low[3], double scale, const double q[3])
+{
+    const double cells = (double)((1u << HILBERT_BITS_3D) - 1);
+    uint32_t cell[3];
+    for (int a = 0; a < 3; ++a)
+        cell[a] = (uint32_t)fmin(fmax((q[a] - low[a]) * scale, 0), cells);
+    return hilbert_distance_3d(cell[0], cell[1], cell[2]);
+}
+
+/* partition_hilbert_order in 3-D: the positions with their z (params_robot_z). */
+static void hilbert_keys_3d(const apf_params *params, keyed *keys, int n)
+{
+    double low[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, high[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (int i = 0; i < n; ++i) {
+        const double q[3] = {params->robots[i].position[0], params->robots[i].position[1],
+                             params_robot_z(params, i).position};
+        for (int a = 0; a < 3; ++a) {
+            low[a] = fmin(low[a], q[a]);
+            high[a] = fmax(high[a], q[a]);
+        }
+    }
+    double scale = n > 0 ? partition_hilbert_scale_3d(low, high) : 0;
+    for (int i = 0; i < n; ++i) {
+        const double q[3] = {params->robots[i].position[0], params->robots[i].position[1],
+                             params_robot_z(params, i).position};
+        keys[i].key = partition_hilbert_key_3d(low, scale, q);
+        keys[i].index = i;
+    }
+}
+
 int partition_hilbert_order(const apf_params *params, int *order)
 {
     int n = (int)params->n_robots; /* a whole swarm: int (APF_WHOLE_ROBOTS_MAX) */
     keyed *keys = malloc((n > 0 ? (size_t)n : 1) * sizeof *keys);
     if (!keys) return -1;
+    if (params->dimension == 3) {
+        hilbert_keys_3d(params, keys, n);
+        goto sort;
+    }
     double low[2] = {HUGE_VAL, HUGE_VAL}, high[2] = {-HUGE_VAL, -HUGE_VAL};
     for (int i = 0; i < n; ++i)
         for (int a = 0; a < 2; ++a) {
@@ -113,6 +186,7 @@ int partition_hilbert_order(const apf_params *params, int *order)
         keys[i].key = partition_hilbert_key(low, scale, params->robots[i].position);
         keys[i].index = i;
     }
+sort:
     qsort(keys, (size_t)n, sizeof *keys, compare_keyed);
     for (int k = 0; k < n; ++k)
         order[k] = keys[k].index;

@@ -7,7 +7,7 @@
  *     (the first n mod size ranks hold one more); every rank holds every robot, local
  *     index = global index, its own block at [offset, offset + n_owned);
  *   ghosted ("neighbor"): robots sorted along a Hilbert curve of their initial positions
- *     (ties by index), contiguous chunks of the curve per rank (equal counts +-1); a rank
+ *     (the plane's, in 3-D the space's; ties by index), contiguous chunks of the curve per rank (equal counts +-1); a rank
  *     holds its robots (local 0 .. n_owned - 1, in increasing global index) and then
  *     ghost copies of the other ranks' robots its edges reach (ordered by owner rank, then
  *     global index: the order in which each owner sends them).
@@ -57,6 +57,10 @@ int partition_owned_local(const partition *pt, apf_index robot);
  * from partition_hilbert_scale): the curve order is by (key, index). */
 double partition_hilbert_scale(const double low[2], const double high[2]);
 uint64_t partition_hilbert_key(const double low[2], double scale, const double q[2]);
+/* The same in 3-D (simulation.dimension = 3): the 2^17 x 2^17 x 2^17 grid over the box
+ * (Skilling's curve, partition.c); the plane's curve is the one above. */
+double partition_hilbert_scale_3d(const double low[3], const double high[3]);
+uint64_t partition_hilbert_key_3d(const double low[3], double scale, const double q[3]);
 /* The position of robot i along the Hilbert curve order of params' initial positions:
  * order[k] = the k-th robot along the curve (ties by index). Returns 0 or -1 (memory). */
 int partition_hilbert_order(const apf_params *params, int *order);
