@@ -10,3 +10,15 @@ foreach(mode config model ranks restart hdf5 grid)
                       COMMAND ${space_check} ${mode} ${space_launch} --out ${space_out}/${mode})
   set_tests_properties(space_${mode} PROPERTIES LABELS "space")
 endforeach()
+
+# Spread 3-D swarms (check_space_spread.py; its header says what each mode checks), and
+# the 3-D Hilbert key against the script's own curve (hilbert_keys.c prints apfsim's).
+add_executable(hilbert_keys hilbert_keys.c)
+target_link_libraries(hilbert_keys PRIVATE apfsim_core)
+set(spread_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_spread.py)
+foreach(mode ranks restart hilbert)
+  apfsim_checked_test(space_spread_${mode} EXPECT "^check_space_spread ${mode}: [1-9][0-9]* passed, 0 failed$"
+                      COMMAND ${spread_check} ${mode} ${space_launch} --hilbert-keys $<TARGET_FILE:hilbert_keys>
+                              --out ${space_out}/spread_${mode})
+  set_tests_properties(space_spread_${mode} PROPERTIES LABELS "space")
+endforeach()
