@@ -29,8 +29,22 @@ the end of the run.
 Timings: the "Loop time of T on P procs for S steps with N atoms" line of LAMMPS's log,
 so setup (read_data, special lists, the first neighbour build) is not in the rate; the
 setup time is the process wall time minus the loop time.
+
+3-D (--dimension 3): the spring lattice of configs/3d/lattice_100k.cfg, layers of rows x
+cols (atom k = (layer * rows + row) * cols + col at (col, row, layer) s, apfsim's
+robots.layers order), each atom bonded to its 6 axis neighbours (apfsim: radius 1.1 s),
+run by both programs on --np ranks (one count, default 2) for the same steps (default: 10^8
+atom-steps / N, at least 20) at the sizes --sizes (COLSxROWSxLAYERS, default 46x46x48 and
+100x100x100: N = 101,568 and 10^6; --small: 6x6x6, 20 steps, one run, a check that both
+sides run, not a timing). LAMMPS: dimension 3, boundary f f f, the same bonds, fix nve,
+viscous and spring/self, no enforce2d; apfsim: the lattice configuration with the MODEL
+parameters (gain, damping, stiffness, dt, the velocity (0.5, 0.25, 0.125)), RK4. Reported:
+apfsim's robot-stages/s (summary.json: N x 4 stages x steps / the time loop) against
+LAMMPS' atom-steps/s (its loop time), their ratio (the issue's goal: at least 1.5), and
+every rank's peak resident memory (each rank under /usr/bin/time -f %M), MB.
 """
 import argparse
+import json
 import math
 import os
 import re
@@ -243,6 +257,188 @@ def run(script, ranks, lmp="lmp", mpiexec="mpiexec", rss=False, mpi_args=()):
             "rss_kb": max(rss_kb) if rss_kb else None, "cpu_percent": float(cpu.group(1)) if cpu else None, "command": " ".join(command)}
 
 
+# ------------------------------------------------------------------------------------ #
+# 3-D: the spring lattice (--dimension 3)                                                #
+# ------------------------------------------------------------------------------------ #
+
+VELOCITY_3D = (0.5, 0.25, 0.125)  # every atom's / robot's initial velocity in 3-D
+TIME = "/usr/bin/time"
+# each rank writes its own /usr/bin/time file (ranks printing to one stderr interleave)
+PER_RANK = 'exec ' + TIME + ' -f "%M" -o "$0/rss.${OMPI_COMM_WORLD_RANK:-$PMI_RANK}" "$@"'
+
+
+def lattice_positions(cols, rows, layers, spacing=1.0):
+    """Positions of atom k = (layer * rows + row) * cols + col, shape (N, 3)."""
+    k = np.arange(cols * rows * layers)
+    return np.column_stack([(k % cols) * spacing, (k // cols % rows) * spacing, (k // (cols * rows)) * spacing])
+
+
+def lattice_edges(cols, rows, layers):
+    """Sorted (i, j), i < j: every atom to its +x, +y and +z neighbour (6 a bulk atom)."""
+    k = np.arange(cols * rows * layers)
+    col, row, layer = k % cols, k // cols % rows, k // (cols * rows)
+    pairs = np.concatenate([np.column_stack([k[col < cols - 1], k[col < cols - 1] + 1]),
+                            np.column_stack([k[row < rows - 1], k[row < rows - 1] + cols]),
+                            np.column_stack([k[layer < layers - 1], k[layer < layers - 1] + cols * rows])])
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def write_data_3d(path, positions, pairs, spacing, margin):
+    """A 3-D LAMMPS data file (atom_style bond), one bond type (rest length = spacing)."""
+    n = len(positions)
+    lo, hi = positions.min(axis=0) - margin, positions.max(axis=0) + margin
+    with open(path, "w") as f:
+        f.write("apfsim benchmark 3-D spring lattice (scripts/bench_lammps.py --dimension 3)\n\n")
+        f.write(f"{n} atoms\n{len(pairs)} bonds\n1 atom types\n1 bond types\n\n")
+        for a, name in enumerate("xyz"):
+            f.write(f"{lo[a]:.6f} {hi[a]:.6f} {name}lo {name}hi\n")
+        f.write("\nMasses\n\n1 1.0\n\nAtoms # bond\n\n")
+        for start in range(0, n, 200000):
+            p = positions[start:start + 200000]
+            f.write("".join(f"{start + t + 1} 1 1 {x!r} {y!r} {z!r}\n"
+                            for t, (x, y, z) in enumerate(p.tolist())))
+        f.write("\nBonds\n\n")
+        bonds = np.column_stack([np.arange(1, len(pairs) + 1), np.ones(len(pairs), dtype=np.int64),
+                                 pairs[:, 0] + 1, pairs[:, 1] + 1])
+        _write_rows(f, "%d %d %d %d\n", bonds)
+
+
+def write_input_3d(path, data, spacing, steps, model=MODEL, skin=0.3):
+    """The 3-D LAMMPS input: write_input's model without enforce2d, the velocity in R^3."""
+    cutoff = 1.5 * spacing + skin + 1e-3
+    v = VELOCITY_3D
+    lines = [
+        "# apfsim 3-D benchmark peer (scripts/bench_lammps.py --dimension 3); docs/performance.md",
+        "units           lj",
+        "dimension       3",
+        "boundary        f f f",
+        "atom_style      bond",
+        "atom_modify     map array sort 0 0.0",
+        "special_bonds   lj/coul 1.0 1.0 1.0",
+        f"read_data       {data}",
+        "bond_style      harmonic",
+        f"bond_coeff      1 {float(model['stiffness'] * spacing * spacing)!r} {float(spacing)!r}",
+        f"neighbor        {skin} bin",
+        "neigh_modify    delay 0 every 1 check yes",
+        f"comm_modify     cutoff {cutoff:.3f}",
+        f"velocity        all set {v[0]} {v[1]} {v[2]}",
+        "fix             integrate all nve",
+        f"fix             friction all viscous {model['damping']}",
+        f"fix             well all spring/self {model['gain']}",
+        f"timestep        {model['dt']}",
+        "thermo          0",
+        "thermo_style    custom step pe ke",
+        f"run             {steps}",
+    ]
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def run_per_rank(command, ranks, mpi_args=(), cwd=None):
+    """mpiexec -n ranks, each rank under /usr/bin/time -f %M: (stdout, every rank's peak RSS
+    in kB, largest first, the command shown)."""
+    with tempfile.TemporaryDirectory(prefix="bench_lammps_rss_") as rss_dir:
+        full = ["mpiexec", *mpi_args, "-n", str(ranks), "sh", "-c", PER_RANK, rss_dir] + command
+        done = subprocess.run(full, capture_output=True, text=True, cwd=cwd, env={**os.environ, **MPI_ENV})
+        rss = []
+        for name in os.listdir(rss_dir):
+            with open(os.path.join(rss_dir, name)) as f:
+                rss.append(int(f.read().split()[-1]))
+    if done.returncode != 0 or len(rss) != ranks:
+        sys.exit(f"bench_lammps: {' '.join(full)} failed (exit {done.returncode}):\n"
+                 f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
+    shown = ["mpiexec", *mpi_args, "-n", str(ranks), TIME, "-f", "%M"] + command
+    return done.stdout, sorted(rss, reverse=True), " ".join(shown)
+
+
+def lammps_lattice(workdir, lmp, ranks, size, steps, mpi_args=(), model=MODEL):
+    """LAMMPS on the 3-D lattice: atom-steps/s of its loop, every rank's peak RSS."""
+    cols, rows, layers = size
+    tag = f"lattice_{cols}x{rows}x{layers}"
+    data = os.path.join(workdir, f"{tag}.data")
+    if not os.path.exists(data):
+        margin = 5.0 + 2.0 * max(abs(v) for v in VELOCITY_3D) / max(model["damping"], 0.1)
+        write_data_3d(data + ".tmp", lattice_positions(cols, rows, layers), lattice_edges(cols, rows, layers), 1.0,
+                      margin)
+        os.replace(data + ".tmp", data)
+    script = os.path.join(workdir, f"in_{tag}_{steps}.lmp")
+    write_input_3d(script, os.path.basename(data), 1.0, steps, model)
+    stdout, rss, command = run_per_rank([lmp, "-in", os.path.basename(script), "-log", "none", "-nocite"], ranks,
+                                        mpi_args, cwd=workdir)
+    match = LOOP_RE.search(stdout)
+    if not match:
+        sys.exit(f"bench_lammps: no loop time in LAMMPS's output:\n{stdout[-2000:]}")
+    loop, atoms, done_steps = float(match.group(1)), int(match.group(4)), int(match.group(3))
+    bonds = re.search(r"(\d+) bonds", stdout)
+    return {"program": "LAMMPS", "robots": atoms, "ranks": ranks, "steps": done_steps, "loop_s": loop,
+            "rate": atoms * done_steps / loop if loop > 0 else float("nan"), "rss_kb": rss,
+            "edges": int(bonds.group(1)) if bonds else None, "command": command}
+
+
+def apfsim_lattice(apfsim, root, outdir, ranks, size, steps, mpi_args=(), model=MODEL):
+    """apfsim on configs/3d/lattice_100k.cfg at the size and the MODEL's parameters:
+    robot-stages/s (summary.json), every rank's peak RSS."""
+    cols, rows, layers = size
+    v = VELOCITY_3D
+    sets = {"robots.cols": cols, "robots.rows": rows, "robots.layers": layers, "simulation.steps": steps,
+            "simulation.t_end": repr(steps * model["dt"]), "control.gain": repr(model["gain"]),
+            "control.damping": repr(model["damping"]), "formation.stiffness": repr(model["stiffness"]),
+            "robots.velocity": f"[{v[0]!r}, {v[1]!r}, {v[2]!r}]", "simulation.output_format": '"none"'}
+    command = [apfsim, "-q", os.path.join(root, "configs/3d/lattice_100k.cfg"), "--overwrite", "-o", outdir]
+    command += [x for key, value in sets.items() for x in ("--set", f"{key}={value}")]
+    _, rss, shown = run_per_rank(command, ranks, mpi_args)
+    with open(os.path.join(outdir, "summary.json")) as f:
+        summary = json.load(f)
+    return {"program": "apfsim", "robots": summary["robots"], "ranks": ranks, "steps": summary["steps_done"],
+            "loop_s": summary["wall_seconds"], "rate": summary["robot_stages_per_second"], "rss_kb": rss,
+            "edges": summary["setup"]["edges"], "swarm": summary["setup"]["swarm"], "command": shown}
+
+
+def main_3d(args):
+    """--dimension 3: apfsim against LAMMPS on the 3-D spring lattice (module comment)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    apfsim = args.apfsim or os.path.join(root, "build/release/apfsim")
+    sizes = [tuple(int(v) for v in s.split("x")) for s in ("6x6x6" if args.small else args.sizes).split(",")]
+    repeat = 1 if args.small else args.repeat
+    workdir = args.workdir or tempfile.mkdtemp(prefix="bench_lammps_3d_")
+    os.makedirs(workdir, exist_ok=True)
+    mpi_args = args.mpi_args.split()
+    ranks = int(args.np or 2)  # one rank count
+    records = []
+    for size in sizes:
+        n = size[0] * size[1] * size[2]
+        steps = 20 if args.small and not args.steps else (args.steps or max(20, int(1e8 // n)))
+        runs = {"apfsim": [], "LAMMPS": []}
+        for _ in range(repeat):  # interleaved
+            runs["apfsim"].append(apfsim_lattice(apfsim, root, os.path.join(workdir, "apfsim"), ranks, size, steps,
+                                                 mpi_args))
+            runs["LAMMPS"].append(lammps_lattice(workdir, args.lmp, ranks, size, steps, mpi_args))
+        a, b = runs["apfsim"][0], runs["LAMMPS"][0]
+        if a["robots"] != n or b["robots"] != n or a["edges"] != b["edges"] or a["steps"] != b["steps"]:
+            sys.exit(f"bench_lammps: the two networks differ: apfsim {a['robots']} robots, {a['edges']} edges, "
+                     f"{a['steps']} steps; LAMMPS {b['robots']} atoms, {b['edges']} bonds, {b['steps']} steps")
+        record = {"size": list(size), "robots": n, "edges": a["edges"], "steps": steps, "ranks": ranks,
+                  "apfsim_swarm": a["swarm"], "runs": runs}
+        records.append(record)
+        ra = statistics.median(r["rate"] for r in runs["apfsim"])
+        rb = statistics.median(r["rate"] for r in runs["LAMMPS"])
+        mem = {p: max(max(r["rss_kb"]) for r in runs[p]) / 1024.0 for p in runs}
+        print(f"{size[0]}x{size[1]}x{size[2]} lattice: {n:,} robots/atoms, {a['edges']:,} bonds (6 axis "
+              f"neighbours), {steps} steps, {ranks} ranks, apfsim swarm {a['swarm']}")
+        print(f"  apfsim {ra / 1e6:10.3f} M robot-stages/s   LAMMPS {rb / 1e6:10.3f} M atom-steps/s   "
+              f"ratio {ra / rb:.2f} (goal >= 1.5)")
+        print(f"  peak RSS per rank (MB): apfsim "
+              + " + ".join(f"{v / 1024:.0f}" for v in runs["apfsim"][0]["rss_kb"])
+              + "   LAMMPS " + " + ".join(f"{v / 1024:.0f}" for v in runs["LAMMPS"][0]["rss_kb"])
+              + f"   (largest: apfsim {mem['apfsim']:.0f}, LAMMPS {mem['LAMMPS']:.0f}; goal: apfsim below)")
+        if args.small:
+            print("  --small: a check that both sides run the same network, not a timing")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(records, f, indent=1)
+    print(f"files in {workdir}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--rows", type=int, default=100)
@@ -253,13 +449,22 @@ def main():
     parser.add_argument("--diagonal", choices=["ne", "nw"], default="ne")
     parser.add_argument("--edges-file", help="apfsim's DIR/edges.dat (overrides --edges)")
     parser.add_argument("--steps", type=int, default=0, help="default: 1e8 atom-steps / N, at least 20")
-    parser.add_argument("--np", default="1,2", help="comma-separated process counts")
+    parser.add_argument("--np", default=None, help="comma-separated process counts (default 1,2; 3-D: one, default 2)")
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--workdir", default=None, help="where data and input go (default: a temp dir)")
     parser.add_argument("--lmp", default="lmp")
     parser.add_argument("--mpi-args", default="", help="extra mpiexec options, e.g. '--bind-to none'")
     parser.add_argument("--write-only", action="store_true", help="write the files, run nothing")
+    parser.add_argument("--dimension", type=int, choices=[2, 3], default=2,
+                        help="3: apfsim against LAMMPS on the 3-D lattice (see above)")
+    parser.add_argument("--sizes", default="46x46x48,100x100x100", help="3-D: COLSxROWSxLAYERS,...")
+    parser.add_argument("--small", action="store_true", help="3-D: a 6x6x6 lattice, 20 steps, one run")
+    parser.add_argument("--apfsim", default=None, help="3-D: apfsim (default: build/release/apfsim)")
+    parser.add_argument("--json", default=None, help="3-D: every run here")
     args = parser.parse_args()
+    if args.dimension == 3:
+        main_3d(args)
+        return
     cols = args.cols or args.rows
     n = args.rows * cols
     steps = args.steps or max(20, int(1e8 // n))
@@ -271,7 +476,7 @@ def main():
     if args.write_only:
         print(script)
         return
-    procs = [int(p) for p in args.np.split(",")]
+    procs = [int(p) for p in (args.np or "1,2").split(",")]
     results = {p: [] for p in procs}
     for _ in range(args.repeat):
         for p in procs:

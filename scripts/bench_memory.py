@@ -20,6 +20,13 @@ and bytes per robot (largest rank / N, and the largest rank minus the empty rank
 With --markdown FILE it also rewrites FILE's section between the bench_scale:memory
 markers; with --json FILE it records every run. One run per point: peak RSS does not
 depend on the load of the machine (the numbers repeat to a few MB).
+
+3-D (--dimension 3): the spread 3-D swarm, configs/3d/lattice_100k.cfg at --lattice
+(COLSxROWSxLAYERS, default 200x200x250: 10^7 robots, 6 axis bonds each) on --space-ranks
+ranks (default 8), 2 steps, output none, and an almost empty run of the same configuration
+(2 x 2 x max(2, P) robots) on as many ranks: every rank's peak RSS, the sum over the ranks
+and bytes per robot summed over the ranks (the issue's goal: at most 500), and the same
+less the empty ranks. --markdown FILE rewrites its bench_scale:memory_3d section.
 """
 import argparse
 import datetime
@@ -132,6 +139,50 @@ def markdown(record):
     return "\n".join(lines) + "\n"
 
 
+def lattice_run(apfsim, root, ranks, size, outdir):
+    """configs/3d/lattice_100k.cfg at size (cols, rows, layers), 2 steps, output none"""
+    config = os.path.join(root, "configs/3d/lattice_100k.cfg")
+    cols, rows, layers = size
+    return run_ranks([apfsim, "-q", config, "--overwrite", "-o", outdir, "--set", f"robots.cols={cols}",
+                      "--set", f"robots.rows={rows}", "--set", f"robots.layers={layers}",
+                      "--set", "simulation.steps=2", "--set", 'simulation.output_format="none"'], ranks)
+
+
+def main_3d(args, root):
+    size = tuple(int(v) for v in args.lattice.split("x"))
+    n, p = size[0] * size[1] * size[2], args.space_ranks
+    record = {"date": datetime.date.today().isoformat(), "machine": bench_scale.machine(),
+              "apfsim_version": bench_scale.version_of([args.apfsim, "--version"]), "runs": []}
+    with tempfile.TemporaryDirectory(prefix="bench_memory_3d_") as work:
+        empty, empty_command = lattice_run(args.apfsim, root, p, (2, 2, max(2, p)), os.path.join(work, "empty"))
+        rss, command = lattice_run(args.apfsim, root, p, size, os.path.join(work, "lattice"))
+        with open(os.path.join(work, "lattice", "summary.json")) as f:
+            summary = json.load(f)
+    record["runs"] = [{"program": "empty", "robots": 4 * max(2, p), "ranks": p, "rss_kb": empty,
+                       "command": empty_command},
+                      {"program": "apfsim", "robots": n, "ranks": p, "rss_kb": rss, "command": command,
+                       "edges": summary["setup"]["edges"], "swarm": summary["setup"]["swarm"]}]
+    total, empty_total = sum(rss) * 1024, sum(empty) * 1024
+    text = "\n".join([
+        f"Measured {record['date']} on {record['machine']['cpu']} ({record['machine']['cores']} cores), "
+        f"{record['apfsim_version']}: `python3 scripts/bench_memory.py --dimension 3`.",
+        f"configs/3d/lattice_100k.cfg at {size[0]} x {size[1]} x {size[2]} ({n:,} robots, "
+        f"{summary['setup']['edges']:,} edges, swarm {summary['setup']['swarm']}) on {p} ranks, 2 steps, output none; "
+        "peak RSS of each rank (MB, largest first), one run.",
+        "",
+        "| run | robots N | ranks | peak RSS per rank (MB) | sum (MB) | sum / N (B) | (sum - empty ranks) / N (B) |",
+        "|---|---:|---:|---|---:|---:|---:|",
+        f"| 3-D lattice | {n:,} | {p} | " + " + ".join(f"{mb(v):.0f}" for v in rss)
+        + f" | {mb(sum(rss)):.0f} | {total / n:.0f} | {(total - empty_total) / n:.0f} |",
+        f"| empty (2 x 2 x {max(2, p)}) | {4 * max(2, p)} | {p} | " + " + ".join(f"{mb(v):.0f}" for v in empty)
+        + f" | {mb(sum(empty)):.0f} | - | - |",
+        "",
+        f"Goal: at most 500 B a robot summed over the ranks: {total / n:.0f} B "
+        f"({'met' if total / n <= 500 else 'not met'}).",
+    ]) + "\n"
+    bench_scale.publish(text, record, args.json, args.markdown, "memory_3d")
+
+
 def main():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -145,7 +196,14 @@ def main():
     parser.add_argument("--json", help="write every run here")
     parser.add_argument("--setup-repeats", type=int, default=3,
                         help="runs of the largest grid on 1 and 2 ranks, interleaved, for the setup's time")
+    parser.add_argument("--dimension", type=int, choices=[2, 3], default=2,
+                        help="3: the spread 3-D lattice (see above)")
+    parser.add_argument("--lattice", default="200x200x250", help="3-D: COLSxROWSxLAYERS")
+    parser.add_argument("--space-ranks", type=int, default=8, help="3-D: ranks")
     args = parser.parse_args()
+    if args.dimension == 3:
+        main_3d(args, root)
+        return
     ranks = [int(p) for p in args.ranks.split(",")]
     grids = [tuple(int(v) for v in g.split("x")) for g in args.grids.split(",") if g]
     lammps_grids = [tuple(int(v) for v in g.split("x")) for g in args.lammps_grids.split(",") if g]
