@@ -1,7 +1,9 @@
 /* Step 4 of a spread swarm's setup: the owned robots' edges, from graph.c on the owned
  * robots and the candidates in global index order (the same pairs, ties and order as on the
  * whole swarm); nearest's symmetric closure sends each pair (i -> j) with j elsewhere to
- * j's owner, which adds the edge (and i, with its position). */
+ * j's owner, which adds the edge (and i, with its position). 3-D radius edges: the known
+ * robots in slabs of z, each slab with the next searched by graph_radius in x, y, the
+ * pairs kept when closer in R^3 (the whole swarm's test). */
 #ifndef APFSIM_SPREAD_EDGES_H
 #define APFSIM_SPREAD_EDGES_H
 

@@ -1,7 +1,8 @@
 /* Step 2 of a spread swarm's setup: every robot to its owner. The Hilbert keys over the
  * swarm's box (a max reduction: exact), a parallel sort by (key, index) with regular
  * sampling, then each robot to the rank whose block of the curve holds its place: the
- * owners of partition.c's Hilbert chunks, never gathered. */
+ * owners of partition.c's Hilbert chunks, never gathered. In 3-D the space's curve
+ * (partition_hilbert_key_3d) over the box in R^3. */
 #ifndef APFSIM_SPREAD_SORT_H
 #define APFSIM_SPREAD_SORT_H
 
