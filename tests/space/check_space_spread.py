@@ -11,7 +11,8 @@ against apfsim's own output alone.
         and edges.dat byte-identical on 1, 2, 3 and 4 ranks and to the same swarm made
         whole (the allgather exchange: every rank holds every robot); HDF5 output on 2
         and 4 ranks: /state equal bit for bit to the text files, /robots and /formation
-        the same on both.
+        the same on both; a start inside an obstacle ball refused by the spread setup with
+        the whole swarm's message, exit 1.
     check_space_spread.py restart ...
         the spread grid on 2 ranks with a checkpoint (48 bytes a robot), restarted on 3
         and on 1 rank from files cut back past it: Robot*.dat byte-identical to the whole
@@ -97,6 +98,18 @@ def mode_ranks(args):
     check("allgather: the same swarm made whole (summary.json), files byte-identical to the spread one",
           summary["setup"]["swarm"] == "whole" and same_files(out / "np1", out / "whole") and
           same_tables(out / "np1", out / "whole"))
+    # a start inside an obstacle ball: refused by the spread setup as by the whole swarm's check
+    bad = out / "bad.cfg"
+    bad.write_text(GRID_CFG.replace('potential = { type = "quadratic"; target = [1.0, 1.0, 2.0]; };',
+                                    'potential = { type = "navigation"; target = [3.0, 3.0, 5.0]; workspace = '
+                                    '{ center = [0.0, 0.0, 0.0]; radius = 20.0; }; obstacles = ( { center = '
+                                    '[0.5, 0.5, 1.0]; radius = 0.25; } ); };'))
+    spread_bad = run(args, 3, bad, out / "bad_spread", expect=1)
+    whole_bad = run(args, 3, bad, out / "bad_whole", 'simulation.exchange="allgather"', expect=1)
+    message = 'robots (generated robot 32): robot "r32" starts at (0.5, 0.5, 1), inside obstacle 1'
+    check("a start in an obstacle ball: the spread setup's message is the whole swarm's (robot r32, its line)",
+          f"bad.cfg:7: {message}" in spread_bad.stderr and f"bad.cfg:7: {message}" in whole_bad.stderr,
+          spread_bad.stderr[-600:] + whole_bad.stderr[-600:])
     datasets = {}
     for ranks in (2, 4):
         run(args, ranks, cfg, out / f"h5_{ranks}", 'simulation.output_format="hdf5"')
