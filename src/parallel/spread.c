@@ -37,6 +37,35 @@ static int fits_rank(const apf_comm *comm, const apf_params *p, long count, long
     return spread_settle(comm, ok);
 }
 
+/* The owned robots' initial states (*states: 4 doubles a robot, 6 in 3-D, in local order)
+ * from their records (owned robots in index order in w->known) and a file's velocities
+ * (velocity, or NULL: the layout's). Collective: 0, or -1 on every rank. */
+static int make_states(const apf_comm *comm, const apf_params *p, const spread_work *w, const double *velocity,
+                       const partition *pt, double **states)
+{
+    const long stride = p->dimension == 3 ? 6 : 4; /* a robot's state (dynamics.h) */
+    *states = apf_calloc((size_t)stride * (size_t)pt->n_owned, sizeof **states);
+    if (!exchange_all_ok(comm, *states != NULL)) return -1;
+    for (long t = 0, l = 0; t < w->n_known; ++t)
+        if (w->known[t].rank == pt->rank) {
+            double *y = *states + stride * l;
+            if (stride == 6) { /* x, y, z, vx, vy, vz: a 3-D grid's (no file layout in 3-D) */
+                for (int c = 0; c < 3; ++c) {
+                    y[c] = w->known[t].q[c];
+                    y[3 + c] = p->layout.velocity[c];
+                }
+                ++l;
+                continue;
+            }
+            y[0] = w->known[t].q[0];
+            y[1] = w->known[t].q[1];
+            y[2] = velocity ? velocity[2 * l] : p->layout.velocity[0];
+            y[3] = velocity ? velocity[2 * l + 1] : p->layout.velocity[1];
+            ++l;
+        }
+    return 0;
+}
+
 int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partition *pt, double **states,
                  spread_held *held, diagnostics *diag)
 {
@@ -92,27 +121,9 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     pt->rank = exchange_rank(comm);
     pt->n_owned = pt->n_local = (int)n_owned;
     pt->global = apf_calloc((size_t)n_owned, sizeof *pt->global);
-    const long stride = p->dimension == 3 ? 6 : 4; /* a robot's state (dynamics.h) */
-    *states = apf_calloc((size_t)stride * (size_t)n_owned, sizeof **states);
-    if (!exchange_all_ok(comm, pt->global && *states)) goto out_of_memory;
+    if (!exchange_all_ok(comm, pt->global != NULL)) goto out_of_memory;
     for (long t = 0, l = 0; t < w.n_known; ++t)
-        if (w.known[t].rank == pt->rank) {
-            pt->global[l] = w.known[t].index;
-            double *y = *states + stride * l;
-            if (stride == 6) { /* x, y, z, vx, vy, vz: a 3-D grid's (no file layout in 3-D) */
-                for (int c = 0; c < 3; ++c) {
-                    y[c] = w.known[t].q[c];
-                    y[3 + c] = p->layout.velocity[c];
-                }
-                ++l;
-                continue;
-            }
-            y[0] = w.known[t].q[0];
-            y[1] = w.known[t].q[1];
-            y[2] = velocity ? velocity[2 * l] : p->layout.velocity[0];
-            y[3] = velocity ? velocity[2 * l + 1] : p->layout.velocity[1];
-            ++l;
-        }
+        if (w.known[t].rank == pt->rank) pt->global[l++] = w.known[t].index;
 
     char error[512];
     if (spread_find_edges(comm, p, &w, held, error, sizeof error) != 0) goto out_of_memory;
@@ -134,6 +145,8 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     p->n_edges = total;
     if (spread_build_view(comm, p, &w, pt, held) != 0) goto out_of_memory;
     if (params_names_on_owners(p) && spread_add_ghost_names(comm, p, pt) != 0) goto out_of_memory;
+    /* the states last: the edge search's peak holds no states beside its records */
+    if (make_states(comm, p, &w, velocity, pt, states) != 0) goto out_of_memory;
     status = SPREAD_OK;
     goto done;
 out_of_memory:
