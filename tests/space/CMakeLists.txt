@@ -16,7 +16,7 @@ endforeach()
 add_executable(hilbert_keys hilbert_keys.c)
 target_link_libraries(hilbert_keys PRIVATE apfsim_core)
 set(spread_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_spread.py)
-foreach(mode ranks restart hilbert)
+foreach(mode ranks restart hilbert bench)
   apfsim_checked_test(space_spread_${mode} EXPECT "^check_space_spread ${mode}: [1-9][0-9]* passed, 0 failed$"
                       COMMAND ${spread_check} ${mode} ${space_launch} --hilbert-keys $<TARGET_FILE:hilbert_keys>
                               --out ${space_out}/spread_${mode})

@@ -23,6 +23,10 @@ against apfsim's own output alone.
         Conf. Proc. 707, 2004) on random points (integer cells and real positions), each
         key decoded back to its cell by the curve's inverse; the reference itself checked
         as a Hilbert curve on a 16^3 cube (every cell once, unit steps).
+    check_space_spread.py bench ...
+        scripts/bench_lammps.py --dimension 3's lattice: its positions = robots.dat of
+        configs/3d/lattice_100k.cfg at 5 x 4 x 4 (spread), its bonds = scipy cKDTree's pairs closer
+        than 1.1 = apfsim's edges.dat, and its LAMMPS data file lists them.
 Prints one line per check and "check_space_spread MODE: P passed, F failed"; exit 1 on a
 failure.
 """
@@ -247,16 +251,45 @@ def mode_hilbert(args):
     check("keys below 2^51 (exact in the sample sort's doubles)", max(keys) < 2 ** 51)
 
 
+def mode_bench(args):
+    from scipy.spatial import cKDTree
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bench_lammps
+    out = Path(args.out)
+    cols, rows_, layers = 5, 4, 4  # 80 robots: spread
+    q = bench_lammps.lattice_positions(cols, rows_, layers)
+    pairs = bench_lammps.lattice_edges(cols, rows_, layers)
+    reference = sorted(cKDTree(q).query_pairs(1.1))
+    check(f"bench lattice: 6 axis bonds = cKDTree's pairs closer than 1.1 ({len(reference)})",
+          [tuple(p) for p in pairs.tolist()] == reference)
+    run(args, 2, "configs/3d/lattice_100k.cfg", out / "apfsim", f"robots.cols={cols}", f"robots.rows={rows_}",
+        f"robots.layers={layers}", 'simulation.output_format="text"')
+    table = (out / "apfsim" / "robots.dat").read_text().splitlines()[1:]
+    got = np.array([[float(x) for x in line.split()[1:4]] for line in table])
+    check("bench lattice: apfsim's robots are its atoms moved by the configuration's origin",
+          got.shape == q.shape and np.array_equal(got, q + [-22.5, -22.5, -23.5]))
+    edges = [tuple(int(name[1:]) for name in line.split()[:2])
+             for line in (out / "apfsim" / "edges.dat").read_text().splitlines()[1:]]
+    check("bench lattice: apfsim's edges.dat = its bonds", edges == reference)
+    data = out / "lattice.data"
+    bench_lammps.write_data_3d(data, q, pairs, 1.0, 5.0)
+    text = data.read_text()
+    bonds = text.split("Bonds\n\n", 1)[1].split()
+    listed = sorted(tuple(int(v) - 1 for v in bonds[k + 2:k + 4]) for k in range(0, len(bonds), 4))
+    check("bench lattice: the LAMMPS data file's atoms and bonds", f"{len(q)} atoms\n{len(pairs)} bonds" in text
+          and listed == reference)
+
+
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("mode", choices=["ranks", "restart", "hilbert"])
+    parser.add_argument("mode", choices=["ranks", "restart", "hilbert", "bench"])
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--mpiexec", required=True)
     parser.add_argument("--np-flag", default="-n")
     parser.add_argument("--hilbert-keys", required=True)
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
-    {"ranks": mode_ranks, "restart": mode_restart, "hilbert": mode_hilbert}[args.mode](args)
+    {"ranks": mode_ranks, "restart": mode_restart, "hilbert": mode_hilbert, "bench": mode_bench}[args.mode](args)
     return summary_line("check_space_spread", args.mode)
 
 
