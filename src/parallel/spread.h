@@ -1,6 +1,6 @@
 /* The distributed setup of a spread swarm (params->spread: a grid, polygon, random or file
  * layout with radius or nearest edges and a ghosted exchange, from APF_SPREAD_MIN_ROBOTS
- * robots (a file's: rows)): each rank makes its share, and no rank ever holds every robot,
+ * robots (a file's: rows); in 3-D a grid with radius edges): each rank makes its share, and no rank ever holds every robot,
  * every edge or an owner of every robot (docs/scaling.md, "Memory"). Five steps, a file
  * each:
  *   1. spread_block.c: the robots of this rank's block of indices (partition_block), by
@@ -21,7 +21,7 @@
 #include "parallel/spread_file.h"
 
 /* Builds this rank's partition pt (ghosted, owner NULL) and its owned robots' initial
- * states (*states: 4 per owned robot, in local order, to free), and sets params->n_edges.
+ * states (*states: 4 per owned robot, 6 in 3-D, in local order, to free), and sets params->n_edges.
  * rows: a file layout's (spread_read_file; emptied once the owners have their velocities,
  * names and masses, params->owned), else NULL.
  * Collective on comm. Returns SPREAD_OK on every rank, or on every rank one of
