@@ -49,6 +49,8 @@ typedef enum { OUTPUT_TEXT, OUTPUT_NONE, OUTPUT_HDF5 } output_format_kind;
 typedef enum { EXCHANGE_AUTO, EXCHANGE_ALLGATHER, EXCHANGE_NEIGHBOR } exchange_kind;
 typedef enum { STABILITY_WARN, STABILITY_REFUSE, STABILITY_IGNORE } stability_kind;
 typedef enum { LAYOUT_GRID, LAYOUT_POLYGON, LAYOUT_RANDOM, LAYOUT_FILE } layout_kind;
+/* The random layout's region: the ball (2-D: the disc) or, in 3-D, the cube around it. */
+typedef enum { REGION_BALL, REGION_BOX } layout_region;
 typedef enum { GRAPH_RADIUS, GRAPH_NEAREST, GRAPH_DELAUNAY } graph_kind;
 typedef enum { EDGES_COMPLETE, EDGES_LIST, EDGES_GENERATED } edges_kind;
 /* simulation.contact: auto resolves to stop when some body_radius > 0, else ignore
@@ -97,6 +99,7 @@ typedef struct apf_layout {
     double center[3];        /* polygon, random (z: 3-D runs) */
     double angle;            /* polygon: angle of vertex 0, radians */
     double min_separation;   /* random: least distance between two robots */
+    int region;              /* random: layout_region (box: 3-D runs) */
     long seed;               /* random: seed of the generator (xoshiro256**) */
     char path[APF_PATH_MAX]; /* file: CSV, relative to the config file */
     double velocity[3];      /* every robot's initial velocity (file: unless a column; z: 3-D runs) */

@@ -811,14 +811,10 @@ static void check_dimension(check_context *ctx)
     if (p->dimension != 3) {
         if (p->layout.head.given && p->layout.kind == LAYOUT_GRID && p->layout.layers != 1)
             report(ctx, p->layout.head.line, "robots.layers", "a grid's layers are 3-D's: expected 1 (or simulation.dimension = 3)");
+        if (p->layout.head.given && p->layout.kind == LAYOUT_RANDOM && p->layout.region == REGION_BOX)
+            report(ctx, p->layout.head.line, "robots.region", "a box is 3-D's: expected \"ball\" (the disc; or simulation.dimension = 3)");
         return;
     }
-    if (p->layout.head.given && p->layout.kind != LAYOUT_GRID)
-        not_in_3d(ctx, p->layout.head.line, "robots.layout", "the polygon, random and file layouts: expected \"grid\" (with layers) or a list of robots ( { name; position = [x, y, z]; }, ... )");
-    if (p->layout.head.given && p->layout.target_offset)
-        not_in_3d(ctx, p->layout.head.line, "robots.target_offset", "goals offset from a layout: expected false");
-    if (p->edges_kind == EDGES_GENERATED && p->graph.kind != GRAPH_RADIUS)
-        not_in_3d(ctx, p->graph.head.given ? p->graph.head.line : p->edges_line, "formation.edges", "the nearest and Delaunay generators: expected type = \"radius\", \"complete\" or a list of name pairs");
     if (p->layout.head.given && p->layout.model.model != MODEL_DOUBLE_INTEGRATOR)
         not_in_3d(ctx, p->layout.head.line, "robots.model", "the kinematic models (single_integrator, unicycle): expected \"double_integrator\"");
     if (p->layout.head.given && p->layout.body_radius > 0)

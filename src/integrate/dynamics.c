@@ -2,6 +2,7 @@
 #include "integrate/dynamics.h"
 
 #include "model/robot_model.h"
+#include "swarm/layout.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -110,7 +111,10 @@ int dynamics_set_goals(dynamics *dyn, const apf_params *params, const double *q0
     for (int l = 0; l < dyn->n_owned; ++l) {
         apf_index k = dyn->pt->global[dyn->offset + l];
         params_robot_goal(params, k, q0_owned + (size_t)dyn->stride * (size_t)l, dyn->goal + d * (size_t)l);
-        if (d == 3) /* a list robot's goal in 3-D (config_check refuses layouts there) */
+        const double *q0 = q0_owned + (size_t)dyn->stride * (size_t)l; /* 3-D: (x, y, z, ...) */
+        if (d == 3 && params->layout.head.given) /* a layout's goal offset: target + (q0 - centre) */
+            dyn->goal[3 * (size_t)l + 2] = params->target[2] + (q0[2] - layout_centre_z(params));
+        else if (d == 3) /* a list robot's goal in 3-D */
             dyn->goal[3 * (size_t)l + 2] = params->robots[k].has_target ? params_robot_z(params, k).target
                                                                         : params->target[2];
     }

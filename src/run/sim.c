@@ -372,9 +372,11 @@ static int build_goals(sim *s, const double *spread_states)
     if (!q0) {
         whole = calloc(stride * (size_t)(s->pt.n_owned > 0 ? s->pt.n_owned : 1), sizeof *whole);
         if (!whole) return -1;
-        for (int l = 0; l < s->pt.n_owned; ++l)
-            memcpy(whole + stride * (size_t)l, p->robots[s->pt.global[s->pt.offset + l]].position,
-                   2 * sizeof *whole);
+        for (int l = 0; l < s->pt.n_owned; ++l) {
+            apf_index g = s->pt.global[s->pt.offset + l];
+            memcpy(whole + stride * (size_t)l, p->robots[g].position, 2 * sizeof *whole);
+            if (stride == 6) whole[6 * (size_t)l + 2] = params_robot_z(p, g).position; /* (x, y, z, ...) */
+        }
         q0 = whole;
     }
     int status = dynamics_set_goals(&s->dyn, p, q0);

@@ -258,8 +258,11 @@ typedef struct candidate {
 
 static bool closer(double d2, int j, const candidate *c) { return d2 < c->d2 || (d2 == c->d2 && j < c->j); }
 
-int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *query, graph_edges *out,
-                           double *kth_d2, char *error, size_t size)
+/* graph_nearest_directed over the cells of the plane xy; depth (NULL in the plane) the
+ * points' third coordinates, added to each distance: a robot in a ring beyond is farther
+ * in the plane, so farther in R^3 too, and the search stops where the plane's does. */
+static int nearest_directed(const double *xy, const double *depth, int n, int k, const unsigned char *query,
+                            graph_edges *out, double *kth_d2, char *error, size_t size)
 {
     double box[4];
     bounding_box(xy, n, box);
@@ -293,6 +296,10 @@ int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *
                         if (j == i) continue;
                         double ex = x - g.sx[q], ey = y - g.sy[q];
                         double d2 = ex * ex + ey * ey;
+                        if (depth) {
+                            double ez = depth[i] - depth[j];
+                            d2 += ez * ez;
+                        }
                         if (found == k && !closer(d2, j, &best[k - 1])) continue;
                         int slot = found < k ? found++ : k - 1;
                         while (slot > 0 && closer(d2, j, &best[slot - 1])) {
@@ -318,6 +325,37 @@ int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *
     free(best);
     grid_destroy(&g);
     return status;
+}
+
+int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *query, graph_edges *out,
+                           double *kth_d2, char *error, size_t size)
+{
+    return nearest_directed(xy, NULL, n, k, query, out, kth_d2, error, size);
+}
+
+int graph_nearest_directed_3d(const double *xy, const double *depth, int n, int k, const unsigned char *query,
+                              graph_edges *out, double *kth_d2, char *error, size_t size)
+{
+    return nearest_directed(xy, depth, n, k, query, out, kth_d2, error, size);
+}
+
+/* Directed pairs from before on made (min, max). */
+static void undirect(graph_edges *out, size_t before)
+{
+    for (size_t e = before; e < out->count; ++e) /* undirected: (i, j) with i < j */
+        if (out->pairs[e][0] > out->pairs[e][1]) {
+            int t = out->pairs[e][0];
+            out->pairs[e][0] = out->pairs[e][1];
+            out->pairs[e][1] = t;
+        }
+}
+
+int graph_nearest_3d(const double *xy, const double *depth, int n, int k, graph_edges *out, char *error, size_t size)
+{
+    size_t before = out->count;
+    if (nearest_directed(xy, depth, n, k, NULL, out, NULL, error, size) != 0) return -1;
+    undirect(out, before);
+    return 0;
 }
 
 int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size)
@@ -577,6 +615,208 @@ int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_
 }
 
 /* ------------------------------------------------------------------------------------ */
+/* delaunay in 3-D: the edges of Qhull's tetrahedra                                      */
+/* ------------------------------------------------------------------------------------ */
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static void minus3(const double *a, const double *b, double *d)
+{
+    d[0] = a[0] - b[0];
+    d[1] = a[1] - b[1];
+    d[2] = a[2] - b[2];
+}
+
+/* The largest side of the points' bounding box (1e-300 at least). */
+static double extent_3d(const double *xyz, int n)
+{
+    double lo[3] = {xyz[0], xyz[1], xyz[2]}, hi[3] = {xyz[0], xyz[1], xyz[2]};
+    for (int i = 1; i < n; ++i)
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = fmin(lo[a], xyz[3 * i + a]);
+            hi[a] = fmax(hi[a], xyz[3 * i + a]);
+        }
+    return fmax(fmax(fmax(hi[0] - lo[0], hi[1] - lo[1]), hi[2] - lo[2]), 1e-300);
+}
+
+/* Robots at the same position in R^3 (within 1e-12 of the extent), found by sorting on x. */
+static int find_coincident_3d(const double *xyz, int n, int *a, int *b)
+{
+    angle_of *order = malloc((size_t)n * sizeof *order);
+    if (!order) return -1;
+    for (int i = 0; i < n; ++i)
+        order[i] = (angle_of){xyz[3 * i], i};
+    qsort(order, (size_t)n, sizeof *order, compare_angles);
+    double tolerance = 1e-12 * extent_3d(xyz, n);
+    int found = 0;
+    for (int s = 0; s < n && !found; ++s)
+        for (int t = s + 1; t < n && order[t].angle - order[s].angle <= tolerance; ++t) {
+            int i = order[s].point, j = order[t].point;
+            if (fabs(xyz[3 * i + 1] - xyz[3 * j + 1]) <= tolerance && fabs(xyz[3 * i + 2] - xyz[3 * j + 2]) <= tolerance) {
+                *a = i < j ? i : j;
+                *b = i < j ? j : i;
+                found = 1;
+                break;
+            }
+        }
+    free(order);
+    return found;
+}
+
+/* Whether the points lie in a plane (within 1e-12 of the extent): then u, w are an
+ * orthonormal basis of it (through point 0; w = 0 when they lie on a line). */
+static bool all_coplanar(const double *xyz, int n, double u[3], double w[3])
+{
+    const double extent = extent_3d(xyz, n), tolerance = 1e-12 * extent;
+    int far = 0;
+    double far_d2 = 0, e[3];
+    for (int i = 1; i < n; ++i) {
+        minus3(xyz + 3 * i, xyz, e);
+        if (dot3(e, e) > far_d2) far_d2 = dot3(e, e), far = i;
+    }
+    u[0] = 1, u[1] = u[2] = 0;
+    w[0] = w[1] = w[2] = 0;
+    if (far == 0) return true;
+    minus3(xyz + 3 * far, xyz, u);
+    double length = sqrt(far_d2);
+    for (int a = 0; a < 3; ++a)
+        u[a] /= length;
+    double off_d2 = 0; /* the point farthest from the line through 0 along u */
+    for (int i = 1; i < n; ++i) {
+        minus3(xyz + 3 * i, xyz, e);
+        double along = dot3(e, u), d2 = dot3(e, e) - along * along;
+        if (d2 > off_d2) {
+            off_d2 = d2;
+            for (int a = 0; a < 3; ++a)
+                w[a] = e[a] - along * u[a];
+        }
+    }
+    if (!(sqrt(off_d2) > tolerance)) { /* on a line */
+        w[0] = w[1] = w[2] = 0;
+        return true;
+    }
+    double off = sqrt(off_d2);
+    for (int a = 0; a < 3; ++a)
+        w[a] /= off;
+    double normal[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    for (int i = 1; i < n; ++i) {
+        minus3(xyz + 3 * i, xyz, e);
+        if (fabs(dot3(e, normal)) > tolerance) return false;
+    }
+    return true;
+}
+
+/* order[k] = the point with the k-th 3-D Morton key of its cell (2^21 cells a side). */
+static int morton_order_3d(const double *xyz, int n, int *order)
+{
+    morton_key *keys = malloc((size_t)n * sizeof *keys);
+    if (!keys) return -1;
+    double lo[3] = {xyz[0], xyz[1], xyz[2]};
+    for (int i = 1; i < n; ++i)
+        for (int a = 0; a < 3; ++a)
+            lo[a] = fmin(lo[a], xyz[3 * i + a]);
+    double scale = 2097151.0 / extent_3d(xyz, n);
+    for (int i = 0; i < n; ++i) {
+        uint64_t c[3];
+        for (int a = 0; a < 3; ++a)
+            c[a] = (uint64_t)fmin((xyz[3 * i + a] - lo[a]) * scale, 2097151.0);
+        keys[i] = (morton_key){spread_bits(c[0]) | spread_bits(c[1]) << 1 | spread_bits(c[2]) << 2, i};
+    }
+    qsort(keys, (size_t)n, sizeof *keys, compare_morton);
+    for (int i = 0; i < n; ++i)
+        order[i] = keys[i].point;
+    free(keys);
+    return 0;
+}
+
+int graph_delaunay_3d(const double *xyz, int n, graph_edges *out, char *error, size_t size)
+{
+    int a, b;
+    int coincident = n >= 2 ? find_coincident_3d(xyz, n, &a, &b) : 0;
+    if (coincident < 0) {
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    if (coincident) {
+        snprintf(error, size, "robots %d and %d start at the same position (%g, %g, %g): a Delaunay graph needs "
+                              "distinct positions",
+                 a, b, xyz[3 * a], xyz[3 * a + 1], xyz[3 * a + 2]);
+        return -1;
+    }
+    if (n < 2) return 0;
+    double u[3], w[3];
+    if (all_coplanar(xyz, n, u, w)) { /* (3 points always) the plane's Delaunay graph in the points' plane */
+        double *plane = malloc(2 * (size_t)n * sizeof *plane);
+        if (!plane) {
+            snprintf(error, size, "out of memory");
+            return -1;
+        }
+        for (int i = 0; i < n; ++i) {
+            double e[3];
+            minus3(xyz + 3 * i, xyz, e);
+            plane[2 * i] = dot3(e, u);
+            plane[2 * i + 1] = dot3(e, w);
+        }
+        int status = graph_delaunay(plane, n, out, error, size);
+        free(plane);
+        return status;
+    }
+    /* Qhull's 3-D Delaunay triangulation, 'Qt': merged cells of co-spherical points (a
+     * grid's cubes) come out as tetrahedra too (some flat), as scipy.spatial.Delaunay's */
+    coordT *points = malloc(3 * (size_t)n * sizeof *points);
+    int *order = malloc((size_t)n * sizeof *order);
+    if (!points || !order || morton_order_3d(xyz, n, order) != 0) {
+        free(points);
+        free(order);
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c)
+            points[3 * i + c] = xyz[3 * order[i] + c];
+    char *messages = NULL;
+    size_t messages_length = 0;
+    FILE *errors = open_memstream(&messages, &messages_length);
+    qhT qh_qh;
+    qhT *qh = &qh_qh;
+    qh_zero(qh, errors);
+    char options[] = "qhull d Qbb Qc Qz Q12 Qt";
+    int status = 0;
+    int exitcode = qh_new_qhull(qh, 3, n, points, False, options, NULL, errors);
+    if (exitcode != 0) {
+        if (errors) fflush(errors);
+        snprintf(error, size, "Qhull failed (code %d): %.300s", exitcode, messages ? messages : "");
+        status = -1;
+    } else {
+        facetT *facet;
+        vertexT *vertex, **vertexp;
+        FORALLfacets
+        {
+            if (facet->upperdelaunay || status != 0) continue;
+            int ids[8], m = 0;
+            FOREACHvertex_(facet->vertices)
+            {
+                int id = qh_pointid(qh, vertex->point);
+                if (id >= 0 && id < n && m < 8) ids[m++] = order[id];
+            }
+            for (int x = 0; x < m && status == 0; ++x) /* every pair of the tetrahedron's corners */
+                for (int y = x + 1; y < m && status == 0; ++y)
+                    status = graph_add(out, ids[x], ids[y]);
+        }
+        if (status != 0) snprintf(error, size, "out of memory");
+    }
+    int curlong, totlong;
+    qh_freeqhull(qh, !qh_ALL);
+    qh_memfreeshort(qh, &curlong, &totlong);
+    if (errors) fclose(errors);
+    free(messages);
+    free(points);
+    free(order);
+    if (status == 0) edges_finish(out);
+    return status;
+}
+
+/* ------------------------------------------------------------------------------------ */
 /* From the parameters                                                                   */
 /* ------------------------------------------------------------------------------------ */
 
@@ -627,6 +867,53 @@ static void keep_within_3d(const apf_params *params, double radius, graph_edges 
     out->count = kept;
 }
 
+/* The nearest or Delaunay edges of a 3-D swarm (xy: room for 2 n doubles). Nearest: the
+ * cells over the two axes of the widest extents (a tall column or a flat layer keeps its
+ * few robots a cell), the third a depth. */
+static int generate_3d(const apf_params *params, double *xy, int n, graph_edges *out, char *error, size_t size)
+{
+    double *xyz = malloc(3 * (size_t)(n > 0 ? n : 1) * sizeof *xyz);
+    if (!xyz) {
+        snprintf(error, size, "out of memory (%d robots)", n);
+        return -1;
+    }
+    for (int i = 0; i < n; ++i) {
+        xyz[3 * i] = params->robots[i].position[0];
+        xyz[3 * i + 1] = params->robots[i].position[1];
+        xyz[3 * i + 2] = params_robot_z(params, i).position;
+    }
+    int status;
+    if (params->graph.kind == GRAPH_DELAUNAY) {
+        status = graph_delaunay_3d(xyz, n, out, error, size);
+    } else {
+        double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+        for (int i = 0; i < n; ++i)
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = fmin(lo[a], xyz[3 * i + a]);
+                hi[a] = fmax(hi[a], xyz[3 * i + a]);
+            }
+        int deep = 2; /* the axis of the smallest extent is the depth */
+        for (int a = 1; a >= 0; --a)
+            if (hi[a] - lo[a] < hi[deep] - lo[deep]) deep = a;
+        const int first = deep == 0 ? 1 : 0, second = deep == 2 ? 1 : 2;
+        double *depth = malloc((size_t)(n > 0 ? n : 1) * sizeof *depth);
+        if (!depth) {
+            free(xyz);
+            snprintf(error, size, "out of memory (%d robots)", n);
+            return -1;
+        }
+        for (int i = 0; i < n; ++i) {
+            xy[2 * i] = xyz[3 * i + first];
+            xy[2 * i + 1] = xyz[3 * i + second];
+            depth[i] = xyz[3 * i + deep];
+        }
+        status = graph_nearest_3d(xy, depth, n, (int)params->graph.k, out, error, size);
+        free(depth);
+    }
+    free(xyz);
+    return status;
+}
+
 int graph_generate(apf_params *params, const char *source, diagnostics *diag)
 {
     const apf_graph *graph = &params->graph;
@@ -641,7 +928,10 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
             xy[2 * i] = params->robots[i].position[0];
             xy[2 * i + 1] = params->robots[i].position[1];
         }
-        switch (graph->kind) {
+        switch (params->dimension == 3 && graph->kind != GRAPH_RADIUS ? -1 : graph->kind) {
+        case -1:
+            status = generate_3d(params, xy, n, &out, error, sizeof error);
+            break;
         case GRAPH_RADIUS:
             status = graph_radius(xy, n, graph->radius, NULL, &out, error, sizeof error);
             if (status == 0 && params->dimension == 3) keep_within_3d(params, graph->radius, &out);

@@ -2,7 +2,7 @@
  * positions: radius (pairs closer than r, a cell list), nearest (each robot's k nearest,
  * ties to the lower index, made symmetric; a cell list searched ring by ring) and
  * delaunay (Qhull's reentrant libqhull_r; co-circular cells triangulated by a rule of
- * apfsim's own, see graph.c). Edges come out sorted, (i, j) with i < j. Every search is
+ * apfsim's own, see graph.c); in 3-D nearest in R^3 and Qhull's tetrahedra (below). Edges come out sorted, (i, j) with i < j. Every search is
  * O(N log N) or better for points spread over their bounding box (grids, discs, files of
  * such): the cells are sized from the box (radius: the radius; nearest: about k + 1 robots
  * a cell), so a swarm of dense clusters far apart puts many robots in a cell and is
@@ -39,6 +39,18 @@ int graph_add(graph_edges *out, int i, int j);
 /* Sorts the pairs and removes repeats. */
 void graph_finish(graph_edges *out);
 int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_t size);
+
+/* In 3-D (simulation.dimension = 3). graph_nearest_3d and graph_nearest_directed_3d: the
+ * plane's search over the cells of xy with depth[i] each point's third coordinate (the
+ * distances in R^3; a ring beyond is farther in the plane, so in R^3). graph_delaunay_3d:
+ * n points xyz (x0, y0, z0, x1, ...), the edges of Qhull's 3-D Delaunay tetrahedra ('Qt':
+ * co-spherical cells split into tetrahedra, as scipy.spatial.Delaunay's); coplanar points
+ * get the plane's Delaunay graph in their plane (collinear ones the path), robots at the
+ * same position are refused. */
+int graph_nearest_3d(const double *xy, const double *depth, int n, int k, graph_edges *out, char *error, size_t size);
+int graph_nearest_directed_3d(const double *xy, const double *depth, int n, int k, const unsigned char *query,
+                              graph_edges *out, double *kth_d2, char *error, size_t size);
+int graph_delaunay_3d(const double *xyz, int n, graph_edges *out, char *error, size_t size);
 
 /* The checks of the counts alone (nearest: k < N, k N within APF_EDGES_MAX), for a
  * spread swarm whose edges are made at setup. Returns 0, or -1 with the problem in diag. */
