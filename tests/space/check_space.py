@@ -6,10 +6,10 @@ written from the formulas in this file, never from apfsim's output.
         simulation.dimension's vectors: a 2-component vector in a 3-D run and a
         3-component one in a 2-D run refused with "FILE:LINE: key:" and what was expected,
         every problem at once (from the file and from --set), exit status 1 on every rank
-        of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (a layout, an
-        edge generator, the unicycle, bodies, the safety filter, the probe, a plugin, the
-        step coupling, IMEX, the advisor, the budget, HDF5, a turn) refused with its key
-        and "not yet available in 3-D"; a start in an obstacle ball refused; run.cfg of a
+        of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (the unicycle,
+        bodies, the safety filter, the probe, a plugin, the step coupling, IMEX, the
+        advisor, the budget, HDF5, a turn) refused with its key and "not yet available in
+        3-D"; a start in an obstacle ball refused; run.cfg of a
         3-D run read back gives the same trajectories.
     check_space.py model ...
         configs/3d/case2_tetrahedron.cfg (a tetrahedron around a spherical obstacle, the
@@ -236,7 +236,8 @@ def mode_config(args):
         check(f"3-D: {key} refused as not yet 3-D",
               re.search(rf"{re.escape(key)}: not yet available in 3-D \(simulation\.dimension = 3\)", text_out)
               is not None, text_out[-2500:])
-    # layouts, generators, models, bodies, the filter, IMEX: from a file of their own
+    # models, bodies, the filter, IMEX: from a file of their own (3-D layouts and generators:
+    # check_space_layouts.py)
     unicycle = out / "unicycle.cfg"
     unicycle.write_text(text.replace('mass = 1.0; }', 'mass = 1.0; model = "unicycle"; body_radius = 0.1; }')
                         .replace("damping = 0.0;", "damping = 0.0;")
@@ -247,16 +248,6 @@ def mode_config(args):
     for key in ("robots[0].model", "robots[0].body_radius", "arkode.imex"):
         check(f"3-D: {key} refused as not yet 3-D",
               re.search(rf"unicycle\.cfg:\d+: {re.escape(key)}: not yet available in 3-D", text_out) is not None,
-              text_out[-2500:])
-    grid = out / "grid.cfg"
-    grid.write_text(re.sub(r"robots = \(.*\);", 'robots = { layout = "polygon"; count = 4; radius = 0.5; '
-                           'center = [-2.0, -3.0, -1.0]; };', text, flags=re.S)
-                    .replace('edges = "complete";', 'edges = { type = "nearest"; k = 2; };'))
-    done = run(args, 0, grid, out / "grid", expect=1)
-    text_out = done.stdout + done.stderr
-    for key in ("robots.layout", "formation.edges"):
-        check(f"3-D: {key} refused as not yet 3-D",
-              re.search(rf"grid\.cfg:\d+: {re.escape(key)}: not yet available in 3-D", text_out) is not None,
               text_out[-2500:])
     filt = out / "filter.cfg"
     filt.write_text(text.replace('control:    { law = "normalized";',
