@@ -10,6 +10,13 @@ foreach(mode config model ranks restart hdf5 grid)
                       COMMAND ${space_check} ${mode} ${space_launch} --out ${space_out}/${mode})
   set_tests_properties(space_${mode} PROPERTIES LABELS "space")
 endforeach()
+# 3-D layouts and edge generators against cKDTree and scipy.spatial.Delaunay (check_space_layouts.py)
+set(space_layouts_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_layouts.py)
+foreach(mode edges layouts refusals)
+  apfsim_checked_test(space_layouts_${mode} EXPECT "^check_space_layouts ${mode}: [1-9][0-9]* passed, 0 failed$"
+                      COMMAND ${space_layouts_check} ${mode} ${space_launch} --out ${space_out}/layouts_${mode})
+  set_tests_properties(space_layouts_${mode} PROPERTIES LABELS "space")
+endforeach()
 
 # a 2-D run lifted onto a tilted plane of R^3 gives the 2-D trajectories turned (issue 24's
 # first check): both potentials, both laws, RK4 and ARKode; the 3-D run on 3 ranks
