@@ -11,6 +11,33 @@
 
 enum { FILTER_STATE = 4 }; /* q, v of a candidate (the state layout, dynamics.h) */
 
+/* Shared pairs. A pair's row is the same bits from either robot but for the friction
+ * term: |dp|, h and the margin are the same operations on the same values from either side
+ * (dp and dv change sign, products and |dp| do not), the normal changes sign (-dp / |dp|
+ * exactly). Owned robot u's QP, when it makes the row of a pair with an owned robot v
+ * less than share_window after it in local number, leaves v the normal n and the margin's
+ * share in v's bucket; v's QP, when the pass went through the robots one after another
+ * from 0 (the pass's loops do: every robot below v has then left its rows), takes them
+ * from there instead of making them: -n and the margin plus its own friction term, its h
+ * counted by u on this rank. The candidates below v within the window are marked in the
+ * lists (LIST_BELOW; LIST_ABOVE: above u within it). The rows go in the order they come;
+ * when one binds (the solve is needed), they are put in the lists' order, by increasing
+ * global index, first: the same rows in the same order as without sharing. */
+enum {
+    SHARE_WINDOW = 4096, /* buckets at most */
+    SHARE_ROWS = 4,      /* rows a bucket holds (more: v makes its rows below itself) */
+    LIST_BELOW = 1 << 30,
+    LIST_ABOVE = 1 << 29,
+    LIST_CANDIDATE = LIST_ABOVE - 1 /* the candidate's number in a list entry */
+};
+typedef struct safety_share_bucket {
+    long pass;                 /* the pass its rows are of */
+    int v;                     /* the robot they are for */
+    int count;                 /* rows left; SHARE_ROWS + 1: more came (v makes them all) */
+    int u[SHARE_ROWS];         /* from whom */
+    double row[SHARE_ROWS][3]; /* u's normal, the margin's share */
+} safety_share_bucket;
+
 int safety_filter_init(safety_filter *f, const apf_params *params, const apf_comm *comm, int n_owned,
                        const apf_index *owned_index)
 {
@@ -41,7 +68,16 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     bool one_radius = params_uniform_radius(params, &uniform);
     f->owned_radius = one_radius ? NULL : malloc(owned * sizeof *f->owned_radius);
     f->first = calloc(owned + 1, sizeof *f->first);
-    if ((!one_radius && !f->owned_radius) || !f->first ||
+    f->share_window = 0;
+    if (n_owned >= 2) {
+        f->share_window = 2;
+        while (f->share_window < n_owned && f->share_window < SHARE_WINDOW)
+            f->share_window *= 2;
+        f->share = calloc((size_t)f->share_window, sizeof *f->share);
+        for (int b = 0; f->share && b < f->share_window; ++b)
+            f->share[b].pass = -1;
+    }
+    if ((!one_radius && !f->owned_radius) || !f->first || (f->share_window > 0 && !f->share) ||
         contact_halo_init_width(&f->halo, comm, n_owned, f->range + 2 * f->skin, f->skin / 2, FILTER_STATE) != 0) {
         safety_filter_destroy(f);
         return -1;
@@ -56,7 +92,7 @@ void safety_filter_destroy(safety_filter *f)
 {
     contact_halo_destroy(&f->halo);
     free(f->owned_radius);
-    free(f->first), free(f->neighbor), free(f->rows), free(f->near), free(f->near_distance);
+    free(f->first), free(f->neighbor), free(f->rows), free(f->row_from), free(f->share);
     memset(f, 0, sizeof *f);
 }
 
@@ -83,10 +119,33 @@ typedef struct ranked {
     int candidate;
 } ranked;
 
-static int compare_ranked(const void *a, const void *b)
+/* By increasing global index (each once: the order is qsort's), by insertion: a list is a
+ * handful of candidates, for which qsort's merge sort (a buffer and a call a comparison)
+ * cost more than the rest of the build. */
+static void sort_ranked(ranked *segment, long count)
 {
-    apf_index x = ((const ranked *)a)->index, y = ((const ranked *)b)->index;
-    return (x > y) - (x < y);
+    for (long k = 1; k < count; ++k) {
+        const ranked key = segment[k];
+        long i = k;
+        for (; i > 0 && segment[i - 1].index > key.index; --i)
+            segment[i] = segment[i - 1];
+        segment[i] = key;
+    }
+}
+
+/* A robot's pair rows, from[k] the candidate of row k, by increasing global index of their
+ * candidates (each once), by insertion: into the lists' order. */
+static void sort_rows(const contact_points *p, safety_halfspace *rows, int *from, int n)
+{
+    for (int k = 1; k < n; ++k) {
+        const safety_halfspace row = rows[k];
+        const int candidate = from[k];
+        const apf_index at = contact_points_index(p, candidate);
+        int i = k;
+        for (; i > 0 && contact_points_index(p, from[i - 1]) > at; --i)
+            rows[i] = rows[i - 1], from[i] = from[i - 1];
+        rows[i] = row, from[i] = candidate;
+    }
 }
 
 /* Each owned robot's candidates within range + 2 skin at the pass's positions, sorted by
@@ -136,7 +195,7 @@ static int build_lists(safety_filter *f)
                 }
             }
         if (status != 0) break;
-        if (count > 1) qsort(segment, (size_t)count, sizeof *segment, compare_ranked); /* none: no array */
+        sort_ranked(segment, count);
         if (used + count > f->n_neighbor_capacity) {
             long capacity = used + count > 2 * f->n_neighbor_capacity ? used + count : 2 * f->n_neighbor_capacity;
             int *grown = realloc(f->neighbor, (size_t)capacity * sizeof *grown);
@@ -146,8 +205,14 @@ static int build_lists(safety_filter *f)
             }
             f->neighbor = grown, f->n_neighbor_capacity = capacity;
         }
-        for (long k = 0; k < count; ++k)
-            f->neighbor[used + k] = segment[k].candidate;
+        for (long k = 0; k < count; ++k) { /* marked for the shared pairs */
+            const int v = segment[k].candidate;
+            const unsigned window = (unsigned)f->share_window;
+            const int mark = v < u && (unsigned)(u - v) < window                      ? LIST_BELOW
+                             : v > u && v < f->n_owned && (unsigned)(v - u) < window ? LIST_ABOVE
+                                                                                      : 0;
+            f->neighbor[used + k] = v | mark;
+        }
         used += count;
         if (used > INT32_MAX) status = -1; /* a rank's lists: int offsets */
         f->first[u + 1] = (int)used;
@@ -161,12 +226,9 @@ static int build_lists(safety_filter *f)
         safety_halfspace *grown = realloc(f->rows, (size_t)rows * sizeof *grown);
         if (!grown) return -1;
         f->rows = grown, f->row_capacity = rows;
-        const double **near = realloc(f->near, (size_t)rows * sizeof *near);
-        if (!near) return -1;
-        f->near = near;
-        double *near_distance = realloc(f->near_distance, (size_t)rows * sizeof *near_distance);
-        if (!near_distance) return -1;
-        f->near_distance = near_distance;
+        int *from = realloc(f->row_from, (size_t)rows * sizeof *from);
+        if (!from) return -1;
+        f->row_from = from;
     }
     safety_set_init(&f->set, f->dim, f->rows, f->row_capacity);
     return 0;
@@ -179,8 +241,10 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
                             &rebuilt) != 0)
         return -1;
     f->started = true;
+    ++f->pass; /* new states: the buckets' rows are of the last pass */
+    f->next = 0, f->in_turn = true;
     long n = f->n_owned + f->halo.n_ghosts;
-    bool ok = n <= INT32_MAX;
+    bool ok = n <= LIST_CANDIDATE; /* the lists' entries: the number and its marks */
     if (ok) {
         see_points(f, owned_states);
         if (rebuilt) ok = build_lists(f) == 0;
@@ -207,7 +271,7 @@ static void deadlock_turn(const safety_filter *f, int l, const double a_des[2], 
     const double range2 = f->range * f->range;
     double weight = 0.0;
     for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
-        int j = f->neighbor[k];
+        int j = f->neighbor[k] & LIST_CANDIDATE;
         const double *t = contact_points_q(&f->points, j);
         double ex = t[0] - s[0], ey = t[1] - s[1], d2 = ex * ex + ey * ey;
         if (!(d2 < range2) || !(d2 > 0.0)) continue;
@@ -227,52 +291,119 @@ static void deadlock_turn(const safety_filter *f, int l, const double a_des[2], 
 
 bool safety_filter_robot(safety_filter *f, int l, const double a_des_given[2], double friction_rate, double a[2])
 {
-    const double *s = contact_points_q(&f->points, l);
-    const double r_l = contact_points_r(&f->points, l);
+    /* locals: the row stores cannot be taken to change them */
+    const int n_owned = f->points.n_owned;
+    const double *const owned_q = f->points.owned_q, *const ghost_q = f->points.ghost_q;
+    const double *const owned_r = f->points.owned_r, *const ghost_r = f->points.ghost_r;
+    const double uniform_r = f->points.uniform_r;
+    const double *s = owned_q + FILTER_STATE * (size_t)l;
+    const double r_l = owned_r ? owned_r[l] : uniform_r;
     double a_turned[2];
     const double *a_des = a_des_given;
     if (f->deadlock == SAFETY_DEADLOCK_RIGHT_HAND) {
         deadlock_turn(f, l, a_des_given, a_turned);
         a_des = a_turned;
     }
-    safety_set *set = &f->set; /* on the rows' storage (build_lists) */
-    safety_set_begin(set, s, s + 2, f->alpha, friction_rate, f->gamma);
-    const double range2 = f->range * f->range; /* squares: no root for the candidates out of range */
-    /* the candidates in range, in the list's order, then their rows at once (locals: the
-     * stores below cannot then be taken to change the filter's fields) */
-    const contact_points points = f->points;
-    const int *neighbor = f->neighbor;
-    const double **near_state = f->near;
-    double *near_distance = f->near_distance;
+    /* safety_solve's first candidate, the optimum of the limit alone: each row is checked
+     * against it as it is made, and when none is violated it is the answer (the solve's
+     * own first case, the same bits) */
+    double x[2] = {0.0, 0.0}, tol = 0.0;
+    bool unbound = safety_limit_optimum_2d(a_des, f->alpha, x, &tol);
+    /* the rows of the candidates within range, in the list's order (squares first: no root
+     * for those out of range), made here with the set's arithmetic (safety_pair_row_2d) */
+    const double alpha = f->alpha, alpha_sum = alpha + alpha, share_of_margin = alpha / alpha_sum, gamma = f->gamma;
+    const double range2 = f->range * f->range;
     const bool distance_bodies = f->distance_bodies;
     const double distance = f->distance;
-    int near = 0;
+    const int *neighbor = f->neighbor;
+    safety_halfspace *rows = f->rows;
+    const double q[2] = {s[0], s[1]}, v[2] = {s[2], s[3]};
+    int n_rows = 0, n_contact = 0;
+    double h_min = INFINITY;
+    int *from = f->row_from; /* the rows' neighbours: their order when the solve is needed */
+    /* the shared pairs: the robots below l have all been through in this pass */
+    const bool in_turn = f->in_turn && l == f->next && f->share_window > 0;
+    f->in_turn = in_turn, f->next = l + 1;
+    safety_share_bucket *const share = f->share;
+    const unsigned window_mask = (unsigned)f->share_window - 1u;
+    const long pass = f->pass;
+    const safety_share_bucket *mine = in_turn ? &share[(unsigned)l & window_mask] : NULL;
+    const int left = mine && mine->pass == pass && mine->v == l ? mine->count : 0;
+    const int take = in_turn && left <= SHARE_ROWS ? LIST_BELOW : 0; /* the list's mark of the rows taken */
     for (int k = f->first[l], end = f->first[l + 1]; k < end; ++k) {
-        int j = neighbor[k];
-        const double *t = contact_points_q(&points, j);
-        double ex = s[0] - t[0], ey = s[1] - t[1];
+        const int entry = neighbor[k];
+        if (entry & take) continue; /* its row, if any, is in l's bucket */
+        const int j = entry & LIST_CANDIDATE;
+        const double *t = j < n_owned ? owned_q + FILTER_STATE * (size_t)j
+                                      : ghost_q + FILTER_STATE * (size_t)(j - n_owned);
+        const double ex = q[0] - t[0], ey = q[1] - t[1];
         if (!(ex * ex + ey * ey < range2)) continue;
-        near_state[near] = t;
-        near_distance[near++] = distance_bodies ? r_l + contact_points_r(&points, j) : distance;
+        const double r_j = j < n_owned ? (owned_r ? owned_r[j] : uniform_r) : ghost_r[j - n_owned];
+        double h, margin_share;
+        bool contact;
+        safety_halfspace *row = &rows[n_rows];
+        if (safety_pair_row_2d(q, v, t, t + 2, alpha_sum, share_of_margin, gamma, friction_rate,
+                               distance_bodies ? r_l + r_j : distance, row, &h, &contact, &margin_share)) {
+            from[n_rows++] = j;
+            unbound = unbound && safety_row_holds_2d(row, x, tol);
+            if (in_turn && (entry & LIST_ABOVE)) { /* j's bucket: this pass's, for j */
+                safety_share_bucket *theirs = &share[(unsigned)j & window_mask];
+                if (theirs->pass != pass || theirs->v != j) theirs->pass = pass, theirs->v = j, theirs->count = 0;
+                if (theirs->count < SHARE_ROWS) {
+                    const int e = theirs->count++;
+                    theirs->u[e] = l;
+                    theirs->row[e][0] = row->normal[0], theirs->row[e][1] = row->normal[1];
+                    theirs->row[e][2] = margin_share;
+                } else {
+                    theirs->count = SHARE_ROWS + 1;
+                }
+            }
+        }
+        n_contact += contact;
+        if (h < h_min) h_min = h;
     }
-    safety_set_add_pairs(set, near, near_state, near_distance, f->alpha);
-    for (int k = 0; k < f->n_obstacles; ++k) {
-        const apf_disc *o = &f->obstacles[k];
-        double ex = s[0] - o->center[0], ey = s[1] - o->center[1];
-        if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(set, o->center, o->radius + r_l);
+    for (int e = 0, taken = take ? left : 0; e < taken; ++e) { /* the rows the robots below left */
+        safety_halfspace *row = &rows[n_rows];
+        const double n0 = -mine->row[e][0], n1 = -mine->row[e][1];
+        row->normal[0] = n0, row->normal[1] = n1, row->normal[2] = 0.0;
+        row->bound = mine->row[e][2] + friction_rate * (n0 * v[0] + n1 * v[1]);
+        from[n_rows++] = mine->u[e];
+        unbound = unbound && safety_row_holds_2d(row, x, tol);
     }
-    if (f->has_workspace) safety_set_add_workspace(set, f->workspace.center, f->workspace.radius - r_l);
-    safety_result result;
-    safety_set_solve(set, a_des, &result);
-    a[0] = result.a[0];
-    a[1] = result.a[1];
-    if (a_des != a_des_given) result.changed = a[0] != a_des_given[0] || a[1] != a_des_given[1];
-    f->filtered += result.changed;
-    f->saturated += result.saturated;
-    f->infeasible += result.infeasible;
-    if (set->h_min < f->h_min) f->h_min = set->h_min;
-    if (set->h_min < f->h_window) f->h_window = set->h_min;
-    return result.saturated;
+    const int n_pair_rows = n_rows;
+    safety_set *set = &f->set; /* on the rows' storage (build_lists) */
+    if (f->n_obstacles > 0 || f->has_workspace) { /* their rows after the pairs', checked the same way */
+        safety_set_begin(set, s, s + 2, alpha, friction_rate, gamma);
+        set->n_rows = n_rows, set->n_contact = n_contact, set->h_min = h_min;
+        for (int k = 0; k < f->n_obstacles; ++k) {
+            const apf_disc *o = &f->obstacles[k];
+            double ex = s[0] - o->center[0], ey = s[1] - o->center[1];
+            if (sqrt(ex * ex + ey * ey) - o->radius < f->range) safety_set_add_obstacle(set, o->center, o->radius + r_l);
+        }
+        if (f->has_workspace) safety_set_add_workspace(set, f->workspace.center, f->workspace.radius - r_l);
+        for (int k = n_rows; k < set->n_rows && unbound; ++k)
+            unbound = safety_row_holds_2d(&rows[k], x, tol);
+        n_rows = set->n_rows, h_min = set->h_min;
+    }
+    bool changed, saturated, infeasible = false;
+    if (unbound) { /* safety_solve's answer: its first case */
+        a[0] = x[0], a[1] = x[1];
+        changed = x[0] != a_des[0] || x[1] != a_des[1];
+        saturated = safety_saturated_2d(x, alpha);
+    } else {
+        if (take && left > 0) sort_rows(&f->points, rows, from, n_pair_rows); /* the lists' order: the solve's */
+        safety_result result;
+        safety_solve(2, rows, n_rows, a_des, alpha, &result);
+        a[0] = result.a[0], a[1] = result.a[1];
+        changed = result.changed, saturated = result.saturated, infeasible = result.infeasible;
+    }
+    if (a_des != a_des_given) changed = a[0] != a_des_given[0] || a[1] != a_des_given[1];
+    f->filtered += changed;
+    f->saturated += saturated;
+    f->infeasible += infeasible;
+    if (h_min < f->h_min) f->h_min = h_min;
+    if (h_min < f->h_window) f->h_window = h_min;
+    return saturated;
 }
 
 void safety_filter_ledger(const safety_filter *f, const apf_comm *comm, safety_ledger *ledger)

@@ -59,10 +59,19 @@ typedef struct safety_filter {
     apf_disc workspace;
     safety_halfspace *rows;
     int row_capacity;
-    safety_set set;              /* on rows (each robot's QP begins it again) */
-    const double **near;         /* row_capacity: a robot's candidates in range (their states) */
-    double *near_distance;       /* row_capacity: their safe distances */
+    safety_set set;              /* on rows: the obstacles' and workspace's rows after the pairs' */
     bool started;
+    /* A pair's barrier is the same bits from either robot (|dp|, h, the curvature term; the
+     * normal changes sign, only the friction term of the bound is the robot's): owned
+     * robot u's QP leaves its row with an owned v > u (the pass's robots go by increasing
+     * local number) in v's bucket, v's QP takes it from there (safety_filter.c, "Shared
+     * pairs"). Buckets by v modulo share_window; long a pass: stamped with the pass. */
+    struct safety_share_bucket *share;
+    int share_window; /* a power of two; 0: no buckets (n_owned < 2) */
+    long pass;        /* safety_filter_begin's count */
+    int next;         /* the robot the pass is to filter next when it goes in turn */
+    bool in_turn;     /* the pass went by robots 0, 1, ... so far */
+    int *row_from;    /* row_capacity: the candidate of each of a robot's pair rows */
     /* the ledger of this rank's owned robots (robot-stages) */
     long filtered, saturated, infeasible;
     double h_min; /* INFINITY: no barrier yet */

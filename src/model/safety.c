@@ -41,9 +41,6 @@
 
 /* Normals closer to parallel than this (|n . d| of unit vectors) are parallel. */
 #define SAFETY_PARALLEL 1e-12
-/* Feasibility tolerance, relative to the problem's scale (the limit, else |a_des| and the
- * bounds): a row violated by less counts as satisfied. */
-#define SAFETY_TOLERANCE 1e-12
 /* Without a limit the fallback's search is bounded by a ball this many scales wide. */
 #define SAFETY_UNLIMITED_BALL 1e6
 
@@ -157,10 +154,34 @@ static inline __attribute__((always_inline)) double set_add_relative_in(safety_s
                       set->alpha / alpha_sum);
 }
 
+/* The pair form in 2-D: safety_pair_row_2d (the same operations as set_add_relative_in's
+ * with dim 2, shared with the filter, which makes its rows itself). */
+static inline __attribute__((always_inline)) double set_add_relative_2d(safety_set *set, const double *q_j,
+                                                                        const double *v_j, double alpha_j,
+                                                                        double distance)
+{
+    static const double still[2] = {0.0, 0.0}; /* v - 0.0: the obstacle's v_j */
+    const double alpha_sum = set->alpha + alpha_j;
+    safety_halfspace row;
+    double h;
+    bool contact;
+    double margin_share;
+    bool made = safety_pair_row_2d(set->q, set->v, q_j, v_j ? v_j : still, alpha_sum, set->alpha / alpha_sum,
+                                   set->gamma, set->friction_rate, distance, &row, &h, &contact, &margin_share);
+    set->n_contact += contact;
+    if (made) {
+        if (set->n_rows < set->capacity)
+            set->row[set->n_rows++] = row;
+        else
+            ++set->n_dropped;
+    }
+    return set_note_h(set, h);
+}
+
 static double set_add_relative(safety_set *set, const double *q_j, const double *v_j, double alpha_j,
                                double distance)
 {
-    return set->dim == 2 ? set_add_relative_in(set, 2, q_j, v_j, alpha_j, distance)
+    return set->dim == 2 ? set_add_relative_2d(set, q_j, v_j, alpha_j, distance)
                          : set_add_relative_in(set, 3, q_j, v_j, alpha_j, distance);
 }
 
@@ -175,7 +196,7 @@ void safety_set_add_pairs(safety_set *set, int n, const double *const *states, c
 {
     if (set->dim == 2)
         for (int k = 0; k < n; ++k)
-            set_add_relative_in(set, 2, states[k], states[k] + 2, alpha_j, distance[k]);
+            set_add_relative_2d(set, states[k], states[k] + 2, alpha_j, distance[k]);
     else
         for (int k = 0; k < n; ++k)
             set_add_relative_in(set, 3, states[k], states[k] + 3, alpha_j, distance[k]);
@@ -489,32 +510,27 @@ static double max_violation(int dim, const safety_halfspace *rows, int n_rows, c
 static bool solve_unbound_2d(const safety_halfspace *rows, int n_rows, const double *a_des, double limit,
                              double tol, safety_result *result)
 {
-    const double centre0 = 0.0 - 0.0 * 1.0 - 0.0 * 0.0, centre1 = 0.0 - 0.0 * 0.0 - 0.0 * 1.0;
-    double radius = INFINITY;
+    double x[2];
     if (isfinite(limit)) {
-        double r2 = limit * limit - (centre0 * centre0 + centre1 * centre1);
-        if (r2 < -2.0 * tol * limit) return false;
-        radius = r2 > 0.0 ? sqrt(r2) : 0.0;
+        double tol_of_limit; /* tol itself: safety_solve's scale is the limit */
+        if (!safety_limit_optimum_2d(a_des, limit, x, &tol_of_limit)) return false;
+    } else { /* the same operations with an infinite radius: a_des through the products */
+        const double centre0 = 0.0 - 0.0 * 1.0 - 0.0 * 0.0, centre1 = 0.0 - 0.0 * 0.0 - 0.0 * 1.0;
+        const double gc0 = a_des[0] - centre0, gc1 = a_des[1] - centre1;
+        const double g1 = gc0 * 1.0 + gc1 * 0.0, g2 = gc0 * 0.0 + gc1 * 1.0;
+        x[0] = centre0 + g1 * 1.0 + g2 * 0.0;
+        x[1] = centre1 + g1 * 0.0 + g2 * 1.0;
     }
-    const double gc0 = a_des[0] - centre0, gc1 = a_des[1] - centre1;
-    double g1 = gc0 * 1.0 + gc1 * 0.0, g2 = gc0 * 0.0 + gc1 * 1.0;
-    double length = sqrt(g1 * g1 + g2 * g2);
-    if (length > radius) {
-        g1 *= radius / length;
-        g2 *= radius / length;
-    }
-    const double x0 = centre0 + g1 * 1.0 + g2 * 0.0, x1 = centre1 + g1 * 0.0 + g2 * 1.0;
     double worst = -INFINITY;
     for (int k = 0; k < n_rows; ++k) {
-        const double along = rows[k].normal[0] * x0 + rows[k].normal[1] * x1;
-        if (!(along - (rows[k].bound + 0.0) <= tol)) return false; /* unrelaxed; NaN too, as there */
-        const double excess = along - rows[k].bound;
+        if (!safety_row_holds_2d(&rows[k], x, tol)) return false; /* unrelaxed; NaN too, as there */
+        const double excess = rows[k].normal[0] * x[0] + rows[k].normal[1] * x[1] - rows[k].bound;
         if (excess > worst) worst = excess;
     }
-    *result = (safety_result){.a = {x0, x1, 0.0},
-                              .changed = x0 != a_des[0] || x1 != a_des[1],
+    *result = (safety_result){.a = {x[0], x[1], 0.0},
+                              .changed = x[0] != a_des[0] || x[1] != a_des[1],
                               .violation = n_rows > 0 ? worst : 0.0,
-                              .saturated = isfinite(limit) && sqrt(x0 * x0 + x1 * x1) >= limit * (1.0 - SAFETY_TOLERANCE)};
+                              .saturated = isfinite(limit) && safety_saturated_2d(x, limit)};
     return true;
 }
 

@@ -19,9 +19,15 @@
 #ifndef APFSIM_SAFETY_H
 #define APFSIM_SAFETY_H
 
+#include <float.h>
+#include <math.h>
 #include <stdbool.h>
 
 enum { SAFETY_DIM_MAX = 3 };
+
+/* Feasibility tolerance, relative to the problem's scale (the limit, else |a_des| and the
+ * bounds): a row violated by less counts as satisfied. */
+#define SAFETY_TOLERANCE 1e-12
 
 /* One constraint n . a <= bound on the commanded acceleration a. */
 typedef struct safety_halfspace {
@@ -62,6 +68,93 @@ double safety_set_add_pair(safety_set *set, const double *q_j, const double *v_j
  * rows in the same order, without a call each). */
 void safety_set_add_pairs(safety_set *set, int n, const double *const *states, const double *distance,
                           double alpha_j);
+
+/* The 2-D row of the pair barrier of robot (q, v) against a point (q_j, v_j) at safe
+ * distance distance, with A = alpha_sum, the robot's share of the margin share, gamma and
+ * the friction rate (safety_set_add_pair's arithmetic in 2-D, operation for operation: the
+ * set's functions call it, and so does a caller that appends its rows itself, as the
+ * filter does). Writes the row and returns true, or returns false at |q - q_j| = 0 (no
+ * direction, no row); *h is h_ij, *contact whether the barrier is in its contact form
+ * (gap <= 0, or no direction), *margin_share the bound without the friction term (the
+ * same bits from either robot of the pair: its other one's row is normal -n, bound
+ * *margin_share + its friction rate times -n . v_j). */
+static inline __attribute__((always_inline)) bool safety_pair_row_2d(const double *q, const double *v,
+                                                                     const double *q_j, const double *v_j,
+                                                                     double alpha_sum, double share, double gamma,
+                                                                     double friction_rate, double distance,
+                                                                     safety_halfspace *row, double *h, bool *contact,
+                                                                     double *margin_share)
+{
+    const double dp0 = q[0] - q_j[0], dp1 = q[1] - q_j[1];
+    const double dv0 = v[0] - v_j[0], dv1 = v[1] - v_j[1];
+    const double length = sqrt(dp0 * dp0 + dp1 * dp1);
+    if (length == 0.0) {
+        *h = -sqrt(2.0 * alpha_sum * distance);
+        *contact = true;
+        return false;
+    }
+    const double w = (dp0 * dv0 + dp1 * dv1) / length;
+    const double n0 = -dp0 / length, n1 = -dp1 / length;
+    const double t0 = dv0 + w * n0, t1 = dv1 + w * n1; /* dv minus its part along dp / |dp| */
+    const double tangential2 = 0.0 + t0 * t0 + t1 * t1;
+    const double kappa = tangential2 / length, gap = length - distance;
+    double barrier, margin;
+    if (gap > 0.0) {
+        const double root = sqrt(2.0 * alpha_sum * gap);
+        barrier = root + w;
+        margin = gamma * barrier * barrier * barrier + alpha_sum * w / root + kappa;
+    } else {
+        barrier = -sqrt(2.0 * alpha_sum * -gap) + w;
+        margin = gamma * barrier * barrier * barrier + kappa;
+    }
+    *h = barrier;
+    *contact = !(gap > 0.0);
+    row->normal[0] = n0, row->normal[1] = n1, row->normal[2] = 0.0;
+    *margin_share = share * margin;
+    row->bound = *margin_share + friction_rate * (n0 * v[0] + n1 * v[1]);
+    return true;
+}
+
+/* safety_solve's first candidate in 2-D with a finite limit: the optimum of the limit alone
+ * (a_des, or its projection on the disc), x, and the tolerance tol it checks the rows with.
+ * If no row is violated there, n . x - (bound + 0) <= tol for each (as
+ * safety_row_holds_2d tests it), x is safety_solve's answer, bit for bit: a caller may
+ * test its rows as it makes them and skip the solve (safety_solve then gives changed =
+ * x != a_des, saturated = safety_saturated_2d, infeasible = false). Returns false (x
+ * unset) when the limit is not finite: then only safety_solve answers. */
+static inline bool safety_limit_optimum_2d(const double *a_des, double limit, double x[2], double *tol)
+{
+    if (!isfinite(limit)) return false;
+    *tol = SAFETY_TOLERANCE * (limit > 0.0 ? limit : DBL_MIN); /* safety_solve's scale */
+    /* solve_plane's operations with the whole space as its plane (origin, e1, e2: the
+     * products by 1 and 0 kept, so that the bits, signed zeros included, are its) */
+    const double centre0 = 0.0 - 0.0 * 1.0 - 0.0 * 0.0, centre1 = 0.0 - 0.0 * 0.0 - 0.0 * 1.0;
+    const double r2 = limit * limit - (centre0 * centre0 + centre1 * centre1);
+    if (r2 < -2.0 * *tol * limit) return false;
+    const double radius = r2 > 0.0 ? sqrt(r2) : 0.0;
+    const double gc0 = a_des[0] - centre0, gc1 = a_des[1] - centre1;
+    double g1 = gc0 * 1.0 + gc1 * 0.0, g2 = gc0 * 0.0 + gc1 * 1.0;
+    const double length = sqrt(g1 * g1 + g2 * g2);
+    if (length > radius) {
+        g1 *= radius / length;
+        g2 *= radius / length;
+    }
+    x[0] = centre0 + g1 * 1.0 + g2 * 0.0;
+    x[1] = centre1 + g1 * 0.0 + g2 * 1.0;
+    return true;
+}
+
+static inline bool safety_row_holds_2d(const safety_halfspace *row, const double x[2], double tol)
+{
+    const double along = row->normal[0] * x[0] + row->normal[1] * x[1];
+    return along - (row->bound + 0.0) <= tol; /* false on NaN too, as safety_solve's */
+}
+
+/* Whether the limit is active at x (safety_result.saturated) in 2-D, limit finite. */
+static inline bool safety_saturated_2d(const double x[2], double limit)
+{
+    return sqrt(x[0] * x[0] + x[1] * x[1]) >= limit * (1.0 - SAFETY_TOLERANCE);
+}
 
 /* Appends the barrier of a spherical obstacle (centre center) that the robot must keep
  * distance away from (rho_k + r_i), taking the whole margin; returns h. */
