@@ -17,7 +17,10 @@
  * candidates within range + 2 skin at the build, sorted by global index), rebuilt with the
  * halo. The pass's owned states are read in place (safety_filter_begin, collective, gives
  * them): the pass computes every robot's QP before the fused RK4 loop overwrites any of
- * them with the next stage's (dynamics_pass_prepare).
+ * them with the next stage's (dynamics_pass_prepare). A robot's rows are made in its
+ * candidate loop and checked as they are made against the optimum of the limit alone (the
+ * answer when none is violated); a pair of owned robots makes its row once, the second
+ * robot taking it from the first's bucket (safety_filter.c, "Shared pairs"): the same bits.
  *
  * The ledger (this rank's owned robots, summed over the ranks by the summary): stages
  * filtered (the answer differs from a_i), saturated (the limit active at the answer),

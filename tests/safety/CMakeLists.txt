@@ -65,6 +65,14 @@ apfsim_checked_test(safety_filter_ranks_grid_spread EXPECT "^check_filter ranks:
 apfsim_checked_test(safety_filter_ranks_grid_whole EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
   TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_grid_whole ranks
   ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set simulation.exchange="allgather")
+# the same grid packed (spacing 0.7 for D_s = 0.6: pair rows bind at most stages, some
+# infeasible): a pair's row shared by its two owned robots (safety_filter.c, "Shared pairs")
+# must be the bits each makes alone, since the partition decides which pairs are shared
+# (the rows of a ghost pair are made on both ranks); a row taken off by one ulp fails it
+apfsim_checked_test(safety_filter_ranks_grid_packed EXPECT "^check_filter ranks: [1-9][0-9]* passed, 0 failed$"
+  TIMEOUT 400 COMMAND ${filter_check} ${safety_out}/ranks_grid_packed ranks
+  ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set robots.spacing=0.7
+  --set simulation.exchange="allgather")
 # the deadlock rule (control.safety.deadlock = "right_hand"; docs/model.md, "Deadlocks"): the
 # closed loop against numpy's own turn, the swaps it resolves (4 to 16 robots, two rows
 # head-on: separation >= D_s - 1e-9, every goal within 0.05), the same files on 1 to 4 ranks
@@ -87,7 +95,7 @@ apfsim_checked_test(safety_filter_ranks_deadlock_grid_spread EXPECT "^check_filt
   ${PROJECT_SOURCE_DIR}/tests/contact/grid_contract.cfg 1 2 3 4 ${grid_filter} --set control.safety.deadlock="right_hand")
 set_tests_properties(safety_filter_loop safety_filter_loop_obstacle safety_filter_swap safety_filter_triangles
   safety_filter_restart safety_filter_sweep safety_filter_infeasible safety_filter_ranks_swap_allgather safety_filter_ranks_swap_neighbor
-  safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole safety_filter_ranks_arkode
+  safety_filter_ranks_grid_spread safety_filter_ranks_grid_whole safety_filter_ranks_grid_packed safety_filter_ranks_arkode
   safety_filter_loop_deadlock safety_filter_deadlock safety_filter_ranks_deadlock safety_filter_ranks_deadlock_arkode
   safety_filter_ranks_deadlock_grid_spread PROPERTIES LABELS "safety;filter")
 
