@@ -140,6 +140,7 @@ add_library(apfsim_core STATIC
   src/integrate/dynamics_model.c
   src/integrate/dynamics_space.c
   src/model/energy.c
+  src/model/energy_space.c
   src/model/formation.c
   src/model/formation_space.c
   src/model/potential.c

@@ -64,6 +64,8 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
     /* centroid_distance: to the goals' centroid (potential.target without goals of their own) */
     b->target[0] = dyn->goal_centroid[0];
     b->target[1] = dyn->goal_centroid[1];
+    b->dimension = dyn->dimension;
+    b->target[2] = b->dimension == 3 ? dyn->goal_centroid[2] : 0;
     b->first = first;
     b->n_robots = n_robots;
     b->mass = mass;
@@ -134,9 +136,45 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
     return 0;
 }
 
+/* budget_row's part of a 3-D row (docs/model.md, "3-D"): E, the edge errors, the clearances
+ * to the balls and the centroid's sums in R^3 (no bodies: refused in 3-D). */
+static void row_space(budget *b, double *row_sums, double *row_maxima)
+{
+    const double *states = b->dyn->states;
+    energy_terms terms = {0};
+    energy_add_robot_energies_3d(&terms, &b->model, states + 6 * (size_t)b->first, b->mass, b->n_robots);
+    energy_add_part_edges_3d(&terms, &b->model, states, b->part);
+    double edge_error = 0, to_obstacles = HUGE_VAL, to_workspace = HUGE_VAL, centroid[3] = {0, 0, 0};
+    const formation_part *part = b->part;
+    for (int k = 0; k < part->n_edges; ++k)
+        if (formation_part_counts(part, k))
+            edge_error = fmax(edge_error, fabs(formation_part_edge_error_3d(part, states, k)));
+    for (int l = 0; l < b->n_robots; ++l) {
+        const double *s = states + 6 * (size_t)(b->first + l);
+        double o, w;
+        potential_clearances_3d(b->model.pot, s, &o, &w);
+        to_obstacles = fmin(to_obstacles, o);
+        to_workspace = fmin(to_workspace, w);
+        for (int c = 0; c < 3; ++c)
+            centroid[c] += s[c];
+    }
+    const double *work = b->dyn->work;
+    const double sums[BUDGET_SUMS] = {energy_total(&terms), 0, 0, work[WORK_DISSIPATED], work[WORK_INPUT],
+                                      work[WORK_GROSS], centroid[0], centroid[1], centroid[2]};
+    const double maxima[BUDGET_MAXIMA] = {edge_error, -to_obstacles, -to_workspace};
+    memcpy(row_sums, sums, sizeof sums);
+    memcpy(row_maxima, maxima, sizeof maxima);
+}
+
 void budget_row(budget *b, double t)
 {
     if (b->kept == BUDGET_BLOCK) budget_flush(b);
+    if (b->dimension == 3) {
+        row_space(b, b->kept_sums[b->kept], b->kept_maxima[b->kept]);
+        b->kept_t[b->kept++] = t;
+        b->pending = true;
+        return;
+    }
     const double *states = b->dyn->states;
     /* a unicycle's potential and springs act at its look-ahead point (its state holds no
      * velocity: no kinetic term, as the single integrator's zeros give none) */
@@ -214,6 +252,7 @@ void budget_flush(budget *b)
         double energy = sums[0], dissipation = sums[1], input = sums[2], dissipated = sums[3];
         double input_work = sums[4], gross = sums[5];
         double cx = sums[6] / (double)b->n_global, cy = sums[7] / (double)b->n_global;
+        double cz = sums[8] / (double)b->n_global; /* 3-D */
         double edge_error = maxima[0], to_obstacles = -maxima[1], to_workspace = -maxima[2];
         if (b->rows == 0) b->e_start = energy;
         double residual = energy - b->e_start + dissipated - input_work;
@@ -235,7 +274,11 @@ void budget_flush(budget *b)
         if (k >= share_from && k < share_to) {
             const double row[BUDGET_COLUMNS] = {
                 t, energy, dissipation, dissipated, edge_error, to_obstacles, to_workspace,
-                hypot(cx - b->target[0], cy - b->target[1]), input, input_work, residual};
+                b->dimension == 3 ? sqrt((cx - b->target[0]) * (cx - b->target[0]) +
+                                         (cy - b->target[1]) * (cy - b->target[1]) +
+                                         (cz - b->target[2]) * (cz - b->target[2]))
+                                  : hypot(cx - b->target[0], cy - b->target[1]),
+                input, input_work, residual};
             used += format_row(b->text + used, row);
         }
     }

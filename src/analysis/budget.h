@@ -32,7 +32,7 @@
 #include <stdbool.h>
 #include <stdio.h>
 
-enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 8, BUDGET_MAXIMA = 3 };
+enum { BUDGET_BLOCK = 512, BUDGET_SUMS = 9, BUDGET_MAXIMA = 3 }; /* sums: E, D, P, 3 works, the centroid's x, y, z */
 /* doubles of budget_save's state: the rank's extra states (dyn->work), then 10 reduced figures */
 enum { BUDGET_STATE = WORK_TERMS + 10 };
 
@@ -47,7 +47,8 @@ typedef struct budget {
     double kept_sums[BUDGET_BLOCK][BUDGET_SUMS];
     double kept_maxima[BUDGET_BLOCK][BUDGET_MAXIMA];
     apf_index n_global; /* robots in the run, for the centroid */
-    double target[2];
+    double target[3]; /* z: 3-D */
+    int dimension;    /* 2, or 3: the 3-D rows (states of 6 doubles a robot, |.| in R^3) */
     int first, n_robots;          /* this rank's robots: states [first, first + n_robots) */
     const double *mass;           /* their masses (the dynamics') */
     const apf_params *params;     /* the robots' body radii, when bodies (not owned) */

@@ -14,7 +14,18 @@ void rigidity_destroy(rigidity_report *r)
     memset(r, 0, sizeof *r);
 }
 
-static int expected_rank(int n) { return n >= 2 ? 2 * n - 3 : 0; }
+int rigidity_expected_rank(int dimension, int n)
+{
+    return n >= dimension ? dimension * n - dimension * (dimension + 1) / 2 : n * (n - 1) / 2;
+}
+
+static int expected_rank(int n) { return rigidity_expected_rank(2, n); }
+
+/* |r| of an edge vector: the plane's hypot (its bits as before), or the norm in R^3 */
+static double edge_length(const double *r, int dimension)
+{
+    return dimension == 2 ? hypot(r[0], r[1]) : sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+}
 
 /* Appends a part (robots[0 .. count)) to the report; capacity grows as needed. */
 static int add_part(rigidity_report *r, const int *robots, int count, int *capacity)
@@ -41,9 +52,9 @@ static int add_part(rigidity_report *r, const int *robots, int count, int *capac
 /* Exact: SVD of the rigidity matrix                                                     */
 /* ------------------------------------------------------------------------------------ */
 
-static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], rigidity_report *r)
+static int analyze_svd(int D, int n, const double *q, int ne, const int (*edges)[2], rigidity_report *r)
 {
-    const int cols = 2 * n, rows = ne > 0 ? ne : 1;
+    const int cols = D * n, rows = ne > 0 ? ne : 1;
     double *R = calloc((size_t)rows * (size_t)cols, sizeof *R), *S = calloc((size_t)cols + 1, sizeof *S);
     double *VT = calloc((size_t)cols * (size_t)cols, sizeof *VT), *superb = calloc((size_t)cols + 1, sizeof *superb);
     char *pair = calloc((size_t)n * (size_t)n, 1);
@@ -53,12 +64,12 @@ static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], ri
     if (!R || !S || !VT || !superb || !pair || !cluster || !in || !covered) goto done;
     for (int e = 0; e < ne; ++e) {
         int i = edges[e][0], j = edges[e][1];
-        double rx = q[2 * i] - q[2 * j], ry = q[2 * i + 1] - q[2 * j + 1];
         double *row = R + (size_t)e * (size_t)cols;
-        row[2 * i] = rx;
-        row[2 * i + 1] = ry;
-        row[2 * j] = -rx;
-        row[2 * j + 1] = -ry;
+        for (int c = 0; c < D; ++c) {
+            double rc = q[D * i + c] - q[D * j + c];
+            row[D * i + c] = rc;
+            row[D * j + c] = -rc;
+        }
     }
     int k_min = ne < cols ? ne : cols;
     if (ne > 0) {
@@ -78,11 +89,15 @@ static int analyze_svd(int n, const double *q, int ne, const int (*edges)[2], ri
      * for the whole null space (rows rank .. cols - 1 of VT) */
     for (int i = 0; i < n; ++i)
         for (int j = i + 1; j < n; ++j) {
-            double rx = q[2 * i] - q[2 * j], ry = q[2 * i + 1] - q[2 * j + 1];
-            double length = hypot(rx, ry), worst = 0;
+            double rij[3];
+            for (int c = 0; c < D; ++c)
+                rij[c] = q[D * i + c] - q[D * j + c];
+            double length = edge_length(rij, D), worst = 0;
             for (int k = rank; k < cols; ++k) {
                 const double *v = VT + (size_t)k * (size_t)cols;
-                double rate = rx * (v[2 * i] - v[2 * j]) + ry * (v[2 * i + 1] - v[2 * j + 1]);
+                double rate = rij[0] * (v[D * i] - v[D * j]);
+                for (int c = 1; c < D; ++c)
+                    rate += rij[c] * (v[D * i + c] - v[D * j + c]);
                 worst = fmax(worst, fabs(rate));
             }
             pair[(size_t)i * (size_t)n + (size_t)j] = pair[(size_t)j * (size_t)n + (size_t)i] = worst <= 1e-7 * length;
@@ -202,6 +217,8 @@ int rigidity_pebble(int n, int ne, const int (*edges)[2], rigidity_report *r)
     r->n_robots = n;
     r->n_edges = ne;
     r->expected = expected_rank(n);
+    r->dimension = 2;
+    r->checked = true;
     r->generic = true;
     pebbles g = {.n = n};
     g.free = malloc((size_t)n * sizeof *g.free);
@@ -273,14 +290,17 @@ done:
     return status;
 }
 
-int rigidity_analyze(int n, const double *positions, int ne, const int (*edges)[2], rigidity_report *r)
+int rigidity_analyze_in(int D, int n, const double *positions, int ne, const int (*edges)[2], rigidity_report *r)
 {
-    if (n > RIGIDITY_SVD_MAX) return rigidity_pebble(n, ne, edges, r);
+    if (n > RIGIDITY_SVD_MAX && D == 2) return rigidity_pebble(n, ne, edges, r);
     memset(r, 0, sizeof *r);
     r->n_robots = n;
     r->n_edges = ne;
-    r->expected = expected_rank(n);
-    if (analyze_svd(n, positions, ne, edges, r) != 0) {
+    r->dimension = D;
+    r->expected = rigidity_expected_rank(D, n);
+    if (n > RIGIDITY_SVD_MAX) return 0; /* 3-D: no counting test; not checked */
+    r->checked = true;
+    if (analyze_svd(D, n, positions, ne, edges, r) != 0) {
         rigidity_destroy(r);
         return -1;
     }
@@ -288,15 +308,22 @@ int rigidity_analyze(int n, const double *positions, int ne, const int (*edges)[
     return 0;
 }
 
+int rigidity_analyze(int n, const double *positions, int ne, const int (*edges)[2], rigidity_report *r)
+{
+    return rigidity_analyze_in(2, n, positions, ne, edges, r);
+}
+
 int rigidity_analyze_params(const apf_params *p, rigidity_report *r)
 {
-    double *q = malloc(2 * (size_t)p->n_robots * sizeof *q);
+    const int D = p->dimension == 3 ? 3 : 2;
+    double *q = malloc((size_t)D * (size_t)p->n_robots * sizeof *q);
     if (!q) return -1;
     for (int i = 0; i < p->n_robots; ++i) {
-        q[2 * i] = p->robots[i].position[0];
-        q[2 * i + 1] = p->robots[i].position[1];
+        q[D * i] = p->robots[i].position[0];
+        q[D * i + 1] = p->robots[i].position[1];
+        if (D == 3) q[D * i + 2] = params_robot_z(p, i).position;
     }
-    int status = rigidity_analyze((int)p->n_robots, q, (int)p->n_edges, (const int(*)[2])p->edges, r);
+    int status = rigidity_analyze_in(D, (int)p->n_robots, q, (int)p->n_edges, (const int(*)[2])p->edges, r);
     free(q);
     return status;
 }
@@ -312,18 +339,31 @@ static void print_part(FILE *stream, const apf_params *p, const rigidity_report 
     fputc('}', stream);
 }
 
+/* The full rank's formula: "2N - 3" (the plane), "3N - 6" (3-D, N >= 3), "N(N-1)/2" (N < 3). */
+const char *rigidity_rank_formula(const rigidity_report *r)
+{
+    if (r->dimension != 3) return "2N - 3";
+    return r->n_robots >= 3 ? "3N - 6" : "N(N-1)/2";
+}
+
 void rigidity_print(FILE *stream, const char *prefix, const apf_params *p, const rigidity_report *r)
 {
     const char *how = r->generic ? "generic rank by the (2,3) pebble game" : "SVD of the rigidity matrix at t_start";
+    const char *full = rigidity_rank_formula(r);
+    if (!r->checked) {
+        fprintf(stream, "%srigidity: not checked in 3-D above %d robots (N = %d: no counting test such as the "
+                "pebble game decides 3-D rigidity)\n", prefix, RIGIDITY_SVD_MAX, r->n_robots);
+        return;
+    }
     if (r->rigid) {
-        fprintf(stream, "%srigidity: the formation graph is %srigid (rank %d = 2N - 3, %d edges; %s)\n", prefix,
-                r->generic ? "generically " : "infinitesimally ", r->rank, r->n_edges, how);
+        fprintf(stream, "%srigidity: the formation graph is %srigid (rank %d = %s, %d edges; %s)\n", prefix,
+                r->generic ? "generically " : "infinitesimally ", r->rank, full, r->n_edges, how);
         return;
     }
     fprintf(stream,
-            "%srigidity: the formation graph is NOT rigid: rank %d < 2N - 3 = %d (%d internal degree%s of freedom; "
+            "%srigidity: the formation graph is NOT rigid: rank %d < %s = %d (%d internal degree%s of freedom; "
             "%s): it cannot hold its shape whatever formation.stiffness is\n",
-            prefix, r->rank, r->expected, r->expected - r->rank, r->expected - r->rank == 1 ? "" : "s", how);
+            prefix, r->rank, full, r->expected, r->expected - r->rank, r->expected - r->rank == 1 ? "" : "s", how);
     if (r->n_parts == 0) return;
     if (r->generic) {
         fprintf(stream, "%srigidity: the rigid part of the first edge: ", prefix);

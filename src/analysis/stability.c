@@ -6,6 +6,7 @@
 #include "analysis/stability.h"
 
 #include "analysis/stability_dense.h"
+#include "analysis/stability_linear.h"
 
 #include <complex.h>
 #include <math.h>
@@ -69,7 +70,7 @@ static void report_finish(const apf_params *p, stability_report *r, const scheme
     }
 }
 
-/* The exact path: the whole 4N x 4N Jacobian's spectrum (the whole system in params). */
+/* The exact path: the whole 2DN x 2DN Jacobian's spectrum (the whole system in params). */
 static int analyze_exact(const apf_params *p, stability_report *r)
 {
     scheme_polys s;
@@ -97,13 +98,13 @@ static int analyze_exact(const apf_params *p, stability_report *r)
     for (int k = 0; k < N; ++k)
         if (sp.wi[k] > 0) r->omega_max = fmax(r->omega_max, hypot(sp.wr[k], sp.wi[k]));
     double h_simple = r->omega_max > 0 ? 2 * p->damping / (r->omega_max * r->omega_max) : HUGE_VAL;
-    int status = stability_step_limit(sp.n_robots, sp.gamma, sp.J, r->growth, fmin(h_simple, r->h_rk4), &r->h_step);
+    int status = stability_step_limit(sp.dimension, sp.n_robots, sp.gamma, sp.J, r->growth, fmin(h_simple, r->h_rk4), &r->h_step);
     if (status == 0) report_finish(p, r, &s, gmax);
     stability_spectrum_destroy(&sp);
     return status;
 }
 
-/* The single integrator dq/dt = (u - f) / c on the exact path: its 2N x 2N Jacobian
+/* The single integrator dq/dt = (u - f) / c on the exact path: its DN x DN Jacobian
  * (J_u - K) / c is the double integrator's dv/dq block (J_u - K) / m_i (stability_dense.c)
  * times m_i / c. RK4 and an explicit ARKode table from each eigenvalue's ray, as for the
  * double integrator; the step coupling holds u - f over the step: forward Euler, stable
@@ -114,18 +115,19 @@ static int analyze_single_integrator(const apf_params *p, stability_report *r)
     report_begin(p, r, &s);
     stability_spectrum sp;
     if (stability_spectrum_init(&sp, p) != 0) return -1;
-    const int n = 2 * sp.n_robots, N = sp.n;
+    const int D = sp.dimension, n = D * sp.n_robots, N = sp.n;
     double *S = malloc((size_t)n * (size_t)n * sizeof *S), *wr = malloc((size_t)n * sizeof *wr),
            *wi = malloc((size_t)n * sizeof *wi);
     int status = -1;
     if (S && wr && wi) {
         for (int i = 0; i < sp.n_robots; ++i)
-            for (int a = 0; a < 2; ++a)
+            for (int a = 0; a < D; ++a)
                 for (int col = 0; col < sp.n_robots; ++col)
-                    for (int b = 0; b < 2; ++b) {
-                        size_t row4 = 4 * (size_t)i + 2 + (size_t)a, col4 = 4 * (size_t)col + (size_t)b;
+                    for (int b = 0; b < D; ++b) {
+                        size_t row4 = 2 * (size_t)D * (size_t)i + (size_t)D + (size_t)a,
+                               col4 = 2 * (size_t)D * (size_t)col + (size_t)b;
                         double mass = params_robot_mass(p, i);
-                        S[(size_t)(2 * i + a) + (size_t)(2 * col + b) * (size_t)n] =
+                        S[(size_t)(D * i + a) + (size_t)(D * col + b) * (size_t)n] =
                             sp.J[row4 + col4 * (size_t)N] * mass / p->damping;
                     }
         status = stability_spectral_radius(n, S, wr, wi, &r->rho);
@@ -178,23 +180,22 @@ int stability_analyze_path(const apf_params *p, stability_report *r, int path)
     if (kinematic_report(p, r)) return 0;
     if (exact) return analyze_exact(p, r);
     const int n = (int)p->n_robots, ne = (int)p->n_edges; /* a whole system: its counts fit */
-    double *states = calloc(4 * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
-    double *goal = calloc(2 * (size_t)n + 1, sizeof *goal); /* the robots' goals */
+    const size_t D = (size_t)stability_dimension(p);
+    double *states = calloc(2 * D * (size_t)n + 1, sizeof *states), *mass = calloc((size_t)n + 1, sizeof *mass);
+    double *goal = calloc(D * (size_t)n + 1, sizeof *goal); /* the robots' goals */
     formation_part part = {.n_edges = ne, .owned_end = n, .stiffness = p->stiffness, .damping = p->formation_damping};
     part.edge = calloc((size_t)ne + 1, sizeof *part.edge);
     int status = -1;
     if (states && mass && goal && part.edge) {
         for (int i = 0; i < n; ++i) {
-            const apf_robot *robot = &p->robots[i];
-            params_robot_goal(p, i, robot->position, goal + 2 * (size_t)i);
-            memcpy(states + 4 * (size_t)i, robot->position, 2 * sizeof *states);
-            memcpy(states + 4 * (size_t)i + 2, robot->velocity, 2 * sizeof *states);
-            mass[i] = robot->mass;
+            double *q = states + 2 * D * (size_t)i;
+            stability_robot_state(p, i, q, q + D);
+            stability_robot_goal(p, i, q, goal + D * (size_t)i);
+            mass[i] = p->robots[i].mass;
         }
         for (int e = 0; e < ne; ++e) {
             int i = p->edges[e][0], j = p->edges[e][1];
-            const double *qi = p->robots[i].position, *qj = p->robots[j].position;
-            part.edge[e] = (formation_edge){i, j, p->rest_initial ? hypot(qi[0] - qj[0], qi[1] - qj[1]) : p->rest_length};
+            part.edge[e] = (formation_edge){i, j, stability_rest_length(p, i, j)};
         }
         stability_share share = {.n_global = n, .n_owned = n, .n_local = n, .states = states, .mass = mass,
                                  .goal = goal, .part = &part};
@@ -291,6 +292,7 @@ static void print_this_run(FILE *stream, const char *prefix, const apf_params *p
 void stability_print(FILE *stream, const char *prefix, const apf_params *p, const stability_report *r)
 {
     char a[32], b[32], c[32];
+    const int64_t D = stability_dimension(p); /* the sizes: D N positions, 2 D N states */
     if (r->kinematic) {
         fprintf(stream, "%sstability: not estimated: the advisor does not linearize unicycles yet (docs/model.md, "
                 "\"Robot models\")\n", prefix);
@@ -300,11 +302,11 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
         if (r->exact)
             fprintf(stream, "%sstability: single integrators: linearization at t_start, exact spectrum of (J_u - K) / c "
                     "(LAPACK dgeev, %" PRId64 " x %" PRId64 "); largest |lambda| = %.6g /s (lambda = %.6g %+.6gi)\n",
-                    prefix, 2 * p->n_robots, 2 * p->n_robots, r->rho, r->lambda[0], r->lambda[1]);
+                    prefix, D * p->n_robots, D * p->n_robots, r->rho, r->lambda[0], r->lambda[1]);
         else
             fprintf(stream, "%sstability: single integrators: linearization at t_start, largest eigenvalue of "
                     "sym(K - J_u) / c by Lanczos (%d iterations, %" PRId64 " x %" PRId64 "); lambda = %.6g /s\n",
-                    prefix, r->lanczos_steps, 2 * p->n_robots, 2 * p->n_robots, r->lambda[0]);
+                    prefix, r->lanczos_steps, D * p->n_robots, D * p->n_robots, r->lambda[0]);
         fprintf(stream, "%slargest stable step: %s (rk4, stage); %s (step coupling: forward Euler)", prefix,
                 format_step(r->h_rk4, a, sizeof a), format_step(r->h_step, b, sizeof b));
         if (r->has_method) fprintf(stream, "; %s (%s)", format_step(r->h_method, c, sizeof c), p->arkode_method);
@@ -314,12 +316,12 @@ void stability_print(FILE *stream, const char *prefix, const apf_params *p, cons
     }
     if (r->exact)
         fprintf(stream, "%sstability: linearization at t_start, exact spectrum (LAPACK dgeev, %" PRId64 " x %" PRId64 ")\n", prefix,
-                4 * p->n_robots, 4 * p->n_robots);
+                2 * D * p->n_robots, 2 * D * p->n_robots);
     else
         fprintf(stream,
                 "%sstability: linearization at t_start, fastest mode by Lanczos (%d iterations on the %" PRId64 " x %" PRId64 " "
                 "mass-normalized stiffness) and its modal damping\n",
-                prefix, r->lanczos_steps, 2 * p->n_robots, 2 * p->n_robots);
+                prefix, r->lanczos_steps, D * p->n_robots, D * p->n_robots);
     fprintf(stream, "%sstability: largest |lambda| = %.6g /s (lambda = %.6g %+.6gi), omega_max = %.6g rad/s\n",
             prefix, r->rho, r->lambda[0], r->lambda[1], r->omega_max);
     fprintf(stream, "%slargest stable step: %s (rk4, stage); %s (step coupling; 2c/omega_max^2 = %s)", prefix,
@@ -372,12 +374,13 @@ int stability_verdict(const apf_params *p, const stability_report *r, char *mess
                  steps, r->h_limit, p->stiffness * r->h_limit / h);
         fix = what;
     } else {
-        /* explicit RK: omega ~ sqrt(k_s), the limit ~ 1/sqrt(k_s) */
+        /* explicit RK: omega ~ sqrt(k_s), the limit ~ 1/sqrt(k_s); IMEX is the plane's only yet */
         snprintf(what, sizeof what,
-                 "set simulation.steps >= %ld (dt <= %.3g), or formation.stiffness <= %.3g, or "
-                 "simulation.integrator = \"arkode\" with arkode.imex = true and arkode.method = "
-                 "\"ARKODE_ARK436L2SA_ERK_6_3_4\" (springs implicit)",
-                 steps, r->h_limit, p->stiffness * (r->h_limit / h) * (r->h_limit / h));
+                 "set simulation.steps >= %ld (dt <= %.3g), or formation.stiffness <= %.3g%s",
+                 steps, r->h_limit, p->stiffness * (r->h_limit / h) * (r->h_limit / h),
+                 p->dimension == 3 ? ""
+                                   : ", or simulation.integrator = \"arkode\" with arkode.imex = true and "
+                                     "arkode.method = \"ARKODE_ARK436L2SA_ERK_6_3_4\" (springs implicit)");
         fix = what;
     }
     snprintf(message, size,

@@ -1,15 +1,16 @@
 /* The whole swarm's linearization at t_start, dense (the exact path, N <= 64 robots, from
- * the whole system in apf_params): the first-order system's 4N x 4N Jacobian and its
- * spectrum by LAPACK's dgeev. State order as everywhere (dynamics.h): (x, y, vx, vy) per
- * robot. See stability_dense.c for J's blocks. Units: 1/time. */
+ * the whole system in apf_params): the first-order system's 2DN x 2DN Jacobian (D =
+ * simulation.dimension) and its spectrum by LAPACK's dgeev. State order as everywhere
+ * (dynamics.h): (x, y, vx, vy) per robot, (x, y, z, vx, vy, vz) in 3-D. See stability_dense.c for J's blocks. Units: 1/time. */
 #ifndef APFSIM_STABILITY_DENSE_H
 #define APFSIM_STABILITY_DENSE_H
 
 #include "base/params.h"
 
 typedef struct stability_spectrum {
+    int dimension;  /* D: 2 or 3 */
     int n_robots;
-    int n;          /* 4 n_robots: the system's size */
+    int n;          /* 2 D n_robots: the system's size */
     double *J;      /* n x n, column-major; owned */
     double *gamma;  /* c / m_i per robot; owned */
     double *wr, *wi; /* J's eigenvalues, n each (conjugate pairs); owned */

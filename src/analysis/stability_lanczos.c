@@ -72,12 +72,13 @@ static void exact_end(const stability_share *sh, const exact_sum *sums, int n, d
  * blocks recomputed per product: storing them would cost 48 bytes per edge). */
 typedef struct lanczos_op {
     const stability_share *sh;
-    int n2;                /* 2 n_owned: this rank's share of a vector */
+    int D;                 /* the dimension (2 or 3): D values a robot in a vector, 2 D in a state */
+    int n2;                /* D n_owned: this rank's share of a vector */
     double ks, kd;
     const apf_params *p;
     const potential *pot;  /* sym(Ju) from it, per owned robot at every product; NULL: -gain I */
     double gain;
-    double *u;             /* 2 n_local: M^-1/2 x with the ghosts' values (shared) */
+    double *u;             /* D n_local: M^-1/2 x with the ghosts' values (shared) */
     double terms[2];       /* over all ranks: entries of a vector, counted edges */
 } lanczos_op;
 
@@ -85,28 +86,40 @@ typedef struct lanczos_op {
 static void op_scale_share(const lanczos_op *op, const double *x)
 {
     const stability_share *sh = op->sh;
-    double *u = op->u + 2 * (size_t)sh->offset;
+    const size_t D = (size_t)op->D;
+    double *u = op->u + D * (size_t)sh->offset;
     for (int l = 0; l < sh->n_owned; ++l) {
         double inv_sqrt_mass = 1 / sqrt(sh->mass[l]);
-        u[2 * l] = x[2 * l] * inv_sqrt_mass;
-        u[2 * l + 1] = x[2 * l + 1] * inv_sqrt_mass;
+        for (size_t c = 0; c < D; ++c)
+            u[D * (size_t)l + c] = x[D * (size_t)l + c] * inv_sqrt_mass;
     }
     if (sh->share) sh->share(sh->context, op->u);
 }
 
 /* The edge (i, j)'s relative position r and velocity s from the local states. */
-static void edge_state(const double *states, const formation_edge *edge, double r[2], double s[2])
+static void edge_state(const double *states, const formation_edge *edge, int D, double r[3], double s[3])
 {
-    const double *a = states + 4 * (size_t)edge->i, *b = states + 4 * (size_t)edge->j;
-    r[0] = a[0] - b[0];
-    r[1] = a[1] - b[1];
-    s[0] = a[2] - b[2];
-    s[1] = a[3] - b[3];
+    const double *a = states + 2 * (size_t)D * (size_t)edge->i, *b = states + 2 * (size_t)D * (size_t)edge->j;
+    for (int c = 0; c < D; ++c) {
+        r[c] = a[c] - b[c];
+        s[c] = a[D + c] - b[D + c];
+    }
 }
 
-/* y += the springs' rows of K u (u = op->u, shared) on the owned robots. With k_d = 0
- * (moving false) the velocities drop out and are not read: the same bits, fewer loads. */
-static inline void springs_times(const lanczos_op *op, const bool moving, double *y)
+/* a . b over D components, summed from the first (the plane's x then y) */
+static inline double dot_in(const double *a, const double *b, int D)
+{
+    double sum = a[0] * b[0];
+    for (int c = 1; c < D; ++c)
+        sum += a[c] * b[c];
+    return sum;
+}
+
+/* y += the springs' rows of K u (u = op->u, shared) on the owned robots, in dimension D (a
+ * constant where it is inlined). With k_d = 0 (moving false) the velocities drop out and
+ * are not read: the same bits, fewer loads. */
+static inline __attribute__((always_inline)) void springs_times(const lanczos_op *op, const bool moving,
+                                                                const int D, double *y)
 {
     const stability_share *sh = op->sh;
     const formation_part *part = sh->part;
@@ -115,51 +128,55 @@ static inline void springs_times(const lanczos_op *op, const bool moving, double
     const double ks = op->ks, kd = op->kd;
     for (int k = 0; k < part->n_edges; ++k) {
         const formation_edge *edge = &part->edge[k];
-        const double *a = sh->states + 4 * (size_t)edge->i, *b = sh->states + 4 * (size_t)edge->j;
-        double r0 = a[0] - b[0], r1 = a[1] - b[1];
-        double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
-        double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
+        const double *a = sh->states + 2 * (size_t)D * (size_t)edge->i, *b = sh->states + 2 * (size_t)D * (size_t)edge->j;
+        double r[3], du[3], f[3];
+        for (int c = 0; c < D; ++c) {
+            r[c] = a[c] - b[c];
+            du[c] = u[(size_t)D * (size_t)edge->i + (size_t)c] - u[(size_t)D * (size_t)edge->j + (size_t)c];
+        }
         /* f = sym(A) du, A = 2 k_s r r^T + 2 k_d r s^T + g I, g = k_s C + k_d Cd:
          * f = r (2 k_s r.du + k_d s.du) + s (k_d r.du) + g du */
-        double rd = r0 * dx + r1 * dy;
-        double g = ks * (r0 * r0 + r1 * r1 - edge->rest * edge->rest), fx, fy;
+        double rd = dot_in(r, du, D);
+        double g = ks * (dot_in(r, r, D) - edge->rest * edge->rest);
         if (moving) {
-            double s0 = a[2] - b[2], s1 = a[3] - b[3], sd = s0 * dx + s1 * dy;
-            g += kd * 2 * (r0 * s0 + r1 * s1);
+            double sv[3];
+            for (int c = 0; c < D; ++c)
+                sv[c] = a[D + c] - b[D + c];
+            double sd = dot_in(sv, du, D);
+            g += kd * 2 * dot_in(r, sv, D);
             double along_r = 2 * ks * rd + kd * sd, along_s = kd * rd;
-            fx = r0 * along_r + s0 * along_s + g * dx;
-            fy = r1 * along_r + s1 * along_s + g * dy;
+            for (int c = 0; c < D; ++c)
+                f[c] = r[c] * along_r + sv[c] * along_s + g * du[c];
         } else {
             double along_r = 2 * ks * rd;
-            fx = r0 * along_r + g * dx;
-            fy = r1 * along_r + g * dy;
+            for (int c = 0; c < D; ++c)
+                f[c] = r[c] * along_r + g * du[c];
         }
         int i = edge->i - offset, j = edge->j - offset;
-        if (i >= 0 && i < n_owned) {
-            y[2 * i] += fx;
-            y[2 * i + 1] += fy;
-        }
-        if (j >= 0 && j < n_owned) {
-            y[2 * j] -= fx;
-            y[2 * j + 1] -= fy;
-        }
+        if (i >= 0 && i < n_owned)
+            for (int c = 0; c < D; ++c)
+                y[D * i + c] += f[c];
+        if (j >= 0 && j < n_owned)
+            for (int c = 0; c < D; ++c)
+                y[D * j + c] -= f[c];
     }
 }
 
-/* sym(Ju) = (xx, xy, yy) of owned robot l, from the analytic gradient whatever the run's
+/* sym(Ju) of owned robot l, row-major D x D, from the analytic gradient whatever the run's
  * method (stability_potential_init). */
-static void owned_control_jacobian(const potential *pot, const apf_params *p, const stability_share *sh, int l,
-                                   double ju[3])
+static void owned_control_jacobian(const lanczos_op *op, int l, double sym[9])
 {
-    double full[4];
-    stability_control_jacobian(pot, p, sh->states + 4 * (size_t)(sh->offset + l),
-                               sh->goal ? sh->goal + 2 * (size_t)l : p->target, full);
-    ju[0] = full[0];
-    ju[1] = 0.5 * (full[1] + full[2]);
-    ju[2] = full[3];
+    const stability_share *sh = op->sh;
+    const int D = op->D;
+    double full[9];
+    stability_control_jacobian_in(D, op->pot, op->p, sh->states + 2 * (size_t)D * (size_t)(sh->offset + l),
+                                  sh->goal ? sh->goal + (size_t)D * (size_t)l : op->p->target, full);
+    for (int a = 0; a < D; ++a)
+        for (int b = 0; b < D; ++b)
+            sym[D * a + b] = a == b ? full[D * a + a] : 0.5 * (full[D * a + b] + full[D * b + a]);
 }
 
-/* y = S x on the owned robots (2 n_owned each). Each owned robot's row is its control
+/* y = S x on the owned robots (D n_owned each). Each owned robot's row is its control
  * term, then its edges in global edge order (the part's order), whichever robots are
  * local: the same bits on any partition. Collective (one share). */
 static void op_times(const lanczos_op *op, const double *x, double *y)
@@ -167,27 +184,36 @@ static void op_times(const lanczos_op *op, const double *x, double *y)
     const stability_share *sh = op->sh;
     op_scale_share(op, x);
     const double *u = op->u;
-    const int offset = sh->offset, n_owned = sh->n_owned;
+    const int offset = sh->offset, n_owned = sh->n_owned, D = op->D;
     for (int l = 0; l < n_owned; ++l) {
-        double u0 = u[2 * (offset + l)], u1 = u[2 * (offset + l) + 1];
+        const double *ul = u + (size_t)D * (size_t)(offset + l);
+        double *yl = y + (size_t)D * (size_t)l;
         if (op->pot) {
-            double ju[3];
-            owned_control_jacobian(op->pot, op->p, sh, l, ju);
-            y[2 * l] = -(ju[0] * u0 + ju[1] * u1);
-            y[2 * l + 1] = -(ju[1] * u0 + ju[2] * u1);
+            double sym[9];
+            owned_control_jacobian(op, l, sym);
+            for (int a = 0; a < D; ++a)
+                yl[a] = -dot_in(sym + D * a, ul, D);
         } else {
-            y[2 * l] = -(-op->gain * u0);
-            y[2 * l + 1] = -(-op->gain * u1);
+            for (int a = 0; a < D; ++a)
+                yl[a] = -(-op->gain * ul[a]);
         }
     }
-    if (op->kd != 0)
-        springs_times(op, true, y);
-    else
-        springs_times(op, false, y);
+    /* the plane's and 3-D's loops, each with its dimension a constant */
+    if (D == 2) {
+        if (op->kd != 0)
+            springs_times(op, true, 2, y);
+        else
+            springs_times(op, false, 2, y);
+    } else {
+        if (op->kd != 0)
+            springs_times(op, true, 3, y);
+        else
+            springs_times(op, false, 3, y);
+    }
     for (int l = 0; l < n_owned; ++l) {
         double inv_sqrt_mass = 1 / sqrt(sh->mass[l]);
-        y[2 * l] *= inv_sqrt_mass;
-        y[2 * l + 1] *= inv_sqrt_mass;
+        for (int a = 0; a < D; ++a)
+            y[D * l + a] *= inv_sqrt_mass;
     }
 }
 
@@ -229,8 +255,8 @@ static void lanczos_pass(const lanczos_op *op, double **vectors, int max_steps, 
     const int n2 = op->n2;
     for (int l = 0; l < sh->n_owned; ++l) {
         long g = sh->global ? sh->global[sh->offset + l] : l;
-        v[2 * l] = start_entry(2 * g);
-        v[2 * l + 1] = start_entry(2 * g + 1);
+        for (int c = 0; c < op->D; ++c)
+            v[op->D * l + c] = start_entry(op->D * g + c);
     }
     double norm = sqrt(op_dot(op, v, v));
     for (int r = 0; r < n2; ++r) {
@@ -325,9 +351,10 @@ done:
 int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stability_mode *mode)
 {
     memset(mode, 0, sizeof *mode);
-    const int n_owned = sh->n_owned;
-    const size_t n2 = 2 * (size_t)n_owned;
-    lanczos_op op = {.sh = sh, .n2 = (int)n2, .ks = p->stiffness, .kd = p->formation_damping, .p = p, .gain = p->gain};
+    const int n_owned = sh->n_owned, D = stability_dimension(p);
+    const size_t n2 = (size_t)D * (size_t)n_owned;
+    lanczos_op op = {.sh = sh, .D = D, .n2 = (int)n2, .ks = p->stiffness, .kd = p->formation_damping, .p = p,
+                     .gain = p->gain};
     const bool constant_ju = p->potential_type == POTENTIAL_QUADRATIC && p->law == LAW_GRADIENT;
     /* x, then the three Lanczos vectors: the lent ones first, the rest allocated */
     double *owned_vectors[4] = {NULL, NULL, NULL, NULL}, *allocated[4] = {NULL, NULL, NULL, NULL};
@@ -341,7 +368,7 @@ int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stabi
         ok = ok && allocated[k];
     }
     double *x = owned_vectors[0], *vectors[3] = {owned_vectors[1], owned_vectors[2], owned_vectors[3]};
-    double *u_allocated = sh->lent_local ? NULL : calloc(2 * (size_t)sh->n_local + 1, sizeof *u_allocated);
+    double *u_allocated = sh->lent_local ? NULL : calloc((size_t)D * (size_t)sh->n_local + 1, sizeof *u_allocated);
     op.u = sh->lent_local ? sh->lent_local : u_allocated;
     potential pot;
     bool pot_made = !constant_ju && stability_potential_init(&pot, p) == 0;
@@ -357,7 +384,7 @@ int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stabi
         counted += formation_part_counts(sh->part, k);
     double counts[2] = {0, (double)counted};
     if (sh->sum) sh->sum(sh->context, counts, 2);
-    op.terms[0] = 2.0 * (double)sh->n_global;
+    op.terms[0] = (double)D * (double)sh->n_global;
     op.terms[1] = counts[1];
     double gmax = 0;
     for (int l = 0; l < n_owned; ++l)
@@ -365,9 +392,9 @@ int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stabi
     if (sh->max) sh->max(sh->context, &gmax, 1);
 
     /* 120 steps, fewer for huge N (two products per step, one per pass): 30 at least */
-    double budget_steps = 8e6 / (2.0 * (double)sh->n_global);
+    double budget_steps = 8e6 / ((double)D * (double)sh->n_global);
     int steps = budget_steps >= 120 ? 120 : budget_steps <= 30 ? 30 : (int)budget_steps;
-    if (steps > 2 * sh->n_global) steps = (int)(2 * sh->n_global);
+    if (steps > D * sh->n_global) steps = (int)(D * sh->n_global);
     double theta = 0;
     if (lanczos_top(&op, steps, &theta, x, vectors, &mode->steps) != 0) goto done;
 
@@ -380,18 +407,18 @@ int stability_lanczos_mode(const apf_params *p, const stability_share *sh, stabi
         exact_sum sums[2];
         if (pass == 1) exact_begin(sh, sums, largest, 2, fmax(op.terms[0], op.terms[1]));
         for (int l = 0; l < n_owned; ++l) {
-            double term = p->damping / sh->mass[l] * (x[2 * l] * x[2 * l] + x[2 * l + 1] * x[2 * l + 1]);
+            double term = p->damping / sh->mass[l] * dot_in(x + (size_t)D * (size_t)l, x + (size_t)D * (size_t)l, D);
             if (pass == 0) largest[0] = fmax(largest[0], fabs(term));
             else exact_add(&sums[0], term);
         }
         for (int k = 0; k < sh->part->n_edges; ++k) {
             if (!formation_part_counts(sh->part, k)) continue;
             const formation_edge *edge = &sh->part->edge[k];
-            double rr[2], ss[2];
-            edge_state(sh->states, edge, rr, ss);
-            double dx = u[2 * (size_t)edge->i] - u[2 * (size_t)edge->j];
-            double dy = u[2 * (size_t)edge->i + 1] - u[2 * (size_t)edge->j + 1];
-            double along = rr[0] * dx + rr[1] * dy; /* D = 2 k_d r r^T */
+            double rr[3] = {0}, ss[3] = {0}, du[3] = {0};
+            edge_state(sh->states, edge, D, rr, ss);
+            for (int c = 0; c < D; ++c)
+                du[c] = u[(size_t)D * (size_t)edge->i + (size_t)c] - u[(size_t)D * (size_t)edge->j + (size_t)c];
+            double along = dot_in(rr, du, D); /* D = 2 k_d r r^T */
             double term = 2 * op.kd * along * along;
             if (pass == 0) largest[1] = fmax(largest[1], fabs(term));
             else exact_add(&sums[1], term);

@@ -18,19 +18,20 @@ typedef struct stability_share {
     apf_index n_global;         /* robots in the run */
     int n_owned, n_local, offset;
     const apf_index *global;    /* n_local: global index of every local robot (NULL: the identity) */
-    const double *states;       /* 4 n_local: (x, y, vx, vy) at t_start, ghosts included */
+    const double *states;       /* 2D n_local: (x, y, vx, vy) at t_start, ghosts included (3-D: x, y, z, vx, vy, vz;
+                                   D = simulation.dimension) */
     const double *mass;         /* n_owned */
-    const double *goal;         /* 2 n_owned: the owned robots' goals (per-robot goals), or NULL: potential.target */
+    const double *goal;         /* D n_owned: the owned robots' goals (per-robot goals), or NULL: potential.target */
     const formation_part *part; /* the edges with an owned end (local ends, rest lengths, counted) */
     /* memory the caller lends for the pass (NULL / 0: it allocates its own), so that its peak
-     * stays within the run's: the ghosts' vector (2 n_local doubles) and up to 4 vectors of
-     * 2 n_owned doubles each, one after the other; their contents are overwritten */
+     * stays within the run's: the ghosts' vector (D n_local doubles) and up to 4 vectors of
+     * D n_owned doubles each, one after the other; their contents are overwritten */
     double *lent_local;
     double *lent_owned;
     int lent_owned_vectors;
     /* collectives on every rank, in the same order (NULL: one rank, no ghosts): */
     void *context;
-    void (*share)(void *context, double *local); /* 2 values per local robot: the ghosts' from their owners */
+    void (*share)(void *context, double *local); /* D values per local robot: the ghosts' from their owners */
     void (*sum)(void *context, double *values, int n); /* elementwise over the ranks, in place */
     void (*max)(void *context, double *values, int n);
 } stability_share;

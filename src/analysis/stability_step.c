@@ -79,8 +79,9 @@ double stability_step_mode_limit(double omega2, double d_held, double d_stage)
 
 typedef struct step_system {
     int n;               /* robots */
+    int D;               /* the dimension: a robot's state is 2 D values */
     const double *gamma; /* c / m_i */
-    const double *J;     /* 4n x 4n, column-major */
+    const double *J;     /* 2Dn x 2Dn, column-major */
     double *amp, *wr, *wi; /* scratch: the amplification and its eigenvalues */
 } step_system;
 
@@ -88,15 +89,15 @@ typedef struct step_system {
  * terms (dq/dt = v, -c v / m) and B = J - L the held ones. */
 static void step_amplification(const step_system *sys, double h)
 {
-    const size_t N = 4 * (size_t)sys->n;
+    const size_t D = (size_t)sys->D, N = 2 * D * (size_t)sys->n;
     const double *J = sys->J;
     double *amp = sys->amp;
     memset(amp, 0, N * N * sizeof *amp);
     for (int i = 0; i < sys->n; ++i) {
         double R[4], P[4];
         rk4_blocks(h, sys->gamma[i], R, P);
-        for (size_t a = 0; a < 2; ++a) {
-            size_t pq = 4 * (size_t)i + a, pv = pq + 2;
+        for (size_t a = 0; a < D; ++a) {
+            size_t pq = 2 * D * (size_t)i + a, pv = pq + D;
             amp[pq + pq * N] += R[0];
             amp[pq + pv * N] += R[1];
             amp[pv + pq * N] += R[2];
@@ -118,15 +119,15 @@ static bool step_stable(const step_system *sys, double h, double g, bool *failed
 {
     double radius = HUGE_VAL;
     step_amplification(sys, h);
-    if (stability_spectral_radius(4 * sys->n, sys->amp, sys->wr, sys->wi, &radius) != 0) *failed = true;
+    if (stability_spectral_radius(2 * sys->D * sys->n, sys->amp, sys->wr, sys->wi, &radius) != 0) *failed = true;
     return radius <= exp(h * g) * (1 + 1e-12);
 }
 
-int stability_step_limit(int n_robots, const double *gamma, const double *J, double growth, double guess,
-                         double *limit)
+int stability_step_limit(int dimension, int n_robots, const double *gamma, const double *J, double growth,
+                         double guess, double *limit)
 {
-    const size_t N = 4 * (size_t)n_robots;
-    step_system sys = {.n = n_robots, .gamma = gamma, .J = J};
+    const size_t N = 2 * (size_t)dimension * (size_t)n_robots;
+    step_system sys = {.n = n_robots, .D = dimension, .gamma = gamma, .J = J};
     sys.amp = malloc(N * N * sizeof *sys.amp);
     sys.wr = malloc(N * sizeof *sys.wr);
     sys.wi = malloc(N * sizeof *sys.wi);

@@ -852,10 +852,6 @@ static void check_dimension(check_context *ctx)
         not_in_3d(ctx, given_line(ctx, "simulation.coupling"), "simulation.coupling", "the 2005 step coupling: expected \"stage\"");
     if (p->integrator == INTEGRATOR_ARKODE && p->arkode_imex)
         not_in_3d(ctx, given_line(ctx, "arkode.imex"), "arkode.imex", "the IMEX split: expected false");
-    if (p->stability != STABILITY_IGNORE)
-        not_in_3d(ctx, given_line(ctx, "simulation.stability"), "simulation.stability", "the stability advisor and the rigidity check: expected \"ignore\"");
-    if (p->diagnostics)
-        not_in_3d(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics", "the energy budget (diagnostics.dat): expected false");
     if (p->start_rotation != 0)
         not_in_3d(ctx, given_line(ctx, "start.rotation"), "start.rotation", "a turn needs an axis in 3-D: expected 0");
 }

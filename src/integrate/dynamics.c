@@ -297,6 +297,10 @@ void dynamics_derivative(dynamics *dyn, double *ydot_owned)
 
 void dynamics_powers(dynamics *dyn, double power[2])
 {
+    if (dyn->dimension == 3) {
+        dynamics_space_powers(dyn, power);
+        return;
+    }
     if (dyn->model != MODEL_DOUBLE_INTEGRATOR) { /* a pass's powers: the same bits as a step's first stage */
         double *scratch = dyn->direction; /* not there without ARKode: a pass of its own */
         double *ydot = scratch ? scratch : calloc(STATE_PER_ROBOT * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *ydot);

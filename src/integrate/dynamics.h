@@ -140,6 +140,9 @@ const double *dynamics_model_energy_points(dynamics *dyn);
 /* The 3-D pass (dynamics_space.c; dyn->dimension = 3): ydot of the owned robots from
  * dyn->states, SPACE_STATE doubles a robot. */
 void dynamics_space_derivative(dynamics *dyn, double *ydot_owned);
+/* The 3-D pass's powers D, P at dyn->states alone (dynamics_powers in 3-D): the same bits
+ * as its own. No communication. */
+void dynamics_space_powers(dynamics *dyn, double power[2]);
 /* The pass that is not the plane's double integrator's (dyn->general_pass): 3-D, or a
  * kinematic model. */
 static inline void dynamics_general_derivative(dynamics *dyn, double *ydot_owned)

@@ -19,7 +19,7 @@ typedef struct energy_model {
     double damping;           /* c */
     double stiffness;         /* k_s */
     double formation_damping; /* k_d */
-    /* per-robot goals: robot l's (the l-th robot summed) at goal + 2 l; NULL: pot->target */
+    /* per-robot goals: robot l's (the l-th robot summed) at goal + 2 l (3-D: 3 l); NULL: pot->target */
     const double *goal;
 } energy_model;
 
@@ -47,6 +47,15 @@ void energy_add_edges(energy_terms *terms, const energy_model *model, const doub
                       const double *rest, int count);
 /* The same over a rank's part of the formation: its counted edges, in part order. */
 void energy_add_part_edges(energy_terms *t, const energy_model *m, const double *states, const formation_part *part);
+
+/* 3-D (simulation.dimension = 3; energy_space.c): the same terms with |.| in R^3, over states
+ * of 6 doubles a robot (x, y, z, vx, vy, vz) and goals of 3: the robots' energies of the
+ * robots 0 .. count - 1 of states, the part's counted edges, and the dampers' power
+ * (k_d / 2) sum Cd^2 of the counted edges (0 without dampers). */
+void energy_add_robot_energies_3d(energy_terms *terms, const energy_model *model, const double *states,
+                                  const double *mass, int count);
+void energy_add_part_edges_3d(energy_terms *t, const energy_model *m, const double *states, const formation_part *part);
+double energy_part_damper_power_3d(const formation_part *part, const double *states);
 
 double energy_total(const energy_terms *terms);       /* kinetic + spring + potential */
 double energy_dissipation(const energy_terms *terms); /* friction + damper */

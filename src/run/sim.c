@@ -68,18 +68,19 @@ static int build_partition(sim *s)
 enum { NUMERICS_RIGIDITY_MAX = 20000 }; /* robots, for the pebble game (O(N E) at worst) */
 
 /* The advisor's collectives (stability_share's callbacks): the ghosts of its vectors by an
- * exchange of 2 values per robot on the run's partition (the same ghost plan as the
+ * exchange of D values per robot (simulation.dimension) on the run's partition (the same ghost plan as the
  * states'), sums and maxima by reduction. */
 typedef struct numerics_comm {
     exchange *ex;
     const apf_comm *comm;
     int offset;
+    int dimension;
 } numerics_comm;
 
 static void numerics_share(void *context, double *local)
 {
     numerics_comm *c = context;
-    exchange_share(c->ex, local + 2 * (size_t)c->offset, local);
+    exchange_share(c->ex, local + (size_t)c->dimension * (size_t)c->offset, local);
 }
 
 static void numerics_sum(void *context, double *values, int n)
@@ -104,7 +105,9 @@ static int numerics_analyze(sim *s, stability_report *report)
     const apf_params *p = &s->params;
     if (p->n_robots <= STABILITY_EXACT_MAX) return s->rank == 0 ? stability_analyze(p, report) : 0;
     dynamics_share(&s->dyn, s->y); /* the ghosts' states at t_start (the integrator shares them again) */
-    numerics_comm c = {.ex = exchange_create(s->comm, &s->pt, 2), .comm = s->comm, .offset = s->pt.offset};
+    const int D = p->dimension == 3 ? 3 : 2;
+    numerics_comm c = {.ex = exchange_create(s->comm, &s->pt, D), .comm = s->comm, .offset = s->pt.offset,
+                       .dimension = D};
     int status = -1;
     if (exchange_all_ok(s->comm, c.ex != NULL)) {
         stability_share share = {.n_global = p->n_robots, .n_owned = s->pt.n_owned, .n_local = s->pt.n_local,
@@ -114,10 +117,10 @@ static int numerics_analyze(sim *s, stability_report *report)
                                  /* lent: the forces (not yet computed) and y (a copy of the
                                   * owned states just shared, put back below) */
                                  .lent_local = s->dyn.force, .lent_owned = s->y,
-                                 .lent_owned_vectors = STATE_PER_ROBOT / 2};
+                                 .lent_owned_vectors = 2}; /* y: 2 D doubles a robot */
         status = stability_analyze_shared(p, &share, report);
     }
-    memcpy(s->y, dynamics_owned(&s->dyn), STATE_PER_ROBOT * (size_t)s->pt.n_owned * sizeof *s->y);
+    memcpy(s->y, dynamics_owned_any(&s->dyn), (size_t)s->dyn.stride * (size_t)s->pt.n_owned * sizeof *s->y);
     exchange_destroy(c.ex);
     return status;
 }
@@ -138,14 +141,6 @@ void sim_print_check(const apf_params *params, const apf_comm *comm)
     stability_report report;
     int analysed = -1;
     s->rank = exchange_rank(comm);
-    if (p->dimension == 3) { /* the analyses are the plane's yet */
-        memset(&check.params, 0, sizeof check.params);
-        sim_destroy(&check);
-        if (exchange_rank(comm) == 0)
-            printf("# stability: not yet available in 3-D (simulation.dimension = 3)\n"
-                   "# rigidity: not yet available in 3-D (simulation.dimension = 3)\n");
-        return;
-    }
     if (p->n_robots <= STABILITY_EXACT_MAX) {
         if (s->rank == 0) analysed = stability_analyze(p, &report);
     } else {
@@ -175,11 +170,11 @@ void sim_print_check(const apf_params *params, const apf_comm *comm)
 
 static void numerics_warn_rigidity(rigidity_report *rigidity)
 {
-    if (!rigidity->rigid)
+    if (rigidity->checked && !rigidity->rigid)
         fprintf(diagnostics_stream(),
-                "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < 2N - 3 = "
+                "apfsim: warning: the formation graph is not rigid (rank %d of its rigidity matrix < %s = "
                 "%d): it cannot hold its shape; apfsim --check names its rigid parts\n",
-                rigidity->rank, rigidity->expected);
+                rigidity->rank, rigidity_rank_formula(rigidity), rigidity->expected);
     rigidity_destroy(rigidity);
 }
 
@@ -193,39 +188,41 @@ static void numerics_spread_rigidity(const sim *s)
     const partition *pt = &s->pt;
     /* n <= NUMERICS_RIGIDITY_MAX robots, so n and its edges are ints (rigidity.h's) */
     int n = (int)p->n_robots, m = (int)p->n_edges, mine_edges = 0;
-    double *robots = calloc(3 * (size_t)pt->n_owned + 1, sizeof *robots);
+    const int D = p->dimension == 3 ? 3 : 2, row = D + 1; /* a robot's row: its index, then its position */
+    double *robots = calloc((size_t)row * (size_t)pt->n_owned + 1, sizeof *robots);
     double *edges = calloc(2 * (size_t)pt->part.n_edges + 1, sizeof *edges);
-    double *all_robots = s->rank == 0 ? calloc(3 * (size_t)n, sizeof *all_robots) : NULL;
+    double *all_robots = s->rank == 0 ? calloc((size_t)row * (size_t)n, sizeof *all_robots) : NULL;
     double *all_edges = s->rank == 0 ? calloc(2 * (size_t)m + 1, sizeof *all_edges) : NULL;
-    double *positions = s->rank == 0 ? calloc(2 * (size_t)n, sizeof *positions) : NULL;
+    double *positions = s->rank == 0 ? calloc((size_t)D * (size_t)n, sizeof *positions) : NULL;
     int(*pairs)[2] = s->rank == 0 ? calloc((size_t)m + 1, sizeof *pairs) : NULL;
     bool ok = exchange_all_ok(s->comm, robots && edges && (s->rank != 0 || (all_robots && all_edges && positions && pairs)));
     if (ok) {
         for (int l = 0; l < pt->n_owned; ++l) {
-            robots[3 * l] = (double)pt->global[l]; /* < 2^53: exact */
-            robots[3 * l + 1] = s->y[STATE_PER_ROBOT * (size_t)l];
-            robots[3 * l + 2] = s->y[STATE_PER_ROBOT * (size_t)l + 1];
+            robots[row * l] = (double)pt->global[l]; /* < 2^53: exact */
+            for (int c = 0; c < D; ++c)
+                robots[row * l + 1 + c] = s->y[(size_t)s->dyn.stride * (size_t)l + (size_t)c];
         }
         for (int e = 0; e < pt->part.n_edges; ++e)
             if (formation_part_counts(&pt->part, e)) {
                 edges[2 * mine_edges] = (double)pt->global[pt->part.edge[e].i];
                 edges[2 * mine_edges++ + 1] = (double)pt->global[pt->part.edge[e].j];
             }
-        exchange_gather_varying(s->comm, robots, 3 * pt->n_owned, all_robots);
+        exchange_gather_varying(s->comm, robots, row * pt->n_owned, all_robots);
         exchange_gather_varying(s->comm, edges, 2 * mine_edges, all_edges);
     }
     if (ok && s->rank == 0) {
         for (int t = 0; t < n; ++t) {
-            int i = (int)all_robots[3 * t];
-            positions[2 * i] = all_robots[3 * t + 1];
-            positions[2 * i + 1] = all_robots[3 * t + 2];
+            int i = (int)all_robots[row * t];
+            for (int c = 0; c < D; ++c)
+                positions[D * i + c] = all_robots[row * t + 1 + c];
         }
         for (int e = 0; e < m; ++e) {
             pairs[e][0] = (int)all_edges[2 * e];
             pairs[e][1] = (int)all_edges[2 * e + 1];
         }
         rigidity_report rigidity;
-        if (rigidity_analyze(n, positions, m, (const int(*)[2])pairs, &rigidity) == 0) numerics_warn_rigidity(&rigidity);
+        if (rigidity_analyze_in(D, n, positions, m, (const int(*)[2])pairs, &rigidity) == 0)
+            numerics_warn_rigidity(&rigidity);
     }
     free(robots), free(edges), free(all_robots), free(all_edges), free(positions), free(pairs);
 }

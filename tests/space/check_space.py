@@ -8,7 +8,7 @@ written from the formulas in this file, never from apfsim's output.
         every problem at once (from the file and from --set), exit status 1 on every rank
         of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (a layout, an
         edge generator, the unicycle, bodies, the safety filter, the probe, a plugin, the
-        step coupling, IMEX, the advisor, the budget, HDF5, a turn) refused with its key
+        step coupling, IMEX, HDF5, a turn) refused with its key
         and "not yet available in 3-D"; a start in an obstacle ball refused; run.cfg of a
         3-D run read back gives the same trajectories.
     check_space.py model ...
@@ -224,8 +224,6 @@ def mode_config(args):
     features = [("simulation.coupling", 'simulation.coupling="step"'),
                 ("control.law", 'control.law="plugin"'),
                 ("potential.gradient", 'potential.gradient="probe"'),
-                ("simulation.stability", 'simulation.stability="warn"'),
-                ("simulation.diagnostics", "simulation.diagnostics=true"),
                 ("start.rotation", "start.rotation=0.5"),
                 ("control.max_acceleration", "control.max_acceleration=2.0"),
                 ("simulation.contact", 'simulation.contact="count"')]
