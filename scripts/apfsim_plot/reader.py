@@ -220,11 +220,11 @@ def read_diagnostics(path) -> Diagnostics:
         raise ApfsimError(f"{path}: no such file or directory")
     file = path / DIAGNOSTICS_NAME if path.is_dir() else path
     if not file.is_file() and path.is_dir() and (path / "run.cfg").is_file():
-        from .params import dimension_of
-        if dimension_of(read_config(path / "run.cfg"), str(path / "run.cfg")) == 3:
-            raise ApfsimError(f"{path}: a 3-D run (simulation.dimension = 3): the energy "
-                              f"budget is not yet available in 3-D, so the run wrote no "
-                              f"{DIAGNOSTICS_NAME} (docs/model.md, \"3-D\")")
+        run_cfg = read_config(path / "run.cfg")
+        simulation = run_cfg.get("simulation") if isinstance(run_cfg.get("simulation"), dict) else {}
+        if simulation.get("diagnostics") is False:
+            raise ApfsimError(f"{path}: no {DIAGNOSTICS_NAME}: the run had simulation.diagnostics "
+                              f"= false (set it true for the energy budget)")
     if not file.is_file():
         raise ApfsimError(f"{path}: no {DIAGNOSTICS_NAME} (apfsim writes it into every "
                           f"output directory)")

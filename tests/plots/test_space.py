@@ -375,7 +375,8 @@ def test_potential_slice_misses_obstacle_and_cli(runs, run_dir, apfsim_tool, tmp
     assert done.returncode == 1 and "2-D run" in done.stderr
 
 
-def test_energy_refused_in_3d(runs, tmp_path):
+def test_energy_without_diagnostics_in_3d(runs, tmp_path):
+    # the 3-D energy budget's figure: tests/space/check_space_analysis.py; a run without it
     done = run_command("energy", runs["tet"], "-o", tmp_path / "e.png")
-    assert done.returncode == 1 and "not yet available in 3-D" in done.stderr
+    assert done.returncode == 1 and "simulation.diagnostics = false" in done.stderr
     assert not (tmp_path / "e.png").exists()

@@ -10,3 +10,10 @@ foreach(mode config model ranks restart hdf5 grid)
                       COMMAND ${space_check} ${mode} ${space_launch} --out ${space_out}/${mode})
   set_tests_properties(space_${mode} PROPERTIES LABELS "space")
 endforeach()
+# the analyses in 3-D (rigidity, the stability advisor, the energy budget): check_space_analysis.py
+set(space_analysis_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_analysis.py)
+foreach(mode rigidity stability budget)
+  apfsim_checked_test(space_analysis_${mode} EXPECT "^check_space_analysis ${mode}: [1-9][0-9]* passed, 0 failed$"
+                      COMMAND ${space_analysis_check} ${mode} ${space_launch} --out ${space_out}/analysis_${mode})
+  set_tests_properties(space_analysis_${mode} PROPERTIES LABELS "space")
+endforeach()
