@@ -8,7 +8,7 @@
  *     one-step amplification matrix, by bisection on h (stability_step.h);
  *   - an explicit ARKode table: its stability polynomial from the Butcher table;
  *   - IMEX: not limited by the springs (only the explicit friction's -c/m is).
- * Exact (LAPACK dgeev on the 4N x 4N Jacobian, stability_dense.h) for N <=
+ * Exact (LAPACK dgeev on the 4N x 4N Jacobian, 6N x 6N in 3-D: stability_dense.h) for N <=
  * STABILITY_EXACT_MAX robots, from the whole (tiny) system in apf_params; above, the
  * fastest mode by a distributed Lanczos on a rank's share of the swarm
  * (stability_lanczos.h), bitwise the same report on any number of ranks.

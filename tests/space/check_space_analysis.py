@@ -28,7 +28,9 @@ in this file, never from apfsim's output.
         integrals of the powers, the edge error, clearances and centroid distance; the
         budget residual max |R| / (|E(t_start)| + dissipated + |work|) small, and large when
         one term is left out (numpy's E without the springs, the residual without the
-        dissipated energy); `apfsim_plot energy` on the 3-D run draws its figure.
+        dissipated energy); a checkpoint restarted on 2 ranks (diagnostics.dat the same bytes)
+        and on 3 (the same rows to rounding); `apfsim_plot energy` on the 3-D run draws its
+        figure.
 Prints one line per check and "check_space_analysis MODE: P passed, F failed"; exit 1 on a failure.
 """
 import argparse
@@ -422,6 +424,28 @@ def mode_budget(args):
     budget_case(args, out, "gradient", "gradient", ranks=2)
     budget_case(args, out, "arkode", "normalized", ranks=2, integrator="arkode",
                 extra='arkode: { method = "ARKODE_DORMAND_PRINCE_7_4_5"; adaptive = true; rtol = 1e-8; atol = 1e-10; };', tolerance=1e-6)
+    # a checkpoint of the budget (its integrals): restarted on 2 ranks the same bytes, on 3 the
+    # same rows to rounding
+    import shutil
+    cfg = out / "normalized_1.cfg"
+    run(args, 2, cfg, out / "whole", "simulation.checkpoint_every=1500")
+    whole = (out / "whole" / "diagnostics.dat").read_bytes()
+    for ranks in (2, 3):
+        copy = out / f"restart{ranks}"
+        shutil.rmtree(copy, ignore_errors=True)
+        shutil.copytree(out / "whole", copy)
+        done = subprocess.run([args.mpiexec, args.np_flag, str(ranks), args.apfsim, "-q", "--restart",
+                               str(copy / "checkpoint.bin")], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        check(f"budget restart on {ranks} ranks: exit 0", done.returncode == 0, done.stderr[-1500:])
+        summary = (copy / "summary.json").read_text()
+        check(f"budget restart on {ranks} ranks: from step 1500", '"start_step": 1500' in summary, summary[:400])
+        again = (copy / "diagnostics.dat").read_bytes()
+        if ranks == 2:
+            check("budget restart on 2 ranks: diagnostics.dat byte-identical to the whole run's", again == whole)
+        else:
+            a, b = rows(out / "whole" / "diagnostics.dat"), rows(copy / "diagnostics.dat")
+            check("budget restart on 3 ranks: the same rows to rounding (1e-9)",
+                  a.shape == b.shape and np.all(np.abs(a - b) <= 1e-9 * np.maximum(1.0, np.abs(a).max(axis=0))))
     # the figure
     png = out / "energy.png"
     png.unlink(missing_ok=True)
