@@ -374,13 +374,12 @@ int stability_verdict(const apf_params *p, const stability_report *r, char *mess
                  steps, r->h_limit, p->stiffness * r->h_limit / h);
         fix = what;
     } else {
-        /* explicit RK: omega ~ sqrt(k_s), the limit ~ 1/sqrt(k_s); IMEX is the plane's only yet */
+        /* explicit RK: omega ~ sqrt(k_s), the limit ~ 1/sqrt(k_s) */
         snprintf(what, sizeof what,
-                 "set simulation.steps >= %ld (dt <= %.3g), or formation.stiffness <= %.3g%s",
-                 steps, r->h_limit, p->stiffness * (r->h_limit / h) * (r->h_limit / h),
-                 p->dimension == 3 ? ""
-                                   : ", or simulation.integrator = \"arkode\" with arkode.imex = true and "
-                                     "arkode.method = \"ARKODE_ARK436L2SA_ERK_6_3_4\" (springs implicit)");
+                 "set simulation.steps >= %ld (dt <= %.3g), or formation.stiffness <= %.3g, or "
+                 "simulation.integrator = \"arkode\" with arkode.imex = true and arkode.method = "
+                 "\"ARKODE_ARK436L2SA_ERK_6_3_4\" (springs implicit)",
+                 steps, r->h_limit, p->stiffness * (r->h_limit / h) * (r->h_limit / h));
         fix = what;
     }
     snprintf(message, size,

@@ -1,17 +1,24 @@
 /* The 3-D derivative pass (simulation.dimension = 3; docs/model.md, "3-D"): for each owned
  * robot, state (q, v) in R^3 x R^3,
  *     dq_i/dt = v_i,   m_i dv_i/dt = u_i - c v_i - f_i,
- * u_i = -k_f grad phi(q_i) (gradient law) or k_f times the unit descent direction
- * (normalized law), f_i the formation's spring-dampers (formation_part_forces_3d). The
- * pass stores its derivatives (RK4's slope, ARKode's ydot); the plane's fused passes
- * (dynamics.h) are untouched. What is not yet 3-D is refused by config_check. With the
- * energy budget on (dyn->powers) the pass also sums its powers (space_powers). */
+ * u_i = -k_f grad phi(q_i) (gradient law), k_f times the unit descent direction
+ * (normalized law) or a controller plugin's (3 components), f_i the formation's
+ * spring-dampers (formation_part_forces_3d); with control.max_acceleration the commanded
+ * a_i = (u_i - f_i) / m_i limited in its norm as in the plane. The single integrator's
+ * state is (q, 0): dq_i/dt = (u_i - f_i) / c. The pass stores its derivatives (RK4's slope,
+ * ARKode's ydot); below it, the IMEX split and the 2005 step coupling of the same
+ * equations. The plane's fused passes (dynamics.h) are untouched. What is not yet 3-D is
+ * refused by config_check. With the energy budget on (dyn->powers) every pass also sums its
+ * powers D and P (docs/model.md, "Energy budget"), as the plane's passes do. */
 #include "integrate/dynamics.h"
 #include "model/energy.h"
+#include "model/robot_model.h"
 #include "model/space.h"
 
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdlib.h>
 
 /* u of a robot at q with goal target (R^3). */
 static inline void space_control(const dynamics *dyn, const double *q, const double *target, double *u)
@@ -28,19 +35,90 @@ static inline void space_control(const dynamics *dyn, const double *q, const dou
     }
 }
 
-/* The energy budget's powers (docs/model.md, "Energy budget"): D = c sum |v|^2 + (k_d / 2)
- * sum Cd^2 over the counted edges, P = sum u . v (the normalized law; the gradient law's u
- * is in E). A robot's share, one expression for the pass and dynamics_space_powers (the
- * same bits), then the dampers' and the sums into dyn->power. */
-static inline void robot_power(const dynamics *dyn, const double *s, const double *u, double *v2, double *input)
+/* The library's robot-level inputs (apf_set_inputs) on owned robot l, added to its u. */
+static inline void space_add_inputs(const dynamics *dyn, int l, double *u)
 {
-    *v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
-    if (dyn->law != LAW_GRADIENT) *input += space_dot(u, s + SPACE_D, SPACE_D);
+    if (dyn->inputs)
+        for (int c = 0; c < SPACE_D; ++c)
+            u[c] += dyn->inputs[SPACE_D * (size_t)l + (size_t)c];
 }
 
-static void set_powers(dynamics *dyn, double v2, double input)
+/* Owned robot l's u: the plugin's of this pass (dyn->control), or the law's, plus the
+ * library's inputs. */
+static inline void space_input(const dynamics *dyn, int l, const double *s, double *u)
 {
-    dynamics_set_power(dyn, v2, energy_part_damper_power_3d(dyn->part, dyn->states), input);
+    if (dyn->controller) {
+        for (int c = 0; c < SPACE_D; ++c)
+            u[c] = dyn->control[SPACE_D * (size_t)l + (size_t)c];
+    } else {
+        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+    }
+    space_add_inputs(dyn, l, u);
+}
+
+/* The actuator limit (docs/model.md, "Actuator limits"), as the plane's PASS_LIMITED: where
+ * |u - f| > alpha m the velocity's derivative is recomputed with u - f scaled to alpha m
+ * along its direction; elsewhere d stays the unlimited one. Returns 1 where it bound. */
+static inline int space_limit(const dynamics *dyn, int l, const double *s, const double *u, const double *f, double *d)
+{
+    double a[SPACE_D], most = dyn->max_acceleration * dyn->mass[l];
+    space_sub(u, f, a, SPACE_D);
+    double norm2 = space_dot(a, a, SPACE_D);
+    if (!(norm2 > most * most)) return 0;
+    double scale = most / sqrt(norm2);
+    for (int c = 0; c < SPACE_D; ++c)
+        d[SPACE_D + c] = (scale * a[c] - dyn->damping * s[SPACE_D + c]) / dyn->mass[l];
+    return 1;
+}
+
+/* The budget's input power of robot l at state s with input u (space_input's: the law's or
+ * the plugin's, plus the library's inputs), as the plane's dynamics_robot_power and
+ * dynamics_input_power: u . v with the normalized law or a plugin; with the gradient law
+ * (whose u is in E) the library's inputs' power only. */
+static inline double space_input_power(const dynamics *dyn, int l, const double *s, const double *u)
+{
+    if (dyn->law != LAW_GRADIENT) return space_dot(u, s + SPACE_D, SPACE_D);
+    return dyn->inputs ? space_dot(dyn->inputs + SPACE_D * (size_t)l, s + SPACE_D, SPACE_D) : 0;
+}
+
+/* The actuator limit's power (scale - 1)(u - f) . v where it binds (0 elsewhere), as the
+ * plane's dynamics_limit_power: the budget's input P counts it. */
+static inline double space_limit_power(const dynamics *dyn, int l, const double *s, const double *u, const double *f)
+{
+    double a[SPACE_D], most = dyn->max_acceleration * dyn->mass[l];
+    space_sub(u, f, a, SPACE_D);
+    double norm2 = space_dot(a, a, SPACE_D);
+    if (!(norm2 > most * most)) return 0;
+    return (most / sqrt(norm2) - 1) * space_dot(a, s + SPACE_D, SPACE_D);
+}
+
+/* The dampers' power (k_d / 2) sum Cd^2 of the counted edges at dyn->states (0 without k_d). */
+static inline double space_damper_power(const dynamics *dyn)
+{
+    return energy_part_damper_power_3d(dyn->part, dyn->states);
+}
+
+/* The single integrator (state (q, 0)): dq/dt = w = (u - f) / c, the velocity slots' rates
+ * 0; the powers (when on) as the plane's kinematic pass: D = c |w|^2, P = u . w (normalized). */
+static void space_single_derivative(dynamics *dyn, const double *states, const double *force, double *ydot_owned)
+{
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
+        double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D], w[SPACE_D];
+        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+        space_add_inputs(dyn, l, u);
+        robot_model_command(SPACE_D, u, f, dyn->damping, w);
+        for (int c = 0; c < SPACE_D; ++c) {
+            d[c] = w[c];
+            d[SPACE_D + c] = 0;
+        }
+        if (dyn->powers) {
+            v2 += space_dot(w, w, SPACE_D);
+            if (dyn->law == LAW_NORMALIZED) input += space_dot(u, w, SPACE_D);
+        }
+    }
+    if (dyn->powers) dynamics_set_power(dyn, v2, 0, input);
 }
 
 void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
@@ -48,34 +126,164 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
     formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
     dyn->track_max = NULL;
     dyn->track_at = NULL;
+    if (dyn->controller) controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control);
     const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
-    const bool powers = dyn->powers;
+    if (dyn->model == MODEL_SINGLE_INTEGRATOR) {
+        space_single_derivative(dyn, states, force, ydot_owned);
+        dyn->evaluations++;
+        return;
+    }
+    const bool limited = dyn->limited, powers = dyn->powers;
+    long saturated = 0;
     double v2 = 0, input = 0;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
         double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
-        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
-        if (powers) robot_power(dyn, s, u, &v2, &input);
+        space_input(dyn, l, s, u);
         for (int c = 0; c < SPACE_D; ++c) {
             d[c] = s[SPACE_D + c];
             d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];
         }
+        if (limited) saturated += space_limit(dyn, l, s, u, f, d);
+        if (powers) {
+            v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
+            input += space_input_power(dyn, l, s, u);
+            if (limited) input += space_limit_power(dyn, l, s, u, f);
+        }
     }
-    if (powers) set_powers(dyn, v2, input);
+    if (powers) dynamics_set_power(dyn, v2, space_damper_power(dyn), input);
+    dyn->saturated += saturated;
     dyn->evaluations++;
 }
 
 void dynamics_space_powers(dynamics *dyn, double power[2])
 {
-    const double *states = dynamics_owned_any(dyn);
-    double v2 = 0, input = 0;
-    for (int l = 0; l < dyn->n_owned; ++l) {
-        const double *s = states + SPACE_STATE * (size_t)l;
-        double u[SPACE_D] = {0, 0, 0};
-        if (dyn->law != LAW_GRADIENT) space_control(dyn, s, dynamics_goal_any(dyn, l), u);
-        robot_power(dyn, s, u, &v2, &input);
+    /* a pass of its own into scratch (ARKode's direction, or a buffer): the same bits as a
+     * step's first stage from these states; not an evaluation, no edge tracking, no
+     * saturation counted */
+    double *scratch = dyn->direction;
+    double *ydot = scratch ? scratch : calloc(SPACE_STATE * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *ydot);
+    if (ydot) {
+        long evaluations = dyn->evaluations, saturated = dyn->saturated;
+        double *track_max = dyn->track_max;
+        int *track_at = dyn->track_at;
+        dyn->track_max = NULL;
+        dynamics_space_derivative(dyn, ydot);
+        dyn->evaluations = evaluations;
+        dyn->saturated = saturated;
+        dyn->track_max = track_max;
+        dyn->track_at = track_at;
     }
-    set_powers(dyn, v2, input);
+    if (!scratch) free(ydot);
     power[0] = dyn->power[0];
     power[1] = dyn->power[1];
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The IMEX split in 3-D (dynamics.h's, term by term): the stiff part the formation's     */
+/* mechanics (springs and dq/dt = v), the rest explicit                                  */
+/* ------------------------------------------------------------------------------------ */
+
+void dynamics_space_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
+{
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = y_owned + SPACE_STATE * (size_t)l;
+        double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
+        space_control(dyn, s, dynamics_goal_any(dyn, l), u);
+        for (int c = 0; c < SPACE_D; ++c) {
+            d[c] = 0;
+            d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c]) / dyn->mass[l];
+        }
+        if (dyn->powers) {
+            v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
+            if (dyn->law != LAW_GRADIENT) input += space_dot(u, s + SPACE_D, SPACE_D);
+        }
+    }
+    if (!dyn->powers) return;
+    /* the dampers' power needs the other ends of the edges: a share of its own, as the plane's */
+    double damper = 0;
+    if (dyn->part->damping != 0) {
+        dynamics_share(dyn, y_owned);
+        damper = space_damper_power(dyn);
+    }
+    dynamics_set_power(dyn, v2, damper, input);
+}
+
+/* d(q)/dt = the velocities of x, d(v)/dt = -dyn->force / m (the stiff part and, linear in
+ * x, its Jacobian product). */
+static void space_stiff_assemble(const dynamics *dyn, const double *x_owned, double *out_owned)
+{
+    const double *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *x = x_owned + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
+        double *d = out_owned + SPACE_STATE * (size_t)l;
+        for (int c = 0; c < SPACE_D; ++c) {
+            d[c] = x[SPACE_D + c];
+            d[SPACE_D + c] = -f[c] / dyn->mass[l];
+        }
+    }
+}
+
+void dynamics_space_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned)
+{
+    dynamics_share(dyn, y_owned);
+    formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, NULL, NULL);
+    space_stiff_assemble(dyn, y_owned, ydot_owned);
+}
+
+void dynamics_space_stiff_jacobian_times(dynamics *dyn, const double *y_owned, const double *w_owned,
+                                         double *jw_owned)
+{
+    dynamics_share(dyn, y_owned);
+    exchange_share(dyn->ex, w_owned, dyn->direction);
+    formation_part_forces_derivative_3d(dyn->part, dyn->states, dyn->direction, dyn->n_local, dyn->force);
+    space_stiff_assemble(dyn, w_owned, jw_owned);
+}
+
+/* ------------------------------------------------------------------------------------ */
+/* The 2005 step coupling in 3-D: u_i - f_i sampled at the step's start, held            */
+/* ------------------------------------------------------------------------------------ */
+
+void dynamics_space_hold(dynamics *dyn)
+{
+    formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
+    dyn->track_max = NULL;
+    dyn->track_at = NULL;
+    dyn->held_damper = dyn->powers ? space_damper_power(dyn) : 0; /* held from the sample, like the forces */
+    const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        double u[SPACE_D];
+        space_control(dyn, states + SPACE_STATE * (size_t)l, dynamics_goal_any(dyn, l), u);
+        for (int c = 0; c < SPACE_D; ++c) {
+            dyn->held[SPACE_D * (size_t)l + (size_t)c] = u[c] - force[SPACE_D * (size_t)l + (size_t)c];
+            if (dyn->powers) dyn->held_input[SPACE_D * (size_t)l + (size_t)c] = u[c];
+        }
+    }
+}
+
+void dynamics_space_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned)
+{
+    const bool single = dyn->model == MODEL_SINGLE_INTEGRATOR;
+    double v2 = 0, input = 0;
+    for (int l = 0; l < dyn->n_owned; ++l) {
+        const double *s = y_owned + SPACE_STATE * (size_t)l, *held = dyn->held + SPACE_D * (size_t)l;
+        double *d = ydot_owned + SPACE_STATE * (size_t)l, velocity[SPACE_D];
+        for (int c = 0; c < SPACE_D; ++c) {
+            if (single) { /* dq/dt = (u - f) / c held over the step: forward Euler */
+                d[c] = velocity[c] = held[c] / dyn->damping;
+                d[SPACE_D + c] = 0;
+            } else {
+                d[c] = velocity[c] = s[SPACE_D + c];
+                d[SPACE_D + c] = (held[c] - dyn->damping * s[SPACE_D + c]) / dyn->mass[l];
+            }
+        }
+        if (dyn->powers) {
+            v2 += space_dot(velocity, velocity, SPACE_D);
+            if (dyn->law != LAW_GRADIENT)
+                input += space_dot(dyn->held_input + SPACE_D * (size_t)l, velocity, SPACE_D);
+        }
+    }
+    if (dyn->powers) dynamics_set_power(dyn, v2, dyn->held_damper, input);
+    dyn->evaluations++;
 }

@@ -28,7 +28,8 @@ in this file, never from apfsim's output.
         integrals of the powers, the edge error, clearances and centroid distance; the
         budget residual max |R| / (|E(t_start)| + dissipated + |work|) small, and large when
         one term is left out (numpy's E without the springs, the residual without the
-        dissipated energy); a checkpoint restarted on 2 ranks (diagnostics.dat the same bytes)
+        dissipated energy); the residual small with the actuator limit, IMEX and single
+        integrators, first-order with the step coupling; a checkpoint restarted on 2 ranks (diagnostics.dat the same bytes)
         and on 3 (the same rows to rounding); `apfsim_plot energy` on the 3-D run draws its
         figure.
 Prints one line per check and "check_space_analysis MODE: P passed, F failed"; exit 1 on a failure.
@@ -328,8 +329,8 @@ def refuse_and_warn(args, out, tetra_edges, v0):
                     stability="refuse")
     done = run(args, 2, cfg, out / "refuse", expect=1)
     check(f"h = {0.4 / steps:.4g} > {h_rk4:.4g} refused",
-          "exceeds the largest stable step" in done.stderr and 'simulation.stability = "refuse"' in done.stderr
-          and "arkode.imex" not in done.stderr, done.stderr[-800:])
+          "exceeds the largest stable step" in done.stderr and 'simulation.stability = "refuse"' in done.stderr,
+          done.stderr[-800:])
     check("refused: no rows written", not any((out / "refuse").glob("Robot*.dat")))
     cfg = write_cfg(out / "warned.cfg", TETRA, tetra_edges, v0=v0, kd=20.0, rest="initial", steps=steps,
                     stability="warn", t_end=0.4)
@@ -424,6 +425,25 @@ def mode_budget(args):
     budget_case(args, out, "gradient", "gradient", ranks=2)
     budget_case(args, out, "arkode", "normalized", ranks=2, integrator="arkode",
                 extra='arkode: { method = "ARKODE_DORMAND_PRINCE_7_4_5"; adaptive = true; rtol = 1e-8; atol = 1e-10; };', tolerance=1e-6)
+    # the 3-D pass's other variants (the actuator limit, the step coupling, IMEX, single
+    # integrators): their powers close the budget too
+    for name, sets, kd, tolerance in (
+            ("limit", ["control.max_acceleration=8.0"], 20.0, 1e-8),
+            # the held scheme's own error, first order (docs/model.md, "Robot models")
+            ("step", ['simulation.coupling="step"', "formation.stiffness=300.0"], 2.0, 1e-3),
+            ("imex", ['simulation.integrator="arkode"', "arkode.imex=true",
+                      'arkode.method="ARKODE_ARK436L2SA_ERK_6_3_4"'], 2.0, 1e-6),
+            ("single", [f'robots[{k}].model="single_integrator"' for k in range(4)] + ["formation.stiffness=300.0"],
+             0.0, 1e-8)):
+        v0 = np.zeros((4, 3)) if name == "single" else np.random.default_rng(7).normal(scale=0.3, size=(4, 3))
+        cfg = write_cfg(out / f"{name}.cfg", TETRA, list(itertools.combinations(range(4), 2)), v0=v0, kd=kd,
+                        rest="1.0", t_end=1.0, steps=2000, stability="ignore", diagnostics=True)
+        run(args, 2, cfg, out / name, *sets)
+        d = dict(zip(DIAG, rows(out / name / "diagnostics.dat").T))
+        scale = abs(d["E"][0]) + d["dissipated"][-1] + abs(d["input_work"][-1])
+        relative = np.abs(d["budget_residual"]).max() / scale
+        check(f"{name} in 3-D: the budget residual {relative:.3g} <= {tolerance:g} (relative), the dissipated "
+              f"energy {d['dissipated'][-1]:.4g} > 0", relative <= tolerance and d["dissipated"][-1] > 0)
     # a checkpoint of the budget (its integrals): restarted on 2 ranks the same bytes, on 3 the
     # same rows to rounding
     import shutil
