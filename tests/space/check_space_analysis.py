@@ -16,7 +16,8 @@ in this file, never from apfsim's output.
         right-hand side's Jacobian by central differences (the model written here: springs,
         dampers, both potentials, both laws) and the RK4 region's ray limits, on the
         tetrahedron (moving, k_d > 0) for the quadratic well and the navigation function
-        with the gradient and the normalized law, and on a 2 x 2 x 2 grid (exact path); a
+        with the gradient and the normalized law, and on a 2 x 2 x 2 grid (exact path), single
+        integrators' (J_u - K) / c on the tetrahedron; a
         5 x 4 x 4 grid (80 robots: the Lanczos path) against numpy's omega_max^2, the
         largest eigenvalue of sym(K - J_u), the same lines on 1 and 3 ranks; a step above the
         limit refused with simulation.stability = "refuse" (exit 1, no rows), warned with
@@ -291,9 +292,43 @@ def mode_stability(args):
     small = grid(2, 2, 2, spacing=0.8, origin=(-3.0, -3.0, -0.5))
     advisor_case(args, out, "grid_2x2x2", small, pairs_within(small, 1.2), rng.normal(scale=0.2, size=(8, 3)),
                  "navigation", "gradient", kd=5.0)
+    single_case(args, out, tetra_edges)
     lanczos_case(args, out, "lanczos", 3000.0)
     lanczos_case(args, out, "lanczos_soft", 1.0)   # where J_u counts
     refuse_and_warn(args, out, tetra_edges, v0)
+
+
+def single_case(args, out, edges):
+    """single integrators dq/dt = (u - f) / c: the exact path's (J_u - K) / c, 3N x 3N, against
+    numpy's eigenvalues of the central-difference Jacobian of that right-hand side"""
+    sets = [f'robots[{k}].model="single_integrator"' for k in range(4)]
+    cfg = write_cfg(out / "single.cfg", TETRA, edges, potential="navigation", law="normalized", ks=30.0,
+                    rest="initial")
+    command = [args.apfsim, "--check"] + [x for s in sets for x in ("--set", s)] + [str(cfg)]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    text = done.stdout
+    model = model_of(TETRA, edges, "navigation", "normalized", ks=30.0)
+
+    def single_rhs(q):
+        y = np.concatenate([q.reshape(4, 3), np.zeros((4, 3))], axis=1).reshape(-1)
+        a = rhs(y, model).reshape(4, 6)[:, 3:]          # (u - f) / m at v = 0
+        return (a * model["m"][:, None] / 3.0).reshape(-1)  # (u - f) / c
+    q0 = TETRA.reshape(-1)
+    J = np.zeros((12, 12))
+    for c in range(12):
+        h = 1e-6 * (1 + abs(q0[c]))
+        plus, minus = q0.copy(), q0.copy()
+        plus[c] += h
+        minus[c] -= h
+        J[:, c] = (single_rhs(plus) - single_rhs(minus)) / (2 * h)
+    lam = np.linalg.eigvals(J)
+    rho, h_rk4 = np.abs(lam).max(), min(rk4_ray_limit(x) for x in lam)
+    got_rho = number(r"largest \|lambda\| = (\S+) /s", text)
+    got_h = number(r"the limit (\S+) \(rk4, stage\)", text)
+    check(f"single integrators in 3-D: (J_u - K) / c of 12 x 12, |lambda|_max {got_rho:.6g} vs numpy's {rho:.6g}, "
+          f"RK4 limit {got_h:.6g} vs {h_rk4:.6g}",
+          done.returncode == 0 and "(J_u - K) / c (LAPACK dgeev, 12 x 12)" in text
+          and abs(got_rho - rho) <= 2e-5 * rho and abs(got_h - h_rk4) <= 1e-4 * h_rk4, text[-600:] + done.stderr[-600:])
 
 
 def lanczos_case(args, out, name, ks):
