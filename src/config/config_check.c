@@ -874,10 +874,6 @@ static void check_dimension(check_context *ctx)
         not_in_3d(ctx, given_line(ctx, "control.safety.type"), "control.safety.type", "the safety filter: expected \"none\"");
     if (p->gradient == GRADIENT_PROBE)
         not_in_3d(ctx, given_line(ctx, "potential.gradient"), "potential.gradient", "the probe: its D directions at angles 2 pi m / D lie in the plane, and directions on the sphere would be another method: expected \"analytic\" or \"central\"");
-    if (p->stability != STABILITY_IGNORE)
-        not_in_3d(ctx, given_line(ctx, "simulation.stability"), "simulation.stability", "the stability advisor and the rigidity check: expected \"ignore\"");
-    if (p->diagnostics)
-        not_in_3d(ctx, given_line(ctx, "simulation.diagnostics"), "simulation.diagnostics", "the energy budget (diagnostics.dat): expected false");
     if (p->start_rotation != 0)
         not_in_3d(ctx, given_line(ctx, "start.rotation"), "start.rotation", "a turn needs an axis in 3-D: expected 0");
 }

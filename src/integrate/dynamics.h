@@ -147,6 +147,9 @@ void dynamics_space_stiff_jacobian_times(dynamics *dyn, const double *y_owned, c
                                          double *jw_owned);
 void dynamics_space_hold(dynamics *dyn);
 void dynamics_space_held_derivative(dynamics *dyn, const double *y_owned, double *ydot_owned);
+/* The 3-D pass's powers D, P at dyn->states alone (dynamics_powers in 3-D): the same bits
+ * as its own. No communication. */
+void dynamics_space_powers(dynamics *dyn, double power[2]);
 /* The pass that is not the plane's double integrator's (dyn->general_pass): 3-D, or a
  * kinematic model. */
 static inline void dynamics_general_derivative(dynamics *dyn, double *ydot_owned)

@@ -8,13 +8,17 @@
  * state is (q, 0): dq_i/dt = (u_i - f_i) / c. The pass stores its derivatives (RK4's slope,
  * ARKode's ydot); below it, the IMEX split and the 2005 step coupling of the same
  * equations. The plane's fused passes (dynamics.h) are untouched. What is not yet 3-D is
- * refused by config_check. */
+ * refused by config_check. With the energy budget on (dyn->powers) every pass also sums its
+ * powers D and P (docs/model.md, "Energy budget"), as the plane's passes do. */
 #include "integrate/dynamics.h"
+#include "model/energy.h"
 #include "model/robot_model.h"
 #include "model/space.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
+#include <stdlib.h>
 
 /* u of a robot at q with goal target (R^3). */
 static inline void space_control(const dynamics *dyn, const double *q, const double *target, double *u)
@@ -67,6 +71,33 @@ static inline int space_limit(const dynamics *dyn, int l, const double *s, const
     return 1;
 }
 
+/* The budget's input power of robot l at state s with input u (space_input's: the law's or
+ * the plugin's, plus the library's inputs), as the plane's dynamics_robot_power and
+ * dynamics_input_power: u . v with the normalized law or a plugin; with the gradient law
+ * (whose u is in E) the library's inputs' power only. */
+static inline double space_input_power(const dynamics *dyn, int l, const double *s, const double *u)
+{
+    if (dyn->law != LAW_GRADIENT) return space_dot(u, s + SPACE_D, SPACE_D);
+    return dyn->inputs ? space_dot(dyn->inputs + SPACE_D * (size_t)l, s + SPACE_D, SPACE_D) : 0;
+}
+
+/* The actuator limit's power (scale - 1)(u - f) . v where it binds (0 elsewhere), as the
+ * plane's dynamics_limit_power: the budget's input P counts it. */
+static inline double space_limit_power(const dynamics *dyn, int l, const double *s, const double *u, const double *f)
+{
+    double a[SPACE_D], most = dyn->max_acceleration * dyn->mass[l];
+    space_sub(u, f, a, SPACE_D);
+    double norm2 = space_dot(a, a, SPACE_D);
+    if (!(norm2 > most * most)) return 0;
+    return (most / sqrt(norm2) - 1) * space_dot(a, s + SPACE_D, SPACE_D);
+}
+
+/* The dampers' power (k_d / 2) sum Cd^2 of the counted edges at dyn->states (0 without k_d). */
+static inline double space_damper_power(const dynamics *dyn)
+{
+    return energy_part_damper_power_3d(dyn->part, dyn->states);
+}
+
 /* The single integrator (state (q, 0)): dq/dt = w = (u - f) / c, the velocity slots' rates
  * 0; the powers (when on) as the plane's kinematic pass: D = c |w|^2, P = u . w (normalized). */
 static void space_single_derivative(dynamics *dyn, const double *states, const double *force, double *ydot_owned)
@@ -102,8 +133,9 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
         dyn->evaluations++;
         return;
     }
-    const bool limited = dyn->limited;
+    const bool limited = dyn->limited, powers = dyn->powers;
     long saturated = 0;
+    double v2 = 0, input = 0;
     for (int l = 0; l < dyn->n_owned; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
         double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
@@ -113,9 +145,38 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
             d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];
         }
         if (limited) saturated += space_limit(dyn, l, s, u, f, d);
+        if (powers) {
+            v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
+            input += space_input_power(dyn, l, s, u);
+            if (limited) input += space_limit_power(dyn, l, s, u, f);
+        }
     }
+    if (powers) dynamics_set_power(dyn, v2, space_damper_power(dyn), input);
     dyn->saturated += saturated;
     dyn->evaluations++;
+}
+
+void dynamics_space_powers(dynamics *dyn, double power[2])
+{
+    /* a pass of its own into scratch (ARKode's direction, or a buffer): the same bits as a
+     * step's first stage from these states; not an evaluation, no edge tracking, no
+     * saturation counted */
+    double *scratch = dyn->direction;
+    double *ydot = scratch ? scratch : calloc(SPACE_STATE * (size_t)(dyn->n_owned > 0 ? dyn->n_owned : 1), sizeof *ydot);
+    if (ydot) {
+        long evaluations = dyn->evaluations, saturated = dyn->saturated;
+        double *track_max = dyn->track_max;
+        int *track_at = dyn->track_at;
+        dyn->track_max = NULL;
+        dynamics_space_derivative(dyn, ydot);
+        dyn->evaluations = evaluations;
+        dyn->saturated = saturated;
+        dyn->track_max = track_max;
+        dyn->track_at = track_at;
+    }
+    if (!scratch) free(ydot);
+    power[0] = dyn->power[0];
+    power[1] = dyn->power[1];
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -139,7 +200,14 @@ void dynamics_space_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *y
             if (dyn->law != LAW_GRADIENT) input += space_dot(u, s + SPACE_D, SPACE_D);
         }
     }
-    if (dyn->powers) dynamics_set_power(dyn, v2, 0, input); /* (the dampers' power of k_d: not yet in 3-D) */
+    if (!dyn->powers) return;
+    /* the dampers' power needs the other ends of the edges: a share of its own, as the plane's */
+    double damper = 0;
+    if (dyn->part->damping != 0) {
+        dynamics_share(dyn, y_owned);
+        damper = space_damper_power(dyn);
+    }
+    dynamics_set_power(dyn, v2, damper, input);
 }
 
 /* d(q)/dt = the velocities of x, d(v)/dt = -dyn->force / m (the stiff part and, linear in
@@ -182,7 +250,7 @@ void dynamics_space_hold(dynamics *dyn)
     formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
     dyn->track_max = NULL;
     dyn->track_at = NULL;
-    dyn->held_damper = 0; /* (the dampers' power of k_d: not yet in 3-D) */
+    dyn->held_damper = dyn->powers ? space_damper_power(dyn) : 0; /* held from the sample, like the forces */
     const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
     for (int l = 0; l < dyn->n_owned; ++l) {
         double u[SPACE_D];

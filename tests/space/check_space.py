@@ -221,8 +221,6 @@ def mode_config(args):
           done.stderr[-1500:])
     # what is not yet 3-D: each refused, named, at once
     features = [("potential.gradient", 'potential.gradient="probe"'),
-                ("simulation.stability", 'simulation.stability="warn"'),
-                ("simulation.diagnostics", "simulation.diagnostics=true"),
                 ("start.rotation", "start.rotation=0.5"),
                 ("simulation.contact", 'simulation.contact="count"')]
     sets = [s for _, s in features]
