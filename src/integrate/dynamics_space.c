@@ -24,6 +24,13 @@
 static inline void space_control(const dynamics *dyn, const double *q, const double *target, double *u)
 {
     double w[SPACE_D];
+    if (dyn->law != LAW_NORMALIZED && dyn->pot->type == POTENTIAL_QUADRATIC && dyn->pot->gradient != GRADIENT_CENTRAL) {
+        /* the quadratic well's analytic gradient q - target inline (potential_gradient_3d's
+         * operations: the same bits without a call a robot) */
+        for (int c = 0; c < SPACE_D; ++c)
+            u[c] = -dyn->gain * (q[c] - target[c]);
+        return;
+    }
     if (dyn->law == LAW_NORMALIZED) {
         potential_descent_3d(dyn->pot, q, target, w);
         for (int c = 0; c < SPACE_D; ++c)

@@ -20,29 +20,44 @@ static inline void track_edge(double r2, double d, int k, double *max_error, int
     }
 }
 
-static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
-                               double *restrict force, double *max_error, int *at, int dimension)
+/* One pass over the edges; with_damping and tracking are constants of each caller, so
+ * that the loop carries neither test (the same operations in the same order either way). */
+static inline void forces_loop(const formation_part *part, const double *restrict states, double *restrict force,
+                               double *max_error, int *at, int dimension, bool with_damping, bool tracking)
 {
     const double ks = part->stiffness, kd = part->damping;
-    const int stride = 2 * dimension;
-    memset(force, 0, (size_t)dimension * (size_t)n_local * sizeof *force);
+    const size_t stride = 2 * (size_t)dimension, width = (size_t)dimension;
     for (int k = 0; k < part->n_edges; ++k) {
-        const int i = part->edge[k].i, j = part->edge[k].j;
-        const double *si = states + (size_t)stride * (size_t)i, *sj = states + (size_t)stride * (size_t)j;
-        const double d = part->edge[k].rest;
+        const formation_edge *e = &part->edge[k];
+        const double *si = states + stride * (size_t)e->i, *sj = states + stride * (size_t)e->j;
+        double *restrict fi = force + width * (size_t)e->i, *restrict fj = force + width * (size_t)e->j;
+        const double d = e->rest;
         double r[SPACE_D], s[SPACE_D];
         space_sub(si, sj, r, dimension);
         double r2 = space_dot(r, r, dimension), magnitude = ks * (r2 - d * d);
-        if (kd != 0) {
+        if (with_damping) {
             space_sub(si + dimension, sj + dimension, s, dimension);
             magnitude += kd * 2 * space_dot(r, s, dimension);
         }
         for (int c = 0; c < dimension; ++c) {
-            force[(size_t)dimension * (size_t)i + (size_t)c] += magnitude * r[c];
-            force[(size_t)dimension * (size_t)j + (size_t)c] -= magnitude * r[c];
+            fi[c] += magnitude * r[c];
+            fj[c] -= magnitude * r[c];
         }
-        if (max_error && formation_part_counts(part, k)) track_edge(r2, d, k, max_error, at);
+        if (tracking && formation_part_counts(part, k)) track_edge(r2, d, k, max_error, at);
     }
+}
+
+static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
+                               double *restrict force, double *max_error, int *at, int dimension)
+{
+    memset(force, 0, (size_t)dimension * (size_t)n_local * sizeof *force);
+    const bool damping = part->damping != 0;
+    if (max_error)
+        forces_loop(part, states, force, max_error, at, dimension, damping, true);
+    else if (damping)
+        forces_loop(part, states, force, NULL, NULL, dimension, true, false);
+    else
+        forces_loop(part, states, force, NULL, NULL, dimension, false, false);
 }
 
 void formation_part_forces_3d(const formation_part *part, const double *states, int n_local, double *force,
