@@ -2,7 +2,8 @@
 """Checks that the Robot*.dat files of several output directories are byte-identical
 (the decomposition test: the same run on 1, 2 and 3 ranks). Identical files are not
 enough: each of the first directory's files must hold at least one row and only rows of
-5 finite numbers with increasing times (the same NaN on every decomposition fails)."""
+finite numbers, as many as its "# columns:" header names (t x vx y vy: 5; in 3-D, with
+z vz: 7), with increasing times (the same NaN on every decomposition fails)."""
 import math
 import pathlib
 import sys
@@ -12,15 +13,18 @@ def invalid(path):
     """why path is not a valid Robot*.dat file, or None"""
     rows = 0
     last = -math.inf
+    width = 5
     for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+        if line.startswith("# columns:"):
+            width = len(line.split(":", 1)[1].split())
         if line.startswith("#"):
             continue
         try:
             values = [float(v) for v in line.split()]
         except ValueError:
             return f"{path}:{lineno}: not a number in {line!r}"
-        if len(values) != 5 or not all(math.isfinite(v) for v in values):
-            return f"{path}:{lineno}: expected 5 finite numbers, got {line!r}"
+        if len(values) != width or not all(math.isfinite(v) for v in values):
+            return f"{path}:{lineno}: expected {width} finite numbers, got {line!r}"
         if not values[0] > last:
             return f"{path}:{lineno}: time {values[0]!r} does not increase"
         last = values[0]

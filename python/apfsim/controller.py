@@ -7,15 +7,15 @@ side (each RK4 stage), on every rank for the robots that rank owns.
         return -state.gain * state.gradient()        # the built-in gradient law
     apfsim.Run(config, controller=gradient_law, ...)
 
-The function gets a ControllerState and returns u as an array of shape (n_owned, 2) (any
-array-like of that shape). An exception stops the run at that step (apfsim.Error with
+The function gets a ControllerState and returns u as an array of shape (n_owned, d) (any
+array-like of that shape; d = state.dimension, 2, or 3 in a 3-D run). An exception stops the run at that step (apfsim.Error with
 code ERR_RUN on every rank, the exception's text in its message)."""
 import ctypes
 import traceback
 
 import numpy as np
 
-ABI_VERSION = 1  # APF_CONTROLLER_ABI_VERSION of include/apfsim/controller.h
+ABI_VERSION = 2  # APF_CONTROLLER_ABI_VERSION of include/apfsim/controller.h (2: the context's dimension)
 
 
 class _Edge(ctypes.Structure):
@@ -44,7 +44,8 @@ class _Context(ctypes.Structure):
                 ("t_end", ctypes.c_double), ("step", ctypes.c_double), ("settings_file", ctypes.c_char_p),
                 ("settings_line", ctypes.c_int), ("get_double", ctypes.c_void_p), ("get_int", ctypes.c_void_p),
                 ("get_string", ctypes.c_void_p), ("get_vector", ctypes.c_void_p), ("gradient", _GRADIENT),
-                ("potential", _POTENTIAL), ("message", ctypes.c_char * 1024), ("host", ctypes.c_void_p)]
+                ("potential", _POTENTIAL), ("message", ctypes.c_char * 1024), ("host", ctypes.c_void_p),
+                ("dimension", ctypes.c_int)]
 
 
 _INIT = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p)
@@ -64,9 +65,10 @@ class ControllerState:
 
     time        t of the evaluation (an RK4 stage: t_n + c_s h)
     indices     int64 (n_owned,): the owned robots' global indices, increasing
-    q, v        (n_owned, 2): their positions and velocities
+    dimension   the run's space: 2, or 3 (simulation.dimension = 3)
+    q, v        (n_owned, dimension): their positions and velocities
     mass        (n_owned,)
-    gradient(q=None)   grad phi at q (default: the robots' own positions), (n_owned, 2),
+    gradient(q=None)   grad phi at q (default: the robots' own positions), (n_owned, dimension),
                 each row at that robot's own goal (the run's potential, potential.gradient)
     potential(q=None)  phi, (n_owned,)
     gain, friction     control.gain (k_f), control.damping (c: apfsim applies -c v itself)
@@ -82,12 +84,13 @@ class ControllerState:
         c = context.contents
         s = state.contents
         n, n_local, offset = s.n_owned, s.n_local, s.owned_offset
-        local = np.ctypeslib.as_array(s.states, shape=(n_local, 4)) if n_local else np.zeros((0, 4))
+        d = self.dimension = c.dimension
+        local = np.ctypeslib.as_array(s.states, shape=(n_local, 2 * d)) if n_local else np.zeros((0, 2 * d))
         local.flags.writeable = False
         self.time = s.time
         self.owned_offset = offset
         self.local_indices = np.ctypeslib.as_array(s.global_, shape=(n_local,)) if n_local else np.zeros(0, np.int64)
-        self.local_q, self.local_v = local[:, 0:2], local[:, 2:4]
+        self.local_q, self.local_v = local[:, 0:d], local[:, d:2 * d]
         self.indices = self.local_indices[offset:offset + n]
         self.q, self.v = self.local_q[offset:offset + n], self.local_v[offset:offset + n]
         self.mass = np.ctypeslib.as_array(s.mass, shape=(n,)) if n else np.zeros(0)
@@ -104,22 +107,27 @@ class ControllerState:
 
     def gradient(self, q=None):
         q = self.q if q is None else np.asarray(q, dtype=float)
-        grad = np.empty((len(self.indices), 2))
-        point, out = (ctypes.c_double * 2)(), (ctypes.c_double * 2)()
+        d = self.dimension
+        grad = np.empty((len(self.indices), d))
+        point, out = (ctypes.c_double * d)(), (ctypes.c_double * d)()
         helper = self._context.contents.gradient
         for l in range(len(grad)):
-            point[0], point[1] = q[l, 0], q[l, 1]
+            for c in range(d):
+                point[c] = q[l, c]
             helper(self._context, l, point, out)
-            grad[l, 0], grad[l, 1] = out[0], out[1]
+            for c in range(d):
+                grad[l, c] = out[c]
         return grad
 
     def potential(self, q=None):
         q = self.q if q is None else np.asarray(q, dtype=float)
-        point = (ctypes.c_double * 2)()
+        d = self.dimension
+        point = (ctypes.c_double * d)()
         helper = self._context.contents.potential
         values = np.empty(len(self.indices))
         for l in range(len(values)):
-            point[0], point[1] = q[l, 0], q[l, 1]
+            for c in range(d):
+                point[c] = q[l, c]
             values[l] = helper(self._context, l, point)
         return values
 
@@ -140,11 +148,11 @@ def make_table(function):
         context = ctypes.cast(ctx, ctypes.POINTER(_Context))
         try:
             view = ControllerState(context, state)
-            n = len(view.indices)
+            n, d = len(view.indices), view.dimension
             result = np.asarray(function(view), dtype=float)
-            if result.shape != (n, 2):
-                return _fail(context, f"the Python controller returned u of shape {result.shape}, expected ({n}, 2)")
-            out = np.ctypeslib.as_array(u, shape=(n, 2)) if n else np.zeros((0, 2))
+            if result.shape != (n, d):
+                return _fail(context, f"the Python controller returned u of shape {result.shape}, expected ({n}, {d})")
+            out = np.ctypeslib.as_array(u, shape=(n, d)) if n else np.zeros((0, d))
             out[...] = result
             return 0
         except BaseException as error:  # noqa: BLE001 - any exception stops the run with its text

@@ -87,6 +87,25 @@ add_test(NAME python_controller_identical
 set_tests_properties(python_executable_gradient python_controller PROPERTIES FIXTURES_SETUP python_controller)
 set_tests_properties(python_controller_identical PROPERTIES FIXTURES_REQUIRED python_controller)
 
+# ... and in 3-D (configs/3d/case2_tetrahedron.cfg: u of 3 a robot, the context's dimension)
+set(tetrahedron configs/3d/case2_tetrahedron.cfg)
+set(gradient_3d control.law=gradient simulation.t_end=2 simulation.steps=4000 simulation.diagnostics=true
+                simulation.output_every=1)
+set(gradient_3d_args)
+foreach(set IN LISTS gradient_3d)
+  list(APPEND gradient_3d_args --set ${set})
+endforeach()
+apfsim_mpi_test(python_executable_gradient_3d 3 -q ${tetrahedron} ${gradient_3d_args} -o ${dir}/executable_gradient_3d)
+apfsim_checked_test(python_controller_3d EXPECT_STDOUT "python controller: 0 problems on 3 ranks"
+                    REJECT "Traceback" CLEAN ${dir}/controller_3d
+                    COMMAND ${python_run} ${CMAKE_CURRENT_SOURCE_DIR}/controller.py ${tetrahedron} ${dir}/controller_3d
+                            ${gradient_3d})
+add_test(NAME python_controller_3d_identical
+         COMMAND ${APFSIM_VENV_PYTHON} ${PROJECT_SOURCE_DIR}/tests/same_files.py ${dir}/executable_gradient_3d
+                 ${dir}/controller_3d/gradient)
+set_tests_properties(python_executable_gradient_3d python_controller_3d PROPERTIES FIXTURES_SETUP python_controller_3d)
+set_tests_properties(python_controller_3d_identical PROPERTIES FIXTURES_REQUIRED python_controller_3d)
+
 # ... and on a 10^4-robot spread swarm (100 x 100 grid, radius edges, ghosts) on 3 ranks
 set(swarm_sets robots.rows=100 robots.cols=100 simulation.t_end=0.1 simulation.steps=100 simulation.output_every=10
                simulation.output_format=text)
@@ -110,10 +129,10 @@ set(python_tests python_executable_case2 python_case2_pieces python_case2_identi
                  python_context_manager python_restart python_executable_swarm_10k python_swarm_10k
                  python_swarm_10k_identical python_installed_swarm_10k python_installed_swarm_10k_identical
                  python_contact_metrics python_driver python_inputs python_space python_executable_gradient python_controller
-                 python_controller_identical python_executable_swarm python_controller_swarm
+                 python_controller_identical python_executable_gradient_3d python_controller_3d python_controller_3d_identical python_executable_swarm python_controller_swarm
                  python_controller_swarm_identical)
 set_property(TEST python_case2_pieces python_bad_config python_context_manager python_restart python_swarm_10k
-             python_contact_metrics python_driver python_inputs python_space python_controller python_controller_swarm APPEND PROPERTY ENVIRONMENT
+             python_contact_metrics python_driver python_inputs python_space python_controller python_controller_3d python_controller_swarm APPEND PROPERTY ENVIRONMENT
              APFSIM_LIBRARY=$<TARGET_FILE:apfsim_shared>)
 set_property(TEST ${python_tests} APPEND PROPERTY LABELS python)
 apfsim_needs(openmpi ${python_tests})

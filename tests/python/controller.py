@@ -32,7 +32,7 @@ def main():
                     quiet=True, controller=gradient_law) as run:
         run.step(run.last_step)
         owned = set(int(k) for k in run.global_indices)
-        steps = run.last_step
+        steps, robots = run.last_step, run.robot_count
     # RK4: 4 evaluations a step (stage times t_n, t_n + h/2 twice, t_n + h), and one for the
     # energy budget's last row (diagnostics.dat's input power at t_end: no step follows it)
     if seen["calls"] != 4 * steps + 1:
@@ -43,13 +43,13 @@ def main():
     if any(b < a - 1e-12 for a, b in zip(seen["times"], seen["times"][1:])):
         problems.append("the controller's times decrease")
     all_seen = comm.allgather(sorted(seen["indices"]))
-    if sorted(k for part in all_seen for k in part) != list(range(3)):
+    if sorted(k for part in all_seen for k in part) != list(range(robots)):
         problems.append(f"the ranks' robots {all_seen} are not each robot once")
 
     def failing(state):
         if state.time >= 0.01:
             raise RuntimeError("the test controller gives up")
-        return np.zeros((len(state.indices), 2))
+        return np.zeros((len(state.indices), state.dimension))
 
     def wrong_shape(state):
         return np.zeros(3)
