@@ -537,69 +537,33 @@ static const double *whole_robots_of(void *context, long t, long *count)
     return w->xy + w->stride * (size_t)w->tiles->first[t];
 }
 
+/* The random layout, whole: the tiles of each colour in order (4 colours of m^2 tiles in
+ * the plane, 8 of m^3 in 3-D: layout_tile_colors, layout_tile_count). */
 static int make_random(apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
-    if (layout_checked_count(p, source, diag) < 0 || allocate(p, g->count, source, diag) != 0) return -1;
-    layout_tiles tiles = {0};
-    double *xy = malloc(2 * (size_t)g->count * sizeof *xy);
-    long *placed = NULL;
-    if (!xy || layout_tiles_plan(g, &tiles) != 0 || !(placed = calloc((size_t)(tiles.m * tiles.m), sizeof *placed))) {
-        diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%ld robots)", g->count);
-        free(xy);
-        if (tiles.first) layout_tiles_destroy(&tiles);
-        return -1;
-    }
-    whole_tiles whole = {&tiles, xy, placed, 2};
-    long done = 0, count = tiles.m * tiles.m;
-    int status = 0;
-    for (int color = 0; color < 4 && status == 0; ++color)
-        for (long t = 0; t < count && status == 0; ++t) {
-            if (layout_tile_color(&tiles, t) != color) continue;
-            long n = tiles.first[t + 1] - tiles.first[t];
-            long got = layout_tile_place(g, &tiles, t, whole_robots_of, &whole, xy + 2 * tiles.first[t]);
-            placed[t] = got;
-            done += got;
-            if (got < n) {
-                layout_random_failure(p, source, done, diag);
-                status = -1;
-            }
-        }
-    for (long k = 0; k < g->count && status == 0; ++k) {
-        p->robots[k].position[0] = xy[2 * k];
-        p->robots[k].position[1] = xy[2 * k + 1];
-    }
-    free(xy);
-    free(placed);
-    layout_tiles_destroy(&tiles);
-    return status;
-}
-
-/* The 3-D random layout, whole: the tiles of each colour in order, as make_random. */
-static int make_random_3d(apf_params *p, const char *source, diagnostics *diag)
-{
-    const apf_layout *g = &p->layout;
+    const int d = p->dimension == 3 ? 3 : 2;
     if (layout_checked_count(p, source, diag) < 0 || allocate(p, g->count, source, diag) != 0 ||
-        allocate_z(p, g->count, source, diag) != 0)
+        (d == 3 && allocate_z(p, g->count, source, diag) != 0))
         return -1;
     layout_tiles tiles = {0};
-    double *xyz = malloc(3 * (size_t)g->count * sizeof *xyz);
+    double *q = malloc((size_t)d * (size_t)g->count * sizeof *q);
     long *placed = NULL;
-    if (!xyz || layout_tiles_plan_3d(g, &tiles) != 0 ||
+    if (!q || (d == 3 ? layout_tiles_plan_3d(g, &tiles) : layout_tiles_plan(g, &tiles)) != 0 ||
         !(placed = calloc((size_t)layout_tile_count(&tiles), sizeof *placed))) {
         diagnostics_add_at(diag, source, g->head.line, "robots", "out of memory (%ld robots)", g->count);
-        free(xyz);
+        free(q);
         if (tiles.first) layout_tiles_destroy(&tiles);
         return -1;
     }
-    whole_tiles whole = {&tiles, xyz, placed, 3};
+    whole_tiles whole = {&tiles, q, placed, (size_t)d};
     long done = 0, count = layout_tile_count(&tiles);
     int status = 0;
     for (int color = 0; color < layout_tile_colors(&tiles) && status == 0; ++color)
         for (long t = 0; t < count && status == 0; ++t) {
             if (layout_tile_color(&tiles, t) != color) continue;
             long n = tiles.first[t + 1] - tiles.first[t];
-            long got = layout_tile_place(g, &tiles, t, whole_robots_of, &whole, xyz + 3 * tiles.first[t]);
+            long got = layout_tile_place(g, &tiles, t, whole_robots_of, &whole, q + (size_t)d * (size_t)tiles.first[t]);
             placed[t] = got;
             done += got;
             if (got < n) {
@@ -608,11 +572,11 @@ static int make_random_3d(apf_params *p, const char *source, diagnostics *diag)
             }
         }
     for (long k = 0; k < g->count && status == 0; ++k) {
-        p->robots[k].position[0] = xyz[3 * k];
-        p->robots[k].position[1] = xyz[3 * k + 1];
-        p->robots_z[k].position = xyz[3 * k + 2];
+        p->robots[k].position[0] = q[(size_t)d * (size_t)k];
+        p->robots[k].position[1] = q[(size_t)d * (size_t)k + 1];
+        if (d == 3) p->robots_z[k].position = q[3 * (size_t)k + 2];
     }
-    free(xyz);
+    free(q);
     free(placed);
     layout_tiles_destroy(&tiles);
     return status;
@@ -985,7 +949,7 @@ int layout_generate(apf_params *params, const char *source, diagnostics *diag)
     case LAYOUT_POLYGON:
         return params->dimension == 3 ? make_closed_form_3d(params, source, diag) : make_polygon(params, source, diag);
     case LAYOUT_RANDOM:
-        return params->dimension == 3 ? make_random_3d(params, source, diag) : make_random(params, source, diag);
+        return make_random(params, source, diag);
     default:
         return make_file(params, source, diag);
     }
