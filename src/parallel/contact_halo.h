@@ -3,7 +3,7 @@
  * halo"), in the manner of LAMMPS' neighbor lists with a skin.
  *
  * A build (collective): every rank's bounding box of its owned robots (one allgather of 4
- * doubles a rank: O(P)), then each rank sends each other rank the owned robots within
+ * doubles a rank, 6 in 3-D: O(P)), then each rank sends each other rank the owned robots within
  * reach = 2 r_max + 2 skin of that rank's box (index, position, radius). Between builds
  * the same robots' positions are sent again, in the same order (exchange_records), and a
  * build is due when some robot moved more than half the skin since the last one (one
@@ -13,7 +13,9 @@
  *
  * Width: the contact search refreshes positions (width 2); the safety filter
  * (integrate/safety_filter.c) positions and velocities at every right-hand-side
- * evaluation (width 4: its robots' stage states), with reach range + 2 skin. */
+ * evaluation (width 4: its robots' stage states), with reach range + 2 skin. In 3-D
+ * (contact_halo_init_space, dim 3) positions and boxes have three components and the
+ * widths are 3 and 6. */
 #ifndef APFSIM_CONTACT_HALO_H
 #define APFSIM_CONTACT_HALO_H
 
@@ -26,9 +28,10 @@ typedef struct contact_halo {
     int size, rank;
     double reach;     /* 2 r_max + 2 skin: the distance from a rank's box within which it needs a robot */
     double half_skin; /* a build is due when a robot moved farther than this since the last */
-    int width;        /* values of a robot's state sent: 2 (position) or 4 (position, velocity) */
+    int dim;          /* 2 or 3: a position's components */
+    int width;        /* values of a robot's state sent: dim (position) or 2 dim (position, velocity) */
     int n_owned;
-    double *built;    /* n_owned x 2: the owned robots' positions at the last build */
+    double *built;    /* n_owned x dim: the owned robots' positions at the last build */
     long *send_counts, *recv_counts; /* size each: robots sent to, received from, each rank */
     long n_send;
     int *send_owned;  /* n_send: the owned robots sent (their owned position), rank by rank */
@@ -48,6 +51,9 @@ int contact_halo_init(contact_halo *h, const apf_comm *comm, int n_owned, double
 /* The same with width values of each state sent (2 or 4). */
 int contact_halo_init_width(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin,
                             int width);
+/* The same in dimension dim (2 or 3), width dim or 2 dim. */
+int contact_halo_init_space(contact_halo *h, const apf_comm *comm, int n_owned, double reach, double half_skin,
+                            int dim, int width);
 void contact_halo_destroy(contact_halo *h);
 
 /* The update in its parts, for a caller that refreshes only when it needs the ghosts'
