@@ -140,6 +140,20 @@ const double *dynamics_model_energy_points(dynamics *dyn);
 /* The 3-D pass (dynamics_space.c; dyn->dimension = 3): ydot of the owned robots from
  * dyn->states, SPACE_STATE doubles a robot. */
 void dynamics_space_derivative(dynamics *dyn, double *ydot_owned);
+/* The same pass in blocks of owned robots, for an integrator that combines each block's
+ * derivatives at once (RK4: no stored slope, the blocks' derivatives in cache): begin (the
+ * forces, a plugin's u, the dampers' power), blocks first .. first + count - 1 in order into
+ * ydot (count robots' derivatives), end. A block reads only its own robots' states (and the
+ * forces of begin): a caller may overwrite the robots of earlier blocks. The same bits as
+ * dynamics_space_derivative. Only where dynamics_space_blocks (the double integrator). */
+typedef struct dynamics_space_pass {
+    long saturated;
+    double v2, input, damper; /* the powers' sums so far (dyn->powers) */
+} dynamics_space_pass;
+bool dynamics_space_blocks(const dynamics *dyn);
+void dynamics_space_pass_begin(dynamics *dyn, dynamics_space_pass *pass);
+void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *ydot);
+void dynamics_space_pass_end(dynamics *dyn, const dynamics_space_pass *pass);
 /* The IMEX split and the step coupling below, in 3-D (dynamics_space.c; the same contracts). */
 void dynamics_space_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned);
 void dynamics_space_rhs_stiff(dynamics *dyn, const double *y_owned, double *ydot_owned);

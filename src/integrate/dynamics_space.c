@@ -128,24 +128,29 @@ static void space_single_derivative(dynamics *dyn, const double *states, const d
     if (dyn->powers) dynamics_set_power(dyn, v2, 0, input);
 }
 
-void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
+bool dynamics_space_blocks(const dynamics *dyn) { return dyn->model == MODEL_DOUBLE_INTEGRATOR; }
+
+void dynamics_space_pass_begin(dynamics *dyn, dynamics_space_pass *pass)
 {
     formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
     dyn->track_max = NULL;
     dyn->track_at = NULL;
     if (dyn->controller) controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control);
+    *pass = (dynamics_space_pass){0};
+    /* the dampers' power reads the other ends of the edges: before any block's caller
+     * overwrites an owned state */
+    if (dyn->powers) pass->damper = space_damper_power(dyn);
+}
+
+void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *ydot)
+{
     const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
-    if (dyn->model == MODEL_SINGLE_INTEGRATOR) {
-        space_single_derivative(dyn, states, force, ydot_owned);
-        dyn->evaluations++;
-        return;
-    }
     const bool limited = dyn->limited, powers = dyn->powers;
     long saturated = 0;
-    double v2 = 0, input = 0;
-    for (int l = 0; l < dyn->n_owned; ++l) {
+    double v2 = pass->v2, input = pass->input;
+    for (int l = first; l < first + count; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
-        double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
+        double *d = ydot + SPACE_STATE * (size_t)(l - first), u[SPACE_D];
         space_input(dyn, l, s, u);
         for (int c = 0; c < SPACE_D; ++c) {
             d[c] = s[SPACE_D + c];
@@ -158,9 +163,29 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
             if (limited) input += space_limit_power(dyn, l, s, u, f);
         }
     }
-    if (powers) dynamics_set_power(dyn, v2, space_damper_power(dyn), input);
-    dyn->saturated += saturated;
+    pass->saturated += saturated;
+    pass->v2 = v2;
+    pass->input = input;
+}
+
+void dynamics_space_pass_end(dynamics *dyn, const dynamics_space_pass *pass)
+{
+    if (dyn->powers) dynamics_set_power(dyn, pass->v2, pass->damper, pass->input);
+    dyn->saturated += pass->saturated;
     dyn->evaluations++;
+}
+
+void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
+{
+    dynamics_space_pass pass;
+    dynamics_space_pass_begin(dyn, &pass);
+    if (dyn->model == MODEL_SINGLE_INTEGRATOR) {
+        space_single_derivative(dyn, dynamics_owned_any(dyn), dyn->force + SPACE_D * (size_t)dyn->offset, ydot_owned);
+        dyn->evaluations++;
+        return;
+    }
+    dynamics_space_pass_block(dyn, &pass, 0, dyn->n_owned, ydot_owned);
+    dynamics_space_pass_end(dyn, &pass);
 }
 
 void dynamics_space_powers(dynamics *dyn, double power[2])

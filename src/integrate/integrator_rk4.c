@@ -10,6 +10,7 @@
  * With the energy budget on, the integrals dyn->work are extra states of the same stages,
  * from the powers each stage's derivative pass sums: no evaluation of their own. */
 #include "integrate/integrator_rk4.h"
+#include "model/space.h"
 
 #include <stdbool.h>
 #include <stdio.h>
@@ -151,6 +152,7 @@ static stage_function *const stage_functions[PASS_VARIANTS][RK4_STAGE_COUNT] = {
 #undef RK4_STAGE
 
 static void combine_slope(rk4 *rk, int s, double *out);
+static void space_stage(rk4 *rk, int s);
 
 /* Stage s from dyn->states: its variant's specialized pass (the double integrator), or the
  * kinematic models' pass into the slope, then combined (dynamics_model.c). */
@@ -159,6 +161,11 @@ static void stage_pass(rk4 *rk, int s)
     dynamics *dyn = rk->base.dyn;
     if (dyn->controller) /* the plugin's time: the stage's node */
         dyn->time = params_time(rk->base.params, rk->base.step) + rk4_classic.c[s] * rk->h;
+    if (dyn->general_pass && !rk->slope) { /* the 3-D double integrator, in blocks */
+        space_stage(rk, s);
+        if (dyn->powers) work_stage(rk, s);
+        return;
+    }
     if (dyn->general_pass) {
         dynamics_general_derivative(dyn, rk->slope);
         if (dyn->powers) work_stage(rk, s);
@@ -217,6 +224,37 @@ static void combine_slope(rk4 *rk, int s, double *out)
     case 2: combine_all(2, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, out); break;
     default: combine_all(LAST, rk->h, rk->n, rk->slope, rk->base.y, rk->sum, out); break;
     }
+}
+
+/* n doubles of stage s's derivative k combined (a block's, at its offset). */
+static void combine_block(int s, double h, int n, const double *k, double *y, double *sum, double *out)
+{
+    switch (s) { /* one specialized loop per stage */
+    case 0: combine_all(0, h, n, k, y, sum, out); break;
+    case 1: combine_all(1, h, n, k, y, sum, out); break;
+    case 2: combine_all(2, h, n, k, y, sum, out); break;
+    default: combine_all(LAST, h, n, k, y, sum, out); break;
+    }
+}
+
+/* A 3-D stage in blocks of robots (dynamics_space_pass_*): each block's derivatives, in a
+ * buffer that stays in cache, combined at once; the next stage's state written in the
+ * owned states after the block read them. The same arithmetic as combine_slope's. */
+enum { SPACE_BLOCK_ROBOTS = 64 };
+static void space_stage(rk4 *rk, int s)
+{
+    dynamics *dyn = rk->base.dyn;
+    double block[SPACE_BLOCK_ROBOTS * SPACE_STATE];
+    double *out = dynamics_owned_any(dyn);
+    dynamics_space_pass pass;
+    dynamics_space_pass_begin(dyn, &pass);
+    for (int first = 0; first < dyn->n_owned; first += SPACE_BLOCK_ROBOTS) {
+        int count = dyn->n_owned - first < SPACE_BLOCK_ROBOTS ? dyn->n_owned - first : SPACE_BLOCK_ROBOTS;
+        dynamics_space_pass_block(dyn, &pass, first, count, block);
+        size_t at = SPACE_STATE * (size_t)first;
+        combine_block(s, rk->h, SPACE_STATE * count, block, rk->base.y + at, rk->sum + at, out + at);
+    }
+    dynamics_space_pass_end(dyn, &pass);
 }
 
 /* Stage s at the stage state `from`: the held derivative into slope, then combined. */
@@ -296,7 +334,9 @@ integrator *rk4_create(const apf_params *params, dynamics *dyn, double *y, diagn
     int n = dyn->stride * dyn->n_owned;
     size_t size = n > 0 ? (size_t)n : 1;
     bool held = params->coupling == COUPLING_STEP; /* stage coupling builds its stages in place */
-    bool sloped = held || dyn->general_pass; /* a kinematic model's or 3-D pass stores its slope */
+    /* a kinematic model's or the 3-D single integrator's pass stores its slope; the 3-D
+     * double integrator's combines its blocks (space_stage) */
+    bool sloped = held || (dyn->general_pass && !(dyn->dimension == 3 && dynamics_space_blocks(dyn)));
     if (rk) {
         rk->slope = sloped ? calloc(size, sizeof *rk->slope) : NULL;
         rk->sum = calloc(size, sizeof *rk->sum);
