@@ -152,7 +152,7 @@ typedef struct dynamics_space_pass {
 } dynamics_space_pass;
 bool dynamics_space_blocks(const dynamics *dyn);
 void dynamics_space_pass_begin(dynamics *dyn, dynamics_space_pass *pass);
-void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *ydot);
+void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *restrict ydot);
 void dynamics_space_pass_end(dynamics *dyn, const dynamics_space_pass *pass);
 /* The IMEX split and the step coupling below, in 3-D (dynamics_space.c; the same contracts). */
 void dynamics_space_rhs_nonstiff(dynamics *dyn, const double *y_owned, double *ydot_owned);

@@ -20,11 +20,17 @@
 #include <stddef.h>
 #include <stdlib.h>
 
+/* Whether u is the quadratic well's analytic gradient law (space_control's inline case). */
+static inline bool space_quadratic_law(const dynamics *dyn)
+{
+    return dyn->law != LAW_NORMALIZED && dyn->pot->type == POTENTIAL_QUADRATIC && dyn->pot->gradient != GRADIENT_CENTRAL;
+}
+
 /* u of a robot at q with goal target (R^3). */
 static inline void space_control(const dynamics *dyn, const double *q, const double *target, double *u)
 {
     double w[SPACE_D];
-    if (dyn->law != LAW_NORMALIZED && dyn->pot->type == POTENTIAL_QUADRATIC && dyn->pot->gradient != GRADIENT_CENTRAL) {
+    if (space_quadratic_law(dyn)) {
         /* the quadratic well's analytic gradient q - target inline (potential_gradient_3d's
          * operations: the same bits without a call a robot) */
         for (int c = 0; c < SPACE_D; ++c)
@@ -142,20 +148,32 @@ void dynamics_space_pass_begin(dynamics *dyn, dynamics_space_pass *pass)
     if (dyn->powers) pass->damper = space_damper_power(dyn);
 }
 
-void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *ydot)
+/* A block's loop; plain (a constant where inlined): the quadratic gradient law alone, no
+ * plugin, inputs, limit or powers, so the loop tests none of them (the same operations). */
+static inline __attribute__((always_inline)) void pass_block(dynamics *dyn, dynamics_space_pass *pass, int first,
+                                                             int count, double *restrict ydot, bool plain)
 {
     const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    const double damping = dyn->damping, gain = dyn->gain, *const mass = dyn->mass; /* ydot aliases none */
+    const double *const goal = dyn->goal, *const target = dyn->target;
     const bool limited = dyn->limited, powers = dyn->powers;
     long saturated = 0;
     double v2 = pass->v2, input = pass->input;
     for (int l = first; l < first + count; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
-        double *d = ydot + SPACE_STATE * (size_t)(l - first), u[SPACE_D];
-        space_input(dyn, l, s, u);
+        double *restrict d = ydot + SPACE_STATE * (size_t)(l - first), u[SPACE_D];
+        if (plain) {
+            const double *to = goal ? goal + SPACE_D * (size_t)l : target;
+            for (int c = 0; c < SPACE_D; ++c)
+                u[c] = -gain * (s[c] - to[c]);
+        } else {
+            space_input(dyn, l, s, u);
+        }
         for (int c = 0; c < SPACE_D; ++c) {
             d[c] = s[SPACE_D + c];
-            d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];
+            d[SPACE_D + c] = (u[c] - damping * s[SPACE_D + c] - f[c]) / mass[l];
         }
+        if (plain) continue;
         if (limited) saturated += space_limit(dyn, l, s, u, f, d);
         if (powers) {
             v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
@@ -166,6 +184,14 @@ void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int fir
     pass->saturated += saturated;
     pass->v2 = v2;
     pass->input = input;
+}
+
+void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *restrict ydot)
+{
+    if (!dyn->controller && !dyn->inputs && !dyn->limited && !dyn->powers && space_quadratic_law(dyn))
+        pass_block(dyn, pass, first, count, ydot, true);
+    else
+        pass_block(dyn, pass, first, count, ydot, false);
 }
 
 void dynamics_space_pass_end(dynamics *dyn, const dynamics_space_pass *pass)

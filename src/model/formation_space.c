@@ -47,6 +47,45 @@ static inline void forces_loop(const formation_part *part, const double *restric
     }
 }
 
+/* x and y of a robot's vector as one pair of doubles (SSE2's width, which every x86-64 and
+ * AArch64 has): the same IEEE operations per component as the scalar loop, so the same bits,
+ * in half the instructions of x and y. */
+typedef double xy_pair __attribute__((vector_size(2 * sizeof(double))));
+static inline xy_pair load_xy(const double *p)
+{
+    xy_pair v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void store_xy(double *p, xy_pair v) { memcpy(p, &v, sizeof v); }
+
+/* forces_loop in R^3 without tracking: x, y paired, z alone; the sums in the scalar
+ * loop's order ((x x + y y) + z z). */
+static inline void forces_loop_paired(const formation_part *part, const double *restrict states,
+                                      double *restrict force, bool with_damping)
+{
+    const double ks = part->stiffness, kd = part->damping;
+    for (int k = 0; k < part->n_edges; ++k) {
+        const formation_edge *e = &part->edge[k];
+        const double *si = states + SPACE_STATE * (size_t)e->i, *sj = states + SPACE_STATE * (size_t)e->j;
+        double *restrict fi = force + SPACE_D * (size_t)e->i, *restrict fj = force + SPACE_D * (size_t)e->j;
+        const double d = e->rest;
+        const xy_pair r = load_xy(si) - load_xy(sj), r_squared = r * r;
+        const double rz = si[2] - sj[2];
+        double r2 = r_squared[0] + r_squared[1] + rz * rz, magnitude = ks * (r2 - d * d);
+        if (with_damping) {
+            const xy_pair rs = r * (load_xy(si + SPACE_D) - load_xy(sj + SPACE_D));
+            magnitude += kd * 2 * (rs[0] + rs[1] + rz * (si[SPACE_D + 2] - sj[SPACE_D + 2]));
+        }
+        const xy_pair push = magnitude * r;
+        const double push_z = magnitude * rz;
+        store_xy(fi, load_xy(fi) + push);
+        fi[2] += push_z;
+        store_xy(fj, load_xy(fj) - push);
+        fj[2] -= push_z;
+    }
+}
+
 static inline void forces_pass(const formation_part *part, const double *restrict states, int n_local,
                                double *restrict force, double *max_error, int *at, int dimension)
 {
@@ -55,9 +94,9 @@ static inline void forces_pass(const formation_part *part, const double *restric
     if (max_error)
         forces_loop(part, states, force, max_error, at, dimension, damping, true);
     else if (damping)
-        forces_loop(part, states, force, NULL, NULL, dimension, true, false);
+        forces_loop_paired(part, states, force, true);
     else
-        forces_loop(part, states, force, NULL, NULL, dimension, false, false);
+        forces_loop_paired(part, states, force, false);
 }
 
 void formation_part_forces_3d(const formation_part *part, const double *states, int n_local, double *force,
