@@ -166,11 +166,10 @@ static int names_add(name_table *table, int i)
 
 /* Settings under which each rank can make its share of a generated swarm (params.h,
  * APF_SPREAD_MIN_ROBOTS): a layout group, a ghosted exchange, radius or nearest edges;
- * in 3-D a grid (its layers) with radius edges. */
+ * the same in 3-D (a grid with its layers, the polygon, random ball or box, a file with z). */
 static bool spreadable(const apf_params *p)
 {
-    bool space_ok = p->dimension != 3 || (p->layout.kind == LAYOUT_GRID && p->graph.kind == GRAPH_RADIUS);
-    return space_ok && p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
+    return p->layout.head.given && p->exchange != EXCHANGE_ALLGATHER && p->edges_kind == EDGES_GENERATED &&
            p->graph.kind != GRAPH_DELAUNAY;
 }
 
@@ -178,7 +177,7 @@ static bool spreadable(const apf_params *p)
 static apf_index spread_count(const apf_params *p)
 {
     apf_index plane = layout_count(&p->layout);
-    if (p->dimension != 3 || plane <= 0) return plane;
+    if (p->dimension != 3 || p->layout.kind != LAYOUT_GRID || plane <= 0) return plane;
     return p->layout.layers > APF_ROBOTS_MAX / plane ? APF_ROBOTS_MAX + 1 : plane * p->layout.layers;
 }
 
@@ -188,7 +187,7 @@ static void check_robots(check_context *ctx, name_table *names)
     /* grid, polygon, random: made at setup, each rank its share; named r<k>: unique */
     if (spreadable(p) && p->layout.kind != LAYOUT_FILE && spread_count(p) >= APF_SPREAD_MIN_ROBOTS) {
         apf_index count = layout_checked_count(p, ctx->source, ctx->diag);
-        if (count > 0 && p->dimension == 3) { /* the layers of the plane's count */
+        if (count > 0 && p->dimension == 3 && p->layout.kind == LAYOUT_GRID) { /* the layers of the plane's count */
             count = spread_count(p);
             if (count > APF_ROBOTS_MAX) {
                 report(ctx, p->layout.head.line, "robots.layers",

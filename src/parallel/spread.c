@@ -39,7 +39,7 @@ static int fits_rank(const apf_comm *comm, const apf_params *p, long count, long
 
 /* The owned robots' initial states (*states: 4 doubles a robot, 6 in 3-D, in local order)
  * from their records (owned robots in index order in w->known) and a file's velocities
- * (velocity, or NULL: the layout's). Collective: 0, or -1 on every rank. */
+ * (velocity: 2 a robot, 3 in 3-D; or NULL: the layout's). Collective: 0, or -1 on every rank. */
 static int make_states(const apf_comm *comm, const apf_params *p, const spread_work *w, const double *velocity,
                        const partition *pt, double **states)
 {
@@ -49,10 +49,10 @@ static int make_states(const apf_comm *comm, const apf_params *p, const spread_w
     for (long t = 0, l = 0; t < w->n_known; ++t)
         if (w->known[t].rank == pt->rank) {
             double *y = *states + stride * l;
-            if (stride == 6) { /* x, y, z, vx, vy, vz: a 3-D grid's (no file layout in 3-D) */
+            if (stride == 6) { /* x, y, z, vx, vy, vz */
                 for (int c = 0; c < 3; ++c) {
                     y[c] = w->known[t].q[c];
-                    y[3 + c] = p->layout.velocity[c];
+                    y[3 + c] = velocity ? velocity[3 * l + c] : p->layout.velocity[c];
                 }
                 ++l;
                 continue;
@@ -89,10 +89,10 @@ int spread_build(const apf_comm *comm, apf_params *p, spread_file *rows, partiti
     }
     int status = spread_make_block(comm, p, rows, &mine, &count, held, diag);
     if (status != SPREAD_OK) return status;
-    long n_owned = spread_sort_to_owners(comm, p, mine, count, &owned, held);
+    long n_owned = spread_sort_to_owners(comm, p, mine, count, &owned, w.box, held);
     if (n_owned < 0) goto out_of_memory;
     if (rows) {
-        velocity = apf_calloc(2 * (size_t)n_owned, sizeof *velocity);
+        velocity = apf_calloc((p->dimension == 3 ? 3 : 2) * (size_t)n_owned, sizeof *velocity);
         if (!exchange_all_ok(comm, velocity != NULL) || spread_take_file_rows(comm, p, rows, owned, n_owned, velocity) != 0)
             goto out_of_memory;
         spread_held_robots(held, -rows->count);

@@ -11,11 +11,11 @@
 
 /* The random layout's tiles on this rank (layout.h): its own (those whose first robot is in
  * its block of indices) and the neighbours of its own held by other ranks, received colour
- * by colour. */
+ * by colour. In 3-D the tiles are cubes (layout_tiles_plan_3d: 26 neighbours, 8 colours). */
 typedef struct tile_window {
     const layout_tiles *tiles;
     long lo, hi;    /* the tiles held: [lo, hi) */
-    double **xy;    /* per tile held: its robots' positions (own: into the rank's array) */
+    double **xy;    /* per tile held: its robots' positions, d doubles each (own: into the rank's array) */
     long *placed;   /* per tile held */
 } tile_window;
 
@@ -28,7 +28,7 @@ static const double *window_robots_of(void *context, long t, long *count)
 }
 
 typedef struct tile_robot {
-    double q[2];
+    double q[3]; /* z unused in the plane */
     long tile;
 } tile_robot;
 
@@ -44,6 +44,7 @@ static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w
                        spread_held *held)
 {
     const layout_tiles *tiles = w->tiles;
+    const int d = tiles->dimension, space = d == 3; /* space: tiles above and below too */
     int size = exchange_size(comm), rank = exchange_rank(comm);
     long m = tiles->m, *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
     bool *to = apf_calloc((size_t)size, sizeof *to);
@@ -59,11 +60,12 @@ static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w
         for (long t = own_lo; counts && to && t < own_hi && (pass == 0 || send); ++t) {
             if (layout_tile_color(tiles, t) != color) continue;
             memset(to, 0, (size_t)size * sizeof *to);
-            long tx = t % m, ty = t / m;
-            for (long dy = -1; dy <= 1; ++dy)
-                for (long dx = -1; dx <= 1; ++dx)
-                    if (tx + dx >= 0 && ty + dy >= 0 && tx + dx < m && ty + dy < m)
-                        to[tile_owner(p, tiles, (ty + dy) * m + tx + dx, size)] = true;
+            long tx = t % m, ty = t / m % m, tz = t / (m * m); /* tz 0 in the plane */
+            for (long dz = -space; dz <= space; ++dz)
+                for (long dy = -1; dy <= 1; ++dy)
+                    for (long dx = -1; dx <= 1; ++dx)
+                        if (tx + dx >= 0 && ty + dy >= 0 && tz + dz >= 0 && tx + dx < m && ty + dy < m && tz + dz < m)
+                            to[tile_owner(p, tiles, ((tz + dz) * m + ty + dy) * m + tx + dx, size)] = true;
             long n = w->placed[t - w->lo];
             for (int r = 0; r < size; ++r) {
                 if (!to[r] || r == rank) continue;
@@ -72,8 +74,11 @@ static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w
                     n_send += n;
                     continue;
                 }
-                for (long k = 0; k < n; ++k)
-                    send[at[r]++] = (tile_robot){{w->xy[t - w->lo][2 * k], w->xy[t - w->lo][2 * k + 1]}, t};
+                for (long k = 0; k < n; ++k) {
+                    tile_robot *robot = &send[at[r]++];
+                    robot->tile = t;
+                    memcpy(robot->q, w->xy[t - w->lo] + d * k, (size_t)d * sizeof *robot->q);
+                }
             }
         }
     }
@@ -84,38 +89,41 @@ static int share_tiles(const apf_comm *comm, const apf_params *p, tile_window *w
     for (long k = 0; ok && k < received; ++k) {
         long t = recv[k].tile, slot = t - w->lo;
         if (!w->xy[slot]) {
-            w->xy[slot] = apf_calloc(2 * (size_t)(tiles->first[t + 1] - tiles->first[t]), sizeof **w->xy);
+            w->xy[slot] = apf_calloc((size_t)d * (size_t)(tiles->first[t + 1] - tiles->first[t]), sizeof **w->xy);
             if (!w->xy[slot]) {
                 ok = false;
                 break;
             }
         }
-        w->xy[slot][2 * w->placed[slot]] = recv[k].q[0];
-        w->xy[slot][2 * w->placed[slot]++ + 1] = recv[k].q[1];
+        memcpy(w->xy[slot] + d * w->placed[slot]++, recv[k].q, (size_t)d * sizeof *recv[k].q);
     }
     if (ok) spread_held_robots(held, received);
     free(recv), free(send), free(counts), free(to);
     return exchange_all_ok(comm, ok) ? 0 : -1;
 }
 
-/* This rank's robots of a random layout: the robots of its tiles, placed colour by colour. */
+/* This rank's robots of a random layout: the robots of its tiles, placed colour by colour
+ * (in 3-D the cubes', d = 3 doubles a robot). */
 static int make_random_block(const apf_comm *comm, const apf_params *p, robot_record **out, long *count_out,
                              spread_held *held, diagnostics *diag)
 {
     int size = exchange_size(comm), rank = exchange_rank(comm);
+    const int d = p->dimension == 3 ? 3 : 2;
     layout_tiles tiles = {0};
-    bool ok = layout_tiles_plan(&p->layout, &tiles) == 0;
-    long n_tiles = ok ? tiles.m * tiles.m : 0, own_lo = 0, own_hi = 0;
+    bool ok = (d == 3 ? layout_tiles_plan_3d(&p->layout, &tiles) : layout_tiles_plan(&p->layout, &tiles)) == 0;
+    long n_tiles = ok ? layout_tile_count(&tiles) : 0, own_lo = 0, own_hi = 0;
     while (own_lo < n_tiles && tile_owner(p, &tiles, own_lo, size) < rank)
         ++own_lo;
     for (own_hi = own_lo; own_hi < n_tiles && tile_owner(p, &tiles, own_hi, size) == rank;)
         ++own_hi;
-    tile_window w = {&tiles, own_lo - tiles.m - 1, own_hi + tiles.m + 1, NULL, NULL};
+    /* a tile's neighbours lie within m + 1 tiles of it (3-D: m^2 + m + 1) */
+    long apart = d == 3 ? tiles.m * tiles.m + tiles.m + 1 : tiles.m + 1;
+    tile_window w = {&tiles, own_lo - apart, own_hi + apart, NULL, NULL};
     if (w.lo < 0) w.lo = 0;
     if (w.hi > n_tiles) w.hi = n_tiles;
     long first = ok ? tiles.first[own_lo] : 0, count = ok ? tiles.first[own_hi] - first : 0;
     robot_record *mine = apf_calloc((size_t)count, sizeof *mine);
-    double *own_xy = apf_calloc(2 * (size_t)count, sizeof *own_xy);
+    double *own_xy = apf_calloc((size_t)d * (size_t)count, sizeof *own_xy);
     w.xy = apf_calloc((size_t)(w.hi - w.lo), sizeof *w.xy);
     w.placed = apf_calloc((size_t)(w.hi - w.lo), sizeof *w.placed);
     ok = ok && mine && own_xy && w.xy && w.placed;
@@ -123,9 +131,9 @@ static int make_random_block(const apf_comm *comm, const apf_params *p, robot_re
     int status = spread_settle(comm, ok);
     if (status == SPREAD_OK) spread_held_robots(held, count);
     for (long t = own_lo; status == SPREAD_OK && t < own_hi; ++t)
-        w.xy[t - w.lo] = own_xy + 2 * (tiles.first[t] - first);
+        w.xy[t - w.lo] = own_xy + d * (tiles.first[t] - first);
     long done = 0;
-    for (int color = 0; color < 4 && status == SPREAD_OK; ++color) {
+    for (int color = 0; color < layout_tile_colors(&tiles) && status == SPREAD_OK; ++color) {
         bool placed_all = true;
         for (long t = own_lo; t < own_hi && placed_all; ++t) {
             if (layout_tile_color(&tiles, t) != color) continue;
@@ -151,8 +159,7 @@ static int make_random_block(const apf_comm *comm, const apf_params *p, robot_re
         }
     for (long k = 0; status == SPREAD_OK && k < count; ++k) {
         mine[k].index = first + k;
-        mine[k].q[0] = own_xy[2 * k];
-        mine[k].q[1] = own_xy[2 * k + 1];
+        memcpy(mine[k].q, own_xy + d * k, (size_t)d * sizeof *own_xy);
     }
     free(w.xy), free(w.placed), free(own_xy);
     layout_tiles_destroy(&tiles);
@@ -206,6 +213,7 @@ static int make_file_block(const apf_comm *comm, const spread_file *rows, robot_
         mine[k].index = rows->first + k;
         mine[k].q[0] = rows->robot[k].position[0];
         mine[k].q[1] = rows->robot[k].position[1];
+        if (rows->robot_z) mine[k].q[2] = rows->robot_z[k].position; /* a 3-D file's z */
     }
     int status = spread_settle(comm, ok);
     if (status != SPREAD_OK) {

@@ -8,27 +8,35 @@
 #include <stdlib.h>
 
 /* How far an owned robot's edges reach: radius r, or for nearest the largest k-th
- * distance among the owned robots alone (HUGE_VAL when too few). -1 if out of memory. */
-static double reach_of(const apf_params *p, const robot_record *owned, long n_owned)
+ * distance among the owned robots alone (HUGE_VAL when too few; in 3-D the distance in
+ * R^3, the depth the smallest extent of own, the owned robots' box). -1 if out of memory. */
+static double reach_of(const apf_params *p, const robot_record *owned, long n_owned, const double *own)
 {
     if (p->graph.kind == GRAPH_RADIUS) return p->graph.radius;
     if (n_owned <= p->graph.k) return HUGE_VAL;
-    double *xy = apf_calloc(2 * (size_t)n_owned, sizeof *xy), *kth = apf_calloc((size_t)n_owned, sizeof *kth);
+    double *kth = apf_calloc((size_t)n_owned, sizeof *kth);
     double reach = -1;
     char error[256];
-    if (xy && kth) {
-        for (long t = 0; t < n_owned; ++t) {
+    int status = -1, n = (int)n_owned, k = (int)p->graph.k;
+    if (kth && p->dimension == 3) {
+        int axes[3];
+        graph_space_axes(own, own + 3, axes);
+        status = graph_nearest_directed_space(owned[0].q, sizeof *owned, n, k, axes, NULL, NULL, kth, error, sizeof error);
+    } else if (kth) {
+        double *xy = apf_calloc(2 * (size_t)n_owned, sizeof *xy);
+        for (long t = 0; xy && t < n_owned; ++t) {
             xy[2 * t] = owned[t].q[0];
             xy[2 * t + 1] = owned[t].q[1];
         }
-        if (graph_nearest_directed(xy, (int)n_owned, (int)p->graph.k, NULL, NULL, kth, error, sizeof error) == 0) {
-            reach = 0;
-            for (long t = 0; t < n_owned; ++t)
-                reach = fmax(reach, kth[t]);
-            reach = sqrt(reach);
-        }
+        if (xy) status = graph_nearest_directed(xy, n, k, NULL, NULL, kth, error, sizeof error);
+        free(xy);
     }
-    free(xy);
+    if (status == 0) {
+        reach = 0;
+        for (long t = 0; t < n_owned; ++t)
+            reach = fmax(reach, kth[t]);
+        reach = sqrt(reach);
+    }
     free(kth);
     return reach;
 }
@@ -53,14 +61,6 @@ long spread_gather_candidates(const apf_comm *comm, const apf_params *p, const r
 {
     int size = exchange_size(comm), rank = exchange_rank(comm);
     const int d = p->dimension == 3 ? 3 : 2;
-    double reach = reach_of(p, owned, n_owned);
-    double *boxes = apf_calloc(2 * (size_t)d * (size_t)size, sizeof *boxes);
-    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
-    int *near = apf_calloc((size_t)size, sizeof *near);
-    if (!exchange_all_ok(comm, reach >= 0 && boxes && counts && near)) {
-        free(boxes), free(counts), free(near);
-        return -1;
-    }
     double own[6], grown[6], extent = 0, largest = 0;
     for (int a = 0; a < d; ++a) {
         own[a] = HUGE_VAL;
@@ -71,6 +71,14 @@ long spread_gather_candidates(const apf_comm *comm, const apf_params *p, const r
             own[a] = fmin(own[a], owned[t].q[a]);
             own[d + a] = fmax(own[d + a], owned[t].q[a]);
         }
+    double reach = reach_of(p, owned, n_owned, own);
+    double *boxes = apf_calloc(2 * (size_t)d * (size_t)size, sizeof *boxes);
+    long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
+    int *near = apf_calloc((size_t)size, sizeof *near);
+    if (!exchange_all_ok(comm, reach >= 0 && boxes && counts && near)) {
+        free(boxes), free(counts), free(near);
+        return -1;
+    }
     for (int a = 0; a < d; ++a) {
         extent = a == 0 ? own[d] - own[0] : fmax(extent, own[d + a] - own[a]);
         largest = fmax(largest, fmax(fabs(own[a]), fabs(own[d + a])));

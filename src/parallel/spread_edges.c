@@ -8,9 +8,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-/* A nearest pair (from -> to) for the owner of to, with from's position. */
+/* A nearest pair (from -> to) for the owner of to, with from's position (z 0 in the plane). */
 typedef struct pair_record {
-    double q[2];
+    double q[3];
     apf_index to, from;
 } pair_record;
 
@@ -42,7 +42,7 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
         at[r] = at[r - 1] + counts[r - 1];
     for (size_t e = 0; e < directed->count; ++e) {
         const robot_record *i = &w->known[directed->pairs[e][0]], *j = &w->known[directed->pairs[e][1]];
-        if (j->rank != rank) send[at[j->rank]++] = (pair_record){{i->q[0], i->q[1]}, j->index, i->index};
+        if (j->rank != rank) send[at[j->rank]++] = (pair_record){{i->q[0], i->q[1], i->q[2]}, j->index, i->index};
     }
     long received = exchange_records(comm, send, counts, sizeof *send, (void **)&recv, counts + size);
     free(send), free(at);
@@ -64,7 +64,7 @@ static int close_nearest(const apf_comm *comm, spread_work *w, const graph_edges
             left = counts[size + ++source];
         --left;
         if (!spread_find_robot(w->known, n, recv[t].from))
-            w->known[w->n_known++] = (robot_record){.q = {recv[t].q[0], recv[t].q[1]}, .index = recv[t].from,
+            w->known[w->n_known++] = (robot_record){.q = {recv[t].q[0], recv[t].q[1], recv[t].q[2]}, .index = recv[t].from,
                                                     .rank = (int)source};
     }
     free(counts);
@@ -167,7 +167,7 @@ int spread_find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
                       size_t size)
 {
     int rank = exchange_rank(comm);
-    if (p->dimension == 3) { /* radius (config_check spreads no other 3-D generator) */
+    if (p->dimension == 3 && p->graph.kind == GRAPH_RADIUS) {
         int status = radius_edges_3d(p, w, rank, error, size);
         spread_held_edges(held, (long)w->edges.count);
         if (!exchange_all_ok(comm, status == 0)) return -1;
@@ -175,23 +175,33 @@ int spread_find_edges(const apf_comm *comm, const apf_params *p, spread_work *w,
         return 0;
     }
     long n = w->n_known;
-    double *xy = apf_calloc(2 * (size_t)n, sizeof *xy);
+    const bool space = p->dimension == 3;
+    double *xy = space ? NULL : apf_calloc(2 * (size_t)n, sizeof *xy);
     unsigned char *query = apf_calloc((size_t)n, sizeof *query);
     graph_edges found = {0};
     int status = -1;
     snprintf(error, size, "out of memory");
-    if (xy && query) {
+    if ((xy || space) && query) {
         for (long t = 0; t < n; ++t) {
-            xy[2 * t] = w->known[t].q[0];
-            xy[2 * t + 1] = w->known[t].q[1];
+            if (xy) {
+                xy[2 * t] = w->known[t].q[0];
+                xy[2 * t + 1] = w->known[t].q[1];
+            }
             query[t] = w->known[t].rank == rank;
         }
         /* only the pairs with an owned end: radius's straight into the edges, nearest's
-         * directed (i -> j, i owned) kept for the closure */
-        if (p->graph.kind == GRAPH_RADIUS)
+         * directed (i -> j, i owned) kept for the closure; in 3-D the k nearest in R^3 over
+         * the whole swarm's axes (graph_space_axes of its box), as the whole swarm's search */
+        if (space) {
+            int axes[3];
+            graph_space_axes(w->box, w->box + 3, axes);
+            status = graph_nearest_directed_space(w->known[0].q, sizeof *w->known, (int)n, (int)p->graph.k, axes, query,
+                                                  &found, NULL, error, size);
+        } else if (p->graph.kind == GRAPH_RADIUS) {
             status = graph_radius(xy, (int)n, p->graph.radius, query, &w->edges, error, size);
-        else
+        } else {
             status = graph_nearest_directed(xy, (int)n, (int)p->graph.k, query, &found, NULL, error, size);
+        }
     }
     free(xy);
     free(query);

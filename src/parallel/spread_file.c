@@ -79,6 +79,7 @@ static int check_duplicates(const apf_comm *comm, const apf_params *p, const spr
 void spread_file_destroy(spread_file *rows)
 {
     free(rows->robot);
+    free(rows->robot_z);
     memset(rows, 0, sizeof *rows);
 }
 
@@ -110,9 +111,13 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     long errors = 0;
     if (status == SPREAD_OK) {
         rows->robot = apf_calloc((size_t)n_rows, sizeof *rows->robot);
-        if (rows->robot)
-            errors = layout_csv_parse(&csv, &p->layout, text, (size_t)(end - begin), first_line, rows->first,
-                                      rows->robot, &rows->count, diag);
+        if (rows->robot && p->dimension == 3 && !(rows->robot_z = apf_calloc((size_t)n_rows, sizeof *rows->robot_z))) {
+            free(rows->robot);
+            rows->robot = NULL;
+        }
+        if (rows->robot) /* a 3-D file's z, vz into robot_z (NULL in the plane) */
+            errors = layout_csv_parse_3d(&csv, &p->layout, text, (size_t)(end - begin), first_line, rows->first,
+                                         rows->robot, rows->robot_z, &rows->count, diag);
         else
             diagnostics_add_at(diag, source, p->layout.head.line, "robots", "out of memory (%ld rows)", n_rows);
         status = spread_settle(comm, rows->robot && errors == 0);
@@ -143,7 +148,7 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
 
 /* A file row's rest (velocity, mass, name), from the rank that read it to its owner. */
 typedef struct file_robot {
-    double velocity[2], mass;
+    double velocity[3], mass; /* vz 0 in the plane */
     apf_index index;
     char name[APF_NAME_MAX];
 } file_robot;
@@ -151,7 +156,7 @@ typedef struct file_robot {
 int spread_take_file_rows(const apf_comm *comm, apf_params *p, const spread_file *rows, const robot_record *owned,
                           long n_owned, double *velocity)
 {
-    int size = exchange_size(comm);
+    int size = exchange_size(comm), d = p->dimension == 3 ? 3 : 2;
     double first = (double)rows->first, *firsts = apf_calloc((size_t)size, sizeof *firsts);
     long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
     apf_index *ask = apf_calloc((size_t)n_owned, sizeof *ask), *asked = NULL;
@@ -176,7 +181,8 @@ int spread_take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
         reply = apf_calloc((size_t)n_asked, sizeof *reply);
         for (long t = 0; reply && t < n_asked; ++t) {
             const apf_robot *robot = &rows->robot[asked[t] - rows->first];
-            reply[t] = (file_robot){{robot->velocity[0], robot->velocity[1]}, robot->mass, asked[t], ""};
+            double vz = rows->robot_z ? rows->robot_z[asked[t] - rows->first].velocity : 0;
+            reply[t] = (file_robot){{robot->velocity[0], robot->velocity[1], vz}, robot->mass, asked[t], ""};
             memcpy(reply[t].name, robot->name, sizeof reply[t].name);
         }
         long *back = counts + size; /* what each rank asked of this one is what it gets back */
@@ -188,8 +194,8 @@ int spread_take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
         mine->index[t] = owned[t].index;
         memcpy(mine->name[t], answers[t].name, sizeof mine->name[t]);
         mine->mass[t] = answers[t].mass;
-        velocity[2 * t] = answers[t].velocity[0];
-        velocity[2 * t + 1] = answers[t].velocity[1];
+        for (int c = 0; c < d; ++c)
+            velocity[d * t + c] = answers[t].velocity[c];
     }
     mine->count = ok ? n_owned : 0;
     free(firsts), free(counts), free(ask), free(asked), free(reply), free(answers);

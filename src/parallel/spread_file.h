@@ -11,6 +11,7 @@
 typedef struct spread_file {
     bool read; /* spread_read_file succeeded (params->n_robots is the count) */
     apf_robot *robot;
+    apf_robot_z *robot_z; /* a 3-D file's z and vz, in step with robot (NULL in the plane) */
     long count;
     apf_index first;
 } spread_file;
@@ -26,7 +27,7 @@ typedef struct spread_file {
 int spread_read_file(const apf_comm *comm, apf_params *params, spread_file *rows, diagnostics *diag);
 void spread_file_destroy(spread_file *rows);
 
-/* The owned robots' velocities (2 each, in owned order, into velocity), names and masses
+/* The owned robots' velocities (2 each, 3 in 3-D, in owned order, into velocity), names and masses
  * (params->owned) from the ranks that read their rows: the owners ask by index (the
  * readers' blocks are known from their first indices), the readers answer in the order
  * asked. owned: n_owned records in index order. Collective. Returns 0 or -1 on every rank. */

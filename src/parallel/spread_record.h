@@ -41,6 +41,7 @@ typedef struct spread_work {
     robot_record *known; /* owned and candidates (and closure robots), sorted by index */
     long n_known;        /* fits an int (spread_build checks) */
     graph_edges edges;   /* pairs with an owned end, i < j: places in known (rising with the global index) */
+    double box[6];       /* the whole swarm's (lows, then highs; 3-D: 3 each), from the sort */
 } spread_work;
 
 /* Counts change records held (robots, edges) and raises the peak. */

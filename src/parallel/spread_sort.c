@@ -14,21 +14,20 @@ static int compare_curve(const void *a, const void *b)
     return (p->index > q->index) - (p->index < q->index);
 }
 
-/* The 3-D keys (partition_hilbert_key_3d) over the whole swarm's box, as the whole
- * swarm's partition_hilbert_order takes them. */
-static void space_keys(const apf_comm *comm, robot_record *mine, long count)
+/* The whole swarm's box over every rank's block (d coordinates: box[0 .. d) the lows,
+ * box[d .. 2 d) the highs; exact: a max of -min and max). Collective. */
+static void swarm_box(const apf_comm *comm, const robot_record *mine, long count, int d, double *box)
 {
-    double box[6] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (int a = 0; a < 2 * d; ++a)
+        box[a] = -HUGE_VAL;
     for (long k = 0; k < count; ++k)
-        for (int a = 0; a < 3; ++a) {
+        for (int a = 0; a < d; ++a) {
             box[a] = fmax(box[a], -mine[k].q[a]);
-            box[3 + a] = fmax(box[3 + a], mine[k].q[a]);
+            box[d + a] = fmax(box[d + a], mine[k].q[a]);
         }
-    exchange_max_many(comm, box, 6);
-    double low[3] = {-box[0], -box[1], -box[2]}, high[3] = {box[3], box[4], box[5]};
-    double scale = partition_hilbert_scale_3d(low, high);
-    for (long k = 0; k < count; ++k)
-        mine[k].key = partition_hilbert_key_3d(low, scale, mine[k].q);
+    exchange_max_many(comm, box, 2 * d);
+    for (int a = 0; a < d; ++a)
+        box[a] = -box[a];
 }
 
 /* Sends sorted[0 .. n) to the ranks dest_of gives (non-decreasing along sorted). */
@@ -48,21 +47,17 @@ static long send_runs(const apf_comm *comm, const robot_record *sorted, long n, 
 }
 
 long spread_sort_to_owners(const apf_comm *comm, const apf_params *p, robot_record *mine, long count,
-                           robot_record **owned, spread_held *held)
+                           robot_record **owned, double box[6], spread_held *held)
 {
     int size = exchange_size(comm);
-    if (p->dimension == 3) {
-        space_keys(comm, mine, count);
-    } else { /* the box of the whole swarm (exact: max of -min and max) and the keys */
-        double box[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-        for (long k = 0; k < count; ++k) {
-            box[0] = fmax(box[0], -mine[k].q[0]);
-            box[1] = fmax(box[1], -mine[k].q[1]);
-            box[2] = fmax(box[2], mine[k].q[0]);
-            box[3] = fmax(box[3], mine[k].q[1]);
-        }
-        exchange_max_many(comm, box, 4);
-        double low[2] = {-box[0], -box[1]}, high[2] = {box[2], box[3]};
+    double *low = box, *high = box + (p->dimension == 3 ? 3 : 2);
+    if (p->dimension == 3) { /* the space's keys, as the whole swarm's partition_hilbert_order takes them */
+        swarm_box(comm, mine, count, 3, box);
+        double scale = partition_hilbert_scale_3d(low, high);
+        for (long k = 0; k < count; ++k)
+            mine[k].key = partition_hilbert_key_3d(low, scale, mine[k].q);
+    } else {
+        swarm_box(comm, mine, count, 2, box);
         double scale = partition_hilbert_scale(low, high);
         for (long k = 0; k < count; ++k)
             mine[k].key = partition_hilbert_key(low, scale, mine[k].q);

@@ -9,9 +9,10 @@
 #include "parallel/spread_record.h"
 
 /* Sends this rank's block (mine: count records, freed here on success) to the owners;
- * *owned gets this rank's robots (their rank set), in index order, to free. Collective.
+ * *owned gets this rank's robots (their rank set), in index order, to free; box the whole
+ * swarm's (lows, then highs: 4 doubles, 6 in 3-D), as its keys took it. Collective.
  * Returns their count, or -1 on every rank (out of memory). */
 long spread_sort_to_owners(const apf_comm *comm, const apf_params *p, robot_record *mine, long count,
-                           robot_record **owned, spread_held *held);
+                           robot_record **owned, double box[6], spread_held *held);
 
 #endif

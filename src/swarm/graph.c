@@ -333,10 +333,36 @@ int graph_nearest_directed(const double *xy, int n, int k, const unsigned char *
     return nearest_directed(xy, NULL, n, k, query, out, kth_d2, error, size);
 }
 
-int graph_nearest_directed_3d(const double *xy, const double *depth, int n, int k, const unsigned char *query,
-                              graph_edges *out, double *kth_d2, char *error, size_t size)
+void graph_space_axes(const double lo[3], const double hi[3], int axes[3])
 {
-    return nearest_directed(xy, depth, n, k, query, out, kth_d2, error, size);
+    int deep = 2; /* the axis of the smallest extent is the depth */
+    for (int a = 1; a >= 0; --a)
+        if (hi[a] - lo[a] < hi[deep] - lo[deep]) deep = a;
+    axes[0] = deep == 0 ? 1 : 0;
+    axes[1] = deep == 2 ? 1 : 2;
+    axes[2] = deep;
+}
+
+int graph_nearest_directed_space(const double *first, size_t stride, int n, int k, const int axes[3],
+                                 const unsigned char *query, graph_edges *out, double *kth_d2, char *error,
+                                 size_t size)
+{
+    double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof *xy), *depth = malloc((size_t)(n > 0 ? n : 1) * sizeof *depth);
+    if (!xy || !depth) {
+        free(xy), free(depth);
+        snprintf(error, size, "out of memory (%d robots)", n);
+        return -1;
+    }
+    const char *at = (const char *)first;
+    for (int i = 0; i < n; ++i, at += stride) {
+        const double *q = (const double *)at;
+        xy[2 * i] = q[axes[0]];
+        xy[2 * i + 1] = q[axes[1]];
+        depth[i] = q[axes[2]];
+    }
+    int status = nearest_directed(xy, depth, n, k, query, out, kth_d2, error, size);
+    free(xy), free(depth);
+    return status;
 }
 
 /* Directed pairs from before on made (min, max). */
@@ -350,24 +376,11 @@ static void undirect(graph_edges *out, size_t before)
         }
 }
 
-int graph_nearest_3d(const double *xy, const double *depth, int n, int k, graph_edges *out, char *error, size_t size)
-{
-    size_t before = out->count;
-    if (nearest_directed(xy, depth, n, k, NULL, out, NULL, error, size) != 0) return -1;
-    undirect(out, before);
-    return 0;
-}
-
 int graph_nearest(const double *xy, int n, int k, graph_edges *out, char *error, size_t size)
 {
     size_t before = out->count;
     if (graph_nearest_directed(xy, n, k, NULL, out, NULL, error, size) != 0) return -1;
-    for (size_t e = before; e < out->count; ++e) /* undirected: (i, j) with i < j */
-        if (out->pairs[e][0] > out->pairs[e][1]) {
-            int t = out->pairs[e][0];
-            out->pairs[e][0] = out->pairs[e][1];
-            out->pairs[e][1] = t;
-        }
+    undirect(out, before);
     return 0;
 }
 
@@ -867,48 +880,36 @@ static void keep_within_3d(const apf_params *params, double radius, graph_edges 
     out->count = kept;
 }
 
-/* The nearest or Delaunay edges of a 3-D swarm (xy: room for 2 n doubles). Nearest: the
- * cells over the two axes of the widest extents (a tall column or a flat layer keeps its
- * few robots a cell), the third a depth. */
-static int generate_3d(const apf_params *params, double *xy, int n, graph_edges *out, char *error, size_t size)
+/* The nearest or Delaunay edges of a 3-D swarm. Nearest: the cells over the two axes of
+ * the widest extents (a tall column or a flat layer keeps its few robots a cell), the
+ * third a depth (graph_space_axes, from the swarm's box). */
+static int generate_3d(const apf_params *params, int n, graph_edges *out, char *error, size_t size)
 {
     double *xyz = malloc(3 * (size_t)(n > 0 ? n : 1) * sizeof *xyz);
     if (!xyz) {
         snprintf(error, size, "out of memory (%d robots)", n);
         return -1;
     }
+    double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
     for (int i = 0; i < n; ++i) {
         xyz[3 * i] = params->robots[i].position[0];
         xyz[3 * i + 1] = params->robots[i].position[1];
         xyz[3 * i + 2] = params_robot_z(params, i).position;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = fmin(lo[a], xyz[3 * i + a]);
+            hi[a] = fmax(hi[a], xyz[3 * i + a]);
+        }
     }
     int status;
     if (params->graph.kind == GRAPH_DELAUNAY) {
         status = graph_delaunay_3d(xyz, n, out, error, size);
     } else {
-        double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-        for (int i = 0; i < n; ++i)
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = fmin(lo[a], xyz[3 * i + a]);
-                hi[a] = fmax(hi[a], xyz[3 * i + a]);
-            }
-        int deep = 2; /* the axis of the smallest extent is the depth */
-        for (int a = 1; a >= 0; --a)
-            if (hi[a] - lo[a] < hi[deep] - lo[deep]) deep = a;
-        const int first = deep == 0 ? 1 : 0, second = deep == 2 ? 1 : 2;
-        double *depth = malloc((size_t)(n > 0 ? n : 1) * sizeof *depth);
-        if (!depth) {
-            free(xyz);
-            snprintf(error, size, "out of memory (%d robots)", n);
-            return -1;
-        }
-        for (int i = 0; i < n; ++i) {
-            xy[2 * i] = xyz[3 * i + first];
-            xy[2 * i + 1] = xyz[3 * i + second];
-            depth[i] = xyz[3 * i + deep];
-        }
-        status = graph_nearest_3d(xy, depth, n, (int)params->graph.k, out, error, size);
-        free(depth);
+        int axes[3];
+        graph_space_axes(lo, hi, axes);
+        size_t before = out->count;
+        status = graph_nearest_directed_space(xyz, 3 * sizeof *xyz, n, (int)params->graph.k, axes, NULL, out, NULL,
+                                              error, size);
+        if (status == 0) undirect(out, before);
     }
     free(xyz);
     return status;
@@ -930,7 +931,7 @@ int graph_generate(apf_params *params, const char *source, diagnostics *diag)
         }
         switch (params->dimension == 3 && graph->kind != GRAPH_RADIUS ? -1 : graph->kind) {
         case -1:
-            status = generate_3d(params, xy, n, &out, error, sizeof error);
+            status = generate_3d(params, n, &out, error, sizeof error);
             break;
         case GRAPH_RADIUS:
             status = graph_radius(xy, n, graph->radius, NULL, &out, error, sizeof error);

@@ -40,16 +40,22 @@ int graph_add(graph_edges *out, int i, int j);
 void graph_finish(graph_edges *out);
 int graph_delaunay(const double *xy, int n, graph_edges *out, char *error, size_t size);
 
-/* In 3-D (simulation.dimension = 3). graph_nearest_3d and graph_nearest_directed_3d: the
- * plane's search over the cells of xy with depth[i] each point's third coordinate (the
- * distances in R^3; a ring beyond is farther in the plane, so in R^3). graph_delaunay_3d:
+/* In 3-D (simulation.dimension = 3). graph_nearest_directed_space: graph_nearest_directed
+ * on n points of R^3, the first at first and each stride bytes after the one before (a
+ * field of an array of structs), searched over the plane's cells of axes[0], axes[1] with
+ * axes[2] a depth (the distances in R^3; a ring beyond is farther in the plane, so in
+ * R^3). graph_space_axes: those axes for the box lo .. hi (the depth the axis of the
+ * smallest extent): the same box gives the same axes, so the same sums of squares, the
+ * same ties and the same edges, whoever searches (a whole swarm, a rank of a spread one).
+ * graph_delaunay_3d:
  * n points xyz (x0, y0, z0, x1, ...), the edges of Qhull's 3-D Delaunay tetrahedra ('Qt':
  * co-spherical cells split into tetrahedra, as scipy.spatial.Delaunay's); coplanar points
  * get the plane's Delaunay graph in their plane (collinear ones the path), robots at the
  * same position are refused. */
-int graph_nearest_3d(const double *xy, const double *depth, int n, int k, graph_edges *out, char *error, size_t size);
-int graph_nearest_directed_3d(const double *xy, const double *depth, int n, int k, const unsigned char *query,
-                              graph_edges *out, double *kth_d2, char *error, size_t size);
+void graph_space_axes(const double lo[3], const double hi[3], int axes[3]);
+int graph_nearest_directed_space(const double *first, size_t stride, int n, int k, const int axes[3],
+                                 const unsigned char *query, graph_edges *out, double *kth_d2, char *error,
+                                 size_t size);
 int graph_delaunay_3d(const double *xyz, int n, graph_edges *out, char *error, size_t size);
 
 /* The checks of the counts alone (nearest: k < N, k N within APF_EDGES_MAX), for a
