@@ -49,7 +49,7 @@ endforeach()
 # Spread 3-D random (ball, box), polygon and file layouts and nearest edges, against
 # cKDTree and the whole swarm (check_space_spread_layouts.py; its header says what each mode checks)
 set(spread_layouts_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_spread_layouts.py)
-foreach(mode ball box polygon file nearest restart)
+foreach(mode ball tiles box polygon file nearest restart)
   apfsim_checked_test(space_spread_layouts_${mode}
                       EXPECT "^check_space_spread_layouts ${mode}: [1-9][0-9]* passed, 0 failed$"
                       COMMAND ${spread_layouts_check} ${mode} ${space_launch} --out ${space_out}/spread_layouts_${mode})

@@ -14,6 +14,10 @@ against the same swarm made whole, never against apfsim's own output alone.
         scipy cKDTree's pairs closer than the radius in R^3, rest lengths their distances;
         Robot*.dat, robots.dat and edges.dat byte-identical on 1, 2, 3 and 4 ranks and to
         the same swarm made whole (the allgather exchange).
+    MODE tiles:
+        the same for a random ball of 1000 robots (radius-0.6 edges): 3^3 tiles by the
+        layout's formula, so the ranks place tiles beside other ranks' tiles (ball's 150
+        robots fill one tile).
     MODE nearest:
         a random ball of 160 robots with formation.edges nearest, k = 4: edges.dat = the
         union of scipy cKDTree's 4 nearest of each robot in R^3, rest lengths their
@@ -40,6 +44,7 @@ from check_harness import ROOT, check, rows, run, same_files, summary_line  # no
 
 OFFSET = (0.5, -0.25, 0.75)
 RADIUS = 1.3  # the radius edges'
+TILES_RADIUS = 0.6  # the 1000 robots' (mode tiles)
 HEAD = """simulation = {{ dimension = 3; t_end = 0.1; steps = 100; output_every = 10; stability = "ignore";
                diagnostics = false; exchange = "neighbor"; output_dir = "out/spread3d_layouts"; }};
 potential = {{ type = "quadratic"; target = [1.0, 1.0, 2.0]; }};
@@ -53,6 +58,8 @@ NEAREST_EDGES = f'{{ type = "nearest"; k = {NEAREST_K}; }}'
 LAYOUTS = {
     "ball": ('{ layout = "random"; count = 150; radius = 3.0; center = [0.5, -1.0, 2.0]; min_separation = 0.6; '
              'seed = 7; velocity = [0.0, 0.0, 0.25]; }'),
+    "tiles": ('{ layout = "random"; count = 1000; radius = 3.0; center = [0.5, -1.0, 2.0]; min_separation = 0.3; '
+              'seed = 5; }'),
     "box": ('{ layout = "random"; region = "box"; count = 120; radius = 2.0; center = [0.0, 0.0, 1.0]; '
             'min_separation = 0.5; seed = 11; }'),
     "polygon": '{ layout = "polygon"; count = 100; radius = 8.0; center = [1.0, 2.0, -0.5]; angle = 0.3; }',
@@ -82,7 +89,10 @@ def write_cfg(out, layout, edges=RADIUS_EDGES):
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cfg = out / f"{layout}.cfg"
-    cfg.write_text(HEAD.format(edges=edges, o=OFFSET) + f"robots = {LAYOUTS[layout]};\n")
+    head = HEAD.format(edges=edges, o=OFFSET)
+    if layout == "tiles":  # 1000 robots: fewer steps, a shorter radius
+        head = head.replace("steps = 100", "steps = 20").replace(f"radius = {RADIUS}", f"radius = {TILES_RADIUS}")
+    cfg.write_text(head + f"robots = {LAYOUTS[layout]};\n")
     return cfg
 
 
@@ -139,18 +149,24 @@ def mode_layout(args, layout):
     check("1 rank: spread (summary.json)", summary["setup"]["swarm"] == "spread")
     names, q, v, m = robots_table(out / "np1")
     n = len(names)
-    if layout in ("ball", "box"):
+    edge_radius = TILES_RADIUS if layout == "tiles" else RADIUS
+    if layout in ("ball", "box", "tiles"):
         count, radius, centre, separation = {"ball": (150, 3.0, (0.5, -1.0, 2.0), 0.6),
+                                             "tiles": (1000, 3.0, (0.5, -1.0, 2.0), 0.3),
                                              "box": (120, 2.0, (0.0, 0.0, 1.0), 0.5)}[layout]
+        if layout == "tiles":  # the tiles per side (layout.h): m = floor(2 R / max(d, cbrt(64 V / N)))
+            m = int(np.floor(2 * radius / max(separation, np.cbrt(64 * 4 / 3 * np.pi * radius ** 3 / count))))
+            check(f"tiles: {m}^3 tiles (at least 3 a side: neighbours on other ranks)", m >= 3)
         centre = np.array(centre) + OFFSET
-        if layout == "ball":
+        region = "box" if layout == "box" else "ball"
+        if region == "ball":
             inside = np.linalg.norm(q - centre, axis=1) <= radius
         else:
             inside = np.abs(q - centre).max(axis=1) <= radius
-        check(f"random {layout}: {count} robots r<k>, inside the {layout} (moved by start.offset)",
+        check(f"random {region}: {count} robots r<k>, inside the {region} (moved by start.offset)",
               n == count and names == [f"r{k}" for k in range(n)] and inside.all())
         closest = cKDTree(q).query(q, k=2)[0][:, 1].min()
-        check(f"random {layout}: min_separation {separation} kept (cKDTree: closest pair {closest:.4f})",
+        check(f"random {region}: min_separation {separation} kept (cKDTree: closest pair {closest:.4f})",
               closest >= separation)
         if layout == "box":
             check("random box: some robots outside the inscribed ball (a box, not a ball)",
@@ -169,8 +185,8 @@ def mode_layout(args, layout):
         check("file: the rows' names, z, vz and masses in file order, moved by start.offset",
               names == file_names and np.array_equal(q, fq + OFFSET) and np.array_equal(v, fv) and
               np.array_equal(m, fm))
-    pairs = sorted(cKDTree(q).query_pairs(RADIUS))
-    check_edges(f"{layout}: radius {RADIUS} (scipy cKDTree's pairs in R^3)", names, q, pairs, out / "np1")
+    pairs = sorted(cKDTree(q).query_pairs(edge_radius))
+    check_edges(f"{layout}: radius {edge_radius} (scipy cKDTree's pairs in R^3)", names, q, pairs, out / "np1")
     check(f"{layout}: edges between robots of different z (not the plane's pairs alone)"
           if layout != "polygon" else "polygon: each robot bonded to its ring neighbours (2 n edges at most)",
           any(q[i, 2] != q[j, 2] for i, j in pairs) if layout != "polygon" else 0 < len(pairs) <= 2 * n)
@@ -230,7 +246,7 @@ def mode_restart(args):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("mode", choices=["ball", "box", "polygon", "file", "nearest", "restart"])
+    parser.add_argument("mode", choices=["ball", "tiles", "box", "polygon", "file", "nearest", "restart"])
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--mpiexec", required=True)
     parser.add_argument("--np-flag", default="-n")
