@@ -68,6 +68,25 @@ def same_tables(a, b):
     return all((Path(a) / t).read_bytes() == (Path(b) / t).read_bytes() for t in TABLES)
 
 
+def check_spread_ranks(args, cfg, out, n):
+    """cfg's n robots on 2, 3 and 4 ranks (spread, with ghosts) and made whole (allgather):
+    Robot*.dat, robots.dat and edges.dat byte-identical to those of 1 rank in out / "np1"
+    (check_space_spread_layouts.py's layouts too)"""
+    for ranks in (2, 3, 4):
+        run(args, ranks, cfg, out / f"np{ranks}")
+        summary = json.loads((out / f"np{ranks}" / "summary.json").read_text())
+        ghosts = summary["exchange"]["ghosts_total"]
+        check(f"{ranks} ranks: spread (summary.json), {ghosts} ghosts in all, fewer than the others' robots",
+              summary["setup"]["swarm"] == "spread" and 0 < ghosts < (ranks - 1) * n, json.dumps(summary.get("exchange")))
+        check(f"{ranks} ranks: Robot*.dat, robots.dat, edges.dat byte-identical to 1 rank",
+              same_files(out / "np1", out / f"np{ranks}") and same_tables(out / "np1", out / f"np{ranks}"))
+    run(args, 3, cfg, out / "whole", 'simulation.exchange="allgather"')
+    summary = json.loads((out / "whole" / "summary.json").read_text())
+    check("allgather: the same swarm made whole (summary.json), files byte-identical to the spread one",
+          summary["setup"]["swarm"] == "whole" and same_files(out / "np1", out / "whole") and
+          same_tables(out / "np1", out / "whole"))
+
+
 def mode_ranks(args):
     from scipy.spatial import cKDTree
     import h5py
@@ -89,19 +108,7 @@ def mode_ranks(args):
     check("rest lengths \"initial\": the pairs' distances in R^3 (1e-15)",
           len(rests) == len(pairs) and np.allclose(rests, [np.linalg.norm(q0[i] - q0[j]) for i, j in pairs],
                                                    rtol=0, atol=1e-15))
-    for ranks in (2, 3, 4):
-        run(args, ranks, cfg, out / f"np{ranks}")
-        summary = json.loads((out / f"np{ranks}" / "summary.json").read_text())
-        ghosts = summary["exchange"]["ghosts_total"]
-        check(f"{ranks} ranks: spread (summary.json), {ghosts} ghosts in all, fewer than the others' robots",
-              summary["setup"]["swarm"] == "spread" and 0 < ghosts < (ranks - 1) * n, json.dumps(summary.get("exchange")))
-        check(f"{ranks} ranks: Robot*.dat, robots.dat, edges.dat byte-identical to 1 rank",
-              same_files(out / "np1", out / f"np{ranks}") and same_tables(out / "np1", out / f"np{ranks}"))
-    run(args, 3, cfg, out / "whole", 'simulation.exchange="allgather"')
-    summary = json.loads((out / "whole" / "summary.json").read_text())
-    check("allgather: the same swarm made whole (summary.json), files byte-identical to the spread one",
-          summary["setup"]["swarm"] == "whole" and same_files(out / "np1", out / "whole") and
-          same_tables(out / "np1", out / "whole"))
+    check_spread_ranks(args, cfg, out, n)
     # a start inside an obstacle ball: refused by the spread setup as by the whole swarm's check
     bad = out / "bad.cfg"
     bad.write_text(GRID_CFG.replace('potential = { type = "quadratic"; target = [1.0, 1.0, 2.0]; };',

@@ -40,7 +40,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from check_harness import ROOT, check, rows, run, same_files, summary_line  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from check_harness import ROOT, check, run, same_files, summary_line  # noqa: E402
+from check_space_spread import check_spread_ranks  # noqa: E402  (1-4 ranks and the whole swarm)
 
 OFFSET = (0.5, -0.25, 0.75)
 RADIUS = 1.3  # the radius edges'
@@ -65,7 +67,6 @@ LAYOUTS = {
     "polygon": '{ layout = "polygon"; count = 100; radius = 8.0; center = [1.0, 2.0, -0.5]; angle = 0.3; }',
     "file": '{ layout = "file"; path = "swarm.csv"; velocity = [0.0, 0.0, 0.5]; }',
 }
-TABLES = ("robots.dat", "edges.dat")
 
 
 def write_csv(out):
@@ -108,10 +109,6 @@ def edges_table(out):
     return [(line[0], line[1]) for line in table], np.array([float(line[2]) for line in table])
 
 
-def same_tables(a, b):
-    return all((Path(a) / t).read_bytes() == (Path(b) / t).read_bytes() for t in TABLES)
-
-
 def check_edges(what, names, q, pairs, out):
     """edges.dat against reference pairs (index pairs i < j, sorted), rest lengths their distances"""
     edges, rests = edges_table(out)
@@ -120,23 +117,6 @@ def check_edges(what, names, q, pairs, out):
     check(f"{what}: rest lengths \"initial\" = the pairs' distances in R^3 (1e-15)",
           len(rests) == len(pairs) and np.allclose(rests, [np.linalg.norm(q[i] - q[j]) for i, j in pairs],
                                                    rtol=0, atol=1e-15))
-
-
-def check_ranks(args, cfg, out, n):
-    """1-4 ranks and the whole swarm: spread, ghosts, the same files"""
-    for ranks in (2, 3, 4):
-        run(args, ranks, cfg, out / f"np{ranks}")
-        summary = json.loads((out / f"np{ranks}" / "summary.json").read_text())
-        ghosts = summary["exchange"]["ghosts_total"]
-        check(f"{ranks} ranks: spread (summary.json), {ghosts} ghosts in all, fewer than the others' robots",
-              summary["setup"]["swarm"] == "spread" and 0 < ghosts < (ranks - 1) * n, json.dumps(summary.get("exchange")))
-        check(f"{ranks} ranks: Robot*.dat, robots.dat, edges.dat byte-identical to 1 rank",
-              same_files(out / "np1", out / f"np{ranks}") and same_tables(out / "np1", out / f"np{ranks}"))
-    run(args, 3, cfg, out / "whole", 'simulation.exchange="allgather"')
-    summary = json.loads((out / "whole" / "summary.json").read_text())
-    check("allgather: the same swarm made whole (summary.json), files byte-identical to the spread one",
-          summary["setup"]["swarm"] == "whole" and same_files(out / "np1", out / "whole") and
-          same_tables(out / "np1", out / "whole"))
 
 
 def mode_layout(args, layout):
@@ -190,7 +170,7 @@ def mode_layout(args, layout):
     check(f"{layout}: edges between robots of different z (not the plane's pairs alone)"
           if layout != "polygon" else "polygon: each robot bonded to its ring neighbours (2 n edges at most)",
           any(q[i, 2] != q[j, 2] for i, j in pairs) if layout != "polygon" else 0 < len(pairs) <= 2 * n)
-    check_ranks(args, cfg, out, n)
+    check_spread_ranks(args, cfg, out, n)
 
 
 def mode_nearest(args):
@@ -206,7 +186,7 @@ def mode_nearest(args):
     pairs = sorted({(min(i, j), max(i, j)) for i in range(len(q)) for j in near[i, 1:]})
     check_edges(f"nearest k = {NEAREST_K} (the union of scipy cKDTree's {NEAREST_K} nearest in R^3)", names, q,
                 pairs, out / "np1")
-    check_ranks(args, cfg, out, len(q))
+    check_spread_ranks(args, cfg, out, len(q))
 
 
 def restart(args, out, cfg, step, config_always=False):
