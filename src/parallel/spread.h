@@ -1,6 +1,6 @@
 /* The distributed setup of a spread swarm (params->spread: a grid, polygon, random or file
  * layout with radius or nearest edges and a ghosted exchange, from APF_SPREAD_MIN_ROBOTS
- * robots (a file's: rows); in 3-D a grid with radius edges): each rank makes its share, and no rank ever holds every robot,
+ * robots (a file's: rows); the same in 3-D): each rank makes its share, and no rank ever holds every robot,
  * every edge or an owner of every robot (docs/scaling.md, "Memory"). Five steps, a file
  * each:
  *   1. spread_block.c: the robots of this rank's block of indices (partition_block), by

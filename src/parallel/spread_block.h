@@ -1,8 +1,8 @@
 /* Step 1 of a spread swarm's setup: the robots of this rank's block of indices (consecutive,
- * rising with the rank), made by the layout: by formula (grid, polygon: layout_position; a
- * 3-D grid: layout_position_3d, moved by start.offset alone), a
- * random layout's tiles placed colour by colour with the neighbouring ranks' tiles shared,
- * or a file's rows this rank read (spread_read_file). Then start = { ... }, with the
+ * rising with the rank), made by the layout: by formula (grid, polygon: layout_position; in
+ * 3-D layout_position_3d, moved by start.offset alone), a random layout's tiles placed
+ * colour by colour with the neighbouring ranks' tiles shared (3-D: cubes, 26 neighbours),
+ * or a file's rows this rank read (spread_read_file; 3-D: with z). Then start = { ... }, with the
  * centroid carried from rank to rank in index order (the same additions as one rank
  * summing all), and the start checks. */
 #ifndef APFSIM_SPREAD_BLOCK_H

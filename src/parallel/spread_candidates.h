@@ -1,7 +1,8 @@
 /* Step 3 of a spread swarm's setup: the other ranks' robots the owned robots' edges may
  * reach. Each rank's box grown by the edges' reach (radius: r; nearest: the largest k-th
  * distance of its robots among themselves, a bound on the true one); the robots of the
- * other ranks inside it are its candidates. In 3-D the boxes are boxes of R^3. */
+ * other ranks inside it are its candidates. In 3-D the boxes are boxes of R^3 (nearest's
+ * distances too). */
 #ifndef APFSIM_SPREAD_CANDIDATES_H
 #define APFSIM_SPREAD_CANDIDATES_H
 

@@ -3,7 +3,8 @@
  * whole swarm); nearest's symmetric closure sends each pair (i -> j) with j elsewhere to
  * j's owner, which adds the edge (and i, with its position). 3-D radius edges: the known
  * robots in slabs of z, each slab with the next searched by graph_radius in x, y, the
- * pairs kept when closer in R^3 (the whole swarm's test). */
+ * pairs kept when closer in R^3 (the whole swarm's test). 3-D nearest: the whole swarm's
+ * search in R^3 (graph_nearest_directed_space) over the axes of the whole swarm's box. */
 #ifndef APFSIM_SPREAD_EDGES_H
 #define APFSIM_SPREAD_EDGES_H
 

@@ -189,7 +189,7 @@ static int allocate_z(apf_params *p, apf_index count, const char *source, diagno
 }
 
 /* A 3-D grid or polygon (simulation.dimension = 3): robot k at layout_position_3d, its z
- * in params->robots_z. A whole swarm (config_check makes no 3-D swarm spread). */
+ * in params->robots_z. A whole swarm (a spread one's robots: parallel/spread_block.c). */
 static int make_closed_form_3d(apf_params *p, const char *source, diagnostics *diag)
 {
     const apf_layout *g = &p->layout;
