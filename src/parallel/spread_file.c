@@ -146,9 +146,10 @@ int spread_read_file(const apf_comm *comm, apf_params *p, spread_file *rows, dia
     return status;
 }
 
-/* A file row's rest (velocity, mass, name), from the rank that read it to its owner. */
+/* A file row's rest (velocity, mass, name), from the rank that read it to its owner; a 3-D
+ * row's record is followed by its vz (a double: the plane's records stay as small). */
 typedef struct file_robot {
-    double velocity[3], mass; /* vz 0 in the plane */
+    double velocity[2], mass;
     apf_index index;
     char name[APF_NAME_MAX];
 } file_robot;
@@ -157,10 +158,11 @@ int spread_take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
                           long n_owned, double *velocity)
 {
     int size = exchange_size(comm), d = p->dimension == 3 ? 3 : 2;
+    const size_t record = sizeof(file_robot) + (d == 3 ? sizeof(double) : 0);
     double first = (double)rows->first, *firsts = apf_calloc((size_t)size, sizeof *firsts);
     long *counts = apf_calloc(2 * (size_t)size, sizeof *counts);
     apf_index *ask = apf_calloc((size_t)n_owned, sizeof *ask), *asked = NULL;
-    file_robot *answers = NULL, *reply = NULL;
+    char *answers = NULL, *reply = NULL; /* records of record bytes */
     apf_owned_robots *mine = &p->owned;
     mine->index = apf_calloc((size_t)n_owned, sizeof *mine->index);
     mine->name = apf_calloc((size_t)n_owned, sizeof *mine->name);
@@ -178,24 +180,29 @@ int spread_take_file_rows(const apf_comm *comm, apf_params *p, const spread_file
         n_asked = exchange_records(comm, ask, counts, sizeof *ask, (void **)&asked, counts + size);
     }
     if (n_asked >= 0) {
-        reply = apf_calloc((size_t)n_asked, sizeof *reply);
+        reply = apf_calloc((size_t)n_asked, record);
         for (long t = 0; reply && t < n_asked; ++t) {
             const apf_robot *robot = &rows->robot[asked[t] - rows->first];
-            double vz = rows->robot_z ? rows->robot_z[asked[t] - rows->first].velocity : 0;
-            reply[t] = (file_robot){{robot->velocity[0], robot->velocity[1], vz}, robot->mass, asked[t], ""};
-            memcpy(reply[t].name, robot->name, sizeof reply[t].name);
+            file_robot *row = (file_robot *)(reply + (size_t)t * record);
+            *row = (file_robot){{robot->velocity[0], robot->velocity[1]}, robot->mass, asked[t], ""};
+            memcpy(row->name, robot->name, sizeof row->name);
+            if (d == 3) /* vz after the record */
+                memcpy(reply + (size_t)t * record + sizeof *row, &rows->robot_z[asked[t] - rows->first].velocity,
+                       sizeof(double));
         }
         long *back = counts + size; /* what each rank asked of this one is what it gets back */
         if (exchange_all_ok(comm, reply != NULL))
-            got = exchange_records(comm, reply, back, sizeof *reply, (void **)&answers, counts);
+            got = exchange_records(comm, reply, back, record, (void **)&answers, counts);
     }
     ok = got == n_owned;
     for (long t = 0; ok && t < n_owned; ++t) { /* in the order asked: the owned order */
+        const file_robot *row = (const file_robot *)(answers + (size_t)t * record);
         mine->index[t] = owned[t].index;
-        memcpy(mine->name[t], answers[t].name, sizeof mine->name[t]);
-        mine->mass[t] = answers[t].mass;
-        for (int c = 0; c < d; ++c)
-            velocity[d * t + c] = answers[t].velocity[c];
+        memcpy(mine->name[t], row->name, sizeof mine->name[t]);
+        mine->mass[t] = row->mass;
+        velocity[d * t] = row->velocity[0];
+        velocity[d * t + 1] = row->velocity[1];
+        if (d == 3) memcpy(&velocity[3 * t + 2], answers + (size_t)t * record + sizeof *row, sizeof(double));
     }
     mine->count = ok ? n_owned : 0;
     free(firsts), free(counts), free(ask), free(asked), free(reply), free(answers);
