@@ -19,9 +19,11 @@ against the same swarm made whole, never against apfsim's own output alone.
         layout's formula, so the ranks place tiles beside other ranks' tiles (ball's 150
         robots fill one tile).
     MODE nearest:
-        a random ball of 160 robots with formation.edges nearest, k = 4: edges.dat = the
-        union of scipy cKDTree's 4 nearest of each robot in R^3, rest lengths their
-        distances; files byte-identical on 1-4 ranks and to the whole swarm.
+        a random ball of 160 robots, and the file's lattice with a robot far above it (its
+        nearest are other ranks' robots, whose ranks get it by the symmetric closure, z
+        and all), with formation.edges nearest, k = 4: edges.dat = the union of scipy
+        cKDTree's 4 nearest of each robot in R^3, rest lengths their distances; files
+        byte-identical on 1-4 ranks and to the whole swarm.
     MODE restart:
         the nearest ball and the file layout on 2 ranks with a checkpoint, restarted from
         files cut back past it on 3 ranks and on 1 rank (with CONFIG; the file's both
@@ -69,9 +71,10 @@ LAYOUTS = {
 }
 
 
-def write_csv(out):
+def write_csv(out, outlier=False):
     """120 robots on a jittered 6 x 5 x 4 lattice (generic: no two pairs at one distance),
-    names of their own, velocities and masses; the rows in a shuffled order."""
+    names of their own, velocities and masses; the rows in a shuffled order (outlier: and
+    a robot "far" 6 above the lattice, the last row)."""
     rng = np.random.default_rng(24)
     cells = np.array([(i, j, k) for k in range(4) for j in range(5) for i in range(6)], dtype=float)
     q = cells * 1.1 + rng.uniform(-0.2, 0.2, cells.shape)
@@ -82,6 +85,8 @@ def write_csv(out):
     lines = ["name,x,y,z,vx,vy,vz,mass"]
     for row, i in enumerate(order):
         lines.append(",".join([names[row]] + [repr(float(x)) for x in (*q[i], *v[i], m[i])]))
+    if outlier:
+        lines.append("far,3.0,2.5,10.0,0.0,0.0,0.0,1.0")
     (Path(out) / "swarm.csv").write_text("\n".join(lines) + "\n")
     return names, q[order], v[order], m[order]
 
@@ -175,18 +180,21 @@ def mode_layout(args, layout):
 
 def mode_nearest(args):
     from scipy.spatial import cKDTree
-    out = Path(args.out)
     LAYOUTS["nearest"] = LAYOUTS["ball"].replace("count = 150", "count = 160")
-    cfg = write_cfg(out, "nearest", NEAREST_EDGES)
-    run(args, 1, cfg, out / "np1")
-    summary = json.loads((out / "np1" / "summary.json").read_text())
-    check("1 rank: spread (summary.json)", summary["setup"]["swarm"] == "spread")
-    names, q, _, _ = robots_table(out / "np1")
-    _, near = cKDTree(q).query(q, k=NEAREST_K + 1)  # itself first: generic points, no ties
-    pairs = sorted({(min(i, j), max(i, j)) for i in range(len(q)) for j in near[i, 1:]})
-    check_edges(f"nearest k = {NEAREST_K} (the union of scipy cKDTree's {NEAREST_K} nearest in R^3)", names, q,
-                pairs, out / "np1")
-    check_spread_ranks(args, cfg, out, len(q))
+    for what, layout in (("random ball", "nearest"), ("file with an outlier", "file")):
+        out = Path(args.out) / layout
+        cfg = write_cfg(out, layout, NEAREST_EDGES)
+        if layout == "file":  # "far"'s nearest are others' robots, which it is no candidate of
+            write_csv(out, outlier=True)
+        run(args, 1, cfg, out / "np1")
+        summary = json.loads((out / "np1" / "summary.json").read_text())
+        check(f"{what}: 1 rank: spread (summary.json)", summary["setup"]["swarm"] == "spread")
+        names, q, _, _ = robots_table(out / "np1")
+        _, near = cKDTree(q).query(q, k=NEAREST_K + 1)  # itself first: generic points, no ties
+        pairs = sorted({(min(i, j), max(i, j)) for i in range(len(q)) for j in near[i, 1:]})
+        check_edges(f"{what}: nearest k = {NEAREST_K} (the union of scipy cKDTree's {NEAREST_K} nearest in R^3)",
+                    names, q, pairs, out / "np1")
+        check_spread_ranks(args, cfg, out, len(q))
 
 
 def restart(args, out, cfg, step, config_always=False):
