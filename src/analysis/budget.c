@@ -137,7 +137,7 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
 }
 
 /* budget_row's part of a 3-D row (docs/model.md, "3-D"): E, the edge errors, the clearances
- * to the balls and the centroid's sums in R^3 (no bodies: refused in 3-D). */
+ * to the balls (the bodies', as the plane's) and the centroid's sums in R^3. */
 static void row_space(budget *b, double *row_sums, double *row_maxima)
 {
     const double *states = b->dyn->states;
@@ -153,6 +153,11 @@ static void row_space(budget *b, double *row_sums, double *row_maxima)
         const double *s = states + 6 * (size_t)(b->first + l);
         double o, w;
         potential_clearances_3d(b->model.pot, s, &o, &w);
+        if (b->bodies) { /* the body's clearance */
+            double body = params_robot_radius(b->params, b->dyn->pt->global[b->first + l]);
+            o -= body;
+            w -= body;
+        }
         to_obstacles = fmin(to_obstacles, o);
         to_workspace = fmin(to_workspace, w);
         for (int c = 0; c < 3; ++c)

@@ -418,8 +418,8 @@ void config_check_start_position(const apf_params *p, const char *source, long i
 {
     if (!isfinite(q[0])) return; /* rejected: reported already */
     double body = params_robot_radius(p, i);
-    const bool space = p->dimension == 3; /* q has a z (a spread 3-D swarm's; bodies refused there) */
-    int region = space ? potential_locate_params_3d(p, q, 0) : potential_locate_params(p, q, body);
+    const bool space = p->dimension == 3; /* q has a z (a spread 3-D swarm's) */
+    int region = space ? potential_locate_params_3d(p, q, body) : potential_locate_params(p, q, body);
     if (region < 0 || ++*outside > FREE_SPACE_REPORTS) return;
     char where[256], key[APF_PATH_MAX + 64];
     describe_region(p, region, where, sizeof where);
@@ -430,7 +430,12 @@ void config_check_start_position(const apf_params *p, const char *source, long i
     else
         snprintf(key, sizeof key, "robots (generated robot %ld)", i);
     if (p->layout.head.given) line = p->layout.head.line;
-    if (space)
+    if (space && body > 0)
+        diagnostics_add_at(diag, source, line, key,
+                           "robot \"%s\" (body_radius %g) starts at (%g, %g, %g), its body %s: expected the body in "
+                           "free space",
+                           name, body, q[0], q[1], q[2], where);
+    else if (space)
         diagnostics_add_at(diag, source, line, key,
                            "robot \"%s\" starts at (%g, %g, %g), %s: expected a position in free space", name, q[0],
                            q[1], q[2], where);
@@ -452,8 +457,8 @@ void config_check_outside_total(const char *source, long outside, diagnostics *d
                            outside, FREE_SPACE_REPORTS);
 }
 
-/* check_free_space in 3-D: the listed robots' starts, the target and the goals against
- * the balls (points: bodies are refused in 3-D). */
+/* check_free_space in 3-D: the listed robots' starts (their bodies, balls of body_radius),
+ * the target and the goals (points) against the balls. */
 static void check_free_space_3d(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -463,7 +468,7 @@ static void check_free_space_3d(check_context *ctx)
         const apf_robot *r = &p->robots[i];
         apf_robot_z z = params_robot_z(p, i);
         const double q[3] = {r->position[0], r->position[1], z.position};
-        int region = isfinite(q[0]) ? potential_locate_params_3d(p, q, 0) : -1;
+        int region = isfinite(q[0]) ? potential_locate_params_3d(p, q, r->body_radius) : -1;
         char key[96];
         if (region >= 0 && ++outside > FREE_SPACE_REPORTS) continue;
         if (region >= 0) {
@@ -472,8 +477,14 @@ static void check_free_space_3d(check_context *ctx)
             else
                 snprintf(key, sizeof key, "robots[%" PRId64 "].position", i);
             describe_region(p, region, where, sizeof where);
-            report(ctx, r->line, key, "robot \"%s\" starts at (%g, %g, %g), %s: expected a position in free space",
-                   r->name, q[0], q[1], q[2], where);
+            if (r->body_radius > 0)
+                report(ctx, r->line, key,
+                       "robot \"%s\" (body_radius %g) starts at (%g, %g, %g), its body %s: expected the body in free "
+                       "space",
+                       r->name, r->body_radius, q[0], q[1], q[2], where);
+            else
+                report(ctx, r->line, key, "robot \"%s\" starts at (%g, %g, %g), %s: expected a position in free space",
+                       r->name, q[0], q[1], q[2], where);
         }
         if (!r->has_target) continue;
         const double goal[3] = {r->target[0], r->target[1], z.target};
@@ -590,10 +601,38 @@ enum { OVERLAP_REPORTS = 20 };
  * bodies overlap exactly when the spacing (a grid's) or the side (a polygon's) is below
  * 2 r; their positions as the setup makes them (start.rotation about the layout's centre,
  * start.offset). A random or file layout's overlaps are found at the first look. */
+/* check_overlap_spread in 3-D: a spread 3-D swarm is a grid (its layers spacing apart), whose
+ * r0 and r1 (or r0 and the next row's or layer's first) are spacing apart; start.offset
+ * moves both (start.rotation is refused in 3-D). */
+static void check_overlap_spread_3d(check_context *ctx)
+{
+    apf_params *p = ctx->params;
+    const apf_layout *l = &p->layout;
+    double r = l->body_radius, q[2][3];
+    if (l->kind != LAYOUT_GRID || !(l->spacing < 2 * r)) return;
+    apf_index second = l->cols > 1 ? 1 : l->rows > 1 ? l->cols : l->rows * l->cols;
+    if (layout_count(l) < 2) return;
+    layout_position_3d(l, 0, q[0]);
+    layout_position_3d(l, second, q[1]);
+    for (int k = 0; k < 2; ++k)
+        for (int d = 0; d < 3; ++d)
+            q[k][d] += p->start_offset[d];
+    const setting_spec *spec = settings_find("spacing", SCOPE_LAYOUT);
+    int line = spec && ctx->given->line[settings_index(spec)] > 0 ? ctx->given->line[settings_index(spec)] : l->head.line;
+    report(ctx, line, "robots.spacing",
+           "robots r0 and r%" PRId64 " overlap at the start: positions (%.10g, %.10g, %.10g) and (%.10g, %.10g, %.10g), "
+           "distance %.10g < body radii %g + %g: expected bodies apart (spacing %g < 2 body_radius)",
+           second, q[0][0], q[0][1], q[0][2], q[1][0], q[1][1], q[1][2], l->spacing, r, r, l->spacing);
+}
+
 static void check_overlap_spread(check_context *ctx)
 {
     apf_params *p = ctx->params;
     const apf_layout *l = &p->layout;
+    if (p->dimension == 3) {
+        check_overlap_spread_3d(ctx);
+        return;
+    }
     double r = l->body_radius, q[2][2], centre[2], gap;
     const char *key;
     if (l->kind == LAYOUT_GRID) {
@@ -626,6 +665,60 @@ static void check_overlap_spread(check_context *ctx)
            q[0][0], q[0][1], q[1][0], q[1][1], gap, r, r, l->kind == LAYOUT_GRID ? "spacing" : "side", gap);
 }
 
+/* check_overlap of a whole 3-D swarm: balls, over a 3-D cell list (z in robots_z). */
+static void check_overlap_3d(check_context *ctx, double r_max)
+{
+    apf_params *p = ctx->params;
+    int n = (int)p->n_robots; /* a whole swarm's: an int count */
+    double (*q)[3] = malloc((size_t)n * sizeof *q);
+    if (!q) return;
+    double low[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL};
+    for (int k = 0; k < n; ++k) {
+        q[k][0] = p->robots[k].position[0], q[k][1] = p->robots[k].position[1];
+        q[k][2] = params_robot_z(p, k).position;
+        for (int d = 0; d < 3; ++d)
+            low[d] = fmin(low[d], q[k][d]);
+    }
+    cells c;
+    if (!isfinite(low[0]) || !isfinite(low[1]) || !isfinite(low[2]) ||
+        cells_init_3d(&c, n, low[0], low[1], low[2], 2 * r_max) != 0) {
+        free(q);
+        return;
+    }
+    for (int k = 0; k < n; ++k)
+        cells_insert(&c, k, q[k]);
+    long found = 0;
+    for (int a = 0; a < n; ++a)
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    int cx = c.cx[a] + dx, cy = c.cy[a] + dy, cz = c.cz[a] + dz;
+                    for (int b = cells_first_3d(&c, cx, cy, cz); b >= 0; b = cells_next(&c, b)) {
+                        if (b <= a || !cells_in_3d(&c, b, cx, cy, cz)) continue;
+                        const apf_robot *ra = &p->robots[a], *rb = &p->robots[b];
+                        double ex = q[a][0] - q[b][0], ey = q[a][1] - q[b][1], ez = q[a][2] - q[b][2];
+                        double distance = sqrt(ex * ex + ey * ey + ez * ez);
+                        if (!(distance < ra->body_radius + rb->body_radius) || ++found > OVERLAP_REPORTS) continue;
+                        char key[96];
+                        int line = p->layout.head.given ? p->layout.head.line : rb->line;
+                        if (p->layout.head.given)
+                            snprintf(key, sizeof key, "robots (generated robot %d)", b);
+                        else
+                            snprintf(key, sizeof key, "robots[%d].position", b);
+                        report(ctx, line, key,
+                               "robots %s and %s overlap at the start: positions (%.10g, %.10g, %.10g) and (%.10g, "
+                               "%.10g, %.10g), distance %.10g < body radii %g + %g: expected bodies apart",
+                               ra->name, rb->name, q[a][0], q[a][1], q[a][2], q[b][0], q[b][1], q[b][2], distance,
+                               ra->body_radius, rb->body_radius);
+                    }
+                }
+    cells_destroy(&c);
+    free(q);
+    if (found > OVERLAP_REPORTS)
+        report(ctx, 0, "robots", "%ld pairs of bodies overlap at the start (the first %d are listed)", found,
+               OVERLAP_REPORTS);
+}
+
 static void check_overlap(check_context *ctx)
 {
     apf_params *p = ctx->params;
@@ -637,6 +730,10 @@ static void check_overlap(check_context *ctx)
     if (!p->robots || p->n_robots < 2) return;
     double r_max = params_body_radius_max(p);
     if (!(r_max > 0)) return;
+    if (p->dimension == 3) {
+        check_overlap_3d(ctx, r_max);
+        return;
+    }
     int n = (int)p->n_robots; /* a whole swarm's: an int count */
     double x0 = p->robots[0].position[0], y0 = p->robots[0].position[1];
     for (int k = 1; k < n; ++k)
@@ -851,8 +948,6 @@ static void check_dimension(check_context *ctx)
     /* the unicycle is planar by definition (state x, y, heading): not a 3-D robot */
     if (p->layout.head.given && p->layout.model.model == MODEL_UNICYCLE)
         report(ctx, p->layout.head.line, "robots.model", "%s", unicycle_planar);
-    if (p->layout.head.given && p->layout.body_radius > 0)
-        not_in_3d(ctx, p->layout.head.line, "robots.body_radius", "robots' bodies and the contact search: expected body_radius = 0");
     for (apf_index i = 0; p->robots && !p->layout.head.given && i < p->n_robots; ++i) {
         char key[64];
         if (p->robots[i].model.model == MODEL_UNICYCLE) {
@@ -861,15 +956,6 @@ static void check_dimension(check_context *ctx)
             break;
         }
     }
-    for (apf_index i = 0; p->robots && !p->layout.head.given && i < p->n_robots; ++i)
-        if (p->robots[i].body_radius > 0) {
-            char key[64];
-            snprintf(key, sizeof key, "robots[%" PRId64 "].body_radius", i);
-            not_in_3d(ctx, p->robots[i].line, key, "robots' bodies and the contact search: expected body_radius = 0");
-            break;
-        }
-    if (p->contact == CONTACT_STOP || p->contact == CONTACT_COUNT)
-        not_in_3d(ctx, given_line(ctx, "simulation.contact"), "simulation.contact", "the contact search: expected \"auto\" or \"ignore\"");
     if (params_safety_on(p))
         not_in_3d(ctx, given_line(ctx, "control.safety.type"), "control.safety.type", "the safety filter: expected \"none\"");
     if (p->gradient == GRADIENT_PROBE)

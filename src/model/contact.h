@@ -24,6 +24,12 @@ static inline double contact_separation(const double qa[2], double ra, const dou
     double dx = qa[0] - qb[0], dy = qa[1] - qb[1];
     return sqrt(dx * dx + dy * dy) - (ra + rb);
 }
+/* The same for two balls in R^3 (simulation.dimension = 3). */
+static inline double contact_separation_3d(const double qa[3], double ra, const double qb[3], double rb)
+{
+    double dx = qa[0] - qb[0], dy = qa[1] - qb[1], dz = qa[2] - qb[2];
+    return sqrt(dx * dx + dy * dy + dz * dz) - (ra + rb);
+}
 
 /* Sorts n pairs by (a, b). */
 void contact_pairs_sort(contact_pair *pairs, long n);

@@ -27,8 +27,8 @@ static const sim_hook checks_hook;
 /* The lowest robot (global index) whose state is not finite or not in free space, or
  * n_robots: of all robots with Allgather (each rank holds them all, and finds the same),
  * else agreed over the ranks' own robots. */
-/* find_failure in 3-D (points: config_check refuses bodies there). */
-static apf_index find_failure_3d(const sim *s)
+/* find_failure in 3-D: balls of the robots' body radii (0: points) against the balls. */
+static apf_index find_failure_3d(const sim *s, bool bodies)
 {
     int from = s->pt.replicated ? 0 : s->pt.offset;
     int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
@@ -38,7 +38,9 @@ static apf_index find_failure_3d(const sim *s)
         bool finite = true;
         for (int c = 0; c < 6; ++c)
             finite = finite && isfinite(y[c]);
-        if (!finite || (s->pot.n_discs > 0 && potential_locate_3d(&s->pot, y) >= 0)) {
+        if (!finite ||
+            (s->pot.n_discs > 0 &&
+             potential_locate_body_3d(&s->pot, y, bodies ? params_robot_radius(&s->params, s->pt.global[l]) : 0) >= 0)) {
             found = s->pt.global[l];
             break;
         }
@@ -48,7 +50,7 @@ static apf_index find_failure_3d(const sim *s)
 
 static apf_index find_failure(const sim *s, bool bodies)
 {
-    if (s->dyn.dimension == 3) return find_failure_3d(s);
+    if (s->dyn.dimension == 3) return find_failure_3d(s, bodies);
     const double *states = s->dyn.states;
     int from = s->pt.replicated ? 0 : s->pt.offset;
     int to = s->pt.replicated ? s->pt.n_local : s->pt.offset + s->pt.n_owned;
@@ -75,7 +77,8 @@ static void report_failure_3d(sim *s, apf_index robot, long step)
     bool finite = true;
     for (int c = 0; c < 6; ++c)
         finite = finite && isfinite(y[c]);
-    int region = finite ? potential_locate_3d(&s->pot, y) : REGION_NOT_FINITE;
+    double body = params_robot_radius(p, robot);
+    int region = finite ? potential_locate_body_3d(&s->pot, y, body) : REGION_NOT_FINITE;
     double t = params_time(p, step);
     char buffer[APF_NAME_MAX];
     const char *name = params_robot_name(p, robot, buffer);
@@ -86,15 +89,15 @@ static void report_failure_3d(sim *s, apf_index robot, long step)
                  name, y[0], y[1], y[2], y[3], y[4], y[5], t, step, p->steps, params_step(p));
     else if (region == 0)
         sim_fail(s, APF_FAIL_LEFT_WORKSPACE,
-                 "robot %s left the workspace (center (%g, %g, %g), radius %g) at t = %.10g (step %ld of %ld), "
+                 "robot %s%s left the workspace (center (%g, %g, %g), radius %g) at t = %.10g (step %ld of %ld), "
                  "position (%.10g, %.10g, %.10g)",
-                 name, p->workspace.center[0], p->workspace.center[1], p->workspace.center[2], p->workspace.radius,
+                 name, body > 0 ? "'s body" : "", p->workspace.center[0], p->workspace.center[1], p->workspace.center[2], p->workspace.radius,
                  t, step, p->steps, y[0], y[1], y[2]);
     else
         sim_fail(s, APF_FAIL_COLLISION,
-                 "robot %s hit obstacle %d (center (%g, %g, %g), radius %g) at t = %.10g (step %ld of %ld), "
+                 "robot %s%s hit obstacle %d (center (%g, %g, %g), radius %g) at t = %.10g (step %ld of %ld), "
                  "position (%.10g, %.10g, %.10g)",
-                 name, region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
+                 name, body > 0 ? "'s body" : "", region, p->obstacles[region - 1].center[0], p->obstacles[region - 1].center[1],
                  p->obstacles[region - 1].center[2], p->obstacles[region - 1].radius, t, step, p->steps, y[0], y[1],
                  y[2]);
     fprintf(diagnostics_stream(), "apfsim: error: %s\n", s->end.reason);
@@ -169,13 +172,18 @@ static inline void keep_clearances(sim_metrics *m, double to_obstacles, double t
     }
 }
 
-/* The clearances of a 3-D run's owned robots (points: bodies are refused in 3-D). */
+/* The clearances of a 3-D run's owned robots (their bodies' with bodies, as the plane's). */
 static void add_clearances_3d(const sim *s, checks *c, long step)
 {
     sim_metrics *m = &c->metrics;
     for (int l = s->pt.offset; l < s->pt.offset + s->pt.n_owned; ++l) {
         double to_obstacles, to_workspace;
         potential_clearances_3d(&s->pot, s->dyn.states + 6 * (size_t)l, &to_obstacles, &to_workspace);
+        if (c->bodies) {
+            double body = params_robot_radius(&s->params, s->pt.global[l]);
+            to_obstacles -= body;
+            to_workspace -= body;
+        }
         keep_clearances(m, to_obstacles, to_workspace, s->pt.global[l], step);
     }
 }

@@ -10,7 +10,8 @@
  * overlap at the start refuse the run (before any step); with "stop" a contact ends the
  * run as an obstacle collision does (kind robot_collision), the lowest pair (a, b) over
  * the ranks reported by its owner. Registered only with contact on: "ignore" costs
- * nothing. */
+ * nothing. In 3-D (simulation.dimension = 3) the same over balls: states of 6 doubles,
+ * ghosts and cells in R^3, |.| in R^3 (the choice made once a look, not per pair). */
 #include "run/duties.h"
 
 #include "model/contact.h"
@@ -28,6 +29,7 @@ typedef struct contact_duty {
     contact_halo halo;
     contact_list list;
     int n_owned;
+    int dim, stride;      /* the space's dimension (2 or 3) and a robot's state's doubles (4 or 6) */
     double *owned_radius; /* n_owned: the owned robots' body radii (NULL: all halo.uniform_radius) */
     /* the candidates: owned robots (in the dynamics' states), then contact ghosts (the
      * halo's), seen in place */
@@ -74,15 +76,16 @@ static void see_points(sim *s, contact_duty *c)
 {
     c->points = (contact_points){.n = c->n_owned + (int)c->halo.n_ghosts,
                                  .n_owned = c->n_owned,
-                                 .owned_q = s->dyn.states + STATE_PER_ROBOT * (size_t)s->pt.offset,
+                                 .owned_q = s->dyn.states + (size_t)c->stride * (size_t)s->pt.offset,
                                  .owned_r = c->owned_radius,
                                  .uniform_r = c->halo.uniform_radius,
                                  .owned_index = s->pt.global + s->pt.offset,
-                                 .owned_stride = STATE_PER_ROBOT,
+                                 .owned_stride = c->stride,
                                  .ghost_q = c->halo.ghost_q,
                                  .ghost_r = c->halo.ghost_r,
                                  .ghost_index = c->halo.ghost_index,
-                                 .ghost_stride = 2};
+                                 .ghost_stride = c->dim,
+                                 .dim = c->dim};
 }
 
 /* The halo and (after a halo build) the list, for the states of this look; the pairs
@@ -106,12 +109,12 @@ static void see_points(sim *s, contact_duty *c)
  * (grid_contract.cfg, 2 and 3 ranks) counts wrong. */
 static bool search(sim *s, contact_duty *c, long *watched)
 {
-    const double *owned = s->dyn.states + STATE_PER_ROBOT * (size_t)s->pt.offset;
+    const double *owned = s->dyn.states + (size_t)c->stride * (size_t)s->pt.offset;
     const apf_index *global = s->pt.global + s->pt.offset;
     bool ok = true;
     *watched = 0;
-    if (contact_halo_due(&c->halo, owned, STATE_PER_ROBOT, !c->started)) {
-        ok = contact_halo_build(&c->halo, owned, STATE_PER_ROBOT, global, c->owned_radius) == 0;
+    if (contact_halo_due(&c->halo, owned, c->stride, !c->started)) {
+        ok = contact_halo_build(&c->halo, owned, c->stride, global, c->owned_radius) == 0;
         c->started = true;
         if (ok) {
             see_points(s, c);
@@ -121,10 +124,33 @@ static bool search(sim *s, contact_duty *c, long *watched)
         if (!exchange_all_ok(s->comm, ok)) return false;
         c->ghost_gap = c->halo.size > 1 ? exchange_min(s->comm, c->list.ghost_gap) : c->list.ghost_gap;
     } else if (c->ghost_gap < c->skin + 2 * c->halo.moved + c->margin) {
-        if (contact_halo_refresh(&c->halo, owned, STATE_PER_ROBOT) != 0) return false; /* on every rank */
+        if (contact_halo_refresh(&c->halo, owned, c->stride) != 0) return false; /* on every rank */
     }
     see_points(s, c);
     *watched = contact_list_watched(&c->list, c->skin, c->halo.moved, c->margin);
+    return true;
+}
+
+/* The watched pairs' separations at step into the smallest and the contacts, in the plane
+ * or (space, a constant at each call: one loop each) in R^3. Returns false when out of
+ * memory (on this rank). */
+static inline bool evaluate_pairs(contact_duty *c, long watched, long step, const bool space)
+{
+    const contact_points *p = &c->points;
+    for (long k = 0; k < watched; ++k) {
+        int u = c->list.pair[k][0], v = c->list.pair[k][1];
+        const double *qu = contact_points_q(p, u), *qv = contact_points_q(p, v);
+        double separation = space ? contact_separation_3d(qu, contact_points_r(p, u), qv, contact_points_r(p, v))
+                                  : contact_separation(qu, contact_points_r(p, u), qv, contact_points_r(p, v));
+        if (!(separation < c->skin)) continue;
+        apf_index a = contact_points_index(p, u), b = contact_points_index(p, v);
+        if (separation < c->min_separation ||
+            (separation == c->min_separation && c->min_at[2] == step && contact_pair_before(a, b, c->min_at[0], c->min_at[1]))) {
+            c->min_separation = separation;
+            c->min_at[0] = a, c->min_at[1] = b, c->min_at[2] = step;
+        }
+        if (separation < 0 && !append_contact(c, a, b)) return false;
+    }
     return true;
 }
 
@@ -137,20 +163,8 @@ static bool evaluate(contact_duty *c, long watched, long step, bool count_entrie
     long swap_capacity = c->capacity_before;
     c->before = c->now, c->n_before = c->n_now, c->capacity_before = c->capacity_now;
     c->now = swap, c->n_now = 0, c->capacity_now = swap_capacity;
-    const contact_points *p = &c->points;
-    for (long k = 0; k < watched; ++k) {
-        int u = c->list.pair[k][0], v = c->list.pair[k][1];
-        double separation =
-            contact_separation(contact_points_q(p, u), contact_points_r(p, u), contact_points_q(p, v), contact_points_r(p, v));
-        if (!(separation < c->skin)) continue;
-        apf_index a = contact_points_index(p, u), b = contact_points_index(p, v);
-        if (separation < c->min_separation ||
-            (separation == c->min_separation && c->min_at[2] == step && contact_pair_before(a, b, c->min_at[0], c->min_at[1]))) {
-            c->min_separation = separation;
-            c->min_at[0] = a, c->min_at[1] = b, c->min_at[2] = step;
-        }
-        if (separation < 0 && !append_contact(c, a, b)) return false;
-    }
+    bool ok = c->dim == 3 ? evaluate_pairs(c, watched, step, true) : evaluate_pairs(c, watched, step, false);
+    if (!ok) return false;
     contact_pairs_sort(c->now, c->n_now);
     if (count_entries) c->entries += contact_entries(c->before, c->n_before, c->now, c->n_now);
     return true;
@@ -173,6 +187,15 @@ static int candidate_of(const contact_duty *c, apf_index robot)
     return -1;
 }
 
+/* A body's centre for a message: (x, y), or (x, y, z) in 3-D. */
+static void format_centre(char *out, size_t size, const double *q, bool space)
+{
+    if (space)
+        snprintf(out, size, "(%.10g, %.10g, %.10g)", q[0], q[1], q[2]);
+    else
+        snprintf(out, size, "(%.10g, %.10g)", q[0], q[1]);
+}
+
 /* The failure's message, by the owner of pair.a (which holds b as owned or ghost). */
 static void report_contact(sim *s, const contact_duty *c, contact_pair pair, long step)
 {
@@ -183,7 +206,11 @@ static void report_contact(sim *s, const contact_duty *c, contact_pair pair, lon
     const contact_points *pts = &c->points;
     const double *qa = contact_points_q(pts, u), *qb = contact_points_q(pts, v);
     const double ra = contact_points_r(pts, u), rb = contact_points_r(pts, v);
-    double separation = contact_separation(qa, ra, qb, rb);
+    const bool space = c->dim == 3;
+    double separation = space ? contact_separation_3d(qa, ra, qb, rb) : contact_separation(qa, ra, qb, rb);
+    char where_a[96], where_b[96];
+    format_centre(where_a, sizeof where_a, qa, space);
+    format_centre(where_b, sizeof where_b, qb, space);
     char name_a[APF_NAME_MAX], name_b[APF_NAME_MAX], buffer[APF_NAME_MAX];
     const char *a = params_robot_name(p, pair.a, buffer);
     snprintf(name_a, sizeof name_a, "%s", a ? a : "?");
@@ -195,15 +222,15 @@ static void report_contact(sim *s, const contact_duty *c, contact_pair pair, lon
     double t = params_time(p, step);
     if (step == 0 && !s->restarting)
         sim_fail(s, APF_FAIL_CONFIG,
-                 "robots %s and %s overlap at the start: positions (%.10g, %.10g) and (%.10g, %.10g), distance "
+                 "robots %s and %s overlap at the start: positions %s and %s, distance "
                  "%.10g < body radii %g + %g: expected bodies apart (simulation.contact = \"%s\")",
-                 name_a, name_b, qa[0], qa[1], qb[0], qb[1], separation + ra + rb, ra, rb,
+                 name_a, name_b, where_a, where_b, separation + ra + rb, ra, rb,
                  c->mode == CONTACT_STOP ? "stop" : "count");
     else
         sim_fail(s, APF_FAIL_ROBOT_COLLISION,
                  "robots %s and %s collided (bodies of radii %g and %g, separation %.10g) at t = %.10g (step %ld of "
-                 "%ld), positions (%.10g, %.10g) and (%.10g, %.10g)",
-                 name_a, name_b, ra, rb, separation, t, step, p->steps, qa[0], qa[1], qb[0], qb[1]);
+                 "%ld), positions %s and %s",
+                 name_a, name_b, ra, rb, separation, t, step, p->steps, where_a, where_b);
     fprintf(diagnostics_stream(), "apfsim: error: %s\n", s->end.reason);
     fflush(diagnostics_stream());
 }
@@ -306,6 +333,8 @@ int duty_contact_register(sim *s)
     c->cell = 2 * r_max + 2 * c->skin;
     c->margin = 1e-9 * c->cell; /* the listed pairs' centres are less than 2 cells apart */
     c->n_owned = s->pt.n_owned;
+    c->dim = s->dyn.dimension == 3 ? 3 : 2;
+    c->stride = s->dyn.dimension == 3 ? s->dyn.stride : STATE_PER_ROBOT;
     c->min_separation = HUGE_VAL;
     c->min_at[0] = c->min_at[1] = c->min_at[2] = -1;
     c->last_ok = -1;
@@ -313,7 +342,7 @@ int duty_contact_register(sim *s)
     double uniform = 0;
     bool one_radius = params_uniform_radius(p, &uniform);
     c->owned_radius = one_radius ? NULL : malloc((size_t)(c->n_owned > 0 ? c->n_owned : 1) * sizeof *c->owned_radius);
-    int status = one_radius || c->owned_radius ? contact_halo_init(&c->halo, s->comm, c->n_owned, c->cell, c->skin / 2) : -1;
+    int status = one_radius || c->owned_radius ? contact_halo_init_space(&c->halo, s->comm, c->n_owned, c->cell, c->skin / 2, c->dim, c->dim) : -1;
     c->halo.uniform_radius = uniform;
     for (int l = 0; status == 0 && !one_radius && l < c->n_owned; ++l)
         c->owned_radius[l] = params_robot_radius(p, s->pt.global[s->pt.offset + l]);

@@ -27,6 +27,7 @@ typedef struct contact_points {
     const double *ghost_q, *ghost_r;
     const apf_index *ghost_index;
     int ghost_stride;
+    int dim; /* 3: positions in R^3 (x, y, z; simulation.dimension = 3); 0 or 2: the plane */
 } contact_points;
 
 static inline const double *contact_points_q(const contact_points *p, int k)
@@ -50,8 +51,8 @@ typedef struct contact_list {
     double ghost_gap; /* the smallest gap of a pair with a ghost (HUGE_VAL: none) */
 } contact_list;
 
-/* The pairs of the points p with separation < cut; cell >= 2 r_max + cut. Returns 0 or -1
- * (memory). */
+/* The pairs of the points p with separation < cut; cell >= 2 r_max + cut (in R^3 when
+ * p->dim is 3: cubes, |.| in R^3). Returns 0 or -1 (memory). */
 int contact_list_build(contact_list *list, const contact_points *p, double cut, double cell);
 /* How many of the list's first pairs can have a separation below skin now, when no robot
  * moved farther than moved since the build (with a margin for rounding: the separations

@@ -6,7 +6,7 @@ written from the formulas in this file, never from apfsim's output.
         simulation.dimension's vectors: a 2-component vector in a 3-D run and a
         3-component one in a 2-D run refused with "FILE:LINE: key:" and what was expected,
         every problem at once (from the file and from --set), exit status 1 on every rank
-        of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (bodies, the
+        of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (the
         safety filter, the probe, a turn) refused with its key and "not yet available in
         3-D", the unicycle as a planar robot; a start in an obstacle ball refused; run.cfg of a
         3-D run read back gives the same trajectories.
@@ -221,17 +221,16 @@ def mode_config(args):
           done.stderr[-1500:])
     # what is not yet 3-D: each refused, named, at once
     features = [("potential.gradient", 'potential.gradient="probe"'),
-                ("start.rotation", "start.rotation=0.5"),
-                ("simulation.contact", 'simulation.contact="count"')]
+                ("start.rotation", "start.rotation=0.5")]
     sets = [s for _, s in features]
-    done = run(args, 2, CASE, out / "features", *sets, 'simulation.contact_skin=0.5', expect=1)
+    done = run(args, 2, CASE, out / "features", *sets, expect=1)
     text_out = done.stdout + done.stderr
     for key, _ in features:
         check(f"3-D: {key} refused as not yet 3-D",
               re.search(rf"{re.escape(key)}: not yet available in 3-D \(simulation\.dimension = 3\)", text_out)
               is not None, text_out[-2500:])
-    # models, bodies, the filter, IMEX: from a file of their own (3-D layouts and generators:
-    # check_space_layouts.py)
+    # models, the filter, IMEX: from a file of their own (3-D layouts and generators:
+    # check_space_layouts.py; bodies and contacts in 3-D: check_space_contact.py)
     unicycle = out / "unicycle.cfg"
     unicycle.write_text(text.replace('mass = 1.0; }', 'mass = 1.0; model = "unicycle"; body_radius = 0.1; }')
                         .replace("damping = 0.0;", "damping = 0.0;")
@@ -239,10 +238,6 @@ def mode_config(args):
                         .replace('gradient = "analytic"; };', 'gradient = "analytic"; };\narkode: { imex = true; };'))
     done = run(args, 0, unicycle, out / "unicycle", expect=1)
     text_out = done.stdout + done.stderr
-    for key in ("robots[0].body_radius",):
-        check(f"3-D: {key} refused as not yet 3-D",
-              re.search(rf"unicycle\.cfg:\d+: {re.escape(key)}: not yet available in 3-D", text_out) is not None,
-              text_out[-2500:])
     check("3-D: the unicycle refused as a planar robot (tests/space/check_space_models.py: the other models)",
           re.search(r"unicycle\.cfg:\d+: robots\[0\]\.model: the unicycle is a planar robot", text_out) is not None,
           text_out[-2500:])
