@@ -57,7 +57,7 @@ endforeach()
 # bodies and robot-robot contact in 3-D (check_space_contact.py: its header says what each
 # mode checks; contacts against scipy's cKDTree and closed forms)
 set(space_contact_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_contact.py)
-foreach(mode whole headon bodies spread refusals)
+foreach(mode whole headon bodies spread restart refusals)
   apfsim_checked_test(space_contact_${mode} EXPECT "^check_space_contact ${mode}: [1-9][0-9]* passed, 0 failed$"
                       COMMAND ${space_contact_check} ${mode} ${space_launch} --out ${space_out}/contact_${mode})
   set_tests_properties(space_contact_${mode} PROPERTIES LABELS "space;contact" TIMEOUT 600)

@@ -31,6 +31,11 @@ against apfsim's output alone. Positions are the Robot*.dat columns x, y, z (t x
         lengths 0.45 pull them together: the files identical on 1 to 4 ranks (the halo's
         ghosts carry the contacts between ranks), robot_contact equal to cKDTree's on
         every rank count, and "stop" with the first pair.
+    check_space_contact.py restart ...
+        the crossing (contact "count") with checkpoints every 140 steps on 2 ranks, restarted
+        from step 280 on 3: exit 0, Robot*.dat the uninterrupted run's byte for byte and the
+        same robot_contact (the checkpoint's section "contact"; cKDTree finds pairs in contact
+        at step 280, which are not counted twice).
     check_space_contact.py refusals ...
         bad input before any step, exit 1, with file, line and key: two listed bodies that
         overlap in R^3 (their x, y equal: a pair farther apart in z is accepted, so the
@@ -44,6 +49,7 @@ import argparse
 import json
 import math
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -51,7 +57,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from check_harness import check, run, summary_line  # noqa: E402
+from check_harness import ROOT, check, run, same_files, summary_line  # noqa: E402
 
 CROSSING = """simulation = { dimension = 3; t_end = 3.0; steps = 300; output_every = 1; contact = "count"; };
 potential = { type = "quadratic"; target = [0.0, 0.0, 0.0]; };
@@ -309,6 +315,27 @@ def mode_spread(args):
         check(f"spread grid stop np{ranks}: the reason is np1's", summary["reason"] == reason)
 
 
+def mode_restart(args):
+    out = Path(args.out)
+    cfg = write(out, "crossing.cfg", CROSSING)
+    run(args, 2, cfg, out / "whole")
+    run(args, 2, cfg, out / "part", "simulation.checkpoint_every=140")
+    command = [args.mpiexec, args.np_flag, "3", args.apfsim, "-q", "--restart", str(out / "part" / "checkpoint.bin")]
+    again = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    check("restart on 3 ranks: exit 0", again.returncode == 0, again.stderr[-800:])
+    a = json.loads((out / "whole" / "summary.json").read_text())
+    b = json.loads((out / "part" / "summary.json").read_text())
+    check(f"the restart began at step 280 (start_step {b['start_step']})", b["start_step"] == 280)
+    check(f"robot_contact the uninterrupted run's: {b['robot_contact']}", a["robot_contact"] == b["robot_contact"],
+          json.dumps(a["robot_contact"]))
+    check("Robot*.dat the uninterrupted run's byte for byte", same_files(out / "whole", out / "part"))
+    names, q = trajectories(out / "whole")
+    r = np.array([CROSSING_RADII[n] for n in names])
+    at = contacts_by_tree(q[280:281], r)[0]
+    check(f"cKDTree: {sum(s < 0 for s in at.values())} pairs in contact at step 280 (the repeat is tested)",
+          any(s < 0 for s in at.values()))
+
+
 def mode_refusals(args):
     out = Path(args.out)
     # two bodies at the same x, y: 0.4 apart in z overlap (0.25 + 0.25), 0.6 apart do not
@@ -351,7 +378,7 @@ def mode_refusals(args):
 def main():
     parser = argparse.ArgumentParser()
     modes = {"whole": mode_whole, "headon": mode_headon, "bodies": mode_bodies, "spread": mode_spread,
-             "refusals": mode_refusals}
+             "restart": mode_restart, "refusals": mode_refusals}
     parser.add_argument("mode", choices=list(modes))
     parser.add_argument("--apfsim", required=True)
     parser.add_argument("--mpiexec", required=True)
