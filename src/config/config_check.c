@@ -610,8 +610,8 @@ static void check_overlap_spread_3d(check_context *ctx)
     const apf_layout *l = &p->layout;
     double r = l->body_radius, q[2][3];
     if (l->kind != LAYOUT_GRID || !(l->spacing < 2 * r)) return;
+    if (p->n_robots < 2) return; /* the grid's rows x cols x layers (check_robots) */
     apf_index second = l->cols > 1 ? 1 : l->rows > 1 ? l->cols : l->rows * l->cols;
-    if (layout_count(l) < 2) return;
     layout_position_3d(l, 0, q[0]);
     layout_position_3d(l, second, q[1]);
     for (int k = 0; k < 2; ++k)

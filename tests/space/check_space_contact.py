@@ -39,8 +39,8 @@ against apfsim's output alone. Positions are the Robot*.dat columns x, y, z (t x
     check_space_contact.py refusals ...
         bad input before any step, exit 1, with file, line and key: two listed bodies that
         overlap in R^3 (their x, y equal: a pair farther apart in z is accepted, so the
-        distance has its z); a spread grid whose spacing is below 2 body_radius (both
-        centres in R^3); a body that starts inside an obstacle ball; body_radius and
+        distance has its z); a spread grid and a spread column (its layers in z) whose
+        spacing is below 2 body_radius (both centres in R^3); a body that starts inside an obstacle ball; body_radius and
         simulation.contact are no longer refused as not yet 3-D.
 Prints one line per check and "check_space_contact MODE: P passed, F failed"; exit 1 on a
 failure.
@@ -361,6 +361,14 @@ def mode_refusals(args):
                     r"\(-2, -2, -1\) and \(-1\.5, -2, -1\)", done.stderr) is not None, done.stderr[-1500:])
     check("the spread grid: no step ran", "collided" not in done.stderr and
           not any((out / "grid_overlap").glob("Robot*.dat")), done.stderr[-800:])
+    # a spread column (1 x 1 x 70): r0 and r1 are a layer apart, in z only
+    text = GRID.replace("spacing = 1.0;", "spacing = 0.5;").replace("rows = 5; cols = 5; layers = 3;",
+                                                                    "rows = 1; cols = 1; layers = 70;")
+    cfg = write(out, "column.cfg", text)
+    done = run(args, 2, cfg, out / "column_overlap", expect=1)
+    check("a spread 3-D column with spacing < 2 body_radius refused with file, line, key (r1 above r0 in z)",
+          re.search(rf"column\.cfg:{line}: robots\.spacing: robots r0 and r1 overlap at the start: positions "
+                    r"\(-2, -2, -1\) and \(-2, -2, -0\.5\)", done.stderr) is not None, done.stderr[-1500:])
     # a body inside an obstacle ball at the start (its centre outside)
     text = BODY.replace("position = [-2.0, 0.0, 0.0]", "position = [0.0, 0.0, 0.1]")
     cfg = write(out, "body.cfg", text)
