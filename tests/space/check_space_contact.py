@@ -24,8 +24,8 @@ against apfsim's output alone. Positions are the Robot*.dat columns x, y, z (t x
         a body in free flight past an obstacle ball whose centre is off its line only in z:
         the point would pass, the body (radius 0.5) hits at the closed form's step and the
         message names the body, the ball and the position (x, y, z); lifted 0.05 higher it
-        passes, and summary.json's obstacle clearance is the body's (numpy: |q - c| - rho - r
-        over the rows); a body leaving the workspace ball in z at the closed form's step.
+        passes, and summary.json's and diagnostics.dat's obstacle clearance are the body's
+        (numpy: |q - c| - rho - r over the rows); a body leaving the workspace ball in z at the closed form's step.
     check_space_contact.py spread ...
         a 5 x 5 x 3 grid (75 robots: spread) of bodies 0.3 with radius edges whose rest
         lengths 0.45 pull them together: the files identical on 1 to 4 ranks (the halo's
@@ -271,7 +271,7 @@ def mode_bodies(args):
     check("the message on stderr", "robot a's body hit obstacle 1" in done.stderr, done.stderr[-500:])
     run(args, 1, cfg, out / "point", "robots[0].body_radius=0.0")
     # lifted: its centre 0.75 - 0.65 ... the line at z = -0.1 passes 0.75 from the centre
-    run(args, 1, cfg, out / "passes", "robots[0].position=[-2.0, 0.0, -0.1]")
+    run(args, 1, cfg, out / "passes", "robots[0].position=[-2.0, 0.0, -0.1]", "simulation.diagnostics=true")
     summary = json.loads((out / "passes" / "summary.json").read_text())
     _, q = trajectories(out / "passes")
     numpy_clear = (np.linalg.norm(q[:, 0, :] - centre, axis=1) - rho - body).min()
@@ -279,6 +279,9 @@ def mode_bodies(args):
     check(f"the body passes 0.75 from the centre: exit 0 and its clearance {got} == numpy's {numpy_clear!r}",
           summary["failure"] == "completed" and abs(got["min"] - numpy_clear) < 1e-12 and 0 < numpy_clear < 0.06,
           json.dumps(got))
+    budget = np.loadtxt(out / "passes" / "diagnostics.dat", comments="#", ndmin=2)
+    check(f"diagnostics.dat's min_obstacle_clearance is the body's: {budget[:, 5].min()!r}",
+          abs(budget[:, 5].min() - numpy_clear) < 1e-12)
     # out of the workspace ball (radius 3) in z: |(1.5, 0, z)| >= 3 - 0.4 from z = sqrt(2.6^2 - 1.5^2)
     z_out = math.sqrt((3.0 - 0.4) ** 2 - 1.5 ** 2)
     step = math.ceil(z_out / BODY_H)
