@@ -664,23 +664,35 @@ static void check_overlap_spread(check_context *ctx)
            q[0][0], q[0][1], q[1][0], q[1][1], gap, r, r, l->kind == LAYOUT_GRID ? "spacing" : "side", gap);
 }
 
-/* check_overlap of a whole 3-D swarm: balls, over a 3-D cell list (z in robots_z). */
-static void check_overlap_3d(check_context *ctx, double r_max)
+/* A start position as the messages write it: (x, y), in 3-D (x, y, z). */
+static const char *point_text(char *buffer, size_t size, const double *q, bool space)
+{
+    if (space)
+        snprintf(buffer, size, "(%.10g, %.10g, %.10g)", q[0], q[1], q[2]);
+    else
+        snprintf(buffer, size, "(%.10g, %.10g)", q[0], q[1]);
+    return buffer;
+}
+
+/* check_overlap of a whole swarm: discs, or balls in 3-D (z in robots_z), over a cell list. */
+static void check_overlap_whole(check_context *ctx, double r_max)
 {
     apf_params *p = ctx->params;
-    int n = (int)p->n_robots; /* a whole swarm's: an int count */
+    const bool space = p->dimension == 3;
+    const int n = (int)p->n_robots, dims = space ? 3 : 2, layers = space ? 1 : 0; /* a whole swarm's: an int count */
     double (*q)[3] = malloc((size_t)n * sizeof *q);
     if (!q) return;
-    double low[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL};
+    double low[3] = {HUGE_VAL, HUGE_VAL, 0};
     for (int k = 0; k < n; ++k) {
         q[k][0] = p->robots[k].position[0], q[k][1] = p->robots[k].position[1];
-        q[k][2] = params_robot_z(p, k).position;
-        for (int d = 0; d < 3; ++d)
+        q[k][2] = space ? params_robot_z(p, k).position : 0;
+        for (int d = 0; d < dims; ++d)
             low[d] = fmin(low[d], q[k][d]);
     }
     cells c;
-    if (!isfinite(low[0]) || !isfinite(low[1]) || !isfinite(low[2]) ||
-        cells_init_3d(&c, n, low[0], low[1], low[2], 2 * r_max) != 0) {
+    bool made = isfinite(low[0]) && isfinite(low[1]) && isfinite(low[2]) &&
+                (space ? cells_init_3d(&c, n, low[0], low[1], low[2], 2 * r_max) : cells_init(&c, n, low[0], low[1], 2 * r_max)) == 0;
+    if (!made) {
         free(q);
         return;
     }
@@ -690,25 +702,25 @@ static void check_overlap_3d(check_context *ctx, double r_max)
     for (int a = 0; a < n; ++a)
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
-                    int cx = c.cx[a] + dx, cy = c.cy[a] + dy, cz = c.cz[a] + dz;
-                    for (int b = cells_first_3d(&c, cx, cy, cz); b >= 0; b = cells_next(&c, b)) {
-                        if (b <= a || !cells_in_3d(&c, b, cx, cy, cz)) continue;
+                for (int dz = -layers; dz <= layers; ++dz) {
+                    int cx = c.cx[a] + dx, cy = c.cy[a] + dy, cz = space ? c.cz[a] + dz : 0;
+                    for (int b = space ? cells_first_3d(&c, cx, cy, cz) : cells_first(&c, cx, cy); b >= 0; b = cells_next(&c, b)) {
+                        if (b <= a || !(space ? cells_in_3d(&c, b, cx, cy, cz) : cells_in(&c, b, cx, cy))) continue;
                         const apf_robot *ra = &p->robots[a], *rb = &p->robots[b];
                         double ex = q[a][0] - q[b][0], ey = q[a][1] - q[b][1], ez = q[a][2] - q[b][2];
-                        double distance = sqrt(ex * ex + ey * ey + ez * ez);
+                        double distance = space ? sqrt(ex * ex + ey * ey + ez * ez) : hypot(ex, ey);
                         if (!(distance < ra->body_radius + rb->body_radius) || ++found > OVERLAP_REPORTS) continue;
-                        char key[96];
+                        char key[96], at_a[96], at_b[96];
                         int line = p->layout.head.given ? p->layout.head.line : rb->line;
                         if (p->layout.head.given)
                             snprintf(key, sizeof key, "robots (generated robot %d)", b);
                         else
                             snprintf(key, sizeof key, "robots[%d].position", b);
                         report(ctx, line, key,
-                               "robots %s and %s overlap at the start: positions (%.10g, %.10g, %.10g) and (%.10g, "
-                               "%.10g, %.10g), distance %.10g < body radii %g + %g: expected bodies apart",
-                               ra->name, rb->name, q[a][0], q[a][1], q[a][2], q[b][0], q[b][1], q[b][2], distance,
-                               ra->body_radius, rb->body_radius);
+                               "robots %s and %s overlap at the start: positions %s and %s, distance %.10g < body "
+                               "radii %g + %g: expected bodies apart",
+                               ra->name, rb->name, point_text(at_a, sizeof at_a, q[a], space),
+                               point_text(at_b, sizeof at_b, q[b], space), distance, ra->body_radius, rb->body_radius);
                     }
                 }
     cells_destroy(&c);
@@ -729,45 +741,7 @@ static void check_overlap(check_context *ctx)
     if (!p->robots || p->n_robots < 2) return;
     double r_max = params_body_radius_max(p);
     if (!(r_max > 0)) return;
-    if (p->dimension == 3) {
-        check_overlap_3d(ctx, r_max);
-        return;
-    }
-    int n = (int)p->n_robots; /* a whole swarm's: an int count */
-    double x0 = p->robots[0].position[0], y0 = p->robots[0].position[1];
-    for (int k = 1; k < n; ++k)
-        x0 = fmin(x0, p->robots[k].position[0]), y0 = fmin(y0, p->robots[k].position[1]);
-    cells c;
-    if (!isfinite(x0) || !isfinite(y0) || cells_init(&c, n, x0, y0, 2 * r_max) != 0) return;
-    for (int k = 0; k < n; ++k)
-        cells_insert(&c, k, p->robots[k].position);
-    long found = 0;
-    for (int a = 0; a < n; ++a)
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy) {
-                int cx = c.cx[a] + dx, cy = c.cy[a] + dy;
-                for (int b = cells_first(&c, cx, cy); b >= 0; b = cells_next(&c, b)) {
-                    if (b <= a || !cells_in(&c, b, cx, cy)) continue;
-                    const apf_robot *ra = &p->robots[a], *rb = &p->robots[b];
-                    double distance = hypot(ra->position[0] - rb->position[0], ra->position[1] - rb->position[1]);
-                    if (!(distance < ra->body_radius + rb->body_radius) || ++found > OVERLAP_REPORTS) continue;
-                    char key[96];
-                    int line = p->layout.head.given ? p->layout.head.line : rb->line;
-                    if (p->layout.head.given)
-                        snprintf(key, sizeof key, "robots (generated robot %d)", b);
-                    else
-                        snprintf(key, sizeof key, "robots[%d].position", b);
-                    report(ctx, line, key,
-                           "robots %s and %s overlap at the start: positions (%.10g, %.10g) and (%.10g, %.10g), "
-                           "distance %.10g < body radii %g + %g: expected bodies apart",
-                           ra->name, rb->name, ra->position[0], ra->position[1], rb->position[0], rb->position[1],
-                           distance, ra->body_radius, rb->body_radius);
-                }
-            }
-    cells_destroy(&c);
-    if (found > OVERLAP_REPORTS)
-        report(ctx, 0, "robots", "%ld pairs of bodies overlap at the start (the first %d are listed)", found,
-               OVERLAP_REPORTS);
+    check_overlap_whole(ctx, r_max);
 }
 
 /* The two largest body radii of the swarm (a spread swarm's: its layout's, twice). */

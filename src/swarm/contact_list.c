@@ -5,6 +5,7 @@
 #include "swarm/cells.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdlib.h>
 
 static int append(contact_list *list, int u, int v, double gap)
@@ -54,19 +55,23 @@ static int sort_by_gap(contact_list *list)
     return 0;
 }
 
-/* contact_list_build in R^3: the same over cubes (27 neighbour cells). */
-static int build_3d(contact_list *list, const contact_points *p, double cut, double cell)
+/* The pairs below cut over a cell list of side cell: squares and their 9 neighbours in the
+ * plane, cubes and their 27 in R^3 (space: a constant where inlined, so that neither loop
+ * tests the dimension). */
+static inline __attribute__((always_inline)) int build_pairs(contact_list *list, const contact_points *p, double cut,
+                                                             double cell, bool space)
 {
-    const int n = p->n;
+    const int n = p->n, dims = space ? 3 : 2, layers = space ? 1 : 0;
     const double *q0 = contact_points_q(p, 0);
-    double low[3] = {q0[0], q0[1], q0[2]};
+    double low[3] = {q0[0], q0[1], space ? q0[2] : 0};
     for (int k = 1; k < n; ++k) {
         const double *q = contact_points_q(p, k);
-        for (int d = 0; d < 3; ++d)
+        for (int d = 0; d < dims; ++d)
             low[d] = q[d] < low[d] ? q[d] : low[d];
     }
     cells c;
-    if (cells_init_3d(&c, n, low[0], low[1], low[2], cell) != 0) return -1;
+    if ((space ? cells_init_3d(&c, n, low[0], low[1], low[2], cell) : cells_init(&c, n, low[0], low[1], cell)) != 0)
+        return -1;
     for (int k = 0; k < n; ++k)
         cells_insert(&c, k, contact_points_q(p, k));
     int status = 0;
@@ -76,11 +81,15 @@ static int build_3d(contact_list *list, const contact_points *p, double cut, dou
         const apf_index iu = p->owned_index[u];
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
-                    int cx = c.cx[u] + dx, cy = c.cy[u] + dy, cz = c.cz[u] + dz;
-                    for (int v = cells_first_3d(&c, cx, cy, cz); v >= 0 && status == 0; v = cells_next(&c, v)) {
-                        if (!cells_in_3d(&c, v, cx, cy, cz) || !(iu < contact_points_index(p, v))) continue;
-                        double gap = contact_separation_3d(qu, ru, contact_points_q(p, v), contact_points_r(p, v));
+                for (int dz = -layers; dz <= layers; ++dz) {
+                    int cx = c.cx[u] + dx, cy = c.cy[u] + dy, cz = space ? c.cz[u] + dz : 0;
+                    for (int v = space ? cells_first_3d(&c, cx, cy, cz) : cells_first(&c, cx, cy); v >= 0 && status == 0;
+                         v = cells_next(&c, v)) {
+                        bool in = space ? cells_in_3d(&c, v, cx, cy, cz) : cells_in(&c, v, cx, cy);
+                        if (!in || !(iu < contact_points_index(p, v))) continue;
+                        const double *qv = contact_points_q(p, v);
+                        double rv = contact_points_r(p, v);
+                        double gap = space ? contact_separation_3d(qu, ru, qv, rv) : contact_separation(qu, ru, qv, rv);
                         if (!(gap < cut)) continue;
                         status = append(list, u, v, gap);
                         if (v >= p->n_owned && gap < list->ghost_gap) list->ghost_gap = gap;
@@ -95,38 +104,8 @@ int contact_list_build(contact_list *list, const contact_points *p, double cut, 
 {
     list->n_pairs = 0;
     list->ghost_gap = HUGE_VAL;
-    const int n = p->n;
-    if (n == 0) return 0;
-    if (p->dim == 3) return build_3d(list, p, cut, cell);
-    const double *q0 = contact_points_q(p, 0);
-    double x0 = q0[0], y0 = q0[1];
-    for (int k = 1; k < n; ++k) {
-        const double *q = contact_points_q(p, k);
-        x0 = q[0] < x0 ? q[0] : x0, y0 = q[1] < y0 ? q[1] : y0;
-    }
-    cells c;
-    if (cells_init(&c, n, x0, y0, cell) != 0) return -1;
-    for (int k = 0; k < n; ++k)
-        cells_insert(&c, k, contact_points_q(p, k));
-    int status = 0;
-    for (int u = 0; u < p->n_owned && status == 0; ++u) {
-        const double *qu = contact_points_q(p, u);
-        const double ru = contact_points_r(p, u);
-        const apf_index iu = p->owned_index[u];
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy) {
-                int cx = c.cx[u] + dx, cy = c.cy[u] + dy;
-                for (int v = cells_first(&c, cx, cy); v >= 0 && status == 0; v = cells_next(&c, v)) {
-                    if (!cells_in(&c, v, cx, cy) || !(iu < contact_points_index(p, v))) continue;
-                    double gap = contact_separation(qu, ru, contact_points_q(p, v), contact_points_r(p, v));
-                    if (!(gap < cut)) continue;
-                    status = append(list, u, v, gap);
-                    if (v >= p->n_owned && gap < list->ghost_gap) list->ghost_gap = gap;
-                }
-            }
-    }
-    cells_destroy(&c);
-    return status == 0 ? sort_by_gap(list) : status;
+    if (p->n == 0) return 0;
+    return p->dim == 3 ? build_pairs(list, p, cut, cell, true) : build_pairs(list, p, cut, cell, false);
 }
 
 long contact_list_watched(const contact_list *list, double skin, double moved, double margin)
