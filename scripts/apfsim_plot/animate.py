@@ -9,7 +9,9 @@ Each frame reads one output row; the trails (paths so far) of at most --max-path
 are read once, on the frames' rows and --trail-points rows spread over the run.
 
 A 3-D run (simulation.dimension = 3) moves on 3-D axes (animate_space): the obstacles and
-the workspace as spheres, no potential behind; each frame draws the whole figure.
+the workspace as spheres, no potential behind, bodies as spheres of their radius (points
+beyond scene3d.MAX_BODY_SPHERES robots) and red crosses at the pairs in contact in the
+frame; each frame draws the whole figure.
 
     python -m apfsim_plot animate RUN -o run.gif [--fps 20] [--speed 1]
 """
@@ -179,10 +181,18 @@ def animate_space(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: i
                       fontsize=12, family="monospace",
                       bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
     label.set_gid("time")
+    # bodies as spheres moved with the robots, and the pairs in contact in the frame
+    bodies = scene3d.draw_bodies(ax, q0, p, colors, box)
+    touching = scene3d.draw_contacts(ax, np.zeros((0, 3))) if bodies is not None else None
     fig.legend(handles=scene.legend_handles(p.names, colors, scene3d.extras(
-        p, "formation" if mode != "none" else None)), loc="outside right upper", fontsize=8,
-        framealpha=0.9)
-    scene3d.frame_box(ax, box, title or scene.run_title(run, "animation in 3-D"))
+        p, "formation" if mode != "none" else None) + scene3d.body_extras(p, bodies, None)),
+        loc="outside right upper", fontsize=8, framealpha=0.9)
+    if title is None:
+        title = scene.run_title(run, "animation in 3-D")
+        if bodies is not None:
+            title += (f"\n{len(bodies.robots)} bodies as "
+                      f"{'spheres' if bodies.spheres else 'points'}, × where two touch")
+    scene3d.frame_box(ax, box, title)
     width = max(len(f"{run.t[-1]:.3f}"), 5)
 
     def update(k):
@@ -194,14 +204,19 @@ def animate_space(run: Run, fps: float = 20.0, speed: float = 1.0, max_frames: i
         formation.set_segments(scene3d.formation_segments(q, p.edges, mode))
         dots._offsets3d = (q[:, 0], q[:, 1], q[:, 2])
         label.set_text(f"t = {run.t[r]:{width}.3f}")
-        return (trails, formation, dots, label)
+        if bodies is None:
+            return (trails, formation, dots, label)
+        bodies.move(q)
+        c = scene.contact_points(q, scene.contact_pairs(q, p.body_radii)).reshape(-1, 3)
+        touching._offsets3d = (c[:, 0], c[:, 1], c[:, 2])
+        return (trails, formation, dots, touching, label)
 
     update(0)
     fig.canvas.draw()
     fig.set_layout_engine("none")
     return fig, dict(rows=rows, update=update, polygon=mode, extent=box, box=box,
                      trail_robots=trail_robots, artists=(trails, formation, dots, label),
-                     redraw=True)
+                     redraw=True, bodies=bodies, touching=touching)
 
 
 def render_frames(fig, info):

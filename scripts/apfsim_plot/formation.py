@@ -60,7 +60,8 @@ def formation_series(run: Run, max_points: int | None = None) -> dict:
     edge_error (T, E) for up to MAX_LINES edges, else None and edge_stats the max / rms /
     min over edges; distance (T, N) for up to MAX_LINES robots, else None and
     distance_stats the max / mean / min over robots; clearance_obstacles (T,) and
-    clearance_workspace (T,), each None without obstacles / a workspace. Huge runs use
+    clearance_workspace (T,), each None without obstacles / a workspace (robots with bodies:
+    their surfaces', |q - c| - rho - r and rho_0 - |q - c_0| - r). Huge runs use
     at most EDGE_BUDGET / E and ROW_BUDGET / N output times."""
     p = run.params
     E, N = p.n_edges, p.n_robots
@@ -96,6 +97,9 @@ def formation_series(run: Run, max_points: int | None = None) -> dict:
             dst["mean"][a:b] = np.nanmean(dd, axis=1)
             dst["min"][a:b] = np.nanmin(dd, axis=1)
         obs, ws = model.clearance(p, q)
+        if p.has_bodies:      # a body's clearance: its surface's (diagnostics.dat's, docs/model.md)
+            obs = obs - p.body_radii[:, None]
+            ws = ws - p.body_radii if ws is not None else None
         if co is not None:
             co[a:b] = obs.min(axis=(1, 2))
         if cw is not None:
@@ -208,7 +212,7 @@ def plot(run: Run, log: str = "auto", max_points: int | None = 5000,
         else:
             ax.axhline(0.0, color="black", lw=0.8)
         ax.set_ylabel("smallest clearance")
-        ax.set_title("clearance (distance to the nearest boundary)")
+        ax.set_title("clearance (distance to the nearest boundary" + (", of the bodies' surfaces)" if p.has_bodies else ")"))
         ax.legend(fontsize=8, loc="best")
         ax.grid(True, which="both", alpha=0.3)
 

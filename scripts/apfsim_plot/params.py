@@ -334,12 +334,20 @@ def body_radii_from_config(cfg: dict, n: int, src: str) -> np.ndarray:
     robots = cfg.get("robots") if hasattr(cfg, "get") else None
     if hasattr(robots, "keys"):
         r = robots.get("body_radius", 0.0)
-        return np.full(n, _num(r, "robots.body_radius", src))
+        return np.full(n, _radius(r, "robots.body_radius", src))
     if isinstance(robots, (list, tuple)) and len(robots) == n:
-        return np.array([_num(g.get("body_radius", 0.0) if hasattr(g, "get") else 0.0,
-                              f"robots[{k}].body_radius", src)
+        return np.array([_radius(g.get("body_radius", 0.0) if hasattr(g, "get") else 0.0,
+                                 f"robots[{k}].body_radius", src)
                          for k, g in enumerate(robots)], dtype=float)
     return np.zeros(n)
+
+
+def _radius(value, name, src) -> float:
+    """A body radius: a finite number >= 0 (apfsim refuses others; an edited run.cfg)."""
+    r = _num(value, name, src)
+    if not (np.isfinite(r) and r >= 0):
+        raise ApfsimError(f"{src}: {name} must be a finite number >= 0 (0: a point), got {r!r}")
+    return r
 
 
 def contact_mode(cfg: dict, radii: np.ndarray) -> str:

@@ -282,8 +282,8 @@ def body_robots(radii: np.ndarray, max_bodies: int = MAX_BODIES) -> np.ndarray:
 
 
 def contact_pairs(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """The pairs (K, 2), i < j, whose bodies overlap at positions q (N, 2):
-    |q_i - q_j| < r_i + r_j (the contact test of docs/model.md). A k-d tree finds the
+    """The pairs (K, 2), i < j, whose bodies overlap at positions q (N, 2) (a 3-D run's
+    (N, 3): |.| in R^3): |q_i - q_j| < r_i + r_j (the contact test of docs/model.md). A k-d tree finds the
     candidates within 2 r_max, so 10^4 and more robots cost little."""
     radii = np.asarray(radii, dtype=float)
     if len(q) < 2 or not np.any(radii > 0):
@@ -295,7 +295,7 @@ def contact_pairs(q: np.ndarray, radii: np.ndarray) -> np.ndarray:
     if len(pairs) == 0:
         return np.zeros((0, 2), dtype=int)
     i, j = idx[pairs[:, 0]], idx[pairs[:, 1]]
-    d = np.hypot(*(q[i] - q[j]).T)
+    d = model.distances(q[i] - q[j])
     keep = d < radii[i] + radii[j]
     out = np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1)[keep]
     return out[np.lexsort((out[:, 1], out[:, 0]))] if len(out) else out
@@ -329,9 +329,9 @@ def draw_bodies(ax, q: np.ndarray, params: Params, colors, max_bodies: int = MAX
 
 
 def contact_points(q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Where to mark each contact (K, 2): the midpoint of the pair's centres."""
+    """Where to mark each contact (K, 2) (3-D: (K, 3)): the midpoint of the pair's centres."""
     if len(pairs) == 0:
-        return np.zeros((0, 2))
+        return np.zeros((0, np.shape(q)[-1]))
     return 0.5 * (q[pairs[:, 0]] + q[pairs[:, 1]])
 
 

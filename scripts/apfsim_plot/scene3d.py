@@ -146,3 +146,120 @@ def extras(params: Params, formation_label: str | None):
 
 def is_3d(ax) -> bool:
     return getattr(ax, "name", "") == "3d"
+
+
+# ---------------------------------------------------------------------------------------
+# Bodies and robot-robot contact in 3-D (docs/model.md, "Bodies and contact"): the
+# plane's discs become balls
+# ---------------------------------------------------------------------------------------
+
+MAX_BODY_SPHERES = 64          # bodies drawn as sphere surfaces up to this many robots
+BODY_MERIDIANS = 12            # a body's low-resolution sphere: points along a parallel
+BODY_PARALLELS = 7             # and along a meridian (both ends the poles)
+
+
+def body_sphere_mesh(center, radius: float):
+    """A body's sphere mesh (sphere_mesh at low resolution)."""
+    return sphere_mesh(center, radius, BODY_MERIDIANS, BODY_PARALLELS)
+
+
+class Bodies3D:
+    """The bodies of the robots `robots` (radius > 0) at positions q (N, 3): sphere
+    surfaces to scale (one Poly3DCollection each, gid "body:<i>", i the robot's index) for
+    up to MAX_BODY_SPHERES robots; beyond, one scatter of points (gid "bodies"), whose
+    marker area follows the radius against the box drawn (approximately to scale: a
+    projected marker cannot be exact). move(q) redraws them at new positions (animate)."""
+
+    def __init__(self, ax, q: np.ndarray, radii: np.ndarray, robots: np.ndarray, colors,
+                 box, max_spheres: int | None = None):
+        self.ax, self.radii, self.robots = ax, np.asarray(radii, dtype=float), robots
+        self.colors = colors
+        self.spheres = len(robots) <= (MAX_BODY_SPHERES if max_spheres is None else max_spheres)
+        self.artists = []
+        self.points = None
+        if not self.spheres:
+            width_pt = 72.0 * ax.figure.get_figwidth() * 0.6          # about the cube's width
+            span = max(box[1] - box[0], box[3] - box[2], box[5] - box[4], 1e-300)
+            area = (2.0 * self.radii[robots] / span * width_pt) ** 2
+            self.points = scatter(ax, q[robots], "bodies", s=np.maximum(area, 1.0),
+                                  c=[colors[i] for i in robots], alpha=0.35, linewidths=0.0)
+        self.move(q)
+
+    def move(self, q: np.ndarray):
+        if not self.spheres:
+            p = q[self.robots]
+            self.points._offsets3d = (p[:, 0], p[:, 1], p[:, 2])
+            return
+        for a in self.artists:
+            a.remove()
+        self.artists = []
+        for i in self.robots:
+            s = self.ax.plot_surface(*body_sphere_mesh(q[i], self.radii[i]), color=self.colors[i],
+                                     alpha=0.5, linewidth=0.15, edgecolor="0.15", shade=True)
+            s.set_gid(f"body:{i}")
+            self.artists.append(s)
+
+
+def draw_bodies(ax, q: np.ndarray, params: Params, colors, box):
+    """The bodies at q (N, 3) (Bodies3D), or None when every radius is 0."""
+    from .scene import body_robots
+    if not params.has_bodies:
+        return None
+    return Bodies3D(ax, q, params.body_radii, body_robots(params.body_radii), colors, box)
+
+
+def draw_contacts(ax, points: np.ndarray, gid: str = "contacts"):
+    """Robot-robot contacts (K, 3) as red crosses (the plane's scene.draw_contacts)."""
+    n = max(len(points), 1)
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    return scatter(ax, points, gid, s=60.0 if n <= 50 else max(1.0, 3000.0 / n), marker="x",
+                   c="#D00000", linewidths=1.6 if n <= 50 else 0.5)
+
+
+def summary_contact_mark(run, contact):
+    """summary.json's robot_contact's deepest approach (min_separation: the pair and t)
+    as (pair (2,), t, point (3,): the midpoint of the pair's centres at the output row
+    nearest to t), or None (contact off, no pair closer than the skin, no summary)."""
+    m = (contact or {}).get("min_separation")
+    if not m or m.get("robot_indices") is None or m.get("t") is None:
+        return None
+    i, j = (int(k) for k in m["robot_indices"])
+    if not (0 <= i < run.n_robots and 0 <= j < run.n_robots):
+        return None
+    row = int(np.argmin(np.abs(np.asarray(run.t) - float(m["t"]))))
+    q = run.position(row)
+    return dict(pair=(i, j), names=tuple(m.get("robots") or (str(i), str(j))),
+                t=float(m["t"]), min=float(m["min"]), row=row, point=0.5 * (q[i] + q[j]),
+                centres=np.stack([q[i], q[j]]))
+
+
+def draw_summary_contact(ax, mark):
+    """The deepest approach of summary.json: a black-edged red diamond at the pair's
+    midpoint and a red segment between the two centres (gids "summary_contact",
+    "summary_pair")."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+    seg = Line3DCollection([mark["centres"]], colors="#D00000", linewidths=1.4)
+    seg.set_gid("summary_pair")
+    ax.add_collection3d(seg)
+    return scatter(ax, mark["point"].reshape(1, 3), "summary_contact", s=90.0, marker="D",
+                   facecolors="#D00000", edgecolors="black", linewidths=1.0)
+
+
+def body_extras(params: Params, bodies, n_contacts: int | None, mark=None):
+    """Legend entries for the 3-D bodies and contacts (none without bodies)."""
+    if not params.has_bodies:
+        return []
+    from matplotlib.lines import Line2D
+    r = params.body_radii[params.body_radii > 0]
+    size = f"r = {r[0]:g}" if np.all(r == r[0]) else f"r = {r.min():g} .. {r.max():g}"
+    kind = "sphere to scale" if bodies is None or bodies.spheres else "point, about to scale"
+    extra = [Line2D([], [], ls="none", marker="o", ms=10, mfc="0.7", mec="black", alpha=0.6,
+                    label=f"body, {kind} ({size})")]
+    if n_contacts is not None:
+        extra.append(Line2D([], [], ls="none", marker="x", ms=8, mec="#D00000", mew=1.6,
+                            label=f"robot-robot contact ({n_contacts})"))
+    if mark is not None:
+        a, b = mark["names"]
+        extra.append(Line2D([], [], ls="none", marker="D", ms=7, mfc="#D00000", mec="black",
+                            label=f"deepest: {a}-{b}, {mark['min']:.3g} at t = {mark['t']:.3g}"))
+    return extra

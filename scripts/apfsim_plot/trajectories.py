@@ -10,7 +10,9 @@ robot's path is drawn (every robot's start and end still are), so that runs of 1
 robots read only what is drawn.
 
 A 3-D run (simulation.dimension = 3) is drawn on 3-D axes (plot_space): the obstacles
-and the workspace as spheres, no potential behind the paths.
+and the workspace as spheres, no potential behind the paths; bodies as spheres of their
+radius at the end (up to scene3d.MAX_BODY_SPHERES robots, points beyond), red crosses
+where two came into contact, and a red diamond at summary.json's deepest overlap.
 
     python -m apfsim_plot trajectories RUN [-o FILE.png|.pdf|.svg] [--every DT]
 """
@@ -24,6 +26,7 @@ import numpy as np
 from . import model, scene, scene3d
 from .cli import ApfsimError, check_output, robot_colors, setup_matplotlib, add_arguments as add_common_arguments
 from .reader import Run, open_run
+from .separation import read_summary_contact
 
 SUMMARY = "robot paths and the formation over the potential's contours"
 
@@ -49,10 +52,10 @@ def contact_rows(n_rows: int, n_robots: int, max_points: int | None) -> np.ndarr
 
 
 def contact_marks(run: Run, rows: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Where pairs came into contact (K, 2), at the rows given: a pair's midpoint at the
+    """Where pairs came into contact (K, 2) (a 3-D run: (K, 3)), at the rows given: a pair's midpoint at the
     first row of each stretch of rows it is in contact (docs/model.md counts entries the
     same way, at every step: between rows drawn a brief contact can be missed)."""
-    marks, before = [], set()
+    marks, before = [np.zeros((0, run.dimension))], set()
     for a, q in run.iter_rows(rows):
         for k in range(len(q)):
             pairs = scene.contact_pairs(q[k], radii)
@@ -60,7 +63,7 @@ def contact_marks(run: Run, rows: np.ndarray, radii: np.ndarray) -> np.ndarray:
             new = np.array(sorted(now - before), dtype=int).reshape(-1, 2)
             marks.append(scene.contact_points(q[k], new))
             before = now
-    return np.concatenate(marks) if marks else np.zeros((0, 2))
+    return np.concatenate(marks)
 
 
 def plot(run: Run, every: float | None = None, max_points: int | None = 2000,
@@ -172,19 +175,40 @@ def plot_space(run: Run, every: float | None = None, max_points: int | None = 20
         ax.add_collection3d(fc)
     scene3d.draw_paths(ax, paths, [colors[i] for i in robots], **scene.path_style(len(robots)))
     scene3d.draw_markers(ax, p, start, end, colors)
+    # bodies as spheres at the last row, the entries into contact at the rows drawn (as
+    # the plane's), and summary.json's deepest approach (its pair's midpoint)
+    bodies, mark, contacts, n_contacts = None, None, np.zeros((0, 3)), None
+    if p.has_bodies:
+        bodies = scene3d.draw_bodies(ax, end, p, colors, box)
+        contacts = contact_marks(run, contact_rows(run.n_rows, p.n_robots, max_points),
+                                 p.body_radii)
+        n_contacts = len(contacts)
+        if n_contacts:
+            scene3d.draw_contacts(ax, contacts)
+        mark = scene3d.summary_contact_mark(run, read_summary_contact(run))
+        if mark is not None and mark["min"] < 0:
+            scene3d.draw_summary_contact(ax, mark)
+        else:
+            mark = None
     label = None
     if mode != "none" and len(seg):
         label = ("formation outline" if mode == "hull" else "formation") + f", Δt = {every:g}"
-    fig.legend(handles=scene.legend_handles(p.names, colors, scene3d.extras(p, label)),
+    fig.legend(handles=scene.legend_handles(p.names, colors, scene3d.extras(p, label)
+                                          + scene3d.body_extras(p, bodies, n_contacts, mark)),
                loc="outside right upper", fontsize=9, framealpha=0.9)
     if title is None:
         title = scene.run_title(run, "trajectories in 3-D")
+        if bodies is not None:
+            title += (f"\n{len(bodies.robots)} bodies as "
+                      f"{'spheres' if bodies.spheres else 'points'}, {n_contacts} contact"
+                      f"{'s' if n_contacts != 1 else ''} at the rows drawn")
         if len(robots) < p.n_robots:
             title += (f"\npaths of {len(robots)} of the {p.n_robots} robots "
                       f"(every {robots[1] - robots[0]}-th)")
     scene3d.frame_box(ax, box, title)
     info = dict(rows=rows, robots=robots, paths=paths, snapshot_rows=snaps, polygon=mode,
-                every=every, extent=box, box=box, contacts=np.zeros((0, 3)))
+                every=every, extent=box, box=box, contacts=contacts, bodies=bodies,
+                summary_contact=mark)
     return fig, info
 
 
