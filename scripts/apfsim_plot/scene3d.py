@@ -5,7 +5,10 @@ spheres, the workspace ball as a wireframe sphere, the target as a star, the pat
 the formation as 3-D line collections.
 
 Artists carry gids, so that tests can find them: "obstacle:K" and "workspace" (the
-spheres), "paths" (or "paths_a", "paths_b"), "formation", "start", "end", "target".
+spheres), "paths" (or "paths_a", "paths_b"), "formation", "start", "end", "target";
+robots' bodies "body:I" (robot I's sphere) or "bodies" (points, beyond MAX_BODY_SPHERES),
+"contacts" (entries into contact), "summary_contact" and "summary_pair" (summary.json's
+deepest overlap).
 """
 
 from __future__ import annotations
