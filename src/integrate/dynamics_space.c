@@ -4,7 +4,9 @@
  * u_i = -k_f grad phi(q_i) (gradient law), k_f times the unit descent direction
  * (normalized law) or a controller plugin's (3 components), f_i the formation's
  * spring-dampers (formation_part_forces_3d); with control.max_acceleration the commanded
- * a_i = (u_i - f_i) / m_i limited in its norm as in the plane. The single integrator's
+ * a_i = (u_i - f_i) / m_i limited in its norm as in the plane, or with control.safety the
+ * safety filter's answer in its place (safety_filter_robot_space: the QP in R^3, as the
+ * plane's pass calls safety_filter_robot). The single integrator's
  * state is (q, 0): dq_i/dt = (u_i - f_i) / c. The pass stores its derivatives (RK4's slope,
  * ARKode's ydot); below it, the IMEX split and the 2005 step coupling of the same
  * equations. The plane's fused passes (dynamics.h) are untouched. What is not yet 3-D is
@@ -78,6 +80,29 @@ static inline int space_limit(const dynamics *dyn, int l, const double *s, const
     return 1;
 }
 
+/* The safety filter (docs/model.md, "Safety filter"): the commanded a = (u - f) / m
+ * replaced by the QP's answer, which holds the limit (the plane's PASS_SAFETY branch);
+ * with the powers on, the filter's force m (a - a_des) . v added to *input. Returns 1
+ * where the limit is active at the answer. */
+static inline int space_filter(const dynamics *dyn, safety_filter *filter, int l, const double *s, const double *u,
+                               const double *f, double *d, double *input)
+{
+    const double m = dyn->mass[l];
+    double a_des[SPACE_D], a[SPACE_D];
+    for (int c = 0; c < SPACE_D; ++c)
+        a_des[c] = (u[c] - f[c]) / m;
+    int saturated = safety_filter_robot_space(filter, l, a_des, dyn->damping / m, a);
+    for (int c = 0; c < SPACE_D; ++c)
+        d[SPACE_D + c] = (m * a[c] - dyn->damping * s[SPACE_D + c]) / m;
+    if (input) {
+        double power = 0;
+        for (int c = 0; c < SPACE_D; ++c)
+            power += (a[c] - a_des[c]) * s[SPACE_D + c];
+        *input += m * power;
+    }
+    return saturated;
+}
+
 /* The budget's input power of robot l at state s with input u (space_input's: the law's or
  * the plugin's, plus the library's inputs), as the plane's dynamics_robot_power and
  * dynamics_input_power: u . v with the normalized law or a plugin; with the gradient law
@@ -141,6 +166,13 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
         return;
     }
     const bool limited = dyn->limited, powers = dyn->powers;
+    safety_filter *filter = dyn->filter;
+    /* the filter's candidates at the pass's states (collective: every rank begins every
+     * pass); the derivatives go to ydot, the states are read in place */
+    if (filter && safety_filter_begin(filter, states) != 0) {
+        dyn->filter_failed = true;
+        filter = NULL; /* this pass unfiltered; the safety duty stops the run */
+    }
     long saturated = 0;
     double v2 = 0, input = 0;
     for (int l = 0; l < dyn->n_owned; ++l) {
@@ -151,11 +183,15 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
             d[c] = s[SPACE_D + c];
             d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];
         }
-        if (limited) saturated += space_limit(dyn, l, s, u, f, d);
+        if (filter) {
+            saturated += space_filter(dyn, filter, l, s, u, f, d, powers ? &input : NULL);
+        } else if (limited) {
+            saturated += space_limit(dyn, l, s, u, f, d);
+        }
         if (powers) {
             v2 += space_dot(s + SPACE_D, s + SPACE_D, SPACE_D);
             input += space_input_power(dyn, l, s, u);
-            if (limited) input += space_limit_power(dyn, l, s, u, f);
+            if (limited && !filter) input += space_limit_power(dyn, l, s, u, f);
         }
     }
     if (powers) dynamics_set_power(dyn, v2, space_damper_power(dyn), input);
@@ -175,7 +211,12 @@ void dynamics_space_powers(dynamics *dyn, double power[2])
         double *track_max = dyn->track_max;
         int *track_at = dyn->track_at;
         dyn->track_max = NULL;
+        /* the filter's QPs at these states (collective), its ledger left as it was (no stage) */
+        safety_filter *filter = dyn->filter;
+        safety_filter kept = filter ? *filter : (safety_filter){0};
         dynamics_space_derivative(dyn, ydot);
+        if (filter) filter->filtered = kept.filtered, filter->saturated = kept.saturated,
+                    filter->infeasible = kept.infeasible, filter->h_min = kept.h_min, filter->h_window = kept.h_window;
         dyn->evaluations = evaluations;
         dyn->saturated = saturated;
         dyn->track_max = track_max;

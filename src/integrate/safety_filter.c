@@ -9,7 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { FILTER_STATE = 4 }; /* q, v of a candidate (the state layout, dynamics.h) */
+enum { FILTER_STATE = 4 }; /* q, v of a candidate in the plane (the state layout, dynamics.h) */
+enum { FILTER_STATE_3D = 6 }; /* in 3-D (dynamics.h's SPACE_STATE) */
 
 /* Shared pairs. A pair's row is the same bits from either robot but for the friction
  * term: |dp|, h and the margin are the same operations on the same values from either side
@@ -42,7 +43,8 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
                        const apf_index *owned_index)
 {
     memset(f, 0, sizeof *f);
-    f->dim = 2;
+    f->dim = params->dimension == 3 ? 3 : 2;
+    f->state = f->dim == 3 ? FILTER_STATE_3D : FILTER_STATE;
     f->gamma = params->safety_gamma;
     f->range = params->safety_range;
     f->alpha = params->max_acceleration;
@@ -69,7 +71,7 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
     f->owned_radius = one_radius ? NULL : malloc(owned * sizeof *f->owned_radius);
     f->first = calloc(owned + 1, sizeof *f->first);
     f->share_window = 0;
-    if (n_owned >= 2) {
+    if (n_owned >= 2 && f->dim == 2) { /* the plane's shared pairs (3-D: each robot its own rows) */
         f->share_window = 2;
         while (f->share_window < n_owned && f->share_window < SHARE_WINDOW)
             f->share_window *= 2;
@@ -77,8 +79,10 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
         for (int b = 0; f->share && b < f->share_window; ++b)
             f->share[b].pass = -1;
     }
+    const double reach = f->range + 2 * f->skin;
     if ((!one_radius && !f->owned_radius) || !f->first || (f->share_window > 0 && !f->share) ||
-        contact_halo_init_width(&f->halo, comm, n_owned, f->range + 2 * f->skin, f->skin / 2, FILTER_STATE) != 0) {
+        (f->dim == 3 ? contact_halo_init_space(&f->halo, comm, n_owned, reach, f->skin / 2, 3, FILTER_STATE_3D)
+                     : contact_halo_init_width(&f->halo, comm, n_owned, reach, f->skin / 2, FILTER_STATE)) != 0) {
         safety_filter_destroy(f);
         return -1;
     }
@@ -106,11 +110,11 @@ static void see_points(safety_filter *f, const double *owned_states)
                                  .owned_r = f->owned_radius,
                                  .uniform_r = f->halo.uniform_radius,
                                  .owned_index = f->owned_index,
-                                 .owned_stride = FILTER_STATE,
+                                 .owned_stride = f->state,
                                  .ghost_q = f->halo.ghost_q,
                                  .ghost_r = f->halo.ghost_r,
                                  .ghost_index = f->halo.ghost_index,
-                                 .ghost_stride = FILTER_STATE};
+                                 .ghost_stride = f->state};
 }
 
 /* A candidate of a list, by global index (the rows' order). */
@@ -234,10 +238,91 @@ static int build_lists(safety_filter *f)
     return 0;
 }
 
+/* build_lists in 3-D: the same lists from the cubes of a 3-D cell list (the 27 around
+ * each robot's), without the shared pairs' marks (the 3-D robot makes each of its rows). */
+static int build_lists_3d(safety_filter *f)
+{
+    const contact_points *p = &f->points;
+    const int n = p->n;
+    const double cut = f->range + 2 * f->skin;
+    f->longest = 0;
+    f->first[0] = 0;
+    if (f->n_owned == 0) return 0;
+    double low[3];
+    for (int d = 0; d < 3; ++d)
+        low[d] = contact_points_q(p, 0)[d];
+    for (int k = 1; k < n; ++k) {
+        const double *q = contact_points_q(p, k);
+        for (int d = 0; d < 3; ++d)
+            low[d] = q[d] < low[d] ? q[d] : low[d];
+    }
+    cells c;
+    if (cells_init_3d(&c, n, low[0], low[1], low[2], cut) != 0) return -1;
+    for (int k = 0; k < n; ++k)
+        cells_insert(&c, k, contact_points_q(p, k));
+    long used = 0;
+    int status = 0;
+    ranked *segment = NULL;
+    long segment_capacity = 0;
+    for (int u = 0; u < f->n_owned && status == 0; ++u) {
+        const double *qu = contact_points_q(p, u);
+        long count = 0;
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    int cx = c.cx[u] + dx, cy = c.cy[u] + dy, cz = c.cz[u] + dz;
+                    for (int v = cells_first_3d(&c, cx, cy, cz); v >= 0 && status == 0; v = cells_next(&c, v)) {
+                        if (v == u || !cells_in_3d(&c, v, cx, cy, cz)) continue;
+                        const double *qv = contact_points_q(p, v);
+                        double ex = qu[0] - qv[0], ey = qu[1] - qv[1], ez = qu[2] - qv[2];
+                        if (!(ex * ex + ey * ey + ez * ez < cut * cut)) continue;
+                        if (count == segment_capacity) {
+                            long grown_capacity = segment_capacity > 0 ? 2 * segment_capacity : 32;
+                            ranked *grown = realloc(segment, (size_t)grown_capacity * sizeof *grown);
+                            if (!grown) {
+                                status = -1;
+                                break;
+                            }
+                            segment = grown, segment_capacity = grown_capacity;
+                        }
+                        segment[count++] = (ranked){contact_points_index(p, v), v};
+                    }
+                }
+        if (status != 0) break;
+        sort_ranked(segment, count);
+        if (used + count > f->n_neighbor_capacity) {
+            long capacity = used + count > 2 * f->n_neighbor_capacity ? used + count : 2 * f->n_neighbor_capacity;
+            int *grown = realloc(f->neighbor, (size_t)capacity * sizeof *grown);
+            if (!grown) {
+                status = -1;
+                break;
+            }
+            f->neighbor = grown, f->n_neighbor_capacity = capacity;
+        }
+        for (long k = 0; k < count; ++k)
+            f->neighbor[used + k] = segment[k].candidate;
+        used += count;
+        if (used > INT32_MAX) status = -1; /* a rank's lists: int offsets */
+        f->first[u + 1] = (int)used;
+        if (count > f->longest) f->longest = (int)count;
+    }
+    free(segment);
+    cells_destroy(&c);
+    if (status != 0) return -1;
+    int rows = f->longest + f->n_obstacles + 1;
+    if (rows > f->row_capacity) {
+        safety_halfspace *grown = realloc(f->rows, (size_t)rows * sizeof *grown);
+        if (!grown) return -1;
+        f->rows = grown, f->row_capacity = rows;
+    }
+    safety_set_init(&f->set, 3, f->rows, f->row_capacity);
+    return 0;
+}
+
 int safety_filter_begin(safety_filter *f, const double *owned_states)
 {
     bool rebuilt = false;
-    if (contact_halo_update(&f->halo, owned_states, FILTER_STATE, f->owned_index, f->owned_radius, !f->started,
+    if (contact_halo_update(&f->halo, owned_states, f->state, f->owned_index, f->owned_radius, !f->started,
                             &rebuilt) != 0)
         return -1;
     f->started = true;
@@ -247,7 +332,7 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
     bool ok = n <= LIST_CANDIDATE; /* the lists' entries: the number and its marks */
     if (ok) {
         see_points(f, owned_states);
-        if (rebuilt) ok = build_lists(f) == 0;
+        if (rebuilt) ok = (f->dim == 3 ? build_lists_3d(f) : build_lists(f)) == 0;
     }
     return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
 }
@@ -404,6 +489,42 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des_given[2], d
     if (h_min < f->h_min) f->h_min = h_min;
     if (h_min < f->h_window) f->h_window = h_min;
     return saturated;
+}
+
+bool safety_filter_robot_space(safety_filter *f, int l, const double a_des[3], double friction_rate, double a[3])
+{
+    const contact_points *p = &f->points;
+    const double *s = contact_points_q(p, l);
+    const double r_l = contact_points_r(p, l);
+    const double range2 = f->range * f->range;
+    safety_set *set = &f->set; /* on the rows' storage (build_lists_3d) */
+    safety_set_begin(set, s, s + 3, f->alpha, friction_rate, f->gamma);
+    /* the candidates within range, by increasing global index (the list's order) */
+    for (int k = f->first[l], end = f->first[l + 1]; k < end; ++k) {
+        const int j = f->neighbor[k];
+        const double *t = contact_points_q(p, j);
+        const double ex = s[0] - t[0], ey = s[1] - t[1], ez = s[2] - t[2];
+        if (!(ex * ex + ey * ey + ez * ez < range2)) continue;
+        const double distance = f->distance_bodies ? r_l + contact_points_r(p, j) : f->distance;
+        safety_set_add_pair(set, t, t + 3, f->alpha, distance);
+    }
+    for (int k = 0; k < f->n_obstacles; ++k) {
+        const apf_disc *o = &f->obstacles[k];
+        double ex = s[0] - o->center[0], ey = s[1] - o->center[1], ez = s[2] - o->center[2];
+        if (sqrt(ex * ex + ey * ey + ez * ez) - o->radius < f->range)
+            safety_set_add_obstacle(set, o->center, o->radius + r_l);
+    }
+    if (f->has_workspace) safety_set_add_workspace(set, f->workspace.center, f->workspace.radius - r_l);
+    safety_result result;
+    safety_set_solve(set, a_des, &result);
+    for (int d = 0; d < 3; ++d)
+        a[d] = result.a[d];
+    f->filtered += result.changed;
+    f->saturated += result.saturated;
+    f->infeasible += result.infeasible;
+    if (set->h_min < f->h_min) f->h_min = set->h_min;
+    if (set->h_min < f->h_window) f->h_window = set->h_min;
+    return result.saturated;
 }
 
 void safety_filter_ledger(const safety_filter *f, const apf_comm *comm, safety_ledger *ledger)

@@ -10,7 +10,7 @@
  * with the limit |a| <= alpha (control.max_acceleration), so that the rows and their
  * order, and so the answer's bits, do not depend on the partition.
  *
- * The neighbours' stage states: a contact halo of width 4 (parallel/contact_halo.c:
+ * The neighbours' stage states: a contact halo of width 4 (6 in 3-D; parallel/contact_halo.c:
  * positions and velocities of other ranks' robots within range + 2 skin of the rank's
  * box, refreshed at every pass, rebuilt when some robot moved more than half the skin,
  * the skin being max(range / 4, r_max)), and a candidate list per owned robot (its
@@ -38,7 +38,8 @@
 #include <stdbool.h>
 
 typedef struct safety_filter {
-    int dim;                  /* 2: apfsim's robots (the QP takes 2 or 3) */
+    int dim;                  /* simulation.dimension: 2 or 3 */
+    int state;                /* values of a candidate's state: 2 dim (q, then v) */
     double gamma, range, alpha;
     bool distance_bodies;     /* D_s = r_i + r_j (else distance) */
     double distance;
@@ -89,7 +90,7 @@ int safety_filter_init(safety_filter *f, const apf_params *params, const apf_com
 void safety_filter_destroy(safety_filter *f);
 
 /* Collective (every rank, at every pass): the pass's candidates from the owned states
- * owned_states (4 each; read in place by safety_filter_robot, so unchanged until the pass's
+ * owned_states (2 dim each; read in place by safety_filter_robot, so unchanged until the pass's
  * last QP), the halo and the lists brought up to date. Returns 0, or -1 on
  * every rank when one ran out of memory (the pass then leaves the accelerations
  * unfiltered; the run is stopped by the caller). */
@@ -97,8 +98,14 @@ int safety_filter_begin(safety_filter *f, const double *owned_states);
 
 /* Owned robot l's filtered commanded acceleration a from its desired one a_des, with its
  * friction rate c / m_l; counts the ledger. Returns whether the limit is active at a.
- * No communication. */
+ * No communication. The plane's (f->dim 2). */
 bool safety_filter_robot(safety_filter *f, int l, const double a_des[2], double friction_rate, double a[2]);
+
+/* The same in 3-D (f->dim 3; the 3-D pass, dynamics_space.c): a_des and a of 3
+ * components, the rows made by the set (model/safety.h) in the same order (candidates by
+ * increasing global index, the obstacles, the workspace), no shared pairs, no deadlock
+ * turn (refused in 3-D). */
+bool safety_filter_robot_space(safety_filter *f, int l, const double a_des[3], double friction_rate, double a[3]);
 
 /* The run's ledger over the ranks (collective; f NULL on every rank: the filter is off). */
 typedef struct safety_ledger {
