@@ -7,7 +7,7 @@ written from the formulas in this file, never from apfsim's output.
         3-component one in a 2-D run refused with "FILE:LINE: key:" and what was expected,
         every problem at once (from the file and from --set), exit status 1 on every rank
         of 2; a dimension other than 2 or 3 refused; what is not yet 3-D (bodies, the
-        safety filter, the probe, a turn) refused with its key and "not yet available in
+        filter's right-hand deadlock rule, the probe, a turn) refused with its key and "not yet available in
         3-D", the unicycle as a planar robot; a start in an obstacle ball refused; run.cfg of a
         3-D run read back gives the same trajectories.
     check_space.py model ...
@@ -246,12 +246,16 @@ def mode_config(args):
     check("3-D: the unicycle refused as a planar robot (tests/space/check_space_models.py: the other models)",
           re.search(r"unicycle\.cfg:\d+: robots\[0\]\.model: the unicycle is a planar robot", text_out) is not None,
           text_out[-2500:])
+    # the safety filter works in 3-D (check_space_filter.py); its right-hand deadlock rule,
+    # a turn in the plane, does not
     filt = out / "filter.cfg"
     filt.write_text(text.replace('control:    { law = "normalized";',
-                                 'control:    { safety = { type = "barrier"; distance = 0.2; range = 1.0; }; law = "normalized";'))
+                                 'control:    { safety = { type = "barrier"; distance = 0.2; range = 1.0; '
+                                 'deadlock = "right_hand"; }; max_acceleration = 10.0; law = "normalized";'))
     done = run(args, 0, filt, out / "filter", expect=1)
-    check("3-D: control.safety.type refused as not yet 3-D",
-          re.search(r"control\.safety\.type: not yet available in 3-D", done.stderr) is not None, done.stderr[-1500:])
+    check("3-D: control.safety.deadlock = \"right_hand\" refused as not yet 3-D, the filter itself accepted",
+          re.search(r"control\.safety\.deadlock: not yet available in 3-D", done.stderr) is not None
+          and "control.safety.type" not in done.stderr, done.stderr[-1500:])
     # a start inside the obstacle ball (its x, y outside the disc: only z puts it inside)
     done = run(args, 0, CASE, out / "inside", "robots[0].position=[0.5, 0.5, 0.9]", expect=1)
     check("3-D: a start inside a ball refused",
