@@ -42,6 +42,14 @@ written here from docs/model.md's equations, never against apfsim's output alone
         byte-identical, summary.json's ledger the same; the grid's pairs all >= D_s - 1e-9
         (cKDTree), where without the filter (its limit kept) the springs (rest 0.4) pull
         them closer than D_s = 0.6.
+    check_space_filter.py restart ...
+        the filtered swap on 2 ranks, uninterrupted and with a checkpoint every 280 steps
+        restarted from the last (step 560) on 3 ranks: Robot*.dat, safety.dat and
+        summary.json's ledger byte-identical (the ledger is a checkpoint section).
+    check_space_filter.py arkode ...
+        the filtered swap under ARKode's explicit table on 1 and 3 ranks: the same files, every
+        pair >= D_s; with the energy budget on (simulation.diagnostics), its balance closes
+        (largest relative residual <= 1e-7: the filter's force counted in the input power).
 Prints one line per check and "check_space_filter MODE: P passed, F failed"; exit 1 on a
 failure.
 """
@@ -570,9 +578,46 @@ def mode_ranks(args):
               f"{gap:.4g})", gap < -0.1)
 
 
+def mode_restart(args):
+    out = Path(args.out)
+    swap = scene_cfg(out / "swap.cfg", SWAP_Q, SWAP_GOALS, 3.0, 600)
+    whole, part = out / "whole", out / "restarted"
+    if run(args, 2, swap, whole).returncode != 0 or \
+            run(args, 2, swap, part, "simulation.checkpoint_every=280").returncode != 0:
+        return
+    command = [args.mpiexec, args.np_flag, "3", args.apfsim, "-q", "--restart", str(part / "checkpoint.bin")]
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    check("restart on 3 ranks from the last checkpoint (step 560): exit 0", again.returncode == 0, again.stderr[-800:])
+    if again.returncode != 0:
+        return
+    check("the restart began at step 560", summary(part)["start_step"] == 560)
+    check("restart: Robot*.dat, safety.dat and the ledger the uninterrupted run's, byte for byte",
+          same_files(whole, part) and same_ledger(whole, part) and summary(whole)["safety"]["filtered_stages"] > 0)
+
+
+def mode_arkode(args):
+    out = Path(args.out)
+    swap = scene_cfg(out / "swap.cfg", SWAP_Q, SWAP_GOALS, 3.0, 600)
+    arkode = 'simulation.integrator="arkode"'
+    if run(args, 1, swap, out / "np1", arkode).returncode != 0:
+        return
+    if run(args, 3, swap, out / "np3", arkode).returncode == 0:
+        check("ARKode (its explicit RK4 table, the filter in its right-hand side): 3 ranks' Robot*.dat, safety.dat "
+              "and ledger those of 1 rank", same_files(out / "np1", out / "np3") and same_ledger(out / "np1", out / "np3"))
+    states = trajectories(out / "np1")
+    gap = smallest_pair_gap(states, DISTANCE)
+    check(f"ARKode: every pair >= D_s - 1e-9 at every row ({gap:.6g})", gap >= -1e-9)
+    # the energy budget counts the filter's force m (a - a_des) . v in the input power: the
+    # balance closes only with it
+    if run(args, 2, swap, out / "budget", "simulation.diagnostics=true").returncode == 0:
+        budget = summary(out / "budget")["energy_budget"]
+        check(f"the energy budget closes with the filter in 3-D (largest relative residual "
+              f"{budget['max_relative_residual']:.3g} <= 1e-7)", budget["max_relative_residual"] <= 1e-7)
+
+
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("mode", choices=["qp", "loop", "headon", "obstacle", "ranks"])
+    parser.add_argument("mode", choices=["qp", "loop", "headon", "obstacle", "ranks", "restart", "arkode"])
     parser.add_argument("--apfsim")
     parser.add_argument("--mpiexec")
     parser.add_argument("--np-flag", default="-n")
@@ -582,7 +627,9 @@ def main():
     parser.add_argument("--seed", type=int, default=24)
     parser.add_argument("--obstacle", action="store_true")
     args = parser.parse_args()
-    {"qp": mode_qp, "loop": mode_loop, "headon": mode_headon, "obstacle": mode_obstacle, "ranks": mode_ranks}[args.mode](args)
+    modes = {"qp": mode_qp, "loop": mode_loop, "headon": mode_headon, "obstacle": mode_obstacle, "ranks": mode_ranks,
+             "restart": mode_restart, "arkode": mode_arkode}
+    modes[args.mode](args)
     return summary_line("check_space_filter", args.mode)
 
 
