@@ -66,11 +66,11 @@ endforeach()
 # the safety filter in 3-D (check_space_filter.py: its header says what each mode checks):
 # 3-D QPs against scipy's SLSQP and the KKT conditions, the closed loop against numpy's RK4
 # with quadprog, head-on swaps and an obstacle sphere, the same files on 1 to 4 ranks, a
-# restart on another rank count, ARKode and the energy budget
+# restart on another rank count, ARKode and the energy budget, bodies with the contact search
 set(space_filter_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_filter.py)
 apfsim_checked_test(space_filter_qp EXPECT "^check_space_filter qp: [1-9][0-9]* passed, 0 failed$"
                     COMMAND ${space_filter_check} qp --test-safety $<TARGET_FILE:test_safety>)
-foreach(mode loop headon obstacle ranks restart arkode)
+foreach(mode loop headon obstacle ranks restart arkode bodies)
   apfsim_checked_test(space_filter_${mode} EXPECT "^check_space_filter ${mode}: [1-9][0-9]* passed, 0 failed$"
                       TIMEOUT 400 COMMAND ${space_filter_check} ${mode} ${space_launch} --out ${space_out}/filter_${mode})
 endforeach()
@@ -79,4 +79,4 @@ apfsim_checked_test(space_filter_loop_obstacle EXPECT "^check_space_filter loop:
                             --out ${space_out}/filter_loop_obstacle)
 set_tests_properties(space_filter_qp space_filter_loop space_filter_loop_obstacle space_filter_headon
                      space_filter_obstacle space_filter_ranks space_filter_restart space_filter_arkode
-                     PROPERTIES LABELS "space;safety")
+                     space_filter_bodies PROPERTIES LABELS "space;safety")

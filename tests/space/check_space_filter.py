@@ -42,6 +42,11 @@ written here from docs/model.md's equations, never against apfsim's output alone
         byte-identical, summary.json's ledger the same; the grid's pairs all >= D_s - 1e-9
         (cKDTree), where without the filter (its limit kept) the springs (rest 0.4) pull
         them closer than D_s = 0.6.
+    check_space_filter.py bodies ...
+        the swap with bodies of radius 0.3 (D_s = "bodies": r_i + r_j) and the 3-D contact
+        search counting: without the filter it counts contacts; with it (3 ranks) none, every
+        pair's |q_i - q_j| - r_i - r_j >= -1e-9 (cKDTree), and with an obstacle sphere and
+        the workspace ball each body kept off the sphere by rho + r and within R - r.
     check_space_filter.py restart ...
         the filtered swap on 2 ranks, uninterrupted and with a checkpoint every 280 steps
         restarted from the last (step 560) on 3 ranks: Robot*.dat, safety.dat and
@@ -83,29 +88,34 @@ def vec(x):
     return "[" + ", ".join(repr(float(c)) for c in x) + "]"
 
 
-def robots_block(q, goals, velocities=None):
+def robots_block(q, goals, velocities=None, body=0.0):
     velocities = np.zeros_like(q) if velocities is None else velocities
+    radius = f" body_radius = {body!r};" if body > 0 else ""
     return "robots = ( " + ",\n           ".join(
-        f'{{ name = "R{k}"; position = {vec(p)}; velocity = {vec(v)}; target = {vec(t)}; }}'
+        f'{{ name = "R{k}"; position = {vec(p)}; velocity = {vec(v)}; target = {vec(t)};{radius} }}'
         for k, (p, v, t) in enumerate(zip(q, velocities, goals))) + " );\n"
 
 
 def scene_cfg(path, q, goals, t_end, steps, filtered=True, obstacle=False, workspace=False, extra_potential="",
-              velocities=None):
+              velocities=None, body=0.0):
+    """the scene's file: with body > 0 bodies of that radius, D_s = "bodies" (r_i + r_j)
+    and the contact search counting; else points, D_s = DISTANCE, no contact search."""
     potential = 'type = "quadratic"; target = [0.0, 0.0, 0.0];'
     if obstacle:
         potential += f" obstacles = ( {{ center = {vec(OBSTACLE[0])}; radius = {OBSTACLE[1]!r}; }} );"
     if workspace:
         potential += f" workspace = {{ center = {vec(WORKSPACE[0])}; radius = {WORKSPACE[1]!r}; }};"
     potential += extra_potential
-    safety = (f'safety = {{ type = "barrier"; gamma = {GAMMA!r}; range = {RANGE!r}; distance = {DISTANCE!r}; }};'
+    distance = '"bodies"' if body > 0 else repr(DISTANCE)
+    safety = (f'safety = {{ type = "barrier"; gamma = {GAMMA!r}; range = {RANGE!r}; distance = {distance}; }};'
               if filtered else "")
+    contact = "count" if body > 0 else "ignore"
     text = (f"simulation: {{ dimension = 3; t_end = {t_end!r}; steps = {steps}; output_every = 1; "
-            f'contact = "ignore"; stability = "ignore"; }};\n'
+            f'contact = "{contact}"; stability = "ignore"; }};\n'
             f"potential:  {{ {potential} }};\n"
             f"control:    {{ law = \"gradient\"; gain = {GAIN!r}; damping = {DAMPING!r}; "
             f"max_acceleration = {ALPHA!r}; {safety} }};\n"
-            "formation:  { edges = (); };\n" + robots_block(q, goals, velocities))
+            "formation:  { edges = (); };\n" + robots_block(q, goals, velocities, body))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
@@ -578,6 +588,41 @@ def mode_ranks(args):
               f"{gap:.4g})", gap < -0.1)
 
 
+def mode_bodies(args):
+    out = Path(args.out)
+    body = 0.3  # D_s = r_i + r_j = 0.6
+    ok = True
+    for name, obstacle in (("swap", False), ("swap_obstacle", True)):
+        global OBSTACLE
+        OBSTACLE = (np.zeros(3), 0.4)
+        off = scene_cfg(out / f"{name}_off.cfg", SWAP_Q, SWAP_GOALS, 10.0, 2000, filtered=False, obstacle=False,
+                        workspace=obstacle, body=body)
+        on = scene_cfg(out / f"{name}_on.cfg", SWAP_Q, SWAP_GOALS, 10.0, 2000, obstacle=obstacle, workspace=obstacle,
+                       body=body)
+        if name == "swap":  # without the filter the bodies meet (the contact search counts them)
+            if run(args, 1, off, out / f"{name}_off").returncode == 0:
+                contacts = summary(out / f"{name}_off")["robot_contact"]["contacts"]
+                check(f"bodies: without the filter the 3-D contact search counts contacts ({contacts})", contacts > 0)
+        if run(args, 3, on, out / f"{name}_on").returncode != 0:
+            ok = False
+            continue
+        s = summary(out / f"{name}_on")
+        states = trajectories(out / f"{name}_on")
+        gap = smallest_pair_gap(states, 2 * body)
+        what = "with an obstacle sphere and the workspace ball" if obstacle else "alone"
+        check(f"bodies ({name}, {what}): D_s = r_i + r_j, no contact counted ({s['robot_contact']['contacts']}), every "
+              f"pair's |q_i - q_j| - r_i - r_j >= -1e-9 ({gap:.6g}), none infeasible",
+              s["robot_contact"]["contacts"] == 0 and gap >= -1e-9 and s["safety"]["infeasible_stages"] == 0
+              and s["safety"]["distance"] == "bodies")
+        if obstacle:
+            pos = states[..., :3]
+            inside = float(np.min(np.linalg.norm(pos - OBSTACLE[0], axis=2))) - OBSTACLE[1] - body
+            outside = WORKSPACE[1] - body - float(np.max(np.linalg.norm(pos - WORKSPACE[0], axis=2)))
+            check(f"bodies: each body kept off the sphere (|q - c| - rho - r >= -1e-9: {inside:.6g}) and inside "
+                  f"the ball (R - r - |q - c| >= -1e-9: {outside:.6g})", inside >= -1e-9 and outside >= -1e-9)
+    return ok
+
+
 def mode_restart(args):
     out = Path(args.out)
     swap = scene_cfg(out / "swap.cfg", SWAP_Q, SWAP_GOALS, 3.0, 600)
@@ -617,7 +662,8 @@ def mode_arkode(args):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("mode", choices=["qp", "loop", "headon", "obstacle", "ranks", "restart", "arkode"])
+    parser.add_argument("mode", choices=["qp", "loop", "headon", "obstacle", "ranks", "restart", "arkode",
+                                             "bodies"])
     parser.add_argument("--apfsim")
     parser.add_argument("--mpiexec")
     parser.add_argument("--np-flag", default="-n")
@@ -628,7 +674,7 @@ def main():
     parser.add_argument("--obstacle", action="store_true")
     args = parser.parse_args()
     modes = {"qp": mode_qp, "loop": mode_loop, "headon": mode_headon, "obstacle": mode_obstacle, "ranks": mode_ranks,
-             "restart": mode_restart, "arkode": mode_arkode}
+             "restart": mode_restart, "arkode": mode_arkode, "bodies": mode_bodies}
     modes[args.mode](args)
     return summary_line("check_space_filter", args.mode)
 
