@@ -47,6 +47,9 @@ written here from docs/model.md's equations, never against apfsim's output alone
         search counting: without the filter it counts contacts; with it (3 ranks) none, every
         pair's |q_i - q_j| - r_i - r_j >= -1e-9 (cKDTree), and with an obstacle sphere and
         the workspace ball each body kept off the sphere by rho + r and within R - r.
+    check_space_filter.py tetrahedra ...
+        configs/3d/two_tetrahedra.cfg: without the filter and its limit robot_collision; as
+        shipped no contact, the bodies apart at every row (cKDTree), at rest apart at t = 6.
     check_space_filter.py restart ...
         the filtered swap on 2 ranks, uninterrupted and with a checkpoint every 280 steps
         restarted from the last (step 560) on 3 ranks: Robot*.dat, safety.dat and
@@ -72,7 +75,7 @@ from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "safety"))
-from check_harness import check, rows, run, same_files, summary_line  # noqa: E402
+from check_harness import ROOT, check, rows, run, same_files, summary_line  # noqa: E402
 from check_safety import pair_h_b, reference_qp  # noqa: E402  issue 23's h_ij, b_ij; quadprog's QP
 
 ALPHA, GAMMA, RANGE, DISTANCE, GAIN, DAMPING = 4.0, 1.0, 2.0, 0.6, 2.0, 2.0
@@ -623,6 +626,24 @@ def mode_bodies(args):
     return ok
 
 
+def mode_tetrahedra(args):
+    out = Path(args.out)
+    cfg = ROOT / "configs/3d/two_tetrahedra.cfg"
+    run(args, 2, cfg, out / "off", 'control.safety.type="none"', 'control.max_acceleration="none"', expect=1)
+    check("two tetrahedra without the filter and its limit: robot_collision",
+          summary(out / "off").get("failure") == "robot_collision")
+    if run(args, 2, cfg, out / "on", "simulation.output_every=1").returncode != 0:
+        return
+    s = summary(out / "on")
+    states = trajectories(out / "on")
+    gap = smallest_pair_gap(states, 0.3)
+    speed = float(np.max(np.linalg.norm(states[-1, :, 3:], axis=1)))
+    apart = states[-1, :4, 0].max() < states[-1, 4:, 0].min()
+    check(f"two tetrahedra as shipped (the filter on): no contact, bodies apart at every row (smallest "
+          f"|q_i - q_j| - r_i - r_j {gap:.6g} >= -1e-9), at rest apart at the end (speed {speed:.3g}, L left of R: "
+          f"{apart})", s["robot_contact"]["contacts"] == 0 and gap >= -1e-9 and speed < 0.05 and apart)
+
+
 def mode_restart(args):
     out = Path(args.out)
     swap = scene_cfg(out / "swap.cfg", SWAP_Q, SWAP_GOALS, 3.0, 600)
@@ -663,7 +684,7 @@ def mode_arkode(args):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("mode", choices=["qp", "loop", "headon", "obstacle", "ranks", "restart", "arkode",
-                                             "bodies"])
+                                             "bodies", "tetrahedra"])
     parser.add_argument("--apfsim")
     parser.add_argument("--mpiexec")
     parser.add_argument("--np-flag", default="-n")
@@ -674,7 +695,8 @@ def main():
     parser.add_argument("--obstacle", action="store_true")
     args = parser.parse_args()
     modes = {"qp": mode_qp, "loop": mode_loop, "headon": mode_headon, "obstacle": mode_obstacle, "ranks": mode_ranks,
-             "restart": mode_restart, "arkode": mode_arkode, "bodies": mode_bodies}
+             "restart": mode_restart, "arkode": mode_arkode, "bodies": mode_bodies,
+             "tetrahedra": mode_tetrahedra}
     modes[args.mode](args)
     return summary_line("check_space_filter", args.mode)
 
