@@ -22,11 +22,17 @@
 #include <stddef.h>
 #include <stdlib.h>
 
+/* Whether u is the quadratic well's analytic gradient law (space_control's inline case). */
+static inline bool space_quadratic_law(const dynamics *dyn)
+{
+    return dyn->law != LAW_NORMALIZED && dyn->pot->type == POTENTIAL_QUADRATIC && dyn->pot->gradient != GRADIENT_CENTRAL;
+}
+
 /* u of a robot at q with goal target (R^3). */
 static inline void space_control(const dynamics *dyn, const double *q, const double *target, double *u)
 {
     double w[SPACE_D];
-    if (dyn->law != LAW_NORMALIZED && dyn->pot->type == POTENTIAL_QUADRATIC && dyn->pot->gradient != GRADIENT_CENTRAL) {
+    if (space_quadratic_law(dyn)) {
         /* the quadratic well's analytic gradient q - target inline (potential_gradient_3d's
          * operations: the same bits without a call a robot) */
         for (int c = 0; c < SPACE_D; ++c)
@@ -153,36 +159,57 @@ static void space_single_derivative(dynamics *dyn, const double *states, const d
     if (dyn->powers) dynamics_set_power(dyn, v2, 0, input);
 }
 
-void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
+/* Not with the filter: every robot's QP reads its neighbours' states of the pass in place,
+ * which a block's caller would have overwritten (RK4 then stores its slope). */
+bool dynamics_space_blocks(const dynamics *dyn) { return dyn->model == MODEL_DOUBLE_INTEGRATOR && !dyn->filter; }
+
+void dynamics_space_pass_begin(dynamics *dyn, dynamics_space_pass *pass)
 {
     formation_part_forces_3d(dyn->part, dyn->states, dyn->n_local, dyn->force, dyn->track_max, dyn->track_at);
     dyn->track_max = NULL;
     dyn->track_at = NULL;
     if (dyn->controller) controller_compute(dyn->controller, dyn->states, dyn->time, dyn->control);
-    const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
-    if (dyn->model == MODEL_SINGLE_INTEGRATOR) {
-        space_single_derivative(dyn, states, force, ydot_owned);
-        dyn->evaluations++;
-        return;
-    }
-    const bool limited = dyn->limited, powers = dyn->powers;
-    safety_filter *filter = dyn->filter;
+    *pass = (dynamics_space_pass){0};
+    /* the dampers' power reads the other ends of the edges: before any block's caller
+     * overwrites an owned state */
+    if (dyn->powers) pass->damper = space_damper_power(dyn);
     /* the filter's candidates at the pass's states (collective: every rank begins every
-     * pass); the derivatives go to ydot, the states are read in place */
-    if (filter && safety_filter_begin(filter, states) != 0) {
+     * pass); its QPs read the states in place, before any is overwritten */
+    pass->filter = dyn->filter;
+    if (pass->filter && safety_filter_begin(pass->filter, dynamics_owned_any(dyn)) != 0) {
         dyn->filter_failed = true;
-        filter = NULL; /* this pass unfiltered; the safety duty stops the run */
+        pass->filter = NULL; /* this pass unfiltered; the safety duty stops the run */
     }
+}
+
+/* A block's loop; plain (a constant where inlined): the quadratic gradient law alone, no
+ * plugin, inputs, limit, filter or powers, so the loop tests none of them (the same
+ * operations). */
+static inline __attribute__((always_inline)) void pass_block(dynamics *dyn, dynamics_space_pass *pass, int first,
+                                                             int count, double *restrict ydot, bool plain)
+{
+    const double *states = dynamics_owned_any(dyn), *force = dyn->force + SPACE_D * (size_t)dyn->offset;
+    const double damping = dyn->damping, gain = dyn->gain, *const mass = dyn->mass; /* ydot aliases none */
+    const double *const goal = dyn->goal, *const target = dyn->target;
+    const bool limited = dyn->limited, powers = dyn->powers;
+    safety_filter *const filter = pass->filter;
     long saturated = 0;
-    double v2 = 0, input = 0;
-    for (int l = 0; l < dyn->n_owned; ++l) {
+    double v2 = pass->v2, input = pass->input;
+    for (int l = first; l < first + count; ++l) {
         const double *s = states + SPACE_STATE * (size_t)l, *f = force + SPACE_D * (size_t)l;
-        double *d = ydot_owned + SPACE_STATE * (size_t)l, u[SPACE_D];
-        space_input(dyn, l, s, u);
+        double *restrict d = ydot + SPACE_STATE * (size_t)(l - first), u[SPACE_D];
+        if (plain) {
+            const double *to = goal ? goal + SPACE_D * (size_t)l : target;
+            for (int c = 0; c < SPACE_D; ++c)
+                u[c] = -gain * (s[c] - to[c]);
+        } else {
+            space_input(dyn, l, s, u);
+        }
         for (int c = 0; c < SPACE_D; ++c) {
             d[c] = s[SPACE_D + c];
-            d[SPACE_D + c] = (u[c] - dyn->damping * s[SPACE_D + c] - f[c]) / dyn->mass[l];
+            d[SPACE_D + c] = (u[c] - damping * s[SPACE_D + c] - f[c]) / mass[l];
         }
+        if (plain) continue;
         if (filter) {
             saturated += space_filter(dyn, filter, l, s, u, f, d, powers ? &input : NULL);
         } else if (limited) {
@@ -194,9 +221,37 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
             if (limited && !filter) input += space_limit_power(dyn, l, s, u, f);
         }
     }
-    if (powers) dynamics_set_power(dyn, v2, space_damper_power(dyn), input);
-    dyn->saturated += saturated;
+    pass->saturated += saturated;
+    pass->v2 = v2;
+    pass->input = input;
+}
+
+void dynamics_space_pass_block(dynamics *dyn, dynamics_space_pass *pass, int first, int count, double *restrict ydot)
+{
+    if (!dyn->controller && !dyn->inputs && !dyn->limited && !pass->filter && !dyn->powers && space_quadratic_law(dyn))
+        pass_block(dyn, pass, first, count, ydot, true);
+    else
+        pass_block(dyn, pass, first, count, ydot, false);
+}
+
+void dynamics_space_pass_end(dynamics *dyn, const dynamics_space_pass *pass)
+{
+    if (dyn->powers) dynamics_set_power(dyn, pass->v2, pass->damper, pass->input);
+    dyn->saturated += pass->saturated;
     dyn->evaluations++;
+}
+
+void dynamics_space_derivative(dynamics *dyn, double *ydot_owned)
+{
+    dynamics_space_pass pass;
+    dynamics_space_pass_begin(dyn, &pass);
+    if (dyn->model == MODEL_SINGLE_INTEGRATOR) {
+        space_single_derivative(dyn, dynamics_owned_any(dyn), dyn->force + SPACE_D * (size_t)dyn->offset, ydot_owned);
+        dyn->evaluations++;
+        return;
+    }
+    dynamics_space_pass_block(dyn, &pass, 0, dyn->n_owned, ydot_owned);
+    dynamics_space_pass_end(dyn, &pass);
 }
 
 void dynamics_space_powers(dynamics *dyn, double power[2])
