@@ -145,10 +145,12 @@ void dynamics_space_derivative(dynamics *dyn, double *ydot_owned);
  * forces, a plugin's u, the dampers' power), blocks first .. first + count - 1 in order into
  * ydot (count robots' derivatives), end. A block reads only its own robots' states (and the
  * forces of begin): a caller may overwrite the robots of earlier blocks. The same bits as
- * dynamics_space_derivative. Only where dynamics_space_blocks (the double integrator). */
+ * dynamics_space_derivative. Only where dynamics_space_blocks (the double integrator
+ * without the safety filter, whose QPs read the neighbours' stage states in place). */
 typedef struct dynamics_space_pass {
     long saturated;
     double v2, input, damper; /* the powers' sums so far (dyn->powers) */
+    safety_filter *filter;    /* the pass's filter (dyn->filter begun; NULL: none, or it failed) */
 } dynamics_space_pass;
 bool dynamics_space_blocks(const dynamics *dyn);
 void dynamics_space_pass_begin(dynamics *dyn, dynamics_space_pass *pass);
