@@ -929,8 +929,6 @@ static void check_dimension(check_context *ctx)
             break;
         }
     }
-    if (p->safety_deadlock == SAFETY_DEADLOCK_RIGHT_HAND)
-        not_in_3d(ctx, given_line(ctx, "control.safety.deadlock"), "control.safety.deadlock", "the right-hand turn is a turn in the plane (clockwise about its normal), and a 3-D rule would need an axis: expected \"none\"");
     if (p->gradient == GRADIENT_PROBE)
         not_in_3d(ctx, given_line(ctx, "potential.gradient"), "potential.gradient", "the probe: its D directions at angles 2 pi m / D lie in the plane, and directions on the sphere would be another method: expected \"analytic\" or \"central\"");
     if (p->start_rotation != 0)

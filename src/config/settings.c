@@ -146,7 +146,7 @@ const setting_spec settings_table[] = {
     {.key = "control.safety.deadlock", .type = SETTING_CHOICE, .scope = SCOPE_RUN, .default_value = "\"none\"",
      .min = SETTING_NO_MIN, .choices = "none|right_hand", .offset = RUN(safety_deadlock), .optional_group = true,
      .presence_offset = RUN(has_safety),
-     .meaning = "right_hand: before the QP each robot's nominal acceleration is turned clockwise, by up to "
+     .meaning = "right_hand: before the QP each robot's nominal acceleration is turned clockwise (in 3-D about z), by up to "
                 "control.safety.deflection, the more the closer a robot ahead of it is (symmetric deadlocks "
                 "become a roundabout; the rows stay hard); none: the nominal acceleration as given"},
     {.key = "control.safety.deflection", .type = SETTING_FLOAT, .scope = SCOPE_RUN, .default_value = "1.0",

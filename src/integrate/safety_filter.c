@@ -345,22 +345,33 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
  * D_ij in). Robots that meet head-on all turn the same way round each other, as traffic in
  * a roundabout does, before their barriers lock them into a symmetric ring. Only the QP's
  * target moves: its rows stay as they are. The same robots and states as the rows, in the
- * same order, so the answer does not depend on the partition either. */
-static void deadlock_turn(const safety_filter *f, int l, const double a_des[2], double a_nom[2])
+ * same order, so the answer does not depend on the partition either. In R^3 (dims 3) the
+ * weights take |.| in R^3 and the turn is about the z axis (clockwise seen from above: x
+ * and y turned, z kept), so that a plane z = const gives the plane's turn bit for bit. */
+static void deadlock_turn(const safety_filter *f, int l, const double *a_des, double *a_nom, int dims)
 {
-    a_nom[0] = a_des[0], a_nom[1] = a_des[1];
-    double length = sqrt(a_des[0] * a_des[0] + a_des[1] * a_des[1]);
+    const bool space = dims == 3;
+    for (int c = 0; c < dims; ++c)
+        a_nom[c] = a_des[c];
+    double length2 = a_des[0] * a_des[0] + a_des[1] * a_des[1];
+    if (space) length2 += a_des[2] * a_des[2];
+    double length = sqrt(length2);
     if (!(length > 0.0)) return;
     const double *s = contact_points_q(&f->points, l);
-    const double ux = a_des[0] / length, uy = a_des[1] / length;
+    const double ux = a_des[0] / length, uy = a_des[1] / length, uz = space ? a_des[2] / length : 0.0;
     const double range2 = f->range * f->range;
     double weight = 0.0;
     for (int k = f->first[l]; k < f->first[l + 1]; ++k) {
         int j = f->neighbor[k] & LIST_CANDIDATE;
         const double *t = contact_points_q(&f->points, j);
-        double ex = t[0] - s[0], ey = t[1] - s[1], d2 = ex * ex + ey * ey;
+        double ex = t[0] - s[0], ey = t[1] - s[1], d2 = ex * ex + ey * ey, along = ex * ux + ey * uy;
+        if (space) {
+            double ez = t[2] - s[2];
+            d2 += ez * ez;
+            along += ez * uz;
+        }
         if (!(d2 < range2) || !(d2 > 0.0)) continue;
-        double d = sqrt(d2), ahead = (ex * ux + ey * uy) / d;
+        double d = sqrt(d2), ahead = along / d;
         if (!(ahead > 0.0)) continue;
         double distance = f->distance_bodies ? contact_points_r(&f->points, l) + contact_points_r(&f->points, j) : f->distance;
         double span = f->range - distance;
@@ -386,7 +397,7 @@ bool safety_filter_robot(safety_filter *f, int l, const double a_des_given[2], d
     double a_turned[2];
     const double *a_des = a_des_given;
     if (f->deadlock == SAFETY_DEADLOCK_RIGHT_HAND) {
-        deadlock_turn(f, l, a_des_given, a_turned);
+        deadlock_turn(f, l, a_des_given, a_turned, 2);
         a_des = a_turned;
     }
     /* safety_solve's first candidate, the optimum of the limit alone: each row is checked
@@ -515,6 +526,11 @@ bool safety_filter_robot_space(safety_filter *f, int l, const double a_des[3], d
             safety_set_add_obstacle(set, o->center, o->radius + r_l);
     }
     if (f->has_workspace) safety_set_add_workspace(set, f->workspace.center, f->workspace.radius - r_l);
+    double a_turned[3];
+    if (f->deadlock == SAFETY_DEADLOCK_RIGHT_HAND) {
+        deadlock_turn(f, l, a_des, a_turned, 3);
+        a_des = a_turned;
+    }
     safety_result result;
     safety_set_solve(set, a_des, &result);
     for (int d = 0; d < 3; ++d)

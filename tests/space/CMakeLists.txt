@@ -80,13 +80,17 @@ endforeach()
 set(space_filter_check ${APFSIM_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_space_filter.py)
 apfsim_checked_test(space_filter_qp EXPECT "^check_space_filter qp: [1-9][0-9]* passed, 0 failed$"
                     COMMAND ${space_filter_check} qp --test-safety $<TARGET_FILE:test_safety>)
-foreach(mode loop headon obstacle ranks restart arkode bodies tetrahedra)
+foreach(mode loop headon obstacle ranks restart arkode bodies tetrahedra deadlock)
   apfsim_checked_test(space_filter_${mode} EXPECT "^check_space_filter ${mode}: [1-9][0-9]* passed, 0 failed$"
                       TIMEOUT 400 COMMAND ${space_filter_check} ${mode} ${space_launch} --out ${space_out}/filter_${mode})
 endforeach()
 apfsim_checked_test(space_filter_loop_obstacle EXPECT "^check_space_filter loop: [1-9][0-9]* passed, 0 failed$"
                     TIMEOUT 400 COMMAND ${space_filter_check} loop --obstacle ${space_launch}
                             --out ${space_out}/filter_loop_obstacle)
+apfsim_checked_test(space_filter_loop_deadlock EXPECT "^check_space_filter loop: [1-9][0-9]* passed, 0 failed$"
+                    TIMEOUT 400 COMMAND ${space_filter_check} loop --deadlock ${space_launch}
+                            --out ${space_out}/filter_loop_deadlock)
 set_tests_properties(space_filter_qp space_filter_loop space_filter_loop_obstacle space_filter_headon
                      space_filter_obstacle space_filter_ranks space_filter_restart space_filter_arkode
-                     space_filter_bodies space_filter_tetrahedra PROPERTIES LABELS "space;safety")
+                     space_filter_bodies space_filter_tetrahedra space_filter_deadlock space_filter_loop_deadlock
+                     PROPERTIES LABELS "space;safety")

@@ -241,16 +241,15 @@ def mode_config(args):
     check("3-D: the unicycle refused as a planar robot (tests/space/check_space_models.py: the other models)",
           re.search(r"unicycle\.cfg:\d+: robots\[0\]\.model: the unicycle is a planar robot", text_out) is not None,
           text_out[-2500:])
-    # the safety filter works in 3-D (check_space_filter.py); its right-hand deadlock rule,
-    # a turn in the plane, does not
+    # the safety filter and its right-hand deadlock rule (a turn about z) work in 3-D
+    # (check_space_filter.py): the configuration is accepted
     filt = out / "filter.cfg"
     filt.write_text(text.replace('control:    { law = "normalized";',
                                  'control:    { safety = { type = "barrier"; distance = 0.2; range = 1.0; '
                                  'deadlock = "right_hand"; }; max_acceleration = 10.0; law = "normalized";'))
-    done = run(args, 0, filt, out / "filter", expect=1)
-    check("3-D: control.safety.deadlock = \"right_hand\" refused as not yet 3-D, the filter itself accepted",
-          re.search(r"control\.safety\.deadlock: not yet available in 3-D", done.stderr) is not None
-          and "control.safety.type" not in done.stderr, done.stderr[-1500:])
+    done = subprocess.run([args.apfsim, "--check", str(filt)], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    check("3-D: the filter with control.safety.deadlock = \"right_hand\" accepted (--check exit 0, neither key named)",
+          done.returncode == 0 and "control.safety" not in done.stderr, done.stderr[-1500:])
     # a start inside the obstacle ball (its x, y outside the disc: only z puts it inside)
     done = run(args, 0, CASE, out / "inside", "robots[0].position=[0.5, 0.5, 0.9]", expect=1)
     check("3-D: a start inside a ball refused",

@@ -373,14 +373,35 @@ def mode_qp(args):
 BINDING = {"stages": 0}  # the reference loop's robot-stages where some row moved the answer
 
 
-def filtered_derivative(y, goals, obstacle, workspace):
-    """dy/dt of every robot (state q, v in R^3), each commanded acceleration through its QP."""
+def right_hand_turn_z(a_des, q, others, distance, deflection):
+    """docs/model.md's deadlock rule in R^3: a_des turned clockwise about the z axis (seen
+    from above) by deflection * max_j w_j, w_j = (how much j is ahead, |.| in R^3) * (how
+    close: 1 from halfway between range and D_s in)."""
+    size = np.linalg.norm(a_des)
+    if size == 0:
+        return a_des
+    weights = [0.0]
+    for p in others:
+        e = p - q
+        d = np.linalg.norm(e)
+        if 0 < d < RANGE:
+            weights.append(max(0.0, e @ a_des / (d * size)) * min(1.0, 2 * (RANGE - d) / (RANGE - distance)))
+    theta = deflection * max(weights)
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ a_des
+
+
+def filtered_derivative(y, goals, obstacle, workspace, deflection=None):
+    """dy/dt of every robot (state q, v in R^3), each commanded acceleration through its QP;
+    with a deflection, the QP's target turned by the deadlock rule first."""
     n = len(y)
     d = np.zeros_like(y)
     friction = DAMPING / 1.0
     for i in range(n):
         q, v = y[i, :3], y[i, 3:]
         a_des = -GAIN * (q - goals[i])
+        if deflection is not None:
+            a_des = right_hand_turn_z(a_des, q, [y[j, :3] for j in range(n) if j != i], DISTANCE, deflection)
         normals, bounds = [], []
         for j in range(n):  # by increasing index, as the filter appends them
             dp, dv = q - y[j, :3], v - y[j, 3:]
@@ -425,9 +446,11 @@ def mode_loop(args):
     out = Path(args.out)
     with_obstacle = args.obstacle
     steps, t_end = 600, 3.0
+    deflection = 1.0 if args.deadlock else None
     cfg = scene_cfg(out / "loop.cfg", SWAP_Q, SWAP_GOALS, t_end, steps, obstacle=with_obstacle,
                     workspace=with_obstacle)
-    if run(args, 1, cfg, out / "run").returncode != 0:
+    extra = ['control.safety.deadlock="right_hand"', "control.safety.deflection=1.0"] if args.deadlock else []
+    if run(args, 1, cfg, out / "run", *extra).returncode != 0:
         return
     states = trajectories(out / "run")
     obstacle = OBSTACLE if with_obstacle else None
@@ -436,14 +459,15 @@ def mode_loop(args):
     h = t_end / steps
     worst = 0.0
     for step in range(steps):
-        k1 = filtered_derivative(y, SWAP_GOALS, obstacle, workspace)
-        k2 = filtered_derivative(y + h / 2 * k1, SWAP_GOALS, obstacle, workspace)
-        k3 = filtered_derivative(y + h / 2 * k2, SWAP_GOALS, obstacle, workspace)
-        k4 = filtered_derivative(y + h * k3, SWAP_GOALS, obstacle, workspace)
+        k1 = filtered_derivative(y, SWAP_GOALS, obstacle, workspace, deflection)
+        k2 = filtered_derivative(y + h / 2 * k1, SWAP_GOALS, obstacle, workspace, deflection)
+        k3 = filtered_derivative(y + h / 2 * k2, SWAP_GOALS, obstacle, workspace, deflection)
+        k4 = filtered_derivative(y + h * k3, SWAP_GOALS, obstacle, workspace, deflection)
         y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         worst = max(worst, float(np.max(np.abs(states[step + 1] - y))))
     moved = float(np.max(np.abs(states[-1, :, :3] - SWAP_Q)))
     what = " with the obstacle sphere and the workspace ball" if with_obstacle else ""
+    what += " and the right-hand rule about z" if args.deadlock else ""
     check(f"loop{what}: every row within 1e-7 of numpy's RK4 with quadprog's QP in R^3 at each stage "
           f"(largest difference {worst:.3g}; robots moved {moved:.3g}; rows bound at {BINDING['stages']} of "
           f"{4 * steps * len(SWAP_Q)} robot-stages)", worst <= 1e-7 and moved > 1.0 and BINDING["stages"] > 100)
@@ -626,6 +650,56 @@ def mode_bodies(args):
     return ok
 
 
+def plane_swap_in_space(path, z, deadlock):
+    """configs/safety/antipodal_swap_filter.cfg (the plane's eight-robot swap under the
+    filter) written in 3-D in the plane z = const: every position and target with that z
+    (as floats: libconfig's arrays take one type)."""
+    text = (ROOT / "configs/safety/antipodal_swap_filter.cfg").read_text()
+    text = re.sub(r"position = \[([^,\]]+), ([^,\]]+)\]", lambda m: f"position = [{float(m[1])!r}, {float(m[2])!r}, {z!r}]", text)
+    text = re.sub(r"target = \[([^,\]]+), ([^,\]]+)\]", lambda m: f"target = [{float(m[1])!r}, {float(m[2])!r}, {z!r}]", text)
+    text = text.replace("simulation: {", "simulation: { dimension = 3;", 1)
+    text = text.replace('deadlock = "right_hand"', f'deadlock = "{deadlock}"')
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(text)
+    return path
+
+
+def mode_deadlock(args):
+    """the plane's deadlocked swap lifted to z = 0.7: the right-hand rule about z gets every
+    robot to its goal as in the plane (the same x, y rows to 1e-6, z kept), without it
+    they stay short; the same files on 1 and 3 ranks."""
+    out = Path(args.out)
+    z = 0.7
+    plane = ROOT / "configs/safety/antipodal_swap_filter.cfg"
+    if run(args, 1, plane, out / "plane").returncode != 0:
+        return
+    lifted = plane_swap_in_space(out / "swap3d.cfg", z, "right_hand")
+    check("deadlock: the plane's swap written in 3-D (8 positions, 8 targets and the well's target with z)",
+          lifted.read_text().count(f", {z!r}]") == 17)
+    if run(args, 1, lifted, out / "space").returncode != 0 or run(args, 3, lifted, out / "space3").returncode != 0:
+        return
+    flat = np.stack([rows(p) for p in sorted((out / "plane").glob("Robot*.dat"))])  # t x vx y vy
+    space = np.stack([rows(p) for p in sorted((out / "space").glob("Robot*.dat"))])  # t x vx y vy z vz
+    xy = float(np.max(np.abs(space[..., 1:5] - flat[..., 1:5])))
+    zs = float(np.max(np.abs(space[..., 5] - z))) + float(np.max(np.abs(space[..., 6])))
+    check(f"deadlock: the 3-D rows in z = {z} are the plane's (x, y, vx, vy within 1e-6: {xy:.3g}; z, vz kept: {zs:.3g})",
+          xy <= 1e-6 and zs == 0.0)
+    goals = -space[:, 0, [1, 3, 5]] + np.array([0.0, 0.0, 2 * z])  # each robot's goal: its antipode in the plane
+    miss = float(np.max(np.linalg.norm(space[:, -1, [1, 3, 5]] - goals, axis=1)))
+    s = summary(out / "space")
+    check(f"deadlock: with the rule every robot within 0.05 of its goal at the end ({miss:.3g}), no contact, none "
+          f"infeasible", miss <= 0.05 and s["robot_contact"]["contacts"] == 0 and s["safety"]["infeasible_stages"] == 0)
+    check("deadlock: 3 ranks' Robot*.dat and safety.dat those of 1 rank", same_files(out / "space", out / "space3")
+          and same_ledger(out / "space", out / "space3"))
+    stuck = plane_swap_in_space(out / "stuck.cfg", z, "none")
+    if run(args, 1, stuck, out / "stuck").returncode != 0:
+        return
+    held = np.stack([rows(p) for p in sorted((out / "stuck").glob("Robot*.dat"))])
+    short = float(np.min(np.linalg.norm(held[:, -1, [1, 3, 5]] - goals, axis=1)))
+    check(f"deadlock: without the rule (deadlock = \"none\") the swap stays short of its goals (every robot "
+          f"> 1 away: {short:.3g})", short > 1.0)
+
+
 def mode_tetrahedra(args):
     out = Path(args.out)
     cfg = ROOT / "configs/3d/two_tetrahedra.cfg"
@@ -684,7 +758,7 @@ def mode_arkode(args):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("mode", choices=["qp", "loop", "headon", "obstacle", "ranks", "restart", "arkode",
-                                             "bodies", "tetrahedra"])
+                                             "bodies", "tetrahedra", "deadlock"])
     parser.add_argument("--apfsim")
     parser.add_argument("--mpiexec")
     parser.add_argument("--np-flag", default="-n")
@@ -693,10 +767,11 @@ def main():
     parser.add_argument("--instances", type=int, default=1400)
     parser.add_argument("--seed", type=int, default=24)
     parser.add_argument("--obstacle", action="store_true")
+    parser.add_argument("--deadlock", action="store_true")
     args = parser.parse_args()
     modes = {"qp": mode_qp, "loop": mode_loop, "headon": mode_headon, "obstacle": mode_obstacle, "ranks": mode_ranks,
              "restart": mode_restart, "arkode": mode_arkode, "bodies": mode_bodies,
-             "tetrahedra": mode_tetrahedra}
+             "tetrahedra": mode_tetrahedra, "deadlock": mode_deadlock}
     modes[args.mode](args)
     return summary_line("check_space_filter", args.mode)
 
