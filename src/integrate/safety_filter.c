@@ -5,6 +5,7 @@
 #include "swarm/contact_list.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -153,22 +154,29 @@ static void sort_rows(const contact_points *p, safety_halfspace *rows, int *from
 }
 
 /* Each owned robot's candidates within range + 2 skin at the pass's positions, sorted by
- * global index. Returns 0 or -1 (memory). */
-static int build_lists(safety_filter *f)
+ * global index, over the squares of a cell list (the 9 around each robot's) or in R^3
+ * (space: the cubes, the 27 around; a constant where inlined, so that neither loop tests
+ * the dimension). The plane's entries carry the shared pairs' marks; the 3-D robot makes
+ * each of its rows. Returns 0 or -1 (memory). */
+static inline __attribute__((always_inline)) int build_lists_in(safety_filter *f, bool space)
 {
     const contact_points *p = &f->points;
-    const int n = p->n;
+    const int n = p->n, dims = space ? 3 : 2, layers = space ? 1 : 0;
     const double cut = f->range + 2 * f->skin;
     f->longest = 0;
     f->first[0] = 0;
     if (f->n_owned == 0) return 0;
-    double x0 = contact_points_q(p, 0)[0], y0 = contact_points_q(p, 0)[1];
+    double low[3] = {0, 0, 0};
+    for (int d = 0; d < dims; ++d)
+        low[d] = contact_points_q(p, 0)[d];
     for (int k = 1; k < n; ++k) {
         const double *q = contact_points_q(p, k);
-        x0 = q[0] < x0 ? q[0] : x0, y0 = q[1] < y0 ? q[1] : y0;
+        for (int d = 0; d < dims; ++d)
+            low[d] = q[d] < low[d] ? q[d] : low[d];
     }
     cells c;
-    if (cells_init(&c, n, x0, y0, cut) != 0) return -1;
+    if ((space ? cells_init_3d(&c, n, low[0], low[1], low[2], cut) : cells_init(&c, n, low[0], low[1], cut)) != 0)
+        return -1;
     for (int k = 0; k < n; ++k)
         cells_insert(&c, k, contact_points_q(p, k));
     long used = 0;
@@ -179,25 +187,28 @@ static int build_lists(safety_filter *f)
         const double *qu = contact_points_q(p, u);
         long count = 0;
         for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy) {
-                int cx = c.cx[u] + dx, cy = c.cy[u] + dy;
-                for (int v = cells_first(&c, cx, cy); v >= 0 && status == 0; v = cells_next(&c, v)) {
-                    if (v == u || !cells_in(&c, v, cx, cy)) continue;
-                    const double *qv = contact_points_q(p, v);
-                    double ex = qu[0] - qv[0], ey = qu[1] - qv[1];
-                    if (!(ex * ex + ey * ey < cut * cut)) continue;
-                    if (count == segment_capacity) {
-                        long grown_capacity = segment_capacity > 0 ? 2 * segment_capacity : 32;
-                        ranked *grown = realloc(segment, (size_t)grown_capacity * sizeof *grown);
-                        if (!grown) {
-                            status = -1;
-                            break;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -layers; dz <= layers; ++dz) {
+                    int cx = c.cx[u] + dx, cy = c.cy[u] + dy, cz = space ? c.cz[u] + dz : 0;
+                    for (int v = space ? cells_first_3d(&c, cx, cy, cz) : cells_first(&c, cx, cy); v >= 0 && status == 0;
+                         v = cells_next(&c, v)) {
+                        if (v == u || !(space ? cells_in_3d(&c, v, cx, cy, cz) : cells_in(&c, v, cx, cy))) continue;
+                        const double *qv = contact_points_q(p, v);
+                        double ex = qu[0] - qv[0], ey = qu[1] - qv[1], e2 = ex * ex + ey * ey;
+                        if (space) e2 += (qu[2] - qv[2]) * (qu[2] - qv[2]);
+                        if (!(e2 < cut * cut)) continue;
+                        if (count == segment_capacity) {
+                            long grown_capacity = segment_capacity > 0 ? 2 * segment_capacity : 32;
+                            ranked *grown = realloc(segment, (size_t)grown_capacity * sizeof *grown);
+                            if (!grown) {
+                                status = -1;
+                                break;
+                            }
+                            segment = grown, segment_capacity = grown_capacity;
                         }
-                        segment = grown, segment_capacity = grown_capacity;
+                        segment[count++] = (ranked){contact_points_index(p, v), v};
                     }
-                    segment[count++] = (ranked){contact_points_index(p, v), v};
                 }
-            }
         if (status != 0) break;
         sort_ranked(segment, count);
         if (used + count > f->n_neighbor_capacity) {
@@ -209,10 +220,11 @@ static int build_lists(safety_filter *f)
             }
             f->neighbor = grown, f->n_neighbor_capacity = capacity;
         }
-        for (long k = 0; k < count; ++k) { /* marked for the shared pairs */
+        for (long k = 0; k < count; ++k) { /* marked for the shared pairs (the plane's) */
             const int v = segment[k].candidate;
             const unsigned window = (unsigned)f->share_window;
-            const int mark = v < u && (unsigned)(u - v) < window                      ? LIST_BELOW
+            const int mark = space                                                   ? 0
+                             : v < u && (unsigned)(u - v) < window                      ? LIST_BELOW
                              : v > u && v < f->n_owned && (unsigned)(v - u) < window ? LIST_ABOVE
                                                                                       : 0;
             f->neighbor[used + k] = v | mark;
@@ -238,86 +250,7 @@ static int build_lists(safety_filter *f)
     return 0;
 }
 
-/* build_lists in 3-D: the same lists from the cubes of a 3-D cell list (the 27 around
- * each robot's), without the shared pairs' marks (the 3-D robot makes each of its rows). */
-static int build_lists_3d(safety_filter *f)
-{
-    const contact_points *p = &f->points;
-    const int n = p->n;
-    const double cut = f->range + 2 * f->skin;
-    f->longest = 0;
-    f->first[0] = 0;
-    if (f->n_owned == 0) return 0;
-    double low[3];
-    for (int d = 0; d < 3; ++d)
-        low[d] = contact_points_q(p, 0)[d];
-    for (int k = 1; k < n; ++k) {
-        const double *q = contact_points_q(p, k);
-        for (int d = 0; d < 3; ++d)
-            low[d] = q[d] < low[d] ? q[d] : low[d];
-    }
-    cells c;
-    if (cells_init_3d(&c, n, low[0], low[1], low[2], cut) != 0) return -1;
-    for (int k = 0; k < n; ++k)
-        cells_insert(&c, k, contact_points_q(p, k));
-    long used = 0;
-    int status = 0;
-    ranked *segment = NULL;
-    long segment_capacity = 0;
-    for (int u = 0; u < f->n_owned && status == 0; ++u) {
-        const double *qu = contact_points_q(p, u);
-        long count = 0;
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
-                    int cx = c.cx[u] + dx, cy = c.cy[u] + dy, cz = c.cz[u] + dz;
-                    for (int v = cells_first_3d(&c, cx, cy, cz); v >= 0 && status == 0; v = cells_next(&c, v)) {
-                        if (v == u || !cells_in_3d(&c, v, cx, cy, cz)) continue;
-                        const double *qv = contact_points_q(p, v);
-                        double ex = qu[0] - qv[0], ey = qu[1] - qv[1], ez = qu[2] - qv[2];
-                        if (!(ex * ex + ey * ey + ez * ez < cut * cut)) continue;
-                        if (count == segment_capacity) {
-                            long grown_capacity = segment_capacity > 0 ? 2 * segment_capacity : 32;
-                            ranked *grown = realloc(segment, (size_t)grown_capacity * sizeof *grown);
-                            if (!grown) {
-                                status = -1;
-                                break;
-                            }
-                            segment = grown, segment_capacity = grown_capacity;
-                        }
-                        segment[count++] = (ranked){contact_points_index(p, v), v};
-                    }
-                }
-        if (status != 0) break;
-        sort_ranked(segment, count);
-        if (used + count > f->n_neighbor_capacity) {
-            long capacity = used + count > 2 * f->n_neighbor_capacity ? used + count : 2 * f->n_neighbor_capacity;
-            int *grown = realloc(f->neighbor, (size_t)capacity * sizeof *grown);
-            if (!grown) {
-                status = -1;
-                break;
-            }
-            f->neighbor = grown, f->n_neighbor_capacity = capacity;
-        }
-        for (long k = 0; k < count; ++k)
-            f->neighbor[used + k] = segment[k].candidate;
-        used += count;
-        if (used > INT32_MAX) status = -1; /* a rank's lists: int offsets */
-        f->first[u + 1] = (int)used;
-        if (count > f->longest) f->longest = (int)count;
-    }
-    free(segment);
-    cells_destroy(&c);
-    if (status != 0) return -1;
-    int rows = f->longest + f->n_obstacles + 1;
-    if (rows > f->row_capacity) {
-        safety_halfspace *grown = realloc(f->rows, (size_t)rows * sizeof *grown);
-        if (!grown) return -1;
-        f->rows = grown, f->row_capacity = rows;
-    }
-    safety_set_init(&f->set, 3, f->rows, f->row_capacity);
-    return 0;
-}
+static int build_lists(safety_filter *f) { return f->dim == 3 ? build_lists_in(f, true) : build_lists_in(f, false); }
 
 int safety_filter_begin(safety_filter *f, const double *owned_states)
 {
@@ -332,7 +265,7 @@ int safety_filter_begin(safety_filter *f, const double *owned_states)
     bool ok = n <= LIST_CANDIDATE; /* the lists' entries: the number and its marks */
     if (ok) {
         see_points(f, owned_states);
-        if (rebuilt) ok = (f->dim == 3 ? build_lists_3d(f) : build_lists(f)) == 0;
+        if (rebuilt) ok = build_lists(f) == 0;
     }
     return exchange_all_ok(f->halo.comm, ok) ? 0 : -1;
 }
@@ -508,7 +441,7 @@ bool safety_filter_robot_space(safety_filter *f, int l, const double a_des[3], d
     const double *s = contact_points_q(p, l);
     const double r_l = contact_points_r(p, l);
     const double range2 = f->range * f->range;
-    safety_set *set = &f->set; /* on the rows' storage (build_lists_3d) */
+    safety_set *set = &f->set; /* on the rows' storage (build_lists) */
     safety_set_begin(set, s, s + 3, f->alpha, friction_rate, f->gamma);
     /* the candidates within range, by increasing global index (the list's order) */
     for (int k = f->first[l], end = f->first[l + 1]; k < end; ++k) {
