@@ -136,6 +136,21 @@ int budget_init(budget *b, const apf_params *p, const potential *pot, dynamics *
     return 0;
 }
 
+/* Owned robot l's clearances to the obstacles and the workspace's edge at state s (the
+ * body's surface's when some robot has a body), in the run's dimension. */
+static void robot_clearances(const budget *b, int l, const double *s, double *o, double *w)
+{
+    if (b->dimension == 3)
+        potential_clearances_3d(b->model.pot, s, o, w);
+    else
+        potential_clearances(b->model.pot, s, o, w);
+    if (b->bodies) { /* the body's clearance */
+        double body = params_robot_radius(b->params, b->dyn->pt->global[b->first + l]);
+        *o -= body;
+        *w -= body;
+    }
+}
+
 /* budget_row's part of a 3-D row (docs/model.md, "3-D"): E, the edge errors, the clearances
  * to the balls (the bodies', as the plane's) and the centroid's sums in R^3. */
 static void row_space(budget *b, double *row_sums, double *row_maxima)
@@ -152,12 +167,7 @@ static void row_space(budget *b, double *row_sums, double *row_maxima)
     for (int l = 0; l < b->n_robots; ++l) {
         const double *s = states + 6 * (size_t)(b->first + l);
         double o, w;
-        potential_clearances_3d(b->model.pot, s, &o, &w);
-        if (b->bodies) { /* the body's clearance */
-            double body = params_robot_radius(b->params, b->dyn->pt->global[b->first + l]);
-            o -= body;
-            w -= body;
-        }
+        robot_clearances(b, l, s, &o, &w);
         to_obstacles = fmin(to_obstacles, o);
         to_workspace = fmin(to_workspace, w);
         for (int c = 0; c < 3; ++c)
@@ -199,12 +209,7 @@ void budget_row(budget *b, double t)
     for (int l = 0; l < b->n_robots; ++l) {
         const double *s = states + 4 * (size_t)(b->first + l);
         double o, w;
-        potential_clearances(b->model.pot, s, &o, &w);
-        if (b->bodies) { /* the body's clearance */
-            double body = params_robot_radius(b->params, b->dyn->pt->global[b->first + l]);
-            o -= body;
-            w -= body;
-        }
+        robot_clearances(b, l, s, &o, &w);
         to_obstacles = fmin(to_obstacles, o);
         to_workspace = fmin(to_workspace, w);
         cx += s[0];
