@@ -50,7 +50,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check_safety import pair_h_b, reference_qp  # noqa: E402  the QP and h_ij, b_ij references
+from check_safety import pair_h_b, reference_qp, right_hand_turn  # noqa: E402  the QP, h_ij, b_ij, the turn
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SWAP = os.path.join(ROOT, "configs/safety/antipodal_swap.cfg")
@@ -124,23 +124,6 @@ def smallest_h(states, alpha, distance, rng):
 # ------------------------------------------------------------------------------------------
 # loop: an independent closed loop
 # ------------------------------------------------------------------------------------------
-def right_hand_turn(a_des, q, others, distance, rng, deflection):
-    """docs/model.md's deadlock rule: a_des turned clockwise by deflection * max_j w_j, w_j =
-    (how much j is ahead) * (how close: 1 from halfway between range and D_s in)."""
-    size = np.linalg.norm(a_des)
-    if size == 0:
-        return a_des
-    weights = [0.0]
-    for p in others:
-        e = p - q
-        d = np.linalg.norm(e)
-        if 0 < d < rng:
-            weights.append(max(0.0, e @ a_des / (d * size)) * min(1.0, 2 * (rng - d) / (rng - distance)))
-    theta = deflection * max(weights)
-    turn = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]])
-    return turn @ a_des
-
-
 def filtered_derivative(y, goals, gain, damping, mass, obstacle, workspace, deflection=None):
     """dy/dt of every robot, each commanded acceleration through its QP (quadprog); with a
     deflection, the QP's target turned by the deadlock rule first."""

@@ -309,6 +309,25 @@ def part_qp(program, count, seed):
           f"qp: the instances cover too little: {tally}")
 
 
+def right_hand_turn(a_des, q, others, distance, rng, deflection):
+    """docs/model.md's deadlock rule: a_des turned clockwise by deflection * max_j w_j, w_j =
+    (how much j is ahead) * (how close: 1 from halfway between range and D_s in), with |.|
+    in the vectors' dimension; in 3-D the turn is about the z axis (x, y turned, z kept)."""
+    size = np.linalg.norm(a_des)
+    if size == 0:
+        return a_des
+    weights = [0.0]
+    for p in others:
+        e = p - q
+        d = np.linalg.norm(e)
+        if 0 < d < rng:
+            weights.append(max(0.0, e @ a_des / (d * size)) * min(1.0, 2 * (rng - d) / (rng - distance)))
+    theta = deflection * max(weights)
+    turned = np.array(a_des, dtype=float)
+    turned[:2] = np.array([[math.cos(theta), math.sin(theta)], [-math.sin(theta), math.cos(theta)]]) @ a_des[:2]
+    return turned
+
+
 # ------------------------------------------------------------------------------------------
 # Barriers: the issue's formulas in numpy
 # ------------------------------------------------------------------------------------------

@@ -76,7 +76,7 @@ from scipy.spatial import cKDTree
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "safety"))
 from check_harness import ROOT, check, rows, run, same_files, summary_line  # noqa: E402
-from check_safety import pair_h_b, reference_qp  # noqa: E402  issue 23's h_ij, b_ij; quadprog's QP
+from check_safety import pair_h_b, reference_qp, right_hand_turn  # noqa: E402  issue 23's h_ij, b_ij; quadprog's QP; the turn
 
 ALPHA, GAMMA, RANGE, DISTANCE, GAIN, DAMPING = 4.0, 1.0, 2.0, 0.6, 2.0, 2.0
 # six robots on the axes, each to its antipode (small offsets: no exactly symmetric meeting)
@@ -373,24 +373,6 @@ def mode_qp(args):
 BINDING = {"stages": 0}  # the reference loop's robot-stages where some row moved the answer
 
 
-def right_hand_turn_z(a_des, q, others, distance, deflection):
-    """docs/model.md's deadlock rule in R^3: a_des turned clockwise about the z axis (seen
-    from above) by deflection * max_j w_j, w_j = (how much j is ahead, |.| in R^3) * (how
-    close: 1 from halfway between range and D_s in)."""
-    size = np.linalg.norm(a_des)
-    if size == 0:
-        return a_des
-    weights = [0.0]
-    for p in others:
-        e = p - q
-        d = np.linalg.norm(e)
-        if 0 < d < RANGE:
-            weights.append(max(0.0, e @ a_des / (d * size)) * min(1.0, 2 * (RANGE - d) / (RANGE - distance)))
-    theta = deflection * max(weights)
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ a_des
-
-
 def filtered_derivative(y, goals, obstacle, workspace, deflection=None):
     """dy/dt of every robot (state q, v in R^3), each commanded acceleration through its QP;
     with a deflection, the QP's target turned by the deadlock rule first."""
@@ -401,7 +383,7 @@ def filtered_derivative(y, goals, obstacle, workspace, deflection=None):
         q, v = y[i, :3], y[i, 3:]
         a_des = -GAIN * (q - goals[i])
         if deflection is not None:
-            a_des = right_hand_turn_z(a_des, q, [y[j, :3] for j in range(n) if j != i], DISTANCE, deflection)
+            a_des = right_hand_turn(a_des, q, [y[j, :3] for j in range(n) if j != i], DISTANCE, RANGE, deflection)
         normals, bounds = [], []
         for j in range(n):  # by increasing index, as the filter appends them
             dp, dv = q - y[j, :3], v - y[j, 3:]
